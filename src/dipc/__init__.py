@@ -1,0 +1,37 @@
+"""dipc — impulse–momentum swing-up and LQR balance of a double inverted pendulum on a cart.
+
+A reference implementation of T. A. Albahkali, "An Impulse-Momentum Approach to Swing-Up Control
+of Double Inverted Pendulum on a Cart": the plant of eq. (1)–(4) (with the corrections of the
+errata), the Case I / Case II control laws of Sec. IV, the algorithm of Sec. V as a state
+machine, a sampled-data simulator and the reproduction of Sec. VI.
+
+State ``(x, ẋ, θ1, θ̇1, θ2, θ̇2)``: cart position [m] and velocity [m/s], link 1 from the horizontal
+(counter-clockwise, upright π/2) [rad], link 2 relative to link 1 (upright 0) [rad], and rates.
+Inputs ``(u1, u2)``: cart force [N], joint-1 torque [N·m].
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from . import control, metrics, model, params  # noqa: E402
+from .control import (  # noqa: E402
+    LQRController,
+    SwingUpConfig,
+    SwingUpController,
+    lqr_design,
+)
+from .errors import ConfigError, DipcError, ParameterError, SimulationError, StateError  # noqa: E402
+from .params import PAPER, Params  # noqa: E402
+from .sim import SimConfig, simulate, simulate_ivp  # noqa: E402
+from .trajectory import Event, Trajectory  # noqa: E402
+
+#: The paper's start state (34): (0, 0, 1.45, 0, −2π/3, 0).
+PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0)
+
+__all__ = [
+    "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
+    "lqr_design", "SimConfig", "simulate", "simulate_ivp", "Trajectory", "Event",
+    "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
+    "model", "control", "metrics", "params",
+]

@@ -1,0 +1,287 @@
+"""The controllers' scalar core: Case I, Case II, LQR, approach, and the supervisor of Sec. V.
+
+Like :mod:`dipc._physics` these are scalar functions compiled by numba and shared by the Python
+controller classes (:mod:`dipc.control`) and the compiled closed loop (:mod:`dipc._sim_core`).
+They call the model's core for every quantity of the plant (A, B, G, E2, the stopping loss):
+no equation of the plant is written here.
+
+The supervisor is a pure function of (configuration array, controller-state array, time,
+measured state); its whole memory is the controller-state array ``cs``, so it can be saved,
+copied and reset.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import _physics as ph
+from ._jit import njit
+
+HALF_PI = 0.5 * math.pi
+
+# ---- modes of the supervisor -------------------------------------------------------------
+APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST, BALANCE, DRAIN_CCW, DRAIN_CW = range(9)
+MODE_NAMES = ("approach", "hold", "drive_ccw", "drive_cw", "brake", "coast", "balance",
+              "drain_ccw", "drain_cw")
+INIT = -1  # before the first step: the first step picks approach or hold
+
+# ---- layout of the configuration array ---------------------------------------------------
+(C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
+ C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
+ C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL) = range(24)
+N_CFG = 24
+
+# ---- layout of the controller-state array ------------------------------------------------
+S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST = range(8)
+N_STATE = 8
+
+
+@njit
+def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
+    """(ẍ, θ̈1) of Case I: the cart held by (23), link 1 driven so that (21) holds.
+
+    Substituting the passive row of (1) into (21) gives (ERRATA 9)
+    θ̈1 = [g·C1 − d2·w²·S2 − d2·C2·(a13·ẍ + b3 + g3)/a33] / [l1·(k1 + m2·d2²·C2²/a33)],
+    whose denominator never vanishes for k1 > 0 (nor for k1 < −m2·d2²/a33).
+    """
+    _, _, a13, _, _, a33 = ph.mass_entries(p, th1, th2)
+    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
+    _, g3 = ph.gravity_entries(p, th1, th2)
+    m2, l1, d2, g = p[ph.M2], p[ph.L1], p[ph.D2], p[ph.G]
+    c2 = math.cos(th2)
+    w = th1d + th2d
+    xdd = -k2 * xd
+    num = g * math.cos(th1) - d2 * w * w * math.sin(th2) - d2 * c2 * (a13 * xdd + b3 + g3) / a33
+    den = l1 * (k1 + m2 * d2 * d2 * c2 * c2 / a33)
+    return xdd, num / den
+
+
+@njit
+def case1_inputs(p, k1, k2, x, xd, th1, th1d, th2, th2d):
+    """(u1b, u2c) of Case I by a direct solve (no division by a¹²; the form the supervisor uses).
+
+    The prescribed accelerations (23) and (21) are fed to the model's inverse dynamics, which is
+    the solution of the 2×2 linear system in (u1, u2) that (29)–(30) solve in closed form.
+    """
+    xdd, th1dd = case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d)
+    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
+    return u1, u2
+
+
+@njit
+def case2_inputs(p, k2, k3, x, xd, th1, th1d, th2, th2d):
+    """(u1b, u2b) of Case II (brake and hold): ẍ = −k2·ẋ (23), θ̈1 = −k3·θ̇1 (31), direct solve."""
+    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, -k2 * xd, -k3 * th1d)
+    return u1, u2
+
+
+@njit
+def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
+    """Entries a^ij of A⁻¹ (25) and h = −A⁻¹(B + G) (28), for the closed forms."""
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries(p, th1, th2)
+    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
+    g2, g3 = ph.gravity_entries(p, th1, th2)
+    i11, i12, i13 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 1.0, 0.0, 0.0)
+    _, i22, i23 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 0.0, 1.0, 0.0)
+    h1, h2, h3 = ph.solve_mass(a11, a12, a13, a22, a23, a33, -b1, -b2 - g2, -b3 - g3)
+    return i11, i12, i13, i22, i23, h1, h2, h3
+
+
+@njit
+def case1_inputs_closed(p, k1, k2, x, xd, th1, th1d, th2, th2d, printed_n4):
+    """(u1b, u2c) of Case I by the closed forms (29)–(30), N4 corrected (ERRATA 4).
+
+    ``printed_n4=True`` uses the misprinted N4 (a²² in the denominator) for the errata test.
+    Divides by a¹², which vanishes near horizontal link 1 (ERRATA 9): use :func:`case1_inputs`.
+    """
+    i11, i12, i13, i22, i23, h1, h2, h3 = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)
+    l1, d2, g = p[ph.L1], p[ph.D2], p[ph.G]
+    c2, s2 = math.cos(th2), math.sin(th2)
+    w = th1d + th2d
+    q = k1 * l1 * i22 - d2 * c2 * (i22 + i23)
+    n1 = d2 * c2 * (h2 + h3) - d2 * w * w * s2 + g * math.cos(th1) - k1 * l1 * h2
+    n2 = q * (k2 * xd + h1) / i12
+    n3 = k1 * l1 * i12 - d2 * c2 * (i12 + i13)
+    n4 = -(i11 / (i22 if printed_n4 else i12)) * q
+    u1 = (n1 + n2) / (n3 + n4)
+    u2 = -(k2 * xd + h1 + i11 * u1) / i12
+    return u1, u2
+
+
+@njit
+def case2_inputs_closed(p, k2, k3, x, xd, th1, th1d, th2, th2d):
+    """(u1b, u2b) of Case II by the closed forms (32)–(33)."""
+    i11, i12, _, i22, _, h1, h2, _ = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)
+    u1 = (-i12 * (k3 * th1d + h2) + i22 * (k2 * xd + h1)) / (i12 * i12 - i11 * i22)
+    u2 = -(k2 * xd + h1 + i11 * u1) / i12
+    return u1, u2
+
+
+@njit
+def upright_error(x, xd, th1, th1d, th2, th2d):
+    """Error from (0, 0, π/2, 0, 0, 0) with both angles wrapped to (−π, π]."""
+    return (x, xd, ph.wrap_angle(th1 - HALF_PI), th1d, ph.wrap_angle(th2), th2d)
+
+
+@njit
+def lqr_inputs(K, x, xd, th1, th1d, th2, th2d):
+    """u = −K·e, e the wrapped error from the upright (Sec. V step 4)."""
+    e0, e1, e2, e3, e4, e5 = upright_error(x, xd, th1, th1d, th2, th2d)
+    u1 = -(K[0, 0] * e0 + K[0, 1] * e1 + K[0, 2] * e2 + K[0, 3] * e3 + K[0, 4] * e4 + K[0, 5] * e5)
+    u2 = -(K[1, 0] * e0 + K[1, 1] * e1 + K[1, 2] * e2 + K[1, 3] * e3 + K[1, 4] * e4 + K[1, 5] * e5)
+    return u1, u2
+
+
+@njit
+def cost_to_go(P, x, xd, th1, th1d, th2, th2d):
+    """V(e) = eᵀ·P·e, the LQR cost-to-go of the wrapped error (the catch region is V ≤ level)."""
+    e = upright_error(x, xd, th1, th1d, th2, th2d)
+    v = 0.0
+    for i in range(6):
+        for j in range(6):
+            v += e[i] * P[i, j] * e[j]
+    return v
+
+
+@njit
+def _clip(v, lim):
+    if v > lim:
+        return lim
+    if v < -lim:
+        return -lim
+    return v
+
+
+@njit
+def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
+    """Step 2 of Sec. V: cart to the origin, link 1 to rest at π/2 + phi_target.
+
+    Collocated inverse dynamics: ẍ and θ̈1 are prescribed critically damped (natural frequencies
+    ``wx``, ``w1``, clipped at ``ax_max``, ``a1_max``) and u follows from the model's inverse
+    dynamics. A is positive definite everywhere, so the law has no singularity, also when link 1
+    passes horizontal; the angle error is wrapped, so link 1 takes the shorter way up.
+    """
+    wx, w1 = cfg[C_WX], cfg[C_W1]
+    axd = _clip(-wx * wx * x - 2.0 * wx * xd, cfg[C_AX_MAX])
+    e1 = ph.wrap_angle(th1 - HALF_PI - phi_target)
+    a1d = _clip(-w1 * w1 * e1 - 2.0 * w1 * th1d, cfg[C_A1_MAX])
+    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, axd, a1d)
+    return u1, u2
+
+
+@njit
+def _sign(v):
+    return 1.0 if v >= 0.0 else -1.0
+
+
+@njit
+def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
+    """From HOLD: the next mode (drive, drain, coast, or stay) per Sec. V step 3a-b."""
+    e2t, etol = cfg[C_E2T], cfg[C_E_TOL]
+    if E2 < e2t - etol:
+        k1, base = cfg[C_K1], DRIVE_CCW
+    elif E2 > e2t + etol:
+        k1, base = cfg[C_K1_DRAIN], DRAIN_CCW
+    else:
+        return COAST
+    _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
+    direction = _sign(a1)
+    room = cfg[C_ALPHA] - direction * phi
+    if abs(a1) >= cfg[C_A_MIN] and room > cfg[C_MARGIN]:
+        return base if direction > 0.0 else base + 1
+    # Case I would push link 1 out of the interval (or not at all): keep holding; link 2 swings
+    # on and the direction turns. A hold that lasts with nothing to push (link 2 at rest: an
+    # equilibrium of Case I) moves link 1 to the other side of the interval.
+    if t - cs[S_T_MODE] > cfg[C_T_STALL]:
+        cs[S_PHI_TARGET] = -_sign(phi) * abs(cfg[C_PHI_TARGET])
+        return APPROACH
+    return HOLD
+
+
+@njit
+def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
+    """One sample of the swing-up supervisor (Sec. V) → (u1, u2); the mode is left in cs[S_MODE].
+
+    ``p`` are the parameters the controller believes (its model), ``cfg`` the configuration
+    array, ``K``/``P`` the LQR gain and cost matrices, ``cs`` the controller state (mutated).
+    """
+    phi = ph.wrap_angle(th1 - HALF_PI)
+    E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
+    alpha, rest_tol = cfg[C_ALPHA], cfg[C_REST_TOL]
+    mode = int(cs[S_MODE])
+    if mode == INIT:
+        at_rest = abs(th1d) < rest_tol and abs(xd) < cfg[C_XD_TOL] and abs(x) < cfg[C_X_TOL]
+        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
+            mode = BALANCE
+        elif at_rest and abs(phi) <= alpha:
+            mode = HOLD
+        else:
+            mode = APPROACH
+            cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+        cs[S_MODE] = mode
+        cs[S_T_MODE] = t
+        if mode == BALANCE:
+            cs[S_T_BALANCE] = t
+    for _ in range(4):  # a few chained switches may happen in one sample
+        new = mode
+        if mode == BALANCE:
+            if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
+                new = APPROACH
+                cs[S_N_LOST] += 1.0
+                cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+        elif mode == APPROACH:
+            if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL] and abs(th1d) < rest_tol
+                    and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
+                new = HOLD
+        elif mode == HOLD:
+            new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
+        elif mode == BRAKE:
+            if abs(th1d) < rest_tol:
+                new = HOLD
+        elif mode == COAST:
+            if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
+                new = BALANCE
+            elif t - cs[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(th1d) < rest_tol:
+                new = HOLD
+        else:  # DRIVE_* or DRAIN_*
+            drain = mode >= DRAIN_CCW
+            direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
+            k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
+            after_stop = E2 + ph.stop_loss(p, th2, th1d)
+            if (not drain and after_stop >= cfg[C_E2T]) or (drain and after_stop <= cfg[C_E2T]):
+                new = COAST  # Sec. V 3b: E2 minus the predicted stopping loss (19) reached E2T
+            else:
+                stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
+                if direction * stop_at >= alpha:
+                    new = BRAKE  # link 1 reaches the edge of the interval
+                elif direction * th1d > rest_tol:
+                    _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
+                    if cfg[C_BRAKE_AT_PEAK] > 0.5 and a1 * th1d < 0.0:
+                        new = BRAKE  # |θ̇1| peaked: more of Case I would hand energy back
+                elif direction * th1d < -rest_tol:
+                    new = BRAKE  # turned back before gaining speed
+                elif t - cs[S_T_MODE] > cfg[C_T_STALL]:
+                    new = BRAKE  # never got going
+        if new == mode:
+            break
+        if new == DRIVE_CCW or new == DRIVE_CW:
+            cs[S_MANEUVERS] += 1.0
+        elif new == DRAIN_CCW or new == DRAIN_CW:
+            cs[S_DRAINS] += 1.0
+        elif new == BALANCE:
+            cs[S_T_BALANCE] = t
+        elif new == COAST:
+            cs[S_T_PUMP_END] = t
+        mode = new
+        cs[S_MODE] = mode
+        cs[S_T_MODE] = t
+    k2 = cfg[C_K2]
+    if mode == BALANCE:
+        return lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+    if mode == APPROACH:
+        return approach_inputs(p, cfg, cs[S_PHI_TARGET], x, xd, th1, th1d, th2, th2d)
+    if mode == DRIVE_CCW or mode == DRIVE_CW:
+        return case1_inputs(p, cfg[C_K1], k2, x, xd, th1, th1d, th2, th2d)
+    if mode == DRAIN_CCW or mode == DRAIN_CW:
+        return case1_inputs(p, cfg[C_K1_DRAIN], k2, x, xd, th1, th1d, th2, th2d)
+    return case2_inputs(p, k2, cfg[C_K3], x, xd, th1, th1d, th2, th2d)

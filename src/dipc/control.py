@@ -1,0 +1,371 @@
+"""Control laws of Sec. IV–V and the supervisor that switches them.
+
+* :func:`case1_inputs` — Case I (drive): cart held by (23), link 1 driven so that (21) holds,
+  by a direct solve; :func:`case1_inputs_closed` is the closed form (29)–(30), N4 corrected.
+* :func:`case2_inputs` — Case II (brake and hold): (23) and (31); closed form (32)–(33).
+* :func:`lqr_design` — LQR on the linearization about (0, 0, π/2, 0, 0, 0), continuous or
+  discrete (ZOH at the control rate), with SciPy's Riccati solvers.
+* :class:`SwingUpController` — the algorithm of Sec. V as an explicit state machine
+  (approach → pump → coast → balance), whose whole memory is an array you can inspect and reset.
+
+Every controller is an object with ``reset()``, ``__call__(t, measured_state) -> (u1, u2)``,
+``mode_code`` (int) and ``mode_names``; the simulator records each mode switch as an event.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from . import _control_core as cc
+from .errors import ConfigError, field_error
+from .model import UPRIGHT, check_state, linearize
+from .params import Params
+
+MODE_NAMES = cc.MODE_NAMES
+
+#: Default LQR weights (Bryson's rule): the largest acceptable excursion of each state during
+#: the catch — 0.3 m of cart, 1 m/s, 0.2 rad on each angle, 2 rad/s, 5 rad/s of link 2 — and
+#: inputs of 25 N and 6 N·m, the order of the paper's peaks.
+DEFAULT_Q = (1 / 0.3**2, 1 / 1.0**2, 1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2)
+DEFAULT_R = (1 / 25.0**2, 1 / 6.0**2)
+
+
+def _pp(params: Params) -> np.ndarray:
+    if not isinstance(params, Params):
+        raise field_error(ConfigError, "params", type(params).__name__, "a dipc.Params")
+    return params.as_array()
+
+
+def case1_accelerations(params: Params, state, k1: float = 1.0, k2: float = 1.0):
+    """(ẍ, θ̈1) prescribed by Case I: (23) and (21) with the passive row of (1) (ERRATA 9)."""
+    s = check_state(state)
+    return cc.case1_accelerations(_pp(params), float(k1), float(k2), *s)
+
+
+def case1_inputs(params: Params, state, k1: float = 1.0, k2: float = 1.0) -> tuple[float, float]:
+    """(u1b, u2c) of Case I, eq. (21)+(23), by a direct solve (no division by a¹²)."""
+    s = check_state(state)
+    return cc.case1_inputs(_pp(params), float(k1), float(k2), *s)
+
+
+def case1_inputs_closed(params: Params, state, k1: float = 1.0, k2: float = 1.0,
+                        printed_n4: bool = False) -> tuple[float, float]:
+    """(u1b, u2c) of Case I by the closed forms (29)–(30) with N4 corrected (ERRATA 4).
+
+    ``printed_n4=True`` evaluates the misprinted N4 (kept so a test can show it is wrong).
+    """
+    s = check_state(state)
+    return cc.case1_inputs_closed(_pp(params), float(k1), float(k2), *s, bool(printed_n4))
+
+
+def case2_inputs(params: Params, state, k2: float = 1.0, k3: float = 1000.0) -> tuple[float, float]:
+    """(u1b, u2b) of Case II, eq. (23)+(31): cart and link 1 brake exponentially, direct solve."""
+    s = check_state(state)
+    return cc.case2_inputs(_pp(params), float(k2), float(k3), *s)
+
+
+def case2_inputs_closed(params: Params, state, k2: float = 1.0,
+                        k3: float = 1000.0) -> tuple[float, float]:
+    """(u1b, u2b) of Case II by the closed forms (32)–(33)."""
+    s = check_state(state)
+    return cc.case2_inputs_closed(_pp(params), float(k2), float(k3), *s)
+
+
+def _weights(q, r) -> tuple[np.ndarray, np.ndarray]:
+    q = np.asarray(q, dtype=float)
+    r = np.asarray(r, dtype=float)
+    if q.shape != (6,) or not np.all(np.isfinite(q)) or np.any(q < 0):
+        raise field_error(ConfigError, "lqr_q", q.tolist(), "6 finite numbers ≥ 0 (diagonal of Q)")
+    if r.shape != (2,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
+        raise field_error(ConfigError, "lqr_r", r.tolist(), "2 finite numbers > 0 (diagonal of R)")
+    return np.diag(q), np.diag(r)
+
+
+def discretize_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization by the matrix exponential of [[A, B], [0, 0]]·dt."""
+    n, m = b.shape
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n] = a
+    blk[:n, n:] = b
+    e = scipy.linalg.expm(blk * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | None = 1000.0):
+    """LQR about the upright (Sec. V step 1b): returns (K 2×6, P 6×6) with u = −K·e.
+
+    ``control_rate`` in Hz gives the discrete design for the sampled controller (ZOH model,
+    ``scipy.linalg.solve_discrete_are``); ``None`` the continuous design
+    (``scipy.linalg.solve_continuous_are``). P defines the cost-to-go V(e) = eᵀ·P·e.
+    """
+    qm, rm = _weights(q, r)
+    a, b = linearize(params, UPRIGHT)
+    if control_rate is None:
+        p = scipy.linalg.solve_continuous_are(a, b, qm, rm)
+        k = np.linalg.solve(rm, b.T @ p)
+    else:
+        dt = 1.0 / float(control_rate)
+        ad, bd = discretize_zoh(a, b, dt)
+        # Q and R weigh the continuous cost; per sample they scale with dt
+        p = scipy.linalg.solve_discrete_are(ad, bd, qm * dt, rm * dt)
+        k = np.linalg.solve(rm * dt + bd.T @ p @ bd, bd.T @ p @ ad)
+    return np.ascontiguousarray(k), np.ascontiguousarray(p)
+
+
+def closed_loop_poles(params: Params, K: np.ndarray, control_rate: float | None = 1000.0):
+    """Poles of the linearized loop: continuous eigenvalues (or discrete ones for a rate)."""
+    a, b = linearize(params, UPRIGHT)
+    if control_rate is None:
+        return np.linalg.eigvals(a - b @ K)
+    ad, bd = discretize_zoh(a, b, 1.0 / control_rate)
+    return np.linalg.eigvals(ad - bd @ K)
+
+
+def max_safe_k3(control_rate: float) -> float:
+    """Largest k3 [1/s] for a control rate: the sampled brake θ̇1 ← (1 − k3/f)·θ̇1 must not
+    alternate in sign (k3/f ≤ 1; it diverges for k3/f > 2)."""
+    return float(control_rate)
+
+
+def min_safe_control_rate(k3: float, k2: float = 0.0) -> float:
+    """Smallest safe control rate [Hz] for brake gains k3 (and k2): max(k3, k2)."""
+    return float(max(k3, k2))
+
+
+@dataclass(frozen=True)
+class SwingUpConfig:
+    """Every setting of the swing-up supervisor, with the paper's values where it gives them.
+
+    Paper (Sec. VI): ``k1 = k2 = 1``, ``k3 = 1000``, ``alpha = 0.2``. Everything else is a
+    choice the paper leaves open; each is explained in ``docs/decisions.md``.
+
+    Angles in rad, rates in rad/s, energies in J, times in s.
+    """
+
+    k1: float = 1.0
+    k2: float = 1.0
+    k3: float = 1000.0
+    alpha: float = 0.2
+    #: k1 of the energy-removing ("drain") maneuvers; < −m2·d2²/(I2 + m2·d2²) so that every
+    #: maneuver loses energy and the Case I denominator never vanishes.
+    k1_drain: float = -2.0
+    #: |θ̇1| below which link 1 counts as at rest [rad/s]
+    rest_tol: float = 1e-3
+    #: E2 within energy_tol·E2T of E2T counts as E2 ≈ E2T
+    energy_tol: float = 0.02
+    #: catch region of the LQR: V(e) = eᵀ·P·e ≤ catch_level
+    catch_level: float = 1.0
+    #: the LQR has lost the pendulum when V(e) > lost_level: swing up again
+    lost_level: float = 20.0
+    approach_wx: float = 4.0
+    approach_w1: float = 8.0
+    approach_ax_max: float = 5.0
+    approach_a1_max: float = 60.0
+    #: the approach brings link 1 to rest at π/2 + phi_target·alpha
+    phi_target: float = -0.5
+    x_tol: float = 1e-3
+    xd_tol: float = 1e-2
+    phi_tol: float = 0.1
+    #: brake when |θ̇1| peaks (the paper brakes only at the edge of the interval)
+    brake_at_peak: bool = True
+    #: a Case I acceleration from rest below a_min [rad/s²] does not start a maneuver
+    a_min: float = 0.05
+    t_stall: float = 0.5
+    t_coast_max: float = 3.0
+    #: a maneuver starts only with at least margin·alpha of room in its direction
+    margin: float = 0.05
+    lqr_q: tuple = DEFAULT_Q
+    lqr_r: tuple = DEFAULT_R
+    #: "discrete" (ZOH design at the control rate) or "continuous"
+    lqr_design: str = "discrete"
+
+    def __post_init__(self) -> None:
+        pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
+               "approach_wx", "approach_w1", "approach_ax_max", "approach_a1_max", "x_tol",
+               "xd_tol", "phi_tol", "t_stall", "t_coast_max")
+        for name in pos:
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise field_error(ConfigError, name, v, "a finite number > 0")
+        if self.alpha >= math.pi / 2:
+            raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
+        for name in ("a_min", "margin"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise field_error(ConfigError, name, v, "a finite number ≥ 0")
+        if not (-1.0 < self.phi_target < 1.0):
+            raise field_error(ConfigError, "phi_target", self.phi_target, "in (−1, 1) (a fraction of alpha)")
+        if not self.margin < 1.0:
+            raise field_error(ConfigError, "margin", self.margin, "< 1 (a fraction of alpha)")
+        if not (math.isfinite(self.k1_drain) and self.k1_drain < -1.0):
+            raise field_error(ConfigError, "k1_drain", self.k1_drain, "a finite number < −1")
+        if self.lost_level <= self.catch_level:
+            raise field_error(ConfigError, "lost_level", self.lost_level,
+                              f"> catch_level = {self.catch_level}")
+        if self.lqr_design not in ("discrete", "continuous"):
+            raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
+        _weights(self.lqr_q, self.lqr_r)
+
+    def replace(self, **changes) -> SwingUpConfig:
+        names = {f.name for f in dataclasses.fields(self)}
+        for k in changes:
+            if k not in names:
+                raise field_error(ConfigError, k, changes[k], "a SwingUpConfig field: " + ", ".join(sorted(names)))
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["lqr_q"] = list(self.lqr_q)
+        d["lqr_r"] = list(self.lqr_r)
+        return d
+
+
+def check_control_rate(config: SwingUpConfig, control_rate: float) -> float:
+    """Refuse a control rate at which the sampled brakes (23), (31) would alternate or diverge."""
+    try:
+        f = float(control_rate)
+    except (TypeError, ValueError):
+        raise field_error(ConfigError, "control_rate", control_rate, "a number of Hz") from None
+    if not math.isfinite(f) or f <= 0:
+        raise field_error(ConfigError, "control_rate", control_rate, "a finite number of Hz > 0")
+    need = min_safe_control_rate(config.k3, config.k2)
+    if f < need * (1 - 1e-12):
+        raise field_error(
+            ConfigError, "control_rate", control_rate,
+            f"≥ {need:g} Hz for k3 = {config.k3:g}: sampled every 1/f, the brake "
+            f"θ̈1 = −k3·θ̇1 scales θ̇1 by (1 − k3/f) per sample, which alternates in sign for "
+            f"k3/f > 1 and diverges for k3/f > 2 (lower k3 or raise the rate)")
+    return f
+
+
+class SwingUpController:
+    """The swing-up and balance algorithm of Sec. V as an explicit state machine.
+
+    Modes: ``approach`` (step 2) → ``hold`` / ``drive_ccw`` / ``drive_cw`` / ``brake`` (step 3a,
+    the pump; ``drain_ccw`` / ``drain_cw`` remove energy when E2 > E2T) → ``coast`` (step 3b:
+    link 1 and cart held, link 2 rising) → ``balance`` (step 4, LQR). When the LQR loses the
+    pendulum the supervisor starts over from ``approach``.
+
+    ``params`` is the model the controller believes (it may differ from the simulated plant).
+    The controller's whole memory is :attr:`memory` (a float array); :meth:`reset` clears it.
+    """
+
+    mode_names = MODE_NAMES
+
+    def __init__(self, params: Params, config: SwingUpConfig | None = None,
+                 control_rate: float = 1000.0):
+        self.params = params
+        self.config = SwingUpConfig() if config is None else config
+        if not isinstance(self.config, SwingUpConfig):
+            raise field_error(ConfigError, "config", type(config).__name__, "a SwingUpConfig")
+        self.control_rate = check_control_rate(self.config, control_rate)
+        self._p = _pp(params)
+        rate = self.control_rate if self.config.lqr_design == "discrete" else None
+        self.K, self.P = lqr_design(params, self.config.lqr_q, self.config.lqr_r, rate)
+        self.cfg = self._config_array()
+        self.memory = np.empty(cc.N_STATE)
+        self.reset()
+
+    def _config_array(self) -> np.ndarray:
+        c = self.config
+        a = np.zeros(cc.N_CFG)
+        a[cc.C_K1], a[cc.C_K2], a[cc.C_K3], a[cc.C_ALPHA] = c.k1, c.k2, c.k3, c.alpha
+        a[cc.C_K1_DRAIN] = c.k1_drain
+        e2t = self.params.E2T
+        a[cc.C_E2T] = e2t
+        a[cc.C_REST_TOL] = c.rest_tol
+        a[cc.C_E_TOL] = c.energy_tol * e2t
+        a[cc.C_V_CATCH], a[cc.C_V_LOST] = c.catch_level, c.lost_level
+        a[cc.C_WX], a[cc.C_W1] = c.approach_wx, c.approach_w1
+        a[cc.C_AX_MAX], a[cc.C_A1_MAX] = c.approach_ax_max, c.approach_a1_max
+        a[cc.C_PHI_TARGET] = c.phi_target * c.alpha
+        a[cc.C_X_TOL], a[cc.C_XD_TOL] = c.x_tol, c.xd_tol
+        a[cc.C_BRAKE_AT_PEAK] = 1.0 if c.brake_at_peak else 0.0
+        a[cc.C_A_MIN], a[cc.C_T_STALL], a[cc.C_T_COAST_MAX] = c.a_min, c.t_stall, c.t_coast_max
+        a[cc.C_DT] = 1.0 / self.control_rate
+        a[cc.C_MARGIN] = c.margin * c.alpha
+        a[cc.C_PHI_TOL] = c.phi_tol * c.alpha
+        return a
+
+    def reset(self) -> None:
+        """Forget everything: the next call starts from mode selection."""
+        m = self.memory
+        m[:] = 0.0
+        m[cc.S_MODE] = cc.INIT
+        m[cc.S_T_PUMP_END] = math.nan
+        m[cc.S_T_BALANCE] = math.nan
+        m[cc.S_PHI_TARGET] = self.cfg[cc.C_PHI_TARGET]
+
+    def __call__(self, t: float, measured) -> tuple[float, float]:
+        s = measured
+        return cc.supervisor_step(self._p, self.cfg, self.K, self.P, self.memory, float(t),
+                                  float(s[0]), float(s[1]), float(s[2]), float(s[3]),
+                                  float(s[4]), float(s[5]))
+
+    @property
+    def mode_code(self) -> int:
+        return int(self.memory[cc.S_MODE])
+
+    @property
+    def mode(self) -> str:
+        code = self.mode_code
+        return "init" if code < 0 else MODE_NAMES[code]
+
+    @property
+    def maneuvers(self) -> int:
+        return int(self.memory[cc.S_MANEUVERS])
+
+    def cost_to_go(self, state) -> float:
+        s = check_state(state)
+        return float(cc.cost_to_go(self.P, *s))
+
+    def settings(self) -> dict:
+        return {"type": "SwingUpController", "control_rate": self.control_rate,
+                **self.config.as_dict(), "K": self.K.tolist()}
+
+
+class LQRController:
+    """Plain LQR u = −K·e about the upright (one mode, ``balance``)."""
+
+    mode_names = ("balance",)
+    mode_code = 0
+
+    def __init__(self, params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | None = 1000.0):
+        self.K, self.P = lqr_design(params, q, r, control_rate)
+        self._q, self._r, self._rate = tuple(q), tuple(r), control_rate
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, t, measured):
+        s = measured
+        return cc.lqr_inputs(self.K, float(s[0]), float(s[1]), float(s[2]), float(s[3]),
+                             float(s[4]), float(s[5]))
+
+    def settings(self) -> dict:
+        return {"type": "LQRController", "lqr_q": list(self._q), "lqr_r": list(self._r),
+                "control_rate": self._rate, "K": self.K.tolist()}
+
+
+class ConstantInput:
+    """Open loop: the same (u1, u2) at every sample (``(0, 0)`` is the passive plant)."""
+
+    mode_names = ("open_loop",)
+    mode_code = 0
+
+    def __init__(self, u1: float = 0.0, u2: float = 0.0):
+        self.u = (float(u1), float(u2))
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, t, measured):
+        return self.u
+
+    def settings(self) -> dict:
+        return {"type": "ConstantInput", "u": list(self.u)}

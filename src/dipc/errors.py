@@ -1,0 +1,32 @@
+"""One exception family for everything a user can get wrong.
+
+Every message names the field, the value that was given and what is allowed, so that the CLI can
+print it as one line (exit status 2) and a notebook user can fix the call without reading source.
+"""
+
+from __future__ import annotations
+
+
+class DipcError(ValueError):
+    """Base class of all errors raised by dipc for bad input."""
+
+
+class ParameterError(DipcError):
+    """A physical parameter is missing, not finite or outside its allowed range."""
+
+
+class StateError(DipcError):
+    """A state vector has the wrong shape or a non-finite entry."""
+
+
+class ConfigError(DipcError):
+    """A controller, simulator, scenario or study setting is invalid."""
+
+
+class SimulationError(DipcError):
+    """A simulation could not be set up (the run itself reports failures as a stop reason)."""
+
+
+def field_error(cls: type[DipcError], field: str, value: object, allowed: str) -> DipcError:
+    """Build an error whose message reads ``field = value: must be allowed``."""
+    return cls(f"{field} = {value!r}: must be {allowed}")

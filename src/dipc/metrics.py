@@ -1,0 +1,105 @@
+"""Numbers read off a trajectory (pure functions; nothing here simulates).
+
+The keys of :func:`summary` are the stable ones of ``metrics.json`` (DESIGN.md). The compiled
+batch path computes the same quantities inside its loop; a test holds the two to each other.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _sim_core as sc
+from .params import Params
+from .trajectory import Trajectory
+
+
+def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: float = math.inf) -> float:
+    """max |·| of a state or input column (``x``, ``u1``, …) over samples with t_from ≤ t ≤ t_to."""
+    sel = (traj.t >= t_from) & (traj.t <= t_to)
+    if column in ("u1", "u2"):
+        v = traj.inputs[sel, ("u1", "u2").index(column)]
+    else:
+        v = traj.states[sel, ("x", "xd", "th1", "th1d", "th2", "th2d").index(column)]
+    v = v[np.isfinite(v)]
+    return float(np.max(np.abs(v))) if v.size else 0.0
+
+
+def mode_entries(traj: Trajectory, mode: str) -> np.ndarray:
+    """Times at which the run entered ``mode``."""
+    return np.array([e.time for e in traj.mode_switches() if e.data.get("mode") == mode])
+
+
+def t_balance(traj: Trajectory) -> float:
+    """Time the LQR took over for good: the last entry into ``balance`` if the run ends there."""
+    if not len(traj) or traj.mode_at(-1) != "balance":
+        return math.nan
+    ent = mode_entries(traj, "balance")
+    return float(ent[-1]) if ent.size else math.nan
+
+
+def t_pump_end(traj: Trajectory) -> float:
+    """Time pumping last stopped with E2 − (predicted stopping loss) ≈ E2T (entry into coast)."""
+    ent = mode_entries(traj, "coast")
+    return float(ent[-1]) if ent.size else math.nan
+
+
+def maneuvers(traj: Trajectory) -> int:
+    """Number of energy-pumping rest-to-rest maneuvers (entries into drive_ccw or drive_cw)."""
+    return int(mode_entries(traj, "drive_ccw").size + mode_entries(traj, "drive_cw").size)
+
+
+def drains(traj: Trajectory) -> int:
+    """Number of energy-removing maneuvers (entries into drain_ccw or drain_cw)."""
+    return int(mode_entries(traj, "drain_ccw").size + mode_entries(traj, "drain_cw").size)
+
+
+def success(traj: Trajectory) -> bool:
+    """Balanced at the end: ran its full duration and ends within 0.01 rad and 0.01 m of the
+    upright with every rate below 0.05 per second."""
+    return bool(traj.stop_reason == "duration" and len(traj)
+                and sc.is_balanced(*[float(v) for v in traj.states[-1]]))
+
+
+def final_error(traj: Trajectory) -> np.ndarray:
+    """Final state minus the upright, angles wrapped to (−π, π]."""
+    s = traj.states[-1]
+    e = s.copy()
+    e[2] = math.remainder(s[2] - math.pi / 2, 2 * math.pi)
+    e[4] = math.remainder(s[4], 2 * math.pi)
+    return e
+
+
+def settling_time(traj: Trajectory) -> float:
+    """First time after which the run stays balanced (tolerances of :func:`success`) to the end."""
+    ok = np.array([sc.is_balanced(*[float(v) for v in row]) for row in traj.states])
+    if not ok.size or not ok[-1]:
+        return math.nan
+    bad = np.nonzero(~ok)[0]
+    return float(traj.t[0] if bad.size == 0 else traj.t[bad[-1] + 1])
+
+
+def summary(traj: Trajectory, params: Params | None = None) -> dict:
+    """The stable metrics of ``metrics.json``; a time that never came is NaN (``null`` in JSON)."""
+    tb = t_balance(traj)
+    e2t = params.E2T if params is not None else traj.scenario.get("E2T", math.nan)
+    before = peak_abs(traj, "x", t_to=tb if math.isfinite(tb) else math.inf)
+    if math.isfinite(tb):
+        before = peak_abs(traj, "x", t_to=tb)
+    return {
+        "success": success(traj),
+        "t_pump_end": t_pump_end(traj),
+        "t_balance": tb,
+        "maneuvers": maneuvers(traj),
+        "drains": drains(traj),
+        "max_abs_u1": peak_abs(traj, "u1"),
+        "max_abs_u2": peak_abs(traj, "u2"),
+        "max_abs_x": peak_abs(traj, "x"),
+        "max_abs_x_before_balance": before,
+        "final_state": [float(v) for v in traj.states[-1]],
+        "E2T": float(e2t),
+        "stop_reason": traj.stop_reason,
+        "settling_time": settling_time(traj),
+        "duration": float(traj.t[-1]) if len(traj) else 0.0,
+    }

@@ -1,0 +1,98 @@
+"""Physical parameters of the DIPC, validated on creation, and the paper's preset ``PAPER``.
+
+Symbols follow the paper's nomenclature: ``m0`` cart mass, ``m1``/``m2`` link masses, ``l1``/``l2``
+link lengths, ``d1``/``d2`` joint-to-centre-of-mass distances, ``I1``/``I2`` inertias about the
+centres of mass, ``g`` gravity. SI units (kg, m, kg·m², m/s²).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError, field_error
+
+#: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
+PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g")
+
+_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
+          "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²"}
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters of the cart and the two links (Sec. II, nomenclature).
+
+    Validated on creation: every value finite, masses and lengths > 0, inertias ≥ 0, g > 0.
+    ``l2`` does not enter the dynamics (only drawings and the tip position use it).
+    Use :meth:`replace` for variants, e.g. ``PAPER.replace(l1=0.395)``.
+    """
+
+    m0: float
+    m1: float
+    m2: float
+    l1: float
+    l2: float
+    d1: float
+    d2: float
+    I1: float
+    I2: float
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        for name in PARAM_FIELDS:
+            raw = getattr(self, name)
+            try:
+                value = float(raw)
+            except (TypeError, ValueError):
+                raise field_error(ParameterError, name, raw, "a number") from None
+            if not math.isfinite(value):
+                raise field_error(ParameterError, name, raw, "finite")
+            if name.startswith("I"):
+                if value < 0.0:
+                    raise field_error(ParameterError, name, raw, f"≥ 0 {_UNITS[name]}")
+            elif value <= 0.0:
+                raise field_error(ParameterError, name, raw, f"> 0 {_UNITS[name]}")
+            object.__setattr__(self, name, value)
+
+    def replace(self, **changes: float) -> Params:
+        """A copy with some fields changed (validated again)."""
+        unknown = sorted(set(changes) - set(PARAM_FIELDS))
+        if unknown:
+            raise field_error(ParameterError, unknown[0], changes[unknown[0]],
+                              "one of " + ", ".join(PARAM_FIELDS))
+        return dataclasses.replace(self, **changes)
+
+    def as_array(self) -> np.ndarray:
+        """The parameters as a float64 array in :data:`PARAM_FIELDS` order (for the kernels)."""
+        return np.array([getattr(self, f) for f in PARAM_FIELDS], dtype=np.float64)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f: getattr(self, f) for f in PARAM_FIELDS}
+
+    @property
+    def E2T(self) -> float:
+        """E2T = m2·g·(l1 + d2) [J]: potential energy of link 2 at (θ1, θ2) = (π/2, 0)."""
+        return self.m2 * self.g * (self.l1 + self.d2)
+
+
+#: Sec. VI of the paper (parameters from Rubi et al. with lumped joint masses).
+#: The paper prints "I_2 = 0.395 m": that entry is l2, a length (ERRATA item 6), and the paper
+#: never prints l1. l1 = 0.390 m is the value consistent with the printed E2T = 0.615087 J and
+#: with d1, I1, d2, I2 for 0.08 kg rods with lumped masses; see ``../shared/paper/ERRATA.md``.
+PAPER = Params(m0=1.1, m1=0.2, m2=0.1, l1=0.390, l2=0.395, d1=0.312, d2=0.237,
+               I1=0.0028392, I2=0.00166427, g=9.81)
+
+PRESETS: dict[str, Params] = {"paper": PAPER}
+
+
+def preset(name: str) -> Params:
+    """A named parameter preset (``"paper"``)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise field_error(ParameterError, "preset", name,
+                          "one of " + ", ".join(sorted(PRESETS))) from None

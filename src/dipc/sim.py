@@ -1,0 +1,279 @@
+"""Simulate the plant under a sampled (zero-order-hold) controller.
+
+The plant is integrated with fixed-step RK4 (``substeps`` steps per control period); the
+controller sees the state sampled at the control rate, optionally delayed by ``delay`` samples
+and corrupted by Gaussian noise drawn from a seeded ``numpy.random.Generator``; its outputs are
+saturated and held until the next sample. A run stops early, with the reason recorded, when the
+state goes non-finite, the cart leaves the rail or link 1 leaves its joint limits.
+
+:func:`simulate_ivp` is the independent checking path: each hold interval is integrated by
+``scipy.integrate.solve_ivp`` at tight tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.integrate
+
+from . import _control_core as cc
+from . import _physics as ph
+from . import _sim_core as sc
+from .control import SwingUpController
+from .errors import ConfigError, SimulationError, field_error
+from .model import check_state, link2_energy
+from .params import Params
+from .trajectory import Event, Trajectory
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """How a run is simulated. Rates in Hz, limits in SI units, ``delay`` in control samples.
+
+    ``noise_std`` is the standard deviation of the measurement noise on each of the six states.
+    ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run.
+    """
+
+    control_rate: float = 1000.0
+    substeps: int = 4
+    u1_max: float = math.inf
+    u2_max: float = math.inf
+    rail: float = math.inf
+    th1_limits: tuple = (-math.inf, math.inf)
+    noise_std: tuple = field(default=(0.0,) * 6)
+    delay: int = 0
+    record_every: int = 1
+
+    def __post_init__(self) -> None:
+        def num(name, v, rule, ok):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or not ok(v):
+                raise field_error(ConfigError, name, v, rule)
+
+        num("control_rate", self.control_rate, "a finite number of Hz > 0",
+            lambda v: math.isfinite(v) and v > 0)
+        for name in ("substeps", "record_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise field_error(ConfigError, name, v, "an integer ≥ 1")
+        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
+            raise field_error(ConfigError, "delay", self.delay, "an integer ≥ 0 (control samples)")
+        for name in ("u1_max", "u2_max", "rail"):
+            num(name, getattr(self, name), "a number > 0 (inf for none)", lambda v: v > 0)
+        lim = tuple(self.th1_limits)
+        if len(lim) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v)
+                                for v in lim) or not lim[0] < lim[1]:
+            raise field_error(ConfigError, "th1_limits", self.th1_limits, "two numbers lo < hi [rad]")
+        ns = tuple(self.noise_std)
+        if len(ns) != 6 or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                               or not math.isfinite(v) or v < 0 for v in ns):
+            raise field_error(ConfigError, "noise_std", self.noise_std, "6 finite numbers ≥ 0")
+        object.__setattr__(self, "th1_limits", tuple(float(v) for v in lim))
+        object.__setattr__(self, "noise_std", tuple(float(v) for v in ns))
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.control_rate
+
+    def as_dict(self) -> dict:
+        return {"control_rate": self.control_rate, "substeps": self.substeps,
+                "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
+                "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
+                "delay": self.delay, "record_every": self.record_every}
+
+
+def _n_steps(duration, dt) -> int:
+    try:
+        d = float(duration)
+    except (TypeError, ValueError):
+        raise field_error(ConfigError, "duration", duration, "a number of seconds") from None
+    if not math.isfinite(d) or d <= 0:
+        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
+    return int(round(d / dt))
+
+
+def draw_noise(config: SimConfig, n_samples: int, rng: np.random.Generator | None) -> np.ndarray:
+    """Measurement noise for ``n_samples`` samples, (n, 6), or (0, 6) when there is none."""
+    std = np.asarray(config.noise_std)
+    if not np.any(std > 0):
+        return np.zeros((0, 6))
+    if not isinstance(rng, np.random.Generator):
+        raise field_error(ConfigError, "rng", rng, "a numpy.random.Generator when noise_std > 0")
+    return rng.standard_normal((n_samples, 6)) * std
+
+
+def _scenario(params, controller, config, s0, duration, engine):
+    settings = controller.settings() if hasattr(controller, "settings") else {"type": type(controller).__name__}
+    return {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
+            "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
+            "duration": float(duration), "engine": engine, "dipc_version": _version()}
+
+
+def _mode_events(params, t, states, modes, names) -> list[Event]:
+    events = []
+    prev = None
+    for i in range(len(t)):
+        m = int(modes[i])
+        if m != prev:
+            events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init",
+                                                      "E2": link2_energy(params, states[i])}))
+            prev = m
+    return events
+
+
+def simulate(params: Params, controller, initial_state, duration: float,
+             config: SimConfig | None = None, rng: np.random.Generator | None = None,
+             engine: str = "auto", plant: Params | None = None) -> Trajectory:
+    """Run ``controller`` on the plant from ``initial_state`` for ``duration`` seconds.
+
+    ``params`` are the plant's parameters (``plant`` overrides them, to simulate a plant that
+    differs from the one the controller was built for). ``engine`` is ``"compiled"`` (the
+    numba closed loop; only for :class:`SwingUpController`), ``"python"`` (a Python loop over
+    samples, any controller) or ``"auto"`` (compiled when possible). Both engines use the same
+    integrator and give the same trajectory to rounding.
+    """
+    config = SimConfig() if config is None else config
+    if not isinstance(config, SimConfig):
+        raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
+    plant = params if plant is None else plant
+    if not isinstance(plant, Params):
+        raise field_error(ConfigError, "params", type(plant).__name__, "a dipc.Params")
+    s0 = check_state(initial_state, "initial_state")
+    dt = config.dt
+    n = _n_steps(duration, dt)
+    if not callable(controller):
+        raise field_error(SimulationError, "controller", type(controller).__name__,
+                          "callable as controller(t, measured_state) -> (u1, u2)")
+    if isinstance(controller, SwingUpController):
+        if abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
+            raise field_error(ConfigError, "control_rate", config.control_rate,
+                              f"the controller's rate {controller.control_rate:g} Hz")
+    if engine not in ("auto", "compiled", "python"):
+        raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
+    if engine == "compiled" and not isinstance(controller, SwingUpController):
+        raise field_error(ConfigError, "engine", engine, "'python' for a controller other than SwingUpController")
+    use_compiled = isinstance(controller, SwingUpController) and engine != "python"
+    noise = draw_noise(config, n + 1, rng)
+    controller.reset()
+    if use_compiled:
+        t, states, inputs, modes, reason = _run_compiled(plant, controller, s0, n, config, noise)
+    else:
+        t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise)
+    names = tuple(getattr(controller, "mode_names", ("open_loop",)))
+    traj = Trajectory(t=t, states=states, inputs=inputs, modes=modes, mode_names=names,
+                      scenario=_scenario(plant, controller, config, s0, duration,
+                                         "compiled" if use_compiled else "python"),
+                      stop_reason=sc.REASONS[reason])
+    traj.events = _mode_events(plant, t, states, modes, names)
+    if reason != sc.R_DURATION:
+        traj.events.append(Event(float(t[-1]), "stop", {"reason": sc.REASONS[reason]}))
+    return traj
+
+
+def _run_compiled(plant, controller, s0, n, config, noise):
+    rows = n // config.record_every + 2
+    out_t = np.empty(rows)
+    out_s = np.empty((rows, 6))
+    out_u = np.empty((rows, 2))
+    out_m = np.empty(rows, dtype=np.int64)
+    metrics = np.empty(sc.N_METRICS)
+    lo, hi = config.th1_limits
+    nrec = sc.run_supervised(plant.as_array(), controller._p, controller.cfg, controller.K,
+                             controller.P, controller.memory, s0, n, config.dt, config.substeps,
+                             config.u1_max, config.u2_max, config.rail, lo, hi, noise,
+                             config.delay, config.record_every, out_t, out_s, out_u, out_m, metrics)
+    return (out_t[:nrec].copy(), out_s[:nrec].copy(), out_u[:nrec].copy(), out_m[:nrec].copy(),
+            int(metrics[sc.MX_REASON]))
+
+
+def _run_python(plant, controller, s0, n, config, noise):
+    """The reference loop: one controller call per sample, the same hold integrator."""
+    p = plant.as_array()
+    dt, sub = config.dt, config.substeps
+    h = dt / sub
+    lo, hi = config.th1_limits
+    every = config.record_every
+    ts, ss, us, ms = [], [], [], []
+    hist = [s0.copy()]
+    s = tuple(float(v) for v in s0)
+    reason = sc.R_DURATION
+    k = 0
+    while True:
+        t = k * dt
+        hist.append(np.array(s))
+        if len(hist) > config.delay + 1:
+            hist.pop(0)
+        meas = hist[0] if k >= config.delay else s0
+        meas = np.array(meas) + (noise[k] if noise.shape[0] else 0.0)
+        u1, u2 = controller(t, meas)
+        u1 = sc.saturate(float(u1), config.u1_max)
+        u2 = sc.saturate(float(u2), config.u2_max)
+        if not (math.isfinite(u1) and math.isfinite(u2)):
+            reason = sc.R_NON_FINITE
+        if k % every == 0:
+            ts.append(t)
+            ss.append(s)
+            us.append((u1, u2))
+            ms.append(getattr(controller, "mode_code", 0))
+        if k >= n or reason != sc.R_DURATION:
+            break
+        s = sc.integrate_hold(p, *s, u1, u2, h, sub)
+        k += 1
+        reason = sc.check_limits(*s, config.rail, lo, hi)
+        if reason != sc.R_DURATION:
+            ts.append(k * dt)
+            ss.append(s)
+            us.append((math.nan, math.nan))
+            ms.append(getattr(controller, "mode_code", 0))
+            break
+    return (np.array(ts), np.array(ss, dtype=float), np.array(us, dtype=float),
+            np.array(ms, dtype=np.int64), reason)
+
+
+def simulate_ivp(params: Params, controller, initial_state, duration: float,
+                 config: SimConfig | None = None, rtol: float = 1e-12, atol: float = 1e-12) -> Trajectory:
+    """The checking path: the same sampled controller, each hold interval by ``solve_ivp``
+    (DOP853 at tight tolerance). No noise, delay or limits beyond saturation."""
+    config = SimConfig() if config is None else config
+    s0 = check_state(initial_state, "initial_state")
+    dt = config.dt
+    n = _n_steps(duration, dt)
+    p = params.as_array()
+    controller.reset()
+
+    def rhs(_t, y, u1, u2):
+        a = ph.accelerations(p, y[0], y[1], y[2], y[3], y[4], y[5], u1, u2)
+        return [y[1], a[0], y[3], a[1], y[5], a[2]]
+
+    ts, ss, us, ms = [], [], [], []
+    s = s0.copy()
+    for k in range(n + 1):
+        t = k * dt
+        u1, u2 = controller(t, s)
+        u1 = sc.saturate(float(u1), config.u1_max)
+        u2 = sc.saturate(float(u2), config.u2_max)
+        ts.append(t)
+        ss.append(s.copy())
+        us.append((u1, u2))
+        ms.append(getattr(controller, "mode_code", 0))
+        if k == n:
+            break
+        sol = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,
+                                        atol=atol, args=(u1, u2))
+        s = sol.y[:, -1].copy()
+    names = tuple(getattr(controller, "mode_names", ("open_loop",)))
+    traj = Trajectory(t=np.array(ts), states=np.array(ss), inputs=np.array(us),
+                      modes=np.array(ms, dtype=np.int64), mode_names=names,
+                      scenario=_scenario(params, controller, config, s0, duration, "solve_ivp"))
+    traj.events = _mode_events(params, traj.t, traj.states, traj.modes, names)
+    return traj
+
+
+__all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "cc"]
