@@ -15,6 +15,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from . import control, metrics, model, params  # noqa: E402
+from .batch import simulate_many  # noqa: E402
 from .control import (  # noqa: E402
     LQRController,
     SwingUpConfig,
@@ -31,7 +32,7 @@ PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0)
 
 __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
-    "lqr_design", "SimConfig", "simulate", "simulate_ivp", "Trajectory", "Event",
+    "lqr_design", "SimConfig", "simulate", "simulate_many", "simulate_ivp", "Trajectory", "Event",
     "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
     "model", "control", "metrics", "params",
 ]

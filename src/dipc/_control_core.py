@@ -37,6 +37,17 @@ N_STATE = 8
 
 
 @njit
+def reset_memory(cfg, cs):
+    """Clear the controller state: mode INIT, no maneuvers, times not yet come (NaN)."""
+    for i in range(cs.shape[0]):
+        cs[i] = 0.0
+    cs[S_MODE] = INIT
+    cs[S_T_PUMP_END] = math.nan
+    cs[S_T_BALANCE] = math.nan
+    cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+
+
+@njit
 def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     """(ẍ, θ̈1) of Case I: the cart held by (23), link 1 driven so that (21) holds.
 

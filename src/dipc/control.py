@@ -294,12 +294,7 @@ class SwingUpController:
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection."""
-        m = self.memory
-        m[:] = 0.0
-        m[cc.S_MODE] = cc.INIT
-        m[cc.S_T_PUMP_END] = math.nan
-        m[cc.S_T_BALANCE] = math.nan
-        m[cc.S_PHI_TARGET] = self.cfg[cc.C_PHI_TARGET]
+        cc.reset_memory(self.cfg, self.memory)
 
     def __call__(self, t: float, measured) -> tuple[float, float]:
         s = measured

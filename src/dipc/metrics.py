@@ -103,3 +103,38 @@ def summary(traj: Trajectory, params: Params | None = None) -> dict:
         "settling_time": settling_time(traj),
         "duration": float(traj.t[-1]) if len(traj) else 0.0,
     }
+
+
+def to_jsonable(value):
+    """Metrics as plain JSON values: NaN and ±inf become ``None`` (``null``), arrays lists."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
+
+
+def write_json(metrics: dict, path, overwrite: bool = False):
+    """Write ``metrics`` as ``metrics.json`` (NaN → null); refuses to overwrite unless asked."""
+    import json
+    import os
+    from pathlib import Path
+
+    from .errors import ConfigError, field_error
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise field_error(ConfigError, "path", str(path), "a file that does not exist yet (use --force to overwrite)")
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return path
