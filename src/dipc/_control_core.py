@@ -28,12 +28,13 @@ INIT = -1  # before the first step: the first step picks approach or hold
 # ---- layout of the configuration array ---------------------------------------------------
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
- C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL) = range(24)
-N_CFG = 24
+ C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN) = range(25)
+N_CFG = 25
 
 # ---- layout of the controller-state array ------------------------------------------------
-S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST = range(8)
-N_STATE = 8
+(S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
+ S_RETARGET, S_PREV_PSI, S_PREV_W, S_COAST_READY, S_N_MISSED) = range(13)
+N_STATE = 13
 
 
 @njit
@@ -186,12 +187,27 @@ def _sign(v):
 
 
 @njit
+def energy_target(p, cfg, cs, phi):
+    """The energy at which pumping stops, for link 1 coming to rest at π/2 + phi.
+
+    Sec. V 3b: E2T. After a coast in which link 2 passed its top (or turned back) without being
+    caught, the target becomes the potential energy of link 2 upright over link 1 held at phi,
+    plus a small margin, so that link 2 arrives at the top slowly (``top_margin``).
+    """
+    if cs[S_RETARGET] < 0.5:
+        return cfg[C_E2T]
+    th1 = HALF_PI + phi
+    return ph.link2_energy(p, 0.0, 0.0, th1, 0.0, HALF_PI - th1, 0.0) + cfg[C_TOP_MARGIN]
+
+
+@njit
 def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
     """From HOLD: the next mode (drive, drain, coast, or stay) per Sec. V step 3a-b."""
-    e2t, etol = cfg[C_E2T], cfg[C_E_TOL]
-    if E2 < e2t - etol:
+    target = energy_target(p, cfg, cs, phi)
+    etol = cfg[C_TOP_MARGIN] if cs[S_RETARGET] > 0.5 else cfg[C_E_TOL]
+    if E2 < target - etol:
         k1, base = cfg[C_K1], DRIVE_CCW
-    elif E2 > e2t + etol:
+    elif E2 > target + etol:
         k1, base = cfg[C_K1_DRAIN], DRAIN_CCW
     else:
         return COAST
@@ -207,6 +223,39 @@ def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
         cs[S_PHI_TARGET] = -_sign(phi) * abs(cfg[C_PHI_TARGET])
         return APPROACH
     return HOLD
+
+
+@njit
+def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
+    """In COAST: has link 2 passed its top, or turned back, without being caught?"""
+    psi = ph.wrap_angle(th1 + th2 - HALF_PI)  # link 2's angle from upright (absolute)
+    w = th1d + th2d
+    missed = False
+    if abs(th1d) < cfg[C_REST_TOL]:
+        if cs[S_COAST_READY] > 0.5:
+            crossed = psi * cs[S_PREV_PSI] < 0.0 and abs(psi) < 1.0
+            turned = w * cs[S_PREV_W] < 0.0
+            missed = crossed or turned
+        cs[S_COAST_READY] = 1.0
+    cs[S_PREV_PSI] = psi
+    cs[S_PREV_W] = w
+    return missed or (t - cs[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(th1d) < cfg[C_REST_TOL])
+
+
+@njit
+def _enter(cs, new, t):
+    """Book-keeping of a mode switch: counters and the times of the stable metrics."""
+    if new == DRIVE_CCW or new == DRIVE_CW:
+        cs[S_MANEUVERS] += 1.0
+    elif new == DRAIN_CCW or new == DRAIN_CW:
+        cs[S_DRAINS] += 1.0
+    elif new == BALANCE:
+        cs[S_T_BALANCE] = t
+    elif new == COAST:
+        cs[S_T_PUMP_END] = t
+        cs[S_COAST_READY] = 0.0
+    cs[S_MODE] = new
+    cs[S_T_MODE] = t
 
 
 @njit
@@ -229,63 +278,53 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
         else:
             mode = APPROACH
             cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
-        cs[S_MODE] = mode
-        cs[S_T_MODE] = t
-        if mode == BALANCE:
-            cs[S_T_BALANCE] = t
-    for _ in range(4):  # a few chained switches may happen in one sample
-        new = mode
-        if mode == BALANCE:
-            if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
-                new = APPROACH
-                cs[S_N_LOST] += 1.0
-                cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
-        elif mode == APPROACH:
-            if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL] and abs(th1d) < rest_tol
-                    and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
-                new = HOLD
-        elif mode == HOLD:
-            new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
-        elif mode == BRAKE:
-            if abs(th1d) < rest_tol:
-                new = HOLD
-        elif mode == COAST:
-            if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
-                new = BALANCE
-            elif t - cs[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(th1d) < rest_tol:
-                new = HOLD
-        else:  # DRIVE_* or DRAIN_*
-            drain = mode >= DRAIN_CCW
-            direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
-            k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
-            after_stop = E2 + ph.stop_loss(p, th2, th1d)
-            if (not drain and after_stop >= cfg[C_E2T]) or (drain and after_stop <= cfg[C_E2T]):
-                new = COAST  # Sec. V 3b: E2 minus the predicted stopping loss (19) reached E2T
-            else:
-                stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
-                if direction * stop_at >= alpha:
-                    new = BRAKE  # link 1 reaches the edge of the interval
-                elif direction * th1d > rest_tol:
-                    _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
-                    if cfg[C_BRAKE_AT_PEAK] > 0.5 and a1 * th1d < 0.0:
-                        new = BRAKE  # |θ̇1| peaked: more of Case I would hand energy back
-                elif direction * th1d < -rest_tol:
-                    new = BRAKE  # turned back before gaining speed
-                elif t - cs[S_T_MODE] > cfg[C_T_STALL]:
-                    new = BRAKE  # never got going
-        if new == mode:
-            break
-        if new == DRIVE_CCW or new == DRIVE_CW:
-            cs[S_MANEUVERS] += 1.0
-        elif new == DRAIN_CCW or new == DRAIN_CW:
-            cs[S_DRAINS] += 1.0
-        elif new == BALANCE:
-            cs[S_T_BALANCE] = t
-        elif new == COAST:
-            cs[S_T_PUMP_END] = t
+        _enter(cs, mode, t)
+    # at most one switch per sample: every mode entered is on record for at least one sample
+    new = mode
+    if mode == BALANCE:
+        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
+            new = APPROACH
+            cs[S_N_LOST] += 1.0
+            cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+    elif mode == APPROACH:
+        if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL] and abs(th1d) < rest_tol
+                and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
+            new = HOLD
+    elif mode == HOLD:
+        new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
+    elif mode == BRAKE:
+        if abs(th1d) < rest_tol:
+            new = HOLD
+    elif mode == COAST:
+        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
+            new = BALANCE
+        elif _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
+            new = HOLD  # pump or drain again, now to the energy of link 2 upright over link 1
+            cs[S_RETARGET] = 1.0
+            cs[S_N_MISSED] += 1.0
+    else:  # DRIVE_* or DRAIN_*
+        drain = mode >= DRAIN_CCW
+        direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
+        k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
+        after_stop = E2 + ph.stop_loss(p, th2, th1d)
+        stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
+        target = energy_target(p, cfg, cs, stop_at)
+        if (not drain and after_stop >= target) or (drain and after_stop <= target):
+            new = COAST  # Sec. V 3b: E2 minus the predicted stopping loss (19) reached E2T
+        else:
+            if direction * stop_at >= alpha:
+                new = BRAKE  # link 1 reaches the edge of the interval
+            elif direction * th1d > rest_tol:
+                _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
+                if cfg[C_BRAKE_AT_PEAK] > 0.5 and a1 * th1d < 0.0:
+                    new = BRAKE  # |θ̇1| peaked: more of Case I would hand energy back
+            elif direction * th1d < -rest_tol:
+                new = BRAKE  # turned back before gaining speed
+            elif t - cs[S_T_MODE] > cfg[C_T_STALL]:
+                new = BRAKE  # never got going
+    if new != mode:
+        _enter(cs, new, t)
         mode = new
-        cs[S_MODE] = mode
-        cs[S_T_MODE] = t
     k2 = cfg[C_K2]
     if mode == BALANCE:
         return lqr_inputs(K, x, xd, th1, th1d, th2, th2d)

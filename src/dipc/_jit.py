@@ -17,6 +17,55 @@ except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
 
+#: The modules whose compiled code numba caches. numba checks a cached function against its own
+#: file only, not against the functions it calls in other files, so an edit of ``_physics.py``
+#: would leave a stale ``run_supervised`` in the cache. We therefore fingerprint all of them and
+#: drop the package's cache files when the fingerprint changes.
+KERNEL_MODULES = ("_physics.py", "_control_core.py", "_sim_core.py", "batch.py", "realtime.py",
+                  "_jit.py")
+
+
+def _fingerprint(folder) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in KERNEL_MODULES:
+        path = folder / name
+        if path.is_file():
+            h.update(name.encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _refresh_cache() -> None:
+    """Delete numba's cache files of this package when any kernel module changed."""
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    cache = here / "__pycache__"
+    try:
+        want = _fingerprint(here)
+        stamp = cache / "dipc-kernels.sha256"
+        if stamp.is_file() and stamp.read_text().strip() == want:
+            return
+        if cache.is_dir():
+            for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                try:
+                    f.unlink()
+                except OSError:
+                    pass
+        cache.mkdir(exist_ok=True)
+        tmp = cache / f"dipc-kernels.{__import__('os').getpid()}.tmp"
+        tmp.write_text(want + "\n")
+        tmp.replace(stamp)
+    except OSError:  # a read-only install: numba then caches in its user-wide folder
+        pass
+
+
+if _numba is not None:
+    _refresh_cache()
+
+
 def njit(fn=None, **kwargs):
     """``numba.njit(cache=True)`` or, without numba, return the function unchanged."""
     opts = {"cache": True, "nogil": True}

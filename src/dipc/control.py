@@ -179,6 +179,9 @@ class SwingUpConfig:
     t_coast_max: float = 3.0
     #: a maneuver starts only with at least margin·alpha of room in its direction
     margin: float = 0.05
+    #: after a missed catch, pump to the energy of link 2 upright over the held link 1 plus
+    #: this margin [J] (and accept ± this much)
+    top_margin: float = 0.002
     lqr_q: tuple = DEFAULT_Q
     lqr_r: tuple = DEFAULT_R
     #: "discrete" (ZOH design at the control rate) or "continuous"
@@ -187,7 +190,7 @@ class SwingUpConfig:
     def __post_init__(self) -> None:
         pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
                "approach_wx", "approach_w1", "approach_ax_max", "approach_a1_max", "x_tol",
-               "xd_tol", "phi_tol", "t_stall", "t_coast_max")
+               "xd_tol", "phi_tol", "t_stall", "t_coast_max", "top_margin")
         for name in pos:
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
@@ -290,6 +293,7 @@ class SwingUpController:
         a[cc.C_DT] = 1.0 / self.control_rate
         a[cc.C_MARGIN] = c.margin * c.alpha
         a[cc.C_PHI_TOL] = c.phi_tol * c.alpha
+        a[cc.C_TOP_MARGIN] = c.top_margin
         return a
 
     def reset(self) -> None:
