@@ -130,7 +130,7 @@ def _mode_events(params, t, states, modes, names) -> list[Event]:
 
 def simulate(params: Params, controller, initial_state, duration: float,
              config: SimConfig | None = None, rng: np.random.Generator | None = None,
-             engine: str = "auto", plant: Params | None = None) -> Trajectory:
+             engine: str = "auto", plant: Params | None = None, pushes=()) -> Trajectory:
     """Run ``controller`` on the plant from ``initial_state`` for ``duration`` seconds.
 
     ``params`` are the plant's parameters (``plant`` overrides them, to simulate a plant that
@@ -159,13 +159,16 @@ def simulate(params: Params, controller, initial_state, duration: float,
         raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     if engine == "compiled" and not isinstance(controller, SwingUpController):
         raise field_error(ConfigError, "engine", engine, "'python' for a controller other than SwingUpController")
-    use_compiled = isinstance(controller, SwingUpController) and engine != "python"
+    kicks = _check_pushes(pushes, dt)
+    if kicks and engine == "compiled":
+        raise field_error(ConfigError, "engine", engine, "'python' or 'auto' when pushes are given")
+    use_compiled = isinstance(controller, SwingUpController) and engine != "python" and not kicks
     noise = draw_noise(config, n + 1, rng)
     controller.reset()
     if use_compiled:
         t, states, inputs, modes, reason = _run_compiled(plant, controller, s0, n, config, noise)
     else:
-        t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise)
+        t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise, kicks)
     names = tuple(getattr(controller, "mode_names", ("open_loop",)))
     traj = Trajectory(t=t, states=states, inputs=inputs, modes=modes, mode_names=names,
                       scenario=_scenario(plant, controller, config, s0, duration,
@@ -193,7 +196,23 @@ def _run_compiled(plant, controller, s0, n, config, noise):
             int(metrics[sc.MX_REASON]))
 
 
-def _run_python(plant, controller, s0, n, config, noise):
+def _check_pushes(pushes, dt) -> dict[int, np.ndarray]:
+    kicks: dict[int, np.ndarray] = {}
+    for i, item in enumerate(pushes or ()):
+        try:
+            when, delta = item
+            when = float(when)
+            d = np.asarray(delta, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise field_error(ConfigError, f"pushes[{i}]", item, "a pair (time [s], 6 state increments)") from None
+        if not math.isfinite(when) or when < 0 or d.shape != (6,) or not np.all(np.isfinite(d)):
+            raise field_error(ConfigError, f"pushes[{i}]", item, "a pair (time ≥ 0 s, 6 finite state increments)")
+        k = int(math.ceil(when / dt - 1e-9))
+        kicks[k] = kicks.get(k, np.zeros(6)) + d
+    return kicks
+
+
+def _run_python(plant, controller, s0, n, config, noise, kicks=None):
     """The reference loop: one controller call per sample, the same hold integrator."""
     p = plant.as_array()
     dt, sub = config.dt, config.substeps
@@ -207,6 +226,8 @@ def _run_python(plant, controller, s0, n, config, noise):
     k = 0
     while True:
         t = k * dt
+        if kicks and k in kicks:
+            s = tuple(float(a + b) for a, b in zip(s, kicks[k], strict=True))
         hist.append(np.array(s))
         if len(hist) > config.delay + 1:
             hist.pop(0)
