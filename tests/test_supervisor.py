@@ -32,8 +32,7 @@ RANDOM_BOX = (np.array([-0.5, -0.5, -PI, -2.0, -PI, -10.0]), np.array([0.5, 0.5,
 
 
 def run(start, duration=8.0, config=None, sim=None, pushes=()):
-    rate = sim.control_rate if sim is not None else 1000.0
-    c = dipc.SwingUpController(P, config, control_rate=rate)
+    c = dipc.sim.swingup_controller(P, config, sim)
     tr = dipc.simulate(P, c, start, duration, sim, pushes=pushes)
     return c, tr
 
@@ -183,12 +182,20 @@ def test_random_starts_end_balanced():
     assert r["success"].all(), starts[~r["success"]]
 
 
-def test_actuator_limits_at_the_papers_peaks_are_respected_and_it_still_balances():
-    sim = dipc.SimConfig(u1_max=22.3, u2_max=6.35)
-    c, tr = run(dipc.PAPER_START, 10.0, sim=sim)
-    assert np.nanmax(np.abs(tr.inputs[:, 0])) <= 22.3
-    assert np.nanmax(np.abs(tr.inputs[:, 1])) <= 6.35
-    assert metrics.success(tr)
+@pytest.mark.parametrize("u1_max,u2_max", [(22.3, 6.35), (math.inf, 6.35), (11.15, 3.175)])
+def test_actuator_limits_are_respected_and_it_still_balances(u1_max, u2_max):
+    """Limits at (and below) the paper's peaks: the controller knows them and keeps holding
+    the cart when the torque saturates (without that, a torque limit alone made the cart run
+    away: docs/decisions.md)."""
+    sim = dipc.SimConfig(u1_max=u1_max, u2_max=u2_max)
+    c, tr = run(dipc.PAPER_START, 12.0, sim=sim)
+    assert c.config.u1_max == u1_max and c.config.u2_max == u2_max
+    assert np.nanmax(np.abs(tr.inputs[:, 0])) <= u1_max
+    assert np.nanmax(np.abs(tr.inputs[:, 1])) <= u2_max
+    m = metrics.summary(tr, P)
+    assert m["success"], m
+    if math.isinf(u1_max):
+        assert m["max_abs_x_before_balance"] < 1e-3
 
 
 def test_a_push_the_lqr_cannot_absorb_is_followed_by_a_new_swing_up():

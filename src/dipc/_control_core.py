@@ -28,8 +28,8 @@ INIT = -1  # before the first step: the first step picks approach or hold
 # ---- layout of the configuration array ---------------------------------------------------
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
- C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN) = range(25)
-N_CFG = 25
+ C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX) = range(27)
+N_CFG = 27
 
 # ---- layout of the controller-state array ------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
@@ -100,6 +100,28 @@ def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
 
 
 @njit
+def limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2):
+    """Inputs within the actuator limits the controller knows, keeping the most important law.
+
+    Unlimited inputs are returned unchanged. When u2 would exceed its limit it is clipped and u1
+    is solved again so that the cart still follows its law ẍ = xdd (the cart is held first);
+    when u1 would then exceed its limit it is clipped and u2 is solved again for link 1's law
+    θ̈1 = th1dd (and clipped). A⁻¹ and h come from the model (24)–(28).
+    """
+    u1m, u2m = cfg[C_U1_MAX], cfg[C_U2_MAX]
+    if abs(u1) <= u1m and abs(u2) <= u2m:
+        return u1, u2
+    i11, i12, _, i22, _, h1, h2, _ = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)
+    if abs(u2) > u2m:
+        u2 = _clip(u2, u2m)
+        u1 = (xdd - h1 - i12 * u2) / i11
+    if abs(u1) > u1m:
+        u1 = _clip(u1, u1m)
+        u2 = _clip((th1dd - h2 - i12 * u1) / i22, u2m)
+    return u1, u2
+
+
+@njit
 def case1_inputs_closed(p, k1, k2, x, xd, th1, th1d, th2, th2d, printed_n4):
     """(u1b, u2c) of Case I by the closed forms (29)–(30), N4 corrected (ERRATA 4).
 
@@ -165,6 +187,16 @@ def _clip(v, lim):
 
 
 @njit
+def approach_accelerations(cfg, phi_target, x, xd, th1, th1d):
+    """(ẍ, θ̈1) of the approach: critically damped toward x = 0, θ1 = π/2 + phi_target, clipped."""
+    wx, w1 = cfg[C_WX], cfg[C_W1]
+    axd = _clip(-wx * wx * x - 2.0 * wx * xd, cfg[C_AX_MAX])
+    e1 = ph.wrap_angle(th1 - HALF_PI - phi_target)
+    a1d = _clip(-w1 * w1 * e1 - 2.0 * w1 * th1d, cfg[C_A1_MAX])
+    return axd, a1d
+
+
+@njit
 def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
     """Step 2 of Sec. V: cart to the origin, link 1 to rest at π/2 + phi_target.
 
@@ -173,10 +205,7 @@ def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
     dynamics. A is positive definite everywhere, so the law has no singularity, also when link 1
     passes horizontal; the angle error is wrapped, so link 1 takes the shorter way up.
     """
-    wx, w1 = cfg[C_WX], cfg[C_W1]
-    axd = _clip(-wx * wx * x - 2.0 * wx * xd, cfg[C_AX_MAX])
-    e1 = ph.wrap_angle(th1 - HALF_PI - phi_target)
-    a1d = _clip(-w1 * w1 * e1 - 2.0 * w1 * th1d, cfg[C_A1_MAX])
+    axd, a1d = approach_accelerations(cfg, phi_target, x, xd, th1, th1d)
     u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, axd, a1d)
     return u1, u2
 
@@ -327,11 +356,15 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
         mode = new
     k2 = cfg[C_K2]
     if mode == BALANCE:
-        return lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+        return _clip(u1, cfg[C_U1_MAX]), _clip(u2, cfg[C_U2_MAX])
     if mode == APPROACH:
-        return approach_inputs(p, cfg, cs[S_PHI_TARGET], x, xd, th1, th1d, th2, th2d)
-    if mode == DRIVE_CCW or mode == DRIVE_CW:
-        return case1_inputs(p, cfg[C_K1], k2, x, xd, th1, th1d, th2, th2d)
-    if mode == DRAIN_CCW or mode == DRAIN_CW:
-        return case1_inputs(p, cfg[C_K1_DRAIN], k2, x, xd, th1, th1d, th2, th2d)
-    return case2_inputs(p, k2, cfg[C_K3], x, xd, th1, th1d, th2, th2d)
+        xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
+    elif mode == DRIVE_CCW or mode == DRIVE_CW:
+        xdd, th1dd = case1_accelerations(p, cfg[C_K1], k2, x, xd, th1, th1d, th2, th2d)
+    elif mode == DRAIN_CCW or mode == DRAIN_CW:
+        xdd, th1dd = case1_accelerations(p, cfg[C_K1_DRAIN], k2, x, xd, th1, th1d, th2, th2d)
+    else:  # HOLD, BRAKE, COAST: Case II
+        xdd, th1dd = -k2 * xd, -cfg[C_K3] * th1d
+    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
+    return limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)

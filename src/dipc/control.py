@@ -182,6 +182,10 @@ class SwingUpConfig:
     #: after a missed catch, pump to the energy of link 2 upright over the held link 1 plus
     #: this margin [J] (and accept ± this much)
     top_margin: float = 0.002
+    #: actuator limits the controller knows [N], [N·m]: it keeps the cart's law when u2
+    #: saturates and link 1's when u1 does (the simulator's SimConfig limits the plant)
+    u1_max: float = math.inf
+    u2_max: float = math.inf
     lqr_q: tuple = DEFAULT_Q
     lqr_r: tuple = DEFAULT_R
     #: "discrete" (ZOH design at the control rate) or "continuous"
@@ -197,6 +201,10 @@ class SwingUpConfig:
                 raise field_error(ConfigError, name, v, "a finite number > 0")
         if self.alpha >= math.pi / 2:
             raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
+        for name in ("u1_max", "u2_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
+                raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
         for name in ("a_min", "margin"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
@@ -294,6 +302,7 @@ class SwingUpController:
         a[cc.C_MARGIN] = c.margin * c.alpha
         a[cc.C_PHI_TOL] = c.phi_tol * c.alpha
         a[cc.C_TOP_MARGIN] = c.top_margin
+        a[cc.C_U1_MAX], a[cc.C_U2_MAX] = c.u1_max, c.u2_max
         return a
 
     def reset(self) -> None:

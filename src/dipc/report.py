@@ -19,10 +19,10 @@ import numpy as np
 
 from . import metrics as _metrics
 from . import model
-from .control import SwingUpConfig, SwingUpController
+from .control import SwingUpConfig
 from .errors import ConfigError, field_error
 from .params import PAPER, Params
-from .sim import SimConfig, simulate
+from .sim import SimConfig, simulate, swingup_controller
 from .trajectory import Trajectory
 
 #: Sec. VI, as printed.
@@ -50,8 +50,7 @@ def paper_run(params: Params = PAPER, config: SwingUpConfig | None = None,
               start=PAPER_START) -> Trajectory:
     """The paper's scenario with optional changes (the default is exactly Sec. VI)."""
     sim = SimConfig() if sim is None else sim
-    ctrl = SwingUpController(params, config, control_rate=sim.control_rate)
-    return simulate(params, ctrl, start, duration, sim)
+    return simulate(params, swingup_controller(params, config, sim), start, duration, sim)
 
 
 def maneuver_table(traj: Trajectory, params: Params, config: SwingUpConfig) -> list[dict]:

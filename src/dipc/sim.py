@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 
-from . import _control_core as cc
 from . import _physics as ph
 from . import _sim_core as sc
 from .control import SwingUpController
@@ -87,6 +86,24 @@ class SimConfig:
                 "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
                 "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
                 "delay": self.delay, "record_every": self.record_every}
+
+
+def swingup_controller(params: Params, config=None, sim: SimConfig | None = None) -> SwingUpController:
+    """A :class:`SwingUpController` matched to a simulation: its control rate, and the
+    simulator's actuator limits unless the controller's own are set (a controller knows its
+    hardware)."""
+    from .control import SwingUpConfig
+
+    sim = SimConfig() if sim is None else sim
+    config = SwingUpConfig() if config is None else config
+    changes = {}
+    if math.isinf(config.u1_max) and math.isfinite(sim.u1_max):
+        changes["u1_max"] = sim.u1_max
+    if math.isinf(config.u2_max) and math.isfinite(sim.u2_max):
+        changes["u2_max"] = sim.u2_max
+    if changes:
+        config = config.replace(**changes)
+    return SwingUpController(params, config, control_rate=sim.control_rate)
 
 
 def _n_steps(duration, dt) -> int:
@@ -297,4 +314,4 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     return traj
 
 
-__all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "cc"]
+__all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "swingup_controller"]
