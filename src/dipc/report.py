@@ -95,11 +95,18 @@ def _m(traj: Trajectory, params: Params) -> dict:
     return m
 
 
-def _decimated_peaks(traj: Trajectory, every: int) -> dict:
-    """The peaks one would read off the record kept only every ``every``-th sample."""
-    sel = slice(0, None, every)
-    return {"max_abs_u1": float(np.nanmax(np.abs(traj.inputs[sel, 0]))),
-            "max_abs_u2": float(np.nanmax(np.abs(traj.inputs[sel, 1])))}
+def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str]:
+    """The peaks one would read off the record kept only every ``every``-th sample: those of
+    the first sample phase, and the range over all phases."""
+    u = np.abs(traj.inputs)
+    per_phase = np.array([[np.nanmax(u[k::every, 0]), np.nanmax(u[k::every, 1])]
+                          for k in range(every)])
+    med = np.median(per_phase, axis=0)
+    first = {"max_abs_u1": float(med[0]), "max_abs_u2": float(med[1])}
+    note = (f"same run, record thinned; median over the {every} sampling phases (range |u1| "
+            f"{per_phase[:, 0].min():.1f}–{per_phase[:, 0].max():.1f} N, |u2| "
+            f"{per_phase[:, 1].min():.2f}–{per_phase[:, 1].max():.2f} N·m)")
+    return first, note
 
 
 def experiments(base: Trajectory | None = None) -> list[Row]:
@@ -114,11 +121,12 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
     for rate in (1000.0, 2000.0, 5000.0, 10000.0):
         tr = paper_run(sim=SimConfig(control_rate=rate, substeps=max(1, int(4000 // rate))))
         rows.append(Row("control rate (k3 = 1000)", f"{rate / 1000:g} kHz", _m(tr, PAPER)))
-    for every in (1, 5, 10, 20, 50):
+    dt_ms = 1000.0 / base.scenario["sim"]["control_rate"]
+    for every in (1, 2, 3, 5, 7, 10, 20, 50):
         m = dict(_m(base, PAPER))
-        m.update(_decimated_peaks(base, every))
-        rows.append(Row("peaks read every", f"{every} ms", m,
-                        "same run; only the record is thinned"))
+        peaks, note = _decimated_peaks(base, every)
+        m.update(peaks)
+        rows.append(Row("peaks read every", f"{every * dt_ms:g} ms", m, note))
     for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35), (11.15, 3.175)):
         tr = paper_run(sim=SimConfig(u1_max=u1m, u2_max=u2m), duration=12.0)
         rows.append(Row("actuator limits", f"|u1| ≤ {u1m:g} N, |u2| ≤ {u2m:g} N·m", _m(tr, PAPER)))
@@ -184,7 +192,9 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
     a(f"| balanced at the end | yes | {_f(m['success'])} | |\n")
     a("![Fig. 5](fig5.png)\n")
     a("## What matches\n")
-    a("- The mechanism: E2 rises over each maneuver, is constant while link 1 is held and falls "
+    a(f"- The mechanism: E2 rises over each maneuver, is constant while link 1 is held (within "
+      f"{_hold_leak(base) * 1e6:.0f} µJ per hold at 1 kHz: the zero-order hold leaves a residue "
+      "of motion, see docs/decisions.md) and falls "
       "at each brake by the stopping loss (19); the cart is held at the origin (within "
       f"{m['max_abs_x_before_balance'] * 1000:.2f} mm) until the LQR takes over, and travels "
       "only during stabilization; pumping stops when E2 minus the predicted loss reaches E2T "
@@ -220,6 +230,21 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
+def _hold_leak(traj: Trajectory) -> float:
+    """Largest change of E2 within a hold of the run."""
+    E2 = model.link2_energy(PAPER, traj.states)
+    names = np.array(traj.mode_names)[traj.modes]
+    worst, i = 0.0, 0
+    while i < len(names):
+        j = i
+        while j < len(names) and names[j] == names[i]:
+            j += 1
+        if names[i] == "hold" and j - i > 1:
+            worst = max(worst, float(np.ptp(E2[i:j])))
+        i = j
+    return worst
+
+
 def _row(rows, group, setting_prefix):
     for r in rows:
         if r.group == group and r.setting.startswith(setting_prefix):
@@ -239,6 +264,7 @@ def _why_peaks(base, rows, maneuvers) -> str:
     k3_50 = _row(rows, "brake gain k3", "k3 = 50")
     lim = _row(rows, "actuator limits", "|u1| ≤ 22.3 N, |u2| ≤ 6.35")
     dec = _row(rows, "peaks read every", "50 ms")
+    dec5 = _row(rows, "peaks read every", "5 ms")
     out = ["### Peak inputs: ours are about 20× the paper's\n",
            "The brake of Case II prescribes θ̈1 = −k3·θ̇1 (31). With k3 = 1000 the torque at the "
            "instant braking starts is u2 ≈ J_eff·k3·θ̇1⁻, J_eff = a22 − a23²/a33 ≈ "
@@ -255,10 +281,13 @@ def _why_peaks(base, rows, maneuvers) -> str:
            "So the paper's peaks cannot be the peaks of its own law at k3 = 1000; they are "
            "consistent with the law if the peaks were read off a coarsely sampled record, or "
            "with a much smaller k3:\n",
-           f"- **Sampling of the record.** The same run, read every 50 ms (a plot of a solver's "
-           f"output at 20 Hz), shows peaks of {dec['max_abs_u1']:.1f} N and "
-           f"{dec['max_abs_u2']:.2f} N·m: an impulse lasting 1–5 ms is simply missed "
-           "(rows \"peaks read every\").\n",
+           f"- **Sampling of the record.** Each brake is an impulse one or two samples long. A "
+           f"record thinned to every 5 ms misses it at most sampling phases: the median peaks "
+           f"over the phases are {dec5['max_abs_u1']:.1f} N and {dec5['max_abs_u2']:.2f} N·m — the "
+           f"paper's 22.3 N and 6.35 N·m are of just this size — and every 50 ms (a solver's "
+           f"output plotted at 20 Hz) {dec['max_abs_u1']:.1f} N and {dec['max_abs_u2']:.2f} N·m "
+           "(rows \"peaks read every\", with the range over the phases). This is the most "
+           "likely reading of the paper's peaks: they are the inputs between the brakes.\n",
            f"- **k3.** The peaks scale with k3: k3 = 50 gives {k3_50['max_abs_u1']:.1f} N and "
            f"{k3_50['max_abs_u2']:.2f} N·m (rows \"brake gain k3\"); the swing-up still works, "
            "with longer, less impulsive brakes.\n",
