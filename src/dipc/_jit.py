@@ -37,28 +37,42 @@ def _fingerprint(folder) -> str:
     return h.hexdigest()
 
 
+def _cache_files(here):
+    """numba's cache files of this package: beside the sources, or under NUMBA_CACHE_DIR."""
+    import os
+    from pathlib import Path
+
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if root:
+        base = Path(root)
+        files = [f for pat in ("*.nbi", "*.nbc") for f in base.rglob(pat) if "dipc" in str(f.parent)]
+        return base, files
+    cache = here / "__pycache__"
+    return cache, list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")) if cache.is_dir() else []
+
+
 def _refresh_cache() -> None:
     """Delete numba's cache files of this package when any kernel module changed."""
+    import os
     from pathlib import Path
 
     here = Path(__file__).resolve().parent
-    cache = here / "__pycache__"
     try:
         want = _fingerprint(here)
+        cache, files = _cache_files(here)
         stamp = cache / "dipc-kernels.sha256"
         if stamp.is_file() and stamp.read_text().strip() == want:
             return
-        if cache.is_dir():
-            for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-                try:
-                    f.unlink()
-                except OSError:
-                    pass
-        cache.mkdir(exist_ok=True)
-        tmp = cache / f"dipc-kernels.{__import__('os').getpid()}.tmp"
+        for f in files:
+            try:
+                f.unlink()
+            except OSError:
+                pass
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = cache / f"dipc-kernels.{os.getpid()}.tmp"
         tmp.write_text(want + "\n")
         tmp.replace(stamp)
-    except OSError:  # a read-only install: numba then caches in its user-wide folder
+    except OSError:  # a read-only install: nothing to refresh here
         pass
 
 
