@@ -49,7 +49,8 @@ def _states(state, name="state") -> tuple[np.ndarray, bool]:
     s = np.asarray(state, dtype=np.float64)
     if s.ndim == 2 and s.shape[1] == 6:
         if not np.all(np.isfinite(s)):
-            raise field_error(StateError, name, "non-finite entries", "finite")
+            r, c = np.argwhere(~np.isfinite(s))[0]
+            raise field_error(StateError, f"{name}[{r}].{STATE_NAMES[c]}", float(s[r, c]), "finite")
         return s, True
     return check_state(state, name)[None, :], False
 
@@ -64,9 +65,29 @@ def _check_u(u) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
+def _scalar(v, name: str) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise field_error(StateError, name, v, "a number") from None
+    if not math.isfinite(f):
+        raise field_error(StateError, name, f, "finite")
+    return f
+
+
+def _acc(a) -> np.ndarray:
+    try:
+        arr = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise field_error(StateError, "accelerations", a, "3 finite numbers (ẍ, θ̈1, θ̈2)") from None
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise field_error(StateError, "accelerations", arr.tolist(), "3 finite numbers (ẍ, θ̈1, θ̈2)")
+    return arr
+
+
 def mass_matrix(params: Params, th1: float, th2: float) -> np.ndarray:
     """Inertia matrix A(q), eq. (3)–(4): symmetric positive definite, 3×3."""
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(_p(params), float(th1), float(th2))
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries(_p(params), _scalar(th1, "th1"), _scalar(th2, "th2"))
     return np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
 
 
@@ -78,7 +99,7 @@ def bias_vector(params: Params, state) -> np.ndarray:
 
 def gravity_vector(params: Params, th1: float, th2: float) -> np.ndarray:
     """Gravity terms G(q) = [0, g2, g3], eq. (4)."""
-    g2, g3 = ph.gravity_entries(_p(params), float(th1), float(th2))
+    g2, g3 = ph.gravity_entries(_p(params), _scalar(th1, "th1"), _scalar(th2, "th2"))
     return np.array([0.0, g2, g3])
 
 
@@ -102,7 +123,7 @@ def inverse_dynamics(params: Params, state, xdd: float, th1dd: float) -> tuple[f
     θ̈2 comes from the passive (third) row of (1); u1, u2 from its first two rows.
     """
     s = check_state(state)
-    return ph.actuated_inputs(_p(params), *s, float(xdd), float(th1dd))
+    return ph.actuated_inputs(_p(params), *s, _scalar(xdd, "xdd"), _scalar(th1dd, "th1dd"))
 
 
 def link2_com_velocity(params: Params, state) -> np.ndarray:
@@ -142,25 +163,26 @@ def interaction_force(params: Params, state, u=None, accelerations=None) -> floa
     s = check_state(state)
     if accelerations is None:
         accelerations = forward_dynamics(params, s, (0.0, 0.0) if u is None else u)
-    a = np.asarray(accelerations, dtype=np.float64)
+    a = _acc(accelerations)
     return ph.interaction_force(_p(params), *s, a[0], a[1], a[2])
 
 
 def joint_force_link2(params: Params, state, accelerations) -> tuple[float, float]:
     """(F_x, F_y) on link 2 at joint 2 in link 2's frame, eq. (5)–(6) (ERRATA 2)."""
     s = check_state(state)
-    a = np.asarray(accelerations, dtype=np.float64)
+    a = _acc(accelerations)
     return ph.joint_force_link2(_p(params), *s, a[0], a[1], a[2])
 
 
 def stop_loss(params: Params, th2: float, th1d_minus: float) -> float:
     """ΔE2 ≤ 0 of a sudden stop of link 1 with the cart held, eq. (19) [J]."""
-    return ph.stop_loss(_p(params), float(th2), float(th1d_minus))
+    return ph.stop_loss(_p(params), _scalar(th2, "th2"), _scalar(th1d_minus, "th1d_minus"))
 
 
 def velocity_jump(params: Params, th2: float, th1d_minus: float, th2d_minus: float) -> float:
     """θ̇2⁺ just after a sudden stop of link 1 with the cart held, eq. (17) [rad/s]."""
-    return ph.velocity_jump(_p(params), float(th2), float(th1d_minus), float(th2d_minus))
+    return ph.velocity_jump(_p(params), _scalar(th2, "th2"), _scalar(th1d_minus, "th1d_minus"),
+                            _scalar(th2d_minus, "th2d_minus"))
 
 
 def equilibrium_input(params: Params, state) -> np.ndarray:

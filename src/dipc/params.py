@@ -45,6 +45,8 @@ class Params:
     def __post_init__(self) -> None:
         for name in PARAM_FIELDS:
             raw = getattr(self, name)
+            if isinstance(raw, bool):
+                raise field_error(ParameterError, name, raw, "a number")
             try:
                 value = float(raw)
             except (TypeError, ValueError):

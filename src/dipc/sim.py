@@ -280,6 +280,14 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     """The checking path: the same sampled controller, each hold interval by ``solve_ivp``
     (DOP853 at tight tolerance). No noise, delay or limits beyond saturation."""
     config = SimConfig() if config is None else config
+    if not isinstance(config, SimConfig):
+        raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
+    if not isinstance(params, Params):
+        raise field_error(ConfigError, "params", type(params).__name__, "a dipc.Params")
+    if isinstance(controller, SwingUpController) and \
+            abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
+        raise field_error(ConfigError, "control_rate", config.control_rate,
+                          f"the controller's rate {controller.control_rate:g} Hz")
     s0 = check_state(initial_state, "initial_state")
     dt = config.dt
     n = _n_steps(duration, dt)

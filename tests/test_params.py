@@ -1,0 +1,254 @@
+"""Parameters, states and settings that are wrong give a DipcError naming field, value and range.
+
+Also the paper's preset itself (Sec. VI with ERRATA 6), and the reason for the control-rate
+rule: a simulated sampled brake alternates for k3/f > 1 and diverges for k3/f > 2.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+
+import numpy as np
+import pytest
+
+import dipc
+from dipc import control, model
+from dipc.params import PARAM_FIELDS, preset
+
+P = dipc.PAPER
+GOOD = P.as_dict()
+ZERO = [0.0] * 6
+
+
+@contextlib.contextmanager
+def _raises(cls, *fragments):
+    """pytest.raises for a dipc error class whose one-line message contains every fragment."""
+    with pytest.raises(cls) as info:
+        yield info
+    msg = str(info.value)
+    assert isinstance(info.value, dipc.DipcError)
+    for f in fragments:
+        assert f in msg, (f, msg)
+    assert "\n" not in msg          # one line, for the CLI
+
+
+# ---- the preset --------------------------------------------------------------------------
+
+def test_paper_preset_is_sec_vi():
+    assert (P.m0, P.m1, P.m2, P.d1, P.d2, P.I1, P.I2, P.g) == \
+        (1.1, 0.2, 0.1, 0.312, 0.237, 0.0028392, 0.00166427, 9.81)
+    assert (P.l1, P.l2) == (0.390, 0.395)          # ERRATA 6
+    assert preset("paper") is P
+    assert list(P.as_array()) == [getattr(P, f) for f in PARAM_FIELDS]
+    assert P.replace(m0=2.0).m0 == 2.0 and P.m0 == 1.1   # frozen: replace makes a copy
+    with pytest.raises(AttributeError):
+        P.m0 = 3.0  # type: ignore[misc]
+
+
+# ---- bad parameters --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("field,value,fragments", [
+    ("m0", -1.0, ("m0", "-1.0", "> 0", "kg")),
+    ("m1", 0.0, ("m1", "0.0", "> 0")),
+    ("m2", -0.1, ("m2", "-0.1", "> 0")),
+    ("l1", math.nan, ("l1", "nan", "finite")),
+    ("d2", math.nan, ("d2", "nan", "finite")),
+    ("I1", math.inf, ("I1", "inf", "finite")),
+    ("I2", -1e-4, ("I2", "-0.0001", "≥ 0")),
+    ("g", 0.0, ("g", "> 0")),
+    ("l2", "long", ("l2", "'long'", "a number")),
+])
+def test_bad_parameter_is_refused(field, value, fragments):
+    with _raises(dipc.ParameterError, *fragments):
+        dipc.Params(**{**GOOD, field: value})
+    with _raises(dipc.ParameterError, *fragments):
+        P.replace(**{field: value})
+
+
+def test_zero_inertia_is_allowed():
+    """Point masses (I = 0) are a valid model: A stays positive definite."""
+    q = P.replace(I1=0.0, I2=0.0)
+    np.linalg.cholesky(model.mass_matrix(q, 1.0, 0.5))
+
+
+def test_unknown_parameter_and_preset():
+    with _raises(dipc.ParameterError, "mass", "one of"):
+        P.replace(mass=1.0)
+    with _raises(dipc.ParameterError, "preset", "nope", "paper"):
+        preset("nope")
+    with _raises(dipc.DipcError, "params"):
+        model.mass_matrix({"m0": 1.0}, 0.0, 0.0)
+
+
+# ---- bad states ------------------------------------------------------------------------------
+
+def test_state_of_length_5_is_refused_everywhere():
+    bad = [0.0, 0.0, 1.0, 0.0, 0.0]
+    for call in (lambda: model.forward_dynamics(P, bad),
+                 lambda: model.state_derivative(P, bad),
+                 lambda: model.bias_vector(P, bad),
+                 lambda: model.total_energy(P, bad),
+                 lambda: model.link2_energy(P, [bad, bad]),
+                 lambda: model.inverse_dynamics(P, bad, 0.0, 0.0),
+                 lambda: control.case1_inputs(P, bad),
+                 lambda: dipc.simulate_ivp(P, control.ConstantInput(), bad, 0.1)):
+        with _raises(dipc.StateError, "6 numbers"):
+            call()
+    with _raises(dipc.StateError, "initial_state", "6 numbers"):
+        dipc.simulate(P, control.ConstantInput(), bad, 0.1)
+
+
+@pytest.mark.parametrize("i,name", list(enumerate(("x", "xd", "th1", "th1d", "th2", "th2d"))))
+def test_nan_in_a_state_names_the_entry(i, name):
+    s = np.array(dipc.PAPER_START)
+    s[i] = math.nan
+    with _raises(dipc.StateError, f"state.{name}", "nan", "finite"):
+        model.forward_dynamics(P, s)
+    s[i] = math.inf
+    with _raises(dipc.StateError, f"initial_state.{name}", "inf", "finite"):
+        dipc.simulate(P, control.ConstantInput(), s, 0.1)
+
+
+def test_nan_in_a_stack_of_states_is_refused():
+    s = np.zeros((4, 6))
+    s[2, 3] = math.nan
+    with pytest.raises(dipc.StateError):
+        model.total_energy(P, s)
+
+
+def test_nan_in_a_stack_of_states_names_the_entry():
+    s = np.zeros((4, 6))
+    s[2, 3] = math.nan
+    with _raises(dipc.StateError, "th1d", "nan"):
+        model.total_energy(P, s)
+
+
+def test_bad_inputs_are_refused():
+    with _raises(dipc.StateError, "u", "two"):
+        model.forward_dynamics(P, ZERO, (1.0,))
+    with _raises(dipc.StateError, "u", "finite"):
+        model.forward_dynamics(P, ZERO, (1.0, math.inf))
+
+
+@pytest.mark.parametrize("call", [
+    lambda: model.mass_matrix(P, math.nan, 0.0),
+    lambda: model.gravity_vector(P, 0.0, math.inf),
+    lambda: model.stop_loss(P, math.nan, 1.0),
+    lambda: model.velocity_jump(P, 0.1, math.nan, 0.0),
+    lambda: model.inverse_dynamics(P, ZERO, math.nan, 0.0),
+    lambda: model.interaction_force(P, ZERO, accelerations=(math.nan, 0.0, 0.0)),
+], ids=["mass_matrix", "gravity_vector", "stop_loss", "velocity_jump", "inverse_dynamics",
+        "interaction_force"])
+def test_non_finite_scalars_are_refused(call):
+    with pytest.raises(dipc.StateError):
+        call()
+
+
+# ---- bad simulator settings ------------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs,fragments", [
+    ({"control_rate": 0.0}, ("control_rate", "0.0", "> 0")),
+    ({"control_rate": -100.0}, ("control_rate", "-100.0", "> 0")),
+    ({"control_rate": math.inf}, ("control_rate", "inf", "finite")),
+    ({"control_rate": math.nan}, ("control_rate", "nan")),
+    ({"substeps": 0}, ("substeps", "0", "≥ 1")),
+    ({"substeps": 2.5}, ("substeps", "2.5", "integer")),
+    ({"record_every": 0}, ("record_every", "≥ 1")),
+    ({"noise_std": (0, 0, -1e-3, 0, 0, 0)}, ("noise_std", "-0.001", "≥ 0")),
+    ({"noise_std": (1e-3,) * 3}, ("noise_std", "6")),
+    ({"delay": -1}, ("delay", "-1", "≥ 0")),
+    ({"u1_max": 0.0}, ("u1_max", "> 0")),
+    ({"u2_max": -1.0}, ("u2_max", "> 0")),
+    ({"rail": math.nan}, ("rail", "nan")),
+    ({"th1_limits": (2.0, 1.0)}, ("th1_limits", "lo < hi")),
+])
+def test_bad_sim_config_is_refused(kwargs, fragments):
+    with _raises(dipc.ConfigError, *fragments):
+        dipc.SimConfig(**kwargs)
+
+
+def test_bad_simulate_arguments():
+    c = control.ConstantInput()
+    with _raises(dipc.ConfigError, "duration", "-1.0", "> 0"):
+        dipc.simulate(P, c, ZERO, -1.0)
+    with _raises(dipc.ConfigError, "duration", "nan"):
+        dipc.simulate(P, c, ZERO, math.nan)
+    with _raises(dipc.ConfigError, "config", "SimConfig"):
+        dipc.simulate(P, c, ZERO, 1.0, {"control_rate": 100})
+    with _raises(dipc.ConfigError, "engine", "'fast'"):
+        dipc.simulate(P, c, ZERO, 1.0, engine="fast")
+    with _raises(dipc.ConfigError, "engine", "compiled"):
+        dipc.simulate(P, c, ZERO, 1.0, engine="compiled")
+    with _raises(dipc.SimulationError, "controller", "callable"):
+        dipc.simulate(P, 42, ZERO, 1.0)
+    with _raises(dipc.ConfigError, "control_rate", "2000", "1000"):
+        dipc.simulate(P, dipc.SwingUpController(P), ZERO, 1.0, dipc.SimConfig(control_rate=2000.0))
+
+
+@pytest.mark.parametrize("case", ["config_type", "rate_mismatch"])
+def test_bad_simulate_ivp_arguments(case):
+    with pytest.raises(dipc.DipcError):
+        if case == "config_type":
+            dipc.simulate_ivp(P, control.ConstantInput(), ZERO, 0.01, {"control_rate": 100})
+        else:
+            dipc.simulate_ivp(P, dipc.SwingUpController(P), dipc.PAPER_START, 0.01,
+                              dipc.SimConfig(control_rate=2000.0))
+
+
+# ---- the control rate needed by the brake ------------------------------------------------------
+
+def test_unsafe_control_rate_for_k3_is_refused():
+    with _raises(dipc.ConfigError, "control_rate", "500", "1000", "k3"):
+        dipc.SwingUpController(P, control_rate=500)
+    with _raises(dipc.ConfigError, "control_rate", "999"):
+        dipc.SwingUpController(P, control_rate=999)
+    with _raises(dipc.ConfigError, "control_rate", "1000", "4000"):
+        dipc.SwingUpController(P, dipc.SwingUpConfig(k3=4000.0), control_rate=1000)
+    with _raises(dipc.ConfigError, "control_rate", "0"):
+        dipc.SwingUpController(P, control_rate=0)
+    assert dipc.SwingUpController(P, control_rate=1000).control_rate == 1000.0
+    assert dipc.SwingUpController(P, dipc.SwingUpConfig(k3=250.0), control_rate=500).control_rate == 500
+
+
+class _Brake:
+    mode_names = ("brake",)
+    mode_code = 0
+
+    def __init__(self, k3):
+        self.k3 = k3
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, s):
+        return control.case2_inputs(P, s, 1.0, self.k3)
+
+
+@pytest.mark.parametrize("k3,behaviour", [(800.0, "monotone"), (1500.0, "alternates"),
+                                          (2600.0, "diverges")])
+def test_sampled_brake_behaviour_explains_the_rate_rule(k3, behaviour):
+    """At f = 1 kHz the sampled brake θ̈1 = −k3·θ̇1 scales θ̇1 by ≈ (1 − k3/f) per sample:
+    monotone for k3/f ≤ 1, sign-alternating for 1 < k3/f < 2, divergent beyond 2."""
+    s0 = [0.0, 0.0, math.pi / 2, 0.5, 0.3, 0.0]
+    tr = dipc.simulate(P, _Brake(k3), s0, 0.05)
+    w = tr.states[:5, 3]           # while θ̇1 is still large against the coupling terms
+    ratios = w[1:] / w[:-1]
+    assert np.allclose(ratios, 1.0 - k3 / 1000.0, atol=0.05)
+    if behaviour == "monotone":
+        assert np.all(ratios > 0) and tr.stop_reason == "duration"
+    elif behaviour == "alternates":
+        assert np.all(ratios < 0) and np.all(np.abs(ratios) < 1)
+    else:
+        assert np.all(np.abs(ratios) > 1)
+
+
+def test_bad_swingup_config():
+    with _raises(dipc.ConfigError, "k1", "-1", "> 0"):
+        dipc.SwingUpConfig(k1=-1.0)
+    with _raises(dipc.ConfigError, "alpha"):
+        dipc.SwingUpConfig(alpha=2.0)
+    with _raises(dipc.ConfigError, "k3", "nan"):
+        dipc.SwingUpConfig(k3=math.nan)
+    with _raises(dipc.ConfigError, "nonsense"):
+        dipc.SwingUpConfig().replace(nonsense=1)

@@ -1,0 +1,307 @@
+"""The sampled-data simulator: RK4 against solve_ivp, saturation, limits, noise, delay, events,
+and the two engines.
+
+Truth: an independent integrator (scipy's DOP853 at tight tolerance, via dipc.simulate_ivp
+and directly on one hold interval), the recorded measurement of a tiny recording controller
+(what the controller really saw), and the symbolic E2 of tests/_sympy_model.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+import _sympy_model as sm
+import dipc
+from dipc import control, model
+
+P = dipc.PAPER
+START = np.array(dipc.PAPER_START)
+NEAR_UP = np.array([0.02, 0.0, math.pi / 2 + 0.03, 0.0, -0.05, 0.1])
+
+
+class Recorder:
+    """Records (t, measured state) at every call; returns the inputs of an inner law."""
+
+    mode_names = ("rec",)
+    mode_code = 0
+
+    def __init__(self, inner=None):
+        self.inner = inner
+        self.seen_t, self.seen = [], []
+
+    def reset(self):
+        self.seen_t, self.seen = [], []
+
+    def __call__(self, t, measured):
+        self.seen_t.append(t)
+        self.seen.append(np.array(measured, dtype=float))
+        return (0.0, 0.0) if self.inner is None else self.inner(t, measured)
+
+
+class Brake:
+    """Case II with gain k3 applied at every sample, without SwingUpController's rate check."""
+
+    mode_names = ("brake",)
+    mode_code = 0
+
+    def __init__(self, k3):
+        self.k3 = k3
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, s):
+        return control.case2_inputs(P, s, 1.0, self.k3)
+
+
+def _replay_interval(s, u, dt):
+    """One hold interval by solve_ivp on the symbolic plant (independent of dipc's RK4)."""
+    def rhs(_t, y):
+        return sm.state_derivative(P, y, u)
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, dt), s, method="DOP853", rtol=1e-12, atol=1e-13)
+    return sol.y[:, -1]
+
+
+# ---- RK4 against solve_ivp -----------------------------------------------------------------
+
+def _max_angle_diff(a, b):
+    assert len(a) == len(b)
+    return float(np.max(np.abs(a.states[:, [2, 4]] - b.states[:, [2, 4]])))
+
+
+def test_rk4_matches_solve_ivp_swingup():
+    """The full supervisor from (34) for 3 s (pump, coast, balance): RK4 1 kHz × 4 and DOP853
+    at rtol = atol = 1e-12 agree to 1e-6 rad (measured ≈ 4e-10 rad). The supervisor is
+    discontinuous, but every switch falls on the same sample in both runs (checked: equal mode
+    arrays), so the whole run can be compared."""
+    a = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0)
+    b = dipc.simulate_ivp(P, dipc.SwingUpController(P), START, 3.0)
+    assert np.array_equal(a.modes, b.modes)
+    assert {"drive_ccw", "drive_cw", "brake", "coast", "balance"} <= {a.mode_names[m] for m in a.modes}
+    assert _max_angle_diff(a, b) < 1e-6
+    assert np.max(np.abs(a.states - b.states)) < 1e-6
+    assert np.allclose(a.inputs, b.inputs, rtol=1e-6, atol=1e-5)
+
+
+def test_rk4_matches_solve_ivp_passive_and_lqr():
+    passive = [dipc.simulate(P, control.ConstantInput(0.0, 0.0), START, 3.0),
+               dipc.simulate_ivp(P, control.ConstantInput(0.0, 0.0), START, 3.0)]
+    assert _max_angle_diff(*passive) < 1e-6                 # measured ≈ 1e-9 rad
+    lqr = [dipc.simulate(P, dipc.LQRController(P), NEAR_UP, 3.0),
+           dipc.simulate_ivp(P, dipc.LQRController(P), NEAR_UP, 3.0)]
+    assert _max_angle_diff(*lqr) < 1e-6
+    assert np.max(np.abs(lqr[0].states[-1] - model.UPRIGHT)) < 1e-3   # and it did balance
+
+
+def test_recorded_step_is_the_plant_under_the_recorded_input():
+    """states[i+1] is states[i] advanced by dt under inputs[i] (independent integrator)."""
+    cfg = dipc.SimConfig(u1_max=4.0, u2_max=1.0)
+    tr = dipc.simulate(P, dipc.SwingUpController(P), START, 1.5, cfg)
+    sat = np.nonzero((np.abs(tr.inputs[:-1, 0]) == 4.0) | (np.abs(tr.inputs[:-1, 1]) == 1.0))[0]
+    idx = list(sat[:: max(1, len(sat) // 5)][:5]) + [0, len(tr) // 2, len(tr) - 2]
+    assert len(sat) > 0
+    for i in idx:
+        want = _replay_interval(tr.states[i], tr.inputs[i], cfg.dt)
+        assert np.allclose(tr.states[i + 1], want, rtol=1e-9, atol=1e-9), i
+
+
+# ---- saturation and limits -----------------------------------------------------------------
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_saturation_respected(engine):
+    cfg = dipc.SimConfig(u1_max=4.0, u2_max=1.0)
+    tr = dipc.simulate(P, dipc.SwingUpController(P), START, 2.0, cfg, engine=engine)
+    u = tr.inputs[np.all(np.isfinite(tr.inputs), axis=1)]
+    assert np.all(np.abs(u[:, 0]) <= 4.0) and np.all(np.abs(u[:, 1]) <= 1.0)
+    # the limits were reached (the check is not vacuous: unsaturated, the law asks for more)
+    assert np.max(np.abs(u[:, 0])) == 4.0 and np.max(np.abs(u[:, 1])) == 1.0
+    free = dipc.simulate(P, dipc.SwingUpController(P), START, 2.0, engine=engine)
+    assert np.max(np.abs(free.inputs[:, 0])) > 4.0 and np.max(np.abs(free.inputs[:, 1])) > 1.0
+
+
+def _assert_stopped(tr, reason, duration):
+    assert tr.stop_reason == reason
+    stops = tr.events_named("stop")
+    assert len(stops) == 1 and stops[0].data["reason"] == reason
+    assert stops[0].time == pytest.approx(tr.t[-1])
+    assert tr.t[-1] < duration
+    assert np.all(np.isnan(tr.inputs[-1]))                      # nothing applied after the stop
+    assert np.all(np.isfinite(tr.states[:-1])) and np.all(np.isfinite(tr.inputs[:-1]))
+    assert len(tr.t) == len(tr.states) == len(tr.inputs) == len(tr.modes)
+
+
+def test_rail_limit_stops_the_run():
+    rail = 0.05
+    tr = dipc.simulate(P, control.ConstantInput(3.0, 0.0), START, 2.0, dipc.SimConfig(rail=rail))
+    _assert_stopped(tr, "rail_limit", 2.0)
+    assert abs(tr.states[-1, 0]) > rail
+    assert np.all(np.abs(tr.states[:-1, 0]) <= rail)
+
+
+def test_joint1_limit_stops_the_run():
+    lim = (1.0, 2.0)
+    tr = dipc.simulate(P, control.ConstantInput(0.0, 0.0), START, 5.0,
+                       dipc.SimConfig(th1_limits=lim))
+    _assert_stopped(tr, "joint1_limit", 5.0)
+    assert not lim[0] <= tr.states[-1, 2] <= lim[1]
+    assert np.all((tr.states[:-1, 2] >= lim[0]) & (tr.states[:-1, 2] <= lim[1]))
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_limits_in_both_engines(engine):
+    """The supervisor's own motion of link 1 (within π/2 ± 0.2) hits tight joint limits."""
+    lim = (math.pi / 2 - 0.15, math.pi / 2 + 0.15)      # the start (34) is inside: −0.12
+    tr = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0, dipc.SimConfig(th1_limits=lim),
+                       engine=engine)
+    _assert_stopped(tr, "joint1_limit", 3.0)
+    assert not lim[0] <= tr.states[-1, 2] <= lim[1]
+    assert len(tr) > 100                                   # mid-run (measured: t = 0.249 s)
+    assert np.all((tr.states[:-1, 2] >= lim[0]) & (tr.states[:-1, 2] <= lim[1]))
+
+
+def test_diverging_state_stops_non_finite():
+    """A sampled brake with k3/f = 5 (> 2) diverges geometrically until the state overflows:
+    the run stops with 'non_finite' at the first non-finite state, and no NaN row before it."""
+    s0 = [0.0, 0.0, math.pi / 2, 0.5, 0.3, 0.0]
+    tr = dipc.simulate(P, Brake(5000.0), s0, 2.0)
+    _assert_stopped(tr, "non_finite", 2.0)
+    assert not np.all(np.isfinite(tr.states[-1]))
+    assert len(tr) < 100                                   # stopped early, not after 2000 rows
+    assert np.max(np.abs(tr.states[:-1, 3])) > 1e3         # it did diverge before overflowing
+    ok = dipc.simulate(P, Brake(1000.0), s0, 0.5)          # k3/f = 1: fine
+    assert ok.stop_reason == "duration" and abs(ok.states[-1, 3]) < 1e-3
+
+
+def test_non_finite_controller_output_stops_the_run():
+    class Nan:
+        mode_names = ("x",)
+        mode_code = 0
+
+        def reset(self):
+            pass
+
+        def __call__(self, t, s):
+            return (math.nan, 0.0) if t >= 0.05 - 1e-12 else (0.0, 0.0)
+
+    tr = dipc.simulate(P, Nan(), START, 1.0)
+    assert tr.stop_reason == "non_finite"
+    assert tr.events_named("stop")[0].data["reason"] == "non_finite"
+    assert tr.t[-1] == pytest.approx(0.05)
+    assert np.all(np.isfinite(tr.states))                  # the state itself never went bad
+
+
+# ---- noise and delay -------------------------------------------------------------------------
+
+STD = (1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3)
+
+
+def _noisy_run(seed, inner=None, delay=0, duration=2.0, s0=START):
+    rec = Recorder(inner)
+    cfg = dipc.SimConfig(noise_std=STD, delay=delay)
+    tr = dipc.simulate(P, rec, s0, duration, cfg, rng=np.random.default_rng(seed))
+    return tr, np.array(rec.seen)
+
+
+def test_measurement_noise_reproducible_and_seeded():
+    tr1, seen1 = _noisy_run(7)
+    tr2, seen2 = _noisy_run(7)
+    tr3, seen3 = _noisy_run(8)
+    assert np.array_equal(seen1, seen2) and np.array_equal(tr1.states, tr2.states)
+    noise1 = seen1 - tr1.states
+    noise3 = seen3 - tr3.states
+    assert not np.allclose(noise1, noise3)
+    # the noise is what was asked for: zero mean, the given std per state, independent seeds
+    assert np.allclose(noise1.std(axis=0), STD, rtol=0.1)
+    assert np.all(np.abs(noise1.mean(axis=0)) < 4 * np.array(STD) / math.sqrt(len(noise1)) + 1e-12)
+    assert abs(np.corrcoef(noise1[:, 2], noise3[:, 2])[0, 1]) < 0.1
+    # recorded states are the true plant (passive here: identical with or without noise)
+    clean = dipc.simulate(P, control.ConstantInput(0.0, 0.0), START, 2.0)
+    assert np.array_equal(tr1.states, clean.states)
+
+
+def test_noise_reaches_the_closed_loop():
+    lqr = dipc.LQRController(P)
+    tr_a, _ = _noisy_run(1, lqr, s0=NEAR_UP)
+    tr_b, _ = _noisy_run(1, lqr, s0=NEAR_UP)
+    tr_c, _ = _noisy_run(2, lqr, s0=NEAR_UP)
+    assert np.array_equal(tr_a.states, tr_b.states)
+    assert not np.allclose(tr_a.states, tr_c.states, atol=1e-8)
+
+
+def test_noise_requires_a_generator():
+    with pytest.raises(dipc.DipcError, match="rng"):
+        dipc.simulate(P, Recorder(), START, 0.1, dipc.SimConfig(noise_std=STD))
+
+
+@pytest.mark.parametrize("delay", [1, 3, 10])
+def test_delay_shows_the_controller_an_old_state(delay):
+    rec = Recorder()
+    tr = dipc.simulate(P, rec, START, 0.5, dipc.SimConfig(delay=delay))
+    seen = np.array(rec.seen)
+    assert len(seen) == len(tr) and np.allclose(rec.seen_t, tr.t)
+    for k in range(len(tr)):
+        want = tr.states[k - delay] if k >= delay else START
+        assert np.array_equal(seen[k], want), k
+    # with noise on top: measured = state delay samples old + this sample's noise
+    trn, seen_n = _noisy_run(3, delay=delay, duration=0.5)
+    noise = seen_n[delay:] - trn.states[:-delay]
+    assert np.allclose(noise.std(axis=0), STD, rtol=0.25)
+
+
+def test_no_delay_sees_the_current_state():
+    rec = Recorder()
+    tr = dipc.simulate(P, rec, START, 0.2)
+    assert np.array_equal(np.array(rec.seen), tr.states)
+
+
+# ---- events and engines ----------------------------------------------------------------------
+
+def test_mode_switch_events_have_time_mode_and_E2():
+    tr = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0)
+    ev = tr.mode_switches()
+    changes = [0] + [i for i in range(1, len(tr)) if tr.modes[i] != tr.modes[i - 1]]
+    assert len(ev) == len(changes) >= 6
+    assert [e.time for e in ev] == sorted(e.time for e in ev)
+    for e, i in zip(ev, changes, strict=True):
+        assert e.time == tr.t[i]
+        assert e.data["mode"] == tr.mode_names[tr.modes[i]]
+        assert abs(e.data["E2"] - sm.link2_energy(P, tr.states[i])) < 1e-12
+    assert [e.data["mode"] for e in ev][-1] == "balance"
+
+
+def _engines(cfg, rng_seed=None, duration=3.0, s0=START):
+    out = []
+    for engine in ("compiled", "python"):
+        rng = None if rng_seed is None else np.random.default_rng(rng_seed)
+        out.append(dipc.simulate(P, dipc.SwingUpController(P), s0, duration, cfg, rng=rng,
+                                 engine=engine))
+    return out
+
+
+@pytest.mark.parametrize("cfg,seed", [
+    (dipc.SimConfig(), None),
+    (dipc.SimConfig(u1_max=8.0, u2_max=2.0, noise_std=(1e-4,) * 6, delay=2, record_every=1), 5),
+], ids=["plain", "noise_delay_saturation"])
+def test_engines_agree(cfg, seed):
+    a, b = _engines(cfg, seed)
+    assert len(a) == len(b)
+    assert np.array_equal(a.modes, b.modes)
+    assert np.array_equal(a.t, b.t) or np.max(np.abs(a.t - b.t)) < 1e-12
+    assert np.max(np.abs(a.states - b.states)) <= 1e-12
+    assert np.max(np.abs(a.inputs - b.inputs)) <= 1e-9
+    assert a.stop_reason == b.stop_reason
+    assert [(e.time, e.data["mode"]) for e in a.mode_switches()] == \
+        [(e.time, e.data["mode"]) for e in b.mode_switches()]
+
+
+def test_run_length_and_time_grid():
+    tr = dipc.simulate(P, control.ConstantInput(0.0, 0.0), START, 0.5,
+                       dipc.SimConfig(control_rate=200.0))
+    assert len(tr) == 101
+    assert np.allclose(tr.t, np.arange(101) / 200.0, rtol=0, atol=1e-12)
+    assert np.array_equal(tr.states[0], START)
+    assert tr.stop_reason == "duration" and not tr.events_named("stop")
