@@ -30,9 +30,11 @@ from .trajectory import Event, Trajectory  # noqa: E402
 #: The paper's start state (34): (0, 0, 1.45, 0, −2π/3, 0).
 PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0)
 
+from .scenario import Scenario, default_scenario, load_scenario  # noqa: E402
+
 __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
     "lqr_design", "SimConfig", "simulate", "simulate_many", "simulate_ivp", "Trajectory", "Event",
     "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
-    "model", "control", "metrics", "params",
+    "model", "control", "metrics", "params", "Scenario", "default_scenario", "load_scenario",
 ]

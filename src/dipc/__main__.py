@@ -1,0 +1,5 @@
+"""``python -m dipc`` is the ``dipc`` command."""
+
+from .cli import main
+
+main()

@@ -1,0 +1,90 @@
+"""A small progress indicator for the command line, on stderr and only on a terminal.
+
+``Progress(label, enabled)`` is a context manager: it stays silent for the first ``delay``
+seconds (short work shows nothing), then redraws one status line — a spinner with the elapsed
+time, or ``label 45/200`` once :meth:`update` has been given a total — and clears the line at the
+end. With ``enabled=False`` (``--quiet``, or stderr not a terminal) it does nothing at all.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+_FRAMES = "|/-\\"
+
+
+def wanted(quiet: bool = False, stream=None) -> bool:
+    """Show progress? Not with ``quiet``, and only when the stream is a terminal."""
+    stream = sys.stderr if stream is None else stream
+    if quiet:
+        return False
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+class Progress:
+    """Spinner / counter on one line of ``stream`` (stderr), drawn by a background thread."""
+
+    def __init__(self, label: str, enabled: bool = True, stream=None, delay: float = 0.8,
+                 interval: float = 0.1):
+        self.label = label
+        self.enabled = enabled
+        self.stream = sys.stderr if stream is None else stream
+        self.delay = delay
+        self.interval = interval
+        self.done = 0
+        self.total: int | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._drawn = False
+        self._t0 = 0.0
+
+    def update(self, done: int, total: int | None = None) -> None:
+        """Report ``done`` of ``total`` steps (callable as a matplotlib progress_callback)."""
+        self.done = int(done)
+        if total is not None:
+            self.total = int(total)
+
+    def __call__(self, done: int, total: int | None = None) -> None:
+        self.update(done, total)
+
+    def _line(self) -> str:
+        el = time.monotonic() - self._t0
+        spin = _FRAMES[int(el / self.interval) % len(_FRAMES)]
+        if self.total:
+            pct = 100.0 * self.done / self.total
+            return f"{spin} {self.label} {self.done}/{self.total} ({pct:.0f}%) {el:.1f} s"
+        return f"{spin} {self.label}… {el:.1f} s"
+
+    def _run(self) -> None:
+        if self._stop.wait(self.delay):
+            return
+        while not self._stop.is_set():
+            self._write("\r" + self._line() + "\x1b[K")
+            self._drawn = True
+            self._stop.wait(self.interval)
+
+    def _write(self, text: str) -> None:
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except (OSError, ValueError):
+            pass
+
+    def __enter__(self) -> Progress:
+        self._t0 = time.monotonic()
+        if self.enabled:
+            self._thread = threading.Thread(target=self._run, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            if self._drawn:
+                self._write("\r\x1b[K")

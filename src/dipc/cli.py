@@ -1,0 +1,523 @@
+"""The ``dipc`` command: a thin layer that parses, calls the library and prints.
+
+Subcommands: ``reproduce``, ``simulate``, ``plot``, ``animate``, ``info`` (``dipc COMMAND --help``
+shows each one's options and an example). Bad input of any kind ends with one line
+``dipc: error: …`` on stderr and exit status 2; an unexpected failure with exit status 1 and a
+short message (``DIPC_DEBUG=1`` prints the traceback). Nothing is ever overwritten without
+``--force``, and every output file is checked before any work starts. Long work shows a
+progress line on stderr when it is a terminal (never with ``--quiet``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import traceback
+from pathlib import Path
+
+import click
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from . import __version__
+from ._progress import Progress, wanted
+from .errors import DipcError
+
+# ---------------------------------------------------------------------------- error handling
+
+
+class _Unavailable(Exception):
+    """A part of dipc this installation does not have (exit status 1, not bad input)."""
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class DipcGroup(click.Group):
+    """A click group whose errors are one line on stderr: status 2 for bad input, 1 for bugs."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        code = 0
+        try:
+            rv = super().main(args=args, prog_name=prog_name or "dipc", complete_var=complete_var,
+                              standalone_mode=False, **extra)
+            code = rv if isinstance(rv, int) else 0
+        except click.exceptions.UsageError as exc:
+            msg = exc.format_message()
+            if "unexpected extra argument" in msg:
+                msg += (" (give the start state as one comma-separated value, e.g. "
+                        "--initial-state=0,0,1.45,0,-2*pi/3,0)")
+            where = exc.ctx.command_path if exc.ctx is not None else "dipc"
+            _fail(f"{msg} (see '{where} --help')", 2)
+            code = 2
+        except DipcError as exc:
+            _fail(str(exc), 2)
+            code = 2
+        except click.ClickException as exc:
+            _fail(exc.format_message(), 2)
+            code = 2
+        except (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError,
+                FileExistsError) as exc:
+            name = f": {exc.filename}" if exc.filename else ""
+            _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
+            code = 2
+        except (KeyboardInterrupt, click.exceptions.Abort):
+            _fail("interrupted", 130, prefix="dipc: ")
+            code = 130
+        except _Unavailable as exc:
+            _fail(str(exc), 1)
+            code = 1
+        except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
+            if os.environ.get("DIPC_DEBUG"):
+                traceback.print_exc()
+            _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
+                  f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
+                  prefix="dipc: internal error: ")
+            code = 1
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
+    click.echo(prefix + _one_line(message), err=True)
+
+
+def _say(quiet: bool, text: str = "") -> None:
+    if not quiet:
+        click.echo(text)
+
+
+def _fmt(v, unit: str = "") -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "never"
+    if isinstance(v, float):
+        return f"{v:.4g}{(' ' + unit) if unit else ''}"
+    return str(v)
+
+
+# ---------------------------------------------------------------------------- the group
+
+@click.group(cls=DipcGroup, invoke_without_command=True,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+             epilog="""\b
+Examples:
+  dipc reproduce --out reproduce-out              # Sec. VI of the paper: metrics, Fig. 5, report
+  dipc simulate --initial-state=0,0,-pi/2,0,0,0 --duration 8 --out run1
+  dipc plot run1 -o run1/overview.png
+  dipc animate run1 -o run1/swing.gif --speed 0.5
+  dipc info --k3 500 --control-rate 500
+
+Docs: docs/usage.md. Errors: one line on stderr, exit status 2 for bad input.""")
+@click.version_option(__version__, "--version", "-V", prog_name="dipc",
+                      message="%(prog)s %(version)s")
+@click.pass_context
+def cli(ctx: click.Context) -> None:
+    """Impulse–momentum swing-up of a double inverted pendulum on a cart (Albahkali).
+
+    State (x, ẋ, θ1, θ̇1, θ2, θ̇2) in m, m/s, rad, rad/s: θ1 from the horizontal
+    (upright π/2), θ2 relative to link 1 (upright 0). Inputs u1 [N] on the cart, u2 [N·m]
+    at joint 1.
+    """
+    if ctx.invoked_subcommand is None:
+        click.echo(ctx.get_help())
+
+
+def main(argv=None) -> None:
+    """Console entry point (``dipc = dipc.cli:main``)."""
+    cli.main(args=argv, prog_name="dipc")
+
+
+# ---------------------------------------------------------------------------- shared options
+
+#: command-line option → scenario key it sets
+OVERRIDES = (
+    ("k1", "controller.k1", "Case I gain k1 (paper: 1)."),
+    ("k2", "controller.k2", "Cart gain k2 [1/s] (paper: 1)."),
+    ("k3", "controller.k3", "Brake gain k3 [1/s] (paper: 1000; needs --control-rate ≥ k3)."),
+    ("alpha", "controller.alpha", "Half-width α of the pumping interval about π/2 [rad] "
+                                  "(paper: 0.2)."),
+    ("control_rate", "sim.control_rate", "Controller sampling rate [Hz] (default 1000)."),
+    ("u1_max", "sim.u1_max", "Cart force limit [N]: the plant saturates u1 and the controller "
+                             "plans with it (default inf: none; the paper's peak 22.3)."),
+    ("u2_max", "sim.u2_max", "Joint-1 torque limit [N·m], like --u1-max (default inf; the "
+                             "paper's peak 6.35)."),
+    ("rail", "sim.rail", "Rail half-length [m]: the run stops when |x| exceeds it (default inf)."),
+    ("delay", "sim.delay", "Measurement delay [control samples] (default 0)."),
+    ("seed", "seed", "Seed of the sensor noise (default 0)."),
+    ("duration", "duration", "Simulated time [s] (default 8)."),
+)
+_OPTION_OF = {key: "--" + name.replace("_", "-") for name, key, _ in OVERRIDES}
+_OPTION_OF.update({"initial_state": "--initial-state", "sim.noise_std": "--noise-std"})
+
+
+def _scenario_options(f):
+    """--scenario, --initial-state, the overrides of OVERRIDES, --noise-std and --set."""
+    opts = [
+        click.option("--scenario", "scenario_file", metavar="FILE",
+                     help="Scenario TOML to start from (default: the paper's run); the options "
+                          "below override it. See examples/*.toml."),
+        click.option("--initial-state", metavar="x,xd,th1,th1d,th2,th2d",
+                     help="Start state, 6 comma-separated numbers; pi allowed (-pi/2). A "
+                          "negative first number works as --initial-state=-0.1,0,... or "
+                          "--initial-state -0.1,0,..."),
+    ]
+    for name, _, text in OVERRIDES:
+        typ = int if name in ("delay", "seed") else float
+        metavar = {"control_rate": "HZ", "u1_max": "N", "u2_max": "N·m", "rail": "M",
+                   "delay": "N", "seed": "N", "duration": "SECONDS"}.get(name, "X")
+        opts.append(click.option("--" + name.replace("_", "-"), name, type=typ, default=None,
+                                 metavar=metavar, help=text))
+    opts.append(click.option("--noise-std", metavar="STD|6 STDS",
+                             help="Sensor noise standard deviation: one number for all six "
+                                  "states or six comma-separated (SI units)."))
+    opts.append(click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+                             help="Set any scenario key, e.g. --set controller.catch_level=2 "
+                                  "--set sim.th1_limits=[0,3.2] (repeatable)."))
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def _parse_numbers(text: str, what: str) -> tuple:
+    from .scenario import parse_number
+
+    return tuple(parse_number(p, what) for p in text.split(","))
+
+
+def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
+    """The scenario of a command: the file (or the paper's), then the command-line overrides."""
+    from .scenario import default_scenario, load_scenario, parse_state
+
+    base = load_scenario(scenario_file) if scenario_file else default_scenario()
+    over: dict = {}
+    given: dict = {}
+    for item in sets:
+        if "=" not in item:
+            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
+        key, raw = (s.strip() for s in item.split("=", 1))
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw
+        over[key] = value
+        given[key] = f"--set {key}"
+    for name, key, _ in OVERRIDES:
+        if values.get(name) is not None:
+            over[key] = values[name]
+            given[key] = _OPTION_OF[key]
+    if initial_state is not None:
+        try:
+            over["initial_state"] = parse_state(initial_state)
+        except DipcError as exc:
+            raise DipcError(f"{exc} (from --initial-state)") from None
+        given["initial_state"] = "--initial-state"
+    if noise_std is not None:
+        v = _parse_numbers(noise_std, "sim.noise_std")
+        over["sim.noise_std"] = list(v) if len(v) > 1 else v[0]
+        given["sim.noise_std"] = "--noise-std"
+    if not over:
+        return base
+    note = "with " + " ".join(f"{given[k]}={_show_value(v)}" for k, v in over.items())
+    over["description"] = f"{base.description}; {note}" if base.description else note
+    try:
+        return base.with_overrides(over)
+    except DipcError as exc:
+        msg = str(exc)
+        for key, opt in given.items():
+            if msg.startswith(key + " ") or msg.startswith(key + "."):
+                raise DipcError(f"{msg} (from {opt})") from None
+        if msg.startswith("sim.control_rate "):
+            raise DipcError(f"{msg} (give --control-rate HZ, or a smaller --k3)") from None
+        raise
+
+
+def _show_value(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return ",".join(_show_value(x) for x in v)
+    if isinstance(v, float):
+        return f"{v:.10g}"
+    return str(v)
+
+
+def _resolve_traj(path: str) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        cand = p / "trajectory.npz"
+        if not cand.is_file():
+            raise DipcError(f"trajectory = {str(p)!r}: must be a .npz file or a run directory "
+                            f"holding trajectory.npz (none in it)")
+        return cand
+    return p
+
+
+def _refuse_existing(paths, force: bool) -> None:
+    if force:
+        return
+    there = [str(p) for p in paths if Path(p).exists()]
+    if there:
+        more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
+        raise DipcError(f"{there[0]}{more} already exists: nothing was written; pass --force to "
+                        f"overwrite or choose another output")
+
+
+# ---------------------------------------------------------------------------- simulate
+
+@cli.command(short_help="Run the swing-up from any start state; write the run.",
+             epilog="""\b
+Examples:
+  dipc simulate --initial-state 0,0,1.45,0,-2.0943951,0 --duration 8 --out run1
+  dipc simulate --initial-state=-0.1,0,pi/2,0,0.3,0 --u1-max 22.3 --u2-max 6.35 --out run2
+  dipc simulate --scenario examples/hanging.toml --k3 500 --control-rate 500 --out run3
+  dipc simulate --scenario examples/noisy.toml --print-scenario > my.toml
+Writes DIR/trajectory.npz, DIR/trajectory.csv, DIR/metrics.json, DIR/scenario.toml (and
+--figure); without --out it only prints the summary.""")
+@_scenario_options
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
+              help="Output directory (created if missing).")
+@click.option("--figure", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+              help="Also draw the overview figure (Fig. 5 + phase portrait) to FILE "
+                   "(.png, .svg or .pdf; a path as given, not inside --out).")
+@click.option("--print-scenario", is_flag=True,
+              help="Print the complete scenario as TOML (it loads back with --scenario) "
+                   "and exit without simulating.")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
+def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_scenario, force,
+             quiet, **values):
+    """Run the full swing-up (approach, pump, coast, balance) from a start state.
+
+    Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
+    --scenario file; every option given overrides it.
+    """
+    from . import metrics
+
+    sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
+    if print_scenario:
+        click.echo(sc.to_toml(), nl=False)
+        return
+    targets = []
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise DipcError(f"--out {str(out)!r}: must be a directory (a file of that name exists)")
+        targets = [out / n for n in ("trajectory.npz", "trajectory.csv", "metrics.json",
+                                     "scenario.toml")]
+    if figure is not None:
+        from .plot import check_figure_path
+
+        check_figure_path(figure)
+        targets.append(figure)
+    _refuse_existing(targets, force)
+
+    with Progress("simulating", wanted(quiet)):
+        traj = sc.run()
+    m = metrics.summary(traj)
+    _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, "
+                f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
+    verdict = "balanced at the end" if m["success"] else f"NOT balanced (stop: {m['stop_reason']})"
+    _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
+                f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
+    _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
+                f"|x| {_fmt(m['max_abs_x'], 'm')} ({_fmt(m['max_abs_x_before_balance'], 'm')} "
+                f"before balance)")
+    written = []
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        written.append(traj.save(out / "trajectory.npz", overwrite=force))
+        written.append(traj.to_csv(out / "trajectory.csv", overwrite=force))
+        written.append(metrics.write_json(m, out / "metrics.json", overwrite=force))
+        written.append(sc.save(out / "scenario.toml", overwrite=True))
+    if figure is not None:
+        from .plot import overview
+
+        with Progress("drawing", wanted(quiet)):
+            overview(traj, figure)
+        written.append(figure)
+    if written:
+        _say(quiet, "wrote " + ", ".join(str(p) for p in written))
+    else:
+        _say(quiet, "(no --out DIR given: nothing written)")
+
+
+# ---------------------------------------------------------------------------- reproduce
+
+@cli.command(short_help="Reproduce Sec. VI: metrics.json, Fig. 5, report.md.",
+             epilog="""\b
+Example:
+  dipc reproduce --out reproduce-out
+  # then open reproduce-out/report.md""")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
+              required=True, help="Output directory (created if missing).")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
+def reproduce(out, force, quiet):
+    """Reproduce Sec. VI of the paper: DIR/metrics.json, the Fig. 5 figure and DIR/report.md."""
+    import importlib
+
+    try:
+        report = importlib.import_module("dipc.report")
+    except ModuleNotFoundError as exc:
+        if exc.name != "dipc.report":
+            raise
+        raise _Unavailable("dipc reproduce needs the module dipc.report, which this "
+                           "installation does not have") from None
+    if out.exists() and not out.is_dir():
+        raise DipcError(f"--out {str(out)!r}: must be a directory (a file of that name exists)")
+    result = report.reproduce(out, force=force, progress=wanted(quiet))
+    if not quiet:
+        click.echo(f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
+        if isinstance(result, dict) and "success" in result:
+            click.echo(f"  success: {result['success']}")
+
+
+# ---------------------------------------------------------------------------- plot
+
+@cli.command(short_help="Draw a saved run (Fig. 5, phase portrait, E2).",
+             epilog="""\b
+Examples:
+  dipc plot run1 -o run1/overview.png          # a run directory or its trajectory.npz
+  dipc plot run1/trajectory.npz -o fig5.pdf --kind fig5""")
+@click.argument("trajectory", metavar="TRAJ")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+              help="Figure file: .png, .svg or .pdf (default: TRAJ with .png).")
+@click.option("--kind", type=click.Choice(["overview", "fig5", "phase", "energy"]),
+              default="overview", show_default=True,
+              help="overview = Fig. 5 panels + link-2 phase portrait + metrics.")
+@click.option("--force", is_flag=True, help="Overwrite an existing figure.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def plot(trajectory, output, kind, force, quiet):
+    """Draw a saved run: the paper's Fig. 5 panels, link 2's phase portrait, E2 vs E2T.
+
+    The supervisor's modes are shaded and labelled.
+    """
+    from . import plot as P
+    from .trajectory import Trajectory
+
+    src = _resolve_traj(trajectory)
+    output = output if output is not None else src.with_suffix(".png")
+    P.check_figure_path(output)
+    _refuse_existing([output], force)
+    traj = Trajectory.load(src)
+    draw = {"overview": P.overview, "fig5": P.fig5, "phase": P.phase_portrait,
+            "energy": P.energy}[kind]
+    with Progress("drawing", wanted(quiet)):
+        draw(traj, output)
+    _say(quiet, f"wrote {output}")
+
+
+# ---------------------------------------------------------------------------- animate
+
+@cli.command(short_help="Animate a saved run to GIF, MP4 or HTML.",
+             epilog="""\b
+Examples:
+  dipc animate run1 -o swing.gif                    # GIF needs nothing extra
+  dipc animate run1 -o swing.html --end 3           # plays offline in a browser
+  dipc animate run1/trajectory.npz -o swing.mp4 --speed 0.25 --fps 30   # needs ffmpeg""")
+@click.argument("trajectory", metavar="TRAJ")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+              help="Animation file: .gif, .mp4 or .html (default: TRAJ with .gif).")
+@click.option("--fps", type=float, default=25, show_default=True, help="Frames per second.")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Playback speed: 1 = real time, 0.25 = four times slower.")
+@click.option("--start", type=float, default=None, metavar="SECONDS",
+              help="First time shown (default: the start of the run).")
+@click.option("--end", type=float, default=None, metavar="SECONDS",
+              help="Last time shown (default: the end of the run).")
+@click.option("--dpi", type=click.IntRange(20, 400), default=100, show_default=True,
+              help="Resolution (the frame is 8 × 4.8 inches).")
+@click.option("--force", is_flag=True, help="Overwrite an existing file.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
+def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
+    """Animate a saved run: cart on its rail, both links, u1/u2 arrows, E2 bar, mode, time."""
+    from . import animate as A
+    from .trajectory import Trajectory
+
+    src = _resolve_traj(trajectory)
+    output = output if output is not None else src.with_suffix(".gif")
+    A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
+    _refuse_existing([output], force)
+    traj = Trajectory.load(src)
+    n = len(A.frame_indices(traj, fps, speed, start, end))
+    with Progress("rendering frames", wanted(quiet)) as prog:
+        A.save(traj, output, fps=fps, speed=speed, start=start, end=end, dpi=dpi,
+               overwrite=force, progress=prog)
+    _say(quiet, f"wrote {output} ({n} frame{'s' if n != 1 else ''} at {fps:g} fps, "
+                f"speed ×{speed:g})")
+
+
+# ---------------------------------------------------------------------------- info
+
+@cli.command(short_help="Parameters, E2T, LQR gain and poles, safe rates.",
+             epilog="""\b
+Examples:
+  dipc info
+  dipc info --scenario examples/actuator_limited.toml
+  dipc info --k3 500 --control-rate 500""")
+@_scenario_options
+def info(scenario_file, initial_state, noise_std, sets, **values):
+    """Parameters, E2T, the LQR gain and closed-loop poles, safe control rates, catch level."""
+    import numpy as np
+
+    from .control import closed_loop_poles, max_safe_k3, min_safe_control_rate
+
+    sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
+    p, c, s = sc.params, sc.config, sc.sim
+    ctrl = sc.controller()
+    units = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
+             "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²"}
+    echo = click.echo
+    echo(f"dipc {__version__}" + (f" — {sc.description}" if sc.description else ""))
+    echo("parameters:")
+    for k, v in p.as_dict().items():
+        echo(f"  {k:<3} = {v:<12.6g} {units[k]}")
+    echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
+    echo(f"gains: k1 = {c.k1:g}, k2 = {c.k2:g} 1/s, k3 = {c.k3:g} 1/s, alpha = {c.alpha:g} rad "
+         f"(θ1 pumps in [{math.pi / 2 - c.alpha:.4f}, {math.pi / 2 + c.alpha:.4f}] rad)")
+    need = min_safe_control_rate(c.k3, c.k2)
+    echo(f"control rate: {s.control_rate:g} Hz; safe for k3 = {c.k3:g} from {need:g} Hz "
+         f"(the largest safe k3 at {s.control_rate:g} Hz is {max_safe_k3(s.control_rate):g} 1/s)")
+    design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
+              else "continuous design")
+    echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")
+    echo("  K columns:     " + "".join(f"{n:>11}" for n in ("x", "xd", "th1", "th1d", "th2",
+                                                             "th2d")))
+    for name, row in zip(("u1 [N]", "u2 [N·m]"), ctrl.K, strict=True):
+        echo(f"  {name:<14} " + "".join(f"{v:>11.4g}" for v in row))
+    rate = s.control_rate if c.lqr_design == "discrete" else None
+    poles = closed_loop_poles(p, ctrl.K, rate)
+    if rate is None:
+        echo("  closed-loop poles (continuous, stable if Re < 0): "
+             + ", ".join(_complex(z) for z in sorted(poles, key=lambda z: z.real)))
+        ok = bool(np.all(poles.real < 0))
+    else:
+        order = sorted(poles, key=lambda z: -abs(z))
+        echo("  closed-loop poles (discrete z, stable if |z| < 1): "
+             + ", ".join(_complex(z) for z in order))
+        echo(f"  max |z| = {max(abs(z) for z in poles):.6f}; as continuous s = f·ln z: "
+             + ", ".join(_complex(s.control_rate * np.log(z)) for z in order))
+        ok = bool(np.all(np.abs(poles) < 1))
+    echo(f"  linearized loop {'stable' if ok else 'UNSTABLE'}")
+    echo(f"catch: LQR engages when V(e) = eᵀ·P·e ≤ {c.catch_level:g}; lost when V(e) > "
+         f"{c.lost_level:g}; E2 ≈ E2T within ±{c.energy_tol:g}·E2T = ±{c.energy_tol * p.E2T:.4g} J")
+    echo(f"simulation: {s.substeps} RK4 substeps per sample; u1_max {s.u1_max:g} N, u2_max "
+         f"{s.u2_max:g} N·m, rail {s.rail:g} m, th1_limits [{s.th1_limits[0]:g}, "
+         f"{s.th1_limits[1]:g}] rad, delay {s.delay} samples, noise_std "
+         f"{', '.join(f'{v:g}' for v in s.noise_std)}")
+    echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
+         f"seed {sc.seed}")
+
+
+def _complex(z) -> str:
+    z = complex(z)
+    if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
+        return f"{z.real:.5g}"
+    return f"{z.real:.5g}{'+' if z.imag >= 0 else '-'}{abs(z.imag):.4g}j"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

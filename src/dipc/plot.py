@@ -1,0 +1,400 @@
+"""Figures read off a :class:`~dipc.Trajectory` (matplotlib; nothing here simulates).
+
+* :func:`fig5` — the panels of the paper's Fig. 5: cart x and ẋ, θ1 and θ̇1, θ2 and θ̇2, u1 and
+  u2, and E2 against E2T; the supervisor's modes shaded and labelled on every panel.
+* :func:`phase_portrait` — link 2's absolute angle from the upright against its rate.
+* :func:`energy` — E2 with E2T and the "E2 ≈ E2T" band.
+* :func:`overview` — Fig. 5, the phase portrait and the run's metrics on one page.
+
+Every function returns a :class:`matplotlib.figure.Figure` made without pyplot (no global
+state, any backend: a notebook shows it, a script saves it) and saves it when given ``path``;
+the format follows the extension (``.png``, ``.svg``, ``.pdf``). An existing file is replaced,
+like ``savefig``: the ``dipc`` command checks for existing files before it calls these.
+E2 comes from :func:`dipc.model.link2_energy`; the parameters from ``params`` or, by default,
+from the trajectory's recorded scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+
+from . import metrics as _metrics
+from .errors import ConfigError, field_error
+from .model import link2_energy
+from .params import PAPER, Params
+from .trajectory import Trajectory
+
+FORMATS = (".png", ".svg", ".pdf")
+
+#: Shading colour of each supervisor mode (light, for a background band).
+MODE_COLORS = {
+    "init": "#ffffff", "approach": "#c7c7c7", "hold": "#aec7e8", "drive_ccw": "#98df8a",
+    "drive_cw": "#ffbb78", "brake": "#ff9896", "coast": "#c5b0d5", "balance": "#ecebb5",
+    "drain_ccw": "#9edae5", "drain_cw": "#f7b6d2", "open_loop": "#e5e5e5",
+}
+#: Line colour of each mode (darker, for the phase portrait).
+MODE_LINE_COLORS = {
+    "init": "#000000", "approach": "#7f7f7f", "hold": "#1f77b4", "drive_ccw": "#2ca02c",
+    "drive_cw": "#ff7f0e", "brake": "#d62728", "coast": "#9467bd", "balance": "#bcbd22",
+    "drain_ccw": "#17becf", "drain_cw": "#e377c2", "open_loop": "#555555",
+}
+_EXTRA = ("#fdd0a2", "#c6dbef", "#c7e9c0", "#dadaeb", "#fcbba1", "#d9d9d9")
+
+
+def mode_color(name: str, line: bool = False) -> str:
+    """The colour used for a mode (a stable made-up one for a custom controller's modes)."""
+    table = MODE_LINE_COLORS if line else MODE_COLORS
+    if name in table:
+        return table[name]
+    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
+
+
+# --------------------------------------------------------------------------- reading the record
+
+def params_of(traj: Trajectory, params: Params | None = None) -> Params:
+    """``params`` if given, else those recorded in ``traj.scenario``, else :data:`dipc.PAPER`."""
+    if params is not None:
+        if not isinstance(params, Params):
+            raise field_error(ConfigError, "params", type(params).__name__, "a dipc.Params")
+        return params
+    rec = (traj.scenario or {}).get("params")
+    return Params(**rec) if rec else PAPER
+
+
+def link2_energy_series(traj: Trajectory, params: Params | None = None) -> np.ndarray:
+    """E2 at every sample (NaN where the state is not finite, e.g. after a divergence)."""
+    p = params_of(traj, params)
+    s = np.asarray(traj.states, dtype=float)
+    e = np.full(len(s), np.nan)
+    ok = np.all(np.isfinite(s), axis=1)
+    if ok.any():
+        e[ok] = link2_energy(p, s[ok])
+    return e
+
+
+def mode_intervals(traj: Trajectory) -> list[tuple[float, float, str]]:
+    """Contiguous runs of one mode as (t_start, t_end, name); t_end is the next run's start."""
+    t = np.asarray(traj.t, dtype=float)
+    m = np.asarray(traj.modes)
+    if not len(t):
+        return []
+    names = tuple(traj.mode_names)
+    cut = np.nonzero(np.diff(m) != 0)[0] + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut, [len(t) - 1]])
+    out = []
+    for a, b in zip(starts, ends, strict=True):
+        code = int(m[a])
+        name = names[code] if 0 <= code < len(names) else "init"
+        out.append((float(t[a]), float(t[b]), name))
+    return out
+
+
+def _e2t(traj: Trajectory, params: Params) -> float:
+    return float((traj.scenario or {}).get("E2T", params.E2T))
+
+
+def _energy_tol(traj: Trajectory) -> float | None:
+    ctrl = (traj.scenario or {}).get("controller") or {}
+    v = ctrl.get("energy_tol")
+    return float(v) if isinstance(v, (int, float)) else None
+
+
+# --------------------------------------------------------------------------- drawing helpers
+
+def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> dict:
+    """Shade each mode's time intervals behind the data of ``ax``; one collection per mode."""
+    intervals = mode_intervals(traj) if intervals is None else intervals
+    by_mode: dict[str, list] = {}
+    for t0, t1, name in intervals:
+        by_mode.setdefault(name, []).append([(t0, 0), (t1, 0), (t1, 1), (t0, 1)])
+    out = {}
+    for name, verts in by_mode.items():
+        coll = PolyCollection(verts, facecolors=mode_color(name), edgecolors="none", alpha=alpha,
+                              transform=ax.get_xaxis_transform(), zorder=0)
+        coll.set_gid(f"mode:{name}")
+        ax.add_collection(coll, autolim=False)
+        out[name] = coll
+    return out
+
+
+def _mode_strip(ax, traj: Trajectory, intervals) -> None:
+    """A thin band of the modes with their names written in every band wide enough."""
+    shade_modes(ax, traj, intervals, alpha=0.9)
+    span = max(traj.t[-1] - traj.t[0], 1e-12) if len(traj.t) else 1.0
+    for t0, t1, name in intervals:
+        if (t1 - t0) / span > 0.045:
+            ax.text((t0 + t1) / 2, 0.5, name.replace("_", " "), ha="center", va="center",
+                    fontsize=7, clip_on=True)
+    ax.set_yticks([])
+    ax.set_ylabel("mode", rotation=0, ha="right", va="center", fontsize=8)
+    ax.tick_params(labelbottom=False)
+    for side in ("top", "right", "left"):
+        ax.spines[side].set_visible(False)
+
+
+def _mode_legend(fig, intervals, **kw) -> None:
+    seen = []
+    for _, _, name in intervals:
+        if name not in seen:
+            seen.append(name)
+    handles = [Patch(facecolor=mode_color(n), edgecolor="0.6", label=n) for n in seen]
+    if handles:
+        fig.legend(handles=handles, ncol=min(len(handles), 9), fontsize=7, frameon=False,
+                   title="supervisor mode", title_fontsize=7, **kw)
+
+
+def _event_lines(ax, traj: Trajectory) -> None:
+    tp, tb = _metrics.t_pump_end(traj), _metrics.t_balance(traj)
+    for tv, style in ((tp, ":"), (tb, "--")):
+        if math.isfinite(tv):
+            ax.axvline(tv, color="0.25", lw=0.8, ls=style, zorder=1)
+
+
+_PANELS = (  # (row, col, label, kind, column index)
+    (0, 0, "x [m]", "s", 0), (0, 1, "ẋ [m/s]", "s", 1),
+    (1, 0, "θ1 [rad]", "s", 2), (1, 1, "θ̇1 [rad/s]", "s", 3),
+    (2, 0, "θ2 [rad]", "s", 4), (2, 1, "θ̇2 [rad/s]", "s", 5),
+    (3, 0, "u1 [N]", "u", 0), (3, 1, "u2 [N·m]", "u", 1),
+)
+
+
+def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
+    """Draw the Fig. 5 panels into the gridspec cell ``gs``; returns the axes by name."""
+    sub = gs.subgridspec(6, 2, height_ratios=[0.28, 1, 1, 1, 1, 1.15], hspace=0.35, wspace=0.28)
+    intervals = mode_intervals(traj)
+    t = np.asarray(traj.t, dtype=float)
+    strip = fig.add_subplot(sub[0, :])
+    axes = {"modes": strip}
+    first = None
+    for row, col, label, kind, j in _PANELS:
+        ax = fig.add_subplot(sub[row + 1, col], sharex=first)
+        first = first or ax
+        y = traj.states[:, j] if kind == "s" else traj.inputs[:, j]
+        ax.plot(t, y, lw=1.0, color="C0" if kind == "s" else "C3", zorder=3)
+        ax.set_ylabel(label, fontsize=8)
+        ax.tick_params(labelsize=7, labelbottom=(row == 3))
+        ax.grid(alpha=0.3, lw=0.5)
+        shade_modes(ax, traj, intervals)
+        _event_lines(ax, traj)
+        axes[("x", "xd", "th1", "th1d", "th2", "th2d")[j] if kind == "s" else ("u1", "u2")[j]] = ax
+    strip.sharex(first)
+    eax = fig.add_subplot(sub[5, :], sharex=first)
+    e2 = link2_energy_series(traj, params)
+    e2t = _e2t(traj, params)
+    tol = _energy_tol(traj)
+    if tol is not None:
+        eax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1)
+    eax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
+    eax.plot(t, e2, color="k", lw=1.1, label="E2 (link 2)", zorder=3)
+    shade_modes(eax, traj, intervals)
+    _event_lines(eax, traj)
+    eax.set_ylabel("E2 [J]", fontsize=8)
+    eax.set_xlabel("t [s]", fontsize=8)
+    eax.tick_params(labelsize=7)
+    eax.grid(alpha=0.3, lw=0.5)
+    eax.legend(fontsize=7, loc="lower right")
+    axes["E2"] = eax
+    if len(t):
+        first.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1e-3)
+    _mode_strip(strip, traj, intervals)
+    return axes
+
+
+class DipcFigure(Figure):
+    """A matplotlib Figure that a notebook shows as a PNG even when pyplot was never imported
+    (the inline backend registers its display hook only with pyplot)."""
+
+    def _repr_png_(self) -> bytes:
+        import io
+
+        buf = io.BytesIO()
+        self.savefig(buf, format="png", dpi=100)
+        return buf.getvalue()
+
+
+def _new_figure(size) -> Figure:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = DipcFigure(figsize=size, layout=None)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig: Figure, path, dpi: int = 150) -> Path:
+    """Save ``fig`` in the format of the extension of ``path`` (.png, .svg or .pdf)."""
+    path = Path(path)
+    check_figure_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, format=path.suffix[1:].lower())
+    return path
+
+
+def check_figure_path(path) -> Path:
+    """Refuse a figure file name whose extension is not a supported format."""
+    path = Path(path)
+    if path.suffix.lower() not in FORMATS:
+        raise field_error(ConfigError, "figure", str(path),
+                          "a file name ending in " + ", ".join(FORMATS))
+    return path
+
+
+def _title(traj: Trajectory) -> str:
+    m = _metrics.summary(traj)
+    bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
+    if math.isfinite(m["t_pump_end"]):
+        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
+    if math.isfinite(m["t_balance"]):
+        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
+    return "DIPC swing-up — " + ", ".join(bits)
+
+
+# --------------------------------------------------------------------------- public figures
+
+def fig5(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
+    """The paper's Fig. 5 for ``traj``: states, inputs and E2 vs E2T, modes shaded.
+
+    Saved to ``path`` when given (format by extension). Returns the figure; its axes are
+    ``fig.dipc_axes`` by name (``"x"``, ``"xd"``, … ``"u2"``, ``"E2"``, ``"modes"``).
+    """
+    p = params_of(traj, params)
+    fig = _new_figure((10, 10.5))
+    gs = fig.add_gridspec(1, 1, left=0.08, right=0.98, top=0.9, bottom=0.05)
+    fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, p)
+    fig.suptitle(_title(traj), fontsize=10, y=0.985)
+    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _link2_phase(traj: Trajectory):
+    s = np.asarray(traj.states, dtype=float)
+    phi = np.remainder(s[:, 2] + s[:, 4] - math.pi / 2 + math.pi, 2 * math.pi) - math.pi
+    rate = s[:, 3] + s[:, 5]
+    return phi, rate
+
+
+def _draw_phase(ax, traj: Trajectory) -> LineCollection:
+    phi, rate = _link2_phase(traj)
+    m = np.asarray(traj.modes)
+    names = tuple(traj.mode_names)
+    pts = np.stack([phi, rate], axis=1)
+    seg = np.stack([pts[:-1], pts[1:]], axis=1)
+    keep = np.all(np.isfinite(seg), axis=(1, 2)) & (np.abs(np.diff(phi)) < math.pi)
+    colors = [mode_color(names[c] if 0 <= c < len(names) else "init", line=True) for c in m[:-1]]
+    lc = LineCollection(seg[keep], colors=np.array(colors, dtype=object)[keep].tolist()
+                        if keep.any() else "k", linewidths=1.0)
+    ax.add_collection(lc)
+    ok = np.isfinite(phi) & np.isfinite(rate)
+    if ok.any():
+        ax.plot(phi[ok][0], rate[ok][0], "o", color="k", ms=5, label="start")
+        ax.plot(phi[ok][-1], rate[ok][-1], "*", color="C3", ms=9, label="end")
+        ax.set_xlim(-math.pi, math.pi)
+        lo, hi = float(np.min(rate[ok])), float(np.max(rate[ok]))
+        pad = 0.05 * max(hi - lo, 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.plot([0], [0], "+", color="k", ms=12, mew=1.5, label="upright")
+    ax.set_xlabel("link 2 from upright, θ1 + θ2 − π/2 (wrapped) [rad]", fontsize=8)
+    ax.set_ylabel("θ̇1 + θ̇2 [rad/s]", fontsize=8)
+    ax.set_title("phase portrait of link 2 (colour = mode)", fontsize=9)
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.3, lw=0.5)
+    ax.legend(fontsize=7, loc="upper right")
+    return lc
+
+
+def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None) -> Figure:
+    """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
+    if ax is None:
+        fig = _new_figure((6, 5))
+        ax = fig.add_subplot(1, 1, 1)
+    else:
+        fig = ax.figure
+    _draw_phase(ax, traj)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -> Figure:
+    """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
+    p = params_of(traj, params)
+    if ax is None:
+        fig = _new_figure((8, 3.5))
+        ax = fig.add_subplot(1, 1, 1)
+    else:
+        fig = ax.figure
+    t = np.asarray(traj.t, dtype=float)
+    e2t = _e2t(traj, p)
+    tol = _energy_tol(traj)
+    if tol is not None:
+        ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0,
+                   label=f"E2 ≈ E2T (±{tol:g}·E2T)")
+    ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J")
+    ax.plot(t, link2_energy_series(traj, p), color="k", lw=1.1, label="E2")
+    intervals = mode_intervals(traj)
+    shade_modes(ax, traj, intervals)
+    _event_lines(ax, traj)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("E2 [J]")
+    ax.set_title("energy of link 2", fontsize=9)
+    ax.grid(alpha=0.3, lw=0.5)
+    ax.legend(fontsize=7, loc="lower right")
+    if len(t) and t[-1] > t[0]:
+        ax.set_xlim(t[0], t[-1])
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _metrics_text(traj: Trajectory) -> str:
+    m = _metrics.summary(traj)
+    rows = []
+    for k in ("success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains",
+              "max_abs_u1", "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T",
+              "settling_time", "duration"):
+        v = m[k]
+        if isinstance(v, float):
+            v = "never" if math.isnan(v) else f"{v:.4g}"
+        rows.append(f"{k:<25} {v}")
+    s0 = (traj.scenario or {}).get("initial_state")
+    if s0:
+        rows.append("initial_state")
+        rows.append("  (" + ", ".join(f"{v:.4g}" for v in s0) + ")")
+    return "\n".join(rows)
+
+
+def overview(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
+    """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
+    p = params_of(traj, params)
+    fig = _new_figure((15, 10.5))
+    gs = fig.add_gridspec(2, 2, width_ratios=[2.1, 1], height_ratios=[1.1, 1], left=0.055,
+                          right=0.985, top=0.9, bottom=0.05, wspace=0.18, hspace=0.2)
+    axes = _draw_fig5(fig, gs[:, 0], traj, p)
+    pax = fig.add_subplot(gs[0, 1])
+    _draw_phase(pax, traj)
+    axes["phase"] = pax
+    tax = fig.add_subplot(gs[1, 1])
+    tax.axis("off")
+    tax.text(0.0, 1.0, _metrics_text(traj), family="monospace", fontsize=8, va="top",
+             transform=tax.transAxes)
+    tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
+    axes["metrics"] = tax
+    fig.dipc_axes = axes
+    fig.suptitle(_title(traj), fontsize=10, y=0.985)
+    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+__all__ = ["fig5", "phase_portrait", "energy", "overview", "save_figure", "check_figure_path",
+           "mode_intervals", "link2_energy_series", "params_of", "shade_modes", "mode_color",
+           "MODE_COLORS", "FORMATS"]

@@ -1,0 +1,485 @@
+"""Scenario files: one run's parameters, controller, simulator settings and start state in TOML.
+
+A scenario file has up to four tables and three top-level keys, every one optional (a missing
+one takes the paper's value)::
+
+    description = "the paper's Sec. VI run"        # free text
+    duration = 8.0                                  # s
+    seed = 0                                        # seeds the sensor noise
+    initial_state = [0.0, 0.0, 1.45, 0.0, "-2*pi/3", 0.0]   # or an [initial_state] table
+
+    [params]           # preset = "paper" and overrides of m0 m1 m2 l1 l2 d1 d2 I1 I2 g
+    [controller]       # any field of dipc.SwingUpConfig: k1 k2 k3 alpha … lqr_q lqr_r lqr_design
+    [sim]              # control_rate substeps u1_max u2_max rail th1_limits noise_std delay
+
+Angles may be written as expressions of numbers and ``pi`` (``"pi/2"``, ``"-2*pi/3"``); TOML's
+``inf`` means "no limit". Every problem (unknown or misspelt key, wrong type, value out of range,
+control rate too slow for the brake gain) raises :class:`dipc.ConfigError` naming the key's
+path, e.g. ``controller.k3 = -5.0: must be a finite number > 0``.
+
+:meth:`Scenario.to_toml` writes the complete scenario back; it loads to an equal scenario.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import difflib
+import math
+import operator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from . import PAPER_START
+from .control import SwingUpConfig, SwingUpController, check_control_rate
+from .errors import ConfigError, DipcError
+from .model import STATE_NAMES
+from .params import PAPER, PARAM_FIELDS, PRESETS, Params
+from .sim import SimConfig, simulate, swingup_controller
+from .trajectory import Trajectory
+
+TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "controller", "sim")
+SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
+            "delay", "record_every")
+CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
+PARAMS_KEYS = ("preset",) + PARAM_FIELDS
+_SECTIONS = {"params": PARAMS_KEYS, "controller": CONTROLLER_KEYS, "sim": SIM_KEYS,
+             "initial_state": STATE_NAMES}
+
+
+# --------------------------------------------------------------------------- errors and values
+
+def _err(path: str, value, allowed: str) -> ConfigError:
+    return ConfigError(f"{path} = {_show(value)}: must be {allowed}")
+
+
+def _show(value) -> str:
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, dict):
+        return "{…}"
+    return repr(value)
+
+
+def _unknown(path: str, key: str, value, allowed: tuple) -> ConfigError:
+    """An unknown key, with the closest allowed key (or the section it belongs to) suggested."""
+    full = f"{path}.{key}" if path else key
+    hint = ""
+    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+    if close:
+        hint = f"; did you mean '{(path + '.') if path else ''}{close[0]}'?"
+    else:
+        homes = [s for s, keys in _SECTIONS.items() if key in keys and s != path]
+        if homes:
+            hint = "; it belongs in " + " or ".join(f"[{h}] ('{h}.{key}')" for h in homes)
+    where = f"[{path}]" if path else "the top level"
+    return ConfigError(f"{full} = {_show(value)}: unknown key{hint} (allowed in {where}: "
+                       f"{', '.join(allowed)})")
+
+
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow}
+_UNOPS = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_NAMES = {"pi": math.pi, "inf": math.inf, "nan": math.nan}  # nan: refused later as "not finite"
+
+
+def parse_number(text: str, path: str = "value") -> float:
+    """A number, or an arithmetic expression of numbers and ``pi`` such as ``"-2*pi/3"``."""
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id.lower() in _NAMES:
+            return _NAMES[node.id.lower()]
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNOPS:
+            return _UNOPS[type(node.op)](ev(node.operand))
+        raise ValueError
+    try:
+        if len(text) > 100:
+            raise ValueError
+        return float(ev(ast.parse(text.strip(), mode="eval")))
+    except (ValueError, SyntaxError, ZeroDivisionError, OverflowError, TypeError):
+        raise _err(path, text, "a number or an expression of numbers and pi like '-pi/2'") from None
+
+
+def _number(path: str, v, expr: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise _err(path, v, "a number")
+    if isinstance(v, str):
+        if not expr:
+            raise _err(path, v, "a number (not a string)")
+        return parse_number(v, path)
+    return float(v)
+
+
+def _integer(path: str, v) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        if isinstance(v, float) and v.is_integer():
+            return int(v)
+        raise _err(path, v, "an integer")
+    return v
+
+
+def _numbers(path: str, v, n: int | None, expr: bool = False) -> tuple:
+    if not isinstance(v, (list, tuple)):
+        raise _err(path, v, f"a list of {n} numbers" if n else "a list of numbers")
+    if n is not None and len(v) != n:
+        raise _err(path, list(v), f"a list of exactly {n} numbers")
+    return tuple(_number(f"{path}[{i}]", x, expr) for i, x in enumerate(v))
+
+
+def _finite_state(path: str, s) -> tuple:
+    for name, v in zip(STATE_NAMES, s, strict=True):
+        if not math.isfinite(v):
+            raise _err(f"{path}.{name}", v, "finite")
+    return tuple(float(v) for v in s)
+
+
+def _prefixed(section: str, exc: DipcError) -> ConfigError:
+    """Re-raise a core validation error with the scenario key path in front of its field."""
+    msg = str(exc)
+    return ConfigError(f"{section}.{msg}" if section else msg)
+
+
+def _check_keys(path: str, table: dict, allowed: tuple) -> None:
+    if not isinstance(table, dict):
+        raise _err(path, table, f"a table [{path}]")
+    for k, v in table.items():
+        if k not in allowed:
+            raise _unknown(path, k, v, allowed)
+
+
+# --------------------------------------------------------------------------- the scenario
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs; :meth:`run` makes the :class:`~dipc.Trajectory`.
+
+    ``params`` the plant (and the controller's model), ``config`` the swing-up settings,
+    ``sim`` the simulator settings, ``initial_state`` (x, ẋ, θ1, θ̇1, θ2, θ̇2), ``duration`` [s],
+    ``seed`` for the sensor noise. Validated on creation (including that the control rate is
+    fast enough for the brake gain k3). Use :meth:`replace` for variants.
+    """
+
+    params: Params = PAPER
+    config: SwingUpConfig = field(default_factory=SwingUpConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    initial_state: tuple = PAPER_START
+    duration: float = 8.0
+    seed: int = 0
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        for name, cls in (("params", Params), ("config", SwingUpConfig), ("sim", SimConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise _err(name, type(getattr(self, name)).__name__, f"a dipc.{cls.__name__}")
+        s = np.asarray(self.initial_state, dtype=object).ravel()
+        if s.shape != (6,):
+            raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+        vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
+        object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
+        d = _number("duration", self.duration)
+        if not (math.isfinite(d) and d > 0):
+            raise _err("duration", self.duration, "a finite number of seconds > 0")
+        object.__setattr__(self, "duration", d)
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise _err("seed", seed, "an integer ≥ 0")
+        object.__setattr__(self, "seed", int(seed))
+        if not isinstance(self.description, str):
+            raise _err("description", self.description, "a string")
+        x0, th10 = self.initial_state[0], self.initial_state[2]
+        if abs(x0) > self.sim.rail:
+            raise _err("initial_state.x", x0, f"on the rail, |x| ≤ sim.rail = {self.sim.rail:g} m")
+        lo, hi = self.sim.th1_limits
+        if not lo <= th10 <= hi:
+            raise _err("initial_state.th1", th10,
+                       f"within sim.th1_limits = [{lo:g}, {hi:g}] rad")
+        try:
+            check_control_rate(self.config, self.sim.control_rate)
+        except DipcError as exc:
+            raise _prefixed("sim", exc) from exc
+
+    # -- building and running
+    def controller(self) -> SwingUpController:
+        """The swing-up controller this scenario describes, matched to the simulation
+        (:func:`dipc.sim.swingup_controller`): the simulator's control rate, and its actuator
+        limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
+        return swingup_controller(self.params, self.config, self.sim)
+
+    def run(self, engine: str = "auto") -> Trajectory:
+        """Simulate: ``dipc.simulate`` with this scenario's controller, settings and seed."""
+        traj = simulate(self.params, self.controller(), self.initial_state, self.duration,
+                        config=self.sim, rng=np.random.default_rng(self.seed), engine=engine)
+        traj.scenario["seed"] = self.seed
+        if self.description:
+            traj.scenario["description"] = self.description
+        return traj
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with top-level fields changed, e.g. ``s.replace(duration=3.0)``."""
+        return dataclasses.replace(self, **changes)
+
+    def with_overrides(self, overrides: dict) -> Scenario:
+        """A copy with dotted keys changed and validated like a file, e.g.
+        ``{"controller.k3": 500, "sim.control_rate": 500, "duration": 3}``."""
+        data = self.to_dict()
+        for key, value in overrides.items():
+            parts = key.split(".")
+            if len(parts) == 1:
+                data[key] = value
+            elif len(parts) == 2 and parts[0] in ("params", "controller", "sim"):
+                data[parts[0]][parts[1]] = value
+            else:
+                raise _unknown("", key, value, TOP_KEYS)
+        return from_dict(data)
+
+    # -- writing
+    def to_dict(self) -> dict:
+        """A plain dict in the scenario-file layout (what :func:`from_dict` reads)."""
+        d = {}
+        if self.description:
+            d["description"] = self.description
+        d["duration"] = self.duration
+        d["seed"] = self.seed
+        d["initial_state"] = list(self.initial_state)
+        d["params"] = {"preset": _preset_name(self.params), **self.params.as_dict()}
+        d["controller"] = self.config.as_dict()
+        d["sim"] = self.sim.as_dict()
+        return d
+
+    def to_toml(self) -> str:
+        """The whole scenario as TOML text (every setting written; loads back equal)."""
+        from . import __version__
+
+        d = self.to_dict()
+        lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
+                 "# state order (x, xd, th1, th1d, th2, th2d): m, m/s, rad, rad/s, rad, rad/s"]
+        for key in ("description", "duration", "seed", "initial_state"):
+            if key in d:
+                lines.append(f"{key} = {_toml_value(d[key])}")
+        notes = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",
+                 "controller": "dipc.SwingUpConfig (paper: k1 = k2 = 1, k3 = 1000, alpha = 0.2)",
+                 "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples"}
+        for section in ("params", "controller", "sim"):
+            lines += ["", f"[{section}]  # {notes[section]}"]
+            for k, v in d[section].items():
+                lines.append(f"{k} = {_toml_value(v)}")
+        return "\n".join(lines) + "\n"
+
+    def save(self, path, overwrite: bool = False) -> Path:
+        """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
+        path = Path(path)
+        if path.exists() and not overwrite:
+            raise _err("path", str(path), "a file that does not exist yet (use --force to overwrite)")
+        path.write_text(self.to_toml(), encoding="utf-8")
+        return path
+
+
+def _preset_name(params: Params) -> str:
+    for name, p in PRESETS.items():
+        if p == params:
+            return name
+    return "paper"  # every field is written explicitly, so the base preset does not matter
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        out = ['"']
+        for ch in v:
+            if ch in '"\\':
+                out.append("\\" + ch)
+            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+                out.append(f"\\u{ord(ch):04X}")
+            else:
+                out.append(ch)
+        return "".join(out) + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"no TOML form for {type(v).__name__}")
+
+
+# --------------------------------------------------------------------------- reading
+
+def from_dict(data: dict, source: str = "") -> Scenario:
+    """Build a :class:`Scenario` from the file layout; every key checked (see module doc)."""
+    try:
+        return _from_dict(data)
+    except ConfigError as exc:
+        if source:
+            raise ConfigError(f"{source}: {exc}") from exc
+        raise
+
+
+def _from_dict(data: dict) -> Scenario:
+    _check_keys("", data, TOP_KEYS)
+    kw = {}
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            raise _err("description", data["description"], "a string")
+        kw["description"] = data["description"]
+    if "duration" in data:
+        kw["duration"] = _number("duration", data["duration"])
+    if "seed" in data:
+        kw["seed"] = _integer("seed", data["seed"])
+    if "initial_state" in data:
+        kw["initial_state"] = _initial_state(data["initial_state"])
+    kw["params"] = _params(data.get("params", {}))
+    kw["config"] = _controller(data.get("controller", {}))
+    kw["sim"] = _sim(data.get("sim", {}))
+    return Scenario(**kw)
+
+
+def _initial_state(v) -> tuple:
+    if isinstance(v, dict):
+        _check_keys("initial_state", v, STATE_NAMES)
+        missing = [n for n in STATE_NAMES if n not in v]
+        if missing:
+            raise ConfigError(f"initial_state.{missing[0]}: missing (the [initial_state] table "
+                              f"needs all of {', '.join(STATE_NAMES)})")
+        vals = tuple(_number(f"initial_state.{n}", v[n], expr=True) for n in STATE_NAMES)
+    elif isinstance(v, str):
+        vals = parse_state(v, "initial_state")
+    else:
+        if not isinstance(v, (list, tuple)) or len(v) != 6:
+            raise _err("initial_state", v, "6 numbers [x, xd, th1, th1d, th2, th2d] or a table")
+        vals = tuple(_number(f"initial_state.{n}", x, expr=True) for n, x in zip(STATE_NAMES, v, strict=True))
+    return _finite_state("initial_state", vals)
+
+
+def parse_state(text: str, path: str = "initial_state") -> tuple:
+    """``"x,xd,th1,th1d,th2,th2d"`` (numbers or expressions like ``-pi/2``) → 6 floats."""
+    parts = [p for p in text.replace(";", ",").split(",")]
+    if len(parts) != 6 or any(not p.strip() for p in parts):
+        raise _err(path, text, "6 comma-separated numbers x,xd,th1,th1d,th2,th2d "
+                               "(e.g. 0,0,1.45,0,-2*pi/3,0)")
+    vals = tuple(parse_number(p, f"{path}.{n}") for p, n in zip(parts, STATE_NAMES, strict=True))
+    return _finite_state(path, vals)
+
+
+def _params(t: dict) -> Params:
+    _check_keys("params", t, PARAMS_KEYS)
+    name = t.get("preset", "paper")
+    if name not in PRESETS:
+        raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
+    over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
+    try:
+        return PRESETS[name].replace(**over)
+    except DipcError as exc:
+        raise _prefixed("params", exc) from exc
+
+
+_DEFAULT_CONFIG = SwingUpConfig()
+
+
+def _controller(t: dict) -> SwingUpConfig:
+    _check_keys("controller", t, CONTROLLER_KEYS)
+    kw = {}
+    for k, v in t.items():
+        path = f"controller.{k}"
+        default = getattr(_DEFAULT_CONFIG, k)
+        if isinstance(default, bool):
+            if not isinstance(v, bool):
+                raise _err(path, v, "true or false")
+            kw[k] = v
+        elif isinstance(default, str):
+            if not isinstance(v, str):
+                raise _err(path, v, "a string")
+            kw[k] = v
+        elif isinstance(default, tuple):
+            kw[k] = _numbers(path, v, len(default))
+        else:
+            kw[k] = _number(path, v)
+    try:
+        return SwingUpConfig(**kw)
+    except DipcError as exc:
+        raise _prefixed("controller", exc) from exc
+
+
+def _sim(t: dict) -> SimConfig:
+    _check_keys("sim", t, SIM_KEYS)
+    kw = {}
+    for k, v in t.items():
+        path = f"sim.{k}"
+        if k in ("substeps", "delay", "record_every"):
+            kw[k] = _integer(path, v)
+        elif k == "th1_limits":
+            kw[k] = _numbers(path, v, 2, expr=True)
+        elif k == "noise_std":
+            kw[k] = (_number(path, v),) * 6 if not isinstance(v, (list, tuple)) else _numbers(path, v, 6)
+        else:
+            kw[k] = _number(path, v)
+    try:
+        return SimConfig(**kw)
+    except DipcError as exc:
+        raise _prefixed("sim", exc) from exc
+
+
+def loads(text: str, source: str = "<string>") -> Scenario:
+    """A scenario from TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
+    return from_dict(data, source)
+
+
+def load_scenario(path) -> Scenario:
+    """Read a scenario file (TOML); raises :class:`dipc.ConfigError` on any problem."""
+    path = Path(path)
+    if not path.is_file():
+        what = "a directory" if path.is_dir() else "no such file"
+        raise ConfigError(f"scenario = {str(path)!r}: must be an existing TOML file ({what})")
+    try:
+        raw = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file (is it a scenario TOML?)") from None
+    return loads(raw, str(path))
+
+
+def default_scenario() -> Scenario:
+    """The paper's run (Sec. VI): PAPER parameters, start (34), 8 s, the default settings."""
+    return Scenario(description="the paper's Sec. VI run")
+
+
+def scenario_of(traj: Trajectory) -> Scenario:
+    """Rebuild the scenario recorded in a trajectory written by :meth:`Scenario.run`."""
+    rec = traj.scenario or {}
+    ctrl = dict(rec.get("controller", {}))
+    if ctrl.get("type", "SwingUpController") != "SwingUpController":
+        raise _err("trajectory.scenario.controller.type", ctrl.get("type"),
+                   "'SwingUpController' (other controllers have no scenario form)")
+    ctrl = {k: v for k, v in ctrl.items() if k in CONTROLLER_KEYS}
+    data = {"params": dict(rec.get("params", {})), "controller": ctrl,
+            "sim": {k: v for k, v in rec.get("sim", {}).items() if k in SIM_KEYS}}
+    for k in ("initial_state", "duration"):
+        if k in rec:
+            data[k] = rec[k]
+    for k in ("seed", "description"):
+        if k in rec:
+            data[k] = rec[k]
+    return from_dict(data, "trajectory scenario")
+
+
+__all__ = ["Scenario", "load_scenario", "loads", "from_dict", "default_scenario", "scenario_of",
+           "parse_state", "parse_number", "PAPER_START"]

@@ -1,0 +1,189 @@
+"""Animation: every frame draws the recorded state (checked on the artists and on pixels)."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import dipc
+import dipc.animate as A
+from dipc.model import link2_energy, positions
+from dipc.scenario import default_scenario
+
+CART_RGB = (0x1F, 0x77, 0xB4)
+
+
+@pytest.fixture(scope="module")
+def traj():
+    return default_scenario().replace(duration=1.5).run()
+
+
+@pytest.fixture(scope="module")
+def sliding():
+    """A made-up record (animate reads only the record): the cart slides from -0.4 to 0.4 m
+    with link 1 vertical and link 2 turning; u1 changes sign half way."""
+    n = 9
+    t = np.linspace(0.0, 0.8, n)
+    s = np.zeros((n, 6))
+    s[:, 0] = np.linspace(-0.4, 0.4, n)
+    s[:, 2] = math.pi / 2
+    s[:, 4] = np.linspace(0.0, 1.2, n)
+    u = np.column_stack([np.linspace(-5, 5, n), np.linspace(1, -1, n)])
+    return dipc.Trajectory(t=t, states=s, inputs=u, modes=np.zeros(n, dtype=np.int64),
+                           mode_names=("hold",), scenario={"sim": {"rail": 0.6}})
+
+
+def test_geometry_matches_the_state(traj):
+    an = A.Animator(traj)
+    for i in (0, 137, 400, 800, len(traj) - 1):
+        an.update(i)
+        g = an.geometry()
+        s = traj.states[i]
+        pos = {k: v[0] for k, v in positions(dipc.PAPER, s).items()}
+        assert g["t"] == traj.t[i]
+        assert g["cart_center"][0] == pytest.approx(s[0], abs=1e-12)
+        np.testing.assert_allclose(g["link1"], [pos["cart"], pos["joint2"]], atol=1e-12)
+        np.testing.assert_allclose(g["link2"], [pos["joint2"], pos["tip"]], atol=1e-12)
+        assert g["E2_bar"] == pytest.approx(link2_energy(dipc.PAPER, s), abs=1e-12)
+        assert g["E2T"] == pytest.approx(dipc.PAPER.E2T)
+        assert g["mode_text"] == f"mode: {traj.mode_at(i)}"
+        assert f"{traj.t[i]:6.3f}" in g["time_text"]
+
+
+def test_input_arrows_point_with_the_inputs(traj):
+    an = A.Animator(traj)
+    checked = 0
+    for i in range(0, len(traj), 25):
+        an.update(i)
+        g = an.geometry()
+        u1, u2 = traj.inputs[i]
+        if g["u1_arrow"] is not None:
+            base, tip = g["u1_arrow"]
+            assert np.sign(tip[0] - base[0]) == np.sign(u1) and tip[1] == base[1]
+            checked += 1
+        if g["u2_arrow"] is not None:
+            base, tip = g["u2_arrow"]
+            th1 = traj.states[i, 2]
+            along = np.array([math.cos(th1), math.sin(th1)])
+            d = tip - base
+            assert abs(d @ along) < 1e-9  # perpendicular to link 1 ...
+            # ... and counter-clockwise for u2 > 0
+            assert np.sign(along[0] * d[1] - along[1] * d[0]) == np.sign(u2)
+    assert checked > 10
+
+
+def test_rail_limits_drawn_only_when_finite(traj, sliding):
+    assert A.frame_geometry(traj, 0)["rail_limits"] == []
+    g = A.frame_geometry(sliding, 0)
+    assert g["rail_limits"] == [-0.6, 0.6]
+    assert g["xlim"][0] < -0.6 and g["xlim"][1] > 0.6
+
+
+def test_pixels_follow_the_cart(sliding):
+    an = A.Animator(sliding, dpi=80)
+    centres = []
+    for i in (0, 4, 8):
+        an.update(i)
+        img = an.render()
+        assert img.dtype == np.uint8 and img.shape[2] == 3
+        mask = np.all(img == CART_RGB, axis=2)
+        assert mask.sum() > 50
+        cols = np.nonzero(mask)[1]
+        rows = np.nonzero(mask)[0]
+        want_col, want_row = an.to_pixels(sliding.states[i, 0], 0.0)
+        assert cols.mean() == pytest.approx(want_col, abs=1.5)
+        assert rows.mean() == pytest.approx(want_row, abs=1.5)
+        centres.append(cols.mean())
+    # equal steps in x give equal steps in pixels, left to right
+    assert centres[0] < centres[1] < centres[2]
+    assert centres[2] - centres[1] == pytest.approx(centres[1] - centres[0], abs=1.0)
+
+
+def test_render_frame_differs_between_states(traj):
+    a = A.render_frame(traj, 0, dpi=60)
+    b = A.render_frame(traj, 700, dpi=60)
+    assert a.shape == b.shape
+    assert (a != b).any(axis=2).sum() > 200
+
+
+def test_a_stopped_run_shows_the_last_finite_state(traj):
+    t = copy.deepcopy(traj)
+    t.states = np.vstack([t.states, np.full((1, 6), np.nan)])
+    t.inputs = np.vstack([t.inputs, np.full((1, 2), np.nan)])
+    t.t = np.append(t.t, t.t[-1] + 1e-3)
+    t.modes = np.append(t.modes, t.modes[-1])
+    t.stop_reason = "rail_limit"
+    g = A.frame_geometry(t, -1)
+    assert g["cart_center"][0] == pytest.approx(traj.states[-1, 0])
+    assert g["mode_text"] == "stopped: rail_limit"
+
+
+def test_frame_indices_follow_fps_and_speed(traj):
+    real = A.frame_indices(traj, fps=10, speed=1.0)
+    slow = A.frame_indices(traj, fps=10, speed=0.5)
+    assert len(real) == 16 and len(slow) == 31
+    np.testing.assert_allclose(traj.t[real], np.arange(16) * 0.1, atol=1e-9)
+    win = A.frame_indices(traj, fps=10, start=0.5, end=1.0)
+    assert traj.t[win[0]] == pytest.approx(0.5) and traj.t[win[-1]] == pytest.approx(1.0)
+    for bad in ({"fps": 0}, {"speed": -1}, {"fps": math.nan}):
+        with pytest.raises(dipc.ConfigError):
+            A.frame_indices(traj, **bad)
+    with pytest.raises(dipc.ConfigError, match="start/end"):
+        A.frame_indices(traj, start=1.2, end=0.3)
+
+
+def test_gif_written_with_every_frame(sliding, tmp_path):
+    path = tmp_path / "a.gif"
+    seen = []
+    A.save(sliding, path, fps=10, dpi=40, progress=lambda d, n: seen.append((d, n)))
+    with Image.open(path) as im:
+        assert im.format == "GIF"
+        assert im.n_frames == len(A.frame_indices(sliding, fps=10))
+    assert seen[-1] == (9, 9)
+    assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]  # no partial file left
+    with pytest.raises(dipc.ConfigError, match="does not exist yet"):
+        A.save(sliding, path, fps=10)
+    A.save(sliding, path, fps=5, dpi=40, overwrite=True)
+    with Image.open(path) as im:
+        assert im.n_frames == 5
+
+
+def test_html_plays_offline(sliding, tmp_path):
+    path = A.save(sliding, tmp_path / "a.html", fps=10, dpi=30)
+    text = path.read_text(encoding="utf-8")
+    assert "data:image/png;base64" in text
+    assert text.count("data:image/png;base64") == len(A.frame_indices(sliding, fps=10))
+    assert 'class="animation"' in text and "<script" in text
+
+
+def test_mp4_without_ffmpeg_says_what_to_install(sliding, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(A.shutil, "which", lambda name: None)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    with pytest.raises(dipc.DipcError) as info:
+        A.save(sliding, tmp_path / "a.mp4")
+    assert "pip install imageio-ffmpeg" in str(info.value)
+    assert "apt-get install ffmpeg" in str(info.value)
+    assert not (tmp_path / "a.mp4").exists()
+
+
+@pytest.mark.skipif(A.find_ffmpeg() is None, reason="no ffmpeg here")
+def test_mp4_with_ffmpeg(sliding, tmp_path):
+    path = A.save(sliding, tmp_path / "a.mp4", fps=10, dpi=40)
+    assert path.stat().st_size > 1000
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(path))
+    assert frames == len(A.frame_indices(sliding, fps=10))
+
+
+def test_bad_output_name(sliding, tmp_path):
+    with pytest.raises(dipc.ConfigError, match=r"\.gif, \.mp4 or \.html"):
+        A.save(sliding, tmp_path / "a.avi")

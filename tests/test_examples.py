@@ -1,0 +1,91 @@
+"""Every example runs (with short durations): the scenario files and the Python scripts."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from dipc.cli import cli
+from dipc.scenario import default_scenario, load_scenario
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+TOMLS = sorted(EXAMPLES.glob("*.toml"))
+SCRIPTS = sorted(EXAMPLES.glob("*.py"))
+
+
+def test_the_promised_examples_exist():
+    assert {p.name for p in TOMLS} >= {"paper.toml", "hanging.toml", "actuator_limited.toml",
+                                       "noisy.toml"}
+    assert {p.name for p in SCRIPTS} >= {"reproduce.py", "own_start_state.py",
+                                         "actuator_limits.py", "custom_controller.py"}
+
+
+def test_scenario_files_say_what_they_promise():
+    paper = load_scenario(EXAMPLES / "paper.toml")
+    d = default_scenario()
+    assert (paper.params, paper.config, paper.sim, paper.initial_state, paper.duration) == (
+        d.params, d.config, d.sim, d.initial_state, d.duration)
+    hanging = load_scenario(EXAMPLES / "hanging.toml")
+    assert hanging.initial_state == (0.0, 0.0, -math.pi / 2, 0.0, 0.0, 0.0)
+    limited = load_scenario(EXAMPLES / "actuator_limited.toml")
+    assert (limited.sim.u1_max, limited.sim.u2_max) == (22.3, 6.35)
+    noisy = load_scenario(EXAMPLES / "noisy.toml")
+    assert all(0 < v < 0.01 for v in noisy.sim.noise_std) and noisy.seed == 1
+
+
+@pytest.mark.parametrize("path", TOMLS, ids=lambda p: p.name)
+def test_scenario_file_runs(path, tmp_path):
+    sc = load_scenario(path).replace(duration=0.4)
+    traj = sc.run()
+    assert traj.stop_reason == "duration" and traj.t[-1] == pytest.approx(0.4)
+    res = CliRunner().invoke(cli, ["simulate", "--scenario", str(path), "--duration", "0.2",
+                                   "--out", str(tmp_path / "o"), "-q"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "o" / "metrics.json").is_file()
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location(f"example_{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+ARGS = {
+    "reproduce.py": ["--duration", "0.5", "--out", "{tmp}/rep"],
+    "own_start_state.py": ["--duration", "0.5", "--initial-state=-0.1,0,pi/2,0,pi,0",
+                           "--figure", "{tmp}/own.png"],
+    "actuator_limits.py": ["--duration", "0.5"],
+    "custom_controller.py": ["--duration", "0.6", "--figure", "{tmp}/custom.png"],
+}
+EXPECT = {
+    "reproduce.py": ["t_pump_end", "paper", "wrote"],
+    "own_start_state.py": ["Trajectory(", "balanced at the end", "wrote"],
+    "actuator_limits.py": ["22.3", "6.35"],
+    "custom_controller.py": ["hold", "catch", "balanced at the end"],
+}
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=lambda p: p.name)
+def test_script_runs(path, tmp_path, capsys):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in ARGS.get(path.name, ["--duration", "0.5"])]
+    assert _load(path).main(args) == 0
+    out = capsys.readouterr().out
+    for needle in EXPECT.get(path.name, []):
+        assert needle in out, (needle, out)
+    for a in args:
+        if a.endswith(".png"):
+            assert Path(a).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_script_as_a_real_process(tmp_path):
+    res = subprocess.run([sys.executable, str(EXAMPLES / "custom_controller.py"), "--duration",
+                          "0.4"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "catch" in res.stdout

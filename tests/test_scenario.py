@@ -1,0 +1,242 @@
+"""Scenario files: reading, validation messages, the TOML writer's round trip, running."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dipc
+from dipc.scenario import (
+    Scenario,
+    default_scenario,
+    load_scenario,
+    loads,
+    parse_number,
+    parse_state,
+    scenario_of,
+)
+
+
+def test_default_is_the_papers_run():
+    s = default_scenario()
+    assert s.params == dipc.PAPER
+    assert s.initial_state == tuple(dipc.PAPER_START)
+    assert s.duration == 8.0
+    assert s.config == dipc.SwingUpConfig()
+    assert s.sim == dipc.SimConfig()
+    assert (s.config.k1, s.config.k2, s.config.k3, s.config.alpha) == (1.0, 1.0, 1000.0, 0.2)
+
+
+def test_empty_file_is_the_default():
+    s = loads("")
+    d = default_scenario()
+    assert (s.params, s.config, s.sim, s.initial_state, s.duration) == (
+        d.params, d.config, d.sim, d.initial_state, d.duration)
+
+
+def test_default_round_trip():
+    s = default_scenario()
+    back = loads(s.to_toml())
+    assert back == s
+    assert back.params == s.params and back.config == s.config and back.sim == s.sim
+
+
+def test_round_trip_of_every_kind_of_value():
+    s = Scenario(
+        params=dipc.PAPER.replace(m0=1.3, I2=0.0, g=9.80665),
+        config=dipc.SwingUpConfig(k1=1.5, k3=400.0, alpha=0.15, brake_at_peak=False,
+                                  lqr_design="continuous", lqr_q=(1, 2, 3, 4, 5, 6),
+                                  lqr_r=(0.5, 0.25)),
+        sim=dipc.SimConfig(control_rate=400.0, substeps=2, u1_max=22.3, u2_max=math.inf,
+                           rail=0.5, th1_limits=(-math.inf, 3.3), noise_std=(1e-5,) * 6,
+                           delay=2),
+        initial_state=(-0.1, 0.0, -math.pi / 2, 0.25, 1e-17, -3.0),
+        duration=2.5, seed=12345, description='quotes " and \\ and\nnewline, ünïcødé')
+    text = s.to_toml()
+    assert "inf" in text and "-inf" in text
+    back = loads(text)
+    assert back == s
+    assert back.sim.u2_max == math.inf and back.sim.th1_limits == (-math.inf, 3.3)
+    assert back.description == s.description
+
+
+@settings(max_examples=40, deadline=None)
+@given(u1=st.floats(min_value=1e-3, max_value=1e6) | st.just(math.inf),
+       alpha=st.floats(min_value=1e-4, max_value=1.5),
+       x0=st.floats(min_value=-10, max_value=10, allow_subnormal=True),
+       rate=st.floats(min_value=1000.0, max_value=1e5))
+def test_round_trip_property(u1, alpha, x0, rate):
+    s = default_scenario().with_overrides({"sim.u1_max": u1, "controller.alpha": alpha,
+                                           "sim.control_rate": rate,
+                                           "initial_state": (x0, 0, 1.45, 0, -2.0, 0)})
+    assert loads(s.to_toml()) == s
+
+
+def test_initial_state_forms():
+    table = loads("[initial_state]\nx = 0.1\nxd = 0\nth1 = 'pi/2'\nth1d = 0\nth2 = '-2*pi/3'\nth2d = 0")
+    array = loads("initial_state = [0.1, 0, 'pi/2', 0, '-2*pi/3', 0]")
+    text = loads("initial_state = '0.1, 0, pi/2, 0, -2*pi/3, 0'")
+    expect = (0.1, 0.0, math.pi / 2, 0.0, -2 * math.pi / 3, 0.0)
+    assert table.initial_state == array.initial_state == text.initial_state == expect
+
+
+def test_parse_number_and_state():
+    assert parse_number("-pi/2") == -math.pi / 2
+    assert parse_number("2*pi - 1e-3") == 2 * math.pi - 1e-3
+    assert parse_number(" 3 ") == 3.0
+    for bad in ("__import__('os')", "pi(2)", "a+1", "1/0", "", "[1]", "2**10000.0"):
+        with pytest.raises(dipc.ConfigError, match="number or an expression"):
+            parse_number(bad)
+    assert parse_state("0,0,-pi/2,0,0,0") == (0.0, 0.0, -math.pi / 2, 0.0, 0.0, 0.0)
+    with pytest.raises(dipc.ConfigError, match="6 comma-separated"):
+        parse_state("0,0,1")
+
+
+@pytest.mark.parametrize("text, suggestion", [
+    ("[controller]\nk33 = 5", "did you mean 'controller.k3'"),
+    ("[controller]\nalfa = 0.1", "did you mean 'controller.alpha'"),
+    ("[sim]\nu1max = 3", "did you mean 'sim.u1_max'"),
+    ("[sim]\ncontrol_rat = 3", "did you mean 'sim.control_rate'"),
+    ("[params]\nm00 = 1", "did you mean 'params.m0'"),
+    ("durations = 3", "did you mean 'duration'"),
+    ("[controler]\nk3 = 5", "did you mean 'controller'"),
+    ("[initial_state]\nth1dot = 0", "did you mean 'initial_state.th1d'"),
+    ("k3 = 500", "it belongs in [controller]"),
+    ("[sim]\nk3 = 500", "it belongs in [controller]"),
+    ("[controller]\nrail = 5", "it belongs in [sim]"),
+    ("[params]\nalpha = 0.1", "it belongs in [controller]"),
+])
+def test_misspelt_key_gets_a_suggestion(text, suggestion):
+    with pytest.raises(dipc.ConfigError) as info:
+        loads(text)
+    msg = str(info.value)
+    assert suggestion in msg
+    assert "unknown key" in msg and "allowed in" in msg
+    assert "\n" not in msg
+
+
+@pytest.mark.parametrize("text, start", [
+    ("[controller]\nk3 = -5", "controller.k3 = -5.0: must be a finite number > 0"),
+    ("[controller]\nalpha = 2.0", "controller.alpha = 2.0: must be in (0, π/2) rad"),
+    ("[controller]\nk3 = 'big'", "controller.k3 = 'big': must be a number"),
+    ("[controller]\nbrake_at_peak = 1", "controller.brake_at_peak = 1: must be true or false"),
+    ("[controller]\nlqr_design = 'dlqr'", "controller.lqr_design = 'dlqr': must be 'discrete'"),
+    ("[controller]\nlqr_q = [1, 2]", "controller.lqr_q = [1, 2]: must be a list of exactly 6"),
+    ("[controller]\nlqr_r = [1, -2]", "controller.lqr_r = [1.0, -2.0]: must be 2 finite numbers > 0"),
+    ("[controller]\ncatch_level = 30", "controller.lost_level = 20.0: must be > catch_level"),
+    ("[params]\nm0 = -1", "params.m0 = -1.0: must be > 0 kg"),
+    ("[params]\nI1 = -1e-3", "params.I1 = -0.001: must be ≥ 0 kg·m²"),
+    ("[params]\ng = nan", "params.g = nan: must be finite"),
+    ("[params]\nm1 = true", "params.m1 = True: must be a number"),
+    ("[params]\npreset = 'papr'", "params.preset = 'papr': must be one of 'paper'"),
+    ("[params]\n[params.m0]\nx = 1", "params.m0 = {…}: must be a number"),
+    ("[sim]\ncontrol_rate = 100", "sim.control_rate = 100.0: must be ≥ 1000 Hz for k3 = 1000"),
+    ("[sim]\nsubsteps = 1.5", "sim.substeps = 1.5: must be an integer"),
+    ("[sim]\nsubsteps = 0", "sim.substeps = 0: must be an integer ≥ 1"),
+    ("[sim]\ndelay = -1", "sim.delay = -1: must be an integer ≥ 0"),
+    ("[sim]\nu1_max = 0", "sim.u1_max = 0.0: must be a number > 0"),
+    ("[sim]\nrail = -inf", "sim.rail = -inf: must be a number > 0"),
+    ("[sim]\nth1_limits = [3, 1]", "sim.th1_limits = (3.0, 1.0): must be two numbers lo < hi"),
+    ("[sim]\nnoise_std = [1, 2]", "sim.noise_std = [1, 2]: must be a list of exactly 6"),
+    ("[sim]\nnoise_std = -1", "sim.noise_std = (-1.0, -1.0, -1.0, -1.0, -1.0, -1.0): must be 6 finite"),
+    ("sim = 3", "sim = 3: must be a table [sim]"),
+    ("duration = 0", "duration = 0.0: must be a finite number of seconds > 0"),
+    ("duration = inf", "duration = inf: must be a finite number"),
+    ("duration = '8'", "duration = '8': must be a number (not a string)"),
+    ("seed = -1", "seed = -1: must be an integer ≥ 0"),
+    ("seed = 1.5", "seed = 1.5: must be an integer"),
+    ("description = 3", "description = 3: must be a string"),
+    ("initial_state = [0, 0, nan, 0, 0, 0]", "initial_state.th1 = nan: must be finite"),
+    ("initial_state = [0, 0, 'inf', 0, 0, 0]", "initial_state.th1 = inf: must be finite"),
+    ("initial_state = [0, 0, 1]", "initial_state = [0, 0, 1]: must be 6 numbers"),
+    ("initial_state = [0, 0, 'x', 0, 0, 0]", "initial_state.th1 = 'x': must be a number or an"),
+    ("[initial_state]\nx = 0", "initial_state.xd: missing"),
+    ("initial_state = [0.2, 0, 1.45, 0, 0, 0]\n[sim]\nrail = 0.1",
+     "initial_state.x = 0.2: must be on the rail, |x| ≤ sim.rail = 0.1 m"),
+    ("[sim]\nth1_limits = [0, 1]", "initial_state.th1 = 1.45: must be within sim.th1_limits"),
+])
+def test_bad_values_name_the_key_path(text, start):
+    with pytest.raises(dipc.ConfigError) as info:
+        loads(text, source="s.toml")
+    msg = str(info.value)
+    assert msg.startswith("s.toml: " + start), msg
+    assert "\n" not in msg
+
+
+def test_range_errors_reuse_the_core_validation():
+    # the message after the key path is exactly what the core classes say
+    with pytest.raises(dipc.ParameterError) as core:
+        dipc.PAPER.replace(m2=-0.5)
+    with pytest.raises(dipc.ConfigError) as ours:
+        loads("[params]\nm2 = -0.5")
+    assert str(ours.value) == "<string>: params." + str(core.value)
+
+
+def test_load_scenario_file_errors(tmp_path):
+    with pytest.raises(dipc.ConfigError, match="no such file"):
+        load_scenario(tmp_path / "missing.toml")
+    with pytest.raises(dipc.ConfigError, match="a directory"):
+        load_scenario(tmp_path)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[controller\nk3 = 1", encoding="utf-8")
+    with pytest.raises(dipc.ConfigError, match=r"bad.toml: not valid TOML: .*line 1"):
+        load_scenario(bad)
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(dipc.ConfigError, match="not a UTF-8 text file"):
+        load_scenario(binary)
+
+
+def test_save_refuses_to_overwrite(tmp_path):
+    s = default_scenario()
+    p = s.save(tmp_path / "s.toml")
+    with pytest.raises(dipc.ConfigError, match="does not exist yet"):
+        s.save(p)
+    s.replace(duration=2.0).save(p, overwrite=True)
+    assert load_scenario(p).duration == 2.0
+
+
+def test_with_overrides_validates_like_a_file():
+    s = default_scenario().with_overrides({"controller.k3": 500, "sim.control_rate": 500,
+                                           "duration": 3, "sim.noise_std": 0.01})
+    assert s.config.k3 == 500.0 and s.sim.control_rate == 500.0 and s.duration == 3.0
+    assert s.sim.noise_std == (0.01,) * 6
+    with pytest.raises(dipc.ConfigError, match="controller.k3 = -1"):
+        default_scenario().with_overrides({"controller.k3": -1})
+    with pytest.raises(dipc.ConfigError, match="did you mean 'sim.rail'"):
+        default_scenario().with_overrides({"sim.rial": 1})
+
+
+def test_scenario_validates_direct_construction():
+    with pytest.raises(dipc.ConfigError, match="initial_state.x = nan"):
+        Scenario(initial_state=(math.nan, 0, 0, 0, 0, 0))
+    with pytest.raises(dipc.ConfigError, match="sim.control_rate = 500"):
+        Scenario(sim=dipc.SimConfig(control_rate=500.0))
+    with pytest.raises(dipc.ConfigError, match="params = 'dict'"):
+        Scenario(params={"m0": 1})
+
+
+def test_run_builds_the_controller_and_seeds_the_noise():
+    s = default_scenario().with_overrides({"duration": 0.3, "controller.k3": 500.0,
+                                           "sim.control_rate": 500.0, "sim.noise_std": 1e-3,
+                                           "seed": 5})
+    a, b = s.run(), s.run()
+    assert a.scenario["controller"]["k3"] == 500.0
+    assert a.scenario["sim"]["control_rate"] == 500.0
+    assert a.scenario["seed"] == 5
+    assert len(a) == 151  # 0.3 s at 500 Hz, both ends
+    np.testing.assert_array_equal(a.states, b.states)
+    c = s.replace(seed=6).run()
+    assert not np.array_equal(a.inputs, c.inputs)
+    assert scenario_of(a) == s
+
+
+def test_run_matches_calling_simulate_directly():
+    s = default_scenario().replace(duration=0.5)
+    direct = dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), dipc.PAPER_START, 0.5,
+                           rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(s.run().states, direct.states)
