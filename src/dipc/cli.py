@@ -519,5 +519,10 @@ def _complex(z) -> str:
     return f"{z.real:.5g}{'+' if z.imag >= 0 else '-'}{abs(z.imag):.4g}j"
 
 
+from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
+
+cli.add_command(_study_command)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -1,0 +1,182 @@
+"""``dipc study STUDY.toml``: run, resume or inspect a study from the command line.
+
+Two faces of the same command:
+
+* :data:`study` — a click command the ``dipc`` group registers (``main.add_command(study)``);
+  it raises :class:`dipc.DipcError` for bad input, which the ``dipc`` command turns into one
+  line and exit status 2.
+* :func:`study_command` — ``study_command(argv) -> exit status`` for use without the group
+  (tests, scripts): bad input prints ``error: …`` and returns 2, Ctrl-C returns 130; never a
+  traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from ..errors import ConfigError, DipcError
+
+
+def _saved_runs(out: Path) -> int:
+    try:
+        import pyarrow.parquet as pq
+    except ModuleNotFoundError:  # pragma: no cover
+        return 0
+    n = 0
+    for p in (out / "parts").glob("*.parquet"):
+        try:
+            n += pq.ParquetFile(p).metadata.num_rows
+        except Exception:
+            pass
+    return n
+
+
+@click.command("study", context_settings={"help_option_names": ["-h", "--help"]},
+               short_help="Many seeded runs: sweeps, region of attraction, robustness.")
+@click.argument("study_file", metavar="STUDY", required=False)
+@click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
+              help="Output folder [default: results/<study name>].")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Run the chunks on this Dask scheduler instead of local processes.")
+@click.option("--scheduler-file", default=None, type=click.Path(dir_okay=False),
+              help="Dask scheduler file (instead of --scheduler).")
+@click.option("--connect-timeout", type=float, default=20.0, show_default=True,
+              help="Seconds to wait for the Dask scheduler.")
+@click.option("--workers", "-j", type=int, default=None,
+              help="Local worker processes [default: one per core].")
+@click.option("--threads", type=int, default=None,
+              help="numba threads per chunk [default: 1].")
+@click.option("--force", is_flag=True, help="Discard the results already in the output folder.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no final line.")
+@click.option("--no-report", is_flag=True, help="Skip report.md and the figures.")
+@click.option("--report-only", is_flag=True,
+              help="Only remake report.md and the figures from finished results.")
+@click.option("--check", is_flag=True, help="Validate the study file, print its size, run nothing.")
+@click.option("--print", "print_text", is_flag=True,
+              help="Print the study file's text (e.g. of builtin:NAME) and exit.")
+@click.option("--list", "list_builtin", is_flag=True, help="List the built-in studies.")
+def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, threads, force,
+          quiet, no_report, report_only, check, print_text, list_builtin):
+    """Run a study: many seeded runs of the swing-up, resumable, local or on a Dask cluster.
+
+    STUDY is a study file (TOML) or builtin:NAME (see --list). Results go to one Parquet table
+    (OUT/results.parquet, a row per run) written as the study goes; an interrupted study started
+    again with the same file and folder resumes where it stopped.
+    """
+    from .builtin import BUILTIN, DESCRIPTIONS
+
+    if list_builtin:
+        for name in BUILTIN:
+            click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")
+        return 0
+    if not study_file:
+        raise ConfigError("STUDY: missing; must be a study file (.toml) or builtin:NAME "
+                          f"({', '.join(BUILTIN)})")
+    from .spec import load_study
+
+    spec = load_study(study_file)
+    if print_text:
+        click.echo(spec.text, nl=False)
+        return 0
+    outp = Path(out) if out is not None else Path("results") / spec.name
+    if check:
+        if spec.kind == "roa":
+            click.echo(f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
+                       f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "
+                       f"level; hash {spec.short_hash}")
+            return 0
+        from .runner import validate_plan
+        from .sampling import build_plan
+
+        plan = build_plan(spec)
+        validate_plan(spec, plan)
+        per = ", ".join(f"{k}: {int((plan.columns['sweep'] == k).sum())}" for k in plan.varied)
+        click.echo(f"study {spec.name}: {plan.n} runs in {plan.n_chunks} chunks of "
+                   f"{plan.chunk_size} ({per}); {spec.duration:g} s each; hash {spec.short_hash}")
+        return 0
+    if report_only:
+        from .store import read_table
+
+        table = read_table(outp)
+        if spec.kind == "roa":
+            import json
+
+            from .summary import write_roa_report
+
+            levels = json.loads((outp / "roa.json").read_text(encoding="utf-8"))
+            write_roa_report(outp, spec, table, levels)
+        else:
+            from .summary import write_report
+
+            write_report(outp, spec, table)
+        if not quiet:
+            click.echo(f"report: {outp / 'report.md'}")
+        return 0
+    from .engine import run_study
+    from .executors import make_executor
+
+    t0 = time.perf_counter()
+    ex = make_executor(scheduler, scheduler_file, workers, threads, timeout=connect_timeout)
+    try:
+        res = run_study(spec, outp, executor=ex, force=force, quiet=quiet,
+                        report=not no_report)
+    except KeyboardInterrupt:
+        ex_close(ex)
+        n = _saved_runs(outp)
+        click.echo(f"interrupted: {n} finished runs are saved in {outp}; run the same command "
+                   "again to resume", err=True)
+        raise
+    ex_close(ex)
+    if not quiet:
+        dt = time.perf_counter() - t0
+        reused = res.n_runs - res.computed
+        if spec.kind == "roa":
+            levels = res.summary.get("roa", {})
+            txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
+            click.echo(f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
+                       f"({ex.describe()}); results {outp / 'results.parquet'}")
+        else:
+            click.echo(f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
+                       f"reused) in {dt:.1f} s ({ex.describe()}); success "
+                       f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
+                       + ("" if no_report else f"; report {outp / 'report.md'}"))
+    return 0
+
+
+def ex_close(ex) -> None:
+    try:
+        ex.close()
+    except Exception:
+        pass
+
+
+def study_command(argv=None) -> int:
+    """Run ``dipc study`` with ``argv`` (list of strings); returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        rv = study.main(args=argv, prog_name="dipc study", standalone_mode=False)
+        return int(rv or 0) if isinstance(rv, int) else 0
+    except DipcError as exc:
+        click.echo(f"error: {exc}", err=True)
+        return 2
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.ClickException as exc:
+        exc.show()
+        return exc.exit_code
+    except (KeyboardInterrupt, click.exceptions.Abort):
+        return 130
+    except OSError as exc:
+        click.echo(f"error: {exc}", err=True)
+        return 1
+    except Exception as exc:  # a bug: still one line, with what to report
+        click.echo(f"error: unexpected {type(exc).__name__}: {exc} (please report this)", err=True)
+        return 1
+
+
+def main() -> None:  # ``python -m dipc.studies``
+    sys.exit(study_command())

@@ -1,0 +1,179 @@
+"""Run a study: plan, resume, execute in chunks, store, consolidate, summarize.
+
+:func:`run_study` is the library face of ``dipc study``. It is resumable by construction: the
+plan is a pure function of the study file, every finished chunk is a file on disk, and a start
+with the same file (same hash) in the same folder only runs the chunks that have no file yet.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from .executors import Executor, LocalExecutor
+from .runner import run_chunk, validate_plan
+from .sampling import Plan, build_plan, chunk_seed
+from .spec import StudySpec, load_study
+from .store import StudyStore
+
+
+@dataclass
+class StudyResult:
+    out: Path
+    spec: StudySpec
+    table: object                 # pyarrow.Table (results.parquet)
+    n_runs: int
+    computed: int                 # runs computed by this call (0: all reused)
+    elapsed: float
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def success_rate(self) -> float:
+        if self.table is None or "success" not in self.table.column_names or not self.table.num_rows:
+            return float("nan")
+        return float(np.mean(self.table.column("success").to_numpy(zero_copy_only=False)))
+
+
+class _Progress:
+    """tqdm on a terminal (runs done, success so far, time left); silent otherwise."""
+
+    def __init__(self, total: int, initial: int, successes: int, enabled: bool, label: str,
+                 file=None):
+        self.done = initial
+        self.ok = successes
+        self.bar = None
+        if enabled:
+            try:
+                from tqdm import tqdm
+            except ModuleNotFoundError:  # pragma: no cover
+                tqdm = None
+            if tqdm is not None:
+                import shutil
+
+                cols = shutil.get_terminal_size((0, 0)).columns
+                self.bar = tqdm(total=total, initial=initial, unit="run", desc=label,
+                                dynamic_ncols=cols > 0, ncols=None if cols > 0 else 100,
+                                file=sys.stderr if file is None else file, leave=False,
+                                smoothing=0.1)
+                self._post()
+
+    def _post(self):
+        if self.bar is not None and self.done:
+            self.bar.set_postfix_str(f"success {100.0 * self.ok / self.done:.1f} %", refresh=False)
+
+    def update(self, n: int, ok: int) -> None:
+        self.done += n
+        self.ok += ok
+        if self.bar is not None:
+            self._post()
+            self.bar.update(n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def show_progress(quiet: bool) -> bool:
+    if quiet:
+        return False
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def default_out(spec: StudySpec) -> Path:
+    return Path("results") / spec.name
+
+
+def chunk_name(i: int) -> str:
+    return f"chunk-{i:06d}"
+
+
+def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) -> dict:
+    lo, hi = plan.chunk_bounds(i)
+    rows = plan.rows(lo, hi)
+    cols = {k: v for k, v in rows.items() if k == "run" or k == "sweep" or k in plan.axis_columns}
+    return {"columns": cols, "base": plan.base, "model": spec.model,
+            "noise_profile": spec.noise_profile, "duration": spec.duration,
+            "metrics": spec.metrics, "seed": chunk_seed(spec.seed, i), "threads": threads}
+
+
+def run_study(study, out=None, executor: Executor | None = None, force: bool = False,
+              quiet: bool = True, report: bool = True, progress: bool | None = None) -> StudyResult:
+    """Run (or resume) ``study`` (a path, ``builtin:NAME`` or a :class:`StudySpec`) into ``out``.
+
+    ``executor`` defaults to local processes. ``progress`` defaults to a bar on a terminal
+    unless ``quiet``. Returns the consolidated table and what was done.
+    """
+    spec = study if isinstance(study, StudySpec) else load_study(study)
+    out = Path(out) if out is not None else default_out(spec)
+    if progress is None:
+        progress = show_progress(quiet)
+    if spec.kind == "roa":
+        from .roa import run_roa_study
+
+        return run_roa_study(spec, out, executor, force=force, progress=progress, report=report)
+    t0 = time.perf_counter()
+    plan = build_plan(spec)
+    if plan.n == 0:
+        raise ConfigError("study: the sweeps give no runs")
+    validate_plan(spec, plan)
+    store = StudyStore(out, spec)
+    store.open(force=force, extra={"n_runs": plan.n, "n_chunks": plan.n_chunks,
+                                   "chunk_size": plan.chunk_size})
+    names = [chunk_name(i) for i in range(plan.n_chunks)]
+    have = store.finished()
+    done_runs, ok_runs, pending = 0, 0, {}
+    for i, nm in enumerate(names):
+        lo, hi = plan.chunk_bounds(i)
+        t = store.read_part(nm, expect_rows=hi - lo) if nm in have else None
+        if t is not None:
+            done_runs += hi - lo
+            ok_runs += int(np.sum(t.column("success").to_numpy(zero_copy_only=False)))
+        else:
+            pending[nm] = i
+    computed = 0
+    if pending:
+        own = executor is None
+        ex = LocalExecutor() if own else executor
+        if isinstance(ex, LocalExecutor):
+            from .runner import warm_up
+
+            warm_up()
+        bar = _Progress(plan.n, done_runs, ok_runs, progress, spec.name)
+        tasks = {nm: chunk_task(spec, plan, i) for nm, i in pending.items()}
+
+        def on_result(nm, res):
+            nonlocal computed
+            i = pending[nm]
+            lo, hi = plan.chunk_bounds(i)
+            rows = plan.rows(lo, hi)
+            if not np.array_equal(np.asarray(res["run"]), rows["run"]):
+                raise ConfigError(f"chunk {nm}: the worker returned other runs than asked "
+                                  "(a different dipc version on the worker?)")
+            cols = dict(rows)
+            cols.update({k: v for k, v in res.items() if k != "run"})
+            store.write_part(nm, cols)
+            computed += hi - lo
+            bar.update(hi - lo, int(np.sum(res["success"])))
+
+        try:
+            ex.run(run_chunk, tasks, on_result)
+        finally:
+            bar.close()
+            if own:
+                ex.close()
+    table = store.consolidate(names)
+    result = StudyResult(out=out, spec=spec, table=table, n_runs=plan.n, computed=computed,
+                         elapsed=time.perf_counter() - t0)
+    if report:
+        from .summary import write_report
+
+        result.summary = write_report(out, spec, table)
+    return result

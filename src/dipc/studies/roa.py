@@ -1,0 +1,332 @@
+"""Region of attraction of the LQR catch: the largest level set V(e) = eᵀ·P·e ≤ c that
+simulation confirms.
+
+For each *variant* (continuous or discrete LQR design, with or without input limits, …) the
+level c is found by bisection (geometric, between ``level_min`` and ``level_max``): a level is
+confirmed when every sampled state ON the boundary eᵀ·P·e = c and every sampled state INSIDE it
+is brought to the upright by the LQR alone (no supervisor) within the study's duration, without
+leaving the rail and, if ``stay_below`` is set, without V ever exceeding it (the supervisor
+gives up the catch above ``lost_level``).
+
+Boundary states are e = √c · L⁻ᵀ·w with P = L·Lᵀ and w uniform on the unit sphere; inside states
+scale them by U^(1/6) (uniform in the ellipsoid's volume). The same directions are used at every
+level and for every variant (common random numbers), so the levels compare like with like.
+
+The runs use :func:`lqr_batch`, a compiled batch loop built from the package's own kernels
+(``_sim_core.integrate_hold`` for the plant, ``_control_core.lqr_inputs`` and ``cost_to_go`` for
+the controller): the sampled-data loop of :func:`dipc.simulate` with an LQR controller.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import _control_core as cc
+from .. import _sim_core as sc
+from .._jit import njit, prange
+from ..control import lqr_design
+from ..errors import ConfigError
+from ..model import UPRIGHT
+from ..params import preset
+from .executors import Executor, LocalExecutor
+from .spec import StudySpec
+from .store import StudyStore, write_text_atomic
+
+STATE = ("x", "xd", "th1", "th1d", "th2", "th2d")
+
+# columns of the per-run output of lqr_batch (then the final state in O_F0 … O_F0 + 5)
+O_OK, O_VMAX, O_VEND, O_REASON, O_TEND, O_F0 = range(6)
+N_OUT = O_F0 + 6
+
+
+@njit(parallel=True)
+def _lqr_batch(p, K, P, x0, n_steps, dt, substeps, u1_max, u2_max, rail, done_level,
+               abort_level, out):
+    n = x0.shape[0]
+    h = dt / substeps
+    for i in prange(n):
+        x, xd, th1, th1d, th2, th2d = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5]
+        v = cc.cost_to_go(P, x, xd, th1, th1d, th2, th2d)
+        vmax = v
+        reason = sc.R_DURATION
+        k = 0
+        while k < n_steps and v > done_level:
+            u1, u2 = cc.lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+            u1 = sc.saturate(u1, u1_max)
+            u2 = sc.saturate(u2, u2_max)
+            if not (math.isfinite(u1) and math.isfinite(u2)):
+                reason = sc.R_NON_FINITE
+                break
+            x, xd, th1, th1d, th2, th2d = sc.integrate_hold(p, x, xd, th1, th1d, th2, th2d,
+                                                            u1, u2, h, substeps)
+            k += 1
+            reason = sc.check_limits(x, xd, th1, th1d, th2, th2d, rail, -math.inf, math.inf)
+            if reason != sc.R_DURATION:
+                break
+            v = cc.cost_to_go(P, x, xd, th1, th1d, th2, th2d)
+            if v > vmax:
+                vmax = v
+            if v > abort_level:  # fallen (or the cart runs away): no need to watch it further
+                break
+        ok = v <= abort_level and reason == sc.R_DURATION and (
+            v <= done_level or sc.is_balanced(x, xd, th1, th1d, th2, th2d))
+        out[i, O_OK] = 1.0 if ok else 0.0
+        out[i, O_VMAX] = vmax
+        out[i, O_VEND] = v
+        out[i, O_REASON] = reason
+        out[i, O_TEND] = k * dt
+        out[i, O_F0] = x
+        out[i, O_F0 + 1] = xd
+        out[i, O_F0 + 2] = th1
+        out[i, O_F0 + 3] = th1d
+        out[i, O_F0 + 4] = th2
+        out[i, O_F0 + 5] = th2d
+
+
+def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float = 1000.0,
+              substeps: int = 4, u1_max: float = math.inf, u2_max: float = math.inf,
+              rail: float = math.inf, done_level: float = 1e-8, abort_level: float = 1e4,
+              threads: int | None = None) -> dict:
+    """LQR alone (u = −K·e, saturated, zero-order hold at ``control_rate``) from each start.
+
+    Returns ``converged`` (bool: V fell below ``done_level``, or balanced within the success
+    tolerances at the end, without a limit stop), ``v_max``, ``v_end``, ``stop_reason``,
+    ``t_end``, ``final_state``. A run stops as soon as V ≤ done_level (it is then deep in the
+    linear region), or
+    as a failure when V > abort_level (the pendulum has fallen or the cart runs away).
+    """
+    x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
+    out = np.empty((x0.shape[0], N_OUT))
+    n_steps = int(round(float(duration) * float(control_rate)))
+    args = (np.ascontiguousarray(plant.as_array()), np.ascontiguousarray(K, dtype=float),
+            np.ascontiguousarray(P, dtype=float), x0, n_steps, 1.0 / float(control_rate),
+            int(substeps), float(u1_max), float(u2_max), float(rail), float(done_level),
+            float(abort_level), out)
+    if threads is None:
+        _lqr_batch(*args)
+    else:
+        import numba
+
+        old = numba.get_num_threads()
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+        try:
+            _lqr_batch(*args)
+        finally:
+            numba.set_num_threads(old)
+    return {"converged": out[:, O_OK] > 0.5, "v_max": out[:, O_VMAX].copy(),
+            "v_end": out[:, O_VEND].copy(),
+            "stop_reason": np.array([sc.REASONS[int(r)] for r in out[:, O_REASON]]),
+            "t_end": out[:, O_TEND].copy(), "final_state": out[:, O_F0:O_F0 + 6].copy()}
+
+
+def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
+    """Unit-level samples: (n_on + n_inside, 6) errors e with eᵀ·P·e = 1 (on) or ≤ 1 (inside),
+    and the kind of each ('on' / 'inside')."""
+    L = np.linalg.cholesky(P)
+    w = rng.standard_normal((n_on + n_inside, 6))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    e = np.linalg.solve(L.T, w.T).T
+    r = np.ones(n_on + n_inside)
+    r[n_on:] = rng.random(n_inside) ** (1.0 / 6.0)
+    kinds = np.array(["on"] * n_on + ["inside"] * n_inside)
+    return e * r[:, None], kinds
+
+
+def run_roa_chunk(task: dict) -> dict:
+    """One level of one variant (what an executor runs)."""
+    from ..params import Params
+    from .runner import _LOCK
+
+    plant = Params(*task["plant"])
+    x0 = np.asarray(task["x0"])
+    with _LOCK:
+        res = lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
+                        task["substeps"], task["u1_max"], task["u2_max"], task["rail"],
+                        task["done_level"], task.get("abort_level", 1e4),
+                        threads=task.get("threads"))
+    return res
+
+
+class _Variant:
+    def __init__(self, spec: StudySpec, index: int):
+        v = spec.roa.variants[index]
+        s = v.settings
+        self.name = v.name
+        self.index = index
+        self.s = s
+        model = preset(s["model"])
+        rate = s["control_rate"] if s["lqr_design"] == "discrete" else None
+        kw = {}
+        if "lqr_q" in s:
+            kw["q"] = s["lqr_q"]
+        if "lqr_r" in s:
+            kw["r"] = s["lqr_r"]
+        try:
+            self.K, self.P = lqr_design(model, control_rate=rate, **kw)
+        except ConfigError as exc:
+            raise ConfigError(f"{v.path}: {exc}") from None
+        changes = {k[6:]: val for k, val in s.items() if k.startswith("plant_")}
+        try:
+            self.plant = model.replace(**changes) if changes else model
+        except Exception as exc:
+            raise ConfigError(f"{v.path}: {exc}") from None
+        # the same directions w for every variant (seeded by the study only): variants with the
+        # same P test the very same states, so their levels compare like with like
+        rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 4]))
+        self.unit_e, self.kinds = ellipsoid_directions(self.P, spec.roa.samples_on,
+                                                       spec.roa.samples_inside, rng)
+        self.lo = None     # largest level confirmed so far
+        self.hi = None     # smallest level that failed so far
+        self.step = 0
+        self.done = False
+        self.history: list[dict] = []
+
+    def next_level(self, roa) -> float | None:
+        if self.done:
+            return None
+        if self.step == 0:
+            return roa.level_max
+        if self.step == 1:
+            return roa.level_min
+        if self.step >= roa.max_steps or self.hi / self.lo - 1.0 <= roa.rel_tol:
+            self.done = True
+            return None
+        return math.sqrt(self.lo * self.hi)
+
+    def record(self, level: float, ok: bool, rate: float, roa) -> None:
+        self.history.append({"step": self.step, "level": level, "confirmed": ok,
+                             "success_rate": rate})
+        if self.step == 0:
+            if ok:
+                self.lo, self.done = level, True
+            else:
+                self.hi = level
+        elif self.step == 1:
+            if ok:
+                self.lo = level
+            else:
+                self.lo, self.done = 0.0, True
+        elif ok:
+            self.lo = level
+        else:
+            self.hi = level
+        self.step += 1
+
+    def states(self, level: float) -> tuple[np.ndarray, np.ndarray]:
+        e = self.unit_e * math.sqrt(level)
+        return UPRIGHT[None, :] + e, e
+
+
+def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
+                  progress: bool = False, report: bool = True):
+    """Bisection of the confirmed level for every variant; one part per (variant, level)."""
+    from .engine import StudyResult, _Progress
+
+    t0 = time.perf_counter()
+    roa = spec.roa
+    variants = [_Variant(spec, i) for i in range(len(roa.variants))]
+    store = StudyStore(out, spec)
+    store.open(force=force, extra={"n_variants": len(variants)})
+    have = store.finished()
+    n_per = roa.samples_on + roa.samples_inside
+    own = executor is None
+    if own:  # one process per variant (levels of a variant are sequential), threads for the rest
+        cores = LocalExecutor().workers
+        n_proc = min(len(variants), cores)
+        ex = LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
+    else:
+        ex = executor
+    if isinstance(ex, LocalExecutor):  # compile once here; the workers then load the cache
+        v0 = variants[0]
+        lqr_batch(v0.plant, v0.K, v0.P, UPRIGHT[None, :], 0.002, threads=1)
+    est = 2 + math.ceil(math.log2(max(1.0, math.log(roa.level_max / roa.level_min)
+                                        / math.log1p(roa.rel_tol))))
+    bar = _Progress(len(variants) * min(roa.max_steps, est) * n_per, 0, 0, progress, spec.name)
+    names: list[str] = []
+    computed = 0
+    try:
+        while True:
+            todo = {}
+            for v in variants:
+                level = v.next_level(roa)
+                if level is None:
+                    continue
+                name = f"roa-{v.index:02d}-{v.step:03d}"
+                x0, e = v.states(level)
+                t = store.read_part(name, expect_rows=n_per) if name in have else None
+                if t is not None and np.allclose(t.column("level").to_numpy(), level, rtol=1e-12):
+                    _finish(v, level, t.column("success").to_numpy(zero_copy_only=False), roa)
+                    names.append(name)
+                    bar.update(n_per, int(np.sum(t.column("success").to_numpy(zero_copy_only=False))))
+                    continue
+                s = v.s
+                todo[name] = (v, level, x0, e, {
+                    "plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
+                    "duration": spec.duration, "control_rate": s["control_rate"],
+                    "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
+                    "rail": s["rail"], "done_level": roa.done_level,
+                    "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None})
+            if not todo and all(v.done for v in variants):
+                break
+            if not todo:
+                continue
+
+            def on_result(name, res, todo=todo):
+                nonlocal computed
+                v, level, x0, e, _ = todo[name]
+                ok = res["converged"] & (res["v_max"] <= v.s["stay_below"])
+                cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
+                        "level": np.full(n_per, level), "kind": v.kinds,
+                        "sample": np.arange(n_per)}
+                for j, sname in enumerate(STATE):
+                    cols[f"e_{sname}"] = e[:, j]
+                for j, sname in enumerate(STATE):
+                    cols[f"start_{sname}"] = x0[:, j]
+                cols.update({"success": ok, "converged": res["converged"],
+                             "v_max": res["v_max"], "v_end": res["v_end"],
+                             "stop_reason": res["stop_reason"], "t_end": res["t_end"]})
+                store.write_part(name, cols)
+                names.append(name)
+                computed += n_per
+                bar.update(n_per, int(ok.sum()))
+                _finish(v, level, ok, roa)
+
+            ex.run(run_roa_chunk, {k: t[4] for k, t in todo.items()}, on_result)
+    finally:
+        bar.close()
+        if own:
+            ex.close()
+    levels = roa_levels(variants, spec)
+    write_text_atomic(Path(out) / "roa.json", json.dumps(levels, indent=2) + "\n")
+    table = store.consolidate(sorted(names), sort_by=None)
+    result = StudyResult(out=Path(out), spec=spec, table=table, n_runs=table.num_rows,
+                         computed=computed, elapsed=time.perf_counter() - t0,
+                         summary={"roa": levels})
+    if report:
+        from .summary import write_roa_report
+
+        write_roa_report(out, spec, table, levels)
+    return result
+
+
+def _finish(v: _Variant, level: float, ok, roa) -> None:
+    ok = np.asarray(ok, dtype=bool)
+    v.record(level, bool(ok.all()), float(ok.mean()) if ok.size else float("nan"), roa)
+
+
+def roa_levels(variants, spec) -> dict:
+    out = {}
+    for v in variants:
+        s = {k: (None if isinstance(val, float) and math.isinf(val) else val)
+             for k, val in v.s.items()}
+        out[v.name] = {"confirmed_level": v.lo, "failed_level": v.hi, "steps": v.step,
+                       "samples_per_level": spec.roa.samples_on + spec.roa.samples_inside,
+                       "at_least_level_max": bool(v.lo == spec.roa.level_max),
+                       "below_level_min": bool(v.lo == 0.0), "settings": s,
+                       "history": v.history}
+    return out

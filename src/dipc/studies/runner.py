@@ -1,0 +1,275 @@
+"""One chunk of a study on the compiled batch path: plan rows in, metric columns out.
+
+:func:`run_chunk` is what every executor runs (in a local worker process, a Dask worker or the
+calling process). It turns the plan's axis columns into the arguments of
+:func:`dipc.simulate_many` — start states, the controller's model, ``plant_<p>`` overrides,
+SwingUpConfig and SimConfig fields, LQR weights and noise — runs the batch and returns the metric
+columns the study keeps. It is a pure function of its task, so any worker gives the same rows.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from ..batch import simulate_many
+from ..control import SwingUpConfig, check_control_rate
+from ..errors import ConfigError, DipcError
+from ..params import PARAM_FIELDS, Params, preset
+from ..sim import SimConfig
+from .axes import AXES, STATE
+
+#: numba's parallel kernels are not meant to be entered by several Python threads at once
+#: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
+_LOCK = threading.Lock()
+
+_CONTROL = [n for n, a in AXES.items() if a.group == "control"]
+_SIM = [n for n, a in AXES.items() if a.group == "sim"]
+_LQR_Q = [f"lqr_q_{s}" for s in STATE]
+_LQR_R = ["lqr_r_u1", "lqr_r_u2"]
+_NOISE = [f"noise_{s}" for s in STATE]
+
+#: rows per simulate_many call when the runs are recorded (energy metric): bounds memory
+RECORD_BATCH = 32
+
+
+def _py(v):
+    """numpy scalars as Python ones (the config dataclasses check isinstance int/bool)."""
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, np.str_):
+        return str(v)
+    return v
+
+
+class Columns:
+    """Per-run values of every axis: a plan column where there is one, else the base value."""
+
+    def __init__(self, columns: dict, base: dict):
+        self.cols = columns
+        self.base = base
+        self.n = len(columns["run"])
+
+    def has(self, name: str) -> bool:
+        return name in self.cols
+
+    def get(self, name: str) -> np.ndarray:
+        if name in self.cols:
+            return np.asarray(self.cols[name])
+        v = self.base[name]
+        if v is None and name.startswith("plant_"):
+            return self.get("model_" + name[6:])
+        return np.full(self.n, v)
+
+    def varies(self, name: str) -> bool:
+        return name in self.cols
+
+    def differs(self, name: str) -> bool:
+        """Set to something other than the registry default (in a column or in [fixed])."""
+        if name in self.cols:
+            return True
+        return self.base[name] != AXES[name].default
+
+
+def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tuple:
+    """(initial_states, params, overrides) for simulate_many from plan rows."""
+    c = Columns(columns, base)
+    n = c.n
+    x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in STATE])
+    ref = preset(model)
+    mnames = [f"model_{p}" for p in PARAM_FIELDS]
+    if any(c.varies(m) for m in mnames):
+        arrays = [c.get(m).astype(float) for m in mnames]
+        cache: dict = {}
+        params = []
+        for i in range(n):
+            key = tuple(float(a[i]) for a in arrays)
+            p = cache.get(key)
+            if p is None:
+                p = cache[key] = Params(*key)
+            params.append(p)
+    else:
+        params = ref.replace(**{p: float(base[f"model_{p}"]) for p in PARAM_FIELDS})
+    ov: dict = {}
+    for p in PARAM_FIELDS:
+        name = f"plant_{p}"
+        if c.varies(name):
+            ov[name] = [float(v) for v in c.get(name)]
+        elif base[name] is not None:
+            ov[name] = float(base[name])
+    for name in _CONTROL:
+        if c.varies(name):
+            ov[name] = [_py(v) for v in c.get(name)]
+        elif c.differs(name):
+            ov[name] = _py(base[name])
+    if any(c.differs(k) for k in _LQR_Q + _LQR_R + ["lqr_q_scale", "lqr_r_scale"]):
+        q = np.column_stack([c.get(k).astype(float) for k in _LQR_Q]) * c.get("lqr_q_scale")[:, None]
+        r = np.column_stack([c.get(k).astype(float) for k in _LQR_R]) * c.get("lqr_r_scale")[:, None]
+        ov["lqr_q"] = q if len(np.unique(q, axis=0)) > 1 else tuple(q[0])
+        ov["lqr_r"] = r if len(np.unique(r, axis=0)) > 1 else tuple(r[0])
+    for name in _SIM:
+        if c.varies(name):
+            ov[name] = [_py(v) for v in c.get(name)]
+        elif c.differs(name):
+            ov[name] = _py(base[name])
+    std = np.column_stack([c.get(k).astype(float) for k in _NOISE])
+    std = std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
+    if np.any(std > 0):
+        ov["noise_std"] = std
+    return x0, params, ov
+
+
+def validate_rows(columns: dict, base: dict, model: str, noise_profile,
+                  paths: dict | None = None) -> None:
+    """Build every distinct configuration the rows ask for, so that a bad value is reported
+    before the study starts (the core's own rules: SwingUpConfig, SimConfig, Params)."""
+    x0, params, ov = batch_arguments(columns, base, model, noise_profile)
+    n = len(x0)
+    bad = np.argwhere(~np.isfinite(x0))
+    if bad.size:
+        i, j = bad[0]
+        raise _row_error(columns, int(i), ConfigError(f"start_{STATE[j]} = {x0[i, j]!r}: must be finite"), paths)
+
+    def per_run(name, i):
+        v = ov[name]
+        if isinstance(v, list) or (isinstance(v, np.ndarray) and v.ndim == 2):
+            return v[i]
+        return v
+
+    cfg_keys = [k for k in ov if k in _CONTROL or k in ("lqr_q", "lqr_r")]
+    sim_keys = [k for k in ov if k in _SIM]
+    plant_keys = [k for k in ov if k.startswith("plant_")]
+    seen_cfg, seen_sim, seen_plant = set(), set(), set()
+    for i in range(n):
+        ck = {k: per_run(k, i) for k in cfg_keys}
+        for k in ("lqr_q", "lqr_r"):
+            if k in ck:
+                ck[k] = tuple(float(x) for x in ck[k])
+        sk = {k: per_run(k, i) for k in sim_keys}
+        key = (tuple(sorted(ck.items())), tuple(sorted(sk.items())))
+        try:
+            if key not in seen_cfg:
+                cfg = SwingUpConfig(**ck)
+                simc = SimConfig(**sk)
+                check_control_rate(cfg, simc.control_rate)
+                seen_cfg.add(key)
+                seen_sim.add(key[1])
+            pm = params[i] if isinstance(params, list) else params
+            pk = {k[6:]: float(per_run(k, i)) for k in plant_keys}
+            pkey = (id(pm), tuple(sorted(pk.items())))
+            if pkey not in seen_plant and pk:
+                pm.replace(**pk)
+                seen_plant.add(pkey)
+        except DipcError as exc:
+            raise _row_error(columns, i, exc, paths) from None
+        except TypeError as exc:  # a field of the wrong type the core did not catch
+            raise _row_error(columns, i, ConfigError(str(exc)), paths) from None
+
+
+def validate_plan(spec, plan) -> None:
+    """validate_rows for a whole study plan, with the sweeps' key paths in the messages."""
+    validate_rows(plan.columns, plan.base, spec.model, spec.noise_profile, plan.paths)
+
+
+def _row_error(columns, i, exc, paths=None) -> ConfigError:
+    """The core's message, prefixed with the sweep (its key path and name) and the run."""
+    sweep = str(columns["sweep"][i]) if "sweep" in columns else "?"
+    run = int(columns["run"][i])
+    msg = str(exc)
+    path = (paths or {}).get(sweep)
+    where = f"{path} ({sweep!r})" if path else f"sweep {sweep!r}"
+    return ConfigError(f"{where}, run {run}: {msg}")
+
+
+def run_chunk(task: dict) -> dict:
+    """Run one chunk: ``task`` holds ``columns`` (plan rows), ``base``, ``model``,
+    ``noise_profile``, ``duration``, ``metrics``, ``seed`` and ``threads``; returns the metric
+    columns (and ``run``) as NumPy arrays."""
+    cols = task["columns"]
+    x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
+    metrics = tuple(task["metrics"])
+    record = "energy_spent" in metrics
+    with _LOCK:
+        if not record:
+            res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
+                                threads=task.get("threads"), **ov)
+        else:
+            res = _run_recorded(x0, params, ov, task)
+    out = {"run": np.asarray(cols["run"], dtype=np.int64)}
+    for m in metrics:
+        if m == "final_state":
+            for j, s in enumerate(STATE):
+                out[f"final_{s}"] = res["final_state"][:, j].astype(float)
+        elif m == "stop_reason":
+            out[m] = np.asarray(res[m]).astype(str)
+        else:
+            out[m] = np.asarray(res[m])
+    return out
+
+
+def _take(v, lo, hi):
+    if isinstance(v, list):
+        return v[lo:hi]
+    if isinstance(v, np.ndarray) and v.ndim >= 1 and not isinstance(v, tuple):
+        return v[lo:hi]
+    return v
+
+
+def _run_recorded(x0, params, ov, task) -> dict:
+    """The batch in slices of RECORD_BATCH runs with every sample recorded, to add the energy
+    the actuators spend: Σ over hold intervals of |u1·Δx| + |u2·Δθ1| (exact work of a held input
+    while the velocity keeps its sign)."""
+    n = len(x0)
+    parts = []
+    rng = np.random.default_rng(task["seed"])
+    for lo in range(0, n, RECORD_BATCH):
+        hi = min(n, lo + RECORD_BATCH)
+        kw = {k: _take(v, lo, hi) for k, v in ov.items()}
+        pr = params[lo:hi] if isinstance(params, list) else params
+        res = simulate_many(x0[lo:hi], task["duration"], params=pr,
+                            seed=int(rng.integers(0, 2**31 - 1)), trajectories=1,
+                            threads=task.get("threads"), **kw)
+        s, u = res.pop("states"), res.pop("inputs")
+        res.pop("t"), res.pop("modes")
+        dx = np.diff(s[:, :, 0], axis=1)
+        dth = np.diff(s[:, :, 2], axis=1)
+        w = np.abs(u[:, :-1, 0] * dx) + np.abs(u[:, :-1, 1] * dth)
+        res["energy_spent"] = np.nansum(w, axis=1)
+        parts.append(res)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the batch kernel in this process, so that worker
+    processes started afterwards load one cache instead of each compiling it."""
+    from ..params import PAPER
+
+    with _LOCK:
+        simulate_many(np.array([[0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0]]), 0.002,
+                      params=PAPER, threads=1, noise_std=(0.0, 0.0, 0.0, 0.0, 0.0, 1e-9), seed=0)
+
+
+def empty_metrics(metrics) -> dict:
+    """Column names and dtypes of the metrics (for an empty table)."""
+    out = {}
+    for m in metrics:
+        if m == "final_state":
+            for s in STATE:
+                out[f"final_{s}"] = np.float64
+        elif m in ("success",):
+            out[m] = np.bool_
+        elif m in ("maneuvers", "drains", "n_lost"):
+            out[m] = np.int64
+        elif m == "stop_reason":
+            out[m] = str
+        else:
+            out[m] = np.float64
+    return out
+
+
+__all__ = ["run_chunk", "batch_arguments", "validate_rows", "validate_plan"]

@@ -1,0 +1,243 @@
+"""Sampling designs (grid, uniform random, Latin hypercube) and the run plan of a study.
+
+All randomness comes from ``numpy.random.default_rng`` seeded from the study's seed: the same
+study file gives the same plan on any machine, so a resumed study and a cluster run compute
+exactly the runs of the first attempt.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import preset
+from .axes import AXES, STATE, order_key
+from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
+
+# ---- designs --------------------------------------------------------------------------------
+
+def uniform(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
+    """n points uniform in the unit cube [0, 1)^d."""
+    return rng.random((n, d))
+
+
+def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
+    """n points in [0, 1)^d, one in each of the n equal slices of every coordinate.
+
+    Each coordinate is a random permutation of the slices 0 … n−1 with a uniform position
+    inside its slice (McKay, Beckman and Conover's design).
+    """
+    u = np.empty((n, d))
+    for j in range(d):
+        u[:, j] = (rng.permutation(n) + rng.random(n)) / n
+    return u
+
+
+def grid(levels: list[np.ndarray]) -> list[np.ndarray]:
+    """Full factorial of the level lists (first axis slowest); one column per axis."""
+    if not levels:
+        return []
+    idx = np.array(list(itertools.product(*[range(len(v)) for v in levels])), dtype=np.int64)
+    return [np.asarray(v, dtype=object if np.asarray(v).dtype.kind in "OUSb" else None)[idx[:, j]]
+            for j, v in enumerate(levels)]
+
+
+def _seed(*words: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence([int(w) for w in words]))
+
+
+def chunk_seed(study_seed: int, chunk: int) -> int:
+    """The noise seed handed to simulate_many for one chunk (independent of who runs it)."""
+    return int(np.random.SeedSequence([study_seed, 3, chunk]).generate_state(1)[0])
+
+
+# ---- base values ----------------------------------------------------------------------------
+
+def _resolve(value, base):
+    if isinstance(value, dict):
+        (mode, x), = value.items()
+        return base * (1.0 + x) if mode == "relative" else base + x
+    return value
+
+
+def resolve_base(spec: StudySpec, sweep_fixed: dict | None = None, parent: dict | None = None) -> dict:
+    """Every axis's value before sampling: defaults, then [fixed], then the sweep's fixed."""
+    if parent is None:
+        model = preset(spec.model)
+        base = {n: a.default for n, a in AXES.items()}
+        for n in AXES:
+            if n.startswith("model_"):
+                base[n] = getattr(model, n[6:])
+        layers = [spec.fixed]
+    else:
+        base = dict(parent)
+        layers = [sweep_fixed or {}]
+    for layer in layers:
+        # model first (plant defaults follow it), then everything else
+        for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
+            ref = base[k]
+            if ref is None and k.startswith("plant_"):
+                ref = base["model_" + k[6:]]
+            base[k] = _resolve(v, ref)
+    return base
+
+
+def plant_value(base: dict, name: str) -> float:
+    v = base[name]
+    return base["model_" + name[6:]] if v is None else v
+
+
+def _ref(base: dict, name: str):
+    return plant_value(base, name) if name.startswith("plant_") else base[name]
+
+
+def axis_levels(ax: AxisSpec, base: dict) -> np.ndarray:
+    """The grid levels of a gridded axis (absolute values)."""
+    if ax.values is not None:
+        return np.array(ax.values, dtype=object) if AXES[ax.name].kind in ("str", "bool") \
+            else np.array(ax.values, dtype=float if AXES[ax.name].kind == "float" else np.int64)
+    return _map(ax, _unit_grid(ax.steps), base)
+
+
+def _unit_grid(steps: int) -> np.ndarray:
+    return np.array([0.5]) if steps == 1 else np.linspace(0.0, 1.0, steps)
+
+
+def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
+    """Unit coordinates u ∈ [0, 1] to axis values."""
+    lo, hi = ax.lo, ax.hi
+    if AXES[ax.name].kind == "int":
+        if ax.steps is not None:  # grid: evenly spread integers
+            return np.unique(np.round(lo + u * (hi - lo)).astype(np.int64))
+        return np.minimum(np.floor(lo + u * (hi - lo + 1.0)), hi).astype(np.int64)
+    if ax.log:
+        v = np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
+    else:
+        v = lo + u * (hi - lo)
+    if ax.mode == "relative":
+        ref = _ref(base, ax.name)
+        return ref * (1.0 + v)
+    if ax.mode == "offset":
+        return _ref(base, ax.name) + v
+    return v
+
+
+def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """The points of one sweep (without starts and repeats): axis -> values."""
+    gridded = [a for a in sw.axes if a.gridded]
+    sampled = [a for a in sw.axes if not a.gridded]
+    cols: dict[str, np.ndarray] = {}
+    g_cols = grid([axis_levels(a, base) for a in gridded])
+    n_grid = len(g_cols[0]) if g_cols else 1
+    if sampled:
+        u = (latin_hypercube if sw.sampling == "lhs" else uniform)(sw.n, len(sampled), rng)
+        s_cols = [_map(a, u[:, j], base) for j, a in enumerate(sampled)]
+        n_s = sw.n
+    else:
+        s_cols, n_s = [], 1
+    # grid outer, samples inner (every grid point sees the same samples)
+    for a, c in zip(gridded, g_cols, strict=True):
+        cols[a.name] = np.repeat(c, n_s)
+    for a, c in zip(sampled, s_cols, strict=True):
+        cols[a.name] = np.tile(c, n_grid)
+    return cols
+
+
+# ---- the plan -------------------------------------------------------------------------------
+
+@dataclass
+class Plan:
+    """Every run of a study: one row per run, columns of absolute axis values."""
+
+    columns: dict            # name -> np.ndarray (run, sweep, repeat?, axes…, *_rel/_offset)
+    axis_columns: list       # the axis names among the columns
+    base: dict               # axis -> value after [fixed] (what a column not listed takes)
+    varied: dict             # sweep name -> axes it samples
+    n: int
+    chunk_size: int
+    paths: dict = None       # sweep name -> key path in the study file (for messages)
+
+    @property
+    def n_chunks(self) -> int:
+        return (self.n + self.chunk_size - 1) // self.chunk_size
+
+    def chunk_bounds(self, i: int) -> tuple[int, int]:
+        lo = i * self.chunk_size
+        return lo, min(self.n, lo + self.chunk_size)
+
+    def rows(self, lo: int, hi: int) -> dict:
+        return {k: v[lo:hi] for k, v in self.columns.items()}
+
+
+def build_plan(spec: StudySpec) -> Plan:
+    """All runs of a sweep study, in a fixed order: sweeps in file order; inside a sweep its
+    points (grid outer, samples inner), then repeats, then the [starts]."""
+    if spec.kind != "sweep":
+        raise spec_error("study.kind", spec.kind, "'sweep' for a run plan")
+    gbase = resolve_base(spec)
+    starts = None
+    if spec.starts is not None:
+        rng = _seed(spec.seed, 2) if spec.starts.seed is None else _seed(spec.starts.seed)
+        starts = sweep_points(spec.starts, gbase, rng)
+    names: set[str] = {f"start_{s}" for s in STATE}
+    rel_axes, off_axes = set(), set()
+    blocks = []
+    varied = {}
+    for i, sw in enumerate(spec.sweeps):
+        sbase = resolve_base(spec, sw.fixed, gbase)
+        rng = _seed(spec.seed, 1, i) if sw.seed is None else _seed(sw.seed)
+        pts = sweep_points(sw, sbase, rng)
+        n_pts = len(next(iter(pts.values()))) if pts else 1
+        reps = sw.repeat
+        use = starts if (starts is not None and sw.use_starts) else None
+        n_st = len(next(iter(use.values()))) if use else 1
+        n_rows = n_pts * reps * n_st
+        cols = {k: np.repeat(v, reps * n_st) for k, v in pts.items()}
+        if use:
+            for k, v in use.items():
+                if k not in cols:
+                    cols[k] = np.tile(v, n_pts * reps)
+        cols["repeat"] = np.tile(np.repeat(np.arange(reps, dtype=np.int64), n_st), n_pts)
+        blocks.append((sw, sbase, cols, n_rows))
+        varied[sw.name] = [a.name for a in sw.axes] + (list(use) if use else [])
+        names |= set(cols) - {"repeat"}
+        names |= set(sw.fixed)
+        rel_axes |= {a.name for a in sw.axes if a.mode == "relative"}
+        off_axes |= {a.name for a in sw.axes if a.mode == "offset"}
+    if spec.starts is not None:
+        off_axes |= {a.name for a in spec.starts.axes if a.mode == "offset"}
+        rel_axes |= {a.name for a in spec.starts.axes if a.mode == "relative"}
+    axis_cols = sorted(names, key=order_key)
+    n = sum(b[3] for b in blocks)
+    out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
+    for sw, sbase, cols, n_rows in blocks:
+        out["sweep"].append(np.full(n_rows, sw.name, dtype=object))
+        out["repeat"].append(cols["repeat"])
+        for k in axis_cols:
+            if k in cols:
+                out[k].append(cols[k])
+            else:
+                v = plant_value(sbase, k) if k.startswith("plant_") else sbase[k]
+                fill = object if _dtype(k) is str else _dtype(k)  # np.full(…, str) is '<U1'
+                out[k].append(np.full(n_rows, v, dtype=fill))
+    columns = {"run": np.arange(n, dtype=np.int64)}
+    for k, parts in out.items():
+        arr = np.concatenate(parts) if parts else np.empty(0)
+        columns[k] = arr.astype(_dtype(k)) if k not in ("sweep",) else arr.astype(str)
+    if not any(sw.repeat > 1 for sw in spec.sweeps):
+        del columns["repeat"]
+    for k in sorted(rel_axes, key=order_key):
+        ref = _ref(gbase, k)
+        columns[k + "_rel"] = columns[k] / ref - 1.0 if ref else np.full(n, np.nan)
+    for k in sorted(off_axes, key=order_key):
+        columns[k + "_offset"] = columns[k] - _ref(gbase, k)
+    return Plan(columns=columns, axis_columns=axis_cols, base=gbase, varied=varied, n=n,
+                chunk_size=spec.chunk_size, paths={sw.name: sw.path for sw in spec.sweeps})
+
+
+def _dtype(name: str):
+    kind = AXES[name].kind if name in AXES else "int"
+    return {"float": np.float64, "int": np.int64, "bool": np.bool_, "str": str}[kind]

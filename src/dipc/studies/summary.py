@@ -1,0 +1,518 @@
+"""The end of a study: ``report.md``, ``summary.json`` and figures (matplotlib, Agg canvas).
+
+For a sweep study: success rate overall and per sweep; success against each sampled axis; heat
+maps of the success rate over two axes; distributions of swing-up time, peaks and travel; and,
+when the study file asks for them in ``[summary]``, a ranking of configurations (``group_by``,
+with ``maximize`` for "the largest α that still succeeds") and a robustness score table
+(``scores = true``: success rate per sweep, as in the double_pendulum benchmark's robustness
+criteria). For a region-of-attraction study: the confirmed level of each variant and the success
+rate at each level tried.
+
+No pyplot: figures are drawn on ``matplotlib.figure.Figure`` with the Agg canvas, so nothing
+global (the backend of an interactive session) is changed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .axes import AXES
+from .store import version, write_text_atomic
+
+MAX_LEVELS = 25   # an axis with more distinct values than this is binned
+BINS = 12
+
+
+def _columns(table) -> dict:
+    out = {}
+    for name in table.column_names:
+        a = table.column(name).to_numpy(zero_copy_only=False)
+        out[name] = a
+    return out
+
+
+def _figure(w=6.4, h=4.0):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), dpi=110)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path: Path) -> str:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, bbox_inches="tight")
+    tmp.replace(path)
+    return path.name
+
+
+def _label(axis: str, rel: bool = False) -> str:
+    if rel:
+        return f"{axis} change [%]"
+    unit = AXES[axis].unit if axis in AXES else ""
+    return f"{axis} [{unit}]" if unit else axis
+
+
+def _x_of(cols: dict, axis: str, sel) -> tuple[np.ndarray, bool]:
+    """The coordinate to plot an axis on: its relative change (%) when it was varied that way."""
+    if axis + "_rel" in cols:
+        return 100.0 * cols[axis + "_rel"][sel], True
+    return cols[axis][sel], False
+
+
+def _levels(x: np.ndarray):
+    """(keys per run, sorted level values, labels): exact values, or quantile bins."""
+    if x.dtype.kind in "OUSb":
+        vals = sorted(set(x.tolist()), key=str)
+        return np.array([vals.index(v) for v in x.tolist()]), vals, [str(v) for v in vals]
+    xf = x.astype(float)
+    uniq = np.unique(xf[np.isfinite(xf)])
+    if len(uniq) <= MAX_LEVELS:
+        idx = np.searchsorted(uniq, xf)
+        return idx, list(uniq), [f"{v:.4g}" for v in uniq]
+    edges = np.unique(np.quantile(xf, np.linspace(0, 1, BINS + 1)))
+    idx = np.clip(np.searchsorted(edges, xf, side="right") - 1, 0, len(edges) - 2)
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    return idx, list(mids), [f"{v:.3g}" for v in mids]
+
+
+def success_by(x: np.ndarray, success: np.ndarray):
+    """(level values, labels, success rate, count) of success grouped by the levels of x."""
+    idx, vals, labels = _levels(x)
+    k = len(vals)
+    cnt = np.bincount(idx, minlength=k)
+    ok = np.bincount(idx, weights=success.astype(float), minlength=k)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = ok / cnt
+    return vals, labels, rate, cnt
+
+
+def _pct(v) -> str:
+    return "–" if v is None or not np.isfinite(v) else f"{100.0 * v:.1f} %"
+
+
+def _num(v, fmt="{:.3g}") -> str:
+    return "–" if v is None or not np.isfinite(v) else fmt.format(v)
+
+
+def _median(a):
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.median(a)) if a.size else float("nan")
+
+
+def _pctl(a, q):
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.percentile(a, q)) if a.size else float("nan")
+
+
+def _varied(spec, sweep_name: str, with_starts: bool = True) -> list[str]:
+    out = []
+    for sw in spec.sweeps:
+        if sw.name == sweep_name:
+            out = [a.name for a in sw.axes]
+            if with_starts and spec.starts is not None and sw.use_starts:
+                out += [a.name for a in spec.starts.axes if a.name not in out]
+    return out
+
+
+def write_report(out, spec, table) -> dict:
+    """report.md, summary.json and figures/ for a sweep study; returns the summary dict."""
+    out = Path(out)
+    figs = out / "figures"
+    _clear_figures(figs)
+    cols = _columns(table)
+    succ = cols["success"].astype(bool)
+    n = len(succ)
+    summ: dict = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(),
+                  "runs": n, "success_rate": float(succ.mean()) if n else float("nan"),
+                  "sweeps": {}}
+    lines = [f"# Study: {spec.summary.get('title', spec.name)}", ""]
+    if spec.description:
+        lines += [spec.description.strip(), ""]
+    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}",
+              f"- runs: {n}, duration {spec.duration:g} s each, seed {spec.seed}",
+              f"- success overall: **{_pct(summ['success_rate'])}**", ""]
+    if "stop_reason" in cols:
+        reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
+        lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
+    # per sweep
+    lines += ["## Sweeps", "", "| sweep | runs | success | median t_balance [s] | "
+              "p95 max abs u1 [N] | p95 max abs u2 [N·m] | median max abs x [m] |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
+    sweeps = [sw.name for sw in spec.sweeps]
+    for name in sweeps:
+        sel = cols["sweep"].astype(str) == name
+        s = succ[sel]
+        tb = cols.get("t_balance")
+        row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
+        row["median_t_balance"] = _median(tb[sel][s]) if tb is not None else float("nan")
+        row["p95_u1"] = _pctl(cols["max_abs_u1"][sel], 95) if "max_abs_u1" in cols else float("nan")
+        row["p95_u2"] = _pctl(cols["max_abs_u2"][sel], 95) if "max_abs_u2" in cols else float("nan")
+        row["median_x"] = _median(cols["max_abs_x"][sel]) if "max_abs_x" in cols else float("nan")
+        summ["sweeps"][name] = row
+        lines.append(f"| {name} | {row['runs']} | {_pct(row['success_rate'])} | "
+                     f"{_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
+                     f"{_num(row['p95_u2'])} | {_num(row['median_x'])} |")
+    lines.append("")
+    # robustness scores
+    if spec.summary.get("scores"):
+        lines += _scores(spec, cols, succ, figs, summ)
+    # ranking / maximize
+    if spec.summary.get("group_by"):
+        lines += _ranking(spec, cols, succ, summ)
+    # success vs each axis
+    # each sweep against its own axes (the score figure has them already), the shared starts
+    # against all runs
+    panels = [] if spec.summary.get("scores") else [
+        (name, a) for name in sweeps for a in _varied(spec, name, with_starts=False)]
+    if spec.starts is not None:
+        panels += [(None, a.name) for a in spec.starts.axes]
+    if panels:
+        fname = _success_panels(cols, succ, panels[:24], figs / "success_vs_axes.png",
+                                log_axes=_log_axes(spec))
+        lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
+    # heatmaps
+    pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
+    if not pairs:
+        for name in sweeps:
+            v = _varied(spec, name, with_starts=False)
+            if len(v) >= 2:
+                pairs.append((v[0], v[1]))
+        pairs = list(dict.fromkeys(pairs))[:4]
+    maps = []
+    for a, b in pairs:  # one map per sweep that varies both axes
+        for name in sweeps:
+            if {a, b} <= set(_varied(spec, name)):
+                maps.append((name, a, b))
+    maps = maps[:12]
+    if maps:
+        lines += ["## Success-rate maps", ""]
+    many = len({m[0] for m in maps}) > 1
+    for name, a, b in maps:
+        slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
+        fname = _heatmap(cols, succ, a, b, figs / (f"heatmap_{slug}_{a}_{b}.png" if many
+                                                   else f"heatmap_{a}_{b}.png"),
+                         cols["sweep"].astype(str) == name, name if many else None)
+        if fname:
+            lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
+    # distributions
+    fname = _distributions(cols, succ, figs / "distributions.png")
+    if fname:
+        lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
+    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
+    return summ
+
+
+def _clear_figures(figs: Path) -> None:
+    """Drop the figures of an earlier report (the folder is the report's own)."""
+    if figs.is_dir():
+        for f in figs.glob("*.png"):
+            try:
+                f.unlink()
+            except OSError:
+                pass
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    return v
+
+
+def _scores(spec, cols, succ, figs, summ) -> list[str]:
+    lines = ["## Robustness scores", "",
+             "Score = success rate over every run of the sweep (all perturbation values × all "
+             "start states), as the double_pendulum benchmark scores its robustness criteria.",
+             "", "| perturbation | axis | values | score | worst value (success) |",
+             "|---|---|---|---:|---|"]
+    summ["scores"] = {}
+    panels = []
+    for sw in spec.sweeps:
+        sel = cols["sweep"].astype(str) == sw.name
+        axes = [a.name for a in sw.axes]
+        ax = axes[0] if axes else None
+        score = float(succ[sel].mean()) if sel.any() else float("nan")
+        worst = "–"
+        entry = {"score": score, "axis": ax}
+        if ax is not None:
+            x, rel = _x_of(cols, ax, sel)
+            vals, labels, rate, _ = success_by(x, succ[sel])
+            j = int(np.nanargmin(rate)) if len(rate) else 0
+            worst = f"{labels[j]}{' %' if rel else ''} ({_pct(rate[j])})" if len(rate) else "–"
+            entry.update({"values": [_jsonable(v) for v in vals], "success": rate.tolist(),
+                          "relative": rel})
+            rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
+            panels.append((sw.name, ax))
+        else:
+            rng = "–"
+        summ["scores"][sw.name] = entry
+        lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
+    if panels:
+        fname = _success_panels(cols, succ, panels, figs / "robustness.png", per_sweep=True,
+                                log_axes=_log_axes(spec))
+        lines += ["", f"![robustness](figures/{fname})"]
+    return lines + [""]
+
+
+def _ranking(spec, cols, succ, summ) -> list[str]:
+    """Per sweep that varies a group_by axis: success per configuration, best first; with
+    ``maximize``, the largest value of that axis some configuration brings to the threshold."""
+    gb = spec.summary["group_by"]
+    use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & set(gb)]
+    summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
+    lines: list[str] = []
+    for name in use:
+        lines += _ranking_one(spec, cols, succ, summ, name, len(use) > 1)
+    return lines
+
+
+def _fmt_cfg(gb, k, skip=None) -> str:
+    return ", ".join(f"{a} = {v:.4g}" if isinstance(v, float) else f"{a} = {v}"
+                     for a, v in zip(gb, k, strict=True) if a != skip)
+
+
+def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
+    gb = spec.summary["group_by"]
+    keys = [cols[a] for a in gb]
+    combos: dict = {}
+    for i in np.nonzero(cols["sweep"].astype(str) == sweep)[0]:
+        k = tuple(_jsonable(np.asarray(c[i]).item()) for c in keys)
+        combos.setdefault(k, []).append(i)
+    tb = cols.get("t_balance")
+    rows = []
+    for k, idx in combos.items():
+        idx = np.array(idx)
+        rate = float(succ[idx].mean())
+        med = _median(tb[idx][succ[idx]]) if tb is not None else float("nan")
+        rows.append((k, rate, med, len(idx)))
+    rows.sort(key=lambda r: (-r[1], r[2] if np.isfinite(r[2]) else math.inf))
+    suffix = f": {sweep}" if titled else ""
+    lines = [f"## Best configurations{suffix}", "",
+             "| " + " | ".join(gb) + " | runs | success | median t_balance [s] |",
+             "|" + "---|" * len(gb) + "---:|---:|---:|"]
+    for k, rate, med, cnt in rows[:20]:
+        lines.append("| " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in k)
+                     + f" | {cnt} | {_pct(rate)} | {_num(med)} |")
+    summ["ranking"][sweep] = [{"config": dict(zip(gb, k, strict=True)), "success_rate": r,
+                               "median_t_balance": m, "runs": c} for k, r, m, c in rows]
+    mx = spec.summary.get("maximize")
+    if mx is None:
+        return lines + [""]
+    thr = spec.summary["threshold"]
+    j = gb.index(mx)
+    best = None
+    per_value: dict = {}
+    for k, rate, med, _cnt in rows:
+        v = k[j]
+        if v not in per_value or rate > per_value[v][0]:
+            per_value[v] = (rate, k, med)
+        if rate >= thr - 1e-12 and (best is None or v > best[0][j]):
+            best = (k, rate, med)
+    lines += ["", f"### Largest {mx} with success ≥ {_pct(thr)}{suffix}", ""]
+    if best is None:
+        lines.append(f"No value of {mx} reaches the threshold.")
+        summ["maximize"][sweep] = {"axis": mx, "threshold": thr, "value": None}
+    else:
+        k, rate, med = best
+        lines.append(f"**{mx} = {k[j]:.4g}** (success {_pct(rate)}, median t_balance "
+                     f"{_num(med)} s) with {_fmt_cfg(gb, k, mx)}.")
+        summ["maximize"][sweep] = {"axis": mx, "threshold": thr, "value": k[j],
+                                   "config": dict(zip(gb, k, strict=True)), "success_rate": rate}
+    lines += ["", f"| {mx} | best success | with |", "|---:|---:|---|"]
+    for v in sorted(per_value):
+        rate, k, _med = per_value[v]
+        vs = f"{v:.4g}" if isinstance(v, float) else str(v)
+        lines.append(f"| {vs} | {_pct(rate)} | {_fmt_cfg(gb, k, mx)} |")
+    summ["best_per_value"][sweep] = {str(v): {"success_rate": r, "config": dict(zip(gb, k, strict=True))}
+                                     for v, (r, k, _m) in per_value.items()}
+    # per setting of the other axes: the largest value up to which every smaller one passes
+    others = [a for a in gb if a != mx]
+    if others:
+        table: dict = {}
+        for k, rate, _med, _cnt in rows:
+            table.setdefault(tuple(x for a, x in zip(gb, k, strict=True) if a != mx), {})[k[j]] = rate
+        lines += ["", f"| {' | '.join(others)} | largest {mx} with every smaller one ≥ "
+                  f"{_pct(thr)} | success at each {mx} (ascending) |",
+                  "|" + "---|" * len(others) + "---:|---|"]
+        contig = {}
+        def order(t):
+            return tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)
+
+        for ok_key in sorted(table, key=order):
+            by_v = table[ok_key]
+            top = None
+            for v in sorted(by_v):
+                if by_v[v] >= thr - 1e-12:
+                    top = v
+                else:
+                    break
+            contig[ok_key] = top
+            cells = " | ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in ok_key)
+            top_s = "none" if top is None else (f"{top:.4g}" if isinstance(top, float) else str(top))
+            seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
+            lines.append(f"| {cells} | {top_s} | {seq} |")
+        summ.setdefault("contiguous_max", {})[sweep] = [
+            {"config": dict(zip(others, key, strict=True)), mx: top} for key, top in contig.items()]
+    return lines + [""]
+
+
+def _log_axes(spec) -> set:
+    out = set()
+    for sw in spec.sweeps + ([spec.starts] if spec.starts else []):
+        out |= {a.name for a in sw.axes if a.log}
+    return out
+
+
+def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False,
+                    log_axes: set = frozenset()) -> str:
+    k = len(panels)
+    nc = min(4, k)
+    nr = (k + nc - 1) // nc
+    fig = _figure(3.2 * nc, 2.5 * nr)
+    for i, (sweep, axis) in enumerate(panels):
+        ax = fig.add_subplot(nr, nc, i + 1)
+        sel = (cols["sweep"].astype(str) == sweep) if sweep is not None else np.ones(len(succ), bool)
+        x, rel = _x_of(cols, axis, sel)
+        vals, labels, rate, cnt = success_by(x, succ[sel])
+        if x.dtype.kind in "OUSb":
+            ax.bar(range(len(vals)), 100 * rate, color="tab:blue")
+            ax.set_xticks(range(len(vals)), labels, fontsize=7)
+        else:
+            ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3)
+            if axis in log_axes and not rel:
+                ax.set_xscale("log")
+        ax.set_ylim(-3, 103)
+        ax.set_xlabel(_label(axis, rel), fontsize=8)
+        ax.set_ylabel("success [%]", fontsize=8)
+        title = "all runs" if sweep is None else (
+            sweep if per_sweep or len({p[0] for p in panels}) > 1 else axis)
+        ax.set_title(title, fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _heatmap(cols, succ, a: str, b: str, path: Path, sel=None, title=None) -> str | None:
+    if a not in cols or b not in cols:
+        return None
+    if sel is None:
+        sel = np.ones(len(succ), dtype=bool)
+    succ = succ[sel]
+    xa, rel_a = _x_of(cols, a, sel)
+    xb, rel_b = _x_of(cols, b, sel)
+    ia, va, la = _levels(xa)
+    ib, vb, lb = _levels(xb)
+    if len(va) < 2 or len(vb) < 2:
+        return None
+    cnt = np.zeros((len(vb), len(va)))
+    ok = np.zeros_like(cnt)
+    np.add.at(cnt, (ib, ia), 1)
+    np.add.at(ok, (ib, ia), succ.astype(float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = np.where(cnt > 0, ok / cnt, np.nan)
+    fig = _figure(5.5, 4.2)
+    ax = fig.add_subplot(1, 1, 1)
+    im = ax.imshow(100 * rate, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
+    step_a = max(1, len(la) // 10)
+    step_b = max(1, len(lb) // 10)
+    ax.set_xticks(range(0, len(la), step_a), la[::step_a], fontsize=7, rotation=45)
+    ax.set_yticks(range(0, len(lb), step_b), lb[::step_b], fontsize=7)
+    ax.set_xlabel(_label(a, rel_a))
+    ax.set_ylabel(_label(b, rel_b))
+    ax.set_title(f"success rate: {a} × {b}" + (f" ({title})" if title else ""), fontsize=10)
+    fig.colorbar(im, ax=ax, label="success [%]")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _distributions(cols, succ, path: Path) -> str | None:
+    """Histograms over the successful runs (a diverged run's peaks say nothing); over all runs
+    when none succeeded."""
+    names = [(m, u) for m, u in (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
+                                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"),
+                                 ("energy_spent", "J"), ("maneuvers", ""))
+             if m in cols]
+    if not names:
+        return None
+    nc = min(3, len(names))
+    nr = (len(names) + nc - 1) // nc
+    fig = _figure(3.3 * nc, 2.5 * nr)
+    for i, (m, unit) in enumerate(names):
+        ax = fig.add_subplot(nr, nc, i + 1)
+        only_ok = bool(succ.any())
+        v = np.asarray(cols[m][succ] if only_ok else cols[m], dtype=float)
+        v = v[np.isfinite(v)]
+        if v.size:
+            ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)))),
+                    color="tab:green" if only_ok else "tab:blue", alpha=0.8)
+        label = f"{m} [{unit}]" if unit else m
+        ax.set_xlabel(label + (" (successful)" if only_ok else " (all runs)"), fontsize=8)
+        ax.set_ylabel("runs", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+# ---- region of attraction ------------------------------------------------------------------
+
+def write_roa_report(out, spec, table, levels: dict) -> dict:
+    out = Path(out)
+    _clear_figures(out / "figures")
+    lines = [f"# Region of attraction: {spec.summary.get('title', spec.name)}", ""]
+    if spec.description:
+        lines += [spec.description.strip(), ""]
+    r = spec.roa
+    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}",
+              f"- per level: {r.samples_on} states on eᵀPe = c and {r.samples_inside} inside, "
+              f"LQR alone for {spec.duration:g} s; bisection on [{r.level_min:g}, "
+              f"{r.level_max:g}] to a relative width of {r.rel_tol:g}", "",
+              "| variant | design | u1_max [N] | u2_max [N·m] | stay below | confirmed c | "
+              "first failing c | levels tried |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for name, d in levels.items():
+        s = d["settings"]
+        def lim(v):
+            return "∞" if v is None else f"{v:g}"
+        conf = d["confirmed_level"]
+        conf_s = ("≥ " if d["at_least_level_max"] else "") + (
+            f"< {r.level_min:g}" if d["below_level_min"] else f"{conf:.4g}")
+        fail = d["failed_level"]
+        lines.append(f"| {name} | {s['lqr_design']} | {lim(s['u1_max'])} | {lim(s['u2_max'])} | "
+                     f"{lim(s['stay_below'])} | **{conf_s}** | "
+                     f"{'–' if fail is None else f'{fail:.4g}'} | {d['steps']} |")
+    fig = _figure(6.4, 4.0)
+    ax = fig.add_subplot(1, 1, 1)
+    for name, d in levels.items():
+        h = sorted(d["history"], key=lambda e: e["level"])
+        ax.semilogx([e["level"] for e in h], [100 * e["success_rate"] for e in h], "o-",
+                    ms=3, label=name)
+    ax.set_xlabel("level c of V(e) = eᵀPe")
+    ax.set_ylabel("sampled states caught [%]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fname = _save(fig, out / "figures" / "roa_levels.png")
+    lines += ["", f"![success vs level](figures/{fname})", ""]
+    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
+    summ = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(), "roa": levels}
+    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
+    return summ

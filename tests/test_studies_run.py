@@ -1,0 +1,264 @@
+"""Running studies: executors agree run for run, resuming after Ctrl-C / a killed client / a
+killed worker loses and recomputes nothing, the store refuses another study's results, the CLI
+never shows a traceback."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import dipc
+from dipc.studies import InlineExecutor, LocalExecutor, run_study
+from dipc.studies.cli import study_command
+from dipc.studies.runner import run_chunk
+from dipc.studies.spec import parse_study
+from dipc.studies.store import META_HASH, META_STUDY, META_VERSION, tables_equal
+
+STUDY = """\
+[study]
+name = "tiny"
+duration = 1.5
+seed = 9
+chunk_size = 8
+metrics = ["success", "times", "peaks", "travel", "final_state", "stop_reason"]
+
+[fixed]
+u1_max = 60.0
+
+[starts]
+sampling = "lhs"
+n = 4
+start_th2 = { offset = [-0.2, 0.2] }
+
+[[sweep]]
+name = "m2"
+plant_m2 = { relative = [-0.3, 0.3], steps = 3 }
+
+[[sweep]]
+name = "noisy"
+sampling = "random"
+n = 3
+alpha = { range = [0.15, 0.25] }
+noise_level = [0.0, 1.0]
+"""
+N_RUNS = 3 * 4 + 3 * 2 * 4
+
+
+def write_study(tmp_path, text=STUDY, name="tiny.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted study, run inline (one process)."""
+    d = tmp_path_factory.mktemp("ref")
+    res = run_study(write_study(d), d / "out", InlineExecutor(), report=False)
+    return res.table
+
+
+def test_inline_study_rows_metadata_and_resume(reference, tmp_path):
+    t = reference
+    assert t.num_rows == N_RUNS
+    assert t.column("run").to_pylist() == list(range(N_RUNS))
+    for c in ("sweep", "plant_m2", "plant_m2_rel", "alpha", "noise_level", "start_th2",
+              "start_th2_offset", "success", "t_balance", "max_abs_u1", "final_th2", "stop_reason"):
+        assert c in t.column_names, c
+    meta = t.schema.metadata
+    assert meta[META_STUDY].decode() == STUDY
+    assert meta[META_VERSION].decode() == dipc.__version__
+    assert meta[META_HASH].decode() == parse_study(STUDY).hash
+    # the inputs are respected: u1 saturated at the fixed limit
+    assert np.all(t.column("max_abs_u1").to_numpy() <= 60.0 + 1e-9)
+    # running again in the same folder reuses everything
+    out = tmp_path / "out"
+    first = run_study(write_study(tmp_path), out, InlineExecutor(), report=False)
+    again = run_study(write_study(tmp_path), out, InlineExecutor(), report=False)
+    assert first.computed == N_RUNS and again.computed == 0
+    assert tables_equal(again.table, reference)
+
+
+def test_local_processes_equal_inline_run_for_run(reference, tmp_path):
+    with LocalExecutor(workers=2) as ex:
+        res = run_study(write_study(tmp_path), tmp_path / "out", ex, report=False)
+    assert tables_equal(res.table, reference)
+
+
+def test_a_row_equals_a_direct_simulate_many_call(reference):
+    t = reference.to_pydict()
+    i = 5
+    start = [t[f"start_{s}"][i] for s in ("x", "xd", "th1", "th1d", "th2", "th2d")]
+    r = dipc.simulate_many(np.array([start]), 1.5, u1_max=60.0, plant_m2=t["plant_m2"][i])
+    assert r["max_abs_u1"][0] == t["max_abs_u1"][i]
+    assert r["t_pump_end"][0] == t["t_pump_end"][i] or (
+        np.isnan(r["t_pump_end"][0]) and np.isnan(t["t_pump_end"][i]))
+    assert r["final_state"][0][4] == t["final_th2"][i]
+
+
+def test_changed_study_is_refused_unless_forced(tmp_path):
+    out = tmp_path / "out"
+    run_study(write_study(tmp_path), out, InlineExecutor(), report=False)
+    changed = write_study(tmp_path, STUDY.replace("seed = 9", "seed = 10"), "changed.toml")
+    with pytest.raises(dipc.ConfigError, match="different study file.*--force"):
+        run_study(changed, out, InlineExecutor(), report=False)
+    res = run_study(changed, out, InlineExecutor(), force=True, report=False)
+    assert res.computed == N_RUNS
+    assert res.table.schema.metadata[META_HASH].decode() == parse_study(changed.read_text()).hash
+
+
+# ---- a worker that dies mid-chunk ---------------------------------------------------------
+
+def dying_chunk(task):
+    """run_chunk, except that the worker process dies the first time it gets run 16's chunk."""
+    marker = Path(os.environ["DIPC_TEST_MARKER"])
+    if 16 in list(task["columns"]["run"]) and not marker.exists():
+        marker.write_text("died once\n")
+        os._exit(17)
+    return run_chunk(task)
+
+
+class DyingExecutor(LocalExecutor):
+    def run(self, fn, tasks, on_result):
+        return super().run(dying_chunk, tasks, on_result)
+
+
+def test_killed_worker_has_its_chunk_redone(reference, tmp_path, monkeypatch):
+    marker = tmp_path / "marker"
+    monkeypatch.setenv("DIPC_TEST_MARKER", str(marker))
+    with DyingExecutor(workers=2) as ex:
+        res = run_study(write_study(tmp_path), tmp_path / "out", ex, report=False)
+    assert marker.exists()
+    assert tables_equal(res.table, reference)
+
+
+# ---- interrupting the client ----------------------------------------------------------------
+
+SLOW = STUDY.replace("chunk_size = 8", "chunk_size = 3").replace("duration = 1.5", "duration = 3.0")
+
+
+def _start(study, out):
+    return subprocess.Popen([sys.executable, "-m", "dipc.studies", str(study), "--out", str(out),
+                             "--workers", "1", "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _wait_parts(proc, out, n, timeout=120.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if len(list((out / "parts").glob("*.parquet"))) >= n:
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.02)
+    return False
+
+
+def test_interrupted_study_resumes_without_recomputing(tmp_path):
+    study = write_study(tmp_path, SLOW, "slow.toml")
+    n_chunks = -(-N_RUNS // 3)
+    ref = run_study(study, tmp_path / "ref", InlineExecutor(), report=False).table
+    out = tmp_path / "out"
+    # 1) Ctrl-C: exit 130, a one-line message, no traceback, finished chunks on disk
+    p = _start(study, out)
+    assert _wait_parts(p, out, 1), p.communicate()
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    n1 = len(list((out / "parts").glob("*.parquet")))
+    assert 1 <= n1 < n_chunks
+    # 2) a killed client (and its workers): SIGKILL to the whole process group
+    p = _start(study, out)
+    assert _wait_parts(p, out, n1 + 1), p.communicate()
+    os.killpg(p.pid, signal.SIGKILL)
+    p.communicate(timeout=60)
+    parts = {f.name: f.stat().st_mtime_ns for f in (out / "parts").glob("*.parquet")}
+    assert len(parts) < n_chunks
+    assert not (out / "results.parquet").exists()
+    # 3) start again: only the missing chunks run, and the table equals the uninterrupted one
+    assert study_command([str(study), "--out", str(out), "--workers", "1", "--quiet",
+                          "--no-report"]) == 0
+    for name, mtime in parts.items():
+        assert (out / "parts" / name).stat().st_mtime_ns == mtime, name
+    assert not list((out / "parts").glob("*.tmp"))
+    table = pq.read_table(out / "results.parquet")
+    assert tables_equal(table, ref)
+
+
+# ---- the command line -----------------------------------------------------------------------
+
+def test_cli_bad_input_is_one_line_and_status_2(tmp_path, capsys):
+    assert study_command([str(tmp_path / "missing.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "missing.toml" in err[0]
+    bad = write_study(tmp_path, STUDY.replace("plant_m2 =", "plant_mass2 ="), "bad.toml")
+    assert study_command([str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "sweep[0].plant_mass2" in err and "did you mean 'plant_m2'" in err
+    assert "Traceback" not in err
+    assert study_command([str(write_study(tmp_path)), "--scheduler", "nonsense"]) == 2
+    assert "tcp://HOST:PORT" in capsys.readouterr().err
+
+
+def test_cli_check_list_print_and_report(tmp_path, capsys):
+    study = write_study(tmp_path)
+    assert study_command([str(study), "--check"]) == 0
+    assert f"{N_RUNS} runs in {-(-N_RUNS // 8)} chunks" in capsys.readouterr().out
+    assert study_command(["--list"]) == 0
+    assert "builtin:robustness" in capsys.readouterr().out
+    assert study_command(["builtin:smoke", "--print"]) == 0
+    assert capsys.readouterr().out.startswith("# A small study")
+    out = tmp_path / "out"
+    run_study(study, out, InlineExecutor(), report=True)
+    for f in ("report.md", "summary.json", "study.toml", "manifest.json",
+              "figures/success_vs_axes.png", "figures/distributions.png"):
+        assert (out / f).is_file(), f
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "| m2 |" in report and "success overall" in report
+    (out / "report.md").unlink()
+    assert study_command([str(study), "--out", str(out), "--report-only", "--quiet"]) == 0
+    assert (out / "report.md").is_file()
+
+
+def test_energy_metric_from_recorded_runs(tmp_path):
+    text = """
+[study]
+duration = 1.0
+metrics = ["success", "t_pump_end", "max_abs_u1", "energy_spent"]
+[[sweep]]
+start_th2 = { offset = [-0.1, 0.1], steps = 3 }
+"""
+    res = run_study(parse_study(text, "e.toml"), tmp_path / "e", InlineExecutor(), report=False)
+    e = res.table.column("energy_spent").to_numpy()
+    assert np.all(np.isfinite(e)) and np.all(e > 0)
+    plain = run_study(parse_study(text.replace(', "energy_spent"', ""), "p.toml"), tmp_path / "p",
+                      InlineExecutor(), report=False)
+    assert np.array_equal(plain.table.column("max_abs_u1").to_numpy(),
+                          res.table.column("max_abs_u1").to_numpy())
+
+
+def test_progress_bar_shows_runs_success_and_time_left():
+    import io
+
+    from dipc.studies.engine import _Progress, show_progress
+
+    assert show_progress(quiet=True) is False
+    buf = io.StringIO()
+    bar = _Progress(40, 10, 5, True, "demo", file=buf)
+    bar.update(10, 10)
+    bar.bar.refresh()
+    text = buf.getvalue()
+    bar.close()
+    assert "demo" in text and "20/40" in text and "success 75.0 %" in text and "<" in text
+    quiet = _Progress(40, 0, 0, False, "demo")
+    quiet.update(10, 1)
+    assert quiet.bar is None

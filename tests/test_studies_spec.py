@@ -1,0 +1,273 @@
+"""Study files: parsing, validation messages, sampling designs and the run plan (no simulation)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dipc
+from dipc.studies import axes
+from dipc.studies.builtin import BUILTIN
+from dipc.studies.runner import batch_arguments, validate_plan
+from dipc.studies.sampling import build_plan, chunk_seed, latin_hypercube, uniform
+from dipc.studies.spec import load_study, parse_study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL = """
+[study]
+name = "small"
+duration = 2.0
+seed = 3
+chunk_size = 7
+
+[fixed]
+u1_max = 40.0
+plant_m2 = { relative = 0.1 }
+
+[starts]
+sampling = "lhs"
+n = 3
+start_th2 = { offset = [-0.2, 0.2] }
+
+[[sweep]]
+name = "m0"
+plant_m0 = { relative = [-0.5, 0.5], steps = 5 }
+
+[[sweep]]
+name = "gains"
+sampling = "random"
+n = 4
+alpha = { range = [0.1, 0.3] }
+k1 = [1.0, 2.0]
+fixed = { k3 = 500.0 }
+"""
+
+
+def bad(text, *needles):
+    with pytest.raises(dipc.ConfigError) as ei:
+        spec = parse_study(text, "t.toml")
+        plan = build_plan(spec)
+        validate_plan(spec, plan)
+    msg = str(ei.value)
+    assert "\n" not in msg
+    for n in needles:
+        assert n in msg, msg
+    return msg
+
+
+# ---- designs --------------------------------------------------------------------------------
+
+def test_latin_hypercube_has_one_point_per_slice_in_every_dimension():
+    rng = np.random.default_rng(1)
+    u = latin_hypercube(50, 4, rng)
+    assert u.shape == (50, 4)
+    for j in range(4):
+        assert sorted(np.floor(u[:, j] * 50).astype(int)) == list(range(50))
+    assert np.all((u >= 0) & (u < 1))
+
+
+def test_designs_are_reproducible_from_the_seed():
+    a = latin_hypercube(10, 3, np.random.default_rng(5))
+    b = latin_hypercube(10, 3, np.random.default_rng(5))
+    c = latin_hypercube(10, 3, np.random.default_rng(6))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    u = uniform(1000, 2, np.random.default_rng(0))
+    assert 0.45 < u.mean() < 0.55
+
+
+def test_chunk_seed_depends_on_study_seed_and_chunk_only():
+    assert chunk_seed(1, 0) == chunk_seed(1, 0)
+    assert len({chunk_seed(1, i) for i in range(50)}) == 50
+    assert chunk_seed(1, 0) != chunk_seed(2, 0)
+
+
+# ---- plan -----------------------------------------------------------------------------------
+
+def test_plan_rows_columns_and_order():
+    spec = parse_study(SMALL, "small.toml")
+    plan = build_plan(spec)
+    assert plan.n == 5 * 3 + 4 * 2 * 3
+    assert plan.n_chunks == math.ceil(plan.n / 7)
+    c = plan.columns
+    assert list(c["run"]) == list(range(plan.n))
+    assert list(c["sweep"][:15]) == ["m0"] * 15
+    # relative grid: m0 × (1 + r), slowest axis first, the 3 starts inside
+    m0 = dipc.PAPER.m0
+    np.testing.assert_allclose(c["plant_m0"][:15:3], m0 * (1 + np.linspace(-0.5, 0.5, 5)))
+    np.testing.assert_allclose(c["plant_m0_rel"][:15:3], np.linspace(-0.5, 0.5, 5))
+    # a sweep that does not vary an axis keeps its base value; plant_m2 follows [fixed]
+    assert np.all(c["plant_m0"][15:] == m0)
+    assert "plant_m2" not in c  # fixed globally: in the metadata, not a column
+    assert plan.base["plant_m2"] == pytest.approx(dipc.PAPER.m2 * 1.1)
+    # the same starts for every sweep point; offsets around the paper's start
+    th2 = c["start_th2"]
+    assert np.allclose(th2[:3], th2[3:6]) and np.allclose(th2[:3], th2[15:18])
+    assert np.all(np.abs(c["start_th2_offset"]) <= 0.2)
+    np.testing.assert_allclose(th2, dipc.PAPER_START[4] + c["start_th2_offset"])
+    # sweep-fixed k3 is a column (it differs between sweeps)
+    assert set(c["k3"][:15]) == {1000.0} and set(c["k3"][15:]) == {500.0}
+    # random alpha in its range, k1 gridded outside the samples
+    assert np.all((c["alpha"][15:] >= 0.1) & (c["alpha"][15:] <= 0.3))
+    assert list(c["k1"][15:27:3]) == [1.0] * 4
+
+
+def test_plan_is_the_same_for_the_same_file_and_changes_with_the_seed():
+    a = build_plan(parse_study(SMALL))
+    b = build_plan(parse_study(SMALL))
+    for k in a.columns:
+        assert np.array_equal(a.columns[k], b.columns[k]), k
+    c = build_plan(parse_study(SMALL.replace("seed = 3", "seed = 4")))
+    assert not np.array_equal(a.columns["start_th2"], c.columns["start_th2"])
+
+
+def test_hash_ignores_comments_but_not_content():
+    a = parse_study(SMALL)
+    b = parse_study("# a comment\n" + SMALL)
+    c = parse_study(SMALL.replace("n = 4", "n = 5"))
+    assert a.hash == b.hash != c.hash
+
+
+def test_batch_arguments_map_axes_to_simulate_many():
+    spec = parse_study(SMALL)
+    plan = build_plan(spec)
+    rows = plan.rows(15, 18)
+    x0, params, ov = batch_arguments(rows, plan.base, spec.model, spec.noise_profile)
+    assert x0.shape == (3, 6)
+    assert params == dipc.PAPER
+    assert ov["u1_max"] == 40.0
+    assert ov["plant_m2"] == pytest.approx(dipc.PAPER.m2 * 1.1)
+    assert ov["k3"] == [500.0] * 3 and len(ov["alpha"]) == 3
+    assert "noise_std" not in ov
+
+
+def test_noise_level_and_lqr_scale_axes():
+    text = """
+[study]
+duration = 1.0
+[[sweep]]
+noise_level = [0.0, 2.0]
+lqr_r_scale = [1.0, 4.0]
+"""
+    spec = parse_study(text)
+    plan = build_plan(spec)
+    x0, _, ov = batch_arguments(plan.rows(0, 4), plan.base, spec.model, spec.noise_profile)
+    np.testing.assert_allclose(ov["noise_std"][2], 2.0 * np.array(axes.NOISE_PROFILE))
+    np.testing.assert_allclose(ov["noise_std"][0], 0.0)
+    np.testing.assert_allclose(ov["lqr_r"][1], 4.0 * np.array(dipc.control.DEFAULT_R))
+
+
+def test_model_axes_give_one_params_per_run():
+    text = """
+[study]
+duration = 1.0
+[[sweep]]
+model_m2 = [0.1, 0.12]
+"""
+    spec = parse_study(text)
+    plan = build_plan(spec)
+    _, params, ov = batch_arguments(plan.rows(0, 2), plan.base, spec.model, spec.noise_profile)
+    assert [p.m2 for p in params] == [0.1, 0.12]
+    assert not any(k.startswith("plant_") for k in ov)   # the plant follows the model
+
+
+# ---- errors ---------------------------------------------------------------------------------
+
+def test_misspelt_axis_names_the_path_and_suggests():
+    msg = bad("[[sweep]]\nname = 'a'\nplant_mo = [1.0]\n", "sweep[0]", "plant_mo",
+              "did you mean 'plant_m0'")
+    assert "unknown key" in msg
+    bad("[study]\nduraton = 3\n[[sweep]]\nk1 = [1.0]\n", "study.duraton", "did you mean 'duration'")
+    bad("[fixed]\nu1max = 3.0\n[[sweep]]\nk1 = [1.0]\n", "fixed.u1max", "did you mean 'u1_max'")
+    bad("[sweeps]\n", "sweeps", "did you mean 'sweep'")
+
+
+def test_bad_values_name_path_value_and_allowed():
+    bad("[study]\nduration = -1\n[[sweep]]\nk1 = [1.0]\n", "study.duration = -1", "> 0")
+    bad("[[sweep]]\nk1 = {range = [2.0, 1.0], steps = 3}\n", "sweep[0].k1.range", "lo ≤ hi")
+    bad("[[sweep]]\nk1 = {range = [1.0, 2.0]}\n", "sweep[0].k1", "steps")
+    bad("[[sweep]]\nsampling = 'lhs'\nk1 = {range = [1.0, 2.0]}\n", "sweep[0].n")
+    bad("[[sweep]]\nsampling = 'sobol'\nk1 = [1.0]\n", "sweep[0].sampling", "'grid', 'random', 'lhs'")
+    bad("[[sweep]]\nplant_m0 = {relative = [-1.5, 0.5], steps = 3}\n", "relative", "> −1")
+    bad("[[sweep]]\nk1 = 2.0\n", "sweep[0].k1", "fixed")
+    bad("[study]\nmetrics = ['succes']\n[[sweep]]\nk1 = [1.0]\n", "study.metrics[0]",
+        "did you mean 'success'")
+    bad("[[sweep]]\nlqr_design = ['discrete', 'continous']\n", "sweep[0].lqr_design.values[1]",
+        "did you mean 'continuous'")
+    bad("[fixed]\nstart = [0, 0, 1]\n[[sweep]]\nk1 = [1.0]\n", "fixed.start", "6 numbers")
+    bad("[[sweep]]\ndelay = [0, 1.5]\n", "sweep[0].delay.values[1]", "integer")
+
+
+def test_values_the_core_refuses_are_reported_before_running():
+    msg = bad("[[sweep]]\nname = 'g'\nk3 = [500.0, 5000.0]\n", "sweep[0] ('g')", "control_rate",
+              "k3 = 5000")
+    assert "run 1" in msg
+    bad("[[sweep]]\nname = 'a'\nalpha = [0.2, 2.0]\n", "alpha = 2.0", "π/2")
+    bad("[[sweep]]\nplant_m0 = [-1.0]\n", "m0")
+
+
+def test_cart_friction_is_not_yet_supported():
+    msg = bad("[[sweep]]\ncart_friction = [0.0, 0.1]\n", "sweep[0].cart_friction", "not yet supported")
+    assert "friction" in msg
+    bad("[fixed]\ncart_friction = 0.1\n[[sweep]]\nk1 = [1.0]\n", "fixed.cart_friction",
+        "not yet supported")
+
+
+def test_missing_file_and_builtin_names():
+    with pytest.raises(dipc.ConfigError, match="existing study file"):
+        load_study("/nonexistent/x.toml")
+    with pytest.raises(dipc.ConfigError, match="did you mean 'robustness'"):
+        load_study("builtin:robustnes")
+    with pytest.raises(dipc.ConfigError, match="not valid TOML"):
+        parse_study("[study\n", "x.toml")
+
+
+# ---- the built-in studies ------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", sorted(BUILTIN))
+def test_builtin_studies_parse_and_match_the_examples(name):
+    spec = load_study(f"builtin:{name}")
+    example = ROOT / "examples" / "studies" / f"{name}.toml"
+    assert example.read_text(encoding="utf-8") == BUILTIN[name]
+    if spec.kind == "sweep":
+        plan = build_plan(spec)
+        validate_plan(spec, plan)
+        if name == "robustness":
+            assert plan.n >= 10_000
+            assert len(spec.sweeps) == 13
+
+
+def test_paper_start_matches_the_package():
+    assert axes.PAPER_START == pytest.approx(dipc.PAPER_START)
+
+
+def test_categorical_and_integer_axes_fill_other_sweeps_with_the_base():
+    text = """
+[study]
+duration = 1.0
+[[sweep]]
+name = "cat"
+brake_at_peak = [true, false]
+lqr_design = ["discrete", "continuous"]
+[[sweep]]
+name = "int"
+delay = { range = [0, 3], steps = 4 }
+[[sweep]]
+name = "rnd"
+sampling = "random"
+n = 5
+substeps = { range = [1, 4] }
+"""
+    spec = parse_study(text)
+    plan = build_plan(spec)
+    validate_plan(spec, plan)
+    c = plan.columns
+    assert list(c["lqr_design"]) == ["discrete", "continuous"] * 2 + ["discrete"] * 9
+    assert list(c["brake_at_peak"][:4]) == [True, True, False, False]
+    assert list(c["delay"][4:8]) == [0, 1, 2, 3] and c["delay"].dtype == np.int64
+    assert set(c["substeps"][8:]) <= {1, 2, 3, 4}
+    _, _, ov = batch_arguments(plan.rows(0, 13), plan.base, spec.model, spec.noise_profile)
+    assert all(type(v) is int for v in ov["delay"]) and all(type(v) is bool for v in ov["brake_at_peak"])
