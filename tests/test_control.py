@@ -180,3 +180,45 @@ def test_sampled_brake_decay_matches_the_safe_rate_rule():
 def test_bad_controller_settings_name_the_field(field, value):
     with pytest.raises(ConfigError, match=field):
         dipc.SwingUpConfig(**{field: value})
+
+
+class _BrakeOnly:
+    """Case II alone (brake and hold), for the delay tests."""
+
+    mode_names = ("brake",)
+    mode_code = 0
+
+    def __init__(self, k3):
+        self.k3 = k3
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, s):
+        return control.case2_inputs(P, s, k2=1.0, k3=self.k3)
+
+
+@pytest.mark.parametrize("delay", [1, 2, 3])
+def test_delay_limit_of_the_sampled_brake_matches_the_plant(delay):
+    """With d samples of delay the brake is stable only below k3/f = 2·sin(π/(2(2d+1)));
+    the plant, braked through a delayed measurement, decays just below and grows just above."""
+    f = 1000.0
+    crit = control.max_safe_k3(f, delay)
+    s0 = (0.0, 0.0, 1.5, 0.5, 0.3, 0.0)
+    sim = dipc.SimConfig(control_rate=f, delay=delay)
+    ends = {}
+    for k3 in (0.8 * crit, 1.2 * crit):
+        tr = dipc.simulate(P, _BrakeOnly(k3), s0, 0.5, sim, engine="python")
+        late = np.abs(tr.states[-40:, 3])
+        ends[k3] = late.max() if tr.stop_reason == "duration" else math.inf
+    lo, hi = sorted(ends)
+    assert ends[lo] < 0.02 and ends[hi] > 0.5  # (link 2 keeps a small residue through the delay)
+    with pytest.raises(ConfigError, match="delay"):
+        control.check_control_rate(dipc.SwingUpConfig(k3=1.01 * crit), f, delay)
+    control.check_control_rate(dipc.SwingUpConfig(k3=0.99 * crit), f, delay)
+
+
+def test_simulate_refuses_an_unstable_delayed_brake():
+    c = dipc.SwingUpController(P)  # k3 = 1000 at 1 kHz: marginal with one sample of delay
+    with pytest.raises(ConfigError, match="delay of 1"):
+        dipc.simulate(P, c, dipc.PAPER_START, 1.0, dipc.SimConfig(delay=1))

@@ -478,9 +478,9 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
     echo(f"gains: k1 = {c.k1:g}, k2 = {c.k2:g} 1/s, k3 = {c.k3:g} 1/s, alpha = {c.alpha:g} rad "
          f"(θ1 pumps in [{math.pi / 2 - c.alpha:.4f}, {math.pi / 2 + c.alpha:.4f}] rad)")
-    need = min_safe_control_rate(c.k3, c.k2)
+    need = min_safe_control_rate(c.k3, c.k2, s.delay)
     echo(f"control rate: {s.control_rate:g} Hz; safe for k3 = {c.k3:g} from {need:g} Hz "
-         f"(the largest safe k3 at {s.control_rate:g} Hz is {max_safe_k3(s.control_rate):g} 1/s)")
+         f"(the largest safe k3 at {s.control_rate:g} Hz is {max_safe_k3(s.control_rate, s.delay):g} 1/s)")
     design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
               else "continuous design")
     echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")

@@ -126,15 +126,30 @@ def closed_loop_poles(params: Params, K: np.ndarray, control_rate: float | None 
     return np.linalg.eigvals(ad - bd @ K)
 
 
-def max_safe_k3(control_rate: float) -> float:
-    """Largest k3 [1/s] for a control rate: the sampled brake θ̇1 ← (1 − k3/f)·θ̇1 must not
-    alternate in sign (k3/f ≤ 1; it diverges for k3/f > 2)."""
-    return float(control_rate)
+def _delay_factor(delay: int) -> float:
+    """Largest stable k3/f of the sampled brake with ``delay`` samples of measurement delay.
+
+    θ̇1[k+1] = θ̇1[k] − (k3/f)·θ̇1[k−d] has the characteristic polynomial z^(d+1) − z^d + k3/f,
+    whose roots stay inside the unit circle while k3/f < 2·sin(π/(2(2d+1))) (2, 1, 0.618, …).
+    """
+    return 2.0 * math.sin(math.pi / (2.0 * (2 * int(delay) + 1)))
 
 
-def min_safe_control_rate(k3: float, k2: float = 0.0) -> float:
-    """Smallest safe control rate [Hz] for brake gains k3 (and k2): max(k3, k2)."""
-    return float(max(k3, k2))
+def max_safe_k3(control_rate: float, delay: int = 0) -> float:
+    """Largest brake gain k3 [1/s] for a control rate [Hz] and a measurement delay [samples].
+
+    Without delay the sampled brake scales θ̇1 by (1 − k3/f) per sample: k3 ≤ f keeps it from
+    alternating in sign (it diverges beyond 2f). With d ≥ 1 samples of delay the brake must stay
+    below the stability limit f·2·sin(π/(2(2d+1))) (f for d = 1, 0.618·f for d = 2, …).
+    """
+    f = float(control_rate)
+    return f if int(delay) == 0 else f * _delay_factor(delay)
+
+
+def min_safe_control_rate(k3: float, k2: float = 0.0, delay: int = 0) -> float:
+    """Smallest safe control rate [Hz] for brake gains k3 (and k2) and a delay [samples]."""
+    k = float(max(k3, k2))
+    return k if int(delay) == 0 else k / _delay_factor(delay)
 
 
 @dataclass(frozen=True)
@@ -236,21 +251,30 @@ class SwingUpConfig:
         return d
 
 
-def check_control_rate(config: SwingUpConfig, control_rate: float) -> float:
-    """Refuse a control rate at which the sampled brakes (23), (31) would alternate or diverge."""
+def check_control_rate(config: SwingUpConfig, control_rate: float, delay: int = 0) -> float:
+    """Refuse a control rate (with a measurement delay of ``delay`` samples) at which the sampled
+    brakes (23), (31) would alternate or diverge; returns the rate as a float."""
     try:
         f = float(control_rate)
     except (TypeError, ValueError):
         raise field_error(ConfigError, "control_rate", control_rate, "a number of Hz") from None
     if not math.isfinite(f) or f <= 0:
         raise field_error(ConfigError, "control_rate", control_rate, "a finite number of Hz > 0")
-    need = min_safe_control_rate(config.k3, config.k2)
-    if f < need * (1 - 1e-12):
+    k = max(config.k3, config.k2)
+    if int(delay) == 0:
+        if k > f * (1 + 1e-12):
+            raise field_error(
+                ConfigError, "control_rate", control_rate,
+                f"≥ {k:g} Hz for k3 = {config.k3:g}: sampled every 1/f, the brake "
+                f"θ̈1 = −k3·θ̇1 scales θ̇1 by (1 − k3/f) per sample, which alternates in sign for "
+                f"k3/f > 1 and diverges for k3/f > 2 (lower k3 or raise the rate)")
+    elif k >= f * _delay_factor(delay):
         raise field_error(
             ConfigError, "control_rate", control_rate,
-            f"≥ {need:g} Hz for k3 = {config.k3:g}: sampled every 1/f, the brake "
-            f"θ̈1 = −k3·θ̇1 scales θ̇1 by (1 − k3/f) per sample, which alternates in sign for "
-            f"k3/f > 1 and diverges for k3/f > 2 (lower k3 or raise the rate)")
+            f"> {min_safe_control_rate(config.k3, config.k2, delay):g} Hz for k3 = {config.k3:g} "
+            f"with a delay of {int(delay)} sample(s): the delayed brake "
+            f"θ̇1[k+1] = θ̇1[k] − (k3/f)·θ̇1[k−{int(delay)}] is unstable unless k3/f < "
+            f"{_delay_factor(delay):.4g} (lower k3 below {max_safe_k3(f, delay):g} or raise the rate)")
     return f
 
 

@@ -206,7 +206,7 @@ class Scenario:
             raise _err("initial_state.th1", th10,
                        f"within sim.th1_limits = [{lo:g}, {hi:g}] rad")
         try:
-            check_control_rate(self.config, self.sim.control_rate)
+            check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
 

@@ -13,6 +13,7 @@ state goes non-finite, the cart leaves the rail or link 1 leaves its joint limit
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,7 +21,7 @@ import scipy.integrate
 
 from . import _physics as ph
 from . import _sim_core as sc
-from .control import SwingUpController
+from .control import SwingUpController, check_control_rate
 from .errors import ConfigError, SimulationError, field_error
 from .model import check_state, link2_energy
 from .params import Params
@@ -53,25 +54,28 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         def num(name, v, rule, ok):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or not ok(v):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(v):
                 raise field_error(ConfigError, name, v, rule)
+            object.__setattr__(self, name, float(v))
 
         num("control_rate", self.control_rate, "a finite number of Hz > 0",
             lambda v: math.isfinite(v) and v > 0)
         for name in ("substeps", "record_every"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:
                 raise field_error(ConfigError, name, v, "an integer ≥ 1")
-        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
+            object.__setattr__(self, name, int(v))
+        if isinstance(self.delay, bool) or not isinstance(self.delay, numbers.Integral) or self.delay < 0:
             raise field_error(ConfigError, "delay", self.delay, "an integer ≥ 0 (control samples)")
+        object.__setattr__(self, "delay", int(self.delay))
         for name in ("u1_max", "u2_max", "rail"):
             num(name, getattr(self, name), "a number > 0 (inf for none)", lambda v: v > 0)
         lim = tuple(self.th1_limits)
-        if len(lim) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v)
+        if len(lim) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v)
                                 for v in lim) or not lim[0] < lim[1]:
             raise field_error(ConfigError, "th1_limits", self.th1_limits, "two numbers lo < hi [rad]")
         ns = tuple(self.noise_std)
-        if len(ns) != 6 or any(isinstance(v, bool) or not isinstance(v, (int, float))
+        if len(ns) != 6 or any(isinstance(v, bool) or not isinstance(v, numbers.Real)
                                or not math.isfinite(v) or v < 0 for v in ns):
             raise field_error(ConfigError, "noise_std", self.noise_std, "6 finite numbers ≥ 0")
         object.__setattr__(self, "th1_limits", tuple(float(v) for v in lim))
@@ -172,6 +176,8 @@ def simulate(params: Params, controller, initial_state, duration: float,
         if abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
             raise field_error(ConfigError, "control_rate", config.control_rate,
                               f"the controller's rate {controller.control_rate:g} Hz")
+        if config.delay:
+            check_control_rate(controller.config, config.control_rate, config.delay)
     if engine not in ("auto", "compiled", "python"):
         raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     if engine == "compiled" and not isinstance(controller, SwingUpController):
