@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import io
 import json
 import math
@@ -88,14 +87,14 @@ def test_negative_first_number_both_forms(form):
 
 
 def test_print_scenario_round_trip(tmp_path):
-    res = run("simulate", "--k1", "1.5", "--k2", "2", "--k3", "500", "--alpha", "0.15",
+    res = run("simulate", "--k1", "1.5", "--k2", "2", "--k3", "400", "--alpha", "0.15",
               "--control-rate", "500", "--u1-max", "22.3", "--u2-max", "6.35", "--rail", "0.5",
               "--noise-std", "1e-4", "--delay", "1", "--seed", "9", "--duration", "3",
               "--set", "controller.catch_level=2", "--set", "sim.th1_limits=[0, 3.2]",
               "--print-scenario")
     assert res.exit_code == 0, res.output
     sc = loads(res.stdout)
-    assert (sc.config.k1, sc.config.k2, sc.config.k3, sc.config.alpha) == (1.5, 2.0, 500.0, 0.15)
+    assert (sc.config.k1, sc.config.k2, sc.config.k3, sc.config.alpha) == (1.5, 2.0, 400.0, 0.15)
     assert (sc.sim.control_rate, sc.sim.u1_max, sc.sim.u2_max, sc.sim.rail) == (500, 22.3, 6.35, 0.5)
     assert sc.sim.noise_std == (1e-4,) * 6 and sc.sim.delay == 1 and sc.seed == 9
     assert sc.config.catch_level == 2.0 and sc.sim.th1_limits == (0.0, 3.2)
@@ -287,10 +286,6 @@ def test_info_follows_overrides():
     assert_bad_input(run("info", "--control-rate", "10"), "sim.control_rate = 10.0")
 
 
-HAVE_REPORT = importlib.util.find_spec("dipc.report") is not None
-
-
-@pytest.mark.skipif(not HAVE_REPORT, reason="dipc.report not written yet")
 def test_reproduce(tmp_path):
     out = tmp_path / "rep"
     res = run("reproduce", "--out", out, "--quiet")
@@ -298,13 +293,6 @@ def test_reproduce(tmp_path):
     assert STABLE_KEYS <= set(json.loads((out / "metrics.json").read_text()))
     assert (out / "report.md").is_file()
     assert_bad_input(run("reproduce", "--out", out))  # existing files: refused without --force
-
-
-@pytest.mark.skipif(HAVE_REPORT, reason="dipc.report exists")
-def test_reproduce_without_report_module_is_a_short_error(tmp_path):
-    res = run("reproduce", "--out", tmp_path / "rep")
-    assert res.exit_code == 1
-    assert "dipc.report" in res.stderr and "Traceback" not in res.output
 
 
 def test_reproduce_needs_out():

@@ -48,7 +48,7 @@ def test_default_round_trip():
 def test_round_trip_of_every_kind_of_value():
     s = Scenario(
         params=dipc.PAPER.replace(m0=1.3, I2=0.0, g=9.80665),
-        config=dipc.SwingUpConfig(k1=1.5, k3=400.0, alpha=0.15, brake_at_peak=False,
+        config=dipc.SwingUpConfig(k1=1.5, k3=200.0, alpha=0.15, brake_at_peak=False,
                                   lqr_design="continuous", lqr_q=(1, 2, 3, 4, 5, 6),
                                   lqr_r=(0.5, 0.25)),
         sim=dipc.SimConfig(control_rate=400.0, substeps=2, u1_max=22.3, u2_max=math.inf,
