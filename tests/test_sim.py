@@ -275,9 +275,11 @@ def test_mode_switch_events_have_time_mode_and_E2():
 
 def _engines(cfg, rng_seed=None, duration=3.0, s0=START):
     out = []
+    # k3 = 500: with a delay of 2 samples k3 = 1000 at 1 kHz is refused (unstable brake)
+    config = dipc.SwingUpConfig(k3=500.0) if cfg.delay else None
     for engine in ("compiled", "python"):
         rng = None if rng_seed is None else np.random.default_rng(rng_seed)
-        out.append(dipc.simulate(P, dipc.SwingUpController(P), s0, duration, cfg, rng=rng,
+        out.append(dipc.simulate(P, dipc.SwingUpController(P, config), s0, duration, cfg, rng=rng,
                                  engine=engine))
     return out
 

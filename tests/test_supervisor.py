@@ -220,3 +220,14 @@ def test_reset_makes_runs_repeatable():
     assert np.array_equal(a.states, b.states)
     c.reset()
     assert c.mode == "init" and c.maneuvers == 0
+
+
+@pytest.mark.parametrize("field,factor", [("m1", 1.3), ("d1", 1.3), ("m1", 0.7), ("m2", 1.3), ("I1", 1.5)])
+def test_it_still_balances_when_the_plant_differs_from_the_model(field, factor):
+    """Model mismatch: the controller is designed on PAPER, the plant has one parameter off.
+    (With link 1 heavier than modelled the held link creeps at (torque error)/(J_eff·k3) and
+    never reaches the rest tolerance: the brake therefore also ends after 10/k3.)"""
+    plant = P.replace(**{field: getattr(P, field) * factor})
+    c = dipc.SwingUpController(P)
+    tr = dipc.simulate(P, c, dipc.PAPER_START, 8.0, plant=plant)
+    assert metrics.success(tr), metrics.summary(tr, P)

@@ -16,6 +16,7 @@ import math
 
 from . import _physics as ph
 from ._jit import njit
+from ._physics import FAST
 
 HALF_PI = 0.5 * math.pi
 
@@ -37,7 +38,7 @@ N_CFG = 27
 N_STATE = 13
 
 
-@njit
+@njit(**FAST)
 def reset_memory(cfg, cs):
     """Clear the controller state: mode INIT, no maneuvers, times not yet come (NaN)."""
     for i in range(cs.shape[0]):
@@ -48,7 +49,7 @@ def reset_memory(cfg, cs):
     cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
 
 
-@njit
+@njit(**FAST)
 def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     """(ẍ, θ̈1) of Case I: the cart held by (23), link 1 driven so that (21) holds.
 
@@ -68,7 +69,7 @@ def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     return xdd, num / den
 
 
-@njit
+@njit(**FAST)
 def case1_inputs(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     """(u1b, u2c) of Case I by a direct solve (no division by a¹²; the form the supervisor uses).
 
@@ -80,14 +81,14 @@ def case1_inputs(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def case2_inputs(p, k2, k3, x, xd, th1, th1d, th2, th2d):
     """(u1b, u2b) of Case II (brake and hold): ẍ = −k2·ẋ (23), θ̈1 = −k3·θ̇1 (31), direct solve."""
     u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, -k2 * xd, -k3 * th1d)
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
     """Entries a^ij of A⁻¹ (25) and h = −A⁻¹(B + G) (28), for the closed forms."""
     a11, a12, a13, a22, a23, a33 = ph.mass_entries(p, th1, th2)
@@ -99,7 +100,7 @@ def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
     return i11, i12, i13, i22, i23, h1, h2, h3
 
 
-@njit
+@njit(**FAST)
 def limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2):
     """Inputs within the actuator limits the controller knows, keeping the most important law.
 
@@ -121,7 +122,7 @@ def limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def case1_inputs_closed(p, k1, k2, x, xd, th1, th1d, th2, th2d, printed_n4):
     """(u1b, u2c) of Case I by the closed forms (29)–(30), N4 corrected (ERRATA 4).
 
@@ -142,7 +143,7 @@ def case1_inputs_closed(p, k1, k2, x, xd, th1, th1d, th2, th2d, printed_n4):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def case2_inputs_closed(p, k2, k3, x, xd, th1, th1d, th2, th2d):
     """(u1b, u2b) of Case II by the closed forms (32)–(33)."""
     i11, i12, _, i22, _, h1, h2, _ = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)
@@ -151,13 +152,13 @@ def case2_inputs_closed(p, k2, k3, x, xd, th1, th1d, th2, th2d):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def upright_error(x, xd, th1, th1d, th2, th2d):
     """Error from (0, 0, π/2, 0, 0, 0) with both angles wrapped to (−π, π]."""
     return (x, xd, ph.wrap_angle(th1 - HALF_PI), th1d, ph.wrap_angle(th2), th2d)
 
 
-@njit
+@njit(**FAST)
 def lqr_inputs(K, x, xd, th1, th1d, th2, th2d):
     """u = −K·e, e the wrapped error from the upright (Sec. V step 4)."""
     e0, e1, e2, e3, e4, e5 = upright_error(x, xd, th1, th1d, th2, th2d)
@@ -166,18 +167,32 @@ def lqr_inputs(K, x, xd, th1, th1d, th2, th2d):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def cost_to_go(P, x, xd, th1, th1d, th2, th2d):
     """V(e) = eᵀ·P·e, the LQR cost-to-go of the wrapped error (the catch region is V ≤ level)."""
-    e = upright_error(x, xd, th1, th1d, th2, th2d)
-    v = 0.0
-    for i in range(6):
-        for j in range(6):
-            v += e[i] * P[i, j] * e[j]
+    e0, e1, e2, e3, e4, e5 = upright_error(x, xd, th1, th1d, th2, th2d)
+    # the 36 terms e_i·P_ij·e_j in the order i, j (unrolled: no indexing of a tuple by a variable)
+    v = _quad_row(P, 0, e0, 0.0, e0, e1, e2, e3, e4, e5)
+    v = _quad_row(P, 1, e1, v, e0, e1, e2, e3, e4, e5)
+    v = _quad_row(P, 2, e2, v, e0, e1, e2, e3, e4, e5)
+    v = _quad_row(P, 3, e3, v, e0, e1, e2, e3, e4, e5)
+    v = _quad_row(P, 4, e4, v, e0, e1, e2, e3, e4, e5)
+    return _quad_row(P, 5, e5, v, e0, e1, e2, e3, e4, e5)
+
+
+@njit(**FAST)
+def _quad_row(P, i, ei, v, e0, e1, e2, e3, e4, e5):
+    """v + Σ_j e_i·P_ij·e_j, summed in the order j = 0 … 5."""
+    v += ei * P[i, 0] * e0
+    v += ei * P[i, 1] * e1
+    v += ei * P[i, 2] * e2
+    v += ei * P[i, 3] * e3
+    v += ei * P[i, 4] * e4
+    v += ei * P[i, 5] * e5
     return v
 
 
-@njit
+@njit(**FAST)
 def _clip(v, lim):
     if v > lim:
         return lim
@@ -186,7 +201,7 @@ def _clip(v, lim):
     return v
 
 
-@njit
+@njit(**FAST)
 def approach_accelerations(cfg, phi_target, x, xd, th1, th1d):
     """(ẍ, θ̈1) of the approach: critically damped toward x = 0, θ1 = π/2 + phi_target, clipped."""
     wx, w1 = cfg[C_WX], cfg[C_W1]
@@ -196,7 +211,7 @@ def approach_accelerations(cfg, phi_target, x, xd, th1, th1d):
     return axd, a1d
 
 
-@njit
+@njit(**FAST)
 def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
     """Step 2 of Sec. V: cart to the origin, link 1 to rest at π/2 + phi_target.
 
@@ -210,12 +225,12 @@ def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
     return u1, u2
 
 
-@njit
+@njit(**FAST)
 def _sign(v):
     return 1.0 if v >= 0.0 else -1.0
 
 
-@njit
+@njit(**FAST)
 def energy_target(p, cfg, cs, phi):
     """The energy at which pumping stops, for link 1 coming to rest at π/2 + phi.
 
@@ -229,7 +244,7 @@ def energy_target(p, cfg, cs, phi):
     return ph.link2_energy(p, 0.0, 0.0, th1, 0.0, HALF_PI - th1, 0.0) + cfg[C_TOP_MARGIN]
 
 
-@njit
+@njit(**FAST)
 def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
     """From HOLD: the next mode (drive, drain, coast, or stay) per Sec. V step 3a-b."""
     target = energy_target(p, cfg, cs, phi)
@@ -254,7 +269,7 @@ def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
     return HOLD
 
 
-@njit
+@njit(**FAST)
 def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
     """In COAST: has link 2 passed its top, or turned back, without being caught?"""
     psi = ph.wrap_angle(th1 + th2 - HALF_PI)  # link 2's angle from upright (absolute)
@@ -271,7 +286,7 @@ def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
     return missed or (t - cs[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(th1d) < cfg[C_REST_TOL])
 
 
-@njit
+@njit(**FAST)
 def _enter(cs, new, t):
     """Book-keeping of a mode switch: counters and the times of the stable metrics."""
     if new == DRIVE_CCW or new == DRIVE_CW:
@@ -287,7 +302,7 @@ def _enter(cs, new, t):
     cs[S_T_MODE] = t
 
 
-@njit
+@njit(**FAST)
 def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     """One sample of the swing-up supervisor (Sec. V) → (u1, u2); the mode is left in cs[S_MODE].
 
@@ -322,7 +337,9 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     elif mode == HOLD:
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
     elif mode == BRAKE:
-        if abs(th1d) < rest_tol:
+        # at rest, or the brake has run 10 time constants: a plant that differs from the model
+        # leaves link 1 creeping at (torque error)/(J_eff·k3) and must not stall the pump here
+        if abs(th1d) < rest_tol or t - cs[S_T_MODE] > 10.0 / cfg[C_K3] + 2.0 * cfg[C_DT]:
             new = HOLD
     elif mode == COAST:
         if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:

@@ -7,6 +7,14 @@ the closed loop and the very same source runs as plain Python when the JIT is of
 
 Conventions (ERRATA preamble): gravity along −Y; θ1 counter-clockwise from +X (upright π/2);
 θ2 relative to link 1 (upright 0); joint 2 at (x + l1·C1, l1·S1); U = [u1, u2, 0].
+
+Speed: the equations are written once, on the trigonometric values of the configuration
+(the ``*_trig`` functions take ``tr = (S1, C1, S2, C2, S12, C12)``); the functions of angles
+(:func:`mass_entries`, :func:`accelerations`, …) compute those six values once with
+:func:`trig` and call them. :func:`sincos` is a branch-light sine/cosine (Cody–Waite reduction
+and Taylor polynomials, within about an ulp of libm) that numba inlines and that vectorizes
+across runs; ``S12``/``C12`` follow from the angle-sum identities. Plain Python (JIT disabled)
+evaluates the very same arithmetic.
 """
 
 from __future__ import annotations
@@ -15,16 +23,117 @@ import math
 
 from ._jit import njit
 
+#: compile options of every kernel: FMA contraction allowed (no reassociation, no other fast-math
+#: flags, so results stay IEEE apart from fused multiply-adds) and numpy's error model (a division
+#: by zero gives inf/NaN, which the simulator reports as ``non_finite``, instead of raising).
+FAST = {"fastmath": {"contract"}, "error_model": "numpy"}
+#: the same, inlined into the caller at numba's IR level: the small kernels of the derivative,
+#: so that an RK4 step is one straight-line body with no calls and no reference counting
+INLINE = dict(FAST, inline="always")
+
 # indices into the parameter array (PARAM_FIELDS order)
 M0, M1, M2, L1, L2, D1, D2, I1, I2, G = range(10)
 
+# ---- sine and cosine -------------------------------------------------------------------------
+# π/2 = PIO2_1 + PIO2_2 + PIO2_3 (+ 1e-37): the first two have 33 significant bits, so k·PIO2_1 and
+# k·PIO2_2 are exact for |k| < 2^20 (|a| < 1.6e6).
+_TWO_OVER_PI = 0.6366197723675814
+_PIO2_1 = 1.5707963267341256
+_PIO2_2 = 6.077100506303966e-11
+_PIO2_3 = 2.0222662487959506e-21
+_ROUND = 6755399441055744.0  # 1.5·2^52: (v + _ROUND) − _ROUND rounds v to an integer
+#: largest RK4 stage shift |δ| of an angle for which :func:`trig_shifted` uses the angle sums
+SHIFT_MAX = 0.05
+# Taylor coefficients (−1)^k/(2k+1)! and (−1)^k/(2k)!; on |r| ≤ π/4 the first omitted terms are
+# below 1e-19 (sine, r^19/19!) and 3e-18 (cosine, r^18/18!), far under half an ulp.
+_S3, _S5, _S7, _S9 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0
+_S11, _S13, _S15, _S17 = -1.0 / 39916800.0, 1.0 / 6227020800.0, -1.0 / 1307674368000.0, \
+    1.0 / 355687428096000.0
+_C4, _C6, _C8, _C10 = 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0
+_C12, _C14, _C16 = 1.0 / 479001600.0, -1.0 / 87178291200.0, 1.0 / 20922789888000.0
 
-@njit
-def mass_entries(p, th1, th2):
-    """Entries (a11, a12, a13, a22, a23, a33) of the symmetric inertia matrix A(q), eq. (3)–(4)."""
-    s1 = math.sin(th1)
-    s12 = math.sin(th1 + th2)
-    c2 = math.cos(th2)
+
+@njit(**INLINE)
+def sincos(a):
+    """(sin a, cos a): a = k·π/2 + r with |r| ≤ π/4, Taylor polynomials in r, quadrant by k.
+
+    Within 2.3e-16 of ``math.sin``/``math.cos`` for |a| ≤ 1e6 (the reduction is exact there);
+    beyond, the error grows like the spacing of the floats near a (the uncertainty of a itself).
+    NaN or ±inf give NaN. Pure arithmetic, no calls and no branches that need a jump, so numba
+    inlines it and loops over runs vectorize; plain Python (JIT off) computes the same.
+    """
+    k = (a * _TWO_OVER_PI + _ROUND) - _ROUND  # nearest integer (ties either way: harmless)
+    r = ((a - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    z = r * r
+    s = r + r * z * (_S3 + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * (_S13 + z * (
+        _S15 + z * _S17)))))))
+    c = 1.0 - 0.5 * z + z * z * (_C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * (
+        _C14 + z * _C16))))))
+    q = k - 4.0 * ((k * 0.25 + _ROUND) - _ROUND)  # k mod 4 in {-2, -1, 0, 1, 2}
+    odd = q == 1.0 or q == -1.0
+    so = c if odd else s
+    co = s if odd else c
+    if q == 2.0 or q == -2.0 or q == -1.0:  # quadrants 2 and 3: sine negative
+        so = -so
+    if q == 1.0 or q == 2.0 or q == -2.0:  # quadrants 1 and 2: cosine negative
+        co = -co
+    return so, co
+
+
+@njit(**INLINE)
+def _sincos_small(d):
+    """(sin d, cos d) for |d| ≤ SHIFT_MAX by the leading Taylor terms (error < 1e-17)."""
+    z = d * d
+    return d + d * z * (_S3 + z * (_S5 + z * _S7)), 1.0 - 0.5 * z + z * z * (_C4 + z * (_C6 + z * _C8))
+
+
+@njit(**INLINE)
+def trig(th1, th2):
+    """tr = (S1, C1, S2, C2, S12, C12) of (θ1, θ2), with S12 = sin(θ1 + θ2), C12 = cos(θ1 + θ2)."""
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
+    return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+
+
+@njit(**INLINE)
+def trig_shifted(tr, th1, th2, d1, d2):
+    """trig(th1, th2) for th1 = θ1 + d1, th2 = θ2 + d2, given tr = trig(θ1, θ2).
+
+    For the stages of an RK4 step the shifts are small: the angle sums with the sine and cosine
+    of the shifts (short Taylor series) are cheaper than a new reduction and agree with
+    :func:`trig` of the shifted angles to about an ulp; larger shifts use :func:`trig`.
+    """
+    if abs(d1) <= SHIFT_MAX and abs(d2) <= SHIFT_MAX:
+        sa, ca = _sincos_small(d1)
+        sb, cb = _sincos_small(d2)
+        s1 = tr[0] * ca + tr[1] * sa
+        c1 = tr[1] * ca - tr[0] * sa
+        s2 = tr[2] * cb + tr[3] * sb
+        c2 = tr[3] * cb - tr[2] * sb
+        return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+    return _trig_call(th1, th2)
+
+
+@njit(**FAST)
+def _trig_call(th1, th2):
+    """:func:`trig` as a call (the rare branch of :func:`trig_shifted`: keeps the inlined RK4
+    step small to compile)."""
+    return trig(th1, th2)
+
+
+@njit(**INLINE)
+def param_tuple(p):
+    """The parameter array as a tuple of floats: what the closed loops pass to the kernels (a
+    tuple lives in registers and needs no reference counting in the inner loops)."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+
+
+# ---- the equations, on trigonometric values ----------------------------------------------------
+
+@njit(**FAST)
+def mass_entries_trig(p, tr):
+    """Entries (a11, a12, a13, a22, a23, a33) of A(q), eq. (3)–(4), from tr = trig(θ1, θ2)."""
+    s1, _, _, c2, s12, _ = tr
     m1, m2, l1, d1, d2 = p[M1], p[M2], p[L1], p[D1], p[D2]
     a11 = p[M0] + m1 + m2
     a12 = -(m1 * d1 * s1 + m2 * l1 * s1 + m2 * d2 * s12)
@@ -35,36 +144,33 @@ def mass_entries(p, th1, th2):
     return a11, a12, a13, a22, a23, a33
 
 
-@njit
-def bias_entries(p, th1, th2, th1d, th2d):
+@njit(**FAST)
+def bias_entries_trig(p, tr, th1d, th2d):
     """Velocity terms (b1, b2, b3) of B(q, q̇), eq. (4) with b1 corrected (ERRATA 1).
 
     b1 = −(m1·d1 + m2·l1)·C1·θ̇1² − m2·d2·C12·(θ̇1 + θ̇2)²; the printed b1 has θ̇2² in place of
     (θ̇1 + θ̇2)², dropping −2·m2·d2·C12·θ̇1·θ̇2.
     """
+    _, c1, s2, _, _, c12 = tr
     m2, l1, d2 = p[M2], p[L1], p[D2]
     w = th1d + th2d
-    c1 = math.cos(th1)
-    c12 = math.cos(th1 + th2)
-    s2 = math.sin(th2)
     b1 = -(p[M1] * p[D1] + m2 * l1) * c1 * th1d * th1d - m2 * d2 * c12 * w * w
     b2 = -m2 * l1 * d2 * s2 * (2.0 * th1d + th2d) * th2d
     b3 = m2 * l1 * d2 * s2 * th1d * th1d
     return b1, b2, b3
 
 
-@njit
-def gravity_entries(p, th1, th2):
+@njit(**FAST)
+def gravity_entries_trig(p, tr):
     """Gravity terms (g2, g3) of G(q) = [0, g2, g3], eq. (4)."""
+    _, c1, _, _, _, c12 = tr
     m2, g = p[M2], p[G]
-    c1 = math.cos(th1)
-    c12 = math.cos(th1 + th2)
     g2 = p[M1] * g * p[D1] * c1 + m2 * g * (p[L1] * c1 + p[D2] * c12)
     g3 = m2 * g * p[D2] * c12
     return g2, g3
 
 
-@njit
+@njit(**FAST)
 def solve_mass(a11, a12, a13, a22, a23, a33, r1, r2, r3):
     """Solve A·z = r by A⁻¹ = adj(A)/det(A), eq. (25)–(26) with the cofactors of ERRATA 5."""
     c11 = a22 * a33 - a23 * a23
@@ -73,137 +179,201 @@ def solve_mass(a11, a12, a13, a22, a23, a33, r1, r2, r3):
     c22 = a11 * a33 - a13 * a13
     c23 = -(a11 * a23 - a12 * a13)
     c33 = a11 * a22 - a12 * a12
-    det = a11 * c11 + a12 * c12 + a13 * c13
-    z1 = (c11 * r1 + c12 * r2 + c13 * r3) / det
-    z2 = (c12 * r1 + c22 * r2 + c23 * r3) / det
-    z3 = (c13 * r1 + c23 * r2 + c33 * r3) / det
+    inv_det = 1.0 / (a11 * c11 + a12 * c12 + a13 * c13)
+    z1 = (c11 * r1 + c12 * r2 + c13 * r3) * inv_det
+    z2 = (c12 * r1 + c22 * r2 + c23 * r3) * inv_det
+    z3 = (c13 * r1 + c23 * r2 + c33 * r3) * inv_det
     return z1, z2, z3
 
 
-@njit
-def accelerations(p, x, xd, th1, th1d, th2, th2d, u1, u2):
-    """Forward dynamics q̈ = A⁻¹(U − B − G), eq. (1) and (24): returns (ẍ, θ̈1, θ̈2)."""
-    a11, a12, a13, a22, a23, a33 = mass_entries(p, th1, th2)
-    b1, b2, b3 = bias_entries(p, th1, th2, th1d, th2d)
-    g2, g3 = gravity_entries(p, th1, th2)
+@njit(**INLINE)
+def accelerations_trig(p, tr, th1d, th2d, u1, u2):
+    """Forward dynamics q̈ = A⁻¹(U − B − G), eq. (1) and (24), from tr = trig(θ1, θ2)."""
+    a11, a12, a13, a22, a23, a33 = mass_entries_trig(p, tr)
+    b1, b2, b3 = bias_entries_trig(p, tr, th1d, th2d)
+    g2, g3 = gravity_entries_trig(p, tr)
     return solve_mass(a11, a12, a13, a22, a23, a33, u1 - b1, u2 - b2 - g2, -b3 - g3)
 
 
-@njit
-def passive_acceleration(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
-    """θ̈2 from the passive (third) row of (1) given ẍ and θ̈1; a33 = I2 + m2·d2² > 0 always."""
-    _, _, a13, _, a23, a33 = mass_entries(p, th1, th2)
-    b3 = p[M2] * p[L1] * p[D2] * math.sin(th2) * th1d * th1d
-    g3 = p[M2] * p[G] * p[D2] * math.cos(th1 + th2)
-    return -(a13 * xdd + a23 * th1dd + b3 + g3) / a33
+@njit(**FAST)
+def actuated_inputs_trig(p, tr, th1d, th2d, xdd, th1dd):
+    """Inverse dynamics of the actuated pair from tr: (u1, u2, θ̈2) for given (ẍ, θ̈1).
 
-
-@njit
-def actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
-    """Inverse dynamics of the actuated pair: given (ẍ, θ̈1) return (u1, u2, θ̈2).
-
-    θ̈2 follows from the passive row; u1 and u2 are the first two rows of (1).
+    θ̈2 follows from the passive (third) row of (1), a33 = I2 + m2·d2² > 0 always; u1 and u2 are
+    the first two rows of (1).
     """
-    a11, a12, a13, a22, a23, a33 = mass_entries(p, th1, th2)
-    b1, b2, b3 = bias_entries(p, th1, th2, th1d, th2d)
-    g2, g3 = gravity_entries(p, th1, th2)
+    a11, a12, a13, a22, a23, a33 = mass_entries_trig(p, tr)
+    b1, b2, b3 = bias_entries_trig(p, tr, th1d, th2d)
+    g2, g3 = gravity_entries_trig(p, tr)
     th2dd = -(a13 * xdd + a23 * th1dd + b3 + g3) / a33
     u1 = a11 * xdd + a12 * th1dd + a13 * th2dd + b1
     u2 = a12 * xdd + a22 * th1dd + a23 * th2dd + b2 + g2
     return u1, u2, th2dd
 
 
-@njit
-def link2_com_velocity(p, x, xd, th1, th1d, th2, th2d):
+@njit(**FAST)
+def link2_com_velocity_trig(p, tr, xd, th1d, th2d):
     """Velocity (v2X, v2Y) of the centre of mass of link 2, eq. (10)."""
+    s1, c1, _, _, s12, c12 = tr
     w = th1d + th2d
     l1, d2 = p[L1], p[D2]
-    vx = xd - l1 * th1d * math.sin(th1) - w * d2 * math.sin(th1 + th2)
-    vy = l1 * th1d * math.cos(th1) + w * d2 * math.cos(th1 + th2)
+    vx = xd - l1 * th1d * s1 - w * d2 * s12
+    vy = l1 * th1d * c1 + w * d2 * c12
     return vx, vy
 
 
-@njit
-def link2_energy(p, x, xd, th1, th1d, th2, th2d):
+@njit(**FAST)
+def link2_energy_trig(p, tr, xd, th1d, th2d):
     """Total energy E2 of link 2, eq. (9) [J]; zero potential at the height of the rail."""
+    s1, _, _, _, s12, _ = tr
     w = th1d + th2d
-    vx, vy = link2_com_velocity(p, x, xd, th1, th1d, th2, th2d)
+    vx, vy = link2_com_velocity_trig(p, tr, xd, th1d, th2d)
     m2 = p[M2]
-    pot = m2 * p[G] * (p[L1] * math.sin(th1) + p[D2] * math.sin(th1 + th2))
+    pot = m2 * p[G] * (p[L1] * s1 + p[D2] * s12)
     return 0.5 * p[I2] * w * w + 0.5 * m2 * (vx * vx + vy * vy) + pot
 
 
-@njit
+@njit(**FAST)
+def stop_loss_trig(p, c2, th1d_minus):
+    """ΔE2 of a sudden stop of link 1 with the cart held, eq. (19) [J]; always ≤ 0."""
+    m2, l1, d2 = p[M2], p[L1], p[D2]
+    j2 = p[I2] + m2 * d2 * d2
+    return 0.5 * m2 * l1 * l1 * (m2 * d2 * d2 * c2 * c2 / j2 - 1.0) * th1d_minus * th1d_minus
+
+
+# ---- the same equations, on angles --------------------------------------------------------------
+
+@njit(**FAST)
+def mass_entries(p, th1, th2):
+    """Entries (a11, a12, a13, a22, a23, a33) of the symmetric inertia matrix A(q), eq. (3)–(4)."""
+    return mass_entries_trig(p, trig(th1, th2))
+
+
+@njit(**FAST)
+def bias_entries(p, th1, th2, th1d, th2d):
+    """Velocity terms (b1, b2, b3) of B(q, q̇), eq. (4) with b1 corrected (ERRATA 1)."""
+    return bias_entries_trig(p, trig(th1, th2), th1d, th2d)
+
+
+@njit(**FAST)
+def gravity_entries(p, th1, th2):
+    """Gravity terms (g2, g3) of G(q) = [0, g2, g3], eq. (4)."""
+    return gravity_entries_trig(p, trig(th1, th2))
+
+
+@njit(**FAST)
+def accelerations(p, x, xd, th1, th1d, th2, th2d, u1, u2):
+    """Forward dynamics q̈ = A⁻¹(U − B − G), eq. (1) and (24): returns (ẍ, θ̈1, θ̈2)."""
+    return accelerations_trig(p, trig(th1, th2), th1d, th2d, u1, u2)
+
+
+@njit(**FAST)
+def passive_acceleration(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
+    """θ̈2 from the passive (third) row of (1) given ẍ and θ̈1; a33 = I2 + m2·d2² > 0 always."""
+    return actuated_inputs_trig(p, trig(th1, th2), th1d, th2d, xdd, th1dd)[2]
+
+
+@njit(**FAST)
+def actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
+    """Inverse dynamics of the actuated pair: given (ẍ, θ̈1) return (u1, u2, θ̈2).
+
+    θ̈2 follows from the passive row; u1 and u2 are the first two rows of (1).
+    """
+    return actuated_inputs_trig(p, trig(th1, th2), th1d, th2d, xdd, th1dd)
+
+
+@njit(**FAST)
+def link2_com_velocity(p, x, xd, th1, th1d, th2, th2d):
+    """Velocity (v2X, v2Y) of the centre of mass of link 2, eq. (10)."""
+    return link2_com_velocity_trig(p, trig(th1, th2), xd, th1d, th2d)
+
+
+@njit(**FAST)
+def link2_energy(p, x, xd, th1, th1d, th2, th2d):
+    """Total energy E2 of link 2, eq. (9) [J]; zero potential at the height of the rail."""
+    return link2_energy_trig(p, trig(th1, th2), xd, th1d, th2d)
+
+
+@njit(**FAST)
 def total_energy(p, x, xd, th1, th1d, th2, th2d):
     """Total mechanical energy of cart, link 1 and link 2 [J] (kinetic + potential)."""
+    tr = trig(th1, th2)
+    s1, c1 = tr[0], tr[1]
     m1, d1 = p[M1], p[D1]
-    v1x = xd - d1 * th1d * math.sin(th1)
-    v1y = d1 * th1d * math.cos(th1)
+    v1x = xd - d1 * th1d * s1
+    v1y = d1 * th1d * c1
     cart = 0.5 * p[M0] * xd * xd
     link1 = 0.5 * m1 * (v1x * v1x + v1y * v1y) + 0.5 * p[I1] * th1d * th1d
-    link1 += m1 * p[G] * d1 * math.sin(th1)
-    return cart + link1 + link2_energy(p, x, xd, th1, th1d, th2, th2d)
+    link1 += m1 * p[G] * d1 * s1
+    return cart + link1 + link2_energy_trig(p, tr, xd, th1d, th2d)
 
 
-@njit
+@njit(**FAST)
 def interaction_force(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd, th2dd):
     """Force F on link 2 at joint 2 along the motion of joint 2, eq. (7) corrected (ERRATA 3).
 
     F = m2·[−ẍ·S1 + l1·θ̈1 + g·C1 + d2·(θ̈1 + θ̈2)·C2 − d2·(θ̇1 + θ̇2)²·S2]; the printed (7) has
     velocities (θ̇1 + θ̇2) where the accelerations (θ̈1 + θ̈2) belong.
     """
+    s1, c1, s2, c2, _, _ = trig(th1, th2)
     w = th1d + th2d
-    return p[M2] * (-xdd * math.sin(th1) + p[L1] * th1dd + p[G] * math.cos(th1)
-                    + p[D2] * (th1dd + th2dd) * math.cos(th2) - p[D2] * w * w * math.sin(th2))
+    return p[M2] * (-xdd * s1 + p[L1] * th1dd + p[G] * c1
+                    + p[D2] * (th1dd + th2dd) * c2 - p[D2] * w * w * s2)
 
 
-@njit
+@njit(**FAST)
 def joint_force_link2(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd, th2dd):
     """(F_x, F_y) on link 2 at joint 2 in the frame of link 2, eq. (5) and (6) (ERRATA 2)."""
     w = th1d + th2d
     m2, l1, d2, g = p[M2], p[L1], p[D2], p[G]
-    s2, c2 = math.sin(th2), math.cos(th2)
-    s12, c12 = math.sin(th1 + th2), math.cos(th1 + th2)
+    _, _, s2, c2, s12, c12 = trig(th1, th2)
     fx = m2 * (xdd * c12 - d2 * w * w + l1 * (th1dd * s2 - th1d * th1d * c2) + g * s12)
     fy = m2 * (-xdd * s12 + d2 * (th1dd + th2dd) + l1 * (th1dd * c2 + th1d * th1d * s2)
                + g * c12)
     return fx, fy
 
 
-@njit
+@njit(**FAST)
 def stop_loss(p, th2, th1d_minus):
     """ΔE2 of a sudden stop of link 1 with the cart held, eq. (19) [J]; always ≤ 0."""
-    m2, l1, d2 = p[M2], p[L1], p[D2]
-    j2 = p[I2] + m2 * d2 * d2
-    c2 = math.cos(th2)
-    return 0.5 * m2 * l1 * l1 * (m2 * d2 * d2 * c2 * c2 / j2 - 1.0) * th1d_minus * th1d_minus
+    return stop_loss_trig(p, sincos(th2)[1], th1d_minus)
 
 
-@njit
+@njit(**FAST)
 def velocity_jump(p, th2, th1d_minus, th2d_minus):
     """θ̇2⁺ after a sudden stop of link 1 with the cart held, eq. (17)."""
     m2, d2 = p[M2], p[D2]
     j2 = p[I2] + m2 * d2 * d2
-    return th2d_minus + (1.0 + m2 * p[L1] * d2 * math.cos(th2) / j2) * th1d_minus
+    return th2d_minus + (1.0 + m2 * p[L1] * d2 * sincos(th2)[1] / j2) * th1d_minus
 
 
-@njit
-def rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
-    """One classical Runge–Kutta step of length h with the inputs held: returns the new state."""
-    a1, b1, c1 = accelerations(p, x, xd, th1, th1d, th2, th2d, u1, u2)
+@njit(**INLINE)
+def _rk4(p, stage, x, xd, th1, th1d, th2, th2d, u1, u2, h):
+    """The classical RK4 step, written once. ``stage(tr, th1, th2, d1, d2)`` gives the stages'
+    trigonometry from the start's ``tr``: :func:`_stage_shifted` (angle sums, for
+    :func:`rk4_step`) or :func:`_stage_direct` (branch-free, for loops that vectorize across
+    runs); numba compiles each choice on its own, with nothing of the other."""
+    tr = trig(th1, th2)
+    a1, b1, c1 = accelerations_trig(p, tr, th1d, th2d, u1, u2)
     hh = 0.5 * h
-    x2, xd2 = x + hh * xd, xd + hh * a1
-    t12, t1d2 = th1 + hh * th1d, th1d + hh * b1
-    t22, t2d2 = th2 + hh * th2d, th2d + hh * c1
-    a2, b2, c2 = accelerations(p, x2, xd2, t12, t1d2, t22, t2d2, u1, u2)
-    x3, xd3 = x + hh * xd2, xd + hh * a2
-    t13, t1d3 = th1 + hh * t1d2, th1d + hh * b2
-    t23, t2d3 = th2 + hh * t2d2, th2d + hh * c2
-    a3, b3, c3 = accelerations(p, x3, xd3, t13, t1d3, t23, t2d3, u1, u2)
-    x4, xd4 = x + h * xd3, xd + h * a3
-    t14, t1d4 = th1 + h * t1d3, th1d + h * b3
-    t24, t2d4 = th2 + h * t2d3, th2d + h * c3
-    a4, b4, c4 = accelerations(p, x4, xd4, t14, t1d4, t24, t2d4, u1, u2)
+    d1, d2 = hh * th1d, hh * th2d
+    xd2 = xd + hh * a1  # (the stage positions of the cart do not enter the derivative)
+    t12, t1d2 = th1 + d1, th1d + hh * b1
+    t22, t2d2 = th2 + d2, th2d + hh * c1
+    tr2 = stage(tr, t12, t22, d1, d2)
+    a2, b2, c2 = accelerations_trig(p, tr2, t1d2, t2d2, u1, u2)
+    d1, d2 = hh * t1d2, hh * t2d2
+    xd3 = xd + hh * a2
+    t13, t1d3 = th1 + d1, th1d + hh * b2
+    t23, t2d3 = th2 + d2, th2d + hh * c2
+    tr3 = stage(tr, t13, t23, d1, d2)
+    a3, b3, c3 = accelerations_trig(p, tr3, t1d3, t2d3, u1, u2)
+    d1, d2 = h * t1d3, h * t2d3
+    xd4 = xd + h * a3
+    t14, t1d4 = th1 + d1, th1d + h * b3
+    t24, t2d4 = th2 + d2, th2d + h * c3
+    tr4 = stage(tr, t14, t24, d1, d2)
+    a4, b4, c4 = accelerations_trig(p, tr4, t1d4, t2d4, u1, u2)
     s = h / 6.0
     return (x + s * (xd + 2.0 * xd2 + 2.0 * xd3 + xd4),
             xd + s * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
@@ -213,7 +383,36 @@ def rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
             th2d + s * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
 
 
-@njit
+@njit(**INLINE)
+def _stage_shifted(tr, th1, th2, d1, d2):
+    """The stage trigonometry of :func:`rk4_step`: :func:`trig_shifted`."""
+    return trig_shifted(tr, th1, th2, d1, d2)
+
+
+@njit(**INLINE)
+def _stage_direct(tr, th1, th2, d1, d2):
+    """The stage trigonometry of :func:`rk4_step_direct`: :func:`trig` of the stage angles."""
+    return trig(th1, th2)
+
+
+@njit(**FAST)
+def rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
+    """One classical Runge–Kutta step of length h with the inputs held: returns the new state.
+
+    The trigonometric values of the stages come from those of the step's start by
+    :func:`trig_shifted` (the same equations, evaluated at the stage angles).
+    """
+    return _rk4(p, _stage_shifted, x, xd, th1, th1d, th2, th2d, u1, u2, h)
+
+
+@njit(**INLINE)
+def rk4_step_direct(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
+    """:func:`rk4_step` with every stage's trigonometry computed directly: straight-line code
+    (no branch, no call) that numba inlines, so that a loop over runs vectorizes."""
+    return _rk4(p, _stage_direct, x, xd, th1, th1d, th2, th2d, u1, u2, h)
+
+
+@njit(**INLINE)
 def wrap_angle(a):
     """Wrap an angle to (−π, π]."""
     two_pi = 2.0 * math.pi

@@ -14,6 +14,7 @@ import numpy as np
 from . import _control_core as cc
 from . import _physics as ph
 from ._jit import njit
+from ._physics import FAST, INLINE
 
 # stop reasons
 R_DURATION, R_NON_FINITE, R_RAIL, R_JOINT1 = range(4)
@@ -28,15 +29,20 @@ N_METRICS = 18
 TOL_ANGLE, TOL_X, TOL_RATE = 0.01, 0.01, 0.05
 
 
-@njit
+@njit(**FAST)
 def integrate_hold(p, x, xd, th1, th1d, th2, th2d, u1, u2, h, n):
-    """Advance the plant by ``n`` RK4 steps of length ``h`` with the inputs held (ZOH)."""
+    """Advance the plant by ``n`` RK4 steps of length ``h`` with the inputs held (ZOH).
+
+    ``p`` (array or tuple) is taken as a tuple of floats once, so the RK4 steps run on
+    registers, with no reference counting of an array in the inner loop.
+    """
+    pt = ph.param_tuple(p)
     for _ in range(n):
-        x, xd, th1, th1d, th2, th2d = ph.rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h)
+        x, xd, th1, th1d, th2, th2d = ph.rk4_step(pt, x, xd, th1, th1d, th2, th2d, u1, u2, h)
     return x, xd, th1, th1d, th2, th2d
 
 
-@njit
+@njit(**INLINE)
 def check_limits(x, xd, th1, th1d, th2, th2d, rail, th1_lo, th1_hi):
     """Stop reason for a state (R_DURATION when the run may go on)."""
     if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(th1)
@@ -49,7 +55,7 @@ def check_limits(x, xd, th1, th1d, th2, th2d, rail, th1_lo, th1_hi):
     return R_DURATION
 
 
-@njit
+@njit(**INLINE)
 def is_balanced(x, xd, th1, th1d, th2, th2d):
     """Balanced at the upright: |x|, wrapped angle errors and all rates within the tolerances."""
     return (abs(x) <= TOL_X and abs(ph.wrap_angle(th1 - cc.HALF_PI)) <= TOL_ANGLE
@@ -57,7 +63,19 @@ def is_balanced(x, xd, th1, th1d, th2, th2d):
             and abs(th1d) <= TOL_RATE and abs(th2d) <= TOL_RATE)
 
 
-@njit
+@njit(**FAST)
+def settled_from(states):
+    """Index of the first row from which every row to the end is balanced (:func:`is_balanced`):
+    0 if all are, ``len(states)`` if the last one is not. One compiled pass over an (n, 6)
+    array, for :func:`dipc.metrics.settling_time`."""
+    i = states.shape[0]
+    while i > 0 and is_balanced(states[i - 1, 0], states[i - 1, 1], states[i - 1, 2],
+                                states[i - 1, 3], states[i - 1, 4], states[i - 1, 5]):
+        i -= 1
+    return i
+
+
+@njit(**INLINE)
 def saturate(u, lim):
     if u > lim:
         return lim
@@ -66,7 +84,7 @@ def saturate(u, lim):
     return u
 
 
-@njit
+@njit(**FAST)
 def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1_max, u2_max,
                    rail, th1_lo, th1_hi, noise, delay, record_every, out_t, out_s, out_u, out_m,
                    metrics):
@@ -92,14 +110,14 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
     k = 0
     while True:
         t = k * dt
-        slot = k % (delay + 1)
+        slot = k % (delay + 1) if delay > 0 else 0
         hist[slot, 0] = x
         hist[slot, 1] = xd
         hist[slot, 2] = th1
         hist[slot, 3] = th1d
         hist[slot, 4] = th2
         hist[slot, 5] = th2d
-        j = (k - delay) % (delay + 1) if k >= delay else 0
+        j = (k - delay) % (delay + 1) if (delay > 0 and k >= delay) else 0
         m0, m1, m2, m3, m4, m5 = hist[j, 0], hist[j, 1], hist[j, 2], hist[j, 3], hist[j, 4], hist[j, 5]
         if use_noise:
             m0 += noise[k, 0]
@@ -119,7 +137,7 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
         u2 = saturate(u2, u2_max)
         if not (math.isfinite(u1) and math.isfinite(u2)):
             reason = R_NON_FINITE
-        if rec and k % record_every == 0 and nrec < out_t.shape[0]:
+        if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
             out_t[nrec] = t
             out_s[nrec, 0] = x
             out_s[nrec, 1] = xd

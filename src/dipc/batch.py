@@ -17,6 +17,7 @@ import numpy as np
 from . import _control_core as cc
 from . import _sim_core as sc
 from ._jit import njit, prange
+from ._physics import FAST
 from .control import SwingUpConfig, SwingUpController
 from .errors import ConfigError, StateError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
@@ -32,14 +33,22 @@ METRIC_KEYS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max
                "stop_reason", "t_end", "n_lost")
 
 
-@njit(parallel=True)
+@njit(parallel=True, **FAST)
 def _run_batch(p_plant, p_ctrl, cfg, kk, pp, x0, n_steps, dt, substeps, u1_max, u2_max, rail,
                th1_lo, th1_hi, noise_std, delay, seeds, record_every, out_t, out_s, out_u,
                out_m, metrics):
     n = x0.shape[0]
     for i in prange(n):
+        # private copies of the run's arrays: the loop passes them to the kernels every sample,
+        # and slices of the shared batch arrays would share one reference count across threads
+        # (an atomic counter bouncing between cores)
+        pl = p_plant[i].copy()
+        pc = p_ctrl[i].copy()
+        cf = cfg[i].copy()
+        k_i = kk[i].copy()
+        p_i = pp[i].copy()
         cs = np.empty(cc.N_STATE)
-        cc.reset_memory(cfg[i], cs)
+        cc.reset_memory(cf, cs)
         any_noise = False
         for j in range(6):
             if noise_std[i, j] > 0.0:
@@ -54,7 +63,7 @@ def _run_batch(p_plant, p_ctrl, cfg, kk, pp, x0, n_steps, dt, substeps, u1_max, 
                     noise[k, j] = np.random.standard_normal() * noise_std[i, j]  # noqa: NPY002
         else:
             noise = np.zeros((0, 6))
-        sc.run_supervised(p_plant[i], p_ctrl[i], cfg[i], kk[i], pp[i], cs, x0[i], n_steps[i],
+        sc.run_supervised(pl, pc, cf, k_i, p_i, cs, x0[i], n_steps[i],
                           dt[i], substeps[i], u1_max[i], u2_max[i], rail[i], th1_lo[i],
                           th1_hi[i], noise, delay[i], record_every, out_t[i], out_s[i],
                           out_u[i], out_m[i], metrics[i])
@@ -131,6 +140,8 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     noise_std = np.empty((n, 6))
     delay = np.empty(n, dtype=np.int64)
     designs: dict = {}
+    sims: dict = {}     # one SimConfig (validated once) per distinct combination of its overrides
+    plants: dict = {}   # one parameter array per distinct plant
     for i in range(n):
         ck = {k: v[i] for k, v in cols.items() if k in _CFG_FIELDS}
         sk = {k: v[i] for k, v in cols.items() if k in _SIM_FIELDS}
@@ -143,13 +154,19 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
             raise field_error(ConfigError, "plant", type(pl).__name__, "a dipc.Params (or one per run)")
         if pk:
             pl = pl.replace(**pk)
-        simc = SimConfig(**sk)
+        skey = tuple(sorted(sk.items()))
+        simc = sims.get(skey)
+        if simc is None:
+            simc = sims[skey] = SimConfig(**sk)
         key = (cp, tuple(sorted(ck.items())), simc.control_rate)
         ctrl = designs.get(key)
         if ctrl is None:
             ctrl = SwingUpController(cp, SwingUpConfig(**ck), control_rate=simc.control_rate)
             designs[key] = ctrl
-        p_plant[i] = pl.as_array()
+        arr = plants.get(pl)
+        if arr is None:
+            arr = plants[pl] = pl.as_array()
+        p_plant[i] = arr
         p_ctrl[i] = ctrl._p
         cfg[i] = ctrl.cfg
         kk[i] = ctrl.K
