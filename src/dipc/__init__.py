@@ -14,7 +14,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from . import control, metrics, model, params  # noqa: E402
+from . import control, export, metrics, model, params  # noqa: E402
 from .batch import simulate_many  # noqa: E402
 from .control import (  # noqa: E402
     LQRController,
@@ -24,6 +24,7 @@ from .control import (  # noqa: E402
 )
 from .errors import ConfigError, DipcError, ParameterError, SimulationError, StateError  # noqa: E402
 from .params import PAPER, Params  # noqa: E402
+from .realtime import RealtimeController  # noqa: E402
 from .sim import SimConfig, simulate, simulate_ivp  # noqa: E402
 from .trajectory import Event, Trajectory  # noqa: E402
 
@@ -36,5 +37,5 @@ __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
     "lqr_design", "SimConfig", "simulate", "simulate_many", "simulate_ivp", "Trajectory", "Event",
     "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
-    "model", "control", "metrics", "params", "Scenario", "default_scenario", "load_scenario",
+    "RealtimeController", "model", "control", "metrics", "params", "export", "Scenario", "default_scenario", "load_scenario",
 ]

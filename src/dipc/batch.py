@@ -17,7 +17,7 @@ import numpy as np
 from . import _control_core as cc
 from . import _sim_core as sc
 from ._jit import njit, prange
-from ._physics import FAST
+from ._physics import D2, FAST, L1, M2, G
 from .control import SwingUpConfig, SwingUpController
 from .errors import ConfigError, StateError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
@@ -211,8 +211,9 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         "max_abs_x": metrics[:, sc.MX_X].copy(),
         "max_abs_x_before_balance": metrics[:, sc.MX_X_BEFORE].copy(),
         "final_state": metrics[:, sc.MX_F0:sc.MX_F5 + 1].copy(),
-        "E2T": np.array([c.E2T for c in ctrl_list]) if plant is None else
-               np.array([p.E2T for p in plant_list]),
+        # the controller's target E2T (from the model it was designed with), as
+        # metrics.summary(traj, params) reports it; the plant may differ (model mismatch)
+        "E2T": p_ctrl[:, M2] * p_ctrl[:, G] * (p_ctrl[:, L1] + p_ctrl[:, D2]),
         "stop_reason": np.array([sc.REASONS[int(r)] for r in metrics[:, sc.MX_REASON]]),
         "t_end": metrics[:, sc.MX_T_END].copy(),
         "n_lost": metrics[:, sc.MX_N_LOST].astype(np.int64),

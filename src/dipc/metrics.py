@@ -73,11 +73,9 @@ def final_error(traj: Trajectory) -> np.ndarray:
 
 def settling_time(traj: Trajectory) -> float:
     """First time after which the run stays balanced (tolerances of :func:`success`) to the end."""
-    ok = np.array([sc.is_balanced(*[float(v) for v in row]) for row in traj.states])
-    if not ok.size or not ok[-1]:
-        return math.nan
-    bad = np.nonzero(~ok)[0]
-    return float(traj.t[0] if bad.size == 0 else traj.t[bad[-1] + 1])
+    states = np.ascontiguousarray(traj.states, dtype=np.float64)
+    i = int(sc.settled_from(states))
+    return math.nan if i >= len(traj.t) else float(traj.t[i])
 
 
 def summary(traj: Trajectory, params: Params | None = None) -> dict:

@@ -38,12 +38,15 @@ def _version() -> str:
 class SimConfig:
     """How a run is simulated. Rates in Hz, limits in SI units, ``delay`` in control samples.
 
-    ``noise_std`` is the standard deviation of the measurement noise on each of the six states.
+    ``substeps`` RK4 steps integrate each control period; by default as many as keep the step at
+    or below 0.25 ms (4 at 1 kHz: within 1e-9 of a tight-tolerance solve_ivp on the paper's
+    run; 1 substep is within 2e-6 and twice as fast, benchmarks/README.md). ``noise_std`` is the standard deviation of the measurement noise on
+    each of the six states.
     ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run.
     """
 
     control_rate: float = 1000.0
-    substeps: int = 4
+    substeps: int | None = None
     u1_max: float = math.inf
     u2_max: float = math.inf
     rail: float = math.inf
@@ -60,6 +63,8 @@ class SimConfig:
 
         num("control_rate", self.control_rate, "a finite number of Hz > 0",
             lambda v: math.isfinite(v) and v > 0)
+        if self.substeps is None:
+            object.__setattr__(self, "substeps", max(1, math.ceil(4000.0 / self.control_rate - 1e-9)))
         for name in ("substeps", "record_every"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:
@@ -138,14 +143,16 @@ def _scenario(params, controller, config, s0, duration, engine):
 
 
 def _mode_events(params, t, states, modes, names) -> list[Event]:
+    """A ``mode`` event at the first sample and at every sample where the mode changes."""
+    if not len(t):
+        return []
+    modes = np.asarray(modes)
+    at = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1])
     events = []
-    prev = None
-    for i in range(len(t)):
+    for i in at:
         m = int(modes[i])
-        if m != prev:
-            events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init",
-                                                      "E2": link2_energy(params, states[i])}))
-            prev = m
+        events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init",
+                                                  "E2": link2_energy(params, states[i])}))
     return events
 
 
