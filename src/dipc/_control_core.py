@@ -337,9 +337,11 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     elif mode == HOLD:
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
     elif mode == BRAKE:
-        # at rest, or the brake has run 10 time constants: a plant that differs from the model
-        # leaves link 1 creeping at (torque error)/(J_eff·k3) and must not stall the pump here
-        if abs(th1d) < rest_tol or t - cs[S_T_MODE] > 10.0 / cfg[C_K3] + 2.0 * cfg[C_DT]:
+        # at rest; or, once the brake has run 10 time constants, nearly at rest: a plant that
+        # differs from the model leaves link 1 creeping at (torque error)/(J_eff·k3), which must
+        # not stall the pump, while a brake slowed by a torque limit must still finish
+        if abs(th1d) < rest_tol or (t - cs[S_T_MODE] > 10.0 / cfg[C_K3] + 2.0 * cfg[C_DT]
+                                    and abs(th1d) < 20.0 * rest_tol):
             new = HOLD
     elif mode == COAST:
         if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
