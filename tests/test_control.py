@@ -10,6 +10,7 @@ import scipy.signal
 
 import dipc
 from dipc import control, model
+from dipc.control import BrakeController
 from dipc.errors import ConfigError
 
 P = dipc.PAPER
@@ -182,21 +183,6 @@ def test_bad_controller_settings_name_the_field(field, value):
         dipc.SwingUpConfig(**{field: value})
 
 
-class _BrakeOnly:
-    """Case II alone (brake and hold), for the delay tests."""
-
-    mode_names = ("brake",)
-    mode_code = 0
-
-    def __init__(self, k3):
-        self.k3 = k3
-
-    def reset(self):
-        pass
-
-    def __call__(self, t, s):
-        return control.case2_inputs(P, s, k2=1.0, k3=self.k3)
-
 
 @pytest.mark.parametrize("delay", [1, 2, 3])
 def test_delay_limit_of_the_sampled_brake_matches_the_plant(delay):
@@ -208,7 +194,7 @@ def test_delay_limit_of_the_sampled_brake_matches_the_plant(delay):
     sim = dipc.SimConfig(control_rate=f, delay=delay)
     ends = {}
     for k3 in (0.8 * crit, 1.2 * crit):
-        tr = dipc.simulate(P, _BrakeOnly(k3), s0, 0.5, sim, engine="python")
+        tr = dipc.simulate(P, BrakeController(P, k3=k3), s0, 0.5, sim, engine="python")
         late = np.abs(tr.states[-40:, 3])
         ends[k3] = late.max() if tr.stop_reason == "duration" else math.inf
     lo, hi = sorted(ends)

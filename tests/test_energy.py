@@ -16,6 +16,7 @@ import scipy.integrate
 import _sympy_model as sm
 import dipc
 from dipc import control, model
+from dipc.control import BrakeController
 
 P = dipc.PAPER
 START = np.array(dipc.PAPER_START)
@@ -92,26 +93,11 @@ def test_work_of_held_inputs_equals_energy_change():
 
 # ---- (17) and (19) against a simulated near-instant stop ---------------------------------
 
-class _Brake:
-    """Case II with a very stiff link-1 brake, evaluated at every (fast) sample."""
-
-    mode_names = ("brake",)
-    mode_code = 0
-
-    def __init__(self, k3):
-        self.k3 = k3
-
-    def reset(self):
-        pass
-
-    def __call__(self, t, s):
-        return control.case2_inputs(P, s, k2=1.0, k3=self.k3)
-
 
 def _brake_run(s0, k3):
     """Brake link 1 with θ̈1 = −k3·θ̇1 sampled at 20·k3 Hz for 40/k3 s (θ̇1 → e⁻⁴⁰·θ̇1⁻)."""
     cfg = dipc.SimConfig(control_rate=20.0 * k3, substeps=1)
-    return dipc.simulate(P, _Brake(k3), s0, 40.0 / k3, cfg)
+    return dipc.simulate(P, BrakeController(P, k3=k3), s0, 40.0 / k3, cfg)
 
 
 def _jump_at_impulse(tr, k3):
@@ -158,7 +144,7 @@ def test_slow_brake_is_not_impulsive():
     """The same check with a gentle brake (k3 = 20) does NOT match (19): the test above
     could not pass for any brake; it passes because the stop is near-instant."""
     s0 = np.array([0.0, 0.0, math.pi / 2 + 0.1, 2.0, -0.8, 1.5])
-    tr = dipc.simulate(P, _Brake(20.0), s0, 0.6, dipc.SimConfig(control_rate=1000.0))
+    tr = dipc.simulate(P, BrakeController(P, k3=20.0), s0, 0.6, dipc.SimConfig(control_rate=1000.0))
     d_e2 = sm.link2_energy(P, tr.states[-1]) - sm.link2_energy(P, s0)
     assert abs(d_e2 - model.stop_loss(P, s0[4], s0[3])) > 1e-3
 

@@ -14,6 +14,7 @@ import pytest
 
 import dipc
 from dipc import control, model
+from dipc.control import BrakeController
 from dipc.params import PARAM_FIELDS, preset
 
 P = dipc.PAPER
@@ -211,19 +212,6 @@ def test_unsafe_control_rate_for_k3_is_refused():
     assert dipc.SwingUpController(P, dipc.SwingUpConfig(k3=250.0), control_rate=500).control_rate == 500
 
 
-class _Brake:
-    mode_names = ("brake",)
-    mode_code = 0
-
-    def __init__(self, k3):
-        self.k3 = k3
-
-    def reset(self):
-        pass
-
-    def __call__(self, t, s):
-        return control.case2_inputs(P, s, 1.0, self.k3)
-
 
 @pytest.mark.parametrize("k3,behaviour", [(800.0, "monotone"), (1500.0, "alternates"),
                                           (2600.0, "diverges")])
@@ -231,7 +219,7 @@ def test_sampled_brake_behaviour_explains_the_rate_rule(k3, behaviour):
     """At f = 1 kHz the sampled brake θ̈1 = −k3·θ̇1 scales θ̇1 by ≈ (1 − k3/f) per sample:
     monotone for k3/f ≤ 1, sign-alternating for 1 < k3/f < 2, divergent beyond 2."""
     s0 = [0.0, 0.0, math.pi / 2, 0.5, 0.3, 0.0]
-    tr = dipc.simulate(P, _Brake(k3), s0, 0.05)
+    tr = dipc.simulate(P, BrakeController(P, k3=k3), s0, 0.05)
     w = tr.states[:5, 3]           # while θ̇1 is still large against the coupling terms
     ratios = w[1:] / w[:-1]
     assert np.allclose(ratios, 1.0 - k3 / 1000.0, atol=0.05)

@@ -17,6 +17,7 @@ import scipy.integrate
 import _sympy_model as sm
 import dipc
 from dipc import control, model
+from dipc.control import BrakeController
 
 P = dipc.PAPER
 START = np.array(dipc.PAPER_START)
@@ -41,21 +42,6 @@ class Recorder:
         self.seen.append(np.array(measured, dtype=float))
         return (0.0, 0.0) if self.inner is None else self.inner(t, measured)
 
-
-class Brake:
-    """Case II with gain k3 applied at every sample, without SwingUpController's rate check."""
-
-    mode_names = ("brake",)
-    mode_code = 0
-
-    def __init__(self, k3):
-        self.k3 = k3
-
-    def reset(self):
-        pass
-
-    def __call__(self, t, s):
-        return control.case2_inputs(P, s, 1.0, self.k3)
 
 
 def _replay_interval(s, u, dt):
@@ -167,12 +153,12 @@ def test_diverging_state_stops_non_finite():
     """A sampled brake with k3/f = 5 (> 2) diverges geometrically until the state overflows:
     the run stops with 'non_finite' at the first non-finite state, and no NaN row before it."""
     s0 = [0.0, 0.0, math.pi / 2, 0.5, 0.3, 0.0]
-    tr = dipc.simulate(P, Brake(5000.0), s0, 2.0)
+    tr = dipc.simulate(P, BrakeController(P, k3=5000.0), s0, 2.0)
     _assert_stopped(tr, "non_finite", 2.0)
     assert not np.all(np.isfinite(tr.states[-1]))
     assert len(tr) < 100                                   # stopped early, not after 2000 rows
     assert np.max(np.abs(tr.states[:-1, 3])) > 1e3         # it did diverge before overflowing
-    ok = dipc.simulate(P, Brake(1000.0), s0, 0.5)          # k3/f = 1: fine
+    ok = dipc.simulate(P, BrakeController(P, k3=1000.0), s0, 0.5)          # k3/f = 1: fine
     assert ok.stop_reason == "duration" and abs(ok.states[-1, 3]) < 1e-3
 
 

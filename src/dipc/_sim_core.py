@@ -84,6 +84,21 @@ def saturate(u, lim):
     return u
 
 
+@njit(**INLINE)
+def _record(out_t, out_s, out_u, out_m, i, t, x, xd, th1, th1d, th2, th2d, u1, u2, mode):
+    """Write sample ``i`` of the record."""
+    out_t[i] = t
+    out_s[i, 0] = x
+    out_s[i, 1] = xd
+    out_s[i, 2] = th1
+    out_s[i, 3] = th1d
+    out_s[i, 4] = th2
+    out_s[i, 5] = th2d
+    out_u[i, 0] = u1
+    out_u[i, 1] = u2
+    out_m[i] = mode
+
+
 @njit(**FAST)
 def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1_max, u2_max,
                    rail, th1_lo, th1_hi, noise, delay, record_every, out_t, out_s, out_u, out_m,
@@ -138,16 +153,8 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
         if not (math.isfinite(u1) and math.isfinite(u2)):
             reason = R_NON_FINITE
         if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
-            out_t[nrec] = t
-            out_s[nrec, 0] = x
-            out_s[nrec, 1] = xd
-            out_s[nrec, 2] = th1
-            out_s[nrec, 3] = th1d
-            out_s[nrec, 4] = th2
-            out_s[nrec, 5] = th2d
-            out_u[nrec, 0] = u1
-            out_u[nrec, 1] = u2
-            out_m[nrec] = cs[cc.S_MODE]
+            _record(out_t, out_s, out_u, out_m, nrec, t, x, xd, th1, th1d, th2, th2d, u1, u2,
+                    cs[cc.S_MODE])
             nrec += 1
         if abs(u1) > mx_u1:
             mx_u1 = abs(u1)
@@ -164,16 +171,8 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
             if abs(x) > mx_x:
                 mx_x = abs(x)
             if rec and nrec < out_t.shape[0]:
-                out_t[nrec] = t
-                out_s[nrec, 0] = x
-                out_s[nrec, 1] = xd
-                out_s[nrec, 2] = th1
-                out_s[nrec, 3] = th1d
-                out_s[nrec, 4] = th2
-                out_s[nrec, 5] = th2d
-                out_u[nrec, 0] = math.nan
-                out_u[nrec, 1] = math.nan
-                out_m[nrec] = cs[cc.S_MODE]
+                _record(out_t, out_s, out_u, out_m, nrec, t, x, xd, th1, th1d, th2, th2d,
+                        math.nan, math.nan, cs[cc.S_MODE])
                 nrec += 1
             break
     if cs[cc.S_MODE] != cc.BALANCE:

@@ -278,7 +278,28 @@ def check_control_rate(config: SwingUpConfig, control_rate: float, delay: int = 
     return f
 
 
-class SwingUpController:
+class SupervisorView:
+    """Read-only views of a supervisor memory array ``self.memory`` (shared by the controllers
+    that run :func:`dipc._control_core.supervisor_step`)."""
+
+    mode_names = MODE_NAMES
+    memory: np.ndarray
+
+    @property
+    def mode_code(self) -> int:
+        return int(self.memory[cc.S_MODE])
+
+    @property
+    def mode(self) -> str:
+        code = self.mode_code
+        return "init" if code < 0 else MODE_NAMES[code]
+
+    @property
+    def maneuvers(self) -> int:
+        return int(self.memory[cc.S_MANEUVERS])
+
+
+class SwingUpController(SupervisorView):
     """The swing-up and balance algorithm of Sec. V as an explicit state machine.
 
     Modes: ``approach`` (step 2) → ``hold`` / ``drive_ccw`` / ``drive_cw`` / ``brake`` (step 3a,
@@ -289,8 +310,6 @@ class SwingUpController:
     ``params`` is the model the controller believes (it may differ from the simulated plant).
     The controller's whole memory is :attr:`memory` (a float array); :meth:`reset` clears it.
     """
-
-    mode_names = MODE_NAMES
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
                  control_rate: float = 1000.0):
@@ -339,19 +358,6 @@ class SwingUpController:
                                   float(s[0]), float(s[1]), float(s[2]), float(s[3]),
                                   float(s[4]), float(s[5]))
 
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[cc.S_MODE])
-
-    @property
-    def mode(self) -> str:
-        code = self.mode_code
-        return "init" if code < 0 else MODE_NAMES[code]
-
-    @property
-    def maneuvers(self) -> int:
-        return int(self.memory[cc.S_MANEUVERS])
-
     def cost_to_go(self, state) -> float:
         s = check_state(state)
         return float(cc.cost_to_go(self.P, *s))
@@ -382,6 +388,32 @@ class LQRController:
     def settings(self) -> dict:
         return {"type": "LQRController", "lqr_q": list(self._q), "lqr_r": list(self._r),
                 "control_rate": self._rate, "K": self.K.tolist()}
+
+
+class BrakeController:
+    """Case II alone (eq. (23) and (31)): brake the cart and link 1 and hold them, every sample.
+
+    No rate check (unlike :class:`SwingUpController`), so the sampled brake's limits can be
+    explored: at f < k3 it alternates, at f < k3/2 it diverges (see :func:`max_safe_k3`).
+    """
+
+    mode_names = ("brake",)
+    mode_code = 0
+
+    def __init__(self, params: Params, k2: float = 1.0, k3: float = 1000.0):
+        self._p = _pp(params)
+        self.k2, self.k3 = float(k2), float(k3)
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, t, measured):
+        s = measured
+        return cc.case2_inputs(self._p, self.k2, self.k3, float(s[0]), float(s[1]), float(s[2]),
+                               float(s[3]), float(s[4]), float(s[5]))
+
+    def settings(self) -> dict:
+        return {"type": "BrakeController", "k2": self.k2, "k3": self.k3}
 
 
 class ConstantInput:

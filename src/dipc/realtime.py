@@ -28,7 +28,7 @@ import numpy as np
 from . import _control_core as cc
 from ._jit import njit
 from ._physics import FAST
-from .control import MODE_NAMES, SwingUpConfig, SwingUpController
+from .control import SupervisorView, SwingUpConfig, SwingUpController
 from .errors import StateError, field_error
 from .params import PARAM_FIELDS, Params
 
@@ -65,7 +65,7 @@ def _rt_reset(ws):
     cc.reset_memory(ws[_O_CFG:_O_K], ws[_O_CS:_N_WS])
 
 
-class RealtimeController:
+class RealtimeController(SupervisorView):
     """The swing-up and balance supervisor for a real-time loop (one call per control period).
 
     ``params`` is the model the controller believes, ``config`` a
@@ -76,8 +76,6 @@ class RealtimeController:
     :data:`mode_names` (or :data:`FAULT`). The outputs equal those of
     :class:`~dipc.control.SwingUpController` called with the same arguments: the same kernel.
     """
-
-    mode_names = MODE_NAMES
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
                  control_rate: float = 1000.0):
@@ -136,19 +134,6 @@ class RealtimeController:
     def time(self) -> float:
         """Time [s] of the next :meth:`step`."""
         return self._k * self.dt
-
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[cc.S_MODE])
-
-    @property
-    def mode(self) -> str:
-        code = self.mode_code
-        return "init" if code < 0 else MODE_NAMES[code]
-
-    @property
-    def maneuvers(self) -> int:
-        return int(self.memory[cc.S_MANEUVERS])
 
     def __repr__(self) -> str:
         return (f"RealtimeController({self.control_rate:g} Hz, mode={self.mode!r}, "
