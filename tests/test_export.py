@@ -101,3 +101,22 @@ def test_mujoco_matches_dipc_simulate_passive(mujoco):
     got = np.array(got)
     assert np.max(np.abs(got[:, [0, 2, 4]] - traj.states[:, [0, 2, 4]])) < 1e-9
     assert math.isclose(float(got[-1, 2]), float(traj.states[-1, 2]), abs_tol=1e-9)
+
+
+def test_mujoco_slide_damping_is_our_cart_friction(mujoco):
+    """b0 exported as the slide's damping: MuJoCo's RK4 and ours agree with friction on."""
+    pf = P.replace(b0=2.0)
+    h = 1e-3
+    model = export.load_model(pf, timestep=h)
+    data = mujoco.MjData(model)
+    s0 = (0.0, 0.5, 1.2, 0.3, -2.0, 1.0)
+    data.qpos[:], data.qvel[:] = export.to_qpos_qvel(s0)
+    pt = ph.param_tuple(pf.as_array())
+    s = tuple(float(v) for v in s0)
+    worst = 0.0
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+        s = ph.rk4_step(pt, *s, 0.0, 0.0, h)
+        d = np.abs(np.array(s) - export.from_qpos_qvel(data.qpos, data.qvel))
+        worst = max(worst, float(d[[0, 2, 4]].max()))
+    assert worst < 1e-9

@@ -209,11 +209,13 @@ def test_values_the_core_refuses_are_reported_before_running():
     bad("[[sweep]]\nplant_m0 = [-1.0]\n", "m0")
 
 
-def test_cart_friction_is_not_yet_supported():
-    msg = bad("[[sweep]]\ncart_friction = [0.0, 0.1]\n", "sweep[0].cart_friction", "not yet supported")
-    assert "friction" in msg
-    bad("[fixed]\ncart_friction = 0.1\n[[sweep]]\nk1 = [1.0]\n", "fixed.cart_friction",
-        "not yet supported")
+def test_cart_friction_is_the_plants_viscous_friction():
+    """``cart_friction`` is an alias of ``plant_b0``: the plant's b0 [N·s/m], the model keeps 0."""
+    spec = parse_study(SMALL.replace('k1 = [1.0, 2.0]', 'cart_friction = [0.0, 0.5, 2.0]'), "t.toml")
+    plan = build_plan(spec)
+    assert "plant_b0" in plan.axis_columns
+    assert set(np.unique(plan.columns["plant_b0"])) >= {0.5, 2.0}
+    bad("[[sweep]]\ncart_friction = [-1.0]\n", "b0 = -1.0", "≥ 0 N·s/m")
 
 
 def test_missing_file_and_builtin_names():
@@ -237,7 +239,7 @@ def test_builtin_studies_parse_and_match_the_examples(name):
         validate_plan(spec, plan)
         if name == "robustness":
             assert plan.n >= 10_000
-            assert len(spec.sweeps) == 13
+            assert len(spec.sweeps) == 14  # 8 plant parameters, noise, delay, 2 limits, rail, friction
 
 
 def test_paper_start_matches_the_package():

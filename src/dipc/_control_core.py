@@ -96,7 +96,7 @@ def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
     g2, g3 = ph.gravity_entries(p, th1, th2)
     i11, i12, i13 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 1.0, 0.0, 0.0)
     _, i22, i23 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 0.0, 1.0, 0.0)
-    h1, h2, h3 = ph.solve_mass(a11, a12, a13, a22, a23, a33, -b1, -b2 - g2, -b3 - g3)
+    h1, h2, h3 = ph.solve_mass(a11, a12, a13, a22, a23, a33, -b1 - p[ph.B0] * xd, -b2 - g2, -b3 - g3)
     return i11, i12, i13, i22, i23, h1, h2, h3
 
 

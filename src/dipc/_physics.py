@@ -32,7 +32,7 @@ FAST = {"fastmath": {"contract"}, "error_model": "numpy"}
 INLINE = dict(FAST, inline="always")
 
 # indices into the parameter array (PARAM_FIELDS order)
-M0, M1, M2, L1, L2, D1, D2, I1, I2, G = range(10)
+M0, M1, M2, L1, L2, D1, D2, I1, I2, G, B0 = range(11)
 
 # ---- sine and cosine -------------------------------------------------------------------------
 # π/2 = PIO2_1 + PIO2_2 + PIO2_3 (+ 1e-37): the first two have 33 significant bits, so k·PIO2_1 and
@@ -125,7 +125,7 @@ def _trig_call(th1, th2):
 def param_tuple(p):
     """The parameter array as a tuple of floats: what the closed loops pass to the kernels (a
     tuple lives in registers and needs no reference counting in the inner loops)."""
-    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
 
 
 # ---- the equations, on trigonometric values ----------------------------------------------------
@@ -263,8 +263,11 @@ def gravity_entries(p, th1, th2):
 
 @njit(**FAST)
 def accelerations(p, x, xd, th1, th1d, th2, th2d, u1, u2):
-    """Forward dynamics q̈ = A⁻¹(U − B − G), eq. (1) and (24): returns (ẍ, θ̈1, θ̈2)."""
-    return accelerations_trig(p, trig(th1, th2), th1d, th2d, u1, u2)
+    """Forward dynamics q̈ = A⁻¹(U − B − G), eq. (1) and (24): returns (ẍ, θ̈1, θ̈2).
+
+    The cart's viscous friction −b0·ẋ (b0 = 0 in the paper) joins u1 in the first row.
+    """
+    return accelerations_trig(p, trig(th1, th2), th1d, th2d, u1 - p[B0] * xd, u2)
 
 
 @njit(**FAST)
@@ -277,9 +280,11 @@ def passive_acceleration(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
 def actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
     """Inverse dynamics of the actuated pair: given (ẍ, θ̈1) return (u1, u2, θ̈2).
 
-    θ̈2 follows from the passive row; u1 and u2 are the first two rows of (1).
+    θ̈2 follows from the passive row; u1 and u2 are the first two rows of (1) (u1 also
+    overcomes the cart's friction b0·ẋ).
     """
-    return actuated_inputs_trig(p, trig(th1, th2), th1d, th2d, xdd, th1dd)
+    u1, u2, th2dd = actuated_inputs_trig(p, trig(th1, th2), th1d, th2d, xdd, th1dd)
+    return u1 + p[B0] * xd, u2, th2dd
 
 
 @njit(**FAST)
@@ -354,26 +359,27 @@ def _rk4(p, stage, x, xd, th1, th1d, th2, th2d, u1, u2, h):
     :func:`rk4_step`) or :func:`_stage_direct` (branch-free, for loops that vectorize across
     runs); numba compiles each choice on its own, with nothing of the other."""
     tr = trig(th1, th2)
-    a1, b1, c1 = accelerations_trig(p, tr, th1d, th2d, u1, u2)
+    b0 = p[B0]
+    a1, b1, c1 = accelerations_trig(p, tr, th1d, th2d, u1 - b0 * xd, u2)
     hh = 0.5 * h
     d1, d2 = hh * th1d, hh * th2d
     xd2 = xd + hh * a1  # (the stage positions of the cart do not enter the derivative)
     t12, t1d2 = th1 + d1, th1d + hh * b1
     t22, t2d2 = th2 + d2, th2d + hh * c1
     tr2 = stage(tr, t12, t22, d1, d2)
-    a2, b2, c2 = accelerations_trig(p, tr2, t1d2, t2d2, u1, u2)
+    a2, b2, c2 = accelerations_trig(p, tr2, t1d2, t2d2, u1 - b0 * xd2, u2)
     d1, d2 = hh * t1d2, hh * t2d2
     xd3 = xd + hh * a2
     t13, t1d3 = th1 + d1, th1d + hh * b2
     t23, t2d3 = th2 + d2, th2d + hh * c2
     tr3 = stage(tr, t13, t23, d1, d2)
-    a3, b3, c3 = accelerations_trig(p, tr3, t1d3, t2d3, u1, u2)
+    a3, b3, c3 = accelerations_trig(p, tr3, t1d3, t2d3, u1 - b0 * xd3, u2)
     d1, d2 = h * t1d3, h * t2d3
     xd4 = xd + h * a3
     t14, t1d4 = th1 + d1, th1d + h * b3
     t24, t2d4 = th2 + d2, th2d + h * c3
     tr4 = stage(tr, t14, t24, d1, d2)
-    a4, b4, c4 = accelerations_trig(p, tr4, t1d4, t2d4, u1, u2)
+    a4, b4, c4 = accelerations_trig(p, tr4, t1d4, t2d4, u1 - b0 * xd4, u2)
     s = h / 6.0
     return (x + s * (xd + 2.0 * xd2 + 2.0 * xd3 + xd4),
             xd + s * (a1 + 2.0 * a2 + 2.0 * a3 + a4),

@@ -468,8 +468,7 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     p, c, s = sc.params, sc.config, sc.sim
     ctrl = sc.controller()
-    units = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
-             "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²"}
+    from .params import _UNITS as units
     echo = click.echo
     echo(f"dipc {__version__}" + (f" — {sc.description}" if sc.description else ""))
     echo("parameters:")

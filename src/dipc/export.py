@@ -24,7 +24,8 @@ Geometry and angle mapping (no conversion needed beyond reordering):
   a slender rod: across the link (y) the same I, along the link (x) a small 1e-3·I. An inertia
   of 0 (a point mass) is written as 1e-12 kg·m², far below anything the comparison resolves.
   The cart moves only along x, so its rotational inertia (1e-4 kg·m² on each axis) never acts.
-* No contacts (``<flag contact="disable"/>`` and no colliding geoms), no joint damping, armature,
+* No contacts (``<flag contact="disable"/>`` and no colliding geoms), no joint damping (but the
+  cart's viscous friction b0 as the slide's damping), armature,
   friction or limits; integrator ``RK4`` with the given time step (MuJoCo holds ``ctrl`` over a
   step, as our zero-order hold does).
 """
@@ -82,7 +83,7 @@ def mjcf(params: Params, timestep: float = 1e-3, integrator: str = "RK4",
   </default>
   <worldbody>
     <body name="cart" pos="0 0 0">
-      <joint name="slide" type="slide" axis="1 0 0"/>
+      <joint name="slide" type="slide" axis="1 0 0" damping="{_num(p.b0)}"/>
       <inertial pos="0 0 0" mass="{_num(p.m0)}" diaginertia="1e-4 1e-4 1e-4"/>
       <geom name="cart" type="box" size="0.08 0.03 0.03"/>
       <body name="link1" pos="0 0 0">

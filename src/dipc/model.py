@@ -201,7 +201,8 @@ def linearize(params: Params, state=UPRIGHT, u=None) -> tuple[np.ndarray, np.nda
     """Exact linearization ds/dt ≈ A_lin·δs + B_lin·δu about an equilibrium (Sec. V step 1a).
 
     At rest (q̇ = 0) with q̈ = 0 the velocity terms B and the ∂A/∂q·q̈ term drop out, so
-    ∂q̈/∂q = −A⁻¹·∂G/∂q, ∂q̈/∂q̇ = 0 and ∂q̈/∂u = A⁻¹·[e1 e2]; all analytic. ``u`` defaults to
+    ∂q̈/∂q = −A⁻¹·∂G/∂q, ∂q̈/∂q̇ = −A⁻¹·[b0·e1 0 0] (cart friction, 0 in the paper) and
+    ∂q̈/∂u = A⁻¹·[e1 e2]; all analytic. ``u`` defaults to
     :func:`equilibrium_input`. Returns (A_lin 6×6, B_lin 6×2) in the state order of R_A.
     """
     s = check_state(state)
@@ -222,12 +223,14 @@ def linearize(params: Params, state=UPRIGHT, u=None) -> tuple[np.ndarray, np.nda
     a_inv = np.linalg.inv(mass_matrix(params, th1, th2))
     dqdd_dq = -a_inv @ dg
     dqdd_du = a_inv[:, :2]
+    dqdd_dxd = -a_inv[:, 0] * p.b0  # the cart's viscous friction −b0·ẋ (0 in the paper)
     a_lin = np.zeros((6, 6))
     b_lin = np.zeros((6, 2))
     for i in range(3):
         a_lin[2 * i, 2 * i + 1] = 1.0
         for j in range(3):
             a_lin[2 * i + 1, 2 * j] = dqdd_dq[i, j]
+        a_lin[2 * i + 1, 1] = dqdd_dxd[i]
         b_lin[2 * i + 1, :] = dqdd_du[i, :]
     return a_lin, b_lin
 

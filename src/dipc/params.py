@@ -16,17 +16,20 @@ import numpy as np
 from .errors import ParameterError, field_error
 
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
-PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g")
+PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
 
 _UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
-          "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²"}
+          "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
 
 
 @dataclass(frozen=True)
 class Params:
     """Physical parameters of the cart and the two links (Sec. II, nomenclature).
 
-    Validated on creation: every value finite, masses and lengths > 0, inertias ≥ 0, g > 0.
+    ``b0`` is a viscous friction coefficient of the cart on its rail [N·s/m] (not in the paper,
+    which assumes no friction: default 0): the cart feels −b0·ẋ.
+
+    Validated on creation: every value finite, masses and lengths > 0, inertias and b0 ≥ 0, g > 0.
     ``l2`` does not enter the dynamics (only drawings and the tip position use it).
     Use :meth:`replace` for variants, e.g. ``PAPER.replace(l1=0.395)``.
     """
@@ -41,6 +44,7 @@ class Params:
     I1: float
     I2: float
     g: float = 9.81
+    b0: float = 0.0
 
     def __post_init__(self) -> None:
         for name in PARAM_FIELDS:
@@ -53,7 +57,7 @@ class Params:
                 raise field_error(ParameterError, name, raw, "a number") from None
             if not math.isfinite(value):
                 raise field_error(ParameterError, name, raw, "finite")
-            if name.startswith("I"):
+            if name.startswith("I") or name == "b0":
                 if value < 0.0:
                     raise field_error(ParameterError, name, raw, f"≥ 0 {_UNITS[name]}")
             elif value <= 0.0:

@@ -6,7 +6,8 @@
   every sampled start swings up, and the best gains for it (braking at the speed peak, and
   braking at the edge of the interval as the paper does).
 * ``robustness`` — each plant parameter ±50 % in 21 steps (model mismatch), measurement noise,
-  delay, input limits and rail length, from 37 sampled starts: 10 101 runs, one score each.
+  delay, input limits, rail length and cart friction, from 37 sampled starts: 10 878 runs,
+  one score each.
 * ``smoke`` — a 40-run study of a few seconds, to try the machinery.
 """
 
@@ -114,11 +115,10 @@ ROBUSTNESS = '''\
 # Robustness in the manner of the double_pendulum benchmark: one perturbation at a time, each
 # in 21 steps, from 37 sampled starts around the paper's (34); score = success rate. Plant
 # parameters differ from the controller's model by up to ±50 % (the controller keeps the
-# paper's values: model mismatch). Cart friction is not in the plant yet (axis cart_friction is
-# refused until it is).
+# paper's values: model mismatch). Cart friction is the plant's viscous b0 (the model keeps 0).
 [study]
 name = "robustness"
-description = "Success rate under model mismatch, noise, delay, input limits and rail length"
+description = "Success rate under model mismatch, noise, delay, input limits, rail length and cart friction"
 duration = 8.0
 seed = 11
 chunk_size = 250
@@ -182,6 +182,10 @@ u2_max = { range = [1.0, 30.0], steps = 21, log = true }
 name = "rail"         # half-length of the rail [m]: the run stops when |x| exceeds it
 rail = { range = [0.01, 0.5], steps = 21, log = true }
 
+[[sweep]]
+name = "cart_friction"  # viscous friction of the cart b0 [N·s/m] in the plant, not in the model
+cart_friction = { range = [0.0, 10.0], steps = 21 }
+
 [summary]
 scores = true
 '''
@@ -212,6 +216,6 @@ BUILTIN: dict[str, str] = {"roa": ROA, "gains": GAINS, "robustness": ROBUSTNESS,
 DESCRIPTIONS = {
     "roa": "region of attraction of the LQR catch (bisection on V = eᵀPe)",
     "gains": "largest alpha and best k1, k3 under input limits",
-    "robustness": "±50 % plant parameters, noise, delay, limits, rail: 10 101 runs",
+    "robustness": "±50 % plant parameters, noise, delay, limits, rail, friction: 10 878 runs",
     "smoke": "40 short runs to try the machinery",
 }
