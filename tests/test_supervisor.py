@@ -87,15 +87,7 @@ def test_each_maneuver_starts_from_rest_the_way_case1_accelerates(paper_run):
 
 
 def _segments(tr):
-    names = [tr.mode_names[m] for m in tr.modes]
-    out, i = [], 0
-    while i < len(names):
-        j = i
-        while j < len(names) and names[j] == names[i]:
-            j += 1
-        out.append((names[i], i, j))
-        i = j
-    return out
+    return metrics.mode_segments(tr)
 
 
 def test_e2_rises_over_each_maneuver_as_errata_7_predicts():

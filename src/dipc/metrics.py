@@ -26,6 +26,16 @@ def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: flo
     return float(np.max(np.abs(v))) if v.size else 0.0
 
 
+def mode_segments(traj: Trajectory) -> list[tuple[str, int, int]]:
+    """The runs of one mode: (mode name, first sample, one past the last sample), in order."""
+    modes = np.asarray(traj.modes)
+    if not modes.size:
+        return []
+    cuts = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1, [modes.size]])
+    return [(traj.mode_names[int(modes[a])] if modes[a] >= 0 else "init", int(a), int(b))
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+
+
 def mode_entries(traj: Trajectory, mode: str) -> np.ndarray:
     """Times at which the run entered ``mode``."""
     return np.array([e.time for e in traj.mode_switches() if e.data.get("mode") == mode])

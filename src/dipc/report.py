@@ -56,14 +56,7 @@ def paper_run(params: Params = PAPER, config: SwingUpConfig | None = None,
 def maneuver_table(traj: Trajectory, params: Params, config: SwingUpConfig) -> list[dict]:
     """Each drive (or drain) and its brake: θ̇1⁻, E2 before/after, the net gain ERRATA 7
     predicts, and the peak inputs of the brake."""
-    names = [traj.mode_names[m] for m in traj.modes]
-    segs, i = [], 0
-    while i < len(names):
-        j = i
-        while j < len(names) and names[j] == names[i]:
-            j += 1
-        segs.append((names[i], i, j))
-        i = j
+    segs = _metrics.mode_segments(traj)
     E2 = model.link2_energy(params, traj.states)
     j2 = params.I2 + params.m2 * params.d2**2
     rows = []
@@ -234,16 +227,8 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
 def _hold_leak(traj: Trajectory) -> float:
     """Largest change of E2 within a hold of the run."""
     E2 = model.link2_energy(PAPER, traj.states)
-    names = np.array(traj.mode_names)[traj.modes]
-    worst, i = 0.0, 0
-    while i < len(names):
-        j = i
-        while j < len(names) and names[j] == names[i]:
-            j += 1
-        if names[i] == "hold" and j - i > 1:
-            worst = max(worst, float(np.ptp(E2[i:j])))
-        i = j
-    return worst
+    return max([float(np.ptp(E2[i:j])) for name, i, j in _metrics.mode_segments(traj)
+                if name == "hold" and j - i > 1], default=0.0)
 
 
 def _row(rows, group, setting_prefix):
@@ -297,8 +282,10 @@ def _why_peaks(base, rows, maneuvers) -> str:
            "10 kHz (rows \"control rate\"). The rate is not the cause.\n",
            f"- **Actuator limits at the paper's peaks.** Saturating at 22.3 N and 6.35 N·m the "
            f"algorithm still balances (pump end {_f(lim['t_pump_end'])} s, LQR "
-           f"{_f(lim['t_balance'])} s), but the cart is no longer held during the brakes: it "
-           f"moves {lim['max_abs_x_before_balance'] * 100:.1f} cm before the LQR takes over.\n"]
+           f"{_f(lim['t_balance'])} s), and the cart moves only "
+           f"{lim['max_abs_x_before_balance'] * 1000:.2f} mm before the LQR takes over: the "
+           "controller knows the limits and, when the torque saturates, solves the cart force "
+           "again so that the cart stays held (docs/decisions.md).\n"]
     return "".join(out) + "\n"
 
 
