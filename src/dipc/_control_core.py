@@ -310,7 +310,6 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     array, ``K``/``P`` the LQR gain and cost matrices, ``cs`` the controller state (mutated).
     """
     phi = ph.wrap_angle(th1 - HALF_PI)
-    E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
     alpha, rest_tol = cfg[C_ALPHA], cfg[C_REST_TOL]
     mode = int(cs[S_MODE])
     if mode == INIT:
@@ -335,6 +334,7 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
                 and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
             new = HOLD
     elif mode == HOLD:
+        E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
     elif mode == BRAKE:
         # at rest; or, once the brake has run 10 time constants, nearly at rest: a plant that
@@ -354,6 +354,7 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
         drain = mode >= DRAIN_CCW
         direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
         k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
+        E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         after_stop = E2 + ph.stop_loss(p, th2, th1d)
         stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
         target = energy_target(p, cfg, cs, stop_at)

@@ -271,12 +271,6 @@ def accelerations(p, x, xd, th1, th1d, th2, th2d, u1, u2):
 
 
 @njit(**FAST)
-def passive_acceleration(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
-    """θ̈2 from the passive (third) row of (1) given ẍ and θ̈1; a33 = I2 + m2·d2² > 0 always."""
-    return actuated_inputs_trig(p, trig(th1, th2), th1d, th2d, xdd, th1dd)[2]
-
-
-@njit(**FAST)
 def actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd):
     """Inverse dynamics of the actuated pair: given (ẍ, θ̈1) return (u1, u2, θ̈2).
 

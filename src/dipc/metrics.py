@@ -93,8 +93,6 @@ def summary(traj: Trajectory, params: Params | None = None) -> dict:
     tb = t_balance(traj)
     e2t = params.E2T if params is not None else traj.scenario.get("E2T", math.nan)
     before = peak_abs(traj, "x", t_to=tb if math.isfinite(tb) else math.inf)
-    if math.isfinite(tb):
-        before = peak_abs(traj, "x", t_to=tb)
     return {
         "success": success(traj),
         "t_pump_end": t_pump_end(traj),
