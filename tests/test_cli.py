@@ -337,7 +337,9 @@ def test_progress_only_on_a_terminal():
 
     with Progress("working", enabled=True, stream=tty, delay=0.0, interval=0.01) as p:
         p(3, 10)
-        time.sleep(0.08)
+        t0 = time.monotonic()  # wait for the drawing thread, however busy the machine
+        while "working 3/10" not in tty.getvalue() and time.monotonic() - t0 < 10.0:
+            time.sleep(0.01)
     text = tty.getvalue()
     assert "working 3/10 (30%)" in text and text.endswith("\r\x1b[K")
     quiet = Tty()

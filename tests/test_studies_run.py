@@ -145,10 +145,20 @@ def test_killed_worker_has_its_chunk_redone(reference, tmp_path, monkeypatch):
 SLOW = STUDY.replace("chunk_size = 8", "chunk_size = 3").replace("duration = 1.5", "duration = 3.0")
 
 
-def _start(study, out):
-    return subprocess.Popen([sys.executable, "-m", "dipc.studies", str(study), "--out", str(out),
-                             "--workers", "1", "--quiet"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+GATED = Path(__file__).with_name("_gated_study.py")
+
+
+def _start(study, out, gate):
+    """The study in a subprocess whose worker runs one chunk per token in ``gate``."""
+    env = dict(os.environ, DIPC_TEST_GATE=str(gate))
+    return subprocess.Popen([sys.executable, str(GATED), str(study), "--out", str(out),
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=env)
+
+
+def _give_tokens(gate, first, n):
+    for i in range(first, first + n):
+        (gate / f"tok-{i:03d}").write_text("")
 
 
 def _wait_parts(proc, out, n, timeout=120.0):
@@ -167,22 +177,26 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path):
     n_chunks = -(-N_RUNS // 3)
     ref = run_study(study, tmp_path / "ref", InlineExecutor(), report=False).table
     out = tmp_path / "out"
-    # 1) Ctrl-C: exit 130, a one-line message, no traceback, finished chunks on disk
-    p = _start(study, out)
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    # 1) Ctrl-C: exit 130, a one-line message, no traceback, the finished chunk on disk
+    p = _start(study, out, gate)
+    _give_tokens(gate, 0, 1)
     assert _wait_parts(p, out, 1), p.communicate()
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err, err
-    n1 = len(list((out / "parts").glob("*.parquet")))
-    assert 1 <= n1 < n_chunks
-    # 2) a killed client (and its workers): SIGKILL to the whole process group
-    p = _start(study, out)
-    assert _wait_parts(p, out, n1 + 1), p.communicate()
+    assert "3 finished runs are saved" in err, err
+    assert len(list((out / "parts").glob("*.parquet"))) == 1
+    # 2) a killed client (and its worker): SIGKILL to the whole process group
+    p = _start(study, out, gate)
+    _give_tokens(gate, 1, 2)
+    assert _wait_parts(p, out, 3), p.communicate()
     os.killpg(p.pid, signal.SIGKILL)
     p.communicate(timeout=60)
     parts = {f.name: f.stat().st_mtime_ns for f in (out / "parts").glob("*.parquet")}
-    assert len(parts) < n_chunks
+    assert len(parts) == 3 < n_chunks
     assert not (out / "results.parquet").exists()
     # 3) start again: only the missing chunks run, and the table equals the uninterrupted one
     assert study_command([str(study), "--out", str(out), "--workers", "1", "--quiet",
