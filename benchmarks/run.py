@@ -141,7 +141,7 @@ def bench_swingup(rounds, duration, reps):
     dipc.simulate(dipc.PAPER, ctrl, START, 0.1)  # warm (compile or load the cache)
     rows = {f"compiled_sub{s}": [] for s in (1, 2, 4)}
     rows.update({f"kernel_sub{s}": [] for s in (1, 2, 4)})
-    rows.update({"plain_python_sub4": [], "solve_ivp": [], "ratio_plain_vs_compiled": [],
+    rows.update({"plain_python_sub1": [], "solve_ivp": [], "ratio_plain_vs_compiled": [],
                  "ratio_ivp_vs_compiled": [], "ratio_plain_vs_kernel": []})
     for _ in range(rounds):
         for s in (1, 2, 4):
@@ -150,16 +150,16 @@ def bench_swingup(rounds, duration, reps):
                 lambda cfg=cfg: dipc.simulate(dipc.PAPER, ctrl, START, duration, cfg), reps))
             rows[f"kernel_sub{s}"].append(_kernel_time(ctrl, duration, s, reps))
         plain = _child(_PLAIN.replace("sys.argv[1]", repr(str(duration))).replace(
-            "sys.argv[2]", "'4'"), {"NUMBA_DISABLE_JIT": "1"})["seconds"]
-        rows["plain_python_sub4"].append(plain)
+            "sys.argv[2]", "'1'"), {"NUMBA_DISABLE_JIT": "1"})["seconds"]
+        rows["plain_python_sub1"].append(plain)
         t0 = time.perf_counter()
         dipc.simulate_ivp(dipc.PAPER, ctrl, START, duration)
         ivp = time.perf_counter() - t0
         rows["solve_ivp"].append(ivp)
-        comp = rows["compiled_sub4"][-1]
+        comp = rows["compiled_sub1"][-1]  # the default: one RK4 step per 1 kHz sample
         rows["ratio_plain_vs_compiled"].append(plain / comp)
         rows["ratio_ivp_vs_compiled"].append(ivp / comp)
-        rows["ratio_plain_vs_kernel"].append(plain / rows["kernel_sub4"][-1])
+        rows["ratio_plain_vs_kernel"].append(plain / rows["kernel_sub1"][-1])
     return {"duration_s": duration, "unit": "seconds per run (ratios: times)",
             **{k: _stats(v) for k, v in rows.items()}}
 
@@ -403,9 +403,9 @@ def markdown(res) -> str:
         lines += [f"## 1. One swing-up from the paper's start ({s['duration_s']:g} s at 1 kHz)", "",
                   "| contender | time [ms] |", "|---|---|"]
         for k in ("kernel_sub1", "kernel_sub2", "kernel_sub4", "compiled_sub1", "compiled_sub2",
-                  "compiled_sub4", "plain_python_sub4", "solve_ivp"):
+                  "compiled_sub4", "plain_python_sub1", "solve_ivp"):
             lines.append(f"| {k} | {_fmt(s[k], 1e3)} |")
-        lines += ["", f"plain Python / compiled (substeps 4, `dipc.simulate`): "
+        lines += ["", f"plain Python / compiled (substeps 1, the default, `dipc.simulate`): "
                   f"{_fmt(s['ratio_plain_vs_compiled'])}×; plain Python / compiled kernel: "
                   f"{_fmt(s['ratio_plain_vs_kernel'])}×; solve_ivp per period / compiled: "
                   f"{_fmt(s['ratio_ivp_vs_compiled'])}×", ""]

@@ -31,7 +31,7 @@ def _passive_drift(rate, substeps, duration=10.0):
 
 
 def test_passive_motion_conserves_energy_10s():
-    """1 kHz × 4 RK4 substeps (h = 0.25 ms, the default) keeps |ΔE|/E below 1e-8 for 10 s
+    """1 kHz × 4 RK4 substeps (h = 0.25 ms) keeps |ΔE|/E below 1e-8 for 10 s
     of the chaotic free motion from (34); h = 0.5 ms is the largest step that does
     (1 kHz × 1 substep drifts ≈ 2e-8)."""
     assert _passive_drift(1000.0, 4) < 1e-8      # measured ≈ 9e-11
@@ -78,7 +78,7 @@ def test_work_of_held_inputs_equals_energy_change():
     """With the inputs held over each sample, E(t_{k+1}) − E(t_k) = u1·Δx + u2·Δθ1 exactly
     (work of constant generalized forces): for a constant and for a smooth open-loop input."""
     for ctrl in (control.ConstantInput(0.7, -0.05), _SmoothOpenLoop()):
-        tr = dipc.simulate(P, ctrl, START, 3.0)
+        tr = dipc.simulate(P, ctrl, START, 3.0, dipc.SimConfig(substeps=4))   # h = 0.25 ms
         assert tr.stop_reason == "duration"
         e = model.total_energy(P, tr.states)
         dx = np.diff(tr.states[:, 0])

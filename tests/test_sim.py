@@ -60,17 +60,22 @@ def _max_angle_diff(a, b):
 
 
 def test_rk4_matches_solve_ivp_swingup():
-    """The full supervisor from (34) for 3 s (pump, coast, balance): RK4 1 kHz × 4 and DOP853
-    at rtol = atol = 1e-12 agree to 1e-6 rad (measured ≈ 4e-10 rad). The supervisor is
-    discontinuous, but every switch falls on the same sample in both runs (checked: equal mode
-    arrays), so the whole run can be compared."""
-    a = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0)
+    """The full supervisor from (34) for 3 s (pump, coast, balance): RK4 at 1 kHz and DOP853
+    at rtol = atol = 1e-12 agree to 1e-5 with the default one step per sample (h = 1 ms,
+    measured ≈ 2e-6) and to 5e-8 with 4 (measured ≈ 7e-9), the ×16 per halving of a
+    fourth-order method. The supervisor is discontinuous, but every switch falls on the same
+    sample in all runs (checked: equal mode arrays), so the whole run can be compared."""
     b = dipc.simulate_ivp(P, dipc.SwingUpController(P), START, 3.0)
-    assert np.array_equal(a.modes, b.modes)
-    assert {"drive_ccw", "drive_cw", "brake", "coast", "balance"} <= {a.mode_names[m] for m in a.modes}
-    assert _max_angle_diff(a, b) < 1e-6
-    assert np.max(np.abs(a.states - b.states)) < 1e-6
-    assert np.allclose(a.inputs, b.inputs, rtol=1e-6, atol=1e-5)
+    errs = {}
+    for sub, tol in ((None, 1e-5), (4, 5e-8)):
+        a = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0, dipc.SimConfig(substeps=sub))
+        assert np.array_equal(a.modes, b.modes)
+        assert {"drive_ccw", "drive_cw", "brake", "coast", "balance"} <= {
+            a.mode_names[m] for m in a.modes}
+        errs[sub] = float(np.max(np.abs(a.states - b.states)))
+        assert errs[sub] < tol, (sub, errs[sub])
+        assert np.allclose(a.inputs, b.inputs, rtol=1e-6, atol=5e-4 if sub is None else 1e-5)
+    assert 30.0 < errs[None] / errs[4] < 1000.0, errs      # 4⁴ = 256 for a fourth-order method
 
 
 def test_rk4_matches_solve_ivp_passive_and_lqr():
@@ -150,12 +155,15 @@ def test_limits_in_both_engines(engine):
 
 
 def test_diverging_state_stops_non_finite():
-    """A sampled brake with k3/f = 5 (> 2) diverges geometrically until the state overflows:
-    the run stops with 'non_finite' at the first non-finite state, and no NaN row before it."""
+    """A sampled brake with k3/f = 5 (> 2) diverges geometrically until the state or the
+    inputs computed from it overflow: the run stops with 'non_finite' at the first non-finite
+    sample (state or input), and no non-finite row before it."""
     s0 = [0.0, 0.0, math.pi / 2, 0.5, 0.3, 0.0]
     tr = dipc.simulate(P, BrakeController(P, k3=5000.0), s0, 2.0)
     _assert_stopped(tr, "non_finite", 2.0)
-    assert not np.all(np.isfinite(tr.states[-1]))
+    last = np.concatenate([tr.states[-1], tr.inputs[-1]])
+    assert not np.all(np.isfinite(last))
+    assert np.all(np.isfinite(tr.states[:-1])) and np.all(np.isfinite(tr.inputs[:-1]))
     assert len(tr) < 100                                   # stopped early, not after 2000 rows
     assert np.max(np.abs(tr.states[:-1, 3])) > 1e3         # it did diverge before overflowing
     ok = dipc.simulate(P, BrakeController(P, k3=1000.0), s0, 0.5)          # k3/f = 1: fine

@@ -34,14 +34,20 @@ def _version() -> str:
     return __version__
 
 
+MAX_STEP = 1e-3
+"""The default largest RK4 step [s]: ``SimConfig.substeps`` is chosen to keep the step below it."""
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """How a run is simulated. Rates in Hz, limits in SI units, ``delay`` in control samples.
 
     ``substeps`` RK4 steps integrate each control period; by default as many as keep the step at
-    or below 0.25 ms (4 at 1 kHz: within 1e-9 of a tight-tolerance solve_ivp on the paper's
-    run; 1 substep is within 2e-6 and twice as fast, benchmarks/README.md). ``noise_std`` is the standard deviation of the measurement noise on
-    each of the six states.
+    or below ``MAX_STEP`` = 1 ms (1 at 1 kHz, 5 at 200 Hz). At 1 kHz one RK4 step per period
+    stays within 2e-7 (rad, m) of a tight-tolerance ``solve_ivp`` over the paper's 8 s run and
+    changed no outcome in 1,000 random starts; ``substeps = 4`` (0.25 ms) is within 1e-9 at
+    2.2 times the cost (benchmarks/accuracy.py, docs/decisions.md). ``noise_std`` is the
+    standard deviation of the measurement noise on each of the six states.
     ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run.
     """
 
@@ -64,7 +70,8 @@ class SimConfig:
         num("control_rate", self.control_rate, "a finite number of Hz > 0",
             lambda v: math.isfinite(v) and v > 0)
         if self.substeps is None:
-            object.__setattr__(self, "substeps", max(1, math.ceil(4000.0 / self.control_rate - 1e-9)))
+            object.__setattr__(self, "substeps",
+                               max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
         for name in ("substeps", "record_every"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:

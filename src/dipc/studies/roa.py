@@ -33,6 +33,7 @@ from ..control import lqr_design
 from ..errors import ConfigError
 from ..model import UPRIGHT
 from ..params import preset
+from ..sim import SimConfig
 from .executors import Executor, LocalExecutor
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
@@ -89,17 +90,20 @@ def _lqr_batch(p, K, P, x0, n_steps, dt, substeps, u1_max, u2_max, rail, done_le
 
 
 def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float = 1000.0,
-              substeps: int = 4, u1_max: float = math.inf, u2_max: float = math.inf,
+              substeps: int | None = None, u1_max: float = math.inf, u2_max: float = math.inf,
               rail: float = math.inf, done_level: float = 1e-8, abort_level: float = 1e4,
               threads: int | None = None) -> dict:
     """LQR alone (u = −K·e, saturated, zero-order hold at ``control_rate``) from each start.
 
+    ``substeps`` RK4 steps per control period; by default ``SimConfig``'s rule (step ≤ 1 ms).
     Returns ``converged`` (bool: V fell below ``done_level``, or balanced within the success
     tolerances at the end, without a limit stop), ``v_max``, ``v_end``, ``stop_reason``,
     ``t_end``, ``final_state``. A run stops as soon as V ≤ done_level (it is then deep in the
     linear region), or
     as a failure when V > abort_level (the pendulum has fallen or the cart runs away).
     """
+    if substeps is None:
+        substeps = SimConfig(control_rate=control_rate).substeps
     x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
     out = np.empty((x0.shape[0], N_OUT))
     n_steps = int(round(float(duration) * float(control_rate)))
@@ -268,7 +272,9 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 todo[name] = (v, level, x0, e, {
                     "plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
                     "duration": spec.duration, "control_rate": s["control_rate"],
-                    "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
+                    "substeps": (s["substeps"] if s["substeps"] is not None
+                                 else SimConfig(control_rate=s["control_rate"]).substeps),
+                    "u1_max": s["u1_max"], "u2_max": s["u2_max"],
                     "rail": s["rail"], "done_level": roa.done_level,
                     "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None})
             if not todo and all(v.done for v in variants):

@@ -568,7 +568,7 @@ def _roa(table) -> RoaSpec:
                                    ("discrete", "continuous")),
              "control_rate": _num(p + ".control_rate", v.get("control_rate", 1000.0),
                                   "a finite number of Hz > 0", lo=0, lo_open=True),
-             "substeps": _int(p + ".substeps", v.get("substeps", 4)),
+             "substeps": (_int(p + ".substeps", v["substeps"]) if "substeps" in v else None),
              "model": _choice(p + ".model", v.get("model", "paper"), tuple(PRESETS))}
         for k in ("u1_max", "u2_max", "rail", "stay_below"):
             s[k] = _num(f"{p}.{k}", v.get(k, math.inf), "a number > 0 (inf for none)",
