@@ -242,6 +242,17 @@ def test_builtin_studies_parse_and_match_the_examples(name):
             assert len(spec.sweeps) == 14  # 8 plant parameters, noise, delay, 2 limits, rail, friction
 
 
+def test_every_example_study_file_is_valid():
+    """Study files in examples/studies that are not built-in (e.g. catch_level.toml) still
+    parse and plan: the docs quote their results."""
+    files = sorted((ROOT / "examples" / "studies").glob("*.toml"))
+    assert any(f.stem not in BUILTIN for f in files)
+    for f in files:
+        spec = load_study(str(f))
+        if spec.kind == "sweep":
+            validate_plan(spec, build_plan(spec))
+
+
 def test_paper_start_matches_the_package():
     assert axes.PAPER_START == pytest.approx(dipc.PAPER_START)
 
