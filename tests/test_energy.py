@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import scipy.integrate
 
 import _sympy_model as sm
@@ -214,3 +215,32 @@ def test_eq11_along_simulated_sampled_case1():
     d_e2 = model.link2_energy(P, tr.states) - model.link2_energy(P, s0)
     assert np.max(np.abs(d_e2)) > 0.02
     assert np.max(np.abs(d_e2 - work)) < 1e-7, np.max(np.abs(d_e2 - work))   # measured 1.1e-9
+
+
+def test_energy_spent_is_the_work_of_the_inputs():
+    """metrics.energy_spent = Σ|u1·Δx| + |u2·Δθ1|: a constant push on the cart from the hanging
+    rest does only positive work while the cart keeps speeding up, so it equals the energy gained
+    (work–energy theorem); in general it bounds |ΔE| from above, and simulate_many accumulates
+    the same sum in its loop."""
+    from dipc import metrics
+
+    down = [0.0, 0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0]
+    tr = dipc.simulate(P, control.ConstantInput(4.0, 0.0), down, 0.3, dipc.SimConfig(substeps=4))
+    assert np.all(np.diff(tr.states[:, 0]) > 0)              # the cart only moves forward
+    e = model.total_energy(P, tr.states)
+    spent = metrics.energy_spent(tr)
+    assert spent > 0.05
+    assert spent == pytest.approx(e[-1] - e[0], rel=1e-9)
+    # the swing-up: braking costs too, so the actuators spend more than the plant gains
+    sw = dipc.simulate(P, dipc.SwingUpController(P), START, 3.0)
+    es = model.total_energy(P, sw.states)
+    spent = metrics.energy_spent(sw)
+    assert spent > abs(es[-1] - es[0]) + 0.1
+    assert metrics.summary(sw, P)["energy_spent"] == spent
+    batch = dipc.simulate_many(np.array([START]), 3.0)
+    assert batch["energy_spent"][0] == pytest.approx(spent, rel=1e-12)
+    thinned = dipc.simulate(P, dipc.SwingUpController(P), START, 0.1,
+                            dipc.SimConfig(record_every=10))
+    with pytest.raises(dipc.ConfigError, match="record_every"):
+        metrics.energy_spent(thinned)
+    assert math.isnan(metrics.summary(thinned, P)["energy_spent"])

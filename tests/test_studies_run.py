@@ -243,21 +243,29 @@ def test_cli_check_list_print_and_report(tmp_path, capsys):
     assert (out / "report.md").is_file()
 
 
-def test_energy_metric_from_recorded_runs(tmp_path):
+def test_energy_metric_equals_the_recorded_runs(tmp_path):
+    """energy_spent, accumulated in the compiled loop, equals metrics.energy_spent computed
+    with NumPy from a recorded dipc.simulate of the same row; asking for it changes no other
+    column."""
     text = """
 [study]
 duration = 1.0
-metrics = ["success", "t_pump_end", "max_abs_u1", "energy_spent"]
+metrics = ["success", "t_pump_end", "max_abs_u1", "final_state", "energy_spent"]
 [[sweep]]
 start_th2 = { offset = [-0.1, 0.1], steps = 3 }
 """
     res = run_study(parse_study(text, "e.toml"), tmp_path / "e", InlineExecutor(), report=False)
-    e = res.table.column("energy_spent").to_numpy()
+    t = res.table.to_pydict()
+    e = np.asarray(t["energy_spent"])
     assert np.all(np.isfinite(e)) and np.all(e > 0)
+    for i in range(len(e)):
+        start = [t[f"start_{s}"][i] for s in ("x", "xd", "th1", "th1d", "th2", "th2d")]
+        tr = dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), start, 1.0)
+        assert e[i] == pytest.approx(dipc.metrics.energy_spent(tr), rel=1e-12)
     plain = run_study(parse_study(text.replace(', "energy_spent"', ""), "p.toml"), tmp_path / "p",
                       InlineExecutor(), report=False)
-    assert np.array_equal(plain.table.column("max_abs_u1").to_numpy(),
-                          res.table.column("max_abs_u1").to_numpy())
+    for c in ("max_abs_u1", "final_th2", "success"):
+        assert np.array_equal(plain.table.column(c).to_numpy(), res.table.column(c).to_numpy())
 
 
 def test_progress_bar_shows_runs_success_and_time_left():

@@ -22,8 +22,9 @@ REASONS = ("duration", "non_finite", "rail_limit", "joint1_limit")
 
 # metrics written by run_supervised (index into the metrics array)
 (MX_U1, MX_U2, MX_X, MX_X_BEFORE, MX_T_PUMP_END, MX_T_BALANCE, MX_MANEUVERS, MX_DRAINS,
- MX_SUCCESS, MX_REASON, MX_T_END, MX_N_LOST, MX_F0, MX_F1, MX_F2, MX_F3, MX_F4, MX_F5) = range(18)
-N_METRICS = 18
+ MX_SUCCESS, MX_REASON, MX_T_END, MX_N_LOST, MX_F0, MX_F1, MX_F2, MX_F3, MX_F4, MX_F5,
+ MX_WORK) = range(19)
+N_METRICS = 19
 
 # success tolerances (DESIGN.md): within 0.01 rad and 0.01 m of the upright, rates below 0.05/s
 TOL_ANGLE, TOL_X, TOL_RATE = 0.01, 0.01, 0.05
@@ -108,7 +109,8 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
     ``noise`` is an (n_steps + 1, 6) array added to the (delayed by ``delay`` samples)
     measurement, or an array with zero rows for none. Every ``record_every``-th sample is written
     to ``out_*`` (which may have zero rows to record nothing). Returns the number of recorded rows;
-    per-run metrics go to ``metrics`` (layout MX_*).
+    per-run metrics go to ``metrics`` (layout MX_*). ``MX_WORK`` is the energy the actuators
+    spend, Σ over hold intervals of |u1·Δx| + |u2·Δθ1| (``metrics.energy_spent``).
     """
     h = dt / substeps
     hist = np.empty((delay + 1, 6))
@@ -119,6 +121,7 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
     mx_u2 = 0.0
     mx_x = 0.0
     mx_x_before = 0.0
+    work = 0.0
     reason = R_DURATION
     nrec = 0
     t = 0.0
@@ -162,8 +165,10 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
             mx_u2 = abs(u2)
         if k >= n_steps or reason != R_DURATION:
             break
+        x_old, th1_old = x, th1
         x, xd, th1, th1d, th2, th2d = integrate_hold(p_plant, x, xd, th1, th1d, th2, th2d,
                                                      u1, u2, h, substeps)
+        work += abs(u1 * (x - x_old)) + abs(u2 * (th1 - th1_old))
         k += 1
         reason = check_limits(x, xd, th1, th1d, th2, th2d, rail, th1_lo, th1_hi)
         if reason != R_DURATION:
@@ -196,4 +201,5 @@ def run_supervised(p_plant, p_ctrl, cfg, K, P, cs, s0, n_steps, dt, substeps, u1
     metrics[MX_F3] = th1d
     metrics[MX_F4] = th2
     metrics[MX_F5] = th2d
+    metrics[MX_WORK] = work
     return nrec

@@ -30,7 +30,7 @@ _PLANT_FIELDS = {"plant_" + f for f in PARAM_FIELDS}
 #: the metric keys returned by simulate_many (NaN for a time that never came)
 METRIC_KEYS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
                "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "final_state", "E2T",
-               "stop_reason", "t_end", "n_lost")
+               "stop_reason", "t_end", "n_lost", "energy_spent")
 
 
 @njit(parallel=True, **FAST)
@@ -106,7 +106,8 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     thread count for this call.
 
     Returns a dict of arrays with the keys of :data:`METRIC_KEYS` (``success`` bool,
-    ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came).
+    ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
+    ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
     x0 = np.asarray(initial_states, dtype=np.float64)
     if x0.ndim == 1 and x0.shape == (6,):
@@ -217,6 +218,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         "stop_reason": np.array([sc.REASONS[int(r)] for r in metrics[:, sc.MX_REASON]]),
         "t_end": metrics[:, sc.MX_T_END].copy(),
         "n_lost": metrics[:, sc.MX_N_LOST].astype(np.int64),
+        "energy_spent": metrics[:, sc.MX_WORK].copy(),
     }
     if trajectories is not None:
         out.update(t=out_t, states=out_s, inputs=out_u, modes=out_m)

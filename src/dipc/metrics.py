@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from . import _sim_core as sc
+from .errors import ConfigError
 from .params import Params
 from .trajectory import Trajectory
 
@@ -88,6 +89,31 @@ def settling_time(traj: Trajectory) -> float:
     return math.nan if i >= len(traj.t) else float(traj.t[i])
 
 
+def _record_every(traj: Trajectory) -> int:
+    sim = (traj.scenario or {}).get("sim") or {}
+    return int(sim.get("record_every", 1))
+
+
+def energy_spent(traj: Trajectory) -> float:
+    """Energy the actuators spend [J]: Σ over hold intervals of |u1·Δx| + |u2·Δθ1|.
+
+    Over one hold interval the inputs are constant, so u1·Δx + u2·Δθ1 is their exact work (the
+    work–energy balance of eq. (11) per sample; ``tests/test_energy.py``); the absolute value
+    counts braking as spent, not recovered (no regeneration). It is exact while ẋ and θ̇1 keep
+    their sign within each interval and a lower bound otherwise. Needs every sample recorded
+    (``SimConfig.record_every = 1``); ``simulate_many`` accumulates the same sum in its loop.
+    """
+    every = _record_every(traj)
+    if every != 1:
+        raise ConfigError(f"record_every = {every}: energy_spent needs every sample recorded "
+                          "(record_every = 1)")
+    if len(traj) < 2:
+        return 0.0
+    s, u = traj.states, traj.inputs
+    w = np.abs(u[:-1, 0] * np.diff(s[:, 0])) + np.abs(u[:-1, 1] * np.diff(s[:, 2]))
+    return float(np.sum(w))
+
+
 def summary(traj: Trajectory, params: Params | None = None) -> dict:
     """The stable metrics of ``metrics.json``; a time that never came is NaN (``null`` in JSON)."""
     tb = t_balance(traj)
@@ -107,6 +133,7 @@ def summary(traj: Trajectory, params: Params | None = None) -> dict:
         "E2T": float(e2t),
         "stop_reason": traj.stop_reason,
         "settling_time": settling_time(traj),
+        "energy_spent": energy_spent(traj) if _record_every(traj) == 1 else math.nan,
         "duration": float(traj.t[-1]) if len(traj) else 0.0,
     }
 

@@ -30,9 +30,6 @@ _LQR_Q = [f"lqr_q_{s}" for s in STATE]
 _LQR_R = ["lqr_r_u1", "lqr_r_u2"]
 _NOISE = [f"noise_{s}" for s in STATE]
 
-#: rows per simulate_many call when the runs are recorded (energy metric): bounds memory
-RECORD_BATCH = 32
-
 
 def _py(v):
     """numpy scalars as Python ones (the config dataclasses check isinstance int/bool)."""
@@ -193,13 +190,9 @@ def run_chunk(task: dict) -> dict:
     cols = task["columns"]
     x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
     metrics = tuple(task["metrics"])
-    record = "energy_spent" in metrics
     with _LOCK:
-        if not record:
-            res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                                threads=task.get("threads"), **ov)
-        else:
-            res = _run_recorded(x0, params, ov, task)
+        res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
+                            threads=task.get("threads"), **ov)
     out = {"run": np.asarray(cols["run"], dtype=np.int64)}
     for m in metrics:
         if m == "final_state":
@@ -210,38 +203,6 @@ def run_chunk(task: dict) -> dict:
         else:
             out[m] = np.asarray(res[m])
     return out
-
-
-def _take(v, lo, hi):
-    if isinstance(v, list):
-        return v[lo:hi]
-    if isinstance(v, np.ndarray) and v.ndim >= 1 and not isinstance(v, tuple):
-        return v[lo:hi]
-    return v
-
-
-def _run_recorded(x0, params, ov, task) -> dict:
-    """The batch in slices of RECORD_BATCH runs with every sample recorded, to add the energy
-    the actuators spend: Σ over hold intervals of |u1·Δx| + |u2·Δθ1| (exact work of a held input
-    while the velocity keeps its sign)."""
-    n = len(x0)
-    parts = []
-    rng = np.random.default_rng(task["seed"])
-    for lo in range(0, n, RECORD_BATCH):
-        hi = min(n, lo + RECORD_BATCH)
-        kw = {k: _take(v, lo, hi) for k, v in ov.items()}
-        pr = params[lo:hi] if isinstance(params, list) else params
-        res = simulate_many(x0[lo:hi], task["duration"], params=pr,
-                            seed=int(rng.integers(0, 2**31 - 1)), trajectories=1,
-                            threads=task.get("threads"), **kw)
-        s, u = res.pop("states"), res.pop("inputs")
-        res.pop("t"), res.pop("modes")
-        dx = np.diff(s[:, :, 0], axis=1)
-        dth = np.diff(s[:, :, 2], axis=1)
-        w = np.abs(u[:, :-1, 0] * dx) + np.abs(u[:, :-1, 1] * dth)
-        res["energy_spent"] = np.nansum(w, axis=1)
-        parts.append(res)
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def warm_up() -> None:

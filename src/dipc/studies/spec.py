@@ -35,9 +35,7 @@ KINDS = ("sweep", "roa")
 #: metric columns simulate_many gives (final_state expands to final_x … final_th2d)
 BATCH_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
                  "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "final_state", "E2T",
-                 "stop_reason", "t_end", "n_lost")
-#: metrics computed here from the recorded runs
-DERIVED_METRICS = ("energy_spent",)
+                 "stop_reason", "t_end", "n_lost", "energy_spent")
 #: names standing for several metrics
 METRIC_GROUPS = {
     "times": ("t_pump_end", "t_balance"),
@@ -351,7 +349,7 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
 
 
 def _metrics(value) -> tuple:
-    allowed = BATCH_METRICS + DERIVED_METRICS + tuple(METRIC_GROUPS)
+    allowed = BATCH_METRICS + tuple(METRIC_GROUPS)
     if not isinstance(value, list) or not value:
         raise spec_error("study.metrics", value, "a non-empty list of metric names")
     out = ["success"]
