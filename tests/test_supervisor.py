@@ -130,9 +130,10 @@ def test_net_gain_of_a_maneuver_matches_errata_7():
     assert checked >= 2
 
 
-def _hold_leaks(rate):
+def _hold_leaks(rate, zoh_correction=True):
     """Largest change of E2 over a hold (after the brake's 5/k3 tail), for a control rate."""
-    c, tr = run(dipc.PAPER_START, 1.5, sim=dipc.SimConfig(control_rate=rate, substeps=1))
+    cfg = dipc.SwingUpConfig(zoh_correction=zoh_correction)
+    c, tr = run(dipc.PAPER_START, 1.5, config=cfg, sim=dipc.SimConfig(control_rate=rate))
     E2 = model.link2_energy(P, tr.states)
     settle = 5.0 / c.config.k3
     leaks = []
@@ -146,16 +147,17 @@ def _hold_leaks(rate):
 
 
 def test_e2_is_constant_while_link1_is_held():
-    """While link 1 and the cart are held, Ė2 = F·l1·θ̇1 + ẋ·F_X = 0 (eq. (11), ERRATA 8).
+    """While link 1 and the cart are held, Ė2 = F·l1·θ̇1 + ẋ·F_X = 0 (eq. (11), ERRATA 8): at
+    the default 1 kHz every hold keeps E2 within 1e-6 J (measured 4.9e-7).
 
-    A sampled hold leaves θ̇1 and ẋ residues of order 1/f (the inputs are held while link 2
-    moves), so E2 leaks at a rate that falls with the control rate; at 100 kHz every hold keeps
-    E2 within 1e-6 J, and the leak shrinks at least 5× from 1 kHz to 10 kHz to 100 kHz."""
-    fast = _hold_leaks(100000.0)
-    assert fast < 1e-6
-    mid = _hold_leaks(10000.0)
-    slow = _hold_leaks(1000.0)
-    assert mid < slow / 5 and fast < mid / 5
+    That needs the held inputs corrected over the sample (``zoh_correction``): the inputs of
+    the sampling instant, held while link 2 moves, leave θ̇1 and ẋ residues of order 1/f and
+    leak E2 (measured 3.9e-5 J at 1 kHz), a leak that falls with the control rate."""
+    assert _hold_leaks(1000.0) < 1e-6
+    literal = {f: _hold_leaks(f, zoh_correction=False) for f in (1000.0, 10000.0)}
+    assert literal[1000.0] > 1e-5
+    assert literal[10000.0] < literal[1000.0] / 5
+    assert _hold_leaks(10000.0) < literal[10000.0] / 100
 
 
 @pytest.mark.parametrize("name", list(START_CLASSES))

@@ -29,8 +29,9 @@ INIT = -1  # before the first step: the first step picks approach or hold
 # ---- layout of the configuration array ---------------------------------------------------
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
- C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX) = range(27)
-N_CFG = 27
+ C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX,
+ C_ZOH) = range(28)
+N_CFG = 28
 
 # ---- layout of the controller-state array ------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
@@ -387,4 +388,27 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     else:  # HOLD, BRAKE, COAST: Case II
         xdd, th1dd = -k2 * xd, -cfg[C_K3] * th1d
     u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
+    if cfg[C_ZOH] > 0.5:
+        u1, u2 = zoh_corrected_inputs(p, cfg[C_DT], x, xd, th1, th1d, th2, th2d, xdd, th1dd,
+                                      u1, u2)
     return limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
+
+
+@njit(**FAST)
+def zoh_corrected_inputs(p, dt, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2):
+    """Inputs to hold for one sample ``dt`` so that the model ends it with the velocities the
+    prescribed accelerations give: ẋ + xdd·dt and θ̇1 + th1dd·dt.
+
+    (u1, u2) realize (xdd, th1dd) at the sample instant (the inverse dynamics); held for a
+    sample they realize them only there, because link 2 keeps moving and the inputs it takes
+    change. One Newton step on the model's RK4 prediction of the sample corrects that, with the
+    Jacobian dt·[[a¹¹, a¹²], [a¹², a²²]] of the end velocities in the inputs (A⁻¹, (25));
+    positive definite, so the step always exists. At 1 kHz this keeps E2 within 5e-7 J while
+    link 1 is held, where the inputs of the instant leak 4e-5 J (docs/decisions.md).
+    """
+    _, xd_end, _, th1d_end, _, _ = ph.rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, dt)
+    r1 = xd_end - (xd + xdd * dt)
+    r2 = th1d_end - (th1d + th1dd * dt)
+    i11, i12, _, i22, _, _, _, _ = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)
+    det = (i11 * i22 - i12 * i12) * dt
+    return u1 - (i22 * r1 - i12 * r2) / det, u2 - (i11 * r2 - i12 * r1) / det

@@ -205,6 +205,11 @@ class SwingUpConfig:
     lqr_r: tuple = DEFAULT_R
     #: "discrete" (ZOH design at the control rate) or "continuous"
     lqr_design: str = "discrete"
+    #: correct the held inputs of every computed-torque mode (approach, drive, drain, brake,
+    #: hold, coast) by one Newton step on the model's prediction of the sample, so that the
+    #: prescribed accelerations hold over each sample, not only at its start; False samples
+    #: the laws literally (the inputs of the sampling instant)
+    zoh_correction: bool = True
 
     def __post_init__(self) -> None:
         pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
@@ -233,6 +238,9 @@ class SwingUpConfig:
         if self.lost_level <= self.catch_level:
             raise field_error(ConfigError, "lost_level", self.lost_level,
                               f"> catch_level = {self.catch_level}")
+        for name in ("brake_at_peak", "zoh_correction"):
+            if not isinstance(getattr(self, name), bool):
+                raise field_error(ConfigError, name, getattr(self, name), "true or false")
         if self.lqr_design not in ("discrete", "continuous"):
             raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
         _weights(self.lqr_q, self.lqr_r)
@@ -346,6 +354,7 @@ class SwingUpController(SupervisorView):
         a[cc.C_PHI_TOL] = c.phi_tol * c.alpha
         a[cc.C_TOP_MARGIN] = c.top_margin
         a[cc.C_U1_MAX], a[cc.C_U2_MAX] = c.u1_max, c.u2_max
+        a[cc.C_ZOH] = 1.0 if c.zoh_correction else 0.0
         return a
 
     def reset(self) -> None:

@@ -88,18 +88,35 @@ def _m(traj: Trajectory, params: Params) -> dict:
     return m
 
 
-def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str]:
-    """The peaks one would read off the record kept only every ``every``-th sample: those of
-    the first sample phase, and the range over all phases."""
+def stop_impulses(traj: Trajectory) -> np.ndarray:
+    """Samples that stop link 1 at once: every brake sample and the first sample of a coast
+    (which holds link 1 from the end of the last maneuver)."""
+    names = np.asarray(traj.mode_names, dtype=object)[np.asarray(traj.modes)]
+    first = np.r_[True, names[1:] != names[:-1]]
+    return np.flatnonzero((names == "brake") | ((names == "coast") & first))
+
+
+def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str, float]:
+    """The peaks one would read off the record kept only every ``every``-th sample.
+
+    Returns the peaks over the sampling phases whose record misses every stopping impulse (the
+    largest of them; NaN if none misses them all), a note, and the fraction of such phases.
+    """
     u = np.abs(traj.inputs)
+    imp = stop_impulses(traj)
     per_phase = np.array([[np.nanmax(u[k::every, 0]), np.nanmax(u[k::every, 1])]
                           for k in range(every)])
-    med = np.median(per_phase, axis=0)
-    first = {"max_abs_u1": float(med[0]), "max_abs_u2": float(med[1])}
-    note = (f"same run, record thinned; median over the {every} sampling phases (range |u1| "
-            f"{per_phase[:, 0].min():.1f}–{per_phase[:, 0].max():.1f} N, |u2| "
+    missing = [k for k in range(every) if not np.any((imp - k) % every == 0)]
+    if missing:
+        peaks = per_phase[missing].max(axis=0)
+        first = {"max_abs_u1": float(peaks[0]), "max_abs_u2": float(peaks[1])}
+    else:
+        first = {"max_abs_u1": math.nan, "max_abs_u2": math.nan}
+    note = (f"same run, record thinned; {len(missing)} of {every} sampling phases miss all "
+            f"{len(imp)} stopping impulses, the peaks shown are the largest on those (over all "
+            f"phases |u1| {per_phase[:, 0].min():.1f}–{per_phase[:, 0].max():.1f} N, |u2| "
             f"{per_phase[:, 1].min():.2f}–{per_phase[:, 1].max():.2f} N·m)")
-    return first, note
+    return first, note, len(missing) / every
 
 
 def experiments(base: Trajectory | None = None) -> list[Row]:
@@ -117,8 +134,8 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
     dt_ms = 1000.0 / base.scenario["sim"]["control_rate"]
     for every in (1, 2, 3, 5, 7, 10, 20, 50):
         m = dict(_m(base, PAPER))
-        peaks, note = _decimated_peaks(base, every)
-        m.update(peaks)
+        peaks, note, frac = _decimated_peaks(base, every)
+        m.update(peaks, phases_missing=frac)
         rows.append(Row("peaks read every", f"{every * dt_ms:g} ms", m, note))
     for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35), (11.15, 3.175)):
         tr = paper_run(sim=SimConfig(u1_max=u1m, u2_max=u2m), duration=12.0)
@@ -128,6 +145,12 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
         tr = paper_run(params=p)
         m = _m(tr, p)
         rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", m))
+    for zoh in (True, False):
+        tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
+        m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
+        rows.append(Row("held inputs", "corrected over the sample (default)" if zoh else
+                        "those of the sampling instant (the laws sampled literally)", m,
+                        f"E2 changes by at most {m['hold_leak'] * 1e6:.2g} µJ within a hold"))
     for peak in (True, False):
         tr = paper_run(config=cfg.replace(brake_at_peak=peak))
         rows.append(Row("braking rule", "at the edge or at peak |θ̇1|" if peak else
@@ -186,9 +209,11 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
     a(f"| balanced at the end | yes | {_f(m['success'])} | |\n")
     a("![Fig. 5](fig5.png)\n")
     a("## What matches\n")
+    literal = _row(rows, "held inputs", "those of the sampling")["hold_leak"]
     a(f"- The mechanism: E2 rises over each maneuver, is constant while link 1 is held (within "
-      f"{_hold_leak(base) * 1e6:.0f} µJ per hold at 1 kHz: the zero-order hold leaves a residue "
-      "of motion, see docs/decisions.md) and falls "
+      f"{_hold_leak(base) * 1e6:.2g} µJ per hold at 1 kHz; the inputs are held for a sample "
+      "and corrected over it, without which the held link creeps and E2 drifts by "
+      f"{literal * 1e6:.2g} µJ: rows \"held inputs\", docs/decisions.md) and falls "
       "at each brake by the stopping loss (19); the cart is held at the origin (within "
       f"{m['max_abs_x_before_balance'] * 1000:.2f} mm) until the LQR takes over, and travels "
       "only during stabilization; pumping stops when E2 minus the predicted loss reaches E2T "
@@ -250,7 +275,11 @@ def _why_peaks(base, rows, maneuvers) -> str:
     k3_50 = _row(rows, "brake gain k3", "k3 = 50")
     lim = _row(rows, "actuator limits", "|u1| ≤ 22.3 N, |u2| ≤ 6.35")
     dec = _row(rows, "peaks read every", "50 ms")
-    dec5 = _row(rows, "peaks read every", "5 ms")
+    dec10 = _row(rows, "peaks read every", "10 ms")
+    imp = stop_impulses(base)
+    between = np.ones(len(base), dtype=bool)
+    between[imp] = False
+    u_between = np.nanmax(np.abs(base.inputs[between]), axis=0)
     out = ["### Peak inputs: ours are about 20× the paper's\n",
            "The brake of Case II prescribes θ̈1 = −k3·θ̇1 (31). With k3 = 1000 the torque at the "
            "instant braking starts is u2 ≈ J_eff·k3·θ̇1⁻, J_eff = a22 − a23²/a33 ≈ "
@@ -267,13 +296,16 @@ def _why_peaks(base, rows, maneuvers) -> str:
            "So the paper's peaks cannot be the peaks of its own law at k3 = 1000; they are "
            "consistent with the law if the peaks were read off a coarsely sampled record, or "
            "with a much smaller k3:\n",
-           f"- **Sampling of the record.** Each brake is an impulse one or two samples long. A "
-           f"record thinned to every 5 ms misses it at most sampling phases: the median peaks "
-           f"over the phases are {dec5['max_abs_u1']:.1f} N and {dec5['max_abs_u2']:.2f} N·m — the "
-           f"paper's 22.3 N and 6.35 N·m are of just this size — and every 50 ms (a solver's "
-           f"output plotted at 20 Hz) {dec['max_abs_u1']:.1f} N and {dec['max_abs_u2']:.2f} N·m "
-           "(rows \"peaks read every\", with the range over the phases). This is the most "
-           "likely reading of the paper's peaks: they are the inputs between the brakes.\n",
+           f"- **Sampling of the record.** Each brake, and the stop that starts the coast, is "
+           f"an impulse one sample long ({len(imp)} in this run). Outside those samples the "
+           f"inputs peak at {u_between[0]:.1f} N and {u_between[1]:.2f} N·m (while the LQR "
+           "catches) — the paper's 22.3 N and 6.35 N·m are of just this size. A record kept "
+           f"every 10 ms misses all the impulses in {dec10['phases_missing']:.0%} of the sampling "
+           f"phases and then shows at most {dec10['max_abs_u1']:.1f} N and "
+           f"{dec10['max_abs_u2']:.2f} N·m; every 50 ms (a solver's output plotted at 20 Hz) in "
+           f"{dec['phases_missing']:.0%}, showing at most {dec['max_abs_u1']:.1f} N and "
+           f"{dec['max_abs_u2']:.2f} N·m (rows \"peaks read every\"). This is the most likely "
+           "reading of the paper's peaks: they are the inputs between the brakes.\n",
            f"- **k3.** The peaks scale with k3: k3 = 50 gives {k3_50['max_abs_u1']:.1f} N and "
            f"{k3_50['max_abs_u2']:.2f} N·m (rows \"brake gain k3\"); the swing-up still works, "
            "with longer, less impulsive brakes.\n",
