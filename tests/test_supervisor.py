@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import dipc
+from dipc import _control_core as cc
 from dipc import control, metrics, model
 
 P = dipc.PAPER
@@ -190,6 +191,24 @@ def test_actuator_limits_are_respected_and_it_still_balances(u1_max, u2_max):
     assert m["success"], m
     if math.isinf(u1_max):
         assert m["max_abs_x_before_balance"] < 1e-3
+
+
+def test_no_coast_from_a_hold_whose_top_the_lqr_cannot_catch():
+    """After a missed catch the supervisor pumps to the energy of link 2 upright over the held
+    link 1. With a wide interval (α = 0.7) link 1 can be held so far from upright that this top
+    lies outside the LQR's catch region: coasting from there missed every 1.6 s until the end
+    (found by builtin:gains). The supervisor now brings link 1 upright first."""
+    start = [0.0, 0.0, 1.408704474937757, 0.0, -1.654929883566325, 0.0]
+    lim = dict(u1_max=22.3, u2_max=6.35)
+    cfg = dipc.SwingUpConfig(k1=2.0, alpha=0.7, **lim)
+    c, tr = run(start, 8.0, config=cfg, sim=dipc.SimConfig(**lim))
+    segs = _segments(tr)
+    for (a, _, _), (b, i, _) in zip(segs, segs[1:], strict=False):
+        if a == "hold" and b == "coast":
+            th1 = tr.states[i, 2]
+            top = [tr.states[i, 0], 0.0, th1, 0.0, math.pi / 2 - th1, 0.0]
+            assert cc.cost_to_go(c.P, *top) <= cfg.catch_level
+    assert metrics.success(tr), [(n, round(float(tr.t[i]), 3)) for n, i, _ in segs]
 
 
 def test_a_push_the_lqr_cannot_absorb_is_followed_by_a_new_swing_up():

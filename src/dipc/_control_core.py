@@ -337,6 +337,11 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     elif mode == HOLD:
         E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
+        if new == COAST and cost_to_go(P, x, 0.0, th1, 0.0, HALF_PI - th1, 0.0) > cfg[C_V_CATCH]:
+            # link 2 would reach its top over link 1 outside the LQR's catch region: a coast
+            # from here misses again and again; bring link 1 upright first
+            cs[S_PHI_TARGET] = 0.0
+            new = APPROACH
     elif mode == BRAKE:
         # at rest; or, once the brake has run 10 time constants, nearly at rest: a plant that
         # differs from the model leaves link 1 creeping at (torque error)/(J_eff·k3), which must
