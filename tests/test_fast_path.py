@@ -271,3 +271,25 @@ def test_plain_python_equals_compiled():
     traj = simulate(P, _ctrl(), START, duration, engine="compiled")
     np.testing.assert_array_equal(np.array(plain["modes"]), traj.modes)
     np.testing.assert_allclose(np.array(plain["states"]), traj.states, rtol=0, atol=1e-9)
+
+
+# ---- freshly compiled and cached machine code give the same numbers ------------------------------
+
+_BATCH_CHILD = r"""
+import json, sys, numpy as np, dipc
+x0 = np.array([dipc.PAPER_START, [0.05, 0.0, 1.3, 0.0, -1.0, 0.0], [0.0, 0.0, -1.5, 0.0, 0.3, 0.0]])
+r = dipc.simulate_many(x0, 2.0, u1_max=60.0, plant_m2=[0.07, 0.1, 0.13], seed=3,
+                       noise_std=(0.0, 0.0, 1e-4, 1e-3, 1e-4, 1e-3))
+json.dump([float(v).hex() for v in r["final_state"].ravel()], sys.stdout)
+"""
+
+
+def test_fresh_compile_and_cache_load_agree_bit_for_bit(tmp_path):
+    """A study resumed in another process must equal the uninterrupted one run for run, so the
+    code numba compiles on an empty cache and the code it loads from that cache must compute
+    the same bits (they did not, once: a kernel specialized on an array argument)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    runs = [subprocess.run([sys.executable, "-c", _BATCH_CHILD], env=env, capture_output=True,
+                           text=True, timeout=600, check=True).stdout for _ in range(2)]
+    assert any((tmp_path / "numba-cache").rglob("*.nbi"))   # the second run had a cache to load
+    assert runs[0] == runs[1]

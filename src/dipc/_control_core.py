@@ -393,7 +393,7 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
     else:  # HOLD, BRAKE, COAST: Case II
         xdd, th1dd = -k2 * xd, -cfg[C_K3] * th1d
     u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
-    if cfg[C_ZOH] > 0.5:
+    if cfg[C_ZOH] > 0.5 and mode != APPROACH:  # the approach is our own law: sampled as is
         u1, u2 = zoh_corrected_inputs(p, cfg[C_DT], x, xd, th1, th1d, th2, th2d, xdd, th1dd,
                                       u1, u2)
     return limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
@@ -411,7 +411,8 @@ def zoh_corrected_inputs(p, dt, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
     positive definite, so the step always exists. At 1 kHz this keeps E2 within 5e-7 J while
     link 1 is held, where the inputs of the instant leak 4e-5 J (docs/decisions.md).
     """
-    _, xd_end, _, th1d_end, _, _ = ph.rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, dt)
+    _, xd_end, _, th1d_end, _, _ = ph.rk4_step(ph.param_tuple(p), x, xd, th1, th1d, th2, th2d,
+                                                u1, u2, dt)
     r1 = xd_end - (xd + xdd * dt)
     r2 = th1d_end - (th1d + th1dd * dt)
     i11, i12, _, i22, _, _, _, _ = _inverse_entries(p, x, xd, th1, th1d, th2, th2d)

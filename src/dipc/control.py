@@ -205,10 +205,11 @@ class SwingUpConfig:
     lqr_r: tuple = DEFAULT_R
     #: "discrete" (ZOH design at the control rate) or "continuous"
     lqr_design: str = "discrete"
-    #: correct the held inputs of every computed-torque mode (approach, drive, drain, brake,
-    #: hold, coast) by one Newton step on the model's prediction of the sample, so that the
+    #: correct the held inputs of the paper's laws (drive, drain: Case I; brake, hold, coast:
+    #: Case II) by one Newton step on the model's prediction of the sample, so that the
     #: prescribed accelerations hold over each sample, not only at its start; False samples
-    #: the laws literally (the inputs of the sampling instant)
+    #: the laws literally (the inputs of the sampling instant). The approach is not corrected
+    #: (its exact accelerations do not matter)
     zoh_correction: bool = True
 
     def __post_init__(self) -> None:
