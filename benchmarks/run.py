@@ -495,6 +495,8 @@ def main(argv=None) -> int:
     text = json.dumps(res, indent=2)
     md = markdown(res)
     tag = "quick" if q else "full"
+    if set(only) != {name for name, _ in plan}:  # a partial run never replaces a whole one
+        tag += "-" + "+".join(sorted(only))
     for name in (f"latest-{tag}", f"{stamp}-{tag}"):
         (out / f"{name}.json").write_text(text + "\n")
         (out / f"{name}.md").write_text(md)
