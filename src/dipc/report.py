@@ -209,9 +209,10 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
     a(f"| balanced at the end | yes | {_f(m['success'])} | |\n")
     a("![Fig. 5](fig5.png)\n")
     a("## What matches\n")
+    held = _row(rows, "held inputs", "corrected")["hold_leak"]
     literal = _row(rows, "held inputs", "those of the sampling")["hold_leak"]
     a(f"- The mechanism: E2 rises over each maneuver, is constant while link 1 is held (within "
-      f"{_hold_leak(base) * 1e6:.2g} µJ per hold at 1 kHz; the inputs are held for a sample "
+      f"{held * 1e6:.2g} µJ per hold at 1 kHz; the inputs are held for a sample "
       "and corrected over it, without which the held link creeps and E2 drifts by "
       f"{literal * 1e6:.2g} µJ: rows \"held inputs\", docs/decisions.md) and falls "
       "at each brake by the stopping loss (19); the cart is held at the origin (within "
