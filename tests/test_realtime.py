@@ -91,3 +91,79 @@ def test_check_state():
     assert RealtimeController.check_state([0, 0, 1, 0, 0, 0]).dtype == np.float64
     with pytest.raises(dipc.DipcError, match="measured_state"):
         RealtimeController.check_state([1.0, 2.0])
+
+
+# ---- malformed and implausible measurements (issue 14, item 2) ---------------------------------
+
+@pytest.mark.parametrize("bad", [START[:5].copy(), np.append(START, 1.0), np.zeros((6, 6)),
+                                 ["a"] * 6, (0.0,) * 5, 5.0, None],
+                         ids=["5 numbers", "7 numbers", "6x6", "strings", "tuple of 5", "scalar",
+                              "None"])
+def test_a_malformed_measurement_is_refused_and_changes_nothing(rt, bad):
+    """The kernel reads six entries without bounds checks: anything but six numbers must be
+    refused before it runs (a 5-array used to read a sixth value from past its end)."""
+    rt.reset()
+    rt.step(START)
+    before, t_next = rt.memory.copy(), rt.time
+    with pytest.raises(dipc.StateError, match="measured_state .*6 numbers"):
+        rt.step(bad)
+    with pytest.raises(dipc.StateError, match="measured_state"):
+        rt.step_at(0.5, bad)
+    np.testing.assert_array_equal(rt.memory, before)
+    assert rt.time == t_next
+
+
+@pytest.mark.parametrize("index, value", [(5, 1e10), (2, 1e308), (3, 1e10), (0, 1e10), (1, -1e4),
+                                          (4, -1e308), (3, 1000.5)])
+def test_an_implausible_measurement_is_a_fault(rt, index, value):
+    """Finite but physically impossible measurements (beyond MEASUREMENT_LIMITS) give the fault
+    state with zero inputs and leave the memory as it was, like a non-finite one."""
+    rt.reset()
+    rt.step(START)
+    before = rt.memory.copy()
+    bad = START.copy()
+    bad[index] = value
+    assert rt.step(bad) == (0.0, 0.0, FAULT)
+    assert rt.step_at(0.002, tuple(bad)) == (0.0, 0.0, FAULT)
+    np.testing.assert_array_equal(rt.memory, before)
+
+
+def test_measurements_inside_the_limits_are_served(rt):
+    """The limits do not cut into real motion: a fast but plausible state gets a command."""
+    rt.reset()
+    y = START.copy()
+    y[3], y[5] = 50.0, -80.0
+    u1, u2, mode = rt.step(y)
+    assert mode != FAULT and math.isfinite(u1) and math.isfinite(u2)
+
+
+def test_a_non_finite_command_is_a_fault_and_restores_the_memory():
+    """With the range check switched off, θ1 = 1e308 makes the kernel compute NaN inputs: the
+    sample must still end in FAULT with zero inputs and the memory of before the call."""
+    r = RealtimeController(P, measurement_limits=(math.inf,) * 6)
+    r.step(START)
+    before = r.memory.copy()
+    bad = START.copy()
+    bad[2] = 1e308
+    assert r.step(bad) == (0.0, 0.0, FAULT)
+    np.testing.assert_array_equal(r.memory, before)
+    # and the controller carries on from where it was
+    c = SwingUpController(P)
+    c(0.0, START)
+    assert r.step(START)[:2] == c(1e-3, START)
+
+
+@pytest.mark.parametrize("limits", [(1.0,) * 5, (1.0, 1.0, 1.0, 1.0, 1.0, 0.0),
+                                    (1.0, 1.0, 1.0, 1.0, 1.0, math.nan), ("1",) * 6])
+def test_measurement_limits_are_validated(limits):
+    with pytest.raises(dipc.StateError, match="measurement_limits"):
+        RealtimeController(P, measurement_limits=limits)
+
+
+@pytest.mark.parametrize("t", [math.nan, math.inf, -1e-3, "0.1", None])
+def test_step_at_refuses_a_time_that_is_not_a_finite_time(rt, t):
+    rt.reset()
+    before = rt.memory.copy()
+    with pytest.raises(dipc.StateError, match="t = .*finite time"):
+        rt.step_at(t, START)
+    np.testing.assert_array_equal(rt.memory, before)

@@ -15,8 +15,13 @@ preallocated float array, and a call passes only that array, the time and the me
     y = np.array(dipc.PAPER_START)      # the measurement buffer, refreshed in place each period
     u1, u2, mode = rt.step(y)           # the time advances by 1/rate per call
 
-``step`` takes a float64 array of 6 (the fast path) or a tuple of 6 floats; a measurement with
-a non-finite entry gives ``(0.0, 0.0, FAULT)`` and leaves the controller's memory unchanged.
+``step`` takes a float64 array of 6 (the fast path) or a tuple of 6 floats; anything else (5 or
+7 numbers, strings, a 2-D array) raises :class:`dipc.StateError` and advances nothing. A
+measurement with a non-finite entry or one outside :data:`MEASUREMENT_LIMITS` (|x| ≤ 100 m,
+|ẋ| ≤ 100 m/s, |θ1|, |θ2| ≤ 1e6 rad unwrapped, |θ̇1|, |θ̇2| ≤ 1000 rad/s: beyond any real
+DIPC, so a sensor fault), and any sample whose computed command is not finite, gives
+``(0.0, 0.0, FAULT)`` and leaves the controller's memory unchanged: a hardware loop never gets
+a command computed from garbage.
 """
 
 from __future__ import annotations
@@ -32,37 +37,50 @@ from .control import SupervisorView, SwingUpConfig, SwingUpController
 from .errors import StateError, field_error
 from .params import PARAM_FIELDS, Params
 
-#: mode code returned for a measurement with a non-finite entry (the inputs are then zero)
+#: mode code returned for a measurement that is not finite or not plausible, or a command that is
+#: not finite (the inputs are then zero and the memory unchanged)
 FAULT = -2
 
+#: largest plausible |value| of each measurement (x [m], ẋ [m/s], θ1 [rad], θ̇1 [rad/s], θ2 [rad],
+#: θ̇2 [rad/s]); beyond them the measurement is a sensor fault (the angles are unwrapped, so
+#: their bound allows many turns)
+MEASUREMENT_LIMITS = (100.0, 100.0, 1e6, 1000.0, 1e6, 1000.0)
+
 _NP = len(PARAM_FIELDS)
-# layout of the workspace array: parameters, configuration, K (2×6), P (6×6), memory
+# layout of the workspace array: parameters, configuration, K (2×6), P (6×6), memory,
+# measurement limits, a copy of the memory (restored when a command is not finite)
 _O_P = 0
 _O_CFG = _O_P + _NP
 _O_K = _O_CFG + cc.N_CFG
 _O_PP = _O_K + 12
 _O_CS = _O_PP + 36
-_N_WS = _O_CS + cc.N_STATE
+_O_LIM = _O_CS + cc.N_STATE
+_O_BK = _O_LIM + 6
+_N_WS = _O_BK + cc.N_STATE
 
 
 @njit(**FAST)
 def _rt_step(ws, t, y):
     """One sample: the supervisor on the measurement ``y`` at time ``t`` → (u1, u2, mode)."""
     for j in range(6):
-        if not math.isfinite(y[j]):
+        if not abs(y[j]) <= ws[_O_LIM + j]:  # also catches NaN
             return 0.0, 0.0, FAULT
     p = ws[_O_P:_O_CFG]
     cfg = ws[_O_CFG:_O_K]
     K = ws[_O_K:_O_PP].reshape((2, 6))
     P = ws[_O_PP:_O_CS].reshape((6, 6))
-    cs = ws[_O_CS:_N_WS]
+    cs = ws[_O_CS:_O_LIM]
+    ws[_O_BK:_N_WS] = cs
     u1, u2 = cc.supervisor_step(p, cfg, K, P, cs, t, y[0], y[1], y[2], y[3], y[4], y[5])
+    if not (math.isfinite(u1) and math.isfinite(u2)):
+        cs[:] = ws[_O_BK:_N_WS]
+        return 0.0, 0.0, FAULT
     return u1, u2, int(cs[cc.S_MODE])
 
 
 @njit(**FAST)
 def _rt_reset(ws):
-    cc.reset_memory(ws[_O_CFG:_O_K], ws[_O_CS:_N_WS])
+    cc.reset_memory(ws[_O_CFG:_O_K], ws[_O_CS:_O_LIM])
 
 
 class RealtimeController(SupervisorView):
@@ -78,7 +96,13 @@ class RealtimeController(SupervisorView):
     """
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
-                 control_rate: float = 1000.0):
+                 control_rate: float = 1000.0, measurement_limits=MEASUREMENT_LIMITS):
+        lim = np.array(measurement_limits, dtype=object).ravel()
+        if lim.shape != (6,) or not all(
+                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+                and v > 0 for v in lim):
+            raise field_error(StateError, "measurement_limits", measurement_limits,
+                              "6 numbers > 0 (inf for none): |x|, |ẋ|, |θ1|, |θ̇1|, |θ2|, |θ̇2|")
         ctrl = SwingUpController(params, config, control_rate=control_rate)
         self.params = params
         self.config = ctrl.config
@@ -89,9 +113,12 @@ class RealtimeController(SupervisorView):
         ws[_O_CFG:_O_K] = ctrl.cfg
         ws[_O_K:_O_PP] = ctrl.K.ravel()
         ws[_O_PP:_O_CS] = ctrl.P.ravel()
+        ws[_O_LIM:_O_BK] = lim.astype(np.float64)
         self._ws = ws
+        #: the plausible range of each measurement (see :data:`MEASUREMENT_LIMITS`)
+        self.measurement_limits = tuple(float(v) for v in lim)
         #: the controller's whole memory (a view into the workspace; layout ``_control_core.S_*``)
-        self.memory = ws[_O_CS:_N_WS]
+        self.memory = ws[_O_CS:_O_LIM]
         self.K = ctrl.K.copy()
         self.P = ctrl.P.copy()
         self._k = 0
@@ -105,13 +132,28 @@ class RealtimeController(SupervisorView):
 
     def step(self, measured_state) -> tuple[float, float, int]:
         """The inputs for this control period; the time advances by 1/control_rate per call."""
-        t = self._k * self.dt
-        self._k += 1
-        return self._step(self._ws, t, measured_state)
+        # the kernel reads six entries unchecked: the length is checked here (a try costs
+        # nothing when nothing is raised; a wrong type fails to compile in numba)
+        try:
+            if len(measured_state) == 6:
+                out = self._step(self._ws, self._k * self.dt, measured_state)
+                self._k += 1
+                return out
+        except Exception:  # noqa: BLE001 - any failure here means a malformed measurement
+            pass
+        raise _bad_measurement(measured_state)
 
     def step_at(self, t: float, measured_state) -> tuple[float, float, int]:
         """The inputs for the measurement taken at time ``t`` [s] (from the start of the run)."""
-        return self._step(self._ws, t, measured_state)
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
+                or not 0.0 <= t < math.inf:
+            raise field_error(StateError, "t", t, "a finite time ≥ 0 s (from the start of the run)")
+        try:
+            if len(measured_state) == 6:
+                return self._step(self._ws, float(t), measured_state)
+        except Exception:  # noqa: BLE001 - any failure here means a malformed measurement
+            pass
+        raise _bad_measurement(measured_state)
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the per-sample kernel now, not at the first sample,
@@ -124,10 +166,12 @@ class RealtimeController(SupervisorView):
     @staticmethod
     def check_state(measured_state) -> np.ndarray:
         """A measurement as the float64 array of 6 that :meth:`step` takes fastest (validated)."""
-        s = np.ascontiguousarray(measured_state, dtype=np.float64)
+        try:
+            s = np.ascontiguousarray(measured_state, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _bad_measurement(measured_state) from None
         if s.shape != (6,):
-            raise field_error(StateError, "measured_state", measured_state,
-                              "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+            raise _bad_measurement(measured_state)
         return s
 
     @property
@@ -140,4 +184,12 @@ class RealtimeController(SupervisorView):
                 f"t_next={self.time:.6g} s)")
 
 
-__all__ = ["RealtimeController", "FAULT"]
+def _bad_measurement(measured_state) -> StateError:
+    shown = measured_state
+    if isinstance(shown, np.ndarray):
+        shown = shown.tolist() if shown.size <= 12 else f"an array of shape {shown.shape}"
+    return field_error(StateError, "measured_state", shown,
+                       "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
+
+
+__all__ = ["RealtimeController", "FAULT", "MEASUREMENT_LIMITS"]
