@@ -67,6 +67,41 @@ def test_bad_parameter_is_refused(field, value, fragments):
         P.replace(**{field: value})
 
 
+@pytest.mark.parametrize("value", ["1.5", b"1.5", np.str_("1.5")], ids=["str", "bytes", "np.str_"])
+@pytest.mark.parametrize("field", ["m0", "d1", "g"])
+def test_a_number_written_as_a_string_is_refused(field, value):
+    """float('1.5') would work, but a string where a number belongs is a mistake upstream (a
+    CSV or JSON read as text): refuse it rather than convert it silently."""
+    with _raises(dipc.ParameterError, field, "1.5", "a number", "not a string"):
+        dipc.Params(**{**GOOD, field: value})
+    with _raises(dipc.ParameterError, field, "not a string"):
+        P.replace(**{field: value})
+
+
+@pytest.mark.parametrize("d,length,value", [("d1", "l1", 0.5), ("d2", "l2", 0.4)])
+def test_a_centre_of_mass_beyond_the_link_warns(d, length, value):
+    """d > l is physically possible (a link that extends past its joint) so it is allowed, but
+    it is more often a typo: one warning naming both fields."""
+    from dipc.errors import DipcWarning
+
+    with pytest.warns(DipcWarning) as rec:
+        q = P.replace(**{d: value})
+    assert getattr(q, d) == value
+    msg = str(rec[0].message)
+    assert len(rec) == 1 and "\n" not in msg
+    for fragment in (f"{d} = {value:g} m", f"> {length} = {getattr(P, length):g} m", "centre of mass"):
+        assert fragment in msg, (fragment, msg)
+
+
+def test_the_paper_parameters_do_not_warn():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        dipc.Params(**GOOD)
+        P.replace(d1=P.l1, d2=P.l2)    # exactly at the joint / the tip is fine
+
+
 def test_zero_inertia_is_allowed():
     """Point masses (I = 0) are a valid model: A stays positive definite."""
     q = P.replace(I1=0.0, I2=0.0)

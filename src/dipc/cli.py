@@ -14,6 +14,7 @@ import math
 import os
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 import click
@@ -25,7 +26,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from . import __version__
 from ._progress import Progress, wanted
-from .errors import DipcError
+from .errors import DipcError, DipcWarning
 
 # ---------------------------------------------------------------------------- error handling
 
@@ -44,8 +45,11 @@ class DipcGroup(click.Group):
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         code = 0
         try:
-            rv = super().main(args=args, prog_name=prog_name or "dipc", complete_var=complete_var,
-                              standalone_mode=False, **extra)
+            with warnings.catch_warnings():
+                warnings.simplefilter("default", DipcWarning)
+                warnings.showwarning = _show_warning
+                rv = super().main(args=args, prog_name=prog_name or "dipc",
+                                  complete_var=complete_var, standalone_mode=False, **extra)
             code = rv if isinstance(rv, int) else 0
         except click.exceptions.UsageError as exc:
             msg = exc.format_message()
@@ -86,6 +90,17 @@ class DipcGroup(click.Group):
 
 def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
     click.echo(prefix + _one_line(message), err=True)
+
+
+_showwarning = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A DipcWarning (input allowed but probably a mistake) as one line on stderr."""
+    if issubclass(category, DipcWarning):
+        click.echo("dipc: warning: " + _one_line(str(message)), err=True)
+    else:
+        _showwarning(message, category, filename, lineno, file, line)
 
 
 def _say(quiet: bool, text: str = "") -> None:

@@ -27,6 +27,10 @@ class SimulationError(DipcError):
     """A simulation could not be set up (the run itself reports failures as a stop reason)."""
 
 
+class DipcWarning(UserWarning):
+    """Input that is allowed but probably a mistake (the CLI prints it as one line on stderr)."""
+
+
 def field_error(cls: type[DipcError], field: str, value: object, allowed: str) -> DipcError:
     """Build an error whose message reads ``field = value: must be allowed``."""
     return cls(f"{field} = {value!r}: must be {allowed}")

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, field_error
+from .errors import DipcWarning, ParameterError, field_error
 
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
@@ -29,8 +30,11 @@ class Params:
     ``b0`` is a viscous friction coefficient of the cart on its rail [N·s/m] (not in the paper,
     which assumes no friction: default 0): the cart feels −b0·ẋ.
 
-    Validated on creation: every value finite, masses and lengths > 0, inertias and b0 ≥ 0, g > 0.
-    ``l2`` does not enter the dynamics (only drawings and the tip position use it).
+    Validated on creation: every value a finite number (a string such as ``'1.5'`` is refused),
+    masses and lengths > 0, inertias and b0 ≥ 0, g > 0. A centre of mass beyond the link's far
+    joint (``d1 > l1``, ``d2 > l2``) gives a :class:`~dipc.errors.DipcWarning`, not an error: it
+    is physically possible for a link that extends past its joint (a counterweight), but more
+    often a typo. ``l2`` does not enter the dynamics (only drawings and the tip position use it).
     Use :meth:`replace` for variants, e.g. ``PAPER.replace(l1=0.395)``.
     """
 
@@ -49,6 +53,8 @@ class Params:
     def __post_init__(self) -> None:
         for name in PARAM_FIELDS:
             raw = getattr(self, name)
+            if isinstance(raw, (str, bytes)):
+                raise field_error(ParameterError, name, raw, f"a number in {_UNITS[name]} (not a string)")
             if isinstance(raw, bool):
                 raise field_error(ParameterError, name, raw, "a number")
             try:
@@ -63,6 +69,12 @@ class Params:
             elif value <= 0.0:
                 raise field_error(ParameterError, name, raw, f"> 0 {_UNITS[name]}")
             object.__setattr__(self, name, value)
+        for d, length, link, end in (("d1", "l1", "link 1", "joint 2"), ("d2", "l2", "link 2", "its tip")):
+            if getattr(self, d) > getattr(self, length):
+                warnings.warn(DipcWarning(
+                    f"{d} = {getattr(self, d):g} m > {length} = {getattr(self, length):g} m puts "
+                    f"{link}'s centre of mass beyond {end}: right only for a link that extends past "
+                    f"it (a counterweight); otherwise check {d} and {length}"), stacklevel=3)
 
     def replace(self, **changes: float) -> Params:
         """A copy with some fields changed (validated again)."""
