@@ -102,6 +102,24 @@ def test_the_paper_parameters_do_not_warn():
         P.replace(d1=P.l1, d2=P.l2)    # exactly at the joint / the tip is fine
 
 
+@pytest.mark.parametrize("field,value,design", [
+    (f, v, d) for f, v in (("m0", 1e300), ("m1", 1e300), ("l1", 1e300), ("I1", 1e300), ("g", 1e300))
+    for d in ("discrete", "continuous")] + [("g", 1e-300, "discrete")])
+def test_degenerate_parameters_get_one_line_naming_the_field(field, value, design):
+    """No finite LQR exists for such a model: SciPy raises LinAlgError or ValueError after a
+    screen of warnings. The user gets one ParameterError naming the field and nothing else."""
+    import warnings
+
+    q = P.replace(**{field: value})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with _raises(dipc.ParameterError, f"{field} = {value!r}", "LQR", "paper's"):
+            dipc.SwingUpController(q, dipc.SwingUpConfig(lqr_design=design))
+        with _raises(dipc.ParameterError, f"{field} = "):
+            control.lqr_design(q, control_rate=None if design == "continuous" else 1000.0)
+    assert caught == []
+
+
 def test_zero_inertia_is_allowed():
     """Point masses (I = 0) are a valid model: A stays positive definite."""
     q = P.replace(I1=0.0, I2=0.0)

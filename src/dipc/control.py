@@ -16,15 +16,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from . import _control_core as cc
-from .errors import ConfigError, field_error
+from .errors import ConfigError, DipcError, ParameterError, field_error
 from .model import UPRIGHT, check_state, linearize
-from .params import Params
+from .params import PAPER, PARAM_FIELDS, Params
 
 MODE_NAMES = cc.MODE_NAMES
 
@@ -102,19 +103,45 @@ def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | N
     ``control_rate`` in Hz gives the discrete design for the sampled controller (ZOH model,
     ``scipy.linalg.solve_discrete_are``); ``None`` the continuous design
     (``scipy.linalg.solve_continuous_are``). P defines the cost-to-go V(e) = eᵀ·P·e.
+
+    Degenerate parameters (``m0 = 1e300`` and the like), for which no finite gain exists, raise
+    one :class:`~dipc.ParameterError` naming the likely field, with SciPy's warnings silenced.
     """
     qm, rm = _weights(q, r)
-    a, b = linearize(params, UPRIGHT)
-    if control_rate is None:
-        p = scipy.linalg.solve_continuous_are(a, b, qm, rm)
-        k = np.linalg.solve(rm, b.T @ p)
-    else:
-        dt = 1.0 / float(control_rate)
-        ad, bd = discretize_zoh(a, b, dt)
-        # Q and R weigh the continuous cost; per sample they scale with dt
-        p = scipy.linalg.solve_discrete_are(ad, bd, qm * dt, rm * dt)
-        k = np.linalg.solve(rm * dt + bd.T @ p @ bd, bd.T @ p @ ad)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        try:
+            a, b = linearize(params, UPRIGHT)
+            if control_rate is None:
+                p = scipy.linalg.solve_continuous_are(a, b, qm, rm)
+                k = np.linalg.solve(rm, b.T @ p)
+            else:
+                dt = 1.0 / float(control_rate)
+                ad, bd = discretize_zoh(a, b, dt)
+                # Q and R weigh the continuous cost; per sample they scale with dt
+                p = scipy.linalg.solve_discrete_are(ad, bd, qm * dt, rm * dt)
+                k = np.linalg.solve(rm * dt + bd.T @ p @ bd, bd.T @ p @ ad)
+        except DipcError:
+            raise
+        except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, OverflowError) as exc:
+            raise _design_failed(params, str(exc).rstrip(".")) from None
+    if not (np.all(np.isfinite(k)) and np.all(np.isfinite(p))):
+        raise _design_failed(params, "the gain is not finite")
     return np.ascontiguousarray(k), np.ascontiguousarray(p)
+
+
+def _design_failed(params: Params, why: str) -> DipcError:
+    """The LQR has no finite design: name the parameter furthest (in ratio) from the paper's."""
+    ratios = {f: abs(math.log10(getattr(params, f) / getattr(PAPER, f))) for f in PARAM_FIELDS
+              if getattr(params, f) > 0 and getattr(PAPER, f) > 0}
+    worst = max(ratios, key=ratios.get)
+    what = f"no LQR about the upright can be designed with these parameters ({why})"
+    if ratios[worst] >= 3:
+        value, ref = getattr(params, worst), getattr(PAPER, worst)
+        return field_error(ParameterError, worst, value,
+                           f"of a physical size: {what}; it is {value / ref:.3g} times the "
+                           f"paper's {ref:g}, the furthest of all parameters")
+    return ParameterError(f"params: {what}; check the parameters and lqr_q, lqr_r")
 
 
 def closed_loop_poles(params: Params, K: np.ndarray, control_rate: float | None = 1000.0):

@@ -39,7 +39,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from . import PAPER_START
 from .control import SwingUpConfig, SwingUpController, check_control_rate
-from .errors import ConfigError, DipcError
+from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
 from .params import PAPER, PARAM_FIELDS, PRESETS, Params
 from .sim import SimConfig, simulate, swingup_controller
@@ -215,7 +215,10 @@ class Scenario:
         """The swing-up controller this scenario describes, matched to the simulation
         (:func:`dipc.sim.swingup_controller`): the simulator's control rate, and its actuator
         limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
-        return swingup_controller(self.params, self.config, self.sim)
+        try:
+            return swingup_controller(self.params, self.config, self.sim)
+        except ParameterError as exc:  # a degenerate model: no LQR design
+            raise _prefixed("params", exc) from exc
 
     def run(self, engine: str = "auto") -> Trajectory:
         """Simulate: ``dipc.simulate`` with this scenario's controller, settings and seed."""
