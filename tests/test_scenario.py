@@ -240,3 +240,93 @@ def test_run_matches_calling_simulate_directly():
     direct = dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), dipc.PAPER_START, 0.5,
                            rng=np.random.default_rng(0))
     np.testing.assert_array_equal(s.run().states, direct.states)
+
+
+# ---- a plant that differs from the controller's model (issue 14, item 20) ----------------------
+
+PLANT_TOML = """
+duration = 0.6
+[plant]
+kind = "dipc"
+m2 = 0.12
+d2 = 0.25
+"""
+
+
+def test_plant_table_changes_only_the_simulated_plant():
+    """[plant] = [params] with these changed for the simulation; the controller keeps believing
+    [params]. Truth: the library's own model-mismatch call, simulate(..., plant=...)."""
+    s = loads(PLANT_TOML)
+    assert s.params == dipc.PAPER and s.plant == (("m2", 0.12), ("d2", 0.25))
+    assert s.plant_params == dipc.PAPER.replace(m2=0.12, d2=0.25)
+    assert s.controller().params == dipc.PAPER
+    traj = s.run()
+    direct = dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), dipc.PAPER_START, 0.6,
+                           rng=np.random.default_rng(0), plant=dipc.PAPER.replace(m2=0.12, d2=0.25))
+    np.testing.assert_array_equal(traj.states, direct.states)
+    same = s.replace(plant=()).run()
+    assert not np.array_equal(traj.states, same.states)
+    # the record keeps both, so the run's scenario can be rebuilt
+    assert traj.scenario["params"]["m2"] == 0.12 and traj.scenario["model_params"]["m2"] == 0.1
+    assert scenario_of(traj) == s
+
+
+def test_plant_table_round_trips_and_is_optional():
+    s = loads(PLANT_TOML)
+    text = s.to_toml()
+    assert "[plant]" in text and "m2 = 0.12" in text
+    assert loads(text) == s
+    assert "[plant]" not in default_scenario().to_toml()
+    # a Params is kept as its differences from params, and replace(params=...) keeps them
+    t = Scenario(plant=dipc.PAPER.replace(m0=1.3))
+    assert t.plant == (("m0", 1.3),)
+    assert t.replace(params=dipc.PAPER.replace(m1=0.3)).plant_params.m1 == 0.3
+
+
+def test_plant_overrides_like_the_command_line():
+    s = default_scenario().with_overrides({"plant.m2": 0.12})
+    assert s.plant == (("m2", 0.12),) and s.params.m2 == 0.1
+    assert s.with_overrides({"plant.m0": 1.2}).plant == (("m0", 1.2), ("m2", 0.12))
+
+
+@pytest.mark.parametrize("text,start", [
+    ('[plant]\nkind = "pendubot"', "plant.kind = 'pendubot': must be 'dipc'"),
+    ("[plant]\nm2 = -0.1", "plant.m2 = -0.1: must be > 0"),
+    ('[plant]\nm2 = "0.12"', "plant.m2 = '0.12': must be a number"),
+    ("[plant]\nmass = 1.0", "plant.mass = 1.0: unknown key"),
+    ("plant = 3", "plant = 3: must be a table"),
+])
+def test_bad_plant_tables_name_the_key(text, start):
+    with pytest.raises(dipc.ConfigError) as info:
+        loads(text)
+    msg = str(info.value)
+    assert start in msg and "\n" not in msg
+    with pytest.raises(dipc.DipcError, match="plant"):
+        Scenario(plant={"kind": "cartpole"})
+
+
+# ---- durations and work limits are checked when the scenario is built (items 8, 13) -----------
+
+@pytest.mark.parametrize("text,fragments", [
+    ("duration = 1e-9", ("duration = 1e-09", "at least one control period", "0.001 s")),
+    ("duration = 0.004\n[sim]\ncontrol_rate = 200.0\n[controller]\nk3 = 200.0",
+     ("duration = 0.004", "0.005 s at 200 Hz")),
+    ("[sim]\nsubsteps = 1e8", ("sim.substeps = 100000000", "≤ 125000", "8e+11 RK4 steps",
+                               "LIMITS")),
+    ("duration = 1e5", ("duration = 100000.0", "≤ 1.25e+04 s", "bytes", "record_every")),
+    ("duration = 1e7\n[sim]\nrecord_every = 100000", ("duration = 10000000.0", "≤ 1e+06 s",
+                                                      "RK4 steps")),
+])
+def test_a_run_too_short_or_too_large_is_refused_when_read(text, fragments):
+    """Refused up front with the estimate, before anything is simulated or allocated."""
+    with pytest.raises(dipc.ConfigError) as info:
+        loads(text)
+    msg = str(info.value)
+    assert "\n" not in msg
+    for f in fragments:
+        assert f in msg, (f, msg)
+
+
+def test_one_control_period_is_the_shortest_run():
+    s = default_scenario().replace(duration=1e-3)
+    assert len(s.run()) == 2

@@ -334,6 +334,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     m = metrics.summary(traj)
     _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, "
                 f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
+    if sc.plant:
+        _say(quiet, "  " + _plant_note(sc))
     verdict = "balanced at the end" if m["success"] else f"NOT balanced (stop: {m['stop_reason']})"
     _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
                 f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
@@ -489,6 +491,8 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     echo("parameters:")
     for k, v in p.as_dict().items():
         echo(f"  {k:<3} = {v:<12.6g} {units[k]}")
+    if sc.plant:
+        echo("  " + _plant_note(sc))
     echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
     echo(f"gains: k1 = {c.k1:g}, k2 = {c.k2:g} 1/s, k3 = {c.k3:g} 1/s, alpha = {c.alpha:g} rad "
          f"(θ1 pumps in [{math.pi / 2 - c.alpha:.4f}, {math.pi / 2 + c.alpha:.4f}] rad)")
@@ -524,6 +528,14 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
          f"{', '.join(f'{v:g}' for v in s.noise_std)}")
     echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
          f"seed {sc.seed}")
+
+
+def _plant_note(sc) -> str:
+    from .params import _UNITS as units
+
+    changes = ", ".join(f"{k} = {v:g} {units[k]} (model {getattr(sc.params, k):g})"
+                        for k, v in sc.plant)
+    return f"simulated plant differs from the controller's model: {changes}"
 
 
 def _complex(z) -> str:

@@ -1,6 +1,6 @@
 """Scenario files: one run's parameters, controller, simulator settings and start state in TOML.
 
-A scenario file has up to four tables and three top-level keys, every one optional (a missing
+A scenario file has up to five tables and three top-level keys, every one optional (a missing
 one takes the paper's value)::
 
     description = "the paper's Sec. VI run"        # free text
@@ -8,9 +8,14 @@ one takes the paper's value)::
     seed = 0                                        # seeds the sensor noise
     initial_state = [0.0, 0.0, 1.45, 0.0, "-2*pi/3", 0.0]   # or an [initial_state] table
 
-    [params]           # preset = "paper" and overrides of m0 m1 m2 l1 l2 d1 d2 I1 I2 g
+    [params]           # preset = "paper" and overrides of m0 m1 m2 l1 l2 d1 d2 I1 I2 g b0
+    [plant]            # the simulated plant: [params] with these changed, e.g. m2 = 0.12
     [controller]       # any field of dipc.SwingUpConfig: k1 k2 k3 alpha … lqr_q lqr_r lqr_design
     [sim]              # control_rate substeps u1_max u2_max rail th1_limits noise_std delay
+
+``[params]`` is the model the controller is designed with and believes; ``[plant]`` (optional)
+changes the simulated plant only, for a model-mismatch run. Its key ``kind`` is reserved for the
+plant type: only ``kind = "dipc"`` (the default) is accepted so far.
 
 Angles may be written as expressions of numbers and ``pi`` (``"pi/2"``, ``"-2*pi/3"``); TOML's
 ``inf`` means "no limit". Every problem (unknown or misspelt key, wrong type, value out of range,
@@ -42,16 +47,20 @@ from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
 from .params import PAPER, PARAM_FIELDS, PRESETS, Params
-from .sim import SimConfig, simulate, swingup_controller
+from .sim import SimConfig, check_run_size, simulate, swingup_controller
 from .trajectory import Trajectory
 
-TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "controller", "sim")
+TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
+            "sim")
 SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
             "delay", "record_every")
 CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
 PARAMS_KEYS = ("preset",) + PARAM_FIELDS
-_SECTIONS = {"params": PARAMS_KEYS, "controller": CONTROLLER_KEYS, "sim": SIM_KEYS,
-             "initial_state": STATE_NAMES}
+#: ``kind`` is reserved for the plant type (only "dipc" so far)
+PLANT_KEYS = ("kind",) + PARAM_FIELDS
+PLANT_KINDS = ("dipc",)
+_SECTIONS = {"params": PARAMS_KEYS, "plant": PLANT_KEYS, "controller": CONTROLLER_KEYS,
+             "sim": SIM_KEYS, "initial_state": STATE_NAMES}
 
 
 # --------------------------------------------------------------------------- errors and values
@@ -165,10 +174,13 @@ def _check_keys(path: str, table: dict, allowed: tuple) -> None:
 class Scenario:
     """Everything one run needs; :meth:`run` makes the :class:`~dipc.Trajectory`.
 
-    ``params`` the plant (and the controller's model), ``config`` the swing-up settings,
+    ``params`` the controller's model (and the plant), ``config`` the swing-up settings,
     ``sim`` the simulator settings, ``initial_state`` (x, ẋ, θ1, θ̇1, θ2, θ̇2), ``duration`` [s],
-    ``seed`` for the sensor noise. Validated on creation (including that the control rate is
-    fast enough for the brake gain k3). Use :meth:`replace` for variants.
+    ``seed`` for the sensor noise. ``plant`` changes the simulated plant only: a mapping of
+    parameter names to values (or a :class:`~dipc.Params`, kept as its differences from
+    ``params``); :attr:`plant_params` is the plant simulated. Validated on creation (including
+    that the control rate is fast enough for the brake gain k3, that the run lasts at least one
+    control period and that it fits :data:`dipc.sim.LIMITS`). Use :meth:`replace` for variants.
     """
 
     params: Params = PAPER
@@ -178,6 +190,7 @@ class Scenario:
     duration: float = 8.0
     seed: int = 0
     description: str = ""
+    plant: tuple = ()
 
     def __post_init__(self) -> None:
         for name, cls in (("params", Params), ("config", SwingUpConfig), ("sim", SimConfig)):
@@ -192,6 +205,7 @@ class Scenario:
         if not (math.isfinite(d) and d > 0):
             raise _err("duration", self.duration, "a finite number of seconds > 0")
         object.__setattr__(self, "duration", d)
+        object.__setattr__(self, "plant", _plant_changes(self.plant, self.params))
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise _err("seed", seed, "an integer ≥ 0")
@@ -209,6 +223,12 @@ class Scenario:
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
+        check_run_size(d, self.sim, sim_prefix="sim.")
+
+    @property
+    def plant_params(self) -> Params:
+        """The simulated plant: :attr:`params` with the changes of :attr:`plant`."""
+        return self.params.replace(**dict(self.plant)) if self.plant else self.params
 
     # -- building and running
     def controller(self) -> SwingUpController:
@@ -223,7 +243,8 @@ class Scenario:
     def run(self, engine: str = "auto") -> Trajectory:
         """Simulate: ``dipc.simulate`` with this scenario's controller, settings and seed."""
         traj = simulate(self.params, self.controller(), self.initial_state, self.duration,
-                        config=self.sim, rng=np.random.default_rng(self.seed), engine=engine)
+                        config=self.sim, rng=np.random.default_rng(self.seed), engine=engine,
+                        plant=self.plant_params)
         traj.scenario["seed"] = self.seed
         if self.description:
             traj.scenario["description"] = self.description
@@ -241,8 +262,8 @@ class Scenario:
             parts = key.split(".")
             if len(parts) == 1:
                 data[key] = value
-            elif len(parts) == 2 and parts[0] in ("params", "controller", "sim"):
-                data[parts[0]][parts[1]] = value
+            elif len(parts) == 2 and parts[0] in ("params", "plant", "controller", "sim"):
+                data.setdefault(parts[0], {})[parts[1]] = value
             else:
                 raise _unknown("", key, value, TOP_KEYS)
         return from_dict(data)
@@ -257,6 +278,8 @@ class Scenario:
         d["seed"] = self.seed
         d["initial_state"] = list(self.initial_state)
         d["params"] = {"preset": _preset_name(self.params), **self.params.as_dict()}
+        if self.plant:
+            d["plant"] = dict(self.plant)
         d["controller"] = self.config.as_dict()
         d["sim"] = self.sim.as_dict()
         return d
@@ -272,9 +295,13 @@ class Scenario:
             if key in d:
                 lines.append(f"{key} = {_toml_value(d[key])}")
         notes = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",
+                 "plant": "the simulated plant: [params] with these changed (the controller "
+                          "still believes [params])",
                  "controller": "dipc.SwingUpConfig (paper: k1 = k2 = 1, k3 = 1000, alpha = 0.2)",
                  "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples"}
-        for section in ("params", "controller", "sim"):
+        for section in ("params", "plant", "controller", "sim"):
+            if section not in d:
+                continue
             lines += ["", f"[{section}]  # {notes[section]}"]
             for k, v in d[section].items():
                 lines.append(f"{k} = {_toml_value(v)}")
@@ -287,6 +314,30 @@ class Scenario:
             raise _err("path", str(path), "a file that does not exist yet (use --force to overwrite)")
         path.write_text(self.to_toml(), encoding="utf-8")
         return path
+
+
+def _plant_changes(plant, params: Params) -> tuple:
+    """The ``plant`` of a scenario as ((field, value), …) in PARAM_FIELDS order, validated."""
+    if isinstance(plant, Params):
+        plant = {f: v for f, v in plant.as_dict().items() if v != getattr(params, f)}
+    elif isinstance(plant, tuple) and all(isinstance(x, tuple) and len(x) == 2 for x in plant):
+        plant = dict(plant)
+    if not isinstance(plant, dict):
+        raise _err("plant", plant, "a table of the plant's parameters that differ from [params], "
+                                   "e.g. {m2 = 0.12}")
+    plant = dict(plant)
+    kind = plant.pop("kind", "dipc")
+    if kind not in PLANT_KINDS:
+        raise _err("plant.kind", kind, " or ".join(repr(k) for k in PLANT_KINDS)
+                   + " (the only plant type so far)")
+    for k, v in plant.items():
+        if k not in PARAM_FIELDS:
+            raise _unknown("plant", k, v, PLANT_KEYS)
+    try:
+        changed = params.replace(**plant)
+    except DipcError as exc:
+        raise _prefixed("plant", exc) from exc
+    return tuple((f, getattr(changed, f)) for f in PARAM_FIELDS if f in plant)
 
 
 def _preset_name(params: Params) -> str:
@@ -348,6 +399,10 @@ def _from_dict(data: dict) -> Scenario:
     if "initial_state" in data:
         kw["initial_state"] = _initial_state(data["initial_state"])
     kw["params"] = _params(data.get("params", {}))
+    if "plant" in data:
+        _check_keys("plant", data["plant"], PLANT_KEYS)
+        kw["plant"] = {k: v if k == "kind" else _number(f"plant.{k}", v)
+                       for k, v in data["plant"].items()}
     kw["config"] = _controller(data.get("controller", {}))
     kw["sim"] = _sim(data.get("sim", {}))
     return Scenario(**kw)
@@ -473,8 +528,13 @@ def scenario_of(traj: Trajectory) -> Scenario:
         raise _err("trajectory.scenario.controller.type", ctrl.get("type"),
                    "'SwingUpController' (other controllers have no scenario form)")
     ctrl = {k: v for k, v in ctrl.items() if k in CONTROLLER_KEYS}
-    data = {"params": dict(rec.get("params", {})), "controller": ctrl,
+    plant = dict(rec.get("params", {}))
+    model = dict(rec.get("model_params", plant))   # recorded when the plant differs
+    data = {"params": model, "controller": ctrl,
             "sim": {k: v for k, v in rec.get("sim", {}).items() if k in SIM_KEYS}}
+    changed = {k: v for k, v in plant.items() if model.get(k) != v}
+    if changed:
+        data["plant"] = changed
     for k in ("initial_state", "duration"):
         if k in rec:
             data[k] = rec[k]

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 import scipy.integrate
@@ -22,8 +24,8 @@ import scipy.integrate
 from . import _physics as ph
 from . import _sim_core as sc
 from .control import SwingUpController, check_control_rate
-from .errors import ConfigError, SimulationError, field_error
-from .model import check_state, link2_energy
+from .errors import ConfigError, DipcWarning, SimulationError, field_error
+from .model import STATE_NAMES, check_state, link2_energy
 from .params import Params
 from .trajectory import Event, Trajectory
 
@@ -37,6 +39,28 @@ def _version() -> str:
 MAX_STEP = 1e-3
 """The default largest RK4 step [s]: ``SimConfig.substeps`` is chosen to keep the step below it."""
 
+LIMITS = {
+    "rk4_steps": 10**9,       # RK4 steps of one run, samples × substeps (~2-3 min compiled)
+    "python_samples": 5 * 10**6,  # controller calls of one run on the Python engine or solve_ivp
+    "bytes": 2 * 10**9,       # memory one call allocates: the record (and the noise) of its runs
+}
+"""The most work and memory one run (or one :func:`dipc.simulate_many` call, for memory) may
+take. A run beyond them is refused before it starts, with the estimate in the message
+(docs/usage.md, "Limits"). Memory is estimated at :data:`BYTES_PER_SAMPLE` per recorded sample
+and 48 B per sample of sensor noise."""
+
+#: estimated memory per recorded sample [B]: t, the state, the inputs and the mode as arrays
+#: (80 B) twice (the buffers and the trimmed copies), or as the Python engine's lists
+BYTES_PER_SAMPLE = {"compiled": 160, "python": 512}
+_NOISE_BYTES = 48
+
+#: a start angle |θ1| or |θ2| above this [rad] (two turns) is almost surely in degrees: warned
+DEGREES_HINT = 4 * math.pi
+
+
+def _auto_substeps(control_rate: float) -> int:
+    return max(1, math.ceil(1.0 / (MAX_STEP * control_rate) - 1e-9))
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -47,7 +71,8 @@ class SimConfig:
     stays within 2e-7 (rad, m) of a tight-tolerance ``solve_ivp`` over the paper's 8 s run and
     changed no outcome in 1,000 random starts; ``substeps = 4`` (0.25 ms) is within 1e-9 at
     2.2 times the cost (benchmarks/accuracy.py, docs/decisions.md). ``noise_std`` is the
-    standard deviation of the measurement noise on each of the six states.
+    standard deviation of the measurement noise on each of the six states (one number: the
+    same on all six).
     ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run.
     """
 
@@ -70,8 +95,7 @@ class SimConfig:
         num("control_rate", self.control_rate, "a finite number of Hz > 0",
             lambda v: math.isfinite(v) and v > 0)
         if self.substeps is None:
-            object.__setattr__(self, "substeps",
-                               max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
+            object.__setattr__(self, "substeps", _auto_substeps(self.control_rate))
         for name in ("substeps", "record_every"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:
@@ -82,14 +106,18 @@ class SimConfig:
         object.__setattr__(self, "delay", int(self.delay))
         for name in ("u1_max", "u2_max", "rail"):
             num(name, getattr(self, name), "a number > 0 (inf for none)", lambda v: v > 0)
-        lim = tuple(self.th1_limits)
+        lim = tuple(self.th1_limits) if isinstance(self.th1_limits, (tuple, list, np.ndarray)) else ()
         if len(lim) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v)
                                 for v in lim) or not lim[0] < lim[1]:
             raise field_error(ConfigError, "th1_limits", self.th1_limits, "two numbers lo < hi [rad]")
-        ns = tuple(self.noise_std)
+        ns = self.noise_std
+        if isinstance(ns, numbers.Real) and not isinstance(ns, bool):
+            ns = (ns,) * 6          # one number: the same on all six states
+        ns = tuple(ns) if isinstance(ns, (tuple, list, np.ndarray)) else ()
         if len(ns) != 6 or any(isinstance(v, bool) or not isinstance(v, numbers.Real)
                                or not math.isfinite(v) or v < 0 for v in ns):
-            raise field_error(ConfigError, "noise_std", self.noise_std, "6 finite numbers ≥ 0")
+            raise field_error(ConfigError, "noise_std", self.noise_std,
+                              "6 finite numbers ≥ 0 (or one, for all six)")
         object.__setattr__(self, "th1_limits", tuple(float(v) for v in lim))
         object.__setattr__(self, "noise_std", tuple(float(v) for v in ns))
 
@@ -122,14 +150,83 @@ def swingup_controller(params: Params, config=None, sim: SimConfig | None = None
     return SwingUpController(params, config, control_rate=sim.control_rate)
 
 
-def _n_steps(duration, dt) -> int:
-    try:
-        d = float(duration)
-    except (TypeError, ValueError):
-        raise field_error(ConfigError, "duration", duration, "a number of seconds") from None
+def check_duration(duration, control_rate: float) -> float:
+    """A run's duration [s] as a float: a finite number of at least one control period."""
+    if isinstance(duration, (bool, str, bytes)) or not isinstance(duration, numbers.Real):
+        raise field_error(ConfigError, "duration", duration, "a number of seconds")
+    d = float(duration)
     if not math.isfinite(d) or d <= 0:
         raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
-    return int(round(d / dt))
+    if d * control_rate < 1.0 - 1e-9:
+        raise field_error(ConfigError, "duration", duration,
+                          f"at least one control period, {1.0 / control_rate:g} s at "
+                          f"{control_rate:g} Hz (a shorter run has no control sample after the start)")
+    return d
+
+
+def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_prefix: str = "") -> int:
+    """Refuse a run beyond :data:`LIMITS` before it starts; returns its number of control periods.
+
+    The message names the setting to change (``sim_prefix`` goes before the SimConfig fields,
+    e.g. ``"sim."`` in a scenario) with the largest value that fits, and the estimate."""
+    d = check_duration(duration, config.control_rate)
+    n = int(round(d * config.control_rate))
+    rate, sub = config.control_rate, config.substeps
+    run = f"{d:g} s at {rate:g} Hz"
+
+    def refuse(used: float, key: str, what: str):
+        frac = LIMITS[key] / used
+        tail = (f": the run would take {what}, more than the limit of {LIMITS[key]:.3g} "
+                f"(dipc.sim.LIMITS[{key!r}])")
+        if key == "rk4_steps" and sub > _auto_substeps(rate) and n * _auto_substeps(rate) <= LIMITS[key]:
+            return field_error(ConfigError, sim_prefix + "substeps", sub,
+                               f"≤ {max(1, int(sub * frac))} for {run}{tail}")
+        if d * frac >= 1.0:
+            more = " (or raise record_every)" if key == "bytes" else ""
+            return field_error(ConfigError, "duration", duration,
+                               f"≤ {d * frac:.4g} s at {rate:g} Hz{more}{tail}")
+        return field_error(ConfigError, sim_prefix + "control_rate", rate,
+                           f"≤ {rate * frac:.4g} Hz for a {d:g} s run{tail}")
+
+    if n * sub > LIMITS["rk4_steps"]:
+        raise refuse(n * sub, "rk4_steps", f"{n * sub:.3g} RK4 steps ({n + 1:.3g} samples × {sub} substeps)")
+    if engine != "compiled" and n + 1 > LIMITS["python_samples"]:
+        raise refuse(n + 1, "python_samples", f"{n + 1:.3g} controller calls on the {engine} engine")
+    rows = n // config.record_every + 2
+    noisy = any(v > 0 for v in config.noise_std)
+    nbytes = rows * BYTES_PER_SAMPLE["compiled" if engine == "compiled" else "python"] \
+        + (n + 1) * _NOISE_BYTES * noisy
+    if nbytes > LIMITS["bytes"]:
+        raise refuse(nbytes, "bytes", f"~{nbytes:.3g} bytes of memory ({rows:.3g} recorded samples"
+                                      + (" and their sensor noise)" if noisy else ")"))
+    return n
+
+
+def warn_if_degrees(states, field: str = "initial_state") -> None:
+    """One :class:`~dipc.errors.DipcWarning` when a start angle looks like degrees
+    (|θ1| or |θ2| > :data:`DEGREES_HINT` = 4π rad, two turns): angles are in radians."""
+    s = np.asarray(states, dtype=float).reshape(-1, 6)
+    big = np.abs(s[:, [2, 4]]) > DEGREES_HINT
+    if not big.any():
+        return
+    row = int(np.flatnonzero(big.any(axis=1))[0])
+    where = f"{field}[{row}]" if s.shape[0] > 1 or np.ndim(states) == 2 else field
+    bad = [(STATE_NAMES[j], float(s[row, j])) for j in (2, 4) if abs(s[row, j]) > DEGREES_HINT]
+    shown = ", ".join(f"{where}.{name} = {v:g}" for name, v in bad)
+    fixes = ", ".join(f"{v:g}° = {_pi_expression(v)}" for _, v in bad)
+    warnings.warn(DipcWarning(
+        f"{shown}: more than two turns (4π rad); if that is in degrees, angles are in radians: "
+        f"write {fixes}"), stacklevel=3)
+
+
+def _pi_expression(degrees: float) -> str:
+    """``90`` → ``'pi/2'``, ``-120`` → ``'-2*pi/3'``; otherwise the radians as a number."""
+    frac = Fraction(degrees / 180.0).limit_denominator(360)
+    if abs(float(frac) - degrees / 180.0) > 1e-12:
+        return f"{math.radians(degrees):.6g}"
+    num, den = frac.numerator, frac.denominator
+    head = {1: "pi", -1: "-pi"}.get(num, f"{num}*pi")
+    return head if den == 1 else f"{head}/{den}"
 
 
 def draw_noise(config: SimConfig, n_samples: int, rng: np.random.Generator | None) -> np.ndarray:
@@ -143,10 +240,16 @@ def draw_noise(config: SimConfig, n_samples: int, rng: np.random.Generator | Non
 
 
 def _scenario(params, controller, config, s0, duration, engine):
+    """The record of a run: ``params`` are the simulated plant's; ``model_params`` the
+    controller's model, written only when it differs from the plant."""
     settings = controller.settings() if hasattr(controller, "settings") else {"type": type(controller).__name__}
-    return {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
-            "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
-            "duration": float(duration), "engine": engine, "dipc_version": _version()}
+    rec = {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
+           "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
+           "duration": float(duration), "engine": engine, "dipc_version": _version()}
+    model = getattr(controller, "params", None)
+    if isinstance(model, Params) and model != params:
+        rec["model_params"] = model.as_dict()
+    return rec
 
 
 def _mode_events(params, t, states, modes, names) -> list[Event]:
@@ -182,7 +285,6 @@ def simulate(params: Params, controller, initial_state, duration: float,
         raise field_error(ConfigError, "params", type(plant).__name__, "a dipc.Params")
     s0 = check_state(initial_state, "initial_state")
     dt = config.dt
-    n = _n_steps(duration, dt)
     if not callable(controller):
         raise field_error(SimulationError, "controller", type(controller).__name__,
                           "callable as controller(t, measured_state) -> (u1, u2)")
@@ -200,6 +302,8 @@ def simulate(params: Params, controller, initial_state, duration: float,
     if kicks and engine == "compiled":
         raise field_error(ConfigError, "engine", engine, "'python' or 'auto' when pushes are given")
     use_compiled = isinstance(controller, SwingUpController) and engine != "python" and not kicks
+    n = check_run_size(duration, config, "compiled" if use_compiled else "python")
+    warn_if_degrees(s0)
     noise = draw_noise(config, n + 1, rng)
     controller.reset()
     if use_compiled:
@@ -310,7 +414,8 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
                           f"the controller's rate {controller.control_rate:g} Hz")
     s0 = check_state(initial_state, "initial_state")
     dt = config.dt
-    n = _n_steps(duration, dt)
+    n = check_run_size(duration, config, "solve_ivp")
+    warn_if_degrees(s0)
     p = params.as_array()
     controller.reset()
 
@@ -342,4 +447,5 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     return traj
 
 
-__all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "swingup_controller"]
+__all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "swingup_controller", "LIMITS",
+           "check_run_size", "check_duration", "warn_if_degrees"]
