@@ -301,3 +301,135 @@ def test_run_length_and_time_grid():
     assert np.allclose(tr.t, np.arange(101) / 200.0, rtol=0, atol=1e-12)
     assert np.array_equal(tr.states[0], START)
     assert tr.stop_reason == "duration" and not tr.events_named("stop")
+
+
+# ---- work limits, run lengths and suspicious starts (issue 14, items 8, 11, 13) ---------------
+
+import time  # noqa: E402
+import warnings  # noqa: E402
+
+from dipc.errors import DipcWarning  # noqa: E402
+from dipc.sim import LIMITS, SimConfig  # noqa: E402
+
+
+def _refused_fast(call, *fragments):
+    """Refused with a one-line ConfigError holding every fragment, within a second: nothing
+    was integrated or allocated first."""
+    t0 = time.perf_counter()
+    with pytest.raises(dipc.ConfigError) as info:
+        call()
+    assert time.perf_counter() - t0 < 1.0
+    msg = str(info.value)
+    assert "\n" not in msg
+    for f in fragments:
+        assert f in msg, (f, msg)
+    return msg
+
+
+@pytest.mark.parametrize("case", ["substeps", "memory", "python"])
+def test_a_run_beyond_the_limits_is_refused_up_front(case):
+    """The estimate is the product of the settings (samples × substeps, recorded samples ×
+    bytes), checked against sim.LIMITS before anything runs; the message names the setting to
+    change, the largest value that fits and the estimate."""
+    c = dipc.SwingUpController(P)
+    if case == "substeps":   # 8000 samples × 1e8 substeps = 8e11 RK4 steps
+        _refused_fast(lambda: dipc.simulate(P, c, START, 8.0, SimConfig(substeps=10**8)),
+                      "substeps = 100000000", f"≤ {LIMITS['rk4_steps'] // 8000}", "8e+11 RK4 steps")
+    elif case == "memory":   # 1e8 recorded samples of 160 B
+        _refused_fast(lambda: dipc.simulate(P, c, START, 1e5), "duration = 100000.0",
+                      "1e+08 recorded samples", "1.6e+10 bytes", "record_every")
+    else:                    # the Python engine's limit on controller calls
+        n = LIMITS["python_samples"]
+        _refused_fast(lambda: dipc.simulate(P, control.ConstantInput(), START, 2 * n / 1000.0),
+                      "duration", f"≤ {n / 1000:g} s", "controller calls on the python engine")
+
+
+def test_a_run_within_the_limits_is_not_refused():
+    """Keeping every 1000th sample makes the memory of a long run small again."""
+    c = dipc.SwingUpController(P)
+    cfg = SimConfig(record_every=1000)
+    tr = dipc.simulate(P, c, START, 20.0, cfg)
+    assert len(tr) <= 20002 // 1000 + 2 and tr.t[-1] == pytest.approx(20.0)
+
+
+def test_durations_shorter_than_one_control_period_are_refused():
+    """A run shorter than one period has no control sample after its start (1e-9 s used to give
+    a one-sample trajectory without a word); exactly one period is the shortest run."""
+    c = dipc.SwingUpController(P)
+    for d in (1e-9, 0.9e-3):
+        _refused_fast(lambda d=d: dipc.simulate(P, c, START, d), "duration", "at least one control period",
+                      "0.001 s at 1000 Hz")
+    with pytest.raises(dipc.ConfigError, match="0.005 s at 200 Hz"):
+        dipc.simulate_ivp(P, control.ConstantInput(), START, 4e-3, SimConfig(control_rate=200.0))
+    assert len(dipc.simulate(P, c, START, 1e-3)) == 2
+
+
+@pytest.mark.parametrize("start,fixes", [((0, 0, 90, 0, -120, 0), ("th1 = 90", "th2 = -120", "pi/2", "-2*pi/3")),
+                                         ((0, 0, 1.45, 0, 180, 0), ("th2 = 180", "180° = pi"))])
+def test_a_start_angle_in_degrees_warns_naming_the_fix(start, fixes):
+    """|θ| > 4π (two turns) in a start state is almost surely degrees; the run still happens
+    (an unwrapped angle is legal) but one warning says so and gives the radians to write."""
+    with pytest.warns(DipcWarning) as rec:
+        dipc.simulate(P, dipc.SwingUpController(P), start, 0.01)
+    assert len(rec) == 1
+    msg = str(rec[0].message)
+    assert "\n" not in msg and "radians" in msg
+    for f in fixes:
+        assert f in msg, (f, msg)
+
+
+def test_ordinary_starts_do_not_warn():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for s in (START, (0, 0, -math.pi / 2, 0, 0, 0), (0, 0, 2 * math.pi, 0, -4 * math.pi, 0)):
+            dipc.simulate(P, dipc.SwingUpController(P), s, 0.01)
+
+
+def test_one_noise_std_is_the_same_on_all_six_states():
+    assert SimConfig(noise_std=0.01) == SimConfig(noise_std=(0.01,) * 6)
+    for bad in ("0.1", None, (0.1,) * 5):
+        with pytest.raises(dipc.ConfigError, match="noise_std"):
+            SimConfig(noise_std=bad)
+    with pytest.raises(dipc.ConfigError, match="th1_limits = 3.0: must be two numbers"):
+        SimConfig(th1_limits=3.0)
+
+
+# ---- simulate_many validates every argument before any work (items 8, 11) -------------------
+
+TWO = np.array([dipc.PAPER_START] * 2)
+
+
+@pytest.mark.parametrize("kwargs,fragments", [
+    ({"duration": math.nan}, ("duration = nan", "finite")),
+    ({"duration": math.inf}, ("duration = inf", "finite")),
+    ({"duration": None}, ("duration = None", "a number of seconds")),
+    ({"duration": "8"}, ("duration = '8'", "a number")),
+    ({"duration": 1e-9}, ("duration = 1e-09", "at least one control period")),
+    ({"seed": -1}, ("seed = -1", "integer ≥ 0")),
+    ({"seed": 1.5}, ("seed = 1.5", "integer ≥ 0")),
+    ({"trajectories": 0}, ("trajectories = 0", "≥ 1")),
+    ({"threads": 0}, ("threads = 0", "an integer from 1")),
+    ({"noise_std": ["a"] * 6}, ("noise_std", "numbers")),
+    ({"noise_std": -0.1}, ("noise_std", "≥ 0")),
+    ({"control_rate": 1e12}, ("control_rate = 1000000000000.0", "≤ 1.25e+08 Hz", "8e+12 RK4 steps")),
+    ({"substeps": 10**9}, ("substeps = 1000000000", "≤ 125000", "RK4 steps")),
+    ({"duration": 1e5, "noise_std": 1e-3}, ("duration = 100000.0", "sensor noise", "bytes")),
+    ({"duration": 1e5, "trajectories": 1}, ("trajectories = 1", "2 trajectories", "bytes")),
+], ids=lambda v: str(v) if not isinstance(v, dict) else ",".join(f"{k}={v[k]}" for k in v))
+def test_simulate_many_refuses_bad_arguments_up_front(kwargs, fragments):
+    _refused_fast(lambda: dipc.simulate_many(TWO, **kwargs), *fragments)
+
+
+def test_simulate_many_takes_one_noise_std_for_all_six():
+    a = dipc.simulate_many(TWO, duration=0.2, noise_std=1e-3, seed=3)
+    b = dipc.simulate_many(TWO, duration=0.2, noise_std=(1e-3,) * 6, seed=3)
+    np.testing.assert_array_equal(a["final_state"], b["final_state"])
+
+
+def test_simulate_many_refuses_a_state_of_strings_and_warns_on_degrees():
+    with pytest.raises(dipc.StateError, match="initial_states"):
+        dipc.simulate_many([["a"] * 6])
+    x = TWO.copy()
+    x[1, 2] = 90.0
+    with pytest.warns(DipcWarning, match=r"initial_states\[1\].th1 = 90.*pi/2"):
+        dipc.simulate_many(x, duration=0.01)

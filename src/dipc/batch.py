@@ -9,7 +9,6 @@ are asked for, so memory stays bounded (about 1 kB per run).
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,7 +20,14 @@ from ._physics import D2, FAST, L1, M2, G
 from .control import SwingUpConfig, SwingUpController
 from .errors import ConfigError, StateError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
-from .sim import SimConfig
+from .sim import (
+    BYTES_PER_SAMPLE,
+    LIMITS,
+    SimConfig,
+    check_duration,
+    check_run_size,
+    warn_if_degrees,
+)
 
 _CFG_FIELDS = {f.name for f in dataclasses.fields(SwingUpConfig)}
 _SIM_FIELDS = {f.name for f in dataclasses.fields(SimConfig)} - {"record_every"}
@@ -74,7 +80,10 @@ def _per_run(name, value, n):
     if isinstance(value, (str, bytes, Params)) or np.ndim(value) == 0:
         return [value] * n
     if name in ("noise_std", "lqr_q", "lqr_r", "th1_limits"):
-        arr = np.asarray(value, dtype=float)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise field_error(ConfigError, name, value, "numbers") from None
         width = {"noise_std": 6, "lqr_q": 6, "lqr_r": 2, "th1_limits": 2}[name]
         if arr.shape == (width,):
             return [tuple(arr)] * n
@@ -109,7 +118,10 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
     ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
-    x0 = np.asarray(initial_states, dtype=np.float64)
+    try:
+        x0 = np.asarray(initial_states, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise field_error(StateError, "initial_states", initial_states, "an (n, 6) array of numbers") from None
     if x0.ndim == 1 and x0.shape == (6,):
         x0 = x0[None, :]
     if x0.ndim != 2 or x0.shape[1] != 6:
@@ -118,6 +130,15 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         bad = int(np.argwhere(~np.isfinite(x0))[0][0])
         raise field_error(StateError, f"initial_states[{bad}]", x0[bad].tolist(), "finite")
     n = x0.shape[0]
+    # every argument is checked before any design or run (each is cheap to check)
+    check_duration(duration)  # a finite number > 0 (at least one period: checked per rate)
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")
+    if trajectories is not None and (isinstance(trajectories, bool) or not isinstance(trajectories, int)
+                                     or trajectories < 1):
+        raise field_error(ConfigError, "trajectories", trajectories, "None or an integer ≥ 1 (keep every k-th sample)")
+    _check_threads(threads)
+    warn_if_degrees(x0, "initial_states")
     unknown = sorted(set(overrides) - _CFG_FIELDS - _SIM_FIELDS - _PLANT_FIELDS)
     if unknown:
         import difflib
@@ -159,6 +180,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         simc = sims.get(skey)
         if simc is None:
             simc = sims[skey] = SimConfig(**sk)
+            check_run_size(duration, simc, recorded=False)  # before its controller is designed
         key = (cp, tuple(sorted(ck.items())), simc.control_rate)
         ctrl = designs.get(key)
         if ctrl is None:
@@ -178,12 +200,9 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         lim[i] = (simc.u1_max, simc.u2_max, simc.rail, simc.th1_limits[0], simc.th1_limits[1])
         noise_std[i] = simc.noise_std
         delay[i] = simc.delay
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
+    _check_batch_memory(n, n_steps, trajectories, noise_std, threads)
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n, dtype=np.int64)
     if trajectories is not None:
-        if isinstance(trajectories, bool) or not isinstance(trajectories, int) or trajectories < 1:
-            raise field_error(ConfigError, "trajectories", trajectories, "None or an integer ≥ 1 (keep every k-th sample)")
         rows = int(n_steps.max()) // trajectories + 2
         out_t = np.full((n, rows), np.nan)
         out_s = np.full((n, rows, 6), np.nan)
@@ -225,13 +244,38 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     return out
 
 
+def _check_threads(threads) -> None:
+    if threads is None:
+        return
+    import numba
+
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise field_error(ConfigError, "threads", threads, f"an integer from 1 to {numba.config.NUMBA_NUM_THREADS}")
+
+
+def _check_batch_memory(n, n_steps, trajectories, noise_std, threads) -> None:
+    """The kept trajectories of all runs, and the noise of the runs in flight, within LIMITS."""
+    import numba
+
+    kept = n * (int(n_steps.max()) // trajectories + 2) * BYTES_PER_SAMPLE["compiled"] // 2 \
+        if trajectories is not None else 0
+    in_flight = min(n, threads or numba.get_num_threads())
+    noise = in_flight * (int(n_steps.max()) + 1) * 48 if np.any(noise_std > 0) else 0
+    if kept + noise > LIMITS["bytes"]:
+        parts = [f"{n} trajectories kept every {trajectories} samples"] * bool(kept) \
+            + [f"the sensor noise of {in_flight} runs in flight"] * bool(noise)
+        raise field_error(ConfigError, "trajectories", trajectories,
+                          f"a larger k, or fewer runs or a shorter duration per call: "
+                          f"{' and '.join(parts)} need ~{kept + noise:.3g} bytes, more than the "
+                          f"limit of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
+
+
 def _call_threaded(threads, fn, *args):
     if threads is None:
         return fn(*args)
     import numba
 
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise field_error(ConfigError, "threads", threads, f"an integer from 1 to {numba.config.NUMBA_NUM_THREADS}")
+    _check_threads(threads)
     old = numba.get_num_threads()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:

@@ -150,25 +150,28 @@ def swingup_controller(params: Params, config=None, sim: SimConfig | None = None
     return SwingUpController(params, config, control_rate=sim.control_rate)
 
 
-def check_duration(duration, control_rate: float) -> float:
-    """A run's duration [s] as a float: a finite number of at least one control period."""
+def check_duration(duration, control_rate: float | None = None) -> float:
+    """A run's duration [s] as a float: a finite number > 0 and, given the control rate [Hz], of
+    at least one control period."""
     if isinstance(duration, (bool, str, bytes)) or not isinstance(duration, numbers.Real):
         raise field_error(ConfigError, "duration", duration, "a number of seconds")
     d = float(duration)
     if not math.isfinite(d) or d <= 0:
         raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
-    if d * control_rate < 1.0 - 1e-9:
+    if control_rate is not None and d * control_rate < 1.0 - 1e-9:
         raise field_error(ConfigError, "duration", duration,
                           f"at least one control period, {1.0 / control_rate:g} s at "
                           f"{control_rate:g} Hz (a shorter run has no control sample after the start)")
     return d
 
 
-def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_prefix: str = "") -> int:
+def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_prefix: str = "",
+                   recorded: bool = True) -> int:
     """Refuse a run beyond :data:`LIMITS` before it starts; returns its number of control periods.
 
     The message names the setting to change (``sim_prefix`` goes before the SimConfig fields,
-    e.g. ``"sim."`` in a scenario) with the largest value that fits, and the estimate."""
+    e.g. ``"sim."`` in a scenario) with the largest value that fits, and the estimate.
+    ``recorded=False`` leaves out the memory of the record (a batch that keeps metrics only)."""
     d = check_duration(duration, config.control_rate)
     n = int(round(d * config.control_rate))
     rate, sub = config.control_rate, config.substeps
@@ -182,7 +185,7 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
             return field_error(ConfigError, sim_prefix + "substeps", sub,
                                f"≤ {max(1, int(sub * frac))} for {run}{tail}")
         if d * frac >= 1.0:
-            more = " (or raise record_every)" if key == "bytes" else ""
+            more = " (or raise record_every)" if key == "bytes" and recorded else ""
             return field_error(ConfigError, "duration", duration,
                                f"≤ {d * frac:.4g} s at {rate:g} Hz{more}{tail}")
         return field_error(ConfigError, sim_prefix + "control_rate", rate,
@@ -192,13 +195,13 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
         raise refuse(n * sub, "rk4_steps", f"{n * sub:.3g} RK4 steps ({n + 1:.3g} samples × {sub} substeps)")
     if engine != "compiled" and n + 1 > LIMITS["python_samples"]:
         raise refuse(n + 1, "python_samples", f"{n + 1:.3g} controller calls on the {engine} engine")
-    rows = n // config.record_every + 2
+    rows = n // config.record_every + 2 if recorded else 0
     noisy = any(v > 0 for v in config.noise_std)
     nbytes = rows * BYTES_PER_SAMPLE["compiled" if engine == "compiled" else "python"] \
         + (n + 1) * _NOISE_BYTES * noisy
     if nbytes > LIMITS["bytes"]:
-        raise refuse(nbytes, "bytes", f"~{nbytes:.3g} bytes of memory ({rows:.3g} recorded samples"
-                                      + (" and their sensor noise)" if noisy else ")"))
+        parts = [f"{rows:.3g} recorded samples"] * recorded + [f"sensor noise for {n + 1:.3g} samples"] * noisy
+        raise refuse(nbytes, "bytes", f"~{nbytes:.3g} bytes of memory ({' and '.join(parts)})")
     return n
 
 
