@@ -367,3 +367,62 @@ def test_real_process_exit_codes(tmp_path):
     assert good.returncode == 0, good.stderr
     assert good.stderr == ""
     assert (tmp_path / "r" / "metrics.json").is_file()
+
+
+# ----------------------------------------------------------------------------- issue 14: bad input
+
+@pytest.mark.parametrize("args,needles", [
+    (["--set", "sim.substeps=1e8"], ["sim.substeps = 100000000", "≤ 125000", "RK4 steps",
+                                     "(from --set sim.substeps)"]),
+    (["--control-rate", "1e12"], ["sim.control_rate = 1000000000000.0", "≤ 1.25e+08 Hz",
+                                  "(from --control-rate)"]),
+    (["--duration", "1e5"], ["duration = 100000.0", "bytes", "record_every", "(from --duration)"]),
+    (["--duration", "1e-9"], ["duration = 1e-09", "at least one control period", "(from --duration)"]),
+    (["--set", "params.m0=1e300"], ["params.m0 = 1e+300", "LQR"]),
+    (["--set", "plant.m2=-0.1"], ["plant.m2 = -0.1: must be > 0 kg", "(from --set plant.m2)"]),
+    (["--set", "plant.kind='pendubot'"], ["plant.kind = 'pendubot': must be 'dipc'"]),
+    (["--set", "plant.mass=1"], ["plant.mass = 1: unknown key"]),
+])
+def test_simulate_refuses_work_limits_degenerate_models_and_bad_plants(args, needles):
+    """One line, exit 2, before anything runs (these used to hang, end in a MemoryError or a
+    LinAlgError reported as a bug, or be refused as an unknown key)."""
+    for cmd in ("simulate", "info"):
+        if cmd == "info" and "params.m0=1e300" not in args and "plant" not in " ".join(args):
+            continue
+        line = assert_bad_input(run(cmd, *args), *needles)
+        assert "Warning" not in line
+
+
+def test_degrees_and_odd_parameters_warn_in_one_line():
+    res = run("simulate", "--initial-state", "0,0,90,0,-120,0", "--duration", "0.01")
+    assert res.exit_code == 0, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dipc: warning: initial_state.th1 = 90"), lines
+    assert "radians" in lines[0] and "pi/2" in lines[0] and "-2*pi/3" in lines[0]
+    res = run("simulate", "--set", "params.d1=0.5", "--duration", "0.01")
+    assert res.exit_code == 0
+    assert res.stderr.strip().splitlines() == [
+        l for l in res.stderr.strip().splitlines() if l.startswith("dipc: warning: d1 = 0.5 m > l1 = 0.39 m")]
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert run("simulate", "--duration", "0.01").stderr == ""
+
+
+def test_a_plant_that_differs_from_the_model(tmp_path):
+    """--set plant.m2 simulates a heavier link 2 under a controller that believes the paper's;
+    the run's scenario.toml keeps the [plant] table and runs the same again."""
+    res = run("simulate", "--set", "plant.m2=0.12", "--duration", "0.5", "--out", tmp_path / "a")
+    assert res.exit_code == 0, res.output
+    assert "simulated plant differs from the controller's model: m2 = 0.12 kg (model 0.1)" in res.stdout
+    sc = load_scenario(tmp_path / "a" / "scenario.toml")
+    assert sc.plant == (("m2", 0.12),) and sc.params == dipc.PAPER
+    traj = dipc.Trajectory.load(tmp_path / "a" / "trajectory.npz")
+    direct = dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), dipc.PAPER_START, 0.5,
+                           plant=dipc.PAPER.replace(m2=0.12))
+    assert traj.states.tolist() == direct.states.tolist()
+    text = run("simulate", "--set", "plant.m2=0.12", "--print-scenario").stdout
+    assert "[plant]" in text and "m2 = 0.12" in text and loads(text).plant == sc.plant
+    again = run("simulate", "--scenario", tmp_path / "a" / "scenario.toml", "--out", tmp_path / "b", "-q")
+    assert again.exit_code == 0
+    assert dipc.Trajectory.load(tmp_path / "b" / "trajectory.npz").states.tolist() == traj.states.tolist()
+    info = run("info", "--scenario", tmp_path / "a" / "scenario.toml")
+    assert info.exit_code == 0 and "m2 = 0.12 kg (model 0.1)" in info.stdout

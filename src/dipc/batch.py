@@ -21,8 +21,9 @@ from .control import SwingUpConfig, SwingUpController
 from .errors import ConfigError, StateError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
 from .sim import (
-    BYTES_PER_SAMPLE,
     LIMITS,
+    NOISE_BYTES,
+    SAMPLE_BYTES,
     SimConfig,
     check_duration,
     check_run_size,
@@ -200,7 +201,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         lim[i] = (simc.u1_max, simc.u2_max, simc.rail, simc.th1_limits[0], simc.th1_limits[1])
         noise_std[i] = simc.noise_std
         delay[i] = simc.delay
-    _check_batch_memory(n, n_steps, trajectories, noise_std, threads)
+    _check_batch_memory(n, n_steps, duration, trajectories, noise_std, threads)
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n, dtype=np.int64)
     if trajectories is not None:
         rows = int(n_steps.max()) // trajectories + 2
@@ -253,21 +254,23 @@ def _check_threads(threads) -> None:
         raise field_error(ConfigError, "threads", threads, f"an integer from 1 to {numba.config.NUMBA_NUM_THREADS}")
 
 
-def _check_batch_memory(n, n_steps, trajectories, noise_std, threads) -> None:
+def _check_batch_memory(n, n_steps, duration, trajectories, noise_std, threads) -> None:
     """The kept trajectories of all runs, and the noise of the runs in flight, within LIMITS."""
     import numba
 
-    kept = n * (int(n_steps.max()) // trajectories + 2) * BYTES_PER_SAMPLE["compiled"] // 2 \
-        if trajectories is not None else 0
+    kept = n * (int(n_steps.max()) // trajectories + 2) * SAMPLE_BYTES if trajectories is not None else 0
     in_flight = min(n, threads or numba.get_num_threads())
-    noise = in_flight * (int(n_steps.max()) + 1) * 48 if np.any(noise_std > 0) else 0
+    noise = in_flight * (int(n_steps.max()) + 1) * NOISE_BYTES if np.any(noise_std > 0) else 0
     if kept + noise > LIMITS["bytes"]:
         parts = [f"{n} trajectories kept every {trajectories} samples"] * bool(kept) \
             + [f"the sensor noise of {in_flight} runs in flight"] * bool(noise)
-        raise field_error(ConfigError, "trajectories", trajectories,
-                          f"a larger k, or fewer runs or a shorter duration per call: "
-                          f"{' and '.join(parts)} need ~{kept + noise:.3g} bytes, more than the "
-                          f"limit of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
+        what = (f"{' and '.join(parts)} need ~{kept + noise:.3g} bytes, more than the limit of "
+                f"{LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
+        if kept:
+            raise field_error(ConfigError, "trajectories", trajectories,
+                              f"a larger k, or fewer runs or a shorter duration per call: {what}")
+        raise field_error(ConfigError, "duration", duration,
+                          f"shorter, or fewer threads: {what}")
 
 
 def _call_threaded(threads, fn, *args):

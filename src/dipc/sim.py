@@ -46,13 +46,14 @@ LIMITS = {
 }
 """The most work and memory one run (or one :func:`dipc.simulate_many` call, for memory) may
 take. A run beyond them is refused before it starts, with the estimate in the message
-(docs/usage.md, "Limits"). Memory is estimated at :data:`BYTES_PER_SAMPLE` per recorded sample
-and 48 B per sample of sensor noise."""
+(docs/usage.md, "Limits"). Memory is estimated from the bytes per sample below."""
 
-#: estimated memory per recorded sample [B]: t, the state, the inputs and the mode as arrays
-#: (80 B) twice (the buffers and the trimmed copies), or as the Python engine's lists
-BYTES_PER_SAMPLE = {"compiled": 160, "python": 512}
-_NOISE_BYTES = 48
+#: memory of one recorded sample as arrays [B]: t, the six states, the two inputs, the mode
+SAMPLE_BYTES = 80
+#: the same on the Python engine, whose record is lists of Python floats before it is arrays
+PYTHON_SAMPLE_BYTES = 512
+#: memory of one sample of sensor noise [B] (six floats)
+NOISE_BYTES = 48
 
 #: a start angle |θ1| or |θ2| above this [rad] (two turns) is almost surely in degrees: warned
 DEGREES_HINT = 4 * math.pi
@@ -197,8 +198,9 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
         raise refuse(n + 1, "python_samples", f"{n + 1:.3g} controller calls on the {engine} engine")
     rows = n // config.record_every + 2 if recorded else 0
     noisy = any(v > 0 for v in config.noise_std)
-    nbytes = rows * BYTES_PER_SAMPLE["compiled" if engine == "compiled" else "python"] \
-        + (n + 1) * _NOISE_BYTES * noisy
+    # the compiled loop writes into buffers and returns trimmed copies of them: twice the record
+    per_row = 2 * SAMPLE_BYTES if engine == "compiled" else PYTHON_SAMPLE_BYTES
+    nbytes = rows * per_row + (n + 1) * NOISE_BYTES * noisy
     if nbytes > LIMITS["bytes"]:
         parts = [f"{rows:.3g} recorded samples"] * recorded + [f"sensor noise for {n + 1:.3g} samples"] * noisy
         raise refuse(nbytes, "bytes", f"~{nbytes:.3g} bytes of memory ({' and '.join(parts)})")
