@@ -78,6 +78,23 @@ def test_a_number_written_as_a_string_is_refused(field, value):
         P.replace(**{field: value})
 
 
+def test_other_numbers_written_as_strings_are_refused_too():
+    """The same class as Params(m0='1.5'): every number a user passes is refused as a string."""
+    with _raises(dipc.ConfigError, "control_rate = '1000'", "not a string"):
+        dipc.SwingUpController(P, control_rate="1000")
+    with _raises(dipc.ConfigError, "control_rate = '1000'"):
+        control.lqr_design(P, control_rate="1000")
+    with _raises(dipc.ConfigError, "control_rate = nan"):
+        control.lqr_design(P, control_rate=math.nan)
+    with _raises(dipc.ConfigError, "pushes[0]"):
+        dipc.simulate(P, control.ConstantInput(), ZERO, 0.1, pushes=[("0.05", ZERO)])
+    for kw in ({"control_rate": "1000"}, {"u1_max": "20"}):
+        with _raises(dipc.ConfigError, next(iter(kw))):
+            dipc.SimConfig(**kw)
+    with _raises(dipc.ConfigError, "k3"):
+        dipc.SwingUpConfig(k3="1000")
+
+
 @pytest.mark.parametrize("d,length,value", [("d1", "l1", 0.5), ("d2", "l2", 0.4)])
 def test_a_centre_of_mass_beyond_the_link_warns(d, length, value):
     """d > l is physically possible (a link that extends past its joint) so it is allowed, but

@@ -108,6 +108,8 @@ def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | N
     one :class:`~dipc.ParameterError` naming the likely field, with SciPy's warnings silenced.
     """
     qm, rm = _weights(q, r)
+    if control_rate is not None:
+        control_rate = _rate(control_rate)
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         try:
@@ -287,15 +289,23 @@ class SwingUpConfig:
         return d
 
 
-def check_control_rate(config: SwingUpConfig, control_rate: float, delay: int = 0) -> float:
-    """Refuse a control rate (with a measurement delay of ``delay`` samples) at which the sampled
-    brakes (23), (31) would alternate or diverge; returns the rate as a float."""
+def _rate(control_rate) -> float:
+    """A control rate [Hz] as a float: a finite number > 0 (a string is refused, not converted)."""
+    if isinstance(control_rate, (bool, str, bytes)):
+        raise field_error(ConfigError, "control_rate", control_rate, "a number of Hz (not a string)")
     try:
         f = float(control_rate)
     except (TypeError, ValueError):
         raise field_error(ConfigError, "control_rate", control_rate, "a number of Hz") from None
     if not math.isfinite(f) or f <= 0:
         raise field_error(ConfigError, "control_rate", control_rate, "a finite number of Hz > 0")
+    return f
+
+
+def check_control_rate(config: SwingUpConfig, control_rate: float, delay: int = 0) -> float:
+    """Refuse a control rate (with a measurement delay of ``delay`` samples) at which the sampled
+    brakes (23), (31) would alternate or diverge; returns the rate as a float."""
+    f = _rate(control_rate)
     k = max(config.k3, config.k2)
     if int(delay) == 0:
         if k > f * (1 + 1e-12):

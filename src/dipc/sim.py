@@ -347,6 +347,8 @@ def _check_pushes(pushes, dt) -> dict[int, np.ndarray]:
     for i, item in enumerate(pushes or ()):
         try:
             when, delta = item
+            if isinstance(when, (bool, str, bytes)):
+                raise TypeError
             when = float(when)
             d = np.asarray(delta, dtype=np.float64)
         except (TypeError, ValueError):
