@@ -399,6 +399,9 @@ def test_degrees_and_odd_parameters_warn_in_one_line():
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("dipc: warning: initial_state.th1 = 90"), lines
     assert "radians" in lines[0] and "pi/2" in lines[0] and "-2*pi/3" in lines[0]
+    from dipc import params as params_module
+
+    params_module._WARNED.clear()
     res = run("simulate", "--set", "params.d1=0.5", "--duration", "0.01")
     assert res.exit_code == 0
     assert res.stderr.strip().splitlines() == [

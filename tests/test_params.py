@@ -99,10 +99,13 @@ def test_other_numbers_written_as_strings_are_refused_too():
 def test_a_centre_of_mass_beyond_the_link_warns(d, length, value):
     """d > l is physically possible (a link that extends past its joint) so it is allowed, but
     it is more often a typo: one warning naming both fields."""
+    from dipc import params as params_module
     from dipc.errors import DipcWarning
 
+    params_module._WARNED.clear()
     with pytest.warns(DipcWarning) as rec:
         q = P.replace(**{d: value})
+        P.replace(**{d: value + 0.01})      # once per process and link: a sweep warns once
     assert getattr(q, d) == value
     msg = str(rec[0].message)
     assert len(rec) == 1 and "\n" not in msg

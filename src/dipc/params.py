@@ -23,6 +23,10 @@ _UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "
           "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
 
 
+#: the centre-of-mass warnings already given in this process (d1 > l1, d2 > l2: one each)
+_WARNED: set = set()
+
+
 @dataclass(frozen=True)
 class Params:
     """Physical parameters of the cart and the two links (Sec. II, nomenclature).
@@ -34,7 +38,7 @@ class Params:
     masses and lengths > 0, inertias and b0 ≥ 0, g > 0. A centre of mass beyond the link's far
     joint (``d1 > l1``, ``d2 > l2``) gives a :class:`~dipc.errors.DipcWarning`, not an error: it
     is physically possible for a link that extends past its joint (a counterweight), but more
-    often a typo. ``l2`` does not enter the dynamics (only drawings and the tip position use it).
+    often a typo (once per process and link, so a study that sweeps d1 past l1 warns once). ``l2`` does not enter the dynamics (only drawings and the tip position use it).
     Use :meth:`replace` for variants, e.g. ``PAPER.replace(l1=0.395)``.
     """
 
@@ -70,7 +74,8 @@ class Params:
                 raise field_error(ParameterError, name, raw, f"> 0 {_UNITS[name]}")
             object.__setattr__(self, name, value)
         for d, length, link, end in (("d1", "l1", "link 1", "joint 2"), ("d2", "l2", "link 2", "its tip")):
-            if getattr(self, d) > getattr(self, length):
+            if getattr(self, d) > getattr(self, length) and d not in _WARNED:
+                _WARNED.add(d)  # once per process: a study sweeping d1 past l1 warns once
                 warnings.warn(DipcWarning(
                     f"{d} = {getattr(self, d):g} m > {length} = {getattr(self, length):g} m puts "
                     f"{link}'s centre of mass beyond {end}: right only for a link that extends past "
