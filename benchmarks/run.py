@@ -119,19 +119,20 @@ print(json.dumps({"seconds": time.perf_counter() - t0, "success": bool(dipc.metr
 
 
 def _kernel_time(ctrl, duration, substeps, reps):
-    """run_supervised alone (no recording, no Trajectory): the compiled closed loop itself."""
+    """The compiled closed loop alone (no recording, no Trajectory)."""
+    from dipc import loop
+
     n = int(round(duration * 1000.0))
-    out_t, out_s = np.empty(0), np.empty((0, 6))
-    out_u, out_m = np.empty((0, 2)), np.empty(0, dtype=np.int64)
-    met = np.empty(sc.N_METRICS)
+    plant = dipc.plant("dipc")
     p = dipc.PAPER.as_array()
-    inf = math.inf
+    box = plant.box()
+    u_max = (math.inf, math.inf)
+    kernels = ctrl.compiled()
 
     def run():
         ctrl.reset()
-        sc.run_supervised(p, ctrl._p, ctrl.cfg, ctrl.K, ctrl.P, ctrl.memory, START, n, 1e-3,
-                          substeps, inf, inf, inf, -inf, inf, np.zeros((0, 6)), 0, 1, out_t,
-                          out_s, out_u, out_m, met)
+        loop.run(plant, p, kernels, START, n, 1e-3, substeps, u_max, box, np.zeros((0, 6)),
+                 record=False)
 
     return _best(run, reps)
 

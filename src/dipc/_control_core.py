@@ -309,7 +309,17 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
 
     ``p`` are the parameters the controller believes (its model), ``cfg`` the configuration
     array, ``K``/``P`` the LQR gain and cost matrices, ``cs`` the controller state (mutated).
+    The same as :func:`supervisor` with the measurement as six floats.
     """
+    return supervisor(t, (x, xd, th1, th1d, th2, th2d), cs, p, cfg, K, P)
+
+
+@njit(**FAST)
+def supervisor(t, y, cs, p, cfg, K, P):
+    """:func:`supervisor_step` in the compiled-controller form ``step(t, y, mem, *ctx) -> u``
+    (``y`` the measured state as a tuple; ``ctx`` = (p, cfg, K, P)): the kernel the closed loop
+    of :mod:`dipc.loop` calls every sample."""
+    x, xd, th1, th1d, th2, th2d = y
     phi = ph.wrap_angle(th1 - HALF_PI)
     alpha, rest_tol = cfg[C_ALPHA], cfg[C_REST_TOL]
     mode = int(cs[S_MODE])

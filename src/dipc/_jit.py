@@ -17,23 +17,23 @@ except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
 
-#: The modules whose compiled code numba caches. numba checks a cached function against its own
-#: file only, not against the functions it calls in other files, so an edit of ``_physics.py``
-#: would leave a stale ``run_supervised`` in the cache. We therefore fingerprint all of them and
-#: drop the package's cache files when the fingerprint changes.
-KERNEL_MODULES = ("_physics.py", "_control_core.py", "_sim_core.py", "batch.py", "realtime.py",
-                  "_jit.py")
+def kernel_modules(folder) -> list:
+    """Every Python file of the package, recursively (sorted): the modules whose compiled code
+    numba may cache. numba checks a cached function against its own file only, not against the
+    functions it calls in other files, so an edit of ``_physics.py`` would leave a stale loop in
+    the cache (0.1 listed the kernel modules by hand and missed ``studies/``: its ROA loop kept
+    the old dynamics). We fingerprint them all and drop the package's cache files when the
+    fingerprint changes."""
+    return sorted(p for p in folder.rglob("*.py") if "__pycache__" not in p.parts)
 
 
 def _fingerprint(folder) -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for name in KERNEL_MODULES:
-        path = folder / name
-        if path.is_file():
-            h.update(name.encode())
-            h.update(path.read_bytes())
+    for path in kernel_modules(folder):
+        h.update(path.relative_to(folder).as_posix().encode())
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 

@@ -1,7 +1,7 @@
 """Many closed-loop runs at once on the compiled path: :func:`simulate_many`.
 
 The runs are spread over the cores with numba's ``prange``; each one is the very loop that
-:func:`dipc.simulate` compiles (``_sim_core.run_supervised``), so a batch run and a single run
+:func:`dipc.simulate` compiles (the one closed loop of :mod:`dipc.loop`), so a batch run and a single run
 from the same start give the same metrics. Only per-run metrics are kept unless trajectories
 are asked for, so memory stays bounded (about 1 kB per run).
 """
@@ -14,11 +14,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import _control_core as cc
-from . import _sim_core as sc
-from ._jit import njit, prange
-from ._physics import D2, FAST, L1, M2, G
+from . import loop
+from ._physics import D2, L1, M2, G
 from .control import SwingUpConfig, SwingUpController
+from .controllers import _albahkali_kernels as ak
+from .core.registry import plant as registered_plant
 from .errors import ConfigError, StateError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
 from .sim import SimConfig
@@ -31,42 +31,6 @@ _PLANT_FIELDS = {"plant_" + f for f in PARAM_FIELDS}
 METRIC_KEYS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
                "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "final_state", "E2T",
                "stop_reason", "t_end", "n_lost", "energy_spent")
-
-
-@njit(parallel=True, **FAST)
-def _run_batch(p_plant, p_ctrl, cfg, kk, pp, x0, n_steps, dt, substeps, u1_max, u2_max, rail,
-               th1_lo, th1_hi, noise_std, delay, seeds, record_every, out_t, out_s, out_u,
-               out_m, metrics):
-    n = x0.shape[0]
-    for i in prange(n):
-        # private copies of the run's arrays: the loop passes them to the kernels every sample,
-        # and slices of the shared batch arrays would share one reference count across threads
-        # (an atomic counter bouncing between cores)
-        pl = p_plant[i].copy()
-        pc = p_ctrl[i].copy()
-        cf = cfg[i].copy()
-        k_i = kk[i].copy()
-        p_i = pp[i].copy()
-        cs = np.empty(cc.N_STATE)
-        cc.reset_memory(cf, cs)
-        any_noise = False
-        for j in range(6):
-            if noise_std[i, j] > 0.0:
-                any_noise = True
-        if any_noise:
-            # numba keeps one legacy RNG per thread; seeding it per run (seeds drawn from a
-            # numpy Generator) makes every run reproducible whatever thread runs it
-            np.random.seed(seeds[i])  # noqa: NPY002
-            noise = np.empty((n_steps[i] + 1, 6))
-            for k in range(n_steps[i] + 1):
-                for j in range(6):
-                    noise[k, j] = np.random.standard_normal() * noise_std[i, j]  # noqa: NPY002
-        else:
-            noise = np.zeros((0, 6))
-        sc.run_supervised(pl, pc, cf, k_i, p_i, cs, x0[i], n_steps[i],
-                          dt[i], substeps[i], u1_max[i], u2_max[i], rail[i], th1_lo[i],
-                          th1_hi[i], noise, delay[i], record_every, out_t[i], out_s[i],
-                          out_u[i], out_m[i], metrics[i])
 
 
 def _per_run(name, value, n):
@@ -88,10 +52,13 @@ def _per_run(name, value, n):
 
 
 def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Sequence[Params] = PAPER,
-                  plant: Params | Sequence[Params] | None = None, seed: int | None = None,
+                  plant: Params | Sequence[Params] | str | None = None, seed: int | None = None,
                   trajectories: int | None = None, threads: int | None = None,
-                  **overrides) -> dict[str, np.ndarray]:
+                  controller: str | None = None, **overrides) -> dict[str, np.ndarray]:
     """Run the full swing-up from each row of ``initial_states`` (n, 6); per-run metrics out.
+
+    ``plant="pendubot"`` (a registry name) and/or ``controller="lqr"`` run any compiled
+    controller of the registry on any plant instead (see :func:`simulate_many_generic`).
 
     ``params`` is the model the controllers are designed with (one, or one per run); ``plant``
     the simulated plant (default: the same), which gives model-mismatch studies. ``overrides``
@@ -109,6 +76,14 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
     ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
+    if isinstance(plant, str) or controller is not None:
+        if isinstance(plant, str) and plant == "dipc" and controller in (None, "albahkali"):
+            plant = None  # the paper's pair: this function's own path, with every override
+        else:
+            return simulate_many_generic(initial_states, duration,
+                                         plant="dipc" if plant is None else plant,
+                                         controller=controller or "albahkali", seed=seed,
+                                         trajectories=trajectories, threads=threads, **overrides)
     x0 = np.asarray(initial_states, dtype=np.float64)
     if x0.ndim == 1 and x0.shape == (6,):
         x0 = x0[None, :]
@@ -131,9 +106,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     cols = {k: _per_run(k, v, n) for k, v in overrides.items()}
     p_plant = np.empty((n, len(PARAM_FIELDS)))
     p_ctrl = np.empty((n, len(PARAM_FIELDS)))
-    cfg = np.empty((n, cc.N_CFG))
-    kk = np.empty((n, 2, 6))
-    pp = np.empty((n, 6, 6))
+    configs = np.empty((n, ak.LAYOUT.size))
     n_steps = np.empty(n, dtype=np.int64)
     dt = np.empty(n)
     substeps = np.empty(n, dtype=np.int64)
@@ -169,9 +142,9 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
             arr = plants[pl] = pl.as_array()
         p_plant[i] = arr
         p_ctrl[i] = ctrl._p
-        cfg[i] = ctrl.cfg
-        kk[i] = ctrl.K
-        pp[i] = ctrl.P
+        configs[i] = ak.pack(ctrl._p, ctrl.cfg, ctrl.K, ctrl.P)
+        if i == 0:
+            first = ctrl
         n_steps[i] = int(round(float(duration) * simc.control_rate))
         dt[i] = simc.dt
         substeps[i] = simc.substeps
@@ -184,44 +157,104 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     if trajectories is not None:
         if isinstance(trajectories, bool) or not isinstance(trajectories, int) or trajectories < 1:
             raise field_error(ConfigError, "trajectories", trajectories, "None or an integer ≥ 1 (keep every k-th sample)")
-        rows = int(n_steps.max()) // trajectories + 2
-        out_t = np.full((n, rows), np.nan)
-        out_s = np.full((n, rows, 6), np.nan)
-        out_u = np.full((n, rows, 2), np.nan)
-        out_m = np.full((n, rows), -1, dtype=np.int64)
-        every = trajectories
-    else:
-        out_t = np.empty((n, 0))
-        out_s = np.empty((n, 0, 6))
-        out_u = np.empty((n, 0, 2))
-        out_m = np.empty((n, 0), dtype=np.int64)
-        every = 1
-    metrics = np.empty((n, sc.N_METRICS))
-    _call_threaded(threads, _run_batch, p_plant, p_ctrl, cfg, kk, pp, x0, n_steps, dt, substeps,
-                   lim[:, 0].copy(), lim[:, 1].copy(), lim[:, 2].copy(), lim[:, 3].copy(),
-                   lim[:, 4].copy(), noise_std, delay, seeds, every, out_t, out_s, out_u, out_m,
-                   metrics)
+    dipc_plant = registered_plant("dipc")
+    lo = np.empty((n, 6))
+    hi = np.empty((n, 6))
+    why = None
+    for i in range(n):
+        lo[i], hi[i], why = dipc_plant.box(lim[i, 2], {"joint1": (lim[i, 3], lim[i, 4])})
+    kernels = first.compiled()
+    r = _call_threaded(threads, loop.run_batch, dipc_plant, p_plant, kernels, configs, x0,
+                       n_steps, dt, substeps, lim[:, :2].copy(), lo, hi, why, noise_std, seeds,
+                       delay, trajectories)
+    cm = r["controller"]
     out = {
-        "success": metrics[:, sc.MX_SUCCESS] > 0.5,
-        "t_pump_end": metrics[:, sc.MX_T_PUMP_END].copy(),
-        "t_balance": metrics[:, sc.MX_T_BALANCE].copy(),
-        "maneuvers": metrics[:, sc.MX_MANEUVERS].astype(np.int64),
-        "drains": metrics[:, sc.MX_DRAINS].astype(np.int64),
-        "max_abs_u1": metrics[:, sc.MX_U1].copy(),
-        "max_abs_u2": metrics[:, sc.MX_U2].copy(),
-        "max_abs_x": metrics[:, sc.MX_X].copy(),
-        "max_abs_x_before_balance": metrics[:, sc.MX_X_BEFORE].copy(),
-        "final_state": metrics[:, sc.MX_F0:sc.MX_F5 + 1].copy(),
+        "success": r["success"],
+        "t_pump_end": cm["t_pump_end"],
+        "t_balance": r["t_catch"],
+        "maneuvers": cm["maneuvers"].astype(np.int64),
+        "drains": cm["drains"].astype(np.int64),
+        "max_abs_u1": r["peak_u"][:, 0].copy(),
+        "max_abs_u2": r["peak_u"][:, 1].copy(),
+        "max_abs_x": r["peak_s"][:, 0].copy(),
+        "max_abs_x_before_balance": r["peak_before"][:, 0].copy(),
+        "final_state": r["final"],
         # the controller's target E2T (from the model it was designed with), as
         # metrics.summary(traj, params) reports it; the plant may differ (model mismatch)
         "E2T": p_ctrl[:, M2] * p_ctrl[:, G] * (p_ctrl[:, L1] + p_ctrl[:, D2]),
-        "stop_reason": np.array([sc.REASONS[int(r)] for r in metrics[:, sc.MX_REASON]]),
-        "t_end": metrics[:, sc.MX_T_END].copy(),
-        "n_lost": metrics[:, sc.MX_N_LOST].astype(np.int64),
-        "energy_spent": metrics[:, sc.MX_WORK].copy(),
+        "stop_reason": np.array([loop.REASONS[int(c)] for c in r["reason"]]),
+        "t_end": r["t_end"],
+        "n_lost": cm["n_lost"].astype(np.int64),
+        "energy_spent": r["work"],
     }
     if trajectories is not None:
-        out.update(t=out_t, states=out_s, inputs=out_u, modes=out_m)
+        out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
+    return out
+
+
+#: simulator settings simulate_many_generic takes (the rest are the controller's settings)
+_GENERIC_SIM = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay")
+
+
+def simulate_many_generic(initial_states, duration: float = 8.0, *, plant: str = "dipc",
+                          controller: str = "lqr", params=None, seed: int | None = None,
+                          trajectories: int | None = None, threads: int | None = None,
+                          **settings) -> dict[str, np.ndarray]:
+    """Any compiled controller of the registry on any plant, one run per row of
+    ``initial_states`` (runs × the plant's states), in parallel on the one compiled loop.
+
+    ``settings``: ``control_rate`` [Hz] (default 1000), ``substeps`` (default: RK4 steps of at
+    most 1 ms), ``u_max`` (one limit per input), ``rail`` [m], ``noise_std`` (one per state),
+    ``delay`` [samples], ``plant_<field>`` (a scalar or one value per run: the simulated plant
+    differs from the controller's model ``params``), and the controller's own settings
+    (e.g. ``q``, ``r`` for ``lqr``). Returns ``success``, ``t_catch``, ``stop_reason``,
+    ``t_end``, ``final_state``, ``max_abs_u`` (runs × inputs), ``max_abs_state``,
+    ``energy_spent`` and the controller's metrics.
+    """
+    from .core.registry import controller as make_controller
+
+    pl = registered_plant(plant) if isinstance(plant, str) else plant
+    nst, nin = pl.n_state, pl.n_input
+    x0 = np.asarray(initial_states, dtype=np.float64)
+    if x0.ndim == 1 and x0.shape == (nst,):
+        x0 = x0[None, :]
+    if x0.ndim != 2 or x0.shape[1] != nst or not np.all(np.isfinite(x0)):
+        raise field_error(StateError, "initial_states", f"shape {x0.shape}",
+                          f"a finite (n, {nst}) array of {pl.name} states {pl.state.symbols}")
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
+    runs = x0.shape[0]
+    sim = {k: settings.pop(k) for k in list(settings) if k in _GENERIC_SIM}
+    plant_changes = {k[6:]: settings.pop(k) for k in list(settings) if k.startswith("plant_")}
+    rate = float(sim.get("control_rate", 1000.0))
+    simc = SimConfig(control_rate=rate, substeps=sim.get("substeps"))
+    model = pl.params if params is None else params
+    ctrl = make_controller(controller, pl, params=model, control_rate=rate, **settings)
+    kernels = ctrl.compiled()
+    if kernels is None:
+        raise field_error(ConfigError, "controller", controller, "a controller with a compiled form")
+    u_max = np.broadcast_to(np.asarray(sim.get("u_max", np.inf), dtype=float), (nin,))
+    noise = np.broadcast_to(np.asarray(sim.get("noise_std", 0.0), dtype=float), (nst,))
+    lo, hi, why = pl.box(float(sim.get("rail", np.inf)))
+    cols = {k: _per_run(k, v, runs) for k, v in plant_changes.items()}
+    p_rows = np.empty((runs, len(pl.param_fields)))
+    for i in range(runs):
+        p_rows[i] = model.replace(**{k: v[i] for k, v in cols.items()}).as_array() if cols \
+            else model.as_array()
+    n_steps = np.full(runs, int(round(float(duration) * rate)), dtype=np.int64)
+    seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=runs, dtype=np.int64)
+    r = _call_threaded(threads, loop.run_batch, pl, p_rows, kernels,
+                       np.tile(kernels.config, (runs, 1)), x0, n_steps, np.full(runs, simc.dt),
+                       np.full(runs, simc.substeps, dtype=np.int64), np.tile(u_max, (runs, 1)),
+                       np.tile(lo, (runs, 1)), np.tile(hi, (runs, 1)), why,
+                       np.tile(noise, (runs, 1)), seeds,
+                       np.full(runs, int(sim.get("delay", 0)), dtype=np.int64), trajectories)
+    out = {"success": r["success"], "t_catch": r["t_catch"],
+           "stop_reason": np.array([loop.REASONS[int(c)] for c in r["reason"]]),
+           "t_end": r["t_end"], "final_state": r["final"], "max_abs_u": r["peak_u"],
+           "max_abs_state": r["peak_s"], "energy_spent": r["work"], **r["controller"]}
+    if trajectories is not None:
+        out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
     return out
 
 

@@ -372,6 +372,13 @@ class SwingUpController(SupervisorView):
         s = check_state(state)
         return float(cc.cost_to_go(self.P, *s))
 
+    def compiled(self):
+        """The supervisor's kernels for the one compiled closed loop (:mod:`dipc.loop`); the
+        loop runs on this controller's own memory, so its mode and counters follow the run."""
+        from .controllers._albahkali_kernels import compiled_supervisor
+
+        return compiled_supervisor(self._p, self.cfg, self.K, self.P, self.memory)
+
     def settings(self) -> dict:
         return {"type": "SwingUpController", "control_rate": self.control_rate,
                 **self.config.as_dict(), "K": self.K.tolist()}

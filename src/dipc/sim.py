@@ -218,19 +218,16 @@ def simulate(params: Params, controller, initial_state, duration: float,
 
 
 def _run_compiled(plant, controller, s0, n, config, noise):
-    rows = n // config.record_every + 2
-    out_t = np.empty(rows)
-    out_s = np.empty((rows, 6))
-    out_u = np.empty((rows, 2))
-    out_m = np.empty(rows, dtype=np.int64)
-    metrics = np.empty(sc.N_METRICS)
-    lo, hi = config.th1_limits
-    nrec = sc.run_supervised(plant.as_array(), controller._p, controller.cfg, controller.K,
-                             controller.P, controller.memory, s0, n, config.dt, config.substeps,
-                             config.u1_max, config.u2_max, config.rail, lo, hi, noise,
-                             config.delay, config.record_every, out_t, out_s, out_u, out_m, metrics)
-    return (out_t[:nrec].copy(), out_s[:nrec].copy(), out_u[:nrec].copy(), out_m[:nrec].copy(),
-            int(metrics[sc.MX_REASON]))
+    """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
+    from . import loop
+    from .core.registry import plant as registered
+
+    dipc_plant = registered("dipc")
+    box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})
+    r = loop.run(dipc_plant, plant.as_array(), controller.compiled(), s0, n, config.dt,
+                 config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
+                 config.record_every)
+    return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
 
 
 def _check_pushes(pushes, dt) -> dict[int, np.ndarray]:

@@ -1,0 +1,55 @@
+"""The paper's supervisor (Sec. V) in the controller contract's compiled form.
+
+Packed configuration: the model's parameters (``dipc.params.PARAM_FIELDS``), the supervisor's
+configuration array (``dipc._control_core`` C_*), the LQR gain K (2×6) and cost matrix P (6×6),
+laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in ``S_MODE``.
+"""
+
+from dipc import _control_core as cc
+from dipc._jit import njit
+from dipc._physics import FAST
+from dipc.core.layout import Layout
+from dipc.params import PARAM_FIELDS
+
+#: the packed configuration: named blocks instead of hand-numbered offsets
+LAYOUT = Layout(("params", len(PARAM_FIELDS)), ("cfg", cc.N_CFG), ("K", 12), ("P", 36))
+_P0, _P1 = LAYOUT.span("params")
+_C0, _C1 = LAYOUT.span("cfg")
+_K0, _K1 = LAYOUT.span("K")
+_Q0, _Q1 = LAYOUT.span("P")
+
+
+@njit(**FAST)
+def prepare(c):
+    """Views of the packed configuration: (params, cfg, K, P)."""
+    return c[_P0:_P1], c[_C0:_C1], c[_K0:_K1].reshape((2, 6)), c[_Q0:_Q1].reshape((6, 6))
+
+
+@njit(**FAST)
+def reset(mem, p, cfg, K, P):
+    cc.reset_memory(cfg, mem)
+
+
+#: the step kernel: the supervisor itself (a wrapper around it would cost the closed loop 1.5x:
+#: every call that passes arrays pays their reference counts)
+step = cc.supervisor
+
+
+#: the supervisor's memory slots reported as metrics (the catch time comes from the loop)
+METRICS = {"t_pump_end": cc.S_T_PUMP_END, "maneuvers": cc.S_MANEUVERS, "drains": cc.S_DRAINS,
+           "n_lost": cc.S_N_LOST}
+
+
+def pack(p, cfg, K, P):
+    """The packed configuration (:data:`LAYOUT`) of a model, a configuration array, K and P."""
+    import numpy as np
+
+    return np.concatenate([np.asarray(p, dtype=float), cfg, np.ravel(K), np.ravel(P)])
+
+
+def compiled_supervisor(p, cfg, K, P, memory):
+    """The CompiledController of the supervisor (mode in S_MODE, caught in BALANCE)."""
+    from dipc.core.controller import CompiledController
+
+    return CompiledController(prepare, reset, step, pack(p, cfg, K, P), memory,
+                              mode_slot=cc.S_MODE, catch_mode=cc.BALANCE, metrics=dict(METRICS))

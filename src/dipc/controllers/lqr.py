@@ -1,0 +1,154 @@
+"""A linear-quadratic regulator for any plant of the registry, about any equilibrium.
+
+``u = u* − K·(s − s*)`` with angle errors wrapped to (−π, π]; K from the plant's linearization
+(:meth:`dipc.core.plant.Plant.linearize`) by the continuous or the discrete (zero-order-hold)
+Riccati equation, as :func:`dipc.control.lqr_design` does for the DIPC. One mode, ``balance``.
+Compiled: ``prepare``/``reset``/``step_<m>`` for m = 1, 2, 3 inputs (a compiled step returns a
+tuple of as many floats as the plant has inputs).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from .._jit import njit
+from .._physics import FAST, wrap_angle
+from ..core.controller import CompiledController
+from ..errors import ConfigError, field_error
+
+
+def riccati_gain(a, b, q, r, control_rate: float | None):
+    """(K, P) of the LQR for ṡ = A·s + B·u, cost ∫ sᵀQs + uᵀRu: continuous when
+    ``control_rate`` is None, else for the ZOH-sampled plant at that rate (Q, R per second)."""
+    if control_rate is None:
+        p = scipy.linalg.solve_continuous_are(a, b, q, r)
+        return np.linalg.solve(r, b.T @ p), p
+    dt = 1.0 / float(control_rate)
+    n, m = b.shape
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n], blk[:n, n:] = a, b
+    e = scipy.linalg.expm(blk * dt)
+    ad, bd = e[:n, :n], e[:n, n:]
+    p = scipy.linalg.solve_discrete_are(ad, bd, q * dt, r * dt)
+    return np.linalg.solve(r * dt + bd.T @ p @ bd, bd.T @ p @ ad), p
+
+
+@njit(**FAST)
+def prepare(c):
+    """(K (m×n), target, angle flags, u*, scratch) from the packed configuration; n and m are
+    its first two entries."""
+    n, m = int(c[0]), int(c[1])
+    a = 2
+    k = c[a:a + m * n].reshape((m, n))
+    a += m * n
+    target = c[a:a + n]
+    angle = c[a + n:a + 2 * n]
+    ueq = c[a + 2 * n:a + 2 * n + m]
+    return k, target, angle, ueq, np.empty(m)
+
+
+@njit(**FAST)
+def reset(mem, k, target, angle, ueq, out):
+    mem[0] = 0.0
+
+
+@njit(**FAST)
+def _law(y, k, target, angle, ueq, out):
+    n = target.shape[0]
+    for i in range(out.shape[0]):
+        v = ueq[i]
+        for j in range(n):
+            e = y[j] - target[j]
+            if angle[j] > 0.5:
+                e = wrap_angle(e)
+            v -= k[i, j] * e
+        out[i] = v
+
+
+@njit(**FAST)
+def step_1(t, y, mem, k, target, angle, ueq, out):
+    _law(y, k, target, angle, ueq, out)
+    return (out[0],)
+
+
+@njit(**FAST)
+def step_2(t, y, mem, k, target, angle, ueq, out):
+    _law(y, k, target, angle, ueq, out)
+    return (out[0], out[1])
+
+
+@njit(**FAST)
+def step_3(t, y, mem, k, target, angle, ueq, out):
+    _law(y, k, target, angle, ueq, out)
+    return (out[0], out[1], out[2])
+
+
+_STEPS = {1: step_1, 2: step_2, 3: step_3}
+
+
+class LQR:
+    """LQR balance of ``plant`` about ``equilibrium`` (default: its target state, u* = 0).
+
+    ``q``/``r`` the diagonals of Q and R (default: ones); ``control_rate`` [Hz] for the discrete
+    design of the sampled loop, None for the continuous one; ``params`` the model (default: the
+    plant's). ``K``, ``P``: gain and cost-to-go matrix (V(e) = eᵀPe).
+    """
+
+    mode_names = ("balance",)
+    mode_code = 0
+
+    def __init__(self, plant, params=None, q=None, r=None, equilibrium=None, u_eq=None,
+                 control_rate: float | None = 1000.0):
+        self.plant = plant
+        self.params = plant.params if params is None else params
+        n, m = plant.n_state, plant.n_input
+        if m not in _STEPS:
+            raise field_error(ConfigError, "plant", plant.name, "a plant with 1 to 3 inputs for the compiled LQR")
+        self.q = np.ones(n) if q is None else np.asarray(q, dtype=float)
+        self.r = np.ones(m) if r is None else np.asarray(r, dtype=float)
+        if self.q.shape != (n,) or not np.all(np.isfinite(self.q)) or np.any(self.q < 0):
+            raise field_error(ConfigError, "lqr_q", self.q.tolist(), f"{n} finite numbers ≥ 0 (diagonal of Q)")
+        if self.r.shape != (m,) or not np.all(np.isfinite(self.r)) or np.any(self.r <= 0):
+            raise field_error(ConfigError, "lqr_r", self.r.tolist(), f"{m} finite numbers > 0 (diagonal of R)")
+        self.equilibrium = np.array(plant.state.target if equilibrium is None else equilibrium, dtype=float)
+        self.u_eq = np.zeros(m) if u_eq is None else np.asarray(u_eq, dtype=float)
+        self.control_rate = control_rate
+        a, b = plant.linearize(self.equilibrium, self.u_eq, self.params)
+        try:
+            self.K, self.P = riccati_gain(a, b, np.diag(self.q), np.diag(self.r), control_rate)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise field_error(ConfigError, "params", plant.name,
+                              f"a plant whose linearization has a stabilizing LQR ({exc})") from None
+        self.memory = np.zeros(1)
+
+    def reset(self) -> None:
+        self.memory[0] = 0.0
+
+    def __call__(self, t, measured):
+        e = np.asarray(measured, dtype=float) - self.equilibrium
+        ang = np.asarray(self.plant.state.angles)
+        e[ang] = (e[ang] + math.pi) % (2 * math.pi) - math.pi
+        return tuple(self.u_eq - self.K @ e)
+
+    def cost_to_go(self, state) -> float:
+        e = np.asarray(state, dtype=float) - self.equilibrium
+        ang = np.asarray(self.plant.state.angles)
+        e[ang] = (e[ang] + math.pi) % (2 * math.pi) - math.pi
+        return float(e @ self.P @ e)
+
+    def settings(self) -> dict:
+        return {"type": "lqr", "plant": self.plant.name, "lqr_q": self.q.tolist(),
+                "lqr_r": self.r.tolist(), "control_rate": self.control_rate,
+                "equilibrium": self.equilibrium.tolist(), "K": self.K.tolist()}
+
+    def config_array(self) -> np.ndarray:
+        n, m = self.plant.n_state, self.plant.n_input
+        ang = np.array(self.plant.state.angles, dtype=float)
+        return np.concatenate([[n, m], self.K.ravel(), self.equilibrium, ang, self.u_eq])
+
+    def compiled(self) -> CompiledController:
+        return CompiledController(prepare, reset, _STEPS[self.plant.n_input], self.config_array(),
+                                  self.memory, mode_slot=-1, catch_mode=0)

@@ -1,0 +1,50 @@
+"""The controller contract.
+
+A controller is any object with ``reset()``, ``__call__(t, measurement) -> inputs``, its
+``settings`` (a dataclass or dict), ``mode_names`` and ``compiled()``. ``compiled()`` returns
+``None`` (the Python engine only) or a :class:`CompiledController`: the kernels and arrays with
+which :mod:`dipc.loop` runs it inside the one compiled closed loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledController:
+    """What a controller hands the compiled closed loop.
+
+    ``prepare(cfg) -> ctx``, ``reset(ctx, mem)`` and ``step(ctx, mem, t, y, u)`` are numba
+    kernels defined at the top level of an importable module (the loop imports them by name).
+    ``config`` is the one packed configuration array, ``memory`` the controller's state array
+    (its length is the memory size; the loop mutates it), ``mode_slot`` the memory slot holding
+    the mode code (−1: one mode), ``catch_mode`` the mode code that counts as caught (balance;
+    −1: none), ``metrics`` the memory slots reported as metrics at the end of a run, by name.
+    ``key`` names the kernels in the loop cache (default: their qualified names).
+    """
+
+    prepare: object
+    reset: object
+    step: object
+    config: np.ndarray
+    memory: np.ndarray
+    mode_slot: int = -1
+    catch_mode: int = -1
+    metrics: dict = field(default_factory=dict)
+    key: str = ""
+
+    @property
+    def memory_size(self) -> int:
+        return int(self.memory.shape[0])
+
+    def metric_slots(self) -> np.ndarray:
+        return np.array(list(self.metrics.values()), dtype=np.int64)
+
+
+def nan_if_never(v: float) -> float:
+    """A time slot that holds NaN (or a negative sentinel) for "never" as NaN."""
+    return math.nan if not math.isfinite(v) or v < 0 else float(v)

@@ -1,0 +1,233 @@
+"""The one closed loop, as a template: every (plant, controller) pair runs this source.
+
+This file is not imported to run anything. :mod:`dipc.loop` renders it for a pair by replacing
+the block between the ``BINDINGS`` markers with imports of that pair's kernels, writes the text
+to a module of its own in the loop cache and imports it, so numba compiles (and caches on disk)
+one loop per pair with the kernels as module globals: plain calls it can inline. (A loop taking
+the kernels as arguments, or a closure over them, is never served from numba's cache in a new
+process: seconds of compiling per CLI call.)
+
+What a pair supplies (see ``docs/architecture.md``):
+
+* plant: ``param_tuple(a)``, ``state_tuple(a)``, ``input_tuple(a)`` (arrays → tuples of floats,
+  so the integrator runs on registers), ``store_state(a, s)``, ``store_input(a, u)`` (tuples →
+  arrays, unrolled) and ``rk4_step(pt, s, u, h) -> s`` (tuples);
+* controller: ``ctrl_prepare(cfg) -> ctx`` (a tuple, once per run: views into the packed
+  configuration), ``ctrl_reset(mem, *ctx)`` and ``ctrl_step(t, y, mem, *ctx) -> u`` (``y`` the
+  measured state and ``u`` the inputs as tuples of floats; its mode, if it has modes, in
+  ``mem[mode_slot]``). The loop unpacks ``ctx`` once, before its first sample: taking items out
+  of a tuple of arrays every sample, or a wrapper kernel between the loop and the controller,
+  costs reference counting on every array passed (each 1.5× the whole loop's time).
+
+Saturation, the state box (rail, joint limits), measurement delay and noise, recording and the
+metrics every run reports live here, once.
+"""
+
+import math
+
+import numpy as np
+
+from dipc._jit import njit, prange
+from dipc._physics import FAST, wrap_angle
+
+# BINDINGS
+from dipc.plants._dipc_kernels import input_tuple, param_tuple, rk4_step, state_tuple, store_input, store_state
+from dipc.controllers._albahkali_kernels import prepare as ctrl_prepare
+from dipc.controllers._albahkali_kernels import reset as ctrl_reset
+from dipc.controllers._albahkali_kernels import step as ctrl_step
+# END BINDINGS
+
+# scalar metrics (index into ``scal``); the stop reasons are dipc.loop.REASONS
+SC_SUCCESS, SC_REASON, SC_T_END, SC_T_CATCH, SC_WORK = range(5)
+N_SCALARS = 5
+R_DURATION, R_NON_FINITE = 0, 1
+
+
+@njit(**FAST)
+def _settled(s, target, tol, angle):
+    """Every state within its tolerance of the target (angle errors wrapped to (−π, π])."""
+    for j in range(target.shape[0]):
+        e = s[j] - target[j]
+        if angle[j]:
+            e = wrap_angle(e)
+        if abs(e) > tol[j]:
+            return False
+    return True
+
+
+@njit(**FAST)
+def _box_reason(s, lo, hi, why):
+    """Stop reason of a state: non-finite, or the code of the first entry outside [lo, hi]."""
+    for j in range(lo.shape[0]):
+        if not math.isfinite(s[j]):
+            return R_NON_FINITE
+    for j in range(lo.shape[0]):
+        if s[j] > hi[j] or s[j] < lo[j]:
+            return why[j]
+    return R_DURATION
+
+
+@njit(**FAST)
+def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
+        mode_slot, catch_mode, cslots, noise, delay, record_every, out_t, out_s, out_u, out_m,
+        peak_u, peak_s, peak_before, final, scal, cmetrics):
+    """One run: plant and controller sampled every ``dt`` with a zero-order hold.
+
+    The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
+    (n_steps + 1, n) array, or zero rows for none); its inputs are saturated at ``u_max`` and
+    held over ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with
+    reason ``why[j]``. Every ``record_every``-th sample goes to ``out_*`` (zero rows: none).
+    Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
+    ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
+    ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
+    ``cmetrics`` (the controller's memory slots ``cslots`` at the end). ``SC_WORK`` is the
+    actuators' work Σ |u_i · Δq_i| over hold intervals, q_i the state entry ``act[i]``.
+    """
+    n = s0.shape[0]
+    m = u_max.shape[0]
+    pt = param_tuple(p)
+    CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)
+    h = dt / substeps
+    hist = np.empty((delay + 1, n))
+    y = np.empty(n)
+    u = np.zeros(m)
+    cur = s0.copy()     # the state as an array (the generic per-entry work reads it) ...
+    nxt = np.empty(n)
+    s = state_tuple(s0)  # ... and as a tuple of floats (the integrator's registers)
+    use_noise = noise.shape[0] > 0
+    rec = out_t.shape[0] > 0
+    for i in range(m):
+        peak_u[i] = 0.0
+    for j in range(n):
+        peak_s[j] = 0.0
+        peak_before[j] = 0.0
+    caught = False
+    t_catch = math.nan
+    work = 0.0
+    reason = R_DURATION
+    nrec = 0
+    t = 0.0
+    k = 0
+    while True:
+        t = k * dt
+        slot = k % (delay + 1) if delay > 0 else 0
+        for j in range(n):
+            hist[slot, j] = cur[j]
+        r = (k - delay) % (delay + 1) if (delay > 0 and k >= delay) else 0
+        for j in range(n):
+            y[j] = hist[r, j]
+            if use_noise:
+                y[j] += noise[k, j]
+            a = abs(cur[j])
+            if a > peak_s[j]:
+                peak_s[j] = a
+        store_input(u, ctrl_step(t, state_tuple(y), mem, *CTX))
+        mode = int(mem[mode_slot]) if mode_slot >= 0 else 0
+        if mode == catch_mode and not caught:
+            caught = True
+            t_catch = t
+            for j in range(n):
+                peak_before[j] = peak_s[j]
+        elif mode != catch_mode and caught:
+            caught = False
+            t_catch = math.nan
+        for i in range(m):
+            v = u[i]
+            if v > u_max[i]:
+                v = u_max[i]
+            elif v < -u_max[i]:
+                v = -u_max[i]
+            if not math.isfinite(v):
+                reason = R_NON_FINITE
+            u[i] = v
+        if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
+            out_t[nrec] = t
+            for j in range(n):
+                out_s[nrec, j] = cur[j]
+            for i in range(m):
+                out_u[nrec, i] = u[i]
+            out_m[nrec] = mode
+            nrec += 1
+        for i in range(m):
+            if abs(u[i]) > peak_u[i]:
+                peak_u[i] = abs(u[i])
+        if k >= n_steps or reason != R_DURATION:
+            break
+        ut = input_tuple(u)
+        for _ in range(substeps):
+            s = rk4_step(pt, s, ut, h)
+        store_state(nxt, s)
+        w = 0.0
+        for i in range(m):
+            w += abs(u[i] * (nxt[act[i]] - cur[act[i]]))
+        work += w
+        cur, nxt = nxt, cur
+        k += 1
+        reason = _box_reason(cur, lo, hi, why)
+        if reason != R_DURATION:
+            t = k * dt
+            for j in range(n):
+                if abs(cur[j]) > peak_s[j]:
+                    peak_s[j] = abs(cur[j])
+            if rec and nrec < out_t.shape[0]:
+                out_t[nrec] = t
+                for j in range(n):
+                    out_s[nrec, j] = cur[j]
+                for i in range(m):
+                    out_u[nrec, i] = math.nan
+                out_m[nrec] = mode
+                nrec += 1
+            break
+    if not caught:
+        for j in range(n):
+            peak_before[j] = peak_s[j]
+    for j in range(n):
+        final[j] = cur[j]
+    ok = reason == R_DURATION and _settled(cur, target, tol, angle)
+    scal[SC_SUCCESS] = 1.0 if ok else 0.0
+    scal[SC_REASON] = reason
+    scal[SC_T_END] = t
+    scal[SC_T_CATCH] = t_catch
+    scal[SC_WORK] = work
+    for i in range(cslots.shape[0]):
+        cmetrics[i] = mem[cslots[i]]
+    return nrec
+
+
+@njit(parallel=True, **FAST)
+def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
+              angle, act, mode_slot, catch_mode, cslots, noise_std, seeds, delay, record_every,
+              out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
+    """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
+
+    Each run's noise is drawn from numba's per-thread generator seeded with ``seeds[i]`` (so a
+    run is reproducible whatever thread runs it): ``noise_std[i, j]`` times a standard normal,
+    sample by sample, entry by entry.
+    """
+    n = s0.shape[1]
+    for i in prange(s0.shape[0]):
+        # private copies: slices of the shared batch arrays would share one reference count
+        # across threads (an atomic counter bouncing between cores) every sample
+        pl = p[i].copy()
+        cf = cfg[i].copy()
+        um = u_max[i].copy()
+        lo_i = lo[i].copy()
+        hi_i = hi[i].copy()
+        mem = np.empty(mem_size)
+        ctrl_reset(mem, *ctrl_prepare(cf))
+        any_noise = False
+        for j in range(n):
+            if noise_std[i, j] > 0.0:
+                any_noise = True
+        if any_noise:
+            np.random.seed(seeds[i])  # noqa: NPY002
+            noise = np.empty((n_steps[i] + 1, n))
+            for k in range(n_steps[i] + 1):
+                for j in range(n):
+                    noise[k, j] = np.random.standard_normal() * noise_std[i, j]  # noqa: NPY002
+        else:
+            noise = np.zeros((0, n))
+        run(pl, cf, mem, s0[i], n_steps[i], dt[i], substeps[i], um, lo_i, hi_i, why, target,
+            tol, angle, act, mode_slot, catch_mode, cslots, noise, delay[i], record_every,
+            out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
+            final[i], scal[i], cmetrics[i])
