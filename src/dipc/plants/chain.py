@@ -1,0 +1,353 @@
+"""Planar chains: one description from which every plant's equations are derived.
+
+A :class:`Chain` is a cart on a rail (or a fixed base) carrying ``n_links`` rigid links in a
+vertical plane, joined end to end by revolute joints. The conventions are the DIPC's (ERRATA
+preamble of the paper, ``tests/_sympy_model.py``):
+
+* gravity along −Y; the base (the cart's point, or the fixed pivot) at height 0, where the
+  potential energy is zero;
+* θ1 is the angle of link 1 from +X, counter-clockwise positive (upright π/2, hanging −π/2);
+  every further θi is **relative** to link i−1 (0 = straight on it);
+* joint 1 is at the base, joint i+1 at the tip of link i (length l_i); the centre of mass of
+  link i lies at distance d_i from its own joint along the link; I_i is link i's moment of
+  inertia about its centre of mass;
+* a cart has mass m0 and viscous rail friction b0 (force −b0·ẋ);
+* the input j acts on the j-th actuated generalized coordinate (cart force on x, torque between
+  link i−1 — or the cart, or the ground — and link i on θi, which does the work τi·θ̇i), so
+  M(q)·q̈ + h(q, q̇) = B·u with B the 0/1 actuation matrix.
+
+The state interleaves coordinate and rate: (x, ẋ, θ1, θ̇1, …) with a cart, (θ1, θ̇1, …) without.
+
+:func:`derive` builds the symbolic model with SymPy (a development dependency, imported lazily);
+``python -m dipc.plants.generate`` turns it into the committed kernels of
+``dipc.plants.generated``. :func:`load_presets` reads a plant's parameter sets from
+``dipc/plants/params/<name>.toml``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ConfigError, ParameterError, field_error
+
+#: where the parameter files live (shipped as package data)
+PARAMS_DIR = Path(__file__).resolve().parent / "params"
+
+_BASES = ("cart", "fixed")
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A planar chain: ``base`` "cart" or "fixed", ``n_links`` links, and ``actuated``, one flag
+    per generalized coordinate in order (the cart's x if any, then θ1 … θn)."""
+
+    name: str
+    base: str
+    n_links: int
+    actuated: tuple[bool, ...]
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name.isidentifier()):
+            raise field_error(ConfigError, "name", self.name, "a Python identifier")
+        if self.base not in _BASES:
+            raise field_error(ConfigError, "base", self.base, "one of " + ", ".join(_BASES))
+        if isinstance(self.n_links, bool) or not isinstance(self.n_links, int) \
+                or not 1 <= self.n_links <= 6:
+            raise field_error(ConfigError, "n_links", self.n_links, "an integer in 1…6")
+        act = tuple(self.actuated)
+        if len(act) != self.n_q or not all(isinstance(a, bool) for a in act):
+            raise field_error(ConfigError, "actuated", self.actuated,
+                              f"{self.n_q} booleans (one per generalized coordinate)")
+        if not any(act):
+            raise field_error(ConfigError, "actuated", self.actuated, "at least one True")
+        object.__setattr__(self, "actuated", act)
+
+    # ---- layout --------------------------------------------------------------------------
+    @property
+    def has_cart(self) -> bool:
+        return self.base == "cart"
+
+    @property
+    def n_q(self) -> int:
+        """Number of generalized coordinates."""
+        return self.n_links + (1 if self.has_cart else 0)
+
+    @property
+    def n_state(self) -> int:
+        return 2 * self.n_q
+
+    @property
+    def n_input(self) -> int:
+        return sum(self.actuated)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Code names of the generalized coordinates: ("x", "th1", …) or ("th1", …)."""
+        links = tuple(f"th{i}" for i in range(1, self.n_links + 1))
+        return (("x",) if self.has_cart else ()) + links
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Code names of the state entries, coordinate then rate: ("x", "xd", "th1", "th1d", …)."""
+        return tuple(n for q in self.coordinates for n in (q, q + "d"))
+
+    @property
+    def angle_mask(self) -> tuple[bool, ...]:
+        """Which state entries are angles (θi; not x and not the rates)."""
+        return tuple(n.startswith("th") and not n.endswith("d") for n in self.state_names)
+
+    @property
+    def actuation(self) -> tuple[tuple[int, ...], ...]:
+        """The actuation matrix B (N_Q × N_INPUT, 0/1): input j drives the j-th actuated
+        coordinate."""
+        cols = [i for i, a in enumerate(self.actuated) if a]
+        return tuple(tuple(1 if i == c else 0 for c in cols) for i in range(self.n_q))
+
+    @property
+    def input_coordinates(self) -> tuple[str, ...]:
+        """The coordinate each input drives, in input order."""
+        return tuple(q for q, a in zip(self.coordinates, self.actuated, strict=True) if a)
+
+    # ---- parameters ----------------------------------------------------------------------
+    @property
+    def param_fields(self) -> tuple[str, ...]:
+        """Parameter names in kernel order: m0 (cart), m1…mn, l1…ln, d1…dn, I1…In, g, b0 (cart).
+
+        For the DIPC this is exactly :data:`dipc.params.PARAM_FIELDS`."""
+        idx = range(1, self.n_links + 1)
+        links = tuple(f"{k}{i}" for k in ("m", "l", "d", "I") for i in idx)
+        cart = self.has_cart
+        return (("m0",) if cart else ()) + links + ("g",) + (("b0",) if cart else ())
+
+    @property
+    def param_units(self) -> dict[str, str]:
+        units = {"m": "kg", "l": "m", "d": "m", "I": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
+        return {f: units.get(f, units[f[0]]) for f in self.param_fields}
+
+    @property
+    def upright(self) -> tuple[float, ...]:
+        """The upright equilibrium (x = 0, θ1 = π/2, the other angles 0, at rest)."""
+        return tuple(math.pi / 2 if n == "th1" else 0.0 for n in self.state_names)
+
+
+#: the chains shipped as generated plants
+DIPC = Chain("dipc", "cart", 2, (True, True, False))
+PENDUBOT = Chain("pendubot", "fixed", 2, (True, False))
+TRIPLE = Chain("triple", "cart", 3, (True, True, True, False))
+SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, PENDUBOT, TRIPLE)}
+
+
+def chain(name: str) -> Chain:
+    """A shipped chain by name."""
+    try:
+        return SHIPPED[name]
+    except KeyError:
+        raise field_error(ConfigError, "plant", name, "one of " + ", ".join(SHIPPED)) from None
+
+
+# ---- parameter files --------------------------------------------------------------------------
+
+def _toml():
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        try:
+            import tomli as tomllib  # type: ignore[no-redef]
+        except ImportError:
+            raise ConfigError("reading parameter files on Python 3.10 needs 'tomli' "
+                              "(pip install tomli), or use Python ≥ 3.11") from None
+    return tomllib
+
+
+def load_presets(name: str) -> dict[str, dict[str, float]]:
+    """The parameter presets of a shipped plant, ``{preset: {field: value}}``, from
+    ``dipc/plants/params/<name>.toml`` (its ``[source]`` table is skipped; see
+    :func:`load_source`). Every preset must give exactly the chain's parameter fields."""
+    fields = chain(name).param_fields
+    data = _read(name)
+    out: dict[str, dict[str, float]] = {}
+    for preset, table in data.items():
+        if preset == "source":
+            continue
+        where = f"{name}.toml [{preset}]"
+        if not isinstance(table, dict):
+            raise field_error(ParameterError, where, table, "a table of " + ", ".join(fields))
+        extra = sorted(set(table) - set(fields))
+        if extra:
+            raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
+                              "absent (fields: " + ", ".join(fields) + ")")
+        values = {}
+        for f in fields:
+            v = table.get(f)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise field_error(ParameterError, f"{where} {f}", v, "a finite number")
+            values[f] = float(v)
+        out[preset] = values
+    return out
+
+
+def load_source(name: str) -> dict[str, str]:
+    """The ``[source]`` table (citation, notes) of a plant's parameter file."""
+    return dict(_read(name).get("source", {}))
+
+
+@functools.cache
+def _read_cached(name: str) -> dict:
+    path = PARAMS_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise field_error(ConfigError, "plant", name,
+                          "a plant with a parameter file (" + ", ".join(
+                              sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))) + ")")
+    tomllib = _toml()
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path.name}: not valid TOML ({exc})") from None
+
+
+def _read(name: str) -> dict:
+    import copy
+
+    chain(name)
+    return copy.deepcopy(_read_cached(name))
+
+
+# ---- the symbolic model ------------------------------------------------------------------------
+
+class Derivation:
+    """The symbolic model of a chain (see :func:`derive`). Attributes:
+
+    ``params`` (symbols, PARAM_FIELDS order), ``q``, ``qd``, ``qdd``, ``u`` (symbols), ``state``
+    (interleaved), ``M`` (N_Q × N_Q), ``h`` (N_Q × 1: Coriolis, centrifugal, gravity and rail
+    friction, so that M·q̈ + h = B·u), ``B`` (actuation), ``T``, ``V`` (energies), ``L`` (= T − V),
+    ``points`` (list of (X, Y): the base, then the tip of every link) and ``trig`` (the partial
+    angle sums whose sine and cosine the expressions use, as tuples of link indices).
+    """
+
+
+def _angle_sum(th, a: int, b: int):
+    """θa + … + θb (1-based, inclusive) as a SymPy expression."""
+    return sum(th[a - 1:b], start=0)
+
+
+@functools.cache
+def derive(ch: Chain) -> Derivation:
+    """The Lagrangian model of a chain, built with SymPy.
+
+    The kinetic energy is assembled from the velocity of each centre of mass written on the
+    links' unit vectors e_k = (cos φk, sin φk), φk = θ1 + … + θk:
+
+        v_i = ẋ·ê_X + Σ_{k ≤ i} ρ_ik·φ̇_k·e_k⊥,   ρ_ik = l_k (k < i), d_i (k = i),
+
+    so that e_a⊥·e_b⊥ = cos(φa − φb) = cos(θ_{a+1} + … + θ_b) and ê_X·e_k⊥ = −sin φk appear as
+    single cosines and sines of partial angle sums (no trigonometric simplification needed).
+    T = ½·m0·ẋ² + Σ ½·m_i·|v_i|² + ½·I_i·φ̇_i² = ½·q̇ᵀM(q)q̇, V = Σ m_i·g·Y_i, L = T − V, and
+    Lagrange's equations d/dt ∂L/∂q̇ − ∂L/∂q = B·u − b0·ẋ·ê_x give M·q̈ + h = B·u.
+    """
+    import sympy as sp
+
+    n = ch.n_links
+    P = sp.symbols(" ".join(ch.param_fields), real=True)
+    par = dict(zip(ch.param_fields, P, strict=True))
+    q = sp.symbols(" ".join(ch.coordinates), real=True)
+    qd = sp.symbols(" ".join(c + "d" for c in ch.coordinates), real=True)
+    qdd = sp.symbols(" ".join(c + "dd" for c in ch.coordinates), real=True)
+    q, qd, qdd = (tuple(v) if isinstance(v, (tuple, list)) else (v,) for v in (q, qd, qdd))
+    u = sp.symbols(" ".join(f"u{j}" for j in range(1, ch.n_input + 1)), real=True)
+    u = tuple(u) if isinstance(u, (tuple, list)) else (u,)
+    off = 1 if ch.has_cart else 0
+    th = q[off:]
+    m = [par[f"m{i}"] for i in range(1, n + 1)]
+    ln = [par[f"l{i}"] for i in range(1, n + 1)]
+    dd = [par[f"d{i}"] for i in range(1, n + 1)]
+    inertia = [par[f"I{i}"] for i in range(1, n + 1)]
+    g = par["g"]
+    nq = ch.n_q
+
+    def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
+        lo, hi = min(a, b), max(a, b)
+        return sp.Integer(1) if lo == hi else sp.cos(_angle_sum(th, lo + 2, hi + 1))
+
+    def sin_abs(k: int):  # sin φ_k, 0-based link k
+        return sp.sin(_angle_sum(th, 1, k + 1))
+
+    # M = Σ over bodies of m·JᵀJ (+ I·JωᵀJω); J_v of COM i w.r.t. q as a list of "vector" terms
+    M = sp.zeros(nq, nq)
+    if ch.has_cart:
+        M[0, 0] += par["m0"]
+    for i in range(n):
+        rho = [ln[k] for k in range(i)] + [dd[i]]
+        # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
+        cols = []
+        if ch.has_cart:
+            cols.append(("X", None))
+        for j in range(n):
+            cols.append(("L", [(k, rho[k]) for k in range(j, i + 1)]))
+
+        def dot(ca, cb):
+            (ka, ta), (kb, tb) = ca, cb
+            if ka == "X" and kb == "X":
+                return sp.Integer(1)
+            if ka == "X" or kb == "X":
+                terms = tb if ka == "X" else ta
+                return sum((-r * sin_abs(k) for k, r in terms), start=sp.Integer(0))
+            return sum((ra * rb * cos_between(a, b) for a, ra in ta for b, rb in tb),
+                       start=sp.Integer(0))
+
+        for r in range(nq):
+            for c in range(nq):
+                M[r, c] += m[i] * dot(cols[r], cols[c])
+        # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
+        for r in range(n):
+            for c in range(n):
+                if r <= i and c <= i:
+                    M[off + r, off + c] += inertia[i]
+    M = M.applyfunc(sp.expand)
+
+    qdv = sp.Matrix(qd)
+    T = sp.expand((qdv.T * M * qdv)[0] / 2)
+    # heights of the centres of mass; points for drawing
+    ys, points = [], []
+    base_x = q[0] if ch.has_cart else sp.Integer(0)
+    px, py = base_x, sp.Integer(0)
+    points.append((px, py))
+    for i in range(n):
+        phi = _angle_sum(th, 1, i + 1)
+        ys.append(py + dd[i] * sp.sin(phi))
+        px, py = px + ln[i] * sp.cos(phi), py + ln[i] * sp.sin(phi)
+        points.append((px, py))
+    V = sp.expand(sum((m[i] * g * ys[i] for i in range(n)), start=sp.Integer(0)))
+    L = T - V
+
+    # Lagrange: d/dt ∂L/∂q̇ = Σ_k ∂²L/∂q̇∂q_k q̇_k + Σ_k ∂²L/∂q̇∂q̇_k q̈_k
+    eom = []
+    for i in range(nq):
+        p_i = sp.diff(L, qd[i])
+        ddt = sum((sp.diff(p_i, q[k]) * qd[k] + sp.diff(p_i, qd[k]) * qdd[k]
+                   for k in range(nq)), start=sp.Integer(0))
+        eom.append(sp.expand(ddt - sp.diff(L, q[i])))
+    eom = sp.Matrix(eom)
+    Mq = eom.jacobian(sp.Matrix(qdd))
+    h = sp.Matrix(sp.expand(eom - Mq * sp.Matrix(qdd)))
+    if ch.has_cart:
+        h[0] = h[0] + par["b0"] * qd[0]
+    assert sp.expand(Mq - M) == sp.zeros(nq, nq), "M from Lagrange differs from the assembly"
+
+    d = Derivation()
+    d.chain = ch
+    d.params = tuple(P)
+    d.q, d.qd, d.qdd, d.u = q, qd, qdd, u
+    d.state = tuple(s for pair in zip(q, qd, strict=True) for s in pair)
+    d.M = M
+    d.h = h
+    d.B = sp.Matrix(ch.actuation) if ch.n_input else sp.zeros(nq, 0)
+    d.T = T
+    d.V = V
+    d.L = L
+    d.points = points
+    d.trig = tuple((a, b) for a in range(1, n + 1) for b in range(a, n + 1))
+    d.th = th
+    return d
