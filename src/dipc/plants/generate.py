@@ -3,7 +3,8 @@
 For each chain of :data:`dipc.plants.chain.SHIPPED` this derives the model with SymPy
 (:func:`dipc.plants.chain.derive`) and writes ``dipc/plants/generated/<name>.py``: straight-line
 scalar code on tuples of floats, common subexpressions shared (``sympy.cse``), every kernel
-``@njit(**FAST)``. The files are committed source; ``--check`` regenerates them in memory and
+``@njit(**FAST)`` (the derivative's body ``_deriv`` is inlined into ``deriv`` and the four
+stages of ``rk4_step``). The files are committed source; ``--check`` regenerates them in memory and
 exits 1 if any committed file differs (a test does the same). SymPy is a development dependency:
 only this tool imports it.
 
@@ -157,8 +158,8 @@ def _tuple(items) -> str:
     return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
 
 
-def _kernel(name: str, args: str, doc: str, body: list[str]) -> str:
-    return (f"@njit(**FAST)\ndef {name}({args}):\n    \"\"\"{doc}\"\"\"\n"
+def _kernel(name: str, args: str, doc: str, body: list[str], opts: str = "FAST") -> str:
+    return (f"@njit(**{opts})\ndef {name}({args}):\n    \"\"\"{doc}\"\"\"\n"
             + "\n".join(body))
 
 
@@ -166,14 +167,44 @@ def _mass_bias_body(d, pr):
     """Lines computing M's entries as M<i><j> (upper triangle) and h as H<i>."""
     n = d.chain.n_q
     upper = [(i, j) for i in range(n) for j in range(i, n)]
-    exprs = _prepare(d, [d.M[i, j] for i, j in upper] + [d.h[i] for i in range(n)])
+    mass = _prepare(d, [d.M[i, j] for i, j in upper])
+    bias, om = _bias_on_link_rates(d, _prepare(d, [d.h[i] for i in range(n)]))
+    exprs = mass + bias
     em = _Emitter(pr)
     _prelude(em, d, exprs)
+    free = {str(s) for e in exprs for s in e.free_symbols}
+    k_max = max((k for k in range(1, len(om) + 1) if f"om{k}" in free), default=0)
+    for k in range(1, k_max + 1):
+        rate = f"th{k}d"
+        if not any(ln.startswith(f"    {rate} = ") for ln in em.lines):
+            em.line(f"{rate} = s[{d.chain.state_names.index(rate)}]")
+        em.line(f"om{k} = {rate}" if k == 1 else f"om{k} = om{k - 1} + {rate}")
     out = em.cse(exprs)
     names = [f"M{i}{j}" for i, j in upper] + [f"H{i}" for i in range(n)]
     for nm, code in zip(names, out, strict=True):
         em.line(f"{nm} = {code}")
     return em, upper
+
+
+def _bias_on_link_rates(d, bias):
+    """h written on the links' absolute rates ω_k = θ̇1 + … + θ̇k (symbols om<k>): each
+    coefficient of a product of rates collected once (fewer operations than the expanded
+    form; the centrifugal terms become single squares such as ω2²)."""
+    import sympy as sp
+
+    ch = d.chain
+    off = 1 if ch.has_cart else 0
+    om = tuple(sp.Symbol(f"om{k}", real=True) for k in range(1, ch.n_links + 1))
+    sub = {d.qd[off]: om[0]}
+    for k in range(1, ch.n_links):
+        sub[d.qd[off + k]] = om[k] - om[k - 1]
+    rates = tuple(d.qd[:off]) + om
+    out = []
+    for e in bias:
+        poly = sp.Poly(sp.expand(e.xreplace(sub)), *rates)
+        out.append(sum((sp.factor_terms(c) * sp.Mul(*[v ** k for v, k in zip(rates, mon, strict=True)])
+                        for mon, c in poly.terms()), start=sp.Integer(0)))
+    return out, om
 
 
 def _solve_lines(em: _Emitter, n: int, rhs: list[str]) -> list[str]:
@@ -212,7 +243,7 @@ def _module(ch: Chain) -> str:
                f"coordinates {act}.\n\n"
                "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u."
                '\n"""')
-    out.append("from dipc._jit import njit\nfrom dipc._physics import FAST, sincos\n\n"
+    out.append("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, sincos\n\n"
                f"NAME = {_q(ch.name)}\n"
                f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
                f"STATE_NAMES = {_tuple(_q(f) for f in ch.state_names)}\n"
@@ -242,17 +273,20 @@ def _module(ch: Chain) -> str:
     for i, q in enumerate(ch.coordinates):
         res += [q + "d", acc[i]]
     em.line("return " + _tuple(res))
+    out.append(_kernel("_deriv", "p, s, u",
+                       ":func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`).",
+                       em.lines, opts="INLINE"))
     out.append(_kernel("deriv", "p, s, u",
                        "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
-                       em.lines))
+                       ["    return _deriv(p, s, u)"]))
 
     # rk4_step
     em = _Emitter(pr)
     em.line("hh = 0.5*h")
-    em.line("k1 = deriv(p, s, u)")
+    em.line("k1 = _deriv(p, s, u)")
     for k, (w, src) in enumerate((("hh", "k1"), ("hh", "k2"), ("h", "k3")), start=2):
         em.line(f"s{k} = " + _tuple(f"s[{i}] + {w}*{src}[{i}]" for i in range(ns)))
-        em.line(f"k{k} = deriv(p, s{k}, u)")
+        em.line(f"k{k} = _deriv(p, s{k}, u)")
     em.line("h6 = h/6.0")
     em.line("return " + _tuple(f"s[{i}] + h6*(k1[{i}] + 2.0*k2[{i}] + 2.0*k3[{i}] + k4[{i}])"
                                for i in range(ns)))

@@ -6,7 +6,7 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 
 from dipc._jit import njit
-from dipc._physics import FAST, sincos
+from dipc._physics import FAST, INLINE, sincos
 
 NAME = "dipc"
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
@@ -33,43 +33,42 @@ def mass_bias(p, s):
     b0 = p[10]
     xd = s[1]
     th1 = s[2]
-    th1d = s[3]
     th2 = s[4]
-    th2d = s[5]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     s12 = s1*c2 + c1*s2
     c12 = c1*c2 - s1*s2
+    th1d = s[3]
+    om1 = th1d
+    th2d = s[5]
+    om2 = om1 + th2d
     w0 = d1*m1
     w1 = d2*m2
     w2 = s12*w1
     w3 = l1*m2
-    w4 = l1*w1
+    w4 = d2*w3
     w5 = c2*w4
     w6 = I2 + d2*d2*m2
-    w7 = th1d*th1d
-    w8 = c1*w7
-    w9 = c12*w1
-    w10 = th2d*th2d
-    w11 = 2.0*th1d*th2d
-    w12 = c1*g
-    w13 = g*w9
-    w14 = s2*w4
+    w7 = om2*om2
+    w8 = c12*w1
+    w9 = om1*om1
+    w10 = s2*w4
+    w11 = w10*w9
     M00 = m0 + m1 + m2
     M01 = -s1*w0 - s1*w3 - w2
     M02 = -w2
     M11 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w5 + w6
     M12 = w5 + w6
     M22 = w6
-    H0 = b0*xd - w0*w8 - w10*w9 - w11*w9 - w3*w8 - w7*w9
-    H1 = w0*w12 - w10*w14 - w11*w14 + w12*w3 + w13
-    H2 = w13 + w14*w7
+    H0 = b0*xd - c1*w9*(w0 + w3) - w7*w8
+    H1 = g*(c1*w0 + c1*w3 + w8) - w10*w7 + w11
+    H2 = g*w8 + w11
     return ((M00, M01, M02, M11, M12, M22), (H0, H1, H2))
 
 
-@njit(**FAST)
-def deriv(p, s, u):
-    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+@njit(**INLINE)
+def _deriv(p, s, u):
+    """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
     m0 = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -82,37 +81,36 @@ def deriv(p, s, u):
     b0 = p[10]
     xd = s[1]
     th1 = s[2]
-    th1d = s[3]
     th2 = s[4]
-    th2d = s[5]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     s12 = s1*c2 + c1*s2
     c12 = c1*c2 - s1*s2
+    th1d = s[3]
+    om1 = th1d
+    th2d = s[5]
+    om2 = om1 + th2d
     w0 = d1*m1
     w1 = d2*m2
     w2 = s12*w1
     w3 = l1*m2
-    w4 = l1*w1
+    w4 = d2*w3
     w5 = c2*w4
     w6 = I2 + d2*d2*m2
-    w7 = th1d*th1d
-    w8 = c1*w7
-    w9 = c12*w1
-    w10 = th2d*th2d
-    w11 = 2.0*th1d*th2d
-    w12 = c1*g
-    w13 = g*w9
-    w14 = s2*w4
+    w7 = om2*om2
+    w8 = c12*w1
+    w9 = om1*om1
+    w10 = s2*w4
+    w11 = w10*w9
     M00 = m0 + m1 + m2
     M01 = -s1*w0 - s1*w3 - w2
     M02 = -w2
     M11 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w5 + w6
     M12 = w5 + w6
     M22 = w6
-    H0 = b0*xd - w0*w8 - w10*w9 - w11*w9 - w3*w8 - w7*w9
-    H1 = w0*w12 - w10*w14 - w11*w14 + w12*w3 + w13
-    H2 = w13 + w14*w7
+    H0 = b0*xd - c1*w9*(w0 + w3) - w7*w8
+    H1 = g*(c1*w0 + c1*w3 + w8) - w10*w7 + w11
+    H2 = g*w8 + w11
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0
@@ -135,16 +133,22 @@ def deriv(p, s, u):
 
 
 @njit(**FAST)
+def deriv(p, s, u):
+    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+    return _deriv(p, s, u)
+
+
+@njit(**FAST)
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
     hh = 0.5*h
-    k1 = deriv(p, s, u)
+    k1 = _deriv(p, s, u)
     s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3], s[4] + hh*k1[4], s[5] + hh*k1[5])
-    k2 = deriv(p, s2, u)
+    k2 = _deriv(p, s2, u)
     s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3], s[4] + hh*k2[4], s[5] + hh*k2[5])
-    k3 = deriv(p, s3, u)
+    k3 = _deriv(p, s3, u)
     s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3], s[4] + h*k3[4], s[5] + h*k3[5])
-    k4 = deriv(p, s4, u)
+    k4 = _deriv(p, s4, u)
     h6 = h/6.0
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]), s[4] + h6*(k1[4] + 2.0*k2[4] + 2.0*k3[4] + k4[4]), s[5] + h6*(k1[5] + 2.0*k2[5] + 2.0*k3[5] + k4[5]))
 

@@ -6,7 +6,7 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 
 from dipc._jit import njit
-from dipc._physics import FAST, sincos
+from dipc._physics import FAST, INLINE, sincos
 
 NAME = "pendubot"
 PARAM_FIELDS = ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g")
@@ -30,30 +30,32 @@ def mass_bias(p, s):
     I2 = p[7]
     g = p[8]
     th1 = s[0]
-    th1d = s[1]
     th2 = s[2]
-    th2d = s[3]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     c12 = c1*c2 - s1*s2
+    th1d = s[1]
+    om1 = th1d
+    th2d = s[3]
+    om2 = om1 + th2d
     w0 = l1*m2
     w1 = d2*w0
     w2 = c2*w1
     w3 = I2 + d2*d2*m2
-    w4 = c1*g
-    w5 = c12*d2*g*m2
-    w6 = s2*w1
+    w4 = s2*w1
+    w5 = om1*om1*w4
+    w6 = c12*d2*m2
     M00 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w2 + w3
     M01 = w2 + w3
     M11 = w3
-    H0 = d1*m1*w4 - 2.0*th1d*th2d*w6 - th2d*th2d*w6 + w0*w4 + w5
-    H1 = th1d*th1d*w6 + w5
+    H0 = g*(c1*d1*m1 + c1*w0 + w6) - om2*om2*w4 + w5
+    H1 = g*w6 + w5
     return ((M00, M01, M11), (H0, H1))
 
 
-@njit(**FAST)
-def deriv(p, s, u):
-    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+@njit(**INLINE)
+def _deriv(p, s, u):
+    """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
     m1 = p[0]
     m2 = p[1]
     l1 = p[2]
@@ -63,24 +65,26 @@ def deriv(p, s, u):
     I2 = p[7]
     g = p[8]
     th1 = s[0]
-    th1d = s[1]
     th2 = s[2]
-    th2d = s[3]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     c12 = c1*c2 - s1*s2
+    th1d = s[1]
+    om1 = th1d
+    th2d = s[3]
+    om2 = om1 + th2d
     w0 = l1*m2
     w1 = d2*w0
     w2 = c2*w1
     w3 = I2 + d2*d2*m2
-    w4 = c1*g
-    w5 = c12*d2*g*m2
-    w6 = s2*w1
+    w4 = s2*w1
+    w5 = om1*om1*w4
+    w6 = c12*d2*m2
     M00 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w2 + w3
     M01 = w2 + w3
     M11 = w3
-    H0 = d1*m1*w4 - 2.0*th1d*th2d*w6 - th2d*th2d*w6 + w0*w4 + w5
-    H1 = th1d*th1d*w6 + w5
+    H0 = g*(c1*d1*m1 + c1*w0 + w6) - om2*om2*w4 + w5
+    H1 = g*w6 + w5
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0
@@ -95,16 +99,22 @@ def deriv(p, s, u):
 
 
 @njit(**FAST)
+def deriv(p, s, u):
+    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+    return _deriv(p, s, u)
+
+
+@njit(**FAST)
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
     hh = 0.5*h
-    k1 = deriv(p, s, u)
+    k1 = _deriv(p, s, u)
     s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3])
-    k2 = deriv(p, s2, u)
+    k2 = _deriv(p, s2, u)
     s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3])
-    k3 = deriv(p, s3, u)
+    k3 = _deriv(p, s3, u)
     s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3])
-    k4 = deriv(p, s4, u)
+    k4 = _deriv(p, s4, u)
     h6 = h/6.0
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
 

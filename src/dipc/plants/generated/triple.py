@@ -6,7 +6,7 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 
 from dipc._jit import njit
-from dipc._physics import FAST, sincos
+from dipc._physics import FAST, INLINE, sincos
 
 NAME = "triple"
 PARAM_FIELDS = ("m0", "m1", "m2", "m3", "l1", "l2", "l3", "d1", "d2", "d3", "I1", "I2", "I3", "g", "b0")
@@ -37,11 +37,8 @@ def mass_bias(p, s):
     b0 = p[14]
     xd = s[1]
     th1 = s[2]
-    th1d = s[3]
     th2 = s[4]
-    th2d = s[5]
     th3 = s[6]
-    th3d = s[7]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     s3, c3 = sincos(th3)
@@ -51,68 +48,60 @@ def mass_bias(p, s):
     c23 = c2*c3 - s2*s3
     s123 = s12*c3 + c12*s3
     c123 = c12*c3 - s12*s3
+    th1d = s[3]
+    om1 = th1d
+    th2d = s[5]
+    om2 = om1 + th2d
+    th3d = s[7]
+    om3 = om2 + th3d
     w0 = d1*m1
-    w1 = l1*s1
-    w2 = d2*m2
-    w3 = d3*m3
-    w4 = s123*w3
-    w5 = l2*m3
-    w6 = s12*w2 + s12*w5 + w4
-    w7 = l1*l1
-    w8 = c2*l1
-    w9 = w2*w8
-    w10 = w5*w8
-    w11 = l1*w3
-    w12 = c23*w11
-    w13 = l2*w3
-    w14 = c3*w13
-    w15 = I3 + d3*d3*m3
-    w16 = I2 + d2*d2*m2 + l2*l2*m3 + 2.0*w14 + w15
-    w17 = w14 + w15
-    w18 = th1d*th1d
-    w19 = c1*w18
-    w20 = l1*w19
-    w21 = c12*w2
-    w22 = th2d*th2d
-    w23 = c12*w5
-    w24 = c123*w3
-    w25 = th3d*th3d
-    w26 = 2.0*th1d
-    w27 = th2d*w26
-    w28 = th3d*w24
-    w29 = 2.0*th2d
-    w30 = l1*s2
-    w31 = w22*w30
-    w32 = s23*w11
-    w33 = s3*w13
-    w34 = w25*w33
-    w35 = w27*w30
-    w36 = th3d*w32
-    w37 = th3d*w33
-    w38 = w26*w37
-    w39 = w29*w37
-    w40 = w18*w30
-    w41 = g*w24 + w18*w32
+    w1 = l1*m2
+    w2 = l1*m3
+    w3 = d2*m2
+    w4 = d3*m3
+    w5 = s123*w4
+    w6 = l2*m3
+    w7 = s12*w3 + s12*w6 + w5
+    w8 = l1*l1
+    w9 = d2*w1
+    w10 = c2*w9
+    w11 = l2*w2
+    w12 = c2*w11
+    w13 = d3*w2
+    w14 = c23*w13
+    w15 = d3*w6
+    w16 = c3*w15
+    w17 = I3 + d3*d3*m3
+    w18 = I2 + d2*d2*m2 + l2*l2*m3 + 2.0*w16 + w17
+    w19 = w16 + w17
+    w20 = om3*om3
+    w21 = c123*w4
+    w22 = om2*om2
+    w23 = om1*om1
+    w24 = l1*w23*(s2*w3 + s2*w6 + s23*w4)
+    w25 = c12*w3 + c12*w6 + w21
+    w26 = s3*w15
+    w27 = w22*w26
     M00 = m0 + m1 + m2 + m3
-    M01 = -m2*w1 - m3*w1 - s1*w0 - w6
-    M02 = -w6
-    M03 = -w4
-    M11 = I1 + d1*d1*m1 + m2*w7 + m3*w7 + 2.0*w10 + 2.0*w12 + w16 + 2.0*w9
-    M12 = w10 + w12 + w16 + w9
-    M13 = w12 + w17
-    M22 = w16
-    M23 = w17
-    M33 = w15
-    H0 = b0*xd - m2*w20 - m3*w20 - w0*w19 - w18*w21 - w18*w23 - w18*w24 - w21*w22 - w21*w27 - w22*w23 - w22*w24 - w23*w27 - w24*w25 - w24*w27 - w26*w28 - w28*w29
-    H1 = c1*d1*g*m1 + c1*g*l1*m2 + c1*g*l1*m3 + c12*d2*g*m2 + c12*g*l2*m3 + c123*d3*g*m3 - w2*w31 - w2*w35 - w22*w32 - w25*w32 - w26*w36 - w27*w32 - w29*w36 - w31*w5 - w34 - w35*w5 - w38 - w39
-    H2 = g*w21 + g*w23 + w2*w40 - w34 - w38 - w39 + w40*w5 + w41
-    H3 = w18*w33 + w22*w33 + w27*w33 + w41
+    M01 = -s1*w0 - s1*w1 - s1*w2 - w7
+    M02 = -w7
+    M03 = -w5
+    M11 = I1 + d1*d1*m1 + m2*w8 + m3*w8 + 2.0*w10 + 2.0*w12 + 2.0*w14 + w18
+    M12 = w10 + w12 + w14 + w18
+    M13 = w14 + w19
+    M22 = w18
+    M23 = w19
+    M33 = w17
+    H0 = b0*xd - c1*w23*(w0 + w1 + w2) - c12*w22*(w3 + w6) - w20*w21
+    H1 = g*(c1*w0 + c1*w1 + c1*w2 + w25) - w20*w4*(l1*s23 + l2*s3) + w22*(d3*l2*m3*s3 - s2*w11 - s2*w9) + w24
+    H2 = g*w25 - w20*w26 + w24 + w27
+    H3 = g*w21 + s23*w13*w23 + w27
     return ((M00, M01, M02, M03, M11, M12, M13, M22, M23, M33), (H0, H1, H2, H3))
 
 
-@njit(**FAST)
-def deriv(p, s, u):
-    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+@njit(**INLINE)
+def _deriv(p, s, u):
+    """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
     m0 = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -129,11 +118,8 @@ def deriv(p, s, u):
     b0 = p[14]
     xd = s[1]
     th1 = s[2]
-    th1d = s[3]
     th2 = s[4]
-    th2d = s[5]
     th3 = s[6]
-    th3d = s[7]
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     s3, c3 = sincos(th3)
@@ -143,62 +129,54 @@ def deriv(p, s, u):
     c23 = c2*c3 - s2*s3
     s123 = s12*c3 + c12*s3
     c123 = c12*c3 - s12*s3
+    th1d = s[3]
+    om1 = th1d
+    th2d = s[5]
+    om2 = om1 + th2d
+    th3d = s[7]
+    om3 = om2 + th3d
     w0 = d1*m1
-    w1 = l1*s1
-    w2 = d2*m2
-    w3 = d3*m3
-    w4 = s123*w3
-    w5 = l2*m3
-    w6 = s12*w2 + s12*w5 + w4
-    w7 = l1*l1
-    w8 = c2*l1
-    w9 = w2*w8
-    w10 = w5*w8
-    w11 = l1*w3
-    w12 = c23*w11
-    w13 = l2*w3
-    w14 = c3*w13
-    w15 = I3 + d3*d3*m3
-    w16 = I2 + d2*d2*m2 + l2*l2*m3 + 2.0*w14 + w15
-    w17 = w14 + w15
-    w18 = th1d*th1d
-    w19 = c1*w18
-    w20 = l1*w19
-    w21 = c12*w2
-    w22 = th2d*th2d
-    w23 = c12*w5
-    w24 = c123*w3
-    w25 = th3d*th3d
-    w26 = 2.0*th1d
-    w27 = th2d*w26
-    w28 = th3d*w24
-    w29 = 2.0*th2d
-    w30 = l1*s2
-    w31 = w22*w30
-    w32 = s23*w11
-    w33 = s3*w13
-    w34 = w25*w33
-    w35 = w27*w30
-    w36 = th3d*w32
-    w37 = th3d*w33
-    w38 = w26*w37
-    w39 = w29*w37
-    w40 = w18*w30
-    w41 = g*w24 + w18*w32
+    w1 = l1*m2
+    w2 = l1*m3
+    w3 = d2*m2
+    w4 = d3*m3
+    w5 = s123*w4
+    w6 = l2*m3
+    w7 = s12*w3 + s12*w6 + w5
+    w8 = l1*l1
+    w9 = d2*w1
+    w10 = c2*w9
+    w11 = l2*w2
+    w12 = c2*w11
+    w13 = d3*w2
+    w14 = c23*w13
+    w15 = d3*w6
+    w16 = c3*w15
+    w17 = I3 + d3*d3*m3
+    w18 = I2 + d2*d2*m2 + l2*l2*m3 + 2.0*w16 + w17
+    w19 = w16 + w17
+    w20 = om3*om3
+    w21 = c123*w4
+    w22 = om2*om2
+    w23 = om1*om1
+    w24 = l1*w23*(s2*w3 + s2*w6 + s23*w4)
+    w25 = c12*w3 + c12*w6 + w21
+    w26 = s3*w15
+    w27 = w22*w26
     M00 = m0 + m1 + m2 + m3
-    M01 = -m2*w1 - m3*w1 - s1*w0 - w6
-    M02 = -w6
-    M03 = -w4
-    M11 = I1 + d1*d1*m1 + m2*w7 + m3*w7 + 2.0*w10 + 2.0*w12 + w16 + 2.0*w9
-    M12 = w10 + w12 + w16 + w9
-    M13 = w12 + w17
-    M22 = w16
-    M23 = w17
-    M33 = w15
-    H0 = b0*xd - m2*w20 - m3*w20 - w0*w19 - w18*w21 - w18*w23 - w18*w24 - w21*w22 - w21*w27 - w22*w23 - w22*w24 - w23*w27 - w24*w25 - w24*w27 - w26*w28 - w28*w29
-    H1 = c1*d1*g*m1 + c1*g*l1*m2 + c1*g*l1*m3 + c12*d2*g*m2 + c12*g*l2*m3 + c123*d3*g*m3 - w2*w31 - w2*w35 - w22*w32 - w25*w32 - w26*w36 - w27*w32 - w29*w36 - w31*w5 - w34 - w35*w5 - w38 - w39
-    H2 = g*w21 + g*w23 + w2*w40 - w34 - w38 - w39 + w40*w5 + w41
-    H3 = w18*w33 + w22*w33 + w27*w33 + w41
+    M01 = -s1*w0 - s1*w1 - s1*w2 - w7
+    M02 = -w7
+    M03 = -w5
+    M11 = I1 + d1*d1*m1 + m2*w8 + m3*w8 + 2.0*w10 + 2.0*w12 + 2.0*w14 + w18
+    M12 = w10 + w12 + w14 + w18
+    M13 = w14 + w19
+    M22 = w18
+    M23 = w19
+    M33 = w17
+    H0 = b0*xd - c1*w23*(w0 + w1 + w2) - c12*w22*(w3 + w6) - w20*w21
+    H1 = g*(c1*w0 + c1*w1 + c1*w2 + w25) - w20*w4*(l1*s23 + l2*s3) + w22*(d3*l2*m3*s3 - s2*w11 - s2*w9) + w24
+    H2 = g*w25 - w20*w26 + w24 + w27
+    H3 = g*w21 + s23*w13*w23 + w27
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0
@@ -231,16 +209,22 @@ def deriv(p, s, u):
 
 
 @njit(**FAST)
+def deriv(p, s, u):
+    """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
+    return _deriv(p, s, u)
+
+
+@njit(**FAST)
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
     hh = 0.5*h
-    k1 = deriv(p, s, u)
+    k1 = _deriv(p, s, u)
     s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3], s[4] + hh*k1[4], s[5] + hh*k1[5], s[6] + hh*k1[6], s[7] + hh*k1[7])
-    k2 = deriv(p, s2, u)
+    k2 = _deriv(p, s2, u)
     s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3], s[4] + hh*k2[4], s[5] + hh*k2[5], s[6] + hh*k2[6], s[7] + hh*k2[7])
-    k3 = deriv(p, s3, u)
+    k3 = _deriv(p, s3, u)
     s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3], s[4] + h*k3[4], s[5] + h*k3[5], s[6] + h*k3[6], s[7] + h*k3[7])
-    k4 = deriv(p, s4, u)
+    k4 = _deriv(p, s4, u)
     h6 = h/6.0
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]), s[4] + h6*(k1[4] + 2.0*k2[4] + 2.0*k3[4] + k4[4]), s[5] + h6*(k1[5] + 2.0*k2[5] + 2.0*k3[5] + k4[5]), s[6] + h6*(k1[6] + 2.0*k2[6] + 2.0*k3[6] + k4[6]), s[7] + h6*(k1[7] + 2.0*k2[7] + 2.0*k3[7] + k4[7]))
 
