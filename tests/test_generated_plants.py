@@ -174,7 +174,17 @@ def test_bad_preset_file_names_the_field(tmp_path, monkeypatch):
     try:
         (tmp_path / "pendubot.toml").write_text(
             "[source]\ncitation = 'x'\n[a]\nm1 = 1.0\nm2 = 'heavy'\n", encoding="utf-8")
+        with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\]: missing l1, "):
+            load_presets("pendubot")
+        (tmp_path / "pendubot.toml").write_text(
+            "[a]\nm1 = 1.0\nm2 = 'heavy'\nl1 = 1\nl2 = 1\nd1 = 1\nd2 = 1\nI1 = 1\nI2 = 1\n"
+            "g = 1\n", encoding="utf-8")
+        chainmod._read_cached.cache_clear()
         with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\] m2 = 'heavy'"):
+            load_presets("pendubot")
+        (tmp_path / "pendubot.toml").write_text("[a]\nm1 = 1.0\nmass = 2\n", encoding="utf-8")
+        chainmod._read_cached.cache_clear()
+        with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\] mass = 2"):
             load_presets("pendubot")
     finally:
         chainmod._read_cached.cache_clear()

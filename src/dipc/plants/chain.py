@@ -180,8 +180,12 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
         values = {}
+        missing = [f for f in fields if f not in table]
+        if missing:
+            raise ParameterError(f"{where}: missing {', '.join(missing)} "
+                                 f"(fields: {', '.join(fields)})")
         for f in fields:
-            v = table.get(f)
+            v = table[f]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise field_error(ParameterError, f"{where} {f}", v, "a finite number")
             values[f] = float(v)
