@@ -140,7 +140,7 @@ TRIPLE = Chain("triple", "cart", 3, (True, True, True, False))
 SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, PENDUBOT, TRIPLE)}
 
 
-def chain(name: str) -> Chain:
+def shipped(name: str) -> Chain:
     """A shipped chain by name."""
     try:
         return SHIPPED[name]
@@ -166,7 +166,7 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
     """The parameter presets of a shipped plant, ``{preset: {field: value}}``, from
     ``dipc/plants/params/<name>.toml`` (its ``[source]`` table is skipped; see
     :func:`load_source`). Every preset must give exactly the chain's parameter fields."""
-    fields = chain(name).param_fields
+    fields = shipped(name).param_fields
     data = _read(name)
     out: dict[str, dict[str, float]] = {}
     for preset, table in data.items():
@@ -215,7 +215,7 @@ def _read_cached(name: str) -> dict:
 def _read(name: str) -> dict:
     import copy
 
-    chain(name)
+    shipped(name)
     return copy.deepcopy(_read_cached(name))
 
 
