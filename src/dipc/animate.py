@@ -20,13 +20,13 @@ four times slower, for the impulsive braking).
 from __future__ import annotations
 
 import math
-import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 from matplotlib.patches import Rectangle
 
+from ._outdir import as_path, atomic_write, check_file
 from .errors import ConfigError, DipcError, field_error
 from .model import positions
 from .params import Params
@@ -352,18 +352,16 @@ MP4_HELP = ("MP4 needs ffmpeg, which was not found: install it with 'pip install
 
 
 def check_output(path, overwrite: bool = False) -> Path:
-    """Refuse an unsupported extension, an MP4 without ffmpeg, or an existing file."""
-    path = Path(path)
+    """Refuse an unsupported extension, an MP4 without ffmpeg, or an existing file (unless
+    ``overwrite=True``), before any frame is drawn."""
+    path = as_path(path, "output")
     ext = path.suffix.lower()
     if ext not in FORMATS:
         raise field_error(ConfigError, "output", str(path),
                           "a file name ending in .gif, .mp4 or .html")
     if ext == ".mp4" and find_ffmpeg() is None:
         raise DipcError(MP4_HELP)
-    if path.exists() and not overwrite:
-        raise field_error(ConfigError, "output", str(path),
-                          "a file that does not exist yet (use --force to overwrite)")
-    return path
+    return check_file(path, overwrite, field="output")
 
 
 def to_html(traj: Trajectory, fps: float = 25, speed: float = 1.0, params: Params | None = None,
@@ -397,9 +395,8 @@ def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
     path = check_output(path, overwrite)
     fps, speed = _check_playback(fps, speed)
     ext = path.suffix.lower()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.partial{ext}")
-    try:
+    # the writers choose the format by the extension: the temporary name keeps it
+    with atomic_write(path, overwrite, keep_suffix=True, field="output") as tmp:
         if ext == ".html":
             tmp.write_text(to_html(traj, fps, speed, params, start, end, dpi=min(dpi, 80)),
                            encoding="utf-8")
@@ -414,10 +411,6 @@ def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
                                           extra_args=["-pix_fmt", "yuv420p", "-vf",
                                                       "scale=trunc(iw/2)*2:trunc(ih/2)*2"])
                     anim.save(str(tmp), writer=writer, dpi=dpi, progress_callback=cb)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

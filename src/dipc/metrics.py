@@ -157,17 +157,12 @@ def to_jsonable(value):
 
 
 def write_json(metrics: dict, path, overwrite: bool = False):
-    """Write ``metrics`` as ``metrics.json`` (NaN → null); refuses to overwrite unless asked."""
+    """Write ``metrics`` as ``metrics.json`` (NaN → null); refuses to overwrite unless
+    ``overwrite=True``. The file appears only when complete."""
     import json
-    import os
-    from pathlib import Path
 
-    from .errors import ConfigError, field_error
+    from ._outdir import as_path, write_text
 
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise field_error(ConfigError, "path", str(path), "a file that does not exist yet (use --force to overwrite)")
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    path = as_path(path, "path")
+    text = json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n"
+    return write_text(path, text, overwrite)

@@ -8,8 +8,9 @@
 
 Every function returns a :class:`matplotlib.figure.Figure` made without pyplot (no global
 state, any backend: a notebook shows it, a script saves it) and saves it when given ``path``;
-the format follows the extension (``.png``, ``.svg``, ``.pdf``). An existing file is replaced,
-like ``savefig``: the ``dipc`` command checks for existing files before it calls these.
+the format follows the extension (``.png``, ``.svg``, ``.pdf``). An existing file is refused
+unless ``overwrite=True`` (like every dipc function that saves), and the file appears only when
+complete.
 E2 comes from :func:`dipc.model.link2_energy`; the parameters from ``params`` or, by default,
 from the trajectory's recorded scenario.
 """
@@ -25,6 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from . import metrics as _metrics
+from ._outdir import as_path, atomic_write
 from .errors import ConfigError, field_error
 from .model import link2_energy
 from .params import PAPER, Params
@@ -227,18 +229,18 @@ def _new_figure(size) -> Figure:
     return fig
 
 
-def save_figure(fig: Figure, path, dpi: int = 150) -> Path:
-    """Save ``fig`` in the format of the extension of ``path`` (.png, .svg or .pdf)."""
-    path = Path(path)
-    check_figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, format=path.suffix[1:].lower())
+def save_figure(fig: Figure, path, dpi: int = 150, overwrite: bool = False) -> Path:
+    """Save ``fig`` in the format of the extension of ``path`` (.png, .svg or .pdf); an
+    existing file is refused unless ``overwrite=True``."""
+    path = check_figure_path(path)
+    with atomic_write(path, overwrite, field="figure") as tmp:
+        fig.savefig(tmp, dpi=dpi, format=path.suffix[1:].lower())
     return path
 
 
 def check_figure_path(path) -> Path:
     """Refuse a figure file name whose extension is not a supported format."""
-    path = Path(path)
+    path = as_path(path, "figure")
     if path.suffix.lower() not in FORMATS:
         raise field_error(ConfigError, "figure", str(path),
                           "a file name ending in " + ", ".join(FORMATS))
@@ -257,7 +259,7 @@ def _title(traj: Trajectory) -> str:
 
 # --------------------------------------------------------------------------- public figures
 
-def fig5(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
+def fig5(traj: Trajectory, path=None, params: Params | None = None, overwrite: bool = False) -> Figure:
     """The paper's Fig. 5 for ``traj``: states, inputs and E2 vs E2T, modes shaded.
 
     Saved to ``path`` when given (format by extension). Returns the figure; its axes are
@@ -270,7 +272,7 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
     fig.suptitle(_title(traj), fontsize=10, y=0.985)
     _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, overwrite=overwrite)
     return fig
 
 
@@ -310,7 +312,7 @@ def _draw_phase(ax, traj: Trajectory) -> LineCollection:
     return lc
 
 
-def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None) -> Figure:
+def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None, overwrite: bool = False) -> Figure:
     """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
     if ax is None:
         fig = _new_figure((6, 5))
@@ -319,11 +321,11 @@ def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax
         fig = ax.figure
     _draw_phase(ax, traj)
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, overwrite=overwrite)
     return fig
 
 
-def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -> Figure:
+def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None, overwrite: bool = False) -> Figure:
     """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
     p = params_of(traj, params)
     if ax is None:
@@ -350,7 +352,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -
     if len(t) and t[-1] > t[0]:
         ax.set_xlim(t[0], t[-1])
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, overwrite=overwrite)
     return fig
 
 
@@ -371,7 +373,7 @@ def _metrics_text(traj: Trajectory) -> str:
     return "\n".join(rows)
 
 
-def overview(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
+def overview(traj: Trajectory, path=None, params: Params | None = None, overwrite: bool = False) -> Figure:
     """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
     p = params_of(traj, params)
     fig = _new_figure((15, 10.5))
@@ -391,7 +393,7 @@ def overview(traj: Trajectory, path=None, params: Params | None = None) -> Figur
     fig.suptitle(_title(traj), fontsize=10, y=0.985)
     _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, overwrite=overwrite)
     return fig
 
 

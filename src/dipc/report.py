@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _outdir, model
 from . import metrics as _metrics
-from . import model
 from .control import SwingUpConfig
 from .errors import ConfigError, field_error
 from .params import PAPER, Params
@@ -182,7 +182,7 @@ def _effective_inertia(params: Params, th2: float) -> float:
 
 
 def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[dict],
-                 timing: dict) -> None:
+                 timing: dict, overwrite: bool = False) -> None:
     m = rows[0].metrics
     p = PAPER
     lines = []
@@ -247,7 +247,7 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
           f"{_f(q['max_abs_x_after_balance'])} | {r.note} |")
     a(f"\nRun time: default run {timing['default']:.3f} s, all isolating runs "
       f"{timing['experiments']:.2f} s, figures {timing['figures']:.2f} s.\n")
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    _outdir.write_text(path, "\n".join(lines) + "\n", overwrite)
 
 
 def _hold_leak(traj: Trajectory) -> float:
@@ -362,8 +362,11 @@ def _why_travel(rows) -> str:
     return "".join(out)
 
 
-def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig) -> None:
+def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig,
+                       overwrite: bool = False) -> None:
     from matplotlib.figure import Figure
+
+    from .plot import save_figure
 
     fig = Figure(figsize=(6, 4))
     ax = fig.add_subplot(1, 1, 1)
@@ -379,7 +382,7 @@ def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig)
     ax.set_ylabel("peak |u2| [N·m]")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120, overwrite=overwrite)
 
 
 def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
@@ -389,16 +392,20 @@ def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
     Existing outputs are not overwritten unless ``force``; nothing is written before all
     targets are known to be free.
     """
-    from . import plot
-
-    out = Path(out_dir)
+    out = _outdir.as_path(out_dir, "--out")
     if out.exists() and not out.is_dir():
         raise field_error(ConfigError, "--out", str(out), "a directory (or a path that does not exist)")
     taken = [n for n in OUTPUTS if (out / n).exists()]
     if taken and not force:
         raise field_error(ConfigError, "--out", str(out),
                           f"a directory without {', '.join(taken)} (or pass --force to overwrite)")
-    out.mkdir(parents=True, exist_ok=True)
+    with _outdir.folder_lock(out, field="--out"):  # one writer at a time
+        return _reproduce_into(out, force, progress)
+
+
+def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
+    from . import plot
+
     say = (lambda msg: print(msg, flush=True)) if progress else (lambda msg: None)
     t0 = time.perf_counter()
     say("dipc reproduce: the paper's run …")
@@ -413,13 +420,13 @@ def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
     m["paper"] = PAPER_RESULTS
     m["maneuver_table"] = man
     say("dipc reproduce: figures …")
-    plot.fig5(base, out / "fig5.png", PAPER)
-    plot.fig5(base, out / "fig5.pdf", PAPER)
-    brake_peaks_figure(man, out / "brake_peaks.png", cfg)
+    plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
+    plot.fig5(base, out / "fig5.pdf", PAPER, overwrite=force)
+    brake_peaks_figure(man, out / "brake_peaks.png", cfg, overwrite=force)
     t3 = time.perf_counter()
-    base.save(out / "trajectory.npz", overwrite=True)
-    _metrics.write_json(m, out / "metrics.json", overwrite=True)
+    base.save(out / "trajectory.npz", overwrite=force)
+    _metrics.write_json(m, out / "metrics.json", overwrite=force)
     write_report(out / "report.md", base, rows, man,
-                 {"default": t1 - t0, "experiments": t2 - t1, "figures": t3 - t2})
+                 {"default": t1 - t0, "experiments": t2 - t1, "figures": t3 - t2}, overwrite=force)
     say(f"dipc reproduce: wrote {', '.join(OUTPUTS)} to {out}")
     return m

@@ -279,11 +279,9 @@ class Scenario:
 
     def save(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise _err("path", str(path), "a file that does not exist yet (use --force to overwrite)")
-        path.write_text(self.to_toml(), encoding="utf-8")
-        return path
+        from ._outdir import write_text
+
+        return write_text(path, self.to_toml(), overwrite)
 
 
 def _preset_name(params: Params) -> str:
@@ -438,7 +436,7 @@ def _sim(t: dict) -> SimConfig:
 def loads(text: str, source: str = "<string>") -> Scenario:
     """A scenario from TOML text."""
     try:
-        data = tomllib.loads(text)
+        data = tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
     return from_dict(data, source)
@@ -451,7 +449,7 @@ def load_scenario(path) -> Scenario:
         what = "a directory" if path.is_dir() else "no such file"
         raise ConfigError(f"scenario = {str(path)!r}: must be an existing TOML file ({what})")
     try:
-        raw = path.read_bytes().decode("utf-8")
+        raw = path.read_bytes().decode("utf-8-sig")  # with or without a byte-order mark
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file (is it a scenario TOML?)") from None
     return loads(raw, str(path))

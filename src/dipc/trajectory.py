@@ -7,17 +7,20 @@ from __future__ import annotations
 
 import json
 import math
-import os
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
+from ._outdir import as_path, atomic_write
 from .errors import ConfigError, field_error
 
 STATE_COLUMNS = ("x", "xd", "th1", "th1d", "th2", "th2d")
 INPUT_COLUMNS = ("u1", "u2")
+_NPZ_KEYS = ("t", "states", "inputs", "modes", "meta")
 
 
 class Event(NamedTuple):
@@ -65,52 +68,74 @@ class Trajectory:
         return self.events_named("mode")
 
     def save(self, path, overwrite: bool = False) -> Path:
-        """Write an NPZ file (exact round trip). Refuses to overwrite unless ``overwrite``."""
-        path = Path(path)
+        """Write an NPZ file (exact round trip). Refuses to overwrite unless ``overwrite``.
+
+        The file appears only when complete (see :mod:`dipc._outdir`)."""
+        path = as_path(path, "path")
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-        if path.exists() and not overwrite:
-            raise field_error(ConfigError, "path", str(path), "a file that does not exist yet (or pass overwrite)")
         meta = {"mode_names": list(self.mode_names), "stop_reason": self.stop_reason,
                 "events": [[e.time, e.name, e.data] for e in self.events],
                 "scenario": self.scenario}
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, t=self.t, states=self.states, inputs=self.inputs, modes=self.modes,
-                 meta=np.array(json.dumps(meta, default=_jsonable)))
-        os.replace(tmp, path)
+        with atomic_write(path, overwrite) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, t=self.t, states=self.states, inputs=self.inputs, modes=self.modes,
+                     meta=np.array(json.dumps(meta, default=_jsonable)))
         return path
 
     @classmethod
     def load(cls, path) -> Trajectory:
-        """Read a trajectory written by :meth:`save`."""
-        path = Path(path)
+        """Read a trajectory written by :meth:`save`; anything else, damaged or truncated files
+        included, is refused with a :class:`dipc.ConfigError` saying what is wrong."""
+        path = as_path(path, "trajectory")
         if not path.is_file():
-            raise field_error(ConfigError, "trajectory", str(path), "an existing .npz file")
+            what = "it is a folder" if path.is_dir() else "no such file"
+            raise field_error(ConfigError, "trajectory", str(path), f"an existing .npz file ({what})")
+
+        def bad(why: str) -> ConfigError:
+            return field_error(ConfigError, "trajectory", str(path),
+                               f"an NPZ written by dipc (Trajectory.save or dipc simulate "
+                               f"--out); {why}")
+
+        if path.stat().st_size == 0:
+            raise bad("this file is empty (0 bytes)")
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+        if magic != b"PK\x03\x04":
+            looks = " (it looks like text, e.g. JSON or CSV)" if magic.isascii() else ""
+            raise bad(f"this file is not an NPZ (zip) archive{looks}")
         try:
             with np.load(path, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                return cls(t=z["t"], states=z["states"], inputs=z["inputs"], modes=z["modes"],
-                           mode_names=tuple(meta["mode_names"]),
-                           events=[Event(float(a), str(b), dict(c)) for a, b, c in meta["events"]],
-                           scenario=meta["scenario"], stop_reason=meta["stop_reason"])
-        except (KeyError, ValueError, OSError) as exc:
-            raise field_error(ConfigError, "trajectory", str(path),
-                              f"an NPZ written by dipc ({type(exc).__name__}: {exc})") from None
+                missing = [k for k in _NPZ_KEYS if k not in z.files]
+                if missing:
+                    raise bad(f"it has no {', '.join(missing)} array")
+                arrays = {k: z[k] for k in _NPZ_KEYS}
+        except ConfigError:
+            raise
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error) as exc:
+            raise bad(f"the file is damaged or truncated ({type(exc).__name__}: {exc})") from None
+        try:
+            meta = json.loads(str(arrays.pop("meta")))
+            mode_names = tuple(str(m) for m in meta["mode_names"])
+            events = [Event(float(a), str(b), dict(c)) for a, b, c in meta["events"]]
+            scenario, stop_reason = meta["scenario"], meta["stop_reason"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise bad(f"its metadata is damaged ({type(exc).__name__}: {exc})") from None
+        if not isinstance(scenario, dict) or not isinstance(stop_reason, str):
+            raise bad("its metadata is damaged (scenario must be a table, stop_reason a name)")
+        _check_arrays(arrays, mode_names, bad)
+        return cls(mode_names=mode_names, events=events, scenario=scenario,
+                   stop_reason=stop_reason, **arrays)
 
     def to_csv(self, path, overwrite: bool = False) -> Path:
         """Write t, the six states, the two inputs and the mode name, with a header row."""
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise field_error(ConfigError, "path", str(path), "a file that does not exist yet (or pass overwrite)")
+        path = as_path(path, "path")
         header = ",".join(("t",) + STATE_COLUMNS + INPUT_COLUMNS + ("mode",))
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "w", encoding="utf-8") as fh:
+        with atomic_write(path, overwrite) as tmp, open(tmp, "w", encoding="utf-8") as fh:
             fh.write(header + "\n")
             for i in range(len(self.t)):
                 row = [repr(float(self.t[i]))] + [repr(float(v)) for v in self.states[i]]
                 row += [repr(float(v)) for v in self.inputs[i]] + [self.mode_at(i)]
                 fh.write(",".join(row) + "\n")
-        os.replace(tmp, path)
         return path
 
     def __repr__(self) -> str:
@@ -125,6 +150,28 @@ class Trajectory:
         m = summary(self)
         rows = "".join(f"<tr><td>{k}</td><td>{_fmt(v)}</td></tr>" for k, v in m.items())
         return f"<b>{repr(self)}</b><table>{rows}</table>"
+
+
+def _check_arrays(a: dict, mode_names: tuple, bad) -> None:
+    """Shapes and types of the arrays of a loaded trajectory (what every reader relies on)."""
+    t, states, inputs, modes = a["t"], a["states"], a["inputs"], a["modes"]
+    for name, arr, kinds in (("t", t, "f"), ("states", states, "f"), ("inputs", inputs, "f"),
+                             ("modes", modes, "iu")):
+        if arr.dtype.kind not in kinds:
+            raise bad(f"its {name} array holds {arr.dtype} values, not "
+                      f"{'integers' if name == 'modes' else 'floating-point numbers'}")
+    if t.ndim != 1 or t.size == 0:
+        raise bad(f"its t array must be one-dimensional with at least one sample (shape {t.shape})")
+    n = t.size
+    for name, arr, shape in (("states", states, (n, 6)), ("inputs", inputs, (n, 2)),
+                             ("modes", modes, (n,))):
+        if arr.shape != shape:
+            raise bad(f"its {name} array has shape {arr.shape}, not {shape} for {n} samples of t")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise bad("its times t are not finite and in increasing order")
+    if modes.size and (modes.min() < -1 or modes.max() >= len(mode_names)):
+        raise bad(f"its modes must be codes in [-1, {len(mode_names) - 1}] into its "
+                  f"{len(mode_names)} mode names")
 
 
 def _fmt(v):
