@@ -257,7 +257,7 @@ def _toml_loads(text: str, source: str) -> dict:
             raise ConfigError("reading study files on Python 3.10 needs 'tomli' "
                               "(pip install tomli), or use Python ≥ 3.11") from None
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
 
@@ -278,7 +278,7 @@ def load_study(source) -> StudySpec:
         raise spec_error("study", src, "an existing study file (.toml) or builtin:NAME "
                          f"({', '.join(BUILTIN)})")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # with or without a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise spec_error("study", src, f"a readable UTF-8 file ({exc})") from None
     return parse_study(text, str(path))
