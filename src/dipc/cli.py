@@ -10,6 +10,7 @@ progress line on stderr when it is a terminal (never with ``--quiet``).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -23,7 +24,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from . import __version__
+from . import __version__, _outdir
 from ._progress import Progress, wanted
 from .errors import DipcError
 
@@ -50,8 +51,7 @@ class DipcGroup(click.Group):
         except click.exceptions.UsageError as exc:
             msg = exc.format_message()
             if "unexpected extra argument" in msg:
-                msg += (" (give the start state as one comma-separated value, e.g. "
-                        "--initial-state=0,0,1.45,0,-2*pi/3,0)")
+                msg += _EXTRA_HINT.get(getattr(exc.ctx, "info_name", None), "")
             where = exc.ctx.command_path if exc.ctx is not None else "dipc"
             _fail(f"{msg} (see '{where} --help')", 2)
             code = 2
@@ -82,6 +82,13 @@ class DipcGroup(click.Group):
         if standalone_mode:
             sys.exit(code)
         return code
+
+
+_STATE_HINT = (" (give the start state as one comma-separated value, e.g. "
+               "--initial-state=0,0,1.45,0,-2*pi/3,0)")
+_FILE_HINT = " (one run at a time; give the output file with -o FILE)"
+_EXTRA_HINT = {"simulate": _STATE_HINT, "info": _STATE_HINT, "plot": _FILE_HINT,
+               "animate": _FILE_HINT}
 
 
 def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
@@ -246,14 +253,39 @@ def _show_value(v) -> str:
 
 
 def _resolve_traj(path: str) -> Path:
-    p = Path(path)
+    p = _outdir.as_path(path, "TRAJ")
     if p.is_dir():
         cand = p / "trajectory.npz"
         if not cand.is_file():
-            raise DipcError(f"trajectory = {str(p)!r}: must be a .npz file or a run directory "
-                            f"holding trajectory.npz (none in it)")
+            raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder holding "
+                            f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
+                            f"writes one)")
         return cand
+    if p.suffix.lower() != ".npz" and p.is_file():
+        raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder (this is "
+                        f"a {p.suffix or 'extensionless'} file; give its folder or the "
+                        f"trajectory.npz next to it)")
     return p
+
+
+class _OutPath(click.Path):
+    """A click.Path that refuses an empty name (which would mean the current folder)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and not value.strip():
+            self.fail("must be a name, not empty (give '.' to mean the current folder)", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+def _check_outputs(folders=(), files=(), force: bool = False) -> None:
+    """Before any work: every output folder and file can be written, no output file exists
+    (unless --force), and no other process is writing into those folders."""
+    for opt, folder in folders:
+        _outdir.check_folder(folder, opt)
+        _outdir.ensure_not_locked(folder, opt)
+    _refuse_existing([p for _, p in files], force)
+    for opt, path in files:
+        _outdir.check_file(path, overwrite=True, field=opt)
 
 
 def _refuse_existing(paths, force: bool) -> None:
@@ -278,9 +310,9 @@ Examples:
 Writes DIR/trajectory.npz, DIR/trajectory.csv, DIR/metrics.json, DIR/scenario.toml (and
 --figure); without --out it only prints the summary.""")
 @_scenario_options
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
+@click.option("--out", type=_OutPath(file_okay=False, path_type=Path), metavar="DIR",
               help="Output directory (created if missing).")
-@click.option("--figure", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("--figure", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
               help="Also draw the overview figure (Fig. 5 + phase portrait) to FILE "
                    "(.png, .svg or .pdf; a path as given, not inside --out).")
 @click.option("--print-scenario", is_flag=True,
@@ -295,24 +327,32 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
-    from . import metrics
-
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
         return
-    targets = []
+    files = []
     if out is not None:
-        if out.exists() and not out.is_dir():
-            raise DipcError(f"--out {str(out)!r}: must be a directory (a file of that name exists)")
-        targets = [out / n for n in ("trajectory.npz", "trajectory.csv", "metrics.json",
-                                     "scenario.toml")]
+        files = [("--out", out / n) for n in RUN_FILES]
     if figure is not None:
         from .plot import check_figure_path
 
         check_figure_path(figure)
-        targets.append(figure)
-    _refuse_existing(targets, force)
+        files.append(("--figure", figure))
+    _check_outputs([("--out", out)] if out is not None else [], files, force)
+
+    with contextlib.ExitStack() as hold:
+        if out is not None:  # one writer at a time: a second one is refused, not mixed in
+            hold.enter_context(_outdir.folder_lock(out, field="--out"))
+        _simulate_and_write(sc, out, figure, force, quiet)
+
+
+#: the files ``dipc simulate --out DIR`` writes
+RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml")
+
+
+def _simulate_and_write(sc, out, figure, force, quiet) -> None:
+    from . import metrics
 
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
@@ -327,16 +367,15 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
                 f"before balance)")
     written = []
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
         written.append(traj.save(out / "trajectory.npz", overwrite=force))
         written.append(traj.to_csv(out / "trajectory.csv", overwrite=force))
         written.append(metrics.write_json(m, out / "metrics.json", overwrite=force))
-        written.append(sc.save(out / "scenario.toml", overwrite=True))
+        written.append(sc.save(out / "scenario.toml", overwrite=force))
     if figure is not None:
         from .plot import overview
 
         with Progress("drawing", wanted(quiet)):
-            overview(traj, figure)
+            overview(traj, figure, overwrite=force)
         written.append(figure)
     if written:
         _say(quiet, "wrote " + ", ".join(str(p) for p in written))
@@ -351,7 +390,7 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
 Example:
   dipc reproduce --out reproduce-out
   # then open reproduce-out/report.md""")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
+@click.option("--out", type=_OutPath(file_okay=False, path_type=Path), metavar="DIR",
               required=True, help="Output directory (created if missing).")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
@@ -366,8 +405,7 @@ def reproduce(out, force, quiet):
             raise
         raise _Unavailable("dipc reproduce needs the module dipc.report, which this "
                            "installation does not have") from None
-    if out.exists() and not out.is_dir():
-        raise DipcError(f"--out {str(out)!r}: must be a directory (a file of that name exists)")
+    _check_outputs([("--out", out)])
     result = report.reproduce(out, force=force, progress=wanted(quiet))
     if not quiet:
         click.echo(f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
@@ -383,7 +421,7 @@ Examples:
   dipc plot run1 -o run1/overview.png          # a run directory or its trajectory.npz
   dipc plot run1/trajectory.npz -o fig5.pdf --kind fig5""")
 @click.argument("trajectory", metavar="TRAJ")
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("-o", "--output", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
               help="Figure file: .png, .svg or .pdf (default: TRAJ with .png).")
 @click.option("--kind", type=click.Choice(["overview", "fig5", "phase", "energy"]),
               default="overview", show_default=True,
@@ -401,12 +439,12 @@ def plot(trajectory, output, kind, force, quiet):
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".png")
     P.check_figure_path(output)
-    _refuse_existing([output], force)
+    _check_outputs(files=[("--output", output)], force=force)
     traj = Trajectory.load(src)
     draw = {"overview": P.overview, "fig5": P.fig5, "phase": P.phase_portrait,
             "energy": P.energy}[kind]
     with Progress("drawing", wanted(quiet)):
-        draw(traj, output)
+        draw(traj, output, overwrite=force)
     _say(quiet, f"wrote {output}")
 
 
@@ -419,7 +457,7 @@ Examples:
   dipc animate run1 -o swing.html --end 3           # plays offline in a browser
   dipc animate run1/trajectory.npz -o swing.mp4 --speed 0.25 --fps 30   # needs ffmpeg""")
 @click.argument("trajectory", metavar="TRAJ")
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("-o", "--output", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
               help="Animation file: .gif, .mp4 or .html (default: TRAJ with .gif).")
 @click.option("--fps", type=float, default=25, show_default=True, help="Frames per second.")
 @click.option("--speed", type=float, default=1.0, show_default=True,
@@ -440,7 +478,7 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".gif")
     A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
-    _refuse_existing([output], force)
+    _check_outputs(files=[("--output", output)], force=force)
     traj = Trajectory.load(src)
     n = len(A.frame_indices(traj, fps, speed, start, end))
     with Progress("rendering frames", wanted(quiet)) as prog:

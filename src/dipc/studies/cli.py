@@ -18,6 +18,7 @@ from pathlib import Path
 
 import click
 
+from .. import _outdir
 from ..errors import ConfigError, DipcError
 
 
@@ -82,7 +83,7 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     if print_text:
         click.echo(spec.text, nl=False)
         return 0
-    outp = Path(out) if out is not None else Path("results") / spec.name
+    outp = _outdir.as_path(out, "--out") if out is not None else Path("results") / spec.name
     if check:
         if spec.kind == "roa":
             click.echo(f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
@@ -99,20 +100,18 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
                    f"{plan.chunk_size} ({per}); {spec.duration:g} s each; hash {spec.short_hash}")
         return 0
     if report_only:
-        from .store import read_table
+        from .store import read_json, read_table
 
-        table = read_table(outp)
-        if spec.kind == "roa":
-            import json
+        with _outdir.folder_lock(outp, field="--out"):
+            table = read_table(outp)
+            if spec.kind == "roa":
+                from .summary import write_roa_report
 
-            from .summary import write_roa_report
+                write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
+            else:
+                from .summary import write_report
 
-            levels = json.loads((outp / "roa.json").read_text(encoding="utf-8"))
-            write_roa_report(outp, spec, table, levels)
-        else:
-            from .summary import write_report
-
-            write_report(outp, spec, table)
+                write_report(outp, spec, table)
         if not quiet:
             click.echo(f"report: {outp / 'report.md'}")
         return 0

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _outdir
 from ..errors import ConfigError
 from .executors import Executor, LocalExecutor
 from .runner import run_chunk, validate_plan
@@ -112,9 +113,16 @@ def run_study(study, out=None, executor: Executor | None = None, force: bool = F
     unless ``quiet``. Returns the consolidated table and what was done.
     """
     spec = study if isinstance(study, StudySpec) else load_study(study)
-    out = Path(out) if out is not None else default_out(spec)
+    out = _outdir.as_path(out, "out") if out is not None else default_out(spec)
     if progress is None:
         progress = show_progress(quiet)
+    # the whole study holds the folder: a second study (or command) on it is refused
+    with _outdir.folder_lock(out):
+        return _run_locked(spec, out, executor, force, report, progress)
+
+
+def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
+                progress: bool) -> StudyResult:
     if spec.kind == "roa":
         from .roa import run_roa_study
 

@@ -6,23 +6,28 @@ Layout of ``OUT/``::
     manifest.json       study hash, name, kind, package version, runs, chunks
     parts/NAME.parquet  one per finished chunk, written to a temporary name then renamed
     results.parquet     every run, one row each, sorted by run (written the same way)
-    report.md, figures/ the summary
+    report.md, summary.json, figures/   the summary
 
-Nothing is ever half-written: every file is written to ``*.tmp`` and moved into place with
-``os.replace`` (atomic on one file system), so an interrupted study leaves only complete parts
-(and maybe a stray ``*.tmp``, removed on the next start). The folder belongs to one study: a
-different study file (another hash) is refused unless ``force`` discards the old results.
+Nothing is ever half-written: every file is written under a temporary name of its own and
+moved into place in one step (:mod:`dipc._outdir`), so an interrupted study leaves only complete
+parts (and maybe a stray temporary file, removed on the next start). A running study holds the
+folder's lock (``.dipc-lock``): a second study or command on the same folder is refused.
+
+The folder belongs to one study: a different study file (another hash) is refused unless
+``force`` discards the old results, and a non-empty folder that is not a study's (no
+manifest.json) is refused unless ``force``. A study only ever deletes what it wrote: the
+manifest lists the files it wrote (``files``), and its parts carry its metadata.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
 
+from .. import _outdir
 from ..errors import ConfigError
 
 META_STUDY = b"dipc.study"
@@ -64,23 +69,101 @@ def to_table(columns: dict, metadata: dict | None = None):
     return table
 
 
-def write_table_atomic(table, path: Path) -> Path:
+#: the files a study writes at the top of its folder (a folder of dipc 0.1 kept no list)
+STUDY_FILES = ("manifest.json", "study.toml", "results.parquet", "roa.json", "report.md",
+               "summary.json")
+
+
+def write_table_atomic(table, path: Path, record: bool = True) -> Path:
+    """Write a Parquet file in one step (flushed to disk first); listed in the study's
+    manifest when ``record`` and the folder is a study's."""
     _, pq = _pa()
     path = Path(path)
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    with open(tmp, "rb") as fh:  # the data is on disk before the name says it is finished
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    with _outdir.atomic_write(path, overwrite=True, fsync=True) as tmp:
+        pq.write_table(table, tmp)
+    if record:
+        record_written(path)
     return path
 
 
 def write_text_atomic(path: Path, text: str) -> Path:
-    path = Path(path)
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    """Write a text file in one step; listed in the study's manifest (if it is a study's)."""
+    path = _outdir.write_text(path, text, overwrite=True)
+    record_written(path)
     return path
+
+
+def save_figure(fig, path: Path, **kw) -> str:
+    """Save a report figure in one step (listed in the manifest); returns its file name."""
+    path = Path(path)
+    with _outdir.atomic_write(path, overwrite=True) as tmp:
+        fig.savefig(tmp, format=path.suffix[1:].lower(), **kw)
+    record_written(path)
+    return path.name
+
+
+def _study_root(path: Path) -> Path | None:
+    """The study folder a written file belongs to: its folder, or the folder above figures/."""
+    for root in (path.parent, path.parent.parent if path.parent.name == "figures" else None):
+        if root is not None and (root / "manifest.json").is_file():
+            return root
+    return None
+
+
+def _read_manifest(root: Path) -> dict | None:
+    try:
+        man = json.loads((root / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return man if isinstance(man, dict) else None
+
+
+def written_files(man: dict | None) -> list[str]:
+    """The files (relative to the folder) the study of manifest ``man`` wrote."""
+    if not man:
+        return []
+    files = man.get("files")
+    if isinstance(files, list):
+        return [str(f) for f in files]
+    return list(STUDY_FILES)  # dipc 0.1 kept no list: its fixed files, not its figures
+
+
+def record_written(path) -> None:
+    """Add ``path`` to the list of files its study folder's manifest says the study wrote."""
+    path = Path(path)
+    root = _study_root(path)
+    if root is None or (path.name == "manifest.json" and path.parent == root):
+        return
+    man = _read_manifest(root)
+    if man is None:
+        return
+    rel = path.relative_to(root).as_posix()
+    files = written_files(man)
+    if rel not in files:
+        man["files"] = files + [rel]
+        _outdir.write_text(root / "manifest.json", json.dumps(man, indent=2) + "\n",
+                           overwrite=True)
+
+
+def remove_written(root, under: str = "") -> None:
+    """Delete the files the study in ``root`` wrote whose names start with ``under`` (e.g.
+    ``"figures/"``), and drop them from its manifest; nothing else is touched."""
+    root = Path(root)
+    man = _read_manifest(root)
+    if man is None:
+        return
+    files = written_files(man)
+    gone = [f for f in files if f.startswith(under) and f != "manifest.json"]
+    for f in gone:
+        with contextlib.suppress(OSError):
+            (root / f).unlink()
+    if under and (root / under).is_dir():
+        with contextlib.suppress(OSError):
+            (root / under).rmdir()  # only if empty
+    if gone:
+        man["files"] = [f for f in files if f not in gone]
+        _outdir.write_text(root / "manifest.json", json.dumps(man, indent=2) + "\n",
+                           overwrite=True)
 
 
 def read_table(path):
@@ -92,7 +175,37 @@ def read_table(path):
     if not p.is_file():
         raise ConfigError(f"results = {str(p)!r}: must be an existing results.parquet "
                           "(run the study first)")
-    return pq.read_table(p)
+    try:
+        return pq.read_table(p)
+    except Exception as exc:  # noqa: BLE001 - pyarrow's ArrowInvalid, OSError, …: a damaged file
+        raise ConfigError(f"results = {str(p)!r}: is damaged ({type(exc).__name__}: "
+                          f"{_one_line(exc)}): run the study again with the same folder (not "
+                          "--report-only) to rebuild it from its parts") from None
+
+
+def read_json(path) -> dict:
+    """A JSON file of a study folder (e.g. roa.json); missing or damaged: a ConfigError."""
+    p = Path(path)
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{p.name} = {str(p)!r}: must exist (run the study first)") from None
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{p.name} = {str(p)!r}: is damaged ({_one_line(exc)}): run the study "
+                          "again with the same folder (not --report-only) to rebuild it") from None
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split())[:200]
+
+
+def _is_study_part(path: Path) -> bool:
+    """A Parquet file a study wrote (it carries the study's metadata)."""
+    _, pq = _pa()
+    try:
+        return META_STUDY in (pq.read_schema(path).metadata or {})
+    except Exception:  # noqa: BLE001 - unreadable: not provably the study's, so it stays
+        return False
 
 
 class StudyStore:
@@ -109,57 +222,95 @@ class StudyStore:
     def open(self, force: bool = False, extra: dict | None = None) -> bool:
         """Create or reopen the folder. Returns True when earlier results are reused.
 
-        Raises ConfigError if the folder holds another study's results (unless ``force``).
+        Raises ConfigError if the folder holds another study's results, has a damaged
+        manifest, or is a non-empty folder that is not a study's (unless ``force``). Call it
+        with the folder locked (:func:`dipc._outdir.folder_lock`).
         """
         if self.root.exists() and not self.root.is_dir():
             raise ConfigError(f"out = {str(self.root)!r}: must be a folder (it is a file)")
-        old = self.manifest()
-        if old is None and self.root.is_dir() and any(self.root.iterdir()) and not force:
-            if (self.root / "parts").exists() or self.results.exists():
-                raise ConfigError(f"out = {str(self.root)!r}: holds study results without a "
-                                  "manifest.json: must be a new folder, or pass --force to "
-                                  "discard them")
+        try:
+            old = self.manifest()
+        except ConfigError:
+            if not force:
+                raise
+            old = None
+        if old is None and self.root.is_dir() and not force:
+            foreign = sorted(p.name for p in self.root.iterdir() if not _outdir.is_own_file(p.name))
+            if foreign:
+                more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+                raise ConfigError(
+                    f"out = {str(self.root)!r}: is not a study's folder (it has no manifest.json "
+                    f"but holds {', '.join(foreign[:3])}{more}): must be a new or empty folder, "
+                    "or pass --force to write the study into it (a study never deletes files it "
+                    "did not write)")
         reuse = old is not None and old.get("study_hash") == self.spec.hash
         if old is not None and not reuse:
             if not force:
                 raise ConfigError(
                     f"out = {str(self.root)!r}: holds results of a different study file "
-                    f"(study hash {old.get('study_hash', '?')[:12]}, this file "
+                    f"(study hash {str(old.get('study_hash', '?'))[:12]}, this file "
                     f"{self.spec.short_hash}): must be a new folder, or pass --force to "
                     "discard the old results")
-        if force:  # start over: whatever the folder held goes
+        if force:  # start over: what the study wrote goes, nothing else
             self.clear()
             old, reuse = None, False
         self.root.mkdir(parents=True, exist_ok=True)
         self.parts.mkdir(exist_ok=True)
-        for tmp in list(self.parts.glob("*.tmp")) + list(self.root.glob("*.tmp")):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
+        _outdir.remove_temps(self.root)  # leftovers of an interrupted study (we hold the lock)
+        _outdir.remove_temps(self.parts)
         man = {"study_hash": self.spec.hash, "name": self.spec.name, "kind": self.spec.kind,
                "dipc_version": version(), "source": self.spec.source}
         if extra:
             man.update(extra)
+        files = written_files(old) if reuse else []
+        man["files"] = list(dict.fromkeys(["manifest.json", "study.toml"] + files))
         if old != man:
-            write_text_atomic(self.manifest_path, json.dumps(man, indent=2) + "\n")
+            _outdir.write_text(self.manifest_path, json.dumps(man, indent=2) + "\n",
+                               overwrite=True)
         if not (self.root / "study.toml").exists() or not reuse:
             write_text_atomic(self.root / "study.toml", self.spec.text)
         return reuse
 
     def clear(self) -> None:
-        for name in ("parts", "figures"):
-            if (self.root / name).is_dir():
-                shutil.rmtree(self.root / name)
-        for name in ("results.parquet", "manifest.json", "report.md", "study.toml", "roa.json"):
-            if (self.root / name).exists():
-                (self.root / name).unlink()
+        """Delete what the study in this folder wrote (its listed files and its parts), and
+        nothing else; a damaged manifest lists nothing, so then only the parts go."""
+        man = _read_manifest(self.root)
+        for rel in written_files(man):
+            p = self.root / rel
+            if p.is_file() and p.resolve().is_relative_to(self.root.resolve()):
+                with contextlib.suppress(OSError):
+                    p.unlink()
+        if self.parts.is_dir():
+            for p in self.parts.glob("*.parquet"):
+                if _is_study_part(p):
+                    with contextlib.suppress(OSError):
+                        p.unlink()
+        for sub in (self.parts, self.root / "figures"):
+            with contextlib.suppress(OSError):
+                sub.rmdir()  # only if empty
 
     def manifest(self) -> dict | None:
+        """The folder's manifest; None if it has none. A damaged one raises ConfigError (it is
+        not the same as none: the folder is a study's)."""
         try:
-            return json.loads(self.manifest_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            text = self.manifest_path.read_text(encoding="utf-8")
+        except FileNotFoundError:
             return None
+        except (OSError, UnicodeDecodeError) as exc:
+            why = getattr(exc, "strerror", None) or exc
+            return self._damaged(f"unreadable: {why}")
+        try:
+            man = json.loads(text)
+        except ValueError as exc:
+            return self._damaged(f"not valid JSON: {exc}")
+        if not isinstance(man, dict) or not isinstance(man.get("study_hash"), str):
+            return self._damaged("no study_hash")
+        return man
+
+    def _damaged(self, why: str):
+        raise ConfigError(f"out = {str(self.root)!r}: its manifest.json is damaged ({why}): "
+                          "restore it, or pass --force to start the study over (only the files "
+                          "and parts the study wrote are deleted)")
 
     # -- parts ------------------------------------------------------------------------------
     def metadata(self) -> dict:
@@ -171,7 +322,9 @@ class StudyStore:
         return self.parts / f"{name}.parquet"
 
     def write_part(self, name: str, columns: dict) -> Path:
-        return write_table_atomic(to_table(columns, self.metadata()), self.part_path(name))
+        # parts are known by their metadata, not listed (there may be thousands)
+        return write_table_atomic(to_table(columns, self.metadata()), self.part_path(name),
+                                  record=False)
 
     def read_part(self, name: str, expect_rows: int | None = None):
         """A finished part, or None when it is missing, unreadable or of another study."""

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .axes import AXES
-from .store import version, write_text_atomic
+from .store import remove_written, save_figure, version, write_text_atomic
 
 MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
@@ -46,11 +46,7 @@ def _figure(w=6.4, h=4.0):
 
 
 def _save(fig, path: Path) -> str:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, bbox_inches="tight")
-    tmp.replace(path)
-    return path.name
+    return save_figure(fig, path, bbox_inches="tight")
 
 
 def _label(axis: str, rel: bool = False) -> str:
@@ -128,7 +124,7 @@ def write_report(out, spec, table) -> dict:
     """report.md, summary.json and figures/ for a sweep study; returns the summary dict."""
     out = Path(out)
     figs = out / "figures"
-    _clear_figures(figs)
+    remove_written(out, "figures/")  # the figures of an earlier report, and only those
     cols = _columns(table)
     succ = cols["success"].astype(bool)
     n = len(succ)
@@ -211,16 +207,6 @@ def write_report(out, spec, table) -> dict:
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
     return summ
-
-
-def _clear_figures(figs: Path) -> None:
-    """Drop the figures of an earlier report (the folder is the report's own)."""
-    if figs.is_dir():
-        for f in figs.glob("*.png"):
-            try:
-                f.unlink()
-            except OSError:
-                pass
 
 
 def _jsonable(v):
@@ -478,7 +464,7 @@ def _distributions(cols, succ, path: Path) -> str | None:
 
 def write_roa_report(out, spec, table, levels: dict) -> dict:
     out = Path(out)
-    _clear_figures(out / "figures")
+    remove_written(out, "figures/")
     lines = [f"# Region of attraction: {spec.summary.get('title', spec.name)}", ""]
     if spec.description:
         lines += [spec.description.strip(), ""]
