@@ -43,9 +43,7 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     dipc.metrics.write_json(m, args.out / "metrics.json", overwrite=args.force)
     fig_path = args.out / "fig5.png"
-    if fig_path.exists() and not args.force:
-        raise SystemExit(f"{fig_path} exists; pass --force to overwrite")
-    dipc.plot.fig5(traj, fig_path)
+    dipc.plot.fig5(traj, fig_path, overwrite=args.force)
     print(f"wrote {args.out / 'metrics.json'} and {fig_path}")
     return 0
 

@@ -39,7 +39,8 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 LOCK_NAME = ".dipc-lock"
-_TEMP_RE = re.compile(r"^\..+\.\d+-[0-9a-f]{8}\.tmp(\.[A-Za-z0-9]+)?$")
+_PROBE = ".dipc-probe-"
+_TEMP_RE = re.compile(r"^(\..+\.\d+-[0-9a-f]{8}\.tmp(\.[A-Za-z0-9]+)?|\.dipc-probe-.+)$")
 
 
 class FolderBusy(ConfigError):
@@ -64,7 +65,8 @@ def temp_path(path, keep_suffix: bool = False) -> Path:
 
 
 def is_temp(path) -> bool:
-    """True for a name made by :func:`temp_path` (a leftover of an interrupted write)."""
+    """True for a name made by :func:`temp_path` or the write test of :func:`check_folder`
+    (a leftover of an interrupted write)."""
     return bool(_TEMP_RE.match(Path(path).name))
 
 
@@ -85,7 +87,7 @@ def check_folder(folder, field: str = "out") -> Path:
         raise field_error(ConfigError, field, str(folder),
                           f"a folder that can be created ({base} is a file)")
     try:  # the only reliable test (permissions, read-only mounts, root, ACLs): try it
-        fd, probe = tempfile.mkstemp(prefix=".dipc-probe-", dir=base)
+        fd, probe = tempfile.mkstemp(prefix=_PROBE, dir=base)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
@@ -191,7 +193,8 @@ def _key(folder: Path) -> str:
 def _holder_text(fd: int | None, lock_path: Path) -> str:
     try:
         if fd is not None:
-            raw = os.pread(fd, 4096, 0)
+            os.lseek(fd, 0, os.SEEK_SET)
+            raw = os.read(fd, 4096)
         else:
             raw = lock_path.read_bytes()[:4096]
         info = json.loads(raw.decode("utf-8"))
@@ -280,7 +283,8 @@ class FolderLock:
             info = {"pid": os.getpid(), "host": socket.gethostname(), "command": self.what,
                     "since": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
             os.ftruncate(fd, 0)
-            os.pwrite(fd, (json.dumps(info) + "\n").encode("utf-8"), 0)
+            os.lseek(fd, 0, os.SEEK_SET)
+            os.write(fd, (json.dumps(info) + "\n").encode("utf-8"))
         except FolderBusy:
             self._remove_if_created()
             raise
