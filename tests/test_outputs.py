@@ -344,6 +344,17 @@ def test_damaged_trajectory_is_one_line_in_the_cli(kind, tmp_path, npz, traj):
         assert "pickle" not in line and "interrupted" not in line and str(p.name) in line
 
 
+def test_a_file_that_ends_early_is_not_reported_as_interrupted(tmp_path, npz, monkeypatch):
+    """click turns any EOFError into Abort; the command must not call it a Ctrl-C (exit 130)."""
+    def early(path):
+        raise EOFError("No data left in file")
+
+    monkeypatch.setattr(dipc.Trajectory, "load", staticmethod(early))
+    res = run("plot", npz, "-o", tmp_path / "o.png")
+    assert res.exit_code == 1 and "interrupted" not in res.stderr, res.stderr
+    assert "EOFError" in res.stderr
+
+
 def test_scenario_and_study_files_may_start_with_a_byte_order_mark(tmp_path):
     from dipc.scenario import load_scenario
     from dipc.studies.spec import load_study

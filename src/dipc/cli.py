@@ -66,19 +66,17 @@ class DipcGroup(click.Group):
             name = f": {exc.filename}" if exc.filename else ""
             _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
             code = 2
-        except (KeyboardInterrupt, click.exceptions.Abort):
-            _fail("interrupted", 130, prefix="dipc: ")
-            code = 130
+        except (KeyboardInterrupt, click.exceptions.Abort) as exc:
+            if isinstance(exc.__cause__, EOFError):  # click calls an EOFError an Abort: it is
+                code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
+            else:
+                _fail("interrupted", 130, prefix="dipc: ")
+                code = 130
         except _Unavailable as exc:
             _fail(str(exc), 1)
             code = 1
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
-            if os.environ.get("DIPC_DEBUG"):
-                traceback.print_exc()
-            _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
-                  f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
-                  prefix="dipc: internal error: ")
-            code = 1
+            code = _internal_error(exc)
         if standalone_mode:
             sys.exit(code)
         return code
@@ -89,6 +87,15 @@ _STATE_HINT = (" (give the start state as one comma-separated value, e.g. "
 _FILE_HINT = " (one run at a time; give the output file with -o FILE)"
 _EXTRA_HINT = {"simulate": _STATE_HINT, "info": _STATE_HINT, "plot": _FILE_HINT,
                "animate": _FILE_HINT}
+
+
+def _internal_error(exc: BaseException) -> int:
+    if os.environ.get("DIPC_DEBUG"):
+        traceback.print_exception(type(exc), exc, exc.__traceback__)
+    _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
+          f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
+          prefix="dipc: internal error: ")
+    return 1
 
 
 def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
