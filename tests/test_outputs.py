@@ -257,6 +257,20 @@ def test_study_deletes_only_what_it_wrote(tmp_path):
     assert (out / "figures" / "mine.png").read_bytes() == before["figures/mine.png"]
 
 
+def test_a_manifest_cannot_make_a_study_delete_outside_its_folder(tmp_path):
+    from dipc.studies import InlineExecutor, run_study
+
+    out, outside = tmp_path / "out", tmp_path / "outside.txt"
+    outside.write_text("keep me")
+    run_study(_study(tmp_path), out, InlineExecutor(), report=False)
+    man = json.loads((out / "manifest.json").read_text())
+    man["files"] += ["../outside.txt", str(outside)]
+    (out / "manifest.json").write_text(json.dumps(man))
+    other = _study(tmp_path, STUDY.replace("seed = 3", "seed = 5"), "t.toml")
+    run_study(other, out, InlineExecutor(), force=True, report=False)
+    assert outside.read_text() == "keep me"
+
+
 def test_damaged_manifest_is_reported_as_damaged(tmp_path, capsys):
     from dipc.studies import InlineExecutor, run_study
     from dipc.studies.cli import study_command

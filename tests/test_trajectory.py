@@ -82,6 +82,15 @@ def test_load_refuses_missing_or_foreign_files(tmp_path):
         dipc.Trajectory.load(foreign)
 
 
+def test_load_accepts_every_shape_a_run_can_have(tmp_path):
+    """The validation of load (tests/test_outputs.py refuses damaged files) lets through what
+    a run can legitimately be: one sample, NaN inputs, the 'init' mode code -1."""
+    one = dipc.Trajectory(t=np.zeros(1), states=np.full((1, 6), 0.5),
+                          inputs=np.full((1, 2), np.nan), modes=np.array([-1]),
+                          mode_names=("balance",), stop_reason="non_finite")
+    _assert_same(one, dipc.Trajectory.load(one.save(tmp_path / "one.npz")))
+
+
 @pytest.mark.parametrize("which", ["swingup", "stopped"])
 def test_csv_export(which, request, tmp_path):
     tr = request.getfixturevalue(which)

@@ -155,8 +155,7 @@ def remove_written(root, under: str = "") -> None:
     files = written_files(man)
     gone = [f for f in files if f.startswith(under) and f != "manifest.json"]
     for f in gone:
-        with contextlib.suppress(OSError):
-            (root / f).unlink()
+        _unlink_inside(root, f)
     if under and (root / under).is_dir():
         with contextlib.suppress(OSError):
             (root / under).rmdir()  # only if empty
@@ -164,6 +163,14 @@ def remove_written(root, under: str = "") -> None:
         man["files"] = [f for f in files if f not in gone]
         _outdir.write_text(root / "manifest.json", json.dumps(man, indent=2) + "\n",
                            overwrite=True)
+
+
+def _unlink_inside(root: Path, rel: str) -> None:
+    """Delete the file ``root/rel`` — only a file, and only one inside ``root``."""
+    p = root / rel
+    if p.is_file() and not p.is_symlink() and p.resolve().is_relative_to(root.resolve()):
+        with contextlib.suppress(OSError):
+            p.unlink()
 
 
 def read_table(path):
@@ -276,10 +283,7 @@ class StudyStore:
         nothing else; a damaged manifest lists nothing, so then only the parts go."""
         man = _read_manifest(self.root)
         for rel in written_files(man):
-            p = self.root / rel
-            if p.is_file() and p.resolve().is_relative_to(self.root.resolve()):
-                with contextlib.suppress(OSError):
-                    p.unlink()
+            _unlink_inside(self.root, rel)
         if self.parts.is_dir():
             for p in self.parts.glob("*.parquet"):
                 if _is_study_part(p):
