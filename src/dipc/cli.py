@@ -268,11 +268,16 @@ def _resolve_traj(path: str) -> Path:
                             f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
                             f"writes one)")
         return cand
-    if p.suffix.lower() != ".npz" and p.is_file():
+    if p.suffix.lower() != ".npz" and p.is_file() and not _is_zip(p):
         raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder (this is "
                         f"a {p.suffix or 'extensionless'} file; give its folder or the "
                         f"trajectory.npz next to it)")
     return p
+
+
+def _is_zip(p: Path) -> bool:
+    with open(p, "rb") as fh:
+        return fh.read(4) == b"PK\x03\x04"
 
 
 class _OutPath(click.Path):
