@@ -305,7 +305,7 @@ def test_damaged_results_parquet_is_one_line(tmp_path, capsys):
     assert read_table(out).num_rows == 3
 
 
-# ----------------------------------------------------------------------------- item 9: damaged files
+# ------------------------------------------------------------------------- item 9: damaged files
 
 def _bad_npz(tmp_path, kind, good: Path, traj) -> Path:
     p = tmp_path / f"{kind}.npz"
@@ -354,7 +354,8 @@ def test_damaged_trajectory_is_refused_by_load(kind, tmp_path, npz, traj):
 def test_damaged_trajectory_is_one_line_in_the_cli(kind, tmp_path, npz, traj):
     p = _bad_npz(tmp_path, kind, npz, traj)
     for cmd in ("plot", "animate"):
-        line = one_line_error(run(cmd, p, "-o", tmp_path / f"o.{'png' if cmd == 'plot' else 'gif'}"))
+        ext = "png" if cmd == "plot" else "gif"
+        line = one_line_error(run(cmd, p, "-o", tmp_path / f"o.{ext}"))
         assert "pickle" not in line and "interrupted" not in line and str(p.name) in line
 
 
@@ -463,7 +464,8 @@ def _savers(traj):
         "plot.overview": (".svg", lambda p, **kw: plot.overview(traj, p, **kw)),
         "plot.phase_portrait": (".png", lambda p, **kw: plot.phase_portrait(traj, p, **kw)),
         "plot.energy": (".pdf", lambda p, **kw: plot.energy(traj, p, **kw)),
-        "plot.save_figure": (".png", lambda p, **kw: plot.save_figure(_new_figure((2, 2)), p, **kw)),
+        "plot.save_figure": (".png", lambda p, **kw: plot.save_figure(_new_figure((2, 2)), p,
+                                                                      **kw)),
         "report.brake_peaks_figure": (".png", lambda p, **kw: report.brake_peaks_figure(
             [], p, dipc.SwingUpConfig(), **kw)),
         "animate.save": (".html", lambda p, **kw: animate.save(traj, p, fps=5, dpi=20, **kw)),

@@ -259,7 +259,8 @@ def _title(traj: Trajectory) -> str:
 
 # --------------------------------------------------------------------------- public figures
 
-def fig5(traj: Trajectory, path=None, params: Params | None = None, overwrite: bool = False) -> Figure:
+def fig5(traj: Trajectory, path=None, params: Params | None = None,
+         overwrite: bool = False) -> Figure:
     """The paper's Fig. 5 for ``traj``: states, inputs and E2 vs E2T, modes shaded.
 
     Saved to ``path`` when given (format by extension). Returns the figure; its axes are
@@ -312,7 +313,8 @@ def _draw_phase(ax, traj: Trajectory) -> LineCollection:
     return lc
 
 
-def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None, overwrite: bool = False) -> Figure:
+def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None,
+                   overwrite: bool = False) -> Figure:
     """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
     if ax is None:
         fig = _new_figure((6, 5))
@@ -325,7 +327,8 @@ def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax
     return fig
 
 
-def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None, overwrite: bool = False) -> Figure:
+def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
+           overwrite: bool = False) -> Figure:
     """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
     p = params_of(traj, params)
     if ax is None:
@@ -373,7 +376,8 @@ def _metrics_text(traj: Trajectory) -> str:
     return "\n".join(rows)
 
 
-def overview(traj: Trajectory, path=None, params: Params | None = None, overwrite: bool = False) -> Figure:
+def overview(traj: Trajectory, path=None, params: Params | None = None,
+             overwrite: bool = False) -> Figure:
     """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
     p = params_of(traj, params)
     fig = _new_figure((15, 10.5))

@@ -89,7 +89,8 @@ class Trajectory:
         path = as_path(path, "trajectory")
         if not path.is_file():
             what = "it is a folder" if path.is_dir() else "no such file"
-            raise field_error(ConfigError, "trajectory", str(path), f"an existing .npz file ({what})")
+            raise field_error(ConfigError, "trajectory", str(path),
+                              f"an existing .npz file ({what})")
 
         def bad(why: str) -> ConfigError:
             return field_error(ConfigError, "trajectory", str(path),
