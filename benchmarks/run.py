@@ -43,7 +43,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import dipc  # noqa: E402
-from dipc import _sim_core as sc  # noqa: E402
 from dipc.sim import SimConfig  # noqa: E402
 
 START = np.array(dipc.PAPER_START)

@@ -31,11 +31,13 @@ from .trajectory import Event, Trajectory  # noqa: E402
 #: The paper's start state (34): (0, 0, 1.45, 0, −2π/3, 0).
 PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0)
 
+from . import plants  # noqa: E402  (the package; calling it lists the plant registry)
+from .core.registry import controller, controllers, plant  # noqa: E402
 from .scenario import Scenario, default_scenario, load_scenario  # noqa: E402
 
 __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
     "lqr_design", "SimConfig", "simulate", "simulate_many", "simulate_ivp", "Trajectory", "Event",
     "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
-    "RealtimeController", "model", "control", "metrics", "params", "export", "Scenario", "default_scenario", "load_scenario",
+    "RealtimeController", "plant", "plants", "controller", "controllers", "model", "control", "metrics", "params", "export", "Scenario", "default_scenario", "load_scenario",
 ]

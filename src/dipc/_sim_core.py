@@ -10,13 +10,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from . import _control_core as cc
 from . import _physics as ph
 from ._jit import njit
 from ._physics import FAST, INLINE
-
 from .core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
 
 # stop reasons (codes of dipc.core.plant.REASONS)

@@ -23,7 +23,6 @@ from pathlib import Path
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
 from ..errors import ConfigError, field_error
 
-
 _TEMPLATE = Path(__file__).with_name("_template.py")
 _BINDINGS = re.compile(r"# BINDINGS\n.*?# END BINDINGS\n", re.S)
 _loaded: dict[str, object] = {}

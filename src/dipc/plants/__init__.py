@@ -31,4 +31,48 @@ def _dipc() -> Plant:
                  description="cart (force u1) + link 1 (torque u2) + passive link 2 (Albahkali, eq. (1)-(4))")
 
 
+def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Plant:
+    """A plant generated from its chain description (kernels in plants/generated/)."""
+    import functools
+
+    from ..core.params import PlantParams
+    from .chain import load_presets, shipped
+
+    ch = shipped(name)
+    units = ch.param_units
+    make = functools.partial(PlantParams, ch.param_fields, units)
+    presets = {k: make(**v) for k, v in load_presets(name).items()}
+    syms = tuple(n.replace("th", "θ").replace("xd", "ẋ") if not n.endswith("d") or n == "xd"
+                 else "θ̇" + n[2:-1] for n in ch.state_names)
+    state_units = tuple(("rad" if n.startswith("th") else "m") + ("/s" if n.endswith("d") else "")
+                        for n in ch.state_names)
+    tol = tuple(TOL_RATE if n.endswith("d") else TOL_POS for n in ch.state_names)
+    state = Space(ch.state_names, state_units, syms, ch.angle_mask, ch.upright, tol)
+    actuated = tuple(ch.state_names.index(q) for q in ch.input_coordinates)
+    return Plant(name, f"dipc.plants.generated.{name}", state, inputs, ch.param_fields,
+                 presets["default"], presets, make, actuated=actuated, limits=limits,
+                 description=description)
+
+
 register_plant("dipc", _dipc)
+register_plant("pendubot", lambda: _chain_plant(
+    "pendubot", Space(("u1",), ("N·m",), ("τ1",)), {"joint1": 0},
+    "fixed base, torque at joint 1, passive joint 2 (dfki double_pendulum design C.1)"))
+register_plant("triple", lambda: _chain_plant(
+    "triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
+    "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3"))
+
+
+class _PlantsModule(type(math)):
+    """``dipc.plants()`` lists the registry while ``dipc.plants`` stays this package (its
+    submodules ``chain``, ``generate``, ``generated`` are reached as usual)."""
+
+    def __call__(self) -> tuple[str, ...]:
+        from ..core.registry import plants
+
+        return plants()
+
+
+import sys  # noqa: E402
+
+sys.modules[__name__].__class__ = _PlantsModule

@@ -125,7 +125,7 @@ class Chain:
     @property
     def param_units(self) -> dict[str, str]:
         units = {"m": "kg", "l": "m", "d": "m", "I": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
-        return {f: units.get(f, units[f[0]]) for f in self.param_fields}
+        return {f: units[f] if f in units else units[f[0]] for f in self.param_fields}
 
     @property
     def upright(self) -> tuple[float, ...]:

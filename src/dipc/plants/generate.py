@@ -251,6 +251,22 @@ def _module(ch: Chain) -> str:
                f"N_POINTS = {len(d.points)}\n"
                f"ACTUATION = {_tuple(_tuple(str(v) for v in row) for row in ch.actuation)}")
 
+    # the closed loop's array <-> tuple faces (dipc.core.plant): unrolled, no loops
+    def items(var, k):
+        return _tuple(f"{var}[{i}]" for i in range(k))
+
+    out.append(_kernel("param_tuple", "a", "The parameter array as a tuple (PARAM_FIELDS order).",
+                       [f"    return {items('a', len(ch.param_fields))}"], opts="INLINE"))
+    out.append(_kernel("state_tuple", "a", "The state array as a tuple.",
+                       [f"    return {items('a', ns)}"], opts="INLINE"))
+    out.append(_kernel("store_state", "a, s", "Write the state tuple into an array.",
+                       [f"    {', '.join(f'a[{i}]' for i in range(ns))} = s"], opts="INLINE"))
+    out.append(_kernel("input_tuple", "a", "The input array as a tuple.",
+                       [f"    return {items('a', ni)}"], opts="INLINE"))
+    out.append(_kernel("store_input", "a, u", "Write the input tuple into an array.",
+                       [f"    {', '.join(f'a[{i}]' for i in range(ni))}{',' if ni == 1 else ''} = u"],
+                       opts="INLINE"))
+
     # mass_bias
     em, upper = _mass_bias_body(d, pr)
     em.line("return " + _tuple([_tuple(f"M{i}{j}" for i, j in upper),

@@ -18,6 +18,36 @@ N_POINTS = 3
 ACTUATION = ((1, 0), (0, 1), (0, 0))
 
 
+@njit(**INLINE)
+def param_tuple(a):
+    """The parameter array as a tuple (PARAM_FIELDS order)."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10])
+
+
+@njit(**INLINE)
+def state_tuple(a):
+    """The state array as a tuple."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5])
+
+
+@njit(**INLINE)
+def store_state(a, s):
+    """Write the state tuple into an array."""
+    a[0], a[1], a[2], a[3], a[4], a[5] = s
+
+
+@njit(**INLINE)
+def input_tuple(a):
+    """The input array as a tuple."""
+    return (a[0], a[1])
+
+
+@njit(**INLINE)
+def store_input(a, u):
+    """Write the input tuple into an array."""
+    a[0], a[1] = u
+
+
 @njit(**FAST)
 def mass_bias(p, s):
     """(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u."""

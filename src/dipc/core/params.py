@@ -1,0 +1,76 @@
+"""Validated, frozen parameter sets for plants described by field names (the generated chains).
+
+The DIPC keeps its own :class:`dipc.params.Params`; :class:`PlantParams` gives every other plant
+the same face: attribute access, ``as_array()`` in kernel order, ``replace(**changes)``,
+``as_dict()``, and validation on creation (every value a finite number; masses, lengths,
+centre-of-mass distances and g > 0; inertias and friction ≥ 0).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ..errors import ParameterError, field_error
+
+
+def _rule(name: str) -> tuple[str, float]:
+    """('>', 0) or ('≥', 0) for a field name by its physical kind."""
+    return ("≥", 0.0) if name[0] == "I" or name.startswith("b") else (">", 0.0)
+
+
+class PlantParams:
+    """A plant's parameters: ``PlantParams(("m1", "l1", …), {"m1": "kg", …}, m1=0.5, …)``."""
+
+    __slots__ = ("_fields", "_units", "_values")
+
+    def __init__(self, fields: tuple[str, ...], units: dict[str, str], **values):
+        missing = [f for f in fields if f not in values]
+        if missing:
+            raise field_error(ParameterError, missing[0], None, "given (a number)")
+        unknown = sorted(set(values) - set(fields))
+        if unknown:
+            raise field_error(ParameterError, unknown[0], values[unknown[0]], "one of " + ", ".join(fields))
+        vals = {}
+        for f in fields:
+            v = values[f]
+            if isinstance(v, bool) or not isinstance(v, numbers.Real):
+                raise field_error(ParameterError, f, v, "a number")
+            v = float(v)
+            op, lim = _rule(f)
+            ok = math.isfinite(v) and (v >= lim if op == "≥" else v > lim)
+            if not ok:
+                raise field_error(ParameterError, f, v, f"finite and {op} 0 {units.get(f, '')}".rstrip())
+            vals[f] = v
+        object.__setattr__(self, "_fields", tuple(fields))
+        object.__setattr__(self, "_units", dict(units))
+        object.__setattr__(self, "_values", vals)
+
+    def __getattr__(self, name):
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __setattr__(self, name, value):
+        raise AttributeError("plant parameters are frozen: use replace(**changes)")
+
+    def __eq__(self, other):
+        return isinstance(other, PlantParams) and self._values == other._values
+
+    def __hash__(self):
+        return hash(tuple(self._values.items()))
+
+    def __repr__(self) -> str:
+        return "PlantParams(" + ", ".join(f"{k}={v:g}" for k, v in self._values.items()) + ")"
+
+    def replace(self, **changes) -> PlantParams:
+        return PlantParams(self._fields, self._units, **{**self._values, **changes})
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self._values[f] for f in self._fields], dtype=np.float64)
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self._values)

@@ -1,0 +1,248 @@
+"""The contracts of docs/architecture.md, followed literally: a toy controller and a toy plant
+defined here get the one compiled loop, ``simulate_many`` and a study-style sweep without
+touching any other file; the generic LQR; the registries; the loop cache."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dipc
+from dipc import loop
+from dipc._jit import njit
+from dipc.core.controller import CompiledController
+from dipc.core.plant import Plant
+from dipc.core.registry import controller, controllers, plants, register_controller, register_plant
+from dipc.core.spaces import Space
+
+# ---- a toy controller (the walkthrough of docs/architecture.md) ---------------------------------
+
+
+@njit
+def hold_prepare(c):
+    return (c,)
+
+
+@njit
+def hold_reset(mem, c):
+    mem[0] = 0.0
+
+
+@njit
+def hold_step(t, y, mem, c):
+    mem[0] += 1.0
+    return (c[0], 0.0)
+
+
+class Hold:
+    mode_names = ("hold",)
+
+    def __init__(self, u):
+        self.u, self.memory = u, np.zeros(1)
+
+    def reset(self):
+        self.memory[0] = 0.0
+
+    def __call__(self, t, y):
+        return (self.u, 0.0)
+
+    def compiled(self):
+        return CompiledController(hold_prepare, hold_reset, hold_step, np.array([self.u]),
+                                  self.memory, metrics={"samples": 0})
+
+
+def test_toy_controller_runs_on_the_compiled_batch_path():
+    register_controller("hold", lambda plant, params=None, control_rate=None, **s: Hold(**s))
+    starts = np.zeros((3, 6))
+    starts[:, 2] = -math.pi / 2  # hanging at rest: a constant cart force only moves the cart
+    r = dipc.simulate_many(starts, 1.0, plant="dipc", controller="hold", u=2.0)
+    assert np.all(r["samples"] == 1001)  # the metric slot: one step per sample, t = 0 … 1 s
+    # no horizontal force but u acts on the system: its centre of mass moves as ½·(u/M)·t²
+    # (Newton's second law for the whole system; the links swing, the centre of mass does not care)
+    P = dipc.PAPER
+    mass = P.m0 + P.m1 + P.m2
+    x, th1, th2 = r["final_state"][:, 0], r["final_state"][:, 2], r["final_state"][:, 4]
+    x_com = (mass * x + (P.m1 * P.d1 + P.m2 * P.l1) * np.cos(th1) + P.m2 * P.d2 * np.cos(th1 + th2)) / mass
+    np.testing.assert_allclose(x_com, 0.5 * 2.0 / mass * 1.0**2, rtol=1e-8)
+    assert np.all(r["energy_spent"] > 0)
+
+
+# ---- a toy plant: a cart on a rail with a spring (closed-form solution) -------------------------
+
+
+@njit
+def param_tuple(a):
+    return (a[0], a[1])
+
+
+@njit
+def state_tuple(a):
+    return (a[0], a[1])
+
+
+@njit
+def store_state(a, s):
+    a[0], a[1] = s
+
+
+@njit
+def input_tuple(a):
+    return (a[0],)
+
+
+@njit
+def store_input(a, u):
+    a[0] = u[0]
+
+
+@njit
+def deriv(p, s, u):
+    m, k = p
+    return (s[1], (u[0] - k * s[0]) / m)
+
+
+@njit
+def rk4_step(p, s, u, h):
+    k1 = deriv(p, s, u)
+    k2 = deriv(p, (s[0] + 0.5 * h * k1[0], s[1] + 0.5 * h * k1[1]), u)
+    k3 = deriv(p, (s[0] + 0.5 * h * k2[0], s[1] + 0.5 * h * k2[1]), u)
+    k4 = deriv(p, (s[0] + h * k3[0], s[1] + h * k3[1]), u)
+    return (s[0] + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+            s[1] + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
+
+
+@njit
+def energy(p, s):
+    return 0.5 * p[0] * s[1] ** 2, 0.5 * p[1] * s[0] ** 2
+
+
+@njit
+def positions(p, s):
+    return (s[0], 0.0)
+
+
+class SpringParams:
+    fields = ("m", "k")
+
+    def __init__(self, m=2.0, k=8.0):
+        self.m, self.k = float(m), float(k)
+
+    def as_array(self):
+        return np.array([self.m, self.k])
+
+    def replace(self, **c):
+        return SpringParams(**{**self.as_dict(), **c})
+
+    def as_dict(self):
+        return {"m": self.m, "k": self.k}
+
+
+def _spring():
+    return Plant("spring", __name__, Space(("x", "xd"), ("m", "m/s"), target=(0.0, 0.0),
+                                           tol=(0.01, 0.05)),
+                 Space(("f",), ("N",)), SpringParams.fields, SpringParams(), {}, SpringParams,
+                 actuated=(0,), limits={"rail": 0})
+
+
+@njit
+def free_step(t, y, mem, c):
+    return (0.0,)
+
+
+class Free:
+    """Open loop, no input: one kernel on the toy plant."""
+
+    mode_names = ("free",)
+
+    def __init__(self):
+        self.memory = np.zeros(1)
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, y):
+        return (0.0,)
+
+    def compiled(self):
+        return CompiledController(hold_prepare, hold_reset, free_step, np.zeros(1), self.memory)
+
+
+def test_toy_plant_gets_the_loop_and_the_generic_lqr():
+    register_plant("spring", _spring)
+    register_controller("free", lambda plant, params=None, control_rate=None: Free())
+    assert "spring" in plants()
+    spring = dipc.plant("spring")
+    # open loop through the compiled loop: the closed-form oscillation x0·cos(ωt), ω = 2 rad/s
+    starts = np.array([[0.1, 0.0], [0.2, 0.0]])
+    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="free")
+    np.testing.assert_allclose(r["final_state"][:, 0], starts[:, 0] * math.cos(2.0), rtol=1e-9)
+    # a study-style sweep over a plant parameter: the spring constant per run
+    r = dipc.simulate_many(np.tile([0.1, 0.0], (3, 1)), 1.0, plant="spring", controller="free",
+                           plant_k=[2.0, 8.0, 18.0])
+    np.testing.assert_allclose(r["final_state"][:, 0], 0.1 * np.cos(np.sqrt([1.0, 4.0, 9.0])),
+                               rtol=1e-6)
+    # the LQR with real weights settles it; the rail ends a run that leaves it
+    r = dipc.simulate_many(starts, 10.0, plant="spring", controller="lqr")
+    assert r["success"].all()
+    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="free", rail=0.15)
+    assert list(r["stop_reason"]) == ["duration", "rail_limit"]
+    assert spring.energy([0.1, 0.0]) == pytest.approx((0.0, 0.5 * 8.0 * 0.01))
+
+
+# ---- the registries ---------------------------------------------------------------------------
+
+
+def test_registries_list_the_built_ins():
+    assert {"dipc", "pendubot", "triple"} <= set(plants())
+    assert {"albahkali", "lqr"} <= set(controllers())
+    with pytest.raises(dipc.ConfigError, match="plant = 'pendubott'.*did you mean 'pendubot'"):
+        dipc.plant("pendubott")
+    with pytest.raises(dipc.ConfigError, match="albahkali"):
+        controller("albahkali", "pendubot")
+
+
+def test_dipc_plant_faces_agree_with_the_model():
+    p = dipc.plant("dipc")
+    s = np.array(dipc.PAPER_START) + 0.1
+    t, v = p.energy(s)
+    assert t + v == pytest.approx(dipc.model.total_energy(dipc.PAPER, s), rel=1e-12)
+    a, b = p.linearize()
+    a0, b0 = dipc.model.linearize(dipc.PAPER, dipc.model.UPRIGHT)
+    np.testing.assert_allclose(a, a0, atol=1e-6)
+    np.testing.assert_allclose(b, b0, atol=1e-6)
+    np.testing.assert_allclose(p.actuation, [[1, 0], [0, 1], [0, 0]])
+
+
+@pytest.mark.parametrize("name", ["pendubot", "triple"])
+def test_generated_plants_balance_under_the_generic_lqr_on_the_batch_path(name, rng):
+    pl = dipc.plant(name)
+    n = 50
+    starts = np.tile(np.array(pl.state.target), (n, 1))
+    ang = [j for j in range(pl.n_state) if pl.state.angles[j]]
+    starts[:, ang] += rng.uniform(-0.03, 0.03, (n, len(ang)))
+    r = dipc.simulate_many(starts, 10.0, plant=name, controller="lqr")
+    assert r["success"].all(), r["final_state"][~r["success"]][:3]
+
+
+def test_cache_fingerprint_covers_every_module():
+    from pathlib import Path
+
+    from dipc import _jit
+
+    pkg = Path(_jit.__file__).resolve().parent
+    names = {p.relative_to(pkg).as_posix() for p in _jit.kernel_modules(pkg)}
+    assert {"_physics.py", "studies/roa.py", "loop/_template.py", "controllers/lqr.py"} <= names
+
+
+def test_loop_refuses_kernels_it_cannot_import():
+    def local():
+        @njit
+        def step(t, y, mem, c):
+            return (0.0, 0.0)
+        return step
+
+    bad = CompiledController(hold_prepare, hold_reset, local(), np.zeros(1), np.zeros(1))
+    with pytest.raises(dipc.ConfigError, match="top level of an importable module"):
+        loop.loop_module("dipc.plants._dipc_kernels", bad)
