@@ -246,3 +246,42 @@ def test_loop_refuses_kernels_it_cannot_import():
     bad = CompiledController(hold_prepare, hold_reset, local(), np.zeros(1), np.zeros(1))
     with pytest.raises(dipc.ConfigError, match="top level of an importable module"):
         loop.loop_module("dipc.plants._dipc_kernels", bad)
+
+
+# ---- Switch: swing-up controller, then the catch on its cost-to-go --------------------------
+
+
+def test_switch_catches_at_the_first_sample_inside_the_catch_region():
+    from dipc.controllers.lqr import LQR
+    from dipc.controllers.switch import Switch
+
+    pl = dipc.plant("pendubot")
+    catch = LQR(pl)
+    swing = LQR(pl, q=[10, 1, 10, 1], r=[10])  # a different regulator brings it in
+    sw = Switch(swing, catch, enter=0.05)
+    x0 = np.array([[math.pi / 2 + 0.1, 0.0, -0.1, 0.0]])
+    r = dipc.simulate_many(x0, 3.0, plant="pendubot", controller=sw, trajectories=1)
+    assert r["success"][0] and r["catches"][0] == 1
+    # the catch's own cost-to-go, computed here from the record: the switch is at its first
+    # sample at or below the enter level, and the mode record says so
+    v = np.array([catch.cost_to_go(s) for s in r["states"][0] if np.all(np.isfinite(s))])
+    first = int(np.argmax(v <= 0.05))
+    assert v[0] > 0.05 and r["t_switch"][0] == pytest.approx(r["t"][0][first])
+    assert r["t_catch"][0] == r["t_switch"][0]
+    modes = r["modes"][0][: len(v)]
+    assert set(modes[:first]) == {0} and set(modes[first:]) == {1}
+
+
+def test_switch_started_inside_is_the_catch_controller_alone():
+    from dipc.controllers.basic import Constant
+    from dipc.controllers.lqr import LQR
+    from dipc.controllers.switch import Switch
+
+    pl = dipc.plant("triple")
+    catch = LQR(pl)
+    x0 = np.array([[0.0, 0.0, math.pi / 2 + 0.01, 0.0, -0.01, 0.0, 0.01, 0.0]])
+    a = dipc.simulate_many(x0, 2.0, plant="triple", controller=Switch(Constant(pl), catch, 10.0),
+                           trajectories=1)
+    b = dipc.simulate_many(x0, 2.0, plant="triple", controller=catch, trajectories=1)
+    np.testing.assert_array_equal(a["states"], b["states"])
+    assert a["catches"][0] == 1 and a["t_switch"][0] == 0.0

@@ -77,6 +77,10 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
     if isinstance(plant, str) or controller is not None:
+        if not isinstance(controller, (str, type(None))):
+            return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
+                                         controller=controller, seed=seed,
+                                         trajectories=trajectories, threads=threads, **overrides)
         if isinstance(plant, str) and plant == "dipc" and controller in (None, "albahkali"):
             plant = None  # the paper's pair: this function's own path, with every override
         else:
@@ -197,7 +201,7 @@ _GENERIC_SIM = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay
 
 
 def simulate_many_generic(initial_states, duration: float = 8.0, *, plant: str = "dipc",
-                          controller: str = "lqr", params=None, seed: int | None = None,
+                          controller="lqr", params=None, seed: int | None = None,
                           trajectories: int | None = None, threads: int | None = None,
                           **settings) -> dict[str, np.ndarray]:
     """Any compiled controller of the registry on any plant, one run per row of
@@ -207,7 +211,8 @@ def simulate_many_generic(initial_states, duration: float = 8.0, *, plant: str =
     most 1 ms), ``u_max`` (one limit per input), ``rail`` [m], ``noise_std`` (one per state),
     ``delay`` [samples], ``plant_<field>`` (a scalar or one value per run: the simulated plant
     differs from the controller's model ``params``), and the controller's own settings
-    (e.g. ``q``, ``r`` for ``lqr``). Returns ``success``, ``t_catch``, ``stop_reason``,
+    (e.g. ``q``, ``r`` for ``lqr``). ``controller`` is a registry name or a controller object
+    with ``compiled()``. Returns ``success``, ``t_catch``, ``stop_reason``,
     ``t_end``, ``final_state``, ``max_abs_u`` (runs × inputs), ``max_abs_state``,
     ``energy_spent`` and the controller's metrics.
     """
@@ -229,7 +234,13 @@ def simulate_many_generic(initial_states, duration: float = 8.0, *, plant: str =
     rate = float(sim.get("control_rate", 1000.0))
     simc = SimConfig(control_rate=rate, substeps=sim.get("substeps"))
     model = pl.params if params is None else params
-    ctrl = make_controller(controller, pl, params=model, control_rate=rate, **settings)
+    if isinstance(controller, str):
+        ctrl = make_controller(controller, pl, params=model, control_rate=rate, **settings)
+    elif settings:
+        raise field_error(ConfigError, sorted(settings)[0], settings[sorted(settings)[0]],
+                          "a setting of a controller given by name (this one is an object)")
+    else:
+        ctrl = controller
     kernels = ctrl.compiled()
     if kernels is None:
         raise field_error(ConfigError, "controller", controller, "a controller with a compiled form")

@@ -1,7 +1,9 @@
 """The controller registry's built-in controllers.
 
 ``albahkali`` — the paper's impulse–momentum supervisor (DIPC; :class:`dipc.SwingUpController`);
-``lqr`` — a generic LQR about any equilibrium of any plant (:class:`~dipc.controllers.lqr.LQR`).
+``lqr`` — a generic LQR about any equilibrium of any plant (:class:`~dipc.controllers.lqr.LQR`);
+``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
+controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,
 so the one closed loop of :mod:`dipc.loop` runs it (``simulate``, ``simulate_many``).
 """
@@ -28,5 +30,26 @@ def _lqr(plant, params=None, **settings):
     return LQR(plant, params=params, **settings)
 
 
+def _constant(plant, params=None, **settings):
+    from .basic import Constant
+
+    return Constant(plant, params=params, **settings)
+
+
+def _switch(plant, params=None, swing="constant", catch="lqr", enter=1.0, leave=None,
+            control_rate=1000.0, swing_settings=None, catch_settings=None):
+    from ..core.registry import controller
+    from .switch import Switch
+
+    def make(c, s):
+        if not isinstance(c, str):
+            return c
+        return controller(c, plant, params=params, control_rate=control_rate, **(s or {}))
+
+    return Switch(make(swing, swing_settings), make(catch, catch_settings), enter, leave)
+
+
 register_controller("albahkali", _albahkali)
+register_controller("constant", _constant)
+register_controller("switch", _switch)
 register_controller("lqr", _lqr)
