@@ -16,14 +16,15 @@ import numpy as np
 
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
+from dipc.controllers.lqr import prepare as catch_prepare
 
 # BINDINGS
 from dipc.controllers.lqr import prepare as swing_prepare
-from dipc.controllers.lqr import reset as swing_reset
-from dipc.controllers.lqr import step_2 as swing_step
-from dipc.controllers.lqr import prepare as catch_prepare
 from dipc.controllers.lqr import reset as catch_reset
+from dipc.controllers.lqr import reset as swing_reset
 from dipc.controllers.lqr import step_2 as catch_step
+from dipc.controllers.lqr import step_2 as swing_step
+
 # END BINDINGS
 
 # the switch's own block of the configuration, and its memory slots
