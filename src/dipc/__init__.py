@@ -12,9 +12,8 @@ Inputs ``(u1, u2)``: cart force [N], joint-1 torque [N·m].
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 from . import control, export, metrics, model, params  # noqa: E402
+from ._version import __version__  # noqa: E402, F401  (dipc.__version__)
 from .batch import simulate_many  # noqa: E402
 from .control import (  # noqa: E402
     LQRController,

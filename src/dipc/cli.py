@@ -24,8 +24,9 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from . import __version__, _outdir
+from . import _outdir
 from ._progress import Progress, wanted
+from ._version import __version__
 from .errors import DipcError
 
 # ---------------------------------------------------------------------------- error handling

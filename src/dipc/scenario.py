@@ -260,7 +260,7 @@ class Scenario:
 
     def to_toml(self) -> str:
         """The whole scenario as TOML text (every setting written; loads back equal)."""
-        from . import __version__
+        from ._version import __version__
 
         d = self.to_dict()
         lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",

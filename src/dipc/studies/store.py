@@ -47,7 +47,7 @@ def _pa():
 
 
 def version() -> str:
-    from .. import __version__
+    from .._version import __version__
 
     return __version__
 
