@@ -1,4 +1,4 @@
-"""The three reference runs equal 0.1.0's to 1e-12 (golden file recorded from the 0.1.0 release
+"""The three reference runs and the ROA batch equal 0.1.0's (golden file recorded from the 0.1.0 release
 by ``tests/golden/make_golden.py``; never regenerated to make this pass)."""
 
 from pathlib import Path
@@ -23,3 +23,18 @@ def test_reference_run_equals_0_1_0(name, file):
     np.testing.assert_allclose(traj.t[::EVERY], GOLDEN[f"{name}_t"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(traj.states[::EVERY], GOLDEN[f"{name}_states"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(traj.inputs[::EVERY], GOLDEN[f"{name}_inputs"], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("tag, u1, u2", [("free", np.inf, np.inf), ("limited", 22.3, 6.35)])
+def test_roa_batch_equals_0_1_0(tag, u1, u2):
+    from dipc.control import lqr_design
+    from dipc.studies.roa import lqr_batch
+
+    K, P = lqr_design(dipc.PAPER)
+    r = lqr_batch(dipc.PAPER, K, P, GOLDEN["roa_starts"], 4.0, u1_max=u1, u2_max=u2, rail=0.3)
+    for k, v in r.items():
+        want = GOLDEN[f"roa_{tag}_{k}"]
+        if v.dtype.kind == "f":
+            np.testing.assert_array_equal(v, want, err_msg=k)
+        else:
+            assert list(v) == list(want), k

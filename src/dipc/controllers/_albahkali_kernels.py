@@ -5,6 +5,8 @@ configuration array (``dipc._control_core`` C_*), the LQR gain K (2×6) and cost
 laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in ``S_MODE``.
 """
 
+import math
+
 from dipc import _control_core as cc
 from dipc._jit import njit
 from dipc._physics import FAST
@@ -53,3 +55,47 @@ def compiled_supervisor(p, cfg, K, P, memory):
 
     return CompiledController(prepare, reset, step, pack(p, cfg, K, P), memory,
                               mode_slot=cc.S_MODE, catch_mode=cc.BALANCE, metrics=dict(METRICS))
+
+
+# ---- the supervisor's LQR catch alone, watched by its cost-to-go (the ROA study) -------------
+#: memory of the watched catch: the largest and the last cost-to-go, and the stop flag
+W_VMAX, W_VEND, W_STOP = range(3)
+
+
+@njit(**FAST)
+def watch_prepare(c):
+    """(K (2×6), P (6×6), (done level, abort level)) from [K, P, done, abort]."""
+    return c[0:12].reshape((2, 6)), c[12:48].reshape((6, 6)), c[48:50]
+
+
+@njit(**FAST)
+def watch_reset(mem, K, P, levels):
+    mem[W_VMAX] = -math.inf
+    mem[W_VEND] = math.nan
+    mem[W_STOP] = 0.0
+
+
+@njit(**FAST)
+def watch_step(t, y, mem, K, P, levels):
+    """u = −K·e (:func:`dipc._control_core.lqr_inputs`), while V = eᵀPe is recorded; the run
+    ends (stop flag) once V ≤ the done level (deep in the linear region) or V > the abort level
+    (fallen, or the cart runs away)."""
+    x, xd, th1, th1d, th2, th2d = y
+    v = cc.cost_to_go(P, x, xd, th1, th1d, th2, th2d)
+    if v > mem[W_VMAX]:
+        mem[W_VMAX] = v
+    mem[W_VEND] = v
+    if v <= levels[0] or v > levels[1]:
+        mem[W_STOP] = 1.0
+    return cc.lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+
+
+def compiled_watch(K, P, done_level: float, abort_level: float):
+    """The CompiledController of the watched catch (metrics ``v_max``, ``v_end``)."""
+    import numpy as np
+
+    from dipc.core.controller import CompiledController
+
+    cfg = np.concatenate([np.ravel(K), np.ravel(P), [done_level, abort_level]])
+    return CompiledController(watch_prepare, watch_reset, watch_step, cfg, np.zeros(3),
+                              metrics={"v_max": W_VMAX, "v_end": W_VEND}, stop_slot=W_STOP)

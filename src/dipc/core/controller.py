@@ -23,8 +23,8 @@ class CompiledController:
     ``config`` is the one packed configuration array, ``memory`` the controller's state array
     (its length is the memory size; the loop mutates it), ``mode_slot`` the memory slot holding
     the mode code (−1: one mode), ``catch_mode`` the mode code that counts as caught (balance;
-    −1: none), ``metrics`` the memory slots reported as metrics at the end of a run, by name.
-    ``key`` names the kernels in the loop cache (default: their qualified names).
+    −1: none), ``metrics`` the memory slots reported as metrics at the end of a run, by name,
+    ``stop_slot`` a memory slot the controller sets non-zero to end the run (−1: never).
     """
 
     prepare: object
@@ -35,7 +35,7 @@ class CompiledController:
     mode_slot: int = -1
     catch_mode: int = -1
     metrics: dict = field(default_factory=dict)
-    key: str = ""
+    stop_slot: int = -1
 
     @property
     def memory_size(self) -> int:

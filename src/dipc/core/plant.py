@@ -28,9 +28,10 @@ import numpy as np
 from ..errors import ConfigError, StateError, field_error
 from .spaces import Space
 
-#: why a run stopped, by code: the closed loop's own two, then one per limit kind
+#: why a run stopped, by code: the closed loop's own two, one per limit kind, and the
+#: controller's own stop (a controller that watches for an outcome, as the ROA study's does)
 REASONS = ("duration", "non_finite", "rail_limit", "joint1_limit", "joint2_limit",
-           "joint3_limit")
+           "joint3_limit", "controller_stop")
 #: the stop-reason code of each limit kind (index into :data:`REASONS`)
 LIMIT_REASONS = {"rail": 2, "joint1": 3, "joint2": 4, "joint3": 5}
 

@@ -162,7 +162,8 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     lo, hi, why = box
     nrec = mod.run(params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
                    float(dt), int(substeps), np.asarray(u_max, dtype=float), lo, hi, why, target,
-                   tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, slots, noise, int(delay),
+                   tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots,
+                   noise, int(delay),
                    int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
                    final, scal, cmet)
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
@@ -202,7 +203,8 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     cmet = np.empty((runs, slots.shape[0]))
     target, tol, angle, act = _spec_arrays(plant)
     mod.run_batch(params_rows, configs, ctrl.memory_size, s0, n_steps, dt, substeps, u_max, lo,
-                  hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, slots,
+                  hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode,
+                  ctrl.stop_slot, slots,
                   noise_std, seeds, delay, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
                   peak_before, final, scal, cmet)
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,

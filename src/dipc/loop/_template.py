@@ -40,7 +40,7 @@ from dipc.controllers._albahkali_kernels import step as ctrl_step
 # scalar metrics (index into ``scal``); the stop reasons are dipc.loop.REASONS
 SC_SUCCESS, SC_REASON, SC_T_END, SC_T_CATCH, SC_WORK = range(5)
 N_SCALARS = 5
-R_DURATION, R_NON_FINITE = 0, 1
+R_DURATION, R_NON_FINITE, R_STOPPED = 0, 1, 6
 
 
 @njit(**FAST)
@@ -69,14 +69,15 @@ def _box_reason(s, lo, hi, why):
 
 @njit(**FAST)
 def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
-        mode_slot, catch_mode, cslots, noise, delay, record_every, out_t, out_s, out_u, out_m,
-        peak_u, peak_s, peak_before, final, scal, cmetrics):
+        mode_slot, catch_mode, stop_slot, cslots, noise, delay, record_every, out_t, out_s,
+        out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
     """One run: plant and controller sampled every ``dt`` with a zero-order hold.
 
     The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
     (n_steps + 1, n) array, or zero rows for none); its inputs are saturated at ``u_max`` and
     held over ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with
-    reason ``why[j]``. Every ``record_every``-th sample goes to ``out_*`` (zero rows: none).
+    reason ``why[j]``; a controller that sets ``mem[stop_slot]`` ends it with R_STOPPED (after
+    that sample). Every ``record_every``-th sample goes to ``out_*`` (zero rows: none).
     Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
     ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
     ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
@@ -151,6 +152,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
         for i in range(m):
             if abs(u[i]) > peak_u[i]:
                 peak_u[i] = abs(u[i])
+        if stop_slot >= 0 and mem[stop_slot] != 0.0 and reason == R_DURATION:
+            reason = R_STOPPED
         if k >= n_steps or reason != R_DURATION:
             break
         ut = input_tuple(u)
@@ -196,7 +199,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
 
 @njit(parallel=True, **FAST)
 def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
-              angle, act, mode_slot, catch_mode, cslots, noise_std, seeds, delay, record_every,
+              angle, act, mode_slot, catch_mode, stop_slot, cslots, noise_std, seeds, delay,
+              record_every,
               out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
     """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
 
@@ -228,6 +232,7 @@ def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, t
         else:
             noise = np.zeros((0, n))
         run(pl, cf, mem, s0[i], n_steps[i], dt[i], substeps[i], um, lo_i, hi_i, why, target,
-            tol, angle, act, mode_slot, catch_mode, cslots, noise, delay[i], record_every,
+            tol, angle, act, mode_slot, catch_mode, stop_slot, cslots, noise, delay[i],
+            record_every,
             out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
             final[i], scal[i], cmetrics[i])

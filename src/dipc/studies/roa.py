@@ -12,9 +12,8 @@ Boundary states are e = √c · L⁻ᵀ·w with P = L·Lᵀ and w uniform on the
 scale them by U^(1/6) (uniform in the ellipsoid's volume). The same directions are used at every
 level and for every variant (common random numbers), so the levels compare like with like.
 
-The runs use :func:`lqr_batch`, a compiled batch loop built from the package's own kernels
-(``_sim_core.integrate_hold`` for the plant, ``_control_core.lqr_inputs`` and ``cost_to_go`` for
-the controller): the sampled-data loop of :func:`dipc.simulate` with an LQR controller.
+The runs use :func:`lqr_batch`: the one compiled closed loop of :func:`dipc.simulate`
+(:mod:`dipc.loop`) with the supervisor's LQR catch alone, watched by its cost-to-go.
 """
 
 from __future__ import annotations
@@ -26,9 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _control_core as cc
 from .. import _sim_core as sc
-from .._jit import njit, prange
 from ..control import lqr_design
 from ..errors import ConfigError
 from ..model import UPRIGHT
@@ -40,55 +37,6 @@ from .store import StudyStore, write_text_atomic
 
 STATE = ("x", "xd", "th1", "th1d", "th2", "th2d")
 
-# columns of the per-run output of lqr_batch (then the final state in O_F0 … O_F0 + 5)
-O_OK, O_VMAX, O_VEND, O_REASON, O_TEND, O_F0 = range(6)
-N_OUT = O_F0 + 6
-
-
-@njit(parallel=True)
-def _lqr_batch(p, K, P, x0, n_steps, dt, substeps, u1_max, u2_max, rail, done_level,
-               abort_level, out):
-    n = x0.shape[0]
-    h = dt / substeps
-    for i in prange(n):
-        x, xd, th1, th1d, th2, th2d = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5]
-        v = cc.cost_to_go(P, x, xd, th1, th1d, th2, th2d)
-        vmax = v
-        reason = sc.R_DURATION
-        k = 0
-        while k < n_steps and v > done_level:
-            u1, u2 = cc.lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
-            u1 = sc.saturate(u1, u1_max)
-            u2 = sc.saturate(u2, u2_max)
-            if not (math.isfinite(u1) and math.isfinite(u2)):
-                reason = sc.R_NON_FINITE
-                break
-            x, xd, th1, th1d, th2, th2d = sc.integrate_hold(p, x, xd, th1, th1d, th2, th2d,
-                                                            u1, u2, h, substeps)
-            k += 1
-            reason = sc.check_limits(x, xd, th1, th1d, th2, th2d, rail, -math.inf, math.inf)
-            if reason != sc.R_DURATION:
-                break
-            v = cc.cost_to_go(P, x, xd, th1, th1d, th2, th2d)
-            if v > vmax:
-                vmax = v
-            if v > abort_level:  # fallen (or the cart runs away): no need to watch it further
-                break
-        ok = v <= abort_level and reason == sc.R_DURATION and (
-            v <= done_level or sc.is_balanced(x, xd, th1, th1d, th2, th2d))
-        out[i, O_OK] = 1.0 if ok else 0.0
-        out[i, O_VMAX] = vmax
-        out[i, O_VEND] = v
-        out[i, O_REASON] = reason
-        out[i, O_TEND] = k * dt
-        out[i, O_F0] = x
-        out[i, O_F0 + 1] = xd
-        out[i, O_F0 + 2] = th1
-        out[i, O_F0 + 3] = th1d
-        out[i, O_F0 + 4] = th2
-        out[i, O_F0 + 5] = th2d
-
-
 def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float = 1000.0,
               substeps: int | None = None, u1_max: float = math.inf, u2_max: float = math.inf,
               rail: float = math.inf, done_level: float = 1e-8, abort_level: float = 1e4,
@@ -99,33 +47,40 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     Returns ``converged`` (bool: V fell below ``done_level``, or balanced within the success
     tolerances at the end, without a limit stop), ``v_max``, ``v_end``, ``stop_reason``,
     ``t_end``, ``final_state``. A run stops as soon as V ≤ done_level (it is then deep in the
-    linear region), or
-    as a failure when V > abort_level (the pendulum has fallen or the cart runs away).
+    linear region), or as a failure when V > abort_level (the pendulum has fallen or the cart
+    runs away). The runs are the one compiled closed loop (:mod:`dipc.loop`) with the
+    supervisor's catch watched by its cost-to-go (``controllers._albahkali_kernels.watch_*``).
     """
+    from .. import loop
+    from ..batch import _call_threaded
+    from ..controllers._albahkali_kernels import compiled_watch
+    from ..core.registry import plant as registered
+
     if substeps is None:
         substeps = SimConfig(control_rate=control_rate).substeps
     x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
-    out = np.empty((x0.shape[0], N_OUT))
+    n = x0.shape[0]
     n_steps = int(round(float(duration) * float(control_rate)))
-    args = (np.ascontiguousarray(plant.as_array()), np.ascontiguousarray(K, dtype=float),
-            np.ascontiguousarray(P, dtype=float), x0, n_steps, 1.0 / float(control_rate),
-            int(substeps), float(u1_max), float(u2_max), float(rail), float(done_level),
-            float(abort_level), out)
-    if threads is None:
-        _lqr_batch(*args)
-    else:
-        import numba
-
-        old = numba.get_num_threads()
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-        try:
-            _lqr_batch(*args)
-        finally:
-            numba.set_num_threads(old)
-    return {"converged": out[:, O_OK] > 0.5, "v_max": out[:, O_VMAX].copy(),
-            "v_end": out[:, O_VEND].copy(),
-            "stop_reason": np.array([sc.REASONS[int(r)] for r in out[:, O_REASON]]),
-            "t_end": out[:, O_TEND].copy(), "final_state": out[:, O_F0:O_F0 + 6].copy()}
+    dipc_plant = registered("dipc")
+    watch = compiled_watch(K, P, float(done_level), float(abort_level))
+    lo, hi, why = dipc_plant.box(float(rail))
+    r = _call_threaded(threads, loop.run_batch, dipc_plant, np.tile(plant.as_array(), (n, 1)),
+                       watch, np.tile(watch.config, (n, 1)), x0,
+                       np.full(n, n_steps, dtype=np.int64), np.full(n, 1.0 / float(control_rate)),
+                       np.full(n, int(substeps), dtype=np.int64),
+                       np.tile([float(u1_max), float(u2_max)], (n, 1)), np.tile(lo, (n, 1)),
+                       np.tile(hi, (n, 1)), why, np.zeros((n, 6)),
+                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    v_end = r["controller"]["v_end"]
+    reason = r["reason"]
+    ended = (reason == sc.R_DURATION) | (reason == loop.REASONS.index("controller_stop"))
+    final = r["final"]
+    balanced = np.array([bool(sc.is_balanced(*f)) for f in final])
+    ok = (v_end <= abort_level) & ended & ((v_end <= done_level) | balanced)
+    # a run the watch ended is, as far as the limits go, a run that lasted
+    stop = np.where(ended, "duration", np.array([loop.REASONS[int(c)] for c in reason]))
+    return {"converged": ok, "v_max": r["controller"]["v_max"], "v_end": v_end,
+            "stop_reason": stop, "t_end": r["t_end"], "final_state": final}
 
 
 def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
