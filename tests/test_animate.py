@@ -56,24 +56,107 @@ def test_geometry_matches_the_state(traj):
 
 def test_input_arrows_point_with_the_inputs(traj):
     an = A.Animator(traj)
-    checked = 0
+    checked = arcs = 0
     for i in range(0, len(traj), 25):
         an.update(i)
         g = an.geometry()
         u1, u2 = traj.inputs[i]
+        assert (g["u1"], g["u2"]) == (u1, u2)  # one sample: its own inputs
         if g["u1_arrow"] is not None:
             base, tip = g["u1_arrow"]
             assert np.sign(tip[0] - base[0]) == np.sign(u1) and tip[1] == base[1]
             checked += 1
-        if g["u2_arrow"] is not None:
-            base, tip = g["u2_arrow"]
+        if g["u2_arc"] is not None:
+            # an arc about joint 1 (the cart's centre), centred on link 1's direction ...
+            arc = g["u2_arc"] - g["cart_center"]
+            np.testing.assert_allclose(np.hypot(arc[:, 0], arc[:, 1]), A.ARC_RADIUS, rtol=1e-9)
+            ang = np.unwrap(np.arctan2(arc[:, 1], arc[:, 0]))
             th1 = traj.states[i, 2]
-            along = np.array([math.cos(th1), math.sin(th1)])
-            d = tip - base
-            assert abs(d @ along) < 1e-9  # perpendicular to link 1 ...
-            # ... and counter-clockwise for u2 > 0
-            assert np.sign(along[0] * d[1] - along[1] * d[0]) == np.sign(u2)
-    assert checked > 10
+            assert math.remainder(0.5 * (ang[0] + ang[-1]) - th1, 2 * math.pi) == \
+                pytest.approx(0, abs=1e-9)
+            # ... running counter-clockwise (tail to head) for u2 > 0, sweep ∝ u2 up to the cap
+            sweep = ang[-1] - ang[0]
+            assert np.sign(sweep) == np.sign(u2)
+            want = A.ARC_PER_SCALE * np.clip(u2 / g["u_scale"][1], -A.CAP, A.CAP)
+            assert sweep == pytest.approx(want, rel=1e-9)
+            arcs += 1
+    assert checked > 10 and arcs > 10
+
+
+def test_torque_arc_head_points_along_the_turn():
+    """The triangle at the arc's end points along the direction of rotation (u2's sign)."""
+    from matplotlib.markers import MarkerStyle
+
+    n = 5
+    s = np.tile([0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0], (n, 1))
+    for sign in (1.0, -1.0):
+        u = np.column_stack([np.zeros(n), sign * np.ones(n)])
+        tr = dipc.Trajectory(t=np.arange(n) * 0.1, states=s, inputs=u,
+                             modes=np.zeros(n, dtype=np.int64), mode_names=("hold",))
+        an = A.Animator(tr)
+        an.update(2)
+        arc = an.geometry()["u2_arc"]
+        tangent = arc[-1] - arc[-2]
+        tip = MarkerStyle(an.u2_head.get_marker()).get_path().transformed(
+            MarkerStyle(an.u2_head.get_marker()).get_transform()).vertices
+        apex = tip[np.argmax(tip @ tangent)]  # the vertex furthest along the turn
+        assert np.dot(apex / np.linalg.norm(apex), tangent / np.linalg.norm(tangent)) > 0.99
+
+
+def test_every_impulse_is_drawn(traj):
+    """Frames come every 40 samples, the braking impulses last one sample: each frame draws
+    the largest |u| since the previous one, so the run's peaks are drawn (and flagged)."""
+    fps = 25
+    idx = A.frame_indices(traj, fps=fps)
+    an = A.Animator(traj, window=(traj.t[idx[0]], traj.t[idx[-1]]))
+    shown, flashed = [], []
+    for k, i in enumerate(idx):
+        an.update(i, since=idx[k - 1] + 1 if k else i)
+        g = an.geometry()
+        shown.append((g["u1"], g["u2"]))
+        flashed.append((g["u1_flash"], g["u2_flash"]))
+    shown = np.array(shown)
+    peak = np.max(np.abs(traj.inputs[: idx[-1] + 1]), axis=0)
+    assert peak[0] > 20 * an.u_scale[0]  # the run has impulses far beyond the arrows' scale
+    np.testing.assert_array_equal(np.max(np.abs(shown), axis=0), peak)
+    # the peak is flagged with its value, and the flag is held for HOLD s of playback
+    k1 = int(np.argmax(np.abs(shown[:, 0])))
+    assert flashed[k1][0] == shown[k1, 0]
+    held = [k for k in range(len(idx)) if flashed[k][0] == shown[k1, 0]]
+    assert held == list(range(k1, k1 + len(held)))  # from the impulse's frame on, ...
+    assert abs(len(held) - A.HOLD * fps) <= 1  # ... for HOLD s of playback
+    assert an.geometry()["cursor_t"] == traj.t[idx[-1]]
+
+
+def test_saved_frames_draw_the_peaks(tmp_path):
+    """A one-sample impulse between frames is in the saved GIF: the red flag appears."""
+    n = 101
+    t = np.linspace(0.0, 1.0, n)
+    s = np.tile([0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0], (n, 1))
+    u = np.full((n, 2), 0.5)
+    u[53, 0] = -400.0  # between frames 5 (sample 50) and 6 (sample 60) at 10 fps
+    tr = dipc.Trajectory(t=t, states=s, inputs=u, modes=np.zeros(n, dtype=np.int64),
+                         mode_names=("hold",))
+    path = A.save(tr, tmp_path / "a.gif", fps=10, dpi=50)
+    red = np.array([int(A.FLASH_COLOR[k:k + 2], 16) for k in (1, 3, 5)])
+    with Image.open(path) as im:
+        counts = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            rgb = np.asarray(im.convert("RGB"), dtype=int)
+            counts.append(int((np.abs(rgb - red).sum(axis=2) < 30).sum()))
+    assert counts[:6] == [0] * 6 and counts[6] > 30
+
+
+def test_blitted_frames_equal_full_redraws(traj):
+    idx = A.frame_indices(traj, fps=5)[:5]
+    an = A.Animator(traj, dpi=40)
+    fast = list(an.frames(idx))
+    for k, i in enumerate(idx):
+        an.update(i, since=idx[k - 1] + 1 if k else i)
+        full = an.render()
+        assert fast[k].shape == full.shape
+        assert (np.abs(fast[k].astype(int) - full).max(axis=2) > 40).mean() < 1e-3
 
 
 def test_rail_limits_drawn_only_when_finite(traj, sliding):
@@ -155,9 +238,22 @@ def test_gif_written_with_every_frame(sliding, tmp_path):
 def test_html_plays_offline(sliding, tmp_path):
     path = A.save(sliding, tmp_path / "a.html", fps=10, dpi=30)
     text = path.read_text(encoding="utf-8")
-    assert "data:image/png;base64" in text
     assert text.count("data:image/png;base64") == len(A.frame_indices(sliding, fps=10))
-    assert 'class="animation"' in text and "<script" in text
+    assert "dipc-player" in text and "<script" in text and text.count("<button") == 9
+    # nothing to fetch: no address of any kind, no icon font (see test_player_browser.py)
+    for needle in ("http", "//cdn", "font-awesome", "<link", "@import", "url("):
+        assert needle not in text.lower()
+    frag = A.to_html(sliding, fps=10, dpi=30, page=False)
+    assert "<html" not in frag and "dipc-player" in frag
+
+
+def test_show_without_ipython_names_the_extra(sliding, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "IPython", None)
+    monkeypatch.setitem(sys.modules, "IPython.display", None)
+    with pytest.raises(dipc.DipcError, match=r"pip install 'dipc\[notebook\]'"):
+        A.show(sliding, fps=10, dpi=30)
 
 
 def test_mp4_without_ffmpeg_says_what_to_install(sliding, tmp_path, monkeypatch):

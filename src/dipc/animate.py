@@ -3,18 +3,28 @@
 Reads only the :class:`~dipc.Trajectory` (and its recorded scenario, for the link lengths and
 the rail); nothing here simulates. One frame shows the cart (a box centred at x, joint 1 at its
 centre), link 1 and link 2 (from :func:`dipc.model.positions`), u1 as an arrow pushing the cart
-and u2 as an arrow turning link 1 (lengths scaled to the run's typical |u|, the value printed),
-the rail and its limits when finite, a bar of E2 against the E2T line, the supervisor's mode
-and the time.
+and u2 as an arc arrow about joint 1 (counter-clockwise for u2 > 0), the rail and its limits
+when finite, a bar of E2 against the E2T line, the supervisor's mode and the time; below, an
+inset of u1 and u2 over the whole window (every sample, each divided by its peak) with a
+cursor at the frame's time.
+
+The braking impulses last one control period, far less than a frame: each frame therefore
+draws, for each input, the sample of largest |u| since the previous frame. The arrows are to
+a round scale shown in the corner (about the run's 95th percentile of |u|) and stop growing at
+:data:`CAP` times it; a larger |u| is flagged in red with its value and ringed in the inset,
+and the flag stays for :data:`HOLD` s of playback.
 
 * :func:`save` — GIF (Pillow, no ffmpeg), MP4 (ffmpeg, from ``PATH`` or the ``imageio-ffmpeg``
-  package) or a self-contained HTML page (plays offline); by the extension of the path.
-* :func:`to_html` / :func:`show` — the same HTML for a notebook.
+  package) or a self-contained HTML page (frames and the 9 buttons' icons embedded: nothing is
+  fetched, it plays offline); by the extension of the path. The still parts are drawn once
+  and only the moving ones redrawn per frame.
+* :func:`to_html` / :func:`show` — the same HTML player for a notebook (``show`` needs
+  IPython: ``pip install 'dipc[notebook]'``).
 * :class:`Animator`, :func:`render_frame`, :func:`frame_geometry` — one frame as pixels or as
   the coordinates of what is drawn (what the tests check against the state).
 
 ``fps`` frames per second of the output; ``speed`` the playback speed (1 = real time, 0.25 =
-four times slower, for the impulsive braking).
+four times slower).
 """
 
 from __future__ import annotations
@@ -51,21 +61,59 @@ def _rail(traj: Trajectory) -> float:
     return v if v > 0 else math.inf
 
 
+def _nice_ceil(v: float) -> float:
+    """The smallest 1, 2 or 5 × 10^k that is at least ``v`` (a round scale for a legend)."""
+    if not (math.isfinite(v) and v > 0):
+        return 1.0
+    k = math.floor(math.log10(v))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10.0**k >= v * (1 - 1e-12):
+            return m * 10.0**k
+    return 10.0 ** (k + 1)
+
+
 def _u_scale(u: np.ndarray) -> float:
+    """The arrows' scale: a round value at or above the 95th percentile of the nonzero |u|."""
     a = np.abs(u[np.isfinite(u)])
     a = a[a > 0]
-    return float(np.percentile(a, 95)) if a.size else 1.0
+    return _nice_ceil(float(np.percentile(a, 95))) if a.size else 1.0
+
+
+#: An input arrow grows linearly up to CAP times its scale; a larger |u| (an impulse) is drawn
+#: at that length and flagged: red, with its value, held for HOLD seconds of playback.
+CAP = 2.0
+HOLD = 0.5
+#: The torque arc: radius [m] about joint 1 and the angle it sweeps per scale unit [rad].
+ARC_RADIUS = 0.11
+ARC_PER_SCALE = math.pi / 2
+FLASH_COLOR = "#e41a1c"
+U1_COLOR, U2_COLOR = "#ff7f0e", "#9467bd"
+
+
+def _arc(center, radius, a0, a1, n: int = 25) -> np.ndarray:
+    ang = np.linspace(a0, a1, n)
+    return np.column_stack([center[0] + radius * np.cos(ang), center[1] + radius * np.sin(ang)])
+
+
+def _head_angle(end_angle: float, sweep: float) -> float:
+    """Rotation [deg] of a triangle marker (tip up at 0) pointing along an arc at its end."""
+    return math.degrees(end_angle) if sweep > 0 else math.degrees(end_angle) - 180.0
 
 
 class Animator:
     """The drawing of one run: a figure whose artists :meth:`update` moves to sample ``i``.
 
-    ``fig`` the matplotlib figure, ``ax`` the scene (metres, equal aspect), ``eax`` the E2 bar.
-    :meth:`geometry` reads back what is drawn; :meth:`render` gives the RGB pixels.
+    ``fig`` the matplotlib figure, ``ax`` the scene (metres, equal aspect), ``uax`` the inset of
+    u1 and u2 over time (each divided by its peak, a cursor at the frame's time), ``eax`` the E2
+    bar. Each frame shows, for each input, the sample of largest |u| since the previous frame
+    (``update(i, since)``), so that a one-sample impulse between two frames is still drawn.
+    :meth:`geometry` reads back what is drawn; :meth:`render` gives the RGB pixels;
+    :meth:`frames` renders a sequence fast (only the moving artists are redrawn).
     """
 
-    def __init__(self, traj: Trajectory, params: Params | None = None, figsize=(8.0, 4.8),
-                 dpi: int = 100, arrow_length: float = 0.2, speed: float = 1.0):
+    def __init__(self, traj: Trajectory, params: Params | None = None, figsize=(8.0, 5.4),
+                 dpi: int = 100, arrow_length: float = 0.2, speed: float = 1.0,
+                 window: tuple[float, float] | None = None):
         if not isinstance(traj, Trajectory):
             raise field_error(ConfigError, "traj", type(traj).__name__, "a dipc.Trajectory")
         if not len(traj):
@@ -75,6 +123,7 @@ class Animator:
         self.speed = float(speed)
         self.arrow_length = float(arrow_length)
         s = np.asarray(traj.states, dtype=float)
+        self._t = np.asarray(traj.t, dtype=float)
         self._ok = _finite_rows(s)
         if not self._ok.any():
             raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
@@ -87,16 +136,29 @@ class Animator:
         self._e2 = link2_energy_series(traj, self.params)
         self.e2t = float((traj.scenario or {}).get("E2T", self.params.E2T))
         u = np.asarray(traj.inputs, dtype=float)
+        self._u = np.where(np.isfinite(u), u, 0.0)
+        #: the arrows' scale (N, N·m): an arrow of ``arrow_length`` m / a quarter turn
         self.u_scale = (_u_scale(u[:, 0]), _u_scale(u[:, 1]))
+        # the impulses: samples beyond the arrows' cap, flagged (and held) when drawn
+        self._impulses = [np.nonzero(np.abs(self._u[:, j]) > CAP * self.u_scale[j])[0]
+                          for j in range(2)]
         self.rail = _rail(traj)
         self.reach = self.params.l1 + self.params.l2
+        t0, t1 = (self._t[0], self._t[-1]) if window is None else (float(window[0]),
+                                                                   float(window[1]))
+        self.window = (t0, t1 if t1 > t0 else t0 + 1e-3)
 
         self.fig = _new_figure(figsize)
         self.fig.set_dpi(dpi)
-        self.ax = self.fig.add_axes((0.06, 0.09, 0.80, 0.86))
-        self.eax = self.fig.add_axes((0.91, 0.15, 0.03, 0.7))
+        self.ax = self.fig.add_axes((0.06, 0.31, 0.80, 0.67))
+        self.uax = self.fig.add_axes((0.06, 0.075, 0.80, 0.17))
+        self.eax = self.fig.add_axes((0.91, 0.36, 0.03, 0.55))
         self._setup_scene(s)
+        self._setup_inputs()
         self._setup_energy()
+        self._moving = [self.cart, self.link1, self.link2, self.joints, self.u1_arrow,
+                        self.u2_arc, self.u2_head, self.u1_flash, self.u2_flash, self.e2_bar,
+                        self.time_text, self.mode_text, self.u_text, self.cursor, self.peak_marks]
         self.index = -1
         self.update(0)
 
@@ -129,7 +191,7 @@ class Animator:
         ax.set_ylim(*ylim)
         ax.set_aspect("equal", adjustable="box")
         ax.tick_params(labelsize=7)
-        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
         ax.grid(alpha=0.25, lw=0.5)
         rail_y = -CART_HEIGHT / 2 - 0.012
         far = 1e3
@@ -150,15 +212,70 @@ class Animator:
         self.joints, = ax.plot([], [], "o", color="k", ms=4, zorder=6)
         arrow = dict(arrowstyle="-|>", lw=2.0, mutation_scale=14, shrinkA=0, shrinkB=0)
         self.u1_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), zorder=7,
-                                    arrowprops=dict(arrow, color="#ff7f0e"))
-        self.u2_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), zorder=7,
-                                    arrowprops=dict(arrow, color="#9467bd"))
+                                    arrowprops=dict(arrow, color=U1_COLOR))
+        self.u2_arc, = ax.plot([], [], color=U2_COLOR, lw=2.0, zorder=7, solid_capstyle="butt")
+        self.u2_head, = ax.plot([], [], ls="none", color=U2_COLOR, ms=7, zorder=7)
+        flash = dict(fontsize=8, color="w", fontweight="bold", zorder=8, va="center",
+                     bbox=dict(boxstyle="round,pad=0.2", fc=FLASH_COLOR, ec="none"))
+        self.u1_flash = ax.text(0, 0, "", ha="center", **flash)
+        self.u2_flash = ax.text(0, 0, "", ha="center", **flash)
         self.time_text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9,
                                  family="monospace")
         self.mode_text = ax.text(0.99, 0.98, "", transform=ax.transAxes, va="top", ha="right",
                                  fontsize=9, bbox=dict(boxstyle="round", fc="w", ec="0.6"))
         self.u_text = ax.text(0.01, 0.02, "", transform=ax.transAxes, va="bottom", fontsize=8,
                               family="monospace")
+        self._arrow_legend(xlim, ylim)
+
+    def _arrow_legend(self, xlim, ylim) -> None:
+        """The arrows' scale, drawn at the scene's scale in its upper left corner."""
+        ax = self.ax
+        fx, fy = 1.0 / (xlim[1] - xlim[0]), 1.0 / (ylim[1] - ylim[0])  # axes fraction per metre
+        x0, y1, y2 = 0.012, 0.86, 0.73
+        L = self.arrow_length * fx
+        self.legend_u1 = ax.annotate("", xy=(x0 + L, y1), xytext=(x0, y1), xycoords="axes fraction",
+                                     textcoords="axes fraction", zorder=7,
+                                     arrowprops=dict(arrowstyle="-|>", lw=2.0, mutation_scale=14,
+                                                     shrinkA=0, shrinkB=0, color=U1_COLOR))
+        ax.text(x0 + L + 0.01, y1, f"u1: {self.u_scale[0]:g} N", transform=ax.transAxes,
+                va="center", fontsize=7)
+        c = (x0, y2)
+        ang = np.linspace(-ARC_PER_SCALE / 2, ARC_PER_SCALE / 2, 25)
+        ax.plot(c[0] + ARC_RADIUS * fx * np.cos(ang), c[1] + ARC_RADIUS * fy * np.sin(ang),
+                color=U2_COLOR, lw=2.0, transform=ax.transAxes)
+        end = ang[-1]
+        ax.plot([c[0] + ARC_RADIUS * fx * math.cos(end)], [c[1] + ARC_RADIUS * fy * math.sin(end)],
+                ls="none", marker=(3, 0, _head_angle(end, 1.0)), ms=7, color=U2_COLOR,
+                transform=ax.transAxes)
+        ax.text(x0 + L + 0.01, y2, f"u2: {self.u_scale[1]:g} N·m", transform=ax.transAxes,
+                va="center", fontsize=7)
+        ax.text(x0, y2 - 0.075, f"arrows: largest |u| since the last frame;\n"
+                f"beyond {CAP:g}× the scale: red, with its value", transform=ax.transAxes,
+                va="top", fontsize=6, color="0.3")
+
+    def _setup_inputs(self) -> None:
+        uax, t = self.uax, self._t
+        t0, t1 = self.window
+        a, b = np.searchsorted(t, t0, "left"), np.searchsorted(t, t1, "right")
+        a, b = max(a - 1, 0), min(b + 1, len(t))
+        self.u_peak = []
+        for j, (color, unit) in enumerate(((U1_COLOR, "N"), (U2_COLOR, "N·m"))):
+            seg = self._u[a:b, j]
+            peak = float(np.max(np.abs(seg))) if seg.size else 0.0
+            self.u_peak.append(peak)
+            uax.plot(t[a:b], seg / (peak if peak > 0 else 1.0), color=color, lw=0.9,
+                     label=f"u{j + 1} ÷ {peak:.4g} {unit}")
+        uax.set_xlim(t0, t1)
+        uax.set_ylim(-1.2, 1.2)
+        uax.set_yticks([-1, 0, 1])
+        uax.tick_params(labelsize=7, pad=1)
+        uax.set_xlabel("t [s]", fontsize=8, labelpad=1)
+        uax.grid(alpha=0.25, lw=0.5)
+        uax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.05), frameon=False,
+                   borderaxespad=0.0, handlelength=1.2, title="every sample,\neach ÷ its peak;\n"
+                   "black line: now", title_fontsize=6.5, alignment="left")
+        self.cursor = uax.axvline(t0, color="k", lw=1.0)
+        self.peak_marks, = uax.plot([], [], "o", ms=6, mfc="none", mec=FLASH_COLOR, mew=1.5)
 
     def _setup_energy(self) -> None:
         eax, e2t = self.eax, self.e2t
@@ -178,8 +295,28 @@ class Animator:
         eax.add_patch(self.e2_bar)
 
     # -- the moving parts
-    def update(self, i: int):
-        """Move every artist to sample ``i`` (the last finite state if that one is not)."""
+    def _peak(self, j: int, lo: int, i: int) -> int:
+        """The sample of largest |u_j| in lo..i (the latest one on a tie)."""
+        seg = np.abs(self._u[lo:i + 1, j])
+        return lo + int(len(seg) - 1 - np.argmax(seg[::-1]))
+
+    def _held(self, j: int, lo: int, i: int) -> int | None:
+        """The largest impulse of u_j drawn by this frame or by the last HOLD s of playback."""
+        imp = self._impulses[j]
+        if not imp.size:
+            return None
+        first = min(lo, int(np.searchsorted(self._t, self._t[i] - HOLD * self.speed - 1e-12)))
+        sel = imp[(imp >= first) & (imp <= i)]
+        if not sel.size:
+            return None
+        return int(sel[np.argmax(np.abs(self._u[sel, j]))])
+
+    def update(self, i: int, since: int | None = None):
+        """Move every artist to sample ``i`` (the last finite state if that one is not).
+
+        The input arrows and values show, for each input, the sample of largest |u| among
+        ``since`` … ``i`` (the samples since the previous frame; default: ``i`` alone).
+        """
         traj = self.traj
         n = len(traj)
         i = int(i)
@@ -187,6 +324,7 @@ class Animator:
             i += n
         if not 0 <= i < n:
             raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
+        lo = i if since is None else min(max(int(since), 0), i)
         self.index = i
         j = int(self._last_ok[i])
         cart, j2, tip = (self._pos[k][j] for k in ("cart", "joint2", "tip"))
@@ -197,17 +335,49 @@ class Animator:
         self.link1.set_data([cart[0], j2[0]], [cart[1], j2[1]])
         self.link2.set_data([j2[0], tip[0]], [j2[1], tip[1]])
         self.joints.set_data([cart[0], j2[0]], [cart[1], j2[1]])
-        u1, u2 = (float(v) for v in traj.inputs[i])
-        self._u1 = u1 if math.isfinite(u1) else 0.0
-        self._u2 = u2 if math.isfinite(u2) else 0.0
-        l1 = self.arrow_length * float(np.clip(self._u1 / self.u_scale[0], -1.5, 1.5))
+        k1, k2 = self._peak(0, lo, i), self._peak(1, lo, i)
+        self._u1, self._u2 = float(self._u[k1, 0]), float(self._u[k2, 1])
+        # u1: a horizontal arrow pushing the cart
+        l1 = self.arrow_length * float(np.clip(self._u1 / self.u_scale[0], -CAP, CAP))
         base1 = (x + math.copysign(CART_WIDTH / 2, l1), float(cart[1]))
         self._set_arrow(self.u1_arrow, base1, (base1[0] + l1, base1[1]))
+        # u2: an arc about joint 1, centred on link 1, counter-clockwise for u2 > 0
         th1 = float(traj.states[j, 2])
-        l2 = self.arrow_length * float(np.clip(self._u2 / self.u_scale[1], -1.5, 1.5))
-        mid = 0.5 * (cart + j2)
-        perp = np.array([-math.sin(th1), math.cos(th1)])
-        self._set_arrow(self.u2_arrow, tuple(mid), tuple(mid + l2 * perp))
+        sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
+        if abs(sweep) > math.radians(2):
+            a0, a1 = th1 - sweep / 2, th1 + sweep / 2
+            pts = _arc(cart, ARC_RADIUS, a0, a1)
+            self.u2_arc.set_data(pts[:, 0], pts[:, 1])
+            self.u2_head.set_data([pts[-1, 0]], [pts[-1, 1]])
+            self.u2_head.set_marker((3, 0, _head_angle(a1, sweep)))
+            self.u2_arc.set_visible(True)
+            self.u2_head.set_visible(True)
+        else:
+            self.u2_arc.set_data([], [])
+            self.u2_head.set_data([], [])
+            self.u2_arc.set_visible(False)
+            self.u2_head.set_visible(False)
+        # impulses beyond the cap: their value, held for HOLD s of playback
+        h1, h2 = self._held(0, lo, i), self._held(1, lo, i)
+        self._flash = (None if h1 is None else float(self._u[h1, 0]),
+                       None if h2 is None else float(self._u[h2, 1]))
+        marks = []
+        if h1 is not None:
+            v = self._flash[0]
+            side = math.copysign(1.0, v)
+            self.u1_flash.set_position((x + side * (CART_WIDTH / 2 + CAP * self.arrow_length),
+                                        float(cart[1]) + 0.07))
+            self.u1_flash.set_text(f"u1 {v:+.4g} N")
+            marks.append((self._t[h1], v / (self.u_peak[0] or 1.0)))
+        self.u1_flash.set_visible(h1 is not None)
+        if h2 is not None:
+            v = self._flash[1]
+            self.u2_flash.set_position((x, float(cart[1]) - CART_HEIGHT / 2 - 0.1))
+            self.u2_flash.set_text(f"u2 {v:+.4g} N·m")
+            marks.append((self._t[h2], v / (self.u_peak[1] or 1.0)))
+        self.u2_flash.set_visible(h2 is not None)
+        self.peak_marks.set_data([m[0] for m in marks], [m[1] for m in marks])
+        self.cursor.set_xdata([self._t[i], self._t[i]])
         e2 = float(self._e2[j])
         self.e2_bar.set_height(e2 if math.isfinite(e2) else 0.0)
         self.e2_bar.set_facecolor("C2" if abs(e2 - self.e2t) <= 0.02 * abs(self.e2t) else "k")
@@ -218,13 +388,16 @@ class Animator:
         stopped = i == n - 1 and traj.stop_reason != "duration"
         self.mode_text.set_text(f"stopped: {traj.stop_reason}" if stopped else f"mode: {mode}")
         self.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
+
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
 
+        raw = traj.inputs[i]
+        u1 = self._u1 if math.isfinite(raw[0]) else math.nan
+        u2 = self._u2 if math.isfinite(raw[1]) else math.nan
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
                              f"E2 = {e2:.4f} J")
-        return (self.cart, self.link1, self.link2, self.joints, self.u1_arrow, self.u2_arrow,
-                self.e2_bar, self.time_text, self.mode_text, self.u_text)
+        return tuple(self._moving)
 
     @staticmethod
     def _set_arrow(ann, base, tip) -> None:
@@ -238,7 +411,12 @@ class Animator:
         return names[code] if 0 <= code < len(names) else "init"
 
     def geometry(self) -> dict:
-        """What is drawn now, read back from the artists (scene coordinates, metres)."""
+        """What is drawn now, read back from the artists (scene coordinates, metres).
+
+        ``u1``/``u2`` the input values the frame draws (the largest |u| since the previous
+        frame), ``u1_flash``/``u2_flash`` the impulse flagged in red (None when none),
+        ``u2_arc`` the torque arc's points (from its tail to its head; None when not drawn).
+        """
         cx, cy = self.cart.get_xy()
         w, h = self.cart.get_width(), self.cart.get_height()
 
@@ -254,16 +432,54 @@ class Animator:
         return {"index": self.index, "t": float(self.traj.t[self.index]),
                 "cart_center": np.array([cx + w / 2, cy + h / 2]), "cart_size": (w, h),
                 "link1": line(self.link1), "link2": line(self.link2),
-                "u1_arrow": arrow(self.u1_arrow), "u2_arrow": arrow(self.u2_arrow),
+                "u1": self._u1, "u2": self._u2,
+                "u1_arrow": arrow(self.u1_arrow),
+                "u2_arc": line(self.u2_arc) if self.u2_arc.get_visible() else None,
+                "u1_flash": self._flash[0], "u2_flash": self._flash[1],
+                "u_scale": self.u_scale, "cursor_t": float(self.cursor.get_xdata()[0]),
                 "E2_bar": float(self.e2_bar.get_height()), "E2T": float(self.e2t_line.get_ydata()[0]),
                 "rail_limits": [float(ln.get_xdata()[0]) for ln in self.rail_limits],
                 "mode_text": self.mode_text.get_text(), "time_text": self.time_text.get_text(),
-                "xlim": self.ax.get_xlim()}
+                "u_text": self.u_text.get_text(), "xlim": self.ax.get_xlim()}
 
     def render(self) -> np.ndarray:
         """The current frame as an (H, W, 3) uint8 RGB array."""
         self.fig.canvas.draw()
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def frames(self, indices, progress=None):
+        """Render samples ``indices`` in turn as (H, W, 3) uint8 arrays (a generator).
+
+        Each frame draws the largest inputs since the previous one. The still parts are drawn
+        once and only the moving artists are redrawn on them (unless the view follows the cart).
+        ``progress(done, total)`` is called after each frame.
+        """
+        indices = [int(k) for k in indices]
+        canvas = self.fig.canvas
+        moving = sorted(self._moving, key=lambda a: a.get_zorder())
+        for a in moving:
+            a.set_animated(True)
+        try:
+            background = None
+            prev = None
+            for k, i in enumerate(indices):
+                self.update(i, since=i if prev is None or prev >= i else prev + 1)
+                prev = i
+                if self.follow or background is None:
+                    canvas.draw()
+                    if not self.follow:
+                        background = canvas.copy_from_bbox(self.fig.bbox)
+                else:
+                    canvas.restore_region(background)
+                for a in moving:
+                    if a.get_visible():
+                        a.axes.draw_artist(a)
+                yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
+                if progress is not None:
+                    progress(k + 1, len(indices))
+        finally:
+            for a in moving:
+                a.set_animated(False)
 
     def to_pixels(self, x: float, y: float) -> tuple[float, float]:
         """Scene point (metres) → (column, row) in :meth:`render`'s array (row 0 at the top)."""
@@ -280,10 +496,11 @@ def render_frame(traj: Trajectory, i: int, params: Params | None = None, **kw) -
     return a.render()
 
 
-def frame_geometry(traj: Trajectory, i: int, params: Params | None = None) -> dict:
-    """What frame ``i`` draws: cart centre, link end points, input arrows, E2 bar, texts."""
+def frame_geometry(traj: Trajectory, i: int, params: Params | None = None,
+                   since: int | None = None) -> dict:
+    """What frame ``i`` draws: cart centre, link end points, inputs, E2 bar, texts."""
     a = Animator(traj, params)
-    a.update(i)
+    a.update(i, since)
     return a.geometry()
 
 
@@ -318,14 +535,25 @@ def frame_indices(traj: Trajectory, fps: float = 25, speed: float = 1.0,
     return idx
 
 
+def _animator(traj, fps, speed, params, start, end, dpi):
+    idx = frame_indices(traj, fps, speed, start, end)
+    a = Animator(traj, params, dpi=_check_dpi(dpi), speed=speed,
+                 window=(float(traj.t[idx[0]]), float(traj.t[idx[-1]])))
+    return a, idx
+
+
 def animation(traj: Trajectory, fps: float = 25, speed: float = 1.0, params: Params | None = None,
               start: float | None = None, end: float | None = None, dpi: int = 100):
     """A :class:`matplotlib.animation.FuncAnimation` of the run (``.animator`` is attached)."""
     from matplotlib.animation import FuncAnimation
 
-    idx = frame_indices(traj, fps, speed, start, end)
-    anim_obj = Animator(traj, params, dpi=dpi, speed=speed)
-    anim = FuncAnimation(anim_obj.fig, anim_obj.update, frames=idx, interval=1000.0 / fps,
+    anim_obj, idx = _animator(traj, fps, speed, params, start, end, dpi)
+
+    def step(k):
+        i, prev = int(idx[k]), int(idx[k - 1]) if k else None
+        return anim_obj.update(i, since=i if prev is None or prev >= i else prev + 1)
+
+    anim = FuncAnimation(anim_obj.fig, step, frames=len(idx), interval=1000.0 / fps,
                          blit=False, repeat=True, cache_frame_data=False)
     anim.animator = anim_obj
     anim.n_frames = len(idx)
@@ -366,54 +594,226 @@ def check_output(path, overwrite: bool = False) -> Path:
     return path
 
 
-def to_html(traj: Trajectory, fps: float = 25, speed: float = 1.0, params: Params | None = None,
-            start: float | None = None, end: float | None = None, dpi: int = 80) -> str:
-    """The animation as one self-contained HTML page with player controls (plays offline)."""
-    import matplotlib
+#: Default resolution by format: GIF and HTML hold every frame as an image, so less.
+DEFAULT_DPI = {".gif": 80, ".html": 80, ".mp4": 100}
 
-    anim = animation(traj, fps, speed, params, start, end, dpi=dpi)
-    with matplotlib.rc_context({"animation.embed_limit": 2048.0}):
-        return anim.to_jshtml(fps=fps, embed_frames=True, default_mode="loop")
+
+def _check_dpi(dpi) -> int:
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or not 20 <= dpi <= 400:
+        raise field_error(ConfigError, "dpi", dpi, "a whole number from 20 to 400")
+    return int(dpi)
+
+
+def _palette(first: np.ndarray):
+    """One 256-colour palette for every frame: the first frame's colours and every mode's and
+    highlight's (which may appear only later)."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+
+    from .plot import MODE_COLORS
+
+    colours = [*MODE_COLORS.values(), FLASH_COLOR, "C2", "k", "w", U1_COLOR, U2_COLOR]
+    swatch = np.repeat(np.repeat(np.array([[to_rgb(c) for c in colours]]) * 255, 24, 0), 24, 1)
+    sheet = np.zeros((first.shape[0] + 24, max(first.shape[1], swatch.shape[1]), 3), np.uint8)
+    sheet[:first.shape[0], :first.shape[1]] = first
+    sheet[first.shape[0]:, :swatch.shape[1]] = swatch.round().astype(np.uint8)
+    return Image.fromarray(sheet).quantize(256, method=Image.Quantize.FASTOCTREE)
+
+
+def _indexed(frames):
+    """The frames as palette images (one shared palette, no dithering: flat colours stay flat)."""
+    from PIL import Image
+
+    pal = None
+    for rgb in frames:
+        if pal is None:
+            pal = _palette(rgb)
+        yield Image.fromarray(rgb).quantize(palette=pal, dither=Image.Dither.NONE)
+
+
+def _write_gif(path: Path, frames, fps: float) -> None:
+    images = _indexed(frames)
+    first = next(images)
+    first.save(path, format="GIF", save_all=True, append_images=images, loop=0,
+               duration=1000.0 / fps)
+
+
+def _write_mp4(path: Path, frames, fps: float) -> None:
+    import subprocess
+
+    proc = None
+    try:
+        for rgb in frames:
+            if proc is None:
+                h, w = rgb.shape[:2]
+                cmd = [find_ffmpeg(), "-y", "-loglevel", "error", "-f", "rawvideo",
+                       "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-",
+                       "-vcodec", "h264", "-pix_fmt", "yuv420p",
+                       "-vf", "scale=trunc(iw/2)*2:trunc(ih/2)*2", "-f", "mp4", str(path)]
+                proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+            try:
+                proc.stdin.write(rgb.tobytes())
+            except BrokenPipeError:
+                break
+        err = b""
+        if proc is not None:
+            _, err = proc.communicate()
+        if proc is None or proc.returncode != 0:
+            msg = err.decode(errors="replace").strip().splitlines()
+            raise DipcError("ffmpeg could not write the MP4: "
+                            + (msg[-1] if msg else f"exit status {proc and proc.returncode}"))
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+_ICONS = {  # 9 buttons, drawn as inline SVG (no icon font, nothing fetched)
+    "first": ("first frame", "M3 3h2v14H3zM17 3v14L6 10z"),
+    "prev": ("previous frame", "M4 3h2v14H4zM16 3v14L7 10z"),
+    "reverse": ("play backwards", "M16 3v14L4 10z"),
+    "pause": ("pause", "M5 3h4v14H5zM11 3h4v14h-4z"),
+    "play": ("play", "M4 3v14l12-7z"),
+    "next": ("next frame", "M14 3h2v14h-2zM4 3v14l9-7z"),
+    "last": ("last frame", "M15 3h2v14h-2zM3 3v14l11-7z"),
+    "slower": ("slower", "M3 9h14v2H3z"),
+    "faster": ("faster", "M9 3h2v6h6v2h-6v6H9v-6H3V9h6z"),
+}
+
+_PLAYER_CSS = """
+.dipc-player{font:13px sans-serif;color:#1a1a1a;display:inline-block;margin:0}
+.dipc-player img{display:block;margin:0}
+.dipc-player .controls{height:36px;display:flex;align-items:center;gap:4px;padding:0 4px}
+.dipc-player button{width:30px;height:28px;padding:0;border:1px solid #bbb;border-radius:4px;
+ background:#f4f4f4;color:#1a1a1a;cursor:pointer;display:inline-flex;align-items:center;
+ justify-content:center}
+.dipc-player button:hover{background:#e2e2e2}
+.dipc-player button svg{width:18px;height:18px;fill:currentColor}
+.dipc-player .row{display:flex;align-items:center;gap:8px;padding:2px 4px}
+.dipc-player input[type=range]{flex:1}
+"""
+
+_PLAYER_JS = """
+(function(){
+const root=document.getElementById(%(id)s), frames=%(frames)s, times=%(times)s, n=frames.length;
+const img=root.querySelector('img'), slider=root.querySelector('input[type=range]');
+const label=root.querySelector('.label'), loop=root.querySelector('input[type=checkbox]');
+let i=0, dir=0, delay=%(delay)s, timer=null;
+function show(k){i=Math.max(0,Math.min(n-1,k)); img.src=frames[i]; slider.value=i;
+ root.dataset.frame=i; label.textContent='frame '+(i+1)+'/'+n+'  t = '+times[i].toFixed(3)+' s';}
+function tick(){let k=i+dir; if(k<0||k>=n){if(loop.checked){k=(k+n)%%n;}else{stop();return;}}
+ show(k);}
+function start(){clearInterval(timer); timer=setInterval(tick,delay);}
+function play(d){dir=d; root.dataset.playing=d; start();}
+function stop(){clearInterval(timer); timer=null; dir=0; root.dataset.playing=0;}
+function speed(f){delay=Math.min(2000,Math.max(5,delay*f)); root.dataset.delay=delay;
+ if(timer)start();}
+const act={first:()=>{stop();show(0);}, prev:()=>{stop();show(i-1);}, reverse:()=>play(-1),
+ pause:stop, play:()=>play(1), next:()=>{stop();show(i+1);}, last:()=>{stop();show(n-1);},
+ slower:()=>speed(1.5), faster:()=>speed(1/1.5)};
+root.querySelectorAll('button').forEach(b=>b.addEventListener('click',act[b.dataset.act]));
+slider.addEventListener('input',()=>{stop();show(parseInt(slider.value));});
+show(0);
+if(location.hash==='#play')play(1);
+})();
+"""
+
+
+def _player(images_b64: list[str], times: list[float], fps: float, uid: str) -> str:
+    """An HTML player of PNG frames: 9 buttons (inline SVG), a slider, a loop switch.
+
+    The page needs nothing from the network; opened with ``#play`` at the end of its address
+    it starts playing by itself."""
+    import html
+    import json
+
+    buttons = "".join(
+        f'<button type="button" data-act="{k}" title="{t}" aria-label="{t}">'
+        f'<svg viewBox="0 0 20 20" aria-hidden="true"><path d="{d}"/></svg></button>'
+        for k, (t, d) in _ICONS.items())
+    js = _PLAYER_JS % {"id": json.dumps(uid),
+                       "frames": "[" + ",".join(f'"data:image/png;base64,{b}"'
+                                                for b in images_b64) + "]",
+                       "times": json.dumps([round(t, 6) for t in times]),
+                       "delay": f"{1000.0 / fps:.6g}"}
+    return (f"<style>{_PLAYER_CSS}</style>\n"
+            f'<div class="animation dipc-player" id="{html.escape(uid)}" data-frame="0" '
+            f'data-playing="0" data-frames="{len(images_b64)}">\n<img alt="animation frame">\n'
+            f'<div class="controls">{buttons}'
+            f'<label><input type="checkbox" checked> loop</label></div>\n'
+            f'<div class="row"><input type="range" min="0" max="{len(images_b64) - 1}" '
+            f'value="0" aria-label="frame"><span class="label"></span></div>\n</div>\n'
+            f"<script>{js}</script>\n")
+
+
+def _html(traj, fps, speed, params, start, end, dpi, progress=None, page=True) -> str:
+    import base64
+    import io
+    import secrets
+
+    a, idx = _animator(traj, fps, speed, params, start, end, dpi)
+    encoded = []
+    for im in _indexed(a.frames(idx, progress)):
+        buf = io.BytesIO()
+        im.save(buf, format="PNG")
+        encoded.append(base64.b64encode(buf.getvalue()).decode("ascii"))
+    body = _player(encoded, [float(traj.t[i]) for i in idx], fps,
+                   "dipc-anim-" + secrets.token_hex(4))
+    if not page:
+        return body
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            "<title>dipc animation</title><style>body{margin:0}</style></head>\n<body>\n"
+            + body + "</body></html>\n")
+
+
+def to_html(traj: Trajectory, fps: float = 25, speed: float = 1.0, params: Params | None = None,
+            start: float | None = None, end: float | None = None, dpi: int = 80,
+            page: bool = True) -> str:
+    """The animation as one self-contained HTML page with player controls.
+
+    Frames are embedded PNGs and the 9 buttons inline SVG: nothing is fetched, it plays
+    offline. ``page=False`` gives the player alone (for a notebook cell)."""
+    fps, speed = _check_playback(fps, speed)
+    return _html(traj, fps, speed, params, start, end, dpi, page=page)
+
+
+NOTEBOOK_HELP = ("dipc.animate.show needs IPython, which is not installed: "
+                 "pip install 'dipc[notebook]' (or write an .html file with dipc.animate.save)")
 
 
 def show(traj: Trajectory, **kw):
     """In a notebook: ``dipc.animate.show(traj)`` displays the animation (IPython HTML)."""
-    from IPython.display import HTML
-
-    return HTML(to_html(traj, **kw))
+    try:
+        from IPython.display import HTML
+    except ImportError:
+        raise DipcError(NOTEBOOK_HELP) from None
+    return HTML(to_html(traj, page=False, **kw))
 
 
 def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
          params: Params | None = None, start: float | None = None, end: float | None = None,
-         dpi: int = 100, overwrite: bool = False, progress=None) -> Path:
+         dpi: int | None = None, overwrite: bool = False, progress=None) -> Path:
     """Write the animation to ``path``: ``.gif`` (Pillow), ``.mp4`` (ffmpeg) or ``.html``.
 
     Refuses an existing file unless ``overwrite``; everything is checked before any frame is
-    drawn, and the file appears only when complete. ``progress(done, total)`` is called per frame.
+    drawn, and the file appears only when complete. ``dpi`` defaults to :data:`DEFAULT_DPI` of
+    the format. ``progress(done, total)`` is called per frame.
     """
-    import matplotlib
-    from matplotlib.animation import FFMpegWriter, PillowWriter
-
     path = check_output(path, overwrite)
     fps, speed = _check_playback(fps, speed)
     ext = path.suffix.lower()
+    dpi = _check_dpi(DEFAULT_DPI[ext] if dpi is None else dpi)
+    frame_indices(traj, fps, speed, start, end)  # the window, before any file is touched
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.partial{ext}")
     try:
         if ext == ".html":
-            tmp.write_text(to_html(traj, fps, speed, params, start, end, dpi=min(dpi, 80)),
+            tmp.write_text(_html(traj, fps, speed, params, start, end, dpi, progress),
                            encoding="utf-8")
         else:
-            anim = animation(traj, fps, speed, params, start, end, dpi=dpi)
-            cb = None if progress is None else (lambda i, n: progress(i + 1, n))
-            if ext == ".gif":
-                anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi, progress_callback=cb)
-            else:
-                with matplotlib.rc_context({"animation.ffmpeg_path": find_ffmpeg()}):
-                    writer = FFMpegWriter(fps=fps, codec="h264",
-                                          extra_args=["-pix_fmt", "yuv420p", "-vf",
-                                                      "scale=trunc(iw/2)*2:trunc(ih/2)*2"])
-                    anim.save(str(tmp), writer=writer, dpi=dpi, progress_callback=cb)
+            a, idx = _animator(traj, fps, speed, params, start, end, dpi)
+            write = _write_gif if ext == ".gif" else _write_mp4
+            write(tmp, a.frames(idx, progress), fps)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -422,4 +822,4 @@ def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
 
 
 __all__ = ["Animator", "render_frame", "frame_geometry", "frame_indices", "animation", "save",
-           "to_html", "show", "find_ffmpeg", "check_output", "FORMATS"]
+           "to_html", "show", "find_ffmpeg", "check_output", "FORMATS", "DEFAULT_DPI"]
