@@ -283,3 +283,38 @@ def test_mp4_with_ffmpeg(sliding, tmp_path):
 def test_bad_output_name(sliding, tmp_path):
     with pytest.raises(dipc.ConfigError, match=r"\.gif, \.mp4 or \.html"):
         A.save(sliding, tmp_path / "a.avi")
+
+
+def test_progress_lines_when_not_on_a_terminal(traj, tmp_path, monkeypatch):
+    """`dipc animate` into a log (stderr not a terminal) still reports progress: plain lines,
+    no carriage-return bar."""
+    from click.testing import CliRunner
+
+    import dipc._progress as prog
+    from dipc.cli import cli as main
+
+    src = traj.save(tmp_path / "run.npz")
+    monkeypatch.setattr(prog.Progress, "line_delay", 0.0)
+    monkeypatch.setattr(prog.Progress, "line_every", 0.2)
+    res = CliRunner().invoke(main, ["animate", str(src), "-o",
+                                    str(tmp_path / "a.gif"), "--fps", "20", "--dpi", "30"])
+    assert res.exit_code == 0, res.output
+    n = len(A.frame_indices(traj, fps=20))
+    lines = res.stderr.splitlines()
+    assert lines and "\r" not in res.stderr and "\x1b" not in res.stderr
+    assert all(ln.startswith("rendering frames") for ln in lines)
+    assert lines[-1].startswith(f"rendering frames {n}/{n} (100%)")
+    quiet = CliRunner().invoke(main, ["animate", str(src), "-o",
+                                      str(tmp_path / "b.gif"), "--fps", "20", "--dpi", "30",
+                                      "-q"])
+    assert quiet.exit_code == 0 and quiet.stderr == "" and quiet.stdout == ""
+
+
+def test_default_dpi_by_format(sliding, tmp_path):
+    path = A.save(sliding, tmp_path / "a.gif", fps=10)
+    with Image.open(path) as im:
+        assert im.size == (round(8.0 * A.DEFAULT_DPI[".gif"]), round(5.4 * A.DEFAULT_DPI[".gif"]))
+    for bad in (5, 1000, 80.5, True):
+        with pytest.raises(dipc.ConfigError, match="dpi"):
+            A.save(sliding, tmp_path / "b.gif", dpi=bad)
+    assert not (tmp_path / "b.gif").exists()

@@ -4,6 +4,9 @@
 seconds (short work shows nothing), then redraws one status line — a spinner with the elapsed
 time, or ``label 45/200`` once :meth:`update` has been given a total — and clears the line at the
 end. With ``enabled=False`` (``--quiet``, or stderr not a terminal) it does nothing at all.
+With ``lines=True`` (for a stream that is not a terminal: a log, a CI job) it writes a plain
+line instead — ``label 45/200 (22%) 3.1 s`` — first after :attr:`Progress.line_delay` seconds,
+then every :attr:`Progress.line_every` seconds, and a last one when it ends.
 """
 
 from __future__ import annotations
@@ -29,9 +32,13 @@ def wanted(quiet: bool = False, stream=None) -> bool:
 class Progress:
     """Spinner / counter on one line of ``stream`` (stderr), drawn by a background thread."""
 
+    line_delay = 2.0
+    line_every = 5.0
+
     def __init__(self, label: str, enabled: bool = True, stream=None, delay: float = 0.8,
-                 interval: float = 0.1):
+                 interval: float = 0.1, lines: bool = False):
         self.label = label
+        self.lines = lines
         self.enabled = enabled
         self.stream = sys.stderr if stream is None else stream
         self.delay = delay
@@ -61,6 +68,14 @@ class Progress:
         return f"{spin} {self.label}… {el:.1f} s"
 
     def _run(self) -> None:
+        if self.lines:
+            if self._stop.wait(self.line_delay):
+                return
+            while True:
+                self._write(self._line()[2:] + "\n")
+                self._drawn = True
+                if self._stop.wait(self.line_every):
+                    return
         if self._stop.wait(self.delay):
             return
         while not self._stop.is_set():
@@ -86,5 +101,7 @@ class Progress:
         if self._thread is not None:
             self._stop.set()
             self._thread.join()
-            if self._drawn:
+            if self._drawn and self.lines:
+                self._write(self._line()[2:] + "\n")
+            elif self._drawn:
                 self._write("\r\x1b[K")

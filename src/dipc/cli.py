@@ -428,8 +428,9 @@ Examples:
               help="First time shown (default: the start of the run).")
 @click.option("--end", type=float, default=None, metavar="SECONDS",
               help="Last time shown (default: the end of the run).")
-@click.option("--dpi", type=click.IntRange(20, 400), default=100, show_default=True,
-              help="Resolution (the frame is 8 × 4.8 inches).")
+@click.option("--dpi", type=click.IntRange(20, 400), default=None,
+              help="Resolution (the frame is 8 × 5.4 inches; default 80 for GIF and HTML, 100 "
+                   "for MP4).")
 @click.option("--force", is_flag=True, help="Overwrite an existing file.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
@@ -443,7 +444,8 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     _refuse_existing([output], force)
     traj = Trajectory.load(src)
     n = len(A.frame_indices(traj, fps, speed, start, end))
-    with Progress("rendering frames", wanted(quiet)) as prog:
+    # on a terminal a status line; in a log (stderr not a terminal) a plain line now and then
+    with Progress("rendering frames", not quiet, lines=not wanted(quiet)) as prog:
         A.save(traj, output, fps=fps, speed=speed, start=start, end=end, dpi=dpi,
                overwrite=force, progress=prog)
     _say(quiet, f"wrote {output} ({n} frame{'s' if n != 1 else ''} at {fps:g} fps, "
