@@ -12,6 +12,11 @@ the format follows the extension (``.png``, ``.svg``, ``.pdf``). An existing fil
 like ``savefig``: the ``dipc`` command checks for existing files before it calls these.
 E2 comes from :func:`dipc.model.link2_energy`; the parameters from ``params`` or, by default,
 from the trajectory's recorded scenario.
+
+The angles θ1 and θ2 are plotted wrapped to (−π, π] (:func:`wrap_angle`; the line is broken
+where it wraps): a run that spins link 2 round twice and balances ends at θ2 = 4π in the record,
+which the plot shows as 0, upright. The stored trajectory is never changed. The inputs' panels
+draw the run's actuator limits ±u1_max, ±u2_max when they are finite.
 """
 
 from __future__ import annotations
@@ -45,6 +50,33 @@ MODE_LINE_COLORS = {
     "drain_ccw": "#17becf", "drain_cw": "#e377c2", "open_loop": "#555555",
 }
 _EXTRA = ("#fdd0a2", "#c6dbef", "#c7e9c0", "#dadaeb", "#fcbba1", "#d9d9d9")
+
+
+def wrap_angle(a) -> np.ndarray:
+    """Angles wrapped to (−π, π] (array form of the simulator's ``wrap_angle``)."""
+    w = math.pi - np.mod(math.pi - np.asarray(a, dtype=float), 2 * math.pi)
+    return np.where(w <= -math.pi, math.pi, w)  # np.mod may round up to 2π itself
+
+
+def _broken_at_wraps(t: np.ndarray, w: np.ndarray):
+    """(t, w) with a NaN inserted wherever the wrapped angle jumps by more than π, so that the
+    plotted line is broken there instead of crossing the panel."""
+    jump = np.nonzero(np.abs(np.diff(w)) > math.pi)[0] + 1
+    return np.insert(t, jump, np.nan), np.insert(w, jump, np.nan)
+
+
+def input_limits(traj: Trajectory) -> tuple[float, float]:
+    """The run's actuator limits (u1_max [N], u2_max [N·m]) from its scenario (inf: none)."""
+    sc = traj.scenario or {}
+    out = []
+    for key in ("u1_max", "u2_max"):
+        v = (sc.get("sim") or {}).get(key, (sc.get("controller") or {}).get(key, math.inf))
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            v = math.inf
+        out.append(v if v > 0 else math.inf)
+    return out[0], out[1]
 
 
 def mode_color(name: str, line: bool = False) -> str:
@@ -124,7 +156,13 @@ def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> di
     return out
 
 
-def _mode_strip(ax, traj: Trajectory, intervals) -> None:
+def _energy_data(e2, e2t: float, tol: float | None) -> np.ndarray:
+    """Every E2 value drawn: the curve, E2T and the band's edges."""
+    band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]
+    return np.concatenate([np.asarray(e2, dtype=float), band])
+
+
+def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
     """A thin band of the modes with their names written in every band wide enough."""
     shade_modes(ax, traj, intervals, alpha=0.9)
     span = max(traj.t[-1] - traj.t[0], 1e-12) if len(traj.t) else 1.0
@@ -133,21 +171,55 @@ def _mode_strip(ax, traj: Trajectory, intervals) -> None:
             ax.text((t0 + t1) / 2, 0.5, name.replace("_", " "), ha="center", va="center",
                     fontsize=7, clip_on=True)
     ax.set_yticks([])
-    ax.set_ylabel("mode", rotation=0, ha="right", va="center", fontsize=8)
+    if label:
+        ax.set_ylabel("mode", rotation=0, ha="right", va="center", fontsize=8)
     ax.tick_params(labelbottom=False)
     for side in ("top", "right", "left"):
         ax.spines[side].set_visible(False)
 
 
-def _mode_legend(fig, intervals, **kw) -> None:
+def _modes_in(intervals) -> list[str]:
     seen = []
     for _, _, name in intervals:
         if name not in seen:
             seen.append(name)
-    handles = [Patch(facecolor=mode_color(n), edgecolor="0.6", label=n) for n in seen]
+    return seen
+
+
+def _mode_handles(names, line: bool = False) -> list:
+    from matplotlib.lines import Line2D
+
+    if line:
+        return [Line2D([], [], color=mode_color(n, line=True), lw=2, label=n) for n in names]
+    return [Patch(facecolor=mode_color(n), edgecolor="0.6", label=n) for n in names]
+
+
+def _mode_legend(fig, intervals, **kw) -> None:
+    handles = _mode_handles(_modes_in(intervals))
     if handles:
         fig.legend(handles=handles, ncol=min(len(handles), 9), fontsize=7, frameon=False,
                    title="supervisor mode", title_fontsize=7, **kw)
+
+
+def _legends_above_data(items, fontsize=7):
+    """A legend along the top of each axes of ``items`` ((ax, data) pairs), with the y range
+    raised so that none of ``data`` (every y value drawn) reaches it; returns the legends."""
+    legs = [ax.legend(loc="upper left", ncol=3, frameon=False, fontsize=fontsize)
+            for ax, _ in items]
+    if items:
+        items[0][0].figure.draw_without_rendering()  # the layout: the legends' sizes
+    for (ax, data), leg in zip(items, legs, strict=True):
+        data = np.asarray(data, dtype=float)
+        data = data[np.isfinite(data)]
+        if not data.size:
+            continue
+        lo, hi = float(data.min()), float(data.max())
+        pad = 0.05 * max(hi - lo, 1e-9)
+        lo, hi = lo - pad, hi + pad
+        frac = leg.get_window_extent().height / max(ax.get_window_extent().height, 1.0)
+        top = min(frac + 0.04, 0.6)  # the part of the axes the legend needs
+        ax.set_ylim(lo, lo + (hi - lo) / (1.0 - top))
+    return legs
 
 
 def _event_lines(ax, traj: Trajectory) -> None:
@@ -169,22 +241,37 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
     """Draw the Fig. 5 panels into the gridspec cell ``gs``; returns the axes by name."""
     sub = gs.subgridspec(6, 2, height_ratios=[0.28, 1, 1, 1, 1, 1.15], hspace=0.35, wspace=0.28)
     intervals = mode_intervals(traj)
+    limits = input_limits(traj)
+    limited = []  # input panels with limit lines: their legend goes above the data
     t = np.asarray(traj.t, dtype=float)
-    strip = fig.add_subplot(sub[0, :])
-    axes = {"modes": strip}
+    strips = [fig.add_subplot(sub[0, 0]), fig.add_subplot(sub[0, 1])]  # one above each column
+    axes = {"modes": strips[0], "modes_right": strips[1]}
     first = None
     for row, col, label, kind, j in _PANELS:
         ax = fig.add_subplot(sub[row + 1, col], sharex=first)
         first = first or ax
         y = traj.states[:, j] if kind == "s" else traj.inputs[:, j]
-        ax.plot(t, y, lw=1.0, color="C0" if kind == "s" else "C3", zorder=3)
+        tx = t
+        if j in (2, 4) and kind == "s":  # θ1, θ2: wrapped (a spin reads as one, not as drift)
+            tx, y = _broken_at_wraps(t, wrap_angle(y))
+            ax.set_ylim(-math.pi - 0.25, math.pi + 0.25)
+            ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
+                          ["−π", "−π/2", "0", "π/2", "π"])
+            label = label.replace(" [rad]", " [rad]\nwrapped")
+        ax.plot(tx, y, lw=1.0, color="C0" if kind == "s" else "C3", zorder=3)
+        if kind == "u" and math.isfinite(limits[j]):
+            for sign in (1, -1):
+                ax.axhline(sign * limits[j], color="k", ls="-.", lw=0.8, zorder=2,
+                           label=f"±u{j + 1}_max = {limits[j]:g}" if sign > 0 else None)
+            limited.append((ax, np.append(y, [limits[j], -limits[j]])))
         ax.set_ylabel(label, fontsize=8)
         ax.tick_params(labelsize=7, labelbottom=(row == 3))
         ax.grid(alpha=0.3, lw=0.5)
         shade_modes(ax, traj, intervals)
         _event_lines(ax, traj)
         axes[("x", "xd", "th1", "th1d", "th2", "th2d")[j] if kind == "s" else ("u1", "u2")[j]] = ax
-    strip.sharex(first)
+    for strip in strips:
+        strip.sharex(first)
     eax = fig.add_subplot(sub[5, :], sharex=first)
     e2 = link2_energy_series(traj, params)
     e2t = _e2t(traj, params)
@@ -199,11 +286,12 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
     eax.set_xlabel("t [s]", fontsize=8)
     eax.tick_params(labelsize=7)
     eax.grid(alpha=0.3, lw=0.5)
-    eax.legend(fontsize=7, loc="lower right")
     axes["E2"] = eax
     if len(t):
         first.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1e-3)
-    _mode_strip(strip, traj, intervals)
+    for k, strip in enumerate(strips):
+        _mode_strip(strip, traj, intervals, label=k == 0)
+    _legends_above_data([(eax, _energy_data(e2, e2t, tol)), *limited])
     return axes
 
 
@@ -219,10 +307,10 @@ class DipcFigure(Figure):
         return buf.getvalue()
 
 
-def _new_figure(size) -> Figure:
+def _new_figure(size, layout=None) -> Figure:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    fig = DipcFigure(figsize=size, layout=None)
+    fig = DipcFigure(figsize=size, layout=layout)
     FigureCanvasAgg(fig)
     return fig
 
@@ -276,12 +364,12 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None) -> Figure:
 
 def _link2_phase(traj: Trajectory):
     s = np.asarray(traj.states, dtype=float)
-    phi = np.remainder(s[:, 2] + s[:, 4] - math.pi / 2 + math.pi, 2 * math.pi) - math.pi
+    phi = wrap_angle(s[:, 2] + s[:, 4] - math.pi / 2)
     rate = s[:, 3] + s[:, 5]
     return phi, rate
 
 
-def _draw_phase(ax, traj: Trajectory) -> LineCollection:
+def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     phi, rate = _link2_phase(traj)
     m = np.asarray(traj.modes)
     names = tuple(traj.mode_names)
@@ -306,14 +394,25 @@ def _draw_phase(ax, traj: Trajectory) -> LineCollection:
     ax.set_title("phase portrait of link 2 (colour = mode)", fontsize=9)
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3, lw=0.5)
-    ax.legend(fontsize=7, loc="upper right")
+    # the markers and the mode colours, beside the portrait (never over the trajectory)
+    names = _modes_in(mode_intervals(traj))
+    marks, labels = ax.get_legend_handles_labels()
+    handles = marks + _mode_handles(names, line=True)
+    if legend_ax is None:
+        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, frameon=False, title="mode (line colour)", title_fontsize=7,
+                  alignment="left")
+    else:
+        legend_ax.legend(handles=handles, fontsize=7, loc="lower right", ncol=2,
+                         frameon=False, title="phase portrait: marks and mode (line colour)",
+                         title_fontsize=7)
     return lc
 
 
 def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None) -> Figure:
     """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
     if ax is None:
-        fig = _new_figure((6, 5))
+        fig = _new_figure((7.5, 5), layout="constrained")
         ax = fig.add_subplot(1, 1, 1)
     else:
         fig = ax.figure
@@ -327,7 +426,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -
     """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
     p = params_of(traj, params)
     if ax is None:
-        fig = _new_figure((8, 3.5))
+        fig = _new_figure((9, 3.8), layout="constrained")  # room for the axis labels
         ax = fig.add_subplot(1, 1, 1)
     else:
         fig = ax.figure
@@ -338,7 +437,8 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -
         ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0,
                    label=f"E2 ≈ E2T (±{tol:g}·E2T)")
     ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J")
-    ax.plot(t, link2_energy_series(traj, p), color="k", lw=1.1, label="E2")
+    e2 = link2_energy_series(traj, p)
+    ax.plot(t, e2, color="k", lw=1.1, label="E2")
     intervals = mode_intervals(traj)
     shade_modes(ax, traj, intervals)
     _event_lines(ax, traj)
@@ -346,9 +446,14 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None) -
     ax.set_ylabel("E2 [J]")
     ax.set_title("energy of link 2", fontsize=9)
     ax.grid(alpha=0.3, lw=0.5)
-    ax.legend(fontsize=7, loc="lower right")
     if len(t) and t[-1] > t[0]:
         ax.set_xlim(t[0], t[-1])
+    ax.add_artist(_legends_above_data([(ax, _energy_data(e2, e2t, tol))])[0])
+    handles = _mode_handles(_modes_in(intervals))
+    if handles:  # the shading's colours, beside the plot (the layout makes room for it)
+        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0, frameon=False, title="supervisor mode", title_fontsize=7,
+                  alignment="left")
     if path is not None:
         save_figure(fig, path)
     return fig
@@ -379,9 +484,9 @@ def overview(traj: Trajectory, path=None, params: Params | None = None) -> Figur
                           right=0.985, top=0.9, bottom=0.05, wspace=0.18, hspace=0.2)
     axes = _draw_fig5(fig, gs[:, 0], traj, p)
     pax = fig.add_subplot(gs[0, 1])
-    _draw_phase(pax, traj)
-    axes["phase"] = pax
     tax = fig.add_subplot(gs[1, 1])
+    _draw_phase(pax, traj, legend_ax=tax)
+    axes["phase"] = pax
     tax.axis("off")
     tax.text(0.0, 1.0, _metrics_text(traj), family="monospace", fontsize=8, va="top",
              transform=tax.transAxes)
@@ -397,4 +502,5 @@ def overview(traj: Trajectory, path=None, params: Params | None = None) -> Figur
 
 __all__ = ["fig5", "phase_portrait", "energy", "overview", "save_figure", "check_figure_path",
            "mode_intervals", "link2_energy_series", "params_of", "shade_modes", "mode_color",
+           "wrap_angle", "input_limits",
            "MODE_COLORS", "FORMATS"]
