@@ -669,13 +669,13 @@ def _write_mp4(path: Path, frames, fps: float) -> None:
 
 
 _ICONS = {  # 9 buttons, drawn as inline SVG (no icon font, nothing fetched)
-    "first": ("first frame", "M3 3h2v14H3zM17 3v14L6 10z"),
+    "first": ("first frame", "M2 3h2v14H2zM11 3v14L4 10zM18 3v14l-7-7z"),
     "prev": ("previous frame", "M4 3h2v14H4zM16 3v14L7 10z"),
     "reverse": ("play backwards", "M16 3v14L4 10z"),
     "pause": ("pause", "M5 3h4v14H5zM11 3h4v14h-4z"),
     "play": ("play", "M4 3v14l12-7z"),
     "next": ("next frame", "M14 3h2v14h-2zM4 3v14l9-7z"),
-    "last": ("last frame", "M15 3h2v14h-2zM3 3v14l11-7z"),
+    "last": ("last frame", "M16 3h2v14h-2zM9 3v14l7-7zM2 3v14l7-7z"),
     "slower": ("slower", "M3 9h14v2H3z"),
     "faster": ("faster", "M9 3h2v6h6v2h-6v6H9v-6H3V9h6z"),
 }
