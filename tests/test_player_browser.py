@@ -34,7 +34,8 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium here: apt-
 
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--force-device-scale-factor=1", "--window-size=900,700", "--remote-debugging-pipe"]
+         "--disable-dev-shm-usage", "--force-device-scale-factor=1", "--window-size=900,700",
+         "--remote-debugging-pipe"]
 TIMEOUT = 60.0
 
 
@@ -181,12 +182,15 @@ def test_play_advances_and_pause_stops(page):
     first = js(page, "document.querySelector('.dipc-player img').src")
     assert first.startswith("data:image/png;base64,")
     js(page, "document.querySelector('button[data-act=play]').click()")
-    time.sleep(0.8)  # 10 fps
-    frame = int(js(page, "document.querySelector('.dipc-player').dataset.frame"))
-    assert frame >= 2
+    deadline = time.monotonic() + 20  # 10 fps: two frames take 0.2 s (more on a busy machine)
+    while (frame := int(js(page, "document.querySelector('.dipc-player').dataset.frame"))) < 2:
+        assert time.monotonic() < deadline, "playing does not advance the frame"
+        time.sleep(0.05)
+    assert js(page, "document.querySelector('.dipc-player').dataset.playing") == "1"
     assert js(page, "document.querySelector('.dipc-player img').src") != first
-    assert f"t = {0.1 * frame:.3f} s" in js(page, "document.querySelector('.label').textContent")
     js(page, "document.querySelector('button[data-act=pause]').click()")
+    frame = int(js(page, "document.querySelector('.dipc-player').dataset.frame"))
+    assert f"t = {0.1 * frame:.3f} s" in js(page, "document.querySelector('.label').textContent")
     held = js(page, "document.querySelector('.dipc-player').dataset.frame")
     time.sleep(0.4)
     assert js(page, "document.querySelector('.dipc-player').dataset.frame") == held
