@@ -71,6 +71,8 @@ def test_toy_controller_runs_on_the_compiled_batch_path():
 
 # ---- a toy plant: a cart on a rail with a spring (closed-form solution) -------------------------
 
+N_STATE, N_INPUT = 2, 1
+
 
 @njit
 def param_tuple(a):

@@ -5,6 +5,7 @@ imports them) and gives them a Python face. Kernels, on tuples of floats (``p`` 
 ``param_fields`` order, ``s`` state, ``u`` inputs):
 
 =========================== ===================================================================
+``N_STATE``, ``N_INPUT``     the sizes, as module constants
 ``param_tuple(a)``           parameter array → tuple
 ``state_tuple(a)``           state array → tuple; ``store_state(a, s)`` the reverse
 ``input_tuple(a)``           input array → tuple; ``store_input(a, u)`` the reverse

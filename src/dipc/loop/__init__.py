@@ -26,6 +26,7 @@ from ..errors import ConfigError, field_error
 _TEMPLATE = Path(__file__).with_name("_template.py")
 _BINDINGS = re.compile(r"# BINDINGS\n.*?# END BINDINGS\n", re.S)
 _loaded: dict[str, object] = {}
+_by_kernels: dict[tuple, object] = {}
 
 
 def cache_dir() -> Path:
@@ -55,9 +56,16 @@ def _source_of(mod: str) -> bytes:
 
 
 def _package_fingerprint() -> str:
-    from .. import _jit
+    """The package's fingerprint, computed once per process (like numba's own view of it)."""
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        from .. import _jit
 
-    return _jit._fingerprint(Path(_jit.__file__).resolve().parent)
+        _FINGERPRINT = _jit._fingerprint(Path(_jit.__file__).resolve().parent)
+    return _FINGERPRINT
+
+
+_FINGERPRINT: str | None = None
 
 
 def _ctx_arity(ctrl) -> int:
@@ -68,8 +76,8 @@ def _ctx_arity(ctrl) -> int:
 def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
     """(module name, source) of the loop for a plant kernel module and a CompiledController."""
     parts = [_where(ctrl.prepare, "prepare"), _where(ctrl.reset, "reset"), _where(ctrl.step, "step")]
-    lines = [f"from {plant_kernels} import input_tuple, param_tuple, rk4_step, state_tuple, "
-             "store_input, store_state"]
+    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
+             "state_tuple, store_input"]
     for (mod, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
         lines.append(f"from {mod} import {name} as {alias}")
     # the controller's context, unpacked once before the first sample (see the template)
@@ -102,9 +110,14 @@ def render(template: Path, lines, replace: dict, prefix: str, sources) -> tuple[
 
 
 def loop_module(plant_kernels: str, ctrl):
-    """The compiled loop module of a pair (rendered, written and imported once per process)."""
-    importlib.import_module(plant_kernels)
-    return load_rendered(*_render(plant_kernels, ctrl))
+    """The compiled loop module of a pair (rendered, written and imported once per process:
+    later calls with the same kernels find it by their identity, at no cost)."""
+    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _by_kernels.get(key)
+    if mod is None:
+        importlib.import_module(plant_kernels)
+        mod = _by_kernels[key] = load_rendered(*_render(plant_kernels, ctrl))
+    return mod
 
 
 def load_rendered(name: str, text: str):
@@ -132,11 +145,19 @@ def load_rendered(name: str, text: str):
 
 
 def _spec_arrays(plant):
+    """(target, tol, angle flags, actuated entries) of a plant as arrays, made once per plant."""
     import numpy as np
 
-    st = plant.state
-    return (np.array(st.target, dtype=float), np.array(st.tol, dtype=float),
-            np.array(st.angles, dtype=np.bool_), np.array(plant.actuated, dtype=np.int64))
+    got = _specs.get(id(plant))
+    if got is None or got[0] is not plant:
+        st = plant.state
+        got = _specs[id(plant)] = (plant, (
+            np.array(st.target, dtype=float), np.array(st.tol, dtype=float),
+            np.array(st.angles, dtype=np.bool_), np.array(plant.actuated, dtype=np.int64)))
+    return got[1]
+
+
+_specs: dict[int, tuple] = {}
 
 
 def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u_max, box,

@@ -9,9 +9,9 @@ process: seconds of compiling per CLI call.)
 
 What a pair supplies (see ``docs/architecture.md``):
 
-* plant: ``param_tuple(a)``, ``state_tuple(a)``, ``input_tuple(a)`` (arrays → tuples of floats,
-  so the integrator runs on registers), ``store_state(a, s)``, ``store_input(a, u)`` (tuples →
-  arrays, unrolled) and ``rk4_step(pt, s, u, h) -> s`` (tuples);
+* plant: ``N_STATE``, ``N_INPUT`` (constants), ``param_tuple(a)``, ``state_tuple(a)``, ``input_tuple(a)`` (arrays → tuples of floats,
+  so the integrator runs on registers), ``store_input(a, u)`` (tuple → array, unrolled) and
+  ``rk4_step(pt, s, u, h) -> s`` (tuples);
 * controller: ``ctrl_prepare(cfg) -> ctx`` (a tuple, once per run: views into the packed
   configuration), ``ctrl_reset(mem, *ctx)`` and ``ctrl_step(t, y, mem, *ctx) -> u`` (``y`` the
   measured state and ``u`` the inputs as tuples of floats; its mode, if it has modes, in
@@ -31,7 +31,7 @@ from dipc._jit import njit, prange
 from dipc._physics import FAST, wrap_angle
 
 # BINDINGS
-from dipc.plants._dipc_kernels import input_tuple, param_tuple, rk4_step, state_tuple, store_input, store_state
+from dipc.plants._dipc_kernels import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, state_tuple, store_input
 from dipc.controllers._albahkali_kernels import prepare as ctrl_prepare
 from dipc.controllers._albahkali_kernels import reset as ctrl_reset
 from dipc.controllers._albahkali_kernels import step as ctrl_step
@@ -56,18 +56,6 @@ def _settled(s, target, tol, angle):
 
 
 @njit(**FAST)
-def _box_reason(s, lo, hi, why):
-    """Stop reason of a state: non-finite, or the code of the first entry outside [lo, hi]."""
-    for j in range(lo.shape[0]):
-        if not math.isfinite(s[j]):
-            return R_NON_FINITE
-    for j in range(lo.shape[0]):
-        if s[j] > hi[j] or s[j] < lo[j]:
-            return why[j]
-    return R_DURATION
-
-
-@njit(**FAST)
 def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
         mode_slot, catch_mode, stop_slot, cslots, noise, delay, record_every, out_t, out_s,
         out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
@@ -84,17 +72,18 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     ``cmetrics`` (the controller's memory slots ``cslots`` at the end). ``SC_WORK`` is the
     actuators' work Σ |u_i · Δq_i| over hold intervals, q_i the state entry ``act[i]``.
     """
-    n = s0.shape[0]
-    m = u_max.shape[0]
+    # the plant's sizes are module constants: numba compiles them in, so the loops over the
+    # entries unroll (8 % of the DIPC's whole loop, against sizes read from the arrays)
+    n = N_STATE
+    m = N_INPUT
     pt = param_tuple(p)
     CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)
     h = dt / substeps
     hist = np.empty((delay + 1, n))
     y = np.empty(n)
     u = np.zeros(m)
-    cur = s0.copy()     # the state as an array (the generic per-entry work reads it) ...
-    nxt = np.empty(n)
-    s = state_tuple(s0)  # ... and as a tuple of floats (the integrator's registers)
+    s = state_tuple(s0)  # the state as a tuple of floats: registers, in the integrator too
+    measured = delay > 0 or noise.shape[0] > 0
     use_noise = noise.shape[0] > 0
     rec = out_t.shape[0] > 0
     for i in range(m):
@@ -111,18 +100,23 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     k = 0
     while True:
         t = k * dt
-        slot = k % (delay + 1) if delay > 0 else 0
+        if measured:  # the controller sees the state of ``delay`` samples ago, plus noise
+            slot = k % (delay + 1) if delay > 0 else 0
+            for j in range(n):
+                hist[slot, j] = s[j]
+            r = (k - delay) % (delay + 1) if (delay > 0 and k >= delay) else 0
+            for j in range(n):
+                y[j] = hist[r, j]
+                if use_noise:
+                    y[j] += noise[k, j]
+            yt = state_tuple(y)
+        else:
+            yt = s
         for j in range(n):
-            hist[slot, j] = cur[j]
-        r = (k - delay) % (delay + 1) if (delay > 0 and k >= delay) else 0
-        for j in range(n):
-            y[j] = hist[r, j]
-            if use_noise:
-                y[j] += noise[k, j]
-            a = abs(cur[j])
+            a = abs(s[j])
             if a > peak_s[j]:
                 peak_s[j] = a
-        store_input(u, ctrl_step(t, state_tuple(y), mem, *CTX))
+        store_input(u, ctrl_step(t, yt, mem, *CTX))
         mode = int(mem[mode_slot]) if mode_slot >= 0 else 0
         if mode == catch_mode and not caught:
             caught = True
@@ -144,7 +138,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
         if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
             out_t[nrec] = t
             for j in range(n):
-                out_s[nrec, j] = cur[j]
+                out_s[nrec, j] = s[j]
             for i in range(m):
                 out_u[nrec, i] = u[i]
             out_m[nrec] = mode
@@ -157,25 +151,33 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
         if k >= n_steps or reason != R_DURATION:
             break
         ut = input_tuple(u)
+        old = s
         for _ in range(substeps):
             s = rk4_step(pt, s, ut, h)
-        store_state(nxt, s)
         w = 0.0
         for i in range(m):
-            w += abs(u[i] * (nxt[act[i]] - cur[act[i]]))
+            w += abs(u[i] * (s[act[i]] - old[act[i]]))
         work += w
-        cur, nxt = nxt, cur
         k += 1
-        reason = _box_reason(cur, lo, hi, why)
+        # the state box, written out here: a call that passes arrays costs their reference
+        # counts every sample
+        for j in range(n):
+            if not math.isfinite(s[j]):
+                reason = R_NON_FINITE
+        if reason == R_DURATION:
+            for j in range(n):
+                if s[j] > hi[j] or s[j] < lo[j]:
+                    reason = why[j]
+                    break
         if reason != R_DURATION:
             t = k * dt
             for j in range(n):
-                if abs(cur[j]) > peak_s[j]:
-                    peak_s[j] = abs(cur[j])
+                if abs(s[j]) > peak_s[j]:
+                    peak_s[j] = abs(s[j])
             if rec and nrec < out_t.shape[0]:
                 out_t[nrec] = t
                 for j in range(n):
-                    out_s[nrec, j] = cur[j]
+                    out_s[nrec, j] = s[j]
                 for i in range(m):
                     out_u[nrec, i] = math.nan
                 out_m[nrec] = mode
@@ -185,8 +187,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
         for j in range(n):
             peak_before[j] = peak_s[j]
     for j in range(n):
-        final[j] = cur[j]
-    ok = reason == R_DURATION and _settled(cur, target, tol, angle)
+        final[j] = s[j]
+    ok = reason == R_DURATION and _settled(final, target, tol, angle)
     scal[SC_SUCCESS] = 1.0 if ok else 0.0
     scal[SC_REASON] = reason
     scal[SC_T_END] = t
@@ -208,7 +210,7 @@ def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, t
     run is reproducible whatever thread runs it): ``noise_std[i, j]`` times a standard normal,
     sample by sample, entry by entry.
     """
-    n = s0.shape[1]
+    n = N_STATE
     for i in prange(s0.shape[0]):
         # private copies: slices of the shared batch arrays would share one reference count
         # across threads (an atomic counter bouncing between cores) every sample

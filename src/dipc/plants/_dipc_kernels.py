@@ -9,6 +9,9 @@ from dipc import _physics as ph
 from dipc._jit import njit
 from dipc._physics import INLINE
 
+N_STATE = 6
+N_INPUT = 2
+
 
 @njit(**INLINE)
 def param_tuple(a):
