@@ -1,0 +1,166 @@
+"""The documentation runs as written, and shows what its commands print.
+
+Every ``console``/``bash``/``sh`` command and every ``python`` block of README.md, docs/*.md and
+the docstrings of examples/*.py is run, each document on its own in a fresh folder, its blocks
+in order; each output a document shows must be what its command prints now. Blocks that install
+(``pip install``) are skipped, blocks marked ``<!-- docs-test: slow -->`` (full studies) and
+``<!-- docs-test: xfail REASON -->`` run only with ``DIPC_DOCS_SLOW=1``. The conventions are in
+tools/docblocks.py; ``python tools/refresh_doc_outputs.py`` writes the current outputs back.
+
+Also: the files the docs' commands write are ignored by git, and no tracked file points at a
+path outside the project (a clone has nothing next to it).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+
+import docblocks  # noqa: E402
+import refresh_doc_outputs  # noqa: E402
+
+DOCS = [d for d in docblocks.documents() if docblocks.parse(d)]
+
+
+def test_the_documents_are_found():
+    names = {docblocks.rel(d) for d in DOCS}
+    assert {"README.md", "docs/usage.md", "docs/studies.md", "examples/own_start_state.py"} <= names
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=docblocks.rel)
+def test_document_runs_as_written(doc, tmp_path):
+    _, problems, runner = docblocks.run_document(doc, tmp_path / "clone")
+    assert not problems, (f"{len(problems)} problem(s); if only outputs changed, run "
+                          f"{docblocks.REFRESH} and review the diff:\n\n"
+                          + "\n\n".join(map(str, problems)))
+    loose = docblocks.not_ignored(runner.created())
+    assert not loose, f"the docs' commands write files git does not ignore (add to .gitignore): {loose}"
+
+
+def test_every_mark_is_known_and_sits_on_a_block():
+    for doc in docblocks.documents():
+        lines = doc.read_text(encoding="utf-8").splitlines()
+        for n, line in enumerate(lines):
+            if "docs-test:" not in line:
+                continue
+            where = f"{docblocks.rel(doc)}:{n + 1}"
+            m = re.match(r"^\s*<!--\s*docs-test:\s*(slow|xfail)\b\s*(.*?)\s*-->\s*$", line)
+            assert m, f"{where}: a mark is <!-- docs-test: slow --> or <!-- docs-test: xfail WHY -->"
+            assert m.group(1) != "xfail" or m.group(2), f"{where}: an xfail mark says why"
+            nxt = next((x for x in lines[n + 1:] if x.strip()), "")
+            assert nxt.lstrip().startswith("```"), f"{where}: a mark goes right before a block"
+
+
+# ---- the conventions themselves, on small documents ----------------------------------------
+
+def _doc(tmp_path, text, name="doc.md"):
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def _problems(doc, tmp_path, slow=False):
+    folder = Path(tempfile.mkdtemp(dir=tmp_path)) / "clone"
+    return docblocks.run_document(doc, folder, slow=slow)[1]
+
+
+def test_a_stale_output_fails_and_the_refresh_writes_what_is_printed(tmp_path):
+    doc = _doc(tmp_path, "# t\n\n```console\n$ echo 3 4 && echo five\n2 4\nfive\n$ echo ok\n```\n\n"
+                         "```python\nx = 6 * 7\nprint(x)\n```\n\n```text\n41\n```\n\n"
+                         "```python\nprint(x + 1)   # the namespace carries over\n```\n\n"
+                         "```text\n43\n```\n")
+    problems = _problems(doc, tmp_path)
+    assert len(problems) == 2 and all(docblocks.REFRESH in str(p) for p in problems)
+    assert "-2 4" in str(problems[0]) and "+3 4" in str(problems[0])
+    changed, others = refresh_doc_outputs.refresh(doc, log=lambda *_: None)
+    assert (changed, others) == (2, [])
+    assert doc.read_text() == ("# t\n\n```console\n$ echo 3 4 && echo five\n3 4\nfive\n$ echo ok\n"
+                               "```\n\n```python\nx = 6 * 7\nprint(x)\n```\n\n```text\n42\n```\n\n"
+                               "```python\nprint(x + 1)   # the namespace carries over\n```\n\n"
+                               "```text\n43\n```\n")
+    assert _problems(doc, tmp_path) == []
+
+
+def test_only_numbers_marked_with_a_tilde_may_differ(tmp_path):
+    assert docblocks.matches(["done in ~1.5 s, 40 runs"], ["done in 12.25 s, 40 runs"])
+    assert not docblocks.matches(["done in ~1.5 s, 40 runs"], ["done in 12.25 s, 41 runs"])
+    assert not docblocks.matches(["done in 1.5 s"], ["done in 1.6 s"])
+    assert not docblocks.matches(["done in ~1.5 s"], ["done in fast s"])
+    # the refresh keeps the marks where the line still corresponds
+    assert docblocks.refreshed(["run", "in ~1.5 s, 40 runs"], ["run", "in 2 s, 41 runs", "new"]) == [
+        "run", "in ~2 s, 41 runs", "new"]
+
+
+def test_a_failing_command_stops_the_document_unless_it_shows_an_error(tmp_path):
+    doc = _doc(tmp_path, "```console\n$ dipc simulate --k3 2000\ndipc: error: old message\n"
+                         "$ dipc simulate --duration -1\n$ echo never reached\nx\n```\n")
+    problems = _problems(doc, tmp_path)
+    assert len(problems) == 2, problems
+    assert "old message" in str(problems[0])          # a shown refusal is compared, not failed
+    assert "exit status 2" in str(problems[1]) and "duration" in str(problems[1])
+    assert "never reached" not in "\n".join(map(str, problems))
+
+
+def test_install_blocks_are_skipped_and_marks_are_honoured(tmp_path):
+    doc = _doc(tmp_path, "```bash\npip install no-such-package-dipc && false\n```\n\n"
+                         "<!-- docs-test: xfail needs a cluster -->\n```sh\nfalse\n```\n\n"
+                         "<!-- docs-test: slow -->\n```sh\nfalse\n```\n")
+    assert _problems(doc, tmp_path) == []
+    # with DIPC_DOCS_SLOW=1 the xfail block fails as it should, and the slow block runs
+    assert [str(p) for p in _problems(doc, tmp_path, slow=True)] == [f"{doc}:12: exit status 1:\n"]
+    fixed = _doc(tmp_path, "<!-- docs-test: xfail needs a cluster -->\n```sh\ntrue\n```\n", "f.md")
+    assert "remove its" in str(_problems(fixed, tmp_path, slow=True))
+
+
+def test_example_docstrings_are_documents_too(tmp_path):
+    script = _doc(tmp_path, '"""An example.\n\n    $ python -c "print(2 + 2)"\n    5\n\nMore text.\n"""\n',
+                  "ex.py")
+    assert "-5" in str(_problems(script, tmp_path))
+    refresh_doc_outputs.refresh(script, log=lambda *_: None)
+    assert script.read_text().splitlines()[3] == "    4"
+    assert _problems(script, tmp_path) == []
+
+
+# ---- a clone is self-contained ------------------------------------------------------------
+
+#: shared files only the lead edits; each still holds a reference to ../shared that the lead
+#: replaces on merge (see the h-docs report) — then delete its entry here
+AWAITING_LEAD = {"docs/decisions.md"}
+_OUTSIDE = re.compile(r"(?<![\w.])(?:\.\./)+[\w.\-/]*|/work/[\w.\-/]*")
+
+
+def _tracked() -> list[str]:
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    out = subprocess.run(["git", "-C", str(ROOT), "ls-files"], capture_output=True, text=True)
+    return out.stdout.splitlines()
+
+
+def test_no_tracked_file_refers_to_a_path_outside_the_project():
+    root = ROOT.resolve()
+    found = {}
+    for name in _tracked():
+        path = ROOT / name
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (UnicodeDecodeError, FileNotFoundError, IsADirectoryError):
+            continue
+        for n, line in enumerate(text.splitlines(), 1):
+            for m in _OUTSIDE.finditer(line):
+                target = (path.parent / m.group()).resolve() if m.group().startswith("..") else None
+                if target is None or root not in (target, *target.parents) or not target.exists():
+                    found.setdefault(name, []).append(f"{name}:{n}: {m.group()}")
+    for name in AWAITING_LEAD:
+        assert name in found, f"{name} no longer refers outside: delete it from AWAITING_LEAD"
+    rest = [hit for name, hits in found.items() if name not in AWAITING_LEAD for hit in hits]
+    assert not rest, ("tracked files point outside the project, which a clone does not have "
+                      "(cite docs/errata.md or the project's own text):\n" + "\n".join(rest))
