@@ -1,7 +1,12 @@
 """How the swing-up fares when the actuators saturate: the paper's run at several limits.
 
-    python examples/actuator_limits.py
-    python examples/actuator_limits.py --duration 4 --start "0,0,-pi/2,0,0,0"
+    $ python examples/actuator_limits.py
+    $ python examples/actuator_limits.py --duration 4 --start "0,0,-pi/2,0,0,0"
+    u1_max [N] u2_max [N·m]  balanced  t_balance  |u1| peak  |u2| peak  |x| peak
+           inf          inf      True      1.949        280        107    0.0692
+          22.3         6.35      True      1.965       22.3       6.35      0.19
+            15            4     False      3.010         15          4     0.181
+             8            2     False      3.644          8          2     0.113
 
 The simulator clips u1 to ±u1_max [N] and u2 to ±u2_max [N·m] (held over each control period);
 the paper reports peaks of 22.3 N and 6.35 N·m for its run.

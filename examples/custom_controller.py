@@ -1,7 +1,11 @@
 """Write your own controller and run it through the same simulator, plots and metrics.
 
-    python examples/custom_controller.py
-    python examples/custom_controller.py --duration 2 --figure custom.png
+    $ python examples/custom_controller.py --duration 2 --figure custom.png
+    Trajectory(2001 samples, 2.000 s, stop_reason='duration', 2 mode switches, final mode 'catch')
+      t =  0.000 s  hold   E2 = 0.6151 J
+      t =  0.203 s  catch  E2 = 0.6152 J
+    balanced at the end: True; peaks |u1| 20.5 N, |u2| 11.3 N·m; final state [-0.0041, 0.0103, 1.5718, -0.0007, 0.0006, 0.0005]
+    wrote custom.png
 
 A controller is any object with ``reset()``, ``__call__(t, measured_state) -> (u1, u2)``,
 ``mode_code`` (an int, the current mode) and ``mode_names`` (a tuple of names); the simulator

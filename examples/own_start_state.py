@@ -1,7 +1,17 @@
 """Swing up from a start state of your choice and look at the result.
 
-    python examples/own_start_state.py --initial-state "0.1,0,pi/2,0,pi,0"
-    python examples/own_start_state.py --initial-state=-0.2,0,-pi/2,0,0.5,0 --duration 5 --figure run.png
+    $ python examples/own_start_state.py --initial-state=-0.2,0,-pi/2,0,0,0 --duration 5 --figure run.png
+    Trajectory(5001 samples, 5.000 s, stop_reason='duration', 7 mode switches, final mode 'balance')
+      t =   0.000 s  approach   E2 = -0.6151 J
+      t =   1.998 s  hold       E2 = 0.6016 J
+      t =   1.999 s  drive_ccw  E2 = 0.6016 J
+      t =   2.330 s  brake      E2 = 0.6154 J
+      t =   2.331 s  hold       E2 = 0.6138 J
+      t =   2.332 s  coast      E2 = 0.6138 J
+      t =   3.227 s  balance    E2 = 0.6138 J
+    balanced at the end: True; LQR from 3.227 s; peaks |u1| 68 N, |u2| 24.8 N·m, |x| 0.2 m
+    wrote run.png
+    $ python examples/own_start_state.py --initial-state "0.1,0,pi/2,0,pi,0"
 
 The state is (x, ẋ, θ1, θ̇1, θ2, θ̇2): θ1 from the horizontal (upright π/2), θ2 relative to link 1
 (upright 0); angles may be written with pi. The same as

@@ -1,7 +1,15 @@
 """Reproduce the paper's Sec. VI run by hand with the library (what `dipc reproduce` automates).
 
-    python examples/reproduce.py                    # 8 s, writes reproduce-by-hand/
-    python examples/reproduce.py --duration 3 --out /tmp/rep --force
+    $ python examples/reproduce.py                    # 8 s, writes reproduce-by-hand/
+    quantity       this run    paper
+    t_pump_end        1.161     2.36
+    t_balance         1.343     2.95
+    max_abs_u1        438.8     22.3
+    max_abs_u2        162.5     6.35
+    max_abs_x       0.02942     0.15
+    E2T = 0.615087 J (paper: 0.615087 J); balanced at the end: True
+    wrote reproduce-by-hand/metrics.json and reproduce-by-hand/fig5.png
+    $ python examples/reproduce.py --duration 3 --out reproduce-3s --force
 
 Prints the run's numbers next to the ones the paper reports and writes Fig. 5 and metrics.json.
 For the full report (report.md) use `dipc reproduce --out DIR`.
