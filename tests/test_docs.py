@@ -149,6 +149,8 @@ def test_no_tracked_file_refers_to_a_path_outside_the_project():
     root = ROOT.resolve()
     found = {}
     for name in _tracked():
+        if name == "tests/test_docs.py":       # this file spells the patterns out
+            continue
         path = ROOT / name
         try:
             text = path.read_text(encoding="utf-8")
@@ -164,3 +166,17 @@ def test_no_tracked_file_refers_to_a_path_outside_the_project():
     rest = [hit for name, hits in found.items() if name not in AWAITING_LEAD for hit in hits]
     assert not rest, ("tracked files point outside the project, which a clone does not have "
                       "(cite docs/errata.md or the project's own text):\n" + "\n".join(rest))
+
+
+def test_errata_names_a_guard_test_that_exists_for_every_item():
+    """docs/errata.md: items 1–10, each naming at least one test (file::name) that exists."""
+    text = (ROOT / "docs" / "errata.md").read_text(encoding="utf-8")
+    items = re.split(r"^### (\d+)\. ", text, flags=re.M)[1:]
+    numbers = [int(n) for n in items[::2]]
+    assert numbers == list(range(1, 11)), numbers
+    for n, body in zip(numbers, items[1::2], strict=True):
+        guards = re.findall(r"`(tests/[\w/]+\.py)::(\w+)`", body)
+        assert guards, f"errata item {n} names no guard test"
+        for path, name in guards:
+            source = (ROOT / path).read_text(encoding="utf-8")
+            assert re.search(rf"^def {name}\(", source, flags=re.M), f"item {n}: {path}::{name} missing"

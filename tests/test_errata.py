@@ -1,4 +1,4 @@
-"""One test per item 1–6 of ../shared/paper/ERRATA.md: the printed form FAILS a check that the
+"""Tests for items 1–7 of docs/errata.md: the printed form FAILS a check that the
 corrected form (and dipc) passes. Truth: energy conservation, the Newton–Euler force of
 tests/_sympy_model.py, the analytic rate of E2, the constraint (21) itself, A·A⁻¹ = I, and
 the paper's own printed E2T together with the lumped-mass construction of the links.
@@ -294,3 +294,41 @@ def test_errata6_l2_does_not_enter_the_dynamics():
     moved = P.replace(l1=0.395)
     s = sm.random_state(rng)
     assert not np.array_equal(model.forward_dynamics(P, s), model.forward_dynamics(moved, s))
+
+
+# ---- ERRATA 7: (22) is a lower bound; the net gain of one maneuver -------------------------
+
+def _case1_from_rest(k1, k2, s0, duration):
+    def rhs(_t, s):
+        acc = sm.forward_dynamics(P, s, control.case1_inputs(P, s, k1, k2))
+        return [s[1], acc[0], s[3], acc[1], s[5], acc[2]]
+
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), s0, method="DOP853", rtol=1e-11,
+                                    atol=1e-12)
+    assert sol.success
+    return sol.y[:, -1]
+
+
+@pytest.mark.parametrize("k1", [1.0, 2.0])
+def test_errata7_net_gain_of_a_maneuver_exceeds_the_printed_22(k1):
+    """A maneuver from rest (Case I with the cart held), then a sudden stop of link 1: the gain
+    of E2 is ½·m2·l1²·(k1 + m2·d2²·C2²/(I2 + m2·d2²))·(θ̇1⁻)², above the printed (22)
+    ½·k1·m2·l1²·(θ̇1⁻)². Truth: the symbolic E2, and the stop as an impulse through the actuated
+    joints only, which keeps the passive row of A·q̇ (a13·ẋ + a23·θ̇1 + a33·θ̇2) unchanged."""
+    s0 = np.array([0.0, 0.0, math.pi / 2 - 0.1, 0.0, 0.6, 1.0])
+    s = _case1_from_rest(k1, 1.0, s0, 0.2)
+    assert abs(s[1]) < 1e-9 and abs(s[3]) > 0.5              # cart held, link 1 moving
+    A = sm.mass_matrix(P, s)
+    after = s.copy()
+    after[3] = 0.0
+    after[5] = s[5] + A[1, 2] / A[2, 2] * s[3]               # passive momentum kept
+    gain = sm.link2_energy(P, after) - sm.link2_energy(P, s0)
+    w2 = s[3] ** 2
+    c2 = math.cos(s[4])
+    corrected = 0.5 * P.m2 * P.l1 ** 2 * (k1 + P.m2 * P.d2 ** 2 * c2 ** 2
+                                          / (P.I2 + P.m2 * P.d2 ** 2)) * w2
+    printed = 0.5 * k1 * P.m2 * P.l1 ** 2 * w2
+    assert abs(gain - corrected) < 1e-9, (gain, corrected)
+    assert gain - printed > 1e-4, (gain, printed)
+    # dipc's (19) closes the same balance: Case I's ½(1 + k1)·m2·l1²·θ̇1² plus the stop loss
+    assert abs(0.5 * (1 + k1) * P.m2 * P.l1 ** 2 * w2 + model.stop_loss(P, s[4], s[3]) - gain) < 1e-9

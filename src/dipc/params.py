@@ -88,7 +88,7 @@ class Params:
 #: Sec. VI of the paper (parameters from Rubi et al. with lumped joint masses).
 #: The paper prints "I_2 = 0.395 m": that entry is l2, a length (ERRATA item 6), and the paper
 #: never prints l1. l1 = 0.390 m is the value consistent with the printed E2T = 0.615087 J and
-#: with d1, I1, d2, I2 for 0.08 kg rods with lumped masses; see ``../shared/paper/ERRATA.md``.
+#: with d1, I1, d2, I2 for 0.08 kg rods with lumped masses; see docs/errata.md, item 6.
 PAPER = Params(m0=1.1, m1=0.2, m2=0.1, l1=0.390, l2=0.395, d1=0.312, d2=0.237,
                I1=0.0028392, I2=0.00166427, g=9.81)
 
