@@ -4,7 +4,10 @@
     python benchmarks/run.py --quick    # under a minute: fewer rounds, smaller batches
     python benchmarks/run.py --only swingup,lqr
 
-Writes ``benchmarks/results/latest.json`` and ``latest.md`` (and a dated copy of each).
+A full run writes ``benchmarks/results/latest-full.json`` and ``latest-full.md`` (and a dated
+copy of each), the tracked measurements the docs quote; a ``--quick`` run writes to
+``benchmarks/results/local/`` (ignored by git), so trying it never changes a tracked file.
+``--out DIR`` writes elsewhere.
 Every workload runs in interleaved rounds (all contenders once per round, in turn), the ratio
 is taken within each round, and the median and range over rounds are reported, so a neighbour
 that loads the machine for a while shifts both sides of a ratio alike.
@@ -466,13 +469,26 @@ def markdown(res) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> int:
+def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer rounds, smaller batches (< 1 min)")
     ap.add_argument("--only", default="swingup,batch,lqr,latency,reproduce",
                     help="comma-separated workloads")
-    ap.add_argument("--out", default=str(HERE / "results"))
-    args = ap.parse_args(argv)
+    ap.add_argument("--out", default=None,
+                    help="output folder (default: benchmarks/results/ for a full run, "
+                         "benchmarks/results/local/, not tracked, for --quick)")
+    return ap.parse_args(argv)
+
+
+def output_dir(args: argparse.Namespace) -> Path:
+    """Where the tables go: a quick run never overwrites the tracked results."""
+    if args.out:
+        return Path(args.out)
+    return HERE / "results" / "local" if args.quick else HERE / "results"
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
     only = set(args.only.split(","))
     q = args.quick
     res = {"quick": q, "machine": machine()}
@@ -489,7 +505,7 @@ def main(argv=None) -> int:
             print(f"[bench] {name} …", flush=True)
             res[name] = fn()
             print(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
-    out = Path(args.out)
+    out = output_dir(args)
     out.mkdir(parents=True, exist_ok=True)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     text = json.dumps(res, indent=2)

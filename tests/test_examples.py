@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -89,3 +90,20 @@ def test_a_script_as_a_real_process(tmp_path):
                           "0.4"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert "catch" in res.stdout
+
+
+def test_a_quick_benchmark_run_writes_only_untracked_files():
+    """benchmarks/run.py --quick must not overwrite the tracked results (latest-quick.*)."""
+    path = EXAMPLES.parent / "benchmarks" / "run.py"
+    spec = importlib.util.spec_from_file_location("bench_run", path)
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
+    quick = run.output_dir(run.parse_args(["--quick"]))
+    assert quick == path.parent / "results" / "local"
+    assert run.output_dir(run.parse_args([])) == path.parent / "results"
+    assert run.output_dir(run.parse_args(["--quick", "--out", "x"])) == Path("x")
+    if shutil.which("git") and (EXAMPLES.parent / ".git").exists():
+        probe = (quick / "latest-quick.json").relative_to(EXAMPLES.parent).as_posix()
+        res = subprocess.run(["git", "-C", str(EXAMPLES.parent), "check-ignore", "-q", "--no-index",
+                              probe])
+        assert res.returncode == 0, f"{probe} is not ignored by git"
