@@ -50,7 +50,7 @@ def test_every_mark_is_known_and_sits_on_a_block():
     for doc in docblocks.documents():
         lines = doc.read_text(encoding="utf-8").splitlines()
         for n, line in enumerate(lines):
-            if "docs-test:" not in line:
+            if not (line.lstrip().startswith("<!--") and "docs-test" in line):
                 continue
             where = f"{docblocks.rel(doc)}:{n + 1}"
             m = re.match(r"^\s*<!--\s*docs-test:\s*(slow|xfail)\b\s*(.*?)\s*-->\s*$", line)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import math
 import shutil
@@ -107,3 +108,16 @@ def test_a_quick_benchmark_run_writes_only_untracked_files():
         res = subprocess.run(["git", "-C", str(EXAMPLES.parent), "check-ignore", "-q", "--no-index",
                               probe])
         assert res.returncode == 0, f"{probe} is not ignored by git"
+
+
+def test_the_runs_the_example_docstrings_show_balance():
+    """A docstring shows its command's output (tests/test_docs.py keeps it current); the runs
+    it shows must be ones that work: 'balanced at the end: True', never False."""
+    shown = 0
+    for path in SCRIPTS:
+        doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+        for line in doc.splitlines():
+            if "balanced at the end" in line:
+                shown += 1
+                assert "balanced at the end: True" in line, (path.name, line)
+    assert shown >= 2
