@@ -180,3 +180,19 @@ def test_errata_names_a_guard_test_that_exists_for_every_item():
         for path, name in guards:
             source = (ROOT / path).read_text(encoding="utf-8")
             assert re.search(rf"^def {name}\(", source, flags=re.M), f"item {n}: {path}::{name} missing"
+
+
+def test_in_process_commands_see_what_a_new_process_would(tmp_path):
+    """Warnings are shown (as in a new process, whatever pytest's filters), progress
+    lines rewritten with a carriage return show their last version, and handlers come back."""
+    import signal
+    before = signal.getsignal(signal.SIGTERM)
+    doc = _doc(tmp_path, "```python\nimport signal, sys, warnings\n"
+                         "for _ in range(2):\n    warnings.warn('careful', UserWarning)\n"
+                         "sys.stderr.write('10 %\\r50 %\\r100 %\\n')\n"
+                         "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n```\n")
+    blocks, problems, _ = docblocks.run_document(doc, tmp_path / "clone")
+    assert problems == []
+    out = blocks[0].steps[0].actual
+    assert [ln for ln in out if "UserWarning: careful" in ln] and out[-1] == "100 %", out
+    assert signal.getsignal(signal.SIGTERM) == before

@@ -56,11 +56,13 @@ import re
 import runpy
 import shlex
 import shutil
+import signal
 import stat
 import subprocess
 import sys
 import tempfile
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -244,8 +246,13 @@ def _line_pattern(shown: str) -> re.Pattern:
     return re.compile("".join(parts))
 
 
+_ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
+
+
 def _clean(lines: list[str]) -> list[str]:
-    out = [ln.rstrip() for ln in lines]
+    """What a terminal would show: colours dropped, a line rewritten after a carriage return
+    shows its last version, trailing spaces and blank lines at either end dropped."""
+    out = [_ANSI.sub("", ln).split("\r")[-1].rstrip() for ln in lines]
     while out and not out[-1]:
         out.pop()
     while out and not out[0]:
@@ -398,8 +405,12 @@ class Runner:
         return res.returncode, res.stdout
 
     def _in_process(self, fn, argv=None, stdout_to=None, path0=None) -> tuple[int, str]:
+        """Run ``fn`` here as a fresh process would run it: in the folder, with its argv, its
+        stdout and stderr captured, Python's default warning filters (each warning shown, as
+        in a new process) and the signal handlers restored afterwards."""
         buf = io.StringIO()
         old = os.getcwd(), list(sys.argv), list(sys.path)
+        handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
         rc = 0
         with contextlib.ExitStack() as stack:
             out = buf
@@ -407,6 +418,15 @@ class Runner:
                 out = stack.enter_context(open(self.folder / stdout_to, "w", encoding="utf-8"))
             stack.enter_context(contextlib.redirect_stdout(out))
             stack.enter_context(contextlib.redirect_stderr(buf))
+            stack.enter_context(warnings.catch_warnings())
+            warnings.resetwarnings()
+            warnings.simplefilter("default")        # a new interpreter's filters
+            for category in (ImportWarning, PendingDeprecationWarning, DeprecationWarning,
+                             ResourceWarning):
+                warnings.simplefilter("ignore", category)
+            warnings.showwarning = lambda message, category, filename, lineno, file=None, \
+                line=None: sys.stderr.write(warnings.formatwarning(message, category, filename,
+                                                                   lineno, line))
             try:
                 os.chdir(self.folder)
                 if argv is not None:
@@ -428,6 +448,9 @@ class Runner:
                 os.chdir(old[0])
                 sys.argv[:] = old[1]
                 sys.path[:] = old[2]
+                for sig, handler in handlers.items():
+                    if handler is not None:
+                        signal.signal(sig, handler)
         return rc, buf.getvalue()
 
 
