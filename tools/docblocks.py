@@ -12,7 +12,8 @@ Documents
 Blocks
     * ````console````: a line starting with ``$`` and a space is a command; the lines after it,
       up to the next command, are the output it prints (stdout and stderr together, as on a
-      terminal). A command with no lines after it is run, its output not compared.
+      terminal). A command with no lines after it is run, its output not compared; to show it,
+      put any line under the command and run the refresh.
     * ````bash```` and ````sh````: each line is a command (blank lines and ``#`` comments
       aside); outputs are not shown, so not compared.
     * ````python````: executed in one namespace per document, in order. A ````text```` block
@@ -485,7 +486,7 @@ def run_document(doc: Path, folder: Path, slow: bool | None = None,
         failed = None
         for step in block.steps:
             if log:
-                log(f"{rel(doc)}:{step.line}: {step.code.splitlines()[0][:90]}")
+                log(f"{rel(doc)}:{step.line}: {(step.code.splitlines() or [''])[0][:90]}")
             runner.run(step)
             error_shown = step.shown is not None and any("error" in s.lower() for s in step.shown)
             if step.rc != 0 and not error_shown:

@@ -54,7 +54,7 @@ def refresh(doc: Path, slow: bool | None = None, log=print) -> tuple[int, list[s
                                                   "triple quotes): shorten the command's output"))
                 continue
             edits.append((step.out_span, [(step.indent + x) if x else "" for x in new]))
-            log(f"{docblocks.rel(doc)}:{step.line}: {step.code.splitlines()[0][:70]}")
+            log(f"{docblocks.rel(doc)}:{step.line}: {(step.code.splitlines() or [''])[0][:70]}")
             log("    " + docblocks.diff(step.shown, step.actual).replace("\n", "\n    "))
     for (start, end), new in sorted(edits, key=lambda e: e[0][0], reverse=True):
         lines[start:end] = new
