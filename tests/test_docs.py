@@ -196,3 +196,38 @@ def test_in_process_commands_see_what_a_new_process_would(tmp_path):
     out = blocks[0].steps[0].actual
     assert [ln for ln in out if "UserWarning: careful" in ln] and out[-1] == "100 %", out
     assert signal.getsignal(signal.SIGTERM) == before
+
+
+def test_file_excerpts_in_the_docs_are_in_the_file():
+    """A ```toml block headed '# examples/NAME.toml' shows lines of that file, unchanged."""
+    checked = 0
+    for doc in docblocks.documents():
+        if doc.suffix != ".md":
+            continue
+        text = doc.read_text(encoding="utf-8")
+        for m in re.finditer(r"```toml\n# (examples/\S+\.toml)\n(.*?)```", text, flags=re.S):
+            lines = set((ROOT / m.group(1)).read_text(encoding="utf-8").splitlines())
+            for line in m.group(2).splitlines():
+                assert not line.strip() or line in lines, f"{docblocks.rel(doc)}: {line!r} is not in {m.group(1)}"
+            checked += 1
+    assert checked >= 1
+
+
+def test_readme_reproduction_table_is_what_the_paper_run_gives():
+    """The README's 'Does it reproduce the paper?' table, against the paper's run (numbers as
+    printed there, to the digits shown). If the controller changes, update the table."""
+    import dipc
+    import dipc.metrics
+    m = dipc.metrics.summary(dipc.default_scenario().run())
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    rows = dict(re.findall(r"^\| ([^|]+?) \| [^|]+ \| ([^|]+?) \|$", text, flags=re.M))
+
+    def shown(row):
+        return re.findall(r"[\d.]+", rows[row])
+
+    assert shown("E2 ≈ E2T, pumping stops") == [f"{m['t_pump_end']:.3f}"]
+    assert shown("LQR engaged") == [f"{m['t_balance']:.3f}"]
+    assert shown("peak cart force") == [f"{m['max_abs_u1']:.0f}"]
+    assert shown("peak joint torque") == [f"{m['max_abs_u2']:.0f}"]
+    travel = shown("cart travel")
+    assert travel[0] == f"{m['max_abs_x']:.2g}" and m["max_abs_x_before_balance"] < 1e-6, (travel, m)
