@@ -145,6 +145,28 @@ def _tracked() -> list[str]:
     return out.stdout.splitlines()
 
 
+def _prose(path: Path, text: str):
+    """(line number, text) of what a file says to its reader: every line of a document, the
+    comments and docstrings of Python code (string data in code, such as a path a test feeds
+    in to check that it is refused, is not a reference)."""
+    if path.suffix != ".py":
+        yield from enumerate(text.splitlines(), 1)
+        return
+    import ast
+    import io
+    import tokenize
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type == tokenize.COMMENT:
+            yield tok.start[0], tok.string
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                for k, line in enumerate(body[0].value.value.splitlines()):
+                    yield body[0].lineno + k, line
+
+
 def test_no_tracked_file_refers_to_a_path_outside_the_project():
     root = ROOT.resolve()
     found = {}
@@ -156,7 +178,7 @@ def test_no_tracked_file_refers_to_a_path_outside_the_project():
             text = path.read_text(encoding="utf-8")
         except (UnicodeDecodeError, FileNotFoundError, IsADirectoryError):
             continue
-        for n, line in enumerate(text.splitlines(), 1):
+        for n, line in _prose(path, text):
             for m in _OUTSIDE.finditer(line):
                 target = (path.parent / m.group()).resolve() if m.group().startswith("..") else None
                 if target is None or root not in (target, *target.parents) or not target.exists():

@@ -371,7 +371,12 @@ class Runner:
     # -- one step
     def run(self, step: Step) -> None:
         if step.kind == "python":
-            step.rc, out = self._in_process(lambda: exec(compile(step.code, f"<{step.line}>", "exec"),
+            # from a real file (outside the folder), as a user's script or notebook cell would
+            # be: tracebacks show the code, and numba can cache what the block compiles
+            src = self._bin.parent / "blocks" / f"block_line{step.line}.py"
+            src.parent.mkdir(exist_ok=True)
+            src.write_text(step.code, encoding="utf-8")
+            step.rc, out = self._in_process(lambda: exec(compile(step.code, str(src), "exec"),
                                                          self.namespace))
         else:
             step.rc, out = self._command(step.code)
