@@ -134,7 +134,7 @@ def test_example_docstrings_are_documents_too(tmp_path):
 
 #: shared files only the lead edits; each still holds a reference to ../shared that the lead
 #: replaces on merge (see the h-docs report) — then delete its entry here
-AWAITING_LEAD = {"docs/decisions.md"}
+AWAITING_LEAD: set[str] = set()
 _OUTSIDE = re.compile(r"(?<![\w.])(?:\.\./)+[\w.\-/]*|/work/[\w.\-/]*")
 
 
