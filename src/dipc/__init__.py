@@ -12,7 +12,14 @@ Inputs ``(u1, u2)``: cart force [N], joint-1 torque [N·m].
 
 from __future__ import annotations
 
-from . import control, export, metrics, model, params  # noqa: E402
+from . import (  # noqa: E402
+    control,
+    export,
+    metrics,
+    model,
+    params,
+    plants,  # noqa: E402  (the package; calling it lists the plant registry)
+)
 from ._version import __version__  # noqa: E402, F401  (dipc.__version__)
 from .batch import simulate_many  # noqa: E402
 from .control import (  # noqa: E402
@@ -21,18 +28,13 @@ from .control import (  # noqa: E402
     SwingUpController,
     lqr_design,
 )
+from .core.registry import controller, controllers, plant  # noqa: E402
 from .errors import ConfigError, DipcError, ParameterError, SimulationError, StateError  # noqa: E402
-from .params import PAPER, Params  # noqa: E402
+from .params import PAPER, PAPER_START, Params  # noqa: E402
 from .realtime import RealtimeController  # noqa: E402
+from .scenario import Scenario, default_scenario, load_scenario  # noqa: E402
 from .sim import SimConfig, simulate, simulate_ivp  # noqa: E402
 from .trajectory import Event, Trajectory  # noqa: E402
-
-#: The paper's start state (34): (0, 0, 1.45, 0, −2π/3, 0).
-PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0)
-
-from . import plants  # noqa: E402  (the package; calling it lists the plant registry)
-from .core.registry import controller, controllers, plant  # noqa: E402
-from .scenario import Scenario, default_scenario, load_scenario  # noqa: E402
 
 __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",

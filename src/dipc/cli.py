@@ -28,6 +28,7 @@ from . import _outdir
 from ._progress import Progress, wanted
 from ._version import __version__
 from .errors import DipcError
+from .model import STATE_NAMES
 
 # ---------------------------------------------------------------------------- error handling
 
@@ -536,8 +537,7 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
               else "continuous design")
     echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")
-    echo("  K columns:     " + "".join(f"{n:>11}" for n in ("x", "xd", "th1", "th1d", "th2",
-                                                             "th2d")))
+    echo("  K columns:     " + "".join(f"{n:>11}" for n in STATE_NAMES))
     for name, row in zip(("u1 [N]", "u2 [N·m]"), ctrl.K, strict=True):
         echo(f"  {name:<14} " + "".join(f"{v:>11.4g}" for v in row))
     rate = s.control_rate if c.lqr_design == "discrete" else None

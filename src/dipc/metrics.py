@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _sim_core as sc
 from .errors import ConfigError
+from .model import STATE_NAMES
 from .params import Params
 from .trajectory import Trajectory
 
@@ -22,7 +23,7 @@ def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: flo
     if column in ("u1", "u2"):
         v = traj.inputs[sel, ("u1", "u2").index(column)]
     else:
-        v = traj.states[sel, ("x", "xd", "th1", "th1d", "th2", "th2d").index(column)]
+        v = traj.states[sel, STATE_NAMES.index(column)]
     v = v[np.isfinite(v)]
     return float(np.max(np.abs(v))) if v.size else 0.0
 

@@ -92,6 +92,9 @@ class Params:
 PAPER = Params(m0=1.1, m1=0.2, m2=0.1, l1=0.390, l2=0.395, d1=0.312, d2=0.237,
                I1=0.0028392, I2=0.00166427, g=9.81)
 
+#: The paper's start state (34): (x, ẋ, θ1, θ̇1, θ2, θ̇2) = (0, 0, 1.45, 0, −2π/3, 0).
+PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0 * math.pi / 3.0, 0.0)
+
 PRESETS: dict[str, Params] = {"paper": PAPER}
 
 

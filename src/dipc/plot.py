@@ -33,7 +33,7 @@ from matplotlib.patches import Patch
 from . import metrics as _metrics
 from ._outdir import as_path, atomic_write
 from .errors import ConfigError, field_error
-from .model import link2_energy
+from .model import STATE_NAMES, link2_energy
 from .params import PAPER, Params
 from .trajectory import Trajectory
 
@@ -271,7 +271,7 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
         ax.grid(alpha=0.3, lw=0.5)
         shade_modes(ax, traj, intervals)
         _event_lines(ax, traj)
-        axes[("x", "xd", "th1", "th1d", "th2", "th2d")[j] if kind == "s" else ("u1", "u2")[j]] = ax
+        axes[STATE_NAMES[j] if kind == "s" else ("u1", "u2")[j]] = ax
     for strip in strips:
         strip.sharex(first)
     eax = fig.add_subplot(sub[5, :], sharex=first)

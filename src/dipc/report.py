@@ -21,14 +21,13 @@ from . import _outdir, model
 from . import metrics as _metrics
 from .control import SwingUpConfig
 from .errors import ConfigError, field_error
-from .params import PAPER, Params
+from .params import PAPER, PAPER_START, Params
 from .sim import SimConfig, simulate, swingup_controller
 from .trajectory import Trajectory
 
 #: Sec. VI, as printed.
 PAPER_RESULTS = {"t_pump_end": 2.36, "t_balance": 2.95, "max_abs_u1": 22.3, "max_abs_u2": 6.35,
                  "max_abs_x": 0.15}
-PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0 * math.pi / 3.0, 0.0)
 DURATION = 8.0
 
 OUTPUTS = ("metrics.json", "fig5.png", "fig5.pdf", "report.md", "trajectory.npz",

@@ -37,11 +37,10 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from . import PAPER_START
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .errors import ConfigError, DipcError
 from .model import STATE_NAMES
-from .params import PAPER, PARAM_FIELDS, PRESETS, Params
+from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .sim import SimConfig, simulate, swingup_controller
 from .trajectory import Trajectory
 

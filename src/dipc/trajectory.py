@@ -6,7 +6,6 @@ Saved as NPZ (round-trips exactly) or exported as CSV with a header row. Nothing
 from __future__ import annotations
 
 import json
-import math
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -17,8 +16,9 @@ import numpy as np
 
 from ._outdir import as_path, atomic_write
 from .errors import ConfigError, field_error
+from .model import STATE_NAMES
 
-STATE_COLUMNS = ("x", "xd", "th1", "th1d", "th2", "th2d")
+STATE_COLUMNS = STATE_NAMES  # the record's state columns
 INPUT_COLUMNS = ("u1", "u2")
 _NPZ_KEYS = ("t", "states", "inputs", "modes", "meta")
 
@@ -146,11 +146,14 @@ class Trajectory:
                 f"{len(modes)} mode switches, final mode {self.mode_at(-1) if len(self) else None!r})")
 
     def _repr_html_(self) -> str:
-        from .metrics import summary
-
-        m = summary(self)
-        rows = "".join(f"<tr><td>{k}</td><td>{_fmt(v)}</td></tr>" for k, v in m.items())
-        return f"<b>{repr(self)}</b><table>{rows}</table>"
+        """The record's own facts for a notebook: its mode switches and final state (the
+        metrics are :func:`dipc.metrics.summary`'s: a record does not import its analysis)."""
+        rows = "".join(f"<tr><td>{e.time:.3f} s</td><td>{e.data.get('mode')}</td></tr>"
+                       for e in self.mode_switches())
+        final = ", ".join(f"{n} = {v:.4g}" for n, v in zip(STATE_NAMES, self.states[-1], strict=True)) \
+            if len(self) else "—"
+        return (f"<b>{repr(self)}</b><table><tr><th>t</th><th>mode entered</th></tr>{rows}</table>"
+                f"<p>final state: {final}</p>")
 
 
 def _check_arrays(a: dict, mode_names: tuple, bad) -> None:
@@ -173,14 +176,6 @@ def _check_arrays(a: dict, mode_names: tuple, bad) -> None:
     if modes.size and (modes.min() < -1 or modes.max() >= len(mode_names)):
         raise bad(f"its modes must be codes in [-1, {len(mode_names) - 1}] into its "
                   f"{len(mode_names)} mode names")
-
-
-def _fmt(v):
-    if isinstance(v, float):
-        return "null" if math.isnan(v) else f"{v:.6g}"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return str(v)
 
 
 def _jsonable(o):

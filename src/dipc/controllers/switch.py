@@ -21,21 +21,21 @@ _TEMPLATE = Path(__file__).with_name("_switch_template.py")
 
 
 def _render(a: CompiledController, b: CompiledController):
-    from .. import loop
+    from .. import _render as loop
 
     lines = []
     for who, c in (("swing", a), ("catch", b)):
         for part in ("prepare", "reset", "step"):
-            mod, name = loop._where(getattr(c, part), part)
+            mod, name = loop.where(getattr(c, part), part)
             lines.append(f"from {mod} import {name} as {who}_{part}")
-    na, nb = loop._ctx_arity(a), loop._ctx_arity(b)
+    na, nb = loop.ctx_arity(a), loop.ctx_arity(b)
     sa = ", ".join(f"a{i}" for i in range(na))
     sb = ", ".join(f"b{i}" for i in range(nb))
     # calls pass the items; signatures take them; a one-item tuple needs its comma
     text_repl = {"SWING_CTX, CATCH_CTX)": ", ".join(x for x in (sa, sb) if x) + ")",
                  "SWING_CTX)": sa + ")", "CATCH_CTX)": sb + ")"}
-    srcs = [loop._where(getattr(c, p), p)[0] for c in (a, b) for p in ("prepare", "reset", "step")]
-    tag = f"dipc_switch_{loop._where(a.step, 'step')[1]}_{loop._where(b.step, 'step')[1]}"
+    srcs = [loop.where(getattr(c, p), p)[0] for c in (a, b) for p in ("prepare", "reset", "step")]
+    tag = f"dipc_switch_{loop.where(a.step, 'step')[1]}_{loop.where(b.step, 'step')[1]}"
     name, text = loop.render(_TEMPLATE, lines, text_repl, tag, srcs)
     return loop.load_rendered(name, text)
 

@@ -1,4 +1,8 @@
-"""Registries: plants and controllers by name."""
+"""Registries: plants and controllers by name.
+
+The built-ins register themselves when ``dipc`` is imported (``dipc.plants``,
+``dipc.controllers``): the registry imports no plant and no controller.
+"""
 
 from __future__ import annotations
 
@@ -25,8 +29,6 @@ def register_plant(name: str, factory) -> None:
 
 def plant(name: str = "dipc"):
     """The registered plant called ``name`` (``"dipc"``, ``"pendubot"``, ``"triple"``, …)."""
-    from .. import plants  # noqa: F401  (registers the built-in plants)
-
     if name not in _PLANT_FACTORIES:
         raise _unknown("plant", name, _PLANT_FACTORIES)
     p = _PLANTS.get(name)
@@ -37,8 +39,6 @@ def plant(name: str = "dipc"):
 
 def plants() -> tuple[str, ...]:
     """The names of the registered plants."""
-    from .. import plants as _  # noqa: F401
-
     return tuple(sorted(_PLANT_FACTORIES))
 
 
@@ -49,8 +49,6 @@ def register_controller(name: str, factory) -> None:
 
 def controller(name: str, plant_=None, params=None, **settings):
     """A controller of the registry for a plant (default: the DIPC)."""
-    from .. import controllers  # noqa: F401  (registers the built-in controllers)
-
     if name not in _CONTROLLERS:
         raise _unknown("controller", name, _CONTROLLERS)
     pl = plant("dipc") if plant_ is None else (plant(plant_) if isinstance(plant_, str) else plant_)
@@ -58,6 +56,4 @@ def controller(name: str, plant_=None, params=None, **settings):
 
 
 def controllers() -> tuple[str, ...]:
-    from .. import controllers as _  # noqa: F401
-
     return tuple(sorted(_CONTROLLERS))
