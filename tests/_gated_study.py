@@ -5,7 +5,8 @@ kills the client; timing alone cannot give that on a fast machine (a chunk takes
 The test drops files ``tok-N`` into the folder ``$DIPC_TEST_GATE``; before each chunk the worker
 claims one by renaming it (atomic), so exactly as many chunks finish as tokens were given.
 
-Run as ``python tests/_gated_study.py STUDY --out OUT --quiet``.
+Run as ``python tests/_gated_study.py STUDY --out OUT --quiet``: the same as ``dipc study STUDY
+--out OUT --quiet`` (through the ``dipc`` command, so its messages are what a user sees).
 """
 
 from __future__ import annotations
@@ -33,11 +34,12 @@ def gated_chunk(task):
 
 if __name__ == "__main__":
     import _gated_study  # this file as an importable module, so the worker can unpickle the fn
-    from dipc.studies import cli, executors
+    from dipc import cli
+    from dipc.studies import executors
 
     class GatedExecutor(executors.LocalExecutor):
         def run(self, fn, tasks, on_result):
             return super().run(_gated_study.gated_chunk, tasks, on_result)
 
     executors.make_executor = lambda *a, **k: GatedExecutor(workers=1)
-    sys.exit(cli.study_command(sys.argv[1:]))
+    cli.main(["study", *sys.argv[1:]])

@@ -71,6 +71,20 @@ def test_dask_cluster_equals_local_executor(study, tmp_path):
         assert tables_equal(read_table(out), local)
 
 
+def test_cli_success_line_names_the_cluster(study, tmp_path, capsys):
+    """Not quiet: status 0 and the final line says where the runs ran (the executor is
+    described although its client is closed by then)."""
+    path, local = study
+    with _cluster() as cluster:
+        addr = cluster.scheduler_address
+        assert study_command([str(path), "--out", str(tmp_path / "o"), "--scheduler", addr,
+                              "--no-report"]) == 0, capsys.readouterr().err
+    out, err = capsys.readouterr()
+    assert f"study dask-tiny: {N_RUNS} runs ({N_RUNS} computed, 0 reused)" in out
+    assert f"(dask {addr}, 1 worker(s))" in out
+    assert "error" not in err
+
+
 def test_scheduler_file(study, tmp_path):
     path, local = study
     sched_file = tmp_path / "scheduler.json"
@@ -89,6 +103,48 @@ def test_unreachable_scheduler_is_a_config_error(study, tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err
     assert "reachable Dask scheduler" in err and "Traceback" not in err
+
+
+def _one_error_line(capsys, *needles):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: "), err
+    for n in needles:
+        assert n in err[0], err
+    return err[0]
+
+
+@pytest.mark.parametrize("content", ["garbage\n", "{}", '{"address": 5}', "[1, 2]", ""])
+def test_damaged_scheduler_file_is_one_line(study, tmp_path, capsys, content):
+    path, _ = study
+    f = tmp_path / "sched.json"
+    f.write_text(content, encoding="utf-8")
+    rc = study_command([str(path), "--out", str(tmp_path / "x"), "--scheduler-file", str(f),
+                        "--connect-timeout", "1", "--quiet"])
+    assert rc == 2
+    _one_error_line(capsys, "scheduler_file = ", "Dask scheduler file")
+
+
+@pytest.mark.parametrize("value", ["-1", "0", "nan", "inf"])
+def test_connect_timeout_must_be_positive(study, tmp_path, capsys, value):
+    path, _ = study
+    rc = study_command([str(path), "--out", str(tmp_path / "x"), "--scheduler",
+                        "tcp://127.0.0.1:9", "--connect-timeout", value])
+    assert rc == 2
+    _one_error_line(capsys, "connect_timeout = ", "must be a finite number of seconds > 0")
+
+
+def test_scheduler_without_workers_says_so_and_gives_up(study, tmp_path, capsys):
+    path, _ = study
+    with _cluster(n_workers=0) as cluster:
+        addr = cluster.scheduler_address
+        rc = study_command([str(path), "--out", str(tmp_path / "x"), "--scheduler", addr,
+                            "--connect-timeout", "1"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith(f"waiting up to 1 s for a Dask worker to join {addr}"), err
+    assert len(err) == 2 and err[1].startswith("error: "), err
+    assert "must have at least one worker; none joined in 1 s" in err[1]
+    assert not (tmp_path / "x").exists()   # nothing was started
 
 
 def _dying(marker: str, task):

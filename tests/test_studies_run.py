@@ -186,8 +186,9 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path):
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
-    assert "interrupted" in err and "Traceback" not in err, err
-    assert "3 finished runs are saved" in err, err
+    assert err.strip().splitlines() == [   # one line, no traceback
+        f"interrupted: 3 finished runs are saved in {out}; run the same command again to "
+        "resume"], err
     assert len(list((out / "parts").glob("*.parquet"))) == 1
     # 2) a killed client (and its worker): SIGKILL to the whole process group
     p = _start(study, out, gate)
@@ -284,3 +285,49 @@ def test_progress_bar_shows_runs_success_and_time_left():
     quiet = _Progress(40, 0, 0, False, "demo")
     quiet.update(10, 1)
     assert quiet.bar is None
+
+
+# ---- a client that dies takes its workers with it; SIGTERM is Ctrl-C ------------------------
+
+def _workers_of(proc, timeout=60.0):
+    """The worker processes of a gated study's client (once the pool has started)."""
+    psutil = pytest.importorskip("psutil")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        kids = [k for k in psutil.Process(proc.pid).children(recursive=True)
+                if "resource_tracker" not in " ".join(k.cmdline())]
+        if kids:
+            return kids
+        time.sleep(0.05)
+    raise AssertionError("the study started no worker process")
+
+
+def _gone(procs, timeout=15.0) -> list:
+    """The processes still alive after ``timeout`` s (they are killed then, not left over)."""
+    psutil = pytest.importorskip("psutil")
+    _, alive = psutil.wait_procs(procs, timeout=timeout)
+    for p in alive:
+        p.kill()
+    return alive
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_killed_client_leaves_no_worker_behind(tmp_path, sig):
+    study = write_study(tmp_path, SLOW, "slow.toml")
+    out, gate = tmp_path / "out", tmp_path / "gate"
+    gate.mkdir()
+    p = _start(study, out, gate)
+    _give_tokens(gate, 0, 1)
+    assert _wait_parts(p, out, 1), p.communicate()
+    workers = _workers_of(p)
+    os.kill(p.pid, sig)          # the client only, not its process group
+    p.wait(timeout=60)
+    alive = _gone(workers)       # (the workers hold the client's stderr open)
+    _, err = p.communicate(timeout=60)
+    assert alive == [], "worker processes outlived their client"
+    if sig == signal.SIGTERM:    # handled like Ctrl-C: one line, the saved runs, status 143
+        assert p.returncode == 143, err
+        assert err.strip().splitlines() == [
+            f"terminated: 3 finished runs are saved in {out}; run the same command again to "
+            "resume"], err
+    assert len(list((out / "parts").glob("*.parquet"))) == 1

@@ -12,7 +12,10 @@ Two faces of the same command:
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -52,6 +55,9 @@ def _saved_runs(out: Path) -> int:
 @click.option("--threads", type=int, default=None,
               help="numba threads per chunk [default: 1].")
 @click.option("--force", is_flag=True, help="Discard the results already in the output folder.")
+@click.option("--allow-other-version", is_flag=True,
+              help="Reuse finished results that another dipc version computed (refused "
+                   "otherwise); the table then lists every version.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no final line.")
 @click.option("--no-report", is_flag=True, help="Skip report.md and the figures.")
 @click.option("--report-only", is_flag=True,
@@ -61,12 +67,22 @@ def _saved_runs(out: Path) -> int:
               help="Print the study file's text (e.g. of builtin:NAME) and exit.")
 @click.option("--list", "list_builtin", is_flag=True, help="List the built-in studies.")
 def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, threads, force,
-          quiet, no_report, report_only, check, print_text, list_builtin):
+          allow_other_version, quiet, no_report, report_only, check, print_text, list_builtin):
     """Run a study: many seeded runs of the swing-up, resumable, local or on a Dask cluster.
 
     STUDY is a study file (TOML) or builtin:NAME (see --list). Results go to one Parquet table
     (OUT/results.parquet, a row per run) written as the study goes; an interrupted study started
-    again with the same file and folder resumes where it stopped.
+    again with the same file and folder resumes where it stopped. See docs/studies.md.
+
+    \b
+    Examples:
+      dipc study builtin:smoke                        # 40 runs, a few seconds
+      dipc study --list                               # the built-in studies
+      dipc study builtin:gains --print > gains.toml   # start your own from a built-in one
+      dipc study gains.toml --check                   # validate, print the size, run nothing
+      dipc study gains.toml --out results/gains -j 4  # 4 local worker processes
+      dipc study gains.toml --scheduler tcp://HOST:8786   # on a Dask cluster
+      dipc study gains.toml --report-only             # remake report.md and the figures
     """
     from .builtin import BUILTIN, DESCRIPTIONS
 
@@ -119,16 +135,19 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     from .executors import make_executor
 
     t0 = time.perf_counter()
-    ex = make_executor(scheduler, scheduler_file, workers, threads, timeout=connect_timeout)
+    ex = make_executor(scheduler, scheduler_file, workers, threads, timeout=connect_timeout,
+                       quiet=quiet)
+    where = ex.describe()
     try:
-        res = run_study(spec, outp, executor=ex, force=force, quiet=quiet,
-                        report=not no_report)
-    except KeyboardInterrupt:
+        with _sigterm_as_interrupt():
+            res = run_study(spec, outp, executor=ex, force=force, quiet=quiet,
+                            report=not no_report, allow_other_version=allow_other_version)
+    except KeyboardInterrupt as exc:
         ex_close(ex)
-        n = _saved_runs(outp)
-        click.echo(f"interrupted: {n} finished runs are saved in {outp}; run the same command "
-                   "again to resume", err=True)
-        raise
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        click.echo(f"{how}: {_saved_runs(outp)} finished runs are saved in {outp}; run the same "
+                   "command again to resume", err=True)
+        click.get_current_context().exit(143 if isinstance(exc, Terminated) else 130)
     ex_close(ex)
     if not quiet:
         dt = time.perf_counter() - t0
@@ -137,13 +156,34 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
             levels = res.summary.get("roa", {})
             txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
             click.echo(f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
-                       f"({ex.describe()}); results {outp / 'results.parquet'}")
+                       f"({where}); results {outp / 'results.parquet'}")
         else:
             click.echo(f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
-                       f"reused) in {dt:.1f} s ({ex.describe()}); success "
+                       f"reused) in {dt:.1f} s ({where}); success "
                        f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
                        + ("" if no_report else f"; report {outp / 'report.md'}"))
     return 0
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C: the workers are stopped and the finished runs kept."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Turn SIGTERM into :class:`Terminated` while a study runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def ex_close(ex) -> None:
@@ -167,6 +207,8 @@ def study_command(argv=None) -> int:
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code
+    except Terminated:
+        return 143
     except (KeyboardInterrupt, click.exceptions.Abort):
         return 130
     except OSError as exc:

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import _outdir
 from ..errors import ConfigError
-from .executors import Executor, LocalExecutor
+from .executors import Executor, LocalExecutor, refuse_in_spawn_bootstrap
 from .runner import run_chunk, validate_plan
 from .sampling import Plan, build_plan, chunk_seed
 from .spec import StudySpec, load_study
@@ -106,12 +106,16 @@ def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) 
 
 
 def run_study(study, out=None, executor: Executor | None = None, force: bool = False,
-              quiet: bool = True, report: bool = True, progress: bool | None = None) -> StudyResult:
+              quiet: bool = True, report: bool = True, progress: bool | None = None,
+              allow_other_version: bool = False) -> StudyResult:
     """Run (or resume) ``study`` (a path, ``builtin:NAME`` or a :class:`StudySpec`) into ``out``.
 
     ``executor`` defaults to local processes. ``progress`` defaults to a bar on a terminal
-    unless ``quiet``. Returns the consolidated table and what was done.
+    unless ``quiet``. Results in ``out`` computed by another dipc version are refused unless
+    ``allow_other_version`` (or ``force``, which discards them). Returns the consolidated table
+    and what was done.
     """
+    refuse_in_spawn_bootstrap()
     spec = study if isinstance(study, StudySpec) else load_study(study)
     out = _outdir.as_path(out, "out") if out is not None else default_out(spec)
     if progress is None:
@@ -126,13 +130,14 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
     if spec.kind == "roa":
         from .roa import run_roa_study
 
-        return run_roa_study(spec, out, executor, force=force, progress=progress, report=report)
+        return run_roa_study(spec, out, executor, force=force, progress=progress, report=report,
+                             allow_other_version=allow_other_version)
     t0 = time.perf_counter()
     plan = build_plan(spec)
     if plan.n == 0:
         raise ConfigError("study: the sweeps give no runs")
     validate_plan(spec, plan)
-    store = StudyStore(out, spec)
+    store = StudyStore(out, spec, allow_other_version=allow_other_version)
     store.open(force=force, extra={"n_runs": plan.n, "n_chunks": plan.n_chunks,
                                    "chunk_size": plan.chunk_size})
     names = [chunk_name(i) for i in range(plan.n_chunks)]

@@ -16,8 +16,11 @@ happens later (Ctrl-C, a killed worker, a killed client) the finished chunks are
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import signal
+import sys
 import uuid
 from collections.abc import Callable
 
@@ -63,10 +66,53 @@ def _with_threads(task, threads):
     return task
 
 
+#: exit status of a worker process that found itself importing an unguarded script (below)
+EXIT_UNGUARDED_MAIN = 86
+
+UNGUARDED_MAIN = (
+    "run_study was called while a local worker process was starting: the script that calls it "
+    "has no `if __name__ == \"__main__\":` guard, and every worker imports the script again "
+    "(spawn); put the call under `if __name__ == \"__main__\":` (or pass "
+    "executor=InlineExecutor())")
+
+
+def in_spawn_bootstrap() -> bool:
+    """True in a worker process that is still importing the parent's main script."""
+    import multiprocessing
+
+    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
+
+
+def refuse_in_spawn_bootstrap() -> None:
+    """Called at the start of a study: in a worker that is importing an unguarded script, end
+    the worker at once (no traceback, no study started); the parent sees the exit status and
+    says what to add (:data:`UNGUARDED_MAIN`)."""
+    if in_spawn_bootstrap():
+        os._exit(EXIT_UNGUARDED_MAIN)
+
+
+def _watch_parent() -> None:
+    """End this worker as soon as the process that started it is gone (killed with SIGKILL,
+    ended by SIGTERM, crashed): a pool must not outlive its client."""
+    import multiprocessing
+    import threading
+
+    parent = multiprocessing.parent_process()
+    if parent is None:  # pragma: no cover - not a multiprocessing child
+        return
+
+    def watch():
+        parent.join()   # waits on the parent's sentinel: returns when the parent has exited
+        os._exit(1)
+
+    threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
+
+
 def _worker_init(threads: int) -> None:
     # Ctrl-C goes to the whole process group: the parent handles it and stops the workers,
     # which must not print a traceback of their own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _watch_parent()
     try:
         import numba
 
@@ -88,6 +134,7 @@ class LocalExecutor(Executor):
         self.threads = threads
         self.max_attempts = max_attempts
         self._pool = None
+        self._procs: list = []   # the worker processes of the current pool
 
     def describe(self) -> str:
         return f"local, {self.workers} process{'es' if self.workers > 1 else ''}"
@@ -95,6 +142,9 @@ class LocalExecutor(Executor):
     def _new_pool(self):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
+
+        refuse_in_spawn_bootstrap()
+        self._procs = []
 
         ctx = multiprocessing.get_context("spawn")
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
@@ -113,6 +163,7 @@ class LocalExecutor(Executor):
             for key, task in pending.items():
                 attempts[key] += 1
                 futs[self._pool.submit(fn, _with_threads(task, self.threads))] = key
+            self._procs = list(getattr(self._pool, "_processes", {}).values()) or self._procs
             broken = False
             try:
                 waiting = set(futs)
@@ -144,13 +195,20 @@ class LocalExecutor(Executor):
                     if key in pending and f.done() and not f.cancelled() and f.exception() is None:
                         on_result(key, f.result())
                         pending.pop(key, None)
+                unguarded = self._unguarded_main()
                 self.terminate()
+                if unguarded:
+                    raise ConfigError(UNGUARDED_MAIN)
                 over = [k for k in pending if attempts[k] >= self.max_attempts]
                 if over:
                     raise SimulationError(
                         f"chunk {over[0]!r}: a worker process died {attempts[over[0]]} times "
                         "running it (out of memory? killed?); the finished chunks are kept, "
                         "run the study again to retry")
+
+    def _unguarded_main(self) -> bool:
+        """Did a worker end because it was importing a script without a main guard?"""
+        return any(getattr(p, "exitcode", None) == EXIT_UNGUARDED_MAIN for p in self._procs)
 
     def terminate(self) -> None:
         """Stop the worker processes now (they were started by this executor)."""
@@ -190,7 +248,8 @@ class DaskExecutor(Executor):
     name = "dask"
 
     def __init__(self, address: str | None = None, scheduler_file: str | None = None,
-                 client=None, threads: int = 1, retries: int = 2, timeout: float = 20.0):
+                 client=None, threads: int = 1, retries: int = 2, timeout: float = 20.0,
+                 quiet: bool = False):
         try:
             from distributed import Client
         except ModuleNotFoundError:
@@ -199,31 +258,49 @@ class DaskExecutor(Executor):
         self.retries = retries
         self._own = client is None
         if client is None:
+            timeout = check_timeout(timeout)
+            if scheduler_file is not None:
+                address = read_scheduler_file(scheduler_file)
+            elif not isinstance(address, str) or "://" not in address:
+                raise ConfigError(f"scheduler = {address!r}: must be an address like "
+                                  "tcp://HOST:PORT")
             try:
-                if scheduler_file is not None:
-                    if not os.path.isfile(scheduler_file):
-                        raise ConfigError(f"scheduler_file = {scheduler_file!r}: must be an "
-                                          "existing Dask scheduler file")
-                    client = Client(scheduler_file=scheduler_file, timeout=timeout)
-                else:
-                    if not isinstance(address, str) or "://" not in address:
-                        raise ConfigError(f"scheduler = {address!r}: must be an address like "
-                                          "tcp://HOST:PORT")
-                    client = Client(address, timeout=timeout)
-            except DipcError:
-                raise
-            except (OSError, TimeoutError, ValueError) as exc:
-                where = scheduler_file if scheduler_file is not None else address
-                raise ConfigError(f"scheduler = {where!r}: must be a reachable Dask scheduler "
+                client = Client(address, timeout=timeout)
+            except (OSError, TimeoutError, ValueError, AssertionError, KeyError,
+                    TypeError) as exc:
+                raise ConfigError(f"scheduler = {address!r}: must be a reachable Dask scheduler "
                                   f"({type(exc).__name__}: {exc})") from None
         self.client = client
+        # what describe() says, kept so that it can still be said after close()
+        self.address = getattr(getattr(client, "scheduler", None), "address", None) or "?"
+        self.workers = self._count_workers()
+        if self.workers == 0 and self._own:
+            self._wait_for_workers(timeout, quiet)
+
+    def _count_workers(self) -> int:
         try:
-            self.workers = max(1, len(client.scheduler_info().get("workers", {})))
+            return len(self.client.scheduler_info().get("workers", {}))
         except Exception:  # pragma: no cover
-            self.workers = 1
+            return 1
+
+    def _wait_for_workers(self, timeout: float, quiet: bool) -> None:
+        """A scheduler without workers would take the chunks and never run them: say so, wait
+        up to ``timeout`` seconds for a first worker, then give up with one line."""
+        if not quiet:
+            print(f"waiting up to {timeout:g} s for a Dask worker to join {self.address} "
+                  "(the scheduler has none) …", file=sys.stderr, flush=True)
+        try:
+            self.client.wait_for_workers(1, timeout=timeout)
+        except (TimeoutError, OSError):
+            self.close()
+            raise ConfigError(
+                f"scheduler = {self.address!r}: must have at least one worker; none joined in "
+                f"{timeout:g} s (start one with: dask worker {self.address}; or raise "
+                f"--connect-timeout)") from None
+        self.workers = max(1, self._count_workers())
 
     def describe(self) -> str:
-        return f"dask {self.client.scheduler.address}, {self.workers} worker(s)"
+        return f"dask {self.address}, {self.workers} worker(s)"
 
     def run(self, fn, tasks, on_result):
         from distributed import as_completed
@@ -264,17 +341,46 @@ class DaskExecutor(Executor):
         self.client = None if self._own else self.client
 
 
+def check_timeout(timeout) -> float:
+    """The time to wait for a Dask scheduler (and its first worker): finite seconds > 0."""
+    if (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+            or not math.isfinite(timeout) or timeout <= 0):
+        raise ConfigError(f"connect_timeout = {timeout!r}: must be a finite number of seconds "
+                          "> 0 (the wait for the Dask scheduler and its first worker)")
+    return float(timeout)
+
+
+def read_scheduler_file(path) -> str:
+    """The scheduler address in a Dask scheduler file (JSON with an "address")."""
+    what = "an existing Dask scheduler file (JSON with the scheduler's \"address\")"
+    if not os.path.isfile(path):
+        raise ConfigError(f"scheduler_file = {str(path)!r}: must be {what}")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            cfg = json.load(fh)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError(f"scheduler_file = {str(path)!r}: must be {what} "
+                          f"({type(exc).__name__}: {exc})") from None
+    address = cfg.get("address") if isinstance(cfg, dict) else None
+    if not isinstance(address, str) or "://" not in address:
+        raise ConfigError(f"scheduler_file = {str(path)!r}: must be {what}; its address is "
+                          f"{address!r}")
+    return address
+
+
 def make_executor(scheduler: str | None = None, scheduler_file: str | None = None,
                   workers: int | None = None, threads: int | None = None,
-                  inline: bool = False, timeout: float = 20.0) -> Executor:
+                  inline: bool = False, timeout: float = 20.0, quiet: bool = False) -> Executor:
     """The executor the command line asks for (local processes unless a scheduler is named)."""
+    check_timeout(timeout)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):
         raise ConfigError(f"threads = {threads!r}: must be an integer ≥ 1")
     if scheduler and scheduler_file:
         raise ConfigError(f"scheduler = {scheduler!r}: must not be given with a scheduler file")
     if scheduler or scheduler_file:
-        return DaskExecutor(scheduler, scheduler_file, threads=threads or 1, timeout=timeout)
+        return DaskExecutor(scheduler, scheduler_file, threads=threads or 1, timeout=timeout,
+                            quiet=quiet)
     if inline:
         return InlineExecutor(threads)
     return LocalExecutor(workers, threads=threads or 1)

@@ -182,14 +182,14 @@ class _Variant:
 
 
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
-                  progress: bool = False, report: bool = True):
+                  progress: bool = False, report: bool = True, allow_other_version: bool = False):
     """Bisection of the confirmed level for every variant; one part per (variant, level)."""
     from .engine import StudyResult, _Progress
 
     t0 = time.perf_counter()
     roa = spec.roa
     variants = [_Variant(spec, i) for i in range(len(roa.variants))]
-    store = StudyStore(out, spec)
+    store = StudyStore(out, spec, allow_other_version=allow_other_version)
     store.open(force=force, extra={"n_variants": len(variants)})
     have = store.finished()
     n_per = roa.samples_on + roa.samples_inside

@@ -35,6 +35,7 @@ META_VERSION = b"dipc.version"
 META_HASH = b"dipc.study_hash"
 META_NAME = b"dipc.study_name"
 META_KIND = b"dipc.study_kind"
+META_VERSIONS = b"dipc.versions"   # every dipc version that computed rows of the table
 
 
 def _pa():
@@ -218,9 +219,10 @@ def _is_study_part(path: Path) -> bool:
 class StudyStore:
     """The output folder of one study."""
 
-    def __init__(self, out, spec):
+    def __init__(self, out, spec, allow_other_version: bool = False):
         self.root = Path(out)
         self.spec = spec
+        self.allow_other_version = allow_other_version
         self.parts = self.root / "parts"
         self.results = self.root / "results.parquet"
         self.manifest_path = self.root / "manifest.json"
@@ -251,6 +253,8 @@ class StudyStore:
                     "or pass --force to write the study into it (a study never deletes files it "
                     "did not write)")
         reuse = old is not None and old.get("study_hash") == self.spec.hash
+        if reuse and not force:
+            extra = dict(extra or {}, **self._check_version(old))
         if old is not None and not reuse:
             if not force:
                 raise ConfigError(
@@ -277,6 +281,22 @@ class StudyStore:
         if not (self.root / "study.toml").exists() or not reuse:
             write_text_atomic(self.root / "study.toml", self.spec.text)
         return reuse
+
+    def _check_version(self, old: dict) -> dict:
+        """Results of another dipc version are not mixed with this one's unless asked
+        (``allow_other_version``); returns the manifest entry listing every version mixed."""
+        versions = old.get("dipc_versions") or [old.get("dipc_version", "unknown")]
+        mine = version()
+        if set(versions) <= {mine} or not (self.parts.is_dir() and any(self.parts.iterdir())
+                                           or self.results.exists()):
+            return {}
+        if not self.allow_other_version:
+            others = ", ".join(v for v in versions if v != mine)
+            raise ConfigError(
+                f"out = {str(self.root)!r}: holds results computed by dipc {others}, this is "
+                f"dipc {mine}: must be a new folder, or pass --allow-other-version to reuse "
+                "them (the table then lists both versions) or --force to discard them")
+        return {"dipc_versions": sorted(set(versions) | {mine})}
 
     def clear(self) -> None:
         """Delete what the study in this folder wrote (its listed files and its parts), and
@@ -356,19 +376,21 @@ class StudyStore:
     def consolidate(self, names: list[str], sort_by: str | None = "run"):
         """Concatenate the parts into results.parquet (atomically) and return the table."""
         pa, _ = _pa()
-        tables = []
+        tables, versions = [], set()
         for n in names:
             t = self.read_part(n)
             if t is None:
                 raise ConfigError(f"part {n!r} of {str(self.root)!r} is missing or damaged: "
                                   "run the study again to redo it")
+            versions.add((t.schema.metadata or {}).get(META_VERSION, b"unknown"))
             tables.append(t.replace_schema_metadata(None))
         table = pa.concat_tables(tables, promote_options="default") if tables else None
         if table is None:
             return None
         if sort_by and sort_by in table.column_names:
             table = table.sort_by(sort_by)
-        table = table.replace_schema_metadata(self.metadata())
+        table = table.replace_schema_metadata(
+            {**self.metadata(), META_VERSIONS: b",".join(sorted(versions))})
         write_table_atomic(table, self.results)
         return table
 
