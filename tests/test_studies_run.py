@@ -331,3 +331,47 @@ def test_killed_client_leaves_no_worker_behind(tmp_path, sig):
             f"terminated: 3 finished runs are saved in {out}; run the same command again to "
             "resume"], err
     assert len(list((out / "parts").glob("*.parquet"))) == 1
+
+
+# ---- results of another dipc version ---------------------------------------------------------
+
+def test_results_of_another_version_are_refused_unless_allowed(tmp_path, monkeypatch, capsys):
+    from dipc.studies import store
+
+    study = write_study(tmp_path)
+    out = tmp_path / "out"
+    with monkeypatch.context() as m:   # a folder filled by "dipc 0.0.9"
+        m.setattr(store, "version", lambda: "0.0.9")
+        run_study(study, out, InlineExecutor(), report=False)
+    with pytest.raises(dipc.ConfigError, match=r"computed by dipc 0\.0\.9, this is dipc "
+                       + dipc.__version__.replace(".", r"\.") + ".*--allow-other-version"):
+        run_study(study, out, InlineExecutor(), report=False)
+    assert study_command([str(study), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--allow-other-version" in err[0], err
+    # asked for: reused, and the table says which version computed its rows
+    res = run_study(study, out, InlineExecutor(), report=True, allow_other_version=True)
+    assert res.computed == 0
+    assert res.table.schema.metadata[store.META_VERSIONS] == b"0.0.9"
+    man = store.StudyStore(out, res.spec).manifest()
+    assert man["dipc_versions"] == sorted(["0.0.9", dipc.__version__])
+    assert "computed by dipc 0.0.9" in (out / "report.md").read_text(encoding="utf-8")
+    assert study_command([str(study), "--out", str(out), "--quiet", "--no-report",
+                          "--allow-other-version"]) == 0
+
+
+# ---- a script without a main guard -------------------------------------------------------------
+
+def test_script_without_main_guard_is_told_what_to_add(tmp_path):
+    study = write_study(tmp_path)
+    script = tmp_path / "unguarded.py"
+    script.write_text("from dipc.studies import LocalExecutor, run_study\n"
+                      f"run_study({str(study)!r}, {str(tmp_path / 'out')!r}, "
+                      "LocalExecutor(workers=1), report=False)\n", encoding="utf-8")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                       timeout=300, cwd=tmp_path)
+    assert r.returncode != 0
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("dipc.errors.ConfigError: run_study was called while a local worker "
+                           "process was starting"), r.stderr
+    assert 'if __name__ == "__main__":' in last and "died" not in r.stderr

@@ -122,11 +122,11 @@ def run_study(study, out=None, executor: Executor | None = None, force: bool = F
         progress = show_progress(quiet)
     # the whole study holds the folder: a second study (or command) on it is refused
     with _outdir.folder_lock(out):
-        return _run_locked(spec, out, executor, force, report, progress)
+        return _run_locked(spec, out, executor, force, report, progress, allow_other_version)
 
 
 def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
-                progress: bool) -> StudyResult:
+                progress: bool, allow_other_version: bool = False) -> StudyResult:
     if spec.kind == "roa":
         from .roa import run_roa_study
 

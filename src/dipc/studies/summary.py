@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .axes import AXES
-from .store import remove_written, save_figure, version, write_text_atomic
+from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
 
 MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
@@ -134,7 +134,8 @@ def write_report(out, spec, table) -> dict:
     lines = [f"# Study: {spec.summary.get('title', spec.name)}", ""]
     if spec.description:
         lines += [spec.description.strip(), ""]
-    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}",
+    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
+              + _other_versions(table, summ),
               f"- runs: {n}, duration {spec.duration:g} s each, seed {spec.seed}",
               f"- success overall: **{_pct(summ['success_rate'])}**", ""]
     if "stop_reason" in cols:
@@ -207,6 +208,17 @@ def write_report(out, spec, table) -> dict:
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
     return summ
+
+
+def _other_versions(table, summ: dict) -> str:
+    """' (rows computed by dipc A, B)' when other versions computed some rows (reused with
+    allow_other_version), else ''; the versions go into the summary too."""
+    raw = (table.schema.metadata or {}).get(META_VERSIONS)
+    versions = raw.decode().split(",") if raw else [version()]
+    if set(versions) <= {version()}:
+        return ""
+    summ["dipc_versions"] = versions
+    return f" (rows computed by dipc {', '.join(versions)})"
 
 
 def _jsonable(v):
@@ -469,7 +481,9 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
     if spec.description:
         lines += [spec.description.strip(), ""]
     r = spec.roa
-    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}",
+    summ = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(), "roa": levels}
+    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
+              + _other_versions(table, summ),
               f"- per level: {r.samples_on} states on eᵀPe = c and {r.samples_inside} inside, "
               f"LQR alone for {spec.duration:g} s; bisection on [{r.level_min:g}, "
               f"{r.level_max:g}] to a relative width of {r.rel_tol:g}", "",
@@ -499,6 +513,5 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
     fname = _save(fig, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    summ = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(), "roa": levels}
     write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
     return summ
