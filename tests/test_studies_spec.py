@@ -209,6 +209,28 @@ def test_values_the_core_refuses_are_reported_before_running():
     bad("[[sweep]]\nplant_m0 = [-1.0]\n", "m0")
 
 
+@pytest.mark.parametrize("chunk_size", [1, 2, 200])
+def test_every_axis_value_is_checked_before_a_run_starts(chunk_size, tmp_path, capsys):
+    """A negative noise level ran noiseless or failed mid-study depending on chunk_size: now
+    every value of every axis is refused up front, by --check as well, whatever the chunks."""
+    from dipc.studies.cli import study_command
+
+    head = f"[study]\nchunk_size = {chunk_size}\n[[sweep]]\nname = 'n'\n"
+    msg = bad(head + "noise_level = [0.0, -1.0]\n", "sweep[0] ('n'), run 1",
+              "noise_level = -1.0: must be a finite multiple ≥ 0 of noise_profile")
+    f = tmp_path / "neg.toml"
+    f.write_text(head + "noise_level = [0.0, -1.0]\n", encoding="utf-8")
+    assert study_command([str(f), "--check"]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {msg}"
+    bad(head + "noise_th1 = {range = [-0.01, 0.01], steps = 3}\n", "run 0", "noise_th1 = -0.01",
+        "σ ≥ 0 [rad]")
+    bad(head + "noise_level = [1.0]\nnoise_xd = [-0.5]\n", "noise_xd = -0.5")
+    bad(head + "noise_x = [inf]\n", "noise_x = inf")
+    # the controller is built for every distinct configuration: an LQR without a solution
+    bad(head + "lqr_q_scale = [1.0, 0.0]\n", "sweep[0] ('n'), run 1")
+    bad(head + "fixed = { lqr_r_u1 = -1.0 }\nk1 = [1.0]\n", "run 0")
+
+
 def test_cart_friction_is_the_plants_viscous_friction():
     """``cart_friction`` is an alias of ``plant_b0``: the plant's b0 [N·s/m], the model keeps 0."""
     spec = parse_study(SMALL.replace('k1 = [1.0, 2.0]', 'cart_friction = [0.0, 0.5, 2.0]'), "t.toml")

@@ -73,6 +73,12 @@ class Columns:
         return self.base[name] != AXES[name].default
 
 
+def noise_std(c: Columns, noise_profile) -> np.ndarray:
+    """(n, 6) σ of the measurement noise of each run: noise_<s> + noise_level · noise_profile."""
+    std = np.column_stack([c.get(k).astype(float) for k in _NOISE])
+    return std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
+
+
 def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tuple:
     """(initial_states, params, overrides) for simulate_many from plan rows."""
     c = Columns(columns, base)
@@ -114,8 +120,7 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
             ov[name] = [_py(v) for v in c.get(name)]
         elif c.differs(name):
             ov[name] = _py(base[name])
-    std = np.column_stack([c.get(k).astype(float) for k in _NOISE])
-    std = std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
+    std = noise_std(c, noise_profile)
     if np.any(std > 0):
         ov["noise_std"] = std
     return x0, params, ov
@@ -123,14 +128,32 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
 
 def validate_rows(columns: dict, base: dict, model: str, noise_profile,
                   paths: dict | None = None) -> None:
-    """Build every distinct configuration the rows ask for, so that a bad value is reported
-    before the study starts (the core's own rules: SwingUpConfig, SimConfig, Params)."""
-    x0, params, ov = batch_arguments(columns, base, model, noise_profile)
+    """Build every distinct configuration the rows ask for — SwingUpConfig, SimConfig (with the
+    run's noise), Params of plant and model, and the controller with its LQR design — so that a
+    bad value of any axis is reported, with its sweep and run, before the study starts and not
+    in the middle of it (the core's own rules; each distinct configuration is built once)."""
+    from ..control import SwingUpController
+
+    c = Columns(columns, base)
+    for name in _NOISE + ["noise_level"]:   # σ's and their multiple: the study's own rule
+        v = c.get(name).astype(float)
+        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
+        if bad.size:
+            i = int(bad[0])
+            what = ("a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
+                    else f"a finite σ ≥ 0 [{AXES[name].unit}]")
+            raise _row_error(columns, i, ConfigError(f"{name} = {float(v[i])!r}: must be {what}"),
+                             paths)
+    try:
+        x0, params, ov = batch_arguments(columns, base, model, noise_profile)
+    except DipcError as exc:   # a model parameter: Params names the field
+        raise ConfigError(str(exc)) from None
+    std = noise_std(c, noise_profile)
     n = len(x0)
     bad = np.argwhere(~np.isfinite(x0))
     if bad.size:
         i, j = bad[0]
-        raise _row_error(columns, int(i), ConfigError(f"start_{STATE[j]} = {x0[i, j]!r}: must be finite"), paths)
+        raise _row_error(columns, int(i), ConfigError(f"start_{STATE[j]} = {float(x0[i, j])!r}: must be finite"), paths)
 
     def per_run(name, i):
         v = ov[name]
@@ -141,22 +164,27 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     cfg_keys = [k for k in ov if k in _CONTROL or k in ("lqr_q", "lqr_r")]
     sim_keys = [k for k in ov if k in _SIM]
     plant_keys = [k for k in ov if k.startswith("plant_")]
-    seen_cfg, seen_sim, seen_plant = set(), set(), set()
+    sims: dict = {}                       # one SimConfig per distinct simulator setting
+    seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
     for i in range(n):
         ck = {k: per_run(k, i) for k in cfg_keys}
         for k in ("lqr_q", "lqr_r"):
             if k in ck:
                 ck[k] = tuple(float(x) for x in ck[k])
         sk = {k: per_run(k, i) for k in sim_keys}
-        key = (tuple(sorted(ck.items())), tuple(sorted(sk.items())))
+        sk["noise_std"] = tuple(float(x) for x in std[i])
+        pm = params[i] if isinstance(params, list) else params
         try:
-            if key not in seen_cfg:
+            skey = tuple(sorted(sk.items()))
+            simc = sims.get(skey)
+            if simc is None:
+                simc = sims[skey] = SimConfig(**sk)
+            ckey = (id(pm), tuple(sorted(ck.items())), simc.control_rate)
+            if ckey not in seen_ctrl:
                 cfg = SwingUpConfig(**ck)
-                simc = SimConfig(**sk)
                 check_control_rate(cfg, simc.control_rate)
-                seen_cfg.add(key)
-                seen_sim.add(key[1])
-            pm = params[i] if isinstance(params, list) else params
+                SwingUpController(pm, cfg, control_rate=simc.control_rate)  # the LQR design
+                seen_ctrl.add(ckey)
             pk = {k[6:]: float(per_run(k, i)) for k in plant_keys}
             pkey = (id(pm), tuple(sorted(pk.items())))
             if pkey not in seen_plant and pk:
@@ -164,8 +192,11 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
                 seen_plant.add(pkey)
         except DipcError as exc:
             raise _row_error(columns, i, exc, paths) from None
-        except TypeError as exc:  # a field of the wrong type the core did not catch
-            raise _row_error(columns, i, ConfigError(str(exc)), paths) from None
+        except (TypeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a value the core did not name (e.g. an LQR design that has no solution)
+            raise _row_error(columns, i, ConfigError(
+                f"{type(exc).__name__}: {exc} (the controller cannot be built for this run)"),
+                paths) from None
 
 
 def validate_plan(spec, plan) -> None:
