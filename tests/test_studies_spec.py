@@ -231,6 +231,58 @@ def test_every_axis_value_is_checked_before_a_run_starts(chunk_size, tmp_path, c
     bad(head + "fixed = { lqr_r_u1 = -1.0 }\nk1 = [1.0]\n", "run 0")
 
 
+def test_work_and_memory_beyond_the_limits_are_refused_up_front(tmp_path, capsys):
+    """A 1e10-run grid was built in memory even by --check: the runs are counted by
+    multiplying the axis lengths before anything is built, and the RK4 steps estimated."""
+    import time
+
+    from dipc.studies import sampling
+    from dipc.studies.cli import study_command
+
+    huge = ("[[sweep]]\nk1 = {range = [0.5, 2.0], steps = 100000}\n"
+            "alpha = {range = [0.1, 0.3], steps = 100000}\n")
+    assert sampling.count_runs(parse_study(huge, "h.toml")) == 10**10
+    t0 = time.perf_counter()
+    bad(huge, "study: 10,000,000,000 runs", "GB", "must be ≤ 2,000,000 runs per study")
+    f = tmp_path / "huge.toml"
+    f.write_text(huge, encoding="utf-8")
+    assert study_command([str(f), "--check"]) == 2
+    assert time.perf_counter() - t0 < 10
+    assert "10,000,000,000 runs" in capsys.readouterr().err
+    # with [starts], repeats and samples: the product of the axis lengths
+    spec = parse_study(SMALL.replace("n = 4", "n = 4\nrepeat = 3"), "s.toml")
+    assert sampling.count_runs(spec) == build_plan(spec).n == 5 * 3 + 4 * 2 * 3 * 3
+    # work: runs × duration × control rate × substeps (the sim's rule when substeps is unset)
+    bad("[study]\nduration = 1e8\n[[sweep]]\nk1 = [1.0, 2.0, 3.0]\n", "3 runs",
+        "3e+11 RK4 steps", "must be ≤ 2e+10 RK4 steps")
+    bad("[[sweep]]\ncontrol_rate = [1000.0, 1e12]\n", "8e+12 RK4 steps")
+    bad("[[sweep]]\nsubsteps = [1, 100000000]\n", "8e+11 RK4 steps")
+    steps = sampling.check_work(spec := parse_study(
+        "[study]\nduration = 2.0\n[[sweep]]\ncontrol_rate = [1000.0, 200.0]\n", "r.toml"),
+        build_plan(spec))
+    assert steps == 2.0 * 1000 * 1 + 2.0 * 200 * 5   # 5 substeps keep the step at 1 ms
+    roa = BUILTIN["roa"].replace("samples_on = 1000 ", "samples_on = 10000000000 ")
+    f.write_text(roa, encoding="utf-8")
+    assert study_command([str(f), "--check"]) == 2
+    assert "roa.samples_on + roa.samples_inside: 10,000,000,200 runs" in capsys.readouterr().err
+
+
+def test_study_name_must_make_a_folder_name(tmp_path, capsys):
+    """A 300-character name gave an OSError when the folder was made."""
+    from dipc.studies.cli import study_command
+
+    f = tmp_path / "long.toml"
+    f.write_text(f"[study]\nname = '{'x' * 300}'\n[[sweep]]\nk1 = [1.0]\n", encoding="utf-8")
+    assert study_command([str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: study.name = 'xxx"), err
+    assert "at most 100 characters" in err[0] and len(err[0]) < 400
+    for name in ("a\tb", "", ".hidden", "a/b"):
+        with pytest.raises(dipc.ConfigError, match="study.name"):
+            parse_study(f"[study]\nname = {name!r}\n[[sweep]]\nk1 = [1.0]\n".replace("'", '"'))
+    assert parse_study(f"[study]\nname = '{'x' * 100}'\n[[sweep]]\nk1 = [1.0]\n").name == "x" * 100
+
+
 def test_cart_friction_is_the_plants_viscous_friction():
     """``cart_friction`` is an alias of ``plant_b0``: the plant's b0 [N·s/m], the model keeps 0."""
     spec = parse_study(SMALL.replace('k1 = [1.0, 2.0]', 'cart_friction = [0.0, 0.5, 2.0]'), "t.toml")

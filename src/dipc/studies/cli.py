@@ -101,6 +101,9 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
         return 0
     outp = _outdir.as_path(out, "--out") if out is not None else Path("results") / spec.name
     if check:
+        from .sampling import check_size
+
+        check_size(spec)
         if spec.kind == "roa":
             click.echo(f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
                        f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "

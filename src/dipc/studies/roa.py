@@ -185,8 +185,10 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                   progress: bool = False, report: bool = True, allow_other_version: bool = False):
     """Bisection of the confirmed level for every variant; one part per (variant, level)."""
     from .engine import StudyResult, _Progress
+    from .sampling import check_size
 
     t0 = time.perf_counter()
+    check_size(spec)
     roa = spec.roa
     variants = [_Variant(spec, i) for i in range(len(roa.variants))]
     store = StudyStore(out, spec, allow_other_version=allow_other_version)

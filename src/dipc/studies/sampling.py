@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..params import preset
+from ..sim import MAX_STEP
 from .axes import AXES, STATE, order_key
 from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
 
@@ -146,6 +148,102 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     return cols
 
 
+# ---- limits ---------------------------------------------------------------------------------
+
+#: the most runs one study may have (the plan and the table are held in memory; docs/studies.md)
+MAX_RUNS = 2_000_000
+#: the most RK4 steps one study may take in all (runs × duration × control rate × substeps)
+MAX_STEPS = 2e10
+#: RK4 steps per core-second of the batch path, for the estimate in the messages (measured
+#: order of magnitude: 1,000 runs of 8 s at 1 kHz per second on 2 cores)
+STEPS_PER_CORE_SECOND = 4e6
+#: bytes per run and column of the plan (8-byte values, plus the table written from it)
+_BYTES = 16
+
+
+def _points(sw: SweepSpec) -> int:
+    """The number of points of a sweep (grid × samples), counted without building them."""
+    n = 1
+    for a in sw.axes:
+        if a.values is not None:
+            n *= len(a.values)
+        elif a.steps is not None:
+            k = a.steps
+            if AXES[a.name].kind == "int":   # distinct integers only
+                k = min(k, int(a.hi - a.lo) + 1)
+            n *= k
+    if any(not a.gridded for a in sw.axes):
+        n *= sw.n or 1
+    return n
+
+
+def count_runs(spec: StudySpec) -> int:
+    """How many runs a sweep study has: the product of its axis lengths, sweep by sweep (exact
+    integers, however large; nothing is built)."""
+    n_st = _points(spec.starts) if spec.starts is not None else 1
+    return sum(_points(sw) * sw.repeat * (n_st if spec.starts is not None and sw.use_starts else 1)
+               for sw in spec.sweeps)
+
+
+def _too_big(what: str, n_runs: int, steps: float, n_cols: int) -> None:
+    gb = n_runs * n_cols * _BYTES / 1e9
+    hours = steps / STEPS_PER_CORE_SECOND / 3600.0
+    est = (f"{n_runs:,} runs (≈ {gb:.3g} GB of memory for the plan and table), ≈ {steps:.3g} "
+           f"RK4 steps (≈ {hours:.3g} core-hours)")
+    if n_runs > MAX_RUNS:
+        raise ConfigError(f"{what}: {est}: must be ≤ {MAX_RUNS:,} runs per study (see Limits "
+                          "in docs/studies.md); use fewer grid steps or sample the axes (random, "
+                          "lhs), or split it into several studies")
+    if steps > MAX_STEPS:
+        raise ConfigError(f"{what}: {est}: must be ≤ {MAX_STEPS:.3g} RK4 steps per study (see "
+                          "Limits in docs/studies.md); shorten the duration, lower control_rate "
+                          "or substeps, or split it into several studies")
+
+
+def check_size(spec: StudySpec) -> int:
+    """Refuse, before anything is built, a study beyond :data:`MAX_RUNS` runs or
+    :data:`MAX_STEPS` steps; returns the number of runs (of one level, for kind = "roa")."""
+    if spec.kind == "roa":
+        r = spec.roa
+        n = r.samples_on + r.samples_inside
+        rates = np.array([v.settings["control_rate"] for v in r.variants])
+        subs = np.array([v.settings["substeps"] or 0 for v in r.variants])
+        steps = n * r.max_steps * float(np.sum(_steps_per_run(spec.duration, rates, subs)))
+        _too_big("roa.samples_on + roa.samples_inside", n, steps, 20)
+        return n
+    n = count_runs(spec)
+    names = {a.name for sw in spec.sweeps for a in sw.axes} | set(STATE)
+    if spec.starts is not None:
+        names |= {a.name for a in spec.starts.axes}
+    per_run = spec.duration / MAX_STEP   # at least one RK4 step per ms of simulated time
+    _too_big("study", n, n * per_run, len(names) + 4 + len(spec.metrics))
+    return n
+
+
+def _steps_per_run(duration: float, rate: np.ndarray, substeps: np.ndarray) -> np.ndarray:
+    """RK4 steps of each run: control samples × substeps (0: SimConfig's rule, step ≤ 1 ms)."""
+    rate = np.where(np.isfinite(rate) & (rate > 0), rate, 1.0 / MAX_STEP)
+    rule = np.maximum(1.0, np.ceil(1.0 / (MAX_STEP * rate) - 1e-9))
+    sub = np.where(substeps > 0, substeps, rule)
+    return np.round(duration * rate) * sub
+
+
+def check_work(spec: StudySpec, plan: Plan) -> float:
+    """The RK4 steps of the whole plan (refused beyond :data:`MAX_STEPS`)."""
+    c = plan.columns
+    n = plan.n
+    rate = np.asarray(c["control_rate"] if "control_rate" in c
+                      else np.full(n, plan.base["control_rate"]), dtype=float)
+    if "substeps" in c or plan.base["substeps"] != AXES["substeps"].default:
+        sub = np.asarray(c["substeps"] if "substeps" in c else np.full(n, plan.base["substeps"]),
+                         dtype=float)
+    else:
+        sub = np.zeros(n)
+    steps = float(np.sum(_steps_per_run(spec.duration, rate, sub)))
+    _too_big("study", n, steps, len(c) + len(spec.metrics))
+    return steps
+
+
 # ---- the plan -------------------------------------------------------------------------------
 
 @dataclass
@@ -177,6 +275,7 @@ def build_plan(spec: StudySpec) -> Plan:
     points (grid outer, samples inner), then repeats, then the [starts]."""
     if spec.kind != "sweep":
         raise spec_error("study.kind", spec.kind, "'sweep' for a run plan")
+    check_size(spec)
     gbase = resolve_base(spec)
     starts = None
     if spec.starts is not None:
@@ -234,8 +333,10 @@ def build_plan(spec: StudySpec) -> Plan:
         columns[k + "_rel"] = columns[k] / ref - 1.0 if ref else np.full(n, np.nan)
     for k in sorted(off_axes, key=order_key):
         columns[k + "_offset"] = columns[k] - _ref(gbase, k)
-    return Plan(columns=columns, axis_columns=axis_cols, base=gbase, varied=varied, n=n,
+    plan = Plan(columns=columns, axis_columns=axis_cols, base=gbase, varied=varied, n=n,
                 chunk_size=spec.chunk_size, paths={sw.name: sw.path for sw in spec.sweeps})
+    check_work(spec, plan)
+    return plan
 
 
 def _dtype(name: str):

@@ -30,6 +30,8 @@ from ..params import PARAM_FIELDS, PRESETS
 from .axes import ALIASES, AXES, FIXED_ONLY, NOISE_PROFILE, UNSUPPORTED, VECTORS
 
 METHODS = ("grid", "random", "lhs")
+#: the longest study name (it names the output folder: file systems allow 255 bytes)
+MAX_NAME = 100
 KINDS = ("sweep", "roa")
 
 #: metric columns simulate_many gives (final_state expands to final_x … final_th2d)
@@ -294,8 +296,11 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     st = data.get("study", {})
     _check_keys(st, "study", _STUDY, "a [study] setting")
     name = _str("study.name", st.get("name", Path(source).stem if source else "study"))
-    if not name or any(c in name for c in "/\\\0") or name.startswith("."):
-        raise spec_error("study.name", name, "a non-empty name usable as a folder name")
+    if (not name or any(c in name for c in "/\\\0") or name.startswith(".")
+            or len(name) > MAX_NAME or any(ord(c) < 32 for c in name)):
+        raise spec_error("study.name", name, f"a non-empty name usable as a folder name (at most "
+                         f"{MAX_NAME} characters, no '/', '\\' or control characters, not "
+                         "starting with '.')")
     kind = _choice("study.kind", st.get("kind", "roa" if "roa" in data else "sweep"), KINDS)
     duration = _num("study.duration", st.get("duration", 8.0), "a finite number of seconds > 0",
                     lo=0.0, lo_open=True)
