@@ -375,3 +375,72 @@ def test_script_without_main_guard_is_told_what_to_add(tmp_path):
     assert last.startswith("dipc.errors.ConfigError: run_study was called while a local worker "
                            "process was starting"), r.stderr
     assert 'if __name__ == "__main__":' in last and "died" not in r.stderr
+
+
+# ---- "caught, not settled" apart from "failed"; the smoke study lets its runs settle --------
+
+def test_outcome_categories():
+    from dipc.studies.runner import outcomes
+
+    got = outcomes([True, False, False, False, False],
+                   [1.3, 1.4, np.nan, 2.0, np.nan],
+                   ["duration", "duration", "duration", "rail_limit", "non_finite"])
+    assert got.tolist() == ["success", "caught, not settled", "failed", "failed", "failed"]
+
+
+def test_caught_runs_that_have_not_settled_are_told_from_failures(tmp_path):
+    """At 3 s the −10 % link-2 mass runs are caught (t_balance ≈ 1.4 s) but not yet settled:
+    they are "caught, not settled", and the same runs given the smoke study's duration succeed."""
+    from dipc.studies.builtin import BUILTIN
+
+    smoke = parse_study(BUILTIN["smoke"], "builtin:smoke")
+    assert smoke.duration >= 5.0
+    text = ("[study]\nname = 'settle'\nduration = {d}\n[[sweep]]\nname = 'mass'\n"
+            "fixed = {{ plant_m2 = {{ relative = -0.1 }} }}\nstart_th2 = {{ offset = [-0.1, 0.1], steps = 4 }}\n")
+    short = run_study(parse_study(text.format(d=3.0), "s.toml"), tmp_path / "s", InlineExecutor())
+    t = short.table.to_pydict()
+    assert not any(t["success"]) and all(np.isfinite(t["t_balance"]))
+    assert set(t["outcome"]) == {"caught, not settled"}
+    report = (tmp_path / "s" / "report.md").read_text(encoding="utf-8")
+    assert "outcomes: success 0, caught, not settled 4, failed 0" in report
+    assert "| mass | 4 | 0.0 % | 100.0 % |" in report
+    long = run_study(parse_study(text.format(d=smoke.duration), "l.toml"), tmp_path / "l",
+                     InlineExecutor(), report=False)
+    assert all(long.table.column("success").to_pylist())
+    assert set(long.table.column("outcome").to_pylist()) == {"success"}
+
+
+# ---- figures name their axes with symbol and unit; the ROA curves do not hide each other ---
+
+def test_figure_axes_have_symbols_and_units():
+    from dipc.studies.axes import AXES
+    from dipc.studies.summary import _label
+
+    # units from the laws: θ̈1 = −k3·θ̇1 and ẍ = −k2·ẋ give 1/s; α is an angle; k1 is a number
+    assert _label("alpha") == "α [rad]"
+    assert _label("k3") == "k₃ [1/s]" and _label("k2") == "k₂ [1/s]" and _label("k1") == "k₁"
+    assert _label("plant_m2", rel=True) == "m₂ of the plant change [%]"
+    assert _label("start_th2") == "θ₂ at the start [rad]"
+    assert _label("u1_max") == "u₁ limit [N]" and _label("delay") == "measurement delay [samples]"
+    for name, ax in AXES.items():   # a unit is always shown; only gains keep their field name
+        assert not ax.unit or _label(name).endswith(f" [{ax.unit}]"), name
+        assert ax.group == "control" or (ax.symbol and ax.symbol != name), name
+
+
+def test_roa_figure_has_one_panel_per_variant(tmp_path, monkeypatch):
+    from dipc.studies import summary
+
+    seen = {}
+
+    def keep(fig, path):
+        seen["fig"] = fig
+        return path.name
+
+    monkeypatch.setattr(summary, "_save", keep)
+    hist = [{"step": 0, "level": 10.0, "confirmed": False, "success_rate": 0.5},
+            {"step": 1, "level": 0.1, "confirmed": True, "success_rate": 1.0}]
+    levels = {n: {"history": hist, "confirmed_level": 0.1} for n in ("a", "b", "c", "d")}
+    summary._roa_figure(levels, tmp_path / "roa.png")
+    axes = seen["fig"].axes
+    assert [a.get_title() for a in axes] == ["a", "b", "c", "d"]   # the same curves, apart
+    assert {a.get_xlim() for a in axes} == {axes[0].get_xlim()}    # on the same scale

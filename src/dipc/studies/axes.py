@@ -22,6 +22,21 @@ from ..sim import SimConfig
 
 STATE = ("x", "xd", "th1", "th1d", "th2", "th2d")
 STATE_UNITS = ("m", "m/s", "rad", "rad/s", "rad", "rad/s")
+STATE_SYMBOLS = ("x", "ẋ", "θ₁", "θ̇₁", "θ₂", "θ̇₂")
+PARAM_SYMBOLS = {"m0": "m₀", "m1": "m₁", "m2": "m₂", "l1": "l₁", "l2": "l₂", "d1": "d₁",
+                 "d2": "d₂", "I1": "I₁", "I2": "I₂", "g": "g", "b0": "b₀"}
+#: units and symbols of the SwingUpConfig fields (the laws: θ̈1 = −k3·θ̇1, ẍ = −k2·ẋ; k1 and
+#: V = eᵀPe are pure numbers)
+CONTROL_UNITS = {"k2": "1/s", "k3": "1/s", "alpha": "rad", "rest_tol": "rad/s",
+                 "approach_wx": "rad/s", "approach_w1": "rad/s", "approach_ax_max": "m/s²",
+                 "approach_a1_max": "rad/s²", "x_tol": "m", "xd_tol": "m/s", "phi_tol": "rad",
+                 "a_min": "rad/s²", "t_stall": "s", "t_coast_max": "s", "top_margin": "J",
+                 "u1_max": "N", "u2_max": "N·m"}
+CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_drain": "k₁ (drain)",
+                   "phi_target": "φ target (× α)", "margin": "margin (× α)",
+                   "catch_level": "catch level of V", "lost_level": "lost level of V",
+                   "u1_max": "u₁ limit known to the controller",
+                   "u2_max": "u₂ limit known to the controller"}
 PARAM_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
                "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
 
@@ -48,18 +63,30 @@ class Axis:
     unit: str
     default: object  # None for plant_* (= the model's value)
     doc: str = ""
+    symbol: str = ""  # how figures name it (with the unit: label())
+
+    def label(self, rel: bool = False) -> str:
+        """The axis title of a figure: symbol and unit (``α [rad]``, ``m₂ of the plant
+        change [%]`` for a relative axis)."""
+        sym = self.symbol or self.name
+        if rel:
+            return f"{sym} change [%]"
+        return f"{sym} [{self.unit}]" if self.unit else sym
 
 
 def _build() -> dict[str, Axis]:
     ax: dict[str, Axis] = {}
-    for s, u, v in zip(STATE, STATE_UNITS, PAPER_START, strict=True):
-        ax[f"start_{s}"] = Axis(f"start_{s}", "float", "start", u, v, f"start state {s}")
+    for s, u, v, sym in zip(STATE, STATE_UNITS, PAPER_START, STATE_SYMBOLS, strict=True):
+        ax[f"start_{s}"] = Axis(f"start_{s}", "float", "start", u, v, f"start state {s}",
+                                f"{sym} at the start")
     for p in PARAM_FIELDS:
         ax[f"plant_{p}"] = Axis(f"plant_{p}", "float", "plant", PARAM_UNITS.get(p, ""), None,
-                                f"{p} of the simulated plant (default: the model's)")
+                                f"{p} of the simulated plant (default: the model's)",
+                                f"{PARAM_SYMBOLS.get(p, p)} of the plant")
     for p in PARAM_FIELDS:
         ax[f"model_{p}"] = Axis(f"model_{p}", "float", "model", PARAM_UNITS.get(p, ""),
-                                getattr(PAPER, p), f"{p} of the controller's model")
+                                getattr(PAPER, p), f"{p} of the controller's model",
+                                f"{PARAM_SYMBOLS.get(p, p)} of the model")
     cfg = SwingUpConfig()
     for f in dataclasses.fields(SwingUpConfig):
         if f.name in ("lqr_q", "lqr_r"):
@@ -67,25 +94,34 @@ def _build() -> dict[str, Axis]:
         v = getattr(cfg, f.name)
         kind = ("bool" if isinstance(v, bool) else "str" if isinstance(v, str)
                 else "int" if isinstance(v, int) else "float")
-        ax[f.name] = Axis(f.name, kind, "control", "", v, "SwingUpConfig." + f.name)
-    for s, q in zip(STATE, DEFAULT_Q, strict=True):
-        ax[f"lqr_q_{s}"] = Axis(f"lqr_q_{s}", "float", "lqr", "", q, f"LQR weight Q on {s}")
-    for s, r in zip(("u1", "u2"), DEFAULT_R, strict=True):
-        ax[f"lqr_r_{s}"] = Axis(f"lqr_r_{s}", "float", "lqr", "", r, f"LQR weight R on {s}")
-    ax["lqr_q_scale"] = Axis("lqr_q_scale", "float", "lqr", "", 1.0, "factor on all of Q")
-    ax["lqr_r_scale"] = Axis("lqr_r_scale", "float", "lqr", "", 1.0, "factor on all of R")
+        ax[f.name] = Axis(f.name, kind, "control", CONTROL_UNITS.get(f.name, ""), v,
+                          "SwingUpConfig." + f.name, CONTROL_SYMBOLS.get(f.name, ""))
+    for s, q, sym in zip(STATE, DEFAULT_Q, STATE_SYMBOLS, strict=True):
+        ax[f"lqr_q_{s}"] = Axis(f"lqr_q_{s}", "float", "lqr", "", q, f"LQR weight Q on {s}",
+                                f"LQR weight Q on {sym}")
+    for s, r, sym in zip(("u1", "u2"), DEFAULT_R, ("u₁", "u₂"), strict=True):
+        ax[f"lqr_r_{s}"] = Axis(f"lqr_r_{s}", "float", "lqr", "", r, f"LQR weight R on {s}",
+                                f"LQR weight R on {sym}")
+    ax["lqr_q_scale"] = Axis("lqr_q_scale", "float", "lqr", "", 1.0, "factor on all of Q",
+                             "factor on Q")
+    ax["lqr_r_scale"] = Axis("lqr_r_scale", "float", "lqr", "", 1.0, "factor on all of R",
+                             "factor on R")
     sim = SimConfig()
     units = {"control_rate": "Hz", "u1_max": "N", "u2_max": "N·m", "rail": "m",
              "delay": "samples", "substeps": ""}
+    symbols = {"control_rate": "control rate", "substeps": "RK4 steps per sample",
+               "u1_max": "u₁ limit", "u2_max": "u₂ limit", "rail": "rail half-length",
+               "delay": "measurement delay"}
     for name in ("control_rate", "substeps", "u1_max", "u2_max", "rail", "delay"):
         v = getattr(sim, name)
         kind = "int" if name in ("delay", "substeps") else "float"
-        ax[name] = Axis(name, kind, "sim", units[name], v, "SimConfig." + name)
-    for s, u in zip(STATE, STATE_UNITS, strict=True):
+        ax[name] = Axis(name, kind, "sim", units[name], v, "SimConfig." + name, symbols[name])
+    for s, u, sym in zip(STATE, STATE_UNITS, STATE_SYMBOLS, strict=True):
         ax[f"noise_{s}"] = Axis(f"noise_{s}", "float", "noise", u, 0.0,
-                                f"σ of the measurement noise on {s}")
+                                f"σ of the measurement noise on {s}", f"noise σ on {sym}")
     ax["noise_level"] = Axis("noise_level", "float", "noise", "", 0.0,
-                             "measurement noise as a multiple of noise_profile")
+                             "measurement noise as a multiple of noise_profile",
+                             "noise level (× noise_profile)")
     return ax
 
 

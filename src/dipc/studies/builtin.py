@@ -191,10 +191,11 @@ scores = true
 '''
 
 SMOKE = '''\
-# A small study to try the machinery: 40 runs of 3 s.
+# A small study to try the machinery: 40 runs of 6 s (long enough for a caught pendulum to
+# settle inside the success tolerances: the catches come at 1.4-3 s).
 [study]
 name = "smoke"
-duration = 3.0
+duration = 6.0
 seed = 1
 chunk_size = 10
 metrics = ["success", "times", "peaks", "travel", "stop_reason"]

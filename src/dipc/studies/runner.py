@@ -214,6 +214,21 @@ def _row_error(columns, i, exc, paths=None) -> ConfigError:
     return ConfigError(f"{where}, run {run}: {msg}")
 
 
+#: what became of a run (the ``outcome`` column): balanced at the end within the success
+#: tolerances; caught by the LQR but not yet settled when the duration ran out; anything else
+OUTCOMES = ("success", "caught, not settled", "failed")
+
+
+def outcomes(success, t_balance, stop_reason) -> np.ndarray:
+    """The outcome of each run (:data:`OUTCOMES`): a run that is not a success but was caught
+    (t_balance is a time) and ran to the end of the duration (stop reason "duration") is
+    "caught, not settled" — a longer duration may make it a success; else "failed"."""
+    success = np.asarray(success, dtype=bool)
+    caught = (np.isfinite(np.asarray(t_balance, dtype=float))
+              & (np.asarray(stop_reason).astype(str) == "duration"))
+    return np.where(success, OUTCOMES[0], np.where(caught, OUTCOMES[1], OUTCOMES[2]))
+
+
 def run_chunk(task: dict) -> dict:
     """Run one chunk: ``task`` holds ``columns`` (plan rows), ``base``, ``model``,
     ``noise_profile``, ``duration``, ``metrics``, ``seed`` and ``threads``; returns the metric
@@ -233,6 +248,7 @@ def run_chunk(task: dict) -> dict:
             out[m] = np.asarray(res[m]).astype(str)
         else:
             out[m] = np.asarray(res[m])
+    out["outcome"] = outcomes(res["success"], res["t_balance"], res["stop_reason"])
     return out
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .axes import AXES
+from .runner import OUTCOMES, outcomes
 from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
 
 MAX_LEVELS = 25   # an axis with more distinct values than this is binned
@@ -50,10 +51,13 @@ def _save(fig, path: Path) -> str:
 
 
 def _label(axis: str, rel: bool = False) -> str:
-    if rel:
-        return f"{axis} change [%]"
-    unit = AXES[axis].unit if axis in AXES else ""
-    return f"{axis} [{unit}]" if unit else axis
+    if axis in AXES:
+        return AXES[axis].label(rel)
+    return f"{axis} change [%]" if rel else axis
+
+
+def _symbol(axis: str) -> str:
+    return (AXES[axis].symbol or axis) if axis in AXES else axis
 
 
 def _x_of(cols: dict, axis: str, sel) -> tuple[np.ndarray, bool]:
@@ -138,26 +142,36 @@ def write_report(out, spec, table) -> dict:
               + _other_versions(table, summ),
               f"- runs: {n}, duration {spec.duration:g} s each, seed {spec.seed}",
               f"- success overall: **{_pct(summ['success_rate'])}**", ""]
+    outc = _outcome(cols)
+    if outc is not None:
+        counts = {o: int(np.sum(outc == o)) for o in OUTCOMES}
+        summ["outcomes"] = counts
+        lines += ["- outcomes: " + ", ".join(f"{o} {counts[o]}" for o in OUTCOMES)
+                  + (f" (caught by the LQR but not yet inside the success tolerances when the "
+                     f"{spec.duration:g} s ran out: a longer duration may settle them)"
+                     if counts[OUTCOMES[1]] else ""), ""]
     if "stop_reason" in cols:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
     # per sweep
-    lines += ["## Sweeps", "", "| sweep | runs | success | median t_balance [s] | "
-              "p95 max abs u1 [N] | p95 max abs u2 [N·m] | median max abs x [m] |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+    lines += ["## Sweeps", "", "| sweep | runs | success | caught, not settled | "
+              "median t_balance [s] | p95 max abs u1 [N] | p95 max abs u2 [N·m] | "
+              "median max abs x [m] |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     sweeps = [sw.name for sw in spec.sweeps]
     for name in sweeps:
         sel = cols["sweep"].astype(str) == name
         s = succ[sel]
         tb = cols.get("t_balance")
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
+        row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
+                                   if outc is not None and s.size else float("nan"))
         row["median_t_balance"] = _median(tb[sel][s]) if tb is not None else float("nan")
         row["p95_u1"] = _pctl(cols["max_abs_u1"][sel], 95) if "max_abs_u1" in cols else float("nan")
         row["p95_u2"] = _pctl(cols["max_abs_u2"][sel], 95) if "max_abs_u2" in cols else float("nan")
         row["median_x"] = _median(cols["max_abs_x"][sel]) if "max_abs_x" in cols else float("nan")
         summ["sweeps"][name] = row
         lines.append(f"| {name} | {row['runs']} | {_pct(row['success_rate'])} | "
-                     f"{_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
+                     f"{_pct(row['not_settled_rate'])} | {_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
                      f"{_num(row['p95_u2'])} | {_num(row['median_x'])} |")
     lines.append("")
     # robustness scores
@@ -208,6 +222,16 @@ def write_report(out, spec, table) -> dict:
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
     return summ
+
+
+def _outcome(cols: dict):
+    """The outcome of each run: the table's column, or computed from success, t_balance and
+    stop_reason (tables of dipc 0.1); None when the table has not kept those."""
+    if "outcome" in cols:
+        return cols["outcome"].astype(str)
+    if {"t_balance", "stop_reason"} <= set(cols):
+        return outcomes(cols["success"], cols["t_balance"], cols["stop_reason"])
+    return None
 
 
 def _other_versions(table, summ: dict) -> str:
@@ -383,31 +407,53 @@ def _log_axes(spec) -> set:
 
 def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False,
                     log_axes: set = frozenset()) -> str:
+    """Success [%] against each axis; where some runs were caught but had not settled when the
+    duration ran out, a dashed line adds them ("caught"), so that they read apart from failures."""
     k = len(panels)
     nc = min(4, k)
     nr = (k + nc - 1) // nc
-    fig = _figure(3.2 * nc, 2.5 * nr)
+    fig = _figure(3.2 * nc, 2.6 * nr)
+    outc = _outcome(cols)
+    caught_all = succ if outc is None else (succ | (outc == OUTCOMES[1]))
+    legend = False
     for i, (sweep, axis) in enumerate(panels):
         ax = fig.add_subplot(nr, nc, i + 1)
         sel = (cols["sweep"].astype(str) == sweep) if sweep is not None else np.ones(len(succ), bool)
         x, rel = _x_of(cols, axis, sel)
         vals, labels, rate, cnt = success_by(x, succ[sel])
+        caught = caught_all[sel]
         if x.dtype.kind in "OUSb":
-            ax.bar(range(len(vals)), 100 * rate, color="tab:blue")
+            ax.bar(range(len(vals)), 100 * rate, color="tab:blue", label="success")
             ax.set_xticks(range(len(vals)), labels, fontsize=7)
         else:
-            ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3)
+            ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3, label="success")
+            if bool(np.any(caught & ~succ[sel])):
+                _, _, crate, _ = success_by(x, caught)
+                ax.plot(np.asarray(vals, float), 100 * crate, "s--", ms=2.5, lw=1,
+                        color="tab:orange", label="caught (incl. not settled)")
+                legend = True
             if axis in log_axes and not rel:
                 ax.set_xscale("log")
         ax.set_ylim(-3, 103)
         ax.set_xlabel(_label(axis, rel), fontsize=8)
-        ax.set_ylabel("success [%]", fontsize=8)
+        ax.set_ylabel("runs [%]", fontsize=8)
         title = "all runs" if sweep is None else (
-            sweep if per_sweep or len({p[0] for p in panels}) > 1 else axis)
+            sweep if per_sweep or len({p[0] for p in panels}) > 1 else _label(axis))
         ax.set_title(title, fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
+    if legend:
+        handles, names = [], []
+        for a in fig.axes:
+            for h, nm in zip(*a.get_legend_handles_labels(), strict=True):
+                if nm not in names:
+                    handles.append(h)
+                    names.append(nm)
+        fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=8,
+                   frameon=False, bbox_to_anchor=(0.5, 0.0))
+        fig.tight_layout(rect=(0, 0.06, 1, 1))
+    else:
+        fig.tight_layout()
     return _save(fig, path)
 
 
@@ -438,7 +484,8 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel=None, title=None) -> st
     ax.set_yticks(range(0, len(lb), step_b), lb[::step_b], fontsize=7)
     ax.set_xlabel(_label(a, rel_a))
     ax.set_ylabel(_label(b, rel_b))
-    ax.set_title(f"success rate: {a} × {b}" + (f" ({title})" if title else ""), fontsize=10)
+    ax.set_title(f"success rate over {_symbol(a)} × {_symbol(b)}" + (f" ({title})" if title else ""),
+                 fontsize=10)
     fig.colorbar(im, ax=ax, label="success [%]")
     fig.tight_layout()
     return _save(fig, path)
@@ -500,18 +547,54 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
         lines.append(f"| {name} | {s['lqr_design']} | {lim(s['u1_max'])} | {lim(s['u2_max'])} | "
                      f"{lim(s['stay_below'])} | **{conf_s}** | "
                      f"{'–' if fail is None else f'{fail:.4g}'} | {d['steps']} |")
-    fig = _figure(6.4, 4.0)
-    ax = fig.add_subplot(1, 1, 1)
-    for name, d in levels.items():
-        h = sorted(d["history"], key=lambda e: e["level"])
-        ax.semilogx([e["level"] for e in h], [100 * e["success_rate"] for e in h], "o-",
-                    ms=3, label=name)
-    ax.set_xlabel("level c of V(e) = eᵀPe")
-    ax.set_ylabel("sampled states caught [%]")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fname = _save(fig, out / "figures" / "roa_levels.png")
+    fname = _roa_figure(levels, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
     return summ
+
+
+def _roa_figure(levels: dict, path: Path) -> str:
+    """One panel per variant (variants often give the same curve, which drawn on one axes hid
+    each other): the share of sampled states caught at each level tried, and the confirmed
+    level c as a vertical line; every panel on the same axes."""
+    names = list(levels)
+    k = len(names)
+    nc = min(3, k)
+    nr = (k + nc - 1) // nc
+    fig = _figure(3.3 * nc, 2.5 * nr)
+    tried = [e["level"] for d in levels.values() for e in d["history"]]
+    lo, hi = (min(tried) / 2, max(tried) * 2) if tried else (1e-2, 1e2)
+    first = None
+    for i, name in enumerate(names):
+        d = levels[name]
+        ax = fig.add_subplot(nr, nc, i + 1, sharex=first, sharey=first)
+        first = first or ax
+        h = sorted(d["history"], key=lambda e: e["level"])
+        ok = [e for e in h if e["confirmed"]]
+        bad = [e for e in h if not e["confirmed"]]
+        ax.semilogx([e["level"] for e in h], [100 * e["success_rate"] for e in h], "-",
+                    color="0.6", lw=1)
+        ax.plot([e["level"] for e in ok], [100 * e["success_rate"] for e in ok], "o",
+                color="tab:green", ms=4, label="level confirmed")
+        ax.plot([e["level"] for e in bad], [100 * e["success_rate"] for e in bad], "x",
+                color="tab:red", ms=5, label="level failed")
+        c = d["confirmed_level"]
+        if c:
+            ax.axvline(c, color="tab:green", ls=":", lw=1.2)
+            ax.text(c, 4, f" c = {c:.3g}", color="tab:green", fontsize=7, va="bottom")
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(-3, 108)
+        ax.set_title(name, fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3, which="both")
+        if i % nc == 0:
+            ax.set_ylabel("states caught [%]", fontsize=8)
+        if i >= k - nc:
+            ax.set_xlabel("level c of V(e) = eᵀPe", fontsize=8)
+    handles, labels = first.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.05 if nr > 1 else 0.09, 1, 1))
+    return _save(fig, path)
+
+
