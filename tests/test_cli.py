@@ -292,6 +292,10 @@ def test_reproduce(tmp_path):
     assert res.exit_code == 0, res.output
     assert STABLE_KEYS <= set(json.loads((out / "metrics.json").read_text()))
     assert (out / "report.md").is_file()
+    # the first call's compiling is not called the run time: the run alone is timed again
+    timing = (out / "report.md").read_text(encoding="utf-8")
+    assert "Run time:" not in timing and "the first time (compiling" in timing
+    assert "s run again" in timing
     assert_bad_input(run("reproduce", "--out", out))  # existing files: refused without --force
 
 

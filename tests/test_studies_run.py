@@ -224,6 +224,19 @@ def test_cli_bad_input_is_one_line_and_status_2(tmp_path, capsys):
     assert "tcp://HOST:PORT" in capsys.readouterr().err
 
 
+def test_cli_help_has_examples(capsys):
+    from click.testing import CliRunner
+
+    from dipc.cli import cli
+
+    res = CliRunner().invoke(cli, ["study", "--help"])
+    assert res.exit_code == 0
+    assert "Examples:\n    dipc study builtin:smoke" in res.output
+    for flag in ("--check", "--print", "--scheduler tcp://", "--report-only"):
+        assert flag in res.output.split("Options:")[0], flag
+    assert "--allow-other-version" in res.output
+
+
 def test_cli_check_list_print_and_report(tmp_path, capsys):
     study = write_study(tmp_path)
     assert study_command([str(study), "--check"]) == 0

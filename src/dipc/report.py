@@ -245,8 +245,10 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
           f"{_f(q['t_balance'])} | {q['maneuvers']} | {_f(q['max_abs_u1'], digits=1)} | "
           f"{_f(q['max_abs_u2'], digits=2)} | {_f(q['max_abs_x_before_balance'], digits=4)} | "
           f"{_f(q['max_abs_x_after_balance'])} | {r.note} |")
-    a(f"\nRun time: default run {timing['default']:.3f} s, all isolating runs "
-      f"{timing['experiments']:.2f} s, figures {timing['figures']:.2f} s.\n")
+    again = (f", {timing['default_again']:.3f} s run again" if "default_again" in timing else "")
+    a(f"\nWall time: the paper's run {timing['default']:.3f} s the first time (compiling or loading "
+      f"the compiled code included){again}; all isolating runs {timing['experiments']:.2f} s; "
+      f"figures {timing['figures']:.2f} s.\n")
     _outdir.write_text(path, "\n".join(lines) + "\n", overwrite)
 
 
@@ -411,6 +413,8 @@ def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
     say("dipc reproduce: the paper's run …")
     base = paper_run()
     t1 = time.perf_counter()
+    paper_run()  # once more: the run alone, without the first call's compiling
+    t1b = time.perf_counter()
     say("dipc reproduce: isolating runs …")
     rows = experiments(base)
     t2 = time.perf_counter()
@@ -427,6 +431,7 @@ def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
     base.save(out / "trajectory.npz", overwrite=force)
     _metrics.write_json(m, out / "metrics.json", overwrite=force)
     write_report(out / "report.md", base, rows, man,
-                 {"default": t1 - t0, "experiments": t2 - t1, "figures": t3 - t2}, overwrite=force)
+                 {"default": t1 - t0, "default_again": t1b - t1, "experiments": t2 - t1b,
+                  "figures": t3 - t2}, overwrite=force)
     say(f"dipc reproduce: wrote {', '.join(OUTPUTS)} to {out}")
     return m

@@ -49,7 +49,7 @@ def _saved_runs(out: Path) -> int:
 @click.option("--scheduler-file", default=None, type=click.Path(dir_okay=False),
               help="Dask scheduler file (instead of --scheduler).")
 @click.option("--connect-timeout", type=float, default=20.0, show_default=True,
-              help="Seconds to wait for the Dask scheduler.")
+              help="Seconds to wait for the Dask scheduler and for its first worker.")
 @click.option("--workers", "-j", type=int, default=None,
               help="Local worker processes [default: one per core].")
 @click.option("--threads", type=int, default=None,
@@ -76,7 +76,7 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
 
     \b
     Examples:
-      dipc study builtin:smoke                        # 40 runs, a few seconds
+      dipc study builtin:smoke                        # 40 runs of 6 s, a few seconds
       dipc study --list                               # the built-in studies
       dipc study builtin:gains --print > gains.toml   # start your own from a built-in one
       dipc study gains.toml --check                   # validate, print the size, run nothing
