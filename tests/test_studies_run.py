@@ -303,14 +303,13 @@ def test_progress_bar_shows_runs_success_and_time_left():
 # ---- a client that dies takes its workers with it; SIGTERM is Ctrl-C ------------------------
 
 def _workers_of(proc, timeout=60.0):
-    """The worker processes of a gated study's client (once the pool has started)."""
+    """The processes a gated study's client started (once its pool has started)."""
     psutil = pytest.importorskip("psutil")
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        kids = [k for k in psutil.Process(proc.pid).children(recursive=True)
-                if "resource_tracker" not in " ".join(k.cmdline())]
-        if kids:
-            return kids
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        if any("resource_tracker" not in " ".join(k.cmdline()) for k in kids):
+            return kids   # the workers and multiprocessing's resource tracker
         time.sleep(0.05)
     raise AssertionError("the study started no worker process")
 

@@ -138,15 +138,17 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     from .executors import make_executor
 
     t0 = time.perf_counter()
-    ex = make_executor(scheduler, scheduler_file, workers, threads, timeout=connect_timeout,
-                       quiet=quiet)
-    where = ex.describe()
+    ex = None
     try:
         with _sigterm_as_interrupt():
+            ex = make_executor(scheduler, scheduler_file, workers, threads,
+                               timeout=connect_timeout, quiet=quiet)
+            where = ex.describe()
             res = run_study(spec, outp, executor=ex, force=force, quiet=quiet,
                             report=not no_report, allow_other_version=allow_other_version)
     except KeyboardInterrupt as exc:
-        ex_close(ex)
+        if ex is not None:
+            ex_close(ex)
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         click.echo(f"{how}: {_saved_runs(outp)} finished runs are saved in {outp}; run the same "
                    "command again to resume", err=True)
