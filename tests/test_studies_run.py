@@ -186,8 +186,9 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path):
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
-    assert "interrupted" in err and "Traceback" not in err, err
-    assert "3 finished runs are saved" in err, err
+    assert err.strip().splitlines() == [   # one line, no traceback
+        f"interrupted: 3 finished runs are saved in {out}; run the same command again to "
+        "resume"], err
     assert len(list((out / "parts").glob("*.parquet"))) == 1
     # 2) a killed client (and its worker): SIGKILL to the whole process group
     p = _start(study, out, gate)
@@ -221,6 +222,19 @@ def test_cli_bad_input_is_one_line_and_status_2(tmp_path, capsys):
     assert "Traceback" not in err
     assert study_command([str(write_study(tmp_path)), "--scheduler", "nonsense"]) == 2
     assert "tcp://HOST:PORT" in capsys.readouterr().err
+
+
+def test_cli_help_has_examples(capsys):
+    from click.testing import CliRunner
+
+    from dipc.cli import cli
+
+    res = CliRunner().invoke(cli, ["study", "--help"])
+    assert res.exit_code == 0
+    assert "Examples:\n    dipc study builtin:smoke" in res.output
+    for flag in ("--check", "--print", "--scheduler tcp://", "--report-only"):
+        assert flag in res.output.split("Options:")[0], flag
+    assert "--allow-other-version" in res.output
 
 
 def test_cli_check_list_print_and_report(tmp_path, capsys):
@@ -284,3 +298,161 @@ def test_progress_bar_shows_runs_success_and_time_left():
     quiet = _Progress(40, 0, 0, False, "demo")
     quiet.update(10, 1)
     assert quiet.bar is None
+
+
+# ---- a client that dies takes its workers with it; SIGTERM is Ctrl-C ------------------------
+
+def _workers_of(proc, timeout=60.0):
+    """The processes a gated study's client started (once its pool has started)."""
+    psutil = pytest.importorskip("psutil")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        if any("resource_tracker" not in " ".join(k.cmdline()) for k in kids):
+            return kids   # the workers and multiprocessing's resource tracker
+        time.sleep(0.05)
+    raise AssertionError("the study started no worker process")
+
+
+def _gone(procs, timeout=15.0) -> list:
+    """The processes still alive after ``timeout`` s (they are killed then, not left over)."""
+    psutil = pytest.importorskip("psutil")
+    _, alive = psutil.wait_procs(procs, timeout=timeout)
+    for p in alive:
+        p.kill()
+    return alive
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_killed_client_leaves_no_worker_behind(tmp_path, sig):
+    study = write_study(tmp_path, SLOW, "slow.toml")
+    out, gate = tmp_path / "out", tmp_path / "gate"
+    gate.mkdir()
+    p = _start(study, out, gate)
+    _give_tokens(gate, 0, 1)
+    assert _wait_parts(p, out, 1), p.communicate()
+    workers = _workers_of(p)
+    os.kill(p.pid, sig)          # the client only, not its process group
+    p.wait(timeout=60)
+    alive = _gone(workers)       # (the workers hold the client's stderr open)
+    _, err = p.communicate(timeout=60)
+    assert alive == [], "worker processes outlived their client"
+    if sig == signal.SIGTERM:    # handled like Ctrl-C: one line, the saved runs, status 143
+        assert p.returncode == 143, err
+        assert err.strip().splitlines() == [
+            f"terminated: 3 finished runs are saved in {out}; run the same command again to "
+            "resume"], err
+    assert len(list((out / "parts").glob("*.parquet"))) == 1
+
+
+# ---- results of another dipc version ---------------------------------------------------------
+
+def test_results_of_another_version_are_refused_unless_allowed(tmp_path, monkeypatch, capsys):
+    from dipc.studies import store
+
+    study = write_study(tmp_path)
+    out = tmp_path / "out"
+    with monkeypatch.context() as m:   # a folder filled by "dipc 0.0.9"
+        m.setattr(store, "version", lambda: "0.0.9")
+        run_study(study, out, InlineExecutor(), report=False)
+    with pytest.raises(dipc.ConfigError, match=r"computed by dipc 0\.0\.9, this is dipc "
+                       + dipc.__version__.replace(".", r"\.") + ".*--allow-other-version"):
+        run_study(study, out, InlineExecutor(), report=False)
+    assert study_command([str(study), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--allow-other-version" in err[0], err
+    # asked for: reused, and the table says which version computed its rows
+    res = run_study(study, out, InlineExecutor(), report=True, allow_other_version=True)
+    assert res.computed == 0
+    assert res.table.schema.metadata[store.META_VERSIONS] == b"0.0.9"
+    man = store.StudyStore(out, res.spec).manifest()
+    assert man["dipc_versions"] == sorted(["0.0.9", dipc.__version__])
+    assert "computed by dipc 0.0.9" in (out / "report.md").read_text(encoding="utf-8")
+    assert study_command([str(study), "--out", str(out), "--quiet", "--no-report",
+                          "--allow-other-version"]) == 0
+
+
+# ---- a script without a main guard -------------------------------------------------------------
+
+def test_script_without_main_guard_is_told_what_to_add(tmp_path):
+    study = write_study(tmp_path)
+    script = tmp_path / "unguarded.py"
+    script.write_text("from dipc.studies import LocalExecutor, run_study\n"
+                      f"run_study({str(study)!r}, {str(tmp_path / 'out')!r}, "
+                      "LocalExecutor(workers=1), report=False)\n", encoding="utf-8")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                       timeout=300, cwd=tmp_path)
+    assert r.returncode != 0
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("dipc.errors.ConfigError: run_study was called while a local worker "
+                           "process was starting"), r.stderr
+    assert 'if __name__ == "__main__":' in last and "died" not in r.stderr
+
+
+# ---- "caught, not settled" apart from "failed"; the smoke study lets its runs settle --------
+
+def test_outcome_categories():
+    from dipc.studies.runner import outcomes
+
+    got = outcomes([True, False, False, False, False],
+                   [1.3, 1.4, np.nan, 2.0, np.nan],
+                   ["duration", "duration", "duration", "rail_limit", "non_finite"])
+    assert got.tolist() == ["success", "caught, not settled", "failed", "failed", "failed"]
+
+
+def test_caught_runs_that_have_not_settled_are_told_from_failures(tmp_path):
+    """At 3 s the −10 % link-2 mass runs are caught (t_balance ≈ 1.4 s) but not yet settled:
+    they are "caught, not settled", and the same runs given the smoke study's duration succeed."""
+    from dipc.studies.builtin import BUILTIN
+
+    smoke = parse_study(BUILTIN["smoke"], "builtin:smoke")
+    assert smoke.duration >= 5.0
+    text = ("[study]\nname = 'settle'\nduration = {d}\n[[sweep]]\nname = 'mass'\n"
+            "fixed = {{ plant_m2 = {{ relative = -0.1 }} }}\nstart_th2 = {{ offset = [-0.1, 0.1], steps = 4 }}\n")
+    short = run_study(parse_study(text.format(d=3.0), "s.toml"), tmp_path / "s", InlineExecutor())
+    t = short.table.to_pydict()
+    assert not any(t["success"]) and all(np.isfinite(t["t_balance"]))
+    assert set(t["outcome"]) == {"caught, not settled"}
+    report = (tmp_path / "s" / "report.md").read_text(encoding="utf-8")
+    assert "outcomes: success 0, caught, not settled 4, failed 0" in report
+    assert "| mass | 4 | 0.0 % | 100.0 % |" in report
+    long = run_study(parse_study(text.format(d=smoke.duration), "l.toml"), tmp_path / "l",
+                     InlineExecutor(), report=False)
+    assert all(long.table.column("success").to_pylist())
+    assert set(long.table.column("outcome").to_pylist()) == {"success"}
+
+
+# ---- figures name their axes with symbol and unit; the ROA curves do not hide each other ---
+
+def test_figure_axes_have_symbols_and_units():
+    from dipc.studies.axes import AXES
+    from dipc.studies.summary import _label
+
+    # units from the laws: θ̈1 = −k3·θ̇1 and ẍ = −k2·ẋ give 1/s; α is an angle; k1 is a number
+    assert _label("alpha") == "α [rad]"
+    assert _label("k3") == "k₃ [1/s]" and _label("k2") == "k₂ [1/s]" and _label("k1") == "k₁"
+    assert _label("plant_m2", rel=True) == "m₂ of the plant change [%]"
+    assert _label("start_th2") == "θ₂ at the start [rad]"
+    assert _label("u1_max") == "u₁ limit [N]" and _label("delay") == "measurement delay [samples]"
+    for name, ax in AXES.items():   # a unit is always shown; only gains keep their field name
+        assert not ax.unit or _label(name).endswith(f" [{ax.unit}]"), name
+        assert ax.group == "control" or (ax.symbol and ax.symbol != name), name
+
+
+def test_roa_figure_has_one_panel_per_variant(tmp_path, monkeypatch):
+    from dipc.studies import summary
+
+    seen = {}
+
+    def keep(fig, path):
+        seen["fig"] = fig
+        return path.name
+
+    monkeypatch.setattr(summary, "_save", keep)
+    hist = [{"step": 0, "level": 10.0, "confirmed": False, "success_rate": 0.5},
+            {"step": 1, "level": 0.1, "confirmed": True, "success_rate": 1.0}]
+    levels = {n: {"history": hist, "confirmed_level": 0.1} for n in ("a", "b", "c", "d")}
+    summary._roa_figure(levels, tmp_path / "roa.png")
+    axes = seen["fig"].axes
+    assert [a.get_title() for a in axes] == ["a", "b", "c", "d"]   # the same curves, apart
+    assert {a.get_xlim() for a in axes} == {axes[0].get_xlim()}    # on the same scale
