@@ -522,7 +522,7 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     p, c, s = sc.params, sc.config, sc.sim
     ctrl = sc.controller()
-    from .params import _UNITS as units
+    from .params import PARAM_UNITS as units
     echo = click.echo
     echo(f"dipc {__version__}" + (f" — {sc.description}" if sc.description else ""))
     echo("parameters:")

@@ -18,8 +18,9 @@ from .errors import ParameterError, field_error
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
 
-_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
-          "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
+#: the unit of each parameter
+PARAM_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
+               "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
 
 
 @dataclass(frozen=True)
@@ -59,9 +60,9 @@ class Params:
                 raise field_error(ParameterError, name, raw, "finite")
             if name.startswith("I") or name == "b0":
                 if value < 0.0:
-                    raise field_error(ParameterError, name, raw, f"≥ 0 {_UNITS[name]}")
+                    raise field_error(ParameterError, name, raw, f"≥ 0 {PARAM_UNITS[name]}")
             elif value <= 0.0:
-                raise field_error(ParameterError, name, raw, f"> 0 {_UNITS[name]}")
+                raise field_error(ParameterError, name, raw, f"> 0 {PARAM_UNITS[name]}")
             object.__setattr__(self, name, value)
 
     def replace(self, **changes: float) -> Params:

@@ -13,15 +13,14 @@ Vector shorthands (``start``, ``lqr_q``, ``lqr_r``, ``noise_std``) expand to the
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 from ..control import DEFAULT_Q, DEFAULT_R, SwingUpConfig
-from ..params import PAPER, PARAM_FIELDS
+from ..model import STATE_NAMES as STATE
+from ..model import STATE_UNITS
+from ..params import PAPER, PAPER_START, PARAM_FIELDS, PARAM_UNITS
 from ..sim import SimConfig
 
-STATE = ("x", "xd", "th1", "th1d", "th2", "th2d")
-STATE_UNITS = ("m", "m/s", "rad", "rad/s", "rad", "rad/s")
 STATE_SYMBOLS = ("x", "ẋ", "θ₁", "θ̇₁", "θ₂", "θ̇₂")
 PARAM_SYMBOLS = {"m0": "m₀", "m1": "m₁", "m2": "m₂", "l1": "l₁", "l2": "l₂", "d1": "d₁",
                  "d2": "d₂", "I1": "I₁", "I2": "I₂", "g": "g", "b0": "b₀"}
@@ -37,11 +36,6 @@ CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_
                    "catch_level": "catch level of V", "lost_level": "lost level of V",
                    "u1_max": "u₁ limit known to the controller",
                    "u2_max": "u₂ limit known to the controller"}
-PARAM_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
-               "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
-
-#: The paper's start state (34), the default start of every run.
-PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0 * math.pi / 3.0, 0.0)
 
 #: default noise profile for ``noise_level``: σ of an encoder-like sensor on each state
 NOISE_PROFILE = (1e-3, 1e-2, 1e-3, 1e-2, 1e-3, 1e-2)

@@ -28,6 +28,7 @@ import numpy as np
 from .. import _sim_core as sc
 from ..control import lqr_design
 from ..errors import ConfigError
+from ..model import STATE_NAMES as STATE
 from ..model import UPRIGHT
 from ..params import preset
 from ..sim import SimConfig
@@ -35,7 +36,6 @@ from .executors import Executor, LocalExecutor
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
 
-STATE = ("x", "xd", "th1", "th1d", "th2", "th2d")
 
 def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float = 1000.0,
               substeps: int | None = None, u1_max: float = math.inf, u2_max: float = math.inf,
@@ -184,7 +184,7 @@ class _Variant:
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
                   progress: bool = False, report: bool = True, allow_other_version: bool = False):
     """Bisection of the confirmed level for every variant; one part per (variant, level)."""
-    from .engine import StudyResult, _Progress
+    from .result import StudyResult, _Progress
     from .sampling import check_size
 
     t0 = time.perf_counter()

@@ -16,7 +16,7 @@ import numpy as np
 from ..batch import simulate_many
 from ..control import SwingUpConfig, check_control_rate
 from ..errors import ConfigError, DipcError
-from ..params import PARAM_FIELDS, Params, preset
+from ..params import PAPER_START, PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
 from .axes import AXES, STATE
 
@@ -258,7 +258,7 @@ def warm_up() -> None:
     from ..params import PAPER
 
     with _LOCK:
-        simulate_many(np.array([[0.0, 0.0, 1.45, 0.0, -2.0943951023931953, 0.0]]), 0.002,
+        simulate_many(np.array([PAPER_START]), 0.002,
                       params=PAPER, threads=1, noise_std=(0.0, 0.0, 0.0, 0.0, 0.0, 1e-9), seed=0)
 
 
