@@ -15,6 +15,7 @@ import math
 import os
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 import click
@@ -27,7 +28,7 @@ except ModuleNotFoundError:  # Python 3.10
 from . import _outdir
 from ._progress import Progress, wanted
 from ._version import __version__
-from .errors import DipcError
+from .errors import DipcError, DipcWarning
 from .model import STATE_NAMES
 
 # ---------------------------------------------------------------------------- error handling
@@ -47,8 +48,11 @@ class DipcGroup(click.Group):
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         code = 0
         try:
-            rv = super().main(args=args, prog_name=prog_name or "dipc", complete_var=complete_var,
-                              standalone_mode=False, **extra)
+            with warnings.catch_warnings():
+                warnings.simplefilter("default", DipcWarning)
+                warnings.showwarning = _show_warning
+                rv = super().main(args=args, prog_name=prog_name or "dipc",
+                                  complete_var=complete_var, standalone_mode=False, **extra)
             code = rv if isinstance(rv, int) else 0
         except click.exceptions.UsageError as exc:
             msg = exc.format_message()
@@ -102,6 +106,17 @@ def _internal_error(exc: BaseException) -> int:
 
 def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
     click.echo(prefix + _one_line(message), err=True)
+
+
+_showwarning = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A DipcWarning (input allowed but probably a mistake) as one line on stderr."""
+    if issubclass(category, DipcWarning):
+        click.echo("dipc: warning: " + _one_line(str(message)), err=True)
+    else:
+        _showwarning(message, category, filename, lineno, file, line)
 
 
 def _say(quiet: bool, text: str = "") -> None:
@@ -373,6 +388,8 @@ def _simulate_and_write(sc, out, figure, force, quiet) -> None:
     m = metrics.summary(traj)
     _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, "
                 f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
+    if sc.plant:
+        _say(quiet, "  " + _plant_note(sc))
     verdict = "balanced at the end" if m["success"] else f"NOT balanced (stop: {m['stop_reason']})"
     _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
                 f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
@@ -528,6 +545,8 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
     echo("parameters:")
     for k, v in p.as_dict().items():
         echo(f"  {k:<3} = {v:<12.6g} {units[k]}")
+    if sc.plant:
+        echo("  " + _plant_note(sc))
     echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
     echo(f"gains: k1 = {c.k1:g}, k2 = {c.k2:g} 1/s, k3 = {c.k3:g} 1/s, alpha = {c.alpha:g} rad "
          f"(θ1 pumps in [{math.pi / 2 - c.alpha:.4f}, {math.pi / 2 + c.alpha:.4f}] rad)")
@@ -562,6 +581,14 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
          f"{', '.join(f'{v:g}' for v in s.noise_std)}")
     echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
          f"seed {sc.seed}")
+
+
+def _plant_note(sc) -> str:
+    from .params import _UNITS as units
+
+    changes = ", ".join(f"{k} = {v:g} {units[k]} (model {getattr(sc.params, k):g})"
+                        for k, v in sc.plant)
+    return f"simulated plant differs from the controller's model: {changes}"
 
 
 def _complex(z) -> str:
