@@ -287,3 +287,20 @@ def test_switch_started_inside_is_the_catch_controller_alone():
     b = dipc.simulate_many(x0, 2.0, plant="triple", controller=catch, trajectories=1)
     np.testing.assert_array_equal(a["states"], b["states"])
     assert a["catches"][0] == 1 and a["t_switch"][0] == 0.0
+
+
+def test_realtime_face_of_any_compiled_controller():
+    from dipc.controllers.lqr import LQR
+    from dipc.realtime import FAULT, Realtime
+
+    pl = dipc.plant("pendubot")
+    ctrl = LQR(pl)
+    rt = Realtime(ctrl, "pendubot", measurement_limits=(10.0, 100.0, 10.0, 100.0))
+    y = (math.pi / 2 + 0.02, 0.1, -0.03, -0.2)
+    u1, mode = rt.step_at(0.0, np.array(y))
+    assert u1 == pytest.approx(ctrl(0.0, y)[0], rel=1e-12) and mode == 0
+    assert rt.step_at(0.001, y)[0] == pytest.approx(u1, rel=1e-12)  # a tuple measurement too
+    assert rt.step_at(0.002, (math.nan, 0.0, 0.0, 0.0)) == (0.0, FAULT)
+    assert rt.step_at(0.003, (0.0, 1e3, 0.0, 0.0)) == (0.0, FAULT)  # beyond its bound
+    with pytest.raises(dipc.StateError, match="4 numbers"):
+        rt.step_at(0.004, np.zeros(5))

@@ -1,10 +1,11 @@
 """The swing-up controller as an object that hardware calls once per control period.
 
 :class:`RealtimeController` wraps the compiled supervisor of Sec. V (the very kernel that
-:func:`dipc.simulate` runs, :func:`dipc._control_core.supervisor_step`) behind a call that does
-no allocation and no validation work per sample: everything the kernel reads — parameters,
-configuration, LQR gain and cost matrices and the controller's memory — lives in one
-preallocated float array, and a call passes only that array, the time and the measurement.
+:func:`dipc.simulate` runs, :func:`dipc._control_core.supervisor`) behind a call that does
+no allocation and no validation work per sample: the controller's packed configuration and its
+memory are preallocated arrays, and a call passes them, the time and the measurement to the
+real-time step rendered for it (``dipc/loop/_rt_template.py``). :class:`Realtime` does the same
+for any compiled controller on any plant.
 
 ::
 
@@ -30,12 +31,9 @@ import math
 
 import numpy as np
 
-from . import _control_core as cc
-from ._jit import njit
-from ._physics import FAST
 from .control import SupervisorView, SwingUpConfig, SwingUpController
 from .errors import StateError, field_error
-from .params import PARAM_FIELDS, Params
+from .params import Params
 
 #: mode code returned for a measurement that is not finite or not plausible, or a command that is
 #: not finite (the inputs are then zero and the memory unchanged)
@@ -46,41 +44,65 @@ FAULT = -2
 #: their bound allows many turns)
 MEASUREMENT_LIMITS = (100.0, 100.0, 1e6, 1000.0, 1e6, 1000.0)
 
-_NP = len(PARAM_FIELDS)
-# layout of the workspace array: parameters, configuration, K (2×6), P (6×6), memory,
-# measurement limits, a copy of the memory (restored when a command is not finite)
-_O_P = 0
-_O_CFG = _O_P + _NP
-_O_K = _O_CFG + cc.N_CFG
-_O_PP = _O_K + 12
-_O_CS = _O_PP + 36
-_O_LIM = _O_CS + cc.N_STATE
-_O_BK = _O_LIM + 6
-_N_WS = _O_BK + cc.N_STATE
+class Realtime:
+    """Any compiled controller for a real-time loop on any plant (one call per control period).
 
+    ``controller`` has ``compiled()`` (:class:`~dipc.core.controller.CompiledController`);
+    ``plant`` is a registry name or a Plant (default: the DIPC); ``measurement_limits`` the
+    largest plausible |value| of each state entry (default: none beyond finiteness).
+    :meth:`step_at` returns ``(u1, …, mode code)``; FAULT with zero inputs and the memory
+    unchanged for an implausible measurement or a non-finite command. The kernel is the
+    controller's own step, the one the closed loop calls.
+    """
 
-@njit(**FAST)
-def _rt_step(ws, t, y):
-    """One sample: the supervisor on the measurement ``y`` at time ``t`` → (u1, u2, mode)."""
-    for j in range(6):
-        if not abs(y[j]) <= ws[_O_LIM + j]:  # also catches NaN
-            return 0.0, 0.0, FAULT
-    p = ws[_O_P:_O_CFG]
-    cfg = ws[_O_CFG:_O_K]
-    K = ws[_O_K:_O_PP].reshape((2, 6))
-    P = ws[_O_PP:_O_CS].reshape((6, 6))
-    cs = ws[_O_CS:_O_LIM]
-    ws[_O_BK:_N_WS] = cs
-    u1, u2 = cc.supervisor_step(p, cfg, K, P, cs, t, y[0], y[1], y[2], y[3], y[4], y[5])
-    if not (math.isfinite(u1) and math.isfinite(u2)):
-        cs[:] = ws[_O_BK:_N_WS]
-        return 0.0, 0.0, FAULT
-    return u1, u2, int(cs[cc.S_MODE])
+    def __init__(self, controller, plant="dipc", measurement_limits=None):
+        from . import loop
+        from .core.registry import plant as registered
 
+        self.plant = registered(plant) if isinstance(plant, str) else plant
+        self.controller = controller
+        kernels = controller.compiled()
+        if kernels is None:
+            raise field_error(StateError, "controller", type(controller).__name__,
+                              "a controller with a compiled form (compiled() is None)")
+        n = self.plant.n_state
+        lim = (math.inf,) * n if measurement_limits is None else measurement_limits
+        arr = np.array(lim, dtype=object).ravel()
+        if arr.shape != (n,) or not all(
+                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+                and v > 0 for v in arr):
+            raise field_error(StateError, "measurement_limits", measurement_limits,
+                              f"{n} numbers > 0 (inf for none), one per state entry")
+        self.measurement_limits = tuple(float(v) for v in arr)
+        mod = loop.realtime_module(self.plant.kernels, kernels)
+        nc, nm = kernels.config.shape[0], kernels.memory_size
+        ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + self.plant.n_input)
+        ws[mod.H_CFG], ws[mod.H_MEM], ws[mod.H_MODE] = nc, nm, kernels.mode_slot
+        a = mod.N_HEAD + nc
+        ws[mod.N_HEAD:a] = kernels.config
+        ws[a:a + nm] = kernels.memory
+        ws[a + 2 * nm:a + 2 * nm + n] = arr.astype(np.float64)
+        self._ws = ws
+        #: the controller's whole memory (a view into the workspace)
+        self.memory = ws[a:a + nm]
+        self._rt_step, self._rt_reset = mod.rt_step, mod.rt_reset
+        self._n = n
 
-@njit(**FAST)
-def _rt_reset(ws):
-    cc.reset_memory(ws[_O_CFG:_O_K], ws[_O_CS:_O_LIM])
+    def reset(self) -> None:
+        self._rt_reset(self._ws)
+
+    def step_at(self, t: float, measured_state):
+        """(u1, …, mode code) for the measurement taken at time ``t`` [s]."""
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
+                or not 0.0 <= t < math.inf:
+            raise field_error(StateError, "t", t, "a finite time ≥ 0 s (from the start of the run)")
+        try:
+            if len(measured_state) == self._n:
+                return self._rt_step(self._ws, float(t), measured_state)
+        except Exception:  # noqa: BLE001 - any failure here means a malformed measurement
+            pass
+        raise field_error(StateError, "measured_state", measured_state,
+                          f"{self._n} numbers {self.plant._names()}")
 
 
 class RealtimeController(SupervisorView):
@@ -92,42 +114,31 @@ class RealtimeController(SupervisorView):
     ``1/control_rate`` per call (the first call is at t = 0); :meth:`step_at` takes the time
     explicitly. Both return ``(u1 [N], u2 [N·m], mode_code)`` with ``mode_code`` an index into
     :data:`mode_names` (or :data:`FAULT`). The outputs equal those of
-    :class:`~dipc.control.SwingUpController` called with the same arguments: the same kernel.
+    :class:`~dipc.control.SwingUpController` called with the same arguments: the same kernel,
+    through :class:`Realtime` (the real-time face of every compiled controller).
     """
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
                  control_rate: float = 1000.0, measurement_limits=MEASUREMENT_LIMITS):
-        lim = np.array(measurement_limits, dtype=object).ravel()
-        if lim.shape != (6,) or not all(
-                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-                and v > 0 for v in lim):
-            raise field_error(StateError, "measurement_limits", measurement_limits,
-                              "6 numbers > 0 (inf for none): |x|, |ẋ|, |θ1|, |θ̇1|, |θ2|, |θ̇2|")
         ctrl = SwingUpController(params, config, control_rate=control_rate)
+        self._rt = Realtime(ctrl, "dipc", measurement_limits)
         self.params = params
         self.config = ctrl.config
         self.control_rate = ctrl.control_rate
         self.dt = 1.0 / self.control_rate
-        ws = np.zeros(_N_WS)
-        ws[_O_P:_O_CFG] = ctrl._p
-        ws[_O_CFG:_O_K] = ctrl.cfg
-        ws[_O_K:_O_PP] = ctrl.K.ravel()
-        ws[_O_PP:_O_CS] = ctrl.P.ravel()
-        ws[_O_LIM:_O_BK] = lim.astype(np.float64)
-        self._ws = ws
         #: the plausible range of each measurement (see :data:`MEASUREMENT_LIMITS`)
-        self.measurement_limits = tuple(float(v) for v in lim)
-        #: the controller's whole memory (a view into the workspace; layout ``_control_core.S_*``)
-        self.memory = ws[_O_CS:_O_LIM]
+        self.measurement_limits = self._rt.measurement_limits
+        #: the controller's whole memory (layout ``_control_core.S_*``)
+        self.memory = self._rt.memory
         self.K = ctrl.K.copy()
         self.P = ctrl.P.copy()
         self._k = 0
-        self._step = _rt_step
+        self._ws, self._step = self._rt._ws, self._rt._rt_step
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection at t = 0."""
-        _rt_reset(self._ws)
+        self._rt.reset()
         self._k = 0
 
     def step(self, measured_state) -> tuple[float, float, int]:
@@ -192,4 +203,4 @@ def _bad_measurement(measured_state) -> StateError:
                        "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
 
 
-__all__ = ["RealtimeController", "FAULT", "MEASUREMENT_LIMITS"]
+__all__ = ["RealtimeController", "Realtime", "FAULT", "MEASUREMENT_LIMITS"]

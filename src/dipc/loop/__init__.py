@@ -50,6 +50,27 @@ def loop_module(plant_kernels: str, ctrl):
     return mod
 
 
+_RT_TEMPLATE = Path(__file__).with_name("_rt_template.py")
+_rt_by_kernels: dict[tuple, object] = {}
+
+
+def realtime_module(plant_kernels: str, ctrl):
+    """The real-time step (``rt_step``, ``rt_reset``) of a compiled controller on a plant,
+    rendered from ``_rt_template.py`` once per process (see :class:`dipc.realtime.Realtime`)."""
+    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _rt_by_kernels.get(key)
+    if mod is None:
+        importlib.import_module(plant_kernels)
+        parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
+        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, state_tuple"]
+        for (m, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
+            lines.append(f"from {m} import {name} as {alias}")
+        tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+        mod = _rt_by_kernels[key] = load_rendered(
+            *render(_RT_TEMPLATE, lines, {}, tag, [plant_kernels, *(m for m, _ in parts)]))
+    return mod
+
+
 def _spec_arrays(plant):
     """(target, tol, angle flags, actuated entries) of a plant as arrays, made once per plant."""
     import numpy as np
