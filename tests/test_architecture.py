@@ -304,3 +304,36 @@ def test_realtime_face_of_any_compiled_controller():
     assert rt.step_at(0.003, (0.0, 1e3, 0.0, 0.0)) == (0.0, FAULT)  # beyond its bound
     with pytest.raises(dipc.StateError, match="4 numbers"):
         rt.step_at(0.004, np.zeros(5))
+
+
+def test_simulate_runs_any_compiled_controller_and_notes_the_python_engine():
+    import warnings
+
+    from dipc.controllers.lqr import LQR
+    from dipc.sim import _NOTED
+
+    lqr = LQR(dipc.plant("dipc"))
+    start = (0.0, 0.0, math.pi / 2 + 0.05, 0.0, -0.05, 0.0)
+    a = dipc.simulate(dipc.PAPER, lqr, start, 1.0)
+    assert a.scenario["engine"] == "compiled"
+    b = dipc.simulate(dipc.PAPER, lqr, start, 1.0, engine="python")
+    np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-12)  # the same loop, twice
+
+    class Slow:  # a controller with no compiled form
+        mode_names = ("hold",)
+
+        def reset(self):
+            pass
+
+        def __call__(self, t, y):
+            return (0.0, 0.0)
+
+    _NOTED.discard("Slow")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        dipc.simulate(dipc.PAPER, Slow(), start, 0.01)
+        dipc.simulate(dipc.PAPER, Slow(), start, 0.01)
+    notes = [w for w in seen if "Python engine" in str(w.message)]
+    assert len(notes) == 1 and "50x slower" in str(notes[0].message)  # once, with the cost
+    with pytest.raises(dipc.ConfigError, match="a controller for the DIPC"):
+        dipc.simulate(dipc.PAPER, LQR(dipc.plant("pendubot")), start, 0.01)

@@ -276,7 +276,7 @@ def simulate(params: Params, controller, initial_state, duration: float,
 
     ``params`` are the plant's parameters (``plant`` overrides them, to simulate a plant that
     differs from the one the controller was built for). ``engine`` is ``"compiled"`` (the
-    numba closed loop; only for :class:`SwingUpController`), ``"python"`` (a Python loop over
+    numba closed loop: any controller whose ``compiled()`` gives kernels), ``"python"`` (a Python loop over
     samples, any controller) or ``"auto"`` (compiled when possible). Both engines use the same
     integrator and give the same trajectory to rounding.
     """
@@ -299,18 +299,27 @@ def simulate(params: Params, controller, initial_state, duration: float,
             check_control_rate(controller.config, config.control_rate, config.delay)
     if engine not in ("auto", "compiled", "python"):
         raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
-    if engine == "compiled" and not isinstance(controller, SwingUpController):
-        raise field_error(ConfigError, "engine", engine, "'python' for a controller other than SwingUpController")
+    own = getattr(getattr(controller, "plant", None), "name", "dipc")
+    if own != "dipc":
+        raise field_error(ConfigError, "controller", f"{type(controller).__name__} for {own!r}",
+                          "a controller for the DIPC (simulate_many(plant=...) runs other plants)")
+    make = getattr(controller, "compiled", None)
+    kernels = make() if callable(make) else None
+    if engine == "compiled" and kernels is None:
+        raise field_error(ConfigError, "engine", engine,
+                          "'python' for a controller without a compiled form (compiled() is None)")
     kicks = _check_pushes(pushes, dt)
     if kicks and engine == "compiled":
         raise field_error(ConfigError, "engine", engine, "'python' or 'auto' when pushes are given")
-    use_compiled = isinstance(controller, SwingUpController) and engine != "python" and not kicks
+    use_compiled = kernels is not None and engine != "python" and not kicks
+    if engine == "auto" and kernels is None and not kicks:
+        _note_python_engine(controller)
     n = check_run_size(duration, config, "compiled" if use_compiled else "python")
     warn_if_degrees(s0)
     noise = draw_noise(config, n + 1, rng)
     controller.reset()
     if use_compiled:
-        t, states, inputs, modes, reason = _run_compiled(plant, controller, s0, n, config, noise)
+        t, states, inputs, modes, reason = _run_compiled(plant, kernels, s0, n, config, noise)
     else:
         t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise, kicks)
     names = tuple(getattr(controller, "mode_names", ("open_loop",)))
@@ -324,14 +333,32 @@ def simulate(params: Params, controller, initial_state, duration: float,
     return traj
 
 
-def _run_compiled(plant, controller, s0, n, config, noise):
+_NOTED: set = set()
+
+
+def _note_python_engine(controller) -> None:
+    """Say once per controller class that it runs on the Python engine, and what that costs."""
+    import warnings
+
+    from .errors import DipcWarning
+
+    kind = type(controller).__name__
+    if kind in _NOTED:
+        return
+    _NOTED.add(kind)
+    warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x slower "
+                  "than the compiled loop (docs/architecture.md: add a controller)", DipcWarning,
+                  stacklevel=3)
+
+
+def _run_compiled(plant, kernels, s0, n, config, noise):
     """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
     from . import loop
     from .core.registry import plant as registered
 
     dipc_plant = registered("dipc")
     box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})
-    r = loop.run(dipc_plant, plant.as_array(), controller.compiled(), s0, n, config.dt,
+    r = loop.run(dipc_plant, plant.as_array(), kernels, s0, n, config.dt,
                  config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
                  config.record_every)
     return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
