@@ -4,7 +4,10 @@
     python benchmarks/run.py --quick    # under a minute: fewer rounds, smaller batches
     python benchmarks/run.py --only swingup,lqr
 
-Writes ``benchmarks/results/latest.json`` and ``latest.md`` (and a dated copy of each).
+A full run writes ``benchmarks/results/latest-full.json`` and ``latest-full.md`` (and a dated
+copy of each), the tracked measurements the docs quote; a ``--quick`` run writes to
+``benchmarks/results/local/`` (ignored by git), so trying it never changes a tracked file.
+``--out DIR`` writes elsewhere.
 Every workload runs in interleaved rounds (all contenders once per round, in turn), the ratio
 is taken within each round, and the median and range over rounds are reported, so a neighbour
 that loads the machine for a while shifts both sides of a ratio alike.
@@ -43,7 +46,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import dipc  # noqa: E402
-from dipc import _sim_core as sc  # noqa: E402
 from dipc.sim import SimConfig  # noqa: E402
 
 START = np.array(dipc.PAPER_START)
@@ -119,19 +121,20 @@ print(json.dumps({"seconds": time.perf_counter() - t0, "success": bool(dipc.metr
 
 
 def _kernel_time(ctrl, duration, substeps, reps):
-    """run_supervised alone (no recording, no Trajectory): the compiled closed loop itself."""
+    """The compiled closed loop alone (no recording, no Trajectory)."""
+    from dipc import loop
+
     n = int(round(duration * 1000.0))
-    out_t, out_s = np.empty(0), np.empty((0, 6))
-    out_u, out_m = np.empty((0, 2)), np.empty(0, dtype=np.int64)
-    met = np.empty(sc.N_METRICS)
+    plant = dipc.plant("dipc")
     p = dipc.PAPER.as_array()
-    inf = math.inf
+    box = plant.box()
+    u_max = (math.inf, math.inf)
+    kernels = ctrl.compiled()
 
     def run():
         ctrl.reset()
-        sc.run_supervised(p, ctrl._p, ctrl.cfg, ctrl.K, ctrl.P, ctrl.memory, START, n, 1e-3,
-                          substeps, inf, inf, inf, -inf, inf, np.zeros((0, 6)), 0, 1, out_t,
-                          out_s, out_u, out_m, met)
+        loop.run(plant, p, kernels, START, n, 1e-3, substeps, u_max, box, np.zeros((0, 6)),
+                 record=False)
 
     return _best(run, reps)
 
@@ -466,13 +469,26 @@ def markdown(res) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> int:
+def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer rounds, smaller batches (< 1 min)")
     ap.add_argument("--only", default="swingup,batch,lqr,latency,reproduce",
                     help="comma-separated workloads")
-    ap.add_argument("--out", default=str(HERE / "results"))
-    args = ap.parse_args(argv)
+    ap.add_argument("--out", default=None,
+                    help="output folder (default: benchmarks/results/ for a full run, "
+                         "benchmarks/results/local/, not tracked, for --quick)")
+    return ap.parse_args(argv)
+
+
+def output_dir(args: argparse.Namespace) -> Path:
+    """Where the tables go: a quick run never overwrites the tracked results."""
+    if args.out:
+        return Path(args.out)
+    return HERE / "results" / "local" if args.quick else HERE / "results"
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
     only = set(args.only.split(","))
     q = args.quick
     res = {"quick": q, "machine": machine()}
@@ -489,7 +505,7 @@ def main(argv=None) -> int:
             print(f"[bench] {name} …", flush=True)
             res[name] = fn()
             print(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
-    out = Path(args.out)
+    out = output_dir(args)
     out.mkdir(parents=True, exist_ok=True)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     text = json.dumps(res, indent=2)

@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _sim_core as sc
 from .errors import ConfigError
+from .model import STATE_NAMES
 from .params import Params
 from .trajectory import Trajectory
 
@@ -22,7 +23,7 @@ def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: flo
     if column in ("u1", "u2"):
         v = traj.inputs[sel, ("u1", "u2").index(column)]
     else:
-        v = traj.states[sel, ("x", "xd", "th1", "th1d", "th2", "th2d").index(column)]
+        v = traj.states[sel, STATE_NAMES.index(column)]
     v = v[np.isfinite(v)]
     return float(np.max(np.abs(v))) if v.size else 0.0
 
@@ -157,17 +158,12 @@ def to_jsonable(value):
 
 
 def write_json(metrics: dict, path, overwrite: bool = False):
-    """Write ``metrics`` as ``metrics.json`` (NaN → null); refuses to overwrite unless asked."""
+    """Write ``metrics`` as ``metrics.json`` (NaN → null); refuses to overwrite unless
+    ``overwrite=True``. The file appears only when complete."""
     import json
-    import os
-    from pathlib import Path
 
-    from .errors import ConfigError, field_error
+    from ._outdir import as_path, write_text
 
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise field_error(ConfigError, "path", str(path), "a file that does not exist yet (use --force to overwrite)")
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    path = as_path(path, "path")
+    text = json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n"
+    return write_text(path, text, overwrite)

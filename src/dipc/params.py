@@ -19,8 +19,9 @@ from .errors import DipcWarning, ParameterError, field_error
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
 
-_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
-          "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
+#: the unit of each parameter
+PARAM_UNITS = {"m0": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "d1": "m", "d2": "m",
+               "I1": "kg·m²", "I2": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
 
 
 #: the centre-of-mass warnings already given in this process (d1 > l1, d2 > l2: one each)
@@ -58,7 +59,7 @@ class Params:
         for name in PARAM_FIELDS:
             raw = getattr(self, name)
             if isinstance(raw, (str, bytes)):
-                raise field_error(ParameterError, name, raw, f"a number in {_UNITS[name]} (not a string)")
+                raise field_error(ParameterError, name, raw, f"a number in {PARAM_UNITS[name]} (not a string)")
             if isinstance(raw, bool):
                 raise field_error(ParameterError, name, raw, "a number")
             try:
@@ -69,9 +70,9 @@ class Params:
                 raise field_error(ParameterError, name, raw, "finite")
             if name.startswith("I") or name == "b0":
                 if value < 0.0:
-                    raise field_error(ParameterError, name, raw, f"≥ 0 {_UNITS[name]}")
+                    raise field_error(ParameterError, name, raw, f"≥ 0 {PARAM_UNITS[name]}")
             elif value <= 0.0:
-                raise field_error(ParameterError, name, raw, f"> 0 {_UNITS[name]}")
+                raise field_error(ParameterError, name, raw, f"> 0 {PARAM_UNITS[name]}")
             object.__setattr__(self, name, value)
         for d, length, link, end in (("d1", "l1", "link 1", "joint 2"), ("d2", "l2", "link 2", "its tip")):
             if getattr(self, d) > getattr(self, length) and d not in _WARNED:
@@ -105,9 +106,12 @@ class Params:
 #: Sec. VI of the paper (parameters from Rubi et al. with lumped joint masses).
 #: The paper prints "I_2 = 0.395 m": that entry is l2, a length (ERRATA item 6), and the paper
 #: never prints l1. l1 = 0.390 m is the value consistent with the printed E2T = 0.615087 J and
-#: with d1, I1, d2, I2 for 0.08 kg rods with lumped masses; see ``../shared/paper/ERRATA.md``.
+#: with d1, I1, d2, I2 for 0.08 kg rods with lumped masses; see docs/errata.md, item 6.
 PAPER = Params(m0=1.1, m1=0.2, m2=0.1, l1=0.390, l2=0.395, d1=0.312, d2=0.237,
                I1=0.0028392, I2=0.00166427, g=9.81)
+
+#: The paper's start state (34): (x, ẋ, θ1, θ̇1, θ2, θ̇2) = (0, 0, 1.45, 0, −2π/3, 0).
+PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0 * math.pi / 3.0, 0.0)
 
 PRESETS: dict[str, Params] = {"paper": PAPER}
 

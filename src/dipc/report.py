@@ -17,18 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _outdir, model
 from . import metrics as _metrics
-from . import model
 from .control import SwingUpConfig
 from .errors import ConfigError, field_error
-from .params import PAPER, Params
+from .params import PAPER, PAPER_START, Params
 from .sim import SimConfig, simulate, swingup_controller
 from .trajectory import Trajectory
 
 #: Sec. VI, as printed.
 PAPER_RESULTS = {"t_pump_end": 2.36, "t_balance": 2.95, "max_abs_u1": 22.3, "max_abs_u2": 6.35,
                  "max_abs_x": 0.15}
-PAPER_START = (0.0, 0.0, 1.45, 0.0, -2.0 * math.pi / 3.0, 0.0)
 DURATION = 8.0
 
 OUTPUTS = ("metrics.json", "fig5.png", "fig5.pdf", "report.md", "trajectory.npz",
@@ -182,7 +181,7 @@ def _effective_inertia(params: Params, th2: float) -> float:
 
 
 def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[dict],
-                 timing: dict) -> None:
+                 timing: dict, overwrite: bool = False) -> None:
     m = rows[0].metrics
     p = PAPER
     lines = []
@@ -245,9 +244,11 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
           f"{_f(q['t_balance'])} | {q['maneuvers']} | {_f(q['max_abs_u1'], digits=1)} | "
           f"{_f(q['max_abs_u2'], digits=2)} | {_f(q['max_abs_x_before_balance'], digits=4)} | "
           f"{_f(q['max_abs_x_after_balance'])} | {r.note} |")
-    a(f"\nRun time: default run {timing['default']:.3f} s, all isolating runs "
-      f"{timing['experiments']:.2f} s, figures {timing['figures']:.2f} s.\n")
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    again = (f", {timing['default_again']:.3f} s run again" if "default_again" in timing else "")
+    a(f"\nWall time: the paper's run {timing['default']:.3f} s the first time (compiling or loading "
+      f"the compiled code included){again}; all isolating runs {timing['experiments']:.2f} s; "
+      f"figures {timing['figures']:.2f} s.\n")
+    _outdir.write_text(path, "\n".join(lines) + "\n", overwrite)
 
 
 def _hold_leak(traj: Trajectory) -> float:
@@ -362,8 +363,11 @@ def _why_travel(rows) -> str:
     return "".join(out)
 
 
-def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig) -> None:
+def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig,
+                       overwrite: bool = False) -> None:
     from matplotlib.figure import Figure
+
+    from .plot import save_figure
 
     fig = Figure(figsize=(6, 4))
     ax = fig.add_subplot(1, 1, 1)
@@ -379,7 +383,7 @@ def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig)
     ax.set_ylabel("peak |u2| [N·m]")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120, overwrite=overwrite)
 
 
 def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
@@ -389,21 +393,27 @@ def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
     Existing outputs are not overwritten unless ``force``; nothing is written before all
     targets are known to be free.
     """
-    from . import plot
-
-    out = Path(out_dir)
+    out = _outdir.as_path(out_dir, "--out")
     if out.exists() and not out.is_dir():
         raise field_error(ConfigError, "--out", str(out), "a directory (or a path that does not exist)")
     taken = [n for n in OUTPUTS if (out / n).exists()]
     if taken and not force:
         raise field_error(ConfigError, "--out", str(out),
                           f"a directory without {', '.join(taken)} (or pass --force to overwrite)")
-    out.mkdir(parents=True, exist_ok=True)
+    with _outdir.folder_lock(out, field="--out"):  # one writer at a time
+        return _reproduce_into(out, force, progress)
+
+
+def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
+    from . import plot
+
     say = (lambda msg: print(msg, flush=True)) if progress else (lambda msg: None)
     t0 = time.perf_counter()
     say("dipc reproduce: the paper's run …")
     base = paper_run()
     t1 = time.perf_counter()
+    paper_run()  # once more: the run alone, without the first call's compiling
+    t1b = time.perf_counter()
     say("dipc reproduce: isolating runs …")
     rows = experiments(base)
     t2 = time.perf_counter()
@@ -413,13 +423,14 @@ def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
     m["paper"] = PAPER_RESULTS
     m["maneuver_table"] = man
     say("dipc reproduce: figures …")
-    plot.fig5(base, out / "fig5.png", PAPER)
-    plot.fig5(base, out / "fig5.pdf", PAPER)
-    brake_peaks_figure(man, out / "brake_peaks.png", cfg)
+    plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
+    plot.fig5(base, out / "fig5.pdf", PAPER, overwrite=force)
+    brake_peaks_figure(man, out / "brake_peaks.png", cfg, overwrite=force)
     t3 = time.perf_counter()
-    base.save(out / "trajectory.npz", overwrite=True)
-    _metrics.write_json(m, out / "metrics.json", overwrite=True)
+    base.save(out / "trajectory.npz", overwrite=force)
+    _metrics.write_json(m, out / "metrics.json", overwrite=force)
     write_report(out / "report.md", base, rows, man,
-                 {"default": t1 - t0, "experiments": t2 - t1, "figures": t3 - t2})
+                 {"default": t1 - t0, "default_again": t1b - t1, "experiments": t2 - t1b,
+                  "figures": t3 - t2}, overwrite=force)
     say(f"dipc reproduce: wrote {', '.join(OUTPUTS)} to {out}")
     return m

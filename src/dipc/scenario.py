@@ -42,11 +42,10 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from . import PAPER_START
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
-from .params import PAPER, PARAM_FIELDS, PRESETS, Params
+from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .sim import SimConfig, check_run_size, simulate, swingup_controller
 from .trajectory import Trajectory
 
@@ -286,7 +285,7 @@ class Scenario:
 
     def to_toml(self) -> str:
         """The whole scenario as TOML text (every setting written; loads back equal)."""
-        from . import __version__
+        from ._version import __version__
 
         d = self.to_dict()
         lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
@@ -309,11 +308,9 @@ class Scenario:
 
     def save(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise _err("path", str(path), "a file that does not exist yet (use --force to overwrite)")
-        path.write_text(self.to_toml(), encoding="utf-8")
-        return path
+        from ._outdir import write_text
+
+        return write_text(path, self.to_toml(), overwrite)
 
 
 def _plant_changes(plant, params: Params) -> tuple:
@@ -496,7 +493,7 @@ def _sim(t: dict) -> SimConfig:
 def loads(text: str, source: str = "<string>") -> Scenario:
     """A scenario from TOML text."""
     try:
-        data = tomllib.loads(text)
+        data = tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
     return from_dict(data, source)
@@ -509,7 +506,7 @@ def load_scenario(path) -> Scenario:
         what = "a directory" if path.is_dir() else "no such file"
         raise ConfigError(f"scenario = {str(path)!r}: must be an existing TOML file ({what})")
     try:
-        raw = path.read_bytes().decode("utf-8")
+        raw = path.read_bytes().decode("utf-8-sig")  # with or without a byte-order mark
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file (is it a scenario TOML?)") from None
     return loads(raw, str(path))

@@ -30,6 +30,8 @@ from ..params import PARAM_FIELDS, PRESETS
 from .axes import ALIASES, AXES, FIXED_ONLY, NOISE_PROFILE, UNSUPPORTED, VECTORS
 
 METHODS = ("grid", "random", "lhs")
+#: the longest study name (it names the output folder: file systems allow 255 bytes)
+MAX_NAME = 100
 KINDS = ("sweep", "roa")
 
 #: metric columns simulate_many gives (final_state expands to final_x … final_th2d)
@@ -257,7 +259,7 @@ def _toml_loads(text: str, source: str) -> dict:
             raise ConfigError("reading study files on Python 3.10 needs 'tomli' "
                               "(pip install tomli), or use Python ≥ 3.11") from None
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
 
@@ -278,7 +280,7 @@ def load_study(source) -> StudySpec:
         raise spec_error("study", src, "an existing study file (.toml) or builtin:NAME "
                          f"({', '.join(BUILTIN)})")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # with or without a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise spec_error("study", src, f"a readable UTF-8 file ({exc})") from None
     return parse_study(text, str(path))
@@ -294,8 +296,11 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     st = data.get("study", {})
     _check_keys(st, "study", _STUDY, "a [study] setting")
     name = _str("study.name", st.get("name", Path(source).stem if source else "study"))
-    if not name or any(c in name for c in "/\\\0") or name.startswith("."):
-        raise spec_error("study.name", name, "a non-empty name usable as a folder name")
+    if (not name or any(c in name for c in "/\\\0") or name.startswith(".")
+            or len(name) > MAX_NAME or any(ord(c) < 32 for c in name)):
+        raise spec_error("study.name", name, f"a non-empty name usable as a folder name (at most "
+                         f"{MAX_NAME} characters, no '/', '\\' or control characters, not "
+                         "starting with '.')")
     kind = _choice("study.kind", st.get("kind", "roa" if "roa" in data else "sweep"), KINDS)
     duration = _num("study.duration", st.get("duration", 8.0), "a finite number of seconds > 0",
                     lo=0.0, lo_open=True)

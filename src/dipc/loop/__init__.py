@@ -1,0 +1,165 @@
+"""The one compiled closed loop, for any plant and any compiled controller.
+
+:func:`run` and :func:`run_batch` run the loop of ``_template.py`` rendered for a (plant,
+controller) pair: the template's ``BINDINGS`` block is replaced by imports of the pair's
+kernels, the text goes to a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
+``$XDG_CACHE_HOME/dipc/loops``), and numba compiles and caches that module's ``run`` and
+``run_batch``. The module's name carries a hash of the template, of every kernel module of the
+package and of the pair's kernel sources, so an edit anywhere makes a new module instead of
+loading stale compiled code.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from .._render import ctx_arity, load_rendered, render, where
+from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
+
+_TEMPLATE = Path(__file__).with_name("_template.py")
+_by_kernels: dict[tuple, object] = {}
+
+
+def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
+    """(module name, source) of the loop for a plant kernel module and a CompiledController."""
+    parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
+    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
+             "state_tuple, store_input"]
+    for (mod, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
+        lines.append(f"from {mod} import {name} as {alias}")
+    # the controller's context, unpacked once before the first sample (see the template)
+    n_ctx = ctx_arity(ctrl)
+    names = ", ".join(f"ctx{i}" for i in range(n_ctx))
+    unpack = f"{names}, = ctrl_prepare(cfg)" if n_ctx else "ctrl_prepare(cfg)"
+    replace = {"CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)": unpack,
+               "*CTX)": names + ")" if n_ctx else ")"}
+    tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+    return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
+                  [plant_kernels, *(m for m, _ in parts)])
+
+
+def loop_module(plant_kernels: str, ctrl):
+    """The compiled loop module of a pair (rendered, written and imported once per process:
+    later calls with the same kernels find it by their identity, at no cost)."""
+    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _by_kernels.get(key)
+    if mod is None:
+        importlib.import_module(plant_kernels)
+        mod = _by_kernels[key] = load_rendered(*_render(plant_kernels, ctrl))
+    return mod
+
+
+_RT_TEMPLATE = Path(__file__).with_name("_rt_template.py")
+_rt_by_kernels: dict[tuple, object] = {}
+
+
+def realtime_module(plant_kernels: str, ctrl):
+    """The real-time step (``rt_step``, ``rt_reset``) of a compiled controller on a plant,
+    rendered from ``_rt_template.py`` once per process (see :class:`dipc.realtime.Realtime`)."""
+    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _rt_by_kernels.get(key)
+    if mod is None:
+        importlib.import_module(plant_kernels)
+        parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
+        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, state_tuple"]
+        for (m, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
+            lines.append(f"from {m} import {name} as {alias}")
+        tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+        mod = _rt_by_kernels[key] = load_rendered(
+            *render(_RT_TEMPLATE, lines, {}, tag, [plant_kernels, *(m for m, _ in parts)]))
+    return mod
+
+
+def _spec_arrays(plant):
+    """(target, tol, angle flags, actuated entries) of a plant as arrays, made once per plant."""
+    import numpy as np
+
+    got = _specs.get(id(plant))
+    if got is None or got[0] is not plant:
+        st = plant.state
+        got = _specs[id(plant)] = (plant, (
+            np.array(st.target, dtype=float), np.array(st.tol, dtype=float),
+            np.array(st.angles, dtype=np.bool_), np.array(plant.actuated, dtype=np.int64)))
+    return got[1]
+
+
+_specs: dict[int, tuple] = {}
+
+
+def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u_max, box,
+        noise, delay: int = 0, record_every: int = 1, record: bool = True) -> dict:
+    """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``.
+
+    ``u_max`` one limit per input, ``box`` = (lo, hi, why) from :meth:`Plant.box`, ``noise`` an
+    (n_steps + 1, n) array or zero rows. Returns the record (``t``, ``states``, ``inputs``,
+    ``modes``), the peaks, the final state and the metrics (see the template's ``run``).
+    """
+    import numpy as np
+
+    mod = loop_module(plant.kernels, ctrl)
+    n, m = plant.n_state, plant.n_input
+    rows = n_steps // record_every + 2 if record else 0
+    out_t, out_s = np.empty(rows), np.empty((rows, n))
+    out_u, out_m = np.empty((rows, m)), np.empty(rows, dtype=np.int64)
+    peak_u, peak_s, peak_before, final = np.empty(m), np.empty(n), np.empty(n), np.empty(n)
+    scal = np.empty(mod.N_SCALARS)
+    slots = ctrl.metric_slots()
+    cmet = np.empty(slots.shape[0])
+    target, tol, angle, act = _spec_arrays(plant)
+    lo, hi, why = box
+    nrec = mod.run(params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
+                   float(dt), int(substeps), np.asarray(u_max, dtype=float), lo, hi, why, target,
+                   tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots,
+                   noise, int(delay),
+                   int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
+                   final, scal, cmet)
+    return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
+            "modes": out_m[:nrec].copy(), "peak_u": peak_u, "peak_s": peak_s,
+            "peak_before": peak_before, "final": final, "success": bool(scal[mod.SC_SUCCESS] > 0.5),
+            "reason": int(scal[mod.SC_REASON]), "t_end": float(scal[mod.SC_T_END]),
+            "t_catch": float(scal[mod.SC_T_CATCH]), "work": float(scal[mod.SC_WORK]),
+            "controller": dict(zip(ctrl.metrics, cmet.tolist(), strict=True))}
+
+
+def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_max, lo, hi, why,
+              noise_std, seeds, delay, record_every: int | None = None) -> dict:
+    """Many runs of one (plant, controller kernels) pair in parallel (numba ``prange``).
+
+    Every argument but ``plant``, ``ctrl`` (a CompiledController whose kernels, memory size and
+    slots all runs share), ``why`` and ``record_every`` has one row per run: ``configs`` the
+    packed controller configurations, ``params_rows`` the simulated plants' parameters.
+    ``record_every=k`` also records every k-th sample of each run (NaN-padded).
+    """
+    import numpy as np
+
+    mod = loop_module(plant.kernels, ctrl)
+    runs, n, m = s0.shape[0], plant.n_state, plant.n_input
+    if record_every is not None:
+        rows = int(np.max(n_steps)) // record_every + 2
+        out_t, out_s = np.full((runs, rows), np.nan), np.full((runs, rows, n), np.nan)
+        out_u, out_m = np.full((runs, rows, m), np.nan), np.full((runs, rows), -1, dtype=np.int64)
+        every = record_every
+    else:
+        out_t, out_s = np.empty((runs, 0)), np.empty((runs, 0, n))
+        out_u, out_m = np.empty((runs, 0, m)), np.empty((runs, 0), dtype=np.int64)
+        every = 1
+    peak_u, peak_s = np.empty((runs, m)), np.empty((runs, n))
+    peak_before, final = np.empty((runs, n)), np.empty((runs, n))
+    scal = np.empty((runs, mod.N_SCALARS))
+    slots = ctrl.metric_slots()
+    cmet = np.empty((runs, slots.shape[0]))
+    target, tol, angle, act = _spec_arrays(plant)
+    mod.run_batch(params_rows, configs, ctrl.memory_size, s0, n_steps, dt, substeps, u_max, lo,
+                  hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode,
+                  ctrl.stop_slot, slots,
+                  noise_std, seeds, delay, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
+                  peak_before, final, scal, cmet)
+    out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
+           "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),
+           "t_end": scal[:, mod.SC_T_END].copy(), "t_catch": scal[:, mod.SC_T_CATCH].copy(),
+           "work": scal[:, mod.SC_WORK].copy(),
+           "controller": {k: cmet[:, i].copy() for i, k in enumerate(ctrl.metrics)}}
+    if record_every is not None:
+        out.update(t=out_t, states=out_s, inputs=out_u, modes=out_m)
+    return out
