@@ -584,7 +584,7 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
 
 
 def _plant_note(sc) -> str:
-    from .params import _UNITS as units
+    from .params import PARAM_UNITS as units
 
     changes = ", ".join(f"{k} = {v:g} {units[k]} (model {getattr(sc.params, k):g})"
                         for k, v in sc.plant)
