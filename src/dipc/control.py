@@ -283,7 +283,9 @@ class SwingUpConfig:
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict:
-        d = dataclasses.asdict(self)
+        # a shallow dict (every field is a number, a string or a tuple of numbers):
+        # dataclasses.asdict deep-copies, and simulate records this every run
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d["lqr_q"] = list(self.lqr_q)
         d["lqr_r"] = list(self.lqr_r)
         return d
@@ -414,7 +416,11 @@ class SwingUpController(SupervisorView):
         loop runs on this controller's own memory, so its mode and counters follow the run."""
         from .controllers._albahkali_kernels import compiled_supervisor
 
-        return compiled_supervisor(self._p, self.cfg, self.K, self.P, self.memory)
+        got = getattr(self, "_compiled", None)
+        if got is None or got.memory is not self.memory:  # packed once per controller
+            got = self._compiled = compiled_supervisor(self._p, self.cfg, self.K, self.P,
+                                                       self.memory)
+        return got
 
     def settings(self) -> dict:
         return {"type": "SwingUpController", "control_rate": self.control_rate,

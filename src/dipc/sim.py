@@ -211,6 +211,8 @@ def warn_if_degrees(states, field: str = "initial_state") -> None:
     """One :class:`~dipc.errors.DipcWarning` when a start angle looks like degrees
     (|θ1| or |θ2| > :data:`DEGREES_HINT` = 4π rad, two turns): angles are in radians."""
     s = np.asarray(states, dtype=float).reshape(-1, 6)
+    if s.shape[0] == 1 and abs(s[0, 2]) <= DEGREES_HINT and abs(s[0, 4]) <= DEGREES_HINT:
+        return  # the common case, without array work (simulate checks every start)
     big = np.abs(s[:, [2, 4]]) > DEGREES_HINT
     if not big.any():
         return

@@ -105,7 +105,16 @@ class Plant:
         return "(" + ", ".join(self.state.symbols) + ")"
 
     def box(self, rail: float = math.inf, joint_limits: dict | None = None):
-        """(lo, hi, why) arrays of the state box the closed loop stops at."""
+        """(lo, hi, why) arrays of the state box the closed loop stops at (made once per set of
+        limits: treat them as read-only)."""
+        key = (float(rail), tuple(sorted((k, tuple(v)) for k, v in (joint_limits or {}).items())))
+        cache = self.__dict__.setdefault("_boxes", {})
+        got = cache.get(key)
+        if got is None:
+            got = cache[key] = self._box(rail, joint_limits)
+        return got
+
+    def _box(self, rail, joint_limits):
         n = self.n_state
         lo, hi = np.full(n, -math.inf), np.full(n, math.inf)
         why = np.zeros(n, dtype=np.int64)

@@ -102,10 +102,13 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     rows = n_steps // record_every + 2 if record else 0
     out_t, out_s = np.empty(rows), np.empty((rows, n))
     out_u, out_m = np.empty((rows, m)), np.empty(rows, dtype=np.int64)
-    peak_u, peak_s, peak_before, final = np.empty(m), np.empty(n), np.empty(n), np.empty(n)
-    scal = np.empty(mod.N_SCALARS)
     slots = ctrl.metric_slots()
-    cmet = np.empty(slots.shape[0])
+    # the per-run outputs as views of one block (fewer allocations per call)
+    block = np.empty(m + 3 * n + mod.N_SCALARS + slots.shape[0])
+    peak_u, peak_s = block[:m], block[m:m + n]
+    peak_before, final = block[m + n:m + 2 * n], block[m + 2 * n:m + 3 * n]
+    scal = block[m + 3 * n:m + 3 * n + mod.N_SCALARS]
+    cmet = block[m + 3 * n + mod.N_SCALARS:]
     target, tol, angle, act = _spec_arrays(plant)
     lo, hi, why = box
     nrec = mod.run(params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
@@ -115,8 +118,9 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
                    int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
                    final, scal, cmet)
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
-            "modes": out_m[:nrec].copy(), "peak_u": peak_u, "peak_s": peak_s,
-            "peak_before": peak_before, "final": final, "success": bool(scal[mod.SC_SUCCESS] > 0.5),
+            "modes": out_m[:nrec].copy(), "peak_u": peak_u.copy(), "peak_s": peak_s.copy(),
+            "peak_before": peak_before.copy(), "final": final.copy(),
+            "success": bool(scal[mod.SC_SUCCESS] > 0.5),
             "reason": int(scal[mod.SC_REASON]), "t_end": float(scal[mod.SC_T_END]),
             "t_catch": float(scal[mod.SC_T_CATCH]), "work": float(scal[mod.SC_WORK]),
             "controller": dict(zip(ctrl.metrics, cmet.tolist(), strict=True))}
