@@ -170,7 +170,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
             arr = plants[pl] = pl.as_array()
         p_plant[i] = arr
         p_ctrl[i] = ctrl._p
-        configs[i] = ak.pack(ctrl._p, ctrl.cfg, ctrl.K, ctrl.P)
+        configs[i] = ctrl.compiled().config  # packed once per design
         if i == 0:
             first = ctrl
         n_steps[i] = int(round(float(duration) * simc.control_rate))
@@ -188,8 +188,13 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     lo = np.empty((n, 6))
     hi = np.empty((n, 6))
     why = None
+    boxes: dict = {}  # one box per distinct set of limits
     for i in range(n):
-        lo[i], hi[i], why = dipc_plant.box(lim[i, 2], {"joint1": (lim[i, 3], lim[i, 4])})
+        key = (lim[i, 2], lim[i, 3], lim[i, 4])
+        b = boxes.get(key)
+        if b is None:
+            b = boxes[key] = dipc_plant.box(key[0], {"joint1": (key[1], key[2])})
+        lo[i], hi[i], why = b
     kernels = first.compiled()
     r = _call_threaded(threads, loop.run_batch, dipc_plant, p_plant, kernels, configs, x0,
                        n_steps, dt, substeps, lim[:, :2].copy(), lo, hi, why, noise_std, seeds,
