@@ -12,8 +12,6 @@ angle flags, P), then the swing and the catch configurations.
 
 import math
 
-import numpy as np
-
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
 from dipc.controllers.lqr import prepare as catch_prepare
@@ -103,5 +101,3 @@ def step(t, y, mem, w, target, angle, pm, SWING_CTX, CATCH_CTX):
     mem[M_MODE] = ma[slot] if slot >= 0 else 0.0
     return u
 
-
-_unused = np  # numpy is imported for the rendered kernels' array types
