@@ -273,10 +273,12 @@ def _module(ch: Chain) -> str:
                                 _tuple(f"H{i}" for i in range(n))]))
     out.append(_kernel("mass_bias", "p, s",
                        "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
-                       em.lines))
+                       em.lines, opts="INLINE"))
 
-    # deriv
-    em, _ = _mass_bias_body(d, pr)
+    # deriv: M and h from mass_bias (written once, inlined), then the solve
+    em = _Emitter(pr)
+    em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
+            "mass_bias(p, s)")
     cols = [i for i, a in enumerate(ch.actuated) if a]
     rhs = []
     for i in range(n):

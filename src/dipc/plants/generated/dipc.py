@@ -48,7 +48,7 @@ def store_input(a, u):
     a[0], a[1] = u
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def mass_bias(p, s):
     """(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u."""
     m0 = p[0]
@@ -99,48 +99,10 @@ def mass_bias(p, s):
 @njit(**INLINE)
 def _deriv(p, s, u):
     """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
-    m0 = p[0]
-    m1 = p[1]
-    m2 = p[2]
-    l1 = p[3]
-    d1 = p[5]
-    d2 = p[6]
-    I1 = p[7]
-    I2 = p[8]
-    g = p[9]
-    b0 = p[10]
+    (M00, M01, M02, M11, M12, M22), (H0, H1, H2) = mass_bias(p, s)
     xd = s[1]
-    th1 = s[2]
-    th2 = s[4]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    s12 = s1*c2 + c1*s2
-    c12 = c1*c2 - s1*s2
     th1d = s[3]
-    om1 = th1d
     th2d = s[5]
-    om2 = om1 + th2d
-    w0 = d1*m1
-    w1 = d2*m2
-    w2 = s12*w1
-    w3 = l1*m2
-    w4 = d2*w3
-    w5 = c2*w4
-    w6 = I2 + d2*d2*m2
-    w7 = om2*om2
-    w8 = c12*w1
-    w9 = om1*om1
-    w10 = s2*w4
-    w11 = w10*w9
-    M00 = m0 + m1 + m2
-    M01 = -s1*w0 - s1*w3 - w2
-    M02 = -w2
-    M11 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w5 + w6
-    M12 = w5 + w6
-    M22 = w6
-    H0 = b0*xd - c1*w9*(w0 + w3) - w7*w8
-    H1 = g*(c1*w0 + c1*w3 + w8) - w10*w7 + w11
-    H2 = g*w8 + w11
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0

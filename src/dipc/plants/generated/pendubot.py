@@ -48,7 +48,7 @@ def store_input(a, u):
     a[0], = u
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def mass_bias(p, s):
     """(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u."""
     m1 = p[0]
@@ -86,35 +86,9 @@ def mass_bias(p, s):
 @njit(**INLINE)
 def _deriv(p, s, u):
     """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
-    m1 = p[0]
-    m2 = p[1]
-    l1 = p[2]
-    d1 = p[4]
-    d2 = p[5]
-    I1 = p[6]
-    I2 = p[7]
-    g = p[8]
-    th1 = s[0]
-    th2 = s[2]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    c12 = c1*c2 - s1*s2
+    (M00, M01, M11), (H0, H1) = mass_bias(p, s)
     th1d = s[1]
-    om1 = th1d
     th2d = s[3]
-    om2 = om1 + th2d
-    w0 = l1*m2
-    w1 = d2*w0
-    w2 = c2*w1
-    w3 = I2 + d2*d2*m2
-    w4 = s2*w1
-    w5 = om1*om1*w4
-    w6 = c12*d2*m2
-    M00 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w2 + w3
-    M01 = w2 + w3
-    M11 = w3
-    H0 = g*(c1*d1*m1 + c1*w0 + w6) - om2*om2*w4 + w5
-    H1 = g*w6 + w5
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0

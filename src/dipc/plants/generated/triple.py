@@ -48,7 +48,7 @@ def store_input(a, u):
     a[0], a[1], a[2] = u
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def mass_bias(p, s):
     """(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u."""
     m0 = p[0]
@@ -132,81 +132,11 @@ def mass_bias(p, s):
 @njit(**INLINE)
 def _deriv(p, s, u):
     """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
-    m0 = p[0]
-    m1 = p[1]
-    m2 = p[2]
-    m3 = p[3]
-    l1 = p[4]
-    l2 = p[5]
-    d1 = p[7]
-    d2 = p[8]
-    d3 = p[9]
-    I1 = p[10]
-    I2 = p[11]
-    I3 = p[12]
-    g = p[13]
-    b0 = p[14]
+    (M00, M01, M02, M03, M11, M12, M13, M22, M23, M33), (H0, H1, H2, H3) = mass_bias(p, s)
     xd = s[1]
-    th1 = s[2]
-    th2 = s[4]
-    th3 = s[6]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    s3, c3 = sincos(th3)
-    s12 = s1*c2 + c1*s2
-    c12 = c1*c2 - s1*s2
-    s23 = s2*c3 + c2*s3
-    c23 = c2*c3 - s2*s3
-    s123 = s12*c3 + c12*s3
-    c123 = c12*c3 - s12*s3
     th1d = s[3]
-    om1 = th1d
     th2d = s[5]
-    om2 = om1 + th2d
     th3d = s[7]
-    om3 = om2 + th3d
-    w0 = d1*m1
-    w1 = l1*m2
-    w2 = l1*m3
-    w3 = d2*m2
-    w4 = d3*m3
-    w5 = s123*w4
-    w6 = l2*m3
-    w7 = s12*w3 + s12*w6 + w5
-    w8 = l1*l1
-    w9 = d2*w1
-    w10 = c2*w9
-    w11 = l2*w2
-    w12 = c2*w11
-    w13 = d3*w2
-    w14 = c23*w13
-    w15 = d3*w6
-    w16 = c3*w15
-    w17 = I3 + d3*d3*m3
-    w18 = I2 + d2*d2*m2 + l2*l2*m3 + 2.0*w16 + w17
-    w19 = w16 + w17
-    w20 = om3*om3
-    w21 = c123*w4
-    w22 = om2*om2
-    w23 = om1*om1
-    w24 = l1*w23*(s2*w3 + s2*w6 + s23*w4)
-    w25 = c12*w3 + c12*w6 + w21
-    w26 = s3*w15
-    w27 = w22*w26
-    M00 = m0 + m1 + m2 + m3
-    M01 = -s1*w0 - s1*w1 - s1*w2 - w7
-    M02 = -w7
-    M03 = -w5
-    M11 = I1 + d1*d1*m1 + m2*w8 + m3*w8 + 2.0*w10 + 2.0*w12 + 2.0*w14 + w18
-    M12 = w10 + w12 + w14 + w18
-    M13 = w14 + w19
-    M22 = w18
-    M23 = w19
-    M33 = w17
-    H0 = b0*xd - c1*w23*(w0 + w1 + w2) - c12*w22*(w3 + w6) - w20*w21
-    H1 = g*(c1*w0 + c1*w1 + c1*w2 + w25) - w20*w4*(l1*s23 + l2*s3) + w22*(d3*l2*m3*s3 - s2*w11 - s2*w9) + w24
-    H2 = g*w25 - w20*w26 + w24 + w27
-    H3 = g*w21 + s23*w13*w23 + w27
     D0 = M00
     iD0 = 1.0/D0
     L10 = M01*iD0
