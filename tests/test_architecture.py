@@ -85,11 +85,6 @@ def state_tuple(a):
 
 
 @njit
-def store_state(a, s):
-    a[0], a[1] = s
-
-
-@njit
 def input_tuple(a):
     return (a[0],)
 

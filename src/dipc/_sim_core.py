@@ -15,13 +15,15 @@ from . import _physics as ph
 from ._jit import njit
 from ._physics import FAST, INLINE
 from .core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
+from .plants import TOL_POS, TOL_RATE  # the success tolerances of the DIPC's state space
 
 # stop reasons (codes of dipc.core.plant.REASONS)
 R_DURATION, R_NON_FINITE = 0, 1
 R_RAIL, R_JOINT1 = LIMIT_REASONS["rail"], LIMIT_REASONS["joint1"]
 
-# success tolerances (DESIGN.md): within 0.01 rad and 0.01 m of the upright, rates below 0.05/s
-TOL_ANGLE, TOL_X, TOL_RATE = 0.01, 0.01, 0.05
+# success tolerances (docs/decisions.md, Metrics): within 0.01 rad and 0.01 m of the upright,
+# rates below 0.05/s
+TOL_ANGLE = TOL_X = TOL_POS
 
 
 @njit(**FAST)

@@ -8,7 +8,6 @@ which :mod:`dipc.loop` runs it inside the one compiled closed loop.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,8 +42,3 @@ class CompiledController:
 
     def metric_slots(self) -> np.ndarray:
         return np.array(list(self.metrics.values()), dtype=np.int64)
-
-
-def nan_if_never(v: float) -> float:
-    """A time slot that holds NaN (or a negative sentinel) for "never" as NaN."""
-    return math.nan if not math.isfinite(v) or v < 0 else float(v)

@@ -7,7 +7,7 @@ imports them) and gives them a Python face. Kernels, on tuples of floats (``p`` 
 =========================== ===================================================================
 ``N_STATE``, ``N_INPUT``     the sizes, as module constants
 ``param_tuple(a)``           parameter array → tuple
-``state_tuple(a)``           state array → tuple; ``store_state(a, s)`` the reverse
+``state_tuple(a)``           state array → tuple
 ``input_tuple(a)``           input array → tuple; ``store_input(a, u)`` the reverse
 ``deriv(p, s, u)``           the state derivative
 ``rk4_step(p, s, u, h)``     one classical RK4 step with ``u`` held

@@ -25,11 +25,6 @@ def state_tuple(a):
 
 
 @njit(**INLINE)
-def store_state(a, s):
-    a[0], a[1], a[2], a[3], a[4], a[5] = s
-
-
-@njit(**INLINE)
 def store_input(a, u):
     a[0], a[1] = u
 

@@ -259,8 +259,6 @@ def _module(ch: Chain) -> str:
                        [f"    return {items('a', len(ch.param_fields))}"], opts="INLINE"))
     out.append(_kernel("state_tuple", "a", "The state array as a tuple.",
                        [f"    return {items('a', ns)}"], opts="INLINE"))
-    out.append(_kernel("store_state", "a, s", "Write the state tuple into an array.",
-                       [f"    {', '.join(f'a[{i}]' for i in range(ns))} = s"], opts="INLINE"))
     out.append(_kernel("input_tuple", "a", "The input array as a tuple.",
                        [f"    return {items('a', ni)}"], opts="INLINE"))
     out.append(_kernel("store_input", "a, u", "Write the input tuple into an array.",

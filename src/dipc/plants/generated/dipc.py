@@ -31,12 +31,6 @@ def state_tuple(a):
 
 
 @njit(**INLINE)
-def store_state(a, s):
-    """Write the state tuple into an array."""
-    a[0], a[1], a[2], a[3], a[4], a[5] = s
-
-
-@njit(**INLINE)
 def input_tuple(a):
     """The input array as a tuple."""
     return (a[0], a[1])
