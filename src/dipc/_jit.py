@@ -47,8 +47,11 @@ def _cache_files(here):
         base = Path(root)
         files = [f for pat in ("*.nbi", "*.nbc") for f in base.rglob(pat) if "dipc" in str(f.parent)]
         return base, files
+    # beside the sources: every __pycache__ of the package, its subpackages' too (a stale
+    # controller kernel in controllers/__pycache__ kept an old configuration layout)
     cache = here / "__pycache__"
-    return cache, list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")) if cache.is_dir() else []
+    files = [f for pat in ("*.nbi", "*.nbc") for f in here.rglob(pat) if f.parent.name == "__pycache__"]
+    return cache, files
 
 
 def _refresh_cache() -> None:
