@@ -30,8 +30,8 @@ INIT = -1  # before the first step: the first step picks approach or hold
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
  C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX,
- C_ZOH) = range(28)
-N_CFG = 28
+ C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1) = range(32)
+N_CFG = 32
 
 # ---- layout of the controller-state array ------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
@@ -393,7 +393,7 @@ def supervisor(t, y, cs, p, cfg, K, P):
     k2 = cfg[C_K2]
     if mode == BALANCE:
         u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
-        return _clip(u1, cfg[C_U1_MAX]), _clip(u2, cfg[C_U2_MAX])
+        return friction_compensated(cfg, xd, th1d, u1, u2)
     if mode == APPROACH:
         xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
     elif mode == DRIVE_CCW or mode == DRIVE_CW:
@@ -406,7 +406,19 @@ def supervisor(t, y, cs, p, cfg, K, P):
     if cfg[C_ZOH] > 0.5 and mode != APPROACH:  # the approach is our own law: sampled as is
         u1, u2 = zoh_corrected_inputs(p, cfg[C_DT], x, xd, th1, th1d, th2, th2d, xdd, th1dd,
                                       u1, u2)
-    return limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
+    u1, u2 = limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
+    return friction_compensated(cfg, xd, th1d, u1, u2)
+
+
+@njit(**FAST)
+def friction_compensated(cfg, xd, th1d, u1, u2):
+    """The inputs plus the friction the controller knows (``SwingUpConfig.friction_cart``,
+    ``friction_joint1``: Coulomb and viscous, :func:`dipc._physics.friction` of the measured
+    velocities), within the actuator limits: the model's laws then act on the plant as on the
+    frictionless model. Zero friction known: the inputs as they are."""
+    u1 = u1 + ph.friction(cfg[C_FC_X], cfg[C_FV_X], xd)
+    u2 = u2 + ph.friction(cfg[C_FC_1], cfg[C_FV_1], th1d)
+    return _clip(u1, cfg[C_U1_MAX]), _clip(u2, cfg[C_U2_MAX])
 
 
 @njit(**FAST)

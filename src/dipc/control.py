@@ -240,6 +240,11 @@ class SwingUpConfig:
     #: the laws literally (the inputs of the sampling instant). The approach is not corrected
     #: (its exact accelerations do not matter)
     zoh_correction: bool = True
+    #: friction the controller knows and compensates (the rig's, dipc.rig): (Coulomb [N],
+    #: viscous [N·s/m]) of the cart and (Coulomb [N·m], viscous [N·m·s/rad]) of joint 1, added
+    #: to the inputs as the friction of the measured velocities (not in the paper)
+    friction_cart: tuple = (0.0, 0.0)
+    friction_joint1: tuple = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
@@ -271,6 +276,14 @@ class SwingUpConfig:
         for name in ("brake_at_peak", "zoh_correction"):
             if not isinstance(getattr(self, name), bool):
                 raise field_error(ConfigError, name, getattr(self, name), "true or false")
+        for name in ("friction_cart", "friction_joint1"):
+            v = getattr(self, name)
+            v = tuple(v) if isinstance(v, (tuple, list)) else ()
+            if len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                                  or not math.isfinite(x) or x < 0 for x in v):
+                raise field_error(ConfigError, name, getattr(self, name),
+                                  "two finite numbers ≥ 0 (Coulomb, viscous)")
+            object.__setattr__(self, name, tuple(float(x) for x in v))
         if self.lqr_design not in ("discrete", "continuous"):
             raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
         _weights(self.lqr_q, self.lqr_r)
@@ -288,6 +301,8 @@ class SwingUpConfig:
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d["lqr_q"] = list(self.lqr_q)
         d["lqr_r"] = list(self.lqr_r)
+        d["friction_cart"] = list(self.friction_cart)
+        d["friction_joint1"] = list(self.friction_joint1)
         return d
 
 
@@ -395,6 +410,8 @@ class SwingUpController(SupervisorView):
         a[cc.C_TOP_MARGIN] = c.top_margin
         a[cc.C_U1_MAX], a[cc.C_U2_MAX] = c.u1_max, c.u2_max
         a[cc.C_ZOH] = 1.0 if c.zoh_correction else 0.0
+        a[cc.C_FC_X], a[cc.C_FV_X] = c.friction_cart
+        a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
         return a
 
     def reset(self) -> None:
