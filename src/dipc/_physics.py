@@ -412,6 +412,19 @@ def rk4_step_direct(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
     return _rk4(p, _stage_direct, x, xd, th1, th1d, th2, th2d, u1, u2, h)
 
 
+#: the speed [m/s or rad/s] below which Coulomb friction is regularized: the friction of a
+#: rig (dipc.rig) is c·tanh(v/V_STICK) + b·v, smooth enough for RK4 at the loop's steps
+#: (its slope c/V_STICK, with the rig's c, keeps h·λ well inside RK4's stability region)
+V_STICK = 0.01
+
+
+@njit(**INLINE)
+def friction(c, b, v):
+    """The friction force (or torque) opposing a coordinate moving at ``v``: Coulomb ``c``
+    (regularized below :data:`V_STICK`) and viscous ``b``; the generalized force is its negative."""
+    return c * math.tanh(v / V_STICK) + b * v
+
+
 @njit(**INLINE)
 def wrap_angle(a):
     """Wrap an angle to (−π, π]."""

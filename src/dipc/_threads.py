@@ -15,16 +15,16 @@ def check_threads(threads) -> None:
                           f"an integer from 1 to {numba.config.NUMBA_NUM_THREADS}")
 
 
-def call_threaded(threads, fn, *args):
-    """``fn(*args)`` with numba's thread count capped at ``threads`` (None: as it is)."""
+def call_threaded(threads, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` with numba's thread count capped at ``threads`` (None: as it is)."""
     if threads is None:
-        return fn(*args)
+        return fn(*args, **kwargs)
     import numba
 
     check_threads(threads)
     old = numba.get_num_threads()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
-        return fn(*args)
+        return fn(*args, **kwargs)
     finally:
         numba.set_num_threads(old)

@@ -110,7 +110,7 @@ def set_dotted(data: dict, overrides: dict, unknown) -> dict:
         parts = key.split(".")
         if len(parts) == 1:
             data[key] = value
-        elif len(parts) == 2 and parts[0] in ("params", "plant", "controller", "sim"):
+        elif len(parts) == 2 and parts[0] in ("params", "plant", "controller", "sim", "rig"):
             data.setdefault(parts[0], {})[parts[1]] = value
         else:
             raise unknown(key, value)

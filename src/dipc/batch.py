@@ -46,12 +46,13 @@ def _per_run(name, value, n):
     """A scalar, or a sequence of length n, as a list of n values."""
     if isinstance(value, (str, bytes, Params)) or np.ndim(value) == 0:
         return [value] * n
-    if name in ("noise_std", "lqr_q", "lqr_r", "th1_limits"):
+    if name in ("noise_std", "lqr_q", "lqr_r", "th1_limits", "friction_cart", "friction_joint1"):
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
             raise field_error(ConfigError, name, value, "numbers") from None
-        width = {"noise_std": 6, "lqr_q": 6, "lqr_r": 2, "th1_limits": 2}[name]
+        width = {"noise_std": 6, "lqr_q": 6, "lqr_r": 2, "th1_limits": 2, "friction_cart": 2,
+                 "friction_joint1": 2}[name]
         if arr.shape == (width,):
             return [tuple(arr)] * n
         if arr.shape == (n, width):
@@ -75,8 +76,12 @@ def _all_same(values: list) -> bool:
 def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Sequence[Params] = PAPER,
                   plant: Params | Sequence[Params] | str | None = None, seed: int | None = None,
                   trajectories: int | None = None, threads: int | None = None,
-                  controller: str | None = None, **overrides) -> dict[str, np.ndarray]:
+                  controller: str | None = None, profile: str | None = None,
+                  **overrides) -> dict[str, np.ndarray]:
     """Run the full swing-up from each row of ``initial_states`` (n, 6); per-run metrics out.
+
+    ``profile`` (a box name such as ``"realistic"``, or a box file) applies a box's limits,
+    rig and controller settings first; ``overrides`` change them again.
 
     ``plant="pendubot"`` (a registry name) and/or ``controller="lqr"`` run any compiled
     controller of the registry on any plant instead (see :func:`simulate_many_generic`).
@@ -97,6 +102,10 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
     ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
+    if profile is not None:
+        from .boxes import load as load_box
+
+        overrides = {**load_box(profile, "profile").batch_overrides(), **overrides}
     if isinstance(plant, str) or controller is not None:
         if not isinstance(controller, (str, type(None))):
             return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
@@ -150,6 +159,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     lim = np.empty((n, 5))
     noise_std = np.empty((n, 6))
     delay = np.empty(n, dtype=np.int64)
+    rig_of: list = [None] * n   # (rig, dt, substeps, delay) per run, when any run has a rig
     designs: dict = {}
     sims: dict = {}     # one SimConfig (validated once) per distinct combination of its overrides
     plants: dict = {}   # one parameter array per distinct plant
@@ -209,6 +219,12 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         lim[idx] = (simc.u1_max, simc.u2_max, simc.rail, simc.th1_limits[0], simc.th1_limits[1])
         noise_std[idx] = simc.noise_std
         delay[idx] = simc.delay
+        if simc.rig is not None:
+            if simc.rig.model_error > 0 and (pk or pl != cp):
+                raise field_error(ConfigError, "rig.model_error", simc.rig.model_error,
+                                  "0 when the simulated plant is given (the error is drawn about the model)")
+            for r_ in (range(n) if isinstance(idx, slice) else idx):
+                rig_of[r_] = (simc.rig, simc.dt, simc.substeps, simc.delay, cp)
     _check_batch_memory(n, n_steps, duration, trajectories, noise_std, threads)
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n, dtype=np.int64)
     if trajectories is not None:
@@ -226,9 +242,12 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         rows = slice(None) if len(keys) == 1 else (trip == (rail, th_lo, th_hi)).all(axis=1)
         lo[rows], hi[rows] = b_lo, b_hi
     kernels = first.compiled()
+    rig_kw = {}
+    if any(r_ is not None for r_ in rig_of):
+        p_plant, rig_kw = _rig_batch(dipc_plant, rig_of, ctrl_list, p_plant, p_ctrl, seed)
     r = _call_threaded(threads, loop.run_batch, dipc_plant, p_plant, kernels, configs, x0,
                        n_steps, dt, substeps, lim[:, :2].copy(), lo, hi, why, noise_std, seeds,
-                       delay, trajectories)
+                       delay, trajectories, **rig_kw)
     cm = r["controller"]
     out = {
         "success": r["success"],
@@ -252,6 +271,29 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     if trajectories is not None:
         out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
     return out
+
+
+def _rig_batch(plant, rig_of, models, p_plant, p_ctrl, seed):
+    """The rig's rows of a batch (configurations, the estimators' models = the controllers',
+    the actuators' noise σ) and the simulated plants with each run's model error, drawn in run
+    order from a generator of its own seeded by ``seed`` (the noise seeds are not moved)."""
+    from .rig import Rig
+    from .runs import model_error_rows
+
+    cache: dict = {}
+    rc, un, frac = [], [], np.zeros(len(rig_of))
+    for i, item in enumerate(rig_of):
+        rig, dt_, sub, d, _ = item if item is not None else (Rig(), 1e-3, 1, 0, None)
+        key = (rig, dt_, sub, d)
+        if key not in cache:
+            cache[key] = (rig.check_for(plant).config(plant, dt_, sub, d), rig.input_noise(plant))
+        rc.append(cache[key][0])
+        un.append(cache[key][1])
+        frac[i] = rig.model_error
+    rng = np.random.default_rng(None if seed is None else [seed, 1])
+    p_plant = model_error_rows(p_plant, models, frac, rng)
+    return p_plant, {"rigs": np.stack(rc), "model_rows": p_ctrl,
+                     "input_noise_std": np.stack(un)}
 
 
 def simulate_many_generic(initial_states, duration: float = 8.0, **kw) -> dict[str, np.ndarray]:

@@ -208,7 +208,10 @@ def _scenario_options(f):
                           "the pendubot) or a TOML file with the plant's parameter names as keys."),
         click.option("--box", "box_arg", metavar="NAME|FILE",
                      help="A box of limits applied before the options below (ideal, paper, "
-                          "restricted, or a box TOML file; see docs/comparison.md)."),
+                          "restricted, realistic, or a box TOML file; see docs/comparison.md)."),
+        click.option("--profile", "profile_arg", metavar="NAME|FILE",
+                     help="A profile of the plant and its rig, applied as --box is: "
+                          "realistic (docs/hardware.md) or a box TOML file."),
     ]
     for name, _, text in OVERRIDES:
         typ = int if name in ("delay", "seed") else float
@@ -285,14 +288,20 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     controller_kind = values.pop("controller_kind", None)
     params_arg = values.pop("params_arg", None)
     box_arg = values.pop("box_arg", None)
+    profile_arg = values.pop("profile_arg", None)
+    box_opt = "--box"
+    if profile_arg is not None:
+        if box_arg is not None:
+            raise DipcError(f"--profile {profile_arg} and --box {box_arg}: give one (a profile is a box)")
+        box_arg, box_opt = profile_arg, "--profile"
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
     over: dict = {}
     given: dict = {}
     if box_arg is not None:  # first: every option below may change a key of the box again
         from .boxes import load as load_box
 
-        for key, value in load_box(box_arg, "--box").overrides_for(base).items():
-            over[key], given[key] = value, f"--box {box_arg}"
+        for key, value in load_box(box_arg, box_opt).overrides_for(base).items():
+            over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
         over["params"] = _params_table(params_arg, base)
         given["params"] = "--params"
@@ -328,8 +337,8 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     if not over:
         return base
     parts = [f"{given[k]}={_show_value(v)}" for k, v in over.items()
-             if k != "params" and not given[k].startswith("--box ")]
-    note = "with " + " ".join([f"--box={box_arg}"] * (box_arg is not None) + parts
+             if k != "params" and not given[k].startswith(box_opt + " ")]
+    note = "with " + " ".join([f"{box_opt}={box_arg}"] * (box_arg is not None) + parts
                               + [f"--params={params_arg}"] * (params_arg is not None))
     over["description"] = f"{base.description}; {note}" if base.description else note
     try:
@@ -452,6 +461,17 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
         _simulate_and_write(sc, out, figure, force, quiet)
 
 
+def _verdict(success, t_caught, stop_reason) -> str:
+    """The run's outcome in words, as the studies' outcome column has it: balanced (settled in
+    the success tolerances), caught but not settled (the catch controller holds it to the end,
+    outside the tolerances: a limit cycle, a longer settling), or not balanced."""
+    if success:
+        return "balanced at the end"
+    if t_caught is not None and math.isfinite(t_caught) and stop_reason == "duration":
+        return "caught, not settled (held to the end outside the success tolerances)"
+    return f"NOT balanced (stop: {stop_reason})"
+
+
 #: the files ``dipc simulate --out DIR`` writes
 RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml")
 
@@ -468,7 +488,7 @@ def _simulate_and_write(sc, out, figure, force, quiet) -> None:
                 f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
     if sc.plant:
         _say(quiet, "  " + _plant_note(sc))
-    verdict = "balanced at the end" if m["success"] else f"NOT balanced (stop: {m['stop_reason']})"
+    verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
     _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
                 f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
     _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
@@ -510,7 +530,7 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet) -> None:
     pl = sc.plant_object
     _say(quiet, f"dipc simulate: {sc.plant} under {sc.controller}, {len(traj)} samples, "
                 f"{m['duration']:g} s, start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
-    verdict = "balanced at the end" if m["success"] else f"NOT balanced (stop: {m['stop_reason']})"
+    verdict = _verdict(m["success"], m["t_catch"], m["stop_reason"])
     _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
     _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
                                         in zip(pl.inputs.names, pl.inputs.units, strict=True)))

@@ -53,9 +53,18 @@ class Realtime:
     :meth:`step_at` returns ``(u1, …, mode code)``; FAULT with zero inputs and the memory
     unchanged for an implausible measurement or a non-finite command. The kernel is the
     controller's own step, the one the closed loop calls.
+
+    With ``rig`` (a :class:`dipc.rig.Rig`: its ``estimator``, ``velocity_filter``,
+    ``observer_accel_std``, ``predict`` and ``compute_delay`` are read), a measurement is the
+    encoders' positions, one per coordinate (the DIPC's x, θ1, θ2), and the state the controller
+    sees is the estimate the closed loop makes (the same compiled estimator), over the
+    measurement ``delay`` [samples] and the computation delay, at ``control_rate`` [Hz]
+    (default: the controller's), on the model ``model`` (default: the controller's
+    ``params``, else the plant's). :attr:`estimate` is the last estimate.
     """
 
-    def __init__(self, controller, plant="dipc", measurement_limits=None):
+    def __init__(self, controller, plant="dipc", measurement_limits=None, rig=None, delay=0,
+                 control_rate=None, model=None):
         from . import loop
         from .core.registry import plant as registered
 
@@ -76,18 +85,58 @@ class Realtime:
         self.measurement_limits = tuple(float(v) for v in arr)
         mod = loop.realtime_module(self.plant.kernels, kernels)
         nc, nm = kernels.config.shape[0], kernels.memory_size
-        ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + self.plant.n_input)
+        m = self.plant.n_input
+        rig_block = self._rig_block(rig, delay, control_rate, model, controller)
+        extra = 0 if rig_block is None else sum(b.shape[0] for b in rig_block) + 2 * n + m
+        ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + m + extra)
         ws[mod.H_CFG], ws[mod.H_MEM], ws[mod.H_MODE] = nc, nm, kernels.mode_slot
         a = mod.N_HEAD + nc
         ws[mod.N_HEAD:a] = kernels.config
         ws[a:a + nm] = kernels.memory
         ws[a + 2 * nm:a + 2 * nm + n] = arr.astype(np.float64)
+        self.rig = rig
+        self.estimate = None
+        if rig_block is not None:
+            rc, em, pe = rig_block
+            ws[mod.H_RC], ws[mod.H_EM], ws[mod.H_PE] = rc.shape[0], em.shape[0], pe.shape[0]
+            b = a + 2 * nm + n + m
+            ws[b:b + rc.shape[0]] = rc
+            e = b + rc.shape[0]
+            ws[e + em.shape[0]:e + em.shape[0] + pe.shape[0]] = pe
+            #: the estimate the last step made (a view into the workspace)
+            self.estimate = ws[e + em.shape[0] + pe.shape[0] + n:e + em.shape[0] + pe.shape[0] + 2 * n]
         self._ws = ws
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[a:a + nm]
-        _seal(mod.rt_step, n)
-        self._rt_step, self._rt_reset = mod.rt_step, mod.rt_reset
-        self._n = n
+        step = mod.rt_step if rig_block is None else mod.rt_step_rig
+        _seal(step, n if rig_block is None else n // 2)
+        self._rt_step, self._rt_reset = step, mod.rt_reset
+        self._n = n if rig_block is None else n // 2
+
+    def _rig_block(self, rig, delay, control_rate, model, controller):
+        """(rig configuration, estimator memory, model parameters) of a rig, or None."""
+        if rig is None:
+            return None
+        from .rig import Rig, memory_size
+
+        if not isinstance(rig, Rig):
+            raise field_error(StateError, "rig", type(rig).__name__, "a dipc.rig.Rig or None")
+        if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
+            raise field_error(StateError, "delay", delay, "an integer ≥ 0 (control samples)")
+        rate = control_rate if control_rate is not None else getattr(controller, "control_rate", None)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 < rate < math.inf:
+            raise field_error(StateError, "control_rate", rate, "a finite number of Hz > 0")
+        rig.check_for(self.plant)
+        if rig.estimator == "exact":
+            raise field_error(StateError, "rig.estimator", rig.estimator, "'difference' or 'observer' "
+                              "(the real-time step behind a rig takes the encoders' positions)")
+        if model is None:
+            model = getattr(controller, "params", None)
+            model = model if hasattr(model, "as_array") and len(model.as_array()) == len(
+                self.plant.param_fields) else self.plant.params
+        rc = rig.config(self.plant, 1.0 / float(rate), 1, int(delay))
+        em = np.zeros(memory_size(self.plant.n_state, self.plant.n_input, int(delay), rig.compute_delay))
+        return rc, em, np.asarray(model.as_array(), dtype=float)
 
     def reset(self) -> None:
         self._rt_reset(self._ws)
@@ -105,15 +154,17 @@ class Realtime:
         return self._rt_step(self._ws, float(t), self._checked(measured_state))
 
     def _checked(self, measured_state) -> np.ndarray:
-        """``measured_state`` as a float64 array of the plant's n entries, or a one-line error."""
+        """``measured_state`` as a float64 array of the n numbers a step takes (the plant's
+        state, or its positions behind a rig's estimator), or a one-line error."""
         try:
             s = None if np.iscomplexobj(measured_state) else np.ascontiguousarray(
                 measured_state, dtype=np.float64)
         except (TypeError, ValueError):
             s = None
         if s is None or s.shape != (self._n,):
-            raise field_error(StateError, "measured_state", measured_state,
-                              f"{self._n} numbers {self.plant._names()}")
+            what = (self.plant._names() if self._n == self.plant.n_state
+                    else "(" + ", ".join(self.plant.state.names[0::2]) + "), the encoders' positions")
+            raise field_error(StateError, "measured_state", measured_state, f"{self._n} numbers {what}")
         return s
 
 

@@ -41,7 +41,8 @@ class RunSettings:
     sample (default: steps of at most 1 ms), ``u_max`` one limit per input (None: none),
     ``rail`` [m] (plants with a cart), ``joint_limits`` {"joint1": (lo, hi)} [rad] on the
     plant's limited joints, ``noise_std`` one σ per state entry (None: no noise), ``delay``
-    [samples], ``record_every`` [samples]. :meth:`for_plant` checks the sizes against a plant."""
+    [samples], ``record_every`` [samples], ``rig`` a :class:`dipc.rig.Rig` (or a dict of its
+    fields; None: the ideal loop). :meth:`for_plant` checks the sizes against a plant."""
 
     control_rate: float = 1000.0
     substeps: int | None = None
@@ -51,8 +52,17 @@ class RunSettings:
     noise_std: tuple | None = None
     delay: int = 0
     record_every: int = 1
+    rig: object = None
 
     def __post_init__(self) -> None:
+        from .rig import Rig
+
+        if isinstance(self.rig, dict):
+            object.__setattr__(self, "rig", Rig(**self.rig))
+        if self.rig is not None and not isinstance(self.rig, Rig):
+            raise field_error(ConfigError, "rig", type(self.rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
+        if self.rig is not None and self.rig.is_ideal:
+            object.__setattr__(self, "rig", None)
         r = self.control_rate
         if isinstance(r, bool) or not isinstance(r, numbers.Real) or not (math.isfinite(r) and r > 0):
             raise field_error(ConfigError, "control_rate", r, "a finite number of Hz > 0")
@@ -105,7 +115,31 @@ class RunSettings:
                 allowed = sorted(j for j in plant.limits if j != "rail")
                 raise field_error(ConfigError, f"joint_limits.{k}", k,
                                   "one of " + (", ".join(allowed) or "none on this plant"))
+        if self.rig is not None:
+            self.rig.check_for(plant)
         return self
+
+    def rig_arrays(self, plant, model, simulated, n_steps: int, rng):
+        """(rig configuration, estimator model, actuators' noise, simulated plant) of a run,
+        the model error and the noise drawn from ``rng``; (None, None, None, simulated) without
+        a rig."""
+        from .rig import draw_model_error
+
+        rig = self.rig
+        if rig is None:
+            return None, None, None, simulated
+        std = rig.input_noise(plant)
+        if (rig.model_error > 0 or np.any(std > 0)) and not isinstance(rng, np.random.Generator):
+            raise field_error(ConfigError, "rng", rng, "a numpy.random.Generator when the rig draws "
+                              "(model_error or input_noise_std > 0)")
+        if rig.model_error > 0:
+            if simulated is not model and simulated != model:
+                raise field_error(ConfigError, "rig.model_error", rig.model_error,
+                                  "0 when the simulated plant is given (the error is drawn about the model)")
+            simulated = draw_model_error(model, rig.model_error, rng)
+        un = rng.standard_normal((n_steps + 1, plant.n_input)) * std if np.any(std > 0) else None
+        return (rig.config(plant, self.dt, self.substeps, self.delay), model.as_array(), un,
+                simulated)
 
     def u_max_array(self, plant) -> np.ndarray:
         u = np.inf if self.u_max is None else np.asarray(self.u_max, dtype=float)
@@ -123,7 +157,8 @@ class RunSettings:
                 "u_max": None if self.u_max is None else list(self.u_max), "rail": self.rail,
                 "joint_limits": {k: list(v) for k, v in self.joint_limits},
                 "noise_std": None if self.noise_std is None else list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every}
+                "delay": self.delay, "record_every": self.record_every,
+                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
 
 
 def _positive_tuple(name, v) -> tuple:
@@ -214,11 +249,13 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
         raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
     n = check_run_size(duration, _SizeView(rs))
     noise = draw_noise_std(rs.noise_array(pl), n + 1, rng)
+    rc, pe, un, simulated = rs.rig_arrays(pl, model, simulated, n, rng)
     reset = getattr(ctrl, "reset", None)
     if callable(reset):
         reset()
     r = loop.run(pl, simulated.as_array(), kernels, s0, n, rs.dt, rs.substeps, rs.u_max_array(pl),
-                 rs.box(pl), noise, rs.delay, rs.record_every)
+                 rs.box(pl), noise, rs.delay, rs.record_every, rig=rc, model_array=pe,
+                 input_noise=un)
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
@@ -265,7 +302,8 @@ def _settings_record(ctrl) -> dict:
 
 
 #: simulator settings of simulate_many_plant (the rest are the controller's settings)
-SIM_KEYS = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay", "joint_limits")
+SIM_KEYS = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay", "joint_limits",
+            "rig")
 
 
 def _rows(name, value, runs, width):
@@ -305,6 +343,7 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
     ``settings``: ``control_rate`` [Hz] (default 1000), ``substeps``, ``u_max`` (one limit per
     input), ``rail`` [m], ``joint_limits`` ({"joint1": (lo, hi)} [rad]), ``noise_std`` (one per
     state entry), ``delay`` [samples],
+    ``rig`` (a :class:`dipc.rig.Rig`: sensors, estimator, actuators, friction, model error),
     ``plant_<field>`` (the simulated plant differs from the model ``params``), and the
     controller's own settings (those its registration declares, e.g. ``q``, ``r`` for ``lqr``).
     Each may be one value for all runs or one per run (a list, or a (runs, k) array for a
@@ -366,6 +405,7 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
     rails = _rows("rail", sim.get("rail", math.inf), runs, None)
     delays = _rows("delay", sim.get("delay", 0), runs, None)
     joints = _rows("joint_limits", sim.get("joint_limits", ()), runs, None)
+    rigs = _rows("rig", sim.get("rig"), runs, None)
     models = params if isinstance(params, list) else [pl.params if params is None else params] * runs
     if len(models) != runs:
         raise field_error(ConfigError, "params", f"{len(models)} parameter sets", f"one or {runs}")
@@ -386,7 +426,7 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
         try:
             rs = RunSettings(control_rate=rates[i], substeps=subs[i], u_max=umax[i], rail=rails[i],
                              noise_std=noise[i], delay=delays[i],
-                             joint_limits=joints[i]).for_plant(pl)
+                             joint_limits=joints[i], rig=rigs[i]).for_plant(pl)
         except DipcError as exc:
             raise RunError(str(exc), i, runs) from None
         rs_rows.append(rs)
@@ -420,6 +460,9 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
     n_steps = np.empty(runs, dtype=np.int64)
     for i, rs in enumerate(rs_rows):
         n_steps[i] = check_run_size(duration, _SizeView(rs))
+    if plant_changes and any(rs.rig is not None and rs.rig.model_error > 0 for rs in rs_rows):
+        raise field_error(ConfigError, "rig.model_error", "> 0", "0 when plant_<field> gives the "
+                          "simulated plant (the error is drawn about the model)")
     boxes = [rs.box(pl) for rs in rs_rows]
     lo = np.stack([b[0] for b in boxes])
     hi = np.stack([b[1] for b in boxes])
@@ -429,24 +472,67 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
             "substeps": np.array([rs.substeps for rs in rs_rows], dtype=np.int64),
             "u_max": np.stack([rs.u_max_array(pl) for rs in rs_rows]), "lo": lo, "hi": hi,
             "why": why, "noise": np.stack([rs.noise_array(pl) for rs in rs_rows]),
-            "delay": np.array([rs.delay for rs in rs_rows], dtype=np.int64)}
+            "delay": np.array([rs.delay for rs in rs_rows], dtype=np.int64),
+            "rig": _rig_rows(pl, rs_rows, models)}
+
+
+def _rig_rows(plant, rs_rows, models):
+    """The rig part of a batch: None without a rig in any run; else its configuration rows,
+    the estimators' models, the actuators' noise σ and each run's model-error fraction."""
+    if all(rs.rig is None for rs in rs_rows):
+        return None
+    from .rig import Rig
+
+    cache: dict = {}
+    rc = []
+    for rs in rs_rows:
+        key = (rs.rig, rs.dt, rs.substeps, rs.delay)
+        if key not in cache:
+            cache[key] = (rs.rig or Rig()).config(plant, rs.dt, rs.substeps, rs.delay)
+        rc.append(cache[key])
+    return {"config": np.stack(rc), "model": np.stack([m.as_array() for m in models]),
+            "input_noise": np.stack([(rs.rig or Rig()).input_noise(plant) for rs in rs_rows]),
+            "model_error": np.array([0.0 if rs.rig is None else rs.rig.model_error for rs in rs_rows]),
+            "models": models}
 
 
 def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None = None,
                  threads: int | None = None) -> dict[str, np.ndarray]:
     """Run a batch :func:`prepare_many` built (the noise seeds drawn from ``seed``)."""
     runs = batch["x0"].shape[0]
-    seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=runs, dtype=np.int64)
-    r = call_threaded(threads, loop.run_batch, batch["plant"], batch["params"], batch["kernels"],
+    rng = np.random.default_rng(seed)
+    seeds = rng.integers(0, 2**31 - 1, size=runs, dtype=np.int64)
+    rig = batch.get("rig")
+    params = batch["params"]
+    rig_kw = {}
+    if rig is not None:
+        params = model_error_rows(params, rig["models"], rig["model_error"], rng)
+        rig_kw = {"rigs": rig["config"], "model_rows": rig["model"],
+                  "input_noise_std": rig["input_noise"]}
+    r = call_threaded(threads, loop.run_batch, batch["plant"], params, batch["kernels"],
                       batch["configs"], batch["x0"], batch["n_steps"], batch["dt"],
                       batch["substeps"], batch["u_max"], batch["lo"], batch["hi"], batch["why"],
-                      batch["noise"], seeds, batch["delay"], trajectories)
+                      batch["noise"], seeds, batch["delay"], trajectories, **rig_kw)
     out = {"success": r["success"], "t_catch": r["t_catch"],
            "stop_reason": np.array([loop.REASONS[int(c)] for c in r["reason"]]),
            "t_end": r["t_end"], "final_state": r["final"], "max_abs_u": r["peak_u"],
            "max_abs_state": r["peak_s"], "energy_spent": r["work"], **r["controller"]}
     if trajectories is not None:
         out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
+    return out
+
+
+def model_error_rows(params_rows, models, fractions, rng):
+    """The simulated plants' parameter rows with each run's model error drawn (in run order,
+    from ``rng``) about its model: :func:`dipc.rig.draw_model_error`."""
+    from .rig import draw_model_error
+
+    if not np.any(np.asarray(fractions) > 0):
+        return params_rows
+    out = params_rows.copy()
+    for i, f in enumerate(fractions):
+        if f > 0:
+            out[i] = draw_model_error(models[i], float(f), rng).as_array()
     return out
 
 

@@ -12,6 +12,8 @@ one takes the paper's value)::
     [plant]            # the simulated plant: [params] with these changed, e.g. m2 = 0.12
     [controller]       # any field of dipc.SwingUpConfig: k1 k2 k3 alpha … lqr_q lqr_r lqr_design
     [sim]              # control_rate substeps u1_max u2_max rail th1_limits noise_std delay
+    [rig]              # the real rig (dipc.rig.Rig): encoder_counts compute_delay actuator_lag
+                       # coulomb viscous model_error estimator predict …
 
 ``[params]`` is the model the controller is designed with and believes; ``[plant]`` (optional)
 changes the simulated plant only, for a model-mismatch run. ``[plant] kind`` (default
@@ -58,11 +60,13 @@ from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
+from .rig import Rig
+from .rig import from_table as _rig
 from .sim import SimConfig, check_run_size, simulate, swingup_controller
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
-            "sim")
+            "sim", "rig")
 SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
             "delay", "record_every")
 CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
@@ -70,8 +74,9 @@ PARAMS_KEYS = ("preset",) + PARAM_FIELDS
 #: ``kind`` is reserved for the plant type (only "dipc" so far)
 PLANT_KEYS = ("kind",) + PARAM_FIELDS
 PLANT_KINDS = ("dipc",)   # this module's; any other plant is a plant_scenario.PlantScenario
+RIG_KEYS = Rig.keys()
 _SECTIONS = {"params": PARAMS_KEYS, "plant": PLANT_KEYS, "controller": CONTROLLER_KEYS,
-             "sim": SIM_KEYS, "initial_state": STATE_NAMES}
+             "sim": SIM_KEYS, "rig": RIG_KEYS, "initial_state": STATE_NAMES}
 
 
 # --------------------------------------------------------------------------- errors and values
@@ -212,6 +217,9 @@ class Scenario:
             d["plant"] = dict(self.plant)
         d["controller"] = self.config.as_dict()
         d["sim"] = self.sim.as_dict()
+        rig = d["sim"].pop("rig", None)
+        if rig is not None:
+            d["rig"] = rig
         return d
 
     def to_toml(self) -> str:
@@ -228,8 +236,9 @@ class Scenario:
                  "plant": "the simulated plant: [params] with these changed (the controller "
                           "still believes [params])",
                  "controller": "dipc.SwingUpConfig (paper: k1 = k2 = 1, k3 = 1000, alpha = 0.2)",
-                 "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples"}
-        for section in ("params", "plant", "controller", "sim"):
+                 "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples",
+                 "rig": "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"}
+        for section in ("params", "plant", "controller", "sim", "rig"):
             if section not in d:
                 continue
             lines += ["", f"[{section}]  # {notes[section]}"]
@@ -316,6 +325,8 @@ def _from_dict(data: dict) -> Scenario:
                        for k, v in data["plant"].items()}
     kw["config"] = _controller(data.get("controller", {}))
     kw["sim"] = _sim(data.get("sim", {}))
+    if "rig" in data:
+        kw["sim"] = dataclasses.replace(kw["sim"], rig=_rig(data["rig"]))
     return Scenario(**kw)
 
 
@@ -428,8 +439,10 @@ def scenario_of(traj: Trajectory) -> Scenario:
     model = dict(rec.get("model_params", plant))   # recorded when the plant differs
     data = {"params": model, "controller": ctrl,
             "sim": {k: v for k, v in rec.get("sim", {}).items() if k in SIM_KEYS}}
+    if rec.get("sim", {}).get("rig"):
+        data["rig"] = dict(rec["sim"]["rig"])
     changed = {k: v for k, v in plant.items() if model.get(k) != v}
-    if changed:
+    if changed and not (data.get("rig") or {}).get("model_error"):   # (a model error redraws it)
         data["plant"] = changed
     for k in ("initial_state", "duration"):
         if k in rec:

@@ -74,7 +74,9 @@ class SimConfig:
     2.2 times the cost (benchmarks/accuracy.py, docs/decisions.md). ``noise_std`` is the
     standard deviation of the measurement noise on each of the six states (one number: the
     same on all six).
-    ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run.
+    ``th1_limits`` are joint-1 limits [rad] on the unwrapped θ1 that end the run. ``rig`` the
+    real rig's sensors, estimator, actuators, friction and model error (a :class:`dipc.rig.Rig`
+    or a dict of its fields; None: the ideal loop; compiled engine only).
     """
 
     control_rate: float = 1000.0
@@ -86,8 +88,18 @@ class SimConfig:
     noise_std: tuple = field(default=(0.0,) * 6)
     delay: int = 0
     record_every: int = 1
+    rig: object = None
 
     def __post_init__(self) -> None:
+        from .rig import Rig
+
+        if isinstance(self.rig, dict):
+            object.__setattr__(self, "rig", Rig(**self.rig))
+        if self.rig is not None and not isinstance(self.rig, Rig):
+            raise field_error(ConfigError, "rig", type(self.rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
+        if self.rig is not None and self.rig.is_ideal:
+            object.__setattr__(self, "rig", None)   # one form of "no rig"
+
         def num(name, v, rule, ok):
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(v):
                 raise field_error(ConfigError, name, v, rule)
@@ -127,10 +139,13 @@ class SimConfig:
         return 1.0 / self.control_rate
 
     def as_dict(self) -> dict:
-        return {"control_rate": self.control_rate, "substeps": self.substeps,
-                "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
-                "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every}
+        d = {"control_rate": self.control_rate, "substeps": self.substeps,
+             "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
+             "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
+             "delay": self.delay, "record_every": self.record_every}
+        if self.rig is not None:
+            d["rig"] = self.rig.as_dict()
+        return d
 
 
 def swingup_controller(params: Params, config=None, sim: SimConfig | None = None) -> SwingUpController:
@@ -323,14 +338,23 @@ def simulate(params: Params, controller, initial_state, duration: float,
     if kicks and engine == "compiled":
         raise field_error(ConfigError, "engine", engine, "'python' or 'auto' when pushes are given")
     use_compiled = kernels is not None and engine != "python" and not kicks
+    if config.rig is not None and not use_compiled:
+        raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller with a "
+                          "compiled form, no pushes)")
     if engine == "auto" and kernels is None and not kicks:
         _note_python_engine(controller)
     n = check_run_size(duration, config, "compiled" if use_compiled else "python")
     warn_if_degrees(s0)
     noise = draw_noise(config, n + 1, rng)
+    model = getattr(controller, "params", None)
+    model = model if isinstance(model, Params) else params
+    rig_run = None
+    if config.rig is not None:
+        rig_run, plant = _rig_run(config, n, model, plant, rng)
     controller.reset()
     if use_compiled:
-        t, states, inputs, modes, reason = _run_compiled(plant, kernels, s0, n, config, noise)
+        t, states, inputs, modes, reason = _run_compiled(plant, kernels, s0, n, config, noise,
+                                                         rig_run)
     else:
         t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise, kicks)
     names = tuple(getattr(controller, "mode_names", ("open_loop",)))
@@ -362,16 +386,42 @@ def _note_python_engine(controller) -> None:
                   stacklevel=3)
 
 
-def _run_compiled(plant, kernels, s0, n, config, noise):
+def _rig_run(config, n, model, plant, rng):
+    """(the loop's rig arguments, the simulated plant) of a run with ``config.rig``: its
+    configuration, the estimator's model, the actuators' noise; the plant with the rig's
+    model error drawn from ``rng``."""
+    from .core.registry import plant as registered
+    from .rig import draw_model_error
+
+    rig = config.rig
+    dipc_plant = registered("dipc")
+    rig.check_for(dipc_plant)
+    std = rig.input_noise(dipc_plant)
+    needs = rig.model_error > 0 or np.any(std > 0)
+    if needs and not isinstance(rng, np.random.Generator):
+        raise field_error(ConfigError, "rng", rng, "a numpy.random.Generator when the rig draws "
+                          "(model_error or input_noise_std > 0)")
+    if rig.model_error > 0:
+        if plant != model:
+            raise field_error(ConfigError, "rig.model_error", rig.model_error,
+                              "0 when the simulated plant is given (the error is drawn about the model)")
+        plant = draw_model_error(model, rig.model_error, rng)
+    un = rng.standard_normal((n + 1, 2)) * std if np.any(std > 0) else None
+    cfg = rig.config(dipc_plant, config.dt, config.substeps, config.delay)
+    return (cfg, model.as_array(), un), plant
+
+
+def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None):
     """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
     from . import loop
     from .core.registry import plant as registered
 
     dipc_plant = registered("dipc")
     box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})
+    rc, pe, un = rig_run if rig_run is not None else (None, None, None)
     r = loop.run(dipc_plant, plant.as_array(), kernels, s0, n, config.dt,
                  config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
-                 config.record_every)
+                 config.record_every, rig=rc, model_array=pe, input_noise=un)
     return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
 
 

@@ -16,6 +16,7 @@ left to the issue that profiles it. Any other TOML file of this form is a box to
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from dataclasses import dataclass, field
@@ -31,7 +32,7 @@ from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
 
 HERE = Path(__file__).parent
-TOP_KEYS = ("description", "duration", "initial_state", "sim", "benchmark")
+TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "controller", "benchmark")
 BENCHMARK_KEYS = ("starts", "random_th1", "random_th2")
 #: the default ranges of the random starts' link angles [rad] (a box's [benchmark] may narrow
 #: them): a full turn about the upright, so that θ1 − π/2 of a start is its distance from upright
@@ -61,6 +62,8 @@ class Box:
     source: str
     description: str = ""
     sim: dict = field(default_factory=dict)
+    rig: dict = field(default_factory=dict)
+    controller: dict = field(default_factory=dict)
     duration: float | None = None
     initial_state: tuple | None = None
     starts: tuple = DEFAULT_STARTS
@@ -71,6 +74,8 @@ class Box:
         """The box as dotted scenario keys (``{"sim.u1_max": 22.3, …}``) for
         :meth:`dipc.Scenario.with_overrides`."""
         over = {f"sim.{k}": v for k, v in self.sim.items()}
+        over.update({f"rig.{k}": v for k, v in self.rig.items()})
+        over.update({f"controller.{k}": v for k, v in self.controller.items()})
         if self.duration is not None:
             over["duration"] = self.duration
         if self.initial_state is not None:
@@ -91,10 +96,27 @@ class Box:
         return {("sim.joint1_limits" if k == "sim.th1_limits" else k): v for k, v in over.items()}
 
     def sim_config(self):
-        """The box's limits as a :class:`dipc.SimConfig` (the other settings at their defaults)."""
+        """The box's limits (and rig) as a :class:`dipc.SimConfig` (the other settings at
+        their defaults)."""
+        from ..rig import from_table
         from ..scenario import _sim
 
-        return _sim(dict(self.sim))
+        s = _sim(dict(self.sim))
+        return dataclasses.replace(s, rig=from_table(dict(self.rig))) if self.rig else s
+
+    def batch_overrides(self) -> dict:
+        """The box as keyword arguments of :func:`dipc.simulate_many` (the paper's pair): its
+        ``[sim]`` limits, its rig as a :class:`dipc.rig.Rig`, its ``[controller]`` settings."""
+        s = self.sim_config()
+        out = {k: getattr(s, k) for k in self.sim}
+        if self.rig:
+            out["rig"] = s.rig
+        if self.controller:
+            from ..scenario import _controller
+
+            cfg = _controller(dict(self.controller))
+            out.update({k: getattr(cfg, k) for k in self.controller})
+        return out
 
     def limits(self) -> dict:
         """The limits that matter to a benchmark row: u1_max, u2_max, rail, th1_limits."""
@@ -115,6 +137,8 @@ class Box:
         lo, hi = lim["th1_limits"]
         if math.isfinite(lo) or math.isfinite(hi):
             parts.append(f"θ1 ∈ [{lo:.4g}, {hi:.4g}] rad")
+        if self.rig:
+            parts.append("rig: " + self.sim_config().rig.text())
         return ", ".join(parts) or "no limits"
 
 
@@ -170,6 +194,19 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
     except DipcError as exc:
         raise ConfigError(str(exc)) from None
     kw["sim"] = dict(sim)
+    if "rig" in data:
+        from ..rig import from_table
+
+        from_table(data["rig"])   # every key and value checked
+        kw["rig"] = dict(data["rig"])
+    if "controller" in data:
+        from ..scenario import _controller
+
+        try:
+            _controller(dict(data["controller"]))
+        except DipcError as exc:
+            raise ConfigError(str(exc)) from None
+        kw["controller"] = dict(data["controller"])
     if "duration" in data:
         d = _number("duration", data["duration"])
         if not (math.isfinite(d) and d > 0):

@@ -26,6 +26,11 @@ def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
     parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
     lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
              "state_tuple, store_input"]
+    if has_friction(plant_kernels):
+        lines.append(f"from {plant_kernels} import friction_tuple, rk4_step_friction")
+    else:   # a plant without the rig's friction kernels (dipc.rig refuses friction for it)
+        lines.append("from dipc.loop._estimator import no_friction_tuple as friction_tuple")
+        lines.append("from dipc.loop._estimator import no_friction_step as rk4_step_friction")
     for (mod, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
         lines.append(f"from {mod} import {name} as {alias}")
     # the controller's context, unpacked once before the first sample (see the template)
@@ -37,6 +42,13 @@ def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
     tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
     return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
                   [plant_kernels, *(m for m, _ in parts)])
+
+
+def has_friction(plant_kernels: str) -> bool:
+    """Whether a plant's kernel module has the rig's friction kernels (``friction_tuple``,
+    ``rk4_step_friction``; the shipped plants have them, a plant of one's own may not)."""
+    mod = importlib.import_module(plant_kernels)
+    return hasattr(mod, "rk4_step_friction") and hasattr(mod, "friction_tuple")
 
 
 def loop_module(plant_kernels: str, ctrl):
@@ -62,7 +74,8 @@ def realtime_module(plant_kernels: str, ctrl):
     if mod is None:
         importlib.import_module(plant_kernels)
         parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
-        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, state_tuple"]
+        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, "
+                 "rk4_step, state_tuple"]
         for (m, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
             lines.append(f"from {m} import {name} as {alias}")
         tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
@@ -87,13 +100,26 @@ def _spec_arrays(plant):
 _specs: dict[int, tuple] = {}
 
 
+def no_rig(plant):
+    """The rig configuration of a run without one (:meth:`dipc.rig.Rig.config` of ``Rig()``)."""
+    import numpy as np
+
+    from ..rig import blocks
+
+    return np.zeros(blocks(plant.n_state // 2, plant.n_input)["size"])
+
+
 def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u_max, box,
-        noise, delay: int = 0, record_every: int = 1, record: bool = True) -> dict:
+        noise, delay: int = 0, record_every: int = 1, record: bool = True, rig=None,
+        model_array=None, input_noise=None) -> dict:
     """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``.
 
     ``u_max`` one limit per input, ``box`` = (lo, hi, why) from :meth:`Plant.box`, ``noise`` an
-    (n_steps + 1, n) array or zero rows. Returns the record (``t``, ``states``, ``inputs``,
-    ``modes``), the peaks, the final state and the metrics (see the template's ``run``).
+    (n_steps + 1, n) array or zero rows. ``rig`` a rig configuration (:meth:`dipc.rig.Rig.
+    config`; None: none), ``model_array`` its estimator's model parameters (default: the
+    plant's), ``input_noise`` the actuators' noise, (n_steps + 1, m) or None. Returns the
+    record (``t``, ``states``, ``inputs``, ``modes``), the peaks, the final state and the
+    metrics (see the template's ``run``).
     """
     import numpy as np
 
@@ -111,10 +137,13 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     cmet = block[m + 3 * n + mod.N_SCALARS:]
     target, tol, angle, act = _spec_arrays(plant)
     lo, hi, why = box
+    rc = no_rig(plant) if rig is None else np.asarray(rig, dtype=float)
+    pe = params_array if model_array is None else np.asarray(model_array, dtype=float)
+    un = np.zeros((0, m)) if input_noise is None else np.asarray(input_noise, dtype=float)
     nrec = mod.run(params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
                    float(dt), int(substeps), np.asarray(u_max, dtype=float), lo, hi, why, target,
                    tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots,
-                   noise, int(delay),
+                   noise, int(delay), rc, pe, un,
                    int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
                    final, scal, cmet)
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
@@ -127,13 +156,16 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
 
 
 def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_max, lo, hi, why,
-              noise_std, seeds, delay, record_every: int | None = None) -> dict:
+              noise_std, seeds, delay, record_every: int | None = None, rigs=None,
+              model_rows=None, input_noise_std=None) -> dict:
     """Many runs of one (plant, controller kernels) pair in parallel (numba ``prange``).
 
     Every argument but ``plant``, ``ctrl`` (a CompiledController whose kernels, memory size and
     slots all runs share), ``why`` and ``record_every`` has one row per run: ``configs`` the
     packed controller configurations, ``params_rows`` the simulated plants' parameters.
-    ``record_every=k`` also records every k-th sample of each run (NaN-padded).
+    ``record_every=k`` also records every k-th sample of each run (NaN-padded). ``rigs`` the
+    rig configurations (a row per run; None: none), ``model_rows`` the estimators' models
+    (default: the simulated plants), ``input_noise_std`` the actuators' noise σ (runs × m).
     """
     import numpy as np
 
@@ -154,10 +186,13 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     slots = ctrl.metric_slots()
     cmet = np.empty((runs, slots.shape[0]))
     target, tol, angle, act = _spec_arrays(plant)
+    rc = np.tile(no_rig(plant), (runs, 1)) if rigs is None else np.ascontiguousarray(rigs, dtype=float)
+    pe = params_rows if model_rows is None else np.ascontiguousarray(model_rows, dtype=float)
+    un = np.zeros((runs, m)) if input_noise_std is None else np.ascontiguousarray(input_noise_std, dtype=float)
     mod.run_batch(params_rows, configs, ctrl.memory_size, s0, n_steps, dt, substeps, u_max, lo,
                   hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode,
                   ctrl.stop_slot, slots,
-                  noise_std, seeds, delay, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
+                  noise_std, seeds, delay, rc, pe, un, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
                   peak_before, final, scal, cmet)
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),

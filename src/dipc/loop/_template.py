@@ -19,8 +19,9 @@ What a pair supplies (see ``docs/architecture.md``):
   of a tuple of arrays every sample, or a wrapper kernel between the loop and the controller,
   costs reference counting on every array passed (each 1.5× the whole loop's time).
 
-Saturation, the state box (rail, joint limits), measurement delay and noise, recording and the
-metrics every run reports live here, once.
+Saturation, the state box (rail, joint limits), measurement delay and noise, the rig's sensors,
+estimator, actuators and friction (:mod:`dipc.rig`), recording and the metrics every run
+reports live here, once.
 """
 
 import math
@@ -29,9 +30,11 @@ import numpy as np
 
 from dipc._jit import njit, prange
 from dipc._physics import FAST, wrap_angle
+from dipc.loop._estimator import estimate, push_command
+from dipc.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_LAG, RC_ON, RC_QUANT
 
 # BINDINGS
-from dipc.plants._dipc_kernels import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, state_tuple, store_input
+from dipc.plants._dipc_kernels import N_INPUT, N_STATE, friction_tuple, input_tuple, param_tuple, rk4_step, rk4_step_friction, state_tuple, store_input
 from dipc.controllers._albahkali_kernels import prepare as ctrl_prepare
 from dipc.controllers._albahkali_kernels import reset as ctrl_reset
 from dipc.controllers._albahkali_kernels import step as ctrl_step
@@ -58,8 +61,8 @@ def _settled(s, target, tol, angle):
 
 @njit(**FAST)
 def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
-        mode_slot, catch_mode, stop_slot, cslots, noise, delay, record_every, out_t, out_s,
-        out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
+        mode_slot, catch_mode, stop_slot, cslots, noise, delay, rc, pe, unoise, record_every,
+        out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
     """One run: plant and controller sampled every ``dt`` with a zero-order hold.
 
     The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
@@ -67,6 +70,11 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     held over ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with
     reason ``why[j]``; a controller that sets ``mem[stop_slot]`` ends it with R_STOPPED (after
     that sample). Every ``record_every``-th sample goes to ``out_*`` (zero rows: none).
+    ``rc`` is the rig's configuration (:meth:`dipc.rig.Rig.config`; ``rc[RC_ON] == 0``: no
+    rig), ``pe`` the estimator's model parameters, ``unoise`` the actuators' noise (an
+    (n_steps + 1, m) array, or zero rows): with a rig the controller sees the estimate of the
+    encoders' state, its command acts ``compute_delay`` samples later through the actuators'
+    lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
     Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
     ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
     ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
@@ -84,8 +92,26 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     y = np.empty(n)
     u = np.zeros(m)
     s = state_tuple(s0)  # the state as a tuple of floats: registers, in the integrator too
-    measured = delay > 0 or noise.shape[0] > 0
+    rig = rc[RC_ON] > 0.0
+    measured = delay > 0 or noise.shape[0] > 0 or rig
     use_noise = noise.shape[0] > 0
+    # the rig (all unused without one): estimator memory, its model, the actuators' state
+    nq = n // 2
+    quant = rig and rc[RC_QUANT] > 0.0
+    lagged = rig and rc[RC_LAG] > 0.0
+    rubbing = rig and rc[RC_FRICTION] > 0.0
+    dcomp = int(rc[RC_DC]) if rig else 0
+    use_unoise = unoise.shape[0] > 0
+    em = np.zeros(2 + n + nq + (int(rc[RC_DM]) + dcomp + 1) * m if rig else 1)
+    ubuf = np.zeros(m)
+    ua = np.zeros(m)
+    ul = np.zeros(m)
+    yest = np.empty(n)
+    pte = param_tuple(pe) if rig else pt
+    res = rc[RC_HEAD:RC_HEAD + nq]
+    lag_k = rc[RC_HEAD + 3 * nq:RC_HEAD + 3 * nq + m]
+    ft = friction_tuple(rc[RC_HEAD + 3 * nq + m:RC_HEAD + 5 * nq + m]) if rig else friction_tuple(
+        np.zeros(2 * nq))
     rec = out_t.shape[0] > 0
     # the box with its infinite bounds made the largest finite floats, as registers: one test
     # per entry on every sample (false for NaN and ±inf too); the reason only on the way out
@@ -93,7 +119,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     bhi = state_tuple(np.minimum(hi, BIG))
     # a run that records every sample (dipc.simulate): its peaks and work are read off the
     # record after the loop, in one pass, instead of on every sample
-    whole = rec and record_every == 1 and out_t.shape[0] >= n_steps + 2
+    whole = rec and record_every == 1 and out_t.shape[0] >= n_steps + 2 and not rig
     for i in range(m):
         peak_u[i] = 0.0
     for j in range(n):
@@ -118,7 +144,15 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
                 y[j] = hist[r, j]
                 if use_noise:
                     y[j] += noise[k, j]
-            yt = state_tuple(y)
+            if rig:
+                if quant:  # encoders: each position rounded to its count
+                    for c in range(nq):
+                        if res[c] > 0.0:
+                            y[2 * c] = res[c] * math.floor(y[2 * c] / res[c] + 0.5)
+                estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)
+                yt = state_tuple(yest)
+            else:
+                yt = state_tuple(y)
         else:
             yt = s
         if not whole:
@@ -147,6 +181,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
             if not math.isfinite(v):
                 reason = R_NON_FINITE
             u[i] = v
+        if rig:
+            push_command(em, rc, k, input_tuple(u), n)
         if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
             out_t[nrec] = t
             for j in range(n):
@@ -163,11 +199,33 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
             reason = R_STOPPED
         if k >= n_steps or reason != R_DURATION:
             break
-        ut = input_tuple(u)
         old = s
-        for _ in range(substeps):
-            s = rk4_step(pt, s, ut, h)
-        if not whole:
+        if rig:  # the command of ``compute_delay`` samples ago, through the actuators
+            j = k - dcomp
+            for i in range(m):
+                ubuf[i] = em[2 + n + nq + (j % (int(rc[RC_DM]) + dcomp + 1)) * m + i] if j >= 0 else 0.0
+            w = 0.0
+            for _ in range(substeps):
+                for i in range(m):
+                    if lagged:
+                        ul[i] += lag_k[i] * (ubuf[i] - ul[i])
+                    else:
+                        ul[i] = ubuf[i]
+                    ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
+                ut = input_tuple(ua)
+                before = s
+                if rubbing:
+                    s = rk4_step_friction(pt, s, ut, ft, h)
+                else:
+                    s = rk4_step(pt, s, ut, h)
+                for i in range(m):
+                    w += abs(ua[i] * (s[act[i]] - before[act[i]]))
+            work += w
+        else:
+            ut = input_tuple(u)
+            for _ in range(substeps):
+                s = rk4_step(pt, s, ut, h)
+        if not whole and not rig:
             w = 0.0
             for i in range(m):
                 w += abs(u[i] * (s[act[i]] - old[act[i]]))
@@ -241,13 +299,15 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
 @njit(parallel=True, **FAST)
 def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
               angle, act, mode_slot, catch_mode, stop_slot, cslots, noise_std, seeds, delay,
-              record_every,
+              rc, pe, unoise_std, record_every,
               out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
     """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
 
     Each run's noise is drawn from numba's per-thread generator seeded with ``seeds[i]`` (so a
     run is reproducible whatever thread runs it): ``noise_std[i, j]`` times a standard normal,
-    sample by sample, entry by entry.
+    sample by sample, entry by entry; then the actuators' noise, ``unoise_std[i, k]`` times a
+    standard normal, from the same generator. ``rc`` and ``pe`` have a row per run (the rig's
+    configuration and the estimator's model).
     """
     n = N_STATE
     for i in prange(s0.shape[0]):
@@ -264,16 +324,28 @@ def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, t
         for j in range(n):
             if noise_std[i, j] > 0.0:
                 any_noise = True
-        if any_noise:
+        any_unoise = False
+        for j in range(N_INPUT):
+            if unoise_std[i, j] > 0.0:
+                any_unoise = True
+        if any_noise or any_unoise:
             np.random.seed(seeds[i])  # noqa: NPY002
+        if any_noise:
             noise = np.empty((n_steps[i] + 1, n))
             for k in range(n_steps[i] + 1):
                 for j in range(n):
                     noise[k, j] = np.random.standard_normal() * noise_std[i, j]  # noqa: NPY002
         else:
             noise = np.zeros((0, n))
+        if any_unoise:
+            unoise = np.empty((n_steps[i] + 1, N_INPUT))
+            for k in range(n_steps[i] + 1):
+                for j in range(N_INPUT):
+                    unoise[k, j] = np.random.standard_normal() * unoise_std[i, j]  # noqa: NPY002
+        else:
+            unoise = np.zeros((0, N_INPUT))
         run(pl, cf, mem, s0[i], n_steps[i], dt[i], substeps[i], um, lo_i, hi_i, why, target,
             tol, angle, act, mode_slot, catch_mode, stop_slot, cslots, noise, delay[i],
-            record_every,
+            rc[i].copy(), pe[i].copy(), unoise, record_every,
             out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
             final[i], scal[i], cmetrics[i])

@@ -62,3 +62,52 @@ def positions(p, s):
     s1, c1, s2, c2, s12, c12 = ph.trig(s[2], s[4])
     x1, y1 = s[0] + p[ph.L1] * c1, p[ph.L1] * s1
     return s[0], 0.0, x1, y1, x1 + p[ph.L2] * c12, y1 + p[ph.L2] * s12
+
+
+N_Q = 3
+
+
+@njit(**INLINE)
+def friction_tuple(a):
+    """The rig's friction array (Coulomb, viscous per coordinate x, θ1, θ2) as a tuple."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5])
+
+
+@njit(**INLINE)
+def _deriv_friction(p, s, u, f):
+    """:func:`deriv` with the rig's friction at every coordinate (``f`` = (c, b) per coordinate,
+    :func:`dipc._physics.friction`): generalized forces on x, θ1 and θ2 (θ2 relative: a torque
+    at joint 2), eq. (1) with them on the right-hand side."""
+    tr = ph.trig(s[2], s[4])
+    xd, t1d, t2d = s[1], s[3], s[5]
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries_trig(p, tr)
+    b1, b2, b3 = ph.bias_entries_trig(p, tr, t1d, t2d)
+    g2, g3 = ph.gravity_entries_trig(p, tr)
+    z1, z2, z3 = ph.solve_mass(a11, a12, a13, a22, a23, a33,
+                               u[0] - p[ph.B0] * xd - b1 - ph.friction(f[0], f[1], xd),
+                               u[1] - b2 - g2 - ph.friction(f[2], f[3], t1d),
+                               -b3 - g3 - ph.friction(f[4], f[5], t2d))
+    return (xd, z1, t1d, z2, t2d, z3)
+
+
+@njit(**INLINE)
+def rk4_step_friction(p, s, u, f, h):
+    """One RK4 step of length ``h`` with the inputs held and the rig's friction ``f``."""
+    hh = 0.5 * h
+    k1 = _deriv_friction(p, s, u, f)
+    s2 = (s[0] + hh * k1[0], s[1] + hh * k1[1], s[2] + hh * k1[2], s[3] + hh * k1[3],
+          s[4] + hh * k1[4], s[5] + hh * k1[5])
+    k2 = _deriv_friction(p, s2, u, f)
+    s3 = (s[0] + hh * k2[0], s[1] + hh * k2[1], s[2] + hh * k2[2], s[3] + hh * k2[3],
+          s[4] + hh * k2[4], s[5] + hh * k2[5])
+    k3 = _deriv_friction(p, s3, u, f)
+    s4 = (s[0] + h * k3[0], s[1] + h * k3[1], s[2] + h * k3[2], s[3] + h * k3[3],
+          s[4] + h * k3[4], s[5] + h * k3[5])
+    k4 = _deriv_friction(p, s4, u, f)
+    h6 = h / 6.0
+    return (s[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            s[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            s[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            s[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            s[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            s[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]))

@@ -243,7 +243,7 @@ def _module(ch: Chain) -> str:
                f"coordinates {act}.\n\n"
                "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u."
                '\n"""')
-    out.append("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, sincos\n\n"
+    out.append("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
                f"NAME = {_q(ch.name)}\n"
                f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
                f"STATE_NAMES = {_tuple(_q(f) for f in ch.state_names)}\n"
@@ -273,42 +273,61 @@ def _module(ch: Chain) -> str:
                        "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
                        em.lines, opts="INLINE"))
 
-    # deriv: M and h from mass_bias (written once, inlined), then the solve
-    em = _Emitter(pr)
-    em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
-            "mass_bias(p, s)")
+    # deriv: M and h from mass_bias (written once, inlined), then the solve; the same with the
+    # rig's friction (dipc.rig) at every coordinate, a generalized force −friction(c, b, q̇)
     cols = [i for i, a in enumerate(ch.actuated) if a]
-    rhs = []
-    for i in range(n):
-        rhs.append(f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}")
-    for i, nm in enumerate(ch.state_names):
-        if nm.endswith("d") and not any(ln.startswith(f"    {nm} = ") for ln in em.lines):
-            em.line(f"{nm} = s[{i}]")
-    acc = _solve_lines(em, n, rhs)
-    res = []
-    for i, q in enumerate(ch.coordinates):
-        res += [q + "d", acc[i]]
-    em.line("return " + _tuple(res))
+
+    def deriv_body(with_friction: bool) -> list[str]:
+        em = _Emitter(pr)
+        em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
+                "mass_bias(p, s)")
+        for i, nm in enumerate(ch.state_names):
+            if nm.endswith("d") and not any(ln.startswith(f"    {nm} = ") for ln in em.lines):
+                em.line(f"{nm} = s[{i}]")
+        rhs = []
+        for i in range(n):
+            r = f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}"
+            if with_friction:
+                r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
+            rhs.append(r)
+        acc = _solve_lines(em, n, rhs)
+        res = []
+        for i, q in enumerate(ch.coordinates):
+            res += [q + "d", acc[i]]
+        em.line("return " + _tuple(res))
+        return em.lines
+
     out.append(_kernel("_deriv", "p, s, u",
                        ":func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`).",
-                       em.lines, opts="INLINE"))
+                       deriv_body(False), opts="INLINE"))
     out.append(_kernel("deriv", "p, s, u",
                        "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
                        ["    return _deriv(p, s, u)"]))
+    out.append(_kernel("friction_tuple", "a",
+                       "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
+                       [f"    return {items('a', 2 * n)}"], opts="INLINE"))
+    out.append(_kernel("_deriv_friction", "p, s, u, f",
+                       ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
+                       "(dipc._physics.friction) on the right-hand side.",
+                       deriv_body(True), opts="INLINE"))
 
-    # rk4_step
-    em = _Emitter(pr)
-    em.line("hh = 0.5*h")
-    em.line("k1 = _deriv(p, s, u)")
-    for k, (w, src) in enumerate((("hh", "k1"), ("hh", "k2"), ("h", "k3")), start=2):
-        em.line(f"s{k} = " + _tuple(f"s[{i}] + {w}*{src}[{i}]" for i in range(ns)))
-        em.line(f"k{k} = _deriv(p, s{k}, u)")
-    em.line("h6 = h/6.0")
-    em.line("return " + _tuple(f"s[{i}] + h6*(k1[{i}] + 2.0*k2[{i}] + 2.0*k3[{i}] + k4[{i}])"
-                               for i in range(ns)))
-    out.append(_kernel("rk4_step", "p, s, u, h",
-                       "One classical Runge–Kutta step of length h with the input u held.",
-                       em.lines))
+    # rk4_step (and the same with friction)
+    for name, call, args, doc in (
+            ("rk4_step", "_deriv(p, {}, u)", "p, s, u, h",
+             "One classical Runge–Kutta step of length h with the input u held."),
+            ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
+             "One classical Runge–Kutta step of length h with the input u held and the rig's "
+             "friction f.")):
+        em = _Emitter(pr)
+        em.line("hh = 0.5*h")
+        em.line("k1 = " + call.format("s"))
+        for k, (w, src) in enumerate((("hh", "k1"), ("hh", "k2"), ("h", "k3")), start=2):
+            em.line(f"s{k} = " + _tuple(f"s[{i}] + {w}*{src}[{i}]" for i in range(ns)))
+            em.line(f"k{k} = " + call.format(f"s{k}"))
+        em.line("h6 = h/6.0")
+        em.line("return " + _tuple(f"s[{i}] + h6*(k1[{i}] + 2.0*k2[{i}] + 2.0*k3[{i}] + k4[{i}])"
+                                   for i in range(ns)))
+        out.append(_kernel(name, args, doc, em.lines, opts="FAST" if name == "rk4_step" else "INLINE"))
 
     # energy
     exprs = _prepare(d, [d.T, d.V])

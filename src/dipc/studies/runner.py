@@ -355,7 +355,7 @@ def run_chunk(task: dict) -> dict:
     metrics = tuple(task["metrics"])
     with _LOCK:
         res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                            threads=task.get("threads"), **ov)
+                            threads=task.get("threads"), profile=task.get("profile"), **ov)
     out = {"run": np.asarray(cols["run"], dtype=np.int64)}
     for m in metrics:
         if m == "final_state":

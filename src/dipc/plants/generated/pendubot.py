@@ -6,7 +6,7 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 
 from dipc._jit import njit
-from dipc._physics import FAST, INLINE, sincos
+from dipc._physics import FAST, INLINE, friction, sincos
 
 NAME = "pendubot"
 PARAM_FIELDS = ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g")
@@ -102,6 +102,31 @@ def deriv(p, s, u):
     return _deriv(p, s, u)
 
 
+@njit(**INLINE)
+def friction_tuple(a):
+    """The rig's friction array (Coulomb, viscous per coordinate) as a tuple."""
+    return (a[0], a[1], a[2], a[3])
+
+
+@njit(**INLINE)
+def _deriv_friction(p, s, u, f):
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    (M00, M01, M11), (H0, H1) = mass_bias(p, s)
+    th1d = s[1]
+    th2d = s[3]
+    D0 = M00
+    iD0 = 1.0/D0
+    L10 = M01*iD0
+    E10 = L10*D0
+    D1 = M11 - L10*E10
+    iD1 = 1.0/D1
+    y0 = u[0] - H0 - friction(f[0], f[1], th1d)
+    y1 = -H1 - friction(f[2], f[3], th2d) - L10*y0
+    a1 = y1*iD1
+    a0 = y0*iD0 - L10*a1
+    return (th1d, a0, th2d, a1)
+
+
 @njit(**FAST)
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
@@ -113,6 +138,21 @@ def rk4_step(p, s, u, h):
     k3 = _deriv(p, s3, u)
     s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3])
     k4 = _deriv(p, s4, u)
+    h6 = h/6.0
+    return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
+
+
+@njit(**INLINE)
+def rk4_step_friction(p, s, u, f, h):
+    """One classical Runge–Kutta step of length h with the input u held and the rig's friction f."""
+    hh = 0.5*h
+    k1 = _deriv_friction(p, s, u, f)
+    s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3])
+    k2 = _deriv_friction(p, s2, u, f)
+    s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3])
+    k3 = _deriv_friction(p, s3, u, f)
+    s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3])
+    k4 = _deriv_friction(p, s4, u, f)
     h6 = h/6.0
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
 

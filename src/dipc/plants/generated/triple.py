@@ -6,7 +6,7 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 
 from dipc._jit import njit
-from dipc._physics import FAST, INLINE, sincos
+from dipc._physics import FAST, INLINE, friction, sincos
 
 NAME = "triple"
 PARAM_FIELDS = ("m0", "m1", "m2", "m3", "l1", "l2", "l3", "d1", "d2", "d3", "I1", "I2", "I3", "g", "b0")
@@ -168,6 +168,51 @@ def deriv(p, s, u):
     return _deriv(p, s, u)
 
 
+@njit(**INLINE)
+def friction_tuple(a):
+    """The rig's friction array (Coulomb, viscous per coordinate) as a tuple."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7])
+
+
+@njit(**INLINE)
+def _deriv_friction(p, s, u, f):
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    (M00, M01, M02, M03, M11, M12, M13, M22, M23, M33), (H0, H1, H2, H3) = mass_bias(p, s)
+    xd = s[1]
+    th1d = s[3]
+    th2d = s[5]
+    th3d = s[7]
+    D0 = M00
+    iD0 = 1.0/D0
+    L10 = M01*iD0
+    L20 = M02*iD0
+    L30 = M03*iD0
+    E10 = L10*D0
+    D1 = M11 - L10*E10
+    iD1 = 1.0/D1
+    L21 = (M12 - L20*E10)*iD1
+    L31 = (M13 - L30*E10)*iD1
+    E20 = L20*D0
+    E21 = L21*D1
+    D2 = M22 - L20*E20 - L21*E21
+    iD2 = 1.0/D2
+    L32 = (M23 - L30*E20 - L31*E21)*iD2
+    E30 = L30*D0
+    E31 = L31*D1
+    E32 = L32*D2
+    D3 = M33 - L30*E30 - L31*E31 - L32*E32
+    iD3 = 1.0/D3
+    y0 = u[0] - H0 - friction(f[0], f[1], xd)
+    y1 = u[1] - H1 - friction(f[2], f[3], th1d) - L10*y0
+    y2 = u[2] - H2 - friction(f[4], f[5], th2d) - L20*y0 - L21*y1
+    y3 = -H3 - friction(f[6], f[7], th3d) - L30*y0 - L31*y1 - L32*y2
+    a3 = y3*iD3
+    a2 = y2*iD2 - L32*a3
+    a1 = y1*iD1 - L21*a2 - L31*a3
+    a0 = y0*iD0 - L10*a1 - L20*a2 - L30*a3
+    return (xd, a0, th1d, a1, th2d, a2, th3d, a3)
+
+
 @njit(**FAST)
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
@@ -179,6 +224,21 @@ def rk4_step(p, s, u, h):
     k3 = _deriv(p, s3, u)
     s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3], s[4] + h*k3[4], s[5] + h*k3[5], s[6] + h*k3[6], s[7] + h*k3[7])
     k4 = _deriv(p, s4, u)
+    h6 = h/6.0
+    return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]), s[4] + h6*(k1[4] + 2.0*k2[4] + 2.0*k3[4] + k4[4]), s[5] + h6*(k1[5] + 2.0*k2[5] + 2.0*k3[5] + k4[5]), s[6] + h6*(k1[6] + 2.0*k2[6] + 2.0*k3[6] + k4[6]), s[7] + h6*(k1[7] + 2.0*k2[7] + 2.0*k3[7] + k4[7]))
+
+
+@njit(**INLINE)
+def rk4_step_friction(p, s, u, f, h):
+    """One classical Runge–Kutta step of length h with the input u held and the rig's friction f."""
+    hh = 0.5*h
+    k1 = _deriv_friction(p, s, u, f)
+    s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3], s[4] + hh*k1[4], s[5] + hh*k1[5], s[6] + hh*k1[6], s[7] + hh*k1[7])
+    k2 = _deriv_friction(p, s2, u, f)
+    s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3], s[4] + hh*k2[4], s[5] + hh*k2[5], s[6] + hh*k2[6], s[7] + hh*k2[7])
+    k3 = _deriv_friction(p, s3, u, f)
+    s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3], s[4] + h*k3[4], s[5] + h*k3[5], s[6] + h*k3[6], s[7] + h*k3[7])
+    k4 = _deriv_friction(p, s4, u, f)
     h6 = h/6.0
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]), s[4] + h6*(k1[4] + 2.0*k2[4] + 2.0*k3[4] + k4[4]), s[5] + h6*(k1[5] + 2.0*k2[5] + 2.0*k3[5] + k4[5]), s[6] + h6*(k1[6] + 2.0*k2[6] + 2.0*k3[6] + k4[6]), s[7] + h6*(k1[7] + 2.0*k2[7] + 2.0*k3[7] + k4[7]))
 
