@@ -68,7 +68,8 @@ COLUMNS = ("controller", "box", "runs", "success_rate", "swingup_time_median", "
            "max_abs_u1", "max_abs_u2", "max_abs_x", "max_abs_th1_dev", "score", "robustness")
 EXTRA_COLUMNS = ("input_cost_median", "integrated_abs_u1_median", "integrated_abs_u2_median",
                  "smoothness_u1_median", "smoothness_u2_median",
-                 "velocity_cost_median", "step_time_us", "step_time_gross_us", "skipped")
+                 "velocity_cost_median", "step_time_us", "step_time_gross_us",
+                 "solve_time_median", "skipped")
 #: what each column is (the Markdown's legend)
 COLUMN_DOCS = {
     "runs": "runs (starts of the box's set inside its limits)",
@@ -90,6 +91,9 @@ COLUMN_DOCS = {
     "velocity_cost_median": "median Σ q̇ᵀq̇·Δt, successful runs",
     "step_time_us": "median compute time of one control step, the call's overhead taken off [µs]",
     "step_time_gross_us": "the same with the call (dipc.realtime's kernel call from Python) [µs]",
+    "solve_time_median": "median over the starts of the time a planning controller took to "
+                         "solve its plan (its `solve_time` metric; the time of the solve, also "
+                         "when the plan came from its cache) [s]; — for one that plans nothing",
     "skipped": "starts of the set outside the box's limits (not run)",
 }
 #: the bar charts: column → (title, unit)
@@ -220,7 +224,23 @@ def _limits_settings(name: str, lim: dict) -> dict:
         out.update(u1_max=lim["u1_max"], u2_max=lim["u2_max"])
     elif "u_max" in fields:
         out["u_max"] = (lim["u1_max"], lim["u2_max"])
+    if "rail_max" in fields:   # a planner keeps the rail and link 1's range too
+        out["rail_max"] = lim["rail"]
+    if {"th1_min", "th1_max"} <= fields:
+        out.update(th1_min=lim["th1_limits"][0], th1_max=lim["th1_limits"][1])
     return out
+
+
+def _start_settings(name: str, starts) -> dict:
+    """Each run's start as the controller's ``start`` setting, where it declares one (a planner
+    plans from it)."""
+    import dataclasses
+
+    from .core.registry import controller_settings
+
+    cls = controller_settings(name)
+    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+    return {"start": np.asarray(starts, dtype=float)} if "start" in fields else {}
 
 
 def _run_batch(name: str, box: Box, starts, duration: float, seed: int):
@@ -234,6 +254,7 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int):
     own = _limits_settings(name, lim)
     pl = plant("dipc")
     ctrl = runs.build_controller(pl, name, own, control_rate=sim.control_rate)
+    own.update(_start_settings(name, starts))
     if name == "albahkali":   # the paper's pair: its own batch path (and its limits' planning)
         kw = {k: getattr(sim, k) for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail",
                                            "th1_limits", "noise_std", "delay")}
@@ -284,7 +305,8 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
         crit = C.evaluate(traj)
         row = {"start": start, "initial_state": [float(v) for v in starts[i]],
                "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
-               "score": C.score(crit, norms=norms)}
+               "score": C.score(crit, norms=norms),
+               "solve_time": float(r["solve_time"][i]) if "solve_time" in r else math.nan}
         if time_steps:
             ctrl.reset()
             st = C.step_time(ctrl, traj, repeat=2)
@@ -331,8 +353,9 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
                 r = runs.simulate_many_plant(x0, duration, plant="dipc", controller=name, seed=seed,
                                              control_rate=sim.control_rate, substeps=sim.substeps,
                                              u_max=(sim.u1_max, sim.u2_max), rail=sim.rail,
-                                             joint_limits=joints, noise_std=list(sim.noise_std),
-                                             delay=sim.delay, **own, **{f"plant_{p}": values})
+                                                     joint_limits=joints, noise_std=list(sim.noise_std),
+                                             delay=sim.delay, **own, **_start_settings(name, x0),
+                                             **{f"plant_{p}": values})
         out[p] = float(np.mean(r["success"]))
     out["robustness"] = float(np.mean([out[p] for p in ROBUST_PARAMS]))
     return out
@@ -371,6 +394,8 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "velocity_cost_median": _median(rows, "velocity_cost"),
            "step_time_us": 1e6 * _median(rows, "step_time", only_success=False),
            "step_time_gross_us": 1e6 * _median(rows, "step_time_gross", only_success=False),
+           "solve_time_median": _median([r for r in rows if "solve_time" in r], "solve_time",
+                                        only_success=False),
            "skipped": skipped}
     return row
 

@@ -3,7 +3,9 @@
 ``albahkali`` — the paper's impulse–momentum supervisor (DIPC; :class:`dipc.SwingUpController`);
 ``lqr`` — a generic LQR about any equilibrium of any plant (:class:`~dipc.controllers.lqr.LQR`);
 ``energy`` — an energy-based swing-up on collocated partial feedback linearization, then the
-LQR catch (:mod:`~dipc.controllers.energy`); ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
+LQR catch (:mod:`~dipc.controllers.energy`); ``trajopt`` — a swing-up planned by direct
+collocation (CasADi, IPOPT), tracked by a TVLQR, then the LQR (:mod:`~dipc.controllers.trajopt`);
+``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
 controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,
 so the one closed loop of :mod:`dipc.loop` runs it (``simulate``, ``simulate_many``).
@@ -62,6 +64,18 @@ def _energy_settings():
     return EnergySettings
 
 
+def _trajopt(plant, params=None, **settings):
+    from .trajopt import make
+
+    return make(plant, params=params, **settings)
+
+
+def _trajopt_settings():
+    from .trajopt import TrajoptSettings
+
+    return TrajoptSettings
+
+
 def _swingup_config():
     from ..control import SwingUpConfig
 
@@ -83,6 +97,7 @@ def _lqr_settings():
 # settings classes are named by a function, so that a registry lookup imports nothing heavy
 register_controller("albahkali", _albahkali, settings=_swingup_config, plants=("dipc",))
 register_controller("energy", _energy, settings=_energy_settings, plants=("dipc",))
+register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("dipc",))
 register_controller("constant", _constant, settings=_constant_settings)
 register_controller("switch", _switch)
 register_controller("lqr", _lqr, settings=_lqr_settings)

@@ -1,0 +1,531 @@
+"""``trajopt``: a swing-up trajectory of the DIPC by direct collocation, tracked by a
+time-varying LQR and handed to the generic LQR at its end.
+
+The modern form of the method of J. Rubi, A. Rubio and A. Avello, "Swing-Up Control Problem for
+a Self-Erecting Double Inverted Pendulum", *IEE Proc. – Control Theory Appl.* 149(2), March
+2002, pp. 169–175 (the paper's reference [3]): an optimized trajectory tracked by a
+gain-scheduled LQR. Here the trajectory is the solution of a nonlinear program (CasADi, IPOPT)
+and the schedule a TVLQR along it.
+
+The plan (:func:`plan`). Hermite–Simpson collocation in its separated form over ``knots``
+equal intervals of length h = T/knots: states X and inputs U at the knots and at the interval
+midpoints (2·knots + 1 points), with, on each interval [k, k+1] and midpoint m,
+
+    x_{k+1} − x_k − h/6·(f_k + 4·f_m + f_{k+1}) = 0,     x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1}) = 0,
+
+f = ẋ(x, u) of the plant. The dynamics are the project's one description of the plant, the
+SymPy chain of :mod:`dipc.plants.chain` (M(q)·q̈ + h(q, q̇) = B·u), converted expression by
+expression to CasADi (:func:`casadi_dynamics`; tests/test_trajopt.py checks it against the
+plant's numba ``deriv``). Start x_0 = the run's start; end x_P = upright at rest (the angles at
+the multiple of 2π nearest the start) with u_P = 0; the box's limits as bounds: |u1| ≤ u1_max,
+|u2| ≤ u2_max, |x| ≤ rail_max, th1_min ≤ θ1 ≤ th1_max at every point, each tightened by
+``limit_margin`` (0.9: the tracker's feedback needs room — a minimum-time plan on the limits
+themselves leaves it none, and from both the paper's start and hanging its run left the ±0.3 m
+rail within 0.6 s; :func:`plan_limits`). Objective ``effort``:
+minimum ∫ uᵀRu dt (Simpson's rule, R the LQR's input weight) over the fixed ``horizon``;
+``time``: minimum T + effort_weight·∫ uᵀRu dt with T free in (0, ``horizon``] (it needs finite
+input limits: without them a swing-up has no minimum time).
+
+The tracker (:func:`tvlqr`). Along the plan, A(t), B(t) from the plant's linearization
+(:meth:`dipc.core.plant.Plant.linearize`) at each point, linear in t between points; the
+Riccati equation −Ṗ = AᵀP + PA − PBR⁻¹BᵀP + Q integrated backwards from P(T) = the continuous
+LQR's P at upright; K(t) = R⁻¹BᵀP(t). Q and R are the paper's supervisor's (Bryson's rule,
+docs/decisions.md). The compiled step (:mod:`dipc.controllers._trajopt_kernels`) interpolates
+x_ref, u_ref and K linearly between points and applies u_ref + K·(x_ref − y) (angle errors
+wrapped) in mode ``track`` while t < T, then the generic LQR (discrete at the control rate, the
+same Q and R) in mode ``balance``. If the solver finds no plan, the LQR runs from the start
+(mode ``balance`` throughout) and the run's metric ``plan_found`` is 0.
+
+The disk cache (:func:`cache_dir`): one JSON file per plan under a key (SHA-256) of the plant's
+name and parameters, the start, the limits, the settings, the weights and :data:`FORMAT`; a
+second call with the same key loads it and does not solve. The solve time the benchmark reports
+is the one measured when the plan was solved (kept in the file).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+import os
+import time
+import warnings
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.controller import CompiledController
+from ..core.settings import setting
+from ..errors import ConfigError, DipcWarning, field_error
+from ..params import PAPER_START
+from . import _trajopt_kernels as kern
+
+#: the version of the plan files (part of the cache key: a change of the method bumps it)
+FORMAT = 1
+#: what a plan file says it is
+KIND = "dipc trajopt plan"
+OBJECTIVES = ("effort", "time")
+EXTRA = "pip install 'dipc[trajopt]'"
+MODE_NAMES = ("track", "balance")
+
+
+def _require():
+    """(casadi, sympy), or one line naming the extra that installs them."""
+    try:
+        import casadi
+        import sympy
+    except ImportError as exc:
+        raise ConfigError(f"controller 'trajopt' needs casadi and sympy ({exc.name} is missing): "
+                          f"{EXTRA}") from None
+    return casadi, sympy
+
+
+# --------------------------------------------------------------------------- the dynamics
+
+def _to_casadi(expr, env: dict, ca):
+    """A SymPy expression of Add, Mul, Pow, sin, cos, symbols and numbers as a CasADi SX."""
+    import sympy as sp
+
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Number:
+        return float(expr)
+    args = [_to_casadi(a, env, ca) for a in expr.args]
+    if expr.is_Add:
+        out = args[0]
+        for a in args[1:]:
+            out = out + a
+        return out
+    if expr.is_Mul:
+        out = args[0]
+        for a in args[1:]:
+            out = out * a
+        return out
+    if expr.is_Pow:
+        return args[0] ** args[1]
+    if isinstance(expr, sp.sin):
+        return ca.sin(args[0])
+    if isinstance(expr, sp.cos):
+        return ca.cos(args[0])
+    raise NotImplementedError(f"no CasADi form for {type(expr).__name__} in {expr}")
+
+
+@functools.cache
+def casadi_dynamics(chain_name: str = "dipc"):
+    """``f(x, u, p) -> ẋ`` as a CasADi Function, from the SymPy chain of
+    :mod:`dipc.plants.chain` (M·q̈ + h = B·u solved for q̈): the state and the parameters in
+    the chain's order (for the DIPC: the plant's)."""
+    ca, _ = _require()
+    from ..plants.chain import derive, shipped
+
+    d = derive(shipped(chain_name))
+    xs = ca.SX.sym("x", len(d.state))
+    us = ca.SX.sym("u", len(d.u))
+    ps = ca.SX.sym("p", len(d.params))
+    env = {**dict(zip(d.state, [xs[i] for i in range(len(d.state))], strict=True)),
+           **dict(zip(d.u, [us[i] for i in range(len(d.u))], strict=True)),
+           **dict(zip(d.params, [ps[i] for i in range(len(d.params))], strict=True))}
+    nq = len(d.q)
+    m = ca.SX(nq, nq)
+    for i in range(nq):
+        for j in range(nq):
+            m[i, j] = _to_casadi(d.M[i, j], env, ca)
+    rhs = ca.SX(nq, 1)
+    for i in range(nq):
+        v = -_to_casadi(d.h[i], env, ca)
+        for j in range(len(d.u)):
+            if d.B[i, j] != 0:
+                v = v + float(d.B[i, j]) * us[j]
+        rhs[i] = v
+    qdd = ca.solve(m, rhs)
+    xdot = ca.vertcat(*[e for i in range(nq) for e in (xs[2 * i + 1], qdd[i])])
+    return ca.Function("f", [xs, us, ps], [xdot], ["x", "u", "p"], ["xdot"])
+
+
+# --------------------------------------------------------------------------- settings
+
+@dataclass(frozen=True)
+class TrajoptSettings:
+    """The settings of the registry's ``trajopt`` (module docstring). The limits are the box's:
+    the benchmark gives them (``u1_max``, ``u2_max``, ``rail_max``, ``th1_min``, ``th1_max``) and
+    the start of each run (``start``)."""
+
+    objective: str = setting("effort", "", "'effort' (min ∫uᵀRu dt, fixed duration) or 'time' "
+                             "(min T, needs finite u1_max and u2_max)")
+    horizon: float = setting(2.5, "s", "the plan's length (effort) or its upper bound (time)")
+    knots: int = setting(60, "", "Hermite–Simpson intervals (2·knots + 1 points)")
+    effort_weight: float = setting(0.01, "1/(N²·s)", "weight of ∫uᵀRu dt beside T (objective 'time')")
+    u1_max: float = setting(math.inf, "N", "limit on |u1| in the plan (inf: none)")
+    u2_max: float = setting(math.inf, "N·m", "limit on |u2| in the plan (inf: none)")
+    rail_max: float = setting(math.inf, "m", "limit on |x| in the plan (inf: none)")
+    th1_min: float = setting(-math.inf, "rad", "lower limit on θ1 in the plan")
+    th1_max: float = setting(math.inf, "rad", "upper limit on θ1 in the plan")
+    limit_margin: float = setting(0.9, "", "the plan keeps within this share of the input limits, "
+                                  "the rail and the θ1 range (room for the tracker's feedback)")
+    start: tuple = setting(tuple(float(v) for v in PAPER_START), "",
+                           "the state the plan starts from (x, ẋ, θ1, θ̇1, θ2, θ̇2): the run's start")
+    max_iter: int = setting(1000, "", "IPOPT's iteration limit")
+    tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise field_error(ConfigError, "objective", self.objective, "one of " + ", ".join(OBJECTIVES))
+        if not (math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0):
+            raise field_error(ConfigError, "horizon", self.horizon, "a number of seconds in [0.1, 30]")
+        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 1000:
+            raise field_error(ConfigError, "knots", self.knots, "an integer in 4…1000")
+        if not (math.isfinite(self.effort_weight) and self.effort_weight >= 0):
+            raise field_error(ConfigError, "effort_weight", self.effort_weight, "a finite number ≥ 0")
+        for name in ("u1_max", "u2_max", "rail_max"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
+        if not (math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1):
+            raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
+        if not self.th1_min < self.th1_max:
+            raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
+        if len(self.start) != 6 or not all(math.isfinite(v) for v in self.start):
+            raise field_error(ConfigError, "start", self.start, "6 finite numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+        if self.objective == "time" and not (math.isfinite(self.u1_max) and math.isfinite(self.u2_max)):
+            raise field_error(ConfigError, "objective", "time",
+                              "'effort' when u1_max or u2_max is inf (without input limits a "
+                              "swing-up has no minimum time)")
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise field_error(ConfigError, "max_iter", self.max_iter, "an integer ≥ 1")
+        if not (math.isfinite(self.tol) and 0 < self.tol < 1):
+            raise field_error(ConfigError, "tol", self.tol, "a number in (0, 1)")
+
+
+def _weights():
+    from ..control import DEFAULT_Q, DEFAULT_R
+
+    return np.diag(DEFAULT_Q), np.diag(DEFAULT_R)
+
+
+# --------------------------------------------------------------------------- the plan
+
+@dataclass
+class Plan:
+    """A solved (or failed) collocation problem: ``t`` (P,), ``states`` (P, 6), ``inputs``
+    (P, 2) at the points, the length ``T``, ``solved`` (IPOPT converged), ``status`` (IPOPT's
+    return status), ``solve_time`` [s] (building and solving the NLP), ``iterations``,
+    ``cost``, ``key`` (the cache key) and ``loaded`` (read from the cache, not solved)."""
+
+    t: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    T: float
+    solved: bool
+    status: str
+    solve_time: float
+    iterations: int
+    cost: float
+    key: str = ""
+    loaded: bool = False
+
+    def defects(self, params, chain_name: str = "dipc") -> np.ndarray:
+        """The Hermite–Simpson defects of the plan (knots × 12), evaluated again with the
+        CasADi dynamics."""
+        f = casadi_dynamics(chain_name)
+        p = np.asarray(params.as_array(), dtype=float)
+        fx = np.array(f.map(self.t.shape[0])(self.states.T, self.inputs.T, p)).T
+        n = (self.t.shape[0] - 1) // 2
+        h = self.T / n
+        x, out = self.states, []
+        for k in range(n):
+            i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
+            d1 = x[j] - x[i] - h / 6 * (fx[i] + 4 * fx[m] + fx[j])
+            d2 = x[m] - 0.5 * (x[i] + x[j]) - h / 8 * (fx[i] - fx[j])
+            out.append(np.concatenate([d1, d2]))
+        return np.array(out)
+
+
+def end_state(plant, start) -> np.ndarray:
+    """Upright at rest, each angle at the multiple of 2π of the target nearest the start's."""
+    tgt = np.array(plant.state.target, dtype=float)
+    s = np.asarray(start, dtype=float)
+    for i, is_angle in enumerate(plant.state.angles):
+        if is_angle:
+            tgt[i] += 2 * math.pi * round((s[i] - tgt[i]) / (2 * math.pi))
+    return tgt
+
+
+def plan_limits(s: TrajoptSettings) -> dict:
+    """The bounds the plan keeps: ``limit_margin`` times the box's input limits and rail, and
+    the θ1 interval shrunk about its centre by the same factor (a one-sided or no limit stays)."""
+    m = s.limit_margin
+    lo, hi = s.th1_min, s.th1_max
+    if math.isfinite(lo) and math.isfinite(hi):
+        c, w = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        lo, hi = c - m * w, c + m * w
+    return {"u1_max": m * s.u1_max, "u2_max": m * s.u2_max, "rail_max": m * s.rail_max,
+            "th1_min": lo, "th1_max": hi}
+
+
+def _solve(plant, params, s: TrajoptSettings) -> Plan:
+    """The collocation problem of the module docstring, solved with IPOPT."""
+    ca, _ = _require()
+    f = casadi_dynamics(plant.name)
+    _, r = _weights()
+    n = s.knots
+    pts = 2 * n + 1
+    x0 = np.asarray(s.start, dtype=float)
+    xf = end_state(plant, x0)
+    p = np.asarray(params.as_array(), dtype=float)
+    t0 = time.perf_counter()
+    opti = ca.Opti()
+    X = opti.variable(6, pts)
+    U = opti.variable(2, pts)
+    if s.objective == "time":
+        T = opti.variable()
+        opti.subject_to(opti.bounded(0.05 * s.horizon, T, s.horizon))
+        opti.set_initial(T, s.horizon)
+    else:
+        T = s.horizon
+    F = f.map(pts)(X, U, p)
+    h = T / n
+    for k in range(n):
+        i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
+        opti.subject_to(X[:, j] - X[:, i] - h / 6 * (F[:, i] + 4 * F[:, m] + F[:, j]) == 0)
+        opti.subject_to(X[:, m] - 0.5 * (X[:, i] + X[:, j]) - h / 8 * (F[:, i] - F[:, j]) == 0)
+    lu = ca.sum1(U * (np.diag(r)[:, None] * U))   # uᵀRu at every point (R diagonal)
+    w = np.ones(pts)
+    w[1::2] = 4.0
+    w[2:-1:2] = 2.0
+    effort = h / 3 * ca.dot(ca.DM(w), lu.T) / 2   # Simpson over the points spaced h/2
+    opti.minimize(T + s.effort_weight * effort if s.objective == "time" else effort)
+    opti.subject_to(X[:, 0] == x0)
+    opti.subject_to(X[:, -1] == xf)
+    opti.subject_to(U[:, -1] == 0)
+    lim = plan_limits(s)
+    for row, v in ((0, lim["u1_max"]), (1, lim["u2_max"])):
+        if math.isfinite(v):
+            opti.subject_to(opti.bounded(-v, U[row, :], v))
+    # the state bounds from the first point after the start (a start may lie in the margin)
+    if math.isfinite(lim["rail_max"]):
+        opti.subject_to(opti.bounded(-lim["rail_max"], X[0, 1:], lim["rail_max"]))
+    if math.isfinite(lim["th1_min"]):
+        opti.subject_to(X[2, 1:] >= lim["th1_min"])
+    if math.isfinite(lim["th1_max"]):
+        opti.subject_to(X[2, 1:] <= lim["th1_max"])
+    # initial guess: the straight line from start to end, at rest inputs zero
+    a = np.linspace(0.0, 1.0, pts)
+    guess = x0[:, None] * (1 - a) + xf[:, None] * a
+    for q in (0, 2, 4):
+        guess[q + 1] = (xf[q] - x0[q]) / s.horizon
+    opti.set_initial(X, guess)
+    opti.set_initial(U, 0.0)
+    opti.solver("ipopt", {"expand": True, "print_time": False},
+                {"print_level": 0, "sb": "yes", "max_iter": s.max_iter, "tol": s.tol})
+    try:
+        sol = opti.solve()
+        val, stats = sol.value, sol.stats()
+    except RuntimeError:
+        val, stats = opti.debug.value, opti.debug.stats()
+    elapsed = time.perf_counter() - t0
+    big_t = float(val(T)) if s.objective == "time" else float(T)
+    return Plan(t=np.linspace(0.0, big_t, pts), states=np.array(val(X)).T.copy(),
+                inputs=np.array(val(U)).T.copy(), T=big_t, solved=bool(stats.get("success", False)),
+                status=str(stats.get("return_status", "unknown")), solve_time=elapsed,
+                iterations=int(stats.get("iter_count", -1)),
+                cost=float(val(opti.f)))
+
+
+# --------------------------------------------------------------------------- the cache
+
+def cache_dir() -> Path:
+    """``DIPC_TRAJOPT_CACHE``, else ``$XDG_CACHE_HOME/dipc/trajopt`` (``~/.cache`` if unset)."""
+    env = os.environ.get("DIPC_TRAJOPT_CACHE")
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base).expanduser() / "dipc" / "trajopt"
+
+
+def cache_key(plant, params, s: TrajoptSettings) -> str:
+    """SHA-256 of everything that makes a plan (module docstring)."""
+    q, r = _weights()
+    data = {"format": FORMAT, "plant": plant.name,
+            "params": dict(zip(plant.param_fields, [float(v) for v in params.as_array()], strict=True)),
+            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(s).items()},
+            "q": np.diag(q).tolist(), "r": np.diag(r).tolist()}
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+def _cache_file(key: str) -> Path:
+    return cache_dir() / f"plan-{key[:32]}.json"
+
+
+def _plan_json(pl: Plan, gains: np.ndarray, s: TrajoptSettings, plant) -> str:
+    return json.dumps({"kind": KIND, "format": FORMAT, "key": pl.key, "plant": plant.name,
+                       "settings": {k: (list(v) if isinstance(v, tuple) else v)
+                                    for k, v in asdict(s).items()},
+                       "T": pl.T, "solved": pl.solved, "status": pl.status,
+                       "solve_time": pl.solve_time, "iterations": pl.iterations, "cost": pl.cost,
+                       "states": pl.states.tolist(), "inputs": pl.inputs.tolist(),
+                       "gains": gains.tolist()}, indent=0) + "\n"
+
+
+def _load(path: Path, key: str, pts: int):
+    """(plan, gains) from a cache file, or raise ValueError saying what is wrong with it."""
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict) or data.get("kind") != KIND:
+        raise ValueError("not a trajopt plan")
+    if data.get("format") != FORMAT or data.get("key") != key:
+        raise ValueError("a plan of another key or format")
+    x = np.asarray(data["states"], dtype=float)
+    u = np.asarray(data["inputs"], dtype=float)
+    k = np.asarray(data["gains"], dtype=float)
+    big_t = float(data["T"])
+    if x.shape != (pts, 6) or u.shape != (pts, 2) or k.shape != (pts, 2, 6):
+        raise ValueError("arrays of the wrong shape")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and np.all(np.isfinite(k))
+            and math.isfinite(big_t) and big_t > 0):
+        raise ValueError("non-finite values")
+    pl = Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, T=big_t,
+              solved=bool(data["solved"]), status=str(data["status"]),
+              solve_time=float(data["solve_time"]), iterations=int(data["iterations"]),
+              cost=float(data["cost"]), key=key, loaded=True)
+    return pl, k
+
+
+def planned(plant, params, s: TrajoptSettings):
+    """(plan, TVLQR gains (P, 2, 6)) from the cache, or solved and cached."""
+    key = cache_key(plant, params, s)
+    path = _cache_file(key)
+    pts = 2 * s.knots + 1
+    damaged = False
+    if path.is_file():
+        try:
+            return _load(path, key, pts)
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            damaged = True
+            warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
+                          "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
+    pl = _solve(plant, params, s)
+    pl.key = key
+    gains = tvlqr(plant, params, pl)
+    if not damaged and not path.exists():
+        _store(path, _plan_json(pl, gains, s, plant))
+    return pl, gains
+
+
+def _store(path: Path, text: str) -> None:
+    """Write a new cache file atomically (never over an existing file); a cache that cannot be
+    written is a warning, not an error."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        try:
+            os.link(tmp, path)   # fails if the file appeared meanwhile: never overwritten
+        except FileExistsError:
+            pass
+        finally:
+            tmp.unlink()
+    except OSError as exc:
+        warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning, stacklevel=3)
+
+
+# --------------------------------------------------------------------------- the tracker
+
+def tvlqr(plant, params, pl: Plan) -> np.ndarray:
+    """K(t) (P × 2 × 6) at the plan's points: the Riccati equation backwards from the
+    continuous LQR's P at upright, A and B from the plant's linearization along the plan."""
+    import scipy.integrate
+    import scipy.linalg
+
+    q, r = _weights()
+    ri = np.linalg.inv(r)
+    ab = [plant.linearize(x, u, params) for x, u in zip(pl.states, pl.inputs, strict=True)]
+    a_pts = np.array([a for a, _ in ab])
+    b_pts = np.array([b for _, b in ab])
+    a_up, b_up = plant.linearize(plant.state.target, None, params)
+    p_end = scipy.linalg.solve_continuous_are(a_up, b_up, q, r)
+    t = pl.t
+
+    def interp(arr, tt):
+        tt = min(max(tt, 0.0), t[-1])
+        i = min(int(tt / t[-1] * (len(t) - 1)), len(t) - 2)
+        w = (tt - t[i]) / (t[i + 1] - t[i])
+        return (1 - w) * arr[i] + w * arr[i + 1]
+
+    def rhs(tt, pv):
+        p = pv.reshape(6, 6)
+        a, b = interp(a_pts, tt), interp(b_pts, tt)
+        dp = -(a.T @ p + p @ a - p @ b @ ri @ b.T @ p + q)
+        return (0.5 * (dp + dp.T)).ravel()
+
+    sol = scipy.integrate.solve_ivp(rhs, (t[-1], 0.0), p_end.ravel(), t_eval=t[::-1],
+                                    rtol=1e-8, atol=1e-8, max_step=(t[1] - t[0]))
+    if not sol.success or sol.y.shape[1] != len(t):
+        raise ConfigError(f"trajopt: the TVLQR's Riccati equation did not integrate ({sol.message})")
+    ps = sol.y.T[::-1].reshape(-1, 6, 6)
+    return np.array([ri @ b.T @ p for b, p in zip(b_pts, ps, strict=True)])
+
+
+# --------------------------------------------------------------------------- the controller
+
+class Trajopt:
+    """The plan tracked by the TVLQR (mode ``track``), then the LQR (mode ``balance``).
+    ``plan``, ``gains``, ``catch`` (the :class:`~dipc.controllers.lqr.LQR`)."""
+
+    mode_names = MODE_NAMES
+
+    def __init__(self, plant, params=None, settings: TrajoptSettings | None = None,
+                 control_rate: float = 1000.0):
+        from .lqr import LQR
+
+        s = TrajoptSettings() if settings is None else settings
+        if plant.name != "dipc":
+            raise field_error(ConfigError, "controller", "trajopt", "used on the 'dipc' plant")
+        self.plant = plant
+        self.params = plant.params if params is None else params
+        self.settings_ = s
+        q, r = _weights()
+        self.catch = LQR(plant, params=self.params, q=np.diag(q), r=np.diag(r),
+                         control_rate=control_rate)
+        self.plan, self.gains = planned(plant, self.params, s)
+        ref = np.concatenate([self.plan.states, self.plan.inputs,
+                              self.gains.reshape(len(self.plan.t), -1)], axis=1)
+        head = [len(self.plan.t), self.plan.T, 1.0 if self.plan.solved else 0.0, self.plan.solve_time]
+        self.config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(),
+                                      self.catch.equilibrium,
+                                      np.array(plant.state.angles, dtype=float),
+                                      self.catch.u_eq, np.zeros(2)])
+        self.memory = np.zeros(kern.N_MEM)
+        self._ctx = kern.prepare(self.config)
+        self.reset()
+
+    @property
+    def mode_code(self) -> int:
+        return int(self.memory[kern.M_MODE])
+
+    def reset(self) -> None:
+        kern.reset(self.memory, *self._ctx)
+
+    def __call__(self, t, measured):
+        y = tuple(float(v) for v in measured)
+        return kern.step(float(t), y, self.memory, *self._ctx)
+
+    def settings(self) -> dict:
+        return {"type": "trajopt", **{k: (list(v) if isinstance(v, tuple) else v)
+                                      for k, v in asdict(self.settings_).items()},
+                "T": self.plan.T, "solved": self.plan.solved, "status": self.plan.status,
+                "solve_time": self.plan.solve_time, "loaded": self.plan.loaded,
+                "key": self.plan.key}
+
+    def compiled(self) -> CompiledController:
+        return CompiledController(kern.prepare, kern.reset, kern.step, self.config, self.memory,
+                                  mode_slot=kern.M_MODE, catch_mode=kern.BALANCE,
+                                  metrics={"solve_time": kern.M_SOLVE_TIME,
+                                           "plan_found": kern.M_SOLVED})
+
+
+def make(plant, params=None, control_rate=1000.0, **settings):
+    """The registry's ``trajopt`` (:class:`Trajopt`)."""
+    s = settings if isinstance(settings, TrajoptSettings) else TrajoptSettings(
+        **{k: (tuple(float(x) for x in v) if k == "start" else v) for k, v in settings.items()})
+    return Trajopt(plant, params, s, control_rate=control_rate)
