@@ -44,6 +44,7 @@ is the one measured when the plan was solved (kept in the file).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import json
@@ -265,7 +266,27 @@ def plan_limits(s: TrajoptSettings) -> dict:
 
 
 def _solve(plant, params, s: TrajoptSettings) -> Plan:
-    """The collocation problem of the module docstring, solved with IPOPT."""
+    """The collocation problem of the module docstring, solved with IPOPT from the straight
+    line between start and end. A minimum-time problem that this fails (IPOPT can declare a
+    feasible problem locally infeasible from that guess: the restricted box from the paper's
+    start) is solved again from the minimum-effort plan of the same horizon, if that one solves;
+    the solve time is then the sum of the three solves."""
+    first = _nlp(plant, params, s)
+    if s.objective != "time" or first.solved:
+        return first
+    effort = _nlp(plant, params, dataclasses.replace(s, objective="effort"))
+    spent = first.solve_time + effort.solve_time
+    if not effort.solved:
+        first.solve_time = spent
+        return first
+    second = _nlp(plant, params, s, guess=effort)
+    second.solve_time += spent
+    second.status += " (warm-started from the minimum-effort plan after " + first.status + ")"
+    return second
+
+
+def _nlp(plant, params, s: TrajoptSettings, guess: Plan | None = None) -> Plan:
+    """One IPOPT solve of the collocation problem (``guess``: a plan to start from)."""
     ca, _ = _require()
     f = casadi_dynamics(plant.name)
     _, r = _weights()
@@ -281,7 +302,7 @@ def _solve(plant, params, s: TrajoptSettings) -> Plan:
     if s.objective == "time":
         T = opti.variable()
         opti.subject_to(opti.bounded(0.05 * s.horizon, T, s.horizon))
-        opti.set_initial(T, s.horizon)
+        opti.set_initial(T, s.horizon if guess is None else guess.T)
     else:
         T = s.horizon
     F = f.map(pts)(X, U, p)
@@ -312,11 +333,15 @@ def _solve(plant, params, s: TrajoptSettings) -> Plan:
         opti.subject_to(X[2, 1:] <= lim["th1_max"])
     # initial guess: the straight line from start to end, at rest inputs zero
     a = np.linspace(0.0, 1.0, pts)
-    guess = x0[:, None] * (1 - a) + xf[:, None] * a
+    line = x0[:, None] * (1 - a) + xf[:, None] * a
     for q in (0, 2, 4):
-        guess[q + 1] = (xf[q] - x0[q]) / s.horizon
-    opti.set_initial(X, guess)
-    opti.set_initial(U, 0.0)
+        line[q + 1] = (xf[q] - x0[q]) / s.horizon
+    if guess is None:
+        opti.set_initial(X, line)
+        opti.set_initial(U, 0.0)
+    else:
+        opti.set_initial(X, guess.states.T)
+        opti.set_initial(U, guess.inputs.T)
     opti.solver("ipopt", {"expand": True, "print_time": False},
                 {"print_level": 0, "sb": "yes", "max_iter": s.max_iter, "tol": s.tol})
     try:
