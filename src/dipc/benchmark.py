@@ -9,11 +9,14 @@ controller overlaid (x, θ1, θ2, u1, u2).
 
 Controllers are registry names (:func:`dipc.controllers`). By default the benchmark runs every
 controller registered for the DIPC alone (``register_controller(..., plants=("dipc",))``): the
-swing-up controllers of this plant. Today those are ``albahkali`` and ``energy``; a new one (a
-trajectory-optimization swing-up) joins by being registered, and nothing else. The paper's
+swing-up controllers of this plant. Today those are ``albahkali``, ``energy`` and ``trajopt``;
+a new one joins by being registered, and nothing else. The paper's
 controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
 :func:`dipc.runs.simulate_many_plant`. A controller that declares the settings ``u1_max`` /
-``u2_max`` (or ``u_max``) is given the box's input limits, as the paper's plans with them.
+``u2_max`` (or ``u_max``) is given the box's input limits, as the paper's plans with them; one
+that declares ``rail_max`` and ``th1_min``/``th1_max`` the box's rail and link-1 range, and one
+that declares ``start`` each run's start (a planner: ``trajopt``). A controller reporting a
+``solve_time`` metric fills the ``solve_time_median`` column.
 
 Start sets: :data:`NAMED_STARTS` (the paper's start (34) and both links hanging) and seeded
 random starts at rest (cart at 0, θ1 and θ2 uniform in the box's ranges); a box's
