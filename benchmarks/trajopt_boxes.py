@@ -51,7 +51,7 @@ def main() -> None:
                 for objective in ("effort", "time"):
                     if objective == "time" and not np.isfinite([sim.u1_max, sim.u2_max]).all():
                         continue
-                    own = {**B._limits_settings("trajopt", lim), "start": list(s0),
+                    own = {**B._limits_settings("trajopt", lim), "plan_start": list(s0),
                            "objective": objective, **extra}
                     if objective == "time":
                         own.setdefault("horizon", 5.0)
@@ -61,7 +61,7 @@ def main() -> None:
                     m = traj.scenario["metrics"]
                     # the plan itself (from the cache the run just filled)
                     plan, _ = T.planned(pl, pl.params, T.TrajoptSettings(
-                        **{k: (tuple(v) if k == "start" else v) for k, v in own.items()}))
+                        **{k: (tuple(v) if k == "plan_start" else v) for k, v in own.items()}))
                     pu = np.max(np.abs(plan.inputs), axis=0)
                     px = np.max(np.abs(plan.states[:, 0]))
                     result = "balanced" if m["success"] else f"failed ({traj.stop_reason})"

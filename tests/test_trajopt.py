@@ -79,7 +79,7 @@ def test_plan_satisfies_the_plants_equations(start):
     RK4 driven open loop by the plan's inputs (the quadratic through each interval's points, as
     the tracker reads them) stays within 0.01 of the planned x, θ1, θ2 for 0.25 s, while the
     same plant with no inputs leaves them more than ten times farther."""
-    plan, _ = _plan(start=NAMED_STARTS[start], knots=30)
+    plan, _ = _plan(plan_start=NAMED_STARTS[start], knots=30)
     assert plan.solved, plan.status
     x, u = plan.states, plan.inputs
     fx = np.array([PL.derivative(s, v) for s, v in zip(x, u, strict=True)])
@@ -110,10 +110,10 @@ def test_closed_loop_balances_in_the_ideal_box(start):
     """Default settings, the ideal box, 10 s: balanced at the end (the plant's success test),
     tracking until the plan's end, then the LQR (the modes on record), and the plan found."""
     traj = simulate_plant(PL, "trajopt", NAMED_STARTS[start], 10.0,
-                          controller_settings_={"start": list(NAMED_STARTS[start])})
+                          controller_settings_={"plan_start": list(NAMED_STARTS[start])})
     m = traj.scenario["metrics"]
     assert m["success"] and traj.stop_reason == "duration"
-    assert m["plan_found"] == 1.0 and m["solve_time"] > 0
+    assert m["plan_found"] == 1.0 and m["solve_time"] > 0 and m["plan_start_error"] < 1e-9
     names = [e.data["mode"] for e in traj.events if e.name == "mode"]
     assert names == ["track", "balance"]
     switch = [e.time for e in traj.events if e.name == "mode"][1]
@@ -129,7 +129,7 @@ def test_minimum_time_plan_keeps_the_paper_box_and_its_run_balances(start):
     horizon, its inputs and cart stay inside the margin of the limits and reach it (the limits
     are active, so the check is not empty), and the closed loop in that box balances with
     |u| and |x| within the box's limits in the record."""
-    plan, _ = _plan(start=NAMED_STARTS[start], objective="time", horizon=5.0, **PAPER_BOX)
+    plan, _ = _plan(plan_start=NAMED_STARTS[start], objective="time", horizon=5.0, **PAPER_BOX)
     assert plan.solved, plan.status
     lim = T.plan_limits(T.TrajoptSettings(objective="time", **PAPER_BOX))
     peak = np.max(np.abs(plan.inputs), axis=0)
@@ -139,7 +139,7 @@ def test_minimum_time_plan_keeps_the_paper_box_and_its_run_balances(start):
     assert plan.T < T.TrajoptSettings().horizon
     rs = RunSettings(u_max=(22.3, 6.35), rail=0.3)
     traj = simulate_plant(PL, "trajopt", NAMED_STARTS[start], 10.0, settings=rs,
-                          controller_settings_={"start": list(NAMED_STARTS[start]),
+                          controller_settings_={"plan_start": list(NAMED_STARTS[start]),
                                                 "objective": "time", "horizon": 5.0, **PAPER_BOX})
     assert traj.scenario["metrics"]["success"], traj.stop_reason
     assert np.max(np.abs(traj.inputs[:, 0])) <= 22.3 + 1e-9
@@ -152,7 +152,7 @@ def test_a_cache_hit_does_not_solve_and_a_damaged_file_is_solved_again(monkeypat
     fails, is not called) and equals the first; another start is another key; a damaged file
     gives a warning and a new solve, and is left as it was (never overwritten unasked)."""
     monkeypatch.setenv("DIPC_TRAJOPT_CACHE", str(tmp_path / "c"))
-    kw = {"start": NAMED_STARTS["paper"], "knots": 12, "horizon": 3.0}
+    kw = {"plan_start": NAMED_STARTS["paper"], "knots": 12, "horizon": 3.0}
     first, g1 = _plan(**kw)
     assert not first.loaded and first.solved
     files = list((tmp_path / "c").glob("plan-*.json"))
@@ -167,7 +167,7 @@ def test_a_cache_hit_does_not_solve_and_a_damaged_file_is_solved_again(monkeypat
     assert again.loaded and again.solve_time == first.solve_time
     assert np.array_equal(again.states, first.states) and np.array_equal(g1, g2)
     with pytest.raises(AssertionError, match="solved although"):
-        _plan(**{**kw, "start": NAMED_STARTS["hanging"]})
+        _plan(**{**kw, "plan_start": NAMED_STARTS["hanging"]})
     monkeypatch.setattr(T, "_solve", real)
     files[0].write_text("{not json")
     with pytest.warns(DipcWarning, match="unreadable"):
@@ -186,7 +186,7 @@ def test_missing_casadi_is_one_line_naming_the_extra(monkeypatch, tmp_path):
     T.casadi_dynamics.cache_clear()
     try:
         with pytest.raises(ConfigError) as exc:
-            T.make(PL, start=NAMED_STARTS["paper"], knots=8)
+            T.make(PL, plan_start=NAMED_STARTS["paper"], knots=8)
     finally:
         T.casadi_dynamics.cache_clear()
     msg = str(exc.value)
@@ -196,7 +196,7 @@ def test_missing_casadi_is_one_line_naming_the_extra(monkeypatch, tmp_path):
 @pytest.mark.parametrize("kw, field", [
     ({"objective": "fast"}, "objective"), ({"objective": "time"}, "objective"),
     ({"knots": 2}, "knots"), ({"horizon": -1.0}, "horizon"), ({"limit_margin": 1.5}, "limit_margin"),
-    ({"th1_min": 2.0, "th1_max": 1.0}, "th1_max"), ({"start": (0.0,) * 5}, "start")])
+    ({"th1_min": 2.0, "th1_max": 1.0}, "th1_max"), ({"plan_start": (0.0,) * 5}, "plan_start")])
 def test_bad_settings_are_one_line_naming_the_field(kw, field):
     with pytest.raises(ConfigError) as exc:
         T.TrajoptSettings(**kw)
@@ -212,7 +212,7 @@ def test_the_benchmark_gives_a_planner_its_box_and_start_and_reports_its_solve_t
                                                   "th1_min": 1.2, "th1_max": 1.9}
     assert "rail_max" not in B._limits_settings("albahkali", lim)
     starts = np.array([NAMED_STARTS["paper"], NAMED_STARTS["hanging"]])
-    assert np.array_equal(B._start_settings("trajopt", starts)["start"], starts)
+    assert np.array_equal(B._start_settings("trajopt", starts)["plan_start"], starts)
     assert B._start_settings("energy", starts) == {}
     keys = ("swingup_time", "energy", "max_abs_u_u1", "max_abs_u_u2", "max_cart_travel",
             "max_th1_dev", "input_cost", "integrated_abs_u_u1", "integrated_abs_u_u2",
@@ -230,9 +230,21 @@ def test_without_a_plan_the_lqr_runs_from_the_start(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         traj = simulate_plant(PL, "trajopt", NAMED_STARTS["hanging"], 0.5,
-                              controller_settings_={"start": list(NAMED_STARTS["hanging"]),
+                              controller_settings_={"plan_start": list(NAMED_STARTS["hanging"]),
                                                     "knots": 8, "max_iter": 1})
     m = traj.scenario["metrics"]
     assert m["plan_found"] == 0.0
     assert set(traj.modes.tolist()) == {1}
     assert not m["success"]
+
+
+def test_a_run_started_elsewhere_than_the_plan_shows_in_its_metric():
+    """The plan from the paper's start, the run from hanging: the metric is the largest wrapped
+    difference of the two states, computed here."""
+    plan_start, run_start = np.array(NAMED_STARTS["paper"]), np.array(NAMED_STARTS["hanging"])
+    traj = simulate_plant(PL, "trajopt", run_start, 0.01,
+                          controller_settings_={"plan_start": list(plan_start), "knots": 12,
+                                                "horizon": 3.0})
+    d = plan_start - run_start
+    d[[2, 4]] = (d[[2, 4]] + math.pi) % (2 * math.pi) - math.pi
+    assert traj.scenario["metrics"]["plan_start_error"] == pytest.approx(np.max(np.abs(d)), abs=1e-9)

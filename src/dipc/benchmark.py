@@ -15,7 +15,7 @@ controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
 :func:`dipc.runs.simulate_many_plant`. A controller that declares the settings ``u1_max`` /
 ``u2_max`` (or ``u_max``) is given the box's input limits, as the paper's plans with them; one
 that declares ``rail_max`` and ``th1_min``/``th1_max`` the box's rail and link-1 range, and one
-that declares ``start`` each run's start (a planner: ``trajopt``). A controller reporting a
+that declares ``plan_start`` each run's start (a planner: ``trajopt``). A controller reporting a
 ``solve_time`` metric fills the ``solve_time_median`` column.
 
 Start sets: :data:`NAMED_STARTS` (the paper's start (34) and both links hanging) and seeded
@@ -235,7 +235,7 @@ def _limits_settings(name: str, lim: dict) -> dict:
 
 
 def _start_settings(name: str, starts) -> dict:
-    """Each run's start as the controller's ``start`` setting, where it declares one (a planner
+    """Each run's start as the controller's ``plan_start`` setting, where it declares one (a planner
     plans from it)."""
     import dataclasses
 
@@ -243,7 +243,7 @@ def _start_settings(name: str, starts) -> dict:
 
     cls = controller_settings(name)
     fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
-    return {"start": np.asarray(starts, dtype=float)} if "start" in fields else {}
+    return {"plan_start": np.asarray(starts, dtype=float)} if "plan_start" in fields else {}
 
 
 def _run_batch(name: str, box: Box, starts, duration: float, seed: int):

@@ -16,6 +16,8 @@ Without a plan (the solver failed) the LQR runs from the first sample.
 
 from __future__ import annotations
 
+import math
+
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
 from dipc.controllers.lqr import _law
@@ -26,9 +28,10 @@ ROW = N_S + N_U + N_U * N_S
 #: the head of the configuration
 H_POINTS, H_T, H_SOLVED, H_SOLVE_TIME = range(4)
 N_HEAD = 4
-#: the memory: mode code, solve time, plan found (1/0)
-M_MODE, M_SOLVE_TIME, M_SOLVED = range(3)
-N_MEM = 3
+#: the memory: mode code, solve time, plan found (1/0), the largest |x_ref − y| entry at the
+#: first sample (NaN until then: a run from another state than the plan's start shows here)
+M_MODE, M_SOLVE_TIME, M_SOLVED, M_START_ERROR = range(4)
+N_MEM = 4
 TRACK, BALANCE = 0, 1
 
 
@@ -59,6 +62,7 @@ def reset(mem, head, ref, k, target, angle, ueq, out):
     mem[M_MODE] = TRACK if head[H_SOLVED] > 0.5 else BALANCE
     mem[M_SOLVE_TIME] = head[H_SOLVE_TIME]
     mem[M_SOLVED] = head[H_SOLVED]
+    mem[M_START_ERROR] = math.nan
 
 
 @njit(**FAST)
@@ -76,6 +80,9 @@ def step(t, y, mem, head, ref, k, target, angle, ueq, out):
             iv = 0
         w0, w1, w2 = lagrange(s - iv)
         i = 2 * iv
+        first = math.isnan(mem[M_START_ERROR])
+        if first:
+            mem[M_START_ERROR] = 0.0
         for r in range(N_U):
             c = N_S + r
             v = w0 * ref[i, c] + w1 * ref[i + 1, c] + w2 * ref[i + 2, c]
@@ -84,6 +91,8 @@ def step(t, y, mem, head, ref, k, target, angle, ueq, out):
                 e = w0 * ref[i, j] + w1 * ref[i + 1, j] + w2 * ref[i + 2, j] - y[j]
                 if angle[j] > 0.5:
                     e = wrap_angle(e)
+                if first and abs(e) > mem[M_START_ERROR]:
+                    mem[M_START_ERROR] = abs(e)
                 c = g0 + j
                 v += (w0 * ref[i, c] + w1 * ref[i + 1, c] + w2 * ref[i + 2, c]) * e
             out[r] = v

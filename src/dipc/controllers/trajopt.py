@@ -34,7 +34,9 @@ docs/decisions.md). The compiled step (:mod:`dipc.controllers._trajopt_kernels`)
 x_ref, u_ref and K linearly between points and applies u_ref + K·(x_ref − y) (angle errors
 wrapped) in mode ``track`` while t < T, then the generic LQR (discrete at the control rate, the
 same Q and R) in mode ``balance``. If the solver finds no plan, the LQR runs from the start
-(mode ``balance`` throughout) and the run's metric ``plan_found`` is 0.
+(mode ``balance`` throughout) and the run's metric ``plan_found`` is 0. The metric
+``plan_start_error`` is the largest entry of |x_ref − y| at the first sample: a run started
+elsewhere than ``plan_start`` shows there.
 
 The disk cache (:func:`cache_dir`): one JSON file per plan under a key (SHA-256) of the plant's
 name and parameters, the start, the limits, the settings, the weights and :data:`FORMAT`; a
@@ -151,7 +153,7 @@ def casadi_dynamics(chain_name: str = "dipc"):
 class TrajoptSettings:
     """The settings of the registry's ``trajopt`` (module docstring). The limits are the box's:
     the benchmark gives them (``u1_max``, ``u2_max``, ``rail_max``, ``th1_min``, ``th1_max``) and
-    the start of each run (``start``)."""
+    the start of each run (``plan_start``)."""
 
     objective: str = setting("effort", "", "'effort' (min ∫uᵀRu dt, fixed duration) or 'time' "
                              "(min T, needs finite u1_max and u2_max)")
@@ -165,7 +167,7 @@ class TrajoptSettings:
     th1_max: float = setting(math.inf, "rad", "upper limit on θ1 in the plan")
     limit_margin: float = setting(0.9, "", "the plan keeps within this share of the input limits, "
                                   "the rail and the θ1 range (room for the tracker's feedback)")
-    start: tuple = setting(tuple(float(v) for v in PAPER_START), "",
+    plan_start: tuple = setting(tuple(float(v) for v in PAPER_START), "",
                            "the state the plan starts from (x, ẋ, θ1, θ̇1, θ2, θ̇2): the run's start")
     max_iter: int = setting(1000, "", "IPOPT's iteration limit")
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
@@ -187,8 +189,8 @@ class TrajoptSettings:
             raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
         if not self.th1_min < self.th1_max:
             raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
-        if len(self.start) != 6 or not all(math.isfinite(v) for v in self.start):
-            raise field_error(ConfigError, "start", self.start, "6 finite numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+        if len(self.plan_start) != 6 or not all(math.isfinite(v) for v in self.plan_start):
+            raise field_error(ConfigError, "plan_start", self.plan_start, "6 finite numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         if self.objective == "time" and not (math.isfinite(self.u1_max) and math.isfinite(self.u2_max)):
             raise field_error(ConfigError, "objective", "time",
                               "'effort' when u1_max or u2_max is inf (without input limits a "
@@ -292,7 +294,7 @@ def _nlp(plant, params, s: TrajoptSettings, guess: Plan | None = None) -> Plan:
     _, r = _weights()
     n = s.knots
     pts = 2 * n + 1
-    x0 = np.asarray(s.start, dtype=float)
+    x0 = np.asarray(s.plan_start, dtype=float)
     xf = end_state(plant, x0)
     p = np.asarray(params.as_array(), dtype=float)
     t0 = time.perf_counter()
@@ -546,11 +548,12 @@ class Trajopt:
         return CompiledController(kern.prepare, kern.reset, kern.step, self.config, self.memory,
                                   mode_slot=kern.M_MODE, catch_mode=kern.BALANCE,
                                   metrics={"solve_time": kern.M_SOLVE_TIME,
-                                           "plan_found": kern.M_SOLVED})
+                                           "plan_found": kern.M_SOLVED,
+                                           "plan_start_error": kern.M_START_ERROR})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``trajopt`` (:class:`Trajopt`)."""
     s = settings if isinstance(settings, TrajoptSettings) else TrajoptSettings(
-        **{k: (tuple(float(x) for x in v) if k == "start" else v) for k, v in settings.items()})
+        **{k: (tuple(float(x) for x in v) if k == "plan_start" else v) for k, v in settings.items()})
     return Trajopt(plant, params, s, control_rate=control_rate)
