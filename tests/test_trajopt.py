@@ -224,6 +224,16 @@ def test_the_benchmark_gives_a_planner_its_box_and_start_and_reports_its_solve_t
     assert "trajopt" in B.swingup_controllers()
 
 
+def test_without_its_packages_the_default_benchmark_leaves_it_out(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "casadi" else real(name, *a))
+    assert B.missing_packages("trajopt") == ("casadi",) and B.missing_packages("energy") == ()
+    assert "trajopt" not in B.swingup_controllers() and "energy" in B.swingup_controllers()
+
+
 def test_without_a_plan_the_lqr_runs_from_the_start(monkeypatch):
     """A solve that fails (here: one iteration allowed) is a plan not found: mode balance from
     the first sample and the metric plan_found = 0; the run is what the LQR makes of it."""

@@ -117,10 +117,23 @@ MANIFEST = "benchmark.json"
 # --------------------------------------------------------------------------- choosing
 
 def swingup_controllers() -> tuple[str, ...]:
-    """The registered controllers made for the DIPC alone (the benchmark's default)."""
+    """The registered controllers made for the DIPC alone (the benchmark's default), less those
+    whose optional packages are not installed (:func:`missing_packages`)."""
     from .core.registry import controller_plants, controllers
 
-    return tuple(n for n in controllers() if controller_plants(n) == ("dipc",))
+    return tuple(n for n in controllers() if controller_plants(n) == ("dipc",)
+                 and not missing_packages(n))
+
+
+def missing_packages(name: str) -> tuple[str, ...]:
+    """The modules a controller's settings class names in its ``requires`` (an optional
+    extra's packages, e.g. ``trajopt``'s casadi) that cannot be imported here."""
+    import importlib.util
+
+    from .core.registry import controller_settings
+
+    cls = controller_settings(name)
+    return tuple(m for m in getattr(cls, "requires", ()) if importlib.util.find_spec(m) is None)
 
 
 def check_controllers(names) -> tuple[str, ...]:
@@ -637,6 +650,13 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
     from .trajectory import Trajectory
 
     ctrls = check_controllers(controllers)
+    if not controllers:
+        from .core.registry import controller_plants
+        from .core.registry import controllers as registered
+
+        for n in registered():
+            if controller_plants(n) == ("dipc",) and missing_packages(n):
+                say(f"  {n}: not run (needs {', '.join(missing_packages(n))}, not installed)")
     bxs = check_boxes(boxes)
     named = load_starts(starts_file) if starts_file is not None else None
     out = _outdir.check_folder(out, "--out")

@@ -56,6 +56,7 @@ import time
 import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -153,7 +154,10 @@ def casadi_dynamics(chain_name: str = "dipc"):
 class TrajoptSettings:
     """The settings of the registry's ``trajopt`` (module docstring). The limits are the box's:
     the benchmark gives them (``u1_max``, ``u2_max``, ``rail_max``, ``th1_min``, ``th1_max``) and
-    the start of each run (``plan_start``)."""
+    the start of each run (``plan_start``). ``requires``: the extra's packages (the benchmark's
+    default list leaves the controller out where they are missing)."""
+
+    requires: ClassVar[tuple] = ("casadi", "sympy")
 
     objective: str = setting("effort", "", "'effort' (min ∫uᵀRu dt, fixed duration) or 'time' "
                              "(min T, needs finite u1_max and u2_max)")
