@@ -86,3 +86,19 @@ register_controller("energy", _energy, settings=_energy_settings, plants=("dipc"
 register_controller("constant", _constant, settings=_constant_settings)
 register_controller("switch", _switch)
 register_controller("lqr", _lqr, settings=_lqr_settings)
+
+
+def _impulse(plant, params=None, **settings):
+    from .impulse import make
+
+    return make(plant, params=params, **settings)
+
+
+def _impulse_settings():
+    from .impulse import ImpulseSettings
+
+    return ImpulseSettings
+
+
+register_controller("impulse", _impulse, settings=_impulse_settings,
+                    plants=("pendubot", "dipc", "triple"))
