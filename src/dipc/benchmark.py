@@ -135,11 +135,14 @@ def check_controllers(names) -> tuple[str, ...]:
 
 def check_boxes(args) -> tuple[Box, ...]:
     """Boxes by name or file (default: every shipped box)."""
-    boxes = tuple(load_box(a, "--boxes") for a in (args or box_names()))
+    boxes = tuple(load_box(a, "--boxes") for a in (args or box_names("dipc")))
     seen = [b.name for b in boxes]
     if len(set(seen)) != len(seen):
         raise ConfigError(f"--boxes = {','.join(seen)}: must name each box once")
     for b in boxes:
+        if b.plant is not None:
+            raise ConfigError(f"--boxes: box {b.name!r} is a box of the {b.plant}: the benchmark "
+                              "runs the DIPC's boxes (run it with dipc simulate --box)")
         rec = b.sim.get("record_every", 1)
         if rec != 1:
             raise ConfigError(f"--boxes: box {b.name!r} sets sim.record_every = {rec}: must be 1 "
@@ -715,7 +718,7 @@ Docs: docs/comparison.md.""")
                   help="Controllers by registry name (default: every controller registered for "
                        "the dipc alone: " + ", ".join(swingup_controllers()) + ").")
     @click.option("--boxes", multiple=True, metavar="BOX[,BOX…]",
-                  help="Boxes by name or TOML file (default: " + ", ".join(box_names()) + ").")
+                  help="Boxes by name or TOML file (default: " + ", ".join(box_names("dipc")) + ").")
     @click.option("--starts", "starts_file", metavar="FILE",
                   help="TOML of named starts (name = [x, xd, th1, th1d, th2, th2d]) replacing the "
                        "named starts of every box (the random ones stay).")

@@ -285,6 +285,12 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     controller_kind = values.pop("controller_kind", None)
     params_arg = values.pop("params_arg", None)
     box_arg = values.pop("box_arg", None)
+    if box_arg is not None and scenario_file is None:
+        from .boxes import load as load_box
+
+        box = load_box(box_arg, "--box")   # a box of another plant names its plant and controller
+        plant_kind = plant_kind or box.plant
+        controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
     over: dict = {}
     given: dict = {}
@@ -432,6 +438,11 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
+    rules = None
+    if values.get("box_arg") is not None:
+        from .boxes import load as load_box
+
+        rules = load_box(values["box_arg"], "--box").rules
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
@@ -449,18 +460,18 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     with contextlib.ExitStack() as hold:
         if out is not None:  # one writer at a time: a second one is refused, not mixed in
             hold.enter_context(_outdir.folder_lock(out, field="--out"))
-        _simulate_and_write(sc, out, figure, force, quiet)
+        _simulate_and_write(sc, out, figure, force, quiet, rules)
 
 
 #: the files ``dipc simulate --out DIR`` writes
 RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml")
 
 
-def _simulate_and_write(sc, out, figure, force, quiet) -> None:
+def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
     from . import metrics
 
     if hasattr(sc, "plant_object"):
-        return _simulate_plant_and_write(sc, out, figure, force, quiet)
+        return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
     m = metrics.summary(traj)
@@ -497,7 +508,7 @@ def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
             sc.save(out / "scenario.toml", overwrite=force)]
 
 
-def _simulate_plant_and_write(sc, out, figure, force, quiet) -> None:
+def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None:
     """A run of another plant or controller (a PlantScenario): its record and its metrics."""
     if figure is not None:
         raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {sc.plant} under "
@@ -514,6 +525,14 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet) -> None:
     _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
     _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
                                         in zip(pl.inputs.names, pl.inputs.units, strict=True)))
+    if rules == "dfki":   # the box's rules: their success test, criteria and score
+        from . import dfki
+
+        d = m["dfki"] = dfki.evaluate(traj, sc.plant_params)
+        _say(quiet, f"  dfki: {'success' if d['success'] else 'NO success'}, swing-up "
+                    f"{_fmt(d['swingup_time'], 's')}, score {d['score']:.4f} (energy "
+                    f"{d['energy']:.3g} J, input cost {d['input_cost']:.3g}, smoothness "
+                    f"{d['smoothness']:.3g}, velocity cost {d['velocity_cost']:.3g})")
     if out is not None:
         written = _write_run(traj, m, sc, out, force)
         _say(quiet, "wrote " + ", ".join(str(p) for p in written))

@@ -10,7 +10,9 @@ optional ``[benchmark]`` table is read by ``dipc benchmark`` only: the box's sta
 
 The shipped boxes (this folder's ``*.toml``): ``ideal`` (no limits), ``paper`` (|u1| ≤ 22.3 N,
 |u2| ≤ 6.35 N·m, rail ±0.3 m) and ``restricted`` (as paper, rail ±0.15 m, link 1 within
-π/2 ± 0.3 rad, starts with link 1 near upright). A box for the real rig (``realistic``) is
+π/2 ± 0.3 rad, starts with link 1 near upright), and ``dfki`` (the pendubot under the DFKI
+leaderboard's rules: a box of another plant, with ``plant``, ``controller`` and ``rules`` keys,
+its [sim] keys and start that plant's; :mod:`dipc.dfki`). A box for the real rig (``realistic``) is
 left to the issue that profiles it. Any other TOML file of this form is a box too: give its path.
 """
 
@@ -31,7 +33,10 @@ from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
 
 HERE = Path(__file__).parent
-TOP_KEYS = ("description", "duration", "initial_state", "sim", "benchmark")
+TOP_KEYS = ("description", "duration", "initial_state", "sim", "benchmark", "plant",
+            "controller", "rules")
+#: the rule sets a box may name (``rules``): their success test, criteria and score
+RULES = ("dfki",)
 BENCHMARK_KEYS = ("starts", "random_th1", "random_th2")
 #: the default ranges of the random starts' link angles [rad] (a box's [benchmark] may narrow
 #: them): a full turn about the upright, so that θ1 − π/2 of a start is its distance from upright
@@ -45,9 +50,13 @@ NAMED_STARTS = {"paper": tuple(float(v) for v in PAPER_START),
 DEFAULT_STARTS = ("paper", "hanging")
 
 
-def names() -> tuple[str, ...]:
-    """The shipped boxes, by name."""
-    return tuple(sorted(p.stem for p in HERE.glob("*.toml")))
+def names(plant: str | None = None) -> tuple[str, ...]:
+    """The shipped boxes, by name (``plant``: only the boxes of that plant; a box without a
+    ``plant`` key is a DIPC box)."""
+    every = tuple(sorted(p.stem for p in HERE.glob("*.toml")))
+    if plant is None:
+        return every
+    return tuple(n for n in every if (load(n).plant or "dipc") == plant)
 
 
 @dataclass(frozen=True)
@@ -66,6 +75,11 @@ class Box:
     starts: tuple = DEFAULT_STARTS
     random_th1: tuple = FULL_TURN_TH1
     random_th2: tuple = FULL_TURN_TH2
+    #: a box of another plant than the DIPC names it; its [sim] keys and start are that plant's
+    plant: str | None = None
+    #: the controller a run in this box takes when none is chosen; the rules it is scored by
+    controller: str | None = None
+    rules: str | None = None
 
     def overrides(self) -> dict:
         """The box as dotted scenario keys (``{"sim.u1_max": 22.3, …}``) for
@@ -83,6 +97,12 @@ class Box:
         the joint-1 limits ``joint1_limits``. A box is a DIPC box: another plant is refused."""
         over = self.overrides()
         plant = getattr(scenario, "plant_object", None)
+        if self.plant is not None:
+            have = "dipc" if plant is None else plant.name
+            if have != self.plant:
+                raise ConfigError(f"box = {self.name!r}: must be used on the {self.plant} (its "
+                                  f"limits and start are the {self.plant}'s), not on the {have}")
+            return over
         if plant is None:
             return over
         if plant.name != "dipc":
@@ -91,8 +111,12 @@ class Box:
         return {("sim.joint1_limits" if k == "sim.th1_limits" else k): v for k, v in over.items()}
 
     def sim_config(self):
-        """The box's limits as a :class:`dipc.SimConfig` (the other settings at their defaults)."""
+        """The box's limits as a :class:`dipc.SimConfig` (the other settings at their defaults);
+        a box of another plant: its :class:`dipc.runs.RunSettings`."""
         from ..scenario import _sim
+
+        if self.plant is not None:
+            return _plant_sim(self.sim, self.plant)
 
         return _sim(dict(self.sim))
 
@@ -104,6 +128,13 @@ class Box:
 
     def text(self) -> str:
         """One line saying what the box bounds."""
+        if self.plant is not None:
+            from ..core.registry import plant as registered_plant
+
+            rs, pl = self.sim_config(), registered_plant(self.plant)
+            lims = [f"|{n}| ≤ {v:g} {unit}" for n, unit, v in
+                    zip(pl.inputs.names, pl.inputs.units, rs.u_max_array(pl), strict=True) if math.isfinite(v)]
+            return ", ".join([f"the {self.plant}", f"{rs.control_rate:g} Hz"] + lims)
         lim = self.limits()
         parts = []
         if math.isfinite(lim["u1_max"]):
@@ -159,6 +190,12 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
     kw: dict = {}
+    if "plant" in data:
+        return _plant_box(data, name, source)
+    if "controller" in data or "rules" in data:
+        k = "controller" if "controller" in data else "rules"
+        raise _err(k, data[k], "absent in a DIPC box (a box of another plant, with plant = NAME, "
+                               "may name its controller and rules)")
     if "description" in data:
         if not isinstance(data["description"], str):
             raise _err("description", data["description"], "a string")
@@ -187,6 +224,58 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise _err(f"benchmark.{k}", bench[k], "two finite angles lo < hi [rad]")
             kw[k] = (lo, hi)
+    return Box(name=name, source=source or name, **kw)
+
+
+def _plant_sim(sim: dict, plant: str):
+    from ..core.registry import plant as registered_plant
+    from ..plant_scenario import _sim
+
+    return _sim(dict(sim), registered_plant(plant))
+
+
+def _plant_box(data: dict, name: str, source: str) -> Box:
+    """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
+    optional; no [benchmark] (the benchmark's start sets are the DIPC's)."""
+    from ..core.registry import controllers, plants
+    from ..core.registry import plant as registered_plant
+    from ..plant_scenario import _initial_state
+
+    kw: dict = {}
+    plant = data["plant"]
+    if plant not in plants():
+        raise _err("plant", plant, "one of " + ", ".join(plants()))
+    kw["plant"] = plant
+    if "benchmark" in data:
+        raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
+                                                   "benchmark runs the DIPC's boxes)")
+    if "controller" in data:
+        if data["controller"] not in controllers():
+            raise _err("controller", data["controller"], "one of " + ", ".join(controllers()))
+        kw["controller"] = data["controller"]
+    if "rules" in data:
+        if data["rules"] not in RULES:
+            raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
+        kw["rules"] = data["rules"]
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            raise _err("description", data["description"], "a string")
+        kw["description"] = data["description"]
+    sim = data.get("sim", {})
+    if not isinstance(sim, dict):
+        raise _err("sim", sim, "a table")
+    try:
+        _plant_sim(sim, plant)
+    except DipcError as exc:
+        raise ConfigError(str(exc)) from None
+    kw["sim"] = dict(sim)
+    if "duration" in data:
+        d = _number("duration", data["duration"])
+        if not (math.isfinite(d) and d > 0):
+            raise _err("duration", data["duration"], "a finite number of seconds > 0")
+        kw["duration"] = d
+    if "initial_state" in data:
+        kw["initial_state"] = _initial_state(data["initial_state"], registered_plant(plant))
     return Box(name=name, source=source or name, **kw)
 
 
