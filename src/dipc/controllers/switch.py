@@ -107,6 +107,9 @@ class Switch:
         cfg = np.concatenate([w, self.catch.equilibrium, np.array(self.plant.state.angles, float),
                               np.ravel(self.catch.P), a.config, b.config])
         mem = np.zeros(mod.N_M + a.memory_size + b.memory_size)
+        # the memory as the kernels' reset leaves it (a single run starts from it as given: a
+        # swing controller whose first mode is not code 0, or whose metrics start at NaN, needs it)
+        mod.reset(mem, *mod.prepare(cfg))
         metrics = {"catches": mod.M_CATCHES, "t_switch": mod.M_T_SWITCH}
         metrics.update({f"swing_{k}": mod.N_M + v for k, v in a.metrics.items()})
         self.memory = mem

@@ -1,0 +1,54 @@
+"""The general impulse–momentum controller (``impulse``) against the paper's supervisor on the
+DIPC, and its packaging (settings refused in one line, a fresh compiled memory)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dipc
+from dipc.core.registry import controller
+from dipc.errors import ConfigError
+from dipc.runs import RunSettings, simulate_plant
+
+
+def _switches(traj):
+    return [(round(e.time, 6), e.data["mode"]) for e in traj.events if e.name == "mode"]
+
+
+def test_dipc_through_the_general_controller_is_the_papers():
+    """From the paper's start (34), the general controller with the cart held makes the
+    supervisor's maneuvers: every mode switch at the same sample, the same pump end and catch
+    (the LQR: the same Q, R through the generic design), and the same states."""
+    pl = dipc.plant("dipc")
+    rs = RunSettings(control_rate=1000.0)
+    paper = simulate_plant("dipc", "albahkali", pl.start, 3.0, settings=rs)
+    general = simulate_plant("dipc", "impulse", pl.start, 3.0, settings=rs)
+    assert _switches(paper) == _switches(general)
+    assert sum(m == "drive_ccw" or m == "drive_cw" for _, m in _switches(paper)) >= 4
+    mp, mg = paper.scenario["metrics"], general.scenario["metrics"]
+    assert mg["swing_t_pump_end"] == mp["t_pump_end"] and mg["t_catch"] == mp["t_catch"]
+    assert mg["swing_maneuvers"] == mp["maneuvers"]
+    np.testing.assert_allclose(general.states, paper.states, rtol=0, atol=1e-8)
+
+
+def test_compiled_memory_starts_reset():
+    """A run that is never caught reports NaN for the times that never came (the compiled
+    Switch's memory starts as its reset leaves it, not as zeros)."""
+    pl = dipc.plant("pendubot")
+    tr = simulate_plant(pl, "impulse", pl.start, 0.1, params=pl.preset("dfki_c1"),
+                        settings=RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,)))
+    m = tr.scenario["metrics"]
+    assert math.isnan(m["t_switch"]) and math.isnan(m["swing_t_pump_end"])
+    assert tr.events[0].data["mode"] == "approach"
+
+
+@pytest.mark.parametrize("kw, field", [({"k3": 1000.0}, "k3"), ({"alpha": 2.0}, "alpha"),
+                                       ({"k1_drain": -0.5}, "k1_drain")])
+def test_bad_settings_are_one_line_errors(kw, field):
+    with pytest.raises(ConfigError) as err:
+        controller("impulse", dipc.plant("pendubot"), control_rate=500.0, **kw)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(field)
