@@ -107,3 +107,26 @@ def test_pendubot_swings_up_under_dfki_rules_from_the_cli(tmp_path):
     # the record's own tip height says the same as the metrics
     assert dfki.tip_height(traj.states[-1], P) > 0.45
     assert set(traj.mode_names) >= {"approach", "drive_ccw", "brake", "balance"}
+
+
+def test_a_plant_boxs_keys_are_checked(tmp_path):
+    """A box of another plant: its [settings] are its controller's (checked like a scenario's),
+    its [sim] keys and start are the plant's, and it has no [benchmark]."""
+    from dipc.errors import ConfigError
+
+    base = 'plant = "pendubot"\ncontroller = "impulse"\n'
+    cases = {"[settings]\nk9 = 1.0\n": "settings.k9",
+             "[settings]\nalpha = 3.0\n": "settings.alpha",
+             "[sim]\nu2_max = 1.0\n": "u2_max",
+             'initial_state = [0.0, 0.0]\n': "initial_state",
+             "[benchmark]\nstarts = ['paper']\n": "benchmark"}
+    for i, (text, field) in enumerate(cases.items()):
+        path = tmp_path / f"b{i}.toml"
+        path.write_text(base + text)
+        with pytest.raises(ConfigError) as err:
+            load_box(path)
+        msg = str(err.value)
+        assert "\n" not in msg and field in msg, msg
+    ok = tmp_path / "ok.toml"
+    ok.write_text(base + "[settings]\nalpha = 0.3\n")
+    assert load_box(ok).settings == {"alpha": 0.3}

@@ -127,19 +127,24 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     factors = np.linspace(*SWEEPS["model_parameters"], GRID)
     fields = [f for f in pl.param_fields if f not in ("g", "l2")]
     runs = {f"plant_{f}": [] for f in pl.param_fields}
+    skipped = 0
     for f in fields:
         for c in factors:
+            row = {g: getattr(params, g) for g in pl.param_fields}
+            if f.startswith("I"):   # dfki's inertias are about the joints
+                m, d = row["m" + f[1:]], row["d" + f[1:]]
+                row[f] = c * (row[f] + m * d * d) - m * d * d
+                if row[f] < 0:      # below m·d²: no rigid link has it (our I is about the COM)
+                    skipped += 1
+                    continue
+            else:
+                row[f] *= c
             for g in pl.param_fields:
-                v = getattr(params, g)
-                if g == f and g.startswith("I"):   # dfki's inertias are about the joints
-                    m, d = getattr(params, "m" + g[1:]), getattr(params, "d" + g[1:])
-                    v = c * (v + m * d * d) - m * d * d
-                elif g == f:
-                    v = c * v
-                runs[f"plant_{g}"].append(v)
-    n = len(fields) * GRID
+                runs[f"plant_{g}"].append(row[g])
+    n = len(runs["plant_g"])
     r = simulate_many_plant(np.tile(pl.start, (n, 1)), duration, **common, **runs)
     out["model_parameters"] = float(np.mean(_final_ok(r["final_state"])))
+    out["model_parameters_skipped"] = skipped
     sig = np.linspace(*SWEEPS["velocity_noise"], GRID)
     noise = np.zeros((GRID, 4))
     noise[:, 1] = noise[:, 3] = sig

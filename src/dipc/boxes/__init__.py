@@ -11,7 +11,8 @@ optional ``[benchmark]`` table is read by ``dipc benchmark`` only: the box's sta
 The shipped boxes (this folder's ``*.toml``): ``ideal`` (no limits), ``paper`` (|u1| ≤ 22.3 N,
 |u2| ≤ 6.35 N·m, rail ±0.3 m) and ``restricted`` (as paper, rail ±0.15 m, link 1 within
 π/2 ± 0.3 rad, starts with link 1 near upright), and ``dfki`` (the pendubot under the DFKI
-leaderboard's rules: a box of another plant, with ``plant``, ``controller`` and ``rules`` keys,
+leaderboard's rules: a box of another plant, with ``plant``, ``controller``, ``rules`` keys and
+the controller's ``[settings]``,
 its [sim] keys and start that plant's; :mod:`dipc.dfki`). A box for the real rig (``realistic``) is
 left to the issue that profiles it. Any other TOML file of this form is a box too: give its path.
 """
@@ -34,7 +35,7 @@ from ..params import PAPER_START
 
 HERE = Path(__file__).parent
 TOP_KEYS = ("description", "duration", "initial_state", "sim", "benchmark", "plant",
-            "controller", "rules")
+            "controller", "rules", "settings")
 #: the rule sets a box may name (``rules``): their success test, criteria and score
 RULES = ("dfki",)
 BENCHMARK_KEYS = ("starts", "random_th1", "random_th2")
@@ -80,6 +81,9 @@ class Box:
     #: the controller a run in this box takes when none is chosen; the rules it is scored by
     controller: str | None = None
     rules: str | None = None
+    #: the settings of ``controller`` in this box (its [settings] table), applied only to a run
+    #: of that controller
+    settings: dict = field(default_factory=dict)
 
     def overrides(self) -> dict:
         """The box as dotted scenario keys (``{"sim.u1_max": 22.3, …}``) for
@@ -102,6 +106,8 @@ class Box:
             if have != self.plant:
                 raise ConfigError(f"box = {self.name!r}: must be used on the {self.plant} (its "
                                   f"limits and start are the {self.plant}'s), not on the {have}")
+            if getattr(scenario, "controller", None) == self.controller:
+                over.update({f"controller.{k}": v for k, v in self.settings.items()})
             return over
         if plant is None:
             return over
@@ -253,6 +259,17 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
         if data["controller"] not in controllers():
             raise _err("controller", data["controller"], "one of " + ", ".join(controllers()))
         kw["controller"] = data["controller"]
+    if "settings" in data:
+        if "controller" not in kw or not isinstance(data["settings"], dict):
+            raise _err("settings", data["settings"], "a table of the box's controller's settings "
+                                                     "(with controller = NAME)")
+        from ..core.registry import controller_settings
+        from ..core.settings import build
+
+        cls = controller_settings(kw["controller"])
+        if cls is not None:
+            build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
+        kw["settings"] = dict(data["settings"])
     if "rules" in data:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
