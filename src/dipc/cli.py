@@ -208,7 +208,8 @@ def _scenario_options(f):
                           "the pendubot) or a TOML file with the plant's parameter names as keys."),
         click.option("--box", "box_arg", metavar="NAME|FILE",
                      help="A box of limits applied before the options below (ideal, paper, "
-                          "restricted, or a box TOML file; see docs/comparison.md)."),
+                          "restricted, or a box TOML file; see docs/comparison.md; dfki: the "
+                          "pendubot under the DFKI leaderboard's rules, docs/generalization.md)."),
     ]
     for name, _, text in OVERRIDES:
         typ = int if name in ("delay", "seed") else float
