@@ -37,13 +37,16 @@ INIT = -1
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_K1, C_K1_DRAIN, C_K2, C_K3, C_ALPHA, C_ET_UP,
  C_E_TOL, C_REST_TOL, C_A_MIN, C_MARGIN, C_T_STALL, C_T_COAST_MAX, C_DT, C_PHI_TARGET,
  C_PHI_TOL, C_TOP_MARGIN, C_V_CATCH, C_BRAKE_AT_PEAK, C_ZOH, C_W_HOLD, C_W1, C_A_HOLD_MAX,
- C_A1_MAX, C_HOLD_TOL, C_HOLDD_TOL, C_NS, C_NI, C_NP, C_BRAKE_DECEL) = range(37)
-N_CFG = 37
+ C_A1_MAX, C_HOLD_TOL, C_HOLDD_TOL, C_NS, C_NI, C_NP, C_BRAKE_DECEL, C_SLEW, C_U0_MAX, C_U1_MAX,
+ C_U2_MAX) = range(41)
+N_CFG = 41
 
 # ---- memory ---------------------------------------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_PHI_TARGET, S_RETARGET, S_PREV_PSI,
- S_PREV_W, S_COAST_READY, S_N_MISSED, S_EN) = range(12)
-N_MEM = 12
+ S_PREV_W, S_COAST_READY, S_N_MISSED, S_EN, S_ULAST) = range(13)
+S_ULAST_N = 3       # S_ULAST … S_ULAST + 2: the last inputs (the slew limit), then S_HAVE_U
+S_HAVE_U = S_ULAST + S_ULAST_N
+N_MEM = S_HAVE_U + 1
 
 
 @njit(**FAST)
@@ -433,6 +436,21 @@ def core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop
 
 
 @njit(**FAST)
+def shape_inputs(cfg, mem, u):
+    """The inputs within the limits the controller knows (``u_max``, clipped) and, with
+    ``slew`` > 0, changed by at most slew·dt per sample from the last ones (a smoothed impulse:
+    the brake and the start of a maneuver ramp instead of jumping). Remembers them."""
+    dt, slew = cfg[C_DT], cfg[C_SLEW]
+    for i in range(u.shape[0]):
+        v = _clip(u[i], cfg[C_U0_MAX + i])
+        if slew > 0.0 and mem[S_HAVE_U] > 0.5:
+            v = mem[S_ULAST + i] + _clip(v - mem[S_ULAST + i], slew * dt)
+        u[i] = v
+        mem[S_ULAST + i] = v
+    mem[S_HAVE_U] = 1.0
+
+
+@njit(**FAST)
 def _sum2(e):
     return e[0] + e[1]
 
@@ -451,6 +469,7 @@ def step_pendubot(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u,
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = pendubot_k.rk4_step(pt, y, pendubot_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    shape_inputs(cfg, mem, u)
     return (u[0],)
 
 
@@ -467,6 +486,7 @@ def step_dipc(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys)
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = dipc_k.rk4_step(pt, y, dipc_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    shape_inputs(cfg, mem, u)
     return (u[0], u[1])
 
 
@@ -482,6 +502,7 @@ def step_triple(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, y
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = triple_k.rk4_step(pt, y, triple_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    shape_inputs(cfg, mem, u)
     return (u[0], u[1], u[2])
 
 

@@ -66,6 +66,9 @@ class ImpulseSettings:
     brake_decel: float = setting(0.0, "rad/s²", "known largest braking ψ̈ under the torque limit "
                                  "(0: the paper's impulsive brake); the stop point uses it")
     zoh_correction: bool = setting(True, "", "correct the held inputs over each sample (Newton step)")
+    slew: float = setting(0.0, "per s", "largest rate of change of each input [N/s, N·m/s] (0: none): "
+                          "smooths the impulses of the brake and of each maneuver's start")
+    u_max: tuple | None = per_input(math.inf, doc="the input limits the controller knows (clips to them)")
     q: tuple | None = per_state(-1.0, doc="diagonal of the catch LQR's Q (−1: the plant's default)")
     r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
 
@@ -81,7 +84,7 @@ class ImpulseSettings:
                 raise field_error(ConfigError, name, v, "a finite number > 0")
         if self.alpha >= HALF_PI:
             raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
-        for name in ("a_min", "margin", "brake_decel"):
+        for name in ("a_min", "margin", "brake_decel", "slew"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise field_error(ConfigError, name, v, "a finite number ≥ 0")
@@ -178,6 +181,13 @@ class ImpulseSwing:
         cfg[ik.C_HOLD_TOL], cfg[ik.C_HOLDD_TOL] = s.hold_tol, s.holdd_tol
         cfg[ik.C_NS], cfg[ik.C_NI], cfg[ik.C_NP] = plant.n_state, plant.n_input, len(p)
         cfg[ik.C_BRAKE_DECEL] = s.brake_decel
+        cfg[ik.C_SLEW] = s.slew
+        umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
+        if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
+            raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),
+                              f"{plant.n_input} numbers > 0 (inf for none), one per input")
+        cfg[ik.C_U0_MAX:ik.C_U0_MAX + plant.n_input] = umax
+        cfg[ik.C_U0_MAX + plant.n_input:ik.C_U2_MAX + 1] = math.inf
         target = np.array(plant.state.target, dtype=float)
         angles = np.array(plant.state.angles, dtype=float)
         self.config = np.concatenate([cfg, p, p0, hold, act, np.ravel(P), target, angles])
