@@ -52,3 +52,23 @@ def test_bad_settings_are_one_line_errors(kw, field):
         controller("impulse", dipc.plant("pendubot"), control_rate=500.0, **kw)
     msg = str(err.value)
     assert "\n" not in msg and msg.startswith(field)
+
+
+def test_triple_swings_up_from_hanging_holding_the_cart_and_link1():
+    """The triple pendulum on a cart from all links hanging (ideal box, 1 kHz): the approach
+    takes the cart to 0, link 1 upright and link 2 into its interval; from then on the cart and
+    link 1 stay held (rest-to-rest maneuvers of link 2 pump link 3) until the LQR catches, and
+    the run ends balanced."""
+    pl = dipc.plant("triple")
+    tr = simulate_plant(pl, "impulse", pl.start, 12.0, settings=RunSettings(control_rate=1000.0),
+                        controller_settings_={"approach_w1": 4.0, "approach_w_hold": 2.0})
+    m = tr.scenario["metrics"]
+    assert m["success"] and m["swing_maneuvers"] >= 1
+    modes = np.array(tr.mode_names)[tr.modes]
+    pump = np.isin(modes, ["hold", "drive_ccw", "drive_cw", "brake", "coast"])
+    assert pump.sum() > 100
+    s = tr.states[pump]
+    th1_err = (s[:, 2] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    assert np.max(np.abs(s[:, 0])) < 2e-3 and np.max(np.abs(th1_err)) < 2e-3
+    psi = (s[:, 2] + s[:, 4] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    assert np.max(np.abs(psi)) <= 0.2 + 1e-3          # link 2 within its interval (α = 0.2)
