@@ -3,7 +3,9 @@
 ``albahkali`` — the paper's impulse–momentum supervisor (DIPC; :class:`dipc.SwingUpController`);
 ``lqr`` — a generic LQR about any equilibrium of any plant (:class:`~dipc.controllers.lqr.LQR`);
 ``energy`` — an energy-based swing-up on collocated partial feedback linearization, then the
-LQR catch (:mod:`~dipc.controllers.energy`); ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
+LQR catch (:mod:`~dipc.controllers.energy`); ``impulse`` — the paper's method for any chain whose
+last joint is passive (pendubot, DIPC, triple), then the LQR catch
+(:mod:`~dipc.controllers.impulse`); ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
 controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,
 so the one closed loop of :mod:`dipc.loop` runs it (``simulate``, ``simulate_many``).
