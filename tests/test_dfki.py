@@ -106,7 +106,8 @@ def test_pendubot_swings_up_under_dfki_rules_from_the_cli(tmp_path):
     assert traj.states[0] == pytest.approx([-math.pi / 2, 0, 0, 0])
     # the record's own tip height says the same as the metrics
     assert dfki.tip_height(traj.states[-1], P) > 0.45
-    assert set(traj.mode_names) >= {"approach", "drive_ccw", "brake", "balance"}
+    used = {traj.mode_names[c] for c in np.unique(traj.modes)}
+    assert used >= {"approach", "hold", "brake", "balance"} and used & {"drive_ccw", "drive_cw"}
 
 
 def test_a_plant_boxs_keys_are_checked(tmp_path):

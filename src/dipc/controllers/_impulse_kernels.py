@@ -38,15 +38,17 @@ INIT = -1
  C_E_TOL, C_REST_TOL, C_A_MIN, C_MARGIN, C_T_STALL, C_T_COAST_MAX, C_DT, C_PHI_TARGET,
  C_PHI_TOL, C_TOP_MARGIN, C_V_CATCH, C_BRAKE_AT_PEAK, C_ZOH, C_W_HOLD, C_W1, C_A_HOLD_MAX,
  C_A1_MAX, C_HOLD_TOL, C_HOLDD_TOL, C_NS, C_NI, C_NP, C_BRAKE_DECEL, C_SLEW, C_U0_MAX, C_U1_MAX,
- C_U2_MAX) = range(41)
-N_CFG = 41
+ C_U2_MAX, C_RATE_FILTER) = range(42)
+N_CFG = 42
 
 # ---- memory ---------------------------------------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_PHI_TARGET, S_RETARGET, S_PREV_PSI,
  S_PREV_W, S_COAST_READY, S_N_MISSED, S_EN, S_ULAST) = range(13)
 S_ULAST_N = 3       # S_ULAST … S_ULAST + 2: the last inputs (the slew limit), then S_HAVE_U
 S_HAVE_U = S_ULAST + S_ULAST_N
-N_MEM = S_HAVE_U + 1
+S_YF = S_HAVE_U + 1  # S_YF … S_YF + 7: the filtered measurement (rate_filter), then S_HAVE_YF
+S_HAVE_YF = S_YF + 8
+N_MEM = S_HAVE_YF + 1
 
 
 @njit(**FAST)
@@ -451,6 +453,22 @@ def shape_inputs(cfg, mem, u):
 
 
 @njit(**FAST)
+def filter_rates(cfg, mem, y, ys):
+    """``ys``: the measurement with its rates through a first-order low-pass of time constant
+    ``rate_filter`` (discrete, one step per sample); the angles as measured."""
+    dt, tau = cfg[C_DT], cfg[C_RATE_FILTER]
+    a = dt / (tau + dt)
+    for j in range(ys.shape[0]):
+        v = y[j]
+        if j % 2 == 1:
+            if mem[S_HAVE_YF] > 0.5:
+                v = mem[S_YF + j] + a * (v - mem[S_YF + j])
+            mem[S_YF + j] = v
+        ys[j] = v
+    mem[S_HAVE_YF] = 1.0
+
+
+@njit(**FAST)
 def _sum2(e):
     return e[0] + e[1]
 
@@ -461,6 +479,9 @@ def _sum2(e):
 def step_pendubot(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
     """One sample on the pendubot (nothing held; link 1 pumps link 2)."""
     pt, p0t = pendubot_k.param_tuple(p), pendubot_k.param_tuple(p0)
+    if cfg[C_RATE_FILTER] > 0.0:
+        filter_rates(cfg, mem, y, ys)
+        y = pendubot_k.state_tuple(ys)
     fill(pendubot_k.mass_bias(pt, y), M, hv)
     en = _sum2(pendubot_k.energy(pt, y)) - _sum2(pendubot_k.energy(p0t, y))
     stopped_state(cfg, y, M, ys)
@@ -478,6 +499,9 @@ def step_dipc(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys)
     """One sample on the DIPC (cart held; link 1 pumps link 2): M, h from the generated chain
     kernels (equal to the hand-tuned ones to 1e-12), energies and RK4 from the hand-tuned."""
     pt, p0t = dipc_k.param_tuple(p), dipc_k.param_tuple(p0)
+    if cfg[C_RATE_FILTER] > 0.0:
+        filter_rates(cfg, mem, y, ys)
+        y = dipc_k.state_tuple(ys)
     fill(dipc_gen.mass_bias(pt, y), M, hv)
     en = _sum2(dipc_k.energy(pt, y)) - _sum2(dipc_k.energy(p0t, y))
     stopped_state(cfg, y, M, ys)
@@ -494,6 +518,9 @@ def step_dipc(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys)
 def step_triple(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
     """One sample on the triple pendulum (cart and link 1 held; link 2 pumps link 3)."""
     pt, p0t = triple_k.param_tuple(p), triple_k.param_tuple(p0)
+    if cfg[C_RATE_FILTER] > 0.0:
+        filter_rates(cfg, mem, y, ys)
+        y = triple_k.state_tuple(ys)
     fill(triple_k.mass_bias(pt, y), M, hv)
     en = _sum2(triple_k.energy(pt, y)) - _sum2(triple_k.energy(p0t, y))
     stopped_state(cfg, y, M, ys)

@@ -69,6 +69,8 @@ class ImpulseSettings:
     slew: float = setting(0.0, "per s", "largest rate of change of each input [N/s, N·m/s] (0: none): "
                           "smooths the impulses of the brake and of each maneuver's start")
     u_max: tuple | None = per_input(math.inf, doc="the input limits the controller knows (clips to them)")
+    rate_filter: float = setting(0.0, "s", "time constant of a low-pass on the measured rates the "
+                                 "swing-up reads (0: none; the catch reads the measurement)")
     q: tuple | None = per_state(-1.0, doc="diagonal of the catch LQR's Q (−1: the plant's default)")
     r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
 
@@ -84,7 +86,7 @@ class ImpulseSettings:
                 raise field_error(ConfigError, name, v, "a finite number > 0")
         if self.alpha >= HALF_PI:
             raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
-        for name in ("a_min", "margin", "brake_decel", "slew"):
+        for name in ("a_min", "margin", "brake_decel", "slew", "rate_filter"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise field_error(ConfigError, name, v, "a finite number ≥ 0")
@@ -182,6 +184,7 @@ class ImpulseSwing:
         cfg[ik.C_NS], cfg[ik.C_NI], cfg[ik.C_NP] = plant.n_state, plant.n_input, len(p)
         cfg[ik.C_BRAKE_DECEL] = s.brake_decel
         cfg[ik.C_SLEW] = s.slew
+        cfg[ik.C_RATE_FILTER] = s.rate_filter
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),
