@@ -18,14 +18,23 @@ def _switches(traj):
     return [(round(e.time, 6), e.data["mode"]) for e in traj.events if e.name == "mode"]
 
 
-def test_dipc_through_the_general_controller_is_the_papers():
+@pytest.mark.parametrize("box", ["ideal", "paper"])
+def test_dipc_through_the_general_controller_is_the_papers(box):
     """From the paper's start (34), the general controller with the cart held makes the
     supervisor's maneuvers: every mode switch at the same sample, the same pump end and catch
-    (the LQR: the same Q, R through the generic design), and the same states."""
+    (the LQR: the same Q, R through the generic design), and the same states; in the paper's box
+    too (|u1| ≤ 22.3 N, |u2| ≤ 6.35 N·m known to both: the held cart's law kept first)."""
     pl = dipc.plant("dipc")
-    rs = RunSettings(control_rate=1000.0)
-    paper = simulate_plant("dipc", "albahkali", pl.start, 3.0, settings=rs)
-    general = simulate_plant("dipc", "impulse", pl.start, 3.0, settings=rs)
+    lim = {"ideal": None, "paper": (22.3, 6.35)}[box]
+    rs = RunSettings(control_rate=1000.0, u_max=lim)
+    known_a = {} if lim is None else {"u1_max": lim[0], "u2_max": lim[1]}
+    known_g = {} if lim is None else {"u_max": list(lim)}
+    paper = simulate_plant("dipc", "albahkali", pl.start, 3.0, settings=rs,
+                           controller_settings_=known_a)
+    general = simulate_plant("dipc", "impulse", pl.start, 3.0, settings=rs,
+                             controller_settings_=known_g)
+    if lim is not None:   # the limits did bind
+        assert np.max(np.abs(paper.inputs[:, 1])) == pytest.approx(6.35)
     assert _switches(paper) == _switches(general)
     assert sum(m == "drive_ccw" or m == "drive_cw" for _, m in _switches(paper)) >= 4
     mp, mg = paper.scenario["metrics"], general.scenario["metrics"]

@@ -438,6 +438,65 @@ def core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop
 
 
 @njit(**FAST)
+def limit_inputs(cfg, M, hv, act, acc, u):
+    """Inputs within the limits the controller knows (``u_max``), keeping the most important
+    law, as the paper's supervisor does (``dipc._control_core.limited_inputs``): when the pumping
+    link's input would exceed its limit it is clipped and the held inputs are solved again so
+    that the held coordinates still follow their laws (held first); a held input that then
+    exceeds its limit is clipped and the pumping input solved again for its law. The inputs'
+    effect on the accelerations is (M⁻¹)_AA, the free accelerations −M⁻¹·h."""
+    ni = u.shape[0]
+    over = False
+    for i in range(ni):
+        if abs(u[i]) > cfg[C_U0_MAX + i]:
+            over = True
+    if not over:
+        return
+    if ni == 1:
+        u[0] = _clip(u[0], cfg[C_U0_MAX])
+        return
+    nq = hv.shape[0]
+    mi = np.linalg.inv(M)
+    idx = np.empty(ni, dtype=np.int64)   # the coordinate each input drives
+    j = 0
+    for q in range(nq):
+        if act[q] > 0.5:
+            idx[j] = q
+            j += 1
+    c = np.empty(ni)                     # the actuated coordinates' free accelerations
+    for a in range(ni):
+        v = 0.0
+        for q in range(nq):
+            v -= mi[idx[a], q] * hv[q]
+        c[a] = v
+    ip = ni - 1                          # the pumping link's input: the last one
+    lim = cfg[C_U0_MAX + ip]
+    if abs(u[ip]) > lim:
+        u[ip] = _clip(u[ip], lim)
+        nh = ni - 1
+        g = np.empty((nh, nh))
+        r = np.empty(nh)
+        for a in range(nh):
+            r[a] = acc[idx[a]] - c[a] - mi[idx[a], idx[ip]] * u[ip]
+            for b in range(nh):
+                g[a, b] = mi[idx[a], idx[b]]
+        uh = np.linalg.solve(g, r)
+        for a in range(nh):
+            u[a] = uh[a]
+    held_over = False
+    for a in range(ni - 1):
+        if abs(u[a]) > cfg[C_U0_MAX + a]:
+            u[a] = _clip(u[a], cfg[C_U0_MAX + a])
+            held_over = True
+    if held_over:
+        v = acc[idx[ip]] - c[ip]
+        for a in range(ni - 1):
+            v -= mi[idx[ip], idx[a]] * u[a]
+        u[ip] = v / mi[idx[ip], idx[ip]]
+    u[ip] = _clip(u[ip], lim)
+
+
+@njit(**FAST)
 def shape_inputs(cfg, mem, u):
     """The inputs within the limits the controller knows (``u_max``, clipped) and, with
     ``slew`` > 0, changed by at most slew·dt per sample from the last ones (a smoothed impulse:
@@ -490,6 +549,7 @@ def step_pendubot(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u,
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = pendubot_k.rk4_step(pt, y, pendubot_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    limit_inputs(cfg, M, hv, act, acc, u)
     shape_inputs(cfg, mem, u)
     return (u[0],)
 
@@ -510,6 +570,7 @@ def step_dipc(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys)
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = dipc_k.rk4_step(pt, y, dipc_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    limit_inputs(cfg, M, hv, act, acc, u)
     shape_inputs(cfg, mem, u)
     return (u[0], u[1])
 
@@ -529,6 +590,7 @@ def step_triple(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, y
     if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
         s1 = triple_k.rk4_step(pt, y, triple_k.input_tuple(u), cfg[C_DT])
         zoh_fix(cfg, y, s1, M, act, acc, u)
+    limit_inputs(cfg, M, hv, act, acc, u)
     shape_inputs(cfg, mem, u)
     return (u[0], u[1], u[2])
 
