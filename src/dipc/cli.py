@@ -208,7 +208,8 @@ def _scenario_options(f):
                           "the pendubot) or a TOML file with the plant's parameter names as keys."),
         click.option("--box", "box_arg", metavar="NAME|FILE",
                      help="A box of limits applied before the options below (ideal, paper, "
-                          "restricted, realistic, or a box TOML file; see docs/comparison.md)."),
+                          "restricted, realistic, or a box TOML file; see docs/comparison.md; dfki: "
+                          "the pendubot under the DFKI leaderboard's rules, docs/generalization.md)."),
         click.option("--profile", "profile_arg", metavar="NAME|FILE",
                      help="A profile of the plant and its rig, applied as --box is: "
                           "realistic (docs/hardware.md) or a box TOML file."),
@@ -294,6 +295,12 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         if box_arg is not None:
             raise DipcError(f"--profile {profile_arg} and --box {box_arg}: give one (a profile is a box)")
         box_arg, box_opt = profile_arg, "--profile"
+    if box_arg is not None and scenario_file is None:
+        from .boxes import load as load_box
+
+        box = load_box(box_arg, box_opt)   # a box may name its plant and controller
+        plant_kind = plant_kind or box.plant
+        controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
     over: dict = {}
     given: dict = {}
@@ -441,6 +448,11 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
+    rules = None
+    if values.get("box_arg") is not None:
+        from .boxes import load as load_box
+
+        rules = load_box(values["box_arg"], "--box").rules
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
@@ -458,7 +470,7 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     with contextlib.ExitStack() as hold:
         if out is not None:  # one writer at a time: a second one is refused, not mixed in
             hold.enter_context(_outdir.folder_lock(out, field="--out"))
-        _simulate_and_write(sc, out, figure, force, quiet)
+        _simulate_and_write(sc, out, figure, force, quiet, rules)
 
 
 def _verdict(success, t_caught, stop_reason) -> str:
@@ -476,11 +488,11 @@ def _verdict(success, t_caught, stop_reason) -> str:
 RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml")
 
 
-def _simulate_and_write(sc, out, figure, force, quiet) -> None:
+def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
     from . import metrics
 
     if hasattr(sc, "plant_object"):
-        return _simulate_plant_and_write(sc, out, figure, force, quiet)
+        return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
     m = metrics.summary(traj)
@@ -517,7 +529,7 @@ def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
             sc.save(out / "scenario.toml", overwrite=force)]
 
 
-def _simulate_plant_and_write(sc, out, figure, force, quiet) -> None:
+def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None:
     """A run of another plant or controller (a PlantScenario): its record and its metrics."""
     if figure is not None:
         raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {sc.plant} under "
@@ -534,6 +546,14 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet) -> None:
     _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
     _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
                                         in zip(pl.inputs.names, pl.inputs.units, strict=True)))
+    if rules == "dfki":   # the box's rules: their success test, criteria and score
+        from . import dfki
+
+        d = m["dfki"] = dfki.evaluate(traj, sc.plant_params)
+        _say(quiet, f"  dfki: {'success' if d['success'] else 'NO success'}, swing-up "
+                    f"{_fmt(d['swingup_time'], 's')}, score {d['score']:.4f} (energy "
+                    f"{d['energy']:.3g} J, input cost {d['input_cost']:.3g}, smoothness "
+                    f"{d['smoothness']:.3g}, velocity cost {d['velocity_cost']:.3g})")
     if out is not None:
         written = _write_run(traj, m, sc, out, force)
         _say(quiet, "wrote " + ", ".join(str(p) for p in written))

@@ -10,8 +10,13 @@ optional ``[benchmark]`` table is read by ``dipc benchmark`` only: the box's sta
 
 The shipped boxes (this folder's ``*.toml``): ``ideal`` (no limits), ``paper`` (|u1| ≤ 22.3 N,
 |u2| ≤ 6.35 N·m, rail ±0.3 m) and ``restricted`` (as paper, rail ±0.15 m, link 1 within
-π/2 ± 0.3 rad, starts with link 1 near upright). A box for the real rig (``realistic``) is
-left to the issue that profiles it. Any other TOML file of this form is a box too: give its path.
+π/2 ± 0.3 rad, starts with link 1 near upright), and ``dfki`` (the pendubot under the DFKI
+leaderboard's rules: a box of another plant, with ``plant``, ``controller``, ``rules`` keys and
+the controller's ``[settings]``,
+its [sim] keys and start that plant's; :mod:`dipc.dfki`), and ``realistic`` (a DIPC that
+behaves like hardware: a ``[rig]`` table, :mod:`dipc.rig`, and the paper's controller's
+``[settings]`` for it; ``--profile`` applies it). Any other TOML file of this form is a box too:
+give its path.
 """
 
 from __future__ import annotations
@@ -32,7 +37,10 @@ from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
 
 HERE = Path(__file__).parent
-TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "controller", "benchmark")
+TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "benchmark", "plant",
+            "controller", "rules", "settings")
+#: the rule sets a box may name (``rules``): their success test, criteria and score
+RULES = ("dfki",)
 BENCHMARK_KEYS = ("starts", "random_th1", "random_th2")
 #: the default ranges of the random starts' link angles [rad] (a box's [benchmark] may narrow
 #: them): a full turn about the upright, so that θ1 − π/2 of a start is its distance from upright
@@ -46,9 +54,13 @@ NAMED_STARTS = {"paper": tuple(float(v) for v in PAPER_START),
 DEFAULT_STARTS = ("paper", "hanging")
 
 
-def names() -> tuple[str, ...]:
-    """The shipped boxes, by name."""
-    return tuple(sorted(p.stem for p in HERE.glob("*.toml")))
+def names(plant: str | None = None) -> tuple[str, ...]:
+    """The shipped boxes, by name (``plant``: only the boxes of that plant; a box without a
+    ``plant`` key is a DIPC box)."""
+    every = tuple(sorted(p.stem for p in HERE.glob("*.toml")))
+    if plant is None:
+        return every
+    return tuple(n for n in every if (load(n).plant or "dipc") == plant)
 
 
 @dataclass(frozen=True)
@@ -62,20 +74,27 @@ class Box:
     source: str
     description: str = ""
     sim: dict = field(default_factory=dict)
+    #: the real rig (its [rig] table, dipc.rig.Rig's fields; a DIPC box)
     rig: dict = field(default_factory=dict)
-    controller: dict = field(default_factory=dict)
     duration: float | None = None
     initial_state: tuple | None = None
     starts: tuple = DEFAULT_STARTS
     random_th1: tuple = FULL_TURN_TH1
     random_th2: tuple = FULL_TURN_TH2
+    #: a box of another plant than the DIPC names it; its [sim] keys and start are that plant's
+    plant: str | None = None
+    #: the controller a run in this box takes when none is chosen; the rules it is scored by
+    controller: str | None = None
+    rules: str | None = None
+    #: the settings of ``controller`` in this box (its [settings] table), applied only to a run
+    #: of that controller
+    settings: dict = field(default_factory=dict)
 
     def overrides(self) -> dict:
         """The box as dotted scenario keys (``{"sim.u1_max": 22.3, …}``) for
         :meth:`dipc.Scenario.with_overrides`."""
         over = {f"sim.{k}": v for k, v in self.sim.items()}
         over.update({f"rig.{k}": v for k, v in self.rig.items()})
-        over.update({f"controller.{k}": v for k, v in self.controller.items()})
         if self.duration is not None:
             over["duration"] = self.duration
         if self.initial_state is not None:
@@ -88,8 +107,20 @@ class Box:
         the joint-1 limits ``joint1_limits``. A box is a DIPC box: another plant is refused."""
         over = self.overrides()
         plant = getattr(scenario, "plant_object", None)
-        if plant is None:
+        if self.plant is not None:
+            have = "dipc" if plant is None else plant.name
+            if have != self.plant:
+                raise ConfigError(f"box = {self.name!r}: must be used on the {self.plant} (its "
+                                  f"limits and start are the {self.plant}'s), not on the {have}")
+            if getattr(scenario, "controller", None) == self.controller:
+                over.update({f"controller.{k}": v for k, v in self.settings.items()})
             return over
+        if plant is None:   # the paper's scenario: its controller is the paper's
+            if self.controller == "albahkali":
+                over.update({f"controller.{k}": v for k, v in self.settings.items()})
+            return over
+        if getattr(scenario, "controller", None) == self.controller:
+            over.update({f"controller.{k}": v for k, v in self.settings.items()})
         if plant.name != "dipc":
             raise ConfigError(f"box = {self.name!r}: must be used on the dipc (its limits are "
                               f"the DIPC's: u1, u2, rail, th1), not on the {plant.name}")
@@ -97,25 +128,28 @@ class Box:
 
     def sim_config(self):
         """The box's limits (and rig) as a :class:`dipc.SimConfig` (the other settings at
-        their defaults)."""
+        their defaults); a box of another plant: its :class:`dipc.runs.RunSettings`."""
         from ..rig import from_table
         from ..scenario import _sim
 
+        if self.plant is not None:
+            return _plant_sim(self.sim, self.plant)
         s = _sim(dict(self.sim))
         return dataclasses.replace(s, rig=from_table(dict(self.rig))) if self.rig else s
 
     def batch_overrides(self) -> dict:
         """The box as keyword arguments of :func:`dipc.simulate_many` (the paper's pair): its
-        ``[sim]`` limits, its rig as a :class:`dipc.rig.Rig`, its ``[controller]`` settings."""
+        ``[sim]`` limits, its rig as a :class:`dipc.rig.Rig`, and its ``[settings]`` when the
+        box's controller is the paper's (``controller = "albahkali"``)."""
         s = self.sim_config()
         out = {k: getattr(s, k) for k in self.sim}
         if self.rig:
             out["rig"] = s.rig
-        if self.controller:
+        if self.settings and self.controller == "albahkali":
             from ..scenario import _controller
 
-            cfg = _controller(dict(self.controller))
-            out.update({k: getattr(cfg, k) for k in self.controller})
+            cfg = _controller(dict(self.settings))
+            out.update({k: getattr(cfg, k) for k in self.settings})
         return out
 
     def limits(self) -> dict:
@@ -126,6 +160,13 @@ class Box:
 
     def text(self) -> str:
         """One line saying what the box bounds."""
+        if self.plant is not None:
+            from ..core.registry import plant as registered_plant
+
+            rs, pl = self.sim_config(), registered_plant(self.plant)
+            lims = [f"|{n}| ≤ {v:g} {unit}" for n, unit, v in
+                    zip(pl.inputs.names, pl.inputs.units, rs.u_max_array(pl), strict=True) if math.isfinite(v)]
+            return ", ".join([f"the {self.plant}", f"{rs.control_rate:g} Hz"] + lims)
         lim = self.limits()
         parts = []
         if math.isfinite(lim["u1_max"]):
@@ -183,6 +224,28 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
     kw: dict = {}
+    if "plant" in data:
+        return _plant_box(data, name, source)
+    if "rules" in data:
+        raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
+                                           "plant = NAME, may name its rules)")
+    if "controller" in data:
+        from ..core.registry import check_pair
+
+        check_pair("dipc", data["controller"])
+        kw["controller"] = data["controller"]
+    if "settings" in data:
+        if "controller" not in kw or not isinstance(data["settings"], dict):
+            raise _err("settings", data["settings"], "a table of the box's controller's settings "
+                                                     "(with controller = NAME)")
+        if kw["controller"] == "albahkali":
+            from ..scenario import _controller
+
+            try:
+                _controller(dict(data["settings"]))
+            except DipcError as exc:
+                raise ConfigError(str(exc).replace("controller.", "settings.", 1)) from None
+        kw["settings"] = dict(data["settings"])
     if "description" in data:
         if not isinstance(data["description"], str):
             raise _err("description", data["description"], "a string")
@@ -199,14 +262,6 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
 
         from_table(data["rig"])   # every key and value checked
         kw["rig"] = dict(data["rig"])
-    if "controller" in data:
-        from ..scenario import _controller
-
-        try:
-            _controller(dict(data["controller"]))
-        except DipcError as exc:
-            raise ConfigError(str(exc)) from None
-        kw["controller"] = dict(data["controller"])
     if "duration" in data:
         d = _number("duration", data["duration"])
         if not (math.isfinite(d) and d > 0):
@@ -224,6 +279,69 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise _err(f"benchmark.{k}", bench[k], "two finite angles lo < hi [rad]")
             kw[k] = (lo, hi)
+    return Box(name=name, source=source or name, **kw)
+
+
+def _plant_sim(sim: dict, plant: str):
+    from ..core.registry import plant as registered_plant
+    from ..plant_scenario import _sim
+
+    return _sim(dict(sim), registered_plant(plant))
+
+
+def _plant_box(data: dict, name: str, source: str) -> Box:
+    """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
+    optional; no [benchmark] (the benchmark's start sets are the DIPC's)."""
+    from ..core.registry import controllers, plants
+    from ..core.registry import plant as registered_plant
+    from ..plant_scenario import _initial_state
+
+    kw: dict = {}
+    plant = data["plant"]
+    if plant not in plants():
+        raise _err("plant", plant, "one of " + ", ".join(plants()))
+    kw["plant"] = plant
+    if "benchmark" in data:
+        raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
+                                                   "benchmark runs the DIPC's boxes)")
+    if "controller" in data:
+        if data["controller"] not in controllers():
+            raise _err("controller", data["controller"], "one of " + ", ".join(controllers()))
+        kw["controller"] = data["controller"]
+    if "settings" in data:
+        if "controller" not in kw or not isinstance(data["settings"], dict):
+            raise _err("settings", data["settings"], "a table of the box's controller's settings "
+                                                     "(with controller = NAME)")
+        from ..core.registry import controller_settings
+        from ..core.settings import build
+
+        cls = controller_settings(kw["controller"])
+        if cls is not None:
+            build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
+        kw["settings"] = dict(data["settings"])
+    if "rules" in data:
+        if data["rules"] not in RULES:
+            raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
+        kw["rules"] = data["rules"]
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            raise _err("description", data["description"], "a string")
+        kw["description"] = data["description"]
+    sim = data.get("sim", {})
+    if not isinstance(sim, dict):
+        raise _err("sim", sim, "a table")
+    try:
+        _plant_sim(sim, plant)
+    except DipcError as exc:
+        raise ConfigError(str(exc)) from None
+    kw["sim"] = dict(sim)
+    if "duration" in data:
+        d = _number("duration", data["duration"])
+        if not (math.isfinite(d) and d > 0):
+            raise _err("duration", data["duration"], "a finite number of seconds > 0")
+        kw["duration"] = d
+    if "initial_state" in data:
+        kw["initial_state"] = _initial_state(data["initial_state"], registered_plant(plant))
     return Box(name=name, source=source or name, **kw)
 
 

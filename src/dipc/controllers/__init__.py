@@ -5,6 +5,8 @@
 ``energy`` — an energy-based swing-up on collocated partial feedback linearization, then the
 LQR catch (:mod:`~dipc.controllers.energy`); ``trajopt`` — a swing-up planned by direct
 collocation (CasADi, IPOPT), tracked by a TVLQR, then the LQR (:mod:`~dipc.controllers.trajopt`);
+``impulse`` — the paper's method for any chain whose last joint is passive (pendubot, DIPC,
+triple), then the LQR catch (:mod:`~dipc.controllers.impulse`);
 ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
 controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,
@@ -101,3 +103,19 @@ register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("di
 register_controller("constant", _constant, settings=_constant_settings)
 register_controller("switch", _switch)
 register_controller("lqr", _lqr, settings=_lqr_settings)
+
+
+def _impulse(plant, params=None, **settings):
+    from .impulse import make
+
+    return make(plant, params=params, **settings)
+
+
+def _impulse_settings():
+    from .impulse import ImpulseSettings
+
+    return ImpulseSettings
+
+
+register_controller("impulse", _impulse, settings=_impulse_settings,
+                    plants=("pendubot", "dipc", "triple"))

@@ -1,0 +1,83 @@
+"""The general impulse–momentum controller (``impulse``) against the paper's supervisor on the
+DIPC, and its packaging (settings refused in one line, a fresh compiled memory)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dipc
+from dipc.core.registry import controller
+from dipc.errors import ConfigError
+from dipc.runs import RunSettings, simulate_plant
+
+
+def _switches(traj):
+    return [(round(e.time, 6), e.data["mode"]) for e in traj.events if e.name == "mode"]
+
+
+@pytest.mark.parametrize("box", ["ideal", "paper"])
+def test_dipc_through_the_general_controller_is_the_papers(box):
+    """From the paper's start (34), the general controller with the cart held makes the
+    supervisor's maneuvers: every mode switch at the same sample, the same pump end and catch
+    (the LQR: the same Q, R through the generic design), and the same states; in the paper's box
+    too (|u1| ≤ 22.3 N, |u2| ≤ 6.35 N·m known to both: the held cart's law kept first)."""
+    pl = dipc.plant("dipc")
+    lim = {"ideal": None, "paper": (22.3, 6.35)}[box]
+    rs = RunSettings(control_rate=1000.0, u_max=lim)
+    known_a = {} if lim is None else {"u1_max": lim[0], "u2_max": lim[1]}
+    known_g = {} if lim is None else {"u_max": list(lim)}
+    paper = simulate_plant("dipc", "albahkali", pl.start, 3.0, settings=rs,
+                           controller_settings_=known_a)
+    general = simulate_plant("dipc", "impulse", pl.start, 3.0, settings=rs,
+                             controller_settings_=known_g)
+    if lim is not None:   # the limits did bind
+        assert np.max(np.abs(paper.inputs[:, 1])) == pytest.approx(6.35)
+    assert _switches(paper) == _switches(general)
+    assert sum(m == "drive_ccw" or m == "drive_cw" for _, m in _switches(paper)) >= 4
+    mp, mg = paper.scenario["metrics"], general.scenario["metrics"]
+    assert mg["swing_t_pump_end"] == mp["t_pump_end"] and mg["t_catch"] == mp["t_catch"]
+    assert mg["swing_maneuvers"] == mp["maneuvers"]
+    np.testing.assert_allclose(general.states, paper.states, rtol=0, atol=1e-8)
+
+
+def test_compiled_memory_starts_reset():
+    """A run that is never caught reports NaN for the times that never came (the compiled
+    Switch's memory starts as its reset leaves it, not as zeros)."""
+    pl = dipc.plant("pendubot")
+    tr = simulate_plant(pl, "impulse", pl.start, 0.1, params=pl.preset("dfki_c1"),
+                        settings=RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,)))
+    m = tr.scenario["metrics"]
+    assert math.isnan(m["t_switch"]) and math.isnan(m["swing_t_pump_end"])
+    assert tr.events[0].data["mode"] == "approach"
+
+
+@pytest.mark.parametrize("kw, field", [({"k3": 1000.0}, "k3"), ({"alpha": 2.0}, "alpha"),
+                                       ({"k1_drain": -0.5}, "k1_drain")])
+def test_bad_settings_are_one_line_errors(kw, field):
+    with pytest.raises(ConfigError) as err:
+        controller("impulse", dipc.plant("pendubot"), control_rate=500.0, **kw)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(field)
+
+
+def test_triple_swings_up_from_hanging_holding_the_cart_and_link1():
+    """The triple pendulum on a cart from all links hanging (ideal box, 1 kHz): the approach
+    takes the cart to 0, link 1 upright and link 2 into its interval; from then on the cart and
+    link 1 stay held (rest-to-rest maneuvers of link 2 pump link 3) until the LQR catches, and
+    the run ends balanced."""
+    pl = dipc.plant("triple")
+    tr = simulate_plant(pl, "impulse", pl.start, 12.0, settings=RunSettings(control_rate=1000.0),
+                        controller_settings_={"approach_w1": 4.0, "approach_w_hold": 2.0})
+    m = tr.scenario["metrics"]
+    assert m["success"] and m["swing_maneuvers"] >= 1
+    modes = np.array(tr.mode_names)[tr.modes]
+    pump = np.isin(modes, ["hold", "drive_ccw", "drive_cw", "brake", "coast"])
+    assert pump.sum() > 100
+    s = tr.states[pump]
+    th1_err = (s[:, 2] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    assert np.max(np.abs(s[:, 0])) < 2e-3 and np.max(np.abs(th1_err)) < 2e-3
+    psi = (s[:, 2] + s[:, 4] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    assert np.max(np.abs(psi)) <= 0.2 + 1e-3          # link 2 within its interval (α = 0.2)
