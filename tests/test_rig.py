@@ -276,3 +276,33 @@ def test_a_changed_package_drops_the_compiled_code_of_its_subpackages_too(tmp_pa
         f.write_text("stale")
     _, files = _jit._cache_files(tmp_path)
     assert sorted(files) == sorted(stale)
+
+
+def test_a_push_on_the_compiled_loop_is_the_python_engines():
+    # the Python engine is the reference loop: a push there and in the compiled loop (single
+    # runs and a batch) is the same jump of the state at the same sample
+    c = dipc.SwingUpController(P)
+    kick = [(1.0, (0.0, 0.0, 0.0, 0.5, 0.0, -2.0))]
+    py = dipc.simulate(P, c, dipc.PAPER_START, 3.0, engine="python", pushes=kick)
+    cc = dipc.simulate(P, c, dipc.PAPER_START, 3.0, engine="compiled", pushes=kick)
+    free = dipc.simulate(P, c, dipc.PAPER_START, 3.0, engine="compiled")
+    assert np.abs(py.states - cc.states).max() < 1e-9
+    assert np.abs(free.states - cc.states).max() > 0.1
+    b = dipc.simulate_many(np.array([dipc.PAPER_START] * 2), 3.0, trajectories=1,
+                           pushes=[kick, []])
+    assert np.abs(b["states"][0][:len(cc.t)] - cc.states).max() < 1e-9
+    assert np.abs(b["states"][1][:len(free.t)] - free.states).max() < 1e-9
+
+
+def test_the_observer_trusts_a_noisy_sensor_less():
+    # the measurement σ of the observer's gains is the encoder's rounding and the run's noise
+    pl = dipc.plant("dipc")
+    from dipc.rig import RC_HEAD
+
+    rig = Rig(encoder_counts=(1e5, 4096, 4096), estimator="observer")
+    quiet = rig.config(pl, 1e-3, 1, 0)
+    noisy = rig.config(pl, 1e-3, 1, 0, noise_std=(1e-3, 0, 1e-3, 0, 1e-3, 0))
+    alpha_q, alpha_n = quiet[RC_HEAD + 3:RC_HEAD + 6], noisy[RC_HEAD + 3:RC_HEAD + 6]
+    assert np.all(alpha_n < alpha_q)
+    lam = 50.0 * 1e-6 / math.hypot(2 * math.pi / 4096 / math.sqrt(12), 1e-3)
+    assert alpha_n[1] == pytest.approx(alpha_beta(lam)[0])

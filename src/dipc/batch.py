@@ -29,6 +29,7 @@ from .sim import (
     SimConfig,
     check_duration,
     check_run_size,
+    push_rows,
     warn_if_degrees,
 )
 
@@ -76,12 +77,13 @@ def _all_same(values: list) -> bool:
 def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Sequence[Params] = PAPER,
                   plant: Params | Sequence[Params] | str | None = None, seed: int | None = None,
                   trajectories: int | None = None, threads: int | None = None,
-                  controller: str | None = None, profile: str | None = None,
+                  controller: str | None = None, profile: str | None = None, pushes=None,
                   **overrides) -> dict[str, np.ndarray]:
     """Run the full swing-up from each row of ``initial_states`` (n, 6); per-run metrics out.
 
     ``profile`` (a box name such as ``"realistic"``, or a box file) applies a box's limits,
-    rig and controller settings first; ``overrides`` change them again.
+    rig and controller settings first; ``overrides`` change them again. ``pushes``: a list of
+    (time [s], 6 state increments) for every run, or one such list per run.
 
     ``plant="pendubot"`` (a registry name) and/or ``controller="lqr"`` run any compiled
     controller of the registry on any plant instead (see :func:`simulate_many_generic`).
@@ -102,14 +104,13 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
     ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop).
     """
-    if profile is not None:
-        from .boxes import load as load_box
-
-        overrides = {**load_box(profile, "profile").batch_overrides(), **overrides}
+    if profile is not None and profile != "":
+        overrides = _with_profile(profile, len(np.atleast_2d(np.asarray(initial_states, dtype=object))),
+                                  overrides)
     if isinstance(plant, str) or controller is not None:
         if not isinstance(controller, (str, type(None))):
             return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
-                                         controller=controller, seed=seed,
+                                         controller=controller, seed=seed, pushes=pushes,
                                          trajectories=trajectories, threads=threads, **overrides)
         if isinstance(plant, str) and plant == "dipc" and controller in (None, "albahkali"):
             plant = None  # the paper's pair: this function's own path, with every override
@@ -117,7 +118,8 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
             return simulate_many_generic(initial_states, duration,
                                          plant="dipc" if plant is None else plant,
                                          controller=controller or "albahkali", seed=seed,
-                                         trajectories=trajectories, threads=threads, **overrides)
+                                         pushes=pushes, trajectories=trajectories,
+                                         threads=threads, **overrides)
     try:
         x0 = np.asarray(initial_states, dtype=np.float64)
     except (TypeError, ValueError):
@@ -220,11 +222,12 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         noise_std[idx] = simc.noise_std
         delay[idx] = simc.delay
         if simc.rig is not None:
-            if simc.rig.model_error > 0 and (pk or pl != cp):
+            if simc.rig.model_error > 0 and plant_list[i] != cp:
                 raise field_error(ConfigError, "rig.model_error", simc.rig.model_error,
-                                  "0 when the simulated plant is given (the error is drawn about the model)")
+                                  "0 when the simulated plant is given (the error is drawn about "
+                                  "the model; plant_<field> values are kept)")
             for r_ in (range(n) if isinstance(idx, slice) else idx):
-                rig_of[r_] = (simc.rig, simc.dt, simc.substeps, simc.delay, cp)
+                rig_of[r_] = (simc.rig, simc.dt, simc.substeps, simc.delay, pk, simc.noise_std)
     _check_batch_memory(n, n_steps, duration, trajectories, noise_std, threads)
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n, dtype=np.int64)
     if trajectories is not None:
@@ -243,6 +246,9 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         lo[rows], hi[rows] = b_lo, b_hi
     kernels = first.compiled()
     rig_kw = {}
+    kicks = push_rows(pushes, n, 6, dt)
+    if kicks is not None:
+        rig_kw["pushes"] = kicks
     if any(r_ is not None for r_ in rig_of):
         p_plant, rig_kw = _rig_batch(dipc_plant, rig_of, ctrl_list, p_plant, p_ctrl, seed)
     r = _call_threaded(threads, loop.run_batch, dipc_plant, p_plant, kernels, configs, x0,
@@ -273,6 +279,29 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     return out
 
 
+def _with_profile(profile, n: int, overrides: dict) -> dict:
+    """``overrides`` on top of a profile (a box name or file), or of one profile per run (a
+    list; '' for none): the boxes' limits, rigs and controller settings as per-run values,
+    a key no box of a run sets at its default; an override given explicitly wins."""
+    from .boxes import load as load_box
+
+    if isinstance(profile, str):
+        return {**load_box(profile, "profile").batch_overrides(), **overrides}
+    names = list(profile)
+    if len(names) != n or not all(isinstance(p, str) for p in names):
+        raise field_error(ConfigError, "profile", f"{len(names)} values",
+                          f"a box name, or {n} (one per run; '' for none)")
+    boxes = {p: load_box(p, "profile").batch_overrides() for p in dict.fromkeys(names) if p}
+    keys = {k for b in boxes.values() for k in b} - set(overrides)
+    cfg, sim = SwingUpConfig(), SimConfig()
+
+    def default(k):
+        return getattr(cfg, k) if k in _CFG_FIELDS else getattr(sim, k)
+
+    out = {k: [boxes[p].get(k, default(k)) if p else default(k) for p in names] for k in keys}
+    return {**out, **overrides}
+
+
 def _rig_batch(plant, rig_of, models, p_plant, p_ctrl, seed):
     """The rig's rows of a batch (configurations, the estimators' models = the controllers',
     the actuators' noise σ) and the simulated plants with each run's model error, drawn in run
@@ -281,17 +310,18 @@ def _rig_batch(plant, rig_of, models, p_plant, p_ctrl, seed):
     from .runs import model_error_rows
 
     cache: dict = {}
-    rc, un, frac = [], [], np.zeros(len(rig_of))
+    rc, un, frac, fixed = [], [], np.zeros(len(rig_of)), []
     for i, item in enumerate(rig_of):
-        rig, dt_, sub, d, _ = item if item is not None else (Rig(), 1e-3, 1, 0, None)
-        key = (rig, dt_, sub, d)
+        rig, dt_, sub, d, pk, ns = item if item is not None else (Rig(), 1e-3, 1, 0, {}, None)
+        fixed.append(pk)
+        key = (rig, dt_, sub, d, ns)
         if key not in cache:
-            cache[key] = (rig.check_for(plant).config(plant, dt_, sub, d), rig.input_noise(plant))
+            cache[key] = (rig.check_for(plant).config(plant, dt_, sub, d, ns), rig.input_noise(plant))
         rc.append(cache[key][0])
         un.append(cache[key][1])
         frac[i] = rig.model_error
     rng = np.random.default_rng(None if seed is None else [seed, 1])
-    p_plant = model_error_rows(p_plant, models, frac, rng)
+    p_plant = model_error_rows(p_plant, models, frac, rng, fixed)
     return p_plant, {"rigs": np.stack(rc), "model_rows": p_ctrl,
                      "input_noise_std": np.stack(un)}
 

@@ -169,8 +169,6 @@ class Rig:
             self._per(name, nq, "coordinate (" + ", ".join(plant.state.names[0::2]) + ")")
         for name in ("actuator_lag", "actuator_response", "input_noise_std"):
             self._per(name, m, "input (" + ", ".join(plant.inputs.names) + ")")
-        from .loop import has_friction
-
         if (any(self.coulomb) or any(self.viscous)) and not has_friction(plant.kernels):
             raise field_error(ConfigError, "coulomb", list(self.coulomb), "0: the plant "
                               f"{plant.name!r} has no friction kernels (rk4_step_friction)")
@@ -187,9 +185,11 @@ class Rig:
                 res[c] = (2.0 * math.pi if angles[c] else 1.0) / counts[c]
         return res
 
-    def config(self, plant, dt: float, substeps: int, delay: int) -> np.ndarray:
+    def config(self, plant, dt: float, substeps: int, delay: int, noise_std=None) -> np.ndarray:
         """The rig configuration array of one run (``RC_*`` header, then the blocks of
-        :func:`blocks`)."""
+        :func:`blocks`). ``noise_std``: the run's measurement noise σ per state entry (the
+        observer's measurement σ of a position is that noise and its encoder's rounding
+        together)."""
         nq, m = plant.n_state // 2, plant.n_input
         b = blocks(nq, m)
         rc = np.zeros(b["size"])
@@ -221,8 +221,11 @@ class Rig:
         rc[RC_QUANT] = 1.0 if np.any(res > 0) else 0.0
         rc[RC_SUB] = substeps
         rc[slice(*b["res"])] = res
-        # a rounding error's σ; a position without an encoder model counts as known to 1e-6
+        # a rounding error's σ (a position without an encoder: known to 1e-6) and the noise
         sig_m = np.where(res > 0, res / math.sqrt(12.0), EXACT_POSITION_STD)
+        if noise_std is not None:
+            sig_m = np.hypot(sig_m, np.broadcast_to(np.asarray(noise_std, dtype=float),
+                                                    (plant.n_state,))[0::2])
         acc = self._per("observer_accel_std", nq, "coordinate")
         for c in range(nq):
             rc[b["alpha"][0] + c], rc[b["beta"][0] + c] = alpha_beta(acc[c] * dt * dt / sig_m[c])
@@ -254,6 +257,15 @@ class Rig:
 
     def input_noise(self, plant) -> np.ndarray:
         return self._per("input_noise_std", plant.n_input, "input").astype(float)
+
+
+def has_friction(plant_kernels: str) -> bool:
+    """Whether a plant's kernel module has the rig's friction kernels (``friction_tuple``,
+    ``rk4_step_friction``; the shipped plants have them, a plant of one's own may not)."""
+    import importlib
+
+    mod = importlib.import_module(plant_kernels)
+    return hasattr(mod, "rk4_step_friction") and hasattr(mod, "friction_tuple")
 
 
 def from_table(t: dict, path: str = "rig") -> Rig:

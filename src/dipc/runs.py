@@ -138,8 +138,8 @@ class RunSettings:
                                   "0 when the simulated plant is given (the error is drawn about the model)")
             simulated = draw_model_error(model, rig.model_error, rng)
         un = rng.standard_normal((n_steps + 1, plant.n_input)) * std if np.any(std > 0) else None
-        return (rig.config(plant, self.dt, self.substeps, self.delay), model.as_array(), un,
-                simulated)
+        return (rig.config(plant, self.dt, self.substeps, self.delay, self.noise_array(plant)),
+                model.as_array(), un, simulated)
 
     def u_max_array(self, plant) -> np.ndarray:
         u = np.inf if self.u_max is None else np.asarray(self.u_max, dtype=float)
@@ -336,10 +336,11 @@ def _rows(name, value, runs, width):
 
 def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
                         params=None, seed: int | None = None, trajectories: int | None = None,
-                        threads: int | None = None, **settings) -> dict[str, np.ndarray]:
+                        threads: int | None = None, pushes=None, **settings) -> dict[str, np.ndarray]:
     """Any compiled controller of the registry on any plant, one run per row of
     ``initial_states`` (runs × the plant's states), in parallel on the one compiled loop.
 
+    ``pushes``: a list of (time [s], state increments) for every run, or one such list per run.
     ``settings``: ``control_rate`` [Hz] (default 1000), ``substeps``, ``u_max`` (one limit per
     input), ``rail`` [m], ``joint_limits`` ({"joint1": (lo, hi)} [rad]), ``noise_std`` (one per
     state entry), ``delay`` [samples],
@@ -357,6 +358,9 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
                              params=params, **settings)
     except RunError as exc:
         raise ConfigError(f"{exc}{f' (run {exc.run})' if exc.runs > 1 else ''}") from None
+    from .sim import push_rows
+
+    batch["pushes"] = push_rows(pushes, batch["x0"].shape[0], batch["plant"].n_state, batch["dt"])
     return run_prepared(batch, seed=seed, trajectories=trajectories, threads=threads)
 
 
@@ -460,9 +464,6 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
     n_steps = np.empty(runs, dtype=np.int64)
     for i, rs in enumerate(rs_rows):
         n_steps[i] = check_run_size(duration, _SizeView(rs))
-    if plant_changes and any(rs.rig is not None and rs.rig.model_error > 0 for rs in rs_rows):
-        raise field_error(ConfigError, "rig.model_error", "> 0", "0 when plant_<field> gives the "
-                          "simulated plant (the error is drawn about the model)")
     boxes = [rs.box(pl) for rs in rs_rows]
     lo = np.stack([b[0] for b in boxes])
     hi = np.stack([b[1] for b in boxes])
@@ -473,10 +474,11 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
             "u_max": np.stack([rs.u_max_array(pl) for rs in rs_rows]), "lo": lo, "hi": hi,
             "why": why, "noise": np.stack([rs.noise_array(pl) for rs in rs_rows]),
             "delay": np.array([rs.delay for rs in rs_rows], dtype=np.int64),
-            "rig": _rig_rows(pl, rs_rows, models)}
+            "rig": _rig_rows(pl, rs_rows, models, [{k: float(v[i]) for k, v in cols.items()}
+                                                   for i in range(runs)])}
 
 
-def _rig_rows(plant, rs_rows, models):
+def _rig_rows(plant, rs_rows, models, fixed):
     """The rig part of a batch: None without a rig in any run; else its configuration rows,
     the estimators' models, the actuators' noise σ and each run's model-error fraction."""
     if all(rs.rig is None for rs in rs_rows):
@@ -486,14 +488,15 @@ def _rig_rows(plant, rs_rows, models):
     cache: dict = {}
     rc = []
     for rs in rs_rows:
-        key = (rs.rig, rs.dt, rs.substeps, rs.delay)
+        key = (rs.rig, rs.dt, rs.substeps, rs.delay, rs.noise_std)
         if key not in cache:
-            cache[key] = (rs.rig or Rig()).config(plant, rs.dt, rs.substeps, rs.delay)
+            cache[key] = (rs.rig or Rig()).config(plant, rs.dt, rs.substeps, rs.delay,
+                                                  rs.noise_array(plant))
         rc.append(cache[key])
     return {"config": np.stack(rc), "model": np.stack([m.as_array() for m in models]),
             "input_noise": np.stack([(rs.rig or Rig()).input_noise(plant) for rs in rs_rows]),
             "model_error": np.array([0.0 if rs.rig is None else rs.rig.model_error for rs in rs_rows]),
-            "models": models}
+            "models": models, "fixed": fixed}
 
 
 def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None = None,
@@ -504,11 +507,11 @@ def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None 
     seeds = rng.integers(0, 2**31 - 1, size=runs, dtype=np.int64)
     rig = batch.get("rig")
     params = batch["params"]
-    rig_kw = {}
+    rig_kw = {} if batch.get("pushes") is None else {"pushes": batch["pushes"]}
     if rig is not None:
-        params = model_error_rows(params, rig["models"], rig["model_error"], rng)
-        rig_kw = {"rigs": rig["config"], "model_rows": rig["model"],
-                  "input_noise_std": rig["input_noise"]}
+        params = model_error_rows(params, rig["models"], rig["model_error"], rng, rig["fixed"])
+        rig_kw.update(rigs=rig["config"], model_rows=rig["model"],
+                      input_noise_std=rig["input_noise"])
     r = call_threaded(threads, loop.run_batch, batch["plant"], params, batch["kernels"],
                       batch["configs"], batch["x0"], batch["n_steps"], batch["dt"],
                       batch["substeps"], batch["u_max"], batch["lo"], batch["hi"], batch["why"],
@@ -522,9 +525,11 @@ def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None 
     return out
 
 
-def model_error_rows(params_rows, models, fractions, rng):
+def model_error_rows(params_rows, models, fractions, rng, fixed=None):
     """The simulated plants' parameter rows with each run's model error drawn (in run order,
-    from ``rng``) about its model: :func:`dipc.rig.draw_model_error`."""
+    from ``rng``) about its model (:func:`dipc.rig.draw_model_error`), then the fields a run
+    sets explicitly (``fixed[i]``, its ``plant_<field>`` values) put back: a sweep of one plant
+    parameter under a model error has that parameter as swept and the others drawn."""
     from .rig import draw_model_error
 
     if not np.any(np.asarray(fractions) > 0):
@@ -532,7 +537,10 @@ def model_error_rows(params_rows, models, fractions, rng):
     out = params_rows.copy()
     for i, f in enumerate(fractions):
         if f > 0:
-            out[i] = draw_model_error(models[i], float(f), rng).as_array()
+            drawn = draw_model_error(models[i], float(f), rng)
+            if fixed is not None and fixed[i]:
+                drawn = drawn.replace(**fixed[i])
+            out[i] = drawn.as_array()
     return out
 
 

@@ -335,13 +335,11 @@ def simulate(params: Params, controller, initial_state, duration: float,
         raise field_error(ConfigError, "engine", engine,
                           "'python' for a controller without a compiled form (compiled() is None)")
     kicks = _check_pushes(pushes, dt)
-    if kicks and engine == "compiled":
-        raise field_error(ConfigError, "engine", engine, "'python' or 'auto' when pushes are given")
-    use_compiled = kernels is not None and engine != "python" and not kicks
+    use_compiled = kernels is not None and engine != "python"
     if config.rig is not None and not use_compiled:
         raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller with a "
-                          "compiled form, no pushes)")
-    if engine == "auto" and kernels is None and not kicks:
+                          "compiled form)")
+    if engine == "auto" and kernels is None:
         _note_python_engine(controller)
     n = check_run_size(duration, config, "compiled" if use_compiled else "python")
     warn_if_degrees(s0)
@@ -354,7 +352,7 @@ def simulate(params: Params, controller, initial_state, duration: float,
     controller.reset()
     if use_compiled:
         t, states, inputs, modes, reason = _run_compiled(plant, kernels, s0, n, config, noise,
-                                                         rig_run)
+                                                         rig_run, kicks)
     else:
         t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise, kicks)
     names = tuple(getattr(controller, "mode_names", ("open_loop",)))
@@ -407,11 +405,11 @@ def _rig_run(config, n, model, plant, rng):
                               "0 when the simulated plant is given (the error is drawn about the model)")
         plant = draw_model_error(model, rig.model_error, rng)
     un = rng.standard_normal((n + 1, 2)) * std if np.any(std > 0) else None
-    cfg = rig.config(dipc_plant, config.dt, config.substeps, config.delay)
+    cfg = rig.config(dipc_plant, config.dt, config.substeps, config.delay, config.noise_std)
     return (cfg, model.as_array(), un), plant
 
 
-def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None):
+def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None, kicks=None):
     """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
     from . import loop
     from .core.registry import plant as registered
@@ -421,11 +419,48 @@ def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None):
     rc, pe, un = rig_run if rig_run is not None else (None, None, None)
     r = loop.run(dipc_plant, plant.as_array(), kernels, s0, n, config.dt,
                  config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
-                 config.record_every, rig=rc, model_array=pe, input_noise=un)
+                 config.record_every, rig=rc, model_array=pe, input_noise=un,
+                 pushes=_kick_rows(kicks, 6) if kicks else None)
     return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
 
 
-def _check_pushes(pushes, dt) -> dict[int, np.ndarray]:
+def _kick_rows(kicks: dict, n: int) -> np.ndarray:
+    """{sample: increments} as the loop's push rows (sample index, n increments), sorted."""
+    rows = np.empty((len(kicks), 1 + n))
+    for i, k in enumerate(sorted(kicks)):
+        rows[i, 0], rows[i, 1:] = k, kicks[k]
+    return rows
+
+
+def push_rows(pushes, runs: int, n: int, dt) -> np.ndarray | None:
+    """The pushes of a batch as a (runs, P, 1 + n) array for the loop (unused rows: sample
+    index −1): ``pushes`` one list of (time [s], n state increments) for every run, or a list
+    of such lists, one per run; ``dt`` the control period of each run (a number or one per
+    run). None: no pushes."""
+    if pushes is None or len(pushes) == 0:
+        return None
+    first = pushes[0]
+    per_run = isinstance(first, (list, tuple)) and (len(first) == 0 or isinstance(
+        first[0], (list, tuple, np.ndarray)) and len(first[0]) == 2 and np.ndim(first[0][1]) == 1)
+    lists = list(pushes) if per_run else [pushes] * runs
+    if len(lists) != runs:
+        raise field_error(ConfigError, "pushes", f"{len(lists)} lists", f"one list for all runs or {runs}")
+    dts = np.broadcast_to(np.asarray(dt, dtype=float), (runs,))
+    kicks = []
+    for i, lst in enumerate(lists):
+        try:
+            kicks.append(_check_pushes(lst, float(dts[i]), n))
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (run {i})" if per_run else str(exc)) from None
+    p = max(len(k) for k in kicks)
+    out = np.full((runs, p, 1 + n), -1.0)
+    for i, k in enumerate(kicks):
+        if k:
+            out[i, p - len(k):] = _kick_rows(k, n)   # (the unused rows first: sorted)
+    return out if p else None
+
+
+def _check_pushes(pushes, dt, n: int = 6) -> dict[int, np.ndarray]:
     kicks: dict[int, np.ndarray] = {}
     for i, item in enumerate(pushes or ()):
         try:
@@ -435,11 +470,11 @@ def _check_pushes(pushes, dt) -> dict[int, np.ndarray]:
             when = float(when)
             d = np.asarray(delta, dtype=np.float64)
         except (TypeError, ValueError):
-            raise field_error(ConfigError, f"pushes[{i}]", item, "a pair (time [s], 6 state increments)") from None
-        if not math.isfinite(when) or when < 0 or d.shape != (6,) or not np.all(np.isfinite(d)):
-            raise field_error(ConfigError, f"pushes[{i}]", item, "a pair (time ≥ 0 s, 6 finite state increments)")
+            raise field_error(ConfigError, f"pushes[{i}]", item, f"a pair (time [s], {n} state increments)") from None
+        if not math.isfinite(when) or when < 0 or d.shape != (n,) or not np.all(np.isfinite(d)):
+            raise field_error(ConfigError, f"pushes[{i}]", item, f"a pair (time ≥ 0 s, {n} finite state increments)")
         k = int(math.ceil(when / dt - 1e-9))
-        kicks[k] = kicks.get(k, np.zeros(6)) + d
+        kicks[k] = kicks.get(k, np.zeros(n)) + d
     return kicks
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .._render import ctx_arity, load_rendered, render, where
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
+from ..rig import has_friction
 
 _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
@@ -42,13 +43,6 @@ def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
     tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
     return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
                   [plant_kernels, *(m for m, _ in parts)])
-
-
-def has_friction(plant_kernels: str) -> bool:
-    """Whether a plant's kernel module has the rig's friction kernels (``friction_tuple``,
-    ``rk4_step_friction``; the shipped plants have them, a plant of one's own may not)."""
-    mod = importlib.import_module(plant_kernels)
-    return hasattr(mod, "rk4_step_friction") and hasattr(mod, "friction_tuple")
 
 
 def loop_module(plant_kernels: str, ctrl):
@@ -111,13 +105,14 @@ def no_rig(plant):
 
 def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u_max, box,
         noise, delay: int = 0, record_every: int = 1, record: bool = True, rig=None,
-        model_array=None, input_noise=None) -> dict:
+        model_array=None, input_noise=None, pushes=None) -> dict:
     """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``.
 
     ``u_max`` one limit per input, ``box`` = (lo, hi, why) from :meth:`Plant.box`, ``noise`` an
     (n_steps + 1, n) array or zero rows. ``rig`` a rig configuration (:meth:`dipc.rig.Rig.
     config`; None: none), ``model_array`` its estimator's model parameters (default: the
-    plant's), ``input_noise`` the actuators' noise, (n_steps + 1, m) or None. Returns the
+    plant's), ``input_noise`` the actuators' noise, (n_steps + 1, m) or None, ``pushes`` a
+    (P, 1 + n) array (sample index, state increments; sorted) or None. Returns the
     record (``t``, ``states``, ``inputs``, ``modes``), the peaks, the final state and the
     metrics (see the template's ``run``).
     """
@@ -140,10 +135,11 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     rc = no_rig(plant) if rig is None else np.asarray(rig, dtype=float)
     pe = params_array if model_array is None else np.asarray(model_array, dtype=float)
     un = np.zeros((0, m)) if input_noise is None else np.asarray(input_noise, dtype=float)
+    kicks = np.zeros((0, n + 1)) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
     nrec = mod.run(params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
                    float(dt), int(substeps), np.asarray(u_max, dtype=float), lo, hi, why, target,
                    tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots,
-                   noise, int(delay), rc, pe, un,
+                   noise, int(delay), rc, pe, un, kicks,
                    int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
                    final, scal, cmet)
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
@@ -157,7 +153,7 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
 
 def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_max, lo, hi, why,
               noise_std, seeds, delay, record_every: int | None = None, rigs=None,
-              model_rows=None, input_noise_std=None) -> dict:
+              model_rows=None, input_noise_std=None, pushes=None) -> dict:
     """Many runs of one (plant, controller kernels) pair in parallel (numba ``prange``).
 
     Every argument but ``plant``, ``ctrl`` (a CompiledController whose kernels, memory size and
@@ -165,7 +161,8 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     packed controller configurations, ``params_rows`` the simulated plants' parameters.
     ``record_every=k`` also records every k-th sample of each run (NaN-padded). ``rigs`` the
     rig configurations (a row per run; None: none), ``model_rows`` the estimators' models
-    (default: the simulated plants), ``input_noise_std`` the actuators' noise σ (runs × m).
+    (default: the simulated plants), ``input_noise_std`` the actuators' noise σ (runs × m),
+    ``pushes`` (runs, P, 1 + n): each run's pushes (sample index < 0: none; sorted).
     """
     import numpy as np
 
@@ -189,10 +186,11 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     rc = np.tile(no_rig(plant), (runs, 1)) if rigs is None else np.ascontiguousarray(rigs, dtype=float)
     pe = params_rows if model_rows is None else np.ascontiguousarray(model_rows, dtype=float)
     un = np.zeros((runs, m)) if input_noise_std is None else np.ascontiguousarray(input_noise_std, dtype=float)
+    kicks = np.full((runs, 0, n + 1), -1.0) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
     mod.run_batch(params_rows, configs, ctrl.memory_size, s0, n_steps, dt, substeps, u_max, lo,
                   hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode,
                   ctrl.stop_slot, slots,
-                  noise_std, seeds, delay, rc, pe, un, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
+                  noise_std, seeds, delay, rc, pe, un, kicks, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
                   peak_before, final, scal, cmet)
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),

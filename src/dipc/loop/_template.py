@@ -61,8 +61,9 @@ def _settled(s, target, tol, angle):
 
 @njit(**FAST)
 def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
-        mode_slot, catch_mode, stop_slot, cslots, noise, delay, rc, pe, unoise, record_every,
-        out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
+        mode_slot, catch_mode, stop_slot, cslots, noise, delay, rc, pe, unoise, pushes,
+        record_every, out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal,
+        cmetrics):
     """One run: plant and controller sampled every ``dt`` with a zero-order hold.
 
     The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
@@ -75,6 +76,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     (n_steps + 1, m) array, or zero rows): with a rig the controller sees the estimate of the
     encoders' state, its command acts ``compute_delay`` samples later through the actuators'
     lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
+    ``pushes`` (rows sorted by their first entry, a sample index; zero rows: none) kick the
+    state by the row's other n entries just before that sample is measured.
     Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
     ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
     ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
@@ -133,8 +136,17 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     nrec = 0
     t = 0.0
     k = 0
+    ip = 0
+    n_push = pushes.shape[0]
+    kicked = np.empty(n)
     while True:
         t = k * dt
+        while ip < n_push and pushes[ip, 0] <= k:   # a push: the state jumps
+            if pushes[ip, 0] == k:
+                for j in range(n):
+                    kicked[j] = s[j] + pushes[ip, 1 + j]
+                s = state_tuple(kicked)
+            ip += 1
         if measured:  # the controller sees the state of ``delay`` samples ago, plus noise
             slot = k % (delay + 1) if delay > 0 else 0
             for j in range(n):
@@ -299,7 +311,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
 @njit(parallel=True, **FAST)
 def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
               angle, act, mode_slot, catch_mode, stop_slot, cslots, noise_std, seeds, delay,
-              rc, pe, unoise_std, record_every,
+              rc, pe, unoise_std, pushes, record_every,
               out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
     """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
 
@@ -307,7 +319,8 @@ def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, t
     run is reproducible whatever thread runs it): ``noise_std[i, j]`` times a standard normal,
     sample by sample, entry by entry; then the actuators' noise, ``unoise_std[i, k]`` times a
     standard normal, from the same generator. ``rc`` and ``pe`` have a row per run (the rig's
-    configuration and the estimator's model).
+    configuration and the estimator's model); ``pushes`` a (runs, P, 1 + n) array of each
+    run's pushes (rows with a negative sample index: none).
     """
     n = N_STATE
     for i in prange(s0.shape[0]):
@@ -346,6 +359,6 @@ def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, t
             unoise = np.zeros((0, N_INPUT))
         run(pl, cf, mem, s0[i], n_steps[i], dt[i], substeps[i], um, lo_i, hi_i, why, target,
             tol, angle, act, mode_slot, catch_mode, stop_slot, cslots, noise, delay[i],
-            rc[i].copy(), pe[i].copy(), unoise, record_every,
+            rc[i].copy(), pe[i].copy(), unoise, pushes[i].copy(), record_every,
             out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
             final[i], scal[i], cmetrics[i])
