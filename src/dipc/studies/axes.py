@@ -83,9 +83,9 @@ def _build() -> dict[str, Axis]:
                                 f"{PARAM_SYMBOLS.get(p, p)} of the model")
     cfg = SwingUpConfig()
     for f in dataclasses.fields(SwingUpConfig):
-        if f.name in ("lqr_q", "lqr_r"):
-            continue
         v = getattr(cfg, f.name)
+        if f.name in ("lqr_q", "lqr_r") or isinstance(v, tuple):   # vectors: their own axes or none
+            continue
         kind = ("bool" if isinstance(v, bool) else "str" if isinstance(v, str)
                 else "int" if isinstance(v, int) else "float")
         ax[f.name] = Axis(f.name, kind, "control", CONTROL_UNITS.get(f.name, ""), v,
@@ -110,6 +110,8 @@ def _build() -> dict[str, Axis]:
         v = getattr(sim, name)
         kind = "int" if name in ("delay", "substeps") else "float"
         ax[name] = Axis(name, kind, "sim", units[name], v, "SimConfig." + name, symbols[name])
+    ax["profile"] = Axis("profile", "str", "sim", "", "", "a box applied to the run before its "
+                         "other axes (dipc.boxes: realistic, or a box file; '' none)", "profile (box)")
     for s, u, sym in zip(STATE, STATE_UNITS, STATE_SYMBOLS, strict=True):
         ax[f"noise_{s}"] = Axis(f"noise_{s}", "float", "noise", u, 0.0,
                                 f"σ of the measurement noise on {s}", f"noise σ on {sym}")

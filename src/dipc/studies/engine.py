@@ -36,8 +36,7 @@ def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) 
     cols = {k: v for k, v in rows.items() if k == "run" or k == "sweep" or k in plan.axis_columns}
     task = {"columns": cols, "base": plan.base, "model": spec.model,
             "noise_profile": spec.noise_profile, "duration": spec.duration,
-            "metrics": spec.metrics, "seed": chunk_seed(spec.seed, i), "threads": threads,
-            "profile": spec.profile}
+            "metrics": spec.metrics, "seed": chunk_seed(spec.seed, i), "threads": threads}
     if not spec.paper_pair:   # another (plant, controller) pair: its names go with the task
         task.update(plant=spec.axes.plant, controller=spec.axes.controller)
     return task

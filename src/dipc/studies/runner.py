@@ -168,7 +168,7 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
         return v
 
     cfg_keys = [k for k in ov if k in _CONTROL or k in ("lqr_q", "lqr_r")]
-    sim_keys = [k for k in ov if k in _SIM]
+    sim_keys = [k for k in ov if k in _SIM and k != "profile"]   # (a profile: checked by its axis)
     plant_keys = [k for k in ov if k.startswith("plant_")]
     sims: dict = {}                       # one SimConfig per distinct simulator setting
     seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
@@ -355,7 +355,7 @@ def run_chunk(task: dict) -> dict:
     metrics = tuple(task["metrics"])
     with _LOCK:
         res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                            threads=task.get("threads"), profile=task.get("profile"), **ov)
+                            threads=task.get("threads"), **ov)
     out = {"run": np.asarray(cols["run"], dtype=np.int64)}
     for m in metrics:
         if m == "final_state":

@@ -51,7 +51,7 @@ DEFAULT_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "max_abs_u
 
 _TOP = ("study", "fixed", "starts", "sweep", "summary", "roa")
 _STUDY = ("name", "description", "kind", "duration", "seed", "chunk_size", "metrics", "sampling",
-          "plant", "controller", "profile")
+          "plant", "controller")
 _SWEEP = ("name", "sampling", "n", "seed", "repeat", "starts", "fixed")
 _STARTS = ("sampling", "n", "seed")
 _AXIS = ("values", "range", "relative", "offset", "steps", "log")
@@ -151,6 +151,18 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
         return v
     if name == "lqr_design" and table.paper_pair:
         return _choice(path, v, ("discrete", "continuous"))
+    if name == "profile" and table.paper_pair:
+        if not isinstance(v, str):
+            raise spec_error(path, v, "a box name or file (dipc.boxes), or '' for none")
+        if v:
+            from ..boxes import load as load_box
+            from ..errors import DipcError
+
+            try:
+                load_box(v, path)
+            except DipcError as exc:
+                raise ConfigError(str(exc)) from None
+        return v
     return _str(path, v)
 
 
@@ -243,8 +255,6 @@ class StudySpec:
     roa: RoaSpec | None
     #: the axes of the study's (plant, controller) pair (the paper's: the 0.1 axes)
     axes: AxisTable = DIPC_TABLE
-    #: a box applied to every run before its axes (``[study] profile``, e.g. "realistic")
-    profile: str | None = None
 
     @property
     def paper_pair(self) -> bool:
@@ -334,22 +344,12 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
         raise spec_error("fixed.noise_profile", profile,
                          f"{width} finite numbers ≥ 0 (σ of {', '.join(table.state)})")
     fixed = _fixed({k: v for k, v in fixed_raw.items() if k not in FIXED_ONLY}, "fixed", table)
-    run_profile = st.get("profile")
-    if run_profile is not None:
-        from ..boxes import load as load_box
-
-        if not isinstance(run_profile, str):
-            raise spec_error("study.profile", run_profile, "a box name or file (dipc.boxes)")
-        if not table.paper_pair:
-            raise spec_error("study.profile", run_profile, "unset for a study of another plant or "
-                             "controller than the paper's (profiles are DIPC boxes)")
-        load_box(run_profile, "study.profile")   # checked now, not in a worker
 
     spec = StudySpec(text=text, source=source, data=data, hash=study_hash(data), name=name,
                      description=str(st.get("description", "")), kind=kind, duration=duration,
                      seed=seed, chunk_size=chunk_size, metrics=metrics, model=model,
                      noise_profile=tuple(float(v) for v in profile), fixed=fixed, starts=None,
-                     sweeps=[], summary={}, roa=None, axes=table, profile=run_profile)
+                     sweeps=[], summary={}, roa=None, axes=table)
     if kind == "roa" and not table.paper_pair:
         raise spec_error("study.kind", kind, "'sweep' for a study of another plant or controller "
                          "than the paper's (the ROA study measures the DIPC's LQR catch)")
