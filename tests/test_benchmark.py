@@ -22,7 +22,8 @@ from dipc.scenario import default_scenario, loads
 
 def test_shipped_boxes_hold_the_issues_limits():
     assert {"ideal", "paper", "restricted"} <= set(boxes.names())
-    assert "realistic" not in boxes.names()   # left to the real-rig issue
+    real = boxes.load("realistic").limits()   # the real-rig issue's profile's limits
+    assert (real["u1_max"], real["u2_max"], real["rail"]) == (30.0, 10.0, 0.3)
     ideal = boxes.load("ideal").limits()
     assert all(math.isinf(v) for v in (ideal["u1_max"], ideal["u2_max"], ideal["rail"]))
     paper = boxes.load("paper").limits()
@@ -173,6 +174,8 @@ def test_robustness_share_equals_single_runs_of_the_changed_plant(monkeypatch):
     monkeypatch.setattr(B, "ROBUST_PARAMS", ("m1",))
     monkeypatch.setattr(B, "ROBUST_STEPS", 5)
     monkeypatch.setattr(B, "ROBUST_SPAN", 0.6)
+    monkeypatch.setattr(B, "ROBUST_OTHERS", {"delay_ms": (0.0, 40.0)})
+    monkeypatch.setattr(B, "ROBUST_PARTS", ("parameters", "delay_ms"))
     box = boxes.load("restricted")
     start = np.array([B.NAMED_STARTS["paper"]])
     got = B.run_robustness("albahkali", box, start, duration=4.0)
@@ -181,8 +184,15 @@ def test_robustness_share_equals_single_runs_of_the_changed_plant(monkeypatch):
     for f in np.linspace(0.4, 1.6, 5):
         traj = base.replace(plant={"m1": f * dipc.PAPER.m1}).run()
         single.append(C.success(traj))
-    assert got["m1"] == pytest.approx(np.mean(single)) and got["robustness"] == got["m1"]
+    assert got["m1"] == pytest.approx(np.mean(single)) and got["parameters"] == got["m1"]
     assert 0 < sum(single) < 5   # the span is wide enough to fail somewhere, not everywhere
+    # the delay sweep: 0, 10, 20, 30, 40 ms of measurement delay at 1 kHz, run one by one (a
+    # scenario refuses a delay that k3 = 1000 cannot take; the batch runs it, as the sweep does)
+    lim = {k: getattr(box.sim_config(), k) for k in ("u1_max", "u2_max", "rail", "th1_limits")}
+    delayed = [bool(dipc.simulate_many(start, 4.0, delay=d, **lim)["success"][0])
+               for d in (0, 10, 20, 30, 40)]
+    assert got["delay_ms"] == pytest.approx(np.mean(delayed))
+    assert got["robustness"] == pytest.approx((got["parameters"] + got["delay_ms"]) / 2)
 
 
 def test_named_starts_are_the_papers_and_hanging():

@@ -153,3 +153,24 @@ def test_step_time_is_measured_and_positive():
     st = C.step_time(dipc.controller("lqr", "dipc"), traj, repeat=1)
     assert st["gross"] > 0 and st["overhead"] > 0 and st["net"] >= 0
     assert st["gross"] < 1e-3   # a compiled step: far below a control period
+
+
+def test_held_is_the_last_catch_lasting_to_the_end():
+    # modes: approach, balance (caught), approach (lost), balance from t = 0.5 s to the end
+    t = np.arange(0.0, 1.0, 0.1)
+    names = ("approach", "balance")
+    modes = np.array([0, 0, 1, 1, 0, 1, 1, 1, 1, 1])
+    far = np.tile([0.5, 0.0, 0.5, 0.0, 2.0, 0.0], (len(t), 1))      # never in the region
+    tr = Trajectory(t=t, states=far, inputs=np.zeros((len(t), 2)), modes=modes,
+                    mode_names=names, stop_reason="duration")
+    assert C.held(tr) and C.held_time(tr) == pytest.approx(0.5)
+    assert not C.success(tr)
+    crit = C.evaluate(tr, dipc.plant("dipc"), success_test="held")
+    assert crit["success"] == 1.0 and crit["swingup_time"] == pytest.approx(0.5)
+    assert C.evaluate(tr, dipc.plant("dipc"))["success"] == 0.0
+    # a run that stopped early, or that ends outside the catch, is not held
+    early = Trajectory(t=t, states=far, inputs=np.zeros((len(t), 2)), modes=modes,
+                       mode_names=names, stop_reason="rail_limit")
+    lost = Trajectory(t=t, states=far, inputs=np.zeros((len(t), 2)), modes=np.r_[modes[:-1], 0],
+                      mode_names=names, stop_reason="duration")
+    assert not C.held(early) and not C.held(lost) and math.isnan(C.held_time(lost))

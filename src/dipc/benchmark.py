@@ -66,6 +66,15 @@ N_RANDOM, N_RANDOM_QUICK = 16, 2
 #: steps (the controller keeps the nominal model); b0 (0 in the paper) and g are not varied
 ROBUST_PARAMS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2")
 ROBUST_SPAN, ROBUST_STEPS = 0.25, 21
+#: the other robustness sweeps (as the dfki double_pendulum's robustness v2), each in
+#: ROBUST_STEPS values: σ of the noise on the measured velocities (θ̇1, θ̇2 [rad/s]; ẋ a tenth
+#: of it [m/s]), σ of the noise on both inputs [N, N·m], the actuators' response k of
+#: τ ← τ + k·(τ_des − τ) per sample, the measurement delay [ms at the box's rate], and seeded
+#: random push profiles (two kicks of the links' rates, σ 1 rad/s each, at times in 1–7 s)
+ROBUST_OTHERS = {"velocity_noise": (0.0, 0.5), "input_noise": (0.0, 1.1),
+                 "actuator_response": (0.1, 2.0), "delay_ms": (0.0, 40.0), "pushes": None}
+#: the robustness score: the mean of the parameters' mean and of the other sweeps (six parts)
+ROBUST_PARTS = ("parameters",) + tuple(ROBUST_OTHERS)
 #: the leaderboard's columns, in order (the issue's), then the extra ones
 COLUMNS = ("controller", "box", "runs", "success_rate", "swingup_time_median", "energy_median",
            "max_abs_u1", "max_abs_u2", "max_abs_x", "max_abs_th1_dev", "score", "robustness")
@@ -83,9 +92,11 @@ COLUMN_DOCS = {
     "max_abs_x": "largest cart travel |x| of any run [m]",
     "max_abs_th1_dev": "largest |θ1 − π/2| of any run [rad]",
     "score": "mean over runs of success·(1 − (1/5)·Σ tanh(π·cᵢ/nᵢ)) (0 for a failure)",
-    "robustness": "mean over the plant parameters of the share of successful runs with that "
-                  "parameter alone off by −25 … +25 % (21 steps, the controller keeping the "
-                  "nominal model), from the box's named starts; — with --quick",
+    "robustness": "mean of six shares of successful runs from the box's named starts, as the "
+                  "dfki robustness v2: the plant parameters (each alone off by −25 … +25 %, 21 "
+                  "steps, the controller keeping the nominal model; their mean), velocity noise, "
+                  "input noise, actuator response, delay and push profiles (21 values each); "
+                  "— with --quick",
     "input_cost_median": "median Σ uᵀu·Δt, successful runs [N²·s, (N·m)²·s]",
     "integrated_abs_u1_median": "median Σ|u1|·Δt, successful runs [N·s]",
     "integrated_abs_u2_median": "median Σ|u2|·Δt, successful runs [N·m·s]",
@@ -262,8 +273,11 @@ def _start_settings(name: str, starts) -> dict:
     return {"plan_start": np.asarray(starts, dtype=float)} if "plan_start" in fields else {}
 
 
-def _run_batch(name: str, box: Box, starts, duration: float, seed: int):
-    """(batch result with every sample, the controller object) of one cell."""
+def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=None,
+               record: bool = True):
+    """(batch result, with every sample unless not ``record``; the controller object) of one
+    cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
+    acts on every controller; its ``[controller]`` settings are the paper's controller's."""
     from . import runs
     from .batch import simulate_many
     from .core.registry import plant
@@ -274,18 +288,25 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int):
     pl = plant("dipc")
     ctrl = runs.build_controller(pl, name, own, control_rate=sim.control_rate)
     own.update(_start_settings(name, starts))
+    extra = dict(extra or {})
+    traj = 1 if record else None
     if name == "albahkali":   # the paper's pair: its own batch path (and its limits' planning)
         kw = {k: getattr(sim, k) for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail",
-                                           "th1_limits", "noise_std", "delay")}
-        r = simulate_many(starts, duration, seed=seed, trajectories=1, **kw)
+                                           "th1_limits", "noise_std", "delay", "rig")}
+        kw.update(box.batch_overrides() if box.controller == name else {})
+        kw.update(extra)
+        r = simulate_many(starts, duration, seed=seed, trajectories=traj, **kw)
     else:
         lo, hi = sim.th1_limits
         joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
+        kw = dict(control_rate=sim.control_rate, substeps=sim.substeps,
+                  u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
+                  noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
+        if box.controller == name:
+            own.update(box.settings)
+        kw.update(extra)
         r = runs.simulate_many_plant(starts, duration, plant="dipc", controller=name, seed=seed,
-                                     trajectories=1, control_rate=sim.control_rate,
-                                     substeps=sim.substeps, u_max=(sim.u1_max, sim.u2_max),
-                                     rail=sim.rail, joint_limits=joints,
-                                     noise_std=list(sim.noise_std), delay=sim.delay, **own)
+                                     trajectories=traj, **kw, **own)
     return r, ctrl
 
 
@@ -321,7 +342,7 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     norms = C.normalizations()
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        crit = C.evaluate(traj)
+        crit = C.evaluate(traj, success_test=box.success)
         row = {"start": start, "initial_state": [float(v) for v in starts[i]],
                "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
                "score": C.score(crit, norms=norms),
@@ -337,46 +358,72 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     return rows, keep
 
 
+def _robust_runs(sweep: str, box: Box, starts, seed: int):
+    """(initial states, per-run settings) of one robustness sweep: ROBUST_STEPS values, each
+    from every start; a parameter's values in ``plant_<p>``, the others in the simulator's
+    noise, rig, delay and pushes (added to the box's own)."""
+    from .params import PAPER
+    from .rig import Rig
+
+    sim = box.sim_config()
+    n_st = len(starts)
+    x0 = np.tile(starts, (ROBUST_STEPS, 1))
+    if sweep in ROBUST_PARAMS:
+        factors = np.linspace(1 - ROBUST_SPAN, 1 + ROBUST_SPAN, ROBUST_STEPS)
+        return x0, {f"plant_{sweep}": list(np.repeat(factors * getattr(PAPER, sweep), n_st))}
+    base = sim.rig or Rig()
+    if sweep == "pushes":
+        rng = np.random.default_rng([seed, 3])
+        lists = []
+        for _ in range(ROBUST_STEPS):
+            kicks = [(float(t), (0.0, 0.0, 0.0, float(rng.normal()), 0.0, float(rng.normal())))
+                     for t in np.sort(rng.uniform(1.0, 7.0, 2))]
+            lists += [kicks] * n_st
+        return x0, {"pushes": lists}
+    lo, hi = ROBUST_OTHERS[sweep]
+    v = np.repeat(np.linspace(lo, hi, ROBUST_STEPS), n_st)
+    if sweep == "velocity_noise":
+        std = np.tile(np.asarray(sim.noise_std, dtype=float), (len(v), 1))
+        std[:, 1] += 0.1 * v
+        std[:, 3] += v
+        std[:, 5] += v
+        return x0, {"noise_std": std}
+    if sweep == "input_noise":
+        return x0, {"rig": [base.replace(input_noise_std=(float(a), float(a))) for a in v]}
+    if sweep == "actuator_response":   # (it replaces a box's lag: one model of the actuator)
+        return x0, {"rig": [base.replace(actuator_lag=(0.0,), actuator_response=(float(a),)) for a in v]}
+    return x0, {"delay": [int(round(a * 1e-3 * sim.control_rate)) for a in v]}
+
+
 def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed: int = SEED) -> dict:
-    """The robustness sub-scores of one (controller, box): for each of :data:`ROBUST_PARAMS`,
-    the share of successful runs (the plant's success test on the final state) over
-    :data:`ROBUST_STEPS` values from −25 % to +25 % of the parameter, the other parameters
-    nominal, from each of ``starts``; the simulated plant changes, the controller's model does
-    not. Returns {parameter: share} and ``"robustness"``, their mean."""
+    """The robustness sub-scores of one (controller, box): for each plant parameter of
+    :data:`ROBUST_PARAMS` (alone, −25 % … +25 % in :data:`ROBUST_STEPS` steps; the simulated
+    plant changes, the controller's model does not) and each sweep of :data:`ROBUST_OTHERS`,
+    the share of successful runs (the plant's success test on the final state) from each of
+    ``starts``. Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and
+    ``"robustness"``, the mean of :data:`ROBUST_PARTS`."""
     import warnings
 
-    from . import runs
-    from .batch import simulate_many
     from .errors import DipcWarning
-    from .params import PAPER
 
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
-    factors = np.linspace(1 - ROBUST_SPAN, 1 + ROBUST_SPAN, ROBUST_STEPS)
-    sim = box.sim_config()
-    own = _limits_settings(name, box.limits())
     out = {}
-    for p in ROBUST_PARAMS:
-        values = np.repeat(factors * getattr(PAPER, p), len(starts))
-        x0 = np.tile(starts, (ROBUST_STEPS, 1))
+    for sweep in ROBUST_PARAMS + tuple(ROBUST_OTHERS):
+        x0, extra = _robust_runs(sweep, box, starts, seed)
         with warnings.catch_warnings():   # e.g. d1 at l1: the centre of mass at the joint
             warnings.simplefilter("ignore", DipcWarning)
-            if name == "albahkali":
-                kw = {k: getattr(sim, k) for k in ("control_rate", "substeps", "u1_max", "u2_max",
-                                                   "rail", "th1_limits", "noise_std", "delay")}
-                r = simulate_many(x0, duration, seed=seed, **kw, **{f"plant_{p}": list(values)})
-            else:
-                lo, hi = sim.th1_limits
-                joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
-                r = runs.simulate_many_plant(x0, duration, plant="dipc", controller=name, seed=seed,
-                                             control_rate=sim.control_rate, substeps=sim.substeps,
-                                             u_max=(sim.u1_max, sim.u2_max), rail=sim.rail,
-                                                     joint_limits=joints, noise_std=list(sim.noise_std),
-                                             delay=sim.delay, **own, **_start_settings(name, x0),
-                                             **{f"plant_{p}": values})
-        out[p] = float(np.mean(r["success"]))
-    out["robustness"] = float(np.mean([out[p] for p in ROBUST_PARAMS]))
+            r, _ = _run_batch(name, box, x0, duration, seed, extra=extra, record=False)
+        if box.success == "held":   # caught and held to the end (the studies' outcomes)
+            from .studies.runner import outcomes
+
+            t_c = r["t_balance"] if "t_balance" in r else r["t_catch"]
+            out[sweep] = float(np.mean(outcomes(r["success"], t_c, r["stop_reason"]) != "failed"))
+        else:
+            out[sweep] = float(np.mean(r["success"]))
+    out["parameters"] = float(np.mean([out[p] for p in ROBUST_PARAMS]))
+    out["robustness"] = float(np.mean([out[p] for p in ROBUST_PARTS]))
     return out
 
 
@@ -431,6 +478,11 @@ def _cell(v, col: str) -> str:
     return f"{v:.4g}"
 
 
+def _part(v: dict, key: str) -> str:
+    x = v.get(key, math.nan)
+    return "—" if not isinstance(x, (int, float)) or not math.isfinite(x) else f"{x:.2f}"
+
+
 def leaderboard_csv(table: list) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -453,6 +505,10 @@ def leaderboard_md(table: list, info: dict) -> str:
         lines += [f"## {box['name']}: {box['limits']}", "",
                   f"Starts: {box['starts']}" + (f"; skipped (outside the limits): "
                                                 f"{box['skipped']}" if box["skipped"] else ""), "",
+                  *([("Success in this box: **held** — the run lasts and ends in its catch "
+                      "controller's mode (the plant cannot settle into the success region: "
+                      "the box's docs say why); the swing-up time is the start of that last "
+                      "catch."), ""] if box.get("success") == "held" else []),
                   "| controller | " + " | ".join(cols) + " |",
                   "|---|" + "---:|" * len(cols)]
         for r in rows:
@@ -461,14 +517,20 @@ def leaderboard_md(table: list, info: dict) -> str:
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
         if rob:
-            lines += ["Robustness: share of successful runs with one plant parameter off by "
-                      f"±{100 * ROBUST_SPAN:g} % ({ROBUST_STEPS} steps; the controller keeps the "
-                      "nominal model), from the box's named starts:", "",
-                      "| controller | " + " | ".join(ROBUST_PARAMS) + " | mean |",
-                      "|---|" + "---:|" * (len(ROBUST_PARAMS) + 1)]
+            lines += ["Robustness: share of successful runs from the box's named starts under "
+                      "each sweep (21 values each; the parameters: one at a time off by "
+                      f"±{100 * ROBUST_SPAN:g} %, the controller keeping the nominal model), and "
+                      "their mean over the six parts:", "",
+                      "| controller | " + " | ".join(ROBUST_PARTS) + " | robustness |",
+                      "|---|" + "---:|" * (len(ROBUST_PARTS) + 1)]
             for c, v in rob.items():
-                lines.append(f"| {c} | " + " | ".join(f"{v[p]:.2f}" for p in ROBUST_PARAMS)
+                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARTS)
                              + f" | {v['robustness']:.3f} |")
+            lines += ["", "The parameters one by one:", "",
+                      "| controller | " + " | ".join(ROBUST_PARAMS) + " |",
+                      "|---|" + "---:|" * len(ROBUST_PARAMS)]
+            for c, v in rob.items():
+                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARAMS) + " |")
             lines.append("")
     lines += ["## Columns", ""]
     lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
@@ -626,7 +688,7 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
     rstarts = np.asarray(starts)[keep]
     path = stem.with_name(stem.name + "--robustness.json")
     key = _key(c, box, [names[i] for i in keep], rstarts, duration, SEED,
-               [ROBUST_PARAMS, ROBUST_SPAN, ROBUST_STEPS])
+               [ROBUST_PARAMS, ROBUST_SPAN, ROBUST_STEPS, sorted(ROBUST_OTHERS.items())])
     data = _load_cell(path, key, force)
     if check_only:
         return None
@@ -638,7 +700,7 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
                                          "scores": {k: _nan_json(v) for k, v in rob.items()}},
                                         indent=1) + "\n", overwrite=True)
     say(f"  {c} in {box.name}: robustness {rob['robustness']:.3g} "
-        f"({len(ROBUST_PARAMS) * ROBUST_STEPS * len(rstarts)} runs)")
+        f"({(len(ROBUST_PARAMS) + len(ROBUST_OTHERS)) * ROBUST_STEPS * len(rstarts)} runs)")
     return rob
 
 
@@ -691,7 +753,7 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         for box, names, starts, skipped, duration in plan:
             box_info.append({"name": box.name, "limits": box.text(),
                              "starts": ", ".join(names) or "none",
-                             "skipped": ", ".join(skipped)})
+                             "skipped": ", ".join(skipped), "success": box.success})
             for c in ctrls:
                 stem = out / "runs" / f"{c}--{box.name}"
                 key = _key(c, box, names, starts, duration, SEED, True)

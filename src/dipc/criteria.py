@@ -106,6 +106,30 @@ def swingup_time(traj, plant=None) -> float:
     return float(t[0] if out.size == 0 else t[out[-1] + 1])
 
 
+#: the mode a catch controller holds the links in (every shipped swing-up's catch)
+CATCH_MODE = "balance"
+
+
+def held(traj) -> bool:
+    """The run lasted its whole duration and ended in its catch controller's mode
+    (:data:`CATCH_MODE`): the studies' outcomes "success" and "caught, not settled" together.
+    A box whose plant cannot settle into the success region (friction at a passive joint turns
+    the balance into a limit cycle) scores this instead (``[benchmark] success = "held"``)."""
+    names = tuple(getattr(traj, "mode_names", ()) or ())
+    if traj.stop_reason != "duration" or not len(traj.modes) or CATCH_MODE not in names:
+        return False
+    return int(traj.modes[-1]) == names.index(CATCH_MODE)
+
+
+def held_time(traj) -> float:
+    """The start of the last uninterrupted stretch in the catch mode, NaN unless :func:`held`."""
+    if not held(traj):
+        return math.nan
+    code = tuple(traj.mode_names).index(CATCH_MODE)
+    out = np.flatnonzero(np.asarray(traj.modes) != code)
+    return float(traj.t[0] if out.size == 0 else traj.t[out[-1] + 1])
+
+
 def energy(traj, plant=None) -> float:
     """Σ_i Σ_k |u_k[i]·Δq_k[i]| over the actuated coordinates q_k = ``plant.actuated[k]`` [J]:
     the work of each held input over its interval, counted positive whatever its sign."""
@@ -179,11 +203,17 @@ def max_th1_dev(traj, plant=None) -> float:
     return float(np.max(np.abs(s[:, j] - pl.state.target[j])))
 
 
-def evaluate(traj, plant=None) -> dict:
+def evaluate(traj, plant=None, success_test: str = "settled") -> dict:
     """Every criterion of one run but the compute time: the SCALARS as floats, the PER_INPUT
-    ones as ``{name}_{input}`` (e.g. ``max_abs_u_u1``)."""
+    ones as ``{name}_{input}`` (e.g. ``max_abs_u_u1``). ``success_test``: ``"settled"`` (the
+    plant's success region, :func:`success`) or ``"held"`` (:func:`held`; the swing-up time is
+    then :func:`held_time`)."""
     pl = _plant(traj, plant)
-    out = {"success": float(success(traj, pl)), "swingup_time": swingup_time(traj, pl),
+    if success_test == "held":
+        ok, t_up = held(traj), held_time(traj)
+    else:
+        ok, t_up = success(traj, pl), swingup_time(traj, pl)
+    out = {"success": float(ok), "swingup_time": t_up,
            "energy": energy(traj, pl), "input_cost": input_cost(traj),
            "velocity_cost": velocity_cost(traj), "max_cart_travel": max_cart_travel(traj, pl),
            "max_th1_dev": max_th1_dev(traj, pl)}

@@ -41,7 +41,10 @@ TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "benchmark
             "controller", "rules", "settings")
 #: the rule sets a box may name (``rules``): their success test, criteria and score
 RULES = ("dfki",)
-BENCHMARK_KEYS = ("starts", "random_th1", "random_th2")
+BENCHMARK_KEYS = ("starts", "random_th1", "random_th2", "success")
+#: the success tests a box's runs may be scored by (``[benchmark] success``; dipc.criteria):
+#: settled in the plant's success region, or held by the catch controller to the end
+SUCCESS_TESTS = ("settled", "held")
 #: the default ranges of the random starts' link angles [rad] (a box's [benchmark] may narrow
 #: them): a full turn about the upright, so that θ1 − π/2 of a start is its distance from upright
 FULL_TURN_TH1 = (0.5 * math.pi - math.pi, 0.5 * math.pi + math.pi)
@@ -81,6 +84,8 @@ class Box:
     starts: tuple = DEFAULT_STARTS
     random_th1: tuple = FULL_TURN_TH1
     random_th2: tuple = FULL_TURN_TH2
+    #: how the benchmark judges a run in this box (one of :data:`SUCCESS_TESTS`)
+    success: str = "settled"
     #: a box of another plant than the DIPC names it; its [sim] keys and start are that plant's
     plant: str | None = None
     #: the controller a run in this box takes when none is chosen; the rules it is scored by
@@ -273,6 +278,10 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
     check_keys("benchmark", bench, BENCHMARK_KEYS, _SECTIONS)
     if "starts" in bench:
         kw["starts"] = _named_starts(bench["starts"])
+    if "success" in bench:
+        if bench["success"] not in SUCCESS_TESTS:
+            raise _err("benchmark.success", bench["success"], "one of " + ", ".join(SUCCESS_TESTS))
+        kw["success"] = bench["success"]
     for k in ("random_th1", "random_th2"):
         if k in bench:
             lo, hi = _numbers(f"benchmark.{k}", bench[k], 2, expr=True)
