@@ -421,8 +421,10 @@ V_STICK = 0.01
 @njit(**INLINE)
 def friction(c, b, v):
     """The friction force (or torque) opposing a coordinate moving at ``v``: Coulomb ``c``
-    (regularized below :data:`V_STICK`) and viscous ``b``; the generalized force is its negative."""
-    return c * math.tanh(v / V_STICK) + b * v
+    (regularized below :data:`V_STICK`) and viscous ``b``; the generalized force is its negative.
+    No Coulomb part, no tanh: a controller that knows no friction calls this every sample, and
+    the tanh was 4 % of the instructions of the paper's run (callgrind)."""
+    return (c * math.tanh(v / V_STICK) if c != 0.0 else 0.0) + b * v
 
 
 @njit(**INLINE)

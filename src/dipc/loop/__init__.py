@@ -16,14 +16,15 @@ from pathlib import Path
 
 from .._render import ctx_arity, load_rendered, render, where
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
-from ..rig import has_friction
+from ..rig import RC_ON, has_friction
 
 _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
 
 
-def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
-    """(module name, source) of the loop for a plant kernel module and a CompiledController."""
+def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
+    """(module name, source) of the loop for a plant kernel module and a CompiledController,
+    with the rig's code path or without it (the template's ``RIG_PATH``)."""
     parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
     lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
              "state_tuple, store_input"]
@@ -39,20 +40,22 @@ def _render(plant_kernels: str, ctrl) -> tuple[str, str]:
     names = ", ".join(f"ctx{i}" for i in range(n_ctx))
     unpack = f"{names}, = ctrl_prepare(cfg)" if n_ctx else "ctrl_prepare(cfg)"
     replace = {"CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)": unpack,
-               "*CTX)": names + ")" if n_ctx else ")"}
-    tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+               "*CTX)": names + ")" if n_ctx else ")",
+               "\nRIG_PATH = True\n": f"\nRIG_PATH = {bool(rig)}\n"}
+    tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}{'_rig' if rig else ''}"
     return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
                   [plant_kernels, *(m for m, _ in parts)])
 
 
-def loop_module(plant_kernels: str, ctrl):
-    """The compiled loop module of a pair (rendered, written and imported once per process:
-    later calls with the same kernels find it by their identity, at no cost)."""
-    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+def loop_module(plant_kernels: str, ctrl, rig: bool = False):
+    """The compiled loop module of a pair, with the rig's code path or without it (rendered,
+    written and imported once per process: later calls with the same kernels find it by their
+    identity, at no cost). Two modules, so that runs without a rig never compile it."""
+    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step, bool(rig))
     mod = _by_kernels.get(key)
     if mod is None:
         importlib.import_module(plant_kernels)
-        mod = _by_kernels[key] = load_rendered(*_render(plant_kernels, ctrl))
+        mod = _by_kernels[key] = load_rendered(*_render(plant_kernels, ctrl, rig))
     return mod
 
 
@@ -118,7 +121,8 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     """
     import numpy as np
 
-    mod = loop_module(plant.kernels, ctrl)
+    rc = no_rig(plant) if rig is None else np.asarray(rig, dtype=float)
+    mod = loop_module(plant.kernels, ctrl, rc[RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
     rows = n_steps // record_every + 2 if record else 0
     out_t, out_s = np.empty(rows), np.empty((rows, n))
@@ -132,7 +136,6 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     cmet = block[m + 3 * n + mod.N_SCALARS:]
     target, tol, angle, act = _spec_arrays(plant)
     lo, hi, why = box
-    rc = no_rig(plant) if rig is None else np.asarray(rig, dtype=float)
     pe = params_array if model_array is None else np.asarray(model_array, dtype=float)
     un = np.zeros((0, m)) if input_noise is None else np.asarray(input_noise, dtype=float)
     kicks = np.zeros((0, n + 1)) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
@@ -166,8 +169,9 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     """
     import numpy as np
 
-    mod = loop_module(plant.kernels, ctrl)
     runs, n, m = s0.shape[0], plant.n_state, plant.n_input
+    rc = np.tile(no_rig(plant), (runs, 1)) if rigs is None else np.ascontiguousarray(rigs, dtype=float)
+    mod = loop_module(plant.kernels, ctrl, bool(runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
     if record_every is not None:
         rows = int(np.max(n_steps)) // record_every + 2
         out_t, out_s = np.full((runs, rows), np.nan), np.full((runs, rows, n), np.nan)
@@ -183,7 +187,6 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     slots = ctrl.metric_slots()
     cmet = np.empty((runs, slots.shape[0]))
     target, tol, angle, act = _spec_arrays(plant)
-    rc = np.tile(no_rig(plant), (runs, 1)) if rigs is None else np.ascontiguousarray(rigs, dtype=float)
     pe = params_rows if model_rows is None else np.ascontiguousarray(model_rows, dtype=float)
     un = np.zeros((runs, m)) if input_noise_std is None else np.ascontiguousarray(input_noise_std, dtype=float)
     kicks = np.full((runs, 0, n + 1), -1.0) if pushes is None else np.ascontiguousarray(pushes, dtype=float)

@@ -45,6 +45,12 @@ SC_SUCCESS, SC_REASON, SC_T_END, SC_T_CATCH, SC_WORK = range(5)
 N_SCALARS = 5
 R_DURATION, R_NON_FINITE, R_STOPPED = 0, 1, 6
 BIG = np.finfo(np.float64).max
+#: the rig's code path (dipc.rig). dipc.loop renders the loop twice per pair, with it (True) and
+#: without it (False): numba prunes every ``RIG_PATH and …`` branch on a False global before it
+#: types the function, so a run without a rig neither compiles the estimator, the friction
+#: integrator and the actuators nor pays for them per sample (9 % of the instructions of the
+#: paper's run when they were always there).
+RIG_PATH = True
 
 
 @njit(**FAST)
@@ -95,7 +101,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     y = np.empty(n)
     u = np.zeros(m)
     s = state_tuple(s0)  # the state as a tuple of floats: registers, in the integrator too
-    rig = rc[RC_ON] > 0.0
+    rig = RIG_PATH and rc[RC_ON] > 0.0
     measured = delay > 0 or noise.shape[0] > 0 or rig
     use_noise = noise.shape[0] > 0
     # the rig (all unused without one): estimator memory, its model, the actuators' state
@@ -104,8 +110,9 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     lagged = rig and rc[RC_LAG] > 0.0
     rubbing = rig and rc[RC_FRICTION] > 0.0
     dcomp = int(rc[RC_DC]) if rig else 0
+    ring = int(rc[RC_DM]) + dcomp + 1 if rig else 1   # the command ring's length
     use_unoise = unoise.shape[0] > 0
-    em = np.zeros(2 + n + nq + (int(rc[RC_DM]) + dcomp + 1) * m if rig else 1)
+    em = np.zeros(2 + n + nq + ring * m if rig else 1)
     ubuf = np.zeros(m)
     ua = np.zeros(m)
     ul = np.zeros(m)
@@ -156,7 +163,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
                 y[j] = hist[r, j]
                 if use_noise:
                     y[j] += noise[k, j]
-            if rig:
+            if RIG_PATH and rig:
                 if quant:  # encoders: each position rounded to its count
                     for c in range(nq):
                         if res[c] > 0.0:
@@ -193,7 +200,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
             if not math.isfinite(v):
                 reason = R_NON_FINITE
             u[i] = v
-        if rig:
+        if RIG_PATH and rig:
             push_command(em, rc, k, input_tuple(u), n)
         if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
             out_t[nrec] = t
@@ -212,10 +219,10 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
         if k >= n_steps or reason != R_DURATION:
             break
         old = s
-        if rig:  # the command of ``compute_delay`` samples ago, through the actuators
+        if RIG_PATH and rig:  # the command of ``compute_delay`` samples ago, through the actuators
             j = k - dcomp
             for i in range(m):
-                ubuf[i] = em[2 + n + nq + (j % (int(rc[RC_DM]) + dcomp + 1)) * m + i] if j >= 0 else 0.0
+                ubuf[i] = em[2 + n + nq + (j % ring) * m + i] if j >= 0 else 0.0
             w = 0.0
             for _ in range(substeps):
                 for i in range(m):

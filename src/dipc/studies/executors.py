@@ -168,7 +168,11 @@ class LocalExecutor(Executor):
             try:
                 waiting = set(futs)
                 while waiting:
-                    done, waiting = wait(waiting, return_when=FIRST_COMPLETED)
+                    # a timed wait: Ctrl-C sent to the process group may be taken by one of the
+                    # pool's threads, and then only returning to the interpreter runs Python's
+                    # handler; a main thread blocked in an untimed wait never does (the client
+                    # hung after Ctrl-C, its main thread in futex_wait: stack in the tests)
+                    done, waiting = wait(waiting, timeout=0.2, return_when=FIRST_COMPLETED)
                     for f in done:
                         key = futs[f]
                         exc = f.exception()
