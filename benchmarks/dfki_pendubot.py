@@ -1,13 +1,15 @@
 """The pendubot under the dfki rules (docs/generalization.md): the box's run, its criteria and
-score, the ±5 % sensitivity of the score to the box's settings, robustness v2's runnable sweeps,
+score, the ±5 % sensitivity of the score to the box's settings, robustness v2's six sweeps (and
+which grid points fail),
 the batch speed, and the figure ``docs/img/dfki_pendubot.png``.
 
-Run: ``python benchmarks/dfki_pendubot.py`` (about a minute on two cores once compiled;
+Run: ``python benchmarks/dfki_pendubot.py`` (a few minutes on two cores once compiled;
 ``--no-figure`` skips the drawing).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -45,7 +47,19 @@ def main() -> None:
     s = np.array(scores)
     print(f"±5 % of k3, approach_w1, approach_a1_max, k1, alpha (40 draws): success "
           f"{np.mean(s > 0):.2f}, score median {np.median(s):.3f} ({s.min():.3f} … {s.max():.3f})")
-    print("robustness v2:", dfki.robustness(params=params, **settings))
+    rob = dfki.robustness(params=params, **settings)
+    print("robustness v2 (seed 0):")
+    for k in dfki.SWEEPS:
+        ok = np.array(rob["successes"][k])
+        values, _ = dfki.sweep_runs(k, params, 0)
+        failed = [values[i] for i in np.flatnonzero(~ok)]
+        if k == "perturbations":   # a profile: its largest pulse |A|·σ·√(2π) on each joint
+            failed = [tuple(round(float(np.max(np.abs(a[j]) * s[j])) * math.sqrt(2 * math.pi), 3)
+                            for j in range(2)) for _, s, a in failed]
+        elif k != "model_parameters":
+            failed = [round(float(v), 4) for v in failed]
+        print(f"  {k:17s} {rob[k]:.3f} ({ok.sum()} of {ok.size}); failed at {failed}")
+    print(f"  score (mean of six) {rob['score']:.3f}; missing {rob['missing']}")
     kw = dict(plant="pendubot", controller="impulse", params=params, control_rate=500.0,
               substeps=1, u_max=[6.0], **settings)
     n = 200

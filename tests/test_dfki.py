@@ -131,3 +131,139 @@ def test_a_plant_boxs_keys_are_checked(tmp_path):
     ok = tmp_path / "ok.toml"
     ok.write_text(base + "[settings]\nalpha = 0.3\n")
     assert load_box(ok).settings == {"alpha": 0.3}
+
+
+# ------------------------------------------------------------------ robustness v2: the six sweeps
+
+def test_perturbation_profiles_follow_dfkis_draw():
+    """Each profile: 3 pulses per joint, centres in order at least 1 s apart after 1 s and before
+    the end (their min_t_dist), widths in [0.05, 0.1] s, |amplitudes| in [0.5, 5] N·m of either
+    sign; the same seed gives the same profiles, another seed others."""
+    draws = [dfki.perturbation_draw(np.random.default_rng(s)) for s in range(40)]
+    for mu, sig, amp in draws:
+        assert mu.shape == sig.shape == amp.shape == (2, 3)
+        c = np.sort(mu.ravel())
+        assert c[0] >= 1.0 and c[-1] <= 10.0 - 1.0 and np.all(np.diff(c) >= 1.0)
+        assert np.all((sig >= 0.05) & (sig <= 0.1))
+        assert np.all((np.abs(amp) >= 0.5) & (np.abs(amp) <= 5.0))
+    signs = np.sign(np.concatenate([a.ravel() for _, _, a in draws]))
+    assert 0.3 < np.mean(signs > 0) < 0.7
+    a, b = dfki.sweep_runs("perturbations", P, seed=0)[0], dfki.sweep_runs("perturbations", P, seed=0)[0]
+    assert len(a) == 50 and all(np.array_equal(x[0], y[0]) for x, y in zip(a, b, strict=True))
+    other = dfki.sweep_runs("perturbations", P, seed=1)[0]
+    assert not np.array_equal(a[0][0], other[0][0])
+    with pytest.raises(ValueError, match="per_joint"):
+        dfki.perturbation_draw(np.random.default_rng(0), per_joint=5)
+
+
+def _pendubot_rhs(p, tau_of_t):
+    """The pendubot with torques τ(t) on both joints and no motor torque (M(q)·q̈ + h = τ)."""
+    from dipc.plants.generated import pendubot as kern
+
+    def f(t, s):
+        up, h = kern.mass_bias(p, tuple(s))
+        M = np.array([[up[0], up[1]], [up[1], up[2]]])
+        qdd = np.linalg.solve(M, tau_of_t(t) - np.array(h))
+        return [s[1], qdd[0], s[3], qdd[1]]
+    return f
+
+
+def test_a_perturbation_profile_as_kicks_is_dfkis_torque_pulse():
+    """The kicks carry each pulse's impulse ∫A·exp(−(t − μ)²/2σ²) dt = A·σ·√(2π) through M⁻¹ at
+    θ2 = 0; and a pulse on each joint kicked into the plant's own RK4 (no control, from upright
+    at rest) follows the pendubot driven by dfki's torques (SciPy, M at the actual state) while
+    the chain stays nearly straight (|θ2| < 0.3 rad: M⁻¹ within 6 % of θ2 = 0's)."""
+    import scipy.integrate
+
+    from dipc.plants.generated import pendubot as kern
+
+    p = tuple(float(v) for v in P.as_array())
+    mu = np.array([[0.42], [0.45]])
+    sig = np.array([[0.05], [0.08]])
+    amp = np.array([[0.1], [-0.06]])
+    pushes = dfki.perturbation_pushes(P, mu, sig, amp, duration=0.9)
+    total = np.sum([d for _, d in pushes], axis=0)
+    up, _ = kern.mass_bias(p, (math.pi / 2, 0.0, 0.0, 0.0))
+    impulse = (amp * sig).ravel() * math.sqrt(2 * math.pi)
+    want = np.linalg.solve(np.array([[up[0], up[1]], [up[1], up[2]]]), impulse)
+    np.testing.assert_allclose(total[[1, 3]], want, rtol=1e-6)
+    assert total[0] == total[2] == 0.0
+    kicks = {round(t / DT): np.array(d) for t, d in pushes}
+    s = np.array([-math.pi / 2, 0.0, 0.0, 0.0])
+    n = round(0.9 / DT)
+    for k in range(n):
+        if k in kicks:
+            s = s + kicks[k]
+        s = np.array(kern.rk4_step(p, tuple(s), (0.0,), DT))
+    sol = scipy.integrate.solve_ivp(
+        _pendubot_rhs(p, lambda t: dfki.perturbation_torque([t], mu, sig, amp)[0]),
+        (0.0, n * DT), [-math.pi / 2, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
+        max_step=0.005)
+    ref = sol.y[:, -1]
+    assert np.max(np.abs(ref[[1, 3]])) > 0.3 and abs(ref[2]) < 0.3   # moved, nearly straight
+    np.testing.assert_allclose(s, ref, atol=0.05 * np.max(np.abs(ref)))
+
+
+def test_a_profiles_kicks_in_the_loop_are_jumps_of_the_state():
+    """Pushes of a profile on the compiled pendubot batch (the LQR, which keeps no memory, near
+    upright): the run equals the run without them up to the first kick, and the run from the
+    kicked state after it (the state jumps at the kick's sample, the controller sees it there)."""
+    from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
+
+    x0 = np.array([math.pi / 2 - 0.05, 0.0, 0.08, 0.0])
+    kick = (0.5, (0.0, 0.4, 0.0, -0.9))
+    kw = dict(plant="pendubot", controller="lqr", params=P, control_rate=500.0, substeps=1)
+    b = simulate_many_plant(np.array([x0, x0]), 1.0, trajectories=1, pushes=[[kick], []], **kw)
+    rs = RunSettings(control_rate=500.0, substeps=1)
+    a = simulate_plant("pendubot", "lqr", x0, 0.5, params=P, settings=rs)
+    c = simulate_plant("pendubot", "lqr", a.states[-1] + np.array(kick[1]), 0.5, params=P,
+                       settings=rs)
+    k = round(0.5 / DT)
+    kicked, free = np.asarray(b["states"][0]), np.asarray(b["states"][1])
+    np.testing.assert_allclose(kicked[:k], a.states[:k], atol=1e-12)
+    np.testing.assert_allclose(kicked[k:k + len(c.t)], c.states, atol=1e-9)
+    assert np.max(np.abs(kicked[k] - free[k])) > 0.3
+
+
+def test_torque_noise_and_response_sweeps_are_single_runs_of_their_rig():
+    """Two grid points of each actuator sweep as one batch equal single runs with the same rig
+    (and the noise's seed): the batch path changes nothing of a run."""
+    from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
+
+    box = load_box("dfki")
+    for sweep in ("torque_response", "torque_noise"):
+        values, extra = dfki.sweep_runs(sweep, P, seed=3)
+        pick = [5, 20]
+        rigs = [extra["rig"][i] for i in pick]
+        assert [r.actuator_response[0] if sweep == "torque_response" else r.input_noise_std[0]
+                for r in rigs] == pytest.approx([values[i] for i in pick])
+        b = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
+                                controller="impulse", params=P, control_rate=500.0, substeps=1,
+                                u_max=[6.0], rig=rigs, seed=3, trajectories=1, **box.settings)
+        for j, rig in enumerate(rigs):
+            if sweep == "torque_noise":   # a batch draws run j's noise from its own stream
+                continue
+            one = simulate_plant("pendubot", "impulse", PL.start, 1.5, params=P,
+                                 settings=RunSettings(control_rate=500.0, substeps=1,
+                                                      u_max=(6.0,), rig=rig),
+                                 controller_settings_=box.settings)
+            np.testing.assert_allclose(np.asarray(b["states"][j])[:len(one.t)], one.states,
+                                       atol=1e-9)
+        if sweep == "torque_noise":   # σ > 0 changes the run; the same seed repeats it
+            again = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
+                                        controller="impulse", params=P, control_rate=500.0,
+                                        substeps=1, u_max=[6.0], rig=rigs, seed=3,
+                                        **box.settings)
+            np.testing.assert_array_equal(again["final_state"], b["final_state"])
+
+
+def test_robustness_runs_all_six_sweeps():
+    """RUNNABLE is every sweep of v2; a subset runs only its sweeps, names the rest missing and
+    scores their mean; an unknown sweep is refused naming the known ones."""
+    assert dfki.RUNNABLE == tuple(dfki.SWEEPS) and len(dfki.SWEEPS) == 6
+    r = dfki.robustness(params=P, duration=0.5, sweeps=["torque_response"], **load_box("dfki").settings)
+    assert r["missing"] == [k for k in dfki.SWEEPS if k != "torque_response"]
+    assert len(r["successes"]["torque_response"]) == dfki.GRID
+    assert r["score"] == r["torque_response"] == 0.0     # nobody is upright after 0.5 s
+    with pytest.raises(ValueError, match="torque_noise"):
+        dfki.robustness(params=P, sweeps=["pushes"])
