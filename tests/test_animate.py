@@ -318,3 +318,74 @@ def test_default_dpi_by_format(sliding, tmp_path):
         with pytest.raises(dipc.ConfigError, match="dpi"):
             A.save(sliding, tmp_path / "b.gif", dpi=bad)
     assert not (tmp_path / "b.gif").exists()
+
+
+# ---------------------------------------------------------------- any other plant: the chain
+
+def _chain_record(plant, states, inputs, params=None):
+    n = len(states)
+    pl = dipc.plant(plant)
+    sc = {"plant": plant, "state_names": list(pl.state.names), "input_names": list(pl.inputs.names)}
+    if params is not None:
+        sc["params"] = params
+    return dipc.Trajectory(t=np.linspace(0.0, 0.1 * (n - 1), n), states=np.asarray(states, float),
+                           inputs=np.asarray(inputs, float), modes=np.zeros(n, dtype=np.int64),
+                           mode_names=("approach",), scenario=sc)
+
+
+def test_chain_frames_draw_every_link_where_the_state_puts_it():
+    """The DIPC's chain drawn by the generic animator has the joints of dipc.model.positions
+    (the DIPC's own kinematics); the pendubot's tip is at dfki's tip height; the triple upright
+    on a cart at x = 0.3 has its tip at (0.3, l1 + l2 + l3)."""
+    from dipc import dfki
+
+    rng = np.random.default_rng(4)
+    s6 = rng.uniform(-3, 3, (3, 6))
+    p = dipc.PAPER
+    geo = A.chain_positions("dipc", p.as_dict(), s6)
+    ref = positions(p, s6)
+    for i, key in enumerate(("cart", "joint2", "tip")):
+        np.testing.assert_allclose(geo[:, i], ref[key], atol=1e-12)
+    pend = dipc.plant("pendubot")
+    pp = pend.preset("dfki_c1")
+    s4 = rng.uniform(-3, 3, (5, 4))
+    tip = A.chain_positions("pendubot", pp.as_dict(), s4)[:, -1, 1]
+    np.testing.assert_allclose(tip, dfki.tip_height(s4, pp), atol=1e-12)
+    tr = dipc.plant("triple")
+    up = [0.3, 0, math.pi / 2, 0, 0, 0, 0, 0]
+    traj = _chain_record("triple", [tr.start, up], [[1.0, -2.0, 0.5], [0.0, 4.0, -1.0]])
+    a = A.ChainAnimator(traj, dpi=30)
+    a.update(1)
+    g = a.geometry()
+    tp = tr.params
+    assert g["points"][0] == pytest.approx((0.3, 0.0)) and g["cart"] == pytest.approx((0.3, 0.0))
+    assert g["points"][-1] == pytest.approx((0.3, tp.l1 + tp.l2 + tp.l3))
+    assert len(g["points"]) == 4 and g["mode_text"] == "mode: approach"
+    a.update(0)
+    assert a.geometry()["points"][-1] == pytest.approx((0.0, -(tp.l1 + tp.l2 + tp.l3)))
+
+
+def test_a_pendubot_run_animates_from_the_command_line(tmp_path):
+    """dipc animate draws a run of another plant (here a made-up pendubot record): a GIF with a
+    frame per 1/fps s of run, each showing the state (frames differ as the links turn)."""
+    from click.testing import CliRunner
+
+    from dipc.cli import cli
+
+    n = 11
+    s = np.zeros((n, 4))
+    s[:, 0] = np.linspace(-math.pi / 2, math.pi / 2, n)
+    traj = _chain_record("pendubot", s, np.linspace(-6, 6, n)[:, None],
+                         params=dipc.plant("pendubot").preset("dfki_c1").as_dict())
+    src = tmp_path / "t.npz"
+    traj.save(src)
+    out = tmp_path / "p.gif"
+    res = CliRunner().invoke(cli, ["animate", str(src), "-o", str(out), "--fps", "10",
+                                   "--dpi", "30", "-q"])
+    assert res.exit_code == 0, res.output
+    im = Image.open(out)
+    assert im.n_frames == n
+    im.seek(0)
+    first = np.asarray(im.convert("RGB"))
+    im.seek(n - 1)
+    assert np.any(np.asarray(im.convert("RGB")) != first)

@@ -1,4 +1,6 @@
-"""Animations of a recorded run: the cart on its rail, both links, the inputs and E2.
+"""Animations of a recorded run: the cart on its rail, both links, the inputs and E2 (the
+DIPC); for a run of another shipped plant (the pendubot, the triple pendulum) its links, its
+inputs and its mode (:class:`ChainAnimator`).
 
 Reads only the :class:`~dipc.Trajectory` (and its recorded scenario, for the link lengths and
 the rail); nothing here simulates. One frame shows the cart (a box centred at x, joint 1 at its
@@ -536,10 +538,13 @@ def frame_indices(traj: Trajectory, fps: float = 25, speed: float = 1.0,
 
 
 def _animator(traj, fps, speed, params, start, end, dpi):
+    """The DIPC's :class:`Animator` (its arrows and E2 bar), or :class:`ChainAnimator` for a
+    run of another plant."""
     idx = frame_indices(traj, fps, speed, start, end)
-    a = Animator(traj, params, dpi=_check_dpi(dpi), speed=speed,
-                 window=(float(traj.t[idx[0]]), float(traj.t[idx[-1]])))
-    return a, idx
+    window = (float(traj.t[idx[0]]), float(traj.t[idx[-1]]))
+    if getattr(traj, "plant", "dipc") != "dipc":
+        return ChainAnimator(traj, dpi=_check_dpi(dpi), speed=speed, window=window), idx
+    return Animator(traj, params, dpi=_check_dpi(dpi), speed=speed, window=window), idx
 
 
 def animation(traj: Trajectory, fps: float = 25, speed: float = 1.0, params: Params | None = None,
@@ -814,5 +819,190 @@ def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
     return path
 
 
-__all__ = ["Animator", "render_frame", "frame_geometry", "frame_indices", "animation", "save",
+# --------------------------------------------------------------------------- any planar chain
+
+#: the links' colours of :class:`ChainAnimator` (link 1, 2, 3, …; repeated beyond)
+LINK_COLORS = ("#2ca02c", "#9467bd", "#d62728", "#8c564b", "#e377c2")
+
+
+def chain_positions(plant_name: str, params: dict, states) -> np.ndarray:
+    """(samples, n + 1, 2) joint positions of a shipped chain (``dipc.plants.chain``): the base
+    (the cart's point (x, 0), or the fixed pivot (0, 0)), then each link's tip, by the chains'
+    conventions (θ1 from +X, every later θi relative to the link below)."""
+    from .plants.chain import shipped
+
+    ch = shipped(plant_name)
+    s = np.atleast_2d(np.asarray(states, dtype=float))
+    q = s[:, 0::2]
+    th0 = 1 if ch.has_cart else 0
+    out = np.zeros((len(s), ch.n_links + 1, 2))
+    if ch.has_cart:
+        out[:, 0, 0] = q[:, 0]
+    phi = np.zeros(len(s))
+    for i in range(ch.n_links):
+        phi = phi + q[:, th0 + i]
+        length = float(params[f"l{i + 1}"])
+        out[:, i + 1, 0] = out[:, i, 0] + length * np.cos(phi)
+        out[:, i + 1, 1] = out[:, i, 1] + length * np.sin(phi)
+    return out
+
+
+class ChainAnimator:
+    """A frame of a run of any shipped plant (``dipc.plants.chain``: the pendubot, the triple
+    pendulum on a cart, …): the cart on its rail (if the chain has one) or the fixed pivot,
+    every link from the recorded state and parameters, the mode and the time; below, every
+    input over the whole window (each divided by its peak, the peaks in the legend) with a
+    cursor. The same interface as :class:`Animator` (``update``, ``render``, ``frames``,
+    ``geometry``)."""
+
+    def __init__(self, traj: Trajectory, figsize=(8.0, 5.4), dpi: int = 100, speed: float = 1.0,
+                 window: tuple[float, float] | None = None):
+        from .core.registry import plant as registered_plant
+        from .plants.chain import SHIPPED
+
+        if not isinstance(traj, Trajectory):
+            raise field_error(ConfigError, "traj", type(traj).__name__, "a dipc.Trajectory")
+        if not len(traj):
+            raise field_error(ConfigError, "traj", "empty", "a trajectory with samples")
+        if traj.plant not in SHIPPED:
+            raise field_error(ConfigError, "plant", traj.plant,
+                              "a shipped chain to animate: " + ", ".join(SHIPPED))
+        self.traj, self.speed = traj, float(speed)
+        pl = registered_plant(traj.plant)
+        rec = (traj.scenario or {}).get("params") or {}
+        params = {f: float(rec.get(f, getattr(pl.params, f))) for f in pl.param_fields}
+        s = np.asarray(traj.states, dtype=float)
+        self._t = np.asarray(traj.t, dtype=float)
+        self._ok = _finite_rows(s)
+        if not self._ok.any():
+            raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
+        self._last_ok = np.maximum.accumulate(np.where(self._ok, np.arange(len(s)), -1))
+        self._last_ok[self._last_ok < 0] = int(np.argmax(self._ok))
+        pos = chain_positions(traj.plant, params, s[self._ok])
+        self._pos = np.full((len(s),) + pos.shape[1:], np.nan)
+        self._pos[self._ok] = pos
+        self.has_cart = SHIPPED[traj.plant].has_cart
+        n_links = pos.shape[1] - 1
+        reach = sum(params[f"l{i + 1}"] for i in range(n_links))
+        u = np.asarray(traj.inputs, dtype=float)
+        self._u = np.where(np.isfinite(u), u, 0.0)
+        self.u_peak = np.max(np.abs(self._u), axis=0) if len(u) else np.zeros(0)
+        #: the inset's scale of each input: a round number near its 95th percentile of |u| (the
+        #: peaks of the impulses would flatten everything else), the inset clipped at CAP times it
+        self.u_scale = np.array([_u_scale(self._u[:, j]) for j in range(self._u.shape[1])])
+        t0, t1 = (self._t[0], self._t[-1]) if window is None else (float(window[0]),
+                                                                   float(window[1]))
+        self.window = (t0, t1 if t1 > t0 else t0 + 1e-3)
+        self.fig = _new_figure(figsize)
+        self.fig.set_dpi(dpi)
+        self.ax = self.fig.add_axes((0.07, 0.31, 0.90, 0.66))
+        self.uax = self.fig.add_axes((0.07, 0.075, 0.90, 0.17))
+        ax = self.ax
+        xs = pos[:, :, 0]
+        lo, hi = float(np.min(xs)), float(np.max(xs))
+        half = max(reach + 0.1, 0.5 * (hi - lo) + 0.1)
+        mid = 0.5 * (lo + hi)
+        ylim = (-reach - 0.12, reach + 0.12)
+        fw, fh = self.fig.get_size_inches()
+        box = ax.get_position()
+        width = (ylim[1] - ylim[0]) * (box.width * fw) / (box.height * fh)
+        half = max(half, width / 2)
+        ax.set_xlim(mid - half, mid + half)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal", adjustable="box")
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
+        ax.grid(alpha=0.25, lw=0.5)
+        self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
+        w, h = self._cart_size
+        if self.has_cart:
+            ax.plot([mid - 10 * half, mid + 10 * half], [-h / 2 - 0.01] * 2, color="0.35",
+                    lw=2.5, zorder=1, solid_capstyle="butt")
+        else:
+            ax.plot([0], [0], marker="s", ms=10, color="0.35", zorder=1)
+        self.cart = Rectangle((0, 0), w, h, facecolor="#1f77b4", edgecolor="#0b3d66",
+                              lw=1.2, zorder=3, visible=self.has_cart)
+        ax.add_patch(self.cart)
+        # each link thinner than the one below: a link folded back over another leaves it seen
+        self.links = [ax.plot([], [], color=LINK_COLORS[i % len(LINK_COLORS)], lw=6.0 / (1 + 0.5 * i),
+                              solid_capstyle="round", zorder=4 + i, label=f"link {i + 1}")[0]
+                      for i in range(n_links)]
+        self.joints, = ax.plot([], [], "o", color="k", ms=4, zorder=4 + n_links)
+        ax.legend(handles=self.links, loc="lower right", fontsize=7, framealpha=0.8)
+        self.time_text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9,
+                                 family="monospace")
+        self.mode_text = ax.text(0.99, 0.98, "", transform=ax.transAxes, va="top", ha="right",
+                                 fontsize=9, bbox=dict(boxstyle="round", fc="w", ec="0.6"))
+        self.u_text = ax.text(0.01, 0.02, "", transform=ax.transAxes, va="bottom", fontsize=8,
+                              family="monospace")
+        self._names = list((traj.scenario or {}).get("input_names") or
+                           [f"u{j + 1}" for j in range(self._u.shape[1])])
+        sel = (self._t >= self.window[0]) & (self._t <= self.window[1])
+        ua = self.uax
+        units = list((traj.scenario or {}).get("input_units") or pl.inputs.units)
+        for j in range(self._u.shape[1]):
+            ua.plot(self._t[sel], np.clip(self._u[sel, j] / self.u_scale[j], -CAP, CAP), lw=0.8,
+                    label=f"{self._names[j]} / {self.u_scale[j]:g} {units[j]} "
+                          f"(peak {self.u_peak[j]:.3g})")
+        ua.set_xlim(*self.window)
+        ua.set_ylim(-1.15 * CAP, 1.15 * CAP)
+        ua.tick_params(labelsize=7)
+        ua.set_xlabel("t [s]", fontsize=8, labelpad=1)
+        ua.set_ylabel("u / scale", fontsize=8)
+        ua.legend(loc="upper right", fontsize=7, ncol=max(1, self._u.shape[1]))
+        ua.grid(alpha=0.25, lw=0.5)
+        self.cursor = ua.axvline(self._t[0], color="k", lw=1)
+        self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
+                        self.u_text, self.cursor]
+        self.follow = False
+        self.index = -1
+        self.update(0)
+
+    def mode_name(self, i: int) -> str:
+        code = int(self.traj.modes[i])
+        names = self.traj.mode_names
+        return names[code] if 0 <= code < len(names) else "init"
+
+    def update(self, i: int, since: int | None = None):
+        """Move every artist to sample ``i`` (the last finite state if that one is not)."""
+        traj = self.traj
+        n = len(traj)
+        i = int(i)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
+        self.index = i
+        p = self._pos[int(self._last_ok[i])]
+        w, h = self._cart_size
+        self.cart.set_xy((p[0, 0] - w / 2, p[0, 1] - h / 2))
+        for k, ln in enumerate(self.links):
+            ln.set_data([p[k, 0], p[k + 1, 0]], [p[k, 1], p[k + 1, 1]])
+        self.joints.set_data(p[:-1, 0], p[:-1, 1])
+        self.cursor.set_xdata([self._t[i], self._t[i]])
+        speed = "" if self.speed == 1.0 else f"  (×{self.speed:g} speed)"
+        self.time_text.set_text(f"t = {float(traj.t[i]):6.3f} s{speed}")
+        mode = self.mode_name(i)
+        stopped = i == n - 1 and traj.stop_reason != "duration"
+        self.mode_text.set_text(f"stopped: {traj.stop_reason}" if stopped else f"mode: {mode}")
+        self.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
+        self.u_text.set_text("   ".join(f"{nm} = {v:+8.2f}" for nm, v in
+                                        zip(self._names, self._u[i], strict=True)))
+        return tuple(self._moving)
+
+    def geometry(self) -> dict:
+        """What is drawn now: the joints' points (base first), the cart's centre, the texts."""
+        pts = [(float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in self.links]
+        last = self.links[-1]
+        pts.append((float(last.get_xdata()[1]), float(last.get_ydata()[1])))
+        cx, cy = self.cart.get_xy()
+        w, h = self._cart_size
+        return {"points": pts, "cart": (float(cx + w / 2), float(cy + h / 2)),
+                "mode_text": self.mode_text.get_text(), "time_text": self.time_text.get_text()}
+
+    render = Animator.render
+    frames = Animator.frames
+
+
+__all__ = ["Animator", "ChainAnimator", "chain_positions", "render_frame", "frame_geometry", "frame_indices", "animation", "save",
            "to_html", "show", "find_ffmpeg", "check_output", "FORMATS", "DEFAULT_DPI"]

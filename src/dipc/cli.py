@@ -655,7 +655,8 @@ Examples:
 @click.option("--force", is_flag=True, help="Overwrite an existing file.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
-    """Animate a saved run: cart on its rail, both links, u1/u2 arrows, E2 bar, mode, time."""
+    """Animate a saved run: the DIPC's cart, links, u1/u2 arrows, E2 bar, mode and time; any
+    other plant's links, inputs, mode and time."""
     from . import animate as A
     from .trajectory import Trajectory
 
@@ -664,9 +665,11 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
     _check_outputs(files=[("--output", output)], force=force)
     traj = Trajectory.load(src)
-    if traj.plant != "dipc":
-        raise DipcError(f"TRAJ = {str(src)!r}: must be a run of the DIPC (a run of the "
-                        f"{traj.plant} has no animation yet; 'dipc plot' draws its states)")
+    from .plants.chain import SHIPPED
+
+    if traj.plant not in SHIPPED:
+        raise DipcError(f"TRAJ = {str(src)!r}: a run of {traj.plant!r}, which has no chain "
+                        f"description to draw; one of " + ", ".join(SHIPPED))
     n = len(A.frame_indices(traj, fps, speed, start, end))
     # on a terminal a status line; in a log (stderr not a terminal) a plain line now and then
     with Progress("rendering frames", not quiet, lines=not wanted(quiet)) as prog:
