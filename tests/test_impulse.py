@@ -81,3 +81,32 @@ def test_triple_swings_up_from_hanging_holding_the_cart_and_link1():
     assert np.max(np.abs(s[:, 0])) < 2e-3 and np.max(np.abs(th1_err)) < 2e-3
     psi = (s[:, 2] + s[:, 4] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
     assert np.max(np.abs(psi)) <= 0.2 + 1e-3          # link 2 within its interval (α = 0.2)
+
+
+def _benchmark(name):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_triples_random_starts_are_reproducible_from_their_seed():
+    """benchmarks/triple.py's 200 starts: the DIPC benchmark's distribution (θ1 over a full turn
+    about upright, θ2 in [−π, π)) with θ3 like θ2, at rest, the cart at 0, drawn in that order
+    from numpy's default generator of the seed; the same seed gives the same set."""
+    tb = _benchmark("triple")
+    s = tb.random_starts(200)
+    rng = np.random.default_rng(tb.SEED)
+    np.testing.assert_array_equal(s[:, 2], rng.uniform(-math.pi / 2, 3 * math.pi / 2, 200))
+    np.testing.assert_array_equal(s[:, 4], rng.uniform(-math.pi, math.pi, 200))
+    np.testing.assert_array_equal(s[:, 6], rng.uniform(-math.pi, math.pi, 200))
+    assert np.all(s[:, [0, 1, 3, 5, 7]] == 0.0)
+    np.testing.assert_array_equal(tb.random_starts(200), s)
+    assert not np.array_equal(tb.random_starts(200, seed=1), s)
+    from dipc.benchmark import SEED
+
+    assert tb.SEED == SEED
