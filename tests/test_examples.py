@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import dipc
 from dipc.cli import cli
 from dipc.scenario import default_scenario, load_scenario
 
@@ -121,3 +122,35 @@ def test_the_runs_the_example_docstrings_show_balance():
                 shown += 1
                 assert "balanced at the end: True" in line, (path.name, line)
     assert shown >= 2
+
+
+def test_the_impulse_examples_are_the_documented_runs():
+    """examples/pendubot_impulse.toml is the dfki box's run (its plant, start, duration, rate,
+    limit and the controller's settings); examples/triple_impulse.toml the triple's run from
+    hanging of benchmarks/triple.py (its settings, rate and start)."""
+    from dipc.boxes import load as load_box
+
+    box = load_box("dfki")
+    sc = load_scenario(EXAMPLES / "pendubot_impulse.toml")
+    assert sc.plant == "pendubot" and sc.controller == "impulse"
+    def same(a, b):
+        return {k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in a.items()} == {
+            k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in b.items()}
+
+    st = dict(sc.settings)
+    assert same({k: st[k] for k in box.settings}, box.settings)
+    from dipc.controllers.impulse import ImpulseSettings
+
+    defaults = ImpulseSettings()
+    assert all(v == getattr(defaults, k) for k, v in st.items() if k not in box.settings)
+    assert sc.initial_state == pytest.approx(box.initial_state) and sc.duration == box.duration
+    rs = box.sim_config()
+    assert (sc.sim.control_rate, sc.sim.substeps, sc.sim.u_max) == (rs.control_rate,
+                                                                   rs.substeps, rs.u_max)
+    tri = load_scenario(EXAMPLES / "triple_impulse.toml")
+    tb = _load(Path(__file__).resolve().parents[1] / "benchmarks" / "triple.py")
+    assert tri.plant == "triple" and tri.controller == "impulse"
+    ts = dict(tri.settings)
+    assert {k: ts[k] for k in tb.SETTINGS} == tb.SETTINGS and tri.sim.control_rate == tb.RATE
+    assert all(v == getattr(defaults, k) for k, v in ts.items() if k not in tb.SETTINGS)
+    assert tri.initial_state == pytest.approx(tuple(dipc.plant("triple").start))
