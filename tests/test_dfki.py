@@ -148,10 +148,12 @@ def test_perturbation_profiles_follow_dfkis_draw():
         assert np.all((np.abs(amp) >= 0.5) & (np.abs(amp) <= 5.0))
     signs = np.sign(np.concatenate([a.ravel() for _, _, a in draws]))
     assert 0.3 < np.mean(signs > 0) < 0.7
-    a, b = dfki.sweep_runs("perturbations", P, seed=0)[0], dfki.sweep_runs("perturbations", P, seed=0)[0]
-    assert len(a) == 50 and all(np.array_equal(x[0], y[0]) for x, y in zip(a, b, strict=True))
-    other = dfki.sweep_runs("perturbations", P, seed=1)[0]
-    assert not np.array_equal(a[0][0], other[0][0])
+    a, b = dfki.sweep_runs("perturbations", P, seed=0), dfki.sweep_runs("perturbations", P, seed=0)
+    assert len(a[0]) == len(a[1]["pushes"]) == 50
+    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a[0], b[0], strict=True))
+    assert a[1]["pushes"][7] == b[1]["pushes"][7]
+    r0, r1 = (dfki.perturbation_draw(np.random.default_rng(s))[0] for s in (0, 1))
+    assert not np.array_equal(r0, r1)
     with pytest.raises(ValueError, match="per_joint"):
         dfki.perturbation_draw(np.random.default_rng(0), per_joint=5)
 
