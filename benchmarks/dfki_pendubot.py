@@ -60,6 +60,7 @@ def main() -> None:
             failed = [round(float(v), 4) for v in failed]
         print(f"  {k:17s} {rob[k]:.3f} ({ok.sum()} of {ok.size}); failed at {failed}")
     print(f"  score (mean of six) {rob['score']:.3f}; missing {rob['missing']}")
+    perturbation_energies(params, settings, np.array(rob["successes"]["perturbations"]))
     kw = dict(plant="pendubot", controller="impulse", params=params, control_rate=500.0,
               substeps=1, u_max=[6.0], **settings)
     n = 200
@@ -69,6 +70,35 @@ def main() -> None:
     print(f"batch: {n} runs of 10 s in {dt:.2f} s, {n / dt:.1f} runs/s")
     if "--no-figure" not in sys.argv:
         figure(traj, params)
+
+
+def perturbation_energies(params, settings, ok) -> None:
+    """The failed perturbation runs: the plant's energy just after the last pulse and at the end
+    (against upright at rest), and how many gained energy after the last pulse."""
+    from dipc.plants.generated import pendubot as kern
+
+    draws, extra = dfki.sweep_runs("perturbations", params, 0)
+    kw = dict(plant="pendubot", controller="impulse", params=params, control_rate=500.0,
+              substeps=1, u_max=[6.0], **settings)
+    r = simulate_many_plant(np.tile(dipc.plant("pendubot").start, (len(draws), 1)), 10.0,
+                            trajectories=len(draws), **kw, **extra)
+    p = tuple(float(v) for v in params.as_array())
+
+    def energy(s):
+        return float(sum(kern.energy(p, tuple(float(v) for v in s))))
+
+    after, end = [], []
+    for i in np.flatnonzero(~ok):
+        mu, sig, _ = draws[i]
+        t = np.asarray(r["t"][i])
+        k = int(np.searchsorted(t, float(np.max(mu + dfki.CUT * sig))))
+        after.append(energy(np.asarray(r["states"][i])[k]))
+        end.append(energy(r["final_state"][i]))
+    a, e = np.array(after), np.array(end)
+    print(f"  perturbations, the {len(a)} failed runs: energy after the last pulse median "
+          f"{np.median(a):.1f} J ({a.min():.1f} … {a.max():.1f}), at 10 s median {np.median(e):.1f} J "
+          f"({e.min():.1f} … {e.max():.1f}); upright at rest {energy((math.pi / 2, 0, 0, 0)):.2f} J; "
+          f"{int(np.sum(e > a + 1.0))} gained > 1 J after the last pulse")
 
 
 def figure(traj, params) -> None:
