@@ -246,9 +246,8 @@ def test_a_record_of_another_plant_is_drawn_as_series_and_refused_where_only_the
     fig = __import__("dipc.plot", fromlist=["plant_series"]).plant_series(traj)
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert "th1 [rad]" in labels and "th2d [rad/s]" in labels and "u1 [N·m]" in labels
-    for args, needle in ((["plot", str(tmp_path), "-o", "f.png", "--kind", "fig5"], "--kind = 'fig5'"),
-                         (["animate", str(tmp_path), "-o", "a.gif"], "must be a run of the DIPC")):
-        res = run_cli(*args, cwd=tmp_path)
-        assert res.returncode == 2 and needle in res.stderr, res.stderr
+    res = run_cli("plot", str(tmp_path), "-o", "f.png", "--kind", "fig5", cwd=tmp_path)
+    assert res.returncode == 2 and "--kind = 'fig5'" in res.stderr, res.stderr
+    # the animation draws any shipped plant (test_animate.py checks the drawn joints)
     with pytest.raises(dipc.ConfigError, match="another plant's metrics are in"):
         dipc.metrics.summary(traj)

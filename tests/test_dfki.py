@@ -229,10 +229,11 @@ def test_a_profiles_kicks_in_the_loop_are_jumps_of_the_state():
 
 def test_torque_noise_and_response_sweeps_are_single_runs_of_their_rig():
     """Two grid points of each actuator sweep as one batch equal single runs with the same rig
-    (and the noise's seed): the batch path changes nothing of a run."""
+    (and the noise's seed): the batch path changes nothing of a run. The generic LQR drives
+    the runs: the rig is the controller's surroundings, and the LQR's loop compiles in a
+    fraction of the time of the impulse controller's."""
     from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
 
-    box = load_box("dfki")
     for sweep in ("torque_response", "torque_noise"):
         values, extra = dfki.sweep_runs(sweep, P, seed=3)
         pick = [5, 20]
@@ -240,22 +241,20 @@ def test_torque_noise_and_response_sweeps_are_single_runs_of_their_rig():
         assert [r.actuator_response[0] if sweep == "torque_response" else r.input_noise_std[0]
                 for r in rigs] == pytest.approx([values[i] for i in pick])
         b = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
-                                controller="impulse", params=P, control_rate=500.0, substeps=1,
-                                u_max=[6.0], rig=rigs, seed=3, trajectories=1, **box.settings)
+                                controller="lqr", params=P, control_rate=500.0, substeps=1,
+                                u_max=[6.0], rig=rigs, seed=3, trajectories=1)
         for j, rig in enumerate(rigs):
             if sweep == "torque_noise":   # a batch draws run j's noise from its own stream
                 continue
-            one = simulate_plant("pendubot", "impulse", PL.start, 1.5, params=P,
+            one = simulate_plant("pendubot", "lqr", PL.start, 1.5, params=P,
                                  settings=RunSettings(control_rate=500.0, substeps=1,
-                                                      u_max=(6.0,), rig=rig),
-                                 controller_settings_=box.settings)
+                                                      u_max=(6.0,), rig=rig))
             np.testing.assert_allclose(np.asarray(b["states"][j])[:len(one.t)], one.states,
                                        atol=1e-9)
         if sweep == "torque_noise":   # σ > 0 changes the run; the same seed repeats it
             again = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
-                                        controller="impulse", params=P, control_rate=500.0,
-                                        substeps=1, u_max=[6.0], rig=rigs, seed=3,
-                                        **box.settings)
+                                        controller="lqr", params=P, control_rate=500.0,
+                                        substeps=1, u_max=[6.0], rig=rigs, seed=3)
             np.testing.assert_array_equal(again["final_state"], b["final_state"])
 
 

@@ -152,10 +152,14 @@ def _start(study, out, gate):
     """The study in a subprocess whose worker runs one chunk per token in ``gate``."""
     # faulthandler: a client that does not end is sent SIGABRT by _end, which prints where
     # each of its threads stood
+    # the client starts with Ctrl-C's default action, as from a shell: a child inherits an
+    # ignored SIGINT, and Python then leaves it ignored (no KeyboardInterrupt at all), so the
+    # test must not depend on what earlier tests in this worker process did to SIGINT
     env = dict(os.environ, DIPC_TEST_GATE=str(gate), PYTHONFAULTHANDLER="1")
     return subprocess.Popen([sys.executable, str(GATED), str(study), "--out", str(out),
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, env=env)
+                            text=True, start_new_session=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _end(proc, timeout=60.0):
@@ -178,7 +182,8 @@ def _end(proc, timeout=60.0):
             pass
         out, err = proc.communicate(timeout=30)
         pytest.fail(f"the study client did not end within {timeout:.0f} s; client exited: "
-                    f"{proc.returncode}\nprocesses:\n{ps}\nstderr:\n{err}")
+                    f"{proc.returncode}; this process's SIGINT handler: "
+                    f"{signal.getsignal(signal.SIGINT)}\nprocesses:\n{ps}\nstderr:\n{err}")
 
 
 def _give_tokens(gate, first, n):

@@ -43,6 +43,7 @@ import hashlib
 import io
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -599,8 +600,9 @@ def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
               ("u2 [N·m]", lambda t: t.inputs[:, 1], ("u", lim["u2_max"])))
     for ax, (label, f, bound) in zip(axes, panels, strict=True):
         for name, traj in trajs.items():
-            crit = C.evaluate(traj)
-            tag = (f"{name}: swing-up {crit['swingup_time']:.2f} s" if crit["success"]
+            crit = C.evaluate(traj, success_test=box.success)   # the box's own test
+            held = " (held)" if box.success == "held" else ""
+            tag = (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
                    else f"{name}: failed ({traj.stop_reason})")
             ax.plot(traj.t, f(traj), lw=0.9, label=tag)
         if bound is not None:
@@ -618,7 +620,8 @@ def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("t [s]")
     note = "" if box.text() == "no limits" else " (dotted: the limits)"
-    fig.suptitle(f"the paper's start (34) in the box {box.name!r}\n{box.text()}{note}", fontsize=9)
+    desc = textwrap.fill(f"{box.text()}{note}", 110)   # a rig's description is long
+    fig.suptitle(f"the paper's start (34) in the box {box.name!r}\n{desc}", fontsize=9)
     return save_figure(fig, path, dpi=110, overwrite=True)
 
 
