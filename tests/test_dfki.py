@@ -227,44 +227,42 @@ def test_a_profiles_kicks_in_the_loop_are_jumps_of_the_state():
     assert np.max(np.abs(kicked[k] - free[k])) > 0.3
 
 
-def test_torque_noise_and_response_sweeps_are_single_runs_of_their_rig():
-    """Two grid points of each actuator sweep as one batch equal single runs with the same rig
-    (and the noise's seed): the batch path changes nothing of a run. The generic LQR drives
-    the runs: the rig is the controller's surroundings, and the LQR's loop compiles in a
-    fraction of the time of the impulse controller's."""
-    from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
+def test_torque_noise_and_response_sweeps_carry_their_rig_into_each_run():
+    """Two grid points of each actuator sweep: the sweep's rigs hold its values, each run of a
+    two-run batch equals that run alone (its own rig, not its neighbour's), the response changes
+    the run, and the noise repeats from its seed. The generic LQR drives the runs: the rig is
+    the controller's surroundings, and that loop compiles in a fraction of the impulse
+    controller's time (rig and single runs: tests/test_rig.py)."""
+    from dipc.runs import simulate_many_plant
 
+    kw = dict(plant="pendubot", controller="lqr", params=P, control_rate=500.0, substeps=1,
+              u_max=[6.0], seed=3)
     for sweep in ("torque_response", "torque_noise"):
         values, extra = dfki.sweep_runs(sweep, P, seed=3)
         pick = [5, 20]
         rigs = [extra["rig"][i] for i in pick]
         assert [r.actuator_response[0] if sweep == "torque_response" else r.input_noise_std[0]
                 for r in rigs] == pytest.approx([values[i] for i in pick])
-        b = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
-                                controller="lqr", params=P, control_rate=500.0, substeps=1,
-                                u_max=[6.0], rig=rigs, seed=3, trajectories=1)
-        for j, rig in enumerate(rigs):
-            if sweep == "torque_noise":   # a batch draws run j's noise from its own stream
-                continue
-            one = simulate_plant("pendubot", "lqr", PL.start, 1.5, params=P,
-                                 settings=RunSettings(control_rate=500.0, substeps=1,
-                                                      u_max=(6.0,), rig=rig))
-            np.testing.assert_allclose(np.asarray(b["states"][j])[:len(one.t)], one.states,
-                                       atol=1e-9)
-        if sweep == "torque_noise":   # σ > 0 changes the run; the same seed repeats it
-            again = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, plant="pendubot",
-                                        controller="lqr", params=P, control_rate=500.0,
-                                        substeps=1, u_max=[6.0], rig=rigs, seed=3)
-            np.testing.assert_array_equal(again["final_state"], b["final_state"])
+        both = np.asarray(simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, rig=rigs,
+                                              **kw)["final_state"])
+        assert not np.array_equal(both[0], both[1])    # k = 0.575 against 2, σ 0.275 against 1.1
+        if sweep == "torque_response":   # a noise-free run: alone it is the same run
+            for j, rig in enumerate(rigs):
+                alone = simulate_many_plant(np.array([PL.start]), 1.5, rig=[rig], **kw)
+                np.testing.assert_array_equal(np.asarray(alone["final_state"])[0], both[j])
+        else:   # σ > 0 changes the run; the same seed repeats it
+            again = simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, rig=rigs, **kw)
+            np.testing.assert_array_equal(np.asarray(again["final_state"]), both)
 
 
 def test_robustness_runs_all_six_sweeps():
     """RUNNABLE is every sweep of v2; a subset runs only its sweeps, names the rest missing and
     scores their mean; an unknown sweep is refused naming the known ones."""
     assert dfki.RUNNABLE == tuple(dfki.SWEEPS) and len(dfki.SWEEPS) == 6
-    r = dfki.robustness(params=P, duration=0.5, sweeps=["torque_response"], **load_box("dfki").settings)
-    assert r["missing"] == [k for k in dfki.SWEEPS if k != "torque_response"]
-    assert len(r["successes"]["torque_response"]) == dfki.GRID
-    assert r["score"] == r["torque_response"] == 0.0     # nobody is upright after 0.5 s
+    # velocity noise: a sweep the loop runs without the rig's code path (cheap to compile)
+    r = dfki.robustness(params=P, duration=0.5, sweeps=["velocity_noise"], **load_box("dfki").settings)
+    assert r["missing"] == [k for k in dfki.SWEEPS if k != "velocity_noise"]
+    assert len(r["successes"]["velocity_noise"]) == dfki.GRID
+    assert r["score"] == r["velocity_noise"] == 0.0     # nobody is upright after 0.5 s
     with pytest.raises(ValueError, match="torque_noise"):
         dfki.robustness(params=P, sweeps=["pushes"])

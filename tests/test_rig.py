@@ -225,6 +225,29 @@ def test_batches_draw_the_model_error_and_noise_from_their_seed():
     assert len({tuple(r) for r in a["final_state"].round(9)}) == 6
 
 
+def test_input_noise_alone_acts_on_the_plant():
+    """A rig of input noise and nothing else: the pendubot hanging at rest under a zero command
+    stays exactly at rest without it (an equilibrium), and moves with it, in a single run and in
+    each run of a batch; the same seed repeats the motion."""
+    from dipc.runs import simulate_many_plant
+
+    pl = dipc.plant("pendubot")
+    s0 = np.array([-0.5 * math.pi, 0.0, 0.0, 0.0])
+    quiet = simulate_plant(pl, _constant(pl, (0.0,)), s0, 0.3)
+    assert np.abs(quiet.states - s0).max() < 1e-12   # cos(−π/2) is 6e-17 in floats
+    rs = RunSettings(rig=Rig(input_noise_std=(0.5,)))
+    noisy = simulate_plant(pl, _constant(pl, (0.0,)), s0, 0.3, settings=rs,
+                           rng=np.random.default_rng(2))
+    again = simulate_plant(pl, _constant(pl, (0.0,)), s0, 0.3, settings=rs,
+                           rng=np.random.default_rng(2))
+    assert np.abs(noisy.states - s0).max() > 1e-4
+    assert np.array_equal(noisy.states, again.states)
+    b = simulate_many_plant(np.tile(s0, (2, 1)), 0.3, plant="pendubot", controller="constant",
+                            u=[0.0], rig=[Rig(), Rig(input_noise_std=(0.5,))], seed=2)
+    f = np.asarray(b["final_state"])
+    assert np.abs(f[0] - s0).max() < 1e-12 and np.abs(f[1] - s0).max() > 1e-4
+
+
 def test_bad_rig_settings_are_one_line():
     cases = [({"estimator": "kalman"}, "estimator"), ({"encoder_counts": -1}, "encoder_counts"),
              ({"compute_delay": 1.5}, "compute_delay"), ({"model_error": 2}, "model_error"),

@@ -847,7 +847,8 @@ Docs: docs/comparison.md.""")
 
         One row per controller and box: success rate, swing-up time, energy, peak inputs, cart
         travel, link-1 excursion, the dfki-v2-style score and (not with --quick) the robustness
-        to ±25 % in each plant parameter.
+        in six parts as dfki's v2: each plant parameter ±25 %, velocity noise, input noise,
+        actuator response, delay and pushes.
         """
         if isinstance(out, Path) and not str(out).strip():
             raise ConfigError("--out: must be a folder name, not empty")

@@ -231,8 +231,11 @@ class Rig:
             rc[b["alpha"][0] + c], rc[b["beta"][0] + c] = alpha_beta(acc[c] * dt * dt / sig_m[c])
         rc[slice(*b["lag"])] = lag_k
         rc[slice(*b["fric"])] = fr
+        # input noise alone needs the rig's path too: the loop adds it to the applied inputs
+        # there (it was left out, and a rig of input noise only changed nothing)
         rc[RC_ON] = 1.0 if (est > 0 or self.predict or rc[RC_QUANT] or self.compute_delay
-                            or rc[RC_LAG] or rc[RC_FRICTION]) else 0.0
+                            or rc[RC_LAG] or rc[RC_FRICTION]
+                            or bool(np.any(self.input_noise(plant) > 0.0))) else 0.0
         return rc
 
     def text(self) -> str:
