@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
-from .._render import cache_dir, ctx_arity, load_rendered, render, where
+from .._render import ctx_arity, load_rendered, render, where
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
 from ..rig import RC_ON, has_friction
 
@@ -45,30 +45,6 @@ def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
     tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}{'_rig' if rig else ''}"
     return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
                   [plant_kernels, *(m for m, _ in parts)])
-
-
-def _compile_once(mod, fn, args) -> None:
-    """Compile ``fn`` (a loop of the rendered module ``mod``) for ``args`` under a lock in the
-    loop cache, unless this process has it already: two processes that need the same loop at
-    once (test workers, a study's workers) compile it once, and the second loads the first's
-    from numba's cache instead of compiling it beside it. Only the compile is locked, not the
-    run; without a lockable cache folder (or fcntl) the call just compiles."""
-    if fn.signatures:
-        return
-    try:
-        import fcntl
-
-        from numba import typeof
-
-        lock = open(cache_dir() / f".{mod.__name__}.{fn.__name__}.lock", "a")  # noqa: SIM115
-    except (ImportError, OSError):
-        return
-    with lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            fn.compile(tuple(typeof(a) for a in args))
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def loop_module(plant_kernels: str, ctrl, rig: bool = False):
@@ -169,7 +145,6 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
             noise, int(delay), rc, pe, un, kicks,
             int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
             final, scal, cmet)
-    _compile_once(mod, mod.run, args)
     nrec = mod.run(*args)
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
             "modes": out_m[:nrec].copy(), "peak_u": peak_u.copy(), "peak_s": peak_s.copy(),
@@ -221,7 +196,6 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
                   ctrl.stop_slot, slots,
                   noise_std, seeds, delay, rc, pe, un, kicks, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
                   peak_before, final, scal, cmet)
-    _compile_once(mod, mod.run_batch, args)
     mod.run_batch(*args)
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),
