@@ -54,6 +54,32 @@ def _finite_rows(states: np.ndarray) -> np.ndarray:
     return np.all(np.isfinite(states), axis=1)
 
 
+def _finite_record(traj) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(states, times, finite-row mask, index of the last finite row at or before each sample)
+    of a run to draw, with a one-line error for anything that cannot be drawn."""
+    if not isinstance(traj, Trajectory):
+        raise field_error(ConfigError, "traj", type(traj).__name__, "a dipc.Trajectory")
+    if not len(traj):
+        raise field_error(ConfigError, "traj", "empty", "a trajectory with samples")
+    s = np.asarray(traj.states, dtype=float)
+    ok = _finite_rows(s)
+    if not ok.any():
+        raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
+    last_ok = np.maximum.accumulate(np.where(ok, np.arange(len(s)), -1))
+    last_ok[last_ok < 0] = int(np.argmax(ok))
+    return s, np.asarray(traj.t, dtype=float), ok, last_ok
+
+
+def _frame_index(i, n: int) -> int:
+    """A sample index (negative counts from the end), or a one-line error."""
+    i = int(i)
+    if i < 0:
+        i += n
+    if not 0 <= i < n:
+        raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
+    return i
+
+
 def _rail(traj: Trajectory) -> float:
     v = ((traj.scenario or {}).get("sim") or {}).get("rail", math.inf)
     try:
@@ -116,21 +142,11 @@ class Animator:
     def __init__(self, traj: Trajectory, params: Params | None = None, figsize=(8.0, 5.4),
                  dpi: int = 100, arrow_length: float = 0.2, speed: float = 1.0,
                  window: tuple[float, float] | None = None):
-        if not isinstance(traj, Trajectory):
-            raise field_error(ConfigError, "traj", type(traj).__name__, "a dipc.Trajectory")
-        if not len(traj):
-            raise field_error(ConfigError, "traj", "empty", "a trajectory with samples")
+        s, self._t, self._ok, self._last_ok = _finite_record(traj)
         self.traj = traj
         self.params = params_of(traj, params)
         self.speed = float(speed)
         self.arrow_length = float(arrow_length)
-        s = np.asarray(traj.states, dtype=float)
-        self._t = np.asarray(traj.t, dtype=float)
-        self._ok = _finite_rows(s)
-        if not self._ok.any():
-            raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
-        self._last_ok = np.maximum.accumulate(np.where(self._ok, np.arange(len(s)), -1))
-        self._last_ok[self._last_ok < 0] = int(np.argmax(self._ok))
         pos = positions(self.params, s[self._ok])
         self._pos = {k: np.full((len(s), 2), np.nan) for k in pos}
         for k, v in pos.items():
@@ -321,11 +337,7 @@ class Animator:
         """
         traj = self.traj
         n = len(traj)
-        i = int(i)
-        if i < 0:
-            i += n
-        if not 0 <= i < n:
-            raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
+        i = _frame_index(i, n)
         lo = i if since is None else min(max(int(since), 0), i)
         self.index = i
         j = int(self._last_ok[i])
@@ -828,23 +840,14 @@ LINK_COLORS = ("#2ca02c", "#9467bd", "#d62728", "#8c564b", "#e377c2")
 def chain_positions(plant_name: str, params: dict, states) -> np.ndarray:
     """(samples, n + 1, 2) joint positions of a shipped chain (``dipc.plants.chain``): the base
     (the cart's point (x, 0), or the fixed pivot (0, 0)), then each link's tip, by the chains'
-    conventions (θ1 from +X, every later θi relative to the link below)."""
-    from .plants.chain import shipped
+    conventions (θ1 from +X, every later θi relative to the link below): the plant's own
+    ``positions`` kernel (:meth:`dipc.core.plant.Plant.positions`), sample by sample."""
+    from .core.registry import plant as registered_plant
 
-    ch = shipped(plant_name)
+    pl = registered_plant(plant_name)
+    p = pl.params.replace(**{f: float(params[f]) for f in pl.param_fields})
     s = np.atleast_2d(np.asarray(states, dtype=float))
-    q = s[:, 0::2]
-    th0 = 1 if ch.has_cart else 0
-    out = np.zeros((len(s), ch.n_links + 1, 2))
-    if ch.has_cart:
-        out[:, 0, 0] = q[:, 0]
-    phi = np.zeros(len(s))
-    for i in range(ch.n_links):
-        phi = phi + q[:, th0 + i]
-        length = float(params[f"l{i + 1}"])
-        out[:, i + 1, 0] = out[:, i, 0] + length * np.cos(phi)
-        out[:, i + 1, 1] = out[:, i, 1] + length * np.sin(phi)
-    return out
+    return np.array([pl.positions(row, p) for row in s]).reshape(len(s), -1, 2)
 
 
 class ChainAnimator:
@@ -860,10 +863,7 @@ class ChainAnimator:
         from .core.registry import plant as registered_plant
         from .plants.chain import SHIPPED
 
-        if not isinstance(traj, Trajectory):
-            raise field_error(ConfigError, "traj", type(traj).__name__, "a dipc.Trajectory")
-        if not len(traj):
-            raise field_error(ConfigError, "traj", "empty", "a trajectory with samples")
+        s, self._t, self._ok, self._last_ok = _finite_record(traj)
         if traj.plant not in SHIPPED:
             raise field_error(ConfigError, "plant", traj.plant,
                               "a shipped chain to animate: " + ", ".join(SHIPPED))
@@ -871,13 +871,6 @@ class ChainAnimator:
         pl = registered_plant(traj.plant)
         rec = (traj.scenario or {}).get("params") or {}
         params = {f: float(rec.get(f, getattr(pl.params, f))) for f in pl.param_fields}
-        s = np.asarray(traj.states, dtype=float)
-        self._t = np.asarray(traj.t, dtype=float)
-        self._ok = _finite_rows(s)
-        if not self._ok.any():
-            raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
-        self._last_ok = np.maximum.accumulate(np.where(self._ok, np.arange(len(s)), -1))
-        self._last_ok[self._last_ok < 0] = int(np.argmax(self._ok))
         pos = chain_positions(traj.plant, params, s[self._ok])
         self._pos = np.full((len(s),) + pos.shape[1:], np.nan)
         self._pos[self._ok] = pos
@@ -958,20 +951,13 @@ class ChainAnimator:
         self.index = -1
         self.update(0)
 
-    def mode_name(self, i: int) -> str:
-        code = int(self.traj.modes[i])
-        names = self.traj.mode_names
-        return names[code] if 0 <= code < len(names) else "init"
+    mode_name = Animator.mode_name
 
     def update(self, i: int, since: int | None = None):
         """Move every artist to sample ``i`` (the last finite state if that one is not)."""
         traj = self.traj
         n = len(traj)
-        i = int(i)
-        if i < 0:
-            i += n
-        if not 0 <= i < n:
-            raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
+        i = _frame_index(i, n)
         self.index = i
         p = self._pos[int(self._last_ok[i])]
         w, h = self._cart_size
