@@ -70,3 +70,54 @@ def test_roa_batch_equals_0_1_0(tag, u1, u2):
             np.testing.assert_array_equal(v, want, err_msg=k)
         else:
             assert list(v) == list(want), k
+
+
+# ---- 0.2.0 ------------------------------------------------------------------------------------
+# What 0.2 added, recorded from the 0.2.0 release by tests/golden/make_golden_0_2_0.py (never
+# regenerated to make this pass). The LQR gains of these runs are designed on this machine's
+# LAPACK, so the states are compared at 1e-9 (the architecture issue's bound for a run that is
+# not bit-identical) and the mode of every sample exactly.
+GOLDEN_0_2_0 = np.load(HERE / "golden" / "v0_2_0.npz")
+
+#: runs whose results were changed on purpose after 0.2.0: name -> why. A change of results
+#: moves the version (a study resumed across it must not take the old results as its own), so
+#: an entry here needs a version other than 0.2.0, and the run must really differ (else the
+#: entry is stale).
+CHANGED_SINCE_0_2_0: dict[str, str] = {}
+
+
+def _golden_0_2_0_scenarios():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_golden_0_2_0",
+                                                  HERE / "golden" / "make_golden_0_2_0.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    names = [str(s) for s in GOLDEN_0_2_0["pendubot_param_names"]]
+    values = GOLDEN_0_2_0["pendubot_param_values"].tolist()
+    return mod.scenarios(dict(zip(names, values, strict=True))), mod.record
+
+
+def _equal_to_golden(rec: dict, name: str) -> bool:
+    g = {k: GOLDEN_0_2_0[f"{name}_{k}"] for k in ("t", "states", "inputs", "modes")}
+    return (rec["modes"].shape == g["modes"].shape and bool(np.all(rec["modes"] == g["modes"]))
+            and rec["states"].shape == g["states"].shape
+            and bool(np.allclose(rec["t"], g["t"], rtol=0, atol=1e-12))
+            and bool(np.allclose(rec["states"], g["states"], rtol=0, atol=1e-9))
+            and bool(np.allclose(rec["inputs"], g["inputs"], rtol=1e-9, atol=1e-9)))
+
+
+@pytest.mark.parametrize("name", ["pendubot", "triple", "realistic", "noisy"])
+def test_run_added_in_0_2_equals_0_2_0(name):
+    assert str(GOLDEN_0_2_0["version"]) == "0.2.0"
+    scenarios, record = _golden_0_2_0_scenarios()
+    rec = record(scenarios[name].run())
+    if name in CHANGED_SINCE_0_2_0:
+        assert dipc.__version__ != "0.2.0", f"{name} changed on purpose: the version must move"
+        assert not _equal_to_golden(rec, name), f"{name} equals 0.2.0 again: drop its entry"
+        return
+    g = {k: GOLDEN_0_2_0[f"{name}_{k}"] for k in ("t", "states", "inputs", "modes")}
+    np.testing.assert_array_equal(rec["modes"], g["modes"])
+    np.testing.assert_allclose(rec["t"], g["t"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rec["states"], g["states"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(rec["inputs"], g["inputs"], rtol=1e-9, atol=1e-9)
