@@ -194,6 +194,21 @@ def test_actuator_lag_is_a_first_order_response():
     assert abs(free.states[50, 0] - s0[0]) > 2 * abs(tr.states[50, 0] - s0[0])
 
 
+def test_an_overshooting_actuator_response_stays_within_the_input_limit():
+    # k = 2 on a command held at the limit (10 N·m asked, 6 allowed): τ ← τ + 2·(6 − τ) from 0
+    # alternates 12, 0, 12, …; limited to ±6 N·m as the command is (dfki's simulator clips the
+    # filtered torque too, Simulator.get_real_applied_u) it reaches 6 on the first sample and
+    # stays: the run is the pendubot driven by 6 N·m throughout (SciPy)
+    pl = dipc.plant("pendubot")
+    s0 = np.array([-0.5 * math.pi, 0.0, 0.0, 0.0])
+    rs = RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,), rig=Rig(actuator_response=(2.0,)))
+    tr = simulate_plant(pl, _constant(pl, (10.0,)), s0, 0.2, settings=rs)
+    sol = scipy.integrate.solve_ivp(lambda t, s: pl.derivative(s, (6.0,)), (0, 0.2), s0,
+                                    t_eval=tr.t, rtol=1e-11, atol=1e-12)
+    assert np.abs(sol.y.T - s0).max() > 1.0                   # it moved
+    assert np.abs(tr.states - sol.y.T).max() < 1e-6
+
+
 def test_fine_encoders_change_nothing_and_coarse_ones_do():
     c = dipc.SwingUpController(P)
     ideal = dipc.simulate(P, c, dipc.PAPER_START, 3.0)

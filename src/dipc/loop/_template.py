@@ -81,7 +81,7 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
     rig), ``pe`` the estimator's model parameters, ``unoise`` the actuators' noise (an
     (n_steps + 1, m) array, or zero rows): with a rig the controller sees the estimate of the
     encoders' state, its command acts ``compute_delay`` samples later through the actuators'
-    lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
+    lag (its output limited to ``u_max``, as the command is) plus that noise, and the plant has the rig's friction; the record keeps the commands.
     ``pushes`` (rows sorted by their first entry, a sample index; zero rows: none) kick the
     state by the row's other n entries just before that sample is measured.
     Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
@@ -226,8 +226,8 @@ def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
             w = 0.0
             for _ in range(substeps):
                 for i in range(m):
-                    if lagged:
-                        ul[i] += lag_k[i] * (ubuf[i] - ul[i])
+                    if lagged:   # the filtered torque, limited as the command is
+                        ul[i] = min(max(ul[i] + lag_k[i] * (ubuf[i] - ul[i]), -u_max[i]), u_max[i])
                     else:
                         ul[i] = ubuf[i]
                     ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
