@@ -56,9 +56,16 @@ def main() -> None:
         if k == "perturbations":   # a profile: its largest pulse |A|·σ·√(2π) on each joint
             failed = [tuple(round(float(np.max(np.abs(a[j]) * s[j])) * math.sqrt(2 * math.pi), 3)
                             for j in range(2)) for _, s, a in failed]
-        elif k != "model_parameters":
+        elif k == "model_parameters":
+            failed = [(n, float(f"{v:.4g}")) for n, v in failed]
+        else:
             failed = [round(float(v), 4) for v in failed]
-        print(f"  {k:17s} {rob[k]:.3f} ({ok.sum()} of {ok.size}); failed at {failed}")
+        runs = np.array(rob["runs"][k])
+        print(f"  {k:17s} {rob[k]:.3f} ({ok.sum()} of {ok.size}; runs {runs.sum()} of "
+              f"{runs.size}); failed at {failed}")
+    print(f"  model parameters not run: {rob['model_parameters_missing']} (not in the plant), "
+          f"{len(rob['model_parameters_skipped'])} values with a negative inertia about the "
+          f"centre of mass: {[(n, float(f'{v:.4g}')) for n, v in rob['model_parameters_skipped']]}")
     print(f"  score (mean of six) {rob['score']:.3f}; missing {rob['missing']}")
     perturbation_energies(params, settings, np.array(rob["successes"]["perturbations"]))
     kw = dict(plant="pendubot", controller="impulse", params=params, control_rate=500.0,

@@ -171,9 +171,11 @@ def _pendubot_rhs(p, tau_of_t):
 
 
 def test_a_perturbation_profile_as_kicks_is_dfkis_torque_pulse():
-    """The kicks carry each pulse's impulse ∫A·exp(−(t − μ)²/2σ²) dt = A·σ·√(2π) through M⁻¹ at
-    θ2 = 0; and a pulse on each joint kicked into the plant's own RK4 (no control, from upright
-    at rest) follows the pendubot driven by dfki's torques (SciPy, M at the actual state) while
+    """Their pendubot multiplies every torque by B = diag(1, 0) (DoublePendulumPlant, torque
+    limit 0 on joint 2), so only joint 1's pulses act: the kicks carry joint 1's impulse
+    ∫A·exp(−(t − μ)²/2σ²) dt = A·σ·√(2π) through M⁻¹ at θ2 = 0, joint 2's pulse alone gives no
+    kick; and joint 1's pulse kicked into the plant's own RK4 (no control, from hanging at rest)
+    follows the pendubot driven by dfki's torque on joint 1 (SciPy, M at the actual state) while
     the chain stays nearly straight (|θ2| < 0.3 rad: M⁻¹ within 6 % of θ2 = 0's)."""
     import scipy.integrate
 
@@ -182,14 +184,16 @@ def test_a_perturbation_profile_as_kicks_is_dfkis_torque_pulse():
     p = tuple(float(v) for v in P.as_array())
     mu = np.array([[0.42], [0.45]])
     sig = np.array([[0.05], [0.08]])
-    amp = np.array([[0.1], [-0.06]])
+    amp = np.array([[0.4], [-0.06]])
     pushes = dfki.perturbation_pushes(P, mu, sig, amp, duration=0.9)
     total = np.sum([d for _, d in pushes], axis=0)
     up, _ = kern.mass_bias(p, (math.pi / 2, 0.0, 0.0, 0.0))
-    impulse = (amp * sig).ravel() * math.sqrt(2 * math.pi)
+    impulse = np.array([amp[0, 0] * sig[0, 0] * math.sqrt(2 * math.pi), 0.0])
     want = np.linalg.solve(np.array([[up[0], up[1]], [up[1], up[2]]]), impulse)
     np.testing.assert_allclose(total[[1, 3]], want, rtol=1e-6)
     assert total[0] == total[2] == 0.0
+    only2 = dfki.perturbation_pushes(P, mu, sig, np.array([[0.0], [-0.06]]), duration=0.9)
+    assert np.max(np.abs([d for _, d in only2] or [0.0])) == 0.0
     kicks = {round(t / DT): np.array(d) for t, d in pushes}
     s = np.array([-math.pi / 2, 0.0, 0.0, 0.0])
     n = round(0.9 / DT)
@@ -198,7 +202,7 @@ def test_a_perturbation_profile_as_kicks_is_dfkis_torque_pulse():
             s = s + kicks[k]
         s = np.array(kern.rk4_step(p, tuple(s), (0.0,), DT))
     sol = scipy.integrate.solve_ivp(
-        _pendubot_rhs(p, lambda t: dfki.perturbation_torque([t], mu, sig, amp)[0]),
+        _pendubot_rhs(p, lambda t: dfki.perturbation_torque([t], mu, sig, amp)[0] * [1.0, 0.0]),
         (0.0, n * DT), [-math.pi / 2, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
         max_step=0.005)
     ref = sol.y[:, -1]
@@ -240,7 +244,7 @@ def test_torque_noise_and_response_sweeps_carry_their_rig_into_each_run():
     for sweep in ("torque_response", "torque_noise"):
         values, extra = dfki.sweep_runs(sweep, P, seed=3)
         pick = [5, 20]
-        rigs = [extra["rig"][i] for i in pick]
+        rigs = [extra["rig"][i * dfki.SWEEPS[sweep].runs] for i in pick]
         assert [r.actuator_response[0] if sweep == "torque_response" else r.input_noise_std[0]
                 for r in rigs] == pytest.approx([values[i] for i in pick])
         both = np.asarray(simulate_many_plant(np.tile(PL.start, (2, 1)), 1.5, rig=rigs,
@@ -263,6 +267,113 @@ def test_robustness_runs_all_six_sweeps():
     r = dfki.robustness(params=P, duration=0.5, sweeps=["velocity_noise"], **load_box("dfki").settings)
     assert r["missing"] == [k for k in dfki.SWEEPS if k != "velocity_noise"]
     assert len(r["successes"]["velocity_noise"]) == dfki.GRID
+    assert len(r["runs"]["velocity_noise"]) == 10 * dfki.GRID
     assert r["score"] == r["velocity_noise"] == 0.0     # nobody is upright after 0.5 s
     with pytest.raises(ValueError, match="torque_noise"):
         dfki.robustness(params=P, sweeps=["pushes"])
+
+
+# ------------------------------------------------- robustness v2: the definitions, from dfki's code
+# Written from dfki-ric-underactuated-lab/double_pendulum (read at 1e8544e6):
+# leaderboard/pendubot/robustness_v2/benchmark_controller.py, benchmark_controller(): N_var = 21,
+#   eps = [0.35, 0.35, 1.0, 1.0] on the final state only; mpar_vars = [Ir, m1r1, I1, b1, cf1,
+#   m2r2, m2, I2, b2, cf2]; Ir: linspace(0, 1e-4); m·r, I, m2: get_par_list(nominal, 0.75, 1.25);
+#   b: linspace(−0.1, 0.1); cf: linspace(−0.2, 0.2); meas noise "vel" linspace(0, 0.5); u noise
+#   linspace(0, 1.1); u_responses linspace(0.1, 2.0); delay "posvel" linspace(0, 0.04);
+#   perturbation_repetitions = 50; the call leaves benchmark()'s repetitions at its default 10.
+# src/python/double_pendulum/analysis/benchmark_scores.py: get_measurement_noise_score and
+#   get_unoise_score: a sigma passes when np.average(its successes) > 0.5, score S/N over the
+#   sigmas; the others S/N over their runs; create_leaderboard.py: the mean of the six (1/6 each).
+# simulation/simulation.py, Simulator.get_measurement: the state int(delay/dt) steps back.
+DFKI_GRIDS = {"velocity_noise": (0.0, 0.5), "torque_noise": (0.0, 1.1),
+              "torque_response": (0.1, 2.0), "delay": (0.0, 0.04)}
+DFKI_MODEL = {"Ir": (0.0, 1e-4), "m1r1": "rel", "I1": "rel", "b1": (-0.1, 0.1),
+              "cf1": (-0.2, 0.2), "m2r2": "rel", "m2": "rel", "I2": "rel", "b2": (-0.1, 0.1),
+              "cf2": (-0.2, 0.2)}
+
+
+def test_the_sweeps_grids_and_run_counts_are_dfkis():
+    """Each sweep's grid, runs per value (the noise sweeps: 10, adjacent; the others one),
+    the delay in samples, 50 perturbation profiles, and the seed: the same seed the same runs."""
+    assert tuple(dfki.SWEEPS) == ("model_parameters", "velocity_noise", "torque_noise",
+                                  "torque_response", "delay", "perturbations")
+    assert dfki.GRID == 21 and dfki.ROBUST_TOL == (0.35, 1.0)
+    for name, (lo, hi) in DFKI_GRIDS.items():
+        values, extra = dfki.sweep_runs(name, P, seed=4)
+        np.testing.assert_array_equal(values, np.linspace(lo, hi, 21))
+        each = np.repeat(values, 10 if "noise" in name else 1)
+        if name == "velocity_noise":
+            std = np.asarray(extra["noise_std"])
+            np.testing.assert_array_equal(std[:, [1, 3]], np.column_stack([each, each]))
+            assert not std[:, [0, 2]].any() and extra["seed"] == 4
+        elif name == "torque_noise":
+            assert [r.input_noise_std for r in extra["rig"]] == [(v,) for v in each]
+            assert extra["seed"] == 4
+        elif name == "torque_response":
+            assert [r.actuator_response for r in extra["rig"]] == [(v,) for v in each]
+        else:
+            assert extra["delay"] == list(range(21))      # 0 … 40 ms at 2 ms
+    draws, extra = dfki.sweep_runs("perturbations", P, seed=4)
+    assert len(draws) == len(extra["pushes"]) == 50
+    again, _ = dfki.sweep_runs("perturbations", P, seed=4)
+    other, _ = dfki.sweep_runs("perturbations", P, seed=5)
+    assert np.array_equal(draws[9][0], again[9][0]) and not np.array_equal(draws[9][0], other[9][0])
+
+
+def test_the_model_sweep_is_dfkis_parameters_on_dfkis_plant():
+    """Their ten parameters in their order and grids; the five dipc's plant lacks (motor
+    inertia, damping, Coulomb friction) listed as missing and refused; each run's plant is
+    dfki's plant with that parameter changed: their mass matrix (inertias about the joints,
+    M = [[I1 + I2 + m2·l1² + 2·m2·l1·r2·cos q2, I2 + m2·l1·r2·cos q2], [·, I2]]) and gravity
+    (m1·r1, m2·r2, m2·l1) against dipc's kernel at random states; the values whose inertia
+    about the centre of mass would be negative are the ones skipped."""
+    from dipc.plants.generated import pendubot as kern
+
+    assert tuple(dfki.MODEL_GRID) == tuple(DFKI_MODEL)
+    assert set(dfki.MODEL_MISSING) == {"Ir", "b1", "cf1", "b2", "cf2"}
+    m1, m2, l1, r1, r2, g = P.m1, P.m2, P.l1, P.d1, P.d2, P.g
+    nominal = {"m1r1": m1 * r1, "I1": P.I1 + m1 * r1 ** 2, "m2r2": m2 * r2, "m2": m2,
+               "I2": P.I2 + m2 * r2 ** 2}
+    for name, grid in DFKI_MODEL.items():
+        want = np.linspace(0.75, 1.25, 21) * nominal[name] if grid == "rel" else np.linspace(*grid, 21)
+        np.testing.assert_allclose(dfki.model_values(name, P), want, rtol=1e-15)
+    with pytest.raises(ValueError, match="cf1"):
+        dfki.model_plant(P, "cf1", 0.1)
+    values, runs, skipped = dfki.model_sweep(P)
+    assert len(values) + len(skipped) == 5 * 21 and len(runs["plant_m1"]) == len(values)
+    rng = np.random.default_rng(1)
+    for i, (name, v) in enumerate(values):
+        d = {**nominal, name: v}
+        J1, J2, mm2 = d["I1"], d["I2"], d["m2"]
+        mr1, mr2 = d["m1r1"], (d["m2r2"] if name != "m2" else mm2 * r2)
+        row = P.replace(**{f: runs[f"plant_{f}"][i] for f in P.as_dict()})
+        q1, q2 = rng.uniform(-math.pi, math.pi, 2)     # their q1 from hanging: θ1 = q1 − π/2
+        up, h = kern.mass_bias(tuple(row.as_array()), (q1 - math.pi / 2, 0.0, q2, 0.0))
+        lr2 = l1 * mr2
+        np.testing.assert_allclose(up, [J1 + J2 + mm2 * l1 ** 2 + 2 * lr2 * math.cos(q2),
+                                        J2 + lr2 * math.cos(q2), J2], rtol=1e-12)
+        G = [-g * (mr1 * math.sin(q1) + mm2 * l1 * math.sin(q1) + mr2 * math.sin(q1 + q2)),
+             -g * mr2 * math.sin(q1 + q2)]
+        np.testing.assert_allclose(h, -np.array(G), rtol=1e-10, atol=1e-12)
+    for name, v in skipped:    # I about the centre of mass = I_joint − m·r² < 0 there
+        d = {**nominal, name: v}
+        mm2 = d["m2"]
+        rr2 = d["m2r2"] / m2 if name != "m2" else r2
+        assert min(d["I1"] - m1 * (d["m1r1"] / m1) ** 2, d["I2"] - mm2 * rr2 ** 2) < 0
+
+
+def test_sub_scores_success_and_score_follow_dfkis_rules():
+    """A noise value passes when more than half of its 10 runs do (5 of 10 fails, 6 passes); the
+    other sweeps count each run; the success test is strict (0.35 rad off fails, as their <)."""
+    ten = lambda k: [True] * k + [False] * (10 - k)   # noqa: E731
+    ok = ten(5) + ten(6) + ten(10) + [False] * 180
+    passed, frac = dfki.sub_score("velocity_noise", ok)
+    assert list(passed[:3]) == [False, True, True] and frac == pytest.approx(2 / 21)
+    assert dfki.sub_score("torque_noise", ok)[1] == frac
+    runs = [True] * 30 + [False] * 20
+    assert dfki.sub_score("perturbations", runs)[1] == pytest.approx(30 / 50)
+    assert dfki.sub_score("delay", runs[:21])[1] == 1.0
+    up = np.array([math.pi / 2, 0.0, 0.0, 0.0])
+    assert dfki._final_ok(up)[0] and dfki._final_ok(up + [2 * math.pi, 0.99, -0.34, -0.99])[0]
+    for off in ([0.35, 0, 0, 0], [0, 0, 0.35, 0], [0, 1.0, 0, 0], [0, 0, 0, -1.0]):
+        assert not dfki._final_ok(up + off)[0]

@@ -14,18 +14,25 @@ the controller at every step (500 Hz), 10 s from hanging at rest, |τ1| ≤ 6 N�
 * **score** = success·(1 − (1/5)·[tanh(π·t/20) + tanh(π·E/60) + tanh(π·cost/20) +
   tanh(π·smooth/0.1) + tanh(π·vel/400)]) (:data:`NORMS`).
 
-Robustness v2 (:func:`robustness`): from hanging, the final state within 0.35 rad (angles,
-wrapped) and 1.0 rad/s (rates) of upright counts as a success; each sweep has 21 grid points
-(the perturbations: 50 seeded profiles), its sub-score is the fraction of successes, the
-robustness score the mean of the six. The actuator's sweeps run on the loop's rig
-(:class:`dipc.rig.Rig`: ``input_noise_std``, ``actuator_response``); dfki's perturbations
-(Gaussian torque pulses on both joints, :func:`perturbation_draw`) become per-sample kicks of the
-rates on the loop's pushes (:func:`perturbation_pushes`).
+Robustness v2 (:func:`robustness`): six sweeps as dfki's own harness runs them (their
+``leaderboard/pendubot/robustness_v2/benchmark_controller.py`` and the ``benchmarker`` of
+``src/python/double_pendulum/analysis/benchmark.py`` it calls; :data:`SWEEPS`,
+:data:`MODEL_GRID`): from hanging, a run succeeds when its final state is within (strictly) 0.35
+rad (angles, wrapped) and 1.0 rad/s (rates) of upright; a sub-score is the share of grid values
+that pass (the noise sweeps: a value passes when more than half of its 10 runs do; the
+perturbations: the share of the 50 profiles that pass), the robustness score the mean of the six
+(their ``benchmark_scores.get_scores`` and ``create_leaderboard.py``). The actuator's sweeps run
+on the loop's rig (:class:`dipc.rig.Rig`: ``input_noise_std``, ``actuator_response``); dfki's
+perturbations (Gaussian torque pulses drawn for both joints, of which their pendubot feels only
+joint 1's, :func:`perturbation_draw`) become per-sample kicks of the rates on the loop's pushes
+(:func:`perturbation_pushes`). Not yet run: the model sweep's motor inertia, damping and Coulomb
+friction (:data:`MODEL_MISSING`: dipc's pendubot has none of them yet).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,17 +43,58 @@ NORMS = {"swingup_time": 20.0, "energy": 60.0, "input_cost": 20.0, "smoothness":
          "velocity_cost": 400.0}
 #: the fraction of the full length l1 + l2 the tip must exceed
 HEIGHT_FRACTION = 0.9
-#: robustness: the final state's tolerances (angles [rad], rates [rad/s]) and the grid size
+#: robustness: the final state's tolerances (angles [rad], rates [rad/s]; a success is strictly
+#: inside, their ``benchmarker.check_goal_success`` with ``check_only_final_state``) and the
+#: number of values of every grid (their ``N_var``)
 ROBUST_TOL = (0.35, 1.0)
 GRID = 21
-#: the sweeps of robustness v2 and their ranges (the perturbations: how many seeded profiles)
-SWEEPS = {"model_parameters": (0.75, 1.25), "velocity_noise": (0.0, 0.5),
-          "torque_noise": (0.0, 1.1), "torque_response": (0.1, 2.0), "delay": (0.0, 0.04),
-          "perturbations": (0, 50)}
+
+
+class Sweep(NamedTuple):
+    """One sweep of robustness v2 as dfki's harness runs it: ``grid`` the (low, high) of its
+    :data:`GRID` evenly spaced values (None: the model sweep's are :data:`MODEL_GRID`, the
+    perturbations' are random profiles), ``runs`` per value (the perturbations: profiles, one run
+    each), ``majority``: a value passes when more than half of its runs do (else every run
+    counts alone), ``seeded``: its runs draw random numbers."""
+    grid: tuple | None
+    runs: int = 1
+    majority: bool = False
+    seeded: bool = False
+
+
+#: the sweeps of robustness v2 (their ``benchmark_controller``: the grids; ``benchmarker.benchmark``'s
+#: ``repetitions=10``, which the script leaves at its default, for both noise sweeps;
+#: ``benchmark_scores``: the majority of a noise value's runs); velocity noise on q̇1, q̇2
+#: (``meas_noise_mode = "vel"``), torque noise on the joints with a torque limit (joint 1), delay
+#: [s] on positions and rates (``delay_mode = "posvel"``), perturbations: 50 profiles
+SWEEPS = {"model_parameters": Sweep(None),
+          "velocity_noise": Sweep((0.0, 0.5), runs=10, majority=True, seeded=True),
+          "torque_noise": Sweep((0.0, 1.1), runs=10, majority=True, seeded=True),
+          "torque_response": Sweep((0.1, 2.0)),
+          "delay": Sweep((0.0, 0.04)),
+          "perturbations": Sweep(None, runs=50, seeded=True)}
 RUNNABLE = tuple(SWEEPS)
-#: dfki's perturbation profiles (their robustness v2 benchmark script): per profile, 3 Gaussian
-#: torque pulses per joint at centres at least 1 s apart, widths σ in [0.05, 0.1] s, amplitudes
-#: ±[0.5, 5] N·m, added to both joints' torques (joint 2's too, which has no motor)
+#: the model sweep in dfki's parameters (their ``mpar_vars``, in order; the plant changes, the
+#: controller keeps the nominal model): ("rel", lo, hi): the nominal value × GRID factors in
+#: [lo, hi] (their ``get_par_list``); ("abs", lo, hi): GRID values in [lo, hi]. Ir the motor
+#: inertia [kg·m²] (with their plant's default gear ratio 6), m1r1 and m2r2 the products m·r
+#: [kg·m] (r changes, m and the inertia about the joint do not), I1 and I2 the inertias about the
+#: joints [kg·m²], m2 [kg] (r2 and I2 about the joint kept), b1, b2 the damping [N·m·s] and cf1, cf2
+#: the Coulomb friction [N·m] of their b·q̇ + cf·atan(100·q̇), both negative too; their nominal
+#: plant (``sim_parameters.py``) has Ir = b = cf = 0, as dipc's
+MODEL_GRID = {"Ir": ("abs", 0.0, 1e-4), "m1r1": ("rel", 0.75, 1.25), "I1": ("rel", 0.75, 1.25),
+              "b1": ("abs", -0.1, 0.1), "cf1": ("abs", -0.2, 0.2), "m2r2": ("rel", 0.75, 1.25),
+              "m2": ("rel", 0.75, 1.25), "I2": ("rel", 0.75, 1.25), "b2": ("abs", -0.1, 0.1),
+              "cf2": ("abs", -0.2, 0.2)}
+#: the model sweep's parameters dipc's pendubot does not have yet (no motor inertia, no joint
+#: damping or friction in its plant): listed, not run, until the plant has them
+MODEL_MISSING = ("Ir", "b1", "cf1", "b2", "cf2")
+#: their plant's torque map B = diag(1, 0) (their ``DoublePendulumPlant``: torque limit 0 on
+#: joint 2): any torque on the passive joint, a perturbation's too, is multiplied by 0
+ACTUATED = (1.0, 0.0)
+#: dfki's perturbation profiles (their robustness v2 script): per profile, 3 Gaussian torque
+#: pulses per joint at centres at least 1 s apart, widths σ in [0.05, 0.1] s, amplitudes
+#: ±[0.5, 5] N·m, added to both joints' torques after the torque limit (joint 2's then × 0)
 PERTURBATION = {"per_joint": 3, "min_t_dist": 1.0, "sigma": (0.05, 0.1), "amplitude": (0.5, 5.0)}
 #: a pulse is kicked in from −CUT·σ to +CUT·σ about its centre (beyond: below 4e-6 of its peak)
 CUT = 5.0
@@ -114,7 +162,7 @@ def _final_ok(final) -> np.ndarray:
     e1 = (f[:, 0] - 0.5 * math.pi + math.pi) % (2 * math.pi) - math.pi
     e2 = (f[:, 2] + math.pi) % (2 * math.pi) - math.pi
     a, r = ROBUST_TOL
-    return (np.abs(e1) <= a) & (np.abs(e2) <= a) & (np.abs(f[:, 1]) <= r) & (np.abs(f[:, 3]) <= r)
+    return (np.abs(e1) < a) & (np.abs(e2) < a) & (np.abs(f[:, 1]) < r) & (np.abs(f[:, 3]) < r)
 
 
 def perturbation_draw(rng: np.random.Generator, tmax: float = 10.0, per_joint: int | None = None,
@@ -155,9 +203,10 @@ def perturbation_torque(t, mu, sig, amp) -> np.ndarray:
 def perturbation_pushes(params, mu, sig, amp, duration: float = 10.0, dt: float = 0.002) -> list:
     """The profile as pushes of the compiled loop (a list of (time [s], 4 state increments)):
     dfki adds the pulse torque τ(t_k) to both joints over step k (held, as the controller's
-    torque); here step k's pulse becomes a kick Δq̇ = M⁻¹·τ(t_k)·dt of the rates at t_{k+1}, with
-    M the pendubot's mass matrix at θ2 = 0 (the chain straight, where the runs balance), every
-    sample within ±:data:`CUT`·σ of a centre."""
+    torque), and their plant multiplies it by B = diag(1, 0) (:data:`ACTUATED`): only joint 1's
+    pulses act. Here step k's pulse becomes a kick Δq̇ = M⁻¹·B·τ(t_k)·dt of the rates at t_{k+1},
+    with M the pendubot's mass matrix at θ2 = 0 (the chain straight, where the runs balance),
+    every sample within ±:data:`CUT`·σ of a centre of an acting pulse."""
     from .plants.generated import pendubot as kern
 
     p = tuple(float(v) for v in params.as_array())
@@ -166,68 +215,129 @@ def perturbation_pushes(params, mu, sig, amp, duration: float = 10.0, dt: float 
     n = int(round(duration / dt))
     k = np.arange(n)
     near = np.zeros(n, dtype=bool)
-    for m, s in zip(np.ravel(mu), np.ravel(sig), strict=True):
-        near |= np.abs(k * dt - m) <= CUT * s
+    for j, acts in enumerate(ACTUATED):
+        for m, s in zip(mu[j], sig[j], strict=True) if acts else ():
+            near |= np.abs(k * dt - m) <= CUT * s
     k = k[near]
-    dq = perturbation_torque(k * dt, mu, sig, amp) @ minv.T * dt
+    dq = (perturbation_torque(k * dt, mu, sig, amp) * np.asarray(ACTUATED)) @ minv.T * dt
     return [(float((kk + 1) * dt), (0.0, float(a), 0.0, float(b)))
             for kk, (a, b) in zip(k, dq, strict=True)]
 
 
+def _joint_model(params) -> dict:
+    """dfki's names of the nominal pendubot's model (their inertias about the joints)."""
+    return {"m1r1": params.m1 * params.d1, "I1": params.I1 + params.m1 * params.d1 ** 2,
+            "m2r2": params.m2 * params.d2, "m2": params.m2,
+            "I2": params.I2 + params.m2 * params.d2 ** 2}
+
+
+def model_values(name: str, params) -> np.ndarray:
+    """The :data:`GRID` values of one :data:`MODEL_GRID` parameter about the nominal ``params``
+    (dfki's units: m·r [kg·m], inertias about the joints [kg·m²])."""
+    kind, lo, hi = MODEL_GRID[name]
+    v = np.linspace(lo, hi, GRID)
+    return v if kind == "abs" else v * _joint_model(params)[name]
+
+
+def model_plant(params, name: str, value: float) -> dict | None:
+    """The pendubot's fields with dfki's parameter ``name`` set to ``value`` (m·r: r changes, m
+    and the inertia about the joint do not; m2: r2 and I2 about the joint kept), or None where
+    the inertia about the centre of mass, I_joint − m·r², would be negative (dfki runs it; dipc's
+    parameters are about the centre of mass and must be ≥ 0)."""
+    if name in MODEL_MISSING or name not in MODEL_GRID:
+        raise ValueError(f"model parameter {name!r}: dipc's pendubot has no such parameter "
+                         "(not yet: " + ", ".join(MODEL_MISSING) + ")")
+    j = _joint_model(params)
+    m1, m2, r1, r2, j1, j2 = params.m1, params.m2, params.d1, params.d2, j["I1"], j["I2"]
+    v = float(value)
+    if name == "m1r1":
+        r1 = v / m1
+    elif name == "m2r2":
+        r2 = v / m2
+    elif name == "m2":
+        m2 = v
+    elif name == "I1":
+        j1 = v
+    else:
+        j2 = v
+    i1, i2 = j1 - m1 * r1 ** 2, j2 - m2 * r2 ** 2
+    if i1 < 0 or i2 < 0:
+        return None
+    return {**params.as_dict(), "m2": m2, "d1": r1, "d2": r2, "I1": i1, "I2": i2}
+
+
+def model_sweep(params) -> tuple[list, dict, list]:
+    """(the runs' (name, value), their ``plant_<field>`` settings, the (name, value) pairs
+    dipc's parameters cannot hold) of the model sweep over :data:`MODEL_GRID` less
+    :data:`MODEL_MISSING`."""
+    values, skipped = [], []
+    runs = {f"plant_{f}": [] for f in params.as_dict()}
+    for name in MODEL_GRID:
+        for v in model_values(name, params) if name not in MODEL_MISSING else ():
+            row = model_plant(params, name, v)
+            if row is None:
+                skipped.append((name, float(v)))
+                continue
+            values.append((name, float(v)))
+            for f, x in row.items():
+                runs[f"plant_{f}"].append(x)
+    return values, runs, skipped
+
+
 def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: float = 0.002):
-    """(grid values, per-run settings of :func:`dipc.runs.simulate_many_plant`) of one sweep of
-    robustness v2, from hanging (see :func:`robustness`)."""
-    from .core.registry import plant as registered_plant
+    """(values, per-run settings of :func:`dipc.runs.simulate_many_plant`) of one sweep of
+    robustness v2, from hanging (see :func:`robustness`): a value's ``runs`` (:data:`SWEEPS`)
+    are adjacent; the model sweep's values are (dfki's name, value), the perturbations' the
+    profiles."""
     from .rig import Rig
 
-    pl = registered_plant("pendubot")
     if sweep not in SWEEPS:
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
     if sweep == "model_parameters":
-        factors = np.linspace(*SWEEPS[sweep], GRID)
-        fields = [f for f in pl.param_fields if f not in ("g", "l2")]
-        runs = {f"plant_{f}": [] for f in pl.param_fields}
-        values = []
-        for f in fields:
-            for c in factors:
-                row = {g: getattr(params, g) for g in pl.param_fields}
-                if f.startswith("I"):   # dfki's inertias are about the joints
-                    m, d = row["m" + f[1:]], row["d" + f[1:]]
-                    row[f] = c * (row[f] + m * d * d) - m * d * d
-                    if row[f] < 0:      # below m·d²: no rigid link has it (our I is about the COM)
-                        continue
-                else:
-                    row[f] *= c
-                values.append((f, float(c)))
-                for g in pl.param_fields:
-                    runs[f"plant_{g}"].append(row[g])
+        values, runs, _ = model_sweep(params)
         return values, runs
     if sweep == "perturbations":
         rng = np.random.default_rng([seed, 11])
-        draws = [perturbation_draw(rng, duration) for _ in range(SWEEPS[sweep][1])]
+        draws = [perturbation_draw(rng, duration) for _ in range(SWEEPS[sweep].runs)]
         return draws, {"pushes": [perturbation_pushes(params, *d, duration, dt) for d in draws]}
-    v = np.linspace(*SWEEPS[sweep], GRID)
+    v = np.linspace(*SWEEPS[sweep].grid, GRID)
+    each = np.repeat(v, SWEEPS[sweep].runs)
     if sweep == "velocity_noise":
-        noise = np.zeros((GRID, 4))
-        noise[:, 1] = noise[:, 3] = v
+        noise = np.zeros((len(each), 4))
+        noise[:, 1] = noise[:, 3] = each
         return v, {"noise_std": noise, "seed": seed}
     if sweep == "torque_noise":   # dfki: on the joints with a torque limit, joint 1 here
-        return v, {"rig": [Rig(input_noise_std=(float(a),)) for a in v], "seed": seed}
+        return v, {"rig": [Rig(input_noise_std=(float(a),)) for a in each], "seed": seed}
     if sweep == "torque_response":
-        return v, {"rig": [Rig(actuator_response=(float(a),)) for a in v]}
-    return v, {"delay": np.rint(v / dt).astype(int).tolist()}
+        return v, {"rig": [Rig(actuator_response=(float(a),)) for a in each]}
+    # their measurement: the state int(delay/dt) steps back (Simulator.get_measurement)
+    return v, {"delay": [int(a / dt) for a in each]}
+
+
+def sub_score(sweep: str, ok) -> tuple[np.ndarray, float]:
+    """(each value's verdict, the sub-score) of one sweep from its runs' successes ``ok`` (in the
+    order of :func:`sweep_runs`): with ``majority`` a value passes when more than half of its
+    runs do; the sub-score is the share of values that pass (the perturbations: of profiles)."""
+    ok = np.asarray(ok, dtype=bool)
+    sw = SWEEPS[sweep]
+    passed = ok.reshape(-1, sw.runs).mean(axis=1) > 0.5 if sw.majority else ok
+    return passed, float(np.mean(passed))
 
 
 def robustness(controller: str = "impulse", params=None, duration: float = 10.0, seed: int = 0,
                sweeps=None, **settings) -> dict:
-    """The six sweeps of robustness v2 (:data:`SWEEPS`, or those named in ``sweeps``):
-    ``{sweep: fraction}``, plus ``score`` (their mean), ``missing`` (the sweeps of v2 not
-    run) and ``successes`` ({sweep: each run's verdict, in the order of :func:`sweep_runs`}). Model parameters: each of the plant's parameters scaled by 21 factors in
-    [0.75, 1.25], the controller keeping dfki_c1 (the fraction over all of them); velocity noise:
-    σ on θ̇1 and θ̇2; torque noise: σ on τ1 (``Rig.input_noise_std``); torque response: k of
-    τ ← τ + k·(τ_des − τ) per step (``Rig.actuator_response``); delay: 0 … 40 ms in whole
-    samples (2 ms); perturbations: 50 seeded profiles of dfki's torque pulses
-    (:func:`perturbation_draw`, :func:`perturbation_pushes`)."""
+    """The six sweeps of robustness v2 (:data:`SWEEPS`, or those named in ``sweeps``) as dfki's
+    harness runs them: ``{sweep: sub-score}`` (:func:`sub_score`), plus ``score`` (their mean),
+    ``missing`` (the sweeps not run), ``successes`` ({sweep: each value's verdict}), ``runs``
+    ({sweep: each run's}) and, with the model sweep, ``model_parameters_missing`` (its
+    parameters dipc's plant lacks, :data:`MODEL_MISSING`: not run, so that sub-score is over the
+    rest) and ``model_parameters_skipped`` (the (name, value) pairs whose inertia about the
+    centre of mass is negative). Velocity noise: σ on the measured θ̇1 and θ̇2; torque noise: σ
+    on τ1 (``Rig.input_noise_std``); torque response: k of τ ← τ + k·(τ_des − τ) per step
+    (``Rig.actuator_response``); delay: 0 … 40 ms in whole samples (2 ms); perturbations: 50
+    seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
+    :func:`perturbation_pushes`). Noise and profiles draw from ``seed`` (dfki's from numpy's
+    unseeded global generator)."""
     from .core.registry import plant as registered_plant
     from .runs import simulate_many_plant
 
@@ -239,16 +349,18 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
             raise ValueError(f"sweeps: {s!r} is not a sweep of robustness v2 (" + ", ".join(SWEEPS) + ")")
     common = dict(plant="pendubot", controller=controller, params=params, control_rate=500.0,
                   substeps=1, u_max=[6.0], **settings)
-    out = {}
+    out = {"successes": {}, "runs": {}}
     for s in names:
         values, extra = sweep_runs(s, params, seed, duration)
-        n = len(values)
+        n = len(values) * (SWEEPS[s].runs if SWEEPS[s].majority else 1)
         r = simulate_many_plant(np.tile(pl.start, (n, 1)), duration, **common, **extra)
         ok = _final_ok(r["final_state"])
-        out[s] = float(np.mean(ok))
-        out.setdefault("successes", {})[s] = [bool(v) for v in ok]
+        passed, out[s] = sub_score(s, ok)
+        out["successes"][s] = [bool(v) for v in passed]
+        out["runs"][s] = [bool(v) for v in ok]
         if s == "model_parameters":
-            out["model_parameters_skipped"] = (len(pl.param_fields) - 2) * GRID - n
+            out["model_parameters_missing"] = list(MODEL_MISSING)
+            out["model_parameters_skipped"] = model_sweep(params)[2]
     out["score"] = float(np.mean([out[k] for k in names]))
     out["missing"] = [k for k in SWEEPS if k not in names]
     return out
