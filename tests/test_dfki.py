@@ -320,46 +320,67 @@ def test_the_sweeps_grids_and_run_counts_are_dfkis():
     assert np.array_equal(draws[9][0], again[9][0]) and not np.array_equal(draws[9][0], other[9][0])
 
 
+def _dfki_dynamics(d, q, qd):
+    """dfki's pendubot (DoublePendulumPlant, "UnderactuatedLecture"): M with the rotor (one Ir
+    at gear ratio gr: gr²·Ir + Ir, −gr·Ir, gr²·Ir), h = C·q̇ − G + F with their Coriolis matrix,
+    gravity and friction F = b·q̇ + cf·atan(100·q̇); d in their names (I about the joints)."""
+    c2, s2 = math.cos(q[1]), math.sin(q[1])
+    k = d["m2"] * P.l1 * d["r2"]
+    ir, gr = d["Ir"], d["gr"]
+    M = [d["I1"] + d["I2"] + d["m2"] * P.l1 ** 2 + 2 * k * c2 + gr ** 2 * ir + ir,
+         d["I2"] + k * c2 - gr * ir, d["I2"] + gr ** 2 * ir]
+    C = np.array([[-2 * k * s2 * qd[1], -k * s2 * qd[1]], [k * s2 * qd[0], 0.0]])
+    G = np.array([-d["m1"] * P.g * d["r1"] * math.sin(q[0])
+                  - d["m2"] * P.g * (P.l1 * math.sin(q[0]) + d["r2"] * math.sin(q[0] + q[1])),
+                  -d["m2"] * P.g * d["r2"] * math.sin(q[0] + q[1])])
+    F = np.array([d["b1"] * qd[0] + d["cf1"] * math.atan(100 * qd[0]),
+                  d["b2"] * qd[1] + d["cf2"] * math.atan(100 * qd[1])])
+    return M, C @ qd - G + F
+
+
 def test_the_model_sweep_is_dfkis_parameters_on_dfkis_plant():
-    """Their ten parameters in their order and grids; the five dipc's plant lacks (motor
-    inertia, damping, Coulomb friction) listed as missing and refused; each run's plant is
-    dfki's plant with that parameter changed: their mass matrix (inertias about the joints,
-    M = [[I1 + I2 + m2·l1² + 2·m2·l1·r2·cos q2, I2 + m2·l1·r2·cos q2], [·, I2]]) and gravity
-    (m1·r1, m2·r2, m2·l1) against dipc's kernel at random states; the values whose inertia
-    about the centre of mass would be negative are the ones skipped."""
+    """Their ten parameters in their order and grids; those dipc's plant has no fields for
+    (today motor inertia, damping, Coulomb friction) listed as missing and refused; each run's
+    plant is dfki's plant with that parameter changed: their mass matrix and bias (inertias
+    about the joints, m·r changing r, m2 keeping r2 and I2 about the joint; rotor at gear ratio
+    6, friction) against dipc's kernel at random states; a value skipped is one whose inertia
+    about the centre of mass, I_joint − m·r², is negative, or a negative friction."""
     from dipc.plants.generated import pendubot as kern
 
     assert tuple(dfki.MODEL_GRID) == tuple(DFKI_MODEL)
-    assert set(dfki.MODEL_MISSING) == {"Ir", "b1", "cf1", "b2", "cf2"}
-    m1, m2, l1, r1, r2, g = P.m1, P.m2, P.l1, P.d1, P.d2, P.g
+    five = {"Ir", "b1", "cf1", "b2", "cf2"}
+    assert set(dfki.model_missing(P)) == (five if "b1" not in PL.param_fields else set())
+    m1, m2, r1, r2 = P.m1, P.m2, P.d1, P.d2
     nominal = {"m1r1": m1 * r1, "I1": P.I1 + m1 * r1 ** 2, "m2r2": m2 * r2, "m2": m2,
-               "I2": P.I2 + m2 * r2 ** 2}
+               "I2": P.I2 + m2 * r2 ** 2, "Ir": 0.0, "b1": 0.0, "cf1": 0.0, "b2": 0.0, "cf2": 0.0}
     for name, grid in DFKI_MODEL.items():
         want = np.linspace(0.75, 1.25, 21) * nominal[name] if grid == "rel" else np.linspace(*grid, 21)
         np.testing.assert_allclose(dfki.model_values(name, P), want, rtol=1e-15)
-    with pytest.raises(ValueError, match="cf1"):
-        dfki.model_plant(P, "cf1", 0.1)
+    for name in dfki.model_missing(P):
+        with pytest.raises(ValueError, match=name):
+            dfki.model_plant(P, name, 0.1)
     values, runs, skipped = dfki.model_sweep(P)
-    assert len(values) + len(skipped) == 5 * 21 and len(runs["plant_m1"]) == len(values)
+    assert len(values) + len(skipped) == 21 * (10 - len(dfki.model_missing(P)))
+    assert len(runs["plant_m1"]) == len(values)
     rng = np.random.default_rng(1)
+
+    def theirs(name, v):
+        d = {**nominal, name: v, "m1": m1, "gr": 6.0}
+        d["r1"] = d["m1r1"] / m1
+        d["r2"] = d["m2r2"] / m2 if name != "m2" else r2
+        return d
     for i, (name, v) in enumerate(values):
-        d = {**nominal, name: v}
-        J1, J2, mm2 = d["I1"], d["I2"], d["m2"]
-        mr1, mr2 = d["m1r1"], (d["m2r2"] if name != "m2" else mm2 * r2)
+        d = theirs(name, v)
         row = P.replace(**{f: runs[f"plant_{f}"][i] for f in P.as_dict()})
-        q1, q2 = rng.uniform(-math.pi, math.pi, 2)     # their q1 from hanging: θ1 = q1 − π/2
-        up, h = kern.mass_bias(tuple(row.as_array()), (q1 - math.pi / 2, 0.0, q2, 0.0))
-        lr2 = l1 * mr2
-        np.testing.assert_allclose(up, [J1 + J2 + mm2 * l1 ** 2 + 2 * lr2 * math.cos(q2),
-                                        J2 + lr2 * math.cos(q2), J2], rtol=1e-12)
-        G = [-g * (mr1 * math.sin(q1) + mm2 * l1 * math.sin(q1) + mr2 * math.sin(q1 + q2)),
-             -g * mr2 * math.sin(q1 + q2)]
-        np.testing.assert_allclose(h, -np.array(G), rtol=1e-10, atol=1e-12)
-    for name, v in skipped:    # I about the centre of mass = I_joint − m·r² < 0 there
-        d = {**nominal, name: v}
-        mm2 = d["m2"]
-        rr2 = d["m2r2"] / m2 if name != "m2" else r2
-        assert min(d["I1"] - m1 * (d["m1r1"] / m1) ** 2, d["I2"] - mm2 * rr2 ** 2) < 0
+        q, qd = rng.uniform(-math.pi, math.pi, 2), rng.uniform(-3, 3, 2)   # their q1 from hanging
+        up, h = kern.mass_bias(tuple(row.as_array()), (q[0] - math.pi / 2, qd[0], q[1], qd[1]))
+        M, bias = _dfki_dynamics(d, q, qd)
+        np.testing.assert_allclose(up, M, rtol=1e-12)
+        np.testing.assert_allclose(h, bias, rtol=1e-10, atol=1e-12)
+    for name, v in skipped:
+        d = theirs(name, v)
+        assert min(d["I1"] - m1 * d["r1"] ** 2, d["I2"] - d["m2"] * d["r2"] ** 2) < 0 or (
+            name[0] in "bc" and v < 0)
 
 
 def test_sub_scores_success_and_score_follow_dfkis_rules():

@@ -25,8 +25,8 @@ perturbations: the share of the 50 profiles that pass), the robustness score the
 on the loop's rig (:class:`dipc.rig.Rig`: ``input_noise_std``, ``actuator_response``); dfki's
 perturbations (Gaussian torque pulses drawn for both joints, of which their pendubot feels only
 joint 1's, :func:`perturbation_draw`) become per-sample kicks of the rates on the loop's pushes
-(:func:`perturbation_pushes`). Not yet run: the model sweep's motor inertia, damping and Coulomb
-friction (:data:`MODEL_MISSING`: dipc's pendubot has none of them yet).
+(:func:`perturbation_pushes`). Not run while the plant lacks them: the model sweep's motor
+inertia, damping and Coulomb friction (:func:`model_missing`).
 """
 
 from __future__ import annotations
@@ -86,9 +86,15 @@ MODEL_GRID = {"Ir": ("abs", 0.0, 1e-4), "m1r1": ("rel", 0.75, 1.25), "I1": ("rel
               "b1": ("abs", -0.1, 0.1), "cf1": ("abs", -0.2, 0.2), "m2r2": ("rel", 0.75, 1.25),
               "m2": ("rel", 0.75, 1.25), "I2": ("rel", 0.75, 1.25), "b2": ("abs", -0.1, 0.1),
               "cf2": ("abs", -0.2, 0.2)}
-#: the model sweep's parameters dipc's pendubot does not have yet (no motor inertia, no joint
-#: damping or friction in its plant): listed, not run, until the plant has them
-MODEL_MISSING = ("Ir", "b1", "cf1", "b2", "cf2")
+#: the fields of dipc's pendubot each of them needs: Ir is their one motor inertia on both rotors
+#: (Ir1 = Ir2) at their plant's default gear ratio (GEAR_RATIO: their benchmarker does not pass
+#: one), the Coulomb friction cf·atan(kf·q̇) at their kf = FRICTION_K. A parameter whose fields the
+#: plant lacks is listed by :func:`model_missing` and not run (today: the motor inertia, the
+#: damping and the Coulomb friction; the plant's rotor and friction fields will make them run)
+MODEL_FIELDS = {"Ir": ("Ir1", "Ir2", "gr1", "gr2"), "m1r1": ("d1", "I1"), "I1": ("I1",),
+                "b1": ("b1",), "cf1": ("cf1", "kf"), "m2r2": ("d2", "I2"), "m2": ("m2", "I2"),
+                "I2": ("I2",), "b2": ("b2",), "cf2": ("cf2", "kf")}
+GEAR_RATIO, FRICTION_K = 6.0, 100.0
 #: their plant's torque map B = diag(1, 0) (their ``DoublePendulumPlant``: torque limit 0 on
 #: joint 2): any torque on the passive joint, a perturbation's too, is multiplied by 0
 ACTUATED = (1.0, 0.0)
@@ -239,17 +245,27 @@ def model_values(name: str, params) -> np.ndarray:
     return v if kind == "abs" else v * _joint_model(params)[name]
 
 
-def model_plant(params, name: str, value: float) -> dict | None:
-    """The pendubot's fields with dfki's parameter ``name`` set to ``value`` (m·r: r changes, m
-    and the inertia about the joint do not; m2: r2 and I2 about the joint kept), or None where
-    the inertia about the centre of mass, I_joint − m·r², would be negative (dfki runs it; dipc's
-    parameters are about the centre of mass and must be ≥ 0)."""
-    if name in MODEL_MISSING or name not in MODEL_GRID:
+def model_missing(params) -> list:
+    """The :data:`MODEL_GRID` parameters the plant of ``params`` has no fields for
+    (:data:`MODEL_FIELDS`): not run."""
+    have = set(params.as_dict())
+    return [n for n, f in MODEL_FIELDS.items() if not set(f) <= have]
+
+
+def model_plant(params, name: str, value: float):
+    """The pendubot's parameters with dfki's parameter ``name`` set to ``value`` (m·r: r
+    changes, m and the inertia about the joint do not; m2: r2 and I2 about the joint kept), or
+    None where dipc's parameters refuse them (e.g. an inertia about the centre of mass,
+    I_joint − m·r², below what the plant allows; dfki runs those)."""
+    from .errors import ParameterError
+
+    if name not in MODEL_GRID or name in model_missing(params):
         raise ValueError(f"model parameter {name!r}: dipc's pendubot has no such parameter "
-                         "(not yet: " + ", ".join(MODEL_MISSING) + ")")
+                         "(not yet: " + ", ".join(model_missing(params)) + ")")
     j = _joint_model(params)
     m1, m2, r1, r2, j1, j2 = params.m1, params.m2, params.d1, params.d2, j["I1"], j["I2"]
     v = float(value)
+    extra = {}
     if name == "m1r1":
         r1 = v / m1
     elif name == "m2r2":
@@ -258,28 +274,34 @@ def model_plant(params, name: str, value: float) -> dict | None:
         m2 = v
     elif name == "I1":
         j1 = v
-    else:
+    elif name == "I2":
         j2 = v
-    i1, i2 = j1 - m1 * r1 ** 2, j2 - m2 * r2 ** 2
-    if i1 < 0 or i2 < 0:
+    elif name == "Ir":
+        extra = {"Ir1": v, "Ir2": v, "gr1": GEAR_RATIO, "gr2": GEAR_RATIO}
+    else:   # b1, b2, cf1, cf2
+        extra = {name: v, "kf": FRICTION_K} if name.startswith("cf") else {name: v}
+    try:
+        return params.replace(m2=m2, d1=r1, d2=r2, I1=j1 - m1 * r1 ** 2, I2=j2 - m2 * r2 ** 2,
+                              **extra)
+    except ParameterError:
         return None
-    return {**params.as_dict(), "m2": m2, "d1": r1, "d2": r2, "I1": i1, "I2": i2}
 
 
 def model_sweep(params) -> tuple[list, dict, list]:
     """(the runs' (name, value), their ``plant_<field>`` settings, the (name, value) pairs
-    dipc's parameters cannot hold) of the model sweep over :data:`MODEL_GRID` less
-    :data:`MODEL_MISSING`."""
+    dipc's parameters refuse) of the model sweep over :data:`MODEL_GRID` less
+    :func:`model_missing`."""
     values, skipped = [], []
     runs = {f"plant_{f}": [] for f in params.as_dict()}
+    missing = model_missing(params)
     for name in MODEL_GRID:
-        for v in model_values(name, params) if name not in MODEL_MISSING else ():
+        for v in model_values(name, params) if name not in missing else ():
             row = model_plant(params, name, v)
             if row is None:
                 skipped.append((name, float(v)))
                 continue
             values.append((name, float(v)))
-            for f, x in row.items():
+            for f, x in row.as_dict().items():
                 runs[f"plant_{f}"].append(x)
     return values, runs, skipped
 
@@ -330,9 +352,9 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     harness runs them: ``{sweep: sub-score}`` (:func:`sub_score`), plus ``score`` (their mean),
     ``missing`` (the sweeps not run), ``successes`` ({sweep: each value's verdict}), ``runs``
     ({sweep: each run's}) and, with the model sweep, ``model_parameters_missing`` (its
-    parameters dipc's plant lacks, :data:`MODEL_MISSING`: not run, so that sub-score is over the
-    rest) and ``model_parameters_skipped`` (the (name, value) pairs whose inertia about the
-    centre of mass is negative). Velocity noise: σ on the measured θ̇1 and θ̇2; torque noise: σ
+    parameters dipc's plant lacks, :func:`model_missing`: not run, so that sub-score is over the
+    rest) and ``model_parameters_skipped`` (the (name, value) pairs dipc's parameters refuse,
+    :func:`model_plant`). Velocity noise: σ on the measured θ̇1 and θ̇2; torque noise: σ
     on τ1 (``Rig.input_noise_std``); torque response: k of τ ← τ + k·(τ_des − τ) per step
     (``Rig.actuator_response``); delay: 0 … 40 ms in whole samples (2 ms); perturbations: 50
     seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
@@ -359,7 +381,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
         out["successes"][s] = [bool(v) for v in passed]
         out["runs"][s] = [bool(v) for v in ok]
         if s == "model_parameters":
-            out["model_parameters_missing"] = list(MODEL_MISSING)
+            out["model_parameters_missing"] = model_missing(params)
             out["model_parameters_skipped"] = model_sweep(params)[2]
     out["score"] = float(np.mean([out[k] for k in names]))
     out["missing"] = [k for k in SWEEPS if k not in names]
