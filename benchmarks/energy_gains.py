@@ -1,11 +1,12 @@
-"""The gain grid of the ``energy`` baseline (docs/comparison.md, "The energy baseline").
+"""The seeded gain search of the ``energy`` baseline (docs/comparison.md, "The energy baseline").
 
-Every combination of the grid below, from the paper's start (34) and from both links hanging,
-in the ideal box (no limits), 10 s at 1 kHz: the benchmark's run. ke = 1 throughout: the law is
-unchanged when ke, Kp, Kd and Kv are scaled together and Kd follows ke (its floor), so only the
-ratios matter. The rule that picks the defaults: the most of the two starts balanced, then the
-shortest mean catch time over them. Run: ``python benchmarks/energy_gains.py`` (about 15 s on
-two cores once compiled).
+Every combination of :data:`GRID` from each of :data:`N_STARTS` seeded random starts at rest
+drawn as the ideal box draws its own (cart at 0, θ1 and θ2 uniform over a full turn of each),
+but with the seed :data:`SEARCH_SEED`, not the benchmark's: the search never sees the
+benchmark's 18 starts. Each run is the benchmark's: the ideal box (no limits), 10 s at 1 kHz,
+balanced = the loop's success test. The rule that picks the defaults: the most starts
+balanced, then the shortest mean catch time over the balanced ones. Run:
+``python benchmarks/energy_gains.py`` (2,304 runs, about 2–3 min on two cores once compiled).
 """
 
 from __future__ import annotations
@@ -17,38 +18,58 @@ import time
 import numpy as np
 
 import dipc
-from dipc.boxes import NAMED_STARTS
+from dipc import benchmark as B
+from dipc.boxes import load
 
-GRID = {"kp_th1": [0.01, 0.1, 1.0, 10.0, 100.0], "kv_th1": [0.1, 1.0, 10.0],
-        "kp_x": [1.0, 10.0], "kv_x": [1.0, 10.0], "kd_margin": [1.5, 2.0]}
-STARTS = ("paper", "hanging")
+#: the search's own seed (the benchmark's is dipc.benchmark.SEED) and its number of starts
+SEARCH_SEED = 7
+N_STARTS = 32
+GRID = {"ke": [2.5, 5.0, 10.0, 20.0, 40.0], "a_max": [5.0, 10.0, 20.0],
+        "kp_x": [0.5, 2.0, 8.0], "kd_x": [1.0, 3.0, 6.0],
+        "link1": [(25.0, 10.0), (100.0, 20.0), (400.0, 40.0)]}
+
+
+def search_starts() -> np.ndarray:
+    """The search's start set: the ideal box's random starts under :data:`SEARCH_SEED`."""
+    box = load("ideal")
+    _, starts, _ = B.start_set(box, N_STARTS, SEARCH_SEED, named={})
+    assert B.SEED != SEARCH_SEED
+    return starts
+
+
+def settings_of(combo) -> dict:
+    """The controller settings of one combination of :data:`GRID`."""
+    s = dict(zip(GRID, combo, strict=True))
+    s["kp_th1"], s["kd_th1"] = s.pop("link1")
+    return s
 
 
 def main() -> None:
+    starts = search_starts()
     combos = list(itertools.product(*GRID.values()))
-    starts, kw = [], {k: [] for k in GRID}
+    x0, kw = [], {}
     for c in combos:
-        for st in STARTS:
-            starts.append(NAMED_STARTS[st])
-            for k, v in zip(GRID, c, strict=True):
-                kw[k].append(v)
+        s = settings_of(c)
+        for st in starts:
+            x0.append(st)
+            for k, v in s.items():
+                kw.setdefault(k, []).append(v)
     t0 = time.perf_counter()
-    r = dipc.simulate_many(np.array(starts), 10.0, plant="dipc", controller="energy", **kw)
-    print(f"{len(starts)} runs in {time.perf_counter() - t0:.1f} s")
+    r = dipc.simulate_many(np.array(x0), B.DURATION, plant="dipc", controller="energy", **kw)
+    print(f"{len(x0)} runs ({len(combos)} combinations × {len(starts)} starts, seed "
+          f"{SEARCH_SEED}) in {time.perf_counter() - t0:.1f} s")
+    n = len(starts)
     rows = []
     for j, c in enumerate(combos):
-        ok = [bool(r["success"][2 * j + i]) for i in range(len(STARTS))]
-        tc = [float(r["t_catch"][2 * j + i]) for i in range(len(STARTS))]
-        mean_tc = float(np.mean([t for t, o in zip(tc, ok, strict=True) if o])) if any(ok) else math.inf
-        rows.append((-sum(ok), mean_tc, c, ok, tc))
-        cells = " | ".join(f"{s}: {'balanced' if o else 'failed'} catch {t:.2f} s"
-                           for s, o, t in zip(STARTS, ok, tc, strict=True))
-        print(dict(zip(GRID, c, strict=True)), cells)
+        ok = np.asarray(r["success"][j * n:(j + 1) * n], dtype=bool)
+        tc = np.asarray(r["t_catch"][j * n:(j + 1) * n], dtype=float)
+        mean_tc = float(tc[ok].mean()) if ok.any() else math.inf
+        rows.append((-int(ok.sum()), mean_tc, settings_of(c)))
     rows.sort(key=lambda row: (row[0], row[1]))
-    best = rows[0]
-    print("balanced from paper:", sum(r_[3][0] for r_ in rows), "of", len(rows),
-          "; from hanging:", sum(r_[3][1] for r_ in rows), "of", len(rows))
-    print("chosen:", dict(zip(GRID, best[2], strict=True)), "mean catch time", best[1])
+    for bal, mean_tc, s in rows[:10]:
+        print(f"  {-bal:2d}/{n} balanced, mean catch {mean_tc:.2f} s: {s}")
+    print("combinations balancing every start:", sum(-row[0] == n for row in rows), "of", len(rows))
+    print("chosen:", rows[0][2], f"({-rows[0][0]}/{n} balanced, mean catch {rows[0][1]:.2f} s)")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
-"""The ``energy`` baseline: collocated PFL, the Lyapunov property of its energy law, its swing-ups
-from the paper's start and from hanging (ideal box), and its settings.
+"""The ``energy`` baseline: collocated PFL, link 2's energy and its rate, the Lyapunov property
+of the pump (Ẽ2² never grows), its swing-ups from three starts (ideal box), and its settings.
 
 Truth is independent of the controller's formula: the plant's derivative (what the simulator
-integrates) gives the accelerations the inputs produce, the plant's energy gives E, and V is
-built here from E and the state, not read from the controller.
+integrates, or scipy's solve_ivp integrates) gives the accelerations the inputs produce, and
+link 2's energy is written here from the parameters, not read from the controller.
 """
 
 from __future__ import annotations
@@ -50,54 +50,70 @@ def _energy(s, params):
     return sum(PL.energy(s, params))
 
 
+def _link2(s, params):
+    """(Ẽ2, φ, ω) written here from the parameters: link 2's energy about its pivot, ½·J2·ω² +
+    m2·g·d2·sin φ with J2 = I2 + m2·d2² (I2 about its centre of mass), less its upright value."""
+    phi, w = s[2] + s[4], s[3] + s[5]
+    j2 = params.I2 + params.m2 * params.d2 ** 2
+    return 0.5 * j2 * w * w + params.m2 * params.g * params.d2 * (math.sin(phi) - 1.0), phi, w
+
+
 @pytest.mark.parametrize("b0", [0.0, 0.7])
-def test_energy_rate_is_the_input_power_and_the_lyapunov_function_falls(rng, b0):
-    """Along the closed loop (the plant's derivative under the law's inputs), dE/dt — a central
-    difference of the plant's energy — equals the inputs' power u1·ẋ + u2·θ̇1 − b0·ẋ², and V =
-    ½ke·(E − E_up)² + ½(kd·q̇a²) + ½(kp·q̃²), built here, falls at −kv_x·ẋ² − kv_th1·θ̇1² ≤ 0:
-    the energy term pushes E towards E_up as much as the PD terms allow."""
+def test_link2_energy_and_its_rate_under_the_pivot_acceleration(rng, b0):
+    """The controller's Ẽ2 (from the plant's energy kernel) is the pivot-frame energy written
+    here; and along the plant's own derivative, for any inputs, dE2/dt = m2·d2·ω·(sin φ·ẍ −
+    l1·cos θ2·θ̈1 − l1·sin θ2·θ̇1²), the rate the law is designed on (a central difference of
+    the test's E2 along the flow)."""
     params = PL.params.replace(b0=b0)
     sw = EnergySwing(PL, params)
-    ke, kpx, kdx, kvx, kp1, kd1, kv1 = sw.gains
-    e_up = _energy(PL.state.target, params)
-
-    def lyap(s):
-        e = _energy(s, params) - e_up
-        return 0.5 * (ke * e * e + kdx * s[1] ** 2 + kd1 * s[3] ** 2 + kpx * s[0] ** 2
-                      + kp1 * (s[2] - math.pi / 2) ** 2)
-
     h = 1e-6
-    pumping = 0
     for s in _states(rng, 200):
-        u = sw.law(s)[:2]
-        f = PL.derivative(s, u, params)
-        # the inputs are those of the state s: hold them over the difference (a flow of ṡ = f(s, u))
-        de = (_energy(s + h * f, params) - _energy(s - h * f, params)) / (2 * h)
-        power = u[0] * s[1] + u[1] * s[3] - b0 * s[1] ** 2
-        assert de == pytest.approx(power, rel=1e-6, abs=1e-6)
-        dv = (lyap(s + h * f) - lyap(s - h * f)) / (2 * h)
-        want = -kvx * s[1] ** 2 - kv1 * s[3] ** 2
-        assert dv == pytest.approx(want, rel=1e-5, abs=1e-5)
-        assert dv <= 1e-6
-        pumping += _energy(s, params) < e_up
-    assert pumping > 50   # most of the states are below the upright energy
+        want, phi, w = _link2(s, params)
+        assert sw.law(s)[4] == pytest.approx(want, abs=1e-12)
+        f = PL.derivative(s, tuple(rng.uniform(-30, 30, 2)), params)
+        de = (_link2(s + h * f, params)[0] - _link2(s - h * f, params)[0]) / (2 * h)
+        rate = params.m2 * params.d2 * w * (math.sin(phi) * f[1] - params.l1 * math.cos(s[4]) * f[3]
+                                            - params.l1 * math.sin(s[4]) * s[3] ** 2)
+        assert de == pytest.approx(rate, rel=1e-6, abs=1e-6)
 
 
-def test_the_law_is_never_singular_where_it_is_accepted_and_refused_where_it_would_be():
-    """kd below the floor: refused in one line naming the fields; the default's matrix
-    ke·Ẽ·M̄ + Kd stays positive definite down to the least energy (hanging at rest)."""
-    with pytest.raises(dipc.ConfigError, match=r"^kd_x/kd_th1 = .*must be large enough") as e:
-        build_controller(PL, "energy", {"kd_x": 1.0, "kd_th1": 0.01})
-    assert "\n" not in str(e.value)
-    sw = EnergySwing(PL)
-    s = NAMED_STARTS["hanging"]
-    u = sw.law(s)
-    assert all(math.isfinite(v) for v in u)
+def _closed_loop(sw, params, s0, t_end):
+    from scipy.integrate import solve_ivp
+
+    def f(t, s):
+        return PL.derivative(s, sw.law(s)[:2], params)
+
+    return solve_ivp(f, (0.0, t_end), s0, method="RK45", rtol=1e-10, atol=1e-10, max_step=2e-3,
+                     dense_output=False, t_eval=np.linspace(0.0, t_end, 801))
+
+
+@pytest.mark.parametrize("s0", [(0.0, 0.0, math.pi / 2, 0.0, -2.5, 0.0),      # below: pump up
+                                (0.0, 0.0, math.pi / 2, 0.0, -0.3, 9.0)])     # above: brake
+def test_the_energy_error_of_link_2_never_grows(s0):
+    """The Lyapunov property of the pump (module docstring): link 1 upright at rest, no cart
+    terms (kp_x = kd_x = 0), a trajectory of the plant's derivative under the law's inputs
+    integrated by scipy's solve_ivp: Ẽ2² (the test's formula) never rises, link 1 stays
+    upright, and the error falls to a fraction of its start — from below (link 2 starting
+    near hanging) and from above (link 2 spun faster than its homoclinic orbit)."""
+    params = PL.params
+    sw = EnergySwing(PL, params, EnergySettings(kp_x=0.0, kd_x=0.0))
+    sol = _closed_loop(sw, params, np.array(s0, float), 4.0)
+    assert sol.success
+    e = np.array([_link2(s, params)[0] for s in sol.y.T])
+    assert abs(e[0]) > 0.1
+    assert np.all(np.diff(e * e) <= 1e-9)
+    assert abs(e[-1]) < 0.05 * abs(e[0])
+    assert np.abs(sol.y[2] - math.pi / 2).max() < 1e-6 and np.abs(sol.y[3]).max() < 1e-6
+
+
+#: the success check's starts: the paper's, both links hanging, and link 2 spun past its
+#: homoclinic orbit above an upright link 1 (energy to shed, not to pump)
+SPUN = (0.0, 0.0, math.pi / 2, 0.0, 0.5, 8.0)
 
 
 def _runs(duration=10.0):
-    starts = np.array([NAMED_STARTS["paper"], NAMED_STARTS["hanging"]])
-    return dipc.simulate_many(starts, duration, plant="dipc", controller="energy", trajectories=2)
+    starts = np.array([NAMED_STARTS["paper"], NAMED_STARTS["hanging"], SPUN])
+    return dipc.simulate_many(starts, duration, plant="dipc", controller="energy", trajectories=1)
 
 
 @pytest.fixture(scope="module")
@@ -105,11 +121,12 @@ def runs():
     return _runs()
 
 
-def test_from_hanging_it_balances_in_the_ideal_box(runs):
-    """Both links hanging, no limits, 10 s: balanced at the end (the loop's success test), caught
+@pytest.mark.parametrize("i", [0, 1, 2])
+def test_it_balances_in_the_ideal_box(runs, i):
+    """No limits, 10 s: balanced at the end (the loop's success test) from each start, caught
     once by the LQR at the first sample whose cost-to-go is at the catch level (computed here
-    from the record with the LQR's own P)."""
-    i = 1
+    from the record with the LQR's own P), after pumping — and link 2's energy error (the
+    test's formula) at the catch is a small part of its start's."""
     assert runs["success"][i] and runs["stop_reason"][i] == "duration"
     assert runs["catches"][i] == 1
     sw = build_controller(PL, "energy")
@@ -117,28 +134,12 @@ def test_from_hanging_it_balances_in_the_ideal_box(runs):
     states = runs["states"][i][:n]
     v = np.array([sw.catch.cost_to_go(s) for s in states])
     first = int(np.argmax(v <= sw.enter))
-    assert runs["t_switch"][i] == pytest.approx(runs["t"][i][first])
+    assert first > 0 and runs["t_switch"][i] == pytest.approx(runs["t"][i][first])
     modes = runs["modes"][i][:n]
     assert set(modes[:first]) == {0} and set(modes[first:]) == {1}   # pump, then balance
     assert sw.mode_names == ("pump", "balance")
-
-
-@pytest.mark.xfail(strict=True, reason="the energy baseline does not balance from the paper's "
-                   "start in 10 s: link 1 starts near upright, so q̇a is small and V = ½ke·Ẽ² + … "
-                   "falls only as fast as −kv·q̇a² (docs/comparison.md)")
-def test_from_the_papers_start_it_balances_in_the_ideal_box(runs):
-    assert runs["success"][0]
-
-
-def test_from_the_papers_start_it_keeps_pumping_and_never_leaves(runs):
-    """What it does from the paper's start instead: it is still pumping at 10 s, every input and
-    the cart stay small, and the energy has risen (never fallen below the start's)."""
-    i = 0
-    assert runs["stop_reason"][i] == "duration" and runs["catches"][i] == 0
-    n = int(np.sum(np.isfinite(runs["t"][i])))
-    e = np.array([_energy(s, PL.params) for s in runs["states"][i][:n]])
-    e_up = _energy(PL.state.target, PL.params)
-    assert e[-1] > e[0] and e.max() < e_up
+    e0, e1 = (abs(_link2(states[k], PL.params)[0]) for k in (0, first))
+    assert e1 < 0.1 * e0
 
 
 def test_benchmark_runs_it_and_the_criteria_agree_with_the_loop():
@@ -152,17 +153,17 @@ def test_benchmark_runs_it_and_the_criteria_agree_with_the_loop():
                             10.0, time_steps=False)
     assert [r["start"] for r in rows] == names and "paper" in keep
     assert all(bool(r["success"]) == r["loop_success"] for r in rows)
-    assert rows[1]["success"] and rows[1]["swingup_time"] > 0
+    assert all(r["success"] and r["swingup_time"] > 0 for r in rows)
 
 
 def test_settings_round_trip_and_one_line_refusals():
     s = EnergySettings()
-    ctrl = build_controller(PL, "energy", {"kp_x": 3.0, "kv_th1": 2.0})
-    assert ctrl.swing.gains[1] == 3.0 and ctrl.swing.gains[6] == 2.0
+    ctrl = build_controller(PL, "energy", {"kp_x": 3.0, "kd_th1": 2.0})
+    assert ctrl.swing.gains[2] == 3.0 and ctrl.swing.gains[5] == 2.0
     assert ctrl.swing.gains[0] == s.ke and ctrl.enter == s.catch_level
-    for key, value, allowed in (("kp_x", -1.0, "> 0"), ("kv_th1", -0.5, "≥ 0"),
-                                ("kd_margin", 1.0, "> 1"), ("lost_level", 0.5, "catch_level"),
-                                ("ke", math.inf, "> 0")):
+    for key, value, allowed in (("kp_x", -1.0, "≥ 0"), ("kd_x", -0.5, "≥ 0"),
+                                ("a_max", 0.0, "> 0"), ("kp_th1", -1.0, "> 0"),
+                                ("lost_level", 0.5, "catch_level"), ("ke", math.inf, "> 0")):
         with pytest.raises(dipc.ConfigError) as e:
             build_controller(PL, "energy", {key: value})
         msg = str(e.value)
@@ -179,22 +180,22 @@ def test_a_scenario_file_chooses_it_and_checks_its_settings():
     from dipc.plant_scenario import PlantScenario
     from dipc.scenario import loads
 
-    sc = loads('initial_state = [0, 0, "-pi/2", 0, 0, 0]\nduration = 4.0\n'
-               '[controller]\nkind = "energy"\nkv_x = 10.0')
+    sc = loads('initial_state = [0, 0, "-pi/2", 0, 0, 0]\nduration = 8.0\n'
+               '[controller]\nkind = "energy"\nkd_x = 2.5')
     assert isinstance(sc, PlantScenario) and loads(sc.to_toml()) == sc
     traj = sc.run()
     assert [e.data["mode"] for e in traj.mode_switches()] == ["pump", "balance"]
     with pytest.raises(dipc.ConfigError) as e:
-        loads('[controller]\nkind = "energy"\nkd_margin = 0.5')
-    assert "kd_margin" in str(e.value) and "> 1" in str(e.value) and "\n" not in str(e.value)
+        loads('[controller]\nkind = "energy"\na_max = -0.5')
+    assert "a_max" in str(e.value) and "> 0" in str(e.value) and "\n" not in str(e.value)
 
 
 def test_python_and_compiled_engines_agree():
     """dipc.simulate with the registry's controller: the compiled loop and the Python loop (the
     controller's Python face, the Switch calling the same kernels) give the same run."""
     s = NAMED_STARTS["hanging"]
-    a = dipc.simulate(PL.params, dipc.controller("energy", PL), s, 3.0, engine="compiled")
-    b = dipc.simulate(PL.params, dipc.controller("energy", PL), s, 3.0, engine="python")
+    a = dipc.simulate(PL.params, dipc.controller("energy", PL), s, 8.0, engine="compiled")
+    b = dipc.simulate(PL.params, dipc.controller("energy", PL), s, 8.0, engine="python")
     np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-9)
     assert [e.data["mode"] for e in a.mode_switches()] == ["pump", "balance"]
     assert [(e.time, e.data["mode"]) for e in a.mode_switches()] == \

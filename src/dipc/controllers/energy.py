@@ -1,55 +1,57 @@
-"""``energy``: an energy-based swing-up of the DIPC on collocated partial feedback linearization,
-handed to the generic LQR catch through :class:`~dipc.controllers.switch.Switch`.
+"""``energy``: an energy-based swing-up of the DIPC — link 1 regulated upright by collocated
+partial feedback linearization, link 2 pumped to its upright energy by the cart — handed to the
+generic LQR catch through :class:`~dipc.controllers.switch.Switch`.
 
-Our energy-pumping design in the manner of Fantoni, Lozano & Spong, "Energy based control of
-the Pendubot", IEEE Trans. Automatic Control 45(4), 2000 (a Lyapunov function of the energy
-error and of the actuated coordinates' errors, made non-increasing through the collocated
-linearization), written for the DIPC's two actuated coordinates (cart and link 1) with the
-passive link 2 driven through its coupling. The paper's related work names Zhong & Röck's
-passivity-based and Xin's energy-based designs for the DIPC; both drive the DIPC by the cart
-alone, and we follow the Pendubot design, whose actuation (a torque on link 1) ours has.
+The design is the two-level energy control of the literature for a pendulum on an actuated
+base: Spong's collocated partial feedback linearization ("The swing up control problem for
+the Acrobot", IEEE Control Systems 15(1), 1995) makes the actuated coordinates (cart, link 1)
+follow commanded accelerations, link 1 is held at upright by a PD on its acceleration, and the
+passive link 2 — a pendulum whose pivot (joint 2) the actuated coordinates move — is pumped by
+Åström & Furuta's energy law ("Swinging up a pendulum by energy control", Automatica 36(2),
+2000): the pivot's acceleration is a saturated feedback of link 2's energy error.
 
-The law. Actuated coordinates q_a = (x, θ1), errors q̃ = (x, θ1 − π/2) (θ1 not wrapped: the
-Lyapunov function stays smooth), E the total energy (the plant's ``energy`` kernel), E_up its
-value upright at rest, Ẽ = E − E_up. The plant's inverse dynamics (:func:`dipc._physics.
-actuated_inputs_trig`: the passive row eliminated) is affine in the commanded accelerations
-v = (ẍ, θ̈1): w = M̄(q)·v + h(q, q̇), w the generalized forces on the actuated coordinates
-(u1 − b0·ẋ, u2), M̄ ≻ 0 the Schur complement of the inertia matrix. M̄ and h are read off the
-plant's inverse dynamics at v = 0 and at the two unit vectors (never re-derived). The energy
-changes only by the power of w: dE/dt = wᵀ·q̇_a. With
+Link 2's energy. φ = θ1 + θ2 the absolute angle of link 2, ω = θ̇1 + θ̇2 its rate. Its energy in
+the frame of its pivot, E2 = ½·(I2 + m2·d2²)·ω² + m2·g·d2·sin φ, is the plant's total energy
+(its ``energy`` kernel) of the state with the cart and link 1 at rest, link 1 upright and link 2
+at (φ, ω), less that of the upright at rest: Ẽ2 = E(0, 0, π/2, 0, φ − π/2, ω) − E_up (0 on
+link 2's homoclinic orbit; the controller asks the plant, it derives no energy). In the pivot's
+frame the pivot's acceleration a_p is a fictitious force −m2·a_p at link 2's centre of mass,
+so dE2/dt = m2·d2·ω·(sin φ·a_px − cos φ·a_py) (no torque acts at joint 2). With the pivot at
+(x + l1·cos θ1, l1·sin θ1), this is
 
-    V = ½·ke·Ẽ² + ½·q̇_aᵀ·Kd·q̇_a + ½·q̃ᵀ·Kp·q̃,   Kd = diag(kd_x, kd_th1), Kp = diag(kp_x, kp_th1)
+    dE2/dt = m2·d2·ω·(sin φ·ẍ − l1·cos θ2·θ̈1 − l1·sin θ2·θ̇1²).
 
-    dV/dt = q̇_aᵀ·(ke·Ẽ·w + Kd·v + Kp·q̃)
+The law. Commanded accelerations v = (ẍ, θ̈1):
 
-and the choice  ke·Ẽ·w + Kd·v + Kp·q̃ = −Kv·q̇_a  (Kv = diag(kv_x, kv_th1) ≥ 0), i.e.
+    θ̈1 = −kp_th1·(θ1 − π/2) − kd_th1·θ̇1                      (link 1 regulated, θ1 not wrapped)
+    ẍ  = sat_{a_max}(−ke·Ẽ2·ω·sin φ) − kp_x·x − kd_x·ẋ          (pump link 2; bring the cart back)
 
-    (ke·Ẽ·M̄ + Kd)·v = −ke·Ẽ·h − Kp·q̃ − Kv·q̇_a,        u = M̄·v + h + (b0·ẋ, 0),
+and u from the plant's inverse dynamics (:func:`dipc._physics.actuated_inputs_trig`: the
+passive row eliminated, so ẍ and θ̈1 are exactly the commanded ones). With link 1 at rest at
+upright (where the PD keeps it: θ̈1 = 0 there) and no cart terms (kp_x = kd_x = 0),
 
-gives dV/dt = −q̇_aᵀ·Kv·q̇_a ≤ 0. V bounded and non-increasing; by LaSalle the motion tends to
-where q̇_a ≡ 0, and (away from the equilibria of link 2) there Ẽ = 0 and q̃ = 0: cart at 0, link
-1 upright at rest, link 2 on the homoclinic orbit of its upright — the catch takes it there.
+    d(½·Ẽ2²)/dt = −m2·d2·|Ẽ2·ω·sin φ|·|sat(ke·Ẽ2·ω·sin φ)| ≤ 0:
 
-Singularity: ke·Ẽ·M̄ + Kd is positive definite for Ẽ ≥ 0; for Ẽ < 0 it is so whenever
-Kd ≻ ke·ΔE·M̄(q) for all q, ΔE = E_up − E_min = 2·E_up (E_min: both links hanging at rest, the
-least energy there is). The settings are refused unless that holds on a grid of (θ1, θ2), with
-the margin ``kd_margin``: the rule that fixes Kd (:func:`kd_floor`).
+the energy error of link 2 never grows, and falls whenever link 2 moves off its vertical — the
+Lyapunov property the tests check. The cart terms and link 1's transient (from a start away
+from upright) perturb it, the price of the cart's regulation (Åström & Furuta's remark on the
+cart's position). A state with link 1 upright at rest and link 2 hanging straight at rest is
+an equilibrium of the law (ω = 0): no start of the benchmark is one.
 
 Modes: ``pump`` (this law), then the Switch's ``balance`` (the LQR, as the paper's supervisor
 catches: V_LQR = eᵀPe ≤ ``catch_level``, back to pumping above ``lost_level``).
-Memory (:data:`MEMORY`): the mode code and the last Lyapunov value V.
+Memory (:data:`MEMORY`): the mode code and the last ½·Ẽ2².
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._jit import njit
-from .._physics import B0, FAST, actuated_inputs_trig, trig
+from .._physics import B0, FAST, actuated_inputs_trig, sincos, trig
 from ..core.controller import CompiledController
 from ..core.layout import Layout
 from ..core.settings import setting
@@ -58,13 +60,13 @@ from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
 
 #: the gains, in their order in the configuration
-GAINS = ("ke", "kp_x", "kd_x", "kv_x", "kp_th1", "kd_th1", "kv_th1")
+GAINS = ("ke", "a_max", "kp_x", "kd_x", "kp_th1", "kd_th1")
 #: the packed configuration
 LAYOUT = Layout(("params", len(PARAM_FIELDS)), ("gains", len(GAINS)), ("e_up", 1))
 _P0, _P1 = LAYOUT.span("params")
 _G0, _G1 = LAYOUT.span("gains")
 _E0 = LAYOUT.offset("e_up")
-#: the memory: the mode code (0 = pump) and the last Lyapunov value
+#: the memory: the mode code (0 = pump) and the last ½·Ẽ2²
 MEMORY = Layout(("mode", 1), ("lyapunov", 1))
 M_MODE = MEMORY.offset("mode")
 M_LYAP = MEMORY.offset("lyapunov")
@@ -93,35 +95,32 @@ def pfl(p, y, xdd, th1dd):
 
 
 @njit(**FAST)
+def link2_energy_error(p, e_up, y):
+    """Ẽ2: link 2's energy in its pivot's frame less its upright value (module docstring), from
+    the plant's energy of link 2's absolute angle and rate with the cart and link 1 at rest."""
+    phi, w = y[2] + y[4], y[3] + y[5]
+    kin, pot = plant_kernels.energy(p, (0.0, 0.0, HALF_PI, 0.0, phi - HALF_PI, w))
+    return kin + pot - e_up[0]
+
+
+@njit(**FAST)
 def law(p, g, e_up, y):
-    """(u1, u2, v1, v2, Ẽ, V) of the law (module docstring) at the measurement y."""
+    """(u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) of the law (module docstring) at the measurement y."""
     x, xd, th1, th1d, th2, th2d = y
-    ke, kpx, kdx, kvx, kp1, kd1, kv1 = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
-    kin, pot = plant_kernels.energy(p, y)
-    et = kin + pot - e_up[0]
-    tr = trig(th1, th2)
-    # w = M̄·v + h from the plant's inverse dynamics at v = 0 and the unit vectors
-    h1, h2, _ = actuated_inputs_trig(p, tr, th1d, th2d, 0.0, 0.0)
-    a1, a2, _ = actuated_inputs_trig(p, tr, th1d, th2d, 1.0, 0.0)
-    b1, b2, _ = actuated_inputs_trig(p, tr, th1d, th2d, 0.0, 1.0)
-    m11, m21, m12, m22 = a1 - h1, a2 - h2, b1 - h1, b2 - h2
-    e1 = th1 - HALF_PI
-    c = ke * et
-    q11, q12, q21, q22 = c * m11 + kdx, c * m12, c * m21, c * m22 + kd1
-    r1 = -c * h1 - kpx * x - kvx * xd
-    r2 = -c * h2 - kp1 * e1 - kv1 * th1d
-    det = q11 * q22 - q12 * q21
-    v1 = (q22 * r1 - q12 * r2) / det
-    v2 = (q11 * r2 - q21 * r1) / det
-    u1 = h1 + m11 * v1 + m12 * v2 + p[B0] * xd
-    u2 = h2 + m21 * v1 + m22 * v2
-    lyap = 0.5 * (ke * et * et + kdx * xd * xd + kd1 * th1d * th1d + kpx * x * x + kp1 * e1 * e1)
-    return u1, u2, v1, v2, et, lyap
+    ke, a_max, kpx, kdx, kp1, kd1 = g[0], g[1], g[2], g[3], g[4], g[5]
+    et = link2_energy_error(p, e_up, y)
+    s_phi = sincos(th1 + th2)[0]
+    pump = -ke * et * (th1d + th2d) * s_phi
+    pump = min(a_max, max(-a_max, pump))
+    v1 = pump - kpx * x - kdx * xd
+    v2 = -kp1 * (th1 - HALF_PI) - kd1 * th1d
+    u1, u2 = pfl(p, y, v1, v2)
+    return u1, u2, v1, v2, et, 0.5 * et * et
 
 
 @njit(**FAST)
 def step(t, y, mem, p, g, e_up):
-    """One sample of the pump: the law's inputs; the Lyapunov value kept in memory."""
+    """One sample of the pump: the law's inputs; ½·Ẽ2² kept in memory."""
     u1, u2, _, _, _, lyap = law(p, g, e_up, y)
     mem[M_MODE] = PUMP
     mem[M_LYAP] = lyap
@@ -132,76 +131,39 @@ def step(t, y, mem, p, g, e_up):
 
 @dataclass(frozen=True)
 class EnergySettings:
-    """The settings of the registry's ``energy``: the gains of V (module docstring), the
-    singularity margin, and the catch's levels (the paper's supervisor's defaults).
+    """The settings of the registry's ``energy``: the pump's gain and saturation, the PD gains
+    of the cart and of link 1 (on their accelerations), and the catch's levels.
 
-    The defaults are the pick of the grid of ``benchmarks/energy_gains.py`` (ke = 1; kp_th1 in
-    {0.01, 0.1, 1, 10, 100}, kv_th1 in {0.1, 1, 10}, kp_x and kv_x in {1, 10}, kd_margin in
-    {1.5, 2}) by its rule: the most of the paper's start and the hanging start balanced in the
-    ideal box in 10 s, then the shortest mean catch time (docs/comparison.md)."""
+    The defaults are the pick of the seeded search of ``benchmarks/energy_gains.py`` (its own
+    random starts, not the benchmark's; docs/comparison.md)."""
 
-    ke: float = setting(1.0, "1/J", "weight of the energy error ½·ke·Ẽ² in V")
-    kp_x: float = setting(10.0, "J/m²", "cart position gain (kp_x·x in the law)")
-    kd_x: float = setting(0.0, "J·s²/m²", "cart velocity weight in V (0: the floor kd_margin·ke·ΔE·M̄)")
-    kv_x: float = setting(10.0, "J·s/m²", "cart damping (dV/dt = −kv_x·ẋ² − kv_th1·θ̇1²)")
-    kp_th1: float = setting(100.0, "J/rad²", "link-1 position gain (to upright)")
-    kd_th1: float = setting(0.0, "J·s²/rad²", "link-1 velocity weight in V (0: the floor)")
-    kv_th1: float = setting(10.0, "J·s/rad²", "link-1 damping")
-    kd_margin: float = setting(2.0, "", "Kd = kd_margin·(floor ke·ΔE·max M̄) where kd = 0 (> 1; checked)")
+    ke: float = setting(20.0, "m/(s·J·rad)", "pump gain: ẍ_pump = sat(−ke·Ẽ2·ω·sin φ)")
+    a_max: float = setting(20.0, "m/s²", "saturation of the pump's cart acceleration")
+    kp_x: float = setting(8.0, "1/s²", "cart position gain (on ẍ)")
+    kd_x: float = setting(6.0, "1/s", "cart velocity gain (on ẍ)")
+    kp_th1: float = setting(400.0, "1/s²", "link-1 position gain to upright (on θ̈1)")
+    kd_th1: float = setting(40.0, "1/s", "link-1 velocity gain (on θ̈1)")
     catch_level: float = setting(1.0, "", "the LQR catches at V_LQR = eᵀPe ≤ catch_level")
     lost_level: float = setting(20.0, "", "back to pumping when V_LQR > lost_level")
 
     def __post_init__(self) -> None:
-        for name in ("ke", "kp_x", "kp_th1", "catch_level"):
+        for name in ("ke", "a_max", "kp_th1", "kd_th1", "catch_level"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise field_error(ConfigError, name, v, "a finite number > 0")
-        for name in ("kd_x", "kd_th1", "kv_x", "kv_th1"):
+        for name in ("kp_x", "kd_x"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise field_error(ConfigError, name, v, "a finite number ≥ 0")
-        if not (math.isfinite(self.kd_margin) and self.kd_margin > 1.0):
-            raise field_error(ConfigError, "kd_margin", self.kd_margin, "a finite number > 1")
         if not (math.isfinite(self.lost_level) and self.lost_level > self.catch_level):
             raise field_error(ConfigError, "lost_level", self.lost_level,
                               f"a finite number > catch_level = {self.catch_level}")
 
 
-def reduced_inertia(p, th1, th2):
-    """M̄(θ1, θ2) (2×2) from the plant's inverse dynamics (at rest: it does not depend on q̇)."""
-    y = (0.0, 0.0, th1, 0.0, th2, 0.0)
-    h = np.array(pfl(p, y, 0.0, 0.0))
-    return np.column_stack([np.array(pfl(p, y, 1.0, 0.0)) - h, np.array(pfl(p, y, 0.0, 1.0)) - h])
-
-
-@functools.lru_cache(maxsize=64)
-def _inertia_grid(p: tuple, n: int = 72) -> np.ndarray:
-    """M̄ on an n×n grid of (θ1, θ2) over a full turn of each, as an (n·n, 2, 2) array (made
-    once per model: every controller built for the same parameters shares it)."""
-    grid = np.linspace(-math.pi, math.pi, n, endpoint=False)
-    pa = np.array(p)
-    return np.array([reduced_inertia(pa, a, b) for a in grid for b in grid])
-
-
-def kd_floor(p, delta_e: float, ke: float) -> tuple[float, float]:
-    """(kd_x, kd_th1) = ke·ΔE·(max M̄_xx, max M̄_11) over the grid of :func:`_inertia_grid`:
-    with a margin > 2 on both, Kd − ke·ΔE·M̄ ≻ 0 there (M̄ ≻ 0 bounds its off-diagonal entry);
-    smaller margins are checked by :func:`worst_definiteness`."""
-    m = _inertia_grid(tuple(float(v) for v in p))
-    return float(ke * delta_e * m[:, 0, 0].max()), float(ke * delta_e * m[:, 1, 1].max())
-
-
-def worst_definiteness(p, kd, scale: float) -> float:
-    """min over the grid of λ_min(Kd − scale·M̄) (> 0: the law is never singular there)."""
-    m = _inertia_grid(tuple(float(v) for v in p))
-    sym = 0.5 * (m + np.transpose(m, (0, 2, 1)))
-    return float(np.linalg.eigvalsh(np.diag(kd)[None, :, :] - scale * sym)[:, 0].min())
-
-
 class EnergySwing:
     """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch.
 
-    ``gains`` the resolved (ke, kp_x, kd_x, kv_x, kp_th1, kd_th1, kv_th1); ``e_up`` E_up [J].
+    ``gains`` the (ke, a_max, kp_x, kd_x, kp_th1, kd_th1); ``e_up`` E_up [J].
     """
 
     mode_names = ("pump",)
@@ -213,17 +175,8 @@ class EnergySwing:
         self.params = plant.params if params is None else params
         p = np.asarray(self.params.as_array(), dtype=float)
         self.e_up = float(sum(plant.energy(plant.state.target, self.params)))
-        e_min = float(sum(plant.energy((0.0, 0.0, -HALF_PI, 0.0, 0.0, 0.0), self.params)))
-        self.delta_e = self.e_up - e_min
-        fx, f1 = kd_floor(p, self.delta_e, s.ke)
-        kd_x = s.kd_x if s.kd_x > 0 else s.kd_margin * fx
-        kd_1 = s.kd_th1 if s.kd_th1 > 0 else s.kd_margin * f1
-        if worst_definiteness(p, (kd_x, kd_1), s.ke * self.delta_e) <= 0.0:
-            raise field_error(ConfigError, "kd_x/kd_th1", (kd_x, kd_1),
-                              f"large enough that Kd − ke·ΔE·M̄(q) ≻ 0 for all q (floor "
-                              f"{fx:.4g}, {f1:.4g} times a margin > 2; 0 takes kd_margin·floor)")
         self.settings_ = s
-        self.gains = (s.ke, s.kp_x, kd_x, s.kv_x, s.kp_th1, kd_1, s.kv_th1)
+        self.gains = tuple(float(getattr(s, k)) for k in GAINS)
         self.config = np.concatenate([p, self.gains, [self.e_up]])
         self.memory = np.zeros(MEMORY.size)
         self._ctx = prepare(self.config)
@@ -237,7 +190,7 @@ class EnergySwing:
         return step(float(t), y, self.memory, *self._ctx)
 
     def law(self, measured):
-        """(u1, u2, v1, v2, Ẽ, V) at a state (the quantities the docstring names)."""
+        """(u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the docstring names)."""
         return law(*self._ctx, tuple(float(v) for v in measured))
 
     def settings(self) -> dict:
