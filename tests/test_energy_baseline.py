@@ -8,6 +8,7 @@ link 2's energy is written here from the parameters, not read from the controlle
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -200,3 +201,32 @@ def test_python_and_compiled_engines_agree():
     assert [e.data["mode"] for e in a.mode_switches()] == ["pump", "balance"]
     assert [(e.time, e.data["mode"]) for e in a.mode_switches()] == \
         [(e.time, e.data["mode"]) for e in b.mode_switches()]
+
+
+def test_the_gain_search_never_sees_the_benchmarks_starts():
+    """benchmarks/energy_gains.py searches on starts of its own: at rest with the cart at 0 and
+    θ1, θ2 within the ideal box's ranges, like the benchmark's random starts, but none of the
+    benchmark's 18 (nor the paper's or the hanging start); and the defaults are one of its
+    grid's combinations (the pick it prints)."""
+    import importlib.util
+    from pathlib import Path
+
+    from dipc import benchmark as B
+    from dipc.boxes import load
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "energy_gains.py"
+    spec = importlib.util.spec_from_file_location("energy_gains", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    box = load("ideal")
+    mine = mod.search_starts()
+    _, theirs, _ = B.start_set(box, B.N_RANDOM, B.SEED)
+    assert mine.shape == (mod.N_STARTS, 6) and len(theirs) == 18
+    assert np.all(mine[:, [0, 1, 3, 5]] == 0.0)
+    assert np.all((box.random_th1[0] <= mine[:, 2]) & (mine[:, 2] <= box.random_th1[1]))
+    assert np.all((box.random_th2[0] <= mine[:, 4]) & (mine[:, 4] <= box.random_th2[1]))
+    gap = np.abs(mine[:, None, :] - theirs[None, :, :]).max(axis=2)
+    assert gap.min() > 1e-3
+    s = EnergySettings()
+    picks = [mod.settings_of(c) for c in itertools.product(*mod.GRID.values())]
+    assert {k: getattr(s, k) for k in picks[0]} in picks
