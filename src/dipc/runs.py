@@ -15,6 +15,7 @@ per state entry and the measurement delay.
 
 from __future__ import annotations
 
+import importlib
 import math
 import numbers
 from dataclasses import dataclass
@@ -28,7 +29,9 @@ from .core.registry import controller_settings
 from .core.registry import plant as registered_plant
 from .core.settings import build, filled
 from .errors import ConfigError, DipcError, StateError, field_error
-from .sim import MAX_STEP, check_run_size, draw_noise_std
+from .sim import MAX_STEP, check_duration, check_run_size, draw_noise_std
+
+importlib.import_module(__package__ + ".controllers")   # the registry's built-in controllers
 
 
 def _auto_substeps(control_rate: float) -> int:
@@ -306,9 +309,21 @@ SIM_KEYS = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay", "
             "rig")
 
 
+class _All:
+    """One value for every run of a batch (a setting given once), indexed like a list."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = value
+
+    def __getitem__(self, i):
+        return self.value
+
+
 def _rows(name, value, runs, width):
-    """A value for every run: a scalar or a ``width``-vector for all, or a list / (runs,
-    width) array of one per run."""
+    """A value for every run: a scalar or a ``width``-vector for all (an :class:`_All`), or a
+    list / (runs, width) array of one per run."""
     if width is None:
         if isinstance(value, list):
             if len(value) != runs:
@@ -318,15 +333,15 @@ def _rows(name, value, runs, width):
             if value.shape[0] != runs:
                 raise field_error(ConfigError, name, f"{value.shape[0]} values", f"one value or {runs} (one per run)")
             return value.tolist()
-        return [value] * runs
+        return _All(value)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise field_error(ConfigError, name, value, "numbers") from None
     if arr.ndim == 0:
-        return [(float(arr),) * width] * runs
+        return _All((float(arr),) * width)
     if arr.shape == (width,):
-        return [tuple(arr.tolist())] * runs
+        return _All(tuple(arr.tolist()))
     if arr.shape == (runs, width):
         return [tuple(r) for r in arr.tolist()]
     if width == 1 and arr.shape == (runs,):   # one number per run of a one-entry vector
@@ -345,23 +360,32 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
     input), ``rail`` [m], ``joint_limits`` ({"joint1": (lo, hi)} [rad]), ``noise_std`` (one per
     state entry), ``delay`` [samples],
     ``rig`` (a :class:`dipc.rig.Rig`: sensors, estimator, actuators, friction, model error),
-    ``plant_<field>`` (the simulated plant differs from the model ``params``), and the
+    ``plant_<field>`` (the simulated plant differs from the model ``params``), ``plant_params``
+    (the simulated plants themselves: one, or one per run), and the
     controller's own settings (those its registration declares, e.g. ``q``, ``r`` for ``lqr``).
     Each may be one value for all runs or one per run (a list, or a (runs, k) array for a
     vector); ``params`` may be one parameter set or a list, one per run. A controller is built
-    once per distinct (model, settings, rate). Returns ``success``, ``t_catch``,
+    once per distinct (model, settings, rate). The random numbers come from ``seed`` in the
+    order :func:`run_prepared` documents. Returns ``success``, ``t_catch``,
     ``stop_reason``, ``t_end``, ``final_state``, ``max_abs_u`` (runs × inputs),
-    ``max_abs_state``, ``energy_spent`` and the controller's metrics.
+    ``max_abs_state``, ``max_abs_state_before_catch``, ``energy_spent`` and the controller's
+    metrics (empty arrays of these keys for no runs).
     """
-    try:
-        batch = prepare_many(initial_states, duration, plant=plant, controller=controller,
-                             params=params, **settings)
-    except RunError as exc:
-        raise ConfigError(f"{exc}{f' (run {exc.run})' if exc.runs > 1 else ''}") from None
+    batch = prepare_batch(initial_states, duration, pushes, plant=plant, controller=controller,
+                          params=params, **settings)
+    return run_prepared(batch, seed=seed, trajectories=trajectories, threads=threads)
+
+
+def prepare_batch(initial_states, duration, pushes=None, **kw) -> dict:
+    """:func:`prepare_many` with the pushes, a bad value of one run named with its index."""
     from .sim import push_rows
 
+    try:
+        batch = prepare_many(initial_states, duration, **kw)
+    except RunError as exc:
+        raise ConfigError(f"{exc}{f' (run {exc.run})' if exc.runs > 1 else ''}") from None
     batch["pushes"] = push_rows(pushes, batch["x0"].shape[0], batch["plant"].n_state, batch["dt"])
-    return run_prepared(batch, seed=seed, trajectories=trajectories, threads=threads)
+    return batch
 
 
 class RunError(ConfigError):
@@ -372,15 +396,26 @@ class RunError(ConfigError):
         self.run, self.runs = run, runs
 
 
-def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
-                 params=None, **settings) -> dict:
-    """Everything :func:`simulate_many_plant` builds before it runs: every setting checked and
-    every controller built (one per distinct model, settings and rate). A bad value of one run
-    raises :class:`RunError` naming it. What studies call to check a plan before it starts."""
-    from .core.settings import describe
+#: the simulator settings of a batch and their defaults (RunSettings fields)
+_SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
+                 "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
 
+
+def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
+                 params=None, plant_params=None, **settings) -> dict:
+    """Everything :func:`simulate_many_plant` builds before it runs: every setting checked and
+    every controller built (one per distinct model, settings and rate). Runs that share every
+    value are checked and built once. A bad value of one run raises :class:`RunError` naming
+    it. What studies call to check a plan before it starts."""
     pl = resolve_plant(plant)
-    nst, nin = pl.n_state, pl.n_input
+    x0 = _starts(pl, initial_states)
+    check_duration(duration)
+    cols = _columns(pl, controller, params, plant_params, dict(settings), x0.shape[0])
+    return _assemble(pl, controller, cols, x0, duration)
+
+
+def _starts(pl, initial_states) -> np.ndarray:
+    nst = pl.n_state
     try:
         x0 = np.asarray(initial_states, dtype=np.float64)
     except (TypeError, ValueError):
@@ -388,140 +423,292 @@ def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", control
                           f"an (n, {nst}) array of numbers") from None
     if x0.ndim == 1 and x0.shape == (nst,):
         x0 = x0[None, :]
+    if x0.size == 0 and x0.ndim <= 2:
+        x0 = x0.reshape(0, nst)   # no runs: a batch of empty results
     if x0.ndim != 2 or x0.shape[1] != nst or not np.all(np.isfinite(x0)):
         raise field_error(StateError, "initial_states", f"shape {x0.shape}",
                           f"a finite (n, {nst}) array of {pl.name} states {pl.state.symbols}")
-    if not (isinstance(duration, (int, float)) and not isinstance(duration, bool)
-            and math.isfinite(duration) and duration > 0):
-        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
-    runs = x0.shape[0]
-    sim = {k: settings.pop(k) for k in list(settings) if k in SIM_KEYS}
-    plant_changes = {k[6:]: settings.pop(k) for k in list(settings) if k.startswith("plant_")}
-    for k in plant_changes:
+    return x0
+
+
+def _columns(pl, controller, params, plant_params, settings: dict, runs: int) -> dict:
+    """Every per-run value of a batch as a column (a list, or an :class:`_All`)."""
+    widths = {"u_max": pl.n_input, "noise_std": pl.n_state}
+    sim = {k: _rows(k, settings.pop(k, d), runs, widths.get(k)) for k, d in _SIM_DEFAULTS.items()}
+    changes = {k[6:]: settings.pop(k) for k in list(settings) if k.startswith("plant_")}
+    for k in changes:
         if k not in pl.param_fields:
-            raise field_error(ConfigError, "plant_" + k, plant_changes[k],
+            raise field_error(ConfigError, "plant_" + k, changes[k],
                               "plant_<field> with a field of the " + pl.name + ": "
                               + ", ".join(pl.param_fields))
-    rates = _rows("control_rate", sim.get("control_rate", 1000.0), runs, None)
-    subs = _rows("substeps", sim.get("substeps"), runs, None)
-    umax = _rows("u_max", sim.get("u_max", np.inf), runs, nin)
-    noise = _rows("noise_std", sim.get("noise_std", 0.0), runs, nst)
-    rails = _rows("rail", sim.get("rail", math.inf), runs, None)
-    delays = _rows("delay", sim.get("delay", 0), runs, None)
-    joints = _rows("joint_limits", sim.get("joint_limits", ()), runs, None)
-    rigs = _rows("rig", sim.get("rig"), runs, None)
-    models = params if isinstance(params, list) else [pl.params if params is None else params] * runs
-    if len(models) != runs:
-        raise field_error(ConfigError, "params", f"{len(models)} parameter sets", f"one or {runs}")
-    # the controller's settings, per run (vectors by their declared width)
     if isinstance(controller, str):
+        from .core.settings import describe
+
         cls = controller_settings(controller)
-        widths = {s.name: (len(s.components) if s.is_vector else None)
-                  for s in (describe(cls, pl) if cls is not None else [])}
-        ctrl_rows = {k: _rows(k, v, runs, widths.get(k)) for k, v in settings.items()}
+        cw = {s.name: (len(s.components) if s.is_vector else None)
+              for s in (describe(cls, pl) if cls is not None else [])}
+        ctrl = {k: _rows(k, v, runs, cw.get(k)) for k, v in settings.items()}
     elif settings:
         k = sorted(settings)[0]
         raise field_error(ConfigError, k, settings[k], "a setting of a controller given by name "
                           "(this one is an object)")
     else:
-        ctrl_rows = {}
-    rs_rows, built, kernels_of, keys = [], {}, {}, []
+        ctrl = {}
+    cols = {"sim": sim, "ctrl": ctrl,
+            "plant": {k: _rows("plant_" + k, v, runs, None) for k, v in changes.items()},
+            "model": _param_column(pl, "params", params, runs, pl.params),
+            "simulated": _param_column(pl, "plant_params", plant_params, runs, None)}
+    if runs == 0:   # no run: the controller of the values given once (for its metric names)
+        cols["sim"] = {k: c if isinstance(c, _All) else _rows(k, _SIM_DEFAULTS[k], 0, widths.get(k))
+                       for k, c in sim.items()}
+        for part in ("ctrl", "plant"):
+            cols[part] = {k: c for k, c in cols[part].items() if isinstance(c, _All)}
+        for part, default in (("model", pl.params), ("simulated", None)):
+            cols[part] = cols[part] if isinstance(cols[part], _All) else _All(default)
+    return cols
+
+
+def _param_column(pl, name, value, runs, default):
+    """One parameter set of the plant for all runs, or a list of one per run."""
+    kind = type(pl.params)
+    if value is None:
+        return _All(default)
+    if isinstance(value, (list, tuple)):
+        if len(value) != runs:
+            raise field_error(ConfigError, name, f"{len(value)} parameter sets", f"one or {runs}")
+        bad = [v for v in value if not isinstance(v, kind)][:1]
+        if bad:
+            raise field_error(ConfigError, name, type(bad[0]).__name__,
+                              f"a {kind.__name__} of the {pl.name} (or one per run)")
+        return list(value)
+    if not isinstance(value, kind):
+        raise field_error(ConfigError, name, type(value).__name__,
+                          f"a {kind.__name__} of the {pl.name} (or one per run)")
+    return _All(value)
+
+
+def _hashable(v):
+    if isinstance(v, dict):
+        return tuple(sorted((k, _hashable(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return tuple(_hashable(x) for x in v)
+    if isinstance(v, np.ndarray):
+        return tuple(v.ravel().tolist())
+    return v
+
+
+def _groups(cols: dict, runs: int) -> list:
+    """(first run, its rows) of each set of runs that share every value, in the order of their
+    first runs (rows: ``slice(None)`` when all runs are alike, else an index array)."""
+    flat = [*cols["sim"].values(), *cols["ctrl"].values(), *cols["plant"].values(),
+            cols["model"], cols["simulated"]]
+    varying = [c for c in flat if not isinstance(c, _All)]
+    if not varying:
+        return [(0, slice(None))]
+    groups: dict = {}
     for i in range(runs):
+        sig = tuple(_hashable(c[i]) for c in varying)
         try:
-            rs = RunSettings(control_rate=rates[i], substeps=subs[i], u_max=umax[i], rail=rails[i],
-                             noise_std=noise[i], delay=delays[i],
-                             joint_limits=joints[i], rig=rigs[i]).for_plant(pl)
+            groups.setdefault(sig, []).append(i)
+        except TypeError:            # a value that does not hash: a run alone
+            groups[("run", i)] = [i]
+    return [(idx[0], np.array(idx)) for idx in groups.values()]
+
+
+def _group(pl, controller, cols, i, runs, duration, built):
+    """(settings, run length, kernels, model, simulated plant's row, plant_<field> values) of
+    the runs like run ``i``."""
+    try:
+        rs = RunSettings(**{k: c[i] for k, c in cols["sim"].items()}).for_plant(pl)
+    except DipcError as exc:
+        raise RunError(str(exc), i, runs) from None
+    n = check_run_size(duration, _SizeView(rs), recorded=False)  # before a design at its rate
+    model, simulated = cols["model"][i], cols["simulated"][i]
+    cset = {k: c[i] for k, c in cols["ctrl"].items()}
+    key = (id(model), rs.control_rate, _hashable(cset))
+    if key not in built:
+        try:
+            ctrl = _as_controller(pl, controller, cset, model, rs.control_rate)
         except DipcError as exc:
             raise RunError(str(exc), i, runs) from None
-        rs_rows.append(rs)
-        cset = {k: v[i] for k, v in ctrl_rows.items()}
-        key = (id(models[i]), rs.control_rate,
-               tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in cset.items())))
-        if key not in built:
-            try:
-                ctrl = _as_controller(pl, controller, cset, models[i], rs.control_rate)
-            except DipcError as exc:
-                raise RunError(str(exc), i, runs) from None
-            built[key] = ctrl
-            kernels_of[key] = _kernels_of(ctrl, controller)
-        keys.append(key)
-    first = kernels_of[keys[0]]
-    for key in keys:
-        k = kernels_of[key]
+        built[key] = _kernels_of(ctrl, controller)
+    if rs.rig is not None and rs.rig.model_error > 0 and simulated is not None and simulated != model:
+        raise RunError(f"rig.model_error = {rs.rig.model_error!r}: must be 0 when the simulated "
+                       "plant is given (the error is drawn about the model; plant_<field> values "
+                       "are kept)", i, runs)
+    fixed = {k: c[i] for k, c in cols["plant"].items()}
+    base = model if simulated is None else simulated
+    try:
+        row = (base.replace(**fixed) if fixed else base).as_array()
+    except DipcError as exc:
+        raise RunError("plant_" + str(exc), i, runs) from None
+    return rs, n, built[key], model, row, fixed
+
+
+def _assemble(pl, controller, cols, x0, duration) -> dict:
+    """The batch's arrays, one row per run, filled once per group of alike runs."""
+    runs, n, m = x0.shape[0], pl.n_state, pl.n_input
+    built: dict = {}
+    groups = [(idx, _group(pl, controller, cols, i, runs, duration, built))
+              for i, idx in _groups(cols, runs)]
+    first = groups[0][1][2]
+    for _, g in groups:
+        k = g[2]
         if k.step is not first.step or k.config.shape != first.config.shape \
                 or k.memory.shape != first.memory.shape:
             raise field_error(ConfigError, "controller settings", "per-run values that change the "
                               "controller's kernels", "values that keep one compiled form for the batch")
-    configs = np.stack([kernels_of[key].config for key in keys])
-    p_rows = np.empty((runs, len(pl.param_fields)))
-    cols = {k: _rows("plant_" + k, v, runs, None) for k, v in plant_changes.items()}
-    for i in range(runs):
-        ch = {k: float(v[i]) for k, v in cols.items()}
-        try:
-            p_rows[i] = models[i].replace(**ch).as_array() if ch else models[i].as_array()
-        except DipcError as exc:
-            raise RunError("plant_" + str(exc), i, runs) from None
-    n_steps = np.empty(runs, dtype=np.int64)
-    for i, rs in enumerate(rs_rows):
-        n_steps[i] = check_run_size(duration, _SizeView(rs))
-    boxes = [rs.box(pl) for rs in rs_rows]
-    lo = np.stack([b[0] for b in boxes])
-    hi = np.stack([b[1] for b in boxes])
-    why = boxes[0][2]   # which limit each entry is: the same for every run of one plant
-    return {"plant": pl, "kernels": first, "configs": configs, "params": p_rows, "x0": x0,
-            "n_steps": n_steps, "dt": np.array([rs.dt for rs in rs_rows]),
-            "substeps": np.array([rs.substeps for rs in rs_rows], dtype=np.int64),
-            "u_max": np.stack([rs.u_max_array(pl) for rs in rs_rows]), "lo": lo, "hi": hi,
-            "why": why, "noise": np.stack([rs.noise_array(pl) for rs in rs_rows]),
-            "delay": np.array([rs.delay for rs in rs_rows], dtype=np.int64),
-            "rig": _rig_rows(pl, rs_rows, models, [{k: float(v[i]) for k, v in cols.items()}
-                                                   for i in range(runs)])}
+    rigged = any(g[0].rig is not None for _, g in groups)
+    check_batch_memory(pl, runs, max(g[1] for _, g in groups),
+                       per_run_bytes(pl, first.config.shape[0], len(first.metrics)), duration,
+                       noisy=any(g[0].noise_std is not None for _, g in groups))
+    p = len(pl.param_fields)
+    b = {"plant": pl, "kernels": first, "x0": x0, "why": np.zeros(n, dtype=np.int64),
+         "configs": np.empty((runs, first.config.shape[0])), "params": np.empty((runs, p)),
+         "model_rows": np.empty((runs, p)), "n_steps": np.empty(runs, dtype=np.int64),
+         "dt": np.empty(runs), "substeps": np.empty(runs, dtype=np.int64),
+         "u_max": np.empty((runs, m)), "lo": np.empty((runs, n)), "hi": np.empty((runs, n)),
+         "noise": np.empty((runs, n)), "delay": np.empty(runs, dtype=np.int64)}
+    for idx, (rs, steps, k, model, row, _) in groups:
+        b["configs"][idx], b["params"][idx], b["model_rows"][idx] = k.config, row, model.as_array()
+        b["n_steps"][idx], b["dt"][idx], b["substeps"][idx] = steps, rs.dt, rs.substeps
+        b["u_max"][idx], b["noise"][idx], b["delay"][idx] = rs.u_max_array(pl), rs.noise_array(pl), rs.delay
+        b["lo"][idx], b["hi"][idx], why = rs.box(pl)
+        b["why"] = np.maximum(b["why"], why)   # an entry's limit kind: the same wherever it is set
+    b["rig"] = _rig_rows(pl, groups, runs) if rigged else None
+    return b
 
 
-def _rig_rows(plant, rs_rows, models, fixed):
-    """The rig part of a batch: None without a rig in any run; else its configuration rows,
-    the estimators' models, the actuators' noise σ and each run's model-error fraction."""
-    if all(rs.rig is None for rs in rs_rows):
-        return None
+def _rig_rows(plant, groups, runs):
+    """The rig part of a batch: its configuration rows, the actuators' noise σ, each run's
+    model-error fraction, model and plant_<field> values (Rig() for the runs without one)."""
     from .rig import Rig
 
     cache: dict = {}
-    rc = []
-    for rs in rs_rows:
-        key = (rs.rig, rs.dt, rs.substeps, rs.delay, rs.noise_std)
+    nrc = loop.no_rig(plant).shape[0]
+    out = {"config": np.empty((runs, nrc)), "input_noise": np.empty((runs, plant.n_input)),
+           "model_error": np.zeros(runs), "models": [None] * runs, "fixed": [None] * runs}
+    for idx, (rs, _, _, model, _, fixed) in groups:
+        rig = rs.rig or Rig()
+        key = (rig, rs.dt, rs.substeps, rs.delay, rs.noise_std)
         if key not in cache:
-            cache[key] = (rs.rig or Rig()).config(plant, rs.dt, rs.substeps, rs.delay,
-                                                  rs.noise_array(plant))
-        rc.append(cache[key])
-    return {"config": np.stack(rc), "model": np.stack([m.as_array() for m in models]),
-            "input_noise": np.stack([(rs.rig or Rig()).input_noise(plant) for rs in rs_rows]),
-            "model_error": np.array([0.0 if rs.rig is None else rs.rig.model_error for rs in rs_rows]),
-            "models": models, "fixed": fixed}
+            cache[key] = rig.config(plant, rs.dt, rs.substeps, rs.delay, rs.noise_array(plant))
+        out["config"][idx], out["input_noise"][idx] = cache[key], rig.input_noise(plant)
+        out["model_error"][idx] = rig.model_error
+        for r in range(runs)[idx] if isinstance(idx, slice) else idx:
+            out["models"][r], out["fixed"][r] = model, fixed
+    return out
+
+
+def per_run_bytes(plant, config_width: int, n_metrics: int) -> int:
+    """Memory of one run of a batch beside its record and noise [B]: its rows of the
+    configurations, plants, models, rig, limits and σ, and its metrics (with their copies)."""
+    n, m, p = plant.n_state, plant.n_input, len(plant.param_fields)
+    floats = (config_width + loop.no_rig(plant).shape[0] + 3 * p + 5 * n + 3 * m   # inputs
+              + 8 * n + 4 * m + 2 * n_metrics + 24)                              # outputs
+    return 8 * floats + 64   # and the stop reason's string
+
+
+def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, noisy: bool,
+                       trajectories: int | None = None, threads: int | None = None) -> None:
+    """A batch's per-run arrays (``per_run`` bytes a run), its kept trajectories (every
+    ``trajectories``-th of ``longest`` samples) and the noise of its runs in flight, within
+    ``dipc.sim.LIMITS['bytes']``; refused in one line naming what to change."""
+    import numba
+
+    from .sim import LIMITS
+
+    n, m = plant.n_state, plant.n_input
+    fixed = runs * per_run
+    kept = runs * (longest // trajectories + 2) * 8 * (2 + n + m) if trajectories else 0
+    in_flight = min(runs, threads or numba.get_num_threads())
+    noise = in_flight * (longest + 1) * 8 * (n + m) if noisy else 0
+    if fixed + kept + noise <= LIMITS["bytes"]:
+        return
+    parts = ([f"the configurations and metrics of {runs} runs (~{per_run} bytes each)"]
+             + [f"{runs} trajectories kept every {trajectories} samples"] * bool(kept)
+             + [f"the noise of {in_flight} runs in flight"] * bool(noise))
+    what = (f"{' and '.join(parts)} need ~{fixed + kept + noise:.3g} bytes, more than the limit "
+            f"of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
+    if fixed > LIMITS["bytes"]:
+        raise field_error(ConfigError, "initial_states", f"{runs} runs",
+                          f"at most {LIMITS['bytes'] // per_run} runs per call: {what}")
+    if kept:
+        raise field_error(ConfigError, "trajectories", trajectories,
+                          f"a larger k, or fewer runs or a shorter duration per call: {what}")
+    raise field_error(ConfigError, "duration", duration, f"shorter, or fewer threads: {what}")
+
+
+def check_run_arguments(seed, trajectories, threads) -> None:
+    """The seed, the trajectories' k and the thread count of a batch call."""
+    from ._threads import check_threads
+
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")
+    if trajectories is not None and (isinstance(trajectories, bool)
+                                     or not isinstance(trajectories, (int, np.integer)) or trajectories < 1):
+        raise field_error(ConfigError, "trajectories", trajectories,
+                          "None or an integer ≥ 1 (keep every k-th sample)")
+    check_threads(threads)
 
 
 def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None = None,
                  threads: int | None = None) -> dict[str, np.ndarray]:
-    """Run a batch :func:`prepare_many` built (the noise seeds drawn from ``seed``)."""
+    """Run a batch :func:`prepare_many` built.
+
+    The random numbers of a batch, all from ``seed`` (None: fresh entropy from the OS), in one
+    order whatever the face that called (docs/decisions.md, "One draw order"):
+    1. ``numpy.random.default_rng(seed).integers(0, 2**31 - 1, size=runs)``: one seed per run,
+       in run order; the loop draws that run's measurement noise and the rig's input noise
+       from it, so a run's noise does not depend on the thread that runs it;
+    2. with a rig whose ``model_error`` > 0: each such run's simulated plant
+       (:func:`dipc.rig.draw_model_error` about its model, in run order), from a generator of
+       its own, ``numpy.random.default_rng([seed, 1])``, so that a model error moves no noise
+       seed and the first k runs of a batch draw what a batch of those k runs draws.
+    """
+    check_run_arguments(seed, trajectories, threads)
     runs = batch["x0"].shape[0]
-    rng = np.random.default_rng(seed)
-    seeds = rng.integers(0, 2**31 - 1, size=runs, dtype=np.int64)
+    pl, kernels = batch["plant"], batch["kernels"]
+    check_batch_memory(pl, runs, int(batch["n_steps"].max(initial=0)),
+                       per_run_bytes(pl, batch["configs"].shape[1], len(kernels.metrics)),
+                       None, bool(np.any(batch["noise"] > 0)) or batch.get("rig") is not None,
+                       trajectories, threads)
+    if runs == 0:
+        return _no_runs(pl, kernels, trajectories)
+    seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=runs, dtype=np.int64)
     rig = batch.get("rig")
     params = batch["params"]
     rig_kw = {} if batch.get("pushes") is None else {"pushes": batch["pushes"]}
     if rig is not None:
+        rng = np.random.default_rng(None if seed is None else [seed, 1])
         params = model_error_rows(params, rig["models"], rig["model_error"], rng, rig["fixed"])
-        rig_kw.update(rigs=rig["config"], model_rows=rig["model"],
+        rig_kw.update(rigs=rig["config"], model_rows=batch["model_rows"],
                       input_noise_std=rig["input_noise"])
-    r = call_threaded(threads, loop.run_batch, batch["plant"], params, batch["kernels"],
+    r = call_threaded(threads, loop.run_batch, pl, params, kernels,
                       batch["configs"], batch["x0"], batch["n_steps"], batch["dt"],
                       batch["substeps"], batch["u_max"], batch["lo"], batch["hi"], batch["why"],
                       batch["noise"], seeds, batch["delay"], trajectories, **rig_kw)
     out = {"success": r["success"], "t_catch": r["t_catch"],
            "stop_reason": np.array([loop.REASONS[int(c)] for c in r["reason"]]),
            "t_end": r["t_end"], "final_state": r["final"], "max_abs_u": r["peak_u"],
-           "max_abs_state": r["peak_s"], "energy_spent": r["work"], **r["controller"]}
+           "max_abs_state": r["peak_s"], "max_abs_state_before_catch": r["peak_before"],
+           "energy_spent": r["work"], **r["controller"]}
     if trajectories is not None:
         out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
+    return out
+
+
+def _no_runs(pl, kernels, trajectories) -> dict[str, np.ndarray]:
+    """What :func:`run_prepared` returns for a batch of no runs: every key, no rows."""
+    n, m = pl.n_state, pl.n_input
+    out = {"success": np.zeros(0, dtype=bool), "t_catch": np.empty(0),
+           "stop_reason": np.array([], dtype=str), "t_end": np.empty(0),
+           "final_state": np.empty((0, n)), "max_abs_u": np.empty((0, m)),
+           "max_abs_state": np.empty((0, n)), "max_abs_state_before_catch": np.empty((0, n)),
+           "energy_spent": np.empty(0), **{k: np.empty(0) for k in kernels.metrics}}
+    if trajectories is not None:
+        out.update(t=np.empty((0, 0)), states=np.empty((0, 0, n)), inputs=np.empty((0, 0, m)),
+                   modes=np.empty((0, 0), dtype=np.int64))
     return out
 
 
@@ -545,5 +732,5 @@ def model_error_rows(params_rows, models, fractions, rng, fixed=None):
 
 
 __all__ = ["RunSettings", "simulate_plant", "simulate_many_plant", "prepare_many", "run_prepared",
-           "RunError", "build_controller",
+           "prepare_batch", "RunError", "build_controller", "check_batch_memory", "per_run_bytes",
            "resolve_plant", "SIM_KEYS"]

@@ -189,26 +189,29 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
     e.g. ``"sim."`` in a scenario) with the largest value that fits, and the estimate.
     ``recorded=False`` leaves out the memory of the record (a batch that keeps metrics only)."""
     d = check_duration(duration, config.control_rate)
-    n = int(round(d * config.control_rate))
     rate, sub = config.control_rate, config.substeps
+    periods = d * rate          # a float first: 8 s at 1e308 Hz is inf, not an int
+    n = int(round(periods)) if periods * sub <= LIMITS["rk4_steps"] else 0
     run = f"{d:g} s at {rate:g} Hz"
 
     def refuse(used: float, key: str, what: str):
         frac = LIMITS[key] / used
         tail = (f": the run would take {what}, more than the limit of {LIMITS[key]:.3g} "
                 f"(dipc.sim.LIMITS[{key!r}])")
-        if key == "rk4_steps" and sub > _auto_substeps(rate) and n * _auto_substeps(rate) <= LIMITS[key]:
+        if key == "rk4_steps" and sub > _auto_substeps(rate) and periods * _auto_substeps(rate) <= LIMITS[key]:
             return field_error(ConfigError, sim_prefix + "substeps", sub,
                                f"≤ {max(1, int(sub * frac))} for {run}{tail}")
         if d * frac >= 1.0:
             more = " (or raise record_every)" if key == "bytes" and recorded else ""
             return field_error(ConfigError, "duration", duration,
                                f"≤ {d * frac:.4g} s at {rate:g} Hz{more}{tail}")
+        top = LIMITS[key] / (d * sub) if key == "rk4_steps" else rate * frac
         return field_error(ConfigError, sim_prefix + "control_rate", rate,
-                           f"≤ {rate * frac:.4g} Hz for a {d:g} s run{tail}")
+                           f"≤ {top:.4g} Hz for a {d:g} s run{tail}")
 
-    if n * sub > LIMITS["rk4_steps"]:
-        raise refuse(n * sub, "rk4_steps", f"{n * sub:.3g} RK4 steps ({n + 1:.3g} samples × {sub} substeps)")
+    if periods * sub > LIMITS["rk4_steps"]:
+        raise refuse(periods * sub, "rk4_steps",
+                     f"{periods * sub:.3g} RK4 steps ({periods + 1:.3g} samples × {sub} substeps)")
     if engine != "compiled" and n + 1 > LIMITS["python_samples"]:
         raise refuse(n + 1, "python_samples", f"{n + 1:.3g} controller calls on the {engine} engine")
     rows = n // config.record_every + 2 if recorded else 0
