@@ -631,8 +631,8 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     what = (f"{' and '.join(parts)} need ~{fixed + kept + noise:.3g} bytes, more than the limit "
             f"of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
     if fixed > LIMITS["bytes"]:
-        raise field_error(ConfigError, "initial_states", f"{runs} runs",
-                          f"at most {LIMITS['bytes'] // per_run} runs per call: {what}")
+        raise ConfigError(f"initial_states = {runs} runs: must be at most "
+                          f"{LIMITS['bytes'] // per_run} runs per call: {what}")
     if kept:
         raise field_error(ConfigError, "trajectories", trajectories,
                           f"a larger k, or fewer runs or a shorter duration per call: {what}")
