@@ -93,7 +93,12 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     """
     from . import runs
 
-    _check_plant(plant)
+    try:
+        shape = np.shape(initial_states)
+    except ValueError:           # rows of different lengths: prepare_many names them
+        shape = ()
+    n = shape[0] if len(shape) == 2 else 1
+    _check_plant(plant, n)
     if profile is not None and profile != "":
         overrides = _with_profile(profile, len(np.atleast_2d(np.asarray(initial_states, dtype=object))),
                                   overrides)
@@ -105,7 +110,6 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
                                          pushes=pushes, trajectories=trajectories,
                                          threads=threads, **overrides)
         plant = None  # the paper's pair: this face, with every override
-    n = len(initial_states) if np.ndim(initial_states) == 2 else 1
     batch = runs.prepare_batch(initial_states, duration, pushes, plant="dipc",
                                controller="albahkali", params=params, plant_params=plant,
                                **_generic_settings(overrides, n))
@@ -136,7 +140,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     return out
 
 
-def _check_plant(plant) -> None:
+def _check_plant(plant, n: int) -> None:
     """``plant``: None, one registry name, or the simulated DIPC's parameters (one or a list)."""
     if plant is None or isinstance(plant, (str, Params)):
         return
@@ -148,6 +152,8 @@ def _check_plant(plant) -> None:
     if bad:
         raise field_error(ConfigError, "plant", type(bad[0]).__name__,
                           "a dipc.Params (or one per run), or a registry name")
+    if isinstance(plant, (list, tuple)) and len(vals) != n:
+        raise field_error(ConfigError, "plant", f"{len(vals)} parameter sets", f"one or {n} (one per run)")
 
 
 def _generic_settings(overrides: dict, n: int) -> dict:
