@@ -33,28 +33,6 @@ METRIC_KEYS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max
                "stop_reason", "t_end", "n_lost", "energy_spent")
 
 
-def _per_run(name, value, n):
-    """A scalar, or a sequence of length n, as a list of n values."""
-    if isinstance(value, (str, bytes, Params)) or np.ndim(value) == 0:
-        return [value] * n
-    if name in ("noise_std", "lqr_q", "lqr_r", "th1_limits", "friction_cart", "friction_joint1"):
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise field_error(ConfigError, name, value, "numbers") from None
-        width = {"noise_std": 6, "lqr_q": 6, "lqr_r": 2, "th1_limits": 2, "friction_cart": 2,
-                 "friction_joint1": 2}[name]
-        if arr.shape == (width,):
-            return [tuple(arr)] * n
-        if arr.shape == (n, width):
-            return [tuple(r) for r in arr]
-        raise field_error(ConfigError, name, f"shape {arr.shape}", f"shape ({width},) or ({n}, {width})")
-    vals = list(value)
-    if len(vals) != n:
-        raise field_error(ConfigError, name, f"{len(vals)} values", f"one value or {n} (one per run)")
-    return vals
-
-
 def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Sequence[Params] = PAPER,
                   plant: Params | Sequence[Params] | str | None = None, seed: int | None = None,
                   trajectories: int | None = None, threads: int | None = None,
@@ -171,28 +149,32 @@ def _generic_settings(overrides: dict, n: int) -> dict:
     kw = {k: v for k, v in overrides.items() if k != "th1_limits"}
     if "u1_max" in overrides or "u2_max" in overrides:
         u1, u2 = (_limit_column(k, overrides.get(k, math.inf), n) for k in ("u1_max", "u2_max"))
-        kw["u_max"] = (u1, u2) if not isinstance(u1, list) and not isinstance(u2, list) else [
-            (a, b) for a, b in zip(u1 if isinstance(u1, list) else [u1] * n,
-                                   u2 if isinstance(u2, list) else [u2] * n, strict=True)]
+        kw["u_max"] = (u1[0], u2[0]) if len(u1) == len(u2) == 1 else [
+            (a, b) for a, b in zip(u1 * (n // len(u1)), u2 * (n // len(u2)), strict=True)]
     if "th1_limits" in overrides:
-        v = overrides["th1_limits"]
-        one = np.shape(v) == (2,)
-        rows = [tuple(v)] if one else _per_run("th1_limits", v, n)
+        from .runs import _rows
+
+        col = _rows("th1_limits", overrides["th1_limits"], n, 2)
+        rows = [col[0]] if not isinstance(col, list) else col
         for lim in dict.fromkeys(rows):
-            if not (len(lim) == 2 and all(isinstance(x, numbers.Real) and not isinstance(x, bool)
-                                          and not math.isnan(x) for x in lim) and lim[0] < lim[1]):
+            if any(math.isnan(x) for x in lim) or not lim[0] < lim[1]:
                 raise field_error(ConfigError, "th1_limits", list(lim), "two numbers lo < hi [rad]")
-        kw["joint_limits"] = {"joint1": rows[0]} if one else [{"joint1": lim} for lim in rows]
+        kw["joint_limits"] = [{"joint1": lim} for lim in rows] if isinstance(col, list) else {
+            "joint1": rows[0]}
     return kw
 
 
-def _limit_column(name: str, value, n: int):
-    """An actuator limit of the face: one number > 0 (inf for none), or a list of one per run."""
-    vals = [value] if np.ndim(value) == 0 else _per_run(name, value, n)
+def _limit_column(name: str, value, n: int) -> list:
+    """An actuator limit of the face, one number > 0 (inf for none) for all runs or one per run:
+    the list of them (one entry, or n)."""
+    from .runs import _rows
+
+    col = _rows(name, value, n, None)
+    vals = col if isinstance(col, list) else [col[0]]
     for v in dict.fromkeys(vals):
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not v > 0:
             raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
-    return float(value) if np.ndim(value) == 0 else [float(v) for v in vals]
+    return [float(v) for v in vals]
 
 
 def _with_profile(profile, n: int, overrides: dict) -> dict:
