@@ -44,6 +44,17 @@ FAULT = -2
 #: their bound allows many turns)
 MEASUREMENT_LIMITS = (100.0, 100.0, 1e6, 1000.0, 1e6, 1000.0)
 
+#: the default plausible rate of a coordinate behind a rig (an angle [rad/s], a position [m/s]):
+#: a measured position that moved further from the last accepted one than this rate allows
+#: over the time between them (plus two encoder steps), or an estimated rate beyond it, is a
+#: FAULT. Ten times the fastest rate of the paper's swing-up (θ̇2 ≈ 10 rad/s) and 27 times its
+#: cart's (0.37 m/s); at 1 kHz a position may move 0.1 rad or 0.01 m per sample
+PLAUSIBLE_RATES = {"angle": 100.0, "position": 10.0}
+
+#: the longest time [s] between two steps of one run: a later one (or an earlier one) is
+#: refused, as a clock in the wrong unit or a loop that stalled (``reset()`` starts a new run)
+MAX_TIME_GAP = 1.0
+
 class Realtime:
     """Any compiled controller for a real-time loop on any plant (one call per control period).
 
@@ -60,17 +71,28 @@ class Realtime:
     sees is the estimate the closed loop makes (the same compiled estimator), over the
     measurement ``delay`` [samples] and the computation delay, at ``control_rate`` [Hz]
     (default: the controller's), on the model ``model`` (default: the controller's
-    ``params``, else the plant's). :attr:`estimate` is the last estimate.
+    ``params``, else the plant's). :attr:`estimate` is the last estimate. ``rate_limits``
+    is each coordinate's plausible |rate| [m/s or rad/s] (default :data:`PLAUSIBLE_RATES` by
+    kind): a position that moved further from the last accepted one than its rate allows
+    over the time between them, plus two encoder steps, and an estimate that is not finite
+    or has a rate beyond it are FAULT, the estimator's memory restored as well (the sample
+    was never taken), so one encoder glitch costs one sample.
+
+    The time ``t`` of a step may not go back, nor move on by more than :data:`MAX_TIME_GAP`
+    (a :class:`dipc.StateError`); :meth:`reset` starts a new run at any time.
     """
 
     def __init__(self, controller, plant="dipc", measurement_limits=None, rig=None, delay=0,
-                 control_rate=None, model=None):
+                 control_rate=None, model=None, rate_limits=None):
         from . import loop
+        from .core.plant import Plant
         from .core.registry import plant as registered
 
+        if not (isinstance(plant, str) or isinstance(plant, Plant)):
+            raise field_error(StateError, "plant", type(plant).__name__, "a plant name (dipc.plants()) or a Plant")
         self.plant = registered(plant) if isinstance(plant, str) else plant
         self.controller = controller
-        kernels = controller.compiled()
+        kernels = controller.compiled() if callable(getattr(controller, "compiled", None)) else None
         if kernels is None:
             raise field_error(StateError, "controller", type(controller).__name__,
                               "a controller with a compiled form (compiled() is None)")
@@ -87,7 +109,9 @@ class Realtime:
         nc, nm = kernels.config.shape[0], kernels.memory_size
         m = self.plant.n_input
         rig_block = self._rig_block(rig, delay, control_rate, model, controller)
-        extra = 0 if rig_block is None else sum(b.shape[0] for b in rig_block) + 2 * n + m
+        guard = None if rig_block is None else self._guard(rig, rate_limits)
+        extra = 0 if rig_block is None else (sum(b.shape[0] for b in rig_block) + 2 * n + m
+                                             + guard.shape[0] + rig_block[1].shape[0])
         ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + m + extra)
         ws[mod.H_CFG], ws[mod.H_MEM], ws[mod.H_MODE] = nc, nm, kernels.mode_slot
         a = mod.N_HEAD + nc
@@ -103,8 +127,12 @@ class Realtime:
             ws[b:b + rc.shape[0]] = rc
             e = b + rc.shape[0]
             ws[e + em.shape[0]:e + em.shape[0] + pe.shape[0]] = pe
+            c = e + em.shape[0] + pe.shape[0]
             #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[e + em.shape[0] + pe.shape[0] + n:e + em.shape[0] + pe.shape[0] + 2 * n]
+            self.estimate = ws[c + n:c + 2 * n]
+            ws[c + 2 * n + m:c + 2 * n + m + guard.shape[0]] = guard
+            #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
+            self.rate_limits = tuple(float(v) for v in guard[:n // 2])
         self._ws = ws
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[a:a + nm]
@@ -138,29 +166,45 @@ class Realtime:
         em = np.zeros(memory_size(self.plant.n_state, self.plant.n_input, int(delay), rig.compute_delay))
         return rc, em, np.asarray(model.as_array(), dtype=float)
 
+    def _guard(self, rig, rate_limits) -> np.ndarray:
+        """The glitch guard's block: each coordinate's plausible rate and slack (two encoder
+        steps), then room for the last accepted positions and their time."""
+        nq = self.plant.n_state // 2
+        if rate_limits is None:
+            rate_limits = [PLAUSIBLE_RATES["angle" if a else "position"]
+                           for a in self.plant.state.angles[0::2]]
+        arr = np.array(rate_limits, dtype=object).ravel()
+        if arr.shape != (nq,) or not all(
+                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+                and v > 0 for v in arr):
+            raise field_error(StateError, "rate_limits", rate_limits,
+                              f"{nq} numbers > 0 [m/s or rad/s] (inf for none), one per coordinate")
+        return np.concatenate([arr.astype(float), 2.0 * rig.resolutions(self.plant), np.zeros(nq + 1)])
+
     def reset(self) -> None:
         self._rt_reset(self._ws)
+        self._t_last = None
+
+    _t_last = None
 
     def step_at(self, t: float, measured_state):
         """(u1, …, mode code) for the measurement taken at time ``t`` [s]."""
-        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
-                or not 0.0 <= t < math.inf:
-            raise field_error(StateError, "t", t, "a finite time ≥ 0 s (from the start of the run)")
+        t = _checked_time(self._t_last, t)
         try:
             if len(measured_state) == self._n:
-                return self._rt_step(self._ws, float(t), measured_state)
+                out = self._rt_step(self._ws, t, measured_state)
+                self._t_last = t
+                return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
             pass
-        return self._rt_step(self._ws, float(t), self._checked(measured_state))
+        out = self._rt_step(self._ws, t, self._checked(measured_state))
+        self._t_last = t
+        return out
 
     def _checked(self, measured_state) -> np.ndarray:
         """``measured_state`` as a float64 array of the n numbers a step takes (the plant's
         state, or its positions behind a rig's estimator), or a one-line error."""
-        try:
-            s = None if np.iscomplexobj(measured_state) else np.ascontiguousarray(
-                measured_state, dtype=np.float64)
-        except (TypeError, ValueError):
-            s = None
+        s = _as_measurement(measured_state)
         if s is None or s.shape != (self._n,):
             what = (self.plant._names() if self._n == self.plant.n_state
                     else "(" + ", ".join(self.plant.state.names[0::2]) + "), the encoders' positions")
@@ -203,6 +247,7 @@ class RealtimeController(SupervisorView):
         """Forget everything: the next call starts from mode selection at t = 0."""
         self._rt.reset()
         self._k = 0
+        self._t_last = None
 
     def step(self, measured_state) -> tuple[float, float, int]:
         """The inputs for this control period; the time advances by 1/control_rate per call."""
@@ -210,28 +255,37 @@ class RealtimeController(SupervisorView):
         # nothing when nothing is raised). The kernel takes a float64 array of 6 or a tuple of
         # 6 floats and compiles nothing else (see _seal): any other form is converted once
         # here (a list, a strided array) or refused in one line
+        t = self._k * self.dt
+        if self._t_last is not None and t < self._t_last:   # after a later step_at: refused
+            self.check_state(measured_state)
+            _checked_time(self._t_last, t)
         try:
             if len(measured_state) == 6:
-                out = self._step(self._ws, self._k * self.dt, measured_state)
+                out = self._step(self._ws, t, measured_state)
                 self._k += 1
+                self._t_last = t
                 return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
             pass
-        out = self._step(self._ws, self._k * self.dt, self.check_state(measured_state))
+        out = self._step(self._ws, t, self.check_state(measured_state))
         self._k += 1
+        self._t_last = t
         return out
 
     def step_at(self, t: float, measured_state) -> tuple[float, float, int]:
-        """The inputs for the measurement taken at time ``t`` [s] (from the start of the run)."""
-        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
-                or not 0.0 <= t < math.inf:
-            raise field_error(StateError, "t", t, "a finite time ≥ 0 s (from the start of the run)")
+        """The inputs for the measurement taken at time ``t`` [s] (from the start of the run;
+        not before the last step's, nor more than :data:`MAX_TIME_GAP` after it)."""
+        t = _checked_time(self._t_last, t)
         try:
             if len(measured_state) == 6:
-                return self._step(self._ws, float(t), measured_state)
+                out = self._step(self._ws, t, measured_state)
+                self._t_last = t
+                return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
             pass
-        return self._step(self._ws, float(t), self.check_state(measured_state))
+        out = self._step(self._ws, t, self.check_state(measured_state))
+        self._t_last = t
+        return out
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the per-sample kernel now, not at the first sample,
@@ -244,11 +298,7 @@ class RealtimeController(SupervisorView):
     @staticmethod
     def check_state(measured_state) -> np.ndarray:
         """A measurement as the float64 array of 6 that :meth:`step` takes fastest (validated)."""
-        try:   # (complex numbers are not measurements: numpy would drop the imaginary part)
-            s = None if np.iscomplexobj(measured_state) else np.ascontiguousarray(
-                measured_state, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise _bad_measurement(measured_state) from None
+        s = _as_measurement(measured_state)
         if s is None or s.shape != (6,):
             raise _bad_measurement(measured_state)
         return s
@@ -284,6 +334,36 @@ def _seal(step, n: int) -> None:
     _SEALED.add(id(step))
 
 
+def _as_measurement(measured_state) -> np.ndarray | None:
+    """``measured_state`` as a float64 array if it is real numbers, else None: not complex
+    numbers (numpy would drop the imaginary part), booleans or strings (numpy would read
+    True as 1.0 and "1.5" as 1.5)."""
+    if isinstance(measured_state, (list, tuple)) and any(
+            isinstance(v, (bool, np.bool_, str, bytes)) for v in measured_state):
+        return None
+    try:
+        a = np.asarray(measured_state)
+        if a.dtype.kind not in "fiu":
+            return None
+        return np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+
+
+def _checked_time(last, t) -> float:
+    """``t`` as a float: a finite time ≥ 0 s, not before the last step's ``last`` nor more than
+    :data:`MAX_TIME_GAP` after it."""
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
+            or not 0.0 <= t < math.inf:
+        raise field_error(StateError, "t", t, "a finite time ≥ 0 s (from the start of the run)")
+    t = float(t)
+    if last is not None and not last <= t <= last + MAX_TIME_GAP:
+        raise field_error(StateError, "t", t, f"in [{last:.9g}, {last + MAX_TIME_GAP:.9g}] s: not "
+                          f"before the last step's time {last:.9g} s nor more than MAX_TIME_GAP = "
+                          f"{MAX_TIME_GAP:g} s after it (reset() starts a new run)")
+    return t
+
+
 def _bad_measurement(measured_state) -> StateError:
     shown = measured_state
     if isinstance(shown, np.ndarray):
@@ -292,4 +372,4 @@ def _bad_measurement(measured_state) -> StateError:
                        "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
 
 
-__all__ = ["RealtimeController", "Realtime", "FAULT", "MEASUREMENT_LIMITS"]
+__all__ = ["RealtimeController", "Realtime", "FAULT", "MEASUREMENT_LIMITS", "PLAUSIBLE_RATES", "MAX_TIME_GAP"]

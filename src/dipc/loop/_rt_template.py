@@ -8,6 +8,9 @@ loop never gets a command computed from garbage.
 ``rt_step_rig`` is the same step behind the rig's estimator (:mod:`dipc.rig`): it takes the
 encoders' positions (one per coordinate), makes the state with the estimator and the delay
 predictor the closed loop runs (``dipc.loop._estimator``), and keeps each command for them.
+It also refuses a position that jumped further than its plausible rate allows, and an estimate
+that is not finite or not plausible, with the estimator's memory restored too (one encoder
+glitch used to leave the observer's estimate at NaN, every later sample a FAULT).
 """
 
 import math
@@ -15,6 +18,7 @@ import math
 from dipc._jit import njit
 from dipc._physics import FAST
 from dipc.loop._estimator import estimate, push_command
+from dipc.rig import RC_DT, RC_PREDICT
 
 # BINDINGS
 from dipc.plants._dipc_kernels import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, state_tuple
@@ -68,14 +72,75 @@ def rt_reset(ws):
 
 
 @njit(**FAST)
+def _implausible_jump(y, t, em, gl, nq):
+    """Whether a position moved further from the last accepted one than its coordinate's
+    plausible rate allows over the time between them, plus two encoder steps (``gl``: the
+    rates, the slacks, the last accepted positions and their time)."""
+    if em[0] == 0.0:          # no sample accepted since the start or a reset
+        return False
+    elapsed = t - gl[3 * nq]
+    for q in range(nq):
+        if not abs(y[q] - gl[2 * nq + q]) <= gl[q] * elapsed + gl[nq + q]:
+            return True
+    return False
+
+
+@njit(**FAST)
+def _implausible_estimate(yest, lim, gl, nq):
+    """Whether an estimate is not finite, or a position beyond its bound or a rate beyond
+    its coordinate's plausible rate."""
+    for q in range(nq):
+        if not abs(yest[2 * q]) <= lim[2 * q] or not abs(yest[2 * q + 1]) <= gl[q]:
+            return True
+    return False
+
+
+#: samples a refused stretch may last for the estimator to coast over it (1 s at 1 kHz); after
+#: a longer one it starts again, at rest where the encoders say (as after a reset)
+MAX_COAST = 1000
+
+
+@njit(**FAST)
+def _coast(t, y, ys, yest, rc, em, pe, ubuf, gl, zero, nq):
+    """Carry the estimator over the samples refused since the last accepted one (their
+    commands were zero), as if the encoders had read the straight line from the last accepted
+    positions to ``y``; returns the sample count of the sample at ``t``."""
+    k = int(em[1])
+    if em[0] == 0.0:
+        return k
+    dt = rc[RC_DT]
+    gap = int(math.floor((t - gl[3 * nq]) / dt + 0.5)) - 1
+    if gap > MAX_COAST:
+        em[0] = 0.0
+        return k
+    pred = rc[RC_PREDICT]
+    rc[RC_PREDICT] = 0.0            # (the prediction of a coasted sample is never used)
+    for i in range(gap):
+        for q in range(nq):
+            ys[2 * q] = gl[2 * nq + q] + (y[q] - gl[2 * nq + q]) * (i + 1) / (gap + 1)
+            ys[2 * q + 1] = 0.0
+        estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
+        push_command(em, rc, k, input_tuple(zero), N_STATE)
+        k += 1
+    rc[RC_PREDICT] = pred
+    em[1] = k
+    return k
+
+
+@njit(**FAST)
 def rt_step_rig(ws, t, y):
     """(inputs …, mode code) for the encoders' positions ``y`` (one per coordinate) at ``t``.
 
     The workspace of :func:`rt_step`, then the rig's configuration, the estimator's memory and
-    model, and scratch for a state, the estimate and an input.
+    model, scratch for a state, the estimate and an input, the glitch guard (each coordinate's
+    plausible rate and slack, the last accepted positions and their time) and a copy of the
+    estimator's memory. A measurement beyond its bound or its plausible jump, an estimate
+    that is implausible and a command that is not finite give zeros and FAULT with both
+    memories as they were: a refused sample is a sample never taken.
     """
     nc, nm = int(ws[H_CFG]), int(ws[H_MEM])
     nrc, nem, npe = int(ws[H_RC]), int(ws[H_EM]), int(ws[H_PE])
+    nq = N_STATE // 2
     a = N_HEAD + nc
     lim = ws[a + 2 * nm:a + 2 * nm + N_STATE]
     b = a + 2 * nm + N_STATE
@@ -88,25 +153,40 @@ def rt_step_rig(ws, t, y):
     ys = ws[c:c + N_STATE]
     yest = ws[c + N_STATE:c + 2 * N_STATE]
     ubuf = ws[c + 2 * N_STATE:c + 2 * N_STATE + N_INPUT]
-    for q in range(N_STATE // 2):
+    g = c + 2 * N_STATE + N_INPUT
+    gl = ws[g:g + 3 * nq + 1]
+    emb = ws[g + 3 * nq + 1:g + 3 * nq + 1 + nem]
+    for q in range(nq):
         if not abs(y[q]) <= lim[2 * q]:  # also catches NaN
             return input_tuple(zero) + (FAULT,)
-        ys[2 * q] = y[q]
-        ys[2 * q + 1] = 0.0
+    if _implausible_jump(y, t, em, gl, nq):
+        return input_tuple(zero) + (FAULT,)
     mem = ws[a:a + nm]
     for j in range(nm):
         ws[a + nm + j] = mem[j]
-    k = int(em[1])
+    for j in range(nem):
+        emb[j] = em[j]
+    k = _coast(t, y, ys, yest, rc, em, pe, ubuf, gl, zero, nq)
+    for q in range(nq):
+        ys[2 * q] = y[q]
+        ys[2 * q + 1] = 0.0
     estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
-    u = ctrl_step(t, state_tuple(yest), mem, *ctrl_prepare(ws[N_HEAD:a]))
-    for i in range(N_INPUT):
-        if not math.isfinite(u[i]):
-            for j in range(nm):
-                mem[j] = ws[a + nm + j]
-            push_command(em, rc, k, input_tuple(zero), N_STATE)
-            em[1] = k + 1
-            return input_tuple(zero) + (FAULT,)
+    u = input_tuple(zero)
+    ok = not _implausible_estimate(yest, lim, gl, nq)
+    if ok:
+        u = ctrl_step(t, state_tuple(yest), mem, *ctrl_prepare(ws[N_HEAD:a]))
+        for i in range(N_INPUT):
+            ok = ok and math.isfinite(u[i])
+    if not ok:
+        for j in range(nm):
+            mem[j] = ws[a + nm + j]
+        for j in range(nem):
+            em[j] = emb[j]
+        return input_tuple(zero) + (FAULT,)
     push_command(em, rc, k, u, N_STATE)
     em[1] = k + 1
+    for q in range(nq):
+        gl[2 * nq + q] = y[q]
+    gl[3 * nq] = t
     slot = int(ws[H_MODE])
     return u + ((int(mem[slot]) if slot >= 0 else 0),)
