@@ -140,23 +140,15 @@ def test_degenerate_parameters_get_one_line_naming_the_field(field, value, desig
     assert caught == []
 
 
-def test_a_vanishing_g_gives_a_gain_or_one_line():
-    """With g = 1e-300 the model is the gravity-free chain, whose LQR exists (its linearization
-    is controllable); whether SciPy's Riccati solver finds it depends on the LAPACK build (one
-    machine solved it, another gave up). Either outcome is clean: a finite gain, or one
-    ParameterError naming g, and no screen of SciPy warnings."""
-    import warnings
-
-    q = P.replace(g=1e-300)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            K, Pm = control.lqr_design(q, control_rate=1000.0)
-        except dipc.ParameterError as exc:
-            assert str(exc).startswith("g = 1e-300") and "\n" not in str(exc)
-        else:
-            assert np.all(np.isfinite(K)) and np.all(np.isfinite(Pm))
-    assert caught == []
+def test_a_vanishing_size_is_refused_in_one_line():
+    """g = 1e-300 (or a mass of 1e-300 kg) is not a physical size: it passed "> 0" and left
+    SciPy's Riccati solver to succeed or give up by LAPACK build. Refused on creation, on
+    the DIPC and on the generated plants alike, naming the field and the smallest size."""
+    for params, field in ((P, "g"), (P, "m1"), (dipc.plant("pendubot").params, "m1"),
+                          (dipc.plant("triple").params, "l3")):
+        with _raises(dipc.ParameterError, f"{field} = 1e-300", "at least 1e-06"):
+            params.replace(**{field: 1e-300})
+        params.replace(**{field: 1e-6})       # the smallest size is allowed
 
 
 def test_zero_inertia_is_allowed():

@@ -8,7 +8,7 @@ import difflib
 import math
 import operator
 
-from .errors import ConfigError
+from .errors import ConfigError, cut, shown
 
 
 def _err(path: str, value, allowed: str) -> ConfigError:
@@ -20,7 +20,16 @@ def _show(value) -> str:
         return "inf" if value > 0 else "-inf"
     if isinstance(value, dict):
         return "{…}"
-    return repr(value)
+    return shown(value)
+
+
+def close_key(key: str, allowed) -> list:
+    """The allowed key closest to ``key`` (difflib), none for a key far longer than any
+    allowed one (difflib's tables of a 100 MB key ran out of memory)."""
+    allowed = tuple(allowed)
+    if len(key) > 2 * max((len(a) for a in allowed), default=0) + 10:
+        return []
+    return difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
 
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
@@ -122,8 +131,9 @@ def unknown_key(path: str, key: str, value, allowed, sections: dict | None = Non
     ``sections`` (name -> its keys) it belongs to."""
     allowed = tuple(allowed)
     full = f"{path}.{key}" if path else key
+    full = cut(full)
     hint = ""
-    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+    close = close_key(key, allowed)
     if close:
         hint = f"; did you mean '{(path + '.') if path else ''}{close[0]}'?"
     elif sections:

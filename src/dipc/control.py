@@ -23,7 +23,7 @@ import numpy as np
 import scipy.linalg
 
 from . import _control_core as cc
-from .errors import ConfigError, DipcError, ParameterError, field_error
+from .errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from .model import UPRIGHT, check_state, linearize
 from .params import PAPER, PARAM_FIELDS, Params
 
@@ -419,10 +419,8 @@ class SwingUpController(SupervisorView):
         cc.reset_memory(self.cfg, self.memory)
 
     def __call__(self, t: float, measured) -> tuple[float, float]:
-        s = measured
-        return cc.supervisor_step(self._p, self.cfg, self.K, self.P, self.memory, float(t),
-                                  float(s[0]), float(s[1]), float(s[2]), float(s[3]),
-                                  float(s[4]), float(s[5]))
+        return cc.supervisor_step(self._p, self.cfg, self.K, self.P, self.memory,
+                                  *_call_args(t, measured))
 
     def cost_to_go(self, state) -> float:
         s = check_state(state)
@@ -458,13 +456,33 @@ class LQRController:
         pass
 
     def __call__(self, t, measured):
-        s = measured
-        return cc.lqr_inputs(self.K, float(s[0]), float(s[1]), float(s[2]), float(s[3]),
-                             float(s[4]), float(s[5]))
+        return cc.lqr_inputs(self.K, *_call_args(t, measured)[1:])
 
     def settings(self) -> dict:
         return {"type": "LQRController", "lqr_q": list(self._q), "lqr_r": list(self._r),
                 "control_rate": self._rate, "K": self.K.tolist()}
+
+
+def _call_args(t, measured) -> tuple:
+    """(t, x, ẋ, θ1, θ̇1, θ2, θ̇2) as floats of a controller call, or one line: the time a
+    finite number of seconds, the measurement six finite numbers (5 numbers raised an
+    IndexError, a NaN gave NaN inputs)."""
+    if type(measured) is np.ndarray and measured.shape == (6,) and measured.dtype == np.float64 \
+            and type(t) is float:
+        v = measured.tolist()
+        if math.isfinite(t + sum(v)):   # (a sum that overflows is checked one by one below)
+            return (t, *v)
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(t):
+        raise field_error(StateError, "t", t, "a finite number of seconds")
+    try:
+        kind = np.asarray(measured).dtype.kind
+    except (TypeError, ValueError):
+        kind = "O"
+    if kind not in "fiu" or (isinstance(measured, (list, tuple)) and any(
+            isinstance(v, (bool, np.bool_)) for v in measured)):
+        raise field_error(StateError, "measured", measured, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+    return (float(t), *check_state(measured, "measured").tolist())
 
 
 class BrakeController:
@@ -485,9 +503,7 @@ class BrakeController:
         pass
 
     def __call__(self, t, measured):
-        s = measured
-        return cc.case2_inputs(self._p, self.k2, self.k3, float(s[0]), float(s[1]), float(s[2]),
-                               float(s[3]), float(s[4]), float(s[5]))
+        return cc.case2_inputs(self._p, self.k2, self.k3, *_call_args(t, measured)[1:])
 
     def settings(self) -> dict:
         return {"type": "BrakeController", "k2": self.k2, "k3": self.k3}

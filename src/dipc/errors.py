@@ -31,6 +31,26 @@ class DipcWarning(UserWarning):
     """Input that is allowed but probably a mistake (the CLI prints it as one line on stderr)."""
 
 
+#: the longest value an error line echoes [characters]; a longer one is cut, with its length
+MAX_ECHO = 120
+
+
+def shown(value: object) -> str:
+    """``repr(value)`` for an error line, cut to :data:`MAX_ECHO` characters (a 100 MB key of a
+    params file was echoed whole into its one line)."""
+    return cut(repr(value))
+
+
+def cut(text: str) -> str:
+    """``text`` on one line, cut to :data:`MAX_ECHO` characters with its length."""
+    if "\n" in text:     # (a 2-D array's repr): one line
+        text = " ".join(text.split())
+    if len(text) <= MAX_ECHO:
+        return text
+    return f"{text[:MAX_ECHO - 40]}… ({len(text):,} characters)"
+
+
 def field_error(cls: type[DipcError], field: str, value: object, allowed: str) -> DipcError:
-    """Build an error whose message reads ``field = value: must be allowed``."""
-    return cls(f"{field} = {value!r}: must be {allowed}")
+    """Build an error whose message reads ``field = value: must be allowed`` (the field and
+    the value each cut to :data:`MAX_ECHO` characters)."""
+    return cls(f"{cut(field)} = {shown(value)}: must be {allowed}")

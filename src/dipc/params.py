@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core.params import positive_size
 from .errors import DipcWarning, ParameterError, field_error
 
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
@@ -36,7 +37,7 @@ class Params:
     which assumes no friction: default 0): the cart feels −b0·ẋ.
 
     Validated on creation: every value a finite number (a string such as ``'1.5'`` is refused),
-    masses and lengths > 0, inertias and b0 ≥ 0, g > 0. A centre of mass beyond the link's far
+    masses, lengths and g > 0 (at least :data:`dipc.core.params.MIN_SIZE`, 1e-6 in SI units), inertias and b0 ≥ 0. A centre of mass beyond the link's far
     joint (``d1 > l1``, ``d2 > l2``) gives a :class:`~dipc.errors.DipcWarning`, not an error: it
     is physically possible for a link that extends past its joint (a counterweight), but more
     often a typo (once per process and link, so a study that sweeps d1 past l1 warns once). ``l2`` does not enter the dynamics (only drawings and the tip position use it).
@@ -73,6 +74,8 @@ class Params:
                     raise field_error(ParameterError, name, raw, f"≥ 0 {PARAM_UNITS[name]}")
             elif value <= 0.0:
                 raise field_error(ParameterError, name, raw, f"> 0 {PARAM_UNITS[name]}")
+            elif why := positive_size(name, value, PARAM_UNITS[name]):
+                raise field_error(ParameterError, name, raw, why)
             object.__setattr__(self, name, value)
         for d, length, link, end in (("d1", "l1", "link 1", "joint 2"), ("d2", "l2", "link 2", "its tip")):
             if getattr(self, d) > getattr(self, length) and d not in _WARNED:

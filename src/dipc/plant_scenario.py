@@ -28,7 +28,6 @@ to an equal scenario.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +42,7 @@ from ._values import (
     _show,
     _toml_value,
     check_keys,
+    close_key,
     set_dotted,
     state_of,
     state_of_text,
@@ -51,7 +51,7 @@ from ._values import (
 from .core.registry import check_pair, controller_settings
 from .core.registry import plant as registered_plant
 from .core.settings import build, values_of
-from .errors import ConfigError, DipcError
+from .errors import ConfigError, DipcError, cut, shown
 
 
 def default_controller(plant_name: str) -> str:
@@ -401,6 +401,11 @@ def parse_state(text: str, pl, path: str = "initial_state") -> tuple:
     return state_of_text(text, pl.state.names, path)
 
 
+#: the largest parameter file read [B] (a few hundred bytes are usual; a 100 MB one ran the
+#: key suggestion out of memory)
+MAX_PARAMS_FILE = 1_000_000
+
+
 def load_params_file(path, pl) -> dict:
     """A parameter file (``--params FILE``): a TOML file whose top-level keys are the plant's
     parameter names (and optionally ``preset``, the set the others change). Returns the
@@ -412,6 +417,11 @@ def load_params_file(path, pl) -> dict:
 
     p = Path(path)
     try:
+        size = p.stat().st_size
+        if size > MAX_PARAMS_FILE:
+            raise ConfigError(f"--params = {shown(str(p))}: must be a parameter file of at most "
+                              f"{MAX_PARAMS_FILE:,} bytes (it has {size:,}: a parameter file is "
+                              "a few lines)")
         data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"--params = {str(p)!r}: must be a readable TOML file ({exc})") from None
@@ -422,9 +432,10 @@ def load_params_file(path, pl) -> dict:
         if isinstance(v, dict) and k in ("source", "meta"):
             continue   # a description of where the values come from
         if k != "preset" and k not in pl.param_fields:
-            close = difflib.get_close_matches(k, pl.param_fields, n=1, cutoff=0.6)
+            close = close_key(k, pl.param_fields)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(f"--params {p}: {k} = {_show(v)}: unknown key{hint} (a parameter "
+            raise ConfigError(f"--params {p}: {cut(k)} = "
+                              f"{_show(v)}: unknown key{hint} (a parameter "
                               f"file's keys are the {pl.name}'s parameter names: "
                               f"{', '.join(pl.param_fields)}, and optionally preset)")
         try:

@@ -98,12 +98,7 @@ class Realtime:
                               "a controller with a compiled form (compiled() is None)")
         n = self.plant.n_state
         lim = (math.inf,) * n if measurement_limits is None else measurement_limits
-        arr = np.array(lim, dtype=object).ravel()
-        if arr.shape != (n,) or not all(
-                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-                and v > 0 for v in arr):
-            raise field_error(StateError, "measurement_limits", measurement_limits,
-                              f"{n} numbers > 0 (inf for none), one per state entry")
+        arr = _positive_numbers("measurement_limits", lim, n, "one per state entry")
         self.measurement_limits = tuple(float(v) for v in arr)
         mod = loop.realtime_module(self.plant.kernels, kernels)
         nc, nm = kernels.config.shape[0], kernels.memory_size
@@ -173,13 +168,8 @@ class Realtime:
         if rate_limits is None:
             rate_limits = [PLAUSIBLE_RATES["angle" if a else "position"]
                            for a in self.plant.state.angles[0::2]]
-        arr = np.array(rate_limits, dtype=object).ravel()
-        if arr.shape != (nq,) or not all(
-                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-                and v > 0 for v in arr):
-            raise field_error(StateError, "rate_limits", rate_limits,
-                              f"{nq} numbers > 0 [m/s or rad/s] (inf for none), one per coordinate")
-        return np.concatenate([arr.astype(float), 2.0 * rig.resolutions(self.plant), np.zeros(nq + 1)])
+        arr = _positive_numbers("rate_limits", rate_limits, nq, "[m/s or rad/s], one per coordinate")
+        return np.concatenate([arr, 2.0 * rig.resolutions(self.plant), np.zeros(nq + 1)])
 
     def reset(self) -> None:
         self._rt_reset(self._ws)
@@ -332,6 +322,16 @@ def _seal(step, n: int) -> None:
     step.compile((arr, types.float64, types.UniTuple(types.float64, n)))
     step.disable_compile()
     _SEALED.add(id(step))
+
+
+def _positive_numbers(field: str, value, n: int, what: str) -> np.ndarray:
+    """``value`` as a float array of ``n`` numbers > 0 (inf allowed), or one line."""
+    arr = np.array(value, dtype=object).ravel()
+    if arr.shape != (n,) or not all(
+            isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+            and v > 0 for v in arr):
+        raise field_error(StateError, field, value, f"{n} numbers > 0 (inf for none), {what}")
+    return arr.astype(np.float64)
 
 
 def _as_measurement(measured_state) -> np.ndarray | None:

@@ -181,6 +181,17 @@ def check_duration(duration, control_rate: float | None = None) -> float:
     return d
 
 
+def rig_rk4_per_sample(config) -> tuple[int, int]:
+    """The RK4 steps, per substep of the plant, that a rig's estimator adds to each sample:
+    (1 for the observer's model step, else 0; the prediction's roll-forward over the delay
+    and the computation delay, else 0) — work that LIMITS['rk4_steps'] counts too."""
+    rig = getattr(config, "rig", None)
+    if rig is None:
+        return 0, 0
+    ahead = getattr(config, "delay", 0) + rig.compute_delay if rig.predict else 0
+    return int(rig.estimator == "observer"), int(ahead)
+
+
 def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_prefix: str = "",
                    recorded: bool = True) -> int:
     """Refuse a run beyond :data:`LIMITS` before it starts; returns its number of control periods.
@@ -189,28 +200,44 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
     e.g. ``"sim."`` in a scenario) with the largest value that fits, and the estimate.
     ``recorded=False`` leaves out the memory of the record (a batch that keeps metrics only)."""
     d = check_duration(duration, config.control_rate)
-    n = int(round(d * config.control_rate))
     rate, sub = config.control_rate, config.substeps
+    nf = d * rate           # a float: d·rate may pass the float range (1e308 Hz), an int can't
+    model, ahead = rig_rk4_per_sample(config)
+    per = sub * (1 + model + ahead)     # the plant's RK4 steps and the estimator's
     run = f"{d:g} s at {rate:g} Hz"
 
-    def refuse(used: float, key: str, what: str):
-        frac = LIMITS[key] / used
+    def g(x: float) -> str:
+        return f"{x:.3g}" if math.isfinite(x) else "over 1.8e+308"
+
+    def refuse(per_sample: float, key: str, what: str):
+        # the work grows as d·rate·per_sample: the largest duration and rate that fit, each
+        # divided out without forming the (perhaps infinite) product
+        most_d, most_rate = LIMITS[key] / (rate * per_sample), LIMITS[key] / (d * per_sample)
         tail = (f": the run would take {what}, more than the limit of {LIMITS[key]:.3g} "
                 f"(dipc.sim.LIMITS[{key!r}])")
-        if key == "rk4_steps" and sub > _auto_substeps(rate) and n * _auto_substeps(rate) <= LIMITS[key]:
+        if key == "rk4_steps" and ahead > 1 + model and nf * sub * (2 + 2 * model) <= LIMITS[key]:
+            dc = config.rig.compute_delay
+            return field_error(ConfigError, "rig.compute_delay", dc,
+                               f"≤ {max(0, int(LIMITS[key] / (nf * sub)) - 1 - model - (ahead - dc))} "
+                               f"for {run}{tail}")
+        if key == "rk4_steps" and sub > _auto_substeps(rate) and nf * _auto_substeps(rate) <= LIMITS[key]:
             return field_error(ConfigError, sim_prefix + "substeps", sub,
-                               f"≤ {max(1, int(sub * frac))} for {run}{tail}")
-        if d * frac >= 1.0:
+                               f"≤ {max(1, int(LIMITS[key] / nf))} for {run}{tail}")
+        if most_d >= 1.0:
             more = " (or raise record_every)" if key == "bytes" and recorded else ""
             return field_error(ConfigError, "duration", duration,
-                               f"≤ {d * frac:.4g} s at {rate:g} Hz{more}{tail}")
+                               f"≤ {most_d:.4g} s at {rate:g} Hz{more}{tail}")
         return field_error(ConfigError, sim_prefix + "control_rate", rate,
-                           f"≤ {rate * frac:.4g} Hz for a {d:g} s run{tail}")
+                           f"≤ {most_rate:.4g} Hz for a {d:g} s run{tail}")
 
-    if n * sub > LIMITS["rk4_steps"]:
-        raise refuse(n * sub, "rk4_steps", f"{n * sub:.3g} RK4 steps ({n + 1:.3g} samples × {sub} substeps)")
-    if engine != "compiled" and n + 1 > LIMITS["python_samples"]:
-        raise refuse(n + 1, "python_samples", f"{n + 1:.3g} controller calls on the {engine} engine")
+    if nf * per > LIMITS["rk4_steps"]:
+        each = f"{sub} substeps" if per == sub else (
+            f"{per} RK4 steps each: {sub} substeps, the observer's {sub * model} and the "
+            f"prediction's {sub * ahead} over delay + compute_delay")
+        raise refuse(per, "rk4_steps", f"{g(nf * per)} RK4 steps ({g(nf + 1)} samples × {each})")
+    if engine != "compiled" and nf + 1 > LIMITS["python_samples"]:
+        raise refuse(1.0, "python_samples", f"{g(nf + 1)} controller calls on the {engine} engine")
+    n = int(round(nf))
     rows = n // config.record_every + 2 if recorded else 0
     noisy = any(v > 0 for v in (getattr(config, "noise_std", None) or ()))
     # the compiled loop writes into buffers and returns trimmed copies of them: twice the record
@@ -218,7 +245,7 @@ def check_run_size(duration, config: SimConfig, engine: str = "compiled", sim_pr
     nbytes = rows * per_row + (n + 1) * NOISE_BYTES * noisy
     if nbytes > LIMITS["bytes"]:
         parts = [f"{rows:.3g} recorded samples"] * recorded + [f"sensor noise for {n + 1:.3g} samples"] * noisy
-        raise refuse(nbytes, "bytes", f"~{nbytes:.3g} bytes of memory ({' and '.join(parts)})")
+        raise refuse(nbytes / (n + 1), "bytes", f"~{nbytes:.3g} bytes of memory ({' and '.join(parts)})")
     return n
 
 

@@ -3,7 +3,7 @@
 The DIPC keeps its own :class:`dipc.params.Params`; :class:`PlantParams` gives every other plant
 the same face: attribute access, ``as_array()`` in kernel order, ``replace(**changes)``,
 ``as_dict()``, and validation on creation (every value a finite number; masses, lengths,
-centre-of-mass distances and g > 0; inertias and friction ≥ 0).
+centre-of-mass distances and g > 0, at least :data:`MIN_SIZE`; inertias and friction ≥ 0).
 """
 
 from __future__ import annotations
@@ -14,6 +14,18 @@ import numbers
 import numpy as np
 
 from ..errors import ParameterError, field_error
+
+#: the smallest mass [kg], length [m] or g [m/s²] a model may have: a size of 1e-300 is not a
+#: physical one (it passed "> 0" and made a model whose dynamics underflow); inertias and
+#: friction may still be 0
+MIN_SIZE = 1e-6
+
+
+def positive_size(name: str, value: float, unit: str) -> str | None:
+    """The rule a parameter that must be > 0 breaks (None: it keeps it), for one line."""
+    if value >= MIN_SIZE:
+        return None
+    return f"> 0 {unit} (at least {MIN_SIZE:g} {unit}: a physical size)".replace("  ", " ")
 
 
 def _rule(name: str) -> tuple[str, float]:
@@ -43,6 +55,8 @@ class PlantParams:
             ok = math.isfinite(v) and (v >= lim if op == "≥" else v > lim)
             if not ok:
                 raise field_error(ParameterError, f, v, f"finite and {op} 0 {units.get(f, '')}".rstrip())
+            if op == ">" and (why := positive_size(f, v, units.get(f, ""))):
+                raise field_error(ParameterError, f, v, why)
             vals[f] = v
         object.__setattr__(self, "_fields", tuple(fields))
         object.__setattr__(self, "_units", dict(units))

@@ -5,6 +5,7 @@ order, and a vector environment's rows equal single environments with the same s
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -91,6 +92,28 @@ class Packed:
         (−1: an action was not finite, nothing was done)."""
         out = self.outputs()
         return (*out, kernel(*self.args(actions, out)))
+
+
+def checked_actions(actions, shape: tuple, field: str) -> np.ndarray:
+    """``actions`` as a C-contiguous float64 array of ``shape`` with finite entries, or one
+    :class:`dipc.ConfigError` naming ``field``: checked before anything of the step happens,
+    so a refused action draws no sensor noise and restarts nothing (the seeded episode goes
+    on as if it had not been tried)."""
+    try:
+        a = np.asarray(actions)
+        ok = a.dtype.kind in "fiu" and a.shape == shape
+        a = np.ascontiguousarray(a, dtype=np.float64) if ok else a
+    except (TypeError, ValueError):
+        ok = False
+    # (a sum that overflows is checked entry by entry)
+    if not ok or not (math.isfinite(float(a.sum())) or bool(np.isfinite(a).all())):
+        shown = actions if isinstance(actions, (str, bytes, numbers.Number)) or len(
+            actions) <= 12 else f"a sequence of {len(actions)}"
+        raise field_error(ConfigError, field, shown,
+                          f"a finite {shape} array of numbers in [−1, 1] (the action space)"
+                          if len(shape) > 1 else
+                          f"{shape[0]} finite numbers in [−1, 1] (the action space)")
+    return a
 
 
 def noise_stream(rng: np.random.Generator) -> np.random.Generator:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, field_error
-from ..sim import MAX_STEP
+from ..sim import LIMITS, MAX_STEP, SimConfig, check_run_size
 
 #: the input limits of each plant's environments, one per input [N or N·m]: a real actuator's.
 #: DIPC: the peaks of the paper's Sec. VI run (22.3 N, 6.35 N·m; examples/actuator_limited.toml);
@@ -87,6 +87,10 @@ class EnvSettings:
             put("duration", 10.0 if self.task == "swingup" else 5.0)
         put("duration", _number("duration", self.duration, "a finite number of seconds > 0",
                                 lambda v: math.isfinite(v) and v > 0))
+        if self.duration * self.control_rate >= 0.5:   # (shorter: refused below, as before)
+            # an episode is one run: its RK4 steps within dipc.sim.LIMITS, as simulate's
+            check_run_size(self.duration, SimConfig(control_rate=self.control_rate,
+                                                    substeps=self.substeps), recorded=False)
         if self.max_steps < 1:
             raise field_error(ConfigError, "duration", self.duration,
                               f"at least one step ({self.dt:g} s at {self.control_rate:g} Hz)")
@@ -111,6 +115,7 @@ class EnvSettings:
                                  lambda v: math.isfinite(v) and v >= 0))
         _integer("delay", self.delay, 0)
         put("delay", int(self.delay))
+        check_memory(self, 1, "delay", self.delay)
         if self.params is None:
             put("params", pl.params)
         elif isinstance(self.params, str):
@@ -163,6 +168,38 @@ class EnvSettings:
                 raise field_error(ConfigError, k, settings[k],
                                   "a setting of the environment: " + ", ".join(sorted(names)) + hint)
         return cls(**settings)
+
+
+#: memory of one environment [B per state entry]: its true and its sensor's state, noise, the
+#: observation and scratch (the delay line and the vector env's noise chunks are counted apart)
+ROW_ENTRY_BYTES = 8 * 8
+
+
+def env_bytes(settings: EnvSettings, rows: int, chunk: int = 0) -> float:
+    """The memory ``rows`` environments of ``settings`` allocate [B]: each one's delay line
+    (``delay + 1`` states), ``chunk`` pre-drawn noise rows (the vector env's) and the rest."""
+    n = settings.model.n_state
+    noisy = any(v > 0 for v in settings.noise_std)
+    return float(rows) * n * (8.0 * (settings.delay + 1) + 8.0 * chunk * noisy + ROW_ENTRY_BYTES)
+
+
+def check_memory(settings: EnvSettings, rows: int, field: str, value, chunk: int = 0) -> None:
+    """Refuse environments whose memory passes ``dipc.sim.LIMITS['bytes']`` (a delay of 1e9
+    steps, 1e9 sub-environments: a raw MemoryError before), naming ``field`` and its largest
+    value that fits."""
+    need = env_bytes(settings, rows, chunk)
+    if need <= LIMITS["bytes"]:
+        return
+    if field == "delay":
+        most = int((LIMITS["bytes"] / (rows * settings.model.n_state) - ROW_ENTRY_BYTES
+                    - 8.0 * chunk) / 8.0) - 1
+        what = f"an integer from 0 to {max(0, most)} steps"
+    else:
+        most = int(rows * LIMITS["bytes"] / need)
+        what = f"an integer from 1 to {max(1, most)}"
+    raise field_error(ConfigError, field, value,
+                      f"{what}: the environments would take ~{need:.3g} bytes of memory, more than "
+                      f"the limit of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
 
 
 def _number(name, v, rule, ok) -> float:

@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..errors import ConfigError, field_error
-from ._common import Packed, noise_stream, observation_layout, start_state
+from ._common import Packed, checked_actions, noise_stream, observation_layout, start_state
 from .kernels import step_module
 from .settings import EnvSettings
 
@@ -76,16 +76,10 @@ class PlantEnv(gym.Env):
         if self._k < 0:
             raise field_error(ConfigError, "step", "before reset", "reset() first")
         x = self._x
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (x.m,):
-            raise field_error(ConfigError, "action", action,
-                              f"{x.m} finite numbers in [−1, 1] (the action space)")
-        self._a[0] = a
+        self._a[0] = checked_actions(action, (x.m,), "action")
         x.done[0] = False
         self._draw_noise()
-        if self._mod.step_rows(*self._args) < 0:
-            raise field_error(ConfigError, "action", action,
-                              f"{x.m} finite numbers in [−1, 1] (the action space)")
+        self._mod.step_rows(*self._args)   # (it refuses nothing the check passed)
         self._k += 1
         obs, rew, term, trunc, ok = self._out
         info = {"success": bool(ok[0]), "state": x.s[0].copy(), "u": x.u[0].copy()}

@@ -11,9 +11,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from ..errors import ConfigError, field_error
-from ._common import Packed, hanging, noise_stream, observation_layout, start_state
+from ._common import Packed, checked_actions, hanging, noise_stream, observation_layout, start_state
 from .kernels import step_module
-from .settings import EnvSettings
+from .settings import EnvSettings, check_memory
 
 #: sensor-noise rows each sub-environment draws at a time (one row per step)
 NOISE_CHUNK = 256
@@ -59,6 +59,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         if render_mode is not None:
             raise field_error(ConfigError, "render_mode", render_mode, "None")
         self.settings = EnvSettings.of(**settings)
+        check_memory(self.settings, int(num_envs), "num_envs", num_envs, NOISE_CHUNK)
         self.plant = self.settings.model
         self.dt = self.settings.dt
         self.num_envs = int(num_envs)
@@ -132,18 +133,12 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         if not self._started:
             raise field_error(ConfigError, "step", "before reset", "reset() first")
         x = self._x
-        a = np.ascontiguousarray(actions, dtype=np.float64)
-        if a.shape != x.a.shape:
-            raise field_error(ConfigError, "actions", f"shape {a.shape}",
-                              f"a finite {x.a.shape} array in [−1, 1] (the action space)")
+        a = checked_actions(actions, x.a.shape, "actions")
         if self._ended:
             for i in np.flatnonzero(x.done):
                 self._restart(int(i))
         self._draw_noise()
-        obs, rew, term, trunc, ok, ended = self._call(a)
-        if ended < 0:
-            raise field_error(ConfigError, "actions", "not finite",
-                              f"a finite {x.a.shape} array in [−1, 1] (the action space)")
+        obs, rew, term, trunc, ok, ended = self._call(a)   # (it refuses nothing the check passed)
         if self._same_step and ended:
             return obs, rew, term, trunc, self._reset_ended(obs, ok)
         self._ended = ended

@@ -223,7 +223,8 @@ def _steps_per_run(duration: float, rate: np.ndarray, substeps: np.ndarray) -> n
     rate = np.where(np.isfinite(rate) & (rate > 0), rate, 1.0 / MAX_STEP)
     rule = np.maximum(1.0, np.ceil(1.0 / (MAX_STEP * rate) - 1e-9))
     sub = np.where(substeps > 0, substeps, rule)
-    return np.round(duration * rate) * sub
+    with np.errstate(over="ignore"):   # a rate near the float limit: inf steps, refused as such
+        return np.round(duration * rate) * sub
 
 
 def check_work(spec: StudySpec, plan: Plan) -> float:
