@@ -77,11 +77,14 @@ def summary(tr) -> dict:
     return out
 
 
-def batch(starts, duration: float = DURATION, threads=None):
+def batch(starts, duration: float = DURATION, threads=None, settings=None):
+    """The batch of ``starts``; ``settings`` the controller's (default: :data:`SETTINGS`; ``{}``
+    its defaults, what ``dipc simulate --plant triple`` runs)."""
     from dipc.runs import simulate_many_plant
 
+    kw = SETTINGS if settings is None else settings
     return simulate_many_plant(starts, duration, plant="triple", controller="impulse",
-                               control_rate=RATE, threads=threads, **SETTINGS)
+                               control_rate=RATE, threads=threads, **kw)
 
 
 def main(argv=None) -> int:
@@ -107,6 +110,11 @@ def main(argv=None) -> int:
         print(f"  failed: start {i} {np.round(starts[i, 2::2], 3).tolist()} "
               f"stop {r['stop_reason'][i]} t_catch {r['t_catch'][i]:.3f} "
               f"final {np.round(r['final_state'][i], 3).tolist()}")
+    rd = batch(starts, settings={})
+    okd = np.asarray(rd["success"], dtype=bool)
+    print(f"random starts, the controller's default settings: {okd.sum()} of {n} balanced at "
+          f"{DURATION:g} s, caught by {np.nanmax(rd['t_catch']):.2f} s "
+          f"(median {np.nanmedian(rd['t_catch']):.2f} s)")
     if "--no-figure" not in argv:
         figure(runs["hanging"], runs["top_link_hanging"])
     return 0

@@ -83,6 +83,27 @@ def test_triple_swings_up_from_hanging_holding_the_cart_and_link1():
     assert np.max(np.abs(psi)) <= 0.2 + 1e-3          # link 2 within its interval (α = 0.2)
 
 
+def test_the_triple_with_nothing_chosen_swings_up_from_hanging():
+    """`dipc simulate --plant triple --initial-state=0,0,-pi/2,0,0,0,0,0 --duration 20` (the
+    scenario the CLI builds from --plant alone): the triple's default controller is the swing-up
+    with its default settings (a balance LQR from hanging diverged: non-finite at 0.8 s), and it
+    ends upright within the plant's own tolerances (angles taken modulo a turn)."""
+    from dipc.controllers.impulse import ImpulseSettings
+    from dipc.scenario import from_dict
+
+    pl = dipc.plant("triple")
+    sc = from_dict({"plant": {"kind": "triple"}, "duration": 20.0,
+                    "initial_state": [0.0, 0.0, -math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0]})
+    assert sc.controller == "impulse"
+    defaults = ImpulseSettings()
+    assert all(v == getattr(defaults, k) for k, v in dict(sc.settings).items())
+    tr = sc.run()
+    e = tr.states[-1] - np.array(pl.state.target)
+    ang = np.array(pl.state.angles, dtype=bool)
+    e[ang] = (e[ang] + math.pi) % (2 * math.pi) - math.pi
+    assert np.all(np.isfinite(tr.states[-1])) and np.all(np.abs(e) <= np.array(pl.state.tol))
+
+
 def _benchmark(name):
     import importlib.util
     from pathlib import Path

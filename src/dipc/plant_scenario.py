@@ -53,11 +53,18 @@ from .core.registry import plant as registered_plant
 from .core.settings import build, values_of
 from .errors import ConfigError, DipcError
 
+#: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
+#: the job from the plant's own start with its default settings (docs/decisions.md, "The
+#: triple's default controller")
+DEFAULT_CONTROLLERS = {"dipc": "albahkali", "triple": "impulse"}
+
 
 def default_controller(plant_name: str) -> str:
     """The controller a scenario of ``plant_name`` takes when ``[controller] kind`` is absent:
-    the paper's on the DIPC, the generic LQR on any other plant."""
-    return "albahkali" if plant_name == "dipc" else "lqr"
+    the paper's on the DIPC, the impulse–momentum swing-up on the triple (its start hangs, and
+    the swing-up's defaults bring it up: a balance controller cannot), the generic LQR on any
+    other plant (the pendubot's swing-up needs the dfki box's settings)."""
+    return DEFAULT_CONTROLLERS.get(plant_name, "lqr")
 
 
 def default_preset(pl) -> str:
