@@ -3,8 +3,9 @@ seeded random starts plus 7 named ones, 15 s each under ``profile="realistic"``;
 *balanced* when the catch came at least 2 s before the end, the run reached the end and both
 links end within 0.05 rad of upright. The goal: ≥ 95 %.
 
-    python benchmarks/realistic_random.py                 # both seeds (~2 min on 2 cores)
+    python benchmarks/realistic_random.py                 # both seeds, with and without the fix
     python benchmarks/realistic_random.py --seed 7        # one seed
+    python benchmarks/realistic_random.py --wide          # and 670 more runs (seeds 100 … 109)
 
 The random starts, drawn from ``numpy.random.default_rng(seed)`` in this order: the cart x
 uniform in ±0.15 m, θ1 uniform over a full turn about upright, θ2 uniform in [−π, π), θ̇1 in
@@ -90,12 +91,22 @@ def report(seed: int, out: dict) -> None:
               f"final th1 {fin[2]:.3f} th2 {fin[4]:.3f} x {fin[0]:.3f}")
 
 
+#: the profile as shipped, and without the approach's hand-over to the brake (before the fix)
+VARIANTS = {"profile": {}, "profile, the approach waiting for rest": {"approach_brake": False}}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, action="append", help="a seed (default: both of SEEDS)")
+    ap.add_argument("--wide", action="store_true", help="also seeds 100 … 109 (670 runs), totals only")
     args = ap.parse_args(argv)
-    for seed in args.seed or SEEDS:
-        report(seed, check(seed))
+    for name, kw in VARIANTS.items():
+        print(f"{name}:")
+        for seed in args.seed or SEEDS:
+            report(seed, check(seed, **kw))
+        if args.wide:
+            ok = np.concatenate([check(s, **kw)["ok"] for s in range(100, 110)])
+            print(f"seeds 100 … 109: {int(ok.sum())} of {ok.size} balanced ({100 * ok.mean():.1f} %)")
     return 0
 
 

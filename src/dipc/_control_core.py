@@ -30,8 +30,8 @@ INIT = -1  # before the first step: the first step picks approach or hold
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
  C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX,
- C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1) = range(32)
-N_CFG = 32
+ C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1, C_APPROACH_BRAKE) = range(33)
+N_CFG = 33
 
 # ---- layout of the controller-state array ------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
@@ -341,9 +341,15 @@ def supervisor(t, y, cs, p, cfg, K, P):
             cs[S_N_LOST] += 1.0
             cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
     elif mode == APPROACH:
-        if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL] and abs(th1d) < rest_tol
+        if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL]
                 and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
-            new = HOLD
+            if abs(th1d) < rest_tol:
+                new = HOLD
+            elif (cfg[C_APPROACH_BRAKE] > 0.5
+                  and abs(phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])) <= alpha):
+                # link 1 at its target but not at rest: the brake (Case II) stops it, inside
+                # the interval (SwingUpConfig.approach_brake)
+                new = BRAKE
     elif mode == HOLD:
         E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)

@@ -245,6 +245,11 @@ class SwingUpConfig:
     #: to the inputs as the friction of the measured velocities (not in the paper)
     friction_cart: tuple = (0.0, 0.0)
     friction_joint1: tuple = (0.0, 0.0)
+    #: end the approach into the brake once the cart is home and link 1 at its target, at any
+    #: rate of link 1 that the brake's stop keeps inside the interval (False: the paper's
+    #: algorithm, which waits for link 1 at rest). On a model that is off, the approach's gentle
+    #: law cannot hold link 1 still against a fast-spinning link 2; the brake (k3) can
+    approach_brake: bool = False
 
     def __post_init__(self) -> None:
         pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
@@ -273,7 +278,7 @@ class SwingUpConfig:
         if self.lost_level <= self.catch_level:
             raise field_error(ConfigError, "lost_level", self.lost_level,
                               f"> catch_level = {self.catch_level}")
-        for name in ("brake_at_peak", "zoh_correction"):
+        for name in ("brake_at_peak", "zoh_correction", "approach_brake"):
             if not isinstance(getattr(self, name), bool):
                 raise field_error(ConfigError, name, getattr(self, name), "true or false")
         for name in ("friction_cart", "friction_joint1"):
@@ -412,6 +417,7 @@ class SwingUpController(SupervisorView):
         a[cc.C_ZOH] = 1.0 if c.zoh_correction else 0.0
         a[cc.C_FC_X], a[cc.C_FV_X] = c.friction_cart
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
+        a[cc.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         return a
 
     def reset(self) -> None:
