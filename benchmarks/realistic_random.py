@@ -5,7 +5,7 @@ links end within 0.05 rad of upright. The goal: ≥ 95 %.
 
     python benchmarks/realistic_random.py                 # both seeds, with and without the fix
     python benchmarks/realistic_random.py --seed 7        # one seed
-    python benchmarks/realistic_random.py --wide          # and 670 more runs (seeds 100 … 109)
+    python benchmarks/realistic_random.py --wide          # and 2 × 670 more (seeds 100 … 109, 200 … 209)
 
 The random starts, drawn from ``numpy.random.default_rng(seed)`` in this order: the cart x
 uniform in ±0.15 m, θ1 uniform over a full turn about upright, θ2 uniform in [−π, π), θ̇1 in
@@ -91,22 +91,27 @@ def report(seed: int, out: dict) -> None:
               f"final th1 {fin[2]:.3f} th2 {fin[4]:.3f} x {fin[0]:.3f}")
 
 
-#: the profile as shipped, and without the approach's hand-over to the brake (before the fix)
-VARIANTS = {"profile": {}, "profile, the approach waiting for rest": {"approach_brake": False}}
+#: the profile as shipped; without the cart's doubled LQR weight; and as it was before the
+#: check (the approach waiting for rest, the default weights)
+VARIANTS = {"profile": {}, "profile with the default LQR weights": {"lqr_q": dipc.control.DEFAULT_Q},
+            "before: the approach waiting for rest, the default LQR weights": {
+                "approach_brake": False, "lqr_q": dipc.control.DEFAULT_Q}}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, action="append", help="a seed (default: both of SEEDS)")
-    ap.add_argument("--wide", action="store_true", help="also seeds 100 … 109 (670 runs), totals only")
+    ap.add_argument("--wide", action="store_true",
+                    help="also seeds 100 … 109 and 200 … 209 (670 runs each), totals only")
     args = ap.parse_args(argv)
     for name, kw in VARIANTS.items():
         print(f"{name}:")
         for seed in args.seed or SEEDS:
             report(seed, check(seed, **kw))
-        if args.wide:
-            ok = np.concatenate([check(s, **kw)["ok"] for s in range(100, 110)])
-            print(f"seeds 100 … 109: {int(ok.sum())} of {ok.size} balanced ({100 * ok.mean():.1f} %)")
+        for lo in (100, 200) if args.wide else ():
+            ok = np.concatenate([check(s, **kw)["ok"] for s in range(lo, lo + 10)])
+            print(f"seeds {lo} … {lo + 9}: {int(ok.sum())} of {ok.size} balanced "
+                  f"({100 * ok.mean():.1f} %)")
     return 0
 
 
