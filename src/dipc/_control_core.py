@@ -288,6 +288,22 @@ def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
 
 
 @njit(**FAST)
+def _approach_end(cfg, cs, phi, x, xd, th1d):
+    """In APPROACH: HOLD once the cart is home and link 1 at rest at its target (Sec. V step 2);
+    with ``approach_brake``, BRAKE when link 1 is at its target but not at rest and the brake's
+    stop keeps it inside the interval (the brake, Case II, then stops it); else APPROACH."""
+    alpha = cfg[C_ALPHA]
+    if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL]
+            and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
+        if abs(th1d) < cfg[C_REST_TOL]:
+            return HOLD
+        if (cfg[C_APPROACH_BRAKE] > 0.5
+                and abs(phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])) <= alpha):
+            return BRAKE
+    return APPROACH
+
+
+@njit(**FAST)
 def _enter(cs, new, t):
     """Book-keeping of a mode switch: counters and the times of the stable metrics."""
     if new == DRIVE_CCW or new == DRIVE_CW:
@@ -341,15 +357,7 @@ def supervisor(t, y, cs, p, cfg, K, P):
             cs[S_N_LOST] += 1.0
             cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
     elif mode == APPROACH:
-        if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL]
-                and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
-            if abs(th1d) < rest_tol:
-                new = HOLD
-            elif (cfg[C_APPROACH_BRAKE] > 0.5
-                  and abs(phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])) <= alpha):
-                # link 1 at its target but not at rest: the brake (Case II) stops it, inside
-                # the interval (SwingUpConfig.approach_brake)
-                new = BRAKE
+        new = _approach_end(cfg, cs, phi, x, xd, th1d)
     elif mode == HOLD:
         E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
