@@ -143,6 +143,55 @@ def test_benchmark_refusals(tmp_path):
     assert not (tmp_path / "a").exists()
 
 
+def _finished(folder, controllers=("albahkali",), boxes=("paper",)):
+    """A benchmark folder as a finished ``--quick`` run of these settings leaves it (its
+    manifest and leaderboard; what the refusals below look at)."""
+    folder.mkdir()
+    (folder / "benchmark.json").write_text(json.dumps(
+        {"kind": "dipc benchmark", "controllers": list(controllers), "boxes": list(boxes),
+         "quick": True, "starts_file": None}))
+    (folder / "leaderboard.md").write_text("the first benchmark's leaderboard\n")
+
+
+def _files(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*")
+            if p.is_file()}
+
+
+def test_benchmark_never_replaces_what_it_did_not_write(tmp_path):
+    """0.2 items 7 and 12: a user's leaderboard.md is kept even with --force; a second
+    benchmark of other controllers does not replace a finished one's leaderboard unasked;
+    damaged files are called damaged. Every refusal comes before any run (no file changes)."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "leaderboard.md").write_text("my notes\n")
+    before = _files(mine)
+    one_line_error(run("benchmark", "--out", mine, "--quick", "--force", "--boxes", "paper"),
+                   "holds leaderboard.md, which no benchmark wrote", "not with --force")
+    assert _files(mine) == before
+    done = tmp_path / "done"
+    _finished(done)
+    before = _files(done)
+    one_line_error(run("benchmark", "--out", done, "--quick", "--boxes", "paper",
+                       "--controllers", "energy"),
+                   "other settings", "controllers albahkali there, energy now", "--force")
+    assert _files(done) == before
+    (done / "benchmark.json").write_text('{"kind": "dipc bench')
+    one_line_error(run("benchmark", "--out", done, "--quick", "--boxes", "paper",
+                       "--controllers", "albahkali"), "benchmark.json is damaged", "--force")
+    _finished(tmp_path / "cell")
+    (tmp_path / "cell" / "runs").mkdir()
+    (tmp_path / "cell" / "runs" / "albahkali--paper.json").write_text("[1, 2")
+    one_line_error(run("benchmark", "--out", tmp_path / "cell", "--quick", "--boxes", "paper",
+                       "--controllers", "albahkali"), "albahkali--paper.json is damaged")
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "benchmark.json").write_text('{"kind": "something else"}')
+    one_line_error(run("benchmark", "--out", other, "--quick", "--force"),
+                   "not a dipc benchmark's")
+    assert (other / "benchmark.json").read_text() == '{"kind": "something else"}'
+
+
 def test_any_registered_controller_runs_on_the_generic_path(tmp_path):
     """A starts file and the registry's constant controller (zero inputs: the passive plant):
     from both links hanging nothing moves, so the run fails (it never swings up) and spends

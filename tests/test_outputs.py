@@ -212,12 +212,18 @@ def test_study_refuses_a_folder_that_is_not_a_studys(tmp_path):
 
 def test_study_deletes_only_what_it_wrote(tmp_path):
     """--force into a user's folder, then --force with another study file, then a report
-    again: the user's own files stay (only files of the same name were written over, as
-    asked), and the study's stale files go."""
+    again: the user's own files stay (a user's report.md is not replaced even with --force:
+    the study is refused until it is moved), and the study's stale files go."""
     from dipc.studies import InlineExecutor, run_study
 
     out = tmp_path / "mine"
     before = _user_folder(out)
+    with pytest.raises(dipc.ConfigError, match="holds report.md, summary.json, which no study"):
+        run_study(_study(tmp_path), out, InlineExecutor(), force=True)
+    assert snapshot(out) == before
+    for name in ("report.md", "summary.json"):
+        (out / name).unlink()
+        del before[name]
     run_study(_study(tmp_path), out, InlineExecutor(), force=True)
     for name in ("figures/mine.png", "notes.tmp"):
         assert (out / name).read_bytes() == before[name]
@@ -241,6 +247,65 @@ def test_study_deletes_only_what_it_wrote(tmp_path):
     run_study(other, out, InlineExecutor())
     assert (out / "figures" / "added-later.png").read_bytes() == b"mine too"
     assert (out / "figures" / "mine.png").read_bytes() == before["figures/mine.png"]
+
+
+def test_a_users_figure_of_a_report_figures_name_is_not_replaced(tmp_path):
+    from dipc.studies import InlineExecutor, run_study
+
+    out = tmp_path / "out"
+    run_study(_study(tmp_path), out, InlineExecutor(), report=False)
+    (out / "figures").mkdir()
+    (out / "figures" / "distributions.png").write_bytes(b"mine")
+    with pytest.raises(dipc.ConfigError, match="figures/distributions.png, which no study"):
+        run_study(_study(tmp_path), out, InlineExecutor())
+    assert (out / "figures" / "distributions.png").read_bytes() == b"mine"
+
+
+# ----------------------------------------------------------------------------- links (0.2, item 2)
+
+def test_a_lock_that_is_a_link_is_refused_not_written_through(tmp_path, monkeypatch):
+    """The issue's command: o/.dipc-lock -> ../victim; before, simulate wrote the lock's JSON
+    into victim (and removed the link)."""
+    monkeypatch.chdir(tmp_path)
+    out, victim = tmp_path / "o", tmp_path / "victim"
+    out.mkdir()
+    victim.write_text("precious\n")
+    (out / _outdir.LOCK_NAME).symlink_to("../victim")
+    line = one_line_error(run("simulate", "--duration", "0.05", "--out", "o", "-q"),
+                          "symbolic link", "../victim")
+    assert "Traceback" not in line
+    for holder in (lambda: _outdir.folder_lock(out).acquire(),
+                   lambda: _outdir.ensure_not_locked(out)):
+        with pytest.raises(dipc.ConfigError, match="not a symbolic link"):
+            holder()
+    assert victim.read_text() == "precious\n"
+    assert (out / _outdir.LOCK_NAME).is_symlink() and sorted(os.listdir(out)) == [".dipc-lock"]
+    (out / _outdir.LOCK_NAME).unlink()
+    (out / _outdir.LOCK_NAME).symlink_to("../nowhere")   # a dangling link: not created either
+    with pytest.raises(dipc.ConfigError, match="not a symbolic link"):
+        _outdir.folder_lock(out).acquire()
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_a_studys_parts_folder_that_is_a_link_is_refused(tmp_path):
+    from dipc.studies import InlineExecutor, run_study
+
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    run_study(_study(tmp_path), out, InlineExecutor(), report=False)
+    (out / "parts").rename(elsewhere)   # the user's copy of the parts, linked back
+    (elsewhere / "keep.txt").write_text("mine")
+    (out / "parts").symlink_to(elsewhere)
+    before = snapshot(elsewhere)
+    for force in (False, True):
+        with pytest.raises(dipc.ConfigError, match="parts.*not a symbolic link"):
+            run_study(_study(tmp_path), out, InlineExecutor(), force=force)
+        assert snapshot(elsewhere) == before
+    (out / "parts").unlink()
+    # and a file written below a held folder through a linked subfolder, by any writer
+    (out / "figures").symlink_to(elsewhere)
+    with _outdir.folder_lock(out), pytest.raises(dipc.ConfigError, match="not a symbolic link"):
+        _outdir.write_text(out / "figures" / "x.txt", "through the link")
+    assert snapshot(elsewhere) == before
 
 
 def test_a_manifest_cannot_make_a_study_delete_outside_its_folder(tmp_path):

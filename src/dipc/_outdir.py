@@ -148,6 +148,7 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
     the extension on the temporary name (for writers that choose the format by it).
     """
     path = check_file(path, overwrite, field, hint)
+    refuse_links_below_lock(path.parent, field)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temp_path(path, keep_suffix)
     try:
@@ -188,6 +189,39 @@ _HELD_GUARD = threading.Lock()
 
 def _key(folder: Path) -> str:
     return os.path.realpath(folder)
+
+
+def _link_error(field: str, path: Path, what: str) -> ConfigError:
+    target = os.readlink(path) if path.is_symlink() else "?"
+    return field_error(ConfigError, field, str(path),
+                       f"{what}, not a symbolic link (it points to {target!r}; dipc does not "
+                       "write through links inside its output folders): remove the link")
+
+
+def refuse_links_below_lock(folder, field: str = "path") -> None:
+    """Refuse a symbolic link between a folder this process holds locked and ``folder`` (a
+    study's ``parts/`` linked elsewhere would be written through)."""
+    folder = Path(folder).absolute()
+    chain = []
+    for p in (folder, *folder.parents):
+        if _key(p) in _HELD:
+            for q in chain:
+                if q.is_symlink():
+                    raise _link_error(field, q, "a folder")
+            return
+        chain.append(p)
+
+
+def _open_lock(lock_path: Path, flags: int, field: str) -> int:
+    """Open the lock file without following a link (a link would be overwritten through)."""
+    if lock_path.is_symlink():
+        raise _link_error(field, lock_path, "dipc's lock file")
+    try:
+        return os.open(lock_path, flags | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:  # it became a link after the check
+            raise _link_error(field, lock_path, "dipc's lock file") from None
+        raise
 
 
 def _holder_text(fd: int | None, lock_path: Path) -> str:
@@ -268,13 +302,13 @@ class FolderLock:
                 self.folder.mkdir(parents=True)
                 self.created = True
             while True:
-                fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+                fd = _open_lock(self.lock_path, os.O_RDWR | os.O_CREAT, self.field)
                 if not _try_lock(fd):
                     who = _holder_text(fd, self.lock_path)
                     os.close(fd)
                     raise _busy(self.folder, self.field, who)
                 try:  # the file we locked may have been removed by its last holder: retry
-                    same = os.stat(self.lock_path).st_ino == os.fstat(fd).st_ino
+                    same = os.lstat(self.lock_path).st_ino == os.fstat(fd).st_ino
                 except FileNotFoundError:
                     same = False
                 if same:
@@ -285,7 +319,7 @@ class FolderLock:
             os.ftruncate(fd, 0)
             os.lseek(fd, 0, os.SEEK_SET)
             os.write(fd, (json.dumps(info) + "\n").encode("utf-8"))
-        except FolderBusy:
+        except ConfigError:  # busy, or the lock is a link
             self._remove_if_created()
             raise
         except OSError as exc:
@@ -340,10 +374,10 @@ def ensure_not_locked(folder, field: str = "path") -> None:
     """Refuse to write into ``folder`` while another process holds its lock."""
     folder = Path(folder)
     lock = folder / LOCK_NAME
-    if held_here(folder) or not lock.exists():
+    if held_here(folder) or not (lock.exists() or lock.is_symlink()):
         return
     try:
-        fd = os.open(lock, os.O_RDONLY)
+        fd = _open_lock(lock, os.O_RDONLY, field)
     except OSError:
         return
     try:

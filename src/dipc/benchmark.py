@@ -635,35 +635,96 @@ def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
-def _open_folder(out: Path, force: bool) -> None:
-    """A new or empty folder, or one an earlier benchmark wrote (its manifest), else refused."""
+#: the manifest's keys that make a leaderboard: another benchmark into the folder would
+#: replace it
+_SETTINGS = ("controllers", "boxes", "quick", "starts_file")
+
+
+def _outputs(ctrls, bxs, quick: bool) -> list[str]:
+    """Every file a benchmark of these controllers and boxes writes (relative to its folder)."""
+    out = [MANIFEST, "leaderboard.csv", "leaderboard.md"]
+    out += [f"figures/{col}.png" for col in CHARTS]
+    for b in bxs:
+        out.append(f"figures/paper_start_{b.name}.png")
+        for c in ctrls:
+            out += [f"runs/{c}--{b.name}{tail}" for tail in
+                    (".json", "--paper.npz") + (() if quick else ("--robustness.json",))]
+    return out
+
+
+def _some(names, n: int = 3) -> str:
+    more = f" and {len(names) - n} more" if len(names) > n else ""
+    return ", ".join(names[:n]) + more
+
+
+def _read_manifest(out: Path, force: bool) -> dict | None:
+    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
+    try:
+        man = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        if force:
+            return None
+        why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
+        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is damaged ({why}): restore "
+                          "it, or pass --force to run the benchmark again into the folder") from None
+    if not isinstance(man, dict) or man.get("kind") != "dipc benchmark":
+        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
+                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
+                          "(a benchmark never replaces files it did not write, not with --force)")
+    return man
+
+
+def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
+    """A new or empty folder, one an earlier benchmark of the same settings wrote (its
+    manifest), or (``force``) one of another benchmark or a folder of other files, none of
+    which the benchmark's files would replace; anything else is refused."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out = {str(out)!r}: must be a folder (it is a file)")
-    if out.is_dir() and not (out / MANIFEST).is_file() and not force:
+    if not out.is_dir():
+        return
+    if not (out / MANIFEST).exists() and not (out / MANIFEST).is_symlink():
         foreign = sorted(p.name for p in out.iterdir() if not _outdir.is_own_file(p.name))
-        if foreign:
-            more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        if foreign and not force:
             raise ConfigError(f"--out = {str(out)!r}: is not a benchmark's folder (no {MANIFEST}, "
-                              f"but it holds {', '.join(foreign[:3])}{more}): must be a new or "
+                              f"but it holds {_some(foreign)}): must be a new or "
                               "empty folder, or pass --force to write into it (a benchmark "
                               "never deletes files it did not write)")
-    if (out / MANIFEST).is_file():
-        try:
-            man = json.loads((out / MANIFEST).read_text())
-        except (OSError, ValueError):
-            man = {}
-        if man.get("kind") != "dipc benchmark" and not force:
-            raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's: "
-                              "must be a new folder, or pass --force")
+        clash = [r for r in outputs if (out / r).exists() or (out / r).is_symlink()]
+        if clash:
+            raise ConfigError(f"--out = {str(out)!r}: holds {_some(clash)}, which no benchmark "
+                              f"wrote (the folder has no {MANIFEST}): move them away or choose "
+                              "another folder (a benchmark never replaces files it did not "
+                              "write, not with --force either)")
+        return
+    man = _read_manifest(out, force)
+    if man is None or force:
+        return
+    other = [f"{k} {_show(man.get(k))} there, {_show(manifest[k])} now" for k in _SETTINGS
+             if man.get(k) != manifest[k]]
+    if other:
+        raise ConfigError(f"--out = {str(out)!r}: holds the leaderboard of a benchmark of other "
+                          f"settings ({'; '.join(other)}): choose another folder, or pass --force "
+                          "to replace its leaderboard (its saved cells are reused where they "
+                          "match)")
+
+
+def _show(v) -> str:
+    return ",".join(map(str, v)) if isinstance(v, list) else str(v)
 
 
 def _load_cell(path: Path, key: str, force: bool):
     if not path.is_file():
         return None
     try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        data = {}
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict):
+            raise ValueError(f"a JSON {type(data).__name__}, not an object")
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        if force:
+            return None
+        why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
+        raise ConfigError(f"--out: {path} is damaged ({why}): delete it to run its cell again, "
+                          "or pass --force") from None
     if data.get("key") == key:
         return data
     if not force:
@@ -728,7 +789,10 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
     bxs = check_boxes(boxes)
     named = load_starts(starts_file) if starts_file is not None else None
     out = _outdir.check_folder(out, "--out")
-    _open_folder(out, force)
+    manifest = {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
+                "controllers": list(ctrls), "boxes": [b.source for b in bxs], "quick": quick,
+                "starts_file": None if starts_file is None else str(starts_file)}
+    _open_folder(out, force, manifest, _outputs(ctrls, bxs, quick))
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
@@ -743,13 +807,11 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 if not quick:
                     _robustness_cell(c, box, names, starts, duration, stem, force, say,
                                      check_only=True)
+        for sub in ("runs", "figures"):   # never written through a link
+            _outdir.refuse_links_below_lock(out / sub, "--out")
         out.mkdir(parents=True, exist_ok=True)
         _outdir.remove_temps(out)
-        _outdir.write_text(out / MANIFEST, json.dumps(
-            {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
-             "controllers": list(ctrls), "boxes": [b.source for b in bxs], "quick": quick,
-             "starts_file": None if starts_file is None else str(starts_file)}, indent=2) + "\n",
-            overwrite=True)
+        _outdir.write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n", overwrite=True)
         (out / "runs").mkdir(exist_ok=True)
         (out / "figures").mkdir(exist_ok=True)
         table, box_info, paper_runs, robust = [], [], {}, {}

@@ -89,14 +89,31 @@ def write_table_atomic(table, path: Path, record: bool = True) -> Path:
 
 def write_text_atomic(path: Path, text: str) -> Path:
     """Write a text file in one step; listed in the study's manifest (if it is a study's)."""
+    refuse_unlisted(path)
     path = _outdir.write_text(path, text, overwrite=True)
     record_written(path)
     return path
 
 
+def refuse_unlisted(path: Path) -> None:
+    """Refuse to replace a file in a study folder that its manifest does not list as the
+    study's (a user's own ``figures/x.png`` of the same name as a report figure)."""
+    path = Path(path)
+    root = _study_root(path)
+    man = _read_manifest(root) if root is not None else None
+    if man is None or not isinstance(man.get("files"), list):
+        return  # not a study folder's file, or dipc 0.1's folder (it kept no list)
+    rel = path.relative_to(root).as_posix()
+    if (path.exists() or path.is_symlink()) and rel not in written_files(man):
+        raise ConfigError(f"out = {str(root)!r}: holds {rel}, which no study wrote: move it "
+                          "away or choose another folder (a study never replaces files it did "
+                          "not write)")
+
+
 def save_figure(fig, path: Path, **kw) -> str:
     """Save a report figure in one step (listed in the manifest); returns its file name."""
     path = Path(path)
+    refuse_unlisted(path)
     with _outdir.atomic_write(path, overwrite=True) as tmp:
         fig.savefig(tmp, format=path.suffix[1:].lower(), **kw)
     record_written(path)
@@ -237,12 +254,15 @@ class StudyStore:
         """
         if self.root.exists() and not self.root.is_dir():
             raise ConfigError(f"out = {str(self.root)!r}: must be a folder (it is a file)")
+        for sub in (self.parts, self.root / "figures"):  # never written through a link
+            _outdir.refuse_links_below_lock(sub, "out")
+        damaged = False
         try:
             old = self.manifest()
         except ConfigError:
             if not force:
                 raise
-            old = None
+            old, damaged = None, True
         if old is None and self.root.is_dir() and not force:
             foreign = sorted(p.name for p in self.root.iterdir() if not _outdir.is_own_file(p.name))
             if foreign:
@@ -262,6 +282,8 @@ class StudyStore:
                     f"(study hash {str(old.get('study_hash', '?'))[:12]}, this file "
                     f"{self.spec.short_hash}): must be a new folder, or pass --force to "
                     "discard the old results")
+        if not reuse:  # a study never replaces a file it did not write, not with --force
+            self._refuse_users_files(written_files(old) if not damaged else list(STUDY_FILES))
         if force:  # start over: what the study wrote goes, nothing else
             self.clear()
             old, reuse = None, False
@@ -281,6 +303,23 @@ class StudyStore:
         if not (self.root / "study.toml").exists() or not reuse:
             write_text_atomic(self.root / "study.toml", self.spec.text)
         return reuse
+
+    def _refuse_users_files(self, ours: list[str]) -> None:
+        """Refuse a folder holding, under a name the study writes, a file it did not write
+        (``ours``: what the folder's manifest says it wrote)."""
+        if not self.root.is_dir():
+            return
+        clash = [n for n in STUDY_FILES if n not in ours
+                 and ((self.root / n).exists() or (self.root / n).is_symlink())]
+        if self.parts.is_dir() and any(not _is_study_part(p) for p in self.parts.iterdir()
+                                       if not _outdir.is_temp(p)):
+            clash.append("parts/ (files no study wrote)")
+        if clash:
+            more = f" and {len(clash) - 3} more" if len(clash) > 3 else ""
+            raise ConfigError(
+                f"out = {str(self.root)!r}: holds {', '.join(clash[:3])}{more}, which no study "
+                "wrote: move them away or choose another folder (a study never replaces files "
+                "it did not write, not with --force either)")
 
     def _check_version(self, old: dict) -> dict:
         """Results of another dipc version are not mixed with this one's unless asked
