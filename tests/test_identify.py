@@ -379,3 +379,34 @@ def test_bad_excitation_settings_are_refused_naming_the_field(kw, needle):
     with pytest.raises(dipc.ConfigError) as err:
         I.excite(P, **kw)
     assert needle in str(err.value)
+
+
+@pytest.mark.parametrize("column, factor, needle", [
+    ("th1", 180 / math.pi, "th1 and th2 look like degrees"),
+    ("x", 1000.0, "x looks like mm"),
+    ("u1", 1e-3, "u1 looks like kN"),
+    ("u2", 1e3, "u2 looks like mN·m"),
+])
+def test_a_log_in_other_units_is_told_which_column_to_convert(rig_log, column, factor, needle):
+    """0.2 item 12: the same rig's log with one column in degrees, mm, kN or mN·m (the factor
+    is the unit's definition) is too poor to fit, and the refusal names the unit; the log in
+    SI units fits (rig_fit)."""
+    import dataclasses
+
+    cols = {column: getattr(rig_log, column) * factor}
+    if column == "th1":
+        cols["th2"] = rig_log.th2 * factor
+    with pytest.raises(dipc.DipcError, match="too poor") as exc:
+        I.identify(dataclasses.replace(rig_log, **cols), prior=P)
+    assert needle in str(exc.value) and "convert the log" in str(exc.value)
+
+
+def test_a_log_of_absurd_size_is_refused_without_numpy_warnings(rig_log, tmp_path):
+    """0.2 item 10: u1 ≈ 1e300 made the fit overflow (two RuntimeWarnings before the line)."""
+    import dataclasses
+
+    log = tmp_path / "big.csv"
+    dataclasses.replace(rig_log, u1=np.full_like(rig_log.u1, 1e300)).to_csv(log)
+    res = run("identify", log, "--out", tmp_path / "p.toml")
+    one_line_error(res, "u1 = 1e+300", "at most 1e+12", "units")
+    assert "RuntimeWarning" not in res.stderr and not (tmp_path / "p.toml").exists()

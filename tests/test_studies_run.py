@@ -487,3 +487,34 @@ def test_roa_figure_has_one_panel_per_variant(tmp_path, monkeypatch):
     axes = seen["fig"].axes
     assert [a.get_title() for a in axes] == ["a", "b", "c", "d"]   # the same curves, apart
     assert {a.get_xlim() for a in axes} == {axes[0].get_xlim()}    # on the same scale
+
+
+def test_a_worker_is_silent_about_what_the_plan_warned_of_once(monkeypatch):
+    """0.2 item 10: a sweep of l1 that puts d1 beyond l1 (the shipped robustness study's own
+    axis) warns once, in the process that validates the plan (the dipc command prints it as
+    one line); a worker process running a chunk (a fresh process: nothing warned yet) printed
+    it again, in Python's two-line format."""
+    import warnings
+
+    from dipc import params
+    from dipc.errors import DipcWarning
+    from dipc.studies.engine import chunk_task
+    from dipc.studies.runner import validate_plan
+    from dipc.studies.sampling import build_plan
+
+    spec = parse_study(STUDY.replace("plant_m2 = { relative = [-0.3, 0.3]",
+                                     "plant_l1 = { relative = [-0.5, 0.5]"))
+    plan = build_plan(spec)
+    for stage in ("plan", "worker"):
+        monkeypatch.setattr(params, "_WARNED", set())   # a fresh process
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            if stage == "plan":
+                validate_plan(spec, plan)
+            else:
+                run_chunk(chunk_task(spec, plan, 0))
+        said = [str(w.message) for w in seen if issubclass(w.category, DipcWarning)]
+        if stage == "plan":
+            assert len(said) == 1 and "d1 = " in said[0] and "> l1" in said[0], said
+        else:
+            assert said == []

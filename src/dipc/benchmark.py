@@ -169,6 +169,12 @@ def check_boxes(args) -> tuple[Box, ...]:
     """Boxes by name or file (default: every shipped box)."""
     boxes = tuple(load_box(a, "--boxes") for a in (args or box_names("dipc")))
     seen = [b.name for b in boxes]
+    for i, b in enumerate(boxes):
+        twin = next((o for o in boxes[:i] if o.name == b.name), None)
+        if twin is not None and twin.source != b.source:
+            raise ConfigError(f"--boxes: {twin.source} and {b.source} are both named "
+                              f"{b.name!r} (a box is named by its file's stem, and the "
+                              "benchmark keeps its results under that name): rename one")
     if len(set(seen)) != len(seen):
         raise ConfigError(f"--boxes = {','.join(seen)}: must name each box once")
     for b in boxes:
@@ -866,10 +872,15 @@ __all__ = ["run_benchmark", "run_cell", "start_set", "swingup_controllers", "che
 
 # --------------------------------------------------------------------------- the command
 
-def _split(values) -> tuple:
+def _split(values, option: str = "--controllers") -> tuple:
+    """``--controllers a,b --controllers c`` as ``(a, b, c)``; an empty name is refused (an
+    empty list would mean the default: every controller or box)."""
     out = []
     for v in values or ():
-        out += [p.strip() for p in v.split(",") if p.strip()]
+        names = [p.strip() for p in v.split(",")]
+        if not all(names):
+            raise ConfigError(f"{option} = {v!r}: must be names separated by commas, none empty")
+        out += names
     return tuple(out)
 
 
@@ -912,20 +923,19 @@ Docs: docs/comparison.md.""")
         in six parts as dfki's v2: each plant parameter ±25 %, velocity noise, input noise,
         actuator response, delay and pushes.
         """
-        if isinstance(out, Path) and not str(out).strip():
-            raise ConfigError("--out: must be a folder name, not empty")
         parts = ["dipc benchmark", f"--out {out}"]
         if controllers:
-            parts.append("--controllers " + ",".join(_split(controllers)))
+            parts.append("--controllers " + ",".join(_split(controllers, "--controllers")))
         if boxes:
-            parts.append("--boxes " + ",".join(_split(boxes)))
+            parts.append("--boxes " + ",".join(_split(boxes, "--boxes")))
         if starts_file:
             parts.append(f"--starts {starts_file}")
         if quick:
             parts.append("--quick")
         say = (lambda s: None) if quiet else click.echo
         with Progress("benchmark", wanted(quiet)):
-            table = run_benchmark(out, _split(controllers) or None, _split(boxes) or None,
+            table = run_benchmark(out, _split(controllers, "--controllers") or None,
+                                  _split(boxes, "--boxes") or None,
                                   starts_file, quick, force, " ".join(parts), say)
         if not quiet:
             for r in table:

@@ -27,6 +27,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from . import _outdir
+from ._click import refuse_empty_values
 from ._progress import Progress, wanted
 from ._version import __version__
 from .errors import DipcError, DipcWarning
@@ -269,6 +270,13 @@ def _params_table(arg: str, sc) -> dict:
     from .plant_scenario import load_params_file
 
     plant = sc.plant_object if hasattr(sc, "plant_object") else None
+    if Path(arg).is_dir() and not arg.endswith(".toml"):
+        from .core.registry import plant as registered
+
+        names = (plant or registered("dipc")).preset_names
+        if arg not in names:
+            raise DipcError(f"--params = {arg!r}: must be a preset name ({', '.join(names)}) or "
+                            "a TOML file (this is a folder)")
     if arg.endswith(".toml") or Path(arg).is_file():
         if not Path(arg).is_file():
             raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML file")
@@ -389,15 +397,6 @@ def _is_zip(p: Path) -> bool:
         return fh.read(4) == b"PK\x03\x04"
 
 
-class _OutPath(click.Path):
-    """A click.Path that refuses an empty name (which would mean the current folder)."""
-
-    def convert(self, value, param, ctx):
-        if isinstance(value, str) and not value.strip():
-            self.fail("must be a name, not empty (give '.' to mean the current folder)", param, ctx)
-        return super().convert(value, param, ctx)
-
-
 def _check_outputs(folders=(), files=(), force: bool = False) -> None:
     """Before any work: every output folder and file can be written, no output file exists
     (unless --force), and no other process is writing into those folders."""
@@ -431,9 +430,9 @@ Examples:
 Writes DIR/trajectory.npz, DIR/trajectory.csv, DIR/metrics.json, DIR/scenario.toml (and
 --figure); without --out it only prints the summary.""")
 @_scenario_options
-@click.option("--out", type=_OutPath(file_okay=False, path_type=Path), metavar="DIR",
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
               help="Output directory (created if missing).")
-@click.option("--figure", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("--figure", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
               help="Also draw the overview figure (Fig. 5 + phase portrait) to FILE "
                    "(.png, .svg or .pdf; a path as given, not inside --out).")
 @click.option("--print-scenario", is_flag=True,
@@ -568,7 +567,7 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None
 Example:
   dipc reproduce --out reproduce-out
   # then open reproduce-out/report.md""")
-@click.option("--out", type=_OutPath(file_okay=False, path_type=Path), metavar="DIR",
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
               required=True, help="Output directory (created if missing).")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
@@ -599,7 +598,7 @@ Examples:
   dipc plot run1 -o run1/overview.png          # a run directory or its trajectory.npz
   dipc plot run1/trajectory.npz -o fig5.pdf --kind fig5""")
 @click.argument("trajectory", metavar="TRAJ")
-@click.option("-o", "--output", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
               help="Figure file: .png, .svg or .pdf (default: TRAJ with .png).")
 @click.option("--kind", type=click.Choice(["overview", "fig5", "phase", "energy"]),
               default="overview", show_default=True,
@@ -640,7 +639,7 @@ Examples:
   dipc animate run1 -o swing.html --end 3           # plays offline in a browser
   dipc animate run1/trajectory.npz -o swing.mp4 --speed 0.25 --fps 30   # needs ffmpeg""")
 @click.argument("trajectory", metavar="TRAJ")
-@click.option("-o", "--output", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
               help="Animation file: .gif, .mp4 or .html (default: TRAJ with .gif).")
 @click.option("--fps", type=float, default=25, show_default=True, help="Frames per second.")
 @click.option("--speed", type=float, default=1.0, show_default=True,
@@ -826,7 +825,7 @@ Docs: docs/hardware.md.""")
               help="Peak of the cart force's multisine (the cart PD adds to it).")
 @click.option("--u2-peak", type=float, default=0.8, show_default=True, metavar="N·m",
               help="Peak of the joint-1 torque's multisine.")
-@click.option("--out", type=_OutPath(dir_okay=False, path_type=Path), metavar="LOG.csv",
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), metavar="LOG.csv",
               required=True, help="The log to write (t,x,th1,th2,u1,u2).")
 @click.option("--force", is_flag=True, help="Overwrite an existing --out.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
@@ -862,7 +861,7 @@ Examples:
   dipc simulate --params params.toml --out run1    # the identified plant
 Docs: docs/hardware.md.""")
 @click.argument("log_file", metavar="LOG.csv")
-@click.option("--out", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE",
               required=True, help="The parameter file to write (loads with --params FILE).")
 @click.option("--prior", "prior_arg", metavar="NAME|FILE", default="paper", show_default=True,
               help="Measured masses and lengths (m1, m2, l1, l2, g are kept): a preset or a "
@@ -907,6 +906,7 @@ cli.add_command(_study_command)
 from .benchmark import _command as _benchmark_command  # noqa: E402
 
 cli.add_command(_benchmark_command())
+refuse_empty_values(cli)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -87,6 +87,12 @@ from .params import PAPER, PARAM_FIELDS, Params
 #: the columns of an encoder log, in the order written
 LOG_COLUMNS = ("t", "x", "th1", "th2", "u1", "u2")
 LOG_UNITS = {"t": "s", "x": "m", "th1": "rad", "th2": "rad", "u1": "N", "u2": "N·m"}
+#: the largest magnitude of a logged value (a bound far above any rig's, below where the fit's
+#: sums of squares overflow)
+LOG_LIMIT = 1e12
+#: a log whose angles start beyond this [rad] (1.5 turns) is likely in degrees; whose cart
+#: goes beyond this [m], in mm
+DEGREES_HINT, MM_HINT = 3 * math.pi, 10.0
 
 #: the base parameters Params holds (and the split needs), in the regressor's column order
 BASE_NAMES = ("M", "a1", "a2", "J1", "J2", "b0")
@@ -288,6 +294,11 @@ def _check_log(log: Log) -> float:
         if bad.size:
             raise field_error(IdentificationError, f"{log.source} sample {bad[0]}: {c}",
                               float(a[bad[0]]), "a finite number")
+        big = np.flatnonzero(np.abs(a) > LOG_LIMIT)
+        if big.size:   # its squares in the fit would overflow to inf
+            raise field_error(IdentificationError, f"{log.source} sample {big[0]}: {c}",
+                              float(a[big[0]]), f"at most {LOG_LIMIT:g} in magnitude "
+                              f"[{LOG_UNITS[c]}] (check the log's units)")
     if len(log) < 3:
         raise field_error(IdentificationError, f"{log.source}: samples", len(log), "at least 3")
     step = np.diff(log.t)
@@ -637,8 +648,9 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         what = ", ".join(what[:-1]) + " and " + what[-1] if len(what) > 1 else what[0]
         raise IdentificationError(
             f"{log.source}: too poor to identify: not excited: {parts} (uncertainty over the "
-            f"parameter's size; at most {max_rel_se:.0%}): move {what} more, or log longer "
-            f"('dipc excite' simulates an input that excites all)")
+            f"parameter's size; at most {max_rel_se:.0%}): {_unit_hint(log, Y @ prior_beta, tau)}"
+            f"move {what} more, or log longer ('dipc excite' simulates an input that excites "
+            "all)")
 
     def named(a):
         return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
@@ -648,6 +660,31 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         prior_params=prior, residual=residual, residual_rms=tuple(res_rms.tolist()),
         rel_uncertainty=named(rel), condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
         rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
+
+
+def _unit_hint(log: Log, prior_tau: np.ndarray, tau: np.ndarray) -> str:
+    """Why a log may fit poorly although it moves: a column in another unit than the log's.
+    Angles beyond 4 turns look like degrees, a cart beyond 10 m like millimetres; logged inputs
+    a thousandth (or a thousand times) of what the prior's model needs for the logged motion
+    like kN (mN)."""
+    hints = []
+    start = max(abs(float(log.th1[0])), abs(float(log.th2[0])))
+    if start > DEGREES_HINT:   # (a free link 2 may turn many times: its start, not its range)
+        hints.append(f"th1 and th2 look like degrees (they start at {float(log.th1[0]):.4g}, "
+                     f"{float(log.th2[0]):.4g}; a log's are in rad)")
+    top = float(np.max(np.abs(log.x)))
+    if top > MM_HINT:
+        hints.append(f"x looks like mm (up to {top:.4g}; a log's is in m)")
+    if not hints:   # the motion in its units: the inputs can be judged against the model
+        for k, c in enumerate(("u1", "u2")):
+            need = float(np.sqrt(np.mean(prior_tau[:, k] ** 2)))
+            got = float(np.sqrt(np.mean(tau[:, k] ** 2)))
+            if need > 0 and got > 0 and not 1e-2 < got / need < 1e2:
+                unit = ("k" if got < need else "m") + LOG_UNITS[c]
+                hints.append(f"{c} looks like {unit} (its rms is {got / need:.2g} of what the "
+                             f"prior's model needs for the logged motion; a log's is in "
+                             f"{LOG_UNITS[c]})")
+    return "; ".join(hints) + ": convert the log, or " if hints else ""
 
 
 def _hac_stderr(Y, res, w, floor, D, Hn_inv, lags: int) -> np.ndarray:

@@ -431,6 +431,10 @@ def load_params_file(path, pl) -> dict:
             out[k] = v if k == "preset" else _number(k, v)
         except ConfigError as exc:
             raise ConfigError(f"--params {p}: {exc}") from None
+    if not out:
+        raise ConfigError(f"--params = {str(p)!r}: must hold at least one parameter (the "
+                          f"{pl.name}'s: {', '.join(pl.param_fields)}) or preset = NAME (this "
+                          "file sets none)")
     return out
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import click
 
 from .. import _outdir
+from .._click import refuse_empty_values
 from ..errors import ConfigError, DipcError
 
 
@@ -168,6 +169,9 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
                        f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
                        + ("" if no_report else f"; report {outp / 'report.md'}"))
     return 0
+
+
+refuse_empty_values(study)
 
 
 class Terminated(KeyboardInterrupt):

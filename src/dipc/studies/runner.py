@@ -10,12 +10,13 @@ columns the study keeps. It is a pure function of its task, so any worker gives 
 from __future__ import annotations
 
 import threading
+import warnings
 
 import numpy as np
 
 from ..batch import simulate_many
 from ..control import SwingUpConfig, check_control_rate
-from ..errors import ConfigError, DipcError
+from ..errors import ConfigError, DipcError, DipcWarning
 from ..params import PAPER_START, PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
 from .axes import AXES, STATE
@@ -345,7 +346,17 @@ def outcomes(success, t_balance, stop_reason) -> np.ndarray:
 def run_chunk(task: dict) -> dict:
     """Run one chunk: ``task`` holds ``columns`` (plan rows), ``base``, ``model``,
     ``noise_profile``, ``duration``, ``metrics``, ``seed`` and ``threads``; returns the metric
-    columns (and ``run``) as NumPy arrays."""
+    columns (and ``run``) as NumPy arrays.
+
+    Silent about DipcWarnings: :func:`validate_plan` built every configuration of the plan in
+    the calling process before the study started, and warned there, once and in one line; a
+    worker process repeating it would print it again, in Python's two-line format."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DipcWarning)
+        return _run_chunk(task)
+
+
+def _run_chunk(task: dict) -> dict:
     if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
         from .axes import table_for
 
