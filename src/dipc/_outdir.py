@@ -54,6 +54,9 @@ def as_path(value, field: str = "path") -> Path:
     if value is None or (isinstance(value, (str, bytes)) and not str(value).strip()):
         raise field_error(ConfigError, field, value if value is not None else None,
                           "a file or folder name, not empty (give '.' for the current folder)")
+    if not isinstance(value, (str, os.PathLike)):
+        raise field_error(ConfigError, field, value,
+                          f"a file or folder name (a str or path, not {type(value).__name__})")
     return Path(value)
 
 

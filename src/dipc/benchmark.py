@@ -55,6 +55,7 @@ from .boxes import NAMED_STARTS, Box
 from .boxes import load as load_box
 from .boxes import names as box_names
 from .errors import ConfigError
+from .sim import check_run_size
 
 HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
@@ -185,6 +186,10 @@ def check_boxes(args) -> tuple[Box, ...]:
         if rec != 1:
             raise ConfigError(f"--boxes: box {b.name!r} sets sim.record_every = {rec}: must be 1 "
                               "in a benchmark (its criteria need every sample)")
+        try:   # its settings and the size of its runs, before any run
+            check_run_size(b.duration or DURATION, b.sim_config(), sim_prefix="sim.")
+        except ConfigError as exc:
+            raise ConfigError(f"--boxes: box {b.name!r}: {exc}") from None
     return boxes
 
 

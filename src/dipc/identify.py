@@ -775,11 +775,14 @@ class ExcitationInput:
         return (float(self.s1[k] - self.kp * s[0] - self.kd * s[1]), float(self.s2[k]))
 
 
-def _positive(name: str, v, unit: str, allow_zero: bool = False) -> float:
+def _positive(name: str, v, unit: str, allow_zero: bool = False, most: float = math.inf) -> float:
+    """``v`` as a float: finite, > 0 (≥ 0 with ``allow_zero``) and at most ``most`` (a peak
+    beyond :data:`LOG_LIMIT` makes a log no fit can read)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or (v < 0 if allow_zero else v <= 0):
+            or (v < 0 if allow_zero else v <= 0) or v > most:
+        top = f" and ≤ {most:g}" if math.isfinite(most) else ""
         raise field_error(ConfigError, name, v,
-                          f"a finite number {'≥' if allow_zero else '>'} 0 {unit}")
+                          f"a finite number {'≥' if allow_zero else '>'} 0{top} {unit}")
     return float(v)
 
 
@@ -810,8 +813,8 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
     if not (0 < lo < hi < 0.5 * rate and math.isfinite(hi)):
         raise field_error(ConfigError, "band", band,
                           f"two frequencies 0 < lo < hi < {0.5 * rate:g} Hz")
-    u1_peak = _positive("u1_peak", u1_peak, "N", allow_zero=True)
-    u2_peak = _positive("u2_peak", u2_peak, "N·m", allow_zero=True)
+    u1_peak = _positive("u1_peak", u1_peak, "N", allow_zero=True, most=LOG_LIMIT)
+    u2_peak = _positive("u2_peak", u2_peak, "N·m", allow_zero=True, most=LOG_LIMIT)
     cart_frequency = _positive("cart_frequency", cart_frequency, "Hz")
     if isinstance(counts_per_rev, bool) or not isinstance(counts_per_rev, (int, np.integer)) \
             or counts_per_rev < 1:

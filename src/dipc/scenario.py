@@ -419,6 +419,9 @@ def load_scenario(path) -> Scenario:
         raw = path.read_bytes().decode("utf-8-sig")  # with or without a byte-order mark
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file (is it a scenario TOML?)") from None
+    if not raw.strip():
+        raise ConfigError(f"scenario = {str(path)!r}: must set something (the file is empty; "
+                          "without a scenario file the paper's run is the start)")
     return loads(raw, str(path))
 
 

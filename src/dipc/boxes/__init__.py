@@ -215,6 +215,9 @@ def _read(path: Path, name: str, source: str, field_name: str) -> Box:
         raise ConfigError(f"{field_name} = {source!r}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{field_name} = {source!r}: not valid TOML: {exc}") from None
+    if not data:
+        raise ConfigError(f"{field_name} = {source!r}: must set at least one limit ([sim] u1_max, "
+                          "u2_max, rail, ...; see docs/comparison.md); this file sets nothing")
     try:
         return from_dict(data, name, source)
     except ConfigError as exc:

@@ -138,6 +138,8 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     from .engine import run_study
     from .executors import make_executor
 
+    _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
+    _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()
     ex = None
     try:

@@ -108,6 +108,11 @@ def _watch_parent() -> None:
     threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
 
 
+#: the most local worker processes, and numba threads per chunk, a study may ask for (far more
+#: than any machine's cores; a typo of a huge number would start that many processes)
+MAX_PROCESSES = 1024
+
+
 def _worker_init(threads: int) -> None:
     # Ctrl-C goes to the whole process group: the parent handles it and stops the workers,
     # which must not print a traceback of their own
@@ -128,8 +133,9 @@ class LocalExecutor(Executor):
 
     def __init__(self, workers: int | None = None, threads: int = 1, max_attempts: int = 3):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                    or workers < 1):
-            raise ConfigError(f"workers = {workers!r}: must be an integer ≥ 1")
+                                    or not 1 <= workers <= MAX_PROCESSES):
+            raise ConfigError(f"workers = {workers!r}: must be an integer in [1, {MAX_PROCESSES}] "
+                              "(local processes)")
         self.workers = workers or os.cpu_count() or 1
         self.threads = threads
         self.max_attempts = max_attempts
@@ -381,8 +387,9 @@ def make_executor(scheduler: str | None = None, scheduler_file: str | None = Non
     """The executor the command line asks for (local processes unless a scheduler is named)."""
     check_timeout(timeout)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
-                                or threads < 1):
-        raise ConfigError(f"threads = {threads!r}: must be an integer ≥ 1")
+                                or not 1 <= threads <= MAX_PROCESSES):
+        raise ConfigError(f"threads = {threads!r}: must be an integer in [1, {MAX_PROCESSES}] "
+                          "(numba threads per chunk)")
     if scheduler and scheduler_file:
         raise ConfigError(f"scheduler = {scheduler!r}: must not be given with a scheduler file")
     if scheduler or scheduler_file:
