@@ -372,7 +372,8 @@ def test_cli_refuses_a_poor_log_and_a_bad_prior_in_one_line(tmp_path):
     ({"duration": 0.05}, "duration = 0.05: must be in [0.1, 3600] s"),
     ({"band": (3.0, 1.0)}, "band = (3.0, 1.0): must be two frequencies 0 < lo < hi < 500 Hz"),
     ({"seed": -1}, "seed = -1: must be an integer ≥ 0 or a numpy.random.Generator"),
-    ({"u2_peak": float("nan")}, "u2_peak = nan: must be a finite number ≥ 0 N·m"),
+    ({"u2_peak": float("nan")}, "u2_peak = nan: must be a finite number ≥ 0 and ≤ 1e+12 N·m"),
+    ({"u1_peak": 1e308}, "u1_peak = 1e+308: must be a finite number ≥ 0 and ≤ 1e+12 N"),
     ({"counts_per_rev": 0}, "counts_per_rev = 0: must be an integer ≥ 1"),
 ])
 def test_bad_excitation_settings_are_refused_naming_the_field(kw, needle):

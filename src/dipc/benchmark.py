@@ -668,17 +668,29 @@ def _some(names, n: int = 3) -> str:
     return ", ".join(names[:n]) + more
 
 
-def _read_manifest(out: Path, force: bool) -> dict | None:
-    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
+def _read_json(path: Path, force: bool, damaged: str) -> dict | None:
+    """A JSON object the benchmark wrote; a damaged one is None with ``force``, else refused
+    with ``damaged`` (its ``{why}`` filled in)."""
     try:
-        man = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict):
+            raise ValueError(f"a JSON {type(data).__name__}, not an object")
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         if force:
             return None
         why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
-        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is damaged ({why}): restore "
-                          "it, or pass --force to run the benchmark again into the folder") from None
-    if not isinstance(man, dict) or man.get("kind") != "dipc benchmark":
+        raise ConfigError(damaged.replace("{why}", why)) from None
+    return data
+
+
+def _read_manifest(out: Path, force: bool) -> dict | None:
+    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
+    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
+                     "({why}): restore it, or pass --force to run the benchmark again into the "
+                     "folder")
+    if man is None:
+        return None
+    if man.get("kind") != "dipc benchmark":
         raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
                           "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
                           "(a benchmark never replaces files it did not write, not with --force)")
@@ -726,16 +738,10 @@ def _show(v) -> str:
 def _load_cell(path: Path, key: str, force: bool):
     if not path.is_file():
         return None
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        if not isinstance(data, dict):
-            raise ValueError(f"a JSON {type(data).__name__}, not an object")
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        if force:
-            return None
-        why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
-        raise ConfigError(f"--out: {path} is damaged ({why}): delete it to run its cell again, "
-                          "or pass --force") from None
+    data = _read_json(path, force, f"--out: {path} is damaged ({{why}}): delete it to run its "
+                      "cell again, or pass --force")
+    if data is None:
+        return None
     if data.get("key") == key:
         return data
     if not force:
@@ -917,8 +923,10 @@ Docs: docs/comparison.md.""")
                   help=f"{N_RANDOM_QUICK} random starts per box instead of {N_RANDOM}, and no "
                        "robustness sweep.")
     @click.option("--force", is_flag=True,
-                  help="Run again cells whose saved results came from other settings, and write "
-                       "into a folder that is not a benchmark's (never deleting its files).")
+                  help="Run again cells whose saved results came from other settings, replace "
+                       "the leaderboard of a benchmark of other settings, and write into a "
+                       "folder that is not a benchmark's (never deleting or replacing a file "
+                       "no benchmark wrote).")
     @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
     def benchmark(out, controllers, boxes, starts_file, quick, force, quiet):
         """Run every controller × box × start and write a leaderboard with figures.

@@ -55,7 +55,9 @@ def _saved_runs(out: Path) -> int:
               help="Local worker processes [default: one per core].")
 @click.option("--threads", type=int, default=None,
               help="numba threads per chunk [default: 1].")
-@click.option("--force", is_flag=True, help="Discard the results already in the output folder.")
+@click.option("--force", is_flag=True,
+              help="Discard the results a study wrote in the output folder (never a file no "
+                   "study wrote: such a file under a name the study writes is refused).")
 @click.option("--allow-other-version", is_flag=True,
               help="Reuse finished results that another dipc version computed (refused "
                    "otherwise); the table then lists every version.")
