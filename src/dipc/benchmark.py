@@ -715,7 +715,8 @@ def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
         clash = [r for r in outputs if (out / r).exists() or (out / r).is_symlink()]
         if clash:
             raise ConfigError(f"--out = {str(out)!r}: holds {_some(clash)}, which no benchmark "
-                              f"wrote (the folder has no {MANIFEST}): move them away or choose "
+                              f"wrote (the folder has no {MANIFEST}): move "
+                              f"{'it' if len(clash) == 1 else 'them'} away or choose "
                               "another folder (a benchmark never replaces files it did not "
                               "write, not with --force either)")
         return

@@ -318,8 +318,8 @@ class StudyStore:
             more = f" and {len(clash) - 3} more" if len(clash) > 3 else ""
             raise ConfigError(
                 f"out = {str(self.root)!r}: holds {', '.join(clash[:3])}{more}, which no study "
-                "wrote: move them away or choose another folder (a study never replaces files "
-                "it did not write, not with --force either)")
+                f"wrote: move {'it' if len(clash) == 1 else 'them'} away or choose another "
+                "folder (a study never replaces files it did not write, not with --force either)")
 
     def _check_version(self, old: dict) -> dict:
         """Results of another dipc version are not mixed with this one's unless asked
