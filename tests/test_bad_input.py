@@ -354,3 +354,30 @@ def test_saving_refuses_a_bad_path_and_keeps_the_users_file(value, folder):
     with pytest.raises(dipc.DipcError):
         traj.save(value)
     assert _snapshot(folder) == before
+
+
+_BATCH = "dipc.batch / dipc.runs (another change owns the batch's checks)"
+
+
+@pytest.mark.parametrize("kw", [
+    {"initial_states": np.zeros((2, 5))}, {"initial_states": np.full((1, 6), np.nan)},
+    {"initial_states": "x"}, {"duration": math.nan}, {"duration": "1"}, {"seed": -1},
+    {"threads": 0}, {"u1_max": math.nan}, {"plant": "bogus"}, {"controller": "bogus"},
+    pytest.param({"initial_states": np.zeros((0, 6))},
+                 marks=pytest.mark.xfail(reason=_BATCH + ": no runs gives an IndexError")),
+    pytest.param({"profile": ""}, marks=pytest.mark.xfail(reason=_BATCH + ": '' is taken as none")),
+], ids=repr)
+def test_simulate_many_refuses_bad_arguments_naming_them(kw):
+    args = {"initial_states": np.array([dipc.PAPER_START]), "duration": 0.1, **kw}
+    name = next(iter(kw)).split("_")[0]
+    _one_line_dipc_error(lambda: dipc.simulate_many(**args), name)
+
+
+@pytest.mark.parametrize("out", ["", " ", 3, "afile", "afile/sub", "linked"], ids=repr)
+def test_run_study_refuses_a_bad_folder_before_running(out, folder):
+    from dipc.studies import InlineExecutor, run_study
+
+    before = _snapshot(folder)
+    with pytest.raises(dipc.DipcError):
+        run_study("study.toml", out, InlineExecutor())
+    assert _snapshot(folder) == before
