@@ -55,6 +55,7 @@ from .boxes import NAMED_STARTS, Box
 from .boxes import load as load_box
 from .boxes import names as box_names
 from .errors import ConfigError
+from .sim import check_run_size
 
 HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
@@ -169,6 +170,12 @@ def check_boxes(args) -> tuple[Box, ...]:
     """Boxes by name or file (default: every shipped box)."""
     boxes = tuple(load_box(a, "--boxes") for a in (args or box_names("dipc")))
     seen = [b.name for b in boxes]
+    for i, b in enumerate(boxes):
+        twin = next((o for o in boxes[:i] if o.name == b.name), None)
+        if twin is not None and twin.source != b.source:
+            raise ConfigError(f"--boxes: {twin.source} and {b.source} are both named "
+                              f"{b.name!r} (a box is named by its file's stem, and the "
+                              "benchmark keeps its results under that name): rename one")
     if len(set(seen)) != len(seen):
         raise ConfigError(f"--boxes = {','.join(seen)}: must name each box once")
     for b in boxes:
@@ -179,6 +186,10 @@ def check_boxes(args) -> tuple[Box, ...]:
         if rec != 1:
             raise ConfigError(f"--boxes: box {b.name!r} sets sim.record_every = {rec}: must be 1 "
                               "in a benchmark (its criteria need every sample)")
+        try:   # its settings and the size of its runs, before any run
+            check_run_size(b.duration or DURATION, b.sim_config(), sim_prefix="sim.")
+        except ConfigError as exc:
+            raise ConfigError(f"--boxes: box {b.name!r}: {exc}") from None
     return boxes
 
 
@@ -635,35 +646,103 @@ def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
-def _open_folder(out: Path, force: bool) -> None:
-    """A new or empty folder, or one an earlier benchmark wrote (its manifest), else refused."""
+#: the manifest's keys that make a leaderboard: another benchmark into the folder would
+#: replace it
+_SETTINGS = ("controllers", "boxes", "quick", "starts_file")
+
+
+def _outputs(ctrls, bxs, quick: bool) -> list[str]:
+    """Every file a benchmark of these controllers and boxes writes (relative to its folder)."""
+    out = [MANIFEST, "leaderboard.csv", "leaderboard.md"]
+    out += [f"figures/{col}.png" for col in CHARTS]
+    for b in bxs:
+        out.append(f"figures/paper_start_{b.name}.png")
+        for c in ctrls:
+            out += [f"runs/{c}--{b.name}{tail}" for tail in
+                    (".json", "--paper.npz") + (() if quick else ("--robustness.json",))]
+    return out
+
+
+def _some(names, n: int = 3) -> str:
+    more = f" and {len(names) - n} more" if len(names) > n else ""
+    return ", ".join(names[:n]) + more
+
+
+def _read_json(path: Path, force: bool, damaged: str) -> dict | None:
+    """A JSON object the benchmark wrote; a damaged one is None with ``force``, else refused
+    with ``damaged`` (its ``{why}`` filled in)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict):
+            raise ValueError(f"a JSON {type(data).__name__}, not an object")
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        if force:
+            return None
+        why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
+        raise ConfigError(damaged.replace("{why}", why)) from None
+    return data
+
+
+def _read_manifest(out: Path, force: bool) -> dict | None:
+    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
+    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
+                     "({why}): restore it, or pass --force to run the benchmark again into the "
+                     "folder")
+    if man is None:
+        return None
+    if man.get("kind") != "dipc benchmark":
+        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
+                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
+                          "(a benchmark never replaces files it did not write, not with --force)")
+    return man
+
+
+def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
+    """A new or empty folder, one an earlier benchmark of the same settings wrote (its
+    manifest), or (``force``) one of another benchmark or a folder of other files, none of
+    which the benchmark's files would replace; anything else is refused."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out = {str(out)!r}: must be a folder (it is a file)")
-    if out.is_dir() and not (out / MANIFEST).is_file() and not force:
+    if not out.is_dir():
+        return
+    if not (out / MANIFEST).exists() and not (out / MANIFEST).is_symlink():
         foreign = sorted(p.name for p in out.iterdir() if not _outdir.is_own_file(p.name))
-        if foreign:
-            more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        if foreign and not force:
             raise ConfigError(f"--out = {str(out)!r}: is not a benchmark's folder (no {MANIFEST}, "
-                              f"but it holds {', '.join(foreign[:3])}{more}): must be a new or "
+                              f"but it holds {_some(foreign)}): must be a new or "
                               "empty folder, or pass --force to write into it (a benchmark "
                               "never deletes files it did not write)")
-    if (out / MANIFEST).is_file():
-        try:
-            man = json.loads((out / MANIFEST).read_text())
-        except (OSError, ValueError):
-            man = {}
-        if man.get("kind") != "dipc benchmark" and not force:
-            raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's: "
-                              "must be a new folder, or pass --force")
+        clash = [r for r in outputs if (out / r).exists() or (out / r).is_symlink()]
+        if clash:
+            raise ConfigError(f"--out = {str(out)!r}: holds {_some(clash)}, which no benchmark "
+                              f"wrote (the folder has no {MANIFEST}): move "
+                              f"{'it' if len(clash) == 1 else 'them'} away or choose "
+                              "another folder (a benchmark never replaces files it did not "
+                              "write, not with --force either)")
+        return
+    man = _read_manifest(out, force)
+    if man is None or force:
+        return
+    other = [f"{k} {_show(man.get(k))} there, {_show(manifest[k])} now" for k in _SETTINGS
+             if man.get(k) != manifest[k]]
+    if other:
+        raise ConfigError(f"--out = {str(out)!r}: holds the leaderboard of a benchmark of other "
+                          f"settings ({'; '.join(other)}): choose another folder, or pass --force "
+                          "to replace its leaderboard (its saved cells are reused where they "
+                          "match)")
+
+
+def _show(v) -> str:
+    return ",".join(map(str, v)) if isinstance(v, list) else str(v)
 
 
 def _load_cell(path: Path, key: str, force: bool):
     if not path.is_file():
         return None
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        data = {}
+    data = _read_json(path, force, f"--out: {path} is damaged ({{why}}): delete it to run its "
+                      "cell again, or pass --force")
+    if data is None:
+        return None
     if data.get("key") == key:
         return data
     if not force:
@@ -728,7 +807,10 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
     bxs = check_boxes(boxes)
     named = load_starts(starts_file) if starts_file is not None else None
     out = _outdir.check_folder(out, "--out")
-    _open_folder(out, force)
+    manifest = {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
+                "controllers": list(ctrls), "boxes": [b.source for b in bxs], "quick": quick,
+                "starts_file": None if starts_file is None else str(starts_file)}
+    _open_folder(out, force, manifest, _outputs(ctrls, bxs, quick))
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
@@ -743,13 +825,11 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 if not quick:
                     _robustness_cell(c, box, names, starts, duration, stem, force, say,
                                      check_only=True)
+        for sub in ("runs", "figures"):   # never written through a link
+            _outdir.refuse_links_below_lock(out / sub, "--out")
         out.mkdir(parents=True, exist_ok=True)
         _outdir.remove_temps(out)
-        _outdir.write_text(out / MANIFEST, json.dumps(
-            {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
-             "controllers": list(ctrls), "boxes": [b.source for b in bxs], "quick": quick,
-             "starts_file": None if starts_file is None else str(starts_file)}, indent=2) + "\n",
-            overwrite=True)
+        _outdir.write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n", overwrite=True)
         (out / "runs").mkdir(exist_ok=True)
         (out / "figures").mkdir(exist_ok=True)
         table, box_info, paper_runs, robust = [], [], {}, {}
@@ -804,10 +884,15 @@ __all__ = ["run_benchmark", "run_cell", "start_set", "swingup_controllers", "che
 
 # --------------------------------------------------------------------------- the command
 
-def _split(values) -> tuple:
+def _split(values, option: str = "--controllers") -> tuple:
+    """``--controllers a,b --controllers c`` as ``(a, b, c)``; an empty name is refused (an
+    empty list would mean the default: every controller or box)."""
     out = []
     for v in values or ():
-        out += [p.strip() for p in v.split(",") if p.strip()]
+        names = [p.strip() for p in v.split(",")]
+        if not all(names):
+            raise ConfigError(f"{option} = {v!r}: must be names separated by commas, none empty")
+        out += names
     return tuple(out)
 
 
@@ -839,8 +924,10 @@ Docs: docs/comparison.md.""")
                   help=f"{N_RANDOM_QUICK} random starts per box instead of {N_RANDOM}, and no "
                        "robustness sweep.")
     @click.option("--force", is_flag=True,
-                  help="Run again cells whose saved results came from other settings, and write "
-                       "into a folder that is not a benchmark's (never deleting its files).")
+                  help="Run again cells whose saved results came from other settings, replace "
+                       "the leaderboard of a benchmark of other settings, and write into a "
+                       "folder that is not a benchmark's (never deleting or replacing a file "
+                       "no benchmark wrote).")
     @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
     def benchmark(out, controllers, boxes, starts_file, quick, force, quiet):
         """Run every controller × box × start and write a leaderboard with figures.
@@ -850,20 +937,19 @@ Docs: docs/comparison.md.""")
         in six parts as dfki's v2: each plant parameter ±25 %, velocity noise, input noise,
         actuator response, delay and pushes.
         """
-        if isinstance(out, Path) and not str(out).strip():
-            raise ConfigError("--out: must be a folder name, not empty")
         parts = ["dipc benchmark", f"--out {out}"]
         if controllers:
-            parts.append("--controllers " + ",".join(_split(controllers)))
+            parts.append("--controllers " + ",".join(_split(controllers, "--controllers")))
         if boxes:
-            parts.append("--boxes " + ",".join(_split(boxes)))
+            parts.append("--boxes " + ",".join(_split(boxes, "--boxes")))
         if starts_file:
             parts.append(f"--starts {starts_file}")
         if quick:
             parts.append("--quick")
         say = (lambda s: None) if quiet else click.echo
         with Progress("benchmark", wanted(quiet)):
-            table = run_benchmark(out, _split(controllers) or None, _split(boxes) or None,
+            table = run_benchmark(out, _split(controllers, "--controllers") or None,
+                                  _split(boxes, "--boxes") or None,
                                   starts_file, quick, force, " ".join(parts), say)
         if not quiet:
             for r in table:

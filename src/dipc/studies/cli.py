@@ -22,6 +22,7 @@ from pathlib import Path
 import click
 
 from .. import _outdir
+from .._click import refuse_empty_values
 from ..errors import ConfigError, DipcError
 
 
@@ -54,7 +55,9 @@ def _saved_runs(out: Path) -> int:
               help="Local worker processes [default: one per core].")
 @click.option("--threads", type=int, default=None,
               help="numba threads per chunk [default: 1].")
-@click.option("--force", is_flag=True, help="Discard the results already in the output folder.")
+@click.option("--force", is_flag=True,
+              help="Discard the results a study wrote in the output folder (never a file no "
+                   "study wrote: such a file under a name the study writes is refused).")
 @click.option("--allow-other-version", is_flag=True,
               help="Reuse finished results that another dipc version computed (refused "
                    "otherwise); the table then lists every version.")
@@ -137,6 +140,8 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     from .engine import run_study
     from .executors import make_executor
 
+    _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
+    _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()
     ex = None
     try:
@@ -168,6 +173,9 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
                        f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
                        + ("" if no_report else f"; report {outp / 'report.md'}"))
     return 0
+
+
+refuse_empty_values(study)
 
 
 class Terminated(KeyboardInterrupt):
