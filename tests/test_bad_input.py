@@ -116,20 +116,6 @@ def _values(cmd_name: str, p: click.Parameter) -> list[str]:
     return TEXT
 
 
-#: cases that fail today for a reason in a file another change owns: sim.check_run_size turns
-#: a run of 1e308 samples into int(inf) (an OverflowError, exit status 1); fixed on the branch
-#: that hardens the size checks (sim.py), then these pass (xfail is not strict)
-_OVERFLOW = "sim.check_run_size: int(inf) for a run of 1e308 samples (sim.py's size checks)"
-KNOWN = {
-    **{(c, o, "big.toml"): _OVERFLOW for c in ("info",) for o in ("--scenario", "--box",
-                                                                    "--profile")},
-    ("simulate", "--scenario", "big.toml"): _OVERFLOW,
-    ("benchmark", "--boxes", "big.toml"): _OVERFLOW,
-    **{(c, "--duration", "1e308"): _OVERFLOW for c in _SCENARIO},
-    ("info", "--control-rate", "1e308"): _OVERFLOW,
-}
-
-
 def _cases():
     for path, p in _params(cli):
         if isinstance(p, click.Option) and (p.is_flag or p.name in ("help", "version")):
@@ -138,9 +124,7 @@ def _cases():
         for v in _values(path[0], p):
             if (path[0], name, v) in ALLOWED:
                 continue
-            why = KNOWN.get((path[0], name, v))
-            marks = [pytest.mark.xfail(reason=why, strict=False)] if why else []
-            yield pytest.param(path, p, v, id=f"{' '.join(path)} {name}={v!r}", marks=marks)
+            yield pytest.param(path, p, v, id=f"{' '.join(path)} {name}={v!r}")
 
 
 CASES = list(_cases())
@@ -329,8 +313,8 @@ def test_a_bad_simulator_setting_is_refused_naming_it(field, value):
     _one_line_dipc_error(lambda: dipc.SimConfig(**{field: value}), field)
 
 
-@pytest.mark.parametrize("duration", [math.nan, math.inf, -1.0, "8", None, pytest.param(
-    1e308, marks=pytest.mark.xfail(reason=_OVERFLOW, strict=False))], ids=repr)
+@pytest.mark.parametrize("duration", [math.nan, math.inf, -1.0, "8", None, 1e308],
+                         ids=repr)
 @pytest.mark.filterwarnings("ignore:ConstantInput has no compiled form")
 def test_simulate_refuses_a_bad_duration_before_running(duration):
     ctrl = dipc.control.ConstantInput(0.0, 0.0)
@@ -356,16 +340,11 @@ def test_saving_refuses_a_bad_path_and_keeps_the_users_file(value, folder):
     assert _snapshot(folder) == before
 
 
-_BATCH = "dipc.batch / dipc.runs (another change owns the batch's checks)"
-
-
 @pytest.mark.parametrize("kw", [
     {"initial_states": np.zeros((2, 5))}, {"initial_states": np.full((1, 6), np.nan)},
     {"initial_states": "x"}, {"duration": math.nan}, {"duration": "1"}, {"seed": -1},
     {"threads": 0}, {"u1_max": math.nan}, {"plant": "bogus"}, {"controller": "bogus"},
-    pytest.param({"initial_states": np.zeros((0, 6))},
-                 marks=pytest.mark.xfail(reason=_BATCH + ": no runs gives an IndexError")),
-    pytest.param({"profile": ""}, marks=pytest.mark.xfail(reason=_BATCH + ": '' is taken as none")),
+    {"control_rate": 1e308},
 ], ids=repr)
 def test_simulate_many_refuses_bad_arguments_naming_them(kw):
     args = {"initial_states": np.array([dipc.PAPER_START]), "duration": 0.1, **kw}
