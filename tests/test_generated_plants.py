@@ -53,6 +53,16 @@ def _random_params(ch, rng) -> dict[str, float]:
             p[f] = rng.uniform(0.05, 2.0)
         elif kind == "l":
             p[f] = rng.uniform(0.1, 1.0)
+        elif f.startswith("Ir"):
+            p[f] = rng.uniform(0.0, 1e-3)
+        elif f.startswith("gr"):
+            p[f] = rng.uniform(0.0, 10.0)
+        elif f.startswith("cf"):
+            p[f] = rng.uniform(0.0, 0.3)
+        elif f == "kf":
+            p[f] = rng.uniform(10.0, 200.0)
+        elif kind == "b":
+            p[f] = rng.uniform(0.0, 0.05)
         elif kind == "I":
             p[f] = rng.uniform(1e-4, 0.05)
     for f in ch.param_fields:
@@ -122,9 +132,16 @@ def test_check_reports_a_stale_file_and_leaves_it(tmp_path, monkeypatch, capsys)
 def test_chain_layouts_follow_the_conventions():
     d, pb, tr = SHIPPED["dipc"], SHIPPED["pendubot"], SHIPPED["triple"]
     assert d.param_fields == dipc.params.PARAM_FIELDS
-    assert pb.param_fields == ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g")
+    drives2 = ("Ir1", "Ir2", "gr1", "gr2", "b1", "b2", "cf1", "cf2", "kf")
+    assert pb.param_fields == ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g") + drives2
     assert tr.param_fields == ("m0", "m1", "m2", "m3", "l1", "l2", "l3", "d1", "d2", "d3",
-                               "I1", "I2", "I3", "g", "b0")
+                               "I1", "I2", "I3", "g", "b0", "Ir1", "Ir2", "Ir3", "gr1", "gr2",
+                               "gr3", "b1", "b2", "b3", "cf1", "cf2", "cf3", "kf")
+    # the pendubot and the acrobot are the double pendulum's actuation variants: one description
+    dp, ac = SHIPPED["double_pendulum"], SHIPPED["acrobot"]
+    assert (pb.params_file, ac.params_file, dp.params_file) == ("double_pendulum",) * 3
+    assert (dp.actuated, pb.actuated, ac.actuated) == ((True, True), (True, False), (False, True))
+    assert pb.param_fields == dp.param_fields == ac.param_fields
     assert d.state_names == ("x", "xd", "th1", "th1d", "th2", "th2d")
     assert pb.state_names == ("th1", "th1d", "th2", "th2d")
     assert tr.state_names == ("x", "xd", "th1", "th1d", "th2", "th2d", "th3", "th3d")
@@ -172,19 +189,23 @@ def test_bad_preset_file_names_the_field(tmp_path, monkeypatch):
     monkeypatch.setattr(chainmod, "PARAMS_DIR", tmp_path)
     chainmod._read_cached.cache_clear()
     try:
-        (tmp_path / "pendubot.toml").write_text(
+        (tmp_path / "double_pendulum.toml").write_text(
             "[source]\ncitation = 'x'\n[a]\nm1 = 1.0\nm2 = 'heavy'\n", encoding="utf-8")
-        with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\]: missing l1, "):
+        with pytest.raises(dipc.errors.ParameterError,
+                           match=r"^double_pendulum.toml \[a\]: missing l1, "):
             load_presets("pendubot")
-        (tmp_path / "pendubot.toml").write_text(
+        (tmp_path / "double_pendulum.toml").write_text(
             "[a]\nm1 = 1.0\nm2 = 'heavy'\nl1 = 1\nl2 = 1\nd1 = 1\nd2 = 1\nI1 = 1\nI2 = 1\n"
             "g = 1\n", encoding="utf-8")
         chainmod._read_cached.cache_clear()
-        with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\] m2 = 'heavy'"):
+        with pytest.raises(dipc.errors.ParameterError,
+                           match=r"^double_pendulum.toml \[a\] m2 = 'heavy'"):
             load_presets("pendubot")
-        (tmp_path / "pendubot.toml").write_text("[a]\nm1 = 1.0\nmass = 2\n", encoding="utf-8")
+        (tmp_path / "double_pendulum.toml").write_text("[a]\nm1 = 1.0\nmass = 2\n",
+                                                       encoding="utf-8")
         chainmod._read_cached.cache_clear()
-        with pytest.raises(dipc.errors.ParameterError, match=r"^pendubot.toml \[a\] mass = 2"):
+        with pytest.raises(dipc.errors.ParameterError,
+                           match=r"^double_pendulum.toml \[a\] mass = 2"):
             load_presets("pendubot")
     finally:
         chainmod._read_cached.cache_clear()
@@ -289,7 +310,21 @@ def _lagrangian_parts(ch, p, q, qd):
         w = qd[off:off + i].sum()
         T += 0.5 * p[f"m{i}"] * (v @ v) + 0.5 * p[f"I{i}"] * w * w
         V += p[f"m{i}"] * p["g"] * c[1].real
+        if ch.drives:  # the rotor at joint i turns at gr_i·θ̇_i against the body carrying it
+            wr = qd[off:off + i - 1].sum() - p[f"gr{i}"] * qd[off + i - 1]
+            T += 0.5 * p[f"Ir{i}"] * wr * wr
     return T, V
+
+
+def _joint_friction(ch, p, qd) -> np.ndarray:
+    """The generalized joint-friction torques b_i·θ̇_i + cf_i·atan(kf·θ̇_i) (zero at the cart)."""
+    off = 1 if ch.has_cart else 0
+    out = np.zeros(ch.n_q)
+    if ch.drives:
+        for i in range(1, ch.n_links + 1):
+            v = qd[off + i - 1]
+            out[off + i - 1] = p[f"b{i}"] * v + p[f"cf{i}"] * math.atan(p["kf"] * v)
+    return out
 
 
 def _lagrange_mass_bias(ch, p, q, qd):
@@ -316,7 +351,7 @@ def _lagrange_mass_bias(ch, p, q, qd):
         tp, vp = _lagrangian_parts(ch, p, q + e * eye[k], qd)
         tm, vm = _lagrangian_parts(ch, p, q - e * eye[k], qd)
         grad[k] = -(tp - tm) / (2 * e) + (vp - vm) / (2 * e)
-    h = Mdot @ qd + grad
+    h = Mdot @ qd + grad + _joint_friction(ch, p, qd)
     if ch.has_cart:
         h[0] += p["b0"] * qd[0]
     return mass(q), h
@@ -359,27 +394,30 @@ def test_positions_are_the_joints_and_the_tip(name, rng):
 # ---- (c) the pendubot preset against the dfki closed form -----------------------------------------
 
 def test_pendubot_mass_matrix_is_dfkis(rng):
-    """dfki (issue 11): M11 = I1 + I2 + m2·l1² + 2·m2·l1·r2·cos q2, M12 = I2 + m2·l1·r2·cos q2,
-    M22 = I2 with I1 = 0.03189, I2 = 0.05087 kg·m² about the joints; q1 = θ1 + π/2 (from
-    hanging), q2 = θ2. Our preset stores the inertias about the centres of mass."""
-    m2, l1, r2 = 0.6256, 0.2, 0.2557
-    I1j, I2j = 0.03189, 0.05087
+    """DFKI's plant.py ("UnderactuatedLecture"): M00 = I1 + I2 + m2·l1² + 2·m2·l1·r2·cos q2
+    + gr²·Ir + Ir, M01 = I2 + m2·l1·r2·cos q2 − gr·Ir, M11 = I2 + gr²·Ir, with I1, I2 about the
+    joints: the numbers of their C.1 model 1.0 file as printed there; q1 = θ1 + π/2, q2 = θ2.
+    dfki_c1 is the same model without the rotor (Ir = 0)."""
+    m2, l1, r2, gr, Ir = 0.6255677234174437, 0.2, 0.25569305436052964, 6.0, 6.287203962819607e-05
+    I1j, I2j = 0.031887199591513114, 0.05086984812807257
     pre = load_presets("pendubot")["dfki_c1"]
     assert (pre["m1"], pre["m2"], pre["l1"], pre["l2"], pre["d1"], pre["d2"], pre["g"]) == \
-        (0.5235, 0.6256, 0.2, 0.3, 0.2, 0.2557, 9.81)
-    p = _ptuple(SHIPPED["pendubot"], pre)
+        (0.5234602302310271, m2, 0.2, 0.3, 0.2, r2, 9.81)
     mod = GEN["pendubot"]
-    for _ in range(50):
-        q1, q2 = rng.uniform(-math.pi, math.pi, 2)
-        s = (q1 - math.pi / 2, rng.uniform(-3, 3), q2, rng.uniform(-3, 3))
-        c2 = math.cos(q2)
-        want = np.array([[I1j + I2j + m2 * l1 ** 2 + 2 * m2 * l1 * r2 * c2, I2j + m2 * l1 * r2 * c2],
-                         [I2j + m2 * l1 * r2 * c2, I2j]])
-        np.testing.assert_allclose(_mass_matrix(mod, p, s), want, rtol=1e-12, atol=1e-14)
-        # the tip height of their success rule: l1·sin θ1 + l2·sin(θ1 + θ2)
-        tip_y = mod.positions(p, s)[-1]
-        assert tip_y == pytest.approx(0.2 * math.sin(s[0]) + 0.3 * math.sin(s[0] + s[2]),
-                                      abs=1e-15)
+    for preset, ir in (("dfki_c1", 0.0), ("dfki_c1_model_1_0", Ir)):
+        p = _ptuple(SHIPPED["pendubot"], load_presets("pendubot")[preset])
+        for _ in range(25):
+            q1, q2 = rng.uniform(-math.pi, math.pi, 2)
+            s = (q1 - math.pi / 2, rng.uniform(-3, 3), q2, rng.uniform(-3, 3))
+            c2 = math.cos(q2)
+            want = np.array([[I1j + I2j + m2 * l1 ** 2 + 2 * m2 * l1 * r2 * c2 + gr ** 2 * ir + ir,
+                              I2j + m2 * l1 * r2 * c2 - gr * ir],
+                             [I2j + m2 * l1 * r2 * c2 - gr * ir, I2j + gr ** 2 * ir]])
+            np.testing.assert_allclose(_mass_matrix(mod, p, s), want, rtol=1e-12, atol=1e-14)
+            # the tip height of their success rule: l1·sin θ1 + l2·sin(θ1 + θ2)
+            tip_y = mod.positions(p, s)[-1]
+            assert tip_y == pytest.approx(0.2 * math.sin(s[0]) + 0.3 * math.sin(s[0] + s[2]),
+                                          abs=1e-15)
 
 
 # ---- (d) conservation, power balance, definiteness, equilibria -------------------------------------
@@ -414,7 +452,8 @@ def test_free_frictionless_motion_conserves_energy(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_power_balance(name, rng):
-    """dE/dt along the flow = (B·u)·q̇ − b0·ẋ², by central differences of E along deriv."""
+    """dE/dt along the flow = (B·u)·q̇ − b0·ẋ² − (joint friction)·θ̇ (the rotors' kinetic
+    energy in E), by central differences of E along deriv."""
     ch, mod = SHIPPED[name], GEN[name]
     B = np.array(mod.ACTUATION, dtype=float)
     for _ in range(50):
@@ -428,7 +467,8 @@ def test_power_balance(name, rng):
         em = sum(mod.energy(pt, tuple(s - e * f)))
         rate = (ep - em) / (2 * e)
         qd = s[1::2]
-        want = (B @ np.array(u)) @ qd - (p["b0"] * qd[0] ** 2 if ch.has_cart else 0.0)
+        want = (B @ np.array(u)) @ qd - (p["b0"] * qd[0] ** 2 if ch.has_cart else 0.0) \
+            - _joint_friction(ch, p, qd) @ qd
         # rounding of E over the step 2e: ~1e-16·|E|·|f|/e
         scale = 1.0 + np.abs(f).max() * (1.0 + sum(abs(v) for v in mod.energy(pt, tuple(s))))
         assert rate == pytest.approx(want, abs=1e-8 * scale)

@@ -199,13 +199,15 @@ def _scenario_options(f):
                           "state order); pi allowed (-pi/2). A negative first number works as "
                           "--initial-state=-0.1,0,... or --initial-state -0.1,0,..."),
         click.option("--plant", "plant_kind", metavar="NAME",
-                     help="The plant, by registry name (dipc, pendubot, triple; default dipc)."),
+                     help="The plant, by registry name (dipc, double_pendulum, pendubot, acrobot, "
+                          "triple; default dipc)."),
         click.option("--controller", "controller_kind", metavar="NAME",
                      help="The controller, by registry name (albahkali: the paper's, the "
                           "default on the DIPC; lqr: the default on other plants; constant)."),
         click.option("--params", "params_arg", metavar="NAME|FILE",
                      help="The model's parameters: a preset of the plant (paper; dfki_c1 for "
-                          "the pendubot) or a TOML file with the plant's parameter names as keys."),
+                          "the pendubot) or a TOML file with the plant's parameter names as keys, "
+                          "or DFKI's model_parameters.yml for the two-link arm."),
         click.option("--box", "box_arg", metavar="NAME|FILE",
                      help="A box of limits applied before the options below (ideal, paper, "
                           "restricted, realistic, or a box TOML file; see docs/comparison.md; dfki: "
@@ -269,9 +271,10 @@ def _params_table(arg: str, sc) -> dict:
     from .plant_scenario import load_params_file
 
     plant = sc.plant_object if hasattr(sc, "plant_object") else None
-    if arg.endswith(".toml") or Path(arg).is_file():
+    if arg.endswith((".toml", ".yml", ".yaml")) or Path(arg).is_file():
         if not Path(arg).is_file():
-            raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML file")
+            raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML "
+                            f"file (or DFKI's model_parameters.yml)")
         if plant is None:
             from .core.registry import plant as registered
 

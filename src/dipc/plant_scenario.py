@@ -403,14 +403,23 @@ def parse_state(text: str, pl, path: str = "initial_state") -> tuple:
 
 def load_params_file(path, pl) -> dict:
     """A parameter file (``--params FILE``): a TOML file whose top-level keys are the plant's
-    parameter names (and optionally ``preset``, the set the others change). Returns the
-    ``[params]`` table it stands for."""
+    parameter names (and optionally ``preset``, the set the others change), or DFKI's
+    ``model_parameters.yml`` (``.yml``/``.yaml``, :mod:`dipc.dfki_files`) for the two-link arm.
+    Returns the ``[params]`` table it stands for."""
     try:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib
 
     p = Path(path)
+    from .dfki_files import is_model_file, read_model
+
+    if is_model_file(p):
+        model = read_model(p)
+        if set(model.params) != set(pl.param_fields):
+            raise ConfigError(f"--params {p}: a DFKI model_parameters.yml is for the two-link "
+                              f"arm (double_pendulum, pendubot, acrobot), not {pl.name}")
+        return dict(model.params)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
     except (OSError, UnicodeDecodeError) as exc:

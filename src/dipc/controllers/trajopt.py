@@ -113,6 +113,8 @@ def _to_casadi(expr, env: dict, ca):
         return ca.sin(args[0])
     if isinstance(expr, sp.cos):
         return ca.cos(args[0])
+    if isinstance(expr, sp.atan):
+        return ca.atan(args[0])
     raise NotImplementedError(f"no CasADi form for {type(expr).__name__} in {expr}")
 
 

@@ -3,7 +3,7 @@
 The DIPC keeps its own :class:`dipc.params.Params`; :class:`PlantParams` gives every other plant
 the same face: attribute access, ``as_array()`` in kernel order, ``replace(**changes)``,
 ``as_dict()``, and validation on creation (every value a finite number; masses, lengths,
-centre-of-mass distances and g > 0; inertias and friction ≥ 0).
+centre-of-mass distances, g and kf > 0; inertias, rotor inertias, gear ratios and friction ≥ 0).
 """
 
 from __future__ import annotations
@@ -18,7 +18,22 @@ from ..errors import ParameterError, field_error
 
 def _rule(name: str) -> tuple[str, float]:
     """('>', 0) or ('≥', 0) for a field name by its physical kind."""
-    return ("≥", 0.0) if name[0] == "I" or name.startswith("b") else (">", 0.0)
+    zero_ok = name[0] == "I" or name.startswith(("b", "cf", "gr"))   # inertias, friction, gears
+    return ("≥", 0.0) if zero_ok else (">", 0.0)
+
+
+def _check_joint_inertias(vals: dict, units: dict) -> None:
+    """A link's inertia I_k about its centre of mass may be negative so long as its inertia
+    about its own joint, I_k + m_k·d_k², is not: an identified model (DFKI's C.1 model 2.0 has
+    r2 = 0.468 m on a 0.3 m link) is a set of base parameters, not always a physical link."""
+    for f, v in vals.items():
+        if not (f[0] == "I" and f[1:].isdigit()):
+            continue
+        k = f[1:]
+        floor = -vals.get("m" + k, 0.0) * vals.get("d" + k, 0.0) ** 2
+        if v < floor:
+            raise field_error(ParameterError, f, v, f"≥ −m{k}·d{k}² = {floor:.6g} "
+                              f"{units.get(f, '')} (the link's inertia about its joint ≥ 0)".rstrip())
 
 
 class PlantParams:
@@ -40,10 +55,14 @@ class PlantParams:
                 raise field_error(ParameterError, f, v, "a number")
             v = float(v)
             op, lim = _rule(f)
+            if f[0] == "I" and f[1:].isdigit() and math.isfinite(v):
+                vals[f] = v   # a link's inertia: checked about its joint (below)
+                continue
             ok = math.isfinite(v) and (v >= lim if op == "≥" else v > lim)
             if not ok:
                 raise field_error(ParameterError, f, v, f"finite and {op} 0 {units.get(f, '')}".rstrip())
             vals[f] = v
+        _check_joint_inertias(vals, units)
         object.__setattr__(self, "_fields", tuple(fields))
         object.__setattr__(self, "_units", dict(units))
         object.__setattr__(self, "_values", vals)

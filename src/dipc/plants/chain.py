@@ -12,6 +12,17 @@ preamble of the paper, ``tests/_sympy_model.py``):
   link i lies at distance d_i from its own joint along the link; I_i is link i's moment of
   inertia about its centre of mass;
 * a cart has mass m0 and viscous rail friction b0 (force −b0·ẋ);
+* a chain with ``drives`` (every shipped chain but the DIPC, whose parameter fields are the
+  paper's and stable) has at each joint i a motor's rotor of inertia Ir_i geared by gr_i, carried
+  by the body before the joint (the cart or the ground for joint 1, link i−1 else): the rotor
+  turns at φ̇_{i−1} − gr_i·θ̇_i (φ̇_{i−1} = θ̇1 + … + θ̇_{i−1}, 0 for joint 1), adding
+  ½·Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)² to T. On the two-link arm with one Ir and one gr this is
+  DFKI's model (``double_pendulum/model/plant.py``, formulas "UnderactuatedLecture"):
+  gr²·Ir + Ir on M[0,0], gr²·Ir on M[1,1], −gr·Ir off the diagonal (the minus: their rotor 2
+  turns against joint 2's rate). And a joint friction torque b_i·θ̇_i + cf_i·atan(kf·θ̇_i)
+  opposing θ̇_i (DFKI's form, kf = 100 s/rad there; beside the rig's Coulomb/viscous friction of
+  :mod:`dipc.rig`). All of these default to zero (kf to 100), which leaves a chain's rigid
+  dynamics bit for bit;
 * the input j acts on the j-th actuated generalized coordinate (cart force on x, torque between
   link i−1 — or the cart, or the ground — and link i on θi, which does the work τi·θ̇i), so
   M(q)·q̈ + h(q, q̇) = B·u with B the 0/1 actuation matrix.
@@ -48,6 +59,10 @@ class Chain:
     base: str
     n_links: int
     actuated: tuple[bool, ...]
+    #: rotor inertia and joint friction at every joint (fields Ir_i, gr_i, b_i, cf_i, kf)
+    drives: bool = True
+    #: the chain whose parameter file this one shares (an actuation variant of it); "" its own
+    family: str = ""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name.isidentifier()):
@@ -64,6 +79,16 @@ class Chain:
         if not any(act):
             raise field_error(ConfigError, "actuated", self.actuated, "at least one True")
         object.__setattr__(self, "actuated", act)
+
+    def variant(self, name: str, actuated: tuple[bool, ...]) -> Chain:
+        """The same arms with other joints driven (the pendubot and the acrobot of the
+        two-link arm): one description, one parameter file, its own kernels."""
+        return Chain(name, self.base, self.n_links, actuated, self.drives, self.params_file)
+
+    @property
+    def params_file(self) -> str:
+        """The name of the parameter file (``params/<name>.toml``) this chain reads."""
+        return self.family or self.name
 
     # ---- layout --------------------------------------------------------------------------
     @property
@@ -114,18 +139,34 @@ class Chain:
     # ---- parameters ----------------------------------------------------------------------
     @property
     def param_fields(self) -> tuple[str, ...]:
-        """Parameter names in kernel order: m0 (cart), m1…mn, l1…ln, d1…dn, I1…In, g, b0 (cart).
+        """Parameter names in kernel order: m0 (cart), m1…mn, l1…ln, d1…dn, I1…In, g, b0 (cart),
+        then with ``drives`` Ir1…Irn, gr1…grn, b1…bn, cf1…cfn, kf.
 
         For the DIPC this is exactly :data:`dipc.params.PARAM_FIELDS`."""
         idx = range(1, self.n_links + 1)
         links = tuple(f"{k}{i}" for k in ("m", "l", "d", "I") for i in idx)
         cart = self.has_cart
-        return (("m0",) if cart else ()) + links + ("g",) + (("b0",) if cart else ())
+        return (("m0",) if cart else ()) + links + ("g",) + (("b0",) if cart else ()) \
+            + self.drive_fields
+
+    @property
+    def drive_fields(self) -> tuple[str, ...]:
+        """The rotor and joint-friction fields (empty without ``drives``)."""
+        if not self.drives:
+            return ()
+        idx = range(1, self.n_links + 1)
+        return tuple(f"{k}{i}" for k in ("Ir", "gr", "b", "cf") for i in idx) + ("kf",)
+
+    @property
+    def drive_defaults(self) -> dict[str, float]:
+        """The values a parameter file may leave out: all zero, kf = 100 s/rad (DFKI's)."""
+        return {f: (KF_DEFAULT if f == "kf" else 0.0) for f in self.drive_fields}
 
     @property
     def param_units(self) -> dict[str, str]:
-        units = {"m": "kg", "l": "m", "d": "m", "I": "kg·m²", "g": "m/s²", "b0": "N·s/m"}
-        return {f: units[f] if f in units else units[f[0]] for f in self.param_fields}
+        units = {"m": "kg", "l": "m", "d": "m", "I": "kg·m²", "g": "m/s²", "b0": "N·s/m",
+                 "Ir": "kg·m²", "gr": "1", "b": "N·m·s/rad", "cf": "N·m", "kf": "s/rad"}
+        return {f: units.get(f, units.get(f.rstrip("0123456789"))) for f in self.param_fields}
 
     @property
     def upright(self) -> tuple[float, ...]:
@@ -133,11 +174,19 @@ class Chain:
         return tuple(math.pi / 2 if n == "th1" else 0.0 for n in self.state_names)
 
 
+#: the steepness of the joint friction's atan when a parameter set gives none (DFKI's 100)
+KF_DEFAULT = 100.0
+
 #: the chains shipped as generated plants
-DIPC = Chain("dipc", "cart", 2, (True, True, False))
-PENDUBOT = Chain("pendubot", "fixed", 2, (True, False))
+DIPC = Chain("dipc", "cart", 2, (True, True, False), drives=False)
+#: the two-link arm with both joints driven (DFKI's double_pendulum); the pendubot and the
+#: acrobot are its actuation variants
+DOUBLE_PENDULUM = Chain("double_pendulum", "fixed", 2, (True, True))
+PENDUBOT = DOUBLE_PENDULUM.variant("pendubot", (True, False))
+ACROBOT = DOUBLE_PENDULUM.variant("acrobot", (False, True))
 TRIPLE = Chain("triple", "cart", 3, (True, True, True, False))
-SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, PENDUBOT, TRIPLE)}
+SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, DOUBLE_PENDULUM, PENDUBOT, ACROBOT,
+                                                 TRIPLE)}
 
 
 def shipped(name: str) -> Chain:
@@ -166,19 +215,21 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
     """The parameter presets of a shipped plant, ``{preset: {field: value}}``, from
     ``dipc/plants/params/<name>.toml`` (its ``[source]`` table is skipped; see
     :func:`load_source`). Every preset must give exactly the chain's parameter fields."""
-    fields = shipped(name).param_fields
-    data = _read(name)
+    ch = shipped(name)
+    fields = ch.param_fields
+    data = _read(ch.params_file)
     out: dict[str, dict[str, float]] = {}
     for preset, table in data.items():
         if preset == "source":
             continue
-        where = f"{name}.toml [{preset}]"
+        where = f"{ch.params_file}.toml [{preset}]"
         if not isinstance(table, dict):
             raise field_error(ParameterError, where, table, "a table of " + ", ".join(fields))
         extra = sorted(set(table) - set(fields))
         if extra:
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
+        table = {**ch.drive_defaults, **table}
         values = {}
         missing = [f for f in fields if f not in table]
         if missing:
@@ -195,7 +246,7 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
 
 def load_source(name: str) -> dict[str, str]:
     """The ``[source]`` table (citation, notes) of a plant's parameter file."""
-    return dict(_read(name).get("source", {}))
+    return dict(_read(shipped(name).params_file).get("source", {}))
 
 
 @functools.cache
@@ -215,7 +266,6 @@ def _read_cached(name: str) -> dict:
 def _read(name: str) -> dict:
     import copy
 
-    shipped(name)
     return copy.deepcopy(_read_cached(name))
 
 
@@ -225,11 +275,34 @@ class Derivation:
     """The symbolic model of a chain (see :func:`derive`). Attributes:
 
     ``params`` (symbols, PARAM_FIELDS order), ``q``, ``qd``, ``qdd``, ``u`` (symbols), ``state``
-    (interleaved), ``M`` (N_Q × N_Q), ``h`` (N_Q × 1: Coriolis, centrifugal, gravity and rail
-    friction, so that M·q̈ + h = B·u), ``B`` (actuation), ``T``, ``V`` (energies), ``L`` (= T − V),
+    (interleaved), ``M`` (N_Q × N_Q), ``h`` (N_Q × 1: Coriolis, centrifugal, gravity, rail and
+    joint friction, so that M·q̈ + h = B·u), ``B`` (actuation), ``T``, ``V`` (energies), ``L``
+    (= T − V); the parts: ``M_rigid``, ``h_rigid``, ``T_rigid`` of the links alone, ``M_rotor``
+    and ``T_rotor`` of the rotors, ``h_friction`` the joint friction (zero without ``drives``),
     ``points`` (list of (X, Y): the base, then the tip of every link) and ``trig`` (the partial
     angle sums whose sine and cosine the expressions use, as tuples of link indices).
     """
+
+
+def _drive_terms(ch: Chain, par: dict, qd):
+    """(M_rotor, h_friction): the rotors' constant mass matrix Σ Ir_i·a_i·a_iᵀ, a_i the rates
+    that turn rotor i (φ̇_{i−1} − gr_i·θ̇_i), and the joint friction b_i·θ̇_i + cf_i·atan(kf·θ̇_i)
+    (zeros without ``drives``)."""
+    import sympy as sp
+
+    nq, off = ch.n_q, (1 if ch.has_cart else 0)
+    Mr, f = sp.zeros(nq, nq), sp.zeros(nq, 1)
+    if not ch.drives:
+        return Mr, f
+    for i in range(1, ch.n_links + 1):
+        a = sp.zeros(nq, 1)
+        for k in range(1, i):
+            a[off + k - 1] = 1
+        a[off + i - 1] = -par[f"gr{i}"]
+        Mr += par[f"Ir{i}"] * (a * a.T)
+        rate = qd[off + i - 1]
+        f[off + i - 1] = par[f"b{i}"] * rate + par[f"cf{i}"] * sp.atan(par["kf"] * rate)
+    return Mr.applyfunc(sp.expand), f
 
 
 def _angle_sum(th, a: int, b: int):
@@ -345,12 +418,15 @@ def derive(ch: Chain) -> Derivation:
     d.params = tuple(P)
     d.q, d.qd, d.qdd, d.u = q, qd, qdd, u
     d.state = tuple(s for pair in zip(q, qd, strict=True) for s in pair)
-    d.M = M
-    d.h = h
+    d.M_rigid, d.h_rigid, d.T_rigid = M, h, T
+    d.M_rotor, d.h_friction = _drive_terms(ch, par, qd)
+    d.T_rotor = sp.expand((qdv.T * d.M_rotor * qdv)[0] / 2)
+    d.M = (M + d.M_rotor).applyfunc(sp.expand)
+    d.h = h + d.h_friction
     d.B = sp.Matrix(ch.actuation) if ch.n_input else sp.zeros(nq, 0)
-    d.T = T
+    d.T = T + d.T_rotor
     d.V = V
-    d.L = L
+    d.L = d.T - V
     d.points = points
     d.trig = tuple((a, b) for a in range(1, n + 1) for b in range(a, n + 1))
     d.th = th

@@ -167,8 +167,8 @@ def _mass_bias_body(d, pr):
     """Lines computing M's entries as M<i><j> (upper triangle) and h as H<i>."""
     n = d.chain.n_q
     upper = [(i, j) for i in range(n) for j in range(i, n)]
-    mass = _prepare(d, [d.M[i, j] for i, j in upper])
-    bias, om = _bias_on_link_rates(d, _prepare(d, [d.h[i] for i in range(n)]))
+    mass = _prepare(d, [d.M_rigid[i, j] for i, j in upper])
+    bias, om = _bias_on_link_rates(d, _prepare(d, [d.h_rigid[i] for i in range(n)]))
     exprs = mass + bias
     em = _Emitter(pr)
     _prelude(em, d, exprs)
@@ -183,7 +183,51 @@ def _mass_bias_body(d, pr):
     names = [f"M{i}{j}" for i, j in upper] + [f"H{i}" for i in range(n)]
     for nm, code in zip(names, out, strict=True):
         em.line(f"{nm} = {code}")
+    _drive_lines(em, d, upper)
     return em, upper
+
+
+def _unpack(em: _Emitter, d, names) -> None:
+    """``name = p[k]`` / ``name = s[k]`` for parameters and state entries not unpacked yet."""
+    ch = d.chain
+    for nm in names:
+        if any(ln.startswith(f"    {nm} = ") for ln in em.lines):
+            continue
+        src = ("p", ch.param_fields) if nm in ch.param_fields else ("s", ch.state_names)
+        em.line(f"{nm} = {src[0]}[{src[1].index(nm)}]")
+
+
+def _drive_lines(em: _Emitter, d, upper) -> None:
+    """The rotors' inertia added to M's entries and the joint friction to h, each after the
+    rigid-body value (so zero rotors and friction leave it bit for bit); the atan only where
+    its coefficient is not zero."""
+    ch = d.chain
+    if not ch.drives:
+        return
+    off = 1 if ch.has_cart else 0
+    rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
+    _unpack(em, d, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
+                          key=ch.param_fields.index))
+    for i, j, e in rot:
+        em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
+    for k in range(1, ch.n_links + 1):
+        rate = f"th{k}d"
+        _unpack(em, d, (f"b{k}", f"cf{k}", "kf", rate))
+        em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
+        em.line(f"if cf{k} != 0.0:")
+        em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
+
+
+def _rotor_energy_lines(em: _Emitter, d) -> str:
+    """Lines for the rotors' kinetic energy ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²; its name."""
+    ch = d.chain
+    names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
+    _unpack(em, d, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
+    for k in range(1, ch.n_links + 1):
+        carrier = " + ".join(names[:k - 1])
+        em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
+    em.line("Tr = 0.5*(" + " + ".join(f"Ir{k}*r{k}*r{k}" for k in range(1, ch.n_links + 1)) + ")")
+    return "Tr"
 
 
 def _bias_on_link_rates(d, bias):
@@ -241,9 +285,12 @@ def _module(ch: Chain) -> str:
                     for q, a in zip(ch.coordinates, ch.actuated, strict=True))
     out.append(HEADER + f'"""The {ch.name} plant: {ch.n_links} link(s) on a {ch.base} base; '
                f"coordinates {act}.\n\n"
-               "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u."
-               '\n"""')
-    out.append("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
+               "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u"
+               + (" (h with the joint friction; M with the rotors)." if ch.drives else ".")
+               + '\n"""')
+    imports = ("from math import atan\n\n" if ch.drives else "") + \
+        "from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
+    out.append(imports +
                f"NAME = {_q(ch.name)}\n"
                f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
                f"STATE_NAMES = {_tuple(_q(f) for f in ch.state_names)}\n"
@@ -330,14 +377,16 @@ def _module(ch: Chain) -> str:
         out.append(_kernel(name, args, doc, em.lines, opts="FAST" if name == "rk4_step" else "INLINE"))
 
     # energy
-    exprs = _prepare(d, [d.T, d.V])
+    exprs = _prepare(d, [d.T_rigid, d.V])
     em = _Emitter(pr)
     _prelude(em, d, exprs)
     t_code, v_code = em.cse(exprs)
+    if ch.drives:
+        t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
     em.line(f"return ({t_code}, {v_code})")
     out.append(_kernel("energy", "p, s",
-                       "(T, V): kinetic and potential energy [J]; zero potential at the base.",
-                       em.lines))
+                       "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
+                       + " and potential energy [J]; zero potential at the base.", em.lines))
 
     # positions
     flat = [c for pt in d.points for c in pt]
