@@ -151,12 +151,12 @@ def test_cli_params_file_sets_the_model(tmp_path):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (["--plant", "pendubo"], "plant.kind = 'pendubo': must be one of dipc, pendubot, triple "
+    (["--plant", "pendubo"], "plant.kind = 'pendubo': must be one of acrobot, dipc, double_pendulum, pendubot, triple "
                              "(did you mean 'pendubot'?) (from --plant)"),
     (["--plant", "pendubot", "--controller", "albahkali"], "must be used on 'dipc'"),
     (["--plant", "pendubot", "--k3", "5"], "controller.k3 = 5.0: unknown setting"),
     (["--plant", "pendubot", "--initial-state", "0,0,0"], "must be 4 comma-separated numbers"),
-    (["--params", "missing.toml"], "--params = 'missing.toml': must be a preset name or an existing TOML file"),
+    (["--params", "missing.toml"], "--params = 'missing.toml': must be a preset name or an existing TOML file (or DFKI's"),
     (["--plant", "triple", "--figure", "f.png"], "--figure = 'f.png': must be absent"),
 ])
 def test_cli_refuses_a_bad_choice_in_one_line(tmp_path, args, needle):
@@ -189,7 +189,7 @@ def test_a_study_of_another_plant_has_that_plants_and_controllers_axes():
     ('[study]\nplant = "pendubot"\nkind = "roa"\n[roa]\nsamples_on = 1\n[[roa.variant]]\nname = "a"',
      "study.kind = 'roa': must be 'sweep' for a study of another plant"),
     ('[study]\nplant = "pendubot"\n[fixed]\nmodel = "paper"\n[[sweep]]\nstart_th1 = [0.1]',
-     "fixed.model = 'paper': must be one of 'default', 'dfki_c1'"),
+     "fixed.model = 'paper': must be one of 'default', 'dfki_c1', 'dfki_c1_model_1_0'"),
     ('[study]\nplant = "pendubot"\n[fixed]\nnoise_profile = [0.1, 0.1]\n[[sweep]]\nstart_th1 = [0.1]',
      "fixed.noise_profile = [0.1, 0.1]: must be 4 finite numbers"),
     ('[study]\nplant = "pendubot"\nmetrics = ["max_abs_x"]\n[[sweep]]\nstart_th1 = [0.1]',

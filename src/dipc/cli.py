@@ -903,6 +903,66 @@ def identify(log_file, out, prior_arg, cutoff, fit_cutoff, joint_friction, force
     _say(quiet, f"wrote {out} (use it with --params {out})")
 
 
+@cli.command(short_help="Play a log's inputs into a plant; its prediction error over time.",
+             epilog="""\b
+Examples:
+  dipc replay log.csv.gz --plant double_pendulum --params dfki_c1_model_1_0 --out rep
+  dipc replay run1/trajectory.npz --plant pendubot --out rep --from 1 --horizon 2
+Docs: docs/real-data.md.""")
+@click.argument("log_file", metavar="LOG")
+@click.option("--plant", "plant_name", metavar="NAME", required=True,
+              help="The plant, by registry name (double_pendulum for a DFKI log).")
+@click.option("--params", "params_arg", metavar="NAME|FILE", default="default", show_default=True,
+              help="A preset of the plant, a parameter TOML file or DFKI's model_parameters.yml.")
+@click.option("--out", type=_OutPath(file_okay=False, path_type=Path), metavar="DIR",
+              required=True, help="Folder for replay.csv, replay.json and replay.png.")
+@click.option("--from", "start", type=float, default=None, metavar="T",
+              help="Start at the logged state at time T [s] (default the log's first).")
+@click.option("--horizon", type=float, default=None, metavar="H",
+              help="Replay H seconds (default to the log's end).")
+@click.option("--tol", type=float, default=0.05, show_default=True, metavar="RAD",
+              help="The angle error the prediction counts as within.")
+@click.option("--every", type=float, default=None, metavar="S",
+              help="Also replay from starts every S seconds (each up to --horizon, default 5 s) "
+                   "and report the median time within --tol.")
+@click.option("--torque", type=click.Choice(["commanded", "measured"]), default="commanded",
+              show_default=True, help="A DFKI log's torque to play (tau_con or tau_meas).")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, torque, force,
+           quiet):
+    """Replay LOG (dipc's log CSV, a run's trajectory.npz or DFKI's trajectory.csv, gzip
+    allowed): its inputs played open loop into the plant from its logged state, the prediction
+    compared with the log at the logged times (late periods integrated as they are)."""
+    from . import replay as rp
+    from .plant_scenario import from_dict
+
+    files = [("--out", out / n) for n in ("replay.csv", "replay.json", "replay.png")]
+    _check_outputs([("--out", out)], files, force)
+    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    pl = sc.plant_object
+    params = sc.with_overrides({"params": _params_table(params_arg, sc)}).model_params
+    log = rp.read_log(_outdir.as_path(log_file, "LOG"), pl, torque)
+    res = rp.replay(log, pl, params, start, horizon, tol)
+    summary = {"log": str(log_file), "plant": pl.name, "params": params_arg, "torque": torque,
+               **res.summary()}
+    if every is not None:
+        summary["starts"] = rp.prediction_horizons(log, pl, params, every,
+                                                   5.0 if horizon is None else horizon, tol)
+    with contextlib.ExitStack() as hold:
+        hold.enter_context(_outdir.folder_lock(out, field="--out"))
+        written = rp.write(res, summary, out, force)
+    _say(quiet, f"dipc replay: {log_file} ({len(log)} samples, steps {1e3 * log.steps.min():.3g}"
+                f"-{1e3 * log.steps.max():.3g} ms) on {pl.name} with --params {params_arg}")
+    _say(quiet, f"  from {res.t[0]:.4g} s for {res.t[-1] - res.t[0]:.4g} s: within {tol:g} rad "
+                f"for {res.within:.3f} s; largest angle error {summary['max_angle_error']:.3g} rad")
+    if every is not None:
+        st = summary["starts"]
+        _say(quiet, f"  {len(st['starts'])} starts every {every:g} s: median time within "
+                    f"{tol:g} rad {st['median_time_within_tol']:.3f} s")
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written))
+
+
 from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
 
 cli.add_command(_study_command)

@@ -39,6 +39,8 @@ HEIGHT_FRACTION = 0.9
 #: robustness: the final state's tolerances (angles [rad], rates [rad/s]) and the grid size
 ROBUST_TOL = (0.35, 1.0)
 GRID = 21
+#: the rotor and joint-friction fields, zero in dfki_c1: not swept (the rigid body's are)
+_DRIVE_FIELDS = ("Ir1", "Ir2", "gr1", "gr2", "b1", "b2", "cf1", "cf2", "kf")
 #: the sweeps of robustness v2 and their ranges (the perturbations: how many seeded profiles)
 SWEEPS = {"model_parameters": (0.75, 1.25), "velocity_noise": (0.0, 0.5),
           "torque_noise": (0.0, 1.1), "torque_response": (0.1, 2.0), "delay": (0.0, 0.04),
@@ -185,7 +187,7 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
     if sweep == "model_parameters":
         factors = np.linspace(*SWEEPS[sweep], GRID)
-        fields = [f for f in pl.param_fields if f not in ("g", "l2")]
+        fields = [f for f in pl.param_fields if f not in ("g", "l2") + _DRIVE_FIELDS]
         runs = {f"plant_{f}": [] for f in pl.param_fields}
         values = []
         for f in fields:
@@ -248,7 +250,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
         out[s] = float(np.mean(ok))
         out.setdefault("successes", {})[s] = [bool(v) for v in ok]
         if s == "model_parameters":
-            out["model_parameters_skipped"] = (len(pl.param_fields) - 2) * GRID - n
+            out["model_parameters_skipped"] = (len(pl.param_fields) - 2 - len(_DRIVE_FIELDS)) * GRID - n
     out["score"] = float(np.mean([out[k] for k in names]))
     out["missing"] = [k for k in SWEEPS if k not in names]
     return out

@@ -550,3 +550,31 @@ __all__ = ["fig5", "phase_portrait", "energy", "overview", "save_figure", "check
            "mode_intervals", "link2_energy_series", "params_of", "shade_modes", "mode_color",
            "wrap_angle", "input_limits",
            "MODE_COLORS", "FORMATS"]
+
+
+def replay_figure(rep, path=None, title: str = "", overwrite: bool = False) -> Figure:
+    """A replay (:class:`dipc.replay.Replay`): each angle logged and predicted, and the angle
+    errors over time with the tolerance band and the time the prediction stayed within it."""
+    fig = _new_figure((8.0, 6.0), layout="constrained")
+    axes = fig.subplots(len(rep.angles) + 1, 1, sharex=True)
+    t = rep.t - rep.t[0]
+    for ax, j in zip(axes, rep.angles, strict=False):
+        ax.plot(t, rep.logged[:, j], color="0.2", lw=1.2, label="logged")
+        ax.plot(t, rep.predicted[:, j], color="tab:red", lw=1.0, ls="--", label="replayed")
+        ax.set_ylabel(f"{rep.state_names[j]} [rad]")
+        ax.legend(loc="upper left", fontsize=7)
+    ax = axes[-1]
+    for j in rep.angles:
+        ax.plot(t, rep.error[:, j], lw=1.0, label=f"{rep.state_names[j]} error")
+    ax.axhspan(-rep.tol, rep.tol, color="tab:green", alpha=0.15, label=f"±{rep.tol:g} rad")
+    ax.axvline(rep.within, color="tab:green", lw=1.0, ls=":")
+    worst = np.abs(rep.error[:, list(rep.angles)]).max()
+    ax.set_ylim(-min(worst, 20 * rep.tol) * 1.1, min(worst, 20 * rep.tol) * 1.1)
+    ax.set_ylabel("predicted − logged [rad]")
+    ax.set_xlabel(f"time from {rep.t[0]:.3g} s [s]")
+    ax.legend(loc="upper left", fontsize=7, ncol=3)
+    fig.suptitle((title + "\n" if title else "")
+                 + f"open-loop replay: within {rep.tol:g} rad for {rep.within:.3f} s", fontsize=9)
+    if path is not None:
+        save_figure(fig, path, overwrite=overwrite)
+    return fig
