@@ -29,9 +29,13 @@ MASS = {"pendubot": pend, "dipc": dipc_gen, "triple": trip}
 
 def _random_params(name, rng):
     """A random physical parameter set of the plant, as (dict, tuple in kernel order)."""
+    from dipc.plants.chain import SHIPPED
+
     fields = dipc.plant(name).param_fields
-    p = {}
+    p = dict(SHIPPED[name].drive_defaults)   # no rotors, no joint friction
     for f in fields:
+        if f in p:
+            continue
         if f.startswith("m"):
             p[f] = rng.uniform(0.1, 1.5)
         elif f.startswith("l"):
@@ -104,6 +108,9 @@ def _random_state(name, rng, held_at_rest=True):
 
 # ---- G1 ---------------------------------------------------------------------------------------
 
+#: the pendubot's rotor and joint-friction fields at zero (the rigid arms of the DIPC's links)
+_NO_DRIVES = __import__("dipc.plants.chain", fromlist=["PENDUBOT"]).PENDUBOT.drive_defaults
+
 def test_g1_pair_on_a_held_base_is_the_pendubot(rng):
     """The DIPC with its cart held moves as the pendubot of the same links (identity map); the
     triple's rows (θ2, θ3) with cart and link 1 at rest are the pendubot of links 2 and 3."""
@@ -114,7 +121,7 @@ def test_g1_pair_on_a_held_base_is_the_pendubot(rng):
         u = _held_inputs("dipc", p, s, u2)
         d = dipc_k.deriv(p, tuple(s), u)
         assert abs(d[1]) < 1e-9
-        pp = tuple(pd[f] for f in pend.PARAM_FIELDS)
+        pp = tuple({**_NO_DRIVES, **pd}[f] for f in pend.PARAM_FIELDS)
         dp = pend.deriv(pp, (s[2], s[3], s[4], s[5]), (u2,))
         np.testing.assert_allclose([d[3], d[5]], [dp[1], dp[3]], rtol=1e-10, atol=1e-9)
     for _ in range(40):
@@ -122,7 +129,7 @@ def test_g1_pair_on_a_held_base_is_the_pendubot(rng):
         s = _random_state("triple", rng)
         m, h = _mass("triple", p, s)
         mapped = (pt["m2"], pt["m3"], pt["l2"], pt["l3"], pt["d2"], pt["d3"], pt["I2"], pt["I3"],
-                  pt["g"])
+                  pt["g"]) + tuple(_NO_DRIVES.values())
         mp, hp = _mass("pendubot", mapped, (s[2] + s[4], s[5], s[6], s[7]))
         np.testing.assert_allclose(m[2:, 2:], mp, rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(h[2:], hp, rtol=1e-10, atol=1e-12)

@@ -287,9 +287,19 @@ def _module(ch: Chain) -> str:
                f"coordinates {act}.\n\n"
                "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u"
                + (" (h with the joint friction; M with the rotors)." if ch.drives else ".")
+               + (f"\nAn actuation variant of {ch.family}: the kernels that do not depend on B "
+                  "are its." if ch.family else "")
                + '\n"""')
-    imports = ("from math import atan\n\n" if ch.drives else "") + \
-        "from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
+    # an actuation variant imports the kernels that do not depend on B from its family's module
+    shared = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions",
+              "state_tuple") if ch.family else ()
+    if shared:
+        imports = ("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction\n"
+                   f"from dipc.plants.generated.{ch.family} import (  # the same arms\n    "
+                   + ",\n    ".join(shared) + ",\n)\n\n")
+    else:
+        imports = ("from math import atan\n\n" if ch.drives else "") + \
+            "from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
     out.append(imports +
                f"NAME = {_q(ch.name)}\n"
                f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
@@ -398,6 +408,12 @@ def _module(ch: Chain) -> str:
     out.append(_kernel("positions", "p, s",
                        "(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link "
                        "(joint i+1) [m].", em.lines))
+    if shared:
+        out = [b for b in out if not any(b.startswith(f"@njit(**{o})\ndef {k}(")
+                                         for k in shared for o in ("FAST", "INLINE"))]
+        out.append("__all__ = " + _tuple(_q(k) for k in shared + (
+            "N_INPUT", "N_STATE", "input_tuple", "store_input", "deriv", "rk4_step",
+            "rk4_step_friction")))
     return "\n\n\n".join(out) + "\n"
 
 

@@ -2,13 +2,20 @@
 """The pendubot plant: 2 link(s) on a fixed base; coordinates th1 (input), th2 (passive).
 
 Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u (h with the joint friction; M with the rotors).
+An actuation variant of double_pendulum: the kernels that do not depend on B are its.
 """
 
 
-from math import atan
-
 from dipc._jit import njit
-from dipc._physics import FAST, INLINE, friction, sincos
+from dipc._physics import FAST, INLINE, friction
+from dipc.plants.generated.double_pendulum import (  # the same arms
+    energy,
+    friction_tuple,
+    mass_bias,
+    param_tuple,
+    positions,
+    state_tuple,
+)
 
 NAME = "pendubot"
 PARAM_FIELDS = ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "Ir1", "Ir2", "gr1", "gr2", "b1", "b2", "cf1", "cf2", "kf")
@@ -21,18 +28,6 @@ ACTUATION = ((1,), (0,))
 
 
 @njit(**INLINE)
-def param_tuple(a):
-    """The parameter array as a tuple (PARAM_FIELDS order)."""
-    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17])
-
-
-@njit(**INLINE)
-def state_tuple(a):
-    """The state array as a tuple."""
-    return (a[0], a[1], a[2], a[3])
-
-
-@njit(**INLINE)
 def input_tuple(a):
     """The input array as a tuple."""
     return (a[0],)
@@ -42,59 +37,6 @@ def input_tuple(a):
 def store_input(a, u):
     """Write the input tuple into an array."""
     a[0], = u
-
-
-@njit(**INLINE)
-def mass_bias(p, s):
-    """(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u."""
-    m1 = p[0]
-    m2 = p[1]
-    l1 = p[2]
-    d1 = p[4]
-    d2 = p[5]
-    I1 = p[6]
-    I2 = p[7]
-    g = p[8]
-    th1 = s[0]
-    th2 = s[2]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    c12 = c1*c2 - s1*s2
-    th1d = s[1]
-    om1 = th1d
-    th2d = s[3]
-    om2 = om1 + th2d
-    w0 = l1*m2
-    w1 = d2*w0
-    w2 = c2*w1
-    w3 = I2 + d2*d2*m2
-    w4 = s2*w1
-    w5 = om1*om1*w4
-    w6 = c12*d2*m2
-    M00 = I1 + d1*d1*m1 + l1*l1*m2 + 2.0*w2 + w3
-    M01 = w2 + w3
-    M11 = w3
-    H0 = g*(c1*d1*m1 + c1*w0 + w6) - om2*om2*w4 + w5
-    H1 = g*w6 + w5
-    Ir1 = p[9]
-    Ir2 = p[10]
-    gr1 = p[11]
-    gr2 = p[12]
-    M00 = M00 + (Ir1*gr1*gr1 + Ir2)
-    M01 = M01 + (-Ir2*gr2)
-    M11 = M11 + (Ir2*gr2*gr2)
-    b1 = p[13]
-    cf1 = p[15]
-    kf = p[17]
-    H0 = H0 + b1*th1d
-    if cf1 != 0.0:
-        H0 = H0 + cf1*atan(kf*th1d)
-    b2 = p[14]
-    cf2 = p[16]
-    H1 = H1 + b2*th2d
-    if cf2 != 0.0:
-        H1 = H1 + cf2*atan(kf*th2d)
-    return ((M00, M01, M11), (H0, H1))
 
 
 @njit(**INLINE)
@@ -120,12 +62,6 @@ def _deriv(p, s, u):
 def deriv(p, s, u):
     """ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ."""
     return _deriv(p, s, u)
-
-
-@njit(**INLINE)
-def friction_tuple(a):
-    """The rig's friction array (Coulomb, viscous per coordinate) as a tuple."""
-    return (a[0], a[1], a[2], a[3])
 
 
 @njit(**INLINE)
@@ -177,53 +113,4 @@ def rk4_step_friction(p, s, u, f, h):
     return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
 
 
-@njit(**FAST)
-def energy(p, s):
-    """(T, V): kinetic (links and rotors) and potential energy [J]; zero potential at the base."""
-    m1 = p[0]
-    m2 = p[1]
-    l1 = p[2]
-    d1 = p[4]
-    d2 = p[5]
-    I1 = p[6]
-    I2 = p[7]
-    g = p[8]
-    th1 = s[0]
-    th1d = s[1]
-    th2 = s[2]
-    th2d = s[3]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    s12 = s1*c2 + c1*s2
-    w0 = th1d*th2d
-    w1 = th1d*th1d
-    w2 = (0.5)*w1
-    w3 = (0.5)*th2d*th2d
-    w4 = d2*d2*m2
-    w5 = d2*m2
-    w6 = c2*l1*w5
-    w7 = g*s1
-    Ir1 = p[9]
-    gr1 = p[11]
-    Ir2 = p[10]
-    gr2 = p[12]
-    r1 = -gr1*th1d
-    r2 = th1d - gr2*th2d
-    Tr = 0.5*(Ir1*r1*r1 + Ir2*r2*r2)
-    return ((I1*w2 + I2*w0 + I2*w2 + I2*w3 + d1*d1*m1*w2 + l1*l1*m2*w2 + w0*w4 + w0*w6 + w1*w6 + w2*w4 + w3*w4) + Tr, d1*m1*w7 + g*s12*w5 + l1*m2*w7)
-
-
-@njit(**FAST)
-def positions(p, s):
-    """(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link (joint i+1) [m]."""
-    l1 = p[2]
-    l2 = p[3]
-    th1 = s[0]
-    th2 = s[2]
-    s1, c1 = sincos(th1)
-    s2, c2 = sincos(th2)
-    s12 = s1*c2 + c1*s2
-    c12 = c1*c2 - s1*s2
-    w0 = c1*l1
-    w1 = l1*s1
-    return (0.0, 0.0, w0, w1, c12*l2 + w0, l2*s12 + w1)
+__all__ = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions", "state_tuple", "N_INPUT", "N_STATE", "input_tuple", "store_input", "deriv", "rk4_step", "rk4_step_friction")
