@@ -200,13 +200,15 @@ def _scenario_options(f):
                           "state order); pi allowed (-pi/2). A negative first number works as "
                           "--initial-state=-0.1,0,... or --initial-state -0.1,0,..."),
         click.option("--plant", "plant_kind", metavar="NAME",
-                     help="The plant, by registry name (dipc, pendubot, triple; default dipc)."),
+                     help="The plant, by registry name (dipc, double_pendulum, pendubot, acrobot, "
+                          "triple; default dipc)."),
         click.option("--controller", "controller_kind", metavar="NAME",
                      help="The controller, by registry name (albahkali: the paper's, the "
                           "default on the DIPC; lqr: the default on other plants; constant)."),
         click.option("--params", "params_arg", metavar="NAME|FILE",
                      help="The model's parameters: a preset of the plant (paper; dfki_c1 for "
-                          "the pendubot) or a TOML file with the plant's parameter names as keys."),
+                          "the pendubot) or a TOML file with the plant's parameter names as keys, "
+                          "or DFKI's model_parameters.yml for the two-link arm."),
         click.option("--box", "box_arg", metavar="NAME|FILE",
                      help="A box of limits applied before the options below (ideal, paper, "
                           "restricted, realistic, or a box TOML file; see docs/comparison.md; dfki: "
@@ -270,16 +272,17 @@ def _params_table(arg: str, sc) -> dict:
     from .plant_scenario import load_params_file
 
     plant = sc.plant_object if hasattr(sc, "plant_object") else None
-    if Path(arg).is_dir() and not arg.endswith(".toml"):
+    if Path(arg).is_dir() and not arg.endswith((".toml", ".yml", ".yaml")):
         from .core.registry import plant as registered
 
         names = (plant or registered("dipc")).preset_names
         if arg not in names:
             raise DipcError(f"--params = {arg!r}: must be a preset name ({', '.join(names)}) or "
-                            "a TOML file (this is a folder)")
-    if arg.endswith(".toml") or Path(arg).is_file():
+                            "a TOML file or DFKI's model_parameters.yml (this is a folder)")
+    if arg.endswith((".toml", ".yml", ".yaml")) or Path(arg).is_file():
         if not Path(arg).is_file():
-            raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML file")
+            raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML "
+                            f"file (or DFKI's model_parameters.yml)")
         if plant is None:
             from .core.registry import plant as registered
 
@@ -897,6 +900,66 @@ def identify(log_file, out, prior_arg, cutoff, fit_cutoff, joint_friction, force
         f"{k} = {getattr(p, k):.5g}" for k in ("m0", "d1", "d2", "I1", "I2", "b0")))
     result.write(out, overwrite=force)
     _say(quiet, f"wrote {out} (use it with --params {out})")
+
+
+@cli.command(short_help="Play a log's inputs into a plant; its prediction error over time.",
+             epilog="""\b
+Examples:
+  dipc replay log.csv.gz --plant double_pendulum --params dfki_c1_model_1_0 --out rep
+  dipc replay run1/trajectory.npz --plant pendubot --out rep --from 1 --horizon 2
+Docs: docs/real-data.md.""")
+@click.argument("log_file", metavar="LOG")
+@click.option("--plant", "plant_name", metavar="NAME", required=True,
+              help="The plant, by registry name (double_pendulum for a DFKI log).")
+@click.option("--params", "params_arg", metavar="NAME|FILE", default="default", show_default=True,
+              help="A preset of the plant, a parameter TOML file or DFKI's model_parameters.yml.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
+              required=True, help="Folder for replay.csv, replay.json and replay.png.")
+@click.option("--from", "start", type=float, default=None, metavar="T",
+              help="Start at the logged state at time T [s] (default the log's first).")
+@click.option("--horizon", type=float, default=None, metavar="H",
+              help="Replay H seconds (default to the log's end).")
+@click.option("--tol", type=float, default=0.05, show_default=True, metavar="RAD",
+              help="The angle error the prediction counts as within.")
+@click.option("--every", type=float, default=None, metavar="S",
+              help="Also replay from starts every S seconds (each up to --horizon, default 5 s) "
+                   "and report the median time within --tol.")
+@click.option("--torque", type=click.Choice(["commanded", "measured"]), default="commanded",
+              show_default=True, help="A DFKI log's torque to play (tau_con or tau_meas).")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, torque, force,
+           quiet):
+    """Replay LOG (dipc's log CSV, a run's trajectory.npz or DFKI's trajectory.csv, gzip
+    allowed): its inputs played open loop into the plant from its logged state, the prediction
+    compared with the log at the logged times (late periods integrated as they are)."""
+    from . import replay as rp
+    from .plant_scenario import from_dict
+
+    files = [("--out", out / n) for n in ("replay.csv", "replay.json", "replay.png")]
+    _check_outputs([("--out", out)], files, force)
+    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    pl = sc.plant_object
+    params = sc.with_overrides({"params": _params_table(params_arg, sc)}).model_params
+    log = rp.read_log(_outdir.as_path(log_file, "LOG"), pl, torque)
+    res = rp.replay(log, pl, params, start, horizon, tol)
+    summary = {"log": str(log_file), "plant": pl.name, "params": params_arg, "torque": torque,
+               **res.summary()}
+    if every is not None:
+        summary["starts"] = rp.prediction_horizons(log, pl, params, every,
+                                                   5.0 if horizon is None else horizon, tol)
+    with contextlib.ExitStack() as hold:
+        hold.enter_context(_outdir.folder_lock(out, field="--out"))
+        written = rp.write(res, summary, out, force)
+    _say(quiet, f"dipc replay: {log_file} ({len(log)} samples, steps {1e3 * log.steps.min():.3g}"
+                f"-{1e3 * log.steps.max():.3g} ms) on {pl.name} with --params {params_arg}")
+    _say(quiet, f"  from {res.t[0]:.4g} s for {res.t[-1] - res.t[0]:.4g} s: within {tol:g} rad "
+                f"for {res.within:.3f} s; largest angle error {summary['max_angle_error']:.3g} rad")
+    if every is not None:
+        st = summary["starts"]
+        _say(quiet, f"  {len(st['starts'])} starts every {every:g} s: median time within "
+                    f"{tol:g} rad {st['median_time_within_tol']:.3f} s")
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written))
 
 
 from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
