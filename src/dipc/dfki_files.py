@@ -93,6 +93,25 @@ def model_to_params(raw: dict) -> dict[str, float]:
     return out
 
 
+def params_to_model(params: dict, torque_limit=(10.0, 10.0)) -> dict[str, float]:
+    """The double_pendulum's fields → DFKI's model numbers (the inverse of
+    :func:`model_to_params`; ``torque_limit`` their tl1, tl2). Their file has one rotor: the
+    two rotor inertias and gear ratios must be equal, and kf must be their 100."""
+    for k in ("Ir", "gr"):
+        if params[f"{k}1"] != params[f"{k}2"]:
+            raise ConfigError(f"{k}1 = {params[f'{k}1']!r}, {k}2 = {params[f'{k}2']!r}: must "
+                              f"be equal for DFKI's model_parameters.yml (one {k})")
+    if params["kf"] != DFKI_KF:
+        raise ConfigError(f"kf = {params['kf']!r}: must be {DFKI_KF:g} for DFKI's "
+                          f"model_parameters.yml (their constant)")
+    raw = {f"I{i}": params[f"I{i}"] + params[f"m{i}"] * params[f"d{i}"] ** 2 for i in (1, 2)}
+    raw |= {"Ir": params["Ir1"], "gr": params["gr1"], "g": params["g"]}
+    raw |= {f"{k}{i}": params[f"{k}{i}"] for k in ("b", "cf", "l", "m") for i in (1, 2)}
+    raw |= {f"r{i}": params[f"d{i}"] for i in (1, 2)}
+    raw |= {"tl1": float(torque_limit[0]), "tl2": float(torque_limit[1])}
+    return {k: raw[k] for k in MODEL_KEYS}
+
+
 def read_model(path) -> DfkiModel:
     """Read a DFKI ``model_parameters.yml`` (strictly; see :func:`read_flat_yaml`)."""
     raw = read_flat_yaml(path)

@@ -662,7 +662,7 @@ def _hac_stderr(Y, res, w, floor, D, Hn_inv, lags: int) -> np.ndarray:
     for lag in range(1, min(lags, n - 1) + 1):
         G = scores[lag:].T @ scores[:-lag]
         S += (1.0 - lag / (lags + 1.0)) * (G + G.T)
-    for i in range(3):
+    for i in range(Y.shape[1]):
         S += (floor[i] * w[i]) ** 2 * (Phi[:, i, :].T @ Phi[:, i, :])
     cov = D @ Hn_inv @ D @ S @ D @ Hn_inv @ D
     return np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -696,6 +696,284 @@ def _weighted_lstsq(Y: np.ndarray, tau: np.ndarray, w: np.ndarray):
         null = (V[:, ~keep] ** 2).sum(axis=1) > 1e-8
         null |= norms == 0
     return beta, (D, Hn_inv, null, lam)
+
+
+# ---------------------------------------------------------------------------- any chain
+
+#: the positions' filter of a chain's fit [Hz] (DFKI's 500 Hz logs: above the motion's 3–5 Hz)
+CHAIN_CUTOFF = 20.0
+#: the fit bands cross-validation chooses from [Hz]
+FIT_BANDS = (1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
+#: the band a held-out prediction is judged in [Hz] (the same for every candidate fit band)
+EVAL_BAND = 3.0
+#: a coordinate that moves less than this over a log [rad or m] is held (by a brake or a motor's
+#: own position loop): its equation carries a force the log does not record, and is left out
+STILL = 0.01
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """One log made ready for the fit: the regressor before the fit band, the inputs on the
+    coordinates (B·u), which equations (rows) hold, on a uniform grid of step ``dt``."""
+
+    source: str
+    dt: float
+    Y: np.ndarray
+    tau: np.ndarray
+    rows: np.ndarray
+    trim: int
+
+    def band(self, f: float):
+        """(Y, τ) in the band ``f`` [Hz] (the parallel filter on both), edges cut, the held
+        coordinates' equations zeroed."""
+        sos = _lowpass(f, 1.0 / self.dt)
+        cut = self.trim + math.ceil(4.0 / f / self.dt)
+        Y = _filtfilt(sos, self.Y)[cut:len(self.Y) - cut] * self.rows[None, :, None]
+        tau = _filtfilt(sos, self.tau)[cut:len(self.tau) - cut] * self.rows[None, :]
+        return Y, tau
+
+
+def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
+    """A :class:`dipc.logs.RunLog` on a uniform grid at its median step (positions linearly
+    interpolated, inputs held as logged, then taken at mid-sample), its positions filtered at
+    ``cutoff`` and differentiated, and the base-parameter regressor."""
+    from .plants.regressor import regressor as chain_regressor
+
+    t = np.asarray(log.t, dtype=np.float64)
+    dt = float(np.median(np.diff(t)))
+    if len(t) < 200:
+        raise field_error(IdentificationError, f"{log.source}: samples", len(t), "at least 200")
+    cutoff = _check_cutoff("cutoff", cutoff, 1.0 / dt)
+    grid = t[0] + dt * np.arange(int((t[-1] - t[0]) / dt) + 1)
+    pos = np.asarray(log.states)[:, 0::2]
+    angle = np.asarray(plant.state.angles, dtype=bool)[0::2]
+    pos = np.where(angle, np.unwrap(pos, axis=0), pos)
+    q = np.column_stack([np.interp(grid, t, pos[:, j]) for j in range(pos.shape[1])])
+    held = np.asarray(log.inputs)[np.clip(np.searchsorted(t, grid, side="right") - 1, 0,
+                                          len(t) - 2)]
+    mid = held.copy()
+    mid[1:] = 0.5 * (held[1:] + held[:-1])
+    tau = mid @ plant.actuation.T
+    qf, qd, qdd = _derivatives(q, dt, _lowpass(cutoff, 1.0 / dt))
+    Y = chain_regressor(bp, kept, qf, qd, qdd)
+    rows = (np.ptp(q, axis=0) >= STILL).astype(float)
+    return _Motion(log.source, dt, Y, tau, rows, max(5, math.ceil(4.0 / cutoff / dt)))
+
+
+def _fit_parts(parts, size_rows):
+    """Least squares on the stacked parts, each equation weighted by 1/(its rms residual)
+    (two passes; the first by ``size_rows``); returns β, the weights, the stacked (Y, τ) and
+    the solver's (D, H⁻¹, null, λ)."""
+    Y = np.concatenate([p[0] for p in parts])
+    tau = np.concatenate([p[1] for p in parts])
+    floor = 1e-3 * size_rows
+    w = 1.0 / np.maximum(size_rows, floor)
+    for _ in range(2):
+        beta, aux = _weighted_lstsq(Y, tau, w)
+        n_rows = np.maximum((np.abs(Y).sum(axis=2) > 0).sum(axis=0), 1)
+        rms = np.sqrt(((tau - Y @ beta) ** 2).sum(axis=0) / n_rows)
+        w = 1.0 / np.maximum(rms, floor)
+    beta, aux = _weighted_lstsq(Y, tau, w)
+    return beta, w, Y, tau, aux
+
+
+def _prediction(Y, tau, beta):
+    """Per coordinate: the share of the torque's variance explained and the rms error (NaN for
+    an equation left out or with no torque)."""
+    r = tau - Y @ beta
+    var = tau.var(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vaf = np.where(var > 0, 1.0 - r.var(axis=0) / np.where(var > 0, var, 1.0), np.nan)
+    rms = np.sqrt(np.mean(r ** 2, axis=0))
+    used = np.abs(Y).sum(axis=(0, 2)) > 0
+    return np.where(used, vaf, np.nan), np.where(used, rms, np.nan)
+
+
+def _folds(motions):
+    """Cross-validation folds: each log held out in turn; one log: its two halves."""
+    if len(motions) > 1:
+        return [([m for m in motions if m is not h], [h]) for h in motions]
+    m = motions[0]
+    half = len(m.Y) // 2
+    a, b = (_Motion(m.source + f" ({k} half)", m.dt, Y, tau, m.rows, m.trim)
+            for k, Y, tau in (("first", m.Y[:half], m.tau[:half]),
+                              ("second", m.Y[half:], m.tau[half:])))
+    return [([a], [b]), ([b], [a])]
+
+
+@dataclass(frozen=True)
+class ChainIdentification:
+    """The result of :func:`identify_chain`: ``names`` the base parameters
+    (:mod:`dipc.plants.regressor`), ``estimate`` and ``stderr`` by name, ``prior_base`` the
+    prior's values; ``fit_band`` [Hz] the band chosen, ``cv`` {band: mean unexplained share of
+    the held-out torque's variance in ``eval_band``}; ``heldout`` one row per fold (source, and
+    per coordinate the variance explained and the rms error of the fit without it and of the
+    prior, in ``eval_band``); ``params`` the physical set (:meth:`physical`)."""
+
+    plant: str
+    names: tuple
+    estimate: dict
+    stderr: dict
+    prior_base: dict
+    prior: dict
+    fit_band: float
+    eval_band: float
+    cutoff: float
+    cv: dict
+    heldout: tuple
+    sources: tuple
+    samples: int
+    torque_peak: tuple
+    units: dict
+
+    def physical(self) -> dict:
+        """A full parameter set with exactly the identified base parameters: the lengths, g,
+        gear ratios, kf and the link masses kept from the prior; from the tip, d_i = (a_i −
+        m_{>i}·l_i)/m_i, I_i = J_i − m_i·d_i² − m_{>i}·l_i² (− gr1²·Ir1 on link 1), m0 = M − Σm;
+        rotor 1's inertia equal to rotor 2's when the prior's are equal (one motor type, as
+        DFKI's single Ir), else the prior's; the friction as fitted."""
+        from .plants.chain import shipped
+
+        ch = shipped(self.plant)
+        p, b = dict(self.prior), self.estimate
+        n = ch.n_links
+        for k in b:
+            if k[:2] in ("Ir", "b0") or (k[0] in "bc" and k[1:].isdigit()) or k.startswith("cf"):
+                p[k] = b[k]
+        if ch.drives and n > 1 and self.prior["Ir1"] == self.prior["Ir2"]:
+            p["Ir1"] = b["Ir2"]
+        for i in range(n, 0, -1):
+            beyond = sum(p[f"m{k}"] for k in range(i + 1, n + 1))
+            m, li = p[f"m{i}"], p[f"l{i}"]
+            p[f"d{i}"] = (b[f"a{i}"] - beyond * li) / m
+            rotor = p["gr1"] ** 2 * p["Ir1"] if (ch.drives and i == 1) else 0.0
+            p[f"I{i}"] = b[f"J{i}"] - m * p[f"d{i}"] ** 2 - beyond * li ** 2 - rotor
+        if ch.has_cart:
+            p["m0"] = b["M"] - sum(p[f"m{k}"] for k in range(1, n + 1))
+        return p
+
+    def table(self) -> str:
+        """Each base parameter's estimate, standard error and prior; the band chosen; the
+        held-out prediction."""
+        lines = [f"  {'':<6}{'estimate':>12}{'std. error':>12}{'prior':>12}  unit"]
+        for n in self.names:
+            lines.append(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
+                         f"{self.prior_base[n]:>12.6g}  {self.units[n]}")
+        cv = ", ".join(f"{f:g} Hz {s:.3f}" for f, s in self.cv.items())
+        lines.append(f"  fit band {self.fit_band:g} Hz by cross-validation (unexplained share "
+                     f"of the held-out torque variance in {self.eval_band:g} Hz: {cv})")
+        for h in self.heldout:
+            parts = [f"joint {j + 1}: {v:.1%} (prior {pv:.1%}), rms {r:.3g} (prior {pr:.3g})"
+                     for j, (v, r, pv, pr) in enumerate(zip(h["vaf"], h["rms"], h["prior_vaf"],
+                                                            h["prior_rms"], strict=True))
+                     if math.isfinite(v)]
+            lines.append(f"  held out {h['source']}: " + ("; ".join(parts) or "no driven joint"))
+        return "\n".join(lines)
+
+    def to_toml(self) -> str:
+        """A parameter file for ``--params`` (every field of the plant), with a [source] table
+        of the identification (which ``--params`` ignores)."""
+        p = self.physical()
+        from .plants.chain import shipped
+
+        out = [f"# Identified by dipc identify --plant {self.plant} from "
+               f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
+               f"band; lengths, g, gear ratios, kf and link masses kept from the prior.", ""]
+        out += [f"{k} = {_toml_float(p[k])}" for k in shipped(self.plant).param_fields]
+        out += ["", "[source]", "logs = [" + ", ".join(_toml_str(s) for s in self.sources) + "]",
+                f"fit_band_hz = {_toml_float(self.fit_band)}",
+                f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}",
+                "", "[source.estimate]"]
+        out += [f"{n} = {_toml_float(self.estimate[n])}" for n in self.names]
+        out += ["", "[source.stderr]"]
+        out += [f"{n} = {_toml_float(self.stderr[n])}" for n in self.names]
+        return "\n".join(out) + "\n"
+
+    def to_yml(self) -> str:
+        """DFKI's ``model_parameters.yml`` of the physical set (the two-link arm only;
+        :func:`dipc.dfki_files.params_to_model`): torque limits the logs' peak torque of each
+        driven joint (rounded up to 0.1 N·m), 0 for a passive one."""
+        from .dfki_files import params_to_model
+
+        raw = params_to_model(self.physical(), self.torque_peak)
+        head = (f"# Identified by dipc identify --plant {self.plant} from "
+                f"{', '.join(self.sources)} ({self.fit_band:g} Hz band); DFKI's conventions\n")
+        return head + "".join(f"{k}: {float(v)!r}\n" for k, v in raw.items())
+
+    def write(self, path, overwrite: bool = False) -> Path:
+        """:meth:`to_yml` for a ``.yml``/``.yaml`` name, else :meth:`to_toml`; whole or not at
+        all, an existing file only with ``overwrite``."""
+        from . import _outdir
+        from .dfki_files import is_model_file
+
+        text = self.to_yml() if is_model_file(path) else self.to_toml()
+        return _outdir.write_text(path, text, overwrite=overwrite, field="out")
+
+
+def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_band=None,
+                   bands=FIT_BANDS, eval_band: float = EVAL_BAND) -> ChainIdentification:
+    """Fit a chain's base parameters (:mod:`dipc.plants.regressor`) to logs
+    (:class:`dipc.logs.RunLog`) of ``plant`` (a :class:`dipc.core.plant.Plant` generated from
+    a chain); ``prior`` (its PlantParams) gives the lengths, g, gear ratios, kf, the masses for
+    the physical split and each equation's first weight.
+
+    Positions are filtered with zero phase at ``cutoff`` and differentiated; both sides of
+    Y·β = B·u then go through the fit band's filter. The band is ``fit_band`` if given, else
+    the one of ``bands`` whose fits best predict the logs they did not see (each log held out
+    in turn; one log: its halves), judged in ``eval_band`` for every candidate alike. The
+    final fit uses every log; standard errors as :func:`identify`'s (Newey–West sandwich)."""
+    from .plants.chain import shipped
+    from .plants.regressor import base_parameters as chain_base
+
+    ch = shipped(plant.name)
+    bp = chain_base(ch)
+    kept = prior.as_dict()
+    motions = [_chain_motion(log, plant, kept, bp, cutoff) for log in logs]
+    rate = 1.0 / min(m.dt for m in motions)
+    eval_band = _check_cutoff("eval_band", eval_band, rate, hi=cutoff)
+    prior_beta = bp.values(kept)
+    allm = [m.band(eval_band) for m in motions]
+    size_rows = np.sqrt(np.mean(np.concatenate(
+        [np.abs(Y * prior_beta).sum(axis=2) ** 2 for Y, _ in allm]), axis=0))
+    size_rows = np.where(size_rows > 0, size_rows, 1.0)
+    if fit_band is None:
+        cands = [f for f in bands if f <= cutoff]
+    else:
+        cands = [_check_cutoff("fit_band", fit_band, rate, hi=cutoff)]
+    folds = _folds(motions)
+    cv, fold_fits = {}, {}
+    for f in cands:
+        scores, fits = [], []
+        for train, test in folds:
+            beta, w, *_ = _fit_parts([m.band(f) for m in train], size_rows)
+            vaf, rms = _prediction(*test[0].band(eval_band), beta)
+            scores += [1.0 - v for v in vaf if math.isfinite(v)]
+            fits.append((beta, vaf, rms))
+        cv[f] = float(np.mean(scores)) if scores else math.inf
+        fold_fits[f] = fits
+    best = min(cv, key=cv.get)
+    heldout = []
+    for (_, test), (beta, vaf, rms) in zip(folds, fold_fits[best], strict=True):
+        pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
+        heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
+                        "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
+    beta, w, Y, tau, (D, Hn_inv, null, _lam) = _fit_parts([m.band(best) for m in motions],
+                                                          size_rows)
+    se = _hac_stderr(Y, tau - Y @ beta, w, 1e-3 * size_rows, D, Hn_inv,
+                     lags=max(1, math.ceil(4.0 * rate / best)))
+    se[null] = math.inf
+    peak = np.max(np.concatenate([np.abs(np.asarray(lg.inputs[:-1]) @ plant.actuation.T)
+                                  for lg in logs]), axis=0)
+
+    def named(a):
+        return dict(zip(bp.names, np.asarray(a, dtype=float).tolist(), strict=True))
+
+    return ChainIdentification(
+        plant=plant.name, names=bp.names, estimate=named(beta), stderr=named(se),
+        prior_base=named(prior_beta), prior=kept, fit_band=best, eval_band=eval_band,
+        cutoff=float(cutoff), cv=cv, heldout=tuple(heldout),
+        sources=tuple(m.source for m in motions), samples=int(len(Y)),
+        torque_peak=tuple(math.ceil(10.0 * v) / 10.0 for v in peak), units=bp.units)
 
 
 # ---------------------------------------------------------------------------- excitation
@@ -828,6 +1106,7 @@ def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: i
     return pos, u
 
 
-__all__ = ["BASE_NAMES", "LOG_COLUMNS", "ExcitationInput", "Identification",
-           "IdentificationError", "Log", "base_parameters", "column_names", "excite",
-           "filtered_motion", "identify", "multisine", "read_log", "regressor"]
+__all__ = ["BASE_NAMES", "LOG_COLUMNS", "ChainIdentification", "ExcitationInput",
+           "Identification", "IdentificationError", "Log", "base_parameters", "column_names",
+           "excite", "filtered_motion", "identify", "identify_chain", "multisine", "read_log",
+           "regressor"]

@@ -1,0 +1,175 @@
+"""The base parameters of a planar chain and its regressor: M(q)·q̈ + h(q, q̇) = Y(q, q̇, q̈)·β.
+
+A chain's equations (:mod:`dipc.plants.chain`) are linear in each link's mass m_i, first moment
+m_i·d_i and inertia about its joint I_i + m_i·d_i², in the cart's mass m0 and friction b0, the
+rotor inertias Ir_i and the joint friction b_i, cf_i, once the lengths l_i, g, the gear ratios
+gr_i and the atan's steepness kf are known (measured, kept from a prior). Not all of them can be
+told apart. The combinations the dynamics can determine (the *base parameters*, regrouped from
+the tip: a link's mass acts as a point mass at its joint, on the links before it) are::
+
+    a_i = m_i·d_i + (m_{i+1} + … + m_n)·l_i                        first moment about joint i
+    J_i = I_i + m_i·d_i² + (m_{i+1} + … + m_n)·l_i² [+ gr_1²·Ir_1 for i = 1]   inertia about joint i
+    M   = m0 + m1 + … + mn                (a cart; on a fixed base the total mass does nothing)
+    b0                                    (a cart's viscous friction)
+    Ir_i, i ≥ 2                           rotor i (it rides on link i−1; rotor 1 turns with the
+                                          base, so it only adds gr_1²·Ir_1 to J_1)
+    b_i, cf_i                             joint friction b_i·θ̇_i + cf_i·atan(kf·θ̇_i)
+
+(for the DIPC, without drives: M, a1, a2, J1, J2, b0 — the paper's plant's base parameters).
+The columns of Y are not written out by hand: each is the chain's own generated
+``mass_bias`` kernel evaluated with a parameter set that has one base parameter at 1 and the
+rest 0 (the equations being linear, that is the column), so the regressor is the derivation's
+(tests/test_chain_regressor.py checks Y·β = M·q̈ + h on random states and parameters, and that
+the columns are independent).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._jit import njit
+from .chain import Chain, shipped
+
+#: the measured quantities the regressor needs (kept from a prior, not fitted)
+KEPT_KINDS = ("l", "g", "gr", "kf")
+
+
+@dataclass(frozen=True)
+class BaseParameters:
+    """The base parameters of a chain (module docstring): ``names`` in the regressor's column
+    order, ``units``, ``descriptions`` (their definition), ``kinds`` ("mass", "moment",
+    "inertia", "rotor", "viscous", "coulomb")."""
+
+    chain: Chain
+    names: tuple
+    units: dict
+    descriptions: dict
+    kinds: dict
+
+    def values(self, params: dict) -> np.ndarray:
+        """β of a full parameter set (a dict or PlantParams of the chain's fields)."""
+        p = _as_dict(params)
+        n = self.chain.n_links
+        out = {}
+        for i in range(1, n + 1):
+            beyond = sum(p[f"m{k}"] for k in range(i + 1, n + 1))
+            out[f"a{i}"] = p[f"m{i}"] * p[f"d{i}"] + beyond * p[f"l{i}"]
+            out[f"J{i}"] = p[f"I{i}"] + p[f"m{i}"] * p[f"d{i}"] ** 2 + beyond * p[f"l{i}"] ** 2
+        if self.chain.drives:
+            out["J1"] += p["gr1"] ** 2 * p["Ir1"]
+        if self.chain.has_cart:
+            out["M"] = p["m0"] + sum(p[f"m{k}"] for k in range(1, n + 1))
+            out["b0"] = p["b0"]
+        for name in self.names:
+            if name not in out:
+                out[name] = p[name]
+        return np.array([out[k] for k in self.names])
+
+
+def _as_dict(params) -> dict:
+    return dict(params) if isinstance(params, dict) else params.as_dict()
+
+
+def base_parameters(chain: Chain | str) -> BaseParameters:
+    """The base parameters of a chain (or a shipped chain's name)."""
+    ch = shipped(chain) if isinstance(chain, str) else chain
+    n = ch.n_links
+    names, units, desc, kinds = [], {}, {}, {}
+
+    def add(name, unit, what, kind):
+        names.append(name)
+        units[name], desc[name], kinds[name] = unit, what, kind
+
+    if ch.has_cart:
+        add("M", "kg", "m0 + m1 + … (total mass)", "mass")
+    for i in range(1, n + 1):
+        add(f"a{i}", "kg·m", f"first moment about joint {i}", "moment")
+    for i in range(1, n + 1):
+        add(f"J{i}", "kg·m²", f"inertia about joint {i}" + (" + gr1²·Ir1" if i == 1 and
+                                                              ch.drives else ""), "inertia")
+    if ch.has_cart:
+        add("b0", "N·s/m", "cart viscous friction", "viscous")
+    if ch.drives:
+        for i in range(2, n + 1):
+            add(f"Ir{i}", "kg·m²", f"rotor {i} inertia", "rotor")
+        for i in range(1, n + 1):
+            add(f"b{i}", "N·m·s/rad", f"joint {i} viscous friction", "viscous")
+        for i in range(1, n + 1):
+            add(f"cf{i}", "N·m", f"joint {i} Coulomb friction (atan)", "coulomb")
+    return BaseParameters(ch, tuple(names), units, desc, kinds)
+
+
+def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
+    """One parameter array per base parameter (rows, the chain's field order) whose dynamics
+    are that parameter's column of Y: the kept lengths, g, gear ratios and kf from ``kept``,
+    every mass, inertia and friction 0 but what makes that one base parameter 1 and leaves the
+    others 0: a list of (array, array to subtract or None) — a first moment's column is a link
+    with m·d = 1 and I + m·d² = 0 minus the point mass m = 1 at its joint."""
+    ch = bp.chain
+    fields = ch.param_fields
+    base = np.zeros(len(fields))
+    for k, f in enumerate(fields):
+        if f.rstrip("0123456789") in KEPT_KINDS:
+            base[k] = float(kept[f])
+    idx = {f: k for k, f in enumerate(fields)}
+    out = []
+    for name in bp.names:
+        a, b = base.copy(), None
+        if name == "M":
+            a[idx["m0"]] = 1.0
+        elif name[0] == "a":
+            i = name[1:]
+            a[idx[f"m{i}"]], a[idx[f"d{i}"]], a[idx[f"I{i}"]] = 1.0, 1.0, -1.0
+            b = base.copy()
+            b[idx[f"m{i}"]] = 1.0
+        elif name[0] == "J":
+            a[idx[f"I{name[1:]}"]] = 1.0
+        else:                           # b0, Ir_i, b_i, cf_i: the field itself
+            a[idx[name]] = 1.0
+        out.append((a, b))
+    return out
+
+
+@njit(cache=True)
+def _tau_rows(mass_bias, p, states, qdd, n_q):
+    """M(q)·q̈ + h(q, q̇) of the kernel ``mass_bias`` at every sample, (n, n_q)."""
+    n = states.shape[0]
+    out = np.empty((n, n_q))
+    for k in range(n):
+        Mu, h = mass_bias(p, states[k])
+        m = 0
+        for r in range(n_q):
+            out[k, r] = h[r]
+        for r in range(n_q):
+            for c in range(r, n_q):
+                out[k, r] += Mu[m] * qdd[k, c]
+                if c != r:
+                    out[k, c] += Mu[m] * qdd[k, r]
+                m += 1
+    return out
+
+
+def regressor(bp: BaseParameters, kept: dict, q, qd, qdd) -> np.ndarray:
+    """Y (n, n_q, len(bp.names)) at positions ``q``, rates ``qd``, accelerations ``qdd`` (each
+    (n, n_q), the chain's coordinates); ``kept`` gives the lengths, g, gear ratios and kf
+    (a dict or PlantParams with the chain's fields)."""
+    ch = bp.chain
+    kept = _as_dict(kept)
+    q, qd, qdd = (np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, ch.n_q))
+                  for a in (q, qd, qdd))
+    states = np.empty((len(q), 2 * ch.n_q))
+    states[:, 0::2], states[:, 1::2] = q, qd
+    kernel = importlib.import_module(f"dipc.plants.generated.{ch.name}").mass_bias
+    cols = []
+    for a, b in unit_parameter_sets(bp, kept):
+        col = _tau_rows(kernel, a, states, qdd, ch.n_q)
+        if b is not None:
+            col = col - _tau_rows(kernel, b, states, qdd, ch.n_q)
+        cols.append(col)
+    return np.stack(cols, axis=-1)
+
+
+__all__ = ["BaseParameters", "base_parameters", "regressor", "unit_parameter_sets"]
