@@ -857,48 +857,90 @@ def excite(params_arg, duration, seed, u1_peak, u2_peak, out, force, quiet):
     _say(quiet, f"wrote {out} ({len(log)} samples)")
 
 
-@cli.command(short_help="Fit the base parameters to an encoder log; write a params file.",
+@cli.command(short_help="Fit a plant's base parameters to logs; write a params file.",
              epilog="""\b
 Examples:
   dipc identify log.csv --out params.toml
   dipc identify log.csv --prior my_rig.toml --cutoff 30 --out params.toml
+  dipc identify a.csv.gz b.csv.gz --plant double_pendulum --torque measured --out model.yml
   dipc simulate --params params.toml --out run1    # the identified plant
-Docs: docs/hardware.md.""")
-@click.argument("log_file", metavar="LOG.csv")
+Docs: docs/hardware.md, docs/real-data.md.""")
+@click.argument("log_files", metavar="LOG [LOG ...]", nargs=-1, required=True)
 @click.option("--out", type=_OutPath(dir_okay=False, path_type=Path), metavar="FILE",
-              required=True, help="The parameter file to write (loads with --params FILE).")
-@click.option("--prior", "prior_arg", metavar="NAME|FILE", default="paper", show_default=True,
-              help="Measured masses and lengths (m1, m2, l1, l2, g are kept): a preset or a "
-                   "parameter TOML file.")
-@click.option("--cutoff", type=float, default=40.0, show_default=True, metavar="HZ",
-              help="Low-pass filter of the positions before differentiating.")
-@click.option("--fit-cutoff", type=float, default=10.0, show_default=True, metavar="HZ",
-              help="Band of the fit (the filter on both sides of the equations).")
+              required=True, help="The parameter file to write (loads with --params FILE); a "
+                                  ".yml name writes DFKI's model_parameters.yml.")
+@click.option("--plant", "plant_name", metavar="NAME", default="dipc", show_default=True,
+              help="The plant the logs are of (any shipped chain).")
+@click.option("--prior", "prior_arg", metavar="NAME|FILE", default=None,
+              help="Measured masses and lengths (kept): a preset, a parameter TOML file or "
+                   "DFKI's model_parameters.yml [default: paper for the DIPC, else default].")
+@click.option("--cutoff", type=float, default=None, metavar="HZ",
+              help="Low-pass filter of the positions before differentiating [default: 40 for "
+                   "the DIPC, else 20].")
+@click.option("--fit-cutoff", type=float, default=None, metavar="HZ",
+              help="Band of the fit (the filter on both sides of the equations) [default: 10 "
+                   "for the DIPC, else chosen by cross-validation on the logs].")
+@click.option("--torque", type=click.Choice(["commanded", "measured"]), default="commanded",
+              show_default=True, help="A DFKI log's torque (tau_con or tau_meas).")
 @click.option("--joint-friction", is_flag=True,
-              help="Also fit viscous and Coulomb friction at both joints (reported only).")
+              help="DIPC: also fit viscous and Coulomb friction at both joints (reported only).")
 @click.option("--force", is_flag=True, help="Overwrite an existing --out.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
-def identify(log_file, out, prior_arg, cutoff, fit_cutoff, joint_friction, force, quiet):
-    """Fit the DIPC's base parameters (M, a1, a2, J1, J2, friction) to an encoder log.
+def identify(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, torque, joint_friction,
+             force, quiet):
+    """Fit a plant's base parameters (the combinations the data can determine), rotor
+    inertia and friction to logs.
 
-    Prints each estimate with its standard error and the prior's value, and the fit's
-    residual; refuses a log too poor to identify, naming the parameters it does not excite.
-    Writes a parameter file with every parameter: m1, m2, l1, l2, g from --prior, the rest
-    solved from the base parameters.
+    Prints each estimate with its standard error and the prior's value. The DIPC reads one
+    encoder log (t,x,th1,th2,u1,u2) and refuses a log too poor to identify. Any other chain
+    reads dipc's logs or DFKI's trajectory.csv (gzip allowed), chooses the fit band by
+    cross-validation, and reports each log's torque predicted by a fit without it. Writes a
+    parameter file with every parameter: lengths, g and masses from --prior, the rest solved
+    from the base parameters.
     """
     from . import identify as ident
 
-    prior = _params_of(prior_arg, "--prior")
     _check_outputs(files=[("--out", out)], force=force)
+    if plant_name != "dipc":
+        return _identify_chain(log_files, out, plant_name, prior_arg or "default", cutoff,
+                               fit_cutoff, torque, force, quiet)
+    if len(log_files) != 1:
+        raise DipcError(f"LOG: {len(log_files)} logs given: the DIPC's identification reads "
+                        f"one (t,x,th1,th2,u1,u2)")
+    log_file = log_files[0]
+    prior_arg = prior_arg or "paper"
+    prior = _params_of(prior_arg, "--prior")
     log = ident.read_log(_outdir.as_path(log_file, "LOG"))
-    with _from_options("cutoff", "fit_cutoff"):
-        result = ident.identify(log, prior=prior, cutoff=cutoff, fit_cutoff=fit_cutoff,
+    with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff"):
+        result = ident.identify(log, prior=prior, cutoff=cutoff or ident.DEFAULT_CUTOFF,
+                                fit_cutoff=fit_cutoff or ident.DEFAULT_FIT_CUTOFF,
                                 joint_friction=joint_friction)
     p = result.params()
     _say(quiet, f"dipc identify: {log_file} ({len(log)} samples), prior {prior_arg}")
     _say(quiet, result.table())
     _say(quiet, "  split (m1, m2, l1, l2, g from the prior): " + ", ".join(
         f"{k} = {getattr(p, k):.5g}" for k in ("m0", "d1", "d2", "I1", "I2", "b0")))
+    result.write(out, overwrite=force)
+    _say(quiet, f"wrote {out} (use it with --params {out})")
+
+
+def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, torque, force,
+                    quiet):
+    """dipc identify --plant NAME for a generated chain."""
+    from . import identify as ident
+    from .logs import read_log
+    from .plant_scenario import from_dict
+
+    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    pl = sc.plant_object
+    prior = sc.with_overrides({"params": _params_table(prior_arg, sc)}).model_params
+    logs = [read_log(_outdir.as_path(f, "LOG"), pl, torque) for f in log_files]
+    with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff", "eval_band"):
+        result = ident.identify_chain(logs, pl, prior, cutoff=cutoff or ident.CHAIN_CUTOFF,
+                                      fit_cutoff=fit_cutoff)
+    _say(quiet, f"dipc identify: {len(logs)} log(s) of {pl.name} "
+                f"({sum(len(lg) for lg in logs)} samples), prior {prior_arg}")
+    _say(quiet, result.table())
     result.write(out, overwrite=force)
     _say(quiet, f"wrote {out} (use it with --params {out})")
 

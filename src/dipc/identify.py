@@ -150,35 +150,30 @@ def regressor(l1: float, g: float, q, qd, qdd, coulomb: bool = True,
     :func:`column_names`.
 
     ``q``, ``qd``, ``qdd``: arrays (..., 3) of (x, θ1, θ2) and their rates; returns (..., 3, p),
-    the rows cart (u1), joint 1 (u2) and joint 2 (0). The cart's friction enters the first row
-    as +b0·ẋ + fc0·sign(ẋ) (the force u1 overcomes); joint friction the second and third rows
-    with θ̇1 and θ̇2 (θ2 is the relative angle, so joint 2's friction does no work on θ1).
+    the rows cart (u1), joint 1 (u2) and joint 2 (0). The base parameters' columns are the
+    DIPC chain's (:func:`dipc.plants.regressor.regressor`, from its derivation); the cart's
+    Coulomb friction enters the first row as fc0·sign(ẋ) (the force u1 overcomes); joint
+    friction the second and third rows with θ̇1 and θ̇2 (θ2 is the relative angle, so joint 2's
+    friction does no work on θ1).
     """
+    from .plants.regressor import base_parameters as chain_base
+    from .plants.regressor import regressor as chain_regressor
+
     q, qd, qdd = (np.asarray(a, dtype=np.float64) for a in (q, qd, qdd))
-    th1, th2 = q[..., 1], q[..., 2]
+    lead = q.shape[:-1]
+    Y = chain_regressor(chain_base("dipc"), {"l1": l1, "l2": 0.0, "g": g}, q, qd, qdd)
+    Y = Y.reshape(lead + Y.shape[1:])
     xd, t1d, t2d = qd[..., 0], qd[..., 1], qd[..., 2]
-    xdd, t1dd, t2dd = qdd[..., 0], qdd[..., 1], qdd[..., 2]
-    s1, c1 = np.sin(th1), np.cos(th1)
-    s2, c2 = np.sin(th2), np.cos(th2)
-    s12, c12 = np.sin(th1 + th2), np.cos(th1 + th2)
-    w, wdd = t1d + t2d, t1dd + t2dd
-    zero = np.zeros_like(th1)
-    cols = [
-        (xdd, zero, zero),                                                          # M
-        (-s1 * t1dd - c1 * t1d ** 2, -s1 * xdd + g * c1, zero),                     # a1
-        (-s12 * wdd - c12 * w ** 2,                                                 # a2
-         -s12 * xdd + l1 * c2 * (2.0 * t1dd + t2dd) - l1 * s2 * (2.0 * t1d + t2d) * t2d + g * c12,
-         -s12 * xdd + l1 * c2 * t1dd + l1 * s2 * t1d ** 2 + g * c12),
-        (zero, t1dd, zero),                                                         # J1
-        (zero, wdd, wdd),                                                           # J2
-        (xd, zero, zero),                                                           # b0
-    ]
+    zero = np.zeros_like(xd)
+    cols = []
     if coulomb:
         cols.append((np.sign(xd), zero, zero))                                      # fc0
     if joint_friction:
         cols += [(zero, t1d, zero), (zero, np.sign(t1d), zero),                     # bj1, fj1
                  (zero, zero, t2d), (zero, zero, np.sign(t2d))]                     # bj2, fj2
-    return np.stack([np.stack(c, axis=-1) for c in cols], axis=-1)
+    if not cols:
+        return Y
+    return np.concatenate([Y, np.stack([np.stack(c, axis=-1) for c in cols], axis=-1)], axis=-1)
 
 
 # ---------------------------------------------------------------------------- the log
@@ -860,8 +855,9 @@ class ChainIdentification:
             lines.append(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
                          f"{self.prior_base[n]:>12.6g}  {self.units[n]}")
         cv = ", ".join(f"{f:g} Hz {s:.3f}" for f, s in self.cv.items())
-        lines.append(f"  fit band {self.fit_band:g} Hz by cross-validation (unexplained share "
-                     f"of the held-out torque variance in {self.eval_band:g} Hz: {cv})")
+        how = "by cross-validation" if len(self.cv) > 1 else "as given"
+        lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
+                     f"held-out torque variance in {self.eval_band:g} Hz: {cv})")
         for h in self.heldout:
             parts = [f"joint {j + 1}: {v:.1%} (prior {pv:.1%}), rms {r:.3g} (prior {pr:.3g})"
                      for j, (v, r, pv, pr) in enumerate(zip(h["vaf"], h["rms"], h["prior_vaf"],
@@ -910,7 +906,7 @@ class ChainIdentification:
         return _outdir.write_text(path, text, overwrite=overwrite, field="out")
 
 
-def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_band=None,
+def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=None,
                    bands=FIT_BANDS, eval_band: float = EVAL_BAND) -> ChainIdentification:
     """Fit a chain's base parameters (:mod:`dipc.plants.regressor`) to logs
     (:class:`dipc.logs.RunLog`) of ``plant`` (a :class:`dipc.core.plant.Plant` generated from
@@ -918,7 +914,7 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_band=No
     the physical split and each equation's first weight.
 
     Positions are filtered with zero phase at ``cutoff`` and differentiated; both sides of
-    Y·β = B·u then go through the fit band's filter. The band is ``fit_band`` if given, else
+    Y·β = B·u then go through the fit band's filter. The band is ``fit_cutoff`` if given, else
     the one of ``bands`` whose fits best predict the logs they did not see (each log held out
     in turn; one log: its halves), judged in ``eval_band`` for every candidate alike. The
     final fit uses every log; standard errors as :func:`identify`'s (Newey–West sandwich)."""
@@ -936,10 +932,10 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_band=No
     size_rows = np.sqrt(np.mean(np.concatenate(
         [np.abs(Y * prior_beta).sum(axis=2) ** 2 for Y, _ in allm]), axis=0))
     size_rows = np.where(size_rows > 0, size_rows, 1.0)
-    if fit_band is None:
+    if fit_cutoff is None:
         cands = [f for f in bands if f <= cutoff]
     else:
-        cands = [_check_cutoff("fit_band", fit_band, rate, hi=cutoff)]
+        cands = [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)]
     folds = _folds(motions)
     cv, fold_fits = {}, {}
     for f in cands:
