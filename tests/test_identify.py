@@ -124,12 +124,12 @@ def test_excite_logs_encoder_counts(rig_log):
     assert np.all(np.diff(rig_log.t) > 0) and len(rig_log) == 30001
 
 
-def test_base_parameters_of_a_rig_that_differs_from_the_prior_within_3_percent(rig_fit):
+def test_base_parameters_of_a_rig_that_differs_from_the_prior_within_1_percent(rig_fit):
     truth = true_base(RIG)
     prior = true_base(P)
     for n in MECHANICAL + ("b0",):
         est, se = rig_fit.estimate[n], rig_fit.stderr[n]
-        assert abs(est - truth[n]) <= 0.03 * truth[n], (n, est, truth[n])
+        assert abs(est - truth[n]) <= 0.01 * truth[n], (n, est, truth[n])
         if n != "b0":   # the prior is off by more than the tolerance: the fit did the work
             assert abs(prior[n] - truth[n]) > 0.03 * truth[n]
         # honest uncertainty: the truth within 4 standard errors

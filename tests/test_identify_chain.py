@@ -9,16 +9,14 @@ against DFKI's own model 1.0 on the same samples.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
 import dipc
 from _cli import one_line_error, run
 from dipc import identify as I
-from dipc.logs import RunLog, read_dfki, read_log
 from dipc._jit import njit
+from dipc.logs import RunLog, read_dfki
 from dipc.plants import regressor as R
 
 OFF = {"m1": 1.12, "m2": 0.9, "d1": 0.88, "d2": 1.15, "I1": 1.2, "I2": 0.85, "Ir1": 1.15,
@@ -84,3 +82,82 @@ def test_regressor_is_the_chain_dynamics_at_random_states():
         A = Y.reshape(-1, Y.shape[2])
         sv = np.linalg.svd(A / np.linalg.norm(A, axis=0), compute_uv=False)
         assert sv[-1] / sv[0] > 1e-3, name
+
+
+@pytest.mark.parametrize("name, peak", [("pendubot", 2.5), ("double_pendulum", 1.5)])
+def test_identify_recovers_the_base_parameters_of_a_plant_off_the_prior(name, peak):
+    """A log simulated on the plant 10–20 % off DFKI's C.1 model 1.0 (every mass, centre of
+    mass, inertia, rotor and friction): the first moments, the inertias about the joints and
+    the Coulomb friction within 1 % of the truth, where the prior is off by more; the rotor
+    within 10 %; the small viscous terms (0.001 N·m·s) within 5 standard errors."""
+    pl = dipc.plant(name)
+    prior = pl.preset("dfki_c1_model_1_0")
+    truth = {k: v * OFF.get(k, 1.0) for k, v in prior.as_dict().items()}
+    res = I.identify_chain([simulated_log(name, truth, peak=peak)], pl, prior)
+    want, before = true_base_arm(truth), true_base_arm(prior.as_dict())
+    assert set(res.names) == set(want)
+    for n in ("a1", "a2", "J1", "J2", "cf1", "cf2"):
+        assert res.estimate[n] == pytest.approx(want[n], rel=0.01), n
+        assert abs(before[n] / want[n] - 1) > 0.01, n
+    assert res.estimate["Ir2"] == pytest.approx(want["Ir2"], rel=0.1)
+    for n in ("b1", "b2"):
+        assert abs(res.estimate[n] - want[n]) <= 5 * res.stderr[n], n
+    assert res.fit_band in I.FIT_BANDS and len(res.cv) == len(I.FIT_BANDS)
+    # the physical set written has exactly these base parameters (the split is consistent)
+    phys = res.physical()
+    again = R.base_parameters(name).values(phys)
+    np.testing.assert_allclose(again, [res.estimate[n] for n in res.names], rtol=1e-12)
+    assert phys["Ir1"] == phys["Ir2"] == res.estimate["Ir2"]
+
+
+def test_a_fit_on_one_real_c1_log_predicts_another_at_least_as_well_as_dfkis_model():
+    """Real robot: fitted on the C.1 system-identification log 143524 (both joints driven by
+    sinusoids), the swing-up 154220 (not seen; to upright and back) is predicted from its
+    motion with the measured torque: each joint's rms error no larger than DFKI's model 1.0's
+    on the same samples, and at least 93 % / 96 % of the variance explained (3 Hz band)."""
+    from dipc.data import DFKI
+
+    pl = dipc.plant("double_pendulum")
+    prior = pl.preset("dfki_c1_model_1_0")
+    fit_log = read_dfki(DFKI / "c1_20230629-143524-sysid.csv.gz", torque="measured")
+    held = read_dfki(DFKI / "c1_20230629-154220-swingup.csv.gz", torque="measured")
+    res = I.identify_chain([fit_log], pl, prior)
+    ours = I.torque_prediction(held, pl, res.physical())
+    dfki = I.torque_prediction(held, pl, prior)
+    assert np.all(ours[1] <= dfki[1]), (ours, dfki)
+    assert ours[0][0] >= 0.93 and ours[0][1] >= 0.96, ours
+    # the single log was cross-validated on its halves, each predicted by the other
+    assert len(res.heldout) == 2 and all("half" in h["source"] for h in res.heldout)
+
+
+def test_cli_identify_writes_a_dfki_model_file_that_reads_back(tmp_path):
+    """--out model.yml: DFKI's form (angles, inertias about the joints, r the CoM distance),
+    which --params and dipc.dfki_files read back to the identified base parameters; the TOML
+    form too; an existing --out is kept without --force."""
+    from dipc.data import DFKI
+    from dipc.dfki_files import read_model
+    from dipc.plant_scenario import load_params_file
+
+    log = DFKI / "c1_20230629-143524-sysid.csv.gz"
+    yml, toml = tmp_path / "model.yml", tmp_path / "model.toml"
+    res = run("identify", log, "--plant", "double_pendulum", "--prior", "dfki_c1_model_1_0",
+              "--torque", "measured", "--fit-cutoff", 3, "--out", yml)
+    assert res.exit_code == 0, res.output
+    assert "fit band 3 Hz as given" in res.output and f"wrote {yml}" in res.output
+    model = read_model(yml)
+    pl = dipc.plant("double_pendulum")
+    bp = R.base_parameters("double_pendulum")
+    fit = I.identify_chain([read_dfki(log, torque="measured")], pl,
+                           pl.preset("dfki_c1_model_1_0"), fit_cutoff=3.0)
+    want = [fit.estimate[n] for n in bp.names]
+    np.testing.assert_allclose(bp.values(model.params), want, rtol=1e-9)
+    assert model.raw["r1"] == model.params["d1"] and model.raw["Ir"] == model.params["Ir2"]
+    res = run("identify", log, "--plant", "double_pendulum", "--prior", "dfki_c1_model_1_0",
+              "--torque", "measured", "--fit-cutoff", 3, "--out", toml, "--quiet")
+    assert res.exit_code == 0 and res.output == ""
+    np.testing.assert_allclose(bp.values(load_params_file(toml, pl)), want, rtol=1e-12)
+    one_line_error(run("identify", log, "--plant", "double_pendulum", "--out", yml), str(yml),
+                   "already exists", "--force")
+    one_line_error(run("identify", log, log, "--out", tmp_path / "p.toml"), "LOG", "one")
+    one_line_error(run("identify", log, "--plant", "nope", "--out", tmp_path / "p.toml"),
+                   "plant", "double_pendulum")

@@ -906,6 +906,22 @@ class ChainIdentification:
         return _outdir.write_text(path, text, overwrite=overwrite, field="out")
 
 
+def torque_prediction(log, plant, params, cutoff: float = CHAIN_CUTOFF,
+                      band: float = EVAL_BAND):
+    """How well a parameter set (a PlantParams of ``plant``, or a dict of its fields) predicts
+    a log's torques from its motion: per coordinate, the share of the torque's variance
+    explained and the rms error, positions filtered at ``cutoff`` and differentiated, both
+    sides in ``band`` [Hz] (NaN for a held coordinate or one without torque)."""
+    from .plants.chain import shipped
+    from .plants.regressor import base_parameters as chain_base
+
+    bp = chain_base(shipped(plant.name))
+    p = params if isinstance(params, dict) else params.as_dict()
+    m = _chain_motion(log, plant, p, bp, cutoff)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _prediction(*m.band(band), bp.values(p))
+
+
 def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=None,
                    bands=FIT_BANDS, eval_band: float = EVAL_BAND) -> ChainIdentification:
     """Fit a chain's base parameters (:mod:`dipc.plants.regressor`) to logs
@@ -938,18 +954,29 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
         cands = [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)]
     folds = _folds(motions)
     cv, fold_fits = {}, {}
+    need = 10 * len(bp.names)
     for f in cands:
         scores, fits = [], []
         for train, test in folds:
-            beta, w, *_ = _fit_parts([m.band(f) for m in train], size_rows)
-            vaf, rms = _prediction(*test[0].band(eval_band), beta)
+            parts, held = [m.band(f) for m in train], test[0].band(eval_band)
+            if sum(len(Y) for Y, _ in parts) < need or len(held[0]) < need:
+                scores = []   # the band's filter edges leave too little of a log
+                break
+            beta, w, *_ = _fit_parts(parts, size_rows)
+            vaf, rms = _prediction(*held, beta)
             scores += [1.0 - v for v in vaf if math.isfinite(v)]
             fits.append((beta, vaf, rms))
         cv[f] = float(np.mean(scores)) if scores else math.inf
         fold_fits[f] = fits
     best = min(cv, key=cv.get)
+    if not math.isfinite(cv[best]):
+        raise IdentificationError(
+            f"{', '.join(m.source for m in motions)}: too short to fit and cross-validate in "
+            f"a band of {', '.join(f'{f:g}' for f in cands)} Hz (4/band s are dropped at each "
+            f"end of each log, or of each half of a single log): give longer logs or more")
+    cv = {f: v for f, v in cv.items() if math.isfinite(v)}
     heldout = []
-    for (_, test), (beta, vaf, rms) in zip(folds, fold_fits[best], strict=True):
+    for (_, test), (_beta, vaf, rms) in zip(folds, fold_fits[best], strict=True):
         pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
         heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
                         "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
@@ -1105,4 +1132,4 @@ def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: i
 __all__ = ["BASE_NAMES", "LOG_COLUMNS", "ChainIdentification", "ExcitationInput",
            "Identification", "IdentificationError", "Log", "base_parameters", "column_names",
            "excite", "filtered_motion", "identify", "identify_chain", "multisine", "read_log",
-           "regressor"]
+           "regressor", "torque_prediction"]
