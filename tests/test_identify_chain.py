@@ -144,6 +144,7 @@ def test_cli_identify_writes_a_dfki_model_file_that_reads_back(tmp_path):
               "--torque", "measured", "--fit-cutoff", 3, "--out", yml)
     assert res.exit_code == 0, res.output
     assert "fit band 3 Hz as given" in res.output and f"wrote {yml}" in res.output
+    assert "th1: " in res.output and "th2: " in res.output   # the halves held out
     model = read_model(yml)
     pl = dipc.plant("double_pendulum")
     bp = R.base_parameters("double_pendulum")
@@ -161,3 +162,5 @@ def test_cli_identify_writes_a_dfki_model_file_that_reads_back(tmp_path):
     one_line_error(run("identify", log, log, "--out", tmp_path / "p.toml"), "LOG", "one")
     one_line_error(run("identify", log, "--plant", "nope", "--out", tmp_path / "p.toml"),
                    "plant", "double_pendulum")
+    one_line_error(run("identify", log, "--plant", "triple", "--out", tmp_path / "t.yml"),
+                   "--out", ".toml", "two-link arm")

@@ -928,11 +928,16 @@ def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, t
                     quiet):
     """dipc identify --plant NAME for a generated chain."""
     from . import identify as ident
+    from .dfki_files import is_model_file
     from .logs import read_log
     from .plant_scenario import from_dict
+    from .plants.chain import shipped
 
     sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
     pl = sc.plant_object
+    if is_model_file(out) and shipped(pl.name).params_file != "double_pendulum":
+        raise DipcError(f"--out = {str(out)!r}: must be a .toml name for the {pl.name} (DFKI's "
+                        f"model_parameters.yml is the two-link arm's)")
     prior = sc.with_overrides({"params": _params_table(prior_arg, sc)}).model_params
     logs = [read_log(_outdir.as_path(f, "LOG"), pl, torque) for f in log_files]
     with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff", "eval_band"):

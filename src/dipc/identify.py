@@ -858,10 +858,13 @@ class ChainIdentification:
         how = "by cross-validation" if len(self.cv) > 1 else "as given"
         lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
                      f"held-out torque variance in {self.eval_band:g} Hz: {cv})")
+        from .plants.chain import shipped
+
+        coords = shipped(self.plant).coordinates
         for h in self.heldout:
-            parts = [f"joint {j + 1}: {v:.1%} (prior {pv:.1%}), rms {r:.3g} (prior {pr:.3g})"
-                     for j, (v, r, pv, pr) in enumerate(zip(h["vaf"], h["rms"], h["prior_vaf"],
-                                                            h["prior_rms"], strict=True))
+            parts = [f"{c}: {v:.1%} (prior {pv:.1%}), rms {r:.3g} (prior {pr:.3g})"
+                     for c, v, r, pv, pr in zip(coords, h["vaf"], h["rms"], h["prior_vaf"],
+                                                h["prior_rms"], strict=True)
                      if math.isfinite(v)]
             lines.append(f"  held out {h['source']}: " + ("; ".join(parts) or "no driven joint"))
         return "\n".join(lines)
@@ -890,7 +893,11 @@ class ChainIdentification:
         :func:`dipc.dfki_files.params_to_model`): torque limits the logs' peak torque of each
         driven joint (rounded up to 0.1 N·m), 0 for a passive one."""
         from .dfki_files import params_to_model
+        from .plants.chain import shipped
 
+        if shipped(self.plant).params_file != "double_pendulum":
+            raise field_error(ConfigError, "out", "*.yml", "a .toml name for the "
+                              f"{self.plant} (DFKI's model_parameters.yml is the two-link arm's)")
         raw = params_to_model(self.physical(), self.torque_peak)
         head = (f"# Identified by dipc identify --plant {self.plant} from "
                 f"{', '.join(self.sources)} ({self.fit_band:g} Hz band); DFKI's conventions\n")
