@@ -1,4 +1,15 @@
-"""Identify the DIPC's base parameters from an encoder log, and design a log that can.
+"""Identify a plant's base parameters from logs, and design a log that can.
+
+Any shipped chain (:func:`identify_chain`, ``dipc identify LOG [LOG ...] --plant NAME``): the
+base parameters of :mod:`dipc.plants.regressor` (first moments and inertias about the joints,
+rotor inertia, joint friction) from one or several :class:`dipc.logs.RunLog` (dipc's logs or
+DFKI's ``trajectory.csv``), the fit band chosen by cross-validation on the logs, each log's
+torque predicted by a fit without it; the result as a parameter file (TOML, or DFKI's
+``model_parameters.yml``). docs/real-data.md, "Identification from logs".
+
+The DIPC's encoder log (:func:`identify`, below) has its own path, with SIMEX for the
+encoders' quantization and the cart's Coulomb friction; its regressor's base-parameter columns
+are the DIPC chain's from the same machinery.
 
 The equations of motion (1)–(4) (b1 as corrected in ERRATA 1), with the cart's friction, are
 linear in six *base parameters* once g and l1 are known::
