@@ -78,6 +78,13 @@ def test_regressor_is_the_chain_dynamics_at_random_states():
             Yk = R.regressor(bp, p, q[k:k + 1], qd[k:k + 1], acc[None])[0]
             tau = Yk @ bp.values(p)
             assert np.allclose(tau, 0.0, atol=1e-9 * max(1.0, np.abs(Yk).max())), name
+        if name == "double_pendulum":   # a rotor without gear is part of the link before it
+            flat = dict(p, gr2=0.0)
+            bf = R.base_parameters(name, flat)
+            assert "Ir2" not in bf.names and bf.folded == (2,)
+            Yf = R.regressor(bf, flat, q, qd, qdd)
+            full = R.regressor(bp, flat, q, qd, qdd) @ bp.values(flat)
+            np.testing.assert_allclose(Yf @ bf.values(flat), full, atol=1e-12)
         # the columns are independent: the base parameters are all determined by rich motion
         A = Y.reshape(-1, Y.shape[2])
         sv = np.linalg.svd(A / np.linalg.norm(A, axis=0), compute_uv=False)
@@ -108,6 +115,9 @@ def test_identify_recovers_the_base_parameters_of_a_plant_off_the_prior(name, pe
     again = R.base_parameters(name).values(phys)
     np.testing.assert_allclose(again, [res.estimate[n] for n in res.names], rtol=1e-12)
     assert phys["Ir1"] == phys["Ir2"] == res.estimate["Ir2"]
+    # a log that does not move: nothing is determined, refused in one line naming them
+    with pytest.raises(I.IdentificationError, match=r"not determined by these logs: a1, a2"):
+        I.identify_chain([simulated_log(name, truth, peak=0.0, seconds=6.0)], pl, prior)
 
 
 def test_a_fit_on_one_real_c1_log_predicts_another_at_least_as_well_as_dfkis_model():

@@ -837,7 +837,8 @@ class ChainIdentification:
         gear ratios, kf and the link masses kept from the prior; from the tip, d_i = (a_i −
         m_{>i}·l_i)/m_i, I_i = J_i − m_i·d_i² − m_{>i}·l_i² (− gr1²·Ir1 on link 1), m0 = M − Σm;
         rotor 1's inertia equal to rotor 2's when the prior's are equal (one motor type, as
-        DFKI's single Ir), else the prior's; the friction as fitted."""
+        DFKI's single Ir), else the prior's (and a rotor without gear, part of the J before
+        it, the prior's); the friction as fitted."""
         from .plants.chain import shipped
 
         ch = shipped(self.plant)
@@ -846,13 +847,15 @@ class ChainIdentification:
         for k in b:
             if k[:2] in ("Ir", "b0") or (k[0] in "bc" and k[1:].isdigit()) or k.startswith("cf"):
                 p[k] = b[k]
-        if ch.drives and n > 1 and self.prior["Ir1"] == self.prior["Ir2"]:
+        if "Ir2" in b and self.prior["Ir1"] == self.prior["Ir2"]:
             p["Ir1"] = b["Ir2"]
         for i in range(n, 0, -1):
             beyond = sum(p[f"m{k}"] for k in range(i + 1, n + 1))
             m, li = p[f"m{i}"], p[f"l{i}"]
             p[f"d{i}"] = (b[f"a{i}"] - beyond * li) / m
             rotor = p["gr1"] ** 2 * p["Ir1"] if (ch.drives and i == 1) else 0.0
+            if ch.drives and i < n and f"Ir{i + 1}" not in b:    # a rotor without gear
+                rotor += p[f"Ir{i + 1}"]
             p[f"I{i}"] = b[f"J{i}"] - m * p[f"d{i}"] ** 2 - beyond * li ** 2 - rotor
         if ch.has_cart:
             p["m0"] = b["M"] - sum(p[f"m{k}"] for k in range(1, n + 1))
@@ -933,8 +936,8 @@ def torque_prediction(log, plant, params, cutoff: float = CHAIN_CUTOFF,
     from .plants.chain import shipped
     from .plants.regressor import base_parameters as chain_base
 
-    bp = chain_base(shipped(plant.name))
     p = params if isinstance(params, dict) else params.as_dict()
+    bp = chain_base(shipped(plant.name), p)
     m = _chain_motion(log, plant, p, bp, cutoff)
     with np.errstate(divide="ignore", invalid="ignore"):
         return _prediction(*m.band(band), bp.values(p))
@@ -956,8 +959,8 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     from .plants.regressor import base_parameters as chain_base
 
     ch = shipped(plant.name)
-    bp = chain_base(ch)
     kept = prior.as_dict()
+    bp = chain_base(ch, kept)
     motions = [_chain_motion(log, plant, kept, bp, cutoff) for log in logs]
     rate = 1.0 / min(m.dt for m in motions)
     eval_band = _check_cutoff("eval_band", eval_band, rate, hi=cutoff)
@@ -966,6 +969,12 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     size_rows = np.sqrt(np.mean(np.concatenate(
         [np.abs(Y * prior_beta).sum(axis=2) ** 2 for Y, _ in allm]), axis=0))
     size_rows = np.where(size_rows > 0, size_rows, 1.0)
+    null = _fit_parts(allm, size_rows)[4][2]
+    if null.any():
+        raise IdentificationError(
+            f"{', '.join(m.source for m in motions)}: not determined by these logs: "
+            f"{', '.join(n for n, u in zip(bp.names, null, strict=True) if u)} (a joint held "
+            f"still or moved too little): move every joint, or add logs that do")
     if fit_cutoff is None:
         cands = [f for f in bands if f <= cutoff]
     else:

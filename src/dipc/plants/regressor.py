@@ -12,7 +12,8 @@ the tip: a link's mass acts as a point mass at its joint, on the links before it
     M   = m0 + m1 + … + mn                (a cart; on a fixed base the total mass does nothing)
     b0                                    (a cart's viscous friction)
     Ir_i, i ≥ 2                           rotor i (it rides on link i−1; rotor 1 turns with the
-                                          base, so it only adds gr_1²·Ir_1 to J_1)
+                                          base, so it only adds gr_1²·Ir_1 to J_1, and a rotor
+                                          without gear, gr_i = 0, only Ir_i to J_{i−1})
     b_i, cf_i                             joint friction b_i·θ̇_i + cf_i·atan(kf·θ̇_i)
 
 (for the DIPC, without drives: M, a1, a2, J1, J2, b0 — the paper's plant's base parameters).
@@ -41,13 +42,15 @@ KEPT_KINDS = ("l", "g", "gr", "kf")
 class BaseParameters:
     """The base parameters of a chain (module docstring): ``names`` in the regressor's column
     order, ``units``, ``descriptions`` (their definition), ``kinds`` ("mass", "moment",
-    "inertia", "rotor", "viscous", "coulomb")."""
+    "inertia", "rotor", "viscous", "coulomb"); ``folded`` the rotors i ≥ 2 without gear, whose
+    Ir_i is part of J_{i−1}."""
 
     chain: Chain
     names: tuple
     units: dict
     descriptions: dict
     kinds: dict
+    folded: tuple = ()
 
     def values(self, params: dict) -> np.ndarray:
         """β of a full parameter set (a dict or PlantParams of the chain's fields)."""
@@ -60,6 +63,8 @@ class BaseParameters:
             out[f"J{i}"] = p[f"I{i}"] + p[f"m{i}"] * p[f"d{i}"] ** 2 + beyond * p[f"l{i}"] ** 2
         if self.chain.drives:
             out["J1"] += p["gr1"] ** 2 * p["Ir1"]
+        for i in self.folded:
+            out[f"J{i - 1}"] += p[f"Ir{i}"]
         if self.chain.has_cart:
             out["M"] = p["m0"] + sum(p[f"m{k}"] for k in range(1, n + 1))
             out["b0"] = p["b0"]
@@ -73,9 +78,13 @@ def _as_dict(params) -> dict:
     return dict(params) if isinstance(params, dict) else params.as_dict()
 
 
-def base_parameters(chain: Chain | str) -> BaseParameters:
-    """The base parameters of a chain (or a shipped chain's name)."""
+def base_parameters(chain: Chain | str, kept=None) -> BaseParameters:
+    """The base parameters of a chain (or a shipped chain's name); ``kept`` (the measured
+    values, optional) folds a rotor whose gear ratio is 0 into the link before it."""
     ch = shipped(chain) if isinstance(chain, str) else chain
+    kept = {} if kept is None else _as_dict(kept)
+    folded = tuple(i for i in range(2, ch.n_links + 1)
+                   if ch.drives and kept.get(f"gr{i}", 1.0) == 0.0)
     n = ch.n_links
     names, units, desc, kinds = [], {}, {}, {}
 
@@ -94,12 +103,13 @@ def base_parameters(chain: Chain | str) -> BaseParameters:
         add("b0", "N·s/m", "cart viscous friction", "viscous")
     if ch.drives:
         for i in range(2, n + 1):
-            add(f"Ir{i}", "kg·m²", f"rotor {i} inertia", "rotor")
+            if i not in folded:
+                add(f"Ir{i}", "kg·m²", f"rotor {i} inertia", "rotor")
         for i in range(1, n + 1):
             add(f"b{i}", "N·m·s/rad", f"joint {i} viscous friction", "viscous")
         for i in range(1, n + 1):
             add(f"cf{i}", "N·m", f"joint {i} Coulomb friction (atan)", "coulomb")
-    return BaseParameters(ch, tuple(names), units, desc, kinds)
+    return BaseParameters(ch, tuple(names), units, desc, kinds, folded)
 
 
 def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
