@@ -172,5 +172,7 @@ def test_cli_identify_writes_a_dfki_model_file_that_reads_back(tmp_path):
     one_line_error(run("identify", log, log, "--out", tmp_path / "p.toml"), "LOG", "one")
     one_line_error(run("identify", log, "--plant", "nope", "--out", tmp_path / "p.toml"),
                    "plant", "double_pendulum")
+    one_line_error(run("identify", log, "--plant", "double_pendulum", "--fit-cutoff", 0,
+                       "--out", tmp_path / "z.toml"), "fit_cutoff", "(from --fit-cutoff)")
     one_line_error(run("identify", log, "--plant", "triple", "--out", tmp_path / "t.yml"),
                    "--out", ".toml", "two-link arm")

@@ -912,8 +912,10 @@ def identify(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, torque, 
     prior = _params_of(prior_arg, "--prior")
     log = ident.read_log(_outdir.as_path(log_file, "LOG"))
     with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff"):
-        result = ident.identify(log, prior=prior, cutoff=cutoff or ident.DEFAULT_CUTOFF,
-                                fit_cutoff=fit_cutoff or ident.DEFAULT_FIT_CUTOFF,
+        result = ident.identify(log, prior=prior,
+                                cutoff=ident.DEFAULT_CUTOFF if cutoff is None else cutoff,
+                                fit_cutoff=(ident.DEFAULT_FIT_CUTOFF if fit_cutoff is None
+                                            else fit_cutoff),
                                 joint_friction=joint_friction)
     p = result.params()
     _say(quiet, f"dipc identify: {log_file} ({len(log)} samples), prior {prior_arg}")
@@ -941,7 +943,8 @@ def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, t
     prior = sc.with_overrides({"params": _params_table(prior_arg, sc)}).model_params
     logs = [read_log(_outdir.as_path(f, "LOG"), pl, torque) for f in log_files]
     with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff", "eval_band"):
-        result = ident.identify_chain(logs, pl, prior, cutoff=cutoff or ident.CHAIN_CUTOFF,
+        result = ident.identify_chain(logs, pl, prior,
+                                      cutoff=ident.CHAIN_CUTOFF if cutoff is None else cutoff,
                                       fit_cutoff=fit_cutoff)
     _say(quiet, f"dipc identify: {len(logs)} log(s) of {pl.name} "
                 f"({sum(len(lg) for lg in logs)} samples), prior {prior_arg}")
