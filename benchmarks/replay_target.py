@@ -2,9 +2,9 @@
 within 0.05 rad, the median over starts every 0.5 s, with and without the rotor and friction.
 
 Run: ``python benchmarks/replay_target.py [DATA]`` where DATA holds DFKI's full logs as
-``dfki-c1/20230629-154220.csv.gz`` and ``dfki-a0/20220819-*-pendubot-swingup.csv.gz`` (default
-``../shared/data`` beside the repository; without it the logs shipped in ``dipc/data/dfki``,
-the A.0 one cut to 8 s, are used). About a minute.
+``dfki-c1/20230629-154220.csv.gz`` and ``dfki-a0/20220819-*-pendubot-swingup.csv.gz`` (DFKI's
+``data/experiment_records`` logs, named as ``dipc/data/dfki/README.md`` says; without DATA the
+logs shipped in ``dipc/data/dfki``, the A.0 one cut to 8 s, are used). About a minute.
 """
 
 from __future__ import annotations
@@ -27,10 +27,10 @@ CASES = (("dfki-c1/20230629-154220.csv.gz", "c1_20230629-154220-swingup.csv.gz",
 
 
 def main(argv: list[str]) -> None:
-    data = Path(argv[0]) if argv else Path(__file__).resolve().parents[2] / "shared" / "data"
+    data = Path(argv[0]) if argv else None
     pl = dipc.plant("double_pendulum")
     for full, shipped, with_terms, without in CASES:
-        path = data / full if (data / full).is_file() else (DFKI / shipped if shipped else None)
+        path = data / full if data is not None and (data / full).is_file() else (DFKI / shipped if shipped else None)
         if path is None:
             continue
         for torque in ("commanded", "measured"):

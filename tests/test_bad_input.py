@@ -54,7 +54,8 @@ BASE = {
     ("animate",): {"TRAJ": "run.npz", "--output": "out/a.gif"},
     ("info",): {},
     ("excite",): {"--out": "out/log.csv", "--duration": "5"},
-    ("identify",): {"LOG.csv": "log.csv", "--out": "out/p.toml"},
+    ("identify",): {"LOG [LOG ...]": "log.csv", "--out": "out/p.toml"},
+    ("replay",): {"LOG": "run.npz", "--plant": "dipc", "--out": "out"},
     ("study",): {"STUDY": "study.toml", "--out": "out"},
     ("benchmark",): {"--out": "out", "--quick": None, "--boxes": "paper",
                      "--controllers": "albahkali"},
@@ -82,6 +83,8 @@ ALLOWED = {
     ("study", "--connect-timeout", "1e308"): "waited for only with a scheduler: wait long",
     **{("animate", "--start", v): "before the run's start: from its start" for v in ("-1", "-inf")},
     **{("animate", "--end", v): "after the run's end: to its end" for v in ("1e308", "inf")},
+    ("replay", "--horizon", "1e308"): "past the log's end: to its end",
+    ("replay", "--tol", "1e308"): "a tolerance no error reaches: the whole replay is within it",
     **{(c, "--out", "out/x.unknown"): "the log is CSV, the parameters TOML, whatever the name"
        for c in ("excite", "identify")},
 }
@@ -224,13 +227,14 @@ def folder(pristine, template, monkeypatch):
     it, which then fails); the work of every command stubbed out."""
     d, snap = pristine
     monkeypatch.chdir(d)
-    from dipc import animate, benchmark, identify, plant_scenario, plot, report, scenario
+    from dipc import animate, benchmark, identify, plant_scenario, plot, replay, report, scenario
     from dipc.studies import engine
 
     for owner, name in ((scenario.Scenario, "run"), (plant_scenario.PlantScenario, "run"),
                         (identify, "_simulate"), (identify, "_Pipeline"), (animate, "save"),
                         (report, "reproduce"), (benchmark, "run_cell"),
                         (benchmark, "run_robustness"), (engine, "run_study"),
+                        (replay, "replay"), (replay, "prediction_horizons"),
                         *((plot, f) for f in ("overview", "fig5", "phase_portrait", "energy",
                                               "plant_series"))):
         monkeypatch.setattr(owner, name, _reached)

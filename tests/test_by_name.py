@@ -91,7 +91,7 @@ def test_every_setting_of_a_plant_scenario_is_checked_on_load():
         '[plant]\nkind = "triple"\n[controller]\nr = [1, 0, 1]': "controller.r = [1.0, 0.0, 1.0]: must be 3 finite numbers > 0",
         '[plant]\nkind = "triple"\n[sim]\njoint1_limits = [0, 1]': "initial_state.th1 = -1.5707963267948966: must be within sim.joint1_limits",
         '[plant]\nkind = "pendubot"\n[params]\npreset = "paper"': "params.preset = 'paper': must be a preset of the pendubot",
-        '[plant]\nkind = "pendubot"\n[params]\nI2 = -1': "params.I2 = -1.0: must be finite and ≥ 0",
+        '[plant]\nkind = "pendubot"\n[params]\nI2 = -1': "params.I2 = -1.0: must be ≥ −m2·d2²",
         'initial_state = [1, 2]\n[plant]\nkind = "pendubot"': "initial_state = [1, 2]: must be 4 numbers",
     }
     for text, needle in cases.items():

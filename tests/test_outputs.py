@@ -264,7 +264,7 @@ def test_a_users_figure_of_a_report_figures_name_is_not_replaced(tmp_path):
 # ----------------------------------------------------------------------------- links (0.2, item 2)
 
 def test_a_lock_that_is_a_link_is_refused_not_written_through(tmp_path, monkeypatch):
-    """The issue's command: o/.dipc-lock -> ../victim; before, simulate wrote the lock's JSON
+    """The issue's command: o/.dipc-lock, a link to the file victim beside o; before, simulate wrote the lock's JSON
     into victim (and removed the link)."""
     monkeypatch.chdir(tmp_path)
     out, victim = tmp_path / "o", tmp_path / "victim"

@@ -290,7 +290,7 @@ def test_plant_overrides_like_the_command_line():
 
 
 @pytest.mark.parametrize("text,start", [
-    ('[plant]\nkind = "pendubo"', "plant.kind = 'pendubo': must be one of dipc, pendubot"),
+    ('[plant]\nkind = "pendubo"', "plant.kind = 'pendubo': must be one of acrobot, dipc, double_pendulum, pendubot, triple"),
     ("[plant]\nm2 = -0.1", "plant.m2 = -0.1: must be > 0"),
     ('[plant]\nm2 = "0.12"', "plant.m2 = '0.12': must be a number"),
     ("[plant]\nmass = 1.0", "plant.mass = 1.0: unknown key"),

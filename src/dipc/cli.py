@@ -992,6 +992,8 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     pl = sc.plant_object
     params = sc.with_overrides({"params": _params_table(params_arg, sc)}).model_params
     log = rp.read_log(_outdir.as_path(log_file, "LOG"), pl, torque)
+    with _from_options("from", "horizon", "tol", "every"):
+        rp.check_request(log, start, horizon, tol, every)
     res = rp.replay(log, pl, params, start, horizon, tol)
     summary = {"log": str(log_file), "plant": pl.name, "params": params_arg, "torque": torque,
                **res.summary()}

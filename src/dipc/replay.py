@@ -86,6 +86,30 @@ def _integrate(plant, params, log: RunLog, sl: slice, max_step: float) -> np.nda
     return out
 
 
+def _check_tol(tol) -> None:
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
+        raise field_error(ConfigError, "tol", tol, "a finite number > 0 [rad]")
+
+
+def _check_every(log: RunLog, every) -> None:
+    span = float(log.t[-1] - log.t[0])
+    if not (isinstance(every, (int, float)) and math.isfinite(every) and 0 < every < span / 2):
+        raise field_error(ConfigError, "every", every,
+                          f"a number > 0 and < {span / 2:g} s (half the log's {span:g} s: at "
+                          f"least one start)")
+
+
+def check_request(log: RunLog, start: float | None = None, horizon: float | None = None,
+                  tol: float = TOL, every: float | None = None) -> None:
+    """Refuse a bad replay of ``log`` before anything is integrated: the window of
+    :func:`replay` (``start`` within the log, ``horizon`` ≥ 0 holding two samples), ``tol``
+    and, for :func:`prediction_horizons`, ``every``; each a one-line :class:`ConfigError`."""
+    _check_tol(tol)
+    _window(log, float(log.t[0] if start is None else start), horizon)
+    if every is not None:
+        _check_every(log, every)
+
+
 def replay(log: RunLog, plant, params=None, start: float | None = None,
            horizon: float | None = None, tol: float = TOL, max_step: float = MAX_STEP) -> Replay:
     """Play the log's inputs into ``plant`` (with ``params``; default its default) from the
@@ -94,8 +118,7 @@ def replay(log: RunLog, plant, params=None, start: float | None = None,
     if log.states.shape[1] != plant.n_state or log.inputs.shape[1] != plant.n_input:
         raise field_error(ConfigError, "plant", plant.name, f"a plant of the log's "
                           f"{log.states.shape[1]} states and {log.inputs.shape[1]} inputs")
-    if not (isinstance(tol, (int, float)) and tol > 0):
-        raise field_error(ConfigError, "tol", tol, "a number > 0 [rad]")
+    _check_tol(tol)
     sl = _window(log, float(log.t[0] if start is None else start), horizon)
     pred = _integrate(plant, params, log, sl, max_step)
     logged = log.states[sl]
@@ -111,8 +134,7 @@ def prediction_horizons(log: RunLog, plant, params=None, every: float = 0.5,
                         horizon: float = 5.0, tol: float = TOL) -> dict:
     """Replays from starts every ``every`` seconds (each up to ``horizon`` s, the log's end
     permitting): each start's time within ``tol``, and their median."""
-    if not (isinstance(every, (int, float)) and every > 0):
-        raise field_error(ConfigError, "every", every, "a number > 0 [s]")
+    _check_every(log, every)
     starts = np.arange(log.t[0], log.t[-1] - 2 * every, every)
     times = [replay(log, plant, params, float(s), horizon, tol).within for s in starts]
     return {"every": float(every), "horizon": float(horizon), "tol": float(tol),
