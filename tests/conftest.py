@@ -47,6 +47,7 @@ COMPILE = (
     "test_architecture::test_switch_started_inside_is_the_catch_controller_alone",
     "test_architecture::test_toy_controller_runs_on_the_compiled_batch_path",
     "test_architecture::test_toy_plant_gets_the_loop_and_the_generic_lqr",
+    "test_batch_inputs::test_a_run_stops_at_its_joint_limits_whatever_run_0_sets",
     "test_batch_inputs::test_the_first_runs_of_a_batch_draw_what_a_smaller_batch_draws",
     "test_batch_inputs::test_the_model_errors_are_drawn_in_run_order_from_seed_1",
     "test_batch_inputs::test_the_paper_face_and_the_generic_batch_give_the_same_runs",

@@ -124,3 +124,17 @@ def test_the_faces_own_names_are_named_in_their_errors(kw, field):
     with pytest.raises(dipc.DipcError) as exc:
         simulate_many(STARTS, 0.01, **kw)
     assert _one_line(exc).startswith(field + " = ")
+
+
+def test_a_run_stops_at_its_joint_limits_whatever_run_0_sets():
+    """Run 0 without joint limits, run 1 with joint 1 bounded to (−π/2 − 0.1, −π/2 + 0.1)
+    about the hanging start: the swing-up leaves that band, so run 1 stops there, with the
+    joint's reason, at |θ1 + π/2| > 0.1 (the batch read every run's limit kinds off run 0's)."""
+    s0 = np.array([0.0, 0.0, -math.pi / 2, 0.0, 0.0, 0.0])
+    band = (-math.pi / 2 - 0.1, -math.pi / 2 + 0.1)
+    r = simulate_many_plant(np.tile(s0, (2, 1)), 3.0, plant="dipc", controller="albahkali",
+                            joint_limits=[{}, {"joint1": band}], trajectories=1)
+    assert list(r["stop_reason"]) == ["duration", "joint1_limit"]
+    n = int(np.sum(np.isfinite(r["t"][1])))
+    th1 = r["states"][1, :n, 2]
+    assert np.all(np.abs(th1[:-1] + math.pi / 2) <= 0.1) and abs(th1[-1] + math.pi / 2) > 0.1
