@@ -51,7 +51,7 @@ import numpy as np
 from . import _outdir
 from . import criteria as C
 from ._version import __version__
-from .boxes import NAMED_STARTS, Box
+from .boxes import NAMED_STARTS, RULES, Box
 from .boxes import load as load_box
 from .boxes import names as box_names
 from .errors import ConfigError
@@ -128,13 +128,22 @@ MANIFEST = "benchmark.json"
 
 # --------------------------------------------------------------------------- choosing
 
-def swingup_controllers() -> tuple[str, ...]:
-    """The registered controllers made for the DIPC alone (the benchmark's default), less those
-    whose optional packages are not installed (:func:`missing_packages`)."""
-    from .core.registry import controller_plants, controllers
+def _serves(name: str, plant: str) -> bool:
+    """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC alone;
+    another plant's name that plant among theirs (those registered for any plant are not
+    swing-ups)."""
+    from .core.registry import controller_plants
 
-    return tuple(n for n in controllers() if controller_plants(n) == ("dipc",)
-                 and not missing_packages(n))
+    serves = controller_plants(name)
+    return serves == ("dipc",) if plant == "dipc" else plant in (serves or ())
+
+
+def swingup_controllers(plant: str = "dipc") -> tuple[str, ...]:
+    """The registered swing-up controllers of ``plant`` (:func:`_serves`; the benchmark's
+    default), less those whose optional packages are not installed (:func:`missing_packages`)."""
+    from .core.registry import controllers
+
+    return tuple(n for n in controllers() if _serves(n, plant) and not missing_packages(n))
 
 
 def missing_packages(name: str) -> tuple[str, ...]:
@@ -148,16 +157,16 @@ def missing_packages(name: str) -> tuple[str, ...]:
     return tuple(m for m in getattr(cls, "requires", ()) if importlib.util.find_spec(m) is None)
 
 
-def check_controllers(names) -> tuple[str, ...]:
-    """Registry names, each serving the DIPC (unknown ones refused with a suggestion)."""
+def check_controllers(names, plant: str = "dipc") -> tuple[str, ...]:
+    """Registry names, each serving ``plant`` (unknown ones refused with a suggestion)."""
     from .core.registry import check_pair
 
-    names = tuple(names) if names else swingup_controllers()
+    names = tuple(names) if names else swingup_controllers(plant)
     if not names:
-        raise ConfigError("controllers: none registered for the dipc")
+        raise ConfigError(f"controllers: none registered for the {plant}")
     for n in names:
         try:
-            check_pair("dipc", n)
+            check_pair(plant, n)
         except ConfigError as exc:
             raise ConfigError(f"--controllers: {exc}") from None
     if len(set(names)) != len(names):
@@ -165,16 +174,25 @@ def check_controllers(names) -> tuple[str, ...]:
     return names
 
 
-def check_boxes(args) -> tuple[Box, ...]:
-    """Boxes by name or file (default: every shipped box)."""
-    boxes = tuple(load_box(a, "--boxes") for a in (args or box_names("dipc")))
+def check_boxes(args, plant: str = "dipc") -> tuple[Box, ...]:
+    """Boxes by name or file (default: every shipped box of ``plant``), each of that plant; a
+    box of another plant than the DIPC must name its rules (their criteria score it)."""
+    if not args and not box_names(plant):
+        raise ConfigError(f"--plant = {plant!r}: no shipped box is a box of the {plant} "
+                          "(give --boxes FILE)")
+    boxes = tuple(load_box(a, "--boxes") for a in (args or box_names(plant)))
     seen = [b.name for b in boxes]
     if len(set(seen)) != len(seen):
         raise ConfigError(f"--boxes = {','.join(seen)}: must name each box once")
     for b in boxes:
-        if b.plant is not None:
-            raise ConfigError(f"--boxes: box {b.name!r} is a box of the {b.plant}: the benchmark "
-                              "runs the DIPC's boxes (run it with dipc simulate --box)")
+        if (b.plant or "dipc") != plant:
+            raise ConfigError(f"--boxes: box {b.name!r} is a box of the {b.plant or 'dipc'}: "
+                              f"must be a box of the {plant} (choose it with --plant "
+                              f"{b.plant or 'dipc'})")
+        if b.plant is not None and b.rules not in RULES:
+            raise ConfigError(f"--boxes: box {b.name!r} names no rules: a box of the {b.plant} "
+                              "must set rules = " + " or ".join(repr(r) for r in RULES)
+                              + " (their criteria score its runs)")
         rec = b.sim.get("record_every", 1)
         if rec != 1:
             raise ConfigError(f"--boxes: box {b.name!r} sets sim.record_every = {rec}: must be 1 "
@@ -311,12 +329,12 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
     return r, ctrl
 
 
-def records(r, mode_names, box: Box, controller: str):
+def records(r, mode_names, box: Box, controller: str, plant_name: str = "dipc"):
     """The batch result's runs as :class:`~dipc.Trajectory` records (finite samples only)."""
     from .core.registry import plant
     from .trajectory import Trajectory
 
-    pl = plant("dipc")
+    pl = plant(plant_name)
     out = []
     for i in range(r["t"].shape[0]):
         n = int(np.sum(np.isfinite(r["t"][i])))
@@ -324,7 +342,7 @@ def records(r, mode_names, box: Box, controller: str):
         out.append(Trajectory(
             t=np.array(r["t"][i][:n]), states=np.array(r["states"][i][:n]),
             inputs=np.array(r["inputs"][i][:n]), modes=modes, mode_names=tuple(mode_names),
-            scenario={"plant": "dipc", "state_names": list(pl.state.names),
+            scenario={"plant": plant_name, "state_names": list(pl.state.names),
                       "input_names": list(pl.inputs.names), "controller": {"kind": controller},
                       "box": box.name, "sim": {"record_every": 1}},
             stop_reason=str(r["stop_reason"][i])))
@@ -338,6 +356,8 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     own success verdict (``loop_success``) and the compute time per step."""
     if len(starts) == 0:
         return [], {}
+    if box.rules is not None:
+        return _rules_cell(name, box, names, starts, duration, seed, time_steps)
     r, ctrl = _run_batch(name, box, starts, duration, seed)
     recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name)
     norms = C.normalizations()
@@ -428,16 +448,114 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
     return out
 
 
+# --------------------------------------------------------------------------- a box's rules
+
+#: the leaderboard's columns of a box under rules (dfki's: their criteria, each a median over
+#: the successful runs as the DIPC's, their score and robustness v2; the row keys are the DIPC
+#: leaderboard's where the criterion is the same, of input 1 = τ1)
+RULES_COLUMNS = ("controller", "box", "runs", "success_rate", "swingup_time_median",
+                 "energy_median", "input_cost_median", "smoothness_u1_median",
+                 "velocity_cost_median", "max_abs_u1", "score", "robustness", "step_time_us")
+RULES_DOCS = {
+    "success_rate": "share of runs the rules call a success (dfki: the tip above 0.9·(l1 + l2) "
+                    "from some time to the end; dipc.dfki.tip_success)",
+    "swingup_time_median": "median swing-up time (the start of that last stretch) [s]",
+    "energy_median": "median Σ|Δθ1·τ1|, successful runs [J]",
+    "input_cost_median": "median Σ τ1²·Δt, successful runs [(N·m)²·s]",
+    "smoothness_u1_median": "median std(Δτ1), successful runs [N·m]",
+    "velocity_cost_median": "median Σ (θ̇1² + θ̇2²)·Δt, successful runs [rad²/s]",
+    "max_abs_u1": "largest |τ1| of any run [N·m]",
+    "score": "the rules' score: success·(1 − (1/5)·Σ tanh(π·cᵢ/nᵢ)) with dfki's nᵢ "
+             "(dipc.dfki.NORMS)",
+    "robustness": "dfki robustness v2 (dipc.dfki.robustness): the mean of its six sweeps' "
+                  "sub-scores; — with --quick",
+}
+
+
+def _rules_params(box: Box):
+    from . import dfki
+    from .core.registry import plant
+
+    return plant(box.plant).preset(dfki.PRESET)
+
+
+def _rules_settings(name: str, box: Box) -> dict:
+    """A controller's settings in a box under rules: the box's [settings] for its controller,
+    else the controller's own defaults (the rules' limits act in the loop)."""
+    return dict(box.settings) if box.controller == name else {}
+
+
+def _rules_start(box: Box):
+    """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
+    from .core.registry import plant
+
+    s = box.initial_state if box.initial_state is not None else plant(box.plant).start
+    return ["start"], np.array([s], dtype=float), []
+
+
+def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
+                time_steps: bool = True):
+    """:func:`run_cell` of a box under rules: each run scored by dipc.dfki's criteria."""
+    from . import dfki, runs
+
+    rs, params = box.sim_config(), _rules_params(box)
+    own = _rules_settings(name, box)
+    r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
+                                 params=params, seed=seed, trajectories=1,
+                                 control_rate=rs.control_rate, substeps=rs.substeps,
+                                 u_max=list(rs.u_max_array(runs.resolve_plant(box.plant))),
+                                 **own)
+    ctrl = runs.build_controller(runs.resolve_plant(box.plant), name, own, params=params,
+                                 control_rate=rs.control_rate)
+    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant)
+    rows = []
+    for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
+        crit = dfki.evaluate(traj, params)
+        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
+               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
+               "smoothness_u1": crit["smoothness"], "max_abs_u_u1": crit["max_abs_tau1"],
+               "step_time": math.nan, "step_time_gross": math.nan}
+        if time_steps:
+            ctrl.reset()
+            st = C.step_time(ctrl, traj, repeat=2)
+            row.update(step_time=st["net"], step_time_gross=st["gross"])
+        rows.append(row)
+    return rows, dict(zip(names, recs, strict=True))
+
+
+def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
+    """dfki robustness v2 of one controller in a box under rules: {sweep: sub-score},
+    ``robustness`` (their mean) and the model sweep's missing and skipped parameters."""
+    from . import dfki
+
+    rob = dfki.robustness(name, _rules_params(box), duration, seed, **_rules_settings(name, box))
+    out = {k: rob[k] for k in dfki.SWEEPS}
+    out.update(robustness=rob["score"], model_parameters_missing=rob["model_parameters_missing"],
+               model_parameters_skipped=[list(v) for v in rob["model_parameters_skipped"]])
+    return out
+
+
+def _rules_key(box: Box) -> dict:
+    """What else makes a cell of a box under rules: its plant, rules, settings and the rules'
+    parameters and sweeps."""
+    from . import dfki
+
+    return {"plant": box.plant, "rules": box.rules, "settings": box.settings,
+            "initial_state": box.initial_state, "params": _rules_params(box).as_dict(),
+            "sweeps": repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION, dfki.ROBUST_TOL))}
+
+
 # --------------------------------------------------------------------------- the leaderboard
 
 def _median(rows, key, only_success=True):
-    v = [r[key] for r in rows if (r["success"] or not only_success) and r[key] is not None
+    """The median of a criterion over the (successful) runs that have it."""
+    v = [r[key] for r in rows if (r["success"] or not only_success) and r.get(key) is not None
          and math.isfinite(r[key])]
     return float(np.median(v)) if v else math.nan
 
 
 def _max(rows, key):
-    v = [r[key] for r in rows if r[key] is not None and math.isfinite(r[key])]
+    v = [r[key] for r in rows if r.get(key) is not None and math.isfinite(r[key])]
     return float(max(v)) if v else math.nan
 
 
@@ -495,13 +613,31 @@ def leaderboard_csv(table: list) -> str:
     return buf.getvalue()
 
 
+def _rules_robustness_md(rob: dict) -> list:
+    """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
+    from . import dfki
+
+    lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
+             "share of grid values that pass, and their mean:", "",
+             "| controller | " + " | ".join(dfki.SWEEPS) + " | robustness |",
+             "|---|" + "---:|" * (len(dfki.SWEEPS) + 1)]
+    for c, v in rob.items():
+        lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in dfki.SWEEPS)
+                     + f" | {v['robustness']:.3f} |")
+    missing = sorted({m for v in rob.values() for m in v.get("model_parameters_missing") or ()})
+    lines += ["", "Model sweep: parameters not run (the plant lacks their fields): "
+              + (", ".join(missing) or "none") + ".", ""]
+    return lines
+
+
 def leaderboard_md(table: list, info: dict) -> str:
     """The leaderboard as Markdown: one table per box, the command, the legend."""
     lines = ["# dipc benchmark: leaderboard", "",
              f"Made by `{info['command']}` (dipc {__version__}); {info['duration']:g} s per run, "
              f"random starts seed {info['seed']}.", ""]
-    cols = COLUMNS[2:] + EXTRA_COLUMNS[:-1]
+    ruled = any(b.get("rules") for b in info["boxes"])
     for box in info["boxes"]:
+        cols = RULES_COLUMNS[2:] if box.get("rules") else COLUMNS[2:] + EXTRA_COLUMNS[:-1]
         rows = [r for r in table if r["box"] == box["name"]]
         lines += [f"## {box['name']}: {box['limits']}", "",
                   f"Starts: {box['starts']}" + (f"; skipped (outside the limits): "
@@ -517,7 +653,9 @@ def leaderboard_md(table: list, info: dict) -> str:
         lines.append("")
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
-        if rob:
+        if rob and box.get("rules"):
+            lines += _rules_robustness_md(rob)
+        elif rob:
             lines += ["Robustness: share of successful runs from the box's named starts under "
                       "each sweep (21 values each; the parameters: one at a time off by "
                       f"±{100 * ROBUST_SPAN:g} %, the controller keeping the nominal model), and "
@@ -534,11 +672,15 @@ def leaderboard_md(table: list, info: dict) -> str:
                 lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARAMS) + " |")
             lines.append("")
     lines += ["## Columns", ""]
-    lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
-    norms = C.normalizations()
-    lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
-              + ", ".join(f"{k} {v:.4g}" for k, v in norms.items()) + ".",
-              "Compute time: the controller's compiled step replayed on every run's recorded "
+    if ruled:
+        lines += [f"* `{c}`: {RULES_DOCS.get(c, COLUMN_DOCS.get(c))}" for c in RULES_COLUMNS[2:]]
+        lines.append("")
+    else:
+        lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
+        norms = C.normalizations()
+        lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
+                  + ", ".join(f"{k} {v:.4g}" for k, v in norms.items()) + "."]
+    lines += ["Compute time: the controller's compiled step replayed on every run's recorded "
               "states through dipc.realtime, minus the same replay of a step that computes "
               "nothing (dipc.criteria.step_time).", ""]
     return "\n".join(lines)
@@ -546,8 +688,9 @@ def leaderboard_md(table: list, info: dict) -> str:
 
 # --------------------------------------------------------------------------- figures
 
-def bar_charts(table: list, folder: Path) -> list[Path]:
-    """One bar chart per criterion of :data:`CHARTS`: boxes along x, one bar per controller."""
+def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
+    """One bar chart per criterion of :data:`CHARTS` (those among ``columns`` if given): boxes
+    along x, one bar per controller."""
     from .plot import _new_figure, save_figure
 
     boxes = list(dict.fromkeys(r["box"] for r in table))
@@ -555,6 +698,8 @@ def bar_charts(table: list, folder: Path) -> list[Path]:
     width = 0.8 / max(1, len(ctrls))
     written = []
     for col, (title, unit) in CHARTS.items():
+        if columns is not None and col not in columns:
+            continue
         fig = _new_figure((2.4 + 1.5 * len(boxes), 3.2), layout="constrained")
         ax = fig.add_subplot()
         for k, c in enumerate(ctrls):
@@ -625,6 +770,45 @@ def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     return save_figure(fig, path, dpi=110, overwrite=True)
 
 
+def _figure_start(box: Box) -> str:
+    """The start whose runs a box's figure overlays: the paper's (34), a box under rules its one."""
+    return "start" if box.rules is not None else "paper"
+
+
+def start_figure(trajs: dict, box: Box, path: Path) -> Path:
+    """A box of another plant: its start run by every controller, overlaid: each coordinate
+    (angles wrapped) and each input, the rules' success in each label."""
+    from . import dfki
+    from .core.registry import plant
+    from .plot import _new_figure, save_figure, wrap_angle
+
+    pl, params = plant(box.plant), _rules_params(box)
+    nq = pl.n_state // 2
+    fig = _new_figure((8.0, 2.0 * (nq + pl.n_input)), layout="constrained")
+    axes = fig.subplots(nq + pl.n_input, 1, sharex=True)
+    for name, traj in trajs.items():
+        ok, t_up = dfki.tip_success(traj, params)
+        tag = f"{name}: swing-up {t_up:.2f} s" if ok else f"{name}: failed"
+        for j in range(nq):
+            q = traj.states[:, 2 * j]
+            axes[j].plot(traj.t, _broken(wrap_angle(q)) if pl.state.angles[2 * j] else q,
+                         lw=0.9, label=tag)
+        for j in range(pl.n_input):
+            axes[nq + j].plot(traj.t, traj.inputs[:, j], lw=0.9)
+    for j in range(nq):
+        axes[j].set_ylabel(f"{pl.state.names[2 * j]} [{pl.state.units[2 * j]}]")
+    for j, u in enumerate(box.sim_config().u_max_array(pl)):
+        axes[nq + j].set_ylabel(f"{pl.inputs.names[j]} [{pl.inputs.units[j]}]")
+        for b in (-u, u) if math.isfinite(u) else ():
+            axes[nq + j].axhline(b, color="k", ls=":", lw=0.8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"the start of the box {box.name!r}\n{box.text()}", fontsize=9)
+    return save_figure(fig, path, dpi=110, overwrite=True)
+
+
 # --------------------------------------------------------------------------- the folder
 
 def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -> str:
@@ -632,6 +816,8 @@ def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -
             "box_duration": box.duration, "starts": list(names),
             "states": np.asarray(starts).round(15).tolist(), "duration": duration, "seed": seed,
             "time_steps": time_steps}
+    if box.rules is not None:
+        data.update(_rules_key(box))
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
@@ -697,42 +883,55 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
         return None
     if data is not None:
         return _from_json(data["scores"])
-    rob = run_robustness(c, box, rstarts, duration, SEED)
+    if box.rules is not None:
+        rob = _rules_robustness(c, box, duration, SEED)
+        say(f"  {c} in {box.name}: {box.rules} robustness v2 {rob['robustness']:.3g}")
+    else:
+        rob = run_robustness(c, box, rstarts, duration, SEED)
+        say(f"  {c} in {box.name}: robustness {rob['robustness']:.3g} "
+            f"({(len(ROBUST_PARAMS) + len(ROBUST_OTHERS)) * ROBUST_STEPS * len(rstarts)} runs)")
     _outdir.write_text(path, json.dumps({"key": key, "controller": c, "box": box.name,
                                          "starts": [names[i] for i in keep],
                                          "scores": {k: _nan_json(v) for k, v in rob.items()}},
                                         indent=1) + "\n", overwrite=True)
-    say(f"  {c} in {box.name}: robustness {rob['robustness']:.3g} "
-        f"({(len(ROBUST_PARAMS) + len(ROBUST_OTHERS)) * ROBUST_STEPS * len(rstarts)} runs)")
     return rob
 
 
 def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bool = False,
-                  force: bool = False, command: str = "dipc benchmark", say=print) -> list:
+                  force: bool = False, command: str = "dipc benchmark", say=print,
+                  plant: str = "dipc") -> list:
     """Run (or resume) the benchmark into ``out``; returns the leaderboard rows.
 
-    ``controllers`` registry names (default :func:`swingup_controllers`), ``boxes`` names or
-    files (default every shipped box), ``starts_file`` a TOML of named starts (replacing the
-    named starts of every box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
-    of :data:`N_RANDOM` and no robustness sweep."""
+    ``plant`` the plant whose boxes and controllers it runs; ``controllers`` registry names
+    (default :func:`swingup_controllers` of the plant), ``boxes`` names or files (default every
+    shipped box of the plant), ``starts_file`` a TOML of named starts (replacing the named
+    starts of every DIPC box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
+    of :data:`N_RANDOM` and no robustness sweep. A box of another plant is scored by its rules
+    (dipc.dfki) from its one start."""
+    from .core.registry import plants
     from .trajectory import Trajectory
 
-    ctrls = check_controllers(controllers)
+    if plant not in plants():
+        raise ConfigError(f"--plant = {plant!r}: must be one of " + ", ".join(plants()))
+    ctrls = check_controllers(controllers, plant)
     if not controllers:
-        from .core.registry import controller_plants
         from .core.registry import controllers as registered
 
         for n in registered():
-            if controller_plants(n) == ("dipc",) and missing_packages(n):
+            if _serves(n, plant) and missing_packages(n):
                 say(f"  {n}: not run (needs {', '.join(missing_packages(n))}, not installed)")
-    bxs = check_boxes(boxes)
+    bxs = check_boxes(boxes, plant)
+    if starts_file is not None and plant != "dipc":
+        raise ConfigError(f"--starts: named DIPC starts; a box of the {plant} runs its rules' "
+                          "start (leave --starts out)")
     named = load_starts(starts_file) if starts_file is not None else None
     out = _outdir.check_folder(out, "--out")
     _open_folder(out, force)
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
-        names, starts, skipped = start_set(box, n_random, SEED, named)
+        names, starts, skipped = (_rules_start(box) if box.rules is not None
+                                  else start_set(box, n_random, SEED, named))
         plan.append((box, names, starts, skipped, box.duration or DURATION))
     with _outdir.folder_lock(out, field="--out"):
         for box, names, starts, _, duration in plan:   # refuse before anything is written
@@ -747,7 +946,8 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         _outdir.remove_temps(out)
         _outdir.write_text(out / MANIFEST, json.dumps(
             {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
-             "controllers": list(ctrls), "boxes": [b.source for b in bxs], "quick": quick,
+             "plant": plant, "controllers": list(ctrls), "boxes": [b.source for b in bxs],
+             "quick": quick,
              "starts_file": None if starts_file is None else str(starts_file)}, indent=2) + "\n",
             overwrite=True)
         (out / "runs").mkdir(exist_ok=True)
@@ -756,7 +956,8 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         for box, names, starts, skipped, duration in plan:
             box_info.append({"name": box.name, "limits": box.text(),
                              "starts": ", ".join(names) or "none",
-                             "skipped": ", ".join(skipped), "success": box.success})
+                             "skipped": ", ".join(skipped), "success": box.success,
+                             "rules": box.rules})
             for c in ctrls:
                 stem = out / "runs" / f"{c}--{box.name}"
                 key = _key(c, box, names, starts, duration, SEED, True)
@@ -766,9 +967,9 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                     say(f"  {c} in {box.name}: {len(rows)} runs reused")
                 else:
                     rows, keep = run_cell(c, box, names, starts, duration, SEED)
-                    npz = stem.with_name(stem.name + "--paper.npz")
-                    if "paper" in keep:
-                        keep["paper"].save(npz, overwrite=True)
+                    npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
+                    if _figure_start(box) in keep:
+                        keep[_figure_start(box)].save(npz, overwrite=True)
                     elif npz.is_file():   # ours, of the settings this cell replaces
                         npz.unlink()
                     _outdir.write_text(stem.with_suffix(".json"), json.dumps(
@@ -777,7 +978,7 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                         indent=1) + "\n", overwrite=True)
                     ok = int(sum(bool(r["success"]) for r in rows))
                     say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
-                npz = stem.with_name(stem.name + "--paper.npz")
+                npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
                 if npz.is_file():
                     paper_runs.setdefault(box.name, {})[c] = Trajectory.load(npz)
                 rob = {"robustness": math.nan}
@@ -789,9 +990,11 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 "robustness": robust}
         _outdir.write_text(out / "leaderboard.csv", leaderboard_csv(table), overwrite=True)
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
-        bar_charts(table, out / "figures")
+        bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
         for box in bxs:
-            if box.name in paper_runs:
+            if box.name in paper_runs and box.rules is not None:
+                start_figure(paper_runs[box.name], box, out / "figures" / f"start_{box.name}.png")
+            elif box.name in paper_runs:
                 paper_start_figure(paper_runs[box.name], box,
                                    out / "figures" / f"paper_start_{box.name}.png")
     return table
@@ -823,15 +1026,21 @@ Examples:
   dipc benchmark --out bench                    # the full start set
   dipc benchmark --out bench --boxes paper,restricted --controllers albahkali
   dipc benchmark --out bench2 --boxes my_box.toml --starts my_starts.toml
+  dipc benchmark --out pbench --plant pendubot  # the pendubot's controllers, dfki's rules
 Writes DIR/leaderboard.csv, DIR/leaderboard.md, DIR/figures/*.png and DIR/runs/ (resumable).
 Docs: docs/comparison.md.""")
     @click.option("--out", type=click.Path(file_okay=False, path_type=Path), metavar="DIR",
                   required=True, help="Output folder (new, empty, or an earlier benchmark's).")
+    @click.option("--plant", default="dipc", show_default=True, metavar="NAME",
+                  help="The plant whose boxes and swing-up controllers run (pendubot: its box "
+                       "dfki, scored by dfki's criteria and robustness v2).")
     @click.option("--controllers", multiple=True, metavar="NAME[,NAME…]",
-                  help="Controllers by registry name (default: every controller registered for "
-                       "the dipc alone: " + ", ".join(swingup_controllers()) + ").")
+                  help="Controllers by registry name (default: the plant's swing-up "
+                       "controllers; the dipc's, those registered for it alone: "
+                       + ", ".join(swingup_controllers()) + ").")
     @click.option("--boxes", multiple=True, metavar="BOX[,BOX…]",
-                  help="Boxes by name or TOML file (default: " + ", ".join(box_names("dipc")) + ").")
+                  help="Boxes by name or TOML file (default: the plant's shipped boxes; the "
+                       "dipc's: " + ", ".join(box_names("dipc")) + ").")
     @click.option("--starts", "starts_file", metavar="FILE",
                   help="TOML of named starts (name = [x, xd, th1, th1d, th2, th2d]) replacing the "
                        "named starts of every box (the random ones stay).")
@@ -842,7 +1051,7 @@ Docs: docs/comparison.md.""")
                   help="Run again cells whose saved results came from other settings, and write "
                        "into a folder that is not a benchmark's (never deleting its files).")
     @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
-    def benchmark(out, controllers, boxes, starts_file, quick, force, quiet):
+    def benchmark(out, plant, controllers, boxes, starts_file, quick, force, quiet):
         """Run every controller × box × start and write a leaderboard with figures.
 
         One row per controller and box: success rate, swing-up time, energy, peak inputs, cart
@@ -852,7 +1061,7 @@ Docs: docs/comparison.md.""")
         """
         if isinstance(out, Path) and not str(out).strip():
             raise ConfigError("--out: must be a folder name, not empty")
-        parts = ["dipc benchmark", f"--out {out}"]
+        parts = ["dipc benchmark", f"--out {out}"] + ([f"--plant {plant}"] if plant != "dipc" else [])
         if controllers:
             parts.append("--controllers " + ",".join(_split(controllers)))
         if boxes:
@@ -864,7 +1073,7 @@ Docs: docs/comparison.md.""")
         say = (lambda s: None) if quiet else click.echo
         with Progress("benchmark", wanted(quiet)):
             table = run_benchmark(out, _split(controllers) or None, _split(boxes) or None,
-                                  starts_file, quick, force, " ".join(parts), say)
+                                  starts_file, quick, force, " ".join(parts), say, plant)
         if not quiet:
             for r in table:
                 click.echo(f"{r['controller']:>12} {r['box']:<12} {r['runs']:>3} runs, "

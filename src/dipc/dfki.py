@@ -48,6 +48,8 @@ HEIGHT_FRACTION = 0.9
 #: number of values of every grid (their ``N_var``)
 ROBUST_TOL = (0.35, 1.0)
 GRID = 21
+#: the pendubot's parameters the rules run (dfki's design C.1, model parameters 1.0)
+PRESET = "dfki_c1"
 
 
 class Sweep(NamedTuple):
@@ -157,7 +159,7 @@ def run(controller: str = "impulse", params=None, duration: float = 10.0, **sett
     from .runs import RunSettings, simulate_plant
 
     pl = registered_plant("pendubot")
-    params = pl.preset("dfki_c1") if params is None else params
+    params = pl.preset(PRESET) if params is None else params
     rs = RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,))
     return simulate_plant(pl, controller, pl.start, duration, params=params, settings=rs,
                           controller_settings_=settings or None)
@@ -364,7 +366,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     from .runs import simulate_many_plant
 
     pl = registered_plant("pendubot")
-    params = pl.preset("dfki_c1") if params is None else params
+    params = pl.preset(PRESET) if params is None else params
     names = tuple(SWEEPS) if sweeps is None else tuple(sweeps)
     for s in names:
         if s not in SWEEPS:

@@ -3,7 +3,9 @@
 ``albahkali`` — the paper's impulse–momentum supervisor (DIPC; :class:`dipc.SwingUpController`);
 ``lqr`` — a generic LQR about any equilibrium of any plant (:class:`~dipc.controllers.lqr.LQR`);
 ``energy`` — an energy-based swing-up on collocated partial feedback linearization, then the
-LQR catch (:mod:`~dipc.controllers.energy`); ``trajopt`` — a swing-up planned by direct
+LQR catch (:mod:`~dipc.controllers.energy`); ``fantoni`` — the pendubot's energy-based
+swing-up of Fantoni, Lozano & Spong (2000), then the LQR catch (:mod:`~dipc.controllers.fantoni`);
+``trajopt`` — a swing-up planned by direct
 collocation (CasADi, IPOPT), tracked by a TVLQR, then the LQR (:mod:`~dipc.controllers.trajopt`);
 ``impulse`` — the paper's method for any chain whose last joint is passive (pendubot, DIPC,
 triple), then the LQR catch (:mod:`~dipc.controllers.impulse`);
@@ -66,6 +68,18 @@ def _energy_settings():
     return EnergySettings
 
 
+def _fantoni(plant, params=None, **settings):
+    from .fantoni import make
+
+    return make(plant, params=params, **settings)
+
+
+def _fantoni_settings():
+    from .fantoni import FantoniSettings
+
+    return FantoniSettings
+
+
 def _trajopt(plant, params=None, **settings):
     from .trajopt import make
 
@@ -99,6 +113,7 @@ def _lqr_settings():
 # settings classes are named by a function, so that a registry lookup imports nothing heavy
 register_controller("albahkali", _albahkali, settings=_swingup_config, plants=("dipc",))
 register_controller("energy", _energy, settings=_energy_settings, plants=("dipc",))
+register_controller("fantoni", _fantoni, settings=_fantoni_settings, plants=("pendubot",))
 register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("dipc",))
 register_controller("constant", _constant, settings=_constant_settings)
 register_controller("switch", _switch)

@@ -1,0 +1,145 @@
+"""The pendubot leaderboard (``dipc benchmark --plant pendubot``: the dfki box under dfki's rules)
+and its energy baseline ``fantoni`` (Fantoni, Lozano & Spong 2000).
+
+Truth: the baseline's Lyapunov rate V̇ = −kV·q̇1² and the plant's passivity Ė = q̇1·τ along
+SciPy's integration of the plant's derivative, with E written here from the parameters (not the
+plant's energy kernel); the leaderboard's cells against single runs of the same controller
+scored by dipc.dfki (another run path: one simulate_plant run, not the benchmark's batch).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+import dipc
+from _cli import one_line_error, run
+from dipc import benchmark as B
+from dipc import dfki
+from dipc.boxes import load
+from dipc.controllers.fantoni import FantoniSettings, FantoniSwing
+from dipc.errors import ConfigError
+
+PL = dipc.plant("pendubot")
+P = PL.preset(dfki.PRESET)
+
+
+def _energy(s) -> float:
+    """The pendubot's total energy from its parameters (potential zero at the base)."""
+    th1, w1, th2, w2 = s
+    w12 = w1 + w2
+    kin = 0.5 * ((P.I1 + P.m1 * P.d1 ** 2) * w1 ** 2 + P.I2 * w12 ** 2
+                 + P.m2 * (P.l1 ** 2 * w1 ** 2 + P.d2 ** 2 * w12 ** 2
+                           + 2 * P.l1 * P.d2 * w1 * w12 * math.cos(th2)))
+    pot = P.g * (P.m1 * P.d1 * math.sin(th1)
+                 + P.m2 * (P.l1 * math.sin(th1) + P.d2 * math.sin(th1 + th2)))
+    return kin + pot
+
+
+def test_fantoni_lyapunov_rate_along_solve_ivp():
+    """V = ½kE·Ẽ² + ½kD·q̇1² + ½kP·q̃1² falls at exactly kV·q̇1² (no torque limit), and the plant's
+    energy changes by ∫q̇1·τ dt: both integrated beside the plant's derivative by solve_ivp."""
+    from scipy.integrate import solve_ivp
+
+    s = FantoniSettings(k_e=1.0, k_d=2.0, k_p=3.0, k_v=0.7)
+    sw = FantoniSwing(PL, P, s)
+    e_top = _energy((0.5 * math.pi, 0.0, 0.0, 0.0))
+
+    def lyap(y):
+        return 0.5 * (s.k_e * (_energy(y) - e_top) ** 2 + s.k_d * y[1] ** 2
+                      + s.k_p * (y[0] - 0.5 * math.pi) ** 2)
+
+    def f(t, z):
+        tau = sw.law(z[:4])[0]
+        return [*PL.derivative(z[:4], [tau], P), z[1] ** 2, z[1] * tau]
+
+    rng = np.random.default_rng(3)
+    for x0 in [(-0.5 * math.pi, 0.0, 0.0, 0.0), *rng.uniform(-2, 2, (3, 4))]:
+        sol = solve_ivp(f, (0.0, 2.0), [*x0, 0.0, 0.0], rtol=1e-10, atol=1e-10, dense_output=True)
+        for t in np.linspace(0.0, 2.0, 9):
+            z = sol.sol(t)
+            scale = 1.0 + lyap(x0)
+            assert lyap(z[:4]) - lyap(x0) == pytest.approx(-s.k_v * z[4], abs=1e-6 * scale)
+            assert _energy(z[:4]) - _energy(x0) == pytest.approx(z[5], abs=1e-6 * scale)
+        assert sol.y[4, -1] > 1e-3   # link 1 moved: the rate was tested on a moving state
+
+
+def test_fantoni_refuses_a_denominator_that_can_vanish():
+    # kE·Ẽ + kD·G1 > 0 on every state needs kD·min G1 > kE·(E_top − E_bottom): written from M
+    (m00, m01, m11), _ = PL.k.mass_bias(tuple(P.as_array()), (0.0, 0.0, 0.0, 0.0))
+    g1_straight = m11 / (m00 * m11 - m01 ** 2)
+    drop = _energy((0.5 * math.pi, 0, 0, 0)) - _energy((-0.5 * math.pi, 0, 0, 0))
+    with pytest.raises(ConfigError, match="k_d"):
+        FantoniSwing(PL, P, FantoniSettings(k_e=1.0, k_d=0.99 * drop / g1_straight))
+    with pytest.raises(ConfigError, match="k_v"):
+        FantoniSettings(k_v=0.0)
+    with pytest.raises(ConfigError, match="pendubot"):
+        dipc.controller("fantoni", dipc.plant("dipc"))
+
+
+def test_swingup_controllers_per_plant():
+    assert set(B.swingup_controllers("pendubot")) == {"fantoni", "impulse"}
+    assert "impulse" not in B.swingup_controllers("dipc")   # the DIPC's: registered for it alone
+    assert [b.name for b in B.check_boxes(None, "pendubot")] == ["dfki"]
+
+
+def test_benchmark_plant_refusals(tmp_path):
+    one_line_error(run("benchmark", "--out", tmp_path / "a", "--plant", "pendubot", "--boxes",
+                       "ideal"), "ideal", "--plant dipc")
+    one_line_error(run("benchmark", "--out", tmp_path / "b", "--boxes", "dfki"), "dfki",
+                   "--plant pendubot")
+    one_line_error(run("benchmark", "--out", tmp_path / "c", "--plant", "pendubot",
+                       "--controllers", "albahkali"), "albahkali")
+    one_line_error(run("benchmark", "--out", tmp_path / "d", "--plant", "nosuch"), "--plant")
+    assert not any(tmp_path.iterdir())
+
+
+def _csv(folder):
+    with open(folder / "leaderboard.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def quick_board(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pbench") / "b"
+    res = run("benchmark", "--out", out, "--plant", "pendubot", "--quick", "-q")
+    assert res.exit_code == 0, res.output
+    return out
+
+
+def test_leaderboard_cells_equal_single_dfki_runs(quick_board):
+    """Each cell's criteria equal dipc.dfki's criteria of one single run of the same controller
+    with the box's settings (its own for the box's controller)."""
+    box = load("dfki")
+    rows = {r["controller"]: r for r in _csv(quick_board)}
+    assert set(rows) == {"fantoni", "impulse"}
+    for c, row in rows.items():
+        crit = dfki.evaluate(dfki.run(c, P, **(box.settings if c == box.controller else {})), P)
+        assert row["runs"] == "1"
+        assert float(row["success_rate"]) == float(crit["success"])
+        assert float(row["score"]) == pytest.approx(crit["score"], rel=1e-5)
+        assert float(row["max_abs_u1"]) == pytest.approx(crit["max_abs_tau1"], rel=1e-5)
+        for col, key in (("swingup_time_median", "swingup_time"), ("energy_median", "energy"),
+                         ("input_cost_median", "input_cost"),
+                         ("smoothness_u1_median", "smoothness"),
+                         ("velocity_cost_median", "velocity_cost")):
+            want = crit[key] if crit["success"] else math.nan
+            got = float(row[col]) if row[col] else math.nan
+            assert got == pytest.approx(want, rel=1e-5, nan_ok=True), (c, col)
+    assert json.loads((quick_board / "benchmark.json").read_text())["plant"] == "pendubot"
+    md = (quick_board / "leaderboard.md").read_text()
+    assert "## dfki: the pendubot" in md and "| impulse |" in md and "| fantoni |" in md
+    for name in ("score", "success_rate", "start_dfki"):
+        assert (quick_board / "figures" / f"{name}.png").stat().st_size > 1000
+
+
+def test_fantoni_swings_up_under_the_dfki_rules(quick_board):
+    """The cheap success check: the baseline's defaults swing the pendubot up from hanging
+    under dfki's rules (their success test), read off the leaderboard's cell."""
+    rows = {r["controller"]: r for r in _csv(quick_board)}
+    assert float(rows["fantoni"]["success_rate"]) == 1.0
+    assert 0.0 < float(rows["fantoni"]["score"]) < 1.0
