@@ -6,7 +6,7 @@ k_e = 1 and :data:`N_CANDIDATES` seeded draws (:func:`candidates`) span k_d as a
 lower bound k_e·(E_top − E_bottom)/min G1 (:func:`dipc.controllers.fantoni.denominator_bound`),
 k_p/k_d and k_v/k_d (log-uniform in :data:`RANGES`), the catch level and the catch LQR's R.
 Each candidate runs from each of :data:`N_STARTS` seeded
-starts near hanging (θ1 = −π/2 ± 0.5 rad, θ2 ± 0.5 rad, rates ± 1 rad/s, seed
+starts near hanging (θ1 = −π/2 ± 0.1 rad, θ2 ± 0.1 rad, rates ± 0.1 rad/s, seed
 :data:`SEARCH_SEED`): not the dfki box's start (hanging at rest), which the search never runs.
 Each run is the dfki box's (500 Hz, one RK4 step per sample, |τ1| ≤ 6 N·m, 10 s, dfki_c1).
 Stage 1 ranks the combinations by the starts whose final state is within dfki's robustness
@@ -30,6 +30,8 @@ from dipc.core.registry import plant
 from dipc.runs import simulate_many_plant
 
 SEARCH_SEED, N_STARTS, N_FINAL = 5, 10, 16
+#: the starts' spread about hanging at rest: angles ± [rad], rates ± [rad/s]
+START_SPREAD = (0.1, 0.1)
 #: the candidates: N_CANDIDATES seeded draws (CANDIDATE_SEED), each ratio log-uniform in its range
 N_CANDIDATES, CANDIDATE_SEED = 400, 6
 RANGES = {"kd_ratio": (1.05, 4.0), "kp_kd": (0.03, 3.0), "kv_kd": (0.003, 1.0)}
@@ -39,8 +41,9 @@ CATCH_LEVELS, R_CHOICES = (3.0, 5.0, 8.0), (0.3, 1.0, 3.0)
 def search_starts(seed: int = SEARCH_SEED, n: int = N_STARTS) -> np.ndarray:
     """Seeded starts near hanging (θ1, θ̇1, θ2, θ̇2), none of them the box's start."""
     rng = np.random.default_rng(seed)
-    s = np.column_stack([-0.5 * math.pi + rng.uniform(-0.5, 0.5, n), rng.uniform(-1, 1, n),
-                         rng.uniform(-0.5, 0.5, n), rng.uniform(-1, 1, n)])
+    a, w = START_SPREAD
+    s = np.column_stack([-0.5 * math.pi + rng.uniform(-a, a, n), rng.uniform(-w, w, n),
+                         rng.uniform(-a, a, n), rng.uniform(-w, w, n)])
     assert not np.any(np.all(np.isclose(s, plant("pendubot").start), axis=1))
     return s
 

@@ -143,3 +143,30 @@ def test_fantoni_swings_up_under_the_dfki_rules(quick_board):
     rows = {r["controller"]: r for r in _csv(quick_board)}
     assert float(rows["fantoni"]["success_rate"]) == 1.0
     assert 0.0 < float(rows["fantoni"]["score"]) < 1.0
+
+
+def test_gain_search_starts_are_not_the_box_and_the_defaults_are_a_candidate():
+    """benchmarks/fantoni_gains.py searches from starts of its own near hanging, none the dfki
+    box's start; the defaults are one of its seeded candidates (its pick, to 4 figures)."""
+    import importlib.util
+    from pathlib import Path
+
+    from dipc.controllers.fantoni import denominator_bound
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "fantoni_gains.py"
+    spec = importlib.util.spec_from_file_location("fantoni_gains", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    starts = mod.search_starts()
+    box_start = np.asarray(load("dfki").initial_state)
+    assert starts.shape == (mod.N_STARTS, 4)
+    assert np.abs(starts - box_start).max(axis=1).min() > 1e-3
+    assert np.abs(starts - box_start).max() <= max(mod.START_SPREAD)
+    g1, drop = denominator_bound(PL, P)
+    d = FantoniSettings()
+    from dipc.core.settings import filled
+
+    mine = (d.k_e, d.k_d, d.k_p, d.k_v, d.catch_level, tuple(filled(d, PL)["r"]))
+    cands = [(c["k_e"], *(float(f"{c[k]:.4g}") for k in ("k_d", "k_p", "k_v")), c["catch_level"],
+              tuple(c["r"])) for c in mod.candidates(drop / g1)]
+    assert mine in cands

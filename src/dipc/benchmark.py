@@ -34,6 +34,14 @@ The robustness score (:func:`run_robustness`, not with ``--quick``: its column i
 in the Markdown) varies one plant parameter at a time by ±25 % in 21 steps, the controller
 keeping the nominal model, from the box's named starts, on the same batch paths. (Not on the
 study machinery either: its axes have no joint-1 limits, which the restricted box needs.)
+
+Another plant: ``--plant NAME`` runs that plant's boxes (today the pendubot's ``dfki``) and its
+swing-up controllers (those registered for it: ``impulse``, ``fantoni``). Such a box names its
+rules, which score it: each controller runs from the box's one start (its ``initial_state``)
+with the box's limits and rate, the box's ``[settings]`` for the box's controller and its own
+defaults for any other; the criteria and score are :func:`dipc.dfki.evaluate`'s, the robustness
+:func:`dipc.dfki.robustness` (v2, as dfki's harness defines it; its six sub-scores in the
+Markdown). The files are the same (:data:`RULES_COLUMNS` the table's columns).
 """
 
 from __future__ import annotations

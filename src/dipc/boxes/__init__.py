@@ -300,7 +300,8 @@ def _plant_sim(sim: dict, plant: str):
 
 def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
-    optional; no [benchmark] (the benchmark's start sets are the DIPC's)."""
+    optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
+    its rules)."""
     from ..core.registry import controllers, plants
     from ..core.registry import plant as registered_plant
     from ..plant_scenario import _initial_state
@@ -312,7 +313,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     kw["plant"] = plant
     if "benchmark" in data:
         raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
-                                                   "benchmark runs the DIPC's boxes)")
+                                                   "benchmark runs it from its one start)")
     if "controller" in data:
         if data["controller"] not in controllers():
             raise _err("controller", data["controller"], "one of " + ", ".join(controllers()))

@@ -92,13 +92,15 @@ class FantoniSettings:
     catch. The defaults are the pick of the seeded search of ``benchmarks/fantoni_gains.py``
     (its own starts, not the dfki box's; docs/generalization.md)."""
 
-    k_e: float = setting(1.0, "1/J²·…", "weight of the energy error ½·kE·Ẽ² in V")
-    k_d: float = setting(1.0, "", "weight of link 1's rate ½·kD·q̇1² in V")
-    k_p: float = setting(1.0, "", "weight of link 1's angle from upright ½·kP·q̃1² in V")
-    k_v: float = setting(1.0, "", "the damping: V̇ = −kV·q̇1²")
-    catch_level: float = setting(1.0, "", "the LQR catches at V_LQR = eᵀPe ≤ catch_level")
+    k_e: float = setting(1.0, "", "weight of the energy error ½·kE·Ẽ² in V (the law depends "
+                         "on the gains' ratios only)")
+    k_d: float = setting(0.7457, "", "weight of link 1's rate ½·kD·q̇1² in V")
+    k_p: float = setting(0.8050, "", "weight of link 1's angle from upright ½·kP·q̃1² in V")
+    k_v: float = setting(0.4937, "", "the damping: V̇ = −kV·q̇1²")
+    catch_level: float = setting(8.0, "", "the LQR catches at V_LQR = eᵀPe ≤ catch_level")
     lost_level: float = setting(20.0, "", "back to pumping when V_LQR > lost_level")
-    r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
+    r: tuple | None = per_input(3.0, doc="diagonal of the catch LQR's R (−1: the plant's "
+                                "default; 3: a soft catch, as the dfki box's impulse)")
 
     def __post_init__(self) -> None:
         for name in GAINS + ("catch_level",):
@@ -167,7 +169,7 @@ class FantoniSwing:
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``fantoni``: :class:`FantoniSwing`, then the LQR catch (the plant's
-    default Q, R unless ``r`` is given; discrete at the control rate) through
+    default Q; R = ``r``, the plant's default where it is −1; discrete at the control rate) through
     :class:`~dipc.controllers.switch.Switch`."""
     from .impulse import _default_weights
     from .lqr import LQR
@@ -175,10 +177,13 @@ def make(plant, params=None, control_rate=1000.0, **settings):
 
     if plant.name != "pendubot":
         raise field_error(ConfigError, "controller", "fantoni", "used on the 'pendubot' plant")
+    from ..core.settings import filled
+
     s = settings if isinstance(settings, FantoniSettings) else FantoniSettings(**settings)
     q, r = _default_weights(plant)
-    if s.r is not None and not all(v < 0 for v in s.r):
-        r = np.asarray(s.r, float)
+    r_set = np.asarray(filled(s, plant)["r"], float)
+    if not np.all(r_set < 0):
+        r = r_set
     catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
     return Switch(FantoniSwing(plant, params, s), catch, enter=s.catch_level,
                   leave=s.lost_level)
