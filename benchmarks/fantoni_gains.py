@@ -12,7 +12,8 @@ Each run is the dfki box's (500 Hz, one RK4 step per sample, |τ1| ≤ 6 N·m, 1
 Stage 1 ranks the combinations by the starts whose final state is within dfki's robustness
 tolerance of upright (:func:`dipc.dfki._final_ok`), then by the mean catch time; stage 2 runs the
 best :data:`N_FINAL` again with their records and picks the highest mean dfki score
-(:func:`dipc.dfki.evaluate`). Run: ``python benchmarks/fantoni_gains.py`` (about 3,000 runs).
+(:func:`dipc.dfki.evaluate`). Run: ``python benchmarks/fantoni_gains.py`` (4,160 runs, 1–2 min
+on two cores once compiled).
 """
 
 from __future__ import annotations

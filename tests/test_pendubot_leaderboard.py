@@ -170,3 +170,21 @@ def test_gain_search_starts_are_not_the_box_and_the_defaults_are_a_candidate():
     cands = [(c["k_e"], *(float(f"{c[k]:.4g}") for k in ("k_d", "k_p", "k_v")), c["catch_level"],
               tuple(c["r"])) for c in mod.candidates(drop / g1)]
     assert mine in cands
+
+
+def test_robustness_cells_equal_dfki_robustness(tmp_path, monkeypatch):
+    """A leaderboard's robustness v2 cells equal dipc.dfki.robustness of the same controller and
+    settings (one sweep, on a grid of 3, to keep it cheap: the machinery, not the numbers)."""
+    monkeypatch.setattr(dfki, "SWEEPS", {"torque_response": dfki.SWEEPS["torque_response"]})
+    monkeypatch.setattr(dfki, "GRID", 3)
+    out = tmp_path / "b"
+    B.run_benchmark(out, plant="pendubot", say=lambda s: None)
+    box = load("dfki")
+    md = (out / "leaderboard.md").read_text()
+    for c in ("fantoni", "impulse"):
+        want = dfki.robustness(c, P, 10.0, B.SEED, sweeps=["torque_response"],
+                               **(box.settings if c == box.controller else {}))
+        cell = json.loads((out / "runs" / f"{c}--dfki--robustness.json").read_text())["scores"]
+        assert cell["torque_response"] == want["torque_response"]
+        assert cell["robustness"] == want["score"]
+        assert f"| {c} | {want['torque_response']:.2f} | {want['score']:.3f} |" in md
