@@ -172,6 +172,7 @@ def test_gain_search_starts_are_not_the_box_and_the_defaults_are_a_candidate():
     assert mine in cands
 
 
+@pytest.mark.slow   # the rig's loops of both controllers compile: minutes on a busy machine
 def test_robustness_cells_equal_dfki_robustness(tmp_path, monkeypatch):
     """A leaderboard's robustness v2 cells equal dipc.dfki.robustness of the same controller and
     settings (one sweep, on a grid of 3, to keep it cheap: the machinery, not the numbers)."""

@@ -538,8 +538,9 @@ def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
 
     rob = dfki.robustness(name, _rules_params(box), duration, seed, **_rules_settings(name, box))
     out = {k: rob[k] for k in dfki.SWEEPS}
-    out.update(robustness=rob["score"], model_parameters_missing=rob["model_parameters_missing"],
-               model_parameters_skipped=[list(v) for v in rob["model_parameters_skipped"]])
+    out.update(robustness=rob["score"],
+               model_parameters_missing=rob.get("model_parameters_missing", []),
+               model_parameters_skipped=[list(v) for v in rob.get("model_parameters_skipped", [])])
     return out
 
 
