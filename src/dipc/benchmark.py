@@ -906,19 +906,10 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
     return rob
 
 
-def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bool = False,
-                  force: bool = False, command: str = "dipc benchmark", say=print,
-                  plant: str = "dipc") -> list:
-    """Run (or resume) the benchmark into ``out``; returns the leaderboard rows.
-
-    ``plant`` the plant whose boxes and controllers it runs; ``controllers`` registry names
-    (default :func:`swingup_controllers` of the plant), ``boxes`` names or files (default every
-    shipped box of the plant), ``starts_file`` a TOML of named starts (replacing the named
-    starts of every DIPC box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
-    of :data:`N_RANDOM` and no robustness sweep. A box of another plant is scored by its rules
-    (dipc.dfki) from its one start."""
+def _plan(plant: str, controllers, boxes, starts_file, quick: bool, say):
+    """(controllers, boxes, [(box, start names, starts, skipped, duration)]) of a benchmark,
+    every choice checked."""
     from .core.registry import plants
-    from .trajectory import Trajectory
 
     if plant not in plants():
         raise ConfigError(f"--plant = {plant!r}: must be one of " + ", ".join(plants()))
@@ -934,14 +925,30 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         raise ConfigError(f"--starts: named DIPC starts; a box of the {plant} runs its rules' "
                           "start (leave --starts out)")
     named = load_starts(starts_file) if starts_file is not None else None
-    out = _outdir.check_folder(out, "--out")
-    _open_folder(out, force)
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
         names, starts, skipped = (_rules_start(box) if box.rules is not None
                                   else start_set(box, n_random, SEED, named))
         plan.append((box, names, starts, skipped, box.duration or DURATION))
+    return ctrls, bxs, plan
+
+
+def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bool = False,
+                  force: bool = False, command: str = "dipc benchmark", say=print,
+                  plant: str = "dipc") -> list:
+    """Run (or resume) the benchmark into ``out``; returns the leaderboard rows.
+
+    ``plant`` the plant whose boxes and controllers it runs; ``controllers`` registry names
+    (default :func:`swingup_controllers` of the plant), ``boxes`` names or files (default every
+    shipped box of the plant), ``starts_file`` a TOML of named starts (replacing the named
+    starts of every DIPC box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
+    of :data:`N_RANDOM` and no robustness sweep; a box of another plant: its rules' start."""
+    from .trajectory import Trajectory
+
+    ctrls, bxs, plan = _plan(plant, controllers, boxes, starts_file, quick, say)
+    out = _outdir.check_folder(out, "--out")
+    _open_folder(out, force)
     with _outdir.folder_lock(out, field="--out"):
         for box, names, starts, _, duration in plan:   # refuse before anything is written
             for c in ctrls:
