@@ -83,7 +83,11 @@ GOLDEN_0_2_0 = np.load(HERE / "golden" / "v0_2_0.npz")
 #: moves the version (a study resumed across it must not take the old results as its own), so
 #: an entry here needs a version other than 0.2.0, and the run must really differ (else the
 #: entry is stale).
-CHANGED_SINCE_0_2_0: dict[str, str] = {}
+CHANGED_SINCE_0_2_0: dict[str, str] = {
+    "realistic": "0.3.0.dev1: the realistic profile hands link 1 to the brake at the approach's "
+                 "target (approach_brake) and weighs the catch's cart twice (lqr_q[0]): 67 of 67 "
+                 "random and named starts balance against 63-64 (benchmarks/realistic_random.py)",
+}
 
 
 def _golden_0_2_0_scenarios():
