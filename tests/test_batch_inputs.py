@@ -138,3 +138,13 @@ def test_a_run_stops_at_its_joint_limits_whatever_run_0_sets():
     n = int(np.sum(np.isfinite(r["t"][1])))
     th1 = r["states"][1, :n, 2]
     assert np.all(np.abs(th1[:-1] + math.pi / 2) <= 0.1) and abs(th1[-1] + math.pi / 2) > 0.1
+
+
+def test_a_profile_of_another_plant_is_named_as_such():
+    """The hardening issue's item 12: profile="realistic" on the pendubot said "rail = 0.3: must
+    be inf" (a key of the DIPC's box); it is a DIPC profile, and the message says so."""
+    with pytest.raises(dipc.ConfigError) as info:
+        dipc.simulate_many(np.zeros((1, 4)), duration=0.1, plant="pendubot", profile="realistic")
+    msg = str(info.value)
+    assert msg.startswith("profile = 'realistic': must be a profile of the pendubot (")
+    assert "it is a profile of the dipc" in msg and "\n" not in msg

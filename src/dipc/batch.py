@@ -79,7 +79,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     _check_plant(plant, n)
     if profile is not None and profile != "":
         overrides = _with_profile(profile, len(np.atleast_2d(np.asarray(initial_states, dtype=object))),
-                                  overrides)
+                                  overrides, plant if isinstance(plant, str) else "dipc")
     if isinstance(plant, str) or controller is not None:
         if not (plant in (None, "dipc") and isinstance(controller, (str, type(None)))
                 and controller in (None, "albahkali")):
@@ -177,19 +177,32 @@ def _limit_column(name: str, value, n: int) -> list:
     return [float(v) for v in vals]
 
 
-def _with_profile(profile, n: int, overrides: dict) -> dict:
-    """``overrides`` on top of a profile (a box name or file), or of one profile per run (a
-    list; '' for none): the boxes' limits, rigs and controller settings as per-run values,
-    a key no box of a run sets at its default; an override given explicitly wins."""
+def _profile_box(name: str, plant: str):
+    """The box a profile names, refused unless it is a box of ``plant``."""
     from .boxes import load as load_box
+    from .boxes import names as box_names
 
+    box = load_box(name, "profile")
+    if (box.plant or "dipc") != plant:
+        ours = ", ".join(box_names(plant)) or "none shipped"
+        raise field_error(ConfigError, "profile", name,
+                          f"a profile of the {plant} ({ours}): it is a profile of the "
+                          f"{box.plant or 'dipc'}")
+    return box
+
+
+def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc") -> dict:
+    """``overrides`` on top of a profile (a box name or file, a box of ``plant``), or of one
+    profile per run (a list; '' for none): the boxes' limits, rigs and controller settings as
+    per-run values, a key no box of a run sets at its default; an override given explicitly
+    wins."""
     if isinstance(profile, str):
-        return {**load_box(profile, "profile").batch_overrides(), **overrides}
+        return {**_profile_box(profile, plant).batch_overrides(), **overrides}
     names = list(profile)
     if len(names) != n or not all(isinstance(p, str) for p in names):
         raise field_error(ConfigError, "profile", f"{len(names)} values",
                           f"a box name, or {n} (one per run; '' for none)")
-    boxes = {p: load_box(p, "profile").batch_overrides() for p in dict.fromkeys(names) if p}
+    boxes = {p: _profile_box(p, plant).batch_overrides() for p in dict.fromkeys(names) if p}
     keys = {k for b in boxes.values() for k in b} - set(overrides)
     cfg, sim = SwingUpConfig(), SimConfig()
 
