@@ -64,8 +64,8 @@ def main() -> None:
         print(f"  {k:17s} {rob[k]:.3f} ({ok.sum()} of {ok.size}; runs {runs.sum()} of "
               f"{runs.size}); failed at {failed}")
     print(f"  model parameters not run: {rob['model_parameters_missing']} (not in the plant), "
-          f"{len(rob['model_parameters_skipped'])} values with a negative inertia about the "
-          f"centre of mass: {[(n, float(f'{v:.4g}')) for n, v in rob['model_parameters_skipped']]}")
+          f"{len(rob['model_parameters_skipped'])} values the plant's parameters refuse "
+          f"(a negative friction, or inertia about the centre of mass): {[(n, float(f'{v:.4g}')) for n, v in rob['model_parameters_skipped']]}")
     print(f"  score (mean of six) {rob['score']:.3f}; missing {rob['missing']}")
     perturbation_energies(params, settings, np.array(rob["successes"]["perturbations"]))
     kw = dict(plant="pendubot", controller="impulse", params=params, control_rate=500.0,
