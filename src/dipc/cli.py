@@ -952,6 +952,46 @@ def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, t
     _say(quiet, f"wrote {out} (use it with --params {out})")
 
 
+@cli.command(short_help="Measure a log's rig (encoders, velocities, loop, torque delay); write a profile.",
+             epilog="""\b
+Examples:
+  dipc profile log.csv.gz --plant pendubot --out my_rig.toml
+  dipc simulate --plant pendubot --profile my_rig.toml --out run1
+Docs: docs/real-data.md.""")
+@click.argument("log_file", metavar="LOG")
+@click.option("--plant", "plant_name", metavar="NAME", required=True,
+              help="The plant the log is of, by registry name (a DFKI log: double_pendulum, "
+                   "pendubot or acrobot).")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), metavar="FILE.toml",
+              required=True, help="The profile to write (loads with --profile FILE).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --out.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def profile(log_file, plant_name, out, force, quiet):
+    """Measure LOG's rig (dipc's log CSV, a run's trajectory.npz or DFKI's trajectory.csv,
+    gzip allowed): the encoder step of each position (from their spacing), whether the logged
+    velocities are the backward difference of the positions, their noise, the loop's period
+    and late periods, and (a DFKI log) the integer-sample lag and gain of the measured torque
+    behind the command (least squares over lags 0-10). Writes them as a box TOML with a [rig]
+    table (encoder_counts, compute_delay, estimator) and the loop's rate."""
+    from . import logs
+    from .core.registry import plant as registered_plant
+
+    if out.suffix != ".toml":
+        raise DipcError(f"--out = {str(out)!r}: must be a .toml file name (a profile)")
+    _check_outputs(files=[("--out", out)], force=force)
+    try:
+        pl = registered_plant(plant_name)
+    except DipcError as exc:
+        raise DipcError(f"--plant = {plant_name!r}: {str(exc).split(': ', 1)[-1]}") from None
+    log = logs.read_log(_outdir.as_path(log_file, "LOG"), pl)
+    prof = logs.rig_profile(log)
+    command = f"dipc profile {log_file} --plant {plant_name} --out {out}"
+    text = logs.profile_toml(prof, pl, str(log_file), command)
+    _outdir.write_text(out, text, overwrite=force, field="--out")
+    _say(quiet, "\n".join(ln[2:] for ln in text.splitlines()[2:6]))
+    _say(quiet, f"wrote {out} (use it with --profile {out})")
+
+
 @cli.command(short_help="Play a log's inputs into a plant; its prediction error over time.",
              epilog="""\b
 Examples:

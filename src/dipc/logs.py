@@ -200,3 +200,165 @@ def _from_trajectory(path: Path, plant) -> RunLog:
         raise field_error(ConfigError, "plant", plant.name, f"the record's ({tr.plant!r})")
     _checked(path, (tr.state_names, tr.input_names), tr.t, tr.states, tr.inputs, first_line=0)
     return RunLog(tr.t, tr.states, tr.inputs, plant.name, str(path))
+
+
+# ---- a rig profile from a log ------------------------------------------------------------------
+
+#: the lags [samples] the command-to-torque fit tries
+PROFILE_LAGS = range(11)
+#: a logged velocity is "the backward difference" when it matches (q_k − q_{k−1})/(t_k − t_{k−1})
+#: within this fraction of its RMS
+DIFFERENCE_MATCH = 1e-6
+#: a period is "late" when longer than this many times the median period
+LATE_FACTOR = 1.25
+
+
+@dataclass(frozen=True)
+class RigProfile:
+    """What a log says of its rig (:func:`rig_profile`): per coordinate ``quantum`` [m or rad;
+    0: not quantized] and ``velocity_noise`` [the logged rates' high-pass RMS]; ``velocity``
+    "difference" (the backward difference of the positions over the logged times) or "other";
+    the loop's ``period`` (median) [s], ``late`` (periods over LATE_FACTOR × median) and
+    ``longest`` [s]; per input (None without a measured torque) the command-to-torque ``lag``
+    [samples], ``gain`` and ``fit`` (the share of the measured torque's variance explained)."""
+
+    quantum: tuple
+    velocity: str
+    velocity_noise: tuple
+    period: float
+    late: int
+    longest: float
+    lag: tuple | None
+    gain: tuple | None
+    fit: tuple | None
+
+    def rig_table(self, angles) -> dict:
+        """The :class:`dipc.rig.Rig` fields measured (a ``[rig]`` table); ``angles`` per
+        coordinate (revolute: counts per revolution, else per metre)."""
+        counts = [0.0 if q == 0 else (2 * math.pi if a else 1.0) / q
+                  for q, a in zip(self.quantum, angles, strict=True)]
+        t = {"encoder_counts": counts}
+        if self.lag is not None:
+            t["compute_delay"] = int(max(self.lag))
+        if self.velocity == "difference":
+            t["estimator"] = "difference"
+        return t
+
+
+def _quantum(q: np.ndarray) -> float:
+    """The step of a quantized signal: the least-squares step of the spacings of its distinct
+    values, each a whole number of the smallest; 0 when they are not whole numbers of it."""
+    d = np.diff(np.unique(q))
+    d = d[d > 1e-12 * max(1.0, float(np.max(np.abs(q))))]
+    if d.size == 0:
+        return 0.0
+    n = np.round(d / d.min())
+    step = float(np.sum(n * d) / np.sum(n * n))
+    return step if np.max(np.abs(d - n * step)) < 1e-3 * step else 0.0
+
+
+def _high_pass_rms(v: np.ndarray, width: int = 9) -> float:
+    """The RMS of v minus its centred moving average over ``width`` samples."""
+    if len(v) <= width:
+        return 0.0
+    smooth = np.convolve(v, np.ones(width) / width, mode="valid")
+    h = width // 2
+    return float(np.sqrt(np.mean((v[h:len(v) - h] - smooth) ** 2)))
+
+
+def _lag_fit(cmd: np.ndarray, meas: np.ndarray) -> tuple[int, float, float]:
+    """(lag, gain, share of variance explained) of meas[k] ≈ gain · cmd[k − lag], the lag of
+    least squares over :data:`PROFILE_LAGS` (each on the samples every lag can use)."""
+    n, top = len(cmd), max(PROFILE_LAGS)
+    if n <= top + 2:
+        raise field_error(ConfigError, "log samples", n, f"more than {top + 2} for the torque fit")
+    y = meas[top:]
+    best = None
+    for lag in PROFILE_LAGS:
+        x = cmd[top - lag:n - lag]
+        xx = float(x @ x)
+        g = float(x @ y) / xx if xx > 0 else 0.0
+        sse = float(np.sum((y - g * x) ** 2))
+        if best is None or sse < best[3]:
+            best = (lag, g, xx, sse)
+    var = float(np.sum((y - y.mean()) ** 2))
+    return best[0], best[1], (1.0 - best[3] / var) if var > 0 else 0.0
+
+
+def _measured_torques(log: RunLog):
+    """(commanded, measured) torques of the log's inputs (n, m) each, or None."""
+    if any(k.startswith("tau_con") for k in log.extra):   # read with torque="measured"
+        return None
+    from .plants.chain import SHIPPED
+
+    ch = SHIPPED.get(log.plant)
+    cols = [i for i, a in enumerate(ch.actuated) if a] if ch is not None and \
+        log.inputs.shape[1] != 2 else range(log.inputs.shape[1])
+    keys = [f"tau_meas{c + 1}" for c in cols]
+    if not all(k in log.extra for k in keys):
+        return None
+    return log.inputs, np.column_stack([log.extra[k] for k in keys])
+
+
+def rig_profile(log: RunLog) -> RigProfile:
+    """A log's rig, measured (:class:`RigProfile`): each position's encoder step, whether the
+    logged rates are the backward difference of the positions, their noise, the loop's period
+    and late periods, and (a DFKI log: its measured torque) the command-to-torque lag and gain."""
+    pos, vel = log.states[:, 0::2], log.states[:, 1::2]
+    steps = log.steps
+    diff = np.diff(pos, axis=0) / steps[:, None]
+    rms = float(np.sqrt(np.mean(vel[1:] ** 2))) or 1.0
+    match = float(np.max(np.abs(vel[1:] - diff))) <= DIFFERENCE_MATCH * rms
+    period = float(np.median(steps))
+    late = steps > LATE_FACTOR * period
+    torques = _measured_torques(log)
+    fits = None if torques is None else [_lag_fit(torques[0][:, j], torques[1][:, j])
+                                         for j in range(torques[0].shape[1])]
+    return RigProfile(
+        quantum=tuple(_quantum(pos[:, j]) for j in range(pos.shape[1])),
+        velocity="difference" if match else "other",
+        velocity_noise=tuple(_high_pass_rms(vel[:, j]) for j in range(vel.shape[1])),
+        period=period, late=int(np.sum(late)), longest=float(steps.max()),
+        lag=None if fits is None else tuple(f[0] for f in fits),
+        gain=None if fits is None else tuple(f[1] for f in fits),
+        fit=None if fits is None else tuple(f[2] for f in fits))
+
+
+def profile_toml(prof: RigProfile, plant, source: str, command: str) -> str:
+    """A box/profile TOML of ``plant`` (loads with ``--profile FILE``) holding the rig
+    ``prof`` measured, the loop's rate (the median period to 4 significant figures) and, as
+    comments, what :class:`dipc.rig.Rig` has no field for."""
+    rate = 1.0 / float(f"{prof.period:.4g}")
+    q = ", ".join(f"{v:.7g}" for v in prof.quantum)
+    lines = [f"# dipc profile of the {plant.name}, measured from the log {source} by:",
+             f"#   {command}",
+             f"# loop: median period {1e3 * prof.period:.3f} ms, {prof.late} late periods "
+             f"(> {LATE_FACTOR:g} × median; the longest {1e3 * prof.longest:.4g} ms)",
+             f"# encoder step per coordinate: {q} (m or rad)",
+             f"# velocities: {'the backward difference of the positions' if prof.velocity == 'difference' else 'not the backward difference of the positions (estimator left exact)'}"
+             f"; high-pass RMS {', '.join(f'{v:.3g}' for v in prof.velocity_noise)}"]
+    if prof.lag is None:
+        lines.append("# torque: no measured torque in the log (compute_delay not measured)")
+    else:
+        lines.append("# torque: measured = gain × command lag samples before: lag "
+                     + ", ".join(map(str, prof.lag)) + ", gain "
+                     + ", ".join(f"{g:.3g}" for g in prof.gain) + ", variance explained "
+                     + ", ".join(f"{f:.3f}" for f in prof.fit)
+                     + " (dipc.rig.Rig has no actuator gain: not applied)")
+    table = prof.rig_table(plant.state.angles[0::2])
+    desc = f"{Path(source).name} measured: {plant.name} at {rate:g} Hz, " + ", ".join(
+        f"{k} = {v if not isinstance(v, list) else [float(f'{c:.7g}') for c in v]}"
+        for k, v in table.items())
+    lines += [f"description = {_toml_str(desc)}"]
+    if plant.name != "dipc":
+        lines.append(f"plant = {_toml_str(plant.name)}")
+    lines += ["", "[sim]", f"control_rate = {rate!r}", "", "[rig]"]
+    for k, v in table.items():
+        val = _toml_str(v) if isinstance(v, str) else (
+            "[" + ", ".join(repr(float(f"{c:.7g}")) for c in v) + "]" if isinstance(v, list) else repr(v))
+        lines.append(f"{k} = {val}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -74,7 +74,7 @@ def default_preset(pl) -> str:
 
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
-            "sim")
+            "sim", "rig")
 
 
 def sim_keys(plant) -> tuple:
@@ -275,6 +275,8 @@ class PlantScenario:
         sim["delay"] = rs.delay
         sim["record_every"] = rs.record_every
         d["sim"] = sim
+        if rs.rig is not None:
+            d["rig"] = rs.rig.as_dict()
         return d
 
     def to_toml(self) -> str:
@@ -292,8 +294,9 @@ class PlantScenario:
                           "from [params]",
                  "params": "the controller's model: a preset of the plant and its fields (SI)",
                  "controller": "the controller (dipc.controllers()) and the settings it declares",
-                 "sim": "rate in Hz, input limits per input (inf = none), delay in samples"}
-        for section in ("plant", "params", "controller", "sim"):
+                 "sim": "rate in Hz, input limits per input (inf = none), delay in samples",
+                 "rig": "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"}
+        for section in ("plant", "params", "controller", "sim", "rig")[:4 + ("rig" in d)]:
             lines += ["", f"[{section}]  # {notes[section]}"]
             for k, v in d[section].items():
                 lines.append(f"{k} = {_toml_value(v)}")
@@ -356,6 +359,11 @@ def _from_dict(data: dict) -> PlantScenario:
     kw["controller"] = ck
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
+    if "rig" in data:
+        from .rig import from_table
+
+        kw["sim"] = dataclasses.replace(kw["sim"], rig=from_table(dict(data["rig"])))
+        kw["sim"].for_plant(pl)
     for k in ("description", "duration", "seed"):
         if k in data:
             kw[k] = data[k] if k != "seed" else _integer("seed", data[k])

@@ -348,6 +348,11 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     except DipcError as exc:
         raise ConfigError(str(exc)) from None
     kw["sim"] = dict(sim)
+    if "rig" in data:
+        from ..rig import from_table
+
+        from_table(data["rig"]).check_for(registered_plant(plant))   # every key and value checked
+        kw["rig"] = dict(data["rig"])
     if "duration" in data:
         d = _number("duration", data["duration"])
         if not (math.isfinite(d) and d > 0):
