@@ -145,3 +145,10 @@ def test_a_plant_box_rig_reaches_the_scenario():
     assert rig.compute_delay == 2 and rig.estimator == "difference"
     assert rig.encoder_counts == pytest.approx((65535 * 2 * math.pi / 25,) * 2, rel=1e-6)
     assert from_dict(run_sc.to_dict()).sim.rig == rig        # written and read back
+
+
+def test_a_plant_benchmark_by_default_skips_a_profile_without_rules():
+    from dipc.benchmark import check_boxes
+
+    assert "dfki_c1_measured" in boxes.names("pendubot")
+    assert [b.name for b in check_boxes((), "pendubot")] == ["dfki"]

@@ -184,12 +184,14 @@ def check_controllers(names, plant: str = "dipc") -> tuple[str, ...]:
 
 
 def check_boxes(args, plant: str = "dipc") -> tuple[Box, ...]:
-    """Boxes by name or file (default: every shipped box of ``plant``), each of that plant; a
-    box of another plant than the DIPC must name its rules (their criteria score it)."""
-    if not args and not box_names(plant):
+    """Boxes by name or file (default: every shipped box of ``plant``; of another plant, those
+    that name rules: a profile such as dfki_c1_measured is a rig, not a benchmark), each of that
+    plant; a box of another plant than the DIPC must name its rules (their criteria score it)."""
+    shipped = tuple(n for n in box_names(plant) if plant == "dipc" or load_box(n).rules)
+    if not args and not shipped:
         raise ConfigError(f"--plant = {plant!r}: no shipped box is a box of the {plant} "
-                          "(give --boxes FILE)")
-    boxes = tuple(load_box(a, "--boxes") for a in (args or box_names(plant)))
+                          "with rules (give --boxes FILE)")
+    boxes = tuple(load_box(a, "--boxes") for a in (args or shipped))
     seen = [b.name for b in boxes]
     for i, b in enumerate(boxes):
         twin = next((o for o in boxes[:i] if o.name == b.name), None)

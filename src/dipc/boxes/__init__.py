@@ -15,8 +15,9 @@ leaderboard's rules: a box of another plant, with ``plant``, ``controller``, ``r
 the controller's ``[settings]``,
 its [sim] keys and start that plant's; :mod:`dipc.dfki`), and ``realistic`` (a DIPC that
 behaves like hardware: a ``[rig]`` table, :mod:`dipc.rig`, and the paper's controller's
-``[settings]`` for it; ``--profile`` applies it). Any other TOML file of this form is a box too:
-give its path.
+``[settings]`` for it; ``--profile`` applies it), and ``dfki_c1_measured`` (a pendubot profile:
+the ``[rig]`` and rate ``dipc profile`` measured on DFKI's C.1 swing-up log; a box of another
+plant may hold a ``[rig]`` too). Any other TOML file of this form is a box too: give its path.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ class Box:
     source: str
     description: str = ""
     sim: dict = field(default_factory=dict)
-    #: the real rig (its [rig] table, dipc.rig.Rig's fields; a DIPC box)
+    #: the real rig (its [rig] table, dipc.rig.Rig's fields)
     rig: dict = field(default_factory=dict)
     duration: float | None = None
     initial_state: tuple | None = None
