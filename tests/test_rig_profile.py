@@ -152,3 +152,20 @@ def test_a_plant_benchmark_by_default_skips_a_profile_without_rules():
 
     assert "dfki_c1_measured" in boxes.names("pendubot")
     assert [b.name for b in check_boxes((), "pendubot")] == ["dfki"]
+
+
+def test_dipc_own_log_without_rates_or_torque(tmp_path):
+    """dipc's log format (t, positions, inputs; rates optional): the step and the loop are
+    measured, the rates (central differences of the positions) are not the backward
+    difference, and without a measured torque no delay is claimed."""
+    import dipc
+    from dipc.logs import read_log
+
+    log = _simulated()
+    path = tmp_path / "own.csv"
+    a = np.column_stack([log.t, log.states[:, 0], log.states[:, 2], log.inputs[:, 0]])
+    np.savetxt(path, a, delimiter=",", header="t,th1,th2,u1", comments="", fmt="%.17g")
+    p = rig_profile(read_log(path, dipc.plant("pendubot")))
+    assert p.quantum == pytest.approx((STEP, STEP), rel=1e-9)
+    assert p.velocity == "other" and p.lag is None and p.late == len(LATE)
+    assert "compute_delay" not in p.rig_table((True, True))

@@ -287,7 +287,7 @@ def _lag_fit(cmd: np.ndarray, meas: np.ndarray) -> tuple[int, float, float]:
 
 def _measured_torques(log: RunLog):
     """(commanded, measured) torques of the log's inputs (n, m) each, or None."""
-    if any(k.startswith("tau_con") for k in log.extra):   # read with torque="measured"
+    if not any(k.startswith("tau_meas") for k in log.extra):   # none, or read as the inputs
         return None
     from .plants.chain import SHIPPED
 
