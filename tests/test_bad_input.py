@@ -56,6 +56,7 @@ BASE = {
     ("excite",): {"--out": "out/log.csv", "--duration": "5"},
     ("identify",): {"LOG [LOG ...]": "log.csv", "--out": "out/p.toml"},
     ("replay",): {"LOG": "run.npz", "--plant": "dipc", "--out": "out"},
+    ("profile",): {"LOG": "log.csv", "--plant": "dipc", "--out": "out/p.toml"},
     ("study",): {"STUDY": "study.toml", "--out": "out"},
     ("benchmark",): {"--out": "out", "--quick": None, "--boxes": "paper",
                      "--controllers": "albahkali"},
@@ -227,7 +228,17 @@ def folder(pristine, template, monkeypatch):
     it, which then fails); the work of every command stubbed out."""
     d, snap = pristine
     monkeypatch.chdir(d)
-    from dipc import animate, benchmark, identify, plant_scenario, plot, replay, report, scenario
+    from dipc import (
+        animate,
+        benchmark,
+        identify,
+        logs,
+        plant_scenario,
+        plot,
+        replay,
+        report,
+        scenario,
+    )
     from dipc.studies import engine
 
     for owner, name in ((scenario.Scenario, "run"), (plant_scenario.PlantScenario, "run"),
@@ -235,6 +246,7 @@ def folder(pristine, template, monkeypatch):
                         (report, "reproduce"), (benchmark, "run_cell"),
                         (benchmark, "run_robustness"), (engine, "run_study"),
                         (replay, "replay"), (replay, "prediction_horizons"),
+                        (logs, "rig_profile"),
                         *((plot, f) for f in ("overview", "fig5", "phase_portrait", "energy",
                                               "plant_series"))):
         monkeypatch.setattr(owner, name, _reached)
