@@ -6,7 +6,7 @@ known independently of the code.
   Gaussian noise, a loop of 2 ms with a few late periods. The backward difference of positions
   rounded to a step q has the velocity noise q/(dt·√6) (two independent errors, each uniform
   over q: variance q²/12 each).
-* DFKI's C.1 swing-up log, with the facts of /work/shared/data/README.md (measured outside this
+* DFKI's C.1 swing-up log, with the facts the data's source states (measured outside this
   code): positions quantized at 3.815e-4 rad, the logged velocity the backward difference of
   the positions, the measured torque about 2 samples behind the command, a 2.000 ms loop. The
   step is the motors' 16-bit position over ±12.5 rad (the mini-cheetah / CubeMars CAN protocol,

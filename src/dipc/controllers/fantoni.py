@@ -94,12 +94,12 @@ class FantoniSettings:
 
     k_e: float = setting(1.0, "", "weight of the energy error ½·kE·Ẽ² in V (the law depends "
                          "on the gains' ratios only)")
-    k_d: float = setting(0.7457, "", "weight of link 1's rate ½·kD·q̇1² in V")
-    k_p: float = setting(0.8050, "", "weight of link 1's angle from upright ½·kP·q̃1² in V")
-    k_v: float = setting(0.4937, "", "the damping: V̇ = −kV·q̇1²")
+    k_d: float = setting(0.7542, "", "weight of link 1's rate ½·kD·q̇1² in V")
+    k_p: float = setting(0.6465, "", "weight of link 1's angle from upright ½·kP·q̃1² in V")
+    k_v: float = setting(0.1157, "", "the damping: V̇ = −kV·q̇1²")
     catch_level: float = setting(8.0, "", "the LQR catches at V_LQR = eᵀPe ≤ catch_level")
     lost_level: float = setting(20.0, "", "back to pumping when V_LQR > lost_level")
-    r: tuple | None = per_input(3.0, doc="diagonal of the catch LQR's R (−1: the plant's "
+    r: tuple | None = per_input(1.0, doc="diagonal of the catch LQR's R (−1: the plant's "
                                 "default; 3: a soft catch, as the dfki box's impulse)")
 
     def __post_init__(self) -> None:
