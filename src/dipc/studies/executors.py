@@ -21,6 +21,7 @@ import math
 import os
 import signal
 import sys
+import time
 import uuid
 from collections.abc import Callable
 
@@ -217,7 +218,17 @@ class LocalExecutor(Executor):
                         "run the study again to retry")
 
     def _unguarded_main(self) -> bool:
-        """Did a worker end because it was importing a script without a main guard?"""
+        """Did a worker end because it was importing a script without a main guard? A dead
+        worker's exit code is known only once it is reaped: each is joined briefly first (on a
+        loaded machine the pool can break before that, and the code read None: the study then
+        retried the chunk until it reported a worker dying three times instead)."""
+        deadline = time.monotonic() + 2.0
+        for p in self._procs:
+            if getattr(p, "exitcode", 0) is None:
+                try:
+                    p.join(timeout=max(0.0, deadline - time.monotonic()))
+                except Exception:
+                    pass
         return any(getattr(p, "exitcode", None) == EXIT_UNGUARDED_MAIN for p in self._procs)
 
     def terminate(self) -> None:
