@@ -293,11 +293,9 @@ def test_generated_plants_balance_under_the_generic_lqr_on_the_batch_path(name, 
 
 
 def test_cache_fingerprint_covers_every_module():
-    from pathlib import Path
-
     from dipc import _jit
 
-    pkg = Path(_jit.__file__).resolve().parent
+    pkg = _jit.PACKAGE
     names = {p.relative_to(pkg).as_posix() for p in _jit.kernel_modules(pkg)}
     assert {"_physics.py", "studies/roa.py", "loop/_template.py", "controllers/lqr.py"} <= names
 

@@ -13,6 +13,7 @@ Inputs ``(u1, u2)``: cart force [N], joint-1 torque [N·m].
 from __future__ import annotations
 
 from . import (  # noqa: E402
+    _moved,  # first: the old import paths of moved modules (dipc/_moved.py)
     control,
     export,
     metrics,
@@ -43,3 +44,5 @@ __all__ = [
     "DipcError", "ParameterError", "StateError", "ConfigError", "SimulationError",
     "RealtimeController", "plant", "plants", "simulate_plant", "simulate_many_plant", "RunSettings", "controller", "controllers", "model", "control", "metrics", "params", "export", "Scenario", "default_scenario", "load_scenario",
 ]
+
+__getattr__ = _moved.package_getattr(__name__)  # dipc.batch, from dipc import plot, …

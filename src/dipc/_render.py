@@ -52,9 +52,9 @@ def _package_fingerprint() -> str:
     """The package's fingerprint, computed once per process (like numba's own view of it)."""
     global _FINGERPRINT
     if _FINGERPRINT is None:
-        from . import _jit
+        from ._util import jit
 
-        _FINGERPRINT = _jit._fingerprint(Path(_jit.__file__).resolve().parent)
+        _FINGERPRINT = jit._fingerprint(jit.PACKAGE)
     return _FINGERPRINT
 
 

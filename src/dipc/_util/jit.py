@@ -8,6 +8,11 @@ Python, which is how the benchmarks measure the speed-up and how tests compare t
 
 from __future__ import annotations
 
+from pathlib import Path
+
+#: the package's folder (this file sits in its ``_util/``): the files the fingerprint covers
+PACKAGE = Path(__file__).resolve().parent.parent
+
 try:  # pragma: no cover - exercised by the environment, not by a test
     import numba as _numba
 
@@ -57,9 +62,8 @@ def _cache_files(here):
 def _refresh_cache() -> None:
     """Delete numba's cache files of this package when any kernel module changed."""
     import os
-    from pathlib import Path
 
-    here = Path(__file__).resolve().parent
+    here = PACKAGE
     try:
         want = _fingerprint(here)
         cache, files = _cache_files(here)

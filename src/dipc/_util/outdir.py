@@ -31,7 +31,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from .errors import ConfigError, field_error
+from ..errors import ConfigError, field_error
 
 try:
     import fcntl

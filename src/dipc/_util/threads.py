@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import ConfigError, field_error
+from ..errors import ConfigError, field_error
 
 
 def check_threads(threads) -> None:

@@ -8,7 +8,7 @@ import difflib
 import math
 import operator
 
-from .errors import ConfigError, cut, shown
+from ..errors import ConfigError, cut, shown
 
 
 def _err(path: str, value, allowed: str) -> ConfigError:
