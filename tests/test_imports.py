@@ -11,6 +11,7 @@ import ast
 from pathlib import Path
 
 import dipc
+from dipc._moved import MOVED
 
 PKG = Path(dipc.__file__).resolve().parent
 
@@ -42,11 +43,12 @@ def _edges(name: str, path: Path, known: set[str]) -> set[str]:
                 mod = node.module or ""
             if not mod.startswith("dipc"):
                 continue
+            mod = MOVED.get(mod, mod)  # an old path of a moved module is an edge to the module
             for alias in node.names:
-                sub = f"{mod}.{alias.name}"
+                sub = MOVED.get(f"{mod}.{alias.name}", f"{mod}.{alias.name}")
                 out.add(sub if sub in known else mod)
         elif isinstance(node, ast.Import):
-            out |= {a.name for a in node.names if a.name.startswith("dipc")}
+            out |= {MOVED.get(a.name, a.name) for a in node.names if a.name.startswith("dipc")}
     return {m for m in out if m in known and m != name}
 
 

@@ -25,6 +25,16 @@ MOVED = {
     "dipc._progress": "dipc._util.progress",
     "dipc._threads": "dipc._util.threads",
     "dipc._values": "dipc._util.values",
+    "dipc.animate": "dipc.analysis.animate",
+    "dipc.criteria": "dipc.analysis.criteria",
+    "dipc.dfki": "dipc.benchmark.dfki",
+    "dipc.dfki_files": "dipc.hardware.dfki_files",
+    "dipc.identify": "dipc.hardware.identify",
+    "dipc.logs": "dipc.hardware.logs",
+    "dipc.metrics": "dipc.analysis.metrics",
+    "dipc.plot": "dipc.analysis.plot",
+    "dipc.replay": "dipc.hardware.replay",
+    "dipc.report": "dipc.paper.report",
 }
 
 

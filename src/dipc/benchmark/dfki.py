@@ -36,7 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import criteria
+from ..analysis import criteria
 
 #: the score's normalizations (their leaderboard v2)
 NORMS = {"swingup_time": 20.0, "energy": 60.0, "input_cost": 20.0, "smoothness": 0.1,
@@ -155,8 +155,8 @@ def score_terms(crit: dict) -> dict:
 
 def run(controller: str = "impulse", params=None, duration: float = 10.0, **settings):
     """One run under the rules (500 Hz, one RK4 step per sample, |τ1| ≤ 6 N·m, from hanging)."""
-    from .core.registry import plant as registered_plant
-    from .runs import RunSettings, simulate_plant
+    from ..core.registry import plant as registered_plant
+    from ..runs import RunSettings, simulate_plant
 
     pl = registered_plant("pendubot")
     params = pl.preset(PRESET) if params is None else params
@@ -215,7 +215,7 @@ def perturbation_pushes(params, mu, sig, amp, duration: float = 10.0, dt: float 
     pulses act. Here step k's pulse becomes a kick Δq̇ = M⁻¹·B·τ(t_k)·dt of the rates at t_{k+1},
     with M the pendubot's mass matrix at θ2 = 0 (the chain straight, where the runs balance),
     every sample within ±:data:`CUT`·σ of a centre of an acting pulse."""
-    from .plants.generated import pendubot as kern
+    from ..plants.generated import pendubot as kern
 
     p = tuple(float(v) for v in params.as_array())
     (up, _h) = kern.mass_bias(p, (0.5 * math.pi, 0.0, 0.0, 0.0))
@@ -259,7 +259,7 @@ def model_plant(params, name: str, value: float):
     changes, m and the inertia about the joint do not; m2: r2 and I2 about the joint kept), or
     None where dipc's parameters refuse them (e.g. an inertia about the centre of mass,
     I_joint − m·r², below what the plant allows; dfki runs those)."""
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     if name not in MODEL_GRID or name in model_missing(params):
         raise ValueError(f"model parameter {name!r}: dipc's pendubot has no such parameter "
@@ -313,7 +313,7 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     robustness v2, from hanging (see :func:`robustness`): a value's ``runs`` (:data:`SWEEPS`)
     are adjacent; the model sweep's values are (dfki's name, value), the perturbations' the
     profiles."""
-    from .rig import Rig
+    from ..rig import Rig
 
     if sweep not in SWEEPS:
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
@@ -362,8 +362,8 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
     :func:`perturbation_pushes`). Noise and profiles draw from ``seed`` (dfki's from numpy's
     unseeded global generator)."""
-    from .core.registry import plant as registered_plant
-    from .runs import simulate_many_plant
+    from ..core.registry import plant as registered_plant
+    from ..runs import simulate_many_plant
 
     pl = registered_plant("pendubot")
     params = pl.preset(PRESET) if params is None else params

@@ -30,12 +30,12 @@ from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from .._util.outdir import as_path, atomic_write
+from ..errors import ConfigError, field_error
+from ..model import STATE_NAMES, link2_energy
+from ..params import PAPER, Params
+from ..trajectory import Trajectory
 from . import metrics as _metrics
-from ._outdir import as_path, atomic_write
-from .errors import ConfigError, field_error
-from .model import STATE_NAMES, link2_energy
-from .params import PAPER, Params
-from .trajectory import Trajectory
 
 FORMATS = (".png", ".svg", ".pdf")
 

@@ -42,7 +42,7 @@ import time
 
 import numpy as np
 
-from .core.registry import plant as registered_plant
+from ..core.registry import plant as registered_plant
 
 #: the criteria of :func:`evaluate` that are one number per run
 SCALARS = ("success", "swingup_time", "energy", "input_cost", "velocity_cost", "max_cart_travel",
@@ -245,7 +245,7 @@ def normalizations(params=None) -> dict:
       the bottom of its swing to reach upright (on a fixed link 1): a swing-up moves that fast
       for about a second (tanh(π/10) = 0.30); moving so for the whole run is fully penalised.
     """
-    from .params import PAPER
+    from ..params import PAPER
 
     p = PAPER if params is None else params
     n_t = 10.0
@@ -290,8 +290,8 @@ def step_time(controller, traj, plant=None, repeat: int = 3) -> dict:
     replays each, alternating, on a freshly reset controller. The replayed measurement is the
     recorded state: the very inputs of a noise- and delay-free run.
     """
-    from .core.registry import controller as make
-    from .realtime import Realtime
+    from ..core.registry import controller as make
+    from ..realtime import Realtime
 
     pl = _plant(traj, plant)
     t, s, _ = finite_part(traj)

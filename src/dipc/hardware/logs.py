@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, field_error
+from ..errors import ConfigError, field_error
 
 #: the columns a DFKI trajectory.csv must have
 DFKI_COLUMNS = ("time", "pos_meas1", "pos_meas2", "vel_meas1", "vel_meas2", "tau_con1",
@@ -182,7 +182,7 @@ def read_log(path, plant, torque: str = "commanded") -> RunLog:
 
 def _to_variant(log: RunLog, plant) -> RunLog:
     """A double_pendulum log as one of its actuation variants' (its driven joints' torques)."""
-    from .plants.chain import SHIPPED
+    from ..plants.chain import SHIPPED
 
     ch = SHIPPED.get(plant.name)
     if ch is None or ch.params_file != "double_pendulum":
@@ -193,7 +193,7 @@ def _to_variant(log: RunLog, plant) -> RunLog:
 
 
 def _from_trajectory(path: Path, plant) -> RunLog:
-    from .trajectory import Trajectory
+    from ..trajectory import Trajectory
 
     tr = Trajectory.load(path)
     if tr.plant != plant.name:
@@ -289,7 +289,7 @@ def _measured_torques(log: RunLog):
     """(commanded, measured) torques of the log's inputs (n, m) each, or None."""
     if not any(k.startswith("tau_meas") for k in log.extra):   # none, or read as the inputs
         return None
-    from .plants.chain import SHIPPED
+    from ..plants.chain import SHIPPED
 
     ch = SHIPPED.get(log.plant)
     cols = [i for i, a in enumerate(ch.actuated) if a] if ch is not None and \

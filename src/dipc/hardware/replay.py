@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError, field_error
+from ..errors import ConfigError, field_error
 from .logs import RunLog, read_log
 
 #: the tolerance on every angle [rad] a prediction is "within" (docs/real-data.md)
@@ -148,8 +148,8 @@ def write(rep: Replay, summary: dict, out, overwrite: bool = False) -> list:
     import json
     from pathlib import Path
 
-    from . import _outdir
-    from .plot import replay_figure
+    from .._util import outdir as _outdir
+    from ..analysis.plot import replay_figure
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

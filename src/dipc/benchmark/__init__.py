@@ -56,14 +56,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _outdir
-from . import criteria as C
-from ._version import __version__
-from .boxes import NAMED_STARTS, RULES, Box
-from .boxes import load as load_box
-from .boxes import names as box_names
-from .errors import ConfigError
-from .sim import check_run_size
+from .._util import outdir as _outdir
+from .._version import __version__
+from ..analysis import criteria as C
+from ..boxes import NAMED_STARTS, RULES, Box
+from ..boxes import load as load_box
+from ..boxes import names as box_names
+from ..errors import ConfigError
+from ..sim import check_run_size
 
 HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
@@ -141,7 +141,7 @@ def _serves(name: str, plant: str) -> bool:
     """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC alone;
     another plant's name that plant among theirs (those registered for any plant are not
     swing-ups)."""
-    from .core.registry import controller_plants
+    from ..core.registry import controller_plants
 
     serves = controller_plants(name)
     return serves == ("dipc",) if plant == "dipc" else plant in (serves or ())
@@ -150,7 +150,7 @@ def _serves(name: str, plant: str) -> bool:
 def swingup_controllers(plant: str = "dipc") -> tuple[str, ...]:
     """The registered swing-up controllers of ``plant`` (:func:`_serves`; the benchmark's
     default), less those whose optional packages are not installed (:func:`missing_packages`)."""
-    from .core.registry import controllers
+    from ..core.registry import controllers
 
     return tuple(n for n in controllers() if _serves(n, plant) and not missing_packages(n))
 
@@ -160,7 +160,7 @@ def missing_packages(name: str) -> tuple[str, ...]:
     extra's packages, e.g. ``trajopt``'s casadi) that cannot be imported here."""
     import importlib.util
 
-    from .core.registry import controller_settings
+    from ..core.registry import controller_settings
 
     cls = controller_settings(name)
     return tuple(m for m in getattr(cls, "requires", ()) if importlib.util.find_spec(m) is None)
@@ -168,7 +168,7 @@ def missing_packages(name: str) -> tuple[str, ...]:
 
 def check_controllers(names, plant: str = "dipc") -> tuple[str, ...]:
     """Registry names, each serving ``plant`` (unknown ones refused with a suggestion)."""
-    from .core.registry import check_pair
+    from ..core.registry import check_pair
 
     names = tuple(names) if names else swingup_controllers(plant)
     if not names:
@@ -224,7 +224,7 @@ def check_boxes(args, plant: str = "dipc") -> tuple[Box, ...]:
 def load_starts(path) -> dict:
     """A starts file: TOML with one ``name = [x, xd, th1, th1d, th2, th2d]`` per start (numbers
     or expressions of pi), e.g. ``paper = [0, 0, 1.45, 0, "-2*pi/3", 0]``."""
-    from .scenario import _initial_state
+    from ..scenario import _initial_state
 
     try:
         import tomllib
@@ -285,7 +285,7 @@ def _limits_settings(name: str, lim: dict) -> dict:
     """The box's input limits as the controller's own settings, where it declares them."""
     import dataclasses
 
-    from .core.registry import controller_settings
+    from ..core.registry import controller_settings
 
     cls = controller_settings(name)
     fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
@@ -306,7 +306,7 @@ def _start_settings(name: str, starts) -> dict:
     plans from it)."""
     import dataclasses
 
-    from .core.registry import controller_settings
+    from ..core.registry import controller_settings
 
     cls = controller_settings(name)
     fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
@@ -318,9 +318,9 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
     acts on every controller; its ``[controller]`` settings are the paper's controller's."""
-    from . import runs
-    from .batch import simulate_many
-    from .core.registry import plant
+    from .. import runs
+    from ..batch import simulate_many
+    from ..core.registry import plant
 
     sim = box.sim_config()
     lim = box.limits()
@@ -352,8 +352,8 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
 
 def records(r, mode_names, box: Box, controller: str, plant_name: str = "dipc"):
     """The batch result's runs as :class:`~dipc.Trajectory` records (finite samples only)."""
-    from .core.registry import plant
-    from .trajectory import Trajectory
+    from ..core.registry import plant
+    from ..trajectory import Trajectory
 
     pl = plant(plant_name)
     out = []
@@ -404,8 +404,8 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
     """(initial states, per-run settings) of one robustness sweep: ROBUST_STEPS values, each
     from every start; a parameter's values in ``plant_<p>``, the others in the simulator's
     noise, rig, delay and pushes (added to the box's own)."""
-    from .params import PAPER
-    from .rig import Rig
+    from ..params import PAPER
+    from ..rig import Rig
 
     sim = box.sim_config()
     n_st = len(starts)
@@ -446,7 +446,7 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
     ``"robustness"``, the mean of :data:`ROBUST_PARTS`."""
     import warnings
 
-    from .errors import DipcWarning
+    from ..errors import DipcWarning
 
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
@@ -458,7 +458,7 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
             warnings.simplefilter("ignore", DipcWarning)
             r, _ = _run_batch(name, box, x0, duration, seed, extra=extra, record=False)
         if box.success == "held":   # caught and held to the end (the studies' outcomes)
-            from .studies.runner import outcomes
+            from ..studies.runner import outcomes
 
             t_c = r["t_balance"] if "t_balance" in r else r["t_catch"]
             out[sweep] = float(np.mean(outcomes(r["success"], t_c, r["stop_reason"]) != "failed"))
@@ -494,8 +494,8 @@ RULES_DOCS = {
 
 
 def _rules_params(box: Box):
+    from ..core.registry import plant
     from . import dfki
-    from .core.registry import plant
 
     return plant(box.plant).preset(dfki.PRESET)
 
@@ -508,7 +508,7 @@ def _rules_settings(name: str, box: Box) -> dict:
 
 def _rules_start(box: Box):
     """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
-    from .core.registry import plant
+    from ..core.registry import plant
 
     s = box.initial_state if box.initial_state is not None else plant(box.plant).start
     return ["start"], np.array([s], dtype=float), []
@@ -517,7 +517,8 @@ def _rules_start(box: Box):
 def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
                 time_steps: bool = True):
     """:func:`run_cell` of a box under rules: each run scored by dipc.dfki's criteria."""
-    from . import dfki, runs
+    from .. import runs
+    from . import dfki
 
     rs, params = box.sim_config(), _rules_params(box)
     own = _rules_settings(name, box)
@@ -713,7 +714,7 @@ def leaderboard_md(table: list, info: dict) -> str:
 def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
     """One bar chart per criterion of :data:`CHARTS` (those among ``columns`` if given): boxes
     along x, one bar per controller."""
-    from .plot import _new_figure, save_figure
+    from ..analysis.plot import _new_figure, save_figure
 
     boxes = list(dict.fromkeys(r["box"] for r in table))
     ctrls = list(dict.fromkeys(r["controller"] for r in table))
@@ -755,7 +756,7 @@ def _broken(w):
 
 def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """The paper's start run by every controller in ``box``, overlaid: x, θ1, θ2, u1, u2."""
-    from .plot import _new_figure, save_figure, wrap_angle
+    from ..analysis.plot import _new_figure, save_figure, wrap_angle
 
     fig = _new_figure((8.0, 9.0), layout="constrained")
     axes = fig.subplots(5, 1, sharex=True)
@@ -800,9 +801,9 @@ def _figure_start(box: Box) -> str:
 def start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """A box of another plant: its start run by every controller, overlaid: each coordinate
     (angles wrapped) and each input, the rules' success in each label."""
+    from ..analysis.plot import _new_figure, save_figure, wrap_angle
+    from ..core.registry import plant
     from . import dfki
-    from .core.registry import plant
-    from .plot import _new_figure, save_figure, wrap_angle
 
     pl, params = plant(box.plant), _rules_params(box)
     nq = pl.n_state // 2
@@ -990,13 +991,13 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
 def _plan(plant: str, controllers, boxes, starts_file, quick: bool, say):
     """(controllers, boxes, [(box, start names, starts, skipped, duration)]) of a benchmark,
     every choice checked."""
-    from .core.registry import plants
+    from ..core.registry import plants
 
     if plant not in plants():
         raise ConfigError(f"--plant = {plant!r}: must be one of " + ", ".join(plants()))
     ctrls = check_controllers(controllers, plant)
     if not controllers:
-        from .core.registry import controllers as registered
+        from ..core.registry import controllers as registered
 
         for n in registered():
             if _serves(n, plant) and missing_packages(n):
@@ -1025,7 +1026,7 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
     shipped box of the plant), ``starts_file`` a TOML of named starts (replacing the named
     starts of every DIPC box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
     of :data:`N_RANDOM` and no robustness sweep; a box of another plant: its rules' start."""
-    from .trajectory import Trajectory
+    from ..trajectory import Trajectory
 
     ctrls, bxs, plan = _plan(plant, controllers, boxes, starts_file, quick, say)
     out = _outdir.check_folder(out, "--out")
@@ -1120,7 +1121,7 @@ def _split(values, option: str = "--controllers") -> tuple:
 def _command():
     import click
 
-    from ._progress import Progress, wanted
+    from .._util.progress import Progress, wanted
 
     @click.command("benchmark", short_help="Every swing-up controller × box × start: a leaderboard.",
                    epilog="""\b

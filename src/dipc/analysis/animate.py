@@ -38,12 +38,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from ._outdir import as_path, atomic_write, check_file
-from .errors import ConfigError, DipcError, field_error
-from .model import positions
-from .params import Params
+from .._util.outdir import as_path, atomic_write, check_file
+from ..errors import ConfigError, DipcError, field_error
+from ..model import positions
+from ..params import Params
+from ..trajectory import Trajectory
 from .plot import _new_figure, link2_energy_series, mode_color, params_of
-from .trajectory import Trajectory
 
 FORMATS = (".gif", ".mp4", ".html")
 CART_WIDTH = 0.16
@@ -842,7 +842,7 @@ def chain_positions(plant_name: str, params: dict, states) -> np.ndarray:
     (the cart's point (x, 0), or the fixed pivot (0, 0)), then each link's tip, by the chains'
     conventions (θ1 from +X, every later θi relative to the link below): the plant's own
     ``positions`` kernel (:meth:`dipc.core.plant.Plant.positions`), sample by sample."""
-    from .core.registry import plant as registered_plant
+    from ..core.registry import plant as registered_plant
 
     pl = registered_plant(plant_name)
     p = pl.params.replace(**{f: float(params[f]) for f in pl.param_fields})
@@ -860,8 +860,8 @@ class ChainAnimator:
 
     def __init__(self, traj: Trajectory, figsize=(8.0, 5.4), dpi: int = 100, speed: float = 1.0,
                  window: tuple[float, float] | None = None):
-        from .core.registry import plant as registered_plant
-        from .plants.chain import SHIPPED
+        from ..core.registry import plant as registered_plant
+        from ..plants.chain import SHIPPED
 
         s, self._t, self._ok, self._last_ok = _finite_record(traj)
         if traj.plant not in SHIPPED:

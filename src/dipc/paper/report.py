@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _outdir, model
-from . import metrics as _metrics
-from .control import SwingUpConfig
-from .errors import ConfigError, field_error
-from .params import PAPER, PAPER_START, Params
-from .sim import SimConfig, simulate, swingup_controller
-from .trajectory import Trajectory
+from .. import _outdir, model
+from ..analysis import metrics as _metrics
+from ..control import SwingUpConfig
+from ..errors import ConfigError, field_error
+from ..params import PAPER, PAPER_START, Params
+from ..sim import SimConfig, simulate, swingup_controller
+from ..trajectory import Trajectory
 
 #: Sec. VI, as printed.
 PAPER_RESULTS = {"t_pump_end": 2.36, "t_balance": 2.95, "max_abs_u1": 22.3, "max_abs_u2": 6.35,
@@ -367,7 +367,7 @@ def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig,
                        overwrite: bool = False) -> None:
     from matplotlib.figure import Figure
 
-    from .plot import save_figure
+    from ..analysis.plot import save_figure
 
     fig = Figure(figsize=(6, 4))
     ax = fig.add_subplot(1, 1, 1)
@@ -405,7 +405,7 @@ def reproduce(out_dir, force: bool = False, progress: bool = False) -> dict:
 
 
 def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
-    from . import plot
+    from ..analysis import plot
 
     say = (lambda msg: print(msg, flush=True)) if progress else (lambda msg: None)
     t0 = time.perf_counter()

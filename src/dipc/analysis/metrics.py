@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 
-from . import _sim_core as sc
-from .errors import ConfigError, field_error
-from .model import STATE_NAMES
-from .params import Params
-from .trajectory import Trajectory
+from .. import _sim_core as sc
+from ..errors import ConfigError, field_error
+from ..model import STATE_NAMES
+from ..params import Params
+from ..trajectory import Trajectory
 
 
 def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: float = math.inf) -> float:
@@ -166,7 +166,7 @@ def write_json(metrics: dict, path, overwrite: bool = False):
     ``overwrite=True``. The file appears only when complete."""
     import json
 
-    from ._outdir import as_path, write_text
+    from .._util.outdir import as_path, write_text
 
     path = as_path(path, "path")
     text = json.dumps(to_jsonable(metrics), indent=2, allow_nan=False) + "\n"

@@ -92,8 +92,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, DipcError, field_error
-from .params import PAPER, PARAM_FIELDS, Params
+from ..errors import ConfigError, DipcError, field_error
+from ..params import PAPER, PARAM_FIELDS, Params
 
 #: the columns of an encoder log, in the order written
 LOG_COLUMNS = ("t", "x", "th1", "th2", "u1", "u2")
@@ -173,8 +173,8 @@ def regressor(l1: float, g: float, q, qd, qdd, coulomb: bool = True,
     friction the second and third rows with θ̇1 and θ̇2 (θ2 is the relative angle, so joint 2's
     friction does no work on θ1).
     """
-    from .plants.regressor import base_parameters as chain_base
-    from .plants.regressor import regressor as chain_regressor
+    from ..plants.regressor import base_parameters as chain_base
+    from ..plants.regressor import regressor as chain_regressor
 
     q, qd, qdd = (np.asarray(a, dtype=np.float64) for a in (q, qd, qdd))
     lead = q.shape[:-1]
@@ -221,7 +221,7 @@ class Log:
     def to_csv(self, path, overwrite: bool = False) -> Path:
         """Write the log as CSV with the header ``t,x,th1,th2,u1,u2`` (17 significant digits),
         whole or not at all; an existing file only with ``overwrite``."""
-        from . import _outdir
+        from .._util import outdir as _outdir
 
         data = np.column_stack([getattr(self, c) for c in LOG_COLUMNS]) + 0.0   # no -0
         with _outdir.atomic_write(path, overwrite, field="log") as tmp:
@@ -415,7 +415,7 @@ class Identification:
     def write(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path`` (a parameter file for ``--params``), whole or not at
         all; an existing file only with ``overwrite``."""
-        from . import _outdir
+        from .._util import outdir as _outdir
 
         text = self.to_toml()
         return _outdir.write_text(path, text, overwrite=overwrite, field="out")
@@ -780,7 +780,7 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     """A :class:`dipc.logs.RunLog` on a uniform grid at its median step (positions linearly
     interpolated, inputs held as logged, then taken at mid-sample), its positions filtered at
     ``cutoff`` and differentiated, and the base-parameter regressor."""
-    from .plants.regressor import regressor as chain_regressor
+    from ..plants.regressor import regressor as chain_regressor
 
     t = np.asarray(log.t, dtype=np.float64)
     dt = float(np.median(np.diff(t)))
@@ -876,7 +876,7 @@ class ChainIdentification:
         rotor 1's inertia equal to rotor 2's when the prior's are equal (one motor type, as
         DFKI's single Ir), else the prior's (and a rotor without gear, part of the J before
         it, the prior's); the friction as fitted."""
-        from .plants.chain import shipped
+        from ..plants.chain import shipped
 
         ch = shipped(self.plant)
         p, b = dict(self.prior), self.estimate
@@ -909,7 +909,7 @@ class ChainIdentification:
         how = "by cross-validation" if len(self.cv) > 1 else "as given"
         lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
                      f"held-out torque variance in {self.eval_band:g} Hz: {cv})")
-        from .plants.chain import shipped
+        from ..plants.chain import shipped
 
         coords = shipped(self.plant).coordinates
         for h in self.heldout:
@@ -924,7 +924,7 @@ class ChainIdentification:
         """A parameter file for ``--params`` (every field of the plant), with a [source] table
         of the identification (which ``--params`` ignores)."""
         p = self.physical()
-        from .plants.chain import shipped
+        from ..plants.chain import shipped
 
         out = [f"# Identified by dipc identify --plant {self.plant} from "
                f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
@@ -943,8 +943,8 @@ class ChainIdentification:
         """DFKI's ``model_parameters.yml`` of the physical set (the two-link arm only;
         :func:`dipc.dfki_files.params_to_model`): torque limits the logs' peak torque of each
         driven joint (rounded up to 0.1 N·m), 0 for a passive one."""
+        from ..plants.chain import shipped
         from .dfki_files import params_to_model
-        from .plants.chain import shipped
 
         if shipped(self.plant).params_file != "double_pendulum":
             raise field_error(ConfigError, "out", "*.yml", "a .toml name for the "
@@ -957,7 +957,7 @@ class ChainIdentification:
     def write(self, path, overwrite: bool = False) -> Path:
         """:meth:`to_yml` for a ``.yml``/``.yaml`` name, else :meth:`to_toml`; whole or not at
         all, an existing file only with ``overwrite``."""
-        from . import _outdir
+        from .._util import outdir as _outdir
         from .dfki_files import is_model_file
 
         text = self.to_yml() if is_model_file(path) else self.to_toml()
@@ -970,8 +970,8 @@ def torque_prediction(log, plant, params, cutoff: float = CHAIN_CUTOFF,
     a log's torques from its motion: per coordinate, the share of the torque's variance
     explained and the rms error, positions filtered at ``cutoff`` and differentiated, both
     sides in ``band`` [Hz] (NaN for a held coordinate or one without torque)."""
-    from .plants.chain import shipped
-    from .plants.regressor import base_parameters as chain_base
+    from ..plants.chain import shipped
+    from ..plants.regressor import base_parameters as chain_base
 
     p = params if isinstance(params, dict) else params.as_dict()
     bp = chain_base(shipped(plant.name), p)
@@ -992,8 +992,8 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     the one of ``bands`` whose fits best predict the logs they did not see (each log held out
     in turn; one log: its halves), judged in ``eval_band`` for every candidate alike. The
     final fit uses every log; standard errors as :func:`identify`'s (Newey–West sandwich)."""
-    from .plants.chain import shipped
-    from .plants.regressor import base_parameters as chain_base
+    from ..plants.chain import shipped
+    from ..plants.regressor import base_parameters as chain_base
 
     ch = shipped(plant.name)
     kept = prior.as_dict()
@@ -1175,9 +1175,9 @@ def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: i
     (:func:`dipc._sim_core.integrate_hold`, steps of at most :data:`dipc.sim.MAX_STEP`), as
     :func:`dipc.simulate`'s Python engine does, without its per-sample bookkeeping (40 times
     faster here). Returns the positions (x, θ1, θ2) and the inputs, one row per sample."""
-    from ._sim_core import integrate_hold
-    from .model import check_state
-    from .sim import MAX_STEP
+    from .._sim_core import integrate_hold
+    from ..model import check_state
+    from ..sim import MAX_STEP
 
     s = tuple(float(v) for v in check_state(initial_state, "initial_state"))
     p = params.as_array()

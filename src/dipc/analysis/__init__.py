@@ -1,0 +1,2 @@
+"""Reading the record: metrics, the paper's and DFKI's criteria, plots and animations (nothing here
+simulates)."""

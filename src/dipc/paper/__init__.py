@@ -1,0 +1,1 @@
+"""The paper's Sec. VI reproduction (``dipc reproduce``)."""
