@@ -579,11 +579,11 @@ def reproduce(out, force, quiet):
     import importlib
 
     try:
-        report = importlib.import_module("dipc.report")
+        report = importlib.import_module("dipc.paper.report")
     except ModuleNotFoundError as exc:
-        if exc.name != "dipc.report":
+        if exc.name != "dipc.paper.report":
             raise
-        raise _Unavailable("dipc reproduce needs the module dipc.report, which this "
+        raise _Unavailable("dipc reproduce needs the module dipc.paper.report, which this "
                            "installation does not have") from None
     _check_outputs([("--out", out)])
     result = report.reproduce(out, force=force, progress=wanted(quiet))

@@ -39,7 +39,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .errors import ConfigError, field_error
+from ..errors import ConfigError, field_error
 
 ESTIMATORS = ("exact", "difference", "observer")
 
@@ -274,8 +274,8 @@ def has_friction(plant_kernels: str) -> bool:
 def from_table(t: dict, path: str = "rig") -> Rig:
     """A :class:`Rig` from a scenario's or a box's ``[rig]`` table (every key checked, each
     problem one line naming ``rig.KEY``)."""
-    from ._values import check_keys
-    from .errors import DipcError
+    from .._util.values import check_keys
+    from ..errors import DipcError
 
     if not isinstance(t, dict):
         raise field_error(ConfigError, path, t, "a table of " + ", ".join(Rig.keys()))

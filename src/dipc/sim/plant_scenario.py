@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._values import (
+from .._util.values import (
     _err,
     _integer,
     _number,
@@ -48,10 +48,10 @@ from ._values import (
     state_of_text,
     unknown_key,
 )
-from .core.registry import check_pair, controller_settings
-from .core.registry import plant as registered_plant
-from .core.settings import build, values_of
-from .errors import ConfigError, DipcError, cut, shown
+from ..core.registry import check_pair, controller_settings
+from ..core.registry import plant as registered_plant
+from ..core.settings import build, values_of
+from ..errors import ConfigError, DipcError, cut, shown
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -280,7 +280,7 @@ class PlantScenario:
         return d
 
     def to_toml(self) -> str:
-        from ._version import __version__
+        from .._version import __version__
 
         pl = self.plant_object
         d = self.to_dict()
@@ -303,7 +303,7 @@ class PlantScenario:
         return "\n".join(lines) + "\n"
 
     def save(self, path, overwrite: bool = False) -> Path:
-        from ._outdir import write_text
+        from .._util.outdir import write_text
 
         return write_text(path, self.to_toml(), overwrite)
 
@@ -432,7 +432,7 @@ def load_params_file(path, pl) -> dict:
         import tomli as tomllib
 
     p = Path(path)
-    from .dfki_files import is_model_file, read_model
+    from ..hardware.dfki_files import is_model_file, read_model
 
     if is_model_file(p):
         model = read_model(p)

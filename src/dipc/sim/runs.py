@@ -22,16 +22,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import loop
-from ._threads import call_threaded
-from .core.registry import controller as make_controller
-from .core.registry import controller_settings
-from .core.registry import plant as registered_plant
-from .core.settings import build, filled
-from .errors import ConfigError, DipcError, StateError, field_error
-from .sim import MAX_STEP, check_duration, check_run_size, draw_noise_std
+from .. import loop
+from .._util.threads import call_threaded
+from ..core.registry import controller as make_controller
+from ..core.registry import controller_settings
+from ..core.registry import plant as registered_plant
+from ..core.settings import build, filled
+from ..errors import ConfigError, DipcError, StateError, field_error
+from . import MAX_STEP, check_duration, check_run_size, draw_noise_std
 
-importlib.import_module(__package__ + ".controllers")   # the registry's built-in controllers
+importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
 
 
 def _auto_substeps(control_rate: float) -> int:
@@ -195,7 +195,7 @@ def build_controller(plant, name: str, settings: dict | None = None, params=None
                      control_rate: float = 1000.0):
     """The registry's controller ``name`` for ``plant``, its ``settings`` checked against the
     dataclass its registration declares (unknown keys and bad values named)."""
-    from .core.registry import check_pair
+    from ..core.registry import check_pair
 
     check_pair(plant.name, name)
     cls = controller_settings(name)
@@ -378,7 +378,7 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
 
 def prepare_batch(initial_states, duration, pushes=None, **kw) -> dict:
     """:func:`prepare_many` with the pushes, a bad value of one run named with its index."""
-    from .sim import push_rows
+    from . import push_rows
 
     try:
         batch = prepare_many(initial_states, duration, **kw)
@@ -442,7 +442,7 @@ def _columns(pl, controller, params, plant_params, settings: dict, runs: int) ->
                               "plant_<field> with a field of the " + pl.name + ": "
                               + ", ".join(pl.param_fields))
     if isinstance(controller, str):
-        from .core.settings import describe
+        from ..core.settings import describe
 
         cls = controller_settings(controller)
         cw = {s.name: (len(s.components) if s.is_vector else None)
@@ -616,7 +616,7 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     ``dipc.sim.LIMITS['bytes']``; refused in one line naming what to change."""
     import numba
 
-    from .sim import LIMITS
+    from . import LIMITS
 
     n, m = plant.n_state, plant.n_input
     fixed = runs * per_run
@@ -641,7 +641,7 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
 
 def check_run_arguments(seed, trajectories, threads) -> None:
     """The seed, the trajectories' k and the thread count of a batch call."""
-    from ._threads import check_threads
+    from .._util.threads import check_threads
 
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")

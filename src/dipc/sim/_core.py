@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 
-from . import _control_core as cc
-from . import _physics as ph
-from ._jit import njit
-from ._physics import FAST, INLINE
-from .core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
-from .plants import TOL_POS, TOL_RATE  # the success tolerances of the DIPC's state space
+from .. import _control_core as cc
+from .. import _physics as ph
+from .._physics import FAST, INLINE
+from .._util.jit import njit
+from ..core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
+from ..plants import TOL_POS, TOL_RATE  # the success tolerances of the DIPC's state space
 
 # stop reasons (codes of dipc.core.plant.REASONS)
 R_DURATION, R_NON_FINITE = 0, 1

@@ -14,9 +14,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._outdir import as_path, atomic_write
-from .errors import ConfigError, field_error
-from .model import STATE_NAMES
+from .._util.outdir import as_path, atomic_write
+from ..errors import ConfigError, field_error
+from ..model import STATE_NAMES
 
 STATE_COLUMNS = STATE_NAMES  # the record's state columns
 INPUT_COLUMNS = ("u1", "u2")

@@ -10,7 +10,7 @@ for any compiled controller on any plant.
 ::
 
     import numpy as np, dipc
-    from dipc.realtime import RealtimeController
+    from dipc.sim.realtime import RealtimeController
     rt = RealtimeController(dipc.PAPER, control_rate=1000.0)
     rt.warm_up()                        # compile / load the kernel before the loop starts
     y = np.array(dipc.PAPER_START)      # the measurement buffer, refreshed in place each period
@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
-from .control import SupervisorView, SwingUpConfig, SwingUpController
-from .errors import StateError, field_error
-from .params import Params
+from ..control import SupervisorView, SwingUpConfig, SwingUpController
+from ..errors import StateError, field_error
+from ..params import Params
 
 #: mode code returned for a measurement that is not finite or not plausible, or a command that is
 #: not finite (the inputs are then zero and the memory unchanged)
@@ -84,9 +84,9 @@ class Realtime:
 
     def __init__(self, controller, plant="dipc", measurement_limits=None, rig=None, delay=0,
                  control_rate=None, model=None, rate_limits=None):
-        from . import loop
-        from .core.plant import Plant
-        from .core.registry import plant as registered
+        from .. import loop
+        from ..core.plant import Plant
+        from ..core.registry import plant as registered
 
         if not (isinstance(plant, str) or isinstance(plant, Plant)):
             raise field_error(StateError, "plant", type(plant).__name__, "a plant name (dipc.plants()) or a Plant")

@@ -21,17 +21,17 @@ from fractions import Fraction
 import numpy as np
 import scipy.integrate
 
-from . import _physics as ph
-from . import _sim_core as sc
-from .control import SwingUpController, check_control_rate
-from .errors import ConfigError, DipcWarning, SimulationError, field_error
-from .model import STATE_NAMES, check_state, link2_energy
-from .params import Params
+from .. import _physics as ph
+from ..control import SwingUpController, check_control_rate
+from ..errors import ConfigError, DipcWarning, SimulationError, field_error
+from ..model import STATE_NAMES, check_state, link2_energy
+from ..params import Params
+from . import _core as sc
 from .trajectory import Event, Trajectory
 
 
 def _version() -> str:
-    from ._version import __version__
+    from .._version import __version__
 
     return __version__
 
@@ -152,7 +152,7 @@ def swingup_controller(params: Params, config=None, sim: SimConfig | None = None
     """A :class:`SwingUpController` matched to a simulation: its control rate, and the
     simulator's actuator limits unless the controller's own are set (a controller knows its
     hardware)."""
-    from .control import SwingUpConfig
+    from ..control import SwingUpConfig
 
     sim = SimConfig() if sim is None else sim
     config = SwingUpConfig() if config is None else config
@@ -400,7 +400,7 @@ def _note_python_engine(controller) -> None:
     """Say once per controller class that it runs on the Python engine, and what that costs."""
     import warnings
 
-    from .errors import DipcWarning
+    from ..errors import DipcWarning
 
     kind = type(controller).__name__
     if kind in _NOTED:
@@ -415,7 +415,7 @@ def _rig_run(config, n, model, plant, rng):
     """(the loop's rig arguments, the simulated plant) of a run with ``config.rig``: its
     configuration, the estimator's model, the actuators' noise; the plant with the rig's
     model error drawn from ``rng``."""
-    from .core.registry import plant as registered
+    from ..core.registry import plant as registered
     from .rig import draw_model_error
 
     rig = config.rig
@@ -438,8 +438,8 @@ def _rig_run(config, n, model, plant, rng):
 
 def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None, kicks=None):
     """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
-    from . import loop
-    from .core.registry import plant as registered
+    from .. import loop
+    from ..core.registry import plant as registered
 
     dipc_plant = registered("dipc")
     box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})

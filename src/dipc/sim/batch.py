@@ -17,11 +17,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._physics import D2, L1, M2, G
-from .control import SwingUpConfig
-from .errors import ConfigError, field_error
-from .params import PAPER, PARAM_FIELDS, Params
-from .sim import SimConfig, warn_if_degrees
+from .._physics import D2, L1, M2, G
+from ..control import SwingUpConfig
+from ..errors import ConfigError, field_error
+from ..params import PAPER, PARAM_FIELDS, Params
+from . import SimConfig, warn_if_degrees
 
 _CFG_FIELDS = {f.name for f in dataclasses.fields(SwingUpConfig)}
 _SIM_FIELDS = {f.name for f in dataclasses.fields(SimConfig)} - {"record_every"}
@@ -179,8 +179,8 @@ def _limit_column(name: str, value, n: int) -> list:
 
 def _profile_box(name: str, plant: str):
     """The box a profile names, refused unless it is a box of ``plant``."""
-    from .boxes import load as load_box
-    from .boxes import names as box_names
+    from ..boxes import load as load_box
+    from ..boxes import names as box_names
 
     box = load_box(name, "profile")
     if (box.plant or "dipc") != plant:
