@@ -13,7 +13,7 @@ import numpy as np
 from dipc import _control_core as cc
 from dipc import _physics as ph
 from dipc._jit import njit
-from dipc._physics import FAST
+from dipc._util.scalar import FAST
 
 
 @njit(cache=False, **FAST)

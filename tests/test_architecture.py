@@ -297,7 +297,7 @@ def test_cache_fingerprint_covers_every_module():
 
     pkg = _jit.PACKAGE
     names = {p.relative_to(pkg).as_posix() for p in _jit.kernel_modules(pkg)}
-    assert {"_physics.py", "studies/roa.py", "loop/_template.py", "controllers/lqr.py"} <= names
+    assert {"plants/dipc/_physics.py", "studies/roa.py", "loop/_template.py", "controllers/lqr.py"} <= names
 
 
 def test_loop_refuses_kernels_it_cannot_import():
@@ -309,7 +309,7 @@ def test_loop_refuses_kernels_it_cannot_import():
 
     bad = CompiledController(hold_prepare, hold_reset, local(), np.zeros(1), np.zeros(1))
     with pytest.raises(dipc.ConfigError, match="top level of an importable module"):
-        loop.loop_module("dipc.plants._dipc_kernels", bad)
+        loop.loop_module("dipc.plants.dipc.kernels", bad)
 
 
 # ---- Switch: swing-up controller, then the catch on its cost-to-go --------------------------

@@ -16,7 +16,7 @@ import math
 
 from . import _physics as ph
 from ._jit import njit
-from ._physics import FAST
+from ._util.scalar import FAST
 
 HALF_PI = 0.5 * math.pi
 

@@ -9,7 +9,7 @@ import math
 
 from dipc import _control_core as cc
 from dipc._jit import njit
-from dipc._physics import FAST
+from dipc._util.scalar import FAST
 from dipc.core.layout import Layout
 from dipc.params import PARAM_FIELDS
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from dipc._jit import njit
-from dipc._physics import FAST, wrap_angle
+from dipc._util.scalar import FAST, wrap_angle
 from dipc.controllers.lqr import _law
 
 N_S, N_U = 6, 2

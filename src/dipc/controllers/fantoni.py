@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import njit
-from .._physics import FAST
+from .._util.scalar import FAST
 from ..core.controller import CompiledController
 from ..core.layout import Layout
 from ..core.settings import per_input, setting

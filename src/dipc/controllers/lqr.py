@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg
 
 from .._jit import njit
-from .._physics import FAST, wrap_angle
+from .._util.scalar import FAST, wrap_angle
 from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error

@@ -14,7 +14,7 @@ writes the observation, the reward, the termination flag and whether the state i
 import math
 
 from dipc._jit import njit, prange
-from dipc._physics import FAST, INLINE, sincos, wrap_angle
+from dipc._util.scalar import FAST, INLINE, sincos, wrap_angle
 
 # BINDINGS
 from dipc.plants._dipc_kernels import N_INPUT, N_STATE, rk4_step

@@ -16,7 +16,7 @@ glitch used to leave the observer's estimate at NaN, every later sample a FAULT)
 import math
 
 from dipc._jit import njit
-from dipc._physics import FAST
+from dipc._util.scalar import FAST
 from dipc.loop._estimator import estimate, push_command
 from dipc.rig import RC_DT, RC_PREDICT
 

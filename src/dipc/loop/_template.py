@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from dipc._jit import njit, prange
-from dipc._physics import FAST, wrap_angle
+from dipc._util.scalar import FAST, wrap_angle
 from dipc.loop._estimator import estimate, push_command
 from dipc.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_LAG, RC_ON, RC_QUANT
 

@@ -21,14 +21,14 @@ TOL_POS, TOL_RATE = 0.01, 0.05
 
 
 def _dipc() -> Plant:
-    from ..model import STATE_NAMES, STATE_UNITS, UPRIGHT
-    from ..params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
+    from .dipc.model import STATE_NAMES, STATE_UNITS, UPRIGHT
+    from .dipc.params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 
     state = Space(STATE_NAMES, STATE_UNITS, ("x", "ẋ", "θ1", "θ̇1", "θ2", "θ̇2"),
                   (False, False, True, False, True, False), tuple(float(v) for v in UPRIGHT),
                   (TOL_POS, TOL_RATE) * 3)
     inputs = Space(("u1", "u2"), ("N", "N·m"))
-    return Plant("dipc", "dipc.plants._dipc_kernels", state, inputs, PARAM_FIELDS, PAPER,
+    return Plant("dipc", "dipc.plants.dipc.kernels", state, inputs, PARAM_FIELDS, PAPER,
                  PRESETS, Params, actuated=(0, 2), limits={"rail": 0, "joint1": 2},
                  description="cart (force u1) + link 1 (torque u2) + passive link 2 (Albahkali, eq. (1)-(4))",
                  start=PAPER_START)

@@ -294,12 +294,12 @@ def _module(ch: Chain) -> str:
     shared = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions",
               "state_tuple") if ch.family else ()
     if shared:
-        imports = ("from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction\n"
+        imports = ("from dipc._util.jit import njit\nfrom dipc._util.scalar import FAST, INLINE, friction\n"
                    f"from dipc.plants.generated.{ch.family} import (  # the same arms\n    "
                    + ",\n    ".join(shared) + ",\n)\n\n")
     else:
         imports = ("from math import atan\n\n" if ch.drives else "") + \
-            "from dipc._jit import njit\nfrom dipc._physics import FAST, INLINE, friction, sincos\n\n"
+            "from dipc._util.jit import njit\nfrom dipc._util.scalar import FAST, INLINE, friction, sincos\n\n"
     out.append(imports +
                f"NAME = {_q(ch.name)}\n"
                f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
@@ -365,7 +365,7 @@ def _module(ch: Chain) -> str:
                        [f"    return {items('a', 2 * n)}"], opts="INLINE"))
     out.append(_kernel("_deriv_friction", "p, s, u, f",
                        ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
-                       "(dipc._physics.friction) on the right-hand side.",
+                       "(dipc._util.scalar.friction) on the right-hand side.",
                        deriv_body(True), opts="INLINE"))
 
     # rk4_step (and the same with friction)

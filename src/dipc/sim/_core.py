@@ -12,8 +12,8 @@ import math
 
 from .. import _control_core as cc
 from .. import _physics as ph
-from .._physics import FAST, INLINE
 from .._util.jit import njit
+from .._util.scalar import FAST, INLINE
 from ..core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
 from ..plants import TOL_POS, TOL_RATE  # the success tolerances of the DIPC's state space
 

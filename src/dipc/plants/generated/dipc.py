@@ -5,8 +5,8 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 """
 
 
-from dipc._jit import njit
-from dipc._physics import FAST, INLINE, friction, sincos
+from dipc._util.jit import njit
+from dipc._util.scalar import FAST, INLINE, friction, sincos
 
 NAME = "dipc"
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")
@@ -132,7 +132,7 @@ def friction_tuple(a):
 
 @njit(**INLINE)
 def _deriv_friction(p, s, u, f):
-    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._util.scalar.friction) on the right-hand side."""
     (M00, M01, M02, M11, M12, M22), (H0, H1, H2) = mass_bias(p, s)
     xd = s[1]
     th1d = s[3]

@@ -7,8 +7,8 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 from math import atan
 
-from dipc._jit import njit
-from dipc._physics import FAST, INLINE, friction, sincos
+from dipc._util.jit import njit
+from dipc._util.scalar import FAST, INLINE, friction, sincos
 
 NAME = "double_pendulum"
 PARAM_FIELDS = ("m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "Ir1", "Ir2", "gr1", "gr2", "b1", "b2", "cf1", "cf2", "kf")
@@ -130,7 +130,7 @@ def friction_tuple(a):
 
 @njit(**INLINE)
 def _deriv_friction(p, s, u, f):
-    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._util.scalar.friction) on the right-hand side."""
     (M00, M01, M11), (H0, H1) = mass_bias(p, s)
     th1d = s[1]
     th2d = s[3]

@@ -6,8 +6,8 @@ An actuation variant of double_pendulum: the kernels that do not depend on B are
 """
 
 
-from dipc._jit import njit
-from dipc._physics import FAST, INLINE, friction
+from dipc._util.jit import njit
+from dipc._util.scalar import FAST, INLINE, friction
 from dipc.plants.generated.double_pendulum import (  # the same arms
     energy,
     friction_tuple,
@@ -66,7 +66,7 @@ def deriv(p, s, u):
 
 @njit(**INLINE)
 def _deriv_friction(p, s, u, f):
-    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._util.scalar.friction) on the right-hand side."""
     (M00, M01, M11), (H0, H1) = mass_bias(p, s)
     th1d = s[1]
     th2d = s[3]

@@ -7,8 +7,8 @@ Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + 
 
 from math import atan
 
-from dipc._jit import njit
-from dipc._physics import FAST, INLINE, friction, sincos
+from dipc._util.jit import njit
+from dipc._util.scalar import FAST, INLINE, friction, sincos
 
 NAME = "triple"
 PARAM_FIELDS = ("m0", "m1", "m2", "m3", "l1", "l2", "l3", "d1", "d2", "d3", "I1", "I2", "I3", "g", "b0", "Ir1", "Ir2", "Ir3", "gr1", "gr2", "gr3", "b1", "b2", "b3", "cf1", "cf2", "cf3", "kf")
@@ -206,7 +206,7 @@ def friction_tuple(a):
 
 @njit(**INLINE)
 def _deriv_friction(p, s, u, f):
-    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._physics.friction) on the right-hand side."""
+    """:func:`deriv` with the rig's friction f = (c, b) per coordinate (dipc._util.scalar.friction) on the right-hand side."""
     (M00, M01, M02, M03, M11, M12, M13, M22, M23, M33), (H0, H1, H2, H3) = mass_bias(p, s)
     xd = s[1]
     th1d = s[3]

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core.params import positive_size
-from .errors import DipcWarning, ParameterError, field_error
+from ...core.params import positive_size
+from ...errors import DipcWarning, ParameterError, field_error
 
 #: Order of the fields in :meth:`Params.as_array` (the compiled kernels index this array).
 PARAM_FIELDS = ("m0", "m1", "m2", "l1", "l2", "d1", "d2", "I1", "I2", "g", "b0")

@@ -5,9 +5,9 @@ one closed loop of :mod:`dipc.loop` integrates the DIPC exactly as 0.1 did. Stat
 ``(x, ẋ, θ1, θ̇1, θ2, θ̇2)``, inputs ``(u1, u2)``, parameters in ``dipc.params.PARAM_FIELDS`` order.
 """
 
-from dipc import _physics as ph
-from dipc._jit import njit
-from dipc._physics import INLINE
+from dipc._util.jit import njit
+from dipc._util.scalar import INLINE
+from dipc.plants.dipc import _physics as ph
 
 N_STATE = 6
 N_INPUT = 2

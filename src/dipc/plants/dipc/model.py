@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
+from ...errors import ConfigError, ParameterError, StateError, field_error
 from . import _physics as ph
-from .errors import ConfigError, ParameterError, StateError, field_error
 from .params import Params
 
 #: The target equilibrium (x, ẋ, θ1, θ̇1, θ2, θ̇2) = (0, 0, π/2, 0, 0, 0).

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError, field_error
+from ...errors import ConfigError, field_error
 from .params import Params
 
 #: the extra to install for MuJoCo itself
