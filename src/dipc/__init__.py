@@ -15,14 +15,10 @@ from __future__ import annotations
 from . import (  # noqa: E402
     _moved,  # first: the old import paths of moved modules (dipc/_moved.py)
     control,
-    export,
-    metrics,
-    model,
-    params,
     plants,  # noqa: E402  (the package; calling it lists the plant registry)
 )
 from ._version import __version__  # noqa: E402, F401  (dipc.__version__)
-from .batch import simulate_many  # noqa: E402
+from .analysis import metrics  # noqa: E402
 from .control import (  # noqa: E402
     LQRController,
     SwingUpConfig,
@@ -31,12 +27,14 @@ from .control import (  # noqa: E402
 )
 from .core.registry import controller, controllers, plant  # noqa: E402
 from .errors import ConfigError, DipcError, ParameterError, SimulationError, StateError  # noqa: E402
-from .params import PAPER, PAPER_START, Params  # noqa: E402
-from .realtime import RealtimeController  # noqa: E402
-from .runs import RunSettings, simulate_many_plant, simulate_plant  # noqa: E402
+from .plants.dipc import export, model, params  # noqa: E402
+from .plants.dipc.params import PAPER, PAPER_START, Params  # noqa: E402
 from .scenario import Scenario, default_scenario, load_scenario  # noqa: E402
 from .sim import SimConfig, simulate, simulate_ivp  # noqa: E402
-from .trajectory import Event, Trajectory  # noqa: E402
+from .sim.batch import simulate_many  # noqa: E402
+from .sim.realtime import RealtimeController  # noqa: E402
+from .sim.runs import RunSettings, simulate_many_plant, simulate_plant  # noqa: E402
+from .sim.trajectory import Event, Trajectory  # noqa: E402
 
 __all__ = [
     "PAPER", "PAPER_START", "Params", "SwingUpConfig", "SwingUpController", "LQRController",
