@@ -88,3 +88,23 @@ def test_a_pickle_naming_an_old_module_loads():
                if isinstance(v, type) and v.__module__ == new)
     data = f"c{old}\n{cls.__qualname__}\np0\n.".encode()
     assert pickle.loads(data) is cls
+
+
+def test_every_module_of_the_package_imports():
+    # a relative import written for a module's old place (``from .errors import …`` in a file
+    # that now sits one folder deeper) fails only when that module is imported: import them all
+    # (a missing optional extra is not this test's business)
+    pkg = Path(dipc.__file__).resolve().parent
+    names = sorted(".".join(("dipc", *p.relative_to(pkg).with_suffix("").parts)).removesuffix(".__init__")
+                   for p in pkg.rglob("*.py") if "__pycache__" not in p.parts
+                   and p.name != "__main__.py")   # those run a command when imported
+    broken = []
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if (exc.name or "").startswith("dipc"):
+                broken.append(f"{name}: {exc}")
+        except ImportError as exc:
+            broken.append(f"{name}: {exc}")
+    assert not broken, broken
