@@ -8,7 +8,7 @@ laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in 
 import math
 
 from dipc import _control_core as cc
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST
 from dipc.core.layout import Layout
 from dipc.params import PARAM_FIELDS

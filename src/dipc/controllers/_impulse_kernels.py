@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST, wrap_angle
 from dipc.plants import _dipc_kernels as dipc_k
 from dipc.plants.generated import dipc as dipc_gen

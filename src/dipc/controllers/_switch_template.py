@@ -12,7 +12,7 @@ angle flags, P), then the swing and the catch configurations.
 
 import math
 
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST, wrap_angle
 from dipc.controllers.lqr import prepare as catch_prepare
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST, wrap_angle
 from dipc.controllers.lqr import _law
 

@@ -13,11 +13,11 @@ writes the observation, the reward, the termination flag and whether the state i
 
 import math
 
-from dipc._jit import njit, prange
+from dipc._util.jit import njit, prange
 from dipc._util.scalar import FAST, INLINE, sincos, wrap_angle
 
 # BINDINGS
-from dipc.plants._dipc_kernels import N_INPUT, N_STATE, rk4_step
+from dipc.plants.dipc.kernels import N_INPUT, N_STATE, rk4_step
 @njit(**INLINE)
 def row_state(a, i):
     return (a[i, 0], a[i, 1], a[i, 2], a[i, 3], a[i, 4], a[i, 5],)

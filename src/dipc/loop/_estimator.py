@@ -9,9 +9,9 @@ measured positions and the ring of the last commands, ``D = delay + compute_dela
 Coordinate c is the state pair (2c, 2c + 1): position, velocity (every plant's layout).
 """
 
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import INLINE
-from dipc.rig import RC_DC, RC_DM, RC_DT, RC_EST, RC_HEAD, RC_LP, RC_PREDICT, RC_SUB
+from dipc.sim.rig import RC_DC, RC_DM, RC_DT, RC_EST, RC_HEAD, RC_LP, RC_PREDICT, RC_SUB
 
 EST_EXACT, EST_DIFFERENCE, EST_OBSERVER = 0, 1, 2
 

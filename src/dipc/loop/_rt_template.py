@@ -15,13 +15,13 @@ glitch used to leave the observer's estimate at NaN, every later sample a FAULT)
 
 import math
 
-from dipc._jit import njit
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST
 from dipc.loop._estimator import estimate, push_command
-from dipc.rig import RC_DT, RC_PREDICT
+from dipc.sim.rig import RC_DT, RC_PREDICT
 
 # BINDINGS
-from dipc.plants._dipc_kernels import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, state_tuple
+from dipc.plants.dipc.kernels import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, state_tuple
 from dipc.controllers._albahkali_kernels import prepare as ctrl_prepare
 from dipc.controllers._albahkali_kernels import reset as ctrl_reset
 from dipc.controllers._albahkali_kernels import step as ctrl_step

@@ -28,13 +28,13 @@ import math
 
 import numpy as np
 
-from dipc._jit import njit, prange
+from dipc._util.jit import njit, prange
 from dipc._util.scalar import FAST, wrap_angle
 from dipc.loop._estimator import estimate, push_command
-from dipc.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_LAG, RC_ON, RC_QUANT
+from dipc.sim.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_LAG, RC_ON, RC_QUANT
 
 # BINDINGS
-from dipc.plants._dipc_kernels import N_INPUT, N_STATE, friction_tuple, input_tuple, param_tuple, rk4_step, rk4_step_friction, state_tuple, store_input
+from dipc.plants.dipc.kernels import N_INPUT, N_STATE, friction_tuple, input_tuple, param_tuple, rk4_step, rk4_step_friction, state_tuple, store_input
 from dipc.controllers._albahkali_kernels import prepare as ctrl_prepare
 from dipc.controllers._albahkali_kernels import reset as ctrl_reset
 from dipc.controllers._albahkali_kernels import step as ctrl_step
