@@ -47,7 +47,7 @@ def test_old_names_in_a_fresh_process():
             "import dipc\n"
             f"for name in {tops!r}:\n"
             "    mod = getattr(dipc, name)\n"
-            "    assert mod is sys.modules['dipc.' + name] is importlib.import_module('dipc.' + name), name\n"
+            "    assert importlib.import_module('dipc.' + name) is mod is sys.modules['dipc.' + name], name\n"
             "    assert mod.__name__ != 'dipc.' + name, name\n"
             "print('ok')\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
