@@ -279,6 +279,49 @@ def test_a_log_round_trips_through_csv(rig_log, tmp_path):
         rig_log.to_csv(path)
 
 
+
+def test_the_encoder_log_is_read_by_the_one_log_reader(rig_log, tmp_path):
+    """issue 21: the encoder log is dipc's log of the dipc plant without the rates, read by
+    dipc.logs: gzip-compressed too, the same positions and inputs as dipc.logs.read_log gives,
+    the rates there the central differences of the positions; the fit's one extra demand is
+    the last row's input, which a log may leave empty elsewhere."""
+    import gzip
+
+    from dipc.logs import read_log
+
+    path = rig_log.to_csv(tmp_path / "log.csv")
+    gz = tmp_path / "log.csv.gz"
+    gz.write_bytes(gzip.compress(path.read_bytes()))
+    back = I.read_log(gz)
+    for c in I.LOG_COLUMNS:
+        np.testing.assert_array_equal(getattr(back, c), getattr(rig_log, c))
+    run_log = read_log(path, dipc.plant("dipc"))
+    np.testing.assert_array_equal(run_log.states[:, [0, 2, 4]],
+                                  np.column_stack([rig_log.x, rig_log.th1, rig_log.th2]))
+    np.testing.assert_array_equal(run_log.inputs, np.column_stack([rig_log.u1, rig_log.u2]))
+    np.testing.assert_allclose(run_log.states[1:-1, 1],
+                               (rig_log.x[2:] - rig_log.x[:-2]) / (rig_log.t[2:] - rig_log.t[:-2]),
+                               rtol=1e-9, atol=1e-9)
+    lines = path.read_text().splitlines()
+    last = lines[-1].split(",")
+    cut = tmp_path / "cut.csv"
+    cut.write_text("\n".join(lines[:-1] + [",".join(last[:4] + ["", ""])]) + "\n")
+    assert np.isnan(read_log(cut, dipc.plant("dipc")).inputs[-1]).all()
+    with pytest.raises(I.IdentificationError, match=rf"line {len(lines)}: u1 = '': must be a "
+                                                    r"finite number \[N\]"):
+        I.read_log(cut)
+
+
+def test_a_bad_line_after_blank_lines_is_named_by_its_line_in_the_file(tmp_path):
+    """The error line counts the blank lines the reader skips (dipc.logs numbered the rows)."""
+    from dipc.logs import read_log
+
+    path = tmp_path / "blank.csv"
+    path.write_text("t,x,th1,th2,u1,u2\n0,0,0,0,0,0\n\n\n0.001,0,0,0,0,0\n0.001,0,0,0,0,0\n")
+    for read in (I.read_log, lambda p: read_log(p, dipc.plant("dipc"))):
+        with pytest.raises(dipc.DipcError, match=r"blank.csv line 6: t = 0.001: must be greater"):
+            read(path)
+
 @pytest.mark.parametrize("text, needles", [
     ("t,x,th1,u1,u2\n0,0,0,0,0\n", ["column 'th2' missing", "t,x,th1,th2,u1,u2"]),
     ("t,x,th1,th2,u1,u2\n0,0,0,0,0,0\n0.001,0,0,0,abc,0\n",

@@ -42,9 +42,10 @@ The log (CSV, one header line, then one row per sample, SI units)::
 −π/2); ``th2`` link 2 relative to link 1 [rad] (0 in line); ``u1`` cart force [N] and ``u2``
 joint-1 torque [N·m], each the input *applied from this row's t until the next row's* (a
 digital controller's zero-order hold: the fit uses the mid-sample value (u[k−1] + u[k])/2).
-Angles may wrap (they are unwrapped). Other columns are ignored. A missing column, a value that
-is not a finite number or a t that does not increase is refused with one line naming the
-column and the line.
+Angles may wrap (they are unwrapped). Other columns are ignored. This is dipc's log format
+(:mod:`dipc.logs`, which reads it) for the ``dipc`` plant without the rates (gzip allowed), but
+for the last row's inputs, which must be given. A missing column, a value that is not a finite
+number or a t that does not increase is refused with one line naming the column and the line.
 
 How :func:`identify` fits (docs/decisions.md, "Parameter identification"):
 
@@ -85,13 +86,13 @@ counts per revolution, 1e-5 m on the cart).
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ._values import _toml_value
 from .errors import ConfigError, DipcError, field_error
 from .params import PAPER, PARAM_FIELDS, Params
 
@@ -232,59 +233,20 @@ class Log:
 
 
 def read_log(path) -> Log:
-    """Read an encoder log (module docstring: the format); one-line errors name the column and
-    the line of the first problem."""
-    path = Path(path)
-    name = str(path)
+    """Read an encoder log (module docstring: the format; gzip allowed) with
+    :func:`dipc.logs.read_log`, the one log reader: it is dipc's log of the ``dipc`` plant
+    without the rates, every input finite (the fit uses the last row's too); one-line errors
+    name the column and the line of the first problem."""
+    from . import logs
+    from .core.registry import plant
+
     try:
-        fh = open(path, encoding="utf-8-sig", newline="")
-    except IsADirectoryError:
-        raise IdentificationError(f"LOG = {name!r}: must be a CSV file, not a folder") from None
-    with fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise IdentificationError(f"{name}: empty: must start with the header line "
-                                      f"{','.join(LOG_COLUMNS)}") from None
-        except (UnicodeDecodeError, csv.Error) as exc:
-            raise IdentificationError(f"{name}: not a text CSV file ({exc})") from None
-        missing = [c for c in LOG_COLUMNS if c not in header]
-        if missing:
-            raise IdentificationError(
-                f"{name}: column {missing[0]!r} missing: the header (line 1) must name "
-                f"{','.join(LOG_COLUMNS)} (it has {','.join(header) or 'nothing'})")
-        index = [header.index(c) for c in LOG_COLUMNS]
-        rows = []
-        try:
-            for line, row in enumerate(reader, start=2):
-                if not row or all(not v.strip() for v in row):
-                    continue
-                if len(row) != len(header):
-                    raise IdentificationError(f"{name} line {line}: {len(row)} values: must have "
-                                              f"{len(header)}, one per column of the header")
-                values = []
-                for c, i in zip(LOG_COLUMNS, index, strict=True):
-                    raw = row[i].strip()
-                    try:
-                        v = float(raw)
-                    except ValueError:
-                        v = math.nan
-                    if not math.isfinite(v):
-                        raise field_error(IdentificationError, f"{name} line {line}: {c}", raw,
-                                          f"a finite number [{LOG_UNITS[c]}]")
-                    values.append(v)
-                if rows and not values[0] > rows[-1][0]:
-                    raise field_error(IdentificationError, f"{name} line {line}: t", values[0],
-                                      f"greater than the previous line's t = {rows[-1][0]!r} "
-                                      f"(t must increase)")
-                rows.append(values)
-        except (UnicodeDecodeError, csv.Error) as exc:
-            raise IdentificationError(f"{name}: not a text CSV file ({exc})") from None
-    if not rows:
-        raise IdentificationError(f"{name}: no data: must have rows after the header line")
-    a = np.array(rows, dtype=np.float64)
-    return Log(*(a[:, k] for k in range(6)), source=name)
+        log = logs.read_log(path, plant("dipc"), held_last=True)
+    except ConfigError as exc:
+        raise IdentificationError(str(exc)) from None
+    s, u = log.states, log.inputs
+    return Log(log.t, s[:, 0].copy(), s[:, 2].copy(), s[:, 4].copy(), u[:, 0].copy(),
+               u[:, 1].copy(), source=log.source)
 
 
 def _check_log(log: Log) -> float:
@@ -427,13 +389,13 @@ class Identification:
         out = [f"# Identified by dipc identify from {self.source}: base parameters fitted, "
                f"{', '.join(KEPT)} kept from the prior.", ""]
         out += [f"{k} = {_toml_float(getattr(p, k))}" for k in PARAM_FIELDS]
-        out += ["", "[source]", f"log = {_toml_str(self.source)}",
-                f"kept_from_prior = [{', '.join(_toml_str(k) for k in KEPT)}]",
+        out += ["", "[source]", f"log = {_toml_value(self.source)}",
+                f"kept_from_prior = [{', '.join(_toml_value(k) for k in KEPT)}]",
                 f"cutoff_hz = {_toml_float(self.cutoff)}",
                 f"fit_cutoff_hz = {_toml_float(self.fit_cutoff)}",
                 f"residual = {_toml_float(self.residual)}",
                 f"samples = {self.samples}",
-                "notes = " + _toml_str(
+                "notes = " + _toml_value(
                     "fc0 and joint friction (if fitted) are not Params fields: the simulator "
                     "does not model them"),
                 "", "[source.estimate]"]
@@ -445,17 +407,8 @@ class Identification:
         return "\n".join(out) + "\n"
 
 
-def _toml_float(v: float) -> str:
-    v = float(v)
-    if math.isnan(v):
-        return "nan"
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    return repr(v)
-
-
-def _toml_str(s: str) -> str:
-    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
+def _toml_float(v) -> str:
+    return _toml_value(float(v))
 
 
 def _lowpass(cutoff: float, rate: float):
@@ -602,15 +555,35 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     beta, _ = _weighted_lstsq(Y, tau, w)
     w = 1.0 / np.maximum(np.sqrt(np.mean((tau - Y @ beta) ** 2, axis=0)), floor)
     beta, (D, Hn_inv, null, lam) = _weighted_lstsq(Y, tau, w)
-    res = tau - Y @ beta
-    se = _hac_stderr(Y, res, w, floor, D, Hn_inv, lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
-    se[null] = math.inf
+    se = _hac_stderr(Y, tau - Y @ beta, w, floor, D, Hn_inv,
+                     lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
+    beta, se, bias = _simex(pipe, q, tau, w, beta, se, null)
 
-    # SIMEX (simulation–extrapolation) for the quantization noise in the regressor: the
-    # smoothed positions rounded again to the log's own resolution at random offsets (seeded),
-    # refitted with the same weights; the mean shift estimates the bias of the fit (errors in
-    # variables: it grows with the noise's variance, which one more layer doubles), and is
-    # subtracted (linear extrapolation to no noise)
+    res = tau - Y @ beta
+    res_rms = np.sqrt(np.mean(res ** 2, axis=0))
+    residual = float(np.linalg.norm(res * w) / max(np.linalg.norm((Y @ beta) * w), 1e-300))
+    rel = _rel_uncertainty(names, Y, beta, se, bias, size_rows)
+    condition = float(math.sqrt(lam[-1] / lam[0])) if lam[0] > 1e-12 * lam[-1] else math.inf
+    poor = [k for k in range(p) if not rel[k] <= max_rel_se]
+    if poor:
+        raise _too_poor(log, names, poor, rel, max_rel_se, _unit_hint(log, Y @ prior_beta, tau))
+
+    def named(a):
+        return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
+
+    return Identification(
+        names=names, estimate=named(beta), stderr=named(se), quantization_bias=named(bias),
+        prior_params=prior, residual=residual, residual_rms=tuple(res_rms.tolist()),
+        rel_uncertainty=named(rel), condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
+        rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
+
+
+def _simex(pipe: _Pipeline, q, tau, w, beta, se, null):
+    """(estimate, standard errors, bias) corrected by SIMEX (simulation–extrapolation) for
+    the quantization noise in the regressor: the smoothed positions rounded again to the log's
+    own resolution at random offsets (seeded), refitted with the same weights; the mean shift
+    estimates the bias of the fit (errors in variables: it grows with the noise's variance,
+    which one more layer doubles), and is subtracted (linear extrapolation to no noise)."""
     quanta = _quanta(q)
     qf = _filtfilt(pipe.position_filter, q)
     rng = np.random.default_rng(SIMEX_SEED)
@@ -623,17 +596,15 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     shifts = np.array(shifts)
     bias = shifts.mean(axis=0)
     bias[null] = 0.0
-    beta = beta - bias
     se = np.hypot(se, shifts.std(axis=0, ddof=1) / math.sqrt(SIMEX_DRAWS))
     se[null] = math.inf
+    return beta - bias, se, bias
 
-    res = tau - Y @ beta
-    res_rms = np.sqrt(np.mean(res ** 2, axis=0))
-    pred = Y @ beta
-    residual = float(np.linalg.norm(res * w) / max(np.linalg.norm(pred * w), 1e-300))
-    # the size each uncertainty is judged against: a mechanical parameter's own estimate (one
-    # that is ≤ 0 is not determined), a friction term's the value that alone would explain its
-    # equation's rms force
+
+def _rel_uncertainty(names, Y, beta, se, bias, size_rows) -> np.ndarray:
+    """Each parameter's uncertainty over its size: a mechanical parameter's size its own
+    estimate (one that is ≤ 0 is not determined), a friction term's the value that alone would
+    explain its equation's rms force."""
     scale = np.where(beta > 0, beta, 0.0)
     for k, nm in enumerate(names):
         if nm not in BASE_NAMES[:5]:
@@ -645,27 +616,19 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         # the linear extrapolation's own error, for a bias that grows like an attenuation
         # 1/(1 + c·noise variance): about 2·bias²/size
         extrapolation = 2.0 * bias ** 2 / safe_scale
-        rel = np.where(scale > 0, np.hypot(se, extrapolation) / safe_scale, math.inf)
-    condition = float(math.sqrt(lam[-1] / lam[0])) if lam[0] > 1e-12 * lam[-1] else math.inf
-    poor = [k for k in range(p) if not rel[k] <= max_rel_se]
-    if poor:
-        parts = ", ".join(f"{names[k]} ({_pct(rel[k])})" for k in poor)
-        what = sorted({_MOVES[names[k]] for k in poor}, key=["the cart", "link 1", "link 2"].index)
-        what = ", ".join(what[:-1]) + " and " + what[-1] if len(what) > 1 else what[0]
-        raise IdentificationError(
-            f"{log.source}: too poor to identify: not excited: {parts} (uncertainty over the "
-            f"parameter's size; at most {max_rel_se:.0%}): {_unit_hint(log, Y @ prior_beta, tau)}"
-            f"move {what} more, or log longer ('dipc excite' simulates an input that excites "
-            "all)")
+        return np.where(scale > 0, np.hypot(se, extrapolation) / safe_scale, math.inf)
 
-    def named(a):
-        return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
 
-    return Identification(
-        names=names, estimate=named(beta), stderr=named(se), quantization_bias=named(bias),
-        prior_params=prior, residual=residual, residual_rms=tuple(res_rms.tolist()),
-        rel_uncertainty=named(rel), condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
-        rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
+def _too_poor(log: Log, names, poor, rel, max_rel_se: float, hint: str) -> IdentificationError:
+    """The refusal of a log that does not determine the parameters ``poor`` (indices)."""
+    parts = ", ".join(f"{names[k]} ({_pct(rel[k])})" for k in poor)
+    what = sorted({_MOVES[names[k]] for k in poor}, key=["the cart", "link 1", "link 2"].index)
+    what = ", ".join(what[:-1]) + " and " + what[-1] if len(what) > 1 else what[0]
+    return IdentificationError(
+        f"{log.source}: too poor to identify: not excited: {parts} (uncertainty over the "
+        f"parameter's size; at most {max_rel_se:.0%}): {hint}"
+        f"move {what} more, or log longer ('dipc excite' simulates an input that excites "
+        "all)")
 
 
 def _unit_hint(log: Log, prior_tau: np.ndarray, tau: np.ndarray) -> str:
@@ -930,7 +893,7 @@ class ChainIdentification:
                f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
                f"band; lengths, g, gear ratios, kf and link masses kept from the prior.", ""]
         out += [f"{k} = {_toml_float(p[k])}" for k in shipped(self.plant).param_fields]
-        out += ["", "[source]", "logs = [" + ", ".join(_toml_str(s) for s in self.sources) + "]",
+        out += ["", "[source]", "logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
                 f"fit_band_hz = {_toml_float(self.fit_band)}",
                 f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}",
                 "", "[source.estimate]"]
@@ -1017,21 +980,7 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     else:
         cands = [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)]
     folds = _folds(motions)
-    cv, fold_fits = {}, {}
-    need = 10 * len(bp.names)
-    for f in cands:
-        scores, fits = [], []
-        for train, test in folds:
-            parts, held = [m.band(f) for m in train], test[0].band(eval_band)
-            if sum(len(Y) for Y, _ in parts) < need or len(held[0]) < need:
-                scores = []   # the band's filter edges leave too little of a log
-                break
-            beta, w, *_ = _fit_parts(parts, size_rows)
-            vaf, rms = _prediction(*held, beta)
-            scores += [1.0 - v for v in vaf if math.isfinite(v)]
-            fits.append((beta, vaf, rms))
-        cv[f] = float(np.mean(scores)) if scores else math.inf
-        fold_fits[f] = fits
+    cv, fold_fits = _cross_validate(folds, cands, size_rows, eval_band, 10 * len(bp.names))
     best = min(cv, key=cv.get)
     if not math.isfinite(cv[best]):
         raise IdentificationError(
@@ -1039,11 +988,7 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
             f"a band of {', '.join(f'{f:g}' for f in cands)} Hz (4/band s are dropped at each "
             f"end of each log, or of each half of a single log): give longer logs or more")
     cv = {f: v for f, v in cv.items() if math.isfinite(v)}
-    heldout = []
-    for (_, test), (_beta, vaf, rms) in zip(folds, fold_fits[best], strict=True):
-        pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
-        heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
-                        "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
+    heldout = _heldout(folds, fold_fits[best], eval_band, prior_beta)
     beta, w, Y, tau, (D, Hn_inv, null, _lam) = _fit_parts([m.band(best) for m in motions],
                                                           size_rows)
     se = _hac_stderr(Y, tau - Y @ beta, w, 1e-3 * size_rows, D, Hn_inv,
@@ -1061,6 +1006,36 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
         cutoff=float(cutoff), cv=cv, heldout=tuple(heldout),
         sources=tuple(m.source for m in motions), samples=int(len(Y)),
         torque_peak=tuple(math.ceil(10.0 * v) / 10.0 for v in peak), units=bp.units)
+
+
+def _cross_validate(folds, cands, size_rows, eval_band: float, need: int):
+    """({band: mean unexplained share of the held-out logs' torque variance (inf: a band
+    whose filter edges leave too little of a log)}, {band: each fold's (beta, vaf, rms)})."""
+    cv, fold_fits = {}, {}
+    for f in cands:
+        scores, fits = [], []
+        for train, test in folds:
+            parts, held = [m.band(f) for m in train], test[0].band(eval_band)
+            if sum(len(Y) for Y, _ in parts) < need or len(held[0]) < need:
+                scores = []   # the band's filter edges leave too little of a log
+                break
+            beta, w, *_ = _fit_parts(parts, size_rows)
+            vaf, rms = _prediction(*held, beta)
+            scores += [1.0 - v for v in vaf if math.isfinite(v)]
+            fits.append((beta, vaf, rms))
+        cv[f] = float(np.mean(scores)) if scores else math.inf
+        fold_fits[f] = fits
+    return cv, fold_fits
+
+
+def _heldout(folds, fits, eval_band: float, prior_beta) -> list[dict]:
+    """Each held-out log's prediction by the fit without it, beside the prior's."""
+    heldout = []
+    for (_, test), (_beta, vaf, rms) in zip(folds, fits, strict=True):
+        pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
+        heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
+                        "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
+    return heldout
 
 
 # ---------------------------------------------------------------------------- excitation

@@ -13,6 +13,10 @@ one header line and one row per sample, SI units, in the plant's own names and c
   next row's** (zero-order hold; the last row's input is never applied and may be empty or NaN);
 * other columns are ignored (the ``mode`` of a run's record).
 
+The DIPC's encoder log that ``dipc identify`` fits (``t,x,th1,th2,u1,u2``, :mod:`dipc.identify`)
+is such a log of the ``dipc`` plant without the rates, read with ``held_last`` (the fit uses
+the last row's inputs too).
+
 What ``dipc simulate --out DIR`` writes, ``trajectory.csv`` and ``trajectory.npz``, is such a
 log. **DFKI's** ``trajectory.csv`` (columns ``time, pos_meas1, pos_meas2, vel_meas1, vel_meas2,
 …, tau_con1, tau_con2, …, tau_meas1, tau_meas2``, gzip allowed) reads as the double_pendulum's
@@ -31,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._values import _toml_value
 from .errors import ConfigError, field_error
 
 #: the columns a DFKI trajectory.csv must have
@@ -73,27 +78,54 @@ def _open_text(path: Path):
         raise ConfigError(f"LOG = {str(path)!r}: must be a readable CSV file ({exc})") from None
 
 
-def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """(header, rows as floats; NaN for an empty or non-numeric cell)."""
+@dataclass(frozen=True)
+class _Rows:
+    """A log's rows as read: ``values`` (n, columns) floats (NaN for an empty or non-numeric
+    cell), each row's ``lines`` in the file, and the ``raw`` text of the rows with a cell that
+    is not a finite number (by row index), for the error line."""
+
+    path: Path
+    header: list
+    values: np.ndarray
+    lines: np.ndarray
+    raw: dict = field(default_factory=dict)
+
+    def col(self, name: str) -> np.ndarray:
+        return self.values[:, self.header.index(name)]
+
+    def shown(self, i: int, name: str, value: float):
+        """A cell for an error line: its text as written, else ``value``."""
+        row = self.raw.get(i)
+        return row[self.header.index(name)].strip() if row and name in self.header else value
+
+
+def _read_csv(path: Path, header_hint: str = "") -> _Rows:
+    """The CSV's rows (:class:`_Rows`); ``header_hint`` the columns the empty file's error
+    names."""
     with _open_text(path) as fh:
         try:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
-            rows = []
+            rows, lines, raw = [], [], {}
             for line, row in enumerate(reader, start=2):
                 if not row or all(not v.strip() for v in row):
                     continue
                 if len(row) != len(header):
                     raise ConfigError(f"{path} line {line}: {len(row)} values: must have "
                                       f"{len(header)}, one per column of the header")
-                rows.append([_number(v) for v in row])
+                values = [_number(v) for v in row]
+                if not all(math.isfinite(v) for v in values):
+                    raw[len(rows)] = row
+                rows.append(values)
+                lines.append(line)
         except (UnicodeDecodeError, csv.Error, EOFError, OSError, gzip.BadGzipFile) as exc:
             raise ConfigError(f"{path}: not a (gzip) text CSV file ({exc})") from None
     if not header:
-        raise ConfigError(f"{path}: empty: must start with a header line")
+        raise ConfigError(f"{path}: empty: must start with a header line"
+                          + (f" naming {header_hint}" if header_hint else ""))
     if not rows:
         raise ConfigError(f"{path}: no data: must have rows after the header line")
-    return header, np.array(rows, dtype=np.float64)
+    return _Rows(path, header, np.array(rows, dtype=np.float64), np.array(lines), raw)
 
 
 def _number(text: str) -> float:
@@ -103,79 +135,90 @@ def _number(text: str) -> float:
         return math.nan
 
 
-def _checked(path, names, t, states, inputs, first_line: int = 2) -> None:
-    """t increasing; every state finite; every input finite but the last row's."""
+def _checked(rows: _Rows, names, t, states, inputs, units=None, held_last=False) -> None:
+    """t increasing; every state finite; every input finite but the last row's (with
+    ``held_last`` that one too); ``names`` (state columns, input columns) and ``units`` (their
+    units, or None) for the error line."""
+    where = f"{rows.path} line "
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise field_error(ConfigError, f"{path} line {bad[0] + first_line}: t", t[bad[0]],
-                          "a finite number [s]")
+        k = bad[0]
+        raise field_error(ConfigError, f"{where}{rows.lines[k]}: t",
+                          rows.shown(k, "t", t[k]), "a finite number [s]")
     step = np.diff(t)
     if np.any(step <= 0):
         k = int(np.flatnonzero(step <= 0)[0]) + 1
-        raise field_error(ConfigError, f"{path} line {k + first_line}: t", float(t[k]),
+        raise field_error(ConfigError, f"{where}{rows.lines[k]}: t", float(t[k]),
                           f"greater than the previous line's t = {float(t[k - 1])!r}")
-    for block, cols in ((states, names[0]), (inputs[:-1], names[1])):
+    units = units or ((), ())
+    for block, cols, unit in ((states, names[0], units[0]),
+                              (inputs if held_last else inputs[:-1], names[1], units[1])):
         bad = np.argwhere(~np.isfinite(block))
         if bad.size:
             i, j = bad[0]
-            raise field_error(ConfigError, f"{path} line {i + first_line}: {cols[j]}",
-                              float(block[i, j]), "a finite number")
+            raise field_error(ConfigError, f"{where}{rows.lines[i]}: {cols[j]}",
+                              rows.shown(i, cols[j], float(block[i, j])),
+                              "a finite number" + (f" [{unit[j]}]" if unit else ""))
     if len(t) < 2:
-        raise field_error(ConfigError, f"{path}: samples", len(t), "at least 2")
+        raise field_error(ConfigError, f"{rows.path}: samples", len(t), "at least 2")
 
 
 def read_dfki(path, torque: str = "commanded") -> RunLog:
     """DFKI's ``trajectory.csv`` (gzip allowed) as the double_pendulum's log (module
     docstring); ``torque`` "commanded" (``tau_con``) or "measured" (``tau_meas``)."""
     path = Path(path)
-    return _dfki_log(path, *_read_csv(path), torque)
+    return _dfki_log(_read_csv(path, ",".join(DFKI_COLUMNS)), torque)
 
 
-def _dfki_log(path: Path, header: list, a: np.ndarray, torque: str) -> RunLog:
+def _dfki_log(rows: _Rows, torque: str) -> RunLog:
     if torque not in TORQUES:
         raise field_error(ConfigError, "torque", torque, "one of " + ", ".join(TORQUES))
-    missing = [c for c in DFKI_COLUMNS if c not in header]
+    missing = [c for c in DFKI_COLUMNS if c not in rows.header]
     if missing:
-        raise ConfigError(f"{path}: column {missing[0]!r} missing: a DFKI trajectory.csv has "
-                          f"{', '.join(DFKI_COLUMNS)}")
-    col = {c: a[:, header.index(c)] for c in DFKI_COLUMNS}
+        raise ConfigError(f"{rows.path}: column {missing[0]!r} missing: a DFKI trajectory.csv "
+                          f"has {', '.join(DFKI_COLUMNS)}")
+    col = {c: rows.col(c) for c in DFKI_COLUMNS}
     states = np.column_stack([col["pos_meas1"] - 0.5 * math.pi, col["vel_meas1"],
                               col["pos_meas2"], col["vel_meas2"]])
     key, other = TORQUES[torque], TORQUES["measured" if torque == "commanded" else "commanded"]
     inputs = np.column_stack([col[f"{key}1"], col[f"{key}2"]])
-    _checked(path, (("pos_meas1", "vel_meas1", "pos_meas2", "vel_meas2"),
+    _checked(rows, (("pos_meas1", "vel_meas1", "pos_meas2", "vel_meas2"),
                     (f"{key}1", f"{key}2")), col["time"], states, inputs)
     extra = {f"{other}{i}": col[f"{other}{i}"] for i in (1, 2)}
-    return RunLog(col["time"].copy(), states, inputs, "double_pendulum", str(path), extra)
+    return RunLog(col["time"].copy(), states, inputs, "double_pendulum", str(rows.path), extra)
 
 
-def read_log(path, plant, torque: str = "commanded") -> RunLog:
+def read_log(path, plant, torque: str = "commanded", *, held_last: bool = False) -> RunLog:
     """A log of ``plant`` (a :class:`dipc.core.plant.Plant`): dipc's CSV format (module
     docstring), a run's ``trajectory.npz``, or DFKI's ``trajectory.csv`` (recognized by its
     ``pos_meas1`` column; for the two-link arm and its variants, ``torque`` as in
-    :func:`read_dfki`)."""
+    :func:`read_dfki`). With ``held_last`` the last row's input must be a finite number too
+    (a fit that uses it: the DIPC's encoder log ``t,x,th1,th2,u1,u2`` of :mod:`dipc.identify`
+    is dipc's log of the ``dipc`` plant without the rates)."""
     path = Path(path)
-    if path.suffix == ".npz":
-        return _from_trajectory(path, plant)
-    header, a = _read_csv(path)
-    if "pos_meas1" in header:
-        return _to_variant(_dfki_log(path, header, a, torque), plant)
     names, inputs = plant.state.names, plant.inputs.names
+    if path.suffix == ".npz":
+        return _from_trajectory(path, plant, held_last)
     need = ["t"] + [n for n in names if not n.endswith("d")] + list(inputs)
-    missing = [c for c in need if c not in header]
+    rows = _read_csv(path, ",".join(need))
+    if "pos_meas1" in rows.header:
+        return _to_variant(_dfki_log(rows, torque), plant)
+    missing = [c for c in need if c not in rows.header]
     if missing:
-        raise ConfigError(f"{path}: column {missing[0]!r} missing: a log of {plant.name} has "
-                          f"t, {', '.join(names)} (rates optional) and {', '.join(inputs)}")
-    t = a[:, header.index("t")]
+        raise ConfigError(
+            f"{path}: column {missing[0]!r} missing: a log of {plant.name} has "
+            f"{','.join(need)} (and optionally the rates "
+            f"{','.join(n for n in names if n not in need)}; line 1 has "
+            f"{','.join(rows.header) or 'nothing'})")
+    t = rows.col("t")
+    logged = [j for j, n in enumerate(names) if n in rows.header]
     states = np.empty((len(t), len(names)))
-    for j, n in enumerate(names):
-        if n in header:
-            states[:, j] = a[:, header.index(n)]
-    u = np.column_stack([a[:, header.index(c)] for c in inputs])
-    pos = [j for j, n in enumerate(names) if n not in header]
-    _checked(path, ([n for n in names if n in header], inputs), t,
-             states[:, [j for j in range(len(names)) if j not in pos]], u)
-    for j in pos:   # a rate not logged: central differences of its coordinate
+    states[:, logged] = np.column_stack([rows.col(names[j]) for j in logged])
+    u = np.column_stack([rows.col(c) for c in inputs])
+    units = ([plant.state.units[j] for j in logged], plant.inputs.units)
+    _checked(rows, ([names[j] for j in logged], inputs), t, states[:, logged], u, units,
+             held_last)
+    for j in set(range(len(names))) - set(logged):   # a rate not logged: central differences
         states[:, j] = np.gradient(states[:, j - 1], t)
     return RunLog(t, states, u, plant.name, str(path))
 
@@ -192,13 +235,15 @@ def _to_variant(log: RunLog, plant) -> RunLog:
     return RunLog(log.t, log.states, log.inputs[:, cols], plant.name, log.source, log.extra)
 
 
-def _from_trajectory(path: Path, plant) -> RunLog:
+def _from_trajectory(path: Path, plant, held_last: bool) -> RunLog:
     from .trajectory import Trajectory
 
     tr = Trajectory.load(path)
     if tr.plant != plant.name:
         raise field_error(ConfigError, "plant", plant.name, f"the record's ({tr.plant!r})")
-    _checked(path, (tr.state_names, tr.input_names), tr.t, tr.states, tr.inputs, first_line=0)
+    rows = _Rows(path, [], np.empty((0, 0)), np.arange(len(tr.t)))
+    _checked(rows, (tr.state_names, tr.input_names), tr.t, tr.states, tr.inputs,
+             held_last=held_last)
     return RunLog(tr.t, tr.states, tr.inputs, plant.name, str(path))
 
 
@@ -349,16 +394,12 @@ def profile_toml(prof: RigProfile, plant, source: str, command: str) -> str:
     desc = f"{Path(source).name} measured: {plant.name} at {rate:g} Hz, " + ", ".join(
         f"{k} = {v if not isinstance(v, list) else [float(f'{c:.7g}') for c in v]}"
         for k, v in table.items())
-    lines += [f"description = {_toml_str(desc)}"]
+    lines += [f"description = {_toml_value(desc)}"]
     if plant.name != "dipc":
-        lines.append(f"plant = {_toml_str(plant.name)}")
+        lines.append(f"plant = {_toml_value(plant.name)}")
     lines += ["", "[sim]", f"control_rate = {rate!r}", "", "[rig]"]
     for k, v in table.items():
-        val = _toml_str(v) if isinstance(v, str) else (
+        val = _toml_value(v) if isinstance(v, str) else (
             "[" + ", ".join(repr(float(f"{c:.7g}")) for c in v) + "]" if isinstance(v, list) else repr(v))
         lines.append(f"{k} = {val}")
     return "\n".join(lines) + "\n"
-
-
-def _toml_str(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
