@@ -52,12 +52,12 @@ import numpy as np
 
 from .._jit import njit
 from .._physics import B0, FAST, actuated_inputs_trig, sincos, trig
-from ..core.controller import CompiledController
 from ..core.layout import Layout
 from ..core.settings import setting
 from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset
 
 #: the gains, in their order in the configuration
 GAINS = ("ke", "a_max", "kp_x", "kd_x", "kp_th1", "kd_th1")
@@ -66,11 +66,7 @@ LAYOUT = Layout(("params", len(PARAM_FIELDS)), ("gains", len(GAINS)), ("e_up", 1
 _P0, _P1 = LAYOUT.span("params")
 _G0, _G1 = LAYOUT.span("gains")
 _E0 = LAYOUT.offset("e_up")
-#: the memory: the mode code (0 = pump) and the last ½·Ẽ2²
-MEMORY = Layout(("mode", 1), ("lyapunov", 1))
-M_MODE = MEMORY.offset("mode")
-M_LYAP = MEMORY.offset("lyapunov")
-PUMP = 0
+#: the memory (:mod:`._pump`'s): the mode code (0 = pump) and the last ½·Ẽ2²
 HALF_PI = 0.5 * math.pi
 
 
@@ -78,12 +74,6 @@ HALF_PI = 0.5 * math.pi
 def prepare(c):
     """(params, gains, E_up) views of the packed configuration."""
     return c[_P0:_P1], c[_G0:_G1], c[_E0:_E0 + 1]
-
-
-@njit(**FAST)
-def reset(mem, p, g, e_up):
-    mem[M_MODE] = PUMP
-    mem[M_LYAP] = math.nan
 
 
 @njit(**FAST)
@@ -160,47 +150,26 @@ class EnergySettings:
                               f"a finite number > catch_level = {self.catch_level}")
 
 
-class EnergySwing:
+class EnergySwing(CompiledPump):
     """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch.
 
-    ``gains`` the (ke, a_max, kp_x, kd_x, kp_th1, kd_th1); ``e_up`` E_up [J].
+    ``gains`` the (ke, a_max, kp_x, kd_x, kp_th1, kd_th1); ``e_up`` E_up [J]; ``law(measured)``
+    the (u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the docstring names).
     """
 
-    mode_names = ("pump",)
     mode_code = PUMP
+    kernels = PumpKernels(prepare, reset, step, law, MEMORY.size, M_MODE, M_LYAP, GAINS)
+    settings_type, energy_name = "energy_pump", "e_up"
 
     def __init__(self, plant, params=None, settings: EnergySettings | None = None):
         s = EnergySettings() if settings is None else settings
         self.plant = plant
         self.params = plant.params if params is None else params
         p = np.asarray(self.params.as_array(), dtype=float)
-        self.e_up = float(sum(plant.energy(plant.state.target, self.params)))
+        e_up = float(sum(plant.energy(plant.state.target, self.params)))
         self.settings_ = s
-        self.gains = tuple(float(getattr(s, k)) for k in GAINS)
-        self.config = np.concatenate([p, self.gains, [self.e_up]])
-        self.memory = np.zeros(MEMORY.size)
-        self._ctx = prepare(self.config)
-        self.reset()
-
-    def reset(self) -> None:
-        reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        y = tuple(float(v) for v in measured)
-        return step(float(t), y, self.memory, *self._ctx)
-
-    def law(self, measured):
-        """(u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the docstring names)."""
-        return law(*self._ctx, tuple(float(v) for v in measured))
-
-    def settings(self) -> dict:
-        return {"type": "energy_pump", **dict(zip(GAINS, self.gains, strict=True)),
-                "e_up": self.e_up}
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(prepare, reset, step, self.config, self.memory,
-                                  mode_slot=M_MODE, catch_mode=-1,
-                                  metrics={"lyapunov_end": M_LYAP})
+        gains = tuple(float(getattr(s, k)) for k in GAINS)
+        self._build(np.concatenate([p, gains, [e_up]]), gains, e_up)
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):

@@ -33,18 +33,13 @@ import numpy as np
 
 from .._jit import njit
 from .._physics import FAST
-from ..core.controller import CompiledController
-from ..core.layout import Layout
 from ..core.settings import per_input, setting
 from ..errors import ConfigError, field_error
 from ..plants.generated import pendubot as kern
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset
 
 #: the gains, in their order in the configuration
 GAINS = ("k_e", "k_d", "k_p", "k_v")
-MEMORY = Layout(("mode", 1), ("lyapunov", 1))
-M_MODE = MEMORY.offset("mode")
-M_LYAP = MEMORY.offset("lyapunov")
-PUMP = 0
 HALF_PI = 0.5 * math.pi
 
 
@@ -53,12 +48,6 @@ def prepare(c):
     """(params, gains, E_top) views of the packed configuration [params, gains, E_top]."""
     n = c.shape[0] - len(GAINS) - 1
     return c[:n], c[n:n + len(GAINS)], c[n + len(GAINS):]
-
-
-@njit(**FAST)
-def reset(mem, p, g, e_top):
-    mem[M_MODE] = PUMP
-    mem[M_LYAP] = math.nan
 
 
 @njit(**FAST)
@@ -125,11 +114,14 @@ def denominator_bound(plant, params) -> tuple[float, float]:
     return float(min(g1)), float(top - bottom)
 
 
-class FantoniSwing:
-    """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch."""
+class FantoniSwing(CompiledPump):
+    """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch.
+    ``law(measured)`` the (τ, V, Ẽ, F1, G1) at a state (the quantities the module docstring
+    names)."""
 
-    mode_names = ("pump",)
     mode_code = PUMP
+    kernels = PumpKernels(prepare, reset, step, law, MEMORY.size, M_MODE, M_LYAP, GAINS)
+    settings_type, energy_name = "fantoni_pump", "e_top"
 
     def __init__(self, plant, params=None, settings: FantoniSettings | None = None):
         s = FantoniSettings() if settings is None else settings
@@ -140,31 +132,10 @@ class FantoniSwing:
             raise field_error(ConfigError, "k_d", s.k_d, f"> k_e·(E_top − E_bottom)/min G1 = "
                               f"{s.k_e * drop / g1_min:.4g} (the law's denominator kE·Ẽ + kD·G1 "
                               "must stay > 0 on every state)")
-        self.e_top = float(sum(plant.energy(plant.state.target, self.params)))
-        self.gains = tuple(float(getattr(s, k)) for k in GAINS)
-        self.config = np.concatenate([plant.param_array(self.params), self.gains, [self.e_top]])
-        self.memory = np.zeros(MEMORY.size)
-        self._ctx = prepare(self.config)
-        self.reset()
-
-    def reset(self) -> None:
-        reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        return step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
-
-    def law(self, measured):
-        """(τ, V, Ẽ, F1, G1) at a state (the quantities the module docstring names)."""
-        return law(*self._ctx, tuple(float(v) for v in measured))
-
-    def settings(self) -> dict:
-        return {"type": "fantoni_pump", **dict(zip(GAINS, self.gains, strict=True)),
-                "e_top": self.e_top}
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(prepare, reset, step, self.config, self.memory,
-                                  mode_slot=M_MODE, catch_mode=-1,
-                                  metrics={"lyapunov_end": M_LYAP})
+        e_top = float(sum(plant.energy(plant.state.target, self.params)))
+        gains = tuple(float(getattr(s, k)) for k in GAINS)
+        self._build(np.concatenate([plant.param_array(self.params), gains, [e_top]]), gains,
+                    e_top)
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
