@@ -291,11 +291,36 @@ def _params_table(arg: str, sc) -> dict:
     return {"preset": arg}
 
 
+def _set_items(sets):
+    """(key, value) of each ``--set KEY=VALUE`` (the value read as TOML, else as text)."""
+    for item in sets:
+        if "=" not in item:
+            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
+        key, raw = (s.strip() for s in item.split("=", 1))
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw
+        yield key, value
+
+
+def _initial_state(text: str, base):
+    """``--initial-state`` for the scenario ``base`` (its plant's state)."""
+    try:
+        if hasattr(base, "plant_object"):
+            from .plant_scenario import parse_state as parse_plant_state
+
+            return parse_plant_state(text, base.plant_object)
+        from .scenario import parse_state
+
+        return parse_state(text)
+    except DipcError as exc:
+        raise DipcError(f"{exc} (from --initial-state)") from None
+
+
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
-    from .scenario import parse_state
-
     plant_kind = values.pop("plant_kind", None)
     controller_kind = values.pop("controller_kind", None)
     params_arg = values.pop("params_arg", None)
@@ -323,14 +348,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     if params_arg is not None:
         over["params"] = _params_table(params_arg, base)
         given["params"] = "--params"
-    for item in sets:
-        if "=" not in item:
-            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
-        key, raw = (s.strip() for s in item.split("=", 1))
-        try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw
+    for key, value in _set_items(sets):
         over[key] = value
         given[key] = f"--set {key}"
     for name, key, _ in OVERRIDES:
@@ -338,15 +356,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
             over[key] = values[name]
             given[key] = _OPTION_OF[key]
     if initial_state is not None:
-        try:
-            if hasattr(base, "plant_object"):
-                from .plant_scenario import parse_state as parse_plant_state
-
-                over["initial_state"] = parse_plant_state(initial_state, base.plant_object)
-            else:
-                over["initial_state"] = parse_state(initial_state)
-        except DipcError as exc:
-            raise DipcError(f"{exc} (from --initial-state)") from None
+        over["initial_state"] = _initial_state(initial_state, base)
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
         v = _parse_numbers(noise_std, "sim.noise_std")

@@ -255,10 +255,7 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
             except DipcError as exc:
                 raise ConfigError(str(exc).replace("controller.", "settings.", 1)) from None
         kw["settings"] = dict(data["settings"])
-    if "description" in data:
-        if not isinstance(data["description"], str):
-            raise _err("description", data["description"], "a string")
-        kw["description"] = data["description"]
+    kw.update(_description(data))
     sim = data.get("sim", {})
     check_keys("sim", sim, SIM_KEYS, _SECTIONS)
     try:
@@ -271,15 +268,36 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
 
         from_table(data["rig"])   # every key and value checked
         kw["rig"] = dict(data["rig"])
-    if "duration" in data:
-        d = _number("duration", data["duration"])
-        if not (math.isfinite(d) and d > 0):
-            raise _err("duration", data["duration"], "a finite number of seconds > 0")
-        kw["duration"] = d
+    kw.update(_duration(data))
     if "initial_state" in data:
         kw["initial_state"] = _initial_state(data["initial_state"])
-    bench = data.get("benchmark", {})
-    check_keys("benchmark", bench, BENCHMARK_KEYS, _SECTIONS)
+    kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
+    return Box(name=name, source=source or name, **kw)
+
+
+def _description(data: dict) -> dict:
+    """A box file's ``description`` (a string), checked, as Box fields."""
+    if "description" not in data:
+        return {}
+    if not isinstance(data["description"], str):
+        raise _err("description", data["description"], "a string")
+    return {"description": data["description"]}
+
+
+def _duration(data: dict) -> dict:
+    """A box file's ``duration`` [s] (finite, > 0), checked, as Box fields."""
+    if "duration" not in data:
+        return {}
+    d = _number("duration", data["duration"])
+    if not (math.isfinite(d) and d > 0):
+        raise _err("duration", data["duration"], "a finite number of seconds > 0")
+    return {"duration": d}
+
+
+def _benchmark(bench: dict, sections) -> dict:
+    """A DIPC box's [benchmark] table, checked, as Box fields."""
+    check_keys("benchmark", bench, BENCHMARK_KEYS, sections)
+    kw: dict = {}
     if "starts" in bench:
         kw["starts"] = _named_starts(bench["starts"])
     if "success" in bench:
@@ -292,7 +310,7 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise _err(f"benchmark.{k}", bench[k], "two finite angles lo < hi [rad]")
             kw[k] = (lo, hi)
-    return Box(name=name, source=source or name, **kw)
+    return kw
 
 
 def _plant_sim(sim: dict, plant: str):
@@ -337,10 +355,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
         kw["rules"] = data["rules"]
-    if "description" in data:
-        if not isinstance(data["description"], str):
-            raise _err("description", data["description"], "a string")
-        kw["description"] = data["description"]
+    kw.update(_description(data))
     sim = data.get("sim", {})
     if not isinstance(sim, dict):
         raise _err("sim", sim, "a table")
@@ -354,11 +369,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
 
         from_table(data["rig"]).check_for(registered_plant(plant))   # every key and value checked
         kw["rig"] = dict(data["rig"])
-    if "duration" in data:
-        d = _number("duration", data["duration"])
-        if not (math.isfinite(d) and d > 0):
-            raise _err("duration", data["duration"], "a finite number of seconds > 0")
-        kw["duration"] = d
+    kw.update(_duration(data))
     if "initial_state" in data:
         kw["initial_state"] = _initial_state(data["initial_state"], registered_plant(plant))
     return Box(name=name, source=source or name, **kw)
