@@ -358,3 +358,39 @@ substeps = { range = [1, 4] }
     assert set(c["substeps"][8:]) <= {1, 2, 3, 4}
     _, _, ov = batch_arguments(plan.rows(0, 13), plan.base, spec.model, spec.noise_profile)
     assert all(type(v) is int for v in ov["delay"]) and all(type(v) is bool for v in ov["brake_at_peak"])
+
+
+def test_the_gains_report_finds_the_largest_alpha_every_start_passes(tmp_path):
+    """builtin:gains' [summary] (group_by alpha, k1, k3; maximize alpha at threshold 1) on a
+    table made to a rule: every start succeeds iff alpha ≤ a(k1) with a(k1) = 0.375·k1 (k1 = 4:
+    every alpha), and one start fails at alpha = 0.1 for k3 = 250 alone. The report must name
+    the largest alpha some configuration passes whole (1.5), and per (k1, k3) the largest alpha
+    up to which every smaller one passes: min(a(k1), 1.5), none for the k3 = 250 rows with a
+    failing first value."""
+    import pyarrow as pa
+
+    from dipc.studies.summary import write_report
+
+    spec = load_study("builtin:gains")
+    plan = build_plan(spec)
+    cols = {k: np.asarray(v) for k, v in plan.columns.items()}
+    alpha, k1, k3 = cols["alpha"], cols["k1"], cols["k3"]
+    ok = alpha <= 0.375 * k1 + 1e-9
+    first = np.flatnonzero((np.isclose(alpha, 0.1)) & (k3 == 250.0))[:1]
+    ok[first] = False
+    cols.update(success=ok, t_balance=np.where(ok, 3.0, np.nan))
+    table = pa.table({k: (v.astype(str) if v.dtype == object else v) for k, v in cols.items()})
+    summ = write_report(tmp_path, spec, table)
+    sweep = cols["sweep"].astype(str)[first[0]]
+    assert summ["maximize"][sweep]["value"] == pytest.approx(1.5)
+    assert summ["maximize"][sweep]["config"]["k1"] == 4.0
+    for row in summ["contiguous_max"][sweep]:
+        c = row["config"]
+        want = min(0.375 * c["k1"], 1.5)
+        grid = np.unique(alpha)
+        want = float(grid[grid <= want + 1e-9].max())
+        if c["k3"] == 250.0 and c["k1"] == float(k1[first[0]]):
+            want = None
+        assert (row["alpha"] is None) if want is None else row["alpha"] == pytest.approx(want), c
+    text = (tmp_path / "report.md").read_text()
+    assert "**alpha = 1.5**" in text and "with every smaller one ≥ 100.0 %" in text

@@ -156,28 +156,11 @@ def write_report(out, spec, table) -> dict:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
     # per sweep
+    sweeps = [sw.name for sw in spec.sweeps]
     if not spec.paper_pair:
         lines += _plant_sweeps(spec, cols, succ, outc, summ)
     else:
-        lines += ["## Sweeps", "", "| sweep | runs | success | caught, not settled | "
-                  "median t_balance [s] | p95 max abs u1 [N] | p95 max abs u2 [N·m] | "
-                  "median max abs x [m] |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    sweeps = [sw.name for sw in spec.sweeps]
-    for name in sweeps if spec.paper_pair else ():
-        sel = cols["sweep"].astype(str) == name
-        s = succ[sel]
-        tb = cols.get("t_balance")
-        row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
-        row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
-                                   if outc is not None and s.size else float("nan"))
-        row["median_t_balance"] = _median(tb[sel][s]) if tb is not None else float("nan")
-        row["p95_u1"] = _pctl(cols["max_abs_u1"][sel], 95) if "max_abs_u1" in cols else float("nan")
-        row["p95_u2"] = _pctl(cols["max_abs_u2"][sel], 95) if "max_abs_u2" in cols else float("nan")
-        row["median_x"] = _median(cols["max_abs_x"][sel]) if "max_abs_x" in cols else float("nan")
-        summ["sweeps"][name] = row
-        lines.append(f"| {name} | {row['runs']} | {_pct(row['success_rate'])} | "
-                     f"{_pct(row['not_settled_rate'])} | {_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
-                     f"{_num(row['p95_u2'])} | {_num(row['median_x'])} |")
+        lines += _paper_sweeps(sweeps, cols, succ, outc, summ)
     lines.append("")
     # robustness scores
     if spec.summary.get("scores"):
@@ -197,6 +180,43 @@ def write_report(out, spec, table) -> dict:
                                 log_axes=_log_axes(spec), axes=spec.axes.axes)
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
     # heatmaps
+    lines += _heatmaps(spec, sweeps, cols, succ, figs)
+    # distributions
+    fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
+    if fname:
+        lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
+    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
+    return summ
+
+
+def _paper_sweeps(sweeps, cols, succ, outc, summ) -> list[str]:
+    """The per-sweep table of a study of the paper's pair (its rows also into ``summ``)."""
+    lines = ["## Sweeps", "", "| sweep | runs | success | caught, not settled | "
+             "median t_balance [s] | p95 max abs u1 [N] | p95 max abs u2 [N·m] | "
+             "median max abs x [m] |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name in sweeps:
+        sel = cols["sweep"].astype(str) == name
+        s = succ[sel]
+        tb = cols.get("t_balance")
+        row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
+        row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
+                                   if outc is not None and s.size else float("nan"))
+        row["median_t_balance"] = _median(tb[sel][s]) if tb is not None else float("nan")
+        row["p95_u1"] = _pctl(cols["max_abs_u1"][sel], 95) if "max_abs_u1" in cols else float("nan")
+        row["p95_u2"] = _pctl(cols["max_abs_u2"][sel], 95) if "max_abs_u2" in cols else float("nan")
+        row["median_x"] = _median(cols["max_abs_x"][sel]) if "max_abs_x" in cols else float("nan")
+        summ["sweeps"][name] = row
+        lines.append(f"| {name} | {row['runs']} | {_pct(row['success_rate'])} | "
+                     f"{_pct(row['not_settled_rate'])} | {_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
+                     f"{_num(row['p95_u2'])} | {_num(row['median_x'])} |")
+    return lines
+
+
+def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
+    """The success-rate maps: the pairs of axes the summary asks for (else each sweep's first
+    two varied axes), one map per sweep that varies both."""
+    lines = []
     pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
     if not pairs:
         for name in sweeps:
@@ -221,13 +241,7 @@ def write_report(out, spec, table) -> dict:
                          axes=spec.axes.axes)
         if fname:
             lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
-    # distributions
-    fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
-    if fname:
-        lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
-    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
-    return summ
+    return lines
 
 
 def _plant_sweeps(spec, cols, succ, outc, summ) -> list[str]:
@@ -404,34 +418,43 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     summ["best_per_value"][sweep] = {str(v): {"success_rate": r, "config": dict(zip(gb, k, strict=True))}
                                      for v, (r, k, _m) in per_value.items()}
     # per setting of the other axes: the largest value up to which every smaller one passes
-    others = [a for a in gb if a != mx]
-    if others:
-        table: dict = {}
-        for k, rate, _med, _cnt in rows:
-            table.setdefault(tuple(x for a, x in zip(gb, k, strict=True) if a != mx), {})[k[j]] = rate
-        lines += ["", f"| {' | '.join(others)} | largest {mx} with every smaller one ≥ "
-                  f"{_pct(thr)} | success at each {mx} (ascending) |",
-                  "|" + "---|" * len(others) + "---:|---|"]
-        contig = {}
-        def order(t):
-            return tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)
+    return lines + _contiguous(gb, mx, rows, thr, sweep, summ) + [""]
 
-        for ok_key in sorted(table, key=order):
-            by_v = table[ok_key]
-            top = None
-            for v in sorted(by_v):
-                if by_v[v] >= thr - 1e-12:
-                    top = v
-                else:
-                    break
-            contig[ok_key] = top
-            cells = " | ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in ok_key)
-            top_s = "none" if top is None else (f"{top:.4g}" if isinstance(top, float) else str(top))
-            seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
-            lines.append(f"| {cells} | {top_s} | {seq} |")
-        summ.setdefault("contiguous_max", {})[sweep] = [
-            {"config": dict(zip(others, key, strict=True)), mx: top} for key, top in contig.items()]
-    return lines + [""]
+
+def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
+    """Per setting of the group_by axes other than ``mx``: the largest value of ``mx`` up to
+    which every smaller one reaches the threshold (also into ``summ``)."""
+    j = gb.index(mx)
+    others = [a for a in gb if a != mx]
+    if not others:
+        return []
+    table: dict = {}
+    for k, rate, _med, _cnt in rows:
+        table.setdefault(tuple(x for a, x in zip(gb, k, strict=True) if a != mx), {})[k[j]] = rate
+    lines = ["", f"| {' | '.join(others)} | largest {mx} with every smaller one ≥ "
+             f"{_pct(thr)} | success at each {mx} (ascending) |",
+             "|" + "---|" * len(others) + "---:|---|"]
+    contig = {}
+
+    def order(t):
+        return tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)
+
+    for ok_key in sorted(table, key=order):
+        by_v = table[ok_key]
+        top = None
+        for v in sorted(by_v):
+            if by_v[v] >= thr - 1e-12:
+                top = v
+            else:
+                break
+        contig[ok_key] = top
+        cells = " | ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in ok_key)
+        top_s = "none" if top is None else (f"{top:.4g}" if isinstance(top, float) else str(top))
+        seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
+        lines.append(f"| {cells} | {top_s} | {seq} |")
+    summ.setdefault("contiguous_max", {})[sweep] = [
+        {"config": dict(zip(others, key, strict=True)), mx: top} for key, top in contig.items()]
+    return lines
 
 
 def _log_axes(spec) -> set:
