@@ -310,6 +310,108 @@ def _angle_sum(th, a: int, b: int):
     return sum(th[a - 1:b], start=0)
 
 
+def _symbols(ch: Chain):
+    """The chain's SymPy symbols: (parameters, {field: symbol}, q, q̇, q̈, u), each a tuple."""
+    import sympy as sp
+
+    P = sp.symbols(" ".join(ch.param_fields), real=True)
+    par = dict(zip(ch.param_fields, P, strict=True))
+    q = sp.symbols(" ".join(ch.coordinates), real=True)
+    qd = sp.symbols(" ".join(c + "d" for c in ch.coordinates), real=True)
+    qdd = sp.symbols(" ".join(c + "dd" for c in ch.coordinates), real=True)
+    q, qd, qdd = (tuple(v) if isinstance(v, (tuple, list)) else (v,) for v in (q, qd, qdd))
+    u = sp.symbols(" ".join(f"u{j}" for j in range(1, ch.n_input + 1)), real=True)
+    u = tuple(u) if isinstance(u, (tuple, list)) else (u,)
+    return P, par, q, qd, qdd, u
+
+
+def _mass_matrix(ch: Chain, par: dict, th):
+    """M(q) assembled from the centres of mass' velocities on the links' unit vectors
+    (:func:`derive`): Σ over bodies of m·JᵀJ + I·JωᵀJω, expanded."""
+    import sympy as sp
+
+    n, nq = ch.n_links, ch.n_q
+    off = 1 if ch.has_cart else 0
+    m = [par[f"m{i}"] for i in range(1, n + 1)]
+    ln = [par[f"l{i}"] for i in range(1, n + 1)]
+    dd = [par[f"d{i}"] for i in range(1, n + 1)]
+    inertia = [par[f"I{i}"] for i in range(1, n + 1)]
+
+    def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
+        lo, hi = min(a, b), max(a, b)
+        return sp.Integer(1) if lo == hi else sp.cos(_angle_sum(th, lo + 2, hi + 1))
+
+    def sin_abs(k: int):  # sin φ_k, 0-based link k
+        return sp.sin(_angle_sum(th, 1, k + 1))
+
+    def dot(ca, cb):
+        (ka, ta), (kb, tb) = ca, cb
+        if ka == "X" and kb == "X":
+            return sp.Integer(1)
+        if ka == "X" or kb == "X":
+            terms = tb if ka == "X" else ta
+            return sum((-r * sin_abs(k) for k, r in terms), start=sp.Integer(0))
+        return sum((ra * rb * cos_between(a, b) for a, ra in ta for b, rb in tb),
+                   start=sp.Integer(0))
+
+    # M = Σ over bodies of m·JᵀJ (+ I·JωᵀJω); J_v of COM i w.r.t. q as a list of "vector" terms
+    M = sp.zeros(nq, nq)
+    if ch.has_cart:
+        M[0, 0] += par["m0"]
+    for i in range(n):
+        rho = [ln[k] for k in range(i)] + [dd[i]]
+        # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
+        cols = []
+        if ch.has_cart:
+            cols.append(("X", None))
+        for j in range(n):
+            cols.append(("L", [(k, rho[k]) for k in range(j, i + 1)]))
+        for r in range(nq):
+            for c in range(nq):
+                M[r, c] += m[i] * dot(cols[r], cols[c])
+        # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
+        for r in range(n):
+            for c in range(n):
+                if r <= i and c <= i:
+                    M[off + r, off + c] += inertia[i]
+    return M.applyfunc(sp.expand)
+
+
+def _potential(ch: Chain, par: dict, q, th):
+    """(V = Σ m_i·g·Y_i, the points for drawing: the base, then each link's end)."""
+    import sympy as sp
+
+    n = ch.n_links
+    ys, points = [], []
+    base_x = q[0] if ch.has_cart else sp.Integer(0)
+    px, py = base_x, sp.Integer(0)
+    points.append((px, py))
+    for i in range(n):
+        phi = _angle_sum(th, 1, i + 1)
+        ys.append(py + par[f"d{i + 1}"] * sp.sin(phi))
+        px, py = px + par[f"l{i + 1}"] * sp.cos(phi), py + par[f"l{i + 1}"] * sp.sin(phi)
+        points.append((px, py))
+    V = sp.expand(sum((par[f"m{i + 1}"] * par["g"] * ys[i] for i in range(n)),
+                      start=sp.Integer(0)))
+    return V, points
+
+
+def _lagrange(L, q, qd, qdd):
+    """(M, h) of Lagrange's equations of ``L``: d/dt ∂L/∂q̇ − ∂L/∂q = M·q̈ + h, with
+    d/dt ∂L/∂q̇ = Σ_k ∂²L/∂q̇∂q_k q̇_k + Σ_k ∂²L/∂q̇∂q̇_k q̈_k."""
+    import sympy as sp
+
+    eom = []
+    for i in range(len(q)):
+        p_i = sp.diff(L, qd[i])
+        ddt = sum((sp.diff(p_i, q[k]) * qd[k] + sp.diff(p_i, qd[k]) * qdd[k]
+                   for k in range(len(q))), start=sp.Integer(0))
+        eom.append(sp.expand(ddt - sp.diff(L, q[i])))
+    eom = sp.Matrix(eom)
+    Mq = eom.jacobian(sp.Matrix(qdd))
+    return Mq, sp.Matrix(sp.expand(eom - Mq * sp.Matrix(qdd)))
+
+
 @functools.cache
 def derive(ch: Chain) -> Derivation:
     """The Lagrangian model of a chain, built with SymPy.
@@ -326,89 +428,15 @@ def derive(ch: Chain) -> Derivation:
     """
     import sympy as sp
 
-    n = ch.n_links
-    P = sp.symbols(" ".join(ch.param_fields), real=True)
-    par = dict(zip(ch.param_fields, P, strict=True))
-    q = sp.symbols(" ".join(ch.coordinates), real=True)
-    qd = sp.symbols(" ".join(c + "d" for c in ch.coordinates), real=True)
-    qdd = sp.symbols(" ".join(c + "dd" for c in ch.coordinates), real=True)
-    q, qd, qdd = (tuple(v) if isinstance(v, (tuple, list)) else (v,) for v in (q, qd, qdd))
-    u = sp.symbols(" ".join(f"u{j}" for j in range(1, ch.n_input + 1)), real=True)
-    u = tuple(u) if isinstance(u, (tuple, list)) else (u,)
+    n, nq = ch.n_links, ch.n_q
+    P, par, q, qd, qdd, u = _symbols(ch)
     off = 1 if ch.has_cart else 0
     th = q[off:]
-    m = [par[f"m{i}"] for i in range(1, n + 1)]
-    ln = [par[f"l{i}"] for i in range(1, n + 1)]
-    dd = [par[f"d{i}"] for i in range(1, n + 1)]
-    inertia = [par[f"I{i}"] for i in range(1, n + 1)]
-    g = par["g"]
-    nq = ch.n_q
-
-    def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
-        lo, hi = min(a, b), max(a, b)
-        return sp.Integer(1) if lo == hi else sp.cos(_angle_sum(th, lo + 2, hi + 1))
-
-    def sin_abs(k: int):  # sin φ_k, 0-based link k
-        return sp.sin(_angle_sum(th, 1, k + 1))
-
-    # M = Σ over bodies of m·JᵀJ (+ I·JωᵀJω); J_v of COM i w.r.t. q as a list of "vector" terms
-    M = sp.zeros(nq, nq)
-    if ch.has_cart:
-        M[0, 0] += par["m0"]
-    for i in range(n):
-        rho = [ln[k] for k in range(i)] + [dd[i]]
-        # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
-        cols = []
-        if ch.has_cart:
-            cols.append(("X", None))
-        for j in range(n):
-            cols.append(("L", [(k, rho[k]) for k in range(j, i + 1)]))
-
-        def dot(ca, cb):
-            (ka, ta), (kb, tb) = ca, cb
-            if ka == "X" and kb == "X":
-                return sp.Integer(1)
-            if ka == "X" or kb == "X":
-                terms = tb if ka == "X" else ta
-                return sum((-r * sin_abs(k) for k, r in terms), start=sp.Integer(0))
-            return sum((ra * rb * cos_between(a, b) for a, ra in ta for b, rb in tb),
-                       start=sp.Integer(0))
-
-        for r in range(nq):
-            for c in range(nq):
-                M[r, c] += m[i] * dot(cols[r], cols[c])
-        # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
-        for r in range(n):
-            for c in range(n):
-                if r <= i and c <= i:
-                    M[off + r, off + c] += inertia[i]
-    M = M.applyfunc(sp.expand)
-
+    M = _mass_matrix(ch, par, th)
     qdv = sp.Matrix(qd)
     T = sp.expand((qdv.T * M * qdv)[0] / 2)
-    # heights of the centres of mass; points for drawing
-    ys, points = [], []
-    base_x = q[0] if ch.has_cart else sp.Integer(0)
-    px, py = base_x, sp.Integer(0)
-    points.append((px, py))
-    for i in range(n):
-        phi = _angle_sum(th, 1, i + 1)
-        ys.append(py + dd[i] * sp.sin(phi))
-        px, py = px + ln[i] * sp.cos(phi), py + ln[i] * sp.sin(phi)
-        points.append((px, py))
-    V = sp.expand(sum((m[i] * g * ys[i] for i in range(n)), start=sp.Integer(0)))
-    L = T - V
-
-    # Lagrange: d/dt ∂L/∂q̇ = Σ_k ∂²L/∂q̇∂q_k q̇_k + Σ_k ∂²L/∂q̇∂q̇_k q̈_k
-    eom = []
-    for i in range(nq):
-        p_i = sp.diff(L, qd[i])
-        ddt = sum((sp.diff(p_i, q[k]) * qd[k] + sp.diff(p_i, qd[k]) * qdd[k]
-                   for k in range(nq)), start=sp.Integer(0))
-        eom.append(sp.expand(ddt - sp.diff(L, q[i])))
-    eom = sp.Matrix(eom)
-    Mq = eom.jacobian(sp.Matrix(qdd))
-    h = sp.Matrix(sp.expand(eom - Mq * sp.Matrix(qdd)))
+    V, points = _potential(ch, par, q, th)
+    Mq, h = _lagrange(T - V, q, qd, qdd)
     if ch.has_cart:
         h[0] = h[0] + par["b0"] * qd[0]
     assert sp.expand(Mq - M) == sp.zeros(nq, nq), "M from Lagrange differs from the assembly"
