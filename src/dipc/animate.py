@@ -162,9 +162,7 @@ class Animator:
                           for j in range(2)]
         self.rail = _rail(traj)
         self.reach = self.params.l1 + self.params.l2
-        t0, t1 = (self._t[0], self._t[-1]) if window is None else (float(window[0]),
-                                                                   float(window[1]))
-        self.window = (t0, t1 if t1 > t0 else t0 + 1e-3)
+        self.window = _play_window(self._t, window)
 
         self.fig = _new_figure(figsize)
         self.fig.set_dpi(dpi)
@@ -237,12 +235,7 @@ class Animator:
                      bbox=dict(boxstyle="round,pad=0.2", fc=FLASH_COLOR, ec="none"))
         self.u1_flash = ax.text(0, 0, "", ha="center", **flash)
         self.u2_flash = ax.text(0, 0, "", ha="center", **flash)
-        self.time_text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9,
-                                 family="monospace")
-        self.mode_text = ax.text(0.99, 0.98, "", transform=ax.transAxes, va="top", ha="right",
-                                 fontsize=9, bbox=dict(boxstyle="round", fc="w", ec="0.6"))
-        self.u_text = ax.text(0.01, 0.02, "", transform=ax.transAxes, va="bottom", fontsize=8,
-                              family="monospace")
+        self.time_text, self.mode_text, self.u_text = _scene_texts(ax)
         self._arrow_legend(xlim, ylim)
 
     def _arrow_legend(self, xlim, ylim) -> None:
@@ -349,6 +342,15 @@ class Animator:
         self.link1.set_data([cart[0], j2[0]], [cart[1], j2[1]])
         self.link2.set_data([j2[0], tip[0]], [j2[1], tip[1]])
         self.joints.set_data([cart[0], j2[0]], [cart[1], j2[1]])
+        self._draw_inputs(x, cart, j, lo, i)
+        self._draw_flashes(x, cart, lo, i)
+        self.cursor.set_xdata([self._t[i], self._t[i]])
+        self._draw_texts(i, j)
+        return tuple(self._moving)
+
+    def _draw_inputs(self, x: float, cart, j: int, lo: int, i: int) -> None:
+        """The input arrows: u1's pushing the cart, u2's arc about joint 1 (of the largest
+        |u| among samples ``lo`` … ``i``; the links at the finite sample ``j``)."""
         k1, k2 = self._peak(0, lo, i), self._peak(1, lo, i)
         self._u1, self._u2 = float(self._u[k1, 0]), float(self._u[k2, 1])
         # u1: a horizontal arrow pushing the cart
@@ -356,7 +358,7 @@ class Animator:
         base1 = (x + math.copysign(CART_WIDTH / 2, l1), float(cart[1]))
         self._set_arrow(self.u1_arrow, base1, (base1[0] + l1, base1[1]))
         # u2: an arc about joint 1, centred on link 1, counter-clockwise for u2 > 0
-        th1 = float(traj.states[j, 2])
+        th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
         if abs(sweep) > math.radians(2):
             a0, a1 = th1 - sweep / 2, th1 + sweep / 2
@@ -371,7 +373,9 @@ class Animator:
             self.u2_head.set_data([], [])
             self.u2_arc.set_visible(False)
             self.u2_head.set_visible(False)
-        # impulses beyond the cap: their value, held for HOLD s of playback
+
+    def _draw_flashes(self, x: float, cart, lo: int, i: int) -> None:
+        """Impulses beyond the cap: their value, held for HOLD s of playback."""
         h1, h2 = self._held(0, lo, i), self._held(1, lo, i)
         self._flash = (None if h1 is None else float(self._u[h1, 0]),
                        None if h2 is None else float(self._u[h2, 1]))
@@ -391,7 +395,11 @@ class Animator:
             marks.append((self._t[h2], v / (self.u_peak[1] or 1.0)))
         self.u2_flash.set_visible(h2 is not None)
         self.peak_marks.set_data([m[0] for m in marks], [m[1] for m in marks])
-        self.cursor.set_xdata([self._t[i], self._t[i]])
+
+    def _draw_texts(self, i: int, j: int) -> None:
+        """The energy bar, the time, the mode and the input values at sample ``i``."""
+        traj = self.traj
+        n = len(traj)
         e2 = float(self._e2[j])
         self.e2_bar.set_height(e2 if math.isfinite(e2) else 0.0)
         self.e2_bar.set_facecolor("C2" if abs(e2 - self.e2t) <= 0.02 * abs(self.e2t) else "k")
@@ -411,7 +419,6 @@ class Animator:
         u2 = self._u2 if math.isfinite(raw[1]) else math.nan
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
                              f"E2 = {e2:.4f} J")
-        return tuple(self._moving)
 
     @staticmethod
     def _set_arrow(ann, base, tip) -> None:
@@ -850,6 +857,23 @@ def chain_positions(plant_name: str, params: dict, states) -> np.ndarray:
     return np.array([pl.positions(row, p) for row in s]).reshape(len(s), -1, 2)
 
 
+def _scene_texts(ax) -> tuple:
+    """The scene's texts: the time (upper left), the mode (upper right), the inputs (lower
+    left)."""
+    return (ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9,
+                    family="monospace"),
+            ax.text(0.99, 0.98, "", transform=ax.transAxes, va="top", ha="right", fontsize=9,
+                    bbox=dict(boxstyle="round", fc="w", ec="0.6")),
+            ax.text(0.01, 0.02, "", transform=ax.transAxes, va="bottom", fontsize=8,
+                    family="monospace"))
+
+
+def _play_window(t: np.ndarray, window) -> tuple[float, float]:
+    """The time window shown: the record's span, or ``window`` (t0, t1); never empty."""
+    t0, t1 = (t[0], t[-1]) if window is None else (float(window[0]), float(window[1]))
+    return (t0, t1 if t1 > t0 else t0 + 1e-3)
+
+
 class ChainAnimator:
     """A frame of a run of any shipped plant (``dipc.plants.chain``: the pendubot, the triple
     pendulum on a cart, …): the cart on its rail (if the chain has one) or the fixed pivot,
@@ -883,13 +907,22 @@ class ChainAnimator:
         #: the inset's scale of each input: a round number near its 95th percentile of |u| (the
         #: peaks of the impulses would flatten everything else), the inset clipped at CAP times it
         self.u_scale = np.array([_u_scale(self._u[:, j]) for j in range(self._u.shape[1])])
-        t0, t1 = (self._t[0], self._t[-1]) if window is None else (float(window[0]),
-                                                                   float(window[1]))
-        self.window = (t0, t1 if t1 > t0 else t0 + 1e-3)
+        self.window = _play_window(self._t, window)
         self.fig = _new_figure(figsize)
         self.fig.set_dpi(dpi)
         self.ax = self.fig.add_axes((0.07, 0.31, 0.90, 0.66))
         self.uax = self.fig.add_axes((0.07, 0.075, 0.90, 0.17))
+        self._setup_scene(pos, reach, n_links)
+        self._setup_inputs(traj, pl)
+        self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
+                        self.u_text, self.cursor]
+        self.follow = False
+        self.index = -1
+        self.update(0)
+
+    def _setup_scene(self, pos: np.ndarray, reach: float, n_links: int) -> None:
+        """The view (every recorded position in it, at equal aspect), the rail or the pivot,
+        the cart, the links and the texts."""
         ax = self.ax
         xs = pos[:, :, 0]
         lo, hi = float(np.min(xs)), float(np.max(xs))
@@ -922,12 +955,11 @@ class ChainAnimator:
                       for i in range(n_links)]
         self.joints, = ax.plot([], [], "o", color="k", ms=4, zorder=4 + n_links)
         ax.legend(handles=self.links, loc="lower right", fontsize=7, framealpha=0.8)
-        self.time_text = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9,
-                                 family="monospace")
-        self.mode_text = ax.text(0.99, 0.98, "", transform=ax.transAxes, va="top", ha="right",
-                                 fontsize=9, bbox=dict(boxstyle="round", fc="w", ec="0.6"))
-        self.u_text = ax.text(0.01, 0.02, "", transform=ax.transAxes, va="bottom", fontsize=8,
-                              family="monospace")
+        self.time_text, self.mode_text, self.u_text = _scene_texts(ax)
+
+    def _setup_inputs(self, traj: Trajectory, pl) -> None:
+        """Every input over the window, each divided by its scale (clipped at CAP), and the
+        cursor."""
         self._names = list((traj.scenario or {}).get("input_names") or
                            [f"u{j + 1}" for j in range(self._u.shape[1])])
         sel = (self._t >= self.window[0]) & (self._t <= self.window[1])
@@ -945,11 +977,6 @@ class ChainAnimator:
         ua.legend(loc="upper right", fontsize=7, ncol=max(1, self._u.shape[1]))
         ua.grid(alpha=0.25, lw=0.5)
         self.cursor = ua.axvline(self._t[0], color="k", lw=1)
-        self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
-                        self.u_text, self.cursor]
-        self.follow = False
-        self.index = -1
-        self.update(0)
 
     mode_name = Animator.mode_name
 
