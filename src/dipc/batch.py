@@ -93,7 +93,13 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
                                **_generic_settings(overrides, n))
     warn_if_degrees(batch["x0"], "initial_states")
     r = runs.run_prepared(batch, seed=seed, trajectories=trajectories, threads=threads)
-    m = batch["model_rows"]
+    return _paper_metrics(r, batch["model_rows"], trajectories is not None)
+
+
+def _paper_metrics(r: dict, m: np.ndarray, trajectories: bool) -> dict[str, np.ndarray]:
+    """:func:`simulate_many`'s result (:data:`METRIC_KEYS`, and the samples with
+    ``trajectories``) from :func:`dipc.runs.run_prepared`'s ``r`` and the design models' rows
+    ``m``."""
     out = {
         "success": r["success"],
         "t_pump_end": r["t_pump_end"],
@@ -113,7 +119,7 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
         "n_lost": r["n_lost"].astype(np.int64),
         "energy_spent": r["energy_spent"],
     }
-    if trajectories is not None:
+    if trajectories:
         out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
     return out
 

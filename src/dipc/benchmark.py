@@ -1058,24 +1058,7 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                              "rules": box.rules})
             for c in ctrls:
                 stem = out / "runs" / f"{c}--{box.name}"
-                key = _key(c, box, names, starts, duration, SEED, True)
-                data = _load_cell(stem.with_suffix(".json"), key, force)
-                if data is not None:
-                    rows = [_from_json(r) for r in data["rows"]]
-                    say(f"  {c} in {box.name}: {len(rows)} runs reused")
-                else:
-                    rows, keep = run_cell(c, box, names, starts, duration, SEED)
-                    npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
-                    if _figure_start(box) in keep:
-                        keep[_figure_start(box)].save(npz, overwrite=True)
-                    elif npz.is_file():   # ours, of the settings this cell replaces
-                        npz.unlink()
-                    _outdir.write_text(stem.with_suffix(".json"), json.dumps(
-                        {"key": key, "controller": c, "box": box.name, "duration": duration,
-                         "rows": [{k: _nan_json(v) for k, v in r.items()} for r in rows]},
-                        indent=1) + "\n", overwrite=True)
-                    ok = int(sum(bool(r["success"]) for r in rows))
-                    say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
+                rows = _cell_rows(c, box, names, starts, duration, stem, force, say)
                 npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
                 if npz.is_file():
                     paper_runs.setdefault(box.name, {})[c] = Trajectory.load(npz)
@@ -1088,14 +1071,44 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 "robustness": robust}
         _outdir.write_text(out / "leaderboard.csv", leaderboard_csv(table), overwrite=True)
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
-        bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
-        for box in bxs:
-            if box.name in paper_runs and box.rules is not None:
-                start_figure(paper_runs[box.name], box, out / "figures" / f"start_{box.name}.png")
-            elif box.name in paper_runs:
-                paper_start_figure(paper_runs[box.name], box,
-                                   out / "figures" / f"paper_start_{box.name}.png")
+        _figures(table, bxs, paper_runs, out / "figures", plant)
     return table
+
+
+def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: bool,
+               say) -> list:
+    """One cell's rows: reused from ``stem``.json when its key matches, else run and written
+    (with the figure start's record, ``stem--START``.npz)."""
+    key = _key(c, box, names, starts, duration, SEED, True)
+    data = _load_cell(stem.with_suffix(".json"), key, force)
+    if data is not None:
+        rows = [_from_json(r) for r in data["rows"]]
+        say(f"  {c} in {box.name}: {len(rows)} runs reused")
+        return rows
+    rows, keep = run_cell(c, box, names, starts, duration, SEED)
+    npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
+    if _figure_start(box) in keep:
+        keep[_figure_start(box)].save(npz, overwrite=True)
+    elif npz.is_file():   # ours, of the settings this cell replaces
+        npz.unlink()
+    _outdir.write_text(stem.with_suffix(".json"), json.dumps(
+        {"key": key, "controller": c, "box": box.name, "duration": duration,
+         "rows": [{k: _nan_json(v) for k, v in r.items()} for r in rows]},
+        indent=1) + "\n", overwrite=True)
+    ok = int(sum(bool(r["success"]) for r in rows))
+    say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
+    return rows
+
+
+def _figures(table: list, bxs, paper_runs: dict, figures: Path, plant: str) -> None:
+    """The leaderboard's bar charts and each box's start figure (of the runs kept)."""
+    bar_charts(table, figures, None if plant == "dipc" else RULES_COLUMNS)
+    for box in bxs:
+        if box.name in paper_runs and box.rules is not None:
+            start_figure(paper_runs[box.name], box, figures / f"start_{box.name}.png")
+        elif box.name in paper_runs:
+            paper_start_figure(paper_runs[box.name], box,
+                               figures / f"paper_start_{box.name}.png")
 
 
 __all__ = ["run_benchmark", "run_cell", "start_set", "swingup_controllers", "check_controllers",
