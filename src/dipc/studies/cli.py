@@ -13,10 +13,12 @@ Two faces of the same command:
 from __future__ import annotations
 
 import contextlib
+import functools
 import signal
 import sys
 import threading
 import time
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import click
@@ -38,6 +40,35 @@ def _saved_runs(out: Path) -> int:
         except Exception:
             pass
     return n
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How ``dipc study`` runs a study (its options of the same names)."""
+
+    scheduler: str | None
+    scheduler_file: str | None
+    connect_timeout: float
+    workers: int | None
+    threads: int | None
+    force: bool
+    allow_other_version: bool
+    quiet: bool
+    no_report: bool
+
+
+def _grouped(name: str):
+    """A decorator (under a click command's options): the options that are fields of
+    :class:`RunOptions` reach the command as one argument ``name``."""
+    keys = [f.name for f in fields(RunOptions)]
+
+    def decorate(command):
+        @functools.wraps(command)
+        def with_options(**kw):
+            group = RunOptions(**{k: kw.pop(k) for k in keys})
+            return command(**kw, **{name: group})
+        return with_options
+    return decorate
 
 
 @click.command("study", context_settings={"help_option_names": ["-h", "--help"]},
@@ -69,8 +100,8 @@ def _saved_runs(out: Path) -> int:
 @click.option("--print", "print_text", is_flag=True,
               help="Print the study file's text (e.g. of builtin:NAME) and exit.")
 @click.option("--list", "list_builtin", is_flag=True, help="List the built-in studies.")
-def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, threads, force,
-          allow_other_version, quiet, no_report, report_only, check, print_text, list_builtin):
+@_grouped("run")
+def study(study_file, out, report_only, check, print_text, list_builtin, run: RunOptions):
     """Run a study: many seeded runs of the swing-up, resumable, local or on a Dask cluster.
 
     STUDY is a study file (TOML) or builtin:NAME (see --list). Results go to one Parquet table
@@ -104,39 +135,53 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
         return 0
     outp = _outdir.as_path(out, "--out") if out is not None else Path("results") / spec.name
     if check:
-        from .sampling import check_size
-
-        check_size(spec)
-        if spec.kind == "roa":
-            click.echo(f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
-                       f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "
-                       f"level; hash {spec.short_hash}")
-            return 0
-        from .runner import validate_plan
-        from .sampling import build_plan
-
-        plan = build_plan(spec)
-        validate_plan(spec, plan)
-        per = ", ".join(f"{k}: {int((plan.columns['sweep'] == k).sum())}" for k in plan.varied)
-        click.echo(f"study {spec.name}: {plan.n} runs in {plan.n_chunks} chunks of "
-                   f"{plan.chunk_size} ({per}); {spec.duration:g} s each; hash {spec.short_hash}")
+        click.echo(_size_line(spec))
         return 0
     if report_only:
-        from .store import read_json, read_table
-
-        with _outdir.folder_lock(outp, field="--out"):
-            table = read_table(outp)
-            if spec.kind == "roa":
-                from .summary import write_roa_report
-
-                write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
-            else:
-                from .summary import write_report
-
-                write_report(outp, spec, table)
-        if not quiet:
+        _remake_report(spec, outp)
+        if not run.quiet:
             click.echo(f"report: {outp / 'report.md'}")
         return 0
+    return _run(spec, outp, run)
+
+
+def _size_line(spec) -> str:
+    """``--check``: the study file validated (its plan too), its size in one line."""
+    from .sampling import check_size
+
+    check_size(spec)
+    if spec.kind == "roa":
+        return (f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
+                f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "
+                f"level; hash {spec.short_hash}")
+    from .runner import validate_plan
+    from .sampling import build_plan
+
+    plan = build_plan(spec)
+    validate_plan(spec, plan)
+    per = ", ".join(f"{k}: {int((plan.columns['sweep'] == k).sum())}" for k in plan.varied)
+    return (f"study {spec.name}: {plan.n} runs in {plan.n_chunks} chunks of "
+            f"{plan.chunk_size} ({per}); {spec.duration:g} s each; hash {spec.short_hash}")
+
+
+def _remake_report(spec, outp: Path) -> None:
+    """``--report-only``: report.md and the figures again from the finished results."""
+    from .store import read_json, read_table
+
+    with _outdir.folder_lock(outp, field="--out"):
+        table = read_table(outp)
+        if spec.kind == "roa":
+            from .summary import write_roa_report
+
+            write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
+        else:
+            from .summary import write_report
+
+            write_report(outp, spec, table)
+
+
+def _run(spec, outp: Path, run: RunOptions) -> int:
+    """Run (or resume) the study into ``outp``; Ctrl-C and SIGTERM keep the finished runs."""
     from .engine import run_study
     from .executors import make_executor
 
@@ -146,11 +191,12 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
     ex = None
     try:
         with _sigterm_as_interrupt():
-            ex = make_executor(scheduler, scheduler_file, workers, threads,
-                               timeout=connect_timeout, quiet=quiet)
+            ex = make_executor(run.scheduler, run.scheduler_file, run.workers, run.threads,
+                               timeout=run.connect_timeout, quiet=run.quiet)
             where = ex.describe()
-            res = run_study(spec, outp, executor=ex, force=force, quiet=quiet,
-                            report=not no_report, allow_other_version=allow_other_version)
+            res = run_study(spec, outp, executor=ex, force=run.force, quiet=run.quiet,
+                            report=not run.no_report,
+                            allow_other_version=run.allow_other_version)
     except KeyboardInterrupt as exc:
         if ex is not None:
             ex_close(ex)
@@ -159,20 +205,23 @@ def study(study_file, out, scheduler, scheduler_file, connect_timeout, workers, 
                    "command again to resume", err=True)
         click.get_current_context().exit(143 if isinstance(exc, Terminated) else 130)
     ex_close(ex)
-    if not quiet:
-        dt = time.perf_counter() - t0
-        reused = res.n_runs - res.computed
-        if spec.kind == "roa":
-            levels = res.summary.get("roa", {})
-            txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
-            click.echo(f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
-                       f"({where}); results {outp / 'results.parquet'}")
-        else:
-            click.echo(f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
-                       f"reused) in {dt:.1f} s ({where}); success "
-                       f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
-                       + ("" if no_report else f"; report {outp / 'report.md'}"))
+    if not run.quiet:
+        click.echo(_done_line(spec, outp, res, time.perf_counter() - t0, where, run.no_report))
     return 0
+
+
+def _done_line(spec, outp: Path, res, dt: float, where: str, no_report: bool) -> str:
+    """The line a finished study prints."""
+    if spec.kind == "roa":
+        levels = res.summary.get("roa", {})
+        txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
+        return (f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
+                f"({where}); results {outp / 'results.parquet'}")
+    reused = res.n_runs - res.computed
+    return (f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
+            f"reused) in {dt:.1f} s ({where}); success "
+            f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
+            + ("" if no_report else f"; report {outp / 'report.md'}"))
 
 
 refuse_empty_values(study)

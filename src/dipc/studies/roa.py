@@ -36,14 +36,18 @@ from .executors import Executor, LocalExecutor
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
 
+#: lqr_batch's limits (keyword arguments) and their defaults
+LQR_LIMITS = {"u1_max": math.inf, "u2_max": math.inf, "rail": math.inf, "done_level": 1e-8,
+              "abort_level": 1e4}
+
 
 def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float = 1000.0,
-              substeps: int | None = None, u1_max: float = math.inf, u2_max: float = math.inf,
-              rail: float = math.inf, done_level: float = 1e-8, abort_level: float = 1e4,
-              threads: int | None = None) -> dict:
+              substeps: int | None = None, *, threads: int | None = None, **limits) -> dict:
     """LQR alone (u = −K·e, saturated, zero-order hold at ``control_rate``) from each start.
 
     ``substeps`` RK4 steps per control period; by default ``SimConfig``'s rule (step ≤ 1 ms).
+    ``limits`` (keywords; :data:`LQR_LIMITS` their defaults): ``u1_max`` [N], ``u2_max``
+    [N·m], ``rail`` [m], ``done_level`` and ``abort_level`` (of V).
     Returns ``converged`` (bool: V fell below ``done_level``, or balanced within the success
     tolerances at the end, without a limit stop), ``v_max``, ``v_end``, ``stop_reason``,
     ``t_end``, ``final_state``. A run stops as soon as V ≤ done_level (it is then deep in the
@@ -56,6 +60,12 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     from ..controllers._albahkali_kernels import compiled_watch
     from ..core.registry import plant as registered
 
+    unknown = sorted(set(limits) - set(LQR_LIMITS))
+    if unknown:
+        raise TypeError(f"lqr_batch() got an unexpected keyword argument {unknown[0]!r}")
+    lim = {**LQR_LIMITS, **limits}
+    u1_max, u2_max, rail = lim["u1_max"], lim["u2_max"], lim["rail"]
+    done_level, abort_level = lim["done_level"], lim["abort_level"]
     if substeps is None:
         substeps = SimConfig(control_rate=control_rate).substeps
     x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
@@ -105,9 +115,9 @@ def run_roa_chunk(task: dict) -> dict:
     x0 = np.asarray(task["x0"])
     with _LOCK:
         res = lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
-                        task["substeps"], task["u1_max"], task["u2_max"], task["rail"],
-                        task["done_level"], task.get("abort_level", 1e4),
-                        threads=task.get("threads"))
+                        task["substeps"], u1_max=task["u1_max"], u2_max=task["u2_max"],
+                        rail=task["rail"], done_level=task["done_level"],
+                        abort_level=task.get("abort_level", 1e4), threads=task.get("threads"))
     return res
 
 
@@ -196,12 +206,7 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     have = store.finished()
     n_per = roa.samples_on + roa.samples_inside
     own = executor is None
-    if own:  # one process per variant (levels of a variant are sequential), threads for the rest
-        cores = LocalExecutor().workers
-        n_proc = min(len(variants), cores)
-        ex = LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
-    else:
-        ex = executor
+    ex = _own_executor(len(variants)) if own else executor
     if isinstance(ex, LocalExecutor):  # compile once here; the workers then load the cache
         v0 = variants[0]
         lqr_batch(v0.plant, v0.K, v0.P, UPRIGHT[None, :], 0.002, threads=1)
@@ -225,15 +230,7 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                     names.append(name)
                     bar.update(n_per, int(np.sum(t.column("success").to_numpy(zero_copy_only=False))))
                     continue
-                s = v.s
-                todo[name] = (v, level, x0, e, {
-                    "plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
-                    "duration": spec.duration, "control_rate": s["control_rate"],
-                    "substeps": (s["substeps"] if s["substeps"] is not None
-                                 else SimConfig(control_rate=s["control_rate"]).substeps),
-                    "u1_max": s["u1_max"], "u2_max": s["u2_max"],
-                    "rail": s["rail"], "done_level": roa.done_level,
-                    "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None})
+                todo[name] = (v, level, x0, e, _level_task(spec, v, x0))
             if not todo and all(v.done for v in variants):
                 break
             if not todo:
@@ -242,17 +239,8 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
             def on_result(name, res, todo=todo):
                 nonlocal computed
                 v, level, x0, e, _ = todo[name]
-                ok = res["converged"] & (res["v_max"] <= v.s["stay_below"])
-                cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
-                        "level": np.full(n_per, level), "kind": v.kinds,
-                        "sample": np.arange(n_per)}
-                for j, sname in enumerate(STATE):
-                    cols[f"e_{sname}"] = e[:, j]
-                for j, sname in enumerate(STATE):
-                    cols[f"start_{sname}"] = x0[:, j]
-                cols.update({"success": ok, "converged": res["converged"],
-                             "v_max": res["v_max"], "v_end": res["v_end"],
-                             "stop_reason": res["stop_reason"], "t_end": res["t_end"]})
+                cols = _level_columns(v, level, x0, e, res)
+                ok = cols["success"]
                 store.write_part(name, cols)
                 names.append(name)
                 computed += n_per
@@ -275,6 +263,43 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
 
         write_roa_report(out, spec, table, levels)
     return result
+
+
+def _own_executor(n_variants: int) -> LocalExecutor:
+    """One process per variant (levels of a variant are sequential), threads for the rest."""
+    cores = LocalExecutor().workers
+    n_proc = min(n_variants, cores)
+    return LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
+
+
+def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:
+    """The task of :func:`run_roa_chunk` for the starts ``x0`` of one level of ``v``."""
+    s, roa = v.s, spec.roa
+    return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
+            "duration": spec.duration, "control_rate": s["control_rate"],
+            "substeps": (s["substeps"] if s["substeps"] is not None
+                         else SimConfig(control_rate=s["control_rate"]).substeps),
+            "u1_max": s["u1_max"], "u2_max": s["u2_max"],
+            "rail": s["rail"], "done_level": roa.done_level,
+            "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None}
+
+
+def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
+    """One level's part of the table (``success``: converged and V stayed below the
+    variant's ``stay_below``)."""
+    n_per = len(x0)
+    ok = res["converged"] & (res["v_max"] <= v.s["stay_below"])
+    cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
+            "level": np.full(n_per, level), "kind": v.kinds,
+            "sample": np.arange(n_per)}
+    for j, sname in enumerate(STATE):
+        cols[f"e_{sname}"] = e[:, j]
+    for j, sname in enumerate(STATE):
+        cols[f"start_{sname}"] = x0[:, j]
+    cols.update({"success": ok, "converged": res["converged"],
+                 "v_max": res["v_max"], "v_end": res["v_end"],
+                 "stop_reason": res["stop_reason"], "t_end": res["t_end"]})
+    return cols
 
 
 def _finish(v: _Variant, level: float, ok, roa) -> None:
