@@ -399,17 +399,10 @@ class Animator:
     def _draw_texts(self, i: int, j: int) -> None:
         """The energy bar, the time, the mode and the input values at sample ``i``."""
         traj = self.traj
-        n = len(traj)
         e2 = float(self._e2[j])
         self.e2_bar.set_height(e2 if math.isfinite(e2) else 0.0)
         self.e2_bar.set_facecolor("C2" if abs(e2 - self.e2t) <= 0.02 * abs(self.e2t) else "k")
-        t = float(traj.t[i])
-        speed = "" if self.speed == 1.0 else f"  (×{self.speed:g} speed)"
-        self.time_text.set_text(f"t = {t:6.3f} s{speed}")
-        mode = self.mode_name(i)
-        stopped = i == n - 1 and traj.stop_reason != "duration"
-        self.mode_text.set_text(f"stopped: {traj.stop_reason}" if stopped else f"mode: {mode}")
-        self.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
+        _show_time_and_mode(self, i)
 
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
@@ -868,6 +861,18 @@ def _scene_texts(ax) -> tuple:
                     family="monospace"))
 
 
+def _show_time_and_mode(anim, i: int) -> None:
+    """An animator's time and mode texts at sample ``i`` (the stop reason at the last sample
+    of a run that stopped early)."""
+    traj = anim.traj
+    speed = "" if anim.speed == 1.0 else f"  (×{anim.speed:g} speed)"
+    anim.time_text.set_text(f"t = {float(traj.t[i]):6.3f} s{speed}")
+    mode = anim.mode_name(i)
+    stopped = i == len(traj) - 1 and traj.stop_reason != "duration"
+    anim.mode_text.set_text(f"stopped: {traj.stop_reason}" if stopped else f"mode: {mode}")
+    anim.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
+
+
 def _play_window(t: np.ndarray, window) -> tuple[float, float]:
     """The time window shown: the record's span, or ``window`` (t0, t1); never empty."""
     t0, t1 = (t[0], t[-1]) if window is None else (float(window[0]), float(window[1]))
@@ -993,12 +998,7 @@ class ChainAnimator:
             ln.set_data([p[k, 0], p[k + 1, 0]], [p[k, 1], p[k + 1, 1]])
         self.joints.set_data(p[:-1, 0], p[:-1, 1])
         self.cursor.set_xdata([self._t[i], self._t[i]])
-        speed = "" if self.speed == 1.0 else f"  (×{self.speed:g} speed)"
-        self.time_text.set_text(f"t = {float(traj.t[i]):6.3f} s{speed}")
-        mode = self.mode_name(i)
-        stopped = i == n - 1 and traj.stop_reason != "duration"
-        self.mode_text.set_text(f"stopped: {traj.stop_reason}" if stopped else f"mode: {mode}")
-        self.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
+        _show_time_and_mode(self, i)
         self.u_text.set_text("   ".join(f"{nm} = {v:+8.2f}" for nm, v in
                                         zip(self._names, self._u[i], strict=True)))
         return tuple(self._moving)

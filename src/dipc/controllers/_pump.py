@@ -30,39 +30,41 @@ def reset(mem, p, g, e):
 
 
 class PumpKernels(NamedTuple):
-    """A pump's compiled kernels and its memory layout (slots of the mode and of the
-    Lyapunov function) and the names of its gains (in the configuration's order)."""
+    """A pump's compiled kernels (its memory is :data:`MEMORY`, its reset :func:`reset`) and
+    the names of its gains (in the configuration's order)."""
 
     prepare: object
-    reset: object
     step: object
     law: object
-    memory_size: int
-    mode_slot: int
-    lyapunov_slot: int
     gains: tuple
 
 
 class CompiledPump:
-    """One mode, ``pump``; a subclass sets :attr:`kernels`, ``mode_code``, the ``settings``
-    type name and its energy target's name, and calls :meth:`_build` with its configuration
-    row, gains and energy target. ``law(measured)`` gives the law's quantities at a state
-    (the controller module's docstring names them)."""
+    """One mode, ``pump``; a subclass sets :attr:`kernels`, the ``settings`` type name and
+    its energy target's name, and after ``CompiledPump.__init__(plant, params)`` (the plant and
+    the model's parameters, default the plant's) calls :meth:`_build` with its configuration
+    row, gains and energy target. ``law(measured)`` gives the law's quantities at a state (the
+    controller module's docstring names them)."""
 
     mode_names = ("pump",)
+    mode_code = PUMP
     kernels: PumpKernels
     settings_type: str
     energy_name: str
 
+    def __init__(self, plant, params=None):
+        self.plant = plant
+        self.params = plant.params if params is None else params
+
     def _build(self, config: np.ndarray, gains: tuple, energy: float) -> None:
         self.gains, self.config = gains, config
         setattr(self, self.energy_name, energy)
-        self.memory = np.zeros(self.kernels.memory_size)
+        self.memory = np.zeros(MEMORY.size)
         self._ctx = self.kernels.prepare(self.config)
         self.reset()
 
     def reset(self) -> None:
-        self.kernels.reset(self.memory, *self._ctx)
+        reset(self.memory, *self._ctx)
 
     def __call__(self, t, measured):
         return self.kernels.step(float(t), tuple(float(v) for v in measured), self.memory,
@@ -78,6 +80,5 @@ class CompiledPump:
 
     def compiled(self) -> CompiledController:
         k = self.kernels
-        return CompiledController(k.prepare, k.reset, k.step, self.config, self.memory,
-                                  mode_slot=k.mode_slot, catch_mode=-1,
-                                  metrics={"lyapunov_end": k.lyapunov_slot})
+        return CompiledController(k.prepare, reset, k.step, self.config, self.memory,
+                                  mode_slot=M_MODE, catch_mode=-1, metrics={"lyapunov_end": M_LYAP})

@@ -57,7 +57,7 @@ from ..core.settings import setting
 from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
-from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
 
 #: the gains, in their order in the configuration
 GAINS = ("ke", "a_max", "kp_x", "kd_x", "kp_th1", "kd_th1")
@@ -157,14 +157,12 @@ class EnergySwing(CompiledPump):
     the (u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the docstring names).
     """
 
-    mode_code = PUMP
-    kernels = PumpKernels(prepare, reset, step, law, MEMORY.size, M_MODE, M_LYAP, GAINS)
+    kernels = PumpKernels(prepare, step, law, GAINS)
     settings_type, energy_name = "energy_pump", "e_up"
 
     def __init__(self, plant, params=None, settings: EnergySettings | None = None):
+        super().__init__(plant, params)
         s = EnergySettings() if settings is None else settings
-        self.plant = plant
-        self.params = plant.params if params is None else params
         p = np.asarray(self.params.as_array(), dtype=float)
         e_up = float(sum(plant.energy(plant.state.target, self.params)))
         self.settings_ = s

@@ -36,7 +36,7 @@ from .._physics import FAST
 from ..core.settings import per_input, setting
 from ..errors import ConfigError, field_error
 from ..plants.generated import pendubot as kern
-from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
 
 #: the gains, in their order in the configuration
 GAINS = ("k_e", "k_d", "k_p", "k_v")
@@ -119,14 +119,12 @@ class FantoniSwing(CompiledPump):
     ``law(measured)`` the (τ, V, Ẽ, F1, G1) at a state (the quantities the module docstring
     names)."""
 
-    mode_code = PUMP
-    kernels = PumpKernels(prepare, reset, step, law, MEMORY.size, M_MODE, M_LYAP, GAINS)
+    kernels = PumpKernels(prepare, step, law, GAINS)
     settings_type, energy_name = "fantoni_pump", "e_top"
 
     def __init__(self, plant, params=None, settings: FantoniSettings | None = None):
+        super().__init__(plant, params)
         s = FantoniSettings() if settings is None else settings
-        self.plant = plant
-        self.params = plant.params if params is None else params
         g1_min, drop = denominator_bound(plant, self.params)
         if not s.k_d * g1_min > s.k_e * drop:
             raise field_error(ConfigError, "k_d", s.k_d, f"> k_e·(E_top − E_bottom)/min G1 = "
