@@ -1,0 +1,199 @@
+"""The impulse method on the pendubot under the dfki rules, better (issue 22): named variants of
+the box's settings, each with its dfki criteria, score and robustness v2, and a seeded search
+over the settings against the score and the robustness together (docs/generalization.md,
+"Variants of the impulse method"; the choice in docs/decisions.md).
+
+Run: ``python benchmarks/impulse_pendubot.py variants`` (each variant: its run and robustness
+v2, about 15 s each warm) or ``python benchmarks/impulse_pendubot.py search [N] [K]`` (N seeded
+candidates scored from one batch, the best K by score then checked for robustness; N = 400,
+K = 24 by default: about 10 minutes on two shared cores once compiled).
+
+Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
+``dipc benchmark --plant pendubot`` measures it. The pick: among the candidates whose
+robustness is ≥ 0.85, the best score; when none is, the largest min(score/0.45,
+robustness/0.85) (the issue's target, both at once).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+
+import dipc
+from dipc import dfki
+from dipc.benchmark import SEED, records
+from dipc.boxes import load
+from dipc.runs import simulate_many_plant
+
+TARGET = (0.45, 0.85)
+#: the settings the rules' plant, rate and limit fix (the box's [sim])
+RULES = dict(plant="pendubot", controller="impulse", control_rate=500.0, substeps=1, u_max=[6.0])
+#: named variants: changes of the box's settings (each an impulse–momentum method)
+VARIANTS = {
+    "box (0.2.x defaults)": {},
+    # shaped rather than stepped: every input's rate limited inside the controller
+    "shaped: slew 1000 N·m/s": {"slew": 1000.0},
+    "shaped: slew 2000 N·m/s": {"slew": 2000.0},
+    # the stop point predicted for the torque-limited brake (link 1 then stays in its interval)
+    "brake_decel 60 rad/s²": {"brake_decel": 60.0},
+    # fewer, larger maneuvers
+    "fewer maneuvers: k1 3, α 0.5": {"k1": 3.0, "alpha": 0.5},
+    # a catch earlier in the swing: the LQR takes over at a larger cost-to-go
+    "earlier catch: level 10": {"catch_level": 10.0, "lost_level": 40.0},
+    "earlier catch: level 20": {"catch_level": 20.0, "lost_level": 60.0},
+    # a slower approach (it spends 2.7 of the input cost and 41 of the velocity cost)
+    "gentler approach: w1 7, a1 25": {"approach_w1": 7.0, "approach_a1_max": 25.0},
+}
+
+
+def box_settings() -> dict:
+    return dict(load("dfki").settings)
+
+
+def params():
+    return dipc.plant("pendubot").preset(dfki.PRESET)
+
+
+def scores(candidates: list[dict]) -> list[dict]:
+    """The dfki criteria of one run from hanging per candidate (the box's settings updated by
+    it), all in one batch: one controller per candidate, run in parallel."""
+    pl, p = dipc.plant("pendubot"), params()
+    base = box_settings()
+    full = [{**base, **c} for c in candidates]
+    keys = sorted({k for c in full for k in c})
+    per = {k: [c.get(k, _default(k)) for c in full] for k in keys}
+    r = simulate_many_plant(np.tile(pl.start, (len(full), 1)), 10.0, params=p, trajectories=1,
+                            **RULES, **per)
+    recs = records(r, _mode_names(), load("dfki"), "impulse", "pendubot")
+    return [dfki.evaluate(tr, p) for tr in recs]
+
+
+def _default(key):
+    from dipc.controllers.impulse import ImpulseSettings
+
+    return getattr(ImpulseSettings(), key)
+
+
+def _mode_names():
+    from dipc.controllers import _impulse_kernels as ik
+
+    return ik.MODE_NAMES
+
+
+def robustness(settings: dict) -> dict:
+    return dfki.robustness(params=params(), seed=SEED, **{**box_settings(), **settings})
+
+
+def row(name: str, settings: dict, crit: dict, rob: dict | None) -> dict:
+    out = {"name": name, "settings": settings, **{k: crit[k] for k in
+           ("success", "swingup_time", "energy", "input_cost", "smoothness", "velocity_cost",
+            "score")}}
+    if crit["success"]:
+        out["terms"] = dfki.score_terms(crit)
+    if rob is not None:
+        out["robustness"] = rob["score"]
+        out["sweeps"] = {k: rob[k] for k in dfki.SWEEPS}
+    return out
+
+
+def objective(score: float, rob: float) -> float:
+    """How near a (score, robustness) is to the target on its worse side: min of the ratios."""
+    return min(score / TARGET[0], rob / TARGET[1])
+
+
+def pick(rows: list[dict], box: dict) -> dict:
+    """The row that replaces the box's settings: among the rows that dominate the box (score and
+    robustness both at least the box's, one of them higher), the one nearest the target
+    (:func:`objective`); the box itself when none does."""
+    better = [r for r in rows if r["score"] >= box["score"] and r["robustness"] >= box["robustness"]
+              and (r["score"], r["robustness"]) != (box["score"], box["robustness"])]
+    return max(better, key=lambda r: objective(r["score"], r["robustness"])) if better else box
+
+
+def show(r: dict) -> None:
+    rob = f"{r['robustness']:.3f}" if "robustness" in r else "—"
+    sw = " ".join(f"{v:.2f}" for v in r.get("sweeps", {}).values())
+    print(f"{r['name']:34s} score {r['score']:.4f} rob {rob} | t {r['swingup_time']:.3f} "
+          f"E {r['energy']:.2f} cost {r['input_cost']:.2f} smooth {r['smoothness']:.4f} "
+          f"vel {r['velocity_cost']:.1f} | {sw}", flush=True)
+
+
+def variants() -> list[dict]:
+    out = []
+    crits = scores(list(VARIANTS.values()))
+    for (name, s), c in zip(VARIANTS.items(), crits, strict=True):
+        rob = robustness(s) if c["success"] else None
+        out.append(row(name, s, c, rob))
+        show(out[-1])
+    return out
+
+
+#: the search space: (low, high, "log" | "lin" | choices)
+SPACE = {"k3": [50.0, 100.0, 150.0, 250.0], "alpha": (0.2, 0.6, "lin"), "k1": (0.8, 5.0, "log"),
+         "approach_w1": (5.0, 14.0, "lin"), "approach_a1_max": (15.0, 60.0, "lin"),
+         "phi_target": (-0.6, 0.6, "lin"), "rest_tol": (0.05, 0.3, "log"),
+         "catch_level": (3.0, 20.0, "log"), "brake_at_peak": [True, False],
+         "r": [[1.0], [3.0], [10.0]], "slew": [0.0, 0.0, 1000.0, 2000.0, 4000.0]}
+
+
+def draw(rng: np.random.Generator) -> dict:
+    c = {}
+    for k, v in SPACE.items():
+        if isinstance(v, list):
+            c[k] = v[int(rng.integers(len(v)))]
+        elif v[2] == "log":
+            c[k] = float(math.exp(rng.uniform(math.log(v[0]), math.log(v[1]))))
+        else:
+            c[k] = float(rng.uniform(v[0], v[1]))
+    c["lost_level"] = 4.0 * c["catch_level"]
+    return c
+
+
+def perturb(rng: np.random.Generator, c: dict, spread: float = 0.1) -> dict:
+    """A neighbour of candidate ``c``: each real setting × U(1 − spread, 1 + spread) (kept in
+    the search space), the choices kept."""
+    out = dict(c)
+    for k, v in SPACE.items():
+        if not isinstance(v, list) and k in c:
+            out[k] = float(np.clip(c[k] * rng.uniform(1 - spread, 1 + spread), v[0], v[1]))
+    out["lost_level"] = 4.0 * out["catch_level"]
+    return out
+
+
+def evaluate_best(cands: list[dict], k: int, tag: str) -> list[dict]:
+    """Score every candidate (one batch), then robustness v2 for the best ``k`` by score."""
+    crits = scores(cands)
+    order = sorted(range(len(cands)), key=lambda i: -crits[i]["score"])[:k]
+    out = []
+    for i in order:
+        out.append(row(f"{tag} #{i}", cands[i], crits[i], robustness(cands[i])))
+        show(out[-1])
+    return out
+
+
+def search(n: int = 400, k: int = 24, seed: int = 22) -> list[dict]:
+    """Stage 1: ``n`` seeded draws of :data:`SPACE`; stage 2: ``n``/2 neighbours (±10 %) of the
+    three stage-1 rows nearest the target; the pick (:func:`pick`) against the box's run."""
+    rng = np.random.default_rng(seed)
+    first = evaluate_best([draw(rng) for _ in range(n)], k, "search")
+    top = sorted(first, key=lambda r: -objective(r["score"], r["robustness"]))[:3]
+    second = evaluate_best([perturb(rng, top[i % 3]["settings"]) for i in range(n // 2)], k,
+                           "refine")
+    box = row("box", {}, scores([{}])[0], robustness({}))
+    best = pick(first + second, box)
+    print("pick:", best["name"], json.dumps(best["settings"]))
+    return first + second
+
+
+if __name__ == "__main__":
+    what = sys.argv[1] if len(sys.argv) > 1 else "variants"
+    if what == "search":
+        a = [int(v) for v in sys.argv[2:4]]
+        res = search(*a)
+    else:
+        res = variants()
+    if "--json" in sys.argv:
+        print(json.dumps(res, default=float))
