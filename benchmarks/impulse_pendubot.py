@@ -33,7 +33,7 @@ TARGET = (0.45, 0.85)
 RULES = dict(plant="pendubot", controller="impulse", control_rate=500.0, substeps=1, u_max=[6.0])
 #: named variants: changes of the box's settings (each an impulse–momentum method)
 VARIANTS = {
-    "box (0.2.x defaults)": {},
+    "box (0.2.x settings)": {},
     # shaped rather than stepped: every input's rate limited inside the controller
     "shaped: slew 1000 N·m/s": {"slew": 1000.0},
     "shaped: slew 2000 N·m/s": {"slew": 2000.0},
@@ -46,11 +46,23 @@ VARIANTS = {
     "earlier catch: level 20": {"catch_level": 20.0, "lost_level": 60.0},
     # a slower approach (it spends 2.7 of the input cost and 41 of the velocity cost)
     "gentler approach: w1 7, a1 25": {"approach_w1": 7.0, "approach_a1_max": 25.0},
+    # against the two weakest sweeps: a brake that stays stable under more delay (ψ̈ = −k3·ψ̇
+    # under d samples of delay: stable for k3/f < 2·sin(π/(2(2d+1))), k3 = 50: d ≤ 15), rates
+    # low-passed and a coarser rest for the velocity noise
+    "delay-tolerant brake: k3 50": {"k3": 50.0},
+    "rates low-passed 5 ms": {"rate_filter": 0.005},
+    "coarser rest: rest_tol 0.2": {"rest_tol": 0.2},
 }
 
 
+#: the dfki box's settings the variants and the search start from (those of 0.2.x, before the
+#: search's pick replaced them)
+OLD_BOX = {"k3": 100.0, "alpha": 0.43, "k1": 2.1, "phi_target": 0.0, "approach_w1": 10.7,
+           "approach_a1_max": 45.0, "rest_tol": 0.1, "catch_level": 5.0, "r": [3.0]}
+
+
 def box_settings() -> dict:
-    return dict(load("dfki").settings)
+    return dict(OLD_BOX)
 
 
 def params():
@@ -121,10 +133,12 @@ def show(r: dict) -> None:
           f"vel {r['velocity_cost']:.1f} | {sw}", flush=True)
 
 
-def variants() -> list[dict]:
+def variants(names=None) -> list[dict]:
+    """Each of :data:`VARIANTS` (or those named): its run's criteria and its robustness v2."""
+    chosen = {k: v for k, v in VARIANTS.items() if not names or k in names}
     out = []
-    crits = scores(list(VARIANTS.values()))
-    for (name, s), c in zip(VARIANTS.items(), crits, strict=True):
+    crits = scores(list(chosen.values()))
+    for (name, s), c in zip(chosen.items(), crits, strict=True):
         rob = robustness(s) if c["success"] else None
         out.append(row(name, s, c, rob))
         show(out[-1])
