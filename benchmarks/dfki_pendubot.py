@@ -76,7 +76,7 @@ def main() -> None:
     dt = time.perf_counter() - t0
     print(f"batch: {n} runs of 10 s in {dt:.2f} s, {n / dt:.1f} runs/s")
     if "--no-figure" not in sys.argv:
-        figure(traj, params)
+        figure(traj, params, settings["alpha"])
 
 
 def perturbation_energies(params, settings, ok) -> None:
@@ -108,7 +108,7 @@ def perturbation_energies(params, settings, ok) -> None:
           f"{int(np.sum(e > a + 1.0))} gained > 1 J after the last pulse")
 
 
-def figure(traj, params) -> None:
+def figure(traj, params, alpha: float) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,7 +123,7 @@ def figure(traj, params) -> None:
 
     ax[0].plot(t, from_up(s[:, 0]), label="θ1 − π/2 (link 1 from upright)")
     ax[0].plot(t, from_up(s[:, 0] + s[:, 2]), label="θ1 + θ2 − π/2 (link 2, absolute)")
-    ax[0].axhspan(-0.43, 0.43, color="g", alpha=0.1, label="the pumping interval ±α")
+    ax[0].axhspan(-alpha, alpha, color="g", alpha=0.1, label="the pumping interval ±α")
     ax[0].set_ylabel("rad")
     ax[0].legend(loc="lower right", fontsize=8)
     ax[1].plot(t, dfki.tip_height(s, params), color="k")
