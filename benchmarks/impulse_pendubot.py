@@ -6,12 +6,13 @@ over the settings against the score and the robustness together (docs/generaliza
 Run: ``python benchmarks/impulse_pendubot.py variants`` (each variant: its run and robustness
 v2, about 15 s each warm) or ``python benchmarks/impulse_pendubot.py search [N] [K]`` (N seeded
 candidates scored from one batch, the best K by score then checked for robustness; N = 400,
-K = 24 by default: about 10 minutes on two shared cores once compiled).
+K = 24 by default: about 10 minutes on two shared cores once compiled), or
+``python benchmarks/impulse_pendubot.py refine [N] [K]`` (neighbours of the box as shipped).
 
 Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
-``dipc benchmark --plant pendubot`` measures it. The pick: among the candidates whose
-robustness is ≥ 0.85, the best score; when none is, the largest min(score/0.45,
-robustness/0.85) (the issue's target, both at once).
+``dipc benchmark --plant pendubot`` measures it. The pick (:func:`pick`, :func:`shippable`):
+among the rows that dominate the box in score and robustness, the nearest the target
+min(score/0.45, robustness/0.85), its six-figure values measured again and dominating too.
 """
 
 from __future__ import annotations
@@ -166,6 +167,26 @@ def draw(rng: np.random.Generator) -> dict:
     return c
 
 
+def six_figures(settings: dict) -> dict:
+    return {k: float(f"{v:.6g}") if isinstance(v, float) else v for k, v in settings.items()}
+
+
+def shippable(rows: list[dict], box: dict) -> dict:
+    """:func:`pick` on the values a box file holds: the pick's settings to six figures, measured
+    again; when they no longer dominate the box, the next pick of the rest."""
+    rows = list(rows)
+    while True:
+        best = pick(rows, box)
+        if best is box:
+            return box
+        s6 = six_figures(best["settings"])
+        r6 = row(best["name"] + " (six figures)", s6, scores([s6])[0], robustness(s6))
+        show(r6)
+        if pick([r6], box) is r6:
+            return r6
+        rows.remove(best)
+
+
 def perturb(rng: np.random.Generator, c: dict, spread: float = 0.1) -> dict:
     """A neighbour of candidate ``c``: each real setting × U(1 − spread, 1 + spread) (kept in
     the search space), the choices kept."""
@@ -197,16 +218,35 @@ def search(n: int = 400, k: int = 24, seed: int = 22) -> list[dict]:
     second = evaluate_best([perturb(rng, top[i % 3]["settings"]) for i in range(n // 2)], k,
                            "refine")
     box = row("box", {}, scores([{}])[0], robustness({}))
-    best = pick(first + second, box)
+    best = shippable(first + second, box)
     print("pick:", best["name"], json.dumps(best["settings"]))
     return first + second
 
 
+def refine_box(n: int = 200, k: int = 16, seed: int = 23) -> list[dict]:
+    """Stage 3: ``n`` neighbours (±10 %) of the box's settings as shipped, half of them with the
+    swing-up's rates low-passed (``rate_filter`` 2 or 5 ms: the velocity-noise sweep), scored,
+    the best ``k`` checked; the pick (:func:`pick`) against the shipped box."""
+    rng = np.random.default_rng(seed)
+    shipped = dict(load("dfki").settings)
+    cands = []
+    for i in range(n):
+        c = perturb(rng, {**shipped, "r": list(shipped["r"])})
+        c["rate_filter"] = (0.0, 0.002, 0.0, 0.005)[i % 4]
+        cands.append(c)
+    rows = evaluate_best(cands, k, "box ±10 %")
+    box = row("box", shipped, scores([shipped])[0], robustness(shipped))
+    show(box)
+    best = shippable(rows, box)
+    print("pick:", best["name"], json.dumps(best["settings"]))
+    return rows
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what == "search":
+    if what in ("search", "refine"):
         a = [int(v) for v in sys.argv[2:4]]
-        res = search(*a)
+        res = (search if what == "search" else refine_box)(*a)
     else:
         res = variants()
     if "--json" in sys.argv:

@@ -89,7 +89,7 @@ CHANGED_SINCE_0_2_0: dict[str, str] = {
                  "random and named starts balance against 63-64 (benchmarks/realistic_random.py)",
     "pendubot": "0.3.0.dev1: the dfki box's impulse settings are the pick of a seeded search "
                 "against the dfki score and robustness v2 together (benchmarks/impulse_pendubot.py, "
-                "docs/decisions.md): score 0.3712 against 0.3466, robustness v2 0.823 against 0.823 "
+                "docs/decisions.md): score 0.3890 against 0.3466, robustness v2 0.834 against 0.823 "
                 "at the benchmark's seed; examples/pendubot_impulse.toml is that box's run",
 }
 
