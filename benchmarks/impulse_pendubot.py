@@ -7,7 +7,8 @@ Run: ``python benchmarks/impulse_pendubot.py variants`` (each variant: its run a
 v2, about 15 s each warm) or ``python benchmarks/impulse_pendubot.py search [N] [K]`` (N seeded
 candidates scored from one batch, the best K by score then checked for robustness; N = 400,
 K = 24 by default: about 10 minutes on two shared cores once compiled), or
-``python benchmarks/impulse_pendubot.py refine [N] [K]`` (neighbours of the box as shipped).
+``python benchmarks/impulse_pendubot.py refine [N] [K]`` (stage 3: neighbours of the second
+stage's pick; N = 200, K = 16).
 
 Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
 ``dipc benchmark --plant pendubot`` measures it. The pick (:func:`pick`, :func:`shippable`):
@@ -223,12 +224,20 @@ def search(n: int = 400, k: int = 24, seed: int = 22) -> list[dict]:
     return first + second
 
 
+#: the second stage's pick (``search 400 16``: refine #194) at six figures, the box's settings
+#: until the third stage (:func:`refine_box`) replaced them
+STAGE2_PICK = {"k3": 150.0, "alpha": 0.287306, "k1": 1.43451, "phi_target": -0.306459,
+               "approach_w1": 10.5279, "approach_a1_max": 24.0761, "rest_tol": 0.124692,
+               "catch_level": 5.79356, "lost_level": 23.1742, "brake_at_peak": True,
+               "slew": 4000.0, "r": [3.0]}
+
+
 def refine_box(n: int = 200, k: int = 16, seed: int = 23) -> list[dict]:
-    """Stage 3: ``n`` neighbours (±10 %) of the box's settings as shipped, half of them with the
+    """Stage 3: ``n`` neighbours (±10 %) of :data:`STAGE2_PICK`, half of them with the
     swing-up's rates low-passed (``rate_filter`` 2 or 5 ms: the velocity-noise sweep), scored,
-    the best ``k`` checked; the pick (:func:`pick`) against the shipped box."""
+    the best ``k`` checked; the pick (:func:`shippable`) against that second-stage pick."""
     rng = np.random.default_rng(seed)
-    shipped = dict(load("dfki").settings)
+    shipped = dict(STAGE2_PICK)
     cands = []
     for i in range(n):
         c = perturb(rng, {**shipped, "r": list(shipped["r"])})
