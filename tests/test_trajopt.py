@@ -196,10 +196,24 @@ def test_missing_casadi_is_one_line_naming_the_extra(monkeypatch, tmp_path):
 @pytest.mark.parametrize("kw, field", [
     ({"objective": "fast"}, "objective"), ({"objective": "time"}, "objective"),
     ({"knots": 2}, "knots"), ({"horizon": -1.0}, "horizon"), ({"limit_margin": 1.5}, "limit_margin"),
-    ({"th1_min": 2.0, "th1_max": 1.0}, "th1_max"), ({"plan_start": (0.0,) * 5}, "plan_start")])
+    ({"th1_min": 2.0, "th1_max": 1.0}, "th1_max"), ({"plan_start": (0.0, math.nan)}, "plan_start"),
+    ({"run_duration": 1.0}, "run_duration")])
 def test_bad_settings_are_one_line_naming_the_field(kw, field):
     with pytest.raises(ConfigError) as exc:
         T.TrajoptSettings(**kw)
+    assert str(exc.value).startswith(field + " = ") and "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("plant, kw, field", [
+    ("dipc", {"plan_start": (0.0,) * 5}, "plan_start"),
+    ("pendubot", {"plan_start": NAMED_STARTS["paper"]}, "plan_start"),
+    ("dipc", {"objective": "dfki"}, "objective"), ("triple", {}, "plant")])
+def test_settings_that_do_not_fit_the_plant_are_one_line_before_any_solve(plant, kw, field, monkeypatch):
+    """A start of another plant's size, dfki's one-input objective on the DIPC, a plant of
+    three inputs: refused by name before the solver runs."""
+    monkeypatch.setattr(T, "_solve", lambda *a, **k: pytest.fail("solved"))
+    with pytest.raises(ConfigError) as exc:
+        T.make(dipc.plant(plant), **kw)
     assert str(exc.value).startswith(field + " = ") and "\n" not in str(exc.value)
 
 
@@ -258,3 +272,98 @@ def test_a_run_started_elsewhere_than_the_plan_shows_in_its_metric():
     d = plan_start - run_start
     d[[2, 4]] = (d[[2, 4]] + math.pi) % (2 * math.pi) - math.pi
     assert traj.scenario["metrics"]["plan_start_error"] == pytest.approx(np.max(np.abs(d)), abs=1e-9)
+
+
+# --------------------------------------------------------------------------- the pendubot
+
+PB = dipc.plant("pendubot")
+DFKI_RATE = 500.0
+
+
+def _pendubot_plan():
+    """A short plan of the dfki objective (20 knots) in the dfki box's limit, cached per file."""
+    from dipc import dfki
+
+    s = T.TrajoptSettings(objective="dfki", knots=20, u1_max=6.0)
+    return T.planned(PB, PB.preset(dfki.PRESET), s, DFKI_RATE)
+
+
+def test_pendubot_plan_meets_the_plants_equations_and_its_criteria_estimate():
+    """The dfki plan of the pendubot: its Hermite–Simpson defects, computed here with the
+    plant's numba derivative, at the solver's tolerance; hanging to upright at rest within the
+    margin of the 6 N·m limit; SciPy's adaptive integrator (a second integrator) driven open
+    loop by the plan's inputs follows the planned angles over the first 0.6 s while the
+    unforced pendubot does not move; and the criteria the objective estimates
+    (:func:`plan_criteria`) agree with dfki's definitions (Σ|Δθ1·τ1|, Στ1²·Δt, std(Δτ1),
+    Σ(θ̇1² + θ̇2²)·Δt) computed here on the plan sampled at 500 Hz and padded with rest to 10 s."""
+    import casadi as ca
+    import scipy.integrate
+
+    from dipc import dfki
+
+    params = PB.preset(dfki.PRESET)
+    plan, gains = _pendubot_plan()
+    assert plan.solved, plan.status
+    assert gains.shape == (41, 1, 4) and plan.states.shape == (41, 4) and plan.inputs.shape == (41, 1)
+    x, u = plan.states, plan.inputs
+    fx = np.array([PB.derivative(s, v, params) for s, v in zip(x, u, strict=True)])
+    h = plan.T / 20
+    for k in range(20):
+        i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
+        assert np.max(np.abs(x[j] - x[i] - h / 6 * (fx[i] + 4 * fx[m] + fx[j]))) < 1e-7
+        assert np.max(np.abs(x[m] - (x[i] + x[j]) / 2 - h / 8 * (fx[i] - fx[j]))) < 1e-7
+    assert np.allclose(x[0], PB.start, atol=1e-9) and np.allclose(x[-1], PB.state.target, atol=1e-9)
+    assert np.max(np.abs(u)) <= 0.9 * 6.0 + 1e-6 and abs(u[-1, 0]) < 1e-9
+
+    def follow(inputs, t_end=0.6):
+        sol = scipy.integrate.solve_ivp(lambda t, s: PB.derivative(s, inputs(t), params),
+                                        (0.0, t_end), x[0], rtol=1e-10, atol=1e-10,
+                                        dense_output=True)
+        ts = np.linspace(0.0, t_end, 61)
+        return max(float(np.max(np.abs(sol.sol(t)[[0, 2]] - _at(plan, t)[0][[0, 2]]))) for t in ts)
+
+    err = follow(lambda t: _at(plan, t)[1])
+    assert err < 0.02                      # rad, at 20 knots
+    assert follow(lambda t: (0.0,)) > 10 * err
+    # the criteria estimate against the rules' sums on the sampled plan
+    dt = 1.0 / DFKI_RATE
+    ts = np.arange(0.0, 10.0, dt)
+    xs = np.array([_at(plan, t)[0] if t < plan.T else PB.state.target for t in ts])
+    us = np.array([_at(plan, t)[1][0] if t < plan.T else 0.0 for t in ts])
+    want = {"energy": np.sum(np.abs(np.diff(xs[:, 0]) * us[:-1])),
+            "input_cost": np.sum(us ** 2) * dt, "smoothness": np.std(np.diff(us)),
+            "velocity_cost": np.sum(xs[:-1, 1] ** 2 + xs[:-1, 3] ** 2) * dt}
+    got = T.plan_criteria(PB, ca.DM(x.T), ca.DM(u.T), plan.T, DFKI_RATE, 10.0)
+    assert float(got["swingup_time"]) == plan.T
+    for k, v in want.items():
+        assert float(got[k]) == pytest.approx(v, rel=0.03), k
+
+
+def test_pendubot_tracked_run_swings_up_under_the_dfki_rules():
+    """The plan tracked by the TVLQR in the dfki box's loop (500 Hz RK4, |τ1| ≤ 6 N·m, 10 s from
+    hanging): dfki's tip-height success, by the plan's end; the loop's own balance test; the
+    modes track then balance at the plan's end; the torque inside the limit."""
+    from dipc import dfki
+
+    plan, _ = _pendubot_plan()
+    traj = dfki.run("trajopt", objective="dfki", knots=20, u1_max=6.0)
+    crit = dfki.evaluate(traj, PB.preset(dfki.PRESET))
+    assert crit["success"] and crit["swingup_time"] <= plan.T
+    assert traj.scenario["metrics"]["success"] and traj.scenario["metrics"]["plan_found"] == 1.0
+    assert [e.data["mode"] for e in traj.events if e.name == "mode"] == ["track", "balance"]
+    switch = [e.time for e in traj.events if e.name == "mode"][1]
+    assert plan.T <= switch <= plan.T + 2.0 / DFKI_RATE
+    assert crit["max_abs_tau1"] <= 6.0 + 1e-12
+
+
+def test_the_pendubot_benchmark_runs_it_with_the_rules_limits():
+    """``dipc benchmark --plant pendubot`` lists trajopt (and the DIPC's list still does, without
+    the pendubot's impulse); in the dfki box trajopt is given the rules' 6 N·m, the impulse
+    controller its box settings alone."""
+    from dipc.boxes import load
+
+    assert "trajopt" in B.swingup_controllers("pendubot")
+    assert "trajopt" in B.swingup_controllers("dipc") and "impulse" not in B.swingup_controllers("dipc")
+    box = load("dfki")
+    assert B._rules_settings("trajopt", box) == {"u1_max": 6.0}
+    assert B._rules_settings("impulse", box) == dict(box.settings)

@@ -138,13 +138,14 @@ MANIFEST = "benchmark.json"
 # --------------------------------------------------------------------------- choosing
 
 def _serves(name: str, plant: str) -> bool:
-    """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC alone;
-    another plant's name that plant among theirs (those registered for any plant are not
-    swing-ups)."""
+    """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC first (made
+    for it: ``trajopt`` also serves the pendubot; ``impulse``, made for any chain, names the
+    pendubot first); another plant's name that plant among theirs (those registered for any
+    plant are not swing-ups)."""
     from .core.registry import controller_plants
 
     serves = controller_plants(name)
-    return serves == ("dipc",) if plant == "dipc" else plant in (serves or ())
+    return serves[0] == "dipc" if plant == "dipc" and serves else plant in (serves or ())
 
 
 def swingup_controllers(plant: str = "dipc") -> tuple[str, ...]:
@@ -502,8 +503,19 @@ def _rules_params(box: Box):
 
 def _rules_settings(name: str, box: Box) -> dict:
     """A controller's settings in a box under rules: the box's [settings] for its controller,
-    else the controller's own defaults (the rules' limits act in the loop)."""
-    return dict(box.settings) if box.controller == name else {}
+    else the controller's own defaults (the rules' limits act in the loop); a controller that
+    declares ``u1_max`` … (a planner: ``trajopt``) is given the rules' input limits too."""
+    import dataclasses
+
+    from . import runs
+    from .core.registry import controller_settings
+
+    cls = controller_settings(name)
+    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+    lim = box.sim_config().u_max_array(runs.resolve_plant(box.plant))
+    own = {f"u{i + 1}_max": float(v) for i, v in enumerate(lim)
+           if f"u{i + 1}_max" in fields and math.isfinite(v)}
+    return {**own, **(dict(box.settings) if box.controller == name else {})}
 
 
 def _rules_start(box: Box):

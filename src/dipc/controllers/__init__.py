@@ -114,7 +114,8 @@ def _lqr_settings():
 register_controller("albahkali", _albahkali, settings=_swingup_config, plants=("dipc",))
 register_controller("energy", _energy, settings=_energy_settings, plants=("dipc",))
 register_controller("fantoni", _fantoni, settings=_fantoni_settings, plants=("pendubot",))
-register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("dipc",))
+# trajopt: made for the DIPC (its first plant: a DIPC swing-up of the benchmark), also the pendubot's
+register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("dipc", "pendubot"))
 register_controller("constant", _constant, settings=_constant_settings)
 register_controller("switch", _switch)
 register_controller("lqr", _lqr, settings=_lqr_settings)

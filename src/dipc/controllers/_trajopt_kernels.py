@@ -1,33 +1,33 @@
 """The compiled kernels of the registry's ``trajopt``: track a planned swing-up with a
 time-varying LQR, then balance with the generic LQR (:mod:`dipc.controllers.trajopt` plans).
 
-Configuration (:data:`LAYOUT`, for P reference points): a head (P, the plan's length T, whether
-a plan was found, the solve time), then per point the planned state (6), the planned inputs (2)
-and the TVLQR gain (2×6, row by row), then the catch LQR's gain (2×6), the target, the angle
-flags and its u*. The points are the collocation points, knots and midpoints, equally spaced by
+Configuration, for P reference points, n states and m inputs: a head (P, the plan's length T,
+whether a plan was found, the solve time, n, m), then per point the planned state (n), the
+planned inputs (m) and the TVLQR gain (m×n, row by row), then the catch LQR's gain (m×n), the
+target, the angle flags and its u*. The points are the collocation points, knots and midpoints, equally spaced by
 T/(P − 1); within each interval the state, the inputs and the gain are the quadratic through its
 knot, midpoint and next knot (:func:`lagrange`: Hermite–Simpson's model of the inputs, and
 exact at the points).
 
 Step: for t < T (mode ``track``) u = u_ref(t) + K(t)·(x_ref(t) − y), the angle errors wrapped;
 from T on (mode ``balance``) the LQR's law about the target (:func:`dipc.controllers.lqr._law`).
-Without a plan (the solver failed) the LQR runs from the first sample.
+Without a plan (the solver failed) the LQR runs from the first sample. ``step_<m>`` for a plant
+of m = 1 or 2 inputs (the pendubot's τ1; the DIPC's u1, u2).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
 from dipc.controllers.lqr import _law
 
-N_S, N_U = 6, 2
-#: per reference point: state, inputs, gain
-ROW = N_S + N_U + N_U * N_S
 #: the head of the configuration
-H_POINTS, H_T, H_SOLVED, H_SOLVE_TIME = range(4)
-N_HEAD = 4
+H_POINTS, H_T, H_SOLVED, H_SOLVE_TIME, H_STATES, H_INPUTS = range(6)
+N_HEAD = 6
 #: the memory: mode code, solve time, plan found (1/0), the largest |x_ref − y| entry at the
 #: first sample (NaN until then: a run from another state than the plan's start shows here)
 M_MODE, M_SOLVE_TIME, M_SOLVED, M_START_ERROR = range(4)
@@ -44,17 +44,19 @@ def lagrange(tau):
 
 @njit(**FAST)
 def prepare(c):
-    """(head, reference rows (P × ROW), catch gain (2×6), target, angle flags, u*, scratch)."""
-    p = int(c[H_POINTS])
+    """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angle flags, u*,
+    scratch (m))."""
+    p, ns, nu = int(c[H_POINTS]), int(c[H_STATES]), int(c[H_INPUTS])
+    row = ns + nu + nu * ns
     a = N_HEAD
-    ref = c[a:a + p * ROW].reshape((p, ROW))
-    a += p * ROW
-    k = c[a:a + N_U * N_S].reshape((N_U, N_S))
-    a += N_U * N_S
-    target = c[a:a + N_S]
-    angle = c[a + N_S:a + 2 * N_S]
-    ueq = c[a + 2 * N_S:a + 2 * N_S + N_U]
-    return c[:N_HEAD], ref, k, target, angle, ueq, c[a + 2 * N_S + N_U:a + 2 * N_S + 2 * N_U]
+    ref = c[a:a + p * row].reshape((p, row))
+    a += p * row
+    k = c[a:a + nu * ns].reshape((nu, ns))
+    a += nu * ns
+    target = c[a:a + ns]
+    angle = c[a + ns:a + 2 * ns]
+    ueq = c[a + 2 * ns:a + 2 * ns + nu]
+    return c[:N_HEAD], ref, k, target, angle, ueq, np.zeros(nu)
 
 
 @njit(**FAST)
@@ -66,8 +68,10 @@ def reset(mem, head, ref, k, target, angle, ueq, out):
 
 
 @njit(**FAST)
-def step(t, y, mem, head, ref, k, target, angle, ueq, out):
-    """One sample: track the plan while t < T, then (and without a plan) the LQR catch."""
+def _track(t, y, mem, head, ref, k, target, angle, ueq, out):
+    """One sample into ``out``: track the plan while t < T, then (and without a plan) the LQR
+    catch."""
+    ns, nu = target.shape[0], out.shape[0]
     big_t = head[H_T]
     if head[H_SOLVED] > 0.5 and t < big_t:
         mem[M_MODE] = TRACK
@@ -83,11 +87,11 @@ def step(t, y, mem, head, ref, k, target, angle, ueq, out):
         first = math.isnan(mem[M_START_ERROR])
         if first:
             mem[M_START_ERROR] = 0.0
-        for r in range(N_U):
-            c = N_S + r
+        for r in range(nu):
+            c = ns + r
             v = w0 * ref[i, c] + w1 * ref[i + 1, c] + w2 * ref[i + 2, c]
-            g0 = N_S + N_U + r * N_S
-            for j in range(N_S):
+            g0 = ns + nu + r * ns
+            for j in range(ns):
                 e = w0 * ref[i, j] + w1 * ref[i + 1, j] + w2 * ref[i + 2, j] - y[j]
                 if angle[j] > 0.5:
                     e = wrap_angle(e)
@@ -96,7 +100,22 @@ def step(t, y, mem, head, ref, k, target, angle, ueq, out):
                 c = g0 + j
                 v += (w0 * ref[i, c] + w1 * ref[i + 1, c] + w2 * ref[i + 2, c]) * e
             out[r] = v
-        return (out[0], out[1])
+        return
     mem[M_MODE] = BALANCE
     _law(y, k, target, angle, ueq, out)
+
+
+@njit(**FAST)
+def step_1(t, y, mem, head, ref, k, target, angle, ueq, out):
+    _track(t, y, mem, head, ref, k, target, angle, ueq, out)
+    return (out[0],)
+
+
+@njit(**FAST)
+def step_2(t, y, mem, head, ref, k, target, angle, ueq, out):
+    _track(t, y, mem, head, ref, k, target, angle, ueq, out)
     return (out[0], out[1])
+
+
+#: the compiled step by the plant's number of inputs
+STEPS = {1: step_1, 2: step_2}

@@ -1,5 +1,5 @@
-"""``trajopt``: a swing-up trajectory of the DIPC by direct collocation, tracked by a
-time-varying LQR and handed to the generic LQR at its end.
+"""``trajopt``: a swing-up trajectory of a chain (the DIPC, the pendubot) by direct
+collocation, tracked by a time-varying LQR and handed to the generic LQR at its end.
 
 The modern form of the method of J. Rubi, A. Rubio and A. Avello, "Swing-Up Control Problem for
 a Self-Erecting Double Inverted Pendulum", *IEE Proc. – Control Theory Appl.* 149(2), March
@@ -13,24 +13,34 @@ midpoints (2·knots + 1 points), with, on each interval [k, k+1] and midpoint m,
 
     x_{k+1} − x_k − h/6·(f_k + 4·f_m + f_{k+1}) = 0,     x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1}) = 0,
 
-f = ẋ(x, u) of the plant. The dynamics are the project's one description of the plant, the
+f = ẋ(x, u) of the plant (any chain of :mod:`dipc.plants.chain` with one or two inputs; the
+state's sizes, its angles, its rail and joint-1 entries and its actuated coordinates are the
+plant's). The dynamics are the project's one description of the plant, the
 SymPy chain of :mod:`dipc.plants.chain` (M(q)·q̈ + h(q, q̇) = B·u), converted expression by
 expression to CasADi (:func:`casadi_dynamics`; tests/test_trajopt.py checks it against the
-plant's numba ``deriv``). Start x_0 = the run's start; end x_P = upright at rest (the angles at
+plant's numba ``deriv``). Start x_0 = the run's start (``plan_start``; by default the plant's start:
+the DIPC's is the paper's (34), the pendubot's hanging); end x_P = upright at rest (the angles at
 the multiple of 2π nearest the start) with u_P = 0; the box's limits as bounds: |u1| ≤ u1_max,
-|u2| ≤ u2_max, |x| ≤ rail_max, th1_min ≤ θ1 ≤ th1_max at every point, each tightened by
+|u2| ≤ u2_max (the inputs the plant has), |x| ≤ rail_max, th1_min ≤ θ1 ≤ th1_max at every point, each tightened by
 ``limit_margin`` (0.9: the tracker's feedback needs room — a minimum-time plan on the limits
 themselves leaves it none, and from both the paper's start and hanging its run left the ±0.3 m
 rail within 0.6 s; :func:`plan_limits`). Objective ``effort``:
 minimum ∫ uᵀRu dt (Simpson's rule, R the LQR's input weight) over the fixed ``horizon``;
 ``time``: minimum T + effort_weight·∫ uᵀRu dt with T free in (0, ``horizon``] (it needs finite
-input limits: without them a swing-up has no minimum time).
+input limits: without them a swing-up has no minimum time). ``dfki`` (a plant of one input:
+the pendubot under the dfki rules, :mod:`dipc.dfki`): T free as for ``time`` and the objective
+the dfki score's own cost, Σ tanh(π·cᵢ/nᵢ) over its five criteria (:data:`dipc.dfki.NORMS`),
+each cᵢ estimated from the plan as the run that follows it and then rests upright for the
+rest of ``run_duration`` would measure it (:func:`plan_criteria`: swing-up time T, energy
+∫|θ̇1·τ1| dt, input cost ∫τ1² dt, smoothness std(Δτ1) at the control rate, velocity cost
+∫(θ̇1² + θ̇2²) dt); solved first with each tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five
+criteria, convex in none of them but without the tanh's flat tails), then from that plan.
 
 The tracker (:func:`tvlqr`). Along the plan, A(t), B(t) from the plant's linearization
 (:meth:`dipc.core.plant.Plant.linearize`) at each point, linear in t between points; the
 Riccati equation −Ṗ = AᵀP + PA − PBR⁻¹BᵀP + Q integrated backwards from P(T) = the continuous
-LQR's P at upright; K(t) = R⁻¹BᵀP(t). Q and R are the paper's supervisor's (Bryson's rule,
-docs/decisions.md). The compiled step (:mod:`dipc.controllers._trajopt_kernels`) interpolates
+LQR's P at upright; K(t) = R⁻¹BᵀP(t). Q and R are the plant's Bryson weights (the DIPC's:
+the paper's supervisor's, docs/decisions.md; the pendubot's: the impulse controller's). The compiled step (:mod:`dipc.controllers._trajopt_kernels`) interpolates
 x_ref, u_ref and K linearly between points and applies u_ref + K·(x_ref − y) (angle errors
 wrapped) in mode ``track`` while t < T, then the generic LQR (discrete at the control rate, the
 same Q and R) in mode ``balance``. If the solver finds no plan, the LQR runs from the start
@@ -39,7 +49,8 @@ same Q and R) in mode ``balance``. If the solver finds no plan, the LQR runs fro
 elsewhere than ``plan_start`` shows there.
 
 The disk cache (:func:`cache_dir`): one JSON file per plan under a key (SHA-256) of the plant's
-name and parameters, the start, the limits, the settings, the weights and :data:`FORMAT`; a
+name and parameters, the start, the limits, the settings, the weights, the control rate and
+:data:`FORMAT`; a
 second call with the same key loads it and does not solve. The solve time the benchmark reports
 is the one measured when the plan was solved (kept in the file).
 """
@@ -63,14 +74,15 @@ import numpy as np
 from ..core.controller import CompiledController
 from ..core.settings import setting
 from ..errors import ConfigError, DipcWarning, field_error
-from ..params import PAPER_START
 from . import _trajopt_kernels as kern
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
-FORMAT = 1
+FORMAT = 2
 #: what a plan file says it is
 KIND = "dipc trajopt plan"
-OBJECTIVES = ("effort", "time")
+OBJECTIVES = ("auto", "effort", "time", "dfki")
+#: objective ``dfki``: the smoothing of |q̇·u| in the energy criterion, √((q̇·u)² + ε²) [W]
+ENERGY_EPS = 1e-2
 EXTRA = "pip install 'dipc[trajopt]'"
 MODE_NAMES = ("track", "balance")
 
@@ -161,8 +173,10 @@ class TrajoptSettings:
 
     requires: ClassVar[tuple] = ("casadi", "sympy")
 
-    objective: str = setting("effort", "", "'effort' (min ∫uᵀRu dt, fixed duration) or 'time' "
-                             "(min T, needs finite u1_max and u2_max)")
+    objective: str = setting("auto", "", "'effort' (min ∫uᵀRu dt, fixed duration), 'time' "
+                             "(min T, needs finite u1_max and u2_max), 'dfki' (the dfki "
+                             "score's cost terms of the plan's criteria, T free; one input) or "
+                             "'auto' ('dfki' on a plant of one input, else 'effort')")
     horizon: float = setting(2.5, "s", "the plan's length (effort) or its upper bound (time)")
     knots: int = setting(60, "", "Hermite–Simpson intervals (2·knots + 1 points)")
     effort_weight: float = setting(0.01, "1/(N²·s)", "weight of ∫uᵀRu dt beside T (objective 'time')")
@@ -173,8 +187,10 @@ class TrajoptSettings:
     th1_max: float = setting(math.inf, "rad", "upper limit on θ1 in the plan")
     limit_margin: float = setting(0.9, "", "the plan keeps within this share of the input limits, "
                                   "the rail and the θ1 range (room for the tracker's feedback)")
-    plan_start: tuple = setting(tuple(float(v) for v in PAPER_START), "",
-                           "the state the plan starts from (x, ẋ, θ1, θ̇1, θ2, θ̇2): the run's start")
+    plan_start: tuple = setting((), "", "the state the plan starts from (the run's start; "
+                                "empty: the plant's start, the DIPC's the paper's (34))")
+    run_duration: float = setting(10.0, "s", "objective 'dfki': the run whose criteria the "
+                                  "plan's estimate (the smoothness's std counts its every sample)")
     max_iter: int = setting(1000, "", "IPOPT's iteration limit")
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
 
@@ -195,8 +211,11 @@ class TrajoptSettings:
             raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
         if not self.th1_min < self.th1_max:
             raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
-        if len(self.plan_start) != 6 or not all(math.isfinite(v) for v in self.plan_start):
-            raise field_error(ConfigError, "plan_start", self.plan_start, "6 finite numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
+        if not all(math.isfinite(v) for v in self.plan_start):
+            raise field_error(ConfigError, "plan_start", self.plan_start, "finite numbers (one per state entry)")
+        if not (math.isfinite(self.run_duration) and self.run_duration >= self.horizon):
+            raise field_error(ConfigError, "run_duration", self.run_duration,
+                              f"a number of seconds ≥ horizon = {self.horizon:g}")
         if self.objective == "time" and not (math.isfinite(self.u1_max) and math.isfinite(self.u2_max)):
             raise field_error(ConfigError, "objective", "time",
                               "'effort' when u1_max or u2_max is inf (without input limits a "
@@ -207,18 +226,39 @@ class TrajoptSettings:
             raise field_error(ConfigError, "tol", self.tol, "a number in (0, 1)")
 
 
-def _weights():
-    from ..control import DEFAULT_Q, DEFAULT_R
+def _weights(plant):
+    """(Q, R) of the tracker and the catch: the plant's Bryson weights (the DIPC's: the paper's
+    supervisor's; the pendubot's: the impulse controller's)."""
+    from .impulse import _default_weights
 
-    return np.diag(DEFAULT_Q), np.diag(DEFAULT_R)
+    q, r = _default_weights(plant)
+    return np.diag(q), np.diag(r)
+
+
+def resolved(plant, s: TrajoptSettings) -> TrajoptSettings:
+    """The settings with objective ``auto`` made concrete: ``dfki`` on a plant of one input
+    (the dfki leaderboard's pendubot), else ``effort``."""
+    if s.objective != "auto":
+        return s
+    return dataclasses.replace(s, objective="dfki" if plant.n_input == 1 else "effort")
+
+
+def start_of(plant, s: TrajoptSettings) -> np.ndarray:
+    """The plan's start: ``plan_start``, else the plant's start (one line if its size is not the
+    plant's state's)."""
+    x0 = np.asarray(s.plan_start if len(s.plan_start) else plant.start, dtype=float)
+    if x0.shape != (plant.n_state,):
+        raise field_error(ConfigError, "plan_start", list(s.plan_start),
+                          f"{plant.n_state} finite numbers (one per state entry of the {plant.name})")
+    return x0
 
 
 # --------------------------------------------------------------------------- the plan
 
 @dataclass
 class Plan:
-    """A solved (or failed) collocation problem: ``t`` (P,), ``states`` (P, 6), ``inputs``
-    (P, 2) at the points, the length ``T``, ``solved`` (IPOPT converged), ``status`` (IPOPT's
+    """A solved (or failed) collocation problem: ``t`` (P,), ``states`` (P, states),
+    ``inputs`` (P, inputs) at the points, the length ``T``, ``solved`` (IPOPT converged), ``status`` (IPOPT's
     return status), ``solve_time`` [s] (building and solving the NLP), ``iterations``,
     ``cost``, ``key`` (the cache key) and ``loaded`` (read from the cache, not solved)."""
 
@@ -235,7 +275,7 @@ class Plan:
     loaded: bool = False
 
     def defects(self, params, chain_name: str = "dipc") -> np.ndarray:
-        """The Hermite–Simpson defects of the plan (knots × 12), evaluated again with the
+        """The Hermite–Simpson defects of the plan (knots × 2n), evaluated again with the
         CasADi dynamics."""
         f = casadi_dynamics(chain_name)
         p = np.asarray(params.as_array(), dtype=float)
@@ -273,83 +313,133 @@ def plan_limits(s: TrajoptSettings) -> dict:
             "th1_min": lo, "th1_max": hi}
 
 
-def _solve(plant, params, s: TrajoptSettings) -> Plan:
+def _solve(plant, params, s: TrajoptSettings, rate: float) -> Plan:
     """The collocation problem of the module docstring, solved with IPOPT from the straight
     line between start and end. A minimum-time problem that this fails (IPOPT can declare a
     feasible problem locally infeasible from that guess: the restricted box from the paper's
-    start) is solved again from the minimum-effort plan of the same horizon, if that one solves;
-    the solve time is then the sum of the three solves."""
-    first = _nlp(plant, params, s)
+    start) is solved again from the minimum-effort plan of the same horizon, if that one solves.
+    The ``dfki`` objective is solved first with each tanh(π·c/n) replaced by its slope at 0,
+    π·c/n, and then from that plan as it is. The solve time is the sum of the solves."""
+    if s.objective == "dfki":
+        first = _nlp(plant, params, s, rate, linear=True)
+        second = _nlp(plant, params, s, rate, guess=first if first.solved else None)
+        second.solve_time += first.solve_time
+        return second
+    first = _nlp(plant, params, s, rate)
     if s.objective != "time" or first.solved:
         return first
-    effort = _nlp(plant, params, dataclasses.replace(s, objective="effort"))
+    effort = _nlp(plant, params, dataclasses.replace(s, objective="effort"), rate)
     spent = first.solve_time + effort.solve_time
     if not effort.solved:
         first.solve_time = spent
         return first
-    second = _nlp(plant, params, s, guess=effort)
+    second = _nlp(plant, params, s, rate, guess=effort)
     second.solve_time += spent
     second.status += " (warm-started from the minimum-effort plan after " + first.status + ")"
     return second
 
 
-def _nlp(plant, params, s: TrajoptSettings, guess: Plan | None = None) -> Plan:
+def _simpson(ca, v, h, pts: int):
+    """∫ v dt over the plan by Simpson's rule on its points (spaced h/2; v a row of pts)."""
+    w = np.ones(pts)
+    w[1::2] = 4.0
+    w[2:-1:2] = 2.0
+    return h / 6 * ca.dot(ca.DM(w), v.T)
+
+
+def plan_criteria(plant, X, U, T, rate: float, duration: float) -> dict:
+    """The dfki criteria (:data:`dipc.dfki.NORMS`'s keys) of a run that follows the plan
+    (CasADi expressions of its points X, U and length T) and then rests upright until
+    ``duration``: swing-up time T; energy ∫ Σ|q̇_a·u| dt over the actuated coordinates (the
+    |·| smoothed by :data:`ENERGY_EPS`); input cost ∫ uᵀu dt; velocity cost ∫ q̇ᵀq̇ dt (Simpson);
+    smoothness std(Δu) over the run's duration·rate samples, Δu ≈ u̇/rate:
+    √(Σ (ΔU)²·(2/h)/rate / (duration·rate)) over the points (the mean of Δu, (u_end − u_0)/N,
+    is left out), the rest at upright adding nothing."""
+    import casadi as ca
+
+    pts = X.shape[1]
+    h = T / ((pts - 1) // 2)
+    rates = X[1::2, :]
+    power = sum(ca.sqrt((X[a + 1, :] * U[i, :]) ** 2 + ENERGY_EPS ** 2)
+                for i, a in enumerate(plant.actuated))
+    du = U[:, 1:] - U[:, :-1]
+    n_samples = duration * rate
+    return {"swingup_time": T, "energy": _simpson(ca, power, h, pts),
+            "input_cost": _simpson(ca, ca.sum1(U * U), h, pts),
+            "smoothness": ca.sqrt(ca.sumsqr(du) * (2.0 / h) / rate / n_samples + 1e-12),
+            "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h, pts)}
+
+
+def _objective(plant, s: TrajoptSettings, X, U, T, rate: float, linear: bool):
+    """The NLP's objective of the module docstring (``linear``: dfki's terms at their slope)."""
+    import casadi as ca
+
+    from ..dfki import NORMS
+
+    _, r = _weights(plant)
+    pts = X.shape[1]
+    if s.objective == "dfki":
+        c = plan_criteria(plant, X, U, T, rate, s.run_duration)
+        arg = [math.pi * c[k] / n for k, n in NORMS.items()]
+        return sum(arg) if linear else sum(ca.tanh(a) for a in arg)
+    h = T / s.knots
+    effort = _simpson(ca, ca.sum1(U * (np.diag(r)[:, None] * U)), h, pts)   # ∫uᵀRu dt
+    return T + s.effort_weight * effort if s.objective == "time" else effort
+
+
+def _bounds(opti, plant, s: TrajoptSettings, X, U) -> None:
+    """The box's limits on the plan (:func:`plan_limits`): the inputs everywhere, the rail and
+    joint 1 from the first point after the start (a start may lie in the margin)."""
+    lim = plan_limits(s)
+    for row, v in enumerate((lim["u1_max"], lim["u2_max"])[:plant.n_input]):
+        if math.isfinite(v):
+            opti.subject_to(opti.bounded(-v, U[row, :], v))
+    if "rail" in plant.limits and math.isfinite(lim["rail_max"]):
+        j = plant.limits["rail"]
+        opti.subject_to(opti.bounded(-lim["rail_max"], X[j, 1:], lim["rail_max"]))
+    j = plant.limits.get("joint1")
+    if j is not None and math.isfinite(lim["th1_min"]):
+        opti.subject_to(X[j, 1:] >= lim["th1_min"])
+    if j is not None and math.isfinite(lim["th1_max"]):
+        opti.subject_to(X[j, 1:] <= lim["th1_max"])
+
+
+def _nlp(plant, params, s: TrajoptSettings, rate: float, guess: Plan | None = None,
+         linear: bool = False) -> Plan:
     """One IPOPT solve of the collocation problem (``guess``: a plan to start from)."""
     ca, _ = _require()
     f = casadi_dynamics(plant.name)
-    _, r = _weights()
-    n = s.knots
+    n, ns, nu = s.knots, plant.n_state, plant.n_input
     pts = 2 * n + 1
-    x0 = np.asarray(s.plan_start, dtype=float)
+    x0 = start_of(plant, s)
     xf = end_state(plant, x0)
-    p = np.asarray(params.as_array(), dtype=float)
     t0 = time.perf_counter()
     opti = ca.Opti()
-    X = opti.variable(6, pts)
-    U = opti.variable(2, pts)
-    if s.objective == "time":
+    X = opti.variable(ns, pts)
+    U = opti.variable(nu, pts)
+    if s.objective in ("time", "dfki"):
         T = opti.variable()
         opti.subject_to(opti.bounded(0.05 * s.horizon, T, s.horizon))
         opti.set_initial(T, s.horizon if guess is None else guess.T)
     else:
         T = s.horizon
-    F = f.map(pts)(X, U, p)
+    F = f.map(pts)(X, U, np.asarray(params.as_array(), dtype=float))
     h = T / n
     for k in range(n):
         i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
         opti.subject_to(X[:, j] - X[:, i] - h / 6 * (F[:, i] + 4 * F[:, m] + F[:, j]) == 0)
         opti.subject_to(X[:, m] - 0.5 * (X[:, i] + X[:, j]) - h / 8 * (F[:, i] - F[:, j]) == 0)
-    lu = ca.sum1(U * (np.diag(r)[:, None] * U))   # uᵀRu at every point (R diagonal)
-    w = np.ones(pts)
-    w[1::2] = 4.0
-    w[2:-1:2] = 2.0
-    effort = h / 3 * ca.dot(ca.DM(w), lu.T) / 2   # Simpson over the points spaced h/2
-    opti.minimize(T + s.effort_weight * effort if s.objective == "time" else effort)
+    opti.minimize(_objective(plant, s, X, U, T, rate, linear))
     opti.subject_to(X[:, 0] == x0)
     opti.subject_to(X[:, -1] == xf)
     opti.subject_to(U[:, -1] == 0)
-    lim = plan_limits(s)
-    for row, v in ((0, lim["u1_max"]), (1, lim["u2_max"])):
-        if math.isfinite(v):
-            opti.subject_to(opti.bounded(-v, U[row, :], v))
-    # the state bounds from the first point after the start (a start may lie in the margin)
-    if math.isfinite(lim["rail_max"]):
-        opti.subject_to(opti.bounded(-lim["rail_max"], X[0, 1:], lim["rail_max"]))
-    if math.isfinite(lim["th1_min"]):
-        opti.subject_to(X[2, 1:] >= lim["th1_min"])
-    if math.isfinite(lim["th1_max"]):
-        opti.subject_to(X[2, 1:] <= lim["th1_max"])
+    _bounds(opti, plant, s, X, U)
     # initial guess: the straight line from start to end, at rest inputs zero
     a = np.linspace(0.0, 1.0, pts)
     line = x0[:, None] * (1 - a) + xf[:, None] * a
-    for q in (0, 2, 4):
-        line[q + 1] = (xf[q] - x0[q]) / s.horizon
-    if guess is None:
-        opti.set_initial(X, line)
-        opti.set_initial(U, 0.0)
-    else:
-        opti.set_initial(X, guess.states.T)
-        opti.set_initial(U, guess.inputs.T)
+    line[1::2] = ((xf - x0) / s.horizon)[0::2, None]
+    opti.set_initial(X, line if guess is None else guess.states.T)
+    opti.set_initial(U, 0.0 if guess is None else guess.inputs.T)
     opti.solver("ipopt", {"expand": True, "print_time": False},
                 {"print_level": 0, "sb": "yes", "max_iter": s.max_iter, "tol": s.tol})
     try:
@@ -358,12 +448,12 @@ def _nlp(plant, params, s: TrajoptSettings, guess: Plan | None = None) -> Plan:
     except RuntimeError:
         val, stats = opti.debug.value, opti.debug.stats()
     elapsed = time.perf_counter() - t0
-    big_t = float(val(T)) if s.objective == "time" else float(T)
-    return Plan(t=np.linspace(0.0, big_t, pts), states=np.array(val(X)).T.copy(),
-                inputs=np.array(val(U)).T.copy(), T=big_t, solved=bool(stats.get("success", False)),
+    big_t = float(val(T)) if s.objective != "effort" else float(T)
+    return Plan(t=np.linspace(0.0, big_t, pts), states=np.array(val(X)).reshape(ns, pts).T.copy(),
+                inputs=np.array(val(U)).reshape(nu, pts).T.copy(), T=big_t,
+                solved=bool(stats.get("success", False)),
                 status=str(stats.get("return_status", "unknown")), solve_time=elapsed,
-                iterations=int(stats.get("iter_count", -1)),
-                cost=float(val(opti.f)))
+                iterations=int(stats.get("iter_count", -1)), cost=float(val(opti.f)))
 
 
 # --------------------------------------------------------------------------- the cache
@@ -377,10 +467,11 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "dipc" / "trajopt"
 
 
-def cache_key(plant, params, s: TrajoptSettings) -> str:
-    """SHA-256 of everything that makes a plan (module docstring)."""
-    q, r = _weights()
-    data = {"format": FORMAT, "plant": plant.name,
+def cache_key(plant, params, s: TrajoptSettings, rate: float) -> str:
+    """SHA-256 of everything that makes a plan (module docstring; ``rate`` the control rate,
+    which the ``dfki`` objective's smoothness and the tracker's catch depend on)."""
+    q, r = _weights(plant)
+    data = {"format": FORMAT, "plant": plant.name, "rate": float(rate),
             "params": dict(zip(plant.param_fields, [float(v) for v in params.as_array()], strict=True)),
             "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(s).items()},
             "q": np.diag(q).tolist(), "r": np.diag(r).tolist()}
@@ -401,7 +492,7 @@ def _plan_json(pl: Plan, gains: np.ndarray, s: TrajoptSettings, plant) -> str:
                        "gains": gains.tolist()}, indent=0) + "\n"
 
 
-def _load(path: Path, key: str, pts: int):
+def _load(path: Path, key: str, pts: int, ns: int, nu: int):
     """(plan, gains) from a cache file, or raise ValueError saying what is wrong with it."""
     data = json.loads(path.read_text(encoding="utf-8"))
     if not isinstance(data, dict) or data.get("kind") != KIND:
@@ -412,7 +503,7 @@ def _load(path: Path, key: str, pts: int):
     u = np.asarray(data["inputs"], dtype=float)
     k = np.asarray(data["gains"], dtype=float)
     big_t = float(data["T"])
-    if x.shape != (pts, 6) or u.shape != (pts, 2) or k.shape != (pts, 2, 6):
+    if x.shape != (pts, ns) or u.shape != (pts, nu) or k.shape != (pts, nu, ns):
         raise ValueError("arrays of the wrong shape")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and np.all(np.isfinite(k))
             and math.isfinite(big_t) and big_t > 0):
@@ -424,20 +515,21 @@ def _load(path: Path, key: str, pts: int):
     return pl, k
 
 
-def planned(plant, params, s: TrajoptSettings):
-    """(plan, TVLQR gains (P, 2, 6)) from the cache, or solved and cached."""
-    key = cache_key(plant, params, s)
+def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
+    """(plan, TVLQR gains (P, inputs, states)) from the cache, or solved and cached."""
+    s = resolved(plant, s)
+    key = cache_key(plant, params, s, rate)
     path = _cache_file(key)
     pts = 2 * s.knots + 1
     damaged = False
     if path.is_file():
         try:
-            return _load(path, key, pts)
+            return _load(path, key, pts, plant.n_state, plant.n_input)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             damaged = True
             warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
                           "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
-    pl = _solve(plant, params, s)
+    pl = _solve(plant, params, s, rate)
     pl.key = key
     gains = tvlqr(plant, params, pl)
     if not damaged and not path.exists():
@@ -465,12 +557,13 @@ def _store(path: Path, text: str) -> None:
 # --------------------------------------------------------------------------- the tracker
 
 def tvlqr(plant, params, pl: Plan) -> np.ndarray:
-    """K(t) (P × 2 × 6) at the plan's points: the Riccati equation backwards from the
+    """K(t) (P × inputs × states) at the plan's points: the Riccati equation backwards from the
     continuous LQR's P at upright, A and B from the plant's linearization along the plan."""
     import scipy.integrate
     import scipy.linalg
 
-    q, r = _weights()
+    q, r = _weights(plant)
+    ns = plant.n_state
     ri = np.linalg.inv(r)
     ab = [plant.linearize(x, u, params) for x, u in zip(pl.states, pl.inputs, strict=True)]
     a_pts = np.array([a for a, _ in ab])
@@ -486,7 +579,7 @@ def tvlqr(plant, params, pl: Plan) -> np.ndarray:
         return (1 - w) * arr[i] + w * arr[i + 1]
 
     def rhs(tt, pv):
-        p = pv.reshape(6, 6)
+        p = pv.reshape(ns, ns)
         a, b = interp(a_pts, tt), interp(b_pts, tt)
         dp = -(a.T @ p + p @ a - p @ b @ ri @ b.T @ p + q)
         return (0.5 * (dp + dp.T)).ravel()
@@ -495,7 +588,7 @@ def tvlqr(plant, params, pl: Plan) -> np.ndarray:
                                     rtol=1e-8, atol=1e-8, max_step=(t[1] - t[0]))
     if not sol.success or sol.y.shape[1] != len(t):
         raise ConfigError(f"trajopt: the TVLQR's Riccati equation did not integrate ({sol.message})")
-    ps = sol.y.T[::-1].reshape(-1, 6, 6)
+    ps = sol.y.T[::-1].reshape(-1, ns, ns)
     return np.array([ri @ b.T @ p for b, p in zip(b_pts, ps, strict=True)])
 
 
@@ -509,25 +602,34 @@ class Trajopt:
 
     def __init__(self, plant, params=None, settings: TrajoptSettings | None = None,
                  control_rate: float = 1000.0):
+        from ..plants.chain import SHIPPED
         from .lqr import LQR
 
         s = TrajoptSettings() if settings is None else settings
-        if plant.name != "dipc":
-            raise field_error(ConfigError, "controller", "trajopt", "used on the 'dipc' plant")
+        s = resolved(plant, s)
+        if plant.name not in SHIPPED or plant.n_input not in kern.STEPS:
+            raise field_error(ConfigError, "plant", plant.name, "a chain of dipc.plants.chain "
+                              "with 1 or 2 inputs (the DIPC, the pendubot, the acrobot)")
+        if s.objective == "dfki" and plant.n_input != 1:
+            raise field_error(ConfigError, "objective", "dfki", "used on a plant of one input "
+                              "(the dfki rules' pendubot)")
+        start_of(plant, s)
         self.plant = plant
         self.params = plant.params if params is None else params
         self.settings_ = s
-        q, r = _weights()
+        q, r = _weights(plant)
         self.catch = LQR(plant, params=self.params, q=np.diag(q), r=np.diag(r),
                          control_rate=control_rate)
-        self.plan, self.gains = planned(plant, self.params, s)
+        self.plan, self.gains = planned(plant, self.params, s, control_rate)
         ref = np.concatenate([self.plan.states, self.plan.inputs,
                               self.gains.reshape(len(self.plan.t), -1)], axis=1)
-        head = [len(self.plan.t), self.plan.T, 1.0 if self.plan.solved else 0.0, self.plan.solve_time]
+        head = [len(self.plan.t), self.plan.T, 1.0 if self.plan.solved else 0.0,
+                self.plan.solve_time, plant.n_state, plant.n_input]
         self.config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(),
                                       self.catch.equilibrium,
                                       np.array(plant.state.angles, dtype=float),
-                                      self.catch.u_eq, np.zeros(2)])
+                                      self.catch.u_eq])
+        self._step = kern.STEPS[plant.n_input]
         self.memory = np.zeros(kern.N_MEM)
         self._ctx = kern.prepare(self.config)
         self.reset()
@@ -541,7 +643,7 @@ class Trajopt:
 
     def __call__(self, t, measured):
         y = tuple(float(v) for v in measured)
-        return kern.step(float(t), y, self.memory, *self._ctx)
+        return self._step(float(t), y, self.memory, *self._ctx)
 
     def settings(self) -> dict:
         return {"type": "trajopt", **{k: (list(v) if isinstance(v, tuple) else v)
@@ -551,7 +653,7 @@ class Trajopt:
                 "key": self.plan.key}
 
     def compiled(self) -> CompiledController:
-        return CompiledController(kern.prepare, kern.reset, kern.step, self.config, self.memory,
+        return CompiledController(kern.prepare, kern.reset, self._step, self.config, self.memory,
                                   mode_slot=kern.M_MODE, catch_mode=kern.BALANCE,
                                   metrics={"solve_time": kern.M_SOLVE_TIME,
                                            "plan_found": kern.M_SOLVED,
