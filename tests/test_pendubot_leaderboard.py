@@ -82,8 +82,9 @@ def test_fantoni_refuses_a_denominator_that_can_vanish():
 
 
 def test_swingup_controllers_per_plant():
-    assert set(B.swingup_controllers("pendubot")) == {"fantoni", "impulse"}
-    assert "impulse" not in B.swingup_controllers("dipc")   # the DIPC's: registered for it alone
+    # trajopt where its extra (casadi) is installed (tests/test_trajopt.py checks it there)
+    assert set(B.swingup_controllers("pendubot")) - {"trajopt"} == {"fantoni", "impulse"}
+    assert "impulse" not in B.swingup_controllers("dipc")   # the DIPC's: registered for it first
     assert [b.name for b in B.check_boxes(None, "pendubot")] == ["dfki"]
 
 
@@ -106,7 +107,9 @@ def _csv(folder):
 @pytest.fixture(scope="module")
 def quick_board(tmp_path_factory):
     out = tmp_path_factory.mktemp("pbench") / "b"
-    res = run("benchmark", "--out", out, "--plant", "pendubot", "--quick", "-q")
+    # trajopt's cell in the rules: tests/test_trajopt.py (a short plan; the default's is long)
+    res = run("benchmark", "--out", out, "--plant", "pendubot", "--controllers", "fantoni,impulse",
+              "--quick", "-q")
     assert res.exit_code == 0, res.output
     return out
 
@@ -179,7 +182,7 @@ def test_robustness_cells_equal_dfki_robustness(tmp_path, monkeypatch):
     monkeypatch.setattr(dfki, "SWEEPS", {"torque_response": dfki.SWEEPS["torque_response"]})
     monkeypatch.setattr(dfki, "GRID", 3)
     out = tmp_path / "b"
-    B.run_benchmark(out, plant="pendubot", say=lambda s: None)
+    B.run_benchmark(out, controllers=("fantoni", "impulse"), plant="pendubot", say=lambda s: None)
     box = load("dfki")
     md = (out / "leaderboard.md").read_text()
     for c in ("fantoni", "impulse"):

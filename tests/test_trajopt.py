@@ -294,8 +294,9 @@ def test_pendubot_plan_meets_the_plants_equations_and_its_criteria_estimate():
     margin of the 6 N·m limit; SciPy's adaptive integrator (a second integrator) driven open
     loop by the plan's inputs follows the planned angles over the first 0.6 s while the
     unforced pendubot does not move; and the criteria the objective estimates
-    (:func:`plan_criteria`) agree with dfki's definitions (Σ|Δθ1·τ1|, Στ1²·Δt, std(Δτ1),
-    Σ(θ̇1² + θ̇2²)·Δt) computed here on the plan sampled at 500 Hz and padded with rest to 10 s."""
+    (:func:`plan_criteria`) agree with dfki's definitions (the tip's swing-up time,
+    Σ|Δθ1·τ1|, Στ1²·Δt, std(Δτ1), Σ(θ̇1² + θ̇2²)·Δt) computed here on the plan sampled at
+    500 Hz and padded with rest to 10 s."""
     import casadi as ca
     import scipy.integrate
 
@@ -333,8 +334,13 @@ def test_pendubot_plan_meets_the_plants_equations_and_its_criteria_estimate():
     want = {"energy": np.sum(np.abs(np.diff(xs[:, 0]) * us[:-1])),
             "input_cost": np.sum(us ** 2) * dt, "smoothness": np.std(np.diff(us)),
             "velocity_cost": np.sum(xs[:-1, 1] ** 2 + xs[:-1, 3] ** 2) * dt}
-    got = T.plan_criteria(PB, ca.DM(x.T), ca.DM(u.T), plan.T, DFKI_RATE, 10.0)
-    assert float(got["swingup_time"]) == plan.T
+    got = T.plan_criteria(PB, params, ca.DM(x.T), ca.DM(u.T), plan.T, DFKI_RATE, 10.0)
+    # the swing-up time: the rules' on the sampled plan (the tip never rises above 0.9·(l1 + l2)
+    # before it stays there, so the time it spends below is that time)
+    above = dfki.tip_height(xs, params) > dfki.HEIGHT_FRACTION * (params.l1 + params.l2)
+    last_below = np.flatnonzero(~above)[-1]
+    assert np.all(above[last_below + 1:]) and np.sum(~above) == last_below + 1
+    assert float(got["swingup_time"]) == pytest.approx(ts[last_below + 1], abs=0.02)
     for k, v in want.items():
         assert float(got[k]) == pytest.approx(v, rel=0.03), k
 

@@ -31,7 +31,8 @@ input limits: without them a swing-up has no minimum time). ``dfki`` (a plant of
 the pendubot under the dfki rules, :mod:`dipc.dfki`): T free as for ``time`` and the objective
 the dfki score's own cost, Σ tanh(π·cᵢ/nᵢ) over its five criteria (:data:`dipc.dfki.NORMS`),
 each cᵢ estimated from the plan as the run that follows it and then rests upright for the
-rest of ``run_duration`` would measure it (:func:`plan_criteria`: swing-up time T, energy
+rest of ``run_duration`` would measure it (:func:`plan_criteria`: swing-up time the time the
+tip spends below the rules' height, energy
 ∫|θ̇1·τ1| dt, input cost ∫τ1² dt, smoothness std(Δτ1) at the control rate, velocity cost
 ∫(θ̇1² + θ̇2²) dt); solved first with each tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five
 criteria, convex in none of them but without the tanh's flat tails), then from that plan.
@@ -72,17 +73,19 @@ from typing import ClassVar
 import numpy as np
 
 from ..core.controller import CompiledController
-from ..core.settings import setting
+from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
-FORMAT = 2
+FORMAT = 3
 #: what a plan file says it is
 KIND = "dipc trajopt plan"
 OBJECTIVES = ("auto", "effort", "time", "dfki")
-#: objective ``dfki``: the smoothing of |q̇·u| in the energy criterion, √((q̇·u)² + ε²) [W]
-ENERGY_EPS = 1e-2
+#: objective ``dfki``: the smoothing of |q̇·u| in the energy criterion, √((q̇·u)² + ε²) [W],
+#: and the width [m] of the step ½(1 + tanh((h* − h)/w)) that counts the time the tip spends
+#: below the rules' height h* (the swing-up time's estimate)
+ENERGY_EPS, TIP_WIDTH = 1e-2, 1e-2
 EXTRA = "pip install 'dipc[trajopt]'"
 MODE_NAMES = ("track", "balance")
 
@@ -130,11 +133,9 @@ def _to_casadi(expr, env: dict, ca):
     raise NotImplementedError(f"no CasADi form for {type(expr).__name__} in {expr}")
 
 
-@functools.cache
-def casadi_dynamics(chain_name: str = "dipc"):
-    """``f(x, u, p) -> ẋ`` as a CasADi Function, from the SymPy chain of
-    :mod:`dipc.plants.chain` (M·q̈ + h = B·u solved for q̈): the state and the parameters in
-    the chain's order (for the DIPC: the plant's)."""
+def _symbols(chain_name: str):
+    """(casadi, the chain's derivation, CasADi symbols of its state, inputs and parameters, the
+    map from SymPy's symbols to them)."""
     ca, _ = _require()
     from ..plants.chain import derive, shipped
 
@@ -145,6 +146,23 @@ def casadi_dynamics(chain_name: str = "dipc"):
     env = {**dict(zip(d.state, [xs[i] for i in range(len(d.state))], strict=True)),
            **dict(zip(d.u, [us[i] for i in range(len(d.u))], strict=True)),
            **dict(zip(d.params, [ps[i] for i in range(len(d.params))], strict=True))}
+    return ca, d, xs, us, ps, env
+
+
+@functools.cache
+def casadi_tip_height(chain_name: str = "pendubot"):
+    """``y(x, p)``: the height of the chain's tip (the last link's end) above its base, from
+    the chain's points (:func:`dipc.plants.chain.derive`)."""
+    ca, d, xs, _, ps, env = _symbols(chain_name)
+    return ca.Function("tip", [xs, ps], [_to_casadi(d.points[-1][1], env, ca)], ["x", "p"], ["y"])
+
+
+@functools.cache
+def casadi_dynamics(chain_name: str = "dipc"):
+    """``f(x, u, p) -> ẋ`` as a CasADi Function, from the SymPy chain of
+    :mod:`dipc.plants.chain` (M·q̈ + h = B·u solved for q̈): the state and the parameters in
+    the chain's order (for the DIPC: the plant's)."""
+    ca, d, xs, us, ps, env = _symbols(chain_name)
     nq = len(d.q)
     m = ca.SX(nq, nq)
     for i in range(nq):
@@ -187,10 +205,16 @@ class TrajoptSettings:
     th1_max: float = setting(math.inf, "rad", "upper limit on θ1 in the plan")
     limit_margin: float = setting(0.9, "", "the plan keeps within this share of the input limits, "
                                   "the rail and the θ1 range (room for the tracker's feedback)")
-    plan_start: tuple = setting((), "", "the state the plan starts from (the run's start; "
-                                "empty: the plant's start, the DIPC's the paper's (34))")
+    plan_start: tuple | None = per_state(math.nan, doc="the state the plan starts from (the "
+                                         "run's start; NaN, the default: the plant's start, the "
+                                         "DIPC's the paper's (34), the pendubot's hanging)")
     run_duration: float = setting(10.0, "s", "objective 'dfki': the run whose criteria the "
                                   "plan's estimate (the smoothness's std counts its every sample)")
+    q: tuple | None = per_state(-1.0, doc="diagonal of the tracker's and the catch's Q (−1: the "
+                                "plant's Bryson weights)")
+    r: tuple | None = per_input(-1.0, doc="diagonal of the tracker's and the catch's R (−1: the "
+                                "plant's Bryson weights; also the effort objective's)")
+    catch_r: tuple | None = per_input(-1.0, doc="diagonal of the catch's R (−1: the tracker's r)")
     max_iter: int = setting(1000, "", "IPOPT's iteration limit")
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
 
@@ -211,8 +235,9 @@ class TrajoptSettings:
             raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
         if not self.th1_min < self.th1_max:
             raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
-        if not all(math.isfinite(v) for v in self.plan_start):
-            raise field_error(ConfigError, "plan_start", self.plan_start, "finite numbers (one per state entry)")
+        if not (_unset(self.plan_start) or all(math.isfinite(v) for v in self.plan_start)):
+            raise field_error(ConfigError, "plan_start", self.plan_start, "finite numbers (one per "
+                              "state entry), or NaN for the plant's start")
         if not (math.isfinite(self.run_duration) and self.run_duration >= self.horizon):
             raise field_error(ConfigError, "run_duration", self.run_duration,
                               f"a number of seconds ≥ horizon = {self.horizon:g}")
@@ -226,27 +251,43 @@ class TrajoptSettings:
             raise field_error(ConfigError, "tol", self.tol, "a number in (0, 1)")
 
 
-def _weights(plant):
-    """(Q, R) of the tracker and the catch: the plant's Bryson weights (the DIPC's: the paper's
-    supervisor's; the pendubot's: the impulse controller's)."""
+def _unset(start) -> bool:
+    """``plan_start`` left at its default (None, or NaN throughout: the declaration's fill)."""
+    return start is None or all(isinstance(v, float) and math.isnan(v) for v in start)
+
+
+def _weights(plant, s: TrajoptSettings):
+    """(Q, R) of the tracker and the catch: the settings' ``q``, ``r``, else (None or all −1)
+    the plant's Bryson weights (the DIPC's: the paper's supervisor's; the pendubot's: the
+    impulse controller's)."""
     from .impulse import _default_weights
 
-    q, r = _default_weights(plant)
+    q0, r0 = _default_weights(plant)
+    q = q0 if s.q is None or all(v < 0 for v in s.q) else np.asarray(s.q, dtype=float)
+    r = r0 if s.r is None or all(v < 0 for v in s.r) else np.asarray(s.r, dtype=float)
+    if q.shape != (plant.n_state,) or np.any(q < 0):
+        raise field_error(ConfigError, "q", list(s.q), f"{plant.n_state} numbers ≥ 0, or −1 for "
+                          "the plant's weights")
+    if r.shape != (plant.n_input,) or np.any(r <= 0):
+        raise field_error(ConfigError, "r", list(s.r), f"{plant.n_input} numbers > 0, or −1 for "
+                          "the plant's weights")
     return np.diag(q), np.diag(r)
 
 
 def resolved(plant, s: TrajoptSettings) -> TrajoptSettings:
-    """The settings with objective ``auto`` made concrete: ``dfki`` on a plant of one input
-    (the dfki leaderboard's pendubot), else ``effort``."""
-    if s.objective != "auto":
-        return s
-    return dataclasses.replace(s, objective="dfki" if plant.n_input == 1 else "effort")
+    """The settings made concrete: objective ``auto`` ``dfki`` on a plant of one input (the dfki
+    leaderboard's pendubot), else ``effort``; an unset ``plan_start`` the plant's start."""
+    if s.objective == "auto":
+        s = dataclasses.replace(s, objective="dfki" if plant.n_input == 1 else "effort")
+    if _unset(s.plan_start):
+        s = dataclasses.replace(s, plan_start=tuple(float(v) for v in plant.start))
+    return s
 
 
 def start_of(plant, s: TrajoptSettings) -> np.ndarray:
     """The plan's start: ``plan_start``, else the plant's start (one line if its size is not the
     plant's state's)."""
-    x0 = np.asarray(s.plan_start if len(s.plan_start) else plant.start, dtype=float)
+    x0 = np.asarray(plant.start if _unset(s.plan_start) else s.plan_start, dtype=float)
     if x0.shape != (plant.n_state,):
         raise field_error(ConfigError, "plan_start", list(s.plan_start),
                           f"{plant.n_state} finite numbers (one per state entry of the {plant.name})")
@@ -347,39 +388,47 @@ def _simpson(ca, v, h, pts: int):
     return h / 6 * ca.dot(ca.DM(w), v.T)
 
 
-def plan_criteria(plant, X, U, T, rate: float, duration: float) -> dict:
+def plan_criteria(plant, params, X, U, T, rate: float, duration: float) -> dict:
     """The dfki criteria (:data:`dipc.dfki.NORMS`'s keys) of a run that follows the plan
     (CasADi expressions of its points X, U and length T) and then rests upright until
-    ``duration``: swing-up time T; energy ∫ Σ|q̇_a·u| dt over the actuated coordinates (the
+    ``duration``: swing-up time ∫ ½(1 + tanh((h* − h)/w)) dt, the time the tip height h spends
+    below the rules' h* = 0.9·Σl (:data:`dipc.dfki.HEIGHT_FRACTION`; the rules' swing-up time
+    where the tip, once above, stays there; w = :data:`TIP_WIDTH`); energy ∫ Σ|q̇_a·u| dt over the actuated coordinates (the
     |·| smoothed by :data:`ENERGY_EPS`); input cost ∫ uᵀu dt; velocity cost ∫ q̇ᵀq̇ dt (Simpson);
     smoothness std(Δu) over the run's duration·rate samples, Δu ≈ u̇/rate:
     √(Σ (ΔU)²·(2/h)/rate / (duration·rate)) over the points (the mean of Δu, (u_end − u_0)/N,
     is left out), the rest at upright adding nothing."""
     import casadi as ca
 
+    from ..dfki import HEIGHT_FRACTION
+
     pts = X.shape[1]
     h = T / ((pts - 1) // 2)
+    p = np.asarray(params.as_array(), dtype=float)
+    top = HEIGHT_FRACTION * sum(v for k, v in params.as_dict().items() if k[0] == "l" and k[1:].isdigit())
+    tip = casadi_tip_height(plant.name).map(pts)(X, p)
     rates = X[1::2, :]
     power = sum(ca.sqrt((X[a + 1, :] * U[i, :]) ** 2 + ENERGY_EPS ** 2)
                 for i, a in enumerate(plant.actuated))
     du = U[:, 1:] - U[:, :-1]
     n_samples = duration * rate
-    return {"swingup_time": T, "energy": _simpson(ca, power, h, pts),
+    below = 0.5 * (1.0 + ca.tanh((top - tip) / TIP_WIDTH))
+    return {"swingup_time": _simpson(ca, below, h, pts), "energy": _simpson(ca, power, h, pts),
             "input_cost": _simpson(ca, ca.sum1(U * U), h, pts),
             "smoothness": ca.sqrt(ca.sumsqr(du) * (2.0 / h) / rate / n_samples + 1e-12),
             "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h, pts)}
 
 
-def _objective(plant, s: TrajoptSettings, X, U, T, rate: float, linear: bool):
+def _objective(plant, params, s: TrajoptSettings, X, U, T, rate: float, linear: bool):
     """The NLP's objective of the module docstring (``linear``: dfki's terms at their slope)."""
     import casadi as ca
 
     from ..dfki import NORMS
 
-    _, r = _weights(plant)
+    _, r = _weights(plant, s)
     pts = X.shape[1]
     if s.objective == "dfki":
-        c = plan_criteria(plant, X, U, T, rate, s.run_duration)
+        c = plan_criteria(plant, params, X, U, T, rate, s.run_duration)
         arg = [math.pi * c[k] / n for k, n in NORMS.items()]
         return sum(arg) if linear else sum(ca.tanh(a) for a in arg)
     h = T / s.knots
@@ -429,7 +478,7 @@ def _nlp(plant, params, s: TrajoptSettings, rate: float, guess: Plan | None = No
         i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
         opti.subject_to(X[:, j] - X[:, i] - h / 6 * (F[:, i] + 4 * F[:, m] + F[:, j]) == 0)
         opti.subject_to(X[:, m] - 0.5 * (X[:, i] + X[:, j]) - h / 8 * (F[:, i] - F[:, j]) == 0)
-    opti.minimize(_objective(plant, s, X, U, T, rate, linear))
+    opti.minimize(_objective(plant, params, s, X, U, T, rate, linear))
     opti.subject_to(X[:, 0] == x0)
     opti.subject_to(X[:, -1] == xf)
     opti.subject_to(U[:, -1] == 0)
@@ -467,14 +516,25 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "dipc" / "trajopt"
 
 
+#: the settings that shape the tracker, not the plan (the file keeps the plan alone)
+TRACKER_SETTINGS = ("q", "r", "catch_r")
+
+
+def _plan_settings(s: TrajoptSettings) -> dict:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(s).items()
+            if k not in TRACKER_SETTINGS}
+
+
 def cache_key(plant, params, s: TrajoptSettings, rate: float) -> str:
-    """SHA-256 of everything that makes a plan (module docstring; ``rate`` the control rate,
-    which the ``dfki`` objective's smoothness and the tracker's catch depend on)."""
-    q, r = _weights(plant)
-    data = {"format": FORMAT, "plant": plant.name, "rate": float(rate),
+    """SHA-256 of everything that makes a plan (module docstring): not the tracker's Q (its
+    gains are computed from the plan at every load), R where an objective weighs the inputs
+    by it (``effort``, ``time``), the control rate where the ``dfki`` objective's smoothness
+    counts its samples."""
+    _, r = _weights(plant, s)
+    dfki = s.objective == "dfki"
+    data = {"format": FORMAT, "plant": plant.name, "rate": float(rate) if dfki else None,
             "params": dict(zip(plant.param_fields, [float(v) for v in params.as_array()], strict=True)),
-            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(s).items()},
-            "q": np.diag(q).tolist(), "r": np.diag(r).tolist()}
+            "settings": _plan_settings(s), "r": None if dfki else np.diag(r).tolist()}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
@@ -482,18 +542,17 @@ def _cache_file(key: str) -> Path:
     return cache_dir() / f"plan-{key[:32]}.json"
 
 
-def _plan_json(pl: Plan, gains: np.ndarray, s: TrajoptSettings, plant) -> str:
+def _plan_json(pl: Plan, s: TrajoptSettings, plant) -> str:
     return json.dumps({"kind": KIND, "format": FORMAT, "key": pl.key, "plant": plant.name,
-                       "settings": {k: (list(v) if isinstance(v, tuple) else v)
-                                    for k, v in asdict(s).items()},
+                       "settings": _plan_settings(s),
                        "T": pl.T, "solved": pl.solved, "status": pl.status,
                        "solve_time": pl.solve_time, "iterations": pl.iterations, "cost": pl.cost,
-                       "states": pl.states.tolist(), "inputs": pl.inputs.tolist(),
-                       "gains": gains.tolist()}, indent=0) + "\n"
+                       "states": pl.states.tolist(), "inputs": pl.inputs.tolist()},
+                      indent=0) + "\n"
 
 
 def _load(path: Path, key: str, pts: int, ns: int, nu: int):
-    """(plan, gains) from a cache file, or raise ValueError saying what is wrong with it."""
+    """The plan of a cache file, or raise ValueError saying what is wrong with it."""
     data = json.loads(path.read_text(encoding="utf-8"))
     if not isinstance(data, dict) or data.get("kind") != KIND:
         raise ValueError("not a trajopt plan")
@@ -501,22 +560,21 @@ def _load(path: Path, key: str, pts: int, ns: int, nu: int):
         raise ValueError("a plan of another key or format")
     x = np.asarray(data["states"], dtype=float)
     u = np.asarray(data["inputs"], dtype=float)
-    k = np.asarray(data["gains"], dtype=float)
     big_t = float(data["T"])
-    if x.shape != (pts, ns) or u.shape != (pts, nu) or k.shape != (pts, nu, ns):
+    if x.shape != (pts, ns) or u.shape != (pts, nu):
         raise ValueError("arrays of the wrong shape")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and np.all(np.isfinite(k))
-            and math.isfinite(big_t) and big_t > 0):
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and math.isfinite(big_t) and big_t > 0):
         raise ValueError("non-finite values")
     pl = Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, T=big_t,
               solved=bool(data["solved"]), status=str(data["status"]),
               solve_time=float(data["solve_time"]), iterations=int(data["iterations"]),
               cost=float(data["cost"]), key=key, loaded=True)
-    return pl, k
+    return pl
 
 
 def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
-    """(plan, TVLQR gains (P, inputs, states)) from the cache, or solved and cached."""
+    """(plan, TVLQR gains (P, inputs, states)): the plan from the cache, or solved and cached;
+    the gains computed from it (:func:`tvlqr`, with the settings' Q and R)."""
     s = resolved(plant, s)
     key = cache_key(plant, params, s, rate)
     path = _cache_file(key)
@@ -524,17 +582,18 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     damaged = False
     if path.is_file():
         try:
-            return _load(path, key, pts, plant.n_state, plant.n_input)
+            pl = _load(path, key, pts, plant.n_state, plant.n_input)
         except (OSError, ValueError, KeyError, TypeError) as exc:
-            damaged = True
+            pl, damaged = None, True
             warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
                           "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
+        if pl is not None:
+            return pl, tvlqr(plant, params, pl, s)
     pl = _solve(plant, params, s, rate)
     pl.key = key
-    gains = tvlqr(plant, params, pl)
     if not damaged and not path.exists():
-        _store(path, _plan_json(pl, gains, s, plant))
-    return pl, gains
+        _store(path, _plan_json(pl, s, plant))
+    return pl, tvlqr(plant, params, pl, s)
 
 
 def _store(path: Path, text: str) -> None:
@@ -556,13 +615,13 @@ def _store(path: Path, text: str) -> None:
 
 # --------------------------------------------------------------------------- the tracker
 
-def tvlqr(plant, params, pl: Plan) -> np.ndarray:
+def tvlqr(plant, params, pl: Plan, s: TrajoptSettings) -> np.ndarray:
     """K(t) (P × inputs × states) at the plan's points: the Riccati equation backwards from the
     continuous LQR's P at upright, A and B from the plant's linearization along the plan."""
     import scipy.integrate
     import scipy.linalg
 
-    q, r = _weights(plant)
+    q, r = _weights(plant, s)
     ns = plant.n_state
     ri = np.linalg.inv(r)
     ab = [plant.linearize(x, u, params) for x, u in zip(pl.states, pl.inputs, strict=True)]
@@ -614,10 +673,12 @@ class Trajopt:
             raise field_error(ConfigError, "objective", "dfki", "used on a plant of one input "
                               "(the dfki rules' pendubot)")
         start_of(plant, s)
+        q, r = _weights(plant, s)
+        if s.catch_r is not None and not all(v < 0 for v in s.catch_r):
+            r = _weights(plant, dataclasses.replace(s, r=s.catch_r))[1]
         self.plant = plant
         self.params = plant.params if params is None else params
         self.settings_ = s
-        q, r = _weights(plant)
         self.catch = LQR(plant, params=self.params, q=np.diag(q), r=np.diag(r),
                          control_rate=control_rate)
         self.plan, self.gains = planned(plant, self.params, s, control_rate)
