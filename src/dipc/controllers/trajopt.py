@@ -40,8 +40,10 @@ criteria, convex in none of them but without the tanh's flat tails), then from t
 The tracker (:func:`tvlqr`). Along the plan, A(t), B(t) from the plant's linearization
 (:meth:`dipc.core.plant.Plant.linearize`) at each point, linear in t between points; the
 Riccati equation −Ṗ = AᵀP + PA − PBR⁻¹BᵀP + Q integrated backwards from P(T) = the continuous
-LQR's P at upright; K(t) = R⁻¹BᵀP(t). Q and R are the plant's Bryson weights (the DIPC's:
-the paper's supervisor's, docs/decisions.md; the pendubot's: the impulse controller's). The compiled step (:mod:`dipc.controllers._trajopt_kernels`) interpolates
+LQR's P at upright; K(t) = R⁻¹BᵀP(t). Q and R (settings ``q``, ``r``) are by default the
+DIPC's Bryson weights (the paper's supervisor's, docs/decisions.md) and for the pendubot
+:data:`TRACKER_WEIGHTS` (Bryson's on the angles, ten times on the rates, R = 10: chosen by
+dfki's robustness v2). The compiled step (:mod:`dipc.controllers._trajopt_kernels`) interpolates
 x_ref, u_ref and K linearly between points and applies u_ref + K·(x_ref − y) (angle errors
 wrapped) in mode ``track`` while t < T, then the generic LQR (discrete at the control rate, the
 same Q and R) in mode ``balance``. If the solver finds no plan, the LQR runs from the start
@@ -211,9 +213,9 @@ class TrajoptSettings:
     run_duration: float = setting(10.0, "s", "objective 'dfki': the run whose criteria the "
                                   "plan's estimate (the smoothness's std counts its every sample)")
     q: tuple | None = per_state(-1.0, doc="diagonal of the tracker's and the catch's Q (−1: the "
-                                "plant's Bryson weights)")
+                                "plant's, TRACKER_WEIGHTS or Bryson's)")
     r: tuple | None = per_input(-1.0, doc="diagonal of the tracker's and the catch's R (−1: the "
-                                "plant's Bryson weights; also the effort objective's)")
+                                "plant's, TRACKER_WEIGHTS or Bryson's; also the effort objective's)")
     catch_r: tuple | None = per_input(-1.0, doc="diagonal of the catch's R (−1: the tracker's r)")
     max_iter: int = setting(1000, "", "IPOPT's iteration limit")
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
@@ -256,13 +258,19 @@ def _unset(start) -> bool:
     return start is None or all(isinstance(v, float) and math.isnan(v) for v in start)
 
 
+#: the tracker's and the catch's (Q, R) diagonals where they are not the plant's Bryson weights:
+#: the pendubot's under the dfki rules, chosen by robustness v2 among 17 weightings (Bryson's ×
+#: R 1/36 … 100, the rates' weights × 0.1 … 100, the catch's R apart; docs/generalization.md)
+TRACKER_WEIGHTS = {"pendubot": ((25.0, 2.5, 25.0, 0.4), (10.0,))}
+
+
 def _weights(plant, s: TrajoptSettings):
     """(Q, R) of the tracker and the catch: the settings' ``q``, ``r``, else (None or all −1)
-    the plant's Bryson weights (the DIPC's: the paper's supervisor's; the pendubot's: the
-    impulse controller's)."""
+    :data:`TRACKER_WEIGHTS` or the plant's Bryson weights (the DIPC's: the paper's
+    supervisor's)."""
     from .impulse import _default_weights
 
-    q0, r0 = _default_weights(plant)
+    q0, r0 = (np.array(w) for w in TRACKER_WEIGHTS.get(plant.name, _default_weights(plant)))
     q = q0 if s.q is None or all(v < 0 for v in s.q) else np.asarray(s.q, dtype=float)
     r = r0 if s.r is None or all(v < 0 for v in s.r) else np.asarray(s.r, dtype=float)
     if q.shape != (plant.n_state,) or np.any(q < 0):
