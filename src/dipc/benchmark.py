@@ -8,7 +8,7 @@ per controller and box, :data:`COLUMNS` then :data:`EXTRA_COLUMNS`) and figures 
 controller overlaid (x, θ1, θ2, u1, u2).
 
 Controllers are registry names (:func:`dipc.controllers`). By default the benchmark runs every
-controller registered for the DIPC alone (``register_controller(..., plants=("dipc",))``): the
+controller registered for the DIPC first (``register_controller(..., plants=("dipc", …))``): the
 swing-up controllers of this plant. Today those are ``albahkali``, ``energy`` and ``trajopt``;
 a new one joins by being registered, and nothing else. The paper's
 controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
@@ -36,7 +36,7 @@ keeping the nominal model, from the box's named starts, on the same batch paths.
 study machinery either: its axes have no joint-1 limits, which the restricted box needs.)
 
 Another plant: ``--plant NAME`` runs that plant's boxes (today the pendubot's ``dfki``) and its
-swing-up controllers (those registered for it: ``impulse``, ``fantoni``). Such a box names its
+swing-up controllers (those registered for it: ``impulse``, ``fantoni``, ``trajopt``). Such a box names its
 rules, which score it: each controller runs from the box's one start (its ``initial_state``)
 with the box's limits and rate, the box's ``[settings]`` for the box's controller and its own
 defaults for any other; the criteria and score are :func:`dipc.dfki.evaluate`'s, the robustness
