@@ -206,6 +206,8 @@ COMPILE = (
     "test_trajopt::test_a_run_started_elsewhere_than_the_plan_shows_in_its_metric",
     "test_trajopt::test_closed_loop_balances_in_the_ideal_box",
     "test_trajopt::test_minimum_time_plan_keeps_the_paper_box_and_its_run_balances",
+    "test_trajopt::test_pendubot_plan_meets_the_plants_equations_and_its_criteria_estimate",
+    "test_trajopt::test_pendubot_tracked_run_swings_up_under_the_dfki_rules",
     "test_trajopt::test_plan_satisfies_the_plants_equations",
     "test_trajopt::test_without_a_plan_the_lqr_runs_from_the_start",
 )
