@@ -8,7 +8,7 @@ per controller and box, :data:`COLUMNS` then :data:`EXTRA_COLUMNS`) and figures 
 controller overlaid (x, θ1, θ2, u1, u2).
 
 Controllers are registry names (:func:`dipc.controllers`). By default the benchmark runs every
-controller registered for the DIPC alone (``register_controller(..., plants=("dipc",))``): the
+controller registered for the DIPC first (``register_controller(..., plants=("dipc", …))``): the
 swing-up controllers of this plant. Today those are ``albahkali``, ``energy`` and ``trajopt``;
 a new one joins by being registered, and nothing else. The paper's
 controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
@@ -36,7 +36,7 @@ keeping the nominal model, from the box's named starts, on the same batch paths.
 study machinery either: its axes have no joint-1 limits, which the restricted box needs.)
 
 Another plant: ``--plant NAME`` runs that plant's boxes (today the pendubot's ``dfki``) and its
-swing-up controllers (those registered for it: ``impulse``, ``fantoni``). Such a box names its
+swing-up controllers (those registered for it: ``impulse``, ``fantoni``, ``trajopt``). Such a box names its
 rules, which score it: each controller runs from the box's one start (its ``initial_state``)
 with the box's limits and rate, the box's ``[settings]`` for the box's controller and its own
 defaults for any other; the criteria and score are :func:`dipc.dfki.evaluate`'s, the robustness
@@ -138,13 +138,14 @@ MANIFEST = "benchmark.json"
 # --------------------------------------------------------------------------- choosing
 
 def _serves(name: str, plant: str) -> bool:
-    """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC alone;
-    another plant's name that plant among theirs (those registered for any plant are not
-    swing-ups)."""
+    """A swing-up controller of ``plant``: the DIPC's are registered for the DIPC first (made
+    for it: ``trajopt`` also serves the pendubot; ``impulse``, made for any chain, names the
+    pendubot first); another plant's name that plant among theirs (those registered for any
+    plant are not swing-ups)."""
     from ..core.registry import controller_plants
 
     serves = controller_plants(name)
-    return serves == ("dipc",) if plant == "dipc" else plant in (serves or ())
+    return serves[0] == "dipc" if plant == "dipc" and serves else plant in (serves or ())
 
 
 def swingup_controllers(plant: str = "dipc") -> tuple[str, ...]:
@@ -502,8 +503,19 @@ def _rules_params(box: Box):
 
 def _rules_settings(name: str, box: Box) -> dict:
     """A controller's settings in a box under rules: the box's [settings] for its controller,
-    else the controller's own defaults (the rules' limits act in the loop)."""
-    return dict(box.settings) if box.controller == name else {}
+    else the controller's own defaults (the rules' limits act in the loop); a controller that
+    declares ``u1_max`` … (a planner: ``trajopt``) is given the rules' input limits too."""
+    import dataclasses
+
+    from .. import runs
+    from ..core.registry import controller_settings
+
+    cls = controller_settings(name)
+    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+    lim = box.sim_config().u_max_array(runs.resolve_plant(box.plant))
+    own = {f"u{i + 1}_max": float(v) for i, v in enumerate(lim)
+           if f"u{i + 1}_max" in fields and math.isfinite(v)}
+    return {**own, **(dict(box.settings) if box.controller == name else {})}
 
 
 def _rules_start(box: Box):
