@@ -232,3 +232,65 @@ def pytest_collection_modifyitems(config, items):
         name = item.nodeid.split("::", 1)[-1].split("[", 1)[0]
         if mod in modules or f"{mod}::{name}" in tests:
             item.add_marker(pytest.mark.compile)
+
+
+# ---- where the suite's time goes: DIPC_COMPILE_LOG=<file> ---------------------------------------
+
+#: With ``DIPC_COMPILE_LOG`` set, every numba compile (a cache miss: a load from numba's cache is
+#: not one) is appended to that file as a JSON line naming the test that caused it, the
+#: function's module (a rendered loop's name says its plant, controller and flags), its seconds
+#: including the kernels it compiled on the way (``incl``) and without them (``excl``).
+#: ``python tests/_compile_log.py FILE`` sums it per module and per test file.
+_COMPILE_LOG = os.environ.get("DIPC_COMPILE_LOG")
+_current = {"test": "collect"}
+
+
+def pytest_runtest_logstart(nodeid, location):
+    _current["test"] = nodeid
+    _current["t0"] = __import__("time").time()
+
+
+def pytest_runtest_logfinish(nodeid, location):
+    if _COMPILE_LOG:   # and one line per test: its process, start and wall seconds
+        import json
+        import time
+
+        row = {"test": nodeid, "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
+               "start": _current["t0"], "wall": round(time.time() - _current["t0"], 3)}
+        with open(_COMPILE_LOG + ".tests", "a", encoding="utf-8") as f:
+            f.write(json.dumps(row) + "\n")
+
+
+def _install_compile_log(path: str) -> None:
+    import json
+    import threading
+    import time
+
+    from numba.core import event
+
+    stack = threading.local()
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+
+    class _Log(event.Listener):
+        def on_start(self, ev):
+            getattr(stack, "s", None) or setattr(stack, "s", [])
+            stack.s.append([time.perf_counter(), 0.0])
+
+        def on_end(self, ev):
+            t0, inner = stack.s.pop()
+            incl = time.perf_counter() - t0
+            if stack.s:
+                stack.s[-1][1] += incl
+            py = ev.data["dispatcher"].py_func
+            row = {"test": _current["test"], "worker": worker, "pid": os.getpid(), "t": time.time(),
+                   "module": py.__module__, "func": py.__qualname__,
+                   "sig": str(ev.data["args"])[:200], "incl": round(incl, 3),
+                   "excl": round(incl - inner, 3), "depth": len(stack.s)}
+            with open(path, "a", encoding="utf-8") as f:
+                f.write(json.dumps(row) + "\n")
+
+    event.register("numba:compile", _Log())
+
+
+if _COMPILE_LOG:
+    _install_compile_log(_COMPILE_LOG)
