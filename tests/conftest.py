@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -116,6 +117,10 @@ COMPILE = (
     "test_generated_plants::test_mass_and_bias_satisfy_lagranges_equations",
     "test_generated_plants::test_positions_are_the_joints_and_the_tip",
     "test_golden::test_roa_batch_equals_0_1_0",
+    "test_hardening_api::test_a_refused_action_changes_nothing_of_the_seeded_episode",
+    "test_hardening_api::test_a_refused_vector_action_changes_nothing",
+    "test_hardening_api::test_one_encoder_glitch_is_one_fault_and_changes_nothing",
+    "test_hardening_api::test_step_at_refuses_time_going_back_or_jumping",
     "test_identify::test_a_log_round_trips_through_csv",
     "test_identify::test_a_log_that_moves_the_cart_but_hardly_the_links_names_the_links_parameters",
     "test_identify::test_an_idle_log_is_refused_naming_every_parameter",
@@ -225,6 +230,46 @@ def _compile_entries():
     return modules, tests
 
 
+# ---- the schedule of `pytest` (-n auto --dist loadgroup --no-loadscope-reorder) -----------------
+
+#: The test files in the order pytest-xdist hands them to its processes: the costliest on a cold
+#: cache first (wall seconds, mostly numba compiling, measured with DIPC_COMPILE_LOG on a clean
+#: clone: ``python tests/_compile_log.py LOG --files``), so the two processes end together
+#: instead of one finishing a long file alone; the files not listed follow in collection order.
+#: Files in one tuple share a costly compiled module and run in one process, one after the
+#: other: the first compiles it, the others load it (two processes at once both compile it).
+SCHEDULE = (
+    ("test_docs",),                                   # 1618 s: its documents go out one by one
+    ("test_rig",),                                    # 916 s: the rig loops, the triple's friction
+    ("test_by_name", "test_generated_plants"),        # 578 + 424 s: the triple's RK4 step (125 s)
+    ("test_envs", "test_hardening_api", "test_envs_sb3"),  # 345 + 291 s: the DIPC environment
+    ("test_plot",), ("test_animate",), ("test_studies_run",), ("test_fast_path",),
+    ("test_trajopt",), ("test_studies_dask",), ("test_architecture",), ("test_dfki",),
+    ("test_outputs",), ("test_cli",), ("test_scenario",), ("test_identify",),
+)
+
+#: Files whose tests are independent and long (a document each, in its own folder): each test
+#: is its own unit of the schedule, so they spread over the processes.
+SPLIT = ("test_docs",)
+
+
+def _schedule(items) -> None:
+    """Give every test its xdist group (its file's, its SCHEDULE tuple's, or its own for a SPLIT
+    file) and put the SCHEDULE's files first, in its order (a stable sort: tests keep their
+    order in a file)."""
+    rank, group = {}, {}
+    here = Path(__file__).resolve().parent
+    for i, files in enumerate(SCHEDULE):
+        for f in files:
+            if not (here / f"{f}.py").exists():
+                raise pytest.UsageError(f"tests/conftest.py SCHEDULE: {f!r} names no test file")
+            rank[f], group[f] = i, files[0]
+    for i, item in enumerate(items):
+        stem = item.path.stem
+        item.add_marker(pytest.mark.xdist_group(f"{stem}-{i}" if stem in SPLIT else group.get(stem, stem)))
+    items.sort(key=lambda item: rank.get(item.path.stem, len(SCHEDULE)))
+
+
 def pytest_collection_modifyitems(config, items):
     modules, tests = _compile_entries()
     for item in items:
@@ -232,6 +277,7 @@ def pytest_collection_modifyitems(config, items):
         name = item.nodeid.split("::", 1)[-1].split("[", 1)[0]
         if mod in modules or f"{mod}::{name}" in tests:
             item.add_marker(pytest.mark.compile)
+    _schedule(items)
 
 
 # ---- where the suite's time goes: DIPC_COMPILE_LOG=<file> ---------------------------------------
@@ -245,13 +291,19 @@ _COMPILE_LOG = os.environ.get("DIPC_COMPILE_LOG")
 _current = {"test": "collect"}
 
 
+def pytest_configure(config):
+    # pytest-xdist's controller hears every worker's test start and end too: it logs nothing
+    _current["controller"] = (getattr(config.option, "numprocesses", None) not in (None, 0)
+                              and not hasattr(config, "workerinput"))
+
+
 def pytest_runtest_logstart(nodeid, location):
     _current["test"] = nodeid
     _current["t0"] = __import__("time").time()
 
 
 def pytest_runtest_logfinish(nodeid, location):
-    if _COMPILE_LOG:   # and one line per test: its process, start and wall seconds
+    if _COMPILE_LOG and not _current["controller"]:   # one line per test: process, start, wall
         import json
         import time
 
@@ -290,6 +342,23 @@ def _install_compile_log(path: str) -> None:
                 f.write(json.dumps(row) + "\n")
 
     event.register("numba:compile", _Log())
+
+    from numba.core import caching
+
+    load = caching.Cache.load_overload
+
+    def logged_load(self, sig, target_context):   # a hit of numba's cache: "load" seconds
+        t0 = time.perf_counter()
+        got = load(self, sig, target_context)
+        if got is not None:
+            row = {"test": _current["test"], "worker": worker, "pid": os.getpid(),
+                   "t": time.time(), "module": self._py_func.__module__,
+                   "func": self._py_func.__qualname__, "load": round(time.perf_counter() - t0, 3)}
+            with open(path, "a", encoding="utf-8") as f:
+                f.write(json.dumps(row) + "\n")
+        return got
+
+    caching.Cache.load_overload = logged_load
 
 
 if _COMPILE_LOG:
