@@ -4,8 +4,8 @@ file and per worker, and the modules compiled more than once (in two processes).
     python tests/_compile_log.py LOG [--tests]
     python tests/_compile_log.py LOG --files   # wall s per test file, heaviest first (LOG.tests)
 
-The second form gives conftest.SCHEDULE's order, and the makespan of two processes taking the
-files in that order against collection order sorted by test count (pytest-xdist's default).
+The second form also gives the makespan of two processes taking the files in pytest-xdist's
+order (--dist loadfile: most tests first) against heaviest first: what a schedule could win.
 """
 
 from __future__ import annotations

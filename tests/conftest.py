@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -230,46 +229,6 @@ def _compile_entries():
     return modules, tests
 
 
-# ---- the schedule of `pytest` (-n auto --dist loadgroup --no-loadscope-reorder) -----------------
-
-#: The test files in the order pytest-xdist hands them to its processes: the costliest on a cold
-#: cache first (wall seconds, mostly numba compiling, measured with DIPC_COMPILE_LOG on a clean
-#: clone: ``python tests/_compile_log.py LOG --files``), so the two processes end together
-#: instead of one finishing a long file alone; the files not listed follow in collection order.
-#: Files in one tuple share a costly compiled module and run in one process, one after the
-#: other: the first compiles it, the others load it (two processes at once both compile it).
-SCHEDULE = (
-    ("test_docs",),                                   # 1618 s: its documents go out one by one
-    ("test_rig",),                                    # 916 s: the rig loops, the triple's friction
-    ("test_by_name", "test_generated_plants"),        # 578 + 424 s: the triple's RK4 step (125 s)
-    ("test_envs", "test_hardening_api", "test_envs_sb3"),  # 345 + 291 s: the DIPC environment
-    ("test_plot",), ("test_animate",), ("test_studies_run",), ("test_fast_path",),
-    ("test_trajopt",), ("test_studies_dask",), ("test_architecture",), ("test_dfki",),
-    ("test_outputs",), ("test_cli",), ("test_scenario",), ("test_identify",),
-)
-
-#: Files whose tests are independent and long (a document each, in its own folder): each test
-#: is its own unit of the schedule, so they spread over the processes.
-SPLIT = ("test_docs",)
-
-
-def _schedule(items) -> None:
-    """Give every test its xdist group (its file's, its SCHEDULE tuple's, or its own for a SPLIT
-    file) and put the SCHEDULE's files first, in its order (a stable sort: tests keep their
-    order in a file)."""
-    rank, group = {}, {}
-    here = Path(__file__).resolve().parent
-    for i, files in enumerate(SCHEDULE):
-        for f in files:
-            if not (here / f"{f}.py").exists():
-                raise pytest.UsageError(f"tests/conftest.py SCHEDULE: {f!r} names no test file")
-            rank[f], group[f] = i, files[0]
-    for i, item in enumerate(items):
-        stem = item.path.stem
-        item.add_marker(pytest.mark.xdist_group(f"{stem}-{i}" if stem in SPLIT else group.get(stem, stem)))
-    items.sort(key=lambda item: rank.get(item.path.stem, len(SCHEDULE)))
-
-
 def pytest_collection_modifyitems(config, items):
     modules, tests = _compile_entries()
     for item in items:
@@ -277,7 +236,6 @@ def pytest_collection_modifyitems(config, items):
         name = item.nodeid.split("::", 1)[-1].split("[", 1)[0]
         if mod in modules or f"{mod}::{name}" in tests:
             item.add_marker(pytest.mark.compile)
-    _schedule(items)
 
 
 # ---- where the suite's time goes: DIPC_COMPILE_LOG=<file> ---------------------------------------
@@ -286,9 +244,18 @@ def pytest_collection_modifyitems(config, items):
 #: not one) is appended to that file as a JSON line naming the test that caused it, the
 #: function's module (a rendered loop's name says its plant, controller and flags), its seconds
 #: including the kernels it compiled on the way (``incl``) and without them (``excl``).
-#: ``python tests/_compile_log.py FILE`` sums it per module and per test file.
+#: Cache hits are lines with ``load`` seconds; FILE.tests gets a line per test (its process,
+#: start and wall seconds). ``python tests/_compile_log.py FILE`` sums them per module and per
+#: test file.
 _COMPILE_LOG = os.environ.get("DIPC_COMPILE_LOG")
 _current = {"test": "collect"}
+
+
+def _append(path: str, row: dict) -> None:
+    import json
+
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(json.dumps(row) + "\n")
 
 
 def pytest_configure(config):
@@ -304,17 +271,13 @@ def pytest_runtest_logstart(nodeid, location):
 
 def pytest_runtest_logfinish(nodeid, location):
     if _COMPILE_LOG and not _current["controller"]:   # one line per test: process, start, wall
-        import json
-        import time
-
-        row = {"test": nodeid, "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
-               "start": _current["t0"], "wall": round(time.time() - _current["t0"], 3)}
-        with open(_COMPILE_LOG + ".tests", "a", encoding="utf-8") as f:
-            f.write(json.dumps(row) + "\n")
+        wall = __import__("time").time() - _current["t0"]
+        _append(_COMPILE_LOG + ".tests", {"test": nodeid, "start": _current["t0"],
+                                          "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
+                                          "wall": round(wall, 3)})
 
 
 def _install_compile_log(path: str) -> None:
-    import json
     import threading
     import time
 
@@ -338,8 +301,7 @@ def _install_compile_log(path: str) -> None:
                    "module": py.__module__, "func": py.__qualname__,
                    "sig": str(ev.data["args"])[:200], "incl": round(incl, 3),
                    "excl": round(incl - inner, 3), "depth": len(stack.s)}
-            with open(path, "a", encoding="utf-8") as f:
-                f.write(json.dumps(row) + "\n")
+            _append(path, row)
 
     event.register("numba:compile", _Log())
 
@@ -354,8 +316,7 @@ def _install_compile_log(path: str) -> None:
             row = {"test": _current["test"], "worker": worker, "pid": os.getpid(),
                    "t": time.time(), "module": self._py_func.__module__,
                    "func": self._py_func.__qualname__, "load": round(time.perf_counter() - t0, 3)}
-            with open(path, "a", encoding="utf-8") as f:
-                f.write(json.dumps(row) + "\n")
+            _append(path, row)
         return got
 
     caching.Cache.load_overload = logged_load
