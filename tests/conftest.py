@@ -116,6 +116,10 @@ COMPILE = (
     "test_generated_plants::test_mass_and_bias_satisfy_lagranges_equations",
     "test_generated_plants::test_positions_are_the_joints_and_the_tip",
     "test_golden::test_roa_batch_equals_0_1_0",
+    "test_hardening_api::test_a_refused_action_changes_nothing_of_the_seeded_episode",
+    "test_hardening_api::test_a_refused_vector_action_changes_nothing",
+    "test_hardening_api::test_one_encoder_glitch_is_one_fault_and_changes_nothing",
+    "test_hardening_api::test_step_at_refuses_time_going_back_or_jumping",
     "test_identify::test_a_log_round_trips_through_csv",
     "test_identify::test_a_log_that_moves_the_cart_but_hardly_the_links_names_the_links_parameters",
     "test_identify::test_an_idle_log_is_refused_naming_every_parameter",
@@ -234,3 +238,91 @@ def pytest_collection_modifyitems(config, items):
         name = item.nodeid.split("::", 1)[-1].split("[", 1)[0]
         if mod in modules or f"{mod}::{name}" in tests:
             item.add_marker(pytest.mark.compile)
+
+
+# ---- where the suite's time goes: DIPC_COMPILE_LOG=<file> ---------------------------------------
+
+#: With ``DIPC_COMPILE_LOG`` set, every numba compile (a cache miss: a load from numba's cache is
+#: not one) is appended to that file as a JSON line naming the test that caused it, the
+#: function's module (a rendered loop's name says its plant, controller and flags), its seconds
+#: including the kernels it compiled on the way (``incl``) and without them (``excl``).
+#: Cache hits are lines with ``load`` seconds; FILE.tests gets a line per test (its process,
+#: start and wall seconds). ``python tests/_compile_log.py FILE`` sums them per module and per
+#: test file.
+_COMPILE_LOG = os.environ.get("DIPC_COMPILE_LOG")
+_current = {"test": "collect"}
+
+
+def _append(path: str, row: dict) -> None:
+    import json
+
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(json.dumps(row) + "\n")
+
+
+def pytest_configure(config):
+    # pytest-xdist's controller hears every worker's test start and end too: it logs nothing
+    _current["controller"] = (getattr(config.option, "numprocesses", None) not in (None, 0)
+                              and not hasattr(config, "workerinput"))
+
+
+def pytest_runtest_logstart(nodeid, location):
+    _current["test"] = nodeid
+    _current["t0"] = __import__("time").time()
+
+
+def pytest_runtest_logfinish(nodeid, location):
+    if _COMPILE_LOG and not _current["controller"]:   # one line per test: process, start, wall
+        wall = __import__("time").time() - _current["t0"]
+        _append(_COMPILE_LOG + ".tests", {"test": nodeid, "start": _current["t0"],
+                                          "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
+                                          "wall": round(wall, 3)})
+
+
+def _install_compile_log(path: str) -> None:
+    import threading
+    import time
+
+    from numba.core import event
+
+    stack = threading.local()
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+
+    class _Log(event.Listener):
+        def on_start(self, ev):
+            getattr(stack, "s", None) or setattr(stack, "s", [])
+            stack.s.append([time.perf_counter(), 0.0])
+
+        def on_end(self, ev):
+            t0, inner = stack.s.pop()
+            incl = time.perf_counter() - t0
+            if stack.s:
+                stack.s[-1][1] += incl
+            py = ev.data["dispatcher"].py_func
+            row = {"test": _current["test"], "worker": worker, "pid": os.getpid(), "t": time.time(),
+                   "module": py.__module__, "func": py.__qualname__,
+                   "sig": str(ev.data["args"])[:200], "incl": round(incl, 3),
+                   "excl": round(incl - inner, 3), "depth": len(stack.s)}
+            _append(path, row)
+
+    event.register("numba:compile", _Log())
+
+    from numba.core import caching
+
+    load = caching.Cache.load_overload
+
+    def logged_load(self, sig, target_context):   # a hit of numba's cache: "load" seconds
+        t0 = time.perf_counter()
+        got = load(self, sig, target_context)
+        if got is not None:
+            row = {"test": _current["test"], "worker": worker, "pid": os.getpid(),
+                   "t": time.time(), "module": self._py_func.__module__,
+                   "func": self._py_func.__qualname__, "load": round(time.perf_counter() - t0, 3)}
+            _append(path, row)
+        return got
+
+    caching.Cache.load_overload = logged_load
+
+
+if _COMPILE_LOG:
+    _install_compile_log(_COMPILE_LOG)
