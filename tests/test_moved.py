@@ -108,3 +108,27 @@ def test_every_module_of_the_package_imports():
         except ImportError as exc:
             broken.append(f"{name}: {exc}")
     assert not broken, broken
+
+
+def test_every_relative_import_names_a_module_that_exists():
+    # the import test above runs only the module-level imports; a relative import inside a
+    # function (``from .core.registry import plant`` in a body of a moved file) fails only when
+    # that function runs: resolve every relative ``from`` in the package's source statically
+    import ast
+    import importlib.util
+
+    pkg = Path(dipc.__file__).resolve().parent
+    broken = []
+    for path in sorted(p for p in pkg.rglob("*.py") if "__pycache__" not in p.parts):
+        parts = ("dipc", *path.relative_to(pkg).with_suffix("").parts)
+        package = parts[:-1]            # an __init__'s package is its folder, like any module's
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.ImportFrom) and node.level):
+                continue
+            base = ".".join(package[:len(package) - node.level + 1])
+            if node.module is None:     # ``from . import x``: x may be a name of the package
+                continue
+            full = f"{base}.{node.module}"
+            if full not in MOVED and importlib.util.find_spec(full) is None:
+                broken.append(f"{path.relative_to(pkg)}:{node.lineno}: {full}")
+    assert not broken, broken

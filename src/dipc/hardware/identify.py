@@ -238,7 +238,7 @@ def read_log(path) -> Log:
     without the rates, every input finite (the fit uses the last row's too); one-line errors
     name the column and the line of the first problem."""
     from . import logs
-    from .core.registry import plant
+    from ..core.registry import plant
 
     try:
         log = logs.read_log(path, plant("dipc"), held_last=True)
