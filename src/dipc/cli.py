@@ -688,14 +688,20 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
 Examples:
   dipc info
   dipc info --scenario examples/actuator_limited.toml
-  dipc info --k3 500 --control-rate 500""")
+  dipc info --k3 500 --control-rate 500
+  dipc info --loops""")
 @_scenario_options
-def info(scenario_file, initial_state, noise_std, sets, **values):
+@click.option("--loops", is_flag=True,
+              help="List the generated modules in the loop cache (DIPC_LOOP_CACHE), the last "
+                   "used first: the template each was rendered from and its bindings.")
+def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     """Parameters, E2T, the LQR gain and closed-loop poles, safe control rates, catch level."""
     import numpy as np
 
     from .control import closed_loop_poles, max_safe_k3, min_safe_control_rate
 
+    if loops:
+        return _loops_info()
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if hasattr(sc, "plant_object"):
         return _plant_info(sc)
@@ -743,6 +749,24 @@ def info(scenario_file, initial_state, noise_std, sets, **values):
          f"{', '.join(f'{v:g}' for v in s.noise_std)}")
     echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
          f"seed {sc.seed}")
+
+
+def _loops_info() -> None:
+    """``dipc info --loops``: the loop cache and every generated module in it, newest first."""
+    import time
+
+    from ._render import cache_dir, rendered_modules
+
+    mods = rendered_modules()
+    click.echo(f"loop cache: {cache_dir()} ({len(mods)} generated module"
+               f"{'' if len(mods) == 1 else 's'}; set DIPC_LOOP_CACHE to move it)")
+    for d in mods:
+        used = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(d["used"]))
+        click.echo(f"{d['name']}  (last used {used})\n  template: {d['template']}")
+        for line in d["bindings"]:
+            click.echo(f"    {line}")
+        for line in d["replaced"]:
+            click.echo(f"  replaced {line}")
 
 
 def _plant_info(sc) -> None:

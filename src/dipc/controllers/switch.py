@@ -36,7 +36,7 @@ def _render(a: CompiledController, b: CompiledController):
                  "SWING_CTX)": sa + ")", "CATCH_CTX)": sb + ")"}
     srcs = [loop.where(getattr(c, p), p)[0] for c in (a, b) for p in ("prepare", "reset", "step")]
     tag = f"dipc_switch_{loop.where(a.step, 'step')[1]}_{loop.where(b.step, 'step')[1]}"
-    name, text = loop.render(_TEMPLATE, lines, text_repl, tag, srcs)
+    name, text = loop.render(_TEMPLATE, lines, text_repl, tag, srcs, many=tuple(text_repl))
     return loop.load_rendered(name, text)
 
 
