@@ -67,9 +67,10 @@ def workload():
 
     def go():
         c.reset()
-        return mod.run(pa, k.config, k.memory, s0, n, cfg.dt, cfg.substeps, um, lo, hi, why,
-                       target, tol, angle, act, k.mode_slot, k.catch_mode, k.stop_slot, slots,
-                       noise, 0, rc, pa, np.zeros((0, 2)), np.zeros((0, 7)), 1, *rec, *outs)
+        return mod.run((pa, s0, um, lo, hi, why, target, tol, angle, act),
+                       (k.config, k.memory, k.mode_slot, k.catch_mode, k.stop_slot, slots),
+                       (noise, 0, rc, pa, np.zeros((0, 2)), np.zeros((0, 7))),
+                       (n, cfg.dt, cfg.substeps, 1), (*rec, *outs))
     return go
 
 

@@ -139,13 +139,13 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     pe = params_array if model_array is None else np.asarray(model_array, dtype=float)
     un = np.zeros((0, m)) if input_noise is None else np.asarray(input_noise, dtype=float)
     kicks = np.zeros((0, n + 1)) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
-    args = (params_array, ctrl.config, ctrl.memory, np.asarray(s0, dtype=float), int(n_steps),
-            float(dt), int(substeps), np.asarray(u_max, dtype=float), lo, hi, why, target,
-            tol, angle, act, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots,
-            noise, int(delay), rc, pe, un, kicks,
-            int(record_every), out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before,
-            final, scal, cmet)
-    nrec = mod.run(*args)
+    nrec = mod.run(
+        (params_array, np.asarray(s0, dtype=float), np.asarray(u_max, dtype=float), lo, hi, why,
+         target, tol, angle, act),
+        (ctrl.config, ctrl.memory, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
+        (noise, int(delay), rc, pe, un, kicks),
+        (int(n_steps), float(dt), int(substeps), int(record_every)),
+        (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
             "modes": out_m[:nrec].copy(), "peak_u": peak_u.copy(), "peak_s": peak_s.copy(),
             "peak_before": peak_before.copy(), "final": final.copy(),
@@ -191,12 +191,12 @@ def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_ma
     pe = params_rows if model_rows is None else np.ascontiguousarray(model_rows, dtype=float)
     un = np.zeros((runs, m)) if input_noise_std is None else np.ascontiguousarray(input_noise_std, dtype=float)
     kicks = np.full((runs, 0, n + 1), -1.0) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
-    args = (params_rows, configs, ctrl.memory_size, s0, n_steps, dt, substeps, u_max, lo,
-                  hi, why, target, tol, angle, act, ctrl.mode_slot, ctrl.catch_mode,
-                  ctrl.stop_slot, slots,
-                  noise_std, seeds, delay, rc, pe, un, kicks, every, out_t, out_s, out_u, out_m, peak_u, peak_s,
-                  peak_before, final, scal, cmet)
-    mod.run_batch(*args)
+    mod.run_batch(
+        (params_rows, s0, u_max, lo, hi, why, target, tol, angle, act),
+        (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
+        (noise_std, seeds, delay, rc, pe, un, kicks),
+        (n_steps, dt, substeps, every),
+        (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),
            "t_end": scal[:, mod.SC_T_END].copy(), "t_catch": scal[:, mod.SC_T_CATCH].copy(),

@@ -21,7 +21,19 @@ What a pair supplies (see ``docs/architecture.md``):
 
 Saturation, the state box (rail, joint limits), measurement delay and noise, the rig's sensors,
 estimator, actuators and friction (:mod:`dipc.rig`), recording and the metrics every run
-reports live here, once.
+reports live here, once, as named stages run in this order every sample: measure (delay ring,
+noise, encoders, estimator: :func:`measure`), the controller's step, saturate, actuate and
+integrate (computation delay, lag, actuators' noise, friction, RK4: :func:`actuate_rig`,
+:func:`actuate`), the box check, record and metrics. Each stage is a kernel inlined at numba's
+IR level; those that need none of the pair's kernels are in ``dipc/loop/_stages.py``.
+:func:`run` takes its arguments as five blocks (tuples: numba unpacks them once per run):
+
+* ``plant`` = (parameters, start, u_max, lo, hi, why, target, tol, angle flags, actuated entries);
+* ``ctrl`` = (packed configuration, memory, mode slot, catch mode, stop slot, metric slots);
+* ``rig`` = (noise, delay, rig configuration, estimator's model, actuators' noise, pushes);
+* ``sim`` = (samples, dt, substeps, record_every);
+* ``outs`` = (t, states, inputs, modes, peak_u, peak_s, peak_before, final, scalars,
+  controller metrics).
 """
 
 import math
@@ -29,9 +41,35 @@ import math
 import numpy as np
 
 from dipc._jit import njit, prange
-from dipc._physics import FAST, wrap_angle
-from dipc.loop._estimator import estimate, push_command
-from dipc.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_LAG, RC_ON, RC_QUANT
+from dipc._physics import FAST, INLINE
+from dipc.loop._estimator import _command, estimate, push_command
+from dipc.loop._stages import (  # noqa: F401 (N_SCALARS and SC_*: read off the rendered module)
+    N_SCALARS,
+    R_DURATION,
+    R_NON_FINITE,
+    R_STOPPED,
+    SC_REASON,
+    SC_SUCCESS,
+    SC_T_CATCH,
+    SC_T_END,
+    SC_WORK,
+    add_work,
+    drive,
+    encoders,
+    finish,
+    hold,
+    inside,
+    kick,
+    left_box,
+    normals,
+    note_catch,
+    record,
+    record_metrics,
+    saturate,
+    sense,
+    track_peaks,
+)
+from dipc.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_ON, RC_QUANT
 
 # BINDINGS
 from dipc.plants._dipc_kernels import N_INPUT, N_STATE, friction_tuple, input_tuple, param_tuple, rk4_step, rk4_step_friction, state_tuple, store_input
@@ -40,10 +78,6 @@ from dipc.controllers._albahkali_kernels import reset as ctrl_reset
 from dipc.controllers._albahkali_kernels import step as ctrl_step
 # END BINDINGS
 
-# scalar metrics (index into ``scal``); the stop reasons are dipc.loop.REASONS
-SC_SUCCESS, SC_REASON, SC_T_END, SC_T_CATCH, SC_WORK = range(5)
-N_SCALARS = 5
-R_DURATION, R_NON_FINITE, R_STOPPED = 0, 1, 6
 BIG = np.finfo(np.float64).max
 #: the rig's code path (dipc.rig). dipc.loop renders the loop twice per pair, with it (True) and
 #: without it (False): numba prunes every ``RIG_PATH and …`` branch on a False global before it
@@ -53,319 +87,238 @@ BIG = np.finfo(np.float64).max
 RIG_PATH = True
 
 
-@njit(**FAST)
-def _settled(s, target, tol, angle):
-    """Every state within its tolerance of the target (angle errors wrapped to (−π, π])."""
-    for j in range(target.shape[0]):
-        e = s[j] - target[j]
-        if angle[j]:
-            e = wrap_angle(e)
-        if abs(e) > tol[j]:
-            return False
-    return True
+@njit(**INLINE)
+def workspace(delay, rc, rig):
+    """The run's scratch: (delay ring, measurement, inputs, estimate, pushed state, the
+    estimator's memory, the delayed command, the actuators' lagged and applied inputs)."""
+    n, m = N_STATE, N_INPUT
+    ring = int(rc[RC_DM]) + int(rc[RC_DC]) + 1 if rig else 1   # the command ring's length
+    return (np.empty((delay + 1, n)), np.empty(n), np.zeros(m), np.empty(n), np.empty(n),
+            np.zeros(2 + n + n // 2 + ring * m if rig else 1), np.zeros(m), np.zeros(m),
+            np.zeros(m))
+
+
+@njit(**INLINE)
+def dynamics(p, rc, rig, h, substeps):
+    """(the plant's parameters, the rig's friction, step length, substeps) as tuples and
+    scalars: registers in the integrator."""
+    nq, m = N_STATE // 2, N_INPUT
+    ft = friction_tuple(rc[RC_HEAD + 3 * nq + m:RC_HEAD + 5 * nq + m]) if rig else friction_tuple(
+        np.zeros(2 * nq))
+    return param_tuple(p), ft, h, substeps
+
+
+@njit(**INLINE)
+def measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest):
+    """Measure: what the controller sees at sample ``k`` (a tuple): the state of ``delay``
+    samples ago plus noise; with the rig, each position rounded to its encoder's count and the
+    state made by the rig's estimator (``pte`` its model)."""
+    sense(k, s, hist, y, delay, noise)
+    if RIG_PATH and rig:
+        if rc[RC_QUANT] > 0.0:
+            encoders(y, rc, N_STATE // 2)
+        estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)
+        return state_tuple(yest)
+    return state_tuple(y)
+
+
+@njit(**INLINE)
+def actuate(whole, s, dyn, u, act, work):
+    """Actuate and integrate without a rig: ``u`` held over the substeps; (state, work so far;
+    a ``whole`` record's work is read off it at the end)."""
+    pt, _, h, substeps = dyn
+    ut = input_tuple(u)
+    after = hold(pt, s, ut, h, substeps, rk4_step)
+    if not whole:
+        work += add_work(0.0, ut, after, s, act)
+    return after, work
+
+
+@njit(**INLINE)
+def actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
+    """Actuate and integrate through the rig: the command of ``compute_delay`` samples ago
+    through the actuators (lag, noise) at every RK4 substep, with the rig's friction; (state,
+    the actuators' work over the sample)."""
+    pt, ft, h, substeps = dyn
+    n, nq = N_STATE, N_STATE // 2
+    dcomp = int(rc[RC_DC])
+    _command(em, 2 + n + nq, k - dcomp, int(rc[RC_DM]) + dcomp + 1, ubuf)
+    rubbing = rc[RC_FRICTION] > 0.0
+    w = 0.0
+    for _ in range(substeps):
+        drive(k, ubuf, ul, ua, u_max, unoise, rc, nq)
+        ut = input_tuple(ua)
+        before = s
+        if rubbing:
+            s = rk4_step_friction(pt, s, ut, ft, h)
+        else:
+            s = rk4_step(pt, s, ut, h)
+        w = add_work(w, ut, s, before, act)
+    return s, w
+
+
+@njit(**INLINE)
+def plan(delay, noise, rig, sim, out_t):
+    """(measured: the controller sees something else than the state; whole: the run records
+    every sample (dipc.simulate), so its peaks and work are read off the record after the loop,
+    in one pass, instead of on every sample)."""
+    n_steps, _, _, every = sim
+    return (delay > 0 or noise.shape[0] > 0 or rig,
+            out_t.shape[0] > 0 and every == 1 and out_t.shape[0] >= n_steps + 2 and not rig)
+
+
+@njit(**INLINE)
+def stopped(reason, mem, stop_slot):
+    """R_STOPPED if the controller set ``mem[stop_slot]`` (and nothing ended the run before)."""
+    if stop_slot >= 0 and mem[stop_slot] != 0.0 and reason == R_DURATION:
+        return R_STOPPED
+    return reason
+
+
+@njit(**INLINE)
+def wrap_up(whole, caught, caught_at, nrec, rows, act, peaks):
+    """The peaks of a run after its last sample (read off a ``whole`` record, with its work;
+    else the peaks before the catch are all its peaks when it was not caught); the work read
+    off the record, or 0."""
+    peak_s, peak_u, peak_before = peaks
+    if whole:
+        last = caught_at[1] if caught else nrec - 1
+        return record_metrics(nrec, last, rows, act, peaks, N_STATE, N_INPUT)
+    if not caught:
+        for j in range(N_STATE):
+            peak_before[j] = peak_s[j]
+    return 0.0
 
 
 @njit(**FAST)
-def run(p, cfg, mem, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol, angle, act,
-        mode_slot, catch_mode, stop_slot, cslots, noise, delay, rc, pe, unoise, pushes,
-        record_every, out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal,
-        cmetrics):
+def run(plant, ctrl, rig_block, sim, outs):
     """One run: plant and controller sampled every ``dt`` with a zero-order hold.
 
     The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
     (n_steps + 1, n) array, or zero rows for none); its inputs are saturated at ``u_max`` and
     held over ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with
     reason ``why[j]``; a controller that sets ``mem[stop_slot]`` ends it with R_STOPPED (after
-    that sample). Every ``record_every``-th sample goes to ``out_*`` (zero rows: none).
+    that sample). Every ``record_every``-th sample goes to the record (zero rows: none).
     ``rc`` is the rig's configuration (:meth:`dipc.rig.Rig.config`; ``rc[RC_ON] == 0``: no
     rig), ``pe`` the estimator's model parameters, ``unoise`` the actuators' noise (an
     (n_steps + 1, m) array, or zero rows): with a rig the controller sees the estimate of the
     encoders' state, its command acts ``compute_delay`` samples later through the actuators'
-    lag (its output limited to ``u_max``, as the command is) plus that noise, and the plant has the rig's friction; the record keeps the commands.
-    ``pushes`` (rows sorted by their first entry, a sample index; zero rows: none) kick the
-    state by the row's other n entries just before that sample is measured.
-    Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|, |s|),
-    ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
+    lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
+    ``pushes`` (rows sorted by sample index) kick the state just before that sample is
+    measured. Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|,
+    |s|), ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
     ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
     ``cmetrics`` (the controller's memory slots ``cslots`` at the end). ``SC_WORK`` is the
     actuators' work Σ |u_i · Δq_i| over hold intervals, q_i the state entry ``act[i]``.
     """
-    # the plant's sizes are module constants: numba compiles them in, so the loops over the
-    # entries unroll (8 % of the DIPC's whole loop, against sizes read from the arrays)
-    n = N_STATE
-    m = N_INPUT
-    pt = param_tuple(p)
+    p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
+    cfg, mem, mode_slot, catch_mode, stop_slot, cslots = ctrl
+    noise, delay, rc, pe, unoise, pushes = rig_block
+    n_steps, dt, substeps, record_every = sim
+    out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics = outs
     CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)
-    h = dt / substeps
-    hist = np.empty((delay + 1, n))
-    y = np.empty(n)
-    u = np.zeros(m)
-    s = state_tuple(s0)  # the state as a tuple of floats: registers, in the integrator too
     rig = RIG_PATH and rc[RC_ON] > 0.0
-    measured = delay > 0 or noise.shape[0] > 0 or rig
-    use_noise = noise.shape[0] > 0
-    # the rig (all unused without one): estimator memory, its model, the actuators' state
-    nq = n // 2
-    quant = rig and rc[RC_QUANT] > 0.0
-    lagged = rig and rc[RC_LAG] > 0.0
-    rubbing = rig and rc[RC_FRICTION] > 0.0
-    dcomp = int(rc[RC_DC]) if rig else 0
-    ring = int(rc[RC_DM]) + dcomp + 1 if rig else 1   # the command ring's length
-    use_unoise = unoise.shape[0] > 0
-    em = np.zeros(2 + n + nq + ring * m if rig else 1)
-    ubuf = np.zeros(m)
-    ua = np.zeros(m)
-    ul = np.zeros(m)
-    yest = np.empty(n)
-    pte = param_tuple(pe) if rig else pt
-    res = rc[RC_HEAD:RC_HEAD + nq]
-    lag_k = rc[RC_HEAD + 3 * nq:RC_HEAD + 3 * nq + m]
-    ft = friction_tuple(rc[RC_HEAD + 3 * nq + m:RC_HEAD + 5 * nq + m]) if rig else friction_tuple(
-        np.zeros(2 * nq))
-    rec = out_t.shape[0] > 0
+    hist, y, u, yest, kicked, em, ubuf, ul, ua = workspace(delay, rc, rig)
+    dyn = dynamics(p, rc, rig, dt / substeps, substeps)
+    pte = param_tuple(pe) if rig else dyn[0]
+    measured, whole = plan(delay, noise, rig, sim, out_t)
     # the box with its infinite bounds made the largest finite floats, as registers: one test
     # per entry on every sample (false for NaN and ±inf too); the reason only on the way out
-    blo = state_tuple(np.maximum(lo, -BIG))
-    bhi = state_tuple(np.minimum(hi, BIG))
-    # a run that records every sample (dipc.simulate): its peaks and work are read off the
-    # record after the loop, in one pass, instead of on every sample
-    whole = rec and record_every == 1 and out_t.shape[0] >= n_steps + 2 and not rig
-    for i in range(m):
-        peak_u[i] = 0.0
-    for j in range(n):
-        peak_s[j] = 0.0
-        peak_before[j] = 0.0
-    caught = False
-    k_catch = 0
-    t_catch = math.nan
-    work = 0.0
-    reason = R_DURATION
-    nrec = 0
-    t = 0.0
-    k = 0
-    ip = 0
-    n_push = pushes.shape[0]
-    kicked = np.empty(n)
+    blo, bhi = state_tuple(np.maximum(lo, -BIG)), state_tuple(np.minimum(hi, BIG))
+    nan_u = input_tuple(np.full(N_INPUT, math.nan))
+    peak_u[:] = 0.0
+    peak_s[:] = 0.0
+    peak_before[:] = 0.0
+    s = state_tuple(s0)  # the state as a tuple of floats: registers, in the integrator too
+    caught, caught_at = False, (math.nan, 0)
+    work, reason, nrec, t, k, ip = 0.0, R_DURATION, 0, 0.0, 0, 0
     while True:
         t = k * dt
-        while ip < n_push and pushes[ip, 0] <= k:   # a push: the state jumps
-            if pushes[ip, 0] == k:
-                for j in range(n):
-                    kicked[j] = s[j] + pushes[ip, 1 + j]
-                s = state_tuple(kicked)
-            ip += 1
-        if measured:  # the controller sees the state of ``delay`` samples ago, plus noise
-            slot = k % (delay + 1) if delay > 0 else 0
-            for j in range(n):
-                hist[slot, j] = s[j]
-            r = (k - delay) % (delay + 1) if (delay > 0 and k >= delay) else 0
-            for j in range(n):
-                y[j] = hist[r, j]
-                if use_noise:
-                    y[j] += noise[k, j]
-            if RIG_PATH and rig:
-                if quant:  # encoders: each position rounded to its count
-                    for c in range(nq):
-                        if res[c] > 0.0:
-                            y[2 * c] = res[c] * math.floor(y[2 * c] / res[c] + 0.5)
-                estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)
-                yt = state_tuple(yest)
-            else:
-                yt = state_tuple(y)
-        else:
-            yt = s
-        if not whole:
-            for j in range(n):
-                a = abs(s[j])
-                if a > peak_s[j]:
-                    peak_s[j] = a
+        s, ip = kick(k, s, pushes, ip, kicked, state_tuple)
+        yt = measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest) if measured else s
+        track_peaks(whole, s, peak_s)
         store_input(u, ctrl_step(t, yt, mem, *CTX))
         mode = int(mem[mode_slot]) if mode_slot >= 0 else 0
-        if mode == catch_mode and not caught:
-            caught = True
-            t_catch = t
-            k_catch = k
-            if not whole:
-                for j in range(n):
-                    peak_before[j] = peak_s[j]
-        elif mode != catch_mode and caught:
-            caught = False
-            t_catch = math.nan
-        for i in range(m):
-            v = u[i]
-            if v > u_max[i]:
-                v = u_max[i]
-            elif v < -u_max[i]:
-                v = -u_max[i]
-            if not math.isfinite(v):
-                reason = R_NON_FINITE
-            u[i] = v
+        caught, caught_at = note_catch(whole, mode, catch_mode, caught, t, k, caught_at, peak_s,
+                                       peak_before)
+        if not saturate(u, u_max, N_INPUT):
+            reason = R_NON_FINITE
         if RIG_PATH and rig:
-            push_command(em, rc, k, input_tuple(u), n)
-        if rec and (record_every == 1 or k % record_every == 0) and nrec < out_t.shape[0]:
-            out_t[nrec] = t
-            for j in range(n):
-                out_s[nrec, j] = s[j]
-            for i in range(m):
-                out_u[nrec, i] = u[i]
-            out_m[nrec] = mode
-            nrec += 1
-        if not whole:
-            for i in range(m):
-                if abs(u[i]) > peak_u[i]:
-                    peak_u[i] = abs(u[i])
-        if stop_slot >= 0 and mem[stop_slot] != 0.0 and reason == R_DURATION:
-            reason = R_STOPPED
+            push_command(em, rc, k, input_tuple(u), N_STATE)
+        nrec = record(k, t, s, input_tuple(u), mode, nrec, record_every, out_t, out_s, out_u, out_m)
+        track_peaks(whole, input_tuple(u), peak_u)
+        reason = stopped(reason, mem, stop_slot)
         if k >= n_steps or reason != R_DURATION:
             break
-        old = s
-        if RIG_PATH and rig:  # the command of ``compute_delay`` samples ago, through the actuators
-            j = k - dcomp
-            for i in range(m):
-                ubuf[i] = em[2 + n + nq + (j % ring) * m + i] if j >= 0 else 0.0
-            w = 0.0
-            for _ in range(substeps):
-                for i in range(m):
-                    if lagged:   # the filtered torque, limited as the command is
-                        ul[i] = min(max(ul[i] + lag_k[i] * (ubuf[i] - ul[i]), -u_max[i]), u_max[i])
-                    else:
-                        ul[i] = ubuf[i]
-                    ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
-                ut = input_tuple(ua)
-                before = s
-                if rubbing:
-                    s = rk4_step_friction(pt, s, ut, ft, h)
-                else:
-                    s = rk4_step(pt, s, ut, h)
-                for i in range(m):
-                    w += abs(ua[i] * (s[act[i]] - before[act[i]]))
+        if RIG_PATH and rig:
+            s, w = actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max)
             work += w
         else:
-            ut = input_tuple(u)
-            for _ in range(substeps):
-                s = rk4_step(pt, s, ut, h)
-        if not whole and not rig:
-            w = 0.0
-            for i in range(m):
-                w += abs(u[i] * (s[act[i]] - old[act[i]]))
-            work += w
+            s, work = actuate(whole, s, dyn, u, act, work)
         k += 1
-        # the state box, written out here: a call that passes arrays costs their reference
-        # counts every sample
-        inside = True
-        for j in range(n):
-            inside &= (s[j] >= blo[j]) & (s[j] <= bhi[j])
-        if inside:
+        if inside(s, blo, bhi):
             continue
-        for j in range(n):
-            if not math.isfinite(s[j]):
-                reason = R_NON_FINITE
-        if reason == R_DURATION:
-            for j in range(n):
-                if s[j] > hi[j] or s[j] < lo[j]:
-                    reason = why[j]
-                    break
-        if reason != R_DURATION:
+        reason = left_box(s, lo, hi, why, reason)
+        if reason != R_DURATION:   # the state that left the box, recorded with NaN inputs
             t = k * dt
-            if not whole:
-                for j in range(n):
-                    if abs(s[j]) > peak_s[j]:
-                        peak_s[j] = abs(s[j])
-            if rec and nrec < out_t.shape[0]:
-                out_t[nrec] = t
-                for j in range(n):
-                    out_s[nrec, j] = s[j]
-                for i in range(m):
-                    out_u[nrec, i] = math.nan
-                out_m[nrec] = mode
-                nrec += 1
+            track_peaks(whole, s, peak_s)
+            nrec = record(k, t, s, nan_u, mode, nrec, 1, out_t, out_s, out_u, out_m)
             break
-    if whole:  # the peaks and the work of a run recorded sample by sample, from its record
-        last = k_catch if caught else nrec - 1
-        for r in range(nrec):
-            for j in range(n):
-                a = abs(out_s[r, j])
-                if a > peak_s[j]:
-                    peak_s[j] = a
-            for i in range(m):
-                a = abs(out_u[r, i])
-                if a > peak_u[i]:
-                    peak_u[i] = a
-            if r == last:
-                for j in range(n):
-                    peak_before[j] = peak_s[j]
-        for r in range(nrec - 1):
-            w = 0.0
-            for i in range(m):
-                w += abs(out_u[r, i] * (out_s[r + 1, act[i]] - out_s[r, act[i]]))
-            work += w
-    elif not caught:
-        for j in range(n):
-            peak_before[j] = peak_s[j]
-    for j in range(n):
-        final[j] = s[j]
-    ok = reason == R_DURATION and _settled(final, target, tol, angle)
-    scal[SC_SUCCESS] = 1.0 if ok else 0.0
-    scal[SC_REASON] = reason
-    scal[SC_T_END] = t
-    scal[SC_T_CATCH] = t_catch
-    scal[SC_WORK] = work
+    work += wrap_up(whole, caught, caught_at, nrec, (out_t, out_s, out_u, out_m), act,
+                    (peak_s, peak_u, peak_before))
+    finish(s, reason, (t, caught_at[0]), work, (target, tol, angle), final, scal)
     for i in range(cslots.shape[0]):
         cmetrics[i] = mem[cslots[i]]
     return nrec
 
 
+@njit(**INLINE)
+def draws(seed, steps, noise_std, unoise_std):
+    """(measurement noise, actuators' noise) of one run of ``steps`` samples: ``std[j]`` times
+    standard normals from numba's per-thread generator seeded with ``seed``, sample by sample,
+    entry by entry, the measurement's first (zero rows where every σ is 0)."""
+    any_noise = False
+    for j in range(N_STATE):
+        if noise_std[j] > 0.0:
+            any_noise = True
+    any_unoise = False
+    for j in range(N_INPUT):
+        if unoise_std[j] > 0.0:
+            any_unoise = True
+    if any_noise or any_unoise:
+        np.random.seed(seed)  # noqa: NPY002
+    noise = normals(steps + 1, noise_std, N_STATE) if any_noise else np.zeros((0, N_STATE))
+    unoise = normals(steps + 1, unoise_std, N_INPUT) if any_unoise else np.zeros((0, N_INPUT))
+    return noise, unoise
+
+
 @njit(parallel=True, **FAST)
-def run_batch(p, cfg, mem_size, s0, n_steps, dt, substeps, u_max, lo, hi, why, target, tol,
-              angle, act, mode_slot, catch_mode, stop_slot, cslots, noise_std, seeds, delay,
-              rc, pe, unoise_std, pushes, record_every,
-              out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics):
+def run_batch(plant, ctrl, rig_block, sim, outs):
     """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
 
-    Each run's noise is drawn from numba's per-thread generator seeded with ``seeds[i]`` (so a
-    run is reproducible whatever thread runs it): ``noise_std[i, j]`` times a standard normal,
-    sample by sample, entry by entry; then the actuators' noise, ``unoise_std[i, k]`` times a
-    standard normal, from the same generator. ``rc`` and ``pe`` have a row per run (the rig's
-    configuration and the estimator's model); ``pushes`` a (runs, P, 1 + n) array of each
-    run's pushes (rows with a negative sample index: none).
+    The blocks of :func:`run` with a row per run, except ``why``, ``target``, ``tol``,
+    ``angle``, ``act`` (the plant's), the controller's ``mem_size`` (for ``mem``), slots and
+    ``record_every``; the rig block is (noise σ, seeds, delay, rig configuration, estimator's
+    model, actuators' noise σ, pushes). Each run's noise is drawn by :func:`draws` from
+    ``seeds[i]`` (so a run is reproducible whatever thread runs it); ``pushes`` is a
+    (runs, P, 1 + n) array of each run's pushes (rows with a negative sample index: none).
     """
-    n = N_STATE
+    p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
+    cfg, mem_size, mode_slot, catch_mode, stop_slot, cslots = ctrl
+    noise_std, seeds, delay, rc, pe, unoise_std, pushes = rig_block
+    n_steps, dt, substeps, record_every = sim
+    out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics = outs
     for i in prange(s0.shape[0]):
         # private copies: slices of the shared batch arrays would share one reference count
         # across threads (an atomic counter bouncing between cores) every sample
-        pl = p[i].copy()
         cf = cfg[i].copy()
-        um = u_max[i].copy()
-        lo_i = lo[i].copy()
-        hi_i = hi[i].copy()
         mem = np.empty(mem_size)
         ctrl_reset(mem, *ctrl_prepare(cf))
-        any_noise = False
-        for j in range(n):
-            if noise_std[i, j] > 0.0:
-                any_noise = True
-        any_unoise = False
-        for j in range(N_INPUT):
-            if unoise_std[i, j] > 0.0:
-                any_unoise = True
-        if any_noise or any_unoise:
-            np.random.seed(seeds[i])  # noqa: NPY002
-        if any_noise:
-            noise = np.empty((n_steps[i] + 1, n))
-            for k in range(n_steps[i] + 1):
-                for j in range(n):
-                    noise[k, j] = np.random.standard_normal() * noise_std[i, j]  # noqa: NPY002
-        else:
-            noise = np.zeros((0, n))
-        if any_unoise:
-            unoise = np.empty((n_steps[i] + 1, N_INPUT))
-            for k in range(n_steps[i] + 1):
-                for j in range(N_INPUT):
-                    unoise[k, j] = np.random.standard_normal() * unoise_std[i, j]  # noqa: NPY002
-        else:
-            unoise = np.zeros((0, N_INPUT))
-        run(pl, cf, mem, s0[i], n_steps[i], dt[i], substeps[i], um, lo_i, hi_i, why, target,
-            tol, angle, act, mode_slot, catch_mode, stop_slot, cslots, noise, delay[i],
-            rc[i].copy(), pe[i].copy(), unoise, pushes[i].copy(), record_every,
-            out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
-            final[i], scal[i], cmetrics[i])
+        noise, unoise = draws(seeds[i], n_steps[i], noise_std[i], unoise_std[i])
+        run((p[i].copy(), s0[i], u_max[i].copy(), lo[i].copy(), hi[i].copy(), why, target, tol,
+             angle, act),
+            (cf, mem, mode_slot, catch_mode, stop_slot, cslots),
+            (noise, delay[i], rc[i].copy(), pe[i].copy(), unoise, pushes[i].copy()),
+            (n_steps[i], dt[i], substeps[i], record_every),
+            (out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
+             final[i], scal[i], cmetrics[i]))
