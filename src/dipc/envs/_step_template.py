@@ -9,12 +9,16 @@ and numba compiles and caches ``step_rows`` and ``step_batch`` once.
 One row is one environment: its state, its action, its sensor history. A step holds the scaled
 action over ``substeps`` RK4 steps (a zero-order hold, as :func:`dipc.simulate` does), then
 writes the observation, the reward, the termination flag and whether the state is balanced.
+The row's stages are the closed loop's where they are the same (``dipc/loop/_stages.py``:
+:func:`hold` integrates, :func:`settled` is the balance test): scale the action, integrate,
+the box and tilt check, balanced, reward, observe.
 """
 
 import math
 
 from dipc._jit import njit, prange
 from dipc._physics import FAST, INLINE, sincos, wrap_angle
+from dipc.loop._stages import hold, settled
 
 # BINDINGS
 from dipc.plants._dipc_kernels import N_INPUT, N_STATE, rk4_step
@@ -35,24 +39,12 @@ def row_params(a, i):
 N_Q = N_STATE // 2
 
 
-@njit(inline="always", **FAST)
-def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise,
-         hist, delay, k, obs, u_out):
-    """Advance row ``i`` (``advance``) or only observe it (a reset); returns (reward,
-    terminated, balanced).
-
-    Every argument is the whole batch, indexed here: a slice per row would cost an atomic
-    reference count on the shared array, per row and step, which threads fight over (it made
-    the parallel step 10x slower than the serial one). ``s`` (the states) is updated in place; ``u_out`` gets the inputs applied (the action clipped
-    to [−1, 1] times ``u_max``); ``hist`` is the sensor's ring of ``delay + 1`` states and ``k``
-    the sample index after this call (the observation is the state of sample ``k − delay`` plus
-    ``noise``, zero rows for none). ``scales`` = (cart scale [m], rate scale [rad/s]) of the
-    reward and the largest tilt of any link from upright [rad] (``inf``: none).
-    """
-    n = N_STATE
-    m = N_INPUT
+@njit(**INLINE)
+def _act(i, advance, a, u_max, u_out):
+    """Row ``i``'s action clipped to [−1, 1] (zero for a row only observed) times ``u_max``
+    into ``u_out``; Σ of the clipped action's squares."""
     ctrl = 0.0
-    for c in range(m):
+    for c in range(N_INPUT):
         v = a[i, c]
         if v > 1.0:
             v = 1.0
@@ -62,41 +54,35 @@ def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, s
             v = 0.0
         ctrl += v * v
         u_out[i, c] = v * u_max[c]
-    st = row_state(s, i)
-    if advance:
-        ut = row_input(u_out, i)
-        for _ in range(substeps):
-            st = rk4_step(pt, st, ut, h)
-        for j in range(n):
-            s[i, j] = st[j]
-    # termination: not finite, or outside the box (the rail)
+    return ctrl
+
+
+@njit(**INLINE)
+def _terminated(i, s, lo, hi, angle, max_tilt):
+    """Not finite, outside the box (the rail), or — a balance task — a link tilted more than
+    ``max_tilt`` from upright (``inf``: no such limit)."""
     term = False
-    for j in range(n):
+    for j in range(N_STATE):
         if not math.isfinite(s[i, j]):
             term = True
         elif s[i, j] > hi[j] or s[i, j] < lo[j]:
             term = True
-    # a balance task also ends when a link tilts more than ``scales[2]`` from upright
-    if scales[2] < math.inf:
+    if max_tilt < math.inf:
         phi = 0.0
         for q in range(N_Q):
             if angle[2 * q]:
                 phi += s[i, 2 * q]
-                if abs(wrap_angle(phi - 0.5 * math.pi)) > scales[2]:
+                if abs(wrap_angle(phi - 0.5 * math.pi)) > max_tilt:
                     term = True
-    # balanced: every state within its tolerance of the target (angles wrapped)
-    bal = not term
-    for j in range(n):
-        e = s[i, j] - target[j]
-        if angle[j]:
-            e = wrap_angle(e)
-        if not abs(e) <= tol[j]:
-            bal = False
-    # reward = upright · centred · small control · small velocity, each factor in [0, 1];
-    # sin φk, cos φk of each link's absolute angle φk = θ1 + … + θk by the angle-sum identities.
-    # A sensor without delay and noise shows the state itself: its observation is written here
-    # (the sines and cosines computed once)
-    direct = delay == 0 and noise.shape[1] == 0
+    return term
+
+
+@njit(**INLINE)
+def _reward(i, s, scales, angle, ctrl, direct, obs):
+    """reward = upright · centred · small control · small velocity, each factor in [0, 1];
+    sin φk, cos φk of each link's absolute angle φk = θ1 + … + θk by the angle-sum identities.
+    A ``direct`` sensor (no delay, no noise) shows the state itself: its observation is written
+    here (the sines and cosines computed once)."""
     up = 0.0
     links = 0
     sp, cp = 0.0, 1.0
@@ -122,23 +108,24 @@ def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, s
             if direct:
                 obs[i, o] = s[i, 2 * q]
             o += 1
-    up /= links
-    small_u = (4.0 + (1.0 - ctrl / m)) / 5.0
-    small_v = 0.5 * (1.0 + 1.0 / (1.0 + rate2))
-    reward = up * centred * small_u * small_v
-    if term or not math.isfinite(reward):
-        reward = 0.0  # the step that leaves the rail (or the finite numbers) earns nothing
     if direct:
         for q in range(N_Q):
             obs[i, o + q] = s[i, 2 * q + 1]
-        return reward, term, bal
-    # the sensor: the state of ``delay`` samples ago, plus noise
+    up /= links
+    small_u = (4.0 + (1.0 - ctrl / N_INPUT)) / 5.0
+    small_v = 0.5 * (1.0 + 1.0 / (1.0 + rate2))
+    return up * centred * small_u * small_v
+
+
+@njit(**INLINE)
+def _observe(i, s, hist, delay, kk, noise, angle, obs):
+    """The sensor: the state of ``delay`` samples ago plus noise (before ``delay`` samples
+    have passed, the start: slot 0), as (sin, cos) of each angle, each position, then the
+    rates."""
     d1 = delay + 1
-    kk = k[i]
     slot = kk % d1
-    for j in range(n):
+    for j in range(N_STATE):
         hist[i, slot, j] = s[i, j]
-    # before ``delay`` samples have passed the sensor still shows the start (slot 0)
     r = (kk - delay) % d1 if kk >= delay else 0
     noisy = noise.shape[1] > 0
     o = 0
@@ -160,6 +147,38 @@ def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, s
             y += noise[i, 2 * q + 1]
         obs[i, o] = y
         o += 1
+
+
+@njit(inline="always", **FAST)
+def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise,
+         hist, delay, k, obs, u_out):
+    """Advance row ``i`` (``advance``) or only observe it (a reset); returns (reward,
+    terminated, balanced).
+
+    Every argument is the whole batch, indexed here: a slice per row would cost an atomic
+    reference count on the shared array, per row and step, which threads fight over (it made
+    the parallel step 10x slower than the serial one); the arrays are passed one by one, not
+    as blocks (tuples): tried, the parallel step (``prange``) then left the rows' done flags
+    and outputs wrong, the serial one did not (a numba limitation not pinned down). ``s`` (the states) is updated in place;
+    ``u_out`` gets the inputs applied (the action clipped to [−1, 1] times ``u_max``); ``hist``
+    is the sensor's ring of ``delay + 1`` states and ``k`` the sample index after this call
+    (the observation is the state of sample ``k − delay`` plus ``noise``, zero rows for none).
+    ``scales`` = (cart scale [m], rate scale [rad/s]) of the reward and the largest tilt of
+    any link from upright [rad] (``inf``: none).
+    """
+    ctrl = _act(i, advance, a, u_max, u_out)
+    if advance:
+        st = hold(pt, row_state(s, i), row_input(u_out, i), h, substeps, rk4_step)
+        for j in range(N_STATE):
+            s[i, j] = st[j]
+    term = _terminated(i, s, lo, hi, angle, scales[2])
+    bal = not term and settled(row_state(s, i), target, tol, angle)
+    direct = delay == 0 and noise.shape[1] == 0
+    reward = _reward(i, s, scales, angle, ctrl, direct, obs)
+    if term or not math.isfinite(reward):
+        reward = 0.0  # the step that leaves the rail (or the finite numbers) earns nothing
+    if not direct:
+        _observe(i, s, hist, delay, k[i], noise, angle, obs)
     return reward, term, bal
 
 
