@@ -161,6 +161,7 @@ COMPILE = (
     "test_plot::test_plotting_never_simulates",
     "test_plot::test_saving_by_extension",
     "test_realtime::test_step_reproduces_the_closed_loop",
+    "test_render::test_info_loops_names_the_loop_module_of_a_real_run",
     "test_rig::test_a_push_on_the_compiled_loop_is_the_python_engines",
     "test_rig::test_actuator_lag_is_a_first_order_response",
     "test_rig::test_batches_draw_the_model_error_and_noise_from_their_seed",

@@ -113,3 +113,26 @@ def test_info_loops_lists_the_module_a_run_used(tmp_path, cache):
     assert lines[1].startswith(f"{name}  (last used ")
     assert lines[2].startswith("  template: ") and lines[2].endswith("_toy_template.py")
     assert lines[3] == "    from math import sin as f"
+
+
+def test_info_loops_names_the_loop_module_of_a_real_run(monkeypatch):
+    """A run of the pendubot's LQR loads its loop's module (from the suite's own loop cache: no
+    extra compile); ``dipc info --loops`` then lists it, stamped as used since the run began,
+    rendered from the loop's template with the pair's kernels as its bindings."""
+    import time
+
+    import dipc
+    from dipc import loop
+
+    monkeypatch.setattr(_render, "_loaded", {})   # loaded again: the stamp is this run's
+    monkeypatch.setattr(loop, "_by_kernels", {})
+    pl = dipc.plant("pendubot")
+    t0 = time.time() - 2.0                         # (a file system's coarse time stamps)
+    dipc.simulate_plant("pendubot", "lqr", [1.6, 0.0, 0.0, 0.0], 0.01)
+    used = loop.loop_module(pl.kernels, dipc.controller("lqr", pl).compiled()).__name__
+    assert describe(_render.cache_dir() / f"{used}.py")["used"] >= t0
+    lines = cli_run("info", "--loops").output.splitlines()
+    at = [i for i, ln in enumerate(lines) if ln.startswith(f"{used}  (last used ")]
+    assert len(at) == 1, lines[:3]
+    assert lines[at[0] + 1] == "  template: dipc/loop/_template.py"
+    assert f"    from {pl.kernels} import N_INPUT" in lines[at[0] + 2]
