@@ -9,8 +9,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import njit
-from .._physics import FAST
+from .._util.jit import njit
+from .._util.scalar import FAST
 from ..core.controller import CompiledController
 from ..core.layout import Layout
 

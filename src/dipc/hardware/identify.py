@@ -237,8 +237,8 @@ def read_log(path) -> Log:
     :func:`dipc.logs.read_log`, the one log reader: it is dipc's log of the ``dipc`` plant
     without the rates, every input finite (the fit uses the last row's too); one-line errors
     name the column and the line of the first problem."""
-    from . import logs
     from ..core.registry import plant
+    from . import logs
 
     try:
         log = logs.read_log(path, plant("dipc"), held_last=True)
