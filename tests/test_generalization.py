@@ -187,7 +187,7 @@ def _swing(name, params=None, **kw):
 
 def _case1(name, sw, s, k1):
     """(ψ̈, u) of the controller's Case I at s (its kernels, on the plant's M and h)."""
-    p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys = sw._ctx
+    p, p0, cfg, (hold, act), (pm, tgt, ang), (M, hv, acc, u, ys) = sw._ctx
     k = KERNELS[name]
     sm = MASS[name]
     ik.fill(sm.mass_bias(k.param_tuple(p), tuple(s)), M, hv)
@@ -263,7 +263,7 @@ def test_g4_stopping_loss(name, rng):
     n_link = {"pendubot": 2, "dipc": 2, "triple": 3}[name]
     mn, dn, lk, i_n = pd[f"m{n_link}"], pd[f"d{n_link}"], pd[f"l{n_link - 1}"], pd[f"I{n_link}"]
     jn = i_n + mn * dn * dn
-    pp, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys = sw._ctx
+    pp, p0, cfg, (hold, act), (pm, tgt, ang), (M, hv, acc, u, ys) = sw._ctx
     k = KERNELS[name]
     for trial in range(10):
         s = _random_state(name, rng)

@@ -17,37 +17,52 @@ import math
 from . import _physics as ph
 from ._jit import njit
 from ._physics import FAST
+from .controllers import _supervisor as sv
+from .controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
+    C_A1_MAX,
+    C_DT,
+    C_K2,
+    C_PHI_TARGET,
+    C_TOP_MARGIN,
+    C_V_CATCH,
+    C_W1,
+    C_ZOH,
+    S_COAST_READY,
+    S_DRAINS,
+    S_MANEUVERS,
+    S_MODE,
+    S_N_MISSED,
+    S_PHI_TARGET,
+    S_PREV_PSI,
+    S_PREV_W,
+    S_RETARGET,
+    S_T_MODE,
+    S_T_PUMP_END,
+)
 
 HALF_PI = 0.5 * math.pi
 
-# ---- modes of the supervisor -------------------------------------------------------------
-APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST, BALANCE, DRAIN_CCW, DRAIN_CW = range(9)
-MODE_NAMES = ("approach", "hold", "drive_ccw", "drive_cw", "brake", "coast", "balance",
-              "drain_ccw", "drain_cw")
-INIT = -1  # before the first step: the first step picks approach or hold
+# ---- modes of the supervisor (the shared ones: dipc.controllers._supervisor) -------------
+APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST = range(6)
+BALANCE, DRAIN_CCW, DRAIN_CW = 6, 7, 8
+MODE_NAMES = sv.MODE_NAMES + ("balance", "drain_ccw", "drain_cw")
+INIT = sv.INIT  # before the first step: the first step picks balance, approach or hold
 
-# ---- layout of the configuration array ---------------------------------------------------
-(C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
- C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
- C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX,
- C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1, C_APPROACH_BRAKE) = range(33)
-N_CFG = 33
+# ---- layout of the configuration array: the shared block, then the paper's own slots -------
+(C_E2T, C_V_LOST, C_WX, C_AX_MAX, C_X_TOL, C_XD_TOL, C_U1_MAX, C_U2_MAX, C_FC_X, C_FV_X,
+ C_FC_1, C_FV_1) = range(sv.N_CFG, sv.N_CFG + 12)
+N_CFG = sv.N_CFG + 12
 
-# ---- layout of the controller-state array ------------------------------------------------
-(S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
- S_RETARGET, S_PREV_PSI, S_PREV_W, S_COAST_READY, S_N_MISSED) = range(13)
-N_STATE = 13
+# ---- layout of the controller-state array: the shared slots, then the paper's own ----------
+S_T_BALANCE, S_N_LOST = sv.N_MEM, sv.N_MEM + 1
+N_STATE = sv.N_MEM + 2
 
 
 @njit(**FAST)
 def reset_memory(cfg, cs):
     """Clear the controller state: mode INIT, no maneuvers, times not yet come (NaN)."""
-    for i in range(cs.shape[0]):
-        cs[i] = 0.0
-    cs[S_MODE] = INIT
-    cs[S_T_PUMP_END] = math.nan
+    sv.reset_memory(cfg, cs)
     cs[S_T_BALANCE] = math.nan
-    cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
 
 
 @njit(**FAST)
@@ -193,13 +208,7 @@ def _quad_row(P, i, ei, v, e0, e1, e2, e3, e4, e5):
     return v
 
 
-@njit(**FAST)
-def _clip(v, lim):
-    if v > lim:
-        return lim
-    if v < -lim:
-        return -lim
-    return v
+_clip = sv.clip
 
 
 @njit(**FAST)
@@ -227,11 +236,6 @@ def approach_inputs(p, cfg, phi_target, x, xd, th1, th1d, th2, th2d):
 
 
 @njit(**FAST)
-def _sign(v):
-    return 1.0 if v >= 0.0 else -1.0
-
-
-@njit(**FAST)
 def energy_target(p, cfg, cs, phi):
     """The energy at which pumping stops, for link 1 coming to rest at π/2 + phi.
 
@@ -246,77 +250,116 @@ def energy_target(p, cfg, cs, phi):
 
 
 @njit(**FAST)
-def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
-    """From HOLD: the next mode (drive, drain, coast, or stay) per Sec. V step 3a-b."""
-    target = energy_target(p, cfg, cs, phi)
-    etol = cfg[C_TOP_MARGIN] if cs[S_RETARGET] > 0.5 else cfg[C_E_TOL]
-    if E2 < target - etol:
-        k1, base = cfg[C_K1], DRIVE_CCW
-    elif E2 > target + etol:
-        k1, base = cfg[C_K1_DRAIN], DRAIN_CCW
-    else:
-        return COAST
-    _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
-    direction = _sign(a1)
-    room = cfg[C_ALPHA] - direction * phi
-    if abs(a1) >= cfg[C_A_MIN] and room > cfg[C_MARGIN]:
-        return base if direction > 0.0 else base + 1
-    # Case I would push link 1 out of the interval (or not at all): keep holding; link 2 swings
-    # on and the direction turns. A hold that lasts with nothing to push (link 2 at rest: an
-    # equilibrium of Case I) moves link 1 to the other side of the interval.
-    if t - cs[S_T_MODE] > cfg[C_T_STALL]:
-        cs[S_PHI_TARGET] = -_sign(phi) * abs(cfg[C_PHI_TARGET])
-        return APPROACH
-    return HOLD
+def energy_after_stop(p, x, xd, th1, th1d, th2, th2d):
+    """E2 after an impulsive stop of link 1 now: E2 minus the predicted stopping loss (19)."""
+    E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
+    return E2 + ph.stop_loss(p, th2, th1d)
 
 
 @njit(**FAST)
 def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
     """In COAST: has link 2 passed its top, or turned back, without being caught?"""
     psi = ph.wrap_angle(th1 + th2 - HALF_PI)  # link 2's angle from upright (absolute)
-    w = th1d + th2d
-    missed = False
-    if abs(th1d) < cfg[C_REST_TOL]:
-        if cs[S_COAST_READY] > 0.5:
-            crossed = psi * cs[S_PREV_PSI] < 0.0 and abs(psi) < 1.0
-            turned = w * cs[S_PREV_W] < 0.0
-            missed = crossed or turned
-        cs[S_COAST_READY] = 1.0
-    cs[S_PREV_PSI] = psi
-    cs[S_PREV_W] = w
-    return missed or (t - cs[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(th1d) < cfg[C_REST_TOL])
-
-
-@njit(**FAST)
-def _approach_end(cfg, cs, phi, x, xd, th1d):
-    """In APPROACH: HOLD once the cart is home and link 1 at rest at its target (Sec. V step 2);
-    with ``approach_brake``, BRAKE when link 1 is at its target but not at rest and the brake's
-    stop keeps it inside the interval (the brake, Case II, then stops it); else APPROACH."""
-    alpha = cfg[C_ALPHA]
-    if (abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL]
-            and abs(phi - cs[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
-        if abs(th1d) < cfg[C_REST_TOL]:
-            return HOLD
-        if (cfg[C_APPROACH_BRAKE] > 0.5
-                and abs(phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])) <= alpha):
-            return BRAKE
-    return APPROACH
+    return sv.coast_missed(cfg, cs, t, psi, th1d + th2d, th1d)
 
 
 @njit(**FAST)
 def _enter(cs, new, t):
-    """Book-keeping of a mode switch: counters and the times of the stable metrics."""
-    if new == DRIVE_CCW or new == DRIVE_CW:
-        cs[S_MANEUVERS] += 1.0
-    elif new == DRAIN_CCW or new == DRAIN_CW:
-        cs[S_DRAINS] += 1.0
-    elif new == BALANCE:
+    """Book-keeping of a mode switch (:func:`dipc.controllers._supervisor.enter`), and the time
+    of the catch."""
+    sv.enter(cs, new, t, DRAIN_CCW)
+    if new == BALANCE:
         cs[S_T_BALANCE] = t
-    elif new == COAST:
-        cs[S_T_PUMP_END] = t
-        cs[S_COAST_READY] = 0.0
-    cs[S_MODE] = new
-    cs[S_T_MODE] = t
+
+
+@njit(**FAST)
+def _first_mode(cfg, P, cs, t, phi, y):
+    """The first step's mode: BALANCE inside the catch region, else the shared rule (the cart
+    at home counts as held)."""
+    x, xd, th1, th1d, th2, th2d = y
+    if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
+        _enter(cs, BALANCE, t)
+        return BALANCE
+    held = abs(xd) < cfg[C_XD_TOL] and abs(x) < cfg[C_X_TOL]
+    return sv.first_mode(cfg, cs, t, held, th1d, phi, DRAIN_CCW)
+
+
+@njit(**FAST)
+def _hold_next(p, cfg, P, cs, t, phi, y):
+    """From HOLD: drive, drain, coast, approach or stay (Sec. V step 3a-b), by the shared rules
+    on this model's E2, Case I and catch region."""
+    x, xd, th1, th1d, th2, th2d = y
+    E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
+    k1, base = sv.rest_gain(cfg, cs, E2, energy_target(p, cfg, cs, phi), DRAIN_CCW)
+    if base != COAST:
+        _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
+        return sv.rest_start(cfg, cs, t, phi, a1, base)
+    return sv.coast_or_upright(cfg, cs, cost_to_go(P, x, 0.0, th1, 0.0, HALF_PI - th1, 0.0))
+
+
+@njit(**FAST)
+def _pump_next(p, cfg, cs, t, mode, phi, y):
+    """In a maneuver: the shared rule on E2 after the stop (19), the stop point and the energy
+    target there; Case I is evaluated only when the rule asks whether |θ̇1| peaked."""
+    x, xd, th1, th1d, th2, th2d = y
+    after_stop = energy_after_stop(p, x, xd, th1, th1d, th2, th2d)
+    stop_at = phi + sv.stop_distance(cfg, th1d)
+    target = energy_target(p, cfg, cs, stop_at)
+    new = sv.pump_next(cfg, cs, t, mode, after_stop, target, stop_at, th1d, DRAIN_CCW)
+    if new == sv.PEAK:
+        k1 = sv.gain_of(cfg, mode, DRAIN_CCW)
+        _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
+        new = sv.peak_next(mode, a1, th1d)
+    return new
+
+
+@njit(**FAST)
+def _next_mode(p, cfg, P, cs, t, mode, phi, y):
+    """The mode after this sample: the catch's own rules (balance, lost, caught in a coast),
+    the swing-up's shared ones (:mod:`dipc.controllers._supervisor`) on this model."""
+    x, xd, th1, th1d, th2, th2d = y
+    if mode == BALANCE:
+        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
+            cs[S_N_LOST] += 1.0
+            cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+            return APPROACH
+        return BALANCE
+    if mode == APPROACH:
+        held = abs(x) < cfg[C_X_TOL] and abs(xd) < cfg[C_XD_TOL]
+        return sv.approach_next(cfg, cs, held, phi, th1d)
+    if mode == HOLD:
+        return _hold_next(p, cfg, P, cs, t, phi, y)
+    if mode == BRAKE:
+        return sv.brake_next(cfg, cs, t, th1d)
+    if mode == COAST:
+        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
+            return BALANCE
+        return sv.after_coast(cs, _coast_missed(cfg, cs, t, th1, th1d, th2, th2d))
+    return _pump_next(p, cfg, cs, t, mode, phi, y)
+
+
+@njit(**FAST)
+def _inputs(p, cfg, K, cs, mode, y):
+    """The inputs of a mode's law (the LQR in balance; the approach; Case I, Case II), corrected
+    over the sample, within the known limits, plus the known friction."""
+    x, xd, th1, th1d, th2, th2d = y
+    if mode == BALANCE:
+        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+        return friction_compensated(cfg, xd, th1d, u1, u2)
+    kind, gain = sv.law(cfg, mode, DRAIN_CCW)
+    k2 = cfg[C_K2]
+    if kind == sv.LAW_APPROACH:
+        xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
+    elif kind == sv.LAW_CASE1:
+        xdd, th1dd = case1_accelerations(p, gain, k2, x, xd, th1, th1d, th2, th2d)
+    else:  # HOLD, BRAKE, COAST: Case II
+        xdd, th1dd = -k2 * xd, -gain * th1d
+    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
+    if cfg[C_ZOH] > 0.5 and mode != APPROACH:  # the approach is our own law: sampled as is
+        u1, u2 = zoh_corrected_inputs(p, cfg[C_DT], x, xd, th1, th1d, th2, th2d, xdd, th1dd,
+                                      u1, u2)
+    u1, u2 = limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
+    return friction_compensated(cfg, xd, th1d, u1, u2)
 
 
 @njit(**FAST)
@@ -334,94 +377,17 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
 def supervisor(t, y, cs, p, cfg, K, P):
     """:func:`supervisor_step` in the compiled-controller form ``step(t, y, mem, *ctx) -> u``
     (``y`` the measured state as a tuple; ``ctx`` = (p, cfg, K, P)): the kernel the closed loop
-    of :mod:`dipc.loop` calls every sample."""
-    x, xd, th1, th1d, th2, th2d = y
-    phi = ph.wrap_angle(th1 - HALF_PI)
-    alpha, rest_tol = cfg[C_ALPHA], cfg[C_REST_TOL]
+    of :mod:`dipc.loop` calls every sample. At most one mode switch per sample: every mode
+    entered is on record for at least one sample."""
+    phi = ph.wrap_angle(y[2] - HALF_PI)
     mode = int(cs[S_MODE])
     if mode == INIT:
-        at_rest = abs(th1d) < rest_tol and abs(xd) < cfg[C_XD_TOL] and abs(x) < cfg[C_X_TOL]
-        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
-            mode = BALANCE
-        elif at_rest and abs(phi) <= alpha:
-            mode = HOLD
-        else:
-            mode = APPROACH
-            cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
-        _enter(cs, mode, t)
-    # at most one switch per sample: every mode entered is on record for at least one sample
-    new = mode
-    if mode == BALANCE:
-        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
-            new = APPROACH
-            cs[S_N_LOST] += 1.0
-            cs[S_PHI_TARGET] = cfg[C_PHI_TARGET]
-    elif mode == APPROACH:
-        new = _approach_end(cfg, cs, phi, x, xd, th1d)
-    elif mode == HOLD:
-        E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
-        new = _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d)
-        if new == COAST and cost_to_go(P, x, 0.0, th1, 0.0, HALF_PI - th1, 0.0) > cfg[C_V_CATCH]:
-            # link 2 would reach its top over link 1 outside the LQR's catch region: a coast
-            # from here misses again and again; bring link 1 upright first
-            cs[S_PHI_TARGET] = 0.0
-            new = APPROACH
-    elif mode == BRAKE:
-        # at rest; or, once the brake has run 10 time constants, nearly at rest: a plant that
-        # differs from the model leaves link 1 creeping at (torque error)/(J_eff·k3), which must
-        # not stall the pump, while a brake slowed by a torque limit must still finish
-        if abs(th1d) < rest_tol or (t - cs[S_T_MODE] > 10.0 / cfg[C_K3] + 2.0 * cfg[C_DT]
-                                    and abs(th1d) < 20.0 * rest_tol):
-            new = HOLD
-    elif mode == COAST:
-        if cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_CATCH]:
-            new = BALANCE
-        elif _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
-            new = HOLD  # pump or drain again, now to the energy of link 2 upright over link 1
-            cs[S_RETARGET] = 1.0
-            cs[S_N_MISSED] += 1.0
-    else:  # DRIVE_* or DRAIN_*
-        drain = mode >= DRAIN_CCW
-        direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
-        k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
-        E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
-        after_stop = E2 + ph.stop_loss(p, th2, th1d)
-        stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
-        target = energy_target(p, cfg, cs, stop_at)
-        if (not drain and after_stop >= target) or (drain and after_stop <= target):
-            new = COAST  # Sec. V 3b: E2 minus the predicted stopping loss (19) reached E2T
-        else:
-            if direction * stop_at >= alpha:
-                new = BRAKE  # link 1 reaches the edge of the interval
-            elif direction * th1d > rest_tol:
-                _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
-                if cfg[C_BRAKE_AT_PEAK] > 0.5 and a1 * th1d < 0.0:
-                    new = BRAKE  # |θ̇1| peaked: more of Case I would hand energy back
-            elif direction * th1d < -rest_tol:
-                new = BRAKE  # turned back before gaining speed
-            elif t - cs[S_T_MODE] > cfg[C_T_STALL]:
-                new = BRAKE  # never got going
+        mode = _first_mode(cfg, P, cs, t, phi, y)
+    new = _next_mode(p, cfg, P, cs, t, mode, phi, y)
     if new != mode:
         _enter(cs, new, t)
         mode = new
-    k2 = cfg[C_K2]
-    if mode == BALANCE:
-        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
-        return friction_compensated(cfg, xd, th1d, u1, u2)
-    if mode == APPROACH:
-        xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
-    elif mode == DRIVE_CCW or mode == DRIVE_CW:
-        xdd, th1dd = case1_accelerations(p, cfg[C_K1], k2, x, xd, th1, th1d, th2, th2d)
-    elif mode == DRAIN_CCW or mode == DRAIN_CW:
-        xdd, th1dd = case1_accelerations(p, cfg[C_K1_DRAIN], k2, x, xd, th1, th1d, th2, th2d)
-    else:  # HOLD, BRAKE, COAST: Case II
-        xdd, th1dd = -k2 * xd, -cfg[C_K3] * th1d
-    u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
-    if cfg[C_ZOH] > 0.5 and mode != APPROACH:  # the approach is our own law: sampled as is
-        u1, u2 = zoh_corrected_inputs(p, cfg[C_DT], x, xd, th1, th1d, th2, th2d, xdd, th1dd,
-                                      u1, u2)
-    u1, u2 = limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
-    return friction_compensated(cfg, xd, th1d, u1, u2)
+    return _inputs(p, cfg, K, cs, mode, y)
 
 
 @njit(**FAST)

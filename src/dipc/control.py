@@ -23,6 +23,9 @@ import numpy as np
 import scipy.linalg
 
 from . import _control_core as cc
+from .controllers import _supervisor as sv
+from .controllers._swing_base import SwingSettings, check_flags, check_positive
+from .core.settings import setting
 from .errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from .model import UPRIGHT, check_state, linearize
 from .params import PAPER, PARAM_FIELDS, Params
@@ -182,50 +185,22 @@ def min_safe_control_rate(k3: float, k2: float = 0.0, delay: int = 0) -> float:
 
 
 @dataclass(frozen=True)
-class SwingUpConfig:
+class SwingUpConfig(SwingSettings):
     """Every setting of the swing-up supervisor, with the paper's values where it gives them.
 
     Paper (Sec. VI): ``k1 = k2 = 1``, ``k3 = 1000``, ``alpha = 0.2``. Everything else is a
-    choice the paper leaves open; each is explained in ``docs/decisions.md``.
+    choice the paper leaves open; each is explained in ``docs/decisions.md``. The fields it
+    shares with ``impulse`` are declared once (:class:`~dipc.controllers._swing_base.SwingSettings`);
+    here the cart's approach and tolerances, the actuator limits, the LQR and the friction.
 
     Angles in rad, rates in rad/s, energies in J, times in s.
     """
 
-    k1: float = 1.0
-    k2: float = 1.0
-    k3: float = 1000.0
-    alpha: float = 0.2
-    #: k1 of the energy-removing ("drain") maneuvers; < −m2·d2²/(I2 + m2·d2²) so that every
-    #: maneuver loses energy and the Case I denominator never vanishes.
-    k1_drain: float = -2.0
-    #: |θ̇1| below which link 1 counts as at rest [rad/s]
-    rest_tol: float = 1e-3
-    #: E2 within energy_tol·E2T of E2T counts as E2 ≈ E2T
-    energy_tol: float = 0.02
-    #: catch region of the LQR: V(e) = eᵀ·P·e ≤ catch_level
-    catch_level: float = 1.0
-    #: the LQR has lost the pendulum when V(e) > lost_level: swing up again
-    lost_level: float = 20.0
-    approach_wx: float = 4.0
-    approach_w1: float = 8.0
-    approach_ax_max: float = 5.0
-    approach_a1_max: float = 60.0
-    #: the approach brings link 1 to rest at π/2 + phi_target·alpha
-    phi_target: float = -0.5
-    x_tol: float = 1e-3
-    xd_tol: float = 1e-2
-    phi_tol: float = 0.1
-    #: brake when |θ̇1| peaks (the paper brakes only at the edge of the interval)
-    brake_at_peak: bool = True
-    #: a Case I acceleration from rest below a_min [rad/s²] does not start a maneuver
-    a_min: float = 0.05
-    t_stall: float = 0.5
-    t_coast_max: float = 3.0
-    #: a maneuver starts only with at least margin·alpha of room in its direction
-    margin: float = 0.05
-    #: after a missed catch, pump to the energy of link 2 upright over the held link 1 plus
-    #: this margin [J] (and accept ± this much)
-    top_margin: float = 0.002
+    k3: float = setting(1000.0, "1/s", "brake gain of link 1, θ̈1 = −k3·θ̇1 (31)")
+    approach_wx: float = setting(4.0, "1/s", "approach: natural frequency of the cart")
+    approach_ax_max: float = setting(5.0, "m/s²", "approach: clip of the cart's acceleration")
+    x_tol: float = setting(1e-3, "m", "the cart counts as home within x_tol")
+    xd_tol: float = setting(1e-2, "m/s", "and at rest below xd_tol")
     #: actuator limits the controller knows [N], [N·m]: it keeps the cart's law when u2
     #: saturates and link 1's when u1 does (the simulator's SimConfig limits the plant)
     u1_max: float = math.inf
@@ -234,12 +209,6 @@ class SwingUpConfig:
     lqr_r: tuple = DEFAULT_R
     #: "discrete" (ZOH design at the control rate) or "continuous"
     lqr_design: str = "discrete"
-    #: correct the held inputs of the paper's laws (drive, drain: Case I; brake, hold, coast:
-    #: Case II) by one Newton step on the model's prediction of the sample, so that the
-    #: prescribed accelerations hold over each sample, not only at its start; False samples
-    #: the laws literally (the inputs of the sampling instant). The approach is not corrected
-    #: (its exact accelerations do not matter)
-    zoh_correction: bool = True
     #: friction the controller knows and compensates (the rig's, dipc.rig): (Coulomb [N],
     #: viscous [N·s/m]) of the cart and (Coulomb [N·m], viscous [N·m·s/rad]) of joint 1, added
     #: to the inputs as the friction of the measured velocities (not in the paper)
@@ -252,35 +221,13 @@ class SwingUpConfig:
     approach_brake: bool = False
 
     def __post_init__(self) -> None:
-        pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
-               "approach_wx", "approach_w1", "approach_ax_max", "approach_a1_max", "x_tol",
-               "xd_tol", "phi_tol", "t_stall", "t_coast_max", "top_margin")
-        for name in pos:
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
-                raise field_error(ConfigError, name, v, "a finite number > 0")
-        if self.alpha >= math.pi / 2:
-            raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
+        super().__post_init__()
+        check_positive(self, ("k3", "approach_wx", "approach_ax_max", "x_tol", "xd_tol"))
         for name in ("u1_max", "u2_max"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
                 raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
-        for name in ("a_min", "margin"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise field_error(ConfigError, name, v, "a finite number ≥ 0")
-        if not (-1.0 < self.phi_target < 1.0):
-            raise field_error(ConfigError, "phi_target", self.phi_target, "in (−1, 1) (a fraction of alpha)")
-        if not self.margin < 1.0:
-            raise field_error(ConfigError, "margin", self.margin, "< 1 (a fraction of alpha)")
-        if not (math.isfinite(self.k1_drain) and self.k1_drain < -1.0):
-            raise field_error(ConfigError, "k1_drain", self.k1_drain, "a finite number < −1")
-        if self.lost_level <= self.catch_level:
-            raise field_error(ConfigError, "lost_level", self.lost_level,
-                              f"> catch_level = {self.catch_level}")
-        for name in ("brake_at_peak", "zoh_correction", "approach_brake"):
-            if not isinstance(getattr(self, name), bool):
-                raise field_error(ConfigError, name, getattr(self, name), "true or false")
+        check_flags(self, ("approach_brake",))
         for name in ("friction_cart", "friction_joint1"):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (tuple, list)) else ()
@@ -292,13 +239,6 @@ class SwingUpConfig:
         if self.lqr_design not in ("discrete", "continuous"):
             raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
         _weights(self.lqr_q, self.lqr_r)
-
-    def replace(self, **changes) -> SwingUpConfig:
-        names = {f.name for f in dataclasses.fields(self)}
-        for k in changes:
-            if k not in names:
-                raise field_error(ConfigError, k, changes[k], "a SwingUpConfig field: " + ", ".join(sorted(names)))
-        return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict:
         # a shallow dict (every field is a number, a string or a tuple of numbers):
@@ -396,28 +336,15 @@ class SwingUpController(SupervisorView):
     def _config_array(self) -> np.ndarray:
         c = self.config
         a = np.zeros(cc.N_CFG)
-        a[cc.C_K1], a[cc.C_K2], a[cc.C_K3], a[cc.C_ALPHA] = c.k1, c.k2, c.k3, c.alpha
-        a[cc.C_K1_DRAIN] = c.k1_drain
         e2t = self.params.E2T
-        a[cc.C_E2T] = e2t
-        a[cc.C_REST_TOL] = c.rest_tol
-        a[cc.C_E_TOL] = c.energy_tol * e2t
-        a[cc.C_V_CATCH], a[cc.C_V_LOST] = c.catch_level, c.lost_level
-        a[cc.C_WX], a[cc.C_W1] = c.approach_wx, c.approach_w1
-        a[cc.C_AX_MAX], a[cc.C_A1_MAX] = c.approach_ax_max, c.approach_a1_max
-        a[cc.C_PHI_TARGET] = c.phi_target * c.alpha
+        c.fill_shared(a, c.k3, 1.0 / self.control_rate, e2t)
+        a[cc.C_E2T], a[cc.C_V_LOST] = e2t, c.lost_level
+        a[cc.C_WX], a[cc.C_AX_MAX] = c.approach_wx, c.approach_ax_max
         a[cc.C_X_TOL], a[cc.C_XD_TOL] = c.x_tol, c.xd_tol
-        a[cc.C_BRAKE_AT_PEAK] = 1.0 if c.brake_at_peak else 0.0
-        a[cc.C_A_MIN], a[cc.C_T_STALL], a[cc.C_T_COAST_MAX] = c.a_min, c.t_stall, c.t_coast_max
-        a[cc.C_DT] = 1.0 / self.control_rate
-        a[cc.C_MARGIN] = c.margin * c.alpha
-        a[cc.C_PHI_TOL] = c.phi_tol * c.alpha
-        a[cc.C_TOP_MARGIN] = c.top_margin
         a[cc.C_U1_MAX], a[cc.C_U2_MAX] = c.u1_max, c.u2_max
-        a[cc.C_ZOH] = 1.0 if c.zoh_correction else 0.0
         a[cc.C_FC_X], a[cc.C_FV_X] = c.friction_cart
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
-        a[cc.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
+        a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         return a
 
     def reset(self) -> None:

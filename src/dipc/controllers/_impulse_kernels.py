@@ -5,14 +5,16 @@ rest-to-rest maneuvers inside φ = ψ − π/2 ∈ [−α, α] (ψ its absolute 
 coordinate is held by inverse dynamics, and the passive link n gains energy. The plant is asked
 for everything: M and h (``mass_bias``), the energies (``energy``), one RK4 step (``rk4_step``).
 The generic part (:func:`core`) works on M, h and the energies the per-plant step gives it;
-``step_pendubot``, ``step_dipc`` and ``step_triple`` are the per-plant faces the closed loop
-binds (a kernel taking another kernel as an argument is never served from numba's cache).
+the per-plant step faces the closed loop binds are rendered from ``_impulse_face.py`` for each
+plant (:func:`dipc.controllers.impulse.step_face`: a kernel taking another kernel as an
+argument is never served from numba's cache).
 
-Modes (:data:`MODE_NAMES`) are the paper's supervisor's (``dipc._control_core``) without its
-balance, which the generic LQR does through :class:`~dipc.controllers.switch.Switch`.
+The mode logic is the paper's supervisor's, written once in :mod:`dipc.controllers._supervisor`
+(modes :data:`MODE_NAMES`) without its balance, which the generic LQR does through
+:class:`~dipc.controllers.switch.Switch`; this module evaluates the chain's laws.
 
-Configuration: ``LAYOUT``-free, a header of sizes then blocks (see :func:`prepare`); memory
-slots ``S_*``.
+Configuration: the shared block (``_supervisor.C_*``), then this kernel's slots, then blocks
+(see :func:`prepare`); memory: the shared slots (``_supervisor.S_*``), then ``S_EN`` … .
 """
 
 import math
@@ -21,29 +23,38 @@ import numpy as np
 
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
-from dipc.plants import _dipc_kernels as dipc_k
-from dipc.plants.generated import dipc as dipc_gen
-from dipc.plants.generated import pendubot as pendubot_k
-from dipc.plants.generated import triple as triple_k
+from dipc.controllers import _supervisor as sv
+from dipc.controllers._supervisor import (  # the shared slots of both layouts
+    APPROACH,
+    BRAKE,
+    C_A1_MAX,
+    C_DT,
+    C_K2,
+    C_TOP_MARGIN,
+    C_W1,
+    C_ZOH,
+    COAST,
+    HOLD,
+    INIT,
+    S_MODE,
+    S_PHI_TARGET,
+    S_RETARGET,
+)
 
 HALF_PI = 0.5 * math.pi
 
-APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST, DRAIN_CCW, DRAIN_CW = range(8)
-MODE_NAMES = ("approach", "hold", "drive_ccw", "drive_cw", "brake", "coast", "drain_ccw",
-              "drain_cw")
-INIT = -1
+DRAIN_CCW, DRAIN_CW = 6, 7
+MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 
-# ---- the scalar configuration (block "cfg") -------------------------------------------------
-(C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_K1, C_K1_DRAIN, C_K2, C_K3, C_ALPHA, C_ET_UP,
- C_E_TOL, C_REST_TOL, C_A_MIN, C_MARGIN, C_T_STALL, C_T_COAST_MAX, C_DT, C_PHI_TARGET,
- C_PHI_TOL, C_TOP_MARGIN, C_V_CATCH, C_BRAKE_AT_PEAK, C_ZOH, C_W_HOLD, C_W1, C_A_HOLD_MAX,
- C_A1_MAX, C_HOLD_TOL, C_HOLDD_TOL, C_NS, C_NI, C_NP, C_BRAKE_DECEL, C_SLEW, C_U0_MAX, C_U1_MAX,
- C_U2_MAX, C_RATE_FILTER) = range(42)
-N_CFG = 42
+# ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
+(C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
+ C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
+ C_RATE_FILTER) = range(sv.N_CFG, sv.N_CFG + 21)
+N_CFG = sv.N_CFG + 21
 
-# ---- memory ---------------------------------------------------------------------------------
-(S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_PHI_TARGET, S_RETARGET, S_PREV_PSI,
- S_PREV_W, S_COAST_READY, S_N_MISSED, S_EN, S_ULAST) = range(13)
+# ---- memory: the shared slots, then the chain's own -----------------------------------------
+S_EN = sv.N_MEM
+S_ULAST = S_EN + 1
 S_ULAST_N = 3       # S_ULAST … S_ULAST + 2: the last inputs (the slew limit), then S_HAVE_U
 S_HAVE_U = S_ULAST + S_ULAST_N
 S_YF = S_HAVE_U + 1  # S_YF … S_YF + 7: the filtered measurement (rate_filter), then S_HAVE_YF
@@ -53,10 +64,11 @@ N_MEM = S_HAVE_YF + 1
 
 @njit(**FAST)
 def prepare(c):
-    """(p, p0, cfg, hold, act, P, target, angle, M, h, acc, u, ys) from the packed array:
+    """(p, p0, cfg, roles, catch, work) from the packed array
     [cfg (N_CFG) | p (np) | p0 (np) | hold (nq) | act (nq) | P (ns·ns) | target (ns) | angle (ns)].
-    ``p0`` is the model with the passive link's m_n = I_n = 0 (its energy: G5); ``hold`` the
-    held coordinates' targets; ``act`` 1 for the actuated coordinates. The rest is scratch."""
+    ``p0`` is the model with the passive link's m_n = I_n = 0 (its energy: G5); ``roles`` =
+    (hold, act): the held coordinates' targets, 1 for the actuated coordinates; ``catch`` =
+    (P, target, angle) of the catch's cost-to-go; ``work`` = (M, h, acc, u, ys), scratch."""
     cfg = c[0:N_CFG]
     nq, ns, npar = int(cfg[C_NQ]), int(cfg[C_NS]), int(cfg[C_NP])
     a = N_CFG
@@ -72,17 +84,13 @@ def prepare(c):
     a += ns * ns
     tgt = c[a:a + ns]
     ang = c[a + ns:a + 2 * ns]
-    return (p, p0, cfg, hold, act, pm, tgt, ang, np.empty((nq, nq)), np.empty(nq),
-            np.empty(nq), np.empty(int(cfg[C_NI])), np.empty(ns))
+    work = (np.empty((nq, nq)), np.empty(nq), np.empty(nq), np.empty(int(cfg[C_NI])), np.empty(ns))
+    return p, p0, cfg, (hold, act), (pm, tgt, ang), work
 
 
 @njit(**FAST)
-def reset(mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
-    for i in range(mem.shape[0]):
-        mem[i] = 0.0
-    mem[S_MODE] = INIT
-    mem[S_T_PUMP_END] = math.nan
-    mem[S_PHI_TARGET] = cfg[C_PHI_TARGET]
+def reset(mem, p, p0, cfg, roles, catch, work):
+    sv.reset_memory(cfg, mem)
     mem[S_EN] = math.nan
 
 
@@ -172,13 +180,7 @@ def case2_acc(cfg, y, M, hv, act, acc, k3):
     passive_acc(M, hv, acc, n)
 
 
-@njit(**FAST)
-def _clip(v, lim):
-    if v > lim:
-        return lim
-    if v < -lim:
-        return -lim
-    return v
+_clip = sv.clip
 
 
 @njit(**FAST)
@@ -282,11 +284,6 @@ def energy_target(cfg, mem, phi):
 
 
 @njit(**FAST)
-def _sign(v):
-    return 1.0 if v >= 0.0 else -1.0
-
-
-@njit(**FAST)
 def _held_ok(cfg, y, hold, act):
     """Every held coordinate at its target and at rest (within hold_tol, holdd_tol)."""
     k, th0, n = int(cfg[C_K]), int(cfg[C_TH0]), int(cfg[C_N])
@@ -301,138 +298,94 @@ def _held_ok(cfg, y, hold, act):
 
 
 @njit(**FAST)
-def _enter(mem, new, t):
-    if new == DRIVE_CCW or new == DRIVE_CW:
-        mem[S_MANEUVERS] += 1.0
-    elif new == DRAIN_CCW or new == DRAIN_CW:
-        mem[S_DRAINS] += 1.0
-    elif new == COAST:
-        mem[S_T_PUMP_END] = t
-        mem[S_COAST_READY] = 0.0
-    mem[S_MODE] = new
-    mem[S_T_MODE] = t
-
-
-@njit(**FAST)
-def _stop_distance(cfg, psid):
-    """How far link k turns while braking: ψ̇·(1/k3 + dt) (the paper's exponential brake), or
-    ψ̇²/(2·brake_decel) when a known torque limit caps the deceleration (brake_decel > 0)."""
-    d = psid * (1.0 / cfg[C_K3] + cfg[C_DT])
-    if cfg[C_BRAKE_DECEL] > 0.0:
-        d2 = 0.5 * psid * abs(psid) / cfg[C_BRAKE_DECEL] + psid * cfg[C_DT]
-        if abs(d2) > abs(d):
-            d = d2
-    return d
-
-
-@njit(**FAST)
 def _coast_missed(cfg, mem, t, y, psid):
+    """In COAST: has the passive link passed its top, or turned back, without being caught?"""
     n = int(cfg[C_N])
     psi, _ = psi_of(cfg, y)
     top = wrap_angle(psi + y[2 * n] - HALF_PI)   # the passive link's angle from upright
-    w = psid + y[2 * n + 1]
-    missed = False
-    if abs(psid) < cfg[C_REST_TOL]:
-        if mem[S_COAST_READY] > 0.5:
-            crossed = top * mem[S_PREV_PSI] < 0.0 and abs(top) < 1.0
-            turned = w * mem[S_PREV_W] < 0.0
-            missed = crossed or turned
-        mem[S_COAST_READY] = 1.0
-    mem[S_PREV_PSI] = top
-    mem[S_PREV_W] = w
-    return missed or (t - mem[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(psid) < cfg[C_REST_TOL])
+    return sv.coast_missed(cfg, mem, t, top, psid + y[2 * n + 1], psid)
 
 
 @njit(**FAST)
-def core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
-    """One sample of the general swing-up (Sec. V, generalized): the mode switch, then the
-    inputs in ``u``. ``en`` is E_n now, ``en_stop`` E_n after an impulsive stop (G4); ``ys`` holds
-    the stopped state on entry (used as scratch). Returns True when the caller should apply the
-    ZOH correction (:func:`zoh_fix`)."""
+def _top_value(cfg, y, catch, ys):
+    """V of the catch at the passive link's top over link k held here, at rest (``ys`` scratch)."""
     n = int(cfg[C_N])
+    psi, _ = psi_of(cfg, y)
+    for j in range(ys.shape[0]):
+        ys[j] = y[j] if j % 2 == 0 else 0.0
+    ys[2 * n] = HALF_PI - psi
+    pm, tgt, ang = catch
+    return cost_to_go(y, pm, tgt, ang, ys, True)
+
+
+@njit(**FAST)
+def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
+    """From HOLD: drive, drain, coast, approach or stay, by the shared rules on E_n, Case I and
+    the catch region."""
+    k1, base = sv.rest_gain(cfg, mem, en, energy_target(cfg, mem, phi), DRAIN_CCW)
+    if base != COAST:
+        M, hv, acc, _, _ = work
+        a1 = case1_acc(cfg, y, M, hv, roles[1], acc, k1)
+        return sv.rest_start(cfg, mem, t, phi, a1, base)
+    return sv.coast_or_upright(cfg, mem, _top_value(cfg, y, catch, work[4]))
+
+
+@njit(**FAST)
+def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
+    """In a maneuver: the shared rule on E_n after an impulsive stop (G4), the stop point and the
+    energy target there; Case I is evaluated only when the rule asks whether |ψ̇| peaked."""
+    stop_at = phi + sv.stop_distance(cfg, psid)
+    target = energy_target(cfg, mem, stop_at)
+    new = sv.pump_next(cfg, mem, t, mode, en_stop, target, stop_at, psid, DRAIN_CCW)
+    if new == sv.PEAK:
+        M, hv, acc, _, _ = work
+        a1 = case1_acc(cfg, y, M, hv, act, acc, sv.gain_of(cfg, mode, DRAIN_CCW))
+        new = sv.peak_next(mode, a1, psid)
+    return new
+
+
+@njit(**FAST)
+def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
+    """The mode after this sample (entered), by the shared rules
+    (:mod:`dipc.controllers._supervisor`) on this chain's pumping and passive links."""
+    hold, act = roles
     psi, psid = psi_of(cfg, y)
     phi = wrap_angle(psi - HALF_PI)
-    alpha, rest_tol = cfg[C_ALPHA], cfg[C_REST_TOL]
-    mem[S_EN] = en
     mode = int(mem[S_MODE])
     if mode == INIT:
-        if abs(psid) < rest_tol and _held_ok(cfg, y, hold, act) and abs(phi) <= alpha:
-            mode = HOLD
-        else:
-            mode = APPROACH
-            mem[S_PHI_TARGET] = cfg[C_PHI_TARGET]
-        _enter(mem, mode, t)
-    new = mode
+        mode = sv.first_mode(cfg, mem, t, _held_ok(cfg, y, hold, act), psid, phi, DRAIN_CCW)
     if mode == APPROACH:
-        if (_held_ok(cfg, y, hold, act) and abs(psid) < rest_tol
-                and abs(phi - mem[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
-            new = HOLD
+        new = sv.approach_next(cfg, mem, _held_ok(cfg, y, hold, act), phi, psid)
     elif mode == HOLD:
-        target = energy_target(cfg, mem, phi)
-        etol = cfg[C_TOP_MARGIN] if mem[S_RETARGET] > 0.5 else cfg[C_E_TOL]
-        k1, base = 0.0, -1
-        if en < target - etol:
-            k1, base = cfg[C_K1], DRIVE_CCW
-        elif en > target + etol:
-            k1, base = cfg[C_K1_DRAIN], DRAIN_CCW
-        else:
-            new = COAST
-        if base >= 0:
-            a1 = case1_acc(cfg, y, M, hv, act, acc, k1)
-            direction = _sign(a1)
-            room = alpha - direction * phi
-            if abs(a1) >= cfg[C_A_MIN] and room > cfg[C_MARGIN]:
-                new = base if direction > 0.0 else base + 1
-            elif t - mem[S_T_MODE] > cfg[C_T_STALL]:
-                mem[S_PHI_TARGET] = -_sign(phi) * abs(cfg[C_PHI_TARGET])
-                new = APPROACH
-        if new == COAST:
-            # the passive link's top over link k held here, at rest: outside the catch region, a
-            # coast misses again and again; bring link k upright first
-            for j in range(ys.shape[0]):
-                ys[j] = y[j] if j % 2 == 0 else 0.0
-            ys[2 * n] = HALF_PI - psi
-            if cost_to_go(y, pm, tgt, ang, ys, True) > cfg[C_V_CATCH]:
-                mem[S_PHI_TARGET] = 0.0
-                new = APPROACH
+        new = _hold_next(t, y, mem, cfg, roles, catch, work, en, phi)
     elif mode == BRAKE:
-        if abs(psid) < rest_tol or (t - mem[S_T_MODE] > 10.0 / cfg[C_K3] + 2.0 * cfg[C_DT]
-                                    and abs(psid) < 20.0 * rest_tol):
-            new = HOLD
+        new = sv.brake_next(cfg, mem, t, psid)
     elif mode == COAST:
-        if _coast_missed(cfg, mem, t, y, psid):
-            new = HOLD
-            mem[S_RETARGET] = 1.0
-            mem[S_N_MISSED] += 1.0
+        new = sv.after_coast(mem, _coast_missed(cfg, mem, t, y, psid))
     else:  # DRIVE_* or DRAIN_*
-        drain = mode >= DRAIN_CCW
-        direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
-        k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
-        stop_at = phi + _stop_distance(cfg, psid)
-        target = energy_target(cfg, mem, stop_at)
-        if (not drain and en_stop >= target) or (drain and en_stop <= target):
-            new = COAST
-        elif direction * stop_at >= alpha:
-            new = BRAKE
-        elif direction * psid > rest_tol:
-            a1 = case1_acc(cfg, y, M, hv, act, acc, k1)
-            if cfg[C_BRAKE_AT_PEAK] > 0.5 and a1 * psid < 0.0:
-                new = BRAKE
-        elif direction * psid < -rest_tol:
-            new = BRAKE
-        elif t - mem[S_T_MODE] > cfg[C_T_STALL]:
-            new = BRAKE
+        new = _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid)
     if new != mode:
-        _enter(mem, new, t)
-        mode = new
-    if mode == APPROACH:
+        sv.enter(mem, new, t, DRAIN_CCW)
+    return new
+
+
+@njit(**FAST)
+def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
+    """One sample of the general swing-up (Sec. V, generalized): the mode switch, then the
+    inputs in ``work``'s u. ``en`` is E_n now, ``en_stop`` E_n after an impulsive stop (G4);
+    ``work``'s ys holds the stopped state on entry (used as scratch). Returns True when the
+    caller should apply the ZOH correction (:func:`zoh_fix`)."""
+    mem[S_EN] = en
+    mode = next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop)
+    hold, act = roles
+    M, hv, acc, u, _ = work
+    kind, gain = sv.law(cfg, mode, DRAIN_CCW)
+    if kind == sv.LAW_APPROACH:
         approach_acc(cfg, y, hold, M, hv, act, acc, mem[S_PHI_TARGET])
-    elif mode == DRIVE_CCW or mode == DRIVE_CW:
-        case1_acc(cfg, y, M, hv, act, acc, cfg[C_K1])
-    elif mode == DRAIN_CCW or mode == DRAIN_CW:
-        case1_acc(cfg, y, M, hv, act, acc, cfg[C_K1_DRAIN])
+    elif kind == sv.LAW_CASE1:
+        case1_acc(cfg, y, M, hv, act, acc, gain)
     else:  # HOLD, BRAKE, COAST: Case II
-        case2_acc(cfg, y, M, hv, act, acc, cfg[C_K3])
+        case2_acc(cfg, y, M, hv, act, acc, gain)
     inputs_of(M, hv, act, acc, u)
     return cfg[C_ZOH] > 0.5 and mode != APPROACH
 
@@ -525,89 +478,3 @@ def filter_rates(cfg, mem, y, ys):
             mem[S_YF + j] = v
         ys[j] = v
     mem[S_HAVE_YF] = 1.0
-
-
-@njit(**FAST)
-def _sum2(e):
-    return e[0] + e[1]
-
-
-# ---- the per-plant faces: the plant's kernels, then the generic part ----------------------------
-
-@njit(**FAST)
-def step_pendubot(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
-    """One sample on the pendubot (nothing held; link 1 pumps link 2)."""
-    pt, p0t = pendubot_k.param_tuple(p), pendubot_k.param_tuple(p0)
-    if cfg[C_RATE_FILTER] > 0.0:
-        filter_rates(cfg, mem, y, ys)
-        y = pendubot_k.state_tuple(ys)
-    fill(pendubot_k.mass_bias(pt, y), M, hv)
-    en = _sum2(pendubot_k.energy(pt, y)) - _sum2(pendubot_k.energy(p0t, y))
-    stopped_state(cfg, y, M, ys)
-    yst = pendubot_k.state_tuple(ys)
-    en_stop = _sum2(pendubot_k.energy(pt, yst)) - _sum2(pendubot_k.energy(p0t, yst))
-    if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
-        s1 = pendubot_k.rk4_step(pt, y, pendubot_k.input_tuple(u), cfg[C_DT])
-        zoh_fix(cfg, y, s1, M, act, acc, u)
-    limit_inputs(cfg, M, hv, act, acc, u)
-    shape_inputs(cfg, mem, u)
-    return (u[0],)
-
-
-@njit(**FAST)
-def step_dipc(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
-    """One sample on the DIPC (cart held; link 1 pumps link 2): M, h from the generated chain
-    kernels (equal to the hand-tuned ones to 1e-12), energies and RK4 from the hand-tuned."""
-    pt, p0t = dipc_k.param_tuple(p), dipc_k.param_tuple(p0)
-    if cfg[C_RATE_FILTER] > 0.0:
-        filter_rates(cfg, mem, y, ys)
-        y = dipc_k.state_tuple(ys)
-    fill(dipc_gen.mass_bias(pt, y), M, hv)
-    en = _sum2(dipc_k.energy(pt, y)) - _sum2(dipc_k.energy(p0t, y))
-    stopped_state(cfg, y, M, ys)
-    yst = dipc_k.state_tuple(ys)
-    en_stop = _sum2(dipc_k.energy(pt, yst)) - _sum2(dipc_k.energy(p0t, yst))
-    if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
-        s1 = dipc_k.rk4_step(pt, y, dipc_k.input_tuple(u), cfg[C_DT])
-        zoh_fix(cfg, y, s1, M, act, acc, u)
-    limit_inputs(cfg, M, hv, act, acc, u)
-    shape_inputs(cfg, mem, u)
-    return (u[0], u[1])
-
-
-@njit(**FAST)
-def step_triple(t, y, mem, p, p0, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys):
-    """One sample on the triple pendulum (cart and link 1 held; link 2 pumps link 3)."""
-    pt, p0t = triple_k.param_tuple(p), triple_k.param_tuple(p0)
-    if cfg[C_RATE_FILTER] > 0.0:
-        filter_rates(cfg, mem, y, ys)
-        y = triple_k.state_tuple(ys)
-    fill(triple_k.mass_bias(pt, y), M, hv)
-    en = _sum2(triple_k.energy(pt, y)) - _sum2(triple_k.energy(p0t, y))
-    stopped_state(cfg, y, M, ys)
-    yst = triple_k.state_tuple(ys)
-    en_stop = _sum2(triple_k.energy(pt, yst)) - _sum2(triple_k.energy(p0t, yst))
-    if core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop):
-        s1 = triple_k.rk4_step(pt, y, triple_k.input_tuple(u), cfg[C_DT])
-        zoh_fix(cfg, y, s1, M, act, acc, u)
-    limit_inputs(cfg, M, hv, act, acc, u)
-    shape_inputs(cfg, mem, u)
-    return (u[0], u[1], u[2])
-
-
-@njit(**FAST)
-def case1_law_pendubot(p, cfg, act, M, hv, acc, u, y, k1):
-    """The Case I torque on the pendubot at y (for tests and the G3 integration)."""
-    fill(pendubot_k.mass_bias(pendubot_k.param_tuple(p), y), M, hv)
-    case1_acc(cfg, y, M, hv, act, acc, k1)
-    inputs_of(M, hv, act, acc, u)
-    return u[0]
-
-
-@njit(**FAST)
-def case1_law_triple(p, cfg, act, M, hv, acc, u, y, k1):
-    """The Case I inputs on the triple at y (cart and link 1 by (23))."""
-    fill(triple_k.mass_bias(triple_k.param_tuple(p), y), M, hv)
-    case1_acc(cfg, y, M, hv, act, acc, k1)
-    inputs_of(M, hv, act, acc, u)
-    return (u[0], u[1], u[2])

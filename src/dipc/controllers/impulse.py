@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -27,45 +28,31 @@ from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
+from . import _supervisor as sv
+from ._swing_base import SwingSettings, check_nonnegative, check_positive
 
 HALF_PI = 0.5 * math.pi
-#: the plants the controller serves, and their step kernels
-STEPS = {"pendubot": ik.step_pendubot, "dipc": ik.step_dipc, "triple": ik.step_triple}
+_FACE = Path(__file__).with_name("_impulse_face.py")
+#: the template's marker of the step's return: one item per input of the plant
+_OUTPUTS = "return (u[0], u[1], u[2])  # OUTPUTS"
+_faces: dict[tuple, object] = {}
 
 
 @dataclass(frozen=True)
-class ImpulseSettings:
-    """The settings of ``impulse``: the paper's gains (Sec. VI: k1 = k2 = 1, k3 = 1000,
-    α = 0.2), the supervisor's choices (``dipc.SwingUpConfig``, docs/decisions.md) with their
-    defaults, and the catch (LQR weights; −1: the plant's defaults)."""
+class ImpulseSettings(SwingSettings):
+    """The settings of ``impulse``: the swing-up's shared settings (the paper's gains, Sec. VI:
+    k1 = k2 = 1, k3 = 1000, α = 0.2; the supervisor's choices, ``dipc.SwingUpConfig``,
+    docs/decisions.md), the held coordinates' approach, and the catch (LQR weights; −1: the
+    plant's defaults)."""
 
-    k1: float = setting(1.0, "", "Case I gain of (21), > 0")
-    k2: float = setting(1.0, "1/s", "hold gain of the held coordinates, q̈ = −k2·q̇ (23)")
     k3: float | None = setting(None, "1/s", "brake gain of the pumping link, ψ̈ = −k3·ψ̇ (31) "
                                "(None: the paper's 1000, or the control rate if lower)")
-    alpha: float = setting(0.2, "rad", "half-width of the pumping interval about upright")
-    k1_drain: float = setting(-2.0, "", "Case I gain of the energy-removing maneuvers (< −1)")
-    rest_tol: float = setting(1e-3, "rad/s", "|ψ̇| below which link k counts as at rest")
-    energy_tol: float = setting(0.02, "", "E_n within energy_tol·E_nT of E_nT counts as reached")
-    catch_level: float = setting(1.0, "", "the LQR catches at V = eᵀPe ≤ catch_level")
-    lost_level: float = setting(20.0, "", "back to the swing-up when V > lost_level")
     approach_w_hold: float = setting(4.0, "1/s", "approach: natural frequency of the held coordinates")
-    approach_w1: float = setting(8.0, "1/s", "approach: natural frequency of link k")
     approach_a_hold_max: float = setting(5.0, "", "approach: clip of the held coordinates' q̈")
-    approach_a1_max: float = setting(60.0, "rad/s²", "approach: clip of link k's ψ̈")
-    phi_target: float = setting(-0.5, "", "the approach brings link k to π/2 + phi_target·alpha")
     hold_tol: float = setting(1e-3, "", "a held coordinate is at its target within this")
     holdd_tol: float = setting(1e-2, "", "and at rest below this rate")
-    phi_tol: float = setting(0.1, "", "the approach ends within phi_tol·alpha of its target")
-    brake_at_peak: bool = setting(True, "", "brake when |ψ̇| peaks (the paper: at the edge only)")
-    a_min: float = setting(0.05, "rad/s²", "a Case I ψ̈ from rest below a_min starts no maneuver")
-    t_stall: float = setting(0.5, "s", "a hold or a maneuver that lasts this long is given up")
-    t_coast_max: float = setting(3.0, "s", "the longest coast")
-    margin: float = setting(0.05, "", "a maneuver starts only with margin·alpha of room")
-    top_margin: float = setting(0.002, "J", "after a missed catch: pump to E_nT(φ) + top_margin")
     brake_decel: float = setting(0.0, "rad/s²", "known largest braking ψ̈ under the torque limit "
                                  "(0: the paper's impulsive brake); the stop point uses it")
-    zoh_correction: bool = setting(True, "", "correct the held inputs over each sample (Newton step)")
     slew: float = setting(0.0, "per s", "largest rate of change of each input [N/s, N·m/s] (0: none): "
                           "smooths the impulses of the brake and of each maneuver's start")
     u_max: tuple | None = per_input(math.inf, doc="the input limits the controller knows (clips to them)")
@@ -75,50 +62,57 @@ class ImpulseSettings:
     r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
 
     def __post_init__(self) -> None:
-        if self.k3 is not None and not (math.isfinite(self.k3) and self.k3 > 0):
-            raise field_error(ConfigError, "k3", self.k3, "a finite number > 0 (or None)")
-        pos = ("k1", "k2", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
-               "approach_w_hold", "approach_w1", "approach_a_hold_max", "approach_a1_max",
-               "hold_tol", "holdd_tol", "phi_tol", "t_stall", "t_coast_max", "top_margin")
-        for name in pos:
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise field_error(ConfigError, name, v, "a finite number > 0")
-        if self.alpha >= HALF_PI:
-            raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
-        for name in ("a_min", "margin", "brake_decel", "slew", "rate_filter"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise field_error(ConfigError, name, v, "a finite number ≥ 0")
-        if not (-1.0 < self.phi_target < 1.0):
-            raise field_error(ConfigError, "phi_target", self.phi_target, "in (−1, 1) (a fraction of alpha)")
-        if not self.margin < 1.0:
-            raise field_error(ConfigError, "margin", self.margin, "< 1 (a fraction of alpha)")
-        if not (math.isfinite(self.k1_drain) and self.k1_drain < -1.0):
-            raise field_error(ConfigError, "k1_drain", self.k1_drain, "a finite number < −1")
-        if self.lost_level <= self.catch_level:
-            raise field_error(ConfigError, "lost_level", self.lost_level, f"> catch_level = {self.catch_level}")
+        if self.k3 is not None:
+            check_positive(self, ("k3",))
+        super().__post_init__()
+        check_positive(self, ("approach_w_hold", "approach_a_hold_max", "hold_tol", "holdd_tol"))
+        check_nonnegative(self, ("brake_decel", "slew", "rate_filter"))
 
 
 def chain_roles(plant):
     """(k, n, th0, hold, act): the pumping coordinate k, the passive n, the index of θ1 among
     the coordinates, the held coordinates' targets (x = 0, θ1 = π/2, later links straight) and
-    the actuated mask — from the plant's chain description, refused unless the last joint is
-    passive and the one before it actuated."""
-    from ..plants.chain import shipped
-
-    if plant.name not in STEPS:
-        raise field_error(ConfigError, "plant", plant.name, "one of " + ", ".join(STEPS)
-                          + " (a chain whose last joint is passive)")
-    ch = shipped(plant.name)
-    act = np.array(ch.actuated, dtype=float)
-    nq = ch.n_q
-    if ch.actuated[-1] or not ch.actuated[-2] or sum(ch.actuated) != nq - 1:
-        raise field_error(ConfigError, "plant", plant.name, "a chain with only its last joint passive")
-    th0 = 1 if ch.has_cart else 0
+    the actuated mask — from the plant's state and actuation (any registered plant), refused
+    unless the last joint is passive and the one before it actuated."""
+    names = tuple(plant.state.names)
+    nq = len(names) // 2
+    act = np.zeros(nq)
+    act[[i // 2 for i in plant.actuated]] = 1.0
+    if "th1" not in names or nq < 2 or act[-1] or not act[-2] or act.sum() != nq - 1:
+        raise field_error(ConfigError, "plant", plant.name, "a chain (θ1 … θn) whose last joint "
+                          "alone is passive (pendubot, dipc, triple)")
+    th0 = names.index("th1") // 2
     hold = np.zeros(nq)
     hold[th0] = HALF_PI
     return nq - 2, nq - 1, th0, hold, act
+
+
+def step_face(plant):
+    """The step kernel of ``impulse`` on ``plant``: ``_impulse_face.py`` rendered with the
+    plant's kernels (``energy``, ``rk4_step``, the tuples; ``mass_bias`` from them, or from the
+    generated chain of the plant's name, as the DIPC's hand-tuned kernels have none) and its
+    number of inputs; once per process, then served by numba's cache. A new plant needs no
+    edit here."""
+    import importlib
+
+    from .. import _render
+
+    kern = plant.kernels
+    mb = kern if hasattr(plant.k, "mass_bias") else f"dipc.plants.generated.{plant.name}"
+    key = (kern, mb, plant.n_input)
+    if key not in _faces:
+        importlib.import_module(mb)
+        lines = [f"from {kern} import energy, input_tuple, param_tuple, rk4_step, state_tuple",
+                 f"from {mb} import mass_bias"]
+        text = _FACE.read_text(encoding="utf-8")
+        if text.count(_OUTPUTS) != 1:
+            raise RuntimeError(f"{_FACE.name}: the marker {_OUTPUTS!r} must be there once")
+        outs = "return (" + "".join(f"u[{i}], " for i in range(plant.n_input)).rstrip() + ")"
+        tag = f"dipc_impulse_{kern.rsplit('.', 1)[-1]}_{plant.n_input}"
+        name, src = _render.render(_FACE, lines, {_OUTPUTS: outs}, tag,
+                                   [kern, mb, ik.__name__, "dipc.controllers._supervisor"])
+        _faces[key] = _render.load_rendered(name, src).step
+    return _faces[key]
 
 
 def _default_weights(plant):
@@ -150,58 +144,70 @@ class ImpulseSwing:
                               "alternates for k3/f > 1 and diverges for k3/f > 2")
         self.k3 = k3
         self.plant, self.params, self.settings_ = plant, params, s
-        k, n, th0, hold, act = chain_roles(plant)
-        fields = plant.param_fields
+        roles = chain_roles(plant)
+        self._check_fields(plant, roles)
         p = np.asarray(params.as_array(), dtype=float)
+        cfg, p0 = self._config_array(plant, p, roles, rate)
+        hold, act = roles[3], roles[4]
+        target = np.array(plant.state.target, dtype=float)
+        angles = np.array(plant.state.angles, dtype=float)
+        self.config = np.concatenate([cfg, p, p0, hold, act, np.ravel(P), target, angles])
+        self.memory = np.zeros(ik.N_MEM)
+        self._step = step_face(plant)
+        self._ctx = ik.prepare(self.config)
+        self.reset()
+
+    @staticmethod
+    def _check_fields(plant, roles):
+        k, n, th0, _, _ = roles
         link_n, link_k = n - th0 + 1, k - th0 + 1
+        need = (f"m{link_n}", f"I{link_n}", f"d{link_n}", f"l{link_k}", "g")
+        missing = [f for f in need if f not in plant.param_fields]
+        if missing:
+            raise field_error(ConfigError, "plant", plant.name, "a chain with the parameters "
+                              + ", ".join(need) + " (missing: " + ", ".join(missing) + ")")
+
+    def _energy_top(self, plant, p, roles):
+        """(p0, E_nT): the model without the passive link's mass and inertia, and the passive
+        link's energy over link k upright, the held coordinates at their targets, at rest (G5)."""
+        k, n, th0, hold, _ = roles
+        fields = plant.param_fields
         p0 = p.copy()
-        p0[fields.index(f"m{link_n}")] = 0.0
-        p0[fields.index(f"I{link_n}")] = 0.0
-        # E_nT over link k upright, the held coordinates at their targets, at rest (G5)
+        p0[fields.index(f"m{n - th0 + 1}")] = 0.0
+        p0[fields.index(f"I{n - th0 + 1}")] = 0.0
         top = np.zeros(plant.n_state)
         top[0::2] = hold
         top[2 * k] = HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
-        e_up = sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top)))
-        self.e_top = float(e_up)
+        return p0, float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
+
+    def _config_array(self, plant, p, roles, rate):
+        """(cfg, p0): the configuration block (the shared slots, then the chain's) and p0."""
+        s = self.settings_
+        k, n, th0, _, _ = roles
+        p0, e_up = self._energy_top(plant, p, roles)
+        self.e_top = e_up
         cfg = np.zeros(ik.N_CFG)
-        get = dict(zip(fields, p, strict=True))
+        s.fill_shared(cfg, self.k3, 1.0 / rate, e_up)
+        get = dict(zip(plant.param_fields, p, strict=True))
         cfg[ik.C_NQ], cfg[ik.C_K], cfg[ik.C_N], cfg[ik.C_TH0] = n + 1, k, n, th0
-        cfg[ik.C_LK], cfg[ik.C_DN] = get[f"l{link_k}"], get[f"d{link_n}"]
-        cfg[ik.C_MN], cfg[ik.C_G] = get[f"m{link_n}"], get["g"]
-        cfg[ik.C_K1], cfg[ik.C_K1_DRAIN], cfg[ik.C_K2], cfg[ik.C_K3] = s.k1, s.k1_drain, s.k2, k3
-        cfg[ik.C_ALPHA], cfg[ik.C_ET_UP], cfg[ik.C_E_TOL] = s.alpha, e_up, s.energy_tol * e_up
-        cfg[ik.C_REST_TOL], cfg[ik.C_A_MIN] = s.rest_tol, s.a_min
-        cfg[ik.C_MARGIN], cfg[ik.C_T_STALL], cfg[ik.C_T_COAST_MAX] = s.margin * s.alpha, s.t_stall, s.t_coast_max
-        cfg[ik.C_DT] = 1.0 / float(control_rate)
-        cfg[ik.C_PHI_TARGET], cfg[ik.C_PHI_TOL] = s.phi_target * s.alpha, s.phi_tol * s.alpha
-        cfg[ik.C_TOP_MARGIN], cfg[ik.C_V_CATCH] = s.top_margin, s.catch_level
-        cfg[ik.C_BRAKE_AT_PEAK] = 1.0 if s.brake_at_peak else 0.0
-        cfg[ik.C_ZOH] = 1.0 if s.zoh_correction else 0.0
-        cfg[ik.C_W_HOLD], cfg[ik.C_W1] = s.approach_w_hold, s.approach_w1
-        cfg[ik.C_A_HOLD_MAX], cfg[ik.C_A1_MAX] = s.approach_a_hold_max, s.approach_a1_max
+        cfg[ik.C_LK], cfg[ik.C_DN] = get[f"l{k - th0 + 1}"], get[f"d{n - th0 + 1}"]
+        cfg[ik.C_MN], cfg[ik.C_G], cfg[ik.C_ET_UP] = get[f"m{n - th0 + 1}"], get["g"], e_up
+        cfg[ik.C_W_HOLD], cfg[ik.C_A_HOLD_MAX] = s.approach_w_hold, s.approach_a_hold_max
         cfg[ik.C_HOLD_TOL], cfg[ik.C_HOLDD_TOL] = s.hold_tol, s.holdd_tol
         cfg[ik.C_NS], cfg[ik.C_NI], cfg[ik.C_NP] = plant.n_state, plant.n_input, len(p)
-        cfg[ik.C_BRAKE_DECEL] = s.brake_decel
-        cfg[ik.C_SLEW] = s.slew
-        cfg[ik.C_RATE_FILTER] = s.rate_filter
+        cfg[sv.C_BRAKE_DECEL], cfg[ik.C_SLEW], cfg[ik.C_RATE_FILTER] = s.brake_decel, s.slew, s.rate_filter
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),
                               f"{plant.n_input} numbers > 0 (inf for none), one per input")
         cfg[ik.C_U0_MAX:ik.C_U0_MAX + plant.n_input] = umax
         cfg[ik.C_U0_MAX + plant.n_input:ik.C_U2_MAX + 1] = math.inf
-        target = np.array(plant.state.target, dtype=float)
-        angles = np.array(plant.state.angles, dtype=float)
-        self.config = np.concatenate([cfg, p, p0, hold, act, np.ravel(P), target, angles])
-        self.memory = np.zeros(ik.N_MEM)
-        self._step = STEPS[plant.name]
-        self._ctx = ik.prepare(self.config)
-        self.reset()
+        return cfg, p0
 
     @property
     def mode_code(self) -> int:
-        return int(self.memory[ik.S_MODE])
+        return int(self.memory[sv.S_MODE])
 
     def reset(self) -> None:
         ik.reset(self.memory, *self._ctx)
@@ -215,10 +221,10 @@ class ImpulseSwing:
 
     def compiled(self) -> CompiledController:
         return CompiledController(ik.prepare, ik.reset, self._step, self.config, self.memory,
-                                  mode_slot=ik.S_MODE, catch_mode=-1,
-                                  metrics={"t_pump_end": ik.S_T_PUMP_END,
-                                           "maneuvers": ik.S_MANEUVERS, "drains": ik.S_DRAINS,
-                                           "missed": ik.S_N_MISSED})
+                                  mode_slot=sv.S_MODE, catch_mode=-1,
+                                  metrics={"t_pump_end": sv.S_T_PUMP_END,
+                                           "maneuvers": sv.S_MANEUVERS, "drains": sv.S_DRAINS,
+                                           "missed": sv.S_N_MISSED})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
