@@ -131,3 +131,83 @@ def test_the_triples_random_starts_are_reproducible_from_their_seed():
     from dipc.benchmark import SEED
 
     assert tb.SEED == SEED
+
+
+_PEND_SETTINGS = dict(k3=100.0, alpha=0.43, k1=2.1, phi_target=0.0, approach_w1=10.7,
+                      approach_a1_max=45.0, rest_tol=0.1, catch_level=5.0, r=[3.0], u_max=[6.0],
+                      q=[1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2])  # (the catch's
+# weights given: the defaults are looked up by the plant's name)
+
+
+def test_a_plant_registered_here_gets_its_step_face_with_no_controller_edit(monkeypatch):
+    """A plant the controller code has never heard of (registered here, by name, on the
+    pendubot's kernels) gets the impulse controller: its roles come from its own state and
+    actuation, its step face is rendered from its kernels, and it swings up from hanging and is
+    caught exactly as the pendubot of the same kernels and parameters is (examples/
+    pendubot_impulse.toml). Before the faces were generated, ``impulse`` knew three plant names
+    and refused any other."""
+    from dipc.controllers import impulse
+    from dipc.core import registry
+    from dipc.core.plant import Plant
+
+    pend = dipc.plant("pendubot")
+    twin = Plant("pendubot_twin", pend.kernels, pend.state, pend.inputs, pend.param_fields,
+                 pend.params, pend.presets, pend.make_params, actuated=pend.actuated,
+                 limits=pend.limits, description="the pendubot under another name",
+                 start=pend.start)
+    monkeypatch.setitem(registry._PLANT_FACTORIES, "pendubot_twin", lambda: twin)
+    monkeypatch.setitem(registry._PLANTS, "pendubot_twin", twin)
+    assert dipc.plant("pendubot_twin") is twin
+    rs = RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,))
+    p = pend.preset("dfki_c1")
+    runs = [simulate_plant(pl, impulse.make(pl, params=p, control_rate=500.0, **_PEND_SETTINGS),
+                           pl.start, 10.0, params=p, settings=rs) for pl in (twin, pend)]
+    assert runs[0].scenario["metrics"]["success"]
+    assert _switches(runs[0]) == _switches(runs[1])
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)
+
+
+def test_the_step_faces_are_rendered_per_plant_kernels_and_input_count():
+    """One template, one face per plant: each rendered module imports its own plant's kernels
+    and returns one input per actuated joint; a chain whose last joint is driven is refused in
+    one line naming the plant."""
+    import sys
+
+    from dipc.controllers.impulse import chain_roles, step_face
+
+    for name, n_in in (("pendubot", 1), ("dipc", 2), ("triple", 3)):
+        pl = dipc.plant(name)
+        face = step_face(pl)
+        text = open(sys.modules[face.py_func.__module__].__file__, encoding="utf-8").read()
+        assert f"from {pl.kernels} import energy" in text
+        assert "return (" + ", ".join(f"u[{i}]" for i in range(n_in)) + ",)" in text
+    with pytest.raises(ConfigError) as err:
+        chain_roles(dipc.plant("double_pendulum"))
+    assert "\n" not in str(err.value) and "double_pendulum" in str(err.value)
+
+
+def test_the_two_settings_classes_declare_their_shared_fields_once():
+    """SwingUpConfig (the paper's) and ImpulseSettings share one base: each field both have is
+    declared there alone (k3 is redeclared only for its defaults: the paper's 1000, impulse's
+    None = the control rate if lower), in the same order with the same defaults, and a bad
+    value of a shared field is refused by both with the same one line."""
+    import dataclasses
+
+    from dipc.control import SwingUpConfig
+    from dipc.controllers._swing_base import SwingSettings
+    from dipc.controllers.impulse import ImpulseSettings
+
+    base = [f.name for f in dataclasses.fields(SwingSettings)]
+    for cls in (SwingUpConfig, ImpulseSettings):
+        assert issubclass(cls, SwingSettings)
+        assert [f.name for f in dataclasses.fields(cls)][:len(base)] == base
+        assert set(cls.__dict__["__annotations__"]) & set(base) == {"k3"}
+    a, b = SwingUpConfig(), ImpulseSettings()
+    assert all(getattr(a, n) == getattr(b, n) for n in base if n != "k3")
+    for bad in ({"margin": 1.5}, {"phi_target": 1.0}, {"lost_level": 0.5}, {"t_stall": True}):
+        msgs = []
+        for cls in (SwingUpConfig, ImpulseSettings):
+            with pytest.raises(ConfigError) as err:
+                cls(**bad)
+            msgs.append(str(err.value))
+        assert msgs[0] == msgs[1] and "\n" not in msgs[0] and msgs[0].startswith(next(iter(bad)))
