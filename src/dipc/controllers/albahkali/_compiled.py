@@ -7,9 +7,9 @@ laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in 
 
 import math
 
-from dipc import _control_core as cc
 from dipc._jit import njit
 from dipc._physics import FAST
+from dipc.controllers.albahkali import _core as cc
 from dipc.core.layout import Layout
 from dipc.params import PARAM_FIELDS
 

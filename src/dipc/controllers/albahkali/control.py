@@ -22,13 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from . import _control_core as cc
-from .controllers import _supervisor as sv
-from .controllers._swing_base import SwingSettings, check_flags, check_positive
-from .core.settings import setting
-from .errors import ConfigError, DipcError, ParameterError, StateError, field_error
-from .model import UPRIGHT, check_state, linearize
-from .params import PAPER, PARAM_FIELDS, Params
+from dipc.controllers import _supervisor as sv
+from dipc.controllers._swing_base import SwingSettings, check_flags, check_positive
+from dipc.core.settings import setting
+from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
+from dipc.model import UPRIGHT, check_state, linearize
+from dipc.params import PAPER, PARAM_FIELDS, Params
+
+from . import _core as cc
 
 MODE_NAMES = cc.MODE_NAMES
 
@@ -362,7 +363,7 @@ class SwingUpController(SupervisorView):
     def compiled(self):
         """The supervisor's kernels for the one compiled closed loop (:mod:`dipc.loop`); the
         loop runs on this controller's own memory, so its mode and counters follow the run."""
-        from .controllers._albahkali_kernels import compiled_supervisor
+        from ._compiled import compiled_supervisor
 
         got = getattr(self, "_compiled", None)
         if got is None or got.memory is not self.memory:  # packed once per controller

@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import math
 
-from . import _physics as ph
-from ._jit import njit
-from ._physics import FAST
-from .controllers import _supervisor as sv
-from .controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
+from dipc import _physics as ph
+from dipc._jit import njit
+from dipc._physics import FAST
+from dipc.controllers import _supervisor as sv
+from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
     C_A1_MAX,
     C_DT,
     C_K2,
