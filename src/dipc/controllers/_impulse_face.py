@@ -11,7 +11,7 @@ kernels are bound here by import instead.
 """
 
 from dipc._jit import njit
-from dipc._physics import FAST
+from dipc._physics import FAST, INLINE
 from dipc.controllers._impulse_kernels import (
     C_DT,
     C_RATE_FILTER,
@@ -37,7 +37,7 @@ from dipc.plants.generated.triple import (
 # END BINDINGS
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def passive_energy(pt, p0t, y):
     """E_n: the energy of the model less that of the model without the passive link (G5)."""
     e, e0 = energy(pt, y), energy(p0t, y)

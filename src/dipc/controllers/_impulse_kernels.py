@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from dipc._jit import njit
-from dipc._physics import FAST, wrap_angle
+from dipc._physics import FAST, INLINE, wrap_angle
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._supervisor import (  # the shared slots of both layouts
     APPROACH,
@@ -297,7 +297,7 @@ def _held_ok(cfg, y, hold, act):
     return True
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _coast_missed(cfg, mem, t, y, psid):
     """In COAST: has the passive link passed its top, or turned back, without being caught?"""
     n = int(cfg[C_N])
@@ -306,7 +306,7 @@ def _coast_missed(cfg, mem, t, y, psid):
     return sv.coast_missed(cfg, mem, t, top, psid + y[2 * n + 1], psid)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _top_value(cfg, y, catch, ys):
     """V of the catch at the passive link's top over link k held here, at rest (``ys`` scratch)."""
     n = int(cfg[C_N])
@@ -318,7 +318,7 @@ def _top_value(cfg, y, catch, ys):
     return cost_to_go(y, pm, tgt, ang, ys, True)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
     """From HOLD: drive, drain, coast, approach or stay, by the shared rules on E_n, Case I and
     the catch region."""
@@ -330,7 +330,7 @@ def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
     return sv.coast_or_upright(cfg, mem, _top_value(cfg, y, catch, work[4]))
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
     """In a maneuver: the shared rule on E_n after an impulsive stop (G4), the stop point and the
     energy target there; Case I is evaluated only when the rule asks whether |ψ̇| peaked."""
@@ -344,7 +344,7 @@ def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
     return new
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
     """The mode after this sample (entered), by the shared rules
     (:mod:`dipc.controllers._supervisor`) on this chain's pumping and passive links."""

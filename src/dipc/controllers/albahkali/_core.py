@@ -16,7 +16,7 @@ import math
 
 from dipc import _physics as ph
 from dipc._jit import njit
-from dipc._physics import FAST
+from dipc._physics import FAST, INLINE
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
     C_A1_MAX,
@@ -249,21 +249,21 @@ def energy_target(p, cfg, cs, phi):
     return ph.link2_energy(p, 0.0, 0.0, th1, 0.0, HALF_PI - th1, 0.0) + cfg[C_TOP_MARGIN]
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def energy_after_stop(p, x, xd, th1, th1d, th2, th2d):
     """E2 after an impulsive stop of link 1 now: E2 minus the predicted stopping loss (19)."""
     E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
     return E2 + ph.stop_loss(p, th2, th1d)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _coast_missed(cfg, cs, t, th1, th1d, th2, th2d):
     """In COAST: has link 2 passed its top, or turned back, without being caught?"""
     psi = ph.wrap_angle(th1 + th2 - HALF_PI)  # link 2's angle from upright (absolute)
     return sv.coast_missed(cfg, cs, t, psi, th1d + th2d, th1d)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _enter(cs, new, t):
     """Book-keeping of a mode switch (:func:`dipc.controllers._supervisor.enter`), and the time
     of the catch."""
@@ -272,7 +272,7 @@ def _enter(cs, new, t):
         cs[S_T_BALANCE] = t
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _first_mode(cfg, P, cs, t, phi, y):
     """The first step's mode: BALANCE inside the catch region, else the shared rule (the cart
     at home counts as held)."""
@@ -284,7 +284,7 @@ def _first_mode(cfg, P, cs, t, phi, y):
     return sv.first_mode(cfg, cs, t, held, th1d, phi, DRAIN_CCW)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _hold_next(p, cfg, P, cs, t, phi, y):
     """From HOLD: drive, drain, coast, approach or stay (Sec. V step 3a-b), by the shared rules
     on this model's E2, Case I and catch region."""
@@ -297,7 +297,7 @@ def _hold_next(p, cfg, P, cs, t, phi, y):
     return sv.coast_or_upright(cfg, cs, cost_to_go(P, x, 0.0, th1, 0.0, HALF_PI - th1, 0.0))
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _pump_next(p, cfg, cs, t, mode, phi, y):
     """In a maneuver: the shared rule on E2 after the stop (19), the stop point and the energy
     target there; Case I is evaluated only when the rule asks whether |θ̇1| peaked."""
@@ -313,7 +313,7 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
     return new
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _next_mode(p, cfg, P, cs, t, mode, phi, y):
     """The mode after this sample: the catch's own rules (balance, lost, caught in a coast),
     the swing-up's shared ones (:mod:`dipc.controllers._supervisor`) on this model."""
@@ -338,7 +338,7 @@ def _next_mode(p, cfg, P, cs, t, mode, phi, y):
     return _pump_next(p, cfg, cs, t, mode, phi, y)
 
 
-@njit(**FAST)
+@njit(**INLINE)
 def _inputs(p, cfg, K, cs, mode, y):
     """The inputs of a mode's law (the LQR in balance; the approach; Case I, Case II), corrected
     over the sample, within the known limits, plus the known friction."""
