@@ -339,13 +339,20 @@ def _next_mode(p, cfg, P, cs, t, mode, phi, y):
 
 
 @njit(**INLINE)
+def _balance_inputs(cfg, K, y):
+    """The balance's inputs: the LQR (Sec. V step 4) plus the known friction."""
+    x, xd, th1, th1d, th2, th2d = y
+    u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+    return friction_compensated(cfg, xd, th1d, u1, u2)
+
+
+@njit(**INLINE)
 def _inputs(p, cfg, K, cs, mode, y):
     """The inputs of a mode's law (the LQR in balance; the approach; Case I, Case II), corrected
     over the sample, within the known limits, plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
     if mode == BALANCE:
-        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
-        return friction_compensated(cfg, xd, th1d, u1, u2)
+        return _balance_inputs(cfg, K, y)
     kind, gain = sv.law(cfg, mode, DRAIN_CCW)
     k2 = cfg[C_K2]
     if kind == sv.LAW_APPROACH:
@@ -377,8 +384,18 @@ def supervisor_step(p, cfg, K, P, cs, t, x, xd, th1, th1d, th2, th2d):
 def supervisor(t, y, cs, p, cfg, K, P):
     """:func:`supervisor_step` in the compiled-controller form ``step(t, y, mem, *ctx) -> u``
     (``y`` the measured state as a tuple; ``ctx`` = (p, cfg, K, P)): the kernel the closed loop
-    of :mod:`dipc.loop` calls every sample. At most one mode switch per sample: every mode
-    entered is on record for at least one sample."""
+    of :mod:`dipc.loop` calls every sample. A balance that keeps the pendulum (V ≤ the lost
+    level) is the LQR alone, first: most samples of a run are those."""
+    x, xd, th1, th1d, th2, th2d = y
+    if int(cs[S_MODE]) == BALANCE and cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_LOST]:
+        return _balance_inputs(cfg, K, y)
+    return _sample(t, y, cs, p, cfg, K, P)
+
+
+@njit(**INLINE)
+def _sample(t, y, cs, p, cfg, K, P):
+    """Any other sample: the mode switch (at most one per sample: every mode entered is on
+    record for at least one sample), then the mode's inputs."""
     phi = ph.wrap_angle(y[2] - HALF_PI)
     mode = int(cs[S_MODE])
     if mode == INIT:
