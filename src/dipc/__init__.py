@@ -14,12 +14,12 @@ from __future__ import annotations
 
 from . import (  # noqa: E402
     _moved,  # first: the old import paths of moved modules (dipc/_moved.py)
-    control,
     plants,  # noqa: E402  (the package; calling it lists the plant registry)
 )
 from ._version import __version__  # noqa: E402, F401  (dipc.__version__)
 from .analysis import metrics  # noqa: E402
-from .control import (  # noqa: E402
+from .controllers.albahkali import control  # noqa: E402
+from .controllers.albahkali.control import (  # noqa: E402
     LQRController,
     SwingUpConfig,
     SwingUpController,

@@ -20,6 +20,7 @@ import sys
 #: old module name → new module name (every old path of a moved module; nothing else)
 MOVED = {
     "dipc._click": "dipc._util.click_guard",
+    "dipc._control_core": "dipc.controllers.albahkali._core",
     "dipc._jit": "dipc._util.jit",
     "dipc._outdir": "dipc._util.outdir",
     "dipc._physics": "dipc.plants.dipc._physics",
@@ -29,6 +30,8 @@ MOVED = {
     "dipc._values": "dipc._util.values",
     "dipc.animate": "dipc.analysis.animate",
     "dipc.batch": "dipc.sim.batch",
+    "dipc.control": "dipc.controllers.albahkali.control",
+    "dipc.controllers._albahkali_kernels": "dipc.controllers.albahkali._compiled",
     "dipc.criteria": "dipc.analysis.criteria",
     "dipc.dfki": "dipc.benchmark.dfki",
     "dipc.dfki_files": "dipc.hardware.dfki_files",
