@@ -17,6 +17,7 @@ import math
 from . import _physics as ph
 from ._jit import njit
 from ._physics import FAST
+from .controllers import _friction_budget as fb
 
 HALF_PI = 0.5 * math.pi
 
@@ -30,8 +31,8 @@ INIT = -1  # before the first step: the first step picks approach or hold
 (C_K1, C_K2, C_K3, C_ALPHA, C_K1_DRAIN, C_E2T, C_REST_TOL, C_E_TOL, C_V_CATCH, C_V_LOST,
  C_WX, C_W1, C_AX_MAX, C_A1_MAX, C_PHI_TARGET, C_X_TOL, C_XD_TOL, C_BRAKE_AT_PEAK, C_A_MIN,
  C_T_STALL, C_T_COAST_MAX, C_DT, C_MARGIN, C_PHI_TOL, C_TOP_MARGIN, C_U1_MAX, C_U2_MAX,
- C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1, C_APPROACH_BRAKE) = range(33)
-N_CFG = 33
+ C_ZOH, C_FC_X, C_FV_X, C_FC_1, C_FV_1, C_APPROACH_BRAKE, C_FC_2, C_FV_2) = range(35)
+N_CFG = 35
 
 # ---- layout of the controller-state array ------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_T_BALANCE, S_PHI_TARGET, S_N_LOST,
@@ -248,7 +249,8 @@ def energy_target(p, cfg, cs, phi):
 @njit(**FAST)
 def _decide_from_rest(p, cfg, cs, t, phi, E2, x, xd, th1, th1d, th2, th2d):
     """From HOLD: the next mode (drive, drain, coast, or stay) per Sec. V step 3a-b."""
-    target = energy_target(p, cfg, cs, phi)
+    target = energy_target(p, cfg, cs, phi) + fb.dipc_coast_loss(  # joint 2's friction
+        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
     etol = cfg[C_TOP_MARGIN] if cs[S_RETARGET] > 0.5 else cfg[C_E_TOL]
     if E2 < target - etol:
         k1, base = cfg[C_K1], DRIVE_CCW
@@ -387,7 +389,8 @@ def supervisor(t, y, cs, p, cfg, K, P):
         E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
         after_stop = E2 + ph.stop_loss(p, th2, th1d)
         stop_at = phi + th1d * (1.0 / cfg[C_K3] + cfg[C_DT])
-        target = energy_target(p, cfg, cs, stop_at)
+        target = energy_target(p, cfg, cs, stop_at) + fb.dipc_coast_loss(  # joint 2's friction
+            p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, ph.velocity_jump(p, th2, th1d, th2d))
         if (not drain and after_stop >= target) or (drain and after_stop <= target):
             new = COAST  # Sec. V 3b: E2 minus the predicted stopping loss (19) reached E2T
         else:

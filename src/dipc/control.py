@@ -250,6 +250,10 @@ class SwingUpConfig:
     #: algorithm, which waits for link 1 at rest). On a model that is off, the approach's gentle
     #: law cannot hold link 1 still against a fast-spinning link 2; the brake (k3) can
     approach_brake: bool = False
+    #: friction of the passive joint 2 the controller knows (Coulomb [N·m], viscous
+    #: [N·m·s/rad]): no actuator can compensate it, so the energy it takes over the coast to the
+    #: top is added to the energy target (docs/real-data.md; not in the paper)
+    friction_joint2: tuple = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         pos = ("k1", "k2", "k3", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_level",
@@ -281,7 +285,7 @@ class SwingUpConfig:
         for name in ("brake_at_peak", "zoh_correction", "approach_brake"):
             if not isinstance(getattr(self, name), bool):
                 raise field_error(ConfigError, name, getattr(self, name), "true or false")
-        for name in ("friction_cart", "friction_joint1"):
+        for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (tuple, list)) else ()
             if len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
@@ -308,6 +312,7 @@ class SwingUpConfig:
         d["lqr_r"] = list(self.lqr_r)
         d["friction_cart"] = list(self.friction_cart)
         d["friction_joint1"] = list(self.friction_joint1)
+        d["friction_joint2"] = list(self.friction_joint2)
         return d
 
 
@@ -418,6 +423,7 @@ class SwingUpController(SupervisorView):
         a[cc.C_FC_X], a[cc.C_FV_X] = c.friction_cart
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
         a[cc.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
+        a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
         return a
 
     def reset(self) -> None:

@@ -21,6 +21,7 @@ import numpy as np
 
 from dipc._jit import njit
 from dipc._physics import FAST, wrap_angle
+from dipc.controllers._friction_budget import coast_loss
 from dipc.plants import _dipc_kernels as dipc_k
 from dipc.plants.generated import dipc as dipc_gen
 from dipc.plants.generated import pendubot as pendubot_k
@@ -38,8 +39,8 @@ INIT = -1
  C_E_TOL, C_REST_TOL, C_A_MIN, C_MARGIN, C_T_STALL, C_T_COAST_MAX, C_DT, C_PHI_TARGET,
  C_PHI_TOL, C_TOP_MARGIN, C_V_CATCH, C_BRAKE_AT_PEAK, C_ZOH, C_W_HOLD, C_W1, C_A_HOLD_MAX,
  C_A1_MAX, C_HOLD_TOL, C_HOLDD_TOL, C_NS, C_NI, C_NP, C_BRAKE_DECEL, C_SLEW, C_U0_MAX, C_U1_MAX,
- C_U2_MAX, C_RATE_FILTER) = range(42)
-N_CFG = 42
+ C_U2_MAX, C_RATE_FILTER, C_FC_N, C_FV_N) = range(44)
+N_CFG = 44
 
 # ---- memory ---------------------------------------------------------------------------------
 (S_MODE, S_T_MODE, S_MANEUVERS, S_DRAINS, S_T_PUMP_END, S_PHI_TARGET, S_RETARGET, S_PREV_PSI,
@@ -282,6 +283,16 @@ def energy_target(cfg, mem, phi):
 
 
 @njit(**FAST)
+def _friction_loss(cfg, M, psi_n, w_n):
+    """The energy the passive joint's known friction takes over the coast to the top, link n
+    at absolute angle ``psi_n`` turning at ``w_n`` about its joint (J = M_nn; the friction
+    budget of :mod:`dipc.controllers._friction_budget`); 0 when no friction is known."""
+    n = int(cfg[C_N])
+    return coast_loss(cfg[C_FC_N], cfg[C_FV_N], M[n, n], cfg[C_MN] * cfg[C_G] * cfg[C_DN],
+                      psi_n, w_n)
+
+
+@njit(**FAST)
 def _sign(v):
     return 1.0 if v >= 0.0 else -1.0
 
@@ -368,7 +379,8 @@ def core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop
                 and abs(phi - mem[S_PHI_TARGET]) < cfg[C_PHI_TOL] and abs(phi) <= alpha):
             new = HOLD
     elif mode == HOLD:
-        target = energy_target(cfg, mem, phi)
+        target = energy_target(cfg, mem, phi) + _friction_loss(cfg, M, psi + y[2 * n],
+                                                               psid + y[2 * n + 1])
         etol = cfg[C_TOP_MARGIN] if mem[S_RETARGET] > 0.5 else cfg[C_E_TOL]
         k1, base = 0.0, -1
         if en < target - etol:
@@ -409,7 +421,8 @@ def core(t, y, mem, cfg, hold, act, pm, tgt, ang, M, hv, acc, u, ys, en, en_stop
         direction = 1.0 if (mode == DRIVE_CCW or mode == DRAIN_CCW) else -1.0
         k1 = cfg[C_K1_DRAIN] if drain else cfg[C_K1]
         stop_at = phi + _stop_distance(cfg, psid)
-        target = energy_target(cfg, mem, stop_at)
+        target = energy_target(cfg, mem, stop_at) + _friction_loss(cfg, M, psi + y[2 * n],
+                                                                   ys[2 * n + 1])
         if (not drain and en_stop >= target) or (drain and en_stop <= target):
             new = COAST
         elif direction * stop_at >= alpha:

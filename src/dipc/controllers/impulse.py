@@ -73,6 +73,9 @@ class ImpulseSettings:
                                  "swing-up reads (0: none; the catch reads the measurement)")
     q: tuple | None = per_state(-1.0, doc="diagonal of the catch LQR's Q (−1: the plant's default)")
     r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
+    friction_passive: tuple = setting((0.0, 0.0), "N·m, N·m·s/rad", "the passive joint's "
+                                      "friction the controller knows (Coulomb, viscous): its loss "
+                                      "over the coast is added to the energy target")
 
     def __post_init__(self) -> None:
         if self.k3 is not None and not (math.isfinite(self.k3) and self.k3 > 0):
@@ -98,6 +101,12 @@ class ImpulseSettings:
             raise field_error(ConfigError, "k1_drain", self.k1_drain, "a finite number < −1")
         if self.lost_level <= self.catch_level:
             raise field_error(ConfigError, "lost_level", self.lost_level, f"> catch_level = {self.catch_level}")
+        fr = tuple(self.friction_passive) if isinstance(self.friction_passive, (tuple, list)) else ()
+        if len(fr) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                   and math.isfinite(v) and v >= 0 for v in fr):
+            raise field_error(ConfigError, "friction_passive", self.friction_passive,
+                              "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
+        object.__setattr__(self, "friction_passive", tuple(float(v) for v in fr))
 
 
 def chain_roles(plant):
@@ -185,6 +194,7 @@ class ImpulseSwing:
         cfg[ik.C_BRAKE_DECEL] = s.brake_decel
         cfg[ik.C_SLEW] = s.slew
         cfg[ik.C_RATE_FILTER] = s.rate_filter
+        cfg[ik.C_FC_N], cfg[ik.C_FV_N] = s.friction_passive
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),

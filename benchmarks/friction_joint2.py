@@ -1,0 +1,100 @@
+"""Coulomb friction at the DIPC's passive joint 2 under the ``realistic`` profile (issue 21).
+
+40 random starts at rest (``random_starts(80, seed)[:40]`` of :mod:`benchmarks.realistic_random`,
+seed 20261217: x in ±0.15 m, θ1 over a full turn, θ2 in [−π, π), rates 0), 15 s each; a run
+succeeds when it is caught at least 2 s before the end, runs to the end and both links end
+within 0.05 rad of upright (``realistic_random.balanced``). The rig's joint-2 Coulomb friction
+is set to each value asked; ``--known`` tells the controller (``friction_joint2``), ``--both``
+puts the same Coulomb friction at joint 1 (the controller compensating it: ``friction_joint1``).
+
+    python benchmarks/friction_joint2.py --coulomb 0.01 0.05            # the controller unaware
+    python benchmarks/friction_joint2.py --coulomb 0.05 --both --known  # the issue's target
+    python benchmarks/friction_joint2.py --pendubot                     # DFKI's C.1, impulse
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from realistic_random import DURATION, balanced, random_starts  # noqa: E402
+
+import dipc  # noqa: E402
+from dipc.boxes import load  # noqa: E402
+
+SEED = 20261217
+N_AT_REST = 40
+
+
+def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_REST,
+        seed: int = SEED, duration: float = DURATION) -> np.ndarray:
+    """The success of each of ``n`` starts at rest with joint-2 Coulomb friction ``c2``."""
+    rig = load("realistic").sim_config().rig
+    coul = list(rig.coulomb)
+    coul[2] = c2
+    if both:
+        coul[1] = c2
+    kw = {"rig": dataclasses.replace(rig, coulomb=tuple(coul))}
+    if both:
+        kw["friction_joint1"] = (c2, 0.0)
+    if known:
+        kw["friction_joint2"] = (c2, 0.0)
+    x0 = random_starts(2 * n, seed)[:n]
+    res = dipc.simulate_many(x0, duration, seed=seed, profile="realistic", **kw)
+    return balanced(res, duration)
+
+
+def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
+             preset: str = "dfki_c1_model_1_0") -> np.ndarray:
+    """DFKI's success of ``impulse`` on the pendubot with DFKI's C.1 model 1.0 (rotor inertia,
+    joint friction b·θ̇ + cf·atan(kf·θ̇): cf2 = 0.12 N·m, saturating at cf2·π/2 = 0.19 N·m) as
+    plant and model, under the ``dfki`` box (500 Hz, |τ1| ≤ 6 N·m, 10 s), from ``n`` random
+    starts at rest (θ1, θ2 uniform over a full turn, seeded); ``known``: the controller's
+    energy budget knows joint 2's friction as Coulomb cf2·π/2 and viscous b2."""
+    from dipc.core.registry import plant as registered_plant
+
+    pl = registered_plant("pendubot")
+    par = pl.preset(preset)
+    rng = np.random.default_rng(seed)
+    x0 = np.zeros((n, 4))
+    x0[:, 0] = rng.uniform(-np.pi, np.pi, n)
+    x0[:, 2] = rng.uniform(-np.pi, np.pi, n)
+    kw = {"friction_passive": (par.cf2 * np.pi / 2, par.b2)} if known else {}
+    res = dipc.simulate_many(x0, 10.0, plant="pendubot", controller="impulse", params=par,
+                             profile="dfki", seed=seed, **kw)
+    return np.asarray(res["success"], dtype=bool)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--coulomb", type=float, nargs="+", default=[0.0, 0.01, 0.02, 0.05, 0.1])
+    ap.add_argument("--both", action="store_true", help="the same Coulomb friction at joint 1")
+    ap.add_argument("--known", action="store_true", help="the controller knows joint 2's friction")
+    ap.add_argument("-n", type=int, default=N_AT_REST)
+    ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--pendubot", action="store_true",
+                    help="instead: the pendubot's impulse under DFKI's C.1 model 1.0, unaware and aware")
+    args = ap.parse_args(argv)
+    if args.pendubot:
+        for known in (False, True):
+            ok = pendubot(known, n=args.n, seed=args.seed)
+            print(f"pendubot C.1 model 1.0, friction {'known' if known else 'unknown'}: "
+                  f"{int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %)", flush=True)
+        return 0
+    print("| joint-2 Coulomb [N·m] | joint 1 too | known | success |")
+    print("|---|---|---|---|")
+    for c in args.coulomb:
+        ok = run(c, both=args.both, known=args.known, n=args.n, seed=args.seed)
+        print(f"| {c:g} | {'yes' if args.both else 'no'} | {'yes' if args.known else 'no'} "
+              f"| {int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %) |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

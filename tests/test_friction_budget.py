@@ -1,0 +1,122 @@
+"""Friction at the passive joint in the method's energy bookkeeping (issue 21).
+
+The friction budget (:mod:`dipc.controllers._friction_budget`) predicts the energy the passive
+joint's Coulomb and viscous friction take from link 2 over the coast to the top. The truth here
+is a second integrator (scipy's DOP853) of the plant with link 1 and the cart held: link 2's
+acceleration from the plant's own passive row (``model.inverse_dynamics`` with ẍ = θ̈1 = 0)
+plus the joint's friction torque over J2 = I2 + m2·d2², its energy the plant's E2 (eq. (9)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import dipc
+from dipc import _physics as ph
+from dipc import model
+from dipc.controllers import _friction_budget as fb
+
+P = dipc.PAPER
+PA = P.as_array()
+J2 = P.I2 + P.m2 * P.d2**2
+MGD = P.m2 * P.g * P.d2
+TH1 = 0.5 * math.pi + 0.1    # link 1 held a little past upright
+
+
+def _state(psi, w):
+    return np.array([0.0, 0.0, TH1, 0.0, psi - TH1, w])
+
+
+def _held_coast(psi0, w0, c, b):
+    """(E2 at the start, E2 when link 2 is first upright) of the held plant with friction."""
+    s = 1.0 if w0 >= 0 else -1.0
+    dist = (s * (0.5 * math.pi - psi0)) % (2 * math.pi)
+
+    def rhs(t, z):
+        st = _state(z[0], z[1])
+        th2dd = model.inverse_dynamics(P, st, 0.0, 0.0)[2]
+        fr = c * math.tanh(z[1] / ph.V_STICK) + b * z[1]      # the rig's joint friction
+        return [z[1], th2dd - fr / J2]
+
+    def top(t, z):
+        return s * (z[0] - psi0) - dist
+    top.terminal = True
+
+    def stalled(t, z):
+        return z[1] * s
+    stalled.terminal = True
+
+    sol = solve_ivp(rhs, (0.0, 20.0), [psi0, w0], method="DOP853", rtol=1e-11, atol=1e-12,
+                    events=(top, stalled))
+    e0 = ph.link2_energy(PA, *_state(psi0, w0))
+    if sol.t_events[0].size == 0:
+        return e0, None
+    z = sol.y_events[0][0]
+    return e0, ph.link2_energy(PA, *_state(z[0], z[1]))
+
+
+def test_the_held_plant_is_a_physical_pendulum_about_joint_2():
+    """The reduction the budget rests on: with link 1 and the cart held, link 2's acceleration is
+    −m2·g·d2·cos ψ / J2 and its energy ½·J2·ψ̇² + m2·g·(l1·sin θ1 + d2·sin ψ)."""
+    for psi, w in [(0.3, 2.0), (-2.0, -5.0), (3.0, 0.7)]:
+        st = _state(psi, w)
+        assert model.inverse_dynamics(P, st, 0.0, 0.0)[2] == pytest.approx(
+            -MGD * math.cos(psi) / J2, rel=1e-12)
+        e = 0.5 * J2 * w * w + P.m2 * P.g * (P.l1 * math.sin(TH1) + P.d2 * math.sin(psi))
+        assert ph.link2_energy(PA, *st) == pytest.approx(e, rel=1e-12)
+
+
+CASES = [  # (ψ0, direction, kinetic energy left at the top without friction [J])
+    (-0.5 * math.pi + 0.3, 1.0, 0.05), (-0.5 * math.pi + 0.3, -1.0, 0.05),
+    (0.2, 1.0, 0.02), (2.5, -1.0, 0.01), (1.0, -1.0, 0.03)]
+
+
+@pytest.mark.parametrize("c,b,rtol", [(0.05, 0.0, 1e-9), (0.0, 2e-4, 2e-5), (0.02, 1e-4, 2e-5),
+                                      (0.12, 0.0, 1e-9)])
+@pytest.mark.parametrize("psi0,s,k_top", CASES)
+def test_coast_loss_matches_an_integrated_coast_with_friction(psi0, s, k_top, c, b, rtol):
+    """c·|Δψ| + b·∫ψ̇²dt over the coast to the upright, against the integrated plant: Coulomb
+    alone exact (measured 2e-11: the integrator; the rig's tanh is 1 at these speeds), viscous
+    friction to 2e-5 of the loss (24 RK4 steps in ψ; measured ≤ 7e-6)."""
+    dist = (s * (0.5 * math.pi - psi0)) % (2 * math.pi)
+    # enough energy to arrive: the potential still to climb, the Coulomb loss, then k_top
+    kin = MGD * (1.0 - math.sin(psi0)) + c * dist + k_top + 0.6 * b * dist * 20.0
+    w0 = s * math.sqrt(2.0 * kin / J2)
+    e0, e_top = _held_coast(psi0, w0, c, b)
+    assert e_top is not None
+    loss = fb.dipc_coast_loss(PA, c, b, TH1, psi0 - TH1, w0)
+    assert loss == pytest.approx(e0 - e_top, rel=rtol)
+    if b == 0.0:
+        assert loss == pytest.approx(c * dist, rel=1e-15)
+
+
+def test_a_coast_that_falls_short_is_predicted_short():
+    """With too little energy for the friction, link 2 turns back before the top (the integrated
+    plant); the predicted top energy E0 − loss is then below the top's potential, so the
+    termination E − loss ≥ E_T never ends the pumping there."""
+    psi0, c, b = -0.5 * math.pi + 0.3, 0.05, 1e-4
+    dist = 0.5 * math.pi - psi0
+    w0 = math.sqrt(2.0 * (MGD * (1.0 - math.sin(psi0)) + 0.5 * c * dist) / J2)
+    e0, e_top = _held_coast(psi0, w0, c, b)
+    assert e_top is None                                      # it stalls
+    v_top = P.m2 * P.g * (P.l1 * math.sin(TH1) + P.d2)
+    assert e0 - fb.dipc_coast_loss(PA, c, b, TH1, psi0 - TH1, w0) < v_top
+
+
+def test_no_friction_known_costs_nothing():
+    assert fb.coast_loss(0.0, 0.0, J2, MGD, 0.3, 2.0) == 0.0
+    assert fb.dipc_coast_loss(PA, 0.0, 0.0, TH1, 0.2, -3.0) == 0.0
+
+
+@pytest.mark.parametrize("bad", [(-0.1, 0.0), (0.1,), (0.1, math.inf), "x", (True, 0.0)])
+def test_bad_passive_friction_is_refused_naming_the_field(bad):
+    from dipc.controllers.impulse import ImpulseSettings
+
+    with pytest.raises(dipc.ConfigError, match="friction_joint2"):
+        dipc.SwingUpConfig(friction_joint2=bad)
+    with pytest.raises(dipc.ConfigError, match="friction_passive"):
+        ImpulseSettings(friction_passive=bad)
