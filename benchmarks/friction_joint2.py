@@ -27,6 +27,7 @@ from realistic_random import DURATION, balanced, random_starts  # noqa: E402
 
 import dipc  # noqa: E402
 from dipc.boxes import load  # noqa: E402
+from dipc.runs import simulate_many_plant  # noqa: E402
 
 SEED = 20261217
 N_AT_REST = 40
@@ -54,9 +55,10 @@ def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
              preset: str = "dfki_c1_model_1_0") -> np.ndarray:
     """DFKI's success of ``impulse`` on the pendubot with DFKI's C.1 model 1.0 (rotor inertia,
     joint friction b·θ̇ + cf·atan(kf·θ̇): cf2 = 0.12 N·m, saturating at cf2·π/2 = 0.19 N·m) as
-    plant and model, under the ``dfki`` box (500 Hz, |τ1| ≤ 6 N·m, 10 s), from ``n`` random
-    starts at rest (θ1, θ2 uniform over a full turn, seeded); ``known``: the controller's
-    energy budget knows joint 2's friction as Coulomb cf2·π/2 and viscous b2."""
+    plant and model, under the ``dfki`` box's limits and settings (500 Hz, |τ1| ≤ 6 N·m, 10 s),
+    from ``n`` random starts at rest (θ1, θ2 uniform over a full turn, seeded); success the
+    plant's (caught and held to the end); ``known``: the controller's energy budget knows
+    joint 2's friction as Coulomb cf2·π/2 and viscous b2."""
     from dipc.core.registry import plant as registered_plant
 
     pl = registered_plant("pendubot")
@@ -65,9 +67,15 @@ def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
     x0 = np.zeros((n, 4))
     x0[:, 0] = rng.uniform(-np.pi, np.pi, n)
     x0[:, 2] = rng.uniform(-np.pi, np.pi, n)
-    kw = {"friction_passive": (par.cf2 * np.pi / 2, par.b2)} if known else {}
-    res = dipc.simulate_many(x0, 10.0, plant="pendubot", controller="impulse", params=par,
-                             profile="dfki", seed=seed, **kw)
+    box = load("dfki")   # its [sim] and [settings], given one by one (the box's u1_max is
+    kw = {**box.settings, "control_rate": box.sim["control_rate"],   # the plant's u_max)
+          "substeps": box.sim["substeps"], "u_max": (box.sim["u1_max"],)}
+    if known:
+        kw["friction_passive"] = (par.cf2 * np.pi / 2, par.b2)
+    # dipc.runs.simulate_many_plant, not dipc.simulate_many: the latter drops ``params`` on its
+    # way to another plant (it would run the default dfki_c1, without friction)
+    res = simulate_many_plant(x0, box.duration, plant="pendubot", controller="impulse",
+                              params=par, seed=seed, **kw)
     return np.asarray(res["success"], dtype=bool)
 
 

@@ -120,3 +120,29 @@ def test_bad_passive_friction_is_refused_naming_the_field(bad):
         dipc.SwingUpConfig(friction_joint2=bad)
     with pytest.raises(dipc.ConfigError, match="friction_passive"):
         ImpulseSettings(friction_passive=bad)
+
+
+def _first_coast_then(known: bool, c: float = 0.02) -> str:
+    """The mode after the first coast of a swing-up from hanging at rest, the plant with
+    Coulomb friction ``c`` at joint 2 (exact sensing), the controller knowing it or not."""
+    from dipc import _control_core as cc
+    from dipc.rig import Rig
+
+    cfg = dipc.SwingUpConfig(friction_joint2=(c, 0.0) if known else (0.0, 0.0))
+    ctrl = dipc.SwingUpController(P, cfg, control_rate=1000.0)
+    tr = dipc.simulate(P, ctrl, (0.0, 0.0, -0.5 * math.pi, 0.0, 0.0, 0.0), 4.0,
+                       dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, c))))
+    m = tr.modes.astype(int)
+    coast = np.flatnonzero(m == cc.COAST)
+    assert coast.size, "no coast"
+    after = m[coast[0]:][m[coast[0]:] != cc.COAST]
+    return cc.MODE_NAMES[after[0]] if after.size else "coast"
+
+
+def test_a_known_passive_friction_makes_the_first_coast_reach_the_top():
+    """0.02 N·m at joint 2 takes ~0.06 J over the coast (c·|Δψ|, ≫ the 0.012 J the energy
+    tolerance allows): the frictionless bookkeeping ends the pumping too early and the first
+    coast falls short (back to hold: a missed coast); with the friction in the target the first
+    coast reaches the catch."""
+    assert _first_coast_then(known=False) == "hold"
+    assert _first_coast_then(known=True) == "balance"
