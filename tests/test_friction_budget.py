@@ -146,3 +146,45 @@ def test_a_known_passive_friction_makes_the_first_coast_reach_the_top():
     coast reaches the catch."""
     assert _first_coast_then(known=False) == "hold"
     assert _first_coast_then(known=True) == "balance"
+
+
+def _coast_threshold(swing, y_of, mode, mode_field, coast):
+    """The smallest rate v of the passive joint at which one sample of ``swing`` in a drive
+    (``mode``) ends it into the coast, the rest of the state ``y_of(v)`` fixed (bisection)."""
+    lo, hi = 0.0, 40.0
+
+    def ends(v):
+        swing.reset()
+        swing.memory[mode_field] = mode
+        swing(0.001, y_of(v))
+        return int(swing.memory[mode_field]) == coast
+    assert not ends(lo) and ends(hi)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ends(mid) else (mid, hi)
+    return hi
+
+
+def test_impulse_ends_the_pumping_later_by_exactly_the_coasts_coulomb_loss():
+    """The general ``impulse`` on the pendubot: with Coulomb friction c known at the passive
+    joint, the drive ends at a passive-link energy after the stop higher by c·D (D: the angle
+    from link 2's absolute angle to upright, here 1.52 rad) than without — the termination
+    E_n − stop loss − c·D ≥ E_nT. The energy after the stop is the plant's link-2 kinetic energy
+    ½·M22·θ̇2⁺² with θ̇2⁺ = θ̇2 + M21·θ̇1/M22 (G4: joint 2's momentum does not jump)."""
+    from dipc.controllers import _impulse_kernels as ik
+    from dipc.controllers.impulse import ImpulseSettings, ImpulseSwing
+    from dipc.core.registry import plant as registered_plant
+
+    pl = registered_plant("pendubot")
+    th1, th1d, psi2, c = 0.5 * math.pi + 0.05, 0.5, 0.05, 0.1
+
+    def y_of(v):
+        return (th1, th1d, psi2 - th1, v)
+
+    rates = []
+    for fr in ((0.0, 0.0), (c, 0.0)):
+        sw = ImpulseSwing(pl, pl.params, ImpulseSettings(friction_passive=fr), 1000.0, np.eye(4))
+        rates.append(_coast_threshold(sw, y_of, ik.DRIVE_CCW, ik.S_MODE, ik.COAST))
+    (m11, m12, m22), _ = pl.k.mass_bias(tuple(pl.params.as_array()), y_of(rates[0]))
+    kin = [0.5 * m22 * (v + m12 * th1d / m22) ** 2 for v in rates]
+    assert kin[1] - kin[0] == pytest.approx(c * (0.5 * math.pi - psi2), rel=1e-9)
