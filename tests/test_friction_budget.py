@@ -188,3 +188,29 @@ def test_impulse_ends_the_pumping_later_by_exactly_the_coasts_coulomb_loss():
     (m11, m12, m22), _ = pl.k.mass_bias(tuple(pl.params.as_array()), y_of(rates[0]))
     kin = [0.5 * m22 * (v + m12 * th1d / m22) ** 2 for v in rates]
     assert kin[1] - kin[0] == pytest.approx(c * (0.5 * math.pi - psi2), rel=1e-9)
+
+
+def test_impulse_passive_energy_is_conserved_over_a_held_coast_with_a_rotor():
+    """On a plant whose passive joint has a rotor (DFKI's C.1 model 1.0, friction removed),
+    link 1 held, the passive pendulum's energy ½·M22·θ̇2² + V (M22 = I2 + m2·d2² + Ir2·gr2², the
+    plant's passive row) is conserved; the E_n the controller reads (memory slot S_EN) must be
+    that energy, or its coast's bookkeeping (frictionless or with the friction budget) is off by
+    the rotor's share ½·Ir2·gr2²·Δ(θ̇2²)."""
+    from dipc.controllers import _impulse_kernels as ik
+    from dipc.controllers.impulse import ImpulseSettings, ImpulseSwing
+    from dipc.core.registry import plant as registered_plant
+
+    pl = registered_plant("pendubot")
+    par = pl.preset("dfki_c1_model_1_0").replace(b1=0.0, b2=0.0, cf1=0.0, cf2=0.0)
+    assert par.Ir2 * par.gr2**2 > 0.04 * (par.I2 + par.m2 * par.d2**2)   # a rotor that matters
+    sw = ImpulseSwing(pl, par, ImpulseSettings(), 1000.0, np.eye(4))
+    th1, e_held = 0.5 * math.pi + 0.1, 3.2
+    j = par.I2 + par.m2 * par.d2**2 + par.Ir2 * par.gr2**2
+    seen = []
+    for psi2 in (-1.0, 0.0, 1.0, 1.4):   # the held pendulum at four points of one coast
+        pot = par.m2 * par.g * (par.l1 * math.sin(th1) + par.d2 * math.sin(psi2))
+        w = math.sqrt(2.0 * (e_held - pot) / j)
+        sw.reset()
+        sw(0.0, (th1, 0.0, psi2 - th1, w))
+        seen.append(sw.memory[ik.S_EN])
+    assert np.ptp(seen) < 1e-12 * e_held

@@ -56,7 +56,7 @@ N_MEM = S_HAVE_YF + 1
 def prepare(c):
     """(p, p0, cfg, hold, act, P, target, angle, M, h, acc, u, ys) from the packed array:
     [cfg (N_CFG) | p (np) | p0 (np) | hold (nq) | act (nq) | P (ns·ns) | target (ns) | angle (ns)].
-    ``p0`` is the model with the passive link's m_n = I_n = 0 (its energy: G5); ``hold`` the
+    ``p0`` is the model with the passive link's m_n = I_n = 0 and its joint's rotor Ir_n = 0 (its energy: G5); ``hold`` the
     held coordinates' targets; ``act`` 1 for the actuated coordinates. The rest is scratch."""
     cfg = c[0:N_CFG]
     nq, ns, npar = int(cfg[C_NQ]), int(cfg[C_NS]), int(cfg[C_NP])

@@ -166,6 +166,11 @@ class ImpulseSwing:
         p0 = p.copy()
         p0[fields.index(f"m{link_n}")] = 0.0
         p0[fields.index(f"I{link_n}")] = 0.0
+        if f"Ir{link_n}" in fields:
+            # the passive joint's rotor turns with that joint: with link k held its kinetic
+            # energy is the passive pendulum's (J = M_nn = I_n + m_n·d_n² + Ir_n·gr_n²), and
+            # E_n without it is not conserved over a frictionless coast
+            p0[fields.index(f"Ir{link_n}")] = 0.0
         # E_nT over link k upright, the held coordinates at their targets, at rest (G5)
         top = np.zeros(plant.n_state)
         top[0::2] = hold
