@@ -10,6 +10,7 @@ puts the same Coulomb friction at joint 1 (the controller compensating it: ``fri
     python benchmarks/friction_joint2.py --coulomb 0.01 0.05            # the controller unaware
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known  # the issue's target
     python benchmarks/friction_joint2.py --pendubot                     # DFKI's C.1, impulse
+    python benchmarks/friction_joint2.py --balance --coulomb 0.01 0.02 0.03 0.04 0.05
 """
 
 from __future__ import annotations
@@ -51,6 +52,20 @@ def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_RES
     return balanced(res, duration)
 
 
+#: near upright (x, ẋ, θ1, θ̇1, θ2, θ̇2): the catch alone, whatever the swing-up
+NEAR_UPRIGHT = np.array([[0, 0, np.pi / 2 + 0.02, 0, 0.01, 0], [0, 0, np.pi / 2 - 0.05, 0, 0.1, 0.5],
+                         [0, 0, np.pi / 2, 0, 0.3, -2.0], [0, 0, np.pi / 2 + 0.2, 0, 0.5, -4.0]])
+
+
+def balance(c: float, seed: int = 1) -> dict:
+    """The catch from :data:`NEAR_UPRIGHT` for 8 s under ``realistic`` with Coulomb ``c`` at both
+    joints (joint 1 compensated, joint 2 known)."""
+    rig = load("realistic").sim_config().rig
+    kw = {"rig": dataclasses.replace(rig, coulomb=(rig.coulomb[0], c, c)),
+          "friction_joint1": (c, 0.0), "friction_joint2": (c, 0.0)}
+    return dipc.simulate_many(NEAR_UPRIGHT, 8.0, seed=seed, profile="realistic", **kw)
+
+
 def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
              preset: str = "dfki_c1_model_1_0") -> np.ndarray:
     """DFKI's success of ``impulse`` on the pendubot with DFKI's C.1 model 1.0 (rotor inertia,
@@ -88,7 +103,15 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--pendubot", action="store_true",
                     help="instead: the pendubot's impulse under DFKI's C.1 model 1.0, unaware and aware")
+    ap.add_argument("--balance", action="store_true",
+                    help="instead: the catch from 4 starts near upright, Coulomb at both joints")
     args = ap.parse_args(argv)
+    if args.balance:
+        for c in args.coulomb:
+            r = balance(c)
+            print(f"both joints {c:g} N·m: largest |x| {np.round(r['max_abs_x'], 2).tolist()} m, "
+                  f"stop {r['stop_reason'].tolist()}", flush=True)
+        return 0
     if args.pendubot:
         for known in (False, True):
             ok = pendubot(known, n=args.n, seed=args.seed)
