@@ -24,6 +24,7 @@ import numpy as np
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST, INLINE, wrap_angle
 from dipc.controllers import _supervisor as sv
+from dipc.controllers._friction_budget import coast_loss
 from dipc.controllers._supervisor import (  # the shared slots of both layouts
     APPROACH,
     BRAKE,
@@ -49,8 +50,8 @@ MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 # ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
  C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
- C_RATE_FILTER) = range(sv.N_CFG, sv.N_CFG + 21)
-N_CFG = sv.N_CFG + 21
+ C_RATE_FILTER, C_FC_N, C_FV_N) = range(sv.N_CFG, sv.N_CFG + 23)
+N_CFG = sv.N_CFG + 23
 
 # ---- memory: the shared slots, then the chain's own -----------------------------------------
 S_EN = sv.N_MEM
@@ -284,6 +285,16 @@ def energy_target(cfg, mem, phi):
 
 
 @njit(**FAST)
+def _friction_loss(cfg, M, psi_n, w_n):
+    """The energy the passive joint's known friction takes over the coast to the top, link n
+    at absolute angle ``psi_n`` turning at ``w_n`` about its joint (J = M_nn; the friction
+    budget of :mod:`dipc.controllers._friction_budget`); 0 when no friction is known."""
+    n = int(cfg[C_N])
+    return coast_loss(cfg[C_FC_N], cfg[C_FV_N], M[n, n], cfg[C_MN] * cfg[C_G] * cfg[C_DN],
+                      psi_n, w_n)
+
+
+@njit(**FAST)
 def _held_ok(cfg, y, hold, act):
     """Every held coordinate at its target and at rest (within hold_tol, holdd_tol)."""
     k, th0, n = int(cfg[C_K]), int(cfg[C_TH0]), int(cfg[C_N])
@@ -322,7 +333,11 @@ def _top_value(cfg, y, catch, ys):
 def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
     """From HOLD: drive, drain, coast, approach or stay, by the shared rules on E_n, Case I and
     the catch region."""
-    k1, base = sv.rest_gain(cfg, mem, en, energy_target(cfg, mem, phi), DRAIN_CCW)
+    n = int(cfg[C_N])
+    psi, psid = psi_of(cfg, y)
+    target = energy_target(cfg, mem, phi) + _friction_loss(cfg, work[0], psi + y[2 * n],
+                                                           psid + y[2 * n + 1])
+    k1, base = sv.rest_gain(cfg, mem, en, target, DRAIN_CCW)
     if base != COAST:
         M, hv, acc, _, _ = work
         a1 = case1_acc(cfg, y, M, hv, roles[1], acc, k1)
@@ -335,7 +350,11 @@ def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
     """In a maneuver: the shared rule on E_n after an impulsive stop (G4), the stop point and the
     energy target there; Case I is evaluated only when the rule asks whether |ψ̇| peaked."""
     stop_at = phi + sv.stop_distance(cfg, psid)
-    target = energy_target(cfg, mem, stop_at)
+    n = int(cfg[C_N])
+    psi, _ = psi_of(cfg, y)
+    # the passive link's rate after the stop: the stopped state (work's ys, on entry)
+    target = energy_target(cfg, mem, stop_at) + _friction_loss(cfg, work[0], psi + y[2 * n],
+                                                               work[4][2 * n + 1])
     new = sv.pump_next(cfg, mem, t, mode, en_stop, target, stop_at, psid, DRAIN_CCW)
     if new == sv.PEAK:
         M, hv, acc, _, _ = work

@@ -60,6 +60,9 @@ class ImpulseSettings(SwingSettings):
                                  "swing-up reads (0: none; the catch reads the measurement)")
     q: tuple | None = per_state(-1.0, doc="diagonal of the catch LQR's Q (−1: the plant's default)")
     r: tuple | None = per_input(-1.0, doc="diagonal of the catch LQR's R (−1: the plant's default)")
+    friction_passive: tuple = setting((0.0, 0.0), "N·m, N·m·s/rad", "the passive joint's "
+                                      "friction the controller knows (Coulomb, viscous): its loss "
+                                      "over the coast is added to the energy target")
 
     def __post_init__(self) -> None:
         if self.k3 is not None:
@@ -67,6 +70,12 @@ class ImpulseSettings(SwingSettings):
         super().__post_init__()
         check_positive(self, ("approach_w_hold", "approach_a_hold_max", "hold_tol", "holdd_tol"))
         check_nonnegative(self, ("brake_decel", "slew", "rate_filter"))
+        fr = tuple(self.friction_passive) if isinstance(self.friction_passive, (tuple, list)) else ()
+        if len(fr) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                   and math.isfinite(v) and v >= 0 for v in fr):
+            raise field_error(ConfigError, "friction_passive", self.friction_passive,
+                              "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
+        object.__setattr__(self, "friction_passive", tuple(float(v) for v in fr))
 
 
 def chain_roles(plant):
@@ -173,8 +182,14 @@ class ImpulseSwing:
         k, n, th0, hold, _ = roles
         fields = plant.param_fields
         p0 = p.copy()
-        p0[fields.index(f"m{n - th0 + 1}")] = 0.0
-        p0[fields.index(f"I{n - th0 + 1}")] = 0.0
+        link_n = n - th0 + 1
+        p0[fields.index(f"m{link_n}")] = 0.0
+        p0[fields.index(f"I{link_n}")] = 0.0
+        if f"Ir{link_n}" in fields:
+            # the passive joint's rotor turns with that joint: with link k held its kinetic
+            # energy is the passive pendulum's (J = M_nn = I_n + m_n·d_n² + Ir_n·gr_n²), and
+            # E_n without it is not conserved over a frictionless coast
+            p0[fields.index(f"Ir{link_n}")] = 0.0
         top = np.zeros(plant.n_state)
         top[0::2] = hold
         top[2 * k] = HALF_PI - sum(top[2 * j] for j in range(th0, k))
@@ -197,6 +212,7 @@ class ImpulseSwing:
         cfg[ik.C_HOLD_TOL], cfg[ik.C_HOLDD_TOL] = s.hold_tol, s.holdd_tol
         cfg[ik.C_NS], cfg[ik.C_NI], cfg[ik.C_NP] = plant.n_state, plant.n_input, len(p)
         cfg[sv.C_BRAKE_DECEL], cfg[ik.C_SLEW], cfg[ik.C_RATE_FILTER] = s.brake_decel, s.slew, s.rate_filter
+        cfg[ik.C_FC_N], cfg[ik.C_FV_N] = s.friction_passive
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),

@@ -16,6 +16,7 @@ import math
 
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST, INLINE
+from dipc.controllers import _friction_budget as fb
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
     C_A1_MAX,
@@ -50,8 +51,8 @@ INIT = sv.INIT  # before the first step: the first step picks balance, approach 
 
 # ---- layout of the configuration array: the shared block, then the paper's own slots -------
 (C_E2T, C_V_LOST, C_WX, C_AX_MAX, C_X_TOL, C_XD_TOL, C_U1_MAX, C_U2_MAX, C_FC_X, C_FV_X,
- C_FC_1, C_FV_1) = range(sv.N_CFG, sv.N_CFG + 12)
-N_CFG = sv.N_CFG + 12
+ C_FC_1, C_FV_1, C_FC_2, C_FV_2) = range(sv.N_CFG, sv.N_CFG + 14)
+N_CFG = sv.N_CFG + 14
 
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
 S_T_BALANCE, S_N_LOST = sv.N_MEM, sv.N_MEM + 1
@@ -290,7 +291,9 @@ def _hold_next(p, cfg, P, cs, t, phi, y):
     on this model's E2, Case I and catch region."""
     x, xd, th1, th1d, th2, th2d = y
     E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
-    k1, base = sv.rest_gain(cfg, cs, E2, energy_target(p, cfg, cs, phi), DRAIN_CCW)
+    target = energy_target(p, cfg, cs, phi) + fb.dipc_coast_loss(  # joint 2's friction
+        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
+    k1, base = sv.rest_gain(cfg, cs, E2, target, DRAIN_CCW)
     if base != COAST:
         _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
         return sv.rest_start(cfg, cs, t, phi, a1, base)
@@ -304,7 +307,8 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
     x, xd, th1, th1d, th2, th2d = y
     after_stop = energy_after_stop(p, x, xd, th1, th1d, th2, th2d)
     stop_at = phi + sv.stop_distance(cfg, th1d)
-    target = energy_target(p, cfg, cs, stop_at)
+    target = energy_target(p, cfg, cs, stop_at) + fb.dipc_coast_loss(  # joint 2's friction
+        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, ph.velocity_jump(p, th2, th1d, th2d))
     new = sv.pump_next(cfg, cs, t, mode, after_stop, target, stop_at, th1d, DRAIN_CCW)
     if new == sv.PEAK:
         k1 = sv.gain_of(cfg, mode, DRAIN_CCW)

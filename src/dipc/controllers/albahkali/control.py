@@ -220,6 +220,10 @@ class SwingUpConfig(SwingSettings):
     #: algorithm, which waits for link 1 at rest). On a model that is off, the approach's gentle
     #: law cannot hold link 1 still against a fast-spinning link 2; the brake (k3) can
     approach_brake: bool = False
+    #: friction of the passive joint 2 the controller knows (Coulomb [N·m], viscous
+    #: [N·m·s/rad]): no actuator can compensate it, so the energy it takes over the coast to the
+    #: top is added to the energy target (docs/real-data.md; not in the paper)
+    friction_joint2: tuple = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -229,7 +233,7 @@ class SwingUpConfig(SwingSettings):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
                 raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
-        for name in ("friction_cart", "friction_joint1"):
+        for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (tuple, list)) else ()
             if len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
@@ -249,6 +253,7 @@ class SwingUpConfig(SwingSettings):
         d["lqr_r"] = list(self.lqr_r)
         d["friction_cart"] = list(self.friction_cart)
         d["friction_joint1"] = list(self.friction_joint1)
+        d["friction_joint2"] = list(self.friction_joint2)
         return d
 
 
@@ -346,6 +351,7 @@ class SwingUpController(SupervisorView):
         a[cc.C_FC_X], a[cc.C_FV_X] = c.friction_cart
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
+        a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
         return a
 
     def reset(self) -> None:
