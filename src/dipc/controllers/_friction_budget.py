@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from dipc import _physics as ph
+from dipc.plants.dipc import _physics as ph
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST
 
