@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import math
 
-from dipc.plants.dipc import _physics as ph
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST
+from dipc.plants.dipc import _physics as ph
 
 HALF_PI = 0.5 * math.pi
 TWO_PI = 2.0 * math.pi
