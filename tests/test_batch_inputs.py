@@ -148,3 +148,26 @@ def test_a_profile_of_another_plant_is_named_as_such():
     msg = str(info.value)
     assert msg.startswith("profile = 'realistic': must be a profile of the pendubot (")
     assert "it is a profile of the dipc" in msg and "\n" not in msg
+
+
+def test_the_face_passes_another_plants_model_and_profile_to_the_generic_batch(monkeypatch):
+    # a pendubot batch through the paper's face: the model given as ``params`` and the dfki
+    # box's rules (500 Hz, |τ1| ≤ 6 N·m) and its controller's settings reach the generic batch
+    # (the face dropped ``params`` and crashed on a plant box's [sim] keys before)
+    from dipc.boxes import load
+    from dipc.sim import runs
+
+    seen = {}
+    monkeypatch.setattr(runs, "simulate_many_plant", lambda x0, d, **kw: seen.update(kw) or {})
+    P = dipc.plant("pendubot").presets["dfki_c1_model_1_0"]
+    simulate_many([[0.0, 0.0, 0.0, 0.0]], 1.0, plant="pendubot", params=P, profile="dfki")
+    box = load("dfki")
+    assert seen["params"] is P
+    assert seen["controller"] == box.controller
+    assert seen["control_rate"] == box.sim["control_rate"] and seen["u_max"] == (box.sim["u1_max"],)
+    assert all(seen[k] == v for k, v in box.settings.items())
+    # another controller on that box: the box's rules, not its controller's settings
+    seen.clear()
+    simulate_many([[0.0, 0.0, 0.0, 0.0]], 1.0, plant="pendubot", controller="lqr", profile="dfki")
+    assert seen["params"] is None and seen["controller"] == "lqr" and seen["u_max"] == (6.0,)
+    assert not set(box.settings) & set(seen)

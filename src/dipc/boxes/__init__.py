@@ -143,11 +143,15 @@ class Box:
         s = _sim(dict(self.sim))
         return dataclasses.replace(s, rig=from_table(dict(self.rig))) if self.rig else s
 
-    def batch_overrides(self) -> dict:
+    def batch_overrides(self, controller: str | None = None) -> dict:
         """The box as keyword arguments of :func:`dipc.simulate_many` (the paper's pair): its
         ``[sim]`` limits, its rig as a :class:`dipc.rig.Rig`, and its ``[settings]`` when the
-        box's controller is the paper's (``controller = "albahkali"``)."""
+        box's controller is the paper's (``controller = "albahkali"``). A box of another plant:
+        the keywords of :func:`dipc.runs.simulate_many_plant`, its ``[settings]`` when
+        ``controller`` is the box's."""
         s = self.sim_config()
+        if self.plant is not None:
+            return self._plant_overrides(s, controller == self.controller)
         out = {k: getattr(s, k) for k in self.sim}
         if self.rig:
             out["rig"] = s.rig
@@ -156,6 +160,18 @@ class Box:
 
             cfg = _controller(dict(self.settings))
             out.update({k: getattr(cfg, k) for k in self.settings})
+        return out
+
+    def _plant_overrides(self, s, with_settings: bool) -> dict:
+        """A plant box's keyword arguments of :func:`dipc.runs.simulate_many_plant`: the
+        :class:`dipc.runs.RunSettings` fields its ``[sim]`` and ``[rig]`` set (the ``[sim]``
+        keys are the plant's names, ``u1_max`` …: the settings hold them as ``u_max``), and its
+        ``[settings]`` (for the box's controller)."""
+        default = type(s)()
+        out = {f.name: getattr(s, f.name) for f in dataclasses.fields(s)
+               if getattr(s, f.name) != getattr(default, f.name)}
+        if self.settings and with_settings:
+            out.update(dict(self.settings))
         return out
 
     def limits(self) -> dict:

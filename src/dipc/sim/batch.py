@@ -78,13 +78,19 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     n = shape[0] if len(shape) == 2 else 1
     _check_plant(plant, n)
     if profile is not None and profile != "":
+        on = plant if isinstance(plant, str) else "dipc"
+        if controller is None and on != "dipc" and isinstance(profile, str):
+            controller = _profile_box(profile, on).controller   # the box's own controller
         overrides = _with_profile(profile, len(np.atleast_2d(np.asarray(initial_states, dtype=object))),
-                                  overrides, plant if isinstance(plant, str) else "dipc")
+                                  overrides, on, controller)
     if isinstance(plant, str) or controller is not None:
         if not (plant in (None, "dipc") and isinstance(controller, (str, type(None)))
                 and controller in (None, "albahkali")):
+            # ``params``: the model the controller is designed with (PAPER, the default, is the
+            # DIPC's: another plant's default model is its own)
             return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
                                          controller=controller or "albahkali", seed=seed,
+                                         params=None if params is PAPER else params,
                                          pushes=pushes, trajectories=trajectories,
                                          threads=threads, **overrides)
         plant = None  # the paper's pair: this face, with every override
@@ -197,18 +203,19 @@ def _profile_box(name: str, plant: str):
     return box
 
 
-def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc") -> dict:
+def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc",
+                  controller: str | None = None) -> dict:
     """``overrides`` on top of a profile (a box name or file, a box of ``plant``), or of one
     profile per run (a list; '' for none): the boxes' limits, rigs and controller settings as
     per-run values, a key no box of a run sets at its default; an override given explicitly
     wins."""
     if isinstance(profile, str):
-        return {**_profile_box(profile, plant).batch_overrides(), **overrides}
+        return {**_profile_box(profile, plant).batch_overrides(controller), **overrides}
     names = list(profile)
     if len(names) != n or not all(isinstance(p, str) for p in names):
         raise field_error(ConfigError, "profile", f"{len(names)} values",
                           f"a box name, or {n} (one per run; '' for none)")
-    boxes = {p: _profile_box(p, plant).batch_overrides() for p in dict.fromkeys(names) if p}
+    boxes = {p: _profile_box(p, plant).batch_overrides(controller) for p in dict.fromkeys(names) if p}
     keys = {k for b in boxes.values() for k in b} - set(overrides)
     cfg, sim = SwingUpConfig(), SimConfig()
 
