@@ -171,7 +171,7 @@ def test_impulse_ends_the_pumping_later_by_exactly_the_coasts_coulomb_loss():
     from link 2's absolute angle to upright, here 1.52 rad) than without — the termination
     E_n − stop loss − c·D ≥ E_nT. The energy after the stop is the plant's link-2 kinetic energy
     ½·M22·θ̇2⁺² with θ̇2⁺ = θ̇2 + M21·θ̇1/M22 (G4: joint 2's momentum does not jump)."""
-    from dipc.controllers import _impulse_kernels as ik
+    from dipc.controllers import _supervisor as sv
     from dipc.controllers.impulse import ImpulseSettings, ImpulseSwing
     from dipc.core.registry import plant as registered_plant
 
@@ -184,7 +184,7 @@ def test_impulse_ends_the_pumping_later_by_exactly_the_coasts_coulomb_loss():
     rates = []
     for fr in ((0.0, 0.0), (c, 0.0)):
         sw = ImpulseSwing(pl, pl.params, ImpulseSettings(friction_passive=fr), 1000.0, np.eye(4))
-        rates.append(_coast_threshold(sw, y_of, ik.DRIVE_CCW, ik.S_MODE, ik.COAST))
+        rates.append(_coast_threshold(sw, y_of, sv.DRIVE_CCW, sv.S_MODE, sv.COAST))
     (m11, m12, m22), _ = pl.k.mass_bias(tuple(pl.params.as_array()), y_of(rates[0]))
     kin = [0.5 * m22 * (v + m12 * th1d / m22) ** 2 for v in rates]
     assert kin[1] - kin[0] == pytest.approx(c * (0.5 * math.pi - psi2), rel=1e-9)
