@@ -192,3 +192,29 @@ def test_step_at_refuses_a_time_that_is_not_a_finite_time(rt, t):
     with pytest.raises(dipc.StateError, match="t = .*finite time"):
         rt.step_at(t, START)
     np.testing.assert_array_equal(rt.memory, before)
+
+
+def test_the_tuple_form_is_compiled_only_when_a_tuple_of_floats_arrives():
+    """A sealed per-sample kernel is compiled for the array form only (each cold compile of a
+    real-time module cost 16–51 s); the first tuple of n floats adds the tuple form, nothing
+    else adds any, and the kernel stays closed to every other form."""
+    numba = pytest.importorskip("numba")
+    from dipc.sim.realtime import _admit_tuple, _seal
+
+    @numba.njit
+    def step(ws, t, y):
+        return ws[0] + t * y[0] - y[2]
+
+    ws = np.array([1.0, 0.0])
+    _seal(step)
+    assert len(step.signatures) == 1
+    for other in ([1.0, 2.0, 3.0], (1, 2, 3), (1.0, 2.0), np.ones(3), (1.0, "2", 3.0)):
+        _admit_tuple(step, 3, other)
+    assert len(step.signatures) == 1
+    _admit_tuple(step, 3, (0.5, 2.0, 3.0))
+    assert len(step.signatures) == 2
+    assert step(ws, 2.0, (0.5, 2.0, 3.0)) == 1.0 + 2.0 * 0.5 - 3.0
+    _admit_tuple(step, 3, (0.5, 2.0, 3.0))
+    assert len(step.signatures) == 2
+    with pytest.raises(TypeError):
+        step(ws, 2.0, np.zeros((3, 3)))

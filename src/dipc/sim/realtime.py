@@ -132,7 +132,7 @@ class Realtime:
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[a:a + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig
-        _seal(step, n if rig_block is None else n // 2)
+        _seal(step)
         self._rt_step, self._rt_reset = step, mod.rt_reset
         self._n = n if rig_block is None else n // 2
 
@@ -186,7 +186,7 @@ class Realtime:
                 self._t_last = t
                 return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            pass
+            _admit_tuple(self._rt_step, self._n, measured_state)
         out = self._rt_step(self._ws, t, self._checked(measured_state))
         self._t_last = t
         return out
@@ -256,7 +256,7 @@ class RealtimeController(SupervisorView):
                 self._t_last = t
                 return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            pass
+            _admit_tuple(self._step, 6, measured_state)
         out = self._step(self._ws, t, self.check_state(measured_state))
         self._k += 1
         self._t_last = t
@@ -272,7 +272,7 @@ class RealtimeController(SupervisorView):
                 self._t_last = t
                 return out
         except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            pass
+            _admit_tuple(self._step, 6, measured_state)
         out = self._step(self._ws, t, self.check_state(measured_state))
         self._t_last = t
         return out
@@ -303,25 +303,45 @@ class RealtimeController(SupervisorView):
                 f"t_next={self.time:.6g} s)")
 
 
-#: the per-sample kernels already compiled for their two measurement forms and closed to others
-_SEALED: set[int] = set()
+#: the per-sample kernels compiled for an array measurement and closed to other forms, and (as
+#: ``(id, "tuple")``) those compiled for a tuple of floats too
+_SEALED: set = set()
 
 
-def _seal(step, n: int) -> None:
-    """Compile ``step`` (``rt_step(ws, t, y)``) for the two forms of the measurement it takes, a
-    float64 array of ``n`` and a tuple of ``n`` floats, and close it to any other: numba would
-    otherwise try to compile it for whatever a caller passes (a 6×6 array, a list of strings)
-    and fail after minutes, in the middle of a real-time loop. Loads from numba's cache when
-    it can; once per kernel and process."""
+def _seal(step) -> None:
+    """Compile ``step`` (``rt_step(ws, t, y)``) for a float64 array ``y`` and close it
+    to any other form: numba would otherwise try to compile it for whatever a caller passes (a
+    6×6 array, a list of strings) and fail after minutes, in the middle of a real-time loop. The
+    tuple form is compiled only when a tuple arrives (:func:`_admit_tuple`): a cold compile of
+    each form costs as much as the other. Loads from numba's cache when it can; once per kernel
+    and process."""
     if id(step) in _SEALED:
         return
     from numba import types
 
     arr = types.Array(types.float64, 1, "C")
     step.compile((arr, types.float64, arr))
-    step.compile((arr, types.float64, types.UniTuple(types.float64, n)))
     step.disable_compile()
     _SEALED.add(id(step))
+
+
+def _admit_tuple(step, n: int, y) -> None:
+    """At the first tuple of ``n`` floats a sealed ``step`` is given, compile its tuple form
+    (that sample is converted to an array; the next tuples go to the kernel as they are). No
+    other form is ever compiled."""
+    key = (id(step), "tuple")
+    if (key in _SEALED or id(step) not in _SEALED or type(y) is not tuple or len(y) != n
+            or not all(isinstance(v, float) for v in y)):
+        return
+    from numba import types
+
+    arr = types.Array(types.float64, 1, "C")
+    step.disable_compile(False)
+    try:
+        step.compile((arr, types.float64, types.UniTuple(types.float64, n)))
+    finally:
+        step.disable_compile()
+    _SEALED.add(key)
 
 
 def _positive_numbers(field: str, value, n: int, what: str) -> np.ndarray:
