@@ -545,3 +545,27 @@ def test_compiled_kernels_equal_plain_python(rng):
     for name in NAMES:
         for got, want in zip(compiled[name], plain[name], strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", ["pendubot", "triple"])
+def test_rk4_step_is_the_classical_rule_around_one_inlined_derivative(name, rng):
+    """rk4_step (and its friction form) is the classical RK4 combination of four evaluations of
+    the derivative, written out here; and each inlines the derivative once, in a loop over the
+    stages (the four inlined copies made the triple's rk4_step take 4.6× the compile time, its
+    friction form inside a rig's loop 6.8×)."""
+    import inspect
+
+    mod, ch = GEN[name], SHIPPED[name]
+    p, s = _ptuple(ch, _random_params(ch, rng)), _random_state(ch, rng)
+    u, h = tuple(rng.uniform(-3, 3, ch.n_input)), 0.01
+    f = tuple(rng.uniform(0.0, 0.5, 2 * ch.n_q))
+    for step, deriv, extra in ((mod.rk4_step, mod.deriv, ()),
+                               (mod.rk4_step_friction, mod._deriv_friction, (f,))):
+        k1 = np.array(deriv(p, s, u, *extra))
+        k2 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k1)), u, *extra))
+        k3 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k2)), u, *extra))
+        k4 = np.array(deriv(p, tuple(np.add(s, h * k3)), u, *extra))
+        want = np.add(s, h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+        np.testing.assert_allclose(step(p, s, u, *extra, h), want, rtol=1e-13, atol=1e-13)
+        src = inspect.getsource(getattr(step, "py_func", step))
+        assert src.count("_deriv") == 1 and "for i in range(4):" in src, step.__name__

@@ -3,8 +3,8 @@
 For each chain of :data:`dipc.plants.chain.SHIPPED` this derives the model with SymPy
 (:func:`dipc.plants.chain.derive`) and writes ``dipc/plants/generated/<name>.py``: straight-line
 scalar code on tuples of floats, common subexpressions shared (``sympy.cse``), every kernel
-``@njit(**FAST)`` (the derivative's body ``_deriv`` is inlined into ``deriv`` and the four
-stages of ``rk4_step``). The files are committed source; ``--check`` regenerates them in memory and
+``@njit(**FAST)`` (the derivative's body ``_deriv`` is inlined into ``deriv`` and once into
+the loop over the four stages of ``rk4_step``). The files are committed source; ``--check`` regenerates them in memory and
 exits 1 if any committed file differs (a test does the same). SymPy is a development dependency:
 only this tool imports it.
 
@@ -276,6 +276,30 @@ def _solve_lines(em: _Emitter, n: int, rhs: list[str]) -> list[str]:
     return [f"a{i}" for i in range(n)]
 
 
+def _rk4_staged(pr, call: str, ns: int) -> list[str]:
+    """The four stages of RK4 as a loop around one inlined derivative (written out, the four
+    inlined copies cost 4–7× the compile time; docs/decisions.md), with the operations of the
+    written-out form in its order, so the results are the same bit for bit: k1 + 2·k2 + 2·k3 + k4
+    summed left to right (2·k and 1·k4 exact), each stage's state s + w·k, then s + h/6·sum."""
+    em = _Emitter(pr)
+    em.line("hh = 0.5*h")
+    em.line("st = " + _tuple(f"s[{i}]" for i in range(ns)))
+    em.line("acc = st")
+    em.line("for i in range(4):")
+    em.line("    k = " + call.format("st"))
+    em.line("    if i == 0:")
+    em.line("        acc = k")
+    em.line("    else:")
+    em.line("        c = 1.0 if i == 3 else 2.0")
+    em.line("        acc = " + _tuple(f"acc[{i}] + c*k[{i}]" for i in range(ns)))
+    em.line("    if i < 3:")
+    em.line("        w = h if i == 2 else hh")
+    em.line("        st = " + _tuple(f"s[{i}] + w*k[{i}]" for i in range(ns)))
+    em.line("h6 = h/6.0")
+    em.line("return " + _tuple(f"s[{i}] + h6*acc[{i}]" for i in range(ns)))
+    return em.lines
+
+
 def _module(ch: Chain) -> str:
     d = derive(ch)
     pr = _printer()
@@ -355,7 +379,7 @@ def _module(ch: Chain) -> str:
         return em.lines
 
     out.append(_kernel("_deriv", "p, s, u",
-                       ":func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`).",
+                       ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
                        deriv_body(False), opts="INLINE"))
     out.append(_kernel("deriv", "p, s, u",
                        "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
@@ -375,16 +399,7 @@ def _module(ch: Chain) -> str:
             ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
              "One classical Runge–Kutta step of length h with the input u held and the rig's "
              "friction f.")):
-        em = _Emitter(pr)
-        em.line("hh = 0.5*h")
-        em.line("k1 = " + call.format("s"))
-        for k, (w, src) in enumerate((("hh", "k1"), ("hh", "k2"), ("h", "k3")), start=2):
-            em.line(f"s{k} = " + _tuple(f"s[{i}] + {w}*{src}[{i}]" for i in range(ns)))
-            em.line(f"k{k} = " + call.format(f"s{k}"))
-        em.line("h6 = h/6.0")
-        em.line("return " + _tuple(f"s[{i}] + h6*(k1[{i}] + 2.0*k2[{i}] + 2.0*k3[{i}] + k4[{i}])"
-                                   for i in range(ns)))
-        out.append(_kernel(name, args, doc, em.lines, opts="FAST" if name == "rk4_step" else "INLINE"))
+        out.append(_kernel(name, args, doc, _rk4_staged(pr, call, ns), opts="FAST" if name == "rk4_step" else "INLINE"))
 
     # energy
     exprs = _prepare(d, [d.T_rigid, d.V])

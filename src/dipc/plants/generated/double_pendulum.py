@@ -99,7 +99,7 @@ def mass_bias(p, s):
 
 @njit(**INLINE)
 def _deriv(p, s, u):
-    """:func:`deriv`, inlined into its callers (the four stages of :func:`rk4_step`)."""
+    """:func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`)."""
     (M00, M01, M11), (H0, H1) = mass_bias(p, s)
     th1d = s[1]
     th2d = s[3]
@@ -151,30 +151,40 @@ def _deriv_friction(p, s, u, f):
 def rk4_step(p, s, u, h):
     """One classical Runge–Kutta step of length h with the input u held."""
     hh = 0.5*h
-    k1 = _deriv(p, s, u)
-    s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3])
-    k2 = _deriv(p, s2, u)
-    s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3])
-    k3 = _deriv(p, s3, u)
-    s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3])
-    k4 = _deriv(p, s4, u)
+    st = (s[0], s[1], s[2], s[3])
+    acc = st
+    for i in range(4):
+        k = _deriv(p, st, u)
+        if i == 0:
+            acc = k
+        else:
+            c = 1.0 if i == 3 else 2.0
+            acc = (acc[0] + c*k[0], acc[1] + c*k[1], acc[2] + c*k[2], acc[3] + c*k[3])
+        if i < 3:
+            w = h if i == 2 else hh
+            st = (s[0] + w*k[0], s[1] + w*k[1], s[2] + w*k[2], s[3] + w*k[3])
     h6 = h/6.0
-    return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
+    return (s[0] + h6*acc[0], s[1] + h6*acc[1], s[2] + h6*acc[2], s[3] + h6*acc[3])
 
 
 @njit(**INLINE)
 def rk4_step_friction(p, s, u, f, h):
     """One classical Runge–Kutta step of length h with the input u held and the rig's friction f."""
     hh = 0.5*h
-    k1 = _deriv_friction(p, s, u, f)
-    s2 = (s[0] + hh*k1[0], s[1] + hh*k1[1], s[2] + hh*k1[2], s[3] + hh*k1[3])
-    k2 = _deriv_friction(p, s2, u, f)
-    s3 = (s[0] + hh*k2[0], s[1] + hh*k2[1], s[2] + hh*k2[2], s[3] + hh*k2[3])
-    k3 = _deriv_friction(p, s3, u, f)
-    s4 = (s[0] + h*k3[0], s[1] + h*k3[1], s[2] + h*k3[2], s[3] + h*k3[3])
-    k4 = _deriv_friction(p, s4, u, f)
+    st = (s[0], s[1], s[2], s[3])
+    acc = st
+    for i in range(4):
+        k = _deriv_friction(p, st, u, f)
+        if i == 0:
+            acc = k
+        else:
+            c = 1.0 if i == 3 else 2.0
+            acc = (acc[0] + c*k[0], acc[1] + c*k[1], acc[2] + c*k[2], acc[3] + c*k[3])
+        if i < 3:
+            w = h if i == 2 else hh
+            st = (s[0] + w*k[0], s[1] + w*k[1], s[2] + w*k[2], s[3] + w*k[3])
     h6 = h/6.0
-    return (s[0] + h6*(k1[0] + 2.0*k2[0] + 2.0*k3[0] + k4[0]), s[1] + h6*(k1[1] + 2.0*k2[1] + 2.0*k3[1] + k4[1]), s[2] + h6*(k1[2] + 2.0*k2[2] + 2.0*k3[2] + k4[2]), s[3] + h6*(k1[3] + 2.0*k2[3] + 2.0*k3[3] + k4[3]))
+    return (s[0] + h6*acc[0], s[1] + h6*acc[1], s[2] + h6*acc[2], s[3] + h6*acc[3])
 
 
 @njit(**FAST)
