@@ -547,25 +547,38 @@ def test_compiled_kernels_equal_plain_python(rng):
             np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
 
 
-@pytest.mark.parametrize("name", ["pendubot", "triple"])
-def test_rk4_step_is_the_classical_rule_around_one_inlined_derivative(name, rng):
-    """rk4_step (and its friction form) is the classical RK4 combination of four evaluations of
-    the derivative, written out here; and each inlines the derivative once, in a loop over the
-    stages (the four inlined copies made the triple's rk4_step take 4.6× the compile time, its
-    friction form inside a rig's loop 6.8×)."""
+def _assert_classical_rk4(step, deriv, p, s, u, extra, h):
+    """``step`` is the classical RK4 combination of four ``deriv`` evaluations (written out
+    here), and its source inlines the derivative once, in a loop over the stages."""
     import inspect
 
+    k1 = np.array(deriv(p, s, u, *extra))
+    k2 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k1)), u, *extra))
+    k3 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k2)), u, *extra))
+    k4 = np.array(deriv(p, tuple(np.add(s, h * k3)), u, *extra))
+    want = np.add(s, h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+    np.testing.assert_allclose(step(p, s, u, *extra, h), want, rtol=1e-13, atol=1e-13)
+    src = inspect.getsource(getattr(step, "py_func", step))
+    assert src.count("_deriv") == 1 and "for i in range(4):" in src, step.__name__
+
+
+@pytest.mark.parametrize("name", ["pendubot", "triple"])
+def test_rk4_step_is_the_classical_rule_around_one_inlined_derivative(name, rng):
+    """rk4_step and its friction form: the classical rule, the derivative inlined once (the four
+    inlined copies made the triple's rk4_step take 4.6× the compile time, its friction form
+    inside a rig's loop 6.8×)."""
     mod, ch = GEN[name], SHIPPED[name]
     p, s = _ptuple(ch, _random_params(ch, rng)), _random_state(ch, rng)
-    u, h = tuple(rng.uniform(-3, 3, ch.n_input)), 0.01
+    u = tuple(rng.uniform(-3, 3, ch.n_input))
     f = tuple(rng.uniform(0.0, 0.5, 2 * ch.n_q))
-    for step, deriv, extra in ((mod.rk4_step, mod.deriv, ()),
-                               (mod.rk4_step_friction, mod._deriv_friction, (f,))):
-        k1 = np.array(deriv(p, s, u, *extra))
-        k2 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k1)), u, *extra))
-        k3 = np.array(deriv(p, tuple(np.add(s, 0.5 * h * k2)), u, *extra))
-        k4 = np.array(deriv(p, tuple(np.add(s, h * k3)), u, *extra))
-        want = np.add(s, h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-        np.testing.assert_allclose(step(p, s, u, *extra, h), want, rtol=1e-13, atol=1e-13)
-        src = inspect.getsource(getattr(step, "py_func", step))
-        assert src.count("_deriv") == 1 and "for i in range(4):" in src, step.__name__
+    _assert_classical_rk4(mod.rk4_step, mod.deriv, p, s, u, (), 0.01)
+    _assert_classical_rk4(mod.rk4_step_friction, mod._deriv_friction, p, s, u, (f,), 0.01)
+
+
+def test_the_dipcs_friction_step_is_the_classical_rule_around_one_inlined_derivative(rng):
+    """The DIPC's hand-written friction step (the rig's): the same (four copies cost 4.4×)."""
+    from dipc.plants.dipc import kernels as k
+
+    s = tuple(rng.uniform(-2, 2, 6))
+    _assert_classical_rk4(k.rk4_step_friction, k._deriv_friction, _tuple(dipc.PAPER.as_array()),
+                          s, (3.0, -0.5), (tuple(rng.uniform(0.0, 0.5, 6)),), 0.01)

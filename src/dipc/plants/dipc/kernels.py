@@ -92,22 +92,24 @@ def _deriv_friction(p, s, u, f):
 
 @njit(**INLINE)
 def rk4_step_friction(p, s, u, f, h):
-    """One RK4 step of length ``h`` with the inputs held and the rig's friction ``f``."""
+    """One RK4 step of length ``h`` with the inputs held and the rig's friction ``f``: a loop over
+    the four stages around one inlined derivative (four inlined copies cost a rig's loop several
+    times the compile time), the written-out form's operations in its order (bit for bit)."""
     hh = 0.5 * h
-    k1 = _deriv_friction(p, s, u, f)
-    s2 = (s[0] + hh * k1[0], s[1] + hh * k1[1], s[2] + hh * k1[2], s[3] + hh * k1[3],
-          s[4] + hh * k1[4], s[5] + hh * k1[5])
-    k2 = _deriv_friction(p, s2, u, f)
-    s3 = (s[0] + hh * k2[0], s[1] + hh * k2[1], s[2] + hh * k2[2], s[3] + hh * k2[3],
-          s[4] + hh * k2[4], s[5] + hh * k2[5])
-    k3 = _deriv_friction(p, s3, u, f)
-    s4 = (s[0] + h * k3[0], s[1] + h * k3[1], s[2] + h * k3[2], s[3] + h * k3[3],
-          s[4] + h * k3[4], s[5] + h * k3[5])
-    k4 = _deriv_friction(p, s4, u, f)
+    st = (s[0], s[1], s[2], s[3], s[4], s[5])
+    acc = st
+    for i in range(4):
+        k = _deriv_friction(p, st, u, f)
+        if i == 0:
+            acc = k
+        else:
+            c = 1.0 if i == 3 else 2.0
+            acc = (acc[0] + c * k[0], acc[1] + c * k[1], acc[2] + c * k[2], acc[3] + c * k[3],
+                   acc[4] + c * k[4], acc[5] + c * k[5])
+        if i < 3:
+            w = h if i == 2 else hh
+            st = (s[0] + w * k[0], s[1] + w * k[1], s[2] + w * k[2], s[3] + w * k[3],
+                  s[4] + w * k[4], s[5] + w * k[5])
     h6 = h / 6.0
-    return (s[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            s[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            s[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            s[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            s[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            s[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]))
+    return (s[0] + h6 * acc[0], s[1] + h6 * acc[1], s[2] + h6 * acc[2], s[3] + h6 * acc[3],
+            s[4] + h6 * acc[4], s[5] + h6 * acc[5])
