@@ -11,7 +11,8 @@ box) and :func:`record`, :func:`track_peaks`, :func:`note_catch` (the record and
 (``dipc/envs/_step_template.py``) uses :func:`settled` and :func:`hold` too.
 
 A state or an input that a loop runs over is passed as a tuple of floats: its length is a
-constant to numba, so those loops unroll as they do when written out in the loop.
+constant to numba, so those loops unroll as they do when written out in the loop. A stage that
+reads or writes an array inside a branch or a loop ends with :func:`held` of it (see there).
 """
 
 import math
@@ -19,13 +20,23 @@ import math
 import numpy as np
 
 from dipc._util.jit import njit
-from dipc._util.scalar import INLINE, wrap_angle
+from dipc._util.scalar import FAST, INLINE, wrap_angle
 from dipc.sim.rig import RC_HEAD, RC_LAG
 
 # scalar metrics (index into ``scal``); the stop reasons are dipc.loop.REASONS
 SC_SUCCESS, SC_REASON, SC_T_END, SC_T_CATCH, SC_WORK = range(5)
 N_SCALARS = 5
 R_DURATION, R_NON_FINITE, R_STOPPED = 0, 1, 6
+
+
+@njit(**FAST)
+def held(*arrays):
+    """Nothing: a use of ``arrays`` at the end of an inlined stage. numba takes a reference to
+    each array handed to an inlined stage and drops it right after the array's last use; when
+    that use is inside a branch or a loop, the drops on the paths out of it cannot be paired
+    with the reference taken at the stage's entry, so LLVM's refcount pruning keeps both: two
+    calls of numba's refcount helper per array and sample (7 % of the loop's instructions). A
+    use after the branches puts the one drop in the stage's last block, where it is pruned."""
 
 
 @njit(**INLINE)
@@ -38,6 +49,7 @@ def kick(k, s, pushes, ip, kicked, state_tuple):
                 kicked[j] = s[j] + pushes[ip, 1 + j]
             s = state_tuple(kicked)
         ip += 1
+    held(pushes, kicked)
     return s, ip
 
 
@@ -54,6 +66,7 @@ def sense(k, s, hist, y, delay, noise):
         y[j] = hist[r, j]
         if use_noise:
             y[j] += noise[k, j]
+    held(hist, y, noise)
 
 
 @njit(**INLINE)
@@ -63,6 +76,7 @@ def encoders(y, rc, nq):
         res = rc[RC_HEAD + c]
         if res > 0.0:
             y[2 * c] = res * math.floor(y[2 * c] / res + 0.5)
+    held(y, rc)
 
 
 @njit(**INLINE)
@@ -78,6 +92,7 @@ def saturate(u, u_max, m):
         if not math.isfinite(v):
             finite = False
         u[i] = v
+    held(u, u_max)
     return finite
 
 
@@ -95,6 +110,7 @@ def drive(k, ubuf, ul, ua, u_max, unoise, rc, nq):
         else:
             ul[i] = ubuf[i]
         ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
+    held(ubuf, ul, ua, u_max, unoise, rc)
 
 
 @njit(**INLINE)
@@ -108,7 +124,7 @@ def hold(pt, s, ut, h, substeps, rk4_step):
 @njit(**INLINE)
 def add_work(w, ut, s, before, act):
     """``w`` plus the actuators' work Σ |u_i · Δq_i| from state ``before`` to ``s``, q_i the
-    state entry ``act[i]``."""
+    state entry ``act[i]`` (``act`` a tuple of ints)."""
     for i in range(len(ut)):
         w += abs(ut[i] * (s[act[i]] - before[act[i]]))
     return w
@@ -133,7 +149,9 @@ def left_box(s, lo, hi, why, reason):
     if reason == R_DURATION:
         for j in range(len(s)):
             if s[j] > hi[j] or s[j] < lo[j]:
-                return why[j]
+                reason = why[j]
+                break
+    held(lo, hi, why)
     return reason
 
 
@@ -150,6 +168,7 @@ def record(k, t, s, ut, mode, nrec, every, out_t, out_s, out_u, out_m):
             out_u[nrec, i] = ut[i]
         out_m[nrec] = mode
         nrec += 1
+    held(out_t, out_s, out_u, out_m)
     return nrec
 
 
@@ -161,6 +180,7 @@ def track_peaks(whole, v, peak):
             a = abs(v[j])
             if a > peak[j]:
                 peak[j] = a
+    held(peak)
 
 
 @njit(**INLINE)
@@ -171,9 +191,10 @@ def note_catch(whole, mode, catch_mode, caught, t, k, caught_at, peak_s, peak_be
         if not whole:
             for j in range(peak_s.shape[0]):
                 peak_before[j] = peak_s[j]
-        return True, (t, k)
-    if mode != catch_mode and caught:
-        return False, (math.nan, 0)
+        caught, caught_at = True, (t, k)
+    elif mode != catch_mode and caught:
+        caught, caught_at = False, (math.nan, 0)
+    held(peak_s, peak_before)
     return caught, caught_at
 
 

@@ -57,6 +57,7 @@ from dipc.loop._stages import (  # noqa: F401 (N_SCALARS and SC_*: read off the 
     drive,
     encoders,
     finish,
+    held,
     hold,
     inside,
     kick,
@@ -118,8 +119,11 @@ def measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest):
         if rc[RC_QUANT] > 0.0:
             encoders(y, rc, N_STATE // 2)
         estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)
-        return state_tuple(yest)
-    return state_tuple(y)
+        yt = state_tuple(yest)
+    else:
+        yt = state_tuple(y)
+    held(hist, y, noise, rc, em, ubuf, yest)
+    return yt
 
 
 @njit(**INLINE)
@@ -154,6 +158,7 @@ def actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
         else:
             s = rk4_step(pt, s, ut, h)
         w = add_work(w, ut, s, before, act)
+    held(rc, em, ubuf, ul, ua, unoise, u_max)
     return s, w
 
 
@@ -171,7 +176,8 @@ def plan(delay, noise, rig, sim, out_t):
 def stopped(reason, mem, stop_slot):
     """R_STOPPED if the controller set ``mem[stop_slot]`` (and nothing ended the run before)."""
     if stop_slot >= 0 and mem[stop_slot] != 0.0 and reason == R_DURATION:
-        return R_STOPPED
+        reason = R_STOPPED
+    held(mem)
     return reason
 
 
@@ -226,6 +232,7 @@ def run(plant, ctrl, rig_block, sim, outs):
     # per entry on every sample (false for NaN and ±inf too); the reason only on the way out
     blo, bhi = state_tuple(np.maximum(lo, -BIG)), state_tuple(np.minimum(hi, BIG))
     nan_u = input_tuple(np.full(N_INPUT, math.nan))
+    acts = input_tuple(act)  # the actuated entries as a tuple of ints: no array in the stages
     peak_u[:] = 0.0
     peak_s[:] = 0.0
     peak_before[:] = 0.0
@@ -251,10 +258,10 @@ def run(plant, ctrl, rig_block, sim, outs):
         if k >= n_steps or reason != R_DURATION:
             break
         if RIG_PATH and rig:
-            s, w = actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max)
+            s, w = actuate_rig(k, s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
             work += w
         else:
-            s, work = actuate(whole, s, dyn, u, act, work)
+            s, work = actuate(whole, s, dyn, u, acts, work)
         k += 1
         if inside(s, blo, bhi):
             continue
