@@ -121,3 +121,94 @@ def test_the_catch_is_the_first_sample_in_the_catch_mode():
     assert at == (0.2, 2) and list(before) == [3.0, 4.0]   # still the first entry's
     caught, at = note(False, 0, 2, caught, 0.4, 4, at, peak_s, before)
     assert not caught and math.isnan(at[0])                 # lost: forgotten
+
+
+def _refcounts(driver, *args):
+    """The calls of numba's reference-count helper left in the compiled ``driver`` (which runs a
+    stage on every pass of a loop, its arrays the driver's own arguments)."""
+    driver(*args)
+    return driver.inspect_llvm(driver.signatures[0]).count("call void @NRT_incref")
+
+
+def _pair(a):
+    return (a[0], a[1])
+
+
+def _stage_drivers():
+    """A compiled loop per stage that takes arrays, each calling the stage every pass."""
+    from numba import njit  # not cached: the test reads the compiled code
+
+    pair = njit(inline="always")(_pair)
+
+    @njit
+    def record(n, out_t, out_s, out_u, out_m):
+        nrec = 0
+        for k in range(n):
+            nrec = st.record(k, 0.1 * k, (1.0, 2.0), (3.0,), k, nrec, 2, out_t, out_s, out_u, out_m)
+        return nrec
+
+    @njit
+    def saturate(n, u, u_max):
+        bad = 0
+        for k in range(n):
+            u[0] = 1.5 * k
+            bad += not st.saturate(u, u_max, 2)
+        return bad
+
+    @njit
+    def peaks_and_catch(n, peak_s, peak_before):
+        caught, at = False, (math.nan, 0)
+        for k in range(n):
+            st.track_peaks(k > 5, (0.5 * k, -1.0), peak_s)
+            caught, at = st.note_catch(False, k % 3, 1, caught, 0.1 * k, k, at, peak_s,
+                                       peak_before)
+        return at[1]
+
+    @njit
+    def kick(n, pushes, kicked):
+        s, ip = (0.0, 0.0), 0
+        for k in range(n):
+            s, ip = st.kick(k, s, pushes, ip, kicked, pair)
+        return s[0]
+
+    @njit
+    def sense(n, hist, y, noise, rc):
+        for k in range(n):
+            st.sense(k, (1.0 * k, 2.0), hist, y, 1, noise)
+            st.encoders(y, rc, 1)
+        return y[0]
+
+    @njit
+    def drive(n, ubuf, ul, ua, u_max, unoise, rc):
+        for k in range(n):
+            st.drive(k, ubuf, ul, ua, u_max, unoise, rc, 1)
+        return ua[0]
+
+    @njit
+    def left_box(n, lo, hi, why):
+        r = 0
+        for k in range(n):
+            r += st.left_box((0.5 * k, 0.0), lo, hi, why, st.R_DURATION)
+        return r
+
+    rc, f = np.zeros(RC_HEAD + 8), np.ones(2)
+    return {"record": (record, 6, np.zeros(9), np.zeros((9, 2)), np.zeros((9, 1)),
+                       np.zeros(9, np.int64)),
+            "saturate": (saturate, 4, np.zeros(2), f),
+            "track_peaks, note_catch": (peaks_and_catch, 9, np.zeros(2), np.zeros(2)),
+            "kick": (kick, 5, np.array([[2.0, 1.0, 0.0]]), np.empty(2)),
+            "sense, encoders": (sense, 4, np.zeros((2, 2)), np.zeros(2), np.zeros((0, 2)), rc),
+            "drive": (drive, 3, f, np.zeros(2), np.zeros(2), f, np.zeros((0, 2)), rc),
+            "left_box": (left_box, 4, -f, f, np.array([3, 4]))}
+
+
+def test_stages_handed_arrays_every_sample_leave_no_reference_counting():
+    """numba takes a reference to each array handed to an inlined stage; unless the stage's
+    last block uses it (``held``), the loop calls the refcount helper twice per array and
+    sample (7 % of the swing-up's instructions, issue 20). Compiled in a loop of its own, no
+    stage leaves one such call."""
+    numba = pytest.importorskip("numba")
+    if numba.config.DISABLE_JIT:
+        pytest.skip("numba's JIT is off")
+    left = {name: _refcounts(*d) for name, d in _stage_drivers().items()}
+    assert left == dict.fromkeys(left, 0)
