@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from dipc._util.jit import njit
-from dipc._util.scalar import FAST, INLINE, wrap_angle
+from dipc._util.jit import HAVE_NUMBA, njit
+from dipc._util.scalar import INLINE, wrap_angle
 from dipc.sim.rig import RC_HEAD, RC_LAG
 
 # scalar metrics (index into ``scal``); the stop reasons are dipc.loop.REASONS
@@ -29,14 +29,29 @@ N_SCALARS = 5
 R_DURATION, R_NON_FINITE, R_STOPPED = 0, 1, 6
 
 
-@njit(**FAST)
-def held(*arrays):
-    """Nothing: a use of ``arrays`` at the end of an inlined stage. numba takes a reference to
-    each array handed to an inlined stage and drops it right after the array's last use; when
-    that use is inside a branch or a loop, the drops on the paths out of it cannot be paired
-    with the reference taken at the stage's entry, so LLVM's refcount pruning keeps both: two
-    calls of numba's refcount helper per array and sample (7 % of the loop's instructions). A
-    use after the branches puts the one drop in the stage's last block, where it is pruned."""
+def held(arrays):
+    """Nothing: a use of the tuple ``arrays`` at the end of an inlined stage. numba takes a
+    reference to each array handed to an inlined stage and drops it right after the array's last
+    use; when that use is inside a branch or a loop, the drops on the paths out of it cannot be
+    paired with the reference taken at the stage's entry, so LLVM's refcount pruning keeps both:
+    two calls of numba's refcount helper per array and sample (7 % of the loop's instructions).
+    A use after the branches puts the one drop in the stage's last block, where it is pruned.
+    Compiled, it is no code at all (typed and lowered below, not a kernel: nothing to compile)."""
+
+
+if HAVE_NUMBA:
+    from numba.core import types
+    from numba.extending import lower_builtin, type_callable
+
+    @type_callable(held)
+    def _held_type(context):
+        def typer(arrays):
+            return types.none
+        return typer
+
+    @lower_builtin(held, types.Any)
+    def _held_code(context, builder, sig, args):
+        return context.get_dummy_value()
 
 
 @njit(**INLINE)
@@ -49,7 +64,7 @@ def kick(k, s, pushes, ip, kicked, state_tuple):
                 kicked[j] = s[j] + pushes[ip, 1 + j]
             s = state_tuple(kicked)
         ip += 1
-    held(pushes, kicked)
+    held((pushes, kicked))
     return s, ip
 
 
@@ -66,7 +81,7 @@ def sense(k, s, hist, y, delay, noise):
         y[j] = hist[r, j]
         if use_noise:
             y[j] += noise[k, j]
-    held(hist, y, noise)
+    held((hist, y, noise))
 
 
 @njit(**INLINE)
@@ -76,7 +91,7 @@ def encoders(y, rc, nq):
         res = rc[RC_HEAD + c]
         if res > 0.0:
             y[2 * c] = res * math.floor(y[2 * c] / res + 0.5)
-    held(y, rc)
+    held((y, rc))
 
 
 @njit(**INLINE)
@@ -92,7 +107,7 @@ def saturate(u, u_max, m):
         if not math.isfinite(v):
             finite = False
         u[i] = v
-    held(u, u_max)
+    held((u, u_max))
     return finite
 
 
@@ -110,7 +125,7 @@ def drive(k, ubuf, ul, ua, u_max, unoise, rc, nq):
         else:
             ul[i] = ubuf[i]
         ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
-    held(ubuf, ul, ua, u_max, unoise, rc)
+    held((ubuf, ul, ua, u_max, unoise, rc))
 
 
 @njit(**INLINE)
@@ -151,7 +166,7 @@ def left_box(s, lo, hi, why, reason):
             if s[j] > hi[j] or s[j] < lo[j]:
                 reason = why[j]
                 break
-    held(lo, hi, why)
+    held((lo, hi, why))
     return reason
 
 
@@ -168,7 +183,7 @@ def record(k, t, s, ut, mode, nrec, every, out_t, out_s, out_u, out_m):
             out_u[nrec, i] = ut[i]
         out_m[nrec] = mode
         nrec += 1
-    held(out_t, out_s, out_u, out_m)
+    held((out_t, out_s, out_u, out_m))
     return nrec
 
 
@@ -180,7 +195,7 @@ def track_peaks(whole, v, peak):
             a = abs(v[j])
             if a > peak[j]:
                 peak[j] = a
-    held(peak)
+    held((peak,))
 
 
 @njit(**INLINE)
@@ -194,7 +209,7 @@ def note_catch(whole, mode, catch_mode, caught, t, k, caught_at, peak_s, peak_be
         caught, caught_at = True, (t, k)
     elif mode != catch_mode and caught:
         caught, caught_at = False, (math.nan, 0)
-    held(peak_s, peak_before)
+    held((peak_s, peak_before))
     return caught, caught_at
 
 

@@ -122,7 +122,7 @@ def measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest):
         yt = state_tuple(yest)
     else:
         yt = state_tuple(y)
-    held(hist, y, noise, rc, em, ubuf, yest)
+    held((hist, y, noise, rc, em, ubuf, yest))
     return yt
 
 
@@ -158,7 +158,7 @@ def actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
         else:
             s = rk4_step(pt, s, ut, h)
         w = add_work(w, ut, s, before, act)
-    held(rc, em, ubuf, ul, ua, unoise, u_max)
+    held((rc, em, ubuf, ul, ua, unoise, u_max))
     return s, w
 
 
@@ -177,7 +177,7 @@ def stopped(reason, mem, stop_slot):
     """R_STOPPED if the controller set ``mem[stop_slot]`` (and nothing ended the run before)."""
     if stop_slot >= 0 and mem[stop_slot] != 0.0 and reason == R_DURATION:
         reason = R_STOPPED
-    held(mem)
+    held((mem,))
     return reason
 
 
