@@ -300,23 +300,25 @@ def _rk4_staged(pr, call: str, ns: int) -> list[str]:
     return em.lines
 
 
-def _module(ch: Chain) -> str:
-    d = derive(ch)
-    pr = _printer()
-    n, ns, ni = ch.n_q, ch.n_state, ch.n_input
-    out: list[str] = []
+def _shared(ch: Chain) -> tuple[str, ...]:
+    """The kernels an actuation variant imports from its family's module (those not depending
+    on B); none for a chain of its own."""
+    return ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions",
+            "state_tuple") if ch.family else ()
+
+
+def _head(ch: Chain, d) -> list[str]:
+    """The module's docstring, imports and constants."""
     act = ", ".join(f"{q} ({'input' if a else 'passive'})"
                     for q, a in zip(ch.coordinates, ch.actuated, strict=True))
-    out.append(HEADER + f'"""The {ch.name} plant: {ch.n_links} link(s) on a {ch.base} base; '
-               f"coordinates {act}.\n\n"
-               "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u"
-               + (" (h with the joint friction; M with the rotors)." if ch.drives else ".")
-               + (f"\nAn actuation variant of {ch.family}: the kernels that do not depend on B "
-                  "are its." if ch.family else "")
-               + '\n"""')
-    # an actuation variant imports the kernels that do not depend on B from its family's module
-    shared = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions",
-              "state_tuple") if ch.family else ()
+    doc = (HEADER + f'"""The {ch.name} plant: {ch.n_links} link(s) on a {ch.base} base; '
+           f"coordinates {act}.\n\n"
+           "Conventions, parameter meanings and the derivation: dipc.plants.chain; M·q̈ + h = B·u"
+           + (" (h with the joint friction; M with the rotors)." if ch.drives else ".")
+           + (f"\nAn actuation variant of {ch.family}: the kernels that do not depend on B "
+              "are its." if ch.family else "")
+           + '\n"""')
+    shared = _shared(ch)
     if shared:
         imports = ("from dipc._util.jit import njit\nfrom dipc._util.scalar import FAST, INLINE, friction\n"
                    f"from dipc.plants.generated.{ch.family} import (  # the same arms\n    "
@@ -324,84 +326,94 @@ def _module(ch: Chain) -> str:
     else:
         imports = ("from math import atan\n\n" if ch.drives else "") + \
             "from dipc._util.jit import njit\nfrom dipc._util.scalar import FAST, INLINE, friction, sincos\n\n"
-    out.append(imports +
-               f"NAME = {_q(ch.name)}\n"
-               f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
-               f"STATE_NAMES = {_tuple(_q(f) for f in ch.state_names)}\n"
-               f"N_Q = {n}\nN_STATE = {ns}\nN_INPUT = {ni}\n"
-               f"N_POINTS = {len(d.points)}\n"
-               f"ACTUATION = {_tuple(_tuple(str(v) for v in row) for row in ch.actuation)}")
+    consts = (imports +
+              f"NAME = {_q(ch.name)}\n"
+              f"PARAM_FIELDS = {_tuple(_q(f) for f in ch.param_fields)}\n"
+              f"STATE_NAMES = {_tuple(_q(f) for f in ch.state_names)}\n"
+              f"N_Q = {ch.n_q}\nN_STATE = {ch.n_state}\nN_INPUT = {ch.n_input}\n"
+              f"N_POINTS = {len(d.points)}\n"
+              f"ACTUATION = {_tuple(_tuple(str(v) for v in row) for row in ch.actuation)}")
+    return [doc, consts]
 
-    # the closed loop's array <-> tuple faces (dipc.core.plant): unrolled, no loops
-    def items(var, k):
-        return _tuple(f"{var}[{i}]" for i in range(k))
 
-    out.append(_kernel("param_tuple", "a", "The parameter array as a tuple (PARAM_FIELDS order).",
-                       [f"    return {items('a', len(ch.param_fields))}"], opts="INLINE"))
-    out.append(_kernel("state_tuple", "a", "The state array as a tuple.",
-                       [f"    return {items('a', ns)}"], opts="INLINE"))
-    out.append(_kernel("input_tuple", "a", "The input array as a tuple.",
-                       [f"    return {items('a', ni)}"], opts="INLINE"))
-    out.append(_kernel("store_input", "a, u", "Write the input tuple into an array.",
-                       [f"    {', '.join(f'a[{i}]' for i in range(ni))}{',' if ni == 1 else ''} = u"],
-                       opts="INLINE"))
+def _items(var, k):
+    return _tuple(f"{var}[{i}]" for i in range(k))
 
-    # mass_bias
+
+def _faces(ch: Chain) -> list[str]:
+    """The closed loop's array <-> tuple faces (dipc.core.plant): unrolled, no loops."""
+    ns, ni = ch.n_state, ch.n_input
+    return [_kernel("param_tuple", "a", "The parameter array as a tuple (PARAM_FIELDS order).",
+                    [f"    return {_items('a', len(ch.param_fields))}"], opts="INLINE"),
+            _kernel("state_tuple", "a", "The state array as a tuple.",
+                    [f"    return {_items('a', ns)}"], opts="INLINE"),
+            _kernel("input_tuple", "a", "The input array as a tuple.",
+                    [f"    return {_items('a', ni)}"], opts="INLINE"),
+            _kernel("store_input", "a, u", "Write the input tuple into an array.",
+                    [f"    {', '.join(f'a[{i}]' for i in range(ni))}{',' if ni == 1 else ''} = u"],
+                    opts="INLINE")]
+
+
+def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
+    """deriv's lines: M and h from mass_bias (written once, inlined), then the solve; with the
+    rig's friction (dipc.rig) at every coordinate, a generalized force −friction(c, b, q̇)."""
+    n = ch.n_q
+    cols = [i for i, a in enumerate(ch.actuated) if a]
+    em = _Emitter(pr)
+    em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
+            "mass_bias(p, s)")
+    for i, nm in enumerate(ch.state_names):
+        if nm.endswith("d") and not any(ln.startswith(f"    {nm} = ") for ln in em.lines):
+            em.line(f"{nm} = s[{i}]")
+    rhs = []
+    for i in range(n):
+        r = f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}"
+        if with_friction:
+            r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
+        rhs.append(r)
+    acc = _solve_lines(em, n, rhs)
+    res = []
+    for i, q in enumerate(ch.coordinates):
+        res += [q + "d", acc[i]]
+    em.line("return " + _tuple(res))
+    return em.lines
+
+
+def _dynamics(ch: Chain, d, pr) -> list[str]:
+    """mass_bias, the derivatives (with and without friction) and the RK4 steps."""
+    n = ch.n_q
     em, upper = _mass_bias_body(d, pr)
     em.line("return " + _tuple([_tuple(f"M{i}{j}" for i, j in upper),
                                 _tuple(f"H{i}" for i in range(n))]))
-    out.append(_kernel("mass_bias", "p, s",
-                       "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
-                       em.lines, opts="INLINE"))
-
-    # deriv: M and h from mass_bias (written once, inlined), then the solve; the same with the
-    # rig's friction (dipc.rig) at every coordinate, a generalized force −friction(c, b, q̇)
-    cols = [i for i, a in enumerate(ch.actuated) if a]
-
-    def deriv_body(with_friction: bool) -> list[str]:
-        em = _Emitter(pr)
-        em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
-                "mass_bias(p, s)")
-        for i, nm in enumerate(ch.state_names):
-            if nm.endswith("d") and not any(ln.startswith(f"    {nm} = ") for ln in em.lines):
-                em.line(f"{nm} = s[{i}]")
-        rhs = []
-        for i in range(n):
-            r = f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}"
-            if with_friction:
-                r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
-            rhs.append(r)
-        acc = _solve_lines(em, n, rhs)
-        res = []
-        for i, q in enumerate(ch.coordinates):
-            res += [q + "d", acc[i]]
-        em.line("return " + _tuple(res))
-        return em.lines
-
-    out.append(_kernel("_deriv", "p, s, u",
-                       ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
-                       deriv_body(False), opts="INLINE"))
-    out.append(_kernel("deriv", "p, s, u",
-                       "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
-                       ["    return _deriv(p, s, u)"]))
-    out.append(_kernel("friction_tuple", "a",
-                       "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
-                       [f"    return {items('a', 2 * n)}"], opts="INLINE"))
-    out.append(_kernel("_deriv_friction", "p, s, u, f",
-                       ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
-                       "(dipc._util.scalar.friction) on the right-hand side.",
-                       deriv_body(True), opts="INLINE"))
-
-    # rk4_step (and the same with friction)
+    out = [_kernel("mass_bias", "p, s",
+                   "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
+                   em.lines, opts="INLINE"),
+           _kernel("_deriv", "p, s, u",
+                   ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
+                   _deriv_body(ch, pr, upper, False), opts="INLINE"),
+           _kernel("deriv", "p, s, u",
+                   "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
+                   ["    return _deriv(p, s, u)"]),
+           _kernel("friction_tuple", "a",
+                   "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
+                   [f"    return {_items('a', 2 * n)}"], opts="INLINE"),
+           _kernel("_deriv_friction", "p, s, u, f",
+                   ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
+                   "(dipc._util.scalar.friction) on the right-hand side.",
+                   _deriv_body(ch, pr, upper, True), opts="INLINE")]
     for name, call, args, doc in (
             ("rk4_step", "_deriv(p, {}, u)", "p, s, u, h",
              "One classical Runge–Kutta step of length h with the input u held."),
             ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
              "One classical Runge–Kutta step of length h with the input u held and the rig's "
              "friction f.")):
-        out.append(_kernel(name, args, doc, _rk4_staged(pr, call, ns), opts="FAST" if name == "rk4_step" else "INLINE"))
+        out.append(_kernel(name, args, doc, _rk4_staged(pr, call, ch.n_state),
+                           opts="FAST" if name == "rk4_step" else "INLINE"))
+    return out
 
-    # energy
+
+def _energy_positions(ch: Chain, d, pr) -> list[str]:
+    """energy (T, V) and the positions the plots draw."""
     exprs = _prepare(d, [d.T_rigid, d.V])
     em = _Emitter(pr)
     _prelude(em, d, exprs)
@@ -409,20 +421,28 @@ def _module(ch: Chain) -> str:
     if ch.drives:
         t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
     em.line(f"return ({t_code}, {v_code})")
-    out.append(_kernel("energy", "p, s",
-                       "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
-                       + " and potential energy [J]; zero potential at the base.", em.lines))
-
-    # positions
+    energy = _kernel("energy", "p, s",
+                     "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
+                     + " and potential energy [J]; zero potential at the base.", em.lines)
     flat = [c for pt in d.points for c in pt]
     exprs = _prepare(d, flat)
     em = _Emitter(pr)
     _prelude(em, d, exprs)
     codes = em.cse(exprs)
     em.line("return " + _tuple(codes))
-    out.append(_kernel("positions", "p, s",
-                       "(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link "
-                       "(joint i+1) [m].", em.lines))
+    positions = _kernel("positions", "p, s",
+                        "(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link "
+                        "(joint i+1) [m].", em.lines)
+    return [energy, positions]
+
+
+def _module(ch: Chain) -> str:
+    """The generated module's text: head, faces, dynamics, energy and positions; an actuation
+    variant drops the kernels it imports from its family's module."""
+    d = derive(ch)
+    pr = _printer()
+    out = _head(ch, d) + _faces(ch) + _dynamics(ch, d, pr) + _energy_positions(ch, d, pr)
+    shared = _shared(ch)
     if shared:
         out = [b for b in out if not any(b.startswith(f"@njit(**{o})\ndef {k}(")
                                          for k in shared for o in ("FAST", "INLINE"))]
