@@ -328,7 +328,9 @@ def test_every_example_study_file_is_valid():
 
 
 def test_paper_start_matches_the_package():
-    assert axes.PAPER_START == pytest.approx(dipc.PAPER_START)
+    """The start axes' defaults are the paper's start (34)."""
+    start = [axes.AXES[f"start_{s}"].default for s in ("x", "xd", "th1", "th1d", "th2", "th2d")]
+    assert start == pytest.approx([0.0, 0.0, 1.45, 0.0, -2 * math.pi / 3, 0.0])
 
 
 def test_categorical_and_integer_axes_fill_other_sweeps_with_the_base():
@@ -394,3 +396,102 @@ def test_the_gains_report_finds_the_largest_alpha_every_start_passes(tmp_path):
         assert (row["alpha"] is None) if want is None else row["alpha"] == pytest.approx(want), c
     text = (tmp_path / "report.md").read_text()
     assert "**alpha = 1.5**" in text and "with every smaller one ≥ 100.0 %" in text
+
+
+# ---- the paper's pair's axes: built by table_for, the 0.1 names kept ------------------------
+
+def _axes_of_0_1():
+    """The 0.1 table's axis names, from its definition (dipc 0.1 study_axes: start_/noise_ per
+    state, plant_/model_ per parameter, the SwingUpConfig scalar fields, the LQR weights per
+    state and input and their factors, six SimConfig fields, profile, noise_level) and the run
+    setting each one sets: (where, key) with where one of start, plant, model, config, q, r,
+    q_scale, r_scale, sim, noise, noise_level."""
+    import dataclasses
+
+    from dipc.model import STATE_NAMES
+    from dipc.params import PARAM_FIELDS
+
+    out = {}
+    for j, s in enumerate(STATE_NAMES):
+        out[f"start_{s}"] = ("start", j)
+        out[f"noise_{s}"] = ("noise", j)
+        out[f"lqr_q_{s}"] = ("q", j)
+    for p in PARAM_FIELDS:
+        out[f"plant_{p}"] = ("plant", p)
+        out[f"model_{p}"] = ("model", p)
+    for f in dataclasses.fields(dipc.SwingUpConfig):
+        if not isinstance(getattr(dipc.SwingUpConfig(), f.name), tuple):
+            out[f.name] = ("config", f.name)
+    out.update({"lqr_r_u1": ("r", 0), "lqr_r_u2": ("r", 1), "lqr_q_scale": ("q_scale", None),
+                "lqr_r_scale": ("r_scale", None), "noise_level": ("noise_level", None)})
+    for name in ("control_rate", "substeps", "u1_max", "u2_max", "rail", "delay", "profile"):
+        out[name] = ("sim", name)   # (u1_max/u2_max: the simulator's limits, SimConfig's)
+    return out
+
+
+def test_the_paper_pairs_table_is_table_for_with_every_0_1_name():
+    table = axes.table_for("dipc", "albahkali")
+    assert table is axes.DIPC_TABLE and table.axes is axes.AXES
+    old = _axes_of_0_1()
+    assert set(old) <= set(table.axes), sorted(set(old) - set(table.axes))
+    assert table.aliases["cart_friction"] == "plant_b0"
+    # the 0.1 words: SI units of the parameters, rad/s of the approach's rates (0.1 table)
+    assert table.axes["plant_m2"].unit == "kg" and table.axes["model_l1"].unit == "m"
+    assert table.axes["approach_wx"].unit == "rad/s" and table.axes["k3"].doc == "SwingUpConfig.k3"
+    assert table.axes["lqr_q_th1"].group == "lqr" and table.axes["u1_max"].group == "sim"
+
+
+def _one_row_plan(name, value):
+    spec = parse_study(f"[study]\nduration = 1.0\n[[sweep]]\n{name} = [{value!r}]\n"
+                       .replace("True", "true").replace("False", "false"))
+    plan = build_plan(spec)
+    return batch_arguments(plan.rows(0, 1), plan.base, spec.model, spec.noise_profile)
+
+
+@pytest.mark.parametrize("name", sorted(_axes_of_0_1()))
+def test_every_0_1_axis_name_sets_the_run_setting_it_set_in_0_1(name):
+    """Each 0.1 axis, swept to a value other than its default, lands in the run setting the 0.1
+    definition gives it (and the study file with that name still parses)."""
+    where, key = _axes_of_0_1()[name]
+    default = axes.AXES[name].default
+    value = (not default if isinstance(default, bool) else
+             "continuous" if name == "lqr_design" else "realistic" if name == "profile" else
+             7 if isinstance(default, int) else 0.375)
+    x0, params, ov = _one_row_plan(name, value)
+    q0, r0 = np.array(dipc.control.DEFAULT_Q), np.array(dipc.control.DEFAULT_R)
+    if where == "start":
+        assert x0[0, key] == value
+    elif where == "model":
+        assert getattr(params[0] if isinstance(params, list) else params, key) == value
+    elif where == "plant":
+        assert ov[name] == [value]
+    elif where in ("config", "sim"):
+        assert ov[name] == [value]
+    elif where in ("q", "r"):
+        w = np.array(ov[f"lqr_{where}"]).reshape(-1)
+        ref = (q0 if where == "q" else r0).copy()
+        ref[key] = value
+        np.testing.assert_allclose(w, ref)
+    elif where in ("q_scale", "r_scale"):
+        np.testing.assert_allclose(np.array(ov["lqr_" + where[0]]).reshape(-1),
+                                   value * (q0 if where == "q_scale" else r0))
+    elif where == "noise":
+        assert ov["noise_std"][0][key] == value and np.count_nonzero(ov["noise_std"][0]) == 1
+    else:   # noise_level: a multiple of the 0.1 encoder-like profile
+        np.testing.assert_allclose(ov["noise_std"][0], value * np.array(
+            [1e-3, 1e-2, 1e-3, 1e-2, 1e-3, 1e-2]))
+
+
+def test_the_friction_the_controller_knows_is_a_vector_axis_of_the_paper_pair():
+    """The vectors SwingUpConfig declares besides the LQR weights (friction_cart, …) are axes of
+    the paper's pair as of any pair's (entries _0 Coulomb, _1 viscous), given to the batch as the
+    field's (n, 2) rows, and their values checked by SwingUpConfig before a run."""
+    spec = parse_study("[study]\nduration = 1.0\n[fixed]\nfriction_cart = [0.5, 0.1]\n"
+                       "[[sweep]]\nfriction_joint1_1 = [0.0, 0.2]\n")
+    plan = build_plan(spec)
+    validate_plan(spec, plan)
+    _, _, ov = batch_arguments(plan.rows(0, 2), plan.base, spec.model, spec.noise_profile)
+    assert ov["friction_cart"] == (0.5, 0.1)
+    np.testing.assert_array_equal(ov["friction_joint1"], [[0.0, 0.0], [0.0, 0.2]])
+    assert "friction_joint2" not in ov and "friction_cart_0" not in ov
+    bad("[study]\nduration = 1.0\n[[sweep]]\nfriction_cart_0 = [-1.0]\n", "friction_cart")

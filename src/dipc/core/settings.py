@@ -79,7 +79,8 @@ def describe(cls, plant) -> list[SettingInfo]:
         per = md.get("per")
         if per is not None:
             names = plant.state.names if per == "state" else plant.inputs.names
-            default = (md["fill"],) * len(names)
+            given = f.default if isinstance(f.default, tuple) and len(f.default) == len(names) else ()
+            default = tuple(float(v) for v in given) or (md["fill"],) * len(names)
             out.append(SettingInfo(f.name, "float", default, unit, doc, sym, tuple(names)))
             continue
         default = f.default if f.default is not dataclasses.MISSING else (

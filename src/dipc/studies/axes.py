@@ -15,10 +15,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from ..control import DEFAULT_Q, DEFAULT_R, SwingUpConfig
+from ..control import SwingUpConfig
 from ..model import STATE_NAMES as STATE
-from ..model import STATE_UNITS
-from ..params import PAPER, PAPER_START, PARAM_FIELDS, PARAM_UNITS
+from ..params import PARAM_FIELDS, PARAM_UNITS
 from ..sim import SimConfig
 
 STATE_SYMBOLS = ("x", "ẋ", "θ₁", "θ̇₁", "θ₂", "θ̇₂")
@@ -40,13 +39,9 @@ CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_
 #: default noise profile for ``noise_level``: σ of an encoder-like sensor on each state
 NOISE_PROFILE = (1e-3, 1e-2, 1e-3, 1e-2, 1e-3, 1e-2)
 
-#: axes that exist in the study language but not (yet) in the plant
-UNSUPPORTED = {} if "b0" in PARAM_FIELDS else {
-    "cart_friction": "not yet supported: the plant has no cart friction yet (a viscous force "
-                     "−b0·ẋ on the cart, Params.b0, is planned); remove this axis for now",
-}
-#: other names of axes (cart_friction is the plant's viscous cart friction b0 [N·s/m])
-ALIASES = {"cart_friction": "plant_b0"} if "b0" in PARAM_FIELDS else {}
+#: other names of the paper's pair's axes (cart_friction is the plant's viscous cart friction
+#: b0 [N·s/m])
+ALIASES = {"cart_friction": "plant_b0"}
 
 
 @dataclass(frozen=True)
@@ -68,90 +63,57 @@ class Axis:
         return f"{sym} [{self.unit}]" if self.unit else sym
 
 
-def _build() -> dict[str, Axis]:
-    ax: dict[str, Axis] = {}
-    for s, u, v, sym in zip(STATE, STATE_UNITS, PAPER_START, STATE_SYMBOLS, strict=True):
-        ax[f"start_{s}"] = Axis(f"start_{s}", "float", "start", u, v, f"start state {s}",
-                                f"{sym} at the start")
-    for p in PARAM_FIELDS:
-        ax[f"plant_{p}"] = Axis(f"plant_{p}", "float", "plant", PARAM_UNITS.get(p, ""), None,
-                                f"{p} of the simulated plant (default: the model's)",
-                                f"{PARAM_SYMBOLS.get(p, p)} of the plant")
-    for p in PARAM_FIELDS:
-        ax[f"model_{p}"] = Axis(f"model_{p}", "float", "model", PARAM_UNITS.get(p, ""),
-                                getattr(PAPER, p), f"{p} of the controller's model",
-                                f"{PARAM_SYMBOLS.get(p, p)} of the model")
-    cfg = SwingUpConfig()
-    for f in dataclasses.fields(SwingUpConfig):
-        v = getattr(cfg, f.name)
-        if f.name in ("lqr_q", "lqr_r") or isinstance(v, tuple):   # vectors: their own axes or none
-            continue
-        kind = ("bool" if isinstance(v, bool) else "str" if isinstance(v, str)
-                else "int" if isinstance(v, int) else "float")
-        ax[f.name] = Axis(f.name, kind, "control", CONTROL_UNITS.get(f.name, ""), v,
-                          "SwingUpConfig." + f.name, CONTROL_SYMBOLS.get(f.name, ""))
-    for s, q, sym in zip(STATE, DEFAULT_Q, STATE_SYMBOLS, strict=True):
-        ax[f"lqr_q_{s}"] = Axis(f"lqr_q_{s}", "float", "lqr", "", q, f"LQR weight Q on {s}",
-                                f"LQR weight Q on {sym}")
-    for s, r, sym in zip(("u1", "u2"), DEFAULT_R, ("u₁", "u₂"), strict=True):
-        ax[f"lqr_r_{s}"] = Axis(f"lqr_r_{s}", "float", "lqr", "", r, f"LQR weight R on {s}",
-                                f"LQR weight R on {sym}")
-    ax["lqr_q_scale"] = Axis("lqr_q_scale", "float", "lqr", "", 1.0, "factor on all of Q",
-                             "factor on Q")
-    ax["lqr_r_scale"] = Axis("lqr_r_scale", "float", "lqr", "", 1.0, "factor on all of R",
-                             "factor on R")
+_CONFIG_FIELDS = {f.name for f in dataclasses.fields(SwingUpConfig)}
+
+
+def _paper_words(ax: dict) -> dict:
+    """The 0.1 table's units, symbols and descriptions for the paper's pair (the generic
+    builder names the same axes with the registry's words), and its own axes: the factors on
+    Q and R and the profile."""
     sim = SimConfig()
-    units = {"control_rate": "Hz", "u1_max": "N", "u2_max": "N·m", "rail": "m",
-             "delay": "samples", "substeps": ""}
-    symbols = {"control_rate": "control rate", "substeps": "RK4 steps per sample",
-               "u1_max": "u₁ limit", "u2_max": "u₂ limit", "rail": "rail half-length",
-               "delay": "measurement delay"}
-    for name in ("control_rate", "substeps", "u1_max", "u2_max", "rail", "delay"):
-        v = getattr(sim, name)
-        kind = "int" if name in ("delay", "substeps") else "float"
-        ax[name] = Axis(name, kind, "sim", units[name], v, "SimConfig." + name, symbols[name])
-    ax["profile"] = Axis("profile", "str", "sim", "", "", "a box applied to the run before its "
-                         "other axes (dipc.boxes: realistic, or a box file; '' none)", "profile (box)")
-    for s, u, sym in zip(STATE, STATE_UNITS, STATE_SYMBOLS, strict=True):
-        ax[f"noise_{s}"] = Axis(f"noise_{s}", "float", "noise", u, 0.0,
-                                f"σ of the measurement noise on {s}", f"noise σ on {sym}")
-    ax["noise_level"] = Axis("noise_level", "float", "noise", "", 0.0,
-                             "measurement noise as a multiple of noise_profile",
-                             "noise level (× noise_profile)")
-    return ax
+    sim_symbols = {"control_rate": "control rate", "substeps": "RK4 steps per sample",
+                   "u1_max": "u₁ limit", "u2_max": "u₂ limit", "rail": "rail half-length",
+                   "delay": "measurement delay"}
+    out = {}
+    for name, a in ax.items():
+        group, _, rest = name.partition("_")
+        kw: dict = {}
+        if group in ("start", "noise") and rest in STATE:
+            sym = STATE_SYMBOLS[STATE.index(rest)]
+            kw["symbol"] = f"{sym} at the start" if group == "start" else f"noise σ on {sym}"
+        elif group in ("plant", "model") and rest in PARAM_FIELDS:
+            kw = {"unit": PARAM_UNITS.get(rest, ""),
+                  "symbol": f"{PARAM_SYMBOLS.get(rest, rest)} of the {group}"}
+        elif name.startswith(("lqr_q_", "lqr_r_")):
+            comp = name[6:]
+            sym = dict(zip(STATE + ("u1", "u2"), STATE_SYMBOLS + ("u₁", "u₂"), strict=True))[comp]
+            w = f"LQR weight {name[4].upper()} on "
+            kw = {"group": "lqr", "doc": w + comp, "symbol": w + sym}
+        elif name in sim_symbols:
+            kw = {"doc": "SimConfig." + name, "symbol": sim_symbols[name],
+                  "default": getattr(sim, name)}
+        elif name in _CONFIG_FIELDS:
+            kw = {"unit": CONTROL_UNITS.get(name, ""), "doc": "SwingUpConfig." + name,
+                  "symbol": CONTROL_SYMBOLS.get(name, "")}
+        out[name] = dataclasses.replace(a, **kw)
+        if name == "lqr_r_u2":
+            for m in ("q", "r"):
+                out[f"lqr_{m}_scale"] = Axis(f"lqr_{m}_scale", "float", "lqr", "", 1.0,
+                                             f"factor on all of {m.upper()}", f"factor on {m.upper()}")
+        if name == "delay":
+            out["profile"] = Axis("profile", "str", "sim", "", "", "a box applied to the run "
+                                  "before its other axes (dipc.boxes: realistic, or a box file; "
+                                  "'' none)", "profile (box)")
+    return out
 
 
-AXES: dict[str, Axis] = _build()
-
-#: vector shorthands: name -> component axes
-VECTORS: dict[str, tuple[str, ...]] = {
-    "start": tuple(f"start_{s}" for s in STATE),
-    "lqr_q": tuple(f"lqr_q_{s}" for s in STATE),
-    "lqr_r": ("lqr_r_u1", "lqr_r_u2"),
-    "noise_std": tuple(f"noise_{s}" for s in STATE),
-}
-
-#: keys of [fixed] that are neither axes nor vectors
-FIXED_ONLY = ("model", "noise_profile")
-
-
-def order_key(name: str, table: AxisTable | None = None) -> int:
-    """Position of an axis in its table (columns are written in this order)."""
-    axes = AXES if table is None else table.axes
-    try:
-        return list(axes).index(name)
-    except ValueError:
-        return len(axes)
-
-
-# --------------------------------------------------------------------------- any plant
+# --------------------------------------------------------------------------- the tables
 
 @dataclass(frozen=True)
 class AxisTable:
-    """The axes of a study of one (plant, controller) pair, with its vector shorthands and the
-    names of the plant's state entries. The paper's pair has :data:`AXES` (the 0.1 names);
-    any other pair has the table :func:`table_for` builds from the plant's and the controller's
-    declarations."""
+    """The axes of a study of one (plant, controller) pair, with its vector shorthands, the
+    names of the plant's state entries and inputs, the ``noise_level`` profile and other names
+    of axes (``aliases``). Every pair's table is made by :func:`table_for`."""
 
     plant: str
     controller: str
@@ -160,16 +122,18 @@ class AxisTable:
     state: tuple
     inputs: tuple
     noise_profile: tuple
+    aliases: dict = dataclasses.field(default_factory=dict)
 
     @property
     def paper_pair(self) -> bool:
         return self.plant == "dipc" and self.controller == "albahkali"
 
     def order_key(self, name: str) -> int:
-        return order_key(name, self)
-
-
-DIPC_TABLE = AxisTable("dipc", "albahkali", AXES, VECTORS, STATE, ("u1", "u2"), NOISE_PROFILE)
+        """Position of an axis in the table (columns are written in this order)."""
+        try:
+            return list(self.axes).index(name)
+        except ValueError:
+            return len(self.axes)
 
 
 def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
@@ -178,20 +142,28 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
 
     Built from the declarations alone: ``start_<s>`` per state entry (default: the plant's
     start), ``plant_<p>`` / ``model_<p>`` per parameter, every setting the controller declares
-    (a vector setting ``q`` gives ``q_<s>`` per entry and the shorthand ``q``), the simulator's
-    ``control_rate``, ``substeps``, ``<input>_max`` per input, ``rail`` (a plant with a cart) and
-    ``delay``, and ``noise_<s>`` / ``noise_level``. So a plant or a controller registered
-    anywhere has its study axes without a line here."""
-    from ..core.registry import check_pair, controller_settings
+    (its scalars, then per vector setting ``q`` the entries ``q_<s>`` and the shorthand ``q``),
+    the simulator's ``control_rate``, ``substeps``, ``<input>_max`` per input, ``rail`` (a plant
+    with a cart) and ``delay``, and ``noise_<s>`` / ``noise_level``. So a plant or a controller
+    registered anywhere has its study axes without a line here. The paper's pair keeps the 0.1
+    table's words and its own axes (:func:`_paper_words`) and the alias ``cart_friction``."""
+    from ..core.registry import check_pair
     from ..core.registry import plant as registered_plant
-    from ..core.settings import describe
     from ..plant_scenario import default_controller
 
     controller = controller or default_controller(plant)
-    if plant == "dipc" and controller == "albahkali":
-        return DIPC_TABLE
     pl = registered_plant(plant)
     check_pair(pl.name, controller)
+    key = (pl.name, controller)
+    if key not in _TABLES:
+        _TABLES[key] = _build(pl, controller)
+    return _TABLES[key]
+
+
+_TABLES: dict = {}
+
+
+def _build(pl, controller: str) -> AxisTable:
     st, units, syms = pl.state.names, pl.state.units, pl.state.symbols
     ax: dict[str, Axis] = {}
     for s, u, v, sym in zip(st, units, pl.start, syms, strict=True):
@@ -205,19 +177,7 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
         ax[f"model_{p}"] = Axis(f"model_{p}", "float", "model", "", getattr(model, p),
                                 f"{p} of the controller's model", f"{p} of the model")
     vectors: dict[str, tuple] = {"start": tuple(f"start_{s}" for s in st)}
-    cls = controller_settings(controller)
-    for info in (describe(cls, pl) if cls is not None else []):
-        if info.is_vector:
-            comps = []
-            for c, v in zip(info.components, info.default, strict=True):
-                name = f"{info.name}_{c}"
-                ax[name] = Axis(name, "float", "control", info.unit, float(v),
-                                f"{controller} setting {info.name}, entry {c}", f"{info.name} on {c}")
-                comps.append(name)
-            vectors[info.name] = tuple(comps)
-        else:
-            ax[info.name] = Axis(info.name, info.kind, "control", info.unit, info.default,
-                                 f"{controller} setting {info.name}", info.symbol)
+    _settings(ax, vectors, pl, controller)
     from ..runs import RunSettings
 
     rs = RunSettings()
@@ -240,4 +200,42 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
                              "noise level (× noise_profile)")
     vectors["noise_std"] = tuple(f"noise_{s}" for s in st)
     profile = tuple(1e-2 if s.endswith("d") else 1e-3 for s in st)   # encoder-like, as the DIPC's
-    return AxisTable(pl.name, controller, ax, vectors, tuple(st), tuple(pl.inputs.names), profile)
+    table = AxisTable(pl.name, controller, ax, vectors, tuple(st), tuple(pl.inputs.names), profile)
+    if not table.paper_pair:
+        return table
+    return dataclasses.replace(table, axes=_paper_words(ax), aliases=dict(ALIASES))
+
+
+def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
+    """The controller's declared settings as axes: the scalars, then the vectors' entries."""
+    from ..core.registry import controller_settings
+    from ..core.settings import describe
+
+    cls = controller_settings(controller)
+    infos = describe(cls, pl) if cls is not None else []
+    for info in infos:
+        if not info.is_vector:
+            ax[info.name] = Axis(info.name, info.kind, "control", info.unit, info.default,
+                                 f"{controller} setting {info.name}", info.symbol)
+    for info in filter(lambda i: i.is_vector, infos):
+        comps = []
+        for c, v in zip(info.components, info.default, strict=True):
+            name = f"{info.name}_{c}"
+            ax[name] = Axis(name, "float", "control", info.unit, float(v),
+                            f"{controller} setting {info.name}, entry {c}", f"{info.name} on {c}")
+            comps.append(name)
+        vectors[info.name] = tuple(comps)
+
+
+#: the paper's pair's table (the 0.1 names), its axes and vector shorthands
+DIPC_TABLE = table_for("dipc", "albahkali")
+AXES: dict[str, Axis] = DIPC_TABLE.axes
+VECTORS: dict[str, tuple[str, ...]] = DIPC_TABLE.vectors
+
+#: keys of [fixed] that are neither axes nor vectors
+FIXED_ONLY = ("model", "noise_profile")
+
+
+def order_key(name: str, table: AxisTable | None = None) -> int:
+    """Position of an axis in its table (columns are written in this order)."""
+    return (DIPC_TABLE if table is None else table).order_key(name)

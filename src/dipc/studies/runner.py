@@ -19,13 +19,16 @@ from ..control import SwingUpConfig, check_control_rate
 from ..errors import ConfigError, DipcError, DipcWarning
 from ..params import PAPER_START, PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
-from .axes import AXES, STATE
+from .axes import AXES, STATE, VECTORS
 
 #: numba's parallel kernels are not meant to be entered by several Python threads at once
 #: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
 _LOCK = threading.Lock()
 
-_CONTROL = [n for n, a in AXES.items() if a.group == "control"]
+_PARTS = {c for comps in VECTORS.values() for c in comps}
+_CONTROL = [n for n, a in AXES.items() if a.group == "control" and n not in _PARTS]
+#: the controller's vector settings besides the LQR weights (the friction it knows)
+_CONTROL_VECTORS = [v for v, comps in VECTORS.items() if AXES[comps[0]].group == "control"]
 _SIM = [n for n, a in AXES.items() if a.group == "sim"]
 _LQR_Q = [f"lqr_q_{s}" for s in STATE]
 _LQR_R = ["lqr_r_u1", "lqr_r_u2"]
@@ -117,6 +120,10 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
             ov[name] = [_py(v) for v in c.get(name)]
         elif c.differs(name):
             ov[name] = _py(base[name])
+    for vec in _CONTROL_VECTORS:
+        if any(c.differs(k) for k in VECTORS[vec]):
+            rows = np.column_stack([c.get(k).astype(float) for k in VECTORS[vec]])
+            ov[vec] = rows if len(np.unique(rows, axis=0)) > 1 else tuple(rows[0].tolist())
     if any(c.differs(k) for k in _LQR_Q + _LQR_R + ["lqr_q_scale", "lqr_r_scale"]):
         q = np.column_stack([c.get(k).astype(float) for k in _LQR_Q]) * c.get("lqr_q_scale")[:, None]
         r = np.column_stack([c.get(k).astype(float) for k in _LQR_R]) * c.get("lqr_r_scale")[:, None]
@@ -168,14 +175,15 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
             return v[i]
         return v
 
-    cfg_keys = [k for k in ov if k in _CONTROL or k in ("lqr_q", "lqr_r")]
+    vecs = ("lqr_q", "lqr_r", *_CONTROL_VECTORS)
+    cfg_keys = [k for k in ov if k in _CONTROL or k in vecs]
     sim_keys = [k for k in ov if k in _SIM and k != "profile"]   # (a profile: checked by its axis)
     plant_keys = [k for k in ov if k.startswith("plant_")]
     sims: dict = {}                       # one SimConfig per distinct simulator setting
     seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
     for i in range(n):
         ck = {k: per_run(k, i) for k in cfg_keys}
-        for k in ("lqr_q", "lqr_r"):
+        for k in vecs:
             if k in ck:
                 ck[k] = tuple(float(x) for x in ck[k])
         sk = {k: per_run(k, i) for k in sim_keys}

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..params import PARAM_FIELDS, PRESETS
-from .axes import ALIASES, DIPC_TABLE, FIXED_ONLY, UNSUPPORTED, AxisTable, table_for
+from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
 
 METHODS = ("grid", "random", "lhs")
 #: the longest study name (it names the output folder: file systems allow 255 bytes)
@@ -167,10 +167,8 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
 
 
 def _axis_name(path: str, key: str, allowed_groups=None, table: AxisTable = DIPC_TABLE) -> str:
-    if table.paper_pair and key in UNSUPPORTED:
-        raise ConfigError(f"{path}.{key}: {UNSUPPORTED[key]}")
-    if table.paper_pair and key in ALIASES and allowed_groups is None:
-        return ALIASES[key]
+    if key in table.aliases and allowed_groups is None:
+        return table.aliases[key]
     names = [n for n, a in table.axes.items() if allowed_groups is None or a.group in allowed_groups]
     if key not in names:
         extra = list(_SWEEP) if allowed_groups is None else list(_STARTS)
@@ -470,10 +468,7 @@ def _fixed(table: dict, path: str, axes: AxisTable = DIPC_TABLE) -> dict:
     vectors, known = axes.vectors, axes.axes
     for k, v in table.items():
         p = f"{path}.{k}"
-        if axes.paper_pair and k in UNSUPPORTED:
-            raise ConfigError(f"{p}: {UNSUPPORTED[k]}")
-        if axes.paper_pair:
-            k = ALIASES.get(k, k)
+        k = axes.aliases.get(k, k)
         if k in vectors:
             comps = vectors[k]
             if not isinstance(v, list) or len(v) != len(comps):

@@ -206,8 +206,9 @@ class SwingUpConfig(SwingSettings):
     #: saturates and link 1's when u1 does (the simulator's SimConfig limits the plant)
     u1_max: float = math.inf
     u2_max: float = math.inf
-    lqr_q: tuple = DEFAULT_Q
-    lqr_r: tuple = DEFAULT_R
+    #: one weight per state entry / per input (the study axes lqr_q_x …, lqr_r_u1 …)
+    lqr_q: tuple = dataclasses.field(default=DEFAULT_Q, metadata={"per": "state", "fill": 0.0})
+    lqr_r: tuple = dataclasses.field(default=DEFAULT_R, metadata={"per": "input", "fill": 1.0})
     #: "discrete" (ZOH design at the control rate) or "continuous"
     lqr_design: str = "discrete"
     #: friction the controller knows and compensates (the rig's, dipc.rig): (Coulomb [N],
