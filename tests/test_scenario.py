@@ -330,3 +330,32 @@ def test_a_run_too_short_or_too_large_is_refused_when_read(text, fragments):
 def test_one_control_period_is_the_shortest_run():
     s = default_scenario().replace(duration=1e-3)
     assert len(s.run()) == 2
+
+
+def test_both_scenario_faces_share_one_writer_one_check_and_one_change(tmp_path):
+    """The paper's Scenario and any pair's PlantScenario are one scenario file type: the same
+    top-level checks, TOML writer, saving (never over a file unasked) and dotted changes; each
+    face's text loads back to an equal scenario and names its own sections."""
+    from dipc.sim.plant_scenario import PlantScenario, ScenarioFile
+    from dipc.sim.plant_scenario import from_dict as plant_from_dict
+
+    paper = default_scenario().with_overrides({"plant.m2": 0.12, "duration": 2.0})
+    other = plant_from_dict({"plant": {"kind": "pendubot"}, "duration": 1.5})
+    assert isinstance(other, PlantScenario)
+    for s in (paper, other):
+        assert isinstance(s, ScenarioFile)
+        for name in ("to_toml", "save", "with_overrides", "replace", "_check_run"):
+            assert getattr(type(s), name) is getattr(ScenarioFile, name), name
+        assert loads(s.to_toml()) == s
+        p = s.save(tmp_path / f"{type(s).__name__}.toml")
+        with pytest.raises(dipc.DipcError, match="does not exist yet"):
+            s.save(p)
+        for bad, needle in (({"duration": -1.0}, "duration = -1.0: must be a finite number"),
+                            ({"seed": -2}, "seed = -2: must be an integer ≥ 0")):
+            with pytest.raises(dipc.ConfigError, match=needle):
+                s.with_overrides(bad)
+    assert paper.to_toml().index("[params]") < paper.to_toml().index("[plant]")
+    assert other.to_toml().index("[plant]") < other.to_toml().index("[params]")
+    assert other.with_overrides({"duration": 2.5}).duration == 2.5
+    with pytest.raises(dipc.ConfigError, match="controller.kind = 'lqr': must be 'albahkali'"):
+        paper.with_overrides({"controller.kind": "lqr"})

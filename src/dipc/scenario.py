@@ -48,10 +48,8 @@ from ._values import (
     _integer,
     _number,
     _numbers,
-    _toml_value,
     check_keys,
     parse_number,
-    set_dotted,
     state_of,
     state_of_text,
     unknown_key,
@@ -63,6 +61,7 @@ from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
 from .sim import SimConfig, check_run_size, simulate, swingup_controller
+from .sim.plant_scenario import RIG_NOTE, ScenarioFile, with_source
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
@@ -106,7 +105,7 @@ def _check_keys(path: str, table: dict, allowed: tuple) -> None:
 # --------------------------------------------------------------------------- the scenario
 
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(ScenarioFile):
     """Everything one run needs; :meth:`run` makes the :class:`~dipc.Trajectory`.
 
     ``params`` the controller's model (and the plant), ``config`` the swing-up settings,
@@ -136,17 +135,8 @@ class Scenario:
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        d = _number("duration", self.duration)
-        if not (math.isfinite(d) and d > 0):
-            raise _err("duration", self.duration, "a finite number of seconds > 0")
-        object.__setattr__(self, "duration", d)
+        self._check_run()
         object.__setattr__(self, "plant", _plant_changes(self.plant, self.params))
-        seed = self.seed
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise _err("seed", seed, "an integer ≥ 0")
-        object.__setattr__(self, "seed", int(seed))
-        if not isinstance(self.description, str):
-            raise _err("description", self.description, "a string")
         x0, th10 = self.initial_state[0], self.initial_state[2]
         if abs(x0) > self.sim.rail:
             raise _err("initial_state.x", x0, f"on the rail, |x| ≤ sim.rail = {self.sim.rail:g} m")
@@ -158,7 +148,7 @@ class Scenario:
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        check_run_size(d, self.sim, sim_prefix="sim.")
+        check_run_size(self.duration, self.sim, sim_prefix="sim.")
 
     @property
     def plant_params(self) -> Params:
@@ -185,22 +175,11 @@ class Scenario:
             traj.scenario["description"] = self.description
         return traj
 
-    def replace(self, **changes) -> Scenario:
-        """A copy with top-level fields changed, e.g. ``s.replace(duration=3.0)``."""
-        return dataclasses.replace(self, **changes)
+    _FROZEN_KINDS = {"plant.kind": "dipc", "controller.kind": "albahkali"}
+    _SECTIONS = _SECTIONS
 
-    def with_overrides(self, overrides: dict) -> Scenario:
-        """A copy with dotted keys changed and validated like a file, e.g.
-        ``{"controller.k3": 500, "sim.control_rate": 500, "duration": 3}``."""
-        data = self.to_dict()
-        for key, value in overrides.items():
-            if key in ("plant.kind", "controller.kind") and value != {"plant.kind": "dipc",
-                                                                   "controller.kind": "albahkali"}[key]:
-                raise _err(key, value, f"{'dipc' if key == 'plant.kind' else 'albahkali'!r} in a "
-                           f"change of this scenario (another {key.split('.')[0]} has other keys: "
-                           f"start from it with --{key.split('.')[0]} or a scenario file's "
-                           f"[{key.split('.')[0]}] kind)")
-        set_dotted(data, overrides, lambda k, v: _unknown("", k, v, TOP_KEYS))
+    @staticmethod
+    def _from_dict(data: dict) -> Scenario:
         return from_dict(data)
 
     # -- writing
@@ -222,35 +201,15 @@ class Scenario:
             d["rig"] = rig
         return d
 
-    def to_toml(self) -> str:
-        """The whole scenario as TOML text (every setting written; loads back equal)."""
-        from ._version import __version__
+    _NOTES = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",
+              "plant": "the simulated plant: [params] with these changed (the controller "
+                       "still believes [params])",
+              "controller": "dipc.SwingUpConfig (paper: k1 = k2 = 1, k3 = 1000, alpha = 0.2)",
+              "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples",
+              "rig": RIG_NOTE}
 
-        d = self.to_dict()
-        lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
-                 "# state order (x, xd, th1, th1d, th2, th2d): m, m/s, rad, rad/s, rad, rad/s"]
-        for key in ("description", "duration", "seed", "initial_state"):
-            if key in d:
-                lines.append(f"{key} = {_toml_value(d[key])}")
-        notes = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",
-                 "plant": "the simulated plant: [params] with these changed (the controller "
-                          "still believes [params])",
-                 "controller": "dipc.SwingUpConfig (paper: k1 = k2 = 1, k3 = 1000, alpha = 0.2)",
-                 "sim": "rates in Hz, limits in N, N·m, m and rad (inf = none), delay in samples",
-                 "rig": "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"}
-        for section in ("params", "plant", "controller", "sim", "rig"):
-            if section not in d:
-                continue
-            lines += ["", f"[{section}]  # {notes[section]}"]
-            for k, v in d[section].items():
-                lines.append(f"{k} = {_toml_value(v)}")
-        return "\n".join(lines) + "\n"
-
-    def save(self, path, overwrite: bool = False) -> Path:
-        """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
-        from ._outdir import write_text
-
-        return write_text(path, self.to_toml(), overwrite)
+    def _head(self) -> list:
+        return ["# state order (x, xd, th1, th1d, th2, th2d): m, m/s, rad, rad/s, rad, rad/s"]
 
 
 def _plant_changes(plant, params: Params) -> tuple:
@@ -297,12 +256,7 @@ def from_dict(data: dict, source: str = ""):
         return plant_scenario.from_dict(data, source)
     if isinstance(data, dict) and isinstance(data.get("controller"), dict) and "kind" in data["controller"]:
         data = {**data, "controller": {k: v for k, v in data["controller"].items() if k != "kind"}}
-    try:
-        return _from_dict(data)
-    except ConfigError as exc:
-        if source:
-            raise ConfigError(f"{source}: {exc}") from exc
-        raise
+    return with_source(_from_dict, data, source)
 
 
 def _from_dict(data: dict) -> Scenario:

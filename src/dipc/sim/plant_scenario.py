@@ -91,8 +91,85 @@ _unknown = unknown_key
 _check_keys = check_keys
 
 
+class ScenarioFile:
+    """What every scenario shares, the paper's (:class:`dipc.Scenario`) and any pair's
+    (:class:`PlantScenario`): the top-level keys' checks, variants, the TOML writer and saving.
+    A scenario class gives ``to_dict``, ``_head()`` (its comment lines), ``_NOTES`` (its
+    sections in the order written, each with its comment) and ``_FROZEN_KINDS`` (the
+    ``kind`` keys a change may not switch: another pair has other keys) and ``_from_dict``."""
+
+    _NOTES: dict = {}
+    _FROZEN_KINDS: dict = {}
+    _SECTIONS: dict | None = None   # for an unknown key: the section whose key it is
+
+    def _check_run(self) -> None:
+        """``duration``, ``seed`` and ``description`` checked and kept in one form."""
+        d = _number("duration", self.duration)
+        if not (math.isfinite(d) and d > 0):
+            raise _err("duration", self.duration, "a finite number of seconds > 0")
+        object.__setattr__(self, "duration", d)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise _err("seed", self.seed, "an integer ≥ 0")
+        object.__setattr__(self, "seed", int(self.seed))
+        if not isinstance(self.description, str):
+            raise _err("description", self.description, "a string")
+
+    def replace(self, **changes):
+        """A copy with top-level fields changed, e.g. ``s.replace(duration=3.0)``."""
+        return dataclasses.replace(self, **changes)
+
+    def with_overrides(self, overrides: dict):
+        """A copy with dotted keys changed and validated like a file, e.g.
+        ``{"controller.k3": 500, "sim.control_rate": 500, "duration": 3}``."""
+        for key, value in overrides.items():
+            own = self._FROZEN_KINDS.get(key, value)
+            if value != own:
+                part = key.split(".")[0]
+                raise _err(key, value, f"{own!r} in a change of this scenario (another {part} "
+                           f"has other keys: start from it with --{part} or a scenario file's "
+                           f"[{part}] kind)")
+        data = self.to_dict()
+        set_dotted(data, overrides, lambda k, v: _unknown("", k, v, TOP_KEYS, self._SECTIONS))
+        return type(self)._from_dict(data)
+
+    def to_toml(self) -> str:
+        """The whole scenario as TOML text (every setting written; loads back equal)."""
+        from .._version import __version__
+
+        d = self.to_dict()
+        lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
+                 *self._head()]
+        for key in ("description", "duration", "seed", "initial_state"):
+            if key in d:
+                lines.append(f"{key} = {_toml_value(d[key])}")
+        for section, note in self._NOTES.items():
+            if section in d:
+                lines += ["", f"[{section}]  # {note}"]
+                lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
+        return "\n".join(lines) + "\n"
+
+    def save(self, path, overwrite: bool = False) -> Path:
+        """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
+        from .._util.outdir import write_text
+
+        return write_text(path, self.to_toml(), overwrite)
+
+
+def with_source(read, data: dict, source: str = ""):
+    """``read(data)``, a problem's message prefixed with the file it is in."""
+    try:
+        return read(data)
+    except ConfigError as exc:
+        if source:
+            raise ConfigError(f"{source}: {exc}") from exc
+        raise
+
+
+RIG_NOTE = "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"
+
+
 @dataclass(frozen=True)
-class PlantScenario:
+class PlantScenario(ScenarioFile):
     """One run of a registered plant under a registered controller, from a scenario file.
 
     ``plant`` and ``controller`` are registry names; ``preset`` the plant's parameter preset
@@ -168,15 +245,7 @@ class PlantScenario:
                     next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
                 raise _err(f"initial_state.{name}", s0[j],
                            f"within {limit} = [{lo[j]:g}, {hi[j]:g}]")
-        d = _number("duration", self.duration)
-        if not (math.isfinite(d) and d > 0):
-            raise _err("duration", self.duration, "a finite number of seconds > 0")
-        object.__setattr__(self, "duration", d)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise _err("seed", self.seed, "an integer ≥ 0")
-        object.__setattr__(self, "seed", int(self.seed))
-        if not isinstance(self.description, str):
-            raise _err("description", self.description, "a string")
+        self._check_run()
         st = self.controller_settings()   # every setting checked now, not at run time
         if st is not None:
             object.__setattr__(self, "settings", tuple(
@@ -237,16 +306,6 @@ class PlantScenario:
             traj.scenario["description"] = self.description
         return traj
 
-    def replace(self, **changes) -> PlantScenario:
-        return dataclasses.replace(self, **changes)
-
-    def with_overrides(self, overrides: dict) -> PlantScenario:
-        """A copy with dotted keys changed and validated like a file (``controller.q``,
-        ``sim.control_rate``, ``duration``, …)."""
-        data = self.to_dict()
-        set_dotted(data, overrides, lambda k, v: _unknown("", k, v, TOP_KEYS))
-        return from_dict(data)
-
     # -- writing
     def to_dict(self) -> dict:
         pl = self.plant_object
@@ -279,33 +338,21 @@ class PlantScenario:
             d["rig"] = rs.rig.as_dict()
         return d
 
-    def to_toml(self) -> str:
-        from .._version import __version__
+    _NOTES = {"plant": "the plant (dipc.plants()); other keys: the simulated plant's changes "
+                       "from [params]",
+              "params": "the controller's model: a preset of the plant and its fields (SI)",
+              "controller": "the controller (dipc.controllers()) and the settings it declares",
+              "sim": "rate in Hz, input limits per input (inf = none), delay in samples",
+              "rig": RIG_NOTE}
 
+    def _head(self) -> list:
         pl = self.plant_object
-        d = self.to_dict()
-        lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
-                 f"# {pl.name}: {pl.description}",
-                 f"# state order ({', '.join(pl.state.names)}): {', '.join(pl.state.units)}"]
-        for key in ("description", "duration", "seed", "initial_state"):
-            if key in d:
-                lines.append(f"{key} = {_toml_value(d[key])}")
-        notes = {"plant": "the plant (dipc.plants()); other keys: the simulated plant's changes "
-                          "from [params]",
-                 "params": "the controller's model: a preset of the plant and its fields (SI)",
-                 "controller": "the controller (dipc.controllers()) and the settings it declares",
-                 "sim": "rate in Hz, input limits per input (inf = none), delay in samples",
-                 "rig": "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"}
-        for section in ("plant", "params", "controller", "sim", "rig")[:4 + ("rig" in d)]:
-            lines += ["", f"[{section}]  # {notes[section]}"]
-            for k, v in d[section].items():
-                lines.append(f"{k} = {_toml_value(v)}")
-        return "\n".join(lines) + "\n"
+        return [f"# {pl.name}: {pl.description}",
+                f"# state order ({', '.join(pl.state.names)}): {', '.join(pl.state.units)}"]
 
-    def save(self, path, overwrite: bool = False) -> Path:
-        from .._util.outdir import write_text
-
-        return write_text(path, self.to_toml(), overwrite)
+    @staticmethod
+    def _from_dict(data: dict) -> PlantScenario:
+        return _from_dict(data)
 
 
 def is_plant_scenario(data: dict) -> bool:
@@ -318,12 +365,7 @@ def is_plant_scenario(data: dict) -> bool:
 
 
 def from_dict(data: dict, source: str = "") -> PlantScenario:
-    try:
-        return _from_dict(data)
-    except ConfigError as exc:
-        if source:
-            raise ConfigError(f"{source}: {exc}") from exc
-        raise
+    return with_source(_from_dict, data, source)
 
 
 def _from_dict(data: dict) -> PlantScenario:
