@@ -61,7 +61,7 @@ from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
 from .sim import SimConfig, check_run_size, simulate, swingup_controller
-from .sim.plant_scenario import RIG_NOTE, ScenarioFile, with_source
+from .sim.plant_scenario import RIG_NOTE, ScenarioFile, read_top, with_source
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
@@ -261,17 +261,7 @@ def from_dict(data: dict, source: str = ""):
 
 def _from_dict(data: dict) -> Scenario:
     _check_keys("", data, TOP_KEYS)
-    kw = {}
-    if "description" in data:
-        if not isinstance(data["description"], str):
-            raise _err("description", data["description"], "a string")
-        kw["description"] = data["description"]
-    if "duration" in data:
-        kw["duration"] = _number("duration", data["duration"])
-    if "seed" in data:
-        kw["seed"] = _integer("seed", data["seed"])
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"])
+    kw = read_top(data, _initial_state)
     kw["params"] = _params(data.get("params", {}))
     if "plant" in data:
         _check_keys("plant", data["plant"], PLANT_KEYS)

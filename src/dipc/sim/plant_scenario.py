@@ -165,6 +165,19 @@ def with_source(read, data: dict, source: str = ""):
         raise
 
 
+def read_top(data: dict, state) -> dict:
+    """The top-level keys of a scenario file as the class's keyword arguments (the class checks
+    their values): ``state(value)`` reads ``initial_state``."""
+    kw = {k: data[k] for k in ("description", "duration", "seed") if k in data}
+    if "duration" in kw:
+        kw["duration"] = _number("duration", kw["duration"])
+    if "seed" in kw:
+        kw["seed"] = _integer("seed", kw["seed"])
+    if "initial_state" in data:
+        kw["initial_state"] = state(data["initial_state"])
+    return kw
+
+
 RIG_NOTE = "the real rig (dipc.rig.Rig): sensors, estimator, actuators, friction"
 
 
@@ -406,13 +419,7 @@ def _from_dict(data: dict) -> PlantScenario:
 
         kw["sim"] = dataclasses.replace(kw["sim"], rig=from_table(dict(data["rig"])))
         kw["sim"].for_plant(pl)
-    for k in ("description", "duration", "seed"):
-        if k in data:
-            kw[k] = data[k] if k != "seed" else _integer("seed", data[k])
-    if "duration" in kw:
-        kw["duration"] = _number("duration", kw["duration"])
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"], pl)
+    kw.update(read_top(data, lambda v: _initial_state(v, pl)))
     return PlantScenario(**kw)
 
 

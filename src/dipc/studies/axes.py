@@ -13,6 +13,7 @@ Vector shorthands (``start``, ``lqr_q``, ``lqr_r``, ``noise_std``) expand to the
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 from ..control import SwingUpConfig
@@ -154,15 +155,10 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
     controller = controller or default_controller(plant)
     pl = registered_plant(plant)
     check_pair(pl.name, controller)
-    key = (pl.name, controller)
-    if key not in _TABLES:
-        _TABLES[key] = _build(pl, controller)
-    return _TABLES[key]
+    return _build(pl, controller)
 
 
-_TABLES: dict = {}
-
-
+@functools.cache
 def _build(pl, controller: str) -> AxisTable:
     st, units, syms = pl.state.names, pl.state.units, pl.state.symbols
     ax: dict[str, Axis] = {}
@@ -234,8 +230,3 @@ VECTORS: dict[str, tuple[str, ...]] = DIPC_TABLE.vectors
 
 #: keys of [fixed] that are neither axes nor vectors
 FIXED_ONLY = ("model", "noise_profile")
-
-
-def order_key(name: str, table: AxisTable | None = None) -> int:
-    """Position of an axis in its table (columns are written in this order)."""
-    return (DIPC_TABLE if table is None else table).order_key(name)
