@@ -170,10 +170,7 @@ class Scenario(ScenarioFile):
         traj = simulate(self.params, self.controller(), self.initial_state, self.duration,
                         config=self.sim, rng=np.random.default_rng(self.seed), engine=engine,
                         plant=self.plant_params)
-        traj.scenario["seed"] = self.seed
-        if self.description:
-            traj.scenario["description"] = self.description
-        return traj
+        return self._recorded(traj)
 
     _FROZEN_KINDS = {"plant.kind": "dipc", "controller.kind": "albahkali"}
     _SECTIONS = _SECTIONS
@@ -185,12 +182,7 @@ class Scenario(ScenarioFile):
     # -- writing
     def to_dict(self) -> dict:
         """A plain dict in the scenario-file layout (what :func:`from_dict` reads)."""
-        d = {}
-        if self.description:
-            d["description"] = self.description
-        d["duration"] = self.duration
-        d["seed"] = self.seed
-        d["initial_state"] = list(self.initial_state)
+        d = self._top_dict()
         d["params"] = {"preset": _preset_name(self.params), **self.params.as_dict()}
         if self.plant:
             d["plant"] = dict(self.plant)

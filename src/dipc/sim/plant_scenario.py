@@ -114,6 +114,19 @@ class ScenarioFile:
         if not isinstance(self.description, str):
             raise _err("description", self.description, "a string")
 
+    def _top_dict(self) -> dict:
+        """The top-level keys of ``to_dict`` (``description`` only when there is one)."""
+        d = {"description": self.description} if self.description else {}
+        d.update(duration=self.duration, seed=self.seed, initial_state=list(self.initial_state))
+        return d
+
+    def _recorded(self, traj):
+        """``traj`` with the scenario's seed and description in its record."""
+        traj.scenario["seed"] = self.seed
+        if self.description:
+            traj.scenario["description"] = self.description
+        return traj
+
     def replace(self, **changes):
         """A copy with top-level fields changed, e.g. ``s.replace(duration=3.0)``."""
         return dataclasses.replace(self, **changes)
@@ -313,21 +326,14 @@ class PlantScenario(ScenarioFile):
                               self.duration, params=self.model_params, plant_params=simulated,
                               settings=self.sim, rng=np.random.default_rng(self.seed))
         traj.scenario["controller"]["kind"] = self.controller
-        traj.scenario["seed"] = self.seed
+        traj.scenario["seed"] = self.seed   # (the record's keys in their 0.2 order)
         traj.scenario["preset"] = self.preset
-        if self.description:
-            traj.scenario["description"] = self.description
-        return traj
+        return self._recorded(traj)
 
     # -- writing
     def to_dict(self) -> dict:
         pl = self.plant_object
-        d = {}
-        if self.description:
-            d["description"] = self.description
-        d["duration"] = self.duration
-        d["seed"] = self.seed
-        d["initial_state"] = list(self.initial_state)
+        d = self._top_dict()
         d["plant"] = {"kind": self.plant, **dict(self.plant_changes)}
         d["params"] = {"preset": self.preset, **self.model_params.as_dict()}
         st = self.controller_settings()
