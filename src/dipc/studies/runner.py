@@ -401,22 +401,4 @@ def warm_up(spec=None) -> None:
                       params=PAPER, threads=1, noise_std=(0.0, 0.0, 0.0, 0.0, 0.0, 1e-9), seed=0)
 
 
-def empty_metrics(metrics, state=STATE) -> dict:
-    """Column names and dtypes of the metrics (for an empty table)."""
-    out = {}
-    for m in metrics:
-        if m == "final_state":
-            for s in state:
-                out[f"final_{s}"] = np.float64
-        elif m in ("success",):
-            out[m] = np.bool_
-        elif m in ("maneuvers", "drains", "n_lost"):
-            out[m] = np.int64
-        elif m == "stop_reason":
-            out[m] = str
-        else:
-            out[m] = np.float64
-    return out
-
-
 __all__ = ["run_chunk", "batch_arguments", "validate_rows", "validate_plan"]
