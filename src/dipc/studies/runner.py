@@ -54,9 +54,6 @@ class Columns:
         self.n = len(columns["run"])
         self.axes = AXES if table is None else table.axes
 
-    def has(self, name: str) -> bool:
-        return name in self.cols
-
     def get(self, name: str) -> np.ndarray:
         if name in self.cols:
             return np.asarray(self.cols[name])
@@ -73,6 +70,15 @@ class Columns:
         if name in self.cols:
             return True
         return self.base[name] != self.axes[name].default
+
+    def put(self, out: dict, name: str) -> None:
+        """``out[name]`` where the runs set ``name``: its column (Python values; ``plant_<p>``:
+        floats) where it varies, else its [fixed] value where that differs from the default."""
+        cast = float if name.startswith("plant_") else _py
+        if self.varies(name):
+            out[name] = [cast(v) for v in self.get(name)]
+        elif self.differs(name):
+            out[name] = cast(self.base[name])
 
 
 def model_rows(c: Columns, fields, ref, make):
@@ -94,9 +100,10 @@ def model_rows(c: Columns, fields, ref, make):
     return params
 
 
-def noise_std(c: Columns, noise_profile) -> np.ndarray:
-    """(n, 6) σ of the measurement noise of each run: noise_<s> + noise_level · noise_profile."""
-    std = np.column_stack([c.get(k).astype(float) for k in _NOISE])
+def noise_std(c: Columns, noise_profile, state=STATE) -> np.ndarray:
+    """(n, len(state)) σ of the measurement noise of each run: noise_<s> + noise_level ·
+    noise_profile."""
+    std = np.column_stack([c.get(f"noise_{s}").astype(float) for s in state])
     return std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
 
 
@@ -106,27 +113,15 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
     x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in STATE])
     params = model_rows(c, PARAM_FIELDS, preset(model), lambda key: Params(*key))
     ov: dict = {}
-    for p in PARAM_FIELDS:
-        name = f"plant_{p}"
-        if c.varies(name):
-            ov[name] = [float(v) for v in c.get(name)]
-        elif base[name] is not None:
-            ov[name] = float(base[name])
-    for name in _CONTROL:
-        if c.varies(name):
-            ov[name] = [_py(v) for v in c.get(name)]
-        elif c.differs(name):
-            ov[name] = _py(base[name])
+    for name in [f"plant_{p}" for p in PARAM_FIELDS] + _CONTROL:
+        c.put(ov, name)
     if any(c.differs(k) for k in _LQR_Q + _LQR_R + ["lqr_q_scale", "lqr_r_scale"]):
         q = np.column_stack([c.get(k).astype(float) for k in _LQR_Q]) * c.get("lqr_q_scale")[:, None]
         r = np.column_stack([c.get(k).astype(float) for k in _LQR_R]) * c.get("lqr_r_scale")[:, None]
         ov["lqr_q"] = q if len(np.unique(q, axis=0)) > 1 else tuple(q[0])
         ov["lqr_r"] = r if len(np.unique(r, axis=0)) > 1 else tuple(r[0])
     for name in _SIM:
-        if c.varies(name):
-            ov[name] = [_py(v) for v in c.get(name)]
-        elif c.differs(name):
-            ov[name] = _py(base[name])
+        c.put(ov, name)
     std = noise_std(c, noise_profile)
     if np.any(std > 0):
         ov["noise_std"] = std
@@ -230,31 +225,23 @@ def plant_batch_arguments(columns: dict, base: dict, model: str, noise_profile, 
                         lambda key: ref.replace(**dict(zip(pl.param_fields, key, strict=True))))
     kw: dict = {"plant": pl.name, "controller": table.controller, "params": params}
     for p in pl.param_fields:
-        name = f"plant_{p}"
-        if c.varies(name):
-            kw[name] = [float(v) for v in c.get(name)]
-        elif base[name] is not None:
-            kw[name] = float(base[name])
+        c.put(kw, f"plant_{p}")
     vector_parts = {comp for comps in table.vectors.values() for comp in comps}
     for name, ax in table.axes.items():
         if ax.group == "control" and name not in vector_parts:
-            if c.varies(name):
-                kw[name] = [_py(v) for v in c.get(name)]
-            elif c.differs(name):
-                kw[name] = _py(base[name])
+            c.put(kw, name)
     for vec, comps in table.vectors.items():
         if vec in ("start", "noise_std") or table.axes[comps[0]].group != "control":
             continue
         if any(c.differs(k) for k in comps):
             kw[vec] = np.column_stack([c.get(k).astype(float) for k in comps])
     for name in ("control_rate", "substeps", "rail", "delay"):
-        if name in table.axes and (c.varies(name) or c.differs(name)):
-            kw[name] = [_py(v) for v in c.get(name)] if c.varies(name) else _py(base[name])
+        if name in table.axes:
+            c.put(kw, name)
     limits = [f"{u}_max" for u in table.inputs]
     if any(c.differs(k) for k in limits):
         kw["u_max"] = np.column_stack([c.get(k).astype(float) for k in limits])
-    std = np.column_stack([c.get(f"noise_{s}").astype(float) for s in table.state])
-    std = std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
+    std = noise_std(c, noise_profile, table.state)
     if np.any(std > 0):
         kw["noise_std"] = std
     return x0, kw
