@@ -133,6 +133,24 @@ def test_a_plant_boxs_keys_are_checked(tmp_path):
     assert load_box(ok).settings == {"alpha": 0.3}
 
 
+def test_a_boxs_controller_and_settings_are_checked_alike_on_every_plant(tmp_path):
+    """One rule for the DIPC's boxes and the other plants': the controller must serve the plant
+    (the registry's pairs) and its [settings] are its settings class's, so a pair the registry
+    refuses or a setting the controller does not have is refused when the box loads."""
+    from dipc.errors import ConfigError
+
+    cases = {'plant = "pendubot"\ncontroller = "energy"\n': "controller",  # energy: the DIPC's
+             'controller = "fantoni"\n': "controller",                    # fantoni: the pendubot's
+             'controller = "impulse"\n[settings]\nk9 = 1.0\n': "settings.k9"}
+    for i, (text, field) in enumerate(cases.items()):
+        path = tmp_path / f"b{i}.toml"
+        path.write_text(text)
+        with pytest.raises(ConfigError) as err:
+            load_box(path)
+        msg = str(err.value)
+        assert "\n" not in msg and field in msg, msg
+
+
 # ------------------------------------------------------------------ robustness v2: the six sweeps
 
 def test_perturbation_profiles_follow_dfkis_draw():

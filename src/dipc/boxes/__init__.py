@@ -254,23 +254,7 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
     if "rules" in data:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
                                            "plant = NAME, may name its rules)")
-    if "controller" in data:
-        from ..core.registry import check_pair
-
-        check_pair("dipc", data["controller"])
-        kw["controller"] = data["controller"]
-    if "settings" in data:
-        if "controller" not in kw or not isinstance(data["settings"], dict):
-            raise _err("settings", data["settings"], "a table of the box's controller's settings "
-                                                     "(with controller = NAME)")
-        if kw["controller"] == "albahkali":
-            from ..scenario import _controller
-
-            try:
-                _controller(dict(data["settings"]))
-            except DipcError as exc:
-                raise ConfigError(str(exc).replace("controller.", "settings.", 1)) from None
-        kw["settings"] = dict(data["settings"])
+    kw.update(_controller_keys(data, "dipc"))
     kw.update(_description(data))
     sim = data.get("sim", {})
     check_keys("sim", sim, SIM_KEYS, _SECTIONS)
@@ -289,6 +273,35 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
         kw["initial_state"] = _initial_state(data["initial_state"])
     kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
     return Box(name=name, source=source or name, **kw)
+
+
+def _controller_keys(data: dict, plant: str) -> dict:
+    """A box file's ``controller`` (one that serves ``plant``) and its ``settings``, checked as
+    the controller's settings are (the paper's: as a scenario's [controller] is), as Box fields."""
+    from ..core.registry import check_pair, controller_settings
+    from ..core.registry import plant as registered_plant
+    from ..core.settings import build
+
+    kw: dict = {}
+    if "controller" in data:
+        check_pair(plant, data["controller"])
+        kw["controller"] = data["controller"]
+    if "settings" not in data:
+        return kw
+    if "controller" not in kw or not isinstance(data["settings"], dict):
+        raise _err("settings", data["settings"], "a table of the box's controller's settings "
+                                                 "(with controller = NAME)")
+    if kw["controller"] == "albahkali":
+        from ..scenario import _controller
+
+        try:
+            _controller(dict(data["settings"]))
+        except DipcError as exc:
+            raise ConfigError(str(exc).replace("controller.", "settings.", 1)) from None
+    elif (cls := controller_settings(kw["controller"])) is not None:
+        build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
+    kw["settings"] = dict(data["settings"])
+    return kw
 
 
 def _description(data: dict) -> dict:
@@ -340,8 +353,8 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
     optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
     its rules)."""
-    from ..core.registry import controllers, plants
     from ..core.registry import plant as registered_plant
+    from ..core.registry import plants
     from ..plant_scenario import _initial_state
 
     kw: dict = {}
@@ -352,21 +365,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     if "benchmark" in data:
         raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
                                                    "benchmark runs it from its one start)")
-    if "controller" in data:
-        if data["controller"] not in controllers():
-            raise _err("controller", data["controller"], "one of " + ", ".join(controllers()))
-        kw["controller"] = data["controller"]
-    if "settings" in data:
-        if "controller" not in kw or not isinstance(data["settings"], dict):
-            raise _err("settings", data["settings"], "a table of the box's controller's settings "
-                                                     "(with controller = NAME)")
-        from ..core.registry import controller_settings
-        from ..core.settings import build
-
-        cls = controller_settings(kw["controller"])
-        if cls is not None:
-            build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
-        kw["settings"] = dict(data["settings"])
+    kw.update(_controller_keys(data, plant))
     if "rules" in data:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
