@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from .. import _sim_core as sc
+from .._util.scalar import wrap_angle
 from ..errors import ConfigError, field_error
 from ..model import STATE_NAMES
 from ..params import Params
@@ -76,10 +77,8 @@ def success(traj: Trajectory) -> bool:
 
 def final_error(traj: Trajectory) -> np.ndarray:
     """Final state minus the upright, angles wrapped to (−π, π]."""
-    s = traj.states[-1]
-    e = s.copy()
-    e[2] = math.remainder(s[2] - math.pi / 2, 2 * math.pi)
-    e[4] = math.remainder(s[4], 2 * math.pi)
+    e = np.array(traj.states[-1], dtype=float)
+    e[2], e[4] = wrap_angle(e[2] - math.pi / 2), wrap_angle(e[4])
     return e
 
 
