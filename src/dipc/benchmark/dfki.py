@@ -57,11 +57,10 @@ class Sweep(NamedTuple):
     :data:`GRID` evenly spaced values (None: the model sweep's are :data:`MODEL_GRID`, the
     perturbations' are random profiles), ``runs`` per value (the perturbations: profiles, one run
     each), ``majority``: a value passes when more than half of its runs do (else every run
-    counts alone), ``seeded``: its runs draw random numbers."""
+    counts alone)."""
     grid: tuple | None
     runs: int = 1
     majority: bool = False
-    seeded: bool = False
 
 
 #: the sweeps of robustness v2 (their ``benchmark_controller``: the grids; ``benchmarker.benchmark``'s
@@ -70,11 +69,11 @@ class Sweep(NamedTuple):
 #: (``meas_noise_mode = "vel"``), torque noise on the joints with a torque limit (joint 1), delay
 #: [s] on positions and rates (``delay_mode = "posvel"``), perturbations: 50 profiles
 SWEEPS = {"model_parameters": Sweep(None),
-          "velocity_noise": Sweep((0.0, 0.5), runs=10, majority=True, seeded=True),
-          "torque_noise": Sweep((0.0, 1.1), runs=10, majority=True, seeded=True),
+          "velocity_noise": Sweep((0.0, 0.5), runs=10, majority=True),
+          "torque_noise": Sweep((0.0, 1.1), runs=10, majority=True),
           "torque_response": Sweep((0.1, 2.0)),
           "delay": Sweep((0.0, 0.04)),
-          "perturbations": Sweep(None, runs=50, seeded=True)}
+          "perturbations": Sweep(None, runs=50)}
 RUNNABLE = tuple(SWEEPS)
 #: the model sweep in dfki's parameters (their ``mpar_vars``, in order; the plant changes, the
 #: controller keeps the nominal model): ("rel", lo, hi): the nominal value × GRID factors in
