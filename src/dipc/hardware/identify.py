@@ -398,17 +398,26 @@ class Identification:
                 "notes = " + _toml_value(
                     "fc0 and joint friction (if fitted) are not Params fields: the simulator "
                     "does not model them"),
-                "", "[source.estimate]"]
-        out += [f"{n} = {_toml_float(self.estimate[n])}" for n in self.names]
-        out += ["", "[source.stderr]"]
-        out += [f"{n} = {_toml_float(self.stderr[n])}" for n in self.names]
-        out += ["", "[source.quantization_bias]"]
-        out += [f"{n} = {_toml_float(self.quantization_bias[n])}" for n in self.names]
+                *_source_tables(estimate=self.estimate, stderr=self.stderr,
+                                quantization_bias=self.quantization_bias)]
         return "\n".join(out) + "\n"
 
 
 def _toml_float(v) -> str:
     return _toml_value(float(v))
+
+
+def _source_tables(**tables) -> list:
+    """The lines of one ``[source.NAME]`` table of named numbers each, a blank line before each."""
+    out = []
+    for name, values in tables.items():
+        out += ["", f"[source.{name}]", *(f"{k} = {_toml_float(v)}" for k, v in values.items())]
+    return out
+
+
+def _named(names, a) -> dict:
+    """The entries of ``a`` by name, as Python floats."""
+    return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
 
 
 def _lowpass(cutoff: float, rate: float):
@@ -567,14 +576,11 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     poor = [k for k in range(p) if not rel[k] <= max_rel_se]
     if poor:
         raise _too_poor(log, names, poor, rel, max_rel_se, _unit_hint(log, Y @ prior_beta, tau))
-
-    def named(a):
-        return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
-
     return Identification(
-        names=names, estimate=named(beta), stderr=named(se), quantization_bias=named(bias),
-        prior_params=prior, residual=residual, residual_rms=tuple(res_rms.tolist()),
-        rel_uncertainty=named(rel), condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
+        names=names, estimate=_named(names, beta), stderr=_named(names, se),
+        quantization_bias=_named(names, bias), prior_params=prior, residual=residual,
+        residual_rms=tuple(res_rms.tolist()), rel_uncertainty=_named(names, rel),
+        condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
         rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
 
 
@@ -896,10 +902,7 @@ class ChainIdentification:
         out += ["", "[source]", "logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
                 f"fit_band_hz = {_toml_float(self.fit_band)}",
                 f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}",
-                "", "[source.estimate]"]
-        out += [f"{n} = {_toml_float(self.estimate[n])}" for n in self.names]
-        out += ["", "[source.stderr]"]
-        out += [f"{n} = {_toml_float(self.stderr[n])}" for n in self.names]
+                *_source_tables(estimate=self.estimate, stderr=self.stderr)]
         return "\n".join(out) + "\n"
 
     def to_yml(self) -> str:
@@ -996,13 +999,10 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     se[null] = math.inf
     peak = np.max(np.concatenate([np.abs(np.asarray(lg.inputs[:-1]) @ plant.actuation.T)
                                   for lg in logs]), axis=0)
-
-    def named(a):
-        return dict(zip(bp.names, np.asarray(a, dtype=float).tolist(), strict=True))
-
     return ChainIdentification(
-        plant=plant.name, names=bp.names, estimate=named(beta), stderr=named(se),
-        prior_base=named(prior_beta), prior=kept, fit_band=best, eval_band=eval_band,
+        plant=plant.name, names=bp.names, estimate=_named(bp.names, beta),
+        stderr=_named(bp.names, se), prior_base=_named(bp.names, prior_beta), prior=kept,
+        fit_band=best, eval_band=eval_band,
         cutoff=float(cutoff), cv=cv, heldout=tuple(heldout),
         sources=tuple(m.source for m in motions), samples=int(len(Y)),
         torque_peak=tuple(math.ceil(10.0 * v) / 10.0 for v in peak), units=bp.units)
