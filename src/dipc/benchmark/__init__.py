@@ -386,19 +386,24 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
         crit = C.evaluate(traj, success_test=box.success)
-        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
-               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
-               "score": C.score(crit, norms=norms),
-               "solve_time": float(r["solve_time"][i]) if "solve_time" in r else math.nan}
-        if time_steps:
-            ctrl.reset()
-            st = C.step_time(ctrl, traj, repeat=2)
-            row.update(step_time=st["net"], step_time_gross=st["gross"])
-        else:
-            row.update(step_time=math.nan, step_time_gross=math.nan)
-        rows.append(row)
+        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
+                         score=C.score(crit, norms=norms),
+                         solve_time=float(r["solve_time"][i]) if "solve_time" in r else math.nan))
     keep = {n: t for n, t in zip(names, recs, strict=True) if n == "paper"}
     return rows, keep
+
+
+def _row(start: str, s0, traj, loop_success, ctrl, time_steps: bool, **crit) -> dict:
+    """One run's row: its start, how it stopped, the loop's own verdict, its criteria ``crit``
+    and the controller's compute time per step (NaN unless ``time_steps``)."""
+    row = {"start": start, "initial_state": [float(v) for v in s0], "stop_reason": traj.stop_reason,
+           "loop_success": bool(loop_success), **crit, "step_time": math.nan,
+           "step_time_gross": math.nan}
+    if time_steps:
+        ctrl.reset()
+        st = C.step_time(ctrl, traj, repeat=2)
+        row.update(step_time=st["net"], step_time_gross=st["gross"])
+    return row
 
 
 def _robust_runs(sweep: str, box: Box, starts, seed: int):
@@ -545,15 +550,8 @@ def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
         crit = dfki.evaluate(traj, params)
-        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
-               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
-               "smoothness_u1": crit["smoothness"], "max_abs_u_u1": crit["max_abs_tau1"],
-               "step_time": math.nan, "step_time_gross": math.nan}
-        if time_steps:
-            ctrl.reset()
-            st = C.step_time(ctrl, traj, repeat=2)
-            row.update(step_time=st["net"], step_time_gross=st["gross"])
-        rows.append(row)
+        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
+                         smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"]))
     return rows, dict(zip(names, recs, strict=True))
 
 
