@@ -326,6 +326,13 @@ def save_figure(fig: Figure, path, dpi: int = 150, overwrite: bool = False) -> P
     return path
 
 
+def _saved(fig: Figure, path, overwrite: bool) -> Figure:
+    """``fig``, saved to ``path`` first when a path is given."""
+    if path is not None:
+        save_figure(fig, path, overwrite=overwrite)
+    return fig
+
+
 def check_figure_path(path) -> Path:
     """Refuse a figure file name whose extension is not a supported format."""
     path = as_path(path, "figure")
@@ -333,6 +340,12 @@ def check_figure_path(path) -> Path:
         raise field_error(ConfigError, "figure", str(path),
                           "a file name ending in " + ", ".join(FORMATS))
     return path
+
+
+def _heading(fig: Figure, traj: Trajectory) -> None:
+    """The paper's figures' title (the run's outcome and times) and their legend of the modes."""
+    fig.suptitle(_title(traj), fontsize=10, y=0.985)
+    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
 
 
 def _title(traj: Trajectory) -> str:
@@ -358,11 +371,8 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     fig = _new_figure((10, 10.5))
     gs = fig.add_gridspec(1, 1, left=0.08, right=0.98, top=0.9, bottom=0.05)
     fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, p)
-    fig.suptitle(_title(traj), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    _heading(fig, traj)
+    return _saved(fig, path, overwrite)
 
 
 def _link2_phase(traj: Trajectory):
@@ -421,9 +431,7 @@ def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax
     else:
         fig = ax.figure
     _draw_phase(ax, traj)
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    return _saved(fig, path, overwrite)
 
 
 def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
@@ -459,9 +467,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   borderaxespad=0.0, frameon=False, title="supervisor mode", title_fontsize=7,
                   alignment="left")
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    return _saved(fig, path, overwrite)
 
 
 def _metrics_text(traj: Trajectory) -> str:
@@ -516,9 +522,7 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
     fig.suptitle(f"{traj.plant} under {traj.scenario.get('controller', {}).get('kind', '?')} — "
                  f"stop: {traj.stop_reason}, {verdict}", fontsize=10)
     _mode_legend(fig, intervals, loc="outside lower center")
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    return _saved(fig, path, overwrite)
 
 
 def overview(traj: Trajectory, path=None, params: Params | None = None,
@@ -539,11 +543,8 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
     axes["metrics"] = tax
     fig.dipc_axes = axes
-    fig.suptitle(_title(traj), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    _heading(fig, traj)
+    return _saved(fig, path, overwrite)
 
 
 __all__ = ["fig5", "phase_portrait", "energy", "overview", "save_figure", "check_figure_path",
@@ -575,6 +576,4 @@ def replay_figure(rep, path=None, title: str = "", overwrite: bool = False) -> F
     ax.legend(loc="upper left", fontsize=7, ncol=3)
     fig.suptitle((title + "\n" if title else "")
                  + f"open-loop replay: within {rep.tol:g} rad for {rep.within:.3f} s", fontsize=9)
-    if path is not None:
-        save_figure(fig, path, overwrite=overwrite)
-    return fig
+    return _saved(fig, path, overwrite)
