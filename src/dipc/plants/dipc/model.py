@@ -31,18 +31,11 @@ def _p(params: Params) -> np.ndarray:
 
 
 def check_state(state, name: str = "state") -> np.ndarray:
-    """Return ``state`` as a float array of shape (6,), or raise :class:`StateError`."""
-    try:
-        s = np.asarray(state, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise field_error(StateError, name, state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)") from None
-    if s.shape != (6,):
-        raise field_error(StateError, name, state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
-    bad = [STATE_NAMES[i] for i in range(6) if not math.isfinite(s[i])]
-    if bad:
-        raise field_error(StateError, f"{name}.{bad[0]}", float(s[STATE_NAMES.index(bad[0])]),
-                          "finite")
-    return s
+    """Return ``state`` as a float array of shape (6,), or raise :class:`StateError` (the DIPC
+    plant's own check, :meth:`dipc.core.plant.Plant.check_state`)."""
+    from ...core.registry import plant
+
+    return plant("dipc").check_state(state, name)
 
 
 def _states(state, name="state") -> tuple[np.ndarray, bool]:
