@@ -59,6 +59,7 @@ import numpy as np
 from .._util import outdir as _outdir
 from .._version import __version__
 from ..analysis import criteria as C
+from ..analysis.metrics import to_jsonable
 from ..boxes import NAMED_STARTS, RULES, Box
 from ..boxes import load as load_box
 from ..boxes import names as box_names
@@ -960,12 +961,6 @@ def _load_cell(path: Path, key: str, force: bool):
     return None
 
 
-def _nan_json(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 def _from_json(row: dict) -> dict:
     return {k: (math.nan if v is None else v) for k, v in row.items()}
 
@@ -993,7 +988,7 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
             f"({(len(ROBUST_PARAMS) + len(ROBUST_OTHERS)) * ROBUST_STEPS * len(rstarts)} runs)")
     _outdir.write_text(path, json.dumps({"key": key, "controller": c, "box": box.name,
                                          "starts": [names[i] for i in keep],
-                                         "scores": {k: _nan_json(v) for k, v in rob.items()}},
+                                         "scores": to_jsonable(rob)},
                                         indent=1) + "\n", overwrite=True)
     return rob
 
@@ -1104,7 +1099,7 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
         npz.unlink()
     _outdir.write_text(stem.with_suffix(".json"), json.dumps(
         {"key": key, "controller": c, "box": box.name, "duration": duration,
-         "rows": [{k: _nan_json(v) for k, v in r.items()} for r in rows]},
+         "rows": to_jsonable(rows)},
         indent=1) + "\n", overwrite=True)
     ok = int(sum(bool(r["success"]) for r in rows))
     say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")

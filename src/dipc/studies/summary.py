@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.metrics import to_jsonable
 from .axes import AXES
 from .runner import OUTCOMES, outcomes
 from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
@@ -186,7 +187,7 @@ def write_report(out, spec, table) -> dict:
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
     return summ
 
 
@@ -295,22 +296,6 @@ def _other_versions(table, summ: dict) -> str:
     return f" (rows computed by dipc {', '.join(versions)})"
 
 
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (np.bool_, bool)):
-        return bool(v)
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    if isinstance(v, np.ndarray):
-        return _jsonable(v.tolist())
-    return v
-
-
 def _scores(spec, cols, succ, figs, summ) -> list[str]:
     lines = ["## Robustness scores", "",
              "Score = success rate over every run of the sweep (all perturbation values × all "
@@ -331,7 +316,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
             vals, labels, rate, _ = success_by(x, succ[sel])
             j = int(np.nanargmin(rate)) if len(rate) else 0
             worst = f"{labels[j]}{' %' if rel else ''} ({_pct(rate[j])})" if len(rate) else "–"
-            entry.update({"values": [_jsonable(v) for v in vals], "success": rate.tolist(),
+            entry.update({"values": [to_jsonable(v) for v in vals], "success": rate.tolist(),
                           "relative": rel})
             rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
             panels.append((sw.name, ax))
@@ -368,7 +353,7 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     keys = [cols[a] for a in gb]
     combos: dict = {}
     for i in np.nonzero(cols["sweep"].astype(str) == sweep)[0]:
-        k = tuple(_jsonable(np.asarray(c[i]).item()) for c in keys)
+        k = tuple(to_jsonable(np.asarray(c[i]).item()) for c in keys)
         combos.setdefault(k, []).append(i)
     tb = cols.get("t_balance")
     rows = []
@@ -620,7 +605,7 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
     fname = _roa_figure(levels, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    write_text_atomic(out / "summary.json", json.dumps(_jsonable(summ), indent=2) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
     return summ
 
 
