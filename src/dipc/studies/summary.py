@@ -158,10 +158,7 @@ def write_report(out, spec, table) -> dict:
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
     # per sweep
     sweeps = [sw.name for sw in spec.sweeps]
-    if not spec.paper_pair:
-        lines += _plant_sweeps(spec, cols, succ, outc, summ)
-    else:
-        lines += _paper_sweeps(sweeps, cols, succ, outc, summ)
+    lines += _sweep_table(spec, cols, succ, outc, summ)
     lines.append("")
     # robustness scores
     if spec.summary.get("scores"):
@@ -189,29 +186,6 @@ def write_report(out, spec, table) -> dict:
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
     return summ
-
-
-def _paper_sweeps(sweeps, cols, succ, outc, summ) -> list[str]:
-    """The per-sweep table of a study of the paper's pair (its rows also into ``summ``)."""
-    lines = ["## Sweeps", "", "| sweep | runs | success | caught, not settled | "
-             "median t_balance [s] | p95 max abs u1 [N] | p95 max abs u2 [N·m] | "
-             "median max abs x [m] |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for name in sweeps:
-        sel = cols["sweep"].astype(str) == name
-        s = succ[sel]
-        tb = cols.get("t_balance")
-        row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
-        row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
-                                   if outc is not None and s.size else float("nan"))
-        row["median_t_balance"] = _median(tb[sel][s]) if tb is not None else float("nan")
-        row["p95_u1"] = _pctl(cols["max_abs_u1"][sel], 95) if "max_abs_u1" in cols else float("nan")
-        row["p95_u2"] = _pctl(cols["max_abs_u2"][sel], 95) if "max_abs_u2" in cols else float("nan")
-        row["median_x"] = _median(cols["max_abs_x"][sel]) if "max_abs_x" in cols else float("nan")
-        summ["sweeps"][name] = row
-        lines.append(f"| {name} | {row['runs']} | {_pct(row['success_rate'])} | "
-                     f"{_pct(row['not_settled_rate'])} | {_num(row['median_t_balance'])} | {_num(row['p95_u1'])} | "
-                     f"{_num(row['p95_u2'])} | {_num(row['median_x'])} |")
-    return lines
 
 
 def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
@@ -245,15 +219,19 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     return lines
 
 
-def _plant_sweeps(spec, cols, succ, outc, summ) -> list[str]:
-    """The per-sweep table of a study of another pair: the catch time and the peak of each of
-    the plant's inputs (their units from the plant)."""
+def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
+    """The per-sweep table (its rows also into ``summ``): runs, success, caught but not settled,
+    the median catch time (the paper's pair: t_balance), the 95th percentile of each input's
+    peak (units from the plant) and, for the paper's pair, the median cart travel."""
     from ..core.registry import plant
 
     pl = plant(spec.axes.plant)
+    paper = spec.paper_pair
+    t_key = "t_balance" if paper else "t_catch"
     heads = [f"p95 max abs {u} [{unit}]" for u, unit in zip(pl.inputs.names, pl.inputs.units, strict=True)]
-    lines = [f"## Sweeps ({pl.name} under {spec.axes.controller})", "",
-             "| sweep | runs | success | caught, not settled | median t_catch [s] | "
+    heads += ["median max abs x [m]"] if paper else []
+    title = "## Sweeps" if paper else f"## Sweeps ({pl.name} under {spec.axes.controller})"
+    lines = [title, "", f"| sweep | runs | success | caught, not settled | median {t_key} [s] | "
              + " | ".join(heads) + " |", "|---|---:|---:|---:|---:|" + "---:|" * len(heads)]
     for sw in spec.sweeps:
         sel = cols["sweep"].astype(str) == sw.name
@@ -261,15 +239,20 @@ def _plant_sweeps(spec, cols, succ, outc, summ) -> list[str]:
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
         row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
                                    if outc is not None and s.size else float("nan"))
-        tc = cols.get("t_catch")
-        row["median_t_catch"] = _median(tc[sel][s]) if tc is not None else float("nan")
+        tc = cols.get(t_key)
+        row[f"median_{t_key}"] = _median(tc[sel][s]) if tc is not None else float("nan")
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
             row[f"p95_{u}"] = _pctl(cols[k][sel], 95) if k in cols else float("nan")
+        nums = [row[f"p95_{u}"] for u in pl.inputs.names]
+        if paper:
+            x = cols.get("max_abs_x")
+            row["median_x"] = _median(x[sel]) if x is not None else float("nan")
+            nums.append(row["median_x"])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
-                     f"{_pct(row['not_settled_rate'])} | {_num(row['median_t_catch'])} | "
-                     + " | ".join(_num(row[f"p95_{u}"]) for u in pl.inputs.names) + " |")
+                     f"{_pct(row['not_settled_rate'])} | {_num(row[f'median_{t_key}'])} | "
+                     + " | ".join(_num(v) for v in nums) + " |")
     return lines
 
 
