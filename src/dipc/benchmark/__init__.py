@@ -647,17 +647,26 @@ def leaderboard_csv(table: list) -> str:
     return buf.getvalue()
 
 
+def _md_table(heads, rows) -> list:
+    """A Markdown table: the first column left-aligned, the others right-aligned."""
+    return ["| " + " | ".join(heads) + " |", "|---|" + "---:|" * (len(heads) - 1),
+            *("| " + " | ".join(map(str, r)) + " |" for r in rows)]
+
+
+def _robustness_table(rob: dict, parts, mean: bool = True) -> list:
+    """Each controller's robustness sub-scores ``parts`` (and their mean ``robustness``)."""
+    return _md_table(["controller", *parts] + (["robustness"] if mean else []),
+                     ([c, *(_part(v, p) for p in parts)]
+                      + ([f"{v['robustness']:.3f}"] if mean else []) for c, v in rob.items()))
+
+
 def _rules_robustness_md(rob: dict) -> list:
     """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
     from . import dfki
 
     lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
              "share of grid values that pass, and their mean:", "",
-             "| controller | " + " | ".join(dfki.SWEEPS) + " | robustness |",
-             "|---|" + "---:|" * (len(dfki.SWEEPS) + 1)]
-    for c, v in rob.items():
-        lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in dfki.SWEEPS)
-                     + f" | {v['robustness']:.3f} |")
+             *_robustness_table(rob, dfki.SWEEPS)]
     missing = sorted({m for v in rob.values() for m in v.get("model_parameters_missing") or ()})
     lines += ["", "Model sweep: parameters not run (the plant lacks their fields): "
               + (", ".join(missing) or "none") + ".", ""]
@@ -680,11 +689,9 @@ def leaderboard_md(table: list, info: dict) -> str:
                       "controller's mode (the plant cannot settle into the success region: "
                       "the box's docs say why); the swing-up time is the start of that last "
                       "catch."), ""] if box.get("success") == "held" else []),
-                  "| controller | " + " | ".join(cols) + " |",
-                  "|---|" + "---:|" * len(cols)]
-        for r in rows:
-            lines.append(f"| {r['controller']} | " + " | ".join(_cell(r[c], c) for c in cols) + " |")
-        lines.append("")
+                  *_md_table(["controller", *cols],
+                             ([r["controller"], *(_cell(r[c], c) for c in cols)] for r in rows)),
+                  ""]
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
         if rob and box.get("rules"):
@@ -693,18 +700,9 @@ def leaderboard_md(table: list, info: dict) -> str:
             lines += ["Robustness: share of successful runs from the box's named starts under "
                       "each sweep (21 values each; the parameters: one at a time off by "
                       f"±{100 * ROBUST_SPAN:g} %, the controller keeping the nominal model), and "
-                      "their mean over the six parts:", "",
-                      "| controller | " + " | ".join(ROBUST_PARTS) + " | robustness |",
-                      "|---|" + "---:|" * (len(ROBUST_PARTS) + 1)]
-            for c, v in rob.items():
-                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARTS)
-                             + f" | {v['robustness']:.3f} |")
-            lines += ["", "The parameters one by one:", "",
-                      "| controller | " + " | ".join(ROBUST_PARAMS) + " |",
-                      "|---|" + "---:|" * len(ROBUST_PARAMS)]
-            for c, v in rob.items():
-                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARAMS) + " |")
-            lines.append("")
+                      "their mean over the six parts:", "", *_robustness_table(rob, ROBUST_PARTS),
+                      "", "The parameters one by one:", "",
+                      *_robustness_table(rob, ROBUST_PARAMS, mean=False), ""]
     lines += ["## Columns", ""]
     if ruled:
         lines += [f"* `{c}`: {RULES_DOCS.get(c, COLUMN_DOCS.get(c))}" for c in RULES_COLUMNS[2:]]
