@@ -175,6 +175,17 @@ def test_settings_round_trip_and_one_line_refusals():
         build_controller(dipc.plant("pendubot"), "energy")
 
 
+def test_settings_made_directly_refuse_a_non_number_in_one_line():
+    """EnergySettings(...) in Python, not only through a settings table: a string, None or a
+    bool for a gain or a level is one ConfigError line naming the field (it was a TypeError
+    from math.isfinite, or accepted: a bool)."""
+    for key, value in (("ke", "20"), ("kp_x", True), ("catch_level", None), ("lost_level", "x")):
+        with pytest.raises(dipc.ConfigError) as e:
+            EnergySettings(**{key: value})
+        msg = str(e.value)
+        assert "\n" not in msg and msg.startswith(key), msg
+
+
 def test_a_scenario_file_chooses_it_and_checks_its_settings():
     """``[controller] kind = "energy"``: written and read back the same, run from hanging (the
     record says pump, then balance), and a bad value refused on load in one line."""

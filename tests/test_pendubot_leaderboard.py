@@ -40,6 +40,16 @@ def _energy(s) -> float:
     return kin + pot
 
 
+
+def test_fantoni_settings_made_directly_refuse_a_non_number_in_one_line():
+    """FantoniSettings(...) in Python: a string, None or a bool for a gain or a level is one
+    ConfigError line naming the field (it was a TypeError from math.isfinite, or accepted)."""
+    for key, value in (("k_e", "1"), ("k_v", None), ("k_d", True), ("lost_level", "x")):
+        with pytest.raises(dipc.ConfigError) as e:
+            FantoniSettings(**{key: value})
+        msg = str(e.value)
+        assert "\n" not in msg and msg.startswith(key), msg
+
 def test_fantoni_lyapunov_rate_along_solve_ivp():
     """V = ½kE·Ẽ² + ½kD·q̇1² + ½kP·q̃1² falls at exactly kV·q̇1² (no torque limit), and the plant's
     energy changes by ∫q̇1·τ dt: both integrated beside the plant's derivative by solve_ivp."""

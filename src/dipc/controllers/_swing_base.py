@@ -44,6 +44,16 @@ def check_nonnegative(obj, names) -> None:
             raise field_error(ConfigError, name, v, "a finite number ≥ 0")
 
 
+def check_levels(obj) -> None:
+    """A catch's levels: ``catch_level`` a finite number > 0, ``lost_level`` a finite number above
+    it (the switch catches at V ≤ catch_level and lets go above lost_level), or one line."""
+    check_positive(obj, ("catch_level",))
+    v = obj.lost_level
+    if not _real(v) or not math.isfinite(v) or v <= obj.catch_level:
+        raise field_error(ConfigError, "lost_level", v,
+                          f"a finite number > catch_level = {obj.catch_level}")
+
+
 def check_flags(obj, names) -> None:
     for name in names:
         if not isinstance(getattr(obj, name), bool):

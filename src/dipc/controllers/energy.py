@@ -58,6 +58,7 @@ from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
 from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
+from ._swing_base import check_levels, check_nonnegative, check_positive
 
 #: the gains, in their order in the configuration
 GAINS = ("ke", "a_max", "kp_x", "kd_x", "kp_th1", "kd_th1")
@@ -137,17 +138,9 @@ class EnergySettings:
     lost_level: float = setting(20.0, "", "back to pumping when V_LQR > lost_level")
 
     def __post_init__(self) -> None:
-        for name in ("ke", "a_max", "kp_th1", "kd_th1", "catch_level"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise field_error(ConfigError, name, v, "a finite number > 0")
-        for name in ("kp_x", "kd_x"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise field_error(ConfigError, name, v, "a finite number ≥ 0")
-        if not (math.isfinite(self.lost_level) and self.lost_level > self.catch_level):
-            raise field_error(ConfigError, "lost_level", self.lost_level,
-                              f"a finite number > catch_level = {self.catch_level}")
+        check_positive(self, ("ke", "a_max", "kp_th1", "kd_th1"))
+        check_nonnegative(self, ("kp_x", "kd_x"))
+        check_levels(self)
 
 
 class EnergySwing(CompiledPump):

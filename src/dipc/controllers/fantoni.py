@@ -37,6 +37,7 @@ from ..core.settings import per_input, setting
 from ..errors import ConfigError, field_error
 from ..plants.generated import pendubot as kern
 from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
+from ._swing_base import check_levels, check_positive
 
 #: the gains, in their order in the configuration
 GAINS = ("k_e", "k_d", "k_p", "k_v")
@@ -92,13 +93,8 @@ class FantoniSettings:
                                 "default; 3: a soft catch, as the dfki box's impulse)")
 
     def __post_init__(self) -> None:
-        for name in GAINS + ("catch_level",):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise field_error(ConfigError, name, v, "a finite number > 0")
-        if not (math.isfinite(self.lost_level) and self.lost_level > self.catch_level):
-            raise field_error(ConfigError, "lost_level", self.lost_level,
-                              f"a finite number > catch_level = {self.catch_level}")
+        check_positive(self, GAINS)
+        check_levels(self)
 
 
 def denominator_bound(plant, params) -> tuple[float, float]:
