@@ -50,10 +50,6 @@ CART_WIDTH = 0.16
 CART_HEIGHT = 0.08
 
 
-def _finite_rows(states: np.ndarray) -> np.ndarray:
-    return np.all(np.isfinite(states), axis=1)
-
-
 def _finite_record(traj) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(states, times, finite-row mask, index of the last finite row at or before each sample)
     of a run to draw, with a one-line error for anything that cannot be drawn."""
@@ -62,7 +58,7 @@ def _finite_record(traj) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray
     if not len(traj):
         raise field_error(ConfigError, "traj", "empty", "a trajectory with samples")
     s = np.asarray(traj.states, dtype=float)
-    ok = _finite_rows(s)
+    ok = np.all(np.isfinite(s), axis=1)
     if not ok.any():
         raise field_error(ConfigError, "traj", "no finite state", "a trajectory with a finite state")
     last_ok = np.maximum.accumulate(np.where(ok, np.arange(len(s)), -1))
