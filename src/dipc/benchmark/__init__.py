@@ -59,6 +59,7 @@ import numpy as np
 from .._util import outdir as _outdir
 from .._version import __version__
 from ..analysis import criteria as C
+from ..analysis.metrics import to_jsonable
 from ..boxes import NAMED_STARTS, RULES, Box
 from ..boxes import load as load_box
 from ..boxes import names as box_names
@@ -386,19 +387,24 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
         crit = C.evaluate(traj, success_test=box.success)
-        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
-               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
-               "score": C.score(crit, norms=norms),
-               "solve_time": float(r["solve_time"][i]) if "solve_time" in r else math.nan}
-        if time_steps:
-            ctrl.reset()
-            st = C.step_time(ctrl, traj, repeat=2)
-            row.update(step_time=st["net"], step_time_gross=st["gross"])
-        else:
-            row.update(step_time=math.nan, step_time_gross=math.nan)
-        rows.append(row)
+        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
+                         score=C.score(crit, norms=norms),
+                         solve_time=float(r["solve_time"][i]) if "solve_time" in r else math.nan))
     keep = {n: t for n, t in zip(names, recs, strict=True) if n == "paper"}
     return rows, keep
+
+
+def _row(start: str, s0, traj, loop_success, ctrl, time_steps: bool, **crit) -> dict:
+    """One run's row: its start, how it stopped, the loop's own verdict, its criteria ``crit``
+    and the controller's compute time per step (NaN unless ``time_steps``)."""
+    row = {"start": start, "initial_state": [float(v) for v in s0], "stop_reason": traj.stop_reason,
+           "loop_success": bool(loop_success), **crit, "step_time": math.nan,
+           "step_time_gross": math.nan}
+    if time_steps:
+        ctrl.reset()
+        st = C.step_time(ctrl, traj, repeat=2)
+        row.update(step_time=st["net"], step_time_gross=st["gross"])
+    return row
 
 
 def _robust_runs(sweep: str, box: Box, starts, seed: int):
@@ -545,15 +551,8 @@ def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
         crit = dfki.evaluate(traj, params)
-        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
-               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
-               "smoothness_u1": crit["smoothness"], "max_abs_u_u1": crit["max_abs_tau1"],
-               "step_time": math.nan, "step_time_gross": math.nan}
-        if time_steps:
-            ctrl.reset()
-            st = C.step_time(ctrl, traj, repeat=2)
-            row.update(step_time=st["net"], step_time_gross=st["gross"])
-        rows.append(row)
+        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
+                         smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"]))
     return rows, dict(zip(names, recs, strict=True))
 
 
@@ -648,17 +647,26 @@ def leaderboard_csv(table: list) -> str:
     return buf.getvalue()
 
 
+def _md_table(heads, rows) -> list:
+    """A Markdown table: the first column left-aligned, the others right-aligned."""
+    return ["| " + " | ".join(heads) + " |", "|---|" + "---:|" * (len(heads) - 1),
+            *("| " + " | ".join(map(str, r)) + " |" for r in rows)]
+
+
+def _robustness_table(rob: dict, parts, mean: bool = True) -> list:
+    """Each controller's robustness sub-scores ``parts`` (and their mean ``robustness``)."""
+    return _md_table(["controller", *parts] + (["robustness"] if mean else []),
+                     ([c, *(_part(v, p) for p in parts)]
+                      + ([f"{v['robustness']:.3f}"] if mean else []) for c, v in rob.items()))
+
+
 def _rules_robustness_md(rob: dict) -> list:
     """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
     from . import dfki
 
     lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
              "share of grid values that pass, and their mean:", "",
-             "| controller | " + " | ".join(dfki.SWEEPS) + " | robustness |",
-             "|---|" + "---:|" * (len(dfki.SWEEPS) + 1)]
-    for c, v in rob.items():
-        lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in dfki.SWEEPS)
-                     + f" | {v['robustness']:.3f} |")
+             *_robustness_table(rob, dfki.SWEEPS)]
     missing = sorted({m for v in rob.values() for m in v.get("model_parameters_missing") or ()})
     lines += ["", "Model sweep: parameters not run (the plant lacks their fields): "
               + (", ".join(missing) or "none") + ".", ""]
@@ -681,11 +689,9 @@ def leaderboard_md(table: list, info: dict) -> str:
                       "controller's mode (the plant cannot settle into the success region: "
                       "the box's docs say why); the swing-up time is the start of that last "
                       "catch."), ""] if box.get("success") == "held" else []),
-                  "| controller | " + " | ".join(cols) + " |",
-                  "|---|" + "---:|" * len(cols)]
-        for r in rows:
-            lines.append(f"| {r['controller']} | " + " | ".join(_cell(r[c], c) for c in cols) + " |")
-        lines.append("")
+                  *_md_table(["controller", *cols],
+                             ([r["controller"], *(_cell(r[c], c) for c in cols)] for r in rows)),
+                  ""]
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
         if rob and box.get("rules"):
@@ -694,18 +700,9 @@ def leaderboard_md(table: list, info: dict) -> str:
             lines += ["Robustness: share of successful runs from the box's named starts under "
                       "each sweep (21 values each; the parameters: one at a time off by "
                       f"±{100 * ROBUST_SPAN:g} %, the controller keeping the nominal model), and "
-                      "their mean over the six parts:", "",
-                      "| controller | " + " | ".join(ROBUST_PARTS) + " | robustness |",
-                      "|---|" + "---:|" * (len(ROBUST_PARTS) + 1)]
-            for c, v in rob.items():
-                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARTS)
-                             + f" | {v['robustness']:.3f} |")
-            lines += ["", "The parameters one by one:", "",
-                      "| controller | " + " | ".join(ROBUST_PARAMS) + " |",
-                      "|---|" + "---:|" * len(ROBUST_PARAMS)]
-            for c, v in rob.items():
-                lines.append(f"| {c} | " + " | ".join(_part(v, p) for p in ROBUST_PARAMS) + " |")
-            lines.append("")
+                      "their mean over the six parts:", "", *_robustness_table(rob, ROBUST_PARTS),
+                      "", "The parameters one by one:", "",
+                      *_robustness_table(rob, ROBUST_PARAMS, mean=False), ""]
     lines += ["## Columns", ""]
     if ruled:
         lines += [f"* `{c}`: {RULES_DOCS.get(c, COLUMN_DOCS.get(c))}" for c in RULES_COLUMNS[2:]]
@@ -962,12 +959,6 @@ def _load_cell(path: Path, key: str, force: bool):
     return None
 
 
-def _nan_json(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 def _from_json(row: dict) -> dict:
     return {k: (math.nan if v is None else v) for k, v in row.items()}
 
@@ -995,7 +986,7 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
             f"({(len(ROBUST_PARAMS) + len(ROBUST_OTHERS)) * ROBUST_STEPS * len(rstarts)} runs)")
     _outdir.write_text(path, json.dumps({"key": key, "controller": c, "box": box.name,
                                          "starts": [names[i] for i in keep],
-                                         "scores": {k: _nan_json(v) for k, v in rob.items()}},
+                                         "scores": to_jsonable(rob)},
                                         indent=1) + "\n", overwrite=True)
     return rob
 
@@ -1106,7 +1097,7 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
         npz.unlink()
     _outdir.write_text(stem.with_suffix(".json"), json.dumps(
         {"key": key, "controller": c, "box": box.name, "duration": duration,
-         "rows": [{k: _nan_json(v) for k, v in r.items()} for r in rows]},
+         "rows": to_jsonable(rows)},
         indent=1) + "\n", overwrite=True)
     ok = int(sum(bool(r["success"]) for r in rows))
     say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
