@@ -344,3 +344,23 @@ def test_the_observer_trusts_a_noisy_sensor_less():
     assert np.all(alpha_n < alpha_q)
     lam = 50.0 * 1e-6 / math.hypot(2 * math.pi / 4096 / math.sqrt(12), 1e-3)
     assert alpha_n[1] == pytest.approx(alpha_beta(lam)[0])
+
+
+def test_the_rig_stages_are_compiled_once_per_plant_for_every_controller():
+    # the rig's estimator and actuation (their RK4s) were inlined into each (plant, controller)
+    # rig loop, so every controller on a plant compiled them again: now every rig loop on a
+    # plant calls the one pair of compiled stages of that plant, and a run without the rig
+    # never compiles them (rendering the modules compiles nothing)
+    from dipc.loop import loop_module
+
+    def stages(plant, controller, rig, **kw):
+        pl = dipc.plant(plant)
+        mod = loop_module(pl.kernels, make_controller(controller, pl, **kw).compiled(), rig)
+        return mod.rig_measure, mod.rig_actuate
+
+    pendubot = stages("pendubot", "constant", True, u=[0.5])
+    assert stages("pendubot", "lqr", True) == pendubot
+    assert stages("pendubot", "lqr", False) == pendubot   # the ideal loop has them too, unused
+    other = stages("dipc", "albahkali", True)
+    assert other[0] is not pendubot[0] and other[1] is not pendubot[1]
+    assert other[1].py_func.__module__ != pendubot[1].py_func.__module__

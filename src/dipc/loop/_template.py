@@ -23,7 +23,7 @@ Saturation, the state box (rail, joint limits), measurement delay and noise, the
 estimator, actuators and friction (:mod:`dipc.rig`), recording and the metrics every run
 reports live here, once, as named stages run in this order every sample: measure (delay ring,
 noise, encoders, estimator: :func:`measure`), the controller's step, saturate, actuate and
-integrate (computation delay, lag, actuators' noise, friction, RK4: :func:`actuate_rig`,
+integrate (computation delay, lag, actuators' noise, friction, RK4: ``rig_actuate``,
 :func:`actuate`), the box check, record and metrics. Each stage is a kernel inlined at numba's
 IR level; those that need none of the pair's kernels are in ``dipc/loop/_stages.py``.
 :func:`run` takes its arguments as five blocks (tuples: numba unpacks them once per run):
@@ -42,7 +42,8 @@ import numpy as np
 
 from dipc._util.jit import njit, prange
 from dipc._util.scalar import FAST, INLINE
-from dipc.loop._estimator import _command, estimate, push_command
+from dipc.loop._estimator import push_command
+from dipc.loop._rig import rig_stages
 from dipc.loop._stages import (  # noqa: F401 (N_SCALARS and SC_*: read off the rendered module)
     N_SCALARS,
     R_DURATION,
@@ -54,8 +55,6 @@ from dipc.loop._stages import (  # noqa: F401 (N_SCALARS and SC_*: read off the 
     SC_T_END,
     SC_WORK,
     add_work,
-    drive,
-    encoders,
     finish,
     held,
     hold,
@@ -70,7 +69,7 @@ from dipc.loop._stages import (  # noqa: F401 (N_SCALARS and SC_*: read off the 
     sense,
     track_peaks,
 )
-from dipc.sim.rig import RC_DC, RC_DM, RC_FRICTION, RC_HEAD, RC_ON, RC_QUANT
+from dipc.sim.rig import RC_DC, RC_DM, RC_HEAD, RC_ON
 
 # BINDINGS
 from dipc.plants.dipc.kernels import N_INPUT, N_STATE, friction_tuple, input_tuple, param_tuple, rk4_step, rk4_step_friction, state_tuple, store_input
@@ -86,6 +85,10 @@ BIG = np.finfo(np.float64).max
 #: integrator and the actuators nor pays for them per sample (9 % of the instructions of the
 #: paper's run when they were always there).
 RIG_PATH = True
+#: the rig's estimator and actuation for this plant: compiled once per plant in a module of
+#: their own (``_rig_template.py``) and called, not inlined, by every controller's rig loop on
+#: the plant (inlined, each rig loop compiled them again: most of its compile)
+rig_measure, rig_actuate = rig_stages(rk4_step, rk4_step_friction, state_tuple, input_tuple)
 
 
 @njit(**INLINE)
@@ -116,10 +119,7 @@ def measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest):
     state made by the rig's estimator (``pte`` its model)."""
     sense(k, s, hist, y, delay, noise)
     if RIG_PATH and rig:
-        if rc[RC_QUANT] > 0.0:
-            encoders(y, rc, N_STATE // 2)
-        estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)
-        yt = state_tuple(yest)
+        yt = rig_measure(k, y, yest, rc, em, pte, ubuf)
     else:
         yt = state_tuple(y)
     held((hist, y, noise, rc, em, ubuf, yest))
@@ -136,30 +136,6 @@ def actuate(whole, s, dyn, u, act, work):
     if not whole:
         work += add_work(0.0, ut, after, s, act)
     return after, work
-
-
-@njit(**INLINE)
-def actuate_rig(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
-    """Actuate and integrate through the rig: the command of ``compute_delay`` samples ago
-    through the actuators (lag, noise) at every RK4 substep, with the rig's friction; (state,
-    the actuators' work over the sample)."""
-    pt, ft, h, substeps = dyn
-    n, nq = N_STATE, N_STATE // 2
-    dcomp = int(rc[RC_DC])
-    _command(em, 2 + n + nq, k - dcomp, int(rc[RC_DM]) + dcomp + 1, ubuf)
-    rubbing = rc[RC_FRICTION] > 0.0
-    w = 0.0
-    for _ in range(substeps):
-        drive(k, ubuf, ul, ua, u_max, unoise, rc, nq)
-        ut = input_tuple(ua)
-        before = s
-        if rubbing:
-            s = rk4_step_friction(pt, s, ut, ft, h)
-        else:
-            s = rk4_step(pt, s, ut, h)
-        w = add_work(w, ut, s, before, act)
-    held((rc, em, ubuf, ul, ua, unoise, u_max))
-    return s, w
 
 
 @njit(**INLINE)
@@ -258,7 +234,7 @@ def run(plant, ctrl, rig_block, sim, outs):
         if k >= n_steps or reason != R_DURATION:
             break
         if RIG_PATH and rig:
-            s, w = actuate_rig(k, s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
+            s, w = rig_actuate(k, s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
             work += w
         else:
             s, work = actuate(whole, s, dyn, u, acts, work)
