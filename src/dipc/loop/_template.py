@@ -119,7 +119,9 @@ def measure(k, s, hist, y, delay, noise, rig, rc, em, pte, ubuf, yest):
     state made by the rig's estimator (``pte`` its model)."""
     sense(k, s, hist, y, delay, noise)
     if RIG_PATH and rig:
-        yt = rig_measure(k, y, yest, rc, em, pte, ubuf)
+        # np.int64(k): numba types the first sample's index as the literal 0 before it unifies
+        # it with the loop's int64, and a called (not inlined) kernel is compiled for both
+        yt = rig_measure(np.int64(k), y, yest, rc, em, pte, ubuf)
     else:
         yt = state_tuple(y)
     held((hist, y, noise, rc, em, ubuf, yest))
@@ -234,7 +236,7 @@ def run(plant, ctrl, rig_block, sim, outs):
         if k >= n_steps or reason != R_DURATION:
             break
         if RIG_PATH and rig:
-            s, w = rig_actuate(k, s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
+            s, w = rig_actuate(np.int64(k), s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
             work += w
         else:
             s, work = actuate(whole, s, dyn, u, acts, work)
