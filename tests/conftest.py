@@ -87,6 +87,7 @@ COMPILE = (
     "test_envs::test_gymnasium_env_checker_passes",
     "test_envs::test_same_step_autoreset_equals_gymnasiums_sync_vector_env_of_single_envs",
     "test_envs::test_the_papers_controller_swings_up_and_balances_seeded_episodes",
+    "test_envs::test_the_parallel_step_equals_the_serial_one_and_single_envs_row_by_row",
     "test_envs::test_the_physics_agrees_with_a_second_integrator_and_converges_as_rk4",
     "test_envs::test_the_vector_env_equals_single_envs_with_the_same_seeds_across_autoresets",
     "test_envs::test_without_gymnasium_the_import_error_names_the_extra",

@@ -117,6 +117,53 @@ def test_the_vector_env_equals_single_envs_with_the_same_seeds_across_autoresets
                 break
 
 
+# three settings: a delayed noisy sensor, the direct sensor (the state itself), a balance task
+# whose tilt limit ends episodes early; short rails and episodes so that every episode ends,
+# the last two from exactly upright (balanced at the start); random actions beyond the box
+STEP_SETTINGS = [
+    ("dipc/DIPCSwingUp-v0", {"noise_std": 0.02, "delay": 2, "duration": 0.3, "rail": 0.1}),
+    ("dipc/DIPCSwingUp-v0", {"duration": 0.3, "start": "upright", "start_noise": 0.0, "rail": 0.1}),
+    ("dipc/TripleBalance-v0", {"noise_std": 0.01, "delay": 1, "duration": 0.1, "start_noise": 0.0})]
+
+
+@pytest.mark.parametrize("env_id, kw", STEP_SETTINGS)
+def test_the_parallel_step_equals_the_serial_one_and_single_envs_row_by_row(env_id, kw):
+    """The vector env's parallel step (``step_batch``, ``prange`` over 8 rows) against its
+    serial step (``step_rows``, threads=1) and against 8 single environments stepped one by
+    one (row i: seed 7 + i, reset where the row's episode ended): observations, rewards, the
+    terminated, truncated and success flags, bit for bit, over 300 steps of many episodes."""
+    n, steps = 8, 300
+    m = gym.make(env_id, **kw).action_space.shape[0]
+    acts = np.random.default_rng(1).uniform(-1.2, 1.2, (steps, n, m))
+    got = []
+    for threads in (None, 1):
+        vec = gym.make_vec(env_id, num_envs=n, threads=threads, **kw)
+        obs, info = vec.reset(seed=7)
+        rec = [[obs], [np.zeros(n)], [np.zeros(n, bool)], [np.zeros(n, bool)], [info["success"]]]
+        for a in acts:
+            obs, r, te, tr, info = vec.step(a)
+            for seq, v in zip(rec, (obs, r, te, tr, info["success"]), strict=True):
+                seq.append(v)
+        got.append([np.array(seq) for seq in rec])
+    for par, ser in zip(*got, strict=True):
+        assert par.tobytes() == ser.tobytes()
+    obs, rew, term, trunc, ok = got[0]
+    assert term.any() and trunc.any()                 # the flags are exercised
+    assert ok.any() == (kw.get("start_noise") == 0.0)
+    env = gym.make(env_id, **kw)
+    for i in range(n):
+        (o, info), r, te, tr = env.reset(seed=7 + i), 0.0, False, False
+        ended = False
+        for k in range(steps + 1):
+            if k and ended:   # the vector's autoreset step: the single env's reset
+                (o, info), r, te, tr = env.reset(), 0.0, False, False
+            elif k:
+                o, r, te, tr, info = env.step(acts[k - 1, i])
+            assert o.tobytes() == obs[k, i].tobytes(), (i, k)
+            assert (r, te, tr, info["success"]) == (rew[k, i], term[k, i], trunc[k, i], ok[k, i])
+            ended = k > 0 and (te or tr)
+
+
 @pytest.mark.parametrize("plant", ["dipc", "triple"])
 def test_same_step_autoreset_equals_gymnasiums_sync_vector_env_of_single_envs(plant):
     """SAME_STEP: the native vector env against Gymnasium's own SyncVectorEnv (SAME_STEP) of

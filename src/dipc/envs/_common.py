@@ -10,6 +10,7 @@ import numbers
 import numpy as np
 
 from ..errors import ConfigError, StateError, field_error
+from .kernels import step_module
 from .settings import EnvSettings
 
 
@@ -53,45 +54,54 @@ class Packed:
         # the simulated plant's parameters (one row: every environment simulates the same plant)
         self.p = np.asarray(settings.params.as_array(), dtype=float).reshape(1, -1).copy()
         self.s = np.zeros((rows, n))
-        self.a = np.zeros((rows, m))
-        self.u_max = np.array(settings.u_max)
-        self.substeps = settings.substeps
-        self.h = settings.dt / settings.substeps
+        mod = step_module(pl)
         lo, hi, _ = pl.box(settings.rail)
-        self.lo, self.hi = np.array(lo), np.array(hi)
-        self.target = np.array(pl.state.target, dtype=float)
-        self.tol = np.array(pl.state.tol, dtype=float)
-        self.angle = np.array(pl.state.angles, dtype=np.bool_)
-        self.scales = np.array([settings.reward_x_scale, settings.reward_rate_scale,
-                                settings.max_tilt])
+        st = pl.state
+        self.spec = np.empty((5, n))   # its rows and the knobs' slots: the step's LO … K_U_MAX
+        for row, values in ((mod.LO, lo), (mod.HI, hi), (mod.TARGET, st.target),
+                            (mod.TOL, st.tol), (mod.ANGLE, st.angles)):
+            self.spec[row] = values
+        self.knobs = np.empty(mod.K_U_MAX + m)
+        for slot, v in ((mod.K_H, settings.dt / settings.substeps),
+                        (mod.K_X_SCALE, settings.reward_x_scale),
+                        (mod.K_RATE_SCALE, settings.reward_rate_scale),
+                        (mod.K_MAX_TILT, settings.max_tilt), (mod.K_SUBSTEPS, settings.substeps),
+                        (mod.K_DELAY, settings.delay), (mod.K_MAX_STEPS, settings.max_steps)):
+            self.knobs[slot] = v
+        self.knobs[mod.K_U_MAX:] = settings.u_max
         self.noise_std = np.array(settings.noise_std)
         self.noisy = bool(np.any(self.noise_std > 0))
-        self.noise = np.zeros((rows, n if self.noisy else 0))
-        self.delay = settings.delay
+        # the step's input: the actions, then the sensor's noise (no columns without noise)
+        self.given = np.zeros((rows, m + (n if self.noisy else 0)))
+        self.a, self.noise = self.given[:, :m], self.given[:, m:]
         self.hist = np.zeros((rows, settings.delay + 1, n))
         self.k = np.zeros(rows, dtype=np.int64)
-        self.max_steps = settings.max_steps
-        self.done = np.zeros(rows, dtype=np.bool_)
+        self.flags = np.zeros((rows, 4), dtype=np.bool_)   # the step's F_DONE … F_OK
+        self.done, self._f = self.flags[:, mod.F_DONE], (mod.F_TERM, mod.F_TRUNC, mod.F_OK)
         self.u = np.zeros((rows, m))
 
     def outputs(self) -> tuple:
-        """Fresh output arrays: observations, reward, terminated, truncated, balanced."""
-        r = self.rows
-        return (np.empty((r, self.n_obs)), np.empty(r), np.empty(r, dtype=np.bool_),
-                np.empty(r, dtype=np.bool_), np.empty(r, dtype=np.bool_))
+        """Fresh output arrays: observations, reward."""
+        return np.empty((self.rows, self.n_obs)), np.empty(self.rows)
 
-    def args(self, actions, outputs) -> tuple:
-        """The kernel's arguments, for ``actions`` (rows × inputs) and ``outputs``."""
-        return (self.p, self.s, actions, self.u_max, self.substeps, self.h, self.lo, self.hi,
-                self.target, self.tol, self.angle, self.scales, self.noise, self.hist,
-                self.delay, self.k, self.max_steps, self.done, *outputs, self.u)
+    def args(self, outputs) -> tuple:
+        """The kernel's arguments, for ``outputs`` (the actions: in :attr:`a`)."""
+        return (self.p, self.spec, self.knobs, self.s, self.given, self.hist, self.k,
+                self.flags, *outputs, self.u)
+
+    def flag(self, row: int) -> tuple[bool, bool, bool]:
+        """Row ``row``'s (terminated, truncated, balanced) of the last step."""
+        f = self.flags[row]
+        return tuple(bool(f[c]) for c in self._f)
 
     def step(self, kernel, actions):
-        """One call of ``kernel`` (``step_rows`` or ``step_batch``): fresh output arrays
-        (obs, reward, terminated, truncated, balanced) and the number of episodes that ended
-        (−1: an action was not finite, nothing was done)."""
-        out = self.outputs()
-        return (*out, kernel(*self.args(actions, out)))
+        """One call of ``kernel`` (``step_rows`` or ``step_batch``) on ``actions`` (rows ×
+        inputs): fresh output arrays (obs, reward, terminated, truncated, balanced) and the
+        number of episodes that ended (−1: an action was not finite, nothing was done)."""
+        self.a[:] = actions
+        obs, reward = out = self.outputs()
+        ended = kernel(*self.args(out))
+        return (obs, reward, *(self.flags[:, c].copy() for c in self._f), ended)
 
 
 def checked_actions(actions, shape: tuple, field: str) -> np.ndarray:

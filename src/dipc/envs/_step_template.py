@@ -39,13 +39,25 @@ def row_params(a, i):
 N_Q = N_STATE // 2
 
 
+#: the rows of ``spec`` (5 × n): the box's lower and upper bounds, the balance target and
+#: tolerance, the angle flags (1.0: an angle)
+LO, HI, TARGET, TOL, ANGLE = 0, 1, 2, 3, 4
+#: the slots of ``knobs``: the step h [s], the reward's cart scale [m] and rate scale
+#: [rad/s], the largest tilt of any link from upright [rad] (``inf``: none), the counts
+#: substeps, delay (samples), max_steps (stored as floats: exact), then u_max (one per input)
+K_H, K_X_SCALE, K_RATE_SCALE, K_MAX_TILT, K_SUBSTEPS, K_DELAY, K_MAX_STEPS, K_U_MAX = range(8)
+#: the columns of ``flags`` (rows × 4 booleans): the episode ended at the previous step (read,
+#: then written for this one), terminated, truncated, balanced
+F_DONE, F_TERM, F_TRUNC, F_OK = 0, 1, 2, 3
+
+
 @njit(**INLINE)
-def _act(i, advance, a, u_max, u_out):
-    """Row ``i``'s action clipped to [−1, 1] (zero for a row only observed) times ``u_max``
+def _act(i, advance, given, knobs, u_out):
+    """Row ``i``'s action clipped to [−1, 1] (zero for a row only observed) times u_max
     into ``u_out``; Σ of the clipped action's squares."""
     ctrl = 0.0
     for c in range(N_INPUT):
-        v = a[i, c]
+        v = given[i, c]
         if v > 1.0:
             v = 1.0
         elif v < -1.0:
@@ -53,24 +65,24 @@ def _act(i, advance, a, u_max, u_out):
         if not advance:
             v = 0.0
         ctrl += v * v
-        u_out[i, c] = v * u_max[c]
+        u_out[i, c] = v * knobs[K_U_MAX + c]
     return ctrl
 
 
 @njit(**INLINE)
-def _terminated(i, s, lo, hi, angle, max_tilt):
+def _terminated(i, s, spec, max_tilt):
     """Not finite, outside the box (the rail), or — a balance task — a link tilted more than
     ``max_tilt`` from upright (``inf``: no such limit)."""
     term = False
     for j in range(N_STATE):
         if not math.isfinite(s[i, j]):
             term = True
-        elif s[i, j] > hi[j] or s[i, j] < lo[j]:
+        elif s[i, j] > spec[HI, j] or s[i, j] < spec[LO, j]:
             term = True
     if max_tilt < math.inf:
         phi = 0.0
         for q in range(N_Q):
-            if angle[2 * q]:
+            if spec[ANGLE, 2 * q]:
                 phi += s[i, 2 * q]
                 if abs(wrap_angle(phi - 0.5 * math.pi)) > max_tilt:
                     term = True
@@ -78,7 +90,7 @@ def _terminated(i, s, lo, hi, angle, max_tilt):
 
 
 @njit(**INLINE)
-def _reward(i, s, scales, angle, ctrl, direct, obs):
+def _reward(i, s, spec, knobs, ctrl, direct, obs):
     """reward = upright · centred · small control · small velocity, each factor in [0, 1];
     sin φk, cos φk of each link's absolute angle φk = θ1 + … + θk by the angle-sum identities.
     A ``direct`` sensor (no delay, no noise) shows the state itself: its observation is written
@@ -90,19 +102,19 @@ def _reward(i, s, scales, angle, ctrl, direct, obs):
     centred = 1.0
     o = 0
     for q in range(N_Q):
-        if angle[2 * q]:
+        if spec[ANGLE, 2 * q]:
             sq, cq = sincos(s[i, 2 * q])
             sp, cp = sp * cq + cp * sq, cp * cq - sp * sq
             up += 0.5 * (1.0 + sp)
             links += 1
-            w = s[i, 2 * q + 1] / scales[1]
+            w = s[i, 2 * q + 1] / knobs[K_RATE_SCALE]
             rate2 += w * w
             if direct:
                 obs[i, o] = sq
                 obs[i, o + 1] = cq
             o += 2
         else:
-            c = s[i, 2 * q] / scales[0]
+            c = s[i, 2 * q] / knobs[K_X_SCALE]
             c = 1.0 - c * c
             centred *= 0.5 * (1.0 + (c if c > 0.0 else 0.0))
             if direct:
@@ -118,22 +130,22 @@ def _reward(i, s, scales, angle, ctrl, direct, obs):
 
 
 @njit(**INLINE)
-def _observe(i, s, hist, delay, kk, noise, angle, obs):
-    """The sensor: the state of ``delay`` samples ago plus noise (before ``delay`` samples
-    have passed, the start: slot 0), as (sin, cos) of each angle, each position, then the
-    rates."""
+def _observe(i, s, hist, delay, kk, given, spec, obs):
+    """The sensor: the state of ``delay`` samples ago plus the noise (``given``'s columns after
+    the actions; before ``delay`` samples have passed, the start: slot 0), as (sin, cos) of
+    each angle, each position, then the rates."""
     d1 = delay + 1
     slot = kk % d1
     for j in range(N_STATE):
         hist[i, slot, j] = s[i, j]
     r = (kk - delay) % d1 if kk >= delay else 0
-    noisy = noise.shape[1] > 0
+    noisy = given.shape[1] > N_INPUT
     o = 0
     for q in range(N_Q):
         y = hist[i, r, 2 * q]
         if noisy:
-            y += noise[i, 2 * q]
-        if angle[2 * q]:
+            y += given[i, N_INPUT + 2 * q]
+        if spec[ANGLE, 2 * q]:
             sy, cy = sincos(y)
             obs[i, o] = sy
             obs[i, o + 1] = cy
@@ -144,101 +156,102 @@ def _observe(i, s, hist, delay, kk, noise, angle, obs):
     for q in range(N_Q):
         y = hist[i, r, 2 * q + 1]
         if noisy:
-            y += noise[i, 2 * q + 1]
+            y += given[i, N_INPUT + 2 * q + 1]
         obs[i, o] = y
         o += 1
 
 
 @njit(inline="always", **FAST)
-def _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise,
-         hist, delay, k, obs, u_out):
+def _row(i, advance, pt, spec, knobs, s, given, hist, kk, obs, u_out):
     """Advance row ``i`` (``advance``) or only observe it (a reset); returns (reward,
     terminated, balanced).
 
-    Every argument is the whole batch, indexed here: a slice per row would cost an atomic
-    reference count on the shared array, per row and step, which threads fight over (it made
-    the parallel step 10x slower than the serial one); the arrays are passed one by one, not
-    as blocks (tuples): tried, the parallel step (``prange``) then left the rows' done flags
-    and outputs wrong, the serial one did not (a numba limitation not pinned down). ``s`` (the states) is updated in place;
-    ``u_out`` gets the inputs applied (the action clipped to [−1, 1] times ``u_max``); ``hist``
-    is the sensor's ring of ``delay + 1`` states and ``k`` the sample index after this call
-    (the observation is the state of sample ``k − delay`` plus ``noise``, zero rows for none).
-    ``scales`` = (cart scale [m], rate scale [rad/s]) of the reward and the largest tilt of
-    any link from upright [rad] (``inf``: none).
+    Every array is the whole batch (or the setting's ``spec``, ``knobs``), indexed here: a
+    slice per row would cost an atomic reference count on the shared array, per row and step,
+    which threads fight over (it made the parallel step 10x slower than the serial one); and
+    no block is a tuple holding arrays or tuples (numba's parallel loop hands a tuple's items
+    to its threads one by one: a tuple of tuples does not compile, and with tuples of arrays
+    the parallel step left the rows' flags and outputs wrong, docs/decisions.md). ``pt`` the plant's parameters (a tuple of numbers); ``given`` the
+    step's actions (the first N_INPUT columns), then the sensor's noise (no columns: none);
+    ``s`` (the states) is updated in place; ``u_out`` gets the inputs applied (the action
+    clipped to [−1, 1] times u_max); ``hist`` is the sensor's ring of ``delay + 1`` states and
+    ``kk`` the row's sample index after this call (the observation is the state of sample
+    ``kk − delay`` plus the noise).
     """
-    ctrl = _act(i, advance, a, u_max, u_out)
+    delay = int(knobs[K_DELAY])
+    ctrl = _act(i, advance, given, knobs, u_out)
     if advance:
-        st = hold(pt, row_state(s, i), row_input(u_out, i), h, substeps, rk4_step)
+        st = hold(pt, row_state(s, i), row_input(u_out, i), knobs[K_H], int(knobs[K_SUBSTEPS]),
+                  rk4_step)
         for j in range(N_STATE):
             s[i, j] = st[j]
-    term = _terminated(i, s, lo, hi, angle, scales[2])
-    bal = not term and settled(row_state(s, i), target, tol, angle)
-    direct = delay == 0 and noise.shape[1] == 0
-    reward = _reward(i, s, scales, angle, ctrl, direct, obs)
+    term = _terminated(i, s, spec, knobs[K_MAX_TILT])
+    bal = not term and settled(row_state(s, i), row_state(spec, TARGET), row_state(spec, TOL),
+                               row_state(spec, ANGLE))
+    direct = delay == 0 and given.shape[1] == N_INPUT
+    reward = _reward(i, s, spec, knobs, ctrl, direct, obs)
     if term or not math.isfinite(reward):
         reward = 0.0  # the step that leaves the rail (or the finite numbers) earns nothing
     if not direct:
-        _observe(i, s, hist, delay, k[i], noise, angle, obs)
+        _observe(i, s, hist, delay, kk, given, spec, obs)
     return reward, term, bal
 
 
 @njit(inline="always", **FAST)
-def _step(i, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise, hist,
-          delay, k, max_steps, done, obs, reward, term, trunc, success, u_out):
-    """One row of a step: a row whose episode ended at the previous step (``done[i]``, its new
-    start already in ``s[i]``, ``k[i] = 0``) is only observed, with reward 0 (the autoreset);
-    any other is advanced. ``done[i]`` becomes whether this step ended its episode."""
-    advance = not done[i]
+def _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
+    """One row of a step: a row whose episode ended at the previous step (``flags[i,
+    F_DONE]``, its new start already in ``s[i]``, ``k[i] = 0``) is only observed, with reward
+    0 (the autoreset); any other is advanced. ``flags[i, F_DONE]`` becomes whether this step
+    ended its episode."""
+    advance = not flags[i, F_DONE]
     if advance:
         k[i] += 1
-    r, te, bal = _row(i, advance, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle,
-                      scales, noise, hist, delay, k, obs, u_out)
-    tr = advance and not te and k[i] >= max_steps
+    r, te, bal = _row(i, advance, pt, spec, knobs, s, given, hist, k[i], obs, u_out)
+    tr = advance and not te and k[i] >= knobs[K_MAX_STEPS]
     te = advance and te
     reward[i] = r if advance else 0.0
-    term[i] = te
-    trunc[i] = tr
-    success[i] = bal
-    done[i] = te or tr
+    flags[i, F_TERM] = te
+    flags[i, F_TRUNC] = tr
+    flags[i, F_OK] = bal
+    flags[i, F_DONE] = te or tr
 
 
 @njit(**FAST)
-def _finite(a):
-    for i in range(a.shape[0]):
-        for c in range(a.shape[1]):
-            if not math.isfinite(a[i, c]):
+def _finite(given):
+    for i in range(given.shape[0]):
+        for c in range(N_INPUT):
+            if not math.isfinite(given[i, c]):
                 return False
     return True
 
 
+@njit(**INLINE)
+def _ended(flags):
+    ended = 0
+    for i in range(flags.shape[0]):
+        ended += flags[i, F_DONE]
+    return ended
+
+
 @njit(**FAST)
-def step_rows(p, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise, hist,
-              delay, k, max_steps, done, obs, reward, term, trunc, success, u_out):
+def step_rows(p, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
     """:func:`_step` for every row, one after the other (the single environment: one row).
+    ``p`` the simulated plant's parameters (one row: every row simulates the same plant).
     Returns how many episodes ended, or −1 (nothing done) when an action is not finite."""
-    if not _finite(a):
+    if not _finite(given):
         return -1
     pt = row_params(p, 0)  # one plant for every row: its constants are computed once
     for i in range(s.shape[0]):
-        _step(i, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise, hist,
-              delay, k, max_steps, done, obs, reward, term, trunc, success, u_out)
-    ended = 0
-    for i in range(s.shape[0]):
-        ended += done[i]
-    return ended
+        _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out)
+    return _ended(flags)
 
 
 @njit(parallel=True, **FAST)
-def step_batch(p, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise, hist,
-               delay, k, max_steps, done, obs, reward, term, trunc, success, u_out):
+def step_batch(p, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
     """:func:`step_rows` with the rows spread over the cores (the vector environment)."""
-    if not _finite(a):
+    if not _finite(given):
         return -1
     pt = row_params(p, 0)
     for i in prange(s.shape[0]):
-        _step(i, pt, s, a, u_max, substeps, h, lo, hi, target, tol, angle, scales, noise, hist,
-              delay, k, max_steps, done, obs, reward, term, trunc, success, u_out)
-    ended = 0
-    for i in range(s.shape[0]):
-        ended += done[i]
-    return ended
+        _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out)
+    return _ended(flags)

@@ -36,10 +36,9 @@ class PlantEnv(gym.Env):
         self.action_space = gym.spaces.Box(-np.ones(m), np.ones(m), dtype=np.float64)
         self._mod = step_module(self.plant)
         self._x = Packed(self.settings, 1)
-        # one step's arguments, made once: the action row and the outputs are reused
-        self._a = np.zeros((1, self._x.m))
+        # one step's arguments, made once: the action row (Packed.a) and the outputs are reused
         self._out = self._x.outputs()
-        self._args = self._x.args(self._a, self._out)
+        self._args = self._x.args(self._out)
         self._noise_rng = None
         self._k = -1                  # steps taken in this episode (−1: not reset yet)
         self.episode = 0              # resets so far (a policy watches it to start over)
@@ -65,25 +64,24 @@ class PlantEnv(gym.Env):
         x.k[0] = 0
         x.done[0] = True            # observe only
         self._draw_noise()
-        self._a[0] = 0.0
+        x.a[0] = 0.0
         self._mod.step_rows(*self._args)
         self._k = 0
         self.episode += 1
-        obs, _, _, _, ok = self._out
-        return obs[0].copy(), {"success": bool(ok[0]), "state": x.s[0].copy()}
+        return self._out[0][0].copy(), {"success": x.flag(0)[2], "state": x.s[0].copy()}
 
     def step(self, action):
         if self._k < 0:
             raise field_error(ConfigError, "step", "before reset", "reset() first")
         x = self._x
-        self._a[0] = checked_actions(action, (x.m,), "action")
+        x.a[0] = checked_actions(action, (x.m,), "action")
         x.done[0] = False
         self._draw_noise()
         self._mod.step_rows(*self._args)   # (it refuses nothing the check passed)
         self._k += 1
-        obs, rew, term, trunc, ok = self._out
-        info = {"success": bool(ok[0]), "state": x.s[0].copy(), "u": x.u[0].copy()}
-        return obs[0].copy(), float(rew[0]), bool(term[0]), bool(trunc[0]), info
+        (obs, rew), (term, trunc, ok) = self._out, x.flag(0)
+        info = {"success": ok, "state": x.s[0].copy(), "u": x.u[0].copy()}
+        return obs[0].copy(), float(rew[0]), term, trunc, info
 
     def _draw_noise(self) -> None:
         x = self._x
