@@ -133,8 +133,8 @@ def _kernel_time(ctrl, duration, substeps, reps):
 
     def run():
         ctrl.reset()
-        loop.run(plant, p, kernels, START, n, 1e-3, substeps, u_max, box, np.zeros((0, 6)),
-                 record=False)
+        loop.run(plant, kernels, loop.Sim(p, START, n, 1e-3, substeps, u_max, box,
+                                          np.zeros((0, 6))), record=False)
 
     return _best(run, reps)
 

@@ -19,8 +19,8 @@ def _runs(plant, params, ctrl, s0, n, dt, substeps, u_max, box):
     out = []
     for record in (True, False):
         ctrl.reset()
-        out.append(loop.run(plant, params, ctrl.compiled(), s0, n, dt, substeps, u_max, box,
-                            np.zeros((0, plant.n_state)), record=record))
+        sim = loop.Sim(params, s0, n, dt, substeps, u_max, box, np.zeros((0, plant.n_state)))
+        out.append(loop.run(plant, ctrl.compiled(), sim, record=record))
     return out
 
 

@@ -12,6 +12,7 @@ loading stale compiled code.
 from __future__ import annotations
 
 import importlib
+from collections import namedtuple
 from pathlib import Path
 
 from .._render import ctx_arity, load_rendered, render, where
@@ -106,25 +107,39 @@ def no_rig(plant):
     return np.zeros(blocks(plant.n_state // 2, plant.n_input)["size"])
 
 
-def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u_max, box,
-        noise, delay: int = 0, record_every: int = 1, record: bool = True, rig=None,
-        model_array=None, input_noise=None, pushes=None) -> dict:
-    """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``.
+#: One run's plant and clock (the template's plant and sim blocks): ``params`` the simulated
+#: plant's parameter array, ``start`` its state, ``u_max`` one limit per input, ``box`` = (lo,
+#: hi, why) from :meth:`Plant.box`, ``noise`` an (n_steps + 1, n) array of the measurement
+#: noise or zero rows, ``delay`` samples of measurement delay, every ``record_every``-th sample
+#: recorded.
+Sim = namedtuple("Sim", "params start n_steps dt substeps u_max box noise delay record_every",
+                 defaults=(0, 1))
+#: Many runs' plants and clocks, a row per run: ``box`` = (lo rows, hi rows, why: shared),
+#: ``noise_std`` the measurement noise σ (runs × n) and ``seeds`` each run's noise seed; the
+#: other fields as :data:`Sim`'s.
+Batch = namedtuple("Batch", "params start n_steps dt substeps u_max box noise_std seeds delay")
+#: The template's rig block: ``config`` the rig configuration (:meth:`dipc.rig.Rig.config`;
+#: None: none), ``model`` its estimator's model parameters (None: the simulated plant's),
+#: ``input_noise`` the actuators' noise, ``pushes`` the state increments pushed in. For
+#: :func:`run`: input noise draws (n_steps + 1, m), pushes (P, 1 + n) (sample index, state
+#: increments; sorted); for :func:`run_batch` a row per run: configurations, models, the input
+#: noise σ (runs × m), pushes (runs, P, 1 + n) (sample index < 0: none).
+RigArrays = namedtuple("RigArrays", "config model input_noise pushes", defaults=(None,) * 4)
 
-    ``u_max`` one limit per input, ``box`` = (lo, hi, why) from :meth:`Plant.box`, ``noise`` an
-    (n_steps + 1, n) array or zero rows. ``rig`` a rig configuration (:meth:`dipc.rig.Rig.
-    config`; None: none), ``model_array`` its estimator's model parameters (default: the
-    plant's), ``input_noise`` the actuators' noise, (n_steps + 1, m) or None, ``pushes`` a
-    (P, 1 + n) array (sample index, state increments; sorted) or None. Returns the
-    record (``t``, ``states``, ``inputs``, ``modes``), the peaks, the final state and the
-    metrics (see the template's ``run``).
+
+def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
+    """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``: ``sim`` the run
+    (:data:`Sim`), ``rig`` its rig (:data:`RigArrays`; None: none). Returns the record
+    (``t``, ``states``, ``inputs``, ``modes``; empty unless ``record``), the peaks, the final
+    state and the metrics (see the template's ``run``).
     """
     import numpy as np
 
-    rc = no_rig(plant) if rig is None else np.asarray(rig, dtype=float)
+    rig = rig or RigArrays()
+    rc = no_rig(plant) if rig.config is None else np.asarray(rig.config, dtype=float)
     mod = loop_module(plant.kernels, ctrl, rc[RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
-    rows = n_steps // record_every + 2 if record else 0
+    rows = sim.n_steps // sim.record_every + 2 if record else 0
     out_t, out_s = np.empty(rows), np.empty((rows, n))
     out_u, out_m = np.empty((rows, m)), np.empty(rows, dtype=np.int64)
     slots = ctrl.metric_slots()
@@ -135,16 +150,18 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
     scal = block[m + 3 * n:m + 3 * n + mod.N_SCALARS]
     cmet = block[m + 3 * n + mod.N_SCALARS:]
     target, tol, angle, act = _spec_arrays(plant)
-    lo, hi, why = box
-    pe = params_array if model_array is None else np.asarray(model_array, dtype=float)
-    un = np.zeros((0, m)) if input_noise is None else np.asarray(input_noise, dtype=float)
-    kicks = np.zeros((0, n + 1)) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
+    lo, hi, why = sim.box
+    pa = sim.params
+    pe = pa if rig.model is None else np.asarray(rig.model, dtype=float)
+    un = np.zeros((0, m)) if rig.input_noise is None else np.asarray(rig.input_noise, dtype=float)
+    kicks = (np.zeros((0, n + 1)) if rig.pushes is None
+             else np.ascontiguousarray(rig.pushes, dtype=float))
     nrec = mod.run(
-        (params_array, np.asarray(s0, dtype=float), np.asarray(u_max, dtype=float), lo, hi, why,
+        (pa, np.asarray(sim.start, dtype=float), np.asarray(sim.u_max, dtype=float), lo, hi, why,
          target, tol, angle, act),
         (ctrl.config, ctrl.memory, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (noise, int(delay), rc, pe, un, kicks),
-        (int(n_steps), float(dt), int(substeps), int(record_every)),
+        (sim.noise, int(sim.delay), rc, pe, un, kicks),
+        (int(sim.n_steps), float(sim.dt), int(sim.substeps), int(sim.record_every)),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
             "modes": out_m[:nrec].copy(), "peak_u": peak_u.copy(), "peak_s": peak_s.copy(),
@@ -155,47 +172,50 @@ def run(plant, params_array, ctrl, s0, n_steps: int, dt: float, substeps: int, u
             "controller": dict(zip(ctrl.metrics, cmet.tolist(), strict=True))}
 
 
-def run_batch(plant, params_rows, ctrl, configs, s0, n_steps, dt, substeps, u_max, lo, hi, why,
-              noise_std, seeds, delay, record_every: int | None = None, rigs=None,
-              model_rows=None, input_noise_std=None, pushes=None) -> dict:
+def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = None) -> dict:
     """Many runs of one (plant, controller kernels) pair in parallel (numba ``prange``).
 
-    Every argument but ``plant``, ``ctrl`` (a CompiledController whose kernels, memory size and
-    slots all runs share), ``why`` and ``record_every`` has one row per run: ``configs`` the
-    packed controller configurations, ``params_rows`` the simulated plants' parameters.
-    ``record_every=k`` also records every k-th sample of each run (NaN-padded). ``rigs`` the
-    rig configurations (a row per run; None: none), ``model_rows`` the estimators' models
-    (default: the simulated plants), ``input_noise_std`` the actuators' noise σ (runs × m),
-    ``pushes`` (runs, P, 1 + n): each run's pushes (sample index < 0: none; sorted).
+    ``ctrl`` a CompiledController whose kernels, memory size and slots all runs share,
+    ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
+    (:data:`Batch`), ``rig`` their rigs (:data:`RigArrays`, a row per run; None: none).
+    ``record_every=k`` also records every k-th sample of each run (NaN-padded).
     """
     import numpy as np
 
-    runs, n, m = s0.shape[0], plant.n_state, plant.n_input
-    rc = np.tile(no_rig(plant), (runs, 1)) if rigs is None else np.ascontiguousarray(rigs, dtype=float)
-    mod = loop_module(plant.kernels, ctrl, bool(runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
+    rig = rig or RigArrays()
+    s0 = runs.start
+    n_runs, n, m = s0.shape[0], plant.n_state, plant.n_input
+    rc = (np.tile(no_rig(plant), (n_runs, 1)) if rig.config is None
+          else np.ascontiguousarray(rig.config, dtype=float))
+    mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
     if record_every is not None:
-        rows = int(np.max(n_steps)) // record_every + 2
-        out_t, out_s = np.full((runs, rows), np.nan), np.full((runs, rows, n), np.nan)
-        out_u, out_m = np.full((runs, rows, m), np.nan), np.full((runs, rows), -1, dtype=np.int64)
+        rows = int(np.max(runs.n_steps)) // record_every + 2
+        out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
+        out_u = np.full((n_runs, rows, m), np.nan)
+        out_m = np.full((n_runs, rows), -1, dtype=np.int64)
         every = record_every
     else:
-        out_t, out_s = np.empty((runs, 0)), np.empty((runs, 0, n))
-        out_u, out_m = np.empty((runs, 0, m)), np.empty((runs, 0), dtype=np.int64)
+        out_t, out_s = np.empty((n_runs, 0)), np.empty((n_runs, 0, n))
+        out_u, out_m = np.empty((n_runs, 0, m)), np.empty((n_runs, 0), dtype=np.int64)
         every = 1
-    peak_u, peak_s = np.empty((runs, m)), np.empty((runs, n))
-    peak_before, final = np.empty((runs, n)), np.empty((runs, n))
-    scal = np.empty((runs, mod.N_SCALARS))
+    peak_u, peak_s = np.empty((n_runs, m)), np.empty((n_runs, n))
+    peak_before, final = np.empty((n_runs, n)), np.empty((n_runs, n))
+    scal = np.empty((n_runs, mod.N_SCALARS))
     slots = ctrl.metric_slots()
-    cmet = np.empty((runs, slots.shape[0]))
+    cmet = np.empty((n_runs, slots.shape[0]))
     target, tol, angle, act = _spec_arrays(plant)
-    pe = params_rows if model_rows is None else np.ascontiguousarray(model_rows, dtype=float)
-    un = np.zeros((runs, m)) if input_noise_std is None else np.ascontiguousarray(input_noise_std, dtype=float)
-    kicks = np.full((runs, 0, n + 1), -1.0) if pushes is None else np.ascontiguousarray(pushes, dtype=float)
+    lo, hi, why = runs.box
+    pa = runs.params
+    pe = pa if rig.model is None else np.ascontiguousarray(rig.model, dtype=float)
+    un = (np.zeros((n_runs, m)) if rig.input_noise is None
+          else np.ascontiguousarray(rig.input_noise, dtype=float))
+    kicks = (np.full((n_runs, 0, n + 1), -1.0) if rig.pushes is None
+             else np.ascontiguousarray(rig.pushes, dtype=float))
     mod.run_batch(
-        (params_rows, s0, u_max, lo, hi, why, target, tol, angle, act),
+        (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (noise_std, seeds, delay, rc, pe, un, kicks),
-        (n_steps, dt, substeps, every),
+        (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks),
+        (runs.n_steps, runs.dt, runs.substeps, every),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),

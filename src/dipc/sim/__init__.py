@@ -444,10 +444,11 @@ def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None, kicks=None
     dipc_plant = registered("dipc")
     box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})
     rc, pe, un = rig_run if rig_run is not None else (None, None, None)
-    r = loop.run(dipc_plant, plant.as_array(), kernels, s0, n, config.dt,
-                 config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
-                 config.record_every, rig=rc, model_array=pe, input_noise=un,
-                 pushes=_kick_rows(kicks, 6) if kicks else None)
+    r = loop.run(dipc_plant, kernels,
+                 loop.Sim(plant.as_array(), s0, n, config.dt, config.substeps,
+                          (config.u1_max, config.u2_max), box, noise, config.delay,
+                          config.record_every),
+                 loop.RigArrays(rc, pe, un, _kick_rows(kicks, 6) if kicks else None))
     return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
 
 

@@ -256,9 +256,9 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     reset = getattr(ctrl, "reset", None)
     if callable(reset):
         reset()
-    r = loop.run(pl, simulated.as_array(), kernels, s0, n, rs.dt, rs.substeps, rs.u_max_array(pl),
-                 rs.box(pl), noise, rs.delay, rs.record_every, rig=rc, model_array=pe,
-                 input_noise=un)
+    r = loop.run(pl, kernels, loop.Sim(simulated.as_array(), s0, n, rs.dt, rs.substeps,
+                                       rs.u_max_array(pl), rs.box(pl), noise, rs.delay,
+                                       rs.record_every), loop.RigArrays(rc, pe, un))
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
@@ -678,16 +678,17 @@ def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None 
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=runs, dtype=np.int64)
     rig = batch.get("rig")
     params = batch["params"]
-    rig_kw = {} if batch.get("pushes") is None else {"pushes": batch["pushes"]}
+    rig_arrays = loop.RigArrays(pushes=batch.get("pushes"))
     if rig is not None:
         rng = np.random.default_rng(None if seed is None else [seed, 1])
         params = model_error_rows(params, rig["models"], rig["model_error"], rng, rig["fixed"])
-        rig_kw.update(rigs=rig["config"], model_rows=batch["model_rows"],
-                      input_noise_std=rig["input_noise"])
-    r = call_threaded(threads, loop.run_batch, pl, params, kernels,
-                      batch["configs"], batch["x0"], batch["n_steps"], batch["dt"],
-                      batch["substeps"], batch["u_max"], batch["lo"], batch["hi"], batch["why"],
-                      batch["noise"], seeds, batch["delay"], trajectories, **rig_kw)
+        rig_arrays = rig_arrays._replace(config=rig["config"], model=batch["model_rows"],
+                                         input_noise=rig["input_noise"])
+    runs_ = loop.Batch(params, batch["x0"], batch["n_steps"], batch["dt"], batch["substeps"],
+                       batch["u_max"], (batch["lo"], batch["hi"], batch["why"]), batch["noise"],
+                       seeds, batch["delay"])
+    r = call_threaded(threads, loop.run_batch, pl, kernels, batch["configs"], runs_, rig_arrays,
+                      trajectories)
     out = {"success": r["success"], "t_catch": r["t_catch"],
            "stop_reason": np.array([loop.REASONS[int(c)] for c in r["reason"]]),
            "t_end": r["t_end"], "final_state": r["final"], "max_abs_u": r["peak_u"],

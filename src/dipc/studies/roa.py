@@ -74,13 +74,13 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     dipc_plant = registered("dipc")
     watch = compiled_watch(K, P, float(done_level), float(abort_level))
     lo, hi, why = dipc_plant.box(float(rail))
-    r = _call_threaded(threads, loop.run_batch, dipc_plant, np.tile(plant.as_array(), (n, 1)),
-                       watch, np.tile(watch.config, (n, 1)), x0,
-                       np.full(n, n_steps, dtype=np.int64), np.full(n, 1.0 / float(control_rate)),
-                       np.full(n, int(substeps), dtype=np.int64),
-                       np.tile([float(u1_max), float(u2_max)], (n, 1)), np.tile(lo, (n, 1)),
-                       np.tile(hi, (n, 1)), why, np.zeros((n, 6)),
-                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    runs = loop.Batch(np.tile(plant.as_array(), (n, 1)), x0, np.full(n, n_steps, dtype=np.int64),
+                      np.full(n, 1.0 / float(control_rate)), np.full(n, int(substeps), dtype=np.int64),
+                      np.tile([float(u1_max), float(u2_max)], (n, 1)),
+                      (np.tile(lo, (n, 1)), np.tile(hi, (n, 1)), why), np.zeros((n, 6)),
+                      np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    r = _call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
+                       runs)
     v_end = r["controller"]["v_end"]
     reason = r["reason"]
     ended = (reason == sc.R_DURATION) | (reason == loop.REASONS.index("controller_stop"))
