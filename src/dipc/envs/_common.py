@@ -76,9 +76,14 @@ class Packed:
         self.a, self.noise = self.given[:, :m], self.given[:, m:]
         self.hist = np.zeros((rows, settings.delay + 1, n))
         self.k = np.zeros(rows, dtype=np.int64)
-        self.flags = np.zeros((rows, 4), dtype=np.bool_)   # the step's F_DONE … F_OK
-        self.done, self._f = self.flags[:, mod.F_DONE], (mod.F_TERM, mod.F_TRUNC, mod.F_OK)
+        self.flags = np.zeros((4, rows), dtype=np.bool_)   # the step's F_DONE … F_OK
+        self._done, self._f = mod.F_DONE, (mod.F_TERM, mod.F_TRUNC, mod.F_OK)
         self.u = np.zeros((rows, m))
+
+    @property
+    def done(self) -> np.ndarray:
+        """Each row's episode ended at the last step (a view: writable)."""
+        return self.flags[self._done]
 
     def outputs(self) -> tuple:
         """Fresh output arrays: observations, reward."""
@@ -91,17 +96,20 @@ class Packed:
 
     def flag(self, row: int) -> tuple[bool, bool, bool]:
         """Row ``row``'s (terminated, truncated, balanced) of the last step."""
-        f = self.flags[row]
-        return tuple(bool(f[c]) for c in self._f)
+        return tuple(bool(self.flags[c, row]) for c in self._f)
 
     def step(self, kernel, actions):
         """One call of ``kernel`` (``step_rows`` or ``step_batch``) on ``actions`` (rows ×
         inputs): fresh output arrays (obs, reward, terminated, truncated, balanced) and the
         number of episodes that ended (−1: an action was not finite, nothing was done)."""
         self.a[:] = actions
+        flags = np.empty_like(self.flags)   # fresh flags: the done row carried over
+        flags[self._done] = self.flags[self._done]
+        self.flags = flags
         obs, reward = out = self.outputs()
         ended = kernel(*self.args(out))
-        return (obs, reward, *(self.flags[:, c].copy() for c in self._f), ended)
+        term, trunc, ok = (flags[c] for c in self._f)
+        return obs, reward, term, trunc, ok, ended
 
 
 def checked_actions(actions, shape: tuple, field: str) -> np.ndarray:

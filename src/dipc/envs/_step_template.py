@@ -46,7 +46,7 @@ LO, HI, TARGET, TOL, ANGLE = 0, 1, 2, 3, 4
 #: [rad/s], the largest tilt of any link from upright [rad] (``inf``: none), the counts
 #: substeps, delay (samples), max_steps (stored as floats: exact), then u_max (one per input)
 K_H, K_X_SCALE, K_RATE_SCALE, K_MAX_TILT, K_SUBSTEPS, K_DELAY, K_MAX_STEPS, K_U_MAX = range(8)
-#: the columns of ``flags`` (rows × 4 booleans): the episode ended at the previous step (read,
+#: the rows of ``flags`` (4 × rows booleans): the episode ended at the previous step (read,
 #: then written for this one), terminated, truncated, balanced
 F_DONE, F_TERM, F_TRUNC, F_OK = 0, 1, 2, 3
 
@@ -199,21 +199,21 @@ def _row(i, advance, pt, spec, knobs, s, given, hist, kk, obs, u_out):
 
 @njit(inline="always", **FAST)
 def _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
-    """One row of a step: a row whose episode ended at the previous step (``flags[i,
-    F_DONE]``, its new start already in ``s[i]``, ``k[i] = 0``) is only observed, with reward
-    0 (the autoreset); any other is advanced. ``flags[i, F_DONE]`` becomes whether this step
+    """One row of a step: a row whose episode ended at the previous step (``flags[F_DONE,
+    i]``, its new start already in ``s[i]``, ``k[i] = 0``) is only observed, with reward
+    0 (the autoreset); any other is advanced. ``flags[F_DONE, i]`` becomes whether this step
     ended its episode."""
-    advance = not flags[i, F_DONE]
+    advance = not flags[F_DONE, i]
     if advance:
         k[i] += 1
     r, te, bal = _row(i, advance, pt, spec, knobs, s, given, hist, k[i], obs, u_out)
     tr = advance and not te and k[i] >= knobs[K_MAX_STEPS]
     te = advance and te
     reward[i] = r if advance else 0.0
-    flags[i, F_TERM] = te
-    flags[i, F_TRUNC] = tr
-    flags[i, F_OK] = bal
-    flags[i, F_DONE] = te or tr
+    flags[F_TERM, i] = te
+    flags[F_TRUNC, i] = tr
+    flags[F_OK, i] = bal
+    flags[F_DONE, i] = te or tr
 
 
 @njit(**FAST)
@@ -228,8 +228,8 @@ def _finite(given):
 @njit(**INLINE)
 def _ended(flags):
     ended = 0
-    for i in range(flags.shape[0]):
-        ended += flags[i, F_DONE]
+    for i in range(flags.shape[1]):
+        ended += flags[F_DONE, i]
     return ended
 
 
