@@ -1,7 +1,7 @@
 """CPU time per step of the environments' compiled step, this tree beside another, in one run.
 
     python benchmarks/env_step.py                          # this tree alone
-    python benchmarks/env_step.py --against /work/main/src --rounds 5
+    python benchmarks/env_step.py --against OTHER/src --rounds 5
 
 Each round runs, in turn, a fresh process per tree (``PYTHONPATH`` = that tree's ``src``) that
 warms the step (compile or load the loop cache), then times 10 blocks of ``steps`` steps of: the
