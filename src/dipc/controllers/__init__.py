@@ -9,6 +9,8 @@ swing-up of Fantoni, Lozano & Spong (2000), then the LQR catch (:mod:`~dipc.cont
 collocation (CasADi, IPOPT), tracked by a TVLQR, then the LQR (:mod:`~dipc.controllers.trajopt`);
 ``impulse`` — the paper's method for any chain whose last joint is passive (pendubot, DIPC,
 triple), then the LQR catch (:mod:`~dipc.controllers.impulse`);
+``hybrid`` — ``trajopt``, handing over to ``impulse`` when the state leaves the plan's
+reach (:mod:`~dipc.controllers.hybrid`);
 ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
 controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,
@@ -135,3 +137,18 @@ def _impulse_settings():
 
 register_controller("impulse", _impulse, settings=_impulse_settings,
                     plants=("pendubot", "dipc", "triple"))
+
+
+def _hybrid(plant, params=None, **settings):
+    from .hybrid import make
+
+    return make(plant, params=params, **settings)
+
+
+def _hybrid_settings():
+    from .hybrid import HybridSettings
+
+    return HybridSettings
+
+
+register_controller("hybrid", _hybrid, settings=_hybrid_settings, plants=("pendubot",))

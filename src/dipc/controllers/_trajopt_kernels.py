@@ -43,6 +43,42 @@ def lagrange(tau):
 
 
 @njit(**FAST)
+def _where(t, big_t, points):
+    """(first point of t's interval, its three Lagrange weights) on a plan of ``points``."""
+    n = (points - 1) // 2        # intervals
+    s = t / big_t * n
+    iv = int(s)
+    if iv >= n:
+        iv = n - 1
+    if iv < 0:
+        iv = 0
+    w0, w1, w2 = lagrange(s - iv)
+    return 2 * iv, w0, w1, w2
+
+
+@njit(**FAST)
+def off_plan(t, y, head, ref, target, angle, pm):
+    """eᵀ·pm·e of the error e = y − x_ref(t) to the plan's state while t < T (with a plan), else
+    to the target (angle errors wrapped): how far the run is from where the tracker wants it."""
+    ns = target.shape[0]
+    e = np.empty(ns)
+    tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
+    i, w0, w1, w2 = 0, 0.0, 0.0, 0.0
+    if tracking:
+        i, w0, w1, w2 = _where(t, head[H_T], ref.shape[0])
+    for j in range(ns):
+        x = w0 * ref[i, j] + w1 * ref[i + 1, j] + w2 * ref[i + 2, j] if tracking else target[j]
+        e[j] = y[j] - x
+        if angle[j] > 0.5:
+            e[j] = wrap_angle(e[j])
+    v = 0.0
+    for a in range(ns):
+        for b in range(ns):
+            v += e[a] * pm[a, b] * e[b]
+    return v
+
+
+@njit(**FAST)
 def prepare(c):
     """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angle flags, u*,
     scratch (m))."""
@@ -75,15 +111,7 @@ def _track(t, y, mem, head, ref, k, target, angle, ueq, out):
     big_t = head[H_T]
     if head[H_SOLVED] > 0.5 and t < big_t:
         mem[M_MODE] = TRACK
-        n = (ref.shape[0] - 1) // 2        # intervals
-        s = t / big_t * n
-        iv = int(s)
-        if iv >= n:
-            iv = n - 1
-        if iv < 0:
-            iv = 0
-        w0, w1, w2 = lagrange(s - iv)
-        i = 2 * iv
+        i, w0, w1, w2 = _where(t, big_t, ref.shape[0])
         first = math.isnan(mem[M_START_ERROR])
         if first:
             mem[M_START_ERROR] = 0.0

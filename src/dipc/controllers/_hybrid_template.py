@@ -1,0 +1,83 @@
+"""The ``hybrid`` controller's compiled kernels, as a template rendered for its recovering
+controller (:mod:`dipc.controllers.hybrid`).
+
+The ``BINDINGS`` block becomes imports of the recovering controller's kernels (the impulse
+method's rendered switch) and ``RECOVER_CTX`` the names of its context items; the plan's
+kernels are trajopt's (:mod:`dipc.controllers._trajopt_kernels`), whose context is
+(head, ref, k, target, angle, ueq, out). Memory: ``mem[0]`` the mode (0 track, 1 balance —
+trajopt's or the recovering controller's catch —, 2 + c the recovering controller's mode c),
+``mem[1]`` 1 once recovering, ``mem[2]`` the time it took over, then trajopt's memory and the
+recovering controller's. Configuration: the hybrid's block, the matrix P of the off-plan
+measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`), trajopt's and the recovering
+controller's configurations.
+"""
+
+import math
+
+from dipc._util.jit import njit
+from dipc._util.scalar import FAST
+from dipc.controllers._trajopt_kernels import H_SOLVED, H_T, off_plan
+from dipc.controllers._trajopt_kernels import M_MODE as PLAN_MODE
+from dipc.controllers._trajopt_kernels import prepare as plan_prepare
+from dipc.controllers._trajopt_kernels import reset as plan_reset
+
+# BINDINGS
+from dipc.controllers._trajopt_kernels import step_1 as plan_step
+from dipc.controllers.lqr import prepare as recover_prepare
+from dipc.controllers.lqr import reset as recover_reset
+from dipc.controllers.lqr import step_1 as recover_step
+
+# END BINDINGS
+
+# the hybrid's block of the configuration, and its memory slots
+W_N, W_TRACK, W_BALANCE, W_NA_CFG, W_NB_CFG, W_NA_MEM, W_NB_MEM, W_B_MODE_SLOT, W_B_CATCH = range(9)
+N_W = 9
+M_MODE, M_RECOVERING, M_T_RECOVER = range(3)
+N_M = 3
+TRACK, BALANCE, RECOVER0 = 0, 1, 2
+
+
+@njit(**FAST)
+def prepare(c):
+    """(hybrid block, P, trajopt's context …, the recovering controller's context …)."""
+    n = int(c[W_N])
+    a = N_W
+    pm = c[a:a + n * n].reshape((n, n))
+    a += n * n
+    ca = c[a:a + int(c[W_NA_CFG])]
+    cb = c[a + int(c[W_NA_CFG]):a + int(c[W_NA_CFG]) + int(c[W_NB_CFG])]
+    return (c[:N_W], pm) + plan_prepare(ca) + recover_prepare(cb)
+
+
+@njit(**FAST)
+def reset(mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
+    mem[M_RECOVERING] = 0.0
+    mem[M_T_RECOVER] = math.nan
+    na = int(w[W_NA_MEM])
+    plan_reset(mem[N_M:N_M + na], head, ref, k, target, angle, ueq, out)
+    mem[M_MODE] = mem[N_M + PLAN_MODE]
+    recover_reset(mem[N_M + na:N_M + na + int(w[W_NB_MEM])], RECOVER_CTX)
+
+
+@njit(**FAST)
+def step(t, y, mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
+    """Trajopt (track, then balance) while the state's off-plan measure stays within the
+    level of its phase; from the first sample above it on, the recovering controller (reset
+    then)."""
+    na = int(w[W_NA_MEM])
+    ma = mem[N_M:N_M + na]
+    mb = mem[N_M + na:N_M + na + int(w[W_NB_MEM])]
+    if mem[M_RECOVERING] < 0.5:
+        tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
+        level = w[W_TRACK] if tracking else w[W_BALANCE]
+        if off_plan(t, y, head, ref, target, angle, pm) <= level:
+            u = plan_step(t, y, ma, head, ref, k, target, angle, ueq, out)
+            mem[M_MODE] = ma[PLAN_MODE]
+            return u
+        mem[M_RECOVERING] = 1.0
+        mem[M_T_RECOVER] = t
+        recover_reset(mb, RECOVER_CTX)
+    u = recover_step(t, y, mb, RECOVER_CTX)
+    c = mb[int(w[W_B_MODE_SLOT])]
+    mem[M_MODE] = BALANCE if c == w[W_B_CATCH] else RECOVER0 + c
+    return u

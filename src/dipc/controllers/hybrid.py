@@ -1,0 +1,173 @@
+"""``hybrid``: trajopt's plan tracked by its TVLQR, then its LQR — and, when the state leaves
+the tracker's reach, the impulse method, which swings up from any state, and its catch.
+
+The off-plan measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`): V = eᵀ·P·e with P
+the cost-to-go matrix of trajopt's catch LQR and e the error to the plan's state x_ref(t) while
+t < T (the tracker's phase), to upright after it (the balance phase), the angle errors
+wrapped. The run stays trajopt's while V ≤ ``track_level`` (tracking) or ``balance_level``
+(balancing); at the first sample above, the recovering controller — the registry's
+``impulse`` with the [settings] of the box ``recover_box`` — is reset and runs to the end (its
+own switch catches and, when the catch is lost, swings up again). Without a plan the measure
+is taken about upright from the start, so the impulse method swings up.
+
+Modes: ``track``, ``balance`` (trajopt's LQR, or the impulse method's catch), then the impulse
+swing-up's modes as ``recover_<mode>``; metrics ``recovered`` (1/0), ``t_recover`` and
+trajopt's and the impulse method's (``recover_…``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.controller import CompiledController
+from ..core.settings import setting
+from ..errors import ConfigError, field_error
+from . import _trajopt_kernels as kern
+from .trajopt import MODE_NAMES, TrajoptSettings
+
+_TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
+
+
+@dataclass(frozen=True)
+class HybridSettings(TrajoptSettings):
+    """trajopt's settings (the plan, the tracker, the catch) and the hand-over to the impulse
+    method (module docstring)."""
+
+    track_level: float = setting(30.0, "", "leave the plan when eᵀPe of the error to the "
+                                 "plan's state exceeds this while tracking (inf: never)")
+    balance_level: float = setting(3.0, "", "leave trajopt's LQR when eᵀPe of the error to "
+                                   "upright exceeds this after the plan (inf: never)")
+    recover_box: str = setting("dfki", "", "the shipped box whose [settings] the recovering "
+                               "'impulse' takes (its controller must be 'impulse'; '' for "
+                               "impulse's defaults)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("track_level", "balance_level"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+                raise field_error(ConfigError, name, v, "a number > 0 (inf: never recover)")
+        if not isinstance(self.recover_box, str):
+            raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
+
+
+def recover_settings(plant, box: str) -> dict:
+    """The [settings] of the shipped box ``box`` for the recovering ``impulse`` ({} for '')."""
+    if not box:
+        return {}
+    from ..boxes import load
+
+    b = load(box, "recover_box")
+    if b.controller != "impulse" or (b.plant or "dipc") != plant.name:
+        raise field_error(ConfigError, "recover_box", box, f"a box of the {plant.name} whose "
+                          f"controller is 'impulse' (this one: {b.controller!r} on the "
+                          f"{b.plant or 'dipc'})")
+    return dict(b.settings)
+
+
+def _render(a: CompiledController, b: CompiledController):
+    from .. import _render as loop
+
+    lines = [f"from {kern.__name__} import {loop.where(a.step, 'step')[1]} as plan_step"]
+    for part in ("prepare", "reset", "step"):
+        mod, name = loop.where(getattr(b, part), part)
+        lines.append(f"from {mod} import {name} as recover_{part}")
+    sb = ", ".join(f"b{i}" for i in range(loop.ctx_arity(b)))
+    srcs = [kern.__name__] + [loop.where(getattr(b, p), p)[0] for p in ("prepare", "reset", "step")]
+    tag = f"dipc_hybrid_{loop.where(a.step, 'step')[1]}_{loop.where(b.step, 'step')[1]}"
+    name, text = loop.render(_TEMPLATE, lines, {"RECOVER_CTX)": sb + ")"}, tag, srcs,
+                             many=("RECOVER_CTX)",))
+    return loop.load_rendered(name, text)
+
+
+class Hybrid:
+    """``plan`` (the :class:`~dipc.controllers.trajopt.Trajopt`), ``recover`` (the impulse
+    method's :class:`~dipc.controllers.switch.Switch`), ``P`` (the off-plan measure's)."""
+
+    def __init__(self, plant, params=None, settings: HybridSettings | None = None,
+                 control_rate: float = 1000.0):
+        from .impulse import make as impulse
+        from .trajopt import Trajopt
+
+        s = HybridSettings() if settings is None else settings
+        own = {f.name for f in dataclasses.fields(TrajoptSettings)}
+        plan_s = TrajoptSettings(**{k: getattr(s, k) for k in own})
+        self.settings_ = s
+        self.plant = plant
+        self.plan = Trajopt(plant, params, plan_s, control_rate=control_rate)
+        self.recover = impulse(plant, params=params, control_rate=control_rate,
+                               **recover_settings(plant, s.recover_box))
+        self.P = np.array(self.plan.catch.P, dtype=float)
+        k = self.recover._k                     # the Switch's catch mode (after its swing's)
+        names = tuple(self.recover.mode_names)
+        if names[k] != "balance" or len(names) != k + 1:
+            raise RuntimeError("hybrid: the recovering switch's catch must be its last mode")
+        self.mode_names = MODE_NAMES + tuple(f"recover_{n}" for n in names[:k])
+        self.reset()
+
+    def reset(self) -> None:
+        self.plan.reset()
+        self.recover.reset()
+        self.recovering, self.t_recover = False, math.nan
+        self.mode_code = kern.TRACK if self.plan.plan.solved else kern.BALANCE
+
+    def off_plan(self, t, measured) -> float:
+        """The off-plan measure V at (t, measured) (module docstring)."""
+        head, ref, _k, target, angle, _ueq, _out = self.plan._ctx
+        return float(kern.off_plan(float(t), np.asarray(measured, dtype=float), head, ref,
+                                   target, angle, self.P))
+
+    def _level(self, t) -> float:
+        tracking = self.plan.plan.solved and t < self.plan.plan.T
+        return self.settings_.track_level if tracking else self.settings_.balance_level
+
+    def __call__(self, t, measured):
+        if not self.recovering:
+            if self.off_plan(t, measured) <= self._level(t):
+                u = self.plan(t, measured)
+                self.mode_code = self.plan.mode_code
+                return u
+            self.recovering, self.t_recover = True, float(t)
+            self.recover.reset()
+        u = self.recover(t, measured)
+        c = self.recover.mode_code
+        self.mode_code = kern.BALANCE if c == self.recover._k else len(MODE_NAMES) + c
+        return u
+
+    def settings(self) -> dict:
+        return {**self.plan.settings(), "type": "hybrid",
+                "track_level": self.settings_.track_level,
+                "balance_level": self.settings_.balance_level,
+                "recover_box": self.settings_.recover_box, "recover": self.recover.settings()}
+
+    def compiled(self):
+        a, b = self.plan.compiled(), self.recover.compiled()
+        if b is None:
+            return None
+        mod = _render(a, b)
+        n = self.plant.n_state
+        w = np.zeros(mod.N_W)
+        w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, self.settings_.track_level, self.settings_.balance_level
+        w[mod.W_NA_CFG], w[mod.W_NB_CFG] = a.config.shape[0], b.config.shape[0]
+        w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
+        w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
+        cfg = np.concatenate([w, np.ravel(self.P), a.config, b.config])
+        mem = np.zeros(mod.N_M + a.memory_size + b.memory_size)
+        mod.reset(mem, *mod.prepare(cfg))
+        metrics = {"recovered": mod.M_RECOVERING, "t_recover": mod.M_T_RECOVER}
+        metrics.update({k: mod.N_M + v for k, v in a.metrics.items()})
+        metrics.update({f"recover_{k}": mod.N_M + a.memory_size + v for k, v in b.metrics.items()})
+        return CompiledController(mod.prepare, mod.reset, mod.step, cfg, mem, mode_slot=mod.M_MODE,
+                                  catch_mode=kern.BALANCE, metrics=metrics)
+
+
+def make(plant, params=None, control_rate=1000.0, **settings):
+    """The registry's ``hybrid`` (:class:`Hybrid`)."""
+    s = settings if isinstance(settings, HybridSettings) else HybridSettings(
+        **{k: (tuple(float(x) for x in v) if k == "plan_start" else v) for k, v in settings.items()})
+    return Hybrid(plant, params, s, control_rate=control_rate)
