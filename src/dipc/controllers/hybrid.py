@@ -42,6 +42,9 @@ class HybridSettings(TrajoptSettings):
                                  "plan's state exceeds this while tracking (inf: never)")
     balance_level: float = setting(3.0, "", "leave trajopt's LQR when eᵀPe of the error to "
                                    "upright exceeds this after the plan (inf: never)")
+    rate_weight: float = setting(1.0, "", "the rates' share of the error in the measure: "
+                                 "e's rate entries × this (1: the catch's cost-to-go; 0: the "
+                                 "angles alone, blind to noise on the measured rates)")
     recover_box: str = setting("dfki", "", "the shipped box whose [settings] the recovering "
                                "'impulse' takes (its controller must be 'impulse'; '' for "
                                "impulse's defaults)")
@@ -52,6 +55,9 @@ class HybridSettings(TrajoptSettings):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
                 raise field_error(ConfigError, name, v, "a number > 0 (inf: never recover)")
+        rw = self.rate_weight
+        if isinstance(rw, bool) or not isinstance(rw, (int, float)) or not 0 <= rw <= 1:
+            raise field_error(ConfigError, "rate_weight", rw, "a number in [0, 1]")
         if not isinstance(self.recover_box, str):
             raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
 
@@ -87,7 +93,8 @@ def _render(a: CompiledController, b: CompiledController):
 
 class Hybrid:
     """``plan`` (the :class:`~dipc.controllers.trajopt.Trajopt`), ``recover`` (the impulse
-    method's :class:`~dipc.controllers.switch.Switch`), ``P`` (the off-plan measure's)."""
+    method's :class:`~dipc.controllers.switch.Switch`), ``P`` (the off-plan measure's: the
+    catch's P, its rate rows and columns × ``rate_weight``)."""
 
     def __init__(self, plant, params=None, settings: HybridSettings | None = None,
                  control_rate: float = 1000.0):
@@ -99,10 +106,11 @@ class Hybrid:
         plan_s = TrajoptSettings(**{k: getattr(s, k) for k in own})
         self.settings_ = s
         self.plant = plant
+        rs = recover_settings(plant, s.recover_box)      # a bad box refused before planning
         self.plan = Trajopt(plant, params, plan_s, control_rate=control_rate)
-        self.recover = impulse(plant, params=params, control_rate=control_rate,
-                               **recover_settings(plant, s.recover_box))
-        self.P = np.array(self.plan.catch.P, dtype=float)
+        self.recover = impulse(plant, params=params, control_rate=control_rate, **rs)
+        d = np.where(np.array(plant.state.angles, dtype=bool), 1.0, s.rate_weight)
+        self.P = d[:, None] * np.array(self.plan.catch.P, dtype=float) * d[None, :]
         k = self.recover._k                     # the Switch's catch mode (after its swing's)
         names = tuple(self.recover.mode_names)
         if names[k] != "balance" or len(names) != k + 1:

@@ -1,0 +1,109 @@
+"""``hybrid``: trajopt's plan and LQR, handing over to the impulse method off the plan.
+
+Truth: the run of ``trajopt`` itself (a nominal hybrid run must be it, sample for sample), the
+rules' own final-state test of robustness v2 (:func:`dipc.dfki._final_ok`) on a kicked run
+that trajopt alone does not take, and the off-plan measure recomputed here from the plan's
+points and the catch's P.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+import dipc  # noqa: E402
+from dipc.benchmark import dfki  # noqa: E402
+from dipc.core.registry import controller  # noqa: E402
+from dipc.errors import ConfigError  # noqa: E402
+from dipc.sim.runs import simulate_many_plant  # noqa: E402
+
+PB = dipc.plant("pendubot")
+#: a short plan (20 knots) in the dfki box's limit, as tests/test_trajopt.py's
+SHORT = {"knots": 20, "u1_max": 6.0}
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _cache(tmp_path_factory):
+    """The file's plan in a cache of its own (solved once, shared by its tests)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DIPC_TRAJOPT_CACHE", str(tmp_path_factory.mktemp("trajopt_cache")))
+    yield
+    mp.undo()
+
+
+def _kicked(name, kick, at=5.0):
+    """Runs of ``name`` in the dfki loop from hanging, θ̇1 kicked by each of ``kick`` at ``at``."""
+    params = PB.preset(dfki.PRESET)
+    return simulate_many_plant(np.tile(PB.start, (len(kick), 1)), 10.0, plant="pendubot",
+                               controller=name, params=params, control_rate=500.0, substeps=1,
+                               u_max=[6.0], pushes=[[(at, (0.0, a, 0.0, 0.0))] for a in kick],
+                               **SHORT)
+
+
+def test_the_nominal_run_is_trajopts_and_never_recovers():
+    """From hanging under the rules, the hybrid's run is trajopt's to rounding (states and
+    torques), its modes track then balance, its metric ``recovered`` 0 and its dfki score
+    trajopt's."""
+    a = dfki.run("trajopt", **SHORT)
+    b = dfki.run("hybrid", **SHORT)
+    assert np.max(np.abs(a.states - b.states)) < 1e-12
+    assert np.max(np.abs(a.inputs - b.inputs)) < 1e-12
+    assert [e.data["mode"] for e in b.events if e.name == "mode"] == ["track", "balance"]
+    assert b.scenario["metrics"]["recovered"] == 0.0
+    params = PB.preset(dfki.PRESET)
+    assert dfki.evaluate(b, params)["score"] == pytest.approx(dfki.evaluate(a, params)["score"], abs=1e-12)
+
+
+def test_a_kick_trajopt_cannot_take_hands_over_and_the_run_balances():
+    """θ̇1 kicked at 5 s while balancing: trajopt's LQR under 6 N·m does not take the large
+    kicks (the rules' final-state test fails); the hybrid hands over to the impulse method
+    (``recovered`` 1, after the kick) and ends upright by the same test; a small kick
+    trajopt's LQR takes, and so does the hybrid without handing over."""
+    kick = [0.5, 6.0, -6.0]
+    a, b = _kicked("trajopt", kick), _kicked("hybrid", kick)
+    assert dfki._final_ok(a["final_state"]).tolist() == [True, False, False]
+    assert dfki._final_ok(b["final_state"]).tolist() == [True, True, True]
+    assert b["recovered"].tolist() == [0.0, 1.0, 1.0]
+    assert np.all(b["t_recover"][1:] >= 5.0) and np.all(b["t_recover"][1:] < 5.1)
+
+
+def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan():
+    """V = eᵀPe with e the error to the plan's state at its points (t < T) and to upright
+    after T, P the catch LQR's, recomputed here from the plan's arrays."""
+    c = controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0, **SHORT)
+    plan = c.plan.plan
+    rng = np.random.default_rng(3)
+    for i in (0, 7, len(plan.t) // 2, len(plan.t) - 2):
+        y = plan.states[i] + rng.normal(0.0, 0.1, 4)
+        e = y - plan.states[i]
+        assert c.off_plan(plan.t[i], y) == pytest.approx(e @ c.plan.catch.P @ e, rel=1e-9)
+    y = np.array([0.5 * math.pi + 0.1, 0.2, 2 * math.pi - 0.05, -0.1])   # θ2 wraps to −0.05
+    e = np.array([0.1, 0.2, -0.05, -0.1])
+    assert c.off_plan(plan.T + 1.0, y) == pytest.approx(e @ c.plan.catch.P @ e, rel=1e-9)
+
+
+@pytest.mark.parametrize(("settings", "field"), [
+    ({"track_level": 0.0}, "track_level"), ({"track_level": -1.0}, "track_level"),
+    ({"balance_level": math.nan}, "balance_level"), ({"balance_level": "x"}, "balance_level"),
+    ({"balance_level": True}, "balance_level"),
+    ({"recover_box": "no_such_box"}, "recover_box"), ({"recover_box": "ideal"}, "recover_box"),
+])
+def test_bad_settings_are_refused_in_one_line(settings, field):
+    with pytest.raises(ConfigError) as exc:
+        controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0,
+                   **SHORT, **settings)
+    msg = str(exc.value)
+    assert field in msg and "\n" not in msg
+
+
+def test_the_pendubot_benchmark_lists_it_with_the_rules_limits():
+    from dipc import benchmark as B
+    from dipc.boxes import load
+
+    assert "hybrid" in B.swingup_controllers("pendubot")
+    assert "hybrid" not in B.swingup_controllers("dipc")
+    assert B._rules_settings("hybrid", load("dfki")) == {"u1_max": 6.0}
