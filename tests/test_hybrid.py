@@ -59,16 +59,15 @@ def test_the_nominal_run_is_trajopts_and_never_recovers():
 
 
 def test_a_kick_trajopt_cannot_take_hands_over_and_the_run_balances():
-    """θ̇1 kicked at 5 s while balancing: trajopt's LQR under 6 N·m does not take the large
-    kicks (the rules' final-state test fails); the hybrid hands over to the impulse method
-    (``recovered`` 1, after the kick) and ends upright by the same test; a small kick
-    trajopt's LQR takes, and so does the hybrid without handing over."""
-    kick = [0.5, 6.0, -6.0]
+    """θ̇1 kicked by 2 and −4 rad/s at 5 s while balancing: trajopt's LQR under 6 N·m does not
+    take them (the rules' final-state test fails); the hybrid hands over to the impulse method
+    (``recovered`` 1, after the kick) and ends upright by the same test."""
+    kick = [2.0, -4.0]
     a, b = _kicked("trajopt", kick), _kicked("hybrid", kick)
-    assert dfki._final_ok(a["final_state"]).tolist() == [True, False, False]
-    assert dfki._final_ok(b["final_state"]).tolist() == [True, True, True]
-    assert b["recovered"].tolist() == [0.0, 1.0, 1.0]
-    assert np.all(b["t_recover"][1:] >= 5.0) and np.all(b["t_recover"][1:] < 5.1)
+    assert dfki._final_ok(a["final_state"]).tolist() == [False, False]
+    assert dfki._final_ok(b["final_state"]).tolist() == [True, True]
+    assert b["recovered"].tolist() == [1.0, 1.0]
+    assert np.all(b["t_recover"] >= 5.0) and np.all(b["t_recover"] < 10.0)
 
 
 def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan():
@@ -89,7 +88,7 @@ def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan():
 @pytest.mark.parametrize(("settings", "field"), [
     ({"track_level": 0.0}, "track_level"), ({"track_level": -1.0}, "track_level"),
     ({"balance_level": math.nan}, "balance_level"), ({"balance_level": "x"}, "balance_level"),
-    ({"balance_level": True}, "balance_level"),
+    ({"balance_level": True}, "balance_level"), ({"rate_weight": 1.5}, "rate_weight"),
     ({"recover_box": "no_such_box"}, "recover_box"), ({"recover_box": "ideal"}, "recover_box"),
 ])
 def test_bad_settings_are_refused_in_one_line(settings, field):

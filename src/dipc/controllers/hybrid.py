@@ -42,7 +42,7 @@ class HybridSettings(TrajoptSettings):
                                  "plan's state exceeds this while tracking (inf: never)")
     balance_level: float = setting(3.0, "", "leave trajopt's LQR when eᵀPe of the error to "
                                    "upright exceeds this after the plan (inf: never)")
-    rate_weight: float = setting(1.0, "", "the rates' share of the error in the measure: "
+    rate_weight: float = setting(0.0, "", "the rates' share of the error in the measure: "
                                  "e's rate entries × this (1: the catch's cost-to-go; 0: the "
                                  "angles alone, blind to noise on the measured rates)")
     recover_box: str = setting("dfki", "", "the shipped box whose [settings] the recovering "
