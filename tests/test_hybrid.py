@@ -70,19 +70,23 @@ def test_a_kick_trajopt_cannot_take_hands_over_and_the_run_balances():
     assert np.all(b["t_recover"] >= 5.0) and np.all(b["t_recover"] < 10.0)
 
 
-def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan():
+@pytest.mark.parametrize("rate_weight", [0.0, 0.5, 1.0])
+def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan(rate_weight):
     """V = eᵀPe with e the error to the plan's state at its points (t < T) and to upright
-    after T, P the catch LQR's, recomputed here from the plan's arrays."""
-    c = controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0, **SHORT)
-    plan = c.plan.plan
+    after T (θ2 wrapped), its rate entries × ``rate_weight``, P the catch LQR's: recomputed here
+    from the plan's arrays."""
+    c = controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0,
+                   rate_weight=rate_weight, **SHORT)
+    plan, p = c.plan.plan, c.plan.catch.P
+    w = np.array([1.0, rate_weight, 1.0, rate_weight])
     rng = np.random.default_rng(3)
     for i in (0, 7, len(plan.t) // 2, len(plan.t) - 2):
         y = plan.states[i] + rng.normal(0.0, 0.1, 4)
-        e = y - plan.states[i]
-        assert c.off_plan(plan.t[i], y) == pytest.approx(e @ c.plan.catch.P @ e, rel=1e-9)
+        e = (y - plan.states[i]) * w
+        assert c.off_plan(plan.t[i], y) == pytest.approx(e @ p @ e, rel=1e-9)
     y = np.array([0.5 * math.pi + 0.1, 0.2, 2 * math.pi - 0.05, -0.1])   # θ2 wraps to −0.05
-    e = np.array([0.1, 0.2, -0.05, -0.1])
-    assert c.off_plan(plan.T + 1.0, y) == pytest.approx(e @ c.plan.catch.P @ e, rel=1e-9)
+    e = np.array([0.1, 0.2, -0.05, -0.1]) * w
+    assert c.off_plan(plan.T + 1.0, y) == pytest.approx(e @ p @ e, rel=1e-9)
 
 
 @pytest.mark.parametrize(("settings", "field"), [
