@@ -82,8 +82,9 @@ def test_fantoni_refuses_a_denominator_that_can_vanish():
 
 
 def test_swingup_controllers_per_plant():
-    # trajopt where its extra (casadi) is installed (tests/test_trajopt.py checks it there)
-    assert set(B.swingup_controllers("pendubot")) - {"trajopt"} == {"fantoni", "impulse"}
+    # trajopt and hybrid where their extra (casadi) is installed (tests/test_trajopt.py and
+    # tests/test_hybrid.py check them there)
+    assert set(B.swingup_controllers("pendubot")) - {"trajopt", "hybrid"} == {"fantoni", "impulse"}
     assert "impulse" not in B.swingup_controllers("dipc")   # the DIPC's: registered for it first
     assert [b.name for b in B.check_boxes(None, "pendubot")] == ["dfki"]
 
