@@ -217,28 +217,40 @@ def _as_controller(plant, controller, settings, params, rate):
     return controller
 
 
-def _kernels_of(ctrl, what):
+def _kernels_of(ctrl, what, engine: str = "compiled"):
+    """The controller's compiled kernels; None when it runs on the Python engine (``engine``
+    "python", or "auto" and it has no compiled form)."""
+    if engine not in ("auto", "compiled", "python"):
+        raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     make = getattr(ctrl, "compiled", None)
-    kernels = make() if callable(make) else None
-    if kernels is None:
+    kernels = make() if callable(make) and engine != "python" else None
+    if kernels is None and engine == "compiled":
         raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "(compiled() is None: use dipc.simulate's Python engine)")
+                          "(compiled() is None: a single run takes it on engine='python')")
+    if kernels is None and not callable(ctrl):
+        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
+                          "or callable as controller(t, measured) -> inputs")
     return kernels
 
 
 def simulate_plant(plant, controller, initial_state, duration: float, *, params=None,
                    plant_params=None, settings: RunSettings | None = None,
                    controller_settings_: dict | None = None,
-                   rng: np.random.Generator | None = None):
+                   rng: np.random.Generator | None = None, engine: str = "auto", pushes=()):
     """One recorded run of ``controller`` on ``plant`` (a registry name or a plant).
 
     ``params`` the controller's model (default: the plant's parameters), ``plant_params`` the
     simulated plant (default: the model), ``settings`` a :class:`RunSettings`, ``rng`` the
-    generator of the measurement noise. Returns a :class:`~dipc.Trajectory` whose ``states``
-    and ``inputs`` follow the plant's declared order; its metadata names the plant, its state
-    and input names, the controller's settings and the run's metrics (``success``, …).
+    generator of the measurement noise (drawn first), then of the rig's model error and its
+    actuators' noise. ``engine``: "compiled" (the numba loop: a controller whose
+    ``compiled()`` gives kernels), "python" (a Python loop over samples calling
+    ``controller(t, measured)``, :mod:`dipc.sim.python_engine`) or "auto" (compiled when
+    possible). ``pushes``: (time [s], state increments) pairs. Returns a
+    :class:`~dipc.Trajectory` whose ``states`` and ``inputs`` follow the plant's declared
+    order; its metadata names the plant, its state and input names, the controller's
+    settings and the run's metrics (``success``, …).
     """
-    from .trajectory import Event, Trajectory
+    from . import _check_pushes, _kick_rows
 
     pl = resolve_plant(plant)
     rs = (settings or RunSettings()).for_plant(pl)
@@ -246,19 +258,43 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     simulated = model if plant_params is None else plant_params
     s0 = pl.check_state(initial_state, "initial_state")
     ctrl = _as_controller(pl, controller, controller_settings_, model, rs.control_rate)
-    kernels = _kernels_of(ctrl, controller)
-    if not (isinstance(duration, numbers.Real) and not isinstance(duration, bool)
-            and math.isfinite(duration) and duration > 0):
-        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
-    n = check_run_size(duration, _SizeView(rs))
+    kernels = _kernels_of(ctrl, controller, engine)
+    if kernels is None and rs.rig is not None:
+        raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller "
+                          "with a compiled form)")
+    kicks = _check_pushes(pushes, rs.dt, pl.n_state)
+    n = check_run_size(duration, _SizeView(rs), "compiled" if kernels is not None else "python")
     noise = draw_noise_std(rs.noise_array(pl), n + 1, rng)
-    rc, pe, un, simulated = rs.rig_arrays(pl, model, simulated, n, rng)
+    rig = rs.rig_arrays(pl, model, simulated, n, rng)
+    simulated = rig[3]
     reset = getattr(ctrl, "reset", None)
     if callable(reset):
         reset()
-    r = loop.run(pl, simulated.as_array(), kernels, s0, n, rs.dt, rs.substeps, rs.u_max_array(pl),
-                 rs.box(pl), noise, rs.delay, rs.record_every, rig=rc, model_array=pe,
-                 input_noise=un)
+    rows = _kick_rows(kicks, pl.n_state) if kicks else None
+    r = _run(pl, simulated.as_array(), ctrl, kernels, s0, n, rs, noise, rig, rows)
+    traj = _trajectory(pl, ctrl, controller, r, model, simulated, rs, s0, duration)
+    traj.scenario["engine"] = "compiled" if kernels is not None else "python"
+    return traj
+
+
+def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
+    """The one place a single run goes to a loop: the compiled one (:func:`dipc.loop.run`)
+    or, for a controller without kernels, the Python engine."""
+    if kernels is None:
+        from .python_engine import run as run_python
+
+        return run_python(pl, simulated, ctrl, s0, n, rs, noise, pushes,
+                          getattr(ctrl, "catch_mode", None))
+    rc, pe, un, _ = rig
+    return loop.run(pl, simulated, kernels, s0, n, rs.dt, rs.substeps, rs.u_max_array(pl),
+                    rs.box(pl), noise, rs.delay, rs.record_every, rig=rc, model_array=pe,
+                    input_noise=un, pushes=pushes)
+
+
+def _trajectory(pl, ctrl, controller, r, model, simulated, rs, s0, duration):
+    """The Trajectory of a run's loop result ``r``, with its metadata and events."""
+    from .trajectory import Event, Trajectory
+
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
