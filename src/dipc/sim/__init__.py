@@ -12,11 +12,13 @@ state goes non-finite, the cart leaves the rail or link 1 leaves its joint limit
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.integrate
@@ -28,6 +30,9 @@ from ..model import STATE_NAMES, check_state, link2_energy
 from ..params import Params
 from . import _core as sc
 from .trajectory import Event, Trajectory
+
+if TYPE_CHECKING:
+    from .runs import RunSettings
 
 
 def _version() -> str:
@@ -91,48 +96,31 @@ class SimConfig:
     rig: object = None
 
     def __post_init__(self) -> None:
-        from .rig import Rig
+        from .runs import RunSettings, _noise_tuple, _positive_tuple, limits_pair
 
-        if isinstance(self.rig, dict):
-            object.__setattr__(self, "rig", Rig(**self.rig))
-        if self.rig is not None and not isinstance(self.rig, Rig):
-            raise field_error(ConfigError, "rig", type(self.rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
-        if self.rig is not None and self.rig.is_ideal:
-            object.__setattr__(self, "rig", None)   # one form of "no rig"
-
-        def num(name, v, rule, ok):
-            if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(v):
-                raise field_error(ConfigError, name, v, rule)
-            object.__setattr__(self, name, float(v))
-
-        num("control_rate", self.control_rate, "a finite number of Hz > 0",
-            lambda v: math.isfinite(v) and v > 0)
-        if self.substeps is None:
-            object.__setattr__(self, "substeps", _auto_substeps(self.control_rate))
-        for name in ("substeps", "record_every"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:
-                raise field_error(ConfigError, name, v, "an integer ≥ 1")
-            object.__setattr__(self, name, int(v))
-        if isinstance(self.delay, bool) or not isinstance(self.delay, numbers.Integral) or self.delay < 0:
-            raise field_error(ConfigError, "delay", self.delay, "an integer ≥ 0 (control samples)")
-        object.__setattr__(self, "delay", int(self.delay))
-        for name in ("u1_max", "u2_max", "rail"):
-            num(name, getattr(self, name), "a number > 0 (inf for none)", lambda v: v > 0)
-        lim = tuple(self.th1_limits) if isinstance(self.th1_limits, (tuple, list, np.ndarray)) else ()
-        if len(lim) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v)
-                                for v in lim) or not lim[0] < lim[1]:
-            raise field_error(ConfigError, "th1_limits", self.th1_limits, "two numbers lo < hi [rad]")
+        # one validation path: RunSettings checks the fields the two share (same names), its
+        # helpers the DIPC's names for the others (u1_max, u2_max, th1_limits, six σ)
+        rs = RunSettings(control_rate=self.control_rate, substeps=self.substeps, rail=self.rail,
+                         delay=self.delay, record_every=self.record_every, rig=self.rig)
+        u = _positive_tuple("u1_max", self.u1_max) + _positive_tuple("u2_max", self.u2_max)
+        lim = limits_pair("th1_limits", self.th1_limits)
         ns = self.noise_std
         if isinstance(ns, numbers.Real) and not isinstance(ns, bool):
             ns = (ns,) * 6          # one number: the same on all six states
-        ns = tuple(ns) if isinstance(ns, (tuple, list, np.ndarray)) else ()
-        if len(ns) != 6 or any(isinstance(v, bool) or not isinstance(v, numbers.Real)
-                               or not math.isfinite(v) or v < 0 for v in ns):
-            raise field_error(ConfigError, "noise_std", self.noise_std,
-                              "6 finite numbers ≥ 0 (or one, for all six)")
-        object.__setattr__(self, "th1_limits", tuple(float(v) for v in lim))
-        object.__setattr__(self, "noise_std", tuple(float(v) for v in ns))
+        ns = _noise_tuple(ns, "6 finite numbers ≥ 0 (or one, for all six)", 6)
+        rs = dataclasses.replace(rs, u_max=u, joint_limits={"joint1": lim}, noise_std=ns)
+        for name in ("control_rate", "substeps", "rail", "delay", "record_every", "rig"):
+            object.__setattr__(self, name, getattr(rs, name))
+        object.__setattr__(self, "u1_max", u[0])
+        object.__setattr__(self, "u2_max", u[1])
+        object.__setattr__(self, "th1_limits", lim)
+        object.__setattr__(self, "noise_std", ns)
+        object.__setattr__(self, "_run", rs)
+
+    def run_settings(self) -> RunSettings:
+        """These settings as the generic :class:`dipc.sim.runs.RunSettings` every plant's run
+        takes (u_max = (u1_max, u2_max), joint_limits = {"joint1": th1_limits})."""
+        return self._run
 
     @property
     def dt(self) -> float:
@@ -331,7 +319,15 @@ def simulate(params: Params, controller, initial_state, duration: float,
     numba closed loop: any controller whose ``compiled()`` gives kernels), ``"python"`` (a Python loop over
     samples, any controller) or ``"auto"`` (compiled when possible). Both engines use the same
     integrator and give the same trajectory to rounding.
+
+    The DIPC's face of :func:`dipc.sim.runs.simulate_plant` (one validation path, one draw
+    order: the noise, then the rig's model error, then its actuators' noise): it adds the
+    checks of the paper's controller, the 0.1 record (``scenario``) and the mode events with
+    E2.
     """
+    from ..core.registry import plant as registered
+    from .runs import simulate_plant
+
     config = SimConfig() if config is None else config
     if not isinstance(config, SimConfig):
         raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
@@ -339,7 +335,6 @@ def simulate(params: Params, controller, initial_state, duration: float,
     if not isinstance(plant, Params):
         raise field_error(ConfigError, "params", type(plant).__name__, "a dipc.Params")
     s0 = check_state(initial_state, "initial_state")
-    dt = config.dt
     if not callable(controller):
         raise field_error(SimulationError, "controller", type(controller).__name__,
                           "callable as controller(t, measured_state) -> (u1, u2)")
@@ -349,47 +344,25 @@ def simulate(params: Params, controller, initial_state, duration: float,
                               f"the controller's rate {controller.control_rate:g} Hz")
         if config.delay:
             check_control_rate(controller.config, config.control_rate, config.delay)
-    if engine not in ("auto", "compiled", "python"):
-        raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     own = getattr(getattr(controller, "plant", None), "name", "dipc")
     if own != "dipc":
         raise field_error(ConfigError, "controller", f"{type(controller).__name__} for {own!r}",
                           "a controller for the DIPC (dipc.simulate_plant and simulate_many(plant=...) "
                           "run other plants)")
     make = getattr(controller, "compiled", None)
-    kernels = make() if callable(make) else None
-    if engine == "compiled" and kernels is None:
-        raise field_error(ConfigError, "engine", engine,
-                          "'python' for a controller without a compiled form (compiled() is None)")
-    kicks = _check_pushes(pushes, dt)
-    use_compiled = kernels is not None and engine != "python"
-    if config.rig is not None and not use_compiled:
-        raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller with a "
-                          "compiled form)")
-    if engine == "auto" and kernels is None:
+    if engine == "auto" and (not callable(make) or make() is None):
         _note_python_engine(controller)
-    n = check_run_size(duration, config, "compiled" if use_compiled else "python")
     warn_if_degrees(s0)
-    noise = draw_noise(config, n + 1, rng)
     model = getattr(controller, "params", None)
     model = model if isinstance(model, Params) else params
-    rig_run = None
-    if config.rig is not None:
-        rig_run, plant = _rig_run(config, n, model, plant, rng)
-    controller.reset()
-    if use_compiled:
-        t, states, inputs, modes, reason = _run_compiled(plant, kernels, s0, n, config, noise,
-                                                         rig_run, kicks)
-    else:
-        t, states, inputs, modes, reason = _run_python(plant, controller, s0, n, config, noise, kicks)
-    names = tuple(getattr(controller, "mode_names", ("open_loop",)))
-    traj = Trajectory(t=t, states=states, inputs=inputs, modes=modes, mode_names=names,
-                      scenario=_scenario(plant, controller, config, s0, duration,
-                                         "compiled" if use_compiled else "python"),
-                      stop_reason=sc.REASONS[reason])
-    traj.events = _mode_events(plant, t, states, modes, names)
-    if reason != sc.R_DURATION:
-        traj.events.append(Event(float(t[-1]), "stop", {"reason": sc.REASONS[reason]}))
+    traj = simulate_plant(registered("dipc"), controller, s0, duration, params=model,
+                          plant_params=plant, settings=config.run_settings(), rng=rng,
+                          engine=engine, pushes=pushes)
+    names, reason = traj.mode_names, traj.stop_reason
+    traj.scenario = _scenario(plant, controller, config, s0, duration, traj.scenario["engine"])
+    traj.events = _mode_events(plant, traj.t, traj.states, traj.modes, names)
+    if reason != "duration":
+        traj.events.append(Event(float(traj.t[-1]), "stop", {"reason": reason}))
     return traj
 
 
@@ -409,46 +382,6 @@ def _note_python_engine(controller) -> None:
     warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x slower "
                   "than the compiled loop (docs/architecture.md: add a controller)", DipcWarning,
                   stacklevel=3)
-
-
-def _rig_run(config, n, model, plant, rng):
-    """(the loop's rig arguments, the simulated plant) of a run with ``config.rig``: its
-    configuration, the estimator's model, the actuators' noise; the plant with the rig's
-    model error drawn from ``rng``."""
-    from ..core.registry import plant as registered
-    from .rig import draw_model_error
-
-    rig = config.rig
-    dipc_plant = registered("dipc")
-    rig.check_for(dipc_plant)
-    std = rig.input_noise(dipc_plant)
-    needs = rig.model_error > 0 or np.any(std > 0)
-    if needs and not isinstance(rng, np.random.Generator):
-        raise field_error(ConfigError, "rng", rng, "a numpy.random.Generator when the rig draws "
-                          "(model_error or input_noise_std > 0)")
-    if rig.model_error > 0:
-        if plant != model:
-            raise field_error(ConfigError, "rig.model_error", rig.model_error,
-                              "0 when the simulated plant is given (the error is drawn about the model)")
-        plant = draw_model_error(model, rig.model_error, rng)
-    un = rng.standard_normal((n + 1, 2)) * std if np.any(std > 0) else None
-    cfg = rig.config(dipc_plant, config.dt, config.substeps, config.delay, config.noise_std)
-    return (cfg, model.as_array(), un), plant
-
-
-def _run_compiled(plant, kernels, s0, n, config, noise, rig_run=None, kicks=None):
-    """The run on the one compiled closed loop (:mod:`dipc.loop`)."""
-    from .. import loop
-    from ..core.registry import plant as registered
-
-    dipc_plant = registered("dipc")
-    box = dipc_plant.box(config.rail, {"joint1": config.th1_limits})
-    rc, pe, un = rig_run if rig_run is not None else (None, None, None)
-    r = loop.run(dipc_plant, plant.as_array(), kernels, s0, n, config.dt,
-                 config.substeps, (config.u1_max, config.u2_max), box, noise, config.delay,
-                 config.record_every, rig=rc, model_array=pe, input_noise=un,
-                 pushes=_kick_rows(kicks, 6) if kicks else None)
-    return r["t"], r["states"], r["inputs"], r["modes"], r["reason"]
 
 
 def _kick_rows(kicks: dict, n: int) -> np.ndarray:
@@ -503,52 +436,6 @@ def _check_pushes(pushes, dt, n: int = 6) -> dict[int, np.ndarray]:
         k = int(math.ceil(when / dt - 1e-9))
         kicks[k] = kicks.get(k, np.zeros(n)) + d
     return kicks
-
-
-def _run_python(plant, controller, s0, n, config, noise, kicks=None):
-    """The reference loop: one controller call per sample, the same hold integrator."""
-    p = plant.as_array()
-    dt, sub = config.dt, config.substeps
-    h = dt / sub
-    lo, hi = config.th1_limits
-    every = config.record_every
-    ts, ss, us, ms = [], [], [], []
-    hist = [s0.copy()]
-    s = tuple(float(v) for v in s0)
-    reason = sc.R_DURATION
-    k = 0
-    while True:
-        t = k * dt
-        if kicks and k in kicks:
-            s = tuple(float(a + b) for a, b in zip(s, kicks[k], strict=True))
-        hist.append(np.array(s))
-        if len(hist) > config.delay + 1:
-            hist.pop(0)
-        meas = hist[0] if k >= config.delay else s0
-        meas = np.array(meas) + (noise[k] if noise.shape[0] else 0.0)
-        u1, u2 = controller(t, meas)
-        u1 = sc.saturate(float(u1), config.u1_max)
-        u2 = sc.saturate(float(u2), config.u2_max)
-        if not (math.isfinite(u1) and math.isfinite(u2)):
-            reason = sc.R_NON_FINITE
-        if k % every == 0:
-            ts.append(t)
-            ss.append(s)
-            us.append((u1, u2))
-            ms.append(getattr(controller, "mode_code", 0))
-        if k >= n or reason != sc.R_DURATION:
-            break
-        s = sc.integrate_hold(p, *s, u1, u2, h, sub)
-        k += 1
-        reason = sc.check_limits(*s, config.rail, lo, hi)
-        if reason != sc.R_DURATION:
-            ts.append(k * dt)
-            ss.append(s)
-            us.append((math.nan, math.nan))
-            ms.append(getattr(controller, "mode_code", 0))
-            break
-    return (np.array(ts), np.array(ss, dtype=float), np.array(us, dtype=float),
-            np.array(ms, dtype=np.int64), reason)
 
 
 def simulate_ivp(params: Params, controller, initial_state, duration: float,

@@ -29,13 +29,9 @@ from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from . import MAX_STEP, check_duration, check_run_size, draw_noise_std
+from . import _auto_substeps, check_duration, check_run_size, draw_noise_std
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
-
-
-def _auto_substeps(control_rate: float) -> int:
-    return max(1, math.ceil(1.0 / (MAX_STEP * control_rate) - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -79,7 +75,7 @@ class RunSettings:
             object.__setattr__(self, name, int(v))
         rail = self.rail
         if isinstance(rail, bool) or not isinstance(rail, numbers.Real) or not rail > 0:
-            raise field_error(ConfigError, "rail", rail, "a number of metres > 0 (inf for none)")
+            raise field_error(ConfigError, "rail", rail, "a number > 0 (inf for none) [m]")
         object.__setattr__(self, "rail", float(rail))
         # "no limit" and "no noise" have one form (None), however they were written
         if self.u_max is not None:
@@ -88,13 +84,7 @@ class RunSettings:
         if self.noise_std is not None:
             ns = _noise_tuple(self.noise_std)
             object.__setattr__(self, "noise_std", ns if any(v > 0 for v in ns) else None)
-        lim = dict(self.joint_limits)
-        for k, v in lim.items():
-            v = tuple(v) if isinstance(v, (list, tuple)) else ()
-            if len(v) != 2 or not all(isinstance(x, numbers.Real) and not isinstance(x, bool)
-                                      and not math.isnan(x) for x in v) or not v[0] < v[1]:
-                raise field_error(ConfigError, f"joint_limits.{k}", lim[k], "two numbers lo < hi [rad]")
-            lim[k] = (float(v[0]), float(v[1]))
+        lim = {k: limits_pair(f"joint_limits.{k}", v) for k, v in dict(self.joint_limits).items()}
         object.__setattr__(self, "joint_limits", tuple(sorted(lim.items())))
 
     @property
@@ -165,25 +155,41 @@ class RunSettings:
 
 
 def _positive_tuple(name, v) -> tuple:
+    """Input limits (one number, or one per input) as floats > 0; ``name`` the field the
+    user wrote (``u_max``, or the DIPC's ``u1_max``)."""
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
     out = []
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, numbers.Real) or math.isnan(x) or not x > 0:
             raise field_error(ConfigError, name, list(vals) if len(vals) > 1 else x,
-                              "numbers > 0 (inf for none), one per input")
+                              "numbers > 0 (inf for none), one per input" if len(vals) > 1
+                              else "a number > 0 (inf for none)")
         out.append(float(x))
     return tuple(out)
 
 
-def _noise_tuple(v) -> tuple:
+def _noise_tuple(v, rule: str = "finite numbers ≥ 0, one per state entry (or one for all)",
+                 count: int | None = None) -> tuple:
+    """Noise σ (one number, or one per state entry; exactly ``count`` if given) as floats ≥ 0."""
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
+    if count is not None and len(vals) != count:
+        raise field_error(ConfigError, "noise_std", v, rule)
     out = []
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x) or x < 0:
-            raise field_error(ConfigError, "noise_std", list(vals) if len(vals) > 1 else x,
-                              "finite numbers ≥ 0, one per state entry (or one for all)")
+            raise field_error(ConfigError, "noise_std", v if count else
+                              (list(vals) if len(vals) > 1 else x), rule)
         out.append(float(x))
     return tuple(out)
+
+
+def limits_pair(name: str, v) -> tuple:
+    """Joint limits (lo, hi) [rad] as floats, lo < hi (±inf for none)."""
+    pair = tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else ()
+    if len(pair) != 2 or not all(isinstance(x, numbers.Real) and not isinstance(x, bool)
+                                 and not math.isnan(x) for x in pair) or not pair[0] < pair[1]:
+        raise field_error(ConfigError, name, v, "two numbers lo < hi [rad]")
+    return float(pair[0]), float(pair[1])
 
 
 def resolve_plant(plant):
@@ -330,6 +336,7 @@ class _SizeView:
         self.control_rate, self.substeps = rs.control_rate, rs.substeps
         self.record_every, self.dt = rs.record_every, rs.dt
         self.noise_std = rs.noise_std or ()
+        self.rig, self.delay = rs.rig, rs.delay
 
 
 def _settings_record(ctrl) -> dict:
