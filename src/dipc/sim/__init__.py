@@ -102,7 +102,7 @@ class SimConfig:
         # helpers the DIPC's names for the others (u1_max, u2_max, th1_limits, six σ)
         rs = RunSettings(control_rate=self.control_rate, substeps=self.substeps, rail=self.rail,
                          delay=self.delay, record_every=self.record_every, rig=self.rig)
-        u = _positive_tuple("u1_max", self.u1_max) + _positive_tuple("u2_max", self.u2_max)
+        u = _positive_tuple("u1_max", self.u1_max, True) + _positive_tuple("u2_max", self.u2_max, True)
         lim = limits_pair("th1_limits", self.th1_limits)
         ns = self.noise_std
         if isinstance(ns, numbers.Real) and not isinstance(ns, bool):
@@ -328,22 +328,14 @@ def simulate(params: Params, controller, initial_state, duration: float,
     from ..core.registry import plant as registered
     from .runs import simulate_plant
 
-    config = SimConfig() if config is None else config
-    if not isinstance(config, SimConfig):
-        raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
     plant = params if plant is None else plant
-    if not isinstance(plant, Params):
-        raise field_error(ConfigError, "params", type(plant).__name__, "a dipc.Params")
+    config = _checked(config, plant, controller)
     s0 = check_state(initial_state, "initial_state")
     if not callable(controller):
         raise field_error(SimulationError, "controller", type(controller).__name__,
                           "callable as controller(t, measured_state) -> (u1, u2)")
-    if isinstance(controller, SwingUpController):
-        if abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
-            raise field_error(ConfigError, "control_rate", config.control_rate,
-                              f"the controller's rate {controller.control_rate:g} Hz")
-        if config.delay:
-            check_control_rate(controller.config, config.control_rate, config.delay)
+    if isinstance(controller, SwingUpController) and config.delay:
+        check_control_rate(controller.config, config.control_rate, config.delay)
     own = getattr(getattr(controller, "plant", None), "name", "dipc")
     if own != "dipc":
         raise field_error(ConfigError, "controller", f"{type(controller).__name__} for {own!r}",
@@ -366,15 +358,26 @@ def simulate(params: Params, controller, initial_state, duration: float,
     return traj
 
 
+def _checked(config, params, controller) -> SimConfig:
+    """The run's SimConfig (default: SimConfig()), checked with the plant's ``params`` and,
+    for the paper's controller, its rate."""
+    config = SimConfig() if config is None else config
+    if not isinstance(config, SimConfig):
+        raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
+    if not isinstance(params, Params):
+        raise field_error(ConfigError, "params", type(params).__name__, "a dipc.Params")
+    if isinstance(controller, SwingUpController) and \
+            abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
+        raise field_error(ConfigError, "control_rate", config.control_rate,
+                          f"the controller's rate {controller.control_rate:g} Hz")
+    return config
+
+
 _NOTED: set = set()
 
 
 def _note_python_engine(controller) -> None:
     """Say once per controller class that it runs on the Python engine, and what that costs."""
-    import warnings
-
-    from ..errors import DipcWarning
-
     kind = type(controller).__name__
     if kind in _NOTED:
         return
@@ -442,15 +445,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
                  config: SimConfig | None = None, rtol: float = 1e-12, atol: float = 1e-12) -> Trajectory:
     """The checking path: the same sampled controller, each hold interval by ``solve_ivp``
     (DOP853 at tight tolerance). No noise, delay or limits beyond saturation."""
-    config = SimConfig() if config is None else config
-    if not isinstance(config, SimConfig):
-        raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
-    if not isinstance(params, Params):
-        raise field_error(ConfigError, "params", type(params).__name__, "a dipc.Params")
-    if isinstance(controller, SwingUpController) and \
-            abs(controller.control_rate - config.control_rate) > 1e-9 * config.control_rate:
-        raise field_error(ConfigError, "control_rate", config.control_rate,
-                          f"the controller's rate {controller.control_rate:g} Hz")
+    config = _checked(config, params, controller)
     s0 = check_state(initial_state, "initial_state")
     dt = config.dt
     n = check_run_size(duration, config, "solve_ivp")

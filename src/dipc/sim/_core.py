@@ -1,25 +1,20 @@
-"""The Python engine's scalar core: hold-interval integration, limits and the success test.
-
-The compiled closed loop lives in :mod:`dipc.loop` (one loop for every plant and controller);
-these are the DIPC's pieces that the Python engine of :func:`dipc.sim.simulate` and
-:mod:`dipc.metrics` use. Both integrate with :func:`dipc._physics.rk4_step`, so the two
-engines give the same trajectory to rounding.
+"""The DIPC's scalar pieces beside the closed loop: hold-interval integration (the checking
+paths of :mod:`dipc.hardware.identify`), saturation (:func:`dipc.sim.simulate_ivp`) and the
+success test (:mod:`dipc.metrics`, the ROA study). The loop itself, for every plant and
+controller and both engines, is :mod:`dipc.loop` and :mod:`dipc.sim.python_engine`.
 """
 
 from __future__ import annotations
-
-import math
 
 from .. import _control_core as cc
 from .. import _physics as ph
 from .._util.jit import njit
 from .._util.scalar import FAST, INLINE
-from ..core.plant import LIMIT_REASONS, REASONS  # noqa: F401  (REASONS re-exported)
+from ..core.plant import REASONS  # noqa: F401  (REASONS re-exported)
 from ..plants import TOL_POS, TOL_RATE  # the success tolerances of the DIPC's state space
 
 # stop reasons (codes of dipc.core.plant.REASONS)
 R_DURATION, R_NON_FINITE = 0, 1
-R_RAIL, R_JOINT1 = LIMIT_REASONS["rail"], LIMIT_REASONS["joint1"]
 
 # success tolerances (docs/decisions.md, Metrics): within 0.01 rad and 0.01 m of the upright,
 # rates below 0.05/s
@@ -37,19 +32,6 @@ def integrate_hold(p, x, xd, th1, th1d, th2, th2d, u1, u2, h, n):
     for _ in range(n):
         x, xd, th1, th1d, th2, th2d = ph.rk4_step(pt, x, xd, th1, th1d, th2, th2d, u1, u2, h)
     return x, xd, th1, th1d, th2, th2d
-
-
-@njit(**INLINE)
-def check_limits(x, xd, th1, th1d, th2, th2d, rail, th1_lo, th1_hi):
-    """Stop reason for a state (R_DURATION when the run may go on)."""
-    if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(th1)
-            and math.isfinite(th1d) and math.isfinite(th2) and math.isfinite(th2d)):
-        return R_NON_FINITE
-    if abs(x) > rail:
-        return R_RAIL
-    if th1 < th1_lo or th1 > th1_hi:
-        return R_JOINT1
-    return R_DURATION
 
 
 @njit(**INLINE)

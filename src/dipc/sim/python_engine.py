@@ -20,32 +20,6 @@ from ..errors import SimulationError, field_error
 from ..loop._stages import R_DURATION, R_NON_FINITE, hold
 
 
-class _Record:
-    """The recorded rows and the metrics every run reports, sample by sample."""
-
-    def __init__(self, n: int, m: int):
-        self.rows: list = []
-        self.peak_s, self.peak_u, self.peak_before = np.zeros(n), np.zeros(m), np.zeros(n)
-        self.caught_at, self.work = (math.nan, 0), 0.0
-
-    def add(self, k, t, s, u, mode, every=1):
-        if every == 1 or k % every == 0:
-            self.rows.append((t, s, u, mode))
-
-    def peaks(self, s, u=None):
-        np.maximum(self.peak_s, np.abs(s), out=self.peak_s)
-        if u is not None:
-            np.maximum(self.peak_u, np.abs(u), out=self.peak_u)
-
-    def note_catch(self, mode, catch_mode, t, k):
-        caught = not math.isnan(self.caught_at[0])
-        if mode == catch_mode and not caught:
-            self.peak_before[:] = self.peak_s
-            self.caught_at = (t, k)
-        elif mode != catch_mode and caught:
-            self.caught_at = (math.nan, 0)
-
-
 def _inputs(controller, t, y, m):
     try:
         u = np.array(controller(t, y), dtype=float).reshape(-1)
@@ -82,39 +56,36 @@ def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=Non
     pt, dt, sub, delay = kern.param_tuple(np.asarray(params_array, dtype=float)), rs.dt, rs.substeps, rs.delay
     u_max, (lo, hi, why), act = rs.u_max_array(plant), rs.box(plant), list(plant.actuated)
     kicks = np.zeros((0, n + 1)) if pushes is None else np.asarray(pushes, dtype=float)
-    hist, rec = np.empty((delay + 1, n)), _Record(n, m)
-    s, reason, k, ip, t, mode = np.array(s0, dtype=float), R_DURATION, 0, 0, 0.0, 0
+    hist, rows, peak_s, peak_u = np.empty((delay + 1, n)), [], np.zeros(n), np.zeros(m)
+    s, k, ip, work, caught, peak_before = np.array(s0, dtype=float), 0, 0, 0.0, (math.nan, 0), None
     while True:
         t = k * dt
         while ip < kicks.shape[0] and kicks[ip, 0] <= k:
             s = s + kicks[ip, 1:] if kicks[ip, 0] == k else s
             ip += 1
         hist[k % (delay + 1)] = s
-        y = hist[(k - delay) % (delay + 1) if k >= delay else 0].copy()
-        y += noise[k] if noise.shape[0] else 0.0
+        y = hist[(k - delay) % (delay + 1) if k >= delay else 0] + (noise[k] if noise.shape[0] else 0.0)
         u = np.clip(_inputs(controller, t, y, m), -u_max, u_max)
         mode = int(getattr(controller, "mode_code", 0))
-        rec.peaks(s, u)
-        rec.note_catch(mode, catch_mode, t, k)
+        peak_s, peak_u = np.maximum(peak_s, np.abs(s)), np.maximum(peak_u, np.abs(u))
+        if (mode == catch_mode) != (not math.isnan(caught[0])):   # entered or left the mode
+            caught, peak_before = ((t, k), peak_s.copy()) if mode == catch_mode else ((math.nan, 0), None)
         reason = R_DURATION if np.all(np.isfinite(u)) else R_NON_FINITE
-        rec.add(k, t, s, u, mode, rs.record_every)
+        if k % rs.record_every == 0:
+            rows.append((t, s, u, mode))
         if k >= n_steps or reason != R_DURATION:
             break
         after = np.array(hold(pt, tuple(s), tuple(u), dt / sub, sub, kern.rk4_step))
-        rec.work += float(np.sum(np.abs(u * (after[act] - s[act]))))
+        work += float(np.sum(np.abs(u * (after[act] - s[act]))))
         s, k = after, k + 1
         reason = _box_reason(s, lo, hi, why)
         if reason != R_DURATION:   # the state that left the box, recorded with NaN inputs
-            t = k * dt
-            rec.peaks(s)
-            rec.add(k, t, s, np.full(m, math.nan), mode)
+            t, peak_s = k * dt, np.maximum(peak_s, np.abs(s))
+            rows.append((t, s, np.full(m, math.nan), mode))
             break
-    if math.isnan(rec.caught_at[0]):
-        rec.peak_before[:] = rec.peak_s
-    ts, ss, us, ms = zip(*rec.rows, strict=True)
+    ts, ss, us, ms = zip(*rows, strict=True)
     return {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
-            "modes": np.array(ms, dtype=np.int64), "peak_u": rec.peak_u, "peak_s": rec.peak_s,
-            "peak_before": rec.peak_before, "final": s.copy(),
+            "modes": np.array(ms, dtype=np.int64), "peak_u": peak_u, "peak_s": peak_s,
+            "peak_before": peak_s if peak_before is None else peak_before, "final": s.copy(),
             "success": reason == R_DURATION and _settled(plant, s), "reason": reason,
-            "t_end": float(t), "t_catch": float(rec.caught_at[0]), "work": rec.work,
-            "controller": {}}
+            "t_end": float(t), "t_catch": float(caught[0]), "work": work, "controller": {}}

@@ -154,10 +154,12 @@ class RunSettings:
                 **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
 
 
-def _positive_tuple(name, v) -> tuple:
-    """Input limits (one number, or one per input) as floats > 0; ``name`` the field the
-    user wrote (``u_max``, or the DIPC's ``u1_max``)."""
+def _positive_tuple(name, v, one: bool = False) -> tuple:
+    """Input limits (one number, or one per input unless ``one``) as floats > 0; ``name`` the
+    field the user wrote (``u_max``, or the DIPC's ``u1_max``)."""
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
+    if one and vals is v:
+        raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
     out = []
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, numbers.Real) or math.isnan(x) or not x > 0:
@@ -269,7 +271,7 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
         raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller "
                           "with a compiled form)")
     kicks = _check_pushes(pushes, rs.dt, pl.n_state)
-    n = check_run_size(duration, _SizeView(rs), "compiled" if kernels is not None else "python")
+    n = check_run_size(duration, rs, "compiled" if kernels is not None else "python")
     noise = draw_noise_std(rs.noise_array(pl), n + 1, rng)
     rig = rs.rig_arrays(pl, model, simulated, n, rng)
     simulated = rig[3]
@@ -327,16 +329,6 @@ def _trajectory(pl, ctrl, controller, r, model, simulated, rs, s0, duration):
     if reason != "duration":
         traj.events.append(Event(float(r["t"][-1]), "stop", {"reason": reason}))
     return traj
-
-
-class _SizeView:
-    """What check_run_size reads of a SimConfig, from RunSettings."""
-
-    def __init__(self, rs: RunSettings):
-        self.control_rate, self.substeps = rs.control_rate, rs.substeps
-        self.record_every, self.dt = rs.record_every, rs.dt
-        self.noise_std = rs.noise_std or ()
-        self.rig, self.delay = rs.rig, rs.delay
 
 
 def _settings_record(ctrl) -> dict:
@@ -565,7 +557,7 @@ def _group(pl, controller, cols, i, runs, duration, built):
         rs = RunSettings(**{k: c[i] for k, c in cols["sim"].items()}).for_plant(pl)
     except DipcError as exc:
         raise RunError(str(exc), i, runs) from None
-    n = check_run_size(duration, _SizeView(rs), recorded=False)  # before a design at its rate
+    n = check_run_size(duration, rs, recorded=False)  # before a design at its rate
     model, simulated = cols["model"][i], cols["simulated"][i]
     cset = {k: c[i] for k, c in cols["ctrl"].items()}
     key = (id(model), rs.control_rate, _hashable(cset))

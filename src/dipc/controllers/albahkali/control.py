@@ -24,6 +24,7 @@ import scipy.linalg
 
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._swing_base import SwingSettings, check_flags, check_positive
+from dipc.controllers.lqr import riccati_gain
 from dipc.core.settings import setting
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from dipc.model import UPRIGHT, check_state, linearize
@@ -117,16 +118,8 @@ def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | N
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         try:
-            a, b = linearize(params, UPRIGHT)
-            if control_rate is None:
-                p = scipy.linalg.solve_continuous_are(a, b, qm, rm)
-                k = np.linalg.solve(rm, b.T @ p)
-            else:
-                dt = 1.0 / float(control_rate)
-                ad, bd = discretize_zoh(a, b, dt)
-                # Q and R weigh the continuous cost; per sample they scale with dt
-                p = scipy.linalg.solve_discrete_are(ad, bd, qm * dt, rm * dt)
-                k = np.linalg.solve(rm * dt + bd.T @ p @ bd, bd.T @ p @ ad)
+            # the DIPC's analytic linearization, the generic (continuous or ZOH) Riccati design
+            k, p = riccati_gain(*linearize(params, UPRIGHT), qm, rm, control_rate)
         except DipcError:
             raise
         except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, OverflowError) as exc:
