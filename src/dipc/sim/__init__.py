@@ -29,6 +29,7 @@ from ..errors import ConfigError, DipcWarning, SimulationError, field_error
 from ..model import STATE_NAMES, check_state, link2_energy
 from ..params import Params
 from . import _core as sc
+from ._core import REASONS
 from .trajectory import Event, Trajectory
 
 if TYPE_CHECKING:
@@ -326,7 +327,7 @@ def simulate(params: Params, controller, initial_state, duration: float,
     E2.
     """
     from ..core.registry import plant as registered
-    from .runs import simulate_plant
+    from .runs import one_run
 
     plant = params if plant is None else plant
     config = _checked(config, plant, controller)
@@ -341,17 +342,18 @@ def simulate(params: Params, controller, initial_state, duration: float,
         raise field_error(ConfigError, "controller", f"{type(controller).__name__} for {own!r}",
                           "a controller for the DIPC (dipc.simulate_plant and simulate_many(plant=...) "
                           "run other plants)")
-    make = getattr(controller, "compiled", None)
-    if engine == "auto" and (not callable(make) or make() is None):
-        _note_python_engine(controller)
     warn_if_degrees(s0)
     model = getattr(controller, "params", None)
     model = model if isinstance(model, Params) else params
-    traj = simulate_plant(registered("dipc"), controller, s0, duration, params=model,
-                          plant_params=plant, settings=config.run_settings(), rng=rng,
-                          engine=engine, pushes=pushes)
-    names, reason = traj.mode_names, traj.stop_reason
-    traj.scenario = _scenario(plant, controller, config, s0, duration, traj.scenario["engine"])
+    run = one_run(registered("dipc"), controller, s0, duration, params=model, plant_params=plant,
+                  settings=config.run_settings(), rng=rng, engine=engine, pushes=pushes)
+    if engine == "auto" and run["engine"] == "python":
+        _note_python_engine(controller)
+    r, names = run["r"], tuple(getattr(controller, "mode_names", ("open_loop",)))
+    reason = REASONS[r["reason"]]
+    traj = Trajectory(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"],
+                      mode_names=names, stop_reason=reason,
+                      scenario=_scenario(plant, controller, config, s0, duration, run["engine"]))
     traj.events = _mode_events(plant, traj.t, traj.states, traj.modes, names)
     if reason != "duration":
         traj.events.append(Event(float(traj.t[-1]), "stop", {"reason": reason}))

@@ -258,6 +258,20 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     order; its metadata names the plant, its state and input names, the controller's
     settings and the run's metrics (``success``, …).
     """
+    run = one_run(plant, controller, initial_state, duration, params=params,
+                  plant_params=plant_params, settings=settings,
+                  controller_settings_=controller_settings_, rng=rng, engine=engine, pushes=pushes)
+    traj = _trajectory(controller, duration, **run)
+    traj.scenario["engine"] = run["engine"]
+    return traj
+
+
+def one_run(plant, controller, initial_state, duration: float, *, params=None, plant_params=None,
+            settings=None, controller_settings_=None, rng=None, engine="auto", pushes=()) -> dict:
+    """The run of :func:`simulate_plant` (its arguments), before its record: a dict of the
+    plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the start ``s0``, the
+    ``model`` and the ``simulated`` parameters, the loop's result ``r`` (:func:`dipc.loop.run`)
+    and the ``engine`` that ran it. What :func:`dipc.simulate` makes its 0.1 record from."""
     from . import _check_pushes, _kick_rows
 
     pl = resolve_plant(plant)
@@ -280,9 +294,8 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
         reset()
     rows = _kick_rows(kicks, pl.n_state) if kicks else None
     r = _run(pl, simulated.as_array(), ctrl, kernels, s0, n, rs, noise, rig, rows)
-    traj = _trajectory(pl, ctrl, controller, r, model, simulated, rs, s0, duration)
-    traj.scenario["engine"] = "compiled" if kernels is not None else "python"
-    return traj
+    return {"pl": pl, "rs": rs, "ctrl": ctrl, "s0": s0, "model": model, "simulated": simulated,
+            "r": r, "engine": "compiled" if kernels is not None else "python"}
 
 
 def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
@@ -299,8 +312,8 @@ def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
                     input_noise=un, pushes=pushes)
 
 
-def _trajectory(pl, ctrl, controller, r, model, simulated, rs, s0, duration):
-    """The Trajectory of a run's loop result ``r``, with its metadata and events."""
+def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, engine):
+    """The Trajectory of a run (:func:`one_run`), with its metadata and events."""
     from .trajectory import Event, Trajectory
 
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
