@@ -29,13 +29,9 @@ from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from . import MAX_STEP, check_duration, check_run_size, draw_noise_std
+from . import _auto_substeps, check_duration, check_run_size, draw_noise_std
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
-
-
-def _auto_substeps(control_rate: float) -> int:
-    return max(1, math.ceil(1.0 / (MAX_STEP * control_rate) - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -79,7 +75,7 @@ class RunSettings:
             object.__setattr__(self, name, int(v))
         rail = self.rail
         if isinstance(rail, bool) or not isinstance(rail, numbers.Real) or not rail > 0:
-            raise field_error(ConfigError, "rail", rail, "a number of metres > 0 (inf for none)")
+            raise field_error(ConfigError, "rail", rail, "a number > 0 (inf for none) [m]")
         object.__setattr__(self, "rail", float(rail))
         # "no limit" and "no noise" have one form (None), however they were written
         if self.u_max is not None:
@@ -88,13 +84,7 @@ class RunSettings:
         if self.noise_std is not None:
             ns = _noise_tuple(self.noise_std)
             object.__setattr__(self, "noise_std", ns if any(v > 0 for v in ns) else None)
-        lim = dict(self.joint_limits)
-        for k, v in lim.items():
-            v = tuple(v) if isinstance(v, (list, tuple)) else ()
-            if len(v) != 2 or not all(isinstance(x, numbers.Real) and not isinstance(x, bool)
-                                      and not math.isnan(x) for x in v) or not v[0] < v[1]:
-                raise field_error(ConfigError, f"joint_limits.{k}", lim[k], "two numbers lo < hi [rad]")
-            lim[k] = (float(v[0]), float(v[1]))
+        lim = {k: limits_pair(f"joint_limits.{k}", v) for k, v in dict(self.joint_limits).items()}
         object.__setattr__(self, "joint_limits", tuple(sorted(lim.items())))
 
     @property
@@ -164,26 +154,44 @@ class RunSettings:
                 **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
 
 
-def _positive_tuple(name, v) -> tuple:
+def _positive_tuple(name, v, one: bool = False) -> tuple:
+    """Input limits (one number, or one per input unless ``one``) as floats > 0; ``name`` the
+    field the user wrote (``u_max``, or the DIPC's ``u1_max``)."""
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
+    if one and vals is v:
+        raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
     out = []
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, numbers.Real) or math.isnan(x) or not x > 0:
             raise field_error(ConfigError, name, list(vals) if len(vals) > 1 else x,
-                              "numbers > 0 (inf for none), one per input")
+                              "numbers > 0 (inf for none), one per input" if len(vals) > 1
+                              else "a number > 0 (inf for none)")
         out.append(float(x))
     return tuple(out)
 
 
-def _noise_tuple(v) -> tuple:
+def _noise_tuple(v, rule: str = "finite numbers ≥ 0, one per state entry (or one for all)",
+                 count: int | None = None) -> tuple:
+    """Noise σ (one number, or one per state entry; exactly ``count`` if given) as floats ≥ 0."""
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
+    if count is not None and len(vals) != count:
+        raise field_error(ConfigError, "noise_std", v, rule)
     out = []
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x) or x < 0:
-            raise field_error(ConfigError, "noise_std", list(vals) if len(vals) > 1 else x,
-                              "finite numbers ≥ 0, one per state entry (or one for all)")
+            raise field_error(ConfigError, "noise_std", v if count else
+                              (list(vals) if len(vals) > 1 else x), rule)
         out.append(float(x))
     return tuple(out)
+
+
+def limits_pair(name: str, v) -> tuple:
+    """Joint limits (lo, hi) [rad] as floats, lo < hi (±inf for none)."""
+    pair = tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else ()
+    if len(pair) != 2 or not all(isinstance(x, numbers.Real) and not isinstance(x, bool)
+                                 and not math.isnan(x) for x in pair) or not pair[0] < pair[1]:
+        raise field_error(ConfigError, name, v, "two numbers lo < hi [rad]")
+    return float(pair[0]), float(pair[1])
 
 
 def resolve_plant(plant):
@@ -217,28 +225,54 @@ def _as_controller(plant, controller, settings, params, rate):
     return controller
 
 
-def _kernels_of(ctrl, what):
+def _kernels_of(ctrl, what, engine: str = "compiled"):
+    """The controller's compiled kernels; None when it runs on the Python engine (``engine``
+    "python", or "auto" and it has no compiled form)."""
+    if engine not in ("auto", "compiled", "python"):
+        raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     make = getattr(ctrl, "compiled", None)
-    kernels = make() if callable(make) else None
-    if kernels is None:
+    kernels = make() if callable(make) and engine != "python" else None
+    if kernels is None and engine == "compiled":
         raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "(compiled() is None: use dipc.simulate's Python engine)")
+                          "(compiled() is None: a single run takes it on engine='python')")
+    if kernels is None and not callable(ctrl):
+        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
+                          "or callable as controller(t, measured) -> inputs")
     return kernels
 
 
 def simulate_plant(plant, controller, initial_state, duration: float, *, params=None,
                    plant_params=None, settings: RunSettings | None = None,
                    controller_settings_: dict | None = None,
-                   rng: np.random.Generator | None = None):
+                   rng: np.random.Generator | None = None, engine: str = "auto", pushes=()):
     """One recorded run of ``controller`` on ``plant`` (a registry name or a plant).
 
     ``params`` the controller's model (default: the plant's parameters), ``plant_params`` the
     simulated plant (default: the model), ``settings`` a :class:`RunSettings`, ``rng`` the
-    generator of the measurement noise. Returns a :class:`~dipc.Trajectory` whose ``states``
-    and ``inputs`` follow the plant's declared order; its metadata names the plant, its state
-    and input names, the controller's settings and the run's metrics (``success``, …).
+    generator of the measurement noise (drawn first), then of the rig's model error and its
+    actuators' noise. ``engine``: "compiled" (the numba loop: a controller whose
+    ``compiled()`` gives kernels), "python" (a Python loop over samples calling
+    ``controller(t, measured)``, :mod:`dipc.sim.python_engine`) or "auto" (compiled when
+    possible). ``pushes``: (time [s], state increments) pairs. Returns a
+    :class:`~dipc.Trajectory` whose ``states`` and ``inputs`` follow the plant's declared
+    order; its metadata names the plant, its state and input names, the controller's
+    settings and the run's metrics (``success``, …).
     """
-    from .trajectory import Event, Trajectory
+    run = one_run(plant, controller, initial_state, duration, params=params,
+                  plant_params=plant_params, settings=settings,
+                  controller_settings_=controller_settings_, rng=rng, engine=engine, pushes=pushes)
+    traj = _trajectory(controller, duration, **run)
+    traj.scenario["engine"] = run["engine"]
+    return traj
+
+
+def one_run(plant, controller, initial_state, duration: float, *, params=None, plant_params=None,
+            settings=None, controller_settings_=None, rng=None, engine="auto", pushes=()) -> dict:
+    """The run of :func:`simulate_plant` (its arguments), before its record: a dict of the
+    plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the start ``s0``, the
+    ``model`` and the ``simulated`` parameters, the loop's result ``r`` (:func:`dipc.loop.run`)
+    and the ``engine`` that ran it. What :func:`dipc.simulate` makes its 0.1 record from."""
+    from . import _check_pushes, _kick_rows
 
     pl = resolve_plant(plant)
     rs = (settings or RunSettings()).for_plant(pl)
@@ -246,19 +280,42 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     simulated = model if plant_params is None else plant_params
     s0 = pl.check_state(initial_state, "initial_state")
     ctrl = _as_controller(pl, controller, controller_settings_, model, rs.control_rate)
-    kernels = _kernels_of(ctrl, controller)
-    if not (isinstance(duration, numbers.Real) and not isinstance(duration, bool)
-            and math.isfinite(duration) and duration > 0):
-        raise field_error(ConfigError, "duration", duration, "a finite number of seconds > 0")
-    n = check_run_size(duration, _SizeView(rs))
+    kernels = _kernels_of(ctrl, controller, engine)
+    if kernels is None and rs.rig is not None:
+        raise field_error(ConfigError, "rig", "set", "no rig on the Python engine (a controller "
+                          "with a compiled form)")
+    kicks = _check_pushes(pushes, rs.dt, pl.n_state)
+    n = check_run_size(duration, rs, "compiled" if kernels is not None else "python")
     noise = draw_noise_std(rs.noise_array(pl), n + 1, rng)
-    rc, pe, un, simulated = rs.rig_arrays(pl, model, simulated, n, rng)
+    rig = rs.rig_arrays(pl, model, simulated, n, rng)
+    simulated = rig[3]
     reset = getattr(ctrl, "reset", None)
     if callable(reset):
         reset()
-    r = loop.run(pl, kernels, loop.Sim(simulated.as_array(), s0, n, rs.dt, rs.substeps,
-                                       rs.u_max_array(pl), rs.box(pl), noise, rs.delay,
-                                       rs.record_every), loop.RigArrays(rc, pe, un))
+    rows = _kick_rows(kicks, pl.n_state) if kicks else None
+    r = _run(pl, simulated.as_array(), ctrl, kernels, s0, n, rs, noise, rig, rows)
+    return {"pl": pl, "rs": rs, "ctrl": ctrl, "s0": s0, "model": model, "simulated": simulated,
+            "r": r, "engine": "compiled" if kernels is not None else "python"}
+
+
+def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
+    """The one place a single run goes to a loop: the compiled one (:func:`dipc.loop.run`)
+    or, for a controller without kernels, the Python engine."""
+    if kernels is None:
+        from .python_engine import run as run_python
+
+        return run_python(pl, simulated, ctrl, s0, n, rs, noise, pushes,
+                          getattr(ctrl, "catch_mode", None))
+    rc, pe, un, _ = rig
+    return loop.run(pl, kernels, loop.Sim(simulated, s0, n, rs.dt, rs.substeps, rs.u_max_array(pl),
+                                          rs.box(pl), noise, rs.delay, rs.record_every),
+                    loop.RigArrays(rc, pe, un, pushes))
+
+
+def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, engine):
+    """The Trajectory of a run (:func:`one_run`), with its metadata and events."""
+    from .trajectory import Event, Trajectory
+
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
@@ -285,15 +342,6 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     if reason != "duration":
         traj.events.append(Event(float(r["t"][-1]), "stop", {"reason": reason}))
     return traj
-
-
-class _SizeView:
-    """What check_run_size reads of a SimConfig, from RunSettings."""
-
-    def __init__(self, rs: RunSettings):
-        self.control_rate, self.substeps = rs.control_rate, rs.substeps
-        self.record_every, self.dt = rs.record_every, rs.dt
-        self.noise_std = rs.noise_std or ()
 
 
 def _settings_record(ctrl) -> dict:
@@ -522,7 +570,7 @@ def _group(pl, controller, cols, i, runs, duration, built):
         rs = RunSettings(**{k: c[i] for k, c in cols["sim"].items()}).for_plant(pl)
     except DipcError as exc:
         raise RunError(str(exc), i, runs) from None
-    n = check_run_size(duration, _SizeView(rs), recorded=False)  # before a design at its rate
+    n = check_run_size(duration, rs, recorded=False)  # before a design at its rate
     model, simulated = cols["model"][i], cols["simulated"][i]
     cset = {k: c[i] for k, c in cols["ctrl"].items()}
     key = (id(model), rs.control_rate, _hashable(cset))
