@@ -5,10 +5,12 @@ seed 20261217: x in ±0.15 m, θ1 over a full turn, θ2 in [−π, π), rates 0)
 succeeds when it is caught at least 2 s before the end, runs to the end and both links end
 within 0.05 rad of upright (``realistic_random.balanced``). The rig's joint-2 Coulomb friction
 is set to each value asked; ``--known`` tells the controller (``friction_joint2``), ``--both``
-puts the same Coulomb friction at joint 1 (the controller compensating it: ``friction_joint1``).
+puts the same Coulomb friction at joint 1 (the controller compensating it: ``friction_joint1``),
+``--locked`` adds the catch for a sticking joint 2 and its pumping (:data:`LOCKED`).
 
     python benchmarks/friction_joint2.py --coulomb 0.01 0.05            # the controller unaware
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known  # the issue's target
+    python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --locked
     python benchmarks/friction_joint2.py --pendubot                     # DFKI's C.1, impulse
     python benchmarks/friction_joint2.py --balance --coulomb 0.01 0.02 0.03 0.04 0.05
 """
@@ -32,17 +34,24 @@ from dipc.runs import simulate_many_plant  # noqa: E402
 
 SEED = 20261217
 N_AT_REST = 40
+#: the catch for a sticking joint 2 (SwingUpConfig.lock_angle, lock_align: the locked plant's
+#: LQR within 0.3 rad, link 2 pushed back within 0.03 rad) and maneuvers of 0.4 rad (alpha),
+#: which break the stiction near hanging where the paper's 0.2 do not (docs/real-data.md)
+LOCKED = {"lock_angle": 0.3, "lock_align": 0.03, "alpha": 0.4}
 
 
 def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_REST,
-        seed: int = SEED, duration: float = DURATION) -> np.ndarray:
+        seed: int = SEED, duration: float = DURATION, locked: bool = False,
+        **rig_changes) -> np.ndarray:
     """The success of each of ``n`` starts at rest with joint-2 Coulomb friction ``c2``."""
     rig = load("realistic").sim_config().rig
     coul = list(rig.coulomb)
     coul[2] = c2
     if both:
         coul[1] = c2
-    kw = {"rig": dataclasses.replace(rig, coulomb=tuple(coul))}
+    kw = {"rig": dataclasses.replace(rig, coulomb=tuple(coul), **rig_changes)}
+    if locked:
+        kw.update(LOCKED)
     if both:
         kw["friction_joint1"] = (c2, 0.0)
     if known:
@@ -99,6 +108,8 @@ def main(argv=None) -> int:
     ap.add_argument("--coulomb", type=float, nargs="+", default=[0.0, 0.01, 0.02, 0.05, 0.1])
     ap.add_argument("--both", action="store_true", help="the same Coulomb friction at joint 1")
     ap.add_argument("--known", action="store_true", help="the controller knows joint 2's friction")
+    ap.add_argument("--locked", action="store_true",
+                    help="the catch for a sticking joint 2 and its pumping (LOCKED)")
     ap.add_argument("-n", type=int, default=N_AT_REST)
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--pendubot", action="store_true",
@@ -118,11 +129,13 @@ def main(argv=None) -> int:
             print(f"pendubot C.1 model 1.0, friction {'known' if known else 'unknown'}: "
                   f"{int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %)", flush=True)
         return 0
-    print("| joint-2 Coulomb [N·m] | joint 1 too | known | success |")
-    print("|---|---|---|---|")
+    print("| joint-2 Coulomb [N·m] | joint 1 too | known | locked catch | success |")
+    print("|---|---|---|---|---|")
+    yes = {True: "yes", False: "no"}
     for c in args.coulomb:
-        ok = run(c, both=args.both, known=args.known, n=args.n, seed=args.seed)
-        print(f"| {c:g} | {'yes' if args.both else 'no'} | {'yes' if args.known else 'no'} "
+        ok = run(c, both=args.both, known=args.known, n=args.n, seed=args.seed,
+                 locked=args.locked)
+        print(f"| {c:g} | {yes[args.both]} | {yes[args.known]} | {yes[args.locked]} "
               f"| {int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %) |", flush=True)
     return 0
 

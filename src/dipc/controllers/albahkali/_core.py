@@ -48,11 +48,16 @@ APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST = range(6)
 BALANCE, DRAIN_CCW, DRAIN_CW = 6, 7, 8
 MODE_NAMES = sv.MODE_NAMES + ("balance", "drain_ccw", "drain_cw")
 INIT = sv.INIT  # before the first step: the first step picks balance, approach or hold
+#: the locked catch's alignment pushes link 2 back towards link 1 up to this rate [rad/s]: the
+#: joint's Coulomb friction then stops it within ALIGN_RATE²/(2·c/J2) (6 mrad at 0.05 N·m)
+ALIGN_RATE = 0.3
 
 # ---- layout of the configuration array: the shared block, then the paper's own slots -------
 (C_E2T, C_V_LOST, C_WX, C_AX_MAX, C_X_TOL, C_XD_TOL, C_U1_MAX, C_U2_MAX, C_FC_X, C_FV_X,
- C_FC_1, C_FV_1, C_FC_2, C_FV_2) = range(sv.N_CFG, sv.N_CFG + 14)
-N_CFG = sv.N_CFG + 14
+ C_FC_1, C_FV_1, C_FC_2, C_FV_2, C_LOCK_ANGLE, C_LOCK_RATE, C_LOCK_SHIFT, C_ALIGN) = range(
+    sv.N_CFG, sv.N_CFG + 18)
+C_KL = sv.N_CFG + 18   # the locked plant's LQR gain, 2×4 row by row (locked.locked_design)
+N_CFG = sv.N_CFG + 26
 
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
 S_T_BALANCE, S_N_LOST = sv.N_MEM, sv.N_MEM + 1
@@ -342,11 +347,50 @@ def _next_mode(p, cfg, P, cs, t, mode, phi, y):
     return _pump_next(p, cfg, cs, t, mode, phi, y)
 
 
+@njit(**FAST)
+def locked_inputs(cfg, x, xd, th1, th1d, th2):
+    """The locked plant's LQR (``locked.locked_design``) about its upright with link 2 stuck at
+    θ2: link 1 at π/2 + shift·θ2, where the bodies' centre of mass is over joint 1."""
+    e2 = ph.wrap_angle(th1 - HALF_PI) - cfg[C_LOCK_SHIFT] * ph.wrap_angle(th2)
+    k = C_KL
+    u1 = -(cfg[k] * x + cfg[k + 1] * xd + cfg[k + 2] * e2 + cfg[k + 3] * th1d)
+    u2 = -(cfg[k + 4] * x + cfg[k + 5] * xd + cfg[k + 6] * e2 + cfg[k + 7] * th1d)
+    return u1, u2
+
+
+@njit(**FAST)
+def aligning_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, u1, u2):
+    """The locked catch's inputs plus the push that makes link 2 slip back towards link 1:
+    while |θ2| > align and link 2 is not already slipping back at ALIGN_RATE, the input along
+    the joint-2 torque's gradient (the locked plant's ∂f/∂u) that makes the friction torque the
+    constraint would need −sgn θ2·1.5·c, beyond what the joint holds (c its Coulomb level)."""
+    s = 1.0 if th2 > 0.0 else -1.0
+    if abs(ph.wrap_angle(th2)) <= cfg[C_ALIGN] or -s * th2d > ALIGN_RATE:
+        return u1, u2
+    a11, a12, a13, a22, a23, _ = ph.mass_entries(p, th1, th2)
+    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
+    g2, g3 = ph.gravity_entries(p, th1, th2)
+    det = a11 * a22 - a12 * a12
+    xdd = (a22 * (u1 - b1) - a12 * (u2 - b2 - g2)) / det
+    th1dd = (a11 * (u2 - b2 - g2) - a12 * (u1 - b1)) / det
+    f = -(a13 * xdd + a23 * th1dd + b3 + g3)   # the friction the locked plant needs
+    d1 = -(a13 * a22 - a23 * a12) / det         # ∂f/∂u1, ∂f/∂u2
+    d2 = -(a23 * a11 - a13 * a12) / det
+    lam = (-s * 1.5 * cfg[C_FC_2] - f) / (d1 * d1 + d2 * d2)
+    return u1 + lam * d1, u2 + lam * d2
+
+
 @njit(**INLINE)
-def _balance_inputs(cfg, K, y):
-    """The balance's inputs: the LQR (Sec. V step 4) plus the known friction."""
+def _balance_inputs(p, cfg, K, y):
+    """The balance's inputs: the LQR (Sec. V step 4), or the locked plant's while link 2 sticks
+    near upright (``SwingUpConfig.lock_angle``), plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
-    u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+    if abs(ph.wrap_angle(th2)) < cfg[C_LOCK_ANGLE] and abs(th2d) < cfg[C_LOCK_RATE]:
+        u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
+        if cfg[C_ALIGN] > 0.0:
+            u1, u2 = aligning_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, u1, u2)
+    else:
+        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
     return friction_compensated(cfg, xd, th1d, u1, u2)
 
 
@@ -356,7 +400,7 @@ def _inputs(p, cfg, K, cs, mode, y):
     over the sample, within the known limits, plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
     if mode == BALANCE:
-        return _balance_inputs(cfg, K, y)
+        return _balance_inputs(p, cfg, K, y)
     kind, gain = sv.law(cfg, mode, DRAIN_CCW)
     k2 = cfg[C_K2]
     if kind == sv.LAW_APPROACH:
@@ -392,7 +436,7 @@ def supervisor(t, y, cs, p, cfg, K, P):
     level) is the LQR alone, first: most samples of a run are those."""
     x, xd, th1, th1d, th2, th2d = y
     if int(cs[S_MODE]) == BALANCE and cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_LOST]:
-        return _balance_inputs(cfg, K, y)
+        return _balance_inputs(p, cfg, K, y)
     return _sample(t, y, cs, p, cfg, K, P)
 
 

@@ -23,7 +23,12 @@ import numpy as np
 import scipy.linalg
 
 from dipc.controllers import _supervisor as sv
-from dipc.controllers._swing_base import SwingSettings, check_flags, check_positive
+from dipc.controllers._swing_base import (
+    SwingSettings,
+    check_flags,
+    check_nonnegative,
+    check_positive,
+)
 from dipc.core.settings import setting
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from dipc.model import UPRIGHT, check_state, linearize
@@ -224,6 +229,19 @@ class SwingUpConfig(SwingSettings):
     #: [N·m·s/rad]): no actuator can compensate it, so the energy it takes over the coast to the
     #: top is added to the energy target (docs/real-data.md; not in the paper)
     friction_joint2: tuple = (0.0, 0.0)
+    #: the catch when joint 2 sticks (not in the paper; docs/real-data.md): while link 2 is
+    #: within lock_angle of link 1 and |θ̇2| < lock_rate, the balance is the LQR of the locked
+    #: plant (link 2 rigid on link 1; controllers/albahkali/locked.py), else the full LQR.
+    #: 0: the full LQR always
+    lock_angle: float = setting(0.0, "rad", "balance: the locked plant's LQR within this θ2")
+    lock_rate: float = setting(1.0, "rad/s", "balance: ... and below this |θ̇2|")
+    #: the locked design's weight on the joint-2 torque that holds link 2, (τ2/lock_torque)²,
+    #: and the factor on the cart's two weights of lqr_q (controllers/albahkali/locked.py)
+    lock_torque: float = setting(0.1, "N·m", "the locked LQR weighs (τ2/lock_torque)²")
+    lock_cart: float = setting(3.0, "", "the locked LQR's factor on the cart's weights")
+    #: while locked with |θ2| > lock_align, push link 2 back to link 1 (a slip the joint's
+    #: known Coulomb friction, friction_joint2, cannot hold); 0: no push
+    lock_align: float = setting(0.0, "rad", "the locked catch aligns link 2 beyond this θ2")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -233,6 +251,8 @@ class SwingUpConfig(SwingSettings):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
                 raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
+        check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align"))
+        check_positive(self, ("lock_torque", "lock_cart"))
         for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (tuple, list)) else ()
@@ -352,6 +372,15 @@ class SwingUpController(SupervisorView):
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
+        if c.lock_angle > 0:
+            from .locked import lock_shift, locked_design
+
+            rate = self.control_rate if c.lqr_design == "discrete" else None
+            a[cc.C_LOCK_ANGLE], a[cc.C_LOCK_RATE] = c.lock_angle, c.lock_rate
+            a[cc.C_LOCK_SHIFT] = lock_shift(self.params)
+            a[cc.C_ALIGN] = c.lock_align
+            a[cc.C_KL:cc.C_KL + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
+                                                   c.lock_torque, c.lock_cart).ravel()
         return a
 
     def reset(self) -> None:

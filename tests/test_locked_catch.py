@@ -1,0 +1,124 @@
+"""The catch when joint 2 sticks: the LQR of the locked plant (issue 21).
+
+The truth here is the locked plant derived independently of the code: the straight body of
+link 1 and link 2 (link 2 rigid on link 1) on the cart, with total mass Mt, first moment
+S = m1·d1 + m2·(l1 + d2) and inertia J = I1 + m1·d1² + I2 + m2·(l1 + d2)² about joint 1; its
+Lagrange equations linearized at the upright (θ1 = π/2 + φ) are Mt·ẍ − S·φ̈ = u1 and
+J·φ̈ − S·ẍ − S·g·φ = u2. Link 2's angular momentum about the (accelerating) joint 2 gives the
+torque link 1 must exert on it to keep it aligned: τ = (J2 + m2·d2·l1)·φ̈ − m2·d2·ẍ −
+m2·g·d2·φ, J2 = I2 + m2·d2².
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import dipc
+from dipc.controllers.albahkali.control import DEFAULT_R, lqr_design
+from dipc.controllers.albahkali.locked import lock_shift, locked_design, locked_model
+
+P = dipc.PAPER
+Q = (22.222222222222222, 1.0, 25.0, 0.25, 25.0, 0.04)   # the realistic box's lqr_q
+
+
+def _independent():
+    """(A, B, T) of the straight locked body on the cart, from the equations above."""
+    mt = P.m0 + P.m1 + P.m2
+    s = P.m1 * P.d1 + P.m2 * (P.l1 + P.d2)
+    j = P.I1 + P.m1 * P.d1**2 + P.I2 + P.m2 * (P.l1 + P.d2) ** 2
+    minv = np.linalg.inv(np.array([[mt, -s], [-s, j]]))
+    acc_phi = minv @ np.array([0.0, s * P.g])          # (ẍ, φ̈) per unit φ
+    a = np.zeros((4, 4))
+    a[0, 1] = a[2, 3] = 1.0
+    a[[1, 3], 2] = acc_phi
+    b = np.zeros((4, 2))
+    b[[1, 3], :] = minv
+    j2 = P.I2 + P.m2 * P.d2**2
+
+    def tau(xdd, phidd, phi):
+        return (j2 + P.m2 * P.d2 * P.l1) * phidd - P.m2 * P.d2 * xdd - P.m2 * P.g * P.d2 * phi
+    t = np.zeros(6)
+    t[2] = tau(acc_phi[0], acc_phi[1], 1.0)
+    t[4:] = [tau(minv[0, k], minv[1, k], 0.0) for k in range(2)]
+    return a, b, t
+
+
+def test_the_locked_model_is_the_rigid_body_on_a_cart():
+    """A and B from the plant's linearization with θ̈2 = 0 equal the straight body's; the
+    friction torque the constraint needs (T, as it enters the passive row −f) is minus the
+    torque link 1 exerts on link 2."""
+    a, b, t = locked_model(P)
+    ai, bi, ti = _independent()
+    np.testing.assert_allclose(a, ai, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b, bi, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(t[0], -ti, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("torque_ref, cart", [(math.inf, 1.0), (0.1, 3.0), (0.01, 1.0)])
+def test_the_locked_gain_is_the_lqr_of_the_independent_locked_plant(torque_ref, cart):
+    """The continuous design: the cross-weighted LQR (cost eᵀQe + uᵀRu + (τ/torque_ref)²) of
+    the independent model, solved here with SciPy's Riccati solver."""
+    a, b, t = _independent()
+    w = 1.0 / torque_ref**2
+    te, tu = t[None, :4], t[None, 4:]
+    qm = np.diag(np.array(Q[:4]) * (cart, cart, 1.0, 1.0)) + w * te.T @ te
+    rm = np.diag(DEFAULT_R) + w * tu.T @ tu
+    nm = w * te.T @ tu
+    p = scipy.linalg.solve_continuous_are(a, b, qm, rm, s=nm)
+    k = np.linalg.solve(rm, b.T @ p + nm.T)
+    got = locked_design(P, Q, DEFAULT_R, None, torque_ref, cart)
+    np.testing.assert_allclose(got, k, rtol=1e-8, atol=1e-8)
+
+
+def test_the_full_lqr_on_the_locked_plant_is_unstable_and_the_locked_lqr_is_not():
+    """The diagnosis: with link 2 stuck, the full LQR's gain (its x, ẋ, θ1, θ̇1 columns) leaves
+    the locked plant a pole far in the right half plane; the locked design's are all left.
+    Weighing the joint-2 torque is what keeps link 2 stuck: with it, 0.05 rad of link 1 or
+    0.1 m of cart asks under 0.05 N·m of joint 2; without it, 0.05 rad of link 1 over 0.2."""
+    a, b, t = _independent()
+    k_full, _ = lqr_design(P, Q, DEFAULT_R, None)
+    assert np.linalg.eigvals(a - b @ k_full[:, :4]).real.max() > 50.0
+    k = locked_design(P, Q, DEFAULT_R, None, 0.1, 3.0)
+    assert np.linalg.eigvals(a - b @ k).real.max() < -1.0
+    tau = t[:4] - t[4:] @ k
+    assert abs(tau[0]) * 0.1 < 0.05 and abs(tau[2]) * 0.05 < 0.05
+    tau_unweighted = t[:4] - t[4:] @ locked_design(P, Q, DEFAULT_R, None, math.inf, 3.0)
+    assert abs(tau_unweighted[2]) * 0.05 > 0.2
+
+
+def test_lock_shift_puts_the_centre_of_mass_over_joint_1():
+    """(m1·d1 + m2·l1)·cos θ1 + m2·d2·cos(θ1 + θ2) = 0 to first order: Δθ1 = shift·θ2 with
+    shift = −m2·d2 / (m1·d1 + m2·l1 + m2·d2)."""
+    want = -P.m2 * P.d2 / (P.m1 * P.d1 + P.m2 * P.l1 + P.m2 * P.d2)
+    assert lock_shift(P) == pytest.approx(want, rel=1e-9)
+
+
+@pytest.mark.parametrize("field, bad", [("lock_angle", -0.1), ("lock_rate", math.nan),
+                                        ("lock_torque", 0.0), ("lock_cart", -1.0)])
+def test_bad_lock_settings_are_refused_naming_the_field(field, bad):
+    with pytest.raises(dipc.ConfigError, match=field):
+        dipc.SwingUpConfig(**{field: bad})
+
+
+def _balance(lock_angle: float):
+    """8 s of balance from near upright (link 2 bent 0.1 rad and slipping), 0.05 N·m of
+    Coulomb friction at joint 2, exact sensing, the rail at ±0.3 m."""
+    from dipc.rig import Rig
+
+    cfg = dipc.SwingUpConfig(friction_joint2=(0.05, 0.0), lock_angle=lock_angle)
+    ctrl = dipc.SwingUpController(P, cfg, control_rate=1000.0)
+    start = (0.0, 0.0, 0.5 * math.pi - 0.05, 0.0, 0.1, 0.5)
+    return dipc.simulate(P, ctrl, start, 8.0,
+                         dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, 0.05)), rail=0.3))
+
+
+def test_the_locked_catch_holds_where_the_full_lqr_runs_into_the_rail():
+    assert _balance(0.0).stop_reason == "rail_limit"
+    tr = _balance(0.3)
+    assert tr.stop_reason == "duration"
+    assert np.abs(tr.states[:, 0]).max() < 0.3
+    assert abs(tr.final_state[2] - 0.5 * math.pi) < 0.05
