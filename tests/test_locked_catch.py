@@ -122,3 +122,17 @@ def test_the_locked_catch_holds_where_the_full_lqr_runs_into_the_rail():
     assert tr.stop_reason == "duration"
     assert np.abs(tr.states[:, 0]).max() < 0.3
     assert abs(tr.final_state[2] - 0.5 * math.pi) < 0.05
+
+
+def test_without_known_joint_2_friction_the_lock_changes_nothing():
+    """A joint that is not known to stick is never locked: the balance is the full LQR's, bit
+    for bit (with 0 N·m the locked law had taken all 40 random starts of the benchmark)."""
+    from dipc.rig import Rig
+
+    start = (0.0, 0.0, 0.5 * math.pi - 0.05, 0.0, 0.1, 0.5)
+    runs = []
+    for lock in (0.0, 0.3):
+        ctrl = dipc.SwingUpController(P, dipc.SwingUpConfig(lock_angle=lock), control_rate=1000.0)
+        runs.append(dipc.simulate(P, ctrl, start, 1.0,
+                                  dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, 0.05)), rail=0.3)))
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)

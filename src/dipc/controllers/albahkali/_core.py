@@ -359,23 +359,29 @@ def locked_inputs(cfg, x, xd, th1, th1d, th2):
 
 
 @njit(**FAST)
-def aligning_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, u1, u2):
-    """The locked catch's inputs plus the push that makes link 2 slip back towards link 1:
-    while |θ2| > align and link 2 is not already slipping back at ALIGN_RATE, the input along
-    the joint-2 torque's gradient (the locked plant's ∂f/∂u) that makes the friction torque the
-    constraint would need −sgn θ2·1.5·c, beyond what the joint holds (c its Coulomb level)."""
-    s = 1.0 if th2 > 0.0 else -1.0
-    if abs(ph.wrap_angle(th2)) <= cfg[C_ALIGN] or -s * th2d > ALIGN_RATE:
-        return u1, u2
+def locked_friction(p, x, xd, th1, th1d, th2, u1, u2):
+    """(f, ∂f/∂u1, ∂f/∂u2): the friction torque at joint 2 (as it enters the passive row, −f)
+    that keeps link 2 stuck to link 1 under the inputs (u1, u2) — the locked plant's (ẍ, θ̈1)
+    from the cart's and link 1's rows with θ̈2 = θ̇2 = 0, put into the passive row."""
     a11, a12, a13, a22, a23, _ = ph.mass_entries(p, th1, th2)
     b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
     g2, g3 = ph.gravity_entries(p, th1, th2)
     det = a11 * a22 - a12 * a12
     xdd = (a22 * (u1 - b1) - a12 * (u2 - b2 - g2)) / det
     th1dd = (a11 * (u2 - b2 - g2) - a12 * (u1 - b1)) / det
-    f = -(a13 * xdd + a23 * th1dd + b3 + g3)   # the friction the locked plant needs
-    d1 = -(a13 * a22 - a23 * a12) / det         # ∂f/∂u1, ∂f/∂u2
-    d2 = -(a23 * a11 - a13 * a12) / det
+    f = -(a13 * xdd + a23 * th1dd + b3 + g3)
+    return f, -(a13 * a22 - a23 * a12) / det, -(a23 * a11 - a13 * a12) / det
+
+
+@njit(**FAST)
+def aligning_inputs(cfg, th2, th2d, f, d1, d2, u1, u2):
+    """The locked catch's inputs plus the push that makes link 2 slip back towards link 1:
+    while |θ2| > lock_align and link 2 is not already slipping back at ALIGN_RATE, the input
+    along the gradient (d1, d2) of the friction ``f`` the locked plant needs that makes it
+    −sgn θ2·1.5·c, beyond what the joint holds (c its known Coulomb level)."""
+    s = 1.0 if th2 > 0.0 else -1.0
+    if abs(th2) <= cfg[C_ALIGN] or -s * th2d > ALIGN_RATE:
+        return u1, u2
     lam = (-s * 1.5 * cfg[C_FC_2] - f) / (d1 * d1 + d2 * d2)
     return u1 + lam * d1, u2 + lam * d2
 
@@ -385,12 +391,15 @@ def _balance_inputs(p, cfg, K, y):
     """The balance's inputs: the LQR (Sec. V step 4), or the locked plant's while link 2 sticks
     near upright (``SwingUpConfig.lock_angle``), plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
-    if abs(ph.wrap_angle(th2)) < cfg[C_LOCK_ANGLE] and abs(th2d) < cfg[C_LOCK_RATE]:
+    d = ph.wrap_angle(th2)
+    if abs(d) < cfg[C_LOCK_ANGLE] and abs(th2d) < cfg[C_LOCK_RATE] and cfg[C_FC_2] > 0.0:
+        # a joint known to stick (gating on its weight's torque below c: 17 of 40, not 25)
         u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
         if cfg[C_ALIGN] > 0.0:
-            u1, u2 = aligning_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, u1, u2)
-    else:
-        u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
+            f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
+            u1, u2 = aligning_inputs(cfg, d, th2d, f, d1, d2, u1, u2)
+        return friction_compensated(cfg, xd, th1d, u1, u2)
+    u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
     return friction_compensated(cfg, xd, th1d, u1, u2)
 
 
