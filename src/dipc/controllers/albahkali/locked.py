@@ -22,6 +22,15 @@ from dipc.params import Params
 from dipc.plants.dipc import _physics as ph
 
 
+def _upright_terms(params: Params):
+    """(M, ∂G/∂θ1, ∂G/∂θ2) at the upright: the mass matrix (3)–(4) and the gravity's gradient,
+    −M times the acceleration rows of the plant's linearization."""
+    a_full, _ = linearize(params, UPRIGHT)
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries(params.as_array(), UPRIGHT[2], UPRIGHT[4])
+    m = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
+    return m, -m @ a_full[[1, 3, 5], 2], -m @ a_full[[1, 3, 5], 4]
+
+
 def locked_model(params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A 4×4, B 4×2, T 1×6) of the locked plant about the upright, state (x, ẋ, θ1, θ̇1).
 
@@ -31,10 +40,8 @@ def locked_model(params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     the constraint needs as a linear function of (x, ẋ, θ1, θ̇1, u1, u2): −(a13·ẍ + a23·θ̈1 +
     ∂g3/∂θ1·Δθ1); the joint sticks while |T·(e, u)| is below its Coulomb level.
     """
-    a_full, _ = linearize(params, UPRIGHT)
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(params.as_array(), UPRIGHT[2], UPRIGHT[4])
-    m = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
-    dg = -m @ a_full[[1, 3, 5], 2]         # ∂G/∂θ1 from the plant's linearization
+    m, dg, _ = _upright_terms(params)
+    a13, a23 = m[0, 2], m[1, 2]
     ml = m[:2, :2]
     acc_u = np.linalg.inv(ml)               # (ẍ, θ̈1) per unit u
     acc_th = -acc_u @ dg[:2]                # (ẍ, θ̈1) per unit Δθ1
@@ -77,11 +84,7 @@ def locked_design(params: Params, q, r, control_rate: float | None = 1000.0,
 def lock_shift(params: Params) -> float:
     """dθ1/dθ2 of the locked plant's upright: link 1 at π/2 + shift·θ2 puts the centre of mass
     of both links over joint 1 (∂g2/∂θ1·Δθ1 + ∂g2/∂θ2·θ2 = 0)."""
-    a_full, _ = linearize(params, UPRIGHT)
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(params.as_array(), UPRIGHT[2], UPRIGHT[4])
-    m = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
-    dg1 = -m @ a_full[[1, 3, 5], 2]
-    dg2 = -m @ a_full[[1, 3, 5], 4]
+    _, dg1, dg2 = _upright_terms(params)
     return float(-dg2[1] / dg1[1])
 
 
