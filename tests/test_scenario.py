@@ -125,7 +125,7 @@ def test_misspelt_key_gets_a_suggestion(text, suggestion):
     ("[controller]\nk3 = 'big'", "controller.k3 = 'big': must be a number"),
     ("[controller]\nbrake_at_peak = 1", "controller.brake_at_peak = 1: must be true or false"),
     ("[controller]\nlqr_design = 'dlqr'", "controller.lqr_design = 'dlqr': must be 'discrete'"),
-    ("[controller]\nlqr_q = [1, 2]", "controller.lqr_q = [1, 2]: must be a list of exactly 6"),
+    ("[controller]\nlqr_q = [1, 2]", "controller.lqr_q = [1, 2]: must be 6 numbers, one per entry"),
     ("[controller]\nlqr_r = [1, -2]", "controller.lqr_r = [1.0, -2.0]: must be 2 finite numbers > 0"),
     ("[controller]\ncatch_level = 30", "controller.lost_level = 20.0: must be > catch_level"),
     ("[params]\nm0 = -1", "params.m0 = -1.0: must be > 0 kg"),

@@ -45,9 +45,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from ._values import (
     _err,
-    _integer,
     _number,
-    _numbers,
     check_keys,
     parse_number,
     state_of,
@@ -55,13 +53,15 @@ from ._values import (
     unknown_key,
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
+from .core.registry import plant as registered_plant
+from .core.settings import build
 from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
 from .sim import SimConfig, check_run_size, simulate, swingup_controller
-from .sim.plant_scenario import RIG_NOTE, ScenarioFile, read_top, with_source
+from .sim.plant_scenario import RIG_NOTE, ScenarioFile, read_sim, read_top, with_source
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
@@ -290,46 +290,16 @@ def _params(t: dict) -> Params:
         raise _prefixed("params", exc) from exc
 
 
-_DEFAULT_CONFIG = SwingUpConfig()
-
-
 def _controller(t: dict) -> SwingUpConfig:
+    """``[controller]`` read as every registered controller's settings are
+    (:func:`dipc.core.settings.build` with SwingUpConfig's declared kinds)."""
     _check_keys("controller", t, CONTROLLER_KEYS)
-    kw = {}
-    for k, v in t.items():
-        path = f"controller.{k}"
-        default = getattr(_DEFAULT_CONFIG, k)
-        if isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise _err(path, v, "true or false")
-            kw[k] = v
-        elif isinstance(default, str):
-            if not isinstance(v, str):
-                raise _err(path, v, "a string")
-            kw[k] = v
-        elif isinstance(default, tuple):
-            kw[k] = _numbers(path, v, len(default))
-        else:
-            kw[k] = _number(path, v)
-    try:
-        return SwingUpConfig(**kw)
-    except DipcError as exc:
-        raise _prefixed("controller", exc) from exc
+    return build(SwingUpConfig, t, registered_plant("dipc"))
 
 
 def _sim(t: dict) -> SimConfig:
     _check_keys("sim", t, SIM_KEYS)
-    kw = {}
-    for k, v in t.items():
-        path = f"sim.{k}"
-        if k in ("substeps", "delay", "record_every"):
-            kw[k] = _integer(path, v)
-        elif k == "th1_limits":
-            kw[k] = _numbers(path, v, 2, expr=True)
-        elif k == "noise_std":
-            kw[k] = (_number(path, v),) * 6 if not isinstance(v, (list, tuple)) else _numbers(path, v, 6)
-        else:
-            kw[k] = _number(path, v)
+    kw = read_sim(t, len(STATE_NAMES))
     try:
         return SimConfig(**kw)
     except DipcError as exc:

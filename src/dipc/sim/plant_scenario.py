@@ -429,30 +429,38 @@ def _from_dict(data: dict) -> PlantScenario:
     return PlantScenario(**kw)
 
 
-def _sim(t: dict, pl):
-    from .runs import RunSettings
-
-    keys = sim_keys(pl)
-    _check_keys("sim", t, keys)
+def read_sim(t: dict, n_state: int) -> dict:
+    """A ``[sim]`` table read by its keys' kinds (its values' ranges are the settings class's to
+    check): ``substeps``, ``delay``, ``record_every`` integers, ``*_limits`` pairs (numbers or
+    expressions of pi), ``noise_std`` one number or ``n_state``, the rest numbers. The one
+    reader of both faces' tables, whose keys the caller has checked)."""
     kw: dict = {}
-    u_max = [math.inf] * pl.n_input
-    limits = {}
     for k, v in t.items():
         path = f"sim.{k}"
         if k in ("substeps", "delay", "record_every"):
             kw[k] = _integer(path, v)
         elif k.endswith("_limits"):
-            limits[k[:-7]] = _numbers(path, v, 2, expr=True)
-        elif k.endswith("_max"):
-            u_max[pl.inputs.names.index(k[:-4])] = _number(path, v)
+            kw[k] = _numbers(path, v, 2, expr=True)
         elif k == "noise_std":
-            kw[k] = (_number(path, v),) if not isinstance(v, (list, tuple)) else _numbers(path, v, pl.n_state)
+            kw[k] = _numbers(path, v, n_state) if isinstance(v, (list, tuple)) else _number(path, v)
         else:
             kw[k] = _number(path, v)
+    return kw
+
+
+def _sim(t: dict, pl):
+    from .runs import RunSettings
+
+    _check_keys("sim", t, sim_keys(pl))
+    kw = read_sim(t, pl.n_state)
+    u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
     if any(math.isfinite(u) for u in u_max):
         kw["u_max"] = tuple(u_max)
+    limits = {k[:-7]: kw.pop(k) for k in list(kw) if k.endswith("_limits")}
     if limits:
         kw["joint_limits"] = tuple(limits.items())
+    if isinstance(kw.get("noise_std"), float):
+        kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
     except DipcError as exc:
