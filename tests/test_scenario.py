@@ -359,3 +359,34 @@ def test_both_scenario_faces_share_one_writer_one_check_and_one_change(tmp_path)
     assert other.with_overrides({"duration": 2.5}).duration == 2.5
     with pytest.raises(dipc.ConfigError, match="controller.kind = 'lqr': must be 'albahkali'"):
         paper.with_overrides({"controller.kind": "lqr"})
+
+
+@pytest.mark.parametrize("name", ["paper", "actuator_limited", "hanging", "noisy"])
+def test_the_paper_scenario_is_the_generic_scenario_of_its_pair(name):
+    """Scenario is a face of PlantScenario("dipc", "albahkali"): the shipped files' scenarios
+    held as the generic one, whose run (simulate_plant with the registry's controller) gives
+    the same trajectory, sample for sample, as the paper's face (dipc.simulate)."""
+    from dipc.sim.plant_scenario import PlantScenario
+
+    s = load_scenario(f"examples/{name}.toml").replace(duration=1.0)
+    g = s.generic()
+    assert isinstance(g, PlantScenario) and (g.plant, g.controller) == ("dipc", "albahkali")
+    assert g.model_params == s.params and g.plant_params == s.plant_params
+    assert g.initial_state == s.initial_state and g.seed == s.seed
+    assert g.sim == s.sim.run_settings()
+    # the simulator's actuator limits are the controller's (dipc.sim.swingup_controller)
+    assert dict(g.settings)["u1_max"] == s.controller().config.u1_max
+    a, b = s.run(), g.run()
+    for key in ("t", "states", "inputs", "modes"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+
+
+def test_a_generic_scenario_refuses_a_run_too_large_and_a_start_off_the_rail_at_load():
+    from dipc.sim.plant_scenario import from_dict as plant_from_dict
+
+    with pytest.raises(dipc.ConfigError, match=r"^sim\.control_rate = 1000000000000\.0: must be ≤ 2e\+08 Hz"):
+        plant_from_dict({"plant": {"kind": "pendubot"}, "sim": {"control_rate": 1e12}})
+    with pytest.raises(dipc.ConfigError,
+                       match=r"^initial_state\.x = 0\.5: must be on the rail, \|x\| ≤ sim\.rail = 0\.2 m"):
+        plant_from_dict({"plant": {"kind": "triple"}, "sim": {"rail": 0.2},
+                         "initial_state": [0.5] + [0.0] * 7})

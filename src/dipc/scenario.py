@@ -54,14 +54,21 @@ from ._values import (
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .core.registry import plant as registered_plant
-from .core.settings import build
+from .core.settings import build, values_of
 from .errors import ConfigError, DipcError, ParameterError
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, check_run_size, simulate, swingup_controller
-from .sim.plant_scenario import RIG_NOTE, ScenarioFile, read_sim, read_top, with_source
+from .sim import SimConfig, simulate, swingup_controller
+from .sim.plant_scenario import (
+    RIG_NOTE,
+    PlantScenario,
+    ScenarioFile,
+    read_sim,
+    read_top,
+    with_source,
+)
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
@@ -135,20 +142,35 @@ class Scenario(ScenarioFile):
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        self._check_run()
         object.__setattr__(self, "plant", _plant_changes(self.plant, self.params))
-        x0, th10 = self.initial_state[0], self.initial_state[2]
-        if abs(x0) > self.sim.rail:
-            raise _err("initial_state.x", x0, f"on the rail, |x| ≤ sim.rail = {self.sim.rail:g} m")
-        lo, hi = self.sim.th1_limits
-        if not lo <= th10 <= hi:
-            raise _err("initial_state.th1", th10,
-                       f"within sim.th1_limits = [{lo:g}, {hi:g}] rad")
+        generic = self._derive()     # every other check is the generic scenario's
+        object.__setattr__(self, "duration", generic.duration)
+        object.__setattr__(self, "seed", generic.seed)
+        object.__setattr__(self, "plant", generic.plant_changes)   # checked, as numbers
+        object.__setattr__(self, "_generic", generic)
+
+    def _derive(self) -> PlantScenario:
+        """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
+        this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
         try:
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        check_run_size(self.duration, self.sim, sim_prefix="sim.")
+        matched = self.controller().config   # the simulator's actuator limits folded in
+        try:
+            return PlantScenario(
+                plant="dipc", controller="albahkali", preset=_preset_name(self.params),
+                params=tuple(self.params.as_dict().items()), plant_changes=self.plant,
+                settings=tuple(values_of(matched).items()), sim=self.sim.run_settings(),
+                initial_state=self.initial_state, duration=self.duration, seed=self.seed,
+                description=self.description)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("sim.joint1_limits", "sim.th1_limits")) from None
+
+    def generic(self) -> PlantScenario:
+        """This scenario as the generic one of the paper's pair (any plant's and controller's
+        scenario class): the same run, the same trajectory (its record in the generic form)."""
+        return self._generic
 
     @property
     def plant_params(self) -> Params:
@@ -218,14 +240,7 @@ def _plant_changes(plant, params: Params) -> tuple:
     if kind not in PLANT_KINDS:
         raise _err("plant.kind", kind, " or ".join(repr(k) for k in PLANT_KINDS)
                    + " (the only plant type so far)")
-    for k, v in plant.items():
-        if k not in PARAM_FIELDS:
-            raise _unknown("plant", k, v, PLANT_KEYS)
-    try:
-        changed = params.replace(**plant)
-    except DipcError as exc:
-        raise _prefixed("plant", exc) from exc
-    return tuple((f, getattr(changed, f)) for f in PARAM_FIELDS if f in plant)
+    return tuple(plant.items())   # (the keys and values checked by the generic scenario)
 
 
 def _preset_name(params: Params) -> str:

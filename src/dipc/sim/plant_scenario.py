@@ -218,6 +218,7 @@ class PlantScenario(ScenarioFile):
     description: str = ""
 
     def __post_init__(self) -> None:
+        from . import check_run_size
         from .runs import RunSettings
 
         pl = registered_plant(self.plant)
@@ -267,11 +268,14 @@ class PlantScenario(ScenarioFile):
         lo, hi, why = sim.box(pl)
         for j, name in enumerate(pl.state.names):
             if not lo[j] <= s0[j] <= hi[j]:
-                limit = "sim.rail" if "rail" in pl.limits and pl.limits["rail"] == j else \
-                    next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
+                if pl.limits.get("rail") == j:
+                    raise _err(f"initial_state.{name}", s0[j],
+                               f"on the rail, |{name}| ≤ sim.rail = {hi[j]:g} m")
+                limit = next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
                 raise _err(f"initial_state.{name}", s0[j],
                            f"within {limit} = [{lo[j]:g}, {hi[j]:g}]")
         self._check_run()
+        check_run_size(self.duration, sim, sim_prefix="sim.")
         st = self.controller_settings()   # every setting checked now, not at run time
         if st is not None:
             object.__setattr__(self, "settings", tuple(
