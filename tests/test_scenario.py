@@ -375,7 +375,8 @@ def test_the_paper_scenario_is_the_generic_scenario_of_its_pair(name):
     assert g.initial_state == s.initial_state and g.seed == s.seed
     assert g.sim == s.sim.run_settings()
     # the simulator's actuator limits are the controller's (dipc.sim.swingup_controller)
-    assert dict(g.settings)["u1_max"] == s.controller().config.u1_max
+    matched = dipc.sim.swingup_controller(s.params, s.config, s.sim).config
+    assert dict(g.settings)["u1_max"] == matched.u1_max and dict(g.settings)["u2_max"] == matched.u2_max
     a, b = s.run(), g.run()
     for key in ("t", "states", "inputs", "modes"):
         assert np.array_equal(getattr(a, key), getattr(b, key)), key

@@ -55,12 +55,12 @@ from ._values import (
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .core.registry import plant as registered_plant
 from .core.settings import build, values_of
-from .errors import ConfigError, DipcError, ParameterError
+from .errors import ConfigError, DipcError
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, simulate, swingup_controller
+from .sim import SimConfig, simulate
 from .sim.plant_scenario import (
     RIG_NOTE,
     PlantScenario,
@@ -156,7 +156,10 @@ class Scenario(ScenarioFile):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        matched = self.controller().config   # the simulator's actuator limits folded in
+        # the simulator's actuator limits, unless the controller sets its own (a controller
+        # knows its hardware: dipc.sim.swingup_controller's rule)
+        matched = self.config.replace(**{k: getattr(self.sim, k) for k in ("u1_max", "u2_max")
+                                         if math.isinf(getattr(self.config, k))})
         try:
             return PlantScenario(
                 plant="dipc", controller="albahkali", preset=_preset_name(self.params),
@@ -180,12 +183,9 @@ class Scenario(ScenarioFile):
     # -- building and running
     def controller(self) -> SwingUpController:
         """The swing-up controller this scenario describes, matched to the simulation
-        (:func:`dipc.sim.swingup_controller`): the simulator's control rate, and its actuator
-        limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
-        try:
-            return swingup_controller(self.params, self.config, self.sim)
-        except ParameterError as exc:  # a degenerate model: no LQR design
-            raise _prefixed("params", exc) from exc
+        (as :func:`dipc.sim.swingup_controller`): the simulator's control rate, and its
+        actuator limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
+        return self._generic.make_controller()
 
     def run(self, engine: str = "auto") -> Trajectory:
         """Simulate: ``dipc.simulate`` with this scenario's controller, settings and seed."""

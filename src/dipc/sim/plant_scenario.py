@@ -51,7 +51,7 @@ from .._util.values import (
 from ..core.registry import check_pair, controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, values_of
-from ..errors import ConfigError, DipcError, cut, shown
+from ..errors import ConfigError, DipcError, ParameterError, cut, shown
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -283,6 +283,8 @@ class PlantScenario(ScenarioFile):
                 if v is not None))
         try:
             self.make_controller()           # the controller's own checks (an LQR design, …)
+        except ParameterError as exc:        # the model: no design for it
+            raise ConfigError(f"params.{exc}") from None
         except DipcError as exc:
             msg = str(exc)
             raise ConfigError(msg if msg.startswith("controller") else f"controller.{msg}") from None
