@@ -121,7 +121,9 @@ class Scenario(ScenarioFile):
     parameter names to values (or a :class:`~dipc.Params`, kept as its differences from
     ``params``); :attr:`plant_params` is the plant simulated. Validated on creation (including
     that the control rate is fast enough for the brake gain k3, that the run lasts at least one
-    control period and that it fits :data:`dipc.sim.LIMITS`). Use :meth:`replace` for variants.
+    control period and that it fits :data:`dipc.sim.LIMITS`) by the generic scenario it stands
+    for, ``PlantScenario("dipc", "albahkali")`` (:meth:`generic`). Use :meth:`replace` for
+    variants.
     """
 
     params: Params = PAPER
