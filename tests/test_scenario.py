@@ -391,3 +391,10 @@ def test_a_generic_scenario_refuses_a_run_too_large_and_a_start_off_the_rail_at_
                        match=r"^initial_state\.x = 0\.5: must be on the rail, \|x\| ≤ sim\.rail = 0\.2 m"):
         plant_from_dict({"plant": {"kind": "triple"}, "sim": {"rail": 0.2},
                          "initial_state": [0.5] + [0.0] * 7})
+
+
+def test_the_paper_controller_table_is_read_as_every_registered_controllers_settings():
+    """[controller] of the paper's file is read by the registry's one reader: a vector setting
+    takes one number for all its entries, as every controller's does (the 0.1 lists still load)."""
+    assert loads("[controller]\nlqr_q = 5").config.lqr_q == (5.0,) * 6
+    assert loads("[controller]\nlqr_r = [2, 3]").config.lqr_r == (2.0, 3.0)
