@@ -144,28 +144,26 @@ class Scenario(ScenarioFile):
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        object.__setattr__(self, "plant", _plant_changes(self.plant, self.params))
-        generic = self._derive()     # every other check is the generic scenario's
+        generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
         object.__setattr__(self, "duration", generic.duration)
         object.__setattr__(self, "seed", generic.seed)
         object.__setattr__(self, "plant", generic.plant_changes)   # checked, as numbers
         object.__setattr__(self, "_generic", generic)
 
-    def _derive(self) -> PlantScenario:
+    def _derive(self, plant: tuple) -> PlantScenario:
         """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
         this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
         try:
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        # the simulator's actuator limits, unless the controller sets its own (a controller
-        # knows its hardware: dipc.sim.swingup_controller's rule)
+        # the simulator's actuator limits unless the controller sets its own (swingup_controller)
         matched = self.config.replace(**{k: getattr(self.sim, k) for k in ("u1_max", "u2_max")
                                          if math.isinf(getattr(self.config, k))})
         try:
             return PlantScenario(
                 plant="dipc", controller="albahkali", preset=_preset_name(self.params),
-                params=tuple(self.params.as_dict().items()), plant_changes=self.plant,
+                params=tuple(self.params.as_dict().items()), plant_changes=plant,
                 settings=tuple(values_of(matched).items()), sim=self.sim.run_settings(),
                 initial_state=self.initial_state, duration=self.duration, seed=self.seed,
                 description=self.description)
@@ -173,8 +171,7 @@ class Scenario(ScenarioFile):
             raise ConfigError(str(exc).replace("sim.joint1_limits", "sim.th1_limits")) from None
 
     def generic(self) -> PlantScenario:
-        """This scenario as the generic one of the paper's pair (any plant's and controller's
-        scenario class): the same run, the same trajectory (its record in the generic form)."""
+        """This scenario as the generic one of its pair: the same run, the same trajectory."""
         return self._generic
 
     @property
