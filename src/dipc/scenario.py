@@ -45,9 +45,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from ._values import (
     _err,
-    _integer,
     _number,
-    _numbers,
     check_keys,
     parse_number,
     state_of,
@@ -55,13 +53,22 @@ from ._values import (
     unknown_key,
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
-from .errors import ConfigError, DipcError, ParameterError
+from .core.registry import plant as registered_plant
+from .core.settings import build, values_of
+from .errors import ConfigError, DipcError
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, check_run_size, simulate, swingup_controller
-from .sim.plant_scenario import RIG_NOTE, ScenarioFile, read_top, with_source
+from .sim import SimConfig, simulate
+from .sim.plant_scenario import (
+    RIG_NOTE,
+    PlantScenario,
+    ScenarioFile,
+    read_sim,
+    read_top,
+    with_source,
+)
 from .trajectory import Trajectory
 
 TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
@@ -114,7 +121,9 @@ class Scenario(ScenarioFile):
     parameter names to values (or a :class:`~dipc.Params`, kept as its differences from
     ``params``); :attr:`plant_params` is the plant simulated. Validated on creation (including
     that the control rate is fast enough for the brake gain k3, that the run lasts at least one
-    control period and that it fits :data:`dipc.sim.LIMITS`). Use :meth:`replace` for variants.
+    control period and that it fits :data:`dipc.sim.LIMITS`) by the generic scenario it stands
+    for, ``PlantScenario("dipc", "albahkali")`` (:meth:`generic`). Use :meth:`replace` for
+    variants.
     """
 
     params: Params = PAPER
@@ -135,20 +144,35 @@ class Scenario(ScenarioFile):
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        self._check_run()
-        object.__setattr__(self, "plant", _plant_changes(self.plant, self.params))
-        x0, th10 = self.initial_state[0], self.initial_state[2]
-        if abs(x0) > self.sim.rail:
-            raise _err("initial_state.x", x0, f"on the rail, |x| ≤ sim.rail = {self.sim.rail:g} m")
-        lo, hi = self.sim.th1_limits
-        if not lo <= th10 <= hi:
-            raise _err("initial_state.th1", th10,
-                       f"within sim.th1_limits = [{lo:g}, {hi:g}] rad")
+        generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
+        object.__setattr__(self, "duration", generic.duration)
+        object.__setattr__(self, "seed", generic.seed)
+        object.__setattr__(self, "plant", generic.plant_changes)   # checked, as numbers
+        object.__setattr__(self, "_generic", generic)
+
+    def _derive(self, plant: tuple) -> PlantScenario:
+        """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
+        this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
         try:
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        check_run_size(self.duration, self.sim, sim_prefix="sim.")
+        # the simulator's actuator limits unless the controller sets its own (swingup_controller)
+        matched = self.config.replace(**{k: getattr(self.sim, k) for k in ("u1_max", "u2_max")
+                                         if math.isinf(getattr(self.config, k))})
+        try:
+            return PlantScenario(
+                plant="dipc", controller="albahkali", preset=_preset_name(self.params),
+                params=tuple(self.params.as_dict().items()), plant_changes=plant,
+                settings=tuple(values_of(matched).items()), sim=self.sim.run_settings(),
+                initial_state=self.initial_state, duration=self.duration, seed=self.seed,
+                description=self.description)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("sim.joint1_limits", "sim.th1_limits")) from None
+
+    def generic(self) -> PlantScenario:
+        """This scenario as the generic one of its pair: the same run, the same trajectory."""
+        return self._generic
 
     @property
     def plant_params(self) -> Params:
@@ -158,12 +182,9 @@ class Scenario(ScenarioFile):
     # -- building and running
     def controller(self) -> SwingUpController:
         """The swing-up controller this scenario describes, matched to the simulation
-        (:func:`dipc.sim.swingup_controller`): the simulator's control rate, and its actuator
-        limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
-        try:
-            return swingup_controller(self.params, self.config, self.sim)
-        except ParameterError as exc:  # a degenerate model: no LQR design
-            raise _prefixed("params", exc) from exc
+        (as :func:`dipc.sim.swingup_controller`): the simulator's control rate, and its
+        actuator limits unless ``[controller]`` sets its own ``u1_max`` / ``u2_max``."""
+        return self._generic.make_controller()
 
     def run(self, engine: str = "auto") -> Trajectory:
         """Simulate: ``dipc.simulate`` with this scenario's controller, settings and seed."""
@@ -218,14 +239,7 @@ def _plant_changes(plant, params: Params) -> tuple:
     if kind not in PLANT_KINDS:
         raise _err("plant.kind", kind, " or ".join(repr(k) for k in PLANT_KINDS)
                    + " (the only plant type so far)")
-    for k, v in plant.items():
-        if k not in PARAM_FIELDS:
-            raise _unknown("plant", k, v, PLANT_KEYS)
-    try:
-        changed = params.replace(**plant)
-    except DipcError as exc:
-        raise _prefixed("plant", exc) from exc
-    return tuple((f, getattr(changed, f)) for f in PARAM_FIELDS if f in plant)
+    return tuple(plant.items())   # (the keys and values checked by the generic scenario)
 
 
 def _preset_name(params: Params) -> str:
@@ -290,46 +304,16 @@ def _params(t: dict) -> Params:
         raise _prefixed("params", exc) from exc
 
 
-_DEFAULT_CONFIG = SwingUpConfig()
-
-
 def _controller(t: dict) -> SwingUpConfig:
+    """``[controller]`` read as every registered controller's settings are
+    (:func:`dipc.core.settings.build` with SwingUpConfig's declared kinds)."""
     _check_keys("controller", t, CONTROLLER_KEYS)
-    kw = {}
-    for k, v in t.items():
-        path = f"controller.{k}"
-        default = getattr(_DEFAULT_CONFIG, k)
-        if isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise _err(path, v, "true or false")
-            kw[k] = v
-        elif isinstance(default, str):
-            if not isinstance(v, str):
-                raise _err(path, v, "a string")
-            kw[k] = v
-        elif isinstance(default, tuple):
-            kw[k] = _numbers(path, v, len(default))
-        else:
-            kw[k] = _number(path, v)
-    try:
-        return SwingUpConfig(**kw)
-    except DipcError as exc:
-        raise _prefixed("controller", exc) from exc
+    return build(SwingUpConfig, t, registered_plant("dipc"))
 
 
 def _sim(t: dict) -> SimConfig:
     _check_keys("sim", t, SIM_KEYS)
-    kw = {}
-    for k, v in t.items():
-        path = f"sim.{k}"
-        if k in ("substeps", "delay", "record_every"):
-            kw[k] = _integer(path, v)
-        elif k == "th1_limits":
-            kw[k] = _numbers(path, v, 2, expr=True)
-        elif k == "noise_std":
-            kw[k] = (_number(path, v),) * 6 if not isinstance(v, (list, tuple)) else _numbers(path, v, 6)
-        else:
-            kw[k] = _number(path, v)
+    kw = read_sim(t, len(STATE_NAMES))
     try:
         return SimConfig(**kw)
     except DipcError as exc:

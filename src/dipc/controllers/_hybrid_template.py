@@ -39,18 +39,17 @@ TRACK, BALANCE, RECOVER0 = 0, 1, 2
 
 @njit(**FAST)
 def prepare(c):
-    """(hybrid block, P, trajopt's context …, the recovering controller's context …)."""
+    """(hybrid block with P after it, row by row; trajopt's context …; the recovering
+    controller's context …)."""
     n = int(c[W_N])
-    a = N_W
-    pm = c[a:a + n * n].reshape((n, n))
-    a += n * n
+    a = N_W + n * n
     ca = c[a:a + int(c[W_NA_CFG])]
     cb = c[a + int(c[W_NA_CFG]):a + int(c[W_NA_CFG]) + int(c[W_NB_CFG])]
-    return (c[:N_W], pm) + plan_prepare(ca) + recover_prepare(cb)
+    return (c[:a],) + plan_prepare(ca) + recover_prepare(cb)
 
 
 @njit(**FAST)
-def reset(mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
+def reset(mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     mem[M_RECOVERING] = 0.0
     mem[M_T_RECOVER] = math.nan
     na = int(w[W_NA_MEM])
@@ -60,7 +59,7 @@ def reset(mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
 
 
 @njit(**FAST)
-def step(t, y, mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
+def step(t, y, mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     """Trajopt (track, then balance) while the state's off-plan measure stays within the
     level of its phase; from the first sample above it on, the recovering controller (reset
     then)."""
@@ -70,7 +69,7 @@ def step(t, y, mem, w, pm, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     if mem[M_RECOVERING] < 0.5:
         tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
         level = w[W_TRACK] if tracking else w[W_BALANCE]
-        if off_plan(t, y, head, ref, target, angle, pm) <= level:
+        if off_plan(t, y, head, ref, target, angle, w[N_W:]) <= level:
             u = plan_step(t, y, ma, head, ref, k, target, angle, ueq, out)
             mem[M_MODE] = ma[PLAN_MODE]
             return u

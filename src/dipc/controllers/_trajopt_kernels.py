@@ -58,8 +58,9 @@ def _where(t, big_t, points):
 
 @njit(**FAST)
 def off_plan(t, y, head, ref, target, angle, pm):
-    """eᵀ·pm·e of the error e = y − x_ref(t) to the plan's state while t < T (with a plan), else
-    to the target (angle errors wrapped): how far the run is from where the tracker wants it."""
+    """eᵀ·P·e of the error e = y − x_ref(t) to the plan's state while t < T (with a plan), else
+    to the target (angle errors wrapped): how far the run is from where the tracker wants it.
+    ``pm`` holds P row by row (n·n numbers)."""
     ns = target.shape[0]
     e = np.empty(ns)
     tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
@@ -74,7 +75,7 @@ def off_plan(t, y, head, ref, target, angle, pm):
     v = 0.0
     for a in range(ns):
         for b in range(ns):
-            v += e[a] * pm[a, b] * e[b]
+            v += e[a] * pm[a * ns + b] * e[b]
     return v
 
 

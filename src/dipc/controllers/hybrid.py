@@ -128,7 +128,7 @@ class Hybrid:
         """The off-plan measure V at (t, measured) (module docstring)."""
         head, ref, _k, target, angle, _ueq, _out = self.plan._ctx
         return float(kern.off_plan(float(t), np.asarray(measured, dtype=float), head, ref,
-                                   target, angle, self.P))
+                                   target, angle, np.ascontiguousarray(self.P).ravel()))
 
     def _level(self, t) -> float:
         tracking = self.plan.plan.solved and t < self.plan.plan.T

@@ -51,7 +51,7 @@ from .._util.values import (
 from ..core.registry import check_pair, controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, values_of
-from ..errors import ConfigError, DipcError, cut, shown
+from ..errors import ConfigError, DipcError, ParameterError, cut, shown
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -218,6 +218,7 @@ class PlantScenario(ScenarioFile):
     description: str = ""
 
     def __post_init__(self) -> None:
+        from . import check_run_size
         from .runs import RunSettings
 
         pl = registered_plant(self.plant)
@@ -267,11 +268,14 @@ class PlantScenario(ScenarioFile):
         lo, hi, why = sim.box(pl)
         for j, name in enumerate(pl.state.names):
             if not lo[j] <= s0[j] <= hi[j]:
-                limit = "sim.rail" if "rail" in pl.limits and pl.limits["rail"] == j else \
-                    next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
+                if pl.limits.get("rail") == j:
+                    raise _err(f"initial_state.{name}", s0[j],
+                               f"on the rail, |{name}| ≤ sim.rail = {hi[j]:g} m")
+                limit = next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
                 raise _err(f"initial_state.{name}", s0[j],
                            f"within {limit} = [{lo[j]:g}, {hi[j]:g}]")
         self._check_run()
+        check_run_size(self.duration, sim, sim_prefix="sim.")
         st = self.controller_settings()   # every setting checked now, not at run time
         if st is not None:
             object.__setattr__(self, "settings", tuple(
@@ -279,6 +283,8 @@ class PlantScenario(ScenarioFile):
                 if v is not None))
         try:
             self.make_controller()           # the controller's own checks (an LQR design, …)
+        except ParameterError as exc:        # the model: no design for it
+            raise ConfigError(f"params.{exc}") from None
         except DipcError as exc:
             msg = str(exc)
             raise ConfigError(msg if msg.startswith("controller") else f"controller.{msg}") from None
@@ -429,30 +435,38 @@ def _from_dict(data: dict) -> PlantScenario:
     return PlantScenario(**kw)
 
 
-def _sim(t: dict, pl):
-    from .runs import RunSettings
-
-    keys = sim_keys(pl)
-    _check_keys("sim", t, keys)
+def read_sim(t: dict, n_state: int) -> dict:
+    """A ``[sim]`` table read by its keys' kinds (its values' ranges are the settings class's to
+    check): ``substeps``, ``delay``, ``record_every`` integers, ``*_limits`` pairs (numbers or
+    expressions of pi), ``noise_std`` one number or ``n_state``, the rest numbers. The one
+    reader of both faces' tables, whose keys the caller has checked)."""
     kw: dict = {}
-    u_max = [math.inf] * pl.n_input
-    limits = {}
     for k, v in t.items():
         path = f"sim.{k}"
         if k in ("substeps", "delay", "record_every"):
             kw[k] = _integer(path, v)
         elif k.endswith("_limits"):
-            limits[k[:-7]] = _numbers(path, v, 2, expr=True)
-        elif k.endswith("_max"):
-            u_max[pl.inputs.names.index(k[:-4])] = _number(path, v)
+            kw[k] = _numbers(path, v, 2, expr=True)
         elif k == "noise_std":
-            kw[k] = (_number(path, v),) if not isinstance(v, (list, tuple)) else _numbers(path, v, pl.n_state)
+            kw[k] = _numbers(path, v, n_state) if isinstance(v, (list, tuple)) else _number(path, v)
         else:
             kw[k] = _number(path, v)
+    return kw
+
+
+def _sim(t: dict, pl):
+    from .runs import RunSettings
+
+    _check_keys("sim", t, sim_keys(pl))
+    kw = read_sim(t, pl.n_state)
+    u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
     if any(math.isfinite(u) for u in u_max):
         kw["u_max"] = tuple(u_max)
+    limits = {k[:-7]: kw.pop(k) for k in list(kw) if k.endswith("_limits")}
     if limits:
         kw["joint_limits"] = tuple(limits.items())
+    if isinstance(kw.get("noise_std"), float):
+        kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
     except DipcError as exc:
