@@ -21,6 +21,17 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(20240611)
 
 
+@pytest.fixture(scope="module")
+def own_trajopt_cache(tmp_path_factory):
+    """A trajopt plan cache of the test module's own (``pytestmark = pytest.mark.usefixtures(
+    "own_trajopt_cache")``): its plans are solved once and shared by its tests, and never read
+    from or written to the user's cache."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DIPC_TRAJOPT_CACHE", str(tmp_path_factory.mktemp("trajopt_cache")))
+    yield
+    mp.undo()
+
+
 # ---- the quick subset: `pytest -m "not compile"` ------------------------------------------------
 
 #: The compile-heavy tests, marked ``compile``: they run a compiled closed loop, batch or

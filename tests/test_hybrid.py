@@ -26,13 +26,7 @@ PB = dipc.plant("pendubot")
 SHORT = {"knots": 20, "u1_max": 6.0}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _cache(tmp_path_factory):
-    """The file's plan in a cache of its own (solved once, shared by its tests)."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("DIPC_TRAJOPT_CACHE", str(tmp_path_factory.mktemp("trajopt_cache")))
-    yield
-    mp.undo()
+pytestmark = pytest.mark.usefixtures("own_trajopt_cache")   # its plans solved once, in a cache of its own
 
 
 def _kicked(name, kick, at=5.0):

@@ -31,13 +31,7 @@ HALF_PI = 0.5 * math.pi
 PAPER_BOX = {"u1_max": 22.3, "u2_max": 6.35, "rail_max": 0.3}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _cache(tmp_path_factory):
-    """Every plan of this file in a cache of its own (shared by the file's tests)."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("DIPC_TRAJOPT_CACHE", str(tmp_path_factory.mktemp("trajopt_cache")))
-    yield
-    mp.undo()
+pytestmark = pytest.mark.usefixtures("own_trajopt_cache")   # its plans solved once, in a cache of its own
 
 
 def test_casadi_dynamics_equal_the_plants_deriv(rng):
