@@ -22,6 +22,16 @@ from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 
 
+def discretize_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization by the matrix exponential of [[A, B], [0, 0]]·dt."""
+    n, m = b.shape
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n] = a
+    blk[:n, n:] = b
+    e = scipy.linalg.expm(blk * dt)
+    return e[:n, :n], e[:n, n:]
+
+
 def riccati_gain(a, b, q, r, control_rate: float | None):
     """(K, P) of the LQR for ṡ = A·s + B·u, cost ∫ sᵀQs + uᵀRu: continuous when
     ``control_rate`` is None, else for the ZOH-sampled plant at that rate (Q, R per second)."""
@@ -29,11 +39,7 @@ def riccati_gain(a, b, q, r, control_rate: float | None):
         p = scipy.linalg.solve_continuous_are(a, b, q, r)
         return np.linalg.solve(r, b.T @ p), p
     dt = 1.0 / float(control_rate)
-    n, m = b.shape
-    blk = np.zeros((n + m, n + m))
-    blk[:n, :n], blk[:n, n:] = a, b
-    e = scipy.linalg.expm(blk * dt)
-    ad, bd = e[:n, :n], e[:n, n:]
+    ad, bd = discretize_zoh(a, b, dt)
     p = scipy.linalg.solve_discrete_are(ad, bd, q * dt, r * dt)
     return np.linalg.solve(r * dt + bd.T @ p @ bd, bd.T @ p @ ad), p
 

@@ -20,7 +20,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._swing_base import (
@@ -29,7 +28,7 @@ from dipc.controllers._swing_base import (
     check_nonnegative,
     check_positive,
 )
-from dipc.controllers.lqr import riccati_gain
+from dipc.controllers.lqr import discretize_zoh, riccati_gain
 from dipc.core.settings import setting
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from dipc.model import UPRIGHT, check_state, linearize
@@ -95,16 +94,6 @@ def _weights(q, r) -> tuple[np.ndarray, np.ndarray]:
     if r.shape != (2,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
         raise field_error(ConfigError, "lqr_r", r.tolist(), "2 finite numbers > 0 (diagonal of R)")
     return np.diag(q), np.diag(r)
-
-
-def discretize_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretization by the matrix exponential of [[A, B], [0, 0]]·dt."""
-    n, m = b.shape
-    blk = np.zeros((n + m, n + m))
-    blk[:n, :n] = a
-    blk[:n, n:] = b
-    e = scipy.linalg.expm(blk * dt)
-    return e[:n, :n], e[:n, n:]
 
 
 def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | None = 1000.0):

@@ -17,6 +17,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from dipc.controllers.lqr import discretize_zoh
 from dipc.model import UPRIGHT, linearize
 from dipc.params import Params
 from dipc.plants.dipc import _physics as ph
@@ -63,8 +64,6 @@ def locked_design(params: Params, q, r, control_rate: float | None = 1000.0,
     (τ2/``torque_ref``)² on the joint-2 torque the constraint needs (a cross-weighted LQR: the
     catch keeps the torque that holds link 2 below the joint's Coulomb level), discrete (ZOH)
     at ``control_rate`` or continuous for ``None``."""
-    from .control import discretize_zoh
-
     a, b, t = locked_model(params)
     w = 1.0 / torque_ref**2
     te, tu = t[:, :4], t[:, 4:]
