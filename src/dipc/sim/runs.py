@@ -29,7 +29,7 @@ from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from . import _auto_substeps, check_duration, check_run_size, draw_noise_std
+from .checks import _auto_substeps, check_duration, check_run_size, draw_noise_std
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
 
@@ -272,7 +272,7 @@ def one_run(plant, controller, initial_state, duration: float, *, params=None, p
     plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the start ``s0``, the
     ``model`` and the ``simulated`` parameters, the loop's result ``r`` (:func:`dipc.loop.run`)
     and the ``engine`` that ran it. What :func:`dipc.simulate` makes its 0.1 record from."""
-    from . import _check_pushes, _kick_rows
+    from .checks import _check_pushes, _kick_rows
 
     pl = resolve_plant(plant)
     rs = (settings or RunSettings()).for_plant(pl)
@@ -426,7 +426,7 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
 
 def prepare_batch(initial_states, duration, pushes=None, **kw) -> dict:
     """:func:`prepare_many` with the pushes, a bad value of one run named with its index."""
-    from . import push_rows
+    from .checks import push_rows
 
     try:
         batch = prepare_many(initial_states, duration, **kw)
@@ -664,7 +664,7 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     ``dipc.sim.LIMITS['bytes']``; refused in one line naming what to change."""
     import numba
 
-    from . import LIMITS
+    from .checks import LIMITS
 
     n, m = plant.n_state, plant.n_input
     fixed = runs * per_run
