@@ -391,14 +391,16 @@ def _balance_inputs(p, cfg, K, y):
     """The balance's inputs: the LQR (Sec. V step 4), or the locked plant's while link 2 sticks
     near upright (``SwingUpConfig.lock_angle``), plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
-    d = ph.wrap_angle(th2)
-    if abs(d) < cfg[C_LOCK_ANGLE] and abs(th2d) < cfg[C_LOCK_RATE] and cfg[C_FC_2] > 0.0:
-        # a joint known to stick (gating on its weight's torque below c: 17 of 40, not 25)
-        u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
-        if cfg[C_ALIGN] > 0.0:
-            f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
-            u1, u2 = aligning_inputs(cfg, d, th2d, f, d1, d2, u1, u2)
-        return friction_compensated(cfg, xd, th1d, u1, u2)
+    # a joint known to stick (gating on its weight's torque below c: 17 of 40, not 25); the
+    # settings first, so that the balance of a run without the lock wraps no angle per sample
+    if cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0 and abs(th2d) < cfg[C_LOCK_RATE]:
+        d = ph.wrap_angle(th2)
+        if abs(d) < cfg[C_LOCK_ANGLE]:
+            u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
+            if cfg[C_ALIGN] > 0.0:
+                f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
+                u1, u2 = aligning_inputs(cfg, d, th2d, f, d1, d2, u1, u2)
+            return friction_compensated(cfg, xd, th1d, u1, u2)
     u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
     return friction_compensated(cfg, xd, th1d, u1, u2)
 
