@@ -65,11 +65,13 @@ def step(t, y, mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     then)."""
     na = int(w[W_NA_MEM])
     ma = mem[N_M:N_M + na]
-    mb = mem[N_M + na:N_M + na + int(w[W_NB_MEM])]
+    nb = int(w[W_NB_MEM])
+    mb = mem[N_M + na:N_M + na + nb]
     if mem[M_RECOVERING] < 0.5:
         tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
         level = w[W_TRACK] if tracking else w[W_BALANCE]
-        if off_plan(t, y, head, ref, target, angle, w[N_W:]) <= level:
+        e = mem[N_M + na + nb:N_M + na + nb + int(w[W_N])]   # the error's scratch, after both memories
+        if off_plan(t, y, head, ref, target, angle, w[N_W:], e) <= level:
             u = plan_step(t, y, ma, head, ref, k, target, angle, ueq, out)
             mem[M_MODE] = ma[PLAN_MODE]
             return u

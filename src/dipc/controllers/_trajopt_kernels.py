@@ -57,12 +57,12 @@ def _where(t, big_t, points):
 
 
 @njit(**FAST)
-def off_plan(t, y, head, ref, target, angle, pm):
+def off_plan(t, y, head, ref, target, angle, pm, e):
     """eᵀ·P·e of the error e = y − x_ref(t) to the plan's state while t < T (with a plan), else
     to the target (angle errors wrapped): how far the run is from where the tracker wants it.
-    ``pm`` holds P row by row (n·n numbers)."""
+    ``pm`` holds P row by row (n·n numbers); ``e`` (n numbers) is overwritten with the error,
+    so that a sample allocates nothing."""
     ns = target.shape[0]
-    e = np.empty(ns)
     tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
     i, w0, w1, w2 = 0, 0.0, 0.0, 0.0
     if tracking:

@@ -128,7 +128,8 @@ class Hybrid:
         """The off-plan measure V at (t, measured) (module docstring)."""
         head, ref, _k, target, angle, _ueq, _out = self.plan._ctx
         return float(kern.off_plan(float(t), np.asarray(measured, dtype=float), head, ref,
-                                   target, angle, np.ascontiguousarray(self.P).ravel()))
+                                   target, angle, np.ascontiguousarray(self.P).ravel(),
+                                   np.empty(target.shape[0])))
 
     def _level(self, t) -> float:
         tracking = self.plan.plan.solved and t < self.plan.plan.T
@@ -165,7 +166,7 @@ class Hybrid:
         w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
         w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
         cfg = np.concatenate([w, np.ravel(self.P), a.config, b.config])
-        mem = np.zeros(mod.N_M + a.memory_size + b.memory_size)
+        mem = np.zeros(mod.N_M + a.memory_size + b.memory_size + n)   # + the off-plan error's scratch
         mod.reset(mem, *mod.prepare(cfg))
         metrics = {"recovered": mod.M_RECOVERING, "t_recover": mod.M_T_RECOVER}
         metrics.update({k: mod.N_M + v for k, v in a.metrics.items()})
