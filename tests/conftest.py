@@ -194,6 +194,7 @@ COMPILE = (
     "test_sim::test_rk4_matches_solve_ivp_passive_and_lqr",
     "test_sim::test_rk4_matches_solve_ivp_swingup",
     "test_sim::test_simulate_many_takes_one_noise_std_for_all_six",
+    "test_sim::test_the_dipc_controllers_are_faces_of_the_registrys_and_both_engines_agree",
     "test_studies_dask::test_cli_success_line_names_the_cluster",
     "test_studies_dask::test_dask_cluster_equals_local_executor",
     "test_studies_dask::test_killed_dask_worker_has_its_chunk_redone",

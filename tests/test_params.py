@@ -263,8 +263,8 @@ def test_bad_simulate_arguments():
         dipc.simulate(P, c, ZERO, 1.0, {"control_rate": 100})
     with _raises(dipc.ConfigError, "engine", "'fast'"):
         dipc.simulate(P, c, ZERO, 1.0, engine="fast")
-    with _raises(dipc.ConfigError, "engine", "compiled"):
-        dipc.simulate(P, c, ZERO, 1.0, engine="compiled")
+    with _raises(dipc.ConfigError, "engine", "compiled"):   # a callable has no compiled form
+        dipc.simulate(P, lambda t, s: (0.0, 0.0), ZERO, 1.0, engine="compiled")
     with _raises(dipc.SimulationError, "controller", "callable"):
         dipc.simulate(P, 42, ZERO, 1.0)
     with _raises(dipc.ConfigError, "control_rate", "2000", "1000"):

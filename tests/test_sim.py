@@ -340,8 +340,9 @@ def test_a_run_beyond_the_limits_is_refused_up_front(case):
                       "1e+08 recorded samples", "1.6e+10 bytes", "record_every")
     else:                    # the Python engine's limit on controller calls
         n = LIMITS["python_samples"]
-        _refused_fast(lambda: dipc.simulate(P, control.ConstantInput(), START, 2 * n / 1000.0),
-                      "duration", f"≤ {n / 1000:g} s", "controller calls on the python engine")
+        _refused_fast(lambda: dipc.simulate(P, control.ConstantInput(), START, 2 * n / 1000.0,
+                                            engine="python"), "duration", f"≤ {n / 1000:g} s",
+                      "controller calls on the python engine")
 
 
 def test_a_run_within_the_limits_is_not_refused():
@@ -433,3 +434,23 @@ def test_simulate_many_refuses_a_state_of_strings_and_warns_on_degrees():
     x[1, 2] = 90.0
     with pytest.warns(DipcWarning, match=r"initial_states\[1\].th1 = 90.*pi/2"):
         dipc.simulate_many(x, duration=0.01)
+
+
+@pytest.mark.parametrize("make", [lambda: dipc.LQRController(P), lambda: control.ConstantInput(0.3, -0.1)],
+                         ids=["LQRController", "ConstantInput"])
+def test_the_dipc_controllers_are_faces_of_the_registrys_and_both_engines_agree(make):
+    """LQRController and ConstantInput are the registry's ``lqr`` and ``constant`` on the DIPC
+    (one law each): the gain of the paper's analytic design equals the generic Riccati design on
+    the generated plant's linearization to the precision of the two linearizations, and the
+    compiled loop and the Python engine (a second implementation of the loop) give the same run."""
+    from dipc.controllers.basic import Constant
+    from dipc.controllers.lqr import LQR
+
+    c = make()
+    assert isinstance(c, (LQR, Constant))
+    if isinstance(c, LQR):
+        g = LQR(dipc.plant("dipc"), P, c.q, c.r, control_rate=c.control_rate)
+        np.testing.assert_allclose(c.K, g.K, rtol=1e-9, atol=1e-9 * np.abs(g.K).max())
+    runs = [dipc.simulate(P, c, NEAR_UP, 1.0, engine=e) for e in ("compiled", "python")]
+    np.testing.assert_allclose(runs[0].states, runs[1].states, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(runs[0].inputs, runs[1].inputs, rtol=0, atol=1e-8)

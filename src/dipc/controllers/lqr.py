@@ -113,14 +113,16 @@ class LQR:
 
     ``q``/``r`` the diagonals of Q and R (default: ones); ``control_rate`` [Hz] for the discrete
     design of the sampled loop, None for the continuous one; ``params`` the model (default: the
-    plant's). ``K``, ``P``: gain and cost-to-go matrix (V(e) = eᵀPe).
+    plant's). ``K``, ``P``: gain and cost-to-go matrix (V(e) = eᵀPe); ``gain`` a (K, P) designed
+    elsewhere (the DIPC's :class:`~dipc.LQRController` passes the paper's analytic design) instead
+    of the Riccati design on the plant's linearization.
     """
 
     mode_names = ("balance",)
     mode_code = 0
 
     def __init__(self, plant, params=None, q=None, r=None, equilibrium=None, u_eq=None,
-                 control_rate: float | None = 1000.0):
+                 control_rate: float | None = 1000.0, gain=None):
         self.plant = plant
         self.params = plant.params if params is None else params
         n, m = plant.n_state, plant.n_input
@@ -135,13 +137,16 @@ class LQR:
         self.equilibrium = np.array(plant.state.target if equilibrium is None else equilibrium, dtype=float)
         self.u_eq = np.zeros(m) if u_eq is None else np.asarray(u_eq, dtype=float)
         self.control_rate = control_rate
-        a, b = plant.linearize(self.equilibrium, self.u_eq, self.params)
-        try:
-            self.K, self.P = riccati_gain(a, b, np.diag(self.q), np.diag(self.r), control_rate)
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            raise field_error(ConfigError, "params", plant.name,
-                              f"a plant whose linearization has a stabilizing LQR ({exc})") from None
+        self.K, self.P = self._design() if gain is None else gain
         self.memory = np.zeros(1)
+
+    def _design(self):
+        a, b = self.plant.linearize(self.equilibrium, self.u_eq, self.params)
+        try:
+            return riccati_gain(a, b, np.diag(self.q), np.diag(self.r), self.control_rate)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise field_error(ConfigError, "params", self.plant.name,
+                              f"a plant whose linearization has a stabilizing LQR ({exc})") from None
 
     def reset(self) -> None:
         self.memory[0] = 0.0

@@ -28,7 +28,9 @@ from dipc.controllers._swing_base import (
     check_nonnegative,
     check_positive,
 )
-from dipc.controllers.lqr import discretize_zoh, riccati_gain
+from dipc.controllers.basic import Constant
+from dipc.controllers.lqr import LQR, discretize_zoh, riccati_gain
+from dipc.core.registry import plant as registered_plant
 from dipc.core.settings import setting
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from dipc.model import UPRIGHT, check_state, linearize
@@ -394,25 +396,22 @@ class SwingUpController(SupervisorView):
                 **self.config.as_dict(), "K": self.K.tolist()}
 
 
-class LQRController:
-    """Plain LQR u = −K·e about the upright (one mode, ``balance``)."""
-
-    mode_names = ("balance",)
-    mode_code = 0
+class LQRController(LQR):
+    """Plain LQR u = −K·e about the upright (one mode, ``balance``): the registry's ``lqr``
+    (:class:`dipc.controllers.lqr.LQR`) on the DIPC, with the paper's weights and its gain from
+    :func:`lqr_design` (the DIPC's analytic linearization, Sec. V step 1b), so the gain is 0.1's
+    bit for bit; the DIPC's settings names, and the measurement checked as 0.1 checked it."""
 
     def __init__(self, params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | None = 1000.0):
-        self.K, self.P = lqr_design(params, q, r, control_rate)
-        self._q, self._r, self._rate = tuple(q), tuple(r), control_rate
-
-    def reset(self) -> None:
-        pass
+        super().__init__(registered_plant("dipc"), params, q, r, control_rate=control_rate,
+                         gain=lqr_design(params, q, r, control_rate))
 
     def __call__(self, t, measured):
-        return cc.lqr_inputs(self.K, *_call_args(t, measured)[1:])
+        return super().__call__(t, _call_args(t, measured)[1:])
 
     def settings(self) -> dict:
-        return {"type": "LQRController", "lqr_q": list(self._q), "lqr_r": list(self._r),
-                "control_rate": self._rate, "K": self.K.tolist()}
+        return {"type": "LQRController", "lqr_q": self.q.tolist(), "lqr_r": self.r.tolist(),
+                "control_rate": self.control_rate, "K": self.K.tolist()}
 
 
 def _call_args(t, measured) -> tuple:
@@ -461,20 +460,12 @@ class BrakeController:
         return {"type": "BrakeController", "k2": self.k2, "k3": self.k3}
 
 
-class ConstantInput:
-    """Open loop: the same (u1, u2) at every sample (``(0, 0)`` is the passive plant)."""
-
-    mode_names = ("open_loop",)
-    mode_code = 0
+class ConstantInput(Constant):
+    """Open loop: the same (u1, u2) at every sample (``(0, 0)`` is the passive plant): the
+    registry's ``constant`` on the DIPC, under its 0.1 name and settings."""
 
     def __init__(self, u1: float = 0.0, u2: float = 0.0):
-        self.u = (float(u1), float(u2))
-
-    def reset(self) -> None:
-        pass
-
-    def __call__(self, t, measured):
-        return self.u
+        super().__init__(registered_plant("dipc"), u=(float(u1), float(u2)))
 
     def settings(self) -> dict:
-        return {"type": "ConstantInput", "u": list(self.u)}
+        return {"type": "ConstantInput", "u": self.u.tolist()}
