@@ -120,11 +120,30 @@ Sim = namedtuple("Sim", "params start n_steps dt substeps u_max box noise delay 
 Batch = namedtuple("Batch", "params start n_steps dt substeps u_max box noise_std seeds delay")
 #: The template's rig block: ``config`` the rig configuration (:meth:`dipc.rig.Rig.config`;
 #: None: none), ``model`` its estimator's model parameters (None: the simulated plant's),
-#: ``input_noise`` the actuators' noise, ``pushes`` the state increments pushed in. For
-#: :func:`run`: input noise draws (n_steps + 1, m), pushes (P, 1 + n) (sample index, state
-#: increments; sorted); for :func:`run_batch` a row per run: configurations, models, the input
-#: noise σ (runs × m), pushes (runs, P, 1 + n) (sample index < 0: none).
-RigArrays = namedtuple("RigArrays", "config model input_noise pushes", defaults=(None,) * 4)
+#: ``input_noise`` the actuators' noise, ``pushes`` the state increments pushed in,
+#: ``disturbance`` the external torques per step and input (through the plant's actuation
+#: already: :func:`dipc.sim.checks.disturbance_rows`; they run on the rig's path, which a run
+#: with them takes even without a rig). For :func:`run`: input noise draws (n_steps + 1, m),
+#: pushes (P, 1 + n) (sample index, state increments; sorted), torques (steps, m); for
+#: :func:`run_batch` a row per run: configurations, models, the input noise σ (runs × m),
+#: pushes (runs, P, 1 + n) (sample index < 0: none), torques (runs, steps, m).
+RigArrays = namedtuple("RigArrays", "config model input_noise pushes disturbance",
+                       defaults=(None,) * 5)
+
+
+def _disturbed(rc, dist, m: int):
+    """(rig configurations, external torques as the loop's array): a run with external
+    torques takes the rig's path (``RC_ON``; an otherwise empty rig changes nothing there)."""
+    import numpy as np
+
+    if dist is None:
+        return rc, np.zeros(rc.shape[:-1] + (0, m))
+    dist = np.ascontiguousarray(dist, dtype=float)
+    if dist.shape[-2] == 0:
+        return rc, dist
+    rc = rc.copy()
+    rc[..., RC_ON] = 1.0
+    return rc, dist
 
 
 def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
@@ -137,6 +156,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
 
     rig = rig or RigArrays()
     rc = no_rig(plant) if rig.config is None else np.asarray(rig.config, dtype=float)
+    rc, dist = _disturbed(rc, rig.disturbance, plant.n_input)
     mod = loop_module(plant.kernels, ctrl, rc[RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
     rows = sim.n_steps // sim.record_every + 2 if record else 0
@@ -160,7 +180,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
         (pa, np.asarray(sim.start, dtype=float), np.asarray(sim.u_max, dtype=float), lo, hi, why,
          target, tol, angle, act),
         (ctrl.config, ctrl.memory, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (sim.noise, int(sim.delay), rc, pe, un, kicks),
+        (sim.noise, int(sim.delay), rc, pe, un, kicks, dist),
         (int(sim.n_steps), float(sim.dt), int(sim.substeps), int(sim.record_every)),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
@@ -187,6 +207,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     n_runs, n, m = s0.shape[0], plant.n_state, plant.n_input
     rc = (np.tile(no_rig(plant), (n_runs, 1)) if rig.config is None
           else np.ascontiguousarray(rig.config, dtype=float))
+    rc, dist = _disturbed(rc, rig.disturbance, m)
     mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
     if record_every is not None:
         rows = int(np.max(runs.n_steps)) // record_every + 2
@@ -214,7 +235,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     mod.run_batch(
         (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks),
+        (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks, dist),
         (runs.n_steps, runs.dt, runs.substeps, every),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,

@@ -12,7 +12,7 @@ controller on the plant. The ideal loop (the template's ``RIG_PATH = False``) ne
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST
 from dipc.loop._estimator import _command, estimate
-from dipc.loop._stages import add_work, drive, encoders, held
+from dipc.loop._stages import add_work, disturb, drive, encoders, held
 from dipc.sim.rig import RC_DC, RC_DM, RC_FRICTION, RC_QUANT
 
 # BINDINGS
@@ -32,10 +32,13 @@ def rig_measure(k, y, yest, rc, em, pte, ubuf):
 
 
 @njit(**FAST)
-def rig_actuate(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
+def rig_actuate(k, s, dyn, act, rc, em, bufs, unoise, u_max, dist):
     """Actuate and integrate through the rig: the command of ``compute_delay`` samples ago
-    through the actuators (lag, noise) at every RK4 substep, with the rig's friction; (state,
-    the actuators' work over the sample)."""
+    through the actuators (lag, noise) at every RK4 substep, plus the external torques
+    ``dist`` (:func:`~dipc.loop._stages.disturb`), with the rig's friction; (state, the
+    actuators' work over the sample: their torques', not the external ones'). ``bufs`` = (the
+    delayed command, the lagged and the applied inputs, the disturbed ones)."""
+    ubuf, ul, ua, ud = bufs
     pt, ft, h, substeps = dyn
     n = len(s)
     nq = n // 2
@@ -46,11 +49,12 @@ def rig_actuate(k, s, dyn, act, rc, em, ubuf, ul, ua, unoise, u_max):
     for _ in range(substeps):
         drive(k, ubuf, ul, ua, u_max, unoise, rc, nq)
         ut = input_tuple(ua)
+        up = disturb(k, ut, dist, ud, input_tuple)
         before = s
         if rubbing:
-            s = rk4_step_friction(pt, s, ut, ft, h)
+            s = rk4_step_friction(pt, s, up, ft, h)
         else:
-            s = rk4_step(pt, s, ut, h)
+            s = rk4_step(pt, s, up, h)
         w = add_work(w, ut, s, before, act)
-    held((rc, em, ubuf, ul, ua, unoise, u_max))
+    held((rc, em, ubuf, ul, ua, ud, unoise, u_max, dist))
     return s, w

@@ -5,7 +5,7 @@ The loop (``_template.py``) runs them in this order every sample: :func:`kick` (
 :func:`sense` and :func:`encoders` (the measurement: delay ring, noise, encoder counts; the
 template's ``measure`` adds the estimator), the controller's step, :func:`saturate`, then the
 actuation (``_estimator._command`` for the computation delay, :func:`drive` for the actuators'
-lag and noise, the plant's RK4, :func:`add_work`), :func:`inside` / :func:`left_box` (the state
+lag and noise, :func:`disturb` for the external torques, the plant's RK4, :func:`add_work`), :func:`inside` / :func:`left_box` (the state
 box) and :func:`record`, :func:`track_peaks`, :func:`note_catch` (the record and the metrics);
 :func:`settled` and :func:`finish` after the last sample. The environments' step
 (``dipc/envs/_step_template.py``) uses :func:`settled` and :func:`hold` too.
@@ -126,6 +126,20 @@ def drive(k, ubuf, ul, ua, u_max, unoise, rc, nq):
             ul[i] = ubuf[i]
         ua[i] = ul[i] + unoise[k, i] if use_unoise else ul[i]
     held((ubuf, ul, ua, u_max, unoise, rc))
+
+
+@njit(**INLINE)
+def disturb(k, ut, dist, ud, input_tuple):
+    """The inputs that reach the plant over step ``k``: the actuators' ``ut`` plus row ``k`` of
+    the external torques ``dist`` (one column per input, already through the plant's actuation
+    B: a passive joint gets none; held over the step; after the limit and the actuators, so not
+    limited; beyond its last row, or zero rows: none). ``ud`` scratch for the sum."""
+    if k < dist.shape[0]:
+        for i in range(len(ut)):
+            ud[i] = ut[i] + dist[k, i]
+        ut = input_tuple(ud)
+    held((dist, ud))
+    return ut
 
 
 @njit(**INLINE)

@@ -23,14 +23,15 @@ Saturation, the state box (rail, joint limits), measurement delay and noise, the
 estimator, actuators and friction (:mod:`dipc.rig`), recording and the metrics every run
 reports live here, once, as named stages run in this order every sample: measure (delay ring,
 noise, encoders, estimator: :func:`measure`), the controller's step, saturate, actuate and
-integrate (computation delay, lag, actuators' noise, friction, RK4: ``rig_actuate``,
+integrate (computation delay, lag, actuators' noise, external torques, friction, RK4: ``rig_actuate``,
 :func:`actuate`), the box check, record and metrics. Each stage is a kernel inlined at numba's
 IR level; those that need none of the pair's kernels are in ``dipc/loop/_stages.py``.
 :func:`run` takes its arguments as five blocks (tuples: numba unpacks them once per run):
 
 * ``plant`` = (parameters, start, u_max, lo, hi, why, target, tol, angle flags, actuated entries);
 * ``ctrl`` = (packed configuration, memory, mode slot, catch mode, stop slot, metric slots);
-* ``rig`` = (noise, delay, rig configuration, estimator's model, actuators' noise, pushes);
+* ``rig`` = (noise, delay, rig configuration, estimator's model, actuators' noise, pushes,
+  external torques);
 * ``sim`` = (samples, dt, substeps, record_every);
 * ``outs`` = (t, states, inputs, modes, peak_u, peak_s, peak_before, final, scalars,
   controller metrics).
@@ -94,12 +95,13 @@ rig_measure, rig_actuate = rig_stages(rk4_step, rk4_step_friction, state_tuple, 
 @njit(**INLINE)
 def workspace(delay, rc, rig):
     """The run's scratch: (delay ring, measurement, inputs, estimate, pushed state, the
-    estimator's memory, the delayed command, the actuators' lagged and applied inputs)."""
+    estimator's memory, (the delayed command, the actuators' lagged and applied inputs, those
+    plus the external torques))."""
     n, m = N_STATE, N_INPUT
     ring = int(rc[RC_DM]) + int(rc[RC_DC]) + 1 if rig else 1   # the command ring's length
     return (np.empty((delay + 1, n)), np.empty(n), np.zeros(m), np.empty(n), np.empty(n),
-            np.zeros(2 + n + n // 2 + ring * m if rig else 1), np.zeros(m), np.zeros(m),
-            np.zeros(m))
+            np.zeros(2 + n + n // 2 + ring * m if rig else 1),
+            (np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)))
 
 
 @njit(**INLINE)
@@ -189,7 +191,9 @@ def run(plant, ctrl, rig_block, sim, outs):
     encoders' state, its command acts ``compute_delay`` samples later through the actuators'
     lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
     ``pushes`` (rows sorted by sample index) kick the state just before that sample is
-    measured. Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|,
+    measured. ``dist`` (rows: steps, one column per input; zero rows: none) are external
+    torques added to the applied inputs over step k, after the limit and the actuators (the
+    rig's path: :func:`dipc.loop._stages.disturb`). Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|,
     |s|), ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
     ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
     ``cmetrics`` (the controller's memory slots ``cslots`` at the end). ``SC_WORK`` is the
@@ -197,12 +201,13 @@ def run(plant, ctrl, rig_block, sim, outs):
     """
     p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
     cfg, mem, mode_slot, catch_mode, stop_slot, cslots = ctrl
-    noise, delay, rc, pe, unoise, pushes = rig_block
+    noise, delay, rc, pe, unoise, pushes, dist = rig_block
     n_steps, dt, substeps, record_every = sim
     out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics = outs
     CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)
     rig = RIG_PATH and rc[RC_ON] > 0.0
-    hist, y, u, yest, kicked, em, ubuf, ul, ua = workspace(delay, rc, rig)
+    hist, y, u, yest, kicked, em, bufs = workspace(delay, rc, rig)
+    ubuf = bufs[0]
     dyn = dynamics(p, rc, rig, dt / substeps, substeps)
     pte = param_tuple(pe) if rig else dyn[0]
     measured, whole = plan(delay, noise, rig, sim, out_t)
@@ -236,7 +241,7 @@ def run(plant, ctrl, rig_block, sim, outs):
         if k >= n_steps or reason != R_DURATION:
             break
         if RIG_PATH and rig:
-            s, w = rig_actuate(np.int64(k), s, dyn, acts, rc, em, ubuf, ul, ua, unoise, u_max)
+            s, w = rig_actuate(np.int64(k), s, dyn, acts, rc, em, bufs, unoise, u_max, dist)
             work += w
         else:
             s, work = actuate(whole, s, dyn, u, acts, work)
@@ -284,13 +289,14 @@ def run_batch(plant, ctrl, rig_block, sim, outs):
     The blocks of :func:`run` with a row per run, except ``why``, ``target``, ``tol``,
     ``angle``, ``act`` (the plant's), the controller's ``mem_size`` (for ``mem``), slots and
     ``record_every``; the rig block is (noise σ, seeds, delay, rig configuration, estimator's
-    model, actuators' noise σ, pushes). Each run's noise is drawn by :func:`draws` from
+    model, actuators' noise σ, pushes, external torques). Each run's noise is drawn by :func:`draws` from
     ``seeds[i]`` (so a run is reproducible whatever thread runs it); ``pushes`` is a
-    (runs, P, 1 + n) array of each run's pushes (rows with a negative sample index: none).
+    (runs, P, 1 + n) array of each run's pushes (rows with a negative sample index: none),
+    ``dist`` a (runs, steps, m) array of each run's external torques (zero steps: none).
     """
     p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
     cfg, mem_size, mode_slot, catch_mode, stop_slot, cslots = ctrl
-    noise_std, seeds, delay, rc, pe, unoise_std, pushes = rig_block
+    noise_std, seeds, delay, rc, pe, unoise_std, pushes, dist = rig_block
     n_steps, dt, substeps, record_every = sim
     out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics = outs
     for i in prange(s0.shape[0]):
@@ -303,7 +309,8 @@ def run_batch(plant, ctrl, rig_block, sim, outs):
         run((p[i].copy(), s0[i], u_max[i].copy(), lo[i].copy(), hi[i].copy(), why, target, tol,
              angle, act),
             (cf, mem, mode_slot, catch_mode, stop_slot, cslots),
-            (noise, delay[i], rc[i].copy(), pe[i].copy(), unoise, pushes[i].copy()),
+            (noise, delay[i], rc[i].copy(), pe[i].copy(), unoise, pushes[i].copy(),
+             dist[i].copy()),
             (n_steps[i], dt[i], substeps[i], record_every),
             (out_t[i], out_s[i], out_u[i], out_m[i], peak_u[i], peak_s[i], peak_before[i],
              final[i], scal[i], cmetrics[i]))

@@ -183,3 +183,28 @@ def _check_pushes(pushes, dt, n: int = 6) -> dict[int, np.ndarray]:
         k = int(math.ceil(when / dt - 1e-9))
         kicks[k] = kicks.get(k, np.zeros(n)) + d
     return kicks
+
+
+def disturbance_rows(disturbance, runs: int, plant) -> np.ndarray | None:
+    """External torques as the loop's array (runs, steps, inputs), or None for none.
+
+    ``disturbance``: a (steps, coordinates) array of generalized forces [N or N·m], one row per
+    control step (row k acts over the step from sample k to k + 1, held, after the input limit
+    and the actuators: not limited; no row: none), for every run, or a (runs, steps,
+    coordinates) array, one per run. The plant's actuation B decides what acts: coordinate c's
+    force reaches the plant only when an input drives c, so **a passive joint's entry has no
+    effect** (DFKI's rule: their plant multiplies every torque by B, a perturbation's too)."""
+    if disturbance is None:
+        return None
+    nq, act = plant.n_state // 2, [int(e) // 2 for e in plant.actuated]
+    try:
+        d = np.asarray(disturbance, dtype=float)
+    except (TypeError, ValueError):
+        d = None
+    shapes = f"(steps, {nq}) or ({runs}, steps, {nq}) finite numbers, one column per coordinate"
+    if d is None or d.ndim not in (2, 3) or d.shape[-1] != nq or (
+            d.ndim == 3 and d.shape[0] != runs) or not np.all(np.isfinite(d)):
+        got = "not numbers" if d is None else f"shape {d.shape}"
+        raise field_error(ConfigError, "disturbance", got, shapes)
+    d = np.broadcast_to(d, (runs,) + d.shape[-2:])
+    return np.ascontiguousarray(d[:, :, act]) if d.shape[1] else None

@@ -29,7 +29,7 @@ from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from .checks import _auto_substeps, check_duration, check_run_size, draw_noise_std
+from .checks import _auto_substeps, check_duration, check_run_size, disturbance_rows, draw_noise_std
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
 
@@ -399,11 +399,15 @@ def _rows(name, value, runs, width):
 
 def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
                         params=None, seed: int | None = None, trajectories: int | None = None,
-                        threads: int | None = None, pushes=None, **settings) -> dict[str, np.ndarray]:
+                        threads: int | None = None, pushes=None, disturbance=None,
+                        **settings) -> dict[str, np.ndarray]:
     """Any compiled controller of the registry on any plant, one run per row of
     ``initial_states`` (runs × the plant's states), in parallel on the one compiled loop.
 
     ``pushes``: a list of (time [s], state increments) for every run, or one such list per run.
+    ``disturbance``: external torques per control step and coordinate, for every run or one
+    array per run, added after the input limit; a passive joint's entry has no effect
+    (:func:`dipc.sim.checks.disturbance_rows`).
     ``settings``: ``control_rate`` [Hz] (default 1000), ``substeps``, ``u_max`` (one limit per
     input), ``rail`` [m], ``joint_limits`` ({"joint1": (lo, hi)} [rad]), ``noise_std`` (one per
     state entry), ``delay`` [samples],
@@ -421,6 +425,7 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
     """
     batch = prepare_batch(initial_states, duration, pushes, plant=plant, controller=controller,
                           params=params, **settings)
+    batch["disturbance"] = disturbance_rows(disturbance, batch["x0"].shape[0], batch["plant"])
     return run_prepared(batch, seed=seed, trajectories=trajectories, threads=threads)
 
 
@@ -726,7 +731,7 @@ def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None 
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=runs, dtype=np.int64)
     rig = batch.get("rig")
     params = batch["params"]
-    rig_arrays = loop.RigArrays(pushes=batch.get("pushes"))
+    rig_arrays = loop.RigArrays(pushes=batch.get("pushes"), disturbance=batch.get("disturbance"))
     if rig is not None:
         rng = np.random.default_rng(None if seed is None else [seed, 1])
         params = model_error_rows(params, rig["models"], rig["model_error"], rng, rig["fixed"])
