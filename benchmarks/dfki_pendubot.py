@@ -98,7 +98,7 @@ def perturbation_energies(params, settings, ok) -> None:
     for i in np.flatnonzero(~ok):
         mu, sig, _ = draws[i]
         t = np.asarray(r["t"][i])
-        k = int(np.searchsorted(t, float(np.max(mu + dfki.CUT * sig))))
+        k = int(np.searchsorted(t, float(np.max(mu + 5.0 * sig))))   # 5σ past the last centre
         after.append(energy(np.asarray(r["states"][i])[k]))
         end.append(energy(r["final_state"][i]))
     a, e = np.array(after), np.array(end)

@@ -167,9 +167,9 @@ def test_perturbation_profiles_follow_dfkis_draw():
     signs = np.sign(np.concatenate([a.ravel() for _, _, a in draws]))
     assert 0.3 < np.mean(signs > 0) < 0.7
     a, b = dfki.sweep_runs("perturbations", P, seed=0), dfki.sweep_runs("perturbations", P, seed=0)
-    assert len(a[0]) == len(a[1]["pushes"]) == 50
+    assert len(a[0]) == len(a[1]["disturbance"]) == 50
     assert all(np.array_equal(x[0], y[0]) for x, y in zip(a[0], b[0], strict=True))
-    assert a[1]["pushes"][7] == b[1]["pushes"][7]
+    np.testing.assert_array_equal(a[1]["disturbance"][7], b[1]["disturbance"][7])
     r0, r1 = (dfki.perturbation_draw(np.random.default_rng(s))[0] for s in (0, 1))
     assert not np.array_equal(r0, r1)
     with pytest.raises(ValueError, match="per_joint"):
@@ -188,44 +188,46 @@ def _pendubot_rhs(p, tau_of_t):
     return f
 
 
-def test_a_perturbation_profile_as_kicks_is_dfkis_torque_pulse():
-    """Their pendubot multiplies every torque by B = diag(1, 0) (DoublePendulumPlant, torque
-    limit 0 on joint 2), so only joint 1's pulses act: the kicks carry joint 1's impulse
-    ∫A·exp(−(t − μ)²/2σ²) dt = A·σ·√(2π) through M⁻¹ at θ2 = 0, joint 2's pulse alone gives no
-    kick; and joint 1's pulse kicked into the plant's own RK4 (no control, from hanging at rest)
-    follows the pendubot driven by dfki's torque on joint 1 (SciPy, M at the actual state) while
-    the chain stays nearly straight (|θ2| < 0.3 rad: M⁻¹ within 6 % of θ2 = 0's)."""
+def test_a_perturbation_profile_is_dfkis_torque_array_as_their_simulator_indexes_it():
+    """Row k is what dfki's simulator adds over step k: their array A·exp(−(t − μ)²/2σ²) summed
+    per joint at t = j·dt, read at int(t/dt) with their clock t summed step by step (written
+    out here as their loop does it, in Python floats)."""
+    mu = np.array([[1.3, 4.1, 7.7], [2.5, 5.9, 8.8]])
+    sig = np.array([[0.05, 0.07, 0.1], [0.06, 0.08, 0.09]])
+    amp = np.array([[2.0, -4.5, 0.7], [-1.0, 3.0, 5.0]])
+    d = dfki.perturbation_disturbance(mu, sig, amp, duration=10.0, dt=DT)
+    assert d.shape == (5000, 2)
+    t, want = 0.0, []
+    for _ in range(5000):
+        j = int(t / DT)
+        want.append([sum(a * math.exp(-((j * DT - m) ** 2) / (2 * s_ ** 2))
+                         for m, s_, a in zip(mu[q], sig[q], amp[q], strict=True)) for q in (0, 1)])
+        t += DT
+    np.testing.assert_allclose(d, want, rtol=1e-12, atol=1e-300)
+
+
+def test_a_perturbation_in_the_loop_is_the_pendubot_driven_by_the_torque():
+    """A profile's joint-1 pulse (joint 2's dropped by the plant's actuation) in the compiled
+    loop, no motor torque, from hanging at rest: the pendubot driven by the pulse torque on
+    joint 1 (SciPy, the continuous pulse) to 1 % of the motion, the chain bent or not."""
     import scipy.integrate
 
-    from dipc.plants.generated import pendubot as kern
+    from dipc.runs import simulate_many_plant
 
     p = tuple(float(v) for v in P.as_array())
     mu = np.array([[0.42], [0.45]])
     sig = np.array([[0.05], [0.08]])
-    amp = np.array([[0.4], [-0.06]])
-    pushes = dfki.perturbation_pushes(P, mu, sig, amp, duration=0.9)
-    total = np.sum([d for _, d in pushes], axis=0)
-    up, _ = kern.mass_bias(p, (math.pi / 2, 0.0, 0.0, 0.0))
-    impulse = np.array([amp[0, 0] * sig[0, 0] * math.sqrt(2 * math.pi), 0.0])
-    want = np.linalg.solve(np.array([[up[0], up[1]], [up[1], up[2]]]), impulse)
-    np.testing.assert_allclose(total[[1, 3]], want, rtol=1e-6)
-    assert total[0] == total[2] == 0.0
-    only2 = dfki.perturbation_pushes(P, mu, sig, np.array([[0.0], [-0.06]]), duration=0.9)
-    assert np.max(np.abs([d for _, d in only2] or [0.0])) == 0.0
-    kicks = {round(t / DT): np.array(d) for t, d in pushes}
-    s = np.array([-math.pi / 2, 0.0, 0.0, 0.0])
+    amp = np.array([[4.0], [-3.0]])
     n = round(0.9 / DT)
-    for k in range(n):
-        if k in kicks:
-            s = s + kicks[k]
-        s = np.array(kern.rk4_step(p, tuple(s), (0.0,), DT))
+    r = simulate_many_plant(np.array([PL.start]), n * DT, plant="pendubot", controller="constant",
+                            u=[0.0], params=P, control_rate=500.0, substeps=1, u_max=[6.0],
+                            disturbance=dfki.perturbation_disturbance(mu, sig, amp, n * DT, DT))
     sol = scipy.integrate.solve_ivp(
         _pendubot_rhs(p, lambda t: dfki.perturbation_torque([t], mu, sig, amp)[0] * [1.0, 0.0]),
-        (0.0, n * DT), [-math.pi / 2, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
-        max_step=0.005)
+        (0.0, n * DT), list(PL.start), method="DOP853", rtol=1e-10, atol=1e-12, max_step=0.005)
     ref = sol.y[:, -1]
-    assert np.max(np.abs(ref[[1, 3]])) > 0.3 and abs(ref[2]) < 0.3   # moved, nearly straight
-    np.testing.assert_allclose(s, ref, atol=0.05 * np.max(np.abs(ref)))
+    assert np.max(np.abs(ref[[1, 3]])) > 1.0 and np.max(np.abs(sol.y[2])) > 0.3   # moved, bent
+    np.testing.assert_allclose(r["final_state"][0], ref, atol=0.01 * np.max(np.abs(ref)))
 
 
 def test_a_profiles_kicks_in_the_loop_are_jumps_of_the_state():
@@ -332,7 +334,7 @@ def test_the_sweeps_grids_and_run_counts_are_dfkis():
         else:
             assert extra["delay"] == list(range(21))      # 0 … 40 ms at 2 ms
     draws, extra = dfki.sweep_runs("perturbations", P, seed=4)
-    assert len(draws) == len(extra["pushes"]) == 50
+    assert len(draws) == len(extra["disturbance"]) == 50
     again, _ = dfki.sweep_runs("perturbations", P, seed=4)
     other, _ = dfki.sweep_runs("perturbations", P, seed=5)
     assert np.array_equal(draws[9][0], again[9][0]) and not np.array_equal(draws[9][0], other[9][0])

@@ -23,9 +23,10 @@ that pass (the noise sweeps: a value passes when more than half of its 10 runs d
 perturbations: the share of the 50 profiles that pass), the robustness score the mean of the six
 (their ``benchmark_scores.get_scores`` and ``create_leaderboard.py``). The actuator's sweeps run
 on the loop's rig (:class:`dipc.rig.Rig`: ``input_noise_std``, ``actuator_response``); dfki's
-perturbations (Gaussian torque pulses drawn for both joints, of which their pendubot feels only
-joint 1's, :func:`perturbation_draw`) become per-sample kicks of the rates on the loop's pushes
-(:func:`perturbation_pushes`). Not run while the plant lacks them: the model sweep's motor
+perturbations (Gaussian torque pulses drawn for both joints, :func:`perturbation_draw`) are the
+loop's external torques (``disturbance``, :func:`perturbation_disturbance`), added after the
+torque limit and through the plant's actuation, so that, as on their pendubot, only joint 1's
+act. Not run while the plant lacks them: the model sweep's motor
 inertia, damping and Coulomb friction (:func:`model_missing`).
 """
 
@@ -96,15 +97,12 @@ MODEL_FIELDS = {"Ir": ("Ir1", "Ir2", "gr1", "gr2"), "m1r1": ("d1", "I1"), "I1": 
                 "b1": ("b1",), "cf1": ("cf1", "kf"), "m2r2": ("d2", "I2"), "m2": ("m2", "I2"),
                 "I2": ("I2",), "b2": ("b2",), "cf2": ("cf2", "kf")}
 GEAR_RATIO, FRICTION_K = 6.0, 100.0
-#: their plant's torque map B = diag(1, 0) (their ``DoublePendulumPlant``: torque limit 0 on
-#: joint 2): any torque on the passive joint, a perturbation's too, is multiplied by 0
-ACTUATED = (1.0, 0.0)
 #: dfki's perturbation profiles (their robustness v2 script): per profile, 3 Gaussian torque
 #: pulses per joint at centres at least 1 s apart, widths σ in [0.05, 0.1] s, amplitudes
-#: ±[0.5, 5] N·m, added to both joints' torques after the torque limit (joint 2's then × 0)
+#: ±[0.5, 5] N·m, added to both joints' torques after the torque limit; their plant's torque map
+#: B = diag(1, 0) (``DoublePendulumPlant``: torque limit 0 on joint 2) multiplies joint 2's by 0,
+#: as the loop's ``disturbance`` does on a passive joint
 PERTURBATION = {"per_joint": 3, "min_t_dist": 1.0, "sigma": (0.05, 0.1), "amplitude": (0.5, 5.0)}
-#: a pulse is kicked in from −CUT·σ to +CUT·σ about its centre (beyond: below 4e-6 of its peak)
-CUT = 5.0
 
 
 def tip_height(states, params) -> np.ndarray:
@@ -207,28 +205,18 @@ def perturbation_torque(t, mu, sig, amp) -> np.ndarray:
     return out
 
 
-def perturbation_pushes(params, mu, sig, amp, duration: float = 10.0, dt: float = 0.002) -> list:
-    """The profile as pushes of the compiled loop (a list of (time [s], 4 state increments)):
-    dfki adds the pulse torque τ(t_k) to both joints over step k (held, as the controller's
-    torque), and their plant multiplies it by B = diag(1, 0) (:data:`ACTUATED`): only joint 1's
-    pulses act. Here step k's pulse becomes a kick Δq̇ = M⁻¹·B·τ(t_k)·dt of the rates at t_{k+1},
-    with M the pendubot's mass matrix at θ2 = 0 (the chain straight, where the runs balance),
-    every sample within ±:data:`CUT`·σ of a centre of an acting pulse."""
-    from ..plants.generated import pendubot as kern
-
-    p = tuple(float(v) for v in params.as_array())
-    (up, _h) = kern.mass_bias(p, (0.5 * math.pi, 0.0, 0.0, 0.0))
-    minv = np.linalg.inv(np.array([[up[0], up[1]], [up[1], up[2]]]))
+def perturbation_disturbance(mu, sig, amp, duration: float = 10.0, dt: float = 0.002):
+    """The profile as the loop's external torques (``disturbance`` of
+    :func:`dipc.runs.simulate_many_plant`), one row per step, as dfki's simulator applies it:
+    their array is the pulses' torques on joints 1 and 2 at j·dt (``arange(0, tmax, dt)``,
+    their ``get_gaussian_perturbation_array``), and step k adds its entry int(t/dt) after the
+    torque limit, t their clock summed step by step (from 2 s on mostly k − 1: the sum falls
+    short of k·dt). The loop's actuation drops joint 2's torque (the pendubot's passive joint),
+    as their B = diag(1, 0) does."""
     n = int(round(duration / dt))
-    k = np.arange(n)
-    near = np.zeros(n, dtype=bool)
-    for j, acts in enumerate(ACTUATED):
-        for m, s in zip(mu[j], sig[j], strict=True) if acts else ():
-            near |= np.abs(k * dt - m) <= CUT * s
-    k = k[near]
-    dq = (perturbation_torque(k * dt, mu, sig, amp) * np.asarray(ACTUATED)) @ minv.T * dt
-    return [(float((kk + 1) * dt), (0.0, float(a), 0.0, float(b)))
-            for kk, (a, b) in zip(k, dq, strict=True)]
+    table = perturbation_torque(np.arange(n) * dt, mu, sig, amp)
+    clock = np.concatenate([[0.0], np.cumsum(np.full(n - 1, dt))])   # their t += dt
+    return table[(clock / dt).astype(np.int64)]
 
 
 def _joint_model(params) -> dict:
@@ -322,7 +310,8 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     if sweep == "perturbations":
         rng = np.random.default_rng([seed, 11])
         draws = [perturbation_draw(rng, duration) for _ in range(SWEEPS[sweep].runs)]
-        return draws, {"pushes": [perturbation_pushes(params, *d, duration, dt) for d in draws]}
+        return draws, {"disturbance": np.stack([perturbation_disturbance(*d, duration, dt)
+                                                for d in draws])}
     v = np.linspace(*SWEEPS[sweep].grid, GRID)
     each = np.repeat(v, SWEEPS[sweep].runs)
     if sweep == "velocity_noise":
@@ -359,7 +348,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     on τ1 (``Rig.input_noise_std``); torque response: k of τ ← τ + k·(τ_des − τ) per step
     (``Rig.actuator_response``); delay: 0 … 40 ms in whole samples (2 ms); perturbations: 50
     seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
-    :func:`perturbation_pushes`). Noise and profiles draw from ``seed`` (dfki's from numpy's
+    :func:`perturbation_disturbance`). Noise and profiles draw from ``seed`` (dfki's from numpy's
     unseeded global generator)."""
     from ..core.registry import plant as registered_plant
     from ..runs import simulate_many_plant
