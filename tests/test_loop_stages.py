@@ -72,6 +72,17 @@ def test_the_actuators_lag_is_a_first_order_filter():
     assert ua[0] == 1.75                                  # the command plus its noise
 
 
+def test_disturb_adds_its_steps_row_and_nothing_past_its_rows():
+    """Step k's inputs plus row k of the external torques (one column per input); past the last
+    row, and with zero rows, the inputs unchanged."""
+    disturb = _py("disturb")
+    d, ud = np.array([[0.5, -1.0], [2.0, 3.0]]), np.zeros(2)
+    assert disturb(1, (1.0, 1.0), d, ud, _state) == (3.0, 4.0)
+    assert disturb(0, (1.0, 1.0), d, ud, _state) == (1.5, 0.0)
+    assert disturb(2, (1.0, 1.0), d, ud, _state) == (1.0, 1.0)
+    assert disturb(0, (1.0, 1.0), np.zeros((0, 2)), ud, _state) == (1.0, 1.0)
+
+
 def test_kick_adds_the_pushes_of_its_sample_only():
     kick = _py("kick")
     pushes = np.array([[2.0, 1.0, 0.0], [4.0, 0.0, 2.0], [4.0, 0.5, 0.0]])
@@ -185,6 +196,13 @@ def _stage_drivers():
         return ua[0]
 
     @njit
+    def disturb(n, dist, ud):
+        u = (0.0, 0.0)
+        for k in range(n):
+            u = st.disturb(k, (1.0, 2.0), dist, ud, pair)
+        return u[0]
+
+    @njit
     def left_box(n, lo, hi, why):
         r = 0
         for k in range(n):
@@ -199,6 +217,7 @@ def _stage_drivers():
             "kick": (kick, 5, np.array([[2.0, 1.0, 0.0]]), np.empty(2)),
             "sense, encoders": (sense, 4, np.zeros((2, 2)), np.zeros(2), np.zeros((0, 2)), rc),
             "drive": (drive, 3, f, np.zeros(2), np.zeros(2), f, np.zeros((0, 2)), rc),
+            "disturb": (disturb, 4, np.ones((2, 2)), np.zeros(2)),
             "left_box": (left_box, 4, -f, f, np.array([3, 4]))}
 
 
