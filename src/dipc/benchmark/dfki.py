@@ -101,8 +101,10 @@ GEAR_RATIO, FRICTION_K = 6.0, 100.0
 #: pulses per joint at centres at least 1 s apart, widths σ in [0.05, 0.1] s, amplitudes
 #: ±[0.5, 5] N·m, added to both joints' torques after the torque limit; their plant's torque map
 #: B = diag(1, 0) (``DoublePendulumPlant``: torque limit 0 on joint 2) multiplies joint 2's by 0,
-#: as the loop's ``disturbance`` does on a passive joint
-PERTURBATION = {"per_joint": 3, "min_t_dist": 1.0, "sigma": (0.05, 0.1), "amplitude": (0.5, 5.0)}
+#: as the loop's ``disturbance`` does on a passive joint (``applied``: how the runs take them, part
+#: of a benchmark cell's key, so cells measured with the earlier kicks of the rates are run again)
+PERTURBATION = {"per_joint": 3, "min_t_dist": 1.0, "sigma": (0.05, 0.1), "amplitude": (0.5, 5.0),
+                "applied": "torque after the limit"}
 
 
 def tip_height(states, params) -> np.ndarray:
