@@ -6,7 +6,8 @@ and with the same kernels where there is one: pushes (:func:`dipc.loop._stages.k
 measure (the delay ring and the noise of ``sense``), the controller, saturate, record, then the
 plant's own RK4 step over the hold (:func:`dipc.loop._stages.hold` with the plant's
 ``rk4_step``) and the box check; so a controller run here and its compiled form run there give
-the same trajectory to rounding. No rig (its estimator and actuators are compiled stages).
+the same trajectory to rounding. No rig (its estimator and actuators are compiled stages), so
+no external torques either (the loop's ``disturb``, a stage of the rig's path).
 """
 
 from __future__ import annotations
