@@ -264,33 +264,32 @@ def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = No
     box's ranges; starts outside the box's limits are skipped."""
     if named is None:
         named = {k: NAMED_STARTS[k] for k in box.starts}
-    names, rows, skipped = [], [], []
-    for k, s in named.items():
-        (names if _inside(box, s) else skipped).append(k)
-        if _inside(box, s):
-            rows.append(tuple(s))
     rng = np.random.default_rng(seed)
     th1 = rng.uniform(*box.random_th1, size=n_random)
     th2 = rng.uniform(*box.random_th2, size=n_random)
-    for i in range(n_random):
-        s = (0.0, 0.0, float(th1[i]), 0.0, float(th2[i]), 0.0)
-        name = f"random{i:02d}"
-        (names if _inside(box, s) else skipped).append(name)
-        if _inside(box, s):
-            rows.append(s)
-    return names, np.array(rows, dtype=float).reshape(-1, 6), skipped
+    every = [*((k, tuple(s)) for k, s in named.items()),
+             *((f"random{i:02d}", (0.0, 0.0, float(a), 0.0, float(b), 0.0))
+               for i, (a, b) in enumerate(zip(th1, th2, strict=True)))]
+    kept = [(k, s) for k, s in every if _inside(box, s)]
+    skipped = [k for k, s in every if not _inside(box, s)]
+    return [k for k, _ in kept], np.array([s for _, s in kept], dtype=float).reshape(-1, 6), skipped
 
 
 # --------------------------------------------------------------------------- running one cell
 
-def _limits_settings(name: str, lim: dict) -> dict:
-    """The box's input limits as the controller's own settings, where it declares them."""
+def _declared(name: str) -> set:
+    """The names of the settings a controller declares (its settings class's fields)."""
     import dataclasses
 
     from ..core.registry import controller_settings
 
     cls = controller_settings(name)
-    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+    return {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+
+
+def _limits_settings(name: str, lim: dict) -> dict:
+    """The box's input limits as the controller's own settings, where it declares them."""
+    fields = _declared(name)
     out = {}
     if {"u1_max", "u2_max"} <= fields:
         out.update(u1_max=lim["u1_max"], u2_max=lim["u2_max"])
@@ -306,13 +305,7 @@ def _limits_settings(name: str, lim: dict) -> dict:
 def _start_settings(name: str, starts) -> dict:
     """Each run's start as the controller's ``plan_start`` setting, where it declares one (a planner
     plans from it)."""
-    import dataclasses
-
-    from ..core.registry import controller_settings
-
-    cls = controller_settings(name)
-    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
-    return {"plan_start": np.asarray(starts, dtype=float)} if "plan_start" in fields else {}
+    return {"plan_start": np.asarray(starts, dtype=float)} if "plan_start" in _declared(name) else {}
 
 
 def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=None,
@@ -511,13 +504,9 @@ def _rules_settings(name: str, box: Box) -> dict:
     """A controller's settings in a box under rules: the box's [settings] for its controller,
     else the controller's own defaults (the rules' limits act in the loop); a controller that
     declares ``u1_max`` … (a planner: ``trajopt``) is given the rules' input limits too."""
-    import dataclasses
-
     from .. import runs
-    from ..core.registry import controller_settings
 
-    cls = controller_settings(name)
-    fields = {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
+    fields = _declared(name)
     lim = box.sim_config().u_max_array(runs.resolve_plant(box.plant))
     own = {f"u{i + 1}_max": float(v) for i, v in enumerate(lim)
            if f"u{i + 1}_max" in fields and math.isfinite(v)}
@@ -735,10 +724,8 @@ def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
         fig = _new_figure((2.4 + 1.5 * len(boxes), 3.2), layout="constrained")
         ax = fig.add_subplot()
         for k, c in enumerate(ctrls):
-            vals = []
-            for b in boxes:
-                hit = [r[col] for r in table if r["box"] == b and r["controller"] == c]
-                vals.append(hit[0] if hit else math.nan)
+            vals = [next((r[col] for r in table if r["box"] == b and r["controller"] == c),
+                         math.nan) for b in boxes]
             x = np.arange(len(boxes)) + (k - (len(ctrls) - 1) / 2) * width
             bars = ax.bar(x, np.nan_to_num(vals, nan=0.0), width, label=c)
             for xi, v, bar in zip(x, vals, bars, strict=True):
@@ -782,14 +769,10 @@ def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
             tag = (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
                    else f"{name}: failed ({traj.stop_reason})")
             ax.plot(traj.t, f(traj), lw=0.9, label=tag)
-        if bound is not None:
+        if bound is not None:   # link 1's range as it is, a rail or an input limit ±v
             kind, v = bound
-            if kind == "th1":
-                for b in v:
-                    if math.isfinite(b):
-                        ax.axhline(b, color="k", ls=":", lw=0.8)
-            elif math.isfinite(v):
-                for b in (-v, v):
+            for b in v if kind == "th1" else (-v, v):
+                if math.isfinite(b):
                     ax.axhline(b, color="k", ls=":", lw=0.8)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
