@@ -112,11 +112,30 @@ ARC_RADIUS = 0.11
 ARC_PER_SCALE = math.pi / 2
 FLASH_COLOR = "#e41a1c"
 U1_COLOR, U2_COLOR = "#ff7f0e", "#9467bd"
+_U1_ARROW = dict(arrowstyle="-|>", lw=2.0, mutation_scale=14, shrinkA=0, shrinkB=0, color=U1_COLOR)
 
 
 def _arc(center, radius, a0, a1, n: int = 25) -> np.ndarray:
     ang = np.linspace(a0, a1, n)
     return np.column_stack([center[0] + radius * np.cos(ang), center[1] + radius * np.sin(ang)])
+
+
+def _scene_view(ax, xlim, ylim) -> tuple:
+    """Set up a scene's axes (metres, equal aspect) showing ``ylim`` and at least ``xlim``,
+    widened to fill the axes box (more rail, no empty margins); returns the x limits set."""
+    fw, fh = ax.figure.get_size_inches()
+    box = ax.get_position()
+    width = (ylim[1] - ylim[0]) * (box.width * fw) / (box.height * fh)
+    if width > xlim[1] - xlim[0]:
+        mid = 0.5 * (xlim[0] + xlim[1])
+        xlim = (mid - width / 2, mid + width / 2)
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal", adjustable="box")
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
+    ax.grid(alpha=0.25, lw=0.5)
+    return xlim
 
 
 def _head_angle(end_angle: float, sweep: float) -> float:
@@ -191,20 +210,8 @@ class Animator:
                 mid = 0.5 * (lo + hi)
                 xlim = (mid - self._half_width, mid + self._half_width)
         ylim = (-r - 0.15, r + 0.12)
-        # widen the view to fill the axes box at equal aspect (more rail, no empty margins)
-        fw, fh = self.fig.get_size_inches()
-        box = self.ax.get_position()
-        width = (ylim[1] - ylim[0]) * (box.width * fw) / (box.height * fh)
-        if width > xlim[1] - xlim[0]:
-            mid = 0.5 * (xlim[0] + xlim[1])
-            xlim = (mid - width / 2, mid + width / 2)
+        xlim = _scene_view(ax, xlim, ylim)
         self._half_width = max(self._half_width, 0.5 * (xlim[1] - xlim[0]))
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
-        ax.set_aspect("equal", adjustable="box")
-        ax.tick_params(labelsize=7)
-        ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
-        ax.grid(alpha=0.25, lw=0.5)
         rail_y = -CART_HEIGHT / 2 - 0.012
         far = 1e3
         rail_lo = -self.rail if math.isfinite(self.rail) else -far
@@ -222,9 +229,7 @@ class Animator:
         self.link1, = ax.plot([], [], color="#2ca02c", lw=5, solid_capstyle="round", zorder=4)
         self.link2, = ax.plot([], [], color="#d62728", lw=4, solid_capstyle="round", zorder=5)
         self.joints, = ax.plot([], [], "o", color="k", ms=4, zorder=6)
-        arrow = dict(arrowstyle="-|>", lw=2.0, mutation_scale=14, shrinkA=0, shrinkB=0)
-        self.u1_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), zorder=7,
-                                    arrowprops=dict(arrow, color=U1_COLOR))
+        self.u1_arrow = ax.annotate("", xy=(0, 0), xytext=(0, 0), zorder=7, arrowprops=_U1_ARROW)
         self.u2_arc, = ax.plot([], [], color=U2_COLOR, lw=2.0, zorder=7, solid_capstyle="butt")
         self.u2_head, = ax.plot([], [], ls="none", color=U2_COLOR, ms=7, zorder=7)
         flash = dict(fontsize=8, color="w", fontweight="bold", zorder=8, va="center",
@@ -241,9 +246,7 @@ class Animator:
         x0, y1, y2 = 0.012, 0.86, 0.73
         L = self.arrow_length * fx
         self.legend_u1 = ax.annotate("", xy=(x0 + L, y1), xytext=(x0, y1), xycoords="axes fraction",
-                                     textcoords="axes fraction", zorder=7,
-                                     arrowprops=dict(arrowstyle="-|>", lw=2.0, mutation_scale=14,
-                                                     shrinkA=0, shrinkB=0, color=U1_COLOR))
+                                     textcoords="axes fraction", zorder=7, arrowprops=_U1_ARROW)
         ax.text(x0 + L + 0.01, y1, f"u1: {self.u_scale[0]:g} N", transform=ax.transAxes,
                 va="center", fontsize=7)
         c = (x0, y2)
@@ -324,9 +327,7 @@ class Animator:
         The input arrows and values show, for each input, the sample of largest |u| among
         ``since`` … ``i`` (the samples since the previous frame; default: ``i`` alone).
         """
-        traj = self.traj
-        n = len(traj)
-        i = _frame_index(i, n)
+        i = _frame_index(i, len(self.traj))
         lo = i if since is None else min(max(int(since), 0), i)
         self.index = i
         j = int(self._last_ok[i])
@@ -356,19 +357,18 @@ class Animator:
         # u2: an arc about joint 1, centred on link 1, counter-clockwise for u2 > 0
         th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
-        if abs(sweep) > math.radians(2):
+        drawn = abs(sweep) > math.radians(2)
+        if drawn:
             a0, a1 = th1 - sweep / 2, th1 + sweep / 2
             pts = _arc(cart, ARC_RADIUS, a0, a1)
             self.u2_arc.set_data(pts[:, 0], pts[:, 1])
             self.u2_head.set_data([pts[-1, 0]], [pts[-1, 1]])
             self.u2_head.set_marker((3, 0, _head_angle(a1, sweep)))
-            self.u2_arc.set_visible(True)
-            self.u2_head.set_visible(True)
         else:
             self.u2_arc.set_data([], [])
             self.u2_head.set_data([], [])
-            self.u2_arc.set_visible(False)
-            self.u2_head.set_visible(False)
+        self.u2_arc.set_visible(drawn)
+        self.u2_head.set_visible(drawn)
 
     def _draw_flashes(self, x: float, cart, lo: int, i: int) -> None:
         """Impulses beyond the cap: their value, held for HOLD s of playback."""
@@ -929,17 +929,8 @@ class ChainAnimator:
         lo, hi = float(np.min(xs)), float(np.max(xs))
         half = max(reach + 0.1, 0.5 * (hi - lo) + 0.1)
         mid = 0.5 * (lo + hi)
-        ylim = (-reach - 0.12, reach + 0.12)
-        fw, fh = self.fig.get_size_inches()
-        box = ax.get_position()
-        width = (ylim[1] - ylim[0]) * (box.width * fw) / (box.height * fh)
-        half = max(half, width / 2)
-        ax.set_xlim(mid - half, mid + half)
-        ax.set_ylim(*ylim)
-        ax.set_aspect("equal", adjustable="box")
-        ax.tick_params(labelsize=7)
-        ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
-        ax.grid(alpha=0.25, lw=0.5)
+        x0, x1 = _scene_view(ax, (mid - half, mid + half), (-reach - 0.12, reach + 0.12))
+        half = 0.5 * (x1 - x0)
         self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
         w, h = self._cart_size
         if self.has_cart:
@@ -983,9 +974,7 @@ class ChainAnimator:
 
     def update(self, i: int, since: int | None = None):
         """Move every artist to sample ``i`` (the last finite state if that one is not)."""
-        traj = self.traj
-        n = len(traj)
-        i = _frame_index(i, n)
+        i = _frame_index(i, len(self.traj))
         self.index = i
         p = self._pos[int(self._last_ok[i])]
         w, h = self._cart_size
