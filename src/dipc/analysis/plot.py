@@ -164,6 +164,21 @@ def _energy_data(e2, e2t: float, tol: float | None) -> np.ndarray:
     return np.concatenate([np.asarray(e2, dtype=float), band])
 
 
+def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
+                 band_label=None) -> np.ndarray:
+    """E2 against time, the E2T line and (with the controller's ``energy_tol``) the E2 ≈ E2T
+    band, the modes shaded and the events marked; returns every E2 value drawn."""
+    e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
+    if tol is not None:
+        ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1,
+                   label=None if band_label is None else band_label.format(tol=tol))
+    ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
+    ax.plot(np.asarray(traj.t, dtype=float), e2, color="k", lw=1.1, label=label, zorder=3)
+    shade_modes(ax, traj, intervals)
+    _event_lines(ax, traj)
+    return _energy_data(e2, e2t, tol)
+
+
 def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
     """A thin band of the modes with their names written in every band wide enough."""
     shade_modes(ax, traj, intervals, alpha=0.9)
@@ -275,15 +290,7 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
     for strip in strips:
         strip.sharex(first)
     eax = fig.add_subplot(sub[5, :], sharex=first)
-    e2 = link2_energy_series(traj, params)
-    e2t = _e2t(traj, params)
-    tol = _energy_tol(traj)
-    if tol is not None:
-        eax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1)
-    eax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
-    eax.plot(t, e2, color="k", lw=1.1, label="E2 (link 2)", zorder=3)
-    shade_modes(eax, traj, intervals)
-    _event_lines(eax, traj)
+    drawn = _draw_energy(eax, traj, params, intervals, "E2 (link 2)")
     eax.set_ylabel("E2 [J]", fontsize=8)
     eax.set_xlabel("t [s]", fontsize=8)
     eax.tick_params(labelsize=7)
@@ -293,7 +300,7 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
         first.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1e-3)
     for k, strip in enumerate(strips):
         _mode_strip(strip, traj, intervals, label=k == 0)
-    _legends_above_data([(eax, _energy_data(e2, e2t, tol)), *limited])
+    _legends_above_data([(eax, drawn), *limited])
     return axes
 
 
@@ -315,6 +322,14 @@ def _new_figure(size, layout=None) -> Figure:
     fig = DipcFigure(figsize=size, layout=layout)
     FigureCanvasAgg(fig)
     return fig
+
+
+def _figure_and_axes(ax, size) -> tuple:
+    """(figure, axes): those of ``ax``, or a new figure of ``size`` with one axes."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = _new_figure(size, layout="constrained")
+    return fig, fig.add_subplot(1, 1, 1)
 
 
 def save_figure(fig: Figure, path, dpi: int = 150, overwrite: bool = False) -> Path:
@@ -425,11 +440,7 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
 def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None,
                    overwrite: bool = False) -> Figure:
     """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
-    if ax is None:
-        fig = _new_figure((7.5, 5), layout="constrained")
-        ax = fig.add_subplot(1, 1, 1)
-    else:
-        fig = ax.figure
+    fig, ax = _figure_and_axes(ax, (7.5, 5))
     _draw_phase(ax, traj)
     return _saved(fig, path, overwrite)
 
@@ -437,31 +448,18 @@ def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax
 def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
            overwrite: bool = False) -> Figure:
     """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
-    p = params_of(traj, params)
-    if ax is None:
-        fig = _new_figure((9, 3.8), layout="constrained")  # room for the axis labels
-        ax = fig.add_subplot(1, 1, 1)
-    else:
-        fig = ax.figure
+    fig, ax = _figure_and_axes(ax, (9, 3.8))  # room for the axis labels
     t = np.asarray(traj.t, dtype=float)
-    e2t = _e2t(traj, p)
-    tol = _energy_tol(traj)
-    if tol is not None:
-        ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0,
-                   label=f"E2 ≈ E2T (±{tol:g}·E2T)")
-    ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J")
-    e2 = link2_energy_series(traj, p)
-    ax.plot(t, e2, color="k", lw=1.1, label="E2")
     intervals = mode_intervals(traj)
-    shade_modes(ax, traj, intervals)
-    _event_lines(ax, traj)
+    drawn = _draw_energy(ax, traj, params_of(traj, params), intervals, "E2",
+                         band_label="E2 ≈ E2T (±{tol:g}·E2T)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("E2 [J]")
     ax.set_title("energy of link 2", fontsize=9)
     ax.grid(alpha=0.3, lw=0.5)
     if len(t) and t[-1] > t[0]:
         ax.set_xlim(t[0], t[-1])
-    ax.add_artist(_legends_above_data([(ax, _energy_data(e2, e2t, tol))])[0])
+    ax.add_artist(_legends_above_data([(ax, drawn)])[0])
     handles = _mode_handles(_modes_in(intervals))
     if handles:  # the shading's colours, beside the plot (the layout makes room for it)
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),

@@ -113,20 +113,17 @@ class Box:
         the joint-1 limits ``joint1_limits``. A box is a DIPC box: another plant is refused."""
         over = self.overrides()
         plant = getattr(scenario, "plant_object", None)
-        if self.plant is not None:
-            have = "dipc" if plant is None else plant.name
-            if have != self.plant:
-                raise ConfigError(f"box = {self.name!r}: must be used on the {self.plant} (its "
-                                  f"limits and start are the {self.plant}'s), not on the {have}")
-            if getattr(scenario, "controller", None) == self.controller:
-                over.update({f"controller.{k}": v for k, v in self.settings.items()})
-            return over
-        if plant is None:   # the paper's scenario: its controller is the paper's
-            if self.controller == "albahkali":
-                over.update({f"controller.{k}": v for k, v in self.settings.items()})
-            return over
-        if getattr(scenario, "controller", None) == self.controller:
+        have = "dipc" if plant is None else plant.name
+        if self.plant is not None and have != self.plant:
+            raise ConfigError(f"box = {self.name!r}: must be used on the {self.plant} (its "
+                              f"limits and start are the {self.plant}'s), not on the {have}")
+        # the paper's scenario (a DIPC box on it): its controller is the paper's
+        paper = plant is None and self.plant is None
+        if (("albahkali" if paper else getattr(scenario, "controller", None))
+                == self.controller):
             over.update({f"controller.{k}": v for k, v in self.settings.items()})
+        if self.plant is not None or plant is None:
+            return over
         if plant.name != "dipc":
             raise ConfigError(f"box = {self.name!r}: must be used on the dipc (its limits are "
                               f"the DIPC's: u1, u2, rail, th1), not on the {plant.name}")
@@ -190,13 +187,9 @@ class Box:
                     zip(pl.inputs.names, pl.inputs.units, rs.u_max_array(pl), strict=True) if math.isfinite(v)]
             return ", ".join([f"the {self.plant}", f"{rs.control_rate:g} Hz"] + lims)
         lim = self.limits()
-        parts = []
-        if math.isfinite(lim["u1_max"]):
-            parts.append(f"|u1| ≤ {lim['u1_max']:g} N")
-        if math.isfinite(lim["u2_max"]):
-            parts.append(f"|u2| ≤ {lim['u2_max']:g} N·m")
-        if math.isfinite(lim["rail"]):
-            parts.append(f"|x| ≤ {lim['rail']:g} m")
+        parts = [f"|{name}| ≤ {lim[key]:g} {unit}" for key, name, unit in
+                 (("u1_max", "u1", "N"), ("u2_max", "u2", "N·m"), ("rail", "x", "m"))
+                 if math.isfinite(lim[key])]
         lo, hi = lim["th1_limits"]
         if math.isfinite(lo) or math.isfinite(hi):
             parts.append(f"θ1 ∈ [{lo:.4g}, {hi:.4g}] rad")
