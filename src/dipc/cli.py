@@ -269,13 +269,12 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
 
 def _params_table(arg: str, sc) -> dict:
     """--params NAME|FILE as the [params] table it stands for."""
+    from .core.registry import plant as registered
     from .plant_scenario import load_params_file
 
-    plant = sc.plant_object if hasattr(sc, "plant_object") else None
+    plant = sc.plant_object if hasattr(sc, "plant_object") else registered("dipc")
     if Path(arg).is_dir() and not arg.endswith((".toml", ".yml", ".yaml")):
-        from .core.registry import plant as registered
-
-        names = (plant or registered("dipc")).preset_names
+        names = plant.preset_names
         if arg not in names:
             raise DipcError(f"--params = {arg!r}: must be a preset name ({', '.join(names)}) or "
                             "a TOML file or DFKI's model_parameters.yml (this is a folder)")
@@ -283,10 +282,6 @@ def _params_table(arg: str, sc) -> dict:
         if not Path(arg).is_file():
             raise DipcError(f"--params = {arg!r}: must be a preset name or an existing TOML "
                             f"file (or DFKI's model_parameters.yml)")
-        if plant is None:
-            from .core.registry import plant as registered
-
-            plant = registered("dipc")
         return load_params_file(arg, plant)
     return {"preset": arg}
 
@@ -331,9 +326,10 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         if box_arg is not None:
             raise DipcError(f"--profile {profile_arg} and --box {box_arg}: give one (a profile is a box)")
         box_arg, box_opt = profile_arg, "--profile"
-    if box_arg is not None and scenario_file is None:
-        from .boxes import load as load_box
+    from .boxes import load as load_box
 
+    box = None
+    if box_arg is not None and scenario_file is None:
         box = load_box(box_arg, box_opt)   # a box may name its plant and controller
         plant_kind = plant_kind or box.plant
         controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
@@ -341,9 +337,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     over: dict = {}
     given: dict = {}
     if box_arg is not None:  # first: every option below may change a key of the box again
-        from .boxes import load as load_box
-
-        for key, value in load_box(box_arg, box_opt).overrides_for(base).items():
+        for key, value in (box or load_box(box_arg, box_opt)).overrides_for(base).items():
             over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
         over["params"] = _params_table(params_arg, base)
@@ -469,9 +463,7 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
         return
-    files = []
-    if out is not None:
-        files = [("--out", out / n) for n in RUN_FILES]
+    files = [("--out", out / n) for n in RUN_FILES] if out is not None else []
     if figure is not None:
         from .plot import check_figure_path
 
@@ -525,10 +517,12 @@ def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
         with Progress("drawing", wanted(quiet)):
             overview(traj, figure, overwrite=force)
         written.append(figure)
-    if written:
-        _say(quiet, "wrote " + ", ".join(str(p) for p in written))
-    else:
-        _say(quiet, "(no --out DIR given: nothing written)")
+    _say_written(quiet, written)
+
+
+def _say_written(quiet: bool, written: list) -> None:
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written) if written
+         else "(no --out DIR given: nothing written)")
 
 
 def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
@@ -566,11 +560,7 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None
                     f"{_fmt(d['swingup_time'], 's')}, score {d['score']:.4f} (energy "
                     f"{d['energy']:.3g} J, input cost {d['input_cost']:.3g}, smoothness "
                     f"{d['smoothness']:.3g}, velocity cost {d['velocity_cost']:.3g})")
-    if out is not None:
-        written = _write_run(traj, m, sc, out, force)
-        _say(quiet, "wrote " + ", ".join(str(p) for p in written))
-    else:
-        _say(quiet, "(no --out DIR given: nothing written)")
+    _say_written(quiet, _write_run(traj, m, sc, out, force) if out is not None else [])
 
 
 # ---------------------------------------------------------------------------- reproduce
@@ -734,9 +724,7 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
               else "continuous design")
     echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")
-    echo("  K columns:     " + "".join(f"{n:>11}" for n in STATE_NAMES))
-    for name, row in zip(("u1 [N]", "u2 [N·m]"), ctrl.K, strict=True):
-        echo(f"  {name:<14} " + "".join(f"{v:>11.4g}" for v in row))
+    _gain_table(ctrl.K, STATE_NAMES, ("u1 [N]", "u2 [N·m]"))
     rate = s.control_rate if c.lqr_design == "discrete" else None
     poles = closed_loop_poles(p, ctrl.K, rate)
     if rate is None:
@@ -757,8 +745,7 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
          f"{s.u2_max:g} N·m, rail {s.rail:g} m, th1_limits [{s.th1_limits[0]:g}, "
          f"{s.th1_limits[1]:g}] rad, delay {s.delay} samples, noise_std "
          f"{', '.join(f'{v:g}' for v in s.noise_std)}")
-    echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
-         f"seed {sc.seed}")
+    echo(_start_line(sc))
 
 
 def _loops_info() -> None:
@@ -797,12 +784,21 @@ def _plant_info(sc) -> None:
     ctrl = sc.make_controller()
     k = getattr(ctrl, "K", None)
     if k is not None:
-        echo("  K columns:     " + "".join(f"{n:>11}" for n in pl.state.names))
-        for name, row in zip(pl.inputs.names, np.atleast_2d(k), strict=True):
-            echo(f"  {name:<14} " + "".join(f"{v:>11.4g}" for v in row))
+        _gain_table(np.atleast_2d(k), pl.state.names, pl.inputs.names)
     echo("simulation: " + ", ".join(f"{k} {_show_value(v)}" for k, v in sc.to_dict()["sim"].items()))
-    echo(f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration {sc.duration:g} s, "
-         f"seed {sc.seed}")
+    echo(_start_line(sc))
+
+
+def _gain_table(K, state_names, input_names) -> None:
+    """A gain matrix: one column per state entry, one row per input."""
+    click.echo("  K columns:     " + "".join(f"{n:>11}" for n in state_names))
+    for name, row in zip(input_names, K, strict=True):
+        click.echo(f"  {name:<14} " + "".join(f"{v:>11.4g}" for v in row))
+
+
+def _start_line(sc) -> str:
+    return (f"start: ({', '.join(f'{v:.6g}' for v in sc.initial_state)}), duration "
+            f"{sc.duration:g} s, seed {sc.seed}")
 
 
 def _plant_note(sc) -> str:
