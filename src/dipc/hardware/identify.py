@@ -222,14 +222,10 @@ class Log:
     def to_csv(self, path, overwrite: bool = False) -> Path:
         """Write the log as CSV with the header ``t,x,th1,th2,u1,u2`` (17 significant digits),
         whole or not at all; an existing file only with ``overwrite``."""
-        from .._util import outdir as _outdir
+        from .logs import write_csv
 
         data = np.column_stack([getattr(self, c) for c in LOG_COLUMNS]) + 0.0   # no -0
-        with _outdir.atomic_write(path, overwrite, field="log") as tmp:
-            with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                fh.write(",".join(LOG_COLUMNS) + "\n")
-                np.savetxt(fh, data, fmt="%.17g", delimiter=",")
-        return Path(path)
+        return write_csv(path, LOG_COLUMNS, data, overwrite, field="log")
 
 
 def read_log(path) -> Log:

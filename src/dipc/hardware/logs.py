@@ -67,6 +67,19 @@ class RunLog:
         return np.diff(self.t)
 
 
+def write_csv(path, header, data, overwrite: bool = False, field: str = "path") -> Path:
+    """The columns of ``data`` (n, len(header)) as CSV under one header line, 17 significant
+    digits (they read back exactly), whole or not at all; an existing file only with
+    ``overwrite``."""
+    from .._util import outdir as _outdir
+
+    with _outdir.atomic_write(path, overwrite, field=field) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(",".join(header) + "\n")
+            np.savetxt(fh, data, fmt="%.17g", delimiter=",")
+    return Path(path)
+
+
 def _open_text(path: Path):
     try:
         if path.suffix == ".gz":

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, field_error
-from .logs import RunLog, read_log
+from .identify import _positive
+from .logs import RunLog, read_log, write_csv
 
 #: the tolerance on every angle [rad] a prediction is "within" (docs/real-data.md)
 TOL = 0.05
@@ -56,8 +57,8 @@ class Replay:
 def _window(log: RunLog, start: float, horizon: float | None) -> slice:
     t = log.t
     for name, v in (("from", start), ("horizon", horizon)):
-        if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-            raise field_error(ConfigError, name, v, "a finite number ≥ 0 [s]")
+        if v is not None:
+            _positive(name, v, "[s]", allow_zero=True)
     if not t[0] <= start < t[-1]:
         raise field_error(ConfigError, "from", start, f"within the log's [{t[0]:g}, {t[-1]:g}) s")
     i0 = int(np.searchsorted(t, start, side="right")) - 1
@@ -86,11 +87,6 @@ def _integrate(plant, params, log: RunLog, sl: slice, max_step: float) -> np.nda
     return out
 
 
-def _check_tol(tol) -> None:
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-        raise field_error(ConfigError, "tol", tol, "a finite number > 0 [rad]")
-
-
 def _check_every(log: RunLog, every) -> None:
     span = float(log.t[-1] - log.t[0])
     if not (isinstance(every, (int, float)) and math.isfinite(every) and 0 < every < span / 2):
@@ -104,7 +100,7 @@ def check_request(log: RunLog, start: float | None = None, horizon: float | None
     """Refuse a bad replay of ``log`` before anything is integrated: the window of
     :func:`replay` (``start`` within the log, ``horizon`` ≥ 0 holding two samples), ``tol``
     and, for :func:`prediction_horizons`, ``every``; each a one-line :class:`ConfigError`."""
-    _check_tol(tol)
+    _positive("tol", tol, "[rad]")
     _window(log, float(log.t[0] if start is None else start), horizon)
     if every is not None:
         _check_every(log, every)
@@ -118,7 +114,7 @@ def replay(log: RunLog, plant, params=None, start: float | None = None,
     if log.states.shape[1] != plant.n_state or log.inputs.shape[1] != plant.n_input:
         raise field_error(ConfigError, "plant", plant.name, f"a plant of the log's "
                           f"{log.states.shape[1]} states and {log.inputs.shape[1]} inputs")
-    _check_tol(tol)
+    _positive("tol", tol, "[rad]")
     sl = _window(log, float(log.t[0] if start is None else start), horizon)
     pred = _integrate(plant, params, log, sl, max_step)
     logged = log.states[sl]
@@ -155,11 +151,8 @@ def write(rep: Replay, summary: dict, out, overwrite: bool = False) -> list:
     out.mkdir(parents=True, exist_ok=True)
     names = rep.state_names
     header = ["t"] + list(names) + [n + "_pred" for n in names] + [n + "_err" for n in names]
-    data = np.column_stack([rep.t, rep.logged, rep.predicted, rep.error])
-    with _outdir.atomic_write(out / "replay.csv", overwrite) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(",".join(header) + "\n")
-            np.savetxt(fh, data, fmt="%.17g", delimiter=",")
+    write_csv(out / "replay.csv", header, np.column_stack([rep.t, rep.logged, rep.predicted,
+                                                          rep.error]), overwrite)
     _outdir.write_text(out / "replay.json", json.dumps(summary, indent=2) + "\n", overwrite)
     title = (f"{Path(str(summary.get('log', ''))).name} on {summary.get('plant', '')} "
              f"({summary.get('params', '')})")
