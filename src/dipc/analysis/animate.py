@@ -43,7 +43,7 @@ from ..errors import ConfigError, DipcError, field_error
 from ..model import positions
 from ..params import Params
 from ..trajectory import Trajectory
-from .plot import _new_figure, link2_energy_series, mode_color, params_of
+from .plot import _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
 
 FORMATS = (".gif", ".mp4", ".html")
 CART_WIDTH = 0.16
@@ -74,15 +74,6 @@ def _frame_index(i, n: int) -> int:
     if not 0 <= i < n:
         raise field_error(ConfigError, "frame", i, f"a sample index in [0, {n - 1}]")
     return i
-
-
-def _rail(traj: Trajectory) -> float:
-    v = ((traj.scenario or {}).get("sim") or {}).get("rail", math.inf)
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        return math.inf
-    return v if v > 0 else math.inf
 
 
 def _nice_ceil(v: float) -> float:
@@ -175,7 +166,7 @@ class Animator:
         # the impulses: samples beyond the arrows' cap, flagged (and held) when drawn
         self._impulses = [np.nonzero(np.abs(self._u[:, j]) > CAP * self.u_scale[j])[0]
                           for j in range(2)]
-        self.rail = _rail(traj)
+        self.rail = _scenario_limit(traj, "rail", ("sim",))
         self.reach = self.params.l1 + self.params.l2
         self.window = _play_window(self._t, window)
 

@@ -68,9 +68,11 @@ def finite_part(traj):
     return t[:n], s[:n], np.asarray(traj.inputs, dtype=float)[:n]
 
 
-def _applied(t, u):
-    """The applied inputs (rows 0…n−2) and their hold intervals Δt."""
-    return u[:-1], np.diff(t)
+def _applied(traj):
+    """The applied inputs (rows 0…n−2 of the finite part), their hold intervals Δt and the
+    number of inputs."""
+    t, _, u = finite_part(traj)
+    return u[:-1], np.diff(t), u.shape[1]
 
 
 def wrapped_error(states, space) -> np.ndarray:
@@ -134,42 +136,38 @@ def energy(traj, plant=None) -> float:
     """Σ_i Σ_k |u_k[i]·Δq_k[i]| over the actuated coordinates q_k = ``plant.actuated[k]`` [J]:
     the work of each held input over its interval, counted positive whatever its sign."""
     pl = _plant(traj, plant)
-    t, s, u = finite_part(traj)
-    if len(t) < 2:
+    _, s, _ = finite_part(traj)
+    if len(s) < 2:
         return 0.0
-    ua, _ = _applied(t, u)
+    ua = _applied(traj)[0]
     dq = np.diff(s[:, list(pl.actuated)], axis=0)
     return float(np.sum(np.abs(ua * dq)))
 
 
 def max_abs_u(traj) -> np.ndarray:
     """max |u_k| per input over the applied inputs."""
-    t, _, u = finite_part(traj)
-    ua, _ = _applied(t, u)
-    return np.max(np.abs(ua), axis=0) if len(ua) else np.zeros(u.shape[1])
+    ua, _, m = _applied(traj)
+    return np.max(np.abs(ua), axis=0) if len(ua) else np.zeros(m)
 
 
 def integrated_abs_u(traj) -> np.ndarray:
     """Σ |u_k|·Δt per input [N·s, N·m·s]."""
-    t, _, u = finite_part(traj)
-    ua, dt = _applied(t, u)
+    ua, dt, _ = _applied(traj)
     return np.sum(np.abs(ua) * dt[:, None], axis=0)
 
 
 def input_cost(traj) -> float:
     """Σ uᵀu·Δt over the applied inputs."""
-    t, _, u = finite_part(traj)
-    ua, dt = _applied(t, u)
+    ua, dt, _ = _applied(traj)
     return float(np.sum(np.sum(ua * ua, axis=1) * dt))
 
 
 def smoothness(traj) -> np.ndarray:
     """std(Δu_k) per input: the standard deviation of the change between consecutive applied
     inputs (0 for an input that changes by the same step every sample)."""
-    t, _, u = finite_part(traj)
-    ua, _ = _applied(t, u)
+    ua, _, m = _applied(traj)
     if len(ua) < 2:
-        return np.zeros(u.shape[1])
+        return np.zeros(m)
     return np.std(np.diff(ua, axis=0), axis=0)
 
 

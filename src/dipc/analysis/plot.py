@@ -67,18 +67,21 @@ def _broken_at_wraps(t: np.ndarray, w: np.ndarray):
     return np.insert(t, jump, np.nan), np.insert(w, jump, np.nan)
 
 
+def _scenario_limit(traj: Trajectory, key: str, tables=("sim", "controller")) -> float:
+    """A limit the run's recorded scenario sets, from the first of ``tables`` that holds
+    ``key``: a number > 0, else inf (none)."""
+    sc = traj.scenario or {}
+    v = next((t[key] for t in ((sc.get(n) or {}) for n in tables) if key in t), math.inf)
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return math.inf
+    return v if v > 0 else math.inf
+
+
 def input_limits(traj: Trajectory) -> tuple[float, float]:
     """The run's actuator limits (u1_max [N], u2_max [N·m]) from its scenario (inf: none)."""
-    sc = traj.scenario or {}
-    out = []
-    for key in ("u1_max", "u2_max"):
-        v = (sc.get("sim") or {}).get(key, (sc.get("controller") or {}).get(key, math.inf))
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            v = math.inf
-        out.append(v if v > 0 else math.inf)
-    return out[0], out[1]
+    return _scenario_limit(traj, "u1_max"), _scenario_limit(traj, "u2_max")
 
 
 def mode_color(name: str, line: bool = False) -> str:
