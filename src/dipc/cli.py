@@ -940,12 +940,9 @@ def identify(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, torque, 
     prior_arg = prior_arg or "paper"
     prior = _params_of(prior_arg, "--prior")
     log = ident.read_log(_outdir.as_path(log_file, "LOG"))
+    given = {k: v for k, v in (("cutoff", cutoff), ("fit_cutoff", fit_cutoff)) if v is not None}
     with Progress("fitting", wanted(quiet)), _from_options("cutoff", "fit_cutoff"):
-        result = ident.identify(log, prior=prior,
-                                cutoff=ident.DEFAULT_CUTOFF if cutoff is None else cutoff,
-                                fit_cutoff=(ident.DEFAULT_FIT_CUTOFF if fit_cutoff is None
-                                            else fit_cutoff),
-                                joint_friction=joint_friction)
+        result = ident.identify(log, prior=prior, joint_friction=joint_friction, **given)
     p = result.params()
     _say(quiet, f"dipc identify: {log_file} ({len(log)} samples), prior {prior_arg}")
     _say(quiet, result.table())

@@ -1161,20 +1161,15 @@ Docs: docs/comparison.md.""")
         in six parts as dfki's v2: each plant parameter ±25 %, velocity noise, input noise,
         actuator response, delay and pushes.
         """
-        parts = ["dipc benchmark", f"--out {out}"] + ([f"--plant {plant}"] if plant != "dipc" else [])
-        if controllers:
-            parts.append("--controllers " + ",".join(_split(controllers, "--controllers")))
-        if boxes:
-            parts.append("--boxes " + ",".join(_split(boxes, "--boxes")))
-        if starts_file:
-            parts.append(f"--starts {starts_file}")
-        if quick:
-            parts.append("--quick")
+        ctrls, bxs = _split(controllers, "--controllers"), _split(boxes, "--boxes")
+        given = (("--plant", plant if plant != "dipc" else None), ("--controllers", ",".join(ctrls)),
+                 ("--boxes", ",".join(bxs)), ("--starts", starts_file))
+        parts = ["dipc benchmark", f"--out {out}"] + [f"{o} {v}" for o, v in given if v]
+        parts += ["--quick"] * quick   # the command as given, in the manifest and the Markdown
         say = (lambda s: None) if quiet else click.echo
         with Progress("benchmark", wanted(quiet)):
-            table = run_benchmark(out, _split(controllers, "--controllers") or None,
-                                  _split(boxes, "--boxes") or None,
-                                  starts_file, quick, force, " ".join(parts), say, plant)
+            table = run_benchmark(out, ctrls or None, bxs or None, starts_file, quick, force,
+                                  " ".join(parts), say, plant)
         if not quiet:
             for r in table:
                 click.echo(f"{r['controller']:>12} {r['box']:<12} {r['runs']:>3} runs, "
