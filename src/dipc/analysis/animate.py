@@ -240,14 +240,11 @@ class Animator:
                                      textcoords="axes fraction", zorder=7, arrowprops=_U1_ARROW)
         ax.text(x0 + L + 0.01, y1, f"u1: {self.u_scale[0]:g} N", transform=ax.transAxes,
                 va="center", fontsize=7)
-        c = (x0, y2)
-        ang = np.linspace(-ARC_PER_SCALE / 2, ARC_PER_SCALE / 2, 25)
-        ax.plot(c[0] + ARC_RADIUS * fx * np.cos(ang), c[1] + ARC_RADIUS * fy * np.sin(ang),
-                color=U2_COLOR, lw=2.0, transform=ax.transAxes)
-        end = ang[-1]
-        ax.plot([c[0] + ARC_RADIUS * fx * math.cos(end)], [c[1] + ARC_RADIUS * fy * math.sin(end)],
-                ls="none", marker=(3, 0, _head_angle(end, 1.0)), ms=7, color=U2_COLOR,
-                transform=ax.transAxes)
+        end = ARC_PER_SCALE / 2   # the scale's arc about (x0, y2), in axes fractions
+        pts = _arc((0.0, 0.0), ARC_RADIUS, -end, end) * (fx, fy) + (x0, y2)
+        ax.plot(pts[:, 0], pts[:, 1], color=U2_COLOR, lw=2.0, transform=ax.transAxes)
+        ax.plot(pts[-1:, 0], pts[-1:, 1], ls="none", marker=(3, 0, _head_angle(end, 1.0)), ms=7,
+                color=U2_COLOR, transform=ax.transAxes)
         ax.text(x0 + L + 0.01, y2, f"u2: {self.u_scale[1]:g} N·m", transform=ax.transAxes,
                 va="center", fontsize=7)
         ax.text(x0, y2 - 0.075, f"arrows: largest |u| since the last frame;\n"

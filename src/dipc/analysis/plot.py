@@ -168,15 +168,16 @@ def _energy_data(e2, e2t: float, tol: float | None) -> np.ndarray:
 
 
 def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
-                 band_label=None) -> np.ndarray:
-    """E2 against time, the E2T line and (with the controller's ``energy_tol``) the E2 ≈ E2T
-    band, the modes shaded and the events marked; returns every E2 value drawn."""
+                 band_label=None, zorder: int = 3) -> np.ndarray:
+    """E2 against time (at ``zorder``: 3 over the axes' frame), the E2T line and (with the
+    controller's ``energy_tol``) the E2 ≈ E2T band, the modes shaded and the events marked;
+    returns every E2 value drawn."""
     e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
     if tol is not None:
         ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1,
                    label=None if band_label is None else band_label.format(tol=tol))
     ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
-    ax.plot(np.asarray(traj.t, dtype=float), e2, color="k", lw=1.1, label=label, zorder=3)
+    ax.plot(np.asarray(traj.t, dtype=float), e2, color="k", lw=1.1, label=label, zorder=zorder)
     shade_modes(ax, traj, intervals)
     _event_lines(ax, traj)
     return _energy_data(e2, e2t, tol)
@@ -455,7 +456,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
     t = np.asarray(traj.t, dtype=float)
     intervals = mode_intervals(traj)
     drawn = _draw_energy(ax, traj, params_of(traj, params), intervals, "E2",
-                         band_label="E2 ≈ E2T (±{tol:g}·E2T)")
+                         band_label="E2 ≈ E2T (±{tol:g}·E2T)", zorder=2)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("E2 [J]")
     ax.set_title("energy of link 2", fontsize=9)
