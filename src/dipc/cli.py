@@ -1067,8 +1067,7 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     if every is not None:
         summary["starts"] = rp.prediction_horizons(log, pl, params, every,
                                                    5.0 if horizon is None else horizon, tol)
-    with contextlib.ExitStack() as hold:
-        hold.enter_context(_outdir.folder_lock(out, field="--out"))
+    with _outdir.folder_lock(out, field="--out"):
         written = rp.write(res, summary, out, force)
     _say(quiet, f"dipc replay: {log_file} ({len(log)} samples, steps {1e3 * log.steps.min():.3g}"
                 f"-{1e3 * log.steps.max():.3g} ms) on {pl.name} with --params {params_arg}")

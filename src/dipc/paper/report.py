@@ -80,10 +80,8 @@ def maneuver_table(traj: Trajectory, params: Params, config: SwingUpConfig) -> l
 
 def _m(traj: Trajectory, params: Params) -> dict:
     m = _metrics.summary(traj, params)
-    if math.isfinite(m["t_balance"]):
-        m["max_abs_x_after_balance"] = _metrics.peak_abs(traj, "x", t_from=m["t_balance"])
-    else:
-        m["max_abs_x_after_balance"] = math.nan
+    m["max_abs_x_after_balance"] = (_metrics.peak_abs(traj, "x", t_from=m["t_balance"])
+                                    if math.isfinite(m["t_balance"]) else math.nan)
     return m
 
 
@@ -106,11 +104,8 @@ def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str, float]:
     per_phase = np.array([[np.nanmax(u[k::every, 0]), np.nanmax(u[k::every, 1])]
                           for k in range(every)])
     missing = [k for k in range(every) if not np.any((imp - k) % every == 0)]
-    if missing:
-        peaks = per_phase[missing].max(axis=0)
-        first = {"max_abs_u1": float(peaks[0]), "max_abs_u2": float(peaks[1])}
-    else:
-        first = {"max_abs_u1": math.nan, "max_abs_u2": math.nan}
+    peaks = per_phase[missing].max(axis=0) if missing else (math.nan, math.nan)
+    first = {"max_abs_u1": float(peaks[0]), "max_abs_u2": float(peaks[1])}
     note = (f"same run, record thinned; {len(missing)} of {every} sampling phases miss all "
             f"{len(imp)} stopping impulses, the peaks shown are the largest on those (over all "
             f"phases |u1| {per_phase[:, 0].min():.1f}–{per_phase[:, 0].max():.1f} N, |u2| "
