@@ -9,29 +9,19 @@ from dipc._util.jit import njit
 from dipc._util.scalar import INLINE
 from dipc.plants.dipc import _physics as ph
 
-N_STATE = 6
-N_INPUT = 2
-
-
-@njit(**INLINE)
-def param_tuple(a):
-    """The parameter array as a tuple of floats (registers, no reference counting)."""
-    return ph.param_tuple(a)
-
-
-@njit(**INLINE)
-def state_tuple(a):
-    return (a[0], a[1], a[2], a[3], a[4], a[5])
-
-
-@njit(**INLINE)
-def store_input(a, u):
-    a[0], a[1] = u
-
-
-@njit(**INLINE)
-def input_tuple(a):
-    return (a[0], a[1])
+# the sizes, the array ↔ tuple helpers and the drawing points: the generated chain's (the same
+# arithmetic)
+from dipc.plants.generated.dipc import (  # noqa: F401  (the kernel module's names)
+    N_INPUT,
+    N_Q,
+    N_STATE,
+    friction_tuple,
+    input_tuple,
+    param_tuple,
+    positions,
+    state_tuple,
+    store_input,
+)
 
 
 @njit(**INLINE)
@@ -54,23 +44,6 @@ def energy(p, s):
     e = ph.total_energy(p, s[0], s[1], s[2], s[3], s[4], s[5])
     v = ph.total_energy(p, s[0], 0.0, s[2], 0.0, s[4], 0.0)
     return e - v, v
-
-
-@njit(**INLINE)
-def positions(p, s):
-    """(cart, joint 2, tip of link 2) as a flat tuple (X0, Y0, X1, Y1, X2, Y2)."""
-    s1, c1, s2, c2, s12, c12 = ph.trig(s[2], s[4])
-    x1, y1 = s[0] + p[ph.L1] * c1, p[ph.L1] * s1
-    return s[0], 0.0, x1, y1, x1 + p[ph.L2] * c12, y1 + p[ph.L2] * s12
-
-
-N_Q = 3
-
-
-@njit(**INLINE)
-def friction_tuple(a):
-    """The rig's friction array (Coulomb, viscous per coordinate x, θ1, θ2) as a tuple."""
-    return (a[0], a[1], a[2], a[3], a[4], a[5])
 
 
 @njit(**INLINE)
