@@ -31,11 +31,7 @@ BINS = 12
 
 
 def _columns(table) -> dict:
-    out = {}
-    for name in table.column_names:
-        a = table.column(name).to_numpy(zero_copy_only=False)
-        out[name] = a
-    return out
+    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
 def _figure(w=6.4, h=4.0):
@@ -106,15 +102,16 @@ def _num(v, fmt="{:.3g}") -> str:
 
 
 def _median(a):
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(np.median(a)) if a.size else float("nan")
+    return _pctl(a, None)
 
 
 def _pctl(a, q):
+    """The q-th percentile of the finite values of ``a`` (q None: their median); nan if none."""
     a = np.asarray(a, dtype=float)
     a = a[np.isfinite(a)]
-    return float(np.percentile(a, q)) if a.size else float("nan")
+    if not a.size:
+        return float("nan")
+    return float(np.median(a) if q is None else np.percentile(a, q))
 
 
 def _varied(spec, sweep_name: str, with_starts: bool = True) -> list[str]:
@@ -138,13 +135,9 @@ def write_report(out, spec, table) -> dict:
     summ: dict = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(),
                   "runs": n, "success_rate": float(succ.mean()) if n else float("nan"),
                   "sweeps": {}}
-    lines = [f"# Study: {spec.summary.get('title', spec.name)}", ""]
-    if spec.description:
-        lines += [spec.description.strip(), ""]
-    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
-              + _other_versions(table, summ),
-              f"- runs: {n}, duration {spec.duration:g} s each, seed {spec.seed}",
-              f"- success overall: **{_pct(summ['success_rate'])}**", ""]
+    lines = _head("Study", spec, table, summ) + [
+        f"- runs: {n}, duration {spec.duration:g} s each, seed {spec.seed}",
+        f"- success overall: **{_pct(summ['success_rate'])}**", ""]
     outc = _outcome(cols)
     if outc is not None:
         counts = {o: int(np.sum(outc == o)) for o in OUTCOMES}
@@ -183,6 +176,20 @@ def write_report(out, spec, table) -> dict:
     fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
+    return _write(out, lines, summ)
+
+
+def _head(title: str, spec, table, summ: dict) -> list[str]:
+    """A report's first lines: its title, the study's description, the study file's line."""
+    lines = [f"# {title}: {spec.summary.get('title', spec.name)}", ""]
+    if spec.description:
+        lines += [spec.description.strip(), ""]
+    return lines + [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
+                    + _other_versions(table, summ)]
+
+
+def _write(out: Path, lines: list[str], summ: dict) -> dict:
+    """Write report.md and summary.json; returns the summary."""
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
     return summ
@@ -261,10 +268,9 @@ def _outcome(cols: dict):
     stop_reason (tables of dipc 0.1); None when the table has not kept those."""
     if "outcome" in cols:
         return cols["outcome"].astype(str)
-    if {"t_balance", "stop_reason"} <= set(cols):
-        return outcomes(cols["success"], cols["t_balance"], cols["stop_reason"])
-    if {"t_catch", "stop_reason"} <= set(cols):
-        return outcomes(cols["success"], cols["t_catch"], cols["stop_reason"])
+    for t_key in ("t_balance", "t_catch"):
+        if {t_key, "stop_reason"} <= set(cols):
+            return outcomes(cols["success"], cols[t_key], cols["stop_reason"])
     return None
 
 
@@ -326,9 +332,13 @@ def _ranking(spec, cols, succ, summ) -> list[str]:
     return lines
 
 
+def _cell(v) -> str:
+    """A value of a group_by axis in a table: a float to 4 significant digits."""
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def _fmt_cfg(gb, k, skip=None) -> str:
-    return ", ".join(f"{a} = {v:.4g}" if isinstance(v, float) else f"{a} = {v}"
-                     for a, v in zip(gb, k, strict=True) if a != skip)
+    return ", ".join(f"{a} = {_cell(v)}" for a, v in zip(gb, k, strict=True) if a != skip)
 
 
 def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
@@ -351,8 +361,7 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
              "| " + " | ".join(gb) + " | runs | success | median t_balance [s] |",
              "|" + "---|" * len(gb) + "---:|---:|---:|"]
     for k, rate, med, cnt in rows[:20]:
-        lines.append("| " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in k)
-                     + f" | {cnt} | {_pct(rate)} | {_num(med)} |")
+        lines.append("| " + " | ".join(_cell(v) for v in k) + f" | {cnt} | {_pct(rate)} | {_num(med)} |")
     summ["ranking"][sweep] = [{"config": dict(zip(gb, k, strict=True)), "success_rate": r,
                                "median_t_balance": m, "runs": c} for k, r, m, c in rows]
     mx = spec.summary.get("maximize")
@@ -381,8 +390,7 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     lines += ["", f"| {mx} | best success | with |", "|---:|---:|---|"]
     for v in sorted(per_value):
         rate, k, _med = per_value[v]
-        vs = f"{v:.4g}" if isinstance(v, float) else str(v)
-        lines.append(f"| {vs} | {_pct(rate)} | {_fmt_cfg(gb, k, mx)} |")
+        lines.append(f"| {_cell(v)} | {_pct(rate)} | {_fmt_cfg(gb, k, mx)} |")
     summ["best_per_value"][sweep] = {str(v): {"success_rate": r, "config": dict(zip(gb, k, strict=True))}
                                      for v, (r, k, _m) in per_value.items()}
     # per setting of the other axes: the largest value up to which every smaller one passes
@@ -416,10 +424,9 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
             else:
                 break
         contig[ok_key] = top
-        cells = " | ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in ok_key)
-        top_s = "none" if top is None else (f"{top:.4g}" if isinstance(top, float) else str(top))
         seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
-        lines.append(f"| {cells} | {top_s} | {seq} |")
+        lines.append(f"| {' | '.join(_cell(x) for x in ok_key)} | "
+                     f"{'none' if top is None else _cell(top)} | {seq} |")
     summ.setdefault("contiguous_max", {})[sweep] = [
         {"config": dict(zip(others, key, strict=True)), mx: top} for key, top in contig.items()]
     return lines
@@ -470,14 +477,12 @@ def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axe
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
     if legend:
-        handles, names = [], []
+        first: dict = {}   # each label's first handle, over the panels
         for a in fig.axes:
             for h, nm in zip(*a.get_legend_handles_labels(), strict=True):
-                if nm not in names:
-                    handles.append(h)
-                    names.append(nm)
-        fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=8,
-                   frameon=False, bbox_to_anchor=(0.5, 0.0))
+                first.setdefault(nm, h)
+        fig.legend(list(first.values()), list(first), loc="lower center", ncol=len(first),
+                   fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
         fig.tight_layout(rect=(0, 0.06, 1, 1))
     else:
         fig.tight_layout()
@@ -562,18 +567,14 @@ def _distributions(cols, succ, path: Path, units=None) -> str | None:
 def write_roa_report(out, spec, table, levels: dict) -> dict:
     out = Path(out)
     remove_written(out, "figures/")
-    lines = [f"# Region of attraction: {spec.summary.get('title', spec.name)}", ""]
-    if spec.description:
-        lines += [spec.description.strip(), ""]
     r = spec.roa
     summ = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(), "roa": levels}
-    lines += [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
-              + _other_versions(table, summ),
-              f"- per level: {r.samples_on} states on eᵀPe = c and {r.samples_inside} inside, "
-              f"LQR alone for {spec.duration:g} s; bisection on [{r.level_min:g}, "
-              f"{r.level_max:g}] to a relative width of {r.rel_tol:g}", "",
-              "| variant | design | u1_max [N] | u2_max [N·m] | stay below | confirmed c | "
-              "first failing c | levels tried |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = _head("Region of attraction", spec, table, summ) + [
+        f"- per level: {r.samples_on} states on eᵀPe = c and {r.samples_inside} inside, "
+        f"LQR alone for {spec.duration:g} s; bisection on [{r.level_min:g}, "
+        f"{r.level_max:g}] to a relative width of {r.rel_tol:g}", "",
+        "| variant | design | u1_max [N] | u2_max [N·m] | stay below | confirmed c | "
+        "first failing c | levels tried |", "|---|---|---:|---:|---:|---:|---:|---:|"]
     for name, d in levels.items():
         s = d["settings"]
         def lim(v):
@@ -587,9 +588,7 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
                      f"{'–' if fail is None else f'{fail:.4g}'} | {d['steps']} |")
     fname = _roa_figure(levels, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
-    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
-    return summ
+    return _write(out, lines, summ)
 
 
 def _roa_figure(levels: dict, path: Path) -> str:
