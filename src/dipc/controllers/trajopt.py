@@ -65,6 +65,7 @@ import functools
 import hashlib
 import json
 import math
+import operator
 import os
 import time
 import warnings
@@ -114,24 +115,13 @@ def _to_casadi(expr, env: dict, ca):
     if expr.is_Number:
         return float(expr)
     args = [_to_casadi(a, env, ca) for a in expr.args]
-    if expr.is_Add:
-        out = args[0]
-        for a in args[1:]:
-            out = out + a
-        return out
-    if expr.is_Mul:
-        out = args[0]
-        for a in args[1:]:
-            out = out * a
-        return out
+    if expr.is_Add or expr.is_Mul:   # left to right, as SymPy lists the terms
+        return functools.reduce(operator.add if expr.is_Add else operator.mul, args)
     if expr.is_Pow:
         return args[0] ** args[1]
-    if isinstance(expr, sp.sin):
-        return ca.sin(args[0])
-    if isinstance(expr, sp.cos):
-        return ca.cos(args[0])
-    if isinstance(expr, sp.atan):
-        return ca.atan(args[0])
+    for fn in ("sin", "cos", "atan"):
+        if isinstance(expr, getattr(sp, fn)):
+            return getattr(ca, fn)(args[0])
     raise NotImplementedError(f"no CasADi form for {type(expr).__name__} in {expr}")
 
 
@@ -328,16 +318,18 @@ class Plan:
         CasADi dynamics."""
         f = casadi_dynamics(chain_name)
         p = np.asarray(params.as_array(), dtype=float)
-        fx = np.array(f.map(self.t.shape[0])(self.states.T, self.inputs.T, p)).T
+        fx = np.array(f.map(self.t.shape[0])(self.states.T, self.inputs.T, p))
         n = (self.t.shape[0] - 1) // 2
-        h = self.T / n
-        x, out = self.states, []
-        for k in range(n):
-            i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
-            d1 = x[j] - x[i] - h / 6 * (fx[i] + 4 * fx[m] + fx[j])
-            d2 = x[m] - 0.5 * (x[i] + x[j]) - h / 8 * (fx[i] - fx[j])
-            out.append(np.concatenate([d1, d2]))
-        return np.array(out)
+        return np.array([np.concatenate(_defects(self.states.T, fx, self.T / n, k))
+                         for k in range(n)])
+
+
+def _defects(X, F, h, k: int):
+    """The two Hermite–Simpson defects of interval k (module docstring), states X and their
+    derivatives F (states × points; NumPy arrays or CasADi expressions)."""
+    i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
+    return (X[:, j] - X[:, i] - h / 6 * (F[:, i] + 4 * F[:, m] + F[:, j]),
+            X[:, m] - 0.5 * (X[:, i] + X[:, j]) - h / 8 * (F[:, i] - F[:, j]))
 
 
 def end_state(plant, start) -> np.ndarray:
@@ -483,9 +475,8 @@ def _nlp(plant, params, s: TrajoptSettings, rate: float, guess: Plan | None = No
     F = f.map(pts)(X, U, np.asarray(params.as_array(), dtype=float))
     h = T / n
     for k in range(n):
-        i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
-        opti.subject_to(X[:, j] - X[:, i] - h / 6 * (F[:, i] + 4 * F[:, m] + F[:, j]) == 0)
-        opti.subject_to(X[:, m] - 0.5 * (X[:, i] + X[:, j]) - h / 8 * (F[:, i] - F[:, j]) == 0)
+        for d in _defects(X, F, h, k):
+            opti.subject_to(d == 0)
     opti.minimize(_objective(plant, params, s, X, U, T, rate, linear))
     opti.subject_to(X[:, 0] == x0)
     opti.subject_to(X[:, -1] == xf)
@@ -605,19 +596,13 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
 
 
 def _store(path: Path, text: str) -> None:
-    """Write a new cache file atomically (never over an existing file); a cache that cannot be
-    written is a warning, not an error."""
+    """Write a new cache file in one step, never over an existing one (every file's writer,
+    :func:`dipc._util.outdir.write_text`); a cache that cannot be written is a warning."""
+    from .._util.outdir import write_text
+
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(text, encoding="utf-8")
-        try:
-            os.link(tmp, path)   # fails if the file appeared meanwhile: never overwritten
-        except FileExistsError:
-            pass
-        finally:
-            tmp.unlink()
-    except OSError as exc:
+        write_text(path, text)
+    except (OSError, ConfigError) as exc:
         warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning, stacklevel=3)
 
 
