@@ -180,14 +180,7 @@ class Realtime:
     def step_at(self, t: float, measured_state):
         """(u1, …, mode code) for the measurement taken at time ``t`` [s]."""
         t = _checked_time(self._t_last, t)
-        try:
-            if len(measured_state) == self._n:
-                out = self._rt_step(self._ws, t, measured_state)
-                self._t_last = t
-                return out
-        except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            _admit_tuple(self._rt_step, self._n, measured_state)
-        out = self._rt_step(self._ws, t, self._checked(measured_state))
+        out = _sample(self._rt_step, self._ws, t, measured_state, self._n, self._checked)
         self._t_last = t
         return out
 
@@ -241,23 +234,11 @@ class RealtimeController(SupervisorView):
 
     def step(self, measured_state) -> tuple[float, float, int]:
         """The inputs for this control period; the time advances by 1/control_rate per call."""
-        # the kernel reads six entries unchecked: the length is checked here (a try costs
-        # nothing when nothing is raised). The kernel takes a float64 array of 6 or a tuple of
-        # 6 floats and compiles nothing else (see _seal): any other form is converted once
-        # here (a list, a strided array) or refused in one line
         t = self._k * self.dt
         if self._t_last is not None and t < self._t_last:   # after a later step_at: refused
             self.check_state(measured_state)
             _checked_time(self._t_last, t)
-        try:
-            if len(measured_state) == 6:
-                out = self._step(self._ws, t, measured_state)
-                self._k += 1
-                self._t_last = t
-                return out
-        except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            _admit_tuple(self._step, 6, measured_state)
-        out = self._step(self._ws, t, self.check_state(measured_state))
+        out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._k += 1
         self._t_last = t
         return out
@@ -266,14 +247,7 @@ class RealtimeController(SupervisorView):
         """The inputs for the measurement taken at time ``t`` [s] (from the start of the run;
         not before the last step's, nor more than :data:`MAX_TIME_GAP` after it)."""
         t = _checked_time(self._t_last, t)
-        try:
-            if len(measured_state) == 6:
-                out = self._step(self._ws, t, measured_state)
-                self._t_last = t
-                return out
-        except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
-            _admit_tuple(self._step, 6, measured_state)
-        out = self._step(self._ws, t, self.check_state(measured_state))
+        out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._t_last = t
         return out
 
@@ -323,6 +297,20 @@ def _seal(step) -> None:
     step.compile((arr, types.float64, arr))
     step.disable_compile()
     _SEALED.add(id(step))
+
+
+def _sample(step, ws, t: float, y, n: int, check):
+    """One sample of a sealed kernel: ``step(ws, t, y)``. The kernel reads n entries unchecked,
+    so the length is checked here (a try costs nothing when nothing is raised); it takes a
+    float64 array of n or a tuple of n floats and compiles nothing else (:func:`_seal`): any
+    other form is converted once by ``check(y)`` (a list, a strided array) or refused in one
+    line."""
+    try:
+        if len(y) == n:
+            return step(ws, t, y)
+    except Exception:  # noqa: BLE001 - not a form the kernel takes: converted or refused below
+        _admit_tuple(step, n, y)
+    return step(ws, t, check(y))
 
 
 def _admit_tuple(step, n: int, y) -> None:
