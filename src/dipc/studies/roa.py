@@ -114,11 +114,10 @@ def run_roa_chunk(task: dict) -> dict:
     plant = Params(*task["plant"])
     x0 = np.asarray(task["x0"])
     with _LOCK:
-        res = lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
-                        task["substeps"], u1_max=task["u1_max"], u2_max=task["u2_max"],
-                        rail=task["rail"], done_level=task["done_level"],
-                        abort_level=task.get("abort_level", 1e4), threads=task.get("threads"))
-    return res
+        return lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
+                         task["substeps"], u1_max=task["u1_max"], u2_max=task["u2_max"],
+                         rail=task["rail"], done_level=task["done_level"],
+                         abort_level=task.get("abort_level", 1e4), threads=task.get("threads"))
 
 
 class _Variant:
@@ -130,11 +129,7 @@ class _Variant:
         self.s = s
         model = preset(s["model"])
         rate = s["control_rate"] if s["lqr_design"] == "discrete" else None
-        kw = {}
-        if "lqr_q" in s:
-            kw["q"] = s["lqr_q"]
-        if "lqr_r" in s:
-            kw["r"] = s["lqr_r"]
+        kw = {k: s[f"lqr_{k}"] for k in ("q", "r") if f"lqr_{k}" in s}
         try:
             self.K, self.P = lqr_design(model, control_rate=rate, **kw)
         except ConfigError as exc:
@@ -170,18 +165,10 @@ class _Variant:
     def record(self, level: float, ok: bool, rate: float, roa) -> None:
         self.history.append({"step": self.step, "level": level, "confirmed": ok,
                              "success_rate": rate})
-        if self.step == 0:
-            if ok:
-                self.lo, self.done = level, True
-            else:
-                self.hi = level
-        elif self.step == 1:
-            if ok:
-                self.lo = level
-            else:
-                self.lo, self.done = 0.0, True
-        elif ok:
-            self.lo = level
+        if ok:   # (level_max confirmed at the first step: done)
+            self.lo, self.done = level, self.done or self.step == 0
+        elif self.step == 1:   # level_min failed: nothing is confirmed
+            self.lo, self.done = 0.0, True
         else:
             self.hi = level
         self.step += 1
@@ -292,10 +279,8 @@ def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
     cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
             "level": np.full(n_per, level), "kind": v.kinds,
             "sample": np.arange(n_per)}
-    for j, sname in enumerate(STATE):
-        cols[f"e_{sname}"] = e[:, j]
-    for j, sname in enumerate(STATE):
-        cols[f"start_{sname}"] = x0[:, j]
+    cols.update({f"e_{sname}": e[:, j] for j, sname in enumerate(STATE)})
+    cols.update({f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)})
     cols.update({"success": ok, "converged": res["converged"],
                  "v_max": res["v_max"], "v_end": res["v_end"],
                  "stop_reason": res["stop_reason"], "t_end": res["t_end"]})

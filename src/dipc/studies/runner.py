@@ -36,16 +36,9 @@ _NOISE = [f"noise_{s}" for s in STATE]
 
 
 def _py(v):
-    """numpy scalars as Python ones (the config dataclasses check isinstance int/bool)."""
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.floating):
-        return float(v)
-    if isinstance(v, np.str_):
-        return str(v)
-    return v
+    """numpy scalars (bool, int, float, str) as Python ones (the config dataclasses check
+    isinstance int/bool)."""
+    return v.item() if isinstance(v, (np.bool_, np.integer, np.floating, np.str_)) else v
 
 
 class Columns:
@@ -144,25 +137,16 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     from ..control import SwingUpController
 
     c = Columns(columns, base)
-    for name in _NOISE + ["noise_level"]:   # σ's and their multiple: the study's own rule
-        v = c.get(name).astype(float)
-        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
-        if bad.size:
-            i = int(bad[0])
-            what = ("a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
-                    else f"a finite σ ≥ 0 [{AXES[name].unit}]")
-            raise _row_error(columns, i, ConfigError(f"{name} = {float(v[i])!r}: must be {what}"),
-                             paths)
+    _check_noise(c, columns, paths, _NOISE, lambda name: (   # σ's and their multiple
+        "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
+        else f"a finite σ ≥ 0 [{AXES[name].unit}]"))
     try:
         x0, params, ov = batch_arguments(columns, base, model, noise_profile)
     except DipcError as exc:   # a model parameter: Params names the field
         raise ConfigError(str(exc)) from None
     std = noise_std(c, noise_profile)
     n = len(x0)
-    bad = np.argwhere(~np.isfinite(x0))
-    if bad.size:
-        i, j = bad[0]
-        raise _row_error(columns, int(i), ConfigError(f"start_{STATE[j]} = {float(x0[i, j])!r}: must be finite"), paths)
+    _check_starts(x0, STATE, columns, paths)
 
     def per_run(name, i):
         v = ov[name]
@@ -207,6 +191,27 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
             raise _row_error(columns, i, ConfigError(
                 f"{type(exc).__name__}: {exc} (the controller cannot be built for this run)"),
                 paths) from None
+
+
+def _check_noise(c: Columns, columns, paths, names, what) -> None:
+    """Each run's ``names`` and ``noise_level`` finite and ≥ 0 (the study's own rule), else the
+    first bad run's one line (``what(name)``: what is allowed)."""
+    for name in [*names, "noise_level"]:
+        v = c.get(name).astype(float)
+        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
+        if bad.size:
+            i = int(bad[0])
+            raise _row_error(columns, i, ConfigError(
+                f"{name} = {float(v[i])!r}: must be {what(name)}"), paths)
+
+
+def _check_starts(x0, state, columns, paths) -> None:
+    """Every run's start finite, else the first bad run's one line."""
+    bad = np.argwhere(~np.isfinite(x0))
+    if bad.size:
+        i, j = bad[0]
+        raise _row_error(columns, int(i), ConfigError(
+            f"start_{state[j]} = {float(x0[i, j])!r}: must be finite"), paths)
 
 
 def validate_plan(spec, plan) -> None:
@@ -263,22 +268,13 @@ def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, ta
     from ..runs import RunError, prepare_many
 
     c = Columns(columns, base, table)
-    for name in [f"noise_{s}" for s in table.state] + ["noise_level"]:
-        v = c.get(name).astype(float)
-        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
-        if bad.size:
-            i = int(bad[0])
-            raise _row_error(columns, i, ConfigError(f"{name} = {float(v[i])!r}: must be a finite "
-                                                     "number ≥ 0"), paths)
+    _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state],
+                 lambda name: "a finite number ≥ 0")
     try:
         x0, kw = plant_batch_arguments(columns, base, model, noise_profile, table)
     except DipcError as exc:
         raise ConfigError(str(exc)) from None
-    bad = np.argwhere(~np.isfinite(x0))
-    if bad.size:
-        i, j = bad[0]
-        raise _row_error(columns, int(i), ConfigError(
-            f"start_{table.state[j]} = {float(x0[i, j])!r}: must be finite"), paths)
+    _check_starts(x0, table.state, columns, paths)
     try:
         prepare_many(x0, duration, **kw)
     except RunError as exc:

@@ -78,20 +78,14 @@ def resolve_base(spec: StudySpec, sweep_fixed: dict | None = None, parent: dict 
     for layer in layers:
         # model first (plant defaults follow it), then everything else
         for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
-            ref = base[k]
-            if ref is None and k.startswith("plant_"):
-                ref = base["model_" + k[6:]]
-            base[k] = _resolve(v, ref)
+            base[k] = _resolve(v, _ref(base, k))
     return base
 
 
-def plant_value(base: dict, name: str) -> float:
-    v = base[name]
-    return base["model_" + name[6:]] if v is None else v
-
-
 def _ref(base: dict, name: str):
-    return plant_value(base, name) if name.startswith("plant_") else base[name]
+    """An axis's value in ``base``; a ``plant_<p>`` left unset (None) is the model's value."""
+    v = base[name]
+    return base["model_" + name[6:]] if v is None and name.startswith("plant_") else v
 
 
 def axis_levels(ax: AxisSpec, base: dict) -> np.ndarray:
@@ -113,13 +107,9 @@ def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
         if ax.steps is not None:  # grid: evenly spread integers
             return np.unique(np.round(lo + u * (hi - lo)).astype(np.int64))
         return np.minimum(np.floor(lo + u * (hi - lo + 1.0)), hi).astype(np.int64)
-    if ax.log:
-        v = np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
-    else:
-        v = lo + u * (hi - lo)
+    v = np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if ax.log else lo + u * (hi - lo)
     if ax.mode == "relative":
-        ref = _ref(base, ax.name)
-        return ref * (1.0 + v)
+        return _ref(base, ax.name) * (1.0 + v)
     if ax.mode == "offset":
         return _ref(base, ax.name) + v
     return v
@@ -319,9 +309,8 @@ def build_plan(spec: StudySpec) -> Plan:
             if k in cols:
                 out[k].append(cols[k])
             else:
-                v = plant_value(sbase, k) if k.startswith("plant_") else sbase[k]
                 fill = object if _dtype(k, table) is str else _dtype(k, table)  # np.full(…, str) is '<U1'
-                out[k].append(np.full(n_rows, v, dtype=fill))
+                out[k].append(np.full(n_rows, _ref(sbase, k), dtype=fill))
     columns = {"run": np.arange(n, dtype=np.int64)}
     for k, parts in out.items():
         arr = np.concatenate(parts) if parts else np.empty(0)

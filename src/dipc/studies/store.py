@@ -56,15 +56,9 @@ def version() -> str:
 def to_table(columns: dict, metadata: dict | None = None):
     """A pyarrow Table from NumPy columns (object/str arrays become strings)."""
     pa, _ = _pa()
-    arrays, names = [], []
-    for k, v in columns.items():
-        a = np.asarray(v)
-        if a.dtype.kind in "OU":
-            arrays.append(pa.array(a.astype(str).tolist(), type=pa.string()))
-        else:
-            arrays.append(pa.array(a))
-        names.append(k)
-    table = pa.Table.from_arrays(arrays, names=names)
+    arrays = [pa.array(a.astype(str).tolist(), type=pa.string()) if a.dtype.kind in "OU"
+              else pa.array(a) for a in map(np.asarray, columns.values())]
+    table = pa.Table.from_arrays(arrays, names=list(columns))
     if metadata:
         table = table.replace_schema_metadata(metadata)
     return table
@@ -158,9 +152,11 @@ def record_written(path) -> None:
     rel = path.relative_to(root).as_posix()
     files = written_files(man)
     if rel not in files:
-        man["files"] = files + [rel]
-        _outdir.write_text(root / "manifest.json", json.dumps(man, indent=2) + "\n",
-                           overwrite=True)
+        _write_manifest(root / "manifest.json", {**man, "files": files + [rel]})
+
+
+def _write_manifest(path: Path, man: dict) -> None:
+    _outdir.write_text(path, json.dumps(man, indent=2) + "\n", overwrite=True)
 
 
 def remove_written(root, under: str = "") -> None:
@@ -178,9 +174,8 @@ def remove_written(root, under: str = "") -> None:
         with contextlib.suppress(OSError):
             (root / under).rmdir()  # only if empty
     if gone:
-        man["files"] = [f for f in files if f not in gone]
-        _outdir.write_text(root / "manifest.json", json.dumps(man, indent=2) + "\n",
-                           overwrite=True)
+        _write_manifest(root / "manifest.json",
+                        {**man, "files": [f for f in files if f not in gone]})
 
 
 def _unlink_inside(root: Path, rel: str) -> None:
@@ -298,8 +293,7 @@ class StudyStore:
         files = written_files(old) if reuse else []
         man["files"] = list(dict.fromkeys(["manifest.json", "study.toml"] + files))
         if old != man:
-            _outdir.write_text(self.manifest_path, json.dumps(man, indent=2) + "\n",
-                               overwrite=True)
+            _write_manifest(self.manifest_path, man)
         if not (self.root / "study.toml").exists() or not reuse:
             write_text_atomic(self.root / "study.toml", self.spec.text)
         return reuse
@@ -398,10 +392,8 @@ class StudyStore:
         try:
             t = pq.read_table(p)
         except Exception:  # a damaged file (e.g. a disk that filled up): redo the chunk
-            try:
+            with contextlib.suppress(OSError):
                 p.unlink()
-            except OSError:
-                pass
             return None
         meta = t.schema.metadata or {}
         if meta.get(META_HASH) != self.spec.hash.encode() or (
@@ -423,9 +415,9 @@ class StudyStore:
                                   "run the study again to redo it")
             versions.add((t.schema.metadata or {}).get(META_VERSION, b"unknown"))
             tables.append(t.replace_schema_metadata(None))
-        table = pa.concat_tables(tables, promote_options="default") if tables else None
-        if table is None:
+        if not tables:
             return None
+        table = pa.concat_tables(tables, promote_options="default")
         if sort_by and sort_by in table.column_names:
             table = table.sort_by(sort_by)
         table = table.replace_schema_metadata(
@@ -445,9 +437,6 @@ def tables_equal(a, b, check_metadata: bool = True) -> bool:
     for name in a.column_names:
         x = a.column(name).to_numpy(zero_copy_only=False)
         y = b.column(name).to_numpy(zero_copy_only=False)
-        if x.dtype.kind == "f":
-            if not np.array_equal(x, y, equal_nan=True):
-                return False
-        elif not np.array_equal(x, y):
+        if not np.array_equal(x, y, equal_nan=x.dtype.kind == "f"):
             return False
     return True

@@ -361,7 +361,8 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
              "| " + " | ".join(gb) + " | runs | success | median t_balance [s] |",
              "|" + "---|" * len(gb) + "---:|---:|---:|"]
     for k, rate, med, cnt in rows[:20]:
-        lines.append("| " + " | ".join(_cell(v) for v in k) + f" | {cnt} | {_pct(rate)} | {_num(med)} |")
+        lines.append("| " + " | ".join(_cell(v) for v in k)
+                     + f" | {cnt} | {_pct(rate)} | {_num(med)} |")
     summ["ranking"][sweep] = [{"config": dict(zip(gb, k, strict=True)), "success_rate": r,
                                "median_t_balance": m, "runs": c} for k, r, m, c in rows]
     mx = spec.summary.get("maximize")
