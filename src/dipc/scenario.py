@@ -38,11 +38,6 @@ from pathlib import Path
 
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from ._values import (
     _err,
     _number,
@@ -50,6 +45,7 @@ from ._values import (
     parse_number,
     state_of,
     state_of_text,
+    toml_loads,
     unknown_key,
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
@@ -60,7 +56,7 @@ from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, simulate
+from .sim import SimConfig, matched_limits, simulate
 from .sim.plant_scenario import (
     RIG_NOTE,
     PlantScenario,
@@ -157,9 +153,7 @@ class Scenario(ScenarioFile):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         except DipcError as exc:
             raise _prefixed("sim", exc) from exc
-        # the simulator's actuator limits unless the controller sets its own (swingup_controller)
-        matched = self.config.replace(**{k: getattr(self.sim, k) for k in ("u1_max", "u2_max")
-                                         if math.isinf(getattr(self.config, k))})
+        matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
             return PlantScenario(
                 plant="dipc", controller="albahkali", preset=_preset_name(self.params),
@@ -322,11 +316,7 @@ def _sim(t: dict) -> SimConfig:
 
 def loads(text: str, source: str = "<string>") -> Scenario:
     """A scenario from TOML text."""
-    try:
-        data = tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
-    return from_dict(data, source)
+    return from_dict(toml_loads(text, source), source)
 
 
 def load_scenario(path) -> Scenario:
@@ -367,12 +357,7 @@ def scenario_of(traj: Trajectory) -> Scenario:
     changed = {k: v for k, v in plant.items() if model.get(k) != v}
     if changed and not (data.get("rig") or {}).get("model_error"):   # (a model error redraws it)
         data["plant"] = changed
-    for k in ("initial_state", "duration"):
-        if k in rec:
-            data[k] = rec[k]
-    for k in ("seed", "description"):
-        if k in rec:
-            data[k] = rec[k]
+    data.update({k: rec[k] for k in ("initial_state", "duration", "seed", "description") if k in rec})
     return from_dict(data, "trajectory scenario")
 
 

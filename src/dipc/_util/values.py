@@ -112,6 +112,23 @@ def _toml_value(v) -> str:
     raise TypeError(f"no TOML form for {type(v).__name__}")
 
 
+def toml_loads(text: str, source: str) -> dict:
+    """TOML text as a dict (a byte-order mark is not TOML: dropped); a syntax error is one line
+    naming ``source``. tomllib, or tomli on Python 3.10."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        try:
+            import tomli as tomllib  # type: ignore[no-redef]
+        except ModuleNotFoundError:
+            raise ConfigError("reading TOML files on Python 3.10 needs 'tomli' (pip install "
+                              "tomli), or use Python ≥ 3.11") from None
+    try:
+        return tomllib.loads(text.removeprefix("\ufeff"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
+
+
 def set_dotted(data: dict, overrides: dict, unknown) -> dict:
     """``data`` (a scenario in the file layout) with dotted keys changed: ``"duration"`` at the
     top, ``"controller.k3"`` in a table; ``unknown(key, value)`` makes the error of any other."""

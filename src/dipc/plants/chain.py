@@ -199,18 +199,6 @@ def shipped(name: str) -> Chain:
 
 # ---- parameter files --------------------------------------------------------------------------
 
-def _toml():
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef]
-        except ImportError:
-            raise ConfigError("reading parameter files on Python 3.10 needs 'tomli' "
-                              "(pip install tomli), or use Python ≥ 3.11") from None
-    return tomllib
-
-
 def load_presets(name: str) -> dict[str, dict[str, float]]:
     """The parameter presets of a shipped plant, ``{preset: {field: value}}``, from
     ``dipc/plants/params/<name>.toml`` (its ``[source]`` table is skipped; see
@@ -256,11 +244,9 @@ def _read_cached(name: str) -> dict:
         raise field_error(ConfigError, "plant", name,
                           "a plant with a parameter file (" + ", ".join(
                               sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))) + ")")
-    tomllib = _toml()
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path.name}: not valid TOML ({exc})") from None
+    from .._util.values import toml_loads
+
+    return toml_loads(path.read_text(encoding="utf-8"), path.name)
 
 
 def _read(name: str) -> dict:

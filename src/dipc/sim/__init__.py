@@ -136,15 +136,15 @@ def swingup_controller(params: Params, config=None, sim: SimConfig | None = None
     from ..control import SwingUpConfig
 
     sim = SimConfig() if sim is None else sim
-    config = SwingUpConfig() if config is None else config
-    changes = {}
-    if math.isinf(config.u1_max) and math.isfinite(sim.u1_max):
-        changes["u1_max"] = sim.u1_max
-    if math.isinf(config.u2_max) and math.isfinite(sim.u2_max):
-        changes["u2_max"] = sim.u2_max
-    if changes:
-        config = config.replace(**changes)
+    config = matched_limits(SwingUpConfig() if config is None else config, sim)
     return SwingUpController(params, config, control_rate=sim.control_rate)
+
+
+def matched_limits(config, sim: SimConfig):
+    """``config`` with the simulator's actuator limits where its own are unset (inf)."""
+    changes = {k: getattr(sim, k) for k in ("u1_max", "u2_max")
+               if math.isinf(getattr(config, k)) and math.isfinite(getattr(sim, k))}
+    return config.replace(**changes) if changes else config
 
 
 def warn_if_degrees(states, field: str = "initial_state") -> None:

@@ -46,6 +46,7 @@ from .._util.values import (
     set_dotted,
     state_of,
     state_of_text,
+    toml_loads,
     unknown_key,
 )
 from ..core.registry import check_pair, controller_settings
@@ -85,10 +86,6 @@ def sim_keys(plant) -> tuple:
         keys.append("rail")
     keys += [f"{j}_limits" for j in sorted(plant.limits) if j != "rail"]
     return tuple(keys + ["noise_std", "delay", "record_every"])
-
-
-_unknown = unknown_key
-_check_keys = check_keys
 
 
 class ScenarioFile:
@@ -142,7 +139,7 @@ class ScenarioFile:
                            f"has other keys: start from it with --{part} or a scenario file's "
                            f"[{part}] kind)")
         data = self.to_dict()
-        set_dotted(data, overrides, lambda k, v: _unknown("", k, v, TOP_KEYS, self._SECTIONS))
+        set_dotted(data, overrides, lambda k, v: unknown_key("", k, v, TOP_KEYS, self._SECTIONS))
         return type(self)._from_dict(data)
 
     def to_toml(self) -> str:
@@ -231,7 +228,7 @@ class PlantScenario(ScenarioFile):
         for path, changes in (("params", self.params), ("plant", self.plant_changes)):
             for k, v in dict(changes).items():
                 if k not in pl.param_fields:
-                    raise _unknown(path, k, v, pl.param_fields)
+                    raise unknown_key(path, k, v, pl.param_fields)
         try:
             model = self.model_params   # the preset with the overrides, validated
         except DipcError as exc:
@@ -394,9 +391,9 @@ def from_dict(data: dict, source: str = "") -> PlantScenario:
 
 
 def _from_dict(data: dict) -> PlantScenario:
-    _check_keys("", data, TOP_KEYS)
+    check_keys("", data, TOP_KEYS)
     plant_t = dict(data.get("plant", {}))
-    _check_keys("plant", plant_t, tuple(plant_t))
+    check_keys("plant", plant_t, tuple(plant_t))
     kind = plant_t.pop("kind", "dipc")
     if not isinstance(kind, str):
         raise _err("plant.kind", kind, "a plant name (dipc.plants())")
@@ -405,17 +402,17 @@ def _from_dict(data: dict) -> PlantScenario:
     except DipcError as exc:
         raise ConfigError(f"plant.kind = {kind!r}: {str(exc).split(': ', 1)[-1]}") from None
     fields = pl.param_fields
-    _check_keys("plant", plant_t, ("kind",) + fields)
+    check_keys("plant", plant_t, ("kind",) + fields)
     kw: dict = {"plant": kind}
     kw["plant_changes"] = tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())
     params_t = dict(data.get("params", {}))
-    _check_keys("params", params_t, ("preset",) + fields)
+    check_keys("params", params_t, ("preset",) + fields)
     kw["preset"] = params_t.pop("preset", default_preset(pl))
     if not isinstance(kw["preset"], str):
         raise _err("params.preset", kw["preset"], "a preset name")
     kw["params"] = tuple((k, _number(f"params.{k}", v)) for k, v in params_t.items())
     ctrl_t = dict(data.get("controller", {}))
-    _check_keys("controller", ctrl_t, tuple(ctrl_t))
+    check_keys("controller", ctrl_t, tuple(ctrl_t))
     ck = ctrl_t.pop("kind", default_controller(kind))
     if not isinstance(ck, str):
         raise _err("controller.kind", ck, "a controller name (dipc.controllers())")
@@ -457,7 +454,7 @@ def read_sim(t: dict, n_state: int) -> dict:
 def _sim(t: dict, pl):
     from .runs import RunSettings
 
-    _check_keys("sim", t, sim_keys(pl))
+    check_keys("sim", t, sim_keys(pl))
     kw = read_sim(t, pl.n_state)
     u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
     if any(math.isfinite(u) for u in u_max):
@@ -495,11 +492,6 @@ def load_params_file(path, pl) -> dict:
     parameter names (and optionally ``preset``, the set the others change), or DFKI's
     ``model_parameters.yml`` (``.yml``/``.yaml``, :mod:`dipc.dfki_files`) for the two-link arm.
     Returns the ``[params]`` table it stands for."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-
     p = Path(path)
     from ..hardware.dfki_files import is_model_file, read_model
 
@@ -515,11 +507,10 @@ def load_params_file(path, pl) -> dict:
             raise ConfigError(f"--params = {shown(str(p))}: must be a parameter file of at most "
                               f"{MAX_PARAMS_FILE:,} bytes (it has {size:,}: a parameter file is "
                               "a few lines)")
-        data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
+        text = p.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"--params = {str(p)!r}: must be a readable TOML file ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"--params = {str(p)!r}: not valid TOML: {exc}") from None
+    data = toml_loads(text, f"--params = {str(p)!r}")
     out = {}
     for k, v in data.items():
         if isinstance(v, dict) and k in ("source", "meta"):
