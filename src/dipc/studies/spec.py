@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .._util.values import toml_loads
 from ..errors import ConfigError
 from ..params import PARAM_FIELDS, PRESETS
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
@@ -129,6 +130,12 @@ def _str(path, v, allowed="a string"):
     return v
 
 
+def _bool(path, v):
+    if not isinstance(v, bool):
+        raise spec_error(path, v, "true or false")
+    return v
+
+
 def _choice(path, v, choices):
     if v not in choices:
         hint = suggest(v, choices) if isinstance(v, str) else ""
@@ -146,9 +153,7 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
             v = int(v)
         return _int(path, v, "an integer ≥ 0" + (f" [{ax.unit}]" if ax.unit else ""), lo=0)
     if ax.kind == "bool":
-        if not isinstance(v, bool):
-            raise spec_error(path, v, "true or false")
-        return v
+        return _bool(path, v)
     if name == "lqr_design" and table.paper_pair:
         return _choice(path, v, ("discrete", "continuous"))
     if name == "profile" and table.paper_pair:
@@ -269,21 +274,6 @@ def study_hash(data: dict) -> str:
     return hashlib.sha256(canon.encode()).hexdigest()
 
 
-def _toml_loads(text: str, source: str) -> dict:
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef]
-        except ModuleNotFoundError:
-            raise ConfigError("reading study files on Python 3.10 needs 'tomli' "
-                              "(pip install tomli), or use Python ≥ 3.11") from None
-    try:
-        return tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is not TOML
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
-
-
 def load_study(source) -> StudySpec:
     """Read a study file (a path, or ``builtin:NAME``) and validate it."""
     from .builtin import BUILTIN
@@ -308,7 +298,7 @@ def load_study(source) -> StudySpec:
 
 def parse_study(text: str, source: str = "<study>") -> StudySpec:
     """Validate the TOML ``text`` of a study file."""
-    data = _toml_loads(text, source)
+    data = toml_loads(text, source)
     _check_keys(data, "", _TOP, "a top-level table")
     for key in _TOP:
         if key in data and key != "sweep" and not isinstance(data[key], dict):
@@ -514,9 +504,7 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
     if len(modes) != 1:
         raise spec_error(path, v, "exactly one of values, range, relative, offset")
     mode = modes[0]
-    log = v.get("log", False)
-    if not isinstance(log, bool):
-        raise spec_error(path + ".log", log, "true or false")
+    log = _bool(path + ".log", v.get("log", False))
     steps = v.get("steps")
     if steps is not None:
         steps = _int(path + ".steps", steps, "an integer ≥ 1 (grid points)")
@@ -560,11 +548,7 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     if seed is not None:
         seed = _int(path + ".seed", seed, "an integer ≥ 0", lo=0)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
-    use_starts = True
-    if not starts:
-        use_starts = table.get("starts", True)
-        if not isinstance(use_starts, bool):
-            raise spec_error(path + ".starts", use_starts, "true or false")
+    use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
     axes = []
     groups = ("start",) if starts else None
@@ -626,10 +610,7 @@ def _summary(table, spec: StudySpec) -> dict:
                             "a success rate in [0, 1]", lo=0.0)
     if out["threshold"] > 1:
         raise spec_error("summary.threshold", out["threshold"], "a success rate in [0, 1]")
-    sc = table.get("scores", False)
-    if not isinstance(sc, bool):
-        raise spec_error("summary.scores", sc, "true or false")
-    out["scores"] = sc
+    out["scores"] = _bool("summary.scores", table.get("scores", False))
     return out
 
 
