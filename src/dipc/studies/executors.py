@@ -16,6 +16,7 @@ happens later (Ctrl-C, a killed worker, a killed client) the finished chunks are
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -59,6 +60,13 @@ class InlineExecutor(Executor):
     def run(self, fn, tasks, on_result):
         for key, task in tasks.items():
             on_result(key, fn(_with_threads(task, self.threads)))
+
+
+def _check_count(name: str, value, what: str) -> None:
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                              or not 1 <= value <= MAX_PROCESSES):
+        raise ConfigError(f"{name} = {value!r}: must be an integer in [1, {MAX_PROCESSES}] "
+                          f"({what})")
 
 
 def _with_threads(task, threads):
@@ -119,12 +127,10 @@ def _worker_init(threads: int) -> None:
     # which must not print a traceback of their own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _watch_parent()
-    try:
+    with contextlib.suppress(Exception):  # numba missing or refusing: the default is fine
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    except Exception:  # pragma: no cover - numba missing or refusing: the default is fine
-        pass
 
 
 class LocalExecutor(Executor):
@@ -133,10 +139,7 @@ class LocalExecutor(Executor):
     name = "local"
 
     def __init__(self, workers: int | None = None, threads: int = 1, max_attempts: int = 3):
-        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                    or not 1 <= workers <= MAX_PROCESSES):
-            raise ConfigError(f"workers = {workers!r}: must be an integer in [1, {MAX_PROCESSES}] "
-                              "(local processes)")
+        _check_count("workers", workers, "local processes")
         self.workers = workers or os.cpu_count() or 1
         self.threads = threads
         self.max_attempts = max_attempts
@@ -225,10 +228,8 @@ class LocalExecutor(Executor):
         deadline = time.monotonic() + 2.0
         for p in self._procs:
             if getattr(p, "exitcode", 0) is None:
-                try:
+                with contextlib.suppress(Exception):
                     p.join(timeout=max(0.0, deadline - time.monotonic()))
-                except Exception:
-                    pass
         return any(getattr(p, "exitcode", None) == EXIT_UNGUARDED_MAIN for p in self._procs)
 
     def terminate(self) -> None:
@@ -238,22 +239,16 @@ class LocalExecutor(Executor):
             return
         procs = list(getattr(pool, "_processes", {}).values())
         for p in procs:
-            try:
+            with contextlib.suppress(Exception):
                 p.terminate()
-            except Exception:
-                pass
-        try:
+        with contextlib.suppress(Exception):
             pool.shutdown(wait=False, cancel_futures=True)
-        except Exception:
-            pass
         for p in procs:
-            try:
+            with contextlib.suppress(Exception):
                 p.join(timeout=5)
                 if p.is_alive():   # SIGTERM not acted on in 5 s (a loaded machine): SIGKILL
                     p.kill()
                     p.join(timeout=5)
-            except Exception:
-                pass
 
     def close(self) -> None:
         pool, self._pool = self._pool, None
@@ -350,18 +345,14 @@ class DaskExecutor(Executor):
                 f.release()
         except BaseException:
             for f in futs:
-                try:
+                with contextlib.suppress(Exception):
                     f.cancel()
-                except Exception:
-                    pass
             raise
 
     def close(self) -> None:
         if self._own and self.client is not None:
-            try:
+            with contextlib.suppress(Exception):
                 self.client.close()
-            except Exception:
-                pass
         self.client = None if self._own else self.client
 
 
@@ -397,10 +388,7 @@ def make_executor(scheduler: str | None = None, scheduler_file: str | None = Non
                   inline: bool = False, timeout: float = 20.0, quiet: bool = False) -> Executor:
     """The executor the command line asks for (local processes unless a scheduler is named)."""
     check_timeout(timeout)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
-                                or not 1 <= threads <= MAX_PROCESSES):
-        raise ConfigError(f"threads = {threads!r}: must be an integer in [1, {MAX_PROCESSES}] "
-                          "(numba threads per chunk)")
+    _check_count("threads", threads, "numba threads per chunk")
     if scheduler and scheduler_file:
         raise ConfigError(f"scheduler = {scheduler!r}: must not be given with a scheduler file")
     if scheduler or scheduler_file:
