@@ -357,7 +357,8 @@ def scenario_of(traj: Trajectory) -> Scenario:
     changed = {k: v for k, v in plant.items() if model.get(k) != v}
     if changed and not (data.get("rig") or {}).get("model_error"):   # (a model error redraws it)
         data["plant"] = changed
-    data.update({k: rec[k] for k in ("initial_state", "duration", "seed", "description") if k in rec})
+    data.update({k: rec[k] for k in ("initial_state", "duration", "seed", "description")
+                 if k in rec})
     return from_dict(data, "trajectory scenario")
 
 
