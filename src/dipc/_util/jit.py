@@ -61,26 +61,23 @@ def _cache_files(here):
 
 def _refresh_cache() -> None:
     """Delete numba's cache files of this package when any kernel module changed."""
+    import contextlib
     import os
 
     here = PACKAGE
-    try:
+    with contextlib.suppress(OSError):  # a read-only install: nothing to refresh here
         want = _fingerprint(here)
         cache, files = _cache_files(here)
         stamp = cache / "dipc-kernels.sha256"
         if stamp.is_file() and stamp.read_text().strip() == want:
             return
         for f in files:
-            try:
+            with contextlib.suppress(OSError):
                 f.unlink()
-            except OSError:
-                pass
         cache.mkdir(parents=True, exist_ok=True)
         tmp = cache / f"dipc-kernels.{os.getpid()}.tmp"
         tmp.write_text(want + "\n")
         tmp.replace(stamp)
-    except OSError:  # a read-only install: nothing to refresh here
-        pass
 
 
 if _numba is not None:

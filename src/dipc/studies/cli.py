@@ -35,10 +35,8 @@ def _saved_runs(out: Path) -> int:
         return 0
     n = 0
     for p in (out / "parts").glob("*.parquet"):
-        try:
+        with contextlib.suppress(Exception):   # a damaged part counts nothing
             n += pq.ParquetFile(p).metadata.num_rows
-        except Exception:
-            pass
     return n
 
 
