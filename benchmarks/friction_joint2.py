@@ -6,11 +6,13 @@ succeeds when it is caught at least 2 s before the end, runs to the end and both
 within 0.05 rad of upright (``realistic_random.balanced``). The rig's joint-2 Coulomb friction
 is set to each value asked; ``--known`` tells the controller (``friction_joint2``), ``--both``
 puts the same Coulomb friction at joint 1 (the controller compensating it: ``friction_joint1``),
-``--locked`` adds the catch for a sticking joint 2 and its pumping (:data:`LOCKED`).
+``--locked`` adds the catch for a sticking joint 2 and its pumping (:data:`LOCKED`),
+``--slip-aware`` that catch with its push's hysteresis and torque hold (:data:`SLIP_AWARE`).
 
     python benchmarks/friction_joint2.py --coulomb 0.01 0.05            # the controller unaware
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known  # the issue's target
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --locked
+    python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --slip-aware
     python benchmarks/friction_joint2.py --pendubot                     # DFKI's C.1, impulse
     python benchmarks/friction_joint2.py --balance --coulomb 0.01 0.02 0.03 0.04 0.05
 """
@@ -38,11 +40,14 @@ N_AT_REST = 40
 #: LQR within 0.3 rad, link 2 pushed back within 0.03 rad) and maneuvers of 0.4 rad (alpha),
 #: which break the stiction near hanging where the paper's 0.2 do not (docs/real-data.md)
 LOCKED = {"lock_angle": 0.3, "lock_align": 0.03, "alpha": 0.4}
+#: and the push's hysteresis (on down to 0.02 rad) and the hold of the locked catch's joint
+#: torque within 0.7·c (lock_release, lock_hold: issue 21, docs/real-data.md)
+SLIP_AWARE = {**LOCKED, "lock_release": 0.02, "lock_hold": 0.7}
 
 
 def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_REST,
         seed: int = SEED, duration: float = DURATION, locked: bool = False,
-        **rig_changes) -> np.ndarray:
+        slip_aware: bool = False, **rig_changes) -> np.ndarray:
     """The success of each of ``n`` starts at rest with joint-2 Coulomb friction ``c2``."""
     rig = load("realistic").sim_config().rig
     coul = list(rig.coulomb)
@@ -50,8 +55,8 @@ def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_RES
     if both:
         coul[1] = c2
     kw = {"rig": dataclasses.replace(rig, coulomb=tuple(coul), **rig_changes)}
-    if locked:
-        kw.update(LOCKED)
+    if locked or slip_aware:
+        kw.update(SLIP_AWARE if slip_aware else LOCKED)
     if both:
         kw["friction_joint1"] = (c2, 0.0)
     if known:
@@ -110,6 +115,8 @@ def main(argv=None) -> int:
     ap.add_argument("--known", action="store_true", help="the controller knows joint 2's friction")
     ap.add_argument("--locked", action="store_true",
                     help="the catch for a sticking joint 2 and its pumping (LOCKED)")
+    ap.add_argument("--slip-aware", action="store_true",
+                    help="the locked catch with the push's hysteresis and the torque hold (SLIP_AWARE)")
     ap.add_argument("-n", type=int, default=N_AT_REST)
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--pendubot", action="store_true",
@@ -132,10 +139,11 @@ def main(argv=None) -> int:
     print("| joint-2 Coulomb [N·m] | joint 1 too | known | locked catch | success |")
     print("|---|---|---|---|---|")
     yes = {True: "yes", False: "no"}
+    lock = "slip-aware" if args.slip_aware else yes[args.locked]
     for c in args.coulomb:
         ok = run(c, both=args.both, known=args.known, n=args.n, seed=args.seed,
-                 locked=args.locked)
-        print(f"| {c:g} | {yes[args.both]} | {yes[args.known]} | {yes[args.locked]} "
+                 locked=args.locked, slip_aware=args.slip_aware)
+        print(f"| {c:g} | {yes[args.both]} | {yes[args.known]} | {lock} "
               f"| {int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %) |", flush=True)
     return 0
 

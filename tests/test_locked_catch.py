@@ -98,7 +98,8 @@ def test_lock_shift_puts_the_centre_of_mass_over_joint_1():
 
 
 @pytest.mark.parametrize("field, bad", [("lock_angle", -0.1), ("lock_rate", math.nan),
-                                        ("lock_torque", 0.0), ("lock_cart", -1.0)])
+                                        ("lock_torque", 0.0), ("lock_cart", -1.0),
+                                        ("lock_release", -0.01), ("lock_hold", math.inf)])
 def test_bad_lock_settings_are_refused_naming_the_field(field, bad):
     with pytest.raises(dipc.ConfigError, match=field):
         dipc.SwingUpConfig(**{field: bad})
@@ -136,3 +137,111 @@ def test_without_known_joint_2_friction_the_lock_changes_nothing():
         runs.append(dipc.simulate(P, ctrl, start, 1.0,
                                   dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, 0.05)), rail=0.3)))
     np.testing.assert_array_equal(runs[0].states, runs[1].states)
+
+
+# ---- the joint-2 torque the lock needs (locked_friction) and the push's hysteresis ----------
+
+def _chain_locked_torque(par, s, u):
+    """The friction torque f (the passive row's −f) that keeps θ̈2 = 0 under u, from the SymPy
+    chain's M and h (dipc.plants.chain, generated: another derivation than the hand-written
+    eqs. (3)–(4) the kernel uses): the cart's and link 1's rows with θ̈2 = 0 give (ẍ, θ̈1),
+    the passive row then the torque."""
+    from dipc.plants.generated import dipc as chain
+
+    m, h = chain.mass_bias.py_func(tuple(par), tuple(s))
+    mm = np.array([[m[0], m[1], m[2]], [m[1], m[3], m[4]], [m[2], m[4], m[5]]])
+    acc = np.linalg.solve(mm[:2, :2], np.asarray(u) - np.array(h[:2]))
+    return -(mm[2, :2] @ acc + h[2])
+
+
+def _params_with_cart_friction():
+    import dataclasses
+
+    return dataclasses.replace(P, b0=0.7)
+
+
+def test_locked_friction_is_the_torque_that_keeps_link_2_stuck():
+    """At random states with link 2 at rest on link 1 (θ̇2 = 0) and random inputs: the kernel's
+    f equals the chain's, and its gradient the chain's change of f per unit input (f is
+    affine in u), with the model's cart friction b0 in the cart's row."""
+    from dipc.controllers.albahkali._core import locked_friction
+
+    par = _params_with_cart_friction()
+    pa = par.as_array()
+    rng = np.random.default_rng(21)
+    for _ in range(50):
+        x, xd, th1, th1d, th2 = rng.uniform(-1, 1), rng.uniform(-2, 2), rng.uniform(-4, 4), \
+            rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi)
+        u = rng.uniform(-10, 10, 2)
+        s = (x, xd, th1, th1d, th2, 0.0)
+        f, d1, d2 = locked_friction(pa, x, xd, th1, th1d, th2, u[0], u[1])
+        want = _chain_locked_torque(pa, s, u)
+        assert f == pytest.approx(want, rel=1e-10, abs=1e-12)
+        g = [_chain_locked_torque(pa, s, u + e) - want for e in np.eye(2)]
+        np.testing.assert_allclose([d1, d2], g, rtol=1e-7, atol=1e-10)
+
+
+def test_locked_friction_near_upright_is_minus_the_straight_bodys_torque():
+    """Near the upright (θ1 = π/2 + φ, link 2 straight and stuck, at rest), the kernel's
+    nonlinear torque is −τ of the independent straight body on the cart (the module's text:
+    link 2's angular momentum about the accelerating joint 2), to first order in φ and u."""
+    from dipc.controllers.albahkali._core import locked_friction
+
+    _, _, ti = _independent()
+    for phi, u1, u2 in [(1e-6, 0.0, 0.0), (0.0, 1e-5, 0.0), (0.0, 0.0, 1e-5), (-1e-6, 3e-6, -2e-6)]:
+        f, _, _ = locked_friction(P.as_array(), 0.0, 0.0, 0.5 * math.pi + phi, 0.0, 0.0, u1, u2)
+        lin = -(ti[2] * phi + ti[4] * u1 + ti[5] * u2)
+        assert f == pytest.approx(lin, rel=1e-4, abs=1e-15)
+
+
+def _align_cfg(release, hold=0.0, c=0.05, align=0.03):
+    from dipc.controllers.albahkali import _core as cc
+
+    cfg = np.zeros(cc.N_CFG)
+    cfg[cc.C_FC_2], cfg[cc.C_ALIGN], cfg[cc.C_RELEASE], cfg[cc.C_HOLD] = c, align, release, hold
+    cfg[cc.C_U1_MAX] = cfg[cc.C_U2_MAX] = math.inf
+    return cfg
+
+
+def _pushes(release, angles):
+    """Whether the locked catch pushes link 2 back at each θ2 of ``angles`` in turn (link 2 at
+    rest on link 1, link 1 upright), and the torque it then asks of joint 2."""
+    from dipc.controllers.albahkali import _core as cc
+
+    cfg = _align_cfg(release)
+    cs = np.zeros(cc.N_STATE)
+    out = []
+    pa = P.as_array()
+    for th2 in angles:
+        y = (0.0, 0.0, 0.5 * math.pi, 0.0, th2, 0.0)
+        cfg[cc.C_KL:cc.C_KL + 8] = 0.0          # no locked LQR: the push alone
+        u1, u2 = cc.slip_aware_inputs(pa, cfg, cs, y, th2)
+        out.append((abs(u1) + abs(u2) > 0.0, cc.locked_friction(pa, *y[:5], u1, u2)[0]))
+    return out
+
+
+def test_the_push_once_begun_goes_on_down_to_lock_release():
+    """lock_release 0.01: link 2 coming back from 0.04 rad is pushed at 0.04 and still at
+    0.02 (within lock_align, 0.03), no more at 0.005, and not again at 0.02 on the way out;
+    each push asks the joint for 1.5 times its Coulomb level, against θ2 (a slip back)."""
+    got = _pushes(0.01, [0.04, 0.02, 0.005, 0.02, 0.04])
+    assert [p for p, _ in got] == [True, True, False, False, True]
+    for (pushed, f), th2 in zip(got, [0.04, 0.02, 0.005, 0.02, 0.04], strict=True):
+        if pushed:
+            assert f == pytest.approx(-math.copysign(1.5 * 0.05, th2), rel=1e-9)
+
+
+def test_the_hold_keeps_the_locked_catchs_joint_torque_within_lock_hold_times_c():
+    """lock_hold 0.7: inputs that would ask joint 2 for more than 0.7·c are moved along the
+    torque's gradient to exactly ±0.7·c (so that link 2 stays stuck); smaller ones are kept."""
+    from dipc.controllers.albahkali import _core as cc
+
+    pa = P.as_array()
+    cfg = _align_cfg(0.0, hold=0.7)
+    y = (0.0, 0.0, 0.5 * math.pi + 0.05, 0.0, 0.0, 0.0)
+    for u1, u2 in [(20.0, 0.0), (-20.0, 1.0), (0.0, 0.0)]:
+        f, d1, d2 = cc.locked_friction(pa, *y[:5], u1, u2)
+        v1, v2 = cc.holding_inputs(cfg, f, d1, d2, u1, u2)
+        g = cc.locked_friction(pa, *y[:5], v1, v2)[0]
+        assert abs(f) > 0.035 or (v1, v2) == (u1, u2)
+        assert abs(g) == pytest.approx(min(abs(f), 0.7 * 0.05), rel=1e-9)

@@ -57,11 +57,13 @@ ALIGN_RATE = 0.3
  C_FC_1, C_FV_1, C_FC_2, C_FV_2, C_LOCK_ANGLE, C_LOCK_RATE, C_LOCK_SHIFT, C_ALIGN) = range(
     sv.N_CFG, sv.N_CFG + 18)
 C_KL = sv.N_CFG + 18   # the locked plant's LQR gain, 2×4 row by row (locked.locked_design)
-N_CFG = sv.N_CFG + 26
+C_RELEASE = sv.N_CFG + 26   # the alignment, once begun, pushes until |θ2| < this (0: none)
+C_HOLD = sv.N_CFG + 27      # the locked catch keeps the joint torque it needs within this·c
+N_CFG = sv.N_CFG + 28
 
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
-S_T_BALANCE, S_N_LOST = sv.N_MEM, sv.N_MEM + 1
-N_STATE = sv.N_MEM + 2
+S_T_BALANCE, S_N_LOST, S_ALIGNING = sv.N_MEM, sv.N_MEM + 1, sv.N_MEM + 2
+N_STATE = sv.N_MEM + 3
 
 
 @njit(**FAST)
@@ -69,6 +71,7 @@ def reset_memory(cfg, cs):
     """Clear the controller state: mode INIT, no maneuvers, times not yet come (NaN)."""
     sv.reset_memory(cfg, cs)
     cs[S_T_BALANCE] = math.nan
+    cs[S_ALIGNING] = 0.0
 
 
 @njit(**FAST)
@@ -367,27 +370,72 @@ def locked_friction(p, x, xd, th1, th1d, th2, u1, u2):
     b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
     g2, g3 = ph.gravity_entries(p, th1, th2)
     det = a11 * a22 - a12 * a12
-    xdd = (a22 * (u1 - b1) - a12 * (u2 - b2 - g2)) / det
-    th1dd = (a11 * (u2 - b2 - g2) - a12 * (u1 - b1)) / det
+    r1 = u1 - b1 - p[ph.B0] * xd   # the cart's viscous friction of the model, as in (28)
+    xdd = (a22 * r1 - a12 * (u2 - b2 - g2)) / det
+    th1dd = (a11 * (u2 - b2 - g2) - a12 * r1) / det
     f = -(a13 * xdd + a23 * th1dd + b3 + g3)
     return f, -(a13 * a22 - a23 * a12) / det, -(a23 * a11 - a13 * a12) / det
 
 
 @njit(**FAST)
-def aligning_inputs(cfg, th2, th2d, f, d1, d2, u1, u2):
+def aligning_inputs(cfg, lim, th2, th2d, f, d1, d2, u1, u2):
     """The locked catch's inputs plus the push that makes link 2 slip back towards link 1:
-    while |θ2| > lock_align and link 2 is not already slipping back at ALIGN_RATE, the input
-    along the gradient (d1, d2) of the friction ``f`` the locked plant needs that makes it
-    −sgn θ2·1.5·c, beyond what the joint holds (c its known Coulomb level)."""
+    while |θ2| > ``lim`` (lock_align, or lock_release once begun: :func:`note_alignment`)
+    and link 2 is not already slipping back at ALIGN_RATE, the input along the gradient
+    (d1, d2) of the friction ``f`` the locked plant needs that makes it −sgn θ2·1.5·c, beyond
+    what the joint holds (c its known Coulomb level)."""
     s = 1.0 if th2 > 0.0 else -1.0
-    if abs(th2) <= cfg[C_ALIGN] or -s * th2d > ALIGN_RATE:
+    if abs(th2) <= lim or -s * th2d > ALIGN_RATE:
         return u1, u2
     lam = (-s * 1.5 * cfg[C_FC_2] - f) / (d1 * d1 + d2 * d2)
     return u1 + lam * d1, u2 + lam * d2
 
 
+@njit(**FAST)
+def holding_inputs(cfg, f, d1, d2, u1, u2):
+    """The locked catch's inputs moved along the gradient (d1, d2) of the joint torque ``f``
+    the locked plant needs until |f| ≤ lock_hold·c: link 2 then stays stuck, the plant the
+    locked design assumes."""
+    fmax = cfg[C_HOLD] * cfg[C_FC_2]
+    if abs(f) <= fmax:
+        return u1, u2
+    lam = ((fmax if f > 0.0 else -fmax) - f) / (d1 * d1 + d2 * d2)
+    return u1 + lam * d1, u2 + lam * d2
+
+
+@njit(**FAST)
+def slip_aware_inputs(p, cfg, cs, y, th2):
+    """The locked catch with its push's hysteresis (:func:`note_alignment`) and, outside the
+    push, the joint torque it needs held within lock_hold·c (:func:`holding_inputs`), plus
+    the known friction; ``th2`` wrapped."""
+    x, xd, th1, th1d, _, th2d = y
+    u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
+    f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
+    lim = cfg[C_RELEASE] if cs[S_ALIGNING] > 0.5 else cfg[C_ALIGN]
+    if cfg[C_ALIGN] > 0.0:
+        u1, u2 = aligning_inputs(cfg, lim, th2, th2d, f, d1, d2, u1, u2)
+    if cfg[C_HOLD] > 0.0 and (cfg[C_ALIGN] <= 0.0 or abs(th2) <= lim):
+        u1, u2 = holding_inputs(cfg, f, d1, d2, u1, u2)
+    if cfg[C_RELEASE] > 0.0:
+        note_alignment(cfg, cs, th2)
+    return friction_compensated(cfg, xd, th1d, u1, u2)
+
+
+@njit(**FAST)
+def note_alignment(cfg, cs, th2):
+    """Keep the hysteresis of the locked catch's push in cs[S_ALIGNING]: begun beyond
+    lock_align, over once link 2 is back within lock_release (a push that ends at lock_align
+    chatters there while the joint creeps out, and link 1 drifts off with it). Asked only
+    while lock_release > 0; the push's limit is then lock_release while S_ALIGNING is 1."""
+    a = abs(th2)
+    if a > cfg[C_ALIGN]:
+        cs[S_ALIGNING] = 1.0
+    elif a < cfg[C_RELEASE]:
+        cs[S_ALIGNING] = 0.0
+
+
 @njit(**INLINE)
-def _balance_inputs(p, cfg, K, y):
+def _balance_inputs(p, cfg, K, cs, y):
     """The balance's inputs: the LQR (Sec. V step 4), or the locked plant's while link 2 sticks
     near upright (``SwingUpConfig.lock_angle``), plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
@@ -396,10 +444,15 @@ def _balance_inputs(p, cfg, K, y):
     if cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0 and abs(th2d) < cfg[C_LOCK_RATE]:
         d = ph.wrap_angle(th2)
         if abs(d) < cfg[C_LOCK_ANGLE]:
+            # the same law as slip_aware_inputs with lock_release = lock_hold = 0, kept as it
+            # was so that the locked set's runs stay bit for bit (numba contracts the
+            # arithmetic of a changed body differently, and the runs are chaotic)
+            if cfg[C_RELEASE] > 0.0 or cfg[C_HOLD] > 0.0:
+                return slip_aware_inputs(p, cfg, cs, y, d)
             u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
             if cfg[C_ALIGN] > 0.0:
                 f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
-                u1, u2 = aligning_inputs(cfg, d, th2d, f, d1, d2, u1, u2)
+                u1, u2 = aligning_inputs(cfg, cfg[C_ALIGN], d, th2d, f, d1, d2, u1, u2)
             return friction_compensated(cfg, xd, th1d, u1, u2)
     u1, u2 = lqr_inputs(K, x, xd, th1, th1d, th2, th2d)
     return friction_compensated(cfg, xd, th1d, u1, u2)
@@ -411,7 +464,7 @@ def _inputs(p, cfg, K, cs, mode, y):
     over the sample, within the known limits, plus the known friction."""
     x, xd, th1, th1d, th2, th2d = y
     if mode == BALANCE:
-        return _balance_inputs(p, cfg, K, y)
+        return _balance_inputs(p, cfg, K, cs, y)
     kind, gain = sv.law(cfg, mode, DRAIN_CCW)
     k2 = cfg[C_K2]
     if kind == sv.LAW_APPROACH:
@@ -447,7 +500,7 @@ def supervisor(t, y, cs, p, cfg, K, P):
     level) is the LQR alone, first: most samples of a run are those."""
     x, xd, th1, th1d, th2, th2d = y
     if int(cs[S_MODE]) == BALANCE and cost_to_go(P, x, xd, th1, th1d, th2, th2d) <= cfg[C_V_LOST]:
-        return _balance_inputs(p, cfg, K, y)
+        return _balance_inputs(p, cfg, K, cs, y)
     return _sample(t, y, cs, p, cfg, K, P)
 
 

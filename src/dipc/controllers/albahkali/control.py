@@ -225,6 +225,12 @@ class SwingUpConfig(SwingSettings):
     #: while locked with |θ2| > lock_align, push link 2 back to link 1 (a slip the joint's
     #: known Coulomb friction, friction_joint2, cannot hold); 0: no push
     lock_align: float = setting(0.0, "rad", "the locked catch aligns link 2 beyond this θ2")
+    #: the push, once begun, goes on until |θ2| < lock_release (hysteresis: a push that ends
+    #: at lock_align chatters there while the joint creeps out); 0: it ends at lock_align
+    lock_release: float = setting(0.0, "rad", "the alignment, once begun, ends below this θ2")
+    #: outside the push, the locked catch's inputs keep the joint-2 torque it needs within
+    #: lock_hold·c (moved along its gradient), so that link 2 stays stuck; 0: not limited
+    lock_hold: float = setting(0.0, "", "the locked catch keeps its joint-2 torque within this·c")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -234,7 +240,7 @@ class SwingUpConfig(SwingSettings):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
                 raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
-        check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align"))
+        check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
         check_positive(self, ("lock_torque", "lock_cart"))
         for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
@@ -361,7 +367,8 @@ class SwingUpController(SupervisorView):
             rate = self.control_rate if c.lqr_design == "discrete" else None
             a[cc.C_LOCK_ANGLE], a[cc.C_LOCK_RATE] = c.lock_angle, c.lock_rate
             a[cc.C_LOCK_SHIFT] = lock_shift(self.params)
-            a[cc.C_ALIGN] = c.lock_align
+            a[cc.C_ALIGN], a[cc.C_RELEASE] = c.lock_align, c.lock_release
+            a[cc.C_HOLD] = c.lock_hold
             a[cc.C_KL:cc.C_KL + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
                                                    c.lock_torque, c.lock_cart).ravel()
         return a
