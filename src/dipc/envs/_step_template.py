@@ -16,6 +16,8 @@ the box and tilt check, balanced, reward, observe.
 
 import math
 
+import numpy as np
+
 from dipc._util.jit import njit, prange
 from dipc._util.scalar import FAST, INLINE, sincos, wrap_angle
 from dipc.loop._stages import hold, settled
@@ -197,12 +199,16 @@ def _row(i, advance, pt, spec, knobs, s, given, hist, kk, obs, u_out):
     return reward, term, bal
 
 
-@njit(inline="always", **FAST)
+@njit(**FAST)
 def _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
     """One row of a step: a row whose episode ended at the previous step (``flags[F_DONE,
     i]``, its new start already in ``s[i]``, ``k[i] = 0``) is only observed, with reward
     0 (the autoreset); any other is advanced. ``flags[F_DONE, i]`` becomes whether this step
-    ended its episode."""
+    ended its episode.
+
+    A call, not inlined: ``step_rows`` and ``step_batch`` call this one compiled row, so the
+    row's stages (RK4 and all) are compiled once per plant, not once more inside the parallel
+    loop (where numba's parfor passes made that copy the costliest compile of the suite)."""
     advance = not flags[F_DONE, i]
     if advance:
         k[i] += 1
@@ -252,6 +258,6 @@ def step_batch(p, spec, knobs, s, given, hist, k, flags, obs, reward, u_out):
     if not _finite(given):
         return -1
     pt = row_params(p, 0)
-    for i in prange(s.shape[0]):
-        _step(i, pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out)
+    for i in prange(s.shape[0]):   # prange's index is unsigned: as int64, step_rows' _step
+        _step(np.int64(i), pt, spec, knobs, s, given, hist, k, flags, obs, reward, u_out)
     return _ended(flags)
