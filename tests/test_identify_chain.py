@@ -15,7 +15,6 @@ import pytest
 import dipc
 from _cli import one_line_error, run
 from dipc import identify as I
-from dipc._jit import njit
 from dipc.logs import RunLog, read_dfki
 from dipc.plants import regressor as R
 
@@ -45,16 +44,19 @@ def simulated_log(plant_name: str, params: dict, seconds: float = 20.0, rate: fl
     return RunLog(np.arange(len(u)) / rate, states, u, plant_name, f"sim-{plant_name}")
 
 
-@njit
 def _run(step, p, s0, u, dt, sub):
-    """The states at each sample of the input ``u`` held over it, ``sub`` RK4 steps a sample."""
+    """The states at each sample of the input ``u`` held over it, ``sub`` RK4 steps a sample:
+    a Python loop over the plant's compiled (and cached) ``rk4_step``; a loop compiled here
+    would be compiled again in every test process (numba cannot cache a function that takes
+    another as its argument)."""
     n, ns = u.shape[0], s0.shape[0]
     out = np.empty((n, ns))
     s = s0.copy()
     for k in range(n):
         out[k] = s
+        uk = np.ascontiguousarray(u[k])
         for _ in range(sub):
-            s = np.array(step(p, s, u[k], dt / sub))
+            s = np.array(step(p, s, uk, dt / sub))
     return out
 
 
