@@ -64,7 +64,9 @@ OLD_BOX = {"k3": 100.0, "alpha": 0.43, "k1": 2.1, "phi_target": 0.0, "approach_w
 
 
 def box_settings() -> dict:
-    return dict(OLD_BOX)
+    """The settings a candidate's changes apply to: 0.2.x's box, or with ``--box`` the box's
+    own settings today."""
+    return dict(load("dfki").settings) if "--box" in sys.argv else dict(OLD_BOX)
 
 
 def params():
@@ -251,11 +253,39 @@ def refine_box(n: int = 200, k: int = 16, seed: int = 23) -> list[dict]:
     return rows
 
 
+#: the search space of the shaped maneuvers (``profile`` quintic or cycloid: rest-to-rest
+#: motions of link 1 to the interval's edge in ``profile_time``), about the box since 0.3
+SHAPED_SPACE = {"profile": ["quintic", "cycloid"], "profile_time": (0.25, 0.6, "lin"),
+                "alpha": (0.25, 0.6, "lin"), "k1": (0.8, 5.0, "log"),
+                "approach_w1": (5.0, 14.0, "lin"), "approach_a1_max": (15.0, 60.0, "lin"),
+                "phi_target": (-0.6, 0.6, "lin"), "rest_tol": (0.02, 0.3, "log"),
+                "catch_level": (3.0, 20.0, "log"), "energy_tol": (0.005, 0.1, "log"),
+                "r": [[1.0], [3.0], [10.0]]}
+
+
+def shaped(n: int = 400, k: int = 16, seed: int = 24) -> list[dict]:
+    """The shaped maneuvers: ``n`` seeded draws of :data:`SHAPED_SPACE` over the box's
+    settings (``slew`` 0: the profile shapes the torque), then ``n``/2 neighbours (±10 %) of
+    the three nearest the target; each stage's best ``k`` by score checked for robustness."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [{**draw(rng), "slew": 0.0} for _ in range(n)]
+        first = evaluate_best(cands, k, "shaped")
+        top = sorted(first, key=lambda r: -objective(r["score"], r["robustness"]))[:3]
+        second = evaluate_best([perturb(rng, top[i % 3]["settings"]) for i in range(n // 2)],
+                               k, "shaped ±10 %")
+    finally:
+        SPACE = space
+    return first + second
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what in ("search", "refine"):
+    if what in ("search", "refine", "shaped"):
         a = [int(v) for v in sys.argv[2:4]]
-        res = (search if what == "search" else refine_box)(*a)
+        res = {"search": search, "refine": refine_box, "shaped": shaped}[what](*a)
     else:
         res = variants()
     if "--json" in sys.argv:

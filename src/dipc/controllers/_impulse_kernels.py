@@ -50,8 +50,12 @@ MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 # ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
  C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
- C_RATE_FILTER, C_FC_N, C_FV_N) = range(sv.N_CFG, sv.N_CFG + 23)
-N_CFG = sv.N_CFG + 23
+ C_RATE_FILTER, C_FC_N, C_FV_N, C_PROFILE, C_PROFILE_T) = range(sv.N_CFG, sv.N_CFG + 25)
+N_CFG = sv.N_CFG + 25
+#: the maneuvers' profiles (``profile``): the paper's Case I then a brake, or a rest-to-rest
+#: motion of the pumping link with a smooth acceleration (:func:`profile_point`)
+PROFILES = ("step", "quintic", "cycloid")
+P_STEP, P_QUINTIC, P_CYCLOID = range(3)
 
 # ---- memory: the shared slots, then the chain's own -----------------------------------------
 S_EN = sv.N_MEM
@@ -60,7 +64,9 @@ S_ULAST_N = 3       # S_ULAST … S_ULAST + 2: the last inputs (the slew limit),
 S_HAVE_U = S_ULAST + S_ULAST_N
 S_YF = S_HAVE_U + 1  # S_YF … S_YF + 7: the filtered measurement (rate_filter), then S_HAVE_YF
 S_HAVE_YF = S_YF + 8
-N_MEM = S_HAVE_YF + 1
+S_PHI0 = S_HAVE_YF + 1  # a shaped maneuver's start and end angle φ (rad)
+S_PHI1 = S_PHI0 + 1
+N_MEM = S_PHI1 + 1
 
 
 @njit(**FAST)
@@ -182,6 +188,39 @@ def case2_acc(cfg, y, M, hv, act, acc, k3):
 
 
 _clip = sv.clip
+
+
+@njit(**FAST)
+def profile_point(shape, tau):
+    """(s, s', s'') of a rest-to-rest profile at τ ∈ [0, 1] (clamped): the fraction of the
+    displacement made, and its first two derivatives in τ. ``quintic``: the minimum-jerk
+    s = 10τ³ − 15τ⁴ + 6τ⁵; ``cycloid``: the cosine-shaped acceleration s = τ − sin(2πτ)/(2π).
+    Both start and end at rest with zero acceleration, so the torque has no step."""
+    t = min(max(tau, 0.0), 1.0)
+    if shape == P_QUINTIC:
+        return (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t),
+                30.0 * t * t * (1.0 - t) * (1.0 - t),
+                60.0 * t * (1.0 - t) * (1.0 - 2.0 * t))
+    w = 2.0 * math.pi
+    return t - math.sin(w * t) / w, 1.0 - math.cos(w * t), w * math.sin(w * t)
+
+
+@njit(**FAST)
+def shaped_acc(cfg, mem, t, y, M, hv, act, acc):
+    """A shaped maneuver: held coordinates by (23), the pumping link along its rest-to-rest
+    profile from φ0 to φ1 in ``profile_time`` (the reference's acceleration, and a critically
+    damped correction at the approach's w1 toward the reference), the passive link by its row."""
+    k, n = int(cfg[C_K]), int(cfg[C_N])
+    c0 = _held_acc(cfg, y, act, acc, cfg[C_K2])
+    big_t = cfg[C_PROFILE_T]
+    s, ds, dds = profile_point(int(cfg[C_PROFILE]), (t - mem[sv.S_T_MODE]) / big_t)
+    span = mem[S_PHI1] - mem[S_PHI0]
+    psi, psid = psi_of(cfg, y)
+    e = wrap_angle(HALF_PI + mem[S_PHI0] + span * s - psi)
+    w1 = cfg[C_W1]
+    a = span * dds / (big_t * big_t) + w1 * w1 * e + 2.0 * w1 * (span * ds / big_t - psid)
+    acc[k] = a - c0
+    passive_acc(M, hv, acc, n)
 
 
 @njit(**FAST)
@@ -381,10 +420,18 @@ def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
         new = sv.brake_next(cfg, mem, t, psid)
     elif mode == COAST:
         new = sv.after_coast(mem, _coast_missed(cfg, mem, t, y, psid))
+    elif cfg[C_PROFILE] > 0.5:  # a shaped maneuver runs its profile to its end, at rest
+        new = HOLD if t - mem[sv.S_T_MODE] >= cfg[C_PROFILE_T] - 0.5 * cfg[C_DT] else mode
     else:  # DRIVE_* or DRAIN_*
         new = _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid)
     if new != mode:
         sv.enter(mem, new, t, DRAIN_CCW)
+        if cfg[C_PROFILE] > 0.5 and (new == sv.DRIVE_CCW or new == sv.DRIVE_CW
+                                     or new == DRAIN_CCW or new == DRAIN_CW):
+            # from here to the interval's edge in the maneuver's direction
+            mem[S_PHI0] = phi
+            mem[S_PHI1] = cfg[sv.C_ALPHA] if (new == sv.DRIVE_CCW or new == DRAIN_CCW) \
+                else -cfg[sv.C_ALPHA]
     return new
 
 
@@ -401,6 +448,8 @@ def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
     kind, gain = sv.law(cfg, mode, DRAIN_CCW)
     if kind == sv.LAW_APPROACH:
         approach_acc(cfg, y, hold, M, hv, act, acc, mem[S_PHI_TARGET])
+    elif kind == sv.LAW_CASE1 and cfg[C_PROFILE] > 0.5:
+        shaped_acc(cfg, mem, t, y, M, hv, act, acc)
     elif kind == sv.LAW_CASE1:
         case1_acc(cfg, y, M, hv, act, acc, gain)
     else:  # HOLD, BRAKE, COAST: Case II

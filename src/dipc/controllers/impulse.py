@@ -63,6 +63,12 @@ class ImpulseSettings(SwingSettings):
     friction_passive: tuple = setting((0.0, 0.0), "N·m, N·m·s/rad", "the passive joint's "
                                       "friction the controller knows (Coulomb, viscous): its loss "
                                       "over the coast is added to the energy target")
+    profile: str = setting("step", "", "the maneuvers' profile: 'step' (the paper's Case I, "
+                           "then the brake), or a rest-to-rest motion of the pumping link to the "
+                           "interval's edge with a smooth acceleration: 'quintic' (minimum jerk) "
+                           "or 'cycloid' (cosine-shaped)")
+    profile_time: float = setting(0.2, "s", "the duration of a shaped maneuver (profile "
+                                  "'quintic' or 'cycloid')")
 
     def __post_init__(self) -> None:
         if self.k3 is not None:
@@ -76,6 +82,9 @@ class ImpulseSettings(SwingSettings):
             raise field_error(ConfigError, "friction_passive", self.friction_passive,
                               "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         object.__setattr__(self, "friction_passive", tuple(float(v) for v in fr))
+        if self.profile not in ik.PROFILES:
+            raise field_error(ConfigError, "profile", self.profile, "one of " + ", ".join(ik.PROFILES))
+        check_positive(self, ("profile_time",))
 
 
 def chain_roles(plant):
@@ -213,6 +222,7 @@ class ImpulseSwing:
         cfg[ik.C_NS], cfg[ik.C_NI], cfg[ik.C_NP] = plant.n_state, plant.n_input, len(p)
         cfg[sv.C_BRAKE_DECEL], cfg[ik.C_SLEW], cfg[ik.C_RATE_FILTER] = s.brake_decel, s.slew, s.rate_filter
         cfg[ik.C_FC_N], cfg[ik.C_FV_N] = s.friction_passive
+        cfg[ik.C_PROFILE], cfg[ik.C_PROFILE_T] = ik.PROFILES.index(s.profile), s.profile_time
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),
