@@ -8,7 +8,11 @@ v2, about 15 s each warm) or ``python benchmarks/impulse_pendubot.py search [N] 
 candidates scored from one batch, the best K by score then checked for robustness; N = 400,
 K = 24 by default: about 10 minutes on two shared cores once compiled), or
 ``python benchmarks/impulse_pendubot.py refine [N] [K]`` (stage 3: neighbours of the second
-stage's pick; N = 200, K = 16).
+stage's pick; N = 200, K = 16). The shaped maneuvers (``profile``, issue 22's second pass):
+``shaped [N] [K] --box`` (seeded draws over the box's settings), ``shaped_refine [N] [K] --box``
+(neighbours of the best score) and ``shaped_best`` (the two shaped rows the docs name, as a box
+file would hold them). ``--box``: the candidates change the box's settings of today rather than
+0.2.x's.
 
 Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
 ``dipc benchmark --plant pendubot`` measures it. The pick (:func:`pick`, :func:`shippable`):
@@ -281,11 +285,56 @@ def shaped(n: int = 400, k: int = 16, seed: int = 24) -> list[dict]:
     return first + second
 
 
+#: the shaped search's best score (``shaped 400 16 --box``: shaped #94)
+SHAPED_PICK = {"profile": "quintic", "profile_time": 0.278669, "alpha": 0.410431,
+               "k1": 4.75364, "approach_w1": 9.63149, "approach_a1_max": 17.1214,
+               "phi_target": 0.175425, "rest_tol": 0.0473817, "catch_level": 10.8299,
+               "energy_tol": 0.0197586, "r": [10.0], "lost_level": 43.3198, "slew": 0.0}
+
+
+#: the shaped row nearest the target (``shaped_refine``: #197, with k3 50): score 0.4730,
+#: robustness v2 0.803 at the benchmark's seed by the code of issue 22's second pass
+SHAPED_BEST = {"profile": "quintic", "profile_time": 0.280385, "alpha": 0.365778,
+               "k1": 4.50617, "approach_w1": 10.6072, "approach_a1_max": 18.1928,
+               "phi_target": 0.149359, "rest_tol": 0.0412247, "catch_level": 11.157,
+               "energy_tol": 0.0215115, "r": [10.0], "lost_level": 44.628, "slew": 0.0,
+               "k3": 50.0}
+
+
+def shaped_refine(n: int = 200, k: int = 10, seed: int = 25) -> list[dict]:
+    """Neighbours (±15 %) of :data:`SHAPED_PICK`, a swing-up after a lost catch by the paper's
+    stepped maneuvers (``reswing_profile`` 'step', the default), the best ``k`` by score
+    checked for robustness."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [perturb(rng, SHAPED_PICK, 0.15) for _ in range(n)]
+    finally:
+        SPACE = space
+    return evaluate_best([SHAPED_PICK] + cands, k, "shaped pick ±15 %")
+
+
+def shaped_best() -> list[dict]:
+    """:data:`SHAPED_PICK` and :data:`SHAPED_BEST` as the box file would hold them: each run's
+    criteria and robustness v2."""
+    rows = [("shaped: the search's best score", SHAPED_PICK),
+            ("shaped: the row nearest the target", SHAPED_BEST)]
+    crits = scores([c for _, c in rows])
+    out = [row(n, c, k, robustness(c)) for (n, c), k in zip(rows, crits, strict=True)]
+    for r in out:
+        show(r)
+    return out
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what in ("search", "refine", "shaped"):
+    if what in ("search", "refine", "shaped", "shaped_refine"):
         a = [int(v) for v in sys.argv[2:4]]
-        res = {"search": search, "refine": refine_box, "shaped": shaped}[what](*a)
+        res = {"search": search, "refine": refine_box, "shaped": shaped,
+               "shaped_refine": shaped_refine}[what](*a)
+    elif what == "shaped_best":
+        res = shaped_best()
     else:
         res = variants()
     if "--json" in sys.argv:

@@ -330,14 +330,15 @@ def test_a_bad_simulator_setting_is_refused_naming_it(field, value):
 
 
 @pytest.mark.parametrize("field, value", [("profile", "square"), ("profile", None),
-                                          ("profile", 1), *[("profile_time", v) for v in
-                                                            (0.0, -1.0, math.nan, math.inf,
-                                                             "0.2", True)]], ids=repr)
+                                          ("profile", 1), ("reswing_profile", "impulse"),
+                                          *[(f, v) for f in ("profile_time",)
+                                            for v in (0.0, -1.0, math.nan, math.inf, "0.2",
+                                                      True)]], ids=repr)
 def test_a_bad_maneuver_profile_is_refused_naming_its_range(field, value):
     from dipc.controllers.impulse import ImpulseSettings
 
     msg = _one_line_dipc_error(lambda: ImpulseSettings(**{field: value}), field)
-    assert ("step, quintic, cycloid" if field == "profile" else "> 0") in msg
+    assert ("> 0" if field == "profile_time" else "step, quintic, cycloid") in msg
 
 
 @pytest.mark.parametrize("duration", [math.nan, math.inf, -1.0, "8", None, 1e308],

@@ -88,3 +88,20 @@ def test_a_shaped_maneuver_of_the_pendubot_ends_at_rest_at_the_edge(profile):
         assert impulse == pytest.approx(h[j] - h[i], abs=2e-3 * np.max(np.abs(h[i:j + 1])))
         done += 1
     assert done >= 2
+
+
+def test_a_swing_up_after_the_runs_start_takes_the_reswing_profile():
+    """The profile of a swing-up is ``profile`` when it starts with the run and
+    ``reswing_profile`` when it starts later (the catch lost the pendulum: the Switch resets the
+    swing-up then)."""
+    from dipc.controllers.impulse import ImpulseSettings, ImpulseSwing
+
+    pl = dipc.plant("pendubot")
+    p = pl.preset(dfki.PRESET)
+    s = ImpulseSettings(**{**dict(load("dfki").settings), "profile": "cycloid",
+                           "reswing_profile": "quintic"})
+    swing = ImpulseSwing(pl, p, s, 500.0, np.eye(4))
+    for t, want in ((0.0, "cycloid"), (3.0, "quintic")):
+        swing.reset()
+        swing(t, pl.start)
+        assert ik.PROFILES[int(swing.memory[ik.S_PROFILE])] == want

@@ -50,8 +50,9 @@ MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 # ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
  C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
- C_RATE_FILTER, C_FC_N, C_FV_N, C_PROFILE, C_PROFILE_T) = range(sv.N_CFG, sv.N_CFG + 25)
-N_CFG = sv.N_CFG + 25
+ C_RATE_FILTER, C_FC_N, C_FV_N, C_PROFILE, C_PROFILE_T, C_RESWING_PROFILE) = range(sv.N_CFG,
+                                                                          sv.N_CFG + 26)
+N_CFG = sv.N_CFG + 26
 #: the maneuvers' profiles (``profile``): the paper's Case I then a brake, or a rest-to-rest
 #: motion of the pumping link with a smooth acceleration (:func:`profile_point`)
 PROFILES = ("step", "quintic", "cycloid")
@@ -66,7 +67,8 @@ S_YF = S_HAVE_U + 1  # S_YF … S_YF + 7: the filtered measurement (rate_filter)
 S_HAVE_YF = S_YF + 8
 S_PHI0 = S_HAVE_YF + 1  # a shaped maneuver's start and end angle φ (rad)
 S_PHI1 = S_PHI0 + 1
-N_MEM = S_PHI1 + 1
+S_PROFILE = S_PHI1 + 1  # the profile of this swing-up: ``profile`` from the run's start, else
+N_MEM = S_PROFILE + 1   # ``reswing_profile`` (a swing-up after a lost catch)
 
 
 @njit(**FAST)
@@ -213,7 +215,7 @@ def shaped_acc(cfg, mem, t, y, M, hv, act, acc):
     k, n = int(cfg[C_K]), int(cfg[C_N])
     c0 = _held_acc(cfg, y, act, acc, cfg[C_K2])
     big_t = cfg[C_PROFILE_T]
-    s, ds, dds = profile_point(int(cfg[C_PROFILE]), (t - mem[sv.S_T_MODE]) / big_t)
+    s, ds, dds = profile_point(int(mem[S_PROFILE]), (t - mem[sv.S_T_MODE]) / big_t)
     span = mem[S_PHI1] - mem[S_PHI0]
     psi, psid = psi_of(cfg, y)
     e = wrap_angle(HALF_PI + mem[S_PHI0] + span * s - psi)
@@ -411,6 +413,7 @@ def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
     phi = wrap_angle(psi - HALF_PI)
     mode = int(mem[S_MODE])
     if mode == INIT:
+        mem[S_PROFILE] = cfg[C_PROFILE] if t < 0.5 * cfg[C_DT] else cfg[C_RESWING_PROFILE]
         mode = sv.first_mode(cfg, mem, t, _held_ok(cfg, y, hold, act), psid, phi, DRAIN_CCW)
     if mode == APPROACH:
         new = sv.approach_next(cfg, mem, _held_ok(cfg, y, hold, act), phi, psid)
@@ -420,13 +423,15 @@ def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
         new = sv.brake_next(cfg, mem, t, psid)
     elif mode == COAST:
         new = sv.after_coast(mem, _coast_missed(cfg, mem, t, y, psid))
-    elif cfg[C_PROFILE] > 0.5:  # a shaped maneuver runs its profile to its end, at rest
+        if new == HOLD:  # missed: pump again with the re-swing's profile
+            mem[S_PROFILE] = cfg[C_RESWING_PROFILE]
+    elif mem[S_PROFILE] > 0.5:  # a shaped maneuver runs its profile to its end, at rest
         new = HOLD if t - mem[sv.S_T_MODE] >= cfg[C_PROFILE_T] - 0.5 * cfg[C_DT] else mode
     else:  # DRIVE_* or DRAIN_*
         new = _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid)
     if new != mode:
         sv.enter(mem, new, t, DRAIN_CCW)
-        if cfg[C_PROFILE] > 0.5 and (new == sv.DRIVE_CCW or new == sv.DRIVE_CW
+        if mem[S_PROFILE] > 0.5 and (new == sv.DRIVE_CCW or new == sv.DRIVE_CW
                                      or new == DRAIN_CCW or new == DRAIN_CW):
             # from here to the interval's edge in the maneuver's direction
             mem[S_PHI0] = phi
@@ -448,7 +453,7 @@ def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
     kind, gain = sv.law(cfg, mode, DRAIN_CCW)
     if kind == sv.LAW_APPROACH:
         approach_acc(cfg, y, hold, M, hv, act, acc, mem[S_PHI_TARGET])
-    elif kind == sv.LAW_CASE1 and cfg[C_PROFILE] > 0.5:
+    elif kind == sv.LAW_CASE1 and mem[S_PROFILE] > 0.5:
         shaped_acc(cfg, mem, t, y, M, hv, act, acc)
     elif kind == sv.LAW_CASE1:
         case1_acc(cfg, y, M, hv, act, acc, gain)

@@ -69,6 +69,8 @@ class ImpulseSettings(SwingSettings):
                            "or 'cycloid' (cosine-shaped)")
     profile_time: float = setting(0.2, "s", "the duration of a shaped maneuver (profile "
                                   "'quintic' or 'cycloid')")
+    reswing_profile: str = setting("step", "", "the maneuvers' profile of a swing-up after the "
+                                   "catch lost the pendulum or a coast missed it (as ``profile``)")
 
     def __post_init__(self) -> None:
         if self.k3 is not None:
@@ -82,8 +84,10 @@ class ImpulseSettings(SwingSettings):
             raise field_error(ConfigError, "friction_passive", self.friction_passive,
                               "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         object.__setattr__(self, "friction_passive", tuple(float(v) for v in fr))
-        if self.profile not in ik.PROFILES:
-            raise field_error(ConfigError, "profile", self.profile, "one of " + ", ".join(ik.PROFILES))
+        for name in ("profile", "reswing_profile"):
+            if getattr(self, name) not in ik.PROFILES:
+                raise field_error(ConfigError, name, getattr(self, name),
+                                  "one of " + ", ".join(ik.PROFILES))
         check_positive(self, ("profile_time",))
 
 
@@ -223,6 +227,7 @@ class ImpulseSwing:
         cfg[sv.C_BRAKE_DECEL], cfg[ik.C_SLEW], cfg[ik.C_RATE_FILTER] = s.brake_decel, s.slew, s.rate_filter
         cfg[ik.C_FC_N], cfg[ik.C_FV_N] = s.friction_passive
         cfg[ik.C_PROFILE], cfg[ik.C_PROFILE_T] = ik.PROFILES.index(s.profile), s.profile_time
+        cfg[ik.C_RESWING_PROFILE] = ik.PROFILES.index(s.reswing_profile)
         umax = np.full(plant.n_input, math.inf) if s.u_max is None else np.asarray(s.u_max, float)
         if umax.shape != (plant.n_input,) or np.any(np.isnan(umax)) or np.any(umax <= 0):
             raise field_error(ConfigError, "u_max", list(np.atleast_1d(umax)),
