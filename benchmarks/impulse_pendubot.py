@@ -10,7 +10,8 @@ K = 24 by default: about 10 minutes on two shared cores once compiled), or
 ``python benchmarks/impulse_pendubot.py refine [N] [K]`` (stage 3: neighbours of the second
 stage's pick; N = 200, K = 16). The shaped maneuvers (``profile``, issue 22's second pass):
 ``shaped [N] [K] --box`` (seeded draws over the box's settings), ``shaped_refine [N] [K] --box``
-(neighbours of the best score) and ``shaped_best`` (the two shaped rows the docs name, as a box
+(neighbours of the best score), ``shaped_robust [N] [K]`` (neighbours of the row nearest the
+target, more of them checked for robustness) and ``shaped_best`` (the two shaped rows the docs name, as a box
 file would hold them). ``--box``: the candidates change the box's settings of today rather than
 0.2.x's.
 
@@ -315,6 +316,25 @@ def shaped_refine(n: int = 200, k: int = 10, seed: int = 25) -> list[dict]:
     return evaluate_best([SHAPED_PICK] + cands, k, "shaped pick ±15 %")
 
 
+def shaped_robust(n: int = 200, k: int = 40, seed: int = 26) -> list[dict]:
+    """Against the score and the robustness together: ``n`` neighbours (±15 %) of
+    :data:`SHAPED_BEST`, k3 drawn from 40, 50, 70, scored; the ``k`` best by score checked for
+    robustness; the rows printed by their nearness to the target."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [{**perturb(rng, SHAPED_BEST, 0.15), "k3": (40.0, 50.0, 70.0)[i % 3]}
+                 for i in range(n)]
+    finally:
+        SPACE = space
+    rows = evaluate_best(cands, k, "shaped best ±15 %")
+    print("nearest the target:")
+    for r in sorted(rows, key=lambda r: -objective(r["score"], r["robustness"]))[:5]:
+        show(r)
+    return rows
+
+
 def shaped_best() -> list[dict]:
     """:data:`SHAPED_PICK` and :data:`SHAPED_BEST` as the box file would hold them: each run's
     criteria and robustness v2."""
@@ -329,10 +349,10 @@ def shaped_best() -> list[dict]:
 
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what in ("search", "refine", "shaped", "shaped_refine"):
+    if what in ("search", "refine", "shaped", "shaped_refine", "shaped_robust"):
         a = [int(v) for v in sys.argv[2:4]]
         res = {"search": search, "refine": refine_box, "shaped": shaped,
-               "shaped_refine": shaped_refine}[what](*a)
+               "shaped_refine": shaped_refine, "shaped_robust": shaped_robust}[what](*a)
     elif what == "shaped_best":
         res = shaped_best()
     else:
