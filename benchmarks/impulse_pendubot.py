@@ -302,6 +302,16 @@ SHAPED_BEST = {"profile": "quintic", "profile_time": 0.280385, "alpha": 0.365778
                "k3": 50.0}
 
 
+#: ``shaped_robust 200 40 --box`` #113 at six figures: the one shaped row that dominates the
+#: box (score 0.4100 against 0.3890, robustness v2 0.837 against 0.834 at the benchmark's
+#: seed; 0.848, 0.840, 0.823 at seeds 0, 1, 2): the candidate for the box
+SHAPED_CANDIDATE = {"profile": "quintic", "profile_time": 0.25, "alpha": 0.414981,
+                    "k1": 4.61673, "approach_w1": 9.49805, "approach_a1_max": 19.9118,
+                    "phi_target": 0.145025, "rest_tol": 0.0390743, "catch_level": 10.7364,
+                    "energy_tol": 0.024095, "r": [10.0], "lost_level": 42.9456, "slew": 0.0,
+                    "k3": 70.0}
+
+
 def shaped_refine(n: int = 200, k: int = 10, seed: int = 25) -> list[dict]:
     """Neighbours (±15 %) of :data:`SHAPED_PICK`, a swing-up after a lost catch by the paper's
     stepped maneuvers (``reswing_profile`` 'step', the default), the best ``k`` by score
@@ -336,10 +346,11 @@ def shaped_robust(n: int = 200, k: int = 40, seed: int = 26) -> list[dict]:
 
 
 def shaped_best() -> list[dict]:
-    """:data:`SHAPED_PICK` and :data:`SHAPED_BEST` as the box file would hold them: each run's
-    criteria and robustness v2."""
+    """:data:`SHAPED_PICK`, :data:`SHAPED_BEST` and :data:`SHAPED_CANDIDATE` as the box file
+    would hold them: each run's criteria and robustness v2."""
     rows = [("shaped: the search's best score", SHAPED_PICK),
-            ("shaped: the row nearest the target", SHAPED_BEST)]
+            ("shaped: the row nearest the target", SHAPED_BEST),
+            ("shaped: the candidate for the box", SHAPED_CANDIDATE)]
     crits = scores([c for _, c in rows])
     out = [row(n, c, k, robustness(c)) for (n, c), k in zip(rows, crits, strict=True)]
     for r in out:
