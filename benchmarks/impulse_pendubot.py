@@ -8,7 +8,12 @@ v2, about 15 s each warm) or ``python benchmarks/impulse_pendubot.py search [N] 
 candidates scored from one batch, the best K by score then checked for robustness; N = 400,
 K = 24 by default: about 10 minutes on two shared cores once compiled), or
 ``python benchmarks/impulse_pendubot.py refine [N] [K]`` (stage 3: neighbours of the second
-stage's pick; N = 200, K = 16).
+stage's pick; N = 200, K = 16). The shaped maneuvers (``profile``, issue 22's second pass):
+``shaped [N] [K] --box`` (seeded draws over the box's settings), ``shaped_refine [N] [K] --box``
+(neighbours of the best score), ``shaped_robust [N] [K]`` (neighbours of the row nearest the
+target, more of them checked for robustness) and ``shaped_best`` (the two shaped rows the docs name, as a box
+file would hold them). ``--box``: the candidates change the box's settings of today rather than
+0.2.x's.
 
 Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
 ``dipc benchmark --plant pendubot`` measures it. The pick (:func:`pick`, :func:`shippable`):
@@ -64,7 +69,9 @@ OLD_BOX = {"k3": 100.0, "alpha": 0.43, "k1": 2.1, "phi_target": 0.0, "approach_w
 
 
 def box_settings() -> dict:
-    return dict(OLD_BOX)
+    """The settings a candidate's changes apply to: 0.2.x's box, or with ``--box`` the box's
+    own settings today."""
+    return dict(load("dfki").settings) if "--box" in sys.argv else dict(OLD_BOX)
 
 
 def params():
@@ -251,11 +258,114 @@ def refine_box(n: int = 200, k: int = 16, seed: int = 23) -> list[dict]:
     return rows
 
 
+#: the search space of the shaped maneuvers (``profile`` quintic or cycloid: rest-to-rest
+#: motions of link 1 to the interval's edge in ``profile_time``), about the box since 0.3
+SHAPED_SPACE = {"profile": ["quintic", "cycloid"], "profile_time": (0.25, 0.6, "lin"),
+                "alpha": (0.25, 0.6, "lin"), "k1": (0.8, 5.0, "log"),
+                "approach_w1": (5.0, 14.0, "lin"), "approach_a1_max": (15.0, 60.0, "lin"),
+                "phi_target": (-0.6, 0.6, "lin"), "rest_tol": (0.02, 0.3, "log"),
+                "catch_level": (3.0, 20.0, "log"), "energy_tol": (0.005, 0.1, "log"),
+                "r": [[1.0], [3.0], [10.0]]}
+
+
+def shaped(n: int = 400, k: int = 16, seed: int = 24) -> list[dict]:
+    """The shaped maneuvers: ``n`` seeded draws of :data:`SHAPED_SPACE` over the box's
+    settings (``slew`` 0: the profile shapes the torque), then ``n``/2 neighbours (±10 %) of
+    the three nearest the target; each stage's best ``k`` by score checked for robustness."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [{**draw(rng), "slew": 0.0} for _ in range(n)]
+        first = evaluate_best(cands, k, "shaped")
+        top = sorted(first, key=lambda r: -objective(r["score"], r["robustness"]))[:3]
+        second = evaluate_best([perturb(rng, top[i % 3]["settings"]) for i in range(n // 2)],
+                               k, "shaped ±10 %")
+    finally:
+        SPACE = space
+    return first + second
+
+
+#: the shaped search's best score (``shaped 400 16 --box``: shaped #94)
+SHAPED_PICK = {"profile": "quintic", "profile_time": 0.278669, "alpha": 0.410431,
+               "k1": 4.75364, "approach_w1": 9.63149, "approach_a1_max": 17.1214,
+               "phi_target": 0.175425, "rest_tol": 0.0473817, "catch_level": 10.8299,
+               "energy_tol": 0.0197586, "r": [10.0], "lost_level": 43.3198, "slew": 0.0}
+
+
+#: the shaped row nearest the target (``shaped_refine``: #197, with k3 50): score 0.4730,
+#: robustness v2 0.803 at the benchmark's seed by the code of issue 22's second pass
+SHAPED_BEST = {"profile": "quintic", "profile_time": 0.280385, "alpha": 0.365778,
+               "k1": 4.50617, "approach_w1": 10.6072, "approach_a1_max": 18.1928,
+               "phi_target": 0.149359, "rest_tol": 0.0412247, "catch_level": 11.157,
+               "energy_tol": 0.0215115, "r": [10.0], "lost_level": 44.628, "slew": 0.0,
+               "k3": 50.0}
+
+
+#: ``shaped_robust 200 40 --box`` #113 at six figures: the one shaped row that dominates the
+#: box (score 0.4100 against 0.3890, robustness v2 0.837 against 0.834 at the benchmark's
+#: seed; 0.848, 0.840, 0.823 at seeds 0, 1, 2): the candidate for the box
+SHAPED_CANDIDATE = {"profile": "quintic", "profile_time": 0.25, "alpha": 0.414981,
+                    "k1": 4.61673, "approach_w1": 9.49805, "approach_a1_max": 19.9118,
+                    "phi_target": 0.145025, "rest_tol": 0.0390743, "catch_level": 10.7364,
+                    "energy_tol": 0.024095, "r": [10.0], "lost_level": 42.9456, "slew": 0.0,
+                    "k3": 70.0}
+
+
+def shaped_refine(n: int = 200, k: int = 10, seed: int = 25) -> list[dict]:
+    """Neighbours (±15 %) of :data:`SHAPED_PICK`, a swing-up after a lost catch by the paper's
+    stepped maneuvers (``reswing_profile`` 'step', the default), the best ``k`` by score
+    checked for robustness."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [perturb(rng, SHAPED_PICK, 0.15) for _ in range(n)]
+    finally:
+        SPACE = space
+    return evaluate_best([SHAPED_PICK] + cands, k, "shaped pick ±15 %")
+
+
+def shaped_robust(n: int = 200, k: int = 40, seed: int = 26) -> list[dict]:
+    """Against the score and the robustness together: ``n`` neighbours (±15 %) of
+    :data:`SHAPED_BEST`, k3 drawn from 40, 50, 70, scored; the ``k`` best by score checked for
+    robustness; the rows printed by their nearness to the target."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [{**perturb(rng, SHAPED_BEST, 0.15), "k3": (40.0, 50.0, 70.0)[i % 3]}
+                 for i in range(n)]
+    finally:
+        SPACE = space
+    rows = evaluate_best(cands, k, "shaped best ±15 %")
+    print("nearest the target:")
+    for r in sorted(rows, key=lambda r: -objective(r["score"], r["robustness"]))[:5]:
+        show(r)
+    return rows
+
+
+def shaped_best() -> list[dict]:
+    """:data:`SHAPED_PICK`, :data:`SHAPED_BEST` and :data:`SHAPED_CANDIDATE` as the box file
+    would hold them: each run's criteria and robustness v2."""
+    rows = [("shaped: the search's best score", SHAPED_PICK),
+            ("shaped: the row nearest the target", SHAPED_BEST),
+            ("shaped: the candidate for the box", SHAPED_CANDIDATE)]
+    crits = scores([c for _, c in rows])
+    out = [row(n, c, k, robustness(c)) for (n, c), k in zip(rows, crits, strict=True)]
+    for r in out:
+        show(r)
+    return out
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what in ("search", "refine"):
+    if what in ("search", "refine", "shaped", "shaped_refine", "shaped_robust"):
         a = [int(v) for v in sys.argv[2:4]]
-        res = (search if what == "search" else refine_box)(*a)
+        res = {"search": search, "refine": refine_box, "shaped": shaped,
+               "shaped_refine": shaped_refine, "shaped_robust": shaped_robust}[what](*a)
+    elif what == "shaped_best":
+        res = shaped_best()
     else:
         res = variants()
     if "--json" in sys.argv:
