@@ -180,24 +180,22 @@ def wrap_up(whole, caught, caught_at, nrec, rows, act, peaks):
 def run(plant, ctrl, rig_block, sim, outs):
     """One run: plant and controller sampled every ``dt`` with a zero-order hold.
 
-    The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an
-    (n_steps + 1, n) array, or zero rows for none); its inputs are saturated at ``u_max`` and
-    held over ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with
-    reason ``why[j]``; a controller that sets ``mem[stop_slot]`` ends it with R_STOPPED (after
-    that sample). Every ``record_every``-th sample goes to the record (zero rows: none).
-    ``rc`` is the rig's configuration (:meth:`dipc.rig.Rig.config`; ``rc[RC_ON] == 0``: no
-    rig), ``pe`` the estimator's model parameters, ``unoise`` the actuators' noise (an
-    (n_steps + 1, m) array, or zero rows): with a rig the controller sees the estimate of the
-    encoders' state, its command acts ``compute_delay`` samples later through the actuators'
-    lag plus that noise, and the plant has the rig's friction; the record keeps the commands.
-    ``pushes`` (rows sorted by sample index) kick the state just before that sample is
-    measured. ``dist`` (rows: steps, one column per input; zero rows: none) are external
-    torques added to the applied inputs over step k, after the limit and the actuators (the
-    rig's path: :func:`dipc.loop._stages.disturb`). Returns the number of recorded rows. Metrics: ``peak_u``/``peak_s`` (largest |u|,
-    |s|), ``peak_before`` (|s| up to the first entry into ``catch_mode``), ``final`` state,
-    ``scal`` (SC_*; success = the run lasted and ended within ``tol`` of ``target``),
-    ``cmetrics`` (the controller's memory slots ``cslots`` at the end). ``SC_WORK`` is the
-    actuators' work Σ |u_i · Δq_i| over hold intervals, q_i the state entry ``act[i]``.
+    The controller sees the state delayed by ``delay`` samples plus ``noise[k]`` (an (n_steps + 1,
+    n) array, or zero rows for none); its inputs are saturated at ``u_max`` and held over
+    ``substeps`` RK4 steps. A state outside ``[lo, hi]`` (entry j) ends the run with reason
+    ``why[j]``; a controller that sets ``mem[stop_slot]`` ends it with R_STOPPED (after that
+    sample). Every ``record_every``-th sample goes to the record (zero rows: none). ``rc`` is the
+    rig (:meth:`dipc.rig.Rig.config`; ``rc[RC_ON] == 0``: none), ``pe`` its estimator's model,
+    ``unoise`` its actuators' noise ((n_steps + 1, m), or zero rows): the controller sees the
+    estimate of the encoders' state, its command acts ``compute_delay`` samples later through the
+    lag plus that noise, on a plant with the rig's friction; ``dist`` (zero rows: none) are
+    external torques over step k after the limit and the actuators
+    (:func:`dipc.loop._stages.disturb`, the rig's path). ``pushes`` (sorted by sample) kick the
+    state just before that sample is measured. Returns the number of recorded rows. Metrics:
+    ``peak_u``/``peak_s`` (largest |u|, |s|), ``peak_before`` (|s| up to the first entry into
+    ``catch_mode``), ``final`` state, ``scal`` (SC_*; success = the run lasted and ended within
+    ``tol`` of ``target``), ``cmetrics`` (the controller's slots ``cslots`` at the end);
+    ``SC_WORK``: the actuators' work Σ |u_i · Δq_i| over hold intervals, q_i entry ``act[i]``.
     """
     p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
     cfg, mem, mode_slot, catch_mode, stop_slot, cslots = ctrl
@@ -211,8 +209,7 @@ def run(plant, ctrl, rig_block, sim, outs):
     dyn = dynamics(p, rc, rig, dt / substeps, substeps)
     pte = param_tuple(pe) if rig else dyn[0]
     measured, whole = plan(delay, noise, rig, sim, out_t)
-    # the box with its infinite bounds made the largest finite floats, as registers: one test
-    # per entry on every sample (false for NaN and ±inf too); the reason only on the way out
+    # infinite bounds as the largest floats: one test per entry and sample (NaN, ±inf: false)
     blo, bhi = state_tuple(np.maximum(lo, -BIG)), state_tuple(np.minimum(hi, BIG))
     nan_u = input_tuple(np.full(N_INPUT, math.nan))
     acts = input_tuple(act)  # the actuated entries as a tuple of ints: no array in the stages
