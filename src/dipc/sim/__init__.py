@@ -13,6 +13,7 @@ state goes non-finite, the cart leaves the rail or link 1 leaves its joint limit
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import warnings
@@ -200,11 +201,11 @@ def _mode_events(params, t, states, modes, names) -> list[Event]:
         return []
     modes = np.asarray(modes)
     at = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1])
+    e2 = link2_energy(params, np.asarray(states)[at])   # one check of the rows, not one per row
     events = []
-    for i in at:
+    for i, e in zip(at, e2.tolist(), strict=True):
         m = int(modes[i])
-        events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init",
-                                                  "E2": link2_energy(params, states[i])}))
+        events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init", "E2": e}))
     return events
 
 
@@ -258,10 +259,16 @@ def simulate(params: Params, controller, initial_state, duration: float,
     return traj
 
 
+@functools.cache
+def _default_config() -> SimConfig:
+    """SimConfig() made and checked once: it is frozen, so every run without one shares it."""
+    return SimConfig()
+
+
 def _checked(config, params, controller) -> SimConfig:
     """The run's SimConfig (default: SimConfig()), checked with the plant's ``params`` and,
     for the paper's controller, its rate."""
-    config = SimConfig() if config is None else config
+    config = _default_config() if config is None else config
     if not isinstance(config, SimConfig):
         raise field_error(ConfigError, "config", type(config).__name__, "a SimConfig")
     if not isinstance(params, Params):
