@@ -4,8 +4,8 @@
 Each sample goes through the stages of the compiled loop (:mod:`dipc.loop`) in the same order
 and with the same kernels where there is one: pushes (:func:`dipc.loop._stages.kick`'s rule),
 measure (the delay ring and the noise of ``sense``), the controller, saturate, record, then the
-plant's own RK4 step over the hold (:func:`dipc.loop._stages.hold` with the plant's
-``rk4_step``) and the box check; so a controller run here and its compiled form run there give
+plant's own RK4 step over the hold (the rule of :func:`dipc.loop._stages.hold`, the plant's
+``rk4_step`` called from Python) and the box check; so a controller run here and its compiled form run there give
 the same trajectory to rounding. No rig (its estimator and actuators are compiled stages), so
 no external torques either (the loop's ``disturb``, a stage of the rig's path).
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from .._util.scalar import wrap_angle
 from ..errors import SimulationError, field_error
-from ..loop._stages import R_DURATION, R_NON_FINITE, hold
+from ..loop._stages import R_DURATION, R_NON_FINITE
 
 
 def _inputs(controller, t, y, m):
@@ -30,6 +30,17 @@ def _inputs(controller, t, y, m):
     if u.shape != (m,):
         raise field_error(SimulationError, "controller", f"{u.size} inputs", f"{m}, one per input")
     return u
+
+
+def _hold(rk4_step, pt, s, u, h: float, substeps: int) -> tuple:
+    """The loop's hold (:func:`dipc.loop._stages.hold`: ``substeps`` calls of the plant's
+    compiled ``rk4_step``, the same kernel, so the same numbers), looped here in Python: that
+    compiled stage takes ``rk4_step`` as an argument, which numba cannot cache when it is called
+    from Python (it compiled again in every process and wrote a new cache file each time)."""
+    s, ut = tuple(s), tuple(u)
+    for _ in range(substeps):
+        s = rk4_step(pt, s, ut, h)
+    return s
 
 
 def _box_reason(s, lo, hi, why) -> int:
@@ -76,7 +87,7 @@ def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=Non
             rows.append((t, s, u, mode))
         if k >= n_steps or reason != R_DURATION:
             break
-        after = np.array(hold(pt, tuple(s), tuple(u), dt / sub, sub, kern.rk4_step))
+        after = np.array(_hold(kern.rk4_step, pt, s, u, dt / sub, sub))
         work += float(np.sum(np.abs(u * (after[act] - s[act]))))
         s, k = after, k + 1
         reason = _box_reason(s, lo, hi, why)
