@@ -5,9 +5,10 @@ Each sample goes through the stages of the compiled loop (:mod:`dipc.loop`) in t
 and with the same kernels where there is one: pushes (:func:`dipc.loop._stages.kick`'s rule),
 measure (the delay ring and the noise of ``sense``), the controller, saturate, record, then the
 plant's own RK4 step over the hold (the rule of :func:`dipc.loop._stages.hold`, the plant's
-``rk4_step`` called from Python) and the box check; so a controller run here and its compiled form run there give
-the same trajectory to rounding. No rig (its estimator and actuators are compiled stages), so
-no external torques either (the loop's ``disturb``, a stage of the rig's path).
+``rk4_step`` called from Python) and the box check; so a controller run here and its compiled
+form run there give the same trajectory to rounding. No rig (its estimator and actuators are
+compiled stages), so no external torques either (the loop's ``disturb``, a stage of the rig's
+path).
 """
 
 from __future__ import annotations
