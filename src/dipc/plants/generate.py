@@ -11,7 +11,10 @@ only this tool imports it.
 Each generated module defines ``NAME``, ``PARAM_FIELDS``, ``STATE_NAMES``, ``N_Q``, ``N_STATE``,
 ``N_INPUT``, ``N_POINTS``, ``ACTUATION`` and the kernels ``mass_bias(p, s)``, ``deriv(p, s, u)``
 (q̈ by an unrolled LDLᵀ factorization of M, no pivoting: M is symmetric positive definite),
-``rk4_step(p, s, u, h)``, ``energy(p, s)`` and ``positions(p, s)``.
+``rk4_step(p, s, u, h)``, ``energy(p, s)``, ``positions(p, s)`` and ``tau_rows(p, states, qdd,
+out)`` (M·q̈ + h at many samples, for :mod:`dipc.plants.regressor`: one kernel per plant with
+array arguments only, so numba's cache serves it; a compiled function taking ``mass_bias`` as
+its argument was compiled again in every process and wrote a new cache file each time).
 """
 
 from __future__ import annotations
@@ -304,7 +307,7 @@ def _shared(ch: Chain) -> tuple[str, ...]:
     """The kernels an actuation variant imports from its family's module (those not depending
     on B); none for a chain of its own."""
     return ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions",
-            "state_tuple") if ch.family else ()
+            "state_tuple", "tau_rows") if ch.family else ()
 
 
 def _head(ch: Chain, d) -> list[str]:
@@ -379,6 +382,22 @@ def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
     return em.lines
 
 
+def _tau_rows(ch: Chain) -> str:
+    """tau_rows: row k of ``out`` = M(q)·q̈ + h(q, q̇) at ``states[k]``, ``qdd[k]``; each row
+    h_r + Σ_c M_rc·q̈_c summed over c in order (mass_bias's upper triangle, row by row)."""
+    n = ch.n_q
+    upper = [(i, j) for i in range(n) for j in range(i, n)]
+    body = ["    for k in range(states.shape[0]):",
+            f"        {_tuple(f'M{i}{j}' for i, j in upper)}, "
+            f"{_tuple(f'H{i}' for i in range(n))} = mass_bias(p, states[k])"]
+    body += [f"        a{c} = qdd[k, {c}]" for c in range(n)]
+    body += [f"        out[k, {r}] = H{r}" + "".join(f" + M{min(r, c)}{max(r, c)}*a{c}"
+                                               for c in range(n)) for r in range(n)]
+    return _kernel("tau_rows", "p, states, qdd, out",
+                   "Row k of out (n, N_Q): M(q)·q̈ + h(q, q̇) at states[k] (N_STATE entries) and "
+                   "qdd[k] (N_Q).", body)
+
+
 def _dynamics(ch: Chain, d, pr) -> list[str]:
     """mass_bias, the derivatives (with and without friction) and the RK4 steps."""
     n = ch.n_q
@@ -437,11 +456,12 @@ def _energy_positions(ch: Chain, d, pr) -> list[str]:
 
 
 def _module(ch: Chain) -> str:
-    """The generated module's text: head, faces, dynamics, energy and positions; an actuation
-    variant drops the kernels it imports from its family's module."""
+    """The generated module's text: head, faces, dynamics, energy and positions, tau_rows; an
+    actuation variant drops the kernels it imports from its family's module."""
     d = derive(ch)
     pr = _printer()
-    out = _head(ch, d) + _faces(ch) + _dynamics(ch, d, pr) + _energy_positions(ch, d, pr)
+    out = (_head(ch, d) + _faces(ch) + _dynamics(ch, d, pr) + _energy_positions(ch, d, pr)
+           + [_tau_rows(ch)])
     shared = _shared(ch)
     if shared:
         out = [b for b in out if not any(b.startswith(f"@njit(**{o})\ndef {k}(")

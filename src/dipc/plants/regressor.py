@@ -17,10 +17,11 @@ the tip: a link's mass acts as a point mass at its joint, on the links before it
     b_i, cf_i                             joint friction b_i·θ̇_i + cf_i·atan(kf·θ̇_i)
 
 (for the DIPC, without drives: M, a1, a2, J1, J2, b0 — the paper's plant's base parameters).
-The columns of Y are not written out by hand: each is the chain's own generated
-``mass_bias`` kernel evaluated with a parameter set that has one base parameter at 1 and the
-rest 0 (the equations being linear, that is the column), so the regressor is the derivation's
-(tests/test_chain_regressor.py checks Y·β = M·q̈ + h on random states and parameters, and that
+The columns of Y are not written out by hand: each is the chain's own generated ``tau_rows``
+kernel (M·q̈ + h from its ``mass_bias``) evaluated with a parameter set that has one base
+parameter at 1 and the rest 0 (the equations being linear, that is the column), so the
+regressor is the derivation's
+(tests/test_identify_chain.py checks Y·β = M·q̈ + h on random states and parameters, and that
 the columns are independent).
 """
 
@@ -31,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import njit
 from .chain import Chain, shipped
 
 #: the measured quantities the regressor needs (kept from a prior, not fitted)
@@ -143,25 +143,6 @@ def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
     return out
 
 
-@njit(cache=True)
-def _tau_rows(mass_bias, p, states, qdd, n_q):
-    """M(q)·q̈ + h(q, q̇) of the kernel ``mass_bias`` at every sample, (n, n_q)."""
-    n = states.shape[0]
-    out = np.empty((n, n_q))
-    for k in range(n):
-        Mu, h = mass_bias(p, states[k])
-        m = 0
-        for r in range(n_q):
-            out[k, r] = h[r]
-        for r in range(n_q):
-            for c in range(r, n_q):
-                out[k, r] += Mu[m] * qdd[k, c]
-                if c != r:
-                    out[k, c] += Mu[m] * qdd[k, r]
-                m += 1
-    return out
-
-
 def regressor(bp: BaseParameters, kept: dict, q, qd, qdd) -> np.ndarray:
     """Y (n, n_q, len(bp.names)) at positions ``q``, rates ``qd``, accelerations ``qdd`` (each
     (n, n_q), the chain's coordinates); ``kept`` gives the lengths, g, gear ratios and kf
@@ -172,13 +153,17 @@ def regressor(bp: BaseParameters, kept: dict, q, qd, qdd) -> np.ndarray:
                   for a in (q, qd, qdd))
     states = np.empty((len(q), 2 * ch.n_q))
     states[:, 0::2], states[:, 1::2] = q, qd
-    kernel = importlib.import_module(f"dipc.plants.generated.{ch.name}").mass_bias
+    # the plant's own generated kernel (array arguments only: numba's cache serves it)
+    tau_rows = importlib.import_module(f"dipc.plants.generated.{ch.name}").tau_rows
+
+    def rows(p):
+        out = np.empty((len(q), ch.n_q))
+        tau_rows(p, states, qdd, out)
+        return out
+
     cols = []
     for a, b in unit_parameter_sets(bp, kept):
-        col = _tau_rows(kernel, a, states, qdd, ch.n_q)
-        if b is not None:
-            col = col - _tau_rows(kernel, b, states, qdd, ch.n_q)
-        cols.append(col)
+        cols.append(rows(a) if b is None else rows(a) - rows(b))
     return np.stack(cols, axis=-1)
 
 

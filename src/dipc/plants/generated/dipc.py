@@ -250,3 +250,16 @@ def positions(p, s):
     w0 = c1*l1 + x
     w1 = l1*s1
     return (x, 0.0, w0, w1, c12*l2 + w0, l2*s12 + w1)
+
+
+@njit(**FAST)
+def tau_rows(p, states, qdd, out):
+    """Row k of out (n, N_Q): M(q)·q̈ + h(q, q̇) at states[k] (N_STATE entries) and qdd[k] (N_Q)."""
+    for k in range(states.shape[0]):
+        (M00, M01, M02, M11, M12, M22), (H0, H1, H2) = mass_bias(p, states[k])
+        a0 = qdd[k, 0]
+        a1 = qdd[k, 1]
+        a2 = qdd[k, 2]
+        out[k, 0] = H0 + M00*a0 + M01*a1 + M02*a2
+        out[k, 1] = H1 + M01*a0 + M11*a1 + M12*a2
+        out[k, 2] = H2 + M02*a0 + M12*a1 + M22*a2

@@ -237,3 +237,14 @@ def positions(p, s):
     w0 = c1*l1
     w1 = l1*s1
     return (0.0, 0.0, w0, w1, c12*l2 + w0, l2*s12 + w1)
+
+
+@njit(**FAST)
+def tau_rows(p, states, qdd, out):
+    """Row k of out (n, N_Q): M(q)·q̈ + h(q, q̇) at states[k] (N_STATE entries) and qdd[k] (N_Q)."""
+    for k in range(states.shape[0]):
+        (M00, M01, M11), (H0, H1) = mass_bias(p, states[k])
+        a0 = qdd[k, 0]
+        a1 = qdd[k, 1]
+        out[k, 0] = H0 + M00*a0 + M01*a1
+        out[k, 1] = H1 + M01*a0 + M11*a1

@@ -15,6 +15,7 @@ from dipc.plants.generated.double_pendulum import (  # the same arms
     param_tuple,
     positions,
     state_tuple,
+    tau_rows,
 )
 
 NAME = "pendubot"
@@ -123,4 +124,4 @@ def rk4_step_friction(p, s, u, f, h):
     return (s[0] + h6*acc[0], s[1] + h6*acc[1], s[2] + h6*acc[2], s[3] + h6*acc[3])
 
 
-__all__ = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions", "state_tuple", "N_INPUT", "N_STATE", "input_tuple", "store_input", "deriv", "rk4_step", "rk4_step_friction")
+__all__ = ("energy", "friction_tuple", "mass_bias", "param_tuple", "positions", "state_tuple", "tau_rows", "N_INPUT", "N_STATE", "input_tuple", "store_input", "deriv", "rk4_step", "rk4_step_friction")

@@ -382,3 +382,18 @@ def positions(p, s):
     w2 = c12*l2 + w0
     w3 = l2*s12 + w1
     return (x, 0.0, w0, w1, w2, w3, c123*l3 + w2, l3*s123 + w3)
+
+
+@njit(**FAST)
+def tau_rows(p, states, qdd, out):
+    """Row k of out (n, N_Q): M(q)·q̈ + h(q, q̇) at states[k] (N_STATE entries) and qdd[k] (N_Q)."""
+    for k in range(states.shape[0]):
+        (M00, M01, M02, M03, M11, M12, M13, M22, M23, M33), (H0, H1, H2, H3) = mass_bias(p, states[k])
+        a0 = qdd[k, 0]
+        a1 = qdd[k, 1]
+        a2 = qdd[k, 2]
+        a3 = qdd[k, 3]
+        out[k, 0] = H0 + M00*a0 + M01*a1 + M02*a2 + M03*a3
+        out[k, 1] = H1 + M01*a0 + M11*a1 + M12*a2 + M13*a3
+        out[k, 2] = H2 + M02*a0 + M12*a1 + M22*a2 + M23*a3
+        out[k, 3] = H3 + M03*a0 + M13*a1 + M23*a2 + M33*a3
