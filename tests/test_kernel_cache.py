@@ -5,9 +5,9 @@ an argument (the regressor's ``_tau_rows(mass_bias, …)``, the Python engine's 
 loop's ``hold(…, rk4_step)``) gets a signature with the callee's dispatcher type in it, which
 differs in every process: numba compiles it again each time and writes one more cache file
 (a dozen beside the regressor after a day of test runs). So: no compiled function of the
-package has such a signature after the regressor and the Python engine ran, and a second
-process that builds a regressor compiles nothing (``stats.cache_misses`` empty) and adds no
-cache file.
+package has such a signature after the regressor and the Python engine ran, and a fresh
+process that builds the regressor this one built compiles nothing (``stats.cache_misses``
+empty) and adds no cache file.
 """
 
 from __future__ import annotations
@@ -92,19 +92,16 @@ def test_a_fresh_process_loads_the_regressors_kernel_from_the_cache():
     rng = np.random.default_rng(2)
     q, qd, qdd = (rng.uniform(-1, 1, (3, 2)) for _ in range(3))
     R.regressor(R.base_parameters("pendubot"), _kept("pendubot"), q, qd, qdd)  # compiled: cached
-    src = str(Path(dipc.__file__).resolve().parent.parent)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]))
+    caches = {f.stats.cache_path for _, f in _dispatchers() if f.signatures}
 
-    def fresh():
-        out = subprocess.run([sys.executable, "-c", _FRESH], env=env, capture_output=True,
-                             text=True, check=True, timeout=300)
-        return json.loads(out.stdout.strip().splitlines()[-1])
-
-    def files(caches):
+    def files():
         return sorted(str(p) for c in caches for p in Path(c).glob("*.nb[ic]"))
 
-    first = fresh()
-    before = files(first["caches"])
-    second = fresh()
-    assert first["missed"] == second["missed"] == [], (first, second)
-    assert before and files(second["caches"]) == before
+    before = files()
+    src = str(Path(dipc.__file__).resolve().parent.parent)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run([sys.executable, "-c", _FRESH], env=env, capture_output=True,
+                         text=True, check=True, timeout=300)
+    fresh = json.loads(out.stdout.strip().splitlines()[-1])
+    assert fresh["missed"] == [], fresh
+    assert set(fresh["caches"]) <= caches and before and files() == before
