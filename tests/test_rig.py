@@ -364,3 +364,27 @@ def test_the_rig_stages_are_compiled_once_per_plant_for_every_controller():
     other = stages("dipc", "albahkali", True)
     assert other[0] is not pendubot[0] and other[1] is not pendubot[1]
     assert other[1].py_func.__module__ != pendubot[1].py_func.__module__
+
+
+def test_the_realtime_rig_step_compiles_its_estimator_once():
+    # the estimator (its model's RK4s) was inlined at two sites of the real-time rig step, the
+    # coasting over refused samples and the step itself, so numba compiled it twice into the
+    # module, and twice more when a tuple measurement came: now both sites call one compiled
+    # estimator, compiled once whatever form the measurement takes
+    import sys
+
+    pl = dipc.plant("dipc")
+    rt = Realtime(_constant(pl, (0.0, 0.0)), "dipc", rig=Rig(estimator="observer"),
+                  control_rate=1000.0)
+    mod = sys.modules[rt._rt_step.py_func.__module__]
+    y = (0.0, math.pi / 2, 0.0)
+    assert rt.step_at(0.0, np.array(y))[-1] != -2
+    assert rt.step_at(0.001, np.array((0.0, math.pi / 2 + 3.0, 0.0)))[-1] == -2   # a jump
+    assert rt.step_at(0.002, y)[-1] != -2     # a tuple; coasts over the refused sample
+    assert len(mod._estimate.signatures) == 1
+    assert len(mod.rt_step_rig.signatures) == 2 and len(mod._coast.signatures) == 2
+    est = mod._estimate.overloads[mod._estimate.signatures[0]].fndesc.mangled_name
+    for fn in (mod.rt_step_rig, mod._coast):
+        for sig in fn.signatures:
+            assert f"@{est}(" in fn.inspect_llvm(sig)      # called, not compiled in
+

@@ -95,6 +95,15 @@ def _implausible_estimate(yest, lim, gl, nq):
     return False
 
 
+@njit(**FAST)
+def _estimate(k, ys, yest, rc, em, pe, ubuf):
+    """The rig's estimator on this plant (``estimate`` with its kernels, ``pe`` its model), as
+    one compiled call that :func:`_coast` and :func:`rt_step_rig` share: inlined at both, its
+    two RK4s were compiled twice into every real-time rig module (and twice more for the
+    tuple form of the measurement)."""
+    estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
+
+
 #: samples a refused stretch may last for the estimator to coast over it (1 s at 1 kHz); after
 #: a longer one it starts again, at rest where the encoders say (as after a reset)
 MAX_COAST = 1000
@@ -119,7 +128,7 @@ def _coast(t, y, ys, yest, rc, em, pe, ubuf, gl, zero, nq):
         for q in range(nq):
             ys[2 * q] = gl[2 * nq + q] + (y[q] - gl[2 * nq + q]) * (i + 1) / (gap + 1)
             ys[2 * q + 1] = 0.0
-        estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
+        _estimate(k, ys, yest, rc, em, pe, ubuf)
         push_command(em, rc, k, input_tuple(zero), N_STATE)
         k += 1
     rc[RC_PREDICT] = pred
@@ -170,7 +179,7 @@ def rt_step_rig(ws, t, y):
     for q in range(nq):
         ys[2 * q] = y[q]
         ys[2 * q + 1] = 0.0
-    estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
+    _estimate(k, ys, yest, rc, em, pe, ubuf)
     u = input_tuple(zero)
     ok = not _implausible_estimate(yest, lim, gl, nq)
     if ok:
