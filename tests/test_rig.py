@@ -369,8 +369,9 @@ def test_the_rig_stages_are_compiled_once_per_plant_for_every_controller():
 def test_the_realtime_rig_step_compiles_its_estimator_once():
     # the estimator (its model's RK4s) was inlined at two sites of the real-time rig step, the
     # coasting over refused samples and the step itself, so numba compiled it twice into the
-    # module, and twice more when a tuple measurement came: now both sites call one compiled
-    # estimator, compiled once whatever form the measurement takes
+    # module, and twice more when a tuple measurement came: now one site (``_coast``, which
+    # estimates the sample after coasting) takes no measurement argument, so it is compiled
+    # once whatever form the measurement takes, and the step itself holds no estimator
     import sys
 
     pl = dipc.plant("dipc")
@@ -381,10 +382,7 @@ def test_the_realtime_rig_step_compiles_its_estimator_once():
     assert rt.step_at(0.0, np.array(y))[-1] != -2
     assert rt.step_at(0.001, np.array((0.0, math.pi / 2 + 3.0, 0.0)))[-1] == -2   # a jump
     assert rt.step_at(0.002, y)[-1] != -2     # a tuple; coasts over the refused sample
-    assert len(mod._estimate.signatures) == 1
-    assert len(mod.rt_step_rig.signatures) == 2 and len(mod._coast.signatures) == 2
-    est = mod._estimate.overloads[mod._estimate.signatures[0]].fndesc.mangled_name
-    for fn in (mod.rt_step_rig, mod._coast):
-        for sig in fn.signatures:
-            assert f"@{est}(" in fn.inspect_llvm(sig)      # called, not compiled in
-
+    assert len(mod.rt_step_rig.signatures) == 2       # the array and the tuple form
+    assert len(mod._coast.signatures) == 1
+    assert "estimate" in mod._coast.py_func.__code__.co_names
+    assert "estimate" not in mod.rt_step_rig.py_func.__code__.co_names

@@ -95,43 +95,38 @@ def _implausible_estimate(yest, lim, gl, nq):
     return False
 
 
-@njit(**FAST)
-def _estimate(k, ys, yest, rc, em, pe, ubuf):
-    """The rig's estimator on this plant (``estimate`` with its kernels, ``pe`` its model), as
-    one compiled call that :func:`_coast` and :func:`rt_step_rig` share: inlined at both, its
-    two RK4s were compiled twice into every real-time rig module (and twice more for the
-    tuple form of the measurement)."""
-    estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
-
-
 #: samples a refused stretch may last for the estimator to coast over it (1 s at 1 kHz); after
 #: a longer one it starts again, at rest where the encoders say (as after a reset)
 MAX_COAST = 1000
 
 
 @njit(**FAST)
-def _coast(t, y, ys, yest, rc, em, pe, ubuf, gl, zero, nq):
+def _coast(t, ys, yest, rc, em, pe, ubuf, gl, zero, nq):
     """Carry the estimator over the samples refused since the last accepted one (their
     commands were zero), as if the encoders had read the straight line from the last accepted
-    positions to ``y``; returns the sample count of the sample at ``t``."""
+    positions to the positions in ``ys``, then estimate the sample at ``t`` from them (in
+    ``yest``); returns its sample count. One call site of the estimator for both (inlined at
+    two, numba compiled it twice into the module), and no measurement among the arguments, so
+    a tuple measurement compiles no second copy of it."""
     k = int(em[1])
-    if em[0] == 0.0:
-        return k
-    dt = rc[RC_DT]
-    gap = int(math.floor((t - gl[3 * nq]) / dt + 0.5)) - 1
-    if gap > MAX_COAST:
-        em[0] = 0.0
-        return k
+    gap = 0
+    if em[0] != 0.0:
+        gap = max(int(math.floor((t - gl[3 * nq]) / rc[RC_DT] + 0.5)) - 1, 0)  # (t repeated: 0)
+        if gap > MAX_COAST:
+            em[0] = 0.0
+            gap = 0
+    y = state_tuple(ys)
     pred = rc[RC_PREDICT]
-    rc[RC_PREDICT] = 0.0            # (the prediction of a coasted sample is never used)
-    for i in range(gap):
+    for i in range(gap + 1):
+        coasted = i < gap
         for q in range(nq):
-            ys[2 * q] = gl[2 * nq + q] + (y[q] - gl[2 * nq + q]) * (i + 1) / (gap + 1)
-            ys[2 * q + 1] = 0.0
-        _estimate(k, ys, yest, rc, em, pe, ubuf)
-        push_command(em, rc, k, input_tuple(zero), N_STATE)
-        k += 1
-    rc[RC_PREDICT] = pred
+            ys[2 * q] = gl[2 * nq + q] + (y[2 * q] - gl[2 * nq + q]) * (i + 1) / (gap + 1) \
+                if coasted else y[2 * q]
+        rc[RC_PREDICT] = 0.0 if coasted else pred  # (a coasted sample's prediction is unused)
+        estimate(k, ys, yest, rc, em, param_tuple(pe), ubuf, rk4_step, state_tuple, input_tuple)
+        if coasted:
+            push_command(em, rc, k, input_tuple(zero), N_STATE)
+            k += 1
     em[1] = k
     return k
 
@@ -175,11 +170,10 @@ def rt_step_rig(ws, t, y):
         ws[a + nm + j] = mem[j]
     for j in range(nem):
         emb[j] = em[j]
-    k = _coast(t, y, ys, yest, rc, em, pe, ubuf, gl, zero, nq)
     for q in range(nq):
         ys[2 * q] = y[q]
         ys[2 * q + 1] = 0.0
-    _estimate(k, ys, yest, rc, em, pe, ubuf)
+    k = _coast(t, ys, yest, rc, em, pe, ubuf, gl, zero, nq)
     u = input_tuple(zero)
     ok = not _implausible_estimate(yest, lim, gl, nq)
     if ok:
