@@ -383,6 +383,8 @@ def test_the_realtime_rig_step_compiles_its_estimator_once():
     assert rt.step_at(0.001, np.array((0.0, math.pi / 2 + 3.0, 0.0)))[-1] == -2   # a jump
     assert rt.step_at(0.002, y)[-1] != -2     # a tuple; coasts over the refused sample
     assert len(mod.rt_step_rig.signatures) == 2       # the array and the tuple form
-    assert len(mod._coast.signatures) == 1
+    # compiled once when the step is compiled here; not at all when numba's cache served the
+    # step (the estimator is then inside the cached code): at most once either way
+    assert len(mod._coast.signatures) <= 1
     assert "estimate" in mod._coast.py_func.__code__.co_names
     assert "estimate" not in mod.rt_step_rig.py_func.__code__.co_names
