@@ -32,7 +32,7 @@ pytestmark = pytest.mark.skipif(jit_disabled(), reason="numba's cache needs the 
 #: package that numba compiled there instead of loading it, and where the caches of the
 #: functions it ran live
 _FRESH = """
-import json, sys
+import json, os, sys
 import numpy as np
 from numba.core.registry import CPUDispatcher
 from dipc.plants import regressor as R
@@ -43,7 +43,12 @@ R.regressor(bp, dict(l1=0.3, l2=0.2, g=9.81, gr1=1.0, gr2=1.0, kf=100.0), q, qd,
 used = {f"{name}.{k}": f for name, mod in list(sys.modules.items()) if name.startswith("dipc")
         for k, f in vars(mod).items() if isinstance(f, CPUDispatcher) and f.signatures}
 missed = sorted(n for n, f in used.items() if sum(f.stats.cache_misses.values()))
-print(json.dumps({"missed": missed, "caches": sorted({f.stats.cache_path for f in used.values()})}))
+# numba names a function's cache files "<file stem>.<qualname>-<line>.py3NN.*"
+files = sorted({os.path.join(f.stats.cache_path, "%s.%s-%d." % (
+    os.path.splitext(os.path.basename(f.py_func.__code__.co_filename))[0],
+    f.py_func.__qualname__, f.py_func.__code__.co_firstlineno)) for f in used.values()})
+print(json.dumps({"missed": missed, "caches": sorted({f.stats.cache_path for f in used.values()}),
+                  "prefixes": files}))
 """
 
 
@@ -104,4 +109,10 @@ def test_a_fresh_process_loads_the_regressors_kernel_from_the_cache():
                          text=True, check=True, timeout=300)
     fresh = json.loads(out.stdout.strip().splitlines()[-1])
     assert fresh["missed"] == [], fresh
-    assert set(fresh["caches"]) <= caches and before and files() == before
+    assert set(fresh["caches"]) <= caches
+
+    def theirs(paths):  # only the files of the functions the fresh process ran: the other
+        # test process of the suite (pytest-xdist) writes its own loops' files meanwhile
+        return [p for p in paths if p.startswith(tuple(fresh["prefixes"]))]
+
+    assert theirs(before) and theirs(files()) == theirs(before)
