@@ -104,8 +104,32 @@ def _mode_names():
     return ik.MODE_NAMES
 
 
-def robustness(settings: dict) -> dict:
-    return dfki.robustness(params=params(), seed=SEED, **{**box_settings(), **settings})
+def robustness(settings: dict, seed: int = SEED, sweeps=None) -> dict:
+    return dfki.robustness(params=params(), seed=seed, sweeps=sweeps,
+                           **{**box_settings(), **settings})
+
+
+#: the sweeps in the order :func:`robustness_to` runs them: the short and weak first (delay 21
+#: runs, torque response 21, perturbations 50), the 210-run sweeps after, torque noise (1.00 on
+#: every shaped row measured) last
+CHEAP_FIRST = ("delay", "torque_response", "perturbations", "model_parameters",
+               "velocity_noise", "torque_noise")
+
+
+def robustness_to(settings: dict, need: float = TARGET[1], seed: int = SEED, run=None) -> dict:
+    """Robustness v2 (:func:`robustness`) one sweep at a time in :data:`CHEAP_FIRST` order,
+    stopped as soon as the mean cannot reach ``need`` even if every sweep still to run scored
+    1: then ``dropped`` is True and ``score`` that upper bound. Complete, it is the mean of the
+    six sub-scores, as one :func:`robustness` call gives it (each sweep draws from ``seed``
+    alone). ``run``: the one-sweep robustness (tests)."""
+    run = run or (lambda s: robustness(settings, seed, [s]))
+    out = {}
+    for s in CHEAP_FIRST:
+        out[s] = run(s)[s]
+        bound = (sum(out.values()) + len(dfki.SWEEPS) - len(out)) / len(dfki.SWEEPS)
+        if bound < need:
+            return {**out, "score": bound, "dropped": True}
+    return {**out, "score": float(np.mean([out[k] for k in dfki.SWEEPS])), "dropped": False}
 
 
 def row(name: str, settings: dict, crit: dict, rob: dict | None) -> dict:
@@ -116,7 +140,8 @@ def row(name: str, settings: dict, crit: dict, rob: dict | None) -> dict:
         out["terms"] = dfki.score_terms(crit)
     if rob is not None:
         out["robustness"] = rob["score"]
-        out["sweeps"] = {k: rob[k] for k in dfki.SWEEPS}
+        out["sweeps"] = {k: rob[k] for k in dfki.SWEEPS if k in rob}
+        out["dropped"] = rob.get("dropped", False)
     return out
 
 
@@ -136,7 +161,9 @@ def pick(rows: list[dict], box: dict) -> dict:
 
 def show(r: dict) -> None:
     rob = f"{r['robustness']:.3f}" if "robustness" in r else "—"
-    sw = " ".join(f"{v:.2f}" for v in r.get("sweeps", {}).values())
+    rob = f"≤{rob}" if r.get("dropped") else rob
+    sw = " ".join(f"{k[:5]} {r['sweeps'][k]:.2f}" if r.get("dropped") else f"{r['sweeps'][k]:.2f}"
+                  for k in dfki.SWEEPS if k in r.get("sweeps", {}))
     print(f"{r['name']:34s} score {r['score']:.4f} rob {rob} | t {r['swingup_time']:.3f} "
           f"E {r['energy']:.2f} cost {r['input_cost']:.2f} smooth {r['smoothness']:.4f} "
           f"vel {r['velocity_cost']:.1f} | {sw}", flush=True)
@@ -358,12 +385,50 @@ def shaped_best() -> list[dict]:
     return out
 
 
+#: the rows :func:`shaped_v2` searches about (the shaped rows the docs name)
+SHAPED_ANCHORS = {"SHAPED_BEST": SHAPED_BEST, "SHAPED_CANDIDATE": SHAPED_CANDIDATE,
+                  "SHAPED_PICK": SHAPED_PICK}
+
+
+def shaped_v2(n: int = 180, k: int = 24, seed: int = 27, floor: float = 0.44) -> list[dict]:
+    """The shaped family against today's robustness v2 (dfki's pulses as torques): the three
+    anchors (:data:`SHAPED_ANCHORS`) and ``n`` neighbours (±15 %, a third about each, k3 drawn
+    from 40, 50, 70, 100), scored from one batch; of the rows scoring at least ``floor``, the
+    ``k`` whose score is nearest the target's 0.45 (a score above it was bought with
+    robustness so far) checked by :func:`robustness_to`; the rows printed by their nearness to
+    the target (:func:`objective`), the complete ones only."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    anchors = list(SHAPED_ANCHORS.values())
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = anchors + [{**perturb(rng, anchors[i % 3], 0.15),
+                            "k3": (40.0, 50.0, 70.0, 100.0)[int(rng.integers(4))]}
+                           for i in range(n)]
+    finally:
+        SPACE = space
+    crits = scores(cands)
+    names = list(SHAPED_ANCHORS) + [f"shaped v2 #{i}" for i in range(n)]
+    good = [i for i in range(len(cands)) if crits[i]["success"] and crits[i]["score"] >= floor]
+    print(f"{len(good)} of {len(cands)} score ≥ {floor}", flush=True)
+    out = []
+    for i in sorted(good, key=lambda i: abs(crits[i]["score"] - TARGET[0]))[:k]:
+        out.append(row(names[i], cands[i], crits[i], robustness_to(cands[i])))
+        show(out[-1])
+    print("nearest the target:")
+    done = [r for r in out if not r["dropped"]]
+    for r in sorted(done, key=lambda r: -objective(r["score"], r["robustness"]))[:5]:
+        show(r)
+    return out
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
-    if what in ("search", "refine", "shaped", "shaped_refine", "shaped_robust"):
-        a = [int(v) for v in sys.argv[2:4]]
+    if what in ("search", "refine", "shaped", "shaped_refine", "shaped_robust", "shaped_v2"):
+        a = [int(v) for v in sys.argv[2:4] if not v.startswith("--")]
         res = {"search": search, "refine": refine_box, "shaped": shaped,
-               "shaped_refine": shaped_refine, "shaped_robust": shaped_robust}[what](*a)
+               "shaped_refine": shaped_refine, "shaped_robust": shaped_robust,
+               "shaped_v2": shaped_v2}[what](*a)
     elif what == "shaped_best":
         res = shaped_best()
     else:

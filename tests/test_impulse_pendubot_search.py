@@ -55,3 +55,34 @@ def test_pick_keeps_the_box_unless_a_row_dominates_it(mod):
     b = {"name": "b", "score": 0.38, "robustness": 0.83}    # min(0.844, 0.976) = 0.844
     assert mod.pick([trade, a, b], box) is b
     assert mod.objective(0.45, 0.85) == 1.0
+
+
+def test_robustness_to_is_the_mean_of_six_or_an_upper_bound_below_the_need(mod):
+    """robustness v2 is the mean of its six sub-scores (dfki's ``benchmark_scores``): checked
+    sweep by sweep, a row is dropped only once the sub-scores so far plus 1 for every sweep
+    still to run average below the need (that bound is never below the true mean), and a
+    complete row's score is the plain mean. Fake sub-scores: delay 0.05 (the bound 5.05/6 is
+    below 0.85 at once), and SHAPED_CANDIDATE's six as the docs give them (mean 5.22/6)."""
+    ran = []
+
+    def fake(sub):
+        def run(s):
+            ran.append(s)
+            return {s: sub[s]}
+        return run
+
+    low = dict.fromkeys(mod.dfki.SWEEPS, 1.0) | {"delay": 0.05}
+    r = mod.robustness_to({}, 0.85, run=fake(low))
+    assert r["dropped"] and ran == ["delay"] and r["score"] == pytest.approx(5.05 / 6)
+    ran.clear()
+    docs = {"model_parameters": 0.76, "velocity_noise": 0.81, "torque_noise": 1.0,
+            "torque_response": 0.95, "delay": 0.76, "perturbations": 0.94}
+    r = mod.robustness_to({}, 0.85, run=fake(docs))
+    assert not r["dropped"] and sorted(ran) == sorted(mod.dfki.SWEEPS)
+    assert r["score"] == pytest.approx(5.22 / 6)
+    ran.clear()
+    # need 0.88: the bound after delay, torque response, perturbations, model, velocity noise
+    # is (0.76 + 0.95 + 0.94 + 0.76 + 0.81 + 1)/6 = 0.87 < 0.88, so torque noise never runs
+    r = mod.robustness_to({}, 0.88, run=fake(docs))
+    assert r["dropped"] and "torque_noise" not in ran and len(ran) == 5
+    assert r["score"] == pytest.approx(5.22 / 6)
