@@ -81,13 +81,14 @@ def balance(c: float, seed: int = 1) -> dict:
 
 
 def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
-             preset: str = "dfki_c1_model_1_0") -> np.ndarray:
+             preset: str = "dfki_c1_model_1_0", settings: dict | None = None) -> np.ndarray:
     """DFKI's success of ``impulse`` on the pendubot with DFKI's C.1 model 1.0 (rotor inertia,
     joint friction b·θ̇ + cf·atan(kf·θ̇): cf2 = 0.12 N·m, saturating at cf2·π/2 = 0.19 N·m) as
     plant and model, under the ``dfki`` box's limits and settings (500 Hz, |τ1| ≤ 6 N·m, 10 s),
     from ``n`` random starts at rest (θ1, θ2 uniform over a full turn, seeded); success the
     plant's (caught and held to the end); ``known``: the controller's energy budget knows
-    joint 2's friction as Coulomb cf2·π/2 and viscous b2."""
+    joint 2's friction as Coulomb cf2·π/2 and viscous b2; ``settings``: changes of the box's
+    settings (benchmarks/impulse_pendubot.py's named rows)."""
     from dipc.core.registry import plant as registered_plant
 
     pl = registered_plant("pendubot")
@@ -97,8 +98,8 @@ def pendubot(known: bool, *, n: int = N_AT_REST, seed: int = SEED,
     x0[:, 0] = rng.uniform(-np.pi, np.pi, n)
     x0[:, 2] = rng.uniform(-np.pi, np.pi, n)
     box = load("dfki")   # its [sim] and [settings], given one by one (the box's u1_max is
-    kw = {**box.settings, "control_rate": box.sim["control_rate"],   # the plant's u_max)
-          "substeps": box.sim["substeps"], "u_max": (box.sim["u1_max"],)}
+    kw = {**box.settings, **(settings or {}), "control_rate": box.sim["control_rate"],
+          "substeps": box.sim["substeps"], "u_max": (box.sim["u1_max"],)}  # (the plant's u_max)
     if known:
         kw["friction_passive"] = (par.cf2 * np.pi / 2, par.b2)
     # dipc.runs.simulate_many_plant, not dipc.simulate_many: the latter drops ``params`` on its

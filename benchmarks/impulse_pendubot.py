@@ -385,24 +385,39 @@ def shaped_best() -> list[dict]:
     return out
 
 
+#: ``shaped_v2 900 80 20`` #697 at six figures: score 0.4803, robustness v2 0.8645 at the
+#: benchmark's seed (0.869, 0.868, 0.858 at seeds 0, 1, 2): the target met, four maneuvers
+SHAPED_V2 = {"profile": "quintic", "profile_time": 0.25, "alpha": 0.36517, "k1": 4.75033,
+             "approach_w1": 10.0229, "approach_a1_max": 22.0281, "phi_target": 0.167392,
+             "rest_tol": 0.034673, "catch_level": 11.1547, "energy_tol": 0.023567, "r": [10.0],
+             "lost_level": 44.6189, "slew": 0.0, "k3": 70.0}
+#: ``shaped_v2 900 80 20`` #318 at six figures: score 0.4800, robustness v2 0.858 (0.874,
+#: 0.866, 0.864 at seeds 0, 1, 2): the other row that meets the target, six maneuvers
+SHAPED_V2_ALT = {"profile": "quintic", "profile_time": 0.272008, "alpha": 0.423808, "k1": 5.0,
+                 "approach_w1": 9.23371, "approach_a1_max": 21.3369, "phi_target": 0.165849,
+                 "rest_tol": 0.044163, "catch_level": 12.5477, "energy_tol": 0.0205199,
+                 "r": [10.0], "lost_level": 50.1909, "slew": 0.0, "k3": 50.0}
+
+
 #: the rows :func:`shaped_v2` searches about (the shaped rows the docs name)
 SHAPED_ANCHORS = {"SHAPED_BEST": SHAPED_BEST, "SHAPED_CANDIDATE": SHAPED_CANDIDATE,
                   "SHAPED_PICK": SHAPED_PICK}
 
 
-def shaped_v2(n: int = 180, k: int = 24, seed: int = 27, floor: float = 0.44) -> list[dict]:
+def shaped_v2(n: int = 180, k: int = 24, spread: int = 15, seed: int = 27,
+              floor: float = 0.44) -> list[dict]:
     """The shaped family against today's robustness v2 (dfki's pulses as torques): the three
-    anchors (:data:`SHAPED_ANCHORS`) and ``n`` neighbours (±15 %, a third about each, k3 drawn
-    from 40, 50, 70, 100), scored from one batch; of the rows scoring at least ``floor``, the
-    ``k`` whose score is nearest the target's 0.45 (a score above it was bought with
-    robustness so far) checked by :func:`robustness_to`; the rows printed by their nearness to
-    the target (:func:`objective`), the complete ones only."""
+    anchors (:data:`SHAPED_ANCHORS`) and ``n`` neighbours (± ``spread`` %, a third about each,
+    k3 drawn from 40, 50, 70, 100), scored from one batch; of the rows scoring at least
+    ``floor``, ``k`` checked by :func:`robustness_to`: those at or above the target's 0.45
+    first, nearest it first (a score above it was bought with robustness so far); the rows
+    printed by their nearness to the target (:func:`objective`), the complete ones only."""
     global SPACE
     rng = np.random.default_rng(seed)
     anchors = list(SHAPED_ANCHORS.values())
     space, SPACE = SPACE, SHAPED_SPACE
     try:
-        cands = anchors + [{**perturb(rng, anchors[i % 3], 0.15),
+        cands = anchors + [{**perturb(rng, anchors[i % 3], spread / 100),
                             "k3": (40.0, 50.0, 70.0, 100.0)[int(rng.integers(4))]}
                            for i in range(n)]
     finally:
@@ -412,7 +427,9 @@ def shaped_v2(n: int = 180, k: int = 24, seed: int = 27, floor: float = 0.44) ->
     good = [i for i in range(len(cands)) if crits[i]["success"] and crits[i]["score"] >= floor]
     print(f"{len(good)} of {len(cands)} score ≥ {floor}", flush=True)
     out = []
-    for i in sorted(good, key=lambda i: abs(crits[i]["score"] - TARGET[0]))[:k]:
+    near = sorted(good, key=lambda i: (crits[i]["score"] < TARGET[0],
+                                       abs(crits[i]["score"] - TARGET[0])))
+    for i in near[:k]:
         out.append(row(names[i], cands[i], crits[i], robustness_to(cands[i])))
         show(out[-1])
     print("nearest the target:")
@@ -422,13 +439,37 @@ def shaped_v2(n: int = 180, k: int = 24, seed: int = 27, floor: float = 0.44) ->
     return out
 
 
+def rig_check(name: str) -> dict:
+    """A named row (a constant of this module, e.g. ``SHAPED_CANDIDATE``) where robustness v2
+    does not look, as docs/generalization.md checks the box: the impulse run from hanging in
+    each condition of benchmarks/identified_pendubot.py (the measured rig, the identified
+    plant) with the box's settings changed by the row, and the balanced share of 40 random
+    starts at rest on ``dfki_c1`` (benchmarks/friction_joint2.py's ``pendubot``)."""
+    import friction_joint2
+    import identified_pendubot as ip
+
+    settings = {**box_settings(), **globals()[name]}
+    out = {}
+    for cond, (model, plant, rig) in ip.conditions(ip.identified()).items():
+        c, ok = ip.run("impulse", "hanging", model, plant, rig, settings)
+        out[cond] = {**{k: c[k] for k in ("success", "swingup_time", "energy", "input_cost",
+                                          "smoothness", "velocity_cost", "score")}, "loop": ok}
+        print(f"{name} {cond}: " + json.dumps(out[cond], default=float), flush=True)
+    ok = friction_joint2.pendubot(False, preset="dfki_c1", settings=settings)
+    out["random starts, dfki_c1"] = f"{int(ok.sum())}/{ok.size}"
+    print(f"{name} 40 random starts at rest, dfki_c1: {int(ok.sum())}/{ok.size} balanced")
+    return out
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "variants"
     if what in ("search", "refine", "shaped", "shaped_refine", "shaped_robust", "shaped_v2"):
-        a = [int(v) for v in sys.argv[2:4] if not v.startswith("--")]
+        a = [int(v) for v in sys.argv[2:5 if what == "shaped_v2" else 4] if not v.startswith("--")]
         res = {"search": search, "refine": refine_box, "shaped": shaped,
                "shaped_refine": shaped_refine, "shaped_robust": shaped_robust,
                "shaped_v2": shaped_v2}[what](*a)
+    elif what == "rig":
+        res = rig_check(sys.argv[2])
     elif what == "shaped_best":
         res = shaped_best()
     else:
