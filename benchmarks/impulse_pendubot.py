@@ -11,9 +11,12 @@ K = 24 by default: about 10 minutes on two shared cores once compiled), or
 stage's pick; N = 200, K = 16). The shaped maneuvers (``profile``, issue 22's second pass):
 ``shaped [N] [K] --box`` (seeded draws over the box's settings), ``shaped_refine [N] [K] --box``
 (neighbours of the best score), ``shaped_robust [N] [K]`` (neighbours of the row nearest the
-target, more of them checked for robustness) and ``shaped_best`` (the two shaped rows the docs name, as a box
-file would hold them). ``--box``: the candidates change the box's settings of today rather than
-0.2.x's.
+target, more of them checked for robustness) and ``shaped_best [SEED]`` (the shaped rows the docs
+name, as a box file would hold them). Against today's robustness v2 (dfki's pulses as torques):
+``shaped_v2 [N] [K] [SPREAD]`` (neighbours of the shaped rows, robustness checked sweep by sweep
+and dropped early), ``neighbourhood NAME [N] [SPREAD]`` (a named row's ±SPREAD % neighbours) and
+``rig NAME`` (a named row under the measured rig and from 40 random starts). ``--box``: the
+candidates change the box's settings of today rather than 0.2.x's.
 
 Robustness v2 is :func:`dipc.dfki.robustness` with the benchmark's seed (20261217), as
 ``dipc benchmark --plant pendubot`` measures it. The pick (:func:`pick`, :func:`shippable`):
@@ -372,14 +375,17 @@ def shaped_robust(n: int = 200, k: int = 40, seed: int = 26) -> list[dict]:
     return rows
 
 
-def shaped_best() -> list[dict]:
-    """:data:`SHAPED_PICK`, :data:`SHAPED_BEST` and :data:`SHAPED_CANDIDATE` as the box file
-    would hold them: each run's criteria and robustness v2."""
+def shaped_best(seed: int = SEED) -> list[dict]:
+    """:data:`SHAPED_PICK`, :data:`SHAPED_BEST`, :data:`SHAPED_CANDIDATE`, :data:`SHAPED_V2`
+    and :data:`SHAPED_V2_ALT` as the box file would hold them: each run's criteria and
+    robustness v2 (its noise and perturbations drawn from ``seed``)."""
     rows = [("shaped: the search's best score", SHAPED_PICK),
             ("shaped: the row nearest the target", SHAPED_BEST),
-            ("shaped: the candidate for the box", SHAPED_CANDIDATE)]
+            ("shaped: the candidate for the box", SHAPED_CANDIDATE),
+            ("shaped v2: the target met", SHAPED_V2),
+            ("shaped v2: the other row at the target", SHAPED_V2_ALT)]
     crits = scores([c for _, c in rows])
-    out = [row(n, c, k, robustness(c)) for (n, c), k in zip(rows, crits, strict=True)]
+    out = [row(n, c, k, robustness(c, seed)) for (n, c), k in zip(rows, crits, strict=True)]
     for r in out:
         show(r)
     return out
@@ -439,6 +445,26 @@ def shaped_v2(n: int = 180, k: int = 24, spread: int = 15, seed: int = 27,
     return out
 
 
+def neighbourhood(name: str, n: int = 20, spread: int = 2, seed: int = 28) -> list[dict]:
+    """How much of a named row's (score, robustness v2) is its exact values: ``n`` neighbours
+    (each real setting × U(1 ∓ ``spread`` %), k3 and the choices kept), each scored and checked
+    in full; the share at the target printed."""
+    global SPACE
+    rng = np.random.default_rng(seed)
+    space, SPACE = SPACE, SHAPED_SPACE
+    try:
+        cands = [perturb(rng, globals()[name], spread / 100) for _ in range(n)]
+    finally:
+        SPACE = space
+    out = [row(f"{name} ±{spread} % #{i}", c, k, robustness(c) if k["success"] else None)
+           for i, (c, k) in enumerate(zip(cands, scores(cands), strict=True))]
+    for r in out:
+        show(r)
+    hit = [r for r in out if "robustness" in r and objective(r["score"], r["robustness"]) >= 1]
+    print(f"{len(hit)} of {n} at the target (score ≥ 0.45, robustness v2 ≥ 0.85)")
+    return out
+
+
 def rig_check(name: str) -> dict:
     """A named row (a constant of this module, e.g. ``SHAPED_CANDIDATE``) where robustness v2
     does not look, as docs/generalization.md checks the box: the impulse run from hanging in
@@ -468,10 +494,12 @@ if __name__ == "__main__":
         res = {"search": search, "refine": refine_box, "shaped": shaped,
                "shaped_refine": shaped_refine, "shaped_robust": shaped_robust,
                "shaped_v2": shaped_v2}[what](*a)
+    elif what == "neighbourhood":
+        res = neighbourhood(sys.argv[2], *[int(v) for v in sys.argv[3:5] if not v.startswith("--")])
     elif what == "rig":
         res = rig_check(sys.argv[2])
     elif what == "shaped_best":
-        res = shaped_best()
+        res = shaped_best(*[int(v) for v in sys.argv[2:3] if not v.startswith("--")])
     else:
         res = variants()
     if "--json" in sys.argv:

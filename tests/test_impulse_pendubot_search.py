@@ -86,3 +86,26 @@ def test_robustness_to_is_the_mean_of_six_or_an_upper_bound_below_the_need(mod):
     r = mod.robustness_to({}, 0.88, run=fake(docs))
     assert r["dropped"] and "torque_noise" not in ran and len(ran) == 5
     assert r["score"] == pytest.approx(5.22 / 6)
+
+
+def test_named_shaped_rows_and_their_neighbours_are_settings_the_controller_accepts(mod):
+    """The shaped rows the docs name (the search's anchors and its two rows at the target)
+    build ImpulseSettings over the box's settings, shaped (profile quintic, no slew); their
+    ±20 % neighbours (shaped_v2's) stay inside the shaped search space's ranges."""
+    box = dict(load("dfki").settings)
+    named = {**mod.SHAPED_ANCHORS, "SHAPED_V2": mod.SHAPED_V2, "SHAPED_V2_ALT": mod.SHAPED_V2_ALT}
+    rng = np.random.default_rng(6)
+    space = mod.SPACE
+    mod.SPACE = mod.SHAPED_SPACE
+    try:
+        for c in named.values():
+            s = ImpulseSettings(**{**box, **c})
+            assert s.profile == "quintic" and s.slew == 0.0
+            for _ in range(20):
+                n = mod.perturb(rng, c, 0.2)
+                ImpulseSettings(**{**box, **n})
+                for k, (lo, hi, *_) in ((k, v) for k, v in mod.SHAPED_SPACE.items()
+                                        if not isinstance(v, list) and k in c):
+                    assert lo <= n[k] <= hi, (k, n[k])
+    finally:
+        mod.SPACE = space
