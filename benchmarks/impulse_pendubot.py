@@ -391,14 +391,17 @@ def shaped_best(seed: int = SEED) -> list[dict]:
     return out
 
 
-#: ``shaped_v2 900 80 20`` #697 at six figures: score 0.4803, robustness v2 0.8645 at the
-#: benchmark's seed (0.869, 0.868, 0.858 at seeds 0, 1, 2): the target met, four maneuvers
+#: ``shaped_v2 900 80 20`` #697 (a neighbour of SHAPED_CANDIDATE, α 0.365 against 0.415) at
+#: six figures: score 0.4803, robustness v2 0.8645 at the benchmark's seed (0.869, 0.868, 0.858
+#: at seeds 0, 1, 2): the target met; the approach ends at 0.84 s, two maneuvers of 0.25 s,
+#: caught in the third at 1.39 s
 SHAPED_V2 = {"profile": "quintic", "profile_time": 0.25, "alpha": 0.36517, "k1": 4.75033,
              "approach_w1": 10.0229, "approach_a1_max": 22.0281, "phi_target": 0.167392,
              "rest_tol": 0.034673, "catch_level": 11.1547, "energy_tol": 0.023567, "r": [10.0],
              "lost_level": 44.6189, "slew": 0.0, "k3": 70.0}
-#: ``shaped_v2 900 80 20`` #318 at six figures: score 0.4800, robustness v2 0.858 (0.874,
-#: 0.866, 0.864 at seeds 0, 1, 2): the other row that meets the target, six maneuvers
+#: ``shaped_v2 900 80 20`` #318 (a neighbour of SHAPED_BEST) at six figures: score 0.4800,
+#: robustness v2 0.858 (0.874, 0.866, 0.864 at seeds 0, 1, 2): the other row at the target;
+#: the approach ends at 1.13 s, two maneuvers of 0.27 s, caught in the third at 2.00 s
 SHAPED_V2_ALT = {"profile": "quintic", "profile_time": 0.272008, "alpha": 0.423808, "k1": 5.0,
                  "approach_w1": 9.23371, "approach_a1_max": 21.3369, "phi_target": 0.165849,
                  "rest_tol": 0.044163, "catch_level": 12.5477, "energy_tol": 0.0205199,
