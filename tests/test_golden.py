@@ -87,10 +87,11 @@ CHANGED_SINCE_0_2_0: dict[str, str] = {
     "realistic": "0.3.0.dev1: the realistic profile hands link 1 to the brake at the approach's "
                  "target (approach_brake) and weighs the catch's cart twice (lqr_q[0]): 67 of 67 "
                  "random and named starts balance against 63-64 (benchmarks/realistic_random.py)",
-    "pendubot": "0.3.0.dev1: the dfki box's impulse settings are the pick of a seeded search "
-                "against the dfki score and robustness v2 together (benchmarks/impulse_pendubot.py, "
-                "docs/decisions.md): score 0.3890 against 0.3466, robustness v2 0.834 against 0.823 "
-                "at the benchmark's seed; examples/pendubot_impulse.toml is that box's run",
+    "pendubot": "0.3.0.dev1: the dfki box's impulse settings are the shaped maneuvers' row "
+                "SHAPED_V2 of a seeded search against the dfki score and robustness v2 together "
+                "(benchmarks/impulse_pendubot.py, docs/decisions.md): score 0.4803 against 0.3466, "
+                "robustness v2 0.864 against 0.823 at the benchmark's seed; "
+                "examples/pendubot_impulse.toml is that box's run",
 }
 
 

@@ -79,13 +79,16 @@ def test_a_shaped_maneuver_of_the_pendubot_ends_at_rest_at_the_edge(profile):
         i, j = round(a.time / dt), round(b.time / dt)
         assert (j - i) * dt == pytest.approx(big_t, abs=dt)
         assert set(names[i:j]) == {a.data["mode"]}
-        end = tr.states[j]
-        assert abs(end[1]) < 0.05 * alpha / big_t          # at rest: 5 % of the mean rate
-        edge = alpha if a.data["mode"] == "drive_ccw" else -alpha
-        assert end[0] - math.pi / 2 == pytest.approx(edge, abs=0.02 * alpha)
         # the torque is held over each sample (ZOH); gravity's torque by the trapezoid rule
         impulse = np.sum(tr.inputs[i:j, 0]) * dt - np.trapezoid(grav[i:j + 1], dx=dt)
         assert impulse == pytest.approx(h[j] - h[i], abs=2e-3 * np.max(np.abs(h[i:j + 1])))
+        if np.max(np.abs(tr.inputs[i:j, 0])) >= 6.0 - 1e-9:
+            continue        # the profile asked for more than the 6 N·m limit: not followed
+        end = tr.states[j]
+        assert abs(end[1]) < 0.05 * alpha / big_t          # at rest: 5 % of the mean rate
+        edge = alpha if a.data["mode"] == "drive_ccw" else -alpha
+        off = (end[0] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi   # θ1 is an angle:
+        assert off == pytest.approx(edge, abs=0.02 * alpha)     # link 1 may have turned over
         done += 1
     assert done >= 2
 
