@@ -107,7 +107,8 @@ def test_pendubot_swings_up_under_dfki_rules_from_the_cli(tmp_path):
     # the record's own tip height says the same as the metrics
     assert dfki.tip_height(traj.states[-1], P) > 0.45
     used = {traj.mode_names[c] for c in np.unique(traj.modes)}
-    assert used >= {"approach", "hold", "brake", "balance"} and used & {"drive_ccw", "drive_cw"}
+    # the box's maneuvers are shaped (profile "quintic"): each ends at rest with no brake
+    assert used >= {"approach", "hold", "balance"} and used & {"drive_ccw", "drive_cw"}
 
 
 def test_a_plant_boxs_keys_are_checked(tmp_path):
