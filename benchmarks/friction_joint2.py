@@ -7,12 +7,15 @@ within 0.05 rad of upright (``realistic_random.balanced``). The rig's joint-2 Co
 is set to each value asked; ``--known`` tells the controller (``friction_joint2``), ``--both``
 puts the same Coulomb friction at joint 1 (the controller compensating it: ``friction_joint1``),
 ``--locked`` adds the catch for a sticking joint 2 and its pumping (:data:`LOCKED`),
-``--slip-aware`` that catch with its push's hysteresis and torque hold (:data:`SLIP_AWARE`).
+``--slip-aware`` that catch with its push's hysteresis and torque hold (:data:`SLIP_AWARE`),
+``--kick`` those and the drive's kick that breaks a stuck joint 2 loose (:data:`KICKED`);
+``--seeds`` sums several seeds' starts (the docs use the benchmark's seed and 1–4).
 
     python benchmarks/friction_joint2.py --coulomb 0.01 0.05            # the controller unaware
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known  # the issue's target
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --locked
     python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --slip-aware
+    python benchmarks/friction_joint2.py --coulomb 0.05 --both --known --kick --seeds 20261217 1 2 3 4
     python benchmarks/friction_joint2.py --pendubot                     # DFKI's C.1, impulse
     python benchmarks/friction_joint2.py --balance --coulomb 0.01 0.02 0.03 0.04 0.05
 """
@@ -43,11 +46,14 @@ LOCKED = {"lock_angle": 0.3, "lock_align": 0.03, "alpha": 0.4}
 #: and the push's hysteresis (on down to 0.02 rad) and the hold of the locked catch's joint
 #: torque within 0.7·c (lock_release, lock_hold: issue 21, docs/real-data.md)
 SLIP_AWARE = {**LOCKED, "lock_release": 0.02, "lock_hold": 0.7}
+#: and the drive's kick: in Case I a still link 2's joint is asked for 2·c, so that a link 2
+#: stuck near hanging breaks loose (SwingUpConfig.drive_kick: issue 21, docs/real-data.md)
+KICKED = {**SLIP_AWARE, "drive_kick": 2.0}
 
 
 def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_REST,
         seed: int = SEED, duration: float = DURATION, locked: bool = False,
-        slip_aware: bool = False, **rig_changes) -> np.ndarray:
+        slip_aware: bool = False, kick: bool = False, **rig_changes) -> np.ndarray:
     """The success of each of ``n`` starts at rest with joint-2 Coulomb friction ``c2``."""
     rig = load("realistic").sim_config().rig
     coul = list(rig.coulomb)
@@ -55,7 +61,9 @@ def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_RES
     if both:
         coul[1] = c2
     kw = {"rig": dataclasses.replace(rig, coulomb=tuple(coul), **rig_changes)}
-    if locked or slip_aware:
+    if kick:
+        kw.update(KICKED)
+    elif locked or slip_aware:
         kw.update(SLIP_AWARE if slip_aware else LOCKED)
     if both:
         kw["friction_joint1"] = (c2, 0.0)
@@ -117,8 +125,11 @@ def main(argv=None) -> int:
                     help="the catch for a sticking joint 2 and its pumping (LOCKED)")
     ap.add_argument("--slip-aware", action="store_true",
                     help="the locked catch with the push's hysteresis and the torque hold (SLIP_AWARE)")
+    ap.add_argument("--kick", action="store_true",
+                    help="the slip-aware catch and the drive's kick (KICKED)")
     ap.add_argument("-n", type=int, default=N_AT_REST)
     ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--seeds", type=int, nargs="+", help="instead of --seed: these, summed")
     ap.add_argument("--pendubot", action="store_true",
                     help="instead: the pendubot's impulse under DFKI's C.1 model 1.0, unaware and aware")
     ap.add_argument("--balance", action="store_true",
@@ -139,10 +150,11 @@ def main(argv=None) -> int:
     print("| joint-2 Coulomb [N·m] | joint 1 too | known | locked catch | success |")
     print("|---|---|---|---|---|")
     yes = {True: "yes", False: "no"}
-    lock = "slip-aware" if args.slip_aware else yes[args.locked]
+    lock = "kick" if args.kick else "slip-aware" if args.slip_aware else yes[args.locked]
     for c in args.coulomb:
-        ok = run(c, both=args.both, known=args.known, n=args.n, seed=args.seed,
-                 locked=args.locked, slip_aware=args.slip_aware)
+        ok = np.concatenate([run(c, both=args.both, known=args.known, n=args.n, seed=s,
+                                 locked=args.locked, slip_aware=args.slip_aware, kick=args.kick)
+                             for s in (args.seeds or [args.seed])])
         print(f"| {c:g} | {yes[args.both]} | {yes[args.known]} | {lock} "
               f"| {int(ok.sum())}/{ok.size} ({100 * ok.mean():.0f} %) |", flush=True)
     return 0

@@ -341,6 +341,12 @@ def test_a_bad_maneuver_profile_is_refused_naming_its_range(field, value):
     assert ("> 0" if field == "profile_time" else "step, quintic, cycloid") in msg
 
 
+@pytest.mark.parametrize("value", [-1.0, 0.5, 11.0, math.nan, math.inf, "2", True], ids=repr)
+def test_a_bad_drive_kick_is_refused_naming_its_range(value):
+    msg = _one_line_dipc_error(lambda: dipc.SwingUpConfig(drive_kick=value), "drive_kick")
+    assert "[1, 10]" in msg
+
+
 @pytest.mark.parametrize("duration", [math.nan, math.inf, -1.0, "8", None, 1e308],
                          ids=repr)
 @pytest.mark.filterwarnings("ignore:ConstantInput has no compiled form")

@@ -51,6 +51,9 @@ INIT = sv.INIT  # before the first step: the first step picks balance, approach 
 #: the locked catch's alignment pushes link 2 back towards link 1 up to this rate [rad/s]: the
 #: joint's Coulomb friction then stops it within ALIGN_RATE²/(2·c/J2) (6 mrad at 0.05 N·m)
 ALIGN_RATE = 0.3
+#: the drive's kick (SwingUpConfig.drive_kick) acts while |θ̇2| < KICK_RATE [rad/s], with
+#: |θ̈1| ≤ KICK_ACC [rad/s²] (where a23 → 0 no finite θ̈1 reaches the torque)
+KICK_RATE, KICK_ACC = 0.3, 60.0
 
 # ---- layout of the configuration array: the shared block, then the paper's own slots -------
 (C_E2T, C_V_LOST, C_WX, C_AX_MAX, C_X_TOL, C_XD_TOL, C_U1_MAX, C_U2_MAX, C_FC_X, C_FV_X,
@@ -59,7 +62,8 @@ ALIGN_RATE = 0.3
 C_KL = sv.N_CFG + 18   # the locked plant's LQR gain, 2×4 row by row (locked.locked_design)
 C_RELEASE = sv.N_CFG + 26   # the alignment, once begun, pushes until |θ2| < this (0: none)
 C_HOLD = sv.N_CFG + 27      # the locked catch keeps the joint torque it needs within this·c
-N_CFG = sv.N_CFG + 28
+C_KICK = sv.N_CFG + 28      # Case I asks a still link 2's joint for at least this·c (0: never)
+N_CFG = sv.N_CFG + 29
 
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
 S_T_BALANCE, S_N_LOST, S_ALIGNING = sv.N_MEM, sv.N_MEM + 1, sv.N_MEM + 2
@@ -471,6 +475,8 @@ def _inputs(p, cfg, K, cs, mode, y):
         xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
     elif kind == sv.LAW_CASE1:
         xdd, th1dd = case1_accelerations(p, gain, k2, x, xd, th1, th1d, th2, th2d)
+        if cfg[C_KICK] > 0.0 and abs(th2d) < KICK_RATE:
+            th1dd = kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd)
     else:  # HOLD, BRAKE, COAST: Case II
         xdd, th1dd = -k2 * xd, -gain * th1d
     u1, u2, _ = ph.actuated_inputs(p, x, xd, th1, th1d, th2, th2d, xdd, th1dd)
@@ -479,6 +485,25 @@ def _inputs(p, cfg, K, cs, mode, y):
                                       u1, u2)
     u1, u2 = limited_inputs(p, cfg, x, xd, th1, th1d, th2, th2d, xdd, th1dd, u1, u2)
     return friction_compensated(cfg, xd, th1d, u1, u2)
+
+
+@njit(**FAST)
+def kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd):
+    """Case I's θ̈1, raised (same sign) until the joint-2 torque a stuck link 2 would need
+    under (ẍ, θ̈1) — the passive row of (1) with θ̈2 = θ̇2 = 0: a13·ẍ + a23·θ̈1 + b3 + g3 — is
+    drive_kick·c (c the known Coulomb level): beyond what the joint holds, so link 2 breaks
+    loose. Without it a link 2 stuck near hanging turns with link 1 as one body (there a23 ≈ 0:
+    slow drives ask the joint for almost nothing) and the drive pumps nothing into it. Within
+    ±KICK_ACC; a drive that already asks for more is kept."""
+    _, _, a13, _, a23, _ = ph.mass_entries(p, th1, th2)
+    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
+    _, g3 = ph.gravity_entries(p, th1, th2)
+    tau = a13 * xdd + a23 * th1dd + b3 + g3
+    fk = cfg[C_KICK] * cfg[C_FC_2]
+    if abs(tau) >= fk or a23 == 0.0:
+        return th1dd
+    s = 1.0 if a23 * th1dd >= 0.0 else -1.0   # the raise goes the drive's way
+    return max(-KICK_ACC, min(KICK_ACC, th1dd + (s * fk - tau) / a23))
 
 
 @njit(**FAST)

@@ -233,6 +233,11 @@ class SwingUpConfig(SwingSettings):
     #: outside the push, the locked catch's inputs keep the joint-2 torque it needs within
     #: lock_hold·c (moved along its gradient), so that link 2 stays stuck; 0: not limited
     lock_hold: float = setting(0.0, "", "the locked catch keeps its joint-2 torque within this·c")
+    #: in a drive or drain (Case I) while link 2 is still, link 1's acceleration is raised until
+    #: a stuck link 2 would need drive_kick·c of joint 2 (c the Coulomb level of
+    #: friction_joint2): link 2 breaks loose instead of turning with link 1 (docs/real-data.md,
+    #: "The drive's kick"); 0: the paper's drive (21)
+    drive_kick: float = setting(0.0, "", "Case I asks a still link 2's joint for drive_kick·c")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -244,6 +249,9 @@ class SwingUpConfig(SwingSettings):
         check_flags(self, ("approach_brake",))
         check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
         check_positive(self, ("lock_torque", "lock_cart"))
+        k = self.drive_kick
+        if isinstance(k, bool) or not isinstance(k, (int, float)) or not (k == 0 or 1 <= k <= 10):
+            raise field_error(ConfigError, "drive_kick", k, "0 (off) or a number in [1, 10]")
         for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (tuple, list)) else ()
@@ -363,6 +371,7 @@ class SwingUpController(SupervisorView):
         a[cc.C_FC_1], a[cc.C_FV_1] = c.friction_joint1
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
+        a[cc.C_KICK] = c.drive_kick
         if c.lock_angle > 0:
             from .locked import lock_shift, locked_design
 
