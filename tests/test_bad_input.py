@@ -347,6 +347,12 @@ def test_a_bad_drive_kick_is_refused_naming_its_range(value):
     assert "[1, 10]" in msg
 
 
+@pytest.mark.parametrize("value", [-0.1, 1.6, math.nan, math.inf, "0.1", True], ids=repr)
+def test_a_bad_lock_band_is_refused_naming_its_range(value):
+    msg = _one_line_dipc_error(lambda: dipc.SwingUpConfig(lock_band=value), "lock_band")
+    assert "[0, π/2]" in msg
+
+
 @pytest.mark.parametrize("duration", [math.nan, math.inf, -1.0, "8", None, 1e308],
                          ids=repr)
 @pytest.mark.filterwarnings("ignore:ConstantInput has no compiled form")

@@ -102,3 +102,40 @@ def test_without_the_kick_a_stuck_link_2_is_never_pumped_and_with_it_it_is():
             assert swing > 1.0 and e.max() - e[0] > 0.4
         else:
             assert swing < 0.05 and e.max() - e[0] < 0.01
+
+
+# ---- the locked catch only where the joint holds link 2 (SwingUpConfig.lock_band) -----------
+
+def _locked(c, band):
+    from dipc.controllers.albahkali import _core as cc
+
+    cfg = dipc.SwingUpConfig(friction_joint2=(c, 0.0), lock_angle=0.3, lock_band=band)
+    return dipc.SwingUpController(P, cfg, control_rate=1000.0).cfg[cc.C_LOCK_ANGLE] > 0
+
+
+def test_the_locked_catch_is_kept_for_a_joint_that_holds_link_2_over_lock_band():
+    """Link 2's weight pulls with m2·g·d2·sin ψ at ψ from upright: a joint with Coulomb level c
+    holds it over |ψ| ≤ asin(c/(m2·g·d2)) (0.0862 rad at 0.02 N·m, 0.2167 at 0.05 on the
+    paper's plant). lock_band 0.15 keeps the locked catch at 0.05 N·m and not at 0.02, and just
+    above and below c = m2·g·d2·sin 0.15 it turns on and off; lock_band 0 keeps it always."""
+    w = P.m2 * P.g * P.d2
+    assert math.asin(0.02 / w) == pytest.approx(0.0862, abs=1e-4)
+    assert _locked(0.05, 0.15) and not _locked(0.02, 0.15)
+    edge = w * math.sin(0.15)
+    assert _locked(edge * (1 + 1e-9), 0.15) and not _locked(edge * (1 - 1e-9), 0.15)
+    assert _locked(0.01, 0.0) and _locked(1.0, 0.5 * math.pi)
+
+
+def test_a_narrow_band_catches_with_the_full_lqr_bit_for_bit():
+    """At 0.02 N·m (a band of 0.086 rad) with lock_band 0.15 the balance is the full LQR's:
+    the same states as with no lock at all, from a start near upright with link 2 slipping."""
+    from dipc.rig import Rig
+
+    start = (0.0, 0.0, 0.5 * math.pi - 0.05, 0.0, 0.1, 0.5)
+    runs = []
+    for lock in ({}, {"lock_angle": 0.3, "lock_band": 0.15}):
+        cfg = dipc.SwingUpConfig(friction_joint2=(0.02, 0.0), **lock)
+        ctrl = dipc.SwingUpController(P, cfg, control_rate=1000.0)
+        runs.append(dipc.simulate(P, ctrl, start, 1.0,
+                                  dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, 0.02)), rail=0.3)))
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)

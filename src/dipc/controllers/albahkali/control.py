@@ -24,6 +24,7 @@ import numpy as np
 from dipc.controllers import _supervisor as sv
 from dipc.controllers._swing_base import (
     SwingSettings,
+    _real,
     check_flags,
     check_nonnegative,
     check_positive,
@@ -238,6 +239,10 @@ class SwingUpConfig(SwingSettings):
     #: friction_joint2): link 2 breaks loose instead of turning with link 1 (docs/real-data.md,
     #: "The drive's kick"); 0: the paper's drive (21)
     drive_kick: float = setting(0.0, "", "Case I asks a still link 2's joint for drive_kick·c")
+    #: the locked catch only for a joint that holds link 2 over a band of at least lock_band
+    #: about upright: asin(c/(m2·g·d2)) ≥ lock_band (c of friction_joint2, the model's m2, d2,
+    #: g); on a narrower band the full LQR catches (docs/real-data.md); 0: whenever lock_angle > 0
+    lock_band: float = setting(0.0, "rad", "the locked catch only where asin(c/(m2·g·d2)) ≥ this")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -249,8 +254,10 @@ class SwingUpConfig(SwingSettings):
         check_flags(self, ("approach_brake",))
         check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
         check_positive(self, ("lock_torque", "lock_cart"))
+        if not _real(self.lock_band) or not 0 <= self.lock_band <= 0.5 * math.pi:
+            raise field_error(ConfigError, "lock_band", self.lock_band, "a number in [0, π/2] rad")
         k = self.drive_kick
-        if isinstance(k, bool) or not isinstance(k, (int, float)) or not (k == 0 or 1 <= k <= 10):
+        if not _real(k) or not (k == 0 or 1 <= k <= 10):
             raise field_error(ConfigError, "drive_kick", k, "0 (off) or a number in [1, 10]")
         for name in ("friction_cart", "friction_joint1", "friction_joint2"):
             v = getattr(self, name)
@@ -372,7 +379,7 @@ class SwingUpController(SupervisorView):
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
         a[cc.C_KICK] = c.drive_kick
-        if c.lock_angle > 0:
+        if c.lock_angle > 0 and self._joint_holds_over(c.lock_band):
             from .locked import lock_shift, locked_design
 
             rate = self.control_rate if c.lqr_design == "discrete" else None
@@ -383,6 +390,12 @@ class SwingUpController(SupervisorView):
             a[cc.C_KL:cc.C_KL + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
                                                    c.lock_torque, c.lock_cart).ravel()
         return a
+
+    def _joint_holds_over(self, band: float) -> bool:
+        """Does joint 2's known Coulomb level hold link 2 against its weight over ±``band``
+        about upright, asin(c/(m2·g·d2)) ≥ band (the model's parameters)?"""
+        p = self.params
+        return math.asin(min(1.0, self.config.friction_joint2[0] / (p.m2 * p.g * p.d2))) >= band
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection."""
