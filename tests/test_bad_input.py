@@ -347,6 +347,15 @@ def test_a_bad_drive_kick_is_refused_naming_its_range(value):
     assert "[1, 10]" in msg
 
 
+@pytest.mark.parametrize("field, value", [
+    ("lock_bound_torque", -0.05), ("lock_bound_torque", math.nan), ("lock_bound_torque", math.inf),
+    ("lock_bound_torque", 0.05),   # without lock_hold: it acts only where the hold binds
+    ("lock_bound_cart", 0.0), ("lock_bound_cart", -1.0), ("lock_bound_cart", "10"),
+], ids=repr)
+def test_a_bad_bound_locked_gain_is_refused_naming_its_field(field, value):
+    _one_line_dipc_error(lambda: dipc.SwingUpConfig(**{field: value}), field)
+
+
 @pytest.mark.parametrize("value", [-0.1, 1.6, math.nan, math.inf, "0.1", True], ids=repr)
 def test_a_bad_lock_band_is_refused_naming_its_range(value):
     msg = _one_line_dipc_error(lambda: dipc.SwingUpConfig(lock_band=value), "lock_band")

@@ -139,3 +139,50 @@ def test_a_narrow_band_catches_with_the_full_lqr_bit_for_bit():
         runs.append(dipc.simulate(P, ctrl, start, 1.0,
                                   dipc.SimConfig(rig=Rig(coulomb=(0.0, 0.0, 0.02)), rail=0.3)))
     np.testing.assert_array_equal(runs[0].states, runs[1].states)
+
+
+# ---- the bound locked gain where the hold binds (SwingUpConfig.lock_bound_torque) -----------
+
+def test_the_bound_gain_acts_only_where_the_locked_gain_asks_more_than_the_hold():
+    """lock_hold 0.5, lock_bound_torque 0.05: at states with link 2 stuck near upright, where
+    the locked gain's inputs ask joint 2 (the SymPy chain's torque) for at most 0.5·c the
+    inputs are the locked gain's; where they ask more they are the bound gain's (its torque
+    weight 0.05 N·m, the cart's ×10: ``locked_design``, tested against the independent locked
+    plant in test_locked_catch.py), held within 0.5·c; the bound gain asks the joint for less
+    per radian of link 1's error than the locked one."""
+    from dipc.controllers.albahkali import _core as cc
+    from dipc.controllers.albahkali.locked import locked_design
+    from test_locked_catch import _chain_locked_torque
+
+    q = (22.222222222222222, 1.0, 25.0, 0.25, 25.0, 0.04)
+    cfg = dipc.SwingUpConfig(friction_joint2=(C, 0.0), lock_angle=0.3, lock_hold=0.5,
+                             lock_bound_torque=0.05, lqr_q=q)
+    ctrl = dipc.SwingUpController(P, cfg, control_rate=1000.0)
+    kl = locked_design(P, q, cfg.lqr_r, 1000.0, 0.1, 3.0)
+    kb = locked_design(P, q, cfg.lqr_r, 1000.0, 0.05, 10.0)
+    np.testing.assert_array_equal(ctrl.cfg[cc.C_KB:cc.C_KB + 8], kb.ravel())
+    pa, shift = P.as_array(), ctrl.cfg[cc.C_LOCK_SHIFT]
+    rng = np.random.default_rng(7)
+    seen = set()
+    for _ in range(100):
+        x, xd, e1, w1, th2 = rng.uniform(-0.05, 0.05), rng.uniform(-0.2, 0.2), \
+            rng.uniform(-0.15, 0.15), rng.uniform(-0.5, 0.5), rng.uniform(-0.015, 0.015)
+        y = (x, xd, 0.5 * math.pi + e1, w1, th2, 0.0)
+        e = np.array([x, xd, e1 - shift * th2, w1])
+        u = cc.slip_aware_inputs(pa, ctrl.cfg, np.zeros(cc.N_STATE), y, th2)
+        asked = _chain_locked_torque(pa, y, -kl @ e)
+        if abs(asked) <= 0.5 * C:
+            np.testing.assert_allclose(u, -kl @ e, rtol=1e-12, atol=1e-12)
+            seen.add("locked")
+        else:
+            ub = -kb @ e
+            fb = _chain_locked_torque(pa, y, ub)
+            assert abs(_chain_locked_torque(pa, y, u)) == pytest.approx(min(abs(fb), 0.5 * C),
+                                                                        rel=1e-9)
+            if abs(fb) <= 0.5 * C:
+                np.testing.assert_allclose(u, ub, rtol=1e-12, atol=1e-12)
+            seen.add("bound")
+    assert seen == {"locked", "bound"}
+    d = np.array([0.0, 0.0, 0.01, 0.0])   # 0.01 rad of link 1, nothing else
+    y0 = (0.0, 0.0, 0.5 * math.pi + 0.01, 0.0, 0.0, 0.0)
+    assert abs(_chain_locked_torque(pa, y0, -kb @ d)) < abs(_chain_locked_torque(pa, y0, -kl @ d))

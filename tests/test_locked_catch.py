@@ -58,7 +58,7 @@ def test_the_locked_model_is_the_rigid_body_on_a_cart():
     np.testing.assert_allclose(t[0], -ti, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("torque_ref, cart", [(math.inf, 1.0), (0.1, 3.0), (0.01, 1.0)])
+@pytest.mark.parametrize("torque_ref, cart", [(math.inf, 1.0), (0.1, 3.0), (0.01, 1.0), (0.05, 10.0)])
 def test_the_locked_gain_is_the_lqr_of_the_independent_locked_plant(torque_ref, cart):
     """The continuous design: the cross-weighted LQR (cost eᵀQe + uᵀRu + (τ/torque_ref)²) of
     the independent model, solved here with SciPy's Riccati solver."""

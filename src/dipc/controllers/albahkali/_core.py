@@ -63,7 +63,8 @@ C_KL = sv.N_CFG + 18   # the locked plant's LQR gain, 2×4 row by row (locked.lo
 C_RELEASE = sv.N_CFG + 26   # the alignment, once begun, pushes until |θ2| < this (0: none)
 C_HOLD = sv.N_CFG + 27      # the locked catch keeps the joint torque it needs within this·c
 C_KICK = sv.N_CFG + 28      # Case I asks a still link 2's joint for at least this·c (0: never)
-N_CFG = sv.N_CFG + 29
+C_KB = sv.N_CFG + 29   # the bound locked gain, 2×4 row by row, while the hold binds (0: none)
+N_CFG = sv.N_CFG + 37
 
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
 S_T_BALANCE, S_N_LOST, S_ALIGNING = sv.N_MEM, sv.N_MEM + 1, sv.N_MEM + 2
@@ -358,8 +359,13 @@ def _next_mode(p, cfg, P, cs, t, mode, phi, y):
 def locked_inputs(cfg, x, xd, th1, th1d, th2):
     """The locked plant's LQR (``locked.locked_design``) about its upright with link 2 stuck at
     θ2: link 1 at π/2 + shift·θ2, where the bodies' centre of mass is over joint 1."""
+    return locked_gain_inputs(cfg, C_KL, x, xd, th1, th1d, th2)
+
+
+@njit(**FAST)
+def locked_gain_inputs(cfg, k, x, xd, th1, th1d, th2):
+    """:func:`locked_inputs` with the gain in cfg[k:k + 8] (the locked one, or the bound one)."""
     e2 = ph.wrap_angle(th1 - HALF_PI) - cfg[C_LOCK_SHIFT] * ph.wrap_angle(th2)
-    k = C_KL
     u1 = -(cfg[k] * x + cfg[k + 1] * xd + cfg[k + 2] * e2 + cfg[k + 3] * th1d)
     u2 = -(cfg[k + 4] * x + cfg[k + 5] * xd + cfg[k + 6] * e2 + cfg[k + 7] * th1d)
     return u1, u2
@@ -415,6 +421,10 @@ def slip_aware_inputs(p, cfg, cs, y, th2):
     x, xd, th1, th1d, _, th2d = y
     u1, u2 = locked_inputs(cfg, x, xd, th1, th1d, th2)
     f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
+    if cfg[C_KB] != 0.0 and abs(f) > cfg[C_HOLD] * cfg[C_FC_2]:
+        # the joint would not hold: the bound gain, which asks it for less (lock_bound_torque)
+        u1, u2 = locked_gain_inputs(cfg, C_KB, x, xd, th1, th1d, th2)
+        f, d1, d2 = locked_friction(p, x, xd, th1, th1d, th2, u1, u2)
     lim = cfg[C_RELEASE] if cs[S_ALIGNING] > 0.5 else cfg[C_ALIGN]
     if cfg[C_ALIGN] > 0.0:
         u1, u2 = aligning_inputs(cfg, lim, th2, th2d, f, d1, d2, u1, u2)

@@ -234,6 +234,12 @@ class SwingUpConfig(SwingSettings):
     #: outside the push, the locked catch's inputs keep the joint-2 torque it needs within
     #: lock_hold·c (moved along its gradient), so that link 2 stays stuck; 0: not limited
     lock_hold: float = setting(0.0, "", "the locked catch keeps its joint-2 torque within this·c")
+    #: while the locked LQR asks joint 2 for more than lock_hold·c (it would not hold), the
+    #: locked LQR designed with (τ2/lock_bound_torque)² and lock_bound_cart × the cart's
+    #: weights instead, which asks it for less (docs/real-data.md, "The bound locked gain");
+    #: 0: none
+    lock_bound_torque: float = setting(0.0, "N·m", "the locked LQR's torque weight where the hold binds")
+    lock_bound_cart: float = setting(10.0, "", "... and its factor on the cart's weights")
     #: in a drive or drain (Case I) while link 2 is still, link 1's acceleration is raised until
     #: a stuck link 2 would need drive_kick·c of joint 2 (c the Coulomb level of
     #: friction_joint2): link 2 breaks loose instead of turning with link 1 (docs/real-data.md,
@@ -253,7 +259,11 @@ class SwingUpConfig(SwingSettings):
                 raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
         check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
-        check_positive(self, ("lock_torque", "lock_cart"))
+        check_positive(self, ("lock_torque", "lock_cart", "lock_bound_cart"))
+        check_nonnegative(self, ("lock_bound_torque",))
+        if self.lock_bound_torque > 0 and not self.lock_hold > 0:
+            raise field_error(ConfigError, "lock_bound_torque", self.lock_bound_torque,
+                              "0 unless lock_hold > 0 (it acts where the hold binds)")
         if not _real(self.lock_band) or not 0 <= self.lock_band <= 0.5 * math.pi:
             raise field_error(ConfigError, "lock_band", self.lock_band, "a number in [0, π/2] rad")
         k = self.drive_kick
@@ -389,6 +399,9 @@ class SwingUpController(SupervisorView):
             a[cc.C_HOLD] = c.lock_hold
             a[cc.C_KL:cc.C_KL + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
                                                    c.lock_torque, c.lock_cart).ravel()
+            if c.lock_bound_torque > 0:
+                a[cc.C_KB:cc.C_KB + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
+                                                       c.lock_bound_torque, c.lock_bound_cart).ravel()
         return a
 
     def _joint_holds_over(self, band: float) -> bool:
