@@ -236,7 +236,7 @@ class SwingUpConfig(SwingSettings):
     lock_hold: float = setting(0.0, "", "the locked catch keeps its joint-2 torque within this·c")
     #: while the locked LQR asks joint 2 for more than lock_hold·c (it would not hold), the
     #: locked LQR designed with (τ2/lock_bound_torque)² and lock_bound_cart × the cart's
-    #: weights instead, which asks it for less (docs/real-data.md, "The bound locked gain");
+    #: weights instead, which asks it for less (docs/real-data.md, "The drive's kick");
     #: 0: none
     lock_bound_torque: float = setting(0.0, "N·m", "the locked LQR's torque weight where the hold binds")
     lock_bound_cart: float = setting(10.0, "", "... and its factor on the cart's weights")
