@@ -14,8 +14,11 @@ The two kernels number their modes alike up to ``coast`` (0 … 5); the paper's 
 ``balance`` (6), so its drain maneuvers are 7, 8 and the impulse's 6, 7: each kernel passes the
 code of its ``drain_ccw`` (``d0``; the two drains are d0 and d0 + 1).
 
-Every rule is inlined into the kernel that calls it (numba's ``inline="always"``): a call that
-passes arrays pays their reference counts, which would make the sample dearer than the rules.
+Every rule is a compiled function of its own, called by the kernels (numba compiles and caches
+it once for both kernels and every plant; LLVM inlines it where that pays). Inlined at numba's
+IR level instead (``inline="always"``, until 2026-12-24), the rules made the first compile of
+every kernel that uses them 16–22 % dearer and the sample no cheaper (docs/decisions.md, "The
+shared rules called, not inlined").
 
 Configuration: the shared block ``C_*`` (:data:`CFG_FIELDS`) opens both kernels' configuration
 arrays, each kernel's own slots follow it. Memory: the shared slots ``S_*``
@@ -25,7 +28,7 @@ arrays, each kernel's own slots follow it. Memory: the shared slots ``S_*``
 import math
 
 from dipc._util.jit import njit
-from dipc._util.scalar import INLINE
+from dipc._util.scalar import FAST
 
 APPROACH, HOLD, DRIVE_CCW, DRIVE_CW, BRAKE, COAST = range(6)
 #: the modes both kernels share, by code
@@ -53,7 +56,7 @@ MEM_FIELDS = ("mode", "t_mode", "maneuvers", "drains", "t_pump_end", "phi_target
 N_MEM = len(MEM_FIELDS)
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def clip(v, lim):
     if v > lim:
         return lim
@@ -62,12 +65,12 @@ def clip(v, lim):
     return v
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def sign(v):
     return 1.0 if v >= 0.0 else -1.0
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def reset_memory(cfg, mem):
     """Mode INIT, no maneuvers, times not yet come (NaN), the approach's first target."""
     for i in range(mem.shape[0]):
@@ -77,7 +80,7 @@ def reset_memory(cfg, mem):
     mem[S_PHI_TARGET] = cfg[C_PHI_TARGET]
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def enter(mem, new, t, d0):
     """Book-keeping of a mode switch: the counters, the end of the pump, the mode's start."""
     if new == DRIVE_CCW or new == DRIVE_CW:
@@ -91,7 +94,7 @@ def enter(mem, new, t, d0):
     mem[S_T_MODE] = t
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def first_mode(cfg, mem, t, held, psid, phi, d0):
     """The first step's mode (entered): HOLD when the held coordinates are at their targets
     (``held``) and the pumping link at rest inside the interval, else APPROACH."""
@@ -104,7 +107,7 @@ def first_mode(cfg, mem, t, held, psid, phi, d0):
     return mode
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def stop_distance(cfg, psid):
     """How far the pumping link turns while braking: ψ̇·(1/k3 + dt) (the paper's exponential
     brake), or ψ̇²/(2·brake_decel) when a known torque limit caps the deceleration."""
@@ -116,7 +119,7 @@ def stop_distance(cfg, psid):
     return d
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def approach_next(cfg, mem, held, phi, psid):
     """In APPROACH (Sec. V step 2): HOLD once the held coordinates are home (``held``) and the
     pumping link at rest at its target; with ``approach_brake``, BRAKE when it is at its target
@@ -130,7 +133,7 @@ def approach_next(cfg, mem, held, phi, psid):
     return APPROACH
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def rest_gain(cfg, mem, en, target, d0):
     """In HOLD (Sec. V 3a-b): (k1, the first mode of the maneuver) to pump (E_n below its
     target) or drain (above), or (0, COAST) when E_n has reached it."""
@@ -142,7 +145,7 @@ def rest_gain(cfg, mem, en, target, d0):
     return 0.0, COAST
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def rest_start(cfg, mem, t, phi, a1, base):
     """In HOLD with a maneuver to make: start it in the direction of the Case I acceleration
     ``a1`` when that is large enough and leaves room in the interval. Else keep holding (the
@@ -158,7 +161,7 @@ def rest_start(cfg, mem, t, phi, a1, base):
     return HOLD
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def coast_or_upright(cfg, mem, v_top):
     """In HOLD with the energy reached: COAST, unless the passive link would reach its top over
     the pumping link held here outside the catch region (V = ``v_top``): a coast from there
@@ -169,7 +172,7 @@ def coast_or_upright(cfg, mem, v_top):
     return COAST
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def brake_next(cfg, mem, t, psid):
     """In BRAKE: HOLD at rest; or, once the brake has run 10 time constants, nearly at rest (a
     plant that differs from the model leaves the link creeping at (torque error)/(J_eff·k3),
@@ -181,7 +184,7 @@ def brake_next(cfg, mem, t, psid):
     return BRAKE
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def coast_missed(cfg, mem, t, top, w, psid):
     """In COAST: has the passive link passed its top (its angle from upright ``top`` changed
     sign near it), or turned back (its absolute rate ``w`` did), without being caught? Counted
@@ -198,7 +201,7 @@ def coast_missed(cfg, mem, t, top, w, psid):
     return missed or (t - mem[S_T_MODE] > cfg[C_T_COAST_MAX] and abs(psid) < cfg[C_REST_TOL])
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def after_coast(mem, missed):
     """COAST, or HOLD after a miss: pump or drain again, now to the energy of the passive link
     upright over the pumping link (the retarget of :func:`rest_gain`)."""
@@ -209,7 +212,7 @@ def after_coast(mem, missed):
     return COAST
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def pump_next(cfg, mem, t, mode, en_stop, target, stop_at, psid, d0):
     """In a maneuver (drive or drain): COAST once the energy after the stop ``en_stop`` reaches
     the target (Sec. V 3b), BRAKE at the edge of the interval (the stop point ``stop_at``), when
@@ -230,20 +233,20 @@ def pump_next(cfg, mem, t, mode, en_stop, target, stop_at, psid, d0):
     return mode
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def peak_next(mode, a1, psid):
     """BRAKE when the Case I acceleration ``a1`` opposes the rate (|ψ̇| peaked: more of Case I
     would hand energy back), else the maneuver goes on."""
     return BRAKE if a1 * psid < 0.0 else mode
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def gain_of(cfg, mode, d0):
     """k1 of a maneuver: the drive's, or the drain's."""
     return cfg[C_K1_DRAIN] if mode >= d0 else cfg[C_K1]
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def law(cfg, mode, d0):
     """(law, gain) of a swing-up mode: the approach; Case I with the drive's or the drain's k1;
     Case II with k3 (hold, brake, coast)."""
