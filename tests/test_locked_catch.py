@@ -25,7 +25,7 @@ P = dipc.PAPER
 Q = (22.222222222222222, 1.0, 25.0, 0.25, 25.0, 0.04)   # the realistic box's lqr_q
 
 
-def _independent():
+def _independent(P=P):
     """(A, B, T) of the straight locked body on the cart, from the equations above."""
     mt = P.m0 + P.m1 + P.m2
     s = P.m1 * P.d1 + P.m2 * (P.l1 + P.d2)
@@ -88,6 +88,25 @@ def test_the_full_lqr_on_the_locked_plant_is_unstable_and_the_locked_lqr_is_not(
     assert abs(tau[0]) * 0.1 < 0.05 and abs(tau[2]) * 0.05 < 0.05
     tau_unweighted = t[:4] - t[4:] @ locked_design(P, Q, DEFAULT_R, None, math.inf, 3.0)
     assert abs(tau_unweighted[2]) * 0.05 > 0.2
+
+
+def test_the_catch_gains_hold_every_plant_of_the_model_error_box():
+    """The diagnosis of the lost catches under ``realistic``'s ±10 % model error (issue 21,
+    docs/real-data.md, "The catch's level"): the locked gain and the bound gain, designed on the
+    model, leave each of 200 plants drawn as the rig draws them (dipc.sim.rig.draw_model_error)
+    stable as the independent locked body, every pole left of -2 1/s; so a gain made robust over the box
+    has no linear instability to remove (the catches are lost to the joint's stick-slip)."""
+    from dipc.sim.rig import draw_model_error
+
+    gains = [locked_design(P, Q, DEFAULT_R, None, 0.1, 3.0),      # lock_torque, lock_cart
+             locked_design(P, Q, DEFAULT_R, None, 0.05, 10.0)]    # the --kick bound gain
+    rng = np.random.default_rng(20261224)
+    worst = -math.inf
+    for _ in range(200):
+        a, b, _t = _independent(draw_model_error(P, 0.1, rng))
+        for k in gains:
+            worst = max(worst, np.linalg.eigvals(a - b @ k).real.max())
+    assert worst < -2.0   # the model's own: -4.4 and -3.9 1/s; the drawn plants' slowest -3.1
 
 
 def test_lock_shift_puts_the_centre_of_mass_over_joint_1():
