@@ -52,9 +52,10 @@ SLIP_AWARE = {**LOCKED, "lock_release": 0.02, "lock_hold": 0.7}
 #: joint torque held within 0.5·c, and where the locked LQR asks more, the locked LQR
 #: designed with (τ2/0.05 N·m)² and the cart's weights ×10 (SwingUpConfig.drive_kick,
 #: lock_band, lock_bound_torque: issue 21, docs/real-data.md, "The drive's kick"); the catch
-#: entered at V ≤ 1.2 instead of 1 (catch_level: docs/real-data.md, "The catch's level")
+#: entered at V ≤ 1.2 instead of 1, and the cart counted home within 3 cm instead of the
+#: box's 1 cm (catch_level, x_tol: docs/real-data.md, "The catch's level")
 KICKED = {**SLIP_AWARE, "drive_kick": 2.0, "lock_band": 0.15, "lock_hold": 0.5,
-          "lock_bound_torque": 0.05, "catch_level": 1.2}
+          "lock_bound_torque": 0.05, "catch_level": 1.2, "x_tol": 0.03}
 
 
 def run(c2: float, *, both: bool = False, known: bool = False, n: int = N_AT_REST,

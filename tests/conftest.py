@@ -95,6 +95,7 @@ COMPILE = (
     "test_docs::test_document_runs_as_written",
     "test_docs::test_example_docstrings_are_documents_too",
     "test_docs::test_no_tracked_file_refers_to_a_path_outside_the_project",
+    "test_drive_kick::test_the_benchmarks_kick_set_meets_the_issues_target",
     "test_energy::test_eq11_along_simulated_sampled_case1",
     "test_envs::test_gymnasium_env_checker_passes",
     "test_envs::test_same_step_autoreset_equals_gymnasiums_sync_vector_env_of_single_envs",

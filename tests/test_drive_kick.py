@@ -186,3 +186,22 @@ def test_the_bound_gain_acts_only_where_the_locked_gain_asks_more_than_the_hold(
     d = np.array([0.0, 0.0, 0.01, 0.0])   # 0.01 rad of link 1, nothing else
     y0 = (0.0, 0.0, 0.5 * math.pi + 0.01, 0.0, 0.0, 0.0)
     assert abs(_chain_locked_torque(pa, y0, -kb @ d)) < abs(_chain_locked_torque(pa, y0, -kl @ d))
+
+
+@pytest.mark.slow
+def test_the_benchmarks_kick_set_meets_the_issues_target():
+    """The issue's target, as its rule reads: the DIPC under ``realistic`` with 0.05 N·m of
+    Coulomb friction at both joints, known to the controller, ≥ 90 % of random starts at rest
+    caught at least 2 s before the end of 15 s and upright within 0.05 rad — with the
+    benchmark's ``--kick`` set (benchmarks/friction_joint2.py KICKED) on its five seeds
+    (docs/real-data.md, "The catch's level": 185/200; 174/200 before catch_level 1.2, x_tol
+    0.03)."""
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
+    import friction_joint2 as fj
+
+    ok = np.concatenate([fj.run(0.05, both=True, known=True, kick=True, seed=s)
+                         for s in (fj.SEED, 1, 2, 3, 4)])
+    assert ok.size == 200 and ok.mean() >= 0.9
