@@ -1,13 +1,14 @@
 """The ``hybrid`` pendubot controller's hand-over levels (issue 22): the grid of
-(rate_weight, track_level, balance_level) searched against robustness v2's two sweeps that
-the levels move (velocity noise and perturbations; the score of the nominal run does not move
+(rate_weight, track_level, balance_level) searched against robustness v2's sweeps that the
+levels move (velocity noise, perturbations and, found on 2026-12-24, the delay; the score of the nominal run does not move
 while the levels stay above its largest measure, 0.029 tracking and 5e-7 balancing), with the
 seed given; the pick then checked on a second seed and in the full row of
 ``dipc benchmark --plant pendubot --boxes dfki --controllers hybrid`` (docs/generalization.md,
 "The hybrid: trajopt that recovers"; docs/decisions.md).
 
 Run: ``python benchmarks/hybrid_pendubot.py [SEED] [i,j,…]`` (the rows i, j … of :data:`GRID`,
-default all; about 6 minutes of CPU per row once compiled). Prints one JSON line per row.
+default all; seconds per row once compiled, about 6 minutes of CPU in 2026-12 before the
+loop's speed-ups). Prints one JSON line per row.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from dipc import dfki
 
 #: the candidates (rate_weight, track_level, balance_level), in the order they were run
 GRID = [(1.0, 30.0, 3.0), (1.0, 100.0, 100.0), (1.0, 300.0, 300.0), (1.0, 1000.0, 1000.0),
-        (0.0, 30.0, 3.0), (0.0, 30.0, 0.5), (0.0, 3.0, 3.0)]
-SWEEPS = ("velocity_noise", "perturbations")
+        (0.0, 30.0, 3.0), (0.0, 30.0, 0.5), (0.0, 3.0, 3.0),
+        # added on 2026-12-24 (the pulses as dfki's torques): 0.1's row and neighbours of the default
+        (0.1, 30.0, 3.0), (0.0, 30.0, 1.0), (0.0, 30.0, 10.0), (0.0, 100.0, 3.0)]
+SWEEPS = ("velocity_noise", "perturbations", "delay")
 
 
 def row(i: int, seed: int) -> dict:
