@@ -83,10 +83,53 @@ def test_the_off_plan_measure_is_the_catchs_cost_of_the_error_to_the_plan(rate_w
     assert c.off_plan(plan.T + 1.0, y) == pytest.approx(e @ p @ e, rel=1e-9)
 
 
+def _hand_overs(c, far, pattern):
+    """After each sample of ``pattern`` (1: the state ``far`` off the plan, 0: on it, at the
+    plan's points in turn), whether ``c`` has handed over: (its Python path, its compiled
+    kernels' ``recovered`` slot)."""
+    plan = c.plan.plan
+    cc = c.compiled()
+    ctx = cc.prepare(cc.config)
+    mem = cc.memory.copy()
+    cc.reset(mem, *ctx)
+    c.reset()
+    py, nb = [], []
+    for i, off in enumerate(pattern):
+        t, y = plan.t[i], plan.states[i] + (far if off else 0.0)
+        c(t, y)
+        cc.step(t, tuple(float(v) for v in y), mem, *ctx)   # the loop passes a tuple
+        py.append(c.recovering)
+        nb.append(bool(mem[cc.metrics["recovered"]] > 0.5))
+    return py, nb
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_the_hand_over_waits_for_n_samples_in_a_row_above_the_level(n):
+    """``hand_over_samples`` n: a run of fewer than n samples above ``track_level`` (a sample
+    back on the plan resets the count) stays trajopt's; the n-th in a row hands over, in the
+    Python path and the compiled kernels alike."""
+    c = controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0,
+                   hand_over_samples=n, **SHORT)
+    far = np.array([1.0, 0.0, 0.0, 0.0])
+    plan = c.plan.plan
+    assert all(c.off_plan(plan.t[i], plan.states[i] + far) > c.settings_.track_level
+               for i in range(12))
+    short = ([1] * (n - 1) + [0]) * 3 + [0] * (12 - 3 * n)   # runs of n − 1 above, then back
+    then = [0, 0] + [1] * n + [0] * (10 - n)                 # n in a row from the third sample
+    py, nb = _hand_overs(c, far, short)
+    assert py == nb == [False] * 12
+    py, nb = _hand_overs(c, far, then)
+    want = [i >= 2 + n - 1 for i in range(12)]
+    assert py == nb == want
+
+
 @pytest.mark.parametrize(("settings", "field"), [
     ({"track_level": 0.0}, "track_level"), ({"track_level": -1.0}, "track_level"),
     ({"balance_level": math.nan}, "balance_level"), ({"balance_level": "x"}, "balance_level"),
     ({"balance_level": True}, "balance_level"), ({"rate_weight": 1.5}, "rate_weight"),
+    ({"hand_over_samples": 0}, "hand_over_samples"),
+    ({"hand_over_samples": 2.0}, "hand_over_samples"),
+    ({"hand_over_samples": 1001}, "hand_over_samples"),
     ({"recover_box": "no_such_box"}, "recover_box"), ({"recover_box": "ideal"}, "recover_box"),
 ])
 def test_bad_settings_are_refused_in_one_line(settings, field):

@@ -6,7 +6,8 @@ method's rendered switch) and ``RECOVER_CTX`` the names of its context items; th
 kernels are trajopt's (:mod:`dipc.controllers._trajopt_kernels`), whose context is
 (head, ref, k, target, angle, ueq, out). Memory: ``mem[0]`` the mode (0 track, 1 balance —
 trajopt's or the recovering controller's catch —, 2 + c the recovering controller's mode c),
-``mem[1]`` 1 once recovering, ``mem[2]`` the time it took over, then trajopt's memory and the
+``mem[1]`` 1 once recovering, ``mem[2]`` the time it took over, ``mem[3]`` the count of
+samples in a row above the level, then trajopt's memory and the
 recovering controller's. Configuration: the hybrid's block, the matrix P of the off-plan
 measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`), trajopt's and the recovering
 controller's configurations.
@@ -30,10 +31,10 @@ from dipc.controllers.lqr import step_1 as recover_step
 # END BINDINGS
 
 # the hybrid's block of the configuration, and its memory slots
-W_N, W_TRACK, W_BALANCE, W_NA_CFG, W_NB_CFG, W_NA_MEM, W_NB_MEM, W_B_MODE_SLOT, W_B_CATCH = range(9)
-N_W = 9
-M_MODE, M_RECOVERING, M_T_RECOVER = range(3)
-N_M = 3
+W_N, W_TRACK, W_BALANCE, W_NA_CFG, W_NB_CFG, W_NA_MEM, W_NB_MEM, W_B_MODE_SLOT, W_B_CATCH, W_PERSIST = range(10)
+N_W = 10
+M_MODE, M_RECOVERING, M_T_RECOVER, M_ABOVE = range(4)
+N_M = 4
 TRACK, BALANCE, RECOVER0 = 0, 1, 2
 
 
@@ -52,6 +53,7 @@ def prepare(c):
 def reset(mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     mem[M_RECOVERING] = 0.0
     mem[M_T_RECOVER] = math.nan
+    mem[M_ABOVE] = 0.0
     na = int(w[W_NA_MEM])
     plan_reset(mem[N_M:N_M + na], head, ref, k, target, angle, ueq, out)
     mem[M_MODE] = mem[N_M + PLAN_MODE]
@@ -61,7 +63,7 @@ def reset(mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
 @njit(**FAST)
 def step(t, y, mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
     """Trajopt (track, then balance) while the state's off-plan measure stays within the
-    level of its phase; from the first sample above it on, the recovering controller (reset
+    level of its phase; from the W_PERSIST-th sample in a row above it on, the recovering controller (reset
     then)."""
     na = int(w[W_NA_MEM])
     ma = mem[N_M:N_M + na]
@@ -71,7 +73,11 @@ def step(t, y, mem, w, head, ref, k, target, angle, ueq, out, RECOVER_CTX):
         tracking = head[H_SOLVED] > 0.5 and t < head[H_T]
         level = w[W_TRACK] if tracking else w[W_BALANCE]
         e = mem[N_M + na + nb:N_M + na + nb + int(w[W_N])]   # the error's scratch, after both memories
-        if off_plan(t, y, head, ref, target, angle, w[N_W:], e) <= level:
+        if off_plan(t, y, head, ref, target, angle, w[N_W:], e) > level:
+            mem[M_ABOVE] += 1.0
+        else:
+            mem[M_ABOVE] = 0.0
+        if mem[M_ABOVE] < w[W_PERSIST]:
             u = plan_step(t, y, ma, head, ref, k, target, angle, ueq, out)
             mem[M_MODE] = ma[PLAN_MODE]
             return u

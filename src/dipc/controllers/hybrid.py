@@ -5,7 +5,8 @@ The off-plan measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`): V = 
 the cost-to-go matrix of trajopt's catch LQR and e the error to the plan's state x_ref(t) while
 t < T (the tracker's phase), to upright after it (the balance phase), the angle errors
 wrapped. The run stays trajopt's while V ≤ ``track_level`` (tracking) or ``balance_level``
-(balancing); at the first sample above, the recovering controller — the registry's
+(balancing); once V has been above its level for ``hand_over_samples`` samples in a row
+(1: the first sample above; a sample back within resets the count), the recovering controller — the registry's
 ``impulse`` with the [settings] of the box ``recover_box`` — is reset and runs to the end (its
 own switch catches and, when the catch is lost, swings up again). Without a plan the measure
 is taken about upright from the start, so the impulse method swings up.
@@ -45,6 +46,8 @@ class HybridSettings(TrajoptSettings):
     rate_weight: float = setting(0.0, "", "the rates' share of the error in the measure: "
                                  "e's rate entries × this (1: the catch's cost-to-go; 0: the "
                                  "angles alone, blind to noise on the measured rates)")
+    hand_over_samples: int = setting(1, "", "hand over once V has been above its level for "
+                                     "this many control samples in a row (1: at the first)")
     recover_box: str = setting("dfki", "", "the shipped box whose [settings] the recovering "
                                "'impulse' takes (its controller must be 'impulse'; '' for "
                                "impulse's defaults)")
@@ -58,6 +61,9 @@ class HybridSettings(TrajoptSettings):
         rw = self.rate_weight
         if isinstance(rw, bool) or not isinstance(rw, (int, float)) or not 0 <= rw <= 1:
             raise field_error(ConfigError, "rate_weight", rw, "a number in [0, 1]")
+        n = self.hand_over_samples
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1000:
+            raise field_error(ConfigError, "hand_over_samples", n, "an integer in [1, 1000]")
         if not isinstance(self.recover_box, str):
             raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
 
@@ -121,7 +127,7 @@ class Hybrid:
     def reset(self) -> None:
         self.plan.reset()
         self.recover.reset()
-        self.recovering, self.t_recover = False, math.nan
+        self.recovering, self.t_recover, self.above = False, math.nan, 0
         self.mode_code = kern.TRACK if self.plan.plan.solved else kern.BALANCE
 
     def off_plan(self, t, measured) -> float:
@@ -137,7 +143,9 @@ class Hybrid:
 
     def __call__(self, t, measured):
         if not self.recovering:
-            if self.off_plan(t, measured) <= self._level(t):
+            above = self.off_plan(t, measured) > self._level(t)
+            self.above = self.above + 1 if above else 0
+            if self.above < self.settings_.hand_over_samples:
                 u = self.plan(t, measured)
                 self.mode_code = self.plan.mode_code
                 return u
@@ -152,6 +160,7 @@ class Hybrid:
         return {**self.plan.settings(), "type": "hybrid",
                 "track_level": self.settings_.track_level,
                 "balance_level": self.settings_.balance_level,
+                "hand_over_samples": self.settings_.hand_over_samples,
                 "recover_box": self.settings_.recover_box, "recover": self.recover.settings()}
 
     def compiled(self):
@@ -162,6 +171,7 @@ class Hybrid:
         n = self.plant.n_state
         w = np.zeros(mod.N_W)
         w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, self.settings_.track_level, self.settings_.balance_level
+        w[mod.W_PERSIST] = self.settings_.hand_over_samples
         w[mod.W_NA_CFG], w[mod.W_NB_CFG] = a.config.shape[0], b.config.shape[0]
         w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
         w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
