@@ -9,6 +9,11 @@ seed given; the pick then checked on a second seed and in the full row of
 Run: ``python benchmarks/hybrid_pendubot.py [SEED] [i,j,…]`` (the rows i, j … of :data:`GRID`,
 default all; seconds per row once compiled, about 6 minutes of CPU in 2026-12 before the
 loop's speed-ups). Prints one JSON line per row.
+
+The tracker's and the catch's weights (issue 22, third pass): ``python
+benchmarks/hybrid_pendubot.py weights SEED[,SEED…] [i,j,…]`` runs the rows of :data:`WEIGHTS`
+(the hybrid's ``q``, ``r``, ``catch_r``; the plan is not solved again) in all six sweeps at
+each seed, and their nominal dfki score; one JSON line per (row, seed).
 """
 
 from __future__ import annotations
@@ -26,6 +31,27 @@ GRID = [(1.0, 30.0, 3.0), (1.0, 100.0, 100.0), (1.0, 300.0, 300.0), (1.0, 1000.0
         (0.1, 30.0, 3.0), (0.0, 30.0, 1.0), (0.0, 30.0, 10.0), (0.0, 100.0, 3.0)]
 SWEEPS = ("velocity_noise", "perturbations", "delay")
 
+#: the hybrid's tracker and catch weights tried (issue 22, third pass), as multiples of
+#: trajopt.TRACKER_WEIGHTS (Q = diag(25, 2.5, 25, 0.4), R = 10): (name, q, r, catch_r);
+#: None keeps trajopt's (catch_r None: the tracker's r)
+_Q, _R = (25.0, 2.5, 25.0, 0.4), 10.0
+WEIGHTS = [("today", None, None, None),
+           ("angles x0.5", (12.5, 2.5, 12.5, 0.4), None, None),
+           ("angles x2", (50.0, 2.5, 50.0, 0.4), None, None),
+           ("th1 x2", (50.0, 2.5, 25.0, 0.4), None, None),
+           ("th2 x2", (25.0, 2.5, 50.0, 0.4), None, None),
+           ("th1 x0.5", (12.5, 2.5, 25.0, 0.4), None, None),
+           ("th2 x0.5", (25.0, 2.5, 12.5, 0.4), None, None),
+           ("rates x0.3", (25.0, 0.75, 25.0, 0.12), None, None),
+           ("rates x3", (25.0, 7.5, 25.0, 1.2), None, None),
+           ("R x0.3", None, (3.0,), None),
+           ("R x3", None, (30.0,), None),
+           ("tracker R x0.3, catch 10", None, (3.0,), (10.0,)),
+           ("tracker R x3, catch 10", None, (30.0,), (10.0,)),
+           ("catch R 1", None, None, (1.0,)),
+           ("catch R 3", None, None, (3.0,)),
+           ("catch R 30", None, None, (30.0,))]
+
 
 def row(i: int, seed: int) -> dict:
     rw, track, balance = GRID[i]
@@ -37,7 +63,35 @@ def row(i: int, seed: int) -> dict:
             "cpu_s": round(time.process_time() - t0)}
 
 
-if __name__ == "__main__":
+def weights_settings(i: int) -> dict:
+    """The hybrid's settings of the row i of :data:`WEIGHTS` (the dfki limit included)."""
+    _, q, r, catch_r = WEIGHTS[i]
+    s = {"u1_max": 6.0}
+    s.update({k: v for k, v in (("q", q), ("r", r), ("catch_r", catch_r)) if v is not None})
+    return s
+
+
+def weights_row(i: int, seed: int) -> dict:
+    """All six sweeps of robustness v2 at ``seed`` and the nominal dfki score of the row i."""
+    from dipc.core.registry import plant
+
+    s = weights_settings(i)
+    t0 = time.process_time()
+    r = dfki.robustness("hybrid", seed=seed, **s)
+    nominal = dfki.run("hybrid", **s)
+    score = dfki.evaluate(nominal, plant("pendubot").preset(dfki.PRESET))["score"]
+    return {"row": i, "name": WEIGHTS[i][0], "seed": seed, "robustness": r["score"],
+            **{k: r[k] for k in dfki.SWEEPS}, "score": score,
+            "cpu_s": round(time.process_time() - t0)}
+
+
+if __name__ == "__main__" and sys.argv[1:2] == ["weights"]:
+    seeds = [int(v) for v in sys.argv[2].split(",")]
+    rows = [int(v) for v in sys.argv[3].split(",")] if len(sys.argv) > 3 else range(len(WEIGHTS))
+    for i in rows:
+        for sd in seeds:
+            print(json.dumps(weights_row(i, sd)), flush=True)
+elif __name__ == "__main__":
     seed = int(sys.argv[1]) if len(sys.argv) > 1 else 0
     rows = [int(v) for v in sys.argv[2].split(",")] if len(sys.argv) > 2 else range(len(GRID))
     for i in rows:
