@@ -32,25 +32,26 @@ GRID = [(1.0, 30.0, 3.0), (1.0, 100.0, 100.0), (1.0, 300.0, 300.0), (1.0, 1000.0
 SWEEPS = ("velocity_noise", "perturbations", "delay")
 
 #: the hybrid's tracker and catch weights tried (issue 22, third pass), as multiples of
-#: trajopt.TRACKER_WEIGHTS (Q = diag(25, 2.5, 25, 0.4), R = 10): (name, q, r, catch_r);
-#: None keeps trajopt's (catch_r None: the tracker's r)
-_Q, _R = (25.0, 2.5, 25.0, 0.4), 10.0
-WEIGHTS = [("today", None, None, None),
-           ("angles x0.5", (12.5, 2.5, 12.5, 0.4), None, None),
-           ("angles x2", (50.0, 2.5, 50.0, 0.4), None, None),
-           ("th1 x2", (50.0, 2.5, 25.0, 0.4), None, None),
-           ("th2 x2", (25.0, 2.5, 50.0, 0.4), None, None),
-           ("th1 x0.5", (12.5, 2.5, 25.0, 0.4), None, None),
-           ("th2 x0.5", (25.0, 2.5, 12.5, 0.4), None, None),
-           ("rates x0.3", (25.0, 0.75, 25.0, 0.12), None, None),
-           ("rates x3", (25.0, 7.5, 25.0, 1.2), None, None),
-           ("R x0.3", None, (3.0,), None),
-           ("R x3", None, (30.0,), None),
-           ("tracker R x0.3, catch 10", None, (3.0,), (10.0,)),
-           ("tracker R x3, catch 10", None, (30.0,), (10.0,)),
-           ("catch R 1", None, None, (1.0,)),
-           ("catch R 3", None, None, (3.0,)),
-           ("catch R 30", None, None, (30.0,))]
+#: trajopt.TRACKER_WEIGHTS (Q = diag(25, 2.5, 25, 0.4), R = 10): (name, q, r, catch_r), every
+#: q and r written out (the hybrid's own default since: row 6, hybrid.HYBRID_WEIGHTS);
+#: catch_r None: the tracker's r
+_Q, _R = (25.0, 2.5, 25.0, 0.4), (10.0,)
+WEIGHTS = [("trajopt's", _Q, _R, None),
+           ("angles x0.5", (12.5, 2.5, 12.5, 0.4), _R, None),
+           ("angles x2", (50.0, 2.5, 50.0, 0.4), _R, None),
+           ("th1 x2", (50.0, 2.5, 25.0, 0.4), _R, None),
+           ("th2 x2", (25.0, 2.5, 50.0, 0.4), _R, None),
+           ("th1 x0.5", (12.5, 2.5, 25.0, 0.4), _R, None),
+           ("th2 x0.5", (25.0, 2.5, 12.5, 0.4), _R, None),
+           ("rates x0.3", (25.0, 0.75, 25.0, 0.12), _R, None),
+           ("rates x3", (25.0, 7.5, 25.0, 1.2), _R, None),
+           ("R x0.3", _Q, (3.0,), None),
+           ("R x3", _Q, (30.0,), None),
+           ("tracker R x0.3, catch 10", _Q, (3.0,), (10.0,)),
+           ("tracker R x3, catch 10", _Q, (30.0,), (10.0,)),
+           ("catch R 1", _Q, _R, (1.0,)),
+           ("catch R 3", _Q, _R, (3.0,)),
+           ("catch R 30", _Q, _R, (30.0,))]
 
 
 def row(i: int, seed: int) -> dict:
@@ -66,9 +67,7 @@ def row(i: int, seed: int) -> dict:
 def weights_settings(i: int) -> dict:
     """The hybrid's settings of the row i of :data:`WEIGHTS` (the dfki limit included)."""
     _, q, r, catch_r = WEIGHTS[i]
-    s = {"u1_max": 6.0}
-    s.update({k: v for k, v in (("q", q), ("r", r), ("catch_r", catch_r)) if v is not None})
-    return s
+    return {"u1_max": 6.0, "q": q, "r": r, **({} if catch_r is None else {"catch_r": catch_r})}
 
 
 def weights_row(i: int, seed: int) -> dict:

@@ -24,6 +24,10 @@ from dipc.sim.runs import simulate_many_plant  # noqa: E402
 PB = dipc.plant("pendubot")
 #: a short plan (20 knots) in the dfki box's limit, as tests/test_trajopt.py's
 SHORT = {"knots": 20, "u1_max": 6.0}
+#: the hybrid's own tracker and catch weights on the pendubot, as docs/generalization.md names
+#: them (θ2's weight half trajopt's alone: Q = diag(25, 2.5, 25, 0.4), R = 10)
+HYBRID_Q, HYBRID_R = (25.0, 2.5, 12.5, 0.4), (10.0,)
+TRAJOPT_Q = (25.0, 2.5, 25.0, 0.4)
 
 
 pytestmark = pytest.mark.usefixtures("own_trajopt_cache")   # its plans solved once, in a cache of its own
@@ -39,10 +43,10 @@ def _kicked(name, kick, at=5.0):
 
 
 def test_the_nominal_run_is_trajopts_and_never_recovers():
-    """From hanging under the rules, the hybrid's run is trajopt's to rounding (states and
-    torques), its modes track then balance, its metric ``recovered`` 0 and its dfki score
-    trajopt's."""
-    a = dfki.run("trajopt", **SHORT)
+    """From hanging under the rules, the hybrid's run is trajopt's with the hybrid's weights to
+    rounding (states and torques), its modes track then balance, its metric ``recovered`` 0 and
+    its dfki score trajopt's."""
+    a = dfki.run("trajopt", q=HYBRID_Q, r=HYBRID_R, **SHORT)
     b = dfki.run("hybrid", **SHORT)
     assert np.max(np.abs(a.states - b.states)) < 1e-12
     assert np.max(np.abs(a.inputs - b.inputs)) < 1e-12
@@ -50,6 +54,32 @@ def test_the_nominal_run_is_trajopts_and_never_recovers():
     assert b.scenario["metrics"]["recovered"] == 0.0
     params = PB.preset(dfki.PRESET)
     assert dfki.evaluate(b, params)["score"] == pytest.approx(dfki.evaluate(a, params)["score"], abs=1e-12)
+
+
+def _upright_lqr_gain(q, r):
+    """The continuous LQR's gain at upright, A and B by central differences of the plant's
+    ṡ = f(s, u) under dfki's parameters, solved here with SciPy's Riccati solver."""
+    import scipy.linalg
+
+    params, x0, h = PB.preset(dfki.PRESET), np.array(PB.state.target, dtype=float), 1e-6
+    f = [lambda d, j=j: PB.derivative(x0 + d * np.eye(4)[j], (0.0,), params) for j in range(4)]
+    a = np.column_stack([(fj(h) - fj(-h)) / (2 * h) for fj in f])
+    b = ((PB.derivative(x0, (h,), params) - PB.derivative(x0, (-h,), params)) / (2 * h))[:, None]
+    p = scipy.linalg.solve_continuous_are(a, b, np.diag(q), np.diag(r))
+    return np.linalg.solve(np.diag(r), b.T @ p)
+
+
+@pytest.mark.parametrize(("name", "q"), [("hybrid", HYBRID_Q), ("trajopt", TRAJOPT_Q)])
+def test_each_tracker_ends_on_the_lqr_of_its_own_weights(name, q):
+    """The TVLQR's gain at the plan's end is the continuous LQR's at upright: with the hybrid's
+    Q = diag(25, 2.5, 12.5, 0.4), R = 10 for ``hybrid``, trajopt alone's default unchanged
+    (Q = diag(25, 2.5, 25, 0.4)); the two differ."""
+    c = controller(name, PB, params=PB.preset(dfki.PRESET), control_rate=500.0, **SHORT)
+    tracker = c.plan if name == "hybrid" else c
+    k = _upright_lqr_gain(q, HYBRID_R)
+    np.testing.assert_allclose(tracker.gains[-1], k, rtol=1e-5, atol=1e-6)
+    other = _upright_lqr_gain(TRAJOPT_Q if name == "hybrid" else HYBRID_Q, HYBRID_R)
+    assert np.max(np.abs(other - k)) > 1e-2 * np.max(np.abs(k))
 
 
 def test_a_kick_trajopt_cannot_take_hands_over_and_the_run_balances():

@@ -26,12 +26,18 @@ from pathlib import Path
 import numpy as np
 
 from ..core.controller import CompiledController
-from ..core.settings import setting
+from ..core.settings import per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
-from .trajopt import MODE_NAMES, TrajoptSettings
+from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
+
+#: the hybrid's tracker and catch (Q, R) diagonals where they are not trajopt's own
+#: (:data:`~dipc.controllers.trajopt.TRACKER_WEIGHTS`): the pendubot's, θ2's weight half
+#: trajopt's, chosen by robustness v2 among 16 weightings on seeds 0, 1, 2 and checked on
+#: 20261217, 3, 4 (docs/generalization.md, "The hybrid: trajopt that recovers")
+HYBRID_WEIGHTS = {"pendubot": ((25.0, 2.5, 12.5, 0.4), (10.0,))}
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,8 @@ class HybridSettings(TrajoptSettings):
     """trajopt's settings (the plan, the tracker, the catch) and the hand-over to the impulse
     method (module docstring)."""
 
+    q: tuple | None = per_state(-1.0, doc="diagonal of the tracker's and the catch's Q (−1: "
+                                "HYBRID_WEIGHTS, else trajopt's)")
     track_level: float = setting(30.0, "", "leave the plan when eᵀPe of the error to the "
                                  "plan's state exceeds this while tracking (inf: never)")
     balance_level: float = setting(3.0, "", "leave trajopt's LQR when eᵀPe of the error to "
@@ -82,6 +90,15 @@ def recover_settings(plant, box: str) -> dict:
     return dict(b.settings)
 
 
+def _weighted(plant, s: TrajoptSettings) -> TrajoptSettings:
+    """``s`` with :data:`HYBRID_WEIGHTS`' q and r where those settings are unset."""
+    w = HYBRID_WEIGHTS.get(plant.name)
+    if w is None:
+        return s
+    return dataclasses.replace(s, **{k: v for k, v in zip(("q", "r"), w, strict=True)
+                                     if unset_weights(getattr(s, k))})
+
+
 def _render(a: CompiledController, b: CompiledController):
     from .. import _render as loop
 
@@ -109,7 +126,7 @@ class Hybrid:
 
         s = HybridSettings() if settings is None else settings
         own = {f.name for f in dataclasses.fields(TrajoptSettings)}
-        plan_s = TrajoptSettings(**{k: getattr(s, k) for k in own})
+        plan_s = _weighted(plant, TrajoptSettings(**{k: getattr(s, k) for k in own}))
         self.settings_ = s
         self.plant = plant
         rs = recover_settings(plant, s.recover_box)      # a bad box refused before planning

@@ -254,6 +254,11 @@ def _unset(start) -> bool:
 TRACKER_WEIGHTS = {"pendubot": ((25.0, 2.5, 25.0, 0.4), (10.0,))}
 
 
+def unset_weights(w) -> bool:
+    """A weights setting (``q``, ``r``, ``catch_r``) left unset: None or −1 throughout."""
+    return w is None or all(v < 0 for v in w)
+
+
 def _weights(plant, s: TrajoptSettings):
     """(Q, R) of the tracker and the catch: the settings' ``q``, ``r``, else (None or all −1)
     :data:`TRACKER_WEIGHTS` or the plant's Bryson weights (the DIPC's: the paper's
@@ -261,8 +266,8 @@ def _weights(plant, s: TrajoptSettings):
     from .impulse import _default_weights
 
     q0, r0 = (np.array(w) for w in TRACKER_WEIGHTS.get(plant.name, _default_weights(plant)))
-    q = q0 if s.q is None or all(v < 0 for v in s.q) else np.asarray(s.q, dtype=float)
-    r = r0 if s.r is None or all(v < 0 for v in s.r) else np.asarray(s.r, dtype=float)
+    q = q0 if unset_weights(s.q) else np.asarray(s.q, dtype=float)
+    r = r0 if unset_weights(s.r) else np.asarray(s.r, dtype=float)
     if q.shape != (plant.n_state,) or np.any(q < 0):
         raise field_error(ConfigError, "q", list(s.q), f"{plant.n_state} numbers ≥ 0, or −1 for "
                           "the plant's weights")
@@ -667,7 +672,7 @@ class Trajopt:
                               "(the dfki rules' pendubot)")
         start_of(plant, s)
         q, r = _weights(plant, s)
-        if s.catch_r is not None and not all(v < 0 for v in s.catch_r):
+        if not unset_weights(s.catch_r):
             r = _weights(plant, dataclasses.replace(s, r=s.catch_r))[1]
         self.plant = plant
         self.params = plant.params if params is None else params
