@@ -153,13 +153,53 @@ def test_the_hand_over_waits_for_n_samples_in_a_row_above_the_level(n):
     assert py == nb == want
 
 
+def _run_both(c, states):
+    """``c`` at the plan's point times in turn, fed ``states``: per sample (handed over, torque)
+    of its Python path and of its compiled kernels."""
+    plan, cc = c.plan.plan, c.compiled()
+    ctx = cc.prepare(cc.config)
+    mem = cc.memory.copy()
+    cc.reset(mem, *ctx)
+    c.reset()
+    py, nb = [], []
+    for t, y in zip(plan.t[:len(states)], states, strict=True):
+        u = c(t, y)
+        v = cc.step(t, tuple(float(x) for x in y), mem, *ctx)
+        py.append((c.recovering, float(u[0])))
+        nb.append((bool(mem[cc.metrics["recovered"]] > 0.5), float(v[0])))
+    return py, nb
+
+
+@pytest.mark.parametrize("resync", [False, True])
+def test_resync_sets_the_plans_clock_to_the_point_the_state_is_at(resync):
+    """From the 4th sample on the state runs 8 plan points ahead of the clock (eᵀPe ≥ 119, above
+    ``track_level`` 30): without ``resync`` the hybrid hands over there; with it the clock is
+    moved on by those 8 points (8·T/40) and trajopt tracks on, its torque at every sample
+    u_ref + K·(x_ref − y) = u_ref of the point the state is at. A state 1 rad off every plan
+    point (eᵀPe ≥ 85) hands over either way. Python path and compiled kernels alike."""
+    c = controller("hybrid", PB, params=PB.preset(dfki.PRESET), control_rate=500.0,
+                   resync=resync, **SHORT)
+    plan, n = c.plan.plan, 12
+    ahead = [plan.states[i + (8 if i >= 3 else 0)] for i in range(n)]
+    py, nb = _run_both(c, ahead)
+    assert [h for h, _ in py] == [h for h, _ in nb] == [not resync and i >= 3 for i in range(n)]
+    np.testing.assert_allclose([u for _, u in py], [u for _, u in nb], rtol=0, atol=1e-9)
+    if resync:
+        assert c.shift == pytest.approx(8 * plan.T / 40, rel=1e-12)
+        want = [plan.inputs[i + (8 if i >= 3 else 0), 0] for i in range(n)]
+        np.testing.assert_allclose([u for _, u in py], want, rtol=0, atol=1e-9)
+    far = [plan.states[i] + (np.array([1.0, 0.0, 0.0, 0.0]) if i >= 3 else 0.0) for i in range(10)]
+    py, nb = _run_both(c, far)
+    assert [h for h, _ in py] == [h for h, _ in nb] == [i >= 3 for i in range(10)]
+
+
 @pytest.mark.parametrize(("settings", "field"), [
     ({"track_level": 0.0}, "track_level"), ({"track_level": -1.0}, "track_level"),
     ({"balance_level": math.nan}, "balance_level"), ({"balance_level": "x"}, "balance_level"),
     ({"balance_level": True}, "balance_level"), ({"rate_weight": 1.5}, "rate_weight"),
     ({"hand_over_samples": 0}, "hand_over_samples"),
     ({"hand_over_samples": 2.0}, "hand_over_samples"),
-    ({"hand_over_samples": 1001}, "hand_over_samples"),
+    ({"hand_over_samples": 1001}, "hand_over_samples"), ({"resync": 1}, "resync"),
     ({"recover_box": "no_such_box"}, "recover_box"), ({"recover_box": "ideal"}, "recover_box"),
 ])
 def test_bad_settings_are_refused_in_one_line(settings, field):

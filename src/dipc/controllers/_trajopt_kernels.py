@@ -72,11 +72,35 @@ def off_plan(t, y, head, ref, target, angle, pm, e):
         e[j] = y[j] - x
         if angle[j] > 0.5:
             e[j] = wrap_angle(e[j])
+    return _quad(e, pm)
+
+
+@njit(**FAST)
+def _quad(e, pm):
+    """eᵀ·P·e, P row by row in ``pm``."""
+    ns = e.shape[0]
     v = 0.0
     for a in range(ns):
         for b in range(ns):
             v += e[a] * pm[a * ns + b] * e[b]
     return v
+
+
+@njit(**FAST)
+def nearest_point(y, ref, angle, pm, e):
+    """(the plan's point i nearest ``y`` in the measure eᵀ·P·e, e = y − x_ref[i] with the angle
+    errors wrapped; that measure): where a run knocked off the plan's clock is on its path.
+    ``e`` is scratch, as for :func:`off_plan`."""
+    best, at = math.inf, 0
+    for i in range(ref.shape[0]):
+        for j in range(e.shape[0]):
+            e[j] = y[j] - ref[i, j]
+            if angle[j] > 0.5:
+                e[j] = wrap_angle(e[j])
+        v = _quad(e, pm)
+        if v < best:
+            best, at = v, i
+    return at, best
 
 
 @njit(**FAST)

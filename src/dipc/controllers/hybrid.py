@@ -8,8 +8,11 @@ wrapped. The run stays trajopt's while V ≤ ``track_level`` (tracking) or ``bal
 (balancing); once V has been above its level for ``hand_over_samples`` samples in a row
 (1: the first sample above; a sample back within resets the count), the recovering controller — the registry's
 ``impulse`` with the [settings] of the box ``recover_box`` — is reset and runs to the end (its
-own switch catches and, when the catch is lost, swings up again). Without a plan the measure
-is taken about upright from the start, so the impulse method swings up.
+own switch catches and, when the catch is lost, swings up again). With ``resync`` (default
+off), a hand-over while tracking first looks for the plan's point nearest the state in the
+same measure (:func:`~dipc.controllers._trajopt_kernels.nearest_point`): when it is within
+``track_level`` the plan's clock is set to that point's time and trajopt tracks on from it.
+Without a plan the measure is taken about upright from the start, so the impulse method swings up.
 
 Modes: ``track``, ``balance`` (trajopt's LQR, or the impulse method's catch), then the impulse
 swing-up's modes as ``recover_<mode>``; metrics ``recovered`` (1/0), ``t_recover`` and
@@ -56,6 +59,9 @@ class HybridSettings(TrajoptSettings):
                                  "angles alone, blind to noise on the measured rates)")
     hand_over_samples: int = setting(1, "", "hand over once V has been above its level for "
                                      "this many control samples in a row (1: at the first)")
+    resync: bool = setting(False, "", "while tracking, before a hand-over: set the plan's "
+                           "clock to the time of its point nearest the state when that point's "
+                           "eᵀPe is within track_level, and go on tracking (false: hand over)")
     recover_box: str = setting("dfki", "", "the shipped box whose [settings] the recovering "
                                "'impulse' takes (its controller must be 'impulse'; '' for "
                                "impulse's defaults)")
@@ -72,6 +78,8 @@ class HybridSettings(TrajoptSettings):
         n = self.hand_over_samples
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1000:
             raise field_error(ConfigError, "hand_over_samples", n, "an integer in [1, 1000]")
+        if not isinstance(self.resync, bool):
+            raise field_error(ConfigError, "resync", self.resync, "true or false")
         if not isinstance(self.recover_box, str):
             raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
 
@@ -144,7 +152,7 @@ class Hybrid:
     def reset(self) -> None:
         self.plan.reset()
         self.recover.reset()
-        self.recovering, self.t_recover, self.above = False, math.nan, 0
+        self.recovering, self.t_recover, self.above, self.shift = False, math.nan, 0, 0.0
         self.mode_code = kern.TRACK if self.plan.plan.solved else kern.BALANCE
 
     def off_plan(self, t, measured) -> float:
@@ -158,12 +166,29 @@ class Hybrid:
         tracking = self.plan.plan.solved and t < self.plan.plan.T
         return self.settings_.track_level if tracking else self.settings_.balance_level
 
+    def _resynced(self, t, measured) -> bool:
+        """With ``resync`` while tracking: the plan's clock set to its point nearest the state
+        when that point is within ``track_level`` (True), else False."""
+        pl = self.plan.plan
+        if not (self.settings_.resync and pl.solved and t + self.shift < pl.T):
+            return False
+        _head, ref, _k, _target, angle, _ueq, _out = self.plan._ctx
+        i, v = kern.nearest_point(np.asarray(measured, dtype=float), ref, angle,
+                                  np.ascontiguousarray(self.P).ravel(), np.empty(angle.shape[0]))
+        if v > self.settings_.track_level:
+            return False
+        self.shift = pl.T * i / (ref.shape[0] - 1) - float(t)
+        return True
+
     def __call__(self, t, measured):
         if not self.recovering:
-            above = self.off_plan(t, measured) > self._level(t)
+            tp = t + self.shift
+            above = self.off_plan(tp, measured) > self._level(tp)
             self.above = self.above + 1 if above else 0
+            if self.above >= self.settings_.hand_over_samples and self._resynced(t, measured):
+                self.above = 0
             if self.above < self.settings_.hand_over_samples:
-                u = self.plan(t, measured)
+                u = self.plan(t + self.shift, measured)
                 self.mode_code = self.plan.mode_code
                 return u
             self.recovering, self.t_recover = True, float(t)
@@ -178,6 +203,7 @@ class Hybrid:
                 "track_level": self.settings_.track_level,
                 "balance_level": self.settings_.balance_level,
                 "hand_over_samples": self.settings_.hand_over_samples,
+                "resync": self.settings_.resync,
                 "recover_box": self.settings_.recover_box, "recover": self.recover.settings()}
 
     def compiled(self):
@@ -189,6 +215,7 @@ class Hybrid:
         w = np.zeros(mod.N_W)
         w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, self.settings_.track_level, self.settings_.balance_level
         w[mod.W_PERSIST] = self.settings_.hand_over_samples
+        w[mod.W_RESYNC] = 1.0 if self.settings_.resync else 0.0
         w[mod.W_NA_CFG], w[mod.W_NB_CFG] = a.config.shape[0], b.config.shape[0]
         w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
         w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
