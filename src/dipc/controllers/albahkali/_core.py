@@ -320,8 +320,11 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
     x, xd, th1, th1d, th2, th2d = y
     after_stop = energy_after_stop(p, x, xd, th1, th1d, th2, th2d)
     stop_at = phi + sv.stop_distance(cfg, th1d)
-    target = energy_target(p, cfg, cs, stop_at) + fb.dipc_coast_loss(  # joint 2's friction
-        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, ph.velocity_jump(p, th2, th1d, th2d))
+    loss = 0.0   # joint 2's friction over the coast after the stop: the jump asked only then
+    if cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0:
+        loss = fb.dipc_coast_loss(p, cfg[C_FC_2], cfg[C_FV_2], th1, th2,
+                                  ph.velocity_jump(p, th2, th1d, th2d))
+    target = energy_target(p, cfg, cs, stop_at) + loss
     new = sv.pump_next(cfg, cs, t, mode, after_stop, target, stop_at, th1d, DRAIN_CCW)
     if new == sv.PEAK:
         k1 = sv.gain_of(cfg, mode, DRAIN_CCW)
