@@ -316,39 +316,47 @@ def test_loop_refuses_kernels_it_cannot_import():
 
 
 def test_switch_catches_at_the_first_sample_inside_the_catch_region():
-    from dipc.controllers.lqr import LQR
     from dipc.controllers.switch import Switch
+    from dipc.sim.runs import simulate_plant
 
     pl = dipc.plant("pendubot")
-    catch = LQR(pl)
-    swing = LQR(pl, q=[10, 1, 10, 1], r=[10])  # a different regulator brings it in
-    sw = Switch(swing, catch, enter=0.05)
-    x0 = np.array([[math.pi / 2 + 0.1, 0.0, -0.1, 0.0]])
-    r = dipc.simulate_many(x0, 3.0, plant="pendubot", controller=sw, trajectories=1)
-    assert r["success"][0] and r["catches"][0] == 1
+    # the impulse method's swing-up brings it in from hanging, caught by its LQR: the parts of the
+    # registry's `impulse`, put together here (a single run of it is the loop test_dfki and
+    # test_docs compile: a Switch's module is its two controllers' kernels, whatever the levels)
+    parts = controller("impulse", pl)
+    swing, catch = parts.swing, parts.catch
+    sw = Switch(swing, catch, enter=parts.enter, leave=parts.leave)
+    tr = simulate_plant(pl, sw, (-math.pi / 2, 0.0, 0.0, 0.0), 10.0)
+    m = tr.scenario["metrics"]
+    assert m["success"] and m["catches"] == 1
     # the catch's own cost-to-go, computed here from the record: the switch is at its first
     # sample at or below the enter level, and the mode record says so
-    v = np.array([catch.cost_to_go(s) for s in r["states"][0] if np.all(np.isfinite(s))])
-    first = int(np.argmax(v <= 0.05))
-    assert v[0] > 0.05 and r["t_switch"][0] == pytest.approx(r["t"][0][first])
-    assert r["t_catch"][0] == r["t_switch"][0]
-    modes = r["modes"][0][: len(v)]
-    assert set(modes[:first]) == {0} and set(modes[first:]) == {1}
+    v = np.array([catch.cost_to_go(s) for s in tr.states])
+    first = int(np.argmax(v <= sw.enter))
+    assert v[0] > sw.enter and m["t_switch"] == pytest.approx(tr.t[first])
+    assert m["t_catch"] == m["t_switch"]
+    k = len(swing.mode_names)  # the swing's modes are 0 … k-1, then the catch's `balance`
+    assert set(tr.modes[:first]) <= set(range(k)) and set(tr.modes[first:]) == {k}
+    assert tr.mode_names[k] == "balance"
 
 
 def test_switch_started_inside_is_the_catch_controller_alone():
-    from dipc.controllers.basic import Constant
     from dipc.controllers.lqr import LQR
     from dipc.controllers.switch import Switch
+    from dipc.sim.runs import simulate_plant
 
     pl = dipc.plant("triple")
     catch = LQR(pl)
-    x0 = np.array([[0.0, 0.0, math.pi / 2 + 0.01, 0.0, -0.01, 0.0, 0.01, 0.0]])
-    a = dipc.simulate_many(x0, 2.0, plant="triple", controller=Switch(Constant(pl), catch, 10.0),
-                           trajectories=1)
-    b = dipc.simulate_many(x0, 2.0, plant="triple", controller=catch, trajectories=1)
-    np.testing.assert_array_equal(a["states"], b["states"])
-    assert a["catches"][0] == 1 and a["t_switch"][0] == 0.0
+    # the registry's impulse swing (a single run of it is the loop test_impulse compiles), never
+    # asked: started inside, the catch drives every sample
+    swing = controller("impulse", pl).swing
+    x0 = (0.0, 0.0, math.pi / 2 + 0.01, 0.0, -0.01, 0.0, 0.01, 0.0)
+    a = simulate_plant(pl, Switch(swing, catch, 10.0), x0, 2.0)
+    b = simulate_plant(pl, catch, x0, 2.0)
+    np.testing.assert_array_equal(a.states, b.states)
+    m = a.scenario["metrics"]
+    assert m["catches"] == 1 and m["t_switch"] == 0.0
+    assert set(a.modes) == {len(swing.mode_names)}  # balance from the first sample to the end
 
 
 def test_realtime_face_of_any_compiled_controller():
