@@ -68,38 +68,39 @@ class Hold:
                                   self.memory, metrics={"samples": 0})
 
 
-def centre_of_mass_x(states):
-    P = dipc.PAPER
-    x, th1, th2 = states[:, 0], states[:, 2], states[:, 4]
-    mass = P.m0 + P.m1 + P.m2
-    return (mass * x + (P.m1 * P.d1 + P.m2 * P.l1) * np.cos(th1) + P.m2 * P.d2 * np.cos(th1 + th2)) / mass
+def spring_x(x0, u, k, t, m=2.0):
+    """The toy spring's position from rest at x0 under a constant force u (closed form)."""
+    return u / k + (x0 - u / k) * np.cos(np.sqrt(k / m) * t)
 
 
 def test_toy_controller_runs_on_the_compiled_batch_path():
+    # on the toy plant below (one input: the loop takes the first of the step's two; the docs'
+    # walkthrough runs the same controller on the DIPC's two), one loop for both walkthroughs
     register_hold()
-    starts = np.zeros((3, 6))
-    starts[:, 2] = -math.pi / 2  # hanging at rest: a constant cart force only moves the cart
-    r = dipc.simulate_many(starts, 1.0, plant="dipc", controller="hold", u=2.0)
+    register_plant("spring", _spring)
+    starts = np.array([[0.0, 0.0], [0.05, 0.0], [-0.1, 0.0]])
+    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="hold", u=2.0)
     assert np.all(r["samples"] == 1001)  # the metric slot: one step per sample, t = 0 … 1 s
-    # no horizontal force but u acts on the system: its centre of mass moves as ½·(u/M)·t²
-    # (Newton's second law for the whole system; the links swing, the centre of mass does not care)
-    mass = dipc.PAPER.m0 + dipc.PAPER.m1 + dipc.PAPER.m2
-    np.testing.assert_allclose(centre_of_mass_x(r["final_state"]), 0.5 * 2.0 / mass * 1.0**2, rtol=1e-8)
+    # a constant force on a mass on a spring: x = u/k + (x0 − u/k)·cos(√(k/m)·t)
+    np.testing.assert_allclose(r["final_state"][:, 0], spring_x(starts[:, 0], 2.0, 8.0, 1.0),
+                               rtol=1e-8)
     assert np.all(r["energy_spent"] > 0)
 
 
 def test_toy_controller_gets_a_study_axis_from_its_settings(tmp_path):
-    """The setting HoldSettings declares is an axis of a study of the toy controller: the
-    centre of mass of each run moves as ½·(u/M)·t² for the u of its row."""
+    """The setting HoldSettings declares is an axis of a study of the toy controller (on the toy
+    plant): each run ends at the closed form of a spring under the constant force u of its row."""
     register_hold()
+    register_plant("spring", _spring)
     spec = parse_study('''
 [study]
 name = "hold"
+plant = "spring"
 controller = "hold"
 duration = 1.0
 metrics = ["success", "final_state"]
 [fixed]
-start = [0.0, 0.0, -1.5707963267948966, 0.0, 0.0, 0.0]
+start = [0.0, 0.0]
 [[sweep]]
 name = "force"
 u = {values = [0.0, 1.0, 2.0, 5.0]}
@@ -108,9 +109,7 @@ u = {values = [0.0, 1.0, 2.0, 5.0]}
     res = run_study(spec, tmp_path / "out", InlineExecutor(), report=False)
     t = res.table.to_pydict()
     u = np.array(t["u"])
-    final = np.column_stack([t[f"final_{s}"] for s in dipc.plant("dipc").state.names])
-    mass = dipc.PAPER.m0 + dipc.PAPER.m1 + dipc.PAPER.m2
-    np.testing.assert_allclose(centre_of_mass_x(final), 0.5 * u / mass, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(t["final_x"], spring_x(0.0, u, 8.0, 1.0), rtol=1e-8, atol=1e-12)
 
 
 # ---- a toy plant: a cart on a rail with a spring (closed-form solution) -------------------------
@@ -187,47 +186,24 @@ def _spring():
                  actuated=(0,), limits={"rail": 0})
 
 
-@njit
-def free_step(t, y, mem, c):
-    return (0.0,)
-
-
-class Free:
-    """Open loop, no input: one kernel on the toy plant."""
-
-    mode_names = ("free",)
-
-    def __init__(self):
-        self.memory = np.zeros(1)
-
-    def reset(self):
-        pass
-
-    def __call__(self, t, y):
-        return (0.0,)
-
-    def compiled(self):
-        return CompiledController(hold_prepare, hold_reset, free_step, np.zeros(1), self.memory)
-
-
 def test_toy_plant_gets_the_loop_and_the_generic_lqr():
     register_plant("spring", _spring)
-    register_controller("free", lambda plant, params=None, control_rate=None: Free())
+    register_hold()  # the toy controller at u = 0 is the open loop (the same compiled pair)
     assert "spring" in plants()
     spring = dipc.plant("spring")
     # open loop through the compiled loop: the closed-form oscillation x0·cos(ωt), ω = 2 rad/s
     starts = np.array([[0.1, 0.0], [0.2, 0.0]])
-    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="free")
+    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="hold", u=0.0)
     np.testing.assert_allclose(r["final_state"][:, 0], starts[:, 0] * math.cos(2.0), rtol=1e-9)
     # a study-style sweep over a plant parameter: the spring constant per run
-    r = dipc.simulate_many(np.tile([0.1, 0.0], (3, 1)), 1.0, plant="spring", controller="free",
+    r = dipc.simulate_many(np.tile([0.1, 0.0], (3, 1)), 1.0, plant="spring", controller="hold", u=0.0,
                            plant_k=[2.0, 8.0, 18.0])
     np.testing.assert_allclose(r["final_state"][:, 0], 0.1 * np.cos(np.sqrt([1.0, 4.0, 9.0])),
                                rtol=1e-6)
     # the LQR with real weights settles it; the rail ends a run that leaves it
     r = dipc.simulate_many(starts, 10.0, plant="spring", controller="lqr")
     assert r["success"].all()
-    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="free", rail=0.15)
+    r = dipc.simulate_many(starts, 1.0, plant="spring", controller="hold", u=0.0, rail=0.15)
     assert list(r["stop_reason"]) == ["duration", "rail_limit"]
     assert spring.energy([0.1, 0.0]) == pytest.approx((0.0, 0.5 * 8.0 * 0.01))
 
@@ -236,12 +212,12 @@ def test_toy_plant_gets_study_axes_from_its_states_and_parameters(tmp_path):
     """A study of the toy plant sweeps its spring constant and its start: each row ends at the
     closed form x0·cos(√(k/m)·t)."""
     register_plant("spring", _spring)
-    register_controller("free", lambda plant, params=None, control_rate=None: Free())
+    register_hold()
     spec = parse_study('''
 [study]
 name = "spring"
 plant = "spring"
-controller = "free"
+controller = "hold"
 duration = 1.0
 metrics = ["success", "final_state", "peaks"]
 [[sweep]]
