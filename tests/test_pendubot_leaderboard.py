@@ -186,20 +186,22 @@ def test_gain_search_starts_are_not_the_box_and_the_defaults_are_a_candidate():
     assert mine in cands
 
 
-@pytest.mark.slow   # the rig's loops of both controllers compile: minutes on a busy machine
+@pytest.mark.slow   # the benchmark's robustness runs of both controllers (their ideal loops)
 def test_robustness_cells_equal_dfki_robustness(tmp_path, monkeypatch):
     """A leaderboard's robustness v2 cells equal dipc.dfki.robustness of the same controller and
-    settings (one sweep, on a grid of 3, to keep it cheap: the machinery, not the numbers)."""
-    monkeypatch.setattr(dfki, "SWEEPS", {"torque_response": dfki.SWEEPS["torque_response"]})
+    settings (one sweep, on a grid of 3, to keep it cheap: the machinery, not the numbers). The
+    sweep is the delay's: its runs are the loops the rules' cells compile (a rig sweep's, the
+    torque response's, would compile each controller's loop through the rig for this test alone)."""
+    monkeypatch.setattr(dfki, "SWEEPS", {"delay": dfki.SWEEPS["delay"]})
     monkeypatch.setattr(dfki, "GRID", 3)
     out = tmp_path / "b"
     B.run_benchmark(out, controllers=("fantoni", "impulse"), plant="pendubot", say=lambda s: None)
     box = load("dfki")
     md = (out / "leaderboard.md").read_text()
     for c in ("fantoni", "impulse"):
-        want = dfki.robustness(c, P, 10.0, B.SEED, sweeps=["torque_response"],
+        want = dfki.robustness(c, P, 10.0, B.SEED, sweeps=["delay"],
                                **(box.settings if c == box.controller else {}))
         cell = json.loads((out / "runs" / f"{c}--dfki--robustness.json").read_text())["scores"]
-        assert cell["torque_response"] == want["torque_response"]
+        assert cell["delay"] == want["delay"]
         assert cell["robustness"] == want["score"]
-        assert f"| {c} | {want['torque_response']:.2f} | {want['score']:.3f} |" in md
+        assert f"| {c} | {want['delay']:.2f} | {want['score']:.3f} |" in md
