@@ -11,6 +11,7 @@ import pytest
 
 import dipc
 from _cli import one_line_error, run
+from _held import held
 from dipc import dfki
 from dipc.boxes import load as load_box
 from dipc.boxes import names as box_names
@@ -220,8 +221,8 @@ def test_a_perturbation_in_the_loop_is_the_pendubot_driven_by_the_torque():
     sig = np.array([[0.05], [0.08]])
     amp = np.array([[4.0], [-3.0]])
     n = round(0.9 / DT)
-    r = simulate_many_plant(np.array([PL.start]), n * DT, plant="pendubot", controller="constant",
-                            u=[0.0], params=P, control_rate=500.0, substeps=1, u_max=[6.0],
+    r = simulate_many_plant(np.array([PL.start]), n * DT, plant="pendubot", controller=held(PL, (0.0,)),
+                            params=P, control_rate=500.0, substeps=1, u_max=[6.0],
                             disturbance=dfki.perturbation_disturbance(mu, sig, amp, n * DT, DT))
     sol = scipy.integrate.solve_ivp(
         _pendubot_rhs(p, lambda t: dfki.perturbation_torque([t], mu, sig, amp)[0] * [1.0, 0.0]),

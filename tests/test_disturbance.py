@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import dipc
+from _held import held
 from dipc.errors import ConfigError
 from dipc.runs import simulate_many_plant
 
@@ -22,8 +23,9 @@ X0 = np.array([-math.pi / 2 + 0.3, 0.4, -0.2, -0.1])
 
 
 def _run(duration, u=0.0, u_max=6.0, trajectories=None, **kw):
-    return simulate_many_plant(np.array([X0]), duration, plant="pendubot", controller="constant",
-                               u=[u], params=P, control_rate=500.0, substeps=1, u_max=[u_max],
+    # the constant torque u as the LQR with no gain (tests/_held.py: the loops test_dfki compiles)
+    return simulate_many_plant(np.array([X0]), duration, plant="pendubot", controller=held(PL, (u,)),
+                               params=P, control_rate=500.0, substeps=1, u_max=[u_max],
                                trajectories=trajectories, **kw)
 
 
@@ -102,8 +104,8 @@ def test_rows_beyond_the_disturbance_and_zero_rows_act_as_none():
     np.testing.assert_array_equal(short["states"][0][:101], full["states"][0][:101])
     np.testing.assert_array_equal(_run(0.4, u=0.25, disturbance=np.zeros((200, 2)))["final_state"],
                                   _run(0.4, u=0.25)["final_state"])
-    two = simulate_many_plant(np.array([X0, X0]), 0.4, plant="pendubot", controller="constant",
-                              u=[0.25], params=P, control_rate=500.0, substeps=1,
+    two = simulate_many_plant(np.array([X0, X0]), 0.4, plant="pendubot", controller=held(PL, (0.25,)),
+                              params=P, control_rate=500.0, substeps=1,
                               disturbance=np.stack([np.zeros((200, 2)), np.full((200, 2), 0.5)]))
     np.testing.assert_array_equal(two["final_state"][0], _run(0.4, u=0.25)["final_state"][0])
     np.testing.assert_array_equal(two["final_state"][1], _run(0.4, u=0.75)["final_state"][0])

@@ -12,6 +12,7 @@ import scipy.integrate
 import scipy.linalg
 
 import dipc
+from _held import held
 from dipc.core.registry import controller as make_controller
 from dipc.errors import ConfigError
 from dipc.realtime import Realtime
@@ -105,16 +106,6 @@ def _constant(pl, u):
     return make_controller("constant", pl, u=list(u))
 
 
-def _held(pl, u):
-    """The constant command u as the generic LQR with no gain (u = u* − 0·e): its loops, ideal
-    and through the rig, are the ones test_dfki's pendubot runs compile; the constant
-    controller's rig loop on the pendubot would be this file's alone."""
-    from dipc.controllers.lqr import LQR
-
-    n, m = pl.n_state, pl.n_input
-    return LQR(pl, u_eq=u, gain=(np.zeros((m, n)), np.zeros((n, n))))
-
-
 @pytest.mark.parametrize("kind", ["observer", "difference"])
 def test_the_estimator_converges_on_a_noise_free_run(kind):
     # the plant swings freely from a moving start; the estimator sees the exact positions, its
@@ -180,7 +171,7 @@ def test_compute_delay_holds_the_first_commands_back():
     s0 = np.array([-0.5 * math.pi + 0.2, 0.0, 0.1, 0.0])
     dc, dt = 5, 2e-3
     rs = RunSettings(control_rate=500.0, substeps=4, rig=Rig(compute_delay=dc))
-    tr = simulate_plant(pl, _held(pl, u), s0, 0.5, settings=rs)
+    tr = simulate_plant(pl, held(pl, u), s0, 0.5, settings=rs)
     first = _free_swing(pl, s0, (0.0,), dc * dt, dt)
     rest = _free_swing(pl, first[-1], u, 0.5 - dc * dt, dt)
     truth = np.vstack([first[:-1], rest])
@@ -193,14 +184,14 @@ def test_actuator_lag_is_a_first_order_response():
     T = 0.02
     s0 = np.array([-0.5 * math.pi, 0.0, 0.0, 0.0])
     rs = RunSettings(control_rate=1000.0, substeps=4, rig=Rig(actuator_lag=(T,)))
-    tr = simulate_plant(pl, _held(pl, (1.0,)), s0, 0.3, settings=rs)
+    tr = simulate_plant(pl, held(pl, (1.0,)), s0, 0.3, settings=rs)
     sol = scipy.integrate.solve_ivp(lambda t, s: pl.derivative(s, (1.0 - math.exp(-t / T),)),
                                     (0, 0.3), s0, t_eval=tr.t, rtol=1e-11, atol=1e-12)
     # the lag is stepped per RK4 substep (h = T/80): within a few per cent of the input's effect
     moved = np.abs(sol.y.T - s0).max()
     assert np.abs(tr.states - sol.y.T).max() < 0.02 * moved
     # and without the lag the plant moves further, sooner
-    free = simulate_plant(pl, _held(pl, (1.0,)), s0, 0.3, settings=RunSettings(substeps=4))
+    free = simulate_plant(pl, held(pl, (1.0,)), s0, 0.3, settings=RunSettings(substeps=4))
     assert abs(free.states[50, 0] - s0[0]) > 2 * abs(tr.states[50, 0] - s0[0])
 
 
@@ -212,7 +203,7 @@ def test_an_overshooting_actuator_response_stays_within_the_input_limit():
     pl = dipc.plant("pendubot")
     s0 = np.array([-0.5 * math.pi, 0.0, 0.0, 0.0])
     rs = RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,), rig=Rig(actuator_response=(2.0,)))
-    tr = simulate_plant(pl, _held(pl, (10.0,)), s0, 0.2, settings=rs)
+    tr = simulate_plant(pl, held(pl, (10.0,)), s0, 0.2, settings=rs)
     sol = scipy.integrate.solve_ivp(lambda t, s: pl.derivative(s, (6.0,)), (0, 0.2), s0,
                                     t_eval=tr.t, rtol=1e-11, atol=1e-12)
     assert np.abs(sol.y.T - s0).max() > 1.0                   # it moved
@@ -258,16 +249,16 @@ def test_input_noise_alone_acts_on_the_plant():
 
     pl = dipc.plant("pendubot")
     s0 = np.array([-0.5 * math.pi, 0.0, 0.0, 0.0])
-    quiet = simulate_plant(pl, _held(pl, (0.0,)), s0, 0.3)
+    quiet = simulate_plant(pl, held(pl, (0.0,)), s0, 0.3)
     assert np.abs(quiet.states - s0).max() < 1e-12   # cos(−π/2) is 6e-17 in floats
     rs = RunSettings(rig=Rig(input_noise_std=(0.5,)))
-    noisy = simulate_plant(pl, _held(pl, (0.0,)), s0, 0.3, settings=rs,
+    noisy = simulate_plant(pl, held(pl, (0.0,)), s0, 0.3, settings=rs,
                            rng=np.random.default_rng(2))
-    again = simulate_plant(pl, _held(pl, (0.0,)), s0, 0.3, settings=rs,
+    again = simulate_plant(pl, held(pl, (0.0,)), s0, 0.3, settings=rs,
                            rng=np.random.default_rng(2))
     assert np.abs(noisy.states - s0).max() > 1e-4
     assert np.array_equal(noisy.states, again.states)
-    b = simulate_many_plant(np.tile(s0, (2, 1)), 0.3, plant="pendubot", controller=_held(pl, (0.0,)),
+    b = simulate_many_plant(np.tile(s0, (2, 1)), 0.3, plant="pendubot", controller=held(pl, (0.0,)),
                             rig=[Rig(), Rig(input_noise_std=(0.5,))], seed=2)
     f = np.asarray(b["final_state"])
     assert np.abs(f[0] - s0).max() < 1e-12 and np.abs(f[1] - s0).max() > 1e-4
