@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.controller import CompiledController
-from ..core.settings import per_state, setting
+from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
 from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
@@ -50,6 +50,8 @@ class HybridSettings(TrajoptSettings):
 
     q: tuple | None = per_state(-1.0, doc="diagonal of the tracker's and the catch's Q (−1: "
                                 "HYBRID_WEIGHTS, else trajopt's)")
+    r: tuple | None = per_input(-1.0, doc="diagonal of the tracker's and the catch's R (−1: "
+                                "HYBRID_WEIGHTS, else trajopt's; also the effort objective's)")
     track_level: float = setting(30.0, "", "leave the plan when eᵀPe of the error to the "
                                  "plan's state exceeds this while tracking (inf: never)")
     balance_level: float = setting(3.0, "", "leave trajopt's LQR when eᵀPe of the error to "
