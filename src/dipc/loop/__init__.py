@@ -4,7 +4,7 @@
 controller) pair: the template's ``BINDINGS`` block is replaced by imports of the pair's
 kernels, the text goes to a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
 ``$XDG_CACHE_HOME/dipc/loops``), and numba compiles and caches that module's ``run`` and
-``run_batch``. The module's name carries a hash of the template, of every kernel module of the
+``run_rows``. The module's name carries a hash of the template, of every kernel module of the
 package and of the pair's kernel sources, so an edit anywhere makes a new module instead of
 loading stale compiled code.
 """
@@ -16,6 +16,7 @@ from collections import namedtuple
 from pathlib import Path
 
 from .._render import ctx_arity, load_rendered, render, where
+from .._util.threads import spread
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
 from ..rig import RC_ON, has_friction
 
@@ -193,7 +194,8 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
 
 
 def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = None) -> dict:
-    """Many runs of one (plant, controller kernels) pair in parallel (numba ``prange``).
+    """Many runs of one (plant, controller kernels) pair in parallel: chunks of rows of the
+    compiled ``run_rows`` on numba's thread count of threads (:func:`dipc._util.threads.spread`).
 
     ``ctrl`` a CompiledController whose kernels, memory size and slots all runs share,
     ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
@@ -232,7 +234,8 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
           else np.ascontiguousarray(rig.input_noise, dtype=float))
     kicks = (np.full((n_runs, 0, n + 1), -1.0) if rig.pushes is None
              else np.ascontiguousarray(rig.pushes, dtype=float))
-    mod.run_batch(
+    spread(
+        mod.run_rows, n_runs,
         (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
         (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks, dist),

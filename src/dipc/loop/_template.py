@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from dipc._util.jit import njit, prange
+from dipc._util.jit import njit
 from dipc._util.scalar import FAST, INLINE
 from dipc.loop._estimator import push_command
 from dipc.loop._rig import rig_stages
@@ -279,9 +279,13 @@ def draws(seed, steps, noise_std, unoise_std):
     return noise, unoise
 
 
-@njit(parallel=True, **FAST)
-def run_batch(plant, ctrl, rig_block, sim, outs):
-    """:func:`run` for every row of ``s0``, spread over the cores; per-run rows of everything.
+@njit(nogil=True, **FAST)
+def run_rows(first, last, plant, ctrl, rig_block, sim, outs):
+    """:func:`run` for rows ``first`` to ``last - 1`` of ``s0``; per-run rows of everything.
+
+    Serial and without the GIL: :func:`dipc.loop.run_batch` spreads chunks of rows over Python
+    threads. (numba's ``prange`` here compiled the whole loop's machine code twice more, in the
+    parallel function and in its caller: 3× the cold compile of this function.)
 
     The blocks of :func:`run` with a row per run, except ``why``, ``target``, ``tol``,
     ``angle``, ``act`` (the plant's), the controller's ``mem_size`` (for ``mem``), slots and
@@ -296,7 +300,7 @@ def run_batch(plant, ctrl, rig_block, sim, outs):
     noise_std, seeds, delay, rc, pe, unoise_std, pushes, dist = rig_block
     n_steps, dt, substeps, record_every = sim
     out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmetrics = outs
-    for i in prange(s0.shape[0]):
+    for i in range(first, last):
         # private copies: slices of the shared batch arrays would share one reference count
         # across threads (an atomic counter bouncing between cores) every sample
         cf = cfg[i].copy()

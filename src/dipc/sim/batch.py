@@ -1,11 +1,11 @@
 """Many closed-loop runs of the paper's pair at once: :func:`simulate_many`, the 0.1 face of
 :func:`dipc.runs.simulate_many_plant`.
 
-The runs are spread over the cores with numba's ``prange``; each one is the very loop that
-:func:`dipc.simulate` compiles (the one closed loop of :mod:`dipc.loop`), so a batch run and a single run
-from the same start give the same metrics. Only per-run metrics are kept unless trajectories
-are asked for, so memory stays bounded (about 2 kB per run, counted against
-``dipc.sim.LIMITS['bytes']``).
+The runs are spread over the cores in chunks on threads (:func:`dipc.loop.run_batch`); each one
+is the very loop that :func:`dipc.simulate` compiles (the one closed loop of :mod:`dipc.loop`), so
+a batch run and a single run from the same start give the same metrics. Only per-run metrics are
+kept unless trajectories are asked for, so memory stays bounded (about 2 kB per run, counted
+against ``dipc.sim.LIMITS['bytes']``).
 """
 
 from __future__ import annotations
