@@ -248,22 +248,12 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
                                            "plant = NAME, may name its rules)")
     kw.update(_controller_keys(data, "dipc"))
-    kw.update(_description(data))
-    sim = data.get("sim", {})
-    check_keys("sim", sim, SIM_KEYS, _SECTIONS)
-    try:
-        _sim(dict(sim))   # every value checked as a scenario's [sim] is
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
-    kw["sim"] = dict(sim)
-    if "rig" in data:
-        from ..rig import from_table
 
-        from_table(data["rig"])   # every key and value checked
-        kw["rig"] = dict(data["rig"])
-    kw.update(_duration(data))
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"])
+    def check_sim(sim):
+        check_keys("sim", sim, SIM_KEYS, _SECTIONS)
+        _sim(dict(sim))
+
+    kw.update(_run_keys(data, check_sim, lambda rig: None, _initial_state))
     kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
     return Box(name=name, source=source or name, **kw)
 
@@ -294,6 +284,28 @@ def _controller_keys(data: dict, plant: str) -> dict:
     elif (cls := controller_settings(kw["controller"])) is not None:
         build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
     kw["settings"] = dict(data["settings"])
+    return kw
+
+
+def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
+    """A box file's ``description``, ``[sim]``, ``[rig]``, ``duration`` and ``initial_state``,
+    as Box fields, each checked: ``check_sim(table)`` as a scenario's [sim] of the box's plant
+    is, ``check_rig(rig)`` the :class:`dipc.rig.Rig` for that plant, ``state(value)`` the start."""
+    from ..rig import from_table
+
+    kw = _description(data)
+    sim = data.get("sim", {})
+    try:
+        check_sim(sim)
+    except DipcError as exc:
+        raise ConfigError(str(exc)) from None
+    kw["sim"] = dict(sim)
+    if "rig" in data:
+        check_rig(from_table(data["rig"]))   # every key and value checked
+        kw["rig"] = dict(data["rig"])
+    kw.update(_duration(data))
+    if "initial_state" in data:
+        kw["initial_state"] = state(data["initial_state"])
     return kw
 
 
@@ -363,23 +375,15 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
         kw["rules"] = data["rules"]
-    kw.update(_description(data))
-    sim = data.get("sim", {})
-    if not isinstance(sim, dict):
-        raise _err("sim", sim, "a table")
-    try:
-        _plant_sim(sim, plant)
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
-    kw["sim"] = dict(sim)
-    if "rig" in data:
-        from ..rig import from_table
+    pl = registered_plant(plant)
 
-        from_table(data["rig"]).check_for(registered_plant(plant))   # every key and value checked
-        kw["rig"] = dict(data["rig"])
-    kw.update(_duration(data))
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"], registered_plant(plant))
+    def check_sim(sim):
+        if not isinstance(sim, dict):
+            raise _err("sim", sim, "a table")
+        _plant_sim(sim, plant)
+
+    kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
+                        lambda v: _initial_state(v, pl)))
     return Box(name=name, source=source or name, **kw)
 
 
