@@ -28,12 +28,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
-from .._values import _err, _number, _numbers, _show, check_keys
+from .._util.values import _err, _number, _numbers, _show, check_keys, toml_loads
 from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
 
@@ -220,11 +215,10 @@ def load(arg, field_name: str = "box") -> Box:
 
 def _read(path: Path, name: str, source: str, field_name: str) -> Box:
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+        text = path.read_bytes().decode("utf-8-sig")
     except UnicodeDecodeError:
         raise ConfigError(f"{field_name} = {source!r}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{field_name} = {source!r}: not valid TOML: {exc}") from None
+    data = toml_loads(text, f"{field_name} = {source!r}")
     if not data:
         raise ConfigError(f"{field_name} = {source!r}: must set at least one limit ([sim] u1_max, "
                           "u2_max, rail, ...; see docs/comparison.md); this file sets nothing")
