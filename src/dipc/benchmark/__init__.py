@@ -47,11 +47,14 @@ Markdown). The files are the same (:data:`RULES_COLUMNS` the table's columns).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
+import importlib.util
 import io
 import json
 import math
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -63,8 +66,15 @@ from ..analysis.metrics import to_jsonable
 from ..boxes import NAMED_STARTS, RULES, Box
 from ..boxes import load as load_box
 from ..boxes import names as box_names
-from ..errors import ConfigError
-from ..sim import check_run_size
+from ..core import registry
+from ..errors import ConfigError, DipcWarning
+from ..plants.dipc.params import PAPER
+from ..scenario import _initial_state
+from ..sim import check_run_size, runs
+from ..sim.batch import simulate_many
+from ..sim.rig import Rig
+from ..sim.trajectory import Trajectory
+from . import dfki
 
 HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
@@ -143,41 +153,31 @@ def _serves(name: str, plant: str) -> bool:
     for it: ``trajopt`` also serves the pendubot; ``impulse``, made for any chain, names the
     pendubot first); another plant's name that plant among theirs (those registered for any
     plant are not swing-ups)."""
-    from ..core.registry import controller_plants
-
-    serves = controller_plants(name)
+    serves = registry.controller_plants(name)
     return serves[0] == "dipc" if plant == "dipc" and serves else plant in (serves or ())
 
 
 def swingup_controllers(plant: str = "dipc") -> tuple[str, ...]:
     """The registered swing-up controllers of ``plant`` (:func:`_serves`; the benchmark's
     default), less those whose optional packages are not installed (:func:`missing_packages`)."""
-    from ..core.registry import controllers
-
-    return tuple(n for n in controllers() if _serves(n, plant) and not missing_packages(n))
+    return tuple(n for n in registry.controllers() if _serves(n, plant) and not missing_packages(n))
 
 
 def missing_packages(name: str) -> tuple[str, ...]:
     """The modules a controller's settings class names in its ``requires`` (an optional
     extra's packages, e.g. ``trajopt``'s casadi) that cannot be imported here."""
-    import importlib.util
-
-    from ..core.registry import controller_settings
-
-    cls = controller_settings(name)
+    cls = registry.controller_settings(name)
     return tuple(m for m in getattr(cls, "requires", ()) if importlib.util.find_spec(m) is None)
 
 
 def check_controllers(names, plant: str = "dipc") -> tuple[str, ...]:
     """Registry names, each serving ``plant`` (unknown ones refused with a suggestion)."""
-    from ..core.registry import check_pair
-
     names = tuple(names) if names else swingup_controllers(plant)
     if not names:
         raise ConfigError(f"controllers: none registered for the {plant}")
     for n in names:
         try:
-            check_pair(plant, n)
+            registry.check_pair(plant, n)
         except ConfigError as exc:
             raise ConfigError(f"--controllers: {exc}") from None
     if len(set(names)) != len(names):
@@ -226,8 +226,6 @@ def check_boxes(args, plant: str = "dipc") -> tuple[Box, ...]:
 def load_starts(path) -> dict:
     """A starts file: TOML with one ``name = [x, xd, th1, th1d, th2, th2d]`` per start (numbers
     or expressions of pi), e.g. ``paper = [0, 0, 1.45, 0, "-2*pi/3", 0]``."""
-    from ..scenario import _initial_state
-
     try:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
@@ -279,11 +277,7 @@ def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = No
 
 def _declared(name: str) -> set:
     """The names of the settings a controller declares (its settings class's fields)."""
-    import dataclasses
-
-    from ..core.registry import controller_settings
-
-    cls = controller_settings(name)
+    cls = registry.controller_settings(name)
     return {f.name for f in dataclasses.fields(cls)} if cls is not None else set()
 
 
@@ -313,14 +307,10 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
     acts on every controller; its ``[controller]`` settings are the paper's controller's."""
-    from .. import runs
-    from ..batch import simulate_many
-    from ..core.registry import plant
-
     sim = box.sim_config()
     lim = box.limits()
     own = _limits_settings(name, lim)
-    pl = plant("dipc")
+    pl = registry.plant("dipc")
     ctrl = runs.build_controller(pl, name, own, control_rate=sim.control_rate)
     own.update(_start_settings(name, starts))
     extra = dict(extra or {})
@@ -347,10 +337,7 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
 
 def records(r, mode_names, box: Box, controller: str, plant_name: str = "dipc"):
     """The batch result's runs as :class:`~dipc.Trajectory` records (finite samples only)."""
-    from ..core.registry import plant
-    from ..trajectory import Trajectory
-
-    pl = plant(plant_name)
+    pl = registry.plant(plant_name)
     out = []
     for i in range(r["t"].shape[0]):
         n = int(np.sum(np.isfinite(r["t"][i])))
@@ -404,9 +391,6 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
     """(initial states, per-run settings) of one robustness sweep: ROBUST_STEPS values, each
     from every start; a parameter's values in ``plant_<p>``, the others in the simulator's
     noise, rig, delay and pushes (added to the box's own)."""
-    from ..params import PAPER
-    from ..rig import Rig
-
     sim = box.sim_config()
     n_st = len(starts)
     x0 = np.tile(starts, (ROBUST_STEPS, 1))
@@ -444,10 +428,6 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
     the share of successful runs (the plant's success test on the final state) from each of
     ``starts``. Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and
     ``"robustness"``, the mean of :data:`ROBUST_PARTS`."""
-    import warnings
-
-    from ..errors import DipcWarning
-
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
@@ -494,18 +474,13 @@ RULES_DOCS = {
 
 
 def _rules_params(box: Box):
-    from ..core.registry import plant
-    from . import dfki
-
-    return plant(box.plant).preset(dfki.PRESET)
+    return registry.plant(box.plant).preset(dfki.PRESET)
 
 
 def _rules_settings(name: str, box: Box) -> dict:
     """A controller's settings in a box under rules: the box's [settings] for its controller,
     else the controller's own defaults (the rules' limits act in the loop); a controller that
     declares ``u1_max`` … (a planner: ``trajopt``) is given the rules' input limits too."""
-    from .. import runs
-
     fields = _declared(name)
     lim = box.sim_config().u_max_array(runs.resolve_plant(box.plant))
     own = {f"u{i + 1}_max": float(v) for i, v in enumerate(lim)
@@ -515,18 +490,13 @@ def _rules_settings(name: str, box: Box) -> dict:
 
 def _rules_start(box: Box):
     """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
-    from ..core.registry import plant
-
-    s = box.initial_state if box.initial_state is not None else plant(box.plant).start
+    s = box.initial_state if box.initial_state is not None else registry.plant(box.plant).start
     return ["start"], np.array([s], dtype=float), []
 
 
 def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
                 time_steps: bool = True):
     """:func:`run_cell` of a box under rules: each run scored by dipc.dfki's criteria."""
-    from .. import runs
-    from . import dfki
-
     rs, params = box.sim_config(), _rules_params(box)
     own = _rules_settings(name, box)
     r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
@@ -548,8 +518,6 @@ def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
 def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
     """dfki robustness v2 of one controller in a box under rules: {sweep: sub-score},
     ``robustness`` (their mean) and the model sweep's missing and skipped parameters."""
-    from . import dfki
-
     rob = dfki.robustness(name, _rules_params(box), duration, seed, **_rules_settings(name, box))
     out = {k: rob[k] for k in dfki.SWEEPS}
     out.update(robustness=rob["score"],
@@ -561,8 +529,6 @@ def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
 def _rules_key(box: Box) -> dict:
     """What else makes a cell of a box under rules: its plant, rules, settings and the rules'
     parameters and sweeps."""
-    from . import dfki
-
     return {"plant": box.plant, "rules": box.rules, "settings": box.settings,
             "initial_state": box.initial_state, "params": _rules_params(box).as_dict(),
             "sweeps": repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION, dfki.ROBUST_TOL))}
@@ -648,8 +614,6 @@ def _robustness_table(rob: dict, parts, mean: bool = True) -> list:
 
 def _rules_robustness_md(rob: dict) -> list:
     """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
-    from . import dfki
-
     lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
              "share of grid values that pass, and their mean:", "",
              *_robustness_table(rob, dfki.SWEEPS)]
@@ -791,10 +755,8 @@ def start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """A box of another plant: its start run by every controller, overlaid: each coordinate
     (angles wrapped) and each input, the rules' success in each label."""
     from ..analysis.plot import _new_figure, save_figure, wrap_angle
-    from ..core.registry import plant
-    from . import dfki
 
-    pl, params = plant(box.plant), _rules_params(box)
+    pl, params = registry.plant(box.plant), _rules_params(box)
     nq = pl.n_state // 2
     fig = _new_figure((8.0, 2.0 * (nq + pl.n_input)), layout="constrained")
     axes = fig.subplots(nq + pl.n_input, 1, sharex=True)
@@ -974,15 +936,11 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
 def _plan(plant: str, controllers, boxes, starts_file, quick: bool, say):
     """(controllers, boxes, [(box, start names, starts, skipped, duration)]) of a benchmark,
     every choice checked."""
-    from ..core.registry import plants
-
-    if plant not in plants():
-        raise ConfigError(f"--plant = {plant!r}: must be one of " + ", ".join(plants()))
+    if plant not in registry.plants():
+        raise ConfigError(f"--plant = {plant!r}: must be one of " + ", ".join(registry.plants()))
     ctrls = check_controllers(controllers, plant)
     if not controllers:
-        from ..core.registry import controllers as registered
-
-        for n in registered():
+        for n in registry.controllers():
             if _serves(n, plant) and missing_packages(n):
                 say(f"  {n}: not run (needs {', '.join(missing_packages(n))}, not installed)")
     bxs = check_boxes(boxes, plant)
@@ -1009,8 +967,6 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
     shipped box of the plant), ``starts_file`` a TOML of named starts (replacing the named
     starts of every DIPC box), ``quick``: :data:`N_RANDOM_QUICK` random starts per box instead
     of :data:`N_RANDOM` and no robustness sweep; a box of another plant: its rules' start."""
-    from ..trajectory import Trajectory
-
     ctrls, bxs, plan = _plan(plant, controllers, boxes, starts_file, quick, say)
     out = _outdir.check_folder(out, "--out")
     manifest = {"kind": "dipc benchmark", "dipc_version": __version__, "command": command,
