@@ -92,9 +92,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util import outdir as _outdir
 from .._util.values import _toml_value
 from ..errors import ConfigError, DipcError, field_error
 from ..params import PAPER, PARAM_FIELDS, Params
+from ..plants.chain import shipped
+from ..plants.regressor import base_parameters as chain_base
+from ..plants.regressor import regressor as chain_regressor
+from .dfki_files import is_model_file, params_to_model
+from .logs import write_csv
 
 #: the columns of an encoder log, in the order written
 LOG_COLUMNS = ("t", "x", "th1", "th2", "u1", "u2")
@@ -174,9 +180,6 @@ def regressor(l1: float, g: float, q, qd, qdd, coulomb: bool = True,
     friction the second and third rows with θ̇1 and θ̇2 (θ2 is the relative angle, so joint 2's
     friction does no work on θ1).
     """
-    from ..plants.regressor import base_parameters as chain_base
-    from ..plants.regressor import regressor as chain_regressor
-
     q, qd, qdd = (np.asarray(a, dtype=np.float64) for a in (q, qd, qdd))
     lead = q.shape[:-1]
     Y = chain_regressor(chain_base("dipc"), {"l1": l1, "l2": 0.0, "g": g}, q, qd, qdd)
@@ -222,8 +225,6 @@ class Log:
     def to_csv(self, path, overwrite: bool = False) -> Path:
         """Write the log as CSV with the header ``t,x,th1,th2,u1,u2`` (17 significant digits),
         whole or not at all; an existing file only with ``overwrite``."""
-        from .logs import write_csv
-
         data = np.column_stack([getattr(self, c) for c in LOG_COLUMNS]) + 0.0   # no -0
         return write_csv(path, LOG_COLUMNS, data, overwrite, field="log")
 
@@ -373,8 +374,6 @@ class Identification:
     def write(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path`` (a parameter file for ``--params``), whole or not at
         all; an existing file only with ``overwrite``."""
-        from .._util import outdir as _outdir
-
         text = self.to_toml()
         return _outdir.write_text(path, text, overwrite=overwrite, field="out")
 
@@ -745,8 +744,6 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     """A :class:`dipc.logs.RunLog` on a uniform grid at its median step (positions linearly
     interpolated, inputs held as logged, then taken at mid-sample), its positions filtered at
     ``cutoff`` and differentiated, and the base-parameter regressor."""
-    from ..plants.regressor import regressor as chain_regressor
-
     t = np.asarray(log.t, dtype=np.float64)
     dt = float(np.median(np.diff(t)))
     if len(t) < 200:
@@ -841,8 +838,6 @@ class ChainIdentification:
         rotor 1's inertia equal to rotor 2's when the prior's are equal (one motor type, as
         DFKI's single Ir), else the prior's (and a rotor without gear, part of the J before
         it, the prior's); the friction as fitted."""
-        from ..plants.chain import shipped
-
         ch = shipped(self.plant)
         p, b = dict(self.prior), self.estimate
         n = ch.n_links
@@ -874,8 +869,6 @@ class ChainIdentification:
         how = "by cross-validation" if len(self.cv) > 1 else "as given"
         lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
                      f"held-out torque variance in {self.eval_band:g} Hz: {cv})")
-        from ..plants.chain import shipped
-
         coords = shipped(self.plant).coordinates
         for h in self.heldout:
             parts = [f"{c}: {v:.1%} (prior {pv:.1%}), rms {r:.3g} (prior {pr:.3g})"
@@ -889,8 +882,6 @@ class ChainIdentification:
         """A parameter file for ``--params`` (every field of the plant), with a [source] table
         of the identification (which ``--params`` ignores)."""
         p = self.physical()
-        from ..plants.chain import shipped
-
         out = [f"# Identified by dipc identify --plant {self.plant} from "
                f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
                f"band; lengths, g, gear ratios, kf and link masses kept from the prior.", ""]
@@ -905,9 +896,6 @@ class ChainIdentification:
         """DFKI's ``model_parameters.yml`` of the physical set (the two-link arm only;
         :func:`dipc.dfki_files.params_to_model`): torque limits the logs' peak torque of each
         driven joint (rounded up to 0.1 N·m), 0 for a passive one."""
-        from ..plants.chain import shipped
-        from .dfki_files import params_to_model
-
         if shipped(self.plant).params_file != "double_pendulum":
             raise field_error(ConfigError, "out", "*.yml", "a .toml name for the "
                               f"{self.plant} (DFKI's model_parameters.yml is the two-link arm's)")
@@ -919,9 +907,6 @@ class ChainIdentification:
     def write(self, path, overwrite: bool = False) -> Path:
         """:meth:`to_yml` for a ``.yml``/``.yaml`` name, else :meth:`to_toml`; whole or not at
         all, an existing file only with ``overwrite``."""
-        from .._util import outdir as _outdir
-        from .dfki_files import is_model_file
-
         text = self.to_yml() if is_model_file(path) else self.to_toml()
         return _outdir.write_text(path, text, overwrite=overwrite, field="out")
 
@@ -932,9 +917,6 @@ def torque_prediction(log, plant, params, cutoff: float = CHAIN_CUTOFF,
     a log's torques from its motion: per coordinate, the share of the torque's variance
     explained and the rms error, positions filtered at ``cutoff`` and differentiated, both
     sides in ``band`` [Hz] (NaN for a held coordinate or one without torque)."""
-    from ..plants.chain import shipped
-    from ..plants.regressor import base_parameters as chain_base
-
     p = params if isinstance(params, dict) else params.as_dict()
     bp = chain_base(shipped(plant.name), p)
     m = _chain_motion(log, plant, p, bp, cutoff)
@@ -954,9 +936,6 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
     the one of ``bands`` whose fits best predict the logs they did not see (each log held out
     in turn; one log: its halves), judged in ``eval_band`` for every candidate alike. The
     final fit uses every log; standard errors as :func:`identify`'s (Newey–West sandwich)."""
-    from ..plants.chain import shipped
-    from ..plants.regressor import base_parameters as chain_base
-
     ch = shipped(plant.name)
     kept = prior.as_dict()
     bp = chain_base(ch, kept)
