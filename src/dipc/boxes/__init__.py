@@ -29,8 +29,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._util.values import _err, _number, _numbers, _show, check_keys, toml_loads
+from ..core.registry import check_pair, controller_settings, plants
+from ..core.registry import plant as registered_plant
+from ..core.settings import build
 from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
+from ..scenario import _SECTIONS, SIM_KEYS, _controller, _initial_state, _sim, _unknown
+from ..sim import plant_scenario
+from ..sim.rig import from_table
 
 HERE = Path(__file__).parent
 TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "benchmark", "plant",
@@ -127,9 +133,6 @@ class Box:
     def sim_config(self):
         """The box's limits (and rig) as a :class:`dipc.SimConfig` (the other settings at
         their defaults); a box of another plant: its :class:`dipc.runs.RunSettings`."""
-        from ..rig import from_table
-        from ..scenario import _sim
-
         if self.plant is not None:
             return _plant_sim(self.sim, self.plant)
         s = _sim(dict(self.sim))
@@ -148,8 +151,6 @@ class Box:
         if self.rig:
             out["rig"] = s.rig
         if self.settings and self.controller == "albahkali":
-            from ..scenario import _controller
-
             cfg = _controller(dict(self.settings))
             out.update({k: getattr(cfg, k) for k in self.settings})
         return out
@@ -175,8 +176,6 @@ class Box:
     def text(self) -> str:
         """One line saying what the box bounds."""
         if self.plant is not None:
-            from ..core.registry import plant as registered_plant
-
             rs, pl = self.sim_config(), registered_plant(self.plant)
             lims = [f"|{n}| ≤ {v:g} {unit}" for n, unit, v in
                     zip(pl.inputs.names, pl.inputs.units, rs.u_max_array(pl), strict=True) if math.isfinite(v)]
@@ -230,8 +229,6 @@ def _read(path: Path, name: str, source: str, field_name: str) -> Box:
 
 def from_dict(data: dict, name: str, source: str = "") -> Box:
     """A box from the file layout (see the module doc)."""
-    from ..scenario import _SECTIONS, SIM_KEYS, _initial_state, _sim, _unknown
-
     for k, v in data.items():
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
@@ -255,10 +252,6 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
 def _controller_keys(data: dict, plant: str) -> dict:
     """A box file's ``controller`` (one that serves ``plant``) and its ``settings``, checked as
     the controller's settings are (the paper's: as a scenario's [controller] is), as Box fields."""
-    from ..core.registry import check_pair, controller_settings
-    from ..core.registry import plant as registered_plant
-    from ..core.settings import build
-
     kw: dict = {}
     if "controller" in data:
         check_pair(plant, data["controller"])
@@ -269,8 +262,6 @@ def _controller_keys(data: dict, plant: str) -> dict:
         raise _err("settings", data["settings"], "a table of the box's controller's settings "
                                                  "(with controller = NAME)")
     if kw["controller"] == "albahkali":
-        from ..scenario import _controller
-
         try:
             _controller(dict(data["settings"]))
         except DipcError as exc:
@@ -285,8 +276,6 @@ def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
     """A box file's ``description``, ``[sim]``, ``[rig]``, ``duration`` and ``initial_state``,
     as Box fields, each checked: ``check_sim(table)`` as a scenario's [sim] of the box's plant
     is, ``check_rig(rig)`` the :class:`dipc.rig.Rig` for that plant, ``state(value)`` the start."""
-    from ..rig import from_table
-
     kw = _description(data)
     sim = data.get("sim", {})
     try:
@@ -342,20 +331,13 @@ def _benchmark(bench: dict, sections) -> dict:
 
 
 def _plant_sim(sim: dict, plant: str):
-    from ..core.registry import plant as registered_plant
-    from ..plant_scenario import _sim
-
-    return _sim(dict(sim), registered_plant(plant))
+    return plant_scenario._sim(dict(sim), registered_plant(plant))
 
 
 def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
     optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
     its rules)."""
-    from ..core.registry import plant as registered_plant
-    from ..core.registry import plants
-    from ..plant_scenario import _initial_state
-
     kw: dict = {}
     plant = data["plant"]
     if plant not in plants():
@@ -377,7 +359,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
         _plant_sim(sim, plant)
 
     kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
-                        lambda v: _initial_state(v, pl)))
+                        lambda v: plant_scenario._initial_state(v, pl)))
     return Box(name=name, source=source or name, **kw)
 
 
