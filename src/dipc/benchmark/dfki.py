@@ -38,6 +38,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ..analysis import criteria
+from ..core.registry import plant as registered_plant
+from ..errors import ParameterError
+from ..sim.rig import Rig
+from ..sim.runs import RunSettings, simulate_many_plant, simulate_plant
 
 #: the score's normalizations (their leaderboard v2)
 NORMS = {"swingup_time": 20.0, "energy": 60.0, "input_cost": 20.0, "smoothness": 0.1,
@@ -154,9 +158,6 @@ def score_terms(crit: dict) -> dict:
 
 def run(controller: str = "impulse", params=None, duration: float = 10.0, **settings):
     """One run under the rules (500 Hz, one RK4 step per sample, |τ1| ≤ 6 N·m, from hanging)."""
-    from ..core.registry import plant as registered_plant
-    from ..runs import RunSettings, simulate_plant
-
     pl = registered_plant("pendubot")
     params = pl.preset(PRESET) if params is None else params
     rs = RunSettings(control_rate=500.0, substeps=1, u_max=(6.0,))
@@ -248,8 +249,6 @@ def model_plant(params, name: str, value: float):
     changes, m and the inertia about the joint do not; m2: r2 and I2 about the joint kept), or
     None where dipc's parameters refuse them (e.g. an inertia about the centre of mass,
     I_joint − m·r², below what the plant allows; dfki runs those)."""
-    from ..errors import ParameterError
-
     if name not in MODEL_GRID or name in model_missing(params):
         raise ValueError(f"model parameter {name!r}: dipc's pendubot has no such parameter "
                          "(not yet: " + ", ".join(model_missing(params)) + ")")
@@ -302,8 +301,6 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     robustness v2, from hanging (see :func:`robustness`): a value's ``runs`` (:data:`SWEEPS`)
     are adjacent; the model sweep's values are (dfki's name, value), the perturbations' the
     profiles."""
-    from ..rig import Rig
-
     if sweep not in SWEEPS:
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
     if sweep == "model_parameters":
@@ -352,9 +349,6 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
     seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
     :func:`perturbation_disturbance`). Noise and profiles draw from ``seed`` (dfki's from numpy's
     unseeded global generator)."""
-    from ..core.registry import plant as registered_plant
-    from ..runs import simulate_many_plant
-
     pl = registered_plant("pendubot")
     params = pl.preset(PRESET) if params is None else params
     names = tuple(SWEEPS) if sweeps is None else tuple(sweeps)

@@ -35,8 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util import outdir as _outdir
 from .._util.values import _toml_value
 from ..errors import ConfigError, field_error
+from ..plants.chain import SHIPPED
+from ..sim.trajectory import Trajectory
 
 #: the columns a DFKI trajectory.csv must have
 DFKI_COLUMNS = ("time", "pos_meas1", "pos_meas2", "vel_meas1", "vel_meas2", "tau_con1",
@@ -71,8 +74,6 @@ def write_csv(path, header, data, overwrite: bool = False, field: str = "path") 
     """The columns of ``data`` (n, len(header)) as CSV under one header line, 17 significant
     digits (they read back exactly), whole or not at all; an existing file only with
     ``overwrite``."""
-    from .._util import outdir as _outdir
-
     with _outdir.atomic_write(path, overwrite, field=field) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as fh:
             fh.write(",".join(header) + "\n")
@@ -238,8 +239,6 @@ def read_log(path, plant, torque: str = "commanded", *, held_last: bool = False)
 
 def _to_variant(log: RunLog, plant) -> RunLog:
     """A double_pendulum log as one of its actuation variants' (its driven joints' torques)."""
-    from ..plants.chain import SHIPPED
-
     ch = SHIPPED.get(plant.name)
     if ch is None or ch.params_file != "double_pendulum":
         raise field_error(ConfigError, "plant", plant.name, "the two-link arm for a DFKI log: "
@@ -249,8 +248,6 @@ def _to_variant(log: RunLog, plant) -> RunLog:
 
 
 def _from_trajectory(path: Path, plant, held_last: bool) -> RunLog:
-    from ..trajectory import Trajectory
-
     tr = Trajectory.load(path)
     if tr.plant != plant.name:
         raise field_error(ConfigError, "plant", plant.name, f"the record's ({tr.plant!r})")
@@ -347,8 +344,6 @@ def _measured_torques(log: RunLog):
     """(commanded, measured) torques of the log's inputs (n, m) each, or None."""
     if not any(k.startswith("tau_meas") for k in log.extra):   # none, or read as the inputs
         return None
-    from ..plants.chain import SHIPPED
-
     ch = SHIPPED.get(log.plant)
     cols = [i for i, a in enumerate(ch.actuated) if a] if ch is not None and \
         log.inputs.shape[1] != 2 else range(log.inputs.shape[1])

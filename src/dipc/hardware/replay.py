@@ -11,11 +11,14 @@ time within ``tol`` (the replay target of docs/real-data.md).
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from .._util import outdir as _outdir
 from ..errors import ConfigError, field_error
 from .identify import _positive
 from .logs import RunLog, read_log, write_csv
@@ -141,10 +144,6 @@ def prediction_horizons(log: RunLog, plant, params=None, every: float = 0.5,
 def write(rep: Replay, summary: dict, out, overwrite: bool = False) -> list:
     """``out/replay.csv`` (t, each state logged, predicted and its error), ``replay.json``
     (``summary``) and ``replay.png`` (:func:`dipc.plot.replay_figure`); the paths."""
-    import json
-    from pathlib import Path
-
-    from .._util import outdir as _outdir
     from ..analysis.plot import replay_figure
 
     out = Path(out)
