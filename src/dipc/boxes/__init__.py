@@ -28,14 +28,15 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
-from .._values import _err, _number, _numbers, _show, check_keys
+from .._util.values import _err, _number, _numbers, _show, check_keys, toml_loads
+from ..core.registry import check_pair, controller_settings, plants
+from ..core.registry import plant as registered_plant
+from ..core.settings import build
 from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
+from ..scenario import _SECTIONS, SIM_KEYS, _controller, _initial_state, _sim, _unknown
+from ..sim import plant_scenario
+from ..sim.rig import from_table
 
 HERE = Path(__file__).parent
 TOP_KEYS = ("description", "duration", "initial_state", "sim", "rig", "benchmark", "plant",
@@ -132,9 +133,6 @@ class Box:
     def sim_config(self):
         """The box's limits (and rig) as a :class:`dipc.SimConfig` (the other settings at
         their defaults); a box of another plant: its :class:`dipc.runs.RunSettings`."""
-        from ..rig import from_table
-        from ..scenario import _sim
-
         if self.plant is not None:
             return _plant_sim(self.sim, self.plant)
         s = _sim(dict(self.sim))
@@ -153,8 +151,6 @@ class Box:
         if self.rig:
             out["rig"] = s.rig
         if self.settings and self.controller == "albahkali":
-            from ..scenario import _controller
-
             cfg = _controller(dict(self.settings))
             out.update({k: getattr(cfg, k) for k in self.settings})
         return out
@@ -180,8 +176,6 @@ class Box:
     def text(self) -> str:
         """One line saying what the box bounds."""
         if self.plant is not None:
-            from ..core.registry import plant as registered_plant
-
             rs, pl = self.sim_config(), registered_plant(self.plant)
             lims = [f"|{n}| ≤ {v:g} {unit}" for n, unit, v in
                     zip(pl.inputs.names, pl.inputs.units, rs.u_max_array(pl), strict=True) if math.isfinite(v)]
@@ -220,11 +214,10 @@ def load(arg, field_name: str = "box") -> Box:
 
 def _read(path: Path, name: str, source: str, field_name: str) -> Box:
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+        text = path.read_bytes().decode("utf-8-sig")
     except UnicodeDecodeError:
         raise ConfigError(f"{field_name} = {source!r}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{field_name} = {source!r}: not valid TOML: {exc}") from None
+    data = toml_loads(text, f"{field_name} = {source!r}")
     if not data:
         raise ConfigError(f"{field_name} = {source!r}: must set at least one limit ([sim] u1_max, "
                           "u2_max, rail, ...; see docs/comparison.md); this file sets nothing")
@@ -236,8 +229,6 @@ def _read(path: Path, name: str, source: str, field_name: str) -> Box:
 
 def from_dict(data: dict, name: str, source: str = "") -> Box:
     """A box from the file layout (see the module doc)."""
-    from ..scenario import _SECTIONS, SIM_KEYS, _initial_state, _sim, _unknown
-
     for k, v in data.items():
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
@@ -248,22 +239,12 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
                                            "plant = NAME, may name its rules)")
     kw.update(_controller_keys(data, "dipc"))
-    kw.update(_description(data))
-    sim = data.get("sim", {})
-    check_keys("sim", sim, SIM_KEYS, _SECTIONS)
-    try:
-        _sim(dict(sim))   # every value checked as a scenario's [sim] is
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
-    kw["sim"] = dict(sim)
-    if "rig" in data:
-        from ..rig import from_table
 
-        from_table(data["rig"])   # every key and value checked
-        kw["rig"] = dict(data["rig"])
-    kw.update(_duration(data))
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"])
+    def check_sim(sim):
+        check_keys("sim", sim, SIM_KEYS, _SECTIONS)
+        _sim(dict(sim))
+
+    kw.update(_run_keys(data, check_sim, lambda rig: None, _initial_state))
     kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
     return Box(name=name, source=source or name, **kw)
 
@@ -271,10 +252,6 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
 def _controller_keys(data: dict, plant: str) -> dict:
     """A box file's ``controller`` (one that serves ``plant``) and its ``settings``, checked as
     the controller's settings are (the paper's: as a scenario's [controller] is), as Box fields."""
-    from ..core.registry import check_pair, controller_settings
-    from ..core.registry import plant as registered_plant
-    from ..core.settings import build
-
     kw: dict = {}
     if "controller" in data:
         check_pair(plant, data["controller"])
@@ -285,8 +262,6 @@ def _controller_keys(data: dict, plant: str) -> dict:
         raise _err("settings", data["settings"], "a table of the box's controller's settings "
                                                  "(with controller = NAME)")
     if kw["controller"] == "albahkali":
-        from ..scenario import _controller
-
         try:
             _controller(dict(data["settings"]))
         except DipcError as exc:
@@ -294,6 +269,26 @@ def _controller_keys(data: dict, plant: str) -> dict:
     elif (cls := controller_settings(kw["controller"])) is not None:
         build(cls, dict(data["settings"]), registered_plant(plant), path="settings")
     kw["settings"] = dict(data["settings"])
+    return kw
+
+
+def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
+    """A box file's ``description``, ``[sim]``, ``[rig]``, ``duration`` and ``initial_state``,
+    as Box fields, each checked: ``check_sim(table)`` as a scenario's [sim] of the box's plant
+    is, ``check_rig(rig)`` the :class:`dipc.rig.Rig` for that plant, ``state(value)`` the start."""
+    kw = _description(data)
+    sim = data.get("sim", {})
+    try:
+        check_sim(sim)
+    except DipcError as exc:
+        raise ConfigError(str(exc)) from None
+    kw["sim"] = dict(sim)
+    if "rig" in data:
+        check_rig(from_table(data["rig"]))   # every key and value checked
+        kw["rig"] = dict(data["rig"])
+    kw.update(_duration(data))
+    if "initial_state" in data:
+        kw["initial_state"] = state(data["initial_state"])
     return kw
 
 
@@ -336,20 +331,13 @@ def _benchmark(bench: dict, sections) -> dict:
 
 
 def _plant_sim(sim: dict, plant: str):
-    from ..core.registry import plant as registered_plant
-    from ..plant_scenario import _sim
-
-    return _sim(dict(sim), registered_plant(plant))
+    return plant_scenario._sim(dict(sim), registered_plant(plant))
 
 
 def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
     optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
     its rules)."""
-    from ..core.registry import plant as registered_plant
-    from ..core.registry import plants
-    from ..plant_scenario import _initial_state
-
     kw: dict = {}
     plant = data["plant"]
     if plant not in plants():
@@ -363,23 +351,15 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
         kw["rules"] = data["rules"]
-    kw.update(_description(data))
-    sim = data.get("sim", {})
-    if not isinstance(sim, dict):
-        raise _err("sim", sim, "a table")
-    try:
-        _plant_sim(sim, plant)
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
-    kw["sim"] = dict(sim)
-    if "rig" in data:
-        from ..rig import from_table
+    pl = registered_plant(plant)
 
-        from_table(data["rig"]).check_for(registered_plant(plant))   # every key and value checked
-        kw["rig"] = dict(data["rig"])
-    kw.update(_duration(data))
-    if "initial_state" in data:
-        kw["initial_state"] = _initial_state(data["initial_state"], registered_plant(plant))
+    def check_sim(sim):
+        if not isinstance(sim, dict):
+            raise _err("sim", sim, "a table")
+        _plant_sim(sim, plant)
+
+    kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
+                        lambda v: plant_scenario._initial_state(v, pl)))
     return Box(name=name, source=source or name, **kw)
 
 
