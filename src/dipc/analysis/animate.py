@@ -42,7 +42,7 @@ from .._util.outdir import as_path, atomic_write, check_file
 from ..errors import ConfigError, DipcError, field_error
 from ..model import positions
 from ..params import Params
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, mode_label
 from .plot import _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
 
 FORMATS = (".gif", ".mp4", ".html")
@@ -204,16 +204,12 @@ class Animator:
         xlim = _scene_view(ax, xlim, ylim)
         self._half_width = max(self._half_width, 0.5 * (xlim[1] - xlim[0]))
         rail_y = -CART_HEIGHT / 2 - 0.012
-        far = 1e3
-        rail_lo = -self.rail if math.isfinite(self.rail) else -far
-        rail_hi = self.rail if math.isfinite(self.rail) else far
-        self.rail_line, = ax.plot([rail_lo, rail_hi], [rail_y, rail_y], color="0.35", lw=2.5,
+        end = self.rail if math.isfinite(self.rail) else 1e3   # no limit: far beyond any view
+        self.rail_line, = ax.plot([-end, end], [rail_y, rail_y], color="0.35", lw=2.5,
                                   zorder=1, solid_capstyle="butt")
-        self.rail_limits = []
-        if math.isfinite(self.rail):
-            for xr in (-self.rail, self.rail):
-                ln, = ax.plot([xr, xr], [rail_y - 0.05, rail_y + 0.12], color="C3", lw=3, zorder=1)
-                self.rail_limits.append(ln)
+        self.rail_limits = [ax.plot([xr, xr], [rail_y - 0.05, rail_y + 0.12], color="C3", lw=3,
+                                    zorder=1)[0]
+                            for xr in ((-end, end) if math.isfinite(self.rail) else ())]
         self.cart = Rectangle((0, 0), CART_WIDTH, CART_HEIGHT, facecolor="#1f77b4",
                               edgecolor="#0b3d66", lw=1.2, zorder=3)
         ax.add_patch(self.cart)
@@ -360,24 +356,20 @@ class Animator:
 
     def _draw_flashes(self, x: float, cart, lo: int, i: int) -> None:
         """Impulses beyond the cap: their value, held for HOLD s of playback."""
-        h1, h2 = self._held(0, lo, i), self._held(1, lo, i)
-        self._flash = (None if h1 is None else float(self._u[h1, 0]),
-                       None if h2 is None else float(self._u[h2, 1]))
-        marks = []
-        if h1 is not None:
-            v = self._flash[0]
-            side = math.copysign(1.0, v)
-            self.u1_flash.set_position((x + side * (CART_WIDTH / 2 + CAP * self.arrow_length),
-                                        float(cart[1]) + 0.07))
-            self.u1_flash.set_text(f"u1 {v:+.4g} N")
-            marks.append((self._t[h1], v / (self.u_peak[0] or 1.0)))
-        self.u1_flash.set_visible(h1 is not None)
-        if h2 is not None:
-            v = self._flash[1]
-            self.u2_flash.set_position((x, float(cart[1]) - CART_HEIGHT / 2 - 0.1))
-            self.u2_flash.set_text(f"u2 {v:+.4g} N·m")
-            marks.append((self._t[h2], v / (self.u_peak[1] or 1.0)))
-        self.u2_flash.set_visible(h2 is not None)
+        held = [self._held(j, lo, i) for j in range(2)]
+        self._flash = tuple(None if h is None else float(self._u[h, j]) for j, h in enumerate(held))
+        # (x offset on the side the input pushes, y): u1's beside its arrow's cap, u2's below
+        # the cart
+        y = float(cart[1])
+        spots = ((CART_WIDTH / 2 + CAP * self.arrow_length, y + 0.07), (0.0, y - CART_HEIGHT / 2 - 0.1))
+        for j, (text, unit) in enumerate(((self.u1_flash, "N"), (self.u2_flash, "N·m"))):
+            v = self._flash[j]
+            text.set_visible(v is not None)
+            if v is not None:
+                text.set_position((x + math.copysign(spots[j][0], v), spots[j][1]))
+                text.set_text(f"u{j + 1} {v:+.4g} {unit}")
+        marks = [(self._t[h], self._flash[j] / (self.u_peak[j] or 1.0))
+                 for j, h in enumerate(held) if h is not None]
         self.peak_marks.set_data([m[0] for m in marks], [m[1] for m in marks])
 
     def _draw_texts(self, i: int, j: int) -> None:
@@ -404,9 +396,7 @@ class Animator:
         ann.set_visible(math.hypot(tip[0] - base[0], tip[1] - base[1]) > 1e-4)
 
     def mode_name(self, i: int) -> str:
-        code = int(self.traj.modes[i])
-        names = self.traj.mode_names
-        return names[code] if 0 <= code < len(names) else "init"
+        return mode_label(self.traj.mode_names, self.traj.modes[i])
 
     def geometry(self) -> dict:
         """What is drawn now, read back from the artists (scene coordinates, metres).
@@ -422,16 +412,12 @@ class Animator:
             return np.column_stack([np.asarray(ln.get_xdata(), float),
                                     np.asarray(ln.get_ydata(), float)])
 
-        def arrow(ann):
-            if not ann.get_visible():
-                return None
-            return np.array([ann.xyann, ann.xy], dtype=float)
-
         return {"index": self.index, "t": float(self.traj.t[self.index]),
                 "cart_center": np.array([cx + w / 2, cy + h / 2]), "cart_size": (w, h),
                 "link1": line(self.link1), "link2": line(self.link2),
                 "u1": self._u1, "u2": self._u2,
-                "u1_arrow": arrow(self.u1_arrow),
+                "u1_arrow": np.array([self.u1_arrow.xyann, self.u1_arrow.xy], dtype=float)
+                if self.u1_arrow.get_visible() else None,
                 "u2_arc": line(self.u2_arc) if self.u2_arc.get_visible() else None,
                 "u1_flash": self._flash[0], "u2_flash": self._flash[1],
                 "u_scale": self.u_scale, "cursor_t": float(self.cursor.get_xdata()[0]),
@@ -529,8 +515,7 @@ def frame_indices(traj: Trajectory, fps: float = 25, speed: float = 1.0,
                           f"a window inside the run [{t[0]:g}, {t[-1]:g}] s with start < end")
     step = speed / fps
     times = t0 + step * np.arange(int(math.floor((t1 - t0) / step + 1e-9)) + 1)
-    idx = np.clip(np.searchsorted(t, times - 1e-12), 0, len(t) - 1)
-    return idx
+    return np.clip(np.searchsorted(t, times - 1e-12), 0, len(t) - 1)
 
 
 def _animator(traj, fps, speed, params, start, end, dpi):
@@ -568,11 +553,9 @@ def find_ffmpeg() -> str | None:
         return exe
     try:
         import imageio_ffmpeg
-    except ImportError:
-        return None
-    try:
+
         return imageio_ffmpeg.get_ffmpeg_exe()
-    except Exception:  # noqa: BLE001 - the package exists but has no binary for this platform
+    except Exception:  # noqa: BLE001 - no package, or one with no binary for this platform
         return None
 
 

@@ -15,7 +15,7 @@ from .._util.scalar import wrap_angle
 from ..errors import ConfigError, field_error
 from ..model import STATE_NAMES
 from ..params import Params
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, mode_label
 
 
 def peak_abs(traj: Trajectory, column: str, t_from: float = -math.inf, t_to: float = math.inf) -> float:
@@ -35,7 +35,7 @@ def mode_segments(traj: Trajectory) -> list[tuple[str, int, int]]:
     if not modes.size:
         return []
     cuts = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1, [modes.size]])
-    return [(traj.mode_names[int(modes[a])] if modes[a] >= 0 else "init", int(a), int(b))
+    return [(mode_label(traj.mode_names, modes[a]), int(a), int(b))
             for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
 
 

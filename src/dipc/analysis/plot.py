@@ -34,7 +34,7 @@ from .._util.outdir import as_path, atomic_write
 from ..errors import ConfigError, field_error
 from ..model import STATE_NAMES, link2_energy
 from ..params import PAPER, Params
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, mode_label
 from . import metrics as _metrics
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -87,9 +87,7 @@ def input_limits(traj: Trajectory) -> tuple[float, float]:
 def mode_color(name: str, line: bool = False) -> str:
     """The colour used for a mode (a stable made-up one for a custom controller's modes)."""
     table = MODE_LINE_COLORS if line else MODE_COLORS
-    if name in table:
-        return table[name]
-    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
+    return table[name] if name in table else _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
 
 
 # --------------------------------------------------------------------------- reading the record
@@ -118,19 +116,8 @@ def link2_energy_series(traj: Trajectory, params: Params | None = None) -> np.nd
 def mode_intervals(traj: Trajectory) -> list[tuple[float, float, str]]:
     """Contiguous runs of one mode as (t_start, t_end, name); t_end is the next run's start."""
     t = np.asarray(traj.t, dtype=float)
-    m = np.asarray(traj.modes)
-    if not len(t):
-        return []
-    names = tuple(traj.mode_names)
-    cut = np.nonzero(np.diff(m) != 0)[0] + 1
-    starts = np.concatenate([[0], cut])
-    ends = np.concatenate([cut, [len(t) - 1]])
-    out = []
-    for a, b in zip(starts, ends, strict=True):
-        code = int(m[a])
-        name = names[code] if 0 <= code < len(names) else "init"
-        out.append((float(t[a]), float(t[b]), name))
-    return out
+    return [(float(t[a]), float(t[min(b, len(t) - 1)]), name)
+            for name, a, b in _metrics.mode_segments(traj)]
 
 
 def _e2t(traj: Trajectory, params: Params) -> float:
@@ -200,11 +187,7 @@ def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
 
 
 def _modes_in(intervals) -> list[str]:
-    seen = []
-    for _, _, name in intervals:
-        if name not in seen:
-            seen.append(name)
-    return seen
+    return list(dict.fromkeys(name for _, _, name in intervals))
 
 
 def _mode_handles(names, line: bool = False) -> list:
@@ -403,12 +386,10 @@ def _link2_phase(traj: Trajectory):
 
 def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     phi, rate = _link2_phase(traj)
-    m = np.asarray(traj.modes)
-    names = tuple(traj.mode_names)
     pts = np.stack([phi, rate], axis=1)
     seg = np.stack([pts[:-1], pts[1:]], axis=1)
     keep = np.all(np.isfinite(seg), axis=(1, 2)) & (np.abs(np.diff(phi)) < math.pi)
-    colors = [mode_color(names[c] if 0 <= c < len(names) else "init", line=True) for c in m[:-1]]
+    colors = [mode_color(mode_label(traj.mode_names, c), line=True) for c in traj.modes[:-1]]
     lc = LineCollection(seg[keep], colors=np.array(colors, dtype=object)[keep].tolist()
                         if keep.any() else "k", linewidths=1.0)
     ax.add_collection(lc)
@@ -474,18 +455,16 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
 
 def _metrics_text(traj: Trajectory) -> str:
     m = _metrics.summary(traj)
-    rows = []
-    for k in ("success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains",
-              "max_abs_u1", "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T",
-              "settling_time", "duration"):
-        v = m[k]
-        if isinstance(v, float):
-            v = "never" if math.isnan(v) else f"{v:.4g}"
-        rows.append(f"{k:<25} {v}")
+
+    def shown(v):
+        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
+
+    rows = [f"{k:<25} {shown(m[k])}" for k in (
+        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
+        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
     s0 = (traj.scenario or {}).get("initial_state")
     if s0:
-        rows.append("initial_state")
-        rows.append("  (" + ", ".join(f"{v:.4g}" for v in s0) + ")")
+        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
     return "\n".join(rows)
 
 
@@ -498,23 +477,19 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
     fig = _new_figure((11, 1.9 * (coords + len(inputs)) + 0.8), layout="constrained")
     axes = fig.subplots(coords + len(inputs), 2 if coords else 1, sharex=True, squeeze=False)
     intervals = mode_intervals(traj)
-    for j in range(coords):
-        for k in range(2):
-            ax = axes[j, k]
-            i = 2 * j + k
-            shade_modes(ax, traj, intervals)
-            ax.plot(traj.t, traj.states[:, i], lw=1.0, color="k")
-            ax.set_ylabel(f"{names[i]}" + (f" [{units[i]}]" if units[i] else ""), fontsize=8)
-            ax.grid(alpha=0.3)
     in_units = traj.scenario.get("input_units") or [""] * len(inputs)
-    for m, u in enumerate(inputs):
-        ax = axes[coords + m, 0]
+    # the states (position and rate side by side), then the inputs held (steps) in column 0
+    panels = [(axes[i // 2, i % 2], names[i], units[i], traj.states[:, i], {"color": "k"})
+              for i in range(2 * coords)]
+    panels += [(axes[coords + m, 0], u, in_units[m], traj.inputs[:, m],
+                {"color": "tab:blue", "drawstyle": "steps-post"}) for m, u in enumerate(inputs)]
+    for ax, name, unit, y, style in panels:
         shade_modes(ax, traj, intervals)
-        ax.step(traj.t, traj.inputs[:, m], where="post", lw=1.0, color="tab:blue")
-        ax.set_ylabel(u + (f" [{in_units[m]}]" if in_units[m] else ""), fontsize=8)
+        ax.plot(traj.t, y, lw=1.0, **style)
+        ax.set_ylabel(name + (f" [{unit}]" if unit else ""), fontsize=8)
         ax.grid(alpha=0.3)
-        if axes.shape[1] > 1:
-            axes[coords + m, 1].axis("off")
+    for ax in axes[coords:, 1] if axes.shape[1] > 1 else ():
+        ax.axis("off")
     axes[-1, 0].set_xlabel("t [s]")
     if axes.shape[1] > 1 and coords:   # the rates' column ends above the inputs' panels
         axes[coords - 1, 1].tick_params(labelbottom=True)

@@ -173,6 +173,13 @@ class Trajectory:
                 f"<p>final state: {final}</p>")
 
 
+def mode_label(names, code) -> str:
+    """The name of mode ``code`` among ``names``; ``"init"`` for -1 (before the first sample's
+    mode) or a code without a name."""
+    code = int(code)
+    return names[code] if 0 <= code < len(names) else "init"
+
+
 def _names(scenario: dict) -> tuple[tuple, tuple]:
     """The state and input column names of a record: its plant's (a run of another plant
     records them), else the DIPC's."""
