@@ -59,6 +59,7 @@ from .rig import from_table as _rig
 from .sim import SimConfig, matched_limits, simulate
 from .sim.plant_scenario import (
     RIG_NOTE,
+    TOP_KEYS,
     PlantScenario,
     ScenarioFile,
     read_sim,
@@ -67,8 +68,6 @@ from .sim.plant_scenario import (
 )
 from .trajectory import Trajectory
 
-TOP_KEYS = ("description", "duration", "seed", "initial_state", "params", "plant", "controller",
-            "sim", "rig")
 SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
             "delay", "record_every")
 CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
@@ -237,10 +236,8 @@ def _plant_changes(plant, params: Params) -> tuple:
 
 
 def _preset_name(params: Params) -> str:
-    for name, p in PRESETS.items():
-        if p == params:
-            return name
-    return "paper"  # every field is written explicitly, so the base preset does not matter
+    # none: "paper" (every field is written explicitly, so the base preset does not matter)
+    return next((name for name, p in PRESETS.items() if p == params), "paper")
 
 
 # --------------------------------------------------------------------------- reading

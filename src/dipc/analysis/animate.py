@@ -361,7 +361,8 @@ class Animator:
         # (x offset on the side the input pushes, y): u1's beside its arrow's cap, u2's below
         # the cart
         y = float(cart[1])
-        spots = ((CART_WIDTH / 2 + CAP * self.arrow_length, y + 0.07), (0.0, y - CART_HEIGHT / 2 - 0.1))
+        spots = ((CART_WIDTH / 2 + CAP * self.arrow_length, y + 0.07),
+                 (0.0, y - CART_HEIGHT / 2 - 0.1))
         for j, (text, unit) in enumerate(((self.u1_flash, "N"), (self.u2_flash, "N·m"))):
             v = self._flash[j]
             text.set_visible(v is not None)
@@ -444,8 +445,7 @@ class Animator:
         for a in moving:
             a.set_animated(True)
         try:
-            background = None
-            prev = None
+            background = prev = None
             for k, i in enumerate(indices):
                 self.update(i, since=i if prev is None or prev >= i else prev + 1)
                 prev = i

@@ -408,9 +408,8 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3, lw=0.5)
     # the markers and the mode colours, beside the portrait (never over the trajectory)
-    names = _modes_in(mode_intervals(traj))
-    marks, labels = ax.get_legend_handles_labels()
-    handles = marks + _mode_handles(names, line=True)
+    handles = ax.get_legend_handles_labels()[0] + _mode_handles(_modes_in(mode_intervals(traj)),
+                                                                 line=True)
     if legend_ax is None:
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
                   borderaxespad=0.0, frameon=False, title="mode (line colour)", title_fontsize=7,

@@ -46,7 +46,7 @@ from .checks import (  # noqa: F401 (dipc.sim's names since 0.1: the checks live
     push_rows,
     rig_rk4_per_sample,
 )
-from .trajectory import Event, Trajectory
+from .trajectory import Event, Trajectory, mode_label
 
 if TYPE_CHECKING:
     from .runs import RunSettings
@@ -103,13 +103,11 @@ class SimConfig:
             ns = (ns,) * 6          # one number: the same on all six states
         ns = _noise_tuple(ns, "6 finite numbers ≥ 0 (or one, for all six)", 6)
         rs = dataclasses.replace(rs, u_max=u, joint_limits={"joint1": lim}, noise_std=ns)
-        for name in ("control_rate", "substeps", "rail", "delay", "record_every", "rig"):
-            object.__setattr__(self, name, getattr(rs, name))
-        object.__setattr__(self, "u1_max", u[0])
-        object.__setattr__(self, "u2_max", u[1])
-        object.__setattr__(self, "th1_limits", lim)
-        object.__setattr__(self, "noise_std", ns)
-        object.__setattr__(self, "_run", rs)
+        checked = {name: getattr(rs, name) for name in ("control_rate", "substeps", "rail",
+                                                         "delay", "record_every", "rig")}
+        checked.update(u1_max=u[0], u2_max=u[1], th1_limits=lim, noise_std=ns, _run=rs)
+        for name, v in checked.items():
+            object.__setattr__(self, name, v)
 
     def run_settings(self) -> RunSettings:
         """These settings as the generic :class:`dipc.sim.runs.RunSettings` every plant's run
@@ -202,11 +200,8 @@ def _mode_events(params, t, states, modes, names) -> list[Event]:
     modes = np.asarray(modes)
     at = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1])
     e2 = link2_energy(params, np.asarray(states)[at])   # one check of the rows, not one per row
-    events = []
-    for i, e in zip(at, e2.tolist(), strict=True):
-        m = int(modes[i])
-        events.append(Event(float(t[i]), "mode", {"mode": names[m] if m >= 0 else "init", "E2": e}))
-    return events
+    return [Event(float(t[i]), "mode", {"mode": mode_label(names, modes[i]), "E2": e})
+            for i, e in zip(at, e2.tolist(), strict=True)]
 
 
 def simulate(params: Params, controller, initial_state, duration: float,
@@ -310,22 +305,16 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
         a = ph.accelerations(p, y[0], y[1], y[2], y[3], y[4], y[5], u1, u2)
         return [y[1], a[0], y[3], a[1], y[5], a[2]]
 
-    ts, ss, us, ms = [], [], [], []
-    s = s0.copy()
+    rows, s = [], s0.copy()
     for k in range(n + 1):
         t = k * dt
         u1, u2 = controller(t, s)
-        u1 = sc.saturate(float(u1), config.u1_max)
-        u2 = sc.saturate(float(u2), config.u2_max)
-        ts.append(t)
-        ss.append(s.copy())
-        us.append((u1, u2))
-        ms.append(getattr(controller, "mode_code", 0))
-        if k == n:
-            break
-        sol = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,
-                                        atol=atol, args=(u1, u2))
-        s = sol.y[:, -1].copy()
+        u = (sc.saturate(float(u1), config.u1_max), sc.saturate(float(u2), config.u2_max))
+        rows.append((t, s, u, getattr(controller, "mode_code", 0)))
+        if k < n:
+            s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,
+                                          atol=atol, args=u).y[:, -1].copy()
+    ts, ss, us, ms = zip(*rows, strict=True)
     names = tuple(getattr(controller, "mode_names", ("open_loop",)))
     traj = Trajectory(t=np.array(ts), states=np.array(ss), inputs=np.array(us),
                       modes=np.array(ms, dtype=np.int64), mode_names=names,

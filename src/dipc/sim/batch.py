@@ -106,25 +106,17 @@ def _paper_metrics(r: dict, m: np.ndarray, trajectories: bool) -> dict[str, np.n
     """:func:`simulate_many`'s result (:data:`METRIC_KEYS`, and the samples with
     ``trajectories``) from :func:`dipc.runs.run_prepared`'s ``r`` and the design models' rows
     ``m``."""
-    out = {
-        "success": r["success"],
-        "t_pump_end": r["t_pump_end"],
-        "t_balance": r["t_catch"],
-        "maneuvers": r["maneuvers"].astype(np.int64),
-        "drains": r["drains"].astype(np.int64),
-        "max_abs_u1": r["max_abs_u"][:, 0].copy(),
-        "max_abs_u2": r["max_abs_u"][:, 1].copy(),
-        "max_abs_x": r["max_abs_state"][:, 0].copy(),
-        "max_abs_x_before_balance": r["max_abs_state_before_catch"][:, 0].copy(),
-        "final_state": r["final_state"],
-        # the controller's target E2T (from the model it was designed with), as
-        # metrics.summary(traj, params) reports it; the plant may differ (model mismatch)
-        "E2T": m[:, M2] * m[:, G] * (m[:, L1] + m[:, D2]),
-        "stop_reason": r["stop_reason"],
-        "t_end": r["t_end"],
-        "n_lost": r["n_lost"].astype(np.int64),
-        "energy_spent": r["energy_spent"],
-    }
+    out = {"success": r["success"], "t_pump_end": r["t_pump_end"], "t_balance": r["t_catch"],
+           "maneuvers": r["maneuvers"].astype(np.int64), "drains": r["drains"].astype(np.int64),
+           "max_abs_u1": r["max_abs_u"][:, 0].copy(), "max_abs_u2": r["max_abs_u"][:, 1].copy(),
+           "max_abs_x": r["max_abs_state"][:, 0].copy(),
+           "max_abs_x_before_balance": r["max_abs_state_before_catch"][:, 0].copy(),
+           "final_state": r["final_state"],
+           # the controller's target E2T (from the model it was designed with), as
+           # metrics.summary(traj, params) reports it; the plant may differ (model mismatch)
+           "E2T": m[:, M2] * m[:, G] * (m[:, L1] + m[:, D2]),
+           "stop_reason": r["stop_reason"], "t_end": r["t_end"],
+           "n_lost": r["n_lost"].astype(np.int64), "energy_spent": r["energy_spent"]}
     if trajectories:
         out.update(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"])
     return out

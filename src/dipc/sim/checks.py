@@ -133,10 +133,8 @@ def draw_noise_std(noise_std, n_samples: int, rng: np.random.Generator | None) -
 
 def _kick_rows(kicks: dict, n: int) -> np.ndarray:
     """{sample: increments} as the loop's push rows (sample index, n increments), sorted."""
-    rows = np.empty((len(kicks), 1 + n))
-    for i, k in enumerate(sorted(kicks)):
-        rows[i, 0], rows[i, 1:] = k, kicks[k]
-    return rows
+    rows = [[k, *kicks[k]] for k in sorted(kicks)]
+    return np.array(rows, dtype=float).reshape(len(kicks), 1 + n)
 
 
 def push_rows(pushes, runs: int, n: int, dt) -> np.ndarray | None:

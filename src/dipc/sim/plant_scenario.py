@@ -149,13 +149,12 @@ class ScenarioFile:
         d = self.to_dict()
         lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
                  *self._head()]
-        for key in ("description", "duration", "seed", "initial_state"):
-            if key in d:
-                lines.append(f"{key} = {_toml_value(d[key])}")
+        lines += [f"{key} = {_toml_value(d[key])}"
+                  for key in ("description", "duration", "seed", "initial_state") if key in d]
         for section, note in self._NOTES.items():
             if section in d:
-                lines += ["", f"[{section}]  # {note}"]
-                lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
+                lines += ["", f"[{section}]  # {note}",
+                          *(f"{k} = {_toml_value(v)}" for k, v in d[section].items())]
         return "\n".join(lines) + "\n"
 
     def save(self, path, overwrite: bool = False) -> Path:
@@ -344,18 +343,13 @@ class PlantScenario(ScenarioFile):
                                                         {k: v for k, v in values_of(st).items()
                                                          if v is not None})}
         rs = self.sim
-        sim = {"control_rate": rs.control_rate, "substeps": rs.substeps}
-        u = rs.u_max_array(pl)
-        for name, v in zip(pl.inputs.names, u, strict=True):
-            sim[f"{name}_max"] = float(v)
-        if "rail" in pl.limits:
-            sim["rail"] = rs.rail
-        for j, lim in rs.joint_limits:
-            sim[f"{j}_limits"] = list(lim)
-        sim["noise_std"] = rs.noise_array(pl).tolist()
-        sim["delay"] = rs.delay
-        sim["record_every"] = rs.record_every
-        d["sim"] = sim
+        d["sim"] = {"control_rate": rs.control_rate, "substeps": rs.substeps,
+                    **{f"{u}_max": float(v) for u, v in zip(pl.inputs.names, rs.u_max_array(pl),
+                                                            strict=True)},
+                    **({"rail": rs.rail} if "rail" in pl.limits else {}),
+                    **{f"{j}_limits": list(lim) for j, lim in rs.joint_limits},
+                    "noise_std": rs.noise_array(pl).tolist(), "delay": rs.delay,
+                    "record_every": rs.record_every}
         if rs.rig is not None:
             d["rig"] = rs.rig.as_dict()
         return d

@@ -222,7 +222,6 @@ class RealtimeController(SupervisorView):
         self.memory = self._rt.memory
         self.K = ctrl.K.copy()
         self.P = ctrl.P.copy()
-        self._k = 0
         self._ws, self._step = self._rt._ws, self._rt._rt_step
         self.reset()
 

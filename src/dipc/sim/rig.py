@@ -98,19 +98,13 @@ class Rig:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         per = "numbers ≥ 0, one, or one per {}"
-        set_(self, "encoder_counts", _vector("encoder_counts", self.encoder_counts,
-                                             per.format("coordinate (0: exact)")))
-        for name in ("coulomb", "viscous"):
-            set_(self, name, _vector(name, getattr(self, name), per.format("coordinate")))
-        set_(self, "observer_accel_std", _vector("observer_accel_std", self.observer_accel_std,
-                                                 per.format("coordinate")))
-        if any(v <= 0 for v in self.observer_accel_std):
-            raise field_error(ConfigError, "observer_accel_std", list(self.observer_accel_std),
-                              "numbers > 0, one or one per coordinate")
-        set_(self, "actuator_lag", _vector("actuator_lag", self.actuator_lag,
-                                           per.format("input (s; 0: none)")))
-        set_(self, "input_noise_std", _vector("input_noise_std", self.input_noise_std,
-                                              per.format("input")))
+        for name, each in (("encoder_counts", "coordinate (0: exact)"), ("coulomb", "coordinate"),
+                           ("viscous", "coordinate"), ("observer_accel_std", "coordinate"),
+                           ("actuator_lag", "input (s; 0: none)"), ("input_noise_std", "input")):
+            set_(self, name, _vector(name, getattr(self, name), per.format(each)))
+            if name == "observer_accel_std" and any(v <= 0 for v in self.observer_accel_std):
+                raise field_error(ConfigError, name, list(self.observer_accel_std),
+                                  "numbers > 0, one or one per coordinate")
         resp = _vector("actuator_response", self.actuator_response, "numbers in (0, 2], one or one per input")
         if any(not 0 < v <= 2 for v in resp):
             raise field_error(ConfigError, "actuator_response", list(resp),
@@ -178,12 +172,8 @@ class Rig:
         """The encoder step of each coordinate [m or rad] (0: exact)."""
         nq = plant.n_state // 2
         counts = self._per("encoder_counts", nq, "coordinate")
-        angles = np.asarray(plant.state.angles[0::2], dtype=bool)
-        res = np.zeros(nq)
-        for c in range(nq):
-            if counts[c] > 0:
-                res[c] = (2.0 * math.pi if angles[c] else 1.0) / counts[c]
-        return res
+        return np.array([(2.0 * math.pi if angle else 1.0) / c if c > 0 else 0.0
+                         for c, angle in zip(counts, plant.state.angles[0::2], strict=True)])
 
     def config(self, plant, dt: float, substeps: int, delay: int, noise_std=None) -> np.ndarray:
         """The rig configuration array of one run (``RC_*`` header, then the blocks of
@@ -240,21 +230,18 @@ class Rig:
 
     def text(self) -> str:
         """One line naming what of a rig is set."""
-        parts = []
-        if any(self.encoder_counts):
-            parts.append("encoders " + "/".join(f"{v:g}" for v in self.encoder_counts))
-        if self.compute_delay:
-            parts.append(f"{self.compute_delay} sample(s) of computation delay")
-        if any(self.actuator_lag):
-            parts.append("actuator lag " + "/".join(f"{v * 1e3:g}" for v in self.actuator_lag) + " ms")
-        if any(v != 1 for v in self.actuator_response):
-            parts.append("actuator response " + "/".join(f"{v:g}" for v in self.actuator_response))
-        if any(self.input_noise_std):
-            parts.append("input noise σ " + "/".join(f"{v:g}" for v in self.input_noise_std))
-        if any(self.coulomb) or any(self.viscous):
-            parts.append("friction")
-        if self.model_error:
-            parts.append(f"±{self.model_error * 100:g} % model error")
+        def each(values, scale=1.0):
+            return "/".join(f"{v * scale:g}" for v in values)
+
+        parts = [text for on, text in (
+            (any(self.encoder_counts), f"encoders {each(self.encoder_counts)}"),
+            (self.compute_delay, f"{self.compute_delay} sample(s) of computation delay"),
+            (any(self.actuator_lag), f"actuator lag {each(self.actuator_lag, 1e3)} ms"),
+            (any(v != 1 for v in self.actuator_response),
+             f"actuator response {each(self.actuator_response)}"),
+            (any(self.input_noise_std), f"input noise σ {each(self.input_noise_std)}"),
+            (any(self.coulomb) or any(self.viscous), "friction"),
+            (self.model_error, f"±{self.model_error * 100:g} % model error")) if on]
         parts.append(f"{self.estimator} estimator" + (" with prediction" if self.predict else ""))
         return ", ".join(parts)
 

@@ -160,14 +160,12 @@ def _positive_tuple(name, v, one: bool = False) -> tuple:
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
     if one and vals is v:
         raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
-    out = []
-    for x in vals:
-        if isinstance(x, bool) or not isinstance(x, numbers.Real) or math.isnan(x) or not x > 0:
-            raise field_error(ConfigError, name, list(vals) if len(vals) > 1 else x,
-                              "numbers > 0 (inf for none), one per input" if len(vals) > 1
-                              else "a number > 0 (inf for none)")
-        out.append(float(x))
-    return tuple(out)
+    if any(isinstance(x, bool) or not isinstance(x, numbers.Real) or math.isnan(x) or not x > 0
+           for x in vals):
+        raise field_error(ConfigError, name, list(vals) if len(vals) > 1 else vals[0],
+                          "numbers > 0 (inf for none), one per input" if len(vals) > 1
+                          else "a number > 0 (inf for none)")
+    return tuple(float(x) for x in vals)
 
 
 def _noise_tuple(v, rule: str = "finite numbers ≥ 0, one per state entry (or one for all)",
@@ -176,13 +174,11 @@ def _noise_tuple(v, rule: str = "finite numbers ≥ 0, one per state entry (or o
     vals = v if isinstance(v, (list, tuple, np.ndarray)) else [v]
     if count is not None and len(vals) != count:
         raise field_error(ConfigError, "noise_std", v, rule)
-    out = []
-    for x in vals:
-        if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x) or x < 0:
-            raise field_error(ConfigError, "noise_std", v if count else
-                              (list(vals) if len(vals) > 1 else x), rule)
-        out.append(float(x))
-    return tuple(out)
+    if any(isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x) or x < 0
+           for x in vals):
+        raise field_error(ConfigError, "noise_std", v if count else
+                          (list(vals) if len(vals) > 1 else vals[0]), rule)
+    return tuple(float(x) for x in vals)
 
 
 def limits_pair(name: str, v) -> tuple:
@@ -207,12 +203,9 @@ def build_controller(plant, name: str, settings: dict | None = None, params=None
 
     check_pair(plant.name, name)
     cls = controller_settings(name)
-    settings = dict(settings or {})
-    if cls is not None:
-        obj = build(cls, settings, plant)
-        kw = filled(obj, plant)
-        return make_controller(name, plant, params=params, control_rate=control_rate, **kw)
-    return make_controller(name, plant, params=params, control_rate=control_rate, **settings)
+    kw = dict(settings or {})
+    kw = kw if cls is None else filled(build(cls, kw, plant), plant)
+    return make_controller(name, plant, params=params, control_rate=control_rate, **kw)
 
 
 def _as_controller(plant, controller, settings, params, rate):
@@ -347,9 +340,7 @@ def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, eng
 def _settings_record(ctrl) -> dict:
     s = getattr(ctrl, "settings", None)
     s = s() if callable(s) else s
-    if isinstance(s, dict):
-        return {k: v for k, v in s.items() if k != "type"}
-    return {}
+    return {k: v for k, v in s.items() if k != "type"} if isinstance(s, dict) else {}
 
 
 #: simulator settings of simulate_many_plant (the rest are the controller's settings)
@@ -373,15 +364,11 @@ def _rows(name, value, runs, width):
     """A value for every run: a scalar or a ``width``-vector for all (an :class:`_All`), or a
     list / (runs, width) array of one per run."""
     if width is None:
-        if isinstance(value, list):
-            if len(value) != runs:
-                raise field_error(ConfigError, name, f"{len(value)} values", f"one value or {runs} (one per run)")
-            return list(value)
-        if isinstance(value, np.ndarray) and value.ndim == 1:
-            if value.shape[0] != runs:
-                raise field_error(ConfigError, name, f"{value.shape[0]} values", f"one value or {runs} (one per run)")
-            return value.tolist()
-        return _All(value)
+        if not (isinstance(value, list) or isinstance(value, np.ndarray) and value.ndim == 1):
+            return _All(value)
+        if len(value) != runs:
+            raise field_error(ConfigError, name, f"{len(value)} values", f"one value or {runs} (one per run)")
+        return list(value) if isinstance(value, list) else value.tolist()
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -523,21 +510,16 @@ def _columns(pl, controller, params, plant_params, settings: dict, runs: int) ->
 
 def _param_column(pl, name, value, runs, default):
     """One parameter set of the plant for all runs, or a list of one per run."""
-    kind = type(pl.params)
     if value is None:
         return _All(default)
-    if isinstance(value, (list, tuple)):
-        if len(value) != runs:
-            raise field_error(ConfigError, name, f"{len(value)} parameter sets", f"one or {runs}")
-        bad = [v for v in value if not isinstance(v, kind)][:1]
-        if bad:
-            raise field_error(ConfigError, name, type(bad[0]).__name__,
-                              f"a {kind.__name__} of the {pl.name} (or one per run)")
-        return list(value)
-    if not isinstance(value, kind):
-        raise field_error(ConfigError, name, type(value).__name__,
+    many, kind = isinstance(value, (list, tuple)), type(pl.params)
+    if many and len(value) != runs:
+        raise field_error(ConfigError, name, f"{len(value)} parameter sets", f"one or {runs}")
+    bad = [v for v in (value if many else [value]) if not isinstance(v, kind)][:1]
+    if bad:
+        raise field_error(ConfigError, name, type(bad[0]).__name__,
                           f"a {kind.__name__} of the {pl.name} (or one per run)")
-    return _All(value)
+    return list(value) if many else _All(value)
 
 
 def _hashable(v):

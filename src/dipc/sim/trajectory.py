@@ -139,7 +139,7 @@ class Trajectory:
             raise bad(f"its metadata is damaged ({type(exc).__name__}: {exc})") from None
         if not isinstance(scenario, dict) or not isinstance(stop_reason, str):
             raise bad("its metadata is damaged (scenario must be a table, stop_reason a name)")
-        _check_arrays(arrays, mode_names, bad, _widths(scenario))
+        _check_arrays(arrays, mode_names, bad, tuple(map(len, _names(scenario))))
         return cls(mode_names=mode_names, events=events, scenario=scenario,
                    stop_reason=stop_reason, **arrays)
 
@@ -189,11 +189,6 @@ def _names(scenario: dict) -> tuple[tuple, tuple]:
     return STATE_COLUMNS, INPUT_COLUMNS
 
 
-def _widths(scenario: dict) -> tuple[int, int]:
-    st, inp = _names(scenario)
-    return len(st), len(inp)
-
-
 def _check_arrays(a: dict, mode_names: tuple, bad, widths: tuple = (6, 2)) -> None:
     """Shapes and types of the arrays of a loaded trajectory (what every reader relies on)."""
     t, states, inputs, modes = a["t"], a["states"], a["inputs"], a["modes"]
@@ -219,8 +214,6 @@ def _check_arrays(a: dict, mode_names: tuple, bad, widths: tuple = (6, 2)) -> No
 def _jsonable(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
         return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
     return str(o)
