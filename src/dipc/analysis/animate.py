@@ -342,17 +342,14 @@ class Animator:
         th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
         drawn = abs(sweep) > math.radians(2)
+        a1 = th1 + sweep / 2
+        pts = _arc(cart, ARC_RADIUS, th1 - sweep / 2, a1) if drawn else np.empty((0, 2))
+        self.u2_arc.set_data(pts[:, 0], pts[:, 1])
+        self.u2_head.set_data(pts[-1:, 0], pts[-1:, 1])   # the head at the arc's end
         if drawn:
-            a0, a1 = th1 - sweep / 2, th1 + sweep / 2
-            pts = _arc(cart, ARC_RADIUS, a0, a1)
-            self.u2_arc.set_data(pts[:, 0], pts[:, 1])
-            self.u2_head.set_data([pts[-1, 0]], [pts[-1, 1]])
             self.u2_head.set_marker((3, 0, _head_angle(a1, sweep)))
-        else:
-            self.u2_arc.set_data([], [])
-            self.u2_head.set_data([], [])
-        self.u2_arc.set_visible(drawn)
-        self.u2_head.set_visible(drawn)
+        for artist in (self.u2_arc, self.u2_head):
+            artist.set_visible(drawn)
 
     def _draw_flashes(self, x: float, cart, lo: int, i: int) -> None:
         """Impulses beyond the cap: their value, held for HOLD s of playback."""
@@ -375,7 +372,6 @@ class Animator:
 
     def _draw_texts(self, i: int, j: int) -> None:
         """The energy bar, the time, the mode and the input values at sample ``i``."""
-        traj = self.traj
         e2 = float(self._e2[j])
         self.e2_bar.set_height(e2 if math.isfinite(e2) else 0.0)
         self.e2_bar.set_facecolor("C2" if abs(e2 - self.e2t) <= 0.02 * abs(self.e2t) else "k")
@@ -384,7 +380,7 @@ class Animator:
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
 
-        raw = traj.inputs[i]
+        raw = self.traj.inputs[i]
         u1 = self._u1 if math.isfinite(raw[0]) else math.nan
         u2 = self._u2 if math.isfinite(raw[1]) else math.nan
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "

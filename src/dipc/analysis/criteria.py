@@ -54,8 +54,7 @@ SCORED = ("swingup_time", "energy", "input_cost", "smoothness", "velocity_cost")
 
 
 def _plant(traj, plant=None):
-    if plant is None:
-        return registered_plant(traj.plant)
+    plant = traj.plant if plant is None else plant
     return registered_plant(plant) if isinstance(plant, str) else plant
 
 
@@ -259,9 +258,7 @@ def score_terms(crit: dict, inputs, norms: dict) -> dict:
     """cᵢ of the score from :func:`evaluate`'s output: the smoothness is the norm of the
     per-input std(Δu) (as Σ uᵀu is the norm of the inputs)."""
     smooth = math.sqrt(sum(crit[f"smoothness_{u}"] ** 2 for u in inputs))
-    c = {"swingup_time": crit["swingup_time"], "energy": crit["energy"],
-         "input_cost": crit["input_cost"], "smoothness": smooth,
-         "velocity_cost": crit["velocity_cost"]}
+    c = {k: smooth if k == "smoothness" else crit[k] for k in SCORED}
     return {k: c[k] for k in norms}
 
 

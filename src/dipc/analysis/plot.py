@@ -135,11 +135,9 @@ def _energy_tol(traj: Trajectory) -> float | None:
 def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> dict:
     """Shade each mode's time intervals behind the data of ``ax``; one collection per mode."""
     intervals = mode_intervals(traj) if intervals is None else intervals
-    by_mode: dict[str, list] = {}
-    for t0, t1, name in intervals:
-        by_mode.setdefault(name, []).append([(t0, 0), (t1, 0), (t1, 1), (t0, 1)])
     out = {}
-    for name, verts in by_mode.items():
+    for name in _modes_in(intervals):
+        verts = [[(t0, 0), (t1, 0), (t1, 1), (t0, 1)] for t0, t1, n in intervals if n == name]
         coll = PolyCollection(verts, facecolors=mode_color(name), edgecolors="none", alpha=alpha,
                               transform=ax.get_xaxis_transform(), zorder=0)
         coll.set_gid(f"mode:{name}")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from collections.abc import Sequence
 
 import numpy as np
@@ -156,13 +155,12 @@ def _generic_settings(overrides: dict, n: int) -> dict:
         kw["u_max"] = (u1[0], u2[0]) if len(u1) == len(u2) == 1 else [
             (a, b) for a, b in zip(u1 * (n // len(u1)), u2 * (n // len(u2)), strict=True)]
     if "th1_limits" in overrides:
-        from .runs import _rows
+        from .runs import _rows, limits_pair
 
         col = _rows("th1_limits", overrides["th1_limits"], n, 2)
         rows = [col[0]] if not isinstance(col, list) else col
         for lim in dict.fromkeys(rows):
-            if any(math.isnan(x) for x in lim) or not lim[0] < lim[1]:
-                raise field_error(ConfigError, "th1_limits", list(lim), "two numbers lo < hi [rad]")
+            limits_pair("th1_limits", list(lim))
         kw["joint_limits"] = [{"joint1": lim} for lim in rows] if isinstance(col, list) else {
             "joint1": rows[0]}
     return kw
@@ -171,13 +169,12 @@ def _generic_settings(overrides: dict, n: int) -> dict:
 def _limit_column(name: str, value, n: int) -> list:
     """An actuator limit of the face, one number > 0 (inf for none) for all runs or one per run:
     the list of them (one entry, or n)."""
-    from .runs import _rows
+    from .runs import _positive_tuple, _rows
 
     col = _rows(name, value, n, None)
     vals = col if isinstance(col, list) else [col[0]]
     for v in dict.fromkeys(vals):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not v > 0:
-            raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
+        _positive_tuple(name, v, one=True)   # one number > 0 (inf for none)
     return [float(v) for v in vals]
 
 
