@@ -120,9 +120,7 @@ def _scene_view(ax, xlim, ylim) -> tuple:
     if width > xlim[1] - xlim[0]:
         mid = 0.5 * (xlim[0] + xlim[1])
         xlim = (mid - width / 2, mid + width / 2)
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal", adjustable="box")
+    ax.set(xlim=xlim, ylim=ylim, aspect="equal", adjustable="box")
     ax.tick_params(labelsize=7)
     ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
     ax.grid(alpha=0.25, lw=0.5)
@@ -259,9 +257,7 @@ class Animator:
             self.u_peak.append(peak)
             uax.plot(t[a:b], seg / (peak if peak > 0 else 1.0), color=color, lw=0.9,
                      label=f"u{j + 1} ÷ {peak:.4g} {unit}")
-        uax.set_xlim(t0, t1)
-        uax.set_ylim(-1.2, 1.2)
-        uax.set_yticks([-1, 0, 1])
+        uax.set(xlim=(t0, t1), ylim=(-1.2, 1.2), yticks=[-1, 0, 1])
         uax.tick_params(labelsize=7, pad=1)
         uax.set_xlabel("t [s]", fontsize=8, labelpad=1)
         uax.grid(alpha=0.25, lw=0.5)
@@ -276,9 +272,7 @@ class Animator:
         e = self._e2[np.isfinite(self._e2)]
         lo = min(0.0, float(e.min()) if e.size else 0.0, -0.05 * e2t)
         hi = max(1.15 * e2t, float(e.max()) * 1.05 if e.size else e2t)
-        eax.set_xlim(0, 1)
-        eax.set_ylim(lo, hi)
-        eax.set_xticks([])
+        eax.set(xlim=(0, 1), ylim=(lo, hi), xticks=[])
         eax.tick_params(labelsize=7)
         eax.set_title("E2 [J]", fontsize=8)
         eax.axhline(0.0, color="0.5", lw=0.6)
@@ -928,8 +922,7 @@ class ChainAnimator:
             ua.plot(self._t[sel], np.clip(self._u[sel, j] / self.u_scale[j], -CAP, CAP), lw=0.8,
                     label=f"{self._names[j]} / {self.u_scale[j]:g} {units[j]} "
                           f"(peak {self.u_peak[j]:.3g})")
-        ua.set_xlim(*self.window)
-        ua.set_ylim(-1.15 * CAP, 1.15 * CAP)
+        ua.set(xlim=self.window, ylim=(-1.15 * CAP, 1.15 * CAP))
         ua.tick_params(labelsize=7)
         ua.set_xlabel("t [s]", fontsize=8, labelpad=1)
         ua.set_ylabel("u / scale", fontsize=8)

@@ -123,23 +123,14 @@ def summary(traj: Trajectory, params: Params | None = None) -> dict:
     tb = t_balance(traj)
     e2t = params.E2T if params is not None else traj.scenario.get("E2T", math.nan)
     before = peak_abs(traj, "x", t_to=tb if math.isfinite(tb) else math.inf)
-    return {
-        "success": success(traj),
-        "t_pump_end": t_pump_end(traj),
-        "t_balance": tb,
-        "maneuvers": maneuvers(traj),
-        "drains": drains(traj),
-        "max_abs_u1": peak_abs(traj, "u1"),
-        "max_abs_u2": peak_abs(traj, "u2"),
-        "max_abs_x": peak_abs(traj, "x"),
-        "max_abs_x_before_balance": before,
-        "final_state": [float(v) for v in traj.states[-1]],
-        "E2T": float(e2t),
-        "stop_reason": traj.stop_reason,
-        "settling_time": settling_time(traj),
-        "energy_spent": energy_spent(traj) if _record_every(traj) == 1 else math.nan,
-        "duration": float(traj.t[-1]) if len(traj) else 0.0,
-    }
+    return {"success": success(traj), "t_pump_end": t_pump_end(traj), "t_balance": tb,
+            "maneuvers": maneuvers(traj), "drains": drains(traj),
+            **{f"max_abs_{c}": peak_abs(traj, c) for c in ("u1", "u2", "x")},
+            "max_abs_x_before_balance": before,
+            "final_state": [float(v) for v in traj.states[-1]], "E2T": float(e2t),
+            "stop_reason": traj.stop_reason, "settling_time": settling_time(traj),
+            "energy_spent": energy_spent(traj) if _record_every(traj) == 1 else math.nan,
+            "duration": float(traj.t[-1]) if len(traj) else 0.0}
 
 
 def to_jsonable(value):

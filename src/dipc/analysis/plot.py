@@ -435,8 +435,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
     intervals = mode_intervals(traj)
     drawn = _draw_energy(ax, traj, params_of(traj, params), intervals, "E2",
                          band_label="E2 ≈ E2T (±{tol:g}·E2T)", zorder=2)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("E2 [J]")
+    ax.set(xlabel="t [s]", ylabel="E2 [J]")
     ax.set_title("energy of link 2", fontsize=9)
     ax.grid(alpha=0.3, lw=0.5)
     if len(t) and t[-1] > t[0]:
@@ -545,8 +544,7 @@ def replay_figure(rep, path=None, title: str = "", overwrite: bool = False) -> F
     ax.axvline(rep.within, color="tab:green", lw=1.0, ls=":")
     worst = np.abs(rep.error[:, list(rep.angles)]).max()
     ax.set_ylim(-min(worst, 20 * rep.tol) * 1.1, min(worst, 20 * rep.tol) * 1.1)
-    ax.set_ylabel("predicted − logged [rad]")
-    ax.set_xlabel(f"time from {rep.t[0]:.3g} s [s]")
+    ax.set(ylabel="predicted − logged [rad]", xlabel=f"time from {rep.t[0]:.3g} s [s]")
     ax.legend(loc="upper left", fontsize=7, ncol=3)
     fig.suptitle((title + "\n" if title else "")
                  + f"open-loop replay: within {rep.tol:g} rad for {rep.within:.3f} s", fontsize=9)
