@@ -43,7 +43,7 @@ from ..errors import ConfigError, DipcError, field_error
 from ..model import positions
 from ..params import Params
 from ..trajectory import Trajectory, mode_label
-from .plot import _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
+from .plot import _e2t, _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
 
 FORMATS = (".gif", ".mp4", ".html")
 CART_WIDTH = 0.16
@@ -156,7 +156,7 @@ class Animator:
         for k, v in pos.items():
             self._pos[k][self._ok] = v
         self._e2 = link2_energy_series(traj, self.params)
-        self.e2t = float((traj.scenario or {}).get("E2T", self.params.E2T))
+        self.e2t = _e2t(traj, self.params)
         u = np.asarray(traj.inputs, dtype=float)
         self._u = np.where(np.isfinite(u), u, 0.0)
         #: the arrows' scale (N, N·m): an arrow of ``arrow_length`` m / a quarter turn

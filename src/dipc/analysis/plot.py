@@ -146,26 +146,21 @@ def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> di
     return out
 
 
-def _energy_data(e2, e2t: float, tol: float | None) -> np.ndarray:
-    """Every E2 value drawn: the curve, E2T and the band's edges."""
-    band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]
-    return np.concatenate([np.asarray(e2, dtype=float), band])
-
-
 def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
                  band_label=None, zorder: int = 3) -> np.ndarray:
     """E2 against time (at ``zorder``: 3 over the axes' frame), the E2T line and (with the
     controller's ``energy_tol``) the E2 ≈ E2T band, the modes shaded and the events marked;
     returns every E2 value drawn."""
     e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
+    band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]   # (its edges)
     if tol is not None:
-        ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1,
+        ax.axhspan(*band, color="C2", alpha=0.15, lw=0, zorder=1,
                    label=None if band_label is None else band_label.format(tol=tol))
     ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
     ax.plot(np.asarray(traj.t, dtype=float), e2, color="k", lw=1.1, label=label, zorder=zorder)
     shade_modes(ax, traj, intervals)
     _event_lines(ax, traj)
-    return _energy_data(e2, e2t, tol)
+    return np.concatenate([e2, band])   # the curve, E2T and the band's edges
 
 
 def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
@@ -344,18 +339,14 @@ def check_figure_path(path) -> Path:
 
 def _heading(fig: Figure, traj: Trajectory) -> None:
     """The paper's figures' title (the run's outcome and times) and their legend of the modes."""
-    fig.suptitle(_title(traj), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-
-
-def _title(traj: Trajectory) -> str:
     m = _metrics.summary(traj)
     bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
     if math.isfinite(m["t_pump_end"]):
         bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
     if math.isfinite(m["t_balance"]):
         bits.append(f"LQR {m['t_balance']:.3f} s (--)")
-    return "DIPC swing-up — " + ", ".join(bits)
+    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
+    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
 
 
 # --------------------------------------------------------------------------- public figures
@@ -375,15 +366,9 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     return _saved(fig, path, overwrite)
 
 
-def _link2_phase(traj: Trajectory):
-    s = np.asarray(traj.states, dtype=float)
-    phi = wrap_angle(s[:, 2] + s[:, 4] - math.pi / 2)
-    rate = s[:, 3] + s[:, 5]
-    return phi, rate
-
-
 def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
-    phi, rate = _link2_phase(traj)
+    s = np.asarray(traj.states, dtype=float)   # link 2's absolute angle from the upright, rate
+    phi, rate = wrap_angle(s[:, 2] + s[:, 4] - math.pi / 2), s[:, 3] + s[:, 5]
     pts = np.stack([phi, rate], axis=1)
     seg = np.stack([pts[:-1], pts[1:]], axis=1)
     keep = np.all(np.isfinite(seg), axis=(1, 2)) & (np.abs(np.diff(phi)) < math.pi)
