@@ -116,13 +116,11 @@ class SimConfig:
         return 1.0 / self.control_rate
 
     def as_dict(self) -> dict:
-        d = {"control_rate": self.control_rate, "substeps": self.substeps,
-             "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
-             "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
-             "delay": self.delay, "record_every": self.record_every}
-        if self.rig is not None:
-            d["rig"] = self.rig.as_dict()
-        return d
+        return {"control_rate": self.control_rate, "substeps": self.substeps,
+                "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
+                "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
+                "delay": self.delay, "record_every": self.record_every,
+                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
 
 
 def swingup_controller(params: Params, config=None, sim: SimConfig | None = None) -> SwingUpController:
