@@ -56,12 +56,10 @@ class RunSettings:
     def __post_init__(self) -> None:
         from .rig import Rig
 
-        if isinstance(self.rig, dict):
-            object.__setattr__(self, "rig", Rig(**self.rig))
-        if self.rig is not None and not isinstance(self.rig, Rig):
-            raise field_error(ConfigError, "rig", type(self.rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
-        if self.rig is not None and self.rig.is_ideal:
-            object.__setattr__(self, "rig", None)
+        rig = Rig(**self.rig) if isinstance(self.rig, dict) else self.rig
+        if rig is not None and not isinstance(rig, Rig):
+            raise field_error(ConfigError, "rig", type(rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
+        object.__setattr__(self, "rig", None if rig is None or rig.is_ideal else rig)
         r = self.control_rate
         if isinstance(r, bool) or not isinstance(r, numbers.Real) or not (math.isfinite(r) and r > 0):
             raise field_error(ConfigError, "control_rate", r, "a finite number of Hz > 0")
