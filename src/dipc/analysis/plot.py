@@ -175,8 +175,7 @@ def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
     if label:
         ax.set_ylabel("mode", rotation=0, ha="right", va="center", fontsize=8)
     ax.tick_params(labelbottom=False)
-    for side in ("top", "right", "left"):
-        ax.spines[side].set_visible(False)
+    ax.spines[["top", "right", "left"]].set_visible(False)
 
 
 def _modes_in(intervals) -> list[str]:
