@@ -42,8 +42,8 @@ from .._util.outdir import as_path, atomic_write, check_file
 from ..errors import ConfigError, DipcError, field_error
 from ..model import positions
 from ..params import Params
-from ..trajectory import Trajectory
-from .plot import _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
+from ..trajectory import Trajectory, mode_label
+from .plot import _e2t, _new_figure, _scenario_limit, link2_energy_series, mode_color, params_of
 
 FORMATS = (".gif", ".mp4", ".html")
 CART_WIDTH = 0.16
@@ -120,9 +120,7 @@ def _scene_view(ax, xlim, ylim) -> tuple:
     if width > xlim[1] - xlim[0]:
         mid = 0.5 * (xlim[0] + xlim[1])
         xlim = (mid - width / 2, mid + width / 2)
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal", adjustable="box")
+    ax.set(xlim=xlim, ylim=ylim, aspect="equal", adjustable="box")
     ax.tick_params(labelsize=7)
     ax.set_xlabel("x [m]", fontsize=8, labelpad=1)
     ax.grid(alpha=0.25, lw=0.5)
@@ -158,7 +156,7 @@ class Animator:
         for k, v in pos.items():
             self._pos[k][self._ok] = v
         self._e2 = link2_energy_series(traj, self.params)
-        self.e2t = float((traj.scenario or {}).get("E2T", self.params.E2T))
+        self.e2t = _e2t(traj, self.params)
         u = np.asarray(traj.inputs, dtype=float)
         self._u = np.where(np.isfinite(u), u, 0.0)
         #: the arrows' scale (N, N·m): an arrow of ``arrow_length`` m / a quarter turn
@@ -204,16 +202,12 @@ class Animator:
         xlim = _scene_view(ax, xlim, ylim)
         self._half_width = max(self._half_width, 0.5 * (xlim[1] - xlim[0]))
         rail_y = -CART_HEIGHT / 2 - 0.012
-        far = 1e3
-        rail_lo = -self.rail if math.isfinite(self.rail) else -far
-        rail_hi = self.rail if math.isfinite(self.rail) else far
-        self.rail_line, = ax.plot([rail_lo, rail_hi], [rail_y, rail_y], color="0.35", lw=2.5,
+        end = self.rail if math.isfinite(self.rail) else 1e3   # no limit: far beyond any view
+        self.rail_line, = ax.plot([-end, end], [rail_y, rail_y], color="0.35", lw=2.5,
                                   zorder=1, solid_capstyle="butt")
-        self.rail_limits = []
-        if math.isfinite(self.rail):
-            for xr in (-self.rail, self.rail):
-                ln, = ax.plot([xr, xr], [rail_y - 0.05, rail_y + 0.12], color="C3", lw=3, zorder=1)
-                self.rail_limits.append(ln)
+        self.rail_limits = [ax.plot([xr, xr], [rail_y - 0.05, rail_y + 0.12], color="C3", lw=3,
+                                    zorder=1)[0]
+                            for xr in ((-end, end) if math.isfinite(self.rail) else ())]
         self.cart = Rectangle((0, 0), CART_WIDTH, CART_HEIGHT, facecolor="#1f77b4",
                               edgecolor="#0b3d66", lw=1.2, zorder=3)
         ax.add_patch(self.cart)
@@ -263,9 +257,7 @@ class Animator:
             self.u_peak.append(peak)
             uax.plot(t[a:b], seg / (peak if peak > 0 else 1.0), color=color, lw=0.9,
                      label=f"u{j + 1} ÷ {peak:.4g} {unit}")
-        uax.set_xlim(t0, t1)
-        uax.set_ylim(-1.2, 1.2)
-        uax.set_yticks([-1, 0, 1])
+        uax.set(xlim=(t0, t1), ylim=(-1.2, 1.2), yticks=[-1, 0, 1])
         uax.tick_params(labelsize=7, pad=1)
         uax.set_xlabel("t [s]", fontsize=8, labelpad=1)
         uax.grid(alpha=0.25, lw=0.5)
@@ -280,9 +272,7 @@ class Animator:
         e = self._e2[np.isfinite(self._e2)]
         lo = min(0.0, float(e.min()) if e.size else 0.0, -0.05 * e2t)
         hi = max(1.15 * e2t, float(e.max()) * 1.05 if e.size else e2t)
-        eax.set_xlim(0, 1)
-        eax.set_ylim(lo, hi)
-        eax.set_xticks([])
+        eax.set(xlim=(0, 1), ylim=(lo, hi), xticks=[])
         eax.tick_params(labelsize=7)
         eax.set_title("E2 [J]", fontsize=8)
         eax.axhline(0.0, color="0.5", lw=0.6)
@@ -346,43 +336,36 @@ class Animator:
         th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
         drawn = abs(sweep) > math.radians(2)
+        a1 = th1 + sweep / 2
+        pts = _arc(cart, ARC_RADIUS, th1 - sweep / 2, a1) if drawn else np.empty((0, 2))
+        self.u2_arc.set_data(pts[:, 0], pts[:, 1])
+        self.u2_head.set_data(pts[-1:, 0], pts[-1:, 1])   # the head at the arc's end
         if drawn:
-            a0, a1 = th1 - sweep / 2, th1 + sweep / 2
-            pts = _arc(cart, ARC_RADIUS, a0, a1)
-            self.u2_arc.set_data(pts[:, 0], pts[:, 1])
-            self.u2_head.set_data([pts[-1, 0]], [pts[-1, 1]])
             self.u2_head.set_marker((3, 0, _head_angle(a1, sweep)))
-        else:
-            self.u2_arc.set_data([], [])
-            self.u2_head.set_data([], [])
-        self.u2_arc.set_visible(drawn)
-        self.u2_head.set_visible(drawn)
+        for artist in (self.u2_arc, self.u2_head):
+            artist.set_visible(drawn)
 
     def _draw_flashes(self, x: float, cart, lo: int, i: int) -> None:
         """Impulses beyond the cap: their value, held for HOLD s of playback."""
-        h1, h2 = self._held(0, lo, i), self._held(1, lo, i)
-        self._flash = (None if h1 is None else float(self._u[h1, 0]),
-                       None if h2 is None else float(self._u[h2, 1]))
-        marks = []
-        if h1 is not None:
-            v = self._flash[0]
-            side = math.copysign(1.0, v)
-            self.u1_flash.set_position((x + side * (CART_WIDTH / 2 + CAP * self.arrow_length),
-                                        float(cart[1]) + 0.07))
-            self.u1_flash.set_text(f"u1 {v:+.4g} N")
-            marks.append((self._t[h1], v / (self.u_peak[0] or 1.0)))
-        self.u1_flash.set_visible(h1 is not None)
-        if h2 is not None:
-            v = self._flash[1]
-            self.u2_flash.set_position((x, float(cart[1]) - CART_HEIGHT / 2 - 0.1))
-            self.u2_flash.set_text(f"u2 {v:+.4g} N·m")
-            marks.append((self._t[h2], v / (self.u_peak[1] or 1.0)))
-        self.u2_flash.set_visible(h2 is not None)
+        held = [self._held(j, lo, i) for j in range(2)]
+        self._flash = tuple(None if h is None else float(self._u[h, j]) for j, h in enumerate(held))
+        # (x offset on the side the input pushes, y): u1's beside its arrow's cap, u2's below
+        # the cart
+        y = float(cart[1])
+        spots = ((CART_WIDTH / 2 + CAP * self.arrow_length, y + 0.07),
+                 (0.0, y - CART_HEIGHT / 2 - 0.1))
+        for j, (text, unit) in enumerate(((self.u1_flash, "N"), (self.u2_flash, "N·m"))):
+            v = self._flash[j]
+            text.set_visible(v is not None)
+            if v is not None:
+                text.set_position((x + math.copysign(spots[j][0], v), spots[j][1]))
+                text.set_text(f"u{j + 1} {v:+.4g} {unit}")
+        marks = [(self._t[h], self._flash[j] / (self.u_peak[j] or 1.0))
+                 for j, h in enumerate(held) if h is not None]
         self.peak_marks.set_data([m[0] for m in marks], [m[1] for m in marks])
 
     def _draw_texts(self, i: int, j: int) -> None:
         """The energy bar, the time, the mode and the input values at sample ``i``."""
-        traj = self.traj
         e2 = float(self._e2[j])
         self.e2_bar.set_height(e2 if math.isfinite(e2) else 0.0)
         self.e2_bar.set_facecolor("C2" if abs(e2 - self.e2t) <= 0.02 * abs(self.e2t) else "k")
@@ -391,7 +374,7 @@ class Animator:
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
 
-        raw = traj.inputs[i]
+        raw = self.traj.inputs[i]
         u1 = self._u1 if math.isfinite(raw[0]) else math.nan
         u2 = self._u2 if math.isfinite(raw[1]) else math.nan
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
@@ -404,9 +387,7 @@ class Animator:
         ann.set_visible(math.hypot(tip[0] - base[0], tip[1] - base[1]) > 1e-4)
 
     def mode_name(self, i: int) -> str:
-        code = int(self.traj.modes[i])
-        names = self.traj.mode_names
-        return names[code] if 0 <= code < len(names) else "init"
+        return mode_label(self.traj.mode_names, self.traj.modes[i])
 
     def geometry(self) -> dict:
         """What is drawn now, read back from the artists (scene coordinates, metres).
@@ -422,16 +403,12 @@ class Animator:
             return np.column_stack([np.asarray(ln.get_xdata(), float),
                                     np.asarray(ln.get_ydata(), float)])
 
-        def arrow(ann):
-            if not ann.get_visible():
-                return None
-            return np.array([ann.xyann, ann.xy], dtype=float)
-
         return {"index": self.index, "t": float(self.traj.t[self.index]),
                 "cart_center": np.array([cx + w / 2, cy + h / 2]), "cart_size": (w, h),
                 "link1": line(self.link1), "link2": line(self.link2),
                 "u1": self._u1, "u2": self._u2,
-                "u1_arrow": arrow(self.u1_arrow),
+                "u1_arrow": np.array([self.u1_arrow.xyann, self.u1_arrow.xy], dtype=float)
+                if self.u1_arrow.get_visible() else None,
                 "u2_arc": line(self.u2_arc) if self.u2_arc.get_visible() else None,
                 "u1_flash": self._flash[0], "u2_flash": self._flash[1],
                 "u_scale": self.u_scale, "cursor_t": float(self.cursor.get_xdata()[0]),
@@ -458,8 +435,7 @@ class Animator:
         for a in moving:
             a.set_animated(True)
         try:
-            background = None
-            prev = None
+            background = prev = None
             for k, i in enumerate(indices):
                 self.update(i, since=i if prev is None or prev >= i else prev + 1)
                 prev = i
@@ -529,8 +505,7 @@ def frame_indices(traj: Trajectory, fps: float = 25, speed: float = 1.0,
                           f"a window inside the run [{t[0]:g}, {t[-1]:g}] s with start < end")
     step = speed / fps
     times = t0 + step * np.arange(int(math.floor((t1 - t0) / step + 1e-9)) + 1)
-    idx = np.clip(np.searchsorted(t, times - 1e-12), 0, len(t) - 1)
-    return idx
+    return np.clip(np.searchsorted(t, times - 1e-12), 0, len(t) - 1)
 
 
 def _animator(traj, fps, speed, params, start, end, dpi):
@@ -568,11 +543,9 @@ def find_ffmpeg() -> str | None:
         return exe
     try:
         import imageio_ffmpeg
-    except ImportError:
-        return None
-    try:
+
         return imageio_ffmpeg.get_ffmpeg_exe()
-    except Exception:  # noqa: BLE001 - the package exists but has no binary for this platform
+    except Exception:  # noqa: BLE001 - no package, or one with no binary for this platform
         return None
 
 
@@ -949,8 +922,7 @@ class ChainAnimator:
             ua.plot(self._t[sel], np.clip(self._u[sel, j] / self.u_scale[j], -CAP, CAP), lw=0.8,
                     label=f"{self._names[j]} / {self.u_scale[j]:g} {units[j]} "
                           f"(peak {self.u_peak[j]:.3g})")
-        ua.set_xlim(*self.window)
-        ua.set_ylim(-1.15 * CAP, 1.15 * CAP)
+        ua.set(xlim=self.window, ylim=(-1.15 * CAP, 1.15 * CAP))
         ua.tick_params(labelsize=7)
         ua.set_xlabel("t [s]", fontsize=8, labelpad=1)
         ua.set_ylabel("u / scale", fontsize=8)

@@ -34,7 +34,7 @@ from .._util.outdir import as_path, atomic_write
 from ..errors import ConfigError, field_error
 from ..model import STATE_NAMES, link2_energy
 from ..params import PAPER, Params
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, mode_label
 from . import metrics as _metrics
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -87,9 +87,7 @@ def input_limits(traj: Trajectory) -> tuple[float, float]:
 def mode_color(name: str, line: bool = False) -> str:
     """The colour used for a mode (a stable made-up one for a custom controller's modes)."""
     table = MODE_LINE_COLORS if line else MODE_COLORS
-    if name in table:
-        return table[name]
-    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
+    return table[name] if name in table else _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
 
 
 # --------------------------------------------------------------------------- reading the record
@@ -118,19 +116,8 @@ def link2_energy_series(traj: Trajectory, params: Params | None = None) -> np.nd
 def mode_intervals(traj: Trajectory) -> list[tuple[float, float, str]]:
     """Contiguous runs of one mode as (t_start, t_end, name); t_end is the next run's start."""
     t = np.asarray(traj.t, dtype=float)
-    m = np.asarray(traj.modes)
-    if not len(t):
-        return []
-    names = tuple(traj.mode_names)
-    cut = np.nonzero(np.diff(m) != 0)[0] + 1
-    starts = np.concatenate([[0], cut])
-    ends = np.concatenate([cut, [len(t) - 1]])
-    out = []
-    for a, b in zip(starts, ends, strict=True):
-        code = int(m[a])
-        name = names[code] if 0 <= code < len(names) else "init"
-        out.append((float(t[a]), float(t[b]), name))
-    return out
+    return [(float(t[a]), float(t[min(b, len(t) - 1)]), name)
+            for name, a, b in _metrics.mode_segments(traj)]
 
 
 def _e2t(traj: Trajectory, params: Params) -> float:
@@ -148,11 +135,9 @@ def _energy_tol(traj: Trajectory) -> float | None:
 def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> dict:
     """Shade each mode's time intervals behind the data of ``ax``; one collection per mode."""
     intervals = mode_intervals(traj) if intervals is None else intervals
-    by_mode: dict[str, list] = {}
-    for t0, t1, name in intervals:
-        by_mode.setdefault(name, []).append([(t0, 0), (t1, 0), (t1, 1), (t0, 1)])
     out = {}
-    for name, verts in by_mode.items():
+    for name in _modes_in(intervals):
+        verts = [[(t0, 0), (t1, 0), (t1, 1), (t0, 1)] for t0, t1, n in intervals if n == name]
         coll = PolyCollection(verts, facecolors=mode_color(name), edgecolors="none", alpha=alpha,
                               transform=ax.get_xaxis_transform(), zorder=0)
         coll.set_gid(f"mode:{name}")
@@ -161,26 +146,21 @@ def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> di
     return out
 
 
-def _energy_data(e2, e2t: float, tol: float | None) -> np.ndarray:
-    """Every E2 value drawn: the curve, E2T and the band's edges."""
-    band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]
-    return np.concatenate([np.asarray(e2, dtype=float), band])
-
-
 def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
                  band_label=None, zorder: int = 3) -> np.ndarray:
     """E2 against time (at ``zorder``: 3 over the axes' frame), the E2T line and (with the
     controller's ``energy_tol``) the E2 ≈ E2T band, the modes shaded and the events marked;
     returns every E2 value drawn."""
     e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
+    band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]   # (its edges)
     if tol is not None:
-        ax.axhspan(e2t * (1 - tol), e2t * (1 + tol), color="C2", alpha=0.15, lw=0, zorder=1,
+        ax.axhspan(*band, color="C2", alpha=0.15, lw=0, zorder=1,
                    label=None if band_label is None else band_label.format(tol=tol))
     ax.axhline(e2t, color="C2", ls="--", lw=1.0, label=f"E2T = {e2t:.6g} J", zorder=2)
     ax.plot(np.asarray(traj.t, dtype=float), e2, color="k", lw=1.1, label=label, zorder=zorder)
     shade_modes(ax, traj, intervals)
     _event_lines(ax, traj)
-    return _energy_data(e2, e2t, tol)
+    return np.concatenate([e2, band])   # the curve, E2T and the band's edges
 
 
 def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
@@ -195,16 +175,11 @@ def _mode_strip(ax, traj: Trajectory, intervals, label: bool = True) -> None:
     if label:
         ax.set_ylabel("mode", rotation=0, ha="right", va="center", fontsize=8)
     ax.tick_params(labelbottom=False)
-    for side in ("top", "right", "left"):
-        ax.spines[side].set_visible(False)
+    ax.spines[["top", "right", "left"]].set_visible(False)
 
 
 def _modes_in(intervals) -> list[str]:
-    seen = []
-    for _, _, name in intervals:
-        if name not in seen:
-            seen.append(name)
-    return seen
+    return list(dict.fromkeys(name for _, _, name in intervals))
 
 
 def _mode_handles(names, line: bool = False) -> list:
@@ -363,18 +338,14 @@ def check_figure_path(path) -> Path:
 
 def _heading(fig: Figure, traj: Trajectory) -> None:
     """The paper's figures' title (the run's outcome and times) and their legend of the modes."""
-    fig.suptitle(_title(traj), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-
-
-def _title(traj: Trajectory) -> str:
     m = _metrics.summary(traj)
     bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
     if math.isfinite(m["t_pump_end"]):
         bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
     if math.isfinite(m["t_balance"]):
         bits.append(f"LQR {m['t_balance']:.3f} s (--)")
-    return "DIPC swing-up — " + ", ".join(bits)
+    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
+    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
 
 
 # --------------------------------------------------------------------------- public figures
@@ -394,21 +365,13 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     return _saved(fig, path, overwrite)
 
 
-def _link2_phase(traj: Trajectory):
-    s = np.asarray(traj.states, dtype=float)
-    phi = wrap_angle(s[:, 2] + s[:, 4] - math.pi / 2)
-    rate = s[:, 3] + s[:, 5]
-    return phi, rate
-
-
 def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
-    phi, rate = _link2_phase(traj)
-    m = np.asarray(traj.modes)
-    names = tuple(traj.mode_names)
+    s = np.asarray(traj.states, dtype=float)   # link 2's absolute angle from the upright, rate
+    phi, rate = wrap_angle(s[:, 2] + s[:, 4] - math.pi / 2), s[:, 3] + s[:, 5]
     pts = np.stack([phi, rate], axis=1)
     seg = np.stack([pts[:-1], pts[1:]], axis=1)
     keep = np.all(np.isfinite(seg), axis=(1, 2)) & (np.abs(np.diff(phi)) < math.pi)
-    colors = [mode_color(names[c] if 0 <= c < len(names) else "init", line=True) for c in m[:-1]]
+    colors = [mode_color(mode_label(traj.mode_names, c), line=True) for c in traj.modes[:-1]]
     lc = LineCollection(seg[keep], colors=np.array(colors, dtype=object)[keep].tolist()
                         if keep.any() else "k", linewidths=1.0)
     ax.add_collection(lc)
@@ -427,9 +390,8 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3, lw=0.5)
     # the markers and the mode colours, beside the portrait (never over the trajectory)
-    names = _modes_in(mode_intervals(traj))
-    marks, labels = ax.get_legend_handles_labels()
-    handles = marks + _mode_handles(names, line=True)
+    handles = ax.get_legend_handles_labels()[0] + _mode_handles(_modes_in(mode_intervals(traj)),
+                                                                 line=True)
     if legend_ax is None:
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
                   borderaxespad=0.0, frameon=False, title="mode (line colour)", title_fontsize=7,
@@ -457,8 +419,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
     intervals = mode_intervals(traj)
     drawn = _draw_energy(ax, traj, params_of(traj, params), intervals, "E2",
                          band_label="E2 ≈ E2T (±{tol:g}·E2T)", zorder=2)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("E2 [J]")
+    ax.set(xlabel="t [s]", ylabel="E2 [J]")
     ax.set_title("energy of link 2", fontsize=9)
     ax.grid(alpha=0.3, lw=0.5)
     if len(t) and t[-1] > t[0]:
@@ -474,18 +435,16 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
 
 def _metrics_text(traj: Trajectory) -> str:
     m = _metrics.summary(traj)
-    rows = []
-    for k in ("success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains",
-              "max_abs_u1", "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T",
-              "settling_time", "duration"):
-        v = m[k]
-        if isinstance(v, float):
-            v = "never" if math.isnan(v) else f"{v:.4g}"
-        rows.append(f"{k:<25} {v}")
+
+    def shown(v):
+        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
+
+    rows = [f"{k:<25} {shown(m[k])}" for k in (
+        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
+        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
     s0 = (traj.scenario or {}).get("initial_state")
     if s0:
-        rows.append("initial_state")
-        rows.append("  (" + ", ".join(f"{v:.4g}" for v in s0) + ")")
+        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
     return "\n".join(rows)
 
 
@@ -498,23 +457,19 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
     fig = _new_figure((11, 1.9 * (coords + len(inputs)) + 0.8), layout="constrained")
     axes = fig.subplots(coords + len(inputs), 2 if coords else 1, sharex=True, squeeze=False)
     intervals = mode_intervals(traj)
-    for j in range(coords):
-        for k in range(2):
-            ax = axes[j, k]
-            i = 2 * j + k
-            shade_modes(ax, traj, intervals)
-            ax.plot(traj.t, traj.states[:, i], lw=1.0, color="k")
-            ax.set_ylabel(f"{names[i]}" + (f" [{units[i]}]" if units[i] else ""), fontsize=8)
-            ax.grid(alpha=0.3)
     in_units = traj.scenario.get("input_units") or [""] * len(inputs)
-    for m, u in enumerate(inputs):
-        ax = axes[coords + m, 0]
+    # the states (position and rate side by side), then the inputs held (steps) in column 0
+    panels = [(axes[i // 2, i % 2], names[i], units[i], traj.states[:, i], {"color": "k"})
+              for i in range(2 * coords)]
+    panels += [(axes[coords + m, 0], u, in_units[m], traj.inputs[:, m],
+                {"color": "tab:blue", "drawstyle": "steps-post"}) for m, u in enumerate(inputs)]
+    for ax, name, unit, y, style in panels:
         shade_modes(ax, traj, intervals)
-        ax.step(traj.t, traj.inputs[:, m], where="post", lw=1.0, color="tab:blue")
-        ax.set_ylabel(u + (f" [{in_units[m]}]" if in_units[m] else ""), fontsize=8)
+        ax.plot(traj.t, y, lw=1.0, **style)
+        ax.set_ylabel(name + (f" [{unit}]" if unit else ""), fontsize=8)
         ax.grid(alpha=0.3)
-        if axes.shape[1] > 1:
-            axes[coords + m, 1].axis("off")
+    for ax in axes[coords:, 1] if axes.shape[1] > 1 else ():
+        ax.axis("off")
     axes[-1, 0].set_xlabel("t [s]")
     if axes.shape[1] > 1 and coords:   # the rates' column ends above the inputs' panels
         axes[coords - 1, 1].tick_params(labelbottom=True)
@@ -573,8 +528,7 @@ def replay_figure(rep, path=None, title: str = "", overwrite: bool = False) -> F
     ax.axvline(rep.within, color="tab:green", lw=1.0, ls=":")
     worst = np.abs(rep.error[:, list(rep.angles)]).max()
     ax.set_ylim(-min(worst, 20 * rep.tol) * 1.1, min(worst, 20 * rep.tol) * 1.1)
-    ax.set_ylabel("predicted − logged [rad]")
-    ax.set_xlabel(f"time from {rep.t[0]:.3g} s [s]")
+    ax.set(ylabel="predicted − logged [rad]", xlabel=f"time from {rep.t[0]:.3g} s [s]")
     ax.legend(loc="upper left", fontsize=7, ncol=3)
     fig.suptitle((title + "\n" if title else "")
                  + f"open-loop replay: within {rep.tol:g} rad for {rep.within:.3f} s", fontsize=9)
