@@ -19,6 +19,8 @@ so the one closed loop of :mod:`dipc.loop` runs it (``simulate``, ``simulate_man
 
 from __future__ import annotations
 
+import importlib
+
 from ..core.registry import register_controller
 
 
@@ -58,97 +60,32 @@ def _switch(plant, params=None, swing="constant", catch="lqr", enter=1.0, leave=
     return Switch(make(swing, swing_settings), make(catch, catch_settings), enter, leave)
 
 
-def _energy(plant, params=None, **settings):
-    from .energy import make
-
-    return make(plant, params=params, **settings)
-
-
-def _energy_settings():
-    from .energy import EnergySettings
-
-    return EnergySettings
+def _made_by(module: str):
+    """The factory ``module.make(plant, params=params, **settings)``, imported on first use."""
+    def factory(plant, params=None, **settings):
+        return importlib.import_module(module, __name__).make(plant, params=params, **settings)
+    return factory
 
 
-def _fantoni(plant, params=None, **settings):
-    from .fantoni import make
-
-    return make(plant, params=params, **settings)
-
-
-def _fantoni_settings():
-    from .fantoni import FantoniSettings
-
-    return FantoniSettings
-
-
-def _trajopt(plant, params=None, **settings):
-    from .trajopt import make
-
-    return make(plant, params=params, **settings)
-
-
-def _trajopt_settings():
-    from .trajopt import TrajoptSettings
-
-    return TrajoptSettings
-
-
-def _swingup_config():
-    from ..control import SwingUpConfig
-
-    return SwingUpConfig
-
-
-def _constant_settings():
-    from .basic import ConstantSettings
-
-    return ConstantSettings
-
-
-def _lqr_settings():
-    from .lqr import LQRSettings
-
-    return LQRSettings
+def _class(module: str, name: str):
+    """A function returning the class ``module.name``, imported on first call."""
+    return lambda: getattr(importlib.import_module(module, __name__), name)
 
 
 # settings classes are named by a function, so that a registry lookup imports nothing heavy
-register_controller("albahkali", _albahkali, settings=_swingup_config, plants=("dipc",))
-register_controller("energy", _energy, settings=_energy_settings, plants=("dipc",))
-register_controller("fantoni", _fantoni, settings=_fantoni_settings, plants=("pendubot",))
+register_controller("albahkali", _albahkali, settings=_class("..control", "SwingUpConfig"),
+                    plants=("dipc",))
+register_controller("energy", _made_by(".energy"), settings=_class(".energy", "EnergySettings"),
+                    plants=("dipc",))
+register_controller("fantoni", _made_by(".fantoni"), settings=_class(".fantoni", "FantoniSettings"),
+                    plants=("pendubot",))
 # trajopt: made for the DIPC (its first plant: a DIPC swing-up of the benchmark), also the pendubot's
-register_controller("trajopt", _trajopt, settings=_trajopt_settings, plants=("dipc", "pendubot"))
-register_controller("constant", _constant, settings=_constant_settings)
+register_controller("trajopt", _made_by(".trajopt"), settings=_class(".trajopt", "TrajoptSettings"),
+                    plants=("dipc", "pendubot"))
+register_controller("constant", _constant, settings=_class(".basic", "ConstantSettings"))
 register_controller("switch", _switch)
-register_controller("lqr", _lqr, settings=_lqr_settings)
-
-
-def _impulse(plant, params=None, **settings):
-    from .impulse import make
-
-    return make(plant, params=params, **settings)
-
-
-def _impulse_settings():
-    from .impulse import ImpulseSettings
-
-    return ImpulseSettings
-
-
-register_controller("impulse", _impulse, settings=_impulse_settings,
+register_controller("lqr", _lqr, settings=_class(".lqr", "LQRSettings"))
+register_controller("impulse", _made_by(".impulse"), settings=_class(".impulse", "ImpulseSettings"),
                     plants=("pendubot", "dipc", "triple"))
-
-
-def _hybrid(plant, params=None, **settings):
-    from .hybrid import make
-
-    return make(plant, params=params, **settings)
-
-
-def _hybrid_settings():
-    from .hybrid import HybridSettings
-
-    return HybridSettings
-
-
-register_controller("hybrid", _hybrid, settings=_hybrid_settings, plants=("pendubot",))
+register_controller("hybrid", _made_by(".hybrid"), settings=_class(".hybrid", "HybridSettings"),
+                    plants=("pendubot",))
