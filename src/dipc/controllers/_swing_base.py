@@ -54,6 +54,17 @@ def check_levels(obj) -> None:
                           f"a finite number > catch_level = {obj.catch_level}")
 
 
+def check_pairs(obj, names, allowed: str) -> None:
+    """Each named field two finite numbers ≥ 0 (a friction's Coulomb and viscous levels),
+    stored as a tuple of floats, or one line saying ``allowed``."""
+    for name in names:
+        v = getattr(obj, name)
+        v = tuple(v) if isinstance(v, (tuple, list)) else ()
+        if len(v) != 2 or any(not _real(x) or not math.isfinite(x) or x < 0 for x in v):
+            raise field_error(ConfigError, name, getattr(obj, name), allowed)
+        object.__setattr__(obj, name, tuple(float(x) for x in v))
+
+
 def check_flags(obj, names) -> None:
     for name in names:
         if not isinstance(getattr(obj, name), bool):

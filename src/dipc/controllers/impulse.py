@@ -29,7 +29,7 @@ from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
-from ._swing_base import SwingSettings, check_nonnegative, check_positive
+from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive
 
 HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
@@ -78,12 +78,8 @@ class ImpulseSettings(SwingSettings):
         super().__post_init__()
         check_positive(self, ("approach_w_hold", "approach_a_hold_max", "hold_tol", "holdd_tol"))
         check_nonnegative(self, ("brake_decel", "slew", "rate_filter"))
-        fr = tuple(self.friction_passive) if isinstance(self.friction_passive, (tuple, list)) else ()
-        if len(fr) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                   and math.isfinite(v) and v >= 0 for v in fr):
-            raise field_error(ConfigError, "friction_passive", self.friction_passive,
-                              "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
-        object.__setattr__(self, "friction_passive", tuple(float(v) for v in fr))
+        check_pairs(self, ("friction_passive",),
+                    "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         for name in ("profile", "reswing_profile"):
             if getattr(self, name) not in ik.PROFILES:
                 raise field_error(ConfigError, name, getattr(self, name),

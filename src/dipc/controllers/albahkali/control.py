@@ -27,12 +27,13 @@ from dipc.controllers._swing_base import (
     _real,
     check_flags,
     check_nonnegative,
+    check_pairs,
     check_positive,
 )
 from dipc.controllers.basic import Constant
 from dipc.controllers.lqr import LQR, discretize_zoh, riccati_gain
 from dipc.core.registry import plant as registered_plant
-from dipc.core.settings import setting
+from dipc.core.settings import setting, values_of
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
 from dipc.model import UPRIGHT, check_state, linearize
 from dipc.params import PAPER, PARAM_FIELDS, Params
@@ -269,28 +270,16 @@ class SwingUpConfig(SwingSettings):
         k = self.drive_kick
         if not _real(k) or not (k == 0 or 1 <= k <= 10):
             raise field_error(ConfigError, "drive_kick", k, "0 (off) or a number in [1, 10]")
-        for name in ("friction_cart", "friction_joint1", "friction_joint2"):
-            v = getattr(self, name)
-            v = tuple(v) if isinstance(v, (tuple, list)) else ()
-            if len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
-                                  or not math.isfinite(x) or x < 0 for x in v):
-                raise field_error(ConfigError, name, getattr(self, name),
-                                  "two finite numbers ≥ 0 (Coulomb, viscous)")
-            object.__setattr__(self, name, tuple(float(x) for x in v))
+        check_pairs(self, ("friction_cart", "friction_joint1", "friction_joint2"),
+                    "two finite numbers ≥ 0 (Coulomb, viscous)")
         if self.lqr_design not in ("discrete", "continuous"):
             raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
         _weights(self.lqr_q, self.lqr_r)
 
     def as_dict(self) -> dict:
-        # a shallow dict (every field is a number, a string or a tuple of numbers):
-        # dataclasses.asdict deep-copies, and simulate records this every run
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        d["lqr_q"] = list(self.lqr_q)
-        d["lqr_r"] = list(self.lqr_r)
-        d["friction_cart"] = list(self.friction_cart)
-        d["friction_joint1"] = list(self.friction_joint1)
-        d["friction_joint2"] = list(self.friction_joint2)
-        return d
+        # a shallow dict, the tuples as lists (every field is a number, a string or a tuple of
+        # numbers): dataclasses.asdict deep-copies, and simulate records this every run
+        return values_of(self)
 
 
 def _rate(control_rate) -> float:
