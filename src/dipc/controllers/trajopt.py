@@ -69,14 +69,14 @@ import operator
 import os
 import time
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
 from ..core.controller import CompiledController
-from ..core.settings import per_input, per_state, setting
+from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
 
@@ -135,9 +135,8 @@ def _symbols(chain_name: str):
     xs = ca.SX.sym("x", len(d.state))
     us = ca.SX.sym("u", len(d.u))
     ps = ca.SX.sym("p", len(d.params))
-    env = {**dict(zip(d.state, [xs[i] for i in range(len(d.state))], strict=True)),
-           **dict(zip(d.u, [us[i] for i in range(len(d.u))], strict=True)),
-           **dict(zip(d.params, [ps[i] for i in range(len(d.params))], strict=True))}
+    env = {sym: v[i] for syms, v in ((d.state, xs), (d.u, us), (d.params, ps))
+           for i, sym in enumerate(syms)}
     return ca, d, xs, us, ps, env
 
 
@@ -525,8 +524,7 @@ TRACKER_SETTINGS = ("q", "r", "catch_r")
 
 
 def _plan_settings(s: TrajoptSettings) -> dict:
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(s).items()
-            if k not in TRACKER_SETTINGS}
+    return {k: v for k, v in values_of(s).items() if k not in TRACKER_SETTINGS}
 
 
 def cache_key(plant, params, s: TrajoptSettings, rate: float) -> str:
@@ -569,11 +567,10 @@ def _load(path: Path, key: str, pts: int, ns: int, nu: int):
         raise ValueError("arrays of the wrong shape")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and math.isfinite(big_t) and big_t > 0):
         raise ValueError("non-finite values")
-    pl = Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, T=big_t,
-              solved=bool(data["solved"]), status=str(data["status"]),
-              solve_time=float(data["solve_time"]), iterations=int(data["iterations"]),
-              cost=float(data["cost"]), key=key, loaded=True)
-    return pl
+    return Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, T=big_t,
+                solved=bool(data["solved"]), status=str(data["status"]),
+                solve_time=float(data["solve_time"]), iterations=int(data["iterations"]),
+                cost=float(data["cost"]), key=key, loaded=True)
 
 
 def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
@@ -705,11 +702,10 @@ class Trajopt:
         return self._step(float(t), y, self.memory, *self._ctx)
 
     def settings(self) -> dict:
-        return {"type": "trajopt", **{k: (list(v) if isinstance(v, tuple) else v)
-                                      for k, v in asdict(self.settings_).items()},
-                "T": self.plan.T, "solved": self.plan.solved, "status": self.plan.status,
-                "solve_time": self.plan.solve_time, "loaded": self.plan.loaded,
-                "key": self.plan.key}
+        pl = self.plan
+        return {"type": "trajopt", **values_of(self.settings_), "T": pl.T, "solved": pl.solved,
+                "status": pl.status, "solve_time": pl.solve_time, "loaded": pl.loaded,
+                "key": pl.key}
 
     def compiled(self) -> CompiledController:
         return CompiledController(kern.prepare, kern.reset, self._step, self.config, self.memory,
