@@ -164,17 +164,14 @@ class Plant:
         central differences of the derivative kernel (error O(eps²))."""
         s0 = np.array(self.state.target if state is None else self.check_state(state), dtype=float)
         u0 = np.zeros(self.n_input) if u is None else np.asarray(u, dtype=float)
-        n, m = self.n_state, self.n_input
-        a, b = np.empty((n, n)), np.empty((n, m))
-        for j in range(n):
-            d = np.zeros(n)
-            d[j] = eps
-            a[:, j] = (self.derivative(s0 + d, u0, params) - self.derivative(s0 - d, u0, params)) / (2 * eps)
-        for i in range(m):
-            d = np.zeros(m)
-            d[i] = eps
-            b[:, i] = (self.derivative(s0, u0 + d, params) - self.derivative(s0, u0 - d, params)) / (2 * eps)
-        return a, b
+        def f(s, u):
+            return self.derivative(s, u, params)
+
+        # column j: the central difference along the j-th entry
+        return (np.column_stack([(f(s0 + d, u0) - f(s0 - d, u0)) / (2 * eps)
+                                 for d in eps * np.eye(self.n_state)]),
+                np.column_stack([(f(s0, u0 + d) - f(s0, u0 - d)) / (2 * eps)
+                                 for d in eps * np.eye(self.n_input)]))
 
     def positions(self, state, params=None) -> np.ndarray:
         """The points a drawing connects (base, joints, tips) as a (points, 2) array."""

@@ -217,14 +217,12 @@ def linearize(params: Params, state=UPRIGHT, u=None) -> tuple[np.ndarray, np.nda
     dqdd_dq = -a_inv @ dg
     dqdd_du = a_inv[:, :2]
     dqdd_dxd = -a_inv[:, 0] * p.b0  # the cart's viscous friction −b0·ẋ (0 in the paper)
-    a_lin = np.zeros((6, 6))
+    a_lin = np.zeros((6, 6))   # rows and columns interleaved: (q, q̇) of each coordinate
+    a_lin[0::2, 1::2] = np.eye(3)
+    a_lin[1::2, 0::2] = dqdd_dq
+    a_lin[1::2, 1] = dqdd_dxd
     b_lin = np.zeros((6, 2))
-    for i in range(3):
-        a_lin[2 * i, 2 * i + 1] = 1.0
-        for j in range(3):
-            a_lin[2 * i + 1, 2 * j] = dqdd_dq[i, j]
-        a_lin[2 * i + 1, 1] = dqdd_dxd[i]
-        b_lin[2 * i + 1, :] = dqdd_du[i, :]
+    b_lin[1::2] = dqdd_du
     return a_lin, b_lin
 
 
