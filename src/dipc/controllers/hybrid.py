@@ -32,6 +32,7 @@ from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
+from ._swing_base import check_flags
 from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
@@ -80,8 +81,7 @@ class HybridSettings(TrajoptSettings):
         n = self.hand_over_samples
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1000:
             raise field_error(ConfigError, "hand_over_samples", n, "an integer in [1, 1000]")
-        if not isinstance(self.resync, bool):
-            raise field_error(ConfigError, "resync", self.resync, "true or false")
+        check_flags(self, ("resync",))
         if not isinstance(self.recover_box, str):
             raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
 
@@ -201,12 +201,9 @@ class Hybrid:
         return u
 
     def settings(self) -> dict:
+        own = ("track_level", "balance_level", "hand_over_samples", "resync", "recover_box")
         return {**self.plan.settings(), "type": "hybrid",
-                "track_level": self.settings_.track_level,
-                "balance_level": self.settings_.balance_level,
-                "hand_over_samples": self.settings_.hand_over_samples,
-                "resync": self.settings_.resync,
-                "recover_box": self.settings_.recover_box, "recover": self.recover.settings()}
+                **{k: getattr(self.settings_, k) for k in own}, "recover": self.recover.settings()}
 
     def compiled(self):
         a, b = self.plan.compiled(), self.recover.compiled()
