@@ -24,14 +24,12 @@ class Space:
 
     def __post_init__(self) -> None:
         n = len(self.names)
+        empty = {"symbols": self.names, "angles": (False,) * n, "target": (0.0,) * n,
+                 "tol": (math.inf,) * n}   # what a field left empty means
         for name in ("units", "symbols", "angles", "target", "tol"):
             v = getattr(self, name)
-            if name in ("symbols",) and not v:
-                object.__setattr__(self, name, self.names)
-            elif name in ("angles",) and not v:
-                object.__setattr__(self, name, (False,) * n)
-            elif name in ("target", "tol") and not v:
-                object.__setattr__(self, name, (0.0,) * n if name == "target" else (math.inf,) * n)
+            if not v and name in empty:
+                object.__setattr__(self, name, empty[name])
             elif len(v) != n:
                 raise ValueError(f"Space.{name} has {len(v)} entries for {n} names")
 
