@@ -18,22 +18,14 @@ def observation_layout(plant) -> tuple[list[str], list[str], np.ndarray]:
     """(names, units, high) of the observation: per coordinate, a position (the cart's x) or
     the sine and cosine of an angle, then every rate."""
     st = plant.state
-    names, units, high = [], [], []
-    for q in range(plant.n_state // 2):
-        j = 2 * q
-        if st.angles[j]:
-            names += [f"sin {st.symbols[j]}", f"cos {st.symbols[j]}"]
-            units += ["1", "1"]
-            high += [1.0, 1.0]
-        else:
-            names.append(st.symbols[j])
-            units.append(st.units[j])
-            high.append(math.inf)
-    for q in range(plant.n_state // 2):
-        names.append(st.symbols[2 * q + 1])
-        units.append(st.units[2 * q + 1])
-        high.append(math.inf)
-    return names, units, np.array(high)
+    rows = []   # (name, unit, bound) of each entry
+    for j in range(0, plant.n_state, 2):
+        sym = st.symbols[j]
+        rows += ([(f"sin {sym}", "1", 1.0), (f"cos {sym}", "1", 1.0)] if st.angles[j]
+                 else [(sym, st.units[j], math.inf)])
+    rows += [(st.symbols[j], st.units[j], math.inf) for j in range(1, plant.n_state, 2)]
+    names, units, high = zip(*rows, strict=True)
+    return list(names), list(units), np.array(high)
 
 
 def hanging(plant) -> np.ndarray:
