@@ -300,15 +300,13 @@ def _symbols(ch: Chain):
     """The chain's SymPy symbols: (parameters, {field: symbol}, q, q̇, q̈, u), each a tuple."""
     import sympy as sp
 
-    P = sp.symbols(" ".join(ch.param_fields), real=True)
+    def symbols(names):
+        return tuple(sp.symbols(" ".join(names), real=True, seq=True))
+
+    P = symbols(ch.param_fields)
     par = dict(zip(ch.param_fields, P, strict=True))
-    q = sp.symbols(" ".join(ch.coordinates), real=True)
-    qd = sp.symbols(" ".join(c + "d" for c in ch.coordinates), real=True)
-    qdd = sp.symbols(" ".join(c + "dd" for c in ch.coordinates), real=True)
-    q, qd, qdd = (tuple(v) if isinstance(v, (tuple, list)) else (v,) for v in (q, qd, qdd))
-    u = sp.symbols(" ".join(f"u{j}" for j in range(1, ch.n_input + 1)), real=True)
-    u = tuple(u) if isinstance(u, (tuple, list)) else (u,)
-    return P, par, q, qd, qdd, u
+    q, qd, qdd = (symbols(c + tail for c in ch.coordinates) for tail in ("", "d", "dd"))
+    return P, par, q, qd, qdd, symbols(f"u{j}" for j in range(1, ch.n_input + 1))
 
 
 def _mass_matrix(ch: Chain, par: dict, th):
