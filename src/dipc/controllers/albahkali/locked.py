@@ -18,17 +18,15 @@ import numpy as np
 import scipy.linalg
 
 from dipc.controllers.lqr import discretize_zoh
-from dipc.model import UPRIGHT, linearize
+from dipc.model import UPRIGHT, linearize, mass_matrix
 from dipc.params import Params
-from dipc.plants.dipc import _physics as ph
 
 
 def _upright_terms(params: Params):
     """(M, ∂G/∂θ1, ∂G/∂θ2) at the upright: the mass matrix (3)–(4) and the gravity's gradient,
     −M times the acceleration rows of the plant's linearization."""
     a_full, _ = linearize(params, UPRIGHT)
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(params.as_array(), UPRIGHT[2], UPRIGHT[4])
-    m = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
+    m = mass_matrix(params, UPRIGHT[2], UPRIGHT[4])
     return m, -m @ a_full[[1, 3, 5], 2], -m @ a_full[[1, 3, 5], 4]
 
 
