@@ -161,10 +161,8 @@ def regressor(bp: BaseParameters, kept: dict, q, qd, qdd) -> np.ndarray:
         tau_rows(p, states, qdd, out)
         return out
 
-    cols = []
-    for a, b in unit_parameter_sets(bp, kept):
-        cols.append(rows(a) if b is None else rows(a) - rows(b))
-    return np.stack(cols, axis=-1)
+    return np.stack([rows(a) if b is None else rows(a) - rows(b)
+                     for a, b in unit_parameter_sets(bp, kept)], axis=-1)
 
 
 __all__ = ["BaseParameters", "base_parameters", "regressor", "unit_parameter_sets"]
