@@ -79,12 +79,9 @@ class ControllerPolicy:
         self._dt = s.dt
         self._angles = [2 * q for q in range(pl.n_state // 2) if pl.state.angles[2 * q]]
         # where each state entry sits in the observation (angles: their sine; the cosine next)
-        where, o = [], 0
-        for q in range(pl.n_state // 2):
-            where.append(o)
-            o += 2 if pl.state.angles[2 * q] else 1
-        self._pos_at = where
-        self._rate_at = list(range(o, o + pl.n_state // 2))
+        widths = [2 if pl.state.angles[j] else 1 for j in range(0, pl.n_state, 2)]
+        self._pos_at = [sum(widths[:q]) for q in range(len(widths))]
+        self._rate_at = list(range(sum(widths), sum(widths) + len(widths)))
         self._n = pl.n_state
         self._episode = None
         self._prev = None
