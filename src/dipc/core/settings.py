@@ -153,25 +153,16 @@ def _vector(where, v, s: SettingInfo) -> tuple:
 
 def values_of(obj) -> dict:
     """A settings dataclass as a plain dict (vectors as lists: what a TOML file holds)."""
-    out = {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        out[f.name] = list(v) if isinstance(v, tuple) else v
-    return out
+    values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
 
 
 def filled(obj, plant) -> dict:
     """Every setting with its value, vectors filled from their declaration (the factory's
     keyword arguments)."""
-    infos = {s.name: s for s in describe(type(obj), plant)}
-    out = {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        s = infos.get(f.name)
-        if v is None and s is not None and s.is_vector:
-            v = s.default
-        out[f.name] = v
-    return out
+    vectors = {s.name: s.default for s in describe(type(obj), plant) if s.is_vector}
+    values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return {k: vectors[k] if v is None and k in vectors else v for k, v in values.items()}
 
 
 __all__ = ["per_state", "per_input", "setting", "SettingInfo", "describe", "build", "values_of",
