@@ -86,6 +86,11 @@ def _numbers(path: str, v, n: int | None, expr: bool = False) -> tuple:
     return tuple(_number(f"{path}[{i}]", x, expr) for i, x in enumerate(v))
 
 
+#: a TOML basic string's escapes: the quote, the backslash and the control characters
+_TOML_ESCAPES = {ord('"'): '\\"', ord("\\"): "\\\\",
+                 **{c: f"\\u{c:04X}" for c in (*range(0x20), 0x7F)}}
+
+
 def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -98,15 +103,7 @@ def _toml_value(v) -> str:
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, str):
-        out = ['"']
-        for ch in v:
-            if ch in '"\\':
-                out.append("\\" + ch)
-            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-                out.append(f"\\u{ord(ch):04X}")
-            else:
-                out.append(ch)
-        return "".join(out) + '"'
+        return '"' + v.translate(_TOML_ESCAPES) + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"no TOML form for {type(v).__name__}")
