@@ -73,19 +73,14 @@ def is_temp(path) -> bool:
     return bool(_TEMP_RE.match(Path(path).name))
 
 
-def _nearest_existing(path: Path) -> Path:
-    p = path.absolute()
-    while not p.exists() and p != p.parent:
-        p = p.parent
-    return p
-
-
 def check_folder(folder, field: str = "out") -> Path:
     """Refuse, before any work, a folder that is a file or cannot be created or written."""
     folder = as_path(folder, field)
     if folder.exists() and not folder.is_dir():
         raise field_error(ConfigError, field, str(folder), "a folder (a file of that name exists)")
-    base = _nearest_existing(folder)
+    base = folder.absolute()   # the nearest folder above that exists
+    while not base.exists() and base != base.parent:
+        base = base.parent
     if not base.is_dir():
         raise field_error(ConfigError, field, str(folder),
                           f"a folder that can be created ({base} is a file)")
@@ -114,11 +109,6 @@ def check_file(path, overwrite: bool = False, field: str = "path",
 
 
 # ---------------------------------------------------------------------------- atomic writes
-
-def _fsync(path: Path) -> None:
-    with open(path, "rb") as fh:
-        os.fsync(fh.fileno())
-
 
 def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path",
             hint: str = "or pass overwrite=True") -> None:
@@ -157,7 +147,8 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
     try:
         yield tmp
         if fsync:
-            _fsync(tmp)
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
         ensure_not_locked(path.parent, field)
         publish(tmp, path, overwrite, field, hint)
     finally:
