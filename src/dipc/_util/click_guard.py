@@ -40,14 +40,10 @@ class NonEmpty(click.ParamType):
         return self.inner.to_info_dict()
 
 
-def _texts(param) -> bool:
-    return isinstance(param.type, (click.types.StringParamType, click.Path))
-
-
 def refuse_empty_values(command: click.Command) -> None:
     """Give every text or path parameter of ``command`` and its subcommands :class:`NonEmpty`."""
     for param in command.params:
-        if _texts(param):
+        if isinstance(param.type, (click.types.StringParamType, click.Path)):
             param.type = NonEmpty(param.type)
     for sub in getattr(command, "commands", {}).values():
         refuse_empty_values(sub)
