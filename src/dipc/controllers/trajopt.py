@@ -540,10 +540,6 @@ def cache_key(plant, params, s: TrajoptSettings, rate: float) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
-def _cache_file(key: str) -> Path:
-    return cache_dir() / f"plan-{key[:32]}.json"
-
-
 def _plan_json(pl: Plan, s: TrajoptSettings, plant) -> str:
     return json.dumps({"kind": KIND, "format": FORMAT, "key": pl.key, "plant": plant.name,
                        "settings": _plan_settings(s),
@@ -578,7 +574,7 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     the gains computed from it (:func:`tvlqr`, with the settings' Q and R)."""
     s = resolved(plant, s)
     key = cache_key(plant, params, s, rate)
-    path = _cache_file(key)
+    path = cache_dir() / f"plan-{key[:32]}.json"
     pts = 2 * s.knots + 1
     damaged = False
     if path.is_file():
