@@ -149,7 +149,8 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
         raise field_error(ConfigError, f"options.{unknown[0]}", opts[unknown[0]], "'start' or 'state'")
     if opts.get("state") is not None:
         s = pl.check_state(opts["state"], "options.state")
-        if np.any(s > settings_box(settings)[1]) or np.any(s < settings_box(settings)[0]):
+        lo, hi, _ = settings.model.box(settings.rail)
+        if np.any(s > hi) or np.any(s < lo):
             raise field_error(StateError, "options.state", s.tolist(),
                               f"a state on the rail (|x| ≤ {settings.rail:g} m)")
         return s.copy()
@@ -167,8 +168,3 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
             s[j] = rng.uniform(-math.pi, math.pi) if pl.state.angles[j] else rng.uniform(-half, half)
         return s
     raise field_error(ConfigError, "options.start", kind, "'hanging', 'upright' or 'uniform'")
-
-
-def settings_box(settings: EnvSettings):
-    lo, hi, _ = settings.model.box(settings.rail)
-    return lo, hi
