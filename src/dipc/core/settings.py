@@ -58,14 +58,8 @@ class SettingInfo:
         return bool(self.components)
 
 
-def _kind(value) -> str:
-    if isinstance(value, bool):
-        return "bool"
-    if isinstance(value, str):
-        return "str"
-    if isinstance(value, int):
-        return "int"
-    return "float"
+#: a scalar setting's kind by its default's type (anything else, None too: "float")
+_KINDS = {bool: "bool", str: "str", int: "int"}
 
 
 def describe(cls, plant) -> list[SettingInfo]:
@@ -89,8 +83,8 @@ def describe(cls, plant) -> list[SettingInfo]:
             out.append(SettingInfo(f.name, "float", tuple(float(v) for v in default), unit, doc,
                                    sym, tuple(str(i) for i in range(len(default)))))
         elif default is None or isinstance(default, (bool, int, float, str)):
-            out.append(SettingInfo(f.name, _kind(default) if default is not None else "float",
-                                   default, unit, doc, sym))
+            out.append(SettingInfo(f.name, _KINDS.get(type(default), "float"), default, unit, doc,
+                                   sym))
     return out
 
 
