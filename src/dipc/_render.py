@@ -8,6 +8,7 @@ imports it, so numba compiles it once and serves it from its cache in later proc
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import inspect
@@ -48,17 +49,12 @@ def _source_of(mod: str) -> bytes:
         return repr(m).encode()
 
 
+@functools.cache
 def _package_fingerprint() -> str:
     """The package's fingerprint, computed once per process (like numba's own view of it)."""
-    global _FINGERPRINT
-    if _FINGERPRINT is None:
-        from ._util import jit
+    from ._util import jit
 
-        _FINGERPRINT = jit._fingerprint(jit.PACKAGE)
-    return _FINGERPRINT
-
-
-_FINGERPRINT: str | None = None
+    return jit._fingerprint(jit.PACKAGE)
 
 
 def ctx_arity(ctrl) -> int:
