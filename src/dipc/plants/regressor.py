@@ -68,10 +68,7 @@ class BaseParameters:
         if self.chain.has_cart:
             out["M"] = p["m0"] + sum(p[f"m{k}"] for k in range(1, n + 1))
             out["b0"] = p["b0"]
-        for name in self.names:
-            if name not in out:
-                out[name] = p[name]
-        return np.array([out[k] for k in self.names])
+        return np.array([out[k] if k in out else p[k] for k in self.names])   # the rest: itself
 
 
 def _as_dict(params) -> dict:
@@ -120,10 +117,8 @@ def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
     with m·d = 1 and I + m·d² = 0 minus the point mass m = 1 at its joint."""
     ch = bp.chain
     fields = ch.param_fields
-    base = np.zeros(len(fields))
-    for k, f in enumerate(fields):
-        if f.rstrip("0123456789") in KEPT_KINDS:
-            base[k] = float(kept[f])
+    base = np.array([float(kept[f]) if f.rstrip("0123456789") in KEPT_KINDS else 0.0
+                     for f in fields])
     idx = {f: k for k, f in enumerate(fields)}
     out = []
     for name in bp.names:
