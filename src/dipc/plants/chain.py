@@ -218,7 +218,6 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
         table = {**ch.drive_defaults, **table}
-        values = {}
         missing = [f for f in fields if f not in table]
         if missing:
             raise ParameterError(f"{where}: missing {', '.join(missing)} "
@@ -227,8 +226,7 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
             v = table[f]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise field_error(ParameterError, f"{where} {f}", v, "a finite number")
-            values[f] = float(v)
-        out[preset] = values
+        out[preset] = {f: float(table[f]) for f in fields}
     return out
 
 
