@@ -28,12 +28,6 @@ def positive_size(name: str, value: float, unit: str) -> str | None:
     return f"> 0 {unit} (at least {MIN_SIZE:g} {unit}: a physical size)".replace("  ", " ")
 
 
-def _rule(name: str) -> tuple[str, float]:
-    """('>', 0) or ('≥', 0) for a field name by its physical kind."""
-    zero_ok = name[0] == "I" or name.startswith(("b", "cf", "gr"))   # inertias, friction, gears
-    return ("≥", 0.0) if zero_ok else (">", 0.0)
-
-
 def _check_joint_inertias(vals: dict, units: dict) -> None:
     """A link's inertia I_k about its centre of mass may be negative so long as its inertia
     about its own joint, I_k + m_k·d_k², is not: an identified model (DFKI's C.1 model 2.0 has
@@ -66,14 +60,14 @@ class PlantParams:
             if isinstance(v, bool) or not isinstance(v, numbers.Real):
                 raise field_error(ParameterError, f, v, "a number")
             v = float(v)
-            op, lim = _rule(f)
+            zero_ok = f[0] == "I" or f.startswith(("b", "cf", "gr"))   # inertias, friction, gears
             if f[0] == "I" and f[1:].isdigit() and math.isfinite(v):
                 vals[f] = v   # a link's inertia: checked about its joint (below)
                 continue
-            ok = math.isfinite(v) and (v >= lim if op == "≥" else v > lim)
-            if not ok:
-                raise field_error(ParameterError, f, v, f"finite and {op} 0 {units.get(f, '')}".rstrip())
-            if op == ">" and (why := positive_size(f, v, units.get(f, ""))):
+            if not (math.isfinite(v) and (v >= 0.0 if zero_ok else v > 0.0)):
+                raise field_error(ParameterError, f, v, f"finite and {'≥' if zero_ok else '>'} 0 "
+                                  f"{units.get(f, '')}".rstrip())
+            if not zero_ok and (why := positive_size(f, v, units.get(f, ""))):
                 raise field_error(ParameterError, f, v, why)
             vals[f] = v
         _check_joint_inertias(vals, units)
