@@ -375,10 +375,8 @@ def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
             r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
         rhs.append(r)
     acc = _solve_lines(em, n, rhs)
-    res = []
-    for i, q in enumerate(ch.coordinates):
-        res += [q + "d", acc[i]]
-    em.line("return " + _tuple(res))
+    em.line("return " + _tuple(v for q, a in zip(ch.coordinates, acc, strict=True)
+                               for v in (q + "d", a)))
     return em.lines
 
 
