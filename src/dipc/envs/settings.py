@@ -77,8 +77,7 @@ class EnvSettings:
                                     lambda v: math.isfinite(v) and v > 0))
         if self.substeps is None:
             put("substeps", max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
-        _integer("substeps", self.substeps, 1)
-        put("substeps", int(self.substeps))
+        put("substeps", _integer("substeps", self.substeps, 1))
         if self.dt / self.substeps > MAX_STEP * (1 + 1e-9):
             raise field_error(ConfigError, "substeps", self.substeps,
                               f"≥ {math.ceil(self.dt / MAX_STEP - 1e-9)} at {self.control_rate:g} Hz "
@@ -113,8 +112,7 @@ class EnvSettings:
         put("noise_std", _vector("noise_std", self.noise_std, n,
                                  f"{n} finite numbers ≥ 0 (or one, for all)",
                                  lambda v: math.isfinite(v) and v >= 0))
-        _integer("delay", self.delay, 0)
-        put("delay", int(self.delay))
+        put("delay", _integer("delay", self.delay, 0))
         check_memory(self, 1, "delay", self.delay)
         if self.params is None:
             put("params", pl.params)
@@ -208,9 +206,10 @@ def _number(name, v, rule, ok) -> float:
     return float(v)
 
 
-def _integer(name, v, least) -> None:
+def _integer(name, v, least) -> int:
     if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < least:
         raise field_error(ConfigError, name, v, f"an integer ≥ {least}")
+    return int(v)
 
 
 def _vector(name, v, n, rule, ok) -> tuple:
