@@ -152,10 +152,9 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         ended = x.done.copy()
         idx = np.flatnonzero(ended)
         final_obs = np.full(self.num_envs, None, dtype=object)
-        for i in idx:
-            final_obs[i] = obs[i].copy()
         final_info = {"success": ok.copy(), "_success": ended}
         for i in idx:
+            final_obs[i] = obs[i].copy()
             self._restart(int(i))
         # observe only those rows: a small packed copy of them through the serial kernel
         sub = Packed(self.settings, len(idx))
