@@ -144,12 +144,11 @@ def _prelude(em: _Emitter, d, exprs, state_var: str = "s") -> None:
             if s in need or c in need:
                 em.line(f"{s}, {c} = sincos(th{a})")
             continue
-        for sym, fn in ((s, "sin"), (c, "cos")):
-            if sym not in need:
-                continue
-            sl, cl = names[(a, b - 1)]
-            sr, cr = names[(b, b)]
-            em.line(f"{s} = {sl}*{cr} + {cl}*{sr}" if fn == "sin" else f"{c} = {cl}*{cr} - {sl}*{sr}")
+        (sl, cl), (sr, cr) = names[(a, b - 1)], names[(b, b)]
+        if s in need:
+            em.line(f"{s} = {sl}*{cr} + {cl}*{sr}")
+        if c in need:
+            em.line(f"{c} = {cl}*{cr} - {sl}*{sr}")
 
 
 def _q(name: str) -> str:
