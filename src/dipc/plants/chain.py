@@ -314,10 +314,7 @@ def _mass_matrix(ch: Chain, par: dict, th):
 
     n, nq = ch.n_links, ch.n_q
     off = 1 if ch.has_cart else 0
-    m = [par[f"m{i}"] for i in range(1, n + 1)]
-    ln = [par[f"l{i}"] for i in range(1, n + 1)]
-    dd = [par[f"d{i}"] for i in range(1, n + 1)]
-    inertia = [par[f"I{i}"] for i in range(1, n + 1)]
+    m, ln, dd, inertia = ([par[f"{k}{i}"] for i in range(1, n + 1)] for k in ("m", "l", "d", "I"))
 
     def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
         lo, hi = min(a, b), max(a, b)
@@ -343,19 +340,15 @@ def _mass_matrix(ch: Chain, par: dict, th):
     for i in range(n):
         rho = [ln[k] for k in range(i)] + [dd[i]]
         # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
-        cols = []
-        if ch.has_cart:
-            cols.append(("X", None))
-        for j in range(n):
-            cols.append(("L", [(k, rho[k]) for k in range(j, i + 1)]))
+        cols = [("X", None)] * off + [("L", [(k, rho[k]) for k in range(j, i + 1)])
+                                      for j in range(n)]
         for r in range(nq):
             for c in range(nq):
                 M[r, c] += m[i] * dot(cols[r], cols[c])
         # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
-        for r in range(n):
-            for c in range(n):
-                if r <= i and c <= i:
-                    M[off + r, off + c] += inertia[i]
+        for r in range(i + 1):
+            for c in range(i + 1):
+                M[off + r, off + c] += inertia[i]
     return M.applyfunc(sp.expand)
 
 
