@@ -72,8 +72,7 @@ class SB3Adapter:
     # ---- the protocol --------------------------------------------------------------------------
     def seed(self, seed: int | None = None) -> list[int]:
         """Seeds for the next :meth:`reset`: sub-env i gets ``seed + i`` (None: a fresh one)."""
-        if seed is None:
-            seed = int(np.random.default_rng().integers(0, 2**32 - 1))
+        seed = int(np.random.default_rng().integers(0, 2**32 - 1)) if seed is None else seed
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
             raise field_error(ConfigError, "seed", seed, "None or an integer")
         self._seeds = [int(seed) + i for i in range(self.num_envs)]
@@ -82,8 +81,7 @@ class SB3Adapter:
     def set_options(self, options=None) -> None:
         """Reset options for the next :meth:`reset` (one dict for all, or one per sub-env; the
         sub-envs share one start distribution, so a list must hold equal dicts)."""
-        if options is None:
-            options = {}
+        options = {} if options is None else options
         self._options = ([dict(options)] * self.num_envs if isinstance(options, dict)
                          else [dict(o or {}) for o in options])
         if len(self._options) != self.num_envs:
