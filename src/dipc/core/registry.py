@@ -6,8 +6,7 @@ The built-ins register themselves when ``dipc`` is imported (``dipc.plants``,
 
 from __future__ import annotations
 
-import difflib
-
+from .._util.values import close_key
 from ..errors import ConfigError, field_error
 
 _PLANTS: dict[str, object] = {}
@@ -18,7 +17,7 @@ _CONTROLLER_PLANTS: dict[str, tuple | None] = {}
 
 
 def _unknown(kind: str, name, known) -> ConfigError:
-    near = difflib.get_close_matches(str(name), sorted(known), 1)
+    near = close_key(str(name), sorted(known))
     hint = f" (did you mean {near[0]!r}?)" if near else ""
     return field_error(ConfigError, kind, name, "one of " + ", ".join(sorted(known)) + hint)
 

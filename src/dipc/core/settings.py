@@ -92,13 +92,13 @@ def build(cls, values: dict, plant, path: str = "controller"):
     """The dataclass ``cls`` from ``values`` (setting name → value), every key and value checked:
     an unknown key names the allowed ones, a value of the wrong type or length says what is
     allowed, and the dataclass's own checks (``__post_init__``) keep their messages."""
-    import difflib
+    from .._util.values import close_key
 
     infos = {s.name: s for s in describe(cls, plant)}
     kw = {}
     for k, v in values.items():
         if k not in infos:
-            near = difflib.get_close_matches(k, list(infos), 1)
+            near = close_key(k, infos)
             hint = f"; did you mean '{path}.{near[0]}'?" if near else ""
             raise ConfigError(f"{path}.{k} = {v!r}: unknown setting{hint} (the settings of this "
                               f"controller: {', '.join(infos) or 'none'})")

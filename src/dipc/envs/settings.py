@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._util.values import close_key
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, field_error
 from ..sim import LIMITS, MAX_STEP, SimConfig, check_run_size
@@ -159,9 +160,7 @@ class EnvSettings:
         names = {f.name for f in dataclasses.fields(cls)}
         for k in settings:
             if k not in names:
-                import difflib
-
-                near = difflib.get_close_matches(k, sorted(names), 1)
+                near = close_key(k, sorted(names))
                 hint = f" (did you mean {near[0]!r}?)" if near else ""
                 raise field_error(ConfigError, k, settings[k],
                                   "a setting of the environment: " + ", ".join(sorted(names)) + hint)
