@@ -241,9 +241,8 @@ def _bias_on_link_rates(d, bias):
     ch = d.chain
     off = 1 if ch.has_cart else 0
     om = tuple(sp.Symbol(f"om{k}", real=True) for k in range(1, ch.n_links + 1))
-    sub = {d.qd[off]: om[0]}
-    for k in range(1, ch.n_links):
-        sub[d.qd[off + k]] = om[k] - om[k - 1]
+    # θ̇1 = ω1, θ̇k = ωk − ωk−1
+    sub = {d.qd[off + k]: om[k] - om[k - 1] if k else om[0] for k in range(ch.n_links)}
     rates = tuple(d.qd[:off]) + om
     out = []
     for e in bias:
