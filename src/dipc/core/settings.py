@@ -58,14 +58,8 @@ class SettingInfo:
         return bool(self.components)
 
 
-def _kind(value) -> str:
-    if isinstance(value, bool):
-        return "bool"
-    if isinstance(value, str):
-        return "str"
-    if isinstance(value, int):
-        return "int"
-    return "float"
+#: a scalar setting's kind by its default's type (anything else, None too: "float")
+_KINDS = {bool: "bool", str: "str", int: "int"}
 
 
 def describe(cls, plant) -> list[SettingInfo]:
@@ -89,8 +83,8 @@ def describe(cls, plant) -> list[SettingInfo]:
             out.append(SettingInfo(f.name, "float", tuple(float(v) for v in default), unit, doc,
                                    sym, tuple(str(i) for i in range(len(default)))))
         elif default is None or isinstance(default, (bool, int, float, str)):
-            out.append(SettingInfo(f.name, _kind(default) if default is not None else "float",
-                                   default, unit, doc, sym))
+            out.append(SettingInfo(f.name, _KINDS.get(type(default), "float"), default, unit, doc,
+                                   sym))
     return out
 
 
@@ -98,13 +92,13 @@ def build(cls, values: dict, plant, path: str = "controller"):
     """The dataclass ``cls`` from ``values`` (setting name → value), every key and value checked:
     an unknown key names the allowed ones, a value of the wrong type or length says what is
     allowed, and the dataclass's own checks (``__post_init__``) keep their messages."""
-    import difflib
+    from .._util.values import close_key
 
     infos = {s.name: s for s in describe(cls, plant)}
     kw = {}
     for k, v in values.items():
         if k not in infos:
-            near = difflib.get_close_matches(k, list(infos), 1)
+            near = close_key(k, infos)
             hint = f"; did you mean '{path}.{near[0]}'?" if near else ""
             raise ConfigError(f"{path}.{k} = {v!r}: unknown setting{hint} (the settings of this "
                               f"controller: {', '.join(infos) or 'none'})")
@@ -153,25 +147,16 @@ def _vector(where, v, s: SettingInfo) -> tuple:
 
 def values_of(obj) -> dict:
     """A settings dataclass as a plain dict (vectors as lists: what a TOML file holds)."""
-    out = {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        out[f.name] = list(v) if isinstance(v, tuple) else v
-    return out
+    values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
 
 
 def filled(obj, plant) -> dict:
     """Every setting with its value, vectors filled from their declaration (the factory's
     keyword arguments)."""
-    infos = {s.name: s for s in describe(type(obj), plant)}
-    out = {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        s = infos.get(f.name)
-        if v is None and s is not None and s.is_vector:
-            v = s.default
-        out[f.name] = v
-    return out
+    vectors = {s.name: s.default for s in describe(type(obj), plant) if s.is_vector}
+    values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return {k: vectors[k] if v is None and k in vectors else v for k, v in values.items()}
 
 
 __all__ = ["per_state", "per_input", "setting", "SettingInfo", "describe", "build", "values_of",

@@ -218,7 +218,6 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
         table = {**ch.drive_defaults, **table}
-        values = {}
         missing = [f for f in fields if f not in table]
         if missing:
             raise ParameterError(f"{where}: missing {', '.join(missing)} "
@@ -227,8 +226,7 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
             v = table[f]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise field_error(ParameterError, f"{where} {f}", v, "a finite number")
-            values[f] = float(v)
-        out[preset] = values
+        out[preset] = {f: float(table[f]) for f in fields}
     return out
 
 
@@ -300,15 +298,13 @@ def _symbols(ch: Chain):
     """The chain's SymPy symbols: (parameters, {field: symbol}, q, q̇, q̈, u), each a tuple."""
     import sympy as sp
 
-    P = sp.symbols(" ".join(ch.param_fields), real=True)
+    def symbols(names):
+        return tuple(sp.symbols(" ".join(names), real=True, seq=True))
+
+    P = symbols(ch.param_fields)
     par = dict(zip(ch.param_fields, P, strict=True))
-    q = sp.symbols(" ".join(ch.coordinates), real=True)
-    qd = sp.symbols(" ".join(c + "d" for c in ch.coordinates), real=True)
-    qdd = sp.symbols(" ".join(c + "dd" for c in ch.coordinates), real=True)
-    q, qd, qdd = (tuple(v) if isinstance(v, (tuple, list)) else (v,) for v in (q, qd, qdd))
-    u = sp.symbols(" ".join(f"u{j}" for j in range(1, ch.n_input + 1)), real=True)
-    u = tuple(u) if isinstance(u, (tuple, list)) else (u,)
-    return P, par, q, qd, qdd, u
+    q, qd, qdd = (symbols(c + tail for c in ch.coordinates) for tail in ("", "d", "dd"))
+    return P, par, q, qd, qdd, symbols(f"u{j}" for j in range(1, ch.n_input + 1))
 
 
 def _mass_matrix(ch: Chain, par: dict, th):
@@ -318,10 +314,7 @@ def _mass_matrix(ch: Chain, par: dict, th):
 
     n, nq = ch.n_links, ch.n_q
     off = 1 if ch.has_cart else 0
-    m = [par[f"m{i}"] for i in range(1, n + 1)]
-    ln = [par[f"l{i}"] for i in range(1, n + 1)]
-    dd = [par[f"d{i}"] for i in range(1, n + 1)]
-    inertia = [par[f"I{i}"] for i in range(1, n + 1)]
+    m, ln, dd, inertia = ([par[f"{k}{i}"] for i in range(1, n + 1)] for k in ("m", "l", "d", "I"))
 
     def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
         lo, hi = min(a, b), max(a, b)
@@ -347,19 +340,15 @@ def _mass_matrix(ch: Chain, par: dict, th):
     for i in range(n):
         rho = [ln[k] for k in range(i)] + [dd[i]]
         # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
-        cols = []
-        if ch.has_cart:
-            cols.append(("X", None))
-        for j in range(n):
-            cols.append(("L", [(k, rho[k]) for k in range(j, i + 1)]))
+        cols = [("X", None)] * off + [("L", [(k, rho[k]) for k in range(j, i + 1)])
+                                      for j in range(n)]
         for r in range(nq):
             for c in range(nq):
                 M[r, c] += m[i] * dot(cols[r], cols[c])
         # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
-        for r in range(n):
-            for c in range(n):
-                if r <= i and c <= i:
-                    M[off + r, off + c] += inertia[i]
+        for r in range(i + 1):
+            for c in range(i + 1):
+                M[off + r, off + c] += inertia[i]
     return M.applyfunc(sp.expand)
 
 

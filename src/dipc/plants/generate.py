@@ -144,12 +144,11 @@ def _prelude(em: _Emitter, d, exprs, state_var: str = "s") -> None:
             if s in need or c in need:
                 em.line(f"{s}, {c} = sincos(th{a})")
             continue
-        for sym, fn in ((s, "sin"), (c, "cos")):
-            if sym not in need:
-                continue
-            sl, cl = names[(a, b - 1)]
-            sr, cr = names[(b, b)]
-            em.line(f"{s} = {sl}*{cr} + {cl}*{sr}" if fn == "sin" else f"{c} = {cl}*{cr} - {sl}*{sr}")
+        (sl, cl), (sr, cr) = names[(a, b - 1)], names[(b, b)]
+        if s in need:
+            em.line(f"{s} = {sl}*{cr} + {cl}*{sr}")
+        if c in need:
+            em.line(f"{c} = {cl}*{cr} - {sl}*{sr}")
 
 
 def _q(name: str) -> str:
@@ -242,9 +241,8 @@ def _bias_on_link_rates(d, bias):
     ch = d.chain
     off = 1 if ch.has_cart else 0
     om = tuple(sp.Symbol(f"om{k}", real=True) for k in range(1, ch.n_links + 1))
-    sub = {d.qd[off]: om[0]}
-    for k in range(1, ch.n_links):
-        sub[d.qd[off + k]] = om[k] - om[k - 1]
+    # θ̇1 = ω1, θ̇k = ωk − ωk−1
+    sub = {d.qd[off + k]: om[k] - om[k - 1] if k else om[0] for k in range(ch.n_links)}
     rates = tuple(d.qd[:off]) + om
     out = []
     for e in bias:
@@ -375,10 +373,8 @@ def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
             r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
         rhs.append(r)
     acc = _solve_lines(em, n, rhs)
-    res = []
-    for i, q in enumerate(ch.coordinates):
-        res += [q + "d", acc[i]]
-    em.line("return " + _tuple(res))
+    em.line("return " + _tuple(v for q, a in zip(ch.coordinates, acc, strict=True)
+                               for v in (q + "d", a)))
     return em.lines
 
 
