@@ -48,7 +48,6 @@ class DipcGroup(click.Group):
     """A click group whose errors are one line on stderr: status 2 for bad input, 1 for bugs."""
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        code = 0
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("default", DipcWarning)
@@ -61,28 +60,22 @@ class DipcGroup(click.Group):
             if "unexpected extra argument" in msg:
                 msg += _EXTRA_HINT.get(getattr(exc.ctx, "info_name", None), "")
             where = exc.ctx.command_path if exc.ctx is not None else "dipc"
-            _fail(f"{msg} (see '{where} --help')", 2)
-            code = 2
+            code = _fail(f"{msg} (see '{where} --help')", 2)
         except DipcError as exc:
-            _fail(str(exc), 2)
-            code = 2
+            code = _fail(str(exc), 2)
         except click.ClickException as exc:
-            _fail(exc.format_message(), 2)
-            code = 2
+            code = _fail(exc.format_message(), 2)
         except (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError,
                 FileExistsError) as exc:
             name = f": {exc.filename}" if exc.filename else ""
-            _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
-            code = 2
+            code = _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
         except (KeyboardInterrupt, click.exceptions.Abort) as exc:
             if isinstance(exc.__cause__, EOFError):  # click calls an EOFError an Abort: it is
                 code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
             else:
-                _fail("interrupted", 130, prefix="dipc: ")
-                code = 130
+                code = _fail("interrupted", 130, prefix="dipc: ")
         except _Unavailable as exc:
-            _fail(str(exc), 1)
-            code = 1
+            code = _fail(str(exc), 1)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
@@ -100,14 +93,15 @@ _EXTRA_HINT = {"simulate": _STATE_HINT, "info": _STATE_HINT, "plot": _FILE_HINT,
 def _internal_error(exc: BaseException) -> int:
     if os.environ.get("DIPC_DEBUG"):
         traceback.print_exception(type(exc), exc, exc.__traceback__)
-    _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
-          f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
-          prefix="dipc: internal error: ")
-    return 1
+    return _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
+                 f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
+                 prefix="dipc: internal error: ")
 
 
-def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
+def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> int:
+    """Print ``message`` as one line on stderr; returns the exit status ``code``."""
     click.echo(prefix + _one_line(message), err=True)
+    return code
 
 
 _showwarning = warnings.showwarning

@@ -13,12 +13,11 @@ Two faces of the same command:
 from __future__ import annotations
 
 import contextlib
-import functools
 import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import click
@@ -42,7 +41,8 @@ def _saved_runs(out: Path) -> int:
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How ``dipc study`` runs a study (its options of the same names)."""
+    """How ``dipc study`` runs a study (its options of the same names, which reach the
+    command as ``**options``)."""
 
     scheduler: str | None
     scheduler_file: str | None
@@ -53,20 +53,6 @@ class RunOptions:
     allow_other_version: bool
     quiet: bool
     no_report: bool
-
-
-def _grouped(name: str):
-    """A decorator (under a click command's options): the options that are fields of
-    :class:`RunOptions` reach the command as one argument ``name``."""
-    keys = [f.name for f in fields(RunOptions)]
-
-    def decorate(command):
-        @functools.wraps(command)
-        def with_options(**kw):
-            group = RunOptions(**{k: kw.pop(k) for k in keys})
-            return command(**kw, **{name: group})
-        return with_options
-    return decorate
 
 
 @click.command("study", context_settings={"help_option_names": ["-h", "--help"]},
@@ -98,8 +84,7 @@ def _grouped(name: str):
 @click.option("--print", "print_text", is_flag=True,
               help="Print the study file's text (e.g. of builtin:NAME) and exit.")
 @click.option("--list", "list_builtin", is_flag=True, help="List the built-in studies.")
-@_grouped("run")
-def study(study_file, out, report_only, check, print_text, list_builtin, run: RunOptions):
+def study(study_file, out, report_only, check, print_text, list_builtin, **options):
     """Run a study: many seeded runs of the swing-up, resumable, local or on a Dask cluster.
 
     STUDY is a study file (TOML) or builtin:NAME (see --list). Results go to one Parquet table
@@ -118,6 +103,7 @@ def study(study_file, out, report_only, check, print_text, list_builtin, run: Ru
     """
     from .builtin import BUILTIN, DESCRIPTIONS
 
+    run = RunOptions(**options)   # the options of how it runs, as one argument
     if list_builtin:
         for name in BUILTIN:
             click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")

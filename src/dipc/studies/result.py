@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util.progress import wanted as show_progress  # noqa: F401  (re-exported)
 from .spec import StudySpec
 
 
@@ -66,12 +67,3 @@ class _Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
-
-
-def show_progress(quiet: bool) -> bool:
-    if quiet:
-        return False
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False

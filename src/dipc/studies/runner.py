@@ -292,20 +292,29 @@ def run_plant_chunk(task: dict, table) -> dict:
     with _LOCK:
         res = simulate_many_plant(x0, task["duration"], seed=task["seed"],
                                   threads=task.get("threads"), **kw)
-    out = {"run": np.asarray(cols["run"], dtype=np.int64)}
-    for m in task["metrics"]:
+    return _metric_columns(cols["run"], task["metrics"], res, table.state, table.inputs)
+
+
+def _metric_columns(run, metrics, res: dict, state, inputs=None) -> dict:
+    """The columns a chunk returns: ``run``, each kept metric of the batch result ``res``
+    (final_state as final_<state entry>) and the outcome. ``inputs`` given (another pair than
+    the paper's): max_abs_<input> and max_abs_<state entry> are columns of res's max_abs_u and
+    max_abs_state, and the catch time is t_catch (the paper's pair: t_balance)."""
+    out = {"run": np.asarray(run, dtype=np.int64)}
+    for m in metrics:
+        peak = m[8:] if m.startswith("max_abs_") and inputs is not None else None
         if m == "final_state":
-            for j, s in enumerate(table.state):
+            for j, s in enumerate(state):
                 out[f"final_{s}"] = res["final_state"][:, j].astype(float)
         elif m == "stop_reason":
             out[m] = np.asarray(res[m]).astype(str)
-        elif m.startswith("max_abs_") and m[8:] in table.inputs:
-            out[m] = res["max_abs_u"][:, table.inputs.index(m[8:])].astype(float)
-        elif m.startswith("max_abs_") and m[8:] in table.state:
-            out[m] = res["max_abs_state"][:, table.state.index(m[8:])].astype(float)
+        elif peak is not None and peak in inputs + state:
+            key, names = ("max_abs_u", inputs) if peak in inputs else ("max_abs_state", state)
+            out[m] = res[key][:, names.index(peak)].astype(float)
         else:
             out[m] = np.asarray(res[m])
-    out["outcome"] = outcomes(res["success"], res["t_catch"], res["stop_reason"])
+    t_catch = res["t_catch"] if inputs is not None else res["t_balance"]
+    out["outcome"] = outcomes(res["success"], t_catch, res["stop_reason"])
     return out
 
 
@@ -354,21 +363,10 @@ def _run_chunk(task: dict) -> dict:
         return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
     cols = task["columns"]
     x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
-    metrics = tuple(task["metrics"])
     with _LOCK:
         res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
                             threads=task.get("threads"), **ov)
-    out = {"run": np.asarray(cols["run"], dtype=np.int64)}
-    for m in metrics:
-        if m == "final_state":
-            for j, s in enumerate(STATE):
-                out[f"final_{s}"] = res["final_state"][:, j].astype(float)
-        elif m == "stop_reason":
-            out[m] = np.asarray(res[m]).astype(str)
-        else:
-            out[m] = np.asarray(res[m])
-    out["outcome"] = outcomes(res["success"], res["t_balance"], res["stop_reason"])
-    return out
+    return _metric_columns(cols["run"], task["metrics"], res, STATE)
 
 
 def warm_up(spec=None) -> None:

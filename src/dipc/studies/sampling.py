@@ -200,9 +200,7 @@ def check_size(spec: StudySpec) -> int:
         _too_big("roa.samples_on + roa.samples_inside", n, steps, 20)
         return n
     n = count_runs(spec)
-    names = {a.name for sw in spec.sweeps for a in sw.axes} | set(spec.axes.state)
-    if spec.starts is not None:
-        names |= {a.name for a in spec.starts.axes}
+    names = {a.name for a in spec.sampled_axes} | set(spec.axes.state)
     per_run = spec.duration / MAX_STEP   # at least one RK4 step per ms of simulated time
     _too_big("study", n, n * per_run, len(names) + 4 + len(spec.metrics))
     return n
@@ -272,7 +270,6 @@ def build_plan(spec: StudySpec) -> Plan:
         starts = sweep_points(spec.starts, gbase, rng)
     names: set[str] = {f"start_{s}" for s in spec.axes.state}
     order_key, table = spec.axes.order_key, spec.axes
-    rel_axes, off_axes = set(), set()
     blocks = []
     varied = {}
     for i, sw in enumerate(spec.sweeps):
@@ -294,11 +291,6 @@ def build_plan(spec: StudySpec) -> Plan:
         varied[sw.name] = [a.name for a in sw.axes] + (list(use) if use else [])
         names |= set(cols) - {"repeat"}
         names |= set(sw.fixed)
-        rel_axes |= {a.name for a in sw.axes if a.mode == "relative"}
-        off_axes |= {a.name for a in sw.axes if a.mode == "offset"}
-    if spec.starts is not None:
-        off_axes |= {a.name for a in spec.starts.axes if a.mode == "offset"}
-        rel_axes |= {a.name for a in spec.starts.axes if a.mode == "relative"}
     axis_cols = sorted(names, key=order_key)
     n = sum(b[3] for b in blocks)
     out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
@@ -317,10 +309,10 @@ def build_plan(spec: StudySpec) -> Plan:
         columns[k] = arr.astype(_dtype(k, table)) if k not in ("sweep",) else arr.astype(str)
     if not any(sw.repeat > 1 for sw in spec.sweeps):
         del columns["repeat"]
-    for k in sorted(rel_axes, key=order_key):
+    for k in sorted({a.name for a in spec.sampled_axes if a.mode == "relative"}, key=order_key):
         ref = _ref(gbase, k)
         columns[k + "_rel"] = columns[k] / ref - 1.0 if ref else np.full(n, np.nan)
-    for k in sorted(off_axes, key=order_key):
+    for k in sorted({a.name for a in spec.sampled_axes if a.mode == "offset"}, key=order_key):
         columns[k + "_offset"] = columns[k] - _ref(gbase, k)
     plan = Plan(columns=columns, axis_columns=axis_cols, base=gbase, varied=varied, n=n,
                 chunk_size=spec.chunk_size, paths={sw.name: sw.path for sw in spec.sweeps})

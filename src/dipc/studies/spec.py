@@ -45,7 +45,7 @@ METRIC_GROUPS = {
     "peaks": ("max_abs_u1", "max_abs_u2"),
     "travel": ("max_abs_x", "max_abs_x_before_balance"),
     "energy": ("energy_spent",),
-    "all": tuple(m for m in BATCH_METRICS),
+    "all": BATCH_METRICS,
 }
 DEFAULT_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "max_abs_u1",
                    "max_abs_u2", "max_abs_x", "stop_reason")
@@ -266,6 +266,11 @@ class StudySpec:
     @property
     def short_hash(self) -> str:
         return self.hash[:12]
+
+    @property
+    def sampled_axes(self) -> list[AxisSpec]:
+        """The axes of every sweep and of [starts]."""
+        return [a for s in self.sweeps + ([self.starts] if self.starts else []) for a in s.axes]
 
 
 def study_hash(data: dict) -> str:
@@ -583,9 +588,7 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
 def _summary(table, spec: StudySpec) -> dict:
     _check_keys(table, "summary", _SUMMARY, "a [summary] setting")
     out: dict = {"title": str(table.get("title", spec.name))}
-    axis_names = set()
-    for s in spec.sweeps + ([spec.starts] if spec.starts else []):
-        axis_names |= {a.name for a in s.axes}
+    axis_names = {a.name for a in spec.sampled_axes}
     def known(path, v):
         if v not in axis_names:
             raise spec_error(path, v, "an axis varied by the study (" + ", ".join(sorted(axis_names)) + ")",

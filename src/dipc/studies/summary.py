@@ -14,6 +14,7 @@ global (the backend of an interactive session) is changed.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
@@ -198,22 +199,13 @@ def _write(out: Path, lines: list[str], summ: dict) -> dict:
 def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     """The success-rate maps: the pairs of axes the summary asks for (else each sweep's first
     two varied axes), one map per sweep that varies both."""
-    lines = []
     pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
     if not pairs:
-        for name in sweeps:
-            v = _varied(spec, name, with_starts=False)
-            if len(v) >= 2:
-                pairs.append((v[0], v[1]))
-        pairs = list(dict.fromkeys(pairs))[:4]
-    maps = []
-    for a, b in pairs:  # one map per sweep that varies both axes
-        for name in sweeps:
-            if {a, b} <= set(_varied(spec, name)):
-                maps.append((name, a, b))
-    maps = maps[:12]
-    if maps:
-        lines += ["## Success-rate maps", ""]
+        varied = [_varied(spec, name, with_starts=False) for name in sweeps]
+        pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
+    maps = [(name, a, b) for a, b in pairs for name in sweeps   # one map per sweep that
+            if {a, b} <= set(_varied(spec, name))][:12]            # varies both axes
+    lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
         slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
@@ -418,13 +410,9 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
 
     for ok_key in sorted(table, key=order):
         by_v = table[ok_key]
-        top = None
-        for v in sorted(by_v):
-            if by_v[v] >= thr - 1e-12:
-                top = v
-            else:
-                break
-        contig[ok_key] = top
+        passing = list(itertools.takewhile(lambda v, rates=by_v: rates[v] >= thr - 1e-12,
+                                           sorted(by_v)))
+        top = contig[ok_key] = passing[-1] if passing else None
         seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
         lines.append(f"| {' | '.join(_cell(x) for x in ok_key)} | "
                      f"{'none' if top is None else _cell(top)} | {seq} |")
@@ -434,10 +422,7 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
 
 
 def _log_axes(spec) -> set:
-    out = set()
-    for sw in spec.sweeps + ([spec.starts] if spec.starts else []):
-        out |= {a.name for a in sw.axes if a.log}
-    return out
+    return {a.name for a in spec.sampled_axes if a.log}
 
 
 def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axes=None,
