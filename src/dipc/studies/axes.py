@@ -37,9 +37,6 @@ CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_
                    "u1_max": "u₁ limit known to the controller",
                    "u2_max": "u₂ limit known to the controller"}
 
-#: default noise profile for ``noise_level``: σ of an encoder-like sensor on each state
-NOISE_PROFILE = (1e-3, 1e-2, 1e-3, 1e-2, 1e-3, 1e-2)
-
 #: other names of the paper's pair's axes (cart_friction is the plant's viscous cart friction
 #: b0 [N·s/m])
 ALIASES = {"cart_friction": "plant_b0"}
@@ -162,38 +159,35 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
 def _build(pl, controller: str) -> AxisTable:
     st, units, syms = pl.state.names, pl.state.units, pl.state.symbols
     ax: dict[str, Axis] = {}
+
+    def add(name, kind, group, unit, default, doc, symbol=None):
+        ax[name] = Axis(name, kind, group, unit, default, doc, doc if symbol is None else symbol)
+
     for s, u, v, sym in zip(st, units, pl.start, syms, strict=True):
-        ax[f"start_{s}"] = Axis(f"start_{s}", "float", "start", u, float(v), f"start state {s}",
-                                f"{sym} at the start")
-    model = pl.params
+        add(f"start_{s}", "float", "start", u, float(v), f"start state {s}", f"{sym} at the start")
     for p in pl.param_fields:
-        ax[f"plant_{p}"] = Axis(f"plant_{p}", "float", "plant", "", None,
-                                f"{p} of the simulated plant (default: the model's)", f"{p} of the plant")
+        add(f"plant_{p}", "float", "plant", "", None,
+            f"{p} of the simulated plant (default: the model's)", f"{p} of the plant")
     for p in pl.param_fields:
-        ax[f"model_{p}"] = Axis(f"model_{p}", "float", "model", "", getattr(model, p),
-                                f"{p} of the controller's model", f"{p} of the model")
+        add(f"model_{p}", "float", "model", "", getattr(pl.params, p),
+            f"{p} of the controller's model", f"{p} of the model")
     vectors: dict[str, tuple] = {"start": tuple(f"start_{s}" for s in st)}
     _settings(ax, vectors, pl, controller)
     from ..runs import RunSettings
 
     rs = RunSettings()
-    ax["control_rate"] = Axis("control_rate", "float", "sim", "Hz", rs.control_rate,
-                              "control rate", "control rate")
-    ax["substeps"] = Axis("substeps", "int", "sim", "", rs.substeps, "RK4 steps per sample",
-                          "RK4 steps per sample")
+    add("control_rate", "float", "sim", "Hz", rs.control_rate, "control rate")
+    add("substeps", "int", "sim", "", rs.substeps, "RK4 steps per sample")
     for u, unit in zip(pl.inputs.names, pl.inputs.units, strict=True):
-        ax[f"{u}_max"] = Axis(f"{u}_max", "float", "sim", unit, float("inf"), f"limit of {u}",
-                              f"{u} limit")
+        add(f"{u}_max", "float", "sim", unit, float("inf"), f"limit of {u}", f"{u} limit")
     if "rail" in pl.limits:
-        ax["rail"] = Axis("rail", "float", "sim", "m", float("inf"), "rail half-length",
-                          "rail half-length")
-    ax["delay"] = Axis("delay", "int", "sim", "samples", 0, "measurement delay", "measurement delay")
+        add("rail", "float", "sim", "m", float("inf"), "rail half-length")
+    add("delay", "int", "sim", "samples", 0, "measurement delay")
     for s, u, sym in zip(st, units, syms, strict=True):
-        ax[f"noise_{s}"] = Axis(f"noise_{s}", "float", "noise", u, 0.0,
-                                f"σ of the measurement noise on {s}", f"noise σ on {sym}")
-    ax["noise_level"] = Axis("noise_level", "float", "noise", "", 0.0,
-                             "measurement noise as a multiple of noise_profile",
-                             "noise level (× noise_profile)")
+        add(f"noise_{s}", "float", "noise", u, 0.0, f"σ of the measurement noise on {s}",
+            f"noise σ on {sym}")
+    add("noise_level", "float", "noise", "", 0.0, "measurement noise as a multiple of "
+        "noise_profile", "noise level (× noise_profile)")
     vectors["noise_std"] = tuple(f"noise_{s}" for s in st)
     profile = tuple(1e-2 if s.endswith("d") else 1e-3 for s in st)   # encoder-like, as the DIPC's
     table = AxisTable(pl.name, controller, ax, vectors, tuple(st), tuple(pl.inputs.names), profile)
@@ -227,6 +221,8 @@ def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
 DIPC_TABLE = table_for("dipc", "albahkali")
 AXES: dict[str, Axis] = DIPC_TABLE.axes
 VECTORS: dict[str, tuple[str, ...]] = DIPC_TABLE.vectors
+#: the DIPC's noise profile for ``noise_level``: σ of an encoder-like sensor on each state
+NOISE_PROFILE = DIPC_TABLE.noise_profile
 
 #: keys of [fixed] that are neither axes nor vectors
 FIXED_ONLY = ("model", "noise_profile")

@@ -276,15 +276,12 @@ def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
     variant's ``stay_below``)."""
     n_per = len(x0)
     ok = res["converged"] & (res["v_max"] <= v.s["stay_below"])
-    cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
-            "level": np.full(n_per, level), "kind": v.kinds,
-            "sample": np.arange(n_per)}
-    cols.update({f"e_{sname}": e[:, j] for j, sname in enumerate(STATE)})
-    cols.update({f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)})
-    cols.update({"success": ok, "converged": res["converged"],
-                 "v_max": res["v_max"], "v_end": res["v_end"],
-                 "stop_reason": res["stop_reason"], "t_end": res["t_end"]})
-    return cols
+    return {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
+            "level": np.full(n_per, level), "kind": v.kinds, "sample": np.arange(n_per),
+            **{f"e_{sname}": e[:, j] for j, sname in enumerate(STATE)},
+            **{f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)},
+            "success": ok, "converged": res["converged"], "v_max": res["v_max"],
+            "v_end": res["v_end"], "stop_reason": res["stop_reason"], "t_end": res["t_end"]}
 
 
 def _finish(v: _Variant, level: float, ok, roa) -> None:

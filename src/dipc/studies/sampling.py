@@ -287,17 +287,16 @@ def build_plan(spec: StudySpec) -> Plan:
                 if k not in cols:
                     cols[k] = np.tile(v, n_pts * reps)
         cols["repeat"] = np.tile(np.repeat(np.arange(reps, dtype=np.int64), n_st), n_pts)
-        blocks.append((sw, sbase, cols, n_rows))
+        cols["sweep"] = np.full(n_rows, sw.name, dtype=object)
+        blocks.append((sbase, cols, n_rows))
         varied[sw.name] = [a.name for a in sw.axes] + (list(use) if use else [])
-        names |= set(cols) - {"repeat"}
+        names |= set(cols) - {"repeat", "sweep"}
         names |= set(sw.fixed)
     axis_cols = sorted(names, key=order_key)
-    n = sum(b[3] for b in blocks)
+    n = sum(b[2] for b in blocks)
     out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
-    for sw, sbase, cols, n_rows in blocks:
-        out["sweep"].append(np.full(n_rows, sw.name, dtype=object))
-        out["repeat"].append(cols["repeat"])
-        for k in axis_cols:
+    for sbase, cols, n_rows in blocks:
+        for k in out:
             if k in cols:
                 out[k].append(cols[k])
             else:

@@ -510,9 +510,8 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(path, v, "exactly one of values, range, relative, offset")
     mode = modes[0]
     log = _bool(path + ".log", v.get("log", False))
-    steps = v.get("steps")
-    if steps is not None:
-        steps = _int(path + ".steps", steps, "an integer ≥ 1 (grid points)")
+    steps = None if v.get("steps") is None else _int(path + ".steps", v["steps"],
+                                                     "an integer ≥ 1 (grid points)")
     if mode == "values":
         vals = v["values"]
         if not isinstance(vals, list) or not vals:
@@ -546,12 +545,9 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     if not name:
         raise spec_error(path + ".name", name, "a non-empty string")
     method = _choice(path + ".sampling", table.get("sampling", default_method), METHODS)
-    n = table.get("n")
-    if n is not None:
-        n = _int(path + ".n", n, "an integer ≥ 1 (samples)")
-    seed = table.get("seed")
-    if seed is not None:
-        seed = _int(path + ".seed", seed, "an integer ≥ 0", lo=0)
+    n = None if table.get("n") is None else _int(path + ".n", table["n"], "an integer ≥ 1 (samples)")
+    seed = None if table.get("seed") is None else _int(path + ".seed", table["seed"],
+                                                        "an integer ≥ 0", lo=0)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
