@@ -233,10 +233,8 @@ def _sigterm_as_interrupt():
 
 
 def ex_close(ex) -> None:
-    try:
+    with contextlib.suppress(Exception):
         ex.close()
-    except Exception:
-        pass
 
 
 def study_command(argv=None) -> int:

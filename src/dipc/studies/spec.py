@@ -353,26 +353,29 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
         if "roa" not in data:
             raise spec_error("roa", None, "a [roa] table for a study of kind 'roa'")
         spec.roa = _roa(data["roa"])
-        spec.summary = _summary(data.get("summary", {}), spec)
-        return spec
+    else:
+        _sweeps(spec, data, default_method)
+    spec.summary = _summary(data.get("summary", {}), spec)
+    return spec
+
+
+def _sweeps(spec: StudySpec, data: dict, default_method: str) -> None:
+    """The [starts] and [[sweep]] tables of a sweep study into ``spec``."""
     if "roa" in data:
-        raise spec_error("study.kind", kind, "'roa' when the file has a [roa] table")
+        raise spec_error("study.kind", spec.kind, "'roa' when the file has a [roa] table")
     if "starts" in data:
-        spec.starts = _sweep(data["starts"], "starts", default_method, starts=True, axes_table=table)
+        spec.starts = _sweep(data["starts"], "starts", default_method, starts=True,
+                             axes_table=spec.axes)
     sweeps = data.get("sweep")
     if sweeps is None:
         raise ConfigError("sweep: missing; a study needs at least one [[sweep]] table with its axes")
     if not isinstance(sweeps, list) or not all(isinstance(s, dict) for s in sweeps) or not sweeps:
         raise spec_error("sweep", sweeps, "an array of tables [[sweep]]")
-    names = set()
     for i, sw in enumerate(sweeps):
-        s = _sweep(sw, f"sweep[{i}]", default_method, axes_table=table)
-        if s.name in names:
+        s = _sweep(sw, f"sweep[{i}]", default_method, axes_table=spec.axes)
+        if s.name in {x.name for x in spec.sweeps}:
             raise spec_error(f"sweep[{i}].name", s.name, "unique among the sweeps")
-        names.add(s.name)
         spec.sweeps.append(s)
-    spec.summary = _summary(data.get("summary", {}), spec)
-    return spec
 
 
 def _table(st: dict) -> AxisTable:

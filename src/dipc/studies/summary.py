@@ -238,15 +238,13 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
         row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
                                    if outc is not None and s.size else float("nan"))
-        tc = cols.get(t_key)
-        row[f"median_{t_key}"] = _median(tc[sel][s]) if tc is not None else float("nan")
+        row[f"median_{t_key}"] = _median(cols[t_key][sel][s] if t_key in cols else [])
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
-            row[f"p95_{u}"] = _pctl(cols[k][sel], 95) if k in cols else float("nan")
+            row[f"p95_{u}"] = _pctl(cols[k][sel] if k in cols else [], 95)
         nums = [row[f"p95_{u}"] for u in pl.inputs.names]
         if paper:
-            x = cols.get("max_abs_x")
-            row["median_x"] = _median(x[sel]) if x is not None else float("nan")
+            row["median_x"] = _median(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
             nums.append(row["median_x"])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
@@ -290,7 +288,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
         axes = [a.name for a in sw.axes]
         ax = axes[0] if axes else None
         score = float(succ[sel].mean()) if sel.any() else float("nan")
-        worst = "–"
+        worst = rng = "–"
         entry = {"score": score, "axis": ax}
         if ax is not None:
             x, rel = _x_of(cols, ax, sel)
@@ -301,8 +299,6 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
                           "relative": rel})
             rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
             panels.append((sw.name, ax))
-        else:
-            rng = "–"
         summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
@@ -475,12 +471,11 @@ def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axe
     return _save(fig, path)
 
 
-def _heatmap(cols, succ, a: str, b: str, path: Path, sel=None, title=None,
-             axes=None) -> str | None:
+def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None) -> str | None:
+    """The success rate of the runs ``sel`` over axes ``a`` × ``b``; None when the table lacks
+    one or either has fewer than two levels."""
     if a not in cols or b not in cols:
         return None
-    if sel is None:
-        sel = np.ones(len(succ), dtype=bool)
     succ = succ[sel]
     xa, rel_a = _x_of(cols, a, sel)
     xb, rel_b = _x_of(cols, b, sel)
