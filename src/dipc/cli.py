@@ -310,11 +310,9 @@ def _initial_state(text: str, base):
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
-    plant_kind = values.pop("plant_kind", None)
-    controller_kind = values.pop("controller_kind", None)
-    params_arg = values.pop("params_arg", None)
-    box_arg = values.pop("box_arg", None)
-    profile_arg = values.pop("profile_arg", None)
+    plant_kind, controller_kind, params_arg, box_arg, profile_arg = (
+        values.pop(k, None) for k in ("plant_kind", "controller_kind", "params_arg", "box_arg",
+                                      "profile_arg"))
     box_opt = "--box"
     if profile_arg is not None:
         if box_arg is not None:
@@ -329,20 +327,17 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
     over: dict = {}
-    given: dict = {}
+    given: dict = {}   # the option that set each key of ``over``
     if box_arg is not None:  # first: every option below may change a key of the box again
         for key, value in (box or load_box(box_arg, box_opt)).overrides_for(base).items():
             over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
-        over["params"] = _params_table(params_arg, base)
-        given["params"] = "--params"
+        over["params"], given["params"] = _params_table(params_arg, base), "--params"
     for key, value in _set_items(sets):
-        over[key] = value
-        given[key] = f"--set {key}"
+        over[key], given[key] = value, f"--set {key}"
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
-            over[key] = values[name]
-            given[key] = _OPTION_OF[key]
+            over[key], given[key] = values[name], _OPTION_OF[key]
     if initial_state is not None:
         over["initial_state"] = _initial_state(initial_state, base)
         given["initial_state"] = "--initial-state"

@@ -548,7 +548,8 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     if not name:
         raise spec_error(path + ".name", name, "a non-empty string")
     method = _choice(path + ".sampling", table.get("sampling", default_method), METHODS)
-    n = None if table.get("n") is None else _int(path + ".n", table["n"], "an integer ≥ 1 (samples)")
+    n = None if table.get("n") is None else _int(path + ".n", table["n"],
+                                                 "an integer ≥ 1 (samples)")
     seed = None if table.get("seed") is None else _int(path + ".seed", table["seed"],
                                                         "an integer ≥ 0", lo=0)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
