@@ -155,9 +155,8 @@ class LocalExecutor(Executor):
 
         refuse_in_spawn_bootstrap()
         self._procs = []
-
-        ctx = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+        return ProcessPoolExecutor(max_workers=self.workers,
+                                   mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_worker_init, initargs=(self.threads,))
 
     def run(self, fn, tasks, on_result):
@@ -325,11 +324,9 @@ class DaskExecutor(Executor):
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:8]
-        futs = {}
-        for key, task in tasks.items():
-            f = self.client.submit(fn, _with_threads(task, self.threads), pure=False,
-                                   retries=self.retries, key=f"dipc-study-{token}-{key}")
-            futs[f] = key
+        futs = {self.client.submit(fn, _with_threads(task, self.threads), pure=False,
+                                   retries=self.retries, key=f"dipc-study-{token}-{key}"): key
+                for key, task in tasks.items()}
         try:
             for f in as_completed(list(futs)):
                 key = futs[f]

@@ -84,16 +84,10 @@ def model_rows(c: Columns, fields, ref, make):
     mnames = [f"model_{p}" for p in fields]
     if not any(c.varies(m) for m in mnames):
         return ref.replace(**{p: float(c.base[f"model_{p}"]) for p in fields})
-    arrays = [c.get(m).astype(float) for m in mnames]
-    cache: dict = {}
-    params = []
-    for i in range(c.n):
-        key = tuple(float(a[i]) for a in arrays)
-        p = cache.get(key)
-        if p is None:
-            p = cache[key] = make(key)
-        params.append(p)
-    return params
+    keys = [tuple(map(float, row)) for row in np.column_stack([c.get(m).astype(float)
+                                                               for m in mnames])]
+    made = {key: make(key) for key in dict.fromkeys(keys)}   # each distinct set made once
+    return [made[key] for key in keys]
 
 
 def noise_std(c: Columns, noise_profile, state=STATE) -> np.ndarray:
@@ -161,10 +155,8 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     sims: dict = {}                       # one SimConfig per distinct simulator setting
     seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
     for i in range(n):
-        ck = {k: per_run(k, i) for k in cfg_keys}
-        for k in vecs:
-            if k in ck:
-                ck[k] = tuple(float(x) for x in ck[k])
+        ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
+              for k in cfg_keys}
         sk = {k: per_run(k, i) for k in sim_keys}
         sk["noise_std"] = tuple(float(x) for x in std[i])
         pm = params[i] if isinstance(params, list) else params

@@ -119,7 +119,6 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     """The points of one sweep (without starts and repeats): axis -> values."""
     gridded = [a for a in sw.axes if a.gridded]
     sampled = [a for a in sw.axes if not a.gridded]
-    cols: dict[str, np.ndarray] = {}
     g_cols = grid([axis_levels(a, base) for a in gridded])
     n_grid = len(g_cols[0]) if g_cols else 1
     if sampled:
@@ -129,11 +128,8 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     else:
         s_cols, n_s = [], 1
     # grid outer, samples inner (every grid point sees the same samples)
-    for a, c in zip(gridded, g_cols, strict=True):
-        cols[a.name] = np.repeat(c, n_s)
-    for a, c in zip(sampled, s_cols, strict=True):
-        cols[a.name] = np.tile(c, n_grid)
-    return cols
+    return {**{a.name: np.repeat(c, n_s) for a, c in zip(gridded, g_cols, strict=True)},
+            **{a.name: np.tile(c, n_grid) for a, c in zip(sampled, s_cols, strict=True)}}
 
 
 # ---- limits ---------------------------------------------------------------------------------
@@ -217,17 +213,12 @@ def _steps_per_run(duration: float, rate: np.ndarray, substeps: np.ndarray) -> n
 
 def check_work(spec: StudySpec, plan: Plan) -> float:
     """The RK4 steps of the whole plan (refused beyond :data:`MAX_STEPS`)."""
-    c = plan.columns
-    n = plan.n
-    rate = np.asarray(c["control_rate"] if "control_rate" in c
-                      else np.full(n, plan.base["control_rate"]), dtype=float)
-    if "substeps" in c or plan.base["substeps"] != spec.axes.axes["substeps"].default:
-        sub = np.asarray(c["substeps"] if "substeps" in c else np.full(n, plan.base["substeps"]),
-                         dtype=float)
-    else:
-        sub = np.zeros(n)
-    steps = float(np.sum(_steps_per_run(spec.duration, rate, sub)))
-    _too_big("study", n, steps, len(c) + len(spec.metrics))
+    from .runner import Columns
+
+    c = Columns(plan.columns, plan.base, spec.axes)
+    sub = c.get("substeps").astype(float) if c.differs("substeps") else np.zeros(plan.n)
+    steps = float(np.sum(_steps_per_run(spec.duration, c.get("control_rate").astype(float), sub)))
+    _too_big("study", plan.n, steps, len(plan.columns) + len(spec.metrics))
     return steps
 
 

@@ -270,13 +270,12 @@ class StudyStore:
         reuse = old is not None and old.get("study_hash") == self.spec.hash
         if reuse and not force:
             extra = dict(extra or {}, **self._check_version(old))
-        if old is not None and not reuse:
-            if not force:
-                raise ConfigError(
-                    f"out = {str(self.root)!r}: holds results of a different study file "
-                    f"(study hash {str(old.get('study_hash', '?'))[:12]}, this file "
-                    f"{self.spec.short_hash}): must be a new folder, or pass --force to "
-                    "discard the old results")
+        if old is not None and not reuse and not force:
+            raise ConfigError(
+                f"out = {str(self.root)!r}: holds results of a different study file "
+                f"(study hash {str(old.get('study_hash', '?'))[:12]}, this file "
+                f"{self.spec.short_hash}): must be a new folder, or pass --force to "
+                "discard the old results")
         if not reuse:  # a study never replaces a file it did not write, not with --force
             self._refuse_users_files(written_files(old) if not damaged else list(STUDY_FILES))
         if force:  # start over: what the study wrote goes, nothing else
@@ -286,12 +285,10 @@ class StudyStore:
         self.parts.mkdir(exist_ok=True)
         _outdir.remove_temps(self.root)  # leftovers of an interrupted study (we hold the lock)
         _outdir.remove_temps(self.parts)
-        man = {"study_hash": self.spec.hash, "name": self.spec.name, "kind": self.spec.kind,
-               "dipc_version": version(), "source": self.spec.source}
-        if extra:
-            man.update(extra)
         files = written_files(old) if reuse else []
-        man["files"] = list(dict.fromkeys(["manifest.json", "study.toml"] + files))
+        man = {"study_hash": self.spec.hash, "name": self.spec.name, "kind": self.spec.kind,
+               "dipc_version": version(), "source": self.spec.source, **(extra or {}),
+               "files": list(dict.fromkeys(["manifest.json", "study.toml"] + files))}
         if old != man:
             _write_manifest(self.manifest_path, man)
         if not (self.root / "study.toml").exists() or not reuse:
@@ -395,11 +392,8 @@ class StudyStore:
             with contextlib.suppress(OSError):
                 p.unlink()
             return None
-        meta = t.schema.metadata or {}
-        if meta.get(META_HASH) != self.spec.hash.encode() or (
-                expect_rows is not None and t.num_rows != expect_rows):
-            return None
-        return t
+        ours = (t.schema.metadata or {}).get(META_HASH) == self.spec.hash.encode()
+        return t if ours and expect_rows in (None, t.num_rows) else None
 
     def finished(self) -> set[str]:
         return {p.name[:-len(".parquet")] for p in self.parts.glob("*.parquet")}
