@@ -151,16 +151,13 @@ def _size_line(spec) -> str:
 def _remake_report(spec, outp: Path) -> None:
     """``--report-only``: report.md and the figures again from the finished results."""
     from .store import read_json, read_table
+    from .summary import write_report, write_roa_report
 
     with _outdir.folder_lock(outp, field="--out"):
         table = read_table(outp)
         if spec.kind == "roa":
-            from .summary import write_roa_report
-
             write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
         else:
-            from .summary import write_report
-
             write_report(outp, spec, table)
 
 
