@@ -30,9 +30,12 @@ from ..control import lqr_design
 from ..errors import ConfigError
 from ..model import STATE_NAMES as STATE
 from ..model import UPRIGHT
-from ..params import preset
+from ..params import Params, preset
 from ..sim import SimConfig
 from .executors import Executor, LocalExecutor
+from .result import StudyResult, _Progress
+from .runner import _LOCK
+from .sampling import check_size
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
 
@@ -108,9 +111,6 @@ def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
 
 def run_roa_chunk(task: dict) -> dict:
     """One level of one variant (what an executor runs)."""
-    from ..params import Params
-    from .runner import _LOCK
-
     plant = Params(*task["plant"])
     x0 = np.asarray(task["x0"])
     with _LOCK:
@@ -181,9 +181,6 @@ class _Variant:
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
                   progress: bool = False, report: bool = True, allow_other_version: bool = False):
     """Bisection of the confirmed level for every variant; one part per (variant, level)."""
-    from .result import StudyResult, _Progress
-    from .sampling import check_size
-
     t0 = time.perf_counter()
     check_size(spec)
     roa = spec.roa

@@ -15,11 +15,13 @@ import warnings
 import numpy as np
 
 from ..batch import simulate_many
-from ..control import SwingUpConfig, check_control_rate
+from ..control import SwingUpConfig, SwingUpController, check_control_rate
+from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
-from ..params import PAPER_START, PARAM_FIELDS, Params, preset
+from ..params import PAPER, PAPER_START, PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
-from .axes import AXES, STATE, VECTORS
+from ..sim.runs import RunError, prepare_many, simulate_many_plant
+from .axes import AXES, STATE, VECTORS, table_for
 
 #: numba's parallel kernels are not meant to be entered by several Python threads at once
 #: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
@@ -128,8 +130,6 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     run's noise), Params of plant and model, and the controller with its LQR design — so that a
     bad value of any axis is reported, with its sweep and run, before the study starts and not
     in the middle of it (the core's own rules; each distinct configuration is built once)."""
-    from ..control import SwingUpController
-
     c = Columns(columns, base)
     _check_noise(c, columns, paths, _NOISE, lambda name: (   # σ's and their multiple
         "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
@@ -220,8 +220,6 @@ def plant_batch_arguments(columns: dict, base: dict, model: str, noise_profile, 
     """(initial_states, keyword arguments of :func:`dipc.runs.simulate_many_plant`) from plan
     rows of a study of another (plant, controller) pair than the paper's: every axis of the
     pair's table (:func:`dipc.studies.axes.table_for`) in the form that function takes."""
-    from ..core.registry import plant as registered
-
     pl = registered(table.plant)
     c = Columns(columns, base, table)
     x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in table.state])
@@ -257,8 +255,6 @@ def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, ta
     """Build every run's settings and every distinct controller of a plan of another pair
     before it starts (:func:`dipc.runs.prepare_many`), so that a bad value of any axis is named
     with its sweep and run."""
-    from ..runs import RunError, prepare_many
-
     c = Columns(columns, base, table)
     _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state],
                  lambda name: "a finite number ≥ 0")
@@ -277,8 +273,6 @@ def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, ta
 
 def run_plant_chunk(task: dict, table) -> dict:
     """One chunk of a study of another pair: its plan rows through simulate_many_plant."""
-    from ..runs import simulate_many_plant
-
     cols = task["columns"]
     x0, kw = plant_batch_arguments(cols, task["base"], task["model"], task["noise_profile"], table)
     with _LOCK:
@@ -350,8 +344,6 @@ def run_chunk(task: dict) -> dict:
 
 def _run_chunk(task: dict) -> dict:
     if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
-        from .axes import table_for
-
         return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
     cols = task["columns"]
     x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
@@ -364,11 +356,7 @@ def _run_chunk(task: dict) -> dict:
 def warm_up(spec=None) -> None:
     """Compile (or load from numba's cache) the batch kernel in this process, so that worker
     processes started afterwards load one cache instead of each compiling it."""
-    from ..params import PAPER
-
     if spec is not None and not spec.paper_pair:
-        from ..runs import simulate_many_plant
-
         t = spec.axes
         with _LOCK:
             simulate_many_plant(np.array([[a.default for n, a in t.axes.items()

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._util.values import toml_loads
-from ..errors import ConfigError
+from ..errors import ConfigError, DipcError
 from ..params import PARAM_FIELDS, PRESETS
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
 
@@ -161,7 +161,6 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
             raise spec_error(path, v, "a box name or file (dipc.boxes), or '' for none")
         if v:
             from ..boxes import load as load_box
-            from ..errors import DipcError
 
             try:
                 load_box(v, path)
@@ -380,8 +379,6 @@ def _sweeps(spec: StudySpec, data: dict, default_method: str) -> None:
 
 def _table(st: dict) -> AxisTable:
     """The axis table of the study's [study] plant and controller (the paper's pair by default)."""
-    from ..errors import DipcError
-
     plant = st.get("plant", "dipc")
     ctrl = st.get("controller")
     if not isinstance(plant, str):

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import to_jsonable
+from ..core.registry import plant
 from .axes import AXES
 from .runner import OUTCOMES, outcomes
 from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
@@ -222,8 +223,6 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
     """The per-sweep table (its rows also into ``summ``): runs, success, caught but not settled,
     the median catch time (the paper's pair: t_balance), the 95th percentile of each input's
     peak (units from the plant) and, for the paper's pair, the median cart travel."""
-    from ..core.registry import plant
-
     pl = plant(spec.axes.plant)
     paper = spec.paper_pair
     t_key = "t_balance" if paper else "t_catch"
@@ -510,8 +509,6 @@ def _units(spec) -> tuple:
     if spec.paper_pair:
         return (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", ""))
-    from ..core.registry import plant
-
     pl = plant(spec.axes.plant)
     return ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
                                         in zip(pl.inputs.names, pl.inputs.units, strict=True))
