@@ -16,10 +16,12 @@ from .. import _outdir
 from ..errors import ConfigError
 from .executors import Executor, LocalExecutor, refuse_in_spawn_bootstrap
 from .result import StudyResult, _Progress, show_progress  # noqa: F401  (re-exported)
-from .runner import run_chunk, validate_plan
+from .roa import run_roa_study
+from .runner import run_chunk, validate_plan, warm_up
 from .sampling import Plan, build_plan, chunk_seed
 from .spec import StudySpec, load_study
 from .store import StudyStore
+from .summary import write_report
 
 
 def default_out(spec: StudySpec) -> Path:
@@ -65,8 +67,6 @@ def run_study(study, out=None, executor: Executor | None = None, force: bool = F
 def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
                 progress: bool, allow_other_version: bool = False) -> StudyResult:
     if spec.kind == "roa":
-        from .roa import run_roa_study
-
         return run_roa_study(spec, out, executor, force=force, progress=progress, report=report,
                              allow_other_version=allow_other_version)
     t0 = time.perf_counter()
@@ -93,8 +93,6 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
         own = executor is None
         ex = LocalExecutor() if own else executor
         if isinstance(ex, LocalExecutor):
-            from .runner import warm_up
-
             warm_up(spec)
         bar = _Progress(plan.n, done_runs, ok_runs, progress, spec.name)
         tasks = {nm: chunk_task(spec, plan, i) for nm, i in pending.items()}
@@ -123,7 +121,5 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
     result = StudyResult(out=out, spec=spec, table=table, n_runs=plan.n, computed=computed,
                          elapsed=time.perf_counter() - t0)
     if report:
-        from .summary import write_report
-
         result.summary = write_report(out, spec, table)
     return result

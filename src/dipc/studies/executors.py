@@ -19,12 +19,16 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 import uuid
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import ConfigError, DipcError, SimulationError
 
@@ -87,8 +91,6 @@ UNGUARDED_MAIN = (
 
 def in_spawn_bootstrap() -> bool:
     """True in a worker process that is still importing the parent's main script."""
-    import multiprocessing
-
     return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
 
 
@@ -103,9 +105,6 @@ def refuse_in_spawn_bootstrap() -> None:
 def _watch_parent() -> None:
     """End this worker as soon as the process that started it is gone (killed with SIGKILL,
     ended by SIGTERM, crashed): a pool must not outlive its client."""
-    import multiprocessing
-    import threading
-
     parent = multiprocessing.parent_process()
     if parent is None:  # pragma: no cover - not a multiprocessing child
         return
@@ -150,9 +149,6 @@ class LocalExecutor(Executor):
         return f"local, {self.workers} process{'es' if self.workers > 1 else ''}"
 
     def _new_pool(self):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
         refuse_in_spawn_bootstrap()
         self._procs = []
         return ProcessPoolExecutor(max_workers=self.workers,
@@ -160,9 +156,6 @@ class LocalExecutor(Executor):
                                    initializer=_worker_init, initargs=(self.threads,))
 
     def run(self, fn, tasks, on_result):
-        from concurrent.futures import FIRST_COMPLETED, wait
-        from concurrent.futures.process import BrokenProcessPool
-
         pending = dict(tasks)
         attempts = dict.fromkeys(pending, 0)
         while pending:

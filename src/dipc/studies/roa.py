@@ -38,6 +38,7 @@ from .runner import _LOCK
 from .sampling import check_size
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
+from .summary import write_roa_report
 
 #: lqr_batch's limits (keyword arguments) and their defaults
 LQR_LIMITS = {"u1_max": math.inf, "u2_max": math.inf, "rail": math.inf, "done_level": 1e-8,
@@ -243,8 +244,6 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                          computed=computed, elapsed=time.perf_counter() - t0,
                          summary={"roa": levels})
     if report:
-        from .summary import write_roa_report
-
         write_roa_report(out, spec, table, levels)
     return result
 

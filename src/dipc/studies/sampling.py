@@ -13,8 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.registry import plant as registered_plant
 from ..errors import ConfigError
+from ..plants.dipc.params import preset
 from ..sim import MAX_STEP
+from .runner import Columns
 from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
 
 # ---- designs --------------------------------------------------------------------------------
@@ -213,8 +216,6 @@ def _steps_per_run(duration: float, rate: np.ndarray, substeps: np.ndarray) -> n
 
 def check_work(spec: StudySpec, plan: Plan) -> float:
     """The RK4 steps of the whole plan (refused beyond :data:`MAX_STEPS`)."""
-    from .runner import Columns
-
     c = Columns(plan.columns, plan.base, spec.axes)
     sub = c.get("substeps").astype(float) if c.differs("substeps") else np.zeros(plan.n)
     steps = float(np.sum(_steps_per_run(spec.duration, c.get("control_rate").astype(float), sub)))
@@ -313,12 +314,8 @@ def build_plan(spec: StudySpec) -> Plan:
 def model_params(spec: StudySpec):
     """The parameter set ``[fixed] model`` names, a preset of the study's plant."""
     if spec.axes.paper_pair:
-        from ..params import preset
-
         return preset(spec.model)
-    from ..core.registry import plant
-
-    return plant(spec.axes.plant).preset(spec.model)
+    return registered_plant(spec.axes.plant).preset(spec.model)
 
 
 def _dtype(name: str, table):

@@ -26,8 +26,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._util.values import toml_loads
+from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, DipcError
 from ..params import PARAM_FIELDS, PRESETS
+from ..sim.plant_scenario import default_preset
+from ..sim.runs import build_controller
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
 
 METHODS = ("grid", "random", "lhs")
@@ -326,8 +329,9 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     metrics = _metrics(st.get("metrics", list(default_metrics(table))), table)
 
     fixed_raw = data.get("fixed", {})
-    presets = tuple(PRESETS) if table.paper_pair else _plant(table).preset_names
-    model = fixed_raw.get("model", "paper" if table.paper_pair else _default_preset(table))
+    pl = registered_plant(table.plant)
+    presets = tuple(PRESETS) if table.paper_pair else pl.preset_names
+    model = fixed_raw.get("model", "paper" if table.paper_pair else default_preset(pl))
     _choice("fixed.model", model, presets)
     profile = fixed_raw.get("noise_profile", list(table.noise_profile))
     width = len(table.state)
@@ -393,18 +397,6 @@ def _table(st: dict) -> AxisTable:
         raise ConfigError(f"{key}{msg[msg.index(' '):]}" if " = " in msg else f"{key}: {msg}") from None
 
 
-def _plant(table: AxisTable):
-    from ..core.registry import plant
-
-    return plant(table.plant)
-
-
-def _default_preset(table: AxisTable) -> str:
-    from ..plant_scenario import default_preset
-
-    return default_preset(_plant(table))
-
-
 #: what every run of any plant reports (final_state expands to final_<state entry>)
 PLANT_METRICS = ("success", "t_catch", "t_end", "stop_reason", "energy_spent", "final_state")
 
@@ -419,9 +411,7 @@ def batch_metrics(table: AxisTable) -> tuple:
 
 def controller_metrics(table: AxisTable) -> tuple:
     """The metrics the pair's compiled controller reports (its default settings)."""
-    from ..runs import build_controller
-
-    c = build_controller(_plant(table), table.controller)
+    c = build_controller(registered_plant(table.plant), table.controller)
     k = c.compiled() if callable(getattr(c, "compiled", None)) else None
     return tuple(k.metrics) if k is not None else ()
 
