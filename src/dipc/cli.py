@@ -15,11 +15,13 @@ import contextlib
 import math
 import os
 import sys
+import time
 import traceback
 import warnings
 from pathlib import Path
 
 import click
+import numpy as np
 
 try:
     import tomllib
@@ -29,9 +31,21 @@ except ModuleNotFoundError:  # Python 3.10
 from . import _outdir
 from ._click import refuse_empty_values
 from ._progress import Progress, wanted
+from ._render import cache_dir, rendered_modules
 from ._version import __version__
+from .analysis import metrics
+from .boxes import load as load_box
+from .controllers.albahkali.control import closed_loop_poles, max_safe_k3, min_safe_control_rate
+from .core.registry import plant as registered_plant
 from .errors import DipcError, DipcWarning
 from .model import STATE_NAMES
+from .plants.chain import SHIPPED, shipped
+from .plants.dipc.params import PARAM_UNITS
+from .scenario import default_scenario, from_dict, load_scenario, parse_number, parse_state
+from .sim.plant_scenario import default_controller, load_params_file
+from .sim.plant_scenario import from_dict as plant_from_dict
+from .sim.plant_scenario import parse_state as parse_plant_state
+from .trajectory import Trajectory
 
 # ---------------------------------------------------------------------------- error handling
 
@@ -229,17 +243,12 @@ def _scenario_options(f):
 
 
 def _parse_numbers(text: str, what: str) -> tuple:
-    from .scenario import parse_number
-
     return tuple(parse_number(p, what) for p in text.split(","))
 
 
 def _base_scenario(scenario_file, plant_kind, controller_kind):
     """The scenario the options change: the file, the paper's run, or the defaults of the
     plant and controller chosen by --plant / --controller."""
-    from .plant_scenario import default_controller
-    from .scenario import default_scenario, from_dict, load_scenario
-
     if scenario_file:
         base = load_scenario(scenario_file)
         have = (getattr(base, "plant", None) if not hasattr(base, "config") else "dipc",
@@ -263,10 +272,7 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
 
 def _params_table(arg: str, sc) -> dict:
     """--params NAME|FILE as the [params] table it stands for."""
-    from .core.registry import plant as registered
-    from .plant_scenario import load_params_file
-
-    plant = sc.plant_object if hasattr(sc, "plant_object") else registered("dipc")
+    plant = sc.plant_object if hasattr(sc, "plant_object") else registered_plant("dipc")
     if Path(arg).is_dir() and not arg.endswith((".toml", ".yml", ".yaml")):
         names = plant.preset_names
         if arg not in names:
@@ -297,11 +303,7 @@ def _initial_state(text: str, base):
     """``--initial-state`` for the scenario ``base`` (its plant's state)."""
     try:
         if hasattr(base, "plant_object"):
-            from .plant_scenario import parse_state as parse_plant_state
-
             return parse_plant_state(text, base.plant_object)
-        from .scenario import parse_state
-
         return parse_state(text)
     except DipcError as exc:
         raise DipcError(f"{exc} (from --initial-state)") from None
@@ -318,8 +320,6 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         if box_arg is not None:
             raise DipcError(f"--profile {profile_arg} and --box {box_arg}: give one (a profile is a box)")
         box_arg, box_opt = profile_arg, "--profile"
-    from .boxes import load as load_box
-
     box = None
     if box_arg is not None and scenario_file is None:
         box = load_box(box_arg, box_opt)   # a box may name its plant and controller
@@ -445,8 +445,6 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     """
     rules = None
     if values.get("box_arg") is not None:
-        from .boxes import load as load_box
-
         rules = load_box(values["box_arg"], "--box").rules
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
@@ -482,8 +480,6 @@ RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml"
 
 
 def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    from . import metrics
-
     if hasattr(sc, "plant_object"):
         return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
     with Progress("simulating", wanted(quiet)):
@@ -516,8 +512,6 @@ def _say_written(quiet: bool, written: list) -> None:
 
 def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
     """The files of RUN_FILES in ``out``: the record (NPZ, CSV), the metrics and the scenario."""
-    from . import metrics
-
     return [traj.save(out / "trajectory.npz", overwrite=force),
             traj.to_csv(out / "trajectory.csv", overwrite=force),
             metrics.write_json(m, out / "metrics.json", overwrite=force),
@@ -603,7 +597,6 @@ def plot(trajectory, output, kind, force, quiet):
     The supervisor's modes are shaded and labelled.
     """
     from . import plot as P
-    from .trajectory import Trajectory
 
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".png")
@@ -649,15 +642,12 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     """Animate a saved run: the DIPC's cart, links, u1/u2 arrows, E2 bar, mode and time; any
     other plant's links, inputs, mode and time."""
     from . import animate as A
-    from .trajectory import Trajectory
 
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".gif")
     A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
     _check_outputs(files=[("--output", output)], force=force)
     traj = Trajectory.load(src)
-    from .plants.chain import SHIPPED
-
     if traj.plant not in SHIPPED:
         raise DipcError(f"TRAJ = {str(src)!r}: a run of {traj.plant!r}, which has no chain "
                         f"description to draw; one of " + ", ".join(SHIPPED))
@@ -685,10 +675,6 @@ Examples:
                    "used first: the template each was rendered from and its bindings.")
 def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     """Parameters, E2T, the LQR gain and closed-loop poles, safe control rates, catch level."""
-    import numpy as np
-
-    from .control import closed_loop_poles, max_safe_k3, min_safe_control_rate
-
     if loops:
         return _loops_info()
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
@@ -696,12 +682,11 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
         return _plant_info(sc)
     p, c, s = sc.params, sc.config, sc.sim
     ctrl = sc.controller()
-    from .params import PARAM_UNITS as units
     echo = click.echo
     echo(f"dipc {__version__}" + (f" — {sc.description}" if sc.description else ""))
     echo("parameters:")
     for k, v in p.as_dict().items():
-        echo(f"  {k:<3} = {v:<12.6g} {units[k]}")
+        echo(f"  {k:<3} = {v:<12.6g} {PARAM_UNITS[k]}")
     if sc.plant:
         echo("  " + _plant_note(sc))
     echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
@@ -739,10 +724,6 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
 
 def _loops_info() -> None:
     """``dipc info --loops``: the loop cache and every generated module in it, newest first."""
-    import time
-
-    from ._render import cache_dir, rendered_modules
-
     mods = rendered_modules()
     click.echo(f"loop cache: {cache_dir()} ({len(mods)} generated module"
                f"{'' if len(mods) == 1 else 's'}; set DIPC_LOOP_CACHE to move it)")
@@ -757,8 +738,6 @@ def _loops_info() -> None:
 
 def _plant_info(sc) -> None:
     """``dipc info`` of another plant or controller: parameters, settings, gain, simulator."""
-    import numpy as np
-
     echo = click.echo
     pl = sc.plant_object
     echo(f"dipc {__version__}: {pl.name} ({pl.description}) under {sc.controller!r}"
@@ -791,9 +770,7 @@ def _start_line(sc) -> str:
 
 
 def _plant_note(sc) -> str:
-    from .params import PARAM_UNITS as units
-
-    changes = ", ".join(f"{k} = {v:g} {units[k]} (model {getattr(sc.params, k):g})"
+    changes = ", ".join(f"{k} = {v:g} {PARAM_UNITS[k]} (model {getattr(sc.params, k):g})"
                         for k, v in sc.plant)
     return f"simulated plant differs from the controller's model: {changes}"
 
@@ -809,8 +786,6 @@ def _complex(z) -> str:
 
 def _params_of(arg: str, option: str):
     """--params / --prior NAME|FILE as a dipc.Params (a preset, or a file of keys)."""
-    from .scenario import default_scenario
-
     try:
         return default_scenario().with_overrides({"params": _params_table(arg, None)}).params
     except DipcError as exc:
@@ -858,8 +833,6 @@ def excite(params_arg, duration, seed, u1_peak, u2_peak, out, force, quiet):
     near 0, from hanging at rest; positions quantized like encoders (4096 counts per
     revolution, 1e-5 m on the cart). The log is what 'dipc identify' reads.
     """
-    import numpy as np
-
     from . import identify as ident
 
     plant = _params_of(params_arg, "--params")
@@ -947,10 +920,8 @@ def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, t
     from . import identify as ident
     from .dfki_files import is_model_file
     from .logs import read_log
-    from .plant_scenario import from_dict
-    from .plants.chain import shipped
 
-    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    sc = plant_from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
     pl = sc.plant_object
     if is_model_file(out) and shipped(pl.name).params_file != "double_pendulum":
         raise DipcError(f"--out = {str(out)!r}: must be a .toml name for the {pl.name} (DFKI's "
@@ -990,7 +961,6 @@ def profile(log_file, plant_name, out, force, quiet):
     behind the command (least squares over lags 0-10). Writes them as a box TOML with a [rig]
     table (encoder_counts, compute_delay, estimator) and the loop's rate."""
     from . import logs
-    from .core.registry import plant as registered_plant
 
     if out.suffix != ".toml":
         raise DipcError(f"--out = {str(out)!r}: must be a .toml file name (a profile)")
@@ -1040,11 +1010,10 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     allowed): its inputs played open loop into the plant from its logged state, the prediction
     compared with the log at the logged times (late periods integrated as they are)."""
     from . import replay as rp
-    from .plant_scenario import from_dict
 
     files = [("--out", out / n) for n in ("replay.csv", "replay.json", "replay.png")]
     _check_outputs([("--out", out)], files, force)
-    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    sc = plant_from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
     pl = sc.plant_object
     params = sc.with_overrides({"params": _params_table(params_arg, sc)}).model_params
     log = rp.read_log(_outdir.as_path(log_file, "LOG"), pl, torque)
