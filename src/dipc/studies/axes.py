@@ -17,9 +17,14 @@ import functools
 from dataclasses import dataclass
 
 from ..control import SwingUpConfig
+from ..core.registry import check_pair, controller_settings
+from ..core.registry import plant as registered_plant
+from ..core.settings import describe
 from ..model import STATE_NAMES as STATE
 from ..params import PARAM_FIELDS, PARAM_UNITS
 from ..sim import SimConfig
+from ..sim.plant_scenario import default_controller
+from ..sim.runs import RunSettings
 
 STATE_SYMBOLS = ("x", "ẋ", "θ₁", "θ̇₁", "θ₂", "θ̇₂")
 PARAM_SYMBOLS = {"m0": "m₀", "m1": "m₁", "m2": "m₂", "l1": "l₁", "l2": "l₂", "d1": "d₁",
@@ -145,10 +150,6 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
     with a cart) and ``delay``, and ``noise_<s>`` / ``noise_level``. So a plant or a controller
     registered anywhere has its study axes without a line here. The paper's pair keeps the 0.1
     table's words and its own axes (:func:`_paper_words`) and the alias ``cart_friction``."""
-    from ..core.registry import check_pair
-    from ..core.registry import plant as registered_plant
-    from ..plant_scenario import default_controller
-
     controller = controller or default_controller(plant)
     pl = registered_plant(plant)
     check_pair(pl.name, controller)
@@ -173,8 +174,6 @@ def _build(pl, controller: str) -> AxisTable:
             f"{p} of the controller's model", f"{p} of the model")
     vectors: dict[str, tuple] = {"start": tuple(f"start_{s}" for s in st)}
     _settings(ax, vectors, pl, controller)
-    from ..runs import RunSettings
-
     rs = RunSettings()
     add("control_rate", "float", "sim", "Hz", rs.control_rate, "control rate")
     add("substeps", "int", "sim", "", rs.substeps, "RK4 steps per sample")
@@ -198,9 +197,6 @@ def _build(pl, controller: str) -> AxisTable:
 
 def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
     """The controller's declared settings as axes: the scalars, then the vectors' entries."""
-    from ..core.registry import controller_settings
-    from ..core.settings import describe
-
     cls = controller_settings(controller)
     infos = describe(cls, pl) if cls is not None else []
     for info in infos:

@@ -26,7 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import _sim_core as sc
+from .. import loop
+from .._util.threads import call_threaded
 from ..control import lqr_design
+from ..core.registry import plant as registered
 from ..errors import ConfigError
 from ..model import STATE_NAMES as STATE
 from ..model import UPRIGHT
@@ -59,10 +62,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     runs away). The runs are the one compiled closed loop (:mod:`dipc.loop`) with the
     supervisor's catch watched by its cost-to-go (``controllers._albahkali_kernels.watch_*``).
     """
-    from .. import loop
-    from .._threads import call_threaded as _call_threaded
     from ..controllers._albahkali_kernels import compiled_watch
-    from ..core.registry import plant as registered
 
     unknown = sorted(set(limits) - set(LQR_LIMITS))
     if unknown:
@@ -83,7 +83,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
                       np.tile([float(u1_max), float(u2_max)], (n, 1)),
                       (np.tile(lo, (n, 1)), np.tile(hi, (n, 1)), why), np.zeros((n, 6)),
                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
-    r = _call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
+    r = call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
                        runs)
     v_end = r["controller"]["v_end"]
     reason = r["reason"]
