@@ -25,6 +25,14 @@ import click
 from .. import _outdir
 from .._click import refuse_empty_values
 from ..errors import ConfigError, DipcError
+from .builtin import BUILTIN, DESCRIPTIONS
+from .engine import run_study
+from .executors import make_executor
+from .runner import validate_plan
+from .sampling import build_plan, check_size
+from .spec import load_study
+from .store import read_json, read_table
+from .summary import write_report, write_roa_report
 
 
 def _saved_runs(out: Path) -> int:
@@ -101,8 +109,6 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
       dipc study gains.toml --scheduler tcp://HOST:8786   # on a Dask cluster
       dipc study gains.toml --report-only             # remake report.md and the figures
     """
-    from .builtin import BUILTIN, DESCRIPTIONS
-
     run = RunOptions(**options)   # the options of how it runs, as one argument
     if list_builtin:
         for name in BUILTIN:
@@ -111,8 +117,6 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
     if not study_file:
         raise ConfigError("STUDY: missing; must be a study file (.toml) or builtin:NAME "
                           f"({', '.join(BUILTIN)})")
-    from .spec import load_study
-
     spec = load_study(study_file)
     if print_text:
         click.echo(spec.text, nl=False)
@@ -131,16 +135,11 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
 
 def _size_line(spec) -> str:
     """``--check``: the study file validated (its plan too), its size in one line."""
-    from .sampling import check_size
-
     check_size(spec)
     if spec.kind == "roa":
         return (f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
                 f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "
                 f"level; hash {spec.short_hash}")
-    from .runner import validate_plan
-    from .sampling import build_plan
-
     plan = build_plan(spec)
     validate_plan(spec, plan)
     per = ", ".join(f"{k}: {int((plan.columns['sweep'] == k).sum())}" for k in plan.varied)
@@ -150,9 +149,6 @@ def _size_line(spec) -> str:
 
 def _remake_report(spec, outp: Path) -> None:
     """``--report-only``: report.md and the figures again from the finished results."""
-    from .store import read_json, read_table
-    from .summary import write_report, write_roa_report
-
     with _outdir.folder_lock(outp, field="--out"):
         table = read_table(outp)
         if spec.kind == "roa":
@@ -163,9 +159,6 @@ def _remake_report(spec, outp: Path) -> None:
 
 def _run(spec, outp: Path, run: RunOptions) -> int:
     """Run (or resume) the study into ``outp``; Ctrl-C and SIGTERM keep the finished runs."""
-    from .engine import run_study
-    from .executors import make_executor
-
     _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
     _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()

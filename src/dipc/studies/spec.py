@@ -32,6 +32,7 @@ from ..params import PARAM_FIELDS, PRESETS
 from ..sim.plant_scenario import default_preset
 from ..sim.runs import build_controller
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
+from .builtin import BUILTIN
 
 METHODS = ("grid", "random", "lhs")
 #: the longest study name (it names the output folder: file systems allow 255 bytes)
@@ -283,8 +284,6 @@ def study_hash(data: dict) -> str:
 
 def load_study(source) -> StudySpec:
     """Read a study file (a path, or ``builtin:NAME``) and validate it."""
-    from .builtin import BUILTIN
-
     src = str(source)
     if src.startswith("builtin:") or (src in BUILTIN and not Path(src).exists()):
         name = src.split(":", 1)[-1]
