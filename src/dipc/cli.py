@@ -12,6 +12,7 @@ progress line on stderr when it is a terminal (never with ``--quiet``).
 from __future__ import annotations
 
 import contextlib
+import importlib
 import math
 import os
 import sys
@@ -559,8 +560,6 @@ Example:
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def reproduce(out, force, quiet):
     """Reproduce Sec. VI of the paper: DIR/metrics.json, the Fig. 5 figure and DIR/report.md."""
-    import importlib
-
     try:
         report = importlib.import_module("dipc.paper.report")
     except ModuleNotFoundError as exc:
