@@ -65,9 +65,7 @@ class Columns:
 
     def differs(self, name: str) -> bool:
         """Set to something other than the registry default (in a column or in [fixed])."""
-        if name in self.cols:
-            return True
-        return self.base[name] != self.axes[name].default
+        return self.varies(name) or self.base[name] != self.axes[name].default
 
     def put(self, out: dict, name: str) -> None:
         """``out[name]`` where the runs set ``name``: its column (Python values; ``plant_<p>``:
@@ -307,11 +305,9 @@ def _metric_columns(run, metrics, res: dict, state, inputs=None) -> dict:
 def _row_error(columns, i, exc, paths=None) -> ConfigError:
     """The core's message, prefixed with the sweep (its key path and name) and the run."""
     sweep = str(columns["sweep"][i]) if "sweep" in columns else "?"
-    run = int(columns["run"][i])
-    msg = str(exc)
     path = (paths or {}).get(sweep)
     where = f"{path} ({sweep!r})" if path else f"sweep {sweep!r}"
-    return ConfigError(f"{where}, run {run}: {msg}")
+    return ConfigError(f"{where}, run {int(columns['run'][i])}: {exc}")
 
 
 #: what became of a run (the ``outcome`` column): balanced at the end within the success

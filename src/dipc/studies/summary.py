@@ -204,8 +204,9 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     if not pairs:
         varied = [_varied(spec, name, with_starts=False) for name in sweeps]
         pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
-    maps = [(name, a, b) for a, b in pairs for name in sweeps   # one map per sweep that
-            if {a, b} <= set(_varied(spec, name))][:12]            # varies both axes
+    # one map per sweep that varies both axes
+    maps = [(name, a, b) for a, b in pairs for name in sweeps
+            if {a, b} <= set(_varied(spec, name))][:12]
     lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
