@@ -105,9 +105,7 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
             if not np.array_equal(np.asarray(res["run"]), rows["run"]):
                 raise ConfigError(f"chunk {nm}: the worker returned other runs than asked "
                                   "(a different dipc version on the worker?)")
-            cols = dict(rows)
-            cols.update({k: v for k, v in res.items() if k != "run"})
-            store.write_part(nm, cols)
+            store.write_part(nm, {**rows, **{k: v for k, v in res.items() if k != "run"}})
             computed += hi - lo
             bar.update(hi - lo, int(np.sum(res["success"])))
 

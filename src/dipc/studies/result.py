@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,8 +45,6 @@ class _Progress:
             except ModuleNotFoundError:  # pragma: no cover
                 tqdm = None
             if tqdm is not None:
-                import shutil
-
                 cols = shutil.get_terminal_size((0, 0)).columns
                 self.bar = tqdm(total=total, initial=initial, unit="run", desc=label,
                                 dynamic_ncols=cols > 0, ncols=None if cols > 0 else 100,
