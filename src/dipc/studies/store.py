@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _outdir
+from .._version import __version__
 from ..errors import ConfigError
 
 META_STUDY = b"dipc.study"
@@ -48,8 +49,6 @@ def _pa():
 
 
 def version() -> str:
-    from .._version import __version__
-
     return __version__
 
 
