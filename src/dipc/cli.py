@@ -12,14 +12,17 @@ progress line on stderr when it is a terminal (never with ``--quiet``).
 from __future__ import annotations
 
 import contextlib
+import importlib
 import math
 import os
 import sys
+import time
 import traceback
 import warnings
 from pathlib import Path
 
 import click
+import numpy as np
 
 try:
     import tomllib
@@ -29,9 +32,21 @@ except ModuleNotFoundError:  # Python 3.10
 from . import _outdir
 from ._click import refuse_empty_values
 from ._progress import Progress, wanted
+from ._render import cache_dir, rendered_modules
 from ._version import __version__
+from .analysis import metrics
+from .boxes import load as load_box
+from .controllers.albahkali.control import closed_loop_poles, max_safe_k3, min_safe_control_rate
+from .core.registry import plant as registered_plant
 from .errors import DipcError, DipcWarning
 from .model import STATE_NAMES
+from .plants.chain import SHIPPED, shipped
+from .plants.dipc.params import PARAM_UNITS
+from .scenario import default_scenario, from_dict, load_scenario, parse_number, parse_state
+from .sim.plant_scenario import default_controller, load_params_file
+from .sim.plant_scenario import from_dict as plant_from_dict
+from .sim.plant_scenario import parse_state as parse_plant_state
+from .trajectory import Trajectory
 
 # ---------------------------------------------------------------------------- error handling
 
@@ -48,7 +63,6 @@ class DipcGroup(click.Group):
     """A click group whose errors are one line on stderr: status 2 for bad input, 1 for bugs."""
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        code = 0
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("default", DipcWarning)
@@ -61,28 +75,22 @@ class DipcGroup(click.Group):
             if "unexpected extra argument" in msg:
                 msg += _EXTRA_HINT.get(getattr(exc.ctx, "info_name", None), "")
             where = exc.ctx.command_path if exc.ctx is not None else "dipc"
-            _fail(f"{msg} (see '{where} --help')", 2)
-            code = 2
+            code = _fail(f"{msg} (see '{where} --help')", 2)
         except DipcError as exc:
-            _fail(str(exc), 2)
-            code = 2
+            code = _fail(str(exc), 2)
         except click.ClickException as exc:
-            _fail(exc.format_message(), 2)
-            code = 2
+            code = _fail(exc.format_message(), 2)
         except (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError,
                 FileExistsError) as exc:
             name = f": {exc.filename}" if exc.filename else ""
-            _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
-            code = 2
+            code = _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
         except (KeyboardInterrupt, click.exceptions.Abort) as exc:
             if isinstance(exc.__cause__, EOFError):  # click calls an EOFError an Abort: it is
                 code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
             else:
-                _fail("interrupted", 130, prefix="dipc: ")
-                code = 130
+                code = _fail("interrupted", 130, prefix="dipc: ")
         except _Unavailable as exc:
-            _fail(str(exc), 1)
-            code = 1
+            code = _fail(str(exc), 1)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
@@ -100,14 +108,15 @@ _EXTRA_HINT = {"simulate": _STATE_HINT, "info": _STATE_HINT, "plot": _FILE_HINT,
 def _internal_error(exc: BaseException) -> int:
     if os.environ.get("DIPC_DEBUG"):
         traceback.print_exception(type(exc), exc, exc.__traceback__)
-    _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
-          f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
-          prefix="dipc: internal error: ")
-    return 1
+    return _fail(f"{type(exc).__name__}: {exc} — this is a bug in dipc {__version__}; "
+                 f"run again with DIPC_DEBUG=1 for the traceback and report it", 1,
+                 prefix="dipc: internal error: ")
 
 
-def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> None:
+def _fail(message: str, code: int, prefix: str = "dipc: error: ") -> int:
+    """Print ``message`` as one line on stderr; returns the exit status ``code``."""
     click.echo(prefix + _one_line(message), err=True)
+    return code
 
 
 _showwarning = warnings.showwarning
@@ -235,17 +244,12 @@ def _scenario_options(f):
 
 
 def _parse_numbers(text: str, what: str) -> tuple:
-    from .scenario import parse_number
-
     return tuple(parse_number(p, what) for p in text.split(","))
 
 
 def _base_scenario(scenario_file, plant_kind, controller_kind):
     """The scenario the options change: the file, the paper's run, or the defaults of the
     plant and controller chosen by --plant / --controller."""
-    from .plant_scenario import default_controller
-    from .scenario import default_scenario, from_dict, load_scenario
-
     if scenario_file:
         base = load_scenario(scenario_file)
         have = (getattr(base, "plant", None) if not hasattr(base, "config") else "dipc",
@@ -269,10 +273,7 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
 
 def _params_table(arg: str, sc) -> dict:
     """--params NAME|FILE as the [params] table it stands for."""
-    from .core.registry import plant as registered
-    from .plant_scenario import load_params_file
-
-    plant = sc.plant_object if hasattr(sc, "plant_object") else registered("dipc")
+    plant = sc.plant_object if hasattr(sc, "plant_object") else registered_plant("dipc")
     if Path(arg).is_dir() and not arg.endswith((".toml", ".yml", ".yaml")):
         names = plant.preset_names
         if arg not in names:
@@ -303,11 +304,7 @@ def _initial_state(text: str, base):
     """``--initial-state`` for the scenario ``base`` (its plant's state)."""
     try:
         if hasattr(base, "plant_object"):
-            from .plant_scenario import parse_state as parse_plant_state
-
             return parse_plant_state(text, base.plant_object)
-        from .scenario import parse_state
-
         return parse_state(text)
     except DipcError as exc:
         raise DipcError(f"{exc} (from --initial-state)") from None
@@ -316,18 +313,14 @@ def _initial_state(text: str, base):
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
-    plant_kind = values.pop("plant_kind", None)
-    controller_kind = values.pop("controller_kind", None)
-    params_arg = values.pop("params_arg", None)
-    box_arg = values.pop("box_arg", None)
-    profile_arg = values.pop("profile_arg", None)
+    plant_kind, controller_kind, params_arg, box_arg, profile_arg = (
+        values.pop(k, None) for k in ("plant_kind", "controller_kind", "params_arg", "box_arg",
+                                      "profile_arg"))
     box_opt = "--box"
     if profile_arg is not None:
         if box_arg is not None:
             raise DipcError(f"--profile {profile_arg} and --box {box_arg}: give one (a profile is a box)")
         box_arg, box_opt = profile_arg, "--profile"
-    from .boxes import load as load_box
-
     box = None
     if box_arg is not None and scenario_file is None:
         box = load_box(box_arg, box_opt)   # a box may name its plant and controller
@@ -335,20 +328,17 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
     over: dict = {}
-    given: dict = {}
+    given: dict = {}   # the option that set each key of ``over``
     if box_arg is not None:  # first: every option below may change a key of the box again
         for key, value in (box or load_box(box_arg, box_opt)).overrides_for(base).items():
             over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
-        over["params"] = _params_table(params_arg, base)
-        given["params"] = "--params"
+        over["params"], given["params"] = _params_table(params_arg, base), "--params"
     for key, value in _set_items(sets):
-        over[key] = value
-        given[key] = f"--set {key}"
+        over[key], given[key] = value, f"--set {key}"
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
-            over[key] = values[name]
-            given[key] = _OPTION_OF[key]
+            over[key], given[key] = values[name], _OPTION_OF[key]
     if initial_state is not None:
         over["initial_state"] = _initial_state(initial_state, base)
         given["initial_state"] = "--initial-state"
@@ -456,8 +446,6 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     """
     rules = None
     if values.get("box_arg") is not None:
-        from .boxes import load as load_box
-
         rules = load_box(values["box_arg"], "--box").rules
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
@@ -493,8 +481,6 @@ RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml"
 
 
 def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    from . import metrics
-
     if hasattr(sc, "plant_object"):
         return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
     with Progress("simulating", wanted(quiet)):
@@ -527,8 +513,6 @@ def _say_written(quiet: bool, written: list) -> None:
 
 def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
     """The files of RUN_FILES in ``out``: the record (NPZ, CSV), the metrics and the scenario."""
-    from . import metrics
-
     return [traj.save(out / "trajectory.npz", overwrite=force),
             traj.to_csv(out / "trajectory.csv", overwrite=force),
             metrics.write_json(m, out / "metrics.json", overwrite=force),
@@ -576,8 +560,6 @@ Example:
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def reproduce(out, force, quiet):
     """Reproduce Sec. VI of the paper: DIR/metrics.json, the Fig. 5 figure and DIR/report.md."""
-    import importlib
-
     try:
         report = importlib.import_module("dipc.paper.report")
     except ModuleNotFoundError as exc:
@@ -614,7 +596,6 @@ def plot(trajectory, output, kind, force, quiet):
     The supervisor's modes are shaded and labelled.
     """
     from . import plot as P
-    from .trajectory import Trajectory
 
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".png")
@@ -660,15 +641,12 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     """Animate a saved run: the DIPC's cart, links, u1/u2 arrows, E2 bar, mode and time; any
     other plant's links, inputs, mode and time."""
     from . import animate as A
-    from .trajectory import Trajectory
 
     src = _resolve_traj(trajectory)
     output = output if output is not None else src.with_suffix(".gif")
     A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
     _check_outputs(files=[("--output", output)], force=force)
     traj = Trajectory.load(src)
-    from .plants.chain import SHIPPED
-
     if traj.plant not in SHIPPED:
         raise DipcError(f"TRAJ = {str(src)!r}: a run of {traj.plant!r}, which has no chain "
                         f"description to draw; one of " + ", ".join(SHIPPED))
@@ -696,10 +674,6 @@ Examples:
                    "used first: the template each was rendered from and its bindings.")
 def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     """Parameters, E2T, the LQR gain and closed-loop poles, safe control rates, catch level."""
-    import numpy as np
-
-    from .control import closed_loop_poles, max_safe_k3, min_safe_control_rate
-
     if loops:
         return _loops_info()
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
@@ -707,12 +681,11 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
         return _plant_info(sc)
     p, c, s = sc.params, sc.config, sc.sim
     ctrl = sc.controller()
-    from .params import PARAM_UNITS as units
     echo = click.echo
     echo(f"dipc {__version__}" + (f" — {sc.description}" if sc.description else ""))
     echo("parameters:")
     for k, v in p.as_dict().items():
-        echo(f"  {k:<3} = {v:<12.6g} {units[k]}")
+        echo(f"  {k:<3} = {v:<12.6g} {PARAM_UNITS[k]}")
     if sc.plant:
         echo("  " + _plant_note(sc))
     echo(f"E2T = m2·g·(l1 + d2) = {p.E2T:.6g} J")
@@ -750,10 +723,6 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
 
 def _loops_info() -> None:
     """``dipc info --loops``: the loop cache and every generated module in it, newest first."""
-    import time
-
-    from ._render import cache_dir, rendered_modules
-
     mods = rendered_modules()
     click.echo(f"loop cache: {cache_dir()} ({len(mods)} generated module"
                f"{'' if len(mods) == 1 else 's'}; set DIPC_LOOP_CACHE to move it)")
@@ -768,8 +737,6 @@ def _loops_info() -> None:
 
 def _plant_info(sc) -> None:
     """``dipc info`` of another plant or controller: parameters, settings, gain, simulator."""
-    import numpy as np
-
     echo = click.echo
     pl = sc.plant_object
     echo(f"dipc {__version__}: {pl.name} ({pl.description}) under {sc.controller!r}"
@@ -802,9 +769,7 @@ def _start_line(sc) -> str:
 
 
 def _plant_note(sc) -> str:
-    from .params import PARAM_UNITS as units
-
-    changes = ", ".join(f"{k} = {v:g} {units[k]} (model {getattr(sc.params, k):g})"
+    changes = ", ".join(f"{k} = {v:g} {PARAM_UNITS[k]} (model {getattr(sc.params, k):g})"
                         for k, v in sc.plant)
     return f"simulated plant differs from the controller's model: {changes}"
 
@@ -820,8 +785,6 @@ def _complex(z) -> str:
 
 def _params_of(arg: str, option: str):
     """--params / --prior NAME|FILE as a dipc.Params (a preset, or a file of keys)."""
-    from .scenario import default_scenario
-
     try:
         return default_scenario().with_overrides({"params": _params_table(arg, None)}).params
     except DipcError as exc:
@@ -869,8 +832,6 @@ def excite(params_arg, duration, seed, u1_peak, u2_peak, out, force, quiet):
     near 0, from hanging at rest; positions quantized like encoders (4096 counts per
     revolution, 1e-5 m on the cart). The log is what 'dipc identify' reads.
     """
-    import numpy as np
-
     from . import identify as ident
 
     plant = _params_of(params_arg, "--params")
@@ -958,10 +919,8 @@ def _identify_chain(log_files, out, plant_name, prior_arg, cutoff, fit_cutoff, t
     from . import identify as ident
     from .dfki_files import is_model_file
     from .logs import read_log
-    from .plant_scenario import from_dict
-    from .plants.chain import shipped
 
-    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    sc = plant_from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
     pl = sc.plant_object
     if is_model_file(out) and shipped(pl.name).params_file != "double_pendulum":
         raise DipcError(f"--out = {str(out)!r}: must be a .toml name for the {pl.name} (DFKI's "
@@ -1001,7 +960,6 @@ def profile(log_file, plant_name, out, force, quiet):
     behind the command (least squares over lags 0-10). Writes them as a box TOML with a [rig]
     table (encoder_counts, compute_delay, estimator) and the loop's rate."""
     from . import logs
-    from .core.registry import plant as registered_plant
 
     if out.suffix != ".toml":
         raise DipcError(f"--out = {str(out)!r}: must be a .toml file name (a profile)")
@@ -1051,11 +1009,10 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     allowed): its inputs played open loop into the plant from its logged state, the prediction
     compared with the log at the logged times (late periods integrated as they are)."""
     from . import replay as rp
-    from .plant_scenario import from_dict
 
     files = [("--out", out / n) for n in ("replay.csv", "replay.json", "replay.png")]
     _check_outputs([("--out", out)], files, force)
-    sc = from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
+    sc = plant_from_dict({"plant": {"kind": plant_name}, "controller": {"kind": "constant"}})
     pl = sc.plant_object
     params = sc.with_overrides({"params": _params_table(params_arg, sc)}).model_params
     log = rp.read_log(_outdir.as_path(log_file, "LOG"), pl, torque)

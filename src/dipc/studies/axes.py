@@ -17,9 +17,14 @@ import functools
 from dataclasses import dataclass
 
 from ..control import SwingUpConfig
+from ..core.registry import check_pair, controller_settings
+from ..core.registry import plant as registered_plant
+from ..core.settings import describe
 from ..model import STATE_NAMES as STATE
 from ..params import PARAM_FIELDS, PARAM_UNITS
 from ..sim import SimConfig
+from ..sim.plant_scenario import default_controller
+from ..sim.runs import RunSettings
 
 STATE_SYMBOLS = ("x", "ẋ", "θ₁", "θ̇₁", "θ₂", "θ̇₂")
 PARAM_SYMBOLS = {"m0": "m₀", "m1": "m₁", "m2": "m₂", "l1": "l₁", "l2": "l₂", "d1": "d₁",
@@ -36,9 +41,6 @@ CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_
                    "catch_level": "catch level of V", "lost_level": "lost level of V",
                    "u1_max": "u₁ limit known to the controller",
                    "u2_max": "u₂ limit known to the controller"}
-
-#: default noise profile for ``noise_level``: σ of an encoder-like sensor on each state
-NOISE_PROFILE = (1e-3, 1e-2, 1e-3, 1e-2, 1e-3, 1e-2)
 
 #: other names of the paper's pair's axes (cart_friction is the plant's viscous cart friction
 #: b0 [N·s/m])
@@ -148,10 +150,6 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
     with a cart) and ``delay``, and ``noise_<s>`` / ``noise_level``. So a plant or a controller
     registered anywhere has its study axes without a line here. The paper's pair keeps the 0.1
     table's words and its own axes (:func:`_paper_words`) and the alias ``cart_friction``."""
-    from ..core.registry import check_pair
-    from ..core.registry import plant as registered_plant
-    from ..plant_scenario import default_controller
-
     controller = controller or default_controller(plant)
     pl = registered_plant(plant)
     check_pair(pl.name, controller)
@@ -162,38 +160,33 @@ def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
 def _build(pl, controller: str) -> AxisTable:
     st, units, syms = pl.state.names, pl.state.units, pl.state.symbols
     ax: dict[str, Axis] = {}
+
+    def add(name, kind, group, unit, default, doc, symbol=None):
+        ax[name] = Axis(name, kind, group, unit, default, doc, doc if symbol is None else symbol)
+
     for s, u, v, sym in zip(st, units, pl.start, syms, strict=True):
-        ax[f"start_{s}"] = Axis(f"start_{s}", "float", "start", u, float(v), f"start state {s}",
-                                f"{sym} at the start")
-    model = pl.params
+        add(f"start_{s}", "float", "start", u, float(v), f"start state {s}", f"{sym} at the start")
     for p in pl.param_fields:
-        ax[f"plant_{p}"] = Axis(f"plant_{p}", "float", "plant", "", None,
-                                f"{p} of the simulated plant (default: the model's)", f"{p} of the plant")
+        add(f"plant_{p}", "float", "plant", "", None,
+            f"{p} of the simulated plant (default: the model's)", f"{p} of the plant")
     for p in pl.param_fields:
-        ax[f"model_{p}"] = Axis(f"model_{p}", "float", "model", "", getattr(model, p),
-                                f"{p} of the controller's model", f"{p} of the model")
+        add(f"model_{p}", "float", "model", "", getattr(pl.params, p),
+            f"{p} of the controller's model", f"{p} of the model")
     vectors: dict[str, tuple] = {"start": tuple(f"start_{s}" for s in st)}
     _settings(ax, vectors, pl, controller)
-    from ..runs import RunSettings
-
     rs = RunSettings()
-    ax["control_rate"] = Axis("control_rate", "float", "sim", "Hz", rs.control_rate,
-                              "control rate", "control rate")
-    ax["substeps"] = Axis("substeps", "int", "sim", "", rs.substeps, "RK4 steps per sample",
-                          "RK4 steps per sample")
+    add("control_rate", "float", "sim", "Hz", rs.control_rate, "control rate")
+    add("substeps", "int", "sim", "", rs.substeps, "RK4 steps per sample")
     for u, unit in zip(pl.inputs.names, pl.inputs.units, strict=True):
-        ax[f"{u}_max"] = Axis(f"{u}_max", "float", "sim", unit, float("inf"), f"limit of {u}",
-                              f"{u} limit")
+        add(f"{u}_max", "float", "sim", unit, float("inf"), f"limit of {u}", f"{u} limit")
     if "rail" in pl.limits:
-        ax["rail"] = Axis("rail", "float", "sim", "m", float("inf"), "rail half-length",
-                          "rail half-length")
-    ax["delay"] = Axis("delay", "int", "sim", "samples", 0, "measurement delay", "measurement delay")
+        add("rail", "float", "sim", "m", float("inf"), "rail half-length")
+    add("delay", "int", "sim", "samples", 0, "measurement delay")
     for s, u, sym in zip(st, units, syms, strict=True):
-        ax[f"noise_{s}"] = Axis(f"noise_{s}", "float", "noise", u, 0.0,
-                                f"σ of the measurement noise on {s}", f"noise σ on {sym}")
-    ax["noise_level"] = Axis("noise_level", "float", "noise", "", 0.0,
-                             "measurement noise as a multiple of noise_profile",
-                             "noise level (× noise_profile)")
+        add(f"noise_{s}", "float", "noise", u, 0.0, f"σ of the measurement noise on {s}",
+            f"noise σ on {sym}")
+    add("noise_level", "float", "noise", "", 0.0, "measurement noise as a multiple of "
+        "noise_profile", "noise level (× noise_profile)")
     vectors["noise_std"] = tuple(f"noise_{s}" for s in st)
     profile = tuple(1e-2 if s.endswith("d") else 1e-3 for s in st)   # encoder-like, as the DIPC's
     table = AxisTable(pl.name, controller, ax, vectors, tuple(st), tuple(pl.inputs.names), profile)
@@ -204,9 +197,6 @@ def _build(pl, controller: str) -> AxisTable:
 
 def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
     """The controller's declared settings as axes: the scalars, then the vectors' entries."""
-    from ..core.registry import controller_settings
-    from ..core.settings import describe
-
     cls = controller_settings(controller)
     infos = describe(cls, pl) if cls is not None else []
     for info in infos:
@@ -227,6 +217,8 @@ def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
 DIPC_TABLE = table_for("dipc", "albahkali")
 AXES: dict[str, Axis] = DIPC_TABLE.axes
 VECTORS: dict[str, tuple[str, ...]] = DIPC_TABLE.vectors
+#: the DIPC's noise profile for ``noise_level``: σ of an encoder-like sensor on each state
+NOISE_PROFILE = DIPC_TABLE.noise_profile
 
 #: keys of [fixed] that are neither axes nor vectors
 FIXED_ONLY = ("model", "noise_profile")

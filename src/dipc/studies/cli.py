@@ -13,12 +13,11 @@ Two faces of the same command:
 from __future__ import annotations
 
 import contextlib
-import functools
 import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import click
@@ -26,6 +25,14 @@ import click
 from .. import _outdir
 from .._click import refuse_empty_values
 from ..errors import ConfigError, DipcError
+from .builtin import BUILTIN, DESCRIPTIONS
+from .engine import run_study
+from .executors import make_executor
+from .runner import validate_plan
+from .sampling import build_plan, check_size
+from .spec import load_study
+from .store import read_json, read_table
+from .summary import write_report, write_roa_report
 
 
 def _saved_runs(out: Path) -> int:
@@ -42,7 +49,8 @@ def _saved_runs(out: Path) -> int:
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How ``dipc study`` runs a study (its options of the same names)."""
+    """How ``dipc study`` runs a study (its options of the same names, which reach the
+    command as ``**options``)."""
 
     scheduler: str | None
     scheduler_file: str | None
@@ -53,20 +61,6 @@ class RunOptions:
     allow_other_version: bool
     quiet: bool
     no_report: bool
-
-
-def _grouped(name: str):
-    """A decorator (under a click command's options): the options that are fields of
-    :class:`RunOptions` reach the command as one argument ``name``."""
-    keys = [f.name for f in fields(RunOptions)]
-
-    def decorate(command):
-        @functools.wraps(command)
-        def with_options(**kw):
-            group = RunOptions(**{k: kw.pop(k) for k in keys})
-            return command(**kw, **{name: group})
-        return with_options
-    return decorate
 
 
 @click.command("study", context_settings={"help_option_names": ["-h", "--help"]},
@@ -98,8 +92,7 @@ def _grouped(name: str):
 @click.option("--print", "print_text", is_flag=True,
               help="Print the study file's text (e.g. of builtin:NAME) and exit.")
 @click.option("--list", "list_builtin", is_flag=True, help="List the built-in studies.")
-@_grouped("run")
-def study(study_file, out, report_only, check, print_text, list_builtin, run: RunOptions):
+def study(study_file, out, report_only, check, print_text, list_builtin, **options):
     """Run a study: many seeded runs of the swing-up, resumable, local or on a Dask cluster.
 
     STUDY is a study file (TOML) or builtin:NAME (see --list). Results go to one Parquet table
@@ -116,8 +109,7 @@ def study(study_file, out, report_only, check, print_text, list_builtin, run: Ru
       dipc study gains.toml --scheduler tcp://HOST:8786   # on a Dask cluster
       dipc study gains.toml --report-only             # remake report.md and the figures
     """
-    from .builtin import BUILTIN, DESCRIPTIONS
-
+    run = RunOptions(**options)   # the options of how it runs, as one argument
     if list_builtin:
         for name in BUILTIN:
             click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")
@@ -125,8 +117,6 @@ def study(study_file, out, report_only, check, print_text, list_builtin, run: Ru
     if not study_file:
         raise ConfigError("STUDY: missing; must be a study file (.toml) or builtin:NAME "
                           f"({', '.join(BUILTIN)})")
-    from .spec import load_study
-
     spec = load_study(study_file)
     if print_text:
         click.echo(spec.text, nl=False)
@@ -145,16 +135,11 @@ def study(study_file, out, report_only, check, print_text, list_builtin, run: Ru
 
 def _size_line(spec) -> str:
     """``--check``: the study file validated (its plan too), its size in one line."""
-    from .sampling import check_size
-
     check_size(spec)
     if spec.kind == "roa":
         return (f"study {spec.name}: region of attraction, {len(spec.roa.variants)} "
                 f"variant(s), {spec.roa.samples_on + spec.roa.samples_inside} states per "
                 f"level; hash {spec.short_hash}")
-    from .runner import validate_plan
-    from .sampling import build_plan
-
     plan = build_plan(spec)
     validate_plan(spec, plan)
     per = ", ".join(f"{k}: {int((plan.columns['sweep'] == k).sum())}" for k in plan.varied)
@@ -164,25 +149,16 @@ def _size_line(spec) -> str:
 
 def _remake_report(spec, outp: Path) -> None:
     """``--report-only``: report.md and the figures again from the finished results."""
-    from .store import read_json, read_table
-
     with _outdir.folder_lock(outp, field="--out"):
         table = read_table(outp)
         if spec.kind == "roa":
-            from .summary import write_roa_report
-
             write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
         else:
-            from .summary import write_report
-
             write_report(outp, spec, table)
 
 
 def _run(spec, outp: Path, run: RunOptions) -> int:
     """Run (or resume) the study into ``outp``; Ctrl-C and SIGTERM keep the finished runs."""
-    from .engine import run_study
-    from .executors import make_executor
-
     _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
     _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()
@@ -247,10 +223,8 @@ def _sigterm_as_interrupt():
 
 
 def ex_close(ex) -> None:
-    try:
+    with contextlib.suppress(Exception):
         ex.close()
-    except Exception:
-        pass
 
 
 def study_command(argv=None) -> int:

@@ -3,12 +3,14 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._util.progress import wanted as show_progress  # noqa: F401  (re-exported)
 from .spec import StudySpec
 
 
@@ -43,8 +45,6 @@ class _Progress:
             except ModuleNotFoundError:  # pragma: no cover
                 tqdm = None
             if tqdm is not None:
-                import shutil
-
                 cols = shutil.get_terminal_size((0, 0)).columns
                 self.bar = tqdm(total=total, initial=initial, unit="run", desc=label,
                                 dynamic_ncols=cols > 0, ncols=None if cols > 0 else 100,
@@ -66,12 +66,3 @@ class _Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
-
-
-def show_progress(quiet: bool) -> bool:
-    if quiet:
-        return False
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False

@@ -26,15 +26,22 @@ from pathlib import Path
 import numpy as np
 
 from .. import _sim_core as sc
+from .. import loop
+from .._util.threads import call_threaded
 from ..control import lqr_design
+from ..core.registry import plant as registered
 from ..errors import ConfigError
 from ..model import STATE_NAMES as STATE
 from ..model import UPRIGHT
-from ..params import preset
+from ..params import Params, preset
 from ..sim import SimConfig
 from .executors import Executor, LocalExecutor
+from .result import StudyResult, _Progress
+from .runner import _LOCK
+from .sampling import check_size
 from .spec import StudySpec
 from .store import StudyStore, write_text_atomic
+from .summary import write_roa_report
 
 #: lqr_batch's limits (keyword arguments) and their defaults
 LQR_LIMITS = {"u1_max": math.inf, "u2_max": math.inf, "rail": math.inf, "done_level": 1e-8,
@@ -55,10 +62,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     runs away). The runs are the one compiled closed loop (:mod:`dipc.loop`) with the
     supervisor's catch watched by its cost-to-go (``controllers._albahkali_kernels.watch_*``).
     """
-    from .. import loop
-    from .._threads import call_threaded as _call_threaded
     from ..controllers._albahkali_kernels import compiled_watch
-    from ..core.registry import plant as registered
 
     unknown = sorted(set(limits) - set(LQR_LIMITS))
     if unknown:
@@ -79,7 +83,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
                       np.tile([float(u1_max), float(u2_max)], (n, 1)),
                       (np.tile(lo, (n, 1)), np.tile(hi, (n, 1)), why), np.zeros((n, 6)),
                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
-    r = _call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
+    r = call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
                        runs)
     v_end = r["controller"]["v_end"]
     reason = r["reason"]
@@ -108,9 +112,6 @@ def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
 
 def run_roa_chunk(task: dict) -> dict:
     """One level of one variant (what an executor runs)."""
-    from ..params import Params
-    from .runner import _LOCK
-
     plant = Params(*task["plant"])
     x0 = np.asarray(task["x0"])
     with _LOCK:
@@ -181,9 +182,6 @@ class _Variant:
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
                   progress: bool = False, report: bool = True, allow_other_version: bool = False):
     """Bisection of the confirmed level for every variant; one part per (variant, level)."""
-    from .result import StudyResult, _Progress
-    from .sampling import check_size
-
     t0 = time.perf_counter()
     check_size(spec)
     roa = spec.roa
@@ -246,8 +244,6 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                          computed=computed, elapsed=time.perf_counter() - t0,
                          summary={"roa": levels})
     if report:
-        from .summary import write_roa_report
-
         write_roa_report(out, spec, table, levels)
     return result
 
@@ -276,15 +272,12 @@ def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
     variant's ``stay_below``)."""
     n_per = len(x0)
     ok = res["converged"] & (res["v_max"] <= v.s["stay_below"])
-    cols = {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
-            "level": np.full(n_per, level), "kind": v.kinds,
-            "sample": np.arange(n_per)}
-    cols.update({f"e_{sname}": e[:, j] for j, sname in enumerate(STATE)})
-    cols.update({f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)})
-    cols.update({"success": ok, "converged": res["converged"],
-                 "v_max": res["v_max"], "v_end": res["v_end"],
-                 "stop_reason": res["stop_reason"], "t_end": res["t_end"]})
-    return cols
+    return {"variant": np.full(n_per, v.name), "step": np.full(n_per, v.step),
+            "level": np.full(n_per, level), "kind": v.kinds, "sample": np.arange(n_per),
+            **{f"e_{sname}": e[:, j] for j, sname in enumerate(STATE)},
+            **{f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)},
+            "success": ok, "converged": res["converged"], "v_max": res["v_max"],
+            "v_end": res["v_end"], "stop_reason": res["stop_reason"], "t_end": res["t_end"]}
 
 
 def _finish(v: _Variant, level: float, ok, roa) -> None:

@@ -15,11 +15,13 @@ import warnings
 import numpy as np
 
 from ..batch import simulate_many
-from ..control import SwingUpConfig, check_control_rate
+from ..control import SwingUpConfig, SwingUpController, check_control_rate
+from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
-from ..params import PAPER_START, PARAM_FIELDS, Params, preset
+from ..params import PAPER, PAPER_START, PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
-from .axes import AXES, STATE, VECTORS
+from ..sim.runs import RunError, prepare_many, simulate_many_plant
+from .axes import AXES, STATE, VECTORS, table_for
 
 #: numba's parallel kernels are not meant to be entered by several Python threads at once
 #: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
@@ -63,9 +65,7 @@ class Columns:
 
     def differs(self, name: str) -> bool:
         """Set to something other than the registry default (in a column or in [fixed])."""
-        if name in self.cols:
-            return True
-        return self.base[name] != self.axes[name].default
+        return self.varies(name) or self.base[name] != self.axes[name].default
 
     def put(self, out: dict, name: str) -> None:
         """``out[name]`` where the runs set ``name``: its column (Python values; ``plant_<p>``:
@@ -84,16 +84,10 @@ def model_rows(c: Columns, fields, ref, make):
     mnames = [f"model_{p}" for p in fields]
     if not any(c.varies(m) for m in mnames):
         return ref.replace(**{p: float(c.base[f"model_{p}"]) for p in fields})
-    arrays = [c.get(m).astype(float) for m in mnames]
-    cache: dict = {}
-    params = []
-    for i in range(c.n):
-        key = tuple(float(a[i]) for a in arrays)
-        p = cache.get(key)
-        if p is None:
-            p = cache[key] = make(key)
-        params.append(p)
-    return params
+    keys = [tuple(map(float, row)) for row in np.column_stack([c.get(m).astype(float)
+                                                               for m in mnames])]
+    made = {key: make(key) for key in dict.fromkeys(keys)}   # each distinct set made once
+    return [made[key] for key in keys]
 
 
 def noise_std(c: Columns, noise_profile, state=STATE) -> np.ndarray:
@@ -134,8 +128,6 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     run's noise), Params of plant and model, and the controller with its LQR design — so that a
     bad value of any axis is reported, with its sweep and run, before the study starts and not
     in the middle of it (the core's own rules; each distinct configuration is built once)."""
-    from ..control import SwingUpController
-
     c = Columns(columns, base)
     _check_noise(c, columns, paths, _NOISE, lambda name: (   # σ's and their multiple
         "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
@@ -161,10 +153,8 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     sims: dict = {}                       # one SimConfig per distinct simulator setting
     seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
     for i in range(n):
-        ck = {k: per_run(k, i) for k in cfg_keys}
-        for k in vecs:
-            if k in ck:
-                ck[k] = tuple(float(x) for x in ck[k])
+        ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
+              for k in cfg_keys}
         sk = {k: per_run(k, i) for k in sim_keys}
         sk["noise_std"] = tuple(float(x) for x in std[i])
         pm = params[i] if isinstance(params, list) else params
@@ -228,8 +218,6 @@ def plant_batch_arguments(columns: dict, base: dict, model: str, noise_profile, 
     """(initial_states, keyword arguments of :func:`dipc.runs.simulate_many_plant`) from plan
     rows of a study of another (plant, controller) pair than the paper's: every axis of the
     pair's table (:func:`dipc.studies.axes.table_for`) in the form that function takes."""
-    from ..core.registry import plant as registered
-
     pl = registered(table.plant)
     c = Columns(columns, base, table)
     x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in table.state])
@@ -265,8 +253,6 @@ def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, ta
     """Build every run's settings and every distinct controller of a plan of another pair
     before it starts (:func:`dipc.runs.prepare_many`), so that a bad value of any axis is named
     with its sweep and run."""
-    from ..runs import RunError, prepare_many
-
     c = Columns(columns, base, table)
     _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state],
                  lambda name: "a finite number ≥ 0")
@@ -285,38 +271,43 @@ def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, ta
 
 def run_plant_chunk(task: dict, table) -> dict:
     """One chunk of a study of another pair: its plan rows through simulate_many_plant."""
-    from ..runs import simulate_many_plant
-
     cols = task["columns"]
     x0, kw = plant_batch_arguments(cols, task["base"], task["model"], task["noise_profile"], table)
     with _LOCK:
         res = simulate_many_plant(x0, task["duration"], seed=task["seed"],
                                   threads=task.get("threads"), **kw)
-    out = {"run": np.asarray(cols["run"], dtype=np.int64)}
-    for m in task["metrics"]:
+    return _metric_columns(cols["run"], task["metrics"], res, table.state, table.inputs)
+
+
+def _metric_columns(run, metrics, res: dict, state, inputs=None) -> dict:
+    """The columns a chunk returns: ``run``, each kept metric of the batch result ``res``
+    (final_state as final_<state entry>) and the outcome. ``inputs`` given (another pair than
+    the paper's): max_abs_<input> and max_abs_<state entry> are columns of res's max_abs_u and
+    max_abs_state, and the catch time is t_catch (the paper's pair: t_balance)."""
+    out = {"run": np.asarray(run, dtype=np.int64)}
+    for m in metrics:
+        peak = m[8:] if m.startswith("max_abs_") and inputs is not None else None
         if m == "final_state":
-            for j, s in enumerate(table.state):
+            for j, s in enumerate(state):
                 out[f"final_{s}"] = res["final_state"][:, j].astype(float)
         elif m == "stop_reason":
             out[m] = np.asarray(res[m]).astype(str)
-        elif m.startswith("max_abs_") and m[8:] in table.inputs:
-            out[m] = res["max_abs_u"][:, table.inputs.index(m[8:])].astype(float)
-        elif m.startswith("max_abs_") and m[8:] in table.state:
-            out[m] = res["max_abs_state"][:, table.state.index(m[8:])].astype(float)
+        elif peak is not None and peak in inputs + state:
+            key, names = ("max_abs_u", inputs) if peak in inputs else ("max_abs_state", state)
+            out[m] = res[key][:, names.index(peak)].astype(float)
         else:
             out[m] = np.asarray(res[m])
-    out["outcome"] = outcomes(res["success"], res["t_catch"], res["stop_reason"])
+    t_catch = res["t_catch"] if inputs is not None else res["t_balance"]
+    out["outcome"] = outcomes(res["success"], t_catch, res["stop_reason"])
     return out
 
 
 def _row_error(columns, i, exc, paths=None) -> ConfigError:
     """The core's message, prefixed with the sweep (its key path and name) and the run."""
     sweep = str(columns["sweep"][i]) if "sweep" in columns else "?"
-    run = int(columns["run"][i])
-    msg = str(exc)
     path = (paths or {}).get(sweep)
     where = f"{path} ({sweep!r})" if path else f"sweep {sweep!r}"
-    return ConfigError(f"{where}, run {run}: {msg}")
+    return ConfigError(f"{where}, run {int(columns['run'][i])}: {exc}")
 
 
 #: what became of a run (the ``outcome`` column): balanced at the end within the success
@@ -349,36 +340,19 @@ def run_chunk(task: dict) -> dict:
 
 def _run_chunk(task: dict) -> dict:
     if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
-        from .axes import table_for
-
         return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
     cols = task["columns"]
     x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
-    metrics = tuple(task["metrics"])
     with _LOCK:
         res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
                             threads=task.get("threads"), **ov)
-    out = {"run": np.asarray(cols["run"], dtype=np.int64)}
-    for m in metrics:
-        if m == "final_state":
-            for j, s in enumerate(STATE):
-                out[f"final_{s}"] = res["final_state"][:, j].astype(float)
-        elif m == "stop_reason":
-            out[m] = np.asarray(res[m]).astype(str)
-        else:
-            out[m] = np.asarray(res[m])
-    out["outcome"] = outcomes(res["success"], res["t_balance"], res["stop_reason"])
-    return out
+    return _metric_columns(cols["run"], task["metrics"], res, STATE)
 
 
 def warm_up(spec=None) -> None:
     """Compile (or load from numba's cache) the batch kernel in this process, so that worker
     processes started afterwards load one cache instead of each compiling it."""
-    from ..params import PAPER
-
     if spec is not None and not spec.paper_pair:
-        from ..runs import simulate_many_plant
-
         t = spec.axes
         with _LOCK:
             simulate_many_plant(np.array([[a.default for n, a in t.axes.items()

@@ -13,8 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.registry import plant as registered_plant
 from ..errors import ConfigError
+from ..plants.dipc.params import preset
 from ..sim import MAX_STEP
+from .runner import Columns
 from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
 
 # ---- designs --------------------------------------------------------------------------------
@@ -119,7 +122,6 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     """The points of one sweep (without starts and repeats): axis -> values."""
     gridded = [a for a in sw.axes if a.gridded]
     sampled = [a for a in sw.axes if not a.gridded]
-    cols: dict[str, np.ndarray] = {}
     g_cols = grid([axis_levels(a, base) for a in gridded])
     n_grid = len(g_cols[0]) if g_cols else 1
     if sampled:
@@ -129,11 +131,8 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     else:
         s_cols, n_s = [], 1
     # grid outer, samples inner (every grid point sees the same samples)
-    for a, c in zip(gridded, g_cols, strict=True):
-        cols[a.name] = np.repeat(c, n_s)
-    for a, c in zip(sampled, s_cols, strict=True):
-        cols[a.name] = np.tile(c, n_grid)
-    return cols
+    return {**{a.name: np.repeat(c, n_s) for a, c in zip(gridded, g_cols, strict=True)},
+            **{a.name: np.tile(c, n_grid) for a, c in zip(sampled, s_cols, strict=True)}}
 
 
 # ---- limits ---------------------------------------------------------------------------------
@@ -200,9 +199,7 @@ def check_size(spec: StudySpec) -> int:
         _too_big("roa.samples_on + roa.samples_inside", n, steps, 20)
         return n
     n = count_runs(spec)
-    names = {a.name for sw in spec.sweeps for a in sw.axes} | set(spec.axes.state)
-    if spec.starts is not None:
-        names |= {a.name for a in spec.starts.axes}
+    names = {a.name for a in spec.sampled_axes} | set(spec.axes.state)
     per_run = spec.duration / MAX_STEP   # at least one RK4 step per ms of simulated time
     _too_big("study", n, n * per_run, len(names) + 4 + len(spec.metrics))
     return n
@@ -219,17 +216,10 @@ def _steps_per_run(duration: float, rate: np.ndarray, substeps: np.ndarray) -> n
 
 def check_work(spec: StudySpec, plan: Plan) -> float:
     """The RK4 steps of the whole plan (refused beyond :data:`MAX_STEPS`)."""
-    c = plan.columns
-    n = plan.n
-    rate = np.asarray(c["control_rate"] if "control_rate" in c
-                      else np.full(n, plan.base["control_rate"]), dtype=float)
-    if "substeps" in c or plan.base["substeps"] != spec.axes.axes["substeps"].default:
-        sub = np.asarray(c["substeps"] if "substeps" in c else np.full(n, plan.base["substeps"]),
-                         dtype=float)
-    else:
-        sub = np.zeros(n)
-    steps = float(np.sum(_steps_per_run(spec.duration, rate, sub)))
-    _too_big("study", n, steps, len(c) + len(spec.metrics))
+    c = Columns(plan.columns, plan.base, spec.axes)
+    sub = c.get("substeps").astype(float) if c.differs("substeps") else np.zeros(plan.n)
+    steps = float(np.sum(_steps_per_run(spec.duration, c.get("control_rate").astype(float), sub)))
+    _too_big("study", plan.n, steps, len(plan.columns) + len(spec.metrics))
     return steps
 
 
@@ -272,7 +262,6 @@ def build_plan(spec: StudySpec) -> Plan:
         starts = sweep_points(spec.starts, gbase, rng)
     names: set[str] = {f"start_{s}" for s in spec.axes.state}
     order_key, table = spec.axes.order_key, spec.axes
-    rel_axes, off_axes = set(), set()
     blocks = []
     varied = {}
     for i, sw in enumerate(spec.sweeps):
@@ -290,22 +279,16 @@ def build_plan(spec: StudySpec) -> Plan:
                 if k not in cols:
                     cols[k] = np.tile(v, n_pts * reps)
         cols["repeat"] = np.tile(np.repeat(np.arange(reps, dtype=np.int64), n_st), n_pts)
-        blocks.append((sw, sbase, cols, n_rows))
+        cols["sweep"] = np.full(n_rows, sw.name, dtype=object)
+        blocks.append((sbase, cols, n_rows))
         varied[sw.name] = [a.name for a in sw.axes] + (list(use) if use else [])
-        names |= set(cols) - {"repeat"}
+        names |= set(cols) - {"repeat", "sweep"}
         names |= set(sw.fixed)
-        rel_axes |= {a.name for a in sw.axes if a.mode == "relative"}
-        off_axes |= {a.name for a in sw.axes if a.mode == "offset"}
-    if spec.starts is not None:
-        off_axes |= {a.name for a in spec.starts.axes if a.mode == "offset"}
-        rel_axes |= {a.name for a in spec.starts.axes if a.mode == "relative"}
     axis_cols = sorted(names, key=order_key)
-    n = sum(b[3] for b in blocks)
+    n = sum(b[2] for b in blocks)
     out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
-    for sw, sbase, cols, n_rows in blocks:
-        out["sweep"].append(np.full(n_rows, sw.name, dtype=object))
-        out["repeat"].append(cols["repeat"])
-        for k in axis_cols:
+    for sbase, cols, n_rows in blocks:
+        for k in out:
             if k in cols:
                 out[k].append(cols[k])
             else:
@@ -317,10 +300,10 @@ def build_plan(spec: StudySpec) -> Plan:
         columns[k] = arr.astype(_dtype(k, table)) if k not in ("sweep",) else arr.astype(str)
     if not any(sw.repeat > 1 for sw in spec.sweeps):
         del columns["repeat"]
-    for k in sorted(rel_axes, key=order_key):
+    for k in sorted({a.name for a in spec.sampled_axes if a.mode == "relative"}, key=order_key):
         ref = _ref(gbase, k)
         columns[k + "_rel"] = columns[k] / ref - 1.0 if ref else np.full(n, np.nan)
-    for k in sorted(off_axes, key=order_key):
+    for k in sorted({a.name for a in spec.sampled_axes if a.mode == "offset"}, key=order_key):
         columns[k + "_offset"] = columns[k] - _ref(gbase, k)
     plan = Plan(columns=columns, axis_columns=axis_cols, base=gbase, varied=varied, n=n,
                 chunk_size=spec.chunk_size, paths={sw.name: sw.path for sw in spec.sweeps})
@@ -331,12 +314,8 @@ def build_plan(spec: StudySpec) -> Plan:
 def model_params(spec: StudySpec):
     """The parameter set ``[fixed] model`` names, a preset of the study's plant."""
     if spec.axes.paper_pair:
-        from ..params import preset
-
         return preset(spec.model)
-    from ..core.registry import plant
-
-    return plant(spec.axes.plant).preset(spec.model)
+    return registered_plant(spec.axes.plant).preset(spec.model)
 
 
 def _dtype(name: str, table):

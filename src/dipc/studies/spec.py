@@ -26,9 +26,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._util.values import toml_loads
-from ..errors import ConfigError
+from ..core.registry import plant as registered_plant
+from ..errors import ConfigError, DipcError
 from ..params import PARAM_FIELDS, PRESETS
+from ..sim.plant_scenario import default_preset
+from ..sim.runs import build_controller
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
+from .builtin import BUILTIN
 
 METHODS = ("grid", "random", "lhs")
 #: the longest study name (it names the output folder: file systems allow 255 bytes)
@@ -45,7 +49,7 @@ METRIC_GROUPS = {
     "peaks": ("max_abs_u1", "max_abs_u2"),
     "travel": ("max_abs_x", "max_abs_x_before_balance"),
     "energy": ("energy_spent",),
-    "all": tuple(m for m in BATCH_METRICS),
+    "all": BATCH_METRICS,
 }
 DEFAULT_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "max_abs_u1",
                    "max_abs_u2", "max_abs_x", "stop_reason")
@@ -161,7 +165,6 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
             raise spec_error(path, v, "a box name or file (dipc.boxes), or '' for none")
         if v:
             from ..boxes import load as load_box
-            from ..errors import DipcError
 
             try:
                 load_box(v, path)
@@ -267,6 +270,11 @@ class StudySpec:
     def short_hash(self) -> str:
         return self.hash[:12]
 
+    @property
+    def sampled_axes(self) -> list[AxisSpec]:
+        """The axes of every sweep and of [starts]."""
+        return [a for s in self.sweeps + ([self.starts] if self.starts else []) for a in s.axes]
+
 
 def study_hash(data: dict) -> str:
     """sha256 of the study's content (comments and layout of the file do not count)."""
@@ -276,8 +284,6 @@ def study_hash(data: dict) -> str:
 
 def load_study(source) -> StudySpec:
     """Read a study file (a path, or ``builtin:NAME``) and validate it."""
-    from .builtin import BUILTIN
-
     src = str(source)
     if src.startswith("builtin:") or (src in BUILTIN and not Path(src).exists()):
         name = src.split(":", 1)[-1]
@@ -322,8 +328,9 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     metrics = _metrics(st.get("metrics", list(default_metrics(table))), table)
 
     fixed_raw = data.get("fixed", {})
-    presets = tuple(PRESETS) if table.paper_pair else _plant(table).preset_names
-    model = fixed_raw.get("model", "paper" if table.paper_pair else _default_preset(table))
+    pl = registered_plant(table.plant)
+    presets = tuple(PRESETS) if table.paper_pair else pl.preset_names
+    model = fixed_raw.get("model", "paper" if table.paper_pair else default_preset(pl))
     _choice("fixed.model", model, presets)
     profile = fixed_raw.get("noise_profile", list(table.noise_profile))
     width = len(table.state)
@@ -348,32 +355,33 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
         if "roa" not in data:
             raise spec_error("roa", None, "a [roa] table for a study of kind 'roa'")
         spec.roa = _roa(data["roa"])
-        spec.summary = _summary(data.get("summary", {}), spec)
-        return spec
+    else:
+        _sweeps(spec, data, default_method)
+    spec.summary = _summary(data.get("summary", {}), spec)
+    return spec
+
+
+def _sweeps(spec: StudySpec, data: dict, default_method: str) -> None:
+    """The [starts] and [[sweep]] tables of a sweep study into ``spec``."""
     if "roa" in data:
-        raise spec_error("study.kind", kind, "'roa' when the file has a [roa] table")
+        raise spec_error("study.kind", spec.kind, "'roa' when the file has a [roa] table")
     if "starts" in data:
-        spec.starts = _sweep(data["starts"], "starts", default_method, starts=True, axes_table=table)
+        spec.starts = _sweep(data["starts"], "starts", default_method, starts=True,
+                             axes_table=spec.axes)
     sweeps = data.get("sweep")
     if sweeps is None:
         raise ConfigError("sweep: missing; a study needs at least one [[sweep]] table with its axes")
     if not isinstance(sweeps, list) or not all(isinstance(s, dict) for s in sweeps) or not sweeps:
         raise spec_error("sweep", sweeps, "an array of tables [[sweep]]")
-    names = set()
     for i, sw in enumerate(sweeps):
-        s = _sweep(sw, f"sweep[{i}]", default_method, axes_table=table)
-        if s.name in names:
+        s = _sweep(sw, f"sweep[{i}]", default_method, axes_table=spec.axes)
+        if s.name in {x.name for x in spec.sweeps}:
             raise spec_error(f"sweep[{i}].name", s.name, "unique among the sweeps")
-        names.add(s.name)
         spec.sweeps.append(s)
-    spec.summary = _summary(data.get("summary", {}), spec)
-    return spec
 
 
 def _table(st: dict) -> AxisTable:
     """The axis table of the study's [study] plant and controller (the paper's pair by default)."""
-    from ..errors import DipcError
-
     plant = st.get("plant", "dipc")
     ctrl = st.get("controller")
     if not isinstance(plant, str):
@@ -386,18 +394,6 @@ def _table(st: dict) -> AxisTable:
         msg = str(exc)
         key = "study.plant" if msg.startswith("plant") else "study.controller"
         raise ConfigError(f"{key}{msg[msg.index(' '):]}" if " = " in msg else f"{key}: {msg}") from None
-
-
-def _plant(table: AxisTable):
-    from ..core.registry import plant
-
-    return plant(table.plant)
-
-
-def _default_preset(table: AxisTable) -> str:
-    from ..plant_scenario import default_preset
-
-    return default_preset(_plant(table))
 
 
 #: what every run of any plant reports (final_state expands to final_<state entry>)
@@ -414,9 +410,7 @@ def batch_metrics(table: AxisTable) -> tuple:
 
 def controller_metrics(table: AxisTable) -> tuple:
     """The metrics the pair's compiled controller reports (its default settings)."""
-    from ..runs import build_controller
-
-    c = build_controller(_plant(table), table.controller)
+    c = build_controller(registered_plant(table.plant), table.controller)
     k = c.compiled() if callable(getattr(c, "compiled", None)) else None
     return tuple(k.metrics) if k is not None else ()
 
@@ -505,9 +499,8 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(path, v, "exactly one of values, range, relative, offset")
     mode = modes[0]
     log = _bool(path + ".log", v.get("log", False))
-    steps = v.get("steps")
-    if steps is not None:
-        steps = _int(path + ".steps", steps, "an integer ≥ 1 (grid points)")
+    steps = None if v.get("steps") is None else _int(path + ".steps", v["steps"],
+                                                     "an integer ≥ 1 (grid points)")
     if mode == "values":
         vals = v["values"]
         if not isinstance(vals, list) or not vals:
@@ -541,12 +534,10 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     if not name:
         raise spec_error(path + ".name", name, "a non-empty string")
     method = _choice(path + ".sampling", table.get("sampling", default_method), METHODS)
-    n = table.get("n")
-    if n is not None:
-        n = _int(path + ".n", n, "an integer ≥ 1 (samples)")
-    seed = table.get("seed")
-    if seed is not None:
-        seed = _int(path + ".seed", seed, "an integer ≥ 0", lo=0)
+    n = None if table.get("n") is None else _int(path + ".n", table["n"],
+                                                 "an integer ≥ 1 (samples)")
+    seed = None if table.get("seed") is None else _int(path + ".seed", table["seed"],
+                                                        "an integer ≥ 0", lo=0)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
@@ -583,9 +574,7 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
 def _summary(table, spec: StudySpec) -> dict:
     _check_keys(table, "summary", _SUMMARY, "a [summary] setting")
     out: dict = {"title": str(table.get("title", spec.name))}
-    axis_names = set()
-    for s in spec.sweeps + ([spec.starts] if spec.starts else []):
-        axis_names |= {a.name for a in s.axes}
+    axis_names = {a.name for a in spec.sampled_axes}
     def known(path, v):
         if v not in axis_names:
             raise spec_error(path, v, "an axis varied by the study (" + ", ".join(sorted(axis_names)) + ")",

@@ -14,6 +14,7 @@ global (the backend of an interactive session) is changed.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
@@ -22,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import to_jsonable
+from ..core.registry import plant
 from .axes import AXES
 from .runner import OUTCOMES, outcomes
 from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
@@ -198,22 +200,14 @@ def _write(out: Path, lines: list[str], summ: dict) -> dict:
 def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     """The success-rate maps: the pairs of axes the summary asks for (else each sweep's first
     two varied axes), one map per sweep that varies both."""
-    lines = []
     pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
     if not pairs:
-        for name in sweeps:
-            v = _varied(spec, name, with_starts=False)
-            if len(v) >= 2:
-                pairs.append((v[0], v[1]))
-        pairs = list(dict.fromkeys(pairs))[:4]
-    maps = []
-    for a, b in pairs:  # one map per sweep that varies both axes
-        for name in sweeps:
-            if {a, b} <= set(_varied(spec, name)):
-                maps.append((name, a, b))
-    maps = maps[:12]
-    if maps:
-        lines += ["## Success-rate maps", ""]
+        varied = [_varied(spec, name, with_starts=False) for name in sweeps]
+        pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
+    # one map per sweep that varies both axes
+    maps = [(name, a, b) for a, b in pairs for name in sweeps
+            if {a, b} <= set(_varied(spec, name))][:12]
+    lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
         slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
@@ -230,8 +224,6 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
     """The per-sweep table (its rows also into ``summ``): runs, success, caught but not settled,
     the median catch time (the paper's pair: t_balance), the 95th percentile of each input's
     peak (units from the plant) and, for the paper's pair, the median cart travel."""
-    from ..core.registry import plant
-
     pl = plant(spec.axes.plant)
     paper = spec.paper_pair
     t_key = "t_balance" if paper else "t_catch"
@@ -246,15 +238,13 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
         row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
                                    if outc is not None and s.size else float("nan"))
-        tc = cols.get(t_key)
-        row[f"median_{t_key}"] = _median(tc[sel][s]) if tc is not None else float("nan")
+        row[f"median_{t_key}"] = _median(cols[t_key][sel][s] if t_key in cols else [])
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
-            row[f"p95_{u}"] = _pctl(cols[k][sel], 95) if k in cols else float("nan")
+            row[f"p95_{u}"] = _pctl(cols[k][sel] if k in cols else [], 95)
         nums = [row[f"p95_{u}"] for u in pl.inputs.names]
         if paper:
-            x = cols.get("max_abs_x")
-            row["median_x"] = _median(x[sel]) if x is not None else float("nan")
+            row["median_x"] = _median(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
             nums.append(row["median_x"])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
@@ -298,7 +288,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
         axes = [a.name for a in sw.axes]
         ax = axes[0] if axes else None
         score = float(succ[sel].mean()) if sel.any() else float("nan")
-        worst = "–"
+        worst = rng = "–"
         entry = {"score": score, "axis": ax}
         if ax is not None:
             x, rel = _x_of(cols, ax, sel)
@@ -309,8 +299,6 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
                           "relative": rel})
             rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
             panels.append((sw.name, ax))
-        else:
-            rng = "–"
         summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
@@ -418,13 +406,9 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
 
     for ok_key in sorted(table, key=order):
         by_v = table[ok_key]
-        top = None
-        for v in sorted(by_v):
-            if by_v[v] >= thr - 1e-12:
-                top = v
-            else:
-                break
-        contig[ok_key] = top
+        passing = list(itertools.takewhile(lambda v, rates=by_v: rates[v] >= thr - 1e-12,
+                                           sorted(by_v)))
+        top = contig[ok_key] = passing[-1] if passing else None
         seq = " ".join(f"{100 * by_v[v]:.0f}" for v in sorted(by_v))
         lines.append(f"| {' | '.join(_cell(x) for x in ok_key)} | "
                      f"{'none' if top is None else _cell(top)} | {seq} |")
@@ -434,10 +418,7 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
 
 
 def _log_axes(spec) -> set:
-    out = set()
-    for sw in spec.sweeps + ([spec.starts] if spec.starts else []):
-        out |= {a.name for a in sw.axes if a.log}
-    return out
+    return {a.name for a in spec.sampled_axes if a.log}
 
 
 def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axes=None,
@@ -490,12 +471,11 @@ def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axe
     return _save(fig, path)
 
 
-def _heatmap(cols, succ, a: str, b: str, path: Path, sel=None, title=None,
-             axes=None) -> str | None:
+def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None) -> str | None:
+    """The success rate of the runs ``sel`` over axes ``a`` × ``b``; None when the table lacks
+    one or either has fewer than two levels."""
     if a not in cols or b not in cols:
         return None
-    if sel is None:
-        sel = np.ones(len(succ), dtype=bool)
     succ = succ[sel]
     xa, rel_a = _x_of(cols, a, sel)
     xb, rel_b = _x_of(cols, b, sel)
@@ -530,8 +510,6 @@ def _units(spec) -> tuple:
     if spec.paper_pair:
         return (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", ""))
-    from ..core.registry import plant
-
     pl = plant(spec.axes.plant)
     return ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
                                         in zip(pl.inputs.names, pl.inputs.units, strict=True))
