@@ -9,6 +9,7 @@ and angle flags) falls to ``enter`` and goes back to the swing-up (reset) when V
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -113,5 +114,8 @@ class Switch:
         metrics = {"catches": mod.M_CATCHES, "t_switch": mod.M_T_SWITCH}
         metrics.update({f"swing_{k}": mod.N_M + v for k, v in a.metrics.items()})
         self.memory = mem
+        full = None   # a swing or catch step with laws pruned: the switch of the full ones too
+        if a.full is not None or b.full is not None:
+            full = _render(*(dataclasses.replace(c, step=c.full_step) for c in (a, b))).step
         return CompiledController(mod.prepare, mod.reset, mod.step, cfg, mem, mode_slot=mod.M_MODE,
-                                  catch_mode=self._k, metrics=metrics)
+                                  catch_mode=self._k, metrics=metrics, full=full)

@@ -8,6 +8,7 @@ which :mod:`dipc.loop` runs it inside the one compiled closed loop.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +24,10 @@ class CompiledController:
     (its length is the memory size; the loop mutates it), ``mode_slot`` the memory slot holding
     the mode code (−1: one mode), ``catch_mode`` the mode code that counts as caught (balance;
     −1: none), ``metrics`` the memory slots reported as metrics at the end of a run, by name,
-    ``stop_slot`` a memory slot the controller sets non-zero to end the run (−1: never).
+    ``stop_slot`` a memory slot the controller sets non-zero to end the run (−1: never),
+    ``full`` the step with every law of the controller compiled in, where ``step`` is a variant
+    with some pruned for this configuration (None: ``step`` is the full one); a batch whose
+    rows' steps differ runs :meth:`full_step` (:func:`common_kernels`).
     """
 
     prepare: object
@@ -35,10 +39,26 @@ class CompiledController:
     catch_mode: int = -1
     metrics: dict = field(default_factory=dict)
     stop_slot: int = -1
+    full: object = None
 
     @property
     def memory_size(self) -> int:
         return int(self.memory.shape[0])
 
+    @property
+    def full_step(self):
+        return self.step if self.full is None else self.full
+
     def metric_slots(self) -> np.ndarray:
         return np.array(list(self.metrics.values()), dtype=np.int64)
+
+
+def common_kernels(kernels):
+    """The kernels that run every one of ``kernels`` (a batch's rows): the first when all share
+    its step, else the first with its full step when all share that; None when they differ."""
+    first = kernels[0]
+    if all(k.step is first.step for k in kernels):
+        return first
+    if all(k.full_step is first.full_step for k in kernels):
+        return dataclasses.replace(first, step=first.full_step, full=None)
+    return None

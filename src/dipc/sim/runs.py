@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import loop
 from .._util.threads import call_threaded
+from ..core.controller import common_kernels
 from ..core.registry import controller as make_controller
 from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
@@ -604,10 +605,10 @@ def _assemble(pl, controller, cols, x0, duration) -> dict:
     built: dict = {}
     groups = [(idx, _group(pl, controller, cols, i, runs, duration, built))
               for i, idx in _groups(cols, runs)]
-    first = groups[0][1][2]
+    first = common_kernels([g[2] for _, g in groups])
     for _, g in groups:
         k = g[2]
-        if k.step is not first.step or k.config.shape != first.config.shape \
+        if first is None or k.config.shape != first.config.shape \
                 or k.memory.shape != first.memory.shape:
             raise field_error(ConfigError, "controller settings", "per-run values that change the "
                               "controller's kernels", "values that keep one compiled form for the batch")

@@ -6,6 +6,7 @@ laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in 
 """
 
 import math
+from pathlib import Path
 
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST
@@ -35,6 +36,27 @@ def reset(mem, p, cfg, K, P):
 #: the step kernel: the supervisor itself (a wrapper around it would cost the closed loop 1.5x:
 #: every call that passes arrays pays their reference counts)
 step = cc.supervisor
+_pruned = []
+
+
+def pruned_core():
+    """The supervisor's module without the laws of a joint 2 with friction: ``_core.py``
+    rendered with ``FRICTION_LAWS = False`` into the loop cache (once per process). Their code
+    is 6 of the 23 s the first run's supervisor compiles (docs/decisions.md)."""
+    if not _pruned:
+        from dipc import _render
+
+        flag = "\nFRICTION_LAWS = True\n"
+        name, text = _render.render(Path(cc.__file__), [], {flag: flag.replace("True", "False")},
+                                    "dipc_albahkali_core_pruned", [cc.__name__])
+        _pruned.append(_render.load_rendered(name, text))
+    return _pruned[0]
+
+
+def step_for(cfg):
+    """The step kernel that runs a configuration array: :data:`step` when it asks for a law of a
+    joint 2 with friction (:func:`_core.uses_friction_laws`), else the pruned one's."""
+    return step if cc.uses_friction_laws(cfg) else pruned_core().supervisor
 
 
 #: the supervisor's memory slots reported as metrics (the catch time comes from the loop)
@@ -50,11 +72,14 @@ def pack(p, cfg, K, P):
 
 
 def compiled_supervisor(p, cfg, K, P, memory):
-    """The CompiledController of the supervisor (mode in S_MODE, caught in BALANCE)."""
+    """The CompiledController of the supervisor (mode in S_MODE, caught in BALANCE): the pruned
+    step where the configuration leaves the friction laws off (:func:`step_for`), the full
+    one for a batch whose rows differ."""
     from dipc.core.controller import CompiledController
 
-    return CompiledController(prepare, reset, step, pack(p, cfg, K, P), memory,
-                              mode_slot=cc.S_MODE, catch_mode=cc.BALANCE, metrics=dict(METRICS))
+    return CompiledController(prepare, reset, step_for(cfg), pack(p, cfg, K, P), memory,
+                              mode_slot=cc.S_MODE, catch_mode=cc.BALANCE, metrics=dict(METRICS),
+                              full=step)
 
 
 # ---- the supervisor's LQR catch alone, watched by its cost-to-go (the ROA study) -------------

@@ -8,9 +8,11 @@ no equation of the plant is written here.
 The supervisor is a pure function of (configuration array, controller-state array, time,
 measured state); its whole memory is the controller-state array ``cs``, so it can be saved,
 copied and reset.
-"""
 
-from __future__ import annotations
+This file is also a template (:mod:`dipc._render`): :func:`dipc.controllers.albahkali._compiled.pruned_core`
+renders it with ``FRICTION_LAWS = False`` for a controller whose settings leave the laws of a
+joint 2 with friction off (:func:`uses_friction_laws`), so that its loop never compiles them.
+"""
 
 import math
 
@@ -41,6 +43,13 @@ from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by 
 )
 from dipc.plants.dipc import _physics as ph
 
+# BINDINGS
+# END BINDINGS
+#: the laws of a joint 2 with friction compiled in: its coast loss, the locked catch, the
+#: drive's kick (not in the paper; docs/real-data.md). The rendering with False (numba removes
+#: every ``FRICTION_LAWS and …`` branch before typing) runs a configuration that leaves them off
+FRICTION_LAWS = True
+
 HALF_PI = 0.5 * math.pi
 
 # ---- modes of the supervisor (the shared ones: dipc.controllers._supervisor) -------------
@@ -69,6 +78,15 @@ N_CFG = sv.N_CFG + 37
 # ---- layout of the controller-state array: the shared slots, then the paper's own ----------
 S_T_BALANCE, S_N_LOST, S_ALIGNING = sv.N_MEM, sv.N_MEM + 1, sv.N_MEM + 2
 N_STATE = sv.N_MEM + 3
+
+
+def uses_friction_laws(cfg) -> bool:
+    """Does a configuration array ask for a law of a joint 2 with friction: the coast loss
+    (``friction_joint2``), the locked catch (``lock_angle``) or the drive's kick
+    (``drive_kick``)? Else the supervisor rendered with ``FRICTION_LAWS = False`` runs it
+    sample for sample as this one does."""
+    return bool(cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0 or cfg[C_LOCK_ANGLE] > 0.0
+                or cfg[C_KICK] > 0.0)
 
 
 @njit(**FAST)
@@ -304,8 +322,9 @@ def _hold_next(p, cfg, P, cs, t, phi, y):
     on this model's E2, Case I and catch region."""
     x, xd, th1, th1d, th2, th2d = y
     E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
-    target = energy_target(p, cfg, cs, phi) + fb.dipc_coast_loss(  # joint 2's friction
-        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
+    target = energy_target(p, cfg, cs, phi)
+    if FRICTION_LAWS:   # joint 2's friction (dipc_coast_loss is 0.0 without one)
+        target += fb.dipc_coast_loss(p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
     k1, base = sv.rest_gain(cfg, cs, E2, target, DRAIN_CCW)
     if base != COAST:
         _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
@@ -321,7 +340,7 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
     after_stop = energy_after_stop(p, x, xd, th1, th1d, th2, th2d)
     stop_at = phi + sv.stop_distance(cfg, th1d)
     loss = 0.0   # joint 2's friction over the coast after the stop: the jump asked only then
-    if cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0:
+    if FRICTION_LAWS and (cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0):
         loss = fb.dipc_coast_loss(p, cfg[C_FC_2], cfg[C_FV_2], th1, th2,
                                   ph.velocity_jump(p, th2, th1d, th2d))
     target = energy_target(p, cfg, cs, stop_at) + loss
@@ -458,7 +477,8 @@ def _balance_inputs(p, cfg, K, cs, y):
     x, xd, th1, th1d, th2, th2d = y
     # a joint known to stick (gating on its weight's torque below c: 17 of 40, not 25); the
     # settings first, so that the balance of a run without the lock wraps no angle per sample
-    if cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0 and abs(th2d) < cfg[C_LOCK_RATE]:
+    if (FRICTION_LAWS and cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0
+            and abs(th2d) < cfg[C_LOCK_RATE]):
         d = ph.wrap_angle(th2)
         if abs(d) < cfg[C_LOCK_ANGLE]:
             # the same law as slip_aware_inputs with lock_release = lock_hold = 0, kept as it
@@ -488,7 +508,7 @@ def _inputs(p, cfg, K, cs, mode, y):
         xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
     elif kind == sv.LAW_CASE1:
         xdd, th1dd = case1_accelerations(p, gain, k2, x, xd, th1, th1d, th2, th2d)
-        if cfg[C_KICK] > 0.0 and abs(th2d) < KICK_RATE:
+        if FRICTION_LAWS and cfg[C_KICK] > 0.0 and abs(th2d) < KICK_RATE:
             th1dd = kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd)
     else:  # HOLD, BRAKE, COAST: Case II
         xdd, th1dd = -k2 * xd, -gain * th1d
