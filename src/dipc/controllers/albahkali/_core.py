@@ -105,9 +105,10 @@ def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     θ̈1 = [g·C1 − d2·w²·S2 − d2·C2·(a13·ẍ + b3 + g3)/a33] / [l1·(k1 + m2·d2²·C2²/a33)],
     whose denominator never vanishes for k1 > 0 (nor for k1 < −m2·d2²/a33).
     """
-    _, _, a13, _, _, a33 = ph.mass_entries(p, th1, th2)
-    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
-    _, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)   # once for A, B and G (each of the angle forms would redo it)
+    _, _, a13, _, _, a33 = ph.mass_entries_trig(p, tr)
+    _, _, b3 = ph.bias_entries_trig(p, tr, th1d, th2d)
+    _, g3 = ph.gravity_entries_trig(p, tr)
     m2, l1, d2, g = p[ph.M2], p[ph.L1], p[ph.D2], p[ph.G]
     c2 = math.cos(th2)
     w = th1d + th2d
@@ -139,9 +140,10 @@ def case2_inputs(p, k2, k3, x, xd, th1, th1d, th2, th2d):
 @njit(**FAST)
 def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
     """Entries a^ij of A⁻¹ (25) and h = −A⁻¹(B + G) (28), for the closed forms."""
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(p, th1, th2)
-    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
-    g2, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries_trig(p, tr)
+    b1, b2, b3 = ph.bias_entries_trig(p, tr, th1d, th2d)
+    g2, g3 = ph.gravity_entries_trig(p, tr)
     i11, i12, i13 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 1.0, 0.0, 0.0)
     _, i22, i23 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 0.0, 1.0, 0.0)
     h1, h2, h3 = ph.solve_mass(a11, a12, a13, a22, a23, a33, -b1 - p[ph.B0] * xd, -b2 - g2, -b3 - g3)
@@ -398,9 +400,10 @@ def locked_friction(p, x, xd, th1, th1d, th2, u1, u2):
     """(f, ∂f/∂u1, ∂f/∂u2): the friction torque at joint 2 (as it enters the passive row, −f)
     that keeps link 2 stuck to link 1 under the inputs (u1, u2) — the locked plant's (ẍ, θ̈1)
     from the cart's and link 1's rows with θ̈2 = θ̇2 = 0, put into the passive row."""
-    a11, a12, a13, a22, a23, _ = ph.mass_entries(p, th1, th2)
-    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
-    g2, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    a11, a12, a13, a22, a23, _ = ph.mass_entries_trig(p, tr)
+    b1, b2, b3 = ph.bias_entries_trig(p, tr, th1d, 0.0)
+    g2, g3 = ph.gravity_entries_trig(p, tr)
     det = a11 * a22 - a12 * a12
     r1 = u1 - b1 - p[ph.B0] * xd   # the cart's viscous friction of the model, as in (28)
     xdd = (a22 * r1 - a12 * (u2 - b2 - g2)) / det
@@ -528,9 +531,10 @@ def kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd):
     loose. Without it a link 2 stuck near hanging turns with link 1 as one body (there a23 ≈ 0:
     slow drives ask the joint for almost nothing) and the drive pumps nothing into it. Within
     ±KICK_ACC; a drive that already asks for more is kept."""
-    _, _, a13, _, a23, _ = ph.mass_entries(p, th1, th2)
-    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
-    _, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    _, _, a13, _, a23, _ = ph.mass_entries_trig(p, tr)
+    _, _, b3 = ph.bias_entries_trig(p, tr, th1d, 0.0)
+    _, g3 = ph.gravity_entries_trig(p, tr)
     tau = a13 * xdd + a23 * th1dd + b3 + g3
     fk = cfg[C_KICK] * cfg[C_FC_2]
     if abs(tau) >= fk or a23 == 0.0:
