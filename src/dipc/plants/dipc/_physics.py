@@ -38,9 +38,13 @@ M0, M1, M2, L1, L2, D1, D2, I1, I2, G, B0 = range(11)
 SHIFT_MAX = 0.05
 
 
-@njit(**INLINE)
+@njit(**FAST)
 def trig(th1, th2):
-    """tr = (S1, C1, S2, C2, S12, C12) of (θ1, θ2), with S12 = sin(θ1 + θ2), C12 = cos(θ1 + θ2)."""
+    """tr = (S1, C1, S2, C2, S12, C12) of (θ1, θ2), with S12 = sin(θ1 + θ2), C12 = cos(θ1 + θ2).
+
+    A call, not inlined by numba: LLVM inlines it into each caller all the same, while numba's
+    IR inlining copied, typed and lowered its body at every one of its sites (2 of the first
+    call's compile seconds, docs/decisions.md)."""
     s1, c1 = sincos(th1)
     s2, c2 = sincos(th2)
     return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
@@ -62,13 +66,6 @@ def trig_shifted(tr, th1, th2, d1, d2):
         s2 = tr[2] * cb + tr[3] * sb
         c2 = tr[3] * cb - tr[2] * sb
         return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
-    return _trig_call(th1, th2)
-
-
-@njit(**FAST)
-def _trig_call(th1, th2):
-    """:func:`trig` as a call (the rare branch of :func:`trig_shifted`: keeps the inlined RK4
-    step small to compile)."""
     return trig(th1, th2)
 
 
@@ -359,5 +356,6 @@ def rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
 @njit(**INLINE)
 def rk4_step_direct(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
     """:func:`rk4_step` with every stage's trigonometry computed directly: straight-line code
-    (no branch, no call) that numba inlines, so that a loop over runs vectorizes."""
+    (no branch; :func:`trig` a call that LLVM inlines) that numba inlines, so that a loop over
+    runs vectorizes."""
     return _rk4(p, _stage_direct, x, xd, th1, th1d, th2, th2d, u1, u2, h)
