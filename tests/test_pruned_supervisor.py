@@ -78,3 +78,17 @@ def test_the_pruned_supervisor_runs_the_papers_swing_up_as_the_full_one(monkeypa
     np.testing.assert_array_equal(pruned.modes, full.modes)
     np.testing.assert_array_equal(pruned.states, full.states)
     np.testing.assert_array_equal(pruned.inputs, full.inputs)
+
+
+def test_a_switch_with_the_papers_swing_passes_the_full_step_on():
+    """A Switch whose swing-up is the paper's supervisor: the switch of the pruned swing, and
+    beside it the switch of the full one, which a swing with joint 2's friction runs."""
+    from dipc.core.controller import common_kernels
+    from dipc.core.registry import controller, plant
+
+    pl = plant("dipc")
+    plain = controller("switch", pl, swing="albahkali", catch="lqr").compiled()
+    rubbed = controller("switch", pl, swing="albahkali", catch="lqr",
+                        swing_settings={"friction_joint2": (0.05, 0.0)}).compiled()
+    assert plain.step is not rubbed.step and plain.full is rubbed.step
+    assert common_kernels([plain, rubbed]).step is rubbed.step
