@@ -8,9 +8,11 @@ no equation of the plant is written here.
 The supervisor is a pure function of (configuration array, controller-state array, time,
 measured state); its whole memory is the controller-state array ``cs``, so it can be saved,
 copied and reset.
-"""
 
-from __future__ import annotations
+This file is also a template (:mod:`dipc._render`): :func:`dipc.controllers.albahkali._compiled.pruned_core`
+renders it with ``FRICTION_LAWS = False`` for a controller whose settings leave the laws of a
+joint 2 with friction off (:func:`uses_friction_laws`), so that its loop never compiles them.
+"""
 
 import math
 
@@ -40,6 +42,13 @@ from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by 
     S_T_PUMP_END,
 )
 from dipc.plants.dipc import _physics as ph
+
+# BINDINGS
+# END BINDINGS
+#: the laws of a joint 2 with friction compiled in: its coast loss, the locked catch, the
+#: drive's kick (not in the paper; docs/real-data.md). The rendering with False (numba removes
+#: every ``FRICTION_LAWS and …`` branch before typing) runs a configuration that leaves them off
+FRICTION_LAWS = True
 
 HALF_PI = 0.5 * math.pi
 
@@ -71,6 +80,15 @@ S_T_BALANCE, S_N_LOST, S_ALIGNING = sv.N_MEM, sv.N_MEM + 1, sv.N_MEM + 2
 N_STATE = sv.N_MEM + 3
 
 
+def uses_friction_laws(cfg) -> bool:
+    """Does a configuration array ask for a law of a joint 2 with friction: the coast loss
+    (``friction_joint2``), the locked catch (``lock_angle``) or the drive's kick
+    (``drive_kick``)? Else the supervisor rendered with ``FRICTION_LAWS = False`` runs it
+    sample for sample as this one does."""
+    return bool(cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0 or cfg[C_LOCK_ANGLE] > 0.0
+                or cfg[C_KICK] > 0.0)
+
+
 @njit(**FAST)
 def reset_memory(cfg, cs):
     """Clear the controller state: mode INIT, no maneuvers, times not yet come (NaN)."""
@@ -87,9 +105,10 @@ def case1_accelerations(p, k1, k2, x, xd, th1, th1d, th2, th2d):
     θ̈1 = [g·C1 − d2·w²·S2 − d2·C2·(a13·ẍ + b3 + g3)/a33] / [l1·(k1 + m2·d2²·C2²/a33)],
     whose denominator never vanishes for k1 > 0 (nor for k1 < −m2·d2²/a33).
     """
-    _, _, a13, _, _, a33 = ph.mass_entries(p, th1, th2)
-    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
-    _, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)   # once for A, B and G (each of the angle forms would redo it)
+    _, _, a13, _, _, a33 = ph.mass_entries_trig(p, tr)
+    _, _, b3 = ph.bias_entries_trig(p, tr, th1d, th2d)
+    _, g3 = ph.gravity_entries_trig(p, tr)
     m2, l1, d2, g = p[ph.M2], p[ph.L1], p[ph.D2], p[ph.G]
     c2 = math.cos(th2)
     w = th1d + th2d
@@ -121,9 +140,10 @@ def case2_inputs(p, k2, k3, x, xd, th1, th1d, th2, th2d):
 @njit(**FAST)
 def _inverse_entries(p, x, xd, th1, th1d, th2, th2d):
     """Entries a^ij of A⁻¹ (25) and h = −A⁻¹(B + G) (28), for the closed forms."""
-    a11, a12, a13, a22, a23, a33 = ph.mass_entries(p, th1, th2)
-    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, th2d)
-    g2, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    a11, a12, a13, a22, a23, a33 = ph.mass_entries_trig(p, tr)
+    b1, b2, b3 = ph.bias_entries_trig(p, tr, th1d, th2d)
+    g2, g3 = ph.gravity_entries_trig(p, tr)
     i11, i12, i13 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 1.0, 0.0, 0.0)
     _, i22, i23 = ph.solve_mass(a11, a12, a13, a22, a23, a33, 0.0, 1.0, 0.0)
     h1, h2, h3 = ph.solve_mass(a11, a12, a13, a22, a23, a33, -b1 - p[ph.B0] * xd, -b2 - g2, -b3 - g3)
@@ -304,8 +324,9 @@ def _hold_next(p, cfg, P, cs, t, phi, y):
     on this model's E2, Case I and catch region."""
     x, xd, th1, th1d, th2, th2d = y
     E2 = ph.link2_energy(p, x, xd, th1, th1d, th2, th2d)
-    target = energy_target(p, cfg, cs, phi) + fb.dipc_coast_loss(  # joint 2's friction
-        p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
+    target = energy_target(p, cfg, cs, phi)
+    if FRICTION_LAWS:   # joint 2's friction (dipc_coast_loss is 0.0 without one)
+        target += fb.dipc_coast_loss(p, cfg[C_FC_2], cfg[C_FV_2], th1, th2, th1d + th2d)
     k1, base = sv.rest_gain(cfg, cs, E2, target, DRAIN_CCW)
     if base != COAST:
         _, a1 = case1_accelerations(p, k1, cfg[C_K2], x, xd, th1, th1d, th2, th2d)
@@ -321,7 +342,7 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
     after_stop = energy_after_stop(p, x, xd, th1, th1d, th2, th2d)
     stop_at = phi + sv.stop_distance(cfg, th1d)
     loss = 0.0   # joint 2's friction over the coast after the stop: the jump asked only then
-    if cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0:
+    if FRICTION_LAWS and (cfg[C_FC_2] != 0.0 or cfg[C_FV_2] != 0.0):
         loss = fb.dipc_coast_loss(p, cfg[C_FC_2], cfg[C_FV_2], th1, th2,
                                   ph.velocity_jump(p, th2, th1d, th2d))
     target = energy_target(p, cfg, cs, stop_at) + loss
@@ -379,9 +400,10 @@ def locked_friction(p, x, xd, th1, th1d, th2, u1, u2):
     """(f, ∂f/∂u1, ∂f/∂u2): the friction torque at joint 2 (as it enters the passive row, −f)
     that keeps link 2 stuck to link 1 under the inputs (u1, u2) — the locked plant's (ẍ, θ̈1)
     from the cart's and link 1's rows with θ̈2 = θ̇2 = 0, put into the passive row."""
-    a11, a12, a13, a22, a23, _ = ph.mass_entries(p, th1, th2)
-    b1, b2, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
-    g2, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    a11, a12, a13, a22, a23, _ = ph.mass_entries_trig(p, tr)
+    b1, b2, b3 = ph.bias_entries_trig(p, tr, th1d, 0.0)
+    g2, g3 = ph.gravity_entries_trig(p, tr)
     det = a11 * a22 - a12 * a12
     r1 = u1 - b1 - p[ph.B0] * xd   # the cart's viscous friction of the model, as in (28)
     xdd = (a22 * r1 - a12 * (u2 - b2 - g2)) / det
@@ -458,7 +480,8 @@ def _balance_inputs(p, cfg, K, cs, y):
     x, xd, th1, th1d, th2, th2d = y
     # a joint known to stick (gating on its weight's torque below c: 17 of 40, not 25); the
     # settings first, so that the balance of a run without the lock wraps no angle per sample
-    if cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0 and abs(th2d) < cfg[C_LOCK_RATE]:
+    if (FRICTION_LAWS and cfg[C_LOCK_ANGLE] > 0.0 and cfg[C_FC_2] > 0.0
+            and abs(th2d) < cfg[C_LOCK_RATE]):
         d = ph.wrap_angle(th2)
         if abs(d) < cfg[C_LOCK_ANGLE]:
             # the same law as slip_aware_inputs with lock_release = lock_hold = 0, kept as it
@@ -488,7 +511,7 @@ def _inputs(p, cfg, K, cs, mode, y):
         xdd, th1dd = approach_accelerations(cfg, cs[S_PHI_TARGET], x, xd, th1, th1d)
     elif kind == sv.LAW_CASE1:
         xdd, th1dd = case1_accelerations(p, gain, k2, x, xd, th1, th1d, th2, th2d)
-        if cfg[C_KICK] > 0.0 and abs(th2d) < KICK_RATE:
+        if FRICTION_LAWS and cfg[C_KICK] > 0.0 and abs(th2d) < KICK_RATE:
             th1dd = kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd)
     else:  # HOLD, BRAKE, COAST: Case II
         xdd, th1dd = -k2 * xd, -gain * th1d
@@ -508,9 +531,10 @@ def kicked_acceleration(p, cfg, x, xd, th1, th1d, th2, xdd, th1dd):
     loose. Without it a link 2 stuck near hanging turns with link 1 as one body (there a23 ≈ 0:
     slow drives ask the joint for almost nothing) and the drive pumps nothing into it. Within
     ±KICK_ACC; a drive that already asks for more is kept."""
-    _, _, a13, _, a23, _ = ph.mass_entries(p, th1, th2)
-    _, _, b3 = ph.bias_entries(p, th1, th2, th1d, 0.0)
-    _, g3 = ph.gravity_entries(p, th1, th2)
+    tr = ph.trig(th1, th2)
+    _, _, a13, _, a23, _ = ph.mass_entries_trig(p, tr)
+    _, _, b3 = ph.bias_entries_trig(p, tr, th1d, 0.0)
+    _, g3 = ph.gravity_entries_trig(p, tr)
     tau = a13 * xdd + a23 * th1dd + b3 + g3
     fk = cfg[C_KICK] * cfg[C_FC_2]
     if abs(tau) >= fk or a23 == 0.0:
