@@ -11,15 +11,19 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
 import scipy.integrate
 import scipy.linalg
+from click.testing import CliRunner
 
 import dipc
+from dipc.cli import cli
 from dipc.plant_scenario import PlantScenario
 from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
 from dipc.scenario import loads
@@ -32,9 +36,19 @@ def near_upright(name):
     return np.array(dipc.plant(name).state.target) + np.array(NEAR[name])
 
 
-def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "dipc", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=600)
+def run_cli(*args, cwd=None, process=False):
+    """``dipc ARGS`` in ``cwd``: the command function in this process (click's runner: its exit
+    status, stdout and stderr), or with ``process`` a real ``python -m dipc`` child."""
+    if process:
+        return subprocess.run([sys.executable, "-m", "dipc", *args], capture_output=True,
+                              text=True, cwd=cwd, timeout=600)
+    here = os.getcwd()
+    try:
+        os.chdir(cwd or here)
+        res = CliRunner().invoke(cli, list(args), prog_name="dipc")
+    finally:
+        os.chdir(here)
+    return types.SimpleNamespace(returncode=res.exit_code, stdout=res.stdout, stderr=res.stderr)
 
 
 @pytest.mark.parametrize("name", ["pendubot", "triple", "dipc"])
@@ -160,7 +174,8 @@ def test_cli_params_file_sets_the_model(tmp_path):
     (["--plant", "triple", "--figure", "f.png"], "--figure = 'f.png': must be absent"),
 ])
 def test_cli_refuses_a_bad_choice_in_one_line(tmp_path, args, needle):
-    res = run_cli("simulate", *args, cwd=tmp_path)
+    # the first refusal from a real process (its exit status and stderr), the others in-process
+    res = run_cli("simulate", *args, cwd=tmp_path, process=args[1] == "pendubo")
     assert res.returncode == 2, res.stdout + res.stderr
     assert needle in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
 
