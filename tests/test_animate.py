@@ -285,21 +285,21 @@ def test_bad_output_name(sliding, tmp_path):
         A.save(sliding, tmp_path / "a.avi")
 
 
-def test_progress_lines_when_not_on_a_terminal(traj, tmp_path, monkeypatch):
+def test_progress_lines_when_not_on_a_terminal(sliding, tmp_path, monkeypatch):
     """`dipc animate` into a log (stderr not a terminal) still reports progress: plain lines,
-    no carriage-return bar."""
+    no carriage-return bar (of a short record: the lines do not depend on its length)."""
     from click.testing import CliRunner
 
     import dipc._progress as prog
     from dipc.cli import cli as main
 
-    src = traj.save(tmp_path / "run.npz")
+    src = sliding.save(tmp_path / "run.npz")
     monkeypatch.setattr(prog.Progress, "line_delay", 0.0)
     monkeypatch.setattr(prog.Progress, "line_every", 0.2)
     res = CliRunner().invoke(main, ["animate", str(src), "-o",
                                     str(tmp_path / "a.gif"), "--fps", "20", "--dpi", "30"])
     assert res.exit_code == 0, res.output
-    n = len(A.frame_indices(traj, fps=20))
+    n = len(A.frame_indices(sliding, fps=20))
     lines = res.stderr.splitlines()
     assert lines and "\r" not in res.stderr and "\x1b" not in res.stderr
     assert all(ln.startswith("rendering frames") for ln in lines)
