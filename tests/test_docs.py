@@ -185,6 +185,8 @@ def test_no_tracked_file_refers_to_a_path_outside_the_project():
             text = path.read_text(encoding="utf-8")
         except (UnicodeDecodeError, FileNotFoundError, IsADirectoryError):
             continue
+        if not _OUTSIDE.search(text):   # its prose is part of its text: nothing to parse
+            continue
         for n, line in _prose(path, text):
             for m in _OUTSIDE.finditer(line):
                 target = (path.parent / m.group()).resolve() if m.group().startswith("..") else None
