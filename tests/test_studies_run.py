@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import dipc
-from dipc.studies import InlineExecutor, LocalExecutor, run_study
+from dipc.studies import InlineExecutor, LocalExecutor, executors, run_study
 from dipc.studies.cli import study_command
 from dipc.studies.runner import run_chunk
 from dipc.studies.spec import parse_study
@@ -202,7 +202,7 @@ def _wait_parts(proc, out, n, timeout=120.0):
     return False
 
 
-def test_interrupted_study_resumes_without_recomputing(tmp_path):
+def test_interrupted_study_resumes_without_recomputing(tmp_path, monkeypatch):
     study = write_study(tmp_path, SLOW, "slow.toml")
     n_chunks = -(-N_RUNS // 3)
     ref = run_study(study, tmp_path / "ref", InlineExecutor(), report=False).table
@@ -230,8 +230,10 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path):
     assert len(parts) == 3 < n_chunks
     assert not (out / "results.parquet").exists()
     # 3) start again: only the missing chunks run, and the table equals the uninterrupted one
-    assert study_command([str(study), "--out", str(out), "--workers", "1", "--quiet",
-                          "--no-report"]) == 0
+    # (in this process: what is resumed is the store's, whatever executor runs the rest; the
+    # local processes' resume is test_killed_worker_has_its_chunk_redone's)
+    monkeypatch.setattr(executors, "make_executor", lambda *a, **k: InlineExecutor())
+    assert study_command([str(study), "--out", str(out), "--quiet", "--no-report"]) == 0
     for name, mtime in parts.items():
         assert (out / "parts" / name).stat().st_mtime_ns == mtime, name
     assert not list((out / "parts").glob("*.tmp"))
