@@ -8,6 +8,7 @@ import is still a dependency). The graph has no cycles, and nothing imports the 
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import dipc
@@ -52,9 +53,15 @@ def _edges(name: str, path: Path, known: set[str]) -> set[str]:
     return {m for m in out if m in known and m != name}
 
 
-def _graph():
+@functools.cache
+def _parsed_graph():
     mods = _modules()
-    return {n: _edges(n, p, set(mods)) for n, p in mods.items()}
+    return {n: frozenset(_edges(n, p, set(mods))) for n, p in mods.items()}
+
+
+def _graph():
+    """module -> the dipc modules it imports (parsed once per process; a fresh dict each call)."""
+    return {n: set(deps) for n, deps in _parsed_graph().items()}
 
 
 def test_no_module_imports_names_from_the_package_root():
