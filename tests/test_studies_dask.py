@@ -1,4 +1,5 @@
-"""The same study on a Dask cluster (loopback only): equal to the local executor run for run,
+"""The same study on a Dask cluster (loopback only): equal to the local executors run for run
+(the study run in this process, which the local processes equal: tests/test_studies_run.py),
 through the library and through ``--scheduler``; a worker killed mid-chunk has its chunk redone."""
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from dipc.studies import DaskExecutor, LocalExecutor, run_study  # noqa: E402
+from dipc.studies import DaskExecutor, InlineExecutor, run_study  # noqa: E402
 from dipc.studies.cli import study_command  # noqa: E402
 from dipc.studies.runner import run_chunk  # noqa: E402
 from dipc.studies.store import read_table, tables_equal  # noqa: E402
@@ -51,8 +52,7 @@ def study(tmp_path_factory):
     d = tmp_path_factory.mktemp("dask")
     p = d / "study.toml"
     p.write_text(STUDY, encoding="utf-8")
-    with LocalExecutor(workers=2) as ex:
-        local = run_study(p, d / "local", ex, report=False).table
+    local = run_study(p, d / "local", InlineExecutor(), report=False).table
     return p, local
 
 
