@@ -52,7 +52,10 @@ def _dfki_qdd(k: dict, q, qd, tau):
                         - k["m2"] * k["g"] * k["r2"] * s12, -k["m2"] * k["g"] * k["r2"] * s12])
     fric = np.array([k[f"b{i}"] * qd[i - 1] + k[f"cf{i}"] * math.atan(100.0 * qd[i - 1])
                      for i in (1, 2)])
-    return np.linalg.solve(M, gravity + np.asarray(tau) - coriolis - fric)
+    (m11, m12), (m21, m22) = M
+    r1, r2 = gravity + np.asarray(tau) - coriolis - fric
+    det = m11 * m22 - m12 * m21   # M q̈ = r, the 2×2 system solved by Cramer's rule
+    return np.array([(m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det])
 
 
 def test_presets_are_dfkis_files_to_the_last_bit():
@@ -166,7 +169,8 @@ def _second_integrator_log(tmp_path, rng, rates=True, smooth=False):
     x = np.array([0.3, 0.0, -0.2, 0.0])   # DFKI's (q1, q2, q̇1, q̇2)
     out = [x]
     for i in range(len(t) - 1):
-        sol = solve_ivp(lambda _t, y, i=i: np.r_[y[2:], _dfki_qdd(raw, y[:2], y[2:], u[i])],
+        sol = solve_ivp(lambda _t, y, i=i: np.concatenate((y[2:], _dfki_qdd(raw, y[:2], y[2:],
+                                                                            u[i]))),
                         (t[i], t[i + 1]), out[-1], method="DOP853", rtol=1e-12, atol=1e-12)
         out.append(sol.y[:, -1])
     q = np.array(out)
