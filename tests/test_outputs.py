@@ -63,10 +63,15 @@ class Holder:
     """Another process holding ``folder``'s lock until told to stop (or killed)."""
 
     def __init__(self, folder: Path):
+        # the lock's own module, without the package's __init__ (numpy, numba, the plants:
+        # a second of CPU per holder that holds no lock)
         code = textwrap.dedent(f"""
-            import sys
+            import sys, types
             sys.path.insert(0, {SRC!r})
-            from dipc import _outdir
+            pkg = types.ModuleType("dipc")
+            pkg.__path__ = [{str(Path(SRC) / "dipc")!r}]
+            sys.modules["dipc"] = pkg
+            from dipc._util import outdir as _outdir
             with _outdir.folder_lock({str(folder)!r}, "holder test"):
                 print("locked", flush=True)
                 sys.stdin.readline()
