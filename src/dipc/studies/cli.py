@@ -25,9 +25,9 @@ import click
 from .. import _outdir
 from .._click import refuse_empty_values
 from ..errors import ConfigError, DipcError
+from . import executors  # executors.make_executor looked up per run: the seam tests replace
 from .builtin import BUILTIN, DESCRIPTIONS
 from .engine import run_study
-from .executors import make_executor
 from .runner import validate_plan
 from .sampling import build_plan, check_size
 from .spec import load_study
@@ -165,8 +165,9 @@ def _run(spec, outp: Path, run: RunOptions) -> int:
     ex = None
     try:
         with _sigterm_as_interrupt():
-            ex = make_executor(run.scheduler, run.scheduler_file, run.workers, run.threads,
-                               timeout=run.connect_timeout, quiet=run.quiet)
+            ex = executors.make_executor(run.scheduler, run.scheduler_file, run.workers,
+                                         run.threads, timeout=run.connect_timeout,
+                                         quiet=run.quiet)
             where = ex.describe()
             res = run_study(spec, outp, executor=ex, force=run.force, quiet=run.quiet,
                             report=not run.no_report,
