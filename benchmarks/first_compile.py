@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -57,11 +58,6 @@ def _child(src: Path, top: int) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def _median(v: list) -> float:
-    v = sorted(v)
-    return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--against", type=Path, help="another tree's src/ folder, run alternated")
@@ -83,9 +79,8 @@ def main(argv=None) -> int:
     for s, n in last["this"]["dearest"]:
         print(f"{s:7.2f} s  {n}")
     if a.against:
-        ratio = _median(times["this"]) / _median(times["other"])
-        print(f"medians: other {_median(times['other']):.1f} s, this {_median(times['this']):.1f} s,"
-              f" ratio {ratio:.3f}")
+        other, this = statistics.median(times["other"]), statistics.median(times["this"])
+        print(f"medians: other {other:.1f} s, this {this:.1f} s, ratio {this / other:.3f}")
     return 0
 
 
