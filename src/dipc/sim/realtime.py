@@ -195,41 +195,38 @@ class Realtime:
         return s
 
 
-class RealtimeController(SupervisorView):
+class RealtimeController(SupervisorView, Realtime):
     """The swing-up and balance supervisor for a real-time loop (one call per control period).
 
     ``params`` is the model the controller believes, ``config`` a
     :class:`~dipc.control.SwingUpConfig` (its ``u1_max``/``u2_max`` are the actuator limits the
     controller respects), ``control_rate`` in Hz. :meth:`step` advances the time by
     ``1/control_rate`` per call (the first call is at t = 0); :meth:`step_at` takes the time
-    explicitly. Both return ``(u1 [N], u2 [N·m], mode_code)`` with ``mode_code`` an index into
+    explicitly (not before the last step's, nor more than :data:`MAX_TIME_GAP` after it). Both
+    return ``(u1 [N], u2 [N·m], mode_code)`` with ``mode_code`` an index into
     :data:`mode_names` (or :data:`FAULT`). The outputs equal those of
     :class:`~dipc.control.SwingUpController` called with the same arguments: the same kernel,
-    through :class:`Realtime` (the real-time face of every compiled controller).
+    as :class:`Realtime` (the real-time face of every compiled controller) runs it. The
+    controller's whole memory (layout ``_control_core.S_*``) is :attr:`memory`.
     """
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
                  control_rate: float = 1000.0, measurement_limits=MEASUREMENT_LIMITS):
         ctrl = SwingUpController(params, config, control_rate=control_rate)
-        self._rt = Realtime(ctrl, "dipc", measurement_limits)
+        Realtime.__init__(self, ctrl, "dipc", measurement_limits)
         self.params = params
         self.config = ctrl.config
         self.control_rate = ctrl.control_rate
         self.dt = 1.0 / self.control_rate
-        #: the plausible range of each measurement (see :data:`MEASUREMENT_LIMITS`)
-        self.measurement_limits = self._rt.measurement_limits
-        #: the controller's whole memory (layout ``_control_core.S_*``)
-        self.memory = self._rt.memory
         self.K = ctrl.K.copy()
         self.P = ctrl.P.copy()
-        self._ws, self._step = self._rt._ws, self._rt._rt_step
+        self._step = self._rt_step
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection at t = 0."""
-        self._rt.reset()
+        Realtime.reset(self)
         self._k = 0
-        self._t_last = None
 
     def step(self, measured_state) -> tuple[float, float, int]:
         """The inputs for this control period; the time advances by 1/control_rate per call."""
@@ -239,14 +236,6 @@ class RealtimeController(SupervisorView):
             _checked_time(self._t_last, t)
         out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._k += 1
-        self._t_last = t
-        return out
-
-    def step_at(self, t: float, measured_state) -> tuple[float, float, int]:
-        """The inputs for the measurement taken at time ``t`` [s] (from the start of the run;
-        not before the last step's, nor more than :data:`MAX_TIME_GAP` after it)."""
-        t = _checked_time(self._t_last, t)
-        out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._t_last = t
         return out
 
@@ -265,6 +254,8 @@ class RealtimeController(SupervisorView):
         if s is None or s.shape != (6,):
             raise _bad_measurement(measured_state)
         return s
+
+    _checked = check_state   # what Realtime.step_at checks a measurement with
 
     @property
     def time(self) -> float:
