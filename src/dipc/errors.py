@@ -6,6 +6,8 @@ print it as one line (exit status 2) and a notebook user can fix the call withou
 
 from __future__ import annotations
 
+import contextlib
+
 
 class DipcError(ValueError):
     """Base class of all errors raised by dipc for bad input."""
@@ -54,3 +56,13 @@ def field_error(cls: type[DipcError], field: str, value: object, allowed: str) -
     """Build an error whose message reads ``field = value: must be allowed`` (the field and
     the value each cut to :data:`MAX_ECHO` characters)."""
     return cls(f"{cut(field)} = {shown(value)}: must be {allowed}")
+
+
+@contextlib.contextmanager
+def prefixed(path: str):
+    """A :class:`DipcError` raised inside as a :class:`ConfigError` with the key path ``path``
+    in front of its field (a scenario's ``sim.``, ``params.``; nothing for ``""``)."""
+    try:
+        yield
+    except DipcError as exc:
+        raise ConfigError(f"{path}.{exc}" if path else str(exc)) from None

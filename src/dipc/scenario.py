@@ -46,12 +46,11 @@ from ._values import (
     state_of,
     state_of_text,
     toml_loads,
-    unknown_key,
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .core.registry import plant as registered_plant
 from .core.settings import build, values_of
-from .errors import ConfigError, DipcError
+from .errors import ConfigError, prefixed
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
@@ -82,22 +81,11 @@ _SECTIONS = {"params": PARAMS_KEYS, "plant": PLANT_KEYS, "controller": CONTROLLE
 
 # --------------------------------------------------------------------------- errors and values
 
-def _unknown(path: str, key: str, value, allowed: tuple) -> ConfigError:
-    """An unknown key, with the closest allowed key (or the section it belongs to) suggested."""
-    return unknown_key(path, key, value, allowed, _SECTIONS)
-
-
 def _finite_state(path: str, s) -> tuple:
     for name, v in zip(STATE_NAMES, s, strict=True):
         if not math.isfinite(v):
             raise _err(f"{path}.{name}", v, "finite")
     return tuple(float(v) for v in s)
-
-
-def _prefixed(section: str, exc: DipcError) -> ConfigError:
-    """Re-raise a core validation error with the scenario key path in front of its field."""
-    msg = str(exc)
-    return ConfigError(f"{section}.{msg}" if section else msg)
 
 
 def _check_keys(path: str, table: dict, allowed: tuple) -> None:
@@ -148,10 +136,8 @@ class Scenario(ScenarioFile):
     def _derive(self, plant: tuple) -> PlantScenario:
         """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
         this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
-        try:
+        with prefixed("sim"):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
-        except DipcError as exc:
-            raise _prefixed("sim", exc) from exc
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
             return PlantScenario(
@@ -289,10 +275,8 @@ def _params(t: dict) -> Params:
     if name not in PRESETS:
         raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
     over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
-    try:
+    with prefixed("params"):
         return PRESETS[name].replace(**over)
-    except DipcError as exc:
-        raise _prefixed("params", exc) from exc
 
 
 def _controller(t: dict) -> SwingUpConfig:
@@ -305,10 +289,8 @@ def _controller(t: dict) -> SwingUpConfig:
 def _sim(t: dict) -> SimConfig:
     _check_keys("sim", t, SIM_KEYS)
     kw = read_sim(t, len(STATE_NAMES))
-    try:
+    with prefixed("sim"):
         return SimConfig(**kw)
-    except DipcError as exc:
-        raise _prefixed("sim", exc) from exc
 
 
 def loads(text: str, source: str = "<string>") -> Scenario:

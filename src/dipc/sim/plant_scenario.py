@@ -52,7 +52,7 @@ from .._util.values import (
 from ..core.registry import check_pair, controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, values_of
-from ..errors import ConfigError, DipcError, ParameterError, cut, shown
+from ..errors import ConfigError, DipcError, ParameterError, cut, prefixed, shown
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -228,14 +228,10 @@ class PlantScenario(ScenarioFile):
             for k, v in dict(changes).items():
                 if k not in pl.param_fields:
                     raise unknown_key(path, k, v, pl.param_fields)
-        try:
+        with prefixed("params"):
             model = self.model_params   # the preset with the overrides, validated
-        except DipcError as exc:
-            raise ConfigError(f"params.{exc}") from None
-        try:
+        with prefixed("plant"):
             simulated = self.plant_params
-        except DipcError as exc:
-            raise ConfigError(f"plant.{exc}") from None
         # kept as differences (an equal scenario is an equal value, however it was written)
         base = pl.preset(self.preset)
         object.__setattr__(self, "params", tuple(
@@ -246,20 +242,16 @@ class PlantScenario(ScenarioFile):
         sim = RunSettings() if self.sim is None else self.sim
         if not isinstance(sim, RunSettings):
             raise _err("sim", type(sim).__name__, "a dipc.RunSettings")
-        try:
+        with prefixed("sim"):
             sim.for_plant(pl)
-        except DipcError as exc:
-            raise ConfigError(f"sim.{exc}") from None
         # one number for all entries is kept as one per entry (one value, however written)
         sim = dataclasses.replace(
             sim, noise_std=None if sim.noise_std is None else tuple(sim.noise_array(pl).tolist()),
             u_max=None if sim.u_max is None else tuple(sim.u_max_array(pl).tolist()))
         object.__setattr__(self, "sim", sim)
         s0 = pl.start if self.initial_state is None else self.initial_state
-        try:
+        with prefixed(""):
             s0 = tuple(float(v) for v in pl.check_state(s0, "initial_state"))
-        except DipcError as exc:
-            raise ConfigError(str(exc)) from None
         object.__setattr__(self, "initial_state", s0)
         lo, hi, why = sim.box(pl)
         for j, name in enumerate(pl.state.names):
@@ -387,34 +379,20 @@ def from_dict(data: dict, source: str = "") -> PlantScenario:
 def _from_dict(data: dict) -> PlantScenario:
     check_keys("", data, TOP_KEYS)
     plant_t = dict(data.get("plant", {}))
-    check_keys("plant", plant_t, tuple(plant_t))
-    kind = plant_t.pop("kind", "dipc")
-    if not isinstance(kind, str):
-        raise _err("plant.kind", kind, "a plant name (dipc.plants())")
-    try:
-        pl = registered_plant(kind)
-    except DipcError as exc:
-        raise ConfigError(f"plant.kind = {kind!r}: {str(exc).split(': ', 1)[-1]}") from None
-    fields = pl.param_fields
-    check_keys("plant", plant_t, ("kind",) + fields)
+    kind = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
+    pl = registered_plant(kind)
+    check_keys("plant", plant_t, ("kind",) + pl.param_fields)
     kw: dict = {"plant": kind}
     kw["plant_changes"] = tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())
     params_t = dict(data.get("params", {}))
-    check_keys("params", params_t, ("preset",) + fields)
+    check_keys("params", params_t, ("preset",) + pl.param_fields)
     kw["preset"] = params_t.pop("preset", default_preset(pl))
     if not isinstance(kw["preset"], str):
         raise _err("params.preset", kw["preset"], "a preset name")
     kw["params"] = tuple((k, _number(f"params.{k}", v)) for k, v in params_t.items())
     ctrl_t = dict(data.get("controller", {}))
-    check_keys("controller", ctrl_t, tuple(ctrl_t))
-    ck = ctrl_t.pop("kind", default_controller(kind))
-    if not isinstance(ck, str):
-        raise _err("controller.kind", ck, "a controller name (dipc.controllers())")
-    try:
-        check_pair(kind, ck)
-    except DipcError as exc:
-        raise ConfigError(f"controller.kind = {ck!r}: {str(exc).split(': ', 1)[-1]}") from None
-    kw["controller"] = ck
+    kw["controller"] = _kind("controller", ctrl_t, default_controller(kind),
+                             lambda ck: check_pair(kind, ck), "a controller name (dipc.controllers())")
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
     if "rig" in data:
@@ -424,6 +402,20 @@ def _from_dict(data: dict) -> PlantScenario:
         kw["sim"].for_plant(pl)
     kw.update(read_top(data, lambda v: _initial_state(v, pl)))
     return PlantScenario(**kw)
+
+
+def _kind(section: str, table: dict, default: str, check, what: str) -> str:
+    """``[section] kind`` popped from ``table`` (a table: checked), ``default`` when absent: a
+    name (``what``) that ``check`` accepts, its refusal under the key's path."""
+    check_keys(section, table, tuple(table))
+    kind = table.pop("kind", default)
+    if not isinstance(kind, str):
+        raise _err(f"{section}.kind", kind, what)
+    try:
+        check(kind)
+    except DipcError as exc:
+        raise ConfigError(f"{section}.kind = {kind!r}: {str(exc).split(': ', 1)[-1]}") from None
+    return kind
 
 
 def read_sim(t: dict, n_state: int) -> dict:

@@ -262,15 +262,13 @@ def from_table(t: dict, path: str = "rig") -> Rig:
     """A :class:`Rig` from a scenario's or a box's ``[rig]`` table (every key checked, each
     problem one line naming ``rig.KEY``)."""
     from .._util.values import check_keys
-    from ..errors import DipcError
+    from ..errors import prefixed
 
     if not isinstance(t, dict):
         raise field_error(ConfigError, path, t, "a table of " + ", ".join(Rig.keys()))
     check_keys(path, t, Rig.keys())
-    try:
+    with prefixed(path):
         return Rig(**t)
-    except DipcError as exc:
-        raise ConfigError(f"{path}.{exc}") from None
 
 
 def blocks(nq: int, m: int) -> dict:
