@@ -49,12 +49,6 @@ if TYPE_CHECKING:
     from .runs import RunSettings
 
 
-def _version() -> str:
-    from .._version import __version__
-
-    return __version__
-
-
 #: a start angle |θ1| or |θ2| above this [rad] (two turns) is almost surely in degrees: warned
 DEGREES_HINT = 4 * math.pi
 
@@ -175,28 +169,32 @@ def draw_noise(config: SimConfig, n_samples: int, rng: np.random.Generator | Non
     return draw_noise_std(config.noise_std, n_samples, rng)
 
 
-def _scenario(params, controller, config, s0, duration, engine):
-    """The record of a run: ``params`` are the simulated plant's; ``model_params`` the
-    controller's model, written only when it differs from the plant."""
+def _record(params, controller, config, s0, duration, engine, r) -> Trajectory:
+    """The 0.1 record of a run (the loop's dict ``r``): ``scenario`` with ``params`` the
+    simulated plant's and ``model_params`` the controller's model, written only when it
+    differs from the plant; a ``mode`` event (with E2) at the first sample and at every
+    sample where the mode changes; a ``stop`` event after an early stop."""
+    from .._version import __version__
+
     settings = controller.settings() if hasattr(controller, "settings") else {"type": type(controller).__name__}
     rec = {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
            "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
-           "duration": float(duration), "engine": engine, "dipc_version": _version()}
+           "duration": float(duration), "engine": engine, "dipc_version": __version__}
     model = getattr(controller, "params", None)
     if isinstance(model, Params) and model != params:
         rec["model_params"] = model.as_dict()
-    return rec
-
-
-def _mode_events(params, t, states, modes, names) -> list[Event]:
-    """A ``mode`` event at the first sample and at every sample where the mode changes."""
-    if not len(t):
-        return []
-    modes = np.asarray(modes)
-    at = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1])
-    e2 = link2_energy(params, np.asarray(states)[at])   # one check of the rows, not one per row
-    return [Event(float(t[i]), "mode", {"mode": mode_label(names, modes[i]), "E2": e})
-            for i, e in zip(at, e2.tolist(), strict=True)]
+    t, modes, reason = r["t"], np.asarray(r["modes"]), REASONS[r["reason"]]
+    names = tuple(getattr(controller, "mode_names", ("open_loop",)))
+    traj = Trajectory(t=t, states=r["states"], inputs=r["inputs"], modes=modes,
+                      mode_names=names, stop_reason=reason, scenario=rec)
+    if len(t):
+        at = np.concatenate([[0], np.flatnonzero(modes[1:] != modes[:-1]) + 1])
+        e2 = link2_energy(params, np.asarray(r["states"])[at])   # one check of the rows
+        traj.events = [Event(float(t[i]), "mode", {"mode": mode_label(names, modes[i]), "E2": e})
+                       for i, e in zip(at, e2.tolist(), strict=True)]
+    if reason != "duration":
+        traj.events.append(Event(float(t[-1]), "stop", {"reason": reason}))
+    return traj
 
 
 def simulate(params: Params, controller, initial_state, duration: float,
@@ -238,15 +236,7 @@ def simulate(params: Params, controller, initial_state, duration: float,
                   settings=config.run_settings(), rng=rng, engine=engine, pushes=pushes)
     if engine == "auto" and run["engine"] == "python":
         _note_python_engine(controller)
-    r, names = run["r"], tuple(getattr(controller, "mode_names", ("open_loop",)))
-    reason = REASONS[r["reason"]]
-    traj = Trajectory(t=r["t"], states=r["states"], inputs=r["inputs"], modes=r["modes"],
-                      mode_names=names, stop_reason=reason,
-                      scenario=_scenario(plant, controller, config, s0, duration, run["engine"]))
-    traj.events = _mode_events(plant, traj.t, traj.states, traj.modes, names)
-    if reason != "duration":
-        traj.events.append(Event(float(traj.t[-1]), "stop", {"reason": reason}))
-    return traj
+    return _record(plant, controller, config, s0, duration, run["engine"], run["r"])
 
 
 @functools.cache
@@ -310,12 +300,9 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
             s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,
                                           atol=atol, args=u).y[:, -1].copy()
     ts, ss, us, ms = zip(*rows, strict=True)
-    names = tuple(getattr(controller, "mode_names", ("open_loop",)))
-    traj = Trajectory(t=np.array(ts), states=np.array(ss), inputs=np.array(us),
-                      modes=np.array(ms, dtype=np.int64), mode_names=names,
-                      scenario=_scenario(params, controller, config, s0, duration, "solve_ivp"))
-    traj.events = _mode_events(params, traj.t, traj.states, traj.modes, names)
-    return traj
+    r = {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
+         "modes": np.array(ms, dtype=np.int64), "reason": sc.R_DURATION}
+    return _record(params, controller, config, s0, duration, "solve_ivp", r)
 
 
 __all__ = ["SimConfig", "simulate", "simulate_ivp", "draw_noise", "swingup_controller", "LIMITS",

@@ -201,15 +201,10 @@ class Rig:
         fr[0::2] = self._per("coulomb", nq, "coordinate")
         fr[1::2] = self._per("viscous", nq, "coordinate")
         est = ESTIMATORS.index(self.estimator)
-        rc[RC_EST] = est
-        rc[RC_PREDICT] = 1.0 if self.predict else 0.0
-        rc[RC_DM], rc[RC_DC] = delay, self.compute_delay
-        rc[RC_LP] = 1.0 if self.velocity_filter == 0 else 1.0 - math.exp(-dt / self.velocity_filter)
-        rc[RC_DT] = dt
-        rc[RC_LAG] = 1.0 if np.any(lag_k != 1.0) else 0.0
-        rc[RC_FRICTION] = 1.0 if np.any(fr != 0.0) else 0.0
-        rc[RC_QUANT] = 1.0 if np.any(res > 0) else 0.0
-        rc[RC_SUB] = substeps
+        lp = 1.0 if self.velocity_filter == 0 else 1.0 - math.exp(-dt / self.velocity_filter)
+        # the header after RC_ON, in the RC_* order (flags as 1.0 / 0.0)
+        rc[RC_EST:RC_HEAD] = (est, self.predict, delay, self.compute_delay, lp, dt,
+                              np.any(lag_k != 1.0), np.any(fr != 0.0), np.any(res > 0), substeps)
         rc[slice(*b["res"])] = res
         # a rounding error's σ (a position without an encoder: known to 1e-6) and the noise
         sig_m = np.where(res > 0, res / math.sqrt(12.0), EXACT_POSITION_STD)

@@ -210,11 +210,16 @@ def build_controller(plant, name: str, settings: dict | None = None, params=None
 def _as_controller(plant, controller, settings, params, rate):
     if isinstance(controller, str):
         return build_controller(plant, controller, settings, params, rate)
+    _no_settings(settings)
+    return controller
+
+
+def _no_settings(settings: dict) -> None:
+    """Settings refused for a controller given as an object (its own are set)."""
     if settings:
         k = sorted(settings)[0]
         raise field_error(ConfigError, k, settings[k], "a setting of a controller given by name "
                           "(this one is an object)")
-    return controller
 
 
 def _kernels_of(ctrl, what, engine: str = "compiled"):
@@ -487,11 +492,8 @@ def _columns(pl, controller, params, plant_params, settings: dict, runs: int) ->
         cw = {s.name: (len(s.components) if s.is_vector else None)
               for s in (describe(cls, pl) if cls is not None else [])}
         ctrl = {k: _rows(k, v, runs, cw.get(k)) for k, v in settings.items()}
-    elif settings:
-        k = sorted(settings)[0]
-        raise field_error(ConfigError, k, settings[k], "a setting of a controller given by name "
-                          "(this one is an object)")
     else:
+        _no_settings(settings)
         ctrl = {}
     cols = {"sim": sim, "ctrl": ctrl,
             "plant": {k: _rows("plant_" + k, v, runs, None) for k, v in changes.items()},
