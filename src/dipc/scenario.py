@@ -128,10 +128,9 @@ class Scenario(ScenarioFile):
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
         generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
-        object.__setattr__(self, "duration", generic.duration)
-        object.__setattr__(self, "seed", generic.seed)
-        object.__setattr__(self, "plant", generic.plant_changes)   # checked, as numbers
-        object.__setattr__(self, "_generic", generic)
+        for name, v in (("duration", generic.duration), ("seed", generic.seed),
+                        ("plant", generic.plant_changes), ("_generic", generic)):
+            object.__setattr__(self, name, v)   # as the generic scenario checked them
 
     def _derive(self, plant: tuple) -> PlantScenario:
         """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name

@@ -1,11 +1,10 @@
 """Many closed-loop runs of the paper's pair at once: :func:`simulate_many`, the 0.1 face of
 :func:`dipc.runs.simulate_many_plant`.
 
-The runs are spread over the cores in chunks on threads (:func:`dipc.loop.run_batch`); each one
-is the very loop that :func:`dipc.simulate` compiles (the one closed loop of :mod:`dipc.loop`), so
-a batch run and a single run from the same start give the same metrics. Only per-run metrics are
-kept unless trajectories are asked for, so memory stays bounded (about 2 kB per run, counted
-against ``dipc.sim.LIMITS['bytes']``).
+The runs are spread over the cores in chunks on threads (:func:`dipc.loop.run_batch`), each on
+the very loop :func:`dipc.simulate` compiles, so a batch run and a single run from the same
+start give the same metrics. Only per-run metrics are kept unless trajectories are asked for
+(about 2 kB per run, counted against ``dipc.sim.LIMITS['bytes']``).
 """
 
 from __future__ import annotations
@@ -41,32 +40,27 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
 
     ``profile`` (a box name such as ``"realistic"``, or a box file) applies a box's limits,
     rig and controller settings first; ``overrides`` change them again. ``pushes``: a list of
-    (time [s], 6 state increments) for every run, or one such list per run.
-
-    ``plant="pendubot"`` (a registry name) and/or ``controller="lqr"`` run any compiled
-    controller of the registry on any plant instead (see :func:`simulate_many_generic`).
+    (time [s], 6 state increments) for every run, or one such list per run. ``plant=
+    "pendubot"`` (a registry name) and/or ``controller="lqr"`` run any compiled controller of
+    the registry on any plant instead (:func:`dipc.runs.simulate_many_plant`).
 
     ``params`` is the model the controllers are designed with (one, or one per run); ``plant``
-    the simulated plant (default: the same), which gives model-mismatch studies. ``overrides``
-    are fields of :class:`~dipc.control.SwingUpConfig` (``k1``, ``k3``, ``alpha``, …), of
-    :class:`~dipc.sim.SimConfig` (``control_rate``, ``u1_max``, ``u2_max``, ``rail``,
-    ``noise_std``, ``delay``, …) or ``plant_<field>`` (e.g. ``plant_m2``) to change one plant
-    parameter; each a scalar or one value per run. The defaults are those of ``dipc simulate``.
+    the simulated plant (default: the same), for model-mismatch studies. ``overrides`` are
+    fields of :class:`~dipc.control.SwingUpConfig` (``k1``, ``k3``, ``alpha``, …), of
+    :class:`~dipc.sim.SimConfig` (``control_rate``, ``u1_max``, ``u2_max`` (the simulator's
+    limits and the controller's), ``rail``, ``th1_limits``, ``noise_std``, ``delay``, …) or
+    ``plant_<field>`` (e.g. ``plant_m2``), each a scalar or one value per run; the defaults are
+    those of ``dipc simulate``. ``trajectories=k`` also returns every k-th sample of each run
+    (``t``, ``states``, ``inputs``, ``modes``; NaN-padded after an early stop); ``threads`` caps
+    numba's thread count for this call.
 
-    This is a face of :func:`dipc.runs.simulate_many_plant` for the paper's pair (``plant =
-    "dipc"``, ``controller = "albahkali"``): the same checks, the same loop and the same random
-    numbers for the same seed (the order is :func:`dipc.runs.run_prepared`'s: one noise seed per
-    run from ``numpy.random.default_rng(seed)``, then the rig's model errors from
-    ``default_rng([seed, 1])``); this face adds the 0.1 names: ``u1_max`` / ``u2_max`` (the
-    simulator's limits and the controller's), ``th1_limits``, ``plant`` as parameters, and the
-    metric keys below. ``trajectories=k`` also returns every k-th sample of each run (``t``,
-    ``states``, ``inputs``, ``modes``; NaN-padded after an early stop). ``threads`` caps numba's
-    thread count for this call.
-
-    Returns a dict of arrays with the keys of :data:`METRIC_KEYS` (``success`` bool,
-    ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never came;
-    ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the loop);
-    empty arrays for no starts.
+    The paper's pair's face of :func:`dipc.runs.simulate_many_plant`: the same checks, loop and
+    random numbers for the same seed (:func:`dipc.runs.run_prepared`'s order: one noise seed
+    per run from ``numpy.random.default_rng(seed)``, then the rig's model errors from
+    ``default_rng([seed, 1])``). Returns a dict of arrays with the keys of :data:`METRIC_KEYS`
+    (``success`` bool, ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for
+    a time that never came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`,
+    accumulated inside the loop); empty arrays for no starts.
     """
     from . import runs
 

@@ -248,12 +248,11 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     simulated plant (default: the model), ``settings`` a :class:`RunSettings`, ``rng`` the
     generator of the measurement noise (drawn first), then of the rig's model error and its
     actuators' noise. ``engine``: "compiled" (the numba loop: a controller whose
-    ``compiled()`` gives kernels), "python" (a Python loop over samples calling
-    ``controller(t, measured)``, :mod:`dipc.sim.python_engine`) or "auto" (compiled when
-    possible). ``pushes``: (time [s], state increments) pairs. Returns a
-    :class:`~dipc.Trajectory` whose ``states`` and ``inputs`` follow the plant's declared
-    order; its metadata names the plant, its state and input names, the controller's
-    settings and the run's metrics (``success``, …).
+    ``compiled()`` gives kernels), "python" (:mod:`dipc.sim.python_engine`, calling
+    ``controller(t, measured)``) or "auto" (compiled when possible). ``pushes``: (time [s],
+    state increments) pairs. Returns a :class:`~dipc.Trajectory` in the plant's state and input
+    order; its metadata names the plant, its states and inputs, the controller's settings and
+    the run's metrics (``success``, …).
     """
     run = one_run(plant, controller, initial_state, duration, params=params,
                   plant_params=plant_params, settings=settings,
@@ -265,10 +264,10 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
 
 def one_run(plant, controller, initial_state, duration: float, *, params=None, plant_params=None,
             settings=None, controller_settings_=None, rng=None, engine="auto", pushes=()) -> dict:
-    """The run of :func:`simulate_plant` (its arguments), before its record: a dict of the
-    plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the start ``s0``, the
-    ``model`` and the ``simulated`` parameters, the loop's result ``r`` (:func:`dipc.loop.run`)
-    and the ``engine`` that ran it. What :func:`dipc.simulate` makes its 0.1 record from."""
+    """:func:`simulate_plant`'s run before its record (what :func:`dipc.simulate` makes its 0.1
+    record from): the plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the
+    start ``s0``, the ``model`` and ``simulated`` parameters, the loop's result ``r``
+    (:func:`dipc.loop.run`) and the ``engine`` that ran it."""
     from .checks import _check_pushes, _kick_rows
 
     pl = resolve_plant(plant)
@@ -398,18 +397,13 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
     ``pushes``: a list of (time [s], state increments) for every run, or one such list per run.
     ``disturbance``: external torques per control step and coordinate, for every run or one
     array per run, added after the input limit; a passive joint's entry has no effect
-    (:func:`dipc.sim.checks.disturbance_rows`).
-    ``settings``: ``control_rate`` [Hz] (default 1000), ``substeps``, ``u_max`` (one limit per
-    input), ``rail`` [m], ``joint_limits`` ({"joint1": (lo, hi)} [rad]), ``noise_std`` (one per
-    state entry), ``delay`` [samples],
-    ``rig`` (a :class:`dipc.rig.Rig`: sensors, estimator, actuators, friction, model error),
-    ``plant_<field>`` (the simulated plant differs from the model ``params``), ``plant_params``
-    (the simulated plants themselves: one, or one per run), and the
-    controller's own settings (those its registration declares, e.g. ``q``, ``r`` for ``lqr``).
-    Each may be one value for all runs or one per run (a list, or a (runs, k) array for a
-    vector); ``params`` may be one parameter set or a list, one per run. A controller is built
-    once per distinct (model, settings, rate). The random numbers come from ``seed`` in the
-    order :func:`run_prepared` documents. Returns ``success``, ``t_catch``,
+    (:func:`dipc.sim.checks.disturbance_rows`). ``settings``: those of :class:`RunSettings`
+    (:data:`SIM_KEYS`), ``plant_<field>`` (the simulated plant differs from the model
+    ``params``), ``plant_params`` (the simulated plants themselves), and the controller's own
+    (those its registration declares, e.g. ``q``, ``r`` for ``lqr``). Each, and ``params``, may
+    be one value for all runs or one per run (a list, or a (runs, k) array for a vector). A
+    controller is built once per distinct (model, settings, rate). The random numbers come from
+    ``seed`` in the order :func:`run_prepared` documents. Returns ``success``, ``t_catch``,
     ``stop_reason``, ``t_end``, ``final_state``, ``max_abs_u`` (runs × inputs),
     ``max_abs_state``, ``max_abs_state_before_catch``, ``energy_spent`` and the controller's
     metrics (empty arrays of these keys for no runs).
