@@ -58,12 +58,11 @@ MAX_TIME_GAP = 1.0
 class Realtime:
     """Any compiled controller for a real-time loop on any plant (one call per control period).
 
-    ``controller`` has ``compiled()`` (:class:`~dipc.core.controller.CompiledController`);
-    ``plant`` is a registry name or a Plant (default: the DIPC); ``measurement_limits`` the
-    largest plausible |value| of each state entry (default: none beyond finiteness).
-    :meth:`step_at` returns ``(u1, …, mode code)``; FAULT with zero inputs and the memory
-    unchanged for an implausible measurement or a non-finite command. The kernel is the
-    controller's own step, the one the closed loop calls.
+    ``controller`` has ``compiled()`` (:class:`~dipc.core.controller.CompiledController`: its
+    own step, the one the closed loop calls); ``plant`` is a registry name or a Plant (default:
+    the DIPC); ``measurement_limits`` the largest plausible |value| of each state entry
+    (default: none beyond finiteness). :meth:`step_at` returns ``(u1, …, mode code)``, FAULT
+    as the module's text says.
 
     With ``rig`` (a :class:`dipc.rig.Rig`: its ``estimator``, ``velocity_filter``,
     ``observer_accel_std``, ``predict`` and ``compute_delay`` are read), a measurement is the
@@ -101,36 +100,28 @@ class Realtime:
         arr = _positive_numbers("measurement_limits", lim, n, "one per state entry")
         self.measurement_limits = tuple(float(v) for v in arr)
         mod = loop.realtime_module(self.plant.kernels, kernels)
-        nc, nm = kernels.config.shape[0], kernels.memory_size
-        m = self.plant.n_input
+        nc, nm, m = kernels.config.shape[0], kernels.memory_size, self.plant.n_input
+        head = np.zeros(mod.N_HEAD)
+        head[[mod.H_CFG, mod.H_MEM, mod.H_MODE]] = nc, nm, kernels.mode_slot
+        # the workspace in the layout rt_step and rt_step_rig document (loop/_rt_template.py)
+        parts = [head, kernels.config, kernels.memory, np.zeros(nm), arr, np.zeros(m)]
         rig_block = self._rig_block(rig, delay, control_rate, model, controller)
-        guard = None if rig_block is None else self._guard(rig, rate_limits)
-        extra = 0 if rig_block is None else (sum(b.shape[0] for b in rig_block) + 2 * n + m
-                                             + guard.shape[0] + rig_block[1].shape[0])
-        ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + m + extra)
-        ws[mod.H_CFG], ws[mod.H_MEM], ws[mod.H_MODE] = nc, nm, kernels.mode_slot
-        a = mod.N_HEAD + nc
-        ws[mod.N_HEAD:a] = kernels.config
-        ws[a:a + nm] = kernels.memory
-        ws[a + 2 * nm:a + 2 * nm + n] = arr.astype(np.float64)
         self.rig = rig
         self.estimate = None
         if rig_block is not None:
             rc, em, pe = rig_block
-            ws[mod.H_RC], ws[mod.H_EM], ws[mod.H_PE] = rc.shape[0], em.shape[0], pe.shape[0]
-            b = a + 2 * nm + n + m
-            ws[b:b + rc.shape[0]] = rc
-            e = b + rc.shape[0]
-            ws[e + em.shape[0]:e + em.shape[0] + pe.shape[0]] = pe
-            c = e + em.shape[0] + pe.shape[0]
-            #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[c + n:c + 2 * n]
-            ws[c + 2 * n + m:c + 2 * n + m + guard.shape[0]] = guard
+            head[[mod.H_RC, mod.H_EM, mod.H_PE]] = rc.shape[0], em.shape[0], pe.shape[0]
+            guard = self._guard(rig, rate_limits)
+            parts += [rc, em, pe, np.zeros(n), np.zeros(n), np.zeros(m), guard, np.zeros(em.size)]
             #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
             self.rate_limits = tuple(float(v) for v in guard[:n // 2])
-        self._ws = ws
+        self._ws = ws = np.concatenate(parts)
+        if rig_block is not None:
+            c = sum(p.shape[0] for p in parts[:10])
+            #: the estimate the last step made (a view into the workspace)
+            self.estimate = ws[c:c + n]
         #: the controller's whole memory (a view into the workspace)
-        self.memory = ws[a:a + nm]
+        self.memory = ws[mod.N_HEAD + nc:mod.N_HEAD + nc + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig
         _seal(step)
         self._rt_step, self._rt_reset = step, mod.rt_reset
