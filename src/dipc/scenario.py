@@ -46,6 +46,7 @@ from ._values import (
     state_of,
     state_of_text,
     toml_loads,
+    unknown_key,
 )
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .core.registry import plant as registered_plant
@@ -80,6 +81,11 @@ _SECTIONS = {"params": PARAMS_KEYS, "plant": PLANT_KEYS, "controller": CONTROLLE
 
 
 # --------------------------------------------------------------------------- errors and values
+
+def _unknown(path: str, key: str, value, allowed: tuple) -> ConfigError:
+    """An unknown key, with the closest allowed key (or the section it belongs to) suggested."""
+    return unknown_key(path, key, value, allowed, _SECTIONS)
+
 
 def _finite_state(path: str, s) -> tuple:
     for name, v in zip(STATE_NAMES, s, strict=True):

@@ -166,10 +166,7 @@ def _limit_column(name: str, value, n: int) -> list:
     from .runs import _positive_tuple, _rows
 
     col = _rows(name, value, n, None)
-    vals = col if isinstance(col, list) else [col[0]]
-    for v in dict.fromkeys(vals):
-        _positive_tuple(name, v, one=True)   # one number > 0 (inf for none)
-    return [float(v) for v in vals]
+    return [_positive_tuple(name, v, one=True)[0] for v in (col if isinstance(col, list) else [col[0]])]
 
 
 def _profile_box(name: str, plant: str):

@@ -400,7 +400,7 @@ def _from_dict(data: dict) -> PlantScenario:
 
         kw["sim"] = dataclasses.replace(kw["sim"], rig=from_table(dict(data["rig"])))
         kw["sim"].for_plant(pl)
-    kw.update(read_top(data, lambda v: state_of(v, pl.state.names)))
+    kw.update(read_top(data, lambda v: _initial_state(v, pl)))
     return PlantScenario(**kw)
 
 
@@ -457,6 +457,10 @@ def _sim(t: dict, pl):
         if msg.startswith("u_max"):
             raise ConfigError("sim." + msg.replace("u_max", "u*_max", 1)) from None
         raise ConfigError(f"sim.{msg}") from None
+
+
+def _initial_state(v, pl) -> tuple:
+    return state_of(v, pl.state.names)
 
 
 def parse_state(text: str, pl, path: str = "initial_state") -> tuple:

@@ -270,14 +270,8 @@ def _seal(step) -> None:
     tuple form is compiled only when a tuple arrives (:func:`_admit_tuple`): a cold compile of
     each form costs as much as the other. Loads from numba's cache when it can; once per kernel
     and process."""
-    if id(step) in _SEALED:
-        return
-    from numba import types
-
-    arr = types.Array(types.float64, 1, "C")
-    step.compile((arr, types.float64, arr))
-    step.disable_compile()
-    _SEALED.add(id(step))
+    if id(step) not in _SEALED:
+        _compile_only(step, id(step), None)
 
 
 def _sample(step, ws, t: float, y, n: int, check):
@@ -302,12 +296,18 @@ def _admit_tuple(step, n: int, y) -> None:
     if (key in _SEALED or id(step) not in _SEALED or type(y) is not tuple or len(y) != n
             or not all(isinstance(v, float) for v in y)):
         return
+    _compile_only(step, key, n)
+
+
+def _compile_only(step, key, n: int | None) -> None:
+    """Compile ``step`` for a float64 array ``y`` (``n`` None) or a tuple of ``n`` floats, then
+    close it to any other form again; ``key`` joins :data:`_SEALED`."""
     from numba import types
 
     arr = types.Array(types.float64, 1, "C")
     step.disable_compile(False)
     try:
-        step.compile((arr, types.float64, types.UniTuple(types.float64, n)))
+        step.compile((arr, types.float64, arr if n is None else types.UniTuple(types.float64, n)))
     finally:
         step.disable_compile()
     _SEALED.add(key)
