@@ -233,12 +233,10 @@ class PlantScenario(ScenarioFile):
         with prefixed("plant"):
             simulated = self.plant_params
         # kept as differences (an equal scenario is an equal value, however it was written)
-        base = pl.preset(self.preset)
-        object.__setattr__(self, "params", tuple(
-            (f, getattr(model, f)) for f in pl.param_fields if getattr(model, f) != getattr(base, f)))
-        object.__setattr__(self, "plant_changes", tuple(
-            (f, getattr(simulated, f)) for f in pl.param_fields
-            if getattr(simulated, f) != getattr(model, f)))
+        for name, new, old in (("params", model, pl.preset(self.preset)),
+                               ("plant_changes", simulated, model)):
+            object.__setattr__(self, name, tuple((f, getattr(new, f)) for f in pl.param_fields
+                                                 if getattr(new, f) != getattr(old, f)))
         sim = RunSettings() if self.sim is None else self.sim
         if not isinstance(sim, RunSettings):
             raise _err("sim", type(sim).__name__, "a dipc.RunSettings")
