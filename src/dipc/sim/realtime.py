@@ -243,7 +243,11 @@ class RealtimeController(SupervisorView, Realtime):
         """A measurement as the float64 array of 6 that :meth:`step` takes fastest (validated)."""
         s = _as_measurement(measured_state)
         if s is None or s.shape != (6,):
-            raise _bad_measurement(measured_state)
+            shown = measured_state
+            if isinstance(shown, np.ndarray):
+                shown = shown.tolist() if shown.size <= 12 else f"an array of shape {shown.shape}"
+            raise field_error(StateError, "measured_state", shown, "6 numbers (x, ẋ, θ1, θ̇1, θ2, "
+                              "θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
         return s
 
     _checked = check_state   # what Realtime.step_at checks a measurement with
@@ -351,14 +355,6 @@ def _checked_time(last, t) -> float:
                           f"before the last step's time {last:.9g} s nor more than MAX_TIME_GAP = "
                           f"{MAX_TIME_GAP:g} s after it (reset() starts a new run)")
     return t
-
-
-def _bad_measurement(measured_state) -> StateError:
-    shown = measured_state
-    if isinstance(shown, np.ndarray):
-        shown = shown.tolist() if shown.size <= 12 else f"an array of shape {shown.shape}"
-    return field_error(StateError, "measured_state", shown,
-                       "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
 
 
 __all__ = ["RealtimeController", "Realtime", "FAULT", "MEASUREMENT_LIMITS", "PLAUSIBLE_RATES", "MAX_TIME_GAP"]
