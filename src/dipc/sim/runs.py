@@ -6,11 +6,7 @@ runs a batch in parallel. Both take the controller by registry name (built here 
 model and control rate, from the settings its registration declares) or as an object with
 ``compiled()``. The DIPC with the paper's controller keeps its own faces, :func:`dipc.simulate`
 and :func:`dipc.simulate_many`, which add that pair's events and metrics; both come here for
-any other pair.
-
-:class:`RunSettings` are the simulator settings every plant has: the control rate, RK4 substeps,
-one input limit per input (``u_max``), the rail (a plant with a cart), joint limits, one noise σ
-per state entry and the measurement delay.
+any other pair. :class:`RunSettings` are the simulator settings every plant has.
 """
 
 from __future__ import annotations
