@@ -51,7 +51,7 @@ from ._values import (
 from .control import SwingUpConfig, SwingUpController, check_control_rate
 from .core.registry import plant as registered_plant
 from .core.settings import build, values_of
-from .errors import ConfigError, DipcError
+from .errors import ConfigError, prefixed
 from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
@@ -94,12 +94,6 @@ def _finite_state(path: str, s) -> tuple:
     return tuple(float(v) for v in s)
 
 
-def _prefixed(section: str, exc: DipcError) -> ConfigError:
-    """Re-raise a core validation error with the scenario key path in front of its field."""
-    msg = str(exc)
-    return ConfigError(f"{section}.{msg}" if section else msg)
-
-
 def _check_keys(path: str, table: dict, allowed: tuple) -> None:
     check_keys(path, table, allowed, _SECTIONS)
 
@@ -140,18 +134,15 @@ class Scenario(ScenarioFile):
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
         generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
-        object.__setattr__(self, "duration", generic.duration)
-        object.__setattr__(self, "seed", generic.seed)
-        object.__setattr__(self, "plant", generic.plant_changes)   # checked, as numbers
-        object.__setattr__(self, "_generic", generic)
+        for name, v in (("duration", generic.duration), ("seed", generic.seed),
+                        ("plant", generic.plant_changes), ("_generic", generic)):
+            object.__setattr__(self, name, v)   # as the generic scenario checked them
 
     def _derive(self, plant: tuple) -> PlantScenario:
         """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
         this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
-        try:
+        with prefixed("sim"):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
-        except DipcError as exc:
-            raise _prefixed("sim", exc) from exc
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
             return PlantScenario(
@@ -289,10 +280,8 @@ def _params(t: dict) -> Params:
     if name not in PRESETS:
         raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
     over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
-    try:
+    with prefixed("params"):
         return PRESETS[name].replace(**over)
-    except DipcError as exc:
-        raise _prefixed("params", exc) from exc
 
 
 def _controller(t: dict) -> SwingUpConfig:
@@ -305,10 +294,8 @@ def _controller(t: dict) -> SwingUpConfig:
 def _sim(t: dict) -> SimConfig:
     _check_keys("sim", t, SIM_KEYS)
     kw = read_sim(t, len(STATE_NAMES))
-    try:
+    with prefixed("sim"):
         return SimConfig(**kw)
-    except DipcError as exc:
-        raise _prefixed("sim", exc) from exc
 
 
 def loads(text: str, source: str = "<string>") -> Scenario:

@@ -58,12 +58,11 @@ MAX_TIME_GAP = 1.0
 class Realtime:
     """Any compiled controller for a real-time loop on any plant (one call per control period).
 
-    ``controller`` has ``compiled()`` (:class:`~dipc.core.controller.CompiledController`);
-    ``plant`` is a registry name or a Plant (default: the DIPC); ``measurement_limits`` the
-    largest plausible |value| of each state entry (default: none beyond finiteness).
-    :meth:`step_at` returns ``(u1, …, mode code)``; FAULT with zero inputs and the memory
-    unchanged for an implausible measurement or a non-finite command. The kernel is the
-    controller's own step, the one the closed loop calls.
+    ``controller`` has ``compiled()`` (:class:`~dipc.core.controller.CompiledController`: its
+    own step, the one the closed loop calls); ``plant`` is a registry name or a Plant (default:
+    the DIPC); ``measurement_limits`` the largest plausible |value| of each state entry
+    (default: none beyond finiteness). :meth:`step_at` returns ``(u1, …, mode code)``, FAULT
+    as the module's text says.
 
     With ``rig`` (a :class:`dipc.rig.Rig`: its ``estimator``, ``velocity_filter``,
     ``observer_accel_std``, ``predict`` and ``compute_delay`` are read), a measurement is the
@@ -101,36 +100,28 @@ class Realtime:
         arr = _positive_numbers("measurement_limits", lim, n, "one per state entry")
         self.measurement_limits = tuple(float(v) for v in arr)
         mod = loop.realtime_module(self.plant.kernels, kernels)
-        nc, nm = kernels.config.shape[0], kernels.memory_size
-        m = self.plant.n_input
+        nc, nm, m = kernels.config.shape[0], kernels.memory_size, self.plant.n_input
+        head = np.zeros(mod.N_HEAD)
+        head[[mod.H_CFG, mod.H_MEM, mod.H_MODE]] = nc, nm, kernels.mode_slot
+        # the workspace in the layout rt_step and rt_step_rig document (loop/_rt_template.py)
+        parts = [head, kernels.config, kernels.memory, np.zeros(nm), arr, np.zeros(m)]
         rig_block = self._rig_block(rig, delay, control_rate, model, controller)
-        guard = None if rig_block is None else self._guard(rig, rate_limits)
-        extra = 0 if rig_block is None else (sum(b.shape[0] for b in rig_block) + 2 * n + m
-                                             + guard.shape[0] + rig_block[1].shape[0])
-        ws = np.zeros(mod.N_HEAD + nc + 2 * nm + n + m + extra)
-        ws[mod.H_CFG], ws[mod.H_MEM], ws[mod.H_MODE] = nc, nm, kernels.mode_slot
-        a = mod.N_HEAD + nc
-        ws[mod.N_HEAD:a] = kernels.config
-        ws[a:a + nm] = kernels.memory
-        ws[a + 2 * nm:a + 2 * nm + n] = arr.astype(np.float64)
         self.rig = rig
         self.estimate = None
         if rig_block is not None:
             rc, em, pe = rig_block
-            ws[mod.H_RC], ws[mod.H_EM], ws[mod.H_PE] = rc.shape[0], em.shape[0], pe.shape[0]
-            b = a + 2 * nm + n + m
-            ws[b:b + rc.shape[0]] = rc
-            e = b + rc.shape[0]
-            ws[e + em.shape[0]:e + em.shape[0] + pe.shape[0]] = pe
-            c = e + em.shape[0] + pe.shape[0]
-            #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[c + n:c + 2 * n]
-            ws[c + 2 * n + m:c + 2 * n + m + guard.shape[0]] = guard
+            head[[mod.H_RC, mod.H_EM, mod.H_PE]] = rc.shape[0], em.shape[0], pe.shape[0]
+            guard = self._guard(rig, rate_limits)
+            parts += [rc, em, pe, np.zeros(n), np.zeros(n), np.zeros(m), guard, np.zeros(em.size)]
             #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
             self.rate_limits = tuple(float(v) for v in guard[:n // 2])
-        self._ws = ws
+        self._ws = ws = np.concatenate(parts)
+        if rig_block is not None:
+            c = sum(p.shape[0] for p in parts[:10])
+            #: the estimate the last step made (a view into the workspace)
+            self.estimate = ws[c:c + n]
         #: the controller's whole memory (a view into the workspace)
-        self.memory = ws[a:a + nm]
+        self.memory = ws[mod.N_HEAD + nc:mod.N_HEAD + nc + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig
         _seal(step)
         self._rt_step, self._rt_reset = step, mod.rt_reset
@@ -195,41 +186,38 @@ class Realtime:
         return s
 
 
-class RealtimeController(SupervisorView):
+class RealtimeController(SupervisorView, Realtime):
     """The swing-up and balance supervisor for a real-time loop (one call per control period).
 
     ``params`` is the model the controller believes, ``config`` a
     :class:`~dipc.control.SwingUpConfig` (its ``u1_max``/``u2_max`` are the actuator limits the
     controller respects), ``control_rate`` in Hz. :meth:`step` advances the time by
     ``1/control_rate`` per call (the first call is at t = 0); :meth:`step_at` takes the time
-    explicitly. Both return ``(u1 [N], u2 [N·m], mode_code)`` with ``mode_code`` an index into
+    explicitly (not before the last step's, nor more than :data:`MAX_TIME_GAP` after it). Both
+    return ``(u1 [N], u2 [N·m], mode_code)`` with ``mode_code`` an index into
     :data:`mode_names` (or :data:`FAULT`). The outputs equal those of
     :class:`~dipc.control.SwingUpController` called with the same arguments: the same kernel,
-    through :class:`Realtime` (the real-time face of every compiled controller).
+    as :class:`Realtime` (the real-time face of every compiled controller) runs it. The
+    controller's whole memory (layout ``_control_core.S_*``) is :attr:`memory`.
     """
 
     def __init__(self, params: Params, config: SwingUpConfig | None = None,
                  control_rate: float = 1000.0, measurement_limits=MEASUREMENT_LIMITS):
         ctrl = SwingUpController(params, config, control_rate=control_rate)
-        self._rt = Realtime(ctrl, "dipc", measurement_limits)
+        Realtime.__init__(self, ctrl, "dipc", measurement_limits)
         self.params = params
         self.config = ctrl.config
         self.control_rate = ctrl.control_rate
         self.dt = 1.0 / self.control_rate
-        #: the plausible range of each measurement (see :data:`MEASUREMENT_LIMITS`)
-        self.measurement_limits = self._rt.measurement_limits
-        #: the controller's whole memory (layout ``_control_core.S_*``)
-        self.memory = self._rt.memory
         self.K = ctrl.K.copy()
         self.P = ctrl.P.copy()
-        self._ws, self._step = self._rt._ws, self._rt._rt_step
+        self._step = self._rt_step
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection at t = 0."""
-        self._rt.reset()
+        Realtime.reset(self)
         self._k = 0
-        self._t_last = None
 
     def step(self, measured_state) -> tuple[float, float, int]:
         """The inputs for this control period; the time advances by 1/control_rate per call."""
@@ -239,14 +227,6 @@ class RealtimeController(SupervisorView):
             _checked_time(self._t_last, t)
         out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._k += 1
-        self._t_last = t
-        return out
-
-    def step_at(self, t: float, measured_state) -> tuple[float, float, int]:
-        """The inputs for the measurement taken at time ``t`` [s] (from the start of the run;
-        not before the last step's, nor more than :data:`MAX_TIME_GAP` after it)."""
-        t = _checked_time(self._t_last, t)
-        out = _sample(self._step, self._ws, t, measured_state, 6, self.check_state)
         self._t_last = t
         return out
 
@@ -263,8 +243,14 @@ class RealtimeController(SupervisorView):
         """A measurement as the float64 array of 6 that :meth:`step` takes fastest (validated)."""
         s = _as_measurement(measured_state)
         if s is None or s.shape != (6,):
-            raise _bad_measurement(measured_state)
+            shown = measured_state
+            if isinstance(shown, np.ndarray):
+                shown = shown.tolist() if shown.size <= 12 else f"an array of shape {shown.shape}"
+            raise field_error(StateError, "measured_state", shown, "6 numbers (x, ẋ, θ1, θ̇1, θ2, "
+                              "θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
         return s
+
+    _checked = check_state   # what Realtime.step_at checks a measurement with
 
     @property
     def time(self) -> float:
@@ -288,14 +274,8 @@ def _seal(step) -> None:
     tuple form is compiled only when a tuple arrives (:func:`_admit_tuple`): a cold compile of
     each form costs as much as the other. Loads from numba's cache when it can; once per kernel
     and process."""
-    if id(step) in _SEALED:
-        return
-    from numba import types
-
-    arr = types.Array(types.float64, 1, "C")
-    step.compile((arr, types.float64, arr))
-    step.disable_compile()
-    _SEALED.add(id(step))
+    if id(step) not in _SEALED:
+        _compile_only(step, id(step), None)
 
 
 def _sample(step, ws, t: float, y, n: int, check):
@@ -320,12 +300,18 @@ def _admit_tuple(step, n: int, y) -> None:
     if (key in _SEALED or id(step) not in _SEALED or type(y) is not tuple or len(y) != n
             or not all(isinstance(v, float) for v in y)):
         return
+    _compile_only(step, key, n)
+
+
+def _compile_only(step, key, n: int | None) -> None:
+    """Compile ``step`` for a float64 array ``y`` (``n`` None) or a tuple of ``n`` floats, then
+    close it to any other form again; ``key`` joins :data:`_SEALED`."""
     from numba import types
 
     arr = types.Array(types.float64, 1, "C")
     step.disable_compile(False)
     try:
-        step.compile((arr, types.float64, types.UniTuple(types.float64, n)))
+        step.compile((arr, types.float64, arr if n is None else types.UniTuple(types.float64, n)))
     finally:
         step.disable_compile()
     _SEALED.add(key)
@@ -369,14 +355,6 @@ def _checked_time(last, t) -> float:
                           f"before the last step's time {last:.9g} s nor more than MAX_TIME_GAP = "
                           f"{MAX_TIME_GAP:g} s after it (reset() starts a new run)")
     return t
-
-
-def _bad_measurement(measured_state) -> StateError:
-    shown = measured_state
-    if isinstance(shown, np.ndarray):
-        shown = shown.tolist() if shown.size <= 12 else f"an array of shape {shown.shape}"
-    return field_error(StateError, "measured_state", shown,
-                       "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2): a float64 array of shape (6,) or a tuple of 6 floats")
 
 
 __all__ = ["RealtimeController", "Realtime", "FAULT", "MEASUREMENT_LIMITS", "PLAUSIBLE_RATES", "MAX_TIME_GAP"]
