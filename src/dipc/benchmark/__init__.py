@@ -306,7 +306,17 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
                record: bool = True):
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
-    acts on every controller; its ``[controller]`` settings are the paper's controller's."""
+    acts on every controller; its ``[controller]`` settings are the paper's controller's. A
+    box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
+    if box.rules is not None:
+        rs, params, pl = box.sim_config(), _rules_params(box), runs.resolve_plant(box.plant)
+        own = _rules_settings(name, box)
+        r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
+                                     params=params, seed=seed, trajectories=1,
+                                     control_rate=rs.control_rate, substeps=rs.substeps,
+                                     u_max=list(rs.u_max_array(pl)), **own)
+        return r, runs.build_controller(pl, name, own, params=params,
+                                        control_rate=rs.control_rate)
     sim = box.sim_config()
     lim = box.limits()
     own = _limits_settings(name, lim)
@@ -359,18 +369,20 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     own success verdict (``loop_success``) and the compute time per step."""
     if len(starts) == 0:
         return [], {}
-    if box.rules is not None:
-        return _rules_cell(name, box, names, starts, duration, seed, time_steps)
     r, ctrl = _run_batch(name, box, starts, duration, seed)
-    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name)
+    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant or "dipc")
     norms = C.normalizations()
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        crit = C.evaluate(traj, success_test=box.success)
-        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
-                         score=C.score(crit, norms=norms),
-                         solve_time=float(r["solve_time"][i]) if "solve_time" in r else math.nan))
-    keep = {n: t for n, t in zip(names, recs, strict=True) if n == "paper"}
+        if box.rules is not None:   # scored by dipc.dfki's criteria
+            crit = dfki.evaluate(traj, _rules_params(box))
+            crit.update(smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"])
+        else:
+            crit = C.evaluate(traj, success_test=box.success)
+            crit.update(score=C.score(crit, norms=norms), solve_time=float(
+                r["solve_time"][i]) if "solve_time" in r else math.nan)
+        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit))
+    keep = {n: t for n, t in zip(names, recs, strict=True) if n == _figure_start(box)}
     return rows, keep
 
 
@@ -492,27 +504,6 @@ def _rules_start(box: Box):
     """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
     s = box.initial_state if box.initial_state is not None else registry.plant(box.plant).start
     return ["start"], np.array([s], dtype=float), []
-
-
-def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
-                time_steps: bool = True):
-    """:func:`run_cell` of a box under rules: each run scored by dipc.dfki's criteria."""
-    rs, params = box.sim_config(), _rules_params(box)
-    own = _rules_settings(name, box)
-    r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
-                                 params=params, seed=seed, trajectories=1,
-                                 control_rate=rs.control_rate, substeps=rs.substeps,
-                                 u_max=list(rs.u_max_array(runs.resolve_plant(box.plant))),
-                                 **own)
-    ctrl = runs.build_controller(runs.resolve_plant(box.plant), name, own, params=params,
-                                 control_rate=rs.control_rate)
-    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant)
-    rows = []
-    for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        crit = dfki.evaluate(traj, params)
-        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
-                         smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"]))
-    return rows, dict(zip(names, recs, strict=True))
 
 
 def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:

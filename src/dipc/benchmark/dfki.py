@@ -146,9 +146,7 @@ def evaluate(traj, params) -> dict:
 
 def score(crit: dict) -> float:
     """success·(1 − (1/5)·Σ tanh(π·cᵢ/nᵢ)) with :data:`NORMS` (0 for a failed run)."""
-    if not crit["success"]:
-        return 0.0
-    return float(1.0 - sum(math.tanh(math.pi * crit[k] / n) for k, n in NORMS.items()) / len(NORMS))
+    return float(1.0 - sum(score_terms(crit).values()) / len(NORMS)) if crit["success"] else 0.0
 
 
 def score_terms(crit: dict) -> dict:
@@ -252,24 +250,14 @@ def model_plant(params, name: str, value: float):
     if name not in MODEL_GRID or name in model_missing(params):
         raise ValueError(f"model parameter {name!r}: dipc's pendubot has no such parameter "
                          "(not yet: " + ", ".join(model_missing(params)) + ")")
-    j = _joint_model(params)
-    m1, m2, r1, r2, j1, j2 = params.m1, params.m2, params.d1, params.d2, j["I1"], j["I2"]
-    v = float(value)
-    extra = {}
-    if name == "m1r1":
-        r1 = v / m1
-    elif name == "m2r2":
-        r2 = v / m2
-    elif name == "m2":
-        m2 = v
-    elif name == "I1":
-        j1 = v
-    elif name == "I2":
-        j2 = v
-    elif name == "Ir":
-        extra = {"Ir1": v, "Ir2": v, "gr1": GEAR_RATIO, "gr2": GEAR_RATIO}
-    else:   # b1, b2, cf1, cf2
-        extra = {name: v, "kf": FRICTION_K} if name.startswith("cf") else {name: v}
+    j, v = _joint_model(params), float(value)
+    m1, m2 = params.m1, v if name == "m2" else params.m2
+    r1 = v / m1 if name == "m1r1" else params.d1
+    r2 = v / m2 if name == "m2r2" else params.d2
+    j1, j2 = (v if name == k else j[k] for k in ("I1", "I2"))
+    extra = ({"Ir1": v, "Ir2": v, "gr1": GEAR_RATIO, "gr2": GEAR_RATIO} if name == "Ir"
+             else {name: v, "kf": FRICTION_K} if name.startswith("cf")
+             else {name: v} if name in ("b1", "b2") else {})
     try:
         return params.replace(m2=m2, d1=r1, d2=r2, I1=j1 - m1 * r1 ** 2, I2=j2 - m2 * r2 ** 2,
                               **extra)
