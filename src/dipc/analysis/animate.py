@@ -76,22 +76,16 @@ def _frame_index(i, n: int) -> int:
     return i
 
 
-def _nice_ceil(v: float) -> float:
-    """The smallest 1, 2 or 5 × 10^k that is at least ``v`` (a round scale for a legend)."""
+def _u_scale(u: np.ndarray) -> float:
+    """The arrows' scale: the smallest 1, 2 or 5 × 10^k at or above the 95th percentile of the
+    nonzero |u| (a round scale for a legend; 1 for none)."""
+    a = np.abs(u[np.isfinite(u)])
+    v = float(np.percentile(a[a > 0], 95)) if np.any(a > 0) else math.nan
     if not (math.isfinite(v) and v > 0):
         return 1.0
     k = math.floor(math.log10(v))
-    for m in (1.0, 2.0, 5.0, 10.0):
-        if m * 10.0**k >= v * (1 - 1e-12):
-            return m * 10.0**k
-    return 10.0 ** (k + 1)
-
-
-def _u_scale(u: np.ndarray) -> float:
-    """The arrows' scale: a round value at or above the 95th percentile of the nonzero |u|."""
-    a = np.abs(u[np.isfinite(u)])
-    a = a[a > 0]
-    return _nice_ceil(float(np.percentile(a, 95))) if a.size else 1.0
+    return next((m * 10.0**k for m in (1.0, 2.0, 5.0, 10.0) if m * 10.0**k >= v * (1 - 1e-12)),
+                10.0 ** (k + 1))
 
 
 #: An input arrow grows linearly up to CAP times its scale; a larger |u| (an impulse) is drawn
@@ -137,9 +131,7 @@ class Animator:
 
     ``fig`` the matplotlib figure, ``ax`` the scene (metres, equal aspect), ``uax`` the inset of
     u1 and u2 over time (each divided by its peak, a cursor at the frame's time), ``eax`` the E2
-    bar. Each frame shows, for each input, the sample of largest |u| since the previous frame
-    (``update(i, since)``), so that a one-sample impulse between two frames is still drawn.
-    :meth:`geometry` reads back what is drawn; :meth:`render` gives the RGB pixels;
+    bar. :meth:`geometry` reads back what is drawn; :meth:`render` gives the RGB pixels;
     :meth:`frames` renders a sequence fast (only the moving artists are redrawn).
     """
 
@@ -425,8 +417,8 @@ class Animator:
     def frames(self, indices, progress=None):
         """Render samples ``indices`` in turn as (H, W, 3) uint8 arrays (a generator).
 
-        Each frame draws the largest inputs since the previous one. The still parts are drawn
-        once and only the moving artists are redrawn on them (unless the view follows the cart).
+        Each frame draws the largest inputs since the previous one (:meth:`update`'s ``since``);
+        the still parts are drawn once (unless the view follows the cart).
         ``progress(done, total)`` is called after each frame.
         """
         indices = [int(k) for k in indices]

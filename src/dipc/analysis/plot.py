@@ -124,12 +124,6 @@ def _e2t(traj: Trajectory, params: Params) -> float:
     return float((traj.scenario or {}).get("E2T", params.E2T))
 
 
-def _energy_tol(traj: Trajectory) -> float | None:
-    ctrl = (traj.scenario or {}).get("controller") or {}
-    v = ctrl.get("energy_tol")
-    return float(v) if isinstance(v, (int, float)) else None
-
-
 # --------------------------------------------------------------------------- drawing helpers
 
 def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> dict:
@@ -151,7 +145,9 @@ def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
     """E2 against time (at ``zorder``: 3 over the axes' frame), the E2T line and (with the
     controller's ``energy_tol``) the E2 ≈ E2T band, the modes shaded and the events marked;
     returns every E2 value drawn."""
-    e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
+    e2, e2t = link2_energy_series(traj, params), _e2t(traj, params)
+    tol = ((traj.scenario or {}).get("controller") or {}).get("energy_tol")
+    tol = float(tol) if isinstance(tol, (int, float)) else None
     band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]   # (its edges)
     if tol is not None:
         ax.axhspan(*band, color="C2", alpha=0.15, lw=0, zorder=1,

@@ -421,11 +421,8 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
     lo, hi = ROBUST_OTHERS[sweep]
     v = np.repeat(np.linspace(lo, hi, ROBUST_STEPS), n_st)
     if sweep == "velocity_noise":
-        std = np.tile(np.asarray(sim.noise_std, dtype=float), (len(v), 1))
-        std[:, 1] += 0.1 * v
-        std[:, 3] += v
-        std[:, 5] += v
-        return x0, {"noise_std": std}
+        return x0, {"noise_std": np.asarray(sim.noise_std, dtype=float)
+                    + np.outer(v, (0.0, 0.1, 0.0, 1.0, 0.0, 1.0))}
     if sweep == "input_noise":
         return x0, {"rig": [base.replace(input_noise_std=(float(a), float(a))) for a in v]}
     if sweep == "actuator_response":   # (it replaces a box's lag: one model of the actuator)
@@ -434,12 +431,11 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
 
 
 def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed: int = SEED) -> dict:
-    """The robustness sub-scores of one (controller, box): for each plant parameter of
-    :data:`ROBUST_PARAMS` (alone, −25 % … +25 % in :data:`ROBUST_STEPS` steps; the simulated
-    plant changes, the controller's model does not) and each sweep of :data:`ROBUST_OTHERS`,
-    the share of successful runs (the plant's success test on the final state) from each of
-    ``starts``. Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and
-    ``"robustness"``, the mean of :data:`ROBUST_PARTS`."""
+    """The robustness sub-scores of one (controller, box): for each sweep of
+    :data:`ROBUST_PARAMS` and :data:`ROBUST_OTHERS` (:func:`_robust_runs`) the share of
+    successful runs (the plant's success test on the final state) from each of ``starts``.
+    Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and ``"robustness"``, the
+    mean of :data:`ROBUST_PARTS`."""
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
@@ -517,14 +513,6 @@ def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
     return out
 
 
-def _rules_key(box: Box) -> dict:
-    """What else makes a cell of a box under rules: its plant, rules, settings and the rules'
-    parameters and sweeps."""
-    return {"plant": box.plant, "rules": box.rules, "settings": box.settings,
-            "initial_state": box.initial_state, "params": _rules_params(box).as_dict(),
-            "sweeps": repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION, dfki.ROBUST_TOL))}
-
-
 # --------------------------------------------------------------------------- the leaderboard
 
 def _median(rows, key, only_success=True):
@@ -543,7 +531,7 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
                     robustness: float = math.nan) -> dict:
     """One leaderboard row from a cell's per-run rows (:data:`COLUMN_DOCS` says what each is)."""
     n = len(rows)
-    row = {"controller": controller, "box": box, "runs": n,
+    return {"controller": controller, "box": box, "runs": n,
            "success_rate": float(np.mean([r["success"] for r in rows])) if n else math.nan,
            **{f"{k}_median": _median(rows, k) for k in ("swingup_time", "energy", "input_cost",
                                                         "smoothness_u1", "smoothness_u2",
@@ -559,7 +547,6 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "solve_time_median": _median([r for r in rows if "solve_time" in r], "solve_time",
                                         only_success=False),
            "skipped": skipped}
-    return row
 
 
 def _cell(v, col: str) -> str:
@@ -603,17 +590,6 @@ def _robustness_table(rob: dict, parts, mean: bool = True) -> list:
                       + ([f"{v['robustness']:.3f}"] if mean else []) for c, v in rob.items()))
 
 
-def _rules_robustness_md(rob: dict) -> list:
-    """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
-    lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
-             "share of grid values that pass, and their mean:", "",
-             *_robustness_table(rob, dfki.SWEEPS)]
-    missing = sorted({m for v in rob.values() for m in v.get("model_parameters_missing") or ()})
-    lines += ["", "Model sweep: parameters not run (the plant lacks their fields): "
-              + (", ".join(missing) or "none") + ".", ""]
-    return lines
-
-
 def leaderboard_md(table: list, info: dict) -> str:
     """The leaderboard as Markdown: one table per box, the command, the legend."""
     lines = ["# dipc benchmark: leaderboard", "",
@@ -635,8 +611,13 @@ def leaderboard_md(table: list, info: dict) -> str:
                   ""]
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
-        if rob and box.get("rules"):
-            lines += _rules_robustness_md(rob)
+        if rob and box.get("rules"):   # robustness v2: each sweep's sub-score and their mean
+            missing = {m for v in rob.values() for m in v.get("model_parameters_missing") or ()}
+            lines += ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each "
+                      "sweep's share of grid values that pass, and their mean:", "",
+                      *_robustness_table(rob, dfki.SWEEPS), "", "Model sweep: parameters not "
+                      "run (the plant lacks their fields): " + (", ".join(sorted(missing))
+                                                                or "none") + ".", ""]
         elif rob:
             lines += ["Robustness: share of successful runs from the box's named starts under "
                       "each sweep (21 values each; the parameters: one at a time off by "
@@ -781,8 +762,11 @@ def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -
             "box_duration": box.duration, "starts": list(names),
             "states": np.asarray(starts).round(15).tolist(), "duration": duration, "seed": seed,
             "time_steps": time_steps}
-    if box.rules is not None:
-        data.update(_rules_key(box))
+    if box.rules is not None:   # its plant, rules, settings and the rules' parameters and sweeps
+        data.update(plant=box.plant, rules=box.rules, settings=box.settings,
+                    initial_state=box.initial_state, params=_rules_params(box).as_dict(),
+                    sweeps=repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION,
+                                 dfki.ROBUST_TOL)))
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
@@ -1002,7 +986,12 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 "robustness": robust}
         _outdir.write_text(out / "leaderboard.csv", leaderboard_csv(table), overwrite=True)
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
-        _figures(table, bxs, paper_runs, out / "figures", plant)
+        bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
+        for box in (b for b in bxs if b.name in paper_runs):   # the start figures of the runs kept
+            ruled = box.rules is not None
+            (start_figure if ruled else paper_start_figure)(
+                paper_runs[box.name], box,
+                out / "figures" / f"{'' if ruled else 'paper_'}start_{box.name}.png")
     return table
 
 
@@ -1029,17 +1018,6 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
     ok = int(sum(bool(r["success"]) for r in rows))
     say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
     return rows
-
-
-def _figures(table: list, bxs, paper_runs: dict, figures: Path, plant: str) -> None:
-    """The leaderboard's bar charts and each box's start figure (of the runs kept)."""
-    bar_charts(table, figures, None if plant == "dipc" else RULES_COLUMNS)
-    for box in bxs:
-        if box.name in paper_runs and box.rules is not None:
-            start_figure(paper_runs[box.name], box, figures / f"start_{box.name}.png")
-        elif box.name in paper_runs:
-            paper_start_figure(paper_runs[box.name], box,
-                               figures / f"paper_start_{box.name}.png")
 
 
 __all__ = ["run_benchmark", "run_cell", "start_set", "swingup_controllers", "check_controllers",

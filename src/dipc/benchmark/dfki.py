@@ -164,11 +164,9 @@ def run(controller: str = "impulse", params=None, duration: float = 10.0, **sett
 
 
 def _final_ok(final) -> np.ndarray:
-    f = np.atleast_2d(np.asarray(final, dtype=float))
-    e1 = (f[:, 0] - 0.5 * math.pi + math.pi) % (2 * math.pi) - math.pi
-    e2 = (f[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    e = criteria.wrapped_error(np.atleast_2d(final), registered_plant("pendubot").state)
     a, r = ROBUST_TOL
-    return (np.abs(e1) < a) & (np.abs(e2) < a) & (np.abs(f[:, 1]) < r) & (np.abs(f[:, 3]) < r)
+    return np.all(np.abs(e) < (a, r, a, r), axis=-1)
 
 
 def perturbation_draw(rng: np.random.Generator, tmax: float = 10.0, per_joint: int | None = None,
@@ -199,11 +197,8 @@ def perturbation_draw(rng: np.random.Generator, tmax: float = 10.0, per_joint: i
 
 def perturbation_torque(t, mu, sig, amp) -> np.ndarray:
     """(len(t), 2) the profile's torques on joints 1 and 2 at times ``t``: Σ A·exp(−(t − μ)²/2σ²)."""
-    t = np.asarray(t, dtype=float)[:, None]
-    out = np.zeros((t.shape[0], 2))
-    for j in range(2):
-        out[:, j] = np.sum(amp[j] * np.exp(-((t - mu[j]) ** 2) / (2.0 * sig[j] ** 2)), axis=1)
-    return out
+    t = np.asarray(t, dtype=float)[:, None, None]
+    return np.sum(amp * np.exp(-((t - mu) ** 2) / (2.0 * sig ** 2)), axis=2)
 
 
 def perturbation_disturbance(mu, sig, amp, duration: float = 10.0, dt: float = 0.002):
@@ -302,9 +297,7 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     v = np.linspace(*SWEEPS[sweep].grid, GRID)
     each = np.repeat(v, SWEEPS[sweep].runs)
     if sweep == "velocity_noise":
-        noise = np.zeros((len(each), 4))
-        noise[:, 1] = noise[:, 3] = each
-        return v, {"noise_std": noise, "seed": seed}
+        return v, {"noise_std": np.outer(each, (0.0, 1.0, 0.0, 1.0)), "seed": seed}
     if sweep == "torque_noise":   # dfki: on the joints with a torque limit, joint 1 here
         return v, {"rig": [Rig(input_noise_std=(float(a),)) for a in each], "seed": seed}
     if sweep == "torque_response":
@@ -325,18 +318,15 @@ def sub_score(sweep: str, ok) -> tuple[np.ndarray, float]:
 
 def robustness(controller: str = "impulse", params=None, duration: float = 10.0, seed: int = 0,
                sweeps=None, **settings) -> dict:
-    """The six sweeps of robustness v2 (:data:`SWEEPS`, or those named in ``sweeps``) as dfki's
-    harness runs them: ``{sweep: sub-score}`` (:func:`sub_score`), plus ``score`` (their mean),
-    ``missing`` (the sweeps not run), ``successes`` ({sweep: each value's verdict}), ``runs``
-    ({sweep: each run's}) and, with the model sweep, ``model_parameters_missing`` (its
-    parameters dipc's plant lacks, :func:`model_missing`: not run, so that sub-score is over the
-    rest) and ``model_parameters_skipped`` (the (name, value) pairs dipc's parameters refuse,
-    :func:`model_plant`). Velocity noise: σ on the measured θ̇1 and θ̇2; torque noise: σ
-    on τ1 (``Rig.input_noise_std``); torque response: k of τ ← τ + k·(τ_des − τ) per step
-    (``Rig.actuator_response``); delay: 0 … 40 ms in whole samples (2 ms); perturbations: 50
-    seeded profiles of dfki's torque pulses (:func:`perturbation_draw`, joint 1's acting,
-    :func:`perturbation_disturbance`). Noise and profiles draw from ``seed`` (dfki's from numpy's
-    unseeded global generator)."""
+    """The six sweeps of robustness v2 (:data:`SWEEPS`, or those named in ``sweeps``; their runs
+    :func:`sweep_runs`) as dfki's harness runs them: ``{sweep: sub-score}`` (:func:`sub_score`),
+    plus ``score`` (their mean), ``missing`` (the sweeps not run), ``successes`` ({sweep: each
+    value's verdict}), ``runs`` ({sweep: each run's}) and, with the model sweep,
+    ``model_parameters_missing`` (:func:`model_missing`: not run, so that sub-score is over the
+    rest) and ``model_parameters_skipped`` (the pairs dipc's parameters refuse,
+    :func:`model_plant`). Torque response: k of τ ← τ + k·(τ_des − τ) per step; delay in whole
+    samples (2 ms). Noise and profiles draw from ``seed`` (dfki's from numpy's unseeded global
+    generator)."""
     pl = registered_plant("pendubot")
     params = pl.preset(PRESET) if params is None else params
     names = tuple(SWEEPS) if sweeps is None else tuple(sweeps)
