@@ -229,8 +229,10 @@ _PANELS = (  # (row, col, label, kind, column index)
 )
 
 
-def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
-    """Draw the Fig. 5 panels into the gridspec cell ``gs``; returns the axes by name."""
+def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
+    """Draw the Fig. 5 panels into the gridspec cell ``gs`` and the paper's figures' title (the
+    run's outcome and times) and legend of the modes; returns the axes by name."""
+    params = params_of(traj, params)
     sub = gs.subgridspec(6, 2, height_ratios=[0.28, 1, 1, 1, 1, 1.15], hspace=0.35, wspace=0.28)
     intervals = mode_intervals(traj)
     limits = input_limits(traj)
@@ -276,6 +278,14 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
     for k, strip in enumerate(strips):
         _mode_strip(strip, traj, intervals, label=k == 0)
     _legends_above_data([(eax, drawn), *limited])
+    m = _metrics.summary(traj)
+    bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
+    if math.isfinite(m["t_pump_end"]):
+        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
+    if math.isfinite(m["t_balance"]):
+        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
+    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
+    _mode_legend(fig, intervals, loc="upper center", bbox_to_anchor=(0.5, 0.965))
     return axes
 
 
@@ -332,18 +342,6 @@ def check_figure_path(path) -> Path:
     return path
 
 
-def _heading(fig: Figure, traj: Trajectory) -> None:
-    """The paper's figures' title (the run's outcome and times) and their legend of the modes."""
-    m = _metrics.summary(traj)
-    bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
-    if math.isfinite(m["t_pump_end"]):
-        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
-    if math.isfinite(m["t_balance"]):
-        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
-    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-
-
 # --------------------------------------------------------------------------- public figures
 
 def fig5(traj: Trajectory, path=None, params: Params | None = None,
@@ -353,11 +351,9 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     Saved to ``path`` when given (format by extension). Returns the figure; its axes are
     ``fig.dipc_axes`` by name (``"x"``, ``"xd"``, … ``"u2"``, ``"E2"``, ``"modes"``).
     """
-    p = params_of(traj, params)
     fig = _new_figure((10, 10.5))
     gs = fig.add_gridspec(1, 1, left=0.08, right=0.98, top=0.9, bottom=0.05)
-    fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, p)
-    _heading(fig, traj)
+    fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, params)
     return _saved(fig, path, overwrite)
 
 
@@ -388,14 +384,10 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     # the markers and the mode colours, beside the portrait (never over the trajectory)
     handles = ax.get_legend_handles_labels()[0] + _mode_handles(_modes_in(mode_intervals(traj)),
                                                                  line=True)
-    if legend_ax is None:
-        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  borderaxespad=0.0, frameon=False, title="mode (line colour)", title_fontsize=7,
-                  alignment="left")
-    else:
-        legend_ax.legend(handles=handles, fontsize=7, loc="lower right", ncol=2,
-                         frameon=False, title="phase portrait: marks and mode (line colour)",
-                         title_fontsize=7)
+    where = (dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                  alignment="left", title="mode (line colour)") if legend_ax is None
+             else dict(loc="lower right", ncol=2, title="phase portrait: marks and mode (line colour)"))
+    (legend_ax or ax).legend(handles=handles, fontsize=7, frameon=False, title_fontsize=7, **where)
     return lc
 
 
@@ -481,11 +473,10 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
 def overview(traj: Trajectory, path=None, params: Params | None = None,
              overwrite: bool = False) -> Figure:
     """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
-    p = params_of(traj, params)
     fig = _new_figure((15, 10.5))
     gs = fig.add_gridspec(2, 2, width_ratios=[2.1, 1], height_ratios=[1.1, 1], left=0.055,
                           right=0.985, top=0.9, bottom=0.05, wspace=0.18, hspace=0.2)
-    axes = _draw_fig5(fig, gs[:, 0], traj, p)
+    axes = _draw_fig5(fig, gs[:, 0], traj, params)
     pax = fig.add_subplot(gs[0, 1])
     tax = fig.add_subplot(gs[1, 1])
     _draw_phase(pax, traj, legend_ax=tax)
@@ -496,7 +487,6 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
     axes["metrics"] = tax
     fig.dipc_axes = axes
-    _heading(fig, traj)
     return _saved(fig, path, overwrite)
 
 

@@ -824,9 +824,8 @@ def _read_manifest(out: Path, force: bool) -> dict | None:
 def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
     """A new or empty folder, one an earlier benchmark of the same settings wrote (its
     manifest), or (``force``) one of another benchmark or a folder of other files, none of
-    which the benchmark's files would replace; anything else is refused."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out = {str(out)!r}: must be a folder (it is a file)")
+    which the benchmark's files would replace; anything else is refused (a file: by
+    :func:`dipc._util.outdir.check_folder` before)."""
     if not out.is_dir():
         return
     if not (out / MANIFEST).exists() and not (out / MANIFEST).is_symlink():
