@@ -595,13 +595,6 @@ def _indexed(frames):
         yield Image.fromarray(rgb).quantize(palette=pal, dither=Image.Dither.NONE)
 
 
-def _write_gif(path: Path, frames, fps: float) -> None:
-    images = _indexed(frames)
-    first = next(images)
-    first.save(path, format="GIF", save_all=True, append_images=images, loop=0,
-               duration=1000.0 / fps)
-
-
 def _write_mp4(path: Path, frames, fps: float) -> None:
     import subprocess
 
@@ -773,8 +766,12 @@ def save(traj: Trajectory, path, fps: float = 25, speed: float = 1.0,
                            encoding="utf-8")
         else:
             a, idx = _animator(traj, fps, speed, params, start, end, dpi)
-            write = _write_gif if ext == ".gif" else _write_mp4
-            write(tmp, a.frames(idx, progress), fps)
+            if ext == ".mp4":
+                _write_mp4(tmp, a.frames(idx, progress), fps)
+            else:   # the first frame, and the others appended
+                images = _indexed(a.frames(idx, progress))
+                next(images).save(tmp, format="GIF", save_all=True, append_images=images, loop=0,
+                                  duration=1000.0 / fps)
     return path
 
 

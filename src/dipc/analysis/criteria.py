@@ -102,8 +102,7 @@ def swingup_time(traj, plant=None) -> float:
     if not success(traj, pl):
         return math.nan
     t, s, _ = finite_part(traj)
-    inside = in_region(s, pl.state)
-    out = np.flatnonzero(~inside)
+    out = np.flatnonzero(~in_region(s, pl.state))
     return float(t[0] if out.size == 0 else t[out[-1] + 1])
 
 

@@ -60,13 +60,6 @@ def wrap_angle(a) -> np.ndarray:
     return np.where(w <= -math.pi, math.pi, w)  # np.mod may round up to 2π itself
 
 
-def _broken_at_wraps(t: np.ndarray, w: np.ndarray):
-    """(t, w) with a NaN inserted wherever the wrapped angle jumps by more than π, so that the
-    plotted line is broken there instead of crossing the panel."""
-    jump = np.nonzero(np.abs(np.diff(w)) > math.pi)[0] + 1
-    return np.insert(t, jump, np.nan), np.insert(w, jump, np.nan)
-
-
 def _scenario_limit(traj: Trajectory, key: str, tables=("sim", "controller")) -> float:
     """A limit the run's recorded scenario sets, from the first of ``tables`` that holds
     ``key``: a number > 0, else inf (none)."""
@@ -247,7 +240,9 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
         y = traj.states[:, j] if kind == "s" else traj.inputs[:, j]
         tx = t
         if j in (2, 4) and kind == "s":  # θ1, θ2: wrapped (a spin reads as one, not as drift)
-            tx, y = _broken_at_wraps(t, wrap_angle(y))
+            y = wrap_angle(y)   # a NaN where it jumps by more than π: the line is broken there
+            jump = np.nonzero(np.abs(np.diff(y)) > math.pi)[0] + 1
+            tx, y = np.insert(t, jump, np.nan), np.insert(y, jump, np.nan)
             ax.set_ylim(-math.pi - 0.25, math.pi + 0.25)
             ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
                           ["−π", "−π/2", "0", "π/2", "π"])
@@ -386,7 +381,8 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
                                                                  line=True)
     where = (dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
                   alignment="left", title="mode (line colour)") if legend_ax is None
-             else dict(loc="lower right", ncol=2, title="phase portrait: marks and mode (line colour)"))
+             else dict(loc="lower right", ncol=2,
+                       title="phase portrait: marks and mode (line colour)"))
     (legend_ax or ax).legend(handles=handles, fontsize=7, frameon=False, title_fontsize=7, **where)
     return lc
 
@@ -419,21 +415,6 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
                   borderaxespad=0.0, frameon=False, title="supervisor mode", title_fontsize=7,
                   alignment="left")
     return _saved(fig, path, overwrite)
-
-
-def _metrics_text(traj: Trajectory) -> str:
-    m = _metrics.summary(traj)
-
-    def shown(v):
-        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
-
-    rows = [f"{k:<25} {shown(m[k])}" for k in (
-        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
-        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
-    s0 = (traj.scenario or {}).get("initial_state")
-    if s0:
-        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
-    return "\n".join(rows)
 
 
 def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure:
@@ -482,7 +463,18 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     _draw_phase(pax, traj, legend_ax=tax)
     axes["phase"] = pax
     tax.axis("off")
-    tax.text(0.0, 1.0, _metrics_text(traj), family="monospace", fontsize=8, va="top",
+    m = _metrics.summary(traj)
+
+    def shown(v):
+        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
+
+    rows = [f"{k:<25} {shown(m[k])}" for k in (
+        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
+        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
+    s0 = (traj.scenario or {}).get("initial_state")
+    if s0:
+        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
+    tax.text(0.0, 1.0, "\n".join(rows), family="monospace", fontsize=8, va="top",
              transform=tax.transAxes)
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
     axes["metrics"] = tax

@@ -250,12 +250,6 @@ def load_starts(path) -> dict:
     return out
 
 
-def _inside(box: Box, s) -> bool:
-    lim = box.limits()
-    lo, hi = lim["th1_limits"]
-    return abs(s[0]) <= lim["rail"] and lo <= s[2] <= hi
-
-
 def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = None):
     """(names, (n, 6) starts, skipped names) of ``box``: its named starts (or ``named``, a
     starts file's) and ``n_random`` seeded random starts at rest with θ1, θ2 uniform in the
@@ -268,8 +262,11 @@ def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = No
     every = [*((k, tuple(s)) for k, s in named.items()),
              *((f"random{i:02d}", (0.0, 0.0, float(a), 0.0, float(b), 0.0))
                for i, (a, b) in enumerate(zip(th1, th2, strict=True)))]
-    kept = [(k, s) for k, s in every if _inside(box, s)]
-    skipped = [k for k, s in every if not _inside(box, s)]
+    lim = box.limits()
+    (lo, hi), rail = lim["th1_limits"], lim["rail"]
+    inside = [abs(s[0]) <= rail and lo <= s[2] <= hi for _, s in every]
+    kept = [ks for ks, ok in zip(every, inside, strict=True) if ok]
+    skipped = [k for (k, _), ok in zip(every, inside, strict=True) if not ok]
     return [k for k, _ in kept], np.array([s for _, s in kept], dtype=float).reshape(-1, 6), skipped
 
 
@@ -381,22 +378,16 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
             crit = C.evaluate(traj, success_test=box.success)
             crit.update(score=C.score(crit, norms=norms), solve_time=float(
                 r["solve_time"][i]) if "solve_time" in r else math.nan)
-        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit))
+        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
+               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
+               "step_time": math.nan, "step_time_gross": math.nan}
+        if time_steps:   # the controller's compute time per step
+            ctrl.reset()
+            st = C.step_time(ctrl, traj, repeat=2)
+            row.update(step_time=st["net"], step_time_gross=st["gross"])
+        rows.append(row)
     keep = {n: t for n, t in zip(names, recs, strict=True) if n == _figure_start(box)}
     return rows, keep
-
-
-def _row(start: str, s0, traj, loop_success, ctrl, time_steps: bool, **crit) -> dict:
-    """One run's row: its start, how it stopped, the loop's own verdict, its criteria ``crit``
-    and the controller's compute time per step (NaN unless ``time_steps``)."""
-    row = {"start": start, "initial_state": [float(v) for v in s0], "stop_reason": traj.stop_reason,
-           "loop_success": bool(loop_success), **crit, "step_time": math.nan,
-           "step_time_gross": math.nan}
-    if time_steps:
-        ctrl.reset()
-        st = C.step_time(ctrl, traj, repeat=2)
-        row.update(step_time=st["net"], step_time_gross=st["gross"])
-    return row
 
 
 def _robust_runs(sweep: str, box: Box, starts, seed: int):
@@ -494,23 +485,6 @@ def _rules_settings(name: str, box: Box) -> dict:
     own = {f"u{i + 1}_max": float(v) for i, v in enumerate(lim)
            if f"u{i + 1}_max" in fields and math.isfinite(v)}
     return {**own, **(dict(box.settings) if box.controller == name else {})}
-
-
-def _rules_start(box: Box):
-    """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
-    s = box.initial_state if box.initial_state is not None else registry.plant(box.plant).start
-    return ["start"], np.array([s], dtype=float), []
-
-
-def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
-    """dfki robustness v2 of one controller in a box under rules: {sweep: sub-score},
-    ``robustness`` (their mean) and the model sweep's missing and skipped parameters."""
-    rob = dfki.robustness(name, _rules_params(box), duration, seed, **_rules_settings(name, box))
-    out = {k: rob[k] for k in dfki.SWEEPS}
-    out.update(robustness=rob["score"],
-               model_parameters_missing=rob.get("model_parameters_missing", []),
-               model_parameters_skipped=[list(v) for v in rob.get("model_parameters_skipped", [])])
-    return out
 
 
 # --------------------------------------------------------------------------- the leaderboard
@@ -893,8 +867,13 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
         return None
     if data is not None:
         return _from_json(data["scores"])
-    if box.rules is not None:
-        rob = _rules_robustness(c, box, duration, SEED)
+    if box.rules is not None:   # v2's sub-scores, their mean, the model sweep's parameters not run
+        v2 = dfki.robustness(c, _rules_params(box), duration, SEED, **_rules_settings(c, box))
+        rob = {k: v2[k] for k in dfki.SWEEPS}
+        rob.update(robustness=v2["score"],
+                   model_parameters_missing=v2.get("model_parameters_missing", []),
+                   model_parameters_skipped=[list(v) for v in
+                                             v2.get("model_parameters_skipped", [])])
         say(f"  {c} in {box.name}: {box.rules} robustness v2 {rob['robustness']:.3g}")
     else:
         rob = run_robustness(c, box, rstarts, duration, SEED)
@@ -925,8 +904,11 @@ def _plan(plant: str, controllers, boxes, starts_file, quick: bool, say):
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
-        names, starts, skipped = (_rules_start(box) if box.rules is not None
-                                  else start_set(box, n_random, SEED, named))
+        if box.rules is not None:   # its one start (the rules' start), named "start"
+            s = registry.plant(box.plant).start if box.initial_state is None else box.initial_state
+            names, starts, skipped = ["start"], np.array([s], dtype=float), []
+        else:
+            names, starts, skipped = start_set(box, n_random, SEED, named)
         plan.append((box, names, starts, skipped, box.duration or DURATION))
     return ctrls, bxs, plan
 
