@@ -60,13 +60,6 @@ def wrap_angle(a) -> np.ndarray:
     return np.where(w <= -math.pi, math.pi, w)  # np.mod may round up to 2π itself
 
 
-def _broken_at_wraps(t: np.ndarray, w: np.ndarray):
-    """(t, w) with a NaN inserted wherever the wrapped angle jumps by more than π, so that the
-    plotted line is broken there instead of crossing the panel."""
-    jump = np.nonzero(np.abs(np.diff(w)) > math.pi)[0] + 1
-    return np.insert(t, jump, np.nan), np.insert(w, jump, np.nan)
-
-
 def _scenario_limit(traj: Trajectory, key: str, tables=("sim", "controller")) -> float:
     """A limit the run's recorded scenario sets, from the first of ``tables`` that holds
     ``key``: a number > 0, else inf (none)."""
@@ -124,12 +117,6 @@ def _e2t(traj: Trajectory, params: Params) -> float:
     return float((traj.scenario or {}).get("E2T", params.E2T))
 
 
-def _energy_tol(traj: Trajectory) -> float | None:
-    ctrl = (traj.scenario or {}).get("controller") or {}
-    v = ctrl.get("energy_tol")
-    return float(v) if isinstance(v, (int, float)) else None
-
-
 # --------------------------------------------------------------------------- drawing helpers
 
 def shade_modes(ax, traj: Trajectory, intervals=None, alpha: float = 0.45) -> dict:
@@ -151,7 +138,9 @@ def _draw_energy(ax, traj: Trajectory, params: Params, intervals, label: str,
     """E2 against time (at ``zorder``: 3 over the axes' frame), the E2T line and (with the
     controller's ``energy_tol``) the E2 ≈ E2T band, the modes shaded and the events marked;
     returns every E2 value drawn."""
-    e2, e2t, tol = link2_energy_series(traj, params), _e2t(traj, params), _energy_tol(traj)
+    e2, e2t = link2_energy_series(traj, params), _e2t(traj, params)
+    tol = ((traj.scenario or {}).get("controller") or {}).get("energy_tol")
+    tol = float(tol) if isinstance(tol, (int, float)) else None
     band = [e2t] if tol is None else [e2t * (1 - tol), e2t * (1 + tol)]   # (its edges)
     if tol is not None:
         ax.axhspan(*band, color="C2", alpha=0.15, lw=0, zorder=1,
@@ -233,8 +222,10 @@ _PANELS = (  # (row, col, label, kind, column index)
 )
 
 
-def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
-    """Draw the Fig. 5 panels into the gridspec cell ``gs``; returns the axes by name."""
+def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
+    """Draw the Fig. 5 panels into the gridspec cell ``gs`` and the paper's figures' title (the
+    run's outcome and times) and legend of the modes; returns the axes by name."""
+    params = params_of(traj, params)
     sub = gs.subgridspec(6, 2, height_ratios=[0.28, 1, 1, 1, 1, 1.15], hspace=0.35, wspace=0.28)
     intervals = mode_intervals(traj)
     limits = input_limits(traj)
@@ -249,7 +240,9 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
         y = traj.states[:, j] if kind == "s" else traj.inputs[:, j]
         tx = t
         if j in (2, 4) and kind == "s":  # θ1, θ2: wrapped (a spin reads as one, not as drift)
-            tx, y = _broken_at_wraps(t, wrap_angle(y))
+            y = wrap_angle(y)   # a NaN where it jumps by more than π: the line is broken there
+            jump = np.nonzero(np.abs(np.diff(y)) > math.pi)[0] + 1
+            tx, y = np.insert(t, jump, np.nan), np.insert(y, jump, np.nan)
             ax.set_ylim(-math.pi - 0.25, math.pi + 0.25)
             ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
                           ["−π", "−π/2", "0", "π/2", "π"])
@@ -280,6 +273,14 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params) -> dict:
     for k, strip in enumerate(strips):
         _mode_strip(strip, traj, intervals, label=k == 0)
     _legends_above_data([(eax, drawn), *limited])
+    m = _metrics.summary(traj)
+    bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
+    if math.isfinite(m["t_pump_end"]):
+        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
+    if math.isfinite(m["t_balance"]):
+        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
+    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
+    _mode_legend(fig, intervals, loc="upper center", bbox_to_anchor=(0.5, 0.965))
     return axes
 
 
@@ -336,18 +337,6 @@ def check_figure_path(path) -> Path:
     return path
 
 
-def _heading(fig: Figure, traj: Trajectory) -> None:
-    """The paper's figures' title (the run's outcome and times) and their legend of the modes."""
-    m = _metrics.summary(traj)
-    bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
-    if math.isfinite(m["t_pump_end"]):
-        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
-    if math.isfinite(m["t_balance"]):
-        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
-    fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
-    _mode_legend(fig, mode_intervals(traj), loc="upper center", bbox_to_anchor=(0.5, 0.965))
-
-
 # --------------------------------------------------------------------------- public figures
 
 def fig5(traj: Trajectory, path=None, params: Params | None = None,
@@ -357,11 +346,9 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     Saved to ``path`` when given (format by extension). Returns the figure; its axes are
     ``fig.dipc_axes`` by name (``"x"``, ``"xd"``, … ``"u2"``, ``"E2"``, ``"modes"``).
     """
-    p = params_of(traj, params)
     fig = _new_figure((10, 10.5))
     gs = fig.add_gridspec(1, 1, left=0.08, right=0.98, top=0.9, bottom=0.05)
-    fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, p)
-    _heading(fig, traj)
+    fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, params)
     return _saved(fig, path, overwrite)
 
 
@@ -392,14 +379,11 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
     # the markers and the mode colours, beside the portrait (never over the trajectory)
     handles = ax.get_legend_handles_labels()[0] + _mode_handles(_modes_in(mode_intervals(traj)),
                                                                  line=True)
-    if legend_ax is None:
-        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  borderaxespad=0.0, frameon=False, title="mode (line colour)", title_fontsize=7,
-                  alignment="left")
-    else:
-        legend_ax.legend(handles=handles, fontsize=7, loc="lower right", ncol=2,
-                         frameon=False, title="phase portrait: marks and mode (line colour)",
-                         title_fontsize=7)
+    where = (dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                  alignment="left", title="mode (line colour)") if legend_ax is None
+             else dict(loc="lower right", ncol=2,
+                       title="phase portrait: marks and mode (line colour)"))
+    (legend_ax or ax).legend(handles=handles, fontsize=7, frameon=False, title_fontsize=7, **where)
     return lc
 
 
@@ -431,21 +415,6 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
                   borderaxespad=0.0, frameon=False, title="supervisor mode", title_fontsize=7,
                   alignment="left")
     return _saved(fig, path, overwrite)
-
-
-def _metrics_text(traj: Trajectory) -> str:
-    m = _metrics.summary(traj)
-
-    def shown(v):
-        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
-
-    rows = [f"{k:<25} {shown(m[k])}" for k in (
-        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
-        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
-    s0 = (traj.scenario or {}).get("initial_state")
-    if s0:
-        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
-    return "\n".join(rows)
 
 
 def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure:
@@ -485,22 +454,31 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
 def overview(traj: Trajectory, path=None, params: Params | None = None,
              overwrite: bool = False) -> Figure:
     """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
-    p = params_of(traj, params)
     fig = _new_figure((15, 10.5))
     gs = fig.add_gridspec(2, 2, width_ratios=[2.1, 1], height_ratios=[1.1, 1], left=0.055,
                           right=0.985, top=0.9, bottom=0.05, wspace=0.18, hspace=0.2)
-    axes = _draw_fig5(fig, gs[:, 0], traj, p)
+    axes = _draw_fig5(fig, gs[:, 0], traj, params)
     pax = fig.add_subplot(gs[0, 1])
     tax = fig.add_subplot(gs[1, 1])
     _draw_phase(pax, traj, legend_ax=tax)
     axes["phase"] = pax
     tax.axis("off")
-    tax.text(0.0, 1.0, _metrics_text(traj), family="monospace", fontsize=8, va="top",
+    m = _metrics.summary(traj)
+
+    def shown(v):
+        return ("never" if math.isnan(v) else f"{v:.4g}") if isinstance(v, float) else v
+
+    rows = [f"{k:<25} {shown(m[k])}" for k in (
+        "success", "stop_reason", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
+        "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "E2T", "settling_time", "duration")]
+    s0 = (traj.scenario or {}).get("initial_state")
+    if s0:
+        rows += ["initial_state", "  (" + ", ".join(f"{v:.4g}" for v in s0) + ")"]
+    tax.text(0.0, 1.0, "\n".join(rows), family="monospace", fontsize=8, va="top",
              transform=tax.transAxes)
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
     axes["metrics"] = tax
     fig.dipc_axes = axes
-    _heading(fig, traj)
     return _saved(fig, path, overwrite)
 
 

@@ -250,12 +250,6 @@ def load_starts(path) -> dict:
     return out
 
 
-def _inside(box: Box, s) -> bool:
-    lim = box.limits()
-    lo, hi = lim["th1_limits"]
-    return abs(s[0]) <= lim["rail"] and lo <= s[2] <= hi
-
-
 def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = None):
     """(names, (n, 6) starts, skipped names) of ``box``: its named starts (or ``named``, a
     starts file's) and ``n_random`` seeded random starts at rest with θ1, θ2 uniform in the
@@ -268,8 +262,11 @@ def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = No
     every = [*((k, tuple(s)) for k, s in named.items()),
              *((f"random{i:02d}", (0.0, 0.0, float(a), 0.0, float(b), 0.0))
                for i, (a, b) in enumerate(zip(th1, th2, strict=True)))]
-    kept = [(k, s) for k, s in every if _inside(box, s)]
-    skipped = [k for k, s in every if not _inside(box, s)]
+    lim = box.limits()
+    (lo, hi), rail = lim["th1_limits"], lim["rail"]
+    inside = [abs(s[0]) <= rail and lo <= s[2] <= hi for _, s in every]
+    kept = [ks for ks, ok in zip(every, inside, strict=True) if ok]
+    skipped = [k for (k, _), ok in zip(every, inside, strict=True) if not ok]
     return [k for k, _ in kept], np.array([s for _, s in kept], dtype=float).reshape(-1, 6), skipped
 
 
@@ -306,7 +303,17 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
                record: bool = True):
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
-    acts on every controller; its ``[controller]`` settings are the paper's controller's."""
+    acts on every controller; its ``[controller]`` settings are the paper's controller's. A
+    box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
+    if box.rules is not None:
+        rs, params, pl = box.sim_config(), _rules_params(box), runs.resolve_plant(box.plant)
+        own = _rules_settings(name, box)
+        r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
+                                     params=params, seed=seed, trajectories=1,
+                                     control_rate=rs.control_rate, substeps=rs.substeps,
+                                     u_max=list(rs.u_max_array(pl)), **own)
+        return r, runs.build_controller(pl, name, own, params=params,
+                                        control_rate=rs.control_rate)
     sim = box.sim_config()
     lim = box.limits()
     own = _limits_settings(name, lim)
@@ -359,32 +366,28 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     own success verdict (``loop_success``) and the compute time per step."""
     if len(starts) == 0:
         return [], {}
-    if box.rules is not None:
-        return _rules_cell(name, box, names, starts, duration, seed, time_steps)
     r, ctrl = _run_batch(name, box, starts, duration, seed)
-    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name)
+    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant or "dipc")
     norms = C.normalizations()
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        crit = C.evaluate(traj, success_test=box.success)
-        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
-                         score=C.score(crit, norms=norms),
-                         solve_time=float(r["solve_time"][i]) if "solve_time" in r else math.nan))
-    keep = {n: t for n, t in zip(names, recs, strict=True) if n == "paper"}
+        if box.rules is not None:   # scored by dipc.dfki's criteria
+            crit = dfki.evaluate(traj, _rules_params(box))
+            crit.update(smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"])
+        else:
+            crit = C.evaluate(traj, success_test=box.success)
+            crit.update(score=C.score(crit, norms=norms), solve_time=float(
+                r["solve_time"][i]) if "solve_time" in r else math.nan)
+        row = {"start": start, "initial_state": [float(v) for v in starts[i]],
+               "stop_reason": traj.stop_reason, "loop_success": bool(r["success"][i]), **crit,
+               "step_time": math.nan, "step_time_gross": math.nan}
+        if time_steps:   # the controller's compute time per step
+            ctrl.reset()
+            st = C.step_time(ctrl, traj, repeat=2)
+            row.update(step_time=st["net"], step_time_gross=st["gross"])
+        rows.append(row)
+    keep = {n: t for n, t in zip(names, recs, strict=True) if n == _figure_start(box)}
     return rows, keep
-
-
-def _row(start: str, s0, traj, loop_success, ctrl, time_steps: bool, **crit) -> dict:
-    """One run's row: its start, how it stopped, the loop's own verdict, its criteria ``crit``
-    and the controller's compute time per step (NaN unless ``time_steps``)."""
-    row = {"start": start, "initial_state": [float(v) for v in s0], "stop_reason": traj.stop_reason,
-           "loop_success": bool(loop_success), **crit, "step_time": math.nan,
-           "step_time_gross": math.nan}
-    if time_steps:
-        ctrl.reset()
-        st = C.step_time(ctrl, traj, repeat=2)
-        row.update(step_time=st["net"], step_time_gross=st["gross"])
-    return row
 
 
 def _robust_runs(sweep: str, box: Box, starts, seed: int):
@@ -409,11 +412,8 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
     lo, hi = ROBUST_OTHERS[sweep]
     v = np.repeat(np.linspace(lo, hi, ROBUST_STEPS), n_st)
     if sweep == "velocity_noise":
-        std = np.tile(np.asarray(sim.noise_std, dtype=float), (len(v), 1))
-        std[:, 1] += 0.1 * v
-        std[:, 3] += v
-        std[:, 5] += v
-        return x0, {"noise_std": std}
+        return x0, {"noise_std": np.asarray(sim.noise_std, dtype=float)
+                    + np.outer(v, (0.0, 0.1, 0.0, 1.0, 0.0, 1.0))}
     if sweep == "input_noise":
         return x0, {"rig": [base.replace(input_noise_std=(float(a), float(a))) for a in v]}
     if sweep == "actuator_response":   # (it replaces a box's lag: one model of the actuator)
@@ -422,12 +422,11 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
 
 
 def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed: int = SEED) -> dict:
-    """The robustness sub-scores of one (controller, box): for each plant parameter of
-    :data:`ROBUST_PARAMS` (alone, −25 % … +25 % in :data:`ROBUST_STEPS` steps; the simulated
-    plant changes, the controller's model does not) and each sweep of :data:`ROBUST_OTHERS`,
-    the share of successful runs (the plant's success test on the final state) from each of
-    ``starts``. Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and
-    ``"robustness"``, the mean of :data:`ROBUST_PARTS`."""
+    """The robustness sub-scores of one (controller, box): for each sweep of
+    :data:`ROBUST_PARAMS` and :data:`ROBUST_OTHERS` (:func:`_robust_runs`) the share of
+    successful runs (the plant's success test on the final state) from each of ``starts``.
+    Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and ``"robustness"``, the
+    mean of :data:`ROBUST_PARTS`."""
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
@@ -488,52 +487,6 @@ def _rules_settings(name: str, box: Box) -> dict:
     return {**own, **(dict(box.settings) if box.controller == name else {})}
 
 
-def _rules_start(box: Box):
-    """(names, starts, skipped) of a box under rules: its one start (the rules' start)."""
-    s = box.initial_state if box.initial_state is not None else registry.plant(box.plant).start
-    return ["start"], np.array([s], dtype=float), []
-
-
-def _rules_cell(name: str, box: Box, names, starts, duration: float, seed: int,
-                time_steps: bool = True):
-    """:func:`run_cell` of a box under rules: each run scored by dipc.dfki's criteria."""
-    rs, params = box.sim_config(), _rules_params(box)
-    own = _rules_settings(name, box)
-    r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
-                                 params=params, seed=seed, trajectories=1,
-                                 control_rate=rs.control_rate, substeps=rs.substeps,
-                                 u_max=list(rs.u_max_array(runs.resolve_plant(box.plant))),
-                                 **own)
-    ctrl = runs.build_controller(runs.resolve_plant(box.plant), name, own, params=params,
-                                 control_rate=rs.control_rate)
-    recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant)
-    rows = []
-    for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        crit = dfki.evaluate(traj, params)
-        rows.append(_row(start, starts[i], traj, r["success"][i], ctrl, time_steps, **crit,
-                         smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"]))
-    return rows, dict(zip(names, recs, strict=True))
-
-
-def _rules_robustness(name: str, box: Box, duration: float, seed: int) -> dict:
-    """dfki robustness v2 of one controller in a box under rules: {sweep: sub-score},
-    ``robustness`` (their mean) and the model sweep's missing and skipped parameters."""
-    rob = dfki.robustness(name, _rules_params(box), duration, seed, **_rules_settings(name, box))
-    out = {k: rob[k] for k in dfki.SWEEPS}
-    out.update(robustness=rob["score"],
-               model_parameters_missing=rob.get("model_parameters_missing", []),
-               model_parameters_skipped=[list(v) for v in rob.get("model_parameters_skipped", [])])
-    return out
-
-
-def _rules_key(box: Box) -> dict:
-    """What else makes a cell of a box under rules: its plant, rules, settings and the rules'
-    parameters and sweeps."""
-    return {"plant": box.plant, "rules": box.rules, "settings": box.settings,
-            "initial_state": box.initial_state, "params": _rules_params(box).as_dict(),
-            "sweeps": repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION, dfki.ROBUST_TOL))}
-
-
 # --------------------------------------------------------------------------- the leaderboard
 
 def _median(rows, key, only_success=True):
@@ -552,7 +505,7 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
                     robustness: float = math.nan) -> dict:
     """One leaderboard row from a cell's per-run rows (:data:`COLUMN_DOCS` says what each is)."""
     n = len(rows)
-    row = {"controller": controller, "box": box, "runs": n,
+    return {"controller": controller, "box": box, "runs": n,
            "success_rate": float(np.mean([r["success"] for r in rows])) if n else math.nan,
            **{f"{k}_median": _median(rows, k) for k in ("swingup_time", "energy", "input_cost",
                                                         "smoothness_u1", "smoothness_u2",
@@ -568,7 +521,6 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "solve_time_median": _median([r for r in rows if "solve_time" in r], "solve_time",
                                         only_success=False),
            "skipped": skipped}
-    return row
 
 
 def _cell(v, col: str) -> str:
@@ -612,17 +564,6 @@ def _robustness_table(rob: dict, parts, mean: bool = True) -> list:
                       + ([f"{v['robustness']:.3f}"] if mean else []) for c, v in rob.items()))
 
 
-def _rules_robustness_md(rob: dict) -> list:
-    """The robustness v2 table of a box under rules: each sweep's sub-score and their mean."""
-    lines = ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each sweep's "
-             "share of grid values that pass, and their mean:", "",
-             *_robustness_table(rob, dfki.SWEEPS)]
-    missing = sorted({m for v in rob.values() for m in v.get("model_parameters_missing") or ()})
-    lines += ["", "Model sweep: parameters not run (the plant lacks their fields): "
-              + (", ".join(missing) or "none") + ".", ""]
-    return lines
-
-
 def leaderboard_md(table: list, info: dict) -> str:
     """The leaderboard as Markdown: one table per box, the command, the legend."""
     lines = ["# dipc benchmark: leaderboard", "",
@@ -644,8 +585,13 @@ def leaderboard_md(table: list, info: dict) -> str:
                   ""]
         rob = {k[0]: v for k, v in info.get("robustness", {}).items()
                if k[1] == box["name"] and math.isfinite(v.get("robustness", math.nan))}
-        if rob and box.get("rules"):
-            lines += _rules_robustness_md(rob)
+        if rob and box.get("rules"):   # robustness v2: each sweep's sub-score and their mean
+            missing = {m for v in rob.values() for m in v.get("model_parameters_missing") or ()}
+            lines += ["Robustness v2 (dipc.dfki.robustness, as dfki's harness runs it): each "
+                      "sweep's share of grid values that pass, and their mean:", "",
+                      *_robustness_table(rob, dfki.SWEEPS), "", "Model sweep: parameters not "
+                      "run (the plant lacks their fields): " + (", ".join(sorted(missing))
+                                                                or "none") + ".", ""]
         elif rob:
             lines += ["Robustness: share of successful runs from the box's named starts under "
                       "each sweep (21 values each; the parameters: one at a time off by "
@@ -790,8 +736,11 @@ def _key(controller: str, box: Box, names, starts, duration, seed, time_steps) -
             "box_duration": box.duration, "starts": list(names),
             "states": np.asarray(starts).round(15).tolist(), "duration": duration, "seed": seed,
             "time_steps": time_steps}
-    if box.rules is not None:
-        data.update(_rules_key(box))
+    if box.rules is not None:   # its plant, rules, settings and the rules' parameters and sweeps
+        data.update(plant=box.plant, rules=box.rules, settings=box.settings,
+                    initial_state=box.initial_state, params=_rules_params(box).as_dict(),
+                    sweeps=repr((dfki.SWEEPS, dfki.MODEL_GRID, dfki.PERTURBATION,
+                                 dfki.ROBUST_TOL)))
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
@@ -849,9 +798,8 @@ def _read_manifest(out: Path, force: bool) -> dict | None:
 def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
     """A new or empty folder, one an earlier benchmark of the same settings wrote (its
     manifest), or (``force``) one of another benchmark or a folder of other files, none of
-    which the benchmark's files would replace; anything else is refused."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out = {str(out)!r}: must be a folder (it is a file)")
+    which the benchmark's files would replace; anything else is refused (a file: by
+    :func:`dipc._util.outdir.check_folder` before)."""
     if not out.is_dir():
         return
     if not (out / MANIFEST).exists() and not (out / MANIFEST).is_symlink():
@@ -919,8 +867,13 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
         return None
     if data is not None:
         return _from_json(data["scores"])
-    if box.rules is not None:
-        rob = _rules_robustness(c, box, duration, SEED)
+    if box.rules is not None:   # v2's sub-scores, their mean, the model sweep's parameters not run
+        v2 = dfki.robustness(c, _rules_params(box), duration, SEED, **_rules_settings(c, box))
+        rob = {k: v2[k] for k in dfki.SWEEPS}
+        rob.update(robustness=v2["score"],
+                   model_parameters_missing=v2.get("model_parameters_missing", []),
+                   model_parameters_skipped=[list(v) for v in
+                                             v2.get("model_parameters_skipped", [])])
         say(f"  {c} in {box.name}: {box.rules} robustness v2 {rob['robustness']:.3g}")
     else:
         rob = run_robustness(c, box, rstarts, duration, SEED)
@@ -951,8 +904,11 @@ def _plan(plant: str, controllers, boxes, starts_file, quick: bool, say):
     n_random = N_RANDOM_QUICK if quick else N_RANDOM
     plan = []
     for box in bxs:
-        names, starts, skipped = (_rules_start(box) if box.rules is not None
-                                  else start_set(box, n_random, SEED, named))
+        if box.rules is not None:   # its one start (the rules' start), named "start"
+            s = registry.plant(box.plant).start if box.initial_state is None else box.initial_state
+            names, starts, skipped = ["start"], np.array([s], dtype=float), []
+        else:
+            names, starts, skipped = start_set(box, n_random, SEED, named)
         plan.append((box, names, starts, skipped, box.duration or DURATION))
     return ctrls, bxs, plan
 
@@ -1011,7 +967,12 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 "robustness": robust}
         _outdir.write_text(out / "leaderboard.csv", leaderboard_csv(table), overwrite=True)
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
-        _figures(table, bxs, paper_runs, out / "figures", plant)
+        bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
+        for box in (b for b in bxs if b.name in paper_runs):   # the start figures of the runs kept
+            ruled = box.rules is not None
+            (start_figure if ruled else paper_start_figure)(
+                paper_runs[box.name], box,
+                out / "figures" / f"{'' if ruled else 'paper_'}start_{box.name}.png")
     return table
 
 
@@ -1038,17 +999,6 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
     ok = int(sum(bool(r["success"]) for r in rows))
     say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
     return rows
-
-
-def _figures(table: list, bxs, paper_runs: dict, figures: Path, plant: str) -> None:
-    """The leaderboard's bar charts and each box's start figure (of the runs kept)."""
-    bar_charts(table, figures, None if plant == "dipc" else RULES_COLUMNS)
-    for box in bxs:
-        if box.name in paper_runs and box.rules is not None:
-            start_figure(paper_runs[box.name], box, figures / f"start_{box.name}.png")
-        elif box.name in paper_runs:
-            paper_start_figure(paper_runs[box.name], box,
-                               figures / f"paper_start_{box.name}.png")
 
 
 __all__ = ["run_benchmark", "run_cell", "start_set", "swingup_controllers", "check_controllers",
