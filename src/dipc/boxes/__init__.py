@@ -146,25 +146,20 @@ class Box:
         ``controller`` is the box's."""
         s = self.sim_config()
         if self.plant is not None:
-            return self._plant_overrides(s, controller == self.controller)
+            # the RunSettings fields its [sim] and [rig] set (the [sim] keys are the plant's
+            # names, u1_max …: the settings hold them as u_max), its [settings] for its controller
+            default = type(s)()
+            out = {f.name: getattr(s, f.name) for f in dataclasses.fields(s)
+                   if getattr(s, f.name) != getattr(default, f.name)}
+            if self.settings and controller == self.controller:
+                out.update(dict(self.settings))
+            return out
         out = {k: getattr(s, k) for k in self.sim}
         if self.rig:
             out["rig"] = s.rig
         if self.settings and self.controller == "albahkali":
             cfg = _controller(dict(self.settings))
             out.update({k: getattr(cfg, k) for k in self.settings})
-        return out
-
-    def _plant_overrides(self, s, with_settings: bool) -> dict:
-        """A plant box's keyword arguments of :func:`dipc.runs.simulate_many_plant`: the
-        :class:`dipc.runs.RunSettings` fields its ``[sim]`` and ``[rig]`` set (the ``[sim]``
-        keys are the plant's names, ``u1_max`` …: the settings hold them as ``u_max``), and its
-        ``[settings]`` (for the box's controller)."""
-        default = type(s)()
-        out = {f.name: getattr(s, f.name) for f in dataclasses.fields(s)
-               if getattr(s, f.name) != getattr(default, f.name)}
-        if self.settings and with_settings:
-            out.update(dict(self.settings))
         return out
 
     def limits(self) -> dict:
@@ -232,13 +227,12 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
     for k, v in data.items():
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
-    kw: dict = {}
     if "plant" in data:
         return _plant_box(data, name, source)
     if "rules" in data:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
                                            "plant = NAME, may name its rules)")
-    kw.update(_controller_keys(data, "dipc"))
+    kw = _controller_keys(data, "dipc")
 
     def check_sim(sim):
         check_keys("sim", sim, SIM_KEYS, _SECTIONS)
@@ -276,7 +270,11 @@ def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
     """A box file's ``description``, ``[sim]``, ``[rig]``, ``duration`` and ``initial_state``,
     as Box fields, each checked: ``check_sim(table)`` as a scenario's [sim] of the box's plant
     is, ``check_rig(rig)`` the :class:`dipc.rig.Rig` for that plant, ``state(value)`` the start."""
-    kw = _description(data)
+    kw: dict = {}
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            raise _err("description", data["description"], "a string")
+        kw["description"] = data["description"]
     sim = data.get("sim", {})
     try:
         check_sim(sim)
@@ -286,29 +284,14 @@ def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
     if "rig" in data:
         check_rig(from_table(data["rig"]))   # every key and value checked
         kw["rig"] = dict(data["rig"])
-    kw.update(_duration(data))
+    if "duration" in data:
+        d = _number("duration", data["duration"])
+        if not (math.isfinite(d) and d > 0):
+            raise _err("duration", data["duration"], "a finite number of seconds > 0")
+        kw["duration"] = d
     if "initial_state" in data:
         kw["initial_state"] = state(data["initial_state"])
     return kw
-
-
-def _description(data: dict) -> dict:
-    """A box file's ``description`` (a string), checked, as Box fields."""
-    if "description" not in data:
-        return {}
-    if not isinstance(data["description"], str):
-        raise _err("description", data["description"], "a string")
-    return {"description": data["description"]}
-
-
-def _duration(data: dict) -> dict:
-    """A box file's ``duration`` [s] (finite, > 0), checked, as Box fields."""
-    if "duration" not in data:
-        return {}
-    d = _number("duration", data["duration"])
-    if not (math.isfinite(d) and d > 0):
-        raise _err("duration", data["duration"], "a finite number of seconds > 0")
-    return {"duration": d}
 
 
 def _benchmark(bench: dict, sections) -> dict:
@@ -316,7 +299,15 @@ def _benchmark(bench: dict, sections) -> dict:
     check_keys("benchmark", bench, BENCHMARK_KEYS, sections)
     kw: dict = {}
     if "starts" in bench:
-        kw["starts"] = _named_starts(bench["starts"])
+        v = bench["starts"]
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+            raise _err("benchmark.starts", v, "a list of start names (" + ", ".join(NAMED_STARTS)
+                       + ")")
+        for s in v:
+            if s not in NAMED_STARTS:
+                raise ConfigError(f"benchmark.starts = {_show(v)}: {s!r} must be one of "
+                                  + ", ".join(NAMED_STARTS))
+        kw["starts"] = tuple(v)
     if "success" in bench:
         if bench["success"] not in SUCCESS_TESTS:
             raise _err("benchmark.success", bench["success"], "one of " + ", ".join(SUCCESS_TESTS))
@@ -338,15 +329,13 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
     optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
     its rules)."""
-    kw: dict = {}
     plant = data["plant"]
     if plant not in plants():
         raise _err("plant", plant, "one of " + ", ".join(plants()))
-    kw["plant"] = plant
     if "benchmark" in data:
         raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
                                                    "benchmark runs it from its one start)")
-    kw.update(_controller_keys(data, plant))
+    kw = {"plant": plant, **_controller_keys(data, plant)}
     if "rules" in data:
         if data["rules"] not in RULES:
             raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
@@ -361,16 +350,6 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
                         lambda v: plant_scenario._initial_state(v, pl)))
     return Box(name=name, source=source or name, **kw)
-
-
-def _named_starts(v) -> tuple:
-    if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
-        raise _err("benchmark.starts", v, "a list of start names (" + ", ".join(NAMED_STARTS) + ")")
-    for s in v:
-        if s not in NAMED_STARTS:
-            raise ConfigError(f"benchmark.starts = {_show(v)}: {s!r} must be one of "
-                              + ", ".join(NAMED_STARTS))
-    return tuple(v)
 
 
 __all__ = ["Box", "load", "names", "from_dict", "NAMED_STARTS"]
