@@ -365,16 +365,17 @@ def rig_profile(log: RunLog) -> RigProfile:
     period = float(np.median(steps))
     late = steps > LATE_FACTOR * period
     torques = _measured_torques(log)
-    fits = None if torques is None else [_lag_fit(torques[0][:, j], torques[1][:, j])
-                                         for j in range(torques[0].shape[1])]
+    lag = gain = fit = None
+    if torques is not None:
+        cmd, meas = torques
+        lag, gain, fit = zip(*(_lag_fit(cmd[:, j], meas[:, j]) for j in range(cmd.shape[1])),
+                             strict=True)
     return RigProfile(
         quantum=tuple(_quantum(pos[:, j]) for j in range(pos.shape[1])),
         velocity="difference" if match else "other",
         velocity_noise=tuple(_high_pass_rms(vel[:, j]) for j in range(vel.shape[1])),
         period=period, late=int(np.sum(late)), longest=float(steps.max()),
-        lag=None if fits is None else tuple(f[0] for f in fits),
-        gain=None if fits is None else tuple(f[1] for f in fits),
-        fit=None if fits is None else tuple(f[2] for f in fits))
+        lag=lag, gain=gain, fit=fit)
 
 
 def profile_toml(prof: RigProfile, plant, source: str, command: str) -> str:
@@ -398,16 +399,13 @@ def profile_toml(prof: RigProfile, plant, source: str, command: str) -> str:
                      + ", ".join(f"{g:.3g}" for g in prof.gain) + ", variance explained "
                      + ", ".join(f"{f:.3f}" for f in prof.fit)
                      + " (dipc.rig.Rig has no actuator gain: not applied)")
-    table = prof.rig_table(plant.state.angles[0::2])
+    table = {k: [float(f"{c:.7g}") for c in v] if isinstance(v, list) else v
+             for k, v in prof.rig_table(plant.state.angles[0::2]).items()}
     desc = f"{Path(source).name} measured: {plant.name} at {rate:g} Hz, " + ", ".join(
-        f"{k} = {v if not isinstance(v, list) else [float(f'{c:.7g}') for c in v]}"
-        for k, v in table.items())
+        f"{k} = {v}" for k, v in table.items())
     lines += [f"description = {_toml_value(desc)}"]
     if plant.name != "dipc":
         lines.append(f"plant = {_toml_value(plant.name)}")
     lines += ["", "[sim]", f"control_rate = {rate!r}", "", "[rig]"]
-    for k, v in table.items():
-        val = _toml_value(v) if isinstance(v, str) else (
-            "[" + ", ".join(repr(float(f"{c:.7g}")) for c in v) + "]" if isinstance(v, list) else repr(v))
-        lines.append(f"{k} = {val}")
+    lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
     return "\n".join(lines) + "\n"
