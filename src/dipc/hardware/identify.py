@@ -230,10 +230,8 @@ class Log:
 
 
 def read_log(path) -> Log:
-    """Read an encoder log (module docstring: the format; gzip allowed) with
-    :func:`dipc.logs.read_log`, the one log reader: it is dipc's log of the ``dipc`` plant
-    without the rates, every input finite (the fit uses the last row's too); one-line errors
-    name the column and the line of the first problem."""
+    """Read an encoder log (module docstring: the format) with :func:`dipc.logs.read_log`, the
+    one log reader."""
     from ..core.registry import plant
     from . import logs
 
@@ -361,8 +359,7 @@ class Identification:
         for n in self.names:
             lines.append(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
                          f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
-                         f"{prior[n]:>12.6g}"
-                         f"  {UNITS[n]}")
+                         f"{prior[n]:>12.6g}  {UNITS[n]}")
         r = self.residual_rms
         lines.append(f"  residual {self.residual:.2%} (rms: cart {r[0]:.3g} N, joint 1 "
                      f"{r[1]:.3g} N·m, joint 2 {r[2]:.3g} N·m); condition number "
@@ -374,40 +371,39 @@ class Identification:
     def write(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path`` (a parameter file for ``--params``), whole or not at
         all; an existing file only with ``overwrite``."""
-        text = self.to_toml()
-        return _outdir.write_text(path, text, overwrite=overwrite, field="out")
+        return _outdir.write_text(path, self.to_toml(), overwrite=overwrite, field="out")
 
     def to_toml(self) -> str:
         """A parameter file (``--params FILE``): every Params field as a key, and a [source]
         table with the identification (which ``--params`` ignores)."""
         p = self.params()
-        out = [f"# Identified by dipc identify from {self.source}: base parameters fitted, "
-               f"{', '.join(KEPT)} kept from the prior.", ""]
-        out += [f"{k} = {_toml_float(getattr(p, k))}" for k in PARAM_FIELDS]
-        out += ["", "[source]", f"log = {_toml_value(self.source)}",
-                f"kept_from_prior = [{', '.join(_toml_value(k) for k in KEPT)}]",
-                f"cutoff_hz = {_toml_float(self.cutoff)}",
-                f"fit_cutoff_hz = {_toml_float(self.fit_cutoff)}",
-                f"residual = {_toml_float(self.residual)}",
-                f"samples = {self.samples}",
-                "notes = " + _toml_value(
-                    "fc0 and joint friction (if fitted) are not Params fields: the simulator "
-                    "does not model them"),
-                *_source_tables(estimate=self.estimate, stderr=self.stderr,
-                                quantization_bias=self.quantization_bias)]
-        return "\n".join(out) + "\n"
+        return _param_file(
+            f"from {self.source}: base parameters fitted, {', '.join(KEPT)} kept from the prior.",
+            {k: getattr(p, k) for k in PARAM_FIELDS},
+            [f"log = {_toml_value(self.source)}",
+             f"kept_from_prior = [{', '.join(_toml_value(k) for k in KEPT)}]",
+             f"cutoff_hz = {_toml_float(self.cutoff)}",
+             f"fit_cutoff_hz = {_toml_float(self.fit_cutoff)}",
+             f"residual = {_toml_float(self.residual)}", f"samples = {self.samples}",
+             "notes = " + _toml_value("fc0 and joint friction (if fitted) are not Params fields: "
+                                      "the simulator does not model them")],
+            estimate=self.estimate, stderr=self.stderr, quantization_bias=self.quantization_bias)
 
 
 def _toml_float(v) -> str:
     return _toml_value(float(v))
 
 
-def _source_tables(**tables) -> list:
-    """The lines of one ``[source.NAME]`` table of named numbers each, a blank line before each."""
-    out = []
-    for name, values in tables.items():
-        out += ["", f"[source.{name}]", *(f"{k} = {_toml_float(v)}" for k, v in values.items())]
-    return out
+def _param_file(head: str, values: dict, source: list, **tables) -> str:
+    """A parameter file (``--params FILE``): the comment "Identified by dipc identify ``head``",
+    every value as a key, then a [source] table of ``source`` lines and one [source.NAME]
+    table of named numbers each (the identification: ``--params`` ignores them)."""
+    out = [f"# Identified by dipc identify {head}", ""]
+    out += [f"{k} = {_toml_float(v)}" for k, v in values.items()]
+    out += ["", "[source]", *source]
+    for name, vals in tables.items():
+        out += ["", f"[source.{name}]", *(f"{k} = {_toml_float(v)}" for k, v in vals.items())]
+    return "\n".join(out) + "\n"
 
 
 def _named(names, a) -> dict:
@@ -456,11 +452,15 @@ def _derivatives(q: np.ndarray, dt: float, sos):
     return qf, qd, qdd
 
 
+def _mid(u: np.ndarray) -> np.ndarray:
+    """Inputs held from t_k to t_k+1 at mid-sample, (u[k−1] + u[k])/2 (the first as it is)."""
+    mid = u.copy()
+    mid[1:] = 0.5 * (u[1:] + u[:-1])
+    return mid
+
+
 def _mid_inputs(log: Log) -> np.ndarray:
-    u = np.column_stack([log.u1, log.u2])
-    u_mid = u.copy()
-    u_mid[1:] = 0.5 * (u[1:] + u[:-1])   # held from t_k to t_k+1: the mid-sample value
-    return np.column_stack([u_mid, np.zeros(len(log))])
+    return np.column_stack([_mid(np.column_stack([log.u1, log.u2])), np.zeros(len(log))])
 
 
 def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> float:
@@ -503,12 +503,8 @@ class _Pipeline:
 def _quanta(q: np.ndarray) -> np.ndarray:
     """The resolution of each position column: its smallest non-zero step (one encoder count
     in an encoder's log; 0 for a column that never moves)."""
-    out = np.zeros(q.shape[1])
-    for c in range(q.shape[1]):
-        steps = np.abs(np.diff(q[:, c]))
-        steps = steps[steps > 0]
-        out[c] = steps.min() if steps.size else 0.0
-    return out
+    steps = np.abs(np.diff(q, axis=0)).T
+    return np.array([s[s > 0].min() if np.any(s > 0) else 0.0 for s in steps])
 
 
 def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
@@ -520,12 +516,8 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     weighting; its masses and lengths split the result (:meth:`Identification.params`).
     ``cutoff`` [Hz] is the positions' low-pass filter, ``fit_cutoff`` [Hz] the band of the fit
     (the filter applied to both sides of Y·β = τ). ``coulomb`` fits the cart's Coulomb friction
-    fc0, ``joint_friction`` viscous and Coulomb friction at both joints.
-
-    The estimate is corrected for the bias of the encoder's quantization noise (SIMEX,
-    :attr:`Identification.quantization_bias`); a log whose uncertainty exceeds ``max_rel_se``
-    of a parameter's size (:class:`Identification`) is refused with an
-    :class:`IdentificationError` naming the parameters.
+    fc0, ``joint_friction`` viscous and Coulomb friction at both joints. A log whose
+    uncertainty exceeds ``max_rel_se`` of a parameter's size is refused (module docstring).
     """
     if not isinstance(prior, Params):
         raise field_error(ConfigError, "prior", type(prior).__name__, "a dipc.Params")
@@ -580,11 +572,9 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
 
 
 def _simex(pipe: _Pipeline, q, tau, w, beta, se, null):
-    """(estimate, standard errors, bias) corrected by SIMEX (simulation–extrapolation) for
-    the quantization noise in the regressor: the smoothed positions rounded again to the log's
-    own resolution at random offsets (seeded), refitted with the same weights; the mean shift
-    estimates the bias of the fit (errors in variables: it grows with the noise's variance,
-    which one more layer doubles), and is subtracted (linear extrapolation to no noise)."""
+    """(estimate, standard errors, bias) corrected by SIMEX (module docstring), refitted with
+    the same weights: the bias grows with the noise's variance, which one more layer doubles,
+    so the mean shift is subtracted (linear extrapolation to no noise)."""
     quanta = _quanta(q)
     qf = _filtfilt(pipe.position_filter, q)
     rng = np.random.default_rng(SIMEX_SEED)
@@ -756,9 +746,7 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     q = np.column_stack([np.interp(grid, t, pos[:, j]) for j in range(pos.shape[1])])
     held = np.asarray(log.inputs)[np.clip(np.searchsorted(t, grid, side="right") - 1, 0,
                                           len(t) - 2)]
-    mid = held.copy()
-    mid[1:] = 0.5 * (held[1:] + held[:-1])
-    tau = mid @ plant.actuation.T
+    tau = _mid(held) @ plant.actuation.T
     qf, qd, qdd = _derivatives(q, dt, _lowpass(cutoff, 1.0 / dt))
     Y = chain_regressor(bp, kept, qf, qd, qdd)
     rows = (np.ptp(q, axis=0) >= STILL).astype(float)
@@ -882,15 +870,14 @@ class ChainIdentification:
         """A parameter file for ``--params`` (every field of the plant), with a [source] table
         of the identification (which ``--params`` ignores)."""
         p = self.physical()
-        out = [f"# Identified by dipc identify --plant {self.plant} from "
-               f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
-               f"band; lengths, g, gear ratios, kf and link masses kept from the prior.", ""]
-        out += [f"{k} = {_toml_float(p[k])}" for k in shipped(self.plant).param_fields]
-        out += ["", "[source]", "logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
-                f"fit_band_hz = {_toml_float(self.fit_band)}",
-                f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}",
-                *_source_tables(estimate=self.estimate, stderr=self.stderr)]
-        return "\n".join(out) + "\n"
+        return _param_file(
+            f"--plant {self.plant} from {', '.join(self.sources)}: base parameters fitted in a "
+            f"{self.fit_band:g} Hz band; lengths, g, gear ratios, kf and link masses kept from "
+            "the prior.", {k: p[k] for k in shipped(self.plant).param_fields},
+            ["logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
+             f"fit_band_hz = {_toml_float(self.fit_band)}",
+             f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}"],
+            estimate=self.estimate, stderr=self.stderr)
 
     def to_yml(self) -> str:
         """DFKI's ``model_parameters.yml`` of the physical set (the two-link arm only;
