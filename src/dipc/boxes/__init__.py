@@ -8,16 +8,12 @@ optional ``[benchmark]`` table is read by ``dipc benchmark`` only: the box's sta
 (``starts``: named starts of :data:`NAMED_STARTS`; ``random_th1``,
 ``random_th2``: the ranges [rad] of link 1 and link 2 of the seeded random starts).
 
-The shipped boxes (this folder's ``*.toml``): ``ideal`` (no limits), ``paper`` (|u1| ≤ 22.3 N,
-|u2| ≤ 6.35 N·m, rail ±0.3 m) and ``restricted`` (as paper, rail ±0.15 m, link 1 within
-π/2 ± 0.3 rad, starts with link 1 near upright), and ``dfki`` (the pendubot under the DFKI
-leaderboard's rules: a box of another plant, with ``plant``, ``controller``, ``rules`` keys and
-the controller's ``[settings]``,
-its [sim] keys and start that plant's; :mod:`dipc.dfki`), and ``realistic`` (a DIPC that
-behaves like hardware: a ``[rig]`` table, :mod:`dipc.rig`, and the paper's controller's
-``[settings]`` for it; ``--profile`` applies it), and ``dfki_c1_measured`` (a pendubot profile:
-the ``[rig]`` and rate ``dipc profile`` measured on DFKI's C.1 swing-up log; a box of another
-plant may hold a ``[rig]`` too). Any other TOML file of this form is a box too: give its path.
+A box may hold a ``[rig]`` table (:mod:`dipc.rig`: a DIPC or plant that behaves like hardware;
+``--profile`` applies it), and the ``[settings]`` of its ``controller``. A box of another plant
+names it (``plant``; its [sim] keys and start are that plant's) and may name the ``rules`` it is
+scored by (``dfki``: :mod:`dipc.dfki`). The shipped boxes are this folder's ``*.toml``
+(:func:`names`; each file's ``description`` says what it bounds); any other TOML file of this
+form is a box too: give its path.
 """
 
 from __future__ import annotations
