@@ -48,7 +48,6 @@ def paper_run(params: Params = PAPER, config: SwingUpConfig | None = None,
               sim: SimConfig | None = None, duration: float = DURATION,
               start=PAPER_START) -> Trajectory:
     """The paper's scenario with optional changes (the default is exactly Sec. VI)."""
-    sim = SimConfig() if sim is None else sim
     return simulate(params, swingup_controller(params, config, sim), start, duration, sim)
 
 
@@ -62,8 +61,7 @@ def maneuver_table(traj: Trajectory, params: Params, config: SwingUpConfig) -> l
     for k, (name, i, j) in enumerate(segs):
         if not (name.startswith("drive") or name.startswith("drain")):
             continue
-        nxt_end = segs[k + 1][2] if k + 1 < len(segs) else j
-        nxt_name = segs[k + 1][0] if k + 1 < len(segs) else ""
+        nxt_name, _, nxt_end = segs[k + 1] if k + 1 < len(segs) else ("", i, j)
         s = traj.states[min(j, len(traj) - 1)]
         k1 = config.k1 if name.startswith("drive") else config.k1_drain
         pred = 0.5 * params.m2 * params.l1**2 * (k1 + params.m2 * params.d2**2 * math.cos(s[4]) ** 2 / j2) * s[3] ** 2
@@ -342,8 +340,7 @@ def _why_travel(rows) -> str:
             if r.group == "LQR input weight R"]
     by_lim = [(r.setting, r.metrics["max_abs_x_after_balance"]) for r in rows
               if r.group == "actuator limits" and r.metrics["success"]]
-    lo = min(v for _, v in by_r)
-    hi = max(v for _, v in by_r)
+    lo, hi = min(v for _, v in by_r), max(v for _, v in by_r)
     inside = lo <= 0.15 <= hi
     out = ["### Cart travel during stabilization depends on the LQR weights and the limits\n",
            "The paper gives neither Q nor R. Our default (Bryson's rule, docs/decisions.md) "
