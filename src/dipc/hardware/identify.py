@@ -78,10 +78,8 @@ size, :class:`Identification`) is refused with one line naming the parameters
 (:class:`IdentificationError`).
 
 :func:`excite` makes a log for trying it: multisines on u1 and u2 (band 0.2–3 Hz, around the
-hanging pendulum's modes at 0.75 and 1.33 Hz for the paper's plant), a PD on the cart's
-position so that it stays on its rail, simulated on the plant with the project's RK4 and a
-zero-order hold (as :func:`dipc.simulate`'s Python engine) and quantized like encoders (4096
-counts per revolution, 1e-5 m on the cart).
+hanging pendulum's modes at 0.75 and 1.33 Hz for the paper's plant) and a cart PD, simulated
+and quantized like encoders (its docstring).
 """
 
 from __future__ import annotations
