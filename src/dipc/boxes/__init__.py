@@ -130,7 +130,7 @@ class Box:
         """The box's limits (and rig) as a :class:`dipc.SimConfig` (the other settings at
         their defaults); a box of another plant: its :class:`dipc.runs.RunSettings`."""
         if self.plant is not None:
-            return _plant_sim(self.sim, self.plant)
+            return plant_scenario._sim(dict(self.sim), registered_plant(self.plant))
         s = _sim(dict(self.sim))
         return dataclasses.replace(s, rig=from_table(dict(self.rig))) if self.rig else s
 
@@ -317,10 +317,6 @@ def _benchmark(bench: dict, sections) -> dict:
     return kw
 
 
-def _plant_sim(sim: dict, plant: str):
-    return plant_scenario._sim(dict(sim), registered_plant(plant))
-
-
 def _plant_box(data: dict, name: str, source: str) -> Box:
     """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
     optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
@@ -341,7 +337,7 @@ def _plant_box(data: dict, name: str, source: str) -> Box:
     def check_sim(sim):
         if not isinstance(sim, dict):
             raise _err("sim", sim, "a table")
-        _plant_sim(sim, plant)
+        plant_scenario._sim(dict(sim), pl)
 
     kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
                         lambda v: plant_scenario._initial_state(v, pl)))
