@@ -272,9 +272,7 @@ def _why_peaks(base, rows, maneuvers) -> str:
     dec = _row(rows, "peaks read every", "50 ms")
     dec10 = _row(rows, "peaks read every", "10 ms")
     imp = stop_impulses(base)
-    between = np.ones(len(base), dtype=bool)
-    between[imp] = False
-    u_between = np.nanmax(np.abs(base.inputs[between]), axis=0)
+    u_between = np.nanmax(np.abs(np.delete(base.inputs, imp, axis=0)), axis=0)
     out = ["### Peak inputs: ours are about 20× the paper's\n",
            "The brake of Case II prescribes θ̈1 = −k3·θ̇1 (31). With k3 = 1000 the torque at the "
            "instant braking starts is u2 ≈ J_eff·k3·θ̇1⁻, J_eff = a22 − a23²/a33 ≈ "
