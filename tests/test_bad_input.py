@@ -242,7 +242,7 @@ def folder(pristine, template, monkeypatch):
     from dipc.studies import engine
 
     for owner, name in ((scenario.Scenario, "run"), (plant_scenario.PlantScenario, "run"),
-                        (identify, "_simulate"), (identify, "_Pipeline"), (animate, "save"),
+                        (identify, "_simulate"), (identify, "_positions"), (animate, "save"),
                         (report, "reproduce"), (benchmark, "run_cell"),
                         (benchmark, "run_robustness"), (engine, "run_study"),
                         (replay, "replay"), (replay, "prediction_horizons"),

@@ -471,33 +471,6 @@ def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> fl
     return float(cutoff)
 
 
-@dataclass(frozen=True)
-class _Pipeline:
-    """From positions to the fit's regressor: the filters, the trim and the columns."""
-
-    dt: float
-    position_filter: np.ndarray
-    fit_filter: np.ndarray
-    trim: int
-    l1: float
-    g: float
-    coulomb: bool
-    joint_friction: bool
-
-    def cut(self, a: np.ndarray) -> np.ndarray:
-        return a[self.trim:len(a) - self.trim]
-
-    def regressor(self, q: np.ndarray) -> np.ndarray:
-        """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
-        regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
-        qf, qd, qdd = _derivatives(q, self.dt, self.position_filter)
-        Y = regressor(self.l1, self.g, qf, qd, qdd, self.coulomb, self.joint_friction)
-        return self.cut(_filtfilt(self.fit_filter, Y))
-
-    def inputs(self, tau: np.ndarray) -> np.ndarray:
-        return self.cut(_filtfilt(self.fit_filter, tau))
-
-
 def _quanta(q: np.ndarray) -> np.ndarray:
     """The resolution of each position column: its smallest non-zero step (one encoder count
     in an encoder's log; 0 for a column that never moves)."""
@@ -533,11 +506,20 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
                           float(log.t[-1] - log.t[0]),
                           f"at least {(2 * trim + 10 * len(names)) * dt:.3g} s at this rate and "
                           f"these cut-offs (4/cutoff + 4/fit_cutoff s are dropped at each end)")
-    pipe = _Pipeline(dt, _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate), trim,
-                     prior.l1, prior.g, coulomb, joint_friction)
+    position_filter, fit_filter = _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate)
+
+    def band(a: np.ndarray) -> np.ndarray:   # the parallel filter, its edges cut
+        return _filtfilt(fit_filter, a)[trim:len(a) - trim]
+
+    def fit_regressor(q: np.ndarray) -> np.ndarray:
+        """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
+        regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
+        qf, qd, qdd = _derivatives(q, dt, position_filter)
+        return band(regressor(prior.l1, prior.g, qf, qd, qdd, coulomb, joint_friction))
+
     q = _positions(log)
-    Y = pipe.regressor(q)
-    tau = pipe.inputs(_mid_inputs(log))
+    Y = fit_regressor(q)
+    tau = band(_mid_inputs(log))
     n, p = Y.shape[0], Y.shape[2]
 
     prior_beta = np.array([base_parameters(prior).get(k, 0.0) for k in names])
@@ -551,7 +533,8 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     beta, (D, Hn_inv, null, lam) = _weighted_lstsq(Y, tau, w)
     se = _hac_stderr(Y, tau - Y @ beta, w, floor, D, Hn_inv,
                      lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
-    beta, se, bias = _simex(pipe, q, tau, w, beta, se, null)
+    beta, se, bias = _simex(fit_regressor, _filtfilt(position_filter, q), q, tau, w, beta, se,
+                            null)
 
     res = tau - Y @ beta
     res_rms = np.sqrt(np.mean(res ** 2, axis=0))
@@ -569,19 +552,19 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
 
 
-def _simex(pipe: _Pipeline, q, tau, w, beta, se, null):
-    """(estimate, standard errors, bias) corrected by SIMEX (module docstring), refitted with
-    the same weights: the bias grows with the noise's variance, which one more layer doubles,
-    so the mean shift is subtracted (linear extrapolation to no noise)."""
+def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
+    """(estimate, standard errors, bias) corrected by SIMEX (module docstring): the smoothed
+    positions ``qf`` of ``q`` requantized, ``fit_regressor(qf)`` refitted with the same weights;
+    the bias grows with the noise's variance, which one more layer doubles, so the mean shift
+    is subtracted (linear extrapolation to no noise)."""
     quanta = _quanta(q)
-    qf = _filtfilt(pipe.position_filter, q)
     rng = np.random.default_rng(SIMEX_SEED)
     safe = np.where(quanta > 0, quanta, 1.0)
     shifts = []
     for _ in range(SIMEX_DRAWS):
         off = rng.uniform(0.0, 1.0, 3) * quanta
         again = np.where(quanta > 0, np.round((qf + off) / safe) * quanta - off, qf)
-        shifts.append(_weighted_lstsq(pipe.regressor(again), tau, w)[0] - beta)
+        shifts.append(_weighted_lstsq(fit_regressor(again), tau, w)[0] - beta)
     shifts = np.array(shifts)
     bias = shifts.mean(axis=0)
     bias[null] = 0.0
