@@ -574,9 +574,8 @@ def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
 
 
 def _rel_uncertainty(names, Y, beta, se, bias, size_rows) -> np.ndarray:
-    """Each parameter's uncertainty over its size: a mechanical parameter's size its own
-    estimate (one that is ≤ 0 is not determined), a friction term's the value that alone would
-    explain its equation's rms force."""
+    """Each parameter's uncertainty over its size (:class:`Identification`); an estimate ≤ 0
+    of a mechanical parameter is not determined."""
     scale = np.where(beta > 0, beta, 0.0)
     for k, nm in enumerate(names):
         if nm not in BASE_NAMES[:5]:
