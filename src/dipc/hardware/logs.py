@@ -207,8 +207,7 @@ def read_log(path, plant, torque: str = "commanded", *, held_last: bool = False)
     docstring), a run's ``trajectory.npz``, or DFKI's ``trajectory.csv`` (recognized by its
     ``pos_meas1`` column; for the two-link arm and its variants, ``torque`` as in
     :func:`read_dfki`). With ``held_last`` the last row's input must be a finite number too
-    (a fit that uses it: the DIPC's encoder log ``t,x,th1,th2,u1,u2`` of :mod:`dipc.identify`
-    is dipc's log of the ``dipc`` plant without the rates)."""
+    (a fit that uses it: :mod:`dipc.identify`'s encoder log, module docstring)."""
     path = Path(path)
     names, inputs = plant.state.names, plant.inputs.names
     if path.suffix == ".npz":

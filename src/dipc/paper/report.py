@@ -135,8 +135,7 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
     for l1 in (0.390, 0.395):
         p = PAPER.replace(l1=l1)
         tr = paper_run(params=p)
-        m = _m(tr, p)
-        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", m))
+        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", _m(tr, p)))
     for zoh in (True, False):
         tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
         m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
@@ -148,8 +147,7 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
         rows.append(Row("braking rule", "at the edge or at peak |θ̇1|" if peak else
                         "only at the edge of the interval (the paper's words)", _m(tr, PAPER)))
     for scale in (0.1, 1.0, 10.0, 100.0):
-        r = tuple(v * scale for v in cfg.lqr_r)
-        tr = paper_run(config=cfg.replace(lqr_r=r))
+        tr = paper_run(config=cfg.replace(lqr_r=tuple(v * scale for v in cfg.lqr_r)))
         rows.append(Row("LQR input weight R", f"R × {scale:g}", _m(tr, PAPER)))
     for alpha in (0.1, 0.2, 0.3):
         tr = paper_run(config=cfg.replace(alpha=alpha))
@@ -184,8 +182,7 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
       "k1 = k2 = 1, k3 = 1000, α = 0.2 rad; parameters of Sec. VI with l1 = 0.390 m "
       f"(ERRATA 6), E2T = m2·g·(l1 + d2) = {p.E2T:.6f} J; control sampled at 1 kHz with a "
       f"zero-order hold, plant integrated by RK4 ({base.scenario['sim']['substeps']} step(s) per "
-      "sample). Nothing in this run is "
-      "tuned to the paper's numbers.\n")
+      "sample). Nothing in this run is tuned to the paper's numbers.\n")
     a("## The paper's numbers beside ours\n")
     a("| quantity | paper | dipc | ratio dipc/paper |")
     a("|---|---|---|---|")
