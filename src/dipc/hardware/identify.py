@@ -1078,13 +1078,10 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
     ctrl = ExcitationInput(s1, s2, rate, u1_peak, u2_peak, mass * wc ** 2, 2.0 * 0.7 * mass * wc)
     states, inputs = _simulate(params, ctrl, initial_state, n_samples=len(s1), rate=rate)
     quantum = 2.0 * math.pi / int(counts_per_rev)
-
-    def counts(a, q):
-        return np.round(a / q) * q
-
-    return Log(t=np.arange(len(s1)) / rate, x=counts(states[:, 0], cart_resolution),
-               th1=counts(states[:, 1], quantum), th2=counts(states[:, 2], quantum),
-               u1=inputs[:, 0], u2=inputs[:, 1], source="excite")
+    step = np.array([cart_resolution, quantum, quantum])   # one count of each encoder
+    x, th1, th2 = (np.round(states / step) * step).T
+    return Log(t=np.arange(len(s1)) / rate, x=x, th1=th1, th2=th2, u1=inputs[:, 0],
+               u2=inputs[:, 1], source="excite")
 
 
 def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: int, rate: float):
