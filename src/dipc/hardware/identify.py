@@ -920,10 +920,8 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
             f"{', '.join(m.source for m in motions)}: not determined by these logs: "
             f"{', '.join(n for n, u in zip(bp.names, null, strict=True) if u)} (a joint held "
             f"still or moved too little): move every joint, or add logs that do")
-    if fit_cutoff is None:
-        cands = [f for f in bands if f <= cutoff]
-    else:
-        cands = [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)]
+    cands = ([f for f in bands if f <= cutoff] if fit_cutoff is None
+             else [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)])
     folds = _folds(motions)
     cv, fold_fits = _cross_validate(folds, cands, size_rows, eval_band, 10 * len(bp.names))
     best = min(cv, key=cv.get)
@@ -994,8 +992,7 @@ def multisine(duration: float, rate: float, band, rng: np.random.Generator) -> n
         ks = np.array([max(1, round(0.5 * (lo + hi) * duration))])
     phase = rng.uniform(0.0, 2.0 * math.pi, ks.size)
     s = np.sin(2.0 * math.pi * np.outer(t, ks / duration) + phase).sum(axis=1)
-    ramp = np.where(t < 1.0, 0.5 - 0.5 * np.cos(math.pi * np.minimum(t, 1.0)), 1.0)
-    s *= ramp
+    s *= np.where(t < 1.0, 0.5 - 0.5 * np.cos(math.pi * np.minimum(t, 1.0)), 1.0)   # the fade-in
     return s / max(np.max(np.abs(s)), 1e-300)
 
 
