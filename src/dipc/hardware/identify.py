@@ -78,10 +78,8 @@ size, :class:`Identification`) is refused with one line naming the parameters
 (:class:`IdentificationError`).
 
 :func:`excite` makes a log for trying it: multisines on u1 and u2 (band 0.2–3 Hz, around the
-hanging pendulum's modes at 0.75 and 1.33 Hz for the paper's plant), a PD on the cart's
-position so that it stays on its rail, simulated on the plant with the project's RK4 and a
-zero-order hold (as :func:`dipc.simulate`'s Python engine) and quantized like encoders (4096
-counts per revolution, 1e-5 m on the cart).
+hanging pendulum's modes at 0.75 and 1.33 Hz for the paper's plant) and a cart PD, simulated
+and quantized like encoders (its docstring).
 """
 
 from __future__ import annotations
@@ -230,10 +228,8 @@ class Log:
 
 
 def read_log(path) -> Log:
-    """Read an encoder log (module docstring: the format; gzip allowed) with
-    :func:`dipc.logs.read_log`, the one log reader: it is dipc's log of the ``dipc`` plant
-    without the rates, every input finite (the fit uses the last row's too); one-line errors
-    name the column and the line of the first problem."""
+    """Read an encoder log (module docstring: the format) with :func:`dipc.logs.read_log`, the
+    one log reader."""
     from ..core.registry import plant
     from . import logs
 
@@ -361,8 +357,7 @@ class Identification:
         for n in self.names:
             lines.append(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
                          f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
-                         f"{prior[n]:>12.6g}"
-                         f"  {UNITS[n]}")
+                         f"{prior[n]:>12.6g}  {UNITS[n]}")
         r = self.residual_rms
         lines.append(f"  residual {self.residual:.2%} (rms: cart {r[0]:.3g} N, joint 1 "
                      f"{r[1]:.3g} N·m, joint 2 {r[2]:.3g} N·m); condition number "
@@ -374,40 +369,39 @@ class Identification:
     def write(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path`` (a parameter file for ``--params``), whole or not at
         all; an existing file only with ``overwrite``."""
-        text = self.to_toml()
-        return _outdir.write_text(path, text, overwrite=overwrite, field="out")
+        return _outdir.write_text(path, self.to_toml(), overwrite=overwrite, field="out")
 
     def to_toml(self) -> str:
         """A parameter file (``--params FILE``): every Params field as a key, and a [source]
         table with the identification (which ``--params`` ignores)."""
         p = self.params()
-        out = [f"# Identified by dipc identify from {self.source}: base parameters fitted, "
-               f"{', '.join(KEPT)} kept from the prior.", ""]
-        out += [f"{k} = {_toml_float(getattr(p, k))}" for k in PARAM_FIELDS]
-        out += ["", "[source]", f"log = {_toml_value(self.source)}",
-                f"kept_from_prior = [{', '.join(_toml_value(k) for k in KEPT)}]",
-                f"cutoff_hz = {_toml_float(self.cutoff)}",
-                f"fit_cutoff_hz = {_toml_float(self.fit_cutoff)}",
-                f"residual = {_toml_float(self.residual)}",
-                f"samples = {self.samples}",
-                "notes = " + _toml_value(
-                    "fc0 and joint friction (if fitted) are not Params fields: the simulator "
-                    "does not model them"),
-                *_source_tables(estimate=self.estimate, stderr=self.stderr,
-                                quantization_bias=self.quantization_bias)]
-        return "\n".join(out) + "\n"
+        return _param_file(
+            f"from {self.source}: base parameters fitted, {', '.join(KEPT)} kept from the prior.",
+            {k: getattr(p, k) for k in PARAM_FIELDS},
+            [f"log = {_toml_value(self.source)}",
+             f"kept_from_prior = [{', '.join(_toml_value(k) for k in KEPT)}]",
+             f"cutoff_hz = {_toml_float(self.cutoff)}",
+             f"fit_cutoff_hz = {_toml_float(self.fit_cutoff)}",
+             f"residual = {_toml_float(self.residual)}", f"samples = {self.samples}",
+             "notes = " + _toml_value("fc0 and joint friction (if fitted) are not Params fields: "
+                                      "the simulator does not model them")],
+            estimate=self.estimate, stderr=self.stderr, quantization_bias=self.quantization_bias)
 
 
 def _toml_float(v) -> str:
     return _toml_value(float(v))
 
 
-def _source_tables(**tables) -> list:
-    """The lines of one ``[source.NAME]`` table of named numbers each, a blank line before each."""
-    out = []
-    for name, values in tables.items():
-        out += ["", f"[source.{name}]", *(f"{k} = {_toml_float(v)}" for k, v in values.items())]
-    return out
+def _param_file(head: str, values: dict, source: list, **tables) -> str:
+    """A parameter file (``--params FILE``): the comment "Identified by dipc identify ``head``",
+    every value as a key, then a [source] table of ``source`` lines and one [source.NAME]
+    table of named numbers each (the identification: ``--params`` ignores them)."""
+    out = [f"# Identified by dipc identify {head}", ""]
+    out += [f"{k} = {_toml_float(v)}" for k, v in values.items()]
+    out += ["", "[source]", *source]
+    for name, vals in tables.items():
+        out += ["", f"[source.{name}]", *(f"{k} = {_toml_float(v)}" for k, v in vals.items())]
+    return "\n".join(out) + "\n"
 
 
 def _named(names, a) -> dict:
@@ -456,11 +450,15 @@ def _derivatives(q: np.ndarray, dt: float, sos):
     return qf, qd, qdd
 
 
+def _mid(u: np.ndarray) -> np.ndarray:
+    """Inputs held from t_k to t_k+1 at mid-sample, (u[k−1] + u[k])/2 (the first as it is)."""
+    mid = u.copy()
+    mid[1:] = 0.5 * (u[1:] + u[:-1])
+    return mid
+
+
 def _mid_inputs(log: Log) -> np.ndarray:
-    u = np.column_stack([log.u1, log.u2])
-    u_mid = u.copy()
-    u_mid[1:] = 0.5 * (u[1:] + u[:-1])   # held from t_k to t_k+1: the mid-sample value
-    return np.column_stack([u_mid, np.zeros(len(log))])
+    return np.column_stack([_mid(np.column_stack([log.u1, log.u2])), np.zeros(len(log))])
 
 
 def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> float:
@@ -473,42 +471,11 @@ def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> fl
     return float(cutoff)
 
 
-@dataclass(frozen=True)
-class _Pipeline:
-    """From positions to the fit's regressor: the filters, the trim and the columns."""
-
-    dt: float
-    position_filter: np.ndarray
-    fit_filter: np.ndarray
-    trim: int
-    l1: float
-    g: float
-    coulomb: bool
-    joint_friction: bool
-
-    def cut(self, a: np.ndarray) -> np.ndarray:
-        return a[self.trim:len(a) - self.trim]
-
-    def regressor(self, q: np.ndarray) -> np.ndarray:
-        """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
-        regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
-        qf, qd, qdd = _derivatives(q, self.dt, self.position_filter)
-        Y = regressor(self.l1, self.g, qf, qd, qdd, self.coulomb, self.joint_friction)
-        return self.cut(_filtfilt(self.fit_filter, Y))
-
-    def inputs(self, tau: np.ndarray) -> np.ndarray:
-        return self.cut(_filtfilt(self.fit_filter, tau))
-
-
 def _quanta(q: np.ndarray) -> np.ndarray:
     """The resolution of each position column: its smallest non-zero step (one encoder count
     in an encoder's log; 0 for a column that never moves)."""
-    out = np.zeros(q.shape[1])
-    for c in range(q.shape[1]):
-        steps = np.abs(np.diff(q[:, c]))
-        steps = steps[steps > 0]
-        out[c] = steps.min() if steps.size else 0.0
-    return out
+    steps = np.abs(np.diff(q, axis=0)).T
+    return np.array([s[s > 0].min() if np.any(s > 0) else 0.0 for s in steps])
 
 
 def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
@@ -520,12 +487,8 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     weighting; its masses and lengths split the result (:meth:`Identification.params`).
     ``cutoff`` [Hz] is the positions' low-pass filter, ``fit_cutoff`` [Hz] the band of the fit
     (the filter applied to both sides of Y·β = τ). ``coulomb`` fits the cart's Coulomb friction
-    fc0, ``joint_friction`` viscous and Coulomb friction at both joints.
-
-    The estimate is corrected for the bias of the encoder's quantization noise (SIMEX,
-    :attr:`Identification.quantization_bias`); a log whose uncertainty exceeds ``max_rel_se``
-    of a parameter's size (:class:`Identification`) is refused with an
-    :class:`IdentificationError` naming the parameters.
+    fc0, ``joint_friction`` viscous and Coulomb friction at both joints. A log whose
+    uncertainty exceeds ``max_rel_se`` of a parameter's size is refused (module docstring).
     """
     if not isinstance(prior, Params):
         raise field_error(ConfigError, "prior", type(prior).__name__, "a dipc.Params")
@@ -543,11 +506,20 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
                           float(log.t[-1] - log.t[0]),
                           f"at least {(2 * trim + 10 * len(names)) * dt:.3g} s at this rate and "
                           f"these cut-offs (4/cutoff + 4/fit_cutoff s are dropped at each end)")
-    pipe = _Pipeline(dt, _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate), trim,
-                     prior.l1, prior.g, coulomb, joint_friction)
+    position_filter, fit_filter = _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate)
+
+    def band(a: np.ndarray) -> np.ndarray:   # the parallel filter, its edges cut
+        return _filtfilt(fit_filter, a)[trim:len(a) - trim]
+
+    def fit_regressor(q: np.ndarray) -> np.ndarray:
+        """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
+        regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
+        qf, qd, qdd = _derivatives(q, dt, position_filter)
+        return band(regressor(prior.l1, prior.g, qf, qd, qdd, coulomb, joint_friction))
+
     q = _positions(log)
-    Y = pipe.regressor(q)
-    tau = pipe.inputs(_mid_inputs(log))
+    Y = fit_regressor(q)
+    tau = band(_mid_inputs(log))
     n, p = Y.shape[0], Y.shape[2]
 
     prior_beta = np.array([base_parameters(prior).get(k, 0.0) for k in names])
@@ -561,7 +533,8 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     beta, (D, Hn_inv, null, lam) = _weighted_lstsq(Y, tau, w)
     se = _hac_stderr(Y, tau - Y @ beta, w, floor, D, Hn_inv,
                      lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
-    beta, se, bias = _simex(pipe, q, tau, w, beta, se, null)
+    beta, se, bias = _simex(fit_regressor, _filtfilt(position_filter, q), q, tau, w, beta, se,
+                            null)
 
     res = tau - Y @ beta
     res_rms = np.sqrt(np.mean(res ** 2, axis=0))
@@ -579,21 +552,19 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
 
 
-def _simex(pipe: _Pipeline, q, tau, w, beta, se, null):
-    """(estimate, standard errors, bias) corrected by SIMEX (simulation–extrapolation) for
-    the quantization noise in the regressor: the smoothed positions rounded again to the log's
-    own resolution at random offsets (seeded), refitted with the same weights; the mean shift
-    estimates the bias of the fit (errors in variables: it grows with the noise's variance,
-    which one more layer doubles), and is subtracted (linear extrapolation to no noise)."""
+def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
+    """(estimate, standard errors, bias) corrected by SIMEX (module docstring): the smoothed
+    positions ``qf`` of ``q`` requantized, ``fit_regressor(qf)`` refitted with the same weights;
+    the bias grows with the noise's variance, which one more layer doubles, so the mean shift
+    is subtracted (linear extrapolation to no noise)."""
     quanta = _quanta(q)
-    qf = _filtfilt(pipe.position_filter, q)
     rng = np.random.default_rng(SIMEX_SEED)
     safe = np.where(quanta > 0, quanta, 1.0)
     shifts = []
     for _ in range(SIMEX_DRAWS):
         off = rng.uniform(0.0, 1.0, 3) * quanta
         again = np.where(quanta > 0, np.round((qf + off) / safe) * quanta - off, qf)
-        shifts.append(_weighted_lstsq(pipe.regressor(again), tau, w)[0] - beta)
+        shifts.append(_weighted_lstsq(fit_regressor(again), tau, w)[0] - beta)
     shifts = np.array(shifts)
     bias = shifts.mean(axis=0)
     bias[null] = 0.0
@@ -603,9 +574,8 @@ def _simex(pipe: _Pipeline, q, tau, w, beta, se, null):
 
 
 def _rel_uncertainty(names, Y, beta, se, bias, size_rows) -> np.ndarray:
-    """Each parameter's uncertainty over its size: a mechanical parameter's size its own
-    estimate (one that is ≤ 0 is not determined), a friction term's the value that alone would
-    explain its equation's rms force."""
+    """Each parameter's uncertainty over its size (:class:`Identification`); an estimate ≤ 0
+    of a mechanical parameter is not determined."""
     scale = np.where(beta > 0, beta, 0.0)
     for k, nm in enumerate(names):
         if nm not in BASE_NAMES[:5]:
@@ -756,9 +726,7 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     q = np.column_stack([np.interp(grid, t, pos[:, j]) for j in range(pos.shape[1])])
     held = np.asarray(log.inputs)[np.clip(np.searchsorted(t, grid, side="right") - 1, 0,
                                           len(t) - 2)]
-    mid = held.copy()
-    mid[1:] = 0.5 * (held[1:] + held[:-1])
-    tau = mid @ plant.actuation.T
+    tau = _mid(held) @ plant.actuation.T
     qf, qd, qdd = _derivatives(q, dt, _lowpass(cutoff, 1.0 / dt))
     Y = chain_regressor(bp, kept, qf, qd, qdd)
     rows = (np.ptp(q, axis=0) >= STILL).astype(float)
@@ -882,15 +850,14 @@ class ChainIdentification:
         """A parameter file for ``--params`` (every field of the plant), with a [source] table
         of the identification (which ``--params`` ignores)."""
         p = self.physical()
-        out = [f"# Identified by dipc identify --plant {self.plant} from "
-               f"{', '.join(self.sources)}: base parameters fitted in a {self.fit_band:g} Hz "
-               f"band; lengths, g, gear ratios, kf and link masses kept from the prior.", ""]
-        out += [f"{k} = {_toml_float(p[k])}" for k in shipped(self.plant).param_fields]
-        out += ["", "[source]", "logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
-                f"fit_band_hz = {_toml_float(self.fit_band)}",
-                f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}",
-                *_source_tables(estimate=self.estimate, stderr=self.stderr)]
-        return "\n".join(out) + "\n"
+        return _param_file(
+            f"--plant {self.plant} from {', '.join(self.sources)}: base parameters fitted in a "
+            f"{self.fit_band:g} Hz band; lengths, g, gear ratios, kf and link masses kept from "
+            "the prior.", {k: p[k] for k in shipped(self.plant).param_fields},
+            ["logs = [" + ", ".join(_toml_value(s) for s in self.sources) + "]",
+             f"fit_band_hz = {_toml_float(self.fit_band)}",
+             f"cutoff_hz = {_toml_float(self.cutoff)}", f"samples = {self.samples}"],
+            estimate=self.estimate, stderr=self.stderr)
 
     def to_yml(self) -> str:
         """DFKI's ``model_parameters.yml`` of the physical set (the two-link arm only;
@@ -953,10 +920,8 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
             f"{', '.join(m.source for m in motions)}: not determined by these logs: "
             f"{', '.join(n for n, u in zip(bp.names, null, strict=True) if u)} (a joint held "
             f"still or moved too little): move every joint, or add logs that do")
-    if fit_cutoff is None:
-        cands = [f for f in bands if f <= cutoff]
-    else:
-        cands = [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)]
+    cands = ([f for f in bands if f <= cutoff] if fit_cutoff is None
+             else [_check_cutoff("fit_cutoff", fit_cutoff, rate, hi=cutoff)])
     folds = _folds(motions)
     cv, fold_fits = _cross_validate(folds, cands, size_rows, eval_band, 10 * len(bp.names))
     best = min(cv, key=cv.get)
@@ -1027,8 +992,7 @@ def multisine(duration: float, rate: float, band, rng: np.random.Generator) -> n
         ks = np.array([max(1, round(0.5 * (lo + hi) * duration))])
     phase = rng.uniform(0.0, 2.0 * math.pi, ks.size)
     s = np.sin(2.0 * math.pi * np.outer(t, ks / duration) + phase).sum(axis=1)
-    ramp = np.where(t < 1.0, 0.5 - 0.5 * np.cos(math.pi * np.minimum(t, 1.0)), 1.0)
-    s *= ramp
+    s *= np.where(t < 1.0, 0.5 - 0.5 * np.cos(math.pi * np.minimum(t, 1.0)), 1.0)   # the fade-in
     return s / max(np.max(np.abs(s)), 1e-300)
 
 
@@ -1111,13 +1075,10 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
     ctrl = ExcitationInput(s1, s2, rate, u1_peak, u2_peak, mass * wc ** 2, 2.0 * 0.7 * mass * wc)
     states, inputs = _simulate(params, ctrl, initial_state, n_samples=len(s1), rate=rate)
     quantum = 2.0 * math.pi / int(counts_per_rev)
-
-    def counts(a, q):
-        return np.round(a / q) * q
-
-    return Log(t=np.arange(len(s1)) / rate, x=counts(states[:, 0], cart_resolution),
-               th1=counts(states[:, 1], quantum), th2=counts(states[:, 2], quantum),
-               u1=inputs[:, 0], u2=inputs[:, 1], source="excite")
+    step = np.array([cart_resolution, quantum, quantum])   # one count of each encoder
+    x, th1, th2 = (np.round(states / step) * step).T
+    return Log(t=np.arange(len(s1)) / rate, x=x, th1=th1, th2=th2, u1=inputs[:, 0],
+               u2=inputs[:, 1], source="excite")
 
 
 def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: int, rate: float):

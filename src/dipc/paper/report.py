@@ -48,7 +48,6 @@ def paper_run(params: Params = PAPER, config: SwingUpConfig | None = None,
               sim: SimConfig | None = None, duration: float = DURATION,
               start=PAPER_START) -> Trajectory:
     """The paper's scenario with optional changes (the default is exactly Sec. VI)."""
-    sim = SimConfig() if sim is None else sim
     return simulate(params, swingup_controller(params, config, sim), start, duration, sim)
 
 
@@ -62,8 +61,7 @@ def maneuver_table(traj: Trajectory, params: Params, config: SwingUpConfig) -> l
     for k, (name, i, j) in enumerate(segs):
         if not (name.startswith("drive") or name.startswith("drain")):
             continue
-        nxt_end = segs[k + 1][2] if k + 1 < len(segs) else j
-        nxt_name = segs[k + 1][0] if k + 1 < len(segs) else ""
+        nxt_name, _, nxt_end = segs[k + 1] if k + 1 < len(segs) else ("", i, j)
         s = traj.states[min(j, len(traj) - 1)]
         k1 = config.k1 if name.startswith("drive") else config.k1_drain
         pred = 0.5 * params.m2 * params.l1**2 * (k1 + params.m2 * params.d2**2 * math.cos(s[4]) ** 2 / j2) * s[3] ** 2
@@ -137,8 +135,7 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
     for l1 in (0.390, 0.395):
         p = PAPER.replace(l1=l1)
         tr = paper_run(params=p)
-        m = _m(tr, p)
-        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", m))
+        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", _m(tr, p)))
     for zoh in (True, False):
         tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
         m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
@@ -150,8 +147,7 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
         rows.append(Row("braking rule", "at the edge or at peak |θ̇1|" if peak else
                         "only at the edge of the interval (the paper's words)", _m(tr, PAPER)))
     for scale in (0.1, 1.0, 10.0, 100.0):
-        r = tuple(v * scale for v in cfg.lqr_r)
-        tr = paper_run(config=cfg.replace(lqr_r=r))
+        tr = paper_run(config=cfg.replace(lqr_r=tuple(v * scale for v in cfg.lqr_r)))
         rows.append(Row("LQR input weight R", f"R × {scale:g}", _m(tr, PAPER)))
     for alpha in (0.1, 0.2, 0.3):
         tr = paper_run(config=cfg.replace(alpha=alpha))
@@ -186,8 +182,7 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
       "k1 = k2 = 1, k3 = 1000, α = 0.2 rad; parameters of Sec. VI with l1 = 0.390 m "
       f"(ERRATA 6), E2T = m2·g·(l1 + d2) = {p.E2T:.6f} J; control sampled at 1 kHz with a "
       f"zero-order hold, plant integrated by RK4 ({base.scenario['sim']['substeps']} step(s) per "
-      "sample). Nothing in this run is "
-      "tuned to the paper's numbers.\n")
+      "sample). Nothing in this run is tuned to the paper's numbers.\n")
     a("## The paper's numbers beside ours\n")
     a("| quantity | paper | dipc | ratio dipc/paper |")
     a("|---|---|---|---|")
@@ -274,9 +269,7 @@ def _why_peaks(base, rows, maneuvers) -> str:
     dec = _row(rows, "peaks read every", "50 ms")
     dec10 = _row(rows, "peaks read every", "10 ms")
     imp = stop_impulses(base)
-    between = np.ones(len(base), dtype=bool)
-    between[imp] = False
-    u_between = np.nanmax(np.abs(base.inputs[between]), axis=0)
+    u_between = np.nanmax(np.abs(np.delete(base.inputs, imp, axis=0)), axis=0)
     out = ["### Peak inputs: ours are about 20× the paper's\n",
            "The brake of Case II prescribes θ̈1 = −k3·θ̇1 (31). With k3 = 1000 the torque at the "
            "instant braking starts is u2 ≈ J_eff·k3·θ̇1⁻, J_eff = a22 − a23²/a33 ≈ "
@@ -342,8 +335,7 @@ def _why_travel(rows) -> str:
             if r.group == "LQR input weight R"]
     by_lim = [(r.setting, r.metrics["max_abs_x_after_balance"]) for r in rows
               if r.group == "actuator limits" and r.metrics["success"]]
-    lo = min(v for _, v in by_r)
-    hi = max(v for _, v in by_r)
+    lo, hi = min(v for _, v in by_r), max(v for _, v in by_r)
     inside = lo <= 0.15 <= hi
     out = ["### Cart travel during stabilization depends on the LQR weights and the limits\n",
            "The paper gives neither Q nor R. Our default (Bryson's rule, docs/decisions.md) "
