@@ -17,8 +17,8 @@ import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import click
 
@@ -45,22 +45,6 @@ def _saved_runs(out: Path) -> int:
         with contextlib.suppress(Exception):   # a damaged part counts nothing
             n += pq.ParquetFile(p).metadata.num_rows
     return n
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """How ``dipc study`` runs a study (its options of the same names, which reach the
-    command as ``**options``)."""
-
-    scheduler: str | None
-    scheduler_file: str | None
-    connect_timeout: float
-    workers: int | None
-    threads: int | None
-    force: bool
-    allow_other_version: bool
-    quiet: bool
-    no_report: bool
 
 
 @click.command("study", context_settings={"help_option_names": ["-h", "--help"]},
@@ -109,7 +93,7 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
       dipc study gains.toml --scheduler tcp://HOST:8786   # on a Dask cluster
       dipc study gains.toml --report-only             # remake report.md and the figures
     """
-    run = RunOptions(**options)   # the options of how it runs, as one argument
+    run = SimpleNamespace(**options)   # how it runs (--scheduler … --no-report) as one argument
     if list_builtin:
         for name in BUILTIN:
             click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")
@@ -125,8 +109,13 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
     if check:
         click.echo(_size_line(spec))
         return 0
-    if report_only:
-        _remake_report(spec, outp)
+    if report_only:   # report.md and the figures again from the finished results
+        with _outdir.folder_lock(outp, field="--out"):
+            table = read_table(outp)
+            if spec.kind == "roa":
+                write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
+            else:
+                write_report(outp, spec, table)
         if not run.quiet:
             click.echo(f"report: {outp / 'report.md'}")
         return 0
@@ -147,17 +136,7 @@ def _size_line(spec) -> str:
             f"{plan.chunk_size} ({per}); {spec.duration:g} s each; hash {spec.short_hash}")
 
 
-def _remake_report(spec, outp: Path) -> None:
-    """``--report-only``: report.md and the figures again from the finished results."""
-    with _outdir.folder_lock(outp, field="--out"):
-        table = read_table(outp)
-        if spec.kind == "roa":
-            write_roa_report(outp, spec, table, read_json(outp / "roa.json"))
-        else:
-            write_report(outp, spec, table)
-
-
-def _run(spec, outp: Path, run: RunOptions) -> int:
+def _run(spec, outp: Path, run: SimpleNamespace) -> int:
     """Run (or resume) the study into ``outp``; Ctrl-C and SIGTERM keep the finished runs."""
     _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
     _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
