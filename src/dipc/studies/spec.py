@@ -29,6 +29,7 @@ from .._util.values import toml_loads
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, DipcError
 from ..params import PARAM_FIELDS, PRESETS
+from ..sim.batch import METRIC_KEYS
 from ..sim.plant_scenario import default_preset
 from ..sim.runs import build_controller
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
@@ -40,9 +41,7 @@ MAX_NAME = 100
 KINDS = ("sweep", "roa")
 
 #: metric columns simulate_many gives (final_state expands to final_x … final_th2d)
-BATCH_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
-                 "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "final_state", "E2T",
-                 "stop_reason", "t_end", "n_lost", "energy_spent")
+BATCH_METRICS = METRIC_KEYS
 #: names standing for several metrics
 METRIC_GROUPS = {
     "times": ("t_pump_end", "t_balance"),
@@ -174,15 +173,14 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
     return _str(path, v)
 
 
-def _axis_name(path: str, key: str, allowed_groups=None, table: AxisTable = DIPC_TABLE) -> str:
-    if key in table.aliases and allowed_groups is None:
+def _axis_name(path: str, key: str, starts: bool, table: AxisTable) -> str:
+    """The axis a key of a sweep (or, ``starts``, of [starts]: start_* axes only) names."""
+    if key in table.aliases and not starts:
         return table.aliases[key]
-    names = [n for n, a in table.axes.items() if allowed_groups is None or a.group in allowed_groups]
+    names = [n for n, a in table.axes.items() if not starts or a.group == "start"]
     if key not in names:
-        extra = list(_SWEEP) if allowed_groups is None else list(_STARTS)
-        what = "an axis name" if allowed_groups is None else "a start_* axis"
-        raise unknown_key(path, key, extra + names, what + " or a sweep setting"
-                          if allowed_groups is None else what)
+        raise unknown_key(path, key, list(_STARTS if starts else _SWEEP) + names,
+                          "a start_* axis" if starts else "an axis name or a sweep setting")
     return key
 
 
@@ -255,10 +253,10 @@ class StudySpec:
     model: str
     noise_profile: tuple
     fixed: dict
-    starts: SweepSpec | None
-    sweeps: list[SweepSpec]
-    summary: dict
-    roa: RoaSpec | None
+    starts: SweepSpec | None = None
+    sweeps: list[SweepSpec] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+    roa: RoaSpec | None = None
     #: the axes of the study's (plant, controller) pair (the paper's: the 0.1 axes)
     axes: AxisTable = DIPC_TABLE
 
@@ -343,12 +341,11 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     spec = StudySpec(text=text, source=source, data=data, hash=study_hash(data), name=name,
                      description=str(st.get("description", "")), kind=kind, duration=duration,
                      seed=seed, chunk_size=chunk_size, metrics=metrics, model=model,
-                     noise_profile=tuple(float(v) for v in profile), fixed=fixed, starts=None,
-                     sweeps=[], summary={}, roa=None, axes=table)
-    if kind == "roa" and not table.paper_pair:
-        raise spec_error("study.kind", kind, "'sweep' for a study of another plant or controller "
-                         "than the paper's (the ROA study measures the DIPC's LQR catch)")
+                     noise_profile=tuple(float(v) for v in profile), fixed=fixed, axes=table)
     if kind == "roa":
+        if not table.paper_pair:
+            raise spec_error("study.kind", kind, "'sweep' for a study of another plant or "
+                             "controller than the paper's (the ROA study measures the DIPC's LQR catch)")
         for key in ("starts", "sweep"):
             if key in data:
                 raise spec_error(key, "…", "absent in a study of kind 'roa' (it has [roa] only)")
@@ -541,13 +538,8 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
-    axes = []
-    groups = ("start",) if starts else None
-    for k, v in table.items():
-        if k in reserved:
-            continue
-        axis = _axis_name(path, k, groups, axes_table)
-        axes.append(_axis(f"{path}.{k}", axis, v, axes_table))
+    axes = [_axis(f"{path}.{k}", _axis_name(path, k, starts, axes_table), v, axes_table)
+            for k, v in table.items() if k not in reserved]
     clash = sorted(set(fixed) & {a.name for a in axes})
     if clash:
         raise spec_error(f"{path}.fixed.{clash[0]}", fixed[clash[0]], f"absent: {clash[0]} is an axis of this sweep")
