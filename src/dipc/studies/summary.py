@@ -32,10 +32,6 @@ MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
 
 
-def _columns(table) -> dict:
-    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
-
-
 def _figure(w=6.4, h=4.0):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -131,7 +127,7 @@ def write_report(out, spec, table) -> dict:
     out = Path(out)
     figs = out / "figures"
     remove_written(out, "figures/")  # the figures of an earlier report, and only those
-    cols = _columns(table)
+    cols = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
     succ = cols["success"].astype(bool)
     n = len(succ)
     summ: dict = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(),
@@ -151,19 +147,14 @@ def write_report(out, spec, table) -> dict:
     if "stop_reason" in cols:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
-    # per sweep
     sweeps = [sw.name for sw in spec.sweeps]
-    lines += _sweep_table(spec, cols, succ, outc, summ)
-    lines.append("")
-    # robustness scores
+    lines += _sweep_table(spec, cols, succ, outc, summ) + [""]
     if spec.summary.get("scores"):
         lines += _scores(spec, cols, succ, figs, summ)
-    # ranking / maximize
     if spec.summary.get("group_by"):
         lines += _ranking(spec, cols, succ, summ)
-    # success vs each axis
-    # each sweep against its own axes (the score figure has them already), the shared starts
-    # against all runs
+    # success against each axis: each sweep against its own axes (the score figure has them
+    # already), the shared starts against all runs
     panels = [] if spec.summary.get("scores") else [
         (name, a) for name in sweeps for a in _varied(spec, name, with_starts=False)]
     if spec.starts is not None:
@@ -172,9 +163,7 @@ def write_report(out, spec, table) -> dict:
         fname = _success_panels(cols, succ, panels[:24], figs / "success_vs_axes.png",
                                 log_axes=_log_axes(spec), axes=spec.axes.axes)
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
-    # heatmaps
     lines += _heatmaps(spec, sweeps, cols, succ, figs)
-    # distributions
     fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
@@ -204,7 +193,6 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     if not pairs:
         varied = [_varied(spec, name, with_starts=False) for name in sweeps]
         pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
-    # one map per sweep that varies both axes
     maps = [(name, a, b) for a, b in pairs for name in sweeps
             if {a, b} <= set(_varied(spec, name))][:12]
     lines = ["## Success-rate maps", ""] if maps else []
@@ -589,12 +577,10 @@ def _roa_figure(levels: dict, path: Path) -> str:
         h = sorted(d["history"], key=lambda e: e["level"])
         ok = [e for e in h if e["confirmed"]]
         bad = [e for e in h if not e["confirmed"]]
-        ax.semilogx([e["level"] for e in h], [100 * e["success_rate"] for e in h], "-",
-                    color="0.6", lw=1)
-        ax.plot([e["level"] for e in ok], [100 * e["success_rate"] for e in ok], "o",
-                color="tab:green", ms=4, label="level confirmed")
-        ax.plot([e["level"] for e in bad], [100 * e["success_rate"] for e in bad], "x",
-                color="tab:red", ms=5, label="level failed")
+        for pts, fmt, kw in ((h, "-", {"color": "0.6", "lw": 1}),
+                             (ok, "o", {"color": "tab:green", "ms": 4, "label": "level confirmed"}),
+                             (bad, "x", {"color": "tab:red", "ms": 5, "label": "level failed"})):
+            ax.semilogx([e["level"] for e in pts], [100 * e["success_rate"] for e in pts], fmt, **kw)
         c = d["confirmed_level"]
         if c:
             ax.axvline(c, color="tab:green", ls=":", lw=1.2)
