@@ -195,7 +195,6 @@ OVERRIDES = (
     ("duration", "duration", "Simulated time [s] (default 8)."),
 )
 _OPTION_OF = {key: "--" + name.replace("_", "-") for name, key, _ in OVERRIDES}
-_OPTION_OF.update({"initial_state": "--initial-state", "sim.noise_std": "--noise-std"})
 
 
 def _scenario_options(f):
@@ -241,10 +240,6 @@ def _scenario_options(f):
     for o in reversed(opts):
         f = o(f)
     return f
-
-
-def _parse_numbers(text: str, what: str) -> tuple:
-    return tuple(parse_number(p, what) for p in text.split(","))
 
 
 def _base_scenario(scenario_file, plant_kind, controller_kind):
@@ -300,16 +295,6 @@ def _set_items(sets):
         yield key, value
 
 
-def _initial_state(text: str, base):
-    """``--initial-state`` for the scenario ``base`` (its plant's state)."""
-    try:
-        if hasattr(base, "plant_object"):
-            return parse_plant_state(text, base.plant_object)
-        return parse_state(text)
-    except DipcError as exc:
-        raise DipcError(f"{exc} (from --initial-state)") from None
-
-
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
@@ -339,11 +324,13 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
             over[key], given[key] = values[name], _OPTION_OF[key]
-    if initial_state is not None:
-        over["initial_state"] = _initial_state(initial_state, base)
+    if initial_state is not None:   # the state of the scenario's plant
+        with _from_options(option="--initial-state"):
+            over["initial_state"] = (parse_plant_state(initial_state, base.plant_object)
+                                     if hasattr(base, "plant_object") else parse_state(initial_state))
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
-        v = _parse_numbers(noise_std, "sim.noise_std")
+        v = tuple(parse_number(p, "sim.noise_std") for p in noise_std.split(","))
         over["sim.noise_std"] = list(v) if len(v) > 1 else v[0]
         given["sim.noise_std"] = "--noise-std"
     if not over:
@@ -400,19 +387,13 @@ def _check_outputs(folders=(), files=(), force: bool = False) -> None:
     for opt, folder in folders:
         _outdir.check_folder(folder, opt)
         _outdir.ensure_not_locked(folder, opt)
-    _refuse_existing([p for _, p in files], force)
-    for opt, path in files:
-        _outdir.check_file(path, overwrite=True, field=opt)
-
-
-def _refuse_existing(paths, force: bool) -> None:
-    if force:
-        return
-    there = [str(p) for p in paths if Path(p).exists()]
+    there = [] if force else [str(p) for _, p in files if Path(p).exists()]
     if there:
         more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
         raise DipcError(f"{there[0]}{more} already exists: nothing was written; pass --force to "
                         f"overwrite or choose another output")
+    for opt, path in files:
+        _outdir.check_file(path, overwrite=True, field=opt)
 
 
 # ---------------------------------------------------------------------------- simulate
@@ -481,62 +462,38 @@ RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml"
 
 
 def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    if hasattr(sc, "plant_object"):
-        return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
-    with Progress("simulating", wanted(quiet)):
-        traj = sc.run()
-    m = metrics.summary(traj)
-    _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, "
-                f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
-    if sc.plant:
-        _say(quiet, "  " + _plant_note(sc))
-    verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
-    _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
-                f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
-    _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
-                f"|x| {_fmt(m['max_abs_x'], 'm')} ({_fmt(m['max_abs_x_before_balance'], 'm')} "
-                f"before balance)")
-    written = _write_run(traj, m, sc, out, force) if out is not None else []
-    if figure is not None:
-        from .plot import overview
-
-        with Progress("drawing", wanted(quiet)):
-            overview(traj, figure, overwrite=force)
-        written.append(figure)
-    _say_written(quiet, written)
-
-
-def _say_written(quiet: bool, written: list) -> None:
-    _say(quiet, "wrote " + ", ".join(str(p) for p in written) if written
-         else "(no --out DIR given: nothing written)")
-
-
-def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
-    """The files of RUN_FILES in ``out``: the record (NPZ, CSV), the metrics and the scenario."""
-    return [traj.save(out / "trajectory.npz", overwrite=force),
-            traj.to_csv(out / "trajectory.csv", overwrite=force),
-            metrics.write_json(m, out / "metrics.json", overwrite=force),
-            sc.save(out / "scenario.toml", overwrite=force)]
-
-
-def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    """A run of another plant or controller (a PlantScenario): its record and its metrics."""
-    if figure is not None:
+    """Run ``sc``, print its summary and write the files of RUN_FILES (and ``figure``): the
+    paper's pair (a Scenario) or another plant or controller (a PlantScenario)."""
+    paper = not hasattr(sc, "plant_object")
+    if figure is not None and not paper:
         raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {sc.plant} under "
                         f"{sc.controller!r} (the overview figure draws the paper's pair; plot "
                         f"the trajectory's states instead)")
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
-    m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
-         **traj.scenario["metrics"]}
-    pl = sc.plant_object
-    _say(quiet, f"dipc simulate: {sc.plant} under {sc.controller}, {len(traj)} samples, "
-                f"{m['duration']:g} s, start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
-    verdict = _verdict(m["success"], m["t_catch"], m["stop_reason"])
-    _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
-    _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
-                                        in zip(pl.inputs.names, pl.inputs.units, strict=True)))
-    if rules == "dfki":   # the box's rules: their success test, criteria and score
+    start = f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})"
+    if paper:
+        m = metrics.summary(traj)
+        _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, {start}")
+        if sc.plant:
+            _say(quiet, "  " + _plant_note(sc))
+        verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
+        _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
+                    f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
+        _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
+                    f"|x| {_fmt(m['max_abs_x'], 'm')} ({_fmt(m['max_abs_x_before_balance'], 'm')} "
+                    f"before balance)")
+    else:
+        m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
+             **traj.scenario["metrics"]}
+        pl = sc.plant_object
+        _say(quiet, f"dipc simulate: {sc.plant} under {sc.controller}, {len(traj)} samples, "
+                    f"{m['duration']:g} s, {start}")
+        verdict = _verdict(m["success"], m["t_catch"], m["stop_reason"])
+        _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
+        _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
+                                            in zip(pl.inputs.names, pl.inputs.units, strict=True)))
+    if rules == "dfki" and not paper:   # the box's rules: their success test, criteria and score
         from . import dfki
 
         d = m["dfki"] = dfki.evaluate(traj, sc.plant_params)
@@ -544,7 +501,19 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None
                     f"{_fmt(d['swingup_time'], 's')}, score {d['score']:.4f} (energy "
                     f"{d['energy']:.3g} J, input cost {d['input_cost']:.3g}, smoothness "
                     f"{d['smoothness']:.3g}, velocity cost {d['velocity_cost']:.3g})")
-    _say_written(quiet, _write_run(traj, m, sc, out, force) if out is not None else [])
+    written = [] if out is None else [  # the record (NPZ, CSV), the metrics and the scenario
+        traj.save(out / "trajectory.npz", overwrite=force),
+        traj.to_csv(out / "trajectory.csv", overwrite=force),
+        metrics.write_json(m, out / "metrics.json", overwrite=force),
+        sc.save(out / "scenario.toml", overwrite=force)]
+    if figure is not None:
+        from .plot import overview
+
+        with Progress("drawing", wanted(quiet)):
+            overview(traj, figure, overwrite=force)
+        written.append(figure)
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written) if written
+         else "(no --out DIR given: nothing written)")
 
 
 # ---------------------------------------------------------------------------- reproduce
@@ -785,15 +754,14 @@ def _complex(z) -> str:
 
 def _params_of(arg: str, option: str):
     """--params / --prior NAME|FILE as a dipc.Params (a preset, or a file of keys)."""
-    try:
+    with _from_options(option=option):
         return default_scenario().with_overrides({"params": _params_table(arg, None)}).params
-    except DipcError as exc:
-        raise DipcError(f"{exc} (from {option})") from None
 
 
 @contextlib.contextmanager
-def _from_options(*names):
-    """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``."""
+def _from_options(*names, option: str | None = None):
+    """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``;
+    with ``option``, every other refused value gets ``(from OPTION)``."""
     try:
         yield
     except DipcError as exc:
@@ -801,6 +769,8 @@ def _from_options(*names):
         for name in names:
             if msg.startswith(name + " = "):
                 raise DipcError(f"{msg} (from --{name.replace('_', '-')})") from None
+        if option is not None:
+            raise DipcError(f"{msg} (from {option})") from None
         raise
 
 
