@@ -24,21 +24,17 @@ from pathlib import Path
 import click
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from . import _outdir
 from ._click import refuse_empty_values
 from ._progress import Progress, wanted
 from ._render import cache_dir, rendered_modules
+from ._util.values import toml_loads
 from ._version import __version__
 from .analysis import metrics
 from .boxes import load as load_box
 from .controllers.albahkali.control import closed_loop_poles, max_safe_k3, min_safe_control_rate
 from .core.registry import plant as registered_plant
-from .errors import DipcError, DipcWarning
+from .errors import ConfigError, DipcError, DipcWarning
 from .model import STATE_NAMES
 from .plants.chain import SHIPPED, shipped
 from .plants.dipc.params import PARAM_UNITS
@@ -289,8 +285,8 @@ def _set_items(sets):
             raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
         key, raw = (s.strip() for s in item.split("=", 1))
         try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
+            value = toml_loads(f"v = {raw}", "--set")["v"]
+        except ConfigError:
             value = raw
         yield key, value
 
@@ -1007,12 +1003,10 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     _say(quiet, "wrote " + ", ".join(str(p) for p in written))
 
 
+from .benchmark import _command as _benchmark_command  # noqa: E402
 from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
 
 cli.add_command(_study_command)
-
-from .benchmark import _command as _benchmark_command  # noqa: E402
-
 cli.add_command(_benchmark_command())
 refuse_empty_values(cli)
 
