@@ -12,7 +12,6 @@ progress line on stderr when it is a terminal (never with ``--quiet``).
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
 import os
 import sys
@@ -45,10 +44,6 @@ from .sim.plant_scenario import parse_state as parse_plant_state
 from .trajectory import Trajectory
 
 # ---------------------------------------------------------------------------- error handling
-
-
-class _Unavailable(Exception):
-    """A part of dipc this installation does not have (exit status 1, not bad input)."""
 
 
 def _one_line(text: str) -> str:
@@ -85,8 +80,6 @@ class DipcGroup(click.Group):
                 code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
             else:
                 code = _fail("interrupted", 130, prefix="dipc: ")
-        except _Unavailable as exc:
-            code = _fail(str(exc), 1)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
@@ -190,7 +183,6 @@ OVERRIDES = (
     ("seed", "seed", "Seed of the sensor noise (default 0)."),
     ("duration", "duration", "Simulated time [s] (default 8)."),
 )
-_OPTION_OF = {key: "--" + name.replace("_", "-") for name, key, _ in OVERRIDES}
 
 
 def _scenario_options(f):
@@ -319,7 +311,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         over[key], given[key] = value, f"--set {key}"
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
-            over[key], given[key] = values[name], _OPTION_OF[key]
+            over[key], given[key] = values[name], "--" + name.replace("_", "-")
     if initial_state is not None:   # the state of the scenario's plant
         with _from_options(option="--initial-state"):
             over["initial_state"] = (parse_plant_state(initial_state, base.plant_object)
@@ -421,9 +413,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
-    rules = None
-    if values.get("box_arg") is not None:
-        rules = load_box(values["box_arg"], "--box").rules
+    box_arg = values.get("box_arg")   # (_build_scenario takes it out of values)
+    rules = load_box(box_arg, "--box").rules if box_arg is not None else None
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
@@ -525,13 +516,8 @@ Example:
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def reproduce(out, force, quiet):
     """Reproduce Sec. VI of the paper: DIR/metrics.json, the Fig. 5 figure and DIR/report.md."""
-    try:
-        report = importlib.import_module("dipc.paper.report")
-    except ModuleNotFoundError as exc:
-        if exc.name != "dipc.paper.report":
-            raise
-        raise _Unavailable("dipc reproduce needs the module dipc.paper.report, which this "
-                           "installation does not have") from None
+    from .paper import report
+
     _check_outputs([("--out", out)])
     result = report.reproduce(out, force=force, progress=wanted(quiet))
     if not quiet:
