@@ -323,7 +323,7 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
                       "an integer ≥ 1 (runs per chunk)")
     default_method = _choice("study.sampling", st.get("sampling", "grid"), METHODS)
     table = _table(st)
-    metrics = _metrics(st.get("metrics", list(default_metrics(table))), table)
+    metrics = _metrics(st.get("metrics"), table)
 
     fixed_raw = data.get("fixed", {})
     pl = registered_plant(table.plant)
@@ -345,7 +345,8 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     if kind == "roa":
         if not table.paper_pair:
             raise spec_error("study.kind", kind, "'sweep' for a study of another plant or "
-                             "controller than the paper's (the ROA study measures the DIPC's LQR catch)")
+                             "controller than the paper's (the ROA study measures the DIPC's "
+                             "LQR catch)")
         for key in ("starts", "sweep"):
             if key in data:
                 raise spec_error(key, "…", "absent in a study of kind 'roa' (it has [roa] only)")
@@ -397,37 +398,22 @@ def _table(st: dict) -> AxisTable:
 PLANT_METRICS = ("success", "t_catch", "t_end", "stop_reason", "energy_spent", "final_state")
 
 
-def batch_metrics(table: AxisTable) -> tuple:
-    """The metric names a study of ``table``'s pair can keep."""
-    if table.paper_pair:
-        return BATCH_METRICS
-    extra = tuple(f"max_abs_{u}" for u in table.inputs) + tuple(f"max_abs_{s}" for s in table.state)
-    return PLANT_METRICS + extra + controller_metrics(table)
-
-
-def controller_metrics(table: AxisTable) -> tuple:
-    """The metrics the pair's compiled controller reports (its default settings)."""
-    c = build_controller(registered_plant(table.plant), table.controller)
-    k = c.compiled() if callable(getattr(c, "compiled", None)) else None
-    return tuple(k.metrics) if k is not None else ()
-
-
-def metric_groups(table: AxisTable) -> dict:
-    if table.paper_pair:
-        return METRIC_GROUPS
-    return {"peaks": tuple(f"max_abs_{u}" for u in table.inputs), "energy": ("energy_spent",),
-            "times": ("t_catch",), "all": batch_metrics(table)}
-
-
-def default_metrics(table: AxisTable) -> tuple:
-    if table.paper_pair:
-        return DEFAULT_METRICS
-    return ("success", "t_catch") + tuple(f"max_abs_{u}" for u in table.inputs) + ("stop_reason",)
-
-
 def _metrics(value, table: AxisTable = DIPC_TABLE) -> tuple:
-    groups = metric_groups(table)
-    allowed = batch_metrics(table) + tuple(groups)
+    """study.metrics (None: the pair's default) as metric names, each group expanded, success
+    first. Another pair than the paper's keeps PLANT_METRICS, the peak of each input and state
+    entry and the metrics its compiled controller reports (its default settings)."""
+    if table.paper_pair:
+        every, groups, default = BATCH_METRICS, METRIC_GROUPS, DEFAULT_METRICS
+    else:
+        peaks = tuple(f"max_abs_{u}" for u in table.inputs)
+        c = build_controller(registered_plant(table.plant), table.controller)
+        k = c.compiled() if callable(getattr(c, "compiled", None)) else None
+        every = (PLANT_METRICS + peaks + tuple(f"max_abs_{s}" for s in table.state)
+                 + (tuple(k.metrics) if k is not None else ()))
+        groups = {"peaks": peaks, "energy": ("energy_spent",), "times": ("t_catch",), "all": every}
+        default = ("success", "t_catch") + peaks + ("stop_reason",)
+    value = list(default) if value is None else value
+    allowed = every + tuple(groups)
     if not isinstance(value, list) or not value:
         raise spec_error("study.metrics", value, "a non-empty list of metric names")
     out = ["success"]
