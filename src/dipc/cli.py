@@ -313,9 +313,10 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         if values.get(name) is not None:
             over[key], given[key] = values[name], "--" + name.replace("_", "-")
     if initial_state is not None:   # the state of the scenario's plant
+        pl = getattr(base, "plant_object", None)
         with _from_options(option="--initial-state"):
-            over["initial_state"] = (parse_plant_state(initial_state, base.plant_object)
-                                     if hasattr(base, "plant_object") else parse_state(initial_state))
+            over["initial_state"] = (parse_state(initial_state) if pl is None
+                                     else parse_plant_state(initial_state, pl))
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
         v = tuple(parse_number(p, "sim.noise_std") for p in noise_std.split(","))
@@ -466,10 +467,11 @@ def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
             _say(quiet, "  " + _plant_note(sc))
         verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
         _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
-                    f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
-        _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
-                    f"|x| {_fmt(m['max_abs_x'], 'm')} ({_fmt(m['max_abs_x_before_balance'], 'm')} "
-                    f"before balance)")
+                    f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, "
+                    f"{m['drains']} drains")
+        _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| "
+                    f"{_fmt(m['max_abs_u2'], 'N·m')}, |x| {_fmt(m['max_abs_x'], 'm')} "
+                    f"({_fmt(m['max_abs_x_before_balance'], 'm')} before balance)")
     else:
         m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
              **traj.scenario["metrics"]}

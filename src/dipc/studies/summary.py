@@ -151,8 +151,12 @@ def write_report(out, spec, table) -> dict:
     lines += _sweep_table(spec, cols, succ, outc, summ) + [""]
     if spec.summary.get("scores"):
         lines += _scores(spec, cols, succ, figs, summ)
-    if spec.summary.get("group_by"):
-        lines += _ranking(spec, cols, succ, summ)
+    if spec.summary.get("group_by"):   # each sweep that varies a group_by axis
+        gb = set(spec.summary["group_by"])
+        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & gb]
+        summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
+        for name in use:
+            lines += _ranking(spec, cols, succ, summ, name, len(use) > 1)
     # success against each axis: each sweep against its own axes (the score figure has them
     # already), the shared starts against all runs
     panels = [] if spec.summary.get("scores") else [
@@ -296,18 +300,6 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
     return lines + [""]
 
 
-def _ranking(spec, cols, succ, summ) -> list[str]:
-    """Per sweep that varies a group_by axis: success per configuration, best first; with
-    ``maximize``, the largest value of that axis some configuration brings to the threshold."""
-    gb = spec.summary["group_by"]
-    use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & set(gb)]
-    summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
-    lines: list[str] = []
-    for name in use:
-        lines += _ranking_one(spec, cols, succ, summ, name, len(use) > 1)
-    return lines
-
-
 def _cell(v) -> str:
     """A value of a group_by axis in a table: a float to 4 significant digits."""
     return f"{v:.4g}" if isinstance(v, float) else str(v)
@@ -317,7 +309,9 @@ def _fmt_cfg(gb, k, skip=None) -> str:
     return ", ".join(f"{a} = {_cell(v)}" for a, v in zip(gb, k, strict=True) if a != skip)
 
 
-def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
+def _ranking(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
+    """The runs of ``sweep``: success per group_by configuration, best first; with ``maximize``,
+    the largest value of that axis some configuration brings to the threshold."""
     gb = spec.summary["group_by"]
     keys = [cols[a] for a in gb]
     combos: dict = {}
@@ -370,7 +364,6 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
         lines.append(f"| {_cell(v)} | {_pct(rate)} | {_fmt_cfg(gb, k, mx)} |")
     summ["best_per_value"][sweep] = {str(v): {"success_rate": r, "config": dict(zip(gb, k, strict=True))}
                                      for v, (r, k, _m) in per_value.items()}
-    # per setting of the other axes: the largest value up to which every smaller one passes
     return lines + _contiguous(gb, mx, rows, thr, sweep, summ) + [""]
 
 
@@ -580,7 +573,8 @@ def _roa_figure(levels: dict, path: Path) -> str:
         for pts, fmt, kw in ((h, "-", {"color": "0.6", "lw": 1}),
                              (ok, "o", {"color": "tab:green", "ms": 4, "label": "level confirmed"}),
                              (bad, "x", {"color": "tab:red", "ms": 5, "label": "level failed"})):
-            ax.semilogx([e["level"] for e in pts], [100 * e["success_rate"] for e in pts], fmt, **kw)
+            ax.semilogx([e["level"] for e in pts], [100 * e["success_rate"] for e in pts], fmt,
+                        **kw)
         c = d["confirmed_level"]
         if c:
             ax.axvline(c, color="tab:green", ls=":", lw=1.2)
