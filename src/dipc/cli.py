@@ -270,19 +270,6 @@ def _params_table(arg: str, sc) -> dict:
     return {"preset": arg}
 
 
-def _set_items(sets):
-    """(key, value) of each ``--set KEY=VALUE`` (the value read as TOML, else as text)."""
-    for item in sets:
-        if "=" not in item:
-            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
-        key, raw = (s.strip() for s in item.split("=", 1))
-        try:
-            value = toml_loads(f"v = {raw}", "--set")["v"]
-        except ConfigError:
-            value = raw
-        yield key, value
-
-
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
@@ -307,8 +294,15 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
             over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
         over["params"], given["params"] = _params_table(params_arg, base), "--params"
-    for key, value in _set_items(sets):
-        over[key], given[key] = value, f"--set {key}"
+    for item in sets:   # --set KEY=VALUE: the value read as TOML, else as text
+        if "=" not in item:
+            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
+        key, raw = (s.strip() for s in item.split("=", 1))
+        try:
+            over[key] = toml_loads(f"v = {raw}", "--set")["v"]
+        except ConfigError:
+            over[key] = raw
+        given[key] = f"--set {key}"
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
             over[key], given[key] = values[name], "--" + name.replace("_", "-")
@@ -521,11 +515,9 @@ def reproduce(out, force, quiet):
     from .paper import report
 
     _check_outputs([("--out", out)])
-    result = report.reproduce(out, force=force, progress=wanted(quiet))
-    if not quiet:
-        click.echo(f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
-        if isinstance(result, dict) and "success" in result:
-            click.echo(f"  success: {result['success']}")
+    m = report.reproduce(out, force=force, progress=wanted(quiet))   # the paper's run's metrics
+    _say(quiet, f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
+    _say(quiet, f"  success: {m['success']}")
 
 
 # ---------------------------------------------------------------------------- plot

@@ -164,8 +164,7 @@ def write_report(out, spec, table) -> dict:
     if spec.starts is not None:
         panels += [(None, a.name) for a in spec.starts.axes]
     if panels:
-        fname = _success_panels(cols, succ, panels[:24], figs / "success_vs_axes.png",
-                                log_axes=_log_axes(spec), axes=spec.axes.axes)
+        fname = _success_panels(spec, cols, succ, panels[:24], figs / "success_vs_axes.png")
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
     lines += _heatmaps(spec, sweeps, cols, succ, figs)
     fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
@@ -205,8 +204,7 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
         slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
         fname = _heatmap(cols, succ, a, b, figs / (f"heatmap_{slug}_{a}_{b}.png" if many
                                                    else f"heatmap_{a}_{b}.png"),
-                         cols["sweep"].astype(str) == name, name if many else None,
-                         axes=spec.axes.axes)
+                         cols["sweep"].astype(str) == name, name if many else None, spec.axes.axes)
         if fname:
             lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
     return lines
@@ -294,8 +292,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
         summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
-        fname = _success_panels(cols, succ, panels, figs / "robustness.png", per_sweep=True,
-                                log_axes=_log_axes(spec), axes=spec.axes.axes)
+        fname = _success_panels(spec, cols, succ, panels, figs / "robustness.png", per_sweep=True)
         lines += ["", f"![robustness](figures/{fname})"]
     return lines + [""]
 
@@ -398,14 +395,10 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
     return lines
 
 
-def _log_axes(spec) -> set:
-    return {a.name for a in spec.sampled_axes if a.log}
-
-
-def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axes=None,
-                    log_axes: set = frozenset()) -> str:
+def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = False) -> str:
     """Success [%] against each axis; where some runs were caught but had not settled when the
     duration ran out, a dashed line adds them ("caught"), so that they read apart from failures."""
+    axes, log_axes = spec.axes.axes, {a.name for a in spec.sampled_axes if a.log}
     k = len(panels)
     nc = min(4, k)
     nr = (k + nc - 1) // nc
