@@ -352,16 +352,13 @@ def _resolve_traj(path: str) -> Path:
                             f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
                             f"writes one)")
         return cand
-    if p.suffix.lower() != ".npz" and p.is_file() and not _is_zip(p):
-        raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder (this is "
-                        f"a {p.suffix or 'extensionless'} file; give its folder or the "
-                        f"trajectory.npz next to it)")
+    if p.suffix.lower() != ".npz" and p.is_file():
+        with open(p, "rb") as fh:
+            if fh.read(4) != b"PK\x03\x04":   # not a zip (an NPZ by another name would be)
+                raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder "
+                                f"(this is a {p.suffix or 'extensionless'} file; give its folder "
+                                f"or the trajectory.npz next to it)")
     return p
-
-
-def _is_zip(p: Path) -> bool:
-    with open(p, "rb") as fh:
-        return fh.read(4) == b"PK\x03\x04"
 
 
 def _check_outputs(folders=(), files=(), force: bool = False) -> None:

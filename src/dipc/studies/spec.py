@@ -461,13 +461,6 @@ def _fixed(table: dict, path: str, axes: AxisTable = DIPC_TABLE) -> dict:
     return out
 
 
-def _pair(path, v):
-    if (not isinstance(v, list) or len(v) != 2 or not all(_is_num(x) and math.isfinite(x) for x in v)
-            or not v[0] <= v[1]):
-        raise spec_error(path, v, "[lo, hi]: two finite numbers with lo ≤ hi")
-    return float(v[0]), float(v[1])
-
-
 def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
     ax = table.axes[name]
     if isinstance(v, list):
@@ -498,7 +491,11 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(f"{path}.{mode}", v[mode], f"absent: axis {name} is {ax.kind}; list its values")
     if mode in ("relative", "offset") and ax.kind != "float":
         raise spec_error(f"{path}.{mode}", v[mode], "range or values for an integer axis")
-    lo, hi = _pair(f"{path}.{mode}", v[mode])
+    w = v[mode]
+    if (not isinstance(w, list) or len(w) != 2
+            or not all(_is_num(x) and math.isfinite(x) for x in w) or not w[0] <= w[1]):
+        raise spec_error(f"{path}.{mode}", w, "[lo, hi]: two finite numbers with lo ≤ hi")
+    lo, hi = float(w[0]), float(w[1])
     if mode == "relative" and lo <= -1.0:
         raise spec_error(f"{path}.relative", v[mode], "fractions > −1 (−0.5 is −50 %)")
     if log and mode == "range" and lo <= 0:

@@ -167,19 +167,27 @@ def write_report(out, spec, table) -> dict:
         fname = _success_panels(spec, cols, succ, panels[:24], figs / "success_vs_axes.png")
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
     lines += _heatmaps(spec, sweeps, cols, succ, figs)
-    fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
+    fname = _distributions(spec, cols, succ, figs / "distributions.png")
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
     return _write(out, lines, summ)
 
 
 def _head(title: str, spec, table, summ: dict) -> list[str]:
-    """A report's first lines: its title, the study's description, the study file's line."""
+    """A report's first lines: its title, the study's description, the study file's line; with
+    ' (rows computed by dipc A, B)' when other versions computed some rows (reused with
+    allow_other_version), the versions also into the summary."""
     lines = [f"# {title}: {spec.summary.get('title', spec.name)}", ""]
     if spec.description:
         lines += [spec.description.strip(), ""]
+    raw = (table.schema.metadata or {}).get(META_VERSIONS)
+    versions = raw.decode().split(",") if raw else [version()]
+    others = ""
+    if not set(versions) <= {version()}:
+        summ["dipc_versions"] = versions
+        others = f" (rows computed by dipc {', '.join(versions)})"
     return lines + [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
-                    + _other_versions(table, summ)]
+                    + others]
 
 
 def _write(out: Path, lines: list[str], summ: dict) -> dict:
@@ -252,17 +260,6 @@ def _outcome(cols: dict):
         if {t_key, "stop_reason"} <= set(cols):
             return outcomes(cols["success"], cols[t_key], cols["stop_reason"])
     return None
-
-
-def _other_versions(table, summ: dict) -> str:
-    """' (rows computed by dipc A, B)' when other versions computed some rows (reused with
-    allow_other_version), else ''; the versions go into the summary too."""
-    raw = (table.schema.metadata or {}).get(META_VERSIONS)
-    versions = raw.decode().split(",") if raw else [version()]
-    if set(versions) <= {version()}:
-        return ""
-    summ["dipc_versions"] = versions
-    return f" (rows computed by dipc {', '.join(versions)})"
 
 
 def _scores(spec, cols, succ, figs, summ) -> list[str]:
@@ -479,20 +476,19 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     return _save(fig, path)
 
 
-def _units(spec) -> tuple:
-    """(metric, unit) of the histograms: the paper's pair's, or the plant's inputs'."""
-    if spec.paper_pair:
-        return (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
-                ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", ""))
-    pl = plant(spec.axes.plant)
-    return ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
-                                        in zip(pl.inputs.names, pl.inputs.units, strict=True))
-            + (("energy_spent", "J"),))
-
-
-def _distributions(cols, succ, path: Path, units=None) -> str | None:
+def _distributions(spec, cols, succ, path: Path) -> str | None:
     """Histograms over the successful runs (a diverged run's peaks say nothing); over all runs
-    when none succeeded."""
+    when none succeeded. Of the paper's pair's times, peaks, travel and energy, or the plant's
+    catch time, input peaks and energy."""
+    if spec.paper_pair:
+        units = (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
+                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"),
+                 ("maneuvers", ""))
+    else:
+        pl = plant(spec.axes.plant)
+        units = ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
+                                             in zip(pl.inputs.names, pl.inputs.units, strict=True))
+                 + (("energy_spent", "J"),))
     names = [(m, u) for m, u in units if m in cols]
     if not names:
         return None
