@@ -41,6 +41,7 @@ from .scenario import default_scenario, from_dict, load_scenario, parse_number, 
 from .sim.plant_scenario import default_controller, load_params_file
 from .sim.plant_scenario import from_dict as plant_from_dict
 from .sim.plant_scenario import parse_state as parse_plant_state
+from .studies.runner import OUTCOMES, outcomes
 from .trajectory import Trajectory
 
 # ---------------------------------------------------------------------------- error handling
@@ -426,14 +427,13 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
 
 
 def _verdict(success, t_caught, stop_reason) -> str:
-    """The run's outcome in words, as the studies' outcome column has it: balanced (settled in
-    the success tolerances), caught but not settled (the catch controller holds it to the end,
-    outside the tolerances: a limit cycle, a longer settling), or not balanced."""
-    if success:
-        return "balanced at the end"
-    if t_caught is not None and math.isfinite(t_caught) and stop_reason == "duration":
-        return "caught, not settled (held to the end outside the success tolerances)"
-    return f"NOT balanced (stop: {stop_reason})"
+    """The run's outcome (the studies' outcome column, studies.runner.outcomes) in words:
+    balanced (settled in the success tolerances), caught but not settled (the catch controller
+    holds it to the end, outside the tolerances: a limit cycle, a longer settling), or not."""
+    words = {OUTCOMES[0]: "balanced at the end",
+             OUTCOMES[1]: "caught, not settled (held to the end outside the success tolerances)"}
+    return words.get(outcomes([success], [t_caught], [stop_reason])[0],
+                     f"NOT balanced (stop: {stop_reason})")
 
 
 #: the files ``dipc simulate --out DIR`` writes
