@@ -12,7 +12,6 @@ progress line on stderr when it is a terminal (never with ``--quiet``).
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
 import os
 import sys
@@ -24,21 +23,17 @@ from pathlib import Path
 import click
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from . import _outdir
 from ._click import refuse_empty_values
 from ._progress import Progress, wanted
 from ._render import cache_dir, rendered_modules
+from ._util.values import toml_loads
 from ._version import __version__
 from .analysis import metrics
 from .boxes import load as load_box
 from .controllers.albahkali.control import closed_loop_poles, max_safe_k3, min_safe_control_rate
 from .core.registry import plant as registered_plant
-from .errors import DipcError, DipcWarning
+from .errors import ConfigError, DipcError, DipcWarning
 from .model import STATE_NAMES
 from .plants.chain import SHIPPED, shipped
 from .plants.dipc.params import PARAM_UNITS
@@ -46,13 +41,10 @@ from .scenario import default_scenario, from_dict, load_scenario, parse_number, 
 from .sim.plant_scenario import default_controller, load_params_file
 from .sim.plant_scenario import from_dict as plant_from_dict
 from .sim.plant_scenario import parse_state as parse_plant_state
+from .studies.runner import OUTCOMES, outcomes
 from .trajectory import Trajectory
 
 # ---------------------------------------------------------------------------- error handling
-
-
-class _Unavailable(Exception):
-    """A part of dipc this installation does not have (exit status 1, not bad input)."""
 
 
 def _one_line(text: str) -> str:
@@ -89,8 +81,6 @@ class DipcGroup(click.Group):
                 code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
             else:
                 code = _fail("interrupted", 130, prefix="dipc: ")
-        except _Unavailable as exc:
-            code = _fail(str(exc), 1)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
@@ -194,8 +184,6 @@ OVERRIDES = (
     ("seed", "seed", "Seed of the sensor noise (default 0)."),
     ("duration", "duration", "Simulated time [s] (default 8)."),
 )
-_OPTION_OF = {key: "--" + name.replace("_", "-") for name, key, _ in OVERRIDES}
-_OPTION_OF.update({"initial_state": "--initial-state", "sim.noise_std": "--noise-std"})
 
 
 def _scenario_options(f):
@@ -243,10 +231,6 @@ def _scenario_options(f):
     return f
 
 
-def _parse_numbers(text: str, what: str) -> tuple:
-    return tuple(parse_number(p, what) for p in text.split(","))
-
-
 def _base_scenario(scenario_file, plant_kind, controller_kind):
     """The scenario the options change: the file, the paper's run, or the defaults of the
     plant and controller chosen by --plant / --controller."""
@@ -287,29 +271,6 @@ def _params_table(arg: str, sc) -> dict:
     return {"preset": arg}
 
 
-def _set_items(sets):
-    """(key, value) of each ``--set KEY=VALUE`` (the value read as TOML, else as text)."""
-    for item in sets:
-        if "=" not in item:
-            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
-        key, raw = (s.strip() for s in item.split("=", 1))
-        try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw
-        yield key, value
-
-
-def _initial_state(text: str, base):
-    """``--initial-state`` for the scenario ``base`` (its plant's state)."""
-    try:
-        if hasattr(base, "plant_object"):
-            return parse_plant_state(text, base.plant_object)
-        return parse_state(text)
-    except DipcError as exc:
-        raise DipcError(f"{exc} (from --initial-state)") from None
-
-
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
     """The scenario of a command: the file (or the paper's, or the chosen plant's and
     controller's defaults), then the command-line overrides."""
@@ -334,16 +295,26 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
             over[key], given[key] = value, f"{box_opt} {box_arg}"
     if params_arg is not None:
         over["params"], given["params"] = _params_table(params_arg, base), "--params"
-    for key, value in _set_items(sets):
-        over[key], given[key] = value, f"--set {key}"
+    for item in sets:   # --set KEY=VALUE: the value read as TOML, else as text
+        if "=" not in item:
+            raise DipcError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.k3=500")
+        key, raw = (s.strip() for s in item.split("=", 1))
+        try:
+            over[key] = toml_loads(f"v = {raw}", "--set")["v"]
+        except ConfigError:
+            over[key] = raw
+        given[key] = f"--set {key}"
     for name, key, _ in OVERRIDES:
         if values.get(name) is not None:
-            over[key], given[key] = values[name], _OPTION_OF[key]
-    if initial_state is not None:
-        over["initial_state"] = _initial_state(initial_state, base)
+            over[key], given[key] = values[name], "--" + name.replace("_", "-")
+    if initial_state is not None:   # the state of the scenario's plant
+        pl = getattr(base, "plant_object", None)
+        with _from_options(option="--initial-state"):
+            over["initial_state"] = (parse_state(initial_state) if pl is None
+                                     else parse_plant_state(initial_state, pl))
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
-        v = _parse_numbers(noise_std, "sim.noise_std")
+        v = tuple(parse_number(p, "sim.noise_std") for p in noise_std.split(","))
         over["sim.noise_std"] = list(v) if len(v) > 1 else v[0]
         given["sim.noise_std"] = "--noise-std"
     if not over:
@@ -382,16 +353,13 @@ def _resolve_traj(path: str) -> Path:
                             f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
                             f"writes one)")
         return cand
-    if p.suffix.lower() != ".npz" and p.is_file() and not _is_zip(p):
-        raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder (this is "
-                        f"a {p.suffix or 'extensionless'} file; give its folder or the "
-                        f"trajectory.npz next to it)")
+    if p.suffix.lower() != ".npz" and p.is_file():
+        with open(p, "rb") as fh:
+            if fh.read(4) != b"PK\x03\x04":   # not a zip (an NPZ by another name would be)
+                raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder "
+                                f"(this is a {p.suffix or 'extensionless'} file; give its folder "
+                                f"or the trajectory.npz next to it)")
     return p
-
-
-def _is_zip(p: Path) -> bool:
-    with open(p, "rb") as fh:
-        return fh.read(4) == b"PK\x03\x04"
 
 
 def _check_outputs(folders=(), files=(), force: bool = False) -> None:
@@ -400,19 +368,13 @@ def _check_outputs(folders=(), files=(), force: bool = False) -> None:
     for opt, folder in folders:
         _outdir.check_folder(folder, opt)
         _outdir.ensure_not_locked(folder, opt)
-    _refuse_existing([p for _, p in files], force)
-    for opt, path in files:
-        _outdir.check_file(path, overwrite=True, field=opt)
-
-
-def _refuse_existing(paths, force: bool) -> None:
-    if force:
-        return
-    there = [str(p) for p in paths if Path(p).exists()]
+    there = [] if force else [str(p) for _, p in files if Path(p).exists()]
     if there:
         more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
         raise DipcError(f"{there[0]}{more} already exists: nothing was written; pass --force to "
                         f"overwrite or choose another output")
+    for opt, path in files:
+        _outdir.check_file(path, overwrite=True, field=opt)
 
 
 # ---------------------------------------------------------------------------- simulate
@@ -444,9 +406,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
-    rules = None
-    if values.get("box_arg") is not None:
-        rules = load_box(values["box_arg"], "--box").rules
+    box_arg = values.get("box_arg")   # (_build_scenario takes it out of values)
+    rules = load_box(box_arg, "--box").rules if box_arg is not None else None
     sc = _build_scenario(scenario_file, initial_state, noise_std, sets, values)
     if print_scenario:
         click.echo(sc.to_toml(), nl=False)
@@ -466,14 +427,13 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
 
 
 def _verdict(success, t_caught, stop_reason) -> str:
-    """The run's outcome in words, as the studies' outcome column has it: balanced (settled in
-    the success tolerances), caught but not settled (the catch controller holds it to the end,
-    outside the tolerances: a limit cycle, a longer settling), or not balanced."""
-    if success:
-        return "balanced at the end"
-    if t_caught is not None and math.isfinite(t_caught) and stop_reason == "duration":
-        return "caught, not settled (held to the end outside the success tolerances)"
-    return f"NOT balanced (stop: {stop_reason})"
+    """The run's outcome (the studies' outcome column, studies.runner.outcomes) in words:
+    balanced (settled in the success tolerances), caught but not settled (the catch controller
+    holds it to the end, outside the tolerances: a limit cycle, a longer settling), or not."""
+    words = {OUTCOMES[0]: "balanced at the end",
+             OUTCOMES[1]: "caught, not settled (held to the end outside the success tolerances)"}
+    return words.get(outcomes([success], [t_caught], [stop_reason])[0],
+                     f"NOT balanced (stop: {stop_reason})")
 
 
 #: the files ``dipc simulate --out DIR`` writes
@@ -481,62 +441,39 @@ RUN_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "scenario.toml"
 
 
 def _simulate_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    if hasattr(sc, "plant_object"):
-        return _simulate_plant_and_write(sc, out, figure, force, quiet, rules)
-    with Progress("simulating", wanted(quiet)):
-        traj = sc.run()
-    m = metrics.summary(traj)
-    _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, "
-                f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
-    if sc.plant:
-        _say(quiet, "  " + _plant_note(sc))
-    verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
-    _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
-                f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, {m['drains']} drains")
-    _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| {_fmt(m['max_abs_u2'], 'N·m')}, "
-                f"|x| {_fmt(m['max_abs_x'], 'm')} ({_fmt(m['max_abs_x_before_balance'], 'm')} "
-                f"before balance)")
-    written = _write_run(traj, m, sc, out, force) if out is not None else []
-    if figure is not None:
-        from .plot import overview
-
-        with Progress("drawing", wanted(quiet)):
-            overview(traj, figure, overwrite=force)
-        written.append(figure)
-    _say_written(quiet, written)
-
-
-def _say_written(quiet: bool, written: list) -> None:
-    _say(quiet, "wrote " + ", ".join(str(p) for p in written) if written
-         else "(no --out DIR given: nothing written)")
-
-
-def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
-    """The files of RUN_FILES in ``out``: the record (NPZ, CSV), the metrics and the scenario."""
-    return [traj.save(out / "trajectory.npz", overwrite=force),
-            traj.to_csv(out / "trajectory.csv", overwrite=force),
-            metrics.write_json(m, out / "metrics.json", overwrite=force),
-            sc.save(out / "scenario.toml", overwrite=force)]
-
-
-def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None:
-    """A run of another plant or controller (a PlantScenario): its record and its metrics."""
-    if figure is not None:
+    """Run ``sc``, print its summary and write the files of RUN_FILES (and ``figure``): the
+    paper's pair (a Scenario) or another plant or controller (a PlantScenario)."""
+    paper = not hasattr(sc, "plant_object")
+    if figure is not None and not paper:
         raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {sc.plant} under "
                         f"{sc.controller!r} (the overview figure draws the paper's pair; plot "
                         f"the trajectory's states instead)")
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
-    m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
-         **traj.scenario["metrics"]}
-    pl = sc.plant_object
-    _say(quiet, f"dipc simulate: {sc.plant} under {sc.controller}, {len(traj)} samples, "
-                f"{m['duration']:g} s, start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})")
-    verdict = _verdict(m["success"], m["t_catch"], m["stop_reason"])
-    _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
-    _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
-                                        in zip(pl.inputs.names, pl.inputs.units, strict=True)))
-    if rules == "dfki":   # the box's rules: their success test, criteria and score
+    start = f"start ({', '.join(f'{v:.4g}' for v in sc.initial_state)})"
+    if paper:
+        m = metrics.summary(traj)
+        _say(quiet, f"dipc simulate: {len(traj)} samples, {m['duration']:g} s, {start}")
+        if sc.plant:
+            _say(quiet, "  " + _plant_note(sc))
+        verdict = _verdict(m["success"], m["t_balance"], m["stop_reason"])
+        _say(quiet, f"  {verdict}; pumping ended {_fmt(m['t_pump_end'], 's')}, LQR from "
+                    f"{_fmt(m['t_balance'], 's')}; {m['maneuvers']} maneuvers, "
+                    f"{m['drains']} drains")
+        _say(quiet, f"  peaks |u1| {_fmt(m['max_abs_u1'], 'N')}, |u2| "
+                    f"{_fmt(m['max_abs_u2'], 'N·m')}, |x| {_fmt(m['max_abs_x'], 'm')} "
+                    f"({_fmt(m['max_abs_x_before_balance'], 'm')} before balance)")
+    else:
+        m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
+             **traj.scenario["metrics"]}
+        pl = sc.plant_object
+        _say(quiet, f"dipc simulate: {sc.plant} under {sc.controller}, {len(traj)} samples, "
+                    f"{m['duration']:g} s, {start}")
+        verdict = _verdict(m["success"], m["t_catch"], m["stop_reason"])
+        _say(quiet, f"  {verdict}; caught from {_fmt(m['t_catch'], 's')}")
+        _say(quiet, "  peaks " + ", ".join(f"|{u}| {_fmt(m[f'max_abs_{u}'], unit)}" for u, unit
+                                            in zip(pl.inputs.names, pl.inputs.units, strict=True)))
+    if rules == "dfki" and not paper:   # the box's rules: their success test, criteria and score
         from . import dfki
 
         d = m["dfki"] = dfki.evaluate(traj, sc.plant_params)
@@ -544,7 +481,19 @@ def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None
                     f"{_fmt(d['swingup_time'], 's')}, score {d['score']:.4f} (energy "
                     f"{d['energy']:.3g} J, input cost {d['input_cost']:.3g}, smoothness "
                     f"{d['smoothness']:.3g}, velocity cost {d['velocity_cost']:.3g})")
-    _say_written(quiet, _write_run(traj, m, sc, out, force) if out is not None else [])
+    written = [] if out is None else [  # the record (NPZ, CSV), the metrics and the scenario
+        traj.save(out / "trajectory.npz", overwrite=force),
+        traj.to_csv(out / "trajectory.csv", overwrite=force),
+        metrics.write_json(m, out / "metrics.json", overwrite=force),
+        sc.save(out / "scenario.toml", overwrite=force)]
+    if figure is not None:
+        from .plot import overview
+
+        with Progress("drawing", wanted(quiet)):
+            overview(traj, figure, overwrite=force)
+        written.append(figure)
+    _say(quiet, "wrote " + ", ".join(str(p) for p in written) if written
+         else "(no --out DIR given: nothing written)")
 
 
 # ---------------------------------------------------------------------------- reproduce
@@ -560,19 +509,12 @@ Example:
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success; no progress.")
 def reproduce(out, force, quiet):
     """Reproduce Sec. VI of the paper: DIR/metrics.json, the Fig. 5 figure and DIR/report.md."""
-    try:
-        report = importlib.import_module("dipc.paper.report")
-    except ModuleNotFoundError as exc:
-        if exc.name != "dipc.paper.report":
-            raise
-        raise _Unavailable("dipc reproduce needs the module dipc.paper.report, which this "
-                           "installation does not have") from None
+    from .paper import report
+
     _check_outputs([("--out", out)])
-    result = report.reproduce(out, force=force, progress=wanted(quiet))
-    if not quiet:
-        click.echo(f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
-        if isinstance(result, dict) and "success" in result:
-            click.echo(f"  success: {result['success']}")
+    m = report.reproduce(out, force=force, progress=wanted(quiet))   # the paper's run's metrics
+    _say(quiet, f"wrote the reproduction to {out}/ (see {out / 'report.md'})")
+    _say(quiet, f"  success: {m['success']}")
 
 
 # ---------------------------------------------------------------------------- plot
@@ -785,15 +727,14 @@ def _complex(z) -> str:
 
 def _params_of(arg: str, option: str):
     """--params / --prior NAME|FILE as a dipc.Params (a preset, or a file of keys)."""
-    try:
+    with _from_options(option=option):
         return default_scenario().with_overrides({"params": _params_table(arg, None)}).params
-    except DipcError as exc:
-        raise DipcError(f"{exc} (from {option})") from None
 
 
 @contextlib.contextmanager
-def _from_options(*names):
-    """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``."""
+def _from_options(*names, option: str | None = None):
+    """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``;
+    with ``option``, every other refused value gets ``(from OPTION)``."""
     try:
         yield
     except DipcError as exc:
@@ -801,6 +742,8 @@ def _from_options(*names):
         for name in names:
             if msg.startswith(name + " = "):
                 raise DipcError(f"{msg} (from --{name.replace('_', '-')})") from None
+        if option is not None:
+            raise DipcError(f"{msg} (from {option})") from None
         raise
 
 
@@ -1037,12 +980,10 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
     _say(quiet, "wrote " + ", ".join(str(p) for p in written))
 
 
+from .benchmark import _command as _benchmark_command  # noqa: E402
 from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
 
 cli.add_command(_study_command)
-
-from .benchmark import _command as _benchmark_command  # noqa: E402
-
 cli.add_command(_benchmark_command())
 refuse_empty_values(cli)
 

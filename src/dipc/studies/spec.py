@@ -29,6 +29,7 @@ from .._util.values import toml_loads
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, DipcError
 from ..params import PARAM_FIELDS, PRESETS
+from ..sim.batch import METRIC_KEYS
 from ..sim.plant_scenario import default_preset
 from ..sim.runs import build_controller
 from .axes import DIPC_TABLE, FIXED_ONLY, AxisTable, table_for
@@ -40,9 +41,7 @@ MAX_NAME = 100
 KINDS = ("sweep", "roa")
 
 #: metric columns simulate_many gives (final_state expands to final_x … final_th2d)
-BATCH_METRICS = ("success", "t_pump_end", "t_balance", "maneuvers", "drains", "max_abs_u1",
-                 "max_abs_u2", "max_abs_x", "max_abs_x_before_balance", "final_state", "E2T",
-                 "stop_reason", "t_end", "n_lost", "energy_spent")
+BATCH_METRICS = METRIC_KEYS
 #: names standing for several metrics
 METRIC_GROUPS = {
     "times": ("t_pump_end", "t_balance"),
@@ -174,15 +173,14 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
     return _str(path, v)
 
 
-def _axis_name(path: str, key: str, allowed_groups=None, table: AxisTable = DIPC_TABLE) -> str:
-    if key in table.aliases and allowed_groups is None:
+def _axis_name(path: str, key: str, starts: bool, table: AxisTable) -> str:
+    """The axis a key of a sweep (or, ``starts``, of [starts]: start_* axes only) names."""
+    if key in table.aliases and not starts:
         return table.aliases[key]
-    names = [n for n, a in table.axes.items() if allowed_groups is None or a.group in allowed_groups]
+    names = [n for n, a in table.axes.items() if not starts or a.group == "start"]
     if key not in names:
-        extra = list(_SWEEP) if allowed_groups is None else list(_STARTS)
-        what = "an axis name" if allowed_groups is None else "a start_* axis"
-        raise unknown_key(path, key, extra + names, what + " or a sweep setting"
-                          if allowed_groups is None else what)
+        raise unknown_key(path, key, list(_STARTS if starts else _SWEEP) + names,
+                          "a start_* axis" if starts else "an axis name or a sweep setting")
     return key
 
 
@@ -255,10 +253,10 @@ class StudySpec:
     model: str
     noise_profile: tuple
     fixed: dict
-    starts: SweepSpec | None
-    sweeps: list[SweepSpec]
-    summary: dict
-    roa: RoaSpec | None
+    starts: SweepSpec | None = None
+    sweeps: list[SweepSpec] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+    roa: RoaSpec | None = None
     #: the axes of the study's (plant, controller) pair (the paper's: the 0.1 axes)
     axes: AxisTable = DIPC_TABLE
 
@@ -325,7 +323,7 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
                       "an integer ≥ 1 (runs per chunk)")
     default_method = _choice("study.sampling", st.get("sampling", "grid"), METHODS)
     table = _table(st)
-    metrics = _metrics(st.get("metrics", list(default_metrics(table))), table)
+    metrics = _metrics(st.get("metrics"), table)
 
     fixed_raw = data.get("fixed", {})
     pl = registered_plant(table.plant)
@@ -343,12 +341,12 @@ def parse_study(text: str, source: str = "<study>") -> StudySpec:
     spec = StudySpec(text=text, source=source, data=data, hash=study_hash(data), name=name,
                      description=str(st.get("description", "")), kind=kind, duration=duration,
                      seed=seed, chunk_size=chunk_size, metrics=metrics, model=model,
-                     noise_profile=tuple(float(v) for v in profile), fixed=fixed, starts=None,
-                     sweeps=[], summary={}, roa=None, axes=table)
-    if kind == "roa" and not table.paper_pair:
-        raise spec_error("study.kind", kind, "'sweep' for a study of another plant or controller "
-                         "than the paper's (the ROA study measures the DIPC's LQR catch)")
+                     noise_profile=tuple(float(v) for v in profile), fixed=fixed, axes=table)
     if kind == "roa":
+        if not table.paper_pair:
+            raise spec_error("study.kind", kind, "'sweep' for a study of another plant or "
+                             "controller than the paper's (the ROA study measures the DIPC's "
+                             "LQR catch)")
         for key in ("starts", "sweep"):
             if key in data:
                 raise spec_error(key, "…", "absent in a study of kind 'roa' (it has [roa] only)")
@@ -400,37 +398,22 @@ def _table(st: dict) -> AxisTable:
 PLANT_METRICS = ("success", "t_catch", "t_end", "stop_reason", "energy_spent", "final_state")
 
 
-def batch_metrics(table: AxisTable) -> tuple:
-    """The metric names a study of ``table``'s pair can keep."""
-    if table.paper_pair:
-        return BATCH_METRICS
-    extra = tuple(f"max_abs_{u}" for u in table.inputs) + tuple(f"max_abs_{s}" for s in table.state)
-    return PLANT_METRICS + extra + controller_metrics(table)
-
-
-def controller_metrics(table: AxisTable) -> tuple:
-    """The metrics the pair's compiled controller reports (its default settings)."""
-    c = build_controller(registered_plant(table.plant), table.controller)
-    k = c.compiled() if callable(getattr(c, "compiled", None)) else None
-    return tuple(k.metrics) if k is not None else ()
-
-
-def metric_groups(table: AxisTable) -> dict:
-    if table.paper_pair:
-        return METRIC_GROUPS
-    return {"peaks": tuple(f"max_abs_{u}" for u in table.inputs), "energy": ("energy_spent",),
-            "times": ("t_catch",), "all": batch_metrics(table)}
-
-
-def default_metrics(table: AxisTable) -> tuple:
-    if table.paper_pair:
-        return DEFAULT_METRICS
-    return ("success", "t_catch") + tuple(f"max_abs_{u}" for u in table.inputs) + ("stop_reason",)
-
-
 def _metrics(value, table: AxisTable = DIPC_TABLE) -> tuple:
-    groups = metric_groups(table)
-    allowed = batch_metrics(table) + tuple(groups)
+    """study.metrics (None: the pair's default) as metric names, each group expanded, success
+    first. Another pair than the paper's keeps PLANT_METRICS, the peak of each input and state
+    entry and the metrics its compiled controller reports (its default settings)."""
+    if table.paper_pair:
+        every, groups, default = BATCH_METRICS, METRIC_GROUPS, DEFAULT_METRICS
+    else:
+        peaks = tuple(f"max_abs_{u}" for u in table.inputs)
+        c = build_controller(registered_plant(table.plant), table.controller)
+        k = c.compiled() if callable(getattr(c, "compiled", None)) else None
+        every = (PLANT_METRICS + peaks + tuple(f"max_abs_{s}" for s in table.state)
+                 + (tuple(k.metrics) if k is not None else ()))
+        groups = {"peaks": peaks, "energy": ("energy_spent",), "times": ("t_catch",), "all": every}
+        default = ("success", "t_catch") + peaks + ("stop_reason",)
+    value = list(default) if value is None else value
+    allowed = every + tuple(groups)
     if not isinstance(value, list) or not value:
         raise spec_error("study.metrics", value, "a non-empty list of metric names")
     out = ["success"]
@@ -478,13 +461,6 @@ def _fixed(table: dict, path: str, axes: AxisTable = DIPC_TABLE) -> dict:
     return out
 
 
-def _pair(path, v):
-    if (not isinstance(v, list) or len(v) != 2 or not all(_is_num(x) and math.isfinite(x) for x in v)
-            or not v[0] <= v[1]):
-        raise spec_error(path, v, "[lo, hi]: two finite numbers with lo ≤ hi")
-    return float(v[0]), float(v[1])
-
-
 def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
     ax = table.axes[name]
     if isinstance(v, list):
@@ -515,7 +491,11 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(f"{path}.{mode}", v[mode], f"absent: axis {name} is {ax.kind}; list its values")
     if mode in ("relative", "offset") and ax.kind != "float":
         raise spec_error(f"{path}.{mode}", v[mode], "range or values for an integer axis")
-    lo, hi = _pair(f"{path}.{mode}", v[mode])
+    w = v[mode]
+    if (not isinstance(w, list) or len(w) != 2
+            or not all(_is_num(x) and math.isfinite(x) for x in w) or not w[0] <= w[1]):
+        raise spec_error(f"{path}.{mode}", w, "[lo, hi]: two finite numbers with lo ≤ hi")
+    lo, hi = float(w[0]), float(w[1])
     if mode == "relative" and lo <= -1.0:
         raise spec_error(f"{path}.relative", v[mode], "fractions > −1 (−0.5 is −50 %)")
     if log and mode == "range" and lo <= 0:
@@ -541,13 +521,8 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
-    axes = []
-    groups = ("start",) if starts else None
-    for k, v in table.items():
-        if k in reserved:
-            continue
-        axis = _axis_name(path, k, groups, axes_table)
-        axes.append(_axis(f"{path}.{k}", axis, v, axes_table))
+    axes = [_axis(f"{path}.{k}", _axis_name(path, k, starts, axes_table), v, axes_table)
+            for k, v in table.items() if k not in reserved]
     clash = sorted(set(fixed) & {a.name for a in axes})
     if clash:
         raise spec_error(f"{path}.fixed.{clash[0]}", fixed[clash[0]], f"absent: {clash[0]} is an axis of this sweep")

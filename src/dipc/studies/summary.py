@@ -32,10 +32,6 @@ MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
 
 
-def _columns(table) -> dict:
-    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
-
-
 def _figure(w=6.4, h=4.0):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -131,7 +127,7 @@ def write_report(out, spec, table) -> dict:
     out = Path(out)
     figs = out / "figures"
     remove_written(out, "figures/")  # the figures of an earlier report, and only those
-    cols = _columns(table)
+    cols = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
     succ = cols["success"].astype(bool)
     n = len(succ)
     summ: dict = {"name": spec.name, "study_hash": spec.hash, "dipc_version": version(),
@@ -151,43 +147,47 @@ def write_report(out, spec, table) -> dict:
     if "stop_reason" in cols:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
-    # per sweep
     sweeps = [sw.name for sw in spec.sweeps]
-    lines += _sweep_table(spec, cols, succ, outc, summ)
-    lines.append("")
-    # robustness scores
+    lines += _sweep_table(spec, cols, succ, outc, summ) + [""]
     if spec.summary.get("scores"):
         lines += _scores(spec, cols, succ, figs, summ)
-    # ranking / maximize
-    if spec.summary.get("group_by"):
-        lines += _ranking(spec, cols, succ, summ)
-    # success vs each axis
-    # each sweep against its own axes (the score figure has them already), the shared starts
-    # against all runs
+    if spec.summary.get("group_by"):   # each sweep that varies a group_by axis
+        gb = set(spec.summary["group_by"])
+        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & gb]
+        summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
+        for name in use:
+            lines += _ranking(spec, cols, succ, summ, name, len(use) > 1)
+    # success against each axis: each sweep against its own axes (the score figure has them
+    # already), the shared starts against all runs
     panels = [] if spec.summary.get("scores") else [
         (name, a) for name in sweeps for a in _varied(spec, name, with_starts=False)]
     if spec.starts is not None:
         panels += [(None, a.name) for a in spec.starts.axes]
     if panels:
-        fname = _success_panels(cols, succ, panels[:24], figs / "success_vs_axes.png",
-                                log_axes=_log_axes(spec), axes=spec.axes.axes)
+        fname = _success_panels(spec, cols, succ, panels[:24], figs / "success_vs_axes.png")
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
-    # heatmaps
     lines += _heatmaps(spec, sweeps, cols, succ, figs)
-    # distributions
-    fname = _distributions(cols, succ, figs / "distributions.png", _units(spec))
+    fname = _distributions(spec, cols, succ, figs / "distributions.png")
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
     return _write(out, lines, summ)
 
 
 def _head(title: str, spec, table, summ: dict) -> list[str]:
-    """A report's first lines: its title, the study's description, the study file's line."""
+    """A report's first lines: its title, the study's description, the study file's line; with
+    ' (rows computed by dipc A, B)' when other versions computed some rows (reused with
+    allow_other_version), the versions also into the summary."""
     lines = [f"# {title}: {spec.summary.get('title', spec.name)}", ""]
     if spec.description:
         lines += [spec.description.strip(), ""]
+    raw = (table.schema.metadata or {}).get(META_VERSIONS)
+    versions = raw.decode().split(",") if raw else [version()]
+    others = ""
+    if not set(versions) <= {version()}:
+        summ["dipc_versions"] = versions
+        others = f" (rows computed by dipc {', '.join(versions)})"
     return lines + [f"- study file: `{spec.source}` (hash `{spec.short_hash}`), dipc {version()}"
-                    + _other_versions(table, summ)]
+                    + others]
 
 
 def _write(out: Path, lines: list[str], summ: dict) -> dict:
@@ -204,7 +204,6 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
     if not pairs:
         varied = [_varied(spec, name, with_starts=False) for name in sweeps]
         pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
-    # one map per sweep that varies both axes
     maps = [(name, a, b) for a, b in pairs for name in sweeps
             if {a, b} <= set(_varied(spec, name))][:12]
     lines = ["## Success-rate maps", ""] if maps else []
@@ -213,8 +212,7 @@ def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
         slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
         fname = _heatmap(cols, succ, a, b, figs / (f"heatmap_{slug}_{a}_{b}.png" if many
                                                    else f"heatmap_{a}_{b}.png"),
-                         cols["sweep"].astype(str) == name, name if many else None,
-                         axes=spec.axes.axes)
+                         cols["sweep"].astype(str) == name, name if many else None, spec.axes.axes)
         if fname:
             lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
     return lines
@@ -264,17 +262,6 @@ def _outcome(cols: dict):
     return None
 
 
-def _other_versions(table, summ: dict) -> str:
-    """' (rows computed by dipc A, B)' when other versions computed some rows (reused with
-    allow_other_version), else ''; the versions go into the summary too."""
-    raw = (table.schema.metadata or {}).get(META_VERSIONS)
-    versions = raw.decode().split(",") if raw else [version()]
-    if set(versions) <= {version()}:
-        return ""
-    summ["dipc_versions"] = versions
-    return f" (rows computed by dipc {', '.join(versions)})"
-
-
 def _scores(spec, cols, succ, figs, summ) -> list[str]:
     lines = ["## Robustness scores", "",
              "Score = success rate over every run of the sweep (all perturbation values × all "
@@ -302,22 +289,9 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
         summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
-        fname = _success_panels(cols, succ, panels, figs / "robustness.png", per_sweep=True,
-                                log_axes=_log_axes(spec), axes=spec.axes.axes)
+        fname = _success_panels(spec, cols, succ, panels, figs / "robustness.png", per_sweep=True)
         lines += ["", f"![robustness](figures/{fname})"]
     return lines + [""]
-
-
-def _ranking(spec, cols, succ, summ) -> list[str]:
-    """Per sweep that varies a group_by axis: success per configuration, best first; with
-    ``maximize``, the largest value of that axis some configuration brings to the threshold."""
-    gb = spec.summary["group_by"]
-    use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & set(gb)]
-    summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
-    lines: list[str] = []
-    for name in use:
-        lines += _ranking_one(spec, cols, succ, summ, name, len(use) > 1)
-    return lines
 
 
 def _cell(v) -> str:
@@ -329,7 +303,9 @@ def _fmt_cfg(gb, k, skip=None) -> str:
     return ", ".join(f"{a} = {_cell(v)}" for a, v in zip(gb, k, strict=True) if a != skip)
 
 
-def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
+def _ranking(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
+    """The runs of ``sweep``: success per group_by configuration, best first; with ``maximize``,
+    the largest value of that axis some configuration brings to the threshold."""
     gb = spec.summary["group_by"]
     keys = [cols[a] for a in gb]
     combos: dict = {}
@@ -382,7 +358,6 @@ def _ranking_one(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
         lines.append(f"| {_cell(v)} | {_pct(rate)} | {_fmt_cfg(gb, k, mx)} |")
     summ["best_per_value"][sweep] = {str(v): {"success_rate": r, "config": dict(zip(gb, k, strict=True))}
                                      for v, (r, k, _m) in per_value.items()}
-    # per setting of the other axes: the largest value up to which every smaller one passes
     return lines + _contiguous(gb, mx, rows, thr, sweep, summ) + [""]
 
 
@@ -417,14 +392,10 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
     return lines
 
 
-def _log_axes(spec) -> set:
-    return {a.name for a in spec.sampled_axes if a.log}
-
-
-def _success_panels(cols, succ, panels, path: Path, per_sweep: bool = False, axes=None,
-                    log_axes: set = frozenset()) -> str:
+def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = False) -> str:
     """Success [%] against each axis; where some runs were caught but had not settled when the
     duration ran out, a dashed line adds them ("caught"), so that they read apart from failures."""
+    axes, log_axes = spec.axes.axes, {a.name for a in spec.sampled_axes if a.log}
     k = len(panels)
     nc = min(4, k)
     nr = (k + nc - 1) // nc
@@ -505,20 +476,19 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     return _save(fig, path)
 
 
-def _units(spec) -> tuple:
-    """(metric, unit) of the histograms: the paper's pair's, or the plant's inputs'."""
-    if spec.paper_pair:
-        return (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
-                ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", ""))
-    pl = plant(spec.axes.plant)
-    return ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
-                                        in zip(pl.inputs.names, pl.inputs.units, strict=True))
-            + (("energy_spent", "J"),))
-
-
-def _distributions(cols, succ, path: Path, units=None) -> str | None:
+def _distributions(spec, cols, succ, path: Path) -> str | None:
     """Histograms over the successful runs (a diverged run's peaks say nothing); over all runs
-    when none succeeded."""
+    when none succeeded. Of the paper's pair's times, peaks, travel and energy, or the plant's
+    catch time, input peaks and energy."""
+    if spec.paper_pair:
+        units = (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
+                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"),
+                 ("maneuvers", ""))
+    else:
+        pl = plant(spec.axes.plant)
+        units = ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
+                                             in zip(pl.inputs.names, pl.inputs.units, strict=True))
+                 + (("energy_spent", "J"),))
     names = [(m, u) for m, u in units if m in cols]
     if not names:
         return None
@@ -589,12 +559,11 @@ def _roa_figure(levels: dict, path: Path) -> str:
         h = sorted(d["history"], key=lambda e: e["level"])
         ok = [e for e in h if e["confirmed"]]
         bad = [e for e in h if not e["confirmed"]]
-        ax.semilogx([e["level"] for e in h], [100 * e["success_rate"] for e in h], "-",
-                    color="0.6", lw=1)
-        ax.plot([e["level"] for e in ok], [100 * e["success_rate"] for e in ok], "o",
-                color="tab:green", ms=4, label="level confirmed")
-        ax.plot([e["level"] for e in bad], [100 * e["success_rate"] for e in bad], "x",
-                color="tab:red", ms=5, label="level failed")
+        for pts, fmt, kw in ((h, "-", {"color": "0.6", "lw": 1}),
+                             (ok, "o", {"color": "tab:green", "ms": 4, "label": "level confirmed"}),
+                             (bad, "x", {"color": "tab:red", "ms": 5, "label": "level failed"})):
+            ax.semilogx([e["level"] for e in pts], [100 * e["success_rate"] for e in pts], fmt,
+                        **kw)
         c = d["confirmed_level"]
         if c:
             ax.axvline(c, color="tab:green", ls=":", lw=1.2)
