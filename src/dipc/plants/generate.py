@@ -177,10 +177,8 @@ def _mass_bias_body(d, pr):
     free = {str(s) for e in exprs for s in e.free_symbols}
     k_max = max((k for k in range(1, len(om) + 1) if f"om{k}" in free), default=0)
     for k in range(1, k_max + 1):
-        rate = f"th{k}d"
-        if not any(ln.startswith(f"    {rate} = ") for ln in em.lines):
-            em.line(f"{rate} = s[{d.chain.state_names.index(rate)}]")
-        em.line(f"om{k} = {rate}" if k == 1 else f"om{k} = om{k - 1} + {rate}")
+        _unpack(em, d.chain, (f"th{k}d",))
+        em.line(f"om{k} = th{k}d" if k == 1 else f"om{k} = om{k - 1} + th{k}d")
     out = em.cse(exprs)
     names = [f"M{i}{j}" for i, j in upper] + [f"H{i}" for i in range(n)]
     for nm, code in zip(names, out, strict=True):
@@ -189,9 +187,8 @@ def _mass_bias_body(d, pr):
     return em, upper
 
 
-def _unpack(em: _Emitter, d, names) -> None:
+def _unpack(em: _Emitter, ch: Chain, names) -> None:
     """``name = p[k]`` / ``name = s[k]`` for parameters and state entries not unpacked yet."""
-    ch = d.chain
     for nm in names:
         if any(ln.startswith(f"    {nm} = ") for ln in em.lines):
             continue
@@ -208,13 +205,13 @@ def _drive_lines(em: _Emitter, d, upper) -> None:
         return
     off = 1 if ch.has_cart else 0
     rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
-    _unpack(em, d, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
-                          key=ch.param_fields.index))
+    _unpack(em, ch, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
+                           key=ch.param_fields.index))
     for i, j, e in rot:
         em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
     for k in range(1, ch.n_links + 1):
         rate = f"th{k}d"
-        _unpack(em, d, (f"b{k}", f"cf{k}", "kf", rate))
+        _unpack(em, ch, (f"b{k}", f"cf{k}", "kf", rate))
         em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
         em.line(f"if cf{k} != 0.0:")
         em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
@@ -224,7 +221,7 @@ def _rotor_energy_lines(em: _Emitter, d) -> str:
     """Lines for the rotors' kinetic energy ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²; its name."""
     ch = d.chain
     names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
-    _unpack(em, d, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
+    _unpack(em, ch, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
     for k in range(1, ch.n_links + 1):
         carrier = " + ".join(names[:k - 1])
         em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
@@ -343,16 +340,14 @@ def _items(var, k):
 
 def _faces(ch: Chain) -> list[str]:
     """The closed loop's array <-> tuple faces (dipc.core.plant): unrolled, no loops."""
-    ns, ni = ch.n_state, ch.n_input
-    return [_kernel("param_tuple", "a", "The parameter array as a tuple (PARAM_FIELDS order).",
-                    [f"    return {_items('a', len(ch.param_fields))}"], opts="INLINE"),
-            _kernel("state_tuple", "a", "The state array as a tuple.",
-                    [f"    return {_items('a', ns)}"], opts="INLINE"),
-            _kernel("input_tuple", "a", "The input array as a tuple.",
-                    [f"    return {_items('a', ni)}"], opts="INLINE"),
-            _kernel("store_input", "a, u", "Write the input tuple into an array.",
-                    [f"    {', '.join(f'a[{i}]' for i in range(ni))}{',' if ni == 1 else ''} = u"],
-                    opts="INLINE")]
+    ni = ch.n_input
+    store = ", ".join(f"a[{i}]" for i in range(ni)) + ("," if ni == 1 else "")
+    return [_kernel(name, args, doc, ["    " + body], opts="INLINE") for name, args, doc, body in (
+        ("param_tuple", "a", "The parameter array as a tuple (PARAM_FIELDS order).",
+         f"return {_items('a', len(ch.param_fields))}"),
+        ("state_tuple", "a", "The state array as a tuple.", f"return {_items('a', ch.n_state)}"),
+        ("input_tuple", "a", "The input array as a tuple.", f"return {_items('a', ni)}"),
+        ("store_input", "a, u", "Write the input tuple into an array.", f"{store} = u"))]
 
 
 def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
@@ -363,9 +358,7 @@ def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
     em = _Emitter(pr)
     em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
             "mass_bias(p, s)")
-    for i, nm in enumerate(ch.state_names):
-        if nm.endswith("d") and not any(ln.startswith(f"    {nm} = ") for ln in em.lines):
-            em.line(f"{nm} = s[{i}]")
+    _unpack(em, ch, [nm for nm in ch.state_names if nm.endswith("d")])
     rhs = []
     for i in range(n):
         r = f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}"
