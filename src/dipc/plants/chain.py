@@ -41,6 +41,7 @@ import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 from ..errors import ConfigError, ParameterError, field_error
 
@@ -205,7 +206,7 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
     :func:`load_source`). Every preset must give exactly the chain's parameter fields."""
     ch = shipped(name)
     fields = ch.param_fields
-    data = _read(ch.params_file)
+    data = _read_cached(ch.params_file)
     out: dict[str, dict[str, float]] = {}
     for preset, table in data.items():
         if preset == "source":
@@ -232,11 +233,12 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
 
 def load_source(name: str) -> dict[str, str]:
     """The ``[source]`` table (citation, notes) of a plant's parameter file."""
-    return dict(_read(shipped(name).params_file).get("source", {}))
+    return dict(_read_cached(shipped(name).params_file).get("source", {}))
 
 
 @functools.cache
 def _read_cached(name: str) -> dict:
+    """A parameter file's tables (cached, so read-only: the callers copy what they return)."""
     path = PARAMS_DIR / f"{name}.toml"
     if not path.is_file():
         raise field_error(ConfigError, "plant", name,
@@ -247,15 +249,9 @@ def _read_cached(name: str) -> dict:
     return toml_loads(path.read_text(encoding="utf-8"), path.name)
 
 
-def _read(name: str) -> dict:
-    import copy
-
-    return copy.deepcopy(_read_cached(name))
-
-
 # ---- the symbolic model ------------------------------------------------------------------------
 
-class Derivation:
+class Derivation(SimpleNamespace):
     """The symbolic model of a chain (see :func:`derive`). Attributes:
 
     ``params`` (symbols, PARAM_FIELDS order), ``q``, ``qd``, ``qdd``, ``u`` (symbols), ``state``
@@ -415,22 +411,12 @@ def derive(ch: Chain) -> Derivation:
     if ch.has_cart:
         h[0] = h[0] + par["b0"] * qd[0]
     assert sp.expand(Mq - M) == sp.zeros(nq, nq), "M from Lagrange differs from the assembly"
-
-    d = Derivation()
-    d.chain = ch
-    d.params = tuple(P)
-    d.q, d.qd, d.qdd, d.u = q, qd, qdd, u
-    d.state = tuple(s for pair in zip(q, qd, strict=True) for s in pair)
-    d.M_rigid, d.h_rigid, d.T_rigid = M, h, T
-    d.M_rotor, d.h_friction = _drive_terms(ch, par, qd)
-    d.T_rotor = sp.expand((qdv.T * d.M_rotor * qdv)[0] / 2)
-    d.M = (M + d.M_rotor).applyfunc(sp.expand)
-    d.h = h + d.h_friction
-    d.B = sp.Matrix(ch.actuation) if ch.n_input else sp.zeros(nq, 0)
-    d.T = T + d.T_rotor
-    d.V = V
-    d.L = d.T - V
-    d.points = points
-    d.trig = tuple((a, b) for a in range(1, n + 1) for b in range(a, n + 1))
-    d.th = th
-    return d
+    M_rotor, h_friction = _drive_terms(ch, par, qd)
+    T_rotor = sp.expand((qdv.T * M_rotor * qdv)[0] / 2)
+    return Derivation(
+        chain=ch, params=tuple(P), q=q, qd=qd, qdd=qdd, u=u, th=th, V=V, points=points,
+        state=tuple(s for pair in zip(q, qd, strict=True) for s in pair),
+        M_rigid=M, h_rigid=h, T_rigid=T, M_rotor=M_rotor, h_friction=h_friction, T_rotor=T_rotor,
+        M=(M + M_rotor).applyfunc(sp.expand), h=h + h_friction, T=T + T_rotor, L=T + T_rotor - V,
+        B=sp.Matrix(ch.actuation) if ch.n_input else sp.zeros(nq, 0),
+        trig=tuple((a, b) for a in range(1, n + 1) for b in range(a, n + 1)))
