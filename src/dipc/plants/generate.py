@@ -108,10 +108,10 @@ def _prepare(d, exprs):
     return out
 
 
-def _prelude(em: _Emitter, d, exprs, state_var: str = "s") -> None:
+def _prelude(em: _Emitter, d, exprs, state_var: str = "s") -> list:
     """Unpack the parameters and state entries the expressions use, and compute the sines and
     cosines they need (single angles by :func:`dipc._physics.sincos`, sums by the angle-sum
-    identities)."""
+    identities); returns ``exprs``."""
     _, names = _trig_symbols(d)
     free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
     used = {str(s) for s in free}
@@ -149,6 +149,7 @@ def _prelude(em: _Emitter, d, exprs, state_var: str = "s") -> None:
             em.line(f"{s} = {sl}*{cr} + {cl}*{sr}")
         if c in need:
             em.line(f"{c} = {cl}*{cr} - {sl}*{sr}")
+    return exprs
 
 
 def _q(name: str) -> str:
@@ -171,9 +172,8 @@ def _mass_bias_body(d, pr):
     upper = [(i, j) for i in range(n) for j in range(i, n)]
     mass = _prepare(d, [d.M_rigid[i, j] for i, j in upper])
     bias, om = _bias_on_link_rates(d, _prepare(d, [d.h_rigid[i] for i in range(n)]))
-    exprs = mass + bias
     em = _Emitter(pr)
-    _prelude(em, d, exprs)
+    exprs = _prelude(em, d, mass + bias)
     free = {str(s) for e in exprs for s in e.free_symbols}
     k_max = max((k for k in range(1, len(om) + 1) if f"om{k}" in free), default=0)
     for k in range(1, k_max + 1):
@@ -422,22 +422,16 @@ def _dynamics(ch: Chain, d, pr) -> list[str]:
 
 def _energy_positions(ch: Chain, d, pr) -> list[str]:
     """energy (T, V) and the positions the plots draw."""
-    exprs = _prepare(d, [d.T_rigid, d.V])
     em = _Emitter(pr)
-    _prelude(em, d, exprs)
-    t_code, v_code = em.cse(exprs)
+    t_code, v_code = em.cse(_prelude(em, d, _prepare(d, [d.T_rigid, d.V])))
     if ch.drives:
         t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
     em.line(f"return ({t_code}, {v_code})")
     energy = _kernel("energy", "p, s",
                      "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
                      + " and potential energy [J]; zero potential at the base.", em.lines)
-    flat = [c for pt in d.points for c in pt]
-    exprs = _prepare(d, flat)
-    em = _Emitter(pr)
-    _prelude(em, d, exprs)
-    codes = em.cse(exprs)
-    em.line("return " + _tuple(codes))
+    em, flat = _Emitter(pr), [c for pt in d.points for c in pt]
+    em.line("return " + _tuple(em.cse(_prelude(em, d, _prepare(d, flat)))))
     positions = _kernel("positions", "p, s",
                         "(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link "
                         "(joint i+1) [m].", em.lines)
