@@ -14,7 +14,7 @@ from .kernels import step_module
 from .settings import EnvSettings
 
 
-def observation_layout(plant) -> tuple[list[str], list[str], np.ndarray]:
+def observation_layout(plant) -> tuple[tuple[str, ...], list[str], np.ndarray]:
     """(names, units, high) of the observation: per coordinate, a position (the cart's x) or
     the sine and cosine of an angle, then every rate."""
     st = plant.state
@@ -25,7 +25,7 @@ def observation_layout(plant) -> tuple[list[str], list[str], np.ndarray]:
                  else [(sym, st.units[j], math.inf)])
     rows += [(st.symbols[j], st.units[j], math.inf) for j in range(1, plant.n_state, 2)]
     names, units, high = zip(*rows, strict=True)
-    return list(names), list(units), np.array(high)
+    return names, list(units), np.array(high)
 
 
 def hanging(plant) -> np.ndarray:

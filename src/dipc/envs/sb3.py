@@ -163,10 +163,8 @@ def _vec_env_class():
                           "'dipc[rl]' (install PyTorch's CPU build first to keep it small)") from None
 
     class DipcVecEnv(SB3Adapter, VecEnv):
-        """:class:`SB3Adapter` as an SB3 ``VecEnv`` (its wrappers and algorithms take it)."""
-
-        def __init__(self, venv):
-            SB3Adapter.__init__(self, venv)
+        """:class:`SB3Adapter` as an SB3 ``VecEnv`` (its wrappers and algorithms take it; the
+        adapter's ``__init__``, first in the order of bases, is the one that runs)."""
 
     return DipcVecEnv
 

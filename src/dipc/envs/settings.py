@@ -69,13 +69,17 @@ class EnvSettings:
 
     def __post_init__(self) -> None:
         put = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+
+        def number(name, rule, ok=lambda v: math.isfinite(v) and v > 0, default=None):
+            v = getattr(self, name)   # a number field (None: ``default``)
+            put(name, _number(name, default if v is None else v, rule, ok))
+
         pl = registered_plant(self.plant) if isinstance(self.plant, str) else None
         if pl is None:
             raise field_error(ConfigError, "plant", self.plant, "a plant name (dipc.plants())")
         if self.task not in TASKS:
             raise field_error(ConfigError, "task", self.task, "'swingup' or 'balance'")
-        put("control_rate", _number("control_rate", self.control_rate, "a finite number of Hz > 0",
-                                    lambda v: math.isfinite(v) and v > 0))
+        number("control_rate", "a finite number of Hz > 0")
         if self.substeps is None:
             put("substeps", max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
         put("substeps", _integer("substeps", self.substeps, 1))
@@ -83,10 +87,8 @@ class EnvSettings:
             raise field_error(ConfigError, "substeps", self.substeps,
                               f"≥ {math.ceil(self.dt / MAX_STEP - 1e-9)} at {self.control_rate:g} Hz "
                               f"(RK4 steps of at most {MAX_STEP * 1e3:g} ms)")
-        if self.duration is None:
-            put("duration", 10.0 if self.task == "swingup" else 5.0)
-        put("duration", _number("duration", self.duration, "a finite number of seconds > 0",
-                                lambda v: math.isfinite(v) and v > 0))
+        number("duration", "a finite number of seconds > 0",
+               default=10.0 if self.task == "swingup" else 5.0)
         if self.duration * self.control_rate >= 0.5:   # (shorter: refused below, as before)
             # an episode is one run: its RK4 steps within dipc.sim.LIMITS, as simulate's
             check_run_size(self.duration, SimConfig(control_rate=self.control_rate,
@@ -96,20 +98,16 @@ class EnvSettings:
                               f"at least one step ({self.dt:g} s at {self.control_rate:g} Hz)")
         m, n = pl.n_input, pl.n_state
         u = U_MAX[pl.name] if self.u_max is None and pl.name in U_MAX else self.u_max
-        u = _vector("u_max", u, m, "a number > 0 per input (finite: the action is scaled to it)",
-                    lambda v: math.isfinite(v) and v > 0)
-        put("u_max", u)
-        put("rail", _number("rail", self.rail, "a number of m > 0 (inf for none)", lambda v: v > 0))
-        if self.max_tilt is None:
-            put("max_tilt", math.inf if self.task == "swingup" else 0.6)
-        put("max_tilt", _number("max_tilt", self.max_tilt, "a number of rad > 0 (inf for none)",
-                                lambda v: v > 0))
+        put("u_max", _vector("u_max", u, m, "a number > 0 per input (finite: the action is scaled "
+                             "to it)", lambda v: math.isfinite(v) and v > 0))
+        number("rail", "a number of m > 0 (inf for none)", lambda v: v > 0)
+        number("max_tilt", "a number of rad > 0 (inf for none)", lambda v: v > 0,
+               math.inf if self.task == "swingup" else 0.6)
         if self.start is None:
             put("start", "hanging" if self.task == "swingup" else "upright")
         if self.start not in STARTS:
             raise field_error(ConfigError, "start", self.start, "one of " + ", ".join(STARTS))
-        put("start_noise", _number("start_noise", self.start_noise, "a finite number ≥ 0",
-                                   lambda v: math.isfinite(v) and v >= 0))
+        number("start_noise", "a finite number ≥ 0", lambda v: math.isfinite(v) and v >= 0)
         put("noise_std", _vector("noise_std", self.noise_std, n,
                                  f"{n} finite numbers ≥ 0 (or one, for all)",
                                  lambda v: math.isfinite(v) and v >= 0))
@@ -125,11 +123,9 @@ class EnvSettings:
         elif not (hasattr(self.params, "as_array") and len(self.params.as_array()) == len(pl.param_fields)):
             raise field_error(ConfigError, "params", type(self.params).__name__,
                               f"a preset name or a parameter object of {pl.name}")
-        if self.reward_x_scale is None:
-            put("reward_x_scale", self.rail if math.isfinite(self.rail) else 1.0)
-        for name in ("reward_x_scale", "reward_rate_scale"):
-            put(name, _number(name, getattr(self, name), "a finite number > 0",
-                              lambda v: math.isfinite(v) and v > 0))
+        number("reward_x_scale", "a finite number > 0",
+               default=self.rail if math.isfinite(self.rail) else 1.0)
+        number("reward_rate_scale", "a finite number > 0")
 
     @property
     def dt(self) -> float:

@@ -29,8 +29,7 @@ class PlantEnv(gym.Env):
         self.plant = self.settings.model
         self.dt = self.settings.dt
         self.render_mode = None
-        names, self.obs_units, high = observation_layout(self.plant)
-        self.obs_names = tuple(names)
+        self.obs_names, self.obs_units, high = observation_layout(self.plant)
         self.observation_space = gym.spaces.Box(-high, high, dtype=np.float64)
         m = self.plant.n_input
         self.action_space = gym.spaces.Box(-np.ones(m), np.ones(m), dtype=np.float64)

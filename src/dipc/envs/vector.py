@@ -10,6 +10,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+from .._util.threads import call_threaded
 from ..errors import ConfigError, field_error
 from ._common import Packed, checked_actions, hanging, noise_stream, observation_layout, start_state
 from .kernels import step_module
@@ -64,8 +65,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self.dt = self.settings.dt
         self.num_envs = int(num_envs)
         self.render_mode = None
-        names, _, high = observation_layout(self.plant)
-        self.obs_names = tuple(names)
+        self.obs_names, _, high = observation_layout(self.plant)
         m = self.plant.n_input
         self.single_observation_space = gym.spaces.Box(-high, high, dtype=np.float64)
         self.single_action_space = gym.spaces.Box(-np.ones(m), np.ones(m), dtype=np.float64)
@@ -174,40 +174,25 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         """The compiled step on every row: serial for one thread, else over ``threads``."""
         if self.threads == 1:
             return self._x.step(self._mod.step_rows, actions)
-        if self.threads is None:
-            return self._x.step(self._mod.step_batch, actions)
-        import numba
-
-        old = numba.get_num_threads()
-        numba.set_num_threads(self.threads)
-        try:
-            return self._x.step(self._mod.step_batch, actions)
-        finally:
-            numba.set_num_threads(old)
+        return call_threaded(self.threads, self._x.step, self._mod.step_batch, actions)
 
     def _info(self, ok) -> dict:
         return {"success": ok, "_success": self._mask}
 
-    def _refill(self, rows) -> None:
-        """New chunks of standard normal draws for ``rows`` whose chunk is used up."""
-        empty = rows[self._pos[rows] >= NOISE_CHUNK]
-        n = self.plant.n_state
-        for i in empty:
-            self._chunk[i] = self._noise_rngs[i].standard_normal((NOISE_CHUNK, n))
-        self._pos[empty] = 0
-
     def _noise_rows(self, rows) -> np.ndarray:
-        """The next standard normal draw of each of ``rows``' sensors (rows × states)."""
-        self._refill(rows)
+        """The next standard normal draw of each of ``rows``' sensors (rows × states); a row
+        whose chunk is used up draws a new chunk first."""
+        empty = rows[self._pos[rows] >= NOISE_CHUNK]
+        for i in empty:
+            self._chunk[i] = self._noise_rngs[i].standard_normal((NOISE_CHUNK, self.plant.n_state))
+        self._pos[empty] = 0
         z = self._chunk[rows, self._pos[rows]]
         self._pos[rows] += 1
         return z
 
     def _draw_noise(self) -> None:
-        x = self._x
-        if not x.noisy:
-            return
-        x.noise[:] = self._noise_rows(np.arange(self.num_envs)) * x.noise_std
+        if self._x.noisy:
+            self._x.noise[:] = self._noise_rows(np.arange(self.num_envs)) * self._x.noise_std
 
     def close_extras(self, **kwargs):
         pass
