@@ -50,8 +50,7 @@ def _printer():
         def _print_Rational(self, expr):
             return repr(float(expr))
 
-        def _print_Integer(self, expr):
-            return repr(float(expr))
+        _print_Integer = _print_Rational
 
     return Printer({"fully_qualified_modules": False, "standard": "python3"})
 
@@ -425,9 +424,10 @@ def _energy_positions(ch: Chain, d, pr) -> list[str]:
     return [energy, positions]
 
 
-def _module(ch: Chain) -> str:
-    """The generated module's text: head, faces, dynamics, energy and positions, tau_rows; an
-    actuation variant drops the kernels it imports from its family's module."""
+def render(name: str) -> str:
+    """The text of ``generated/<name>.py`` for a shipped chain: head, faces, dynamics, energy and
+    positions, tau_rows; an actuation variant drops the kernels it imports from its family's."""
+    ch = SHIPPED[name]
     d = derive(ch)
     pr = _printer()
     out = (_head(ch, d) + _faces(ch) + _dynamics(ch, d, pr) + _energy_positions(ch, d, pr)
@@ -440,11 +440,6 @@ def _module(ch: Chain) -> str:
             "N_INPUT", "N_STATE", "input_tuple", "store_input", "deriv", "rk4_step",
             "rk4_step_friction")))
     return "\n\n\n".join(out) + "\n"
-
-
-def render(name: str) -> str:
-    """The text of ``generated/<name>.py`` for a shipped chain."""
-    return _module(SHIPPED[name])
 
 
 def main(argv: list[str] | None = None) -> int:
