@@ -126,12 +126,8 @@ class Plant:
         limits: treat them as read-only)."""
         key = (float(rail), tuple(sorted((k, tuple(v)) for k, v in (joint_limits or {}).items())))
         cache = self.__dict__.setdefault("_boxes", {})
-        got = cache.get(key)
-        if got is None:
-            got = cache[key] = self._box(rail, joint_limits)
-        return got
-
-    def _box(self, rail, joint_limits):
+        if key in cache:
+            return cache[key]
         n = self.n_state
         lo, hi = np.full(n, -math.inf), np.full(n, math.inf)
         why = np.zeros(n, dtype=np.int64)
@@ -144,7 +140,8 @@ class Plant:
                                   + ", ".join(sorted(self.limits)))
             j = self.limits[kind]
             lo[j], hi[j], why[j] = a, b, LIMIT_REASONS[kind]
-        return lo, hi, why
+        cache[key] = lo, hi, why
+        return cache[key]
 
     # ---- Python faces -----------------------------------------------------------------------
     def derivative(self, state, u, params=None) -> np.ndarray:

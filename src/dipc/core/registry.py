@@ -6,6 +6,8 @@ The built-ins register themselves when ``dipc`` is imported (``dipc.plants``,
 
 from __future__ import annotations
 
+import dataclasses
+
 from .._util.values import close_key
 from ..errors import ConfigError, field_error
 
@@ -16,10 +18,13 @@ _SETTINGS: dict[str, object] = {}
 _CONTROLLER_PLANTS: dict[str, tuple | None] = {}
 
 
-def _unknown(kind: str, name, known) -> ConfigError:
+def _known(kind: str, name, known) -> None:
+    """Refuse a name the registry ``known`` does not hold, naming the closest it does."""
+    if name in known:
+        return
     near = close_key(str(name), sorted(known))
     hint = f" (did you mean {near[0]!r}?)" if near else ""
-    return field_error(ConfigError, kind, name, "one of " + ", ".join(sorted(known)) + hint)
+    raise field_error(ConfigError, kind, name, "one of " + ", ".join(sorted(known)) + hint)
 
 
 def register_plant(name: str, factory) -> None:
@@ -30,8 +35,7 @@ def register_plant(name: str, factory) -> None:
 
 def plant(name: str = "dipc"):
     """The registered plant called ``name`` (``"dipc"``, ``"pendubot"``, ``"triple"``, …)."""
-    if name not in _PLANT_FACTORIES:
-        raise _unknown("plant", name, _PLANT_FACTORIES)
+    _known("plant", name, _PLANT_FACTORIES)
     p = _PLANTS.get(name)
     if p is None:
         p = _PLANTS[name] = _PLANT_FACTORIES[name]()
@@ -56,10 +60,7 @@ def register_controller(name: str, factory, settings=None, plants=None) -> None:
 def controller_settings(name: str):
     """The settings dataclass a registered controller declared (None: it declared none). A
     registration may name the class by a function returning it (imported on first use)."""
-    import dataclasses
-
-    if name not in _CONTROLLERS:
-        raise _unknown("controller", name, _CONTROLLERS)
+    _known("controller", name, _CONTROLLERS)
     s = _SETTINGS.get(name)
     if s is not None and not (isinstance(s, type) and dataclasses.is_dataclass(s)):
         s = _SETTINGS[name] = s()
@@ -68,9 +69,7 @@ def controller_settings(name: str):
 
 def check_pair(plant_name: str, controller_name: str) -> None:
     """Refuse a controller on a plant it does not serve, naming the plants it does."""
-    if controller_name not in _CONTROLLERS:
-        raise _unknown("controller", controller_name, _CONTROLLERS)
-    serves = _CONTROLLER_PLANTS.get(controller_name)
+    serves = controller_plants(controller_name)
     if serves is not None and plant_name not in serves:
         raise field_error(ConfigError, "controller", controller_name,
                           f"used on {' or '.join(repr(p) for p in serves)} (not on {plant_name!r})")
@@ -78,15 +77,13 @@ def check_pair(plant_name: str, controller_name: str) -> None:
 
 def controller_plants(name: str) -> tuple | None:
     """The plants a registered controller serves, as its registration named them (None: any)."""
-    if name not in _CONTROLLERS:
-        raise _unknown("controller", name, _CONTROLLERS)
+    _known("controller", name, _CONTROLLERS)
     return _CONTROLLER_PLANTS.get(name)
 
 
 def controller(name: str, plant_=None, params=None, **settings):
     """A controller of the registry for a plant (default: the DIPC)."""
-    if name not in _CONTROLLERS:
-        raise _unknown("controller", name, _CONTROLLERS)
+    _known("controller", name, _CONTROLLERS)
     pl = plant("dipc") if plant_ is None else (plant(plant_) if isinstance(plant_, str) else plant_)
     return _CONTROLLERS[name](pl, params=params, **settings)
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._util.values import close_key
 from ..errors import ConfigError, DipcError, field_error
 
 
@@ -60,6 +61,8 @@ class SettingInfo:
 
 #: a scalar setting's kind by its default's type (anything else, None too: "float")
 _KINDS = {bool: "bool", str: "str", int: "int"}
+#: the types a bool or str setting takes, and the rule its error names
+_TYPED = {"bool": ((bool, np.bool_), "true or false"), "str": (str, "a string")}
 
 
 def describe(cls, plant) -> list[SettingInfo]:
@@ -92,8 +95,6 @@ def build(cls, values: dict, plant, path: str = "controller"):
     """The dataclass ``cls`` from ``values`` (setting name → value), every key and value checked:
     an unknown key names the allowed ones, a value of the wrong type or length says what is
     allowed, and the dataclass's own checks (``__post_init__``) keep their messages."""
-    from .._util.values import close_key
-
     infos = {s.name: s for s in describe(cls, plant)}
     kw = {}
     for k, v in values.items():
@@ -106,14 +107,11 @@ def build(cls, values: dict, plant, path: str = "controller"):
         where = f"{path}.{k}"
         if s.is_vector:
             kw[k] = _vector(where, v, s)
-        elif s.kind == "bool":
-            if not isinstance(v, (bool, np.bool_)):
-                raise field_error(ConfigError, where, v, "true or false")
-            kw[k] = bool(v)
-        elif s.kind == "str":
-            if not isinstance(v, str):
-                raise field_error(ConfigError, where, v, "a string")
-            kw[k] = v
+        elif s.kind in _TYPED:
+            types, rule = _TYPED[s.kind]
+            if not isinstance(v, types):
+                raise field_error(ConfigError, where, v, rule)
+            kw[k] = bool(v) if s.kind == "bool" else v
         else:
             kw[k] = _scalar(where, v, s.kind)
     try:
