@@ -9,52 +9,50 @@ description (:mod:`dipc.plants.chain`, ``python -m dipc.plants.generate``).
 
 from __future__ import annotations
 
+import functools
 import math
+import sys
 
+from ..core.params import PlantParams
 from ..core.plant import Plant
+from ..core.registry import plants as registered_plants
 from ..core.registry import register_plant
 from ..core.spaces import Space
+from .chain import DIPC, load_presets, shipped
+from .dipc.params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 
 HALF_PI = 0.5 * math.pi
 #: success tolerances of every built-in plant: within 0.01 (m, rad) of the target, rates below 0.05
 TOL_POS, TOL_RATE = 0.01, 0.05
 
 
-def _dipc() -> Plant:
-    from .dipc.model import STATE_NAMES, STATE_UNITS, UPRIGHT
-    from .dipc.params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
+def _state_space(ch) -> Space:
+    """A chain's state space: x, θi and their rates, angles θ1 … θn, upright, the tolerances."""
+    syms = tuple(n.replace("th", "θ").replace("xd", "ẋ") if not n.endswith("d") or n == "xd"
+                 else "θ̇" + n[2:-1] for n in ch.state_names)
+    units = tuple(("rad" if n.startswith("th") else "m") + ("/s" if n.endswith("d") else "")
+                  for n in ch.state_names)
+    tol = tuple(TOL_RATE if n.endswith("d") else TOL_POS for n in ch.state_names)
+    return Space(ch.state_names, units, syms, ch.angle_mask, ch.upright, tol)
 
-    state = Space(STATE_NAMES, STATE_UNITS, ("x", "ẋ", "θ1", "θ̇1", "θ2", "θ̇2"),
-                  (False, False, True, False, True, False), tuple(float(v) for v in UPRIGHT),
-                  (TOL_POS, TOL_RATE) * 3)
-    inputs = Space(("u1", "u2"), ("N", "N·m"))
-    return Plant("dipc", "dipc.plants.dipc.kernels", state, inputs, PARAM_FIELDS, PAPER,
-                 PRESETS, Params, actuated=(0, 2), limits={"rail": 0, "joint1": 2},
+
+def _dipc() -> Plant:
+    return Plant("dipc", "dipc.plants.dipc.kernels", _state_space(DIPC),
+                 Space(("u1", "u2"), ("N", "N·m")), PARAM_FIELDS, PAPER, PRESETS, Params,
+                 actuated=(0, 2), limits={"rail": 0, "joint1": 2},
                  description="cart (force u1) + link 1 (torque u2) + passive link 2 (Albahkali, eq. (1)-(4))",
                  start=PAPER_START)
 
 
 def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Plant:
     """A plant generated from its chain description (kernels in plants/generated/)."""
-    import functools
-
-    from ..core.params import PlantParams
-    from .chain import load_presets, shipped
-
     ch = shipped(name)
-    units = ch.param_units
-    make = functools.partial(PlantParams, ch.param_fields, units)
+    make = functools.partial(PlantParams, ch.param_fields, ch.param_units)
     presets = {k: make(**v) for k, v in load_presets(name).items()}
-    syms = tuple(n.replace("th", "θ").replace("xd", "ẋ") if not n.endswith("d") or n == "xd"
-                 else "θ̇" + n[2:-1] for n in ch.state_names)
-    state_units = tuple(("rad" if n.startswith("th") else "m") + ("/s" if n.endswith("d") else "")
-                        for n in ch.state_names)
-    tol = tuple(TOL_RATE if n.endswith("d") else TOL_POS for n in ch.state_names)
-    state = Space(ch.state_names, state_units, syms, ch.angle_mask, ch.upright, tol)
     actuated = tuple(ch.state_names.index(q) for q in ch.input_coordinates)
     hanging = list(ch.upright)   # every link hanging at rest: θ1 = −π/2, the rest straight on it
     hanging[ch.state_names.index("th1")] = -HALF_PI
-    return Plant(name, f"dipc.plants.generated.{name}", state, inputs, ch.param_fields,
+    return Plant(name, f"dipc.plants.generated.{name}", _state_space(ch), inputs, ch.param_fields,
                  presets["default"], presets, make, actuated=actuated, limits=limits,
                  description=description, start=hanging)
 
@@ -79,11 +77,7 @@ class _PlantsModule(type(math)):
     submodules ``chain``, ``generate``, ``generated`` are reached as usual)."""
 
     def __call__(self) -> tuple[str, ...]:
-        from ..core.registry import plants
+        return registered_plants()
 
-        return plants()
-
-
-import sys  # noqa: E402
 
 sys.modules[__name__].__class__ = _PlantsModule
