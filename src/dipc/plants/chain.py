@@ -146,9 +146,8 @@ class Chain:
         For the DIPC this is exactly :data:`dipc.params.PARAM_FIELDS`."""
         idx = range(1, self.n_links + 1)
         links = tuple(f"{k}{i}" for k in ("m", "l", "d", "I") for i in idx)
-        cart = self.has_cart
-        return (("m0",) if cart else ()) + links + ("g",) + (("b0",) if cart else ()) \
-            + self.drive_fields
+        cart = ("m0",) if self.has_cart else ()
+        return cart + links + ("g",) + (("b0",) if cart else ()) + self.drive_fields
 
     @property
     def drive_fields(self) -> tuple[str, ...]:
@@ -353,10 +352,8 @@ def _potential(ch: Chain, par: dict, q, th):
     import sympy as sp
 
     n = ch.n_links
-    ys, points = [], []
-    base_x = q[0] if ch.has_cart else sp.Integer(0)
-    px, py = base_x, sp.Integer(0)
-    points.append((px, py))
+    px, py = (q[0] if ch.has_cart else sp.Integer(0)), sp.Integer(0)
+    ys, points = [], [(px, py)]
     for i in range(n):
         phi = _angle_sum(th, 1, i + 1)
         ys.append(py + par[f"d{i + 1}"] * sp.sin(phi))
