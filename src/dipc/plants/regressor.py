@@ -20,9 +20,8 @@ the tip: a link's mass acts as a point mass at its joint, on the links before it
 The columns of Y are not written out by hand: each is the chain's own generated ``tau_rows``
 kernel (M·q̈ + h from its ``mass_bias``) evaluated with a parameter set that has one base
 parameter at 1 and the rest 0 (the equations being linear, that is the column), so the
-regressor is the derivation's
-(tests/test_identify_chain.py checks Y·β = M·q̈ + h on random states and parameters, and that
-the columns are independent).
+regressor is the derivation's (tests/test_identify_chain.py checks Y·β = M·q̈ + h on random
+states and parameters, and that the columns are independent).
 """
 
 from __future__ import annotations
@@ -82,31 +81,21 @@ def base_parameters(chain: Chain | str, kept=None) -> BaseParameters:
     kept = {} if kept is None else _as_dict(kept)
     folded = tuple(i for i in range(2, ch.n_links + 1)
                    if ch.drives and kept.get(f"gr{i}", 1.0) == 0.0)
-    n = ch.n_links
-    names, units, desc, kinds = [], {}, {}, {}
-
-    def add(name, unit, what, kind):
-        names.append(name)
-        units[name], desc[name], kinds[name] = unit, what, kind
-
-    if ch.has_cart:
-        add("M", "kg", "m0 + m1 + … (total mass)", "mass")
-    for i in range(1, n + 1):
-        add(f"a{i}", "kg·m", f"first moment about joint {i}", "moment")
-    for i in range(1, n + 1):
-        add(f"J{i}", "kg·m²", f"inertia about joint {i}" + (" + gr1²·Ir1" if i == 1 and
-                                                              ch.drives else ""), "inertia")
-    if ch.has_cart:
-        add("b0", "N·s/m", "cart viscous friction", "viscous")
+    links = range(1, ch.n_links + 1)
+    rotor1 = " + gr1²·Ir1" if ch.drives else ""
+    # (name, unit, description, kind) in the regressor's column order
+    rows = [("M", "kg", "m0 + m1 + … (total mass)", "mass")] if ch.has_cart else []
+    rows += [(f"a{i}", "kg·m", f"first moment about joint {i}", "moment") for i in links]
+    rows += [(f"J{i}", "kg·m²", f"inertia about joint {i}" + (rotor1 if i == 1 else ""), "inertia")
+             for i in links]
+    rows += [("b0", "N·s/m", "cart viscous friction", "viscous")] if ch.has_cart else []
     if ch.drives:
-        for i in range(2, n + 1):
-            if i not in folded:
-                add(f"Ir{i}", "kg·m²", f"rotor {i} inertia", "rotor")
-        for i in range(1, n + 1):
-            add(f"b{i}", "N·m·s/rad", f"joint {i} viscous friction", "viscous")
-        for i in range(1, n + 1):
-            add(f"cf{i}", "N·m", f"joint {i} Coulomb friction (atan)", "coulomb")
-    return BaseParameters(ch, tuple(names), units, desc, kinds, folded)
+        rows += [(f"Ir{i}", "kg·m²", f"rotor {i} inertia", "rotor") for i in links
+                 if i > 1 and i not in folded]
+        rows += [(f"b{i}", "N·m·s/rad", f"joint {i} viscous friction", "viscous") for i in links]
+        rows += [(f"cf{i}", "N·m", f"joint {i} Coulomb friction (atan)", "coulomb") for i in links]
+    return BaseParameters(ch, tuple(r[0] for r in rows),
+                          *({r[0]: r[k] for r in rows} for k in (1, 2, 3)), folded)
 
 
 def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
