@@ -25,9 +25,8 @@ Geometry and angle mapping (no conversion needed beyond reordering):
   of 0 (a point mass) is written as 1e-12 kg·m², far below anything the comparison resolves.
   The cart moves only along x, so its rotational inertia (1e-4 kg·m² on each axis) never acts.
 * No contacts (``<flag contact="disable"/>`` and no colliding geoms), no joint damping (but the
-  cart's viscous friction b0 as the slide's damping), armature,
-  friction or limits; integrator ``RK4`` with the given time step (MuJoCo holds ``ctrl`` over a
-  step, as our zero-order hold does).
+  cart's viscous friction b0 as the slide's damping), armature, friction or limits; integrator
+  ``RK4`` with the given time step (MuJoCo holds ``ctrl`` over a step, as our zero-order hold does).
 """
 
 from __future__ import annotations
@@ -115,10 +114,8 @@ def to_qpos_qvel(state) -> tuple[np.ndarray, np.ndarray]:
 def from_qpos_qvel(qpos, qvel) -> np.ndarray:
     """MuJoCo's (qpos, qvel) of the model of :func:`mjcf` as our state (x, ẋ, θ1, θ̇1, θ2, θ̇2)."""
     q = np.asarray(qpos, dtype=np.float64)
-    v = np.asarray(qvel, dtype=np.float64)
     out = np.empty(q.shape[:-1] + (6,))
-    out[..., 0::2] = q
-    out[..., 1::2] = v
+    out[..., 0::2], out[..., 1::2] = q, np.asarray(qvel, dtype=np.float64)
     return out
 
 

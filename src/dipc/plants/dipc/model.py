@@ -210,19 +210,14 @@ def linearize(params: Params, state=UPRIGHT, u=None) -> tuple[np.ndarray, np.nda
     s1, s12 = math.sin(th1), math.sin(th1 + th2)
     dg = np.zeros((3, 3))
     dg[1, 1] = -p.m1 * p.g * p.d1 * s1 - p.m2 * p.g * (p.l1 * s1 + p.d2 * s12)
-    dg[1, 2] = -p.m2 * p.g * p.d2 * s12
-    dg[2, 1] = -p.m2 * p.g * p.d2 * s12
-    dg[2, 2] = -p.m2 * p.g * p.d2 * s12
+    dg[1, 2] = dg[2, 1] = dg[2, 2] = -p.m2 * p.g * p.d2 * s12
     a_inv = np.linalg.inv(mass_matrix(params, th1, th2))
-    dqdd_dq = -a_inv @ dg
-    dqdd_du = a_inv[:, :2]
-    dqdd_dxd = -a_inv[:, 0] * p.b0  # the cart's viscous friction −b0·ẋ (0 in the paper)
     a_lin = np.zeros((6, 6))   # rows and columns interleaved: (q, q̇) of each coordinate
     a_lin[0::2, 1::2] = np.eye(3)
-    a_lin[1::2, 0::2] = dqdd_dq
-    a_lin[1::2, 1] = dqdd_dxd
+    a_lin[1::2, 0::2] = -a_inv @ dg          # ∂q̈/∂q
+    a_lin[1::2, 1] = -a_inv[:, 0] * p.b0     # ∂q̈/∂ẋ: the cart's friction −b0·ẋ (0 in the paper)
     b_lin = np.zeros((6, 2))
-    b_lin[1::2] = dqdd_du
+    b_lin[1::2] = a_inv[:, :2]               # ∂q̈/∂u
     return a_lin, b_lin
 
 
