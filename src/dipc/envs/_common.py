@@ -163,8 +163,7 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
     if kind == "uniform":
         s = rng.uniform(-w, w, n)
         half = 0.5 * settings.rail if math.isfinite(settings.rail) else 0.25
-        for q in range(n // 2):
-            j = 2 * q
+        for j in range(0, n, 2):
             s[j] = rng.uniform(-math.pi, math.pi) if pl.state.angles[j] else rng.uniform(-half, half)
         return s
     raise field_error(ConfigError, "options.start", kind, "'hanging', 'upright' or 'uniform'")

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..core.registry import controller as make_controller
 from ..errors import ConfigError, field_error
 
 #: the paper's brake gain k3 [1/s] (Sec. VI); a sampled brake needs k3 ≤ the control rate
@@ -22,7 +23,6 @@ def default_controller(env, params=None):
     their swing-up controllers do not exist yet).
     """
     from ..control import SwingUpConfig, SwingUpController, max_safe_k3
-    from ..core.registry import controller
 
     s = env.settings
     model = s.model.params if params is None else params
@@ -31,7 +31,7 @@ def default_controller(env, params=None):
         cfg = SwingUpConfig(k3=k3, u1_max=s.u_max[0], u2_max=s.u_max[1])
         return (SwingUpController(model, cfg, control_rate=s.control_rate),
                 f"the paper's swing-up controller (k3 = {k3:g} 1/s at {s.control_rate:g} Hz)")
-    return (controller("lqr", s.model, params=model, control_rate=s.control_rate),
+    return (make_controller("lqr", s.model, params=model, control_rate=s.control_rate),
             f"the LQR about the upright of {s.model.name} (balance only: no swing-up controller yet)")
 
 
@@ -64,10 +64,8 @@ class ControllerPolicy:
                 raise field_error(ConfigError, k, settings[k], "a setting of a controller given by name")
             self.controller, self.description = default_controller(base, params)
         elif isinstance(controller, str):
-            from ..core.registry import controller as make
-
             settings.setdefault("control_rate", s.control_rate)
-            self.controller = make(controller, s.model, params=params, **settings)
+            self.controller = make_controller(controller, s.model, params=params, **settings)
             self.description = f"the registry's {controller!r} controller"
         elif callable(controller) and hasattr(controller, "reset"):
             self.controller, self.description = controller, type(controller).__name__
