@@ -112,17 +112,13 @@ def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
     out = []
     for name in bp.names:
         a, b = base.copy(), None
-        if name == "M":
-            a[idx["m0"]] = 1.0
-        elif name[0] == "a":
+        if name[0] == "a":
             i = name[1:]
             a[idx[f"m{i}"]], a[idx[f"d{i}"]], a[idx[f"I{i}"]] = 1.0, 1.0, -1.0
             b = base.copy()
             b[idx[f"m{i}"]] = 1.0
-        elif name[0] == "J":
-            a[idx[f"I{name[1:]}"]] = 1.0
-        else:                           # b0, Ir_i, b_i, cf_i: the field itself
-            a[idx[name]] = 1.0
+        else:                           # M: m0; J_i: I_i; b0, Ir_i, b_i, cf_i: the field itself
+            a[idx["m0" if name == "M" else "I" + name[1:] if name[0] == "J" else name]] = 1.0
         out.append((a, b))
     return out
 
