@@ -1,6 +1,8 @@
-"""The Python face shared by the one-mode swing-up pumps (``energy``'s and ``fantoni``'s): a
-compiled law (``prepare``, ``reset``, ``step``, ``law`` of the controller's module) over a
-configuration row, called sample by sample or handed to the compiled loop."""
+"""The Python face of a controller run by its compiled kernels (:class:`KernelFace`: ``trajopt``,
+``impulse``'s swing-up, the pumps), and the one shared by the one-mode swing-up pumps
+(``energy``'s and ``fantoni``'s): a compiled law (``prepare``, ``reset``, ``step``, ``law`` of the
+controller's module) over a configuration row, called sample by sample or handed to the
+compiled loop."""
 
 from __future__ import annotations
 
@@ -29,6 +31,37 @@ def reset(mem, p, g, e):
     mem[M_LYAP] = math.nan
 
 
+class KernelFace:
+    """A controller whose Python call runs its compiled kernels on its own ``memory``: after
+    :meth:`_bind`, ``reset()`` and ``__call__`` are the kernels' reset and step over the views
+    ``prepare(config)`` gives, the mode code is ``memory[mode_slot]`` and :meth:`compiled` hands
+    the same kernels and arrays to the compiled loop (``catch_mode``, ``metrics``: its
+    :class:`~dipc.core.controller.CompiledController`'s)."""
+
+    def _bind(self, kernels: tuple, config: np.ndarray, memory_size: int, mode_slot: int,
+              catch_mode: int = -1, metrics: dict | None = None) -> None:
+        self._prepare, self._reset, self._step = kernels
+        self.config, self.memory = config, np.zeros(memory_size)
+        self._slots = (mode_slot, catch_mode, metrics or {})
+        self._ctx = self._prepare(config)
+        self.reset()
+
+    @property
+    def mode_code(self) -> int:
+        return int(self.memory[self._slots[0]])
+
+    def reset(self) -> None:
+        self._reset(self.memory, *self._ctx)
+
+    def __call__(self, t, measured):
+        return self._step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
+
+    def compiled(self) -> CompiledController:
+        mode_slot, catch_mode, metrics = self._slots
+        return CompiledController(self._prepare, self._reset, self._step, self.config, self.memory,
+                                  mode_slot=mode_slot, catch_mode=catch_mode, metrics=dict(metrics))
+
+
 class PumpKernels(NamedTuple):
     """A pump's compiled kernels (its memory is :data:`MEMORY`, its reset :func:`reset`) and
     the names of its gains (in the configuration's order)."""
@@ -39,7 +72,7 @@ class PumpKernels(NamedTuple):
     gains: tuple
 
 
-class CompiledPump:
+class CompiledPump(KernelFace):
     """One mode, ``pump``; a subclass sets :attr:`kernels`, the ``settings`` type name and
     its energy target's name, and after ``CompiledPump.__init__(plant, params)`` (the plant and
     the model's parameters, default the plant's) calls :meth:`_build` with its configuration
@@ -47,7 +80,6 @@ class CompiledPump:
     controller module's docstring names them)."""
 
     mode_names = ("pump",)
-    mode_code = PUMP
     kernels: PumpKernels
     settings_type: str
     energy_name: str
@@ -57,18 +89,11 @@ class CompiledPump:
         self.params = plant.params if params is None else params
 
     def _build(self, config: np.ndarray, gains: tuple, energy: float) -> None:
-        self.gains, self.config = gains, config
+        self.gains = gains
         setattr(self, self.energy_name, energy)
-        self.memory = np.zeros(MEMORY.size)
-        self._ctx = self.kernels.prepare(self.config)
-        self.reset()
-
-    def reset(self) -> None:
-        reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        return self.kernels.step(float(t), tuple(float(v) for v in measured), self.memory,
-                                 *self._ctx)
+        k = self.kernels
+        self._bind((k.prepare, reset, k.step), config, MEMORY.size, M_MODE,
+                   metrics={"lyapunov_end": M_LYAP})
 
     def law(self, measured):
         return self.kernels.law(*self._ctx, tuple(float(v) for v in measured))
@@ -77,8 +102,3 @@ class CompiledPump:
         return {"type": self.settings_type,
                 **dict(zip(self.kernels.gains, self.gains, strict=True)),
                 self.energy_name: getattr(self, self.energy_name)}
-
-    def compiled(self) -> CompiledController:
-        k = self.kernels
-        return CompiledController(k.prepare, reset, k.step, self.config, self.memory,
-                                  mode_slot=M_MODE, catch_mode=-1, metrics={"lyapunov_end": M_LYAP})

@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
+from ._pump import KernelFace
 from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive
 
 HALF_PI = 0.5 * math.pi
@@ -144,7 +144,7 @@ def _default_weights(plant):
     return np.ones(plant.n_state), np.ones(plant.n_input)
 
 
-class ImpulseSwing:
+class ImpulseSwing(KernelFace):
     """The swing-up alone (modes :data:`MODE_NAMES`); :func:`make` pairs it with the catch.
 
     ``P``, ``target``, ``angles``: the catch's cost-to-go (the swing asks whether the top over the
@@ -166,14 +166,11 @@ class ImpulseSwing:
         self._check_fields(plant, roles)
         p = np.asarray(params.as_array(), dtype=float)
         cfg, p0 = self._config_array(plant, p, roles, rate)
-        hold, act = roles[3], roles[4]
-        target = np.array(plant.state.target, dtype=float)
-        angles = np.array(plant.state.angles, dtype=float)
-        self.config = np.concatenate([cfg, p, p0, hold, act, np.ravel(P), target, angles])
-        self.memory = np.zeros(ik.N_MEM)
-        self._step = step_face(plant)
-        self._ctx = ik.prepare(self.config)
-        self.reset()
+        config = np.concatenate([cfg, p, p0, *roles[3:], np.ravel(P),   # roles[3:]: hold, act
+                                 np.array(plant.state.target, float),
+                                 np.array(plant.state.angles, float)])
+        self._bind((ik.prepare, ik.reset, step_face(plant)), config, ik.N_MEM, sv.S_MODE, metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
+                                       "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
 
     @staticmethod
     def _check_fields(plant, roles):
@@ -232,26 +229,8 @@ class ImpulseSwing:
         cfg[ik.C_U0_MAX + plant.n_input:ik.C_U2_MAX + 1] = math.inf
         return cfg, p0
 
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[sv.S_MODE])
-
-    def reset(self) -> None:
-        ik.reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        y = tuple(float(v) for v in measured)
-        return self._step(float(t), y, self.memory, *self._ctx)
-
     def settings(self) -> dict:
         return {"type": "impulse_swing", "e_top": self.e_top, "k3": self.k3}
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(ik.prepare, ik.reset, self._step, self.config, self.memory,
-                                  mode_slot=sv.S_MODE, catch_mode=-1,
-                                  metrics={"t_pump_end": sv.S_T_PUMP_END,
-                                           "maneuvers": sv.S_MANEUVERS, "drains": sv.S_DRAINS,
-                                           "missed": sv.S_N_MISSED})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):

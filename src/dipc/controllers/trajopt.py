@@ -75,10 +75,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
+from ._pump import KernelFace
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
 FORMAT = 3
@@ -644,7 +644,7 @@ def tvlqr(plant, params, pl: Plan, s: TrajoptSettings) -> np.ndarray:
 
 # --------------------------------------------------------------------------- the controller
 
-class Trajopt:
+class Trajopt(KernelFace):
     """The plan tracked by the TVLQR (mode ``track``), then the LQR (mode ``balance``).
     ``plan``, ``gains``, ``catch`` (the :class:`~dipc.controllers.lqr.LQR`)."""
 
@@ -655,8 +655,7 @@ class Trajopt:
         from ..plants.chain import SHIPPED
         from .lqr import LQR
 
-        s = TrajoptSettings() if settings is None else settings
-        s = resolved(plant, s)
+        s = resolved(plant, TrajoptSettings() if settings is None else settings)
         if plant.name not in SHIPPED or plant.n_input not in kern.STEPS:
             raise field_error(ConfigError, "plant", plant.name, "a chain of dipc.plants.chain "
                               "with 1 or 2 inputs (the DIPC, the pendubot, the acrobot)")
@@ -677,38 +676,18 @@ class Trajopt:
                               self.gains.reshape(len(self.plan.t), -1)], axis=1)
         head = [len(self.plan.t), self.plan.T, 1.0 if self.plan.solved else 0.0,
                 self.plan.solve_time, plant.n_state, plant.n_input]
-        self.config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(),
-                                      self.catch.equilibrium,
-                                      np.array(plant.state.angles, dtype=float),
-                                      self.catch.u_eq])
-        self._step = kern.STEPS[plant.n_input]
-        self.memory = np.zeros(kern.N_MEM)
-        self._ctx = kern.prepare(self.config)
-        self.reset()
-
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[kern.M_MODE])
-
-    def reset(self) -> None:
-        kern.reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        y = tuple(float(v) for v in measured)
-        return self._step(float(t), y, self.memory, *self._ctx)
+        config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(), self.catch.equilibrium,
+                                 np.array(plant.state.angles, dtype=float), self.catch.u_eq])
+        self._bind((kern.prepare, kern.reset, kern.STEPS[plant.n_input]), config, kern.N_MEM,
+                   kern.M_MODE, kern.BALANCE, {"solve_time": kern.M_SOLVE_TIME,
+                                               "plan_found": kern.M_SOLVED,
+                                               "plan_start_error": kern.M_START_ERROR})
 
     def settings(self) -> dict:
         pl = self.plan
         return {"type": "trajopt", **values_of(self.settings_), "T": pl.T, "solved": pl.solved,
                 "status": pl.status, "solve_time": pl.solve_time, "loaded": pl.loaded,
                 "key": pl.key}
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(kern.prepare, kern.reset, self._step, self.config, self.memory,
-                                  mode_slot=kern.M_MODE, catch_mode=kern.BALANCE,
-                                  metrics={"solve_time": kern.M_SOLVE_TIME,
-                                           "plan_found": kern.M_SOLVED,
-                                           "plan_start_error": kern.M_START_ERROR})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
