@@ -41,12 +41,6 @@ def _lqr(plant, params=None, control_rate=1000.0, discrete=True, **settings):
     return LQR(plant, params=params, control_rate=control_rate if discrete else None, **settings)
 
 
-def _constant(plant, params=None, **settings):
-    from .basic import Constant
-
-    return Constant(plant, params=params, **settings)
-
-
 def _switch(plant, params=None, swing="constant", catch="lqr", enter=1.0, leave=None,
             control_rate=1000.0, swing_settings=None, catch_settings=None):
     from ..core.registry import controller
@@ -60,10 +54,11 @@ def _switch(plant, params=None, swing="constant", catch="lqr", enter=1.0, leave=
     return Switch(make(swing, swing_settings), make(catch, catch_settings), enter, leave)
 
 
-def _made_by(module: str):
-    """The factory ``module.make(plant, params=params, **settings)``, imported on first use."""
+def _made_by(module: str, name: str = "make"):
+    """The factory ``module.name(plant, params=params, **settings)``, imported on first use."""
     def factory(plant, params=None, **settings):
-        return importlib.import_module(module, __name__).make(plant, params=params, **settings)
+        return getattr(importlib.import_module(module, __name__), name)(plant, params=params,
+                                                                         **settings)
     return factory
 
 
@@ -82,7 +77,7 @@ register_controller("fantoni", _made_by(".fantoni"), settings=_class(".fantoni",
 # trajopt: made for the DIPC (its first plant: a DIPC swing-up of the benchmark), also the pendubot's
 register_controller("trajopt", _made_by(".trajopt"), settings=_class(".trajopt", "TrajoptSettings"),
                     plants=("dipc", "pendubot"))
-register_controller("constant", _constant, settings=_class(".basic", "ConstantSettings"))
+register_controller("constant", _made_by(".basic", "Constant"), settings=_class(".basic", "ConstantSettings"))
 register_controller("switch", _switch)
 register_controller("lqr", _lqr, settings=_class(".lqr", "LQRSettings"))
 register_controller("impulse", _made_by(".impulse"), settings=_class(".impulse", "ImpulseSettings"),

@@ -172,7 +172,7 @@ def make(plant, params=None, control_rate=1000.0, **settings):
 
     if plant.name != "dipc":
         raise field_error(ConfigError, "controller", "energy", "used on the 'dipc' plant")
-    s = settings if isinstance(settings, EnergySettings) else EnergySettings(**settings)
+    s = EnergySettings(**settings)
     swing = EnergySwing(plant, params, s)
     catch = LQR(plant, params=params, q=DEFAULT_Q, r=DEFAULT_R, control_rate=control_rate)
     return Switch(swing, catch, enter=s.catch_level, leave=s.lost_level)

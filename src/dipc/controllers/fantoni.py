@@ -136,19 +136,15 @@ def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``fantoni``: :class:`FantoniSwing`, then the LQR catch (the plant's
     default Q; R = ``r``, the plant's default where it is −1; discrete at the control rate) through
     :class:`~dipc.controllers.switch.Switch`."""
-    from .impulse import _default_weights
+    from ..core.settings import filled
+    from .impulse import catch_weights
     from .lqr import LQR
     from .switch import Switch
 
     if plant.name != "pendubot":
         raise field_error(ConfigError, "controller", "fantoni", "used on the 'pendubot' plant")
-    from ..core.settings import filled
-
-    s = settings if isinstance(settings, FantoniSettings) else FantoniSettings(**settings)
-    q, r = _default_weights(plant)
-    r_set = np.asarray(filled(s, plant)["r"], float)
-    if not np.all(r_set < 0):
-        r = r_set
+    s = FantoniSettings(**settings)
+    q, r = catch_weights(plant, None, filled(s, plant)["r"])
     catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
     return Switch(FantoniSwing(plant, params, s), catch, enter=s.catch_level,
                   leave=s.lost_level)

@@ -33,7 +33,7 @@ from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
 from ._swing_base import check_flags
-from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
+from .trajopt import MODE_NAMES, TrajoptSettings, settings_of, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
 
@@ -100,15 +100,6 @@ def recover_settings(plant, box: str) -> dict:
     return dict(b.settings)
 
 
-def _weighted(plant, s: TrajoptSettings) -> TrajoptSettings:
-    """``s`` with :data:`HYBRID_WEIGHTS`' q and r where those settings are unset."""
-    w = HYBRID_WEIGHTS.get(plant.name)
-    if w is None:
-        return s
-    return dataclasses.replace(s, **{k: v for k, v in zip(("q", "r"), w, strict=True)
-                                     if unset_weights(getattr(s, k))})
-
-
 def _render(a: CompiledController, b: CompiledController):
     from .. import _render as loop
 
@@ -135,8 +126,11 @@ class Hybrid:
         from .trajopt import Trajopt
 
         s = HybridSettings() if settings is None else settings
-        own = {f.name for f in dataclasses.fields(TrajoptSettings)}
-        plan_s = _weighted(plant, TrajoptSettings(**{k: getattr(s, k) for k in own}))
+        own = {f.name: getattr(s, f.name) for f in dataclasses.fields(TrajoptSettings)}
+        if plant.name in HYBRID_WEIGHTS:    # HYBRID_WEIGHTS' q and r where those are unset
+            own.update({k: w for k, w in zip(("q", "r"), HYBRID_WEIGHTS[plant.name], strict=True)
+                        if unset_weights(own[k])})
+        plan_s = TrajoptSettings(**own)
         self.settings_ = s
         self.plant = plant
         rs = recover_settings(plant, s.recover_box)      # a bad box refused before planning
@@ -230,6 +224,4 @@ class Hybrid:
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``hybrid`` (:class:`Hybrid`)."""
-    s = settings if isinstance(settings, HybridSettings) else HybridSettings(
-        **{k: (tuple(float(x) for x in v) if k == "plan_start" else v) for k, v in settings.items()})
-    return Hybrid(plant, params, s, control_rate=control_rate)
+    return Hybrid(plant, params, settings_of(HybridSettings, settings), control_rate=control_rate)

@@ -144,6 +144,19 @@ def _default_weights(plant):
     return np.ones(plant.n_state), np.ones(plant.n_input)
 
 
+def unset_weights(w) -> bool:
+    """A weights setting (``q``, ``r``, ``catch_r``) left unset: None or −1 throughout."""
+    return w is None or all(v < 0 for v in w)
+
+
+def catch_weights(plant, q, r, defaults=None) -> tuple[np.ndarray, np.ndarray]:
+    """The (Q, R) diagonals ``q``, ``r``, each unset one (:func:`unset_weights`) ``defaults``'
+    or the plant's (:func:`_default_weights`)."""
+    q0, r0 = defaults or _default_weights(plant)
+    return (np.asarray(q0 if unset_weights(q) else q, dtype=float),
+            np.asarray(r0 if unset_weights(r) else r, dtype=float))
+
+
 class ImpulseSwing(KernelFace):
     """The swing-up alone (modes :data:`MODE_NAMES`); :func:`make` pairs it with the catch.
 
@@ -163,24 +176,20 @@ class ImpulseSwing(KernelFace):
         self.k3 = k3
         self.plant, self.params, self.settings_ = plant, params, s
         roles = chain_roles(plant)
-        self._check_fields(plant, roles)
+        k, n, th0 = roles[:3]
+        need = (f"m{n - th0 + 1}", f"I{n - th0 + 1}", f"d{n - th0 + 1}", f"l{k - th0 + 1}", "g")
+        missing = [f for f in need if f not in plant.param_fields]
+        if missing:
+            raise field_error(ConfigError, "plant", plant.name, "a chain with the parameters "
+                              + ", ".join(need) + " (missing: " + ", ".join(missing) + ")")
         p = np.asarray(params.as_array(), dtype=float)
         cfg, p0 = self._config_array(plant, p, roles, rate)
         config = np.concatenate([cfg, p, p0, *roles[3:], np.ravel(P),   # roles[3:]: hold, act
                                  np.array(plant.state.target, float),
                                  np.array(plant.state.angles, float)])
-        self._bind((ik.prepare, ik.reset, step_face(plant)), config, ik.N_MEM, sv.S_MODE, metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
-                                       "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
-
-    @staticmethod
-    def _check_fields(plant, roles):
-        k, n, th0, _, _ = roles
-        link_n, link_k = n - th0 + 1, k - th0 + 1
-        need = (f"m{link_n}", f"I{link_n}", f"d{link_n}", f"l{link_k}", "g")
-        missing = [f for f in need if f not in plant.param_fields]
-        if missing:
-            raise field_error(ConfigError, "plant", plant.name, "a chain with the parameters "
-                              + ", ".join(need) + " (missing: " + ", ".join(missing) + ")")
+        self._bind((ik.prepare, ik.reset, step_face(plant)), config, ik.N_MEM, sv.S_MODE,
+                   metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
+                            "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
 
     def _energy_top(self, plant, p, roles):
         """(p0, E_nT): the model without the passive link's mass and inertia, and the passive
@@ -239,11 +248,9 @@ def make(plant, params=None, control_rate=1000.0, **settings):
     from .lqr import LQR
     from .switch import Switch
 
-    s = settings if isinstance(settings, ImpulseSettings) else ImpulseSettings(**settings)
+    s = ImpulseSettings(**settings)
     params = plant.params if params is None else params
-    q0, r0 = _default_weights(plant)
-    q = q0 if s.q is None or all(v < 0 for v in s.q) else np.asarray(s.q, float)
-    r = r0 if s.r is None or all(v < 0 for v in s.r) else np.asarray(s.r, float)
+    q, r = catch_weights(plant, s.q, s.r)
     catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
     swing = ImpulseSwing(plant, params, s, control_rate, catch.P)
     return Switch(swing, catch, enter=s.catch_level, leave=s.lost_level)

@@ -79,6 +79,7 @@ from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
 from ._pump import KernelFace
+from .impulse import catch_weights, unset_weights
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
 FORMAT = 3
@@ -253,20 +254,11 @@ def _unset(start) -> bool:
 TRACKER_WEIGHTS = {"pendubot": ((25.0, 2.5, 25.0, 0.4), (10.0,))}
 
 
-def unset_weights(w) -> bool:
-    """A weights setting (``q``, ``r``, ``catch_r``) left unset: None or −1 throughout."""
-    return w is None or all(v < 0 for v in w)
-
-
 def _weights(plant, s: TrajoptSettings):
     """(Q, R) of the tracker and the catch: the settings' ``q``, ``r``, else (None or all −1)
     :data:`TRACKER_WEIGHTS` or the plant's Bryson weights (the DIPC's: the paper's
     supervisor's)."""
-    from .impulse import _default_weights
-
-    q0, r0 = (np.array(w) for w in TRACKER_WEIGHTS.get(plant.name, _default_weights(plant)))
-    q = q0 if unset_weights(s.q) else np.asarray(s.q, dtype=float)
-    r = r0 if unset_weights(s.r) else np.asarray(s.r, dtype=float)
+    q, r = catch_weights(plant, s.q, s.r, TRACKER_WEIGHTS.get(plant.name))
     if q.shape != (plant.n_state,) or np.any(q < 0):
         raise field_error(ConfigError, "q", list(s.q), f"{plant.n_state} numbers ≥ 0, or −1 for "
                           "the plant's weights")
@@ -589,19 +581,14 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     pl = _solve(plant, params, s, rate)
     pl.key = key
     if not damaged and not path.exists():
-        _store(path, _plan_json(pl, s, plant))
+        from .._util.outdir import write_text  # in one step, never over an existing file
+
+        try:
+            write_text(path, _plan_json(pl, s, plant))
+        except (OSError, ConfigError) as exc:
+            warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning,
+                          stacklevel=2)
     return pl, tvlqr(plant, params, pl, s)
-
-
-def _store(path: Path, text: str) -> None:
-    """Write a new cache file in one step, never over an existing one (every file's writer,
-    :func:`dipc._util.outdir.write_text`); a cache that cannot be written is a warning."""
-    from .._util.outdir import write_text
-
-    try:
-        write_text(path, text)
-    except (OSError, ConfigError) as exc:
-        warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning, stacklevel=3)
 
 
 # --------------------------------------------------------------------------- the tracker
@@ -690,8 +677,13 @@ class Trajopt(KernelFace):
                 "key": pl.key}
 
 
+def settings_of(cls, values: dict):
+    """``cls`` (:class:`TrajoptSettings` or a subclass) of a factory's keywords, ``plan_start`` a
+    tuple of floats."""
+    return cls(**{k: (tuple(float(x) for x in v) if k == "plan_start" else v)
+                  for k, v in values.items()})
+
+
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``trajopt`` (:class:`Trajopt`)."""
-    s = settings if isinstance(settings, TrajoptSettings) else TrajoptSettings(
-        **{k: (tuple(float(x) for x in v) if k == "plan_start" else v) for k, v in settings.items()})
-    return Trajopt(plant, params, s, control_rate=control_rate)
+    return Trajopt(plant, params, settings_of(TrajoptSettings, settings), control_rate=control_rate)

@@ -408,8 +408,7 @@ class SwingUpController(SupervisorView):
                                   *_call_args(t, measured))
 
     def cost_to_go(self, state) -> float:
-        s = check_state(state)
-        return float(cc.cost_to_go(self.P, *s))
+        return float(cc.cost_to_go(self.P, *check_state(state)))
 
     def compiled(self):
         """The supervisor's kernels for the one compiled closed loop (:mod:`dipc.loop`); the
