@@ -7,7 +7,6 @@ compiled loop."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -62,43 +61,41 @@ class KernelFace:
                                   mode_slot=mode_slot, catch_mode=catch_mode, metrics=dict(metrics))
 
 
-class PumpKernels(NamedTuple):
-    """A pump's compiled kernels (its memory is :data:`MEMORY`, its reset :func:`reset`) and
-    the names of its gains (in the configuration's order)."""
-
-    prepare: object
-    step: object
-    law: object
-    gains: tuple
-
-
 class CompiledPump(KernelFace):
-    """One mode, ``pump``; a subclass sets :attr:`kernels`, the ``settings`` type name and
-    its energy target's name, and after ``CompiledPump.__init__(plant, params)`` (the plant and
-    the model's parameters, default the plant's) calls :meth:`_build` with its configuration
-    row, gains and energy target. ``law(measured)`` gives the law's quantities at a state (the
-    controller module's docstring names them)."""
+    """One mode, ``pump``: a subclass sets :attr:`kernels` (``prepare``, ``step``, ``law`` of its
+    module), :attr:`gain_names` (its settings' gains in the configuration's order), its
+    :attr:`settings_class`, the ``settings`` type name and its energy target's name. Made of the
+    plant, the model's parameters (default the plant's) and the settings (default the class's),
+    checked by :meth:`_check`; the configuration row is [params, gains, energy target], the
+    target the plant's energy at its target state. ``law(measured)`` gives the law's quantities
+    at a state (the controller module's docstring names them)."""
 
     mode_names = ("pump",)
-    kernels: PumpKernels
+    kernels: tuple
+    gain_names: tuple
+    settings_class: type
     settings_type: str
     energy_name: str
 
-    def __init__(self, plant, params=None):
+    def __init__(self, plant, params=None, settings=None):
         self.plant = plant
         self.params = plant.params if params is None else params
-
-    def _build(self, config: np.ndarray, gains: tuple, energy: float) -> None:
-        self.gains = gains
+        s = self.settings_ = self.settings_class() if settings is None else settings
+        self._check(s)
+        self.gains = tuple(float(getattr(s, k)) for k in self.gain_names)
+        energy = float(sum(plant.energy(plant.state.target, self.params)))
         setattr(self, self.energy_name, energy)
-        k = self.kernels
-        self._bind((k.prepare, reset, k.step), config, MEMORY.size, M_MODE,
+        prepare, step, _ = self.kernels
+        config = np.concatenate([plant.param_array(self.params), self.gains, [energy]])
+        self._bind((prepare, reset, step), config, MEMORY.size, M_MODE,
                    metrics={"lyapunov_end": M_LYAP})
 
+    def _check(self, settings) -> None:
+        """The subclass's checks of its settings on this plant (none here)."""
+
     def law(self, measured):
-        return self.kernels.law(*self._ctx, tuple(float(v) for v in measured))
+        return self.kernels[2](*self._ctx, tuple(float(v) for v in measured))
 
     def settings(self) -> dict:
-        return {"type": self.settings_type,
-                **dict(zip(self.kernels.gains, self.gains, strict=True)),
+        return {"type": self.settings_type, **dict(zip(self.gain_names, self.gains, strict=True)),
                 self.energy_name: getattr(self, self.energy_name)}

@@ -28,6 +28,16 @@ def _real(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _integer(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def need(obj, name: str, ok, allowed: str) -> None:
+    """Unless ``ok``: one line naming the field ``name`` of ``obj``, its value and ``allowed``."""
+    if not ok:
+        raise field_error(ConfigError, name, getattr(obj, name), allowed)
+
+
 def check_positive(obj, names) -> None:
     """Each named field a finite number > 0 (a bool or a string refused), or one line."""
     for name in names:
@@ -111,19 +121,14 @@ class SwingSettings:
 
     def __post_init__(self) -> None:
         check_positive(self, POSITIVE)
-        if self.alpha >= 0.5 * math.pi:
-            raise field_error(ConfigError, "alpha", self.alpha, "in (0, π/2) rad")
+        need(self, "alpha", self.alpha < 0.5 * math.pi, "in (0, π/2) rad")
         check_nonnegative(self, ("a_min", "margin"))
-        if not (-1.0 < self.phi_target < 1.0):
-            raise field_error(ConfigError, "phi_target", self.phi_target,
-                              "in (−1, 1) (a fraction of alpha)")
-        if not self.margin < 1.0:
-            raise field_error(ConfigError, "margin", self.margin, "< 1 (a fraction of alpha)")
-        if not (_real(self.k1_drain) and math.isfinite(self.k1_drain) and self.k1_drain < -1.0):
-            raise field_error(ConfigError, "k1_drain", self.k1_drain, "a finite number < −1")
-        if self.lost_level <= self.catch_level:
-            raise field_error(ConfigError, "lost_level", self.lost_level,
-                              f"> catch_level = {self.catch_level}")
+        need(self, "phi_target", -1.0 < self.phi_target < 1.0, "in (−1, 1) (a fraction of alpha)")
+        need(self, "margin", self.margin < 1.0, "< 1 (a fraction of alpha)")
+        d = self.k1_drain
+        need(self, "k1_drain", _real(d) and math.isfinite(d) and d < -1.0, "a finite number < −1")
+        need(self, "lost_level", self.lost_level > self.catch_level,
+             f"> catch_level = {self.catch_level}")
         check_flags(self, ("brake_at_peak", "zoh_correction"))
 
     def replace(self, **changes):

@@ -48,8 +48,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from .._jit import njit
 from .._physics import B0, FAST, actuated_inputs_trig, sincos, trig
 from ..core.layout import Layout
@@ -57,7 +55,7 @@ from ..core.settings import setting
 from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
-from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, reset  # noqa: F401
 from ._swing_base import check_levels, check_nonnegative, check_positive
 
 #: the gains, in their order in the configuration
@@ -67,7 +65,6 @@ LAYOUT = Layout(("params", len(PARAM_FIELDS)), ("gains", len(GAINS)), ("e_up", 1
 _P0, _P1 = LAYOUT.span("params")
 _G0, _G1 = LAYOUT.span("gains")
 _E0 = LAYOUT.offset("e_up")
-#: the memory (:mod:`._pump`'s): the mode code (0 = pump) and the last ½·Ẽ2²
 HALF_PI = 0.5 * math.pi
 
 
@@ -150,17 +147,8 @@ class EnergySwing(CompiledPump):
     the (u1, u2, v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the docstring names).
     """
 
-    kernels = PumpKernels(prepare, step, law, GAINS)
+    kernels, gain_names, settings_class = (prepare, step, law), GAINS, EnergySettings
     settings_type, energy_name = "energy_pump", "e_up"
-
-    def __init__(self, plant, params=None, settings: EnergySettings | None = None):
-        super().__init__(plant, params)
-        s = EnergySettings() if settings is None else settings
-        p = np.asarray(self.params.as_array(), dtype=float)
-        e_up = float(sum(plant.energy(plant.state.target, self.params)))
-        self.settings_ = s
-        gains = tuple(float(getattr(s, k)) for k in GAINS)
-        self._build(np.concatenate([p, gains, [e_up]]), gains, e_up)
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):

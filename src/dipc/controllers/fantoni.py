@@ -36,7 +36,7 @@ from .._util.scalar import FAST
 from ..core.settings import per_input, setting
 from ..errors import ConfigError, field_error
 from ..plants.generated import pendubot as kern
-from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, PumpKernels, reset  # noqa: F401
+from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, reset  # noqa: F401
 from ._swing_base import check_levels, check_positive
 
 #: the gains, in their order in the configuration
@@ -115,21 +115,15 @@ class FantoniSwing(CompiledPump):
     ``law(measured)`` the (τ, V, Ẽ, F1, G1) at a state (the quantities the module docstring
     names)."""
 
-    kernels = PumpKernels(prepare, step, law, GAINS)
+    kernels, gain_names, settings_class = (prepare, step, law), GAINS, FantoniSettings
     settings_type, energy_name = "fantoni_pump", "e_top"
 
-    def __init__(self, plant, params=None, settings: FantoniSettings | None = None):
-        super().__init__(plant, params)
-        s = FantoniSettings() if settings is None else settings
-        g1_min, drop = denominator_bound(plant, self.params)
+    def _check(self, s: FantoniSettings) -> None:
+        g1_min, drop = denominator_bound(self.plant, self.params)
         if not s.k_d * g1_min > s.k_e * drop:
             raise field_error(ConfigError, "k_d", s.k_d, f"> k_e·(E_top − E_bottom)/min G1 = "
                               f"{s.k_e * drop / g1_min:.4g} (the law's denominator kE·Ẽ + kD·G1 "
                               "must stay > 0 on every state)")
-        e_top = float(sum(plant.energy(plant.state.target, self.params)))
-        gains = tuple(float(getattr(s, k)) for k in GAINS)
-        self._build(np.concatenate([plant.param_array(self.params), gains, [e_top]]), gains,
-                    e_top)
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):

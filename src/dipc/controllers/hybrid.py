@@ -32,7 +32,7 @@ from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
-from ._swing_base import check_flags
+from ._swing_base import _integer, _real, check_flags, need
 from .trajopt import MODE_NAMES, TrajoptSettings, settings_of, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
@@ -73,17 +73,12 @@ class HybridSettings(TrajoptSettings):
         super().__post_init__()
         for name in ("track_level", "balance_level"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                raise field_error(ConfigError, name, v, "a number > 0 (inf: never recover)")
-        rw = self.rate_weight
-        if isinstance(rw, bool) or not isinstance(rw, (int, float)) or not 0 <= rw <= 1:
-            raise field_error(ConfigError, "rate_weight", rw, "a number in [0, 1]")
-        n = self.hand_over_samples
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1000:
-            raise field_error(ConfigError, "hand_over_samples", n, "an integer in [1, 1000]")
+            need(self, name, _real(v) and v > 0, "a number > 0 (inf: never recover)")
+        rw, n = self.rate_weight, self.hand_over_samples
+        need(self, "rate_weight", _real(rw) and 0 <= rw <= 1, "a number in [0, 1]")
+        need(self, "hand_over_samples", _integer(n) and 1 <= n <= 1000, "an integer in [1, 1000]")
         check_flags(self, ("resync",))
-        if not isinstance(self.recover_box, str):
-            raise field_error(ConfigError, "recover_box", self.recover_box, "a box name or ''")
+        need(self, "recover_box", isinstance(self.recover_box, str), "a box name or ''")
 
 
 def recover_settings(plant, box: str) -> dict:
@@ -158,10 +153,6 @@ class Hybrid:
                                    target, angle, np.ascontiguousarray(self.P).ravel(),
                                    np.empty(target.shape[0])))
 
-    def _level(self, t) -> float:
-        tracking = self.plan.plan.solved and t < self.plan.plan.T
-        return self.settings_.track_level if tracking else self.settings_.balance_level
-
     def _resynced(self, t, measured) -> bool:
         """With ``resync`` while tracking: the plan's clock set to its point nearest the state
         when that point is within ``track_level`` (True), else False."""
@@ -178,12 +169,13 @@ class Hybrid:
 
     def __call__(self, t, measured):
         if not self.recovering:
-            tp = t + self.shift
-            above = self.off_plan(tp, measured) > self._level(tp)
+            tp, s = t + self.shift, self.settings_
+            tracking = self.plan.plan.solved and tp < self.plan.plan.T
+            above = self.off_plan(tp, measured) > (s.track_level if tracking else s.balance_level)
             self.above = self.above + 1 if above else 0
-            if self.above >= self.settings_.hand_over_samples and self._resynced(t, measured):
+            if self.above >= s.hand_over_samples and self._resynced(t, measured):
                 self.above = 0
-            if self.above < self.settings_.hand_over_samples:
+            if self.above < s.hand_over_samples:
                 u = self.plan(t + self.shift, measured)
                 self.mode_code = self.plan.mode_code
                 return u

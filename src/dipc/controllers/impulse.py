@@ -29,7 +29,7 @@ from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
 from ._pump import KernelFace
-from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive
+from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive, need
 
 HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
@@ -81,9 +81,7 @@ class ImpulseSettings(SwingSettings):
         check_pairs(self, ("friction_passive",),
                     "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         for name in ("profile", "reswing_profile"):
-            if getattr(self, name) not in ik.PROFILES:
-                raise field_error(ConfigError, name, getattr(self, name),
-                                  "one of " + ", ".join(ik.PROFILES))
+            need(self, name, getattr(self, name) in ik.PROFILES, "one of " + ", ".join(ik.PROFILES))
         check_positive(self, ("profile_time",))
 
 
@@ -122,9 +120,6 @@ def step_face(plant):
         importlib.import_module(mb)
         lines = [f"from {kern} import energy, input_tuple, param_tuple, rk4_step, state_tuple",
                  f"from {mb} import mass_bias"]
-        text = _FACE.read_text(encoding="utf-8")
-        if text.count(_OUTPUTS) != 1:
-            raise RuntimeError(f"{_FACE.name}: the marker {_OUTPUTS!r} must be there once")
         outs = "return (" + "".join(f"u[{i}], " for i in range(plant.n_input)).rstrip() + ")"
         tag = f"dipc_impulse_{kern.rsplit('.', 1)[-1]}_{plant.n_input}"
         name, src = _render.render(_FACE, lines, {_OUTPUTS: outs}, tag,

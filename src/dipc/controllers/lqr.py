@@ -137,16 +137,15 @@ class LQR:
         self.equilibrium = np.array(plant.state.target if equilibrium is None else equilibrium, dtype=float)
         self.u_eq = np.zeros(m) if u_eq is None else np.asarray(u_eq, dtype=float)
         self.control_rate = control_rate
-        self.K, self.P = self._design() if gain is None else gain
+        if gain is None:    # the Riccati design on the plant's linearization
+            a, b = plant.linearize(self.equilibrium, self.u_eq, self.params)
+            try:
+                gain = riccati_gain(a, b, np.diag(self.q), np.diag(self.r), control_rate)
+            except (np.linalg.LinAlgError, ValueError) as exc:
+                raise field_error(ConfigError, "params", plant.name, "a plant whose linearization "
+                                  f"has a stabilizing LQR ({exc})") from None
+        self.K, self.P = gain
         self.memory = np.zeros(1)
-
-    def _design(self):
-        a, b = self.plant.linearize(self.equilibrium, self.u_eq, self.params)
-        try:
-            return riccati_gain(a, b, np.diag(self.q), np.diag(self.r), self.control_rate)
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            raise field_error(ConfigError, "params", self.plant.name,
-                              f"a plant whose linearization has a stabilizing LQR ({exc})") from None
 
     def reset(self) -> None:
         self.memory[0] = 0.0

@@ -31,11 +31,9 @@ input limits: without them a swing-up has no minimum time). ``dfki`` (a plant of
 the pendubot under the dfki rules, :mod:`dipc.dfki`): T free as for ``time`` and the objective
 the dfki score's own cost, Σ tanh(π·cᵢ/nᵢ) over its five criteria (:data:`dipc.dfki.NORMS`),
 each cᵢ estimated from the plan as the run that follows it and then rests upright for the
-rest of ``run_duration`` would measure it (:func:`plan_criteria`: swing-up time the time the
-tip spends below the rules' height, energy
-∫|θ̇1·τ1| dt, input cost ∫τ1² dt, smoothness std(Δτ1) at the control rate, velocity cost
-∫(θ̇1² + θ̇2²) dt); solved first with each tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five
-criteria, convex in none of them but without the tanh's flat tails), then from that plan.
+rest of ``run_duration`` would measure it (:func:`plan_criteria`); solved first with each
+tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five criteria, convex in none of them but without
+the tanh's flat tails), then from that plan.
 
 The tracker (:func:`tvlqr`). Along the plan, A(t), B(t) from the plant's linearization
 (:meth:`dipc.core.plant.Plant.linearize`) at each point, linear in t between points; the
@@ -53,9 +51,8 @@ elsewhere than ``plan_start`` shows there.
 
 The disk cache (:func:`cache_dir`): one JSON file per plan under a key (SHA-256) of the plant's
 name and parameters, the start, the limits, the settings, the weights, the control rate and
-:data:`FORMAT`; a
-second call with the same key loads it and does not solve. The solve time the benchmark reports
-is the one measured when the plan was solved (kept in the file).
+:data:`FORMAT`; a second call with the same key loads it and does not solve. The solve time the
+benchmark reports is the one measured when the plan was solved (kept in the file).
 """
 
 from __future__ import annotations
@@ -79,6 +76,7 @@ from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
 from ._pump import KernelFace
+from ._swing_base import _integer, need
 from .impulse import catch_weights, unset_weights
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
@@ -211,36 +209,31 @@ class TrajoptSettings:
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
 
     def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise field_error(ConfigError, "objective", self.objective, "one of " + ", ".join(OBJECTIVES))
-        if not (math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0):
-            raise field_error(ConfigError, "horizon", self.horizon, "a number of seconds in [0.1, 30]")
-        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 1000:
-            raise field_error(ConfigError, "knots", self.knots, "an integer in 4…1000")
-        if not (math.isfinite(self.effort_weight) and self.effort_weight >= 0):
-            raise field_error(ConfigError, "effort_weight", self.effort_weight, "a finite number ≥ 0")
+        need(self, "objective", self.objective in OBJECTIVES, "one of " + ", ".join(OBJECTIVES))
+        need(self, "horizon", math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0,
+             "a number of seconds in [0.1, 30]")
+        need(self, "knots", _integer(self.knots) and 4 <= self.knots <= 1000,
+             "an integer in 4…1000")
+        need(self, "effort_weight", math.isfinite(self.effort_weight) and self.effort_weight >= 0,
+             "a finite number ≥ 0")
         for name in ("u1_max", "u2_max", "rail_max"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
-        if not (math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1):
-            raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
-        if not self.th1_min < self.th1_max:
-            raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
-        if not (_unset(self.plan_start) or all(math.isfinite(v) for v in self.plan_start)):
-            raise field_error(ConfigError, "plan_start", self.plan_start, "finite numbers (one per "
-                              "state entry), or NaN for the plant's start")
-        if not (math.isfinite(self.run_duration) and self.run_duration >= self.horizon):
-            raise field_error(ConfigError, "run_duration", self.run_duration,
-                              f"a number of seconds ≥ horizon = {self.horizon:g}")
-        if self.objective == "time" and not (math.isfinite(self.u1_max) and math.isfinite(self.u2_max)):
-            raise field_error(ConfigError, "objective", "time",
-                              "'effort' when u1_max or u2_max is inf (without input limits a "
-                              "swing-up has no minimum time)")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
-            raise field_error(ConfigError, "max_iter", self.max_iter, "an integer ≥ 1")
-        if not (math.isfinite(self.tol) and 0 < self.tol < 1):
-            raise field_error(ConfigError, "tol", self.tol, "a number in (0, 1)")
+            need(self, name, isinstance(v, (int, float)) and v > 0, "a number > 0 (inf for none)")
+        need(self, "limit_margin", math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1,
+             "a number in (0, 1]")
+        need(self, "th1_max", self.th1_min < self.th1_max, f"> th1_min = {self.th1_min}")
+        need(self, "plan_start", _unset(self.plan_start)
+             or all(math.isfinite(v) for v in self.plan_start),
+             "finite numbers (one per state entry), or NaN for the plant's start")
+        need(self, "run_duration", math.isfinite(self.run_duration)
+             and self.run_duration >= self.horizon,
+             f"a number of seconds ≥ horizon = {self.horizon:g}")
+        need(self, "objective", self.objective != "time" or (math.isfinite(self.u1_max)
+                                                           and math.isfinite(self.u2_max)),
+             "'effort' when u1_max or u2_max is inf (without input limits a swing-up has no "
+             "minimum time)")
+        need(self, "max_iter", _integer(self.max_iter) and self.max_iter >= 1, "an integer ≥ 1")
+        need(self, "tol", math.isfinite(self.tol) and 0 < self.tol < 1, "a number in (0, 1)")
 
 
 def _unset(start) -> bool:

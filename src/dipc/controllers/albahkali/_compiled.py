@@ -5,6 +5,7 @@ configuration array (``dipc._control_core`` C_*), the LQR gain K (2×6) and cost
 laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in ``S_MODE``.
 """
 
+import functools
 import math
 from pathlib import Path
 
@@ -36,21 +37,19 @@ def reset(mem, p, cfg, K, P):
 #: the step kernel: the supervisor itself (a wrapper around it would cost the closed loop 1.5x:
 #: every call that passes arrays pays their reference counts)
 step = cc.supervisor
-_pruned = []
 
 
+@functools.cache
 def pruned_core():
     """The supervisor's module without the laws of a joint 2 with friction: ``_core.py``
     rendered with ``FRICTION_LAWS = False`` into the loop cache (once per process). Their code
     is 6 of the 23 s the first run's supervisor compiles (docs/decisions.md)."""
-    if not _pruned:
-        from dipc import _render
+    from dipc import _render
 
-        flag = "\nFRICTION_LAWS = True\n"
-        name, text = _render.render(Path(cc.__file__), [], {flag: flag.replace("True", "False")},
-                                    "dipc_albahkali_core_pruned", [cc.__name__])
-        _pruned.append(_render.load_rendered(name, text))
-    return _pruned[0]
+    flag = "\nFRICTION_LAWS = True\n"
+    name, text = _render.render(Path(cc.__file__), [], {flag: flag.replace("True", "False")},
+                                "dipc_albahkali_core_pruned", [cc.__name__])
+    return _render.load_rendered(name, text)
 
 
 def step_for(cfg):
@@ -59,27 +58,20 @@ def step_for(cfg):
     return step if cc.uses_friction_laws(cfg) else pruned_core().supervisor
 
 
-#: the supervisor's memory slots reported as metrics (the catch time comes from the loop)
-METRICS = {"t_pump_end": cc.S_T_PUMP_END, "maneuvers": cc.S_MANEUVERS, "drains": cc.S_DRAINS,
-           "n_lost": cc.S_N_LOST}
-
-
-def pack(p, cfg, K, P):
-    """The packed configuration (:data:`LAYOUT`) of a model, a configuration array, K and P."""
+def compiled_supervisor(p, cfg, K, P, memory):
+    """The CompiledController of the supervisor (mode in S_MODE, caught in BALANCE; configuration
+    packed by :data:`LAYOUT`; its memory slots as metrics, the catch time comes from the loop):
+    the pruned step where the configuration leaves the friction laws off (:func:`step_for`), the
+    full one for a batch whose rows differ."""
     import numpy as np
 
-    return np.concatenate([np.asarray(p, dtype=float), cfg, np.ravel(K), np.ravel(P)])
-
-
-def compiled_supervisor(p, cfg, K, P, memory):
-    """The CompiledController of the supervisor (mode in S_MODE, caught in BALANCE): the pruned
-    step where the configuration leaves the friction laws off (:func:`step_for`), the full
-    one for a batch whose rows differ."""
     from dipc.core.controller import CompiledController
 
-    return CompiledController(prepare, reset, step_for(cfg), pack(p, cfg, K, P), memory,
-                              mode_slot=cc.S_MODE, catch_mode=cc.BALANCE, metrics=dict(METRICS),
-                              full=step)
+    packed = np.concatenate([np.asarray(p, dtype=float), cfg, np.ravel(K), np.ravel(P)])
+    return CompiledController(prepare, reset, step_for(cfg), packed, memory, mode_slot=cc.S_MODE,
+                              catch_mode=cc.BALANCE, full=step,
+                              metrics={"t_pump_end": cc.S_T_PUMP_END, "maneuvers": cc.S_MANEUVERS,
+                                       "drains": cc.S_DRAINS, "n_lost": cc.S_N_LOST})
 
 
 # ---- the supervisor's LQR catch alone, watched by its cost-to-go (the ROA study) -------------

@@ -29,6 +29,7 @@ from dipc.controllers._swing_base import (
     check_nonnegative,
     check_pairs,
     check_positive,
+    need,
 )
 from dipc.controllers.basic import Constant
 from dipc.controllers.lqr import LQR, discretize_zoh, riccati_gain
@@ -255,25 +256,23 @@ class SwingUpConfig(SwingSettings):
         super().__post_init__()
         check_positive(self, ("k3", "approach_wx", "approach_ax_max", "x_tol", "xd_tol"))
         for name in ("u1_max", "u2_max"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v <= 0:
-                raise field_error(ConfigError, name, v, "a number > 0 (inf for no limit)")
+            need(self, name, _real(getattr(self, name)) and getattr(self, name) > 0,
+                 "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
         check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
         check_positive(self, ("lock_torque", "lock_cart", "lock_bound_cart"))
         check_nonnegative(self, ("lock_bound_torque",))
-        if self.lock_bound_torque > 0 and not self.lock_hold > 0:
-            raise field_error(ConfigError, "lock_bound_torque", self.lock_bound_torque,
-                              "0 unless lock_hold > 0 (it acts where the hold binds)")
-        if not _real(self.lock_band) or not 0 <= self.lock_band <= 0.5 * math.pi:
-            raise field_error(ConfigError, "lock_band", self.lock_band, "a number in [0, π/2] rad")
-        k = self.drive_kick
-        if not _real(k) or not (k == 0 or 1 <= k <= 10):
-            raise field_error(ConfigError, "drive_kick", k, "0 (off) or a number in [1, 10]")
+        need(self, "lock_bound_torque", self.lock_bound_torque == 0 or self.lock_hold > 0,
+             "0 unless lock_hold > 0 (it acts where the hold binds)")
+        band, k = self.lock_band, self.drive_kick
+        need(self, "lock_band", _real(band) and 0 <= band <= 0.5 * math.pi,
+             "a number in [0, π/2] rad")
+        need(self, "drive_kick", _real(k) and (k == 0 or 1 <= k <= 10),
+             "0 (off) or a number in [1, 10]")
         check_pairs(self, ("friction_cart", "friction_joint1", "friction_joint2"),
                     "two finite numbers ≥ 0 (Coulomb, viscous)")
-        if self.lqr_design not in ("discrete", "continuous"):
-            raise field_error(ConfigError, "lqr_design", self.lqr_design, "'discrete' or 'continuous'")
+        need(self, "lqr_design", self.lqr_design in ("discrete", "continuous"),
+             "'discrete' or 'continuous'")
         _weights(self.lqr_q, self.lqr_r)
 
     def as_dict(self) -> dict:
