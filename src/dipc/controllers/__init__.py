@@ -5,12 +5,11 @@
 ``energy`` — an energy-based swing-up on collocated partial feedback linearization, then the
 LQR catch (:mod:`~dipc.controllers.energy`); ``fantoni`` — the pendubot's energy-based
 swing-up of Fantoni, Lozano & Spong (2000), then the LQR catch (:mod:`~dipc.controllers.fantoni`);
-``trajopt`` — a swing-up planned by direct
-collocation (CasADi, IPOPT), tracked by a TVLQR, then the LQR (:mod:`~dipc.controllers.trajopt`);
-``impulse`` — the paper's method for any chain whose last joint is passive (pendubot, DIPC,
-triple), then the LQR catch (:mod:`~dipc.controllers.impulse`);
-``hybrid`` — ``trajopt``, handing over to ``impulse`` when the state leaves the plan's
-reach (:mod:`~dipc.controllers.hybrid`);
+``trajopt`` — a swing-up planned by direct collocation (CasADi, IPOPT), tracked by a TVLQR,
+then the LQR (:mod:`~dipc.controllers.trajopt`); ``impulse`` — the paper's method for any chain
+whose last joint is passive (pendubot, DIPC, triple), then the LQR catch
+(:mod:`~dipc.controllers.impulse`); ``hybrid`` — ``trajopt``, handing over to ``impulse`` when
+the state leaves the plan's reach (:mod:`~dipc.controllers.hybrid`);
 ``constant`` — the same inputs every sample; ``switch`` — a swing-up controller, then a catch
 controller on its cost-to-go (:class:`~dipc.controllers.switch.Switch`).
 ``dipc.core.registry.controller(name, plant, **settings)`` builds one; each has ``compiled()``,

@@ -59,9 +59,8 @@ def check_levels(obj) -> None:
     it (the switch catches at V ≤ catch_level and lets go above lost_level), or one line."""
     check_positive(obj, ("catch_level",))
     v = obj.lost_level
-    if not _real(v) or not math.isfinite(v) or v <= obj.catch_level:
-        raise field_error(ConfigError, "lost_level", v,
-                          f"a finite number > catch_level = {obj.catch_level}")
+    need(obj, "lost_level", _real(v) and math.isfinite(v) and v > obj.catch_level,
+         f"a finite number > catch_level = {obj.catch_level}")
 
 
 def check_pairs(obj, names, allowed: str) -> None:

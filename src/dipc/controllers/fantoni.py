@@ -138,7 +138,7 @@ def make(plant, params=None, control_rate=1000.0, **settings):
     if plant.name != "pendubot":
         raise field_error(ConfigError, "controller", "fantoni", "used on the 'pendubot' plant")
     s = FantoniSettings(**settings)
-    q, r = catch_weights(plant, None, filled(s, plant)["r"])
-    catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
+    catch = LQR(plant, params, *catch_weights(plant, None, filled(s, plant)["r"]),
+                control_rate=control_rate)
     return Switch(FantoniSwing(plant, params, s), catch, enter=s.catch_level,
                   leave=s.lost_level)

@@ -245,7 +245,6 @@ def make(plant, params=None, control_rate=1000.0, **settings):
 
     s = ImpulseSettings(**settings)
     params = plant.params if params is None else params
-    q, r = catch_weights(plant, s.q, s.r)
-    catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
+    catch = LQR(plant, params, *catch_weights(plant, s.q, s.r), control_rate=control_rate)
     swing = ImpulseSwing(plant, params, s, control_rate, catch.P)
     return Switch(swing, catch, enter=s.catch_level, leave=s.lost_level)

@@ -60,9 +60,7 @@ class Switch:
         names = tuple(getattr(swing, "mode_names", ("swing",)))
         self.mode_names = names + ("balance",)
         self._k = len(names)
-        self.mode_code = -1
-        self.t_switch = math.nan
-        self.catches = 0
+        self.mode_code, self.t_switch, self.catches = -1, math.nan, 0
 
     # ---- Python engine ----------------------------------------------------------------------
     def reset(self) -> None:
