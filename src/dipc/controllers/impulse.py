@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
-from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive
+from ._pump import KernelFace
+from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive, need
 
 HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
@@ -81,9 +81,7 @@ class ImpulseSettings(SwingSettings):
         check_pairs(self, ("friction_passive",),
                     "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         for name in ("profile", "reswing_profile"):
-            if getattr(self, name) not in ik.PROFILES:
-                raise field_error(ConfigError, name, getattr(self, name),
-                                  "one of " + ", ".join(ik.PROFILES))
+            need(self, name, getattr(self, name) in ik.PROFILES, "one of " + ", ".join(ik.PROFILES))
         check_positive(self, ("profile_time",))
 
 
@@ -122,9 +120,6 @@ def step_face(plant):
         importlib.import_module(mb)
         lines = [f"from {kern} import energy, input_tuple, param_tuple, rk4_step, state_tuple",
                  f"from {mb} import mass_bias"]
-        text = _FACE.read_text(encoding="utf-8")
-        if text.count(_OUTPUTS) != 1:
-            raise RuntimeError(f"{_FACE.name}: the marker {_OUTPUTS!r} must be there once")
         outs = "return (" + "".join(f"u[{i}], " for i in range(plant.n_input)).rstrip() + ")"
         tag = f"dipc_impulse_{kern.rsplit('.', 1)[-1]}_{plant.n_input}"
         name, src = _render.render(_FACE, lines, {_OUTPUTS: outs}, tag,
@@ -144,7 +139,20 @@ def _default_weights(plant):
     return np.ones(plant.n_state), np.ones(plant.n_input)
 
 
-class ImpulseSwing:
+def unset_weights(w) -> bool:
+    """A weights setting (``q``, ``r``, ``catch_r``) left unset: None or −1 throughout."""
+    return w is None or all(v < 0 for v in w)
+
+
+def catch_weights(plant, q, r, defaults=None) -> tuple[np.ndarray, np.ndarray]:
+    """The (Q, R) diagonals ``q``, ``r``, each unset one (:func:`unset_weights`) ``defaults``'
+    or the plant's (:func:`_default_weights`)."""
+    q0, r0 = defaults or _default_weights(plant)
+    return (np.asarray(q0 if unset_weights(q) else q, dtype=float),
+            np.asarray(r0 if unset_weights(r) else r, dtype=float))
+
+
+class ImpulseSwing(KernelFace):
     """The swing-up alone (modes :data:`MODE_NAMES`); :func:`make` pairs it with the catch.
 
     ``P``, ``target``, ``angles``: the catch's cost-to-go (the swing asks whether the top over the
@@ -163,27 +171,20 @@ class ImpulseSwing:
         self.k3 = k3
         self.plant, self.params, self.settings_ = plant, params, s
         roles = chain_roles(plant)
-        self._check_fields(plant, roles)
-        p = np.asarray(params.as_array(), dtype=float)
-        cfg, p0 = self._config_array(plant, p, roles, rate)
-        hold, act = roles[3], roles[4]
-        target = np.array(plant.state.target, dtype=float)
-        angles = np.array(plant.state.angles, dtype=float)
-        self.config = np.concatenate([cfg, p, p0, hold, act, np.ravel(P), target, angles])
-        self.memory = np.zeros(ik.N_MEM)
-        self._step = step_face(plant)
-        self._ctx = ik.prepare(self.config)
-        self.reset()
-
-    @staticmethod
-    def _check_fields(plant, roles):
-        k, n, th0, _, _ = roles
-        link_n, link_k = n - th0 + 1, k - th0 + 1
-        need = (f"m{link_n}", f"I{link_n}", f"d{link_n}", f"l{link_k}", "g")
+        k, n, th0 = roles[:3]
+        need = (f"m{n - th0 + 1}", f"I{n - th0 + 1}", f"d{n - th0 + 1}", f"l{k - th0 + 1}", "g")
         missing = [f for f in need if f not in plant.param_fields]
         if missing:
             raise field_error(ConfigError, "plant", plant.name, "a chain with the parameters "
                               + ", ".join(need) + " (missing: " + ", ".join(missing) + ")")
+        p = np.asarray(params.as_array(), dtype=float)
+        cfg, p0 = self._config_array(plant, p, roles, rate)
+        config = np.concatenate([cfg, p, p0, *roles[3:], np.ravel(P),   # roles[3:]: hold, act
+                                 np.array(plant.state.target, float),
+                                 np.array(plant.state.angles, float)])
+        self._bind((ik.prepare, ik.reset, step_face(plant)), config, ik.N_MEM, sv.S_MODE,
+                   metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
+                            "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
 
     def _energy_top(self, plant, p, roles):
         """(p0, E_nT): the model without the passive link's mass and inertia, and the passive
@@ -232,26 +233,8 @@ class ImpulseSwing:
         cfg[ik.C_U0_MAX + plant.n_input:ik.C_U2_MAX + 1] = math.inf
         return cfg, p0
 
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[sv.S_MODE])
-
-    def reset(self) -> None:
-        ik.reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        y = tuple(float(v) for v in measured)
-        return self._step(float(t), y, self.memory, *self._ctx)
-
     def settings(self) -> dict:
         return {"type": "impulse_swing", "e_top": self.e_top, "k3": self.k3}
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(ik.prepare, ik.reset, self._step, self.config, self.memory,
-                                  mode_slot=sv.S_MODE, catch_mode=-1,
-                                  metrics={"t_pump_end": sv.S_T_PUMP_END,
-                                           "maneuvers": sv.S_MANEUVERS, "drains": sv.S_DRAINS,
-                                           "missed": sv.S_N_MISSED})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
@@ -260,11 +243,8 @@ def make(plant, params=None, control_rate=1000.0, **settings):
     from .lqr import LQR
     from .switch import Switch
 
-    s = settings if isinstance(settings, ImpulseSettings) else ImpulseSettings(**settings)
+    s = ImpulseSettings(**settings)
     params = plant.params if params is None else params
-    q0, r0 = _default_weights(plant)
-    q = q0 if s.q is None or all(v < 0 for v in s.q) else np.asarray(s.q, float)
-    r = r0 if s.r is None or all(v < 0 for v in s.r) else np.asarray(s.r, float)
-    catch = LQR(plant, params=params, q=q, r=r, control_rate=control_rate)
+    catch = LQR(plant, params, *catch_weights(plant, s.q, s.r), control_rate=control_rate)
     swing = ImpulseSwing(plant, params, s, control_rate, catch.P)
     return Switch(swing, catch, enter=s.catch_level, leave=s.lost_level)

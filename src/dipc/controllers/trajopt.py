@@ -31,11 +31,9 @@ input limits: without them a swing-up has no minimum time). ``dfki`` (a plant of
 the pendubot under the dfki rules, :mod:`dipc.dfki`): T free as for ``time`` and the objective
 the dfki score's own cost, Σ tanh(π·cᵢ/nᵢ) over its five criteria (:data:`dipc.dfki.NORMS`),
 each cᵢ estimated from the plan as the run that follows it and then rests upright for the
-rest of ``run_duration`` would measure it (:func:`plan_criteria`: swing-up time the time the
-tip spends below the rules' height, energy
-∫|θ̇1·τ1| dt, input cost ∫τ1² dt, smoothness std(Δτ1) at the control rate, velocity cost
-∫(θ̇1² + θ̇2²) dt); solved first with each tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five
-criteria, convex in none of them but without the tanh's flat tails), then from that plan.
+rest of ``run_duration`` would measure it (:func:`plan_criteria`); solved first with each
+tanh at its slope at 0 (π·cᵢ/nᵢ, a sum of the five criteria, convex in none of them but without
+the tanh's flat tails), then from that plan.
 
 The tracker (:func:`tvlqr`). Along the plan, A(t), B(t) from the plant's linearization
 (:meth:`dipc.core.plant.Plant.linearize`) at each point, linear in t between points; the
@@ -53,9 +51,8 @@ elsewhere than ``plan_start`` shows there.
 
 The disk cache (:func:`cache_dir`): one JSON file per plan under a key (SHA-256) of the plant's
 name and parameters, the start, the limits, the settings, the weights, the control rate and
-:data:`FORMAT`; a
-second call with the same key loads it and does not solve. The solve time the benchmark reports
-is the one measured when the plan was solved (kept in the file).
+:data:`FORMAT`; a second call with the same key loads it and does not solve. The solve time the
+benchmark reports is the one measured when the plan was solved (kept in the file).
 """
 
 from __future__ import annotations
@@ -75,10 +72,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
+from ._pump import KernelFace
+from ._swing_base import _integer, need
+from .impulse import catch_weights, unset_weights
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
 FORMAT = 3
@@ -210,36 +209,31 @@ class TrajoptSettings:
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
 
     def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise field_error(ConfigError, "objective", self.objective, "one of " + ", ".join(OBJECTIVES))
-        if not (math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0):
-            raise field_error(ConfigError, "horizon", self.horizon, "a number of seconds in [0.1, 30]")
-        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 1000:
-            raise field_error(ConfigError, "knots", self.knots, "an integer in 4…1000")
-        if not (math.isfinite(self.effort_weight) and self.effort_weight >= 0):
-            raise field_error(ConfigError, "effort_weight", self.effort_weight, "a finite number ≥ 0")
+        need(self, "objective", self.objective in OBJECTIVES, "one of " + ", ".join(OBJECTIVES))
+        need(self, "horizon", math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0,
+             "a number of seconds in [0.1, 30]")
+        need(self, "knots", _integer(self.knots) and 4 <= self.knots <= 1000,
+             "an integer in 4…1000")
+        need(self, "effort_weight", math.isfinite(self.effort_weight) and self.effort_weight >= 0,
+             "a finite number ≥ 0")
         for name in ("u1_max", "u2_max", "rail_max"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise field_error(ConfigError, name, v, "a number > 0 (inf for none)")
-        if not (math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1):
-            raise field_error(ConfigError, "limit_margin", self.limit_margin, "a number in (0, 1]")
-        if not self.th1_min < self.th1_max:
-            raise field_error(ConfigError, "th1_max", self.th1_max, f"> th1_min = {self.th1_min}")
-        if not (_unset(self.plan_start) or all(math.isfinite(v) for v in self.plan_start)):
-            raise field_error(ConfigError, "plan_start", self.plan_start, "finite numbers (one per "
-                              "state entry), or NaN for the plant's start")
-        if not (math.isfinite(self.run_duration) and self.run_duration >= self.horizon):
-            raise field_error(ConfigError, "run_duration", self.run_duration,
-                              f"a number of seconds ≥ horizon = {self.horizon:g}")
-        if self.objective == "time" and not (math.isfinite(self.u1_max) and math.isfinite(self.u2_max)):
-            raise field_error(ConfigError, "objective", "time",
-                              "'effort' when u1_max or u2_max is inf (without input limits a "
-                              "swing-up has no minimum time)")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
-            raise field_error(ConfigError, "max_iter", self.max_iter, "an integer ≥ 1")
-        if not (math.isfinite(self.tol) and 0 < self.tol < 1):
-            raise field_error(ConfigError, "tol", self.tol, "a number in (0, 1)")
+            need(self, name, isinstance(v, (int, float)) and v > 0, "a number > 0 (inf for none)")
+        need(self, "limit_margin", math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1,
+             "a number in (0, 1]")
+        need(self, "th1_max", self.th1_min < self.th1_max, f"> th1_min = {self.th1_min}")
+        need(self, "plan_start", _unset(self.plan_start)
+             or all(math.isfinite(v) for v in self.plan_start),
+             "finite numbers (one per state entry), or NaN for the plant's start")
+        need(self, "run_duration", math.isfinite(self.run_duration)
+             and self.run_duration >= self.horizon,
+             f"a number of seconds ≥ horizon = {self.horizon:g}")
+        need(self, "objective", self.objective != "time" or (math.isfinite(self.u1_max)
+                                                           and math.isfinite(self.u2_max)),
+             "'effort' when u1_max or u2_max is inf (without input limits a swing-up has no "
+             "minimum time)")
+        need(self, "max_iter", _integer(self.max_iter) and self.max_iter >= 1, "an integer ≥ 1")
+        need(self, "tol", math.isfinite(self.tol) and 0 < self.tol < 1, "a number in (0, 1)")
 
 
 def _unset(start) -> bool:
@@ -253,20 +247,11 @@ def _unset(start) -> bool:
 TRACKER_WEIGHTS = {"pendubot": ((25.0, 2.5, 25.0, 0.4), (10.0,))}
 
 
-def unset_weights(w) -> bool:
-    """A weights setting (``q``, ``r``, ``catch_r``) left unset: None or −1 throughout."""
-    return w is None or all(v < 0 for v in w)
-
-
 def _weights(plant, s: TrajoptSettings):
     """(Q, R) of the tracker and the catch: the settings' ``q``, ``r``, else (None or all −1)
     :data:`TRACKER_WEIGHTS` or the plant's Bryson weights (the DIPC's: the paper's
     supervisor's)."""
-    from .impulse import _default_weights
-
-    q0, r0 = (np.array(w) for w in TRACKER_WEIGHTS.get(plant.name, _default_weights(plant)))
-    q = q0 if unset_weights(s.q) else np.asarray(s.q, dtype=float)
-    r = r0 if unset_weights(s.r) else np.asarray(s.r, dtype=float)
+    q, r = catch_weights(plant, s.q, s.r, TRACKER_WEIGHTS.get(plant.name))
     if q.shape != (plant.n_state,) or np.any(q < 0):
         raise field_error(ConfigError, "q", list(s.q), f"{plant.n_state} numbers ≥ 0, or −1 for "
                           "the plant's weights")
@@ -589,19 +574,14 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     pl = _solve(plant, params, s, rate)
     pl.key = key
     if not damaged and not path.exists():
-        _store(path, _plan_json(pl, s, plant))
+        from .._util.outdir import write_text  # in one step, never over an existing file
+
+        try:
+            write_text(path, _plan_json(pl, s, plant))
+        except (OSError, ConfigError) as exc:
+            warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning,
+                          stacklevel=2)
     return pl, tvlqr(plant, params, pl, s)
-
-
-def _store(path: Path, text: str) -> None:
-    """Write a new cache file in one step, never over an existing one (every file's writer,
-    :func:`dipc._util.outdir.write_text`); a cache that cannot be written is a warning."""
-    from .._util.outdir import write_text
-
-    try:
-        write_text(path, text)
-    except (OSError, ConfigError) as exc:
-        warnings.warn(f"trajopt cache {path.parent}: not written ({exc})", DipcWarning, stacklevel=3)
 
 
 # --------------------------------------------------------------------------- the tracker
@@ -644,7 +624,7 @@ def tvlqr(plant, params, pl: Plan, s: TrajoptSettings) -> np.ndarray:
 
 # --------------------------------------------------------------------------- the controller
 
-class Trajopt:
+class Trajopt(KernelFace):
     """The plan tracked by the TVLQR (mode ``track``), then the LQR (mode ``balance``).
     ``plan``, ``gains``, ``catch`` (the :class:`~dipc.controllers.lqr.LQR`)."""
 
@@ -655,8 +635,7 @@ class Trajopt:
         from ..plants.chain import SHIPPED
         from .lqr import LQR
 
-        s = TrajoptSettings() if settings is None else settings
-        s = resolved(plant, s)
+        s = resolved(plant, TrajoptSettings() if settings is None else settings)
         if plant.name not in SHIPPED or plant.n_input not in kern.STEPS:
             raise field_error(ConfigError, "plant", plant.name, "a chain of dipc.plants.chain "
                               "with 1 or 2 inputs (the DIPC, the pendubot, the acrobot)")
@@ -677,25 +656,12 @@ class Trajopt:
                               self.gains.reshape(len(self.plan.t), -1)], axis=1)
         head = [len(self.plan.t), self.plan.T, 1.0 if self.plan.solved else 0.0,
                 self.plan.solve_time, plant.n_state, plant.n_input]
-        self.config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(),
-                                      self.catch.equilibrium,
-                                      np.array(plant.state.angles, dtype=float),
-                                      self.catch.u_eq])
-        self._step = kern.STEPS[plant.n_input]
-        self.memory = np.zeros(kern.N_MEM)
-        self._ctx = kern.prepare(self.config)
-        self.reset()
-
-    @property
-    def mode_code(self) -> int:
-        return int(self.memory[kern.M_MODE])
-
-    def reset(self) -> None:
-        kern.reset(self.memory, *self._ctx)
-
-    def __call__(self, t, measured):
-        y = tuple(float(v) for v in measured)
-        return self._step(float(t), y, self.memory, *self._ctx)
+        config = np.concatenate([head, ref.ravel(), self.catch.K.ravel(), self.catch.equilibrium,
+                                 np.array(plant.state.angles, dtype=float), self.catch.u_eq])
+        self._bind((kern.prepare, kern.reset, kern.STEPS[plant.n_input]), config, kern.N_MEM,
+                   kern.M_MODE, kern.BALANCE, {"solve_time": kern.M_SOLVE_TIME,
+                                               "plan_found": kern.M_SOLVED,
+                                               "plan_start_error": kern.M_START_ERROR})
 
     def settings(self) -> dict:
         pl = self.plan
@@ -703,16 +669,14 @@ class Trajopt:
                 "status": pl.status, "solve_time": pl.solve_time, "loaded": pl.loaded,
                 "key": pl.key}
 
-    def compiled(self) -> CompiledController:
-        return CompiledController(kern.prepare, kern.reset, self._step, self.config, self.memory,
-                                  mode_slot=kern.M_MODE, catch_mode=kern.BALANCE,
-                                  metrics={"solve_time": kern.M_SOLVE_TIME,
-                                           "plan_found": kern.M_SOLVED,
-                                           "plan_start_error": kern.M_START_ERROR})
+
+def settings_of(cls, values: dict):
+    """``cls`` (:class:`TrajoptSettings` or a subclass) of a factory's keywords, ``plan_start`` a
+    tuple of floats."""
+    return cls(**{k: (tuple(float(x) for x in v) if k == "plan_start" else v)
+                  for k, v in values.items()})
 
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``trajopt`` (:class:`Trajopt`)."""
-    s = settings if isinstance(settings, TrajoptSettings) else TrajoptSettings(
-        **{k: (tuple(float(x) for x in v) if k == "plan_start" else v) for k, v in settings.items()})
-    return Trajopt(plant, params, s, control_rate=control_rate)
+    return Trajopt(plant, params, settings_of(TrajoptSettings, settings), control_rate=control_rate)
