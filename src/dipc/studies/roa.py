@@ -111,14 +111,11 @@ def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
 
 
 def run_roa_chunk(task: dict) -> dict:
-    """One level of one variant (what an executor runs)."""
-    plant = Params(*task["plant"])
-    x0 = np.asarray(task["x0"])
+    """One level of one variant (what an executor runs): ``task`` holds the plant's parameter
+    values (``plant``) and :func:`lqr_batch`'s other arguments by name."""
+    task = dict(task)
     with _LOCK:
-        return lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
-                         task["substeps"], u1_max=task["u1_max"], u2_max=task["u2_max"],
-                         rail=task["rail"], done_level=task["done_level"],
-                         abort_level=task.get("abort_level", 1e4), threads=task.get("threads"))
+        return lqr_batch(Params(*task.pop("plant")), **task)
 
 
 class _Variant:
@@ -200,6 +197,13 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     bar = _Progress(len(variants) * min(roa.max_steps, est) * n_per, 0, 0, progress, spec.name)
     names: list[str] = []
     computed = 0
+
+    def finish(name: str, v: _Variant, level: float, ok) -> None:
+        ok = np.asarray(ok, dtype=bool)
+        names.append(name)
+        bar.update(n_per, int(ok.sum()))
+        v.record(level, bool(ok.all()), float(ok.mean()) if ok.size else float("nan"), roa)
+
     try:
         while True:
             todo = {}
@@ -211,9 +215,7 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 x0, e = v.states(level)
                 t = store.read_part(name, expect_rows=n_per) if name in have else None
                 if t is not None and np.allclose(t.column("level").to_numpy(), level, rtol=1e-12):
-                    _finish(v, level, t.column("success").to_numpy(zero_copy_only=False), roa)
-                    names.append(name)
-                    bar.update(n_per, int(np.sum(t.column("success").to_numpy(zero_copy_only=False))))
+                    finish(name, v, level, t.column("success").to_numpy(zero_copy_only=False))
                     continue
                 todo[name] = (v, level, x0, e, _level_task(spec, v, x0))
             if not todo and all(v.done for v in variants):
@@ -225,12 +227,9 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 nonlocal computed
                 v, level, x0, e, _ = todo[name]
                 cols = _level_columns(v, level, x0, e, res)
-                ok = cols["success"]
                 store.write_part(name, cols)
-                names.append(name)
                 computed += n_per
-                bar.update(n_per, int(ok.sum()))
-                _finish(v, level, ok, roa)
+                finish(name, v, level, cols["success"])
 
             ex.run(run_roa_chunk, {k: t[4] for k, t in todo.items()}, on_result)
     finally:
@@ -258,11 +257,9 @@ def _own_executor(n_variants: int) -> LocalExecutor:
 def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:
     """The task of :func:`run_roa_chunk` for the starts ``x0`` of one level of ``v``."""
     s, roa = v.s, spec.roa
-    return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
+    return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "initial_states": x0,
             "duration": spec.duration, "control_rate": s["control_rate"],
-            "substeps": (s["substeps"] if s["substeps"] is not None
-                         else SimConfig(control_rate=s["control_rate"]).substeps),
-            "u1_max": s["u1_max"], "u2_max": s["u2_max"],
+            "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
             "rail": s["rail"], "done_level": roa.done_level,
             "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None}
 
@@ -278,11 +275,6 @@ def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
             **{f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)},
             "success": ok, "converged": res["converged"], "v_max": res["v_max"],
             "v_end": res["v_end"], "stop_reason": res["stop_reason"], "t_end": res["t_end"]}
-
-
-def _finish(v: _Variant, level: float, ok, roa) -> None:
-    ok = np.asarray(ok, dtype=bool)
-    v.record(level, bool(ok.all()), float(ok.mean()) if ok.size else float("nan"), roa)
 
 
 def roa_levels(variants, spec) -> dict:

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError
-from ..plants.dipc.params import preset
 from ..sim import MAX_STEP
 from .runner import Columns
 from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
@@ -96,11 +95,7 @@ def axis_levels(ax: AxisSpec, base: dict) -> np.ndarray:
     if ax.values is not None:
         return np.array(ax.values, dtype=object) if ax.kind in ("str", "bool") \
             else np.array(ax.values, dtype=float if ax.kind == "float" else np.int64)
-    return _map(ax, _unit_grid(ax.steps), base)
-
-
-def _unit_grid(steps: int) -> np.ndarray:
-    return np.array([0.5]) if steps == 1 else np.linspace(0.0, 1.0, steps)
+    return _map(ax, np.array([0.5]) if ax.steps == 1 else np.linspace(0.0, 1.0, ax.steps), base)
 
 
 def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
@@ -313,8 +308,6 @@ def build_plan(spec: StudySpec) -> Plan:
 
 def model_params(spec: StudySpec):
     """The parameter set ``[fixed] model`` names, a preset of the study's plant."""
-    if spec.axes.paper_pair:
-        return preset(spec.model)
     return registered_plant(spec.axes.plant).preset(spec.model)
 
 
