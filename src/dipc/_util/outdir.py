@@ -94,15 +94,15 @@ def check_folder(folder, field: str = "out") -> Path:
     return folder
 
 
-def check_file(path, overwrite: bool = False, field: str = "path",
-               hint: str = "or pass overwrite=True") -> Path:
+def check_file(path, overwrite: bool = False, field: str = "path") -> Path:
     """Refuse, before any work, an output file that exists (unless ``overwrite``), names a
     folder, or whose folder cannot be written or is being written by another process."""
     path = as_path(path, field)
     if path.is_dir():
         raise field_error(ConfigError, field, str(path), "a file name (it is a folder)")
     if path.exists() and not overwrite:
-        raise field_error(ConfigError, field, str(path), f"a file that does not exist yet ({hint})")
+        raise field_error(ConfigError, field, str(path), "a file that does not exist yet (or pass "
+                          "overwrite=True)")
     check_folder(path.parent, field)
     ensure_not_locked(path.parent, field)
     return path
@@ -110,8 +110,7 @@ def check_file(path, overwrite: bool = False, field: str = "path",
 
 # ---------------------------------------------------------------------------- atomic writes
 
-def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path",
-            hint: str = "or pass overwrite=True") -> None:
+def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path") -> None:
     """Give the finished ``tmp`` its real name ``path`` in one step."""
     if overwrite:
         os.replace(tmp, path)
@@ -120,12 +119,12 @@ def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path",
         os.link(tmp, path)  # fails if path exists, even when it appeared a moment ago
     except FileExistsError:
         raise field_error(ConfigError, field, str(path),
-                          f"a file that does not exist yet ({hint}); it appeared while this one "
-                          "was being written") from None
+                          "a file that does not exist yet (or pass overwrite=True); it appeared "
+                          "while this one was being written") from None
     except OSError:  # a file system without hard links: check, then rename
         if path.exists():
             raise field_error(ConfigError, field, str(path),
-                              f"a file that does not exist yet ({hint})") from None
+                              "a file that does not exist yet (or pass overwrite=True)") from None
         os.replace(tmp, path)
         return
     os.unlink(tmp)
@@ -133,14 +132,14 @@ def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path",
 
 @contextlib.contextmanager
 def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync: bool = False,
-                 field: str = "path", hint: str = "or pass overwrite=True"):
+                 field: str = "path"):
     """``with atomic_write(p) as tmp: write(tmp)`` — ``p`` appears only when complete.
 
     Refuses an existing ``p`` unless ``overwrite`` (checked before and, race-free, after the
     write), and a folder another process holds with :func:`folder_lock`. ``keep_suffix`` keeps
     the extension on the temporary name (for writers that choose the format by it).
     """
-    path = check_file(path, overwrite, field, hint)
+    path = check_file(path, overwrite, field)
     refuse_links_below_lock(path.parent, field)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temp_path(path, keep_suffix)
@@ -150,16 +149,16 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
         ensure_not_locked(path.parent, field)
-        publish(tmp, path, overwrite, field, hint)
+        publish(tmp, path, overwrite, field)
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink()
 
 
-def write_text(path, text: str, overwrite: bool = False, fsync: bool = False, **kw) -> Path:
+def write_text(path, text: str, overwrite: bool = False, **kw) -> Path:
     """Write ``text`` (UTF-8) to ``path`` with :func:`atomic_write`."""
     path = as_path(path, kw.get("field", "path"))
-    with atomic_write(path, overwrite, fsync=fsync, **kw) as tmp:
+    with atomic_write(path, overwrite, **kw) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
 
@@ -218,14 +217,11 @@ def _open_lock(lock_path: Path, flags: int, field: str) -> int:
         raise
 
 
-def _holder_text(fd: int | None, lock_path: Path) -> str:
+def _holder_text(fd: int) -> str:
+    """Who holds the lock whose file ``fd`` is open (what :meth:`FolderLock.acquire` wrote)."""
     try:
-        if fd is not None:
-            os.lseek(fd, 0, os.SEEK_SET)
-            raw = os.read(fd, 4096)
-        else:
-            raw = lock_path.read_bytes()[:4096]
-        info = json.loads(raw.decode("utf-8"))
+        os.lseek(fd, 0, os.SEEK_SET)
+        info = json.loads(os.read(fd, 4096).decode("utf-8"))
         return (f"process {info.get('pid')} on {info.get('host')}, "
                 f"'{info.get('command')}', since {info.get('since')}")
     except (OSError, ValueError, AttributeError):
@@ -298,7 +294,7 @@ class FolderLock:
             while True:
                 fd = _open_lock(self.lock_path, os.O_RDWR | os.O_CREAT, self.field)
                 if not _try_lock(fd):
-                    who = _holder_text(fd, self.lock_path)
+                    who = _holder_text(fd)
                     os.close(fd)
                     raise _busy(self.folder, self.field, who)
                 try:  # the file we locked may have been removed by its last holder: retry
@@ -354,21 +350,15 @@ class FolderLock:
             self._owner = None
 
 
-def folder_lock(folder, what: str | None = None, field: str = "out") -> FolderLock:
-    """``with folder_lock(DIR):`` — hold ``DIR`` for this process (see :class:`FolderLock`)."""
-    return FolderLock(folder, what, field)
-
-
-def held_here(folder) -> bool:
-    """True if this process holds the lock on ``folder``."""
-    return _key(Path(folder)) in _HELD
+#: ``with folder_lock(DIR):`` — hold ``DIR`` for this process (see :class:`FolderLock`)
+folder_lock = FolderLock
 
 
 def ensure_not_locked(folder, field: str = "path") -> None:
     """Refuse to write into ``folder`` while another process holds its lock."""
     folder = Path(folder)
     lock = folder / LOCK_NAME
-    if held_here(folder) or not (lock.exists() or lock.is_symlink()):
+    if _key(folder) in _HELD or not (lock.exists() or lock.is_symlink()):  # ours, or none
         return
     try:
         fd = _open_lock(lock, os.O_RDONLY, field)
@@ -376,7 +366,7 @@ def ensure_not_locked(folder, field: str = "path") -> None:
         return
     try:
         if not _try_lock(fd, shared=True):
-            raise _busy(folder, field, _holder_text(fd, lock))
+            raise _busy(folder, field, _holder_text(fd))
     finally:
         os.close(fd)
 
@@ -387,5 +377,5 @@ def is_own_file(name: str) -> bool:
 
 
 __all__ = ["as_path", "atomic_write", "check_file", "check_folder", "ensure_not_locked",
-           "folder_lock", "held_here", "is_own_file", "is_temp", "publish", "remove_temps",
+           "folder_lock", "is_own_file", "is_temp", "publish", "remove_temps",
            "temp_path", "write_text", "FolderBusy", "FolderLock", "LOCK_NAME"]

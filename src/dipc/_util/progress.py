@@ -56,8 +56,7 @@ class Progress:
         if total is not None:
             self.total = int(total)
 
-    def __call__(self, done: int, total: int | None = None) -> None:
-        self.update(done, total)
+    __call__ = update
 
     def _line(self) -> str:
         el = time.monotonic() - self._t0

@@ -89,16 +89,12 @@ UNGUARDED_MAIN = (
     "executor=InlineExecutor())")
 
 
-def in_spawn_bootstrap() -> bool:
-    """True in a worker process that is still importing the parent's main script."""
-    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
-
-
 def refuse_in_spawn_bootstrap() -> None:
-    """Called at the start of a study: in a worker that is importing an unguarded script, end
-    the worker at once (no traceback, no study started); the parent sees the exit status and
-    says what to add (:data:`UNGUARDED_MAIN`)."""
-    if in_spawn_bootstrap():
+    """Called at the start of a study: in a worker that is importing an unguarded script (a
+    spawned process still importing the parent's main script), end the worker at once (no
+    traceback, no study started); the parent sees the exit status and says what to add
+    (:data:`UNGUARDED_MAIN`)."""
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
         os._exit(EXIT_UNGUARDED_MAIN)
 
 
