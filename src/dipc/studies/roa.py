@@ -67,20 +67,18 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     unknown = sorted(set(limits) - set(LQR_LIMITS))
     if unknown:
         raise TypeError(f"lqr_batch() got an unexpected keyword argument {unknown[0]!r}")
-    lim = {**LQR_LIMITS, **limits}
-    u1_max, u2_max, rail = lim["u1_max"], lim["u2_max"], lim["rail"]
-    done_level, abort_level = lim["done_level"], lim["abort_level"]
+    lim = {k: float(v) for k, v in {**LQR_LIMITS, **limits}.items()}
     if substeps is None:
         substeps = SimConfig(control_rate=control_rate).substeps
     x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
     n = x0.shape[0]
     n_steps = int(round(float(duration) * float(control_rate)))
     dipc_plant = registered("dipc")
-    watch = compiled_watch(K, P, float(done_level), float(abort_level))
-    lo, hi, why = dipc_plant.box(float(rail))
+    watch = compiled_watch(K, P, lim["done_level"], lim["abort_level"])
+    lo, hi, why = dipc_plant.box(lim["rail"])
     runs = loop.Batch(np.tile(plant.as_array(), (n, 1)), x0, np.full(n, n_steps, dtype=np.int64),
                       np.full(n, 1.0 / float(control_rate)), np.full(n, int(substeps), dtype=np.int64),
-                      np.tile([float(u1_max), float(u2_max)], (n, 1)),
+                      np.tile([lim["u1_max"], lim["u2_max"]], (n, 1)),
                       (np.tile(lo, (n, 1)), np.tile(hi, (n, 1)), why), np.zeros((n, 6)),
                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
     r = call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
@@ -90,7 +88,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     ended = (reason == sc.R_DURATION) | (reason == loop.REASONS.index("controller_stop"))
     final = r["final"]
     balanced = np.array([bool(sc.is_balanced(*f)) for f in final])
-    ok = (v_end <= abort_level) & ended & ((v_end <= done_level) | balanced)
+    ok = (v_end <= lim["abort_level"]) & ended & ((v_end <= lim["done_level"]) | balanced)
     # a run the watch ended is, as far as the limits go, a run that lasted
     stop = np.where(ended, "duration", np.array([loop.REASONS[int(c)] for c in reason]))
     return {"converged": ok, "v_max": r["controller"]["v_max"], "v_end": v_end,

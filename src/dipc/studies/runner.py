@@ -18,10 +18,10 @@ from ..batch import simulate_many
 from ..control import SwingUpConfig, SwingUpController, check_control_rate
 from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
-from ..params import PAPER, PAPER_START, PARAM_FIELDS, Params, preset
+from ..params import PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
 from ..sim.runs import RunError, prepare_many, simulate_many_plant
-from .axes import AXES, STATE, VECTORS, table_for
+from .axes import AXES, DIPC_TABLE, STATE, VECTORS, table_for
 
 #: numba's parallel kernels are not meant to be entered by several Python threads at once
 #: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
@@ -350,20 +350,14 @@ def _run_chunk(task: dict) -> dict:
 
 
 def warm_up(spec=None) -> None:
-    """Compile (or load from numba's cache) the batch kernel in this process, so that worker
-    processes started afterwards load one cache instead of each compiling it."""
-    if spec is not None and not spec.paper_pair:
-        t = spec.axes
-        with _LOCK:
-            simulate_many_plant(np.array([[a.default for n, a in t.axes.items()
-                                           if n.startswith("start_")]]), 0.002,
-                                plant=t.plant, controller=t.controller, threads=1, seed=0,
-                                noise_std=np.full(len(t.state), 1e-9))
-        return
-
+    """Compile (or load from numba's cache) the batch kernel of the study's pair (None: the
+    paper's) in this process, so that worker processes started afterwards load one cache
+    instead of each compiling it (:func:`dipc.simulate_many` runs that same kernel)."""
+    t = DIPC_TABLE if spec is None else spec.axes
     with _LOCK:
-        simulate_many(np.array([PAPER_START]), 0.002,
-                      params=PAPER, threads=1, noise_std=(0.0, 0.0, 0.0, 0.0, 0.0, 1e-9), seed=0)
+        simulate_many_plant(np.array([[t.axes[f"start_{s}"].default for s in t.state]]), 0.002,
+                            plant=t.plant, controller=t.controller, threads=1, seed=0,
+                            noise_std=np.full(len(t.state), 1e-9))
 
 
 __all__ = ["run_chunk", "batch_arguments", "validate_rows", "validate_plan"]
