@@ -1,13 +1,10 @@
 """Every quantity a study can vary or fix: its name, kind, unit and default.
 
-An *axis* is one scalar: a component of the start state (``start_th2``), a parameter of the
-simulated plant (``plant_m2``) or of the controller's model (``model_m2``), a field of
-:class:`~dipc.control.SwingUpConfig` (``k1``, ``alpha``, ``catch_level``, …), an LQR weight
-(``lqr_q_th1``, ``lqr_r_scale``, …), a simulator setting (``u1_max``, ``rail``, ``delay``,
-``control_rate``, …) or a noise level (``noise_th1``, ``noise_level``). The controller fields are
-read from the dataclass, so a field added to :class:`SwingUpConfig` becomes an axis at once.
-
-Vector shorthands (``start``, ``lqr_q``, ``lqr_r``, ``noise_std``) expand to their components.
+An *axis* is one scalar (``start_th2``, ``plant_m2``, ``model_m2``, a controller setting such as
+``k1``, an LQR weight ``lqr_q_th1``, a simulator setting such as ``rail``, a noise level
+``noise_th1``); vector shorthands (``start``, ``lqr_q``, ``noise_std``, …) expand to their
+components. :func:`table_for` builds the axes of any (plant, controller) pair from the
+declarations, so a setting added to a controller's declaration becomes an axis at once.
 """
 
 from __future__ import annotations

@@ -165,7 +165,7 @@ class LocalExecutor(Executor):
             broken = False
             try:
                 waiting = set(futs)
-                while waiting:
+                while waiting and not broken:
                     # a timed wait: Ctrl-C sent to the process group may be taken by one of the
                     # pool's threads, and then only returning to the interpreter runs Python's
                     # handler; a main thread blocked in an untimed wait never does (the client
@@ -186,8 +186,6 @@ class LocalExecutor(Executor):
                                 f"chunk {key!r} failed in a worker process "
                                 f"({type(exc).__name__}: {exc}); the finished chunks are "
                                 "kept") from exc
-                    if broken:
-                        break
             except BaseException:
                 self.terminate()
                 raise

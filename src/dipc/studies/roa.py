@@ -11,9 +11,6 @@ gives up the catch above ``lost_level``).
 Boundary states are e = √c · L⁻ᵀ·w with P = L·Lᵀ and w uniform on the unit sphere; inside states
 scale them by U^(1/6) (uniform in the ellipsoid's volume). The same directions are used at every
 level and for every variant (common random numbers), so the levels compare like with like.
-
-The runs use :func:`lqr_batch`: the one compiled closed loop of :func:`dipc.simulate`
-(:mod:`dipc.loop`) with the supervisor's LQR catch alone, watched by its cost-to-go.
 """
 
 from __future__ import annotations

@@ -281,18 +281,13 @@ def build_plan(spec: StudySpec) -> Plan:
         names |= set(sw.fixed)
     axis_cols = sorted(names, key=order_key)
     n = sum(b[2] for b in blocks)
-    out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
-    for sbase, cols, n_rows in blocks:
-        for k in out:
-            if k in cols:
-                out[k].append(cols[k])
-            else:
-                fill = object if _dtype(k, table) is str else _dtype(k, table)  # np.full(…, str) is '<U1'
-                out[k].append(np.full(n_rows, _ref(sbase, k), dtype=fill))
     columns = {"run": np.arange(n, dtype=np.int64)}
-    for k, parts in out.items():
-        arr = np.concatenate(parts) if parts else np.empty(0)
-        columns[k] = arr.astype(_dtype(k, table)) if k not in ("sweep",) else arr.astype(str)
+    for k in ["sweep", "repeat", *axis_cols]:
+        dt = str if k == "sweep" else _dtype(k, table)
+        fill = object if dt is str else dt   # np.full(…, str) is '<U1'
+        parts = [cols[k] if k in cols else np.full(n_rows, _ref(sbase, k), dtype=fill)
+                 for sbase, cols, n_rows in blocks]
+        columns[k] = (np.concatenate(parts) if parts else np.empty(0)).astype(dt)
     if not any(sw.repeat > 1 for sw in spec.sweeps):
         del columns["repeat"]
     for k in sorted({a.name for a in spec.sampled_axes if a.mode == "relative"}, key=order_key):
