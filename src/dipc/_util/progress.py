@@ -67,20 +67,15 @@ class Progress:
         return f"{spin} {self.label}… {el:.1f} s"
 
     def _run(self) -> None:
-        if self.lines:
-            if self._stop.wait(self.line_delay):
-                return
-            while True:
-                self._write(self._line()[2:] + "\n")
-                self._drawn = True
-                if self._stop.wait(self.line_every):
-                    return
-        if self._stop.wait(self.delay):
+        first, every = ((self.line_delay, self.line_every) if self.lines
+                        else (self.delay, self.interval))
+        if self._stop.wait(first):
             return
-        while not self._stop.is_set():
-            self._write("\r" + self._line() + "\x1b[K")
+        while True:
+            self._write(self._line()[2:] + "\n" if self.lines else "\r" + self._line() + "\x1b[K")
             self._drawn = True
-            self._stop.wait(self.interval)
+            if self._stop.wait(every):
+                return
 
     def _write(self, text: str) -> None:
         try:

@@ -196,18 +196,15 @@ def _settings(ax: dict, vectors: dict, pl, controller: str) -> None:
     """The controller's declared settings as axes: the scalars, then the vectors' entries."""
     cls = controller_settings(controller)
     infos = describe(cls, pl) if cls is not None else []
-    for info in infos:
+    for info in sorted(infos, key=lambda i: i.is_vector):   # (a stable sort: scalars first)
         if not info.is_vector:
             ax[info.name] = Axis(info.name, info.kind, "control", info.unit, info.default,
                                  f"{controller} setting {info.name}", info.symbol)
-    for info in filter(lambda i: i.is_vector, infos):
-        comps = []
-        for c, v in zip(info.components, info.default, strict=True):
-            name = f"{info.name}_{c}"
+            continue
+        vectors[info.name] = tuple(f"{info.name}_{c}" for c in info.components)
+        for c, name, v in zip(info.components, vectors[info.name], info.default, strict=True):
             ax[name] = Axis(name, "float", "control", info.unit, float(v),
                             f"{controller} setting {info.name}, entry {c}", f"{info.name} on {c}")
-            comps.append(name)
-        vectors[info.name] = tuple(comps)
 
 
 #: the paper's pair's table (the 0.1 names), its axes and vector shorthands

@@ -9,6 +9,7 @@ columns the study keeps. It is a pure function of its task, so any worker gives 
 
 from __future__ import annotations
 
+import functools
 import threading
 import warnings
 
@@ -150,8 +151,16 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     cfg_keys = [k for k in ov if k in _CONTROL or k in vecs]
     sim_keys = [k for k in ov if k in _SIM and k != "profile"]   # (a profile: checked by its axis)
     plant_keys = [k for k in ov if k.startswith("plant_")]
-    sims: dict = {}                       # one SimConfig per distinct simulator setting
-    seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
+    # each distinct simulator setting, controller (with its LQR design) and plant built once
+    sim_of = functools.cache(lambda items: SimConfig(**dict(items)))
+    plant_of = functools.cache(lambda pm, items: pm.replace(**dict(items)))
+
+    @functools.cache
+    def controller_of(pm, items, rate) -> None:
+        cfg = SwingUpConfig(**dict(items))
+        check_control_rate(cfg, rate)
+        SwingUpController(pm, cfg, control_rate=rate)
+
     for i in range(n):
         ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
               for k in cfg_keys}
@@ -159,21 +168,11 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
         sk["noise_std"] = tuple(float(x) for x in std[i])
         pm = params[i] if isinstance(params, list) else params
         try:
-            skey = tuple(sorted(sk.items()))
-            simc = sims.get(skey)
-            if simc is None:
-                simc = sims[skey] = SimConfig(**sk)
-            ckey = (id(pm), tuple(sorted(ck.items())), simc.control_rate)
-            if ckey not in seen_ctrl:
-                cfg = SwingUpConfig(**ck)
-                check_control_rate(cfg, simc.control_rate)
-                SwingUpController(pm, cfg, control_rate=simc.control_rate)  # the LQR design
-                seen_ctrl.add(ckey)
+            rate = sim_of(tuple(sorted(sk.items()))).control_rate
+            controller_of(pm, tuple(sorted(ck.items())), rate)
             pk = {k[6:]: float(per_run(k, i)) for k in plant_keys}
-            pkey = (id(pm), tuple(sorted(pk.items())))
-            if pkey not in seen_plant and pk:
-                pm.replace(**pk)
-                seen_plant.add(pkey)
+            if pk:
+                plant_of(pm, tuple(sorted(pk.items())))
         except DipcError as exc:
             raise _row_error(columns, i, exc, paths) from None
         except (TypeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
