@@ -423,10 +423,8 @@ def tables_equal(a, b, check_metadata: bool = True) -> bool:
     """Same columns, same values run for run (NaN equals NaN), and the same metadata."""
     if a is None or b is None:
         return a is b
-    if a.column_names != b.column_names or a.num_rows != b.num_rows:
-        return False
-    if not a.schema.equals(b.schema, check_metadata=check_metadata):
-        return False
+    if a.num_rows != b.num_rows or not a.schema.equals(b.schema, check_metadata=check_metadata):
+        return False   # (equal schemas: the same column names and types, in the same order)
     for name in a.column_names:
         x = a.column(name).to_numpy(zero_copy_only=False)
         y = b.column(name).to_numpy(zero_copy_only=False)
