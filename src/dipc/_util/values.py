@@ -144,8 +144,7 @@ def unknown_key(path: str, key: str, value, allowed, sections: dict | None = Non
     """An unknown key, with the closest allowed key suggested, or else the section of
     ``sections`` (name -> its keys) it belongs to."""
     allowed = tuple(allowed)
-    full = f"{path}.{key}" if path else key
-    full = cut(full)
+    full = cut(f"{path}.{key}" if path else key)
     hint = ""
     close = close_key(key, allowed)
     if close:

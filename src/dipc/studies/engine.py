@@ -28,10 +28,6 @@ def default_out(spec: StudySpec) -> Path:
     return Path("results") / spec.name
 
 
-def chunk_name(i: int) -> str:
-    return f"chunk-{i:06d}"
-
-
 def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) -> dict:
     lo, hi = plan.chunk_bounds(i)
     rows = plan.rows(lo, hi)
@@ -77,7 +73,7 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
     store = StudyStore(out, spec, allow_other_version=allow_other_version)
     store.open(force=force, extra={"n_runs": plan.n, "n_chunks": plan.n_chunks,
                                    "chunk_size": plan.chunk_size})
-    names = [chunk_name(i) for i in range(plan.n_chunks)]
+    names = [f"chunk-{i:06d}" for i in range(plan.n_chunks)]
     have = store.finished()
     done_runs, ok_runs, pending = 0, 0, {}
     for i, nm in enumerate(names):

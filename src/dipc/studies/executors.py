@@ -98,20 +98,6 @@ def refuse_in_spawn_bootstrap() -> None:
         os._exit(EXIT_UNGUARDED_MAIN)
 
 
-def _watch_parent() -> None:
-    """End this worker as soon as the process that started it is gone (killed with SIGKILL,
-    ended by SIGTERM, crashed): a pool must not outlive its client."""
-    parent = multiprocessing.parent_process()
-    if parent is None:  # pragma: no cover - not a multiprocessing child
-        return
-
-    def watch():
-        parent.join()   # waits on the parent's sentinel: returns when the parent has exited
-        os._exit(1)
-
-    threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
-
-
 #: the most local worker processes, and numba threads per chunk, a study may ask for (far more
 #: than any machine's cores; a typo of a huge number would start that many processes)
 MAX_PROCESSES = 1024
@@ -121,7 +107,16 @@ def _worker_init(threads: int) -> None:
     # Ctrl-C goes to the whole process group: the parent handles it and stops the workers,
     # which must not print a traceback of their own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _watch_parent()
+    # end this worker as soon as the process that started it is gone (killed with SIGKILL,
+    # ended by SIGTERM, crashed): a pool must not outlive its client
+    parent = multiprocessing.parent_process()
+
+    def watch():
+        parent.join()   # waits on the parent's sentinel: returns when the parent has exited
+        os._exit(1)
+
+    if parent is not None:  # (None: not a multiprocessing child)
+        threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
     with contextlib.suppress(Exception):  # numba missing or refusing: the default is fine
         import numba
 

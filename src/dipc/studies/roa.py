@@ -182,8 +182,11 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     store.open(force=force, extra={"n_variants": len(variants)})
     have = store.finished()
     n_per = roa.samples_on + roa.samples_inside
-    own = executor is None
-    ex = _own_executor(len(variants)) if own else executor
+    own, ex = executor is None, executor
+    if own:   # one process per variant (levels of a variant are sequential), threads for the rest
+        cores = LocalExecutor().workers
+        n_proc = min(len(variants), cores)
+        ex = LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
     if isinstance(ex, LocalExecutor):  # compile once here; the workers then load the cache
         v0 = variants[0]
         lqr_batch(v0.plant, v0.K, v0.P, UPRIGHT[None, :], 0.002, threads=1)
@@ -240,13 +243,6 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     if report:
         write_roa_report(out, spec, table, levels)
     return result
-
-
-def _own_executor(n_variants: int) -> LocalExecutor:
-    """One process per variant (levels of a variant are sequential), threads for the rest."""
-    cores = LocalExecutor().workers
-    n_proc = min(n_variants, cores)
-    return LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
 
 
 def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:

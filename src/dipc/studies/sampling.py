@@ -69,18 +69,14 @@ def resolve_base(spec: StudySpec, sweep_fixed: dict | None = None, parent: dict 
     """Every axis's value before sampling: defaults, then [fixed], then the sweep's fixed."""
     if parent is None:
         model = model_params(spec)
-        base = {n: a.default for n, a in spec.axes.axes.items()}
-        for n in spec.axes.axes:
-            if n.startswith("model_"):
-                base[n] = getattr(model, n[6:])
-        layers = [spec.fixed]
+        base = {n: getattr(model, n[6:]) if n.startswith("model_") else a.default
+                for n, a in spec.axes.axes.items()}
+        layer = spec.fixed
     else:
-        base = dict(parent)
-        layers = [sweep_fixed or {}]
-    for layer in layers:
-        # model first (plant defaults follow it), then everything else
-        for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
-            base[k] = _resolve(v, _ref(base, k))
+        base, layer = dict(parent), sweep_fixed or {}
+    # model first (plant defaults follow it), then everything else
+    for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
+        base[k] = _resolve(v, _ref(base, k))
     return base
 
 
@@ -106,10 +102,8 @@ def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
             return np.unique(np.round(lo + u * (hi - lo)).astype(np.int64))
         return np.minimum(np.floor(lo + u * (hi - lo + 1.0)), hi).astype(np.int64)
     v = np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if ax.log else lo + u * (hi - lo)
-    if ax.mode == "relative":
-        return _ref(base, ax.name) * (1.0 + v)
-    if ax.mode == "offset":
-        return _ref(base, ax.name) + v
+    if ax.mode in ("relative", "offset"):   # of the axis's value in base
+        return _resolve({ax.mode: v}, _ref(base, ax.name))
     return v
 
 
