@@ -334,18 +334,14 @@ def run_chunk(task: dict) -> dict:
     worker process repeating it would print it again, in Python's two-line format."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DipcWarning)
-        return _run_chunk(task)
-
-
-def _run_chunk(task: dict) -> dict:
-    if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
-        return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
-    cols = task["columns"]
-    x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
-    with _LOCK:
-        res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                            threads=task.get("threads"), **ov)
-    return _metric_columns(cols["run"], task["metrics"], res, STATE)
+        if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
+            return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
+        cols = task["columns"]
+        x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
+        with _LOCK:
+            res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
+                                threads=task.get("threads"), **ov)
+        return _metric_columns(cols["run"], task["metrics"], res, STATE)
 
 
 def warm_up(spec=None) -> None:
