@@ -143,11 +143,8 @@ def _points(sw: SweepSpec) -> int:
     for a in sw.axes:
         if a.values is not None:
             n *= len(a.values)
-        elif a.steps is not None:
-            k = a.steps
-            if a.kind == "int":   # distinct integers only
-                k = min(k, int(a.hi - a.lo) + 1)
-            n *= k
+        elif a.steps is not None:   # (an int axis: distinct integers only)
+            n *= min(a.steps, int(a.hi - a.lo) + 1) if a.kind == "int" else a.steps
     if any(not a.gridded for a in sw.axes):
         n *= sw.n or 1
     return n
