@@ -89,31 +89,13 @@ UNGUARDED_MAIN = (
     "executor=InlineExecutor())")
 
 
-def in_spawn_bootstrap() -> bool:
-    """True in a worker process that is still importing the parent's main script."""
-    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
-
-
 def refuse_in_spawn_bootstrap() -> None:
-    """Called at the start of a study: in a worker that is importing an unguarded script, end
-    the worker at once (no traceback, no study started); the parent sees the exit status and
-    says what to add (:data:`UNGUARDED_MAIN`)."""
-    if in_spawn_bootstrap():
+    """Called at the start of a study: in a worker that is importing an unguarded script (a
+    spawned process still importing the parent's main script), end the worker at once (no
+    traceback, no study started); the parent sees the exit status and says what to add
+    (:data:`UNGUARDED_MAIN`)."""
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
         os._exit(EXIT_UNGUARDED_MAIN)
-
-
-def _watch_parent() -> None:
-    """End this worker as soon as the process that started it is gone (killed with SIGKILL,
-    ended by SIGTERM, crashed): a pool must not outlive its client."""
-    parent = multiprocessing.parent_process()
-    if parent is None:  # pragma: no cover - not a multiprocessing child
-        return
-
-    def watch():
-        parent.join()   # waits on the parent's sentinel: returns when the parent has exited
-        os._exit(1)
-
-    threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
 
 
 #: the most local worker processes, and numba threads per chunk, a study may ask for (far more
@@ -125,7 +107,16 @@ def _worker_init(threads: int) -> None:
     # Ctrl-C goes to the whole process group: the parent handles it and stops the workers,
     # which must not print a traceback of their own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _watch_parent()
+    # end this worker as soon as the process that started it is gone (killed with SIGKILL,
+    # ended by SIGTERM, crashed): a pool must not outlive its client
+    parent = multiprocessing.parent_process()
+
+    def watch():
+        parent.join()   # waits on the parent's sentinel: returns when the parent has exited
+        os._exit(1)
+
+    if parent is not None:  # (None: not a multiprocessing child)
+        threading.Thread(target=watch, name="dipc-watch-parent", daemon=True).start()
     with contextlib.suppress(Exception):  # numba missing or refusing: the default is fine
         import numba
 
@@ -169,7 +160,7 @@ class LocalExecutor(Executor):
             broken = False
             try:
                 waiting = set(futs)
-                while waiting:
+                while waiting and not broken:
                     # a timed wait: Ctrl-C sent to the process group may be taken by one of the
                     # pool's threads, and then only returning to the interpreter runs Python's
                     # handler; a main thread blocked in an untimed wait never does (the client
@@ -190,8 +181,6 @@ class LocalExecutor(Executor):
                                 f"chunk {key!r} failed in a worker process "
                                 f"({type(exc).__name__}: {exc}); the finished chunks are "
                                 "kept") from exc
-                    if broken:
-                        break
             except BaseException:
                 self.terminate()
                 raise

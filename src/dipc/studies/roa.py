@@ -11,9 +11,6 @@ gives up the catch above ``lost_level``).
 Boundary states are e = √c · L⁻ᵀ·w with P = L·Lᵀ and w uniform on the unit sphere; inside states
 scale them by U^(1/6) (uniform in the ellipsoid's volume). The same directions are used at every
 level and for every variant (common random numbers), so the levels compare like with like.
-
-The runs use :func:`lqr_batch`: the one compiled closed loop of :func:`dipc.simulate`
-(:mod:`dipc.loop`) with the supervisor's LQR catch alone, watched by its cost-to-go.
 """
 
 from __future__ import annotations
@@ -67,20 +64,18 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     unknown = sorted(set(limits) - set(LQR_LIMITS))
     if unknown:
         raise TypeError(f"lqr_batch() got an unexpected keyword argument {unknown[0]!r}")
-    lim = {**LQR_LIMITS, **limits}
-    u1_max, u2_max, rail = lim["u1_max"], lim["u2_max"], lim["rail"]
-    done_level, abort_level = lim["done_level"], lim["abort_level"]
+    lim = {k: float(v) for k, v in {**LQR_LIMITS, **limits}.items()}
     if substeps is None:
         substeps = SimConfig(control_rate=control_rate).substeps
     x0 = np.ascontiguousarray(np.asarray(initial_states, dtype=np.float64).reshape(-1, 6))
     n = x0.shape[0]
     n_steps = int(round(float(duration) * float(control_rate)))
     dipc_plant = registered("dipc")
-    watch = compiled_watch(K, P, float(done_level), float(abort_level))
-    lo, hi, why = dipc_plant.box(float(rail))
+    watch = compiled_watch(K, P, lim["done_level"], lim["abort_level"])
+    lo, hi, why = dipc_plant.box(lim["rail"])
     runs = loop.Batch(np.tile(plant.as_array(), (n, 1)), x0, np.full(n, n_steps, dtype=np.int64),
                       np.full(n, 1.0 / float(control_rate)), np.full(n, int(substeps), dtype=np.int64),
-                      np.tile([float(u1_max), float(u2_max)], (n, 1)),
+                      np.tile([lim["u1_max"], lim["u2_max"]], (n, 1)),
                       (np.tile(lo, (n, 1)), np.tile(hi, (n, 1)), why), np.zeros((n, 6)),
                       np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
     r = call_threaded(threads, loop.run_batch, dipc_plant, watch, np.tile(watch.config, (n, 1)),
@@ -90,7 +85,7 @@ def lqr_batch(plant, K, P, initial_states, duration: float, control_rate: float 
     ended = (reason == sc.R_DURATION) | (reason == loop.REASONS.index("controller_stop"))
     final = r["final"]
     balanced = np.array([bool(sc.is_balanced(*f)) for f in final])
-    ok = (v_end <= abort_level) & ended & ((v_end <= done_level) | balanced)
+    ok = (v_end <= lim["abort_level"]) & ended & ((v_end <= lim["done_level"]) | balanced)
     # a run the watch ended is, as far as the limits go, a run that lasted
     stop = np.where(ended, "duration", np.array([loop.REASONS[int(c)] for c in reason]))
     return {"converged": ok, "v_max": r["controller"]["v_max"], "v_end": v_end,
@@ -111,14 +106,11 @@ def ellipsoid_directions(P, n_on: int, n_inside: int, rng: np.random.Generator):
 
 
 def run_roa_chunk(task: dict) -> dict:
-    """One level of one variant (what an executor runs)."""
-    plant = Params(*task["plant"])
-    x0 = np.asarray(task["x0"])
+    """One level of one variant (what an executor runs): ``task`` holds the plant's parameter
+    values (``plant``) and :func:`lqr_batch`'s other arguments by name."""
+    task = dict(task)
     with _LOCK:
-        return lqr_batch(plant, task["K"], task["P"], x0, task["duration"], task["control_rate"],
-                         task["substeps"], u1_max=task["u1_max"], u2_max=task["u2_max"],
-                         rail=task["rail"], done_level=task["done_level"],
-                         abort_level=task.get("abort_level", 1e4), threads=task.get("threads"))
+        return lqr_batch(Params(*task.pop("plant")), **task)
 
 
 class _Variant:
@@ -190,8 +182,11 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     store.open(force=force, extra={"n_variants": len(variants)})
     have = store.finished()
     n_per = roa.samples_on + roa.samples_inside
-    own = executor is None
-    ex = _own_executor(len(variants)) if own else executor
+    own, ex = executor is None, executor
+    if own:   # one process per variant (levels of a variant are sequential), threads for the rest
+        cores = LocalExecutor().workers
+        n_proc = min(len(variants), cores)
+        ex = LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
     if isinstance(ex, LocalExecutor):  # compile once here; the workers then load the cache
         v0 = variants[0]
         lqr_batch(v0.plant, v0.K, v0.P, UPRIGHT[None, :], 0.002, threads=1)
@@ -200,6 +195,13 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     bar = _Progress(len(variants) * min(roa.max_steps, est) * n_per, 0, 0, progress, spec.name)
     names: list[str] = []
     computed = 0
+
+    def finish(name: str, v: _Variant, level: float, ok) -> None:
+        ok = np.asarray(ok, dtype=bool)
+        names.append(name)
+        bar.update(n_per, int(ok.sum()))
+        v.record(level, bool(ok.all()), float(ok.mean()) if ok.size else float("nan"), roa)
+
     try:
         while True:
             todo = {}
@@ -211,9 +213,7 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 x0, e = v.states(level)
                 t = store.read_part(name, expect_rows=n_per) if name in have else None
                 if t is not None and np.allclose(t.column("level").to_numpy(), level, rtol=1e-12):
-                    _finish(v, level, t.column("success").to_numpy(zero_copy_only=False), roa)
-                    names.append(name)
-                    bar.update(n_per, int(np.sum(t.column("success").to_numpy(zero_copy_only=False))))
+                    finish(name, v, level, t.column("success").to_numpy(zero_copy_only=False))
                     continue
                 todo[name] = (v, level, x0, e, _level_task(spec, v, x0))
             if not todo and all(v.done for v in variants):
@@ -225,12 +225,9 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 nonlocal computed
                 v, level, x0, e, _ = todo[name]
                 cols = _level_columns(v, level, x0, e, res)
-                ok = cols["success"]
                 store.write_part(name, cols)
-                names.append(name)
                 computed += n_per
-                bar.update(n_per, int(ok.sum()))
-                _finish(v, level, ok, roa)
+                finish(name, v, level, cols["success"])
 
             ex.run(run_roa_chunk, {k: t[4] for k, t in todo.items()}, on_result)
     finally:
@@ -248,21 +245,12 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
     return result
 
 
-def _own_executor(n_variants: int) -> LocalExecutor:
-    """One process per variant (levels of a variant are sequential), threads for the rest."""
-    cores = LocalExecutor().workers
-    n_proc = min(n_variants, cores)
-    return LocalExecutor(workers=n_proc, threads=max(1, cores // n_proc))
-
-
 def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:
     """The task of :func:`run_roa_chunk` for the starts ``x0`` of one level of ``v``."""
     s, roa = v.s, spec.roa
-    return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "x0": x0,
+    return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "initial_states": x0,
             "duration": spec.duration, "control_rate": s["control_rate"],
-            "substeps": (s["substeps"] if s["substeps"] is not None
-                         else SimConfig(control_rate=s["control_rate"]).substeps),
-            "u1_max": s["u1_max"], "u2_max": s["u2_max"],
+            "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
             "rail": s["rail"], "done_level": roa.done_level,
             "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None}
 
@@ -278,11 +266,6 @@ def _level_columns(v: _Variant, level: float, x0, e, res: dict) -> dict:
             **{f"start_{sname}": x0[:, j] for j, sname in enumerate(STATE)},
             "success": ok, "converged": res["converged"], "v_max": res["v_max"],
             "v_end": res["v_end"], "stop_reason": res["stop_reason"], "t_end": res["t_end"]}
-
-
-def _finish(v: _Variant, level: float, ok, roa) -> None:
-    ok = np.asarray(ok, dtype=bool)
-    v.record(level, bool(ok.all()), float(ok.mean()) if ok.size else float("nan"), roa)
 
 
 def roa_levels(variants, spec) -> dict:

@@ -9,6 +9,7 @@ columns the study keeps. It is a pure function of its task, so any worker gives 
 
 from __future__ import annotations
 
+import functools
 import threading
 import warnings
 
@@ -18,10 +19,10 @@ from ..batch import simulate_many
 from ..control import SwingUpConfig, SwingUpController, check_control_rate
 from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
-from ..params import PAPER, PAPER_START, PARAM_FIELDS, Params, preset
+from ..params import PARAM_FIELDS, Params, preset
 from ..sim import SimConfig
 from ..sim.runs import RunError, prepare_many, simulate_many_plant
-from .axes import AXES, STATE, VECTORS, table_for
+from .axes import AXES, DIPC_TABLE, STATE, VECTORS, table_for
 
 #: numba's parallel kernels are not meant to be entered by several Python threads at once
 #: (a Dask worker with threads, an in-process cluster): serialize the calls of one process.
@@ -150,8 +151,16 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     cfg_keys = [k for k in ov if k in _CONTROL or k in vecs]
     sim_keys = [k for k in ov if k in _SIM and k != "profile"]   # (a profile: checked by its axis)
     plant_keys = [k for k in ov if k.startswith("plant_")]
-    sims: dict = {}                       # one SimConfig per distinct simulator setting
-    seen_ctrl, seen_plant = set(), set()  # controllers (with their LQR) and plants built
+    # each distinct simulator setting, controller (with its LQR design) and plant built once
+    sim_of = functools.cache(lambda items: SimConfig(**dict(items)))
+    plant_of = functools.cache(lambda pm, items: pm.replace(**dict(items)))
+
+    @functools.cache
+    def controller_of(pm, items, rate) -> None:
+        cfg = SwingUpConfig(**dict(items))
+        check_control_rate(cfg, rate)
+        SwingUpController(pm, cfg, control_rate=rate)
+
     for i in range(n):
         ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
               for k in cfg_keys}
@@ -159,21 +168,11 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
         sk["noise_std"] = tuple(float(x) for x in std[i])
         pm = params[i] if isinstance(params, list) else params
         try:
-            skey = tuple(sorted(sk.items()))
-            simc = sims.get(skey)
-            if simc is None:
-                simc = sims[skey] = SimConfig(**sk)
-            ckey = (id(pm), tuple(sorted(ck.items())), simc.control_rate)
-            if ckey not in seen_ctrl:
-                cfg = SwingUpConfig(**ck)
-                check_control_rate(cfg, simc.control_rate)
-                SwingUpController(pm, cfg, control_rate=simc.control_rate)  # the LQR design
-                seen_ctrl.add(ckey)
+            rate = sim_of(tuple(sorted(sk.items()))).control_rate
+            controller_of(pm, tuple(sorted(ck.items())), rate)
             pk = {k[6:]: float(per_run(k, i)) for k in plant_keys}
-            pkey = (id(pm), tuple(sorted(pk.items())))
-            if pkey not in seen_plant and pk:
-                pm.replace(**pk)
-                seen_plant.add(pkey)
+            if pk:
+                plant_of(pm, tuple(sorted(pk.items())))
         except DipcError as exc:
             raise _row_error(columns, i, exc, paths) from None
         except (TypeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
@@ -335,35 +334,25 @@ def run_chunk(task: dict) -> dict:
     worker process repeating it would print it again, in Python's two-line format."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DipcWarning)
-        return _run_chunk(task)
-
-
-def _run_chunk(task: dict) -> dict:
-    if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
-        return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
-    cols = task["columns"]
-    x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
-    with _LOCK:
-        res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                            threads=task.get("threads"), **ov)
-    return _metric_columns(cols["run"], task["metrics"], res, STATE)
+        if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
+            return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
+        cols = task["columns"]
+        x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
+        with _LOCK:
+            res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
+                                threads=task.get("threads"), **ov)
+        return _metric_columns(cols["run"], task["metrics"], res, STATE)
 
 
 def warm_up(spec=None) -> None:
-    """Compile (or load from numba's cache) the batch kernel in this process, so that worker
-    processes started afterwards load one cache instead of each compiling it."""
-    if spec is not None and not spec.paper_pair:
-        t = spec.axes
-        with _LOCK:
-            simulate_many_plant(np.array([[a.default for n, a in t.axes.items()
-                                           if n.startswith("start_")]]), 0.002,
-                                plant=t.plant, controller=t.controller, threads=1, seed=0,
-                                noise_std=np.full(len(t.state), 1e-9))
-        return
-
+    """Compile (or load from numba's cache) the batch kernel of the study's pair (None: the
+    paper's) in this process, so that worker processes started afterwards load one cache
+    instead of each compiling it (:func:`dipc.simulate_many` runs that same kernel)."""
+    t = DIPC_TABLE if spec is None else spec.axes
     with _LOCK:
-        simulate_many(np.array([PAPER_START]), 0.002,
-                      params=PAPER, threads=1, noise_std=(0.0, 0.0, 0.0, 0.0, 0.0, 1e-9), seed=0)
+        simulate_many_plant(np.array([[t.axes[f"start_{s}"].default for s in t.state]]), 0.002,
+                            plant=t.plant, controller=t.controller, threads=1, seed=0,
+                            noise_std=np.full(len(t.state), 1e-9))
 
 
 __all__ = ["run_chunk", "batch_arguments", "validate_rows", "validate_plan"]

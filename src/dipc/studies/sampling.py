@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError
-from ..plants.dipc.params import preset
 from ..sim import MAX_STEP
 from .runner import Columns
 from .spec import AxisSpec, StudySpec, SweepSpec, spec_error
@@ -70,18 +69,14 @@ def resolve_base(spec: StudySpec, sweep_fixed: dict | None = None, parent: dict 
     """Every axis's value before sampling: defaults, then [fixed], then the sweep's fixed."""
     if parent is None:
         model = model_params(spec)
-        base = {n: a.default for n, a in spec.axes.axes.items()}
-        for n in spec.axes.axes:
-            if n.startswith("model_"):
-                base[n] = getattr(model, n[6:])
-        layers = [spec.fixed]
+        base = {n: getattr(model, n[6:]) if n.startswith("model_") else a.default
+                for n, a in spec.axes.axes.items()}
+        layer = spec.fixed
     else:
-        base = dict(parent)
-        layers = [sweep_fixed or {}]
-    for layer in layers:
-        # model first (plant defaults follow it), then everything else
-        for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
-            base[k] = _resolve(v, _ref(base, k))
+        base, layer = dict(parent), sweep_fixed or {}
+    # model first (plant defaults follow it), then everything else
+    for k, v in sorted(layer.items(), key=lambda kv: not kv[0].startswith("model_")):
+        base[k] = _resolve(v, _ref(base, k))
     return base
 
 
@@ -96,11 +91,7 @@ def axis_levels(ax: AxisSpec, base: dict) -> np.ndarray:
     if ax.values is not None:
         return np.array(ax.values, dtype=object) if ax.kind in ("str", "bool") \
             else np.array(ax.values, dtype=float if ax.kind == "float" else np.int64)
-    return _map(ax, _unit_grid(ax.steps), base)
-
-
-def _unit_grid(steps: int) -> np.ndarray:
-    return np.array([0.5]) if steps == 1 else np.linspace(0.0, 1.0, steps)
+    return _map(ax, np.array([0.5]) if ax.steps == 1 else np.linspace(0.0, 1.0, ax.steps), base)
 
 
 def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
@@ -111,10 +102,8 @@ def _map(ax: AxisSpec, u: np.ndarray, base: dict) -> np.ndarray:
             return np.unique(np.round(lo + u * (hi - lo)).astype(np.int64))
         return np.minimum(np.floor(lo + u * (hi - lo + 1.0)), hi).astype(np.int64)
     v = np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if ax.log else lo + u * (hi - lo)
-    if ax.mode == "relative":
-        return _ref(base, ax.name) * (1.0 + v)
-    if ax.mode == "offset":
-        return _ref(base, ax.name) + v
+    if ax.mode in ("relative", "offset"):   # of the axis's value in base
+        return _resolve({ax.mode: v}, _ref(base, ax.name))
     return v
 
 
@@ -154,11 +143,8 @@ def _points(sw: SweepSpec) -> int:
     for a in sw.axes:
         if a.values is not None:
             n *= len(a.values)
-        elif a.steps is not None:
-            k = a.steps
-            if a.kind == "int":   # distinct integers only
-                k = min(k, int(a.hi - a.lo) + 1)
-            n *= k
+        elif a.steps is not None:   # (an int axis: distinct integers only)
+            n *= min(a.steps, int(a.hi - a.lo) + 1) if a.kind == "int" else a.steps
     if any(not a.gridded for a in sw.axes):
         n *= sw.n or 1
     return n
@@ -286,18 +272,13 @@ def build_plan(spec: StudySpec) -> Plan:
         names |= set(sw.fixed)
     axis_cols = sorted(names, key=order_key)
     n = sum(b[2] for b in blocks)
-    out: dict[str, list] = {k: [] for k in ["sweep", "repeat", *axis_cols]}
-    for sbase, cols, n_rows in blocks:
-        for k in out:
-            if k in cols:
-                out[k].append(cols[k])
-            else:
-                fill = object if _dtype(k, table) is str else _dtype(k, table)  # np.full(…, str) is '<U1'
-                out[k].append(np.full(n_rows, _ref(sbase, k), dtype=fill))
     columns = {"run": np.arange(n, dtype=np.int64)}
-    for k, parts in out.items():
-        arr = np.concatenate(parts) if parts else np.empty(0)
-        columns[k] = arr.astype(_dtype(k, table)) if k not in ("sweep",) else arr.astype(str)
+    for k in ["sweep", "repeat", *axis_cols]:
+        dt = str if k == "sweep" else _dtype(k, table)
+        fill = object if dt is str else dt   # np.full(…, str) is '<U1'
+        parts = [cols[k] if k in cols else np.full(n_rows, _ref(sbase, k), dtype=fill)
+                 for sbase, cols, n_rows in blocks]
+        columns[k] = (np.concatenate(parts) if parts else np.empty(0)).astype(dt)
     if not any(sw.repeat > 1 for sw in spec.sweeps):
         del columns["repeat"]
     for k in sorted({a.name for a in spec.sampled_axes if a.mode == "relative"}, key=order_key):
@@ -313,8 +294,6 @@ def build_plan(spec: StudySpec) -> Plan:
 
 def model_params(spec: StudySpec):
     """The parameter set ``[fixed] model`` names, a preset of the study's plant."""
-    if spec.axes.paper_pair:
-        return preset(spec.model)
     return registered_plant(spec.axes.plant).preset(spec.model)
 
 
