@@ -257,6 +257,13 @@ def test_work_and_memory_beyond_the_limits_are_refused_up_front(tmp_path, capsys
         "3e+11 RK4 steps", "must be ≤ 2e+10 RK4 steps")
     bad("[[sweep]]\ncontrol_rate = [1000.0, 1e12]\n", "8e+12 RK4 steps")
     bad("[[sweep]]\nsubsteps = [1, 100000000]\n", "8e+11 RK4 steps")
+    # one run beyond the run's own limit (dipc.sim.LIMITS) inside a study's: refused up front
+    # for the paper's pair too, as the batch would refuse it (it passed --check and failed mid-way)
+    msg = bad("[[sweep]]\ncontrol_rate = [1000.0, 1e9]\n", "run 1", "duration = 8.0",
+              "8e+09 RK4 steps", "LIMITS['rk4_steps']")
+    with pytest.raises(dipc.ConfigError) as ei:
+        dipc.sim.check_run_size(8.0, dipc.SimConfig(control_rate=1e9), recorded=False)
+    assert msg.endswith(str(ei.value))
     steps = sampling.check_work(spec := parse_study(
         "[study]\nduration = 2.0\n[[sweep]]\ncontrol_rate = [1000.0, 200.0]\n", "r.toml"),
         build_plan(spec))

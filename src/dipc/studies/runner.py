@@ -20,7 +20,7 @@ from ..control import SwingUpConfig, SwingUpController, check_control_rate
 from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
 from ..params import PARAM_FIELDS, Params, preset
-from ..sim import SimConfig
+from ..sim import SimConfig, check_run_size
 from ..sim.runs import RunError, prepare_many, simulate_many_plant
 from .axes import AXES, DIPC_TABLE, STATE, VECTORS, table_for
 
@@ -124,11 +124,12 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
 
 
 def validate_rows(columns: dict, base: dict, model: str, noise_profile,
-                  paths: dict | None = None) -> None:
+                  paths: dict | None = None, duration: float | None = None) -> None:
     """Build every distinct configuration the rows ask for — SwingUpConfig, SimConfig (with the
-    run's noise), Params of plant and model, and the controller with its LQR design — so that a
-    bad value of any axis is reported, with its sweep and run, before the study starts and not
-    in the middle of it (the core's own rules; each distinct configuration is built once)."""
+    run's noise; its run size for ``duration``, as the batch checks it), Params of plant and
+    model, and the controller with its LQR design — so that a bad value of any axis is
+    reported, with its sweep and run, before the study starts and not in the middle of it (the
+    core's own rules; each distinct configuration is built once)."""
     c = Columns(columns, base)
     _check_noise(c, columns, paths, _NOISE, lambda name: (   # σ's and their multiple
         "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
@@ -152,7 +153,13 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     sim_keys = [k for k in ov if k in _SIM and k != "profile"]   # (a profile: checked by its axis)
     plant_keys = [k for k in ov if k.startswith("plant_")]
     # each distinct simulator setting, controller (with its LQR design) and plant built once
-    sim_of = functools.cache(lambda items: SimConfig(**dict(items)))
+    @functools.cache
+    def sim_of(items) -> SimConfig:
+        cfg = SimConfig(**dict(items))
+        if duration is not None:
+            check_run_size(duration, cfg, recorded=False)
+        return cfg
+
     plant_of = functools.cache(lambda pm, items: pm.replace(**dict(items)))
 
     @functools.cache
@@ -208,7 +215,8 @@ def validate_plan(spec, plan) -> None:
     if not spec.paper_pair:
         return validate_plant_rows(plan.columns, plan.base, spec.model, spec.noise_profile,
                                    spec.axes, spec.duration, plan.paths)
-    validate_rows(plan.columns, plan.base, spec.model, spec.noise_profile, plan.paths)
+    validate_rows(plan.columns, plan.base, spec.model, spec.noise_profile, plan.paths,
+                  spec.duration)
 
 
 # --------------------------------------------------------------------------- any other pair
