@@ -137,6 +137,39 @@ def test_example_docstrings_are_documents_too(tmp_path):
     assert _problems(script, tmp_path) == []
 
 
+def test_the_data_folder_substitution_runs_in_process_as_bash_expands_it(tmp_path, monkeypatch):
+    """``$(python -m dipc.data)``, quoted or not, is expanded here and the line run in this
+    process; what it prints is what a real ``bash -c`` of the same line prints. Any other
+    substitution, or the form in single quotes, still goes to bash."""
+    words = "import sys\nprint(sys.argv[1:])\n"
+    data = "$(python -m dipc.data)"
+    here = [f'python words.py "{data}/c1 model.yml" {data}/x.csv "q\\"{data}\\"" {data}',
+            f'dipc identify "{data}/no such.csv" --plant double_pendulum --out x.yml']
+    there = [f"python words.py '{data}' \"$(python -m dipc.data | tr a-z A-Z)\""]
+    truth = docblocks.Runner(tmp_path / "bash" / "clone")
+    (truth.folder / "words.py").write_text(words)
+    real_run = subprocess.run
+    bash = [real_run(["bash", "-c", ln], cwd=truth.folder, env=truth.env, text=True,
+                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT) for ln in here + there]
+    assert bash[0].returncode == 0 and "c1 model.yml" in bash[0].stdout
+    assert bash[1].returncode == 2 and "no such.csv" in bash[1].stdout
+    console = "".join(f"$ {ln}\n{r.stdout}" for ln, r in zip(here + there, bash, strict=True))
+    doc = _doc(tmp_path, f"```python\nopen('words.py', 'w').write({words!r})\n```\n\n"
+                         f"```console\n{console}```\n")
+    calls = []
+    monkeypatch.setattr(subprocess, "run", lambda args, **kw: calls.append(args) or real_run(args, **kw))
+    blocks, problems, _ = docblocks.run_document(doc, tmp_path / "clone")
+    assert problems == []
+    assert calls == [["bash", "-c", ln] for ln in there]       # the others ran in this process
+    steps = blocks[1].steps
+    assert [st.rc for st in steps] == [r.returncode for r in bash]
+    assert [st.actual for st in steps] == [docblocks._clean(r.stdout.splitlines()) for r in bash]
+    # a folder bash would split or glob unquoted goes to bash; quoted, it is one word
+    monkeypatch.setattr(docblocks, "_data_folder", lambda: '/a b/"c*')
+    assert docblocks._expand_data(f"dipc x {data}/y") is None
+    assert docblocks._expand_data(f'dipc x "{data}/y"') == 'dipc x "/a b/\\"c*/y"'
+
+
 # ---- a clone is self-contained ------------------------------------------------------------
 
 #: shared files only the lead edits; each still holds a reference to ../shared that the lead

@@ -45,7 +45,8 @@ installed ``dipc`` script calls, so it tests this source tree, and each command 
 interpreter start-up); ``python SCRIPT.py ARGS`` runs the script in this process as
 ``__main__``; anything else (pipes, ``&&``, other programs) runs in ``bash`` with ``dipc`` and
 ``python`` meaning this interpreter and this source tree. ``> FILE`` after a ``dipc`` or
-``python`` command is handled in-process too.
+``python`` command is handled in-process too, and so is the one command substitution the docs
+use, ``$(python -m dipc.data)`` (the shipped data's folder; quoted or not, as bash expands it).
 """
 
 from __future__ import annotations
@@ -337,6 +338,51 @@ def _resolve(spec: str):
     return getattr(importlib.import_module(mod), attr)
 
 
+#: the one command substitution run in this process: the folder of the shipped DFKI files
+_DATA = "$(python -m dipc.data)"
+
+
+def _data_folder() -> str | None:
+    """What ``$(python -m dipc.data)`` gives in bash: the module's output without its trailing
+    newlines (None if it fails: bash then runs the line and shows how)."""
+    buf = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buf):
+            runpy.run_module("dipc.data", run_name="__main__")
+    except (Exception, SystemExit):  # noqa: BLE001 - bash shows the failure as it is
+        return None
+    return buf.getvalue().rstrip("\n")
+
+
+def _expand_data(line: str) -> str | None:
+    """``line`` with each ``$(python -m dipc.data)`` that bash would expand (outside single
+    quotes) replaced by the folder, quoted so that the line's words are what bash's would be;
+    None where that cannot be written so (unquoted, the folder has blanks or glob characters:
+    bash would split or glob it)."""
+    if _DATA not in line:
+        return line
+    folder = _data_folder()
+    out, i, quote = [], 0, None
+    while i < len(line):
+        c = line[i]
+        if quote != "'" and line.startswith(_DATA, i):
+            if folder is None or (quote is None and set(folder) & set(" \t\n*?[")):
+                return None
+            out.append(shlex.quote(folder) if quote is None
+                       else re.sub(r'(["\\])', r"\\\1", folder))
+            i += len(_DATA)
+            continue
+        if c == "\\" and quote != "'":
+            out.append(line[i:i + 2])
+            i += 2
+            continue
+        if c in "'\"" and quote in (None, c):
+            quote = None if quote else c
+        out.append(c)
+        i += 1
+    return "".join(out)
+
+
 class Runner:
     """A fresh folder for one document, and the namespace of its python blocks."""
 
@@ -397,6 +443,18 @@ class Runner:
         step.actual = _clean(out.splitlines())
 
     def _command(self, line: str) -> tuple[int, str]:
+        res = self._in_process_command(_expand_data(line))
+        if res is not None:
+            return res
+        res = subprocess.run(["bash", "-c", line], cwd=self.folder, env=self.env, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1800)
+        return res.returncode, res.stdout
+
+    def _in_process_command(self, line: str | None) -> tuple[int, str] | None:
+        """Run ``line`` here if it is a plain ``dipc …`` or ``python SCRIPT.py …`` (no shell
+        syntax but a final ``> FILE``); None when it needs bash."""
+        if line is None:
+            return None
         lex = shlex.shlex(line, posix=True, punctuation_chars=True)
         lex.whitespace_split, lex.commenters = True, "#"
         try:
@@ -420,9 +478,7 @@ class Runner:
                 return self._in_process(lambda: runpy.run_path(script, run_name="__main__"),
                                         argv=tokens[1:], stdout_to=redirect,
                                         path0=str(Path(script).parent))
-        res = subprocess.run(["bash", "-c", line], cwd=self.folder, env=self.env, text=True,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1800)
-        return res.returncode, res.stdout
+        return None
 
     def _in_process(self, fn, argv=None, stdout_to=None, path0=None) -> tuple[int, str]:
         """Run ``fn`` here as a fresh process would run it: in the folder, with its argv, its
