@@ -116,6 +116,22 @@ def test_simulate_figure(tmp_path):
         assert (tmp_path / f"f{ext}").read_bytes()[:len(magic)] == magic
 
 
+def test_figure_on_another_pair_is_refused_before_a_controller_is_built(tmp_path, monkeypatch):
+    """The overview figure draws the paper's pair only: another plant or controller is refused
+    (one line, status 2, nothing written) before the scenario builds its controller."""
+    import dipc.sim.runs
+
+    def built(*args, **kwargs):
+        raise AssertionError("a controller was built before the refusal")
+
+    monkeypatch.setattr(dipc.sim.runs, "build_controller", built)
+    for pair in (["--plant", "pendubot"], ["--plant", "triple"], ["--controller", "lqr"]):
+        res = run("simulate", *pair, "--duration", "0.2", "--out", tmp_path / "r",
+                  "--figure", tmp_path / "f.png")
+        assert_bad_input(res, "--figure", "must be absent", "the overview figure draws the paper's pair")
+        assert list(tmp_path.iterdir()) == []
+
+
 def test_overwrite_protection_checks_every_target_first(tmp_path):
     out = tmp_path / "r"
     out.mkdir()

@@ -444,6 +444,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
     Starts from the paper's run (PAPER parameters and gains, start state (34), 8 s) or a
     --scenario file; every option given overrides it.
     """
+    if figure is not None and not print_scenario:   # before the scenario builds its controller
+        _refuse_figure_of_options(figure, scenario_file, values)
     rules = None
     if values.get("box_arg") is not None:
         rules = load_box(values["box_arg"], "--box").rules
@@ -519,12 +521,34 @@ def _write_run(traj, m: dict, sc, out: Path, force: bool) -> list:
             sc.save(out / "scenario.toml", overwrite=force)]
 
 
+def _refuse_figure(figure, plant: str, controller: str) -> None:
+    raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {plant} under "
+                    f"{controller!r} (the overview figure draws the paper's pair; plot "
+                    f"the trajectory's states instead)")
+
+
+def _refuse_figure_of_options(figure, scenario_file, values: dict) -> None:
+    """The --figure refusal where the options alone name a valid pair other than the paper's
+    (no scenario file, box or profile): before any controller is built or matplotlib loaded."""
+    if scenario_file is not None or values.get("box_arg") or values.get("profile_arg"):
+        return
+    from .core.registry import check_pair, plants
+
+    plant = values.get("plant_kind") or "dipc"
+    ctrl = values.get("controller_kind") or default_controller(plant)
+    if plant not in plants() or (plant, ctrl) == ("dipc", "albahkali"):
+        return
+    try:
+        check_pair(plant, ctrl)
+    except DipcError:
+        return          # the scenario's build names what is wrong
+    _refuse_figure(figure, plant, ctrl)
+
+
 def _simulate_plant_and_write(sc, out, figure, force, quiet, rules=None) -> None:
     """A run of another plant or controller (a PlantScenario): its record and its metrics."""
     if figure is not None:
-        raise DipcError(f"--figure = {str(figure)!r}: must be absent for the {sc.plant} under "
-                        f"{sc.controller!r} (the overview figure draws the paper's pair; plot "
-                        f"the trajectory's states instead)")
+        _refuse_figure(figure, sc.plant, sc.controller)
     with Progress("simulating", wanted(quiet)):
         traj = sc.run()
     m = {"plant": sc.plant, "controller": sc.controller, "duration": float(traj.t[-1]),
