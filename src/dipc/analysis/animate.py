@@ -677,8 +677,10 @@ if(location.hash==='#play')play(1);
 
 
 def _player(images_b64: list[str], times: list[float], fps: float, uid: str) -> str:
-    """An HTML player of PNG frames: 9 buttons (inline SVG), a slider, a loop switch; opened
-    with ``#play`` at the end of its address it starts playing by itself."""
+    """An HTML player of PNG frames: 9 buttons (inline SVG), a slider, a loop switch.
+
+    The page needs nothing from the network; opened with ``#play`` at the end of its address
+    it starts playing by itself."""
     import html
     import json
 

@@ -141,9 +141,10 @@ class EnergySettings:
 
 
 class EnergySwing(CompiledPump):
-    """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch. ``gains``
-    the values of :data:`GAINS`, ``e_up`` E_up [J], ``law(measured)`` the (u1, u2, v1, v2, Ẽ2,
-    ½·Ẽ2²) at a state (the quantities the module docstring names)."""
+    """The pump alone (one mode, ``pump``); :func:`make` pairs it with the LQR catch.
+
+    ``gains`` the values of :data:`GAINS`, ``e_up`` E_up [J], ``law(measured)`` the (u1, u2,
+    v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the module docstring names)."""
 
     kernels, gain_names, settings_class = (prepare, step, law), GAINS, EnergySettings
     settings_type, energy_name = "energy_pump", "e_up"
