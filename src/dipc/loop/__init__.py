@@ -24,19 +24,25 @@ _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
 
 
+def _bindings(plant_kernels: str, ctrl, extra: str) -> tuple[list, list[str]]:
+    """(the controller's kernels as (module, name), the BINDINGS lines: the plant's, theirs)."""
+    parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
+    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
+             f"state_tuple{extra}"]
+    lines += [f"from {mod} import {name} as {alias}" for (mod, name), alias
+              in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True)]
+    return parts, lines
+
+
 def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
     """(module name, source) of the loop for a plant kernel module and a CompiledController,
     with the rig's code path or without it (the template's ``RIG_PATH``)."""
-    parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
-    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
-             "state_tuple, store_input"]
+    parts, lines = _bindings(plant_kernels, ctrl, ", store_input")
     if has_friction(plant_kernels):
-        lines.append(f"from {plant_kernels} import friction_tuple, rk4_step_friction")
+        lines.insert(1, f"from {plant_kernels} import friction_tuple, rk4_step_friction")
     else:   # a plant without the rig's friction kernels (dipc.rig refuses friction for it)
-        lines.append("from dipc.loop._estimator import no_friction_tuple as friction_tuple")
-        lines.append("from dipc.loop._estimator import no_friction_step as rk4_step_friction")
-    for (mod, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
-        lines.append(f"from {mod} import {name} as {alias}")
+        lines[1:1] = ["from dipc.loop._estimator import no_friction_tuple as friction_tuple",
+                      "from dipc.loop._estimator import no_friction_step as rk4_step_friction"]
     # the controller's context, unpacked once before the first sample (see the template)
     n_ctx = ctx_arity(ctrl)
     names = ", ".join(f"ctx{i}" for i in range(n_ctx))
@@ -62,23 +68,18 @@ def loop_module(plant_kernels: str, ctrl, rig: bool = False):
 
 
 _RT_TEMPLATE = Path(__file__).with_name("_rt_template.py")
-_rt_by_kernels: dict[tuple, object] = {}
 
 
 def realtime_module(plant_kernels: str, ctrl):
     """The real-time step (``rt_step``, ``rt_reset``) of a compiled controller on a plant,
     rendered from ``_rt_template.py`` once per process (see :class:`dipc.realtime.Realtime`)."""
-    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
-    mod = _rt_by_kernels.get(key)
+    key = ("rt", plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _by_kernels.get(key)
     if mod is None:
         importlib.import_module(plant_kernels)
-        parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
-        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, "
-                 "rk4_step, state_tuple"]
-        for (m, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
-            lines.append(f"from {m} import {name} as {alias}")
+        parts, lines = _bindings(plant_kernels, ctrl, "")
         tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
-        mod = _rt_by_kernels[key] = load_rendered(
+        mod = _by_kernels[key] = load_rendered(
             *render(_RT_TEMPLATE, lines, {}, tag, [plant_kernels, *(m for m, _ in parts)]))
     return mod
 
@@ -151,8 +152,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``: ``sim`` the run
     (:data:`Sim`), ``rig`` its rig (:data:`RigArrays`; None: none). Returns the record
     (``t``, ``states``, ``inputs``, ``modes``; empty unless ``record``), the peaks, the final
-    state and the metrics (see the template's ``run``).
-    """
+    state and the metrics (see the template's ``run``)."""
     import numpy as np
 
     rig = rig or RigArrays()
@@ -196,12 +196,10 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
 def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = None) -> dict:
     """Many runs of one (plant, controller kernels) pair in parallel: chunks of rows of the
     compiled ``run_rows`` on numba's thread count of threads (:func:`dipc._util.threads.spread`).
-
     ``ctrl`` a CompiledController whose kernels, memory size and slots all runs share,
     ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
     (:data:`Batch`), ``rig`` their rigs (:data:`RigArrays`, a row per run; None: none).
-    ``record_every=k`` also records every k-th sample of each run (NaN-padded).
-    """
+    ``record_every=k`` also records every k-th sample of each run (NaN-padded)."""
     import numpy as np
 
     rig = rig or RigArrays()
