@@ -20,7 +20,7 @@ from dipc._util.jit import njit
 from dipc._util.scalar import FAST, INLINE
 from dipc.controllers import _friction_budget as fb
 from dipc.controllers import _supervisor as sv
-from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by name here too)
+from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots it and its readers use)
     C_A1_MAX,
     C_DT,
     C_K2,
@@ -29,16 +29,11 @@ from dipc.controllers._supervisor import (  # noqa: F401  (the shared slots, by 
     C_V_CATCH,
     C_W1,
     C_ZOH,
-    S_COAST_READY,
     S_DRAINS,
     S_MANEUVERS,
     S_MODE,
-    S_N_MISSED,
     S_PHI_TARGET,
-    S_PREV_PSI,
-    S_PREV_W,
     S_RETARGET,
-    S_T_MODE,
     S_T_PUMP_END,
 )
 from dipc.plants.dipc import _physics as ph
