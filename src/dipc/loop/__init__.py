@@ -1,12 +1,10 @@
 """The one compiled closed loop, for any plant and any compiled controller.
 
-:func:`run` and :func:`run_batch` run the loop of ``_template.py`` rendered for a (plant,
-controller) pair: the template's ``BINDINGS`` block is replaced by imports of the pair's
-kernels, the text goes to a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
-``$XDG_CACHE_HOME/dipc/loops``), and numba compiles and caches that module's ``run`` and
-``run_rows``. The module's name carries a hash of the template, of every kernel module of the
-package and of the pair's kernel sources, so an edit anywhere makes a new module instead of
-loading stale compiled code.
+:func:`run` and :func:`run_batch` run ``_template.py`` rendered for a (plant, controller) pair
+(see there) into a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
+``$XDG_CACHE_HOME/dipc/loops``), whose name carries a hash of the template, of every kernel
+module of the package and of the pair's kernel sources: an edit anywhere makes a new module
+instead of loading stale compiled code.
 """
 
 from __future__ import annotations

@@ -257,8 +257,7 @@ def record_metrics(nrec, last, rows, act, peaks, n, m):
 
 @njit(**INLINE)
 def normals(rows, std, cols):
-    """A (rows, cols) array of standard normals times ``std[j]`` (numba's generator, row by
-    row)."""
+    """A (rows, cols) array of standard normals times ``std[j]`` (numba's generator, by rows)."""
     out = np.empty((rows, cols))
     for k in range(rows):
         for j in range(cols):
@@ -268,8 +267,7 @@ def normals(rows, std, cols):
 
 @njit(**INLINE)
 def settled(s, target, tol, angle):
-    """Every entry within its tolerance of the target (angle errors wrapped to (−π, π]; NaN is
-    not within)."""
+    """Every entry within its tolerance of the target (angle errors wrapped; NaN is not within)."""
     for j in range(len(s)):
         e = s[j] - target[j]
         if angle[j]:
