@@ -207,16 +207,10 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
           else np.ascontiguousarray(rig.config, dtype=float))
     rc, dist = _disturbed(rc, rig.disturbance, m)
     mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
-    if record_every is not None:
-        rows = int(np.max(runs.n_steps)) // record_every + 2
-        out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
-        out_u = np.full((n_runs, rows, m), np.nan)
-        out_m = np.full((n_runs, rows), -1, dtype=np.int64)
-        every = record_every
-    else:
-        out_t, out_s = np.empty((n_runs, 0)), np.empty((n_runs, 0, n))
-        out_u, out_m = np.empty((n_runs, 0, m)), np.empty((n_runs, 0), dtype=np.int64)
-        every = 1
+    rows = 0 if record_every is None else int(np.max(runs.n_steps)) // record_every + 2
+    out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
+    out_u = np.full((n_runs, rows, m), np.nan)
+    out_m = np.full((n_runs, rows), -1, dtype=np.int64)
     peak_u, peak_s = np.empty((n_runs, m)), np.empty((n_runs, n))
     peak_before, final = np.empty((n_runs, n)), np.empty((n_runs, n))
     scal = np.empty((n_runs, mod.N_SCALARS))
@@ -235,7 +229,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
         (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
         (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks, dist),
-        (runs.n_steps, runs.dt, runs.substeps, every),
+        (runs.n_steps, runs.dt, runs.substeps, record_every or 1),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),
