@@ -12,9 +12,6 @@ argument is never served from numba's cache).
 The mode logic is the paper's supervisor's, written once in :mod:`dipc.controllers._supervisor`
 (modes :data:`MODE_NAMES`) without its balance, which the generic LQR does through
 :class:`~dipc.controllers.switch.Switch`; this module evaluates the chain's laws.
-
-Configuration: the shared block (``_supervisor.C_*``), then this kernel's slots, then blocks
-(see :func:`prepare`); memory: the shared slots (``_supervisor.S_*``), then ``S_EN`` … .
 """
 
 import math
@@ -47,7 +44,7 @@ HALF_PI = 0.5 * math.pi
 DRAIN_CCW, DRAIN_CW = 6, 7
 MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 
-# ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
+# ---- configuration (block "cfg"): the shared block, the chain's own slots, prepare's blocks --
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
  C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
  C_RATE_FILTER, C_FC_N, C_FV_N, C_PROFILE, C_PROFILE_T, C_RESWING_PROFILE) = range(sv.N_CFG,
@@ -262,7 +259,7 @@ def inputs_of(M, hv, act, acc, u):
 @njit(**FAST)
 def zoh_fix(cfg, y, s1, M, act, acc, u):
     """One Newton step so that the held inputs give, after one sample, the actuated velocities the
-    prescribed accelerations give (as ``dipc._control_core.zoh_corrected_inputs``): the end
+    prescribed accelerations give (as the paper's ``zoh_corrected_inputs``): the end
     velocities' Jacobian in u is dt·(M⁻¹)_AA, whose inverse is the Schur complement
     M̄ = M_AA − M_An·M_nA/M_nn."""
     n, dt = int(cfg[C_N]), cfg[C_DT]
@@ -466,7 +463,7 @@ def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
 @njit(**FAST)
 def limit_inputs(cfg, M, hv, act, acc, u):
     """Inputs within the limits the controller knows (``u_max``), keeping the most important
-    law, as the paper's supervisor does (``dipc._control_core.limited_inputs``): when the pumping
+    law, as the paper's supervisor does (its ``limited_inputs``): when the pumping
     link's input would exceed its limit it is clipped and the held inputs are solved again so
     that the held coordinates still follow their laws (held first); a held input that then
     exceeds its limit is clipped and the pumping input solved again for its law. The inputs'

@@ -1,5 +1,5 @@
 """The swing-up supervisor's mode logic (Sec. V), written once for the paper's DIPC kernel
-(:mod:`dipc._control_core`) and the general impulse kernel (:mod:`._impulse_kernels`).
+(:mod:`dipc.controllers.albahkali._core`) and the general impulse kernel (:mod:`._impulse_kernels`).
 
 Both run the same state machine on the pumping link (the paper's link 1; link k of a chain)
 and the passive link it pumps: ``approach`` → ``hold`` → ``drive_*`` / ``drain_*`` (Case I) →
@@ -20,9 +20,8 @@ IR level instead (``inline="always"``, until 2026-12-24), the rules made the fir
 every kernel that uses them 16–22 % dearer and the sample no cheaper (docs/decisions.md, "The
 shared rules called, not inlined").
 
-Configuration: the shared block ``C_*`` (:data:`CFG_FIELDS`) opens both kernels' configuration
-arrays, each kernel's own slots follow it. Memory: the shared slots ``S_*``
-(:data:`MEM_FIELDS`) open both kernels' memory arrays.
+The shared blocks ``C_*`` (:data:`CFG_FIELDS`) and ``S_*`` (:data:`MEM_FIELDS`) open both
+kernels' configuration and memory arrays, each kernel's own slots follow them.
 """
 
 import math

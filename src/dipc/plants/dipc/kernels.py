@@ -1,6 +1,6 @@
 """The DIPC's kernels in the plant contract's form: tuples in, tuples out.
 
-Thin faces of the hand-tuned equations of :mod:`dipc._physics` (eq. (1)–(4), ERRATA 1), so the
+Thin faces of the hand-tuned equations of ``_physics.py`` (eq. (1)–(4), ERRATA 1), so the
 one closed loop of :mod:`dipc.loop` integrates the DIPC exactly as 0.1 did. State
 ``(x, ẋ, θ1, θ̇1, θ2, θ̇2)``, inputs ``(u1, u2)``, parameters in ``dipc.params.PARAM_FIELDS`` order.
 """
@@ -9,8 +9,7 @@ from dipc._util.jit import njit
 from dipc._util.scalar import INLINE
 from dipc.plants.dipc import _physics as ph
 
-# the sizes, the array ↔ tuple helpers and the drawing points: the generated chain's (the same
-# arithmetic)
+# sizes, array ↔ tuple helpers and drawing points: the generated chain's (the same arithmetic)
 from dipc.plants.generated.dipc import (  # noqa: F401  (the kernel module's names)
     N_INPUT,
     N_Q,
