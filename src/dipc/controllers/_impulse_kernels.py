@@ -403,8 +403,7 @@ def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
 
 @njit(**INLINE)
 def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
-    """The mode after this sample (entered), by the shared rules
-    (:mod:`dipc.controllers._supervisor`) on this chain's pumping and passive links."""
+    """The mode after this sample (entered): sv's rules on the chain's pumping and passive links."""
     hold, act = roles
     psi, psid = psi_of(cfg, y)
     phi = wrap_angle(psi - HALF_PI)

@@ -351,8 +351,7 @@ def _pump_next(p, cfg, cs, t, mode, phi, y):
 
 @njit(**INLINE)
 def _next_mode(p, cfg, P, cs, t, mode, phi, y):
-    """The mode after this sample: the catch's own rules (balance, lost, caught in a coast),
-    the swing-up's shared ones (:mod:`dipc.controllers._supervisor`) on this model."""
+    """The mode after this sample: the catch's rules (balance, lost, caught coasting), else sv's."""
     x, xd, th1, th1d, th2, th2d = y
     if mode == BALANCE:
         if cost_to_go(P, x, xd, th1, th1d, th2, th2d) > cfg[C_V_LOST]:
