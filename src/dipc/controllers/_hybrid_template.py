@@ -42,8 +42,7 @@ TRACK, BALANCE, RECOVER0 = 0, 1, 2
 
 @njit(**FAST)
 def prepare(c):
-    """(hybrid block with P after it, row by row; trajopt's context …; the recovering
-    controller's context …)."""
+    """(hybrid block, P after it row by row; trajopt's context …; the recovering one's …)."""
     n = int(c[W_N])
     a = N_W + n * n
     ca = c[a:a + int(c[W_NA_CFG])]

@@ -294,8 +294,7 @@ def stopped_state(cfg, y, M, ys):
 
 @njit(**FAST)
 def cost_to_go(y, pm, tgt, ang, ys, stopped_top):
-    """V(e) = eᵀ·P·e of the catch (angles wrapped); ``stopped_top`` evaluates it at the state
-    ``ys`` instead."""
+    """V(e) = eᵀ·P·e of the catch (angles wrapped); of ``ys``, not ``y``, if ``stopped_top``."""
     nn = tgt.shape[0]
     v = 0.0
     for i in range(nn):
@@ -369,8 +368,7 @@ def _top_value(cfg, y, catch, ys):
 
 @njit(**INLINE)
 def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
-    """From HOLD: drive, drain, coast, approach or stay, by the shared rules on E_n, Case I and
-    the catch region."""
+    """From HOLD: drive, drain, coast, approach or stay (shared rules on E_n, Case I, the catch)."""
     n = int(cfg[C_N])
     psi, psid = psi_of(cfg, y)
     target = energy_target(cfg, mem, phi) + _friction_loss(cfg, work[0], psi + y[2 * n],

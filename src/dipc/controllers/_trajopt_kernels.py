@@ -105,8 +105,7 @@ def nearest_point(y, ref, angle, pm, e):
 
 @njit(**FAST)
 def prepare(c):
-    """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angle flags, u*,
-    scratch (m))."""
+    """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angles, u*, scratch)."""
     p, ns, nu = int(c[H_POINTS]), int(c[H_STATES]), int(c[H_INPUTS])
     row = ns + nu + nu * ns
     a = N_HEAD

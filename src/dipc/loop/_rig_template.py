@@ -22,9 +22,8 @@ from dipc.plants.dipc.kernels import input_tuple, rk4_step, rk4_step_friction, s
 
 @njit(**FAST)
 def rig_measure(k, y, yest, rc, em, pte, ubuf):
-    """The rig's side of the measurement: each position of ``y`` rounded to its encoder's
-    count, then the state made by the rig's estimator (``pte`` its model) from it, as a tuple
-    (also written into ``yest``)."""
+    """The rig's side of the measurement: each position of ``y`` rounded to its encoder's count,
+    then the rig's estimator's state from it (``pte`` its model), a tuple (also in ``yest``)."""
     if rc[RC_QUANT] > 0.0:
         encoders(y, rc, y.shape[0] // 2)
     estimate(k, y, yest, rc, em, pte, ubuf, rk4_step, state_tuple, input_tuple)

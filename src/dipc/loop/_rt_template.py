@@ -87,8 +87,7 @@ def _implausible_jump(y, t, em, gl, nq):
 
 @njit(**FAST)
 def _implausible_estimate(yest, lim, gl, nq):
-    """Whether an estimate is not finite, or a position beyond its bound or a rate beyond
-    its coordinate's plausible rate."""
+    """Whether an estimate is not finite, or a position out of bounds, or a rate not plausible."""
     for q in range(nq):
         if not abs(yest[2 * q]) <= lim[2 * q] or not abs(yest[2 * q + 1]) <= gl[q]:
             return True

@@ -94,9 +94,8 @@ rig_measure, rig_actuate = rig_stages(rk4_step, rk4_step_friction, state_tuple, 
 
 @njit(**INLINE)
 def workspace(delay, rc, rig):
-    """The run's scratch: (delay ring, measurement, inputs, estimate, pushed state, the
-    estimator's memory, (the delayed command, the actuators' lagged and applied inputs, those
-    plus the external torques))."""
+    """The run's scratch: (delay ring, measurement, inputs, estimate, pushed state, estimator's
+    memory, (delayed command, actuators' lagged, applied inputs, those plus external torques))."""
     n, m = N_STATE, N_INPUT
     ring = int(rc[RC_DM]) + int(rc[RC_DC]) + 1 if rig else 1   # the command ring's length
     return (np.empty((delay + 1, n)), np.empty(n), np.zeros(m), np.empty(n), np.empty(n),
@@ -163,9 +162,8 @@ def stopped(reason, mem, stop_slot):
 
 @njit(**INLINE)
 def wrap_up(whole, caught, caught_at, nrec, rows, act, peaks):
-    """The peaks of a run after its last sample (read off a ``whole`` record, with its work;
-    else the peaks before the catch are all its peaks when it was not caught); the work read
-    off the record, or 0."""
+    """The peaks after the last sample (read off a ``whole`` record, with its work; else, not
+    caught, the peaks before the catch are all its peaks); the work read off the record, or 0."""
     peak_s, peak_u, peak_before = peaks
     if whole:
         last = caught_at[1] if caught else nrec - 1

@@ -355,7 +355,6 @@ def rk4_step(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
 
 @njit(**INLINE)
 def rk4_step_direct(p, x, xd, th1, th1d, th2, th2d, u1, u2, h):
-    """:func:`rk4_step` with every stage's trigonometry computed directly: straight-line code
-    (no branch; :func:`trig` a call that LLVM inlines) that numba inlines, so that a loop over
-    runs vectorizes."""
+    """:func:`rk4_step` with every stage's trigonometry computed directly: straight-line code (no
+    branch; :func:`trig` a call LLVM inlines) that numba inlines, so a loop over runs vectorizes."""
     return _rk4(p, _stage_direct, x, xd, th1, th1d, th2, th2d, u1, u2, h)
