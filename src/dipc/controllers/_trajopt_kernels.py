@@ -89,8 +89,7 @@ def _quad(e, pm):
 @njit(**FAST)
 def nearest_point(y, ref, angle, pm, e):
     """(the plan's point i nearest ``y`` in the measure eᵀ·P·e, e = y − x_ref[i] with the angle
-    errors wrapped; that measure): where a run knocked off the plan's clock is on its path.
-    ``e`` is scratch, as for :func:`off_plan`."""
+    errors wrapped; that measure): where a run knocked off the plan's clock is; ``e`` scratch."""
     best, at = math.inf, 0
     for i in range(ref.shape[0]):
         for j in range(e.shape[0]):

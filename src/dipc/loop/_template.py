@@ -105,8 +105,7 @@ def workspace(delay, rc, rig):
 
 @njit(**INLINE)
 def dynamics(p, rc, rig, h, substeps):
-    """(the plant's parameters, the rig's friction, step length, substeps) as tuples and
-    scalars: registers in the integrator."""
+    """(the plant's parameters, the rig's friction, step, substeps): registers in the integrator."""
     nq, m = N_STATE // 2, N_INPUT
     ft = friction_tuple(rc[RC_HEAD + 3 * nq + m:RC_HEAD + 5 * nq + m]) if rig else friction_tuple(
         np.zeros(2 * nq))
