@@ -194,6 +194,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
 def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = None) -> dict:
     """Many runs of one (plant, controller kernels) pair in parallel: chunks of rows of the
     compiled ``run_rows`` on numba's thread count of threads (:func:`dipc._util.threads.spread`).
+
     ``ctrl`` a CompiledController whose kernels, memory size and slots all runs share,
     ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
     (:data:`Batch`), ``rig`` their rigs (:data:`RigArrays`, a row per run; None: none).
