@@ -12,9 +12,6 @@ argument is never served from numba's cache).
 The mode logic is the paper's supervisor's, written once in :mod:`dipc.controllers._supervisor`
 (modes :data:`MODE_NAMES`) without its balance, which the generic LQR does through
 :class:`~dipc.controllers.switch.Switch`; this module evaluates the chain's laws.
-
-Configuration: the shared block (``_supervisor.C_*``), then this kernel's slots, then blocks
-(see :func:`prepare`); memory: the shared slots (``_supervisor.S_*``), then ``S_EN`` … .
 """
 
 import math
@@ -47,7 +44,7 @@ HALF_PI = 0.5 * math.pi
 DRAIN_CCW, DRAIN_CW = 6, 7
 MODE_NAMES = sv.MODE_NAMES + ("drain_ccw", "drain_cw")
 
-# ---- the configuration (block "cfg"): the shared block, then the chain's own slots -----------
+# ---- configuration (block "cfg"): the shared block, the chain's own slots, prepare's blocks --
 (C_NQ, C_K, C_N, C_TH0, C_LK, C_DN, C_MN, C_G, C_ET_UP, C_W_HOLD, C_A_HOLD_MAX, C_HOLD_TOL,
  C_HOLDD_TOL, C_NS, C_NI, C_NP, C_SLEW, C_U0_MAX, C_U1_MAX, C_U2_MAX,
  C_RATE_FILTER, C_FC_N, C_FV_N, C_PROFILE, C_PROFILE_T, C_RESWING_PROFILE) = range(sv.N_CFG,
@@ -262,7 +259,7 @@ def inputs_of(M, hv, act, acc, u):
 @njit(**FAST)
 def zoh_fix(cfg, y, s1, M, act, acc, u):
     """One Newton step so that the held inputs give, after one sample, the actuated velocities the
-    prescribed accelerations give (as ``dipc._control_core.zoh_corrected_inputs``): the end
+    prescribed accelerations give (as the paper's ``zoh_corrected_inputs``): the end
     velocities' Jacobian in u is dt·(M⁻¹)_AA, whose inverse is the Schur complement
     M̄ = M_AA − M_An·M_nA/M_nn."""
     n, dt = int(cfg[C_N]), cfg[C_DT]
@@ -297,8 +294,7 @@ def stopped_state(cfg, y, M, ys):
 
 @njit(**FAST)
 def cost_to_go(y, pm, tgt, ang, ys, stopped_top):
-    """V(e) = eᵀ·P·e of the catch (angles wrapped); ``stopped_top`` evaluates it at the state
-    ``ys`` instead."""
+    """V(e) = eᵀ·P·e of the catch (angles wrapped); of ``ys``, not ``y``, if ``stopped_top``."""
     nn = tgt.shape[0]
     v = 0.0
     for i in range(nn):
@@ -372,8 +368,7 @@ def _top_value(cfg, y, catch, ys):
 
 @njit(**INLINE)
 def _hold_next(t, y, mem, cfg, roles, catch, work, en, phi):
-    """From HOLD: drive, drain, coast, approach or stay, by the shared rules on E_n, Case I and
-    the catch region."""
+    """From HOLD: drive, drain, coast, approach or stay (shared rules on E_n, Case I, the catch)."""
     n = int(cfg[C_N])
     psi, psid = psi_of(cfg, y)
     target = energy_target(cfg, mem, phi) + _friction_loss(cfg, work[0], psi + y[2 * n],
@@ -406,8 +401,7 @@ def _pump_next(t, y, mem, cfg, act, work, mode, en_stop, phi, psid):
 
 @njit(**INLINE)
 def next_mode(t, y, mem, cfg, roles, catch, work, en, en_stop):
-    """The mode after this sample (entered), by the shared rules
-    (:mod:`dipc.controllers._supervisor`) on this chain's pumping and passive links."""
+    """The mode after this sample (entered): sv's rules on the chain's pumping and passive links."""
     hold, act = roles
     psi, psid = psi_of(cfg, y)
     phi = wrap_angle(psi - HALF_PI)
@@ -466,7 +460,7 @@ def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
 @njit(**FAST)
 def limit_inputs(cfg, M, hv, act, acc, u):
     """Inputs within the limits the controller knows (``u_max``), keeping the most important
-    law, as the paper's supervisor does (``dipc._control_core.limited_inputs``): when the pumping
+    law, as the paper's supervisor does (its ``limited_inputs``): when the pumping
     link's input would exceed its limit it is clipped and the held inputs are solved again so
     that the held coordinates still follow their laws (held first); a held input that then
     exceeds its limit is clipped and the pumping input solved again for its law. The inputs'

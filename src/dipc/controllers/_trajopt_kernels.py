@@ -89,8 +89,7 @@ def _quad(e, pm):
 @njit(**FAST)
 def nearest_point(y, ref, angle, pm, e):
     """(the plan's point i nearest ``y`` in the measure eᵀ·P·e, e = y − x_ref[i] with the angle
-    errors wrapped; that measure): where a run knocked off the plan's clock is on its path.
-    ``e`` is scratch, as for :func:`off_plan`."""
+    errors wrapped; that measure): where a run knocked off the plan's clock is; ``e`` scratch."""
     best, at = math.inf, 0
     for i in range(ref.shape[0]):
         for j in range(e.shape[0]):
@@ -105,8 +104,7 @@ def nearest_point(y, ref, angle, pm, e):
 
 @njit(**FAST)
 def prepare(c):
-    """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angle flags, u*,
-    scratch (m))."""
+    """(head, reference rows (P × (n + m + m·n)), catch gain (m×n), target, angles, u*, scratch)."""
     p, ns, nu = int(c[H_POINTS]), int(c[H_STATES]), int(c[H_INPUTS])
     row = ns + nu + nu * ns
     a = N_HEAD

@@ -1,12 +1,10 @@
 """The one compiled closed loop, for any plant and any compiled controller.
 
-:func:`run` and :func:`run_batch` run the loop of ``_template.py`` rendered for a (plant,
-controller) pair: the template's ``BINDINGS`` block is replaced by imports of the pair's
-kernels, the text goes to a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
-``$XDG_CACHE_HOME/dipc/loops``), and numba compiles and caches that module's ``run`` and
-``run_rows``. The module's name carries a hash of the template, of every kernel module of the
-package and of the pair's kernel sources, so an edit anywhere makes a new module instead of
-loading stale compiled code.
+:func:`run` and :func:`run_batch` run ``_template.py`` rendered for a (plant, controller) pair
+(see there) into a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
+``$XDG_CACHE_HOME/dipc/loops``), whose name carries a hash of the template, of every kernel
+module of the package and of the pair's kernel sources: an edit anywhere makes a new module
+instead of loading stale compiled code.
 """
 
 from __future__ import annotations
@@ -24,19 +22,25 @@ _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
 
 
+def _bindings(plant_kernels: str, ctrl, extra: str) -> tuple[list, list[str]]:
+    """(the controller's kernels as (module, name), the BINDINGS lines: the plant's, theirs)."""
+    parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
+    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
+             f"state_tuple{extra}"]
+    lines += [f"from {mod} import {name} as {alias}" for (mod, name), alias
+              in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True)]
+    return parts, lines
+
+
 def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
     """(module name, source) of the loop for a plant kernel module and a CompiledController,
     with the rig's code path or without it (the template's ``RIG_PATH``)."""
-    parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
-    lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
-             "state_tuple, store_input"]
+    parts, lines = _bindings(plant_kernels, ctrl, ", store_input")
     if has_friction(plant_kernels):
-        lines.append(f"from {plant_kernels} import friction_tuple, rk4_step_friction")
+        lines.insert(1, f"from {plant_kernels} import friction_tuple, rk4_step_friction")
     else:   # a plant without the rig's friction kernels (dipc.rig refuses friction for it)
-        lines.append("from dipc.loop._estimator import no_friction_tuple as friction_tuple")
-        lines.append("from dipc.loop._estimator import no_friction_step as rk4_step_friction")
-    for (mod, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
-        lines.append(f"from {mod} import {name} as {alias}")
+        lines[1:1] = ["from dipc.loop._estimator import no_friction_tuple as friction_tuple",
+                      "from dipc.loop._estimator import no_friction_step as rk4_step_friction"]
     # the controller's context, unpacked once before the first sample (see the template)
     n_ctx = ctx_arity(ctrl)
     names = ", ".join(f"ctx{i}" for i in range(n_ctx))
@@ -62,23 +66,18 @@ def loop_module(plant_kernels: str, ctrl, rig: bool = False):
 
 
 _RT_TEMPLATE = Path(__file__).with_name("_rt_template.py")
-_rt_by_kernels: dict[tuple, object] = {}
 
 
 def realtime_module(plant_kernels: str, ctrl):
     """The real-time step (``rt_step``, ``rt_reset``) of a compiled controller on a plant,
     rendered from ``_rt_template.py`` once per process (see :class:`dipc.realtime.Realtime`)."""
-    key = (plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
-    mod = _rt_by_kernels.get(key)
+    key = ("rt", plant_kernels, ctrl.prepare, ctrl.reset, ctrl.step)
+    mod = _by_kernels.get(key)
     if mod is None:
         importlib.import_module(plant_kernels)
-        parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
-        lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, "
-                 "rk4_step, state_tuple"]
-        for (m, name), alias in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True):
-            lines.append(f"from {m} import {name} as {alias}")
+        parts, lines = _bindings(plant_kernels, ctrl, "")
         tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
-        mod = _rt_by_kernels[key] = load_rendered(
+        mod = _by_kernels[key] = load_rendered(
             *render(_RT_TEMPLATE, lines, {}, tag, [plant_kernels, *(m for m, _ in parts)]))
     return mod
 
@@ -151,8 +150,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     """One closed-loop run of ``ctrl`` (a CompiledController) on ``plant``: ``sim`` the run
     (:data:`Sim`), ``rig`` its rig (:data:`RigArrays`; None: none). Returns the record
     (``t``, ``states``, ``inputs``, ``modes``; empty unless ``record``), the peaks, the final
-    state and the metrics (see the template's ``run``).
-    """
+    state and the metrics (see the template's ``run``)."""
     import numpy as np
 
     rig = rig or RigArrays()
@@ -200,8 +198,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     ``ctrl`` a CompiledController whose kernels, memory size and slots all runs share,
     ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
     (:data:`Batch`), ``rig`` their rigs (:data:`RigArrays`, a row per run; None: none).
-    ``record_every=k`` also records every k-th sample of each run (NaN-padded).
-    """
+    ``record_every=k`` also records every k-th sample of each run (NaN-padded)."""
     import numpy as np
 
     rig = rig or RigArrays()
@@ -211,16 +208,10 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
           else np.ascontiguousarray(rig.config, dtype=float))
     rc, dist = _disturbed(rc, rig.disturbance, m)
     mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
-    if record_every is not None:
-        rows = int(np.max(runs.n_steps)) // record_every + 2
-        out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
-        out_u = np.full((n_runs, rows, m), np.nan)
-        out_m = np.full((n_runs, rows), -1, dtype=np.int64)
-        every = record_every
-    else:
-        out_t, out_s = np.empty((n_runs, 0)), np.empty((n_runs, 0, n))
-        out_u, out_m = np.empty((n_runs, 0, m)), np.empty((n_runs, 0), dtype=np.int64)
-        every = 1
+    rows = 0 if record_every is None else int(np.max(runs.n_steps)) // record_every + 2
+    out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
+    out_u = np.full((n_runs, rows, m), np.nan)
+    out_m = np.full((n_runs, rows), -1, dtype=np.int64)
     peak_u, peak_s = np.empty((n_runs, m)), np.empty((n_runs, n))
     peak_before, final = np.empty((n_runs, n)), np.empty((n_runs, n))
     scal = np.empty((n_runs, mod.N_SCALARS))
@@ -239,7 +230,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
         (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
         (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks, dist),
-        (runs.n_steps, runs.dt, runs.substeps, every),
+        (runs.n_steps, runs.dt, runs.substeps, record_every or 1),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,
            "success": scal[:, mod.SC_SUCCESS] > 0.5, "reason": scal[:, mod.SC_REASON].astype(np.int64),
