@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     times: dict[str, list] = {s: [] for s, _ in sides}
     last = {}
     for r in range(a.rounds):
-        for side, src in sides:
+        for side, src in (sides if r % 2 == 0 else sides[::-1]):   # each tree first in turn
             last[side] = _child(src, a.top)
             times[side].append(last[side]["first_s"])
             print(f"round {r + 1}/{a.rounds} {side}: {last[side]['first_s']:.1f} s", flush=True)

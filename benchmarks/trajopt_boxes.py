@@ -46,7 +46,7 @@ def main() -> None:
             rs = RunSettings(u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints)
             for start in ("paper", "hanging"):
                 s0 = NAMED_STARTS[start]
-                if not B.start_set(box, 0, named={start: s0})[0]:   # outside the box's limits
+                if not box.inside(s0):
                     continue
                 for objective in ("effort", "time"):
                     if objective == "time" and not np.isfinite([sim.u1_max, sim.u2_max]).all():

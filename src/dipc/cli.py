@@ -231,6 +231,13 @@ def _scenario_options(f):
     return f
 
 
+def _option_pair(plant_kind, controller_kind) -> tuple[str, str]:
+    """The (plant, controller) that --plant / --controller name: the DIPC and its plant's
+    default controller when absent."""
+    plant = plant_kind or "dipc"
+    return plant, controller_kind or default_controller(plant)
+
+
 def _base_scenario(scenario_file, plant_kind, controller_kind):
     """The scenario the options change: the file, the paper's run, or the defaults of the
     plant and controller chosen by --plant / --controller."""
@@ -243,8 +250,7 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
                 raise DipcError(f"{opt} = {want!r}: must be the scenario file's ({got!r}) or "
                                 f"absent (choose it in the file's [plant] / [controller] kind)")
         return base
-    plant = plant_kind or "dipc"
-    ctrl = controller_kind or default_controller(plant)
+    plant, ctrl = _option_pair(plant_kind, controller_kind)
     if plant == "dipc" and ctrl == "albahkali":
         return default_scenario()
     try:
@@ -455,8 +461,7 @@ def _refuse_figure_of_options(figure, scenario_file, values: dict) -> None:
         return
     from .core.registry import check_pair, plants
 
-    plant = values.get("plant_kind") or "dipc"
-    ctrl = values.get("controller_kind") or default_controller(plant)
+    plant, ctrl = _option_pair(values.get("plant_kind"), values.get("controller_kind"))
     if plant not in plants() or (plant, ctrl) == ("dipc", "albahkali"):
         return
     try:
@@ -1005,7 +1010,7 @@ def replay(log_file, plant_name, params_arg, out, start, horizon, tol, every, to
 
 
 from .benchmark import _command as _benchmark_command  # noqa: E402
-from .studies.cli import study as _study_command  # noqa: E402  (loads dipc.studies lazily)
+from .studies.cli import study as _study_command  # noqa: E402
 
 cli.add_command(_study_command)
 cli.add_command(_benchmark_command())

@@ -262,11 +262,8 @@ def start_set(box: Box, n_random: int, seed: int = SEED, named: dict | None = No
     every = [*((k, tuple(s)) for k, s in named.items()),
              *((f"random{i:02d}", (0.0, 0.0, float(a), 0.0, float(b), 0.0))
                for i, (a, b) in enumerate(zip(th1, th2, strict=True)))]
-    lim = box.limits()
-    (lo, hi), rail = lim["th1_limits"], lim["rail"]
-    inside = [abs(s[0]) <= rail and lo <= s[2] <= hi for _, s in every]
-    kept = [ks for ks, ok in zip(every, inside, strict=True) if ok]
-    skipped = [k for (k, _), ok in zip(every, inside, strict=True) if not ok]
+    kept = [(k, s) for k, s in every if box.inside(s)]
+    skipped = [k for k, s in every if not box.inside(s)]
     return [k for k, _ in kept], np.array([s for _, s in kept], dtype=float).reshape(-1, 6), skipped
 
 
@@ -369,10 +366,11 @@ def run_cell(name: str, box: Box, names, starts, duration: float = DURATION, see
     r, ctrl = _run_batch(name, box, starts, duration, seed)
     recs = records(r, getattr(ctrl, "mode_names", ("open_loop",)), box, name, box.plant or "dipc")
     norms = C.normalizations()
+    rules_params = _rules_params(box) if box.rules is not None else None
     rows = []
     for i, (start, traj) in enumerate(zip(names, recs, strict=True)):
-        if box.rules is not None:   # scored by dipc.dfki's criteria
-            crit = dfki.evaluate(traj, _rules_params(box))
+        if rules_params is not None:   # scored by dipc.dfki's criteria
+            crit = dfki.evaluate(traj, rules_params)
             crit.update(smoothness_u1=crit["smoothness"], max_abs_u_u1=crit["max_abs_tau1"])
         else:
             crit = C.evaluate(traj, success_test=box.success)

@@ -12,8 +12,9 @@ A box may hold a ``[rig]`` table (:mod:`dipc.rig`: a DIPC or plant that behaves 
 ``--profile`` applies it), and the ``[settings]`` of its ``controller``. A box of another plant
 names it (``plant``; its [sim] keys and start are that plant's) and may name the ``rules`` it is
 scored by (``dfki``: :mod:`dipc.dfki`). The shipped boxes are this folder's ``*.toml``
-(:func:`names`; each file's ``description`` says what it bounds); any other TOML file of this
-form is a box too: give its path.
+(:func:`names`; each file's ``description`` says what it bounds, its ``[benchmark]`` table
+which starts it takes: ``restricted`` only starts with link 1 near upright); any other TOML
+file of this form is a box too: give its path.
 """
 
 from __future__ import annotations
@@ -163,6 +164,12 @@ class Box:
         s = self.sim_config()
         return {"u1_max": s.u1_max, "u2_max": s.u2_max, "rail": s.rail,
                 "th1_limits": tuple(s.th1_limits)}
+
+    def inside(self, state) -> bool:
+        """Whether a DIPC start lies within the box's rail and link 1's range."""
+        lim = self.limits()
+        lo, hi = lim["th1_limits"]
+        return abs(state[0]) <= lim["rail"] and lo <= state[2] <= hi
 
     def text(self) -> str:
         """One line saying what the box bounds."""

@@ -164,11 +164,13 @@ class Plant:
         def f(s, u):
             return self.derivative(s, u, params)
 
-        # column j: the central difference along the j-th entry
-        return (np.column_stack([(f(s0 + d, u0) - f(s0 - d, u0)) / (2 * eps)
-                                 for d in eps * np.eye(self.n_state)]),
-                np.column_stack([(f(s0, u0 + d) - f(s0, u0 - d)) / (2 * eps)
-                                 for d in eps * np.eye(self.n_input)]))
+        def columns(diffs):   # column j: the central difference along the j-th entry
+            return np.column_stack(diffs) if diffs else np.empty((self.n_state, 0))
+
+        return (columns([(f(s0 + d, u0) - f(s0 - d, u0)) / (2 * eps)
+                         for d in eps * np.eye(self.n_state)]),
+                columns([(f(s0, u0 + d) - f(s0, u0 - d)) / (2 * eps)
+                         for d in eps * np.eye(self.n_input)]))
 
     def positions(self, state, params=None) -> np.ndarray:
         """The points a drawing connects (base, joints, tips) as a (points, 2) array."""

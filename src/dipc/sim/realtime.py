@@ -112,14 +112,14 @@ class Realtime:
             rc, em, pe = rig_block
             head[[mod.H_RC, mod.H_EM, mod.H_PE]] = rc.shape[0], em.shape[0], pe.shape[0]
             guard = self._guard(rig, rate_limits)
+            at_estimate = sum(p.shape[0] for p in parts) + rc.shape[0] + em.shape[0] + pe.shape[0] + n
             parts += [rc, em, pe, np.zeros(n), np.zeros(n), np.zeros(m), guard, np.zeros(em.size)]
             #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
             self.rate_limits = tuple(float(v) for v in guard[:n // 2])
         self._ws = ws = np.concatenate(parts)
         if rig_block is not None:
-            c = sum(p.shape[0] for p in parts[:10])
             #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[c:c + n]
+            self.estimate = ws[at_estimate:at_estimate + n]
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[mod.N_HEAD + nc:mod.N_HEAD + nc + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig
