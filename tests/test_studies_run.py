@@ -230,8 +230,8 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path, monkeypatch):
     assert len(parts) == 3 < n_chunks
     assert not (out / "results.parquet").exists()
     # 3) start again: only the missing chunks run, and the table equals the uninterrupted one
-    # (in this process: what is resumed is the store's, whatever executor runs the rest; the
-    # local processes' resume is test_killed_worker_has_its_chunk_redone's)
+    # (in this process, on the inline executor: what is resumed is the store's, whatever
+    # executor runs the rest; steps 1) and 2) ran the study as a process with its own worker)
     monkeypatch.setattr(executors, "make_executor", lambda *a, **k: InlineExecutor())
     assert study_command([str(study), "--out", str(out), "--quiet", "--no-report"]) == 0
     for name, mtime in parts.items():

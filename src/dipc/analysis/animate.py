@@ -295,7 +295,8 @@ class Animator:
         """Move every artist to sample ``i`` (the last finite state if that one is not).
 
         The input arrows and values show, for each input, the sample of largest |u| among
-        ``since`` … ``i`` (the samples since the previous frame; default: ``i`` alone).
+        ``since`` … ``i`` (the samples since the previous frame; default: ``i`` alone), so that a
+        one-sample impulse between two frames is still drawn.
         """
         i = _frame_index(i, len(self.traj))
         lo = i if since is None else min(max(int(since), 0), i)

@@ -259,7 +259,7 @@ def inputs_of(M, hv, act, acc, u):
 @njit(**FAST)
 def zoh_fix(cfg, y, s1, M, act, acc, u):
     """One Newton step so that the held inputs give, after one sample, the actuated velocities the
-    prescribed accelerations give (as the paper's ``zoh_corrected_inputs``): the end
+    prescribed accelerations give (as the paper's ``albahkali._core.zoh_corrected_inputs``): the end
     velocities' Jacobian in u is dt·(M⁻¹)_AA, whose inverse is the Schur complement
     M̄ = M_AA − M_An·M_nA/M_nn."""
     n, dt = int(cfg[C_N]), cfg[C_DT]
@@ -460,7 +460,7 @@ def core(t, y, mem, cfg, roles, catch, work, en, en_stop):
 @njit(**FAST)
 def limit_inputs(cfg, M, hv, act, acc, u):
     """Inputs within the limits the controller knows (``u_max``), keeping the most important
-    law, as the paper's supervisor does (its ``limited_inputs``): when the pumping
+    law, as the paper's supervisor does (``albahkali._core.limited_inputs``): when the pumping
     link's input would exceed its limit it is clipped and the held inputs are solved again so
     that the held coordinates still follow their laws (held first); a held input that then
     exceeds its limit is clipped and the pumping input solved again for its law. The inputs'

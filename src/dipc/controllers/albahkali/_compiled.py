@@ -1,7 +1,7 @@
 """The paper's supervisor (Sec. V) in the controller contract's compiled form.
 
 Packed configuration: the model's parameters (``dipc.params.PARAM_FIELDS``), the supervisor's
-configuration array (``dipc._control_core`` C_*), the LQR gain K (2×6) and cost matrix P (6×6),
+configuration array (``dipc.controllers.albahkali._core`` C_*), the LQR gain K (2×6) and cost matrix P (6×6),
 laid out by :data:`LAYOUT`. Memory: the supervisor's state array (S_*), mode in ``S_MODE``.
 """
 
@@ -94,7 +94,7 @@ def watch_reset(mem, K, P, levels):
 
 @njit(**FAST)
 def watch_step(t, y, mem, K, P, levels):
-    """u = −K·e (:func:`dipc._control_core.lqr_inputs`), while V = eᵀPe is recorded; the run
+    """u = −K·e (:func:`dipc.controllers.albahkali._core.lqr_inputs`), while V = eᵀPe is recorded; the run
     ends (stop flag) once V ≤ the done level (deep in the linear region) or V > the abort level
     (fallen, or the cart runs away)."""
     x, xd, th1, th1d, th2, th2d = y
