@@ -36,3 +36,18 @@ def test_a_failing_chunk_raises_in_the_caller():
 
     with pytest.raises(ValueError, match="row 50"):
         call_threaded(min(2, numba.config.NUMBA_NUM_THREADS), spread, boom, 100)
+
+
+def test_two_threads_run_two_chunks_at_the_same_time():
+    """Each pool thread's first chunk waits for the other's: a spread that ran its chunks one
+    after another (or on one thread) would break the barrier instead of meeting there."""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has one thread here")
+    barrier, seen = threading.Barrier(2, timeout=30), threading.local()
+
+    def meet(first, last):
+        if not getattr(seen, "met", False):
+            seen.met = True
+            barrier.wait()
+
+    call_threaded(2, spread, meet, 100)
