@@ -11,19 +11,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
 import scipy.integrate
 import scipy.linalg
-from click.testing import CliRunner
 
 import dipc
-from dipc.cli import cli
+from _cli import run
 from dipc.plant_scenario import PlantScenario
 from dipc.runs import RunSettings, simulate_many_plant, simulate_plant
 from dipc.scenario import loads
@@ -34,21 +31,6 @@ NEAR = {"pendubot": (0.05, 0.0, -0.05, 0.0), "triple": (0.02, 0.0, 0.03, 0.0, -0
 
 def near_upright(name):
     return np.array(dipc.plant(name).state.target) + np.array(NEAR[name])
-
-
-def run_cli(*args, cwd=None, process=False):
-    """``dipc ARGS`` in ``cwd``: the command function in this process (click's runner: its exit
-    status, stdout and stderr), or with ``process`` a real ``python -m dipc`` child."""
-    if process:
-        return subprocess.run([sys.executable, "-m", "dipc", *args], capture_output=True,
-                              text=True, cwd=cwd, timeout=600)
-    here = os.getcwd()
-    try:
-        os.chdir(cwd or here)
-        res = CliRunner().invoke(cli, list(args), prog_name="dipc")
-    finally:
-        os.chdir(here)
-    return types.SimpleNamespace(returncode=res.exit_code, stdout=res.stdout, stderr=res.stderr)
 
 
 @pytest.mark.parametrize("name", ["pendubot", "triple", "dipc"])
@@ -137,11 +119,11 @@ def test_a_batch_with_settings_per_run_gives_what_single_runs_give():
     assert len({tuple(f) for f in r["final_state"]}) == 3   # the settings did change the runs
 
 
-def test_cli_simulates_any_plant_by_name(tmp_path):
-    res = run_cli("simulate", "--plant", "pendubot", "--params", "dfki_c1",
-                  "--initial-state", "pi/2-0.05,0,0.05,0", "--duration", "3", "--out", "pb",
-                  cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
+def test_cli_simulates_any_plant_by_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = run("simulate", "--plant", "pendubot", "--params", "dfki_c1",
+                  "--initial-state", "pi/2-0.05,0,0.05,0", "--duration", "3", "--out", "pb")
+    assert res.exit_code == 0, res.stderr
     assert "pendubot under lqr" in res.stdout and "balanced at the end" in res.stdout
     m = json.loads((tmp_path / "pb" / "metrics.json").read_text())
     assert m["success"] is True and m["plant"] == "pendubot"
@@ -153,15 +135,16 @@ def test_cli_simulates_any_plant_by_name(tmp_path):
     assert header == "t,th1,th1d,th2,th2d,u1,mode"
 
 
-def test_cli_params_file_sets_the_model(tmp_path):
+def test_cli_params_file_sets_the_model(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "p.toml").write_text("m2 = 0.12\nl1 = 0.5\n")
-    res = run_cli("simulate", "--params", "p.toml", "--print-scenario", cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
+    res = run("simulate", "--params", "p.toml", "--print-scenario")
+    assert res.exit_code == 0, res.stderr
     sc = loads(res.stdout)
     assert sc.params.m2 == 0.12 and sc.params.l1 == 0.5 and sc.params.m1 == dipc.PAPER.m1
     (tmp_path / "bad.toml").write_text("mass = 1\n")
-    res = run_cli("simulate", "--params", "bad.toml", cwd=tmp_path)
-    assert res.returncode == 2 and "--params bad.toml: mass = 1: unknown key" in res.stderr
+    res = run("simulate", "--params", "bad.toml")
+    assert res.exit_code == 2 and "--params bad.toml: mass = 1: unknown key" in res.stderr
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -173,11 +156,18 @@ def test_cli_params_file_sets_the_model(tmp_path):
     (["--params", "missing.toml"], "--params = 'missing.toml': must be a preset name or an existing TOML file (or DFKI's"),
     (["--plant", "triple", "--figure", "f.png"], "--figure = 'f.png': must be absent"),
 ])
-def test_cli_refuses_a_bad_choice_in_one_line(tmp_path, args, needle):
+def test_cli_refuses_a_bad_choice_in_one_line(tmp_path, monkeypatch, args, needle):
     # the first refusal from a real process (its exit status and stderr), the others in-process
-    res = run_cli("simulate", *args, cwd=tmp_path, process=args[1] == "pendubo")
-    assert res.returncode == 2, res.stdout + res.stderr
-    assert needle in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    monkeypatch.chdir(tmp_path)
+    if args[1] == "pendubo":
+        res = subprocess.run([sys.executable, "-m", "dipc", "simulate", *args], capture_output=True,
+                             text=True, timeout=600)
+        status, err = res.returncode, res.stderr
+    else:
+        res = run("simulate", *args)
+        status, err = res.exit_code, res.stderr
+    assert status == 2, res.stdout + err
+    assert needle in err and len(err.strip().splitlines()) == 1, err
 
 
 # ---- studies of any pair -------------------------------------------------------------------
@@ -252,17 +242,18 @@ def test_a_study_of_the_pendubot_gives_what_single_runs_give(tmp_path):
         assert t["max_abs_u1"][i] == one.scenario["metrics"]["max_abs_u1"]
 
 
-def test_a_record_of_another_plant_is_drawn_as_series_and_refused_where_only_the_dipc_fits(tmp_path):
+def test_a_record_of_another_plant_is_drawn_as_series_and_refused_where_only_the_dipc_fits(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     traj = simulate_plant("pendubot", "lqr", near_upright("pendubot"), 0.5)
     traj.save(tmp_path / "trajectory.npz")
-    res = run_cli("plot", str(tmp_path), "-o", "s.png", cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
+    res = run("plot", str(tmp_path), "-o", "s.png")
+    assert res.exit_code == 0, res.stderr
     assert (tmp_path / "s.png").read_bytes()[:4] == b"\x89PNG"
     fig = __import__("dipc.plot", fromlist=["plant_series"]).plant_series(traj)
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert "th1 [rad]" in labels and "th2d [rad/s]" in labels and "u1 [N·m]" in labels
-    res = run_cli("plot", str(tmp_path), "-o", "f.png", "--kind", "fig5", cwd=tmp_path)
-    assert res.returncode == 2 and "--kind = 'fig5'" in res.stderr, res.stderr
+    res = run("plot", str(tmp_path), "-o", "f.png", "--kind", "fig5")
+    assert res.exit_code == 2 and "--kind = 'fig5'" in res.stderr, res.stderr
     # the animation draws any shipped plant (test_animate.py checks the drawn joints)
     with pytest.raises(dipc.ConfigError, match="another plant's metrics are in"):
         dipc.metrics.summary(traj)
