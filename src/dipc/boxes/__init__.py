@@ -226,23 +226,29 @@ def _read(path: Path, name: str, source: str, field_name: str) -> Box:
 
 
 def from_dict(data: dict, name: str, source: str = "") -> Box:
-    """A box from the file layout (see the module doc)."""
+    """A box from the file layout (see the module doc). A box of another plant: ``plant``, its
+    [sim] keys and start; ``controller`` and ``rules`` optional; no [benchmark] (dipc benchmark
+    --plant NAME runs it from its one start, scored by its rules)."""
     for k, v in data.items():
         if k not in TOP_KEYS:
             raise _unknown("", k, v, TOP_KEYS)
-    if "plant" in data:
-        return _plant_box(data, name, source)
-    if "rules" in data:
+    plant = data.get("plant")
+    if plant is None and "rules" in data:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
                                            "plant = NAME, may name its rules)")
-    kw = _controller_keys(data, "dipc")
-
-    def check_sim(sim):
-        check_keys("sim", sim, SIM_KEYS, _SECTIONS)
-        _sim(dict(sim))
-
-    kw.update(_run_keys(data, check_sim, lambda rig: None, _initial_state))
-    kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
+    if plant is not None and plant not in plants():
+        raise _err("plant", plant, "one of " + ", ".join(plants()))
+    if plant is not None and "benchmark" in data:
+        raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
+                                                   "benchmark runs it from its one start)")
+    kw = {"plant": plant, **_controller_keys(data, plant or "dipc")}
+    if "rules" in data:
+        if data["rules"] not in RULES:
+            raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
+        kw["rules"] = data["rules"]
+    kw.update(_run_keys(data, None if plant is None else registered_plant(plant)))
+    if plant is None:
+        kw.update(_benchmark(data.get("benchmark", {}), _SECTIONS))
     return Box(name=name, source=source or name, **kw)
 
 
@@ -269,10 +275,10 @@ def _controller_keys(data: dict, plant: str) -> dict:
     return kw
 
 
-def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
+def _run_keys(data: dict, pl) -> dict:
     """A box file's ``description``, ``[sim]``, ``[rig]``, ``duration`` and ``initial_state``,
-    as Box fields, each checked: ``check_sim(table)`` as a scenario's [sim] of the box's plant
-    is, ``check_rig(rig)`` the :class:`dipc.rig.Rig` for that plant, ``state(value)`` the start."""
+    as Box fields, each checked as a scenario's of the box's plant ``pl`` is (None: the DIPC's,
+    as the paper's scenario checks them), the rig as a :class:`dipc.rig.Rig` for that plant."""
     kw: dict = {}
     if "description" in data:
         if not isinstance(data["description"], str):
@@ -280,12 +286,20 @@ def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
         kw["description"] = data["description"]
     sim = data.get("sim", {})
     try:
-        check_sim(sim)
+        if pl is None:
+            check_keys("sim", sim, SIM_KEYS, _SECTIONS)
+            _sim(dict(sim))
+        elif not isinstance(sim, dict):
+            raise _err("sim", sim, "a table")
+        else:
+            plant_scenario._sim(dict(sim), pl)
     except DipcError as exc:
         raise ConfigError(str(exc)) from None
     kw["sim"] = dict(sim)
     if "rig" in data:
-        check_rig(from_table(data["rig"]))   # every key and value checked
+        rig = from_table(data["rig"])   # every key and value checked
+        if pl is not None:
+            rig.check_for(pl)
         kw["rig"] = dict(data["rig"])
     if "duration" in data:
         d = _number("duration", data["duration"])
@@ -293,7 +307,9 @@ def _run_keys(data: dict, check_sim, check_rig, state) -> dict:
             raise _err("duration", data["duration"], "a finite number of seconds > 0")
         kw["duration"] = d
     if "initial_state" in data:
-        kw["initial_state"] = state(data["initial_state"])
+        v = data["initial_state"]
+        kw["initial_state"] = (_initial_state(v) if pl is None
+                               else plant_scenario._initial_state(v, pl))
     return kw
 
 
@@ -322,33 +338,6 @@ def _benchmark(bench: dict, sections) -> dict:
                 raise _err(f"benchmark.{k}", bench[k], "two finite angles lo < hi [rad]")
             kw[k] = (lo, hi)
     return kw
-
-
-def _plant_box(data: dict, name: str, source: str) -> Box:
-    """A box of another plant: ``plant``, its [sim] keys and start; ``controller`` and ``rules``
-    optional; no [benchmark] (dipc benchmark --plant NAME runs it from its one start, scored by
-    its rules)."""
-    plant = data["plant"]
-    if plant not in plants():
-        raise _err("plant", plant, "one of " + ", ".join(plants()))
-    if "benchmark" in data:
-        raise _err("benchmark", data["benchmark"], f"absent in a box of the {plant} (dipc "
-                                                   "benchmark runs it from its one start)")
-    kw = {"plant": plant, **_controller_keys(data, plant)}
-    if "rules" in data:
-        if data["rules"] not in RULES:
-            raise _err("rules", data["rules"], "one of " + ", ".join(RULES))
-        kw["rules"] = data["rules"]
-    pl = registered_plant(plant)
-
-    def check_sim(sim):
-        if not isinstance(sim, dict):
-            raise _err("sim", sim, "a table")
-        plant_scenario._sim(dict(sim), pl)
-
-    kw.update(_run_keys(data, check_sim, lambda rig: rig.check_for(pl),
-                        lambda v: plant_scenario._initial_state(v, pl)))
-    return Box(name=name, source=source or name, **kw)
 
 
 __all__ = ["Box", "load", "names", "from_dict", "NAMED_STARTS"]
