@@ -113,45 +113,42 @@ def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str, float]:
 
 def experiments(base: Trajectory | None = None) -> list[Row]:
     """The isolating runs of the report (about 30 short compiled runs)."""
-    rows: list[Row] = []
     cfg = SwingUpConfig()
     base = paper_run() if base is None else base
-    rows.append(Row("default", "Sec. VI: k1 = k2 = 1, k3 = 1000, α = 0.2, 1 kHz", _m(base, PAPER)))
-    for k3 in (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0):
-        tr = paper_run(config=cfg.replace(k3=k3))
-        rows.append(Row("brake gain k3", f"k3 = {k3:g}", _m(tr, PAPER)))
-    for rate in (1000.0, 2000.0, 5000.0, 10000.0):
-        tr = paper_run(sim=SimConfig(control_rate=rate))
-        rows.append(Row("control rate (k3 = 1000)", f"{rate / 1000:g} kHz", _m(tr, PAPER)))
+    rows = [Row("default", "Sec. VI: k1 = k2 = 1, k3 = 1000, α = 0.2, 1 kHz", _m(base, PAPER))]
+
+    def sweep(group: str, runs) -> None:   # runs: (setting, paper_run's keywords) each
+        rows.extend(Row(group, s, _m(paper_run(**kw), kw.get("params", PAPER))) for s, kw in runs)
+
+    sweep("brake gain k3", [(f"k3 = {k3:g}", {"config": cfg.replace(k3=k3)})
+                            for k3 in (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)])
+    sweep("control rate (k3 = 1000)", [(f"{r / 1000:g} kHz", {"sim": SimConfig(control_rate=r)})
+                                       for r in (1000.0, 2000.0, 5000.0, 10000.0)])
     dt_ms = 1000.0 / base.scenario["sim"]["control_rate"]
     for every in (1, 2, 3, 5, 7, 10, 20, 50):
         m = dict(_m(base, PAPER))
         peaks, note, frac = _decimated_peaks(base, every)
         m.update(peaks, phases_missing=frac)
         rows.append(Row("peaks read every", f"{every * dt_ms:g} ms", m, note))
-    for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35), (11.15, 3.175)):
-        tr = paper_run(sim=SimConfig(u1_max=u1m, u2_max=u2m), duration=12.0)
-        rows.append(Row("actuator limits", f"|u1| ≤ {u1m:g} N, |u2| ≤ {u2m:g} N·m", _m(tr, PAPER)))
-    for l1 in (0.390, 0.395):
-        p = PAPER.replace(l1=l1)
-        tr = paper_run(params=p)
-        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", _m(tr, p)))
+    sweep("actuator limits", [(f"|u1| ≤ {u1m:g} N, |u2| ≤ {u2m:g} N·m",
+                               {"sim": SimConfig(u1_max=u1m, u2_max=u2m), "duration": 12.0})
+                              for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35),
+                                               (11.15, 3.175))])
+    sweep("link-1 length", [(f"l1 = {p.l1:.3f} m (E2T = {p.E2T:.6f} J)", {"params": p})
+                            for p in (PAPER.replace(l1=0.390), PAPER.replace(l1=0.395))])
     for zoh in (True, False):
         tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
         m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
         rows.append(Row("held inputs", "corrected over the sample (default)" if zoh else
                         "those of the sampling instant (the laws sampled literally)", m,
                         f"E2 changes by at most {m['hold_leak'] * 1e6:.2g} µJ within a hold"))
-    for peak in (True, False):
-        tr = paper_run(config=cfg.replace(brake_at_peak=peak))
-        rows.append(Row("braking rule", "at the edge or at peak |θ̇1|" if peak else
-                        "only at the edge of the interval (the paper's words)", _m(tr, PAPER)))
-    for scale in (0.1, 1.0, 10.0, 100.0):
-        tr = paper_run(config=cfg.replace(lqr_r=tuple(v * scale for v in cfg.lqr_r)))
-        rows.append(Row("LQR input weight R", f"R × {scale:g}", _m(tr, PAPER)))
-    for alpha in (0.1, 0.2, 0.3):
-        tr = paper_run(config=cfg.replace(alpha=alpha))
-        rows.append(Row("interval half-width α", f"α = {alpha:g} rad", _m(tr, PAPER)))
+    sweep("braking rule", [(s, {"config": cfg.replace(brake_at_peak=peak)}) for s, peak in
+                           (("at the edge or at peak |θ̇1|", True),
+                            ("only at the edge of the interval (the paper's words)", False))])
+    sweep("LQR input weight R", [(f"R × {scale:g}", {"config": cfg.replace(
+        lqr_r=tuple(v * scale for v in cfg.lqr_r))}) for scale in (0.1, 1.0, 10.0, 100.0)])
+    sweep("interval half-width α", [(f"α = {alpha:g} rad", {"config": cfg.replace(alpha=alpha)})
+                                    for alpha in (0.1, 0.2, 0.3)])
     return rows
 
 
@@ -249,10 +246,8 @@ def _hold_leak(traj: Trajectory) -> float:
 
 
 def _row(rows, group, setting_prefix):
-    for r in rows:
-        if r.group == group and r.setting.startswith(setting_prefix):
-            return r.metrics
-    raise KeyError((group, setting_prefix))
+    return next(r.metrics for r in rows
+                if r.group == group and r.setting.startswith(setting_prefix))
 
 
 def _why_peaks(base, rows, maneuvers) -> str:
