@@ -351,13 +351,12 @@ class Identification:
     def table(self) -> str:
         """Each parameter's estimate, standard error, the quantization bias subtracted and the
         prior's value, one line each, then the residual."""
-        lines = [f"  {'':<4}{'':<22}{'estimate':>12}{'std. error':>12}{'q. bias':>11}"
-                 f"{'prior':>12}  unit"]
         prior = self.prior
-        for n in self.names:
-            lines.append(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
-                         f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
-                         f"{prior[n]:>12.6g}  {UNITS[n]}")
+        lines = [f"  {'':<4}{'':<22}{'estimate':>12}{'std. error':>12}{'q. bias':>11}"
+                 f"{'prior':>12}  unit",
+                 *(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
+                   f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
+                   f"{prior[n]:>12.6g}  {UNITS[n]}" for n in self.names)]
         r = self.residual_rms
         lines.append(f"  residual {self.residual:.2%} (rms: cart {r[0]:.3g} N, joint 1 "
                      f"{r[1]:.3g} N·m, joint 2 {r[2]:.3g} N·m); condition number "
@@ -520,7 +519,6 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     q = _positions(log)
     Y = fit_regressor(q)
     tau = band(_mid_inputs(log))
-    n, p = Y.shape[0], Y.shape[2]
 
     prior_beta = np.array([base_parameters(prior).get(k, 0.0) for k in names])
     size_rows = np.sqrt(np.mean(np.abs(Y * prior_beta).sum(axis=2) ** 2, axis=0))  # (3,)
@@ -541,7 +539,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     residual = float(np.linalg.norm(res * w) / max(np.linalg.norm((Y @ beta) * w), 1e-300))
     rel = _rel_uncertainty(names, Y, beta, se, bias, size_rows)
     condition = float(math.sqrt(lam[-1] / lam[0])) if lam[0] > 1e-12 * lam[-1] else math.inf
-    poor = [k for k in range(p) if not rel[k] <= max_rel_se]
+    poor = [k for k in range(len(names)) if not rel[k] <= max_rel_se]
     if poor:
         raise _too_poor(log, names, poor, rel, max_rel_se, _unit_hint(log, Y @ prior_beta, tau))
     return Identification(
@@ -549,7 +547,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         quantization_bias=_named(names, bias), prior_params=prior, residual=residual,
         residual_rms=tuple(res_rms.tolist()), rel_uncertainty=_named(names, rel),
         condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
-        rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
+        rate=rate, samples=len(Y), source=log.source, weights=tuple(w.tolist()))
 
 
 def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
@@ -829,10 +827,9 @@ class ChainIdentification:
     def table(self) -> str:
         """Each base parameter's estimate, standard error and prior; the band chosen; the
         held-out prediction."""
-        lines = [f"  {'':<6}{'estimate':>12}{'std. error':>12}{'prior':>12}  unit"]
-        for n in self.names:
-            lines.append(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
-                         f"{self.prior_base[n]:>12.6g}  {self.units[n]}")
+        lines = [f"  {'':<6}{'estimate':>12}{'std. error':>12}{'prior':>12}  unit",
+                 *(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
+                   f"{self.prior_base[n]:>12.6g}  {self.units[n]}" for n in self.names)]
         cv = ", ".join(f"{f:g} Hz {s:.3f}" for f, s in self.cv.items())
         how = "by cross-validation" if len(self.cv) > 1 else "as given"
         lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
@@ -970,12 +967,10 @@ def _cross_validate(folds, cands, size_rows, eval_band: float, need: int):
 
 def _heldout(folds, fits, eval_band: float, prior_beta) -> list[dict]:
     """Each held-out log's prediction by the fit without it, beside the prior's."""
-    heldout = []
-    for (_, test), (_beta, vaf, rms) in zip(folds, fits, strict=True):
-        pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
-        heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
-                        "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
-    return heldout
+    prior = [_prediction(*test[0].band(eval_band), prior_beta) for _, test in folds]
+    return [{"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
+             "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()}
+            for (_, test), (_beta, vaf, rms), (pv, pr) in zip(folds, fits, prior, strict=True)]
 
 
 # ---------------------------------------------------------------------------- excitation
