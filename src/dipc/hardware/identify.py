@@ -470,13 +470,6 @@ def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> fl
     return float(cutoff)
 
 
-def _quanta(q: np.ndarray) -> np.ndarray:
-    """The resolution of each position column: its smallest non-zero step (one encoder count
-    in an encoder's log; 0 for a column that never moves)."""
-    steps = np.abs(np.diff(q, axis=0)).T
-    return np.array([s[s > 0].min() if np.any(s > 0) else 0.0 for s in steps])
-
-
 def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
              fit_cutoff: float = DEFAULT_FIT_CUTOFF, coulomb: bool = True,
              joint_friction: bool = False, max_rel_se: float = MAX_REL_SE) -> Identification:
@@ -555,7 +548,10 @@ def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
     positions ``qf`` of ``q`` requantized, ``fit_regressor(qf)`` refitted with the same weights;
     the bias grows with the noise's variance, which one more layer doubles, so the mean shift
     is subtracted (linear extrapolation to no noise)."""
-    quanta = _quanta(q)
+    # the resolution of each position column: its smallest non-zero step (one encoder count in
+    # an encoder's log; 0 for a column that never moves)
+    quanta = np.array([s[s > 0].min() if np.any(s > 0) else 0.0
+                       for s in np.abs(np.diff(q, axis=0)).T])
     rng = np.random.default_rng(SIMEX_SEED)
     safe = np.where(quanta > 0, quanta, 1.0)
     shifts = []
@@ -928,7 +924,12 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
             f"a band of {', '.join(f'{f:g}' for f in cands)} Hz (4/band s are dropped at each "
             f"end of each log, or of each half of a single log): give longer logs or more")
     cv = {f: v for f, v in cv.items() if math.isfinite(v)}
-    heldout = _heldout(folds, fold_fits[best], eval_band, prior_beta)
+    # each held-out log's prediction by the fit without it, beside the prior's
+    prior_fits = [_prediction(*test[0].band(eval_band), prior_beta) for _, test in folds]
+    heldout = [{"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
+                "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()}
+               for (_, test), (_b, vaf, rms), (pv, pr) in zip(folds, fold_fits[best], prior_fits,
+                                                              strict=True)]
     beta, w, Y, tau, (D, Hn_inv, null, _lam) = _fit_parts([m.band(best) for m in motions],
                                                           size_rows)
     se = _hac_stderr(Y, tau - Y @ beta, w, 1e-3 * size_rows, D, Hn_inv,
@@ -963,14 +964,6 @@ def _cross_validate(folds, cands, size_rows, eval_band: float, need: int):
         cv[f] = float(np.mean(scores)) if scores else math.inf
         fold_fits[f] = fits
     return cv, fold_fits
-
-
-def _heldout(folds, fits, eval_band: float, prior_beta) -> list[dict]:
-    """Each held-out log's prediction by the fit without it, beside the prior's."""
-    prior = [_prediction(*test[0].band(eval_band), prior_beta) for _, test in folds]
-    return [{"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
-             "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()}
-            for (_, test), (_beta, vaf, rms), (pv, pr) in zip(folds, fits, prior, strict=True)]
 
 
 # ---------------------------------------------------------------------------- excitation
