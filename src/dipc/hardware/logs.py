@@ -180,8 +180,7 @@ def _checked(rows: _Rows, names, t, states, inputs, units=None, held_last=False)
 def read_dfki(path, torque: str = "commanded") -> RunLog:
     """DFKI's ``trajectory.csv`` (gzip allowed) as the double_pendulum's log (module
     docstring); ``torque`` "commanded" (``tau_con``) or "measured" (``tau_meas``)."""
-    path = Path(path)
-    return _dfki_log(_read_csv(path, ",".join(DFKI_COLUMNS)), torque)
+    return _dfki_log(_read_csv(Path(path), ",".join(DFKI_COLUMNS)), torque)
 
 
 def _dfki_log(rows: _Rows, torque: str) -> RunLog:

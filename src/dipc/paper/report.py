@@ -138,7 +138,10 @@ def experiments(base: Trajectory | None = None) -> list[Row]:
                             for p in (PAPER.replace(l1=0.390), PAPER.replace(l1=0.395))])
     for zoh in (True, False):
         tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
-        m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
+        E2 = model.link2_energy(PAPER, tr.states)   # its largest change within a hold:
+        leak = max([float(np.ptp(E2[i:j])) for name, i, j in _metrics.mode_segments(tr)
+                    if name == "hold" and j - i > 1], default=0.0)
+        m = dict(_m(tr, PAPER), hold_leak=leak)
         rows.append(Row("held inputs", "corrected over the sample (default)" if zoh else
                         "those of the sampling instant (the laws sampled literally)", m,
                         f"E2 changes by at most {m['hold_leak'] * 1e6:.2g} µJ within a hold"))
@@ -236,13 +239,6 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
       f"the compiled code included){again}; all isolating runs {timing['experiments']:.2f} s; "
       f"figures {timing['figures']:.2f} s.\n")
     _outdir.write_text(path, "\n".join(lines) + "\n", overwrite)
-
-
-def _hold_leak(traj: Trajectory) -> float:
-    """Largest change of E2 within a hold of the run."""
-    E2 = model.link2_energy(PAPER, traj.states)
-    return max([float(np.ptp(E2[i:j])) for name, i, j in _metrics.mode_segments(traj)
-                if name == "hold" and j - i > 1], default=0.0)
 
 
 def _row(rows, group, setting_prefix):
@@ -401,9 +397,7 @@ def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
     t2 = time.perf_counter()
     cfg = SwingUpConfig()
     man = maneuver_table(base, PAPER, cfg)
-    m = _m(base, PAPER)
-    m["paper"] = PAPER_RESULTS
-    m["maneuver_table"] = man
+    m = dict(_m(base, PAPER), paper=PAPER_RESULTS, maneuver_table=man)
     say("dipc reproduce: figures …")
     plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
     plot.fig5(base, out / "fig5.pdf", PAPER, overwrite=force)
