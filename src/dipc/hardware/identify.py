@@ -1050,12 +1050,10 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
             or counts_per_rev < 1:
         raise field_error(ConfigError, "counts_per_rev", counts_per_rev, "an integer ≥ 1")
     cart_resolution = _positive("cart_resolution", cart_resolution, "m")
-    if isinstance(seed, np.random.Generator):
-        rng = seed
-    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-        rng = np.random.default_rng(int(seed))
-    else:
+    if not isinstance(seed, np.random.Generator) and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "an integer ≥ 0 or a numpy.random.Generator")
+    rng = np.random.default_rng(seed)   # a Generator as it is
     s1 = multisine(duration, rate, (lo, hi), rng)
     s2 = multisine(duration, rate, (lo, hi), rng)
     mass = params.m0 + params.m1 + params.m2
