@@ -351,13 +351,12 @@ class Identification:
     def table(self) -> str:
         """Each parameter's estimate, standard error, the quantization bias subtracted and the
         prior's value, one line each, then the residual."""
-        lines = [f"  {'':<4}{'':<22}{'estimate':>12}{'std. error':>12}{'q. bias':>11}"
-                 f"{'prior':>12}  unit"]
         prior = self.prior
-        for n in self.names:
-            lines.append(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
-                         f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
-                         f"{prior[n]:>12.6g}  {UNITS[n]}")
+        lines = [f"  {'':<4}{'':<22}{'estimate':>12}{'std. error':>12}{'q. bias':>11}"
+                 f"{'prior':>12}  unit",
+                 *(f"  {n:<4}{DESCRIPTIONS[n]:<22}{self.estimate[n]:>12.6g}"
+                   f"{self.stderr[n]:>12.2g}{self.quantization_bias[n]:>+11.2g}"
+                   f"{prior[n]:>12.6g}  {UNITS[n]}" for n in self.names)]
         r = self.residual_rms
         lines.append(f"  residual {self.residual:.2%} (rms: cart {r[0]:.3g} N, joint 1 "
                      f"{r[1]:.3g} N·m, joint 2 {r[2]:.3g} N·m); condition number "
@@ -471,13 +470,6 @@ def _check_cutoff(name: str, cutoff, rate: float, hi: float | None = None) -> fl
     return float(cutoff)
 
 
-def _quanta(q: np.ndarray) -> np.ndarray:
-    """The resolution of each position column: its smallest non-zero step (one encoder count
-    in an encoder's log; 0 for a column that never moves)."""
-    steps = np.abs(np.diff(q, axis=0)).T
-    return np.array([s[s > 0].min() if np.any(s > 0) else 0.0 for s in steps])
-
-
 def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
              fit_cutoff: float = DEFAULT_FIT_CUTOFF, coulomb: bool = True,
              joint_friction: bool = False, max_rel_se: float = MAX_REL_SE) -> Identification:
@@ -520,7 +512,6 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     q = _positions(log)
     Y = fit_regressor(q)
     tau = band(_mid_inputs(log))
-    n, p = Y.shape[0], Y.shape[2]
 
     prior_beta = np.array([base_parameters(prior).get(k, 0.0) for k in names])
     size_rows = np.sqrt(np.mean(np.abs(Y * prior_beta).sum(axis=2) ** 2, axis=0))  # (3,)
@@ -541,7 +532,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     residual = float(np.linalg.norm(res * w) / max(np.linalg.norm((Y @ beta) * w), 1e-300))
     rel = _rel_uncertainty(names, Y, beta, se, bias, size_rows)
     condition = float(math.sqrt(lam[-1] / lam[0])) if lam[0] > 1e-12 * lam[-1] else math.inf
-    poor = [k for k in range(p) if not rel[k] <= max_rel_se]
+    poor = [k for k in range(len(names)) if not rel[k] <= max_rel_se]
     if poor:
         raise _too_poor(log, names, poor, rel, max_rel_se, _unit_hint(log, Y @ prior_beta, tau))
     return Identification(
@@ -549,7 +540,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
         quantization_bias=_named(names, bias), prior_params=prior, residual=residual,
         residual_rms=tuple(res_rms.tolist()), rel_uncertainty=_named(names, rel),
         condition=condition, cutoff=cutoff, fit_cutoff=fit_cutoff,
-        rate=rate, samples=n, source=log.source, weights=tuple(w.tolist()))
+        rate=rate, samples=len(Y), source=log.source, weights=tuple(w.tolist()))
 
 
 def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
@@ -557,7 +548,10 @@ def _simex(fit_regressor, qf, q, tau, w, beta, se, null):
     positions ``qf`` of ``q`` requantized, ``fit_regressor(qf)`` refitted with the same weights;
     the bias grows with the noise's variance, which one more layer doubles, so the mean shift
     is subtracted (linear extrapolation to no noise)."""
-    quanta = _quanta(q)
+    # the resolution of each position column: its smallest non-zero step (one encoder count in
+    # an encoder's log; 0 for a column that never moves)
+    quanta = np.array([s[s > 0].min() if np.any(s > 0) else 0.0
+                       for s in np.abs(np.diff(q, axis=0)).T])
     rng = np.random.default_rng(SIMEX_SEED)
     safe = np.where(quanta > 0, quanta, 1.0)
     shifts = []
@@ -829,10 +823,9 @@ class ChainIdentification:
     def table(self) -> str:
         """Each base parameter's estimate, standard error and prior; the band chosen; the
         held-out prediction."""
-        lines = [f"  {'':<6}{'estimate':>12}{'std. error':>12}{'prior':>12}  unit"]
-        for n in self.names:
-            lines.append(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
-                         f"{self.prior_base[n]:>12.6g}  {self.units[n]}")
+        lines = [f"  {'':<6}{'estimate':>12}{'std. error':>12}{'prior':>12}  unit",
+                 *(f"  {n:<6}{self.estimate[n]:>12.6g}{self.stderr[n]:>12.2g}"
+                   f"{self.prior_base[n]:>12.6g}  {self.units[n]}" for n in self.names)]
         cv = ", ".join(f"{f:g} Hz {s:.3f}" for f, s in self.cv.items())
         how = "by cross-validation" if len(self.cv) > 1 else "as given"
         lines.append(f"  fit band {self.fit_band:g} Hz {how} (unexplained share of the "
@@ -931,7 +924,12 @@ def identify_chain(logs, plant, prior, cutoff: float = CHAIN_CUTOFF, fit_cutoff=
             f"a band of {', '.join(f'{f:g}' for f in cands)} Hz (4/band s are dropped at each "
             f"end of each log, or of each half of a single log): give longer logs or more")
     cv = {f: v for f, v in cv.items() if math.isfinite(v)}
-    heldout = _heldout(folds, fold_fits[best], eval_band, prior_beta)
+    # each held-out log's prediction by the fit without it, beside the prior's
+    prior_fits = [_prediction(*test[0].band(eval_band), prior_beta) for _, test in folds]
+    heldout = [{"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
+                "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()}
+               for (_, test), (_b, vaf, rms), (pv, pr) in zip(folds, fold_fits[best], prior_fits,
+                                                              strict=True)]
     beta, w, Y, tau, (D, Hn_inv, null, _lam) = _fit_parts([m.band(best) for m in motions],
                                                           size_rows)
     se = _hac_stderr(Y, tau - Y @ beta, w, 1e-3 * size_rows, D, Hn_inv,
@@ -966,16 +964,6 @@ def _cross_validate(folds, cands, size_rows, eval_band: float, need: int):
         cv[f] = float(np.mean(scores)) if scores else math.inf
         fold_fits[f] = fits
     return cv, fold_fits
-
-
-def _heldout(folds, fits, eval_band: float, prior_beta) -> list[dict]:
-    """Each held-out log's prediction by the fit without it, beside the prior's."""
-    heldout = []
-    for (_, test), (_beta, vaf, rms) in zip(folds, fits, strict=True):
-        pv, pr = _prediction(*test[0].band(eval_band), prior_beta)
-        heldout.append({"source": test[0].source, "vaf": vaf.tolist(), "rms": rms.tolist(),
-                        "prior_vaf": pv.tolist(), "prior_rms": pr.tolist()})
-    return heldout
 
 
 # ---------------------------------------------------------------------------- excitation
@@ -1062,12 +1050,10 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
             or counts_per_rev < 1:
         raise field_error(ConfigError, "counts_per_rev", counts_per_rev, "an integer ≥ 1")
     cart_resolution = _positive("cart_resolution", cart_resolution, "m")
-    if isinstance(seed, np.random.Generator):
-        rng = seed
-    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-        rng = np.random.default_rng(int(seed))
-    else:
+    if not isinstance(seed, np.random.Generator) and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "an integer ≥ 0 or a numpy.random.Generator")
+    rng = np.random.default_rng(seed)   # a Generator as it is
     s1 = multisine(duration, rate, (lo, hi), rng)
     s2 = multisine(duration, rate, (lo, hi), rng)
     mass = params.m0 + params.m1 + params.m2

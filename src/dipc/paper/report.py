@@ -113,45 +113,44 @@ def _decimated_peaks(traj: Trajectory, every: int) -> tuple[dict, str, float]:
 
 def experiments(base: Trajectory | None = None) -> list[Row]:
     """The isolating runs of the report (about 30 short compiled runs)."""
-    rows: list[Row] = []
     cfg = SwingUpConfig()
     base = paper_run() if base is None else base
-    rows.append(Row("default", "Sec. VI: k1 = k2 = 1, k3 = 1000, α = 0.2, 1 kHz", _m(base, PAPER)))
-    for k3 in (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0):
-        tr = paper_run(config=cfg.replace(k3=k3))
-        rows.append(Row("brake gain k3", f"k3 = {k3:g}", _m(tr, PAPER)))
-    for rate in (1000.0, 2000.0, 5000.0, 10000.0):
-        tr = paper_run(sim=SimConfig(control_rate=rate))
-        rows.append(Row("control rate (k3 = 1000)", f"{rate / 1000:g} kHz", _m(tr, PAPER)))
+    rows = [Row("default", "Sec. VI: k1 = k2 = 1, k3 = 1000, α = 0.2, 1 kHz", _m(base, PAPER))]
+
+    def sweep(group: str, runs) -> None:   # runs: (setting, paper_run's keywords) each
+        rows.extend(Row(group, s, _m(paper_run(**kw), kw.get("params", PAPER))) for s, kw in runs)
+
+    sweep("brake gain k3", [(f"k3 = {k3:g}", {"config": cfg.replace(k3=k3)})
+                            for k3 in (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)])
+    sweep("control rate (k3 = 1000)", [(f"{r / 1000:g} kHz", {"sim": SimConfig(control_rate=r)})
+                                       for r in (1000.0, 2000.0, 5000.0, 10000.0)])
     dt_ms = 1000.0 / base.scenario["sim"]["control_rate"]
     for every in (1, 2, 3, 5, 7, 10, 20, 50):
-        m = dict(_m(base, PAPER))
-        peaks, note, frac = _decimated_peaks(base, every)
-        m.update(peaks, phases_missing=frac)
-        rows.append(Row("peaks read every", f"{every * dt_ms:g} ms", m, note))
-    for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35), (11.15, 3.175)):
-        tr = paper_run(sim=SimConfig(u1_max=u1m, u2_max=u2m), duration=12.0)
-        rows.append(Row("actuator limits", f"|u1| ≤ {u1m:g} N, |u2| ≤ {u2m:g} N·m", _m(tr, PAPER)))
-    for l1 in (0.390, 0.395):
-        p = PAPER.replace(l1=l1)
-        tr = paper_run(params=p)
-        rows.append(Row("link-1 length", f"l1 = {l1:.3f} m (E2T = {p.E2T:.6f} J)", _m(tr, p)))
+        peaks, note, frac = _decimated_peaks(base, every)   # the default run's record thinned
+        rows.append(Row("peaks read every", f"{every * dt_ms:g} ms",
+                        dict(rows[0].metrics, **peaks, phases_missing=frac), note))
+    sweep("actuator limits", [(f"|u1| ≤ {u1m:g} N, |u2| ≤ {u2m:g} N·m",
+                               {"sim": SimConfig(u1_max=u1m, u2_max=u2m), "duration": 12.0})
+                              for u1m, u2m in ((22.3, 6.35), (22.3, math.inf), (math.inf, 6.35),
+                                               (11.15, 3.175))])
+    sweep("link-1 length", [(f"l1 = {p.l1:.3f} m (E2T = {p.E2T:.6f} J)", {"params": p})
+                            for p in (PAPER.replace(l1=0.390), PAPER.replace(l1=0.395))])
     for zoh in (True, False):
         tr = base if zoh else paper_run(config=cfg.replace(zoh_correction=False))
-        m = dict(_m(tr, PAPER), hold_leak=_hold_leak(tr))
+        E2 = model.link2_energy(PAPER, tr.states)   # its largest change within a hold:
+        leak = max([float(np.ptp(E2[i:j])) for name, i, j in _metrics.mode_segments(tr)
+                    if name == "hold" and j - i > 1], default=0.0)
+        m = dict(_m(tr, PAPER), hold_leak=leak)
         rows.append(Row("held inputs", "corrected over the sample (default)" if zoh else
                         "those of the sampling instant (the laws sampled literally)", m,
                         f"E2 changes by at most {m['hold_leak'] * 1e6:.2g} µJ within a hold"))
-    for peak in (True, False):
-        tr = paper_run(config=cfg.replace(brake_at_peak=peak))
-        rows.append(Row("braking rule", "at the edge or at peak |θ̇1|" if peak else
-                        "only at the edge of the interval (the paper's words)", _m(tr, PAPER)))
-    for scale in (0.1, 1.0, 10.0, 100.0):
-        tr = paper_run(config=cfg.replace(lqr_r=tuple(v * scale for v in cfg.lqr_r)))
-        rows.append(Row("LQR input weight R", f"R × {scale:g}", _m(tr, PAPER)))
-    for alpha in (0.1, 0.2, 0.3):
-        tr = paper_run(config=cfg.replace(alpha=alpha))
-        rows.append(Row("interval half-width α", f"α = {alpha:g} rad", _m(tr, PAPER)))
+    sweep("braking rule", [(s, {"config": cfg.replace(brake_at_peak=peak)}) for s, peak in
+                           (("at the edge or at peak |θ̇1|", True),
+                            ("only at the edge of the interval (the paper's words)", False))])
+    sweep("LQR input weight R", [(f"R × {scale:g}", {"config": cfg.replace(
+        lqr_r=tuple(v * scale for v in cfg.lqr_r))}) for scale in (0.1, 1.0, 10.0, 100.0)])
+    sweep("interval half-width α", [(f"α = {alpha:g} rad", {"config": cfg.replace(alpha=alpha)})
+                                    for alpha in (0.1, 0.2, 0.3)])
     return rows
 
 
@@ -174,13 +173,12 @@ def _effective_inertia(params: Params, th2: float) -> float:
 def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[dict],
                  timing: dict, overwrite: bool = False) -> None:
     m = rows[0].metrics
-    p = PAPER
     lines = []
     a = lines.append
     a("# Reproduction of Sec. VI (Albahkali, impulse–momentum swing-up of the DIPC)\n")
     a("Generated by `dipc reproduce`. Scenario: start (34) = (0, 0, 1.45, 0, −2π/3, 0); "
       "k1 = k2 = 1, k3 = 1000, α = 0.2 rad; parameters of Sec. VI with l1 = 0.390 m "
-      f"(ERRATA 6), E2T = m2·g·(l1 + d2) = {p.E2T:.6f} J; control sampled at 1 kHz with a "
+      f"(ERRATA 6), E2T = m2·g·(l1 + d2) = {PAPER.E2T:.6f} J; control sampled at 1 kHz with a "
       f"zero-order hold, plant integrated by RK4 ({base.scenario['sim']['substeps']} step(s) per "
       "sample). Nothing in this run is tuned to the paper's numbers.\n")
     a("## The paper's numbers beside ours\n")
@@ -241,18 +239,9 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
     _outdir.write_text(path, "\n".join(lines) + "\n", overwrite)
 
 
-def _hold_leak(traj: Trajectory) -> float:
-    """Largest change of E2 within a hold of the run."""
-    E2 = model.link2_energy(PAPER, traj.states)
-    return max([float(np.ptp(E2[i:j])) for name, i, j in _metrics.mode_segments(traj)
-                if name == "hold" and j - i > 1], default=0.0)
-
-
 def _row(rows, group, setting_prefix):
-    for r in rows:
-        if r.group == group and r.setting.startswith(setting_prefix):
-            return r.metrics
-    raise KeyError((group, setting_prefix))
+    return next(r.metrics for r in rows
+                if r.group == group and r.setting.startswith(setting_prefix))
 
 
 def _why_peaks(base, rows, maneuvers) -> str:
@@ -406,9 +395,7 @@ def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
     t2 = time.perf_counter()
     cfg = SwingUpConfig()
     man = maneuver_table(base, PAPER, cfg)
-    m = _m(base, PAPER)
-    m["paper"] = PAPER_RESULTS
-    m["maneuver_table"] = man
+    m = dict(_m(base, PAPER), paper=PAPER_RESULTS, maneuver_table=man)
     say("dipc reproduce: figures …")
     plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
     plot.fig5(base, out / "fig5.pdf", PAPER, overwrite=force)
