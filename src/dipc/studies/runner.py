@@ -35,7 +35,6 @@ _CONTROL_VECTORS = [v for v, comps in VECTORS.items() if AXES[comps[0]].group ==
 _SIM = [n for n, a in AXES.items() if a.group == "sim"]
 _LQR_Q = [f"lqr_q_{s}" for s in STATE]
 _LQR_R = ["lqr_r_u1", "lqr_r_u2"]
-_NOISE = [f"noise_{s}" for s in STATE]
 
 
 def _py(v):
@@ -124,23 +123,39 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
 
 
 def validate_rows(columns: dict, base: dict, model: str, noise_profile,
-                  paths: dict | None = None, duration: float | None = None) -> None:
-    """Build every distinct configuration the rows ask for — SwingUpConfig, SimConfig (with the
+                  paths: dict | None = None, duration: float | None = None,
+                  table=None) -> None:
+    """Build every distinct configuration the rows of the pair of ``table`` (None: the paper's)
+    ask for, so that a bad value of any axis is reported, with its sweep and run, before the
+    study starts and not in the middle of it (the core's own rules; each distinct
+    configuration is built once). Another pair: every run's settings and controller as
+    :func:`dipc.runs.prepare_many` builds them. The paper's: SwingUpConfig, SimConfig (with the
     run's noise; its run size for ``duration``, as the batch checks it), Params of plant and
-    model, and the controller with its LQR design — so that a bad value of any axis is
-    reported, with its sweep and run, before the study starts and not in the middle of it (the
-    core's own rules; each distinct configuration is built once)."""
-    c = Columns(columns, base)
-    _check_noise(c, columns, paths, _NOISE, lambda name: (   # σ's and their multiple
-        "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
-        else f"a finite σ ≥ 0 [{AXES[name].unit}]"))
-    try:
-        x0, params, ov = batch_arguments(columns, base, model, noise_profile)
-    except DipcError as exc:   # a model parameter: Params names the field
+    model, and the controller with its LQR design."""
+    table = DIPC_TABLE if table is None else table
+    c = Columns(columns, base, table)
+    _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state], lambda name: (
+        "a finite number ≥ 0" if not table.paper_pair   # (the paper's: σ's and their multiple)
+        else "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
+        else f"a finite σ ≥ 0 [{table.axes[name].unit}]"))
+    try:   # a model parameter: Params names the field
+        if table.paper_pair:
+            x0, params, ov = batch_arguments(columns, base, model, noise_profile)
+        else:
+            x0, kw = plant_batch_arguments(columns, base, model, noise_profile, table)
+    except DipcError as exc:
         raise ConfigError(str(exc)) from None
+    _check_starts(x0, table.state, columns, paths)
+    if not table.paper_pair:
+        try:
+            prepare_many(x0, duration, **kw)
+        except RunError as exc:
+            raise _row_error(columns, exc.run, exc, paths) from None
+        except DipcError as exc:
+            raise ConfigError(str(exc)) from None
+        return
     std = noise_std(c, noise_profile)
     n = len(x0)
-    _check_starts(x0, STATE, columns, paths)
 
     def per_run(name, i):
         v = ov[name]
@@ -212,11 +227,8 @@ def _check_starts(x0, state, columns, paths) -> None:
 
 def validate_plan(spec, plan) -> None:
     """validate_rows for a whole study plan, with the sweeps' key paths in the messages."""
-    if not spec.paper_pair:
-        return validate_plant_rows(plan.columns, plan.base, spec.model, spec.noise_profile,
-                                   spec.axes, spec.duration, plan.paths)
     validate_rows(plan.columns, plan.base, spec.model, spec.noise_profile, plan.paths,
-                  spec.duration)
+                  spec.duration, spec.axes)
 
 
 # --------------------------------------------------------------------------- any other pair
@@ -253,27 +265,6 @@ def plant_batch_arguments(columns: dict, base: dict, model: str, noise_profile, 
     if np.any(std > 0):
         kw["noise_std"] = std
     return x0, kw
-
-
-def validate_plant_rows(columns: dict, base: dict, model: str, noise_profile, table,
-                        duration: float, paths: dict | None = None) -> None:
-    """Build every run's settings and every distinct controller of a plan of another pair
-    before it starts (:func:`dipc.runs.prepare_many`), so that a bad value of any axis is named
-    with its sweep and run."""
-    c = Columns(columns, base, table)
-    _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state],
-                 lambda name: "a finite number ≥ 0")
-    try:
-        x0, kw = plant_batch_arguments(columns, base, model, noise_profile, table)
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
-    _check_starts(x0, table.state, columns, paths)
-    try:
-        prepare_many(x0, duration, **kw)
-    except RunError as exc:
-        raise _row_error(columns, exc.run, exc, paths) from None
-    except DipcError as exc:
-        raise ConfigError(str(exc)) from None
 
 
 def run_plant_chunk(task: dict, table) -> dict:
