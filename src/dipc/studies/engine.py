@@ -24,10 +24,6 @@ from .store import StudyStore
 from .summary import write_report
 
 
-def default_out(spec: StudySpec) -> Path:
-    return Path("results") / spec.name
-
-
 def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) -> dict:
     lo, hi = plan.chunk_bounds(i)
     rows = plan.rows(lo, hi)
@@ -52,7 +48,7 @@ def run_study(study, out=None, executor: Executor | None = None, force: bool = F
     """
     refuse_in_spawn_bootstrap()
     spec = study if isinstance(study, StudySpec) else load_study(study)
-    out = _outdir.as_path(out, "out") if out is not None else default_out(spec)
+    out = _outdir.as_path(out, "out") if out is not None else Path("results") / spec.name
     if progress is None:
         progress = show_progress(quiet)
     # the whole study holds the folder: a second study (or command) on it is refused
