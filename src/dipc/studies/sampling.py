@@ -68,7 +68,7 @@ def _resolve(value, base):
 def resolve_base(spec: StudySpec, sweep_fixed: dict | None = None, parent: dict | None = None) -> dict:
     """Every axis's value before sampling: defaults, then [fixed], then the sweep's fixed."""
     if parent is None:
-        model = model_params(spec)
+        model = registered_plant(spec.axes.plant).preset(spec.model)   # [fixed] model
         base = {n: getattr(model, n[6:]) if n.startswith("model_") else a.default
                 for n, a in spec.axes.axes.items()}
         layer = spec.fixed
@@ -211,6 +211,10 @@ def check_work(spec: StudySpec, plan: Plan) -> float:
 
 # ---- the plan -------------------------------------------------------------------------------
 
+#: the column type of each axis kind
+_DTYPES = {"float": np.float64, "int": np.int64, "bool": np.bool_, "str": str}
+
+
 @dataclass
 class Plan:
     """Every run of a study: one row per run, columns of absolute axis values."""
@@ -274,7 +278,8 @@ def build_plan(spec: StudySpec) -> Plan:
     n = sum(b[2] for b in blocks)
     columns = {"run": np.arange(n, dtype=np.int64)}
     for k in ["sweep", "repeat", *axis_cols]:
-        dt = str if k == "sweep" else _dtype(k, table)
+        kind = "str" if k == "sweep" else table.axes[k].kind if k in table.axes else "int"
+        dt = _DTYPES[kind]   # (repeat: int)
         fill = object if dt is str else dt   # np.full(…, str) is '<U1'
         parts = [cols[k] if k in cols else np.full(n_rows, _ref(sbase, k), dtype=fill)
                  for sbase, cols, n_rows in blocks]
@@ -290,13 +295,3 @@ def build_plan(spec: StudySpec) -> Plan:
                 chunk_size=spec.chunk_size, paths={sw.name: sw.path for sw in spec.sweeps})
     check_work(spec, plan)
     return plan
-
-
-def model_params(spec: StudySpec):
-    """The parameter set ``[fixed] model`` names, a preset of the study's plant."""
-    return registered_plant(spec.axes.plant).preset(spec.model)
-
-
-def _dtype(name: str, table):
-    kind = table.axes[name].kind if name in table.axes else "int"
-    return {"float": np.float64, "int": np.int64, "bool": np.bool_, "str": str}[kind]
