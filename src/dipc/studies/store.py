@@ -52,17 +52,6 @@ def version() -> str:
     return __version__
 
 
-def to_table(columns: dict, metadata: dict | None = None):
-    """A pyarrow Table from NumPy columns (object/str arrays become strings)."""
-    pa, _ = _pa()
-    arrays = [pa.array(a.astype(str).tolist(), type=pa.string()) if a.dtype.kind in "OU"
-              else pa.array(a) for a in map(np.asarray, columns.values())]
-    table = pa.Table.from_arrays(arrays, names=list(columns))
-    if metadata:
-        table = table.replace_schema_metadata(metadata)
-    return table
-
-
 #: the files a study writes at the top of its folder (a folder of dipc 0.1 kept no list)
 STUDY_FILES = ("manifest.json", "study.toml", "results.parquet", "roa.json", "report.md",
                "summary.json")
@@ -375,9 +364,14 @@ class StudyStore:
         return self.parts / f"{name}.parquet"
 
     def write_part(self, name: str, columns: dict) -> Path:
-        # parts are known by their metadata, not listed (there may be thousands)
-        return write_table_atomic(to_table(columns, self.metadata()), self.part_path(name),
-                                  record=False)
+        """NumPy columns (object/str arrays become strings) as a part with the study's
+        metadata; parts are known by their metadata, not listed (there may be thousands)."""
+        pa, _ = _pa()
+        arrays = [pa.array(a.astype(str).tolist(), type=pa.string()) if a.dtype.kind in "OU"
+                  else pa.array(a) for a in map(np.asarray, columns.values())]
+        table = pa.Table.from_arrays(arrays, names=list(columns))
+        return write_table_atomic(table.replace_schema_metadata(self.metadata()),
+                                  self.part_path(name), record=False)
 
     def read_part(self, name: str, expect_rows: int | None = None):
         """A finished part, or None when it is missing, unreadable or of another study."""
