@@ -110,26 +110,6 @@ def check_file(path, overwrite: bool = False, field: str = "path") -> Path:
 
 # ---------------------------------------------------------------------------- atomic writes
 
-def publish(tmp: Path, path: Path, overwrite: bool = False, field: str = "path") -> None:
-    """Give the finished ``tmp`` its real name ``path`` in one step."""
-    if overwrite:
-        os.replace(tmp, path)
-        return
-    try:
-        os.link(tmp, path)  # fails if path exists, even when it appeared a moment ago
-    except FileExistsError:
-        raise field_error(ConfigError, field, str(path),
-                          "a file that does not exist yet (or pass overwrite=True); it appeared "
-                          "while this one was being written") from None
-    except OSError:  # a file system without hard links: check, then rename
-        if path.exists():
-            raise field_error(ConfigError, field, str(path),
-                              "a file that does not exist yet (or pass overwrite=True)") from None
-        os.replace(tmp, path)
-        return
-    os.unlink(tmp)
-
-
 @contextlib.contextmanager
 def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync: bool = False,
                  field: str = "path"):
@@ -149,10 +129,23 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
         ensure_not_locked(path.parent, field)
-        publish(tmp, path, overwrite, field)
+        if overwrite:
+            os.replace(tmp, path)
+        else:
+            try:
+                os.link(tmp, path)  # fails if path exists, even when it appeared a moment ago
+            except FileExistsError:
+                raise field_error(ConfigError, field, str(path),
+                                  "a file that does not exist yet (or pass overwrite=True); it "
+                                  "appeared while this one was being written") from None
+            except OSError:  # a file system without hard links: check, then rename
+                if path.exists():
+                    raise field_error(ConfigError, field, str(path), "a file that does not "
+                                      "exist yet (or pass overwrite=True)") from None
+                os.replace(tmp, path)
     finally:
         with contextlib.suppress(OSError):
-            tmp.unlink()
+            tmp.unlink()   # (after a hard link: the temporary name)
 
 
 def write_text(path, text: str, overwrite: bool = False, **kw) -> Path:
@@ -377,5 +370,5 @@ def is_own_file(name: str) -> bool:
 
 
 __all__ = ["as_path", "atomic_write", "check_file", "check_folder", "ensure_not_locked",
-           "folder_lock", "is_own_file", "is_temp", "publish", "remove_temps",
+           "folder_lock", "is_own_file", "is_temp", "remove_temps",
            "temp_path", "write_text", "FolderBusy", "FolderLock", "LOCK_NAME"]
