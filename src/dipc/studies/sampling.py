@@ -272,14 +272,12 @@ def build_plan(spec: StudySpec) -> Plan:
         cols["sweep"] = np.full(n_rows, sw.name, dtype=object)
         blocks.append((sbase, cols, n_rows))
         varied[sw.name] = [a.name for a in sw.axes] + (list(use) if use else [])
-        names |= set(cols) - {"repeat", "sweep"}
-        names |= set(sw.fixed)
+        names |= (set(cols) - {"repeat", "sweep"}) | set(sw.fixed)
     axis_cols = sorted(names, key=order_key)
     n = sum(b[2] for b in blocks)
     columns = {"run": np.arange(n, dtype=np.int64)}
     for k in ["sweep", "repeat", *axis_cols]:
-        kind = "str" if k == "sweep" else table.axes[k].kind if k in table.axes else "int"
-        dt = _DTYPES[kind]   # (repeat: int)
+        dt = _DTYPES["str" if k == "sweep" else table.axes[k].kind if k in table.axes else "int"]
         fill = object if dt is str else dt   # np.full(…, str) is '<U1'
         parts = [cols[k] if k in cols else np.full(n_rows, _ref(sbase, k), dtype=fill)
                  for sbase, cols, n_rows in blocks]

@@ -322,11 +322,10 @@ class StudyStore:
         man = _read_manifest(self.root)
         for rel in written_files(man):
             _unlink_inside(self.root, rel)
-        if self.parts.is_dir():
-            for p in self.parts.glob("*.parquet"):
-                if _is_study_part(p):
-                    with contextlib.suppress(OSError):
-                        p.unlink()
+        for p in self.parts.glob("*.parquet"):   # (none when there is no parts/)
+            if _is_study_part(p):
+                with contextlib.suppress(OSError):
+                    p.unlink()
         for sub in (self.parts, self.root / "figures"):
             with contextlib.suppress(OSError):
                 sub.rmdir()  # only if empty
