@@ -16,10 +16,9 @@ import warnings
 import numpy as np
 
 from ..batch import simulate_many
-from ..control import SwingUpConfig, SwingUpController, check_control_rate
+from ..control import SwingUpConfig, SwingUpController
 from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcError, DipcWarning
-from ..params import PARAM_FIELDS, Params, preset
 from ..sim import SimConfig, check_run_size
 from ..sim.runs import RunError, prepare_many, simulate_many_plant
 from .axes import AXES, DIPC_TABLE, STATE, VECTORS, table_for
@@ -97,18 +96,37 @@ def noise_std(c: Columns, noise_profile, state=STATE) -> np.ndarray:
     return std + c.get("noise_level").astype(float)[:, None] * np.asarray(noise_profile, dtype=float)
 
 
+def _arguments(c: Columns, model: str, noise_profile, table) -> tuple:
+    """(initial_states, params, settings) of plan rows of ``table``'s pair: the starts, the
+    controller's model of every run (:func:`model_rows`), and each ``plant_<p>``, controller
+    setting (a vector as rows; the paper's pair: one tuple when every run has the same) and
+    noise σ the runs set."""
+    pl = registered(table.plant)
+    x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in table.state])
+    ref = pl.preset(model)
+    params = model_rows(c, pl.param_fields, ref,
+                        lambda key: ref.replace(**dict(zip(pl.param_fields, key, strict=True))))
+    kw: dict = {}
+    parts = {comp for comps in table.vectors.values() for comp in comps}
+    for name, ax in table.axes.items():
+        if ax.group in ("plant", "control") and name not in parts:
+            c.put(kw, name)
+    for vec, comps in table.vectors.items():
+        if table.axes[comps[0]].group == "control" and any(c.differs(k) for k in comps):
+            rows = np.column_stack([c.get(k).astype(float) for k in comps])
+            one = table.paper_pair and len(np.unique(rows, axis=0)) == 1
+            kw[vec] = tuple(rows[0].tolist()) if one else rows
+    std = noise_std(c, noise_profile, table.state)
+    if np.any(std > 0):
+        kw["noise_std"] = std
+    return x0, params, kw
+
+
 def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tuple:
-    """(initial_states, params, overrides) for simulate_many from plan rows."""
+    """(initial_states, params, overrides) for simulate_many from plan rows of the paper's
+    pair: :func:`_arguments`, its LQR weights times their factors and every simulator axis."""
     c = Columns(columns, base)
-    x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in STATE])
-    params = model_rows(c, PARAM_FIELDS, preset(model), lambda key: Params(*key))
-    ov: dict = {}
-    for name in [f"plant_{p}" for p in PARAM_FIELDS] + _CONTROL:
-        c.put(ov, name)
-    for vec in _CONTROL_VECTORS:
-        if any(c.differs(k) for k in VECTORS[vec]):
-            rows = np.column_stack([c.get(k).astype(float) for k in VECTORS[vec]])
-            ov[vec] = rows if len(np.unique(rows, axis=0)) > 1 else tuple(rows[0].tolist())
+    x0, params, ov = _arguments(c, model, noise_profile, DIPC_TABLE)
     if any(c.differs(k) for k in _LQR_Q + _LQR_R + ["lqr_q_scale", "lqr_r_scale"]):
         q = np.column_stack([c.get(k).astype(float) for k in _LQR_Q]) * c.get("lqr_q_scale")[:, None]
         r = np.column_stack([c.get(k).astype(float) for k in _LQR_R]) * c.get("lqr_r_scale")[:, None]
@@ -116,9 +134,6 @@ def batch_arguments(columns: dict, base: dict, model: str, noise_profile) -> tup
         ov["lqr_r"] = r if len(np.unique(r, axis=0)) > 1 else tuple(r[0])
     for name in _SIM:
         c.put(ov, name)
-    std = noise_std(c, noise_profile)
-    if np.any(std > 0):
-        ov["noise_std"] = std
     return x0, params, ov
 
 
@@ -134,10 +149,7 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     model, and the controller with its LQR design."""
     table = DIPC_TABLE if table is None else table
     c = Columns(columns, base, table)
-    _check_noise(c, columns, paths, [f"noise_{s}" for s in table.state], lambda name: (
-        "a finite number ≥ 0" if not table.paper_pair   # (the paper's: σ's and their multiple)
-        else "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
-        else f"a finite σ ≥ 0 [{table.axes[name].unit}]"))
+    _check_noise(c, columns, paths, table)
     try:   # a model parameter: Params names the field
         if table.paper_pair:
             x0, params, ov = batch_arguments(columns, base, model, noise_profile)
@@ -157,11 +169,9 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     std = noise_std(c, noise_profile)
     n = len(x0)
 
-    def per_run(name, i):
+    def per_run(name, i):   # run i's value: one for all runs, or a list or rows of one per run
         v = ov[name]
-        if isinstance(v, list) or (isinstance(v, np.ndarray) and v.ndim == 2):
-            return v[i]
-        return v
+        return v[i] if isinstance(v, list) or getattr(v, "ndim", 0) == 2 else v
 
     vecs = ("lqr_q", "lqr_r", *_CONTROL_VECTORS)
     cfg_keys = [k for k in ov if k in _CONTROL or k in vecs]
@@ -179,9 +189,7 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
 
     @functools.cache
     def controller_of(pm, items, rate) -> None:
-        cfg = SwingUpConfig(**dict(items))
-        check_control_rate(cfg, rate)
-        SwingUpController(pm, cfg, control_rate=rate)
+        SwingUpController(pm, SwingUpConfig(**dict(items)), control_rate=rate)   # (checks the rate)
 
     for i in range(n):
         ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
@@ -204,16 +212,19 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
                 paths) from None
 
 
-def _check_noise(c: Columns, columns, paths, names, what) -> None:
-    """Each run's ``names`` and ``noise_level`` finite and ≥ 0 (the study's own rule), else the
-    first bad run's one line (``what(name)``: what is allowed)."""
-    for name in [*names, "noise_level"]:
+def _check_noise(c: Columns, columns, paths, table) -> None:
+    """Each run's noise σ's and ``noise_level`` finite and ≥ 0 (the study's own rule), else the
+    first bad run's one line."""
+    for name in [*table.vectors["noise_std"], "noise_level"]:
         v = c.get(name).astype(float)
         bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
         if bad.size:
             i = int(bad[0])
-            raise _row_error(columns, i, ConfigError(
-                f"{name} = {float(v[i])!r}: must be {what(name)}"), paths)
+            allowed = ("a finite number ≥ 0" if not table.paper_pair
+                       else "a finite multiple ≥ 0 of noise_profile" if name == "noise_level"
+                       else f"a finite σ ≥ 0 [{table.axes[name].unit}]")   # (the paper's words)
+            raise _row_error(columns, i, ConfigError(f"{name} = {float(v[i])!r}: must be "
+                                                     f"{allowed}"), paths)
 
 
 def _check_starts(x0, state, columns, paths) -> None:
@@ -237,44 +248,15 @@ def plant_batch_arguments(columns: dict, base: dict, model: str, noise_profile, 
     """(initial_states, keyword arguments of :func:`dipc.runs.simulate_many_plant`) from plan
     rows of a study of another (plant, controller) pair than the paper's: every axis of the
     pair's table (:func:`dipc.studies.axes.table_for`) in the form that function takes."""
-    pl = registered(table.plant)
     c = Columns(columns, base, table)
-    x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in table.state])
-    ref = pl.preset(model)
-    params = model_rows(c, pl.param_fields, ref,
-                        lambda key: ref.replace(**dict(zip(pl.param_fields, key, strict=True))))
-    kw: dict = {"plant": pl.name, "controller": table.controller, "params": params}
-    for p in pl.param_fields:
-        c.put(kw, f"plant_{p}")
-    vector_parts = {comp for comps in table.vectors.values() for comp in comps}
-    for name, ax in table.axes.items():
-        if ax.group == "control" and name not in vector_parts:
-            c.put(kw, name)
-    for vec, comps in table.vectors.items():
-        if vec in ("start", "noise_std") or table.axes[comps[0]].group != "control":
-            continue
-        if any(c.differs(k) for k in comps):
-            kw[vec] = np.column_stack([c.get(k).astype(float) for k in comps])
+    x0, params, kw = _arguments(c, model, noise_profile, table)
     for name in ("control_rate", "substeps", "rail", "delay"):
         if name in table.axes:
             c.put(kw, name)
     limits = [f"{u}_max" for u in table.inputs]
     if any(c.differs(k) for k in limits):
         kw["u_max"] = np.column_stack([c.get(k).astype(float) for k in limits])
-    std = noise_std(c, noise_profile, table.state)
-    if np.any(std > 0):
-        kw["noise_std"] = std
-    return x0, kw
-
-
-def run_plant_chunk(task: dict, table) -> dict:
-    """One chunk of a study of another pair: its plan rows through simulate_many_plant."""
-    cols = task["columns"]
-    x0, kw = plant_batch_arguments(cols, task["base"], task["model"], task["noise_profile"], table)
-    with _LOCK:
-        res = simulate_many_plant(x0, task["duration"], seed=task["seed"],
-                                  threads=task.get("threads"), **kw)
-    return _metric_columns(cols["run"], task["metrics"], res, table.state, table.inputs)
+    return x0, {"plant": table.plant, "controller": table.controller, "params": params, **kw}
 
 
 def _metric_columns(run, metrics, res: dict, state, inputs=None) -> dict:
@@ -325,22 +307,26 @@ def outcomes(success, t_balance, stop_reason) -> np.ndarray:
 
 def run_chunk(task: dict) -> dict:
     """Run one chunk: ``task`` holds ``columns`` (plan rows), ``base``, ``model``,
-    ``noise_profile``, ``duration``, ``metrics``, ``seed`` and ``threads``; returns the metric
-    columns (and ``run``) as NumPy arrays.
+    ``noise_profile``, ``duration``, ``metrics``, ``seed``, ``threads`` and, for another pair
+    than the paper's (run by simulate_many_plant, not simulate_many), ``plant`` and
+    ``controller``; returns the metric columns (and ``run``) as NumPy arrays.
 
     Silent about DipcWarnings: :func:`validate_plan` built every configuration of the plan in
     the calling process before the study started, and warned there, once and in one line; a
     worker process repeating it would print it again, in Python's two-line format."""
+    cols, args = task["columns"], (task["base"], task["model"], task["noise_profile"])
+    table = table_for(task.get("plant", "dipc"), task.get("controller", "albahkali"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DipcWarning)
-        if task.get("plant", "dipc") != "dipc" or task.get("controller", "albahkali") != "albahkali":
-            return run_plant_chunk(task, table_for(task["plant"], task["controller"]))
-        cols = task["columns"]
-        x0, params, ov = batch_arguments(cols, task["base"], task["model"], task["noise_profile"])
+        if table.paper_pair:
+            x0, params, ov = batch_arguments(cols, *args)
+            run, kw, inputs = simulate_many, {"params": params, **ov}, None
+        else:
+            x0, kw = plant_batch_arguments(cols, *args, table)
+            run, inputs = simulate_many_plant, table.inputs
         with _LOCK:
-            res = simulate_many(x0, task["duration"], params=params, seed=task["seed"],
-                                threads=task.get("threads"), **ov)
-        return _metric_columns(cols["run"], task["metrics"], res, STATE)
+            res = run(x0, task["duration"], seed=task["seed"], threads=task.get("threads"), **kw)
+        return _metric_columns(cols["run"], task["metrics"], res, table.state, inputs)
 
 
 def warm_up(spec=None) -> None:
