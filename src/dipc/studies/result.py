@@ -39,18 +39,17 @@ class _Progress:
         self.done = initial
         self.ok = successes
         self.bar = None
-        if enabled:
-            try:
-                from tqdm import tqdm
-            except ModuleNotFoundError:  # pragma: no cover
-                tqdm = None
-            if tqdm is not None:
-                cols = shutil.get_terminal_size((0, 0)).columns
-                self.bar = tqdm(total=total, initial=initial, unit="run", desc=label,
-                                dynamic_ncols=cols > 0, ncols=None if cols > 0 else 100,
-                                file=sys.stderr if file is None else file, leave=False,
-                                smoothing=0.1)
-                self._post()
+        if not enabled:
+            return
+        try:
+            from tqdm import tqdm
+        except ModuleNotFoundError:  # pragma: no cover - without tqdm: silent
+            return
+        cols = shutil.get_terminal_size((0, 0)).columns
+        self.bar = tqdm(total=total, initial=initial, unit="run", desc=label,
+                        dynamic_ncols=cols > 0, ncols=None if cols > 0 else 100,
+                        file=sys.stderr if file is None else file, leave=False, smoothing=0.1)
+        self._post()
 
     def _post(self):
         if self.bar is not None and self.done:
