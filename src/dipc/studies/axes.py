@@ -71,9 +71,7 @@ def _paper_words(ax: dict) -> dict:
     builder names the same axes with the registry's words), and its own axes: the factors on
     Q and R and the profile."""
     sim = SimConfig()
-    sim_symbols = {"control_rate": "control rate", "substeps": "RK4 steps per sample",
-                   "u1_max": "u₁ limit", "u2_max": "u₂ limit", "rail": "rail half-length",
-                   "delay": "measurement delay"}
+    sim_symbols = {"u1_max": "u₁ limit", "u2_max": "u₂ limit"}   # (else: the generic words)
     out = {}
     for name, a in ax.items():
         group, _, rest = name.partition("_")
@@ -89,8 +87,8 @@ def _paper_words(ax: dict) -> dict:
             sym = dict(zip(STATE + ("u1", "u2"), STATE_SYMBOLS + ("u₁", "u₂"), strict=True))[comp]
             w = f"LQR weight {name[4].upper()} on "
             kw = {"group": "lqr", "doc": w + comp, "symbol": w + sym}
-        elif name in sim_symbols:
-            kw = {"doc": "SimConfig." + name, "symbol": sim_symbols[name],
+        elif a.group == "sim":
+            kw = {"doc": "SimConfig." + name, "symbol": sim_symbols.get(name, a.symbol),
                   "default": getattr(sim, name)}
         elif name in _CONFIG_FIELDS:
             kw = {"unit": CONTROL_UNITS.get(name, ""), "doc": "SwingUpConfig." + name,
