@@ -20,11 +20,10 @@ _FRAMES = "|/-\\"
 
 def wanted(quiet: bool = False, stream=None) -> bool:
     """Show progress? Not with ``quiet``, and only when the stream is a terminal."""
-    stream = sys.stderr if stream is None else stream
     if quiet:
         return False
     try:
-        return bool(stream.isatty())
+        return bool((sys.stderr if stream is None else stream).isatty())
     except (AttributeError, ValueError):
         return False
 
