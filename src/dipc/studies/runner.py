@@ -167,7 +167,6 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
             raise ConfigError(str(exc)) from None
         return
     std = noise_std(c, noise_profile)
-    n = len(x0)
 
     def per_run(name, i):   # run i's value: one for all runs, or a list or rows of one per run
         v = ov[name]
@@ -191,7 +190,7 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
     def controller_of(pm, items, rate) -> None:
         SwingUpController(pm, SwingUpConfig(**dict(items)), control_rate=rate)   # (checks the rate)
 
-    for i in range(n):
+    for i in range(len(x0)):
         ck = {k: tuple(map(float, per_run(k, i))) if k in vecs else per_run(k, i)
               for k in cfg_keys}
         sk = {k: per_run(k, i) for k in sim_keys}
@@ -200,9 +199,7 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
         try:
             rate = sim_of(tuple(sorted(sk.items()))).control_rate
             controller_of(pm, tuple(sorted(ck.items())), rate)
-            pk = {k[6:]: float(per_run(k, i)) for k in plant_keys}
-            if pk:
-                plant_of(pm, tuple(sorted(pk.items())))
+            plant_of(pm, tuple(sorted((k[6:], float(per_run(k, i))) for k in plant_keys)))
         except DipcError as exc:
             raise _row_error(columns, i, exc, paths) from None
         except (TypeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
