@@ -246,9 +246,8 @@ def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:
     """The task of :func:`run_roa_chunk` for the starts ``x0`` of one level of ``v``."""
     s, roa = v.s, spec.roa
     return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "initial_states": x0,
-            "duration": spec.duration, "control_rate": s["control_rate"],
-            "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
-            "rail": s["rail"], "done_level": roa.done_level,
+            "duration": spec.duration, "done_level": roa.done_level,
+            **{k: s[k] for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail")},
             "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None}
 
 
