@@ -31,13 +31,10 @@ PARAM_SYMBOLS = {"m0": "m₀", "m1": "m₁", "m2": "m₂", "l1": "l₁", "l2": "
 CONTROL_UNITS = {"k2": "1/s", "k3": "1/s", "alpha": "rad", "rest_tol": "rad/s",
                  "approach_wx": "rad/s", "approach_w1": "rad/s", "approach_ax_max": "m/s²",
                  "approach_a1_max": "rad/s²", "x_tol": "m", "xd_tol": "m/s", "phi_tol": "rad",
-                 "a_min": "rad/s²", "t_stall": "s", "t_coast_max": "s", "top_margin": "J",
-                 "u1_max": "N", "u2_max": "N·m"}
+                 "a_min": "rad/s²", "t_stall": "s", "t_coast_max": "s", "top_margin": "J"}
 CONTROL_SYMBOLS = {"k1": "k₁", "k2": "k₂", "k3": "k₃", "alpha": "α", "k1_drain": "k₁ (drain)",
                    "phi_target": "φ target (× α)", "margin": "margin (× α)",
-                   "catch_level": "catch level of V", "lost_level": "lost level of V",
-                   "u1_max": "u₁ limit known to the controller",
-                   "u2_max": "u₂ limit known to the controller"}
+                   "catch_level": "catch level of V", "lost_level": "lost level of V"}
 
 #: other names of the paper's pair's axes (cart_friction is the plant's viscous cart friction
 #: b0 [N·s/m])
