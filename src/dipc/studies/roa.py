@@ -163,10 +163,6 @@ class _Variant:
             self.hi = level
         self.step += 1
 
-    def states(self, level: float) -> tuple[np.ndarray, np.ndarray]:
-        e = self.unit_e * math.sqrt(level)
-        return UPRIGHT[None, :] + e, e
-
 
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
                   progress: bool = False, report: bool = True, allow_other_version: bool = False):
@@ -207,7 +203,8 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 if level is None:
                     continue
                 name = f"roa-{v.index:02d}-{v.step:03d}"
-                x0, e = v.states(level)
+                e = v.unit_e * math.sqrt(level)   # the level's states: on and inside its boundary
+                x0 = UPRIGHT[None, :] + e
                 t = store.read_part(name, expect_rows=n_per) if name in have else None
                 if t is not None and np.allclose(t.column("level").to_numpy(), level, rtol=1e-12):
                     finish(name, v, level, t.column("success").to_numpy(zero_copy_only=False))
