@@ -139,19 +139,16 @@ class LocalExecutor(Executor):
     def describe(self) -> str:
         return f"local, {self.workers} process{'es' if self.workers > 1 else ''}"
 
-    def _new_pool(self):
-        refuse_in_spawn_bootstrap()
-        self._procs = []
-        return ProcessPoolExecutor(max_workers=self.workers,
-                                   mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_worker_init, initargs=(self.threads,))
-
     def run(self, fn, tasks, on_result):
         pending = dict(tasks)
         attempts = dict.fromkeys(pending, 0)
         while pending:
             if self._pool is None:
-                self._pool = self._new_pool()
+                refuse_in_spawn_bootstrap()
+                self._procs = []
+                self._pool = ProcessPoolExecutor(max_workers=self.workers,
+                                                 mp_context=multiprocessing.get_context("spawn"),
+                                                 initializer=_worker_init, initargs=(self.threads,))
             futs = {}
             for key, task in pending.items():
                 attempts[key] += 1
