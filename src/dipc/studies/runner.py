@@ -76,16 +76,16 @@ class Columns:
             out[name] = cast(self.base[name])
 
 
-def model_rows(c: Columns, fields, ref, make):
+def model_rows(c: Columns, fields, ref):
     """The controller's model of every run: one parameter set (``ref`` with [fixed]'s values)
-    when no ``model_<field>`` varies, else one per run, each distinct set made once by
-    ``make(values)``."""
+    when no ``model_<field>`` varies, else one per run (``ref`` with the run's values), each
+    distinct set made once."""
     mnames = [f"model_{p}" for p in fields]
     if not any(c.varies(m) for m in mnames):
         return ref.replace(**{p: float(c.base[f"model_{p}"]) for p in fields})
     keys = [tuple(map(float, row)) for row in np.column_stack([c.get(m).astype(float)
                                                                for m in mnames])]
-    made = {key: make(key) for key in dict.fromkeys(keys)}   # each distinct set made once
+    made = {key: ref.replace(**dict(zip(fields, key, strict=True))) for key in dict.fromkeys(keys)}
     return [made[key] for key in keys]
 
 
@@ -103,9 +103,7 @@ def _arguments(c: Columns, model: str, noise_profile, table) -> tuple:
     noise σ the runs set."""
     pl = registered(table.plant)
     x0 = np.column_stack([c.get(f"start_{s}").astype(float) for s in table.state])
-    ref = pl.preset(model)
-    params = model_rows(c, pl.param_fields, ref,
-                        lambda key: ref.replace(**dict(zip(pl.param_fields, key, strict=True))))
+    params = model_rows(c, pl.param_fields, pl.preset(model))
     kw: dict = {}
     parts = {comp for comps in table.vectors.values() for comp in comps}
     for name, ax in table.axes.items():
