@@ -155,7 +155,11 @@ def validate_rows(columns: dict, base: dict, model: str, noise_profile,
             x0, kw = plant_batch_arguments(columns, base, model, noise_profile, table)
     except DipcError as exc:
         raise ConfigError(str(exc)) from None
-    _check_starts(x0, table.state, columns, paths)
+    bad = np.argwhere(~np.isfinite(x0))   # every run's start finite
+    if bad.size:
+        i, j = bad[0]
+        raise _row_error(columns, int(i), ConfigError(
+            f"start_{table.state[j]} = {float(x0[i, j])!r}: must be finite"), paths)
     if not table.paper_pair:
         try:
             prepare_many(x0, duration, **kw)
@@ -220,15 +224,6 @@ def _check_noise(c: Columns, columns, paths, table) -> None:
                        else f"a finite σ ≥ 0 [{table.axes[name].unit}]")   # (the paper's words)
             raise _row_error(columns, i, ConfigError(f"{name} = {float(v[i])!r}: must be "
                                                      f"{allowed}"), paths)
-
-
-def _check_starts(x0, state, columns, paths) -> None:
-    """Every run's start finite, else the first bad run's one line."""
-    bad = np.argwhere(~np.isfinite(x0))
-    if bad.size:
-        i, j = bad[0]
-        raise _row_error(columns, int(i), ConfigError(
-            f"start_{state[j]} = {float(x0[i, j])!r}: must be finite"), paths)
 
 
 def validate_plan(spec, plan) -> None:
