@@ -25,8 +25,7 @@ from .summary import write_report
 
 
 def chunk_task(spec: StudySpec, plan: Plan, i: int, threads: int | None = None) -> dict:
-    lo, hi = plan.chunk_bounds(i)
-    rows = plan.rows(lo, hi)
+    rows = plan.rows(*plan.chunk_bounds(i))
     cols = {k: v for k, v in rows.items() if k == "run" or k == "sweep" or k in plan.axis_columns}
     task = {"columns": cols, "base": plan.base, "model": spec.model,
             "noise_profile": spec.noise_profile, "duration": spec.duration,
