@@ -116,10 +116,9 @@ def run_roa_chunk(task: dict) -> dict:
 class _Variant:
     def __init__(self, spec: StudySpec, index: int):
         v = spec.roa.variants[index]
-        s = v.settings
+        self.s = s = v.settings
         self.name = v.name
         self.index = index
-        self.s = s
         model = preset(s["model"])
         rate = s["control_rate"] if s["lqr_design"] == "discrete" else None
         kw = {k: s[f"lqr_{k}"] for k in ("q", "r") if f"lqr_{k}" in s}
