@@ -116,19 +116,15 @@ def run_roa_chunk(task: dict) -> dict:
 class _Variant:
     def __init__(self, spec: StudySpec, index: int):
         v = spec.roa.variants[index]
-        s = v.settings
+        self.s = s = v.settings
         self.name = v.name
         self.index = index
-        self.s = s
         model = preset(s["model"])
         rate = s["control_rate"] if s["lqr_design"] == "discrete" else None
         kw = {k: s[f"lqr_{k}"] for k in ("q", "r") if f"lqr_{k}" in s}
-        try:
-            self.K, self.P = lqr_design(model, control_rate=rate, **kw)
-        except ConfigError as exc:
-            raise ConfigError(f"{v.path}: {exc}") from None
         changes = {k[6:]: val for k, val in s.items() if k.startswith("plant_")}
         try:
+            self.K, self.P = lqr_design(model, control_rate=rate, **kw)
             self.plant = model.replace(**changes) if changes else model
         except Exception as exc:
             raise ConfigError(f"{v.path}: {exc}") from None
@@ -165,10 +161,6 @@ class _Variant:
         else:
             self.hi = level
         self.step += 1
-
-    def states(self, level: float) -> tuple[np.ndarray, np.ndarray]:
-        e = self.unit_e * math.sqrt(level)
-        return UPRIGHT[None, :] + e, e
 
 
 def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force: bool = False,
@@ -210,7 +202,8 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 if level is None:
                     continue
                 name = f"roa-{v.index:02d}-{v.step:03d}"
-                x0, e = v.states(level)
+                e = v.unit_e * math.sqrt(level)   # the level's states: on and inside its boundary
+                x0 = UPRIGHT[None, :] + e
                 t = store.read_part(name, expect_rows=n_per) if name in have else None
                 if t is not None and np.allclose(t.column("level").to_numpy(), level, rtol=1e-12):
                     finish(name, v, level, t.column("success").to_numpy(zero_copy_only=False))
@@ -249,9 +242,8 @@ def _level_task(spec: StudySpec, v: _Variant, x0) -> dict:
     """The task of :func:`run_roa_chunk` for the starts ``x0`` of one level of ``v``."""
     s, roa = v.s, spec.roa
     return {"plant": tuple(v.plant.as_array()), "K": v.K, "P": v.P, "initial_states": x0,
-            "duration": spec.duration, "control_rate": s["control_rate"],
-            "substeps": s["substeps"], "u1_max": s["u1_max"], "u2_max": s["u2_max"],
-            "rail": s["rail"], "done_level": roa.done_level,
+            "duration": spec.duration, "done_level": roa.done_level,
+            **{k: s[k] for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail")},
             "abort_level": max(1e3, 10.0 * roa.level_max), "threads": None}
 
 
