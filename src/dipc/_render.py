@@ -17,6 +17,7 @@ import re
 import sys
 from pathlib import Path
 
+from ._util import jit
 from .errors import ConfigError, field_error
 
 _BINDINGS = re.compile(r"# BINDINGS\n.*?# END BINDINGS\n", re.S)
@@ -52,8 +53,6 @@ def _source_of(mod: str) -> bytes:
 @functools.cache
 def _package_fingerprint() -> str:
     """The package's fingerprint, computed once per process (like numba's own view of it)."""
-    from ._util import jit
-
     return jit._fingerprint(jit.PACKAGE)
 
 

@@ -56,7 +56,7 @@ from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, matched_limits, simulate
+from .sim import SimConfig, matched_limits, plant_scenario, simulate
 from .sim.plant_scenario import (
     RIG_NOTE,
     TOP_KEYS,
@@ -238,8 +238,6 @@ def from_dict(data: dict, source: str = ""):
 
     A file that chooses another plant (``[plant] kind``) or controller (``[controller] kind``)
     than the paper's pair gives a :class:`dipc.plant_scenario.PlantScenario`."""
-    from . import plant_scenario
-
     if isinstance(data, dict) and plant_scenario.is_plant_scenario(data):
         return plant_scenario.from_dict(data, source)
     if isinstance(data, dict) and isinstance(data.get("controller"), dict) and "kind" in data["controller"]:

@@ -19,13 +19,14 @@ import numbers
 import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.integrate
 
 from .. import _physics as ph
-from ..control import SwingUpController, check_control_rate
+from .._version import __version__
+from ..control import SwingUpConfig, SwingUpController, check_control_rate
+from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcWarning, SimulationError, field_error
 from ..model import STATE_NAMES, check_state, link2_energy
 from ..params import Params
@@ -43,11 +44,8 @@ from .checks import (  # noqa: F401 (dipc.sim's names since 0.1: the checks live
     push_rows,
     rig_rk4_per_sample,
 )
+from .runs import RunSettings, _noise_tuple, _positive_tuple, limits_pair, one_run
 from .trajectory import Event, Trajectory, mode_label
-
-if TYPE_CHECKING:
-    from .runs import RunSettings
-
 
 #: a start angle |θ1| or |θ2| above this [rad] (two turns) is almost surely in degrees: warned
 DEGREES_HINT = 4 * math.pi
@@ -81,8 +79,6 @@ class SimConfig:
     rig: object = None
 
     def __post_init__(self) -> None:
-        from .runs import RunSettings, _noise_tuple, _positive_tuple, limits_pair
-
         # one validation path: RunSettings checks the fields the two share (same names), its
         # helpers the DIPC's names for the others (u1_max, u2_max, th1_limits, six σ)
         rs = RunSettings(control_rate=self.control_rate, substeps=self.substeps, rail=self.rail,
@@ -121,8 +117,6 @@ def swingup_controller(params: Params, config=None, sim: SimConfig | None = None
     """A :class:`SwingUpController` matched to a simulation: its control rate, and the
     simulator's actuator limits unless the controller's own are set (a controller knows its
     hardware)."""
-    from ..control import SwingUpConfig
-
     sim = SimConfig() if sim is None else sim
     config = matched_limits(SwingUpConfig() if config is None else config, sim)
     return SwingUpController(params, config, control_rate=sim.control_rate)
@@ -174,8 +168,6 @@ def _record(params, controller, config, s0, duration, engine, r) -> Trajectory:
     simulated plant's and ``model_params`` the controller's model, written only when it
     differs from the plant; a ``mode`` event (with E2) at the first sample and at every
     sample where the mode changes; a ``stop`` event after an early stop."""
-    from .._version import __version__
-
     settings = controller.settings() if hasattr(controller, "settings") else {"type": type(controller).__name__}
     rec = {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
            "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
@@ -213,9 +205,6 @@ def simulate(params: Params, controller, initial_state, duration: float,
     checks of the paper's controller, the 0.1 record (``scenario``) and the mode events with
     E2.
     """
-    from ..core.registry import plant as registered
-    from .runs import one_run
-
     plant = params if plant is None else plant
     config = _checked(config, plant, controller)
     s0 = check_state(initial_state, "initial_state")

@@ -10,6 +10,7 @@ start give the same metrics. Only per-run metrics are kept unless trajectories a
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Sequence
 
@@ -19,7 +20,8 @@ from .._physics import D2, L1, M2, G
 from ..control import SwingUpConfig
 from ..errors import ConfigError, field_error
 from ..params import PAPER, PARAM_FIELDS, Params
-from . import SimConfig, warn_if_degrees
+from . import SimConfig, runs, warn_if_degrees
+from .runs import _positive_tuple, _rows, limits_pair
 
 _CFG_FIELDS = {f.name for f in dataclasses.fields(SwingUpConfig)}
 _SIM_FIELDS = {f.name for f in dataclasses.fields(SimConfig)} - {"record_every"}
@@ -62,8 +64,6 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     a time that never came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`,
     accumulated inside the loop); empty arrays for no starts.
     """
-    from . import runs
-
     try:
         shape = np.shape(initial_states)
     except ValueError:           # rows of different lengths: prepare_many names them
@@ -81,11 +81,11 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
                 and controller in (None, "albahkali")):
             # ``params``: the model the controller is designed with (PAPER, the default, is the
             # DIPC's: another plant's default model is its own)
-            return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
-                                         controller=controller or "albahkali", seed=seed,
-                                         params=None if params is PAPER else params,
-                                         pushes=pushes, trajectories=trajectories,
-                                         threads=threads, **overrides)
+            return runs.simulate_many_plant(initial_states, duration, plant=plant or "dipc",
+                                            controller=controller or "albahkali", seed=seed,
+                                            params=None if params is PAPER else params,
+                                            pushes=pushes, trajectories=trajectories,
+                                            threads=threads, **overrides)
         plant = None  # the paper's pair: this face, with every override
     batch = runs.prepare_batch(initial_states, duration, pushes, plant="dipc",
                                controller="albahkali", params=params, plant_params=plant,
@@ -137,8 +137,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
     names), ``th1_limits`` are ``joint_limits["joint1"]``; every other name is the same."""
     unknown = sorted(set(overrides) - _CFG_FIELDS - _SIM_FIELDS - _PLANT_FIELDS)
     if unknown:
-        import difflib
-
         near = difflib.get_close_matches(unknown[0], sorted(_CFG_FIELDS | _SIM_FIELDS | _PLANT_FIELDS), 1)
         hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise field_error(ConfigError, unknown[0], overrides[unknown[0]],
@@ -149,8 +147,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
         kw["u_max"] = (u1[0], u2[0]) if len(u1) == len(u2) == 1 else [
             (a, b) for a, b in zip(u1 * (n // len(u1)), u2 * (n // len(u2)), strict=True)]
     if "th1_limits" in overrides:
-        from .runs import _rows, limits_pair
-
         col = _rows("th1_limits", overrides["th1_limits"], n, 2)
         rows = [col[0]] if not isinstance(col, list) else col
         for lim in dict.fromkeys(rows):
@@ -163,8 +159,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
 def _limit_column(name: str, value, n: int) -> list:
     """An actuator limit of the face, one number > 0 (inf for none) for all runs or one per run:
     the list of them (one entry, or n)."""
-    from .runs import _positive_tuple, _rows
-
     col = _rows(name, value, n, None)
     return [_positive_tuple(name, v, one=True)[0] for v in (col if isinstance(col, list) else [col[0]])]
 
@@ -206,9 +200,6 @@ def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc",
     return {**out, **overrides}
 
 
-def simulate_many_generic(initial_states, duration: float = 8.0, **kw) -> dict[str, np.ndarray]:
-    """Any compiled controller of the registry on any plant: :func:`dipc.runs.simulate_many_plant`
-    (the name this function had first)."""
-    from .runs import simulate_many_plant
-
-    return simulate_many_plant(initial_states, duration, **kw)
+#: any compiled controller of the registry on any plant: :func:`dipc.runs.simulate_many_plant`
+#: (the name this function had first)
+simulate_many_generic = runs.simulate_many_plant

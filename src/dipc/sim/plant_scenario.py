@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util.outdir import write_text
 from .._util.values import (
     _err,
     _integer,
@@ -49,10 +50,15 @@ from .._util.values import (
     toml_loads,
     unknown_key,
 )
+from .._version import __version__
 from ..core.registry import check_pair, controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, values_of
 from ..errors import ConfigError, DipcError, ParameterError, cut, prefixed, shown
+from . import runs
+from .checks import check_run_size
+from .rig import from_table
+from .runs import RunSettings
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -144,8 +150,6 @@ class ScenarioFile:
 
     def to_toml(self) -> str:
         """The whole scenario as TOML text (every setting written; loads back equal)."""
-        from .._version import __version__
-
         d = self.to_dict()
         lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
                  *self._head()]
@@ -159,8 +163,6 @@ class ScenarioFile:
 
     def save(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
-        from .._util.outdir import write_text
-
         return write_text(path, self.to_toml(), overwrite)
 
 
@@ -214,9 +216,6 @@ class PlantScenario(ScenarioFile):
     description: str = ""
 
     def __post_init__(self) -> None:
-        from . import check_run_size
-        from .runs import RunSettings
-
         pl = registered_plant(self.plant)
         check_pair(pl.name, self.controller)
         if not self.preset:
@@ -304,19 +303,15 @@ class PlantScenario(ScenarioFile):
 
     def make_controller(self):
         """The controller, built for the model and the control rate."""
-        from .runs import build_controller
-
-        return build_controller(self.plant_object, self.controller, dict(self.settings),
-                                self.model_params, self.sim.control_rate)
+        return runs.build_controller(self.plant_object, self.controller, dict(self.settings),
+                                     self.model_params, self.sim.control_rate)
 
     def run(self):
         """Simulate on the compiled loop (:func:`dipc.simulate_plant`)."""
-        from .runs import simulate_plant
-
         simulated = self.plant_params if self.plant_changes else None
-        traj = simulate_plant(self.plant_object, self.make_controller(), self.initial_state,
-                              self.duration, params=self.model_params, plant_params=simulated,
-                              settings=self.sim, rng=np.random.default_rng(self.seed))
+        traj = runs.simulate_plant(self.plant_object, self.make_controller(), self.initial_state,
+                                   self.duration, params=self.model_params, plant_params=simulated,
+                                   settings=self.sim, rng=np.random.default_rng(self.seed))
         traj.scenario["controller"]["kind"] = self.controller
         traj.scenario["seed"] = self.seed   # (the record's keys in their 0.2 order)
         traj.scenario["preset"] = self.preset
@@ -394,8 +389,6 @@ def _from_dict(data: dict) -> PlantScenario:
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
     if "rig" in data:
-        from .rig import from_table
-
         kw["sim"] = dataclasses.replace(kw["sim"], rig=from_table(dict(data["rig"])))
         kw["sim"].for_plant(pl)
     kw.update(read_top(data, lambda v: _initial_state(v, pl)))
@@ -436,8 +429,6 @@ def read_sim(t: dict, n_state: int) -> dict:
 
 
 def _sim(t: dict, pl):
-    from .runs import RunSettings
-
     check_keys("sim", t, sim_keys(pl))
     kw = read_sim(t, pl.n_state)
     u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]

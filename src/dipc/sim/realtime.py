@@ -30,10 +30,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
 
+from .. import loop
 from ..control import SupervisorView, SwingUpConfig, SwingUpController
+from ..core.plant import Plant
+from ..core.registry import plant as registered
 from ..errors import StateError, field_error
 from ..params import Params
+from .rig import Rig, memory_size
 
 #: mode code returned for a measurement that is not finite or not plausible, or a command that is
 #: not finite (the inputs are then zero and the memory unchanged)
@@ -83,10 +88,6 @@ class Realtime:
 
     def __init__(self, controller, plant="dipc", measurement_limits=None, rig=None, delay=0,
                  control_rate=None, model=None, rate_limits=None):
-        from .. import loop
-        from ..core.plant import Plant
-        from ..core.registry import plant as registered
-
         if not (isinstance(plant, str) or isinstance(plant, Plant)):
             raise field_error(StateError, "plant", type(plant).__name__, "a plant name (dipc.plants()) or a Plant")
         self.plant = registered(plant) if isinstance(plant, str) else plant
@@ -131,8 +132,6 @@ class Realtime:
         """(rig configuration, estimator memory, model parameters) of a rig, or None."""
         if rig is None:
             return None
-        from .rig import Rig, memory_size
-
         if not isinstance(rig, Rig):
             raise field_error(StateError, "rig", type(rig).__name__, "a dipc.rig.Rig or None")
         if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
@@ -306,8 +305,6 @@ def _admit_tuple(step, n: int, y) -> None:
 def _compile_only(step, key, n: int | None) -> None:
     """Compile ``step`` for a float64 array ``y`` (``n`` None) or a tuple of ``n`` floats, then
     close it to any other form again; ``key`` joins :data:`_SEALED`."""
-    from numba import types
-
     arr = types.Array(types.float64, 1, "C")
     step.disable_compile(False)
     try:

@@ -33,13 +33,16 @@ The real-rig issue's profile is the box ``realistic`` (``src/dipc/boxes/realisti
 
 from __future__ import annotations
 
+import importlib
 import math
 import numbers
+import warnings
 from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import ConfigError, field_error
+from .._util.values import check_keys
+from ..errors import ConfigError, field_error, prefixed
 
 ESTIMATORS = ("exact", "difference", "observer")
 
@@ -247,8 +250,6 @@ class Rig:
 def has_friction(plant_kernels: str) -> bool:
     """Whether a plant's kernel module has the rig's friction kernels (``friction_tuple``,
     ``rk4_step_friction``; the shipped plants have them, a plant of one's own may not)."""
-    import importlib
-
     mod = importlib.import_module(plant_kernels)
     return hasattr(mod, "rk4_step_friction") and hasattr(mod, "friction_tuple")
 
@@ -256,9 +257,6 @@ def has_friction(plant_kernels: str) -> bool:
 def from_table(t: dict, path: str = "rig") -> Rig:
     """A :class:`Rig` from a scenario's or a box's ``[rig]`` table (every key checked, each
     problem one line naming ``rig.KEY``)."""
-    from .._util.values import check_keys
-    from ..errors import prefixed
-
     if not isinstance(t, dict):
         raise field_error(ConfigError, path, t, "a table of " + ", ".join(Rig.keys()))
     check_keys(path, t, Rig.keys())
@@ -300,8 +298,6 @@ def draw_model_error(params, fraction: float, rng: np.random.Generator):
     uniformly from [1 − fraction, 1 + fraction] (the simulated plant of one run)."""
     if fraction == 0:
         return params
-    import warnings
-
     d = params.as_dict()
     names = [k for k in d if k[0] in _ERROR_PREFIXES and k != "b0"]
     f = rng.uniform(1.0 - fraction, 1.0 + fraction, size=len(names))

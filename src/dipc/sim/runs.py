@@ -16,17 +16,31 @@ import math
 import numbers
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .. import loop
-from .._util.threads import call_threaded
+from .._util.threads import call_threaded, check_threads
 from ..core.controller import common_kernels
+from ..core.registry import check_pair, controller_settings
 from ..core.registry import controller as make_controller
-from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
-from ..core.settings import build, filled
+from ..core.settings import build, describe, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from .checks import _auto_substeps, check_duration, check_run_size, disturbance_rows, draw_noise_std
+from .checks import (
+    LIMITS,
+    _auto_substeps,
+    _check_pushes,
+    _kick_rows,
+    check_duration,
+    check_run_size,
+    disturbance_rows,
+    draw_noise_std,
+    push_rows,
+)
+from .python_engine import run as run_python
+from .rig import Rig, draw_model_error
+from .trajectory import Event, Trajectory
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
 
@@ -51,8 +65,6 @@ class RunSettings:
     rig: object = None
 
     def __post_init__(self) -> None:
-        from .rig import Rig
-
         rig = Rig(**self.rig) if isinstance(self.rig, dict) else self.rig
         if rig is not None and not isinstance(rig, Rig):
             raise field_error(ConfigError, "rig", type(rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
@@ -111,8 +123,6 @@ class RunSettings:
         """(rig configuration, estimator model, actuators' noise, simulated plant) of a run,
         the model error and the noise drawn from ``rng``; (None, None, None, simulated) without
         a rig."""
-        from .rig import draw_model_error
-
         rig = self.rig
         if rig is None:
             return None, None, None, simulated
@@ -194,8 +204,6 @@ def build_controller(plant, name: str, settings: dict | None = None, params=None
                      control_rate: float = 1000.0):
     """The registry's controller ``name`` for ``plant``, its ``settings`` checked against the
     dataclass its registration declares (unknown keys and bad values named)."""
-    from ..core.registry import check_pair
-
     check_pair(plant.name, name)
     cls = controller_settings(name)
     kw = dict(settings or {})
@@ -264,8 +272,6 @@ def one_run(plant, controller, initial_state, duration: float, *, params=None, p
     record from): the plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the
     start ``s0``, the ``model`` and ``simulated`` parameters, the loop's result ``r``
     (:func:`dipc.loop.run`) and the ``engine`` that ran it."""
-    from .checks import _check_pushes, _kick_rows
-
     pl = resolve_plant(plant)
     rs = (settings or RunSettings()).for_plant(pl)
     model = pl.params if params is None else params
@@ -294,8 +300,6 @@ def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
     """The one place a single run goes to a loop: the compiled one (:func:`dipc.loop.run`)
     or, for a controller without kernels, the Python engine."""
     if kernels is None:
-        from .python_engine import run as run_python
-
         return run_python(pl, simulated, ctrl, s0, n, rs, noise, pushes,
                           getattr(ctrl, "catch_mode", None))
     rc, pe, un, _ = rig
@@ -306,8 +310,6 @@ def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
 
 def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, engine):
     """The Trajectory of a run (:func:`one_run`), with its metadata and events."""
-    from .trajectory import Event, Trajectory
-
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
@@ -412,8 +414,6 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
 
 def prepare_batch(initial_states, duration, pushes=None, **kw) -> dict:
     """:func:`prepare_many` with the pushes, a bad value of one run named with its index."""
-    from .checks import push_rows
-
     try:
         batch = prepare_many(initial_states, duration, **kw)
     except RunError as exc:
@@ -476,8 +476,6 @@ def _columns(pl, controller, params, plant_params, settings: dict, runs: int) ->
                               "plant_<field> with a field of the " + pl.name + ": "
                               + ", ".join(pl.param_fields))
     if isinstance(controller, str):
-        from ..core.settings import describe
-
         cls = controller_settings(controller)
         cw = {s.name: (len(s.components) if s.is_vector else None)
               for s in (describe(cls, pl) if cls is not None else [])}
@@ -608,8 +606,6 @@ def _assemble(pl, controller, cols, x0, duration) -> dict:
 def _rig_rows(plant, groups, runs):
     """The rig part of a batch: its configuration rows, the actuators' noise σ, each run's
     model-error fraction, model and plant_<field> values (Rig() for the runs without one)."""
-    from .rig import Rig
-
     cache: dict = {}
     nrc = loop.no_rig(plant).shape[0]
     out = {"config": np.empty((runs, nrc)), "input_noise": np.empty((runs, plant.n_input)),
@@ -640,10 +636,6 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     """A batch's per-run arrays (``per_run`` bytes a run), its kept trajectories (every
     ``trajectories``-th of ``longest`` samples) and the noise of its runs in flight, within
     ``dipc.sim.LIMITS['bytes']``; refused in one line naming what to change."""
-    import numba
-
-    from .checks import LIMITS
-
     n, m = plant.n_state, plant.n_input
     fixed = runs * per_run
     kept = runs * (longest // trajectories + 2) * 8 * (2 + n + m) if trajectories else 0
@@ -667,8 +659,6 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
 
 def check_run_arguments(seed, trajectories, threads) -> None:
     """The seed, the trajectories' k and the thread count of a batch call."""
-    from .._util.threads import check_threads
-
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")
     if trajectories is not None and (isinstance(trajectories, bool)
@@ -744,8 +734,6 @@ def model_error_rows(params_rows, models, fractions, rng, fixed=None):
     from ``rng``) about its model (:func:`dipc.rig.draw_model_error`), then the fields a run
     sets explicitly (``fixed[i]``, its ``plant_<field>`` values) put back: a sweep of one plant
     parameter under a model error has that parameter as swept and the others drawn."""
-    from .rig import draw_model_error
-
     if not np.any(np.asarray(fractions) > 0):
         return params_rows
     out = params_rows.copy()
