@@ -61,9 +61,6 @@ class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
             return None
         return importlib.machinery.ModuleSpec(fullname, self)
 
-    def create_module(self, spec):
-        return None   # a placeholder that exec_module replaces in sys.modules
-
     def exec_module(self, module):
         # the import system returns what sys.modules holds under the name after this call
         sys.modules[module.__name__] = importlib.import_module(MOVED[module.__name__])

@@ -94,10 +94,6 @@ def _finite_state(path: str, s) -> tuple:
     return tuple(float(v) for v in s)
 
 
-def _check_keys(path: str, table: dict, allowed: tuple) -> None:
-    check_keys(path, table, allowed, _SECTIONS)
-
-
 # --------------------------------------------------------------------------- the scenario
 
 @dataclass(frozen=True)
@@ -133,19 +129,14 @@ class Scenario(ScenarioFile):
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
-        for name, v in (("duration", generic.duration), ("seed", generic.seed),
-                        ("plant", generic.plant_changes), ("_generic", generic)):
-            object.__setattr__(self, name, v)   # as the generic scenario checked them
-
-    def _derive(self, plant: tuple) -> PlantScenario:
-        """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
-        this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
+        plant = _plant_changes(self.plant, self.params)
+        # every other check: this run as PlantScenario("dipc", "albahkali"), whose messages
+        # name this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)
         with prefixed("sim"):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
-            return PlantScenario(
+            generic = PlantScenario(
                 plant="dipc", controller="albahkali", preset=_preset_name(self.params),
                 params=tuple(self.params.as_dict().items()), plant_changes=plant,
                 settings=tuple(values_of(matched).items()), sim=self.sim.run_settings(),
@@ -153,6 +144,9 @@ class Scenario(ScenarioFile):
                 description=self.description)
         except ConfigError as exc:
             raise ConfigError(str(exc).replace("sim.joint1_limits", "sim.th1_limits")) from None
+        for name, v in (("duration", generic.duration), ("seed", generic.seed),
+                        ("plant", generic.plant_changes), ("_generic", generic)):
+            object.__setattr__(self, name, v)   # as the generic scenario checked them
 
     def generic(self) -> PlantScenario:
         """This scenario as the generic one of its pair: the same run, the same trajectory."""
@@ -246,11 +240,11 @@ def from_dict(data: dict, source: str = ""):
 
 
 def _from_dict(data: dict) -> Scenario:
-    _check_keys("", data, TOP_KEYS)
+    check_keys("", data, TOP_KEYS, _SECTIONS)
     kw = read_top(data, _initial_state)
     kw["params"] = _params(data.get("params", {}))
     if "plant" in data:
-        _check_keys("plant", data["plant"], PLANT_KEYS)
+        check_keys("plant", data["plant"], PLANT_KEYS, _SECTIONS)
         kw["plant"] = {k: v if k == "kind" else _number(f"plant.{k}", v)
                        for k, v in data["plant"].items()}
     kw["config"] = _controller(data.get("controller", {}))
@@ -273,7 +267,7 @@ def parse_state(text: str, path: str = "initial_state") -> tuple:
 
 
 def _params(t: dict) -> Params:
-    _check_keys("params", t, PARAMS_KEYS)
+    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
     name = t.get("preset", "paper")
     if name not in PRESETS:
         raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
@@ -285,12 +279,12 @@ def _params(t: dict) -> Params:
 def _controller(t: dict) -> SwingUpConfig:
     """``[controller]`` read as every registered controller's settings are
     (:func:`dipc.core.settings.build` with SwingUpConfig's declared kinds)."""
-    _check_keys("controller", t, CONTROLLER_KEYS)
+    check_keys("controller", t, CONTROLLER_KEYS, _SECTIONS)
     return build(SwingUpConfig, t, registered_plant("dipc"))
 
 
 def _sim(t: dict) -> SimConfig:
-    _check_keys("sim", t, SIM_KEYS)
+    check_keys("sim", t, SIM_KEYS, _SECTIONS)
     kw = read_sim(t, len(STATE_NAMES))
     with prefixed("sim"):
         return SimConfig(**kw)

@@ -106,11 +106,9 @@ class SimConfig:
         return 1.0 / self.control_rate
 
     def as_dict(self) -> dict:
-        return {"control_rate": self.control_rate, "substeps": self.substeps,
-                "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
-                "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every,
-                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
+        d = {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+             for f in dataclasses.fields(self) if f.name != "rig"}
+        return d if self.rig is None else {**d, "rig": self.rig.as_dict()}
 
 
 def swingup_controller(params: Params, config=None, sim: SimConfig | None = None) -> SwingUpController:
@@ -283,7 +281,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     for k in range(n + 1):
         t = k * dt
         u1, u2 = controller(t, s)
-        u = (sc.saturate(float(u1), config.u1_max), sc.saturate(float(u2), config.u2_max))
+        u = tuple(min(max(float(v), -lim), lim) for v, lim in ((u1, config.u1_max), (u2, config.u2_max)))
         rows.append((t, s, u, getattr(controller, "mode_code", 0)))
         if k < n:
             s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,

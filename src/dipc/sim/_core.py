@@ -1,7 +1,7 @@
 """The DIPC's scalar pieces beside the closed loop: hold-interval integration (the checking
-paths of :mod:`dipc.hardware.identify`), saturation (:func:`dipc.sim.simulate_ivp`) and the
-success test (:mod:`dipc.metrics`, the ROA study). The loop itself, for every plant and
-controller and both engines, is :mod:`dipc.loop` and :mod:`dipc.sim.python_engine`.
+paths of :mod:`dipc.hardware.identify`) and the success test (:mod:`dipc.metrics`, the ROA
+study). The loop itself, for every plant and controller and both engines, is :mod:`dipc.loop`
+and :mod:`dipc.sim.python_engine`.
 """
 
 from __future__ import annotations
@@ -52,12 +52,3 @@ def settled_from(states):
                                 states[i - 1, 3], states[i - 1, 4], states[i - 1, 5]):
         i -= 1
     return i
-
-
-@njit(**INLINE)
-def saturate(u, lim):
-    if u > lim:
-        return lim
-    if u < -lim:
-        return -lim
-    return u

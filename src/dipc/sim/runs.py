@@ -233,12 +233,10 @@ def _kernels_of(ctrl, what, engine: str = "compiled"):
         raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     make = getattr(ctrl, "compiled", None)
     kernels = make() if callable(make) and engine != "python" else None
-    if kernels is None and engine == "compiled":
-        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "(compiled() is None: a single run takes it on engine='python')")
-    if kernels is None and not callable(ctrl):
-        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "or callable as controller(t, measured) -> inputs")
+    if kernels is None and (engine == "compiled" or not callable(ctrl)):
+        raise field_error(ConfigError, "controller", what, "a controller with a compiled form " + (
+            "(compiled() is None: a single run takes it on engine='python')" if engine == "compiled"
+            else "or callable as controller(t, measured) -> inputs"))
     return kernels
 
 
@@ -344,9 +342,11 @@ def _settings_record(ctrl) -> dict:
     return {k: v for k, v in s.items() if k != "type"} if isinstance(s, dict) else {}
 
 
+#: the simulator settings of a batch and their defaults (RunSettings fields)
+_SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
+                 "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
 #: simulator settings of simulate_many_plant (the rest are the controller's settings)
-SIM_KEYS = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay", "joint_limits",
-            "rig")
+SIM_KEYS = tuple(_SIM_DEFAULTS)
 
 
 class _All:
@@ -428,11 +428,6 @@ class RunError(ConfigError):
     def __init__(self, message: str, run: int, runs: int):
         super().__init__(message)
         self.run, self.runs = run, runs
-
-
-#: the simulator settings of a batch and their defaults (RunSettings fields)
-_SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
-                 "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
 
 
 def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
