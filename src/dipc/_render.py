@@ -121,7 +121,7 @@ def _header(template: Path, lines, replace: dict) -> str:
 def describe(path: Path) -> dict:
     """The header of a rendered module's file: ``template``, ``bindings`` (import lines) and
     ``replaced`` (lines), plus ``name`` and ``used``, the time it was last loaded (:func:`load_rendered`'s stamp)."""
-    stamp = _used(path)
+    stamp = path.with_suffix(".used")
     got = {"name": path.stem, "template": "?", "bindings": [], "replaced": [],
            "used": (stamp if stamp.is_file() else path).stat().st_mtime}
     with path.open(encoding="utf-8") as f:
@@ -142,10 +142,6 @@ def rendered_modules() -> list[dict]:
     folder = cache_dir()
     files = folder.glob("*.py") if folder.is_dir() else []
     return sorted((describe(p) for p in files), key=lambda d: -d["used"])
-
-
-def _used(path: Path) -> Path:
-    return path.with_suffix(".used")
 
 
 def loaded() -> list[str]:
@@ -169,7 +165,7 @@ def load_rendered(name: str, text: str):
             os.replace(tmp, path)
         # when it was last used, for ``dipc info --loops``: a stamp beside it (touching the
         # module itself would make numba's cache, keyed on its time stamp, miss)
-        _used(path).touch()
+        path.with_suffix(".used").touch()
     except OSError as exc:
         raise field_error(ConfigError, "DIPC_LOOP_CACHE", str(folder),
                           f"a writable folder for the compiled loops ({exc.strerror})") from None

@@ -270,7 +270,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     dt = config.dt
     n = check_run_size(duration, config, "solve_ivp")
     warn_if_degrees(s0)
-    p = params.as_array()
+    p, lims = params.as_array(), (config.u1_max, config.u2_max)
     controller.reset()
 
     def rhs(_t, y, u1, u2):
@@ -281,7 +281,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     for k in range(n + 1):
         t = k * dt
         u1, u2 = controller(t, s)
-        u = tuple(min(max(float(v), -lim), lim) for v, lim in ((u1, config.u1_max), (u2, config.u2_max)))
+        u = tuple(min(max(float(v), -lim), lim) for v, lim in zip((u1, u2), lims, strict=True))
         rows.append((t, s, u, getattr(controller, "mode_code", 0)))
         if k < n:
             s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,

@@ -57,12 +57,11 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     numba's thread count for this call.
 
     The paper's pair's face of :func:`dipc.runs.simulate_many_plant`: the same checks, loop and
-    random numbers for the same seed (:func:`dipc.runs.run_prepared`'s order: one noise seed
-    per run from ``numpy.random.default_rng(seed)``, then the rig's model errors from
-    ``default_rng([seed, 1])``). Returns a dict of arrays with the keys of :data:`METRIC_KEYS`
-    (``success`` bool, ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for
-    a time that never came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`,
-    accumulated inside the loop); empty arrays for no starts.
+    random numbers for the same seed (in the order :func:`dipc.runs.run_prepared` documents).
+    Returns a dict of arrays with the keys of :data:`METRIC_KEYS` (``success`` bool,
+    ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never
+    came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the
+    loop); empty arrays for no starts.
     """
     try:
         shape = np.shape(initial_states)
@@ -192,11 +191,8 @@ def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc",
     boxes = {p: _profile_box(p, plant).batch_overrides(controller) for p in dict.fromkeys(names) if p}
     keys = {k for b in boxes.values() for k in b} - set(overrides)
     cfg, sim = SwingUpConfig(), SimConfig()
-
-    def default(k):
-        return getattr(cfg, k) if k in _CFG_FIELDS else getattr(sim, k)
-
-    out = {k: [boxes[p].get(k, default(k)) if p else default(k) for p in names] for k in keys}
+    base = {k: getattr(cfg, k) if k in _CFG_FIELDS else getattr(sim, k) for k in keys}
+    out = {k: [boxes[p].get(k, base[k]) if p else base[k] for p in names] for k in keys}
     return {**out, **overrides}
 
 

@@ -253,12 +253,10 @@ class PlantScenario(ScenarioFile):
         lo, hi, why = sim.box(pl)
         for j, name in enumerate(pl.state.names):
             if not lo[j] <= s0[j] <= hi[j]:
-                if pl.limits.get("rail") == j:
-                    raise _err(f"initial_state.{name}", s0[j],
-                               f"on the rail, |{name}| ≤ sim.rail = {hi[j]:g} m")
-                limit = next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
-                raise _err(f"initial_state.{name}", s0[j],
-                           f"within {limit} = [{lo[j]:g}, {hi[j]:g}]")
+                limit = next(k for k, v in pl.limits.items() if v == j)
+                raise _err(f"initial_state.{name}", s0[j], f"on the rail, |{name}| ≤ sim.rail = "
+                           f"{hi[j]:g} m" if limit == "rail" else
+                           f"within sim.{limit}_limits = [{lo[j]:g}, {hi[j]:g}]")
         self._check_run()
         check_run_size(self.duration, sim, sim_prefix="sim.")
         st = self.controller_settings()   # every setting checked now, not at run time
@@ -441,11 +439,9 @@ def _sim(t: dict, pl):
         kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
-    except DipcError as exc:
+    except DipcError as exc:   # u_max is written one per input: u1_max, …
         msg = str(exc)
-        if msg.startswith("u_max"):
-            raise ConfigError("sim." + msg.replace("u_max", "u*_max", 1)) from None
-        raise ConfigError(f"sim.{msg}") from None
+        raise ConfigError("sim." + ("u*" + msg[1:] if msg.startswith("u_max") else msg)) from None
 
 
 def _initial_state(v, pl) -> tuple:

@@ -18,8 +18,7 @@ for any compiled controller on any plant.
 
 ``step`` takes a float64 array of 6 (the fast path) or a tuple of 6 floats; anything else (5 or
 7 numbers, strings, a 2-D array) raises :class:`dipc.StateError` and advances nothing. A
-measurement with a non-finite entry or one outside :data:`MEASUREMENT_LIMITS` (|x| ≤ 100 m,
-|ẋ| ≤ 100 m/s, |θ1|, |θ2| ≤ 1e6 rad unwrapped, |θ̇1|, |θ̇2| ≤ 1000 rad/s: beyond any real
+measurement with a non-finite entry or one outside :data:`MEASUREMENT_LIMITS` (beyond any real
 DIPC, so a sensor fault), and any sample whose computed command is not finite, gives
 ``(0.0, 0.0, FAULT)`` and leaves the controller's memory unchanged: a hardware loop never gets
 a command computed from garbage.
@@ -77,10 +76,9 @@ class Realtime:
     (default: the controller's), on the model ``model`` (default: the controller's
     ``params``, else the plant's). :attr:`estimate` is the last estimate. ``rate_limits``
     is each coordinate's plausible |rate| [m/s or rad/s] (default :data:`PLAUSIBLE_RATES` by
-    kind): a position that moved further from the last accepted one than its rate allows
-    over the time between them, plus two encoder steps, and an estimate that is not finite
-    or has a rate beyond it are FAULT, the estimator's memory restored as well (the sample
-    was never taken), so one encoder glitch costs one sample.
+    kind, whose rule makes a sample FAULT, as does an estimate that is not finite), the
+    estimator's memory restored as well (the sample was never taken), so one encoder glitch
+    costs one sample.
 
     The time ``t`` of a step may not go back, nor move on by more than :data:`MAX_TIME_GAP`
     (a :class:`dipc.StateError`); :meth:`reset` starts a new run at any time.

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numba
 import numpy as np
@@ -151,12 +151,10 @@ class RunSettings:
         return plant.box(self.rail, dict(self.joint_limits))
 
     def as_dict(self) -> dict:
-        return {"control_rate": self.control_rate, "substeps": self.substeps,
-                "u_max": None if self.u_max is None else list(self.u_max), "rail": self.rail,
-                "joint_limits": {k: list(v) for k, v in self.joint_limits},
-                "noise_std": None if self.noise_std is None else list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every,
-                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
+        d = {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+             for f in fields(self) if f.name != "rig"}
+        d["joint_limits"] = {k: list(v) for k, v in self.joint_limits}
+        return d if self.rig is None else {**d, "rig": self.rig.as_dict()}
 
 
 def _positive_tuple(name, v, one: bool = False) -> tuple:
@@ -259,9 +257,7 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     run = one_run(plant, controller, initial_state, duration, params=params,
                   plant_params=plant_params, settings=settings,
                   controller_settings_=controller_settings_, rng=rng, engine=engine, pushes=pushes)
-    traj = _trajectory(controller, duration, **run)
-    traj.scenario["engine"] = run["engine"]
-    return traj
+    return _trajectory(controller, duration, **run)
 
 
 def one_run(plant, controller, initial_state, duration: float, *, params=None, plant_params=None,
@@ -310,13 +306,16 @@ def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, eng
     """The Trajectory of a run (:func:`one_run`), with its metadata and events."""
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
+    own = getattr(ctrl, "settings", None)
+    own = own() if callable(own) else own
+    own = {k: v for k, v in own.items() if k != "type"} if isinstance(own, dict) else {}
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
             "input_names": list(pl.inputs.names), "state_units": list(pl.state.units),
             "input_units": list(pl.inputs.units),
             "controller": {"kind": controller if isinstance(controller, str) else type(ctrl).__name__,
-                           **_settings_record(ctrl)},
+                           **own},
             "params": model.as_dict(), "sim": rs.as_dict(), "initial_state": s0.tolist(),
-            "duration": float(duration), "engine": "compiled",
+            "duration": float(duration), "engine": engine,
             "metrics": {"success": r["success"], "t_catch": r["t_catch"], "t_end": r["t_end"],
                         "stop_reason": reason, "energy_spent": r["work"],
                         **{f"max_abs_{u}": float(v) for u, v in zip(pl.inputs.names, r["peak_u"], strict=True)},
@@ -336,12 +335,6 @@ def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, eng
     return traj
 
 
-def _settings_record(ctrl) -> dict:
-    s = getattr(ctrl, "settings", None)
-    s = s() if callable(s) else s
-    return {k: v for k, v in s.items() if k != "type"} if isinstance(s, dict) else {}
-
-
 #: the simulator settings of a batch and their defaults (RunSettings fields)
 _SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
                  "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
@@ -349,13 +342,11 @@ _SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noi
 SIM_KEYS = tuple(_SIM_DEFAULTS)
 
 
+@dataclass
 class _All:
     """One value for every run of a batch (a setting given once), indexed like a list."""
 
-    __slots__ = ("value",)
-
-    def __init__(self, value):
-        self.value = value
+    value: object
 
     def __getitem__(self, i):
         return self.value
@@ -571,12 +562,10 @@ def _assemble(pl, controller, cols, x0, duration) -> dict:
     groups = [(idx, _group(pl, controller, cols, i, runs, duration, built))
               for i, idx in _groups(cols, runs)]
     first = common_kernels([g[2] for _, g in groups])
-    for _, g in groups:
-        k = g[2]
-        if first is None or k.config.shape != first.config.shape \
-                or k.memory.shape != first.memory.shape:
-            raise field_error(ConfigError, "controller settings", "per-run values that change the "
-                              "controller's kernels", "values that keep one compiled form for the batch")
+    if first is None or any(g[2].config.shape != first.config.shape
+                            or g[2].memory.shape != first.memory.shape for _, g in groups):
+        raise field_error(ConfigError, "controller settings", "per-run values that change the "
+                          "controller's kernels", "values that keep one compiled form for the batch")
     rigged = any(g[0].rig is not None for _, g in groups)
     check_batch_memory(pl, runs, max(g[1] for _, g in groups),
                        per_run_bytes(pl, first.config.shape[0], len(first.metrics)), duration,
@@ -654,12 +643,10 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
 
 def check_run_arguments(seed, trajectories, threads) -> None:
     """The seed, the trajectories' k and the thread count of a batch call."""
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")
-    if trajectories is not None and (isinstance(trajectories, bool)
-                                     or not isinstance(trajectories, (int, np.integer)) or trajectories < 1):
-        raise field_error(ConfigError, "trajectories", trajectories,
-                          "None or an integer ≥ 1 (keep every k-th sample)")
+    for name, v, lo, more in (("seed", seed, 0, ""),
+                              ("trajectories", trajectories, 1, " (keep every k-th sample)")):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo):
+            raise field_error(ConfigError, name, v, f"None or an integer ≥ {lo}{more}")
     check_threads(threads)
 
 

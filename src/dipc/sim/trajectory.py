@@ -122,14 +122,12 @@ class Trajectory:
             raise bad(f"this file is not an NPZ (zip) archive{looks}")
         try:
             with np.load(path, allow_pickle=False) as z:
-                missing = [k for k in _NPZ_KEYS if k not in z.files]
-                if missing:
-                    raise bad(f"it has no {', '.join(missing)} array")
-                arrays = {k: z[k] for k in _NPZ_KEYS}
-        except ConfigError:
-            raise
+                arrays = {k: z[k] for k in _NPZ_KEYS if k in z.files}
         except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error) as exc:
             raise bad(f"the file is damaged or truncated ({type(exc).__name__}: {exc})") from None
+        missing = [k for k in _NPZ_KEYS if k not in arrays]
+        if missing:
+            raise bad(f"it has no {', '.join(missing)} array")
         try:
             meta = json.loads(str(arrays.pop("meta")))
             mode_names = tuple(str(m) for m in meta["mode_names"])
