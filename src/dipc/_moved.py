@@ -66,9 +66,8 @@ class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         sys.modules[module.__name__] = importlib.import_module(MOVED[module.__name__])
 
 
-_FINDER = _Alias()
 if not any(isinstance(f, _Alias) for f in sys.meta_path):
-    sys.meta_path.insert(0, _FINDER)
+    sys.meta_path.insert(0, _Alias())
 
 
 def package_getattr(package: str):

@@ -68,8 +68,7 @@ from .sim.plant_scenario import (
 )
 from .trajectory import Trajectory
 
-SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
-            "delay", "record_every")
+SIM_KEYS = tuple(f.name for f in dataclasses.fields(SimConfig) if f.name != "rig")
 CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
 PARAMS_KEYS = ("preset",) + PARAM_FIELDS
 #: ``kind`` is reserved for the plant type (only "dipc" so far)

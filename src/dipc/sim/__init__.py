@@ -253,12 +253,11 @@ _NOTED: set = set()
 def _note_python_engine(controller) -> None:
     """Say once per controller class that it runs on the Python engine, and what that costs."""
     kind = type(controller).__name__
-    if kind in _NOTED:
-        return
-    _NOTED.add(kind)
-    warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x slower "
-                  "than the compiled loop (docs/architecture.md: add a controller)", DipcWarning,
-                  stacklevel=3)
+    if kind not in _NOTED:
+        _NOTED.add(kind)
+        warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x "
+                      "slower than the compiled loop (docs/architecture.md: add a controller)",
+                      DipcWarning, stacklevel=3)
 
 
 def simulate_ivp(params: Params, controller, initial_state, duration: float,

@@ -224,9 +224,7 @@ class PlantScenario(ScenarioFile):
             raise _err("params.preset", self.preset, "a preset of the " + pl.name + ": "
                        + ", ".join(repr(k) for k in pl.preset_names))
         for path, changes in (("params", self.params), ("plant", self.plant_changes)):
-            for k, v in dict(changes).items():
-                if k not in pl.param_fields:
-                    raise unknown_key(path, k, v, pl.param_fields)
+            check_keys(path, dict(changes), pl.param_fields)
         with prefixed("params"):
             model = self.model_params   # the preset with the overrides, validated
         with prefixed("plant"):

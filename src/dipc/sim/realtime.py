@@ -106,7 +106,6 @@ class Realtime:
         parts = [head, kernels.config, kernels.memory, np.zeros(nm), arr, np.zeros(m)]
         rig_block = self._rig_block(rig, delay, control_rate, model, controller)
         self.rig = rig
-        self.estimate = None
         if rig_block is not None:
             rc, em, pe = rig_block
             head[[mod.H_RC, mod.H_EM, mod.H_PE]] = rc.shape[0], em.shape[0], pe.shape[0]
@@ -116,9 +115,8 @@ class Realtime:
             #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
             self.rate_limits = tuple(float(v) for v in guard[:n // 2])
         self._ws = ws = np.concatenate(parts)
-        if rig_block is not None:
-            #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[at_estimate:at_estimate + n]
+        #: the estimate the last step made (a view into the workspace; None without a rig)
+        self.estimate = None if rig_block is None else ws[at_estimate:at_estimate + n]
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[mod.N_HEAD + nc:mod.N_HEAD + nc + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig

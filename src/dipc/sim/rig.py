@@ -200,9 +200,9 @@ class Rig:
                                       "≤ 1 when a sample has more than one RK4 substep (an overshooting "
                                       "response is defined per sample)")
                 lag_k[i] = 1.0 - (1.0 - resp[i]) ** (1.0 / substeps)
-        fr = np.empty(2 * nq)
-        fr[0::2] = self._per("coulomb", nq, "coordinate")
-        fr[1::2] = self._per("viscous", nq, "coordinate")
+        # (coulomb, viscous) of each coordinate in turn
+        fr = np.column_stack((self._per("coulomb", nq, "coordinate"),
+                              self._per("viscous", nq, "coordinate"))).ravel()
         est = ESTIMATORS.index(self.estimator)
         lp = 1.0 if self.velocity_filter == 0 else 1.0 - math.exp(-dt / self.velocity_filter)
         # the header after RC_ON, in the RC_* order (flags as 1.0 / 0.0)
