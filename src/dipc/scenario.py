@@ -186,9 +186,8 @@ class Scenario(ScenarioFile):
             d["plant"] = dict(self.plant)
         d["controller"] = self.config.as_dict()
         d["sim"] = self.sim.as_dict()
-        rig = d["sim"].pop("rig", None)
-        if rig is not None:
-            d["rig"] = rig
+        if "rig" in d["sim"]:
+            d["rig"] = d["sim"].pop("rig")
         return d
 
     _NOTES = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",

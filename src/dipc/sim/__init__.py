@@ -226,10 +226,8 @@ def simulate(params: Params, controller, initial_state, duration: float,
     return _record(plant, controller, config, s0, duration, run["engine"], run["r"])
 
 
-@functools.cache
-def _default_config() -> SimConfig:
-    """SimConfig() made and checked once: it is frozen, so every run without one shares it."""
-    return SimConfig()
+#: SimConfig() made and checked once: it is frozen, so every run without one shares it
+_default_config = functools.cache(SimConfig)
 
 
 def _checked(config, params, controller) -> SimConfig:

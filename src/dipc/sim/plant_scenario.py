@@ -371,8 +371,8 @@ def _from_dict(data: dict) -> PlantScenario:
     kind = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
     pl = registered_plant(kind)
     check_keys("plant", plant_t, ("kind",) + pl.param_fields)
-    kw: dict = {"plant": kind}
-    kw["plant_changes"] = tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())
+    kw: dict = {"plant": kind,
+                "plant_changes": tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())}
     params_t = dict(data.get("params", {}))
     check_keys("params", params_t, ("preset",) + pl.param_fields)
     kw["preset"] = params_t.pop("preset", default_preset(pl))

@@ -210,8 +210,4 @@ def _check_arrays(a: dict, mode_names: tuple, bad, widths: tuple = (6, 2)) -> No
 
 
 def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    return str(o)
+    return o.tolist() if isinstance(o, (np.ndarray, np.floating, np.integer, np.bool_)) else str(o)
