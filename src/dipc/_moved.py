@@ -61,17 +61,13 @@ class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
             return None
         return importlib.machinery.ModuleSpec(fullname, self)
 
-    def create_module(self, spec):
-        return None   # a placeholder that exec_module replaces in sys.modules
-
     def exec_module(self, module):
         # the import system returns what sys.modules holds under the name after this call
         sys.modules[module.__name__] = importlib.import_module(MOVED[module.__name__])
 
 
-_FINDER = _Alias()
 if not any(isinstance(f, _Alias) for f in sys.meta_path):
-    sys.meta_path.insert(0, _FINDER)
+    sys.meta_path.insert(0, _Alias())
 
 
 def package_getattr(package: str):

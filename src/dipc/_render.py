@@ -17,6 +17,7 @@ import re
 import sys
 from pathlib import Path
 
+from ._util import jit
 from .errors import ConfigError, field_error
 
 _BINDINGS = re.compile(r"# BINDINGS\n.*?# END BINDINGS\n", re.S)
@@ -52,8 +53,6 @@ def _source_of(mod: str) -> bytes:
 @functools.cache
 def _package_fingerprint() -> str:
     """The package's fingerprint, computed once per process (like numba's own view of it)."""
-    from ._util import jit
-
     return jit._fingerprint(jit.PACKAGE)
 
 
@@ -122,7 +121,7 @@ def _header(template: Path, lines, replace: dict) -> str:
 def describe(path: Path) -> dict:
     """The header of a rendered module's file: ``template``, ``bindings`` (import lines) and
     ``replaced`` (lines), plus ``name`` and ``used``, the time it was last loaded (:func:`load_rendered`'s stamp)."""
-    stamp = _used(path)
+    stamp = path.with_suffix(".used")
     got = {"name": path.stem, "template": "?", "bindings": [], "replaced": [],
            "used": (stamp if stamp.is_file() else path).stat().st_mtime}
     with path.open(encoding="utf-8") as f:
@@ -143,10 +142,6 @@ def rendered_modules() -> list[dict]:
     folder = cache_dir()
     files = folder.glob("*.py") if folder.is_dir() else []
     return sorted((describe(p) for p in files), key=lambda d: -d["used"])
-
-
-def _used(path: Path) -> Path:
-    return path.with_suffix(".used")
 
 
 def loaded() -> list[str]:
@@ -170,7 +165,7 @@ def load_rendered(name: str, text: str):
             os.replace(tmp, path)
         # when it was last used, for ``dipc info --loops``: a stamp beside it (touching the
         # module itself would make numba's cache, keyed on its time stamp, miss)
-        _used(path).touch()
+        path.with_suffix(".used").touch()
     except OSError as exc:
         raise field_error(ConfigError, "DIPC_LOOP_CACHE", str(folder),
                           f"a writable folder for the compiled loops ({exc.strerror})") from None

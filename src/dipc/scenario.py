@@ -56,7 +56,7 @@ from .model import STATE_NAMES
 from .params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 from .rig import Rig
 from .rig import from_table as _rig
-from .sim import SimConfig, matched_limits, simulate
+from .sim import SimConfig, matched_limits, plant_scenario, simulate
 from .sim.plant_scenario import (
     RIG_NOTE,
     TOP_KEYS,
@@ -68,8 +68,7 @@ from .sim.plant_scenario import (
 )
 from .trajectory import Trajectory
 
-SIM_KEYS = ("control_rate", "substeps", "u1_max", "u2_max", "rail", "th1_limits", "noise_std",
-            "delay", "record_every")
+SIM_KEYS = tuple(f.name for f in dataclasses.fields(SimConfig) if f.name != "rig")
 CONTROLLER_KEYS = tuple(f.name for f in dataclasses.fields(SwingUpConfig))
 PARAMS_KEYS = ("preset",) + PARAM_FIELDS
 #: ``kind`` is reserved for the plant type (only "dipc" so far)
@@ -92,10 +91,6 @@ def _finite_state(path: str, s) -> tuple:
         if not math.isfinite(v):
             raise _err(f"{path}.{name}", v, "finite")
     return tuple(float(v) for v in s)
-
-
-def _check_keys(path: str, table: dict, allowed: tuple) -> None:
-    check_keys(path, table, allowed, _SECTIONS)
 
 
 # --------------------------------------------------------------------------- the scenario
@@ -133,19 +128,14 @@ class Scenario(ScenarioFile):
             raise _err("initial_state", self.initial_state, "6 numbers (x, ẋ, θ1, θ̇1, θ2, θ̇2)")
         vals = tuple(_number(f"initial_state.{n}", v, expr=True) for n, v in zip(STATE_NAMES, s, strict=True))
         object.__setattr__(self, "initial_state", _finite_state("initial_state", vals))
-        generic = self._derive(_plant_changes(self.plant, self.params))   # every other check
-        for name, v in (("duration", generic.duration), ("seed", generic.seed),
-                        ("plant", generic.plant_changes), ("_generic", generic)):
-            object.__setattr__(self, name, v)   # as the generic scenario checked them
-
-    def _derive(self, plant: tuple) -> PlantScenario:
-        """This run as PlantScenario("dipc", "albahkali"), which checks it; its messages name
-        this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)."""
+        plant = _plant_changes(self.plant, self.params)
+        # every other check: this run as PlantScenario("dipc", "albahkali"), whose messages
+        # name this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)
         with prefixed("sim"):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
-            return PlantScenario(
+            generic = PlantScenario(
                 plant="dipc", controller="albahkali", preset=_preset_name(self.params),
                 params=tuple(self.params.as_dict().items()), plant_changes=plant,
                 settings=tuple(values_of(matched).items()), sim=self.sim.run_settings(),
@@ -153,6 +143,9 @@ class Scenario(ScenarioFile):
                 description=self.description)
         except ConfigError as exc:
             raise ConfigError(str(exc).replace("sim.joint1_limits", "sim.th1_limits")) from None
+        for name, v in (("duration", generic.duration), ("seed", generic.seed),
+                        ("plant", generic.plant_changes), ("_generic", generic)):
+            object.__setattr__(self, name, v)   # as the generic scenario checked them
 
     def generic(self) -> PlantScenario:
         """This scenario as the generic one of its pair: the same run, the same trajectory."""
@@ -193,9 +186,8 @@ class Scenario(ScenarioFile):
             d["plant"] = dict(self.plant)
         d["controller"] = self.config.as_dict()
         d["sim"] = self.sim.as_dict()
-        rig = d["sim"].pop("rig", None)
-        if rig is not None:
-            d["rig"] = rig
+        if "rig" in d["sim"]:
+            d["rig"] = d["sim"].pop("rig")
         return d
 
     _NOTES = {"params": "physical parameters, SI units (kg, m, kg·m², m/s²)",
@@ -238,8 +230,6 @@ def from_dict(data: dict, source: str = ""):
 
     A file that chooses another plant (``[plant] kind``) or controller (``[controller] kind``)
     than the paper's pair gives a :class:`dipc.plant_scenario.PlantScenario`."""
-    from . import plant_scenario
-
     if isinstance(data, dict) and plant_scenario.is_plant_scenario(data):
         return plant_scenario.from_dict(data, source)
     if isinstance(data, dict) and isinstance(data.get("controller"), dict) and "kind" in data["controller"]:
@@ -248,11 +238,11 @@ def from_dict(data: dict, source: str = ""):
 
 
 def _from_dict(data: dict) -> Scenario:
-    _check_keys("", data, TOP_KEYS)
+    check_keys("", data, TOP_KEYS, _SECTIONS)
     kw = read_top(data, _initial_state)
     kw["params"] = _params(data.get("params", {}))
     if "plant" in data:
-        _check_keys("plant", data["plant"], PLANT_KEYS)
+        check_keys("plant", data["plant"], PLANT_KEYS, _SECTIONS)
         kw["plant"] = {k: v if k == "kind" else _number(f"plant.{k}", v)
                        for k, v in data["plant"].items()}
     kw["config"] = _controller(data.get("controller", {}))
@@ -275,7 +265,7 @@ def parse_state(text: str, path: str = "initial_state") -> tuple:
 
 
 def _params(t: dict) -> Params:
-    _check_keys("params", t, PARAMS_KEYS)
+    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
     name = t.get("preset", "paper")
     if name not in PRESETS:
         raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
@@ -287,12 +277,12 @@ def _params(t: dict) -> Params:
 def _controller(t: dict) -> SwingUpConfig:
     """``[controller]`` read as every registered controller's settings are
     (:func:`dipc.core.settings.build` with SwingUpConfig's declared kinds)."""
-    _check_keys("controller", t, CONTROLLER_KEYS)
+    check_keys("controller", t, CONTROLLER_KEYS, _SECTIONS)
     return build(SwingUpConfig, t, registered_plant("dipc"))
 
 
 def _sim(t: dict) -> SimConfig:
-    _check_keys("sim", t, SIM_KEYS)
+    check_keys("sim", t, SIM_KEYS, _SECTIONS)
     kw = read_sim(t, len(STATE_NAMES))
     with prefixed("sim"):
         return SimConfig(**kw)

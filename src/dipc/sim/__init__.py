@@ -19,13 +19,14 @@ import numbers
 import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.integrate
 
 from .. import _physics as ph
-from ..control import SwingUpController, check_control_rate
+from .._version import __version__
+from ..control import SwingUpConfig, SwingUpController, check_control_rate
+from ..core.registry import plant as registered
 from ..errors import ConfigError, DipcWarning, SimulationError, field_error
 from ..model import STATE_NAMES, check_state, link2_energy
 from ..params import Params
@@ -43,11 +44,8 @@ from .checks import (  # noqa: F401 (dipc.sim's names since 0.1: the checks live
     push_rows,
     rig_rk4_per_sample,
 )
+from .runs import RunSettings, _noise_tuple, _positive_tuple, limits_pair, one_run
 from .trajectory import Event, Trajectory, mode_label
-
-if TYPE_CHECKING:
-    from .runs import RunSettings
-
 
 #: a start angle |θ1| or |θ2| above this [rad] (two turns) is almost surely in degrees: warned
 DEGREES_HINT = 4 * math.pi
@@ -81,8 +79,6 @@ class SimConfig:
     rig: object = None
 
     def __post_init__(self) -> None:
-        from .runs import RunSettings, _noise_tuple, _positive_tuple, limits_pair
-
         # one validation path: RunSettings checks the fields the two share (same names), its
         # helpers the DIPC's names for the others (u1_max, u2_max, th1_limits, six σ)
         rs = RunSettings(control_rate=self.control_rate, substeps=self.substeps, rail=self.rail,
@@ -110,19 +106,15 @@ class SimConfig:
         return 1.0 / self.control_rate
 
     def as_dict(self) -> dict:
-        return {"control_rate": self.control_rate, "substeps": self.substeps,
-                "u1_max": self.u1_max, "u2_max": self.u2_max, "rail": self.rail,
-                "th1_limits": list(self.th1_limits), "noise_std": list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every,
-                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
+        d = {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+             for f in dataclasses.fields(self) if f.name != "rig"}
+        return d if self.rig is None else {**d, "rig": self.rig.as_dict()}
 
 
 def swingup_controller(params: Params, config=None, sim: SimConfig | None = None) -> SwingUpController:
     """A :class:`SwingUpController` matched to a simulation: its control rate, and the
     simulator's actuator limits unless the controller's own are set (a controller knows its
     hardware)."""
-    from ..control import SwingUpConfig
-
     sim = SimConfig() if sim is None else sim
     config = matched_limits(SwingUpConfig() if config is None else config, sim)
     return SwingUpController(params, config, control_rate=sim.control_rate)
@@ -174,8 +166,6 @@ def _record(params, controller, config, s0, duration, engine, r) -> Trajectory:
     simulated plant's and ``model_params`` the controller's model, written only when it
     differs from the plant; a ``mode`` event (with E2) at the first sample and at every
     sample where the mode changes; a ``stop`` event after an early stop."""
-    from .._version import __version__
-
     settings = controller.settings() if hasattr(controller, "settings") else {"type": type(controller).__name__}
     rec = {"params": params.as_dict(), "E2T": params.E2T, "controller": settings,
            "sim": config.as_dict(), "initial_state": [float(v) for v in s0],
@@ -213,9 +203,6 @@ def simulate(params: Params, controller, initial_state, duration: float,
     checks of the paper's controller, the 0.1 record (``scenario``) and the mode events with
     E2.
     """
-    from ..core.registry import plant as registered
-    from .runs import one_run
-
     plant = params if plant is None else plant
     config = _checked(config, plant, controller)
     s0 = check_state(initial_state, "initial_state")
@@ -239,10 +226,8 @@ def simulate(params: Params, controller, initial_state, duration: float,
     return _record(plant, controller, config, s0, duration, run["engine"], run["r"])
 
 
-@functools.cache
-def _default_config() -> SimConfig:
-    """SimConfig() made and checked once: it is frozen, so every run without one shares it."""
-    return SimConfig()
+#: SimConfig() made and checked once: it is frozen, so every run without one shares it
+_default_config = functools.cache(SimConfig)
 
 
 def _checked(config, params, controller) -> SimConfig:
@@ -266,12 +251,11 @@ _NOTED: set = set()
 def _note_python_engine(controller) -> None:
     """Say once per controller class that it runs on the Python engine, and what that costs."""
     kind = type(controller).__name__
-    if kind in _NOTED:
-        return
-    _NOTED.add(kind)
-    warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x slower "
-                  "than the compiled loop (docs/architecture.md: add a controller)", DipcWarning,
-                  stacklevel=3)
+    if kind not in _NOTED:
+        _NOTED.add(kind)
+        warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x "
+                      "slower than the compiled loop (docs/architecture.md: add a controller)",
+                      DipcWarning, stacklevel=3)
 
 
 def simulate_ivp(params: Params, controller, initial_state, duration: float,
@@ -283,7 +267,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     dt = config.dt
     n = check_run_size(duration, config, "solve_ivp")
     warn_if_degrees(s0)
-    p = params.as_array()
+    p, lims = params.as_array(), (config.u1_max, config.u2_max)
     controller.reset()
 
     def rhs(_t, y, u1, u2):
@@ -294,7 +278,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     for k in range(n + 1):
         t = k * dt
         u1, u2 = controller(t, s)
-        u = (sc.saturate(float(u1), config.u1_max), sc.saturate(float(u2), config.u2_max))
+        u = tuple(min(max(float(v), -lim), lim) for v, lim in zip((u1, u2), lims, strict=True))
         rows.append((t, s, u, getattr(controller, "mode_code", 0)))
         if k < n:
             s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,

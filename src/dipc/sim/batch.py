@@ -10,6 +10,7 @@ start give the same metrics. Only per-run metrics are kept unless trajectories a
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Sequence
 
@@ -19,7 +20,8 @@ from .._physics import D2, L1, M2, G
 from ..control import SwingUpConfig
 from ..errors import ConfigError, field_error
 from ..params import PAPER, PARAM_FIELDS, Params
-from . import SimConfig, warn_if_degrees
+from . import SimConfig, runs, warn_if_degrees
+from .runs import _positive_tuple, _rows, limits_pair
 
 _CFG_FIELDS = {f.name for f in dataclasses.fields(SwingUpConfig)}
 _SIM_FIELDS = {f.name for f in dataclasses.fields(SimConfig)} - {"record_every"}
@@ -55,15 +57,12 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
     numba's thread count for this call.
 
     The paper's pair's face of :func:`dipc.runs.simulate_many_plant`: the same checks, loop and
-    random numbers for the same seed (:func:`dipc.runs.run_prepared`'s order: one noise seed
-    per run from ``numpy.random.default_rng(seed)``, then the rig's model errors from
-    ``default_rng([seed, 1])``). Returns a dict of arrays with the keys of :data:`METRIC_KEYS`
-    (``success`` bool, ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for
-    a time that never came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`,
-    accumulated inside the loop); empty arrays for no starts.
+    random numbers for the same seed (in the order :func:`dipc.runs.run_prepared` documents).
+    Returns a dict of arrays with the keys of :data:`METRIC_KEYS` (``success`` bool,
+    ``maneuvers`` int, ``final_state`` (n, 6), ``stop_reason`` str; NaN for a time that never
+    came; ``energy_spent`` [J] as :func:`dipc.metrics.energy_spent`, accumulated inside the
+    loop); empty arrays for no starts.
     """
-    from . import runs
-
     try:
         shape = np.shape(initial_states)
     except ValueError:           # rows of different lengths: prepare_many names them
@@ -81,11 +80,11 @@ def simulate_many(initial_states, duration: float = 8.0, *, params: Params | Seq
                 and controller in (None, "albahkali")):
             # ``params``: the model the controller is designed with (PAPER, the default, is the
             # DIPC's: another plant's default model is its own)
-            return simulate_many_generic(initial_states, duration, plant=plant or "dipc",
-                                         controller=controller or "albahkali", seed=seed,
-                                         params=None if params is PAPER else params,
-                                         pushes=pushes, trajectories=trajectories,
-                                         threads=threads, **overrides)
+            return runs.simulate_many_plant(initial_states, duration, plant=plant or "dipc",
+                                            controller=controller or "albahkali", seed=seed,
+                                            params=None if params is PAPER else params,
+                                            pushes=pushes, trajectories=trajectories,
+                                            threads=threads, **overrides)
         plant = None  # the paper's pair: this face, with every override
     batch = runs.prepare_batch(initial_states, duration, pushes, plant="dipc",
                                controller="albahkali", params=params, plant_params=plant,
@@ -137,8 +136,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
     names), ``th1_limits`` are ``joint_limits["joint1"]``; every other name is the same."""
     unknown = sorted(set(overrides) - _CFG_FIELDS - _SIM_FIELDS - _PLANT_FIELDS)
     if unknown:
-        import difflib
-
         near = difflib.get_close_matches(unknown[0], sorted(_CFG_FIELDS | _SIM_FIELDS | _PLANT_FIELDS), 1)
         hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise field_error(ConfigError, unknown[0], overrides[unknown[0]],
@@ -149,8 +146,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
         kw["u_max"] = (u1[0], u2[0]) if len(u1) == len(u2) == 1 else [
             (a, b) for a, b in zip(u1 * (n // len(u1)), u2 * (n // len(u2)), strict=True)]
     if "th1_limits" in overrides:
-        from .runs import _rows, limits_pair
-
         col = _rows("th1_limits", overrides["th1_limits"], n, 2)
         rows = [col[0]] if not isinstance(col, list) else col
         for lim in dict.fromkeys(rows):
@@ -163,8 +158,6 @@ def _generic_settings(overrides: dict, n: int) -> dict:
 def _limit_column(name: str, value, n: int) -> list:
     """An actuator limit of the face, one number > 0 (inf for none) for all runs or one per run:
     the list of them (one entry, or n)."""
-    from .runs import _positive_tuple, _rows
-
     col = _rows(name, value, n, None)
     return [_positive_tuple(name, v, one=True)[0] for v in (col if isinstance(col, list) else [col[0]])]
 
@@ -198,17 +191,11 @@ def _with_profile(profile, n: int, overrides: dict, plant: str = "dipc",
     boxes = {p: _profile_box(p, plant).batch_overrides(controller) for p in dict.fromkeys(names) if p}
     keys = {k for b in boxes.values() for k in b} - set(overrides)
     cfg, sim = SwingUpConfig(), SimConfig()
-
-    def default(k):
-        return getattr(cfg, k) if k in _CFG_FIELDS else getattr(sim, k)
-
-    out = {k: [boxes[p].get(k, default(k)) if p else default(k) for p in names] for k in keys}
+    base = {k: getattr(cfg, k) if k in _CFG_FIELDS else getattr(sim, k) for k in keys}
+    out = {k: [boxes[p].get(k, base[k]) if p else base[k] for p in names] for k in keys}
     return {**out, **overrides}
 
 
-def simulate_many_generic(initial_states, duration: float = 8.0, **kw) -> dict[str, np.ndarray]:
-    """Any compiled controller of the registry on any plant: :func:`dipc.runs.simulate_many_plant`
-    (the name this function had first)."""
-    from .runs import simulate_many_plant
-
-    return simulate_many_plant(initial_states, duration, **kw)
+#: any compiled controller of the registry on any plant: :func:`dipc.runs.simulate_many_plant`
+#: (the name this function had first)
+simulate_many_generic = runs.simulate_many_plant

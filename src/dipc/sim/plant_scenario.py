@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util.outdir import write_text
 from .._util.values import (
     _err,
     _integer,
@@ -49,10 +50,15 @@ from .._util.values import (
     toml_loads,
     unknown_key,
 )
+from .._version import __version__
 from ..core.registry import check_pair, controller_settings
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, values_of
 from ..errors import ConfigError, DipcError, ParameterError, cut, prefixed, shown
+from . import runs
+from .checks import check_run_size
+from .rig import from_table
+from .runs import RunSettings
 
 #: the controller a plant's scenario takes when ``[controller] kind`` is absent: one that does
 #: the job from the plant's own start with its default settings (docs/decisions.md, "The
@@ -144,8 +150,6 @@ class ScenarioFile:
 
     def to_toml(self) -> str:
         """The whole scenario as TOML text (every setting written; loads back equal)."""
-        from .._version import __version__
-
         d = self.to_dict()
         lines = [f"# dipc {__version__} scenario: dipc simulate --scenario THIS_FILE --out DIR",
                  *self._head()]
@@ -159,8 +163,6 @@ class ScenarioFile:
 
     def save(self, path, overwrite: bool = False) -> Path:
         """Write :meth:`to_toml` to ``path``; refuses to overwrite unless ``overwrite``."""
-        from .._util.outdir import write_text
-
         return write_text(path, self.to_toml(), overwrite)
 
 
@@ -214,9 +216,6 @@ class PlantScenario(ScenarioFile):
     description: str = ""
 
     def __post_init__(self) -> None:
-        from . import check_run_size
-        from .runs import RunSettings
-
         pl = registered_plant(self.plant)
         check_pair(pl.name, self.controller)
         if not self.preset:
@@ -225,9 +224,7 @@ class PlantScenario(ScenarioFile):
             raise _err("params.preset", self.preset, "a preset of the " + pl.name + ": "
                        + ", ".join(repr(k) for k in pl.preset_names))
         for path, changes in (("params", self.params), ("plant", self.plant_changes)):
-            for k, v in dict(changes).items():
-                if k not in pl.param_fields:
-                    raise unknown_key(path, k, v, pl.param_fields)
+            check_keys(path, dict(changes), pl.param_fields)
         with prefixed("params"):
             model = self.model_params   # the preset with the overrides, validated
         with prefixed("plant"):
@@ -254,12 +251,10 @@ class PlantScenario(ScenarioFile):
         lo, hi, why = sim.box(pl)
         for j, name in enumerate(pl.state.names):
             if not lo[j] <= s0[j] <= hi[j]:
-                if pl.limits.get("rail") == j:
-                    raise _err(f"initial_state.{name}", s0[j],
-                               f"on the rail, |{name}| ≤ sim.rail = {hi[j]:g} m")
-                limit = next(f"sim.{k}_limits" for k, v in pl.limits.items() if v == j)
-                raise _err(f"initial_state.{name}", s0[j],
-                           f"within {limit} = [{lo[j]:g}, {hi[j]:g}]")
+                limit = next(k for k, v in pl.limits.items() if v == j)
+                raise _err(f"initial_state.{name}", s0[j], f"on the rail, |{name}| ≤ sim.rail = "
+                           f"{hi[j]:g} m" if limit == "rail" else
+                           f"within sim.{limit}_limits = [{lo[j]:g}, {hi[j]:g}]")
         self._check_run()
         check_run_size(self.duration, sim, sim_prefix="sim.")
         st = self.controller_settings()   # every setting checked now, not at run time
@@ -304,19 +299,15 @@ class PlantScenario(ScenarioFile):
 
     def make_controller(self):
         """The controller, built for the model and the control rate."""
-        from .runs import build_controller
-
-        return build_controller(self.plant_object, self.controller, dict(self.settings),
-                                self.model_params, self.sim.control_rate)
+        return runs.build_controller(self.plant_object, self.controller, dict(self.settings),
+                                     self.model_params, self.sim.control_rate)
 
     def run(self):
         """Simulate on the compiled loop (:func:`dipc.simulate_plant`)."""
-        from .runs import simulate_plant
-
         simulated = self.plant_params if self.plant_changes else None
-        traj = simulate_plant(self.plant_object, self.make_controller(), self.initial_state,
-                              self.duration, params=self.model_params, plant_params=simulated,
-                              settings=self.sim, rng=np.random.default_rng(self.seed))
+        traj = runs.simulate_plant(self.plant_object, self.make_controller(), self.initial_state,
+                                   self.duration, params=self.model_params, plant_params=simulated,
+                                   settings=self.sim, rng=np.random.default_rng(self.seed))
         traj.scenario["controller"]["kind"] = self.controller
         traj.scenario["seed"] = self.seed   # (the record's keys in their 0.2 order)
         traj.scenario["preset"] = self.preset
@@ -380,8 +371,8 @@ def _from_dict(data: dict) -> PlantScenario:
     kind = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
     pl = registered_plant(kind)
     check_keys("plant", plant_t, ("kind",) + pl.param_fields)
-    kw: dict = {"plant": kind}
-    kw["plant_changes"] = tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())
+    kw: dict = {"plant": kind,
+                "plant_changes": tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())}
     params_t = dict(data.get("params", {}))
     check_keys("params", params_t, ("preset",) + pl.param_fields)
     kw["preset"] = params_t.pop("preset", default_preset(pl))
@@ -394,8 +385,6 @@ def _from_dict(data: dict) -> PlantScenario:
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
     if "rig" in data:
-        from .rig import from_table
-
         kw["sim"] = dataclasses.replace(kw["sim"], rig=from_table(dict(data["rig"])))
         kw["sim"].for_plant(pl)
     kw.update(read_top(data, lambda v: _initial_state(v, pl)))
@@ -436,8 +425,6 @@ def read_sim(t: dict, n_state: int) -> dict:
 
 
 def _sim(t: dict, pl):
-    from .runs import RunSettings
-
     check_keys("sim", t, sim_keys(pl))
     kw = read_sim(t, pl.n_state)
     u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
@@ -450,11 +437,9 @@ def _sim(t: dict, pl):
         kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
-    except DipcError as exc:
+    except DipcError as exc:   # u_max is written one per input: u1_max, …
         msg = str(exc)
-        if msg.startswith("u_max"):
-            raise ConfigError("sim." + msg.replace("u_max", "u*_max", 1)) from None
-        raise ConfigError(f"sim.{msg}") from None
+        raise ConfigError("sim." + ("u*" + msg[1:] if msg.startswith("u_max") else msg)) from None
 
 
 def _initial_state(v, pl) -> tuple:

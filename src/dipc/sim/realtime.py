@@ -18,8 +18,7 @@ for any compiled controller on any plant.
 
 ``step`` takes a float64 array of 6 (the fast path) or a tuple of 6 floats; anything else (5 or
 7 numbers, strings, a 2-D array) raises :class:`dipc.StateError` and advances nothing. A
-measurement with a non-finite entry or one outside :data:`MEASUREMENT_LIMITS` (|x| ≤ 100 m,
-|ẋ| ≤ 100 m/s, |θ1|, |θ2| ≤ 1e6 rad unwrapped, |θ̇1|, |θ̇2| ≤ 1000 rad/s: beyond any real
+measurement with a non-finite entry or one outside :data:`MEASUREMENT_LIMITS` (beyond any real
 DIPC, so a sensor fault), and any sample whose computed command is not finite, gives
 ``(0.0, 0.0, FAULT)`` and leaves the controller's memory unchanged: a hardware loop never gets
 a command computed from garbage.
@@ -30,10 +29,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
 
+from .. import loop
 from ..control import SupervisorView, SwingUpConfig, SwingUpController
+from ..core.plant import Plant
+from ..core.registry import plant as registered
 from ..errors import StateError, field_error
 from ..params import Params
+from .rig import Rig, memory_size
 
 #: mode code returned for a measurement that is not finite or not plausible, or a command that is
 #: not finite (the inputs are then zero and the memory unchanged)
@@ -72,10 +76,9 @@ class Realtime:
     (default: the controller's), on the model ``model`` (default: the controller's
     ``params``, else the plant's). :attr:`estimate` is the last estimate. ``rate_limits``
     is each coordinate's plausible |rate| [m/s or rad/s] (default :data:`PLAUSIBLE_RATES` by
-    kind): a position that moved further from the last accepted one than its rate allows
-    over the time between them, plus two encoder steps, and an estimate that is not finite
-    or has a rate beyond it are FAULT, the estimator's memory restored as well (the sample
-    was never taken), so one encoder glitch costs one sample.
+    kind, whose rule makes a sample FAULT, as does an estimate that is not finite), the
+    estimator's memory restored as well (the sample was never taken), so one encoder glitch
+    costs one sample.
 
     The time ``t`` of a step may not go back, nor move on by more than :data:`MAX_TIME_GAP`
     (a :class:`dipc.StateError`); :meth:`reset` starts a new run at any time.
@@ -83,10 +86,6 @@ class Realtime:
 
     def __init__(self, controller, plant="dipc", measurement_limits=None, rig=None, delay=0,
                  control_rate=None, model=None, rate_limits=None):
-        from .. import loop
-        from ..core.plant import Plant
-        from ..core.registry import plant as registered
-
         if not (isinstance(plant, str) or isinstance(plant, Plant)):
             raise field_error(StateError, "plant", type(plant).__name__, "a plant name (dipc.plants()) or a Plant")
         self.plant = registered(plant) if isinstance(plant, str) else plant
@@ -107,7 +106,6 @@ class Realtime:
         parts = [head, kernels.config, kernels.memory, np.zeros(nm), arr, np.zeros(m)]
         rig_block = self._rig_block(rig, delay, control_rate, model, controller)
         self.rig = rig
-        self.estimate = None
         if rig_block is not None:
             rc, em, pe = rig_block
             head[[mod.H_RC, mod.H_EM, mod.H_PE]] = rc.shape[0], em.shape[0], pe.shape[0]
@@ -117,9 +115,8 @@ class Realtime:
             #: each coordinate's plausible |rate| (see :data:`PLAUSIBLE_RATES`)
             self.rate_limits = tuple(float(v) for v in guard[:n // 2])
         self._ws = ws = np.concatenate(parts)
-        if rig_block is not None:
-            #: the estimate the last step made (a view into the workspace)
-            self.estimate = ws[at_estimate:at_estimate + n]
+        #: the estimate the last step made (a view into the workspace; None without a rig)
+        self.estimate = None if rig_block is None else ws[at_estimate:at_estimate + n]
         #: the controller's whole memory (a view into the workspace)
         self.memory = ws[mod.N_HEAD + nc:mod.N_HEAD + nc + nm]
         step = mod.rt_step if rig_block is None else mod.rt_step_rig
@@ -131,8 +128,6 @@ class Realtime:
         """(rig configuration, estimator memory, model parameters) of a rig, or None."""
         if rig is None:
             return None
-        from .rig import Rig, memory_size
-
         if not isinstance(rig, Rig):
             raise field_error(StateError, "rig", type(rig).__name__, "a dipc.rig.Rig or None")
         if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
@@ -306,8 +301,6 @@ def _admit_tuple(step, n: int, y) -> None:
 def _compile_only(step, key, n: int | None) -> None:
     """Compile ``step`` for a float64 array ``y`` (``n`` None) or a tuple of ``n`` floats, then
     close it to any other form again; ``key`` joins :data:`_SEALED`."""
-    from numba import types
-
     arr = types.Array(types.float64, 1, "C")
     step.disable_compile(False)
     try:

@@ -14,19 +14,33 @@ from __future__ import annotations
 import importlib
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
+import numba
 import numpy as np
 
 from .. import loop
-from .._util.threads import call_threaded
+from .._util.threads import call_threaded, check_threads
 from ..core.controller import common_kernels
+from ..core.registry import check_pair, controller_settings
 from ..core.registry import controller as make_controller
-from ..core.registry import controller_settings
 from ..core.registry import plant as registered_plant
-from ..core.settings import build, filled
+from ..core.settings import build, describe, filled
 from ..errors import ConfigError, DipcError, StateError, field_error
-from .checks import _auto_substeps, check_duration, check_run_size, disturbance_rows, draw_noise_std
+from .checks import (
+    LIMITS,
+    _auto_substeps,
+    _check_pushes,
+    _kick_rows,
+    check_duration,
+    check_run_size,
+    disturbance_rows,
+    draw_noise_std,
+    push_rows,
+)
+from .python_engine import run as run_python
+from .rig import Rig, draw_model_error
+from .trajectory import Event, Trajectory
 
 importlib.import_module("..controllers", __package__)   # the registry's built-in controllers
 
@@ -51,8 +65,6 @@ class RunSettings:
     rig: object = None
 
     def __post_init__(self) -> None:
-        from .rig import Rig
-
         rig = Rig(**self.rig) if isinstance(self.rig, dict) else self.rig
         if rig is not None and not isinstance(rig, Rig):
             raise field_error(ConfigError, "rig", type(rig).__name__, "a dipc.rig.Rig, a dict of its fields or None")
@@ -111,8 +123,6 @@ class RunSettings:
         """(rig configuration, estimator model, actuators' noise, simulated plant) of a run,
         the model error and the noise drawn from ``rng``; (None, None, None, simulated) without
         a rig."""
-        from .rig import draw_model_error
-
         rig = self.rig
         if rig is None:
             return None, None, None, simulated
@@ -141,12 +151,10 @@ class RunSettings:
         return plant.box(self.rail, dict(self.joint_limits))
 
     def as_dict(self) -> dict:
-        return {"control_rate": self.control_rate, "substeps": self.substeps,
-                "u_max": None if self.u_max is None else list(self.u_max), "rail": self.rail,
-                "joint_limits": {k: list(v) for k, v in self.joint_limits},
-                "noise_std": None if self.noise_std is None else list(self.noise_std),
-                "delay": self.delay, "record_every": self.record_every,
-                **({"rig": self.rig.as_dict()} if self.rig is not None else {})}
+        d = {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+             for f in fields(self) if f.name != "rig"}
+        d["joint_limits"] = {k: list(v) for k, v in self.joint_limits}
+        return d if self.rig is None else {**d, "rig": self.rig.as_dict()}
 
 
 def _positive_tuple(name, v, one: bool = False) -> tuple:
@@ -194,8 +202,6 @@ def build_controller(plant, name: str, settings: dict | None = None, params=None
                      control_rate: float = 1000.0):
     """The registry's controller ``name`` for ``plant``, its ``settings`` checked against the
     dataclass its registration declares (unknown keys and bad values named)."""
-    from ..core.registry import check_pair
-
     check_pair(plant.name, name)
     cls = controller_settings(name)
     kw = dict(settings or {})
@@ -225,12 +231,10 @@ def _kernels_of(ctrl, what, engine: str = "compiled"):
         raise field_error(ConfigError, "engine", engine, "'auto', 'compiled' or 'python'")
     make = getattr(ctrl, "compiled", None)
     kernels = make() if callable(make) and engine != "python" else None
-    if kernels is None and engine == "compiled":
-        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "(compiled() is None: a single run takes it on engine='python')")
-    if kernels is None and not callable(ctrl):
-        raise field_error(ConfigError, "controller", what, "a controller with a compiled form "
-                          "or callable as controller(t, measured) -> inputs")
+    if kernels is None and (engine == "compiled" or not callable(ctrl)):
+        raise field_error(ConfigError, "controller", what, "a controller with a compiled form " + (
+            "(compiled() is None: a single run takes it on engine='python')" if engine == "compiled"
+            else "or callable as controller(t, measured) -> inputs"))
     return kernels
 
 
@@ -253,9 +257,7 @@ def simulate_plant(plant, controller, initial_state, duration: float, *, params=
     run = one_run(plant, controller, initial_state, duration, params=params,
                   plant_params=plant_params, settings=settings,
                   controller_settings_=controller_settings_, rng=rng, engine=engine, pushes=pushes)
-    traj = _trajectory(controller, duration, **run)
-    traj.scenario["engine"] = run["engine"]
-    return traj
+    return _trajectory(controller, duration, **run)
 
 
 def one_run(plant, controller, initial_state, duration: float, *, params=None, plant_params=None,
@@ -264,8 +266,6 @@ def one_run(plant, controller, initial_state, duration: float, *, params=None, p
     record from): the plant ``pl``, the checked settings ``rs``, the controller ``ctrl``, the
     start ``s0``, the ``model`` and ``simulated`` parameters, the loop's result ``r``
     (:func:`dipc.loop.run`) and the ``engine`` that ran it."""
-    from .checks import _check_pushes, _kick_rows
-
     pl = resolve_plant(plant)
     rs = (settings or RunSettings()).for_plant(pl)
     model = pl.params if params is None else params
@@ -294,8 +294,6 @@ def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
     """The one place a single run goes to a loop: the compiled one (:func:`dipc.loop.run`)
     or, for a controller without kernels, the Python engine."""
     if kernels is None:
-        from .python_engine import run as run_python
-
         return run_python(pl, simulated, ctrl, s0, n, rs, noise, pushes,
                           getattr(ctrl, "catch_mode", None))
     rc, pe, un, _ = rig
@@ -306,17 +304,18 @@ def _run(pl, simulated, ctrl, kernels, s0, n, rs, noise, rig, pushes) -> dict:
 
 def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, engine):
     """The Trajectory of a run (:func:`one_run`), with its metadata and events."""
-    from .trajectory import Event, Trajectory
-
     names = tuple(getattr(ctrl, "mode_names", ("open_loop",)))
     reason = loop.REASONS[r["reason"]]
+    own = getattr(ctrl, "settings", None)
+    own = own() if callable(own) else own
+    own = {k: v for k, v in own.items() if k != "type"} if isinstance(own, dict) else {}
     meta = {"plant": pl.name, "state_names": list(pl.state.names),
             "input_names": list(pl.inputs.names), "state_units": list(pl.state.units),
             "input_units": list(pl.inputs.units),
             "controller": {"kind": controller if isinstance(controller, str) else type(ctrl).__name__,
-                           **_settings_record(ctrl)},
+                           **own},
             "params": model.as_dict(), "sim": rs.as_dict(), "initial_state": s0.tolist(),
-            "duration": float(duration), "engine": "compiled",
+            "duration": float(duration), "engine": engine,
             "metrics": {"success": r["success"], "t_catch": r["t_catch"], "t_end": r["t_end"],
                         "stop_reason": reason, "energy_spent": r["work"],
                         **{f"max_abs_{u}": float(v) for u, v in zip(pl.inputs.names, r["peak_u"], strict=True)},
@@ -336,24 +335,18 @@ def _trajectory(controller, duration, pl, rs, ctrl, s0, model, simulated, r, eng
     return traj
 
 
-def _settings_record(ctrl) -> dict:
-    s = getattr(ctrl, "settings", None)
-    s = s() if callable(s) else s
-    return {k: v for k, v in s.items() if k != "type"} if isinstance(s, dict) else {}
-
-
+#: the simulator settings of a batch and their defaults (RunSettings fields)
+_SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
+                 "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
 #: simulator settings of simulate_many_plant (the rest are the controller's settings)
-SIM_KEYS = ("control_rate", "substeps", "u_max", "rail", "noise_std", "delay", "joint_limits",
-            "rig")
+SIM_KEYS = tuple(_SIM_DEFAULTS)
 
 
+@dataclass
 class _All:
     """One value for every run of a batch (a setting given once), indexed like a list."""
 
-    __slots__ = ("value",)
-
-    def __init__(self, value):
-        self.value = value
+    value: object
 
     def __getitem__(self, i):
         return self.value
@@ -412,8 +405,6 @@ def simulate_many_plant(initial_states, duration: float = 8.0, *, plant="dipc", 
 
 def prepare_batch(initial_states, duration, pushes=None, **kw) -> dict:
     """:func:`prepare_many` with the pushes, a bad value of one run named with its index."""
-    from .checks import push_rows
-
     try:
         batch = prepare_many(initial_states, duration, **kw)
     except RunError as exc:
@@ -428,11 +419,6 @@ class RunError(ConfigError):
     def __init__(self, message: str, run: int, runs: int):
         super().__init__(message)
         self.run, self.runs = run, runs
-
-
-#: the simulator settings of a batch and their defaults (RunSettings fields)
-_SIM_DEFAULTS = {"control_rate": 1000.0, "substeps": None, "u_max": np.inf, "noise_std": 0.0,
-                 "rail": math.inf, "delay": 0, "joint_limits": (), "rig": None}
 
 
 def prepare_many(initial_states, duration: float = 8.0, *, plant="dipc", controller="lqr",
@@ -476,8 +462,6 @@ def _columns(pl, controller, params, plant_params, settings: dict, runs: int) ->
                               "plant_<field> with a field of the " + pl.name + ": "
                               + ", ".join(pl.param_fields))
     if isinstance(controller, str):
-        from ..core.settings import describe
-
         cls = controller_settings(controller)
         cw = {s.name: (len(s.components) if s.is_vector else None)
               for s in (describe(cls, pl) if cls is not None else [])}
@@ -578,12 +562,10 @@ def _assemble(pl, controller, cols, x0, duration) -> dict:
     groups = [(idx, _group(pl, controller, cols, i, runs, duration, built))
               for i, idx in _groups(cols, runs)]
     first = common_kernels([g[2] for _, g in groups])
-    for _, g in groups:
-        k = g[2]
-        if first is None or k.config.shape != first.config.shape \
-                or k.memory.shape != first.memory.shape:
-            raise field_error(ConfigError, "controller settings", "per-run values that change the "
-                              "controller's kernels", "values that keep one compiled form for the batch")
+    if first is None or any(g[2].config.shape != first.config.shape
+                            or g[2].memory.shape != first.memory.shape for _, g in groups):
+        raise field_error(ConfigError, "controller settings", "per-run values that change the "
+                          "controller's kernels", "values that keep one compiled form for the batch")
     rigged = any(g[0].rig is not None for _, g in groups)
     check_batch_memory(pl, runs, max(g[1] for _, g in groups),
                        per_run_bytes(pl, first.config.shape[0], len(first.metrics)), duration,
@@ -608,8 +590,6 @@ def _assemble(pl, controller, cols, x0, duration) -> dict:
 def _rig_rows(plant, groups, runs):
     """The rig part of a batch: its configuration rows, the actuators' noise σ, each run's
     model-error fraction, model and plant_<field> values (Rig() for the runs without one)."""
-    from .rig import Rig
-
     cache: dict = {}
     nrc = loop.no_rig(plant).shape[0]
     out = {"config": np.empty((runs, nrc)), "input_noise": np.empty((runs, plant.n_input)),
@@ -640,10 +620,6 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     """A batch's per-run arrays (``per_run`` bytes a run), its kept trajectories (every
     ``trajectories``-th of ``longest`` samples) and the noise of its runs in flight, within
     ``dipc.sim.LIMITS['bytes']``; refused in one line naming what to change."""
-    import numba
-
-    from .checks import LIMITS
-
     n, m = plant.n_state, plant.n_input
     fixed = runs * per_run
     kept = runs * (longest // trajectories + 2) * 8 * (2 + n + m) if trajectories else 0
@@ -667,14 +643,10 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
 
 def check_run_arguments(seed, trajectories, threads) -> None:
     """The seed, the trajectories' k and the thread count of a batch call."""
-    from .._util.threads import check_threads
-
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise field_error(ConfigError, "seed", seed, "None or an integer ≥ 0")
-    if trajectories is not None and (isinstance(trajectories, bool)
-                                     or not isinstance(trajectories, (int, np.integer)) or trajectories < 1):
-        raise field_error(ConfigError, "trajectories", trajectories,
-                          "None or an integer ≥ 1 (keep every k-th sample)")
+    for name, v, lo, more in (("seed", seed, 0, ""),
+                              ("trajectories", trajectories, 1, " (keep every k-th sample)")):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo):
+            raise field_error(ConfigError, name, v, f"None or an integer ≥ {lo}{more}")
     check_threads(threads)
 
 
@@ -744,8 +716,6 @@ def model_error_rows(params_rows, models, fractions, rng, fixed=None):
     from ``rng``) about its model (:func:`dipc.rig.draw_model_error`), then the fields a run
     sets explicitly (``fixed[i]``, its ``plant_<field>`` values) put back: a sweep of one plant
     parameter under a model error has that parameter as swept and the others drawn."""
-    from .rig import draw_model_error
-
     if not np.any(np.asarray(fractions) > 0):
         return params_rows
     out = params_rows.copy()
