@@ -21,6 +21,21 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(20240611)
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _registry_of_the_file():
+    """What a test file registers (test_architecture's toy plants and controllers) ends with the
+    file: the next file in the same process sees the shipped registry, and its name lists."""
+    from dipc.core import registry
+
+    tables = (registry._PLANTS, registry._PLANT_FACTORIES, registry._CONTROLLERS,
+              registry._SETTINGS, registry._CONTROLLER_PLANTS)
+    saved = [dict(t) for t in tables]
+    yield
+    for t, old in zip(tables, saved, strict=True):
+        t.clear()
+        t.update(old)
+
+
 @pytest.fixture(scope="module")
 def own_trajopt_cache(tmp_path_factory):
     """A trajopt plan cache of the test module's own (``pytestmark = pytest.mark.usefixtures(
