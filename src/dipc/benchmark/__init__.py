@@ -648,46 +648,58 @@ def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
     return written
 
 
-def _broken(w):
-    """A wrapped angle with NaN at each wrap, so a line does not cross the panel there."""
-    w = np.array(w, dtype=float)
-    w[1:][np.abs(np.diff(w)) > np.pi] = np.nan
-    return w
+def _overlay(trajs: dict, tag, panels, size, title: str, path: Path) -> Path:
+    """The runs of ``trajs`` overlaid, each labelled ``tag(name, traj)``: a panel per (label,
+    ``"states"`` or ``"inputs"``, column, wrapped, [(y, line style)] drawn over the runs); a
+    wrapped angle is NaN at each wrap, so a line does not cross the panel there."""
+    from ..analysis.plot import _new_figure, save_figure, wrap_angle
+
+    fig = _new_figure(size, layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True)
+    tags = {name: tag(name, traj) for name, traj in trajs.items()}
+    for ax, (label, array, col, wrapped, lines) in zip(axes, panels, strict=True):
+        for name, traj in trajs.items():
+            y = getattr(traj, array)[:, col]
+            if wrapped:
+                y = wrap_angle(y)
+                y[1:][np.abs(np.diff(y)) > np.pi] = np.nan
+            ax.plot(traj.t, y, lw=0.9, label=tags[name])
+        for y, style in lines:
+            ax.axhline(y, **style)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=9)
+    return save_figure(fig, path, dpi=110, overwrite=True)
+
+
+def _dotted(*values) -> list:
+    """The finite ones of ``values`` as dotted lines (a limit)."""
+    return [(b, dict(color="k", ls=":", lw=0.8)) for b in values if math.isfinite(b)]
 
 
 def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """The paper's start run by every controller in ``box``, overlaid: x, θ1, θ2, u1, u2."""
-    from ..analysis.plot import _new_figure, save_figure, wrap_angle
-
-    fig = _new_figure((8.0, 9.0), layout="constrained")
-    axes = fig.subplots(5, 1, sharex=True)
     lim = box.limits()
-    panels = (("x [m]", lambda t: t.states[:, 0], ("rail", lim["rail"])),
-              ("θ1 [rad]", lambda t: t.states[:, 2], ("th1", lim["th1_limits"])),
-              ("θ2 wrapped [rad]", lambda t: _broken(wrap_angle(t.states[:, 4])), None),
-              ("u1 [N]", lambda t: t.inputs[:, 0], ("u", lim["u1_max"])),
-              ("u2 [N·m]", lambda t: t.inputs[:, 1], ("u", lim["u2_max"])))
-    for ax, (label, f, bound) in zip(axes, panels, strict=True):
-        for name, traj in trajs.items():
-            crit = C.evaluate(traj, success_test=box.success)   # the box's own test
-            held = " (held)" if box.success == "held" else ""
-            tag = (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
-                   else f"{name}: failed ({traj.stop_reason})")
-            ax.plot(traj.t, f(traj), lw=0.9, label=tag)
-        if bound is not None:   # link 1's range as it is, a rail or an input limit ±v
-            kind, v = bound
-            for b in v if kind == "th1" else (-v, v):
-                if math.isfinite(b):
-                    ax.axhline(b, color="k", ls=":", lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[1].axhline(HALF_PI, color="grey", lw=0.6)
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
+    rail, u1, u2 = lim["rail"], lim["u1_max"], lim["u2_max"]
+    panels = (("x [m]", "states", 0, False, _dotted(-rail, rail)),
+              ("θ1 [rad]", "states", 2, False,
+               _dotted(*lim["th1_limits"]) + [(HALF_PI, dict(color="grey", lw=0.6))]),
+              ("θ2 wrapped [rad]", "states", 4, True, []),
+              ("u1 [N]", "inputs", 0, False, _dotted(-u1, u1)),
+              ("u2 [N·m]", "inputs", 1, False, _dotted(-u2, u2)))
+
+    def tag(name, traj):
+        crit = C.evaluate(traj, success_test=box.success)   # the box's own test
+        held = " (held)" if box.success == "held" else ""
+        return (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
+                else f"{name}: failed ({traj.stop_reason})")
+
     note = "" if box.text() == "no limits" else " (dotted: the limits)"
     desc = textwrap.fill(f"{box.text()}{note}", 110)   # a rig's description is long
-    fig.suptitle(f"the paper's start (34) in the box {box.name!r}\n{desc}", fontsize=9)
-    return save_figure(fig, path, dpi=110, overwrite=True)
+    return _overlay(trajs, tag, panels, (8.0, 9.0),
+                    f"the paper's start (34) in the box {box.name!r}\n{desc}", path)
 
 
 def _figure_start(box: Box) -> str:
@@ -698,33 +710,19 @@ def _figure_start(box: Box) -> str:
 def start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """A box of another plant: its start run by every controller, overlaid: each coordinate
     (angles wrapped) and each input, the rules' success in each label."""
-    from ..analysis.plot import _new_figure, save_figure, wrap_angle
-
     pl, params = registry.plant(box.plant), _rules_params(box)
-    nq = pl.n_state // 2
-    fig = _new_figure((8.0, 2.0 * (nq + pl.n_input)), layout="constrained")
-    axes = fig.subplots(nq + pl.n_input, 1, sharex=True)
-    for name, traj in trajs.items():
+    st, ins = pl.state, pl.inputs
+    panels = [(f"{st.names[j]} [{st.units[j]}]", "states", j, st.angles[j], [])
+              for j in range(0, pl.n_state, 2)]
+    panels += [(f"{ins.names[j]} [{ins.units[j]}]", "inputs", j, False, _dotted(-u, u))
+               for j, u in enumerate(box.sim_config().u_max_array(pl))]
+
+    def tag(name, traj):
         ok, t_up = dfki.tip_success(traj, params)
-        tag = f"{name}: swing-up {t_up:.2f} s" if ok else f"{name}: failed"
-        for j in range(nq):
-            q = traj.states[:, 2 * j]
-            axes[j].plot(traj.t, _broken(wrap_angle(q)) if pl.state.angles[2 * j] else q,
-                         lw=0.9, label=tag)
-        for j in range(pl.n_input):
-            axes[nq + j].plot(traj.t, traj.inputs[:, j], lw=0.9)
-    for j in range(nq):
-        axes[j].set_ylabel(f"{pl.state.names[2 * j]} [{pl.state.units[2 * j]}]")
-    for j, u in enumerate(box.sim_config().u_max_array(pl)):
-        axes[nq + j].set_ylabel(f"{pl.inputs.names[j]} [{pl.inputs.units[j]}]")
-        for b in (-u, u) if math.isfinite(u) else ():
-            axes[nq + j].axhline(b, color="k", ls=":", lw=0.8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"the start of the box {box.name!r}\n{box.text()}", fontsize=9)
-    return save_figure(fig, path, dpi=110, overwrite=True)
+        return f"{name}: swing-up {t_up:.2f} s" if ok else f"{name}: failed"
+
+    return _overlay(trajs, tag, panels, (8.0, 2.0 * len(panels)),
+                    f"the start of the box {box.name!r}\n{box.text()}", path)
 
 
 # --------------------------------------------------------------------------- the folder
