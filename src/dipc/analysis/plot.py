@@ -179,11 +179,12 @@ def _mode_handles(names, line: bool = False) -> list:
     return [Patch(facecolor=mode_color(n), edgecolor="0.6", label=n) for n in names]
 
 
-def _mode_legend(fig, intervals, **kw) -> None:
+def _mode_legend(owner, intervals, ncol: int = 9, **kw) -> None:
+    """The shading's colours: a legend of ``owner`` (a figure or an axes), if any mode shows."""
     handles = _mode_handles(_modes_in(intervals))
     if handles:
-        fig.legend(handles=handles, ncol=min(len(handles), 9), fontsize=7, frameon=False,
-                   title="supervisor mode", title_fontsize=7, **kw)
+        owner.legend(handles=handles, ncol=min(len(handles), ncol), fontsize=7, frameon=False,
+                     title="supervisor mode", title_fontsize=7, **kw)
 
 
 def _legends_above_data(items, fontsize=7):
@@ -409,11 +410,8 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
     if len(t) and t[-1] > t[0]:
         ax.set_xlim(t[0], t[-1])
     ax.add_artist(_legends_above_data([(ax, drawn)])[0])
-    handles = _mode_handles(_modes_in(intervals))
-    if handles:  # the shading's colours, beside the plot (the layout makes room for it)
-        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                  borderaxespad=0.0, frameon=False, title="supervisor mode", title_fontsize=7,
-                  alignment="left")
+    _mode_legend(ax, intervals, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                 borderaxespad=0.0, alignment="left")   # beside the plot (the layout makes room)
     return _saved(fig, path, overwrite)
 
 

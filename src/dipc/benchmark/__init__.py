@@ -76,7 +76,6 @@ from ..sim.rig import Rig
 from ..sim.trajectory import Trajectory
 from . import dfki
 
-HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
 DURATION = 10.0
 #: the seed of the random starts (and of any measurement noise a box asks for)
@@ -685,7 +684,7 @@ def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     rail, u1, u2 = lim["rail"], lim["u1_max"], lim["u2_max"]
     panels = (("x [m]", "states", 0, False, _dotted(-rail, rail)),
               ("θ1 [rad]", "states", 2, False,
-               _dotted(*lim["th1_limits"]) + [(HALF_PI, dict(color="grey", lw=0.6))]),
+               _dotted(*lim["th1_limits"]) + [(math.pi / 2, dict(color="grey", lw=0.6))]),
               ("θ2 wrapped [rad]", "states", 4, True, []),
               ("u1 [N]", "inputs", 0, False, _dotted(-u1, u1)),
               ("u2 [N·m]", "inputs", 1, False, _dotted(-u2, u2)))
@@ -777,20 +776,6 @@ def _read_json(path: Path, force: bool, damaged: str) -> dict | None:
     return data
 
 
-def _read_manifest(out: Path, force: bool) -> dict | None:
-    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
-    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
-                     "({why}): restore it, or pass --force to run the benchmark again into the "
-                     "folder")
-    if man is None:
-        return None
-    if man.get("kind") != "dipc benchmark":
-        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
-                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
-                          "(a benchmark never replaces files it did not write, not with --force)")
-    return man
-
-
 def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
     """A new or empty folder, one an earlier benchmark of the same settings wrote (its
     manifest), or (``force``) one of another benchmark or a folder of other files, none of
@@ -813,7 +798,13 @@ def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
                               "another folder (a benchmark never replaces files it did not "
                               "write, not with --force either)")
         return
-    man = _read_manifest(out, force)
+    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
+                     "({why}): restore it, or pass --force to run the benchmark again into the "
+                     "folder")
+    if man is not None and man.get("kind") != "dipc benchmark":
+        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
+                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
+                          "(a benchmark never replaces files it did not write, not with --force)")
     if man is None or force:
         return
     other = [f"{k} {_show(man.get(k))} there, {_show(manifest[k])} now" for k in _SETTINGS
