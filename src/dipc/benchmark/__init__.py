@@ -10,9 +10,9 @@ controller overlaid (x, θ1, θ2, u1, u2).
 Controllers are registry names (:func:`dipc.controllers`). By default the benchmark runs every
 controller registered for the DIPC first (``register_controller(..., plants=("dipc", …))``): the
 swing-up controllers of this plant. Today those are ``albahkali``, ``energy`` and ``trajopt``;
-a new one joins by being registered, and nothing else. The paper's
-controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
-:func:`dipc.runs.simulate_many_plant`. A controller that declares the settings ``u1_max`` /
+a new one joins by being registered, and nothing else. Each runs on
+:func:`dipc.runs.simulate_many_plant` (the paper's too: the same runs as on
+:func:`dipc.simulate_many`, its face). A controller that declares the settings ``u1_max`` /
 ``u2_max`` (or ``u_max``) is given the box's input limits, as the paper's plans with them; one
 that declares ``rail_max`` and ``th1_min``/``th1_max`` the box's rail and link-1 range, and one
 that declares ``plan_start`` each run's start (a planner: ``trajopt``). A controller reporting a
@@ -71,7 +71,6 @@ from ..errors import ConfigError, DipcWarning
 from ..plants.dipc.params import PAPER
 from ..scenario import _initial_state
 from ..sim import check_run_size, runs
-from ..sim.batch import simulate_many
 from ..sim.rig import Rig
 from ..sim.trajectory import Trajectory
 from . import dfki
@@ -318,23 +317,16 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
     own.update(_start_settings(name, starts))
     extra = dict(extra or {})
     traj = 1 if record else None
-    if name == "albahkali":   # the paper's pair: its own batch path (and its limits' planning)
-        kw = {k: getattr(sim, k) for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail",
-                                           "th1_limits", "noise_std", "delay", "rig")}
-        kw.update(box.batch_overrides() if box.controller == name else {})
-        kw.update(extra)
-        r = simulate_many(starts, duration, seed=seed, trajectories=traj, **kw)
-    else:
-        lo, hi = sim.th1_limits
-        joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
-        kw = dict(control_rate=sim.control_rate, substeps=sim.substeps,
-                  u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
-                  noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
-        if box.controller == name:
-            own.update(box.settings)
-        kw.update(extra)
-        r = runs.simulate_many_plant(starts, duration, plant="dipc", controller=name, seed=seed,
-                                     trajectories=traj, **kw, **own)
+    lo, hi = sim.th1_limits
+    joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
+    kw = dict(control_rate=sim.control_rate, substeps=sim.substeps,
+              u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
+              noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
+    if box.controller == name:
+        own.update(box.settings)
+    kw.update(extra)
+    r = runs.simulate_many_plant(starts, duration, plant="dipc", controller=name, seed=seed,
+                                 trajectories=traj, **kw, **own)
     return r, ctrl
 
 
@@ -436,8 +428,8 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
         if box.success == "held":   # caught and held to the end (the studies' outcomes)
             from ..studies.runner import outcomes
 
-            t_c = r["t_balance"] if "t_balance" in r else r["t_catch"]
-            out[sweep] = float(np.mean(outcomes(r["success"], t_c, r["stop_reason"]) != "failed"))
+            out[sweep] = float(np.mean(outcomes(r["success"], r["t_catch"], r["stop_reason"])
+                                       != "failed"))
         else:
             out[sweep] = float(np.mean(r["success"]))
     out["parameters"] = float(np.mean([out[p] for p in ROBUST_PARAMS]))
