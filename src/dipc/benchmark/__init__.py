@@ -298,35 +298,25 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
                record: bool = True):
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
-    acts on every controller; its ``[controller]`` settings are the paper's controller's. A
-    box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
-    if box.rules is not None:
-        rs, params, pl = box.sim_config(), _rules_params(box), runs.resolve_plant(box.plant)
-        own = _rules_settings(name, box)
-        r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
-                                     params=params, seed=seed, trajectories=1,
-                                     control_rate=rs.control_rate, substeps=rs.substeps,
-                                     u_max=list(rs.u_max_array(pl)), **own)
-        return r, runs.build_controller(pl, name, own, params=params,
-                                        control_rate=rs.control_rate)
+    acts on every controller; its ``[settings]`` on its ``controller``. A box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
     sim = box.sim_config()
-    lim = box.limits()
-    own = _limits_settings(name, lim)
-    pl = registry.plant("dipc")
-    ctrl = runs.build_controller(pl, name, own, control_rate=sim.control_rate)
-    own.update(_start_settings(name, starts))
-    extra = dict(extra or {})
-    traj = 1 if record else None
-    lo, hi = sim.th1_limits
-    joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
-    kw = dict(control_rate=sim.control_rate, substeps=sim.substeps,
-              u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
-              noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
-    if box.controller == name:
-        own.update(box.settings)
-    kw.update(extra)
-    r = runs.simulate_many_plant(starts, duration, plant="dipc", controller=name, seed=seed,
-                                 trajectories=traj, **kw, **own)
+    if box.rules is not None:
+        pl, params, own = registry.plant(box.plant), _rules_params(box), _rules_settings(name, box)
+        kw = dict(params=params, u_max=list(sim.u_max_array(pl)))
+    else:
+        pl, params, own = registry.plant("dipc"), None, _limits_settings(name, box.limits())
+        lo, hi = sim.th1_limits
+        joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
+        kw = dict(u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
+                  noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
+        kw.update(extra or {})
+    ctrl = runs.build_controller(pl, name, own, params=params, control_rate=sim.control_rate)
+    if box.rules is None:   # each run's start for a planner, the box's settings for its controller
+        own.update(_start_settings(name, starts))
+        own.update(box.settings if box.controller == name else {})
+    r = runs.simulate_many_plant(starts, duration, plant=pl.name, controller=name, seed=seed,
+                                 trajectories=1 if record else None, control_rate=sim.control_rate,
+                                 substeps=sim.substeps, **kw, **own)
     return r, ctrl
 
 
