@@ -211,8 +211,7 @@ class Animator:
         self.u2_head, = ax.plot([], [], ls="none", color=U2_COLOR, ms=7, zorder=7)
         flash = dict(fontsize=8, color="w", fontweight="bold", zorder=8, va="center",
                      bbox=dict(boxstyle="round,pad=0.2", fc=FLASH_COLOR, ec="none"))
-        self.u1_flash = ax.text(0, 0, "", ha="center", **flash)
-        self.u2_flash = ax.text(0, 0, "", ha="center", **flash)
+        self.u1_flash, self.u2_flash = (ax.text(0, 0, "", ha="center", **flash) for _ in range(2))
         self.time_text, self.mode_text, self.u_text = _scene_texts(ax)
         self._arrow_legend(xlim, ylim)
 

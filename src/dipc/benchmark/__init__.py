@@ -388,8 +388,7 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
                      for t in np.sort(rng.uniform(1.0, 7.0, 2))]
             lists += [kicks] * n_st
         return x0, {"pushes": lists}
-    lo, hi = ROBUST_OTHERS[sweep]
-    v = np.repeat(np.linspace(lo, hi, ROBUST_STEPS), n_st)
+    v = np.repeat(np.linspace(*ROBUST_OTHERS[sweep], ROBUST_STEPS), n_st)
     if sweep == "velocity_noise":
         return x0, {"noise_std": np.asarray(sim.noise_std, dtype=float)
                     + np.outer(v, (0.0, 0.1, 0.0, 1.0, 0.0, 1.0))}
@@ -497,8 +496,7 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "integrated_abs_u2_median": _median(rows, "integrated_abs_u_u2"),
            "step_time_us": 1e6 * _median(rows, "step_time", only_success=False),
            "step_time_gross_us": 1e6 * _median(rows, "step_time_gross", only_success=False),
-           "solve_time_median": _median([r for r in rows if "solve_time" in r], "solve_time",
-                                        only_success=False),
+           "solve_time_median": _median(rows, "solve_time", only_success=False),
            "skipped": skipped}
 
 
@@ -584,9 +582,8 @@ def leaderboard_md(table: list, info: dict) -> str:
         lines.append("")
     else:
         lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
-        norms = C.normalizations()
         lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
-                  + ", ".join(f"{k} {v:.4g}" for k, v in norms.items()) + "."]
+                  + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + "."]
     lines += ["Compute time: the controller's compiled step replayed on every run's recorded "
               "states through dipc.realtime, minus the same replay of a step that computes "
               "nothing (dipc.criteria.step_time).", ""]
