@@ -138,10 +138,8 @@ class Animator:
     def __init__(self, traj: Trajectory, params: Params | None = None, figsize=(8.0, 5.4),
                  dpi: int = 100, arrow_length: float = 0.2, speed: float = 1.0,
                  window: tuple[float, float] | None = None):
-        s, self._t, self._ok, self._last_ok = _finite_record(traj)
-        self.traj = traj
+        s = _open(self, traj, figsize, dpi, speed, window, (0.06, 0.80, 0.67))
         self.params = params_of(traj, params)
-        self.speed = float(speed)
         self.arrow_length = float(arrow_length)
         pos = positions(self.params, s[self._ok])
         self._pos = {k: np.full((len(s), 2), np.nan) for k in pos}
@@ -149,21 +147,13 @@ class Animator:
             self._pos[k][self._ok] = v
         self._e2 = link2_energy_series(traj, self.params)
         self.e2t = _e2t(traj, self.params)
-        u = np.asarray(traj.inputs, dtype=float)
-        self._u = np.where(np.isfinite(u), u, 0.0)
         #: the arrows' scale (N, N·m): an arrow of ``arrow_length`` m / a quarter turn
-        self.u_scale = (_u_scale(u[:, 0]), _u_scale(u[:, 1]))
+        self.u_scale = (_u_scale(self._u[:, 0]), _u_scale(self._u[:, 1]))
         # the impulses: samples beyond the arrows' cap, flagged (and held) when drawn
         self._impulses = [np.nonzero(np.abs(self._u[:, j]) > CAP * self.u_scale[j])[0]
                           for j in range(2)]
         self.rail = _scenario_limit(traj, "rail", ("sim",))
         self.reach = self.params.l1 + self.params.l2
-        self.window = _play_window(self._t, window)
-
-        self.fig = _new_figure(figsize)
-        self.fig.set_dpi(dpi)
-        self.ax = self.fig.add_axes((0.06, 0.31, 0.80, 0.67))
-        self.uax = self.fig.add_axes((0.06, 0.075, 0.80, 0.17))
         self.eax = self.fig.add_axes((0.91, 0.36, 0.03, 0.55))
         self._setup_scene(s)
         self._setup_inputs()
@@ -819,10 +809,22 @@ def _show_time_and_mode(anim, i: int) -> None:
     anim.mode_text.get_bbox_patch().set_facecolor(mode_color(mode))
 
 
-def _play_window(t: np.ndarray, window) -> tuple[float, float]:
-    """The time window shown: the record's span, or ``window`` (t0, t1); never empty."""
-    t0, t1 = (t[0], t[-1]) if window is None else (float(window[0]), float(window[1]))
-    return (t0, t1 if t1 > t0 else t0 + 1e-3)
+def _open(anim, traj, figsize, dpi: int, speed: float, window, box) -> np.ndarray:
+    """An animator's record (the states returned), its inputs (non-finite ones as 0), its time
+    window (the record's span, or ``window`` (t0, t1); never empty) and its figure: the scene
+    ``ax`` above the inputs' inset ``uax``, both at (left, width) of ``box``, ``ax`` its height."""
+    s, anim._t, anim._ok, anim._last_ok = _finite_record(traj)
+    anim.traj, anim.speed = traj, float(speed)
+    u = np.asarray(traj.inputs, dtype=float)
+    anim._u = np.where(np.isfinite(u), u, 0.0)
+    t0, t1 = (anim._t[0], anim._t[-1]) if window is None else (float(window[0]), float(window[1]))
+    anim.window = (t0, t1 if t1 > t0 else t0 + 1e-3)
+    anim.fig = _new_figure(figsize)
+    anim.fig.set_dpi(dpi)
+    left, width, height = box
+    anim.ax = anim.fig.add_axes((left, 0.31, width, height))
+    anim.uax = anim.fig.add_axes((left, 0.075, width, 0.17))
+    return s
 
 
 class ChainAnimator:
@@ -838,11 +840,10 @@ class ChainAnimator:
         from ..core.registry import plant as registered_plant
         from ..plants.chain import SHIPPED
 
-        s, self._t, self._ok, self._last_ok = _finite_record(traj)
+        s = _open(self, traj, figsize, dpi, speed, window, (0.07, 0.90, 0.66))
         if traj.plant not in SHIPPED:
             raise field_error(ConfigError, "plant", traj.plant,
                               "a shipped chain to animate: " + ", ".join(SHIPPED))
-        self.traj, self.speed = traj, float(speed)
         pl = registered_plant(traj.plant)
         rec = (traj.scenario or {}).get("params") or {}
         params = {f: float(rec.get(f, getattr(pl.params, f))) for f in pl.param_fields}
@@ -852,17 +853,10 @@ class ChainAnimator:
         self.has_cart = SHIPPED[traj.plant].has_cart
         n_links = pos.shape[1] - 1
         reach = sum(params[f"l{i + 1}"] for i in range(n_links))
-        u = np.asarray(traj.inputs, dtype=float)
-        self._u = np.where(np.isfinite(u), u, 0.0)
-        self.u_peak = np.max(np.abs(self._u), axis=0) if len(u) else np.zeros(0)
+        self.u_peak = np.max(np.abs(self._u), axis=0) if len(self._u) else np.zeros(0)
         #: the inset's scale of each input: a round number near its 95th percentile of |u| (the
         #: peaks of the impulses would flatten everything else), the inset clipped at CAP times it
         self.u_scale = np.array([_u_scale(self._u[:, j]) for j in range(self._u.shape[1])])
-        self.window = _play_window(self._t, window)
-        self.fig = _new_figure(figsize)
-        self.fig.set_dpi(dpi)
-        self.ax = self.fig.add_axes((0.07, 0.31, 0.90, 0.66))
-        self.uax = self.fig.add_axes((0.07, 0.075, 0.90, 0.17))
         self._setup_scene(pos, reach, n_links)
         self._setup_inputs(traj, pl)
         self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
