@@ -110,6 +110,20 @@ def test_benchmark_plant_refusals(tmp_path):
     assert not any(tmp_path.iterdir())
 
 
+def test_benchmark_never_replaces_a_users_start_figure(tmp_path):
+    """A folder that is no benchmark's, holding a file under the name the pendubot box's start
+    figure takes, is refused before any run, with --force too (the benchmark's list of its
+    files named the DIPC's figure, paper_start_dfki.png, so the run replaced the user's file)."""
+    mine = tmp_path / "mine"
+    (mine / "figures").mkdir(parents=True)
+    (mine / "figures" / "start_dfki.png").write_bytes(b"my figure")
+    one_line_error(run("benchmark", "--out", mine, "--plant", "pendubot", "--controllers",
+                       "impulse", "--quick", "--force"),
+                   "holds figures/start_dfki.png, which no benchmark wrote")
+    assert (mine / "figures" / "start_dfki.png").read_bytes() == b"my figure"
+    assert sorted(p.name for p in mine.rglob("*")) == ["figures", "start_dfki.png"]
+
+
 def _csv(folder):
     with open(folder / "leaderboard.csv", newline="") as fh:
         return list(csv.DictReader(fh))

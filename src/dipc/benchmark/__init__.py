@@ -685,6 +685,11 @@ def _figure_start(box: Box) -> str:
     return "start" if box.rules is not None else "paper"
 
 
+def _start_png(box: Box) -> str:
+    """The file of a box's start figure in ``figures/``: ``paper_start_BOX``, under rules ``start_BOX``."""
+    return f"{'' if box.rules is not None else 'paper_'}start_{box.name}.png"
+
+
 def start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """A box of another plant: its start run by every controller, overlaid: each coordinate
     (angles wrapped) and each input, the rules' success in each label."""
@@ -728,10 +733,10 @@ def _outputs(ctrls, bxs, quick: bool) -> list[str]:
     out = [MANIFEST, "leaderboard.csv", "leaderboard.md"]
     out += [f"figures/{col}.png" for col in CHARTS]
     for b in bxs:
-        out.append(f"figures/paper_start_{b.name}.png")
+        out.append(f"figures/{_start_png(b)}")
         for c in ctrls:
             out += [f"runs/{c}--{b.name}{tail}" for tail in
-                    (".json", "--paper.npz") + (() if quick else ("--robustness.json",))]
+                    (".json", f"--{_figure_start(b)}.npz") + (() if quick else ("--robustness.json",))]
     return out
 
 
@@ -935,10 +940,8 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
         bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
         for box in (b for b in bxs if b.name in paper_runs):   # the start figures of the runs kept
-            ruled = box.rules is not None
-            (start_figure if ruled else paper_start_figure)(
-                paper_runs[box.name], box,
-                out / "figures" / f"{'' if ruled else 'paper_'}start_{box.name}.png")
+            (start_figure if box.rules is not None else paper_start_figure)(
+                paper_runs[box.name], box, out / "figures" / _start_png(box))
     return table
 
 
