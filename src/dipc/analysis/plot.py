@@ -276,10 +276,8 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
     _legends_above_data([(eax, drawn), *limited])
     m = _metrics.summary(traj)
     bits = [f"stop: {m['stop_reason']}", "balanced" if m["success"] else "not balanced"]
-    if math.isfinite(m["t_pump_end"]):
-        bits.append(f"pump end {m['t_pump_end']:.3f} s (:)")
-    if math.isfinite(m["t_balance"]):
-        bits.append(f"LQR {m['t_balance']:.3f} s (--)")
+    bits += [f"{what} {m[k]:.3f} s ({line})" for k, what, line in
+             (("t_pump_end", "pump end", ":"), ("t_balance", "LQR", "--")) if math.isfinite(m[k])]
     fig.suptitle("DIPC swing-up — " + ", ".join(bits), fontsize=10, y=0.985)
     _mode_legend(fig, intervals, loc="upper center", bbox_to_anchor=(0.5, 0.965))
     return axes
