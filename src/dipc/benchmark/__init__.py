@@ -840,11 +840,9 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
         return _from_json(data["scores"])
     if box.rules is not None:   # v2's sub-scores, their mean, the model sweep's parameters not run
         v2 = dfki.robustness(c, _rules_params(box), duration, SEED, **_rules_settings(c, box))
-        rob = {k: v2[k] for k in dfki.SWEEPS}
-        rob.update(robustness=v2["score"],
-                   model_parameters_missing=v2.get("model_parameters_missing", []),
-                   model_parameters_skipped=[list(v) for v in
-                                             v2.get("model_parameters_skipped", [])])
+        rob = {**{k: v2[k] for k in dfki.SWEEPS}, "robustness": v2["score"],
+               **{k: v2.get(k, []) for k in ("model_parameters_missing",
+                                             "model_parameters_skipped")}}
         say(f"  {c} in {box.name}: {box.rules} robustness v2 {rob['robustness']:.3g}")
     else:
         rob = run_robustness(c, box, rstarts, duration, SEED)
