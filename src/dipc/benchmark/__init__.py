@@ -730,8 +730,7 @@ _SETTINGS = ("controllers", "boxes", "quick", "starts_file")
 
 def _outputs(ctrls, bxs, quick: bool) -> list[str]:
     """Every file a benchmark of these controllers and boxes writes (relative to its folder)."""
-    out = [MANIFEST, "leaderboard.csv", "leaderboard.md"]
-    out += [f"figures/{col}.png" for col in CHARTS]
+    out = [MANIFEST, "leaderboard.csv", "leaderboard.md", *(f"figures/{c}.png" for c in CHARTS)]
     for b in bxs:
         out.append(f"figures/{_start_png(b)}")
         for c in ctrls:
