@@ -10,9 +10,9 @@ controller overlaid (x, θ1, θ2, u1, u2).
 Controllers are registry names (:func:`dipc.controllers`). By default the benchmark runs every
 controller registered for the DIPC first (``register_controller(..., plants=("dipc", …))``): the
 swing-up controllers of this plant. Today those are ``albahkali``, ``energy`` and ``trajopt``;
-a new one joins by being registered, and nothing else. The paper's
-controller runs on :func:`dipc.simulate_many` (its own batch path); any other on
-:func:`dipc.runs.simulate_many_plant`. A controller that declares the settings ``u1_max`` /
+a new one joins by being registered, and nothing else. Each runs on
+:func:`dipc.runs.simulate_many_plant` (the paper's too: the same runs as on
+:func:`dipc.simulate_many`, its face). A controller that declares the settings ``u1_max`` /
 ``u2_max`` (or ``u_max``) is given the box's input limits, as the paper's plans with them; one
 that declares ``rail_max`` and ``th1_min``/``th1_max`` the box's rail and link-1 range, and one
 that declares ``plan_start`` each run's start (a planner: ``trajopt``). A controller reporting a
@@ -71,12 +71,10 @@ from ..errors import ConfigError, DipcWarning
 from ..plants.dipc.params import PAPER
 from ..scenario import _initial_state
 from ..sim import check_run_size, runs
-from ..sim.batch import simulate_many
 from ..sim.rig import Rig
 from ..sim.trajectory import Trajectory
 from . import dfki
 
-HALF_PI = 0.5 * math.pi
 #: the length of every benchmark run [s]
 DURATION = 10.0
 #: the seed of the random starts (and of any measurement noise a box asks for)
@@ -300,42 +298,25 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
                record: bool = True):
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
-    acts on every controller; its ``[controller]`` settings are the paper's controller's. A
-    box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
-    if box.rules is not None:
-        rs, params, pl = box.sim_config(), _rules_params(box), runs.resolve_plant(box.plant)
-        own = _rules_settings(name, box)
-        r = runs.simulate_many_plant(starts, duration, plant=box.plant, controller=name,
-                                     params=params, seed=seed, trajectories=1,
-                                     control_rate=rs.control_rate, substeps=rs.substeps,
-                                     u_max=list(rs.u_max_array(pl)), **own)
-        return r, runs.build_controller(pl, name, own, params=params,
-                                        control_rate=rs.control_rate)
+    acts on every controller; its ``[settings]`` on its ``controller``. A box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
     sim = box.sim_config()
-    lim = box.limits()
-    own = _limits_settings(name, lim)
-    pl = registry.plant("dipc")
-    ctrl = runs.build_controller(pl, name, own, control_rate=sim.control_rate)
-    own.update(_start_settings(name, starts))
-    extra = dict(extra or {})
-    traj = 1 if record else None
-    if name == "albahkali":   # the paper's pair: its own batch path (and its limits' planning)
-        kw = {k: getattr(sim, k) for k in ("control_rate", "substeps", "u1_max", "u2_max", "rail",
-                                           "th1_limits", "noise_std", "delay", "rig")}
-        kw.update(box.batch_overrides() if box.controller == name else {})
-        kw.update(extra)
-        r = simulate_many(starts, duration, seed=seed, trajectories=traj, **kw)
+    if box.rules is not None:
+        pl, params, own = registry.plant(box.plant), _rules_params(box), _rules_settings(name, box)
+        kw = dict(params=params, u_max=list(sim.u_max_array(pl)))
     else:
+        pl, params, own = registry.plant("dipc"), None, _limits_settings(name, box.limits())
         lo, hi = sim.th1_limits
         joints = {"joint1": (lo, hi)} if (math.isfinite(lo) or math.isfinite(hi)) else {}
-        kw = dict(control_rate=sim.control_rate, substeps=sim.substeps,
-                  u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
+        kw = dict(u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
                   noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
-        if box.controller == name:
-            own.update(box.settings)
-        kw.update(extra)
-        r = runs.simulate_many_plant(starts, duration, plant="dipc", controller=name, seed=seed,
-                                     trajectories=traj, **kw, **own)
+        kw.update(extra or {})
+    ctrl = runs.build_controller(pl, name, own, params=params, control_rate=sim.control_rate)
+    if box.rules is None:   # each run's start for a planner, the box's settings for its controller
+        own.update(_start_settings(name, starts))
+        own.update(box.settings if box.controller == name else {})
+    r = runs.simulate_many_plant(starts, duration, plant=pl.name, controller=name, seed=seed,
+                                 trajectories=1 if record else None, control_rate=sim.control_rate,
+                                 substeps=sim.substeps, **kw, **own)
     return r, ctrl
 
 
@@ -407,8 +388,7 @@ def _robust_runs(sweep: str, box: Box, starts, seed: int):
                      for t in np.sort(rng.uniform(1.0, 7.0, 2))]
             lists += [kicks] * n_st
         return x0, {"pushes": lists}
-    lo, hi = ROBUST_OTHERS[sweep]
-    v = np.repeat(np.linspace(lo, hi, ROBUST_STEPS), n_st)
+    v = np.repeat(np.linspace(*ROBUST_OTHERS[sweep], ROBUST_STEPS), n_st)
     if sweep == "velocity_noise":
         return x0, {"noise_std": np.asarray(sim.noise_std, dtype=float)
                     + np.outer(v, (0.0, 0.1, 0.0, 1.0, 0.0, 1.0))}
@@ -437,8 +417,8 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
         if box.success == "held":   # caught and held to the end (the studies' outcomes)
             from ..studies.runner import outcomes
 
-            t_c = r["t_balance"] if "t_balance" in r else r["t_catch"]
-            out[sweep] = float(np.mean(outcomes(r["success"], t_c, r["stop_reason"]) != "failed"))
+            out[sweep] = float(np.mean(outcomes(r["success"], r["t_catch"], r["stop_reason"])
+                                       != "failed"))
         else:
             out[sweep] = float(np.mean(r["success"]))
     out["parameters"] = float(np.mean([out[p] for p in ROBUST_PARAMS]))
@@ -516,8 +496,7 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "integrated_abs_u2_median": _median(rows, "integrated_abs_u_u2"),
            "step_time_us": 1e6 * _median(rows, "step_time", only_success=False),
            "step_time_gross_us": 1e6 * _median(rows, "step_time_gross", only_success=False),
-           "solve_time_median": _median([r for r in rows if "solve_time" in r], "solve_time",
-                                        only_success=False),
+           "solve_time_median": _median(rows, "solve_time", only_success=False),
            "skipped": skipped}
 
 
@@ -603,9 +582,8 @@ def leaderboard_md(table: list, info: dict) -> str:
         lines.append("")
     else:
         lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
-        norms = C.normalizations()
         lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
-                  + ", ".join(f"{k} {v:.4g}" for k, v in norms.items()) + "."]
+                  + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + "."]
     lines += ["Compute time: the controller's compiled step replayed on every run's recorded "
               "states through dipc.realtime, minus the same replay of a step that computes "
               "nothing (dipc.criteria.step_time).", ""]
@@ -648,46 +626,58 @@ def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
     return written
 
 
-def _broken(w):
-    """A wrapped angle with NaN at each wrap, so a line does not cross the panel there."""
-    w = np.array(w, dtype=float)
-    w[1:][np.abs(np.diff(w)) > np.pi] = np.nan
-    return w
+def _overlay(trajs: dict, tag, panels, size, title: str, path: Path) -> Path:
+    """The runs of ``trajs`` overlaid, each labelled ``tag(name, traj)``: a panel per (label,
+    ``"states"`` or ``"inputs"``, column, wrapped, [(y, line style)] drawn over the runs); a
+    wrapped angle is NaN at each wrap, so a line does not cross the panel there."""
+    from ..analysis.plot import _new_figure, save_figure, wrap_angle
+
+    fig = _new_figure(size, layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True)
+    tags = {name: tag(name, traj) for name, traj in trajs.items()}
+    for ax, (label, array, col, wrapped, lines) in zip(axes, panels, strict=True):
+        for name, traj in trajs.items():
+            y = getattr(traj, array)[:, col]
+            if wrapped:
+                y = wrap_angle(y)
+                y[1:][np.abs(np.diff(y)) > np.pi] = np.nan
+            ax.plot(traj.t, y, lw=0.9, label=tags[name])
+        for y, style in lines:
+            ax.axhline(y, **style)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=9)
+    return save_figure(fig, path, dpi=110, overwrite=True)
+
+
+def _dotted(*values) -> list:
+    """The finite ones of ``values`` as dotted lines (a limit)."""
+    return [(b, dict(color="k", ls=":", lw=0.8)) for b in values if math.isfinite(b)]
 
 
 def paper_start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """The paper's start run by every controller in ``box``, overlaid: x, θ1, θ2, u1, u2."""
-    from ..analysis.plot import _new_figure, save_figure, wrap_angle
-
-    fig = _new_figure((8.0, 9.0), layout="constrained")
-    axes = fig.subplots(5, 1, sharex=True)
     lim = box.limits()
-    panels = (("x [m]", lambda t: t.states[:, 0], ("rail", lim["rail"])),
-              ("θ1 [rad]", lambda t: t.states[:, 2], ("th1", lim["th1_limits"])),
-              ("θ2 wrapped [rad]", lambda t: _broken(wrap_angle(t.states[:, 4])), None),
-              ("u1 [N]", lambda t: t.inputs[:, 0], ("u", lim["u1_max"])),
-              ("u2 [N·m]", lambda t: t.inputs[:, 1], ("u", lim["u2_max"])))
-    for ax, (label, f, bound) in zip(axes, panels, strict=True):
-        for name, traj in trajs.items():
-            crit = C.evaluate(traj, success_test=box.success)   # the box's own test
-            held = " (held)" if box.success == "held" else ""
-            tag = (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
-                   else f"{name}: failed ({traj.stop_reason})")
-            ax.plot(traj.t, f(traj), lw=0.9, label=tag)
-        if bound is not None:   # link 1's range as it is, a rail or an input limit ±v
-            kind, v = bound
-            for b in v if kind == "th1" else (-v, v):
-                if math.isfinite(b):
-                    ax.axhline(b, color="k", ls=":", lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[1].axhline(HALF_PI, color="grey", lw=0.6)
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
+    rail, u1, u2 = lim["rail"], lim["u1_max"], lim["u2_max"]
+    panels = (("x [m]", "states", 0, False, _dotted(-rail, rail)),
+              ("θ1 [rad]", "states", 2, False,
+               _dotted(*lim["th1_limits"]) + [(math.pi / 2, dict(color="grey", lw=0.6))]),
+              ("θ2 wrapped [rad]", "states", 4, True, []),
+              ("u1 [N]", "inputs", 0, False, _dotted(-u1, u1)),
+              ("u2 [N·m]", "inputs", 1, False, _dotted(-u2, u2)))
+
+    def tag(name, traj):
+        crit = C.evaluate(traj, success_test=box.success)   # the box's own test
+        held = " (held)" if box.success == "held" else ""
+        return (f"{name}: swing-up{held} {crit['swingup_time']:.2f} s" if crit["success"]
+                else f"{name}: failed ({traj.stop_reason})")
+
     note = "" if box.text() == "no limits" else " (dotted: the limits)"
     desc = textwrap.fill(f"{box.text()}{note}", 110)   # a rig's description is long
-    fig.suptitle(f"the paper's start (34) in the box {box.name!r}\n{desc}", fontsize=9)
-    return save_figure(fig, path, dpi=110, overwrite=True)
+    return _overlay(trajs, tag, panels, (8.0, 9.0),
+                    f"the paper's start (34) in the box {box.name!r}\n{desc}", path)
 
 
 def _figure_start(box: Box) -> str:
@@ -695,36 +685,27 @@ def _figure_start(box: Box) -> str:
     return "start" if box.rules is not None else "paper"
 
 
+def _start_png(box: Box) -> str:
+    """The file of a box's start figure in ``figures/``: ``paper_start_BOX``, under rules ``start_BOX``."""
+    return f"{'' if box.rules is not None else 'paper_'}start_{box.name}.png"
+
+
 def start_figure(trajs: dict, box: Box, path: Path) -> Path:
     """A box of another plant: its start run by every controller, overlaid: each coordinate
     (angles wrapped) and each input, the rules' success in each label."""
-    from ..analysis.plot import _new_figure, save_figure, wrap_angle
-
     pl, params = registry.plant(box.plant), _rules_params(box)
-    nq = pl.n_state // 2
-    fig = _new_figure((8.0, 2.0 * (nq + pl.n_input)), layout="constrained")
-    axes = fig.subplots(nq + pl.n_input, 1, sharex=True)
-    for name, traj in trajs.items():
+    st, ins = pl.state, pl.inputs
+    panels = [(f"{st.names[j]} [{st.units[j]}]", "states", j, st.angles[j], [])
+              for j in range(0, pl.n_state, 2)]
+    panels += [(f"{ins.names[j]} [{ins.units[j]}]", "inputs", j, False, _dotted(-u, u))
+               for j, u in enumerate(box.sim_config().u_max_array(pl))]
+
+    def tag(name, traj):
         ok, t_up = dfki.tip_success(traj, params)
-        tag = f"{name}: swing-up {t_up:.2f} s" if ok else f"{name}: failed"
-        for j in range(nq):
-            q = traj.states[:, 2 * j]
-            axes[j].plot(traj.t, _broken(wrap_angle(q)) if pl.state.angles[2 * j] else q,
-                         lw=0.9, label=tag)
-        for j in range(pl.n_input):
-            axes[nq + j].plot(traj.t, traj.inputs[:, j], lw=0.9)
-    for j in range(nq):
-        axes[j].set_ylabel(f"{pl.state.names[2 * j]} [{pl.state.units[2 * j]}]")
-    for j, u in enumerate(box.sim_config().u_max_array(pl)):
-        axes[nq + j].set_ylabel(f"{pl.inputs.names[j]} [{pl.inputs.units[j]}]")
-        for b in (-u, u) if math.isfinite(u) else ():
-            axes[nq + j].axhline(b, color="k", ls=":", lw=0.8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"the start of the box {box.name!r}\n{box.text()}", fontsize=9)
-    return save_figure(fig, path, dpi=110, overwrite=True)
+        return f"{name}: swing-up {t_up:.2f} s" if ok else f"{name}: failed"
+
+    return _overlay(trajs, tag, panels, (8.0, 2.0 * len(panels)),
+                    f"the start of the box {box.name!r}\n{box.text()}", path)
 
 
 # --------------------------------------------------------------------------- the folder
@@ -749,13 +730,12 @@ _SETTINGS = ("controllers", "boxes", "quick", "starts_file")
 
 def _outputs(ctrls, bxs, quick: bool) -> list[str]:
     """Every file a benchmark of these controllers and boxes writes (relative to its folder)."""
-    out = [MANIFEST, "leaderboard.csv", "leaderboard.md"]
-    out += [f"figures/{col}.png" for col in CHARTS]
+    out = [MANIFEST, "leaderboard.csv", "leaderboard.md", *(f"figures/{c}.png" for c in CHARTS)]
     for b in bxs:
-        out.append(f"figures/paper_start_{b.name}.png")
+        out.append(f"figures/{_start_png(b)}")
         for c in ctrls:
             out += [f"runs/{c}--{b.name}{tail}" for tail in
-                    (".json", "--paper.npz") + (() if quick else ("--robustness.json",))]
+                    (".json", f"--{_figure_start(b)}.npz") + (() if quick else ("--robustness.json",))]
     return out
 
 
@@ -777,20 +757,6 @@ def _read_json(path: Path, force: bool, damaged: str) -> dict | None:
         why = " ".join(str(getattr(exc, "strerror", None) or exc).split())[:120]
         raise ConfigError(damaged.replace("{why}", why)) from None
     return data
-
-
-def _read_manifest(out: Path, force: bool) -> dict | None:
-    """The folder's benchmark.json; a damaged one is refused unless ``force`` (then None)."""
-    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
-                     "({why}): restore it, or pass --force to run the benchmark again into the "
-                     "folder")
-    if man is None:
-        return None
-    if man.get("kind") != "dipc benchmark":
-        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
-                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
-                          "(a benchmark never replaces files it did not write, not with --force)")
-    return man
 
 
 def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
@@ -815,7 +781,13 @@ def _open_folder(out: Path, force: bool, manifest: dict, outputs) -> None:
                               "another folder (a benchmark never replaces files it did not "
                               "write, not with --force either)")
         return
-    man = _read_manifest(out, force)
+    man = _read_json(out / MANIFEST, force, f"--out = {str(out)!r}: its {MANIFEST} is damaged "
+                     "({why}): restore it, or pass --force to run the benchmark again into the "
+                     "folder")
+    if man is not None and man.get("kind") != "dipc benchmark":
+        raise ConfigError(f"--out = {str(out)!r}: its {MANIFEST} is not a dipc benchmark's "
+                          "(no kind = 'dipc benchmark'): must be a new folder or a benchmark's "
+                          "(a benchmark never replaces files it did not write, not with --force)")
     if man is None or force:
         return
     other = [f"{k} {_show(man.get(k))} there, {_show(manifest[k])} now" for k in _SETTINGS
@@ -867,11 +839,9 @@ def _robustness_cell(c, box, names, starts, duration, stem, force, say,
         return _from_json(data["scores"])
     if box.rules is not None:   # v2's sub-scores, their mean, the model sweep's parameters not run
         v2 = dfki.robustness(c, _rules_params(box), duration, SEED, **_rules_settings(c, box))
-        rob = {k: v2[k] for k in dfki.SWEEPS}
-        rob.update(robustness=v2["score"],
-                   model_parameters_missing=v2.get("model_parameters_missing", []),
-                   model_parameters_skipped=[list(v) for v in
-                                             v2.get("model_parameters_skipped", [])])
+        rob = {**{k: v2[k] for k in dfki.SWEEPS}, "robustness": v2["score"],
+               **{k: v2.get(k, []) for k in ("model_parameters_missing",
+                                             "model_parameters_skipped")}}
         say(f"  {c} in {box.name}: {box.rules} robustness v2 {rob['robustness']:.3g}")
     else:
         rob = run_robustness(c, box, rstarts, duration, SEED)
@@ -967,10 +937,8 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
         _outdir.write_text(out / "leaderboard.md", leaderboard_md(table, info), overwrite=True)
         bar_charts(table, out / "figures", None if plant == "dipc" else RULES_COLUMNS)
         for box in (b for b in bxs if b.name in paper_runs):   # the start figures of the runs kept
-            ruled = box.rules is not None
-            (start_figure if ruled else paper_start_figure)(
-                paper_runs[box.name], box,
-                out / "figures" / f"{'' if ruled else 'paper_'}start_{box.name}.png")
+            (start_figure if box.rules is not None else paper_start_figure)(
+                paper_runs[box.name], box, out / "figures" / _start_png(box))
     return table
 
 
