@@ -110,9 +110,9 @@ class Plant:
         try:
             s = np.asarray(state, dtype=np.float64)
         except (TypeError, ValueError):
+            s = None
+        if s is None or s.shape != (n,):
             raise field_error(StateError, name, state, f"{n} numbers {self._names()}") from None
-        if s.shape != (n,):
-            raise field_error(StateError, name, state, f"{n} numbers {self._names()}")
         for j in range(n):
             if not math.isfinite(s[j]):
                 raise field_error(StateError, f"{name}.{self.state.names[j]}", float(s[j]), "finite")
@@ -131,10 +131,8 @@ class Plant:
         n = self.n_state
         lo, hi = np.full(n, -math.inf), np.full(n, math.inf)
         why = np.zeros(n, dtype=np.int64)
-        if "rail" in self.limits:
-            j = self.limits["rail"]
-            lo[j], hi[j], why[j] = -rail, rail, LIMIT_REASONS["rail"]
-        for kind, (a, b) in (joint_limits or {}).items():
+        rails = {"rail": (-rail, rail)} if "rail" in self.limits else {}
+        for kind, (a, b) in {**rails, **(joint_limits or {})}.items():
             if kind not in self.limits:
                 raise field_error(ConfigError, kind, (a, b), f"a limit of {self.name}: "
                                   + ", ".join(sorted(self.limits)))
@@ -161,16 +159,13 @@ class Plant:
         central differences of the derivative kernel (error O(eps²))."""
         s0 = np.array(self.state.target if state is None else self.check_state(state), dtype=float)
         u0 = np.zeros(self.n_input) if u is None else np.asarray(u, dtype=float)
-        def f(s, u):
-            return self.derivative(s, u, params)
 
-        def columns(diffs):   # column j: the central difference along the j-th entry
-            return np.column_stack(diffs) if diffs else np.empty((self.n_state, 0))
+        def jacobian(f, x0, n):   # column j: the central difference along the j-th entry
+            cols = [(f(x0 + d) - f(x0 - d)) / (2 * eps) for d in eps * np.eye(n)]
+            return np.column_stack(cols) if cols else np.empty((self.n_state, 0))
 
-        return (columns([(f(s0 + d, u0) - f(s0 - d, u0)) / (2 * eps)
-                         for d in eps * np.eye(self.n_state)]),
-                columns([(f(s0, u0 + d) - f(s0, u0 - d)) / (2 * eps)
-                         for d in eps * np.eye(self.n_input)]))
+        return (jacobian(lambda s: self.derivative(s, u0, params), s0, self.n_state),
+                jacobian(lambda u: self.derivative(s0, u, params), u0, self.n_input))
 
     def positions(self, state, params=None) -> np.ndarray:
         """The points a drawing connects (base, joints, tips) as a (points, 2) array."""
