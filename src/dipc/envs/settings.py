@@ -72,7 +72,10 @@ class EnvSettings:
 
         def number(name, rule, ok=lambda v: math.isfinite(v) and v > 0, default=None):
             v = getattr(self, name)   # a number field (None: ``default``)
-            put(name, _number(name, default if v is None else v, rule, ok))
+            v = default if v is None else v
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(float(v)):
+                raise field_error(ConfigError, name, v, rule)
+            put(name, float(v))
 
         pl = registered_plant(self.plant) if isinstance(self.plant, str) else None
         if pl is None:
@@ -168,19 +171,14 @@ class EnvSettings:
 ROW_ENTRY_BYTES = 8 * 8
 
 
-def env_bytes(settings: EnvSettings, rows: int, chunk: int = 0) -> float:
-    """The memory ``rows`` environments of ``settings`` allocate [B]: each one's delay line
-    (``delay + 1`` states), ``chunk`` pre-drawn noise rows (the vector env's) and the rest."""
-    n = settings.model.n_state
-    noisy = any(v > 0 for v in settings.noise_std)
-    return float(rows) * n * (8.0 * (settings.delay + 1) + 8.0 * chunk * noisy + ROW_ENTRY_BYTES)
-
-
 def check_memory(settings: EnvSettings, rows: int, field: str, value, chunk: int = 0) -> None:
     """Refuse environments whose memory passes ``dipc.sim.LIMITS['bytes']`` (a delay of 1e9
     steps, 1e9 sub-environments: a raw MemoryError before), naming ``field`` and its largest
-    value that fits."""
-    need = env_bytes(settings, rows, chunk)
+    value that fits. The memory of ``rows`` environments: each one's delay line (``delay + 1``
+    states), ``chunk`` pre-drawn noise rows (the vector env's) and the rest."""
+    noisy = any(v > 0 for v in settings.noise_std)
+    need = float(rows) * settings.model.n_state * (8.0 * (settings.delay + 1)
+                                                   + 8.0 * chunk * noisy + ROW_ENTRY_BYTES)
     if need <= LIMITS["bytes"]:
         return
     if field == "delay":
@@ -193,12 +191,6 @@ def check_memory(settings: EnvSettings, rows: int, field: str, value, chunk: int
     raise field_error(ConfigError, field, value,
                       f"{what}: the environments would take ~{need:.3g} bytes of memory, more than "
                       f"the limit of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
-
-
-def _number(name, v, rule, ok) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(float(v)):
-        raise field_error(ConfigError, name, v, rule)
-    return float(v)
 
 
 def _integer(name, v, least) -> int:
