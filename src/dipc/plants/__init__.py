@@ -58,18 +58,16 @@ def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Pl
 
 
 register_plant("dipc", _dipc)
-register_plant("double_pendulum", lambda: _chain_plant(
-    "double_pendulum", Space(("u1", "u2"), ("N·m", "N·m"), ("τ1", "τ2")), {"joint1": 0},
-    "fixed base, torques at joints 1 and 2 (DFKI's double_pendulum; rotors and joint friction)"))
-register_plant("pendubot", lambda: _chain_plant(
-    "pendubot", Space(("u1",), ("N·m",), ("τ1",)), {"joint1": 0},
-    "double_pendulum with joint 2 passive (dfki double_pendulum design C.1)"))
-register_plant("acrobot", lambda: _chain_plant(
-    "acrobot", Space(("u1",), ("N·m",), ("τ2",)), {"joint1": 0},
-    "double_pendulum with joint 1 passive, torque at joint 2"))
-register_plant("triple", lambda: _chain_plant(
-    "triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
-    "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3"))
+for _name, _inputs, _limits, _description in (
+        ("double_pendulum", Space(("u1", "u2"), ("N·m", "N·m"), ("τ1", "τ2")), {"joint1": 0},
+         "fixed base, torques at joints 1 and 2 (DFKI's double_pendulum; rotors and joint friction)"),
+        ("pendubot", Space(("u1",), ("N·m",), ("τ1",)), {"joint1": 0},
+         "double_pendulum with joint 2 passive (dfki double_pendulum design C.1)"),
+        ("acrobot", Space(("u1",), ("N·m",), ("τ2",)), {"joint1": 0},
+         "double_pendulum with joint 1 passive, torque at joint 2"),
+        ("triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
+         "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3")):
+    register_plant(_name, functools.partial(_chain_plant, _name, _inputs, _limits, _description))
 
 
 class _PlantsModule(type(math)):
