@@ -351,17 +351,14 @@ def _potential(ch: Chain, par: dict, q, th):
     """(V = Σ m_i·g·Y_i, the points for drawing: the base, then each link's end)."""
     import sympy as sp
 
-    n = ch.n_links
     px, py = (q[0] if ch.has_cart else sp.Integer(0)), sp.Integer(0)
-    ys, points = [], [(px, py)]
-    for i in range(n):
-        phi = _angle_sum(th, 1, i + 1)
-        ys.append(py + par[f"d{i + 1}"] * sp.sin(phi))
-        px, py = px + par[f"l{i + 1}"] * sp.cos(phi), py + par[f"l{i + 1}"] * sp.sin(phi)
+    V, points = sp.Integer(0), [(px, py)]
+    for i in range(1, ch.n_links + 1):
+        phi = _angle_sum(th, 1, i)
+        V += par[f"m{i}"] * par["g"] * (py + par[f"d{i}"] * sp.sin(phi))   # m_i·g·Y_i
+        px, py = px + par[f"l{i}"] * sp.cos(phi), py + par[f"l{i}"] * sp.sin(phi)
         points.append((px, py))
-    V = sp.expand(sum((par[f"m{i + 1}"] * par["g"] * ys[i] for i in range(n)),
-                      start=sp.Integer(0)))
-    return V, points
+    return sp.expand(V), points
 
 
 def _lagrange(L, q, qd, qdd):

@@ -91,12 +91,10 @@ def _prepare(d, exprs):
     """Replace sines and cosines by their symbols; check that nothing else trigonometric is
     left."""
     sub, _ = _trig_symbols(d)
-    out = []
-    for e in exprs:
-        r = sp.sympify(e).xreplace(sub)
-        if r.has(sp.sin) or r.has(sp.cos):
+    out = [sp.sympify(e).xreplace(sub) for e in exprs]
+    for r in out:
+        if r.has(sp.sin, sp.cos):
             raise AssertionError(f"a sine or cosine of an unexpected argument is left in {r}")
-        out.append(r)
     return out
 
 
