@@ -28,20 +28,6 @@ def positive_size(name: str, value: float, unit: str) -> str | None:
     return f"> 0 {unit} (at least {MIN_SIZE:g} {unit}: a physical size)".replace("  ", " ")
 
 
-def _check_joint_inertias(vals: dict, units: dict) -> None:
-    """A link's inertia I_k about its centre of mass may be negative so long as its inertia
-    about its own joint, I_k + m_k·d_k², is not: an identified model (DFKI's C.1 model 2.0 has
-    r2 = 0.468 m on a 0.3 m link) is a set of base parameters, not always a physical link."""
-    for f, v in vals.items():
-        if not (f[0] == "I" and f[1:].isdigit()):
-            continue
-        k = f[1:]
-        floor = -vals.get("m" + k, 0.0) * vals.get("d" + k, 0.0) ** 2
-        if v < floor:
-            raise field_error(ParameterError, f, v, f"≥ −m{k}·d{k}² = {floor:.6g} "
-                              f"{units.get(f, '')} (the link's inertia about its joint ≥ 0)".rstrip())
-
-
 class PlantParams:
     """A plant's parameters: ``PlantParams(("m1", "l1", …), {"m1": "kg", …}, m1=0.5, …)``."""
 
@@ -70,7 +56,15 @@ class PlantParams:
             if not zero_ok and (why := positive_size(f, v, units.get(f, ""))):
                 raise field_error(ParameterError, f, v, why)
             vals[f] = v
-        _check_joint_inertias(vals, units)
+        # a link's inertia I_k about its centre of mass may be negative so long as its inertia
+        # about its own joint, I_k + m_k·d_k², is not: an identified model (DFKI's C.1 model 2.0
+        # has r2 = 0.468 m on a 0.3 m link) is a set of base parameters, not always a physical link
+        for f, v in vals.items():
+            k = f[1:]
+            floor = -vals.get("m" + k, 0.0) * vals.get("d" + k, 0.0) ** 2
+            if f[0] == "I" and k.isdigit() and v < floor:
+                raise field_error(ParameterError, f, v, f"≥ −m{k}·d{k}² = {floor:.6g} "
+                                  f"{units.get(f, '')} (the link's inertia about its joint ≥ 0)".rstrip())
         object.__setattr__(self, "_fields", tuple(fields))
         object.__setattr__(self, "_units", dict(units))
         object.__setattr__(self, "_values", vals)

@@ -36,10 +36,9 @@ def register_plant(name: str, factory) -> None:
 def plant(name: str = "dipc"):
     """The registered plant called ``name`` (``"dipc"``, ``"pendubot"``, ``"triple"``, …)."""
     _known("plant", name, _PLANT_FACTORIES)
-    p = _PLANTS.get(name)
-    if p is None:
-        p = _PLANTS[name] = _PLANT_FACTORIES[name]()
-    return p
+    if name not in _PLANTS:
+        _PLANTS[name] = _PLANT_FACTORIES[name]()
+    return _PLANTS[name]
 
 
 def plants() -> tuple[str, ...]:

@@ -33,11 +33,10 @@ def register_envs() -> None:
     for name, plant in PLANTS.items():
         for task, key in (("SwingUp", "swingup"), ("Balance", "balance")):
             env_id = f"dipc/{name}{task}-v0"
-            if env_id in _gym.registry:
-                continue
-            _gym.register(env_id, entry_point="dipc.envs.single:PlantEnv",
-                          vector_entry_point="dipc.envs.vector:PlantVectorEnv",
-                          kwargs={"plant": plant, "task": key})
+            if env_id not in _gym.registry:
+                _gym.register(env_id, entry_point="dipc.envs.single:PlantEnv",
+                              vector_entry_point="dipc.envs.vector:PlantVectorEnv",
+                              kwargs={"plant": plant, "task": key})
 
 
 register_envs()

@@ -132,8 +132,7 @@ class SB3Adapter:
         return [int(i) for i in indices]
 
     def get_attr(self, attr_name: str, indices=None) -> list:
-        value = getattr(self._base, attr_name)
-        return [value for _ in self._indices(indices)]
+        return [getattr(self._base, attr_name)] * len(self._indices(indices))
 
     def set_attr(self, attr_name: str, value, indices=None) -> None:
         raise field_error(ConfigError, "set_attr", attr_name,

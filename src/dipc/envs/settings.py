@@ -17,6 +17,7 @@ from .._util.values import close_key
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, field_error
 from ..sim import LIMITS, MAX_STEP, SimConfig, check_run_size
+from ..sim.checks import _auto_substeps
 
 #: the input limits of each plant's environments, one per input [N or N·m]: a real actuator's.
 #: DIPC: the peaks of the paper's Sec. VI run (22.3 N, 6.35 N·m; examples/actuator_limited.toml);
@@ -83,12 +84,11 @@ class EnvSettings:
         if self.task not in TASKS:
             raise field_error(ConfigError, "task", self.task, "'swingup' or 'balance'")
         number("control_rate", "a finite number of Hz > 0")
-        if self.substeps is None:
-            put("substeps", max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
-        put("substeps", _integer("substeps", self.substeps, 1))
+        auto = _auto_substeps(self.control_rate)   # the fewest that keep the step ≤ MAX_STEP
+        put("substeps", _integer("substeps", auto if self.substeps is None else self.substeps, 1))
         if self.dt / self.substeps > MAX_STEP * (1 + 1e-9):
             raise field_error(ConfigError, "substeps", self.substeps,
-                              f"≥ {math.ceil(self.dt / MAX_STEP - 1e-9)} at {self.control_rate:g} Hz "
+                              f"≥ {auto} at {self.control_rate:g} Hz "
                               f"(RK4 steps of at most {MAX_STEP * 1e3:g} ms)")
         number("duration", "a finite number of seconds > 0",
                default=10.0 if self.task == "swingup" else 5.0)
