@@ -76,10 +76,9 @@ class ControllerPolicy:
         self._u_max = np.array(s.u_max)
         self._dt = s.dt
         self._angles = [2 * q for q in range(pl.n_state // 2) if pl.state.angles[2 * q]]
-        # where each state entry sits in the observation (angles: their sine; the cosine next)
+        # where each position sits in the observation (angles: their sine; the cosine next)
         widths = [2 if pl.state.angles[j] else 1 for j in range(0, pl.n_state, 2)]
         self._pos_at = [sum(widths[:q]) for q in range(len(widths))]
-        self._rate_at = list(range(sum(widths), sum(widths) + len(widths)))
         self._n = pl.n_state
         self._episode = None
         self._prev = None
@@ -96,6 +95,7 @@ class ControllerPolicy:
         """The state the observation shows (angles unwrapped against the previous call's)."""
         o = np.asarray(obs, dtype=float)
         s = np.empty(self._n)
+        s[1::2] = o[len(o) - self._n // 2:]   # the rates: the observation's last entries
         for q, at in enumerate(self._pos_at):
             j = 2 * q
             if j in self._angles:
@@ -106,7 +106,6 @@ class ControllerPolicy:
                 s[j] = th
             else:
                 s[j] = o[at]
-            s[j + 1] = o[self._rate_at[q]]
         return s
 
     def __call__(self, obs) -> np.ndarray:

@@ -14,7 +14,7 @@ from .._util.threads import call_threaded
 from ..errors import ConfigError, field_error
 from ._common import Packed, checked_actions, hanging, noise_stream, observation_layout, start_state
 from .kernels import step_module
-from .settings import EnvSettings, check_memory
+from .settings import EnvSettings, _integer, check_memory
 
 #: sensor-noise rows each sub-environment draws at a time (one row per step)
 NOISE_CHUNK = 256
@@ -50,8 +50,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self._same_step = mode is AutoresetMode.SAME_STEP
 
-        if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
-            raise field_error(ConfigError, "num_envs", num_envs, "an integer ≥ 1")
+        rows = _integer("num_envs", num_envs, 1)
         most = numba.config.NUMBA_NUM_THREADS
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, numbers.Integral)
                                     or not 1 <= threads <= most):
@@ -60,10 +59,10 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         if render_mode is not None:
             raise field_error(ConfigError, "render_mode", render_mode, "None")
         self.settings = EnvSettings.of(**settings)
-        check_memory(self.settings, int(num_envs), "num_envs", num_envs, NOISE_CHUNK)
+        check_memory(self.settings, rows, "num_envs", num_envs, NOISE_CHUNK)
         self.plant = self.settings.model
         self.dt = self.settings.dt
-        self.num_envs = int(num_envs)
+        self.num_envs = rows
         self.render_mode = None
         self.obs_names, _, high = observation_layout(self.plant)
         m = self.plant.n_input
