@@ -311,22 +311,16 @@ def _mass_matrix(ch: Chain, par: dict, th):
     off = 1 if ch.has_cart else 0
     m, ln, dd, inertia = ([par[f"{k}{i}"] for i in range(1, n + 1)] for k in ("m", "l", "d", "I"))
 
-    def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
+    def unit_dot(a: int, b: int):  # of ê_X (−1) and the links' e_k⊥ (0-based links)
         lo, hi = min(a, b), max(a, b)
-        return sp.Integer(1) if lo == hi else sp.cos(_angle_sum(th, lo + 2, hi + 1))
-
-    def sin_abs(k: int):  # sin φ_k, 0-based link k
-        return sp.sin(_angle_sum(th, 1, k + 1))
-
-    def dot(ca, cb):
-        (ka, ta), (kb, tb) = ca, cb
-        if ka == "X" and kb == "X":
+        if lo == hi:
             return sp.Integer(1)
-        if ka == "X" or kb == "X":
-            terms = tb if ka == "X" else ta
-            return sum((-r * sin_abs(k) for k, r in terms), start=sp.Integer(0))
-        return sum((ra * rb * cos_between(a, b) for a, ra in ta for b, rb in tb),
-                   start=sp.Integer(0))
+        if lo < 0:   # ê_X · e_k⊥ = −sin φ_k
+            return -sp.sin(_angle_sum(th, 1, hi + 1))
+        return sp.cos(_angle_sum(th, lo + 2, hi + 1))   # e_a⊥ · e_b⊥ = cos(φa − φb)
+
+    def dot(ta, tb):   # of two columns, each a list of (unit vector, coefficient)
+        return sum((ra * rb * unit_dot(a, b) for a, ra in ta for b, rb in tb), start=sp.Integer(0))
 
     # M = Σ over bodies of m·JᵀJ (+ I·JωᵀJω); J_v of COM i w.r.t. q as a list of "vector" terms
     M = sp.zeros(nq, nq)
@@ -335,15 +329,10 @@ def _mass_matrix(ch: Chain, par: dict, th):
     for i in range(n):
         rho = [ln[k] for k in range(i)] + [dd[i]]
         # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
-        cols = [("X", None)] * off + [("L", [(k, rho[k]) for k in range(j, i + 1)])
-                                      for j in range(n)]
-        for r in range(nq):
-            for c in range(nq):
-                M[r, c] += m[i] * dot(cols[r], cols[c])
+        cols = [[(-1, 1)]] * off + [[(k, rho[k]) for k in range(j, i + 1)] for j in range(n)]
+        M += m[i] * sp.Matrix([[dot(a, b) for b in cols] for a in cols])
         # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
-        for r in range(i + 1):
-            for c in range(i + 1):
-                M[off + r, off + c] += inertia[i]
+        M[off:off + i + 1, off:off + i + 1] += inertia[i] * sp.ones(i + 1, i + 1)
     return M.applyfunc(sp.expand)
 
 
