@@ -274,9 +274,7 @@ def _drive_terms(ch: Chain, par: dict, qd):
     if not ch.drives:
         return Mr, f
     for i in range(1, ch.n_links + 1):
-        a = sp.zeros(nq, 1)
-        for k in range(1, i):
-            a[off + k - 1] = 1
+        a = sp.Matrix([int(off <= r < off + i - 1) for r in range(nq)])   # θ̇1 … θ̇_{i−1}
         a[off + i - 1] = -par[f"gr{i}"]
         Mr += par[f"Ir{i}"] * (a * a.T)
         rate = qd[off + i - 1]
