@@ -108,21 +108,14 @@ def _prelude(em: _Emitter, d, exprs) -> list:
     _unpack(em, d.chain, [f for f in d.chain.param_fields if f in used])
     # the sines and cosines needed, closed under the angle-sum recursion
     # s(a…b), c(a…b) ← s(a…b−1), c(a…b−1), s(b), c(b)
-    need: set = set()
-
-    def want(sym):
-        if sym in need:
-            return
-        need.add(sym)
-        a, b = where[sym]
-        if b > a:
-            for part in names[(a, b - 1)] + names[(b, b)]:
-                want(part)
-
     where = {sym: ab for ab, pair in names.items() for sym in pair}
-    for sym in where:
-        if sym in free:
-            want(sym)
+    need, todo = set(), [sym for sym in where if sym in free]
+    while todo:
+        sym = todo.pop()
+        a, b = where[sym]
+        if sym not in need and b > a:
+            todo += names[(a, b - 1)] + names[(b, b)]
+        need.add(sym)
     state_used = used | {f"th{where[sym][0]}" for sym in need if where[sym][0] == where[sym][1]}
     _unpack(em, d.chain, [n for n in d.chain.state_names if n in state_used])
     for (a, b), (s, c) in sorted(names.items(), key=lambda kv: (kv[0][1] - kv[0][0], kv[0][0])):
