@@ -21,7 +21,6 @@ from ..core.spaces import Space
 from .chain import DIPC, load_presets, shipped
 from .dipc.params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 
-HALF_PI = 0.5 * math.pi
 #: success tolerances of every built-in plant: within 0.01 (m, rad) of the target, rates below 0.05
 TOL_POS, TOL_RATE = 0.01, 0.05
 
@@ -51,7 +50,7 @@ def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Pl
     presets = {k: make(**v) for k, v in load_presets(name).items()}
     actuated = tuple(ch.state_names.index(q) for q in ch.input_coordinates)
     hanging = list(ch.upright)   # every link hanging at rest: θ1 = −π/2, the rest straight on it
-    hanging[ch.state_names.index("th1")] = -HALF_PI
+    hanging[ch.state_names.index("th1")] = -0.5 * math.pi
     return Plant(name, f"dipc.plants.generated.{name}", _state_space(ch), inputs, ch.param_fields,
                  presets["default"], presets, make, actuated=actuated, limits=limits,
                  description=description, start=hanging)

@@ -191,10 +191,9 @@ SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, DOUBLE_PENDULUM, PENDUBOT
 
 def shipped(name: str) -> Chain:
     """A shipped chain by name."""
-    try:
-        return SHIPPED[name]
-    except KeyError:
-        raise field_error(ConfigError, "plant", name, "one of " + ", ".join(SHIPPED)) from None
+    if name not in SHIPPED:
+        raise field_error(ConfigError, "plant", name, "one of " + ", ".join(SHIPPED))
+    return SHIPPED[name]
 
 
 # ---- parameter files --------------------------------------------------------------------------

@@ -121,8 +121,6 @@ PRESETS: dict[str, Params] = {"paper": PAPER}
 
 def preset(name: str) -> Params:
     """A named parameter preset (``"paper"``)."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise field_error(ParameterError, "preset", name,
-                          "one of " + ", ".join(sorted(PRESETS))) from None
+    if name not in PRESETS:
+        raise field_error(ParameterError, "preset", name, "one of " + ", ".join(sorted(PRESETS)))
+    return PRESETS[name]
