@@ -37,7 +37,9 @@ from __future__ import annotations
 import functools
 import numbers
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 from ..errors import ConfigError, field_error
 
@@ -51,8 +53,6 @@ class SB3Adapter:
     """
 
     def __init__(self, venv):
-        from gymnasium.vector import AutoresetMode
-
         base = getattr(venv, "unwrapped", venv)
         if base.metadata.get("autoreset_mode") is not AutoresetMode.SAME_STEP:
             raise field_error(ConfigError, "venv", type(base).__name__,
@@ -173,11 +173,7 @@ def sb3_vec_env(env_id: str = "dipc/DIPCSwingUp-v0", num_envs: int = 8, *, seed:
     """A stable-baselines3 ``VecEnv`` of ``num_envs`` sub-envs of ``env_id`` (any dipc env id;
     ``settings`` as for ``gymnasium.make``), stepped by the native vector env; ``seed`` is passed
     to :meth:`~SB3Adapter.seed` (sub-env i gets seed + i at the first reset)."""
-    cls = _vec_env_class()
-    import gymnasium as gym
-
-    import dipc.envs  # noqa: F401  (registers the ids)
-
+    cls = _vec_env_class()   # (importing dipc.envs, this module's package, registered the ids)
     venv = gym.make_vec(env_id, num_envs=num_envs, autoreset_mode="same_step", threads=threads,
                         **settings)
     out = cls(venv)
