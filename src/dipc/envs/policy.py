@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..controllers.albahkali.control import SwingUpConfig, SwingUpController, max_safe_k3
 from ..core.registry import controller as make_controller
 from ..errors import ConfigError, field_error
 
@@ -22,8 +23,6 @@ def default_controller(env, params=None):
     needs 1 kHz. Pendubot, triple: the registry's LQR about the upright (a balance controller:
     their swing-up controllers do not exist yet).
     """
-    from ..control import SwingUpConfig, SwingUpController, max_safe_k3
-
     s = env.settings
     model = s.model.params if params is None else params
     if s.model.name == "dipc":

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numbers
 
 import gymnasium as gym
+import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
@@ -37,8 +38,6 @@ class PlantVectorEnv(gym.vector.VectorEnv):
 
     def __init__(self, num_envs: int = 1, render_mode=None, threads: int | None = None,
                  autoreset_mode=AutoresetMode.NEXT_STEP, **settings):
-        import numba
-
         modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
         # the enum, its value ('SameStep') or its name in any case ('same_step')
         names = {k: m for m in modes for k in (m.value.lower(), m.name.lower())}

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
+from .._util.values import toml_loads
 from ..errors import ConfigError, ParameterError, field_error
 
 #: where the parameter files live (shipped as package data)
@@ -242,8 +243,6 @@ def _read_cached(name: str) -> dict:
         raise field_error(ConfigError, "plant", name,
                           "a plant with a parameter file (" + ", ".join(
                               sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))) + ")")
-    from .._util.values import toml_loads
-
     return toml_loads(path.read_text(encoding="utf-8"), path.name)
 
 
