@@ -184,6 +184,14 @@ def test_state_of_length_5_is_refused_everywhere():
         dipc.simulate(P, control.ConstantInput(), bad, 0.1)
 
 
+@pytest.mark.parametrize("bad", ["abc", [[0.0] * 6, [0.0] * 5], [0.0, "x", 0, 0, 0, 0]])
+def test_a_state_or_stack_that_is_not_numbers_is_one_state_error(bad):
+    # was numpy's own ValueError ("could not convert string to float", "inhomogeneous shape")
+    for call in (model.total_energy, model.link2_energy, model.positions):
+        with _raises(dipc.StateError, "state", "6 numbers"):
+            call(P, bad)
+
+
 @pytest.mark.parametrize("i,name", list(enumerate(("x", "xd", "th1", "th1d", "th2", "th2d"))))
 def test_nan_in_a_state_names_the_entry(i, name):
     s = np.array(dipc.PAPER_START)

@@ -39,7 +39,10 @@ def check_state(state, name: str = "state") -> np.ndarray:
 
 
 def _states(state, name="state") -> tuple[np.ndarray, bool]:
-    s = np.asarray(state, dtype=np.float64)
+    try:
+        s = np.asarray(state, dtype=np.float64)
+    except (TypeError, ValueError):   # not numbers: the one state's check says what is allowed
+        s = np.empty(0)
     if s.ndim == 2 and s.shape[1] == 6:
         if not np.all(np.isfinite(s)):
             r, c = np.argwhere(~np.isfinite(s))[0]
