@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ...core import registry
 from ...errors import ConfigError, ParameterError, StateError, field_error
 from . import _physics as ph
 from .params import Params
@@ -33,9 +34,7 @@ def _p(params: Params) -> np.ndarray:
 def check_state(state, name: str = "state") -> np.ndarray:
     """Return ``state`` as a float array of shape (6,), or raise :class:`StateError` (the DIPC
     plant's own check, :meth:`dipc.core.plant.Plant.check_state`)."""
-    from ...core.registry import plant
-
-    return plant("dipc").check_state(state, name)
+    return registry.plant("dipc").check_state(state, name)
 
 
 def _states(state, name="state") -> tuple[np.ndarray, bool]:
