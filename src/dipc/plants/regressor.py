@@ -66,8 +66,7 @@ class BaseParameters:
             out[f"J{i - 1}"] += p[f"Ir{i}"]
         if self.chain.has_cart:
             out["M"] = p["m0"] + sum(p[f"m{k}"] for k in range(1, n + 1))
-            out["b0"] = p["b0"]
-        return np.array([out[k] if k in out else p[k] for k in self.names])   # the rest: itself
+        return np.array([out[k] if k in out else p[k] for k in self.names])   # the rest (b0, …): itself
 
 
 def _as_dict(params) -> dict:
