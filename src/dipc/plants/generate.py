@@ -55,8 +55,8 @@ class _Printer(PythonCodePrinter):
 class _Emitter:
     """Collects the lines of one kernel body and prints SymPy expressions after a shared CSE."""
 
-    def __init__(self, printer):
-        self.pr = printer
+    def __init__(self):
+        self.pr = _Printer({"fully_qualified_modules": False, "standard": "python3"})
         self.lines: list[str] = []
 
     def line(self, text: str) -> None:
@@ -142,13 +142,13 @@ def _kernel(name: str, args: str, doc: str, body: list[str], opts: str = "FAST")
             + "\n".join(body))
 
 
-def _mass_bias_body(d, pr):
+def _mass_bias_body(d):
     """Lines computing M's entries as M<i><j> (upper triangle) and h as H<i>."""
     n = d.chain.n_q
     upper = [(i, j) for i in range(n) for j in range(i, n)]
     mass = _prepare(d, [d.M_rigid[i, j] for i, j in upper])
     bias, om = _bias_on_link_rates(d, _prepare(d, [d.h_rigid[i] for i in range(n)]))
-    em = _Emitter(pr)
+    em = _Emitter()
     exprs = _prelude(em, d, mass + bias)
     free = {str(s) for e in exprs for s in e.free_symbols}
     k_max = max((k for k in range(1, len(om) + 1) if f"om{k}" in free), default=0)
@@ -248,12 +248,12 @@ def _solve_lines(em: _Emitter, n: int, rhs: list[str]) -> list[str]:
     return [f"a{i}" for i in range(n)]
 
 
-def _rk4_staged(pr, call: str, ns: int) -> list[str]:
+def _rk4_staged(call: str, ns: int) -> list[str]:
     """The four stages of RK4 as a loop around one inlined derivative (written out, the four
     inlined copies cost 4–7× the compile time; docs/decisions.md), with the operations of the
     written-out form in its order, so the results are the same bit for bit: k1 + 2·k2 + 2·k3 + k4
     summed left to right (2·k and 1·k4 exact), each stage's state s + w·k, then s + h/6·sum."""
-    em = _Emitter(pr)
+    em = _Emitter()
     em.line("hh = 0.5*h")
     em.line("st = " + _tuple(f"s[{i}]" for i in range(ns)))
     em.line("acc = st")
@@ -324,12 +324,12 @@ def _faces(ch: Chain) -> list[str]:
         ("store_input", "a, u", "Write the input tuple into an array.", f"{store} = u"))]
 
 
-def _deriv_body(ch: Chain, pr, upper, with_friction: bool) -> list[str]:
+def _deriv_body(ch: Chain, upper, with_friction: bool) -> list[str]:
     """deriv's lines: M and h from mass_bias (written once, inlined), then the solve; with the
     rig's friction (dipc.rig) at every coordinate, a generalized force −friction(c, b, q̇)."""
     n = ch.n_q
     cols = [i for i, a in enumerate(ch.actuated) if a]
-    em = _Emitter(pr)
+    em = _Emitter()
     em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
             "mass_bias(p, s)")
     _unpack(em, ch, [nm for nm in ch.state_names if nm.endswith("d")])
@@ -361,10 +361,10 @@ def _tau_rows(ch: Chain) -> str:
                    "qdd[k] (N_Q).", body)
 
 
-def _dynamics(ch: Chain, d, pr) -> list[str]:
+def _dynamics(ch: Chain, d) -> list[str]:
     """mass_bias, the derivatives (with and without friction) and the RK4 steps."""
     n = ch.n_q
-    em, upper = _mass_bias_body(d, pr)
+    em, upper = _mass_bias_body(d)
     em.line("return " + _tuple([_tuple(f"M{i}{j}" for i, j in upper),
                                 _tuple(f"H{i}" for i in range(n))]))
     out = [_kernel("mass_bias", "p, s",
@@ -372,7 +372,7 @@ def _dynamics(ch: Chain, d, pr) -> list[str]:
                    em.lines, opts="INLINE"),
            _kernel("_deriv", "p, s, u",
                    ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
-                   _deriv_body(ch, pr, upper, False), opts="INLINE"),
+                   _deriv_body(ch, upper, False), opts="INLINE"),
            _kernel("deriv", "p, s, u",
                    "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
                    ["    return _deriv(p, s, u)"]),
@@ -382,21 +382,21 @@ def _dynamics(ch: Chain, d, pr) -> list[str]:
            _kernel("_deriv_friction", "p, s, u, f",
                    ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
                    "(dipc._util.scalar.friction) on the right-hand side.",
-                   _deriv_body(ch, pr, upper, True), opts="INLINE")]
+                   _deriv_body(ch, upper, True), opts="INLINE")]
     for name, call, args, doc in (
             ("rk4_step", "_deriv(p, {}, u)", "p, s, u, h",
              "One classical Runge–Kutta step of length h with the input u held."),
             ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
              "One classical Runge–Kutta step of length h with the input u held and the rig's "
              "friction f.")):
-        out.append(_kernel(name, args, doc, _rk4_staged(pr, call, ch.n_state),
+        out.append(_kernel(name, args, doc, _rk4_staged(call, ch.n_state),
                            opts="FAST" if name == "rk4_step" else "INLINE"))
     return out
 
 
-def _energy_positions(ch: Chain, d, pr) -> list[str]:
+def _energy_positions(ch: Chain, d) -> list[str]:
     """energy (T, V) and the positions the plots draw."""
-    em = _Emitter(pr)
+    em = _Emitter()
     t_code, v_code = em.cse(_prelude(em, d, _prepare(d, [d.T_rigid, d.V])))
     if ch.drives:
         t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
@@ -404,7 +404,7 @@ def _energy_positions(ch: Chain, d, pr) -> list[str]:
     energy = _kernel("energy", "p, s",
                      "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
                      + " and potential energy [J]; zero potential at the base.", em.lines)
-    em, flat = _Emitter(pr), [c for pt in d.points for c in pt]
+    em, flat = _Emitter(), [c for pt in d.points for c in pt]
     em.line("return " + _tuple(em.cse(_prelude(em, d, _prepare(d, flat)))))
     positions = _kernel("positions", "p, s",
                         "(X0, Y0, X1, Y1, …): the base (joint 1), then the tip of each link "
@@ -417,9 +417,7 @@ def render(name: str) -> str:
     positions, tau_rows; an actuation variant drops the kernels it imports from its family's."""
     ch = SHIPPED[name]
     d = derive(ch)
-    pr = _Printer({"fully_qualified_modules": False, "standard": "python3"})
-    out = (_head(ch, d) + _faces(ch) + _dynamics(ch, d, pr) + _energy_positions(ch, d, pr)
-           + [_tau_rows(ch)])
+    out = _head(ch, d) + _faces(ch) + _dynamics(ch, d) + _energy_positions(ch, d) + [_tau_rows(ch)]
     shared = _shared(ch)
     if shared:
         out = [b for b in out if not any(b.startswith(f"@njit(**{o})\ndef {k}(")
