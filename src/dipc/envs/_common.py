@@ -48,10 +48,9 @@ class Packed:
         self.s = np.zeros((rows, n))
         mod = step_module(pl)
         lo, hi, _ = pl.box(settings.rail)
-        st = pl.state
         self.spec = np.empty((5, n))   # its rows and the knobs' slots: the step's LO … K_U_MAX
-        for row, values in ((mod.LO, lo), (mod.HI, hi), (mod.TARGET, st.target),
-                            (mod.TOL, st.tol), (mod.ANGLE, st.angles)):
+        for row, values in ((mod.LO, lo), (mod.HI, hi), (mod.TARGET, pl.state.target),
+                            (mod.TOL, pl.state.tol), (mod.ANGLE, pl.state.angles)):
             self.spec[row] = values
         self.knobs = np.empty(mod.K_U_MAX + m)
         for slot, v in ((mod.K_H, settings.dt / settings.substeps),

@@ -80,8 +80,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self._centre = {"hanging": hanging(self.plant),
                         "upright": np.array(self.plant.state.target, dtype=float)}.get(
                             self.settings.start)
-        n = self.plant.n_state
-        self._chunk = np.zeros((self.num_envs, NOISE_CHUNK, n if self._x.noisy else 0))
+        self._chunk = np.zeros((self.num_envs, NOISE_CHUNK, self._x.n if self._x.noisy else 0))
         self._pos = np.full(self.num_envs, NOISE_CHUNK)  # each one's next row in its chunk
 
     @property
