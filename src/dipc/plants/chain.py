@@ -113,8 +113,7 @@ class Chain:
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Code names of the generalized coordinates: ("x", "th1", …) or ("th1", …)."""
-        links = tuple(f"th{i}" for i in range(1, self.n_links + 1))
-        return (("x",) if self.has_cart else ()) + links
+        return (("x",) if self.has_cart else ()) + tuple(f"th{i}" for i in range(1, self.n_links + 1))
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -380,8 +379,7 @@ def derive(ch: Chain) -> Derivation:
 
     n, nq = ch.n_links, ch.n_q
     P, par, q, qd, qdd, u = _symbols(ch)
-    off = 1 if ch.has_cart else 0
-    th = q[off:]
+    th = q[1:] if ch.has_cart else q   # the links' angles
     M = _mass_matrix(ch, par, th)
     qdv = sp.Matrix(qd)
     T = sp.expand((qdv.T * M * qdv)[0] / 2)

@@ -103,8 +103,7 @@ def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
     every mass, inertia and friction 0 but what makes that one base parameter 1 and leaves the
     others 0: a list of (array, array to subtract or None) — a first moment's column is a link
     with m·d = 1 and I + m·d² = 0 minus the point mass m = 1 at its joint."""
-    ch = bp.chain
-    fields = ch.param_fields
+    fields = bp.chain.param_fields
     base = np.array([float(kept[f]) if f.rstrip("0123456789") in KEPT_KINDS else 0.0
                      for f in fields])
     idx = {f: k for k, f in enumerate(fields)}
