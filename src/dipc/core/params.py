@@ -34,11 +34,9 @@ class PlantParams:
     __slots__ = ("_fields", "_units", "_values")
 
     def __init__(self, fields: tuple[str, ...], units: dict[str, str], **values):
-        missing = [f for f in fields if f not in values]
-        if missing:
+        if missing := [f for f in fields if f not in values]:
             raise field_error(ParameterError, missing[0], None, "given (a number)")
-        unknown = sorted(set(values) - set(fields))
-        if unknown:
+        if unknown := sorted(set(values) - set(fields)):
             raise field_error(ParameterError, unknown[0], values[unknown[0]], "one of " + ", ".join(fields))
         vals = {}
         for f in fields:

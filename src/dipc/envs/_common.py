@@ -143,8 +143,7 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
     opts = {} if options is None else options
     if not isinstance(opts, dict):
         raise field_error(ConfigError, "options", opts, "a dict with 'start' and/or 'state'")
-    unknown = sorted(set(opts) - {"start", "state"})
-    if unknown:
+    if unknown := sorted(set(opts) - {"start", "state"}):
         raise field_error(ConfigError, f"options.{unknown[0]}", opts[unknown[0]], "'start' or 'state'")
     if opts.get("state") is not None:
         s = pl.check_state(opts["state"], "options.state")

@@ -212,13 +212,11 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
         where = f"{ch.params_file}.toml [{preset}]"
         if not isinstance(table, dict):
             raise field_error(ParameterError, where, table, "a table of " + ", ".join(fields))
-        extra = sorted(set(table) - set(fields))
-        if extra:
+        if extra := sorted(set(table) - set(fields)):
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
         table = {**ch.drive_defaults, **table}
-        missing = [f for f in fields if f not in table]
-        if missing:
+        if missing := [f for f in fields if f not in table]:
             raise ParameterError(f"{where}: missing {', '.join(missing)} "
                                  f"(fields: {', '.join(fields)})")
         for f in fields:

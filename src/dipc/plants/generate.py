@@ -436,8 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("names", nargs="*", help="chains to generate (default: all shipped)")
     args = ap.parse_args(argv)
     names = args.names or list(SHIPPED)
-    unknown = [n for n in names if n not in SHIPPED]
-    if unknown:
+    if unknown := [n for n in names if n not in SHIPPED]:
         print(f"error: plant = {unknown[0]!r}: must be one of {', '.join(SHIPPED)}",
               file=sys.stderr)
         return 2

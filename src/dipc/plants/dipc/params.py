@@ -87,8 +87,7 @@ class Params:
 
     def replace(self, **changes: float) -> Params:
         """A copy with some fields changed (validated again)."""
-        unknown = sorted(set(changes) - set(PARAM_FIELDS))
-        if unknown:
+        if unknown := sorted(set(changes) - set(PARAM_FIELDS)):
             raise field_error(ParameterError, unknown[0], changes[unknown[0]],
                               "one of " + ", ".join(PARAM_FIELDS))
         return dataclasses.replace(self, **changes)
