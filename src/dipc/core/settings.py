@@ -73,8 +73,7 @@ def describe(cls, plant) -> list[SettingInfo]:
     for f in dataclasses.fields(cls):
         md = f.metadata or {}
         unit, doc, sym = md.get("unit", ""), md.get("doc", ""), md.get("symbol", "")
-        per = md.get("per")
-        if per is not None:
+        if (per := md.get("per")) is not None:
             names = plant.state.names if per == "state" else plant.inputs.names
             given = f.default if isinstance(f.default, tuple) and len(f.default) == len(names) else ()
             default = tuple(float(v) for v in given) or (md["fill"],) * len(names)

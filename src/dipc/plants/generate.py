@@ -290,8 +290,7 @@ def _head(ch: Chain, d) -> list[str]:
            + (f"\nAn actuation variant of {ch.family}: the kernels that do not depend on B "
               "are its." if ch.family else "")
            + '\n"""')
-    shared = _shared(ch)
-    if shared:
+    if shared := _shared(ch):
         imports = ("from dipc._util.jit import njit\nfrom dipc._util.scalar import FAST, INLINE, friction\n"
                    f"from dipc.plants.generated.{ch.family} import (  # the same arms\n    "
                    + ",\n    ".join(shared) + ",\n)\n\n")
@@ -418,8 +417,7 @@ def render(name: str) -> str:
     ch = SHIPPED[name]
     d = derive(ch)
     out = _head(ch, d) + _faces(ch) + _dynamics(ch, d) + _energy_positions(ch, d) + [_tau_rows(ch)]
-    shared = _shared(ch)
-    if shared:
+    if shared := _shared(ch):
         out = [b for b in out if not any(b.startswith(f"@njit(**{o})\ndef {k}(")
                                          for k in shared for o in ("FAST", "INLINE"))]
         out.append("__all__ = " + _tuple(_q(k) for k in shared + (
