@@ -332,12 +332,9 @@ def _deriv_body(ch: Chain, upper, with_friction: bool) -> list[str]:
     em.line(f"{_tuple(f'M{i}{j}' for i, j in upper)}, {_tuple(f'H{i}' for i in range(n))} = "
             "mass_bias(p, s)")
     _unpack(em, ch, [nm for nm in ch.state_names if nm.endswith("d")])
-    rhs = []
-    for i in range(n):
-        r = f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}"
-        if with_friction:
-            r += f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)"
-        rhs.append(r)
+    rhs = [(f"u[{cols.index(i)}] - H{i}" if i in cols else f"-H{i}")
+           + (f" - friction(f[{2 * i}], f[{2 * i + 1}], {ch.coordinates[i]}d)" if with_friction else "")
+           for i in range(n)]
     acc = _solve_lines(em, n, rhs)
     em.line("return " + _tuple(v for q, a in zip(ch.coordinates, acc, strict=True)
                                for v in (q + "d", a)))
