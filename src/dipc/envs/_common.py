@@ -48,10 +48,9 @@ class Packed:
         self.s = np.zeros((rows, n))
         mod = step_module(pl)
         lo, hi, _ = pl.box(settings.rail)
-        st = pl.state
         self.spec = np.empty((5, n))   # its rows and the knobs' slots: the step's LO … K_U_MAX
-        for row, values in ((mod.LO, lo), (mod.HI, hi), (mod.TARGET, st.target),
-                            (mod.TOL, st.tol), (mod.ANGLE, st.angles)):
+        for row, values in ((mod.LO, lo), (mod.HI, hi), (mod.TARGET, pl.state.target),
+                            (mod.TOL, pl.state.tol), (mod.ANGLE, pl.state.angles)):
             self.spec[row] = values
         self.knobs = np.empty(mod.K_U_MAX + m)
         for slot, v in ((mod.K_H, settings.dt / settings.substeps),
@@ -144,8 +143,7 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
     opts = {} if options is None else options
     if not isinstance(opts, dict):
         raise field_error(ConfigError, "options", opts, "a dict with 'start' and/or 'state'")
-    unknown = sorted(set(opts) - {"start", "state"})
-    if unknown:
+    if unknown := sorted(set(opts) - {"start", "state"}):
         raise field_error(ConfigError, f"options.{unknown[0]}", opts[unknown[0]], "'start' or 'state'")
     if opts.get("state") is not None:
         s = pl.check_state(opts["state"], "options.state")

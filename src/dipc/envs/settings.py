@@ -17,6 +17,7 @@ from .._util.values import close_key
 from ..core.registry import plant as registered_plant
 from ..errors import ConfigError, field_error
 from ..sim import LIMITS, MAX_STEP, SimConfig, check_run_size
+from ..sim.checks import _auto_substeps
 
 #: the input limits of each plant's environments, one per input [N or N·m]: a real actuator's.
 #: DIPC: the peaks of the paper's Sec. VI run (22.3 N, 6.35 N·m; examples/actuator_limited.toml);
@@ -72,7 +73,10 @@ class EnvSettings:
 
         def number(name, rule, ok=lambda v: math.isfinite(v) and v > 0, default=None):
             v = getattr(self, name)   # a number field (None: ``default``)
-            put(name, _number(name, default if v is None else v, rule, ok))
+            v = default if v is None else v
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(float(v)):
+                raise field_error(ConfigError, name, v, rule)
+            put(name, float(v))
 
         pl = registered_plant(self.plant) if isinstance(self.plant, str) else None
         if pl is None:
@@ -80,12 +84,11 @@ class EnvSettings:
         if self.task not in TASKS:
             raise field_error(ConfigError, "task", self.task, "'swingup' or 'balance'")
         number("control_rate", "a finite number of Hz > 0")
-        if self.substeps is None:
-            put("substeps", max(1, math.ceil(1.0 / (MAX_STEP * self.control_rate) - 1e-9)))
-        put("substeps", _integer("substeps", self.substeps, 1))
+        auto = _auto_substeps(self.control_rate)   # the fewest that keep the step ≤ MAX_STEP
+        put("substeps", _integer("substeps", auto if self.substeps is None else self.substeps, 1))
         if self.dt / self.substeps > MAX_STEP * (1 + 1e-9):
             raise field_error(ConfigError, "substeps", self.substeps,
-                              f"≥ {math.ceil(self.dt / MAX_STEP - 1e-9)} at {self.control_rate:g} Hz "
+                              f"≥ {auto} at {self.control_rate:g} Hz "
                               f"(RK4 steps of at most {MAX_STEP * 1e3:g} ms)")
         number("duration", "a finite number of seconds > 0",
                default=10.0 if self.task == "swingup" else 5.0)
@@ -168,19 +171,14 @@ class EnvSettings:
 ROW_ENTRY_BYTES = 8 * 8
 
 
-def env_bytes(settings: EnvSettings, rows: int, chunk: int = 0) -> float:
-    """The memory ``rows`` environments of ``settings`` allocate [B]: each one's delay line
-    (``delay + 1`` states), ``chunk`` pre-drawn noise rows (the vector env's) and the rest."""
-    n = settings.model.n_state
-    noisy = any(v > 0 for v in settings.noise_std)
-    return float(rows) * n * (8.0 * (settings.delay + 1) + 8.0 * chunk * noisy + ROW_ENTRY_BYTES)
-
-
 def check_memory(settings: EnvSettings, rows: int, field: str, value, chunk: int = 0) -> None:
     """Refuse environments whose memory passes ``dipc.sim.LIMITS['bytes']`` (a delay of 1e9
     steps, 1e9 sub-environments: a raw MemoryError before), naming ``field`` and its largest
-    value that fits."""
-    need = env_bytes(settings, rows, chunk)
+    value that fits. The memory of ``rows`` environments: each one's delay line (``delay + 1``
+    states), ``chunk`` pre-drawn noise rows (the vector env's) and the rest."""
+    noisy = any(v > 0 for v in settings.noise_std)
+    need = float(rows) * settings.model.n_state * (8.0 * (settings.delay + 1)
+                                                   + 8.0 * chunk * noisy + ROW_ENTRY_BYTES)
     if need <= LIMITS["bytes"]:
         return
     if field == "delay":
@@ -193,12 +191,6 @@ def check_memory(settings: EnvSettings, rows: int, field: str, value, chunk: int
     raise field_error(ConfigError, field, value,
                       f"{what}: the environments would take ~{need:.3g} bytes of memory, more than "
                       f"the limit of {LIMITS['bytes']:.3g} (dipc.sim.LIMITS['bytes'])")
-
-
-def _number(name, v, rule, ok) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real) or math.isnan(v) or not ok(float(v)):
-        raise field_error(ConfigError, name, v, rule)
-    return float(v)
 
 
 def _integer(name, v, least) -> int:

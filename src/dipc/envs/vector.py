@@ -5,6 +5,7 @@ from __future__ import annotations
 import numbers
 
 import gymnasium as gym
+import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
@@ -14,7 +15,7 @@ from .._util.threads import call_threaded
 from ..errors import ConfigError, field_error
 from ._common import Packed, checked_actions, hanging, noise_stream, observation_layout, start_state
 from .kernels import step_module
-from .settings import EnvSettings, check_memory
+from .settings import EnvSettings, _integer, check_memory
 
 #: sensor-noise rows each sub-environment draws at a time (one row per step)
 NOISE_CHUNK = 256
@@ -37,8 +38,6 @@ class PlantVectorEnv(gym.vector.VectorEnv):
 
     def __init__(self, num_envs: int = 1, render_mode=None, threads: int | None = None,
                  autoreset_mode=AutoresetMode.NEXT_STEP, **settings):
-        import numba
-
         modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
         # the enum, its value ('SameStep') or its name in any case ('same_step')
         names = {k: m for m in modes for k in (m.value.lower(), m.name.lower())}
@@ -50,8 +49,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self._same_step = mode is AutoresetMode.SAME_STEP
 
-        if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
-            raise field_error(ConfigError, "num_envs", num_envs, "an integer ≥ 1")
+        rows = _integer("num_envs", num_envs, 1)
         most = numba.config.NUMBA_NUM_THREADS
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, numbers.Integral)
                                     or not 1 <= threads <= most):
@@ -60,10 +58,10 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         if render_mode is not None:
             raise field_error(ConfigError, "render_mode", render_mode, "None")
         self.settings = EnvSettings.of(**settings)
-        check_memory(self.settings, int(num_envs), "num_envs", num_envs, NOISE_CHUNK)
+        check_memory(self.settings, rows, "num_envs", num_envs, NOISE_CHUNK)
         self.plant = self.settings.model
         self.dt = self.settings.dt
-        self.num_envs = int(num_envs)
+        self.num_envs = rows
         self.render_mode = None
         self.obs_names, _, high = observation_layout(self.plant)
         m = self.plant.n_input
@@ -82,8 +80,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self._centre = {"hanging": hanging(self.plant),
                         "upright": np.array(self.plant.state.target, dtype=float)}.get(
                             self.settings.start)
-        n = self.plant.n_state
-        self._chunk = np.zeros((self.num_envs, NOISE_CHUNK, n if self._x.noisy else 0))
+        self._chunk = np.zeros((self.num_envs, NOISE_CHUNK, self._x.n if self._x.noisy else 0))
         self._pos = np.full(self.num_envs, NOISE_CHUNK)  # each one's next row in its chunk
 
     @property

@@ -21,7 +21,6 @@ from ..core.spaces import Space
 from .chain import DIPC, load_presets, shipped
 from .dipc.params import PAPER, PAPER_START, PARAM_FIELDS, PRESETS, Params
 
-HALF_PI = 0.5 * math.pi
 #: success tolerances of every built-in plant: within 0.01 (m, rad) of the target, rates below 0.05
 TOL_POS, TOL_RATE = 0.01, 0.05
 
@@ -51,25 +50,23 @@ def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Pl
     presets = {k: make(**v) for k, v in load_presets(name).items()}
     actuated = tuple(ch.state_names.index(q) for q in ch.input_coordinates)
     hanging = list(ch.upright)   # every link hanging at rest: θ1 = −π/2, the rest straight on it
-    hanging[ch.state_names.index("th1")] = -HALF_PI
+    hanging[ch.state_names.index("th1")] = -0.5 * math.pi
     return Plant(name, f"dipc.plants.generated.{name}", _state_space(ch), inputs, ch.param_fields,
                  presets["default"], presets, make, actuated=actuated, limits=limits,
                  description=description, start=hanging)
 
 
 register_plant("dipc", _dipc)
-register_plant("double_pendulum", lambda: _chain_plant(
-    "double_pendulum", Space(("u1", "u2"), ("N·m", "N·m"), ("τ1", "τ2")), {"joint1": 0},
-    "fixed base, torques at joints 1 and 2 (DFKI's double_pendulum; rotors and joint friction)"))
-register_plant("pendubot", lambda: _chain_plant(
-    "pendubot", Space(("u1",), ("N·m",), ("τ1",)), {"joint1": 0},
-    "double_pendulum with joint 2 passive (dfki double_pendulum design C.1)"))
-register_plant("acrobot", lambda: _chain_plant(
-    "acrobot", Space(("u1",), ("N·m",), ("τ2",)), {"joint1": 0},
-    "double_pendulum with joint 1 passive, torque at joint 2"))
-register_plant("triple", lambda: _chain_plant(
-    "triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
-    "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3"))
+for _name, _inputs, _limits, _description in (
+        ("double_pendulum", Space(("u1", "u2"), ("N·m", "N·m"), ("τ1", "τ2")), {"joint1": 0},
+         "fixed base, torques at joints 1 and 2 (DFKI's double_pendulum; rotors and joint friction)"),
+        ("pendubot", Space(("u1",), ("N·m",), ("τ1",)), {"joint1": 0},
+         "double_pendulum with joint 2 passive (dfki double_pendulum design C.1)"),
+        ("acrobot", Space(("u1",), ("N·m",), ("τ2",)), {"joint1": 0},
+         "double_pendulum with joint 1 passive, torque at joint 2"),
+        ("triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
+         "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3")):
+    register_plant(_name, functools.partial(_chain_plant, _name, _inputs, _limits, _description))
 
 
 class _PlantsModule(type(math)):

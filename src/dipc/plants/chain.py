@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
+from .._util.values import toml_loads
 from ..errors import ConfigError, ParameterError, field_error
 
 #: where the parameter files live (shipped as package data)
@@ -112,8 +113,7 @@ class Chain:
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Code names of the generalized coordinates: ("x", "th1", …) or ("th1", …)."""
-        links = tuple(f"th{i}" for i in range(1, self.n_links + 1))
-        return (("x",) if self.has_cart else ()) + links
+        return (("x",) if self.has_cart else ()) + tuple(f"th{i}" for i in range(1, self.n_links + 1))
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -191,10 +191,9 @@ SHIPPED: dict[str, Chain] = {c.name: c for c in (DIPC, DOUBLE_PENDULUM, PENDUBOT
 
 def shipped(name: str) -> Chain:
     """A shipped chain by name."""
-    try:
-        return SHIPPED[name]
-    except KeyError:
-        raise field_error(ConfigError, "plant", name, "one of " + ", ".join(SHIPPED)) from None
+    if name not in SHIPPED:
+        raise field_error(ConfigError, "plant", name, "one of " + ", ".join(SHIPPED))
+    return SHIPPED[name]
 
 
 # ---- parameter files --------------------------------------------------------------------------
@@ -213,13 +212,11 @@ def load_presets(name: str) -> dict[str, dict[str, float]]:
         where = f"{ch.params_file}.toml [{preset}]"
         if not isinstance(table, dict):
             raise field_error(ParameterError, where, table, "a table of " + ", ".join(fields))
-        extra = sorted(set(table) - set(fields))
-        if extra:
+        if extra := sorted(set(table) - set(fields)):
             raise field_error(ParameterError, f"{where} {extra[0]}", table[extra[0]],
                               "absent (fields: " + ", ".join(fields) + ")")
         table = {**ch.drive_defaults, **table}
-        missing = [f for f in fields if f not in table]
-        if missing:
+        if missing := [f for f in fields if f not in table]:
             raise ParameterError(f"{where}: missing {', '.join(missing)} "
                                  f"(fields: {', '.join(fields)})")
         for f in fields:
@@ -243,8 +240,6 @@ def _read_cached(name: str) -> dict:
         raise field_error(ConfigError, "plant", name,
                           "a plant with a parameter file (" + ", ".join(
                               sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))) + ")")
-    from .._util.values import toml_loads
-
     return toml_loads(path.read_text(encoding="utf-8"), path.name)
 
 
@@ -274,9 +269,7 @@ def _drive_terms(ch: Chain, par: dict, qd):
     if not ch.drives:
         return Mr, f
     for i in range(1, ch.n_links + 1):
-        a = sp.zeros(nq, 1)
-        for k in range(1, i):
-            a[off + k - 1] = 1
+        a = sp.Matrix([int(off <= r < off + i - 1) for r in range(nq)])   # θ̇1 … θ̇_{i−1}
         a[off + i - 1] = -par[f"gr{i}"]
         Mr += par[f"Ir{i}"] * (a * a.T)
         rate = qd[off + i - 1]
@@ -311,22 +304,16 @@ def _mass_matrix(ch: Chain, par: dict, th):
     off = 1 if ch.has_cart else 0
     m, ln, dd, inertia = ([par[f"{k}{i}"] for i in range(1, n + 1)] for k in ("m", "l", "d", "I"))
 
-    def cos_between(a: int, b: int):  # e_a⊥ · e_b⊥ for 0-based links a, b
+    def unit_dot(a: int, b: int):  # of ê_X (−1) and the links' e_k⊥ (0-based links)
         lo, hi = min(a, b), max(a, b)
-        return sp.Integer(1) if lo == hi else sp.cos(_angle_sum(th, lo + 2, hi + 1))
-
-    def sin_abs(k: int):  # sin φ_k, 0-based link k
-        return sp.sin(_angle_sum(th, 1, k + 1))
-
-    def dot(ca, cb):
-        (ka, ta), (kb, tb) = ca, cb
-        if ka == "X" and kb == "X":
+        if lo == hi:
             return sp.Integer(1)
-        if ka == "X" or kb == "X":
-            terms = tb if ka == "X" else ta
-            return sum((-r * sin_abs(k) for k, r in terms), start=sp.Integer(0))
-        return sum((ra * rb * cos_between(a, b) for a, ra in ta for b, rb in tb),
-                   start=sp.Integer(0))
+        if lo < 0:   # ê_X · e_k⊥ = −sin φ_k
+            return -sp.sin(_angle_sum(th, 1, hi + 1))
+        return sp.cos(_angle_sum(th, lo + 2, hi + 1))   # e_a⊥ · e_b⊥ = cos(φa − φb)
+
+    def dot(ta, tb):   # of two columns, each a list of (unit vector, coefficient)
+        return sum((ra * rb * unit_dot(a, b) for a, ra in ta for b, rb in tb), start=sp.Integer(0))
 
     # M = Σ over bodies of m·JᵀJ (+ I·JωᵀJω); J_v of COM i w.r.t. q as a list of "vector" terms
     M = sp.zeros(nq, nq)
@@ -335,15 +322,10 @@ def _mass_matrix(ch: Chain, par: dict, th):
     for i in range(n):
         rho = [ln[k] for k in range(i)] + [dd[i]]
         # column of q_j: cart → ê_X; θ_j → Σ_{k=j-1..i} ρ_k e_k⊥ (θ_j moves links j…n)
-        cols = [("X", None)] * off + [("L", [(k, rho[k]) for k in range(j, i + 1)])
-                                      for j in range(n)]
-        for r in range(nq):
-            for c in range(nq):
-                M[r, c] += m[i] * dot(cols[r], cols[c])
+        cols = [[(-1, 1)]] * off + [[(k, rho[k]) for k in range(j, i + 1)] for j in range(n)]
+        M += m[i] * sp.Matrix([[dot(a, b) for b in cols] for a in cols])
         # rotation: φ̇_i = Σ_{j ≤ i} θ̇_j
-        for r in range(i + 1):
-            for c in range(i + 1):
-                M[off + r, off + c] += inertia[i]
+        M[off:off + i + 1, off:off + i + 1] += inertia[i] * sp.ones(i + 1, i + 1)
     return M.applyfunc(sp.expand)
 
 
@@ -351,17 +333,14 @@ def _potential(ch: Chain, par: dict, q, th):
     """(V = Σ m_i·g·Y_i, the points for drawing: the base, then each link's end)."""
     import sympy as sp
 
-    n = ch.n_links
     px, py = (q[0] if ch.has_cart else sp.Integer(0)), sp.Integer(0)
-    ys, points = [], [(px, py)]
-    for i in range(n):
-        phi = _angle_sum(th, 1, i + 1)
-        ys.append(py + par[f"d{i + 1}"] * sp.sin(phi))
-        px, py = px + par[f"l{i + 1}"] * sp.cos(phi), py + par[f"l{i + 1}"] * sp.sin(phi)
+    V, points = sp.Integer(0), [(px, py)]
+    for i in range(1, ch.n_links + 1):
+        phi = _angle_sum(th, 1, i)
+        V += par[f"m{i}"] * par["g"] * (py + par[f"d{i}"] * sp.sin(phi))   # m_i·g·Y_i
+        px, py = px + par[f"l{i}"] * sp.cos(phi), py + par[f"l{i}"] * sp.sin(phi)
         points.append((px, py))
-    V = sp.expand(sum((par[f"m{i + 1}"] * par["g"] * ys[i] for i in range(n)),
-                      start=sp.Integer(0)))
-    return V, points
+    return sp.expand(V), points
 
 
 def _lagrange(L, q, qd, qdd):
@@ -398,8 +377,7 @@ def derive(ch: Chain) -> Derivation:
 
     n, nq = ch.n_links, ch.n_q
     P, par, q, qd, qdd, u = _symbols(ch)
-    off = 1 if ch.has_cart else 0
-    th = q[off:]
+    th = q[1:] if ch.has_cart else q   # the links' angles
     M = _mass_matrix(ch, par, th)
     qdv = sp.Matrix(qd)
     T = sp.expand((qdv.T * M * qdv)[0] / 2)

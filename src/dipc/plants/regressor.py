@@ -66,8 +66,7 @@ class BaseParameters:
             out[f"J{i - 1}"] += p[f"Ir{i}"]
         if self.chain.has_cart:
             out["M"] = p["m0"] + sum(p[f"m{k}"] for k in range(1, n + 1))
-            out["b0"] = p["b0"]
-        return np.array([out[k] if k in out else p[k] for k in self.names])   # the rest: itself
+        return np.array([out[k] if k in out else p[k] for k in self.names])   # the rest (b0, …): itself
 
 
 def _as_dict(params) -> dict:
@@ -104,8 +103,7 @@ def unit_parameter_sets(bp: BaseParameters, kept: dict) -> list:
     every mass, inertia and friction 0 but what makes that one base parameter 1 and leaves the
     others 0: a list of (array, array to subtract or None) — a first moment's column is a link
     with m·d = 1 and I + m·d² = 0 minus the point mass m = 1 at its joint."""
-    ch = bp.chain
-    fields = ch.param_fields
+    fields = bp.chain.param_fields
     base = np.array([float(kept[f]) if f.rstrip("0123456789") in KEPT_KINDS else 0.0
                      for f in fields])
     idx = {f: k for k, f in enumerate(fields)}

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ...core import registry
 from ...errors import ConfigError, ParameterError, StateError, field_error
 from . import _physics as ph
 from .params import Params
@@ -33,13 +34,14 @@ def _p(params: Params) -> np.ndarray:
 def check_state(state, name: str = "state") -> np.ndarray:
     """Return ``state`` as a float array of shape (6,), or raise :class:`StateError` (the DIPC
     plant's own check, :meth:`dipc.core.plant.Plant.check_state`)."""
-    from ...core.registry import plant
-
-    return plant("dipc").check_state(state, name)
+    return registry.plant("dipc").check_state(state, name)
 
 
 def _states(state, name="state") -> tuple[np.ndarray, bool]:
-    s = np.asarray(state, dtype=np.float64)
+    try:
+        s = np.asarray(state, dtype=np.float64)
+    except (TypeError, ValueError):   # not numbers: the one state's check says what is allowed
+        s = np.empty(0)
     if s.ndim == 2 and s.shape[1] == 6:
         if not np.all(np.isfinite(s)):
             r, c = np.argwhere(~np.isfinite(s))[0]

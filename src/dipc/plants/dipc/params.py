@@ -87,8 +87,7 @@ class Params:
 
     def replace(self, **changes: float) -> Params:
         """A copy with some fields changed (validated again)."""
-        unknown = sorted(set(changes) - set(PARAM_FIELDS))
-        if unknown:
+        if unknown := sorted(set(changes) - set(PARAM_FIELDS)):
             raise field_error(ParameterError, unknown[0], changes[unknown[0]],
                               "one of " + ", ".join(PARAM_FIELDS))
         return dataclasses.replace(self, **changes)
@@ -121,8 +120,6 @@ PRESETS: dict[str, Params] = {"paper": PAPER}
 
 def preset(name: str) -> Params:
     """A named parameter preset (``"paper"``)."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise field_error(ParameterError, "preset", name,
-                          "one of " + ", ".join(sorted(PRESETS))) from None
+    if name not in PRESETS:
+        raise field_error(ParameterError, "preset", name, "one of " + ", ".join(sorted(PRESETS)))
+    return PRESETS[name]
