@@ -7,7 +7,9 @@ rule: a simulated sampled brake alternates for k3/f > 1 and diverges for k3/f > 
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -332,3 +334,15 @@ def test_bad_swingup_config():
         dipc.SwingUpConfig(k3=math.nan)
     with _raises(dipc.ConfigError, "nonsense"):
         dipc.SwingUpConfig().replace(nonsense=1)
+
+
+@pytest.mark.parametrize("name", dipc.plants())
+def test_a_plants_parameters_survive_pickle_and_copy(name):
+    """A study's worker processes get the parameters pickled: every plant's come back equal, with
+    the same fields, array and replace() (they recursed without end once: an empty object's
+    ``_values`` looked up through ``__getattr__``)."""
+    p = dipc.plant(name).params
+    for q in (pickle.loads(pickle.dumps(p)), copy.deepcopy(p), copy.copy(p)):
+        assert q == p and type(q) is type(p) and q.as_dict() == p.as_dict()
+        np.testing.assert_array_equal(q.as_array(), p.as_array())
+        assert q.replace(g=1.0).g == 1.0

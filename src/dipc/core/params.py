@@ -68,10 +68,15 @@ class PlantParams:
         object.__setattr__(self, "_values", vals)
 
     def __getattr__(self, name):
+        if name.startswith("_"):   # a slot not yet set (copy and pickle make an empty object)
+            raise AttributeError(name)
         try:
             return self._values[name]
         except KeyError:
             raise AttributeError(name) from None
+
+    def __reduce__(self):
+        return _plant_params, (self._fields, self._units, self._values)
 
     def __setattr__(self, name, value):
         raise AttributeError("plant parameters are frozen: use replace(**changes)")
@@ -93,3 +98,8 @@ class PlantParams:
 
     def as_dict(self) -> dict[str, float]:
         return dict(self._values)
+
+
+def _plant_params(fields, units, values) -> PlantParams:
+    """A pickled or copied :class:`PlantParams` made again, through its checks."""
+    return PlantParams(fields, units, **values)
