@@ -15,11 +15,9 @@ PACKAGE = Path(__file__).resolve().parent.parent
 
 try:  # pragma: no cover - exercised by the environment, not by a test
     import numba as _numba
-
-    HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
     _numba = None
-    HAVE_NUMBA = False
+HAVE_NUMBA = _numba is not None
 
 
 def kernel_modules(folder) -> list:
@@ -45,18 +43,14 @@ def _fingerprint(folder) -> str:
 def _cache_files(here):
     """numba's cache files of this package: beside the sources, or under NUMBA_CACHE_DIR."""
     import os
-    from pathlib import Path
 
     root = os.environ.get("NUMBA_CACHE_DIR")
-    if root:
-        base = Path(root)
-        files = [f for pat in ("*.nbi", "*.nbc") for f in base.rglob(pat) if "dipc" in str(f.parent)]
-        return base, files
+    base = Path(root) if root else here
     # beside the sources: every __pycache__ of the package, its subpackages' too (a stale
     # controller kernel in controllers/__pycache__ kept an old configuration layout)
-    cache = here / "__pycache__"
-    files = [f for pat in ("*.nbi", "*.nbc") for f in here.rglob(pat) if f.parent.name == "__pycache__"]
-    return cache, files
+    keep = (lambda d: "dipc" in str(d)) if root else (lambda d: d.name == "__pycache__")
+    files = [f for pat in ("*.nbi", "*.nbc") for f in base.rglob(pat) if keep(f.parent)]
+    return (base if root else here / "__pycache__"), files
 
 
 def _refresh_cache() -> None:
@@ -64,10 +58,9 @@ def _refresh_cache() -> None:
     import contextlib
     import os
 
-    here = PACKAGE
     with contextlib.suppress(OSError):  # a read-only install: nothing to refresh here
-        want = _fingerprint(here)
-        cache, files = _cache_files(here)
+        want = _fingerprint(PACKAGE)
+        cache, files = _cache_files(PACKAGE)
         stamp = cache / "dipc-kernels.sha256"
         if stamp.is_file() and stamp.read_text().strip() == want:
             return
@@ -86,25 +79,17 @@ if _numba is not None:
 
 def njit(fn=None, **kwargs):
     """``numba.njit(cache=True)`` or, without numba, return the function unchanged."""
-    opts = {"cache": True, "nogil": True}
-    opts.update(kwargs)
+    opts = {"cache": True, "nogil": True, **kwargs}
 
     def wrap(f):
-        if _numba is None:
-            return f
-        return _numba.njit(**opts)(f)
+        return f if _numba is None else _numba.njit(**opts)(f)
 
     return wrap(fn) if fn is not None else wrap
 
 
-if _numba is not None:
-    prange = _numba.prange
+prange = range if _numba is None else _numba.prange
 
-    def jit_disabled() -> bool:
-        """True when numba runs everything as plain Python (``NUMBA_DISABLE_JIT=1``)."""
-        return bool(_numba.config.DISABLE_JIT)
-else:  # pragma: no cover
-    prange = range
 
-    def jit_disabled() -> bool:
-        return True
+def jit_disabled() -> bool:
+    """True when everything runs as plain Python (``NUMBA_DISABLE_JIT=1``, or no numba)."""
+    return _numba is None or bool(_numba.config.DISABLE_JIT)

@@ -22,20 +22,22 @@ _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
 
 
-def _bindings(plant_kernels: str, ctrl, extra: str) -> tuple[list, list[str]]:
-    """(the controller's kernels as (module, name), the BINDINGS lines: the plant's, theirs)."""
+def _bindings(plant_kernels: str, ctrl, extra: str) -> tuple[str, list[str], list[str]]:
+    """(the pair's tag, the BINDINGS lines: the plant's, the controller's kernels', the modules
+    whose sources the rendered module's name hashes)."""
     parts = [where(ctrl.prepare, "prepare"), where(ctrl.reset, "reset"), where(ctrl.step, "step")]
     lines = [f"from {plant_kernels} import N_INPUT, N_STATE, input_tuple, param_tuple, rk4_step, "
              f"state_tuple{extra}"]
     lines += [f"from {mod} import {name} as {alias}" for (mod, name), alias
               in zip(parts, ("ctrl_prepare", "ctrl_reset", "ctrl_step"), strict=True)]
-    return parts, lines
+    tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+    return tag, lines, [plant_kernels, *(m for m, _ in parts)]
 
 
 def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
     """(module name, source) of the loop for a plant kernel module and a CompiledController,
     with the rig's code path or without it (the template's ``RIG_PATH``)."""
-    parts, lines = _bindings(plant_kernels, ctrl, ", store_input")
+    tag, lines, sources = _bindings(plant_kernels, ctrl, ", store_input")
     if has_friction(plant_kernels):
         lines.insert(1, f"from {plant_kernels} import friction_tuple, rk4_step_friction")
     else:   # a plant without the rig's friction kernels (dipc.rig refuses friction for it)
@@ -48,9 +50,7 @@ def _render(plant_kernels: str, ctrl, rig: bool = False) -> tuple[str, str]:
     replace = {"CTX = ctrl_prepare(cfg)  # noqa: F841 (the rendered loop unpacks it)": unpack,
                "*CTX)": names + ")" if n_ctx else ")",
                "\nRIG_PATH = True\n": f"\nRIG_PATH = {bool(rig)}\n"}
-    tag = f"{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}{'_rig' if rig else ''}"
-    return render(_TEMPLATE, lines, replace, "dipc_loop_" + tag,
-                  [plant_kernels, *(m for m, _ in parts)])
+    return render(_TEMPLATE, lines, replace, f"dipc_loop_{tag}{'_rig' if rig else ''}", sources)
 
 
 def loop_module(plant_kernels: str, ctrl, rig: bool = False):
@@ -75,10 +75,9 @@ def realtime_module(plant_kernels: str, ctrl):
     mod = _by_kernels.get(key)
     if mod is None:
         importlib.import_module(plant_kernels)
-        parts, lines = _bindings(plant_kernels, ctrl, "")
-        tag = f"dipc_rt_{plant_kernels.rsplit('.', 1)[-1]}_{parts[2][0].rsplit('.', 1)[-1]}"
+        tag, lines, sources = _bindings(plant_kernels, ctrl, "")
         mod = _by_kernels[key] = load_rendered(
-            *render(_RT_TEMPLATE, lines, {}, tag, [plant_kernels, *(m for m, _ in parts)]))
+            *render(_RT_TEMPLATE, lines, {}, "dipc_rt_" + tag, sources))
     return mod
 
 
