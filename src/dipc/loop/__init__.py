@@ -1,16 +1,16 @@
 """The one compiled closed loop, for any plant and any compiled controller.
 
 :func:`run` and :func:`run_batch` run ``_template.py`` rendered for a (plant, controller) pair
-(see there) into a module of its own in the loop cache (``DIPC_LOOP_CACHE``, default
-``$XDG_CACHE_HOME/dipc/loops``), whose name carries a hash of the template, of every kernel
-module of the package and of the pair's kernel sources: an edit anywhere makes a new module
-instead of loading stale compiled code.
+(see there) into a module of its own in the loop cache (:func:`dipc._render.render`), whose name
+hashes the template, every module of the package and the pair's kernel sources: an edit
+anywhere makes a new module instead of loading stale compiled code.
 """
 
 from __future__ import annotations
 
 import importlib
 from collections import namedtuple
+from functools import partial
 from pathlib import Path
 
 from .._render import ctx_arity, load_rendered, render, where
@@ -125,24 +125,30 @@ Batch = namedtuple("Batch", "params start n_steps dt substeps u_max box noise_st
 #: with them takes even without a rig). For :func:`run`: input noise draws (n_steps + 1, m),
 #: pushes (P, 1 + n) (sample index, state increments; sorted), torques (steps, m); for
 #: :func:`run_batch` a row per run: configurations, models, the input noise σ (runs × m),
-#: pushes (runs, P, 1 + n) (sample index < 0: none), torques (runs, steps, m).
+#: pushes (runs, P, 1 + n) (sample index < 0: none), torques (runs, steps, m; zero steps: none).
 RigArrays = namedtuple("RigArrays", "config model input_noise pushes disturbance",
                        defaults=(None,) * 5)
 
 
-def _disturbed(rc, dist, m: int):
-    """(rig configurations, external torques as the loop's array): a run with external
-    torques takes the rig's path (``RC_ON``; an otherwise empty rig changes nothing there)."""
+def _rig_block(plant, rig, params, runs: int | None = None) -> tuple:
+    """(rig configuration, estimator's model, actuators' noise, pushes, external torques) of
+    :data:`RigArrays` ``rig`` as the loop's arrays, of one run or (``runs``) a row per run; a
+    field None: none. A run with external torques takes the rig's path (``RC_ON``; an
+    otherwise empty rig changes nothing there)."""
     import numpy as np
 
-    if dist is None:
-        return rc, np.zeros(rc.shape[:-1] + (0, m))
-    dist = np.ascontiguousarray(dist, dtype=float)
-    if dist.shape[-2] == 0:
-        return rc, dist
-    rc = rc.copy()
-    rc[..., RC_ON] = 1.0
-    return rc, dist
+    rig = rig or RigArrays()
+    lead, given = (() if runs is None else (runs,)), partial(np.ascontiguousarray, dtype=float)
+    rc = np.tile(no_rig(plant), lead + (1,)) if rig.config is None else given(rig.config)
+    m = plant.n_input
+    dist = np.zeros(lead + (0, m)) if rig.disturbance is None else given(rig.disturbance)
+    if dist.shape[-2] > 0:
+        rc = rc.copy()
+        rc[..., RC_ON] = 1.0
+    return (rc, params if rig.model is None else given(rig.model),
+            np.zeros((runs or 0, m)) if rig.input_noise is None else given(rig.input_noise),
+            np.zeros(lead + (0, plant.n_state + 1)) if rig.pushes is None else given(rig.pushes),
+            dist)
 
 
 def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
@@ -152,10 +158,8 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     state and the metrics (see the template's ``run``)."""
     import numpy as np
 
-    rig = rig or RigArrays()
-    rc = no_rig(plant) if rig.config is None else np.asarray(rig.config, dtype=float)
-    rc, dist = _disturbed(rc, rig.disturbance, plant.n_input)
-    mod = loop_module(plant.kernels, ctrl, rc[RC_ON] > 0.0)
+    rig_block = _rig_block(plant, rig, sim.params)
+    mod = loop_module(plant.kernels, ctrl, rig_block[0][RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
     rows = sim.n_steps // sim.record_every + 2 if record else 0
     out_t, out_s = np.empty(rows), np.empty((rows, n))
@@ -163,22 +167,13 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     slots = ctrl.metric_slots()
     # the per-run outputs as views of one block (fewer allocations per call)
     block = np.empty(m + 3 * n + mod.N_SCALARS + slots.shape[0])
-    peak_u, peak_s = block[:m], block[m:m + n]
-    peak_before, final = block[m + n:m + 2 * n], block[m + 2 * n:m + 3 * n]
-    scal = block[m + 3 * n:m + 3 * n + mod.N_SCALARS]
-    cmet = block[m + 3 * n + mod.N_SCALARS:]
-    target, tol, angle, act = _spec_arrays(plant)
-    lo, hi, why = sim.box
-    pa = sim.params
-    pe = pa if rig.model is None else np.asarray(rig.model, dtype=float)
-    un = np.zeros((0, m)) if rig.input_noise is None else np.asarray(rig.input_noise, dtype=float)
-    kicks = (np.zeros((0, n + 1)) if rig.pushes is None
-             else np.ascontiguousarray(rig.pushes, dtype=float))
+    peak_u, peak_s, peak_before, final, scal, cmet = np.split(
+        block, np.cumsum((m, n, n, n, mod.N_SCALARS)))
     nrec = mod.run(
-        (pa, np.asarray(sim.start, dtype=float), np.asarray(sim.u_max, dtype=float), lo, hi, why,
-         target, tol, angle, act),
+        (sim.params, np.asarray(sim.start, dtype=float), np.asarray(sim.u_max, dtype=float),
+         *sim.box, *_spec_arrays(plant)),
         (ctrl.config, ctrl.memory, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (sim.noise, int(sim.delay), rc, pe, un, kicks, dist),
+        (sim.noise, int(sim.delay), *rig_block),
         (int(sim.n_steps), float(sim.dt), int(sim.substeps), int(sim.record_every)),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     return {"t": out_t[:nrec].copy(), "states": out_s[:nrec].copy(), "inputs": out_u[:nrec].copy(),
@@ -200,35 +195,23 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     ``record_every=k`` also records every k-th sample of each run (NaN-padded)."""
     import numpy as np
 
-    rig = rig or RigArrays()
     s0 = runs.start
     n_runs, n, m = s0.shape[0], plant.n_state, plant.n_input
-    rc = (np.tile(no_rig(plant), (n_runs, 1)) if rig.config is None
-          else np.ascontiguousarray(rig.config, dtype=float))
-    rc, dist = _disturbed(rc, rig.disturbance, m)
+    rig_block = _rig_block(plant, rig, runs.params, n_runs)
+    rc = rig_block[0]
     mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
     rows = 0 if record_every is None else int(np.max(runs.n_steps)) // record_every + 2
     out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
     out_u = np.full((n_runs, rows, m), np.nan)
     out_m = np.full((n_runs, rows), -1, dtype=np.int64)
-    peak_u, peak_s = np.empty((n_runs, m)), np.empty((n_runs, n))
-    peak_before, final = np.empty((n_runs, n)), np.empty((n_runs, n))
-    scal = np.empty((n_runs, mod.N_SCALARS))
     slots = ctrl.metric_slots()
-    cmet = np.empty((n_runs, slots.shape[0]))
-    target, tol, angle, act = _spec_arrays(plant)
-    lo, hi, why = runs.box
-    pa = runs.params
-    pe = pa if rig.model is None else np.ascontiguousarray(rig.model, dtype=float)
-    un = (np.zeros((n_runs, m)) if rig.input_noise is None
-          else np.ascontiguousarray(rig.input_noise, dtype=float))
-    kicks = (np.full((n_runs, 0, n + 1), -1.0) if rig.pushes is None
-             else np.ascontiguousarray(rig.pushes, dtype=float))
+    peak_u, peak_s, peak_before, final, scal, cmet = (
+        np.empty((n_runs, w)) for w in (m, n, n, n, mod.N_SCALARS, slots.shape[0]))
     spread(
         mod.run_rows, n_runs,
-        (pa, s0, runs.u_max, lo, hi, why, target, tol, angle, act),
+        (runs.params, s0, runs.u_max, *runs.box, *_spec_arrays(plant)),
         (configs, ctrl.memory_size, ctrl.mode_slot, ctrl.catch_mode, ctrl.stop_slot, slots),
-        (runs.noise_std, runs.seeds, runs.delay, rc, pe, un, kicks, dist),
+        (runs.noise_std, runs.seeds, runs.delay, *rig_block),
         (runs.n_steps, runs.dt, runs.substeps, record_every or 1),
         (out_t, out_s, out_u, out_m, peak_u, peak_s, peak_before, final, scal, cmet))
     out = {"peak_u": peak_u, "peak_s": peak_s, "peak_before": peak_before, "final": final,

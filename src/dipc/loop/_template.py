@@ -21,11 +21,10 @@ What a pair supplies (see ``docs/architecture.md``):
 
 Saturation, the state box (rail, joint limits), measurement delay and noise, the rig's sensors,
 estimator, actuators and friction (:mod:`dipc.rig`), recording and the metrics every run
-reports live here, once, as named stages run in this order every sample: measure (delay ring,
-noise, encoders, estimator: :func:`measure`), the controller's step, saturate, actuate and
-integrate (computation delay, lag, actuators' noise, external torques, friction, RK4: ``rig_actuate``,
-:func:`actuate`), the box check, record and metrics. Each stage is a kernel inlined at numba's
-IR level; those that need none of the pair's kernels are in ``dipc/loop/_stages.py``.
+reports live here, once, as named stages run every sample: :func:`measure`, the controller's
+step, saturate, actuate and integrate (``rig_actuate``, :func:`actuate`), the box check, record
+and metrics; each a kernel inlined at numba's IR level, those that need none of the pair's
+kernels in ``dipc/loop/_stages.py`` (whose docstring gives each stage's parts in order).
 :func:`run` takes its arguments as five blocks (tuples: numba unpacks them once per run):
 
 * ``plant`` = (parameters, start, u_max, lo, hi, why, target, tol, angle flags, actuated entries);
@@ -286,11 +285,9 @@ def run_rows(first, last, plant, ctrl, rig_block, sim, outs):
 
     The blocks of :func:`run` with a row per run, except ``why``, ``target``, ``tol``,
     ``angle``, ``act`` (the plant's), the controller's ``mem_size`` (for ``mem``), slots and
-    ``record_every``; the rig block is (noise σ, seeds, delay, rig configuration, estimator's
-    model, actuators' noise σ, pushes, external torques). Each run's noise is drawn by :func:`draws` from
-    ``seeds[i]`` (so a run is reproducible whatever thread runs it); ``pushes`` is a
-    (runs, P, 1 + n) array of each run's pushes (rows with a negative sample index: none),
-    ``dist`` a (runs, steps, m) array of each run's external torques (zero steps: none).
+    ``record_every``; the rig block is (noise σ, seeds, delay, then the arrays of a batch's
+    :data:`dipc.loop.RigArrays`). Each run's noise is drawn by :func:`draws` from ``seeds[i]``
+    (so a run is reproducible whatever thread runs it).
     """
     p, s0, u_max, lo, hi, why, target, tol, angle, act = plant
     cfg, mem_size, mode_slot, catch_mode, stop_slot, cslots = ctrl
