@@ -56,16 +56,14 @@ PROFILES = ("step", "quintic", "cycloid")
 P_STEP, P_QUINTIC, P_CYCLOID = range(3)
 
 # ---- memory: the shared slots, then the chain's own -----------------------------------------
-S_EN = sv.N_MEM
-S_ULAST = S_EN + 1
+S_EN, S_ULAST = sv.N_MEM, sv.N_MEM + 1
 S_ULAST_N = 3       # S_ULAST … S_ULAST + 2: the last inputs (the slew limit), then S_HAVE_U
 S_HAVE_U = S_ULAST + S_ULAST_N
 S_YF = S_HAVE_U + 1  # S_YF … S_YF + 7: the filtered measurement (rate_filter), then S_HAVE_YF
 S_HAVE_YF = S_YF + 8
-S_PHI0 = S_HAVE_YF + 1  # a shaped maneuver's start and end angle φ (rad)
-S_PHI1 = S_PHI0 + 1
-S_PROFILE = S_PHI1 + 1  # the profile of this swing-up: ``profile`` from the run's start, else
-N_MEM = S_PROFILE + 1   # ``reswing_profile`` (a swing-up after a lost catch)
+# a shaped maneuver's start and end angle φ (rad); the profile of this swing-up: ``profile``
+# from the run's start, else ``reswing_profile`` (a swing-up after a lost catch)
+S_PHI0, S_PHI1, S_PROFILE, N_MEM = range(S_HAVE_YF + 1, S_HAVE_YF + 5)
 
 
 @njit(**FAST)

@@ -11,23 +11,16 @@ Conventions (ERRATA preamble): gravity along −Y; θ1 counter-clockwise from +X
 Speed: the equations are written once, on the trigonometric values of the configuration
 (the ``*_trig`` functions take ``tr = (S1, C1, S2, C2, S12, C12)``); the functions of angles
 (:func:`mass_entries`, :func:`accelerations`, …) compute those six values once with
-:func:`trig` and call them. :func:`sincos` is a branch-light sine/cosine (Cody–Waite reduction
-and Taylor polynomials, within about an ulp of libm) that numba inlines and that vectorizes
-across runs; ``S12``/``C12`` follow from the angle-sum identities. Plain Python (JIT disabled)
-evaluates the very same arithmetic.
+:func:`trig` and call them. :func:`trig` takes ``S12``/``C12`` from the angle-sum identities and
+the rest from :func:`dipc._util.scalar.sincos` (branch-light, within about an ulp of libm).
 """
 
 from __future__ import annotations
 
 from ..._util.jit import njit
-from ..._util.scalar import (  # noqa: F401  (FAST, INLINE, friction, V_STICK, wrap_angle: here too, as before)
-    FAST,
-    INLINE,
-    V_STICK,
-    friction,
-    sincos,
-    wrap_angle,
-)
+
+# FAST, INLINE, friction, V_STICK, wrap_angle: importable from here too, as before
+from ..._util.scalar import FAST, INLINE, V_STICK, friction, sincos, wrap_angle  # noqa: F401
 from ..._util.scalar import sincos_small as _sincos_small
 
 # indices into the parameter array (PARAM_FIELDS order)
