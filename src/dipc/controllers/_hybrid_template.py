@@ -8,10 +8,9 @@ kernels are trajopt's (:mod:`dipc.controllers._trajopt_kernels`), whose context 
 trajopt's or the recovering controller's catch —, 2 + c the recovering controller's mode c),
 ``mem[1]`` 1 once recovering, ``mem[2]`` the time it took over, ``mem[3]`` the count of
 samples in a row above the level, ``mem[4]`` the plan's clock's shift (``resync``), then
-trajopt's memory and the
-recovering controller's. Configuration: the hybrid's block, the matrix P of the off-plan
-measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`), trajopt's and the recovering
-controller's configurations.
+trajopt's memory and the recovering controller's. Configuration: the hybrid's block, the
+matrix P of the off-plan measure (:func:`~dipc.controllers._trajopt_kernels.off_plan`),
+trajopt's and the recovering controller's configurations.
 """
 
 import math

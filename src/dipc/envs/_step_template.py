@@ -24,18 +24,9 @@ from dipc.loop._stages import hold, settled
 
 # BINDINGS
 from dipc.plants.dipc.kernels import N_INPUT, N_STATE, rk4_step
-@njit(**INLINE)
-def row_state(a, i):
-    return (a[i, 0], a[i, 1], a[i, 2], a[i, 3], a[i, 4], a[i, 5],)
 
-@njit(**INLINE)
-def row_input(a, i):
-    return (a[i, 0], a[i, 1],)
-
-@njit(**INLINE)
-def row_params(a, i):
-    return (a[i, 0], a[i, 1], a[i, 2], a[i, 3], a[i, 4], a[i, 5], a[i, 6], a[i, 7], a[i, 8], a[i, 9], a[i, 10],)
-
+# row_state, row_input, row_params: written out here per plant (dipc.envs.kernels._row_tuples)
+row_state = row_input = row_params = None
 # END BINDINGS
 
 N_Q = N_STATE // 2
