@@ -8,6 +8,9 @@ Python, which is how the benchmarks measure the speed-up and how tests compare t
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import os
 from pathlib import Path
 
 #: the package's folder (this file sits in its ``_util/``): the files the fingerprint covers
@@ -31,8 +34,6 @@ def kernel_modules(folder) -> list:
 
 
 def _fingerprint(folder) -> str:
-    import hashlib
-
     h = hashlib.sha256()
     for path in kernel_modules(folder):
         h.update(path.relative_to(folder).as_posix().encode())
@@ -42,8 +43,6 @@ def _fingerprint(folder) -> str:
 
 def _cache_files(here):
     """numba's cache files of this package: beside the sources, or under NUMBA_CACHE_DIR."""
-    import os
-
     root = os.environ.get("NUMBA_CACHE_DIR")
     base = Path(root) if root else here
     # beside the sources: every __pycache__ of the package, its subpackages' too (a stale
@@ -55,9 +54,6 @@ def _cache_files(here):
 
 def _refresh_cache() -> None:
     """Delete numba's cache files of this package when any kernel module changed."""
-    import contextlib
-    import os
-
     with contextlib.suppress(OSError):  # a read-only install: nothing to refresh here
         want = _fingerprint(PACKAGE)
         cache, files = _cache_files(PACKAGE)

@@ -13,10 +13,12 @@ from collections import namedtuple
 from functools import partial
 from pathlib import Path
 
+import numpy as np
+
 from .._render import ctx_arity, load_rendered, render, where
 from .._util.threads import spread
 from ..core.plant import REASONS  # noqa: F401  (re-exported: the codes runs report)
-from ..rig import RC_ON, has_friction
+from ..rig import RC_ON, blocks, has_friction
 
 _TEMPLATE = Path(__file__).with_name("_template.py")
 _by_kernels: dict[tuple, object] = {}
@@ -83,8 +85,6 @@ def realtime_module(plant_kernels: str, ctrl):
 
 def _spec_arrays(plant):
     """(target, tol, angle flags, actuated entries) of a plant as arrays, made once per plant."""
-    import numpy as np
-
     got = _specs.get(id(plant))
     if got is None or got[0] is not plant:
         st = plant.state
@@ -99,10 +99,6 @@ _specs: dict[int, tuple] = {}
 
 def no_rig(plant):
     """The rig configuration of a run without one (:meth:`dipc.rig.Rig.config` of ``Rig()``)."""
-    import numpy as np
-
-    from ..rig import blocks
-
     return np.zeros(blocks(plant.n_state // 2, plant.n_input)["size"])
 
 
@@ -135,8 +131,6 @@ def _rig_block(plant, rig, params, runs: int | None = None) -> tuple:
     :data:`RigArrays` ``rig`` as the loop's arrays, of one run or (``runs``) a row per run; a
     field None: none. A run with external torques takes the rig's path (``RC_ON``; an
     otherwise empty rig changes nothing there)."""
-    import numpy as np
-
     rig = rig or RigArrays()
     lead, given = (() if runs is None else (runs,)), partial(np.ascontiguousarray, dtype=float)
     rc = np.tile(no_rig(plant), lead + (1,)) if rig.config is None else given(rig.config)
@@ -156,8 +150,6 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     (:data:`Sim`), ``rig`` its rig (:data:`RigArrays`; None: none). Returns the record
     (``t``, ``states``, ``inputs``, ``modes``; empty unless ``record``), the peaks, the final
     state and the metrics (see the template's ``run``)."""
-    import numpy as np
-
     rig_block = _rig_block(plant, rig, sim.params)
     mod = loop_module(plant.kernels, ctrl, rig_block[0][RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
@@ -193,8 +185,6 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     ``configs`` the packed controller configurations (a row per run), ``runs`` the runs
     (:data:`Batch`), ``rig`` their rigs (:data:`RigArrays`, a row per run; None: none).
     ``record_every=k`` also records every k-th sample of each run (NaN-padded)."""
-    import numpy as np
-
     s0 = runs.start
     n_runs, n, m = s0.shape[0], plant.n_state, plant.n_input
     rig_block = _rig_block(plant, rig, runs.params, n_runs)
