@@ -137,8 +137,7 @@ def rt_step_rig(ws, t, y):
     The workspace of :func:`rt_step`, then the rig's configuration, the estimator's memory and
     model, scratch for a state, the estimate and an input, the glitch guard (each coordinate's
     plausible rate and slack, the last accepted positions and their time) and a copy of the
-    estimator's memory. A measurement beyond its bound or its plausible jump, an estimate
-    that is implausible and a command that is not finite give zeros and FAULT with both
+    estimator's memory. A sample refused (see the module) gives zeros and FAULT with both
     memories as they were: a refused sample is a sample never taken.
     """
     nc, nm = int(ws[H_CFG]), int(ws[H_MEM])

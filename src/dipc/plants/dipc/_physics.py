@@ -23,6 +23,10 @@ from ..._util.jit import njit
 from ..._util.scalar import FAST, INLINE, V_STICK, friction, sincos, wrap_angle  # noqa: F401
 from ..._util.scalar import sincos_small as _sincos_small
 
+# the parameter array as a tuple of floats (the generated DIPC's): what the closed loops pass to
+# the kernels (a tuple lives in registers and needs no reference counting in the inner loops)
+from ..generated.dipc import param_tuple  # noqa: F401
+
 # indices into the parameter array (PARAM_FIELDS order)
 M0, M1, M2, L1, L2, D1, D2, I1, I2, G, B0 = range(11)
 
@@ -60,13 +64,6 @@ def trig_shifted(tr, th1, th2, d1, d2):
         c2 = tr[3] * cb - tr[2] * sb
         return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
     return trig(th1, th2)
-
-
-@njit(**INLINE)
-def param_tuple(p):
-    """The parameter array as a tuple of floats: what the closed loops pass to the kernels (a
-    tuple lives in registers and needs no reference counting in the inner loops)."""
-    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
 
 
 # ---- the equations, on trigonometric values ----------------------------------------------------
