@@ -11,24 +11,21 @@ Conventions (ERRATA preamble): gravity along −Y; θ1 counter-clockwise from +X
 Speed: the equations are written once, on the trigonometric values of the configuration
 (the ``*_trig`` functions take ``tr = (S1, C1, S2, C2, S12, C12)``); the functions of angles
 (:func:`mass_entries`, :func:`accelerations`, …) compute those six values once with
-:func:`trig` and call them. :func:`sincos` is a branch-light sine/cosine (Cody–Waite reduction
-and Taylor polynomials, within about an ulp of libm) that numba inlines and that vectorizes
-across runs; ``S12``/``C12`` follow from the angle-sum identities. Plain Python (JIT disabled)
-evaluates the very same arithmetic.
+:func:`trig` and call them. :func:`trig` takes ``S12``/``C12`` from the angle-sum identities and
+the rest from :func:`dipc._util.scalar.sincos` (branch-light, within about an ulp of libm).
 """
 
 from __future__ import annotations
 
 from ..._util.jit import njit
-from ..._util.scalar import (  # noqa: F401  (FAST, INLINE, friction, V_STICK, wrap_angle: here too, as before)
-    FAST,
-    INLINE,
-    V_STICK,
-    friction,
-    sincos,
-    wrap_angle,
-)
+
+# FAST, INLINE, friction, V_STICK, wrap_angle: importable from here too, as before
+from ..._util.scalar import FAST, INLINE, V_STICK, friction, sincos, wrap_angle  # noqa: F401
 from ..._util.scalar import sincos_small as _sincos_small
+
+# the parameter array as a tuple of floats (the generated DIPC's): what the closed loops pass to
+# the kernels (a tuple lives in registers and needs no reference counting in the inner loops)
+from ..generated.dipc import param_tuple  # noqa: F401
 
 # indices into the parameter array (PARAM_FIELDS order)
 M0, M1, M2, L1, L2, D1, D2, I1, I2, G, B0 = range(11)
@@ -67,13 +64,6 @@ def trig_shifted(tr, th1, th2, d1, d2):
         c2 = tr[3] * cb - tr[2] * sb
         return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
     return trig(th1, th2)
-
-
-@njit(**INLINE)
-def param_tuple(p):
-    """The parameter array as a tuple of floats: what the closed loops pass to the kernels (a
-    tuple lives in registers and needs no reference counting in the inner loops)."""
-    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
 
 
 # ---- the equations, on trigonometric values ----------------------------------------------------
