@@ -32,16 +32,18 @@ def discretize_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray,
     return e[:n, :n], e[:n, n:]
 
 
-def riccati_gain(a, b, q, r, control_rate: float | None):
-    """(K, P) of the LQR for ṡ = A·s + B·u, cost ∫ sᵀQs + uᵀRu: continuous when
-    ``control_rate`` is None, else for the ZOH-sampled plant at that rate (Q, R per second)."""
+def riccati_gain(a, b, q, r, control_rate: float | None, n=None):
+    """(K, P) of the LQR for ṡ = A·s + B·u, cost ∫ sᵀQs + uᵀRu (+ 2·sᵀNu with a cross weight
+    ``n``): continuous when ``control_rate`` is None, else for the ZOH-sampled plant at that
+    rate (Q, R, N per second)."""
+    nt = 0.0 if n is None else n.T
     if control_rate is None:
-        p = scipy.linalg.solve_continuous_are(a, b, q, r)
-        return np.linalg.solve(r, b.T @ p), p
+        p = scipy.linalg.solve_continuous_are(a, b, q, r, s=n)
+        return np.linalg.solve(r, b.T @ p + nt), p
     dt = 1.0 / float(control_rate)
     ad, bd = discretize_zoh(a, b, dt)
-    p = scipy.linalg.solve_discrete_are(ad, bd, q * dt, r * dt)
-    return np.linalg.solve(r * dt + bd.T @ p @ bd, bd.T @ p @ ad), p
+    p = scipy.linalg.solve_discrete_are(ad, bd, q * dt, r * dt, s=None if n is None else n * dt)
+    return np.linalg.solve(r * dt + bd.T @ p @ bd, bd.T @ p @ ad + nt * dt), p
 
 
 @njit(**FAST)

@@ -15,9 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 
-from dipc.controllers.lqr import discretize_zoh
+from dipc.controllers.lqr import riccati_gain
 from dipc.model import UPRIGHT, linearize, mass_matrix
 from dipc.params import Params
 
@@ -68,14 +67,7 @@ def locked_design(params: Params, q, r, control_rate: float | None = 1000.0,
     qv = np.asarray(q, dtype=float)[:4] * (cart, cart, 1.0, 1.0)
     qm = np.diag(qv) + w * te.T @ te
     rm = np.diag(np.asarray(r, dtype=float)) + w * tu.T @ tu
-    nm = w * te.T @ tu
-    if control_rate is None:
-        p = scipy.linalg.solve_continuous_are(a, b, qm, rm, s=nm)
-        return np.linalg.solve(rm, b.T @ p + nm.T)
-    dt = 1.0 / float(control_rate)
-    ad, bd = discretize_zoh(a, b, dt)   # the weights of the continuous cost, per sample
-    p = scipy.linalg.solve_discrete_are(ad, bd, qm * dt, rm * dt, s=nm * dt)
-    return np.linalg.solve(rm * dt + bd.T @ p @ bd, bd.T @ p @ ad + nm.T * dt)
+    return riccati_gain(a, b, qm, rm, control_rate, n=w * te.T @ tu)[0]
 
 
 def lock_shift(params: Params) -> float:
