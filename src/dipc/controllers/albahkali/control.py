@@ -58,14 +58,12 @@ def _pp(params: Params) -> np.ndarray:
 
 def case1_accelerations(params: Params, state, k1: float = 1.0, k2: float = 1.0):
     """(ẍ, θ̈1) prescribed by Case I: (23) and (21) with the passive row of (1) (ERRATA 9)."""
-    s = check_state(state)
-    return cc.case1_accelerations(_pp(params), float(k1), float(k2), *s)
+    return cc.case1_accelerations(_pp(params), float(k1), float(k2), *check_state(state))
 
 
 def case1_inputs(params: Params, state, k1: float = 1.0, k2: float = 1.0) -> tuple[float, float]:
     """(u1b, u2c) of Case I, eq. (21)+(23), by a direct solve (no division by a¹²)."""
-    s = check_state(state)
-    return cc.case1_inputs(_pp(params), float(k1), float(k2), *s)
+    return cc.case1_inputs(_pp(params), float(k1), float(k2), *check_state(state))
 
 
 def case1_inputs_closed(params: Params, state, k1: float = 1.0, k2: float = 1.0,
@@ -74,21 +72,18 @@ def case1_inputs_closed(params: Params, state, k1: float = 1.0, k2: float = 1.0,
 
     ``printed_n4=True`` evaluates the misprinted N4 (kept so a test can show it is wrong).
     """
-    s = check_state(state)
-    return cc.case1_inputs_closed(_pp(params), float(k1), float(k2), *s, bool(printed_n4))
+    return cc.case1_inputs_closed(_pp(params), float(k1), float(k2), *check_state(state), bool(printed_n4))
 
 
 def case2_inputs(params: Params, state, k2: float = 1.0, k3: float = 1000.0) -> tuple[float, float]:
     """(u1b, u2b) of Case II, eq. (23)+(31): cart and link 1 brake exponentially, direct solve."""
-    s = check_state(state)
-    return cc.case2_inputs(_pp(params), float(k2), float(k3), *s)
+    return cc.case2_inputs(_pp(params), float(k2), float(k3), *check_state(state))
 
 
 def case2_inputs_closed(params: Params, state, k2: float = 1.0,
                         k3: float = 1000.0) -> tuple[float, float]:
     """(u1b, u2b) of Case II by the closed forms (32)–(33)."""
-    s = check_state(state)
-    return cc.case2_inputs_closed(_pp(params), float(k2), float(k3), *s)
+    return cc.case2_inputs_closed(_pp(params), float(k2), float(k3), *check_state(state))
 
 
 def _weights(q, r) -> tuple[np.ndarray, np.ndarray]:
@@ -359,16 +354,15 @@ class SwingUpController(SupervisorView):
         self._p = _pp(params)
         rate = self.control_rate if self.config.lqr_design == "discrete" else None
         self.K, self.P = lqr_design(params, self.config.lqr_q, self.config.lqr_r, rate)
-        self.cfg = self._config_array()
+        self.cfg = self._config_array(rate)
         self.memory = np.empty(cc.N_STATE)
         self.reset()
 
-    def _config_array(self) -> np.ndarray:
-        c = self.config
+    def _config_array(self, rate: float | None) -> np.ndarray:
+        c, p = self.config, self.params
         a = np.zeros(cc.N_CFG)
-        e2t = self.params.E2T
-        c.fill_shared(a, c.k3, 1.0 / self.control_rate, e2t)
-        a[cc.C_E2T], a[cc.C_V_LOST] = e2t, c.lost_level
+        c.fill_shared(a, c.k3, 1.0 / self.control_rate, p.E2T)
+        a[cc.C_E2T], a[cc.C_V_LOST] = p.E2T, c.lost_level
         a[cc.C_WX], a[cc.C_AX_MAX] = c.approach_wx, c.approach_ax_max
         a[cc.C_X_TOL], a[cc.C_XD_TOL] = c.x_tol, c.xd_tol
         a[cc.C_U1_MAX], a[cc.C_U2_MAX] = c.u1_max, c.u2_max
@@ -377,26 +371,22 @@ class SwingUpController(SupervisorView):
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
         a[cc.C_KICK] = c.drive_kick
-        if c.lock_angle > 0 and self._joint_holds_over(c.lock_band):
+        # the locked catch where joint 2's known Coulomb level c holds link 2 against its weight
+        # over ±lock_band about upright, asin(c/(m2·g·d2)) ≥ lock_band (the model's parameters)
+        if c.lock_angle > 0 and (math.asin(min(1.0, c.friction_joint2[0] / (p.m2 * p.g * p.d2)))
+                                 >= c.lock_band):
             from .locked import lock_shift, locked_design
 
-            rate = self.control_rate if c.lqr_design == "discrete" else None
             a[cc.C_LOCK_ANGLE], a[cc.C_LOCK_RATE] = c.lock_angle, c.lock_rate
-            a[cc.C_LOCK_SHIFT] = lock_shift(self.params)
+            a[cc.C_LOCK_SHIFT] = lock_shift(p)
             a[cc.C_ALIGN], a[cc.C_RELEASE] = c.lock_align, c.lock_release
             a[cc.C_HOLD] = c.lock_hold
-            a[cc.C_KL:cc.C_KL + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
+            a[cc.C_KL:cc.C_KL + 8] = locked_design(p, c.lqr_q, c.lqr_r, rate,
                                                    c.lock_torque, c.lock_cart).ravel()
             if c.lock_bound_torque > 0:
-                a[cc.C_KB:cc.C_KB + 8] = locked_design(self.params, c.lqr_q, c.lqr_r, rate,
+                a[cc.C_KB:cc.C_KB + 8] = locked_design(p, c.lqr_q, c.lqr_r, rate,
                                                        c.lock_bound_torque, c.lock_bound_cart).ravel()
         return a
-
-    def _joint_holds_over(self, band: float) -> bool:
-        """Does joint 2's known Coulomb level hold link 2 against its weight over ±``band``
-        about upright, asin(c/(m2·g·d2)) ≥ band (the model's parameters)?"""
-        p = self.params
-        return math.asin(min(1.0, self.config.friction_joint2[0] / (p.m2 * p.g * p.d2))) >= band
 
     def reset(self) -> None:
         """Forget everything: the next call starts from mode selection."""
