@@ -38,20 +38,13 @@ def need(obj, name: str, ok, allowed: str) -> None:
         raise field_error(ConfigError, name, getattr(obj, name), allowed)
 
 
-def check_positive(obj, names) -> None:
-    """Each named field a finite number > 0 (a bool or a string refused), or one line."""
+def check_positive(obj, names, or_zero: bool = False) -> None:
+    """Each named field a finite number > 0 (≥ 0 ``or_zero``; a bool or a string refused), or
+    one line."""
     for name in names:
         v = getattr(obj, name)
-        if not _real(v) or not math.isfinite(v) or v <= 0:
-            raise field_error(ConfigError, name, v, "a finite number > 0")
-
-
-def check_nonnegative(obj, names) -> None:
-    """Each named field a finite number ≥ 0, or one line."""
-    for name in names:
-        v = getattr(obj, name)
-        if not _real(v) or not math.isfinite(v) or v < 0:
-            raise field_error(ConfigError, name, v, "a finite number ≥ 0")
+        if not _real(v) or not math.isfinite(v) or v < 0 or (v == 0 and not or_zero):
+            raise field_error(ConfigError, name, v, f"a finite number {'≥' if or_zero else '>'} 0")
 
 
 def check_levels(obj) -> None:
@@ -121,7 +114,7 @@ class SwingSettings:
     def __post_init__(self) -> None:
         check_positive(self, POSITIVE)
         need(self, "alpha", self.alpha < 0.5 * math.pi, "in (0, π/2) rad")
-        check_nonnegative(self, ("a_min", "margin"))
+        check_positive(self, ("a_min", "margin"), or_zero=True)
         need(self, "phi_target", -1.0 < self.phi_target < 1.0, "in (−1, 1) (a fraction of alpha)")
         need(self, "margin", self.margin < 1.0, "< 1 (a fraction of alpha)")
         d = self.k1_drain

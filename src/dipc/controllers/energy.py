@@ -56,7 +56,7 @@ from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
 from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, reset  # noqa: F401
-from ._swing_base import check_levels, check_nonnegative, check_positive
+from ._swing_base import check_levels, check_positive
 
 #: the gains, in their order in the configuration
 GAINS = ("ke", "a_max", "kp_x", "kd_x", "kp_th1", "kd_th1")
@@ -136,7 +136,7 @@ class EnergySettings:
 
     def __post_init__(self) -> None:
         check_positive(self, ("ke", "a_max", "kp_th1", "kd_th1"))
-        check_nonnegative(self, ("kp_x", "kd_x"))
+        check_positive(self, ("kp_x", "kd_x"), or_zero=True)
         check_levels(self)
 
 

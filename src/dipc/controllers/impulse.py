@@ -29,7 +29,7 @@ from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
 from ._pump import KernelFace
-from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive, need
+from ._swing_base import SwingSettings, check_pairs, check_positive, need
 
 HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
@@ -77,7 +77,7 @@ class ImpulseSettings(SwingSettings):
             check_positive(self, ("k3",))
         super().__post_init__()
         check_positive(self, ("approach_w_hold", "approach_a_hold_max", "hold_tol", "holdd_tol"))
-        check_nonnegative(self, ("brake_decel", "slew", "rate_filter"))
+        check_positive(self, ("brake_decel", "slew", "rate_filter"), or_zero=True)
         check_pairs(self, ("friction_passive",),
                     "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         for name in ("profile", "reswing_profile"):

@@ -26,7 +26,6 @@ from dipc.controllers._swing_base import (
     SwingSettings,
     _real,
     check_flags,
-    check_nonnegative,
     check_pairs,
     check_positive,
     need,
@@ -254,9 +253,10 @@ class SwingUpConfig(SwingSettings):
             need(self, name, _real(getattr(self, name)) and getattr(self, name) > 0,
                  "a number > 0 (inf for no limit)")
         check_flags(self, ("approach_brake",))
-        check_nonnegative(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"))
+        check_positive(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"),
+                       or_zero=True)
         check_positive(self, ("lock_torque", "lock_cart", "lock_bound_cart"))
-        check_nonnegative(self, ("lock_bound_torque",))
+        check_positive(self, ("lock_bound_torque",), or_zero=True)
         need(self, "lock_bound_torque", self.lock_bound_torque == 0 or self.lock_hold > 0,
              "0 unless lock_hold > 0 (it acts where the hold binds)")
         band, k = self.lock_band, self.drive_kick
