@@ -9,9 +9,12 @@ import functools
 import math
 from pathlib import Path
 
+import numpy as np
+
 from dipc._util.jit import njit
 from dipc._util.scalar import FAST
 from dipc.controllers.albahkali import _core as cc
+from dipc.core.controller import CompiledController
 from dipc.core.layout import Layout
 from dipc.params import PARAM_FIELDS
 
@@ -63,10 +66,6 @@ def compiled_supervisor(p, cfg, K, P, memory):
     packed by :data:`LAYOUT`; its memory slots as metrics, the catch time comes from the loop):
     the pruned step where the configuration leaves the friction laws off (:func:`step_for`), the
     full one for a batch whose rows differ."""
-    import numpy as np
-
-    from dipc.core.controller import CompiledController
-
     packed = np.concatenate([np.asarray(p, dtype=float), cfg, np.ravel(K), np.ravel(P)])
     return CompiledController(prepare, reset, step_for(cfg), packed, memory, mode_slot=cc.S_MODE,
                               catch_mode=cc.BALANCE, full=step,
@@ -109,10 +108,6 @@ def watch_step(t, y, mem, K, P, levels):
 
 def compiled_watch(K, P, done_level: float, abort_level: float):
     """The CompiledController of the watched catch (metrics ``v_max``, ``v_end``)."""
-    import numpy as np
-
-    from dipc.core.controller import CompiledController
-
     cfg = np.concatenate([np.ravel(K), np.ravel(P), [done_level, abort_level]])
     return CompiledController(watch_prepare, watch_reset, watch_step, cfg, np.zeros(3),
                               metrics={"v_max": W_VMAX, "v_end": W_VEND}, stop_slot=W_STOP)
