@@ -155,16 +155,12 @@ def casadi_dynamics(chain_name: str = "dipc"):
     ca, d, xs, us, ps, env = _symbols(chain_name)
     nq = len(d.q)
     m = ca.SX(nq, nq)
+    rhs = ca.SX(nq, 1)
     for i in range(nq):
         for j in range(nq):
             m[i, j] = _to_casadi(d.M[i, j], env, ca)
-    rhs = ca.SX(nq, 1)
-    for i in range(nq):
-        v = -_to_casadi(d.h[i], env, ca)
-        for j in range(len(d.u)):
-            if d.B[i, j] != 0:
-                v = v + float(d.B[i, j]) * us[j]
-        rhs[i] = v
+        rhs[i] = functools.reduce(operator.add, [float(d.B[i, j]) * us[j] for j in range(len(d.u))
+                                                 if d.B[i, j] != 0], -_to_casadi(d.h[i], env, ca))
     qdd = ca.solve(m, rhs)
     xdot = ca.vertcat(*[e for i in range(nq) for e in (xs[2 * i + 1], qdd[i])])
     return ca.Function("f", [xs, us, ps], [xdot], ["x", "u", "p"], ["xdot"])
@@ -525,11 +521,14 @@ def cache_key(plant, params, s: TrajoptSettings, rate: float) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
+#: a plan file's entries of the :class:`Plan` beside its arrays, each with its type
+PLAN_FIELDS = {"T": float, "solved": bool, "status": str, "solve_time": float, "iterations": int,
+               "cost": float}
+
+
 def _plan_json(pl: Plan, s: TrajoptSettings, plant) -> str:
     return json.dumps({"kind": KIND, "format": FORMAT, "key": pl.key, "plant": plant.name,
-                       "settings": _plan_settings(s),
-                       "T": pl.T, "solved": pl.solved, "status": pl.status,
-                       "solve_time": pl.solve_time, "iterations": pl.iterations, "cost": pl.cost,
+                       "settings": _plan_settings(s), **{k: getattr(pl, k) for k in PLAN_FIELDS},
                        "states": pl.states.tolist(), "inputs": pl.inputs.tolist()},
                       indent=0) + "\n"
 
@@ -548,10 +547,8 @@ def _load(path: Path, key: str, pts: int, ns: int, nu: int):
         raise ValueError("arrays of the wrong shape")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and math.isfinite(big_t) and big_t > 0):
         raise ValueError("non-finite values")
-    return Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, T=big_t,
-                solved=bool(data["solved"]), status=str(data["status"]),
-                solve_time=float(data["solve_time"]), iterations=int(data["iterations"]),
-                cost=float(data["cost"]), key=key, loaded=True)
+    return Plan(t=np.linspace(0.0, big_t, pts), states=x, inputs=u, key=key, loaded=True,
+                **{k: kind(data[k]) for k, kind in PLAN_FIELDS.items()})
 
 
 def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
@@ -561,19 +558,17 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     key = cache_key(plant, params, s, rate)
     path = cache_dir() / f"plan-{key[:32]}.json"
     pts = 2 * s.knots + 1
-    damaged = False
     if path.is_file():
         try:
             pl = _load(path, key, pts, plant.n_state, plant.n_input)
         except (OSError, ValueError, KeyError, TypeError) as exc:
-            pl, damaged = None, True
             warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
                           "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
-        if pl is not None:
+        else:
             return pl, tvlqr(plant, params, pl, s)
     pl = _solve(plant, params, s, rate)
     pl.key = key
-    if not damaged and not path.exists():
+    if not path.exists():   # (a damaged file is left as it is)
         from .._util.outdir import write_text  # in one step, never over an existing file
 
         try:
@@ -596,8 +591,7 @@ def tvlqr(plant, params, pl: Plan, s: TrajoptSettings) -> np.ndarray:
     ns = plant.n_state
     ri = np.linalg.inv(r)
     ab = [plant.linearize(x, u, params) for x, u in zip(pl.states, pl.inputs, strict=True)]
-    a_pts = np.array([a for a, _ in ab])
-    b_pts = np.array([b for _, b in ab])
+    a_pts, b_pts = (np.array(m) for m in zip(*ab, strict=True))
     a_up, b_up = plant.linearize(plant.state.target, None, params)
     p_end = scipy.linalg.solve_continuous_are(a_up, b_up, q, r)
     t = pl.t
