@@ -46,6 +46,19 @@ def riccati_gain(a, b, q, r, control_rate: float | None, n=None):
     return np.linalg.solve(r * dt + bd.T @ p @ bd, bd.T @ p @ ad + nt * dt), p
 
 
+def diagonals(q, r, n: int, m: int, names=("q", "r")) -> tuple[np.ndarray, np.ndarray]:
+    """The diagonals of Q (n finite numbers ≥ 0) and R (m finite numbers > 0) as float arrays,
+    or one line naming the field (``names``)."""
+    q, r = np.asarray(q, dtype=float), np.asarray(r, dtype=float)
+    if q.shape != (n,) or not np.all(np.isfinite(q)) or np.any(q < 0):
+        raise field_error(ConfigError, names[0], q.tolist(),
+                          f"{n} finite numbers ≥ 0 (diagonal of Q)")
+    if r.shape != (m,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
+        raise field_error(ConfigError, names[1], r.tolist(),
+                          f"{m} finite numbers > 0 (diagonal of R)")
+    return q, r
+
+
 @njit(**FAST)
 def prepare(c):
     """(K (m×n), target, angle flags, u*, scratch) from the packed configuration; n and m are
@@ -130,12 +143,8 @@ class LQR:
         n, m = plant.n_state, plant.n_input
         if m not in _STEPS:
             raise field_error(ConfigError, "plant", plant.name, "a plant with 1 to 3 inputs for the compiled LQR")
-        self.q = np.ones(n) if q is None else np.asarray(q, dtype=float)
-        self.r = np.ones(m) if r is None else np.asarray(r, dtype=float)
-        if self.q.shape != (n,) or not np.all(np.isfinite(self.q)) or np.any(self.q < 0):
-            raise field_error(ConfigError, "q", self.q.tolist(), f"{n} finite numbers ≥ 0 (diagonal of Q)")
-        if self.r.shape != (m,) or not np.all(np.isfinite(self.r)) or np.any(self.r <= 0):
-            raise field_error(ConfigError, "r", self.r.tolist(), f"{m} finite numbers > 0 (diagonal of R)")
+        self.q, self.r = diagonals(np.ones(n) if q is None else q, np.ones(m) if r is None else r,
+                                   n, m)
         self.equilibrium = np.array(plant.state.target if equilibrium is None else equilibrium, dtype=float)
         self.u_eq = np.zeros(m) if u_eq is None else np.asarray(u_eq, dtype=float)
         self.control_rate = control_rate

@@ -31,7 +31,7 @@ from dipc.controllers._swing_base import (
     need,
 )
 from dipc.controllers.basic import Constant
-from dipc.controllers.lqr import LQR, discretize_zoh, riccati_gain
+from dipc.controllers.lqr import LQR, diagonals, discretize_zoh, riccati_gain
 from dipc.core.registry import plant as registered_plant
 from dipc.core.settings import setting, values_of
 from dipc.errors import ConfigError, DipcError, ParameterError, StateError, field_error
@@ -71,7 +71,8 @@ def case1_inputs_closed(params: Params, state, k1: float = 1.0, k2: float = 1.0,
 
     ``printed_n4=True`` evaluates the misprinted N4 (kept so a test can show it is wrong).
     """
-    return cc.case1_inputs_closed(_pp(params), float(k1), float(k2), *check_state(state), bool(printed_n4))
+    return cc.case1_inputs_closed(_pp(params), float(k1), float(k2), *check_state(state),
+                                  bool(printed_n4))
 
 
 def case2_inputs(params: Params, state, k2: float = 1.0, k3: float = 1000.0) -> tuple[float, float]:
@@ -85,16 +86,6 @@ def case2_inputs_closed(params: Params, state, k2: float = 1.0,
     return cc.case2_inputs_closed(_pp(params), float(k2), float(k3), *check_state(state))
 
 
-def _weights(q, r) -> tuple[np.ndarray, np.ndarray]:
-    q = np.asarray(q, dtype=float)
-    r = np.asarray(r, dtype=float)
-    if q.shape != (6,) or not np.all(np.isfinite(q)) or np.any(q < 0):
-        raise field_error(ConfigError, "lqr_q", q.tolist(), "6 finite numbers ≥ 0 (diagonal of Q)")
-    if r.shape != (2,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
-        raise field_error(ConfigError, "lqr_r", r.tolist(), "2 finite numbers > 0 (diagonal of R)")
-    return np.diag(q), np.diag(r)
-
-
 def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | None = 1000.0):
     """LQR about the upright (Sec. V step 1b): returns (K 2×6, P 6×6) with u = −K·e.
 
@@ -105,9 +96,8 @@ def lqr_design(params: Params, q=DEFAULT_Q, r=DEFAULT_R, control_rate: float | N
     Degenerate parameters (``m0 = 1e300`` and the like), for which no finite gain exists, raise
     one :class:`~dipc.ParameterError` naming the likely field, with SciPy's warnings silenced.
     """
-    qm, rm = _weights(q, r)
-    if control_rate is not None:
-        control_rate = _rate(control_rate)
+    qm, rm = map(np.diag, diagonals(q, r, 6, 2, ("lqr_q", "lqr_r")))
+    control_rate = None if control_rate is None else _rate(control_rate)
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         try:
@@ -268,7 +258,7 @@ class SwingUpConfig(SwingSettings):
                     "two finite numbers ≥ 0 (Coulomb, viscous)")
         need(self, "lqr_design", self.lqr_design in ("discrete", "continuous"),
              "'discrete' or 'continuous'")
-        _weights(self.lqr_q, self.lqr_r)
+        diagonals(self.lqr_q, self.lqr_r, 6, 2, ("lqr_q", "lqr_r"))
 
     def as_dict(self) -> dict:
         # a shallow dict, the tuples as lists (every field is a number, a string or a tuple of
