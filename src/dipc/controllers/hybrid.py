@@ -133,11 +133,8 @@ class Hybrid:
         self.recover = impulse(plant, params=params, control_rate=control_rate, **rs)
         d = np.where(np.array(plant.state.angles, dtype=bool), 1.0, s.rate_weight)
         self.P = d[:, None] * np.array(self.plan.catch.P, dtype=float) * d[None, :]
-        k = self.recover._k                     # the Switch's catch mode (after its swing's)
-        names = tuple(self.recover.mode_names)
-        if names[k] != "balance" or len(names) != k + 1:
-            raise RuntimeError("hybrid: the recovering switch's catch must be its last mode")
-        self.mode_names = MODE_NAMES + tuple(f"recover_{n}" for n in names[:k])
+        # the Switch's modes: its swing's, then its catch's ``balance`` (the last, code ``_k``)
+        self.mode_names = MODE_NAMES + tuple(f"recover_{n}" for n in self.recover.mode_names[:-1])
         self.reset()
 
     def reset(self) -> None:
