@@ -1,8 +1,6 @@
 """The Python face of a controller run by its compiled kernels (:class:`KernelFace`: ``trajopt``,
-``impulse``'s swing-up, the pumps), and the one shared by the one-mode swing-up pumps
-(``energy``'s and ``fantoni``'s): a compiled law (``prepare``, ``reset``, ``step``, ``law`` of the
-controller's module) over a configuration row, called sample by sample or handed to the
-compiled loop."""
+``impulse``'s swing-up, the pumps) and the one-mode swing-up pumps' (:class:`CompiledPump`:
+``energy``'s and ``fantoni``'s), called sample by sample or handed to the compiled loop."""
 
 from __future__ import annotations
 

@@ -101,10 +101,9 @@ def denominator_bound(plant, params) -> tuple[float, float]:
     """(min over θ2 of G1 = M22/det M, E_top − E_bottom) of the plant's parameters, from its
     ``mass_bias`` and ``energy`` kernels (G1 depends on θ2 alone; 721 angles of a turn)."""
     p = tuple(float(v) for v in plant.param_array(params))
-    g1 = []
-    for th2 in np.linspace(-math.pi, math.pi, 721):
-        (m00, m01, m11), _ = plant.k.mass_bias(p, (0.0, 0.0, float(th2), 0.0))
-        g1.append(m11 / (m00 * m11 - m01 * m01))
+    ms = [plant.k.mass_bias(p, (0.0, 0.0, float(th2), 0.0))[0]
+          for th2 in np.linspace(-math.pi, math.pi, 721)]
+    g1 = [m11 / (m00 * m11 - m01 * m01) for m00, m01, m11 in ms]
     top = sum(plant.energy(plant.state.target, params))
     bottom = sum(plant.energy((-HALF_PI, 0.0, 0.0, 0.0), params))
     return float(min(g1)), float(top - bottom)

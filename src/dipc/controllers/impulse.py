@@ -31,7 +31,6 @@ from . import _supervisor as sv
 from ._pump import KernelFace
 from ._swing_base import SwingSettings, check_pairs, check_positive, need
 
-HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
 #: the template's marker of the step's return: one item per input of the plant
 _OUTPUTS = "return (u[0], u[1], u[2])  # OUTPUTS"
@@ -99,7 +98,7 @@ def chain_roles(plant):
                           "alone is passive (pendubot, dipc, triple)")
     th0 = names.index("th1") // 2
     hold = np.zeros(nq)
-    hold[th0] = HALF_PI
+    hold[th0] = ik.HALF_PI
     return nq - 2, nq - 1, th0, hold, act
 
 
@@ -202,7 +201,7 @@ class ImpulseSwing(KernelFace):
             p0[fields.index(f"Ir{link_n}")] = 0.0
         top = np.zeros(plant.n_state)
         top[0::2] = hold
-        top[2 * k] = HALF_PI - sum(top[2 * j] for j in range(th0, k))
+        top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
         return p0, float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
 

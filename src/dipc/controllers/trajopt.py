@@ -76,7 +76,7 @@ from ..core.settings import per_input, per_state, setting, values_of
 from ..errors import ConfigError, DipcWarning, field_error
 from . import _trajopt_kernels as kern
 from ._pump import KernelFace
-from ._swing_base import _integer, need
+from ._swing_base import _integer, check_positive, need
 from .impulse import catch_weights, unset_weights
 
 #: the version of the plan files (part of the cache key: a change of the method bumps it)
@@ -210,8 +210,7 @@ class TrajoptSettings:
              "a number of seconds in [0.1, 30]")
         need(self, "knots", _integer(self.knots) and 4 <= self.knots <= 1000,
              "an integer in 4…1000")
-        need(self, "effort_weight", math.isfinite(self.effort_weight) and self.effort_weight >= 0,
-             "a finite number ≥ 0")
+        check_positive(self, ("effort_weight",), or_zero=True)
         for name in ("u1_max", "u2_max", "rail_max"):
             v = getattr(self, name)
             need(self, name, isinstance(v, (int, float)) and v > 0, "a number > 0 (inf for none)")
@@ -658,10 +657,9 @@ class Trajopt(KernelFace):
                                                "plan_start_error": kern.M_START_ERROR})
 
     def settings(self) -> dict:
-        pl = self.plan
-        return {"type": "trajopt", **values_of(self.settings_), "T": pl.T, "solved": pl.solved,
-                "status": pl.status, "solve_time": pl.solve_time, "loaded": pl.loaded,
-                "key": pl.key}
+        return {"type": "trajopt", **values_of(self.settings_),
+                **{k: getattr(self.plan, k) for k in ("T", "solved", "status", "solve_time",
+                                                      "loaded", "key")}}
 
 
 def settings_of(cls, values: dict):
