@@ -30,6 +30,7 @@ from . import _impulse_kernels as ik
 from . import _supervisor as sv
 from ._pump import KernelFace
 from ._swing_base import SwingSettings, check_pairs, check_positive, need
+from .albahkali.control import DEFAULT_Q, DEFAULT_R
 
 _FACE = Path(__file__).with_name("_impulse_face.py")
 #: the template's marker of the step's return: one item per input of the plant
@@ -127,15 +128,11 @@ def step_face(plant):
     return _faces[key]
 
 
-def _default_weights(plant):
-    if plant.name == "dipc":
-        from ..control import DEFAULT_Q, DEFAULT_R
-
-        return np.array(DEFAULT_Q), np.array(DEFAULT_R)
-    if plant.name == "pendubot":
-        # Bryson's rule: 0.2 rad and 2 rad/s of link 1, 0.2 rad and 5 rad/s of link 2, 6 N·m
-        return np.array([1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2]), np.array([1 / 6.0**2])
-    return np.ones(plant.n_state), np.ones(plant.n_input)
+#: the catch's (Q, R) diagonals of a plant where they are not ones: the DIPC's the paper's
+#: supervisor's (dipc.control.DEFAULT_Q, DEFAULT_R), the pendubot's by Bryson's rule (0.2 rad and
+#: 2 rad/s of link 1, 0.2 rad and 5 rad/s of link 2, 6 N·m)
+CATCH_WEIGHTS = {"dipc": (DEFAULT_Q, DEFAULT_R),
+                 "pendubot": ((1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2), (1 / 6.0**2,))}
 
 
 def unset_weights(w) -> bool:
@@ -145,8 +142,9 @@ def unset_weights(w) -> bool:
 
 def catch_weights(plant, q, r, defaults=None) -> tuple[np.ndarray, np.ndarray]:
     """The (Q, R) diagonals ``q``, ``r``, each unset one (:func:`unset_weights`) ``defaults``'
-    or the plant's (:func:`_default_weights`)."""
-    q0, r0 = defaults or _default_weights(plant)
+    or the plant's (:data:`CATCH_WEIGHTS`, else ones)."""
+    q0, r0 = defaults or CATCH_WEIGHTS.get(plant.name) or (np.ones(plant.n_state),
+                                                           np.ones(plant.n_input))
     return (np.asarray(q0 if unset_weights(q) else q, dtype=float),
             np.asarray(r0 if unset_weights(r) else r, dtype=float))
 
