@@ -361,8 +361,7 @@ class SwingUpController(SupervisorView):
         a[sv.C_APPROACH_BRAKE] = 1.0 if c.approach_brake else 0.0
         a[cc.C_FC_2], a[cc.C_FV_2] = c.friction_joint2
         a[cc.C_KICK] = c.drive_kick
-        # the locked catch where joint 2's known Coulomb level c holds link 2 against its weight
-        # over ±lock_band about upright, asin(c/(m2·g·d2)) ≥ lock_band (the model's parameters)
+        # the locked catch only where joint 2 holds link 2 over ±lock_band (the field's comment)
         if c.lock_angle > 0 and (math.asin(min(1.0, c.friction_joint2[0] / (p.m2 * p.g * p.d2)))
                                  >= c.lock_band):
             from .locked import lock_shift, locked_design
