@@ -38,13 +38,14 @@ def need(obj, name: str, ok, allowed: str) -> None:
         raise field_error(ConfigError, name, getattr(obj, name), allowed)
 
 
-def check_positive(obj, names, or_zero: bool = False) -> None:
+def check_positive(obj, names, or_zero: bool = False, or_inf: str = "") -> None:
     """Each named field a finite number > 0 (≥ 0 ``or_zero``; a bool or a string refused), or
-    one line."""
+    one line; with ``or_inf``, the refusal's text, also inf."""
     for name in names:
         v = getattr(obj, name)
-        if not _real(v) or not math.isfinite(v) or v < 0 or (v == 0 and not or_zero):
-            raise field_error(ConfigError, name, v, f"a finite number {'≥' if or_zero else '>'} 0")
+        if not (_real(v) and (v >= 0 if or_zero else v > 0) and (or_inf or math.isfinite(v))):
+            raise field_error(ConfigError, name, v,
+                              or_inf or f"a finite number {'≥' if or_zero else '>'} 0")
 
 
 def check_levels(obj) -> None:

@@ -32,7 +32,7 @@ from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
-from ._swing_base import _integer, _real, check_flags, need
+from ._swing_base import _integer, _real, check_flags, check_positive, need
 from .trajopt import MODE_NAMES, TrajoptSettings, settings_of, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
@@ -71,9 +71,8 @@ class HybridSettings(TrajoptSettings):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name in ("track_level", "balance_level"):
-            v = getattr(self, name)
-            need(self, name, _real(v) and v > 0, "a number > 0 (inf: never recover)")
+        check_positive(self, ("track_level", "balance_level"),
+                       or_inf="a number > 0 (inf: never recover)")
         rw, n = self.rate_weight, self.hand_over_samples
         need(self, "rate_weight", _real(rw) and 0 <= rw <= 1, "a number in [0, 1]")
         need(self, "hand_over_samples", _integer(n) and 1 <= n <= 1000, "an integer in [1, 1000]")
