@@ -42,9 +42,8 @@ def _render(a: CompiledController, b: CompiledController):
 
 
 class Switch:
-    """``Switch(swing, catch, enter=1.0, leave=None)``: ``catch`` must have ``P``,
-    ``equilibrium`` and its plant (the generic :class:`~dipc.controllers.lqr.LQR` has);
-    ``leave`` defaults to 10 × ``enter``."""
+    """``catch`` must have ``P``, ``equilibrium`` and its plant (the generic
+    :class:`~dipc.controllers.lqr.LQR` has); ``leave`` defaults to 10 × ``enter``."""
 
     def __init__(self, swing, catch, enter: float = 1.0, leave: float | None = None):
         for name in ("P", "equilibrium", "plant"):
