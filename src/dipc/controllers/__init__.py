@@ -23,15 +23,14 @@ import importlib
 from ..core.registry import register_controller
 
 
-def _albahkali(plant, params=None, **settings):
+def _albahkali(plant, params=None, control_rate=1000.0, **settings):
     from ..control import SwingUpConfig, SwingUpController
     from ..errors import ConfigError, field_error
 
     if plant.name != "dipc":
         raise field_error(ConfigError, "controller", "albahkali", "used on the 'dipc' plant (the paper's method)")
-    rate = settings.pop("control_rate", 1000.0)
     return SwingUpController(plant.params if params is None else params, SwingUpConfig(**settings),
-                             control_rate=rate)
+                             control_rate=control_rate)
 
 
 def _lqr(plant, params=None, control_rate=1000.0, discrete=True, **settings):
