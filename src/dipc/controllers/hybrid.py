@@ -192,11 +192,10 @@ class Hybrid:
         if b is None:
             return None
         mod = _render(a, b)
-        n = self.plant.n_state
+        s, n = self.settings_, self.plant.n_state
         w = np.zeros(mod.N_W)
-        w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, self.settings_.track_level, self.settings_.balance_level
-        w[mod.W_PERSIST] = self.settings_.hand_over_samples
-        w[mod.W_RESYNC] = 1.0 if self.settings_.resync else 0.0
+        w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, s.track_level, s.balance_level
+        w[mod.W_PERSIST], w[mod.W_RESYNC] = s.hand_over_samples, float(s.resync)
         w[mod.W_NA_CFG], w[mod.W_NB_CFG] = a.config.shape[0], b.config.shape[0]
         w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
         w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
