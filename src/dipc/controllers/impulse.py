@@ -190,13 +190,12 @@ class ImpulseSwing(KernelFace):
         fields = plant.param_fields
         p0 = p.copy()
         link_n = n - th0 + 1
-        p0[fields.index(f"m{link_n}")] = 0.0
-        p0[fields.index(f"I{link_n}")] = 0.0
-        if f"Ir{link_n}" in fields:
-            # the passive joint's rotor turns with that joint: with link k held its kinetic
-            # energy is the passive pendulum's (J = M_nn = I_n + m_n·d_n² + Ir_n·gr_n²), and
-            # E_n without it is not conserved over a frictionless coast
-            p0[fields.index(f"Ir{link_n}")] = 0.0
+        # and without the passive joint's rotor, where the plant has one: it turns with that
+        # joint, so with link k held its kinetic energy is the passive pendulum's (J = M_nn = I_n
+        # + m_n·d_n² + Ir_n·gr_n²), and E_n without it is not conserved over a frictionless coast
+        for name in (f"m{link_n}", f"I{link_n}", f"Ir{link_n}"):
+            if name in fields:
+                p0[fields.index(name)] = 0.0
         top = np.zeros(plant.n_state)
         top[0::2] = hold
         top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
