@@ -33,7 +33,7 @@ from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
 from ._swing_base import _integer, _real, check_flags, check_positive, need
-from .trajopt import MODE_NAMES, TrajoptSettings, settings_of, unset_weights
+from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
 
@@ -211,4 +211,4 @@ class Hybrid:
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``hybrid`` (:class:`Hybrid`)."""
-    return Hybrid(plant, params, settings_of(HybridSettings, settings), control_rate=control_rate)
+    return Hybrid(plant, params, HybridSettings(**settings), control_rate=control_rate)

@@ -205,6 +205,8 @@ class TrajoptSettings:
     tol: float = setting(1e-8, "", "IPOPT's convergence tolerance")
 
     def __post_init__(self) -> None:
+        if self.plan_start is not None:   # (a file's list of numbers: a tuple of floats)
+            object.__setattr__(self, "plan_start", tuple(float(v) for v in self.plan_start))
         need(self, "objective", self.objective in OBJECTIVES, "one of " + ", ".join(OBJECTIVES))
         need(self, "horizon", math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0,
              "a number of seconds in [0.1, 30]")
@@ -660,13 +662,6 @@ class Trajopt(KernelFace):
                                                       "loaded", "key")}}
 
 
-def settings_of(cls, values: dict):
-    """``cls`` (:class:`TrajoptSettings` or a subclass) of a factory's keywords, ``plan_start`` a
-    tuple of floats."""
-    return cls(**{k: (tuple(float(x) for x in v) if k == "plan_start" else v)
-                  for k, v in values.items()})
-
-
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``trajopt`` (:class:`Trajopt`)."""
-    return Trajopt(plant, params, settings_of(TrajoptSettings, settings), control_rate=control_rate)
+    return Trajopt(plant, params, TrajoptSettings(**settings), control_rate=control_rate)
