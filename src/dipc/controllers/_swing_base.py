@@ -38,20 +38,14 @@ def need(obj, name: str, ok, allowed: str) -> None:
         raise field_error(ConfigError, name, getattr(obj, name), allowed)
 
 
-def check_positive(obj, names) -> None:
-    """Each named field a finite number > 0 (a bool or a string refused), or one line."""
+def check_positive(obj, names, or_zero: bool = False, or_inf: str = "") -> None:
+    """Each named field a finite number > 0 (≥ 0 ``or_zero``; a bool or a string refused), or
+    one line; with ``or_inf``, the refusal's text, also inf."""
     for name in names:
         v = getattr(obj, name)
-        if not _real(v) or not math.isfinite(v) or v <= 0:
-            raise field_error(ConfigError, name, v, "a finite number > 0")
-
-
-def check_nonnegative(obj, names) -> None:
-    """Each named field a finite number ≥ 0, or one line."""
-    for name in names:
-        v = getattr(obj, name)
-        if not _real(v) or not math.isfinite(v) or v < 0:
-            raise field_error(ConfigError, name, v, "a finite number ≥ 0")
+        if not (_real(v) and (v >= 0 if or_zero else v > 0) and (or_inf or math.isfinite(v))):
+            raise field_error(ConfigError, name, v,
+                              or_inf or f"a finite number {'≥' if or_zero else '>'} 0")
 
 
 def check_levels(obj) -> None:
@@ -121,7 +115,7 @@ class SwingSettings:
     def __post_init__(self) -> None:
         check_positive(self, POSITIVE)
         need(self, "alpha", self.alpha < 0.5 * math.pi, "in (0, π/2) rad")
-        check_nonnegative(self, ("a_min", "margin"))
+        check_positive(self, ("a_min", "margin"), or_zero=True)
         need(self, "phi_target", -1.0 < self.phi_target < 1.0, "in (−1, 1) (a fraction of alpha)")
         need(self, "margin", self.margin < 1.0, "< 1 (a fraction of alpha)")
         d = self.k1_drain

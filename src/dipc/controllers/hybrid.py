@@ -32,8 +32,8 @@ from ..core.controller import CompiledController
 from ..core.settings import per_input, per_state, setting
 from ..errors import ConfigError, field_error
 from . import _trajopt_kernels as kern
-from ._swing_base import _integer, _real, check_flags, need
-from .trajopt import MODE_NAMES, TrajoptSettings, settings_of, unset_weights
+from ._swing_base import _integer, _real, check_flags, check_positive, need
+from .trajopt import MODE_NAMES, TrajoptSettings, unset_weights
 
 _TEMPLATE = Path(__file__).with_name("_hybrid_template.py")
 
@@ -71,9 +71,8 @@ class HybridSettings(TrajoptSettings):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name in ("track_level", "balance_level"):
-            v = getattr(self, name)
-            need(self, name, _real(v) and v > 0, "a number > 0 (inf: never recover)")
+        check_positive(self, ("track_level", "balance_level"),
+                       or_inf="a number > 0 (inf: never recover)")
         rw, n = self.rate_weight, self.hand_over_samples
         need(self, "rate_weight", _real(rw) and 0 <= rw <= 1, "a number in [0, 1]")
         need(self, "hand_over_samples", _integer(n) and 1 <= n <= 1000, "an integer in [1, 1000]")
@@ -133,11 +132,8 @@ class Hybrid:
         self.recover = impulse(plant, params=params, control_rate=control_rate, **rs)
         d = np.where(np.array(plant.state.angles, dtype=bool), 1.0, s.rate_weight)
         self.P = d[:, None] * np.array(self.plan.catch.P, dtype=float) * d[None, :]
-        k = self.recover._k                     # the Switch's catch mode (after its swing's)
-        names = tuple(self.recover.mode_names)
-        if names[k] != "balance" or len(names) != k + 1:
-            raise RuntimeError("hybrid: the recovering switch's catch must be its last mode")
-        self.mode_names = MODE_NAMES + tuple(f"recover_{n}" for n in names[:k])
+        # the Switch's modes: its swing's, then its catch's ``balance`` (the last, code ``_k``)
+        self.mode_names = MODE_NAMES + tuple(f"recover_{n}" for n in self.recover.mode_names[:-1])
         self.reset()
 
     def reset(self) -> None:
@@ -196,11 +192,10 @@ class Hybrid:
         if b is None:
             return None
         mod = _render(a, b)
-        n = self.plant.n_state
+        s, n = self.settings_, self.plant.n_state
         w = np.zeros(mod.N_W)
-        w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, self.settings_.track_level, self.settings_.balance_level
-        w[mod.W_PERSIST] = self.settings_.hand_over_samples
-        w[mod.W_RESYNC] = 1.0 if self.settings_.resync else 0.0
+        w[mod.W_N], w[mod.W_TRACK], w[mod.W_BALANCE] = n, s.track_level, s.balance_level
+        w[mod.W_PERSIST], w[mod.W_RESYNC] = s.hand_over_samples, float(s.resync)
         w[mod.W_NA_CFG], w[mod.W_NB_CFG] = a.config.shape[0], b.config.shape[0]
         w[mod.W_NA_MEM], w[mod.W_NB_MEM] = a.memory_size, b.memory_size
         w[mod.W_B_MODE_SLOT], w[mod.W_B_CATCH] = b.mode_slot, b.catch_mode
@@ -216,4 +211,4 @@ class Hybrid:
 
 def make(plant, params=None, control_rate=1000.0, **settings):
     """The registry's ``hybrid`` (:class:`Hybrid`)."""
-    return Hybrid(plant, params, settings_of(HybridSettings, settings), control_rate=control_rate)
+    return Hybrid(plant, params, HybridSettings(**settings), control_rate=control_rate)

@@ -29,9 +29,9 @@ from ..errors import ConfigError, field_error
 from . import _impulse_kernels as ik
 from . import _supervisor as sv
 from ._pump import KernelFace
-from ._swing_base import SwingSettings, check_nonnegative, check_pairs, check_positive, need
+from ._swing_base import SwingSettings, check_pairs, check_positive, need
+from .albahkali.control import DEFAULT_Q, DEFAULT_R
 
-HALF_PI = 0.5 * math.pi
 _FACE = Path(__file__).with_name("_impulse_face.py")
 #: the template's marker of the step's return: one item per input of the plant
 _OUTPUTS = "return (u[0], u[1], u[2])  # OUTPUTS"
@@ -77,7 +77,7 @@ class ImpulseSettings(SwingSettings):
             check_positive(self, ("k3",))
         super().__post_init__()
         check_positive(self, ("approach_w_hold", "approach_a_hold_max", "hold_tol", "holdd_tol"))
-        check_nonnegative(self, ("brake_decel", "slew", "rate_filter"))
+        check_positive(self, ("brake_decel", "slew", "rate_filter"), or_zero=True)
         check_pairs(self, ("friction_passive",),
                     "two finite numbers ≥ 0 (Coulomb [N·m], viscous [N·m·s/rad])")
         for name in ("profile", "reswing_profile"):
@@ -99,7 +99,7 @@ def chain_roles(plant):
                           "alone is passive (pendubot, dipc, triple)")
     th0 = names.index("th1") // 2
     hold = np.zeros(nq)
-    hold[th0] = HALF_PI
+    hold[th0] = ik.HALF_PI
     return nq - 2, nq - 1, th0, hold, act
 
 
@@ -128,15 +128,11 @@ def step_face(plant):
     return _faces[key]
 
 
-def _default_weights(plant):
-    if plant.name == "dipc":
-        from ..control import DEFAULT_Q, DEFAULT_R
-
-        return np.array(DEFAULT_Q), np.array(DEFAULT_R)
-    if plant.name == "pendubot":
-        # Bryson's rule: 0.2 rad and 2 rad/s of link 1, 0.2 rad and 5 rad/s of link 2, 6 N·m
-        return np.array([1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2]), np.array([1 / 6.0**2])
-    return np.ones(plant.n_state), np.ones(plant.n_input)
+#: the catch's (Q, R) diagonals of a plant where they are not ones: the DIPC's the paper's
+#: supervisor's (dipc.control.DEFAULT_Q, DEFAULT_R), the pendubot's by Bryson's rule (0.2 rad and
+#: 2 rad/s of link 1, 0.2 rad and 5 rad/s of link 2, 6 N·m)
+CATCH_WEIGHTS = {"dipc": (DEFAULT_Q, DEFAULT_R),
+                 "pendubot": ((1 / 0.2**2, 1 / 2.0**2, 1 / 0.2**2, 1 / 5.0**2), (1 / 6.0**2,))}
 
 
 def unset_weights(w) -> bool:
@@ -146,8 +142,9 @@ def unset_weights(w) -> bool:
 
 def catch_weights(plant, q, r, defaults=None) -> tuple[np.ndarray, np.ndarray]:
     """The (Q, R) diagonals ``q``, ``r``, each unset one (:func:`unset_weights`) ``defaults``'
-    or the plant's (:func:`_default_weights`)."""
-    q0, r0 = defaults or _default_weights(plant)
+    or the plant's (:data:`CATCH_WEIGHTS`, else ones)."""
+    q0, r0 = defaults or CATCH_WEIGHTS.get(plant.name) or (np.ones(plant.n_state),
+                                                           np.ones(plant.n_input))
     return (np.asarray(q0 if unset_weights(q) else q, dtype=float),
             np.asarray(r0 if unset_weights(r) else r, dtype=float))
 
@@ -193,16 +190,15 @@ class ImpulseSwing(KernelFace):
         fields = plant.param_fields
         p0 = p.copy()
         link_n = n - th0 + 1
-        p0[fields.index(f"m{link_n}")] = 0.0
-        p0[fields.index(f"I{link_n}")] = 0.0
-        if f"Ir{link_n}" in fields:
-            # the passive joint's rotor turns with that joint: with link k held its kinetic
-            # energy is the passive pendulum's (J = M_nn = I_n + m_n·d_n² + Ir_n·gr_n²), and
-            # E_n without it is not conserved over a frictionless coast
-            p0[fields.index(f"Ir{link_n}")] = 0.0
+        # and without the passive joint's rotor, where the plant has one: it turns with that
+        # joint, so with link k held its kinetic energy is the passive pendulum's (J = M_nn = I_n
+        # + m_n·d_n² + Ir_n·gr_n²), and E_n without it is not conserved over a frictionless coast
+        for name in (f"m{link_n}", f"I{link_n}", f"Ir{link_n}"):
+            if name in fields:
+                p0[fields.index(name)] = 0.0
         top = np.zeros(plant.n_state)
         top[0::2] = hold
-        top[2 * k] = HALF_PI - sum(top[2 * j] for j in range(th0, k))
+        top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
         return p0, float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
 
