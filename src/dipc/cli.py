@@ -253,12 +253,8 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
     plant, ctrl = _option_pair(plant_kind, controller_kind)
     if plant == "dipc" and ctrl == "albahkali":
         return default_scenario()
-    try:
+    with _from_options(option="--controller", notes={"plant.kind": "from --plant"}):
         return from_dict({"plant": {"kind": plant}, "controller": {"kind": ctrl}})
-    except DipcError as exc:
-        msg = str(exc)
-        opt = "--plant" if msg.startswith("plant.kind") else "--controller"
-        raise DipcError(f"{msg} (from {opt})") from None
 
 
 def _params_table(arg: str, sc) -> dict:
@@ -330,16 +326,10 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     note = "with " + " ".join([f"{box_opt}={box_arg}"] * (box_arg is not None) + parts
                               + [f"--params={params_arg}"] * (params_arg is not None))
     over["description"] = f"{base.description}; {note}" if base.description else note
-    try:
+    notes = {key + end: f"from {opt}" for key, opt in given.items() for end in " ."}
+    notes.setdefault("sim.control_rate ", "give --control-rate HZ, or a smaller --k3")
+    with _from_options(notes=notes):
         return base.with_overrides(over)
-    except DipcError as exc:
-        msg = str(exc)
-        for key, opt in given.items():
-            if msg.startswith(key + " ") or msg.startswith(key + "."):
-                raise DipcError(f"{msg} (from {opt})") from None
-        if msg.startswith("sim.control_rate "):
-            raise DipcError(f"{msg} (give --control-rate HZ, or a smaller --k3)") from None
-        raise
 
 
 def _show_value(v) -> str:
@@ -761,19 +751,20 @@ def _params_of(arg: str, option: str):
 
 
 @contextlib.contextmanager
-def _from_options(*names, option: str | None = None):
+def _from_options(*names, option: str | None = None, notes: dict | None = None):
     """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``;
+    a text that starts with a key of ``notes`` gets ``(its value)``, the first key that matches;
     with ``option``, every other refused value gets ``(from OPTION)``."""
+    notes = {**{f"{n} = ": f"from --{n.replace('_', '-')}" for n in names}, **(notes or {})}
     try:
         yield
     except DipcError as exc:
         msg = str(exc)
-        for name in names:
-            if msg.startswith(name + " = "):
-                raise DipcError(f"{msg} (from --{name.replace('_', '-')})") from None
-        if option is not None:
-            raise DipcError(f"{msg} (from {option})") from None
-        raise
+        note = next((v for k, v in notes.items() if msg.startswith(k)),
+                    None if option is None else f"from {option}")
+        if note is None:
+            raise
+        raise DipcError(f"{msg} ({note})") from None
 
 
 @cli.command(short_help="Simulate an exciting input; write its encoder log (CSV).",
