@@ -32,13 +32,16 @@ MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
 
 
-def _figure(w=6.4, h=4.0):
+def _figure(w: float, h: float, panels: int = 1, per_row: int = 1):
+    """(figure, rows, columns): ``panels`` panels of ``w`` × ``h`` inches, ``per_row`` a row."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(w, h), dpi=110)
+    nc = min(per_row, panels)
+    nr = (panels + nc - 1) // nc
+    fig = Figure(figsize=(w * nc, h * nr), dpi=110)
     FigureCanvasAgg(fig)
-    return fig
+    return fig, nr, nc
 
 
 def _save(fig, path: Path) -> str:
@@ -99,11 +102,7 @@ def _num(v, fmt="{:.3g}") -> str:
     return "–" if v is None or not np.isfinite(v) else fmt.format(v)
 
 
-def _median(a):
-    return _pctl(a, None)
-
-
-def _pctl(a, q):
+def _pctl(a, q=None):
     """The q-th percentile of the finite values of ``a`` (q None: their median); nan if none."""
     a = np.asarray(a, dtype=float)
     a = a[np.isfinite(a)]
@@ -236,13 +235,13 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
         row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
                                    if outc is not None and s.size else float("nan"))
-        row[f"median_{t_key}"] = _median(cols[t_key][sel][s] if t_key in cols else [])
+        row[f"median_{t_key}"] = _pctl(cols[t_key][sel][s] if t_key in cols else [])
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
             row[f"p95_{u}"] = _pctl(cols[k][sel] if k in cols else [], 95)
         nums = [row[f"p95_{u}"] for u in pl.inputs.names]
         if paper:
-            row["median_x"] = _median(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
+            row["median_x"] = _pctl(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
             nums.append(row["median_x"])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
@@ -312,13 +311,8 @@ def _ranking(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     for i in np.nonzero(cols["sweep"].astype(str) == sweep)[0]:
         k = tuple(to_jsonable(np.asarray(c[i]).item()) for c in keys)
         combos.setdefault(k, []).append(i)
-    tb = cols.get("t_balance")
-    rows = []
-    for k, idx in combos.items():
-        idx = np.array(idx)
-        rate = float(succ[idx].mean())
-        med = _median(tb[idx][succ[idx]]) if tb is not None else float("nan")
-        rows.append((k, rate, med, len(idx)))
+    tb = cols.get("t_balance", np.full(len(succ), np.nan))   # (none: nan medians)
+    rows = [(k, float(succ[i].mean()), _pctl(tb[i][succ[i]]), len(i)) for k, i in combos.items()]
     rows.sort(key=lambda r: (-r[1], r[2] if np.isfinite(r[2]) else math.inf))
     suffix = f": {sweep}" if titled else ""
     lines = [f"## Best configurations{suffix}", "",
@@ -396,10 +390,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
     """Success [%] against each axis; where some runs were caught but had not settled when the
     duration ran out, a dashed line adds them ("caught"), so that they read apart from failures."""
     axes, log_axes = spec.axes.axes, {a.name for a in spec.sampled_axes if a.log}
-    k = len(panels)
-    nc = min(4, k)
-    nr = (k + nc - 1) // nc
-    fig = _figure(3.2 * nc, 2.6 * nr)
+    fig, nr, nc = _figure(3.2, 2.6, len(panels), 4)
     outc = _outcome(cols)
     caught_all = succ if outc is None else (succ | (outc == OUTCOMES[1]))
     legend = False
@@ -460,7 +451,7 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     np.add.at(ok, (ib, ia), succ.astype(float))
     with np.errstate(invalid="ignore", divide="ignore"):
         rate = np.where(cnt > 0, ok / cnt, np.nan)
-    fig = _figure(5.5, 4.2)
+    fig = _figure(5.5, 4.2)[0]
     ax = fig.add_subplot(1, 1, 1)
     im = ax.imshow(100 * rate, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
     step_a = max(1, len(la) // 10)
@@ -492,9 +483,7 @@ def _distributions(spec, cols, succ, path: Path) -> str | None:
     names = [(m, u) for m, u in units if m in cols]
     if not names:
         return None
-    nc = min(3, len(names))
-    nr = (len(names) + nc - 1) // nc
-    fig = _figure(3.3 * nc, 2.5 * nr)
+    fig, nr, nc = _figure(3.3, 2.5, len(names), 3)
     for i, (m, unit) in enumerate(names):
         ax = fig.add_subplot(nr, nc, i + 1)
         only_ok = bool(succ.any())
@@ -546,9 +535,7 @@ def _roa_figure(levels: dict, path: Path) -> str:
     level c as a vertical line; every panel on the same axes."""
     names = list(levels)
     k = len(names)
-    nc = min(3, k)
-    nr = (k + nc - 1) // nc
-    fig = _figure(3.3 * nc, 2.5 * nr)
+    fig, nr, nc = _figure(3.3, 2.5, k, 3)
     tried = [e["level"] for d in levels.values() for e in d["history"]]
     lo, hi = (min(tried) / 2, max(tried) * 2) if tried else (1e-2, 1e2)
     first = None
