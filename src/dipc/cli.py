@@ -243,8 +243,7 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
     plant and controller chosen by --plant / --controller."""
     if scenario_file:
         base = load_scenario(scenario_file)
-        have = (getattr(base, "plant", None) if not hasattr(base, "config") else "dipc",
-                getattr(base, "controller", None) if not hasattr(base, "config") else "albahkali")
+        have = ("dipc", "albahkali") if hasattr(base, "config") else (base.plant, base.controller)
         for opt, want, got in (("--plant", plant_kind, have[0]), ("--controller", controller_kind, have[1])):
             if want is not None and want != got:
                 raise DipcError(f"{opt} = {want!r}: must be the scenario file's ({got!r}) or "

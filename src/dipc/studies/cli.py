@@ -141,24 +141,21 @@ def _run(spec, outp: Path, run: SimpleNamespace) -> int:
     _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
     _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()
-    ex = None
-    try:
-        with _sigterm_as_interrupt():
+    try:   # the executor closed (on the way out of hold) after SIGTERM's handler is restored
+        with contextlib.ExitStack() as hold, _sigterm_as_interrupt():
             ex = executors.make_executor(run.scheduler, run.scheduler_file, run.workers,
                                          run.threads, timeout=run.connect_timeout,
                                          quiet=run.quiet)
+            hold.callback(ex_close, ex)
             where = ex.describe()
             res = run_study(spec, outp, executor=ex, force=run.force, quiet=run.quiet,
                             report=not run.no_report,
                             allow_other_version=run.allow_other_version)
     except KeyboardInterrupt as exc:
-        if ex is not None:
-            ex_close(ex)
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         click.echo(f"{how}: {_saved_runs(outp)} finished runs are saved in {outp}; run the same "
                    "command again to resume", err=True)
         click.get_current_context().exit(143 if isinstance(exc, Terminated) else 130)
-    ex_close(ex)
     if not run.quiet:
         click.echo(_done_line(spec, outp, res, time.perf_counter() - t0, where, run.no_report))
     return 0
