@@ -113,10 +113,10 @@ def _is_num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _num(path, v, allowed="a number", finite=True, lo=None, lo_open=False, hi=None):
+def _num(path, v, allowed="a number", finite=True, lo=None, lo_open=False):
     if not _is_num(v) or math.isnan(v) or (finite and not math.isfinite(v)):
         raise spec_error(path, v, allowed)
-    if (lo is not None and (v < lo or (lo_open and v == lo))) or (hi is not None and v > hi):
+    if lo is not None and (v < lo or (lo_open and v == lo)):
         raise spec_error(path, v, allowed)
     return float(v)
 
@@ -571,7 +571,9 @@ def _summary(table, spec: StudySpec) -> dict:
             raise spec_error("summary.maximize", mx, "one of summary.group_by")
     out["maximize"] = mx
     out["threshold"] = _num("summary.threshold", table.get("threshold", 1.0),
-                            "a success rate in [0, 1]", lo=0.0, hi=1.0)
+                            "a success rate in [0, 1]", lo=0.0)
+    if out["threshold"] > 1:
+        raise spec_error("summary.threshold", out["threshold"], "a success rate in [0, 1]")
     out["scores"] = _bool("summary.scores", table.get("scores", False))
     return out
 
