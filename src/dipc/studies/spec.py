@@ -416,15 +416,11 @@ def _metrics(value, table: AxisTable = DIPC_TABLE) -> tuple:
     allowed = every + tuple(groups)
     if not isinstance(value, list) or not value:
         raise spec_error("study.metrics", value, "a non-empty list of metric names")
-    out = ["success"]
     for i, m in enumerate(value):
         if m not in allowed:
             raise spec_error(f"study.metrics[{i}]", m, "one of " + ", ".join(allowed),
                              suggest(m, allowed))
-        for name in groups.get(m, (m,)):
-            if name not in out:
-                out.append(name)
-    return tuple(out)
+    return tuple(dict.fromkeys(["success", *(n for m in value for n in groups.get(m, (m,)))]))
 
 
 def _fixed(table: dict, path: str, axes: AxisTable = DIPC_TABLE) -> dict:

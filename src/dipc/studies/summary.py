@@ -471,15 +471,11 @@ def _distributions(spec, cols, succ, path: Path) -> str | None:
     """Histograms over the successful runs (a diverged run's peaks say nothing); over all runs
     when none succeeded. Of the paper's pair's times, peaks, travel and energy, or the plant's
     catch time, input peaks and energy."""
-    if spec.paper_pair:
-        units = (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
-                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"),
-                 ("maneuvers", ""))
-    else:
-        pl = plant(spec.axes.plant)
-        units = ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
-                                             in zip(pl.inputs.names, pl.inputs.units, strict=True))
-                 + (("energy_spent", "J"),))
+    pl, paper = plant(spec.axes.plant), spec.paper_pair
+    units = ([("t_balance", "s"), ("t_pump_end", "s")] if paper else [("t_catch", "s")]) + [
+        (f"max_abs_{u}", unit) for u, unit in zip(pl.inputs.names, pl.inputs.units, strict=True)]
+    units += [("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", "")] if paper else [
+        ("energy_spent", "J")]
     names = [(m, u) for m, u in units if m in cols]
     if not names:
         return None
