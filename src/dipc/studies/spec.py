@@ -68,16 +68,12 @@ _VARIANT = ("name", "lqr_design", "control_rate", "substeps", "u1_max", "u2_max"
 
 # ---- errors ---------------------------------------------------------------------------------
 
-def _fmt(value) -> str:
-    """``repr(value)``, at most 80 characters: a long one loses its middle (a path keeps its
-    file name, a list its last entries)."""
-    text = repr(value)
-    return text if len(text) <= 80 else text[:38] + "..." + text[-39:]
-
-
 def spec_error(path: str, value, allowed: str, hint: str = "") -> ConfigError:
-    """ConfigError ``path = value: must be allowed (hint)``."""
-    return ConfigError(f"{path} = {_fmt(value)}: must be {allowed}{hint}")
+    """ConfigError ``path = value: must be allowed (hint)``; the value's ``repr`` at most 80
+    characters: a long one loses its middle (a path keeps its file name, a list its last entries)."""
+    text = repr(value)
+    shown = text if len(text) <= 80 else text[:38] + "..." + text[-39:]
+    return ConfigError(f"{path} = {shown}: must be {allowed}{hint}")
 
 
 def _norm(s: str) -> str:
@@ -503,8 +499,7 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
 
 def _sweep(table, path: str, default_method: str, starts: bool = False,
            axes_table: AxisTable = DIPC_TABLE) -> SweepSpec:
-    if not isinstance(table, dict):
-        raise spec_error(path, table, "a table")
+    """[starts] or a [[sweep]] table (a table: parse_study and _sweeps checked that)."""
     reserved = _STARTS if starts else _SWEEP
     name = path if starts else _str(path + ".name", table.get("name", path.replace("[", "").replace("]", "")))
     if not name:
