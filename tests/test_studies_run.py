@@ -243,6 +243,26 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path, monkeypatch):
 
 # ---- the command line -----------------------------------------------------------------------
 
+@pytest.mark.parametrize("exc, status, word", [("Terminated", 143, "terminated"),
+                                               ("KeyboardInterrupt", 130, "interrupted")])
+def test_study_command_status_of_an_interrupted_study(tmp_path, monkeypatch, capsys, exc,
+                                                      status, word):
+    """SIGTERM (Terminated) and Ctrl-C inside a study end study_command with 143 and 130 and
+    one line, the way a shell reports them (click hands back the status the study chose)."""
+    from dipc.studies import cli as study_cli
+
+    def interrupted(*args, **kwargs):
+        raise getattr(study_cli, exc, KeyboardInterrupt)()
+
+    monkeypatch.setattr(executors, "make_executor", lambda *a, **k: InlineExecutor())
+    monkeypatch.setattr(study_cli, "run_study", interrupted)
+    out = tmp_path / "out"
+    assert study_command([str(write_study(tmp_path)), "--out", str(out), "-q"]) == status
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{word}: 0 finished runs are saved in {out}; run the same command again "
+                   "to resume"], err
+
+
 def test_cli_bad_input_is_one_line_and_status_2(tmp_path, capsys):
     # a long path is shortened in the middle: the file name stays in the line
     assert study_command([str(tmp_path / ("deep" * 20) / "missing.toml")]) == 2

@@ -213,14 +213,10 @@ def study_command(argv=None) -> int:
     except DipcError as exc:
         click.echo(f"error: {exc}", err=True)
         return 2
-    except click.exceptions.Exit as exc:
-        return int(exc.exit_code)
-    except click.ClickException as exc:
+    except click.ClickException as exc:   # (click returns an Exit's status: ctx.exit(143))
         exc.show()
         return exc.exit_code
-    except Terminated:
-        return 143
-    except (KeyboardInterrupt, click.exceptions.Abort):
+    except (KeyboardInterrupt, click.exceptions.Abort):   # click makes a Ctrl-C an Abort
         return 130
     except OSError as exc:
         click.echo(f"error: {exc}", err=True)
