@@ -417,9 +417,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
         files.append(("--figure", figure))
     _check_outputs([("--out", out)] if out is not None else [], files, force)
 
-    with contextlib.ExitStack() as hold:
-        if out is not None:  # one writer at a time: a second one is refused, not mixed in
-            hold.enter_context(_outdir.folder_lock(out, field="--out"))
+    # one writer at a time: a second one is refused, not mixed in
+    with _outdir.folder_lock(out, field="--out") if out is not None else contextlib.nullcontext():
         _simulate_and_write(sc, out, figure, force, quiet, rules)
 
 

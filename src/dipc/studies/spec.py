@@ -84,9 +84,7 @@ def _norm(s: str) -> str:
 def suggest(key: str, allowed) -> str:
     allowed = [str(a) for a in allowed]
     same = [a for a in allowed if _norm(a) == _norm(str(key))]
-    if same:
-        return f" (did you mean {same[0]!r}?)"
-    near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+    near = same or difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
     return f" (did you mean {near[0]!r}?)" if near else ""
 
 

@@ -369,11 +369,8 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
              f"{_pct(thr)} | success at each {mx} (ascending) |",
              "|" + "---|" * len(others) + "---:|---|"]
     contig = {}
-
-    def order(t):
-        return tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)
-
-    for ok_key in sorted(table, key=order):
+    for ok_key in sorted(table, key=lambda t: tuple(   # numbers in order, then the others
+            (0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)):
         by_v = table[ok_key]
         passing = list(itertools.takewhile(lambda v, rates=by_v: rates[v] >= thr - 1e-12,
                                            sorted(by_v)))
