@@ -111,13 +111,11 @@ def _pctl(a, q=None):
     return float(np.median(a) if q is None else np.percentile(a, q))
 
 
-def _varied(spec, sweep_name: str, with_starts: bool = True) -> list[str]:
-    out = []
-    for sw in spec.sweeps:
-        if sw.name == sweep_name:
-            out = [a.name for a in sw.axes]
-            if with_starts and spec.starts is not None and sw.use_starts:
-                out += [a.name for a in spec.starts.axes if a.name not in out]
+def _varied(spec, sw, with_starts: bool = True) -> list[str]:
+    """The axes the sweep ``sw`` varies (``with_starts``: and the [starts] ones it crosses)."""
+    out = [a.name for a in sw.axes]
+    if with_starts and spec.starts is not None and sw.use_starts:
+        out += [a.name for a in spec.starts.axes if a.name not in out]
     return out
 
 
@@ -146,26 +144,25 @@ def write_report(out, spec, table) -> dict:
     if "stop_reason" in cols:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
-    sweeps = [sw.name for sw in spec.sweeps]
     lines += _sweep_table(spec, cols, succ, outc, summ) + [""]
     if spec.summary.get("scores"):
         lines += _scores(spec, cols, succ, figs, summ)
     if spec.summary.get("group_by"):   # each sweep that varies a group_by axis
         gb = set(spec.summary["group_by"])
-        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & gb]
+        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw)) & gb]
         summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
         for name in use:
             lines += _ranking(spec, cols, succ, summ, name, len(use) > 1)
     # success against each axis: each sweep against its own axes (the score figure has them
     # already), the shared starts against all runs
     panels = [] if spec.summary.get("scores") else [
-        (name, a) for name in sweeps for a in _varied(spec, name, with_starts=False)]
+        (sw.name, a) for sw in spec.sweeps for a in _varied(spec, sw, with_starts=False)]
     if spec.starts is not None:
         panels += [(None, a.name) for a in spec.starts.axes]
     if panels:
         fname = _success_panels(spec, cols, succ, panels[:24], figs / "success_vs_axes.png")
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
-    lines += _heatmaps(spec, sweeps, cols, succ, figs)
+    lines += _heatmaps(spec, cols, succ, figs)
     fname = _distributions(spec, cols, succ, figs / "distributions.png")
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
@@ -196,15 +193,15 @@ def _write(out: Path, lines: list[str], summ: dict) -> dict:
     return summ
 
 
-def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
+def _heatmaps(spec, cols, succ, figs) -> list[str]:
     """The success-rate maps: the pairs of axes the summary asks for (else each sweep's first
     two varied axes), one map per sweep that varies both."""
     pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
     if not pairs:
-        varied = [_varied(spec, name, with_starts=False) for name in sweeps]
+        varied = [_varied(spec, sw, with_starts=False) for sw in spec.sweeps]
         pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
-    maps = [(name, a, b) for a, b in pairs for name in sweeps
-            if {a, b} <= set(_varied(spec, name))][:12]
+    maps = [(sw.name, a, b) for a, b in pairs for sw in spec.sweeps
+            if {a, b} <= set(_varied(spec, sw))][:12]
     lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
