@@ -268,8 +268,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
     panels = []
     for sw in spec.sweeps:
         sel = cols["sweep"].astype(str) == sw.name
-        axes = [a.name for a in sw.axes]
-        ax = axes[0] if axes else None
+        ax = sw.axes[0].name if sw.axes else None
         score = float(succ[sel].mean()) if sel.any() else float("nan")
         worst = rng = "–"
         entry = {"score": score, "axis": ax}
@@ -439,12 +438,10 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     ib, vb, lb = _levels(xb)
     if len(va) < 2 or len(vb) < 2:
         return None
-    cnt = np.zeros((len(vb), len(va)))
-    ok = np.zeros_like(cnt)
-    np.add.at(cnt, (ib, ia), 1)
-    np.add.at(ok, (ib, ia), succ.astype(float))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rate = np.where(cnt > 0, ok / cnt, np.nan)
+    cell, n = ib * len(va) + ia, len(va) * len(vb)   # each run's cell, row by row
+    with np.errstate(invalid="ignore", divide="ignore"):   # an empty cell: 0/0 = nan
+        rate = np.bincount(cell, succ.astype(float), n) / np.bincount(cell, minlength=n)
+    rate = rate.reshape(len(vb), len(va))
     fig = _figure(5.5, 4.2)[0]
     ax = fig.add_subplot(1, 1, 1)
     im = ax.imshow(100 * rate, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
