@@ -339,22 +339,26 @@ def _show_value(v) -> str:
     return str(v)
 
 
-def _resolve_traj(path: str) -> Path:
+def _saved_run(path: str, output, suffix: str, check, force: bool):
+    """(TRAJ's file, the output file, the run) of plot and animate: the output is TRAJ with
+    ``suffix`` unless given, ``check`` refuses a wrong one, and an existing one needs --force."""
     p = _outdir.as_path(path, "TRAJ")
     if p.is_dir():
-        cand = p / "trajectory.npz"
-        if not cand.is_file():
+        if not (p / "trajectory.npz").is_file():
             raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder holding "
                             f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
                             f"writes one)")
-        return cand
-    if p.suffix.lower() != ".npz" and p.is_file():
+        p = p / "trajectory.npz"
+    elif p.suffix.lower() != ".npz" and p.is_file():
         with open(p, "rb") as fh:
             if fh.read(4) != b"PK\x03\x04":   # not a zip (an NPZ by another name would be)
                 raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder "
                                 f"(this is a {p.suffix or 'extensionless'} file; give its folder "
                                 f"or the trajectory.npz next to it)")
-    return p
+    output = output if output is not None else p.with_suffix(suffix)
+    check(output)
+    _check_outputs(files=[("--output", output)], force=force)
+    return p, output, Trajectory.load(p)
 
 
 def _check_outputs(folders=(), files=(), force: bool = False) -> None:
@@ -556,11 +560,7 @@ def plot(trajectory, output, kind, force, quiet):
     """
     from . import plot as P
 
-    src = _resolve_traj(trajectory)
-    output = output if output is not None else src.with_suffix(".png")
-    P.check_figure_path(output)
-    _check_outputs(files=[("--output", output)], force=force)
-    traj = Trajectory.load(src)
+    _, output, traj = _saved_run(trajectory, output, ".png", P.check_figure_path, force)
     draw = {"overview": P.overview, "fig5": P.fig5, "phase": P.phase_portrait,
             "energy": P.energy}[kind]
     if traj.plant != "dipc":   # another plant: its states and inputs against time
@@ -601,11 +601,8 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     other plant's links, inputs, mode and time."""
     from . import animate as A
 
-    src = _resolve_traj(trajectory)
-    output = output if output is not None else src.with_suffix(".gif")
-    A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
-    _check_outputs(files=[("--output", output)], force=force)
-    traj = Trajectory.load(src)
+    src, output, traj = _saved_run(trajectory, output, ".gif",   # the format; for MP4, ffmpeg
+                                   lambda p: A.check_output(p, overwrite=True), force)
     if traj.plant not in SHIPPED:
         raise DipcError(f"TRAJ = {str(src)!r}: a run of {traj.plant!r}, which has no chain "
                         f"description to draw; one of " + ", ".join(SHIPPED))
