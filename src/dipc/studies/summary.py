@@ -501,15 +501,13 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
         "| variant | design | u1_max [N] | u2_max [N·m] | stay below | confirmed c | "
         "first failing c | levels tried |", "|---|---|---:|---:|---:|---:|---:|---:|"]
     for name, d in levels.items():
-        s = d["settings"]
-        def lim(v):
-            return "∞" if v is None else f"{v:g}"
-        conf = d["confirmed_level"]
+        s = d["settings"]   # a limit of None: none (∞)
+        lims = " | ".join("∞" if s[k] is None else f"{s[k]:g}" for k in ("u1_max", "u2_max",
+                                                                         "stay_below"))
         conf_s = ("≥ " if d["at_least_level_max"] else "") + (
-            f"< {r.level_min:g}" if d["below_level_min"] else f"{conf:.4g}")
+            f"< {r.level_min:g}" if d["below_level_min"] else f"{d['confirmed_level']:.4g}")
         fail = d["failed_level"]
-        lines.append(f"| {name} | {s['lqr_design']} | {lim(s['u1_max'])} | {lim(s['u2_max'])} | "
-                     f"{lim(s['stay_below'])} | **{conf_s}** | "
+        lines.append(f"| {name} | {s['lqr_design']} | {lims} | **{conf_s}** | "
                      f"{'–' if fail is None else f'{fail:.4g}'} | {d['steps']} |")
     fname = _roa_figure(levels, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
