@@ -650,11 +650,10 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     need = min_safe_control_rate(c.k3, c.k2, s.delay)
     echo(f"control rate: {s.control_rate:g} Hz; safe for k3 = {c.k3:g} from {need:g} Hz "
          f"(the largest safe k3 at {s.control_rate:g} Hz is {max_safe_k3(s.control_rate, s.delay):g} 1/s)")
-    design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
-              else "continuous design")
+    rate = s.control_rate if c.lqr_design == "discrete" else None   # (None: continuous)
+    design = f"discrete (ZOH) design at {rate:g} Hz" if rate is not None else "continuous design"
     echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")
     _gain_table(ctrl.K, STATE_NAMES, ("u1 [N]", "u2 [N·m]"))
-    rate = s.control_rate if c.lqr_design == "discrete" else None
     poles = closed_loop_poles(p, ctrl.K, rate)
     if rate is None:
         echo("  closed-loop poles (continuous, stable if Re < 0): "

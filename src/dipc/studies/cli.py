@@ -95,8 +95,7 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
     """
     run = SimpleNamespace(**options)   # how it runs (--scheduler … --no-report) as one argument
     if list_builtin:
-        for name in BUILTIN:
-            click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")
+        click.echo("\n".join(f"builtin:{n:<12} {DESCRIPTIONS.get(n, '')}" for n in BUILTIN))
         return 0
     if not study_file:
         raise ConfigError("STUDY: missing; must be a study file (.toml) or builtin:NAME "

@@ -70,7 +70,7 @@ _VARIANT = ("name", "lqr_design", "control_rate", "substeps", "u1_max", "u2_max"
 
 def spec_error(path: str, value, allowed: str, hint: str = "") -> ConfigError:
     """ConfigError ``path = value: must be allowed (hint)``; the value's ``repr`` at most 80
-    characters: a long one loses its middle (a path keeps its file name, a list its last entries)."""
+    characters: a long one loses its middle (a path keeps its file name, a list its end)."""
     text = repr(value)
     shown = text if len(text) <= 80 else text[:38] + "..." + text[-39:]
     return ConfigError(f"{path} = {shown}: must be {allowed}{hint}")
@@ -154,8 +154,7 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
     if name == "lqr_design" and table.paper_pair:
         return _choice(path, v, ("discrete", "continuous"))
     if name == "profile" and table.paper_pair:
-        if not isinstance(v, str):
-            raise spec_error(path, v, "a box name or file (dipc.boxes), or '' for none")
+        v = _str(path, v, "a box name or file (dipc.boxes), or '' for none")
         if v:
             from ..boxes import load as load_box
 
