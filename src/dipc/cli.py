@@ -684,10 +684,9 @@ def _loops_info() -> None:
     for d in mods:
         used = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(d["used"]))
         click.echo(f"{d['name']}  (last used {used})\n  template: {d['template']}")
-        for line in d["bindings"]:
-            click.echo(f"    {line}")
-        for line in d["replaced"]:
-            click.echo(f"  replaced {line}")
+        for line in ([f"    {x}" for x in d["bindings"]]
+                     + [f"  replaced {x}" for x in d["replaced"]]):
+            click.echo(line)
 
 
 def _plant_info(sc) -> None:

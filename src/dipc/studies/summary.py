@@ -479,8 +479,8 @@ def _distributions(spec, cols, succ, path: Path) -> str | None:
         if v.size:
             ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)))),
                     color="tab:green" if only_ok else "tab:blue", alpha=0.8)
-        label = f"{m} [{unit}]" if unit else m
-        ax.set_xlabel(label + (" (successful)" if only_ok else " (all runs)"), fontsize=8)
+        ax.set_xlabel((f"{m} [{unit}]" if unit else m)
+                      + (" (successful)" if only_ok else " (all runs)"), fontsize=8)
         ax.set_ylabel("runs", fontsize=8)
         ax.tick_params(labelsize=7)
     fig.tight_layout()
@@ -518,14 +518,12 @@ def _roa_figure(levels: dict, path: Path) -> str:
     """One panel per variant (variants often give the same curve, which drawn on one axes hid
     each other): the share of sampled states caught at each level tried, and the confirmed
     level c as a vertical line; every panel on the same axes."""
-    names = list(levels)
-    k = len(names)
+    k = len(levels)
     fig, nr, nc = _figure(3.3, 2.5, k, 3)
     tried = [e["level"] for d in levels.values() for e in d["history"]]
     lo, hi = (min(tried) / 2, max(tried) * 2) if tried else (1e-2, 1e2)
     first = None
-    for i, name in enumerate(names):
-        d = levels[name]
+    for i, (name, d) in enumerate(levels.items()):
         ax = fig.add_subplot(nr, nc, i + 1, sharex=first, sharey=first)
         first = first or ax
         h = sorted(d["history"], key=lambda e: e["level"])
