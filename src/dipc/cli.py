@@ -315,9 +315,8 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
                                      else parse_plant_state(initial_state, pl))
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
-        v = tuple(parse_number(p, "sim.noise_std") for p in noise_std.split(","))
-        over["sim.noise_std"] = list(v) if len(v) > 1 else v[0]
-        given["sim.noise_std"] = "--noise-std"
+        v = [parse_number(p, "sim.noise_std") for p in noise_std.split(",")]
+        over["sim.noise_std"], given["sim.noise_std"] = v if len(v) > 1 else v[0], "--noise-std"
     if not over:
         return base
     parts = [f"{given[k]}={_show_value(v)}" for k, v in over.items()

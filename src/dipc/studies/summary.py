@@ -75,8 +75,7 @@ def _levels(x: np.ndarray):
     xf = x.astype(float)
     uniq = np.unique(xf[np.isfinite(xf)])
     if len(uniq) <= MAX_LEVELS:
-        idx = np.searchsorted(uniq, xf)
-        return idx, list(uniq), [f"{v:.4g}" for v in uniq]
+        return np.searchsorted(uniq, xf), list(uniq), [f"{v:.4g}" for v in uniq]
     edges = np.unique(np.quantile(xf, np.linspace(0, 1, BINS + 1)))
     idx = np.clip(np.searchsorted(edges, xf, side="right") - 1, 0, len(edges) - 2)
     mids = 0.5 * (edges[:-1] + edges[1:])
@@ -135,8 +134,7 @@ def write_report(out, spec, table) -> dict:
         f"- success overall: **{_pct(summ['success_rate'])}**", ""]
     outc = _outcome(cols)
     if outc is not None:
-        counts = {o: int(np.sum(outc == o)) for o in OUTCOMES}
-        summ["outcomes"] = counts
+        counts = summ["outcomes"] = {o: int(np.sum(outc == o)) for o in OUTCOMES}
         lines += ["- outcomes: " + ", ".join(f"{o} {counts[o]}" for o in OUTCOMES)
                   + (f" (caught by the LQR but not yet inside the success tolerances when the "
                      f"{spec.duration:g} s ran out: a longer duration may settle them)"
@@ -302,10 +300,9 @@ def _ranking(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     """The runs of ``sweep``: success per group_by configuration, best first; with ``maximize``,
     the largest value of that axis some configuration brings to the threshold."""
     gb = spec.summary["group_by"]
-    keys = [cols[a] for a in gb]
     combos: dict = {}
     for i in np.nonzero(cols["sweep"].astype(str) == sweep)[0]:
-        k = tuple(to_jsonable(np.asarray(c[i]).item()) for c in keys)
+        k = tuple(to_jsonable(np.asarray(cols[a][i]).item()) for a in gb)
         combos.setdefault(k, []).append(i)
     tb = cols.get("t_balance", np.full(len(succ), np.nan))   # (none: nan medians)
     rows = [(k, float(succ[i].mean()), _pctl(tb[i][succ[i]]), len(i)) for k, i in combos.items()]
