@@ -584,14 +584,13 @@ def _roa(table) -> RoaSpec:
     var = table.get("variant")
     if not isinstance(var, list) or not var or not all(isinstance(v, dict) for v in var):
         raise spec_error("roa.variant", var, "an array of tables [[roa.variant]] (at least one)")
-    variants, names = [], set()
+    variants: list[VariantSpec] = []
     for i, v in enumerate(var):
         p = f"roa.variant[{i}]"
         _check_keys(v, p, _VARIANT, "a variant setting")
         name = _str(p + ".name", v.get("name", f"variant{i}"))
-        if name in names:
+        if name in {x.name for x in variants}:
             raise spec_error(p + ".name", name, "unique among the variants")
-        names.add(name)
         s = {"lqr_design": _choice(p + ".lqr_design", v.get("lqr_design", "discrete"),
                                    ("discrete", "continuous")),
              "control_rate": _num(p + ".control_rate", v.get("control_rate", 1000.0),

@@ -269,7 +269,7 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
         ax = sw.axes[0].name if sw.axes else None
         score = float(succ[sel].mean()) if sel.any() else float("nan")
         worst = rng = "–"
-        entry = {"score": score, "axis": ax}
+        entry = summ["scores"][sw.name] = {"score": score, "axis": ax}
         if ax is not None:
             x, rel = _x_of(cols, ax, sel)
             vals, labels, rate, _ = success_by(x, succ[sel])
@@ -279,7 +279,6 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
                           "relative": rel})
             rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
             panels.append((sw.name, ax))
-        summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
         fname = _success_panels(spec, cols, succ, panels, figs / "robustness.png", per_sweep=True)
