@@ -924,9 +924,8 @@ def profile(log_file, plant_name, out, force, quiet):
     except DipcError as exc:
         raise DipcError(f"--plant = {plant_name!r}: {str(exc).split(': ', 1)[-1]}") from None
     log = logs.read_log(_outdir.as_path(log_file, "LOG"), pl)
-    prof = logs.rig_profile(log)
-    command = f"dipc profile {log_file} --plant {plant_name} --out {out}"
-    text = logs.profile_toml(prof, pl, str(log_file), command)
+    text = logs.profile_toml(logs.rig_profile(log), pl, str(log_file),
+                             f"dipc profile {log_file} --plant {plant_name} --out {out}")
     _outdir.write_text(out, text, overwrite=force, field="--out")
     _say(quiet, "\n".join(ln[2:] for ln in text.splitlines()[2:6]))
     _say(quiet, f"wrote {out} (use it with --profile {out})")

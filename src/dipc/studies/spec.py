@@ -108,9 +108,8 @@ def _is_num(v) -> bool:
 
 
 def _num(path, v, allowed="a number", finite=True, lo=None, lo_open=False):
-    if not _is_num(v) or math.isnan(v) or (finite and not math.isfinite(v)):
-        raise spec_error(path, v, allowed)
-    if lo is not None and (v < lo or (lo_open and v == lo)):
+    if (not _is_num(v) or math.isnan(v) or (finite and not math.isfinite(v))
+            or (lo is not None and (v < lo or (lo_open and v == lo)))):
         raise spec_error(path, v, allowed)
     return float(v)
 
