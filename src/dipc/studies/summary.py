@@ -382,7 +382,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
     fig, nr, nc = _figure(3.2, 2.6, len(panels), 4)
     outc = _outcome(cols)
     caught_all = succ if outc is None else (succ | (outc == OUTCOMES[1]))
-    legend = False
+    first: dict = {}   # each label's first handle, over the panels: the figure's legend
     for i, (sweep, axis) in enumerate(panels):
         ax = fig.add_subplot(nr, nc, i + 1)
         sel = (cols["sweep"].astype(str) == sweep) if sweep is not None else np.ones(len(succ), bool)
@@ -390,15 +390,14 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
         vals, labels, rate, cnt = success_by(x, succ[sel])
         caught = caught_all[sel]
         if x.dtype.kind in "OUSb":
-            ax.bar(range(len(vals)), 100 * rate, color="tab:blue", label="success")
+            first.setdefault("success", ax.bar(range(len(vals)), 100 * rate, color="tab:blue"))
             ax.set_xticks(range(len(vals)), labels, fontsize=7)
         else:
-            ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3, label="success")
+            first.setdefault("success", *ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3))
             if bool(np.any(caught & ~succ[sel])):
                 _, _, crate, _ = success_by(x, caught)
-                ax.plot(np.asarray(vals, float), 100 * crate, "s--", ms=2.5, lw=1,
-                        color="tab:orange", label="caught (incl. not settled)")
-                legend = True
+                first.setdefault("caught (incl. not settled)", *ax.plot(
+                    np.asarray(vals, float), 100 * crate, "s--", ms=2.5, lw=1, color="tab:orange"))
             if axis in log_axes and not rel:
                 ax.set_xscale("log")
         ax.set_ylim(-3, 103)
@@ -409,11 +408,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
         ax.set_title(title, fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    if legend:
-        first: dict = {}   # each label's first handle, over the panels
-        for a in fig.axes:
-            for h, nm in zip(*a.get_legend_handles_labels(), strict=True):
-                first.setdefault(nm, h)
+    if len(first) > 1:   # a caught line drawn: success and caught tell apart
         fig.legend(list(first.values()), list(first), loc="lower center", ncol=len(first),
                    fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
         fig.tight_layout(rect=(0, 0.06, 1, 1))
