@@ -701,8 +701,7 @@ def _plant_info(sc) -> None:
         echo(f"  simulated plant differs: {k} = {v:g} (model {getattr(sc.model_params, k):g})")
     echo("controller settings: " + (", ".join(f"{k} = {_show_value(v)}" for k, v in sc.settings)
                                     or "none"))
-    ctrl = sc.make_controller()
-    k = getattr(ctrl, "K", None)
+    k = getattr(sc.make_controller(), "K", None)
     if k is not None:
         _gain_table(np.atleast_2d(k), pl.state.names, pl.inputs.names)
     echo("simulation: " + ", ".join(f"{k} {_show_value(v)}" for k, v in sc.to_dict()["sim"].items()))

@@ -436,10 +436,9 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     fig = _figure(5.5, 4.2)[0]
     ax = fig.add_subplot(1, 1, 1)
     im = ax.imshow(100 * rate, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
-    step_a = max(1, len(la) // 10)
-    step_b = max(1, len(lb) // 10)
-    ax.set_xticks(range(0, len(la), step_a), la[::step_a], fontsize=7, rotation=45)
-    ax.set_yticks(range(0, len(lb), step_b), lb[::step_b], fontsize=7)
+    for set_ticks, labels, kw in ((ax.set_xticks, la, {"rotation": 45}), (ax.set_yticks, lb, {})):
+        step = max(1, len(labels) // 10)   # at most about ten ticks
+        set_ticks(range(0, len(labels), step), labels[::step], fontsize=7, **kw)
     ax.set_xlabel(_label(a, rel_a, axes))
     ax.set_ylabel(_label(b, rel_b, axes))
     ax.set_title(f"success rate over {_symbol(a, axes)} × {_symbol(b, axes)}" + (f" ({title})" if title else ""),
