@@ -114,7 +114,9 @@ def _num(path, v, allowed="a number", finite=True, lo=None, lo_open=False):
     return float(v)
 
 
-def _int(path, v, allowed="an integer ≥ 1", lo=1):
+def _int(path, v, allowed="an integer ≥ 1", lo=1, optional=False):
+    if optional and v is None:   # (absent)
+        return None
     if isinstance(v, bool) or not isinstance(v, int) or v < lo:
         raise spec_error(path, v, allowed)
     return int(v)
@@ -463,8 +465,7 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(path, v, "exactly one of values, range, relative, offset")
     mode = modes[0]
     log = _bool(path + ".log", v.get("log", False))
-    steps = None if v.get("steps") is None else _int(path + ".steps", v["steps"],
-                                                     "an integer ≥ 1 (grid points)")
+    steps = _int(path + ".steps", v.get("steps"), "an integer ≥ 1 (grid points)", optional=True)
     if mode == "values":
         vals = v["values"]
         if not isinstance(vals, list) or not vals:
@@ -501,10 +502,8 @@ def _sweep(table, path: str, default_method: str, starts: bool = False,
     if not name:
         raise spec_error(path + ".name", name, "a non-empty string")
     method = _choice(path + ".sampling", table.get("sampling", default_method), METHODS)
-    n = None if table.get("n") is None else _int(path + ".n", table["n"],
-                                                 "an integer ≥ 1 (samples)")
-    seed = None if table.get("seed") is None else _int(path + ".seed", table["seed"],
-                                                        "an integer ≥ 0", lo=0)
+    n = _int(path + ".n", table.get("n"), "an integer ≥ 1 (samples)", optional=True)
+    seed = _int(path + ".seed", table.get("seed"), "an integer ≥ 0", lo=0, optional=True)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
