@@ -374,10 +374,8 @@ def _sweeps(spec: StudySpec, data: dict, default_method: str) -> None:
 
 def _table(st: dict) -> AxisTable:
     """The axis table of the study's [study] plant and controller (the paper's pair by default)."""
-    plant = st.get("plant", "dipc")
+    plant = _str("study.plant", st.get("plant", "dipc"), "a plant name (dipc.plants())")
     ctrl = st.get("controller")
-    if not isinstance(plant, str):
-        raise spec_error("study.plant", plant, "a plant name (dipc.plants())")
     if ctrl is not None and not isinstance(ctrl, str):
         raise spec_error("study.controller", ctrl, "a controller name (dipc.controllers())")
     try:
