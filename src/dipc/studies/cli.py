@@ -167,9 +167,8 @@ def _done_line(spec, outp: Path, res, dt: float, where: str, no_report: bool) ->
         txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
         return (f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
                 f"({where}); results {outp / 'results.parquet'}")
-    reused = res.n_runs - res.computed
-    return (f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
-            f"reused) in {dt:.1f} s ({where}); success "
+    return (f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, "
+            f"{res.n_runs - res.computed} reused) in {dt:.1f} s ({where}); success "
             f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
             + ("" if no_report else f"; report {outp / 'report.md'}"))
 

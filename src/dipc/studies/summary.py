@@ -55,8 +55,7 @@ def _label(axis: str, rel: bool = False, axes: dict | None = None) -> str:
     return f"{axis} change [%]" if rel else axis
 
 
-def _symbol(axis: str, axes: dict | None = None) -> str:
-    axes = AXES if axes is None else axes
+def _symbol(axis: str, axes: dict) -> str:
     return (axes[axis].symbol or axis) if axis in axes else axis
 
 
@@ -417,7 +416,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
     return _save(fig, path)
 
 
-def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None) -> str | None:
+def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title, axes: dict) -> str | None:
     """The success rate of the runs ``sel`` over axes ``a`` × ``b``; None when the table lacks
     one or either has fewer than two levels."""
     if a not in cols or b not in cols:
