@@ -88,8 +88,7 @@ def success_by(x: np.ndarray, success: np.ndarray):
     cnt = np.bincount(idx, minlength=k)
     ok = np.bincount(idx, weights=success.astype(float), minlength=k)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rate = ok / cnt
-    return vals, labels, rate, cnt
+        return vals, labels, ok / cnt, cnt
 
 
 def _pct(v) -> str:
@@ -202,9 +201,8 @@ def _heatmaps(spec, cols, succ, figs) -> list[str]:
     lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
-        slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
-        fname = _heatmap(cols, succ, a, b, figs / (f"heatmap_{slug}_{a}_{b}.png" if many
-                                                   else f"heatmap_{a}_{b}.png"),
+        stem = f"heatmap_{re.sub(r'[^A-Za-z0-9_.-]+', '-', name)}_" if many else "heatmap_"
+        fname = _heatmap(cols, succ, a, b, figs / f"{stem}{a}_{b}.png",
                          cols["sweep"].astype(str) == name, name if many else None, spec.axes.axes)
         if fname:
             lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
