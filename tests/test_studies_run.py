@@ -243,6 +243,26 @@ def test_interrupted_study_resumes_without_recomputing(tmp_path, monkeypatch):
 
 # ---- the command line -----------------------------------------------------------------------
 
+def test_study_command_closes_its_executor_when_the_study_is_refused(tmp_path, monkeypatch):
+    """A study refused after its executor started (here: run_study raising a DipcError) still
+    closes the executor (its worker processes or Dask client), and the refusal is status 2."""
+    from dipc.studies import cli as study_cli
+
+    closed = []
+
+    class Recording(InlineExecutor):
+        def close(self):
+            closed.append(True)
+
+    def refused(*args, **kwargs):
+        raise dipc.DipcError("refused mid-study")
+
+    monkeypatch.setattr(executors, "make_executor", lambda *a, **k: Recording())
+    monkeypatch.setattr(study_cli, "run_study", refused)
+    assert study_command([str(write_study(tmp_path)), "--out", str(tmp_path / "o"), "-q"]) == 2
+    assert closed == [True]
+
+
 @pytest.mark.parametrize("exc, status, word", [("Terminated", 143, "terminated"),
                                                ("KeyboardInterrupt", 130, "interrupted")])
 def test_study_command_status_of_an_interrupted_study(tmp_path, monkeypatch, capsys, exc,
