@@ -231,14 +231,12 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
             row[f"p95_{u}"] = _pctl(cols[k][sel] if k in cols else [], 95)
-        nums = [row[f"p95_{u}"] for u in pl.inputs.names]
         if paper:
             row["median_x"] = _pctl(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
-            nums.append(row["median_x"])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
                      f"{_pct(row['not_settled_rate'])} | {_num(row[f'median_{t_key}'])} | "
-                     + " | ".join(_num(v) for v in nums) + " |")
+                     + " | ".join(_num(v) for v in list(row.values())[4:]) + " |")   # the heads
     return lines
 
 
