@@ -243,8 +243,7 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
     plant and controller chosen by --plant / --controller."""
     if scenario_file:
         base = load_scenario(scenario_file)
-        have = (getattr(base, "plant", None) if not hasattr(base, "config") else "dipc",
-                getattr(base, "controller", None) if not hasattr(base, "config") else "albahkali")
+        have = ("dipc", "albahkali") if hasattr(base, "config") else (base.plant, base.controller)
         for opt, want, got in (("--plant", plant_kind, have[0]), ("--controller", controller_kind, have[1])):
             if want is not None and want != got:
                 raise DipcError(f"{opt} = {want!r}: must be the scenario file's ({got!r}) or "
@@ -253,12 +252,8 @@ def _base_scenario(scenario_file, plant_kind, controller_kind):
     plant, ctrl = _option_pair(plant_kind, controller_kind)
     if plant == "dipc" and ctrl == "albahkali":
         return default_scenario()
-    try:
+    with _from_options(option="--controller", notes={"plant.kind": "from --plant"}):
         return from_dict({"plant": {"kind": plant}, "controller": {"kind": ctrl}})
-    except DipcError as exc:
-        msg = str(exc)
-        opt = "--plant" if msg.startswith("plant.kind") else "--controller"
-        raise DipcError(f"{msg} (from {opt})") from None
 
 
 def _params_table(arg: str, sc) -> dict:
@@ -320,9 +315,8 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
                                      else parse_plant_state(initial_state, pl))
         given["initial_state"] = "--initial-state"
     if noise_std is not None:
-        v = tuple(parse_number(p, "sim.noise_std") for p in noise_std.split(","))
-        over["sim.noise_std"] = list(v) if len(v) > 1 else v[0]
-        given["sim.noise_std"] = "--noise-std"
+        v = [parse_number(p, "sim.noise_std") for p in noise_std.split(",")]
+        over["sim.noise_std"], given["sim.noise_std"] = v if len(v) > 1 else v[0], "--noise-std"
     if not over:
         return base
     parts = [f"{given[k]}={_show_value(v)}" for k, v in over.items()
@@ -330,16 +324,10 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
     note = "with " + " ".join([f"{box_opt}={box_arg}"] * (box_arg is not None) + parts
                               + [f"--params={params_arg}"] * (params_arg is not None))
     over["description"] = f"{base.description}; {note}" if base.description else note
-    try:
+    notes = {key + end: f"from {opt}" for key, opt in given.items() for end in " ."}
+    notes.setdefault("sim.control_rate ", "give --control-rate HZ, or a smaller --k3")
+    with _from_options(notes=notes):
         return base.with_overrides(over)
-    except DipcError as exc:
-        msg = str(exc)
-        for key, opt in given.items():
-            if msg.startswith(key + " ") or msg.startswith(key + "."):
-                raise DipcError(f"{msg} (from {opt})") from None
-        if msg.startswith("sim.control_rate "):
-            raise DipcError(f"{msg} (give --control-rate HZ, or a smaller --k3)") from None
-        raise
 
 
 def _show_value(v) -> str:
@@ -350,22 +338,26 @@ def _show_value(v) -> str:
     return str(v)
 
 
-def _resolve_traj(path: str) -> Path:
+def _saved_run(path: str, output, suffix: str, check, force: bool):
+    """(TRAJ's file, the output file, the run) of plot and animate: the output is TRAJ with
+    ``suffix`` unless given, ``check`` refuses a wrong one, and an existing one needs --force."""
     p = _outdir.as_path(path, "TRAJ")
     if p.is_dir():
-        cand = p / "trajectory.npz"
-        if not cand.is_file():
+        if not (p / "trajectory.npz").is_file():
             raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder holding "
                             f"trajectory.npz (this folder has none; 'dipc simulate --out DIR' "
                             f"writes one)")
-        return cand
-    if p.suffix.lower() != ".npz" and p.is_file():
+        p = p / "trajectory.npz"
+    elif p.suffix.lower() != ".npz" and p.is_file():
         with open(p, "rb") as fh:
             if fh.read(4) != b"PK\x03\x04":   # not a zip (an NPZ by another name would be)
                 raise DipcError(f"TRAJ = {str(p)!r}: must be a trajectory .npz or a run folder "
                                 f"(this is a {p.suffix or 'extensionless'} file; give its folder "
                                 f"or the trajectory.npz next to it)")
-    return p
+    output = output if output is not None else p.with_suffix(suffix)
+    check(output)
+    _check_outputs(files=[("--output", output)], force=force)
+    return p, output, Trajectory.load(p)
 
 
 def _check_outputs(folders=(), files=(), force: bool = False) -> None:
@@ -428,9 +420,8 @@ def simulate(scenario_file, initial_state, noise_std, sets, out, figure, print_s
         files.append(("--figure", figure))
     _check_outputs([("--out", out)] if out is not None else [], files, force)
 
-    with contextlib.ExitStack() as hold:
-        if out is not None:  # one writer at a time: a second one is refused, not mixed in
-            hold.enter_context(_outdir.folder_lock(out, field="--out"))
+    # one writer at a time: a second one is refused, not mixed in
+    with _outdir.folder_lock(out, field="--out") if out is not None else contextlib.nullcontext():
         _simulate_and_write(sc, out, figure, force, quiet, rules)
 
 
@@ -568,11 +559,7 @@ def plot(trajectory, output, kind, force, quiet):
     """
     from . import plot as P
 
-    src = _resolve_traj(trajectory)
-    output = output if output is not None else src.with_suffix(".png")
-    P.check_figure_path(output)
-    _check_outputs(files=[("--output", output)], force=force)
-    traj = Trajectory.load(src)
+    _, output, traj = _saved_run(trajectory, output, ".png", P.check_figure_path, force)
     draw = {"overview": P.overview, "fig5": P.fig5, "phase": P.phase_portrait,
             "energy": P.energy}[kind]
     if traj.plant != "dipc":   # another plant: its states and inputs against time
@@ -613,11 +600,8 @@ def animate(trajectory, output, fps, speed, start, end, dpi, force, quiet):
     other plant's links, inputs, mode and time."""
     from . import animate as A
 
-    src = _resolve_traj(trajectory)
-    output = output if output is not None else src.with_suffix(".gif")
-    A.check_output(output, overwrite=True)  # the format and, for MP4, ffmpeg
-    _check_outputs(files=[("--output", output)], force=force)
-    traj = Trajectory.load(src)
+    src, output, traj = _saved_run(trajectory, output, ".gif",   # the format; for MP4, ffmpeg
+                                   lambda p: A.check_output(p, overwrite=True), force)
     if traj.plant not in SHIPPED:
         raise DipcError(f"TRAJ = {str(src)!r}: a run of {traj.plant!r}, which has no chain "
                         f"description to draw; one of " + ", ".join(SHIPPED))
@@ -665,11 +649,10 @@ def info(scenario_file, initial_state, noise_std, sets, loops=False, **values):
     need = min_safe_control_rate(c.k3, c.k2, s.delay)
     echo(f"control rate: {s.control_rate:g} Hz; safe for k3 = {c.k3:g} from {need:g} Hz "
          f"(the largest safe k3 at {s.control_rate:g} Hz is {max_safe_k3(s.control_rate, s.delay):g} 1/s)")
-    design = (f"discrete (ZOH) design at {s.control_rate:g} Hz" if c.lqr_design == "discrete"
-              else "continuous design")
+    rate = s.control_rate if c.lqr_design == "discrete" else None   # (None: continuous)
+    design = f"discrete (ZOH) design at {rate:g} Hz" if rate is not None else "continuous design"
     echo(f"LQR, {design}: u = −K·(s − (0, 0, π/2, 0, 0, 0))")
     _gain_table(ctrl.K, STATE_NAMES, ("u1 [N]", "u2 [N·m]"))
-    rate = s.control_rate if c.lqr_design == "discrete" else None
     poles = closed_loop_poles(p, ctrl.K, rate)
     if rate is None:
         echo("  closed-loop poles (continuous, stable if Re < 0): "
@@ -700,10 +683,9 @@ def _loops_info() -> None:
     for d in mods:
         used = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(d["used"]))
         click.echo(f"{d['name']}  (last used {used})\n  template: {d['template']}")
-        for line in d["bindings"]:
-            click.echo(f"    {line}")
-        for line in d["replaced"]:
-            click.echo(f"  replaced {line}")
+        for line in ([f"    {x}" for x in d["bindings"]]
+                     + [f"  replaced {x}" for x in d["replaced"]]):
+            click.echo(line)
 
 
 def _plant_info(sc) -> None:
@@ -719,8 +701,7 @@ def _plant_info(sc) -> None:
         echo(f"  simulated plant differs: {k} = {v:g} (model {getattr(sc.model_params, k):g})")
     echo("controller settings: " + (", ".join(f"{k} = {_show_value(v)}" for k, v in sc.settings)
                                     or "none"))
-    ctrl = sc.make_controller()
-    k = getattr(ctrl, "K", None)
+    k = getattr(sc.make_controller(), "K", None)
     if k is not None:
         _gain_table(np.atleast_2d(k), pl.state.names, pl.inputs.names)
     echo("simulation: " + ", ".join(f"{k} {_show_value(v)}" for k, v in sc.to_dict()["sim"].items()))
@@ -761,19 +742,20 @@ def _params_of(arg: str, option: str):
 
 
 @contextlib.contextmanager
-def _from_options(*names, option: str | None = None):
+def _from_options(*names, option: str | None = None, notes: dict | None = None):
     """Name the option of a refused value: ``cutoff = 600.0: must be …`` gets ``(from --cutoff)``;
+    a text that starts with a key of ``notes`` gets ``(its value)``, the first key that matches;
     with ``option``, every other refused value gets ``(from OPTION)``."""
+    notes = {**{f"{n} = ": f"from --{n.replace('_', '-')}" for n in names}, **(notes or {})}
     try:
         yield
     except DipcError as exc:
         msg = str(exc)
-        for name in names:
-            if msg.startswith(name + " = "):
-                raise DipcError(f"{msg} (from --{name.replace('_', '-')})") from None
-        if option is not None:
-            raise DipcError(f"{msg} (from {option})") from None
-        raise
+        note = next((v for k, v in notes.items() if msg.startswith(k)),
+                    None if option is None else f"from {option}")
+        if note is None:
+            raise
+        raise DipcError(f"{msg} ({note})") from None
 
 
 @cli.command(short_help="Simulate an exciting input; write its encoder log (CSV).",
@@ -941,9 +923,8 @@ def profile(log_file, plant_name, out, force, quiet):
     except DipcError as exc:
         raise DipcError(f"--plant = {plant_name!r}: {str(exc).split(': ', 1)[-1]}") from None
     log = logs.read_log(_outdir.as_path(log_file, "LOG"), pl)
-    prof = logs.rig_profile(log)
-    command = f"dipc profile {log_file} --plant {plant_name} --out {out}"
-    text = logs.profile_toml(prof, pl, str(log_file), command)
+    text = logs.profile_toml(logs.rig_profile(log), pl, str(log_file),
+                             f"dipc profile {log_file} --plant {plant_name} --out {out}")
     _outdir.write_text(out, text, overwrite=force, field="--out")
     _say(quiet, "\n".join(ln[2:] for ln in text.splitlines()[2:6]))
     _say(quiet, f"wrote {out} (use it with --profile {out})")

@@ -95,8 +95,7 @@ def study(study_file, out, report_only, check, print_text, list_builtin, **optio
     """
     run = SimpleNamespace(**options)   # how it runs (--scheduler … --no-report) as one argument
     if list_builtin:
-        for name in BUILTIN:
-            click.echo(f"builtin:{name:<12} {DESCRIPTIONS.get(name, '')}")
+        click.echo("\n".join(f"builtin:{n:<12} {DESCRIPTIONS.get(n, '')}" for n in BUILTIN))
         return 0
     if not study_file:
         raise ConfigError("STUDY: missing; must be a study file (.toml) or builtin:NAME "
@@ -141,24 +140,21 @@ def _run(spec, outp: Path, run: SimpleNamespace) -> int:
     _outdir.check_folder(outp, "--out")   # before any worker starts: a file, no rights, a
     _outdir.ensure_not_locked(outp, "--out")   # writer holding it, a lock that is a link
     t0 = time.perf_counter()
-    ex = None
-    try:
-        with _sigterm_as_interrupt():
+    try:   # the executor closed (on the way out of hold) after SIGTERM's handler is restored
+        with contextlib.ExitStack() as hold, _sigterm_as_interrupt():
             ex = executors.make_executor(run.scheduler, run.scheduler_file, run.workers,
                                          run.threads, timeout=run.connect_timeout,
                                          quiet=run.quiet)
+            hold.callback(ex_close, ex)
             where = ex.describe()
             res = run_study(spec, outp, executor=ex, force=run.force, quiet=run.quiet,
                             report=not run.no_report,
                             allow_other_version=run.allow_other_version)
     except KeyboardInterrupt as exc:
-        if ex is not None:
-            ex_close(ex)
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         click.echo(f"{how}: {_saved_runs(outp)} finished runs are saved in {outp}; run the same "
                    "command again to resume", err=True)
         click.get_current_context().exit(143 if isinstance(exc, Terminated) else 130)
-    ex_close(ex)
     if not run.quiet:
         click.echo(_done_line(spec, outp, res, time.perf_counter() - t0, where, run.no_report))
     return 0
@@ -171,9 +167,8 @@ def _done_line(spec, outp: Path, res, dt: float, where: str, no_report: bool) ->
         txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())
         return (f"study {spec.name}: {txt}; {res.computed} runs in {dt:.1f} s "
                 f"({where}); results {outp / 'results.parquet'}")
-    reused = res.n_runs - res.computed
-    return (f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, {reused} "
-            f"reused) in {dt:.1f} s ({where}); success "
+    return (f"study {spec.name}: {res.n_runs} runs ({res.computed} computed, "
+            f"{res.n_runs - res.computed} reused) in {dt:.1f} s ({where}); success "
             f"{100 * res.success_rate:.1f} %; results {outp / 'results.parquet'}"
             + ("" if no_report else f"; report {outp / 'report.md'}"))
 
@@ -216,14 +211,10 @@ def study_command(argv=None) -> int:
     except DipcError as exc:
         click.echo(f"error: {exc}", err=True)
         return 2
-    except click.exceptions.Exit as exc:
-        return int(exc.exit_code)
-    except click.ClickException as exc:
+    except click.ClickException as exc:   # (click returns an Exit's status: ctx.exit(143))
         exc.show()
         return exc.exit_code
-    except Terminated:
-        return 143
-    except (KeyboardInterrupt, click.exceptions.Abort):
+    except (KeyboardInterrupt, click.exceptions.Abort):   # click makes a Ctrl-C an Abort
         return 130
     except OSError as exc:
         click.echo(f"error: {exc}", err=True)

@@ -68,16 +68,12 @@ _VARIANT = ("name", "lqr_design", "control_rate", "substeps", "u1_max", "u2_max"
 
 # ---- errors ---------------------------------------------------------------------------------
 
-def _fmt(value) -> str:
-    """``repr(value)``, at most 80 characters: a long one loses its middle (a path keeps its
-    file name, a list its last entries)."""
-    text = repr(value)
-    return text if len(text) <= 80 else text[:38] + "..." + text[-39:]
-
-
 def spec_error(path: str, value, allowed: str, hint: str = "") -> ConfigError:
-    """ConfigError ``path = value: must be allowed (hint)``."""
-    return ConfigError(f"{path} = {_fmt(value)}: must be {allowed}{hint}")
+    """ConfigError ``path = value: must be allowed (hint)``; the value's ``repr`` at most 80
+    characters: a long one loses its middle (a path keeps its file name, a list its end)."""
+    text = repr(value)
+    shown = text if len(text) <= 80 else text[:38] + "..." + text[-39:]
+    return ConfigError(f"{path} = {shown}: must be {allowed}{hint}")
 
 
 def _norm(s: str) -> str:
@@ -88,9 +84,7 @@ def _norm(s: str) -> str:
 def suggest(key: str, allowed) -> str:
     allowed = [str(a) for a in allowed]
     same = [a for a in allowed if _norm(a) == _norm(str(key))]
-    if same:
-        return f" (did you mean {same[0]!r}?)"
-    near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+    near = same or difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
     return f" (did you mean {near[0]!r}?)" if near else ""
 
 
@@ -114,14 +108,15 @@ def _is_num(v) -> bool:
 
 
 def _num(path, v, allowed="a number", finite=True, lo=None, lo_open=False):
-    if not _is_num(v) or math.isnan(v) or (finite and not math.isfinite(v)):
-        raise spec_error(path, v, allowed)
-    if lo is not None and (v < lo or (lo_open and v == lo)):
+    if (not _is_num(v) or math.isnan(v) or (finite and not math.isfinite(v))
+            or (lo is not None and (v < lo or (lo_open and v == lo)))):
         raise spec_error(path, v, allowed)
     return float(v)
 
 
-def _int(path, v, allowed="an integer ≥ 1", lo=1):
+def _int(path, v, allowed="an integer ≥ 1", lo=1, optional=False):
+    if optional and v is None:   # (absent)
+        return None
     if isinstance(v, bool) or not isinstance(v, int) or v < lo:
         raise spec_error(path, v, allowed)
     return int(v)
@@ -160,8 +155,7 @@ def check_axis_value(path: str, name: str, v, table: AxisTable = DIPC_TABLE):
     if name == "lqr_design" and table.paper_pair:
         return _choice(path, v, ("discrete", "continuous"))
     if name == "profile" and table.paper_pair:
-        if not isinstance(v, str):
-            raise spec_error(path, v, "a box name or file (dipc.boxes), or '' for none")
+        v = _str(path, v, "a box name or file (dipc.boxes), or '' for none")
         if v:
             from ..boxes import load as load_box
 
@@ -380,10 +374,8 @@ def _sweeps(spec: StudySpec, data: dict, default_method: str) -> None:
 
 def _table(st: dict) -> AxisTable:
     """The axis table of the study's [study] plant and controller (the paper's pair by default)."""
-    plant = st.get("plant", "dipc")
+    plant = _str("study.plant", st.get("plant", "dipc"), "a plant name (dipc.plants())")
     ctrl = st.get("controller")
-    if not isinstance(plant, str):
-        raise spec_error("study.plant", plant, "a plant name (dipc.plants())")
     if ctrl is not None and not isinstance(ctrl, str):
         raise spec_error("study.controller", ctrl, "a controller name (dipc.controllers())")
     try:
@@ -416,15 +408,11 @@ def _metrics(value, table: AxisTable = DIPC_TABLE) -> tuple:
     allowed = every + tuple(groups)
     if not isinstance(value, list) or not value:
         raise spec_error("study.metrics", value, "a non-empty list of metric names")
-    out = ["success"]
     for i, m in enumerate(value):
         if m not in allowed:
             raise spec_error(f"study.metrics[{i}]", m, "one of " + ", ".join(allowed),
                              suggest(m, allowed))
-        for name in groups.get(m, (m,)):
-            if name not in out:
-                out.append(name)
-    return tuple(out)
+    return tuple(dict.fromkeys(["success", *(n for m in value for n in groups.get(m, (m,)))]))
 
 
 def _fixed(table: dict, path: str, axes: AxisTable = DIPC_TABLE) -> dict:
@@ -475,8 +463,7 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         raise spec_error(path, v, "exactly one of values, range, relative, offset")
     mode = modes[0]
     log = _bool(path + ".log", v.get("log", False))
-    steps = None if v.get("steps") is None else _int(path + ".steps", v["steps"],
-                                                     "an integer ≥ 1 (grid points)")
+    steps = _int(path + ".steps", v.get("steps"), "an integer ≥ 1 (grid points)", optional=True)
     if mode == "values":
         vals = v["values"]
         if not isinstance(vals, list) or not vals:
@@ -507,17 +494,14 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
 
 def _sweep(table, path: str, default_method: str, starts: bool = False,
            axes_table: AxisTable = DIPC_TABLE) -> SweepSpec:
-    if not isinstance(table, dict):
-        raise spec_error(path, table, "a table")
+    """[starts] or a [[sweep]] table (a table: parse_study and _sweeps checked that)."""
     reserved = _STARTS if starts else _SWEEP
     name = path if starts else _str(path + ".name", table.get("name", path.replace("[", "").replace("]", "")))
     if not name:
         raise spec_error(path + ".name", name, "a non-empty string")
     method = _choice(path + ".sampling", table.get("sampling", default_method), METHODS)
-    n = None if table.get("n") is None else _int(path + ".n", table["n"],
-                                                 "an integer ≥ 1 (samples)")
-    seed = None if table.get("seed") is None else _int(path + ".seed", table["seed"],
-                                                        "an integer ≥ 0", lo=0)
+    n = _int(path + ".n", table.get("n"), "an integer ≥ 1 (samples)", optional=True)
+    seed = _int(path + ".seed", table.get("seed"), "an integer ≥ 0", lo=0, optional=True)
     repeat = 1 if starts else _int(path + ".repeat", table.get("repeat", 1), "an integer ≥ 1")
     use_starts = True if starts else _bool(path + ".starts", table.get("starts", True))
     fixed = {} if starts else _fixed(table.get("fixed", {}), path + ".fixed", axes_table)
@@ -596,14 +580,13 @@ def _roa(table) -> RoaSpec:
     var = table.get("variant")
     if not isinstance(var, list) or not var or not all(isinstance(v, dict) for v in var):
         raise spec_error("roa.variant", var, "an array of tables [[roa.variant]] (at least one)")
-    variants, names = [], set()
+    variants: list[VariantSpec] = []
     for i, v in enumerate(var):
         p = f"roa.variant[{i}]"
         _check_keys(v, p, _VARIANT, "a variant setting")
         name = _str(p + ".name", v.get("name", f"variant{i}"))
-        if name in names:
+        if name in {x.name for x in variants}:
             raise spec_error(p + ".name", name, "unique among the variants")
-        names.add(name)
         s = {"lqr_design": _choice(p + ".lqr_design", v.get("lqr_design", "discrete"),
                                    ("discrete", "continuous")),
              "control_rate": _num(p + ".control_rate", v.get("control_rate", 1000.0),

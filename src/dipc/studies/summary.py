@@ -32,13 +32,16 @@ MAX_LEVELS = 25   # an axis with more distinct values than this is binned
 BINS = 12
 
 
-def _figure(w=6.4, h=4.0):
+def _figure(w: float, h: float, panels: int = 1, per_row: int = 1):
+    """(figure, rows, columns): ``panels`` panels of ``w`` × ``h`` inches, ``per_row`` a row."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(w, h), dpi=110)
+    nc = min(per_row, panels)
+    nr = (panels + nc - 1) // nc
+    fig = Figure(figsize=(w * nc, h * nr), dpi=110)
     FigureCanvasAgg(fig)
-    return fig
+    return fig, nr, nc
 
 
 def _save(fig, path: Path) -> str:
@@ -52,8 +55,7 @@ def _label(axis: str, rel: bool = False, axes: dict | None = None) -> str:
     return f"{axis} change [%]" if rel else axis
 
 
-def _symbol(axis: str, axes: dict | None = None) -> str:
-    axes = AXES if axes is None else axes
+def _symbol(axis: str, axes: dict) -> str:
     return (axes[axis].symbol or axis) if axis in axes else axis
 
 
@@ -72,8 +74,7 @@ def _levels(x: np.ndarray):
     xf = x.astype(float)
     uniq = np.unique(xf[np.isfinite(xf)])
     if len(uniq) <= MAX_LEVELS:
-        idx = np.searchsorted(uniq, xf)
-        return idx, list(uniq), [f"{v:.4g}" for v in uniq]
+        return np.searchsorted(uniq, xf), list(uniq), [f"{v:.4g}" for v in uniq]
     edges = np.unique(np.quantile(xf, np.linspace(0, 1, BINS + 1)))
     idx = np.clip(np.searchsorted(edges, xf, side="right") - 1, 0, len(edges) - 2)
     mids = 0.5 * (edges[:-1] + edges[1:])
@@ -87,8 +88,7 @@ def success_by(x: np.ndarray, success: np.ndarray):
     cnt = np.bincount(idx, minlength=k)
     ok = np.bincount(idx, weights=success.astype(float), minlength=k)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rate = ok / cnt
-    return vals, labels, rate, cnt
+        return vals, labels, ok / cnt, cnt
 
 
 def _pct(v) -> str:
@@ -99,11 +99,7 @@ def _num(v, fmt="{:.3g}") -> str:
     return "–" if v is None or not np.isfinite(v) else fmt.format(v)
 
 
-def _median(a):
-    return _pctl(a, None)
-
-
-def _pctl(a, q):
+def _pctl(a, q=None):
     """The q-th percentile of the finite values of ``a`` (q None: their median); nan if none."""
     a = np.asarray(a, dtype=float)
     a = a[np.isfinite(a)]
@@ -112,13 +108,11 @@ def _pctl(a, q):
     return float(np.median(a) if q is None else np.percentile(a, q))
 
 
-def _varied(spec, sweep_name: str, with_starts: bool = True) -> list[str]:
-    out = []
-    for sw in spec.sweeps:
-        if sw.name == sweep_name:
-            out = [a.name for a in sw.axes]
-            if with_starts and spec.starts is not None and sw.use_starts:
-                out += [a.name for a in spec.starts.axes if a.name not in out]
+def _varied(spec, sw, with_starts: bool = True) -> list[str]:
+    """The axes the sweep ``sw`` varies (``with_starts``: and the [starts] ones it crosses)."""
+    out = [a.name for a in sw.axes]
+    if with_starts and spec.starts is not None and sw.use_starts:
+        out += [a.name for a in spec.starts.axes if a.name not in out]
     return out
 
 
@@ -138,8 +132,7 @@ def write_report(out, spec, table) -> dict:
         f"- success overall: **{_pct(summ['success_rate'])}**", ""]
     outc = _outcome(cols)
     if outc is not None:
-        counts = {o: int(np.sum(outc == o)) for o in OUTCOMES}
-        summ["outcomes"] = counts
+        counts = summ["outcomes"] = {o: int(np.sum(outc == o)) for o in OUTCOMES}
         lines += ["- outcomes: " + ", ".join(f"{o} {counts[o]}" for o in OUTCOMES)
                   + (f" (caught by the LQR but not yet inside the success tolerances when the "
                      f"{spec.duration:g} s ran out: a longer duration may settle them)"
@@ -147,26 +140,25 @@ def write_report(out, spec, table) -> dict:
     if "stop_reason" in cols:
         reasons, counts = np.unique(cols["stop_reason"].astype(str), return_counts=True)
         lines += ["- stop reasons: " + ", ".join(f"{r} {c}" for r, c in zip(reasons, counts, strict=True)), ""]
-    sweeps = [sw.name for sw in spec.sweeps]
     lines += _sweep_table(spec, cols, succ, outc, summ) + [""]
     if spec.summary.get("scores"):
         lines += _scores(spec, cols, succ, figs, summ)
     if spec.summary.get("group_by"):   # each sweep that varies a group_by axis
         gb = set(spec.summary["group_by"])
-        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw.name)) & gb]
+        use = [sw.name for sw in spec.sweeps if set(_varied(spec, sw)) & gb]
         summ["ranking"], summ["maximize"], summ["best_per_value"] = {}, {}, {}
         for name in use:
             lines += _ranking(spec, cols, succ, summ, name, len(use) > 1)
     # success against each axis: each sweep against its own axes (the score figure has them
     # already), the shared starts against all runs
     panels = [] if spec.summary.get("scores") else [
-        (name, a) for name in sweeps for a in _varied(spec, name, with_starts=False)]
+        (sw.name, a) for sw in spec.sweeps for a in _varied(spec, sw, with_starts=False)]
     if spec.starts is not None:
         panels += [(None, a.name) for a in spec.starts.axes]
     if panels:
         fname = _success_panels(spec, cols, succ, panels[:24], figs / "success_vs_axes.png")
         lines += ["## Success against each axis", "", f"![success vs axes](figures/{fname})", ""]
-    lines += _heatmaps(spec, sweeps, cols, succ, figs)
+    lines += _heatmaps(spec, cols, succ, figs)
     fname = _distributions(spec, cols, succ, figs / "distributions.png")
     if fname:
         lines += ["## Distributions", "", f"![distributions](figures/{fname})", ""]
@@ -197,21 +189,20 @@ def _write(out: Path, lines: list[str], summ: dict) -> dict:
     return summ
 
 
-def _heatmaps(spec, sweeps, cols, succ, figs) -> list[str]:
+def _heatmaps(spec, cols, succ, figs) -> list[str]:
     """The success-rate maps: the pairs of axes the summary asks for (else each sweep's first
     two varied axes), one map per sweep that varies both."""
     pairs = [tuple(p) for p in spec.summary.get("heatmaps", [])]
     if not pairs:
-        varied = [_varied(spec, name, with_starts=False) for name in sweeps]
+        varied = [_varied(spec, sw, with_starts=False) for sw in spec.sweeps]
         pairs = list(dict.fromkeys((v[0], v[1]) for v in varied if len(v) >= 2))[:4]
-    maps = [(name, a, b) for a, b in pairs for name in sweeps
-            if {a, b} <= set(_varied(spec, name))][:12]
+    maps = [(sw.name, a, b) for a, b in pairs for sw in spec.sweeps
+            if {a, b} <= set(_varied(spec, sw))][:12]
     lines = ["## Success-rate maps", ""] if maps else []
     many = len({m[0] for m in maps}) > 1
     for name, a, b in maps:
-        slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
-        fname = _heatmap(cols, succ, a, b, figs / (f"heatmap_{slug}_{a}_{b}.png" if many
-                                                   else f"heatmap_{a}_{b}.png"),
+        stem = f"heatmap_{re.sub(r'[^A-Za-z0-9_.-]+', '-', name)}_" if many else "heatmap_"
+        fname = _heatmap(cols, succ, a, b, figs / f"{stem}{a}_{b}.png",
                          cols["sweep"].astype(str) == name, name if many else None, spec.axes.axes)
         if fname:
             lines += [f"![{a} × {b}{' — ' + name if many else ''}](figures/{fname})", ""]
@@ -236,18 +227,16 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         row = {"runs": int(sel.sum()), "success_rate": float(s.mean()) if s.size else float("nan")}
         row["not_settled_rate"] = (float(np.mean(outc[sel] == OUTCOMES[1]))
                                    if outc is not None and s.size else float("nan"))
-        row[f"median_{t_key}"] = _median(cols[t_key][sel][s] if t_key in cols else [])
+        row[f"median_{t_key}"] = _pctl(cols[t_key][sel][s] if t_key in cols else [])
         for u in pl.inputs.names:
             k = f"max_abs_{u}"
             row[f"p95_{u}"] = _pctl(cols[k][sel] if k in cols else [], 95)
-        nums = [row[f"p95_{u}"] for u in pl.inputs.names]
         if paper:
-            row["median_x"] = _median(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
-            nums.append(row["median_x"])
+            row["median_x"] = _pctl(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
         summ["sweeps"][sw.name] = row
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
                      f"{_pct(row['not_settled_rate'])} | {_num(row[f'median_{t_key}'])} | "
-                     + " | ".join(_num(v) for v in nums) + " |")
+                     + " | ".join(_num(v) for v in list(row.values())[4:]) + " |")   # the heads
     return lines
 
 
@@ -272,11 +261,10 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
     panels = []
     for sw in spec.sweeps:
         sel = cols["sweep"].astype(str) == sw.name
-        axes = [a.name for a in sw.axes]
-        ax = axes[0] if axes else None
+        ax = sw.axes[0].name if sw.axes else None
         score = float(succ[sel].mean()) if sel.any() else float("nan")
         worst = rng = "–"
-        entry = {"score": score, "axis": ax}
+        entry = summ["scores"][sw.name] = {"score": score, "axis": ax}
         if ax is not None:
             x, rel = _x_of(cols, ax, sel)
             vals, labels, rate, _ = success_by(x, succ[sel])
@@ -286,7 +274,6 @@ def _scores(spec, cols, succ, figs, summ) -> list[str]:
                           "relative": rel})
             rng = f"{labels[0]} … {labels[-1]}{' %' if rel else ''}" if labels else "–"
             panels.append((sw.name, ax))
-        summ["scores"][sw.name] = entry
         lines.append(f"| {sw.name} | {ax or '–'} | {rng} | **{_pct(score)}** | {worst} |")
     if panels:
         fname = _success_panels(spec, cols, succ, panels, figs / "robustness.png", per_sweep=True)
@@ -307,18 +294,12 @@ def _ranking(spec, cols, succ, summ, sweep: str, titled: bool) -> list[str]:
     """The runs of ``sweep``: success per group_by configuration, best first; with ``maximize``,
     the largest value of that axis some configuration brings to the threshold."""
     gb = spec.summary["group_by"]
-    keys = [cols[a] for a in gb]
     combos: dict = {}
     for i in np.nonzero(cols["sweep"].astype(str) == sweep)[0]:
-        k = tuple(to_jsonable(np.asarray(c[i]).item()) for c in keys)
+        k = tuple(to_jsonable(np.asarray(cols[a][i]).item()) for a in gb)
         combos.setdefault(k, []).append(i)
-    tb = cols.get("t_balance")
-    rows = []
-    for k, idx in combos.items():
-        idx = np.array(idx)
-        rate = float(succ[idx].mean())
-        med = _median(tb[idx][succ[idx]]) if tb is not None else float("nan")
-        rows.append((k, rate, med, len(idx)))
+    tb = cols.get("t_balance", np.full(len(succ), np.nan))   # (none: nan medians)
+    rows = [(k, float(succ[i].mean()), _pctl(tb[i][succ[i]]), len(i)) for k, i in combos.items()]
     rows.sort(key=lambda r: (-r[1], r[2] if np.isfinite(r[2]) else math.inf))
     suffix = f": {sweep}" if titled else ""
     lines = [f"## Best configurations{suffix}", "",
@@ -375,11 +356,8 @@ def _contiguous(gb, mx: str, rows, thr: float, sweep: str, summ) -> list[str]:
              f"{_pct(thr)} | success at each {mx} (ascending) |",
              "|" + "---|" * len(others) + "---:|---|"]
     contig = {}
-
-    def order(t):
-        return tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)
-
-    for ok_key in sorted(table, key=order):
+    for ok_key in sorted(table, key=lambda t: tuple(   # numbers in order, then the others
+            (0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x)) for x in t)):
         by_v = table[ok_key]
         passing = list(itertools.takewhile(lambda v, rates=by_v: rates[v] >= thr - 1e-12,
                                            sorted(by_v)))
@@ -396,13 +374,10 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
     """Success [%] against each axis; where some runs were caught but had not settled when the
     duration ran out, a dashed line adds them ("caught"), so that they read apart from failures."""
     axes, log_axes = spec.axes.axes, {a.name for a in spec.sampled_axes if a.log}
-    k = len(panels)
-    nc = min(4, k)
-    nr = (k + nc - 1) // nc
-    fig = _figure(3.2 * nc, 2.6 * nr)
+    fig, nr, nc = _figure(3.2, 2.6, len(panels), 4)
     outc = _outcome(cols)
     caught_all = succ if outc is None else (succ | (outc == OUTCOMES[1]))
-    legend = False
+    first: dict = {}   # each label's first handle, over the panels: the figure's legend
     for i, (sweep, axis) in enumerate(panels):
         ax = fig.add_subplot(nr, nc, i + 1)
         sel = (cols["sweep"].astype(str) == sweep) if sweep is not None else np.ones(len(succ), bool)
@@ -410,15 +385,14 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
         vals, labels, rate, cnt = success_by(x, succ[sel])
         caught = caught_all[sel]
         if x.dtype.kind in "OUSb":
-            ax.bar(range(len(vals)), 100 * rate, color="tab:blue", label="success")
+            first.setdefault("success", ax.bar(range(len(vals)), 100 * rate, color="tab:blue"))
             ax.set_xticks(range(len(vals)), labels, fontsize=7)
         else:
-            ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3, label="success")
+            first.setdefault("success", *ax.plot(np.asarray(vals, float), 100 * rate, "o-", ms=3))
             if bool(np.any(caught & ~succ[sel])):
                 _, _, crate, _ = success_by(x, caught)
-                ax.plot(np.asarray(vals, float), 100 * crate, "s--", ms=2.5, lw=1,
-                        color="tab:orange", label="caught (incl. not settled)")
-                legend = True
+                first.setdefault("caught (incl. not settled)", *ax.plot(
+                    np.asarray(vals, float), 100 * crate, "s--", ms=2.5, lw=1, color="tab:orange"))
             if axis in log_axes and not rel:
                 ax.set_xscale("log")
         ax.set_ylim(-3, 103)
@@ -429,11 +403,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
         ax.set_title(title, fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    if legend:
-        first: dict = {}   # each label's first handle, over the panels
-        for a in fig.axes:
-            for h, nm in zip(*a.get_legend_handles_labels(), strict=True):
-                first.setdefault(nm, h)
+    if len(first) > 1:   # a caught line drawn: success and caught tell apart
         fig.legend(list(first.values()), list(first), loc="lower center", ncol=len(first),
                    fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
         fig.tight_layout(rect=(0, 0.06, 1, 1))
@@ -442,7 +412,7 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
     return _save(fig, path)
 
 
-def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None) -> str | None:
+def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title, axes: dict) -> str | None:
     """The success rate of the runs ``sel`` over axes ``a`` × ``b``; None when the table lacks
     one or either has fewer than two levels."""
     if a not in cols or b not in cols:
@@ -454,19 +424,16 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title=None, axes=None)
     ib, vb, lb = _levels(xb)
     if len(va) < 2 or len(vb) < 2:
         return None
-    cnt = np.zeros((len(vb), len(va)))
-    ok = np.zeros_like(cnt)
-    np.add.at(cnt, (ib, ia), 1)
-    np.add.at(ok, (ib, ia), succ.astype(float))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rate = np.where(cnt > 0, ok / cnt, np.nan)
-    fig = _figure(5.5, 4.2)
+    cell, n = ib * len(va) + ia, len(va) * len(vb)   # each run's cell, row by row
+    with np.errstate(invalid="ignore", divide="ignore"):   # an empty cell: 0/0 = nan
+        rate = np.bincount(cell, succ.astype(float), n) / np.bincount(cell, minlength=n)
+    rate = rate.reshape(len(vb), len(va))
+    fig = _figure(5.5, 4.2)[0]
     ax = fig.add_subplot(1, 1, 1)
     im = ax.imshow(100 * rate, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
-    step_a = max(1, len(la) // 10)
-    step_b = max(1, len(lb) // 10)
-    ax.set_xticks(range(0, len(la), step_a), la[::step_a], fontsize=7, rotation=45)
-    ax.set_yticks(range(0, len(lb), step_b), lb[::step_b], fontsize=7)
+    for set_ticks, labels, kw in ((ax.set_xticks, la, {"rotation": 45}), (ax.set_yticks, lb, {})):
+        step = max(1, len(labels) // 10)   # at most about ten ticks
+        set_ticks(range(0, len(labels), step), labels[::step], fontsize=7, **kw)
     ax.set_xlabel(_label(a, rel_a, axes))
     ax.set_ylabel(_label(b, rel_b, axes))
     ax.set_title(f"success rate over {_symbol(a, axes)} × {_symbol(b, axes)}" + (f" ({title})" if title else ""),
@@ -480,21 +447,15 @@ def _distributions(spec, cols, succ, path: Path) -> str | None:
     """Histograms over the successful runs (a diverged run's peaks say nothing); over all runs
     when none succeeded. Of the paper's pair's times, peaks, travel and energy, or the plant's
     catch time, input peaks and energy."""
-    if spec.paper_pair:
-        units = (("t_balance", "s"), ("t_pump_end", "s"), ("max_abs_u1", "N"),
-                 ("max_abs_u2", "N·m"), ("max_abs_x", "m"), ("energy_spent", "J"),
-                 ("maneuvers", ""))
-    else:
-        pl = plant(spec.axes.plant)
-        units = ((("t_catch", "s"),) + tuple((f"max_abs_{u}", unit) for u, unit
-                                             in zip(pl.inputs.names, pl.inputs.units, strict=True))
-                 + (("energy_spent", "J"),))
+    pl, paper = plant(spec.axes.plant), spec.paper_pair
+    units = ([("t_balance", "s"), ("t_pump_end", "s")] if paper else [("t_catch", "s")]) + [
+        (f"max_abs_{u}", unit) for u, unit in zip(pl.inputs.names, pl.inputs.units, strict=True)]
+    units += [("max_abs_x", "m"), ("energy_spent", "J"), ("maneuvers", "")] if paper else [
+        ("energy_spent", "J")]
     names = [(m, u) for m, u in units if m in cols]
     if not names:
         return None
-    nc = min(3, len(names))
-    nr = (len(names) + nc - 1) // nc
-    fig = _figure(3.3 * nc, 2.5 * nr)
+    fig, nr, nc = _figure(3.3, 2.5, len(names), 3)
     for i, (m, unit) in enumerate(names):
         ax = fig.add_subplot(nr, nc, i + 1)
         only_ok = bool(succ.any())
@@ -503,8 +464,8 @@ def _distributions(spec, cols, succ, path: Path) -> str | None:
         if v.size:
             ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)))),
                     color="tab:green" if only_ok else "tab:blue", alpha=0.8)
-        label = f"{m} [{unit}]" if unit else m
-        ax.set_xlabel(label + (" (successful)" if only_ok else " (all runs)"), fontsize=8)
+        ax.set_xlabel((f"{m} [{unit}]" if unit else m)
+                      + (" (successful)" if only_ok else " (all runs)"), fontsize=8)
         ax.set_ylabel("runs", fontsize=8)
         ax.tick_params(labelsize=7)
     fig.tight_layout()
@@ -525,15 +486,13 @@ def write_roa_report(out, spec, table, levels: dict) -> dict:
         "| variant | design | u1_max [N] | u2_max [N·m] | stay below | confirmed c | "
         "first failing c | levels tried |", "|---|---|---:|---:|---:|---:|---:|---:|"]
     for name, d in levels.items():
-        s = d["settings"]
-        def lim(v):
-            return "∞" if v is None else f"{v:g}"
-        conf = d["confirmed_level"]
+        s = d["settings"]   # a limit of None: none (∞)
+        lims = " | ".join("∞" if s[k] is None else f"{s[k]:g}" for k in ("u1_max", "u2_max",
+                                                                         "stay_below"))
         conf_s = ("≥ " if d["at_least_level_max"] else "") + (
-            f"< {r.level_min:g}" if d["below_level_min"] else f"{conf:.4g}")
+            f"< {r.level_min:g}" if d["below_level_min"] else f"{d['confirmed_level']:.4g}")
         fail = d["failed_level"]
-        lines.append(f"| {name} | {s['lqr_design']} | {lim(s['u1_max'])} | {lim(s['u2_max'])} | "
-                     f"{lim(s['stay_below'])} | **{conf_s}** | "
+        lines.append(f"| {name} | {s['lqr_design']} | {lims} | **{conf_s}** | "
                      f"{'–' if fail is None else f'{fail:.4g}'} | {d['steps']} |")
     fname = _roa_figure(levels, out / "figures" / "roa_levels.png")
     lines += ["", f"![success vs level](figures/{fname})", ""]
@@ -544,16 +503,12 @@ def _roa_figure(levels: dict, path: Path) -> str:
     """One panel per variant (variants often give the same curve, which drawn on one axes hid
     each other): the share of sampled states caught at each level tried, and the confirmed
     level c as a vertical line; every panel on the same axes."""
-    names = list(levels)
-    k = len(names)
-    nc = min(3, k)
-    nr = (k + nc - 1) // nc
-    fig = _figure(3.3 * nc, 2.5 * nr)
+    k = len(levels)
+    fig, nr, nc = _figure(3.3, 2.5, k, 3)
     tried = [e["level"] for d in levels.values() for e in d["history"]]
     lo, hi = (min(tried) / 2, max(tried) * 2) if tried else (1e-2, 1e2)
     first = None
-    for i, name in enumerate(names):
-        d = levels[name]
+    for i, (name, d) in enumerate(levels.items()):
         ax = fig.add_subplot(nr, nc, i + 1, sharex=first, sharey=first)
         first = first or ax
         h = sorted(d["history"], key=lambda e: e["level"])
