@@ -469,10 +469,9 @@ def _axis(path: str, name: str, v, table: AxisTable = DIPC_TABLE) -> AxisSpec:
         if not isinstance(vals, list) or not vals:
             raise spec_error(path + ".values", vals, "a non-empty list")
         vals = [check_axis_value(f"{path}.values[{i}]", name, x, table) for i, x in enumerate(vals)]
-        if steps is not None:
-            raise spec_error(path + ".steps", steps, "absent when values are listed")
-        if log:
-            raise spec_error(path + ".log", log, "absent when values are listed")
+        for key, given in (("steps", steps), ("log", log)):   # (steps is None or ≥ 1)
+            if given:
+                raise spec_error(f"{path}.{key}", given, "absent when values are listed")
         return AxisSpec(name, path, mode, values=vals, kind=ax.kind)
     if ax.kind not in ("float", "int"):
         raise spec_error(f"{path}.{mode}", v[mode], f"absent: axis {name} is {ax.kind}; list its values")
