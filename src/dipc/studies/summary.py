@@ -24,7 +24,6 @@ import numpy as np
 
 from ..analysis.metrics import to_jsonable
 from ..core.registry import plant
-from .axes import AXES
 from .runner import OUTCOMES, outcomes
 from .store import META_VERSIONS, remove_written, save_figure, version, write_text_atomic
 
@@ -48,8 +47,7 @@ def _save(fig, path: Path) -> str:
     return save_figure(fig, path, bbox_inches="tight")
 
 
-def _label(axis: str, rel: bool = False, axes: dict | None = None) -> str:
-    axes = AXES if axes is None else axes
+def _label(axis: str, axes: dict, rel: bool = False) -> str:
     if axis in axes:
         return axes[axis].label(rel)
     return f"{axis} change [%]" if rel else axis
@@ -396,10 +394,10 @@ def _success_panels(spec, cols, succ, panels, path: Path, per_sweep: bool = Fals
             if axis in log_axes and not rel:
                 ax.set_xscale("log")
         ax.set_ylim(-3, 103)
-        ax.set_xlabel(_label(axis, rel, axes), fontsize=8)
+        ax.set_xlabel(_label(axis, axes, rel), fontsize=8)
         ax.set_ylabel("runs [%]", fontsize=8)
         title = "all runs" if sweep is None else (
-            sweep if per_sweep or len({p[0] for p in panels}) > 1 else _label(axis, axes=axes))
+            sweep if per_sweep or len({p[0] for p in panels}) > 1 else _label(axis, axes))
         ax.set_title(title, fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
@@ -434,8 +432,8 @@ def _heatmap(cols, succ, a: str, b: str, path: Path, sel, title, axes: dict) -> 
     for set_ticks, labels, kw in ((ax.set_xticks, la, {"rotation": 45}), (ax.set_yticks, lb, {})):
         step = max(1, len(labels) // 10)   # at most about ten ticks
         set_ticks(range(0, len(labels), step), labels[::step], fontsize=7, **kw)
-    ax.set_xlabel(_label(a, rel_a, axes))
-    ax.set_ylabel(_label(b, rel_b, axes))
+    ax.set_xlabel(_label(a, axes, rel_a))
+    ax.set_ylabel(_label(b, axes, rel_b))
     ax.set_title(f"success rate over {_symbol(a, axes)} × {_symbol(b, axes)}" + (f" ({title})" if title else ""),
                  fontsize=10)
     fig.colorbar(im, ax=ax, label="success [%]")
