@@ -232,8 +232,7 @@ def _scenario_options(f):
 
 
 def _option_pair(plant_kind, controller_kind) -> tuple[str, str]:
-    """The (plant, controller) that --plant / --controller name: the DIPC and its plant's
-    default controller when absent."""
+    """The (plant, controller) --plant / --controller name; absent: dipc, the plant's default."""
     plant = plant_kind or "dipc"
     return plant, controller_kind or default_controller(plant)
 
@@ -273,8 +272,7 @@ def _params_table(arg: str, sc) -> dict:
 
 
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
-    """The scenario of a command: the file (or the paper's, or the chosen plant's and
-    controller's defaults), then the command-line overrides."""
+    """The scenario of a command: :func:`_base_scenario`'s, then the command-line overrides."""
     plant_kind, controller_kind, params_arg, box_arg, profile_arg = (
         values.pop(k, None) for k in ("plant_kind", "controller_kind", "params_arg", "box_arg",
                                       "profile_arg"))

@@ -161,7 +161,6 @@ def _run(spec, outp: Path, run: SimpleNamespace) -> int:
 
 
 def _done_line(spec, outp: Path, res, dt: float, where: str, no_report: bool) -> str:
-    """The line a finished study prints."""
     if spec.kind == "roa":
         levels = res.summary.get("roa", {})
         txt = "; ".join(f"{k}: c = {v['confirmed_level']:.4g}" for k, v in levels.items())

@@ -181,7 +181,6 @@ def _head(title: str, spec, table, summ: dict) -> list[str]:
 
 
 def _write(out: Path, lines: list[str], summ: dict) -> dict:
-    """Write report.md and summary.json; returns the summary."""
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
     return summ
