@@ -182,18 +182,16 @@ class Terminated(KeyboardInterrupt):
 @contextlib.contextmanager
 def _sigterm_as_interrupt():
     """Turn SIGTERM into :class:`Terminated` while a study runs (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
     def handler(signum, frame):
         raise Terminated()
 
-    old = signal.signal(signal.SIGTERM, handler)
+    main = threading.current_thread() is threading.main_thread()   # (signal's own rule)
+    old = signal.signal(signal.SIGTERM, handler) if main else None
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        if main:
+            signal.signal(signal.SIGTERM, old)
 
 
 def ex_close(ex) -> None:
