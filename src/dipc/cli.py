@@ -76,11 +76,9 @@ class DipcGroup(click.Group):
                 FileExistsError) as exc:
             name = f": {exc.filename}" if exc.filename else ""
             code = _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
-        except (KeyboardInterrupt, click.exceptions.Abort) as exc:
-            if isinstance(exc.__cause__, EOFError):  # click calls an EOFError an Abort: it is
-                code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
-            else:
-                code = _fail("interrupted", 130, prefix="dipc: ")
+        except (KeyboardInterrupt, click.exceptions.Abort) as exc:   # (an Abort from EOFError:
+            code = (_internal_error(exc.__cause__) if isinstance(exc.__cause__, EOFError)
+                    else _fail("interrupted", 130, prefix="dipc: "))   # a file ended, no Ctrl-C)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
