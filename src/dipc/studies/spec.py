@@ -547,12 +547,11 @@ def _summary(table, spec: StudySpec) -> dict:
     if not isinstance(gb, list):
         raise spec_error("summary.group_by", gb, "a list of axis names")
     out["group_by"] = [known(f"summary.group_by[{i}]", a) for i, a in enumerate(gb)]
-    mx = table.get("maximize")
+    out["maximize"] = mx = table.get("maximize")
     if mx is not None:
         known("summary.maximize", mx)
         if mx not in out["group_by"]:
             raise spec_error("summary.maximize", mx, "one of summary.group_by")
-    out["maximize"] = mx
     out["threshold"] = _num("summary.threshold", table.get("threshold", 1.0),
                             "a success rate in [0, 1]", lo=0.0)
     if out["threshold"] > 1:
