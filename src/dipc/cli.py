@@ -285,8 +285,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         plant_kind = plant_kind or box.plant
         controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
-    over: dict = {}
-    given: dict = {}   # the option that set each key of ``over``
+    over, given = {}, {}   # the scenario keys to change; the option that set each
     if box_arg is not None:  # first: every option below may change a key of the box again
         for key, value in (box or load_box(box_arg, box_opt)).overrides_for(base).items():
             over[key], given[key] = value, f"{box_opt} {box_arg}"
