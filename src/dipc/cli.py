@@ -76,11 +76,9 @@ class DipcGroup(click.Group):
                 FileExistsError) as exc:
             name = f": {exc.filename}" if exc.filename else ""
             code = _fail(f"{exc.strerror or type(exc).__name__}{name}", 2)
-        except (KeyboardInterrupt, click.exceptions.Abort) as exc:
-            if isinstance(exc.__cause__, EOFError):  # click calls an EOFError an Abort: it is
-                code = _internal_error(exc.__cause__)  # a file that ended early, not a Ctrl-C
-            else:
-                code = _fail("interrupted", 130, prefix="dipc: ")
+        except (KeyboardInterrupt, click.exceptions.Abort) as exc:   # (an Abort from EOFError:
+            code = (_internal_error(exc.__cause__) if isinstance(exc.__cause__, EOFError)
+                    else _fail("interrupted", 130, prefix="dipc: "))   # a file ended, no Ctrl-C)
         except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
             code = _internal_error(exc)
         if standalone_mode:
@@ -232,8 +230,7 @@ def _scenario_options(f):
 
 
 def _option_pair(plant_kind, controller_kind) -> tuple[str, str]:
-    """The (plant, controller) that --plant / --controller name: the DIPC and its plant's
-    default controller when absent."""
+    """The (plant, controller) --plant / --controller name; absent: dipc, the plant's default."""
     plant = plant_kind or "dipc"
     return plant, controller_kind or default_controller(plant)
 
@@ -273,8 +270,7 @@ def _params_table(arg: str, sc) -> dict:
 
 
 def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict):
-    """The scenario of a command: the file (or the paper's, or the chosen plant's and
-    controller's defaults), then the command-line overrides."""
+    """The scenario of a command: :func:`_base_scenario`'s, then the command-line overrides."""
     plant_kind, controller_kind, params_arg, box_arg, profile_arg = (
         values.pop(k, None) for k in ("plant_kind", "controller_kind", "params_arg", "box_arg",
                                       "profile_arg"))
@@ -289,8 +285,7 @@ def _build_scenario(scenario_file, initial_state, noise_std, sets, values: dict)
         plant_kind = plant_kind or box.plant
         controller_kind = controller_kind or (box.controller if (plant_kind or "dipc") == (box.plant or "dipc") else None)
     base = _base_scenario(scenario_file, plant_kind, controller_kind)
-    over: dict = {}
-    given: dict = {}   # the option that set each key of ``over``
+    over, given = {}, {}   # the scenario keys to change; the option that set each
     if box_arg is not None:  # first: every option below may change a key of the box again
         for key, value in (box or load_box(box_arg, box_opt)).overrides_for(base).items():
             over[key], given[key] = value, f"{box_opt} {box_arg}"
