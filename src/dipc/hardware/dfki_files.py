@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError
+from .logs import _number
 
 #: the keys of DFKI's model_parameters.yml, every one required
 MODEL_KEYS = ("I1", "I2", "Ir", "b1", "b2", "cf1", "cf2", "g", "gr", "l1", "l2", "m1", "m2",
@@ -67,10 +68,7 @@ def read_flat_yaml(path, keys: tuple[str, ...] = MODEL_KEYS) -> dict[str, float]
                               f"{', '.join(keys)}")
         if key in out:
             raise ConfigError(f"{where}: {key} given twice")
-        try:
-            v = float(raw)
-        except ValueError:
-            v = math.nan
+        v = _number(raw)   # NaN for text that is not a number
         if not math.isfinite(v):
             raise ConfigError(f"{where}: {key} = {raw!r}: must be a finite number")
         out[key] = v
