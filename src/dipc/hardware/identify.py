@@ -154,11 +154,8 @@ class IdentificationError(DipcError):
 # ---------------------------------------------------------------------------- the model
 
 def base_parameters(params: Params) -> dict[str, float]:
-    """The base parameters (M, a1, a2, J1, J2, b0) of a parameter set."""
-    p = params
-    return {"M": p.m0 + p.m1 + p.m2, "a1": p.m1 * p.d1 + p.m2 * p.l1, "a2": p.m2 * p.d2,
-            "J1": p.I1 + p.m1 * p.d1 ** 2 + p.m2 * p.l1 ** 2, "J2": p.I2 + p.m2 * p.d2 ** 2,
-            "b0": p.b0}
+    """The base parameters (M, a1, a2, J1, J2, b0) of a parameter set: the DIPC chain's."""
+    return _named(BASE_NAMES, chain_base("dipc").values(params))
 
 
 def column_names(coulomb: bool = True, joint_friction: bool = False) -> tuple[str, ...]:
@@ -1054,8 +1051,7 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
             isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "an integer ≥ 0 or a numpy.random.Generator")
     rng = np.random.default_rng(seed)   # a Generator as it is
-    s1 = multisine(duration, rate, (lo, hi), rng)
-    s2 = multisine(duration, rate, (lo, hi), rng)
+    s1, s2 = (multisine(duration, rate, (lo, hi), rng) for _ in range(2))   # u1's phases first
     mass = params.m0 + params.m1 + params.m2
     wc = 2.0 * math.pi * cart_frequency
     ctrl = ExcitationInput(s1, s2, rate, u1_peak, u2_peak, mass * wc ** 2, 2.0 * 0.7 * mass * wc)
