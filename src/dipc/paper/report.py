@@ -325,18 +325,16 @@ def _why_travel(rows) -> str:
     by_lim = [(r.setting, r.metrics["max_abs_x_after_balance"]) for r in rows
               if r.group == "actuator limits" and r.metrics["success"]]
     lo, hi = min(v for _, v in by_r), max(v for _, v in by_r)
-    inside = lo <= 0.15 <= hi
-    out = ["### Cart travel during stabilization depends on the LQR weights and the limits\n",
-           "The paper gives neither Q nor R. Our default (Bryson's rule, docs/decisions.md) "
-           f"moves the cart {_f(d['max_abs_x_after_balance'])} m while catching; R scaled by "
-           f"0.1–100 gives {_f(lo)}–{_f(hi)} m, "
-           + ("which contains" if inside else "below")
-           + " the paper's 0.15 m. With the inputs limited (rows \"actuator limits\") the catch "
-           "takes longer and the cart travels "
-           + ", ".join(f"{_f(v)} m ({s})" for s, v in by_lim)
-           + f": up to {_f(max(v for _, v in by_lim))} m, closer to the paper's 0.15 m. The paper "
-           "does not say which weights or limits its catch had.\n\n"]
-    return "".join(out)
+    return ("### Cart travel during stabilization depends on the LQR weights and the limits\n"
+            "The paper gives neither Q nor R. Our default (Bryson's rule, docs/decisions.md) "
+            f"moves the cart {_f(d['max_abs_x_after_balance'])} m while catching; R scaled by "
+            f"0.1–100 gives {_f(lo)}–{_f(hi)} m, "
+            + ("which contains" if lo <= 0.15 <= hi else "below")
+            + " the paper's 0.15 m. With the inputs limited (rows \"actuator limits\") the catch "
+            "takes longer and the cart travels "
+            + ", ".join(f"{_f(v)} m ({s})" for s, v in by_lim)
+            + f": up to {_f(max(v for _, v in by_lim))} m, closer to the paper's 0.15 m. The paper "
+            "does not say which weights or limits its catch had.\n\n")
 
 
 def brake_peaks_figure(maneuvers: list[dict], path: Path, config: SwingUpConfig,
