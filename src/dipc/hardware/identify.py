@@ -121,10 +121,6 @@ DESCRIPTIONS = {"M": "m0 + m1 + m2", "a1": "m1·d1 + m2·l1", "a2": "m2·d2",
                 "J1": "I1 + m1·d1² + m2·l1²", "J2": "I2 + m2·d2²", "b0": "cart viscous",
                 "fc0": "cart Coulomb", "bj1": "joint 1 viscous", "fj1": "joint 1 Coulomb",
                 "bj2": "joint 2 viscous", "fj2": "joint 2 Coulomb"}
-#: what moves a parameter (for the refusal's hint)
-_MOVES = {"M": "the cart", "b0": "the cart", "fc0": "the cart", "a1": "link 1", "J1": "link 1",
-          "bj1": "link 1", "fj1": "link 1", "a2": "link 2", "J2": "link 2", "bj2": "link 2",
-          "fj2": "link 2"}
 #: the prior fields the split keeps
 KEPT = ("m1", "m2", "l1", "l2", "g")
 
@@ -584,7 +580,9 @@ def _rel_uncertainty(names, Y, beta, se, bias, size_rows) -> np.ndarray:
 def _too_poor(log: Log, names, poor, rel, max_rel_se: float, hint: str) -> IdentificationError:
     """The refusal of a log that does not determine the parameters ``poor`` (indices)."""
     parts = ", ".join(f"{names[k]} ({_pct(rel[k])})" for k in poor)
-    what = sorted({_MOVES[names[k]] for k in poor}, key=["the cart", "link 1", "link 2"].index)
+    # what moves a parameter: the link its digit names (M, b0, fc0: the cart)
+    what = sorted({f"link {names[k][-1]}" if names[k][-1] in "12" else "the cart" for k in poor},
+                  key=["the cart", "link 1", "link 2"].index)
     what = ", ".join(what[:-1]) + " and " + what[-1] if len(what) > 1 else what[0]
     return IdentificationError(
         f"{log.source}: too poor to identify: not excited: {parts} (uncertainty over the "
