@@ -230,9 +230,7 @@ def read_log(path) -> Log:
         log = logs.read_log(path, plant("dipc"), held_last=True)
     except ConfigError as exc:
         raise IdentificationError(str(exc)) from None
-    s, u = log.states, log.inputs
-    return Log(log.t, s[:, 0].copy(), s[:, 2].copy(), s[:, 4].copy(), u[:, 0].copy(),
-               u[:, 1].copy(), source=log.source)
+    return Log(log.t, *log.states[:, 0::2].T.copy(), *log.inputs.T.copy(), source=log.source)
 
 
 def _check_log(log: Log) -> float:
@@ -244,15 +242,13 @@ def _check_log(log: Log) -> float:
         if a.shape != log.t.shape or a.ndim != 1:
             raise field_error(IdentificationError, f"{log.source}: {c}", a.shape,
                               f"one value per sample ({log.t.shape})")
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise field_error(IdentificationError, f"{log.source} sample {bad[0]}: {c}",
-                              float(a[bad[0]]), "a finite number")
-        big = np.flatnonzero(np.abs(a) > LOG_LIMIT)
-        if big.size:   # its squares in the fit would overflow to inf
-            raise field_error(IdentificationError, f"{log.source} sample {big[0]}: {c}",
-                              float(a[big[0]]), f"at most {LOG_LIMIT:g} in magnitude "
-                              f"[{LOG_UNITS[c]}] (check the log's units)")
+        # beyond LOG_LIMIT its squares in the fit would overflow to inf
+        limit = f"at most {LOG_LIMIT:g} in magnitude [{LOG_UNITS[c]}] (check the log's units)"
+        for off, rule in ((~np.isfinite(a), "a finite number"), (np.abs(a) > LOG_LIMIT, limit)):
+            if off.any():
+                k = int(np.flatnonzero(off)[0])
+                raise field_error(IdentificationError, f"{log.source} sample {k}: {c}",
+                                  float(a[k]), rule)
     if len(log) < 3:
         raise field_error(IdentificationError, f"{log.source}: samples", len(log), "at least 3")
     step = np.diff(log.t)
@@ -1077,9 +1073,8 @@ def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: i
     pos = np.empty((n_samples, 3))
     u = np.empty((n_samples, 2))
     for k in range(n_samples):
-        u1, u2 = ctrl(k / rate, s)
+        u1, u2 = u[k] = ctrl(k / rate, s)
         pos[k] = s[0], s[2], s[4]
-        u[k] = u1, u2
         s = integrate_hold(p, *s, u1, u2, h, sub)
         if not all(math.isfinite(v) for v in s):
             raise DipcError(f"the excitation run went non-finite at t = {(k + 1) / rate:.3g} s: "
