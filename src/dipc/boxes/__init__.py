@@ -97,8 +97,7 @@ class Box:
     def overrides(self) -> dict:
         """The box as dotted scenario keys (``{"sim.u1_max": 22.3, …}``) for
         :meth:`dipc.Scenario.with_overrides`."""
-        over = {f"sim.{k}": v for k, v in self.sim.items()}
-        over.update({f"rig.{k}": v for k, v in self.rig.items()})
+        over = {f"{t}.{k}": v for t in ("sim", "rig") for k, v in getattr(self, t).items()}
         if self.duration is not None:
             over["duration"] = self.duration
         if self.initial_state is not None:

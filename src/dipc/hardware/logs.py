@@ -361,7 +361,6 @@ def rig_profile(log: RunLog) -> RigProfile:
     rms = float(np.sqrt(np.mean(vel[1:] ** 2))) or 1.0
     match = float(np.max(np.abs(vel[1:] - diff))) <= DIFFERENCE_MATCH * rms
     period = float(np.median(steps))
-    late = steps > LATE_FACTOR * period
     torques = _measured_torques(log)
     lag = gain = fit = None
     if torques is not None:
@@ -372,7 +371,7 @@ def rig_profile(log: RunLog) -> RigProfile:
         quantum=tuple(_quantum(pos[:, j]) for j in range(pos.shape[1])),
         velocity="difference" if match else "other",
         velocity_noise=tuple(_high_pass_rms(vel[:, j]) for j in range(vel.shape[1])),
-        period=period, late=int(np.sum(late)), longest=float(steps.max()),
+        period=period, late=int(np.sum(steps > LATE_FACTOR * period)), longest=float(steps.max()),
         lag=lag, gain=gain, fit=fit)
 
 
