@@ -397,15 +397,12 @@ def _named(names, a) -> dict:
     return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
 
 
-def _lowpass(cutoff: float, rate: float):
-    from scipy.signal import butter
+def _filtfilt(a: np.ndarray, cutoff: float, rate: float) -> np.ndarray:
+    """``a`` along its first axis through a Butterworth low pass at ``cutoff`` [Hz] forward and
+    backward (zero phase), ``rate`` [Hz] the sampling."""
+    from scipy.signal import butter, sosfiltfilt
 
-    return butter(FILTER_ORDER, cutoff, btype="low", fs=rate, output="sos")
-
-
-def _filtfilt(sos, a: np.ndarray) -> np.ndarray:
-    from scipy.signal import sosfiltfilt
-
+    sos = butter(FILTER_ORDER, cutoff, btype="low", fs=rate, output="sos")
     return sosfiltfilt(sos, a, axis=0)
 
 
@@ -415,20 +412,20 @@ def filtered_motion(log: Log, cutoff: float = DEFAULT_CUTOFF):
     τ = (u1, u2, 0) with the inputs at mid-sample, (u[k−1] + u[k])/2 (not filtered)."""
     dt = _check_log(log)
     cutoff = _check_cutoff("cutoff", cutoff, 1.0 / dt)
-    return (*_derivatives(_positions(log), dt, _lowpass(cutoff, 1.0 / dt)), _mid_inputs(log))
+    return (*_derivatives(_positions(log), dt, cutoff), _mid_inputs(log))
 
 
 def _positions(log: Log) -> np.ndarray:
     return np.column_stack([log.x, np.unwrap(log.th1), np.unwrap(log.th2)])
 
 
-def _derivatives(q: np.ndarray, dt: float, sos):
-    """Positions filtered by ``sos`` (zero phase) and their first and second derivatives by
+def _derivatives(q: np.ndarray, dt: float, cutoff: float):
+    """Positions filtered at ``cutoff`` [Hz] (zero phase) and their first and second derivatives by
     5-point central differences on the step ``dt`` (errors (ωh)⁴/30 and (ωh)⁴/90 of a
     sinusoid: 1e-4 at 10 Hz sampled at 200 Hz, where the 3-point second derivative of two
     ``numpy.gradient`` is off by (ωh)²/3 = 3 %); the two samples at each end by
     ``numpy.gradient`` (they are trimmed)."""
-    qf = _filtfilt(sos, q)
+    qf = _filtfilt(q, cutoff, 1.0 / dt)
     qd = np.gradient(qf, dt, axis=0)
     qdd = np.gradient(qd, dt, axis=0)
     if len(qf) >= 5:
@@ -487,15 +484,14 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
                           float(log.t[-1] - log.t[0]),
                           f"at least {(2 * trim + 10 * len(names)) * dt:.3g} s at this rate and "
                           f"these cut-offs (4/cutoff + 4/fit_cutoff s are dropped at each end)")
-    position_filter, fit_filter = _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate)
 
     def band(a: np.ndarray) -> np.ndarray:   # the parallel filter, its edges cut
-        return _filtfilt(fit_filter, a)[trim:len(a) - trim]
+        return _filtfilt(a, fit_cutoff, rate)[trim:len(a) - trim]
 
     def fit_regressor(q: np.ndarray) -> np.ndarray:
         """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
         regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
-        qf, qd, qdd = _derivatives(q, dt, position_filter)
+        qf, qd, qdd = _derivatives(q, dt, cutoff)
         return band(regressor(prior.l1, prior.g, qf, qd, qdd, coulomb, joint_friction))
 
     q = _positions(log)
@@ -513,8 +509,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     beta, (D, Hn_inv, null, lam) = _weighted_lstsq(Y, tau, w)
     se = _hac_stderr(Y, tau - Y @ beta, w, floor, D, Hn_inv,
                      lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
-    beta, se, bias = _simex(fit_regressor, _filtfilt(position_filter, q), q, tau, w, beta, se,
-                            null)
+    beta, se, bias = _simex(fit_regressor, _filtfilt(q, cutoff, rate), q, tau, w, beta, se, null)
 
     res = tau - Y @ beta
     res_rms = np.sqrt(np.mean(res ** 2, axis=0))
@@ -688,10 +683,9 @@ class _Motion:
     def band(self, f: float):
         """(Y, τ) in the band ``f`` [Hz] (the parallel filter on both), edges cut, the held
         coordinates' equations zeroed."""
-        sos = _lowpass(f, 1.0 / self.dt)
         cut = self.trim + math.ceil(4.0 / f / self.dt)
-        Y = _filtfilt(sos, self.Y)[cut:len(self.Y) - cut] * self.rows[None, :, None]
-        tau = _filtfilt(sos, self.tau)[cut:len(self.tau) - cut] * self.rows[None, :]
+        Y = _filtfilt(self.Y, f, 1.0 / self.dt)[cut:len(self.Y) - cut] * self.rows[None, :, None]
+        tau = _filtfilt(self.tau, f, 1.0 / self.dt)[cut:len(self.tau) - cut] * self.rows[None, :]
         return Y, tau
 
 
@@ -712,7 +706,7 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     held = np.asarray(log.inputs)[np.clip(np.searchsorted(t, grid, side="right") - 1, 0,
                                           len(t) - 2)]
     tau = _mid(held) @ plant.actuation.T
-    qf, qd, qdd = _derivatives(q, dt, _lowpass(cutoff, 1.0 / dt))
+    qf, qd, qdd = _derivatives(q, dt, cutoff)
     Y = chain_regressor(bp, kept, qf, qd, qdd)
     rows = (np.ptp(q, axis=0) >= STILL).astype(float)
     return _Motion(log.source, dt, Y, tau, rows, max(5, math.ceil(4.0 / cutoff / dt)))
