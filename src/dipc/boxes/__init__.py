@@ -31,7 +31,7 @@ from ..core.registry import plant as registered_plant
 from ..core.settings import build
 from ..errors import ConfigError, DipcError
 from ..params import PAPER_START
-from ..scenario import _SECTIONS, SIM_KEYS, _controller, _initial_state, _sim, _unknown
+from ..scenario import _SECTIONS, SIM_KEYS, _controller, _initial_state, _sim
 from ..sim import plant_scenario
 from ..sim.rig import from_table
 
@@ -228,9 +228,7 @@ def from_dict(data: dict, name: str, source: str = "") -> Box:
     """A box from the file layout (see the module doc). A box of another plant: ``plant``, its
     [sim] keys and start; ``controller`` and ``rules`` optional; no [benchmark] (dipc benchmark
     --plant NAME runs it from its one start, scored by its rules)."""
-    for k, v in data.items():
-        if k not in TOP_KEYS:
-            raise _unknown("", k, v, TOP_KEYS)
+    check_keys("", data, TOP_KEYS, _SECTIONS)
     plant = data.get("plant")
     if plant is None and "rules" in data:
         raise _err("rules", data["rules"], "absent in a DIPC box (a box of another plant, with "
