@@ -302,8 +302,7 @@ class Identification:
 
     @property
     def prior(self) -> dict:
-        b = base_parameters(self.prior_params)
-        return {n: b.get(n, 0.0) for n in self.names}
+        return {n: base_parameters(self.prior_params).get(n, 0.0) for n in self.names}
 
     def params(self) -> Params:
         """A full :class:`Params` with the identified base parameters.
@@ -323,9 +322,7 @@ class Identification:
         d2 = b["a2"] / m2
         I1 = b["J1"] - m1 * d1 ** 2 - m2 * l1 ** 2
         I2 = b["J2"] - m2 * d2 ** 2
-        b0 = b["b0"]
-        if -FRICTION_ZERO_SE * self.stderr["b0"] <= b0 < 0.0:
-            b0 = 0.0
+        b0 = 0.0 if -FRICTION_ZERO_SE * self.stderr["b0"] <= b["b0"] < 0.0 else b["b0"]
         checks = (("m0", m0, "M − m1 − m2", "> 0 kg"), ("d1", d1, "(a1 − m2·l1)/m1", "> 0 m"),
                   ("d2", d2, "a2/m2", "> 0 m"), ("I1", I1, "J1 − m1·d1² − m2·l1²", "≥ 0 kg·m²"),
                   ("I2", I2, "J2 − m2·d2²", "≥ 0 kg·m²"), ("b0", b0, "the fitted b0", "≥ 0 N·s/m"))
