@@ -645,10 +645,8 @@ def _weighted_lstsq(Y: np.ndarray, tau: np.ndarray, w: np.ndarray):
     inv_lam = np.where(keep, 1.0 / np.where(keep, lam, 1.0), 0.0)
     Hn_inv = (V * inv_lam) @ V.T
     beta = D @ (Hn_inv @ (Phin.T @ rhs))
-    null = np.zeros(p, dtype=bool)
-    if not keep.all():
-        null = (V[:, ~keep] ** 2).sum(axis=1) > 1e-8
-        null |= norms == 0
+    # the columns in a direction not kept (none when all are; a zero column's eigenvalue is 0)
+    null = ((V[:, ~keep] ** 2).sum(axis=1) > 1e-8) | (norms == 0)
     return beta, (D, Hn_inv, null, lam)
 
 
