@@ -52,8 +52,7 @@ class Replay:
         worst = np.abs(self.error[:, list(self.angles)]).max(axis=1)
         return {"start": float(self.t[0]), "horizon": float(self.t[-1] - self.t[0]),
                 "samples": int(len(self.t)), "tol": self.tol,
-                "time_within_tol": self.within,
-                "max_angle_error": float(worst.max()),
+                "time_within_tol": self.within, "max_angle_error": float(worst.max()),
                 "final_error": dict(zip(self.state_names, map(float, self.error[-1]), strict=True))}
 
 
