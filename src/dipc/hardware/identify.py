@@ -121,10 +121,6 @@ DESCRIPTIONS = {"M": "m0 + m1 + m2", "a1": "m1·d1 + m2·l1", "a2": "m2·d2",
                 "J1": "I1 + m1·d1² + m2·l1²", "J2": "I2 + m2·d2²", "b0": "cart viscous",
                 "fc0": "cart Coulomb", "bj1": "joint 1 viscous", "fj1": "joint 1 Coulomb",
                 "bj2": "joint 2 viscous", "fj2": "joint 2 Coulomb"}
-#: what moves a parameter (for the refusal's hint)
-_MOVES = {"M": "the cart", "b0": "the cart", "fc0": "the cart", "a1": "link 1", "J1": "link 1",
-          "bj1": "link 1", "fj1": "link 1", "a2": "link 2", "J2": "link 2", "bj2": "link 2",
-          "fj2": "link 2"}
 #: the prior fields the split keeps
 KEPT = ("m1", "m2", "l1", "l2", "g")
 
@@ -154,11 +150,8 @@ class IdentificationError(DipcError):
 # ---------------------------------------------------------------------------- the model
 
 def base_parameters(params: Params) -> dict[str, float]:
-    """The base parameters (M, a1, a2, J1, J2, b0) of a parameter set."""
-    p = params
-    return {"M": p.m0 + p.m1 + p.m2, "a1": p.m1 * p.d1 + p.m2 * p.l1, "a2": p.m2 * p.d2,
-            "J1": p.I1 + p.m1 * p.d1 ** 2 + p.m2 * p.l1 ** 2, "J2": p.I2 + p.m2 * p.d2 ** 2,
-            "b0": p.b0}
+    """The base parameters (M, a1, a2, J1, J2, b0) of a parameter set: the DIPC chain's."""
+    return _named(BASE_NAMES, chain_base("dipc").values(params))
 
 
 def column_names(coulomb: bool = True, joint_friction: bool = False) -> tuple[str, ...]:
@@ -237,9 +230,7 @@ def read_log(path) -> Log:
         log = logs.read_log(path, plant("dipc"), held_last=True)
     except ConfigError as exc:
         raise IdentificationError(str(exc)) from None
-    s, u = log.states, log.inputs
-    return Log(log.t, s[:, 0].copy(), s[:, 2].copy(), s[:, 4].copy(), u[:, 0].copy(),
-               u[:, 1].copy(), source=log.source)
+    return Log(log.t, *log.states[:, 0::2].T.copy(), *log.inputs.T.copy(), source=log.source)
 
 
 def _check_log(log: Log) -> float:
@@ -251,15 +242,13 @@ def _check_log(log: Log) -> float:
         if a.shape != log.t.shape or a.ndim != 1:
             raise field_error(IdentificationError, f"{log.source}: {c}", a.shape,
                               f"one value per sample ({log.t.shape})")
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise field_error(IdentificationError, f"{log.source} sample {bad[0]}: {c}",
-                              float(a[bad[0]]), "a finite number")
-        big = np.flatnonzero(np.abs(a) > LOG_LIMIT)
-        if big.size:   # its squares in the fit would overflow to inf
-            raise field_error(IdentificationError, f"{log.source} sample {big[0]}: {c}",
-                              float(a[big[0]]), f"at most {LOG_LIMIT:g} in magnitude "
-                              f"[{LOG_UNITS[c]}] (check the log's units)")
+        # beyond LOG_LIMIT its squares in the fit would overflow to inf
+        limit = f"at most {LOG_LIMIT:g} in magnitude [{LOG_UNITS[c]}] (check the log's units)"
+        for off, rule in ((~np.isfinite(a), "a finite number"), (np.abs(a) > LOG_LIMIT, limit)):
+            if off.any():
+                k = int(np.flatnonzero(off)[0])
+                raise field_error(IdentificationError, f"{log.source} sample {k}: {c}",
+                                  float(a[k]), rule)
     if len(log) < 3:
         raise field_error(IdentificationError, f"{log.source}: samples", len(log), "at least 3")
     step = np.diff(log.t)
@@ -313,8 +302,7 @@ class Identification:
 
     @property
     def prior(self) -> dict:
-        b = base_parameters(self.prior_params)
-        return {n: b.get(n, 0.0) for n in self.names}
+        return {n: base_parameters(self.prior_params).get(n, 0.0) for n in self.names}
 
     def params(self) -> Params:
         """A full :class:`Params` with the identified base parameters.
@@ -334,9 +322,7 @@ class Identification:
         d2 = b["a2"] / m2
         I1 = b["J1"] - m1 * d1 ** 2 - m2 * l1 ** 2
         I2 = b["J2"] - m2 * d2 ** 2
-        b0 = b["b0"]
-        if -FRICTION_ZERO_SE * self.stderr["b0"] <= b0 < 0.0:
-            b0 = 0.0
+        b0 = 0.0 if -FRICTION_ZERO_SE * self.stderr["b0"] <= b["b0"] < 0.0 else b["b0"]
         checks = (("m0", m0, "M − m1 − m2", "> 0 kg"), ("d1", d1, "(a1 − m2·l1)/m1", "> 0 m"),
                   ("d2", d2, "a2/m2", "> 0 m"), ("I1", I1, "J1 − m1·d1² − m2·l1²", "≥ 0 kg·m²"),
                   ("I2", I2, "J2 − m2·d2²", "≥ 0 kg·m²"), ("b0", b0, "the fitted b0", "≥ 0 N·s/m"))
@@ -408,15 +394,12 @@ def _named(names, a) -> dict:
     return dict(zip(names, np.asarray(a, dtype=float).tolist(), strict=True))
 
 
-def _lowpass(cutoff: float, rate: float):
-    from scipy.signal import butter
+def _filtfilt(a: np.ndarray, cutoff: float, rate: float) -> np.ndarray:
+    """``a`` along its first axis through a Butterworth low pass at ``cutoff`` [Hz] forward and
+    backward (zero phase), ``rate`` [Hz] the sampling."""
+    from scipy.signal import butter, sosfiltfilt
 
-    return butter(FILTER_ORDER, cutoff, btype="low", fs=rate, output="sos")
-
-
-def _filtfilt(sos, a: np.ndarray) -> np.ndarray:
-    from scipy.signal import sosfiltfilt
-
+    sos = butter(FILTER_ORDER, cutoff, btype="low", fs=rate, output="sos")
     return sosfiltfilt(sos, a, axis=0)
 
 
@@ -426,20 +409,20 @@ def filtered_motion(log: Log, cutoff: float = DEFAULT_CUTOFF):
     τ = (u1, u2, 0) with the inputs at mid-sample, (u[k−1] + u[k])/2 (not filtered)."""
     dt = _check_log(log)
     cutoff = _check_cutoff("cutoff", cutoff, 1.0 / dt)
-    return (*_derivatives(_positions(log), dt, _lowpass(cutoff, 1.0 / dt)), _mid_inputs(log))
+    return (*_derivatives(_positions(log), dt, cutoff), _mid_inputs(log))
 
 
 def _positions(log: Log) -> np.ndarray:
     return np.column_stack([log.x, np.unwrap(log.th1), np.unwrap(log.th2)])
 
 
-def _derivatives(q: np.ndarray, dt: float, sos):
-    """Positions filtered by ``sos`` (zero phase) and their first and second derivatives by
+def _derivatives(q: np.ndarray, dt: float, cutoff: float):
+    """Positions filtered at ``cutoff`` [Hz] (zero phase) and their first and second derivatives by
     5-point central differences on the step ``dt`` (errors (ωh)⁴/30 and (ωh)⁴/90 of a
     sinusoid: 1e-4 at 10 Hz sampled at 200 Hz, where the 3-point second derivative of two
     ``numpy.gradient`` is off by (ωh)²/3 = 3 %); the two samples at each end by
     ``numpy.gradient`` (they are trimmed)."""
-    qf = _filtfilt(sos, q)
+    qf = _filtfilt(q, cutoff, 1.0 / dt)
     qd = np.gradient(qf, dt, axis=0)
     qdd = np.gradient(qd, dt, axis=0)
     if len(qf) >= 5:
@@ -498,15 +481,14 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
                           float(log.t[-1] - log.t[0]),
                           f"at least {(2 * trim + 10 * len(names)) * dt:.3g} s at this rate and "
                           f"these cut-offs (4/cutoff + 4/fit_cutoff s are dropped at each end)")
-    position_filter, fit_filter = _lowpass(cutoff, rate), _lowpass(fit_cutoff, rate)
 
     def band(a: np.ndarray) -> np.ndarray:   # the parallel filter, its edges cut
-        return _filtfilt(fit_filter, a)[trim:len(a) - trim]
+        return _filtfilt(a, fit_cutoff, rate)[trim:len(a) - trim]
 
     def fit_regressor(q: np.ndarray) -> np.ndarray:
         """Y of the fit, (n − 2·trim, 3, p): positions filtered and differentiated, the
         regressor, then the parallel filter (which τ gets too: Y·β = τ still holds)."""
-        qf, qd, qdd = _derivatives(q, dt, position_filter)
+        qf, qd, qdd = _derivatives(q, dt, cutoff)
         return band(regressor(prior.l1, prior.g, qf, qd, qdd, coulomb, joint_friction))
 
     q = _positions(log)
@@ -524,8 +506,7 @@ def identify(log: Log, prior: Params = PAPER, cutoff: float = DEFAULT_CUTOFF,
     beta, (D, Hn_inv, null, lam) = _weighted_lstsq(Y, tau, w)
     se = _hac_stderr(Y, tau - Y @ beta, w, floor, D, Hn_inv,
                      lags=max(1, math.ceil(4.0 * rate / fit_cutoff)))
-    beta, se, bias = _simex(fit_regressor, _filtfilt(position_filter, q), q, tau, w, beta, se,
-                            null)
+    beta, se, bias = _simex(fit_regressor, _filtfilt(q, cutoff, rate), q, tau, w, beta, se, null)
 
     res = tau - Y @ beta
     res_rms = np.sqrt(np.mean(res ** 2, axis=0))
@@ -587,7 +568,9 @@ def _rel_uncertainty(names, Y, beta, se, bias, size_rows) -> np.ndarray:
 def _too_poor(log: Log, names, poor, rel, max_rel_se: float, hint: str) -> IdentificationError:
     """The refusal of a log that does not determine the parameters ``poor`` (indices)."""
     parts = ", ".join(f"{names[k]} ({_pct(rel[k])})" for k in poor)
-    what = sorted({_MOVES[names[k]] for k in poor}, key=["the cart", "link 1", "link 2"].index)
+    # what moves a parameter: the link its digit names (M, b0, fc0: the cart)
+    what = sorted({f"link {names[k][-1]}" if names[k][-1] in "12" else "the cart" for k in poor},
+                  key=["the cart", "link 1", "link 2"].index)
     what = ", ".join(what[:-1]) + " and " + what[-1] if len(what) > 1 else what[0]
     return IdentificationError(
         f"{log.source}: too poor to identify: not excited: {parts} (uncertainty over the "
@@ -662,10 +645,8 @@ def _weighted_lstsq(Y: np.ndarray, tau: np.ndarray, w: np.ndarray):
     inv_lam = np.where(keep, 1.0 / np.where(keep, lam, 1.0), 0.0)
     Hn_inv = (V * inv_lam) @ V.T
     beta = D @ (Hn_inv @ (Phin.T @ rhs))
-    null = np.zeros(p, dtype=bool)
-    if not keep.all():
-        null = (V[:, ~keep] ** 2).sum(axis=1) > 1e-8
-        null |= norms == 0
+    # the columns in a direction not kept (none when all are; a zero column's eigenvalue is 0)
+    null = ((V[:, ~keep] ** 2).sum(axis=1) > 1e-8) | (norms == 0)
     return beta, (D, Hn_inv, null, lam)
 
 
@@ -697,10 +678,9 @@ class _Motion:
     def band(self, f: float):
         """(Y, τ) in the band ``f`` [Hz] (the parallel filter on both), edges cut, the held
         coordinates' equations zeroed."""
-        sos = _lowpass(f, 1.0 / self.dt)
         cut = self.trim + math.ceil(4.0 / f / self.dt)
-        Y = _filtfilt(sos, self.Y)[cut:len(self.Y) - cut] * self.rows[None, :, None]
-        tau = _filtfilt(sos, self.tau)[cut:len(self.tau) - cut] * self.rows[None, :]
+        Y = _filtfilt(self.Y, f, 1.0 / self.dt)[cut:len(self.Y) - cut] * self.rows[None, :, None]
+        tau = _filtfilt(self.tau, f, 1.0 / self.dt)[cut:len(self.tau) - cut] * self.rows[None, :]
         return Y, tau
 
 
@@ -721,7 +701,7 @@ def _chain_motion(log, plant, kept: dict, bp, cutoff: float) -> _Motion:
     held = np.asarray(log.inputs)[np.clip(np.searchsorted(t, grid, side="right") - 1, 0,
                                           len(t) - 2)]
     tau = _mid(held) @ plant.actuation.T
-    qf, qd, qdd = _derivatives(q, dt, _lowpass(cutoff, 1.0 / dt))
+    qf, qd, qdd = _derivatives(q, dt, cutoff)
     Y = chain_regressor(bp, kept, qf, qd, qdd)
     rows = (np.ptp(q, axis=0) >= STILL).astype(float)
     return _Motion(log.source, dt, Y, tau, rows, max(5, math.ceil(4.0 / cutoff / dt)))
@@ -1054,8 +1034,7 @@ def excite(params: Params = PAPER, duration: float = 30.0, seed=0, rate: float =
             isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise field_error(ConfigError, "seed", seed, "an integer ≥ 0 or a numpy.random.Generator")
     rng = np.random.default_rng(seed)   # a Generator as it is
-    s1 = multisine(duration, rate, (lo, hi), rng)
-    s2 = multisine(duration, rate, (lo, hi), rng)
+    s1, s2 = (multisine(duration, rate, (lo, hi), rng) for _ in range(2))   # u1's phases first
     mass = params.m0 + params.m1 + params.m2
     wc = 2.0 * math.pi * cart_frequency
     ctrl = ExcitationInput(s1, s2, rate, u1_peak, u2_peak, mass * wc ** 2, 2.0 * 0.7 * mass * wc)
@@ -1083,9 +1062,8 @@ def _simulate(params: Params, ctrl: ExcitationInput, initial_state, n_samples: i
     pos = np.empty((n_samples, 3))
     u = np.empty((n_samples, 2))
     for k in range(n_samples):
-        u1, u2 = ctrl(k / rate, s)
+        u1, u2 = u[k] = ctrl(k / rate, s)
         pos[k] = s[0], s[2], s[4]
-        u[k] = u1, u2
         s = integrate_hold(p, *s, u1, u2, h, sub)
         if not all(math.isfinite(v) for v in s):
             raise DipcError(f"the excitation run went non-finite at t = {(k + 1) / rate:.3g} s: "
