@@ -244,6 +244,19 @@ def test_robustness_share_equals_single_runs_of_the_changed_plant(monkeypatch):
     assert got["robustness"] == pytest.approx((got["parameters"] + got["delay_ms"]) / 2)
 
 
+def test_robustness_refuses_a_box_under_rules_before_any_run(monkeypatch):
+    """A rules box's robustness is dfki's v2 (the benchmark calls dipc.dfki.robustness for
+    it); run_robustness's sweeps are the DIPC's (PAPER's parameters) and its per-run settings
+    never reached a rules box's runs, so it refuses such a box in one line, running nothing."""
+    def ran(*a, **k):
+        raise AssertionError("a run was started")
+
+    monkeypatch.setattr(B, "_run_batch", ran)
+    with pytest.raises(ConfigError, match=r"^box: 'dfki' is under rules \(dfki\)") as e:
+        B.run_robustness("impulse", boxes.load("dfki"), [np.zeros(4)], duration=1.0)
+    assert "\n" not in str(e.value)
+
+
 def test_named_starts_are_the_papers_and_hanging():
     assert B.NAMED_STARTS["paper"] == tuple(dipc.PAPER_START)
     assert dipc.plant("dipc").start == B.NAMED_STARTS["paper"]

@@ -404,7 +404,11 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
     :data:`ROBUST_PARAMS` and :data:`ROBUST_OTHERS` (:func:`_robust_runs`) the share of
     successful runs (the plant's success test on the final state) from each of ``starts``.
     Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and ``"robustness"``, the
-    mean of :data:`ROBUST_PARTS`."""
+    mean of :data:`ROBUST_PARTS`. A box under rules is refused: its sweeps are dfki's
+    (:func:`dipc.dfki.robustness`), with the rules' parameters, not the DIPC's."""
+    if box.rules is not None:
+        raise ConfigError(f"box: {box.name!r} is under rules ({box.rules}): its robustness is "
+                          "dipc.dfki.robustness; run_robustness takes a box without rules")
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
