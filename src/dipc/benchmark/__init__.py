@@ -471,16 +471,12 @@ def _rules_settings(name: str, box: Box) -> dict:
 
 # --------------------------------------------------------------------------- the leaderboard
 
-def _median(rows, key, only_success=True):
-    """The median of a criterion over the (successful) runs that have it."""
+def _median(rows, key, only_success=True, of=np.median):
+    """The median (or ``of``, e.g. ``max``) of a criterion over the (successful) runs that
+    have it."""
     v = [r[key] for r in rows if (r["success"] or not only_success) and r.get(key) is not None
          and math.isfinite(r[key])]
-    return float(np.median(v)) if v else math.nan
-
-
-def _max(rows, key):
-    v = [r[key] for r in rows if r.get(key) is not None and math.isfinite(r[key])]
-    return float(max(v)) if v else math.nan
+    return float(of(v)) if v else math.nan
 
 
 def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
@@ -492,8 +488,9 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            **{f"{k}_median": _median(rows, k) for k in ("swingup_time", "energy", "input_cost",
                                                         "smoothness_u1", "smoothness_u2",
                                                         "velocity_cost")},
-           "max_abs_u1": _max(rows, "max_abs_u_u1"), "max_abs_u2": _max(rows, "max_abs_u_u2"),
-           "max_abs_x": _max(rows, "max_cart_travel"), "max_abs_th1_dev": _max(rows, "max_th1_dev"),
+           **{c: _median(rows, k, False, max) for c, k in (
+               ("max_abs_u1", "max_abs_u_u1"), ("max_abs_u2", "max_abs_u_u2"),
+               ("max_abs_x", "max_cart_travel"), ("max_abs_th1_dev", "max_th1_dev"))},
            "score": float(np.mean([r["score"] for r in rows])) if n else math.nan,
            "robustness": robustness,
            "integrated_abs_u1_median": _median(rows, "integrated_abs_u_u1"),
