@@ -927,10 +927,9 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
                 if npz.is_file():
                     paper_runs.setdefault(box.name, {})[c] = Trajectory.load(npz)
-                rob = {"robustness": math.nan}
-                if not quick:
-                    rob = _robustness_cell(c, box, names, starts, duration, stem, force, say)
-                robust[(c, box.name)] = rob
+                robust[(c, box.name)] = rob = ({"robustness": math.nan} if quick else
+                                               _robustness_cell(c, box, names, starts, duration,
+                                                                stem, force, say))
                 table.append(leaderboard_row(c, box.name, rows, len(skipped), rob["robustness"]))
         info = {"command": command, "duration": DURATION, "seed": SEED, "boxes": box_info,
                 "robustness": robust}
