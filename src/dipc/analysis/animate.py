@@ -161,7 +161,6 @@ class Animator:
         self._moving = [self.cart, self.link1, self.link2, self.joints, self.u1_arrow,
                         self.u2_arc, self.u2_head, self.u1_flash, self.u2_flash, self.e2_bar,
                         self.time_text, self.mode_text, self.u_text, self.cursor, self.peak_marks]
-        self.index = -1
         self.update(0)
 
     # -- static parts
@@ -862,7 +861,6 @@ class ChainAnimator:
         self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
                         self.u_text, self.cursor]
         self.follow = False
-        self.index = -1
         self.update(0)
 
     def _setup_scene(self, pos: np.ndarray, reach: float, n_links: int) -> None:
