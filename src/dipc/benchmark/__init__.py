@@ -578,13 +578,11 @@ def leaderboard_md(table: list, info: dict) -> str:
                       "", "The parameters one by one:", "",
                       *_robustness_table(rob, ROBUST_PARAMS, mean=False), ""]
     lines += ["## Columns", ""]
-    if ruled:
-        lines += [f"* `{c}`: {RULES_DOCS.get(c, COLUMN_DOCS.get(c))}" for c in RULES_COLUMNS[2:]]
-        lines.append("")
-    else:
-        lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
-        lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
-                  + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + "."]
+    docs, cols = (RULES_DOCS, RULES_COLUMNS[2:]) if ruled else ({}, COLUMNS[2:] + EXTRA_COLUMNS)
+    lines += [f"* `{c}`: {docs.get(c, COLUMN_DOCS.get(c))}" for c in cols] + [""]
+    if not ruled:
+        lines.append("Score normalizations nᵢ (dipc.criteria.normalizations): "
+                     + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + ".")
     lines += ["Compute time: the controller's compiled step replayed on every run's recorded "
               "states through dipc.realtime, minus the same replay of a step that computes "
               "nothing (dipc.criteria.step_time).", ""]
@@ -809,9 +807,7 @@ def _load_cell(path: Path, key: str, force: bool):
         return None
     data = _read_json(path, force, f"--out: {path} is damaged ({{why}}): delete it to run its "
                       "cell again, or pass --force")
-    if data is None:
-        return None
-    if data.get("key") == key:
+    if data is None or data.get("key") == key:
         return data
     if not force:
         raise ConfigError(f"--out: {path} holds results of other settings (another version, "
