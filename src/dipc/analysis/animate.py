@@ -263,11 +263,6 @@ class Animator:
         eax.add_patch(self.e2_bar)
 
     # -- the moving parts
-    def _peak(self, j: int, lo: int, i: int) -> int:
-        """The sample of largest |u_j| in lo..i (the latest one on a tie)."""
-        seg = np.abs(self._u[lo:i + 1, j])
-        return lo + int(len(seg) - 1 - np.argmax(seg[::-1]))
-
     def _held(self, j: int, lo: int, i: int) -> int | None:
         """The largest impulse of u_j drawn by this frame or by the last HOLD s of playback."""
         imp = self._impulses[j]
@@ -307,12 +302,15 @@ class Animator:
     def _draw_inputs(self, x: float, cart, j: int, lo: int, i: int) -> None:
         """The input arrows: u1's pushing the cart, u2's arc about joint 1 (of the largest
         |u| among samples ``lo`` … ``i``; the links at the finite sample ``j``)."""
-        k1, k2 = self._peak(0, lo, i), self._peak(1, lo, i)
+        seg = np.abs(self._u[lo:i + 1])   # each input's sample of largest |u| (the latest on a tie)
+        k1, k2 = lo + len(seg) - 1 - np.argmax(seg[::-1], axis=0)
         self._u1, self._u2 = float(self._u[k1, 0]), float(self._u[k2, 1])
         # u1: a horizontal arrow pushing the cart
         l1 = self.arrow_length * float(np.clip(self._u1 / self.u_scale[0], -CAP, CAP))
         base1 = (x + math.copysign(CART_WIDTH / 2, l1), float(cart[1]))
-        self._set_arrow(self.u1_arrow, base1, (base1[0] + l1, base1[1]))
+        self.u1_arrow.xy = (base1[0] + l1, base1[1])
+        self.u1_arrow.set_position(base1)
+        self.u1_arrow.set_visible(abs(l1) > 1e-4)
         # u2: an arc about joint 1, centred on link 1, counter-clockwise for u2 > 0
         th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
@@ -360,12 +358,6 @@ class Animator:
         u2 = self._u2 if math.isfinite(raw[1]) else math.nan
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
                              f"E2 = {e2:.4f} J")
-
-    @staticmethod
-    def _set_arrow(ann, base, tip) -> None:
-        ann.xy = (float(tip[0]), float(tip[1]))
-        ann.set_position((float(base[0]), float(base[1])))
-        ann.set_visible(math.hypot(tip[0] - base[0], tip[1] - base[1]) > 1e-4)
 
     def mode_name(self, i: int) -> str:
         return mode_label(self.traj.mode_names, self.traj.modes[i])
