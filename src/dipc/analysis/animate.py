@@ -593,9 +593,7 @@ def _write_mp4(path: Path, frames, fps: float) -> None:
                 proc.stdin.write(rgb.tobytes())
             except BrokenPipeError:
                 break
-        err = b""
-        if proc is not None:
-            _, err = proc.communicate()
+        err = proc.communicate()[1] if proc is not None else b""
         if proc is None or proc.returncode != 0:
             msg = err.decode(errors="replace").strip().splitlines()
             raise DipcError("ffmpeg could not write the MP4: "
