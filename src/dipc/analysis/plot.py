@@ -260,8 +260,6 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
         shade_modes(ax, traj, intervals)
         _event_lines(ax, traj)
         axes[STATE_NAMES[j] if kind == "s" else ("u1", "u2")[j]] = ax
-    for strip in strips:
-        strip.sharex(first)
     eax = fig.add_subplot(sub[5, :], sharex=first)
     drawn = _draw_energy(eax, traj, params, intervals, "E2 (link 2)")
     eax.set_ylabel("E2 [J]", fontsize=8)
@@ -271,7 +269,8 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
     axes["E2"] = eax
     if len(t):
         first.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1e-3)
-    for k, strip in enumerate(strips):
+    for k, strip in enumerate(strips):   # above each column, on its time axis
+        strip.sharex(first)
         _mode_strip(strip, traj, intervals, label=k == 0)
     _legends_above_data([(eax, drawn), *limited])
     m = _metrics.summary(traj)
