@@ -456,7 +456,6 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     pax = fig.add_subplot(gs[0, 1])
     tax = fig.add_subplot(gs[1, 1])
     _draw_phase(pax, traj, legend_ax=tax)
-    axes["phase"] = pax
     tax.axis("off")
     m = _metrics.summary(traj)
 
@@ -472,8 +471,7 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     tax.text(0.0, 1.0, "\n".join(rows), family="monospace", fontsize=8, va="top",
              transform=tax.transAxes)
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
-    axes["metrics"] = tax
-    fig.dipc_axes = axes
+    fig.dipc_axes = {**axes, "phase": pax, "metrics": tax}
     return _saved(fig, path, overwrite)
 
 
