@@ -494,8 +494,7 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            "score": float(np.mean([r["score"] for r in rows])) if n else math.nan,
            "robustness": robustness,
            **{f"integrated_abs_u{j}_median": _median(rows, f"integrated_abs_u_u{j}") for j in (1, 2)},
-           "step_time_us": 1e6 * _median(rows, "step_time", only_success=False),
-           "step_time_gross_us": 1e6 * _median(rows, "step_time_gross", only_success=False),
+           **{f"{k}_us": 1e6 * _median(rows, k, False) for k in ("step_time", "step_time_gross")},
            "solve_time_median": _median(rows, "solve_time", only_success=False),
            "skipped": skipped}
 

@@ -342,8 +342,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
         r = simulate_many_plant(np.tile(pl.start, (n, 1)), duration, **common, **extra)
         ok = _final_ok(r["final_state"])
         passed, out[s] = sub_score(s, ok)
-        out["successes"][s] = [bool(v) for v in passed]
-        out["runs"][s] = [bool(v) for v in ok]
+        out["successes"][s], out["runs"][s] = passed.tolist(), ok.tolist()
         if s == "model_parameters":
             out["model_parameters_missing"] = model_missing(params)
             out["model_parameters_skipped"] = model_sweep(params)[2]
