@@ -353,9 +353,8 @@ class Animator:
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
 
-        raw = self.traj.inputs[i]
-        u1 = self._u1 if math.isfinite(raw[0]) else math.nan
-        u2 = self._u2 if math.isfinite(raw[1]) else math.nan
+        u1, u2 = (v if math.isfinite(r) else math.nan   # a recorded input not finite: —
+                  for v, r in zip((self._u1, self._u2), self.traj.inputs[i], strict=True))
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
                              f"E2 = {e2:.4f} J")
 
