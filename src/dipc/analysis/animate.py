@@ -370,18 +370,15 @@ class Animator:
         """
         cx, cy = self.cart.get_xy()
         w, h = self.cart.get_width(), self.cart.get_height()
-
-        def line(ln):
-            return np.column_stack([np.asarray(ln.get_xdata(), float),
-                                    np.asarray(ln.get_ydata(), float)])
-
         return {"index": self.index, "t": float(self.traj.t[self.index]),
                 "cart_center": np.array([cx + w / 2, cy + h / 2]), "cart_size": (w, h),
-                "link1": line(self.link1), "link2": line(self.link2),
+                "link1": np.column_stack(self.link1.get_data()),
+                "link2": np.column_stack(self.link2.get_data()),
                 "u1": self._u1, "u2": self._u2,
                 "u1_arrow": np.array([self.u1_arrow.xyann, self.u1_arrow.xy], dtype=float)
                 if self.u1_arrow.get_visible() else None,
-                "u2_arc": line(self.u2_arc) if self.u2_arc.get_visible() else None,
+                "u2_arc": np.column_stack(self.u2_arc.get_data()) if self.u2_arc.get_visible()
+                else None,
                 "u1_flash": self._flash[0], "u2_flash": self._flash[1],
                 "u_scale": self.u_scale, "cursor_t": float(self.cursor.get_xdata()[0]),
                 "E2_bar": float(self.e2_bar.get_height()), "E2T": float(self.e2t_line.get_ydata()[0]),
