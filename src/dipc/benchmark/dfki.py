@@ -286,9 +286,8 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     profiles."""
     if sweep not in SWEEPS:
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
-    if sweep == "model_parameters":
-        values, runs, _ = model_sweep(params)
-        return values, runs
+    if sweep == "model_parameters":   # (values, runs; not the refused pairs)
+        return model_sweep(params)[:2]
     if sweep == "perturbations":
         rng = np.random.default_rng([seed, 11])
         draws = [perturbation_draw(rng, duration) for _ in range(SWEEPS[sweep].runs)]
