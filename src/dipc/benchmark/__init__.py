@@ -598,9 +598,8 @@ def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
     ctrls = list(dict.fromkeys(r["controller"] for r in table))
     width = 0.8 / max(1, len(ctrls))
     written = []
-    for col, (title, unit) in CHARTS.items():
-        if columns is not None and col not in columns:
-            continue
+    for col in CHARTS if columns is None else [c for c in CHARTS if c in columns]:
+        title, unit = CHARTS[col]
         fig = _new_figure((2.4 + 1.5 * len(boxes), 3.2), layout="constrained")
         ax = fig.add_subplot()
         for k, c in enumerate(ctrls):
