@@ -859,8 +859,7 @@ class ChainAnimator:
         mid = 0.5 * (lo + hi)
         x0, x1 = _scene_view(ax, (mid - half, mid + half), (-reach - 0.12, reach + 0.12))
         half = 0.5 * (x1 - x0)
-        self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
-        w, h = self._cart_size
+        w, h = self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
         if self.has_cart:
             ax.plot([mid - 10 * half, mid + 10 * half], [-h / 2 - 0.01] * 2, color="0.35",
                     lw=2.5, zorder=1, solid_capstyle="butt")
