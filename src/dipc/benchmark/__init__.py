@@ -955,8 +955,7 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
         {"key": key, "controller": c, "box": box.name, "duration": duration,
          "rows": to_jsonable(rows)},
         indent=1) + "\n", overwrite=True)
-    ok = int(sum(bool(r["success"]) for r in rows))
-    say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
+    say(f"  {c} in {box.name}: {sum(bool(r['success']) for r in rows)}/{len(rows)} runs balanced")
     return rows
 
 
