@@ -161,7 +161,6 @@ class Animator:
         self._moving = [self.cart, self.link1, self.link2, self.joints, self.u1_arrow,
                         self.u2_arc, self.u2_head, self.u1_flash, self.u2_flash, self.e2_bar,
                         self.time_text, self.mode_text, self.u_text, self.cursor, self.peak_marks]
-        self.index = -1
         self.update(0)
 
     # -- static parts
@@ -264,11 +263,6 @@ class Animator:
         eax.add_patch(self.e2_bar)
 
     # -- the moving parts
-    def _peak(self, j: int, lo: int, i: int) -> int:
-        """The sample of largest |u_j| in lo..i (the latest one on a tie)."""
-        seg = np.abs(self._u[lo:i + 1, j])
-        return lo + int(len(seg) - 1 - np.argmax(seg[::-1]))
-
     def _held(self, j: int, lo: int, i: int) -> int | None:
         """The largest impulse of u_j drawn by this frame or by the last HOLD s of playback."""
         imp = self._impulses[j]
@@ -308,12 +302,15 @@ class Animator:
     def _draw_inputs(self, x: float, cart, j: int, lo: int, i: int) -> None:
         """The input arrows: u1's pushing the cart, u2's arc about joint 1 (of the largest
         |u| among samples ``lo`` … ``i``; the links at the finite sample ``j``)."""
-        k1, k2 = self._peak(0, lo, i), self._peak(1, lo, i)
+        seg = np.abs(self._u[lo:i + 1])   # each input's sample of largest |u| (the latest on a tie)
+        k1, k2 = lo + len(seg) - 1 - np.argmax(seg[::-1], axis=0)
         self._u1, self._u2 = float(self._u[k1, 0]), float(self._u[k2, 1])
         # u1: a horizontal arrow pushing the cart
         l1 = self.arrow_length * float(np.clip(self._u1 / self.u_scale[0], -CAP, CAP))
         base1 = (x + math.copysign(CART_WIDTH / 2, l1), float(cart[1]))
-        self._set_arrow(self.u1_arrow, base1, (base1[0] + l1, base1[1]))
+        self.u1_arrow.xy = (base1[0] + l1, base1[1])
+        self.u1_arrow.set_position(base1)
+        self.u1_arrow.set_visible(abs(l1) > 1e-4)
         # u2: an arc about joint 1, centred on link 1, counter-clockwise for u2 > 0
         th1 = float(self.traj.states[j, 2])
         sweep = ARC_PER_SCALE * float(np.clip(self._u2 / self.u_scale[1], -CAP, CAP))
@@ -356,17 +353,10 @@ class Animator:
         def show(v, w):
             return f"{v:{w}.2f}" if math.isfinite(v) else "—".rjust(w)
 
-        raw = self.traj.inputs[i]
-        u1 = self._u1 if math.isfinite(raw[0]) else math.nan
-        u2 = self._u2 if math.isfinite(raw[1]) else math.nan
+        u1, u2 = (v if math.isfinite(r) else math.nan   # a recorded input not finite: —
+                  for v, r in zip((self._u1, self._u2), self.traj.inputs[i], strict=True))
         self.u_text.set_text(f"u1 = {show(u1, 8)} N    u2 = {show(u2, 7)} N·m    "
                              f"E2 = {e2:.4f} J")
-
-    @staticmethod
-    def _set_arrow(ann, base, tip) -> None:
-        ann.xy = (float(tip[0]), float(tip[1]))
-        ann.set_position((float(base[0]), float(base[1])))
-        ann.set_visible(math.hypot(tip[0] - base[0], tip[1] - base[1]) > 1e-4)
 
     def mode_name(self, i: int) -> str:
         return mode_label(self.traj.mode_names, self.traj.modes[i])
@@ -380,18 +370,15 @@ class Animator:
         """
         cx, cy = self.cart.get_xy()
         w, h = self.cart.get_width(), self.cart.get_height()
-
-        def line(ln):
-            return np.column_stack([np.asarray(ln.get_xdata(), float),
-                                    np.asarray(ln.get_ydata(), float)])
-
         return {"index": self.index, "t": float(self.traj.t[self.index]),
                 "cart_center": np.array([cx + w / 2, cy + h / 2]), "cart_size": (w, h),
-                "link1": line(self.link1), "link2": line(self.link2),
+                "link1": np.column_stack(self.link1.get_data()),
+                "link2": np.column_stack(self.link2.get_data()),
                 "u1": self._u1, "u2": self._u2,
                 "u1_arrow": np.array([self.u1_arrow.xyann, self.u1_arrow.xy], dtype=float)
                 if self.u1_arrow.get_visible() else None,
-                "u2_arc": line(self.u2_arc) if self.u2_arc.get_visible() else None,
+                "u2_arc": np.column_stack(self.u2_arc.get_data()) if self.u2_arc.get_visible()
+                else None,
                 "u1_flash": self._flash[0], "u2_flash": self._flash[1],
                 "u_scale": self.u_scale, "cursor_t": float(self.cursor.get_xdata()[0]),
                 "E2_bar": float(self.e2_bar.get_height()), "E2T": float(self.e2t_line.get_ydata()[0]),
@@ -602,9 +589,7 @@ def _write_mp4(path: Path, frames, fps: float) -> None:
                 proc.stdin.write(rgb.tobytes())
             except BrokenPipeError:
                 break
-        err = b""
-        if proc is not None:
-            _, err = proc.communicate()
+        err = proc.communicate()[1] if proc is not None else b""
         if proc is None or proc.returncode != 0:
             msg = err.decode(errors="replace").strip().splitlines()
             raise DipcError("ffmpeg could not write the MP4: "
@@ -862,7 +847,6 @@ class ChainAnimator:
         self._moving = [self.cart, *self.links, self.joints, self.time_text, self.mode_text,
                         self.u_text, self.cursor]
         self.follow = False
-        self.index = -1
         self.update(0)
 
     def _setup_scene(self, pos: np.ndarray, reach: float, n_links: int) -> None:
@@ -875,8 +859,7 @@ class ChainAnimator:
         mid = 0.5 * (lo + hi)
         x0, x1 = _scene_view(ax, (mid - half, mid + half), (-reach - 0.12, reach + 0.12))
         half = 0.5 * (x1 - x0)
-        self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
-        w, h = self._cart_size
+        w, h = self._cart_size = (0.2 * reach, 0.1 * reach)   # the DIPC's cart for its reach
         if self.has_cart:
             ax.plot([mid - 10 * half, mid + 10 * half], [-h / 2 - 0.01] * 2, color="0.35",
                     lw=2.5, zorder=1, solid_capstyle="butt")

@@ -260,8 +260,6 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
         shade_modes(ax, traj, intervals)
         _event_lines(ax, traj)
         axes[STATE_NAMES[j] if kind == "s" else ("u1", "u2")[j]] = ax
-    for strip in strips:
-        strip.sharex(first)
     eax = fig.add_subplot(sub[5, :], sharex=first)
     drawn = _draw_energy(eax, traj, params, intervals, "E2 (link 2)")
     eax.set_ylabel("E2 [J]", fontsize=8)
@@ -271,7 +269,8 @@ def _draw_fig5(fig, gs, traj: Trajectory, params: Params | None) -> dict:
     axes["E2"] = eax
     if len(t):
         first.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1e-3)
-    for k, strip in enumerate(strips):
+    for k, strip in enumerate(strips):   # above each column, on its time axis
+        strip.sharex(first)
         _mode_strip(strip, traj, intervals, label=k == 0)
     _legends_above_data([(eax, drawn), *limited])
     m = _metrics.summary(traj)
@@ -457,7 +456,6 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     pax = fig.add_subplot(gs[0, 1])
     tax = fig.add_subplot(gs[1, 1])
     _draw_phase(pax, traj, legend_ax=tax)
-    axes["phase"] = pax
     tax.axis("off")
     m = _metrics.summary(traj)
 
@@ -473,8 +471,7 @@ def overview(traj: Trajectory, path=None, params: Params | None = None,
     tax.text(0.0, 1.0, "\n".join(rows), family="monospace", fontsize=8, va="top",
              transform=tax.transAxes)
     tax.set_title("metrics (dipc.metrics.summary)", fontsize=9, loc="left")
-    axes["metrics"] = tax
-    fig.dipc_axes = axes
+    fig.dipc_axes = {**axes, "phase": pax, "metrics": tax}
     return _saved(fig, path, overwrite)
 
 

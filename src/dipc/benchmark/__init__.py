@@ -404,7 +404,11 @@ def run_robustness(name: str, box: Box, starts, duration: float = DURATION, seed
     :data:`ROBUST_PARAMS` and :data:`ROBUST_OTHERS` (:func:`_robust_runs`) the share of
     successful runs (the plant's success test on the final state) from each of ``starts``.
     Returns {sweep: share}, ``"parameters"`` (the parameters' mean) and ``"robustness"``, the
-    mean of :data:`ROBUST_PARTS`."""
+    mean of :data:`ROBUST_PARTS`. A box under rules is refused: its sweeps are dfki's
+    (:func:`dipc.dfki.robustness`), with the rules' parameters, not the DIPC's."""
+    if box.rules is not None:
+        raise ConfigError(f"box: {box.name!r} is under rules ({box.rules}): its robustness is "
+                          "dipc.dfki.robustness; run_robustness takes a box without rules")
     starts = np.asarray(starts, dtype=float).reshape(-1, 6)
     if len(starts) == 0:
         return {"robustness": math.nan}
@@ -467,16 +471,12 @@ def _rules_settings(name: str, box: Box) -> dict:
 
 # --------------------------------------------------------------------------- the leaderboard
 
-def _median(rows, key, only_success=True):
-    """The median of a criterion over the (successful) runs that have it."""
+def _median(rows, key, only_success=True, of=np.median):
+    """The median (or ``of``, e.g. ``max``) of a criterion over the (successful) runs that
+    have it."""
     v = [r[key] for r in rows if (r["success"] or not only_success) and r.get(key) is not None
          and math.isfinite(r[key])]
-    return float(np.median(v)) if v else math.nan
-
-
-def _max(rows, key):
-    v = [r[key] for r in rows if r.get(key) is not None and math.isfinite(r[key])]
-    return float(max(v)) if v else math.nan
+    return float(of(v)) if v else math.nan
 
 
 def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
@@ -488,14 +488,13 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
            **{f"{k}_median": _median(rows, k) for k in ("swingup_time", "energy", "input_cost",
                                                         "smoothness_u1", "smoothness_u2",
                                                         "velocity_cost")},
-           "max_abs_u1": _max(rows, "max_abs_u_u1"), "max_abs_u2": _max(rows, "max_abs_u_u2"),
-           "max_abs_x": _max(rows, "max_cart_travel"), "max_abs_th1_dev": _max(rows, "max_th1_dev"),
+           **{c: _median(rows, k, False, max) for c, k in (
+               ("max_abs_u1", "max_abs_u_u1"), ("max_abs_u2", "max_abs_u_u2"),
+               ("max_abs_x", "max_cart_travel"), ("max_abs_th1_dev", "max_th1_dev"))},
            "score": float(np.mean([r["score"] for r in rows])) if n else math.nan,
            "robustness": robustness,
-           "integrated_abs_u1_median": _median(rows, "integrated_abs_u_u1"),
-           "integrated_abs_u2_median": _median(rows, "integrated_abs_u_u2"),
-           "step_time_us": 1e6 * _median(rows, "step_time", only_success=False),
-           "step_time_gross_us": 1e6 * _median(rows, "step_time_gross", only_success=False),
+           **{f"integrated_abs_u{j}_median": _median(rows, f"integrated_abs_u_u{j}") for j in (1, 2)},
+           **{f"{k}_us": 1e6 * _median(rows, k, False) for k in ("step_time", "step_time_gross")},
            "solve_time_median": _median(rows, "solve_time", only_success=False),
            "skipped": skipped}
 
@@ -577,13 +576,11 @@ def leaderboard_md(table: list, info: dict) -> str:
                       "", "The parameters one by one:", "",
                       *_robustness_table(rob, ROBUST_PARAMS, mean=False), ""]
     lines += ["## Columns", ""]
-    if ruled:
-        lines += [f"* `{c}`: {RULES_DOCS.get(c, COLUMN_DOCS.get(c))}" for c in RULES_COLUMNS[2:]]
-        lines.append("")
-    else:
-        lines += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS[2:] + EXTRA_COLUMNS]
-        lines += ["", "Score normalizations nᵢ (dipc.criteria.normalizations): "
-                  + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + "."]
+    docs, cols = (RULES_DOCS, RULES_COLUMNS[2:]) if ruled else ({}, COLUMNS[2:] + EXTRA_COLUMNS)
+    lines += [f"* `{c}`: {docs.get(c, COLUMN_DOCS.get(c))}" for c in cols] + [""]
+    if not ruled:
+        lines.append("Score normalizations nᵢ (dipc.criteria.normalizations): "
+                     + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + ".")
     lines += ["Compute time: the controller's compiled step replayed on every run's recorded "
               "states through dipc.realtime, minus the same replay of a step that computes "
               "nothing (dipc.criteria.step_time).", ""]
@@ -601,9 +598,8 @@ def bar_charts(table: list, folder: Path, columns=None) -> list[Path]:
     ctrls = list(dict.fromkeys(r["controller"] for r in table))
     width = 0.8 / max(1, len(ctrls))
     written = []
-    for col, (title, unit) in CHARTS.items():
-        if columns is not None and col not in columns:
-            continue
+    for col in CHARTS if columns is None else [c for c in CHARTS if c in columns]:
+        title, unit = CHARTS[col]
         fig = _new_figure((2.4 + 1.5 * len(boxes), 3.2), layout="constrained")
         ax = fig.add_subplot()
         for k, c in enumerate(ctrls):
@@ -808,9 +804,7 @@ def _load_cell(path: Path, key: str, force: bool):
         return None
     data = _read_json(path, force, f"--out: {path} is damaged ({{why}}): delete it to run its "
                       "cell again, or pass --force")
-    if data is None:
-        return None
-    if data.get("key") == key:
+    if data is None or data.get("key") == key:
         return data
     if not force:
         raise ConfigError(f"--out: {path} holds results of other settings (another version, "
@@ -926,10 +920,9 @@ def run_benchmark(out, controllers=None, boxes=None, starts_file=None, quick: bo
                 npz = stem.with_name(f"{stem.name}--{_figure_start(box)}.npz")
                 if npz.is_file():
                     paper_runs.setdefault(box.name, {})[c] = Trajectory.load(npz)
-                rob = {"robustness": math.nan}
-                if not quick:
-                    rob = _robustness_cell(c, box, names, starts, duration, stem, force, say)
-                robust[(c, box.name)] = rob
+                robust[(c, box.name)] = rob = ({"robustness": math.nan} if quick else
+                                               _robustness_cell(c, box, names, starts, duration,
+                                                                stem, force, say))
                 table.append(leaderboard_row(c, box.name, rows, len(skipped), rob["robustness"]))
         info = {"command": command, "duration": DURATION, "seed": SEED, "boxes": box_info,
                 "robustness": robust}
@@ -962,8 +955,7 @@ def _cell_rows(c: str, box, names, starts, duration: float, stem: Path, force: b
         {"key": key, "controller": c, "box": box.name, "duration": duration,
          "rows": to_jsonable(rows)},
         indent=1) + "\n", overwrite=True)
-    ok = int(sum(bool(r["success"]) for r in rows))
-    say(f"  {c} in {box.name}: {ok}/{len(rows)} runs balanced")
+    say(f"  {c} in {box.name}: {sum(bool(r['success']) for r in rows)}/{len(rows)} runs balanced")
     return rows
 
 

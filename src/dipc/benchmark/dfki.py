@@ -286,9 +286,8 @@ def sweep_runs(sweep: str, params, seed: int = 0, duration: float = 10.0, dt: fl
     profiles."""
     if sweep not in SWEEPS:
         raise ValueError(f"sweep = {sweep!r}: one of " + ", ".join(SWEEPS))
-    if sweep == "model_parameters":
-        values, runs, _ = model_sweep(params)
-        return values, runs
+    if sweep == "model_parameters":   # (values, runs; not the refused pairs)
+        return model_sweep(params)[:2]
     if sweep == "perturbations":
         rng = np.random.default_rng([seed, 11])
         draws = [perturbation_draw(rng, duration) for _ in range(SWEEPS[sweep].runs)]
@@ -342,8 +341,7 @@ def robustness(controller: str = "impulse", params=None, duration: float = 10.0,
         r = simulate_many_plant(np.tile(pl.start, (n, 1)), duration, **common, **extra)
         ok = _final_ok(r["final_state"])
         passed, out[s] = sub_score(s, ok)
-        out["successes"][s] = [bool(v) for v in passed]
-        out["runs"][s] = [bool(v) for v in ok]
+        out["successes"][s], out["runs"][s] = passed.tolist(), ok.tolist()
         if s == "model_parameters":
             out["model_parameters_missing"] = model_missing(params)
             out["model_parameters_skipped"] = model_sweep(params)[2]
