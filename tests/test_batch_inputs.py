@@ -79,6 +79,20 @@ def test_an_overflowing_control_rate_is_refused_in_one_line():
     assert msg.startswith("control_rate = 1e+308") and "≤ 1.25e+08 Hz" in msg
 
 
+@pytest.mark.parametrize("face", ["paper", "pendubot"])
+def test_an_oversized_run_of_a_batch_is_named(face):
+    """Run 2 alone at 1e308 Hz: its refusal names the run, on the paper pair's face and on
+    another pair's (that one's size check ran outside the run-naming try)."""
+    rates = [1000.0, 1000.0, 1e308]
+    with pytest.raises(dipc.DipcError) as exc:
+        if face == "paper":
+            simulate_many(STARTS, 8.0, control_rate=rates)
+        else:
+            simulate_many_plant(np.zeros((3, 4)), 8.0, plant="pendubot", control_rate=rates)
+    msg = _one_line(exc)
+    assert msg.startswith("control_rate = 1e+308") and msg.endswith(" (run 2)"), msg
+
+
 def test_no_starts_give_empty_results_with_every_key():
     r = simulate_many(np.empty((0, 6)), 1.0)
     assert set(r) == set(METRIC_KEYS)

@@ -176,6 +176,21 @@ def test_range_errors_reuse_the_core_validation():
     assert str(ours.value) == "<string>: params." + str(core.value)
 
 
+def test_a_prefixed_error_keeps_the_core_error_as_its_cause():
+    """The one line names the key path; the traceback (a notebook's, DIPC_DEBUG's) still
+    reaches the core class's own error through ``__cause__`` (it was cut off ``from None``)."""
+    with pytest.raises(dipc.ParameterError) as core:
+        dipc.PAPER.replace(m2=-0.5)
+    with pytest.raises(dipc.ConfigError) as ours:
+        loads("[params]\nm2 = -0.5")
+    chain, exc = [], ours.value
+    while exc is not None:
+        chain.append(exc)
+        exc = exc.__cause__
+    assert [type(e) for e in chain][-1] is dipc.ParameterError
+    assert str(chain[-1]) == str(core.value)
+
+
 def test_load_scenario_file_errors(tmp_path):
     with pytest.raises(dipc.ConfigError, match="no such file"):
         load_scenario(tmp_path / "missing.toml")

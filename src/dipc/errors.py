@@ -59,10 +59,10 @@ def field_error(cls: type[DipcError], field: str, value: object, allowed: str) -
 
 
 @contextlib.contextmanager
-def prefixed(path: str):
-    """A :class:`DipcError` raised inside as a :class:`ConfigError` with the key path ``path``
-    in front of its field (a scenario's ``sim.``, ``params.``; nothing for ``""``)."""
+def prefixed(prefix: str):
+    """A :class:`DipcError` raised inside as a :class:`ConfigError` with ``prefix`` in front of
+    its field (a scenario's ``sim.``, ``params.``; a batch's ``plant_``), the error its cause."""
     try:
         yield
     except DipcError as exc:
-        raise ConfigError(f"{path}.{exc}" if path else str(exc)) from None
+        raise ConfigError(prefix + str(exc)) from exc

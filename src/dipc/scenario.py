@@ -131,7 +131,7 @@ class Scenario(ScenarioFile):
         plant = _plant_changes(self.plant, self.params)
         # every other check: this run as PlantScenario("dipc", "albahkali"), whose messages
         # name this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)
-        with prefixed("sim"):
+        with prefixed("sim."):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
@@ -270,7 +270,7 @@ def _params(t: dict) -> Params:
     if name not in PRESETS:
         raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
     over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
-    with prefixed("params"):
+    with prefixed("params."):
         return PRESETS[name].replace(**over)
 
 
@@ -284,7 +284,7 @@ def _controller(t: dict) -> SwingUpConfig:
 def _sim(t: dict) -> SimConfig:
     check_keys("sim", t, SIM_KEYS, _SECTIONS)
     kw = read_sim(t, len(STATE_NAMES))
-    with prefixed("sim"):
+    with prefixed("sim."):
         return SimConfig(**kw)
 
 

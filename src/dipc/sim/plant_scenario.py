@@ -225,9 +225,9 @@ class PlantScenario(ScenarioFile):
                        + ", ".join(repr(k) for k in pl.preset_names))
         for path, changes in (("params", self.params), ("plant", self.plant_changes)):
             check_keys(path, dict(changes), pl.param_fields)
-        with prefixed("params"):
+        with prefixed("params."):
             model = self.model_params   # the preset with the overrides, validated
-        with prefixed("plant"):
+        with prefixed("plant."):
             simulated = self.plant_params
         # kept as differences (an equal scenario is an equal value, however it was written)
         for name, new, old in (("params", model, pl.preset(self.preset)),
@@ -237,7 +237,7 @@ class PlantScenario(ScenarioFile):
         sim = RunSettings() if self.sim is None else self.sim
         if not isinstance(sim, RunSettings):
             raise _err("sim", type(sim).__name__, "a dipc.RunSettings")
-        with prefixed("sim"):
+        with prefixed("sim."):
             sim.for_plant(pl)
         # one number for all entries is kept as one per entry (one value, however written)
         sim = dataclasses.replace(
@@ -368,8 +368,7 @@ def from_dict(data: dict, source: str = "") -> PlantScenario:
 def _from_dict(data: dict) -> PlantScenario:
     check_keys("", data, TOP_KEYS)
     plant_t = dict(data.get("plant", {}))
-    kind = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
-    pl = registered_plant(kind)
+    kind, pl = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
     check_keys("plant", plant_t, ("kind",) + pl.param_fields)
     kw: dict = {"plant": kind,
                 "plant_changes": tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())}
@@ -381,7 +380,7 @@ def _from_dict(data: dict) -> PlantScenario:
     kw["params"] = tuple((k, _number(f"params.{k}", v)) for k, v in params_t.items())
     ctrl_t = dict(data.get("controller", {}))
     kw["controller"] = _kind("controller", ctrl_t, default_controller(kind),
-                             lambda ck: check_pair(kind, ck), "a controller name (dipc.controllers())")
+                             lambda ck: check_pair(kind, ck), "a controller name (dipc.controllers())")[0]
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
     if "rig" in data:
@@ -391,18 +390,18 @@ def _from_dict(data: dict) -> PlantScenario:
     return PlantScenario(**kw)
 
 
-def _kind(section: str, table: dict, default: str, check, what: str) -> str:
+def _kind(section: str, table: dict, default: str, check, what: str) -> tuple:
     """``[section] kind`` popped from ``table`` (a table: checked), ``default`` when absent: a
-    name (``what``) that ``check`` accepts, its refusal under the key's path."""
+    name (``what``) that ``check`` accepts, its refusal under the key's path; with what
+    ``check`` returned."""
     check_keys(section, table, tuple(table))
     kind = table.pop("kind", default)
     if not isinstance(kind, str):
         raise _err(f"{section}.kind", kind, what)
     try:
-        check(kind)
+        return kind, check(kind)
     except DipcError as exc:
         raise ConfigError(f"{section}.kind = {kind!r}: {str(exc).split(': ', 1)[-1]}") from None
-    return kind
 
 
 def read_sim(t: dict, n_state: int) -> dict:

@@ -260,7 +260,7 @@ def from_table(t: dict, path: str = "rig") -> Rig:
     if not isinstance(t, dict):
         raise field_error(ConfigError, path, t, "a table of " + ", ".join(Rig.keys()))
     check_keys(path, t, Rig.keys())
-    with prefixed(path):
+    with prefixed(path + "."):
         return Rig(**t)
 
 

@@ -26,7 +26,7 @@ from ..core.registry import check_pair, controller_settings
 from ..core.registry import controller as make_controller
 from ..core.registry import plant as registered_plant
 from ..core.settings import build, describe, filled
-from ..errors import ConfigError, DipcError, StateError, field_error
+from ..errors import ConfigError, DipcError, StateError, field_error, prefixed
 from .checks import (
     LIMITS,
     _auto_substeps,
@@ -528,30 +528,26 @@ def _groups(cols: dict, runs: int) -> list:
 def _group(pl, controller, cols, i, runs, duration, built):
     """(settings, run length, kernels, model, simulated plant's row, plant_<field> values) of
     the runs like run ``i``."""
-    try:
-        rs = RunSettings(**{k: c[i] for k, c in cols["sim"].items()}).for_plant(pl)
-    except DipcError as exc:
-        raise RunError(str(exc), i, runs) from None
-    n = check_run_size(duration, rs, recorded=False)  # before a design at its rate
     model, simulated = cols["model"][i], cols["simulated"][i]
     cset = {k: c[i] for k, c in cols["ctrl"].items()}
-    key = (id(model), rs.control_rate, _hashable(cset))
-    if key not in built:
-        try:
-            ctrl = _as_controller(pl, controller, cset, model, rs.control_rate)
-        except DipcError as exc:
-            raise RunError(str(exc), i, runs) from None
-        built[key] = _kernels_of(ctrl, controller)
-    if rs.rig is not None and rs.rig.model_error > 0 and simulated is not None and simulated != model:
-        raise RunError(f"rig.model_error = {rs.rig.model_error!r}: must be 0 when the simulated "
-                       "plant is given (the error is drawn about the model; plant_<field> values "
-                       "are kept)", i, runs)
     fixed = {k: c[i] for k, c in cols["plant"].items()}
     base = model if simulated is None else simulated
     try:
-        row = (base.replace(**fixed) if fixed else base).as_array()
+        rs = RunSettings(**{k: c[i] for k, c in cols["sim"].items()}).for_plant(pl)
+        n = check_run_size(duration, rs, recorded=False)  # before a design at its rate
+        key = (id(model), rs.control_rate, _hashable(cset))
+        if key not in built:
+            ctrl = _as_controller(pl, controller, cset, model, rs.control_rate)
+        if rs.rig is not None and rs.rig.model_error > 0 and simulated not in (None, model):
+            raise ConfigError(f"rig.model_error = {rs.rig.model_error!r}: must be 0 when the "
+                              "simulated plant is given (the error is drawn about the model; "
+                              "plant_<field> values are kept)")
+        with prefixed("plant_"):
+            row = (base.replace(**fixed) if fixed else base).as_array()
     except DipcError as exc:
-        raise RunError("plant_" + str(exc), i, runs) from None
+        raise RunError(str(exc), i, runs) from None
+    if key not in built:
+        built[key] = _kernels_of(ctrl, controller)
     return rs, n, built[key], model, row, fixed
 
 
