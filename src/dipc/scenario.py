@@ -240,7 +240,14 @@ def from_dict(data: dict, source: str = ""):
 def _from_dict(data: dict) -> Scenario:
     check_keys("", data, TOP_KEYS, _SECTIONS)
     kw = read_top(data, _initial_state)
-    kw["params"] = _params(data.get("params", {}))
+    t = data.get("params", {})
+    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
+    name = t.get("preset", "paper")
+    if name not in PRESETS:
+        raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
+    over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
+    with prefixed("params."):
+        kw["params"] = PRESETS[name].replace(**over)
     if "plant" in data:
         check_keys("plant", data["plant"], PLANT_KEYS, _SECTIONS)
         kw["plant"] = {k: v if k == "kind" else _number(f"plant.{k}", v)
@@ -262,16 +269,6 @@ _EXAMPLE = "0,0,1.45,0,-2*pi/3,0"
 def parse_state(text: str, path: str = "initial_state") -> tuple:
     """``"x,xd,th1,th1d,th2,th2d"`` (numbers or expressions like ``-pi/2``) → 6 floats."""
     return _finite_state(path, state_of_text(text, STATE_NAMES, path, _EXAMPLE))
-
-
-def _params(t: dict) -> Params:
-    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
-    name = t.get("preset", "paper")
-    if name not in PRESETS:
-        raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
-    over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
-    with prefixed("params."):
-        return PRESETS[name].replace(**over)
 
 
 def _controller(t: dict) -> SwingUpConfig:

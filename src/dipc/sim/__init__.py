@@ -222,7 +222,7 @@ def simulate(params: Params, controller, initial_state, duration: float,
     run = one_run(registered("dipc"), controller, s0, duration, params=model, plant_params=plant,
                   settings=config.run_settings(), rng=rng, engine=engine, pushes=pushes)
     if engine == "auto" and run["engine"] == "python":
-        _note_python_engine(controller)
+        _note_python_engine(type(controller).__name__)
     return _record(plant, controller, config, s0, duration, run["engine"], run["r"])
 
 
@@ -245,17 +245,13 @@ def _checked(config, params, controller) -> SimConfig:
     return config
 
 
-_NOTED: set = set()
-
-
-def _note_python_engine(controller) -> None:
-    """Say once per controller class that it runs on the Python engine, and what that costs."""
-    kind = type(controller).__name__
-    if kind not in _NOTED:
-        _NOTED.add(kind)
-        warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x "
-                      "slower than the compiled loop (docs/architecture.md: add a controller)",
-                      DipcWarning, stacklevel=3)
+@functools.cache
+def _note_python_engine(kind: str) -> None:
+    """Say once per controller class (``kind``, its name) that it runs on the Python engine,
+    and what that costs."""
+    warnings.warn(f"{kind} has no compiled form: it runs on the Python engine, about 50x "
+                  "slower than the compiled loop (docs/architecture.md: add a controller)",
+                  DipcWarning, stacklevel=3)
 
 
 def simulate_ivp(params: Params, controller, initial_state, duration: float,

@@ -179,11 +179,8 @@ def with_source(read, data: dict, source: str = ""):
 def read_top(data: dict, state) -> dict:
     """The top-level keys of a scenario file as the class's keyword arguments (the class checks
     their values): ``state(value)`` reads ``initial_state``."""
-    kw = {k: data[k] for k in ("description", "duration", "seed") if k in data}
-    if "duration" in kw:
-        kw["duration"] = _number("duration", kw["duration"])
-    if "seed" in kw:
-        kw["seed"] = _integer("seed", kw["seed"])
+    readers = {"description": lambda _, v: v, "duration": _number, "seed": _integer}
+    kw = {k: read(k, data[k]) for k, read in readers.items() if k in data}
     if "initial_state" in data:
         kw["initial_state"] = state(data["initial_state"])
     return kw
