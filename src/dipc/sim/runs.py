@@ -637,15 +637,6 @@ def check_batch_memory(plant, runs: int, longest: int, per_run: int, duration, n
     raise field_error(ConfigError, "duration", duration, f"shorter, or fewer threads: {what}")
 
 
-def check_run_arguments(seed, trajectories, threads) -> None:
-    """The seed, the trajectories' k and the thread count of a batch call."""
-    for name, v, lo, more in (("seed", seed, 0, ""),
-                              ("trajectories", trajectories, 1, " (keep every k-th sample)")):
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo):
-            raise field_error(ConfigError, name, v, f"None or an integer ≥ {lo}{more}")
-    check_threads(threads)
-
-
 def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None = None,
                  threads: int | None = None) -> dict[str, np.ndarray]:
     """Run a batch :func:`prepare_many` built.
@@ -660,7 +651,11 @@ def run_prepared(batch: dict, seed: int | None = None, trajectories: int | None 
        its own, ``numpy.random.default_rng([seed, 1])``, so that a model error moves no noise
        seed and the first k runs of a batch draw what a batch of those k runs draws.
     """
-    check_run_arguments(seed, trajectories, threads)
+    for name, v, lo, more in (("seed", seed, 0, ""),
+                              ("trajectories", trajectories, 1, " (keep every k-th sample)")):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo):
+            raise field_error(ConfigError, name, v, f"None or an integer ≥ {lo}{more}")
+    check_threads(threads)
     runs = batch["x0"].shape[0]
     pl, kernels = batch["plant"], batch["kernels"]
     check_batch_memory(pl, runs, int(batch["n_steps"].max(initial=0)),
