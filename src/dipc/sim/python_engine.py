@@ -52,12 +52,6 @@ def _box_reason(s, lo, hi, why) -> int:
     return int(why[out[0]]) if out.size else R_DURATION
 
 
-def _settled(plant, s) -> bool:
-    st = plant.state
-    e = [wrap_angle(v - g) if a else v - g for v, g, a in zip(s, st.target, st.angles, strict=True)]
-    return all(abs(v) <= tol for v, tol in zip(e, st.tol, strict=True))
-
-
 def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=None,
         catch_mode=None) -> dict:
     """One run of ``controller`` (called from Python every sample) on ``plant``: the
@@ -97,8 +91,11 @@ def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=Non
             rows.append((t, s, np.full(m, math.nan), mode))
             break
     ts, ss, us, ms = zip(*rows, strict=True)
+    st = plant.state   # settled: within the plant's tolerances of its target
+    e = [wrap_angle(v - g) if a else v - g for v, g, a in zip(s, st.target, st.angles, strict=True)]
+    settled = all(abs(v) <= tol for v, tol in zip(e, st.tol, strict=True))
     return {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
             "modes": np.array(ms, dtype=np.int64), "peak_u": peak_u, "peak_s": peak_s,
             "peak_before": peak_s if peak_before is None else peak_before, "final": s.copy(),
-            "success": reason == R_DURATION and _settled(plant, s), "reason": reason,
+            "success": reason == R_DURATION and settled, "reason": reason,
             "t_end": float(t), "t_catch": float(caught[0]), "work": work, "controller": {}}
