@@ -12,10 +12,9 @@ Inputs ``(u1, u2)``: cart force [N], joint-1 torque [N·m].
 
 from __future__ import annotations
 
-from . import (  # noqa: E402
-    _moved,  # first: the old import paths of moved modules (dipc/_moved.py)
-    plants,  # noqa: E402  (the package; calling it lists the plant registry)
-)
+# _moved first: the old import paths of moved modules (dipc/_moved.py); plants: the package
+# (calling it lists the plant registry)
+from . import _moved, plants
 from ._version import __version__  # noqa: E402, F401  (dipc.__version__)
 from .analysis import metrics  # noqa: E402
 from .controllers.albahkali import control  # noqa: E402
