@@ -408,6 +408,18 @@ def test_a_generic_scenario_refuses_a_run_too_large_and_a_start_off_the_rail_at_
                          "initial_state": [0.5] + [0.0] * 7})
 
 
+def test_a_nan_input_limit_is_refused_on_both_faces():
+    """NaN is no limit and no "none" (inf is): the paper's face refused it, a generic
+    scenario read it as no limit at all."""
+    from dipc.sim.plant_scenario import from_dict as plant_from_dict
+
+    with pytest.raises(dipc.ConfigError, match=r"^<string>: sim\.u1_max = nan: must be"):
+        loads("[sim]\nu1_max = nan")
+    with pytest.raises(dipc.ConfigError, match=r"^sim\.u\*_max = nan: must be a number > 0"):
+        plant_from_dict({"plant": {"kind": "pendubot"}, "sim": {"u1_max": math.nan}})
+    assert plant_from_dict({"plant": {"kind": "pendubot"}, "sim": {"u1_max": math.inf}}).sim.u_max is None
+
+
 def test_the_paper_controller_table_is_read_as_every_registered_controllers_settings():
     """[controller] of the paper's file is read by the registry's one reader: a vector setting
     takes one number for all its entries, as every controller's does (the 0.1 lists still load)."""

@@ -351,8 +351,7 @@ class PlantScenario(ScenarioFile):
 
 def is_plant_scenario(data: dict) -> bool:
     """Whether a scenario's tables choose another pair than the paper's (DIPC + albahkali)."""
-    plant = data.get("plant", {})
-    ctrl = data.get("controller", {})
+    plant, ctrl = data.get("plant", {}), data.get("controller", {})
     pk = plant.get("kind", "dipc") if isinstance(plant, dict) else "dipc"
     ck = ctrl.get("kind", default_controller(pk)) if isinstance(ctrl, dict) else default_controller(pk)
     return pk != "dipc" or ck != "albahkali"
@@ -423,14 +422,10 @@ def read_sim(t: dict, n_state: int) -> dict:
 def _sim(t: dict, pl):
     check_keys("sim", t, sim_keys(pl))
     kw = read_sim(t, pl.n_state)
-    u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
-    if any(math.isfinite(u) for u in u_max):
-        kw["u_max"] = tuple(u_max)
+    kw["u_max"] = tuple(kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names)  # (all inf: None)
     limits = {k[:-7]: kw.pop(k) for k in list(kw) if k.endswith("_limits")}
     if limits:
         kw["joint_limits"] = tuple(limits.items())
-    if isinstance(kw.get("noise_std"), float):
-        kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
     except DipcError as exc:   # u_max is written one per input: u1_max, …
