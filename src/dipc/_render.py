@@ -42,14 +42,6 @@ def where(fn, what: str) -> tuple[str, str]:
     return mod, name
 
 
-def _source_of(mod: str) -> bytes:
-    m = sys.modules.get(mod)
-    try:
-        return inspect.getsource(m).encode()
-    except (OSError, TypeError):
-        return repr(m).encode()
-
-
 @functools.cache
 def _package_fingerprint() -> str:
     """The package's fingerprint, computed once per process (like numba's own view of it)."""
@@ -96,7 +88,11 @@ def render(template: Path, lines, replace: dict, prefix: str, sources,
     h = hashlib.sha256(text.encode())
     h.update(_package_fingerprint().encode())
     for mod in sorted(set(sources)):
-        h.update(_source_of(mod))
+        m = sys.modules.get(mod)
+        try:
+            h.update(inspect.getsource(m).encode())
+        except (OSError, TypeError):   # no source to read: the module's name and place
+            h.update(repr(m).encode())
     name = re.sub(r"\W", "_", prefix) + "_" + h.hexdigest()[:16]
     return name, _header(template, lines, replace) + text
 
