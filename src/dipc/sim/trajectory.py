@@ -88,8 +88,7 @@ class Trajectory:
 
         The file appears only when complete (see :mod:`dipc._outdir`)."""
         path = as_path(path, "path")
-        if path.suffix != ".npz":
-            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+        path = path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
         meta = {"mode_names": list(self.mode_names), "stop_reason": self.stop_reason,
                 "events": [[e.time, e.name, e.data] for e in self.events],
                 "scenario": self.scenario}
