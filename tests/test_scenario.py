@@ -176,6 +176,21 @@ def test_range_errors_reuse_the_core_validation():
     assert str(ours.value) == "<string>: params." + str(core.value)
 
 
+def test_a_prefixed_error_keeps_the_core_error_as_its_cause():
+    """The one line names the key path; the traceback (a notebook's, DIPC_DEBUG's) still
+    reaches the core class's own error through ``__cause__`` (it was cut off ``from None``)."""
+    with pytest.raises(dipc.ParameterError) as core:
+        dipc.PAPER.replace(m2=-0.5)
+    with pytest.raises(dipc.ConfigError) as ours:
+        loads("[params]\nm2 = -0.5")
+    chain, exc = [], ours.value
+    while exc is not None:
+        chain.append(exc)
+        exc = exc.__cause__
+    assert [type(e) for e in chain][-1] is dipc.ParameterError
+    assert str(chain[-1]) == str(core.value)
+
+
 def test_load_scenario_file_errors(tmp_path):
     with pytest.raises(dipc.ConfigError, match="no such file"):
         load_scenario(tmp_path / "missing.toml")
@@ -391,6 +406,18 @@ def test_a_generic_scenario_refuses_a_run_too_large_and_a_start_off_the_rail_at_
                        match=r"^initial_state\.x = 0\.5: must be on the rail, \|x\| ≤ sim\.rail = 0\.2 m"):
         plant_from_dict({"plant": {"kind": "triple"}, "sim": {"rail": 0.2},
                          "initial_state": [0.5] + [0.0] * 7})
+
+
+def test_a_nan_input_limit_is_refused_on_both_faces():
+    """NaN is no limit and no "none" (inf is): the paper's face refused it, a generic
+    scenario read it as no limit at all."""
+    from dipc.sim.plant_scenario import from_dict as plant_from_dict
+
+    with pytest.raises(dipc.ConfigError, match=r"^<string>: sim\.u1_max = nan: must be"):
+        loads("[sim]\nu1_max = nan")
+    with pytest.raises(dipc.ConfigError, match=r"^sim\.u\*_max = nan: must be a number > 0"):
+        plant_from_dict({"plant": {"kind": "pendubot"}, "sim": {"u1_max": math.nan}})
+    assert plant_from_dict({"plant": {"kind": "pendubot"}, "sim": {"u1_max": math.inf}}).sim.u_max is None
 
 
 def test_the_paper_controller_table_is_read_as_every_registered_controllers_settings():

@@ -131,7 +131,7 @@ class Scenario(ScenarioFile):
         plant = _plant_changes(self.plant, self.params)
         # every other check: this run as PlantScenario("dipc", "albahkali"), whose messages
         # name this face's keys (``sim.th1_limits`` for the generic ``sim.joint1_limits``)
-        with prefixed("sim"):
+        with prefixed("sim."):
             check_control_rate(self.config, self.sim.control_rate, self.sim.delay)
         matched = matched_limits(self.config, self.sim)   # as swingup_controller matches them
         try:
@@ -240,7 +240,14 @@ def from_dict(data: dict, source: str = ""):
 def _from_dict(data: dict) -> Scenario:
     check_keys("", data, TOP_KEYS, _SECTIONS)
     kw = read_top(data, _initial_state)
-    kw["params"] = _params(data.get("params", {}))
+    t = data.get("params", {})
+    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
+    name = t.get("preset", "paper")
+    if name not in PRESETS:
+        raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
+    over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
+    with prefixed("params."):
+        kw["params"] = PRESETS[name].replace(**over)
     if "plant" in data:
         check_keys("plant", data["plant"], PLANT_KEYS, _SECTIONS)
         kw["plant"] = {k: v if k == "kind" else _number(f"plant.{k}", v)
@@ -264,16 +271,6 @@ def parse_state(text: str, path: str = "initial_state") -> tuple:
     return _finite_state(path, state_of_text(text, STATE_NAMES, path, _EXAMPLE))
 
 
-def _params(t: dict) -> Params:
-    check_keys("params", t, PARAMS_KEYS, _SECTIONS)
-    name = t.get("preset", "paper")
-    if name not in PRESETS:
-        raise _err("params.preset", name, "one of " + ", ".join(repr(k) for k in sorted(PRESETS)))
-    over = {k: _number(f"params.{k}", v) for k, v in t.items() if k != "preset"}
-    with prefixed("params"):
-        return PRESETS[name].replace(**over)
-
-
 def _controller(t: dict) -> SwingUpConfig:
     """``[controller]`` read as every registered controller's settings are
     (:func:`dipc.core.settings.build` with SwingUpConfig's declared kinds)."""
@@ -284,7 +281,7 @@ def _controller(t: dict) -> SwingUpConfig:
 def _sim(t: dict) -> SimConfig:
     check_keys("sim", t, SIM_KEYS, _SECTIONS)
     kw = read_sim(t, len(STATE_NAMES))
-    with prefixed("sim"):
+    with prefixed("sim."):
         return SimConfig(**kw)
 
 

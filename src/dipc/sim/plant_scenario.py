@@ -179,11 +179,8 @@ def with_source(read, data: dict, source: str = ""):
 def read_top(data: dict, state) -> dict:
     """The top-level keys of a scenario file as the class's keyword arguments (the class checks
     their values): ``state(value)`` reads ``initial_state``."""
-    kw = {k: data[k] for k in ("description", "duration", "seed") if k in data}
-    if "duration" in kw:
-        kw["duration"] = _number("duration", kw["duration"])
-    if "seed" in kw:
-        kw["seed"] = _integer("seed", kw["seed"])
+    readers = {"description": lambda _, v: v, "duration": _number, "seed": _integer}
+    kw = {k: read(k, data[k]) for k, read in readers.items() if k in data}
     if "initial_state" in data:
         kw["initial_state"] = state(data["initial_state"])
     return kw
@@ -225,9 +222,9 @@ class PlantScenario(ScenarioFile):
                        + ", ".join(repr(k) for k in pl.preset_names))
         for path, changes in (("params", self.params), ("plant", self.plant_changes)):
             check_keys(path, dict(changes), pl.param_fields)
-        with prefixed("params"):
+        with prefixed("params."):
             model = self.model_params   # the preset with the overrides, validated
-        with prefixed("plant"):
+        with prefixed("plant."):
             simulated = self.plant_params
         # kept as differences (an equal scenario is an equal value, however it was written)
         for name, new, old in (("params", model, pl.preset(self.preset)),
@@ -237,7 +234,7 @@ class PlantScenario(ScenarioFile):
         sim = RunSettings() if self.sim is None else self.sim
         if not isinstance(sim, RunSettings):
             raise _err("sim", type(sim).__name__, "a dipc.RunSettings")
-        with prefixed("sim"):
+        with prefixed("sim."):
             sim.for_plant(pl)
         # one number for all entries is kept as one per entry (one value, however written)
         sim = dataclasses.replace(
@@ -354,8 +351,7 @@ class PlantScenario(ScenarioFile):
 
 def is_plant_scenario(data: dict) -> bool:
     """Whether a scenario's tables choose another pair than the paper's (DIPC + albahkali)."""
-    plant = data.get("plant", {})
-    ctrl = data.get("controller", {})
+    plant, ctrl = data.get("plant", {}), data.get("controller", {})
     pk = plant.get("kind", "dipc") if isinstance(plant, dict) else "dipc"
     ck = ctrl.get("kind", default_controller(pk)) if isinstance(ctrl, dict) else default_controller(pk)
     return pk != "dipc" or ck != "albahkali"
@@ -368,8 +364,7 @@ def from_dict(data: dict, source: str = "") -> PlantScenario:
 def _from_dict(data: dict) -> PlantScenario:
     check_keys("", data, TOP_KEYS)
     plant_t = dict(data.get("plant", {}))
-    kind = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
-    pl = registered_plant(kind)
+    kind, pl = _kind("plant", plant_t, "dipc", registered_plant, "a plant name (dipc.plants())")
     check_keys("plant", plant_t, ("kind",) + pl.param_fields)
     kw: dict = {"plant": kind,
                 "plant_changes": tuple((k, _number(f"plant.{k}", v)) for k, v in plant_t.items())}
@@ -381,7 +376,7 @@ def _from_dict(data: dict) -> PlantScenario:
     kw["params"] = tuple((k, _number(f"params.{k}", v)) for k, v in params_t.items())
     ctrl_t = dict(data.get("controller", {}))
     kw["controller"] = _kind("controller", ctrl_t, default_controller(kind),
-                             lambda ck: check_pair(kind, ck), "a controller name (dipc.controllers())")
+                             lambda ck: check_pair(kind, ck), "a controller name (dipc.controllers())")[0]
     kw["settings"] = tuple(ctrl_t.items())
     kw["sim"] = _sim(dict(data.get("sim", {})), pl)
     if "rig" in data:
@@ -391,18 +386,18 @@ def _from_dict(data: dict) -> PlantScenario:
     return PlantScenario(**kw)
 
 
-def _kind(section: str, table: dict, default: str, check, what: str) -> str:
+def _kind(section: str, table: dict, default: str, check, what: str) -> tuple:
     """``[section] kind`` popped from ``table`` (a table: checked), ``default`` when absent: a
-    name (``what``) that ``check`` accepts, its refusal under the key's path."""
+    name (``what``) that ``check`` accepts, its refusal under the key's path; with what
+    ``check`` returned."""
     check_keys(section, table, tuple(table))
     kind = table.pop("kind", default)
     if not isinstance(kind, str):
         raise _err(f"{section}.kind", kind, what)
     try:
-        check(kind)
+        return kind, check(kind)
     except DipcError as exc:
         raise ConfigError(f"{section}.kind = {kind!r}: {str(exc).split(': ', 1)[-1]}") from None
-    return kind
 
 
 def read_sim(t: dict, n_state: int) -> dict:
@@ -427,14 +422,10 @@ def read_sim(t: dict, n_state: int) -> dict:
 def _sim(t: dict, pl):
     check_keys("sim", t, sim_keys(pl))
     kw = read_sim(t, pl.n_state)
-    u_max = [kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names]
-    if any(math.isfinite(u) for u in u_max):
-        kw["u_max"] = tuple(u_max)
+    kw["u_max"] = tuple(kw.pop(f"{u}_max", math.inf) for u in pl.inputs.names)  # (all inf: None)
     limits = {k[:-7]: kw.pop(k) for k in list(kw) if k.endswith("_limits")}
     if limits:
         kw["joint_limits"] = tuple(limits.items())
-    if isinstance(kw.get("noise_std"), float):
-        kw["noise_std"] = (kw["noise_std"],)
     try:
         return RunSettings(**kw).for_plant(pl)
     except DipcError as exc:   # u_max is written one per input: u1_max, …
