@@ -211,8 +211,6 @@ def run_roa_study(spec: StudySpec, out, executor: Executor | None = None, force:
                 todo[name] = (v, level, x0, e, _level_task(spec, v, x0))
             if not todo and all(v.done for v in variants):
                 break
-            if not todo:
-                continue
 
             def on_result(name, res, todo=todo):
                 nonlocal computed
