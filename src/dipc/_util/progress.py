@@ -94,7 +94,5 @@ class Progress:
         if self._thread is not None:
             self._stop.set()
             self._thread.join()
-            if self._drawn and self.lines:
-                self._write(self._line()[2:] + "\n")
-            elif self._drawn:
-                self._write("\r\x1b[K")
+            if self._drawn:
+                self._write(self._line()[2:] + "\n" if self.lines else "\r\x1b[K")
