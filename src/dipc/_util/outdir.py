@@ -150,10 +150,9 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
 
 def write_text(path, text: str, overwrite: bool = False, **kw) -> Path:
     """Write ``text`` (UTF-8) to ``path`` with :func:`atomic_write`."""
-    path = as_path(path, kw.get("field", "path"))
-    with atomic_write(path, overwrite, **kw) as tmp:
+    with atomic_write(path, overwrite, **kw) as tmp:   # (it refuses an empty name first)
         tmp.write_text(text, encoding="utf-8")
-    return path
+    return Path(path)
 
 
 def remove_temps(folder) -> None:
