@@ -113,12 +113,10 @@ def sweep_points(sw: SweepSpec, base: dict, rng: np.random.Generator) -> dict[st
     sampled = [a for a in sw.axes if not a.gridded]
     g_cols = grid([axis_levels(a, base) for a in gridded])
     n_grid = len(g_cols[0]) if g_cols else 1
+    s_cols, n_s = [], 1
     if sampled:
         u = (latin_hypercube if sw.sampling == "lhs" else uniform)(sw.n, len(sampled), rng)
-        s_cols = [_map(a, u[:, j], base) for j, a in enumerate(sampled)]
-        n_s = sw.n
-    else:
-        s_cols, n_s = [], 1
+        s_cols, n_s = [_map(a, u[:, j], base) for j, a in enumerate(sampled)], sw.n
     # grid outer, samples inner (every grid point sees the same samples)
     return {**{a.name: np.repeat(c, n_s) for a, c in zip(gridded, g_cols, strict=True)},
             **{a.name: np.tile(c, n_grid) for a, c in zip(sampled, s_cols, strict=True)}}
@@ -252,8 +250,7 @@ def build_plan(spec: StudySpec) -> Plan:
         starts = sweep_points(spec.starts, gbase, rng)
     names: set[str] = {f"start_{s}" for s in spec.axes.state}
     order_key, table = spec.axes.order_key, spec.axes
-    blocks = []
-    varied = {}
+    blocks, varied = [], {}
     for i, sw in enumerate(spec.sweeps):
         sbase = resolve_base(spec, sw.fixed, gbase)
         rng = _seed(spec.seed, 1, i) if sw.seed is None else _seed(sw.seed)
