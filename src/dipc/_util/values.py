@@ -96,12 +96,8 @@ def _toml_value(v) -> str:
         return "true" if v else "false"
     if isinstance(v, int):
         return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
+    if isinstance(v, float):   # (TOML's nan, inf, -inf: Python's own words for them)
+        return repr(v) if math.isfinite(v) else str(float(v))
     if isinstance(v, str):
         return '"' + v.translate(_TOML_ESCAPES) + '"'
     if isinstance(v, (list, tuple)):
