@@ -165,6 +165,24 @@ def test_temporary_names_are_unique_and_publishing_never_clobbers(tmp_path, traj
     assert not [p for p in tmp_path.iterdir() if _outdir.is_temp(p)]
 
 
+def test_without_hard_links_a_name_that_appeared_is_still_refused(tmp_path, monkeypatch):
+    """A file system without hard links (os.link raises OSError): the write is published by a
+    rename, after the name is checked again, so a file that appeared meanwhile is refused with
+    the one line of the first check, and kept; a new name is published whole."""
+    monkeypatch.setattr(os, "link", lambda *a: (_ for _ in ()).throw(OSError("no links")))
+    target = tmp_path / "out.txt"
+    with pytest.raises(dipc.DipcError) as err:
+        with _outdir.atomic_write(target) as tmp:
+            tmp.write_text("mine\n")
+            target.write_text("the user's\n")   # appears while ours is being written
+    assert str(err.value) == (f"path = {str(target)!r}: must be a file that does not exist yet "
+                              "(or pass overwrite=True)")
+    assert target.read_text() == "the user's\n"
+    fresh = _outdir.write_text(tmp_path / "new.txt", "whole\n")
+    assert fresh.read_text() == "whole\n"
+    assert not [q for q in tmp_path.iterdir() if _outdir.is_temp(q)]
+
+
 def test_two_saves_of_one_trajectory_file_interleaved(tmp_path, traj, monkeypatch):
     """Writer B saves the same file while writer A is half-way (A's data written, not yet
     renamed): with a shared temporary name B took A's file away (FileNotFoundError, or A

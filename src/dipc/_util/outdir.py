@@ -138,10 +138,8 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
                 raise field_error(ConfigError, field, str(path),
                                   "a file that does not exist yet (or pass overwrite=True); it "
                                   "appeared while this one was being written") from None
-            except OSError:  # a file system without hard links: check, then rename
-                if path.exists():
-                    raise field_error(ConfigError, field, str(path), "a file that does not "
-                                      "exist yet (or pass overwrite=True)") from None
+            except OSError:  # a file system without hard links: check (as first), then rename
+                check_file(path, overwrite, field)
                 os.replace(tmp, path)
     finally:
         with contextlib.suppress(OSError):
