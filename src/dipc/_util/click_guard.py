@@ -21,12 +21,9 @@ class NonEmpty(click.ParamType):
 
     def convert(self, value, param, ctx):
         if isinstance(value, str) and not value.strip():
-            if isinstance(self.inner, click.Path):
-                where = "give '.' to mean the current folder"
-            elif isinstance(param, click.Argument):
-                where = "give a name"
-            else:
-                where = "leave the option out for its default"
+            where = ("give '.' to mean the current folder" if isinstance(self.inner, click.Path)
+                     else "give a name" if isinstance(param, click.Argument)
+                     else "leave the option out for its default")
             self.fail(f"must not be empty ({where})", param, ctx)
         return self.inner.convert(value, param, ctx)
 
