@@ -11,6 +11,7 @@ then every :attr:`Progress.line_every` seconds, and a last one when it ends.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
 import time
@@ -77,11 +78,9 @@ class Progress:
                 return
 
     def _write(self, text: str) -> None:
-        try:
+        with contextlib.suppress(OSError, ValueError):   # (a closed or broken stream)
             self.stream.write(text)
             self.stream.flush()
-        except (OSError, ValueError):
-            pass
 
     def __enter__(self) -> Progress:
         self._t0 = time.monotonic()
