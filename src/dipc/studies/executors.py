@@ -155,9 +155,9 @@ class LocalExecutor(Executor):
                 futs[self._pool.submit(fn, _with_threads(task, self.threads))] = key
             self._procs = list(getattr(self._pool, "_processes", {}).values()) or self._procs
             broken = False
-            try:
+            try:   # (a broken pool fails every unfinished future: each one is then done)
                 waiting = set(futs)
-                while waiting and not broken:
+                while waiting:
                     # a timed wait: Ctrl-C sent to the process group may be taken by one of the
                     # pool's threads, and then only returning to the interpreter runs Python's
                     # handler; a main thread blocked in an untimed wait never does (the client
@@ -181,12 +181,7 @@ class LocalExecutor(Executor):
             except BaseException:
                 self.terminate()
                 raise
-            if broken:
-                # collect what did finish before the pool broke, then start a fresh pool
-                for f, key in futs.items():
-                    if key in pending and f.done() and not f.cancelled() and f.exception() is None:
-                        on_result(key, f.result())
-                        pending.pop(key, None)
+            if broken:   # every chunk that finished is kept: start a fresh pool for the rest
                 unguarded = self._unguarded_main()
                 self.terminate()
                 if unguarded:
