@@ -81,11 +81,9 @@ def refuse_unlisted(path: Path) -> None:
     """Refuse to replace a file in a study folder that its manifest does not list as the
     study's (a user's own ``figures/x.png`` of the same name as a report figure)."""
     path = Path(path)
-    root = _study_root(path)
-    man = _read_manifest(root) if root is not None else None
+    root, man, rel = _listing(path)
     if man is None or not isinstance(man.get("files"), list):
         return  # not a study folder's file, or dipc 0.1's folder (it kept no list)
-    rel = path.relative_to(root).as_posix()
     if (path.exists() or path.is_symlink()) and rel not in written_files(man):
         raise ConfigError(f"out = {str(root)!r}: holds {rel}, which no study wrote: move it "
                           "away or choose another folder (a study never replaces files it did "
@@ -102,12 +100,14 @@ def save_figure(fig, path: Path, **kw) -> str:
     return path.name
 
 
-def _study_root(path: Path) -> Path | None:
-    """The study folder a written file belongs to: its folder, or the folder above figures/."""
+def _listing(path: Path) -> tuple:
+    """(study folder, its manifest, the file's name in it) of a written file: the folder is
+    the file's, or the one above figures/; (None, None, None) if there is no readable one."""
     for root in (path.parent, path.parent.parent if path.parent.name == "figures" else None):
         if root is not None and (root / "manifest.json").is_file():
-            return root
-    return None
+            man, rel = _read_manifest(root), path.relative_to(root).as_posix()
+            return (root, man, rel) if man is not None else (None, None, None)
+    return None, None, None
 
 
 def _read_manifest(root: Path) -> dict | None:
@@ -130,14 +130,9 @@ def written_files(man: dict | None) -> list[str]:
 
 def record_written(path) -> None:
     """Add ``path`` to the list of files its study folder's manifest says the study wrote."""
-    path = Path(path)
-    root = _study_root(path)
-    if root is None or (path.name == "manifest.json" and path.parent == root):
+    root, man, rel = _listing(Path(path))
+    if man is None or rel == "manifest.json":
         return
-    man = _read_manifest(root)
-    if man is None:
-        return
-    rel = path.relative_to(root).as_posix()
     files = written_files(man)
     if rel not in files:
         _write_manifest(root / "manifest.json", {**man, "files": files + [rel]})
