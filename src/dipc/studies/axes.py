@@ -125,10 +125,7 @@ class AxisTable:
 
     def order_key(self, name: str) -> int:
         """Position of an axis in the table (columns are written in this order)."""
-        try:
-            return list(self.axes).index(name)
-        except ValueError:
-            return len(self.axes)
+        return list(self.axes).index(name) if name in self.axes else len(self.axes)
 
 
 def table_for(plant: str = "dipc", controller: str | None = None) -> AxisTable:
