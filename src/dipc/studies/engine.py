@@ -48,8 +48,7 @@ def run_study(study, out=None, executor: Executor | None = None, force: bool = F
     refuse_in_spawn_bootstrap()
     spec = study if isinstance(study, StudySpec) else load_study(study)
     out = _outdir.as_path(out, "out") if out is not None else Path("results") / spec.name
-    if progress is None:
-        progress = show_progress(quiet)
+    progress = show_progress(quiet) if progress is None else progress
     # the whole study holds the folder: a second study (or command) on it is refused
     with _outdir.folder_lock(out):
         return _run_locked(spec, out, executor, force, report, progress, allow_other_version)
@@ -90,8 +89,7 @@ def _run_locked(spec: StudySpec, out: Path, executor, force: bool, report: bool,
 
         def on_result(nm, res):
             nonlocal computed
-            i = pending[nm]
-            lo, hi = plan.chunk_bounds(i)
+            lo, hi = plan.chunk_bounds(pending[nm])
             rows = plan.rows(lo, hi)
             if not np.array_equal(np.asarray(res["run"]), rows["run"]):
                 raise ConfigError(f"chunk {nm}: the worker returned other runs than asked "
