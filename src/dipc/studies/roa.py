@@ -142,10 +142,8 @@ class _Variant:
     def next_level(self, roa) -> float | None:
         if self.done:
             return None
-        if self.step == 0:
-            return roa.level_max
-        if self.step == 1:
-            return roa.level_min
+        if self.step < 2:   # the bracket first: level_max, then level_min
+            return (roa.level_max, roa.level_min)[self.step]
         if self.step >= roa.max_steps or self.hi / self.lo - 1.0 <= roa.rel_tol:
             self.done = True
             return None
