@@ -138,10 +138,8 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
                 raise field_error(ConfigError, field, str(path),
                                   "a file that does not exist yet (or pass overwrite=True); it "
                                   "appeared while this one was being written") from None
-            except OSError:  # a file system without hard links: check, then rename
-                if path.exists():
-                    raise field_error(ConfigError, field, str(path), "a file that does not "
-                                      "exist yet (or pass overwrite=True)") from None
+            except OSError:  # a file system without hard links: check (as first), then rename
+                check_file(path, overwrite, field)
                 os.replace(tmp, path)
     finally:
         with contextlib.suppress(OSError):
@@ -150,10 +148,9 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
 
 def write_text(path, text: str, overwrite: bool = False, **kw) -> Path:
     """Write ``text`` (UTF-8) to ``path`` with :func:`atomic_write`."""
-    path = as_path(path, kw.get("field", "path"))
-    with atomic_write(path, overwrite, **kw) as tmp:
+    with atomic_write(path, overwrite, **kw) as tmp:   # (it refuses an empty name first)
         tmp.write_text(text, encoding="utf-8")
-    return path
+    return Path(path)
 
 
 def remove_temps(folder) -> None:
