@@ -35,14 +35,6 @@ def _state_space(ch) -> Space:
     return Space(ch.state_names, units, syms, ch.angle_mask, ch.upright, tol)
 
 
-def _dipc() -> Plant:
-    return Plant("dipc", "dipc.plants.dipc.kernels", _state_space(DIPC),
-                 Space(("u1", "u2"), ("N", "N·m")), PARAM_FIELDS, PAPER, PRESETS, Params,
-                 actuated=(0, 2), limits={"rail": 0, "joint1": 2},
-                 description="cart (force u1) + link 1 (torque u2) + passive link 2 (Albahkali, eq. (1)-(4))",
-                 start=PAPER_START)
-
-
 def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Plant:
     """A plant generated from its chain description (kernels in plants/generated/)."""
     ch = shipped(name)
@@ -56,7 +48,12 @@ def _chain_plant(name: str, inputs: Space, limits: dict, description: str) -> Pl
                  description=description, start=hanging)
 
 
-register_plant("dipc", _dipc)
+register_plant("dipc", functools.partial(
+    Plant, "dipc", "dipc.plants.dipc.kernels", _state_space(DIPC),
+    Space(("u1", "u2"), ("N", "N·m")), PARAM_FIELDS, PAPER, PRESETS, Params,
+    actuated=(0, 2), limits={"rail": 0, "joint1": 2},
+    description="cart (force u1) + link 1 (torque u2) + passive link 2 (Albahkali, eq. (1)-(4))",
+    start=PAPER_START))
 for _name, _inputs, _limits, _description in (
         ("double_pendulum", Space(("u1", "u2"), ("N·m", "N·m"), ("τ1", "τ2")), {"joint1": 0},
          "fixed base, torques at joints 1 and 2 (DFKI's double_pendulum; rotors and joint friction)"),
