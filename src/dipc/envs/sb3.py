@@ -127,9 +127,7 @@ class SB3Adapter:
     def _indices(self, indices) -> list[int]:
         if indices is None:
             return list(range(self.num_envs))
-        if isinstance(indices, numbers.Integral):
-            return [int(indices)]
-        return [int(i) for i in indices]
+        return [int(indices)] if isinstance(indices, numbers.Integral) else [int(i) for i in indices]
 
     def get_attr(self, attr_name: str, indices=None) -> list:
         return [getattr(self._base, attr_name)] * len(self._indices(indices))

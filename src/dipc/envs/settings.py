@@ -146,12 +146,8 @@ class EnvSettings:
         return registered_plant(self.plant)
 
     def replace(self, **changes) -> EnvSettings:
-        names = {f.name for f in dataclasses.fields(self)}
-        for k in changes:
-            if k not in names:
-                raise field_error(ConfigError, k, changes[k],
-                                  "a setting of the environment: " + ", ".join(sorted(names)))
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes``, checked as :meth:`of` checks its keywords."""
+        return self.of(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)} | changes)
 
     @classmethod
     def of(cls, **settings) -> EnvSettings:
