@@ -363,31 +363,29 @@ def _dynamics(ch: Chain, d) -> list[str]:
     em, upper = _mass_bias_body(d)
     em.line("return " + _tuple([_tuple(f"M{i}{j}" for i, j in upper),
                                 _tuple(f"H{i}" for i in range(n))]))
-    out = [_kernel("mass_bias", "p, s",
-                   "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
-                   em.lines, opts="INLINE"),
-           _kernel("_deriv", "p, s, u",
-                   ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
-                   _deriv_body(ch, upper, False), opts="INLINE"),
-           _kernel("deriv", "p, s, u",
-                   "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
-                   ["    return _deriv(p, s, u)"]),
-           _kernel("friction_tuple", "a",
-                   "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
-                   [f"    return {_items('a', 2 * n)}"], opts="INLINE"),
-           _kernel("_deriv_friction", "p, s, u, f",
-                   ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
-                   "(dipc._util.scalar.friction) on the right-hand side.",
-                   _deriv_body(ch, upper, True), opts="INLINE")]
-    for name, call, args, doc in (
-            ("rk4_step", "_deriv(p, {}, u)", "p, s, u, h",
-             "One classical Runge–Kutta step of length h with the input u held."),
-            ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
-             "One classical Runge–Kutta step of length h with the input u held and the rig's "
-             "friction f.")):
-        out.append(_kernel(name, args, doc, _rk4_staged(call, ch.n_state),
-                           opts="FAST" if name == "rk4_step" else "INLINE"))
-    return out
+    return [_kernel("mass_bias", "p, s",
+                    "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
+                    em.lines, opts="INLINE"),
+            _kernel("_deriv", "p, s, u",
+                    ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
+                    _deriv_body(ch, upper, False), opts="INLINE"),
+            _kernel("deriv", "p, s, u",
+                    "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
+                    ["    return _deriv(p, s, u)"]),
+            _kernel("friction_tuple", "a",
+                    "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
+                    [f"    return {_items('a', 2 * n)}"], opts="INLINE"),
+            _kernel("_deriv_friction", "p, s, u, f",
+                    ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
+                    "(dipc._util.scalar.friction) on the right-hand side.",
+                    _deriv_body(ch, upper, True), opts="INLINE"),
+            _kernel("rk4_step", "p, s, u, h",
+                    "One classical Runge–Kutta step of length h with the input u held.",
+                    _rk4_staged("_deriv(p, {}, u)", ch.n_state)),
+            _kernel("rk4_step_friction", "p, s, u, f, h",
+                    "One classical Runge–Kutta step of length h with the input u held and the "
+                    "rig's friction f.", _rk4_staged("_deriv_friction(p, {}, u, f)", ch.n_state),
+                    opts="INLINE")]
 
 
 def _energy_positions(ch: Chain, d) -> list[str]:
