@@ -8,6 +8,7 @@ centre-of-mass distances, g and kf > 0, at least :data:`MIN_SIZE`; inertias, rot
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 
@@ -75,8 +76,8 @@ class PlantParams:
         except KeyError:
             raise AttributeError(name) from None
 
-    def __reduce__(self):
-        return _plant_params, (self._fields, self._units, self._values)
+    def __reduce__(self):   # pickle and copy make the object again through the checks
+        return functools.partial(PlantParams, **self._values), (self._fields, self._units)
 
     def __setattr__(self, name, value):
         raise AttributeError("plant parameters are frozen: use replace(**changes)")
@@ -98,8 +99,3 @@ class PlantParams:
 
     def as_dict(self) -> dict[str, float]:
         return dict(self._values)
-
-
-def _plant_params(fields, units, values) -> PlantParams:
-    """A pickled or copied :class:`PlantParams` made again, through its checks."""
-    return PlantParams(fields, units, **values)
