@@ -28,11 +28,12 @@ def observation_layout(plant) -> tuple[tuple[str, ...], list[str], np.ndarray]:
     return names, list(units), np.array(high)
 
 
-def hanging(plant) -> np.ndarray:
-    """The plant at rest with every link hanging down (θ1 = −π/2, the rest 0)."""
-    s = np.zeros(plant.n_state)
-    s[plant.state.angles.index(True)] = -0.5 * math.pi
-    return s
+def centres(plant) -> dict[str, np.ndarray]:
+    """The states the ``hanging`` and ``upright`` starts perturb: the plant at rest with every
+    link hanging down (θ1 = −π/2, the rest 0), and its target."""
+    down = np.zeros(plant.n_state)
+    down[plant.state.angles.index(True)] = -0.5 * math.pi
+    return {"hanging": down, "upright": np.array(plant.state.target, dtype=float)}
 
 
 class Packed:
@@ -154,10 +155,8 @@ def start_state(settings: EnvSettings, rng: np.random.Generator, options) -> np.
         return s.copy()
     kind = opts.get("start", settings.start)
     w = settings.start_noise
-    if kind == "hanging":
-        return hanging(pl) + rng.uniform(-w, w, n)
-    if kind == "upright":
-        return np.array(pl.state.target, dtype=float) + rng.uniform(-w, w, n)
+    if kind in ("hanging", "upright"):
+        return centres(pl)[kind] + rng.uniform(-w, w, n)
     if kind == "uniform":
         s = rng.uniform(-w, w, n)
         half = 0.5 * settings.rail if math.isfinite(settings.rail) else 0.25

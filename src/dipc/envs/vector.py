@@ -13,7 +13,7 @@ from gymnasium.vector.utils import batch_space
 
 from .._util.threads import call_threaded
 from ..errors import ConfigError, field_error
-from ._common import Packed, checked_actions, hanging, noise_stream, observation_layout, start_state
+from ._common import Packed, centres, checked_actions, noise_stream, observation_layout, start_state
 from .kernels import step_module
 from .settings import EnvSettings, _integer, check_memory
 
@@ -77,9 +77,7 @@ class PlantVectorEnv(gym.vector.VectorEnv):
         self._noise_rngs: list = [None] * self.num_envs
         self._started = False
         # the centre of the settings' start distribution when it is a state plus uniform noise
-        self._centre = {"hanging": hanging(self.plant),
-                        "upright": np.array(self.plant.state.target, dtype=float)}.get(
-                            self.settings.start)
+        self._centre = centres(self.plant).get(self.settings.start)
         self._chunk = np.zeros((self.num_envs, NOISE_CHUNK, self._x.n if self._x.noisy else 0))
         self._pos = np.full(self.num_envs, NOISE_CHUNK)  # each one's next row in its chunk
 
