@@ -8,8 +8,7 @@ which :mod:`dipc.loop` runs it inside the one compiled closed loop.
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -60,5 +59,5 @@ def common_kernels(kernels):
     if all(k.step is first.step for k in kernels):
         return first
     if all(k.full_step is first.full_step for k in kernels):
-        return dataclasses.replace(first, step=first.full_step, full=None)
+        return replace(first, step=first.full_step, full=None)
     return None

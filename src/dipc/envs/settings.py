@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,7 +30,7 @@ TASKS = ("swingup", "balance")
 STARTS = ("hanging", "upright", "uniform")
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class EnvSettings:
     """How an environment simulates, observes and scores. Rates in Hz, times in s, SI units.
 
