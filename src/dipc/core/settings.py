@@ -104,15 +104,7 @@ def build(cls, values: dict, plant, path: str = "controller"):
                               f"controller: {', '.join(infos) or 'none'})")
         s = infos[k]
         where = f"{path}.{k}"
-        if s.is_vector:
-            kw[k] = _vector(where, v, s)
-        elif s.kind in _TYPED:
-            types, rule = _TYPED[s.kind]
-            if not isinstance(v, types):
-                raise field_error(ConfigError, where, v, rule)
-            kw[k] = bool(v) if s.kind == "bool" else v
-        else:
-            kw[k] = _scalar(where, v, s.kind)
+        kw[k] = _vector(where, v, s) if s.is_vector else _scalar(where, v, s.kind)
     try:
         return cls(**kw)
     except DipcError as exc:
@@ -121,6 +113,11 @@ def build(cls, values: dict, plant, path: str = "controller"):
 
 
 def _scalar(where, v, kind):
+    if kind in _TYPED:
+        types, rule = _TYPED[kind]
+        if not isinstance(v, types):
+            raise field_error(ConfigError, where, v, rule)
+        return bool(v) if kind == "bool" else v
     if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
         raise field_error(ConfigError, where, v, "an integer" if kind == "int" else "a number")
     if kind == "int":
