@@ -193,18 +193,6 @@ def _drive_lines(em: _Emitter, d, upper) -> None:
         em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
 
 
-def _rotor_energy_lines(em: _Emitter, d) -> str:
-    """Lines for the rotors' kinetic energy ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²; its name."""
-    ch = d.chain
-    names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
-    _unpack(em, ch, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
-    for k in range(1, ch.n_links + 1):
-        carrier = " + ".join(names[:k - 1])
-        em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
-    em.line("Tr = 0.5*(" + " + ".join(f"Ir{k}*r{k}*r{k}" for k in range(1, ch.n_links + 1)) + ")")
-    return "Tr"
-
-
 def _bias_on_link_rates(d, bias):
     """h written on the links' absolute rates ω_k = θ̇1 + … + θ̇k (symbols om<k>): each
     coefficient of a product of rates collected once (fewer operations than the expanded
@@ -392,8 +380,14 @@ def _energy_positions(ch: Chain, d) -> list[str]:
     """energy (T, V) and the positions the plots draw."""
     em = _Emitter()
     t_code, v_code = em.cse(_prelude(em, d, _prepare(d, [d.T_rigid, d.V])))
-    if ch.drives:
-        t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
+    if ch.drives:   # the rotors' kinetic energy Tr = ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²
+        names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
+        _unpack(em, ch, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
+        for k in range(1, ch.n_links + 1):
+            carrier = " + ".join(names[:k - 1])
+            em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
+        em.line("Tr = 0.5*(" + " + ".join(f"Ir{k}*r{k}*r{k}" for k in range(1, ch.n_links + 1)) + ")")
+        t_code = f"({t_code}) + Tr"
     em.line(f"return ({t_code}, {v_code})")
     energy = _kernel("energy", "p, s",
                      "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
