@@ -159,7 +159,23 @@ def _mass_bias_body(d):
     names = [f"M{i}{j}" for i, j in upper] + [f"H{i}" for i in range(n)]
     for nm, code in zip(names, out, strict=True):
         em.line(f"{nm} = {code}")
-    _drive_lines(em, d, upper)
+    ch = d.chain
+    if ch.drives:
+        # the rotors' inertia added to M's entries and the joint friction to h, each after the
+        # rigid-body value (so zero rotors and friction leave it bit for bit); the atan only
+        # where its coefficient is not zero
+        off = 1 if ch.has_cart else 0
+        rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
+        _unpack(em, ch, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
+                               key=ch.param_fields.index))
+        for i, j, e in rot:
+            em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
+        for k in range(1, ch.n_links + 1):
+            rate = f"th{k}d"
+            _unpack(em, ch, (f"b{k}", f"cf{k}", "kf", rate))
+            em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
+            em.line(f"if cf{k} != 0.0:")
+            em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
     return em, upper
 
 
@@ -170,27 +186,6 @@ def _unpack(em: _Emitter, ch: Chain, names) -> None:
             continue
         src = ("p", ch.param_fields) if nm in ch.param_fields else ("s", ch.state_names)
         em.line(f"{nm} = {src[0]}[{src[1].index(nm)}]")
-
-
-def _drive_lines(em: _Emitter, d, upper) -> None:
-    """The rotors' inertia added to M's entries and the joint friction to h, each after the
-    rigid-body value (so zero rotors and friction leave it bit for bit); the atan only where
-    its coefficient is not zero."""
-    ch = d.chain
-    if not ch.drives:
-        return
-    off = 1 if ch.has_cart else 0
-    rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
-    _unpack(em, ch, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
-                           key=ch.param_fields.index))
-    for i, j, e in rot:
-        em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
-    for k in range(1, ch.n_links + 1):
-        rate = f"th{k}d"
-        _unpack(em, ch, (f"b{k}", f"cf{k}", "kf", rate))
-        em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
-        em.line(f"if cf{k} != 0.0:")
-        em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
 
 
 def _bias_on_link_rates(d, bias):
