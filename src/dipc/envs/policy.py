@@ -79,9 +79,8 @@ class ControllerPolicy:
         widths = [2 if pl.state.angles[j] else 1 for j in range(0, pl.n_state, 2)]
         self._pos_at = [sum(widths[:q]) for q in range(len(widths))]
         self._n = pl.n_state
-        self._episode = None
+        self._episode = None          # (the first call resets: the step count, the controller)
         self._prev = None
-        self._k = 0
 
     def reset(self) -> None:
         """Start the controller over (done by itself after each reset of the environment)."""
