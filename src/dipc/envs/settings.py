@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,7 +30,7 @@ TASKS = ("swingup", "balance")
 STARTS = ("hanging", "upright", "uniform")
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class EnvSettings:
     """How an environment simulates, observes and scores. Rates in Hz, times in s, SI units.
 
@@ -146,12 +145,8 @@ class EnvSettings:
         return registered_plant(self.plant)
 
     def replace(self, **changes) -> EnvSettings:
-        names = {f.name for f in dataclasses.fields(self)}
-        for k in changes:
-            if k not in names:
-                raise field_error(ConfigError, k, changes[k],
-                                  "a setting of the environment: " + ", ".join(sorted(names)))
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes``, checked as :meth:`of` checks its keywords."""
+        return self.of(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)} | changes)
 
     @classmethod
     def of(cls, **settings) -> EnvSettings:

@@ -159,7 +159,23 @@ def _mass_bias_body(d):
     names = [f"M{i}{j}" for i, j in upper] + [f"H{i}" for i in range(n)]
     for nm, code in zip(names, out, strict=True):
         em.line(f"{nm} = {code}")
-    _drive_lines(em, d, upper)
+    ch = d.chain
+    if ch.drives:
+        # the rotors' inertia added to M's entries and the joint friction to h, each after the
+        # rigid-body value (so zero rotors and friction leave it bit for bit); the atan only
+        # where its coefficient is not zero
+        off = 1 if ch.has_cart else 0
+        rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
+        _unpack(em, ch, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
+                               key=ch.param_fields.index))
+        for i, j, e in rot:
+            em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
+        for k in range(1, ch.n_links + 1):
+            rate = f"th{k}d"
+            _unpack(em, ch, (f"b{k}", f"cf{k}", "kf", rate))
+            em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
+            em.line(f"if cf{k} != 0.0:")
+            em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
     return em, upper
 
 
@@ -170,39 +186,6 @@ def _unpack(em: _Emitter, ch: Chain, names) -> None:
             continue
         src = ("p", ch.param_fields) if nm in ch.param_fields else ("s", ch.state_names)
         em.line(f"{nm} = {src[0]}[{src[1].index(nm)}]")
-
-
-def _drive_lines(em: _Emitter, d, upper) -> None:
-    """The rotors' inertia added to M's entries and the joint friction to h, each after the
-    rigid-body value (so zero rotors and friction leave it bit for bit); the atan only where
-    its coefficient is not zero."""
-    ch = d.chain
-    if not ch.drives:
-        return
-    off = 1 if ch.has_cart else 0
-    rot = [(i, j, d.M_rotor[i, j]) for i, j in upper if d.M_rotor[i, j] != 0]
-    _unpack(em, ch, sorted({str(x) for _, _, e in rot for x in e.free_symbols},
-                           key=ch.param_fields.index))
-    for i, j, e in rot:
-        em.line(f"M{i}{j} = M{i}{j} + ({em.pr.doprint(e)})")
-    for k in range(1, ch.n_links + 1):
-        rate = f"th{k}d"
-        _unpack(em, ch, (f"b{k}", f"cf{k}", "kf", rate))
-        em.line(f"H{off + k - 1} = H{off + k - 1} + b{k}*{rate}")
-        em.line(f"if cf{k} != 0.0:")
-        em.line(f"    H{off + k - 1} = H{off + k - 1} + cf{k}*atan(kf*{rate})")
-
-
-def _rotor_energy_lines(em: _Emitter, d) -> str:
-    """Lines for the rotors' kinetic energy ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²; its name."""
-    ch = d.chain
-    names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
-    _unpack(em, ch, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
-    for k in range(1, ch.n_links + 1):
-        carrier = " + ".join(names[:k - 1])
-        em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
-    em.line("Tr = 0.5*(" + " + ".join(f"Ir{k}*r{k}*r{k}" for k in range(1, ch.n_links + 1)) + ")")
-    return "Tr"
 
 
 def _bias_on_link_rates(d, bias):
@@ -363,39 +346,43 @@ def _dynamics(ch: Chain, d) -> list[str]:
     em, upper = _mass_bias_body(d)
     em.line("return " + _tuple([_tuple(f"M{i}{j}" for i, j in upper),
                                 _tuple(f"H{i}" for i in range(n))]))
-    out = [_kernel("mass_bias", "p, s",
-                   "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
-                   em.lines, opts="INLINE"),
-           _kernel("_deriv", "p, s, u",
-                   ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
-                   _deriv_body(ch, upper, False), opts="INLINE"),
-           _kernel("deriv", "p, s, u",
-                   "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
-                   ["    return _deriv(p, s, u)"]),
-           _kernel("friction_tuple", "a",
-                   "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
-                   [f"    return {_items('a', 2 * n)}"], opts="INLINE"),
-           _kernel("_deriv_friction", "p, s, u, f",
-                   ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
-                   "(dipc._util.scalar.friction) on the right-hand side.",
-                   _deriv_body(ch, upper, True), opts="INLINE")]
-    for name, call, args, doc in (
-            ("rk4_step", "_deriv(p, {}, u)", "p, s, u, h",
-             "One classical Runge–Kutta step of length h with the input u held."),
-            ("rk4_step_friction", "_deriv_friction(p, {}, u, f)", "p, s, u, f, h",
-             "One classical Runge–Kutta step of length h with the input u held and the rig's "
-             "friction f.")):
-        out.append(_kernel(name, args, doc, _rk4_staged(call, ch.n_state),
-                           opts="FAST" if name == "rk4_step" else "INLINE"))
-    return out
+    return [_kernel("mass_bias", "p, s",
+                    "(M's upper triangle row by row, h) at state s: M(q)·q̈ + h(q, q̇) = B·u.",
+                    em.lines, opts="INLINE"),
+            _kernel("_deriv", "p, s, u",
+                    ":func:`deriv`, inlined into its callers (the stage loop of :func:`rk4_step`).",
+                    _deriv_body(ch, upper, False), opts="INLINE"),
+            _kernel("deriv", "p, s, u",
+                    "ds/dt at state s with input u: q̈ from M·q̈ = B·u − h by an unrolled LDLᵀ.",
+                    ["    return _deriv(p, s, u)"]),
+            _kernel("friction_tuple", "a",
+                    "The rig's friction array (Coulomb, viscous per coordinate) as a tuple.",
+                    [f"    return {_items('a', 2 * n)}"], opts="INLINE"),
+            _kernel("_deriv_friction", "p, s, u, f",
+                    ":func:`deriv` with the rig's friction f = (c, b) per coordinate "
+                    "(dipc._util.scalar.friction) on the right-hand side.",
+                    _deriv_body(ch, upper, True), opts="INLINE"),
+            _kernel("rk4_step", "p, s, u, h",
+                    "One classical Runge–Kutta step of length h with the input u held.",
+                    _rk4_staged("_deriv(p, {}, u)", ch.n_state)),
+            _kernel("rk4_step_friction", "p, s, u, f, h",
+                    "One classical Runge–Kutta step of length h with the input u held and the "
+                    "rig's friction f.", _rk4_staged("_deriv_friction(p, {}, u, f)", ch.n_state),
+                    opts="INLINE")]
 
 
 def _energy_positions(ch: Chain, d) -> list[str]:
     """energy (T, V) and the positions the plots draw."""
     em = _Emitter()
     t_code, v_code = em.cse(_prelude(em, d, _prepare(d, [d.T_rigid, d.V])))
-    if ch.drives:
-        t_code = f"({t_code}) + {_rotor_energy_lines(em, d)}"
+    if ch.drives:   # the rotors' kinetic energy Tr = ½·Σ Ir_i·(φ̇_{i−1} − gr_i·θ̇_i)²
+        names = [f"th{k}d" for k in range(1, ch.n_links + 1)]
+        _unpack(em, ch, [f for k in range(1, ch.n_links + 1) for f in (f"Ir{k}", f"gr{k}")] + names)
+        for k in range(1, ch.n_links + 1):
+            carrier = " + ".join(names[:k - 1])
+            em.line(f"r{k} = " + (f"{carrier} - " if carrier else "-") + f"gr{k}*th{k}d")
+        em.line("Tr = 0.5*(" + " + ".join(f"Ir{k}*r{k}*r{k}" for k in range(1, ch.n_links + 1)) + ")")
+        t_code = f"({t_code}) + Tr"
     em.line(f"return ({t_code}, {v_code})")
     energy = _kernel("energy", "p, s",
                      "(T, V): kinetic" + (" (links and rotors)" if ch.drives else "")
