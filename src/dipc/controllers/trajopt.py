@@ -258,22 +258,16 @@ def _weights(plant, s: TrajoptSettings):
 
 def resolved(plant, s: TrajoptSettings) -> TrajoptSettings:
     """The settings made concrete: objective ``auto`` ``dfki`` on a plant of one input (the dfki
-    leaderboard's pendubot), else ``effort``; an unset ``plan_start`` the plant's start."""
+    leaderboard's pendubot), else ``effort``; an unset ``plan_start`` the plant's start (one
+    line if a set one's size is not the plant's state's)."""
     if s.objective == "auto":
         s = dataclasses.replace(s, objective="dfki" if plant.n_input == 1 else "effort")
     if _unset(s.plan_start):
         s = dataclasses.replace(s, plan_start=tuple(float(v) for v in plant.start))
-    return s
-
-
-def start_of(plant, s: TrajoptSettings) -> np.ndarray:
-    """The plan's start: ``plan_start``, else the plant's start (one line if its size is not the
-    plant's state's)."""
-    x0 = np.asarray(plant.start if _unset(s.plan_start) else s.plan_start, dtype=float)
-    if x0.shape != (plant.n_state,):
+    if len(s.plan_start) != plant.n_state:
         raise field_error(ConfigError, "plan_start", list(s.plan_start),
                           f"{plant.n_state} finite numbers (one per state entry of the {plant.name})")
-    return x0
+    return s
 
 
 # --------------------------------------------------------------------------- the plan
@@ -444,7 +438,7 @@ def _nlp(plant, params, s: TrajoptSettings, rate: float, guess: Plan | None = No
     f = casadi_dynamics(plant.name)
     n, ns, nu = s.knots, plant.n_state, plant.n_input
     pts = 2 * n + 1
-    x0 = start_of(plant, s)
+    x0 = np.asarray(s.plan_start, dtype=float)
     xf = end_state(plant, x0)
     t0 = time.perf_counter()
     opti = ca.Opti()
@@ -635,7 +629,6 @@ class Trajopt(KernelFace):
         if s.objective == "dfki" and plant.n_input != 1:
             raise field_error(ConfigError, "objective", "dfki", "used on a plant of one input "
                               "(the dfki rules' pendubot)")
-        start_of(plant, s)
         q, r = _weights(plant, s)
         if not unset_weights(s.catch_r):
             r = _weights(plant, dataclasses.replace(s, r=s.catch_r))[1]
