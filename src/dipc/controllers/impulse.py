@@ -183,9 +183,11 @@ class ImpulseSwing(KernelFace):
                    metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
                             "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
 
-    def _energy_top(self, plant, p, roles):
-        """(p0, E_nT): the model without the passive link's mass and inertia, and the passive
-        link's energy over link k upright, the held coordinates at their targets, at rest (G5)."""
+    def _config_array(self, plant, p, roles, rate):
+        """(cfg, p0): the configuration block (the shared slots, then the chain's) and p0, the
+        model without the passive link's mass and inertia; ``e_top`` E_nT, the passive link's
+        energy over link k upright, the held coordinates at their targets, at rest (G5)."""
+        s = self.settings_
         k, n, th0, hold, _ = roles
         fields = plant.param_fields
         p0 = p.copy()
@@ -200,13 +202,7 @@ class ImpulseSwing(KernelFace):
         top[0::2] = hold
         top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
-        return p0, float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
-
-    def _config_array(self, plant, p, roles, rate):
-        """(cfg, p0): the configuration block (the shared slots, then the chain's) and p0."""
-        s = self.settings_
-        k, n, th0, _, _ = roles
-        p0, e_up = self._energy_top(plant, p, roles)
+        e_up = float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
         self.e_top = e_up
         cfg = np.zeros(ik.N_CFG)
         s.fill_shared(cfg, self.k3, 1.0 / rate, e_up)
