@@ -38,26 +38,25 @@ class KernelFace:
 
     def _bind(self, kernels: tuple, config: np.ndarray, memory_size: int, mode_slot: int,
               catch_mode: int = -1, metrics: dict | None = None) -> None:
-        self._prepare, self._reset, self._step = kernels
         self.config, self.memory = config, np.zeros(memory_size)
-        self._slots = (mode_slot, catch_mode, metrics or {})
-        self._ctx = self._prepare(config)
+        self._compiled = CompiledController(*kernels, config, self.memory, mode_slot=mode_slot,
+                                            catch_mode=catch_mode, metrics=metrics or {})
+        self._ctx = kernels[0](config)
         self.reset()
 
     @property
     def mode_code(self) -> int:
-        return int(self.memory[self._slots[0]])
+        return int(self.memory[self._compiled.mode_slot])
 
     def reset(self) -> None:
-        self._reset(self.memory, *self._ctx)
+        self._compiled.reset(self.memory, *self._ctx)
 
     def __call__(self, t, measured):
-        return self._step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
+        c = self._compiled
+        return c.step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
 
     def compiled(self) -> CompiledController:
-        mode_slot, catch_mode, metrics = self._slots
-        return CompiledController(self._prepare, self._reset, self._step, self.config, self.memory,
-                                  mode_slot=mode_slot, catch_mode=catch_mode, metrics=dict(metrics))
+        return self._compiled
 
 
 class CompiledPump(KernelFace):
