@@ -114,9 +114,7 @@ _STEPS = {1: step_1, 2: step_2, 3: step_3}
 
 @dataclass(frozen=True)
 class LQRSettings:
-    """The settings of the registry's ``lqr``: the diagonals of Q and R (one weight per state
-    entry and per input), and whether the design is discrete (for the sampled loop at the
-    control rate, the default) or continuous."""
+    """The settings of the registry's ``lqr`` (one weight per state entry and per input)."""
 
     q: tuple | None = per_state(1.0, doc="diagonal of Q (weight on each state error)")
     r: tuple | None = per_input(1.0, doc="diagonal of R (weight on each input)")
@@ -178,11 +176,8 @@ class LQR:
                 "lqr_r": self.r.tolist(), "control_rate": self.control_rate,
                 "equilibrium": self.equilibrium.tolist(), "K": self.K.tolist()}
 
-    def config_array(self) -> np.ndarray:
+    def compiled(self) -> CompiledController:
         n, m = self.plant.n_state, self.plant.n_input
         ang = np.array(self.plant.state.angles, dtype=float)
-        return np.concatenate([[n, m], self.K.ravel(), self.equilibrium, ang, self.u_eq])
-
-    def compiled(self) -> CompiledController:
-        return CompiledController(prepare, reset, _STEPS[self.plant.n_input], self.config_array(),
-                                  self.memory, mode_slot=-1, catch_mode=0)
+        config = np.concatenate([[n, m], self.K.ravel(), self.equilibrium, ang, self.u_eq])
+        return CompiledController(prepare, reset, _STEPS[m], config, self.memory, catch_mode=0)
