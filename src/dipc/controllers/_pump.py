@@ -84,9 +84,8 @@ class CompiledPump(KernelFace):
         self.gains = tuple(float(getattr(s, k)) for k in self.gain_names)
         energy = float(sum(plant.energy(plant.state.target, self.params)))
         setattr(self, self.energy_name, energy)
-        prepare, step, _ = self.kernels
         config = np.concatenate([plant.param_array(self.params), self.gains, [energy]])
-        self._bind((prepare, reset, step), config, MEMORY.size, M_MODE,
+        self._bind((self.kernels[0], reset, self.kernels[1]), config, MEMORY.size, M_MODE,
                    metrics={"lyapunov_end": M_LYAP})
 
     def _check(self, settings) -> None:

@@ -118,8 +118,7 @@ def step(t, y, mem, p, g, e_up):
 
 @dataclass(frozen=True)
 class EnergySettings:
-    """The settings of the registry's ``energy``: the pump's gain and saturation, the PD gains
-    of the cart and of link 1 (on their accelerations), and the catch's levels.
+    """The settings of the registry's ``energy`` (the PD gains act on the accelerations).
 
     The defaults are the pick of the seeded search of ``benchmarks/energy_gains.py`` (its own
     random starts, not the benchmark's; docs/comparison.md)."""

@@ -121,10 +121,9 @@ class Hybrid:
 
         s = HybridSettings() if settings is None else settings
         own = {f.name: getattr(s, f.name) for f in dataclasses.fields(TrajoptSettings)}
-        if plant.name in HYBRID_WEIGHTS:    # HYBRID_WEIGHTS' q and r where those are unset
-            own.update({k: w for k, w in zip(("q", "r"), HYBRID_WEIGHTS[plant.name], strict=True)
-                        if unset_weights(own[k])})
-        plan_s = TrajoptSettings(**own)
+        # HYBRID_WEIGHTS' q and r where those are unset (on another plant: trajopt's own)
+        hw = dict(zip(("q", "r"), HYBRID_WEIGHTS.get(plant.name, (s.q, s.r)), strict=True))
+        plan_s = TrajoptSettings(**(own | {k: w for k, w in hw.items() if unset_weights(own[k])}))
         self.settings_ = s
         self.plant = plant
         rs = recover_settings(plant, s.recover_box)      # a bad box refused before planning
