@@ -110,7 +110,8 @@ class CompiledPump(KernelFace):
         from .switch import Switch
 
         if plant.name != cls.plant_name:
-            raise field_error(ConfigError, "controller", cls.name, f"used on the {cls.plant_name!r} plant")
+            raise field_error(ConfigError, "controller", cls.name,
+                              f"used on the {cls.plant_name!r} plant")
         s = cls.settings_class(**settings)
         catch = LQR(plant, params, *catch_weights(plant, None, filled(s, plant).get("r")),
                     control_rate=control_rate)

@@ -43,9 +43,8 @@ def check_positive(obj, names, or_zero: bool = False, or_inf: str = "") -> None:
     one line; with ``or_inf``, the refusal's text, also inf."""
     for name in names:
         v = getattr(obj, name)
-        if not (_real(v) and (v >= 0 if or_zero else v > 0) and (or_inf or math.isfinite(v))):
-            raise field_error(ConfigError, name, v,
-                              or_inf or f"a finite number {'≥' if or_zero else '>'} 0")
+        ok = _real(v) and (v >= 0 if or_zero else v > 0) and (or_inf or math.isfinite(v))
+        need(obj, name, ok, or_inf or f"a finite number {'≥' if or_zero else '>'} 0")
 
 
 def check_levels(obj) -> None:
@@ -70,8 +69,7 @@ def check_pairs(obj, names, allowed: str) -> None:
 
 def check_flags(obj, names) -> None:
     for name in names:
-        if not isinstance(getattr(obj, name), bool):
-            raise field_error(ConfigError, name, getattr(obj, name), "true or false")
+        need(obj, name, isinstance(getattr(obj, name), bool), "true or false")
 
 
 @dataclass(frozen=True)

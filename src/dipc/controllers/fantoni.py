@@ -78,9 +78,8 @@ def step(t, y, mem, p, g, e_top):
 
 @dataclass(frozen=True)
 class FantoniSettings:
-    """The settings of ``fantoni``: the Lyapunov function's weights, the damping gain and the
-    catch. The defaults are the pick of the seeded search of ``benchmarks/fantoni_gains.py``
-    (its own starts, not the dfki box's; docs/generalization.md)."""
+    """The settings of ``fantoni``. The defaults are the pick of the seeded search of
+    ``benchmarks/fantoni_gains.py`` (its own starts, not the dfki box's; docs/generalization.md)."""
 
     k_e: float = setting(1.0, "", "weight of the energy error ½·kE·Ẽ² in V (the law depends "
                          "on the gains' ratios only)")

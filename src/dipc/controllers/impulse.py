@@ -202,8 +202,8 @@ class ImpulseSwing(KernelFace):
         top[0::2] = hold
         top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
-        e_up = float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
-        self.e_top = e_up
+        e_up = sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top)))
+        self.e_top = e_up = float(e_up)
         cfg = np.zeros(ik.N_CFG)
         s.fill_shared(cfg, self.k3, 1.0 / rate, e_up)
         get = dict(zip(plant.param_fields, p, strict=True))
