@@ -158,15 +158,14 @@ class ImpulseSwing(KernelFace):
     mode_names = ik.MODE_NAMES
 
     def __init__(self, plant, params, settings: ImpulseSettings, control_rate: float, P):
-        s = settings
         rate = float(control_rate)
-        k3 = min(1000.0, rate) if s.k3 is None else s.k3
-        if max(k3, s.k2) > rate * (1 + 1e-12):
+        k3 = min(1000.0, rate) if settings.k3 is None else settings.k3
+        if max(k3, settings.k2) > rate * (1 + 1e-12):
             raise field_error(ConfigError, "k3", k3, f"≤ the control rate {rate:g} Hz: sampled every "
                               "1/f, the brake ψ̈ = −k3·ψ̇ scales ψ̇ by (1 − k3/f) per sample, which "
                               "alternates for k3/f > 1 and diverges for k3/f > 2")
         self.k3 = k3
-        self.plant, self.params, self.settings_ = plant, params, s
+        self.plant, self.params, self.settings_ = plant, params, settings
         roles = chain_roles(plant)
         k, n, th0 = roles[:3]
         need = (f"m{n - th0 + 1}", f"I{n - th0 + 1}", f"d{n - th0 + 1}", f"l{k - th0 + 1}", "g")

@@ -550,10 +550,9 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     s = resolved(plant, s)
     key = cache_key(plant, params, s, rate)
     path = cache_dir() / f"plan-{key[:32]}.json"
-    pts = 2 * s.knots + 1
     if path.is_file():
         try:
-            pl = _load(path, key, pts, plant.n_state, plant.n_input)
+            pl = _load(path, key, 2 * s.knots + 1, plant.n_state, plant.n_input)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
                           "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
