@@ -358,9 +358,9 @@ def _solve(plant, params, s: TrajoptSettings, rate: float) -> Plan:
     return second
 
 
-def _simpson(ca, v, h, pts: int):
-    """∫ v dt over the plan by Simpson's rule on its points (spaced h/2; v a row of pts)."""
-    w = np.ones(pts)
+def _simpson(ca, v, h):
+    """∫ v dt over the plan by Simpson's rule on its points (spaced h/2; v a row of them)."""
+    w = np.ones(v.shape[1])
     w[1::2] = 4.0
     w[2:-1:2] = 2.0
     return h / 6 * ca.dot(ca.DM(w), v.T)
@@ -391,10 +391,10 @@ def plan_criteria(plant, params, X, U, T, rate: float, duration: float) -> dict:
     du = U[:, 1:] - U[:, :-1]
     n_samples = duration * rate
     below = 0.5 * (1.0 + ca.tanh((top - tip) / TIP_WIDTH))
-    return {"swingup_time": _simpson(ca, below, h, pts), "energy": _simpson(ca, power, h, pts),
-            "input_cost": _simpson(ca, ca.sum1(U * U), h, pts),
+    return {"swingup_time": _simpson(ca, below, h), "energy": _simpson(ca, power, h),
+            "input_cost": _simpson(ca, ca.sum1(U * U), h),
             "smoothness": ca.sqrt(ca.sumsqr(du) * (2.0 / h) / rate / n_samples + 1e-12),
-            "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h, pts)}
+            "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h)}
 
 
 def _objective(plant, params, s: TrajoptSettings, X, U, T, rate: float, linear: bool):
@@ -404,13 +404,12 @@ def _objective(plant, params, s: TrajoptSettings, X, U, T, rate: float, linear: 
     from ..dfki import NORMS
 
     _, r = _weights(plant, s)
-    pts = X.shape[1]
     if s.objective == "dfki":
         c = plan_criteria(plant, params, X, U, T, rate, s.run_duration)
         arg = [math.pi * c[k] / n for k, n in NORMS.items()]
         return sum(arg) if linear else sum(ca.tanh(a) for a in arg)
     h = T / s.knots
-    effort = _simpson(ca, ca.sum1(U * (np.diag(r)[:, None] * U)), h, pts)   # ∫uᵀRu dt
+    effort = _simpson(ca, ca.sum1(U * (np.diag(r)[:, None] * U)), h)   # ∫uᵀRu dt
     return T + s.effort_weight * effort if s.objective == "time" else effort
 
 
