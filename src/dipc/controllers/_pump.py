@@ -12,6 +12,7 @@ from .._util.jit import njit
 from .._util.scalar import FAST
 from ..core.controller import CompiledController
 from ..core.layout import Layout
+from ..errors import ConfigError, field_error
 
 #: a pump's memory: the mode code (0 = pump) and the last value of its Lyapunov function
 MEMORY = Layout(("mode", 1), ("lyapunov", 1))
@@ -37,32 +38,31 @@ class KernelFace:
 
     def _bind(self, kernels: tuple, config: np.ndarray, memory_size: int, mode_slot: int,
               catch_mode: int = -1, metrics: dict | None = None) -> None:
-        self._prepare, self._reset, self._step = kernels
         self.config, self.memory = config, np.zeros(memory_size)
-        self._slots = (mode_slot, catch_mode, metrics or {})
-        self._ctx = self._prepare(config)
+        self._compiled = CompiledController(*kernels, config, self.memory, mode_slot=mode_slot,
+                                            catch_mode=catch_mode, metrics=metrics or {})
+        self._ctx = kernels[0](config)
         self.reset()
 
     @property
     def mode_code(self) -> int:
-        return int(self.memory[self._slots[0]])
+        return int(self.memory[self._compiled.mode_slot])
 
     def reset(self) -> None:
-        self._reset(self.memory, *self._ctx)
+        self._compiled.reset(self.memory, *self._ctx)
 
     def __call__(self, t, measured):
-        return self._step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
+        c = self._compiled
+        return c.step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
 
     def compiled(self) -> CompiledController:
-        mode_slot, catch_mode, metrics = self._slots
-        return CompiledController(self._prepare, self._reset, self._step, self.config, self.memory,
-                                  mode_slot=mode_slot, catch_mode=catch_mode, metrics=dict(metrics))
+        return self._compiled
 
 
 class CompiledPump(KernelFace):
     """One mode, ``pump``: a subclass sets :attr:`kernels` (``prepare``, ``step``, ``law`` of its
     module), :attr:`gain_names` (its settings' gains in the configuration's order), its
-    :attr:`settings_class`, the ``settings`` type name and its energy target's name. Made of the
+    :attr:`settings_class`, its registry name, its one plant's and its energy target's. Made of the
     plant, the model's parameters (default the plant's) and the settings (default the class's),
     checked by :meth:`_check`; the configuration row is [params, gains, energy target], the
     target the plant's energy at its target state. ``law(measured)`` gives the law's quantities
@@ -72,7 +72,8 @@ class CompiledPump(KernelFace):
     kernels: tuple
     gain_names: tuple
     settings_class: type
-    settings_type: str
+    name: str
+    plant_name: str
     energy_name: str
 
     def __init__(self, plant, params=None, settings=None):
@@ -83,9 +84,8 @@ class CompiledPump(KernelFace):
         self.gains = tuple(float(getattr(s, k)) for k in self.gain_names)
         energy = float(sum(plant.energy(plant.state.target, self.params)))
         setattr(self, self.energy_name, energy)
-        prepare, step, _ = self.kernels
         config = np.concatenate([plant.param_array(self.params), self.gains, [energy]])
-        self._bind((prepare, reset, step), config, MEMORY.size, M_MODE,
+        self._bind((self.kernels[0], reset, self.kernels[1]), config, MEMORY.size, M_MODE,
                    metrics={"lyapunov_end": M_LYAP})
 
     def _check(self, settings) -> None:
@@ -95,5 +95,24 @@ class CompiledPump(KernelFace):
         return self.kernels[2](*self._ctx, tuple(float(v) for v in measured))
 
     def settings(self) -> dict:
-        return {"type": self.settings_type, **dict(zip(self.gain_names, self.gains, strict=True)),
+        return {"type": f"{self.name}_pump", **dict(zip(self.gain_names, self.gains, strict=True)),
                 self.energy_name: getattr(self, self.energy_name)}
+
+    @classmethod
+    def make(cls, plant, params=None, control_rate=1000.0, **settings):
+        """The registry's factory: the pump, then the LQR catch (the plant's default Q and R,
+        :func:`~dipc.controllers.impulse.catch_weights`, R the settings' ``r`` where they have
+        one and it is set; discrete at the control rate) through
+        :class:`~dipc.controllers.switch.Switch`."""
+        from ..core.settings import filled
+        from .impulse import catch_weights
+        from .lqr import LQR
+        from .switch import Switch
+
+        if plant.name != cls.plant_name:
+            raise field_error(ConfigError, "controller", cls.name,
+                              f"used on the {cls.plant_name!r} plant")
+        s = cls.settings_class(**settings)
+        catch = LQR(plant, params, *catch_weights(plant, None, filled(s, plant).get("r")),
+                    control_rate=control_rate)
+        return Switch(cls(plant, params, s), catch, enter=s.catch_level, leave=s.lost_level)

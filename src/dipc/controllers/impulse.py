@@ -158,15 +158,14 @@ class ImpulseSwing(KernelFace):
     mode_names = ik.MODE_NAMES
 
     def __init__(self, plant, params, settings: ImpulseSettings, control_rate: float, P):
-        s = settings
         rate = float(control_rate)
-        k3 = min(1000.0, rate) if s.k3 is None else s.k3
-        if max(k3, s.k2) > rate * (1 + 1e-12):
+        k3 = min(1000.0, rate) if settings.k3 is None else settings.k3
+        if max(k3, settings.k2) > rate * (1 + 1e-12):
             raise field_error(ConfigError, "k3", k3, f"≤ the control rate {rate:g} Hz: sampled every "
                               "1/f, the brake ψ̈ = −k3·ψ̇ scales ψ̇ by (1 − k3/f) per sample, which "
                               "alternates for k3/f > 1 and diverges for k3/f > 2")
         self.k3 = k3
-        self.plant, self.params, self.settings_ = plant, params, s
+        self.plant, self.params, self.settings_ = plant, params, settings
         roles = chain_roles(plant)
         k, n, th0 = roles[:3]
         need = (f"m{n - th0 + 1}", f"I{n - th0 + 1}", f"d{n - th0 + 1}", f"l{k - th0 + 1}", "g")
@@ -183,9 +182,11 @@ class ImpulseSwing(KernelFace):
                    metrics={"t_pump_end": sv.S_T_PUMP_END, "maneuvers": sv.S_MANEUVERS,
                             "drains": sv.S_DRAINS, "missed": sv.S_N_MISSED})
 
-    def _energy_top(self, plant, p, roles):
-        """(p0, E_nT): the model without the passive link's mass and inertia, and the passive
-        link's energy over link k upright, the held coordinates at their targets, at rest (G5)."""
+    def _config_array(self, plant, p, roles, rate):
+        """(cfg, p0): the configuration block (the shared slots, then the chain's) and p0, the
+        model without the passive link's mass and inertia; ``e_top`` E_nT, the passive link's
+        energy over link k upright, the held coordinates at their targets, at rest (G5)."""
+        s = self.settings_
         k, n, th0, hold, _ = roles
         fields = plant.param_fields
         p0 = p.copy()
@@ -200,14 +201,8 @@ class ImpulseSwing(KernelFace):
         top[0::2] = hold
         top[2 * k] = ik.HALF_PI - sum(top[2 * j] for j in range(th0, k))
         kern = plant.k
-        return p0, float(sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top))))
-
-    def _config_array(self, plant, p, roles, rate):
-        """(cfg, p0): the configuration block (the shared slots, then the chain's) and p0."""
-        s = self.settings_
-        k, n, th0, _, _ = roles
-        p0, e_up = self._energy_top(plant, p, roles)
-        self.e_top = e_up
+        e_up = sum(kern.energy(tuple(p), tuple(top))) - sum(kern.energy(tuple(p0), tuple(top)))
+        self.e_top = e_up = float(e_up)
         cfg = np.zeros(ik.N_CFG)
         s.fill_shared(cfg, self.k3, 1.0 / rate, e_up)
         get = dict(zip(plant.param_fields, p, strict=True))

@@ -258,22 +258,16 @@ def _weights(plant, s: TrajoptSettings):
 
 def resolved(plant, s: TrajoptSettings) -> TrajoptSettings:
     """The settings made concrete: objective ``auto`` ``dfki`` on a plant of one input (the dfki
-    leaderboard's pendubot), else ``effort``; an unset ``plan_start`` the plant's start."""
+    leaderboard's pendubot), else ``effort``; an unset ``plan_start`` the plant's start (one
+    line if a set one's size is not the plant's state's)."""
     if s.objective == "auto":
         s = dataclasses.replace(s, objective="dfki" if plant.n_input == 1 else "effort")
     if _unset(s.plan_start):
         s = dataclasses.replace(s, plan_start=tuple(float(v) for v in plant.start))
-    return s
-
-
-def start_of(plant, s: TrajoptSettings) -> np.ndarray:
-    """The plan's start: ``plan_start``, else the plant's start (one line if its size is not the
-    plant's state's)."""
-    x0 = np.asarray(plant.start if _unset(s.plan_start) else s.plan_start, dtype=float)
-    if x0.shape != (plant.n_state,):
+    if len(s.plan_start) != plant.n_state:
         raise field_error(ConfigError, "plan_start", list(s.plan_start),
                           f"{plant.n_state} finite numbers (one per state entry of the {plant.name})")
-    return x0
+    return s
 
 
 # --------------------------------------------------------------------------- the plan
@@ -364,9 +358,9 @@ def _solve(plant, params, s: TrajoptSettings, rate: float) -> Plan:
     return second
 
 
-def _simpson(ca, v, h, pts: int):
-    """∫ v dt over the plan by Simpson's rule on its points (spaced h/2; v a row of pts)."""
-    w = np.ones(pts)
+def _simpson(ca, v, h):
+    """∫ v dt over the plan by Simpson's rule on its points (spaced h/2; v a row of them)."""
+    w = np.ones(v.shape[1])
     w[1::2] = 4.0
     w[2:-1:2] = 2.0
     return h / 6 * ca.dot(ca.DM(w), v.T)
@@ -397,10 +391,10 @@ def plan_criteria(plant, params, X, U, T, rate: float, duration: float) -> dict:
     du = U[:, 1:] - U[:, :-1]
     n_samples = duration * rate
     below = 0.5 * (1.0 + ca.tanh((top - tip) / TIP_WIDTH))
-    return {"swingup_time": _simpson(ca, below, h, pts), "energy": _simpson(ca, power, h, pts),
-            "input_cost": _simpson(ca, ca.sum1(U * U), h, pts),
+    return {"swingup_time": _simpson(ca, below, h), "energy": _simpson(ca, power, h),
+            "input_cost": _simpson(ca, ca.sum1(U * U), h),
             "smoothness": ca.sqrt(ca.sumsqr(du) * (2.0 / h) / rate / n_samples + 1e-12),
-            "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h, pts)}
+            "velocity_cost": _simpson(ca, ca.sum1(rates * rates), h)}
 
 
 def _objective(plant, params, s: TrajoptSettings, X, U, T, rate: float, linear: bool):
@@ -410,13 +404,12 @@ def _objective(plant, params, s: TrajoptSettings, X, U, T, rate: float, linear: 
     from ..dfki import NORMS
 
     _, r = _weights(plant, s)
-    pts = X.shape[1]
     if s.objective == "dfki":
         c = plan_criteria(plant, params, X, U, T, rate, s.run_duration)
         arg = [math.pi * c[k] / n for k, n in NORMS.items()]
         return sum(arg) if linear else sum(ca.tanh(a) for a in arg)
     h = T / s.knots
-    effort = _simpson(ca, ca.sum1(U * (np.diag(r)[:, None] * U)), h, pts)   # ∫uᵀRu dt
+    effort = _simpson(ca, ca.sum1(U * (np.diag(r)[:, None] * U)), h)   # ∫uᵀRu dt
     return T + s.effort_weight * effort if s.objective == "time" else effort
 
 
@@ -444,7 +437,7 @@ def _nlp(plant, params, s: TrajoptSettings, rate: float, guess: Plan | None = No
     f = casadi_dynamics(plant.name)
     n, ns, nu = s.knots, plant.n_state, plant.n_input
     pts = 2 * n + 1
-    x0 = start_of(plant, s)
+    x0 = np.asarray(s.plan_start, dtype=float)
     xf = end_state(plant, x0)
     t0 = time.perf_counter()
     opti = ca.Opti()
@@ -556,10 +549,9 @@ def planned(plant, params, s: TrajoptSettings, rate: float = 1000.0):
     s = resolved(plant, s)
     key = cache_key(plant, params, s, rate)
     path = cache_dir() / f"plan-{key[:32]}.json"
-    pts = 2 * s.knots + 1
     if path.is_file():
         try:
-            pl = _load(path, key, pts, plant.n_state, plant.n_input)
+            pl = _load(path, key, 2 * s.knots + 1, plant.n_state, plant.n_input)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             warnings.warn(f"trajopt cache file {path}: unreadable ({exc}); solved again, the file "
                           "left as it is (delete it to cache the new plan)", DipcWarning, stacklevel=3)
@@ -635,7 +627,6 @@ class Trajopt(KernelFace):
         if s.objective == "dfki" and plant.n_input != 1:
             raise field_error(ConfigError, "objective", "dfki", "used on a plant of one input "
                               "(the dfki rules' pendubot)")
-        start_of(plant, s)
         q, r = _weights(plant, s)
         if not unset_weights(s.catch_r):
             r = _weights(plant, dataclasses.replace(s, r=s.catch_r))[1]
