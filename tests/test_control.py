@@ -208,3 +208,13 @@ def test_simulate_refuses_an_unstable_delayed_brake():
     c = dipc.SwingUpController(P)  # k3 = 1000 at 1 kHz: marginal with one sample of delay
     with pytest.raises(ConfigError, match="delay of 1"):
         dipc.simulate(P, c, dipc.PAPER_START, 1.0, dipc.SimConfig(delay=1))
+
+
+def test_lqr_config_array_is_what_its_compiled_step_is_given():
+    """``LQR.config_array`` (a 0.2 name) is the compiled step's configuration: n, m, then the
+    gain row by row (the design's own K)."""
+    c = dipc.controller("lqr", "pendubot")
+    cfg = c.config_array()
+    np.testing.assert_array_equal(cfg, c.compiled().config)
+    assert cfg[:2].tolist() == [4, 1]
+    np.testing.assert_array_equal(cfg[2:6], np.ravel(c.K))

@@ -176,8 +176,13 @@ class LQR:
                 "lqr_r": self.r.tolist(), "control_rate": self.control_rate,
                 "equilibrium": self.equilibrium.tolist(), "K": self.K.tolist()}
 
-    def compiled(self) -> CompiledController:
+    def config_array(self) -> np.ndarray:
+        """The compiled step's configuration: n, m, K row by row, the equilibrium, the angle
+        flags, the equilibrium input (a 0.2 name)."""
         n, m = self.plant.n_state, self.plant.n_input
         ang = np.array(self.plant.state.angles, dtype=float)
-        config = np.concatenate([[n, m], self.K.ravel(), self.equilibrium, ang, self.u_eq])
-        return CompiledController(prepare, reset, _STEPS[m], config, self.memory, catch_mode=0)
+        return np.concatenate([[n, m], self.K.ravel(), self.equilibrium, ang, self.u_eq])
+
+    def compiled(self) -> CompiledController:
+        return CompiledController(prepare, reset, _STEPS[self.plant.n_input], self.config_array(),
+                                  self.memory, catch_mode=0)
