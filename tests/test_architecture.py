@@ -356,7 +356,7 @@ def test_simulate_runs_any_compiled_controller_and_notes_the_python_engine():
     import warnings
 
     from dipc.controllers.lqr import LQR
-    from dipc.sim import _NOTED
+    from dipc.sim import _note_python_engine
 
     lqr = LQR(dipc.plant("dipc"))
     start = (0.0, 0.0, math.pi / 2 + 0.05, 0.0, -0.05, 0.0)
@@ -374,7 +374,7 @@ def test_simulate_runs_any_compiled_controller_and_notes_the_python_engine():
         def __call__(self, t, y):
             return (0.0, 0.0)
 
-    _NOTED.discard("Slow")
+    _note_python_engine.cache_clear()   # the note is given once per controller class
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         dipc.simulate(dipc.PAPER, Slow(), start, 0.01)

@@ -502,13 +502,13 @@ def test_figure_axes_have_symbols_and_units():
     from dipc.studies.summary import _label
 
     # units from the laws: θ̈1 = −k3·θ̇1 and ẍ = −k2·ẋ give 1/s; α is an angle; k1 is a number
-    assert _label("alpha") == "α [rad]"
-    assert _label("k3") == "k₃ [1/s]" and _label("k2") == "k₂ [1/s]" and _label("k1") == "k₁"
-    assert _label("plant_m2", rel=True) == "m₂ of the plant change [%]"
-    assert _label("start_th2") == "θ₂ at the start [rad]"
-    assert _label("u1_max") == "u₁ limit [N]" and _label("delay") == "measurement delay [samples]"
+    assert _label("alpha", AXES) == "α [rad]"
+    assert _label("k3", AXES) == "k₃ [1/s]" and _label("k2", AXES) == "k₂ [1/s]" and _label("k1", AXES) == "k₁"
+    assert _label("plant_m2", AXES, rel=True) == "m₂ of the plant change [%]"
+    assert _label("start_th2", AXES) == "θ₂ at the start [rad]"
+    assert _label("u1_max", AXES) == "u₁ limit [N]" and _label("delay", AXES) == "measurement delay [samples]"
     for name, ax in AXES.items():   # a unit is always shown; only gains keep their field name
-        assert not ax.unit or _label(name).endswith(f" [{ax.unit}]"), name
+        assert not ax.unit or _label(name, AXES).endswith(f" [{ax.unit}]"), name
         assert ax.group == "control" or (ax.symbol and ax.symbol != name), name
 
 
