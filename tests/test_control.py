@@ -211,10 +211,16 @@ def test_simulate_refuses_an_unstable_delayed_brake():
 
 
 def test_lqr_config_array_is_what_its_compiled_step_is_given():
-    """``LQR.config_array`` (a 0.2 name) is the compiled step's configuration: n, m, then the
-    gain row by row (the design's own K)."""
+    """``LQR.config_array`` (a 0.2 name) is the compiled step's configuration, laid out as the
+    step reads it: n, m, the gain row by row, then the plant's own upright target, its angle
+    flags and the input that holds the target (zero for the pendubot: gravity is balanced
+    there)."""
     c = dipc.controller("lqr", "pendubot")
+    pl = dipc.plant("pendubot")
     cfg = c.config_array()
     np.testing.assert_array_equal(cfg, c.compiled().config)
-    assert cfg[:2].tolist() == [4, 1]
-    np.testing.assert_array_equal(cfg[2:6], np.ravel(c.K))
+    n, m = pl.n_state, pl.n_input
+    assert cfg[:2].tolist() == [n, m] and cfg.size == 2 + n * m + 2 * n + m
+    np.testing.assert_array_equal(cfg[2 + n * m:2 + n * m + n], pl.state.target)
+    np.testing.assert_array_equal(cfg[2 + n * m + n:2 + n * m + 2 * n], pl.state.angles)
+    np.testing.assert_allclose(cfg[-m:], 0.0, atol=1e-12)

@@ -122,6 +122,14 @@ def test_benchmark_never_replaces_a_users_start_figure(tmp_path):
                    "holds figures/start_dfki.png, which no benchmark wrote")
     assert (mine / "figures" / "start_dfki.png").read_bytes() == b"my figure"
     assert sorted(p.name for p in mine.rglob("*")) == ["figures", "start_dfki.png"]
+    # the same for the run's record of the box's start (runs/impulse--dfki--start.npz)
+    other = tmp_path / "other"
+    (other / "runs").mkdir(parents=True)
+    (other / "runs" / "impulse--dfki--start.npz").write_bytes(b"my run")
+    one_line_error(run("benchmark", "--out", other, "--plant", "pendubot", "--controllers",
+                       "impulse", "--quick", "--force"),
+                   "holds runs/impulse--dfki--start.npz, which no benchmark wrote")
+    assert (other / "runs" / "impulse--dfki--start.npz").read_bytes() == b"my run"
 
 
 def _csv(folder):

@@ -502,3 +502,17 @@ def test_the_friction_the_controller_knows_is_a_vector_axis_of_the_paper_pair():
     np.testing.assert_array_equal(ov["friction_joint1"], [[0.0, 0.0], [0.0, 0.2]])
     assert "friction_joint2" not in ov and "friction_cart_0" not in ov
     bad("[study]\nduration = 1.0\n[[sweep]]\nfriction_cart_0 = [-1.0]\n", "friction_cart")
+
+
+def test_an_infinite_axis_value_is_a_level_of_its_own():
+    """``u1_max = [5, 10, inf]`` (inf: no limit) groups into three levels, each with its own
+    runs' success rate (inf fell outside the levels once: its runs were counted in a cell that
+    is not theirs, or not at all)."""
+    from dipc.studies.summary import success_by
+
+    x = np.array([5.0, 10.0, np.inf, np.inf, 5.0, 10.0])
+    ok = np.array([True, False, True, True, False, False])
+    vals, labels, rate, cnt = success_by(x, ok)
+    assert vals == [5.0, 10.0, np.inf] and labels[-1] == "inf"
+    np.testing.assert_array_equal(cnt, [2, 2, 2])
+    np.testing.assert_array_equal(rate, [0.5, 0.0, 1.0])

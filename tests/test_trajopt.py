@@ -367,3 +367,18 @@ def test_the_pendubot_benchmark_runs_it_with_the_rules_limits():
     box = load("dfki")
     assert B._rules_settings("trajopt", box) == {"u1_max": 6.0}
     assert B._rules_settings("impulse", box) == dict(box.settings)
+
+
+@pytest.mark.parametrize("field, value", [("plan_start", "x"), ("plan_start", ["a", 1.0]),
+                                          ("plan_start", 5), ("effort_weight", True),
+                                          ("effort_weight", "0.1"), ("u1_max", True)])
+def test_a_bad_setting_is_one_config_error(field, value):
+    """A start that is not numbers, a bool or a string for a number: one ConfigError naming the
+    field (a start of letters raised float()'s own ValueError once)."""
+    with pytest.raises(dipc.ConfigError, match=f"^{field} = "):
+        T.TrajoptSettings(**{field: value})
+
+
+def test_numpy_numbers_are_numbers_to_the_settings():
+    s = T.TrajoptSettings(effort_weight=np.int64(2), u1_max=np.float32(5.0), plan_start=np.zeros(4))
+    assert s.effort_weight == 2 and s.u1_max == 5.0 and s.plan_start == (0.0,) * 4

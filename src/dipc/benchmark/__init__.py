@@ -298,7 +298,8 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
                record: bool = True):
     """(batch result, with every sample unless not ``record``; the controller object) of one
     cell. ``extra``: per-run settings on top of the box's (a robustness sweep's). The box's rig
-    acts on every controller; its ``[settings]`` on its ``controller``. A box under rules: its rate, substeps and input limits, :func:`_rules_settings`."""
+    acts on every controller; its ``[settings]`` on its ``controller``. A box under rules: its
+    rate, substeps and input limits, :func:`_rules_settings`."""
     sim = box.sim_config()
     if box.rules is not None:
         pl, params, own = registry.plant(box.plant), _rules_params(box), _rules_settings(name, box)
@@ -576,8 +577,9 @@ def leaderboard_md(table: list, info: dict) -> str:
                       "", "The parameters one by one:", "",
                       *_robustness_table(rob, ROBUST_PARAMS, mean=False), ""]
     lines += ["## Columns", ""]
-    docs, cols = (RULES_DOCS, RULES_COLUMNS[2:]) if ruled else ({}, COLUMNS[2:] + EXTRA_COLUMNS)
-    lines += [f"* `{c}`: {docs.get(c, COLUMN_DOCS.get(c))}" for c in cols] + [""]
+    docs, cols = ({**COLUMN_DOCS, **RULES_DOCS}, RULES_COLUMNS[2:]) if ruled else (
+        COLUMN_DOCS, COLUMNS[2:] + EXTRA_COLUMNS)
+    lines += [f"* `{c}`: {docs[c]}" for c in cols] + [""]   # a column without a doc: a KeyError
     if not ruled:
         lines.append("Score normalizations nᵢ (dipc.criteria.normalizations): "
                      + ", ".join(f"{k} {v:.4g}" for k, v in C.normalizations().items()) + ".")

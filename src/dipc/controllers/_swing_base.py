@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 
 from ..core.settings import setting
@@ -25,7 +26,7 @@ POSITIVE = ("k1", "k2", "alpha", "rest_tol", "energy_tol", "catch_level", "lost_
 
 
 def _real(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)   # numpy's numbers too
 
 
 def _integer(v) -> bool:

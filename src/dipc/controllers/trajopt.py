@@ -206,7 +206,13 @@ class TrajoptSettings:
 
     def __post_init__(self) -> None:
         if self.plan_start is not None:   # (a file's list of numbers: a tuple of floats)
-            object.__setattr__(self, "plan_start", tuple(float(v) for v in self.plan_start))
+            try:
+                start = tuple(float(v) for v in self.plan_start)
+            except (TypeError, ValueError):
+                start = None
+            need(self, "plan_start", start is not None and not isinstance(self.plan_start, str),
+                 "finite numbers (one per state entry), or NaN for the plant's start")
+            object.__setattr__(self, "plan_start", start)
         need(self, "objective", self.objective in OBJECTIVES, "one of " + ", ".join(OBJECTIVES))
         need(self, "horizon", math.isfinite(self.horizon) and 0.1 <= self.horizon <= 30.0,
              "a number of seconds in [0.1, 30]")

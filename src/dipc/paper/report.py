@@ -240,8 +240,10 @@ def write_report(path: Path, base: Trajectory, rows: list[Row], maneuvers: list[
 
 
 def _row(rows, group, setting_prefix):
-    return next(r.metrics for r in rows
-                if r.group == group and r.setting.startswith(setting_prefix))
+    for r in rows:
+        if r.group == group and r.setting.startswith(setting_prefix):
+            return r.metrics
+    raise KeyError((group, setting_prefix))
 
 
 def _why_peaks(base, rows, maneuvers) -> str:

@@ -122,9 +122,12 @@ class _Variant:
         model = preset(s["model"])
         rate = s["control_rate"] if s["lqr_design"] == "discrete" else None
         kw = {k: s[f"lqr_{k}"] for k in ("q", "r") if f"lqr_{k}" in s}
-        changes = {k[6:]: val for k, val in s.items() if k.startswith("plant_")}
         try:
             self.K, self.P = lqr_design(model, control_rate=rate, **kw)
+        except ConfigError as exc:   # a bad design input; anything else is a bug: its traceback
+            raise ConfigError(f"{v.path}: {exc}") from None
+        changes = {k[6:]: val for k, val in s.items() if k.startswith("plant_")}
+        try:
             self.plant = model.replace(**changes) if changes else model
         except Exception as exc:
             raise ConfigError(f"{v.path}: {exc}") from None

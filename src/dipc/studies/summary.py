@@ -70,7 +70,7 @@ def _levels(x: np.ndarray):
         vals = sorted(set(x.tolist()), key=str)
         return np.array([vals.index(v) for v in x.tolist()]), vals, [str(v) for v in vals]
     xf = x.astype(float)
-    uniq = np.unique(xf[np.isfinite(xf)])
+    uniq = np.unique(xf[~np.isnan(xf)])   # an axis value inf (no limit) is a level of its own
     if len(uniq) <= MAX_LEVELS:
         return np.searchsorted(uniq, xf), list(uniq), [f"{v:.4g}" for v in uniq]
     edges = np.unique(np.quantile(xf, np.linspace(0, 1, BINS + 1)))
@@ -231,9 +231,10 @@ def _sweep_table(spec, cols, succ, outc, summ) -> list[str]:
         if paper:
             row["median_x"] = _pctl(cols["max_abs_x"][sel] if "max_abs_x" in cols else [])
         summ["sweeps"][sw.name] = row
+        peaks = [f"p95_{u}" for u in pl.inputs.names] + (["median_x"] if paper else [])
         lines.append(f"| {sw.name} | {row['runs']} | {_pct(row['success_rate'])} | "
                      f"{_pct(row['not_settled_rate'])} | {_num(row[f'median_{t_key}'])} | "
-                     + " | ".join(_num(v) for v in list(row.values())[4:]) + " |")   # the heads
+                     + " | ".join(_num(row[k]) for k in peaks) + " |")
     return lines
 
 
