@@ -12,7 +12,6 @@ from .._util.jit import njit
 from .._util.scalar import FAST
 from ..core.controller import CompiledController
 from ..core.layout import Layout
-from ..errors import ConfigError, field_error
 
 #: a pump's memory: the mode code (0 = pump) and the last value of its Lyapunov function
 MEMORY = Layout(("mode", 1), ("lyapunov", 1))
@@ -62,7 +61,7 @@ class KernelFace:
 class CompiledPump(KernelFace):
     """One mode, ``pump``: a subclass sets :attr:`kernels` (``prepare``, ``step``, ``law`` of its
     module), :attr:`gain_names` (its settings' gains in the configuration's order), its
-    :attr:`settings_class`, its registry name, its one plant's and its energy target's. Made of the
+    :attr:`settings_class`, the ``settings`` type name and its energy target's name. Made of the
     plant, the model's parameters (default the plant's) and the settings (default the class's),
     checked by :meth:`_check`; the configuration row is [params, gains, energy target], the
     target the plant's energy at its target state. ``law(measured)`` gives the law's quantities
@@ -72,8 +71,7 @@ class CompiledPump(KernelFace):
     kernels: tuple
     gain_names: tuple
     settings_class: type
-    name: str
-    plant_name: str
+    settings_type: str
     energy_name: str
 
     def __init__(self, plant, params=None, settings=None):
@@ -95,24 +93,5 @@ class CompiledPump(KernelFace):
         return self.kernels[2](*self._ctx, tuple(float(v) for v in measured))
 
     def settings(self) -> dict:
-        return {"type": f"{self.name}_pump", **dict(zip(self.gain_names, self.gains, strict=True)),
+        return {"type": self.settings_type, **dict(zip(self.gain_names, self.gains, strict=True)),
                 self.energy_name: getattr(self, self.energy_name)}
-
-    @classmethod
-    def make(cls, plant, params=None, control_rate=1000.0, **settings):
-        """The registry's factory: the pump, then the LQR catch (the plant's default Q and R,
-        :func:`~dipc.controllers.impulse.catch_weights`, R the settings' ``r`` where they have
-        one and it is set; discrete at the control rate) through
-        :class:`~dipc.controllers.switch.Switch`."""
-        from ..core.settings import filled
-        from .impulse import catch_weights
-        from .lqr import LQR
-        from .switch import Switch
-
-        if plant.name != cls.plant_name:
-            raise field_error(ConfigError, "controller", cls.name,
-                              f"used on the {cls.plant_name!r} plant")
-        s = cls.settings_class(**settings)
-        catch = LQR(plant, params, *catch_weights(plant, None, filled(s, plant).get("r")),
-                    control_rate=control_rate)
-        return Switch(cls(plant, params, s), catch, enter=s.catch_level, leave=s.lost_level)

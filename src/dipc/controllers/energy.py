@@ -52,6 +52,7 @@ from .._jit import njit
 from .._physics import B0, FAST, actuated_inputs_trig, sincos, trig
 from ..core.layout import Layout
 from ..core.settings import setting
+from ..errors import ConfigError, field_error
 from ..params import PARAM_FIELDS
 from ..plants import _dipc_kernels as plant_kernels
 from ._pump import M_LYAP, M_MODE, MEMORY, PUMP, CompiledPump, reset  # noqa: F401
@@ -145,8 +146,19 @@ class EnergySwing(CompiledPump):
     v1, v2, Ẽ2, ½·Ẽ2²) at a state (the quantities the module docstring names)."""
 
     kernels, gain_names, settings_class = (prepare, step, law), GAINS, EnergySettings
-    name, plant_name, energy_name = "energy", "dipc", "e_up"
+    settings_type, energy_name = "energy_pump", "e_up"
 
 
-#: the registry's ``energy``: :class:`EnergySwing`, then the LQR catch (the paper's Q, R)
-make = EnergySwing.make
+def make(plant, params=None, control_rate=1000.0, **settings):
+    """The registry's ``energy``: :class:`EnergySwing`, then the LQR catch (the paper's Q, R,
+    discrete at the control rate) through :class:`~dipc.controllers.switch.Switch`."""
+    from ..control import DEFAULT_Q, DEFAULT_R
+    from .lqr import LQR
+    from .switch import Switch
+
+    if plant.name != "dipc":
+        raise field_error(ConfigError, "controller", "energy", "used on the 'dipc' plant")
+    s = EnergySettings(**settings)
+    swing = EnergySwing(plant, params, s)
+    catch = LQR(plant, params=params, q=DEFAULT_Q, r=DEFAULT_R, control_rate=control_rate)
+    return Switch(swing, catch, enter=s.catch_level, leave=s.lost_level)

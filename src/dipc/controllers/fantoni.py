@@ -114,7 +114,7 @@ class FantoniSwing(CompiledPump):
     names)."""
 
     kernels, gain_names, settings_class = (prepare, step, law), GAINS, FantoniSettings
-    name, plant_name, energy_name = "fantoni", "pendubot", "e_top"
+    settings_type, energy_name = "fantoni_pump", "e_top"
 
     def _check(self, s: FantoniSettings) -> None:
         g1_min, drop = denominator_bound(self.plant, self.params)
@@ -124,5 +124,19 @@ class FantoniSwing(CompiledPump):
                               "must stay > 0 on every state)")
 
 
-#: the registry's ``fantoni``: :class:`FantoniSwing`, then the LQR catch (R = ``r``)
-make = FantoniSwing.make
+def make(plant, params=None, control_rate=1000.0, **settings):
+    """The registry's ``fantoni``: :class:`FantoniSwing`, then the LQR catch (the plant's
+    default Q; R = ``r``, the plant's default where it is −1; discrete at the control rate) through
+    :class:`~dipc.controllers.switch.Switch`."""
+    from ..core.settings import filled
+    from .impulse import catch_weights
+    from .lqr import LQR
+    from .switch import Switch
+
+    if plant.name != "pendubot":
+        raise field_error(ConfigError, "controller", "fantoni", "used on the 'pendubot' plant")
+    s = FantoniSettings(**settings)
+    catch = LQR(plant, params, *catch_weights(plant, None, filled(s, plant)["r"]),
+                control_rate=control_rate)
+    return Switch(FantoniSwing(plant, params, s), catch, enter=s.catch_level,
+                  leave=s.lost_level)
