@@ -114,22 +114,17 @@ def test_benchmark_never_replaces_a_users_start_figure(tmp_path):
     """A folder that is no benchmark's, holding a file under the name the pendubot box's start
     figure takes, is refused before any run, with --force too (the benchmark's list of its
     files named the DIPC's figure, paper_start_dfki.png, so the run replaced the user's file)."""
-    mine = tmp_path / "mine"
-    (mine / "figures").mkdir(parents=True)
-    (mine / "figures" / "start_dfki.png").write_bytes(b"my figure")
-    one_line_error(run("benchmark", "--out", mine, "--plant", "pendubot", "--controllers",
-                       "impulse", "--quick", "--force"),
-                   "holds figures/start_dfki.png, which no benchmark wrote")
-    assert (mine / "figures" / "start_dfki.png").read_bytes() == b"my figure"
-    assert sorted(p.name for p in mine.rglob("*")) == ["figures", "start_dfki.png"]
-    # the same for the run's record of the box's start (runs/impulse--dfki--start.npz)
-    other = tmp_path / "other"
-    (other / "runs").mkdir(parents=True)
-    (other / "runs" / "impulse--dfki--start.npz").write_bytes(b"my run")
-    one_line_error(run("benchmark", "--out", other, "--plant", "pendubot", "--controllers",
-                       "impulse", "--quick", "--force"),
-                   "holds runs/impulse--dfki--start.npz, which no benchmark wrote")
-    assert (other / "runs" / "impulse--dfki--start.npz").read_bytes() == b"my run"
+    # the start figure, and the run's record of the box's start
+    for rel in ("figures/start_dfki.png", "runs/impulse--dfki--start.npz"):
+        mine = tmp_path / rel.split("/")[0] / "out"
+        (mine / rel).parent.mkdir(parents=True)
+        (mine / rel).write_bytes(b"mine")
+        one_line_error(run("benchmark", "--out", mine, "--plant", "pendubot", "--controllers",
+                           "impulse", "--quick", "--force"),
+                       f"holds {rel}, which no benchmark wrote")
+        assert (mine / rel).read_bytes() == b"mine"
+        assert sorted(p.relative_to(mine).as_posix() for p in mine.rglob("*")) == [
+            rel.split("/")[0], rel]
 
 
 def _csv(folder):
