@@ -89,3 +89,17 @@ def test_the_import_graph_has_no_cycles():
         if n not in state:
             visit(n, [n])
     assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
+
+
+def test_importing_dipc_loads_no_scipy_solver():
+    """``import dipc`` (every ``dipc`` command, ``python -m dipc.data``) starts without scipy's
+    solvers: the LQR design, ``simulate_ivp``, trajopt and the fit import theirs when called
+    (scipy.integrate and scipy.linalg were once most of the import's time)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, dipc; print(' '.join(sorted(m for m in sys.modules if m.split('.')[:2] "
+            "in (['scipy', 'integrate'], ['scipy', 'linalg'], ['scipy', 'optimize'], "
+            "['scipy', 'signal'], ['scipy', 'special']))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == []

@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from .._jit import njit
 from .._util.scalar import FAST, wrap_angle
@@ -24,11 +23,13 @@ from ..errors import ConfigError, field_error
 
 def discretize_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretization by the matrix exponential of [[A, B], [0, 0]]·dt."""
+    from scipy.linalg import expm  # here, and in riccati_gain: half of `import dipc`'s time
+
     n, m = b.shape
     blk = np.zeros((n + m, n + m))
     blk[:n, :n] = a
     blk[:n, n:] = b
-    e = scipy.linalg.expm(blk * dt)
+    e = expm(blk * dt)
     return e[:n, :n], e[:n, n:]
 
 
@@ -36,6 +37,8 @@ def riccati_gain(a, b, q, r, control_rate: float | None, n=None):
     """(K, P) of the LQR for ṡ = A·s + B·u, cost ∫ sᵀQs + uᵀRu (+ 2·sᵀNu with a cross weight
     ``n``): continuous when ``control_rate`` is None, else for the ZOH-sampled plant at that
     rate (Q, R, N per second)."""
+    import scipy.linalg
+
     nt = 0.0 if n is None else n.T
     if control_rate is None:
         p = scipy.linalg.solve_continuous_are(a, b, q, r, s=n)

@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-import scipy.integrate
 
 from .. import _physics as ph
 from .._version import __version__
@@ -265,6 +264,7 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
     warn_if_degrees(s0)
     p, lims = params.as_array(), (config.u1_max, config.u2_max)
     controller.reset()
+    from scipy.integrate import solve_ivp  # here: it is most of `import dipc`'s time
 
     def rhs(_t, y, u1, u2):
         a = ph.accelerations(p, y[0], y[1], y[2], y[3], y[4], y[5], u1, u2)
@@ -277,8 +277,8 @@ def simulate_ivp(params: Params, controller, initial_state, duration: float,
         u = tuple(min(max(float(v), -lim), lim) for v, lim in zip((u1, u2), lims, strict=True))
         rows.append((t, s, u, getattr(controller, "mode_code", 0)))
         if k < n:
-            s = scipy.integrate.solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol,
-                                          atol=atol, args=u).y[:, -1].copy()
+            s = solve_ivp(rhs, (t, t + dt), s, method="DOP853", rtol=rtol, atol=atol,
+                          args=u).y[:, -1].copy()
     ts, ss, us, ms = zip(*rows, strict=True)
     r = {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
          "modes": np.array(ms, dtype=np.int64), "reason": sc.R_DURATION}
