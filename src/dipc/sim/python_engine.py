@@ -17,9 +17,8 @@ import math
 
 import numpy as np
 
-from .._util.scalar import wrap_angle
 from ..errors import SimulationError, field_error
-from ..loop._stages import R_DURATION, R_NON_FINITE
+from ..loop._stages import R_DURATION, R_NON_FINITE, settled
 
 
 def _inputs(controller, t, y, m):
@@ -91,11 +90,10 @@ def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=Non
             rows.append((t, s, np.full(m, math.nan), mode))
             break
     ts, ss, us, ms = zip(*rows, strict=True)
-    st = plant.state   # settled: within the plant's tolerances of its target
-    e = [wrap_angle(v - g) if a else v - g for v, g, a in zip(s, st.target, st.angles, strict=True)]
-    settled = all(abs(v) <= tol for v, tol in zip(e, st.tol, strict=True))
+    st = plant.state   # the compiled loop's rule, run as Python
+    ok = settled.py_func(s, st.target, st.tol, st.angles)
     return {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
             "modes": np.array(ms, dtype=np.int64), "peak_u": peak_u, "peak_s": peak_s,
             "peak_before": peak_s if peak_before is None else peak_before, "final": s.copy(),
-            "success": reason == R_DURATION and settled, "reason": reason,
+            "success": reason == R_DURATION and ok, "reason": reason,
             "t_end": float(t), "t_catch": float(caught[0]), "work": work, "controller": {}}
