@@ -39,13 +39,14 @@ def need(obj, name: str, ok, allowed: str) -> None:
         raise field_error(ConfigError, name, getattr(obj, name), allowed)
 
 
-def check_positive(obj, names, or_zero: bool = False, or_inf: str = "") -> None:
+def check_positive(obj, names, or_zero: bool = False, inf: str | None = None) -> None:
     """Each named field a finite number > 0 (≥ 0 ``or_zero``; a bool or a string refused), or
-    one line; with ``or_inf``, the refusal's text, also inf."""
+    one line; with ``inf``, the refusal's note on what inf means there, inf is allowed too."""
     for name in names:
         v = getattr(obj, name)
-        ok = _real(v) and (v >= 0 if or_zero else v > 0) and (or_inf or math.isfinite(v))
-        need(obj, name, ok, or_inf or f"a finite number {'≥' if or_zero else '>'} 0")
+        ok = _real(v) and (v >= 0 if or_zero else v > 0) and (inf is not None or math.isfinite(v))
+        need(obj, name, ok, f"a number > 0 ({inf})" if inf is not None
+             else f"a finite number {'≥' if or_zero else '>'} 0")
 
 
 def check_levels(obj) -> None:

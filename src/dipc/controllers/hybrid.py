@@ -71,8 +71,7 @@ class HybridSettings(TrajoptSettings):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_positive(self, ("track_level", "balance_level"),
-                       or_inf="a number > 0 (inf: never recover)")
+        check_positive(self, ("track_level", "balance_level"), inf="inf: never recover")
         rw, n = self.rate_weight, self.hand_over_samples
         need(self, "rate_weight", _real(rw) and 0 <= rw <= 1, "a number in [0, 1]")
         need(self, "hand_over_samples", _integer(n) and 1 <= n <= 1000, "an integer in [1, 1000]")

@@ -219,7 +219,7 @@ class TrajoptSettings:
         need(self, "knots", _integer(self.knots) and 4 <= self.knots <= 1000,
              "an integer in 4…1000")
         check_positive(self, ("effort_weight",), or_zero=True)
-        check_positive(self, ("u1_max", "u2_max", "rail_max"), or_inf="a number > 0 (inf for none)")
+        check_positive(self, ("u1_max", "u2_max", "rail_max"), inf="inf for none")
         need(self, "limit_margin", math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1,
              "a number in (0, 1]")
         need(self, "th1_max", self.th1_min < self.th1_max, f"> th1_min = {self.th1_min}")

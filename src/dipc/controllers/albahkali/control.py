@@ -239,7 +239,7 @@ class SwingUpConfig(SwingSettings):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_positive(self, ("k3", "approach_wx", "approach_ax_max", "x_tol", "xd_tol"))
-        check_positive(self, ("u1_max", "u2_max"), or_inf="a number > 0 (inf for no limit)")
+        check_positive(self, ("u1_max", "u2_max"), inf="inf for no limit")
         check_flags(self, ("approach_brake",))
         check_positive(self, ("lock_angle", "lock_rate", "lock_align", "lock_release", "lock_hold"),
                        or_zero=True)
