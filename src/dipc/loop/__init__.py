@@ -126,11 +126,10 @@ RigArrays = namedtuple("RigArrays", "config model input_noise pushes disturbance
                        defaults=(None,) * 5)
 
 
-def _rig_block(plant, rig, params, runs: int | None = None) -> tuple:
-    """(rig configuration, estimator's model, actuators' noise, pushes, external torques) of
-    :data:`RigArrays` ``rig`` as the loop's arrays, of one run or (``runs``) a row per run; a
-    field None: none. A run with external torques takes the rig's path (``RC_ON``; an
-    otherwise empty rig changes nothing there)."""
+def _rig_block(plant, rig, params, runs: int | None = None) -> RigArrays:
+    """:data:`RigArrays` ``rig`` as the loop's arrays (no field None), of one run or (``runs``)
+    a row per run; a field None in ``rig``: none. A run with external torques takes the rig's
+    path (``RC_ON``; an otherwise empty rig changes nothing there)."""
     rig = rig or RigArrays()
     lead, given = (() if runs is None else (runs,)), partial(np.ascontiguousarray, dtype=float)
     rc = np.tile(no_rig(plant), lead + (1,)) if rig.config is None else given(rig.config)
@@ -139,10 +138,11 @@ def _rig_block(plant, rig, params, runs: int | None = None) -> tuple:
     if dist.shape[-2] > 0:
         rc = rc.copy()
         rc[..., RC_ON] = 1.0
-    return (rc, params if rig.model is None else given(rig.model),
-            np.zeros((runs or 0, m)) if rig.input_noise is None else given(rig.input_noise),
-            np.zeros(lead + (0, plant.n_state + 1)) if rig.pushes is None else given(rig.pushes),
-            dist)
+    return RigArrays(
+        rc, params if rig.model is None else given(rig.model),
+        np.zeros((runs or 0, m)) if rig.input_noise is None else given(rig.input_noise),
+        np.zeros(lead + (0, plant.n_state + 1)) if rig.pushes is None else given(rig.pushes),
+        dist)
 
 
 def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
@@ -151,7 +151,7 @@ def run(plant, ctrl, sim, rig=None, record: bool = True) -> dict:
     (``t``, ``states``, ``inputs``, ``modes``; empty unless ``record``), the peaks, the final
     state and the metrics (see the template's ``run``)."""
     rig_block = _rig_block(plant, rig, sim.params)
-    mod = loop_module(plant.kernels, ctrl, rig_block[0][RC_ON] > 0.0)
+    mod = loop_module(plant.kernels, ctrl, rig_block.config[RC_ON] > 0.0)
     n, m = plant.n_state, plant.n_input
     rows = sim.n_steps // sim.record_every + 2 if record else 0
     out_t, out_s = np.empty(rows), np.empty((rows, n))
@@ -188,7 +188,7 @@ def run_batch(plant, ctrl, configs, runs, rig=None, record_every: int | None = N
     s0 = runs.start
     n_runs, n, m = s0.shape[0], plant.n_state, plant.n_input
     rig_block = _rig_block(plant, rig, runs.params, n_runs)
-    rc = rig_block[0]
+    rc = rig_block.config
     mod = loop_module(plant.kernels, ctrl, bool(n_runs) and bool(np.any(rc[:, RC_ON] > 0.0)))
     rows = 0 if record_every is None else int(np.max(runs.n_steps)) // record_every + 2
     out_t, out_s = np.full((n_runs, rows), np.nan), np.full((n_runs, rows, n), np.nan)
