@@ -37,11 +37,21 @@ class KernelFace:
 
     def _bind(self, kernels: tuple, config: np.ndarray, memory_size: int, mode_slot: int,
               catch_mode: int = -1, metrics: dict | None = None) -> None:
-        self.config, self.memory = config, np.zeros(memory_size)
-        self._compiled = CompiledController(*kernels, config, self.memory, mode_slot=mode_slot,
-                                            catch_mode=catch_mode, metrics=metrics or {})
+        self._compiled = CompiledController(*kernels, config, np.zeros(memory_size),
+                                            mode_slot=mode_slot, catch_mode=catch_mode,
+                                            metrics=metrics or {})
         self._ctx = kernels[0](config)
         self.reset()
+
+    @property
+    def config(self) -> np.ndarray:
+        """The configuration row (the compiled form's, the same array)."""
+        return self._compiled.config
+
+    @property
+    def memory(self) -> np.ndarray:
+        """The controller's memory (the compiled form's, the same array)."""
+        return self._compiled.memory
 
     @property
     def mode_code(self) -> int:
