@@ -91,7 +91,7 @@ def run(plant, params_array, controller, s0, n_steps: int, rs, noise, pushes=Non
             break
     ts, ss, us, ms = zip(*rows, strict=True)
     st = plant.state   # the compiled loop's rule, run as Python
-    ok = settled.py_func(s, st.target, st.tol, st.angles)
+    ok = getattr(settled, "py_func", settled)(s, st.target, st.tol, st.angles)  # numba or not
     return {"t": np.array(ts), "states": np.array(ss), "inputs": np.array(us),
             "modes": np.array(ms, dtype=np.int64), "peak_u": peak_u, "peak_s": peak_s,
             "peak_before": peak_s if peak_before is None else peak_before, "final": s.copy(),
