@@ -224,3 +224,13 @@ def test_lqr_config_array_is_what_its_compiled_step_is_given():
     np.testing.assert_array_equal(cfg[2 + n * m:2 + n * m + n], pl.state.target)
     np.testing.assert_array_equal(cfg[2 + n * m + n:2 + n * m + 2 * n], pl.state.angles)
     np.testing.assert_allclose(cfg[-m:], 0.0, atol=1e-12)
+    # two inputs (the DIPC) and an input that holds the target: the compiled step read from the
+    # packed row gives the Python law u* − K·e (numpy, from K and u* themselves), so a gain
+    # packed column by column or an input in the wrong slot fails here
+    from dipc.controllers.lqr import LQR, prepare, step_2
+
+    d = LQR(dipc.plant("dipc"), u_eq=[0.3, -0.2])
+    ctx, mem = prepare(d.config_array()), np.zeros(1)
+    rng = np.random.default_rng(7)
+    for y in d.equilibrium + rng.normal(0.0, 0.2, (5, 6)):
+        np.testing.assert_allclose(step_2(0.0, y, mem, *ctx), d(0.0, y), rtol=1e-12, atol=1e-12)
