@@ -472,7 +472,7 @@ def _rules_settings(name: str, box: Box) -> dict:
 
 # --------------------------------------------------------------------------- the leaderboard
 
-def _median(rows, key, only_success=True, of=np.median):
+def _stat(rows, key, only_success=True, of=np.median):
     """The median (or ``of``, e.g. ``max``) of a criterion over the (successful) runs that
     have it."""
     v = [r[key] for r in rows if (r["success"] or not only_success) and r.get(key) is not None
@@ -486,17 +486,17 @@ def leaderboard_row(controller: str, box: str, rows: list, skipped: int = 0,
     n = len(rows)
     return {"controller": controller, "box": box, "runs": n,
            "success_rate": float(np.mean([r["success"] for r in rows])) if n else math.nan,
-           **{f"{k}_median": _median(rows, k) for k in ("swingup_time", "energy", "input_cost",
-                                                        "smoothness_u1", "smoothness_u2",
-                                                        "velocity_cost")},
-           **{c: _median(rows, k, False, max) for c, k in (
+           **{f"{k}_median": _stat(rows, k) for k in ("swingup_time", "energy", "input_cost",
+                                                      "smoothness_u1", "smoothness_u2",
+                                                      "velocity_cost")},
+           **{c: _stat(rows, k, False, max) for c, k in (
                ("max_abs_u1", "max_abs_u_u1"), ("max_abs_u2", "max_abs_u_u2"),
                ("max_abs_x", "max_cart_travel"), ("max_abs_th1_dev", "max_th1_dev"))},
            "score": float(np.mean([r["score"] for r in rows])) if n else math.nan,
            "robustness": robustness,
-           **{f"integrated_abs_u{j}_median": _median(rows, f"integrated_abs_u_u{j}") for j in (1, 2)},
-           **{f"{k}_us": 1e6 * _median(rows, k, False) for k in ("step_time", "step_time_gross")},
-           "solve_time_median": _median(rows, "solve_time", only_success=False),
+           **{f"integrated_abs_u{j}_median": _stat(rows, f"integrated_abs_u_u{j}") for j in (1, 2)},
+           **{f"{k}_us": 1e6 * _stat(rows, k, False) for k in ("step_time", "step_time_gross")},
+           "solve_time_median": _stat(rows, "solve_time", only_success=False),
            "skipped": skipped}
 
 

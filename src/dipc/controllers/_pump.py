@@ -55,14 +55,15 @@ class KernelFace:
 
     @property
     def mode_code(self) -> int:
-        return int(self.memory[self._compiled.mode_slot])
+        c = self._compiled
+        return int(c.memory[c.mode_slot])
 
     def reset(self) -> None:
-        self._compiled.reset(self.memory, *self._ctx)
+        self._compiled.reset(self._compiled.memory, *self._ctx)
 
     def __call__(self, t, measured):
         c = self._compiled
-        return c.step(float(t), tuple(float(v) for v in measured), self.memory, *self._ctx)
+        return c.step(float(t), tuple(float(v) for v in measured), c.memory, *self._ctx)
 
     def compiled(self) -> CompiledController:
         return self._compiled

@@ -45,8 +45,9 @@ def check_positive(obj, names, or_zero: bool = False, inf: str | None = None) ->
     for name in names:
         v = getattr(obj, name)
         ok = _real(v) and (v >= 0 if or_zero else v > 0) and (inf is not None or math.isfinite(v))
-        need(obj, name, ok, f"a number > 0 ({inf})" if inf is not None
-             else f"a finite number {'≥' if or_zero else '>'} 0")
+        sign = "≥" if or_zero else ">"
+        need(obj, name, ok, f"a number {sign} 0 ({inf})" if inf is not None
+             else f"a finite number {sign} 0")
 
 
 def check_levels(obj) -> None:

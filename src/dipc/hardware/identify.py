@@ -302,7 +302,8 @@ class Identification:
 
     @property
     def prior(self) -> dict:
-        return {n: base_parameters(self.prior_params).get(n, 0.0) for n in self.names}
+        base = base_parameters(self.prior_params)
+        return {n: base.get(n, 0.0) for n in self.names}
 
     def params(self) -> Params:
         """A full :class:`Params` with the identified base parameters.

@@ -64,6 +64,7 @@ for _name, _inputs, _limits, _description in (
         ("triple", Space(("u1", "u2", "u3"), ("N", "N·m", "N·m")), {"rail": 0, "joint1": 2},
          "cart (force u1) + link 1 (torque u2) + link 2 (torque u3) + passive link 3")):
     register_plant(_name, functools.partial(_chain_plant, _name, _inputs, _limits, _description))
+del _name, _inputs, _limits, _description   # the loop's names are not the package's
 
 
 class _PlantsModule(type(math)):
