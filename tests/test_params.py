@@ -346,3 +346,23 @@ def test_a_plants_parameters_survive_pickle_and_copy(name):
         assert q == p and type(q) is type(p) and q.as_dict() == p.as_dict()
         np.testing.assert_array_equal(q.as_array(), p.as_array())
         assert q.replace(g=1.0).g == 1.0
+
+
+@pytest.mark.parametrize("where, kw, text", [
+    ("dipc.controllers.albahkali.control:SwingUpConfig", {"u2_max": 0.0},
+     "u2_max = 0.0: must be a number > 0 (inf for no limit)"),
+    ("dipc.controllers.trajopt:TrajoptSettings", {"rail_max": -1.0},
+     "rail_max = -1.0: must be a number > 0 (inf for none)"),
+    ("dipc.controllers.hybrid:HybridSettings", {"balance_level": 0},
+     "balance_level = 0: must be a number > 0 (inf: never recover)"),
+])
+def test_a_limit_that_may_be_inf_is_refused_saying_what_inf_means(where, kw, text):
+    """The three settings whose limits take inf say in their refusal what inf means there
+    (the first two as 0.2 wrote them, the hybrid's as f05a9e9 did); a refused 0 or negative
+    value is one line naming the field."""
+    import importlib
+
+    mod, cls = where.split(":")
+    with pytest.raises(dipc.ConfigError) as e:
+        getattr(importlib.import_module(mod), cls)(**kw)
+    assert str(e.value) == text
