@@ -64,6 +64,19 @@ def test_round_trip_of_every_kind_of_value():
     assert back.description == s.description
 
 
+def test_settings_given_numpys_numbers_save_and_load_back():
+    """The settings take numpy's numbers (a sweep's values, an array's entries): a scenario
+    holding them writes plain TOML numbers and loads back equal (np.int64 had no TOML form;
+    np.float64 was written as ``np.float64(…)``, which TOML refuses)."""
+    import dataclasses
+
+    s = dataclasses.replace(default_scenario(),
+                            config=dipc.SwingUpConfig(k3=np.int64(500), alpha=np.float64(0.15)))
+    text = s.to_toml()
+    assert "np." not in text
+    assert loads(text) == s
+
+
 @settings(max_examples=40, deadline=None)
 @given(u1=st.floats(min_value=1e-3, max_value=1e6) | st.just(math.inf),
        alpha=st.floats(min_value=1e-4, max_value=1.5),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 import difflib
 import math
+import numbers
 import operator
 
 from ..errors import ConfigError, cut, shown
@@ -94,10 +95,10 @@ _TOML_ESCAPES = {ord('"'): '\\"', ord("\\"): "\\\\",
 def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):   # (TOML's nan, inf, -inf: Python's own words for them)
-        return repr(v) if math.isfinite(v) else str(float(v))
+    if isinstance(v, numbers.Integral):   # numpy's integers too, which settings take
+        return str(int(v))
+    if isinstance(v, numbers.Real):   # (TOML's nan, inf, -inf: Python's own words for them)
+        return repr(float(v)) if math.isfinite(v) else str(float(v))
     if isinstance(v, str):
         return '"' + v.translate(_TOML_ESCAPES) + '"'
     if isinstance(v, (list, tuple)):
