@@ -57,6 +57,20 @@ def test_one_controller_through_both_engines_gives_one_trajectory(name):
     assert np.max(np.abs(c.states[-1] - b.states[-1])) > 1e-6
 
 
+@pytest.mark.parametrize("name", PLANTS)
+def test_the_python_engines_success_is_the_plants_settled_rule(name):
+    """Started on the target without noise the LQR holds it exactly: a success; started
+    hanging, 0.5 s cannot reach the top: not one. Both engines say so (the same-trajectory
+    test above compares two runs that both fail)."""
+    pl = dipc.plant(name)
+    lqr = LQR(pl, control_rate=200.0)
+    rs = RunSettings(control_rate=200.0, substeps=2)
+    for start, want in ((np.array(pl.state.target, dtype=float), True), (pl.start, False)):
+        for ctrl, engine in ((lqr, "compiled"), (PythonOnly(lqr), "python")):
+            run = simulate_plant(pl, ctrl, start, 0.5, settings=rs, engine=engine)
+            assert run.scenario["metrics"]["success"] is want, (engine, start)
+
+
 @pytest.mark.parametrize("name", ("pendubot", "triple"))
 def test_a_python_controller_on_the_passive_plant_conserves_energy(name):
     pl = dipc.plant(name)
