@@ -197,6 +197,7 @@ COMPILE = (
     "test_plot::test_plotting_never_simulates",
     "test_plot::test_saving_by_extension",
     "test_pruned_supervisor::test_the_pruned_supervisor_runs_the_papers_swing_up_as_the_full_one",
+    "test_python_engine::test_the_python_engines_success_is_the_plants_settled_rule",
     "test_realtime::test_step_reproduces_the_closed_loop",
     "test_render::test_info_loops_names_the_loop_module_of_a_real_run",
     "test_rig::test_a_push_on_the_compiled_loop_is_the_python_engines",
