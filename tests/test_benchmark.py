@@ -257,6 +257,26 @@ def test_robustness_refuses_a_box_under_rules_before_any_run(monkeypatch):
     assert "\n" not in str(e.value)
 
 
+def test_the_timed_controller_is_the_one_the_runs_used(monkeypatch):
+    """The step-time column times the controller of the cell's runs: every setting of it that
+    also went to the runs (the box's [settings] among them: the realistic box's k3, friction
+    compensation, ...) is the runs' value. (It once timed the controller before the box's
+    settings were applied: the default paper controller in the realistic box.)"""
+    sent = {}
+    monkeypatch.setattr(B.runs, "simulate_many_plant",
+                        lambda starts, duration, **kw: sent.update(kw) or {})
+    for name in ("realistic", "restricted", "ideal"):
+        box = boxes.load(name)
+        sent.clear()
+        _, ctrl = B._run_batch(box.controller or "albahkali", box,
+                               np.array([B.NAMED_STARTS["paper"]]), 1.0, 1)
+        own = ctrl.settings()
+        shared = [k for k in own if k in sent and k != "plan_start"]
+        assert set(box.settings) <= set(shared), name
+        for k in shared:
+            np.testing.assert_equal(np.asarray(own[k]), np.asarray(sent[k]), err_msg=f"{name}: {k}")
+
+
 def test_named_starts_are_the_papers_and_hanging():
     assert B.NAMED_STARTS["paper"] == tuple(dipc.PAPER_START)
     assert dipc.plant("dipc").start == B.NAMED_STARTS["paper"]

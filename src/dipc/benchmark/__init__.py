@@ -311,10 +311,13 @@ def _run_batch(name: str, box: Box, starts, duration: float, seed: int, extra=No
         kw = dict(u_max=(sim.u1_max, sim.u2_max), rail=sim.rail, joint_limits=joints,
                   noise_std=list(sim.noise_std), delay=sim.delay, rig=sim.rig)
         kw.update(extra or {})
-    ctrl = runs.build_controller(pl, name, own, params=params, control_rate=sim.control_rate)
+    mine = dict(box.settings) if box.rules is None and box.controller == name else {}
+    # the controller that runs (its step is timed): the box's settings, all but each run's start
+    ctrl = runs.build_controller(pl, name, {**own, **mine}, params=params,
+                                 control_rate=sim.control_rate)
     if box.rules is None:   # each run's start for a planner, the box's settings for its controller
         own.update(_start_settings(name, starts))
-        own.update(box.settings if box.controller == name else {})
+        own.update(mine)
     r = runs.simulate_many_plant(starts, duration, plant=pl.name, controller=name, seed=seed,
                                  trajectories=1 if record else None, control_rate=sim.control_rate,
                                  substeps=sim.substeps, **kw, **own)
