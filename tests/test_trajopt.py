@@ -201,10 +201,11 @@ def test_bad_settings_are_one_line_naming_the_field(kw, field):
 @pytest.mark.parametrize("plant, kw, field", [
     ("dipc", {"plan_start": (0.0,) * 5}, "plan_start"),
     ("pendubot", {"plan_start": NAMED_STARTS["paper"]}, "plan_start"),
-    ("dipc", {"objective": "dfki"}, "objective"), ("triple", {}, "plant")])
+    ("dipc", {"objective": "dfki"}, "objective"), ("triple", {}, "plant"),
+    ("triple", {"plan_start": (0.0,) * 4}, "plant")])
 def test_settings_that_do_not_fit_the_plant_are_one_line_before_any_solve(plant, kw, field, monkeypatch):
     """A start of another plant's size, dfki's one-input objective on the DIPC, a plant of
-    three inputs: refused by name before the solver runs."""
+    three inputs: refused by name before the solver runs (the plant first, whatever the start)."""
     monkeypatch.setattr(T, "_solve", lambda *a, **k: pytest.fail("solved"))
     with pytest.raises(ConfigError) as exc:
         T.make(dipc.plant(plant), **kw)
@@ -370,11 +371,14 @@ def test_the_pendubot_benchmark_runs_it_with_the_rules_limits():
 
 
 @pytest.mark.parametrize("field, value", [("plan_start", "x"), ("plan_start", ["a", 1.0]),
-                                          ("plan_start", 5), ("effort_weight", True),
+                                          ("plan_start", 5), ("plan_start", b"abcd"),
+                                          ("plan_start", (0.0, math.inf, 0.0, 0.0)),
+                                          ("effort_weight", True),
                                           ("effort_weight", "0.1"), ("u1_max", True)])
 def test_a_bad_setting_is_one_config_error(field, value):
-    """A start that is not numbers, a bool or a string for a number: one ConfigError naming the
-    field (a start of letters raised float()'s own ValueError once)."""
+    """A start that is not numbers (bytes are not, though Python iterates them as numbers) or
+    not finite, a bool or a string for a number: one ConfigError naming the field (a start of
+    letters raised float()'s own ValueError once)."""
     with pytest.raises(dipc.ConfigError, match=f"^{field} = "):
         T.TrajoptSettings(**{field: value})
 

@@ -206,11 +206,9 @@ class TrajoptSettings:
 
     def __post_init__(self) -> None:
         if self.plan_start is not None:   # (a file's list of numbers: a tuple of floats)
-            try:
-                start = tuple(float(v) for v in self.plan_start)
-            except (TypeError, ValueError):
-                start = None
-            need(self, "plan_start", start is not None and not isinstance(self.plan_start, str),
+            start = _floats(self.plan_start)
+            need(self, "plan_start", start is not None
+                 and (_unset(start) or all(math.isfinite(v) for v in start)),
                  "finite numbers (one per state entry), or NaN for the plant's start")
             object.__setattr__(self, "plan_start", start)
         need(self, "objective", self.objective in OBJECTIVES, "one of " + ", ".join(OBJECTIVES))
@@ -223,9 +221,6 @@ class TrajoptSettings:
         need(self, "limit_margin", math.isfinite(self.limit_margin) and 0 < self.limit_margin <= 1,
              "a number in (0, 1]")
         need(self, "th1_max", self.th1_min < self.th1_max, f"> th1_min = {self.th1_min}")
-        need(self, "plan_start", _unset(self.plan_start)
-             or all(math.isfinite(v) for v in self.plan_start),
-             "finite numbers (one per state entry), or NaN for the plant's start")
         need(self, "run_duration", math.isfinite(self.run_duration)
              and self.run_duration >= self.horizon,
              f"a number of seconds ≥ horizon = {self.horizon:g}")
@@ -235,6 +230,17 @@ class TrajoptSettings:
              "minimum time)")
         need(self, "max_iter", _integer(self.max_iter) and self.max_iter >= 1, "an integer ≥ 1")
         need(self, "tol", math.isfinite(self.tol) and 0 < self.tol < 1, "a number in (0, 1)")
+
+
+def _floats(value) -> tuple | None:
+    """``value`` as a tuple of floats, or None if it is not a sequence of numbers (text and bytes
+    are not, though Python would iterate them)."""
+    if isinstance(value, (str, bytes, bytearray)):
+        return None
+    try:
+        return tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        return None
 
 
 def _unset(start) -> bool:
@@ -626,10 +632,10 @@ class Trajopt(KernelFace):
         from ..plants.chain import SHIPPED
         from .lqr import LQR
 
-        s = resolved(plant, TrajoptSettings() if settings is None else settings)
         if plant.name not in SHIPPED or plant.n_input not in kern.STEPS:
             raise field_error(ConfigError, "plant", plant.name, "a chain of dipc.plants.chain "
                               "with 1 or 2 inputs (the DIPC, the pendubot, the acrobot)")
+        s = resolved(plant, TrajoptSettings() if settings is None else settings)
         if s.objective == "dfki" and plant.n_input != 1:
             raise field_error(ConfigError, "objective", "dfki", "used on a plant of one input "
                               "(the dfki rules' pendubot)")
