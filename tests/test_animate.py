@@ -365,6 +365,19 @@ def test_chain_frames_draw_every_link_where_the_state_puts_it():
     assert a.geometry()["points"][-1] == pytest.approx((0.0, -(tp.l1 + tp.l2 + tp.l3)))
 
 
+def test_a_run_of_an_unshipped_plant_is_refused_before_its_playback(monkeypatch):
+    """A record of a plant that is no shipped chain (a user's own): one line naming the plant,
+    before what the call asks of the drawing (a bad speed) and before any figure is made."""
+    traj = _chain_record("pendubot", [[0.0] * 4] * 3, [[0.0]] * 3)
+    traj.scenario["plant"] = "my_crane"
+    made = []
+    monkeypatch.setattr(A, "_new_figure", lambda *a, **k: made.append(1) or pytest.fail("drawn"))
+    for call in (lambda: A.animation(traj, speed=0.0), lambda: A.ChainAnimator(traj, speed=0.0)):
+        with pytest.raises(dipc.ConfigError, match=r"^plant = 'my_crane': .*shipped chain"):
+            call()
+    assert not made
+
+
 def test_a_pendubot_run_animates_from_the_command_line(tmp_path):
     """dipc animate draws a run of another plant (here a made-up pendubot record): a GIF with a
     frame per 1/fps s of run, each showing the state (frames differ as the links turn)."""

@@ -480,9 +480,12 @@ def frame_indices(traj: Trajectory, fps: float = 25, speed: float = 1.0,
 def _animator(traj, fps, speed, params, start, end, dpi):
     """The DIPC's :class:`Animator` (its arrows and E2 bar), or :class:`ChainAnimator` for a
     run of another plant."""
+    chain = getattr(traj, "plant", "dipc") != "dipc"
+    if chain:   # what cannot be drawn at all before what is asked of the drawing
+        _shipped_chain(traj)
     idx = frame_indices(traj, fps, speed, start, end)
     window = (float(traj.t[idx[0]]), float(traj.t[idx[-1]]))
-    if getattr(traj, "plant", "dipc") != "dipc":
+    if chain:
         return ChainAnimator(traj, dpi=_check_dpi(dpi), speed=speed, window=window), idx
     return Animator(traj, params, dpi=_check_dpi(dpi), speed=speed, window=window), idx
 
@@ -812,6 +815,18 @@ def _open(anim, traj, figsize, dpi: int, speed: float, window, box) -> np.ndarra
     return s
 
 
+def _shipped_chain(traj):
+    """The chain (``dipc.plants.chain.SHIPPED``) of a run's plant; one line if it is none."""
+    from ..plants.chain import SHIPPED
+
+    if not isinstance(traj, Trajectory):
+        return None   # not a run: _open refuses it in its own words
+    if traj.plant not in SHIPPED:
+        raise field_error(ConfigError, "plant", traj.plant,
+                          "a shipped chain to animate: " + ", ".join(SHIPPED))
+    return SHIPPED[traj.plant]
+
+
 class ChainAnimator:
     """A frame of a run of any shipped plant (``dipc.plants.chain``: the pendubot, the triple
     pendulum on a cart, …): the cart on its rail (if the chain has one) or the fixed pivot,
@@ -823,19 +838,16 @@ class ChainAnimator:
     def __init__(self, traj: Trajectory, figsize=(8.0, 5.4), dpi: int = 100, speed: float = 1.0,
                  window: tuple[float, float] | None = None):
         from ..core.registry import plant as registered_plant
-        from ..plants.chain import SHIPPED
 
+        chain = _shipped_chain(traj)
         s = _open(self, traj, figsize, dpi, speed, window, (0.07, 0.90, 0.66))
-        if traj.plant not in SHIPPED:
-            raise field_error(ConfigError, "plant", traj.plant,
-                              "a shipped chain to animate: " + ", ".join(SHIPPED))
         pl = registered_plant(traj.plant)
         rec = (traj.scenario or {}).get("params") or {}
         params = {f: float(rec.get(f, getattr(pl.params, f))) for f in pl.param_fields}
         pos = chain_positions(traj.plant, params, s[self._ok])
         self._pos = np.full((len(s),) + pos.shape[1:], np.nan)
         self._pos[self._ok] = pos
-        self.has_cart = SHIPPED[traj.plant].has_cart
+        self.has_cart = chain.has_cart
         n_links = pos.shape[1] - 1
         reach = sum(params[f"l{i + 1}"] for i in range(n_links))
         self.u_peak = np.max(np.abs(self._u), axis=0) if len(self._u) else np.zeros(0)
