@@ -17,6 +17,7 @@ import pytest
 import dipc
 from dipc import control, model
 from dipc.control import BrakeController
+from dipc.core.params import PlantParams
 from dipc.params import PARAM_FIELDS, preset
 
 P = dipc.PAPER
@@ -346,6 +347,17 @@ def test_a_plants_parameters_survive_pickle_and_copy(name):
         assert q == p and type(q) is type(p) and q.as_dict() == p.as_dict()
         np.testing.assert_array_equal(q.as_array(), p.as_array())
         assert q.replace(g=1.0).g == 1.0
+
+
+class _OwnParams(PlantParams):
+    """A user's subclass of the parameters (a plant package of their own)."""
+
+
+def test_a_subclass_of_the_parameters_comes_back_as_itself():
+    p = dipc.plant("pendubot").params
+    own = _OwnParams(p._fields, p._units, **p.as_dict())
+    for q in (pickle.loads(pickle.dumps(own)), copy.deepcopy(own), copy.copy(own)):
+        assert type(q) is _OwnParams and q.as_dict() == p.as_dict()
 
 
 @pytest.mark.parametrize("where, kw, text", [

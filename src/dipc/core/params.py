@@ -77,7 +77,7 @@ class PlantParams:
             raise AttributeError(name) from None
 
     def __reduce__(self):   # pickle and copy make the object again through the checks
-        return functools.partial(PlantParams, **self._values), (self._fields, self._units)
+        return functools.partial(type(self), **self._values), (self._fields, self._units)
 
     def __setattr__(self, name, value):
         raise AttributeError("plant parameters are frozen: use replace(**changes)")
