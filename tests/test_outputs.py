@@ -167,8 +167,8 @@ def test_temporary_names_are_unique_and_publishing_never_clobbers(tmp_path, traj
 
 def test_without_hard_links_a_name_that_appeared_is_still_refused(tmp_path, monkeypatch):
     """A file system without hard links (os.link raises OSError): the write is published by a
-    rename, after the name is checked again, so a file that appeared meanwhile is refused with
-    the one line of the first check, and kept; a new name is published whole."""
+    rename, after the name is looked at again, so a file that appeared meanwhile is refused with
+    the line a hard link's failure gives, and kept; a new name is published whole."""
     monkeypatch.setattr(os, "link", lambda *a: (_ for _ in ()).throw(OSError("no links")))
     target = tmp_path / "out.txt"
     with pytest.raises(dipc.DipcError) as err:
@@ -176,7 +176,8 @@ def test_without_hard_links_a_name_that_appeared_is_still_refused(tmp_path, monk
             tmp.write_text("mine\n")
             target.write_text("the user's\n")   # appears while ours is being written
     assert str(err.value) == (f"path = {str(target)!r}: must be a file that does not exist yet "
-                              "(or pass overwrite=True)")
+                              "(or pass overwrite=True); it appeared while this one was being "
+                              "written")
     assert target.read_text() == "the user's\n"
     fresh = _outdir.write_text(tmp_path / "new.txt", "whole\n")
     assert fresh.read_text() == "whole\n"

@@ -134,13 +134,17 @@ def atomic_write(path, overwrite: bool = False, keep_suffix: bool = False, fsync
         else:
             try:
                 os.link(tmp, path)  # fails if path exists, even when it appeared a moment ago
+                appeared = False
             except FileExistsError:
+                appeared = True
+            except OSError:  # a file system without hard links: look at the name, then rename
+                appeared = path.exists()
+                if not appeared:
+                    os.replace(tmp, path)
+            if appeared:
                 raise field_error(ConfigError, field, str(path),
                                   "a file that does not exist yet (or pass overwrite=True); it "
-                                  "appeared while this one was being written") from None
-            except OSError:  # a file system without hard links: check (as first), then rename
-                check_file(path, overwrite, field)
-                os.replace(tmp, path)
+                                  "appeared while this one was being written")
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink()   # (after a hard link: the temporary name)
