@@ -180,6 +180,17 @@ def test_bad_values_name_the_key_path(text, start):
     assert "\n" not in msg
 
 
+@pytest.mark.parametrize("error", [dipc.ConfigError, dipc.ParameterError, dipc.StateError])
+def test_any_of_dipcs_errors_in_a_file_names_the_file_and_keeps_its_class(error):
+    from dipc.sim.plant_scenario import with_source
+
+    def read(data):
+        raise error("plant.m1 = -1.0: must be > 0 kg")
+
+    with pytest.raises(error, match=r"^s\.toml: plant\.m1 = -1\.0: must be > 0 kg$"):
+        with_source(read, {}, "s.toml")
+
+
 def test_range_errors_reuse_the_core_validation():
     # the message after the key path is exactly what the core classes say
     with pytest.raises(dipc.ParameterError) as core:

@@ -167,12 +167,13 @@ class ScenarioFile:
 
 
 def with_source(read, data: dict, source: str = ""):
-    """``read(data)``, a problem's message prefixed with the file it is in."""
+    """``read(data)``, a problem's message prefixed with the file it is in (any of dipc's
+    errors, kept of its class)."""
     try:
         return read(data)
-    except ConfigError as exc:
+    except DipcError as exc:
         if source:
-            raise ConfigError(f"{source}: {exc}") from exc
+            raise type(exc)(f"{source}: {exc}") from exc
         raise
 
 
