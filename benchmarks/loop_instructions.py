@@ -60,7 +60,7 @@ def workload():
     lo, hi, why = pl.box(cfg.rail, {"joint1": cfg.th1_limits})
     target, tol, angle, act = loop._spec_arrays(pl)
     slots = k.metric_slots()
-    rc = loop.no_rig(pl)
+    rig = loop._rig_block(pl, None, pa)   # no rig: the loop's own empty blocks
     um = np.array([cfg.u1_max, cfg.u2_max])
     outs = (np.empty(2), np.empty(6), np.empty(6), np.empty(6), np.empty(mod.N_SCALARS),
             np.empty(slots.shape[0]))
@@ -69,7 +69,7 @@ def workload():
         c.reset()
         return mod.run((pa, s0, um, lo, hi, why, target, tol, angle, act),
                        (k.config, k.memory, k.mode_slot, k.catch_mode, k.stop_slot, slots),
-                       (noise, 0, rc, pa, np.zeros((0, 2)), np.zeros((0, 7))),
+                       (noise, 0, *rig),
                        (n, cfg.dt, cfg.substeps, 1), (*rec, *outs))
     return go
 

@@ -132,6 +132,7 @@ COMPILE = (
     "test_fast_path::test_plain_python_equals_compiled",
     "test_fast_path::test_rk4_step_is_the_textbook_rk4",
     "test_fast_path::test_sincos_matches_libm",
+    "test_fast_path::test_the_instruction_counts_workload_calls_the_loop_as_it_is",
     "test_fast_path::test_trig_and_shifted_trig",
     "test_generalization::test_g1_coupling_of_the_last_pair",
     "test_generalization::test_g1_pair_on_a_held_base_is_the_pendubot",

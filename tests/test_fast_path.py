@@ -309,3 +309,20 @@ def test_fresh_compile_and_cache_load_agree_bit_for_bit(tmp_path):
                            text=True, timeout=600, check=True).stdout for _ in range(2)]
     assert any((tmp_path / "numba-cache").rglob("*.nbi"))   # the second run had a cache to load
     assert runs[0] == runs[1]
+
+
+# ---- the benchmarks' own calls of the loop keep up with it --------------------------------------
+
+def test_the_instruction_counts_workload_calls_the_loop_as_it_is():
+    """benchmarks/loop_instructions.py calls a rendered loop's ``run`` with its blocks written
+    out (callgrind counts only inside compiled calls); it fell behind once, when the rig block
+    grew the external torques, and raised numba's TypingError. Its run is the paper's swing-up:
+    it lasts the 8 s, every sample recorded (8,001 rows at 1 kHz)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "loop_instructions.py"
+    spec = importlib.util.spec_from_file_location("loop_instructions", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.workload()() == 8001
