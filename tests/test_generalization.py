@@ -53,7 +53,7 @@ def _random_params(name, rng):
 
 
 def _mass(name, p, s):
-    (up, h) = MASS[name].mass_bias(p, s)
+    (up, h) = MASS[name].mass_bias(p, tuple(float(v) for v in s))   # the kernels' signature
     nq = len(h)
     m = np.empty((nq, nq))
     i = 0

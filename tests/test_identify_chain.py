@@ -48,15 +48,16 @@ def _run(step, p, s0, u, dt, sub):
     """The states at each sample of the input ``u`` held over it, ``sub`` RK4 steps a sample:
     a Python loop over the plant's compiled (and cached) ``rk4_step``; a loop compiled here
     would be compiled again in every test process (numba cannot cache a function that takes
-    another as its argument)."""
+    another as its argument). Tuples in, as the loops and ``dipc replay`` call it: the
+    signature they compile (arrays would compile ``rk4_step`` a second time)."""
     n, ns = u.shape[0], s0.shape[0]
     out = np.empty((n, ns))
-    s = s0.copy()
+    p, s = tuple(float(v) for v in p), tuple(float(v) for v in s0)
     for k in range(n):
         out[k] = s
-        uk = np.ascontiguousarray(u[k])
+        uk = tuple(float(v) for v in u[k])
         for _ in range(sub):
-            s = np.array(step(p, s, uk, dt / sub))
+            s = step(p, s, uk, dt / sub)
     return out
 
 
