@@ -397,8 +397,8 @@ def _reproduce_into(out: Path, force: bool, progress: bool) -> dict:
     man = maneuver_table(base, PAPER, cfg)
     m = dict(_m(base, PAPER), paper=PAPER_RESULTS, maneuver_table=man)
     say("dipc reproduce: figures …")
-    plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
-    plot.fig5(base, out / "fig5.pdf", PAPER, overwrite=force)
+    fig = plot.fig5(base, out / "fig5.png", PAPER, overwrite=force)
+    plot.save_figure(fig, out / "fig5.pdf", overwrite=force)   # the same figure, drawn once more
     brake_peaks_figure(man, out / "brake_peaks.png", cfg, overwrite=force)
     t3 = time.perf_counter()
     base.save(out / "trajectory.npz", overwrite=force)
