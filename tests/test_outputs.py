@@ -547,6 +547,29 @@ def _savers(traj):
     }
 
 
+@pytest.mark.parametrize("name", ["fig5", "overview", "phase_portrait", "energy",
+                                  "plant_series"])
+def test_a_figure_for_an_existing_file_is_refused_before_it_is_drawn(name, tmp_path, traj,
+                                                                     monkeypatch):
+    """The figure functions check their ``path`` first, as the commands do: a refusal costs
+    no drawing (a figure of Fig. 5 takes a fifth of a second to build)."""
+    from dipc.analysis import plot
+
+    def drawn(*a, **k):
+        raise AssertionError("a figure was built before the path was checked")
+
+    monkeypatch.setattr(plot, "_new_figure", drawn)
+    path = tmp_path / "out.png"
+    path.write_bytes(b"the user's file")
+    with pytest.raises(dipc.DipcError, match="overwrite=True"):
+        getattr(plot, name)(traj, path)
+    with pytest.raises(dipc.DipcError, match="a file name ending in"):
+        getattr(plot, name)(traj, tmp_path / "out.txt", overwrite=True)
+    assert path.read_bytes() == b"the user's file"
+    with pytest.raises(AssertionError, match="was built"):   # the check alone lets a free
+        getattr(plot, name)(traj, tmp_path / "free.png")      # path through to the drawing
+
+
 @pytest.mark.parametrize("name", list(_savers(None)))
 def test_every_saving_function_refuses_an_existing_file(name, tmp_path, traj):
     ext, save = _savers(traj)[name]

@@ -30,7 +30,7 @@ from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .._util.outdir import as_path, atomic_write
+from .._util.outdir import as_path, atomic_write, check_file
 from ..errors import ConfigError, field_error
 from ..model import STATE_NAMES, link2_energy
 from ..params import PAPER, Params
@@ -323,6 +323,13 @@ def save_figure(fig: Figure, path, dpi: int = 150, overwrite: bool = False) -> P
     return path
 
 
+def _free(path, overwrite: bool) -> None:
+    """Refuse ``path`` (when given) before anything is drawn: a format not supported, a file
+    that exists (unless ``overwrite``), a folder that cannot be written."""
+    if path is not None:
+        check_file(check_figure_path(path), overwrite, field="figure")
+
+
 def _saved(fig: Figure, path, overwrite: bool) -> Figure:
     """``fig``, saved to ``path`` first when a path is given."""
     if path is not None:
@@ -348,6 +355,7 @@ def fig5(traj: Trajectory, path=None, params: Params | None = None,
     Saved to ``path`` when given (format by extension). Returns the figure; its axes are
     ``fig.dipc_axes`` by name (``"x"``, ``"xd"``, … ``"u2"``, ``"E2"``, ``"modes"``).
     """
+    _free(path, overwrite)
     fig = _new_figure((10, 10.5))
     gs = fig.add_gridspec(1, 1, left=0.08, right=0.98, top=0.9, bottom=0.05)
     fig.dipc_axes = _draw_fig5(fig, gs[0, 0], traj, params)
@@ -392,6 +400,7 @@ def _draw_phase(ax, traj: Trajectory, legend_ax=None) -> LineCollection:
 def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax=None,
                    overwrite: bool = False) -> Figure:
     """Link 2's absolute angle from the upright (wrapped) against θ̇1 + θ̇2, coloured by mode."""
+    _free(path, overwrite)
     fig, ax = _figure_and_axes(ax, (7.5, 5))
     _draw_phase(ax, traj)
     return _saved(fig, path, overwrite)
@@ -400,6 +409,7 @@ def phase_portrait(traj: Trajectory, path=None, params: Params | None = None, ax
 def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
            overwrite: bool = False) -> Figure:
     """E2 against time with the E2T line and the E2 ≈ E2T band; modes shaded."""
+    _free(path, overwrite)
     fig, ax = _figure_and_axes(ax, (9, 3.8))  # room for the axis labels
     t = np.asarray(traj.t, dtype=float)
     intervals = mode_intervals(traj)
@@ -419,6 +429,7 @@ def energy(traj: Trajectory, path=None, params: Params | None = None, ax=None,
 def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure:
     """A record of any plant: one panel per coordinate (position and rate), one per input,
     the controller's modes shaded; what ``dipc plot`` draws for a plant other than the DIPC."""
+    _free(path, overwrite)
     names, inputs = traj.state_names, traj.input_names
     coords = len(names) // 2
     units = traj.scenario.get("state_units") or [""] * len(names)
@@ -453,6 +464,7 @@ def plant_series(traj: Trajectory, path=None, overwrite: bool = False) -> Figure
 def overview(traj: Trajectory, path=None, params: Params | None = None,
              overwrite: bool = False) -> Figure:
     """Fig. 5, the link-2 phase portrait and the metrics of the run on one page."""
+    _free(path, overwrite)
     fig = _new_figure((15, 10.5))
     gs = fig.add_gridspec(2, 2, width_ratios=[2.1, 1], height_ratios=[1.1, 1], left=0.055,
                           right=0.985, top=0.9, bottom=0.05, wspace=0.18, hspace=0.2)
@@ -488,6 +500,7 @@ __all__ = ["fig5", "phase_portrait", "energy", "overview", "save_figure", "check
 def replay_figure(rep, path=None, title: str = "", overwrite: bool = False) -> Figure:
     """A replay (:class:`dipc.replay.Replay`): each angle logged and predicted, and the angle
     errors over time with the tolerance band and the time the prediction stayed within it."""
+    _free(path, overwrite)
     fig = _new_figure((8.0, 6.0), layout="constrained")
     axes = fig.subplots(len(rep.angles) + 1, 1, sharex=True)
     t = rep.t - rep.t[0]
