@@ -192,11 +192,8 @@ def _legends_above_data(items, fontsize=7):
     raised so that none of ``data`` (every y value drawn) reaches it; returns the legends."""
     legs = [ax.legend(loc="upper left", ncol=3, frameon=False, fontsize=fontsize)
             for ax, _ in items]
-    if items:   # the legends' sizes need a renderer; the axes' sizes a layout engine's draw
-        fig = items[0][0].figure
-        if fig.get_layout_engine() is not None:
-            fig.draw_without_rendering()
-        renderer = fig.canvas.get_renderer()
+    if items and items[0][0].figure.get_layout_engine() is not None:
+        items[0][0].figure.draw_without_rendering()  # the layout: the axes' sizes
     for (ax, data), leg in zip(items, legs, strict=True):
         data = np.asarray(data, dtype=float)
         data = data[np.isfinite(data)]
@@ -205,8 +202,7 @@ def _legends_above_data(items, fontsize=7):
         lo, hi = float(data.min()), float(data.max())
         pad = 0.05 * max(hi - lo, 1e-9)
         lo, hi = lo - pad, hi + pad
-        frac = (leg.get_window_extent(renderer).height
-                / max(ax.get_window_extent(renderer).height, 1.0))
+        frac = leg.get_window_extent().height / max(ax.get_window_extent().height, 1.0)
         top = min(frac + 0.04, 0.6)  # the part of the axes the legend needs
         ax.set_ylim(lo, lo + (hi - lo) / (1.0 - top))
     return legs
