@@ -548,11 +548,12 @@ def _savers(traj):
 
 
 @pytest.mark.parametrize("name", ["fig5", "overview", "phase_portrait", "energy",
-                                  "plant_series"])
+                                  "plant_series", "replay_figure"])
 def test_a_figure_for_an_existing_file_is_refused_before_it_is_drawn(name, tmp_path, traj,
                                                                      monkeypatch):
     """The figure functions check their ``path`` first, as the commands do: a refusal costs
-    no drawing (a figure of Fig. 5 takes a fifth of a second to build)."""
+    no drawing (a figure of Fig. 5 takes a fifth of a second to build). ``replay_figure``
+    takes a replay, not a run: nothing of its first argument is read before the check."""
     from dipc.analysis import plot
 
     def drawn(*a, **k):
