@@ -56,16 +56,20 @@ def own_trajopt_cache(tmp_path_factory):
 #: on the list that runs a loop in its own process fails, naming the list (below).
 COMPILE = (
     "test_animate::test_a_pendubot_run_animates_from_the_command_line",
+    "test_animate::test_a_stopped_run_shows_the_last_finite_state",
     "test_animate::test_blitted_frames_equal_full_redraws",
     "test_animate::test_chain_frames_draw_every_link_where_the_state_puts_it",
     "test_animate::test_default_dpi_by_format",
     "test_animate::test_every_impulse_is_drawn",
+    "test_animate::test_frame_indices_follow_fps_and_speed",
     "test_animate::test_geometry_matches_the_state",
     "test_animate::test_gif_written_with_every_frame",
     "test_animate::test_html_plays_offline",
+    "test_animate::test_input_arrows_point_with_the_inputs",
     "test_animate::test_mp4_with_ffmpeg",
     "test_animate::test_pixels_follow_the_cart",
     "test_animate::test_progress_lines_when_not_on_a_terminal",
+    "test_animate::test_rail_limits_drawn_only_when_finite",
     "test_animate::test_render_frame_differs_between_states",
     "test_animate::test_saved_frames_draw_the_peaks",
     "test_animate::test_torque_arc_head_points_along_the_turn",
@@ -98,9 +102,12 @@ COMPILE = (
     "test_by_name::test_the_lqr_run_converges_as_its_discrete_closed_loop_says",
     "test_cli::test_a_plant_that_differs_from_the_model",
     "test_cli::test_animate",
+    "test_cli::test_animate_bad_input",
+    "test_cli::test_animate_mp4_without_ffmpeg",
     "test_cli::test_degrees_and_odd_parameters_warn_in_one_line",
     "test_cli::test_overwrite_protection_checks_every_target_first",
     "test_cli::test_plot",
+    "test_cli::test_plot_bad_input",
     "test_cli::test_plot_default_output_next_to_the_trajectory",
     "test_cli::test_real_process_exit_codes",
     "test_cli::test_reproduce",
@@ -249,6 +256,7 @@ COMPILE = (
     "test_plot::test_fig5_panels_and_energy_line",
     "test_plot::test_input_panels_draw_the_limits",
     "test_plot::test_legends_never_cover_the_curves",
+    "test_plot::test_mode_intervals_follow_the_modes",
     "test_plot::test_mode_strips_line_up_with_the_panel_columns",
     "test_plot::test_no_label_cut_off",
     "test_plot::test_other_figures",
@@ -300,6 +308,8 @@ COMPILE = (
     "test_sim::test_simulate_many_takes_one_noise_std_for_all_six",
     "test_sim::test_the_dipc_controllers_are_faces_of_the_registrys_and_both_engines_agree",
     "test_studies_dask::test_cli_success_line_names_the_cluster",
+    "test_studies_dask::test_connect_timeout_must_be_positive",
+    "test_studies_dask::test_damaged_scheduler_file_is_one_line",
     "test_studies_dask::test_dask_cluster_equals_local_executor",
     "test_studies_dask::test_killed_dask_worker_has_its_chunk_redone",
     "test_studies_dask::test_scheduler_file",
@@ -327,17 +337,24 @@ COMPILE = (
     "test_supervisor::test_a_push_the_lqr_cannot_absorb_is_followed_by_a_new_swing_up",
     "test_supervisor::test_a_small_push_is_absorbed_by_the_lqr",
     "test_supervisor::test_actuator_limits_are_respected_and_it_still_balances",
+    "test_supervisor::test_catch_happens_inside_the_catch_region",
     "test_supervisor::test_e2_is_constant_while_link1_is_held",
     "test_supervisor::test_e2_rises_over_each_maneuver_as_errata_7_predicts",
+    "test_supervisor::test_each_maneuver_starts_from_rest_the_way_case1_accelerates",
     "test_supervisor::test_every_start_class_ends_balanced",
     "test_supervisor::test_it_still_balances_when_the_plant_differs_from_the_model",
+    "test_supervisor::test_link1_stays_inside_the_interval_while_pumping",
     "test_supervisor::test_net_gain_of_a_maneuver_matches_errata_7",
     "test_supervisor::test_no_coast_from_a_hold_whose_top_the_lqr_cannot_catch",
     "test_supervisor::test_paper_scenario_ends_balanced_with_the_cart_held",
     "test_supervisor::test_random_starts_end_balanced",
     "test_supervisor::test_reset_makes_runs_repeatable",
+    "test_trajectory::test_csv_export",
+    "test_trajectory::test_csv_refuses_to_overwrite",
     "test_trajectory::test_npz_refuses_to_overwrite",
     "test_trajectory::test_npz_round_trip_is_exact",
+    "test_trajectory::test_npz_suffix_added",
+    "test_trajectory::test_trajectory_accessors",
     "test_trajopt::test_a_cache_hit_does_not_solve_and_a_damaged_file_is_solved_again",
     "test_trajopt::test_a_run_started_elsewhere_than_the_plan_shows_in_its_metric",
     "test_trajopt::test_closed_loop_balances_in_the_ideal_box",
@@ -409,13 +426,40 @@ def pytest_runtest_setup(item):
     return (yield)
 
 
+#: the fixtures (their definitions) that ran a loop when they were made, and that loop: a test
+#: that uses one runs it too, whichever test made it first (a module's fixture is made once)
+_loop_fixtures: dict = {}
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_fixture_setup(fixturedef, request):
+    before = len(_ran)
+    result = yield
+    if len(_ran) > before:
+        _loop_fixtures[fixturedef] = _ran[before]
+    return result
+
+
+def _loop_of(item) -> str | None:
+    """The first compiled loop ``item`` ran or got from a fixture, else None."""
+    if _ran:
+        return sorted(set(_ran))[0]
+    info = getattr(item, "_fixtureinfo", None)
+    for chain in (info.name2fixturedefs.values() if info is not None else ()):
+        for fd in chain:
+            if fd in _loop_fixtures:
+                return _loop_fixtures[fd]
+    return None
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_call(item):
     result = yield
-    if _ran and item.get_closest_marker("compile") is None:
-        pytest.fail(f"tests/conftest.py COMPILE: {item.nodeid} runs the compiled loop "
-                    f"{sorted(set(_ran))[0]} (numba compiles it on a cold cache: the quick subset "
-                    "would not be quick): add the test to COMPILE", pytrace=False)
+    loop = _loop_of(item)
+    if loop is not None and item.get_closest_marker("compile") is None:
+        pytest.fail(f"tests/conftest.py COMPILE: {item.nodeid} runs the compiled loop {loop} "
+                    "(numba compiles it on a cold cache: the quick subset would not be quick): "
+                    "add the test to COMPILE", pytrace=False)
     return result
 
 
