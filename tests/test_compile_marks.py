@@ -12,8 +12,10 @@ import dipc
 class _Item:
     nodeid = "tests/test_x.py::test_y"
 
-    def __init__(self, marked: bool):
+    def __init__(self, marked: bool, fixtures=()):
         self.marked = marked
+        self._fixtureinfo = type("Info", (), {"name2fixturedefs": {f"f{i}": (fd,) for i, fd in
+                                                                    enumerate(fixtures)}})()
 
     def get_closest_marker(self, name):
         return object() if self.marked and name == "compile" else None
@@ -41,6 +43,19 @@ def test_a_test_outside_the_list_that_ran_a_loop_fails_naming_the_list():
         assert _call(_Item(marked=False)) == "passed"
     finally:
         conftest._ran.clear()    # this test itself ran no loop
+
+
+def test_a_test_whose_fixture_ran_a_loop_when_it_was_made_fails_too():
+    made, other = object(), object()     # two fixture definitions; ``made`` ran a loop
+    try:
+        conftest._loop_fixtures[made] = "dipc_loop_kernels_basic_0123"
+        with pytest.raises(pytest.fail.Exception, match="runs the compiled loop "
+                           "dipc_loop_kernels_basic_0123 "):
+            _call(_Item(marked=False, fixtures=(other, made)))
+        assert _call(_Item(marked=False, fixtures=(other,))) == "passed"
+        assert _call(_Item(marked=True, fixtures=(made,))) == "passed"
+    finally:
+        del conftest._loop_fixtures[made]
 
 
 def test_a_run_is_seen_where_it_asks_for_its_loop():
