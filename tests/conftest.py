@@ -445,11 +445,11 @@ def _loop_of(item) -> str | None:
     if _ran:
         return sorted(set(_ran))[0]
     info = getattr(item, "_fixtureinfo", None)
-    for chain in (info.name2fixturedefs.values() if info is not None else ()):
-        for fd in chain:
-            if fd in _loop_fixtures:
-                return _loop_fixtures[fd]
-    return None
+    used = [fd for chain in (info.name2fixturedefs.values() if info is not None else ())
+            for fd in chain]
+    # and those it took by name (request.getfixturevalue), which the collection did not list
+    used += list(getattr(getattr(item, "_request", None), "_fixture_defs", {}).values())
+    return next((_loop_fixtures[fd] for fd in used if fd in _loop_fixtures), None)
 
 
 @pytest.hookimpl(wrapper=True)

@@ -12,10 +12,12 @@ import dipc
 class _Item:
     nodeid = "tests/test_x.py::test_y"
 
-    def __init__(self, marked: bool, fixtures=()):
-        self.marked = marked
+    def __init__(self, marked: bool, fixtures=(), taken=()):
+        self.marked = marked   # fixtures: its parameters; taken: by request.getfixturevalue
         self._fixtureinfo = type("Info", (), {"name2fixturedefs": {f"f{i}": (fd,) for i, fd in
                                                                     enumerate(fixtures)}})()
+        self._request = type("Request", (), {"_fixture_defs": {f"t{i}": fd for i, fd in
+                                                               enumerate(taken)}})()
 
     def get_closest_marker(self, name):
         return object() if self.marked and name == "compile" else None
@@ -52,6 +54,8 @@ def test_a_test_whose_fixture_ran_a_loop_when_it_was_made_fails_too():
         with pytest.raises(pytest.fail.Exception, match="runs the compiled loop "
                            "dipc_loop_kernels_basic_0123 "):
             _call(_Item(marked=False, fixtures=(other, made)))
+        with pytest.raises(pytest.fail.Exception, match="dipc_loop_kernels_basic_0123 "):
+            _call(_Item(marked=False, fixtures=(other,), taken=(made,)))
         assert _call(_Item(marked=False, fixtures=(other,))) == "passed"
         assert _call(_Item(marked=True, fixtures=(made,))) == "passed"
     finally:
