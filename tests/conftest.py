@@ -411,6 +411,8 @@ def _watch(fn):
 def pytest_sessionstart(session):
     import importlib
 
+    if _current["controller"]:     # pytest-xdist's controller runs no test: no package import
+        return
     for name, attr in _LOOP_ENTRIES:
         try:
             mod = importlib.import_module(name)
