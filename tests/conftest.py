@@ -391,11 +391,10 @@ def pytest_collection_modifyitems(config, items):
 
 # ---- the list kept true: a test outside it that runs a compiled loop fails ----------------------
 
-#: Where a run asks for its compiled loop or environment step (the module attributes its callers
-#: look up at each call); ``_ran`` collects the modules a test asked for in this process, in its
-#: setup and its call. A test that runs them only in a child process is not seen.
-_LOOP_ENTRIES = (("dipc.loop", "loop_module"), ("dipc.envs.single", "step_module"),
-                 ("dipc.envs.vector", "step_module"), ("dipc.envs._common", "step_module"))
+#: Where a run asks for its compiled loop or environment step: ``dipc.loop.loop_module``, and
+#: ``step_module`` under the name each module of ``dipc.envs`` imported it by (its callers look
+#: the name up at each call). ``_ran`` collects the modules a test asked for in this process, in
+#: its setup and its call. A test that runs them only in a child process is not seen.
 _ran: list[str] = []
 
 
@@ -408,16 +407,27 @@ def _watch(fn):
     return watched
 
 
-def pytest_sessionstart(session):
-    import importlib
+def _loop_entries():
+    """(module, attribute) of every place a run asks for its loop or environment step."""
+    import sys
 
+    import dipc.loop
+
+    yield dipc.loop, "loop_module"
+    try:
+        import dipc.envs
+        from dipc.envs.kernels import step_module
+    except ImportError:          # an extra (gymnasium) not installed: its tests skip
+        return
+    for name, mod in list(sys.modules.items()):
+        if name.startswith("dipc.envs.") and getattr(mod, "step_module", None) is step_module:
+            yield mod, "step_module"
+
+
+def pytest_sessionstart(session):
     if _current["controller"]:     # pytest-xdist's controller runs no test: no package import
         return
-    for name, attr in _LOOP_ENTRIES:
-        try:
-            mod = importlib.import_module(name)
-        except ImportError:        # an extra (gymnasium) not installed: its tests skip
-            continue
+    for mod, attr in list(_loop_entries()):
         if not hasattr(getattr(mod, attr), "watched"):
             setattr(mod, attr, _watch(getattr(mod, attr)))
 
@@ -443,7 +453,7 @@ def pytest_fixture_setup(fixturedef, request):
 
 
 def _loop_of(item) -> str | None:
-    """The first compiled loop ``item`` ran or got from a fixture, else None."""
+    """A compiled loop ``item`` ran (the first by name) or got from a fixture, else None."""
     if _ran:
         return sorted(set(_ran))[0]
     info = getattr(item, "_fixtureinfo", None)

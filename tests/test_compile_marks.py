@@ -63,8 +63,8 @@ def test_a_test_whose_fixture_ran_a_loop_when_it_was_made_fails_too():
 
 
 def test_a_run_is_seen_where_it_asks_for_its_loop():
-    """(In COMPILE: it runs the paper's loop.) A single run and a batch ask ``dipc.loop`` for
-    their module through the watched name."""
+    """(In COMPILE: it runs the paper's loop.) A single run asks ``dipc.loop`` for its module
+    through the watched name."""
     conftest._ran.clear()
     dipc.simulate(dipc.PAPER, dipc.SwingUpController(dipc.PAPER), dipc.PAPER_START, 0.01)
     assert [m for m in conftest._ran if m.startswith("dipc_loop_")], conftest._ran
